@@ -2,8 +2,10 @@
 through fmpy's container FMU, each side by side with the Python simulator.
 
 (a) controller doStep: benchmarks/fmu_dostep.c, compiled here, loads the
-    controller FMU's binary with dlopen and times fmi*DoStep alone and the whole
-    per-step cycle (set q, q̇; get τ, s, e, ė, z; doStep), for every law;
+    controller FMU's binary with dlopen and times fmi*DoStep alone (the step's
+    own work: s_k and z for ST-NTSMC, nothing for the stateless laws, whose
+    outputs are computed when read) and the whole per-step cycle (set q, q̇;
+    get τ, s, e, ė, z, which evaluates the law; doStep), for every law;
 (b) the 10 s paper scenario (Ts = 1e-4 s: 100,000 macro steps, two FMUs)
     through fmpy with `ntsmc.fmu.cosimulate` (wall time of the step loop, and of
     the whole call with extraction and instantiation);

@@ -1,8 +1,11 @@
 /* Cost of the controller FMU's doStep measured from C, as an FMI importer
  * written in C would see it: loads the FMU binary with dlopen, instantiates
  * it through the FMI API (FMI_VERSION 2 or 3), and times
- *   doStep: fmi*DoStep alone (the law at the new time and the z update), and
- *   cycle:  set q, qdot (4 values), get tau, s, e, edot, z (10 values), doStep.
+ *   doStep: fmi*DoStep alone, inputs unchanged: the work of the step itself
+ *           (for ST-NTSMC s_k at the new time and the z update; the other laws
+ *           have no state, and their outputs are computed when read), and
+ *   cycle:  set q, qdot (4 values), get tau, s, e, edot, z (10 values), doStep:
+ *           what a master pays per communication step, the law included.
  * Compiled and run by bench_fmu.py.
  *
  * usage: fmu_dostep BINARY TOKEN LAW VR_LAW VR_Q VR_TAU STEPS REPEATS

@@ -431,8 +431,7 @@ NON_FINITE = st.sampled_from([math.nan, math.inf, -math.inf])
 HUGE = st.sampled_from([1e300, -1e300, 1e-300])
 STEP_SIZES = st.sampled_from([1e-4, 2.5e-4, 1e-3, 1e-2, 5e-2])
 BAD_STEP_SIZES = st.sampled_from([0.0, -1e-3, math.nan, math.inf, -math.inf])
-# Mostly t0 >= 0; a negative start time makes e^(-λt) of the surface (3) grow (it overflows for
-# λ·t0 < −709), so the controller may then refuse with "non-finite" (the shadow marks it wild).
+# Mostly t0 >= 0, some negative: the surface (3) counts t from the start time, so any finite t0 is valid.
 START_TIMES = st.one_of(st.just(0.0), st.floats(0.0, 1e3), st.floats(-1e3, 0.0))
 UNKNOWN_VRS = st.sampled_from([9999, 2**32 - 1, 1000])
 
@@ -571,7 +570,6 @@ class FMIMachine(RuleBasedStateMachine):
         self._expect(inst, status, OK if ok else ERROR, f"fmi2SetupExperiment in {sh.mode}")
         if ok:
             sh.time = start
-            self._mark_start_time(sh, start)
 
     @rule(env=instances, start=st.one_of(START_TIMES, NON_FINITE))
     def enter_initialization(self, env: int, start: float) -> None:
@@ -585,11 +583,6 @@ class FMIMachine(RuleBasedStateMachine):
             sh.mode = "init"
             if self.FMI == 3:
                 sh.time = start
-                self._mark_start_time(sh, start)
-
-    def _mark_start_time(self, sh: Shadow, start: float) -> None:
-        if self.MODEL == "controller" and start < 0:
-            sh.wild = True  # e^(−λt) > 1 and unbounded in λ: the law may overflow
 
     @rule(env=instances)
     def exit_initialization(self, env: int) -> None:

@@ -580,6 +580,61 @@ def test_external_reference_and_model_inputs_reproduce_the_built_in_ones(paths: 
 
 
 @pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
+@pytest.mark.parametrize("law", ["st-ntsmc", "ntsmc-smooth"])
+@pytest.mark.parametrize("t0", [10.0, -1000.0])
+def test_surface_time_counts_from_the_start_time(paths: dict, v: int, law: str, t0: float) -> None:
+    """e^(-lambda t) of (3) decays from the start of the experiment: a controller started at t0
+    gives, step for step, exactly the outputs of one started at 0 (same inputs, external reference).
+    With the master's absolute time, t0 = 10 s would leave e^(-30) of the terminal term and
+    t0 = -1000 s would overflow it."""
+    names = ["tau[1]", "tau[2]", "s[1]", "s[2]", "z[1]", "z[2]"]
+    with Inst(paths["controller", v], name="at0") as a, Inst(paths["controller", v], name="att0") as b:
+        for f in (a, b):
+            assert f.set(["law"], [nfmu.LAW_INDEX[law]], "int") == OK
+            assert f.set(["use_external_reference"], [True], "bool") == OK
+        a.init(0.0)
+        b.init(t0)
+        x = np.array([1.3, 0.3, 0.0, 0.0])
+        for k in range(100):
+            for f in (a, b):
+                assert f.set(["q[1]", "q[2]", "qdot[1]", "qdot[2]"], list(x)) == OK
+                assert f.set(["q_d[1]", "q_d[2]"], [1.0, 1.0]) == OK
+            assert a.real(names) == b.real(names)
+            assert a.step(k * TS, TS) == OK and b.step(t0 + k * TS, TS) == OK
+            x = x + TS * np.array([x[2], x[3], -0.5, 0.5])
+
+
+@pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
+def test_dostep_does_only_the_work_of_the_step(paths: dict, v: int) -> None:
+    """The law is evaluated when its outputs are read; doStep needs only s_k, and only for ST-NTSMC's z.
+    Inputs for which the torque overflows (and ST-NTSMC's s is finite): a stateless law steps and
+    ST-NTSMC advances z by -h k2 sign(s_k); the read then reports the overflow. An infinite s refuses ST-NTSMC's step."""
+    big = {"q[1]": 1.0, "q[2]": 1.0, "qdot[1]": 1e308, "qdot[2]": 0.0}
+    for law in ("c-tsmc", "ntsmc-sign", "st-ntsmc"):
+        with Inst(paths["controller", v]) as f:
+            assert f.set(["law"], [nfmu.LAW_INDEX[law]], "int") == OK
+            f.init()
+            assert f.set(list(big), list(big.values())) == OK
+            assert f.step(0.0, TS) == OK, f.text()
+            q, qd = np.array([big["q[1]"], big["q[2]"]]), np.array([big["qdot[1]"], big["qdot[2]"]])
+            xd, vd, ad = native.reference_eval(SineReference(), 0.0)
+            M, C, G = native.arm_terms(ArmParams(), q, qd)
+            _, s = native.control(law, None, 0.0, q, qd, xd, vd, ad, M, C + G, np.zeros(2))
+            if law == "st-ntsmc":  # C-TSMC's s = e + beta sig(edot)^1.5 overflows too: not needed to step
+                assert np.isfinite(s).all() and s[0] > 0.0
+            assert f.real(["z[1]", "z[2]"]) == list(native.integral_update(law, None, TS, s, np.zeros(2)))
+            n0 = len(f.messages)
+            st, _ = f.get(["tau[1]", "tau[2]"])
+            assert st == ERROR and "non-finite" in new_messages(f, n0)
+    with Inst(paths["controller", v]) as f:
+        f.init()
+        assert f.set(["q[1]", "qdot[1]"], [1e307, 1.7e308]) == OK  # s = edot + beta1 e overflows
+        n0 = len(f.messages)
+        assert f.step(0.0, TS) == ERROR and "surface (3) is non-finite" in new_messages(f, n0)
+        assert f.real(["z[1]", "z[2]"]) == [0.0, 0.0] and f.real(["time"]) == [0.0]
+
+
+@pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
 @pytest.mark.parametrize("H,h_max,n", [(1e-4, 1e-4, 1), (1e-4, 1e-4 / 3, 3), (3e-4, 1e-4, 3), (1e-4, 3e-5, 4)])
 def test_plant_step_is_n_rk4_substeps_of_the_core(paths: dict, v: int, H: float, h_max: float, n: int) -> None:
     arm = ArmParams()

@@ -465,7 +465,7 @@ def _fmu_start(p: Point) -> dict[str, object]:
 
 
 class _ControllerFMU:
-    """One reusable controller instance per FMI version: reset, parameters, initialize at t, inputs, outputs."""
+    """One reusable controller instance per FMI version: reset, parameters, initialize, step to t, inputs, outputs."""
 
     def __init__(self, fmi: int) -> None:
         from test_fmi_stateful import Instance, fmu_file
@@ -484,8 +484,18 @@ class _ControllerFMU:
             v = self.vars[name]
             assert inst.set(v.type, [v.vr], [value]) == 0, f"{name} = {value}: {inst.errors()[-2:]}"
         if self.f.fmi == 2:
-            assert inst.setup(p.t) == 0
-        assert inst.enter_init(p.t) == 0 and inst.exit_init() == 0, inst.errors()[-2:]
+            assert inst.setup(0.0) == 0
+        assert inst.enter_init(0.0) == 0 and inst.exit_init() == 0, inst.errors()[-2:]
+        if p.t > 0:
+            # to t by one step from the start (the surface's t counts from the start time), with
+            # inputs that make ε = ε̇ = 0 at 0: s = 0 there, so the step leaves z at its start value
+            if p.reference is not None:
+                from ntsmc import native
+
+                x0, v0, _ = native.reference_eval(p.reference, 0.0)
+                assert inst.set("Float64", [self.vars[n].vr for n in ("q[1]", "q[2]", "qdot[1]", "qdot[2]")],
+                                [*map(float, x0), *map(float, v0)]) == 0  # fmt: skip
+            assert inst.do_step(0.0, p.t) == 0, inst.errors()[-2:]
         inputs = {"q[1]": q[0], "q[2]": q[1], "qdot[1]": qdot[0], "qdot[2]": qdot[1], "q_d[1]": qd[0], "q_d[2]": qd[1],
                   "qdot_d[1]": vd[0], "qdot_d[2]": vd[1], "qddot_d[1]": ad[0], "qddot_d[2]": ad[1],
                   "M0[1,1]": M[0, 0], "M0[1,2]": M[0, 1], "M0[2,1]": M[1, 0], "M0[2,2]": M[1, 1],

@@ -127,10 +127,14 @@ def fmu_conformance(fmi: int, law: str, rng: np.random.Generator, instances: int
     z_err = 0.0
     for inst in range(instances):
         par = _random_params(rng)
-        t = float(rng.uniform(0, 2))
+        t0 = float(rng.uniform(-2, 2))  # the master's start time: the surface's t counts from it
         with Slave(locate("controller", fmi), f"conformance{inst}") as sl:
             sl.set_start({"law": LAW_INDEX[law], "use_external_reference": True, "use_external_model": True, **par})
-            sl.initialize(t)
+            sl.initialize(t0)
+            # one long first step, so that the points cover surface times t - t0 in [0, 2] s
+            # (inputs at their start values 0: s = 0, z stays)
+            t = t0 + float(rng.uniform(0, 2))
+            sl.fmu.doStep(currentCommunicationPoint=t0, communicationStepSize=t - t0)
             setf = sl.fmu.setReal if fmi == 2 else sl.fmu.setFloat64
             getf = sl.fmu.getReal if fmi == 2 else sl.fmu.getFloat64
             vin = [sl.vr[n] for n in inputs]
@@ -153,7 +157,7 @@ def fmu_conformance(fmi: int, law: str, rng: np.random.Generator, instances: int
                 if z_prev is not None and law == "st-ntsmc":
                     z_exp = z_prev - h_prev * par["k2"] * np.sign(s_prev)  # Euler of ż = −k₂ sign(s), (30)/(32)
                     z_err = max(z_err, float(np.max(np.abs(z_c - z_exp))))
-                rows.append((t, q - qd, qdot - vd, [par["beta1[1]"], par["beta1[2]"]], [par["beta2[1]"], par["beta2[2]"]],
+                rows.append((t - t0, q - qd, qdot - vd, [par["beta1[1]"], par["beta1[2]"]], [par["beta2[1]"], par["beta2[2]"]],
                              par["alpha"], par["lambda"], par["eps_guard"], M0.ravel(), h0, ad, z_c, par["k1"], par["k2"],
                              [par["eta[1]"], par["eta[2]"]], par["boundary_layer"], LAW_INDEX[law], u_c, s_c))  # fmt: skip
                 h = float(10.0 ** rng.uniform(-4, -2))

@@ -91,7 +91,7 @@
       <Real start="0.3"/>
     </ScalarVariable>
     <!-- index 10 -->
-    <ScalarVariable name="lambda" valueReference="9" description="Surface (3): decay rate lambda of the terminal term (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="lambda" valueReference="9" description="Surface (3): decay rate lambda of the terminal term e^(-lambda t), t counted from the start time (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
       <Real start="3.0" unit="1/s"/>
     </ScalarVariable>
     <!-- index 11 -->

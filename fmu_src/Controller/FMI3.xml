@@ -57,7 +57,7 @@
     <Float64 name="beta2[1]" valueReference="6" description="Surface (3): terminal gain beta2, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="10.0"/>
     <Float64 name="beta2[2]" valueReference="7" description="Surface (3): terminal gain beta2, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="10.0"/>
     <Float64 name="alpha" valueReference="8" description="Surface (3): exponent alpha, 0 &lt; alpha &lt; 1" causality="parameter" variability="tunable" initial="exact" start="0.3"/>
-    <Float64 name="lambda" valueReference="9" description="Surface (3): decay rate lambda of the terminal term (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="3.0" unit="1/s"/>
+    <Float64 name="lambda" valueReference="9" description="Surface (3): decay rate lambda of the terminal term e^(-lambda t), t counted from the start time (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="3.0" unit="1/s"/>
     <Float64 name="eps_guard" valueReference="10" description="Error norm below which (eps^T eps)^-alpha is frozen: the guard at eps = 0 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="1e-09" unit="rad"/>
     <Float64 name="k1" valueReference="11" description="ST-NTSMC (30): super-twisting gain k1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="9.0"/>
     <Float64 name="k2" valueReference="12" description="ST-NTSMC (30): super-twisting integral gain k2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="5.0" unit="rad/s3"/>

@@ -2,7 +2,16 @@
  * s, e, edot are computed from the inputs set at t_k (direct feedthrough, no
  * delay) and z is the ST integral state z_k; doStep(t_k, h) advances
  * z_{k+1} = z_k - h k2 sign(s_k) (forward Euler of (30)). The communication
- * step is the controller's sample time Ts. */
+ * step is the controller's sample time Ts.
+ *
+ * The outputs are computed when they are read (or when doStep needs s_k), not
+ * at every doStep: they depend on the inputs at the new time, which the master
+ * sets after the step, so a value computed in doStep would be thrown away.
+ *
+ * Time in the surface (3) is the time since the start of the experiment: the
+ * terminal term e^(-lambda t) decays from the moment the controller is
+ * switched on, as in the paper's analysis, whatever the master's start time.
+ * The built-in reference (50) is a signal of the master's time. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -182,13 +191,10 @@ Status checkParameters(ModelInstance *comp, const char *caller)
     return OK;
 }
 
-Status calculateValues(ModelInstance *comp)
+/* The reference at comp->time (built in or from the inputs). */
+static void referenceAt(ModelInstance *comp, double qd[NTSMC_N], double vd[NTSMC_N], double ad[NTSMC_N])
 {
-    const double t = comp->time;
-    double qd[NTSMC_N], vd[NTSMC_N], ad[NTSMC_N], M0[NTSMC_N * NTSMC_N], h0[NTSMC_N];
-    double u[NTSMC_N], s[NTSMC_N], e[NTSMC_N], ed[NTSMC_N];
     int i;
-
     if (M(use_external_reference)) {
         for (i = 0; i < NTSMC_N; i++) {
             qd[i] = M(q_d)[i];
@@ -196,8 +202,18 @@ Status calculateValues(ModelInstance *comp)
             ad[i] = M(qddot_d)[i];
         }
     } else {
-        ntsmc_reference_eval(&M(ref), t, qd, vd, ad);
+        ntsmc_reference_eval(&M(ref), comp->time, qd, vd, ad);
     }
+}
+
+Status calculateValues(ModelInstance *comp)
+{
+    const double t = comp->time;
+    double qd[NTSMC_N], vd[NTSMC_N], ad[NTSMC_N], M0[NTSMC_N * NTSMC_N], h0[NTSMC_N];
+    double u[NTSMC_N], s[NTSMC_N], e[NTSMC_N], ed[NTSMC_N];
+    int i;
+
+    referenceAt(comp, qd, vd, ad);
     if (M(use_external_model)) {
         memcpy(M0, M(M0), sizeof M0);
         memcpy(h0, M(h0), sizeof h0);
@@ -206,7 +222,7 @@ Status calculateValues(ModelInstance *comp)
         ntsmc_arm_terms(&M(nominal), M(q), M(qdot), M0, C0, G0);
         for (i = 0; i < NTSMC_N; i++) h0[i] = C0[i] + G0[i];
     }
-    if (ntsmc_control(&M(params), t, M(q), M(qdot), qd, vd, ad, M0, h0, M(z), u, s) != 0) {
+    if (ntsmc_control(&M(params), elapsedTime(comp), M(q), M(qdot), qd, vd, ad, M0, h0, M(z), u, s) != 0) {
         logError(comp, "at t = %.17g s the nominal inertia M0 = [%g %g; %g %g] is singular: tau is not defined",
                  t, M0[0], M0[1], M0[2], M0[3]);
         return Error;
@@ -231,12 +247,31 @@ Status calculateValues(ModelInstance *comp)
 
 Status doModelStep(ModelInstance *comp, double t, double h)
 {
-    (void)t; /* the outputs are already those at comp->time == t */
+    double s[NTSMC_N];
+    int i;
+    (void)t; /* comp->time == t */
+    if (M(params).law != NTSMC_LAW_ST_NTSMC) return OK; /* no state to advance */
     if (comp->isDirtyValues) {
-        const Status status = calculateValues(comp);
-        if (status != OK) return status;
-        comp->isDirtyValues = false;
+        /* s_k alone, the same surface (3) that calculateValues evaluates: the
+         * torque is not needed to advance z */
+        double qd[NTSMC_N], vd[NTSMC_N], ad[NTSMC_N], e[NTSMC_N], ed[NTSMC_N], A[NTSMC_N];
+        referenceAt(comp, qd, vd, ad);
+        for (i = 0; i < NTSMC_N; i++) {
+            e[i] = M(q)[i] - qd[i];
+            ed[i] = M(qdot)[i] - vd[i];
+        }
+        ntsmc_surface(&M(params), elapsedTime(comp), e, ed, s, A);
+        for (i = 0; i < NTSMC_N; i++) {
+            if (!isfinite(s[i])) {
+                logError(comp, "at t = %.17g s the surface (3) is non-finite (s[%d] = %g) for q = (%g, %g), "
+                         "qdot = (%g, %g): z cannot be advanced", comp->time, i + 1, s[i], M(q)[0], M(q)[1],
+                         M(qdot)[0], M(qdot)[1]);
+                return Error;
+            }
+        }
+    } else {
+        memcpy(s, M(s), sizeof s);
     }
-    ntsmc_integral_update(&M(params), h, M(s), M(z));
+    ntsmc_integral_update(&M(params), h, s, M(z));
     return OK;
 }

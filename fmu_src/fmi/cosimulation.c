@@ -169,9 +169,12 @@ ModelInstance *createModelInstance(loggerType logger, void *componentEnvironment
     return comp;
 }
 
+static void freeAllStates(ModelInstance *comp);
+
 void freeModelInstance(ModelInstance *comp)
 {
     if (!comp) return;
+    freeAllStates(comp); /* FreeInstance frees all memory the FMU allocated, FMU states included */
     free(comp->instanceName);
     free(comp);
 }
@@ -204,6 +207,7 @@ Status enterInitializationMode(ModelInstance *comp, const char *f, double startT
         return Error;
     }
     comp->time = startTime;
+    comp->startTime = startTime;
     comp->stepBase = startTime;
     comp->stepSize = 0.0;
     comp->nSteps = 0;
@@ -234,7 +238,7 @@ Status reset(ModelInstance *comp)
 {
     memset(&comp->modelData, 0, sizeof comp->modelData);
     setStartValues(comp);
-    comp->time = comp->stepBase = comp->stepSize = 0.0;
+    comp->time = comp->startTime = comp->stepBase = comp->stepSize = 0.0;
     comp->nSteps = 0;
     comp->isDirtyValues = true;
     comp->state = Instantiated;
@@ -398,21 +402,64 @@ Status doStep(ModelInstance *comp, const char *f, double currentCommunicationPoi
     return OK;
 }
 
+double elapsedTime(const ModelInstance *comp)
+{
+    return (comp->stepBase - comp->startTime) + (double)comp->nSteps * comp->stepSize;
+}
+
 /* ---- FMU state ------------------------------------------------------------ */
 
 /* The magic number tells this model's states (of this FMI version) from
  * anything else handed to fmi*SetFMUState or fmi*DeserializeFMUState. */
 #define STATE_MAGIC ((uint32_t)MODEL_STATE_MAGIC + (uint32_t)FMI_VERSION)
 
+/* What a serialized FMU state holds, byte for byte. */
 typedef struct {
     uint32_t magic;
     uint32_t size;
-    double time, stepBase, stepSize;
+    double time, startTime, stepBase, stepSize;
     uint64_t nSteps;
     int32_t state;
     int32_t isDirtyValues;
     ModelData modelData;
 } FMUStateData;
+
+/* An FMU state as handed to the master: the data first (so the pointer is
+ * also a pointer to the data), then the links of its instance's list, so that
+ * FreeInstance frees the states the master did not free. */
+typedef struct StateBlock {
+    FMUStateData data;
+    struct StateBlock *prev, *next;
+    ModelInstance *owner;
+} StateBlock;
+
+static StateBlock *newState(ModelInstance *comp, const char *f)
+{
+    StateBlock *b = (StateBlock *)calloc(1, sizeof(StateBlock));
+    if (!b) {
+        logError(comp, "%s: out of memory", f);
+        return NULL;
+    }
+    b->owner = comp;
+    b->next = (StateBlock *)comp->states;
+    if (b->next) b->next->prev = b;
+    comp->states = b;
+    return b;
+}
+
+static void disposeState(StateBlock *b)
+{
+    if (b->prev) b->prev->next = b->next;
+    else b->owner->states = b->next;
+    if (b->next) b->next->prev = b->prev;
+    memset(b, 0, sizeof *b); /* a stale pointer then fails the magic check */
+    free(b);
+}
+
+static void freeAllStates(ModelInstance *comp)
+{
+    while (comp->states) disposeState((StateBlock *)comp->states);
+}
 
 static bool validStateData(ModelInstance *comp, const char *f, const FMUStateData *s)
 {
@@ -422,7 +469,7 @@ static bool validStateData(ModelInstance *comp, const char *f, const FMUStateDat
         return false;
     }
     if (!(st == Instantiated || st == InitializationMode || st == StepMode || st == Terminated) ||
-        !isfinite(s->time)) {
+        !isfinite(s->time) || !isfinite(s->startTime)) {
         logError(comp, "%s: the FMU state is corrupt", f);
         return false;
     }
@@ -434,6 +481,7 @@ static void storeState(const ModelInstance *comp, FMUStateData *s)
     s->magic = STATE_MAGIC;
     s->size = (uint32_t)sizeof(FMUStateData);
     s->time = comp->time;
+    s->startTime = comp->startTime;
     s->stepBase = comp->stepBase;
     s->stepSize = comp->stepSize;
     s->nSteps = comp->nSteps;
@@ -444,20 +492,16 @@ static void storeState(const ModelInstance *comp, FMUStateData *s)
 
 Status getFMUState(ModelInstance *comp, const char *f, void **state)
 {
-    FMUStateData *s;
+    StateBlock *b;
     if (nullPointer(comp, f, "FMUState", state)) return Error;
     if (*state) { /* overwrite a state this FMU returned before */
         if (!validStateData(comp, f, (const FMUStateData *)*state)) return Error;
-        s = (FMUStateData *)*state;
-    } else {
-        s = (FMUStateData *)calloc(1, sizeof(FMUStateData));
-        if (!s) {
-            logError(comp, "%s: out of memory", f);
-            return Error;
-        }
+        b = (StateBlock *)*state;
+    } else if (!(b = newState(comp, f))) {
+        return Error;
     }
-    storeState(comp, s);
-    *state = s;
+    storeState(comp, &b->data);
+    *state = b;
     return OK;
 }
 
@@ -466,6 +510,7 @@ Status setFMUState(ModelInstance *comp, const char *f, const void *state)
     const FMUStateData *s = (const FMUStateData *)state;
     if (nullPointer(comp, f, "FMUState", state) || !validStateData(comp, f, s)) return Error;
     comp->time = s->time;
+    comp->startTime = s->startTime;
     comp->stepBase = s->stepBase;
     comp->stepSize = s->stepSize;
     comp->nSteps = s->nSteps;
@@ -480,8 +525,7 @@ Status freeFMUState(ModelInstance *comp, const char *f, void **state)
     if (nullPointer(comp, f, "FMUState", state)) return Error;
     if (*state == NULL) return OK;
     if (!validStateData(comp, f, (const FMUStateData *)*state)) return Error;
-    memset(*state, 0, sizeof(FMUStateData)); /* a stale pointer then fails the magic check */
-    free(*state);
+    disposeState((StateBlock *)*state);
     *state = NULL;
     return OK;
 }
@@ -508,6 +552,7 @@ Status deserializeFMUState(ModelInstance *comp, const char *f, const unsigned ch
                            void **state)
 {
     FMUStateData tmp;
+    StateBlock *b;
     if (nullPointer(comp, f, "serializedState", buffer) || nullPointer(comp, f, "FMUState", state)) return Error;
     if (size != sizeof(FMUStateData)) {
         logError(comp, "%s: size = %lu, but a serialized FMU state of " MODEL_NAME " has %lu bytes", f,
@@ -518,10 +563,11 @@ Status deserializeFMUState(ModelInstance *comp, const char *f, const unsigned ch
     if (!validStateData(comp, f, &tmp)) return Error;
     if (*state) {
         if (!validStateData(comp, f, (const FMUStateData *)*state)) return Error;
-    } else if (!(*state = calloc(1, sizeof(FMUStateData)))) {
-        logError(comp, "%s: out of memory", f);
+        b = (StateBlock *)*state;
+    } else if (!(b = newState(comp, f))) {
         return Error;
     }
-    memcpy(*state, &tmp, sizeof tmp);
+    b->data = tmp;
+    *state = b;
     return OK;
 }

@@ -80,6 +80,7 @@ typedef fmi3Boolean BooleanValue; /* a bool */
 typedef struct {
     /* The FMU state (fmi*GetFMUState) is exactly these members. */
     double time;
+    double startTime; /* of the experiment (EnterInitializationMode) */
     double stepBase;  /* time = stepBase + nSteps * stepSize: no drift at a constant step */
     double stepSize;
     uint64_t nSteps;
@@ -92,6 +93,7 @@ typedef struct {
     loggerType logger;
     void *componentEnvironment;
     bool logCategories[N_LOG_CATEGORIES];
+    void *states; /* the FMU states allocated for this instance and not yet freed: freed with it */
 } ModelInstance;
 
 #define M(v) (comp->modelData.v)
@@ -138,6 +140,9 @@ Status setValues(ModelInstance *comp, const char *f, VariableType type, const un
                  const void *values);
 
 Status doStep(ModelInstance *comp, const char *f, double currentCommunicationPoint, double communicationStepSize);
+/* comp->time - startTime, computed as (stepBase - startTime) + nSteps * stepSize
+ * so that it is exactly k h after k steps of h from any start time. */
+double elapsedTime(const ModelInstance *comp);
 
 Status getFMUState(ModelInstance *comp, const char *f, void **state);
 Status setFMUState(ModelInstance *comp, const char *f, const void *state);

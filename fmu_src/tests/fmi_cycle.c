@@ -304,7 +304,7 @@ static void cycle(long n)
 {
     Environment ea = {0, 0}, eb = {0, 0}, ex = {0, 0};
     Instance a, b, x;
-    State s = NULL, s2 = NULL;
+    State s = NULL, s2 = NULL, s3 = NULL;
     double u[N_IN], y[N_OUT], y_first[N_OUT], y_replay[N_OUT], t = 0.0, nan_value = NAN, bad;
     unsigned char *buf;
     size_t size = 0;
@@ -403,6 +403,12 @@ static void cycle(long n)
     EXPECT(get_real(b, OUTPUTS, N_OUT, y), S_OK);
     CHECK(all_finite(y, N_OUT), "non-finite output of the second instance");
     EXPECT(terminate(b), S_OK);
+
+    /* states the master never frees: FreeInstance frees them (valgrind and
+     * LeakSanitizer see every block freed) */
+    EXPECT(get_state(b, &s), S_OK);
+    EXPECT(get_state(b, &s2), S_OK);
+    EXPECT(get_state(a, &s3), S_OK);
 
     free_instance(a);
     free_instance(b);
