@@ -27,6 +27,12 @@ endif()
 
 find_library(MATH_LIBRARY m)
 
+# Link-time optimisation of the FMU binaries where the toolchain has it: the
+# shared FMI wrapper, the model and the core are separate sources, and every
+# set/get/doStep crosses them (the variable table, the law).
+include(CheckIPOSupported)
+check_ipo_supported(RESULT NTSMC_IPO LANGUAGES C)
+
 set(NTSMC_CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/core/ntsmc_core.c)
 set(NTSMC_CORE_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/core)
 
