@@ -30,7 +30,8 @@ LAW_GAINS = {
     "ntsmc": {"beta1", "beta2", "alpha", "lam", "eta", "boundary_layer", "eps_guard"},
     "c-tsmc": {"beta", "eta1", "eta2", "gamma", "phi"},
 }
-SCENARIO_KEYS = {"T", "Ts", "h", "q0", "qdot0", "payload", "friction", "disturbance"}
+SCENARIO_KEYS = {"T", "Ts", "h", "q0", "qdot0", "payload", "friction", "disturbance", "plant", "nominal"}
+ARM_KEYS = ("m1", "m2", "l1", "l2", "g")  # [scenario.plant] / [scenario.nominal]: fields of ArmParams (48)
 
 
 def _law_family(law: str) -> str:
@@ -107,6 +108,21 @@ def _load_config(path: Path | None) -> tuple[dict[str, object], dict[str, object
     return gains, scen
 
 
+def _arm(scenario: object, key: str, table: object) -> object:
+    """The scenario's `key` arm (plant or nominal) with the fields of a [scenario.<key>] table changed."""
+    from dataclasses import replace
+
+    if not isinstance(table, dict):
+        raise ValueError(f"[scenario] {key} must be a table of {', '.join(ARM_KEYS)}, got {table!r}")
+    bad = sorted(set(table) - set(ARM_KEYS))
+    if bad:
+        raise ValueError(f"unknown [scenario.{key}] key(s) {bad}; allowed: {list(ARM_KEYS)}")
+    try:
+        return replace(getattr(scenario, key), **{k: float(v) for k, v in table.items()})
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"[scenario.{key}]: {exc}") from None
+
+
 def _gain_options(fn):  # type: ignore[no-untyped-def]
     for flag in reversed(list(GAIN_FLAGS)):
         fn = click.option(f"--{flag}", GAIN_FLAGS[flag], type=str, default=None,
@@ -142,8 +158,12 @@ def simulate(law: str, scenario_name: str, config: Path | None, T: float | None,
     scenario = get_scenario(scenario_name)
     payload = scen.pop("payload", None)
     try:
+        for key in ("plant", "nominal"):  # partial tables: the scenario's arm with these fields changed
+            if key in scen:
+                scen[key] = _arm(scenario, key, scen[key])
         if payload is not None:
-            scen["plant"] = scenario.nominal.with_payload(float(payload))  # type: ignore[arg-type]
+            base = scen.get("plant", scenario.nominal)  # payload on the (given) true arm, else on the nominal
+            scen["plant"] = base.with_payload(float(payload))  # type: ignore[union-attr,arg-type]
         for key in ("q0", "qdot0"):
             if key in scen:
                 scen[key] = tuple(scen[key])  # type: ignore[arg-type]

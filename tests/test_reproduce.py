@@ -12,7 +12,9 @@ from click.testing import CliRunner
 
 from ntsmc.cli import main
 from ntsmc.metrics import METRIC_NAMES, joint_metrics
+from ntsmc.models import ArmParams
 from ntsmc.reproduce import FIGURES
+from ntsmc.scenarios import paper_scenario, run
 from ntsmc.simulate import SimulationResult
 
 ISSUE_METRICS = {"rms_error", "settling_time", "peak_torque", "control_effort", "chattering_index"}
@@ -77,6 +79,38 @@ def test_simulate_cli_writes_csv_and_metrics(tmp_path: Path) -> None:
     assert r.t[-1] == pytest.approx(0.5)
     meta = json.loads(out.with_suffix(".metrics.json").read_text())
     assert set(meta["st-ntsmc"]) == {"q1", "q2"}
+
+
+def test_simulate_cli_takes_true_and_nominal_arms_from_the_config(tmp_path: Path) -> None:
+    """[scenario.plant] / [scenario.nominal] change fields of the scenario's arms: the run is the API's run of
+    that scenario, bit for bit, and not the default one."""
+    cfg = tmp_path / "arms.toml"
+    cfg.write_text("[scenario]\nT = 0.2\n[scenario.plant]\nm1 = 1.5\nl2 = 0.8\n[scenario.nominal]\nm2 = 1.2\n")
+    out = tmp_path / "arms.csv"
+    res = CliRunner().invoke(main, ["simulate", "--config", str(cfg), "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    got = SimulationResult.from_csv(out)
+    sc = paper_scenario().with_(T=0.2, plant=ArmParams(m1=1.5, l2=0.8), nominal=ArmParams(m2=1.2))
+    want = run(sc, "st-ntsmc")
+    np.testing.assert_array_equal(got.q, want.q)
+    np.testing.assert_array_equal(got.tau, want.tau)
+    assert np.max(np.abs(got.tau - run(paper_scenario().with_(T=0.2), "st-ntsmc").tau)) > 1e-3
+
+
+@pytest.mark.parametrize(
+    "table,message",
+    [
+        ("[scenario.plant]\nmass = 2.0\n", "unknown [scenario.plant] key(s) ['mass']"),
+        ("[scenario.nominal]\nl1 = -1.0\n", "[scenario.nominal]: l1 must be a finite number > 0"),
+        ("[scenario]\nplant = 3\n", "plant must be a table of m1, m2, l1, l2, g"),
+    ],
+)
+def test_simulate_cli_rejects_bad_arm_tables(table: str, message: str, tmp_path: Path) -> None:
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(table)
+    res = CliRunner().invoke(main, ["simulate", "--T", "0.1", "--config", str(cfg), "--out", str(tmp_path / "x.csv")])
+    assert res.exit_code == 2
+    assert message in res.output
 
 
 @pytest.mark.parametrize(
