@@ -69,6 +69,17 @@ def _with_section(doc: str, section: str) -> str:
     return doc[: i + len(marker)] + "\n" + section + doc[i + len(marker) :]
 
 
+def issued(fmu: str | Path) -> str | None:
+    """When the certificate in the .fmu was issued (its report's `generated`), or None if it has none."""
+    with zipfile.ZipFile(fmu) as z:
+        if REPORT not in z.namelist():
+            return None
+        try:
+            return str(json.loads(z.read(REPORT)).get("generated", "an unknown date"))
+        except (ValueError, AttributeError):
+            return None
+
+
 def embed(fmu: str | Path, report: dict[str, Any]) -> None:
     """Write the certificate and report.json into the .fmu (atomically: a new archive replaces the old)."""
     fmu = Path(fmu)

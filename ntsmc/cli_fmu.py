@@ -31,8 +31,18 @@ def export_cmd(directory: Path) -> None:
         paths = export(directory)
     except (ValueError, FileNotFoundError, OSError) as exc:
         raise click.ClickException(str(exc)) from None
+    from ntsmc.certificate import issued
+
+    missing = []
     for p in paths:
-        console.print(f"wrote {p}")
+        when = issued(p)
+        console.print(f"wrote {p}" + (f" (certificate of {when})" if when else " (no certificate)"))
+        if when is None:
+            missing.append(p.name)
+    if missing:
+        # a rebuild of the FMUs (changed sources) drops the certificate that `ntsmc report` embeds
+        console.print(f"[yellow]warning:[/] {', '.join(missing)} carry no certificate; run `ntsmc report` "
+                      "and export again to embed one")
 
 
 def _fmt(v: object) -> str:

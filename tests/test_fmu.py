@@ -22,7 +22,7 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from ntsmc import fmu as nfmu
-from ntsmc import native
+from ntsmc import certificate, native
 from ntsmc.binary import GLIBC_FLOOR, binary_facts, fmi_api
 from ntsmc.build import fmi_include_dir
 from ntsmc.cli import main
@@ -864,12 +864,30 @@ def test_log_categories_are_declared_and_honoured(paths: dict, model: str, v: in
 
 
 def test_cli_fmu_export_writes_the_four_fmus(tmp_path: Path) -> None:
-    res = CliRunner().invoke(main, ["fmu", "export", str(tmp_path / "out")])
+    res = CliRunner().invoke(main, ["fmu", "export", str(tmp_path / "out")], env={"COLUMNS": "250"})
     assert res.exit_code == 0, res.output
     got = sorted(p.name for p in (tmp_path / "out").iterdir())
     assert got == sorted(nfmu.fmu_filename(m, v) for m, v in ALL)
     for name in got:
         assert validate_fmu(str(tmp_path / "out" / name)) == []
+    # each file says whether it carries the certificate of `ntsmc report`; a missing one is a warning
+    missing = [n for n in got if certificate.issued(tmp_path / "out" / n) is None]
+    out = " ".join(res.output.split())
+    for name in got:
+        assert f"{name} (no certificate)" in out if name in missing else f"{name} (certificate of" in out
+    assert ("carry no certificate" in out) == bool(missing)
+
+
+def test_certificate_issue_date_is_read_back(paths: dict, tmp_path: Path) -> None:
+    fmu = Path(shutil.copy2(paths["controller", 3], tmp_path / "c.fmu"))
+    with zipfile.ZipFile(fmu) as z, zipfile.ZipFile(tmp_path / "bare.fmu", "w") as bare:
+        for info in z.infolist():
+            if info.filename != certificate.REPORT:
+                bare.writestr(info, z.read(info.filename))
+    assert certificate.issued(tmp_path / "bare.fmu") is None
+    certificate.embed(fmu, {"generated": "2026-12-13T07:00:00Z"})
+    assert certificate.issued(fmu) == "2026-12-13T07:00:00Z"
+    assert validate_fmu(str(fmu)) == []
 
 
 def test_cli_fmu_info_lists_variables_defaults_and_units(paths: dict) -> None:
