@@ -21,11 +21,9 @@ one row.
   (each with a config file and a single `ntsmc` command that re-runs it) and
   distribution plots.
 
-The native engine (the C core) applies (49) exactly as printed: friction and
-disturbance on or off. Scaling them (`friction_scale`,
-`disturbance_amplitude`, `disturbance_frequency`) needs ``engine = "python"``
-(the oracle, about a thousand times slower); the native engine refuses such a
-spec instead of ignoring the keys.
+Both engines apply (49) switched (`friction`, `disturbance`) and scaled
+(`friction_scale`, `disturbance_amplitude`, `disturbance_frequency`), as
+ntsmc.models.ArmPlant defines it; they agree bit for bit.
 """
 
 from __future__ import annotations
@@ -51,14 +49,14 @@ import numpy as np
 
 from ntsmc.laws import LAW_NAMES
 from ntsmc.metrics import METRIC_NAMES, RMS_WINDOW_START
-from ntsmc.models import ArmParams, ArmPlant, arm_terms, disturbance_49, friction_49
+from ntsmc.models import DISTURBANCE_AMPLITUDE, DISTURBANCE_FREQUENCY, ArmParams
 
 SPEC_FORMAT = 1  # bumped when the meaning of a spec (and so of its hash) changes
+# bumped when the computation of a row changes, so that stored rows are not mixed with new ones:
+# 2 = τ_d computed as A·sin(ωt) in both engines (1: (A/0.2)·(0.2 sin ωt), Python engine only)
+ROWS_VERSION = 2
 ENGINES = ("native", "python")
 DIST_KINDS = ("constant", "uniform", "normal", "loguniform", "choice")
-# The values of (49) as printed, which is all the native engine can apply.
-PAPER_DISTURBANCE_AMPLITUDE = 0.2  # N·m
-PAPER_DISTURBANCE_FREQUENCY = 1.0  # rad/s of joint 1; joint 2 runs at twice it
 # A truncated normal whose bounds hold less probability than this is almost surely a typo in the spec.
 MIN_NORMAL_MASS = 1e-9
 JOINTS = ("q1", "q2")
@@ -308,14 +306,8 @@ SCENARIO_VARS: dict[str, tuple[Domain, Any]] = {
     "friction": (BOOL, True),
     "friction_scale": (Domain(lo=0.0), 1.0),
     "disturbance": (BOOL, True),
-    "disturbance_amplitude": (Domain(lo=0.0, unit="N·m"), PAPER_DISTURBANCE_AMPLITUDE),
-    "disturbance_frequency": (Domain(lo=0.0, lo_closed=False, unit="rad/s"), PAPER_DISTURBANCE_FREQUENCY),
-}
-# what the native engine (the C core) can apply of the variables above: (49) as printed
-NATIVE_FIXED = {
-    "friction_scale": 1.0,
-    "disturbance_amplitude": PAPER_DISTURBANCE_AMPLITUDE,
-    "disturbance_frequency": PAPER_DISTURBANCE_FREQUENCY,
+    "disturbance_amplitude": (Domain(lo=0.0, unit="N·m"), DISTURBANCE_AMPLITUDE),
+    "disturbance_frequency": (Domain(lo=0.0, lo_closed=False, unit="rad/s"), DISTURBANCE_FREQUENCY),
 }
 _SCENARIO_KEYS = ("q0", "qdot0", "plant", "nominal", "payload", "friction", "friction_scale", "disturbance",
                   "disturbance_amplitude", "disturbance_frequency")  # fmt: skip
@@ -403,6 +395,8 @@ class Campaign:
         crit = {k: v for k, v in vars(self.criteria).items() if v is not None}
         spec: dict[str, Any] = {"format": SPEC_FORMAT, "seed": self.seed, "engine": self.engine, "T": self.T,
                                 "Ts": self.Ts}  # fmt: skip
+        if not full:
+            spec["rows_version"] = ROWS_VERSION
         if self.h is not None:
             spec["h"] = self.h
         spec.update({"scenario": sc, "controller": ctrls, "criteria": crit})
@@ -623,15 +617,6 @@ def parse_spec(data: Mapping[str, Any]) -> Campaign:
     for k in _SCENARIO_KEYS[4:]:
         dom, default = SCENARIO_VARS[k]
         scenario[k] = parse_dist(f"scenario.{k}", sc_raw.get(k, default), dom)
-    if engine == "native":
-        for k, fixed in NATIVE_FIXED.items():
-            d = scenario[k]
-            if d.support() != [fixed] and not (d.kind == "choice" and set(d.values) == {fixed}):
-                raise SpecError(
-                    f"scenario.{k} = {d.to_spec()!r}: the native engine (the C core) applies (49) as printed "
-                    f"({k} = {fixed:g}) and can only switch it on or off; set engine = \"python\" to vary {k}, "
-                    f"or remove the key"
-                )
 
     crit_raw = _require_table("criteria", data.get("criteria", {}))
     _check_keys("criteria", crit_raw, tuple(_CRITERIA))
@@ -668,34 +653,6 @@ def load_spec(path: str | Path) -> Campaign:
 # --------------------------------------------------------------------------- one run
 
 
-class CampaignPlant(ArmPlant):
-    """The true arm (47) with (49) scaled: F·friction_scale, τ_d = A [sin ωt, cos 2ωt].
-
-    At the printed values (1, 0.2 N·m, 1 rad/s) every operation reduces to
-    ArmPlant's exactly (multiplication by 1.0), so the Python engine agrees
-    with `ntsmc simulate --engine python` bit for bit there.
-    """
-
-    def __init__(self, params: ArmParams, friction: bool, disturbance: bool, friction_scale: float = 1.0,
-                 disturbance_amplitude: float = PAPER_DISTURBANCE_AMPLITUDE,
-                 disturbance_frequency: float = PAPER_DISTURBANCE_FREQUENCY) -> None:  # fmt: skip
-        super().__init__(params, friction, disturbance)
-        self.friction_scale = float(friction_scale)
-        self.amplitude_ratio = float(disturbance_amplitude) / PAPER_DISTURBANCE_AMPLITUDE
-        self.omega = float(disturbance_frequency)
-
-    def accel(self, t: float, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        M, C, G = arm_terms(self.params, q, qdot)
-        rhs = tau - C - G
-        if self.friction:
-            rhs += self.friction_scale * friction_49(q, qdot)
-        if self.disturbance:
-            rhs += self.amplitude_ratio * disturbance_49(self.omega * t)
-        m11, m12, m22 = M[0, 0], M[0, 1], M[1, 1]
-        det = m11 * m22 - m12 * m12
-        return np.array([(m22 * rhs[0] - m12 * rhs[1]) / det, (m11 * rhs[1] - m12 * rhs[0]) / det])
-
-
 def plant_of(inputs: Mapping[str, Any]) -> ArmParams:
     """The true arm of a row: the drawn m1, m2, l1, l2 with the payload added to m2."""
     return ArmParams(inputs["m1"], inputs["m2"], inputs["l1"], inputs["l2"]).with_payload(inputs["payload"])
@@ -704,25 +661,14 @@ def plant_of(inputs: Mapping[str, Any]) -> ArmParams:
 def simulate_task(task: Mapping[str, Any]) -> Any:
     """The SimulationResult of one run (FloatingPointError if it diverges)."""
     from ntsmc.scenarios import Scenario, run
-    from ntsmc.simulate import simulate
 
     x = task["inputs"]
-    plant = plant_of(x)
-    nominal = ArmParams(**task["nominal"])
-    q0, qdot0 = (x["q0_1"], x["q0_2"]), (x["qdot0_1"], x["qdot0_2"])
-    if task["engine"] == "native":
-        sc = Scenario(name="campaign", plant=plant, nominal=nominal, friction=x["friction"],
-                      disturbance=x["disturbance"], q0=q0, qdot0=qdot0, T=task["T"], Ts=task["Ts"],
-                      h=task["h"])  # fmt: skip
-        return run(sc, task["law"], task["gains"], engine="native")
-    from ntsmc.laws import make_law
-    from ntsmc.models import TwoLinkArm
-    from ntsmc.references import SineReference
-
-    law = make_law(task["law"], TwoLinkArm(nominal), **task["gains"])
-    pl = CampaignPlant(plant, x["friction"], x["disturbance"], x["friction_scale"], x["disturbance_amplitude"],
-                       x["disturbance_frequency"])  # fmt: skip
-    return simulate(law, pl, SineReference(), q0, qdot0, T=task["T"], Ts=task["Ts"], h=task["h"])
+    sc = Scenario(name="campaign", plant=plant_of(x), nominal=ArmParams(**task["nominal"]), friction=x["friction"],
+                  disturbance=x["disturbance"], friction_scale=x["friction_scale"],
+                  disturbance_amplitude=x["disturbance_amplitude"], disturbance_frequency=x["disturbance_frequency"],
+                  q0=(x["q0_1"], x["q0_2"]), qdot0=(x["qdot0_1"], x["qdot0_2"]), T=task["T"], Ts=task["Ts"],
+                  h=task["h"])  # fmt: skip
+    return run(sc, task["law"], task["gains"], engine=task["engine"])
 
 
 METRIC_COLUMNS = tuple(f"{m}_{j}" for j in JOINTS for m in METRIC_NAMES)
@@ -1226,25 +1172,21 @@ def _inputs(row: Mapping[str, Any]) -> dict[str, Any]:
 def simulate_config(campaign: Campaign, row: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
     """The `ntsmc simulate --config` tables of a row, and why they would not reproduce it exactly ([] if they do).
 
-    `ntsmc simulate --scenario paper` has the nominal arm m = l = 1, the true
-    arm = nominal + payload on m2, and (49) as printed.
+    The tables give `ntsmc simulate --scenario paper` the row's true arm (drawn m1, m2, l1, l2 and g of the
+    nominal arm, the payload on m2), its nominal arm and its (49) switched and scaled: the same run.
     """
     x = _inputs(row)
     scen = {"T": campaign.T, "Ts": campaign.Ts, "q0": [x["q0_1"], x["q0_2"]], "qdot0": [x["qdot0_1"], x["qdot0_2"]],
-            "payload": x["payload"], "friction": x["friction"], "disturbance": x["disturbance"]}  # fmt: skip
+            "payload": x["payload"], "friction": x["friction"], "disturbance": x["disturbance"],
+            "friction_scale": x["friction_scale"], "disturbance_amplitude": x["disturbance_amplitude"],
+            "disturbance_frequency": x["disturbance_frequency"]}  # fmt: skip
     if campaign.h is not None:
         scen["h"] = campaign.h
-    why = []
-    paper = ArmParams()
-    if campaign.nominal != paper:
-        why.append("the nominal arm differs from m = l = 1")
-    for k in _ARM_KEYS:
-        if x[k] != getattr(paper, k):
-            why.append(f"true {k} = {x[k]!r} (simulate has {getattr(paper, k):g} plus payload)")
-    for k, fixed in NATIVE_FIXED.items():
-        if x["disturbance" if k.startswith("dist") else "friction"] and x[k] != fixed:
-            why.append(f"{k} = {x[k]!r} (simulate applies {fixed:g})")
-    return {"gains": json.loads(row["gains"]), "scenario": scen}, why
+    # plant_of: ArmParams(m1, m2, l1, l2) with the default g, then the payload
+    plant = {k: x[k] for k in _ARM_KEYS} | {"g": ArmParams().g}
+    nominal = {k: getattr(campaign.nominal, k) for k in (*_ARM_KEYS, "g")}
+    cfg = {"gains": json.loads(row["gains"]), "scenario": scen, "scenario.plant": plant, "scenario.nominal": nominal}
+    return cfg, []
 
 
 def _severity(row: Mapping[str, Any], crit: Criteria) -> float:

@@ -30,7 +30,8 @@ LAW_GAINS = {
     "ntsmc": {"beta1", "beta2", "alpha", "lam", "eta", "boundary_layer", "eps_guard"},
     "c-tsmc": {"beta", "eta1", "eta2", "gamma", "phi"},
 }
-SCENARIO_KEYS = {"T", "Ts", "h", "q0", "qdot0", "payload", "friction", "disturbance", "plant", "nominal"}
+SCENARIO_KEYS = {"T", "Ts", "h", "q0", "qdot0", "payload", "friction", "disturbance", "friction_scale",
+                 "disturbance_amplitude", "disturbance_frequency", "plant", "nominal"}  # fmt: skip
 ARM_KEYS = ("m1", "m2", "l1", "l2", "g")  # [scenario.plant] / [scenario.nominal]: fields of ArmParams (48)
 
 

@@ -400,11 +400,13 @@ def controller_parameters(law: str, gains: Mapping[str, object] | None, scenario
 
 
 def plant_parameters(scenario: object) -> dict[str, float | bool]:
-    """Start values of the plant FMU for `scenario`: true parameters, friction, disturbance, RK4 step, (51)."""
+    """Start values of the plant FMU for `scenario`: true parameters, (49) switched and scaled, RK4 step, (51)."""
     sc = scenario
     h = sc.h if sc.h is not None else sc.Ts  # type: ignore[attr-defined]
     start: dict[str, float | bool] = {name: float(getattr(sc.plant, name)) for name in ("m1", "m2", "l1", "l2", "g")}  # type: ignore[attr-defined]
-    start.update(friction=bool(sc.friction), disturbance=bool(sc.disturbance), h_max=float(h))  # type: ignore[attr-defined]
+    start.update(friction=bool(sc.friction), disturbance=bool(sc.disturbance), h_max=float(h),  # type: ignore[attr-defined]
+                 friction_scale=float(sc.friction_scale), disturbance_amplitude=float(sc.disturbance_amplitude),  # type: ignore[attr-defined]
+                 disturbance_frequency=float(sc.disturbance_frequency))  # type: ignore[attr-defined]
     for i in range(2):
         start[f"q[{i + 1}]"] = float(sc.q0[i])  # type: ignore[attr-defined]
         start[f"qdot[{i + 1}]"] = float(sc.qdot0[i])  # type: ignore[attr-defined]

@@ -134,29 +134,51 @@ def friction_49(q: Vector, qdot: Vector) -> Vector:
     return np.array([qdot[0] + 2.0 * math.sin(q[0]), 0.5 * math.sin(q[1])])
 
 
-def disturbance_49(t: float) -> Vector:
-    """τ_d(t) of (49): [0.2 sin t, 0.2 cos 2t] (N·m)."""
-    return np.array([0.2 * math.sin(t), 0.2 * math.cos(2.0 * t)])
+DISTURBANCE_AMPLITUDE = 0.2  # N·m, (49) as printed
+DISTURBANCE_FREQUENCY = 1.0  # rad/s of joint 1, (49) as printed; joint 2 runs at twice it
+
+
+def disturbance_49(t: float, amplitude: float = DISTURBANCE_AMPLITUDE,
+                   frequency: float = DISTURBANCE_FREQUENCY) -> Vector:  # fmt: skip
+    """τ_d(t) of (49), A [sin ωt, cos 2ωt] (N·m); as printed A = 0.2, ω = 1 (then ω t is t exactly)."""
+    wt = frequency * t
+    return np.array([amplitude * math.sin(wt), amplitude * math.cos(2.0 * wt)])
+
+
+def _nonneg(name: str, value: float, unit: str, strict: bool = False) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and (v > 0 if strict else v >= 0)):
+        raise ValueError(f"{name} must be finite and {'>' if strict else '>='} 0{unit}, got {value!r}")
+    return v
 
 
 class ArmPlant:
-    """True arm (47): M q̈ + C + G = τ + τ_d + F, with F and τ_d of (49) switchable."""
+    """True arm (47): M q̈ + C + G = τ + τ_d + F, with F and τ_d of (49) switchable and scalable.
+
+    F = friction_scale · F₄₉(q, q̇), τ_d = disturbance_49(t, disturbance_amplitude, disturbance_frequency);
+    the defaults are (49) as printed, and there every factor is exact (1.0, 0.2, 1.0).
+    """
 
     n = 2
 
-    def __init__(self, params: ArmParams | None = None, friction: bool = True, disturbance: bool = True) -> None:
+    def __init__(self, params: ArmParams | None = None, friction: bool = True, disturbance: bool = True,
+                 friction_scale: float = 1.0, disturbance_amplitude: float = DISTURBANCE_AMPLITUDE,
+                 disturbance_frequency: float = DISTURBANCE_FREQUENCY) -> None:  # fmt: skip
         self.params = params or ArmParams()
         self.friction = bool(friction)
         self.disturbance = bool(disturbance)
+        self.friction_scale = _nonneg("friction_scale", friction_scale, "")
+        self.disturbance_amplitude = _nonneg("disturbance_amplitude", disturbance_amplitude, " N·m")
+        self.disturbance_frequency = _nonneg("disturbance_frequency", disturbance_frequency, " rad/s", strict=True)
 
     def accel(self, t: float, q: Vector, qdot: Vector, tau: Vector) -> Vector:
         """q̈ from (47); Cramer's rule on the 2×2 M because this is the simulator's hot path."""
         M, C, G = arm_terms(self.params, q, qdot)
         rhs = tau - C - G
         if self.friction:
-            rhs += friction_49(q, qdot)
+            rhs += self.friction_scale * friction_49(q, qdot)
         if self.disturbance:
-            rhs += disturbance_49(t)
+            rhs += disturbance_49(t, self.disturbance_amplitude, self.disturbance_frequency)
         m11, m12, m22 = M[0, 0], M[0, 1], M[1, 1]
         det = m11 * m22 - m12 * m12
         return np.array([(m22 * rhs[0] - m12 * rhs[1]) / det, (m11 * rhs[1] - m12 * rhs[0]) / det])

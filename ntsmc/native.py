@@ -26,7 +26,7 @@ from typing import Mapping, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ntsmc.models import ArmParams
+from ntsmc.models import DISTURBANCE_AMPLITUDE, DISTURBANCE_FREQUENCY, ArmParams
 from ntsmc.references import SineReference
 
 Array = NDArray[np.float64]
@@ -78,12 +78,19 @@ class ReferenceC(ct.Structure):
     _fields_ = [("offset", _Vec), ("amplitude", _Vec), ("omega", ct.c_double), ("phase", _Vec)]
 
 
+class Terms49C(ct.Structure):
+    """ntsmc_terms49: (49) switched and scaled."""
+
+    _fields_ = [("friction", ct.c_int), ("disturbance", ct.c_int), ("friction_scale", ct.c_double),
+                ("disturbance_amplitude", ct.c_double), ("disturbance_frequency", ct.c_double)]  # fmt: skip
+
+
 class LoopConfigC(ct.Structure):
     """ntsmc_loop_config."""
 
     _fields_ = [
         ("law", LawParamsC), ("plant", ArmParamsC), ("nominal", ArmParamsC),
-        ("friction", ct.c_int), ("disturbance", ct.c_int), ("ref", ReferenceC),
+        ("terms", Terms49C), ("ref", ReferenceC),
         ("q0", _Vec), ("qdot0", _Vec), ("Ts", ct.c_double), ("n_sub", ct.c_int),
     ]  # fmt: skip
 
@@ -110,8 +117,9 @@ def _lib() -> ct.CDLL:
         "ntsmc_arm_terms": (None, [ct.POINTER(ArmParamsC), _P, _P, _P, _P, _P]),
         "ntsmc_control": (ct.c_int, [ct.POINTER(LawParamsC), ct.c_double, _P, _P, _P, _P, _P, _P, _P, _P, _P, _P]),
         "ntsmc_integral_update": (None, [ct.POINTER(LawParamsC), ct.c_double, _P, _P]),
-        "ntsmc_arm_accel": (None, [ct.POINTER(ArmParamsC), ct.c_int, ct.c_int, ct.c_double, _P, _P, _P, _P]),
-        "ntsmc_arm_rk4": (None, [ct.POINTER(ArmParamsC), ct.c_int, ct.c_int, ct.c_double, ct.c_double,
+        "ntsmc_terms49_check": (ct.c_int, [ct.POINTER(Terms49C), ct.c_char_p, ct.c_size_t]),
+        "ntsmc_arm_accel": (None, [ct.POINTER(ArmParamsC), ct.POINTER(Terms49C), ct.c_double, _P, _P, _P, _P]),
+        "ntsmc_arm_rk4": (None, [ct.POINTER(ArmParamsC), ct.POINTER(Terms49C), ct.c_double, ct.c_double,
                                  ct.c_int, _P, _P]),
         "ntsmc_closed_loop": (ct.c_int, [ct.POINTER(LoopConfigC), ct.c_size_t, _P, _P, _P, _P, _P, _P, _P, _P]),
     }  # fmt: skip
@@ -255,11 +263,23 @@ def arm_terms(a: ArmParams, q: ArrayLike, qdot: ArrayLike) -> tuple[Array, Array
     return M.reshape(N, N), C, G
 
 
+def terms49(friction: bool = True, disturbance: bool = True, friction_scale: float = 1.0,
+            disturbance_amplitude: float = DISTURBANCE_AMPLITUDE,
+            disturbance_frequency: float = DISTURBANCE_FREQUENCY) -> Terms49C:  # fmt: skip
+    """The C struct of (49) switched and scaled (ArmPlant's meaning); ValueError (the C check's message)."""
+    e = Terms49C(int(bool(friction)), int(bool(disturbance)), float(friction_scale), float(disturbance_amplitude),
+                 float(disturbance_frequency))  # fmt: skip
+    buf = ct.create_string_buffer(_MSG_LEN)
+    _raise_check(_lib().ntsmc_terms49_check(ct.byref(e), buf, _MSG_LEN), buf)
+    return e
+
+
 def arm_accel(a: ArmParams, friction: bool, disturbance: bool, t: float, q: ArrayLike, qdot: ArrayLike,
-              tau: ArrayLike) -> Array:
-    """q̈ of the true arm (47) with F, τ_d of (49) switched by the flags, from the C core."""
+              tau: ArrayLike, **scales: float) -> Array:
+    """q̈ of the true arm (47) with F, τ_d of (49) switched by the flags and scaled by `scales`
+    (friction_scale, disturbance_amplitude, disturbance_frequency), from the C core."""
     out = np.empty(N)
-    _lib().ntsmc_arm_accel(ct.byref(arm_params(a)), int(bool(friction)), int(bool(disturbance)), float(t),
+    _lib().ntsmc_arm_accel(ct.byref(arm_params(a)), ct.byref(terms49(friction, disturbance, **scales)), float(t),
                            _ptr(_vec("q", q)), _ptr(_vec("qdot", qdot)), _ptr(_vec("tau", tau)), _ptr(out))
     return out
 
@@ -284,13 +304,16 @@ def closed_loop(
     Ts: float,
     n_sub: int,
     n_steps: int,
+    friction_scale: float = 1.0,
+    disturbance_amplitude: float = DISTURBANCE_AMPLITUDE,
+    disturbance_frequency: float = DISTURBANCE_FREQUENCY,
 ) -> dict[str, Array]:
     """The sampled-data closed loop (docs/equations.md) of `law` and the arm (47)-(49), in C.
 
     At t_k = k·Ts the law reads q, q̇ and the reference (50) and computes u_k, s_k
     from z_k with the nominal arm `nominal`; z advances by forward Euler of (30);
     the true arm `plant` takes n_sub RK4 steps of Ts/n_sub with u_k held and
-    τ_d at the stage times. Returns arrays t (n_steps+1,) and q, qdot, e, edot,
+    τ_d at the stage times; F and τ_d of (49) are switched and scaled as in ArmPlant. Returns arrays t (n_steps+1,) and q, qdot, e, edot,
     s, u, z (n_steps+1, 2); row k is the state at t_k and the u, s, z computed
     there (the last row's u, s are computed, not applied).
 
@@ -305,8 +328,8 @@ def closed_loop(
     cfg.law = law_params(law, params)
     cfg.plant = arm_params(plant)
     cfg.nominal = arm_params(nominal)
-    cfg.friction = int(bool(friction))
-    cfg.disturbance = int(bool(disturbance))
+    cfg.terms = Terms49C(int(bool(friction)), int(bool(disturbance)), float(friction_scale),
+                         float(disturbance_amplitude), float(disturbance_frequency))  # fmt: skip
     cfg.ref = reference_params(reference)
     cfg.q0[:] = _vec("q0", q0).tolist()
     cfg.qdot0[:] = _vec("qdot0", qdot0).tolist()

@@ -15,7 +15,7 @@ from typing import Callable, Literal, Mapping
 import numpy as np
 
 from ntsmc.laws import LAW_NAMES, make_law
-from ntsmc.models import ArmParams, ArmPlant, TwoLinkArm
+from ntsmc.models import DISTURBANCE_AMPLITUDE, DISTURBANCE_FREQUENCY, ArmParams, ArmPlant, TwoLinkArm
 from ntsmc.references import SineReference
 from ntsmc.simulate import SimulationResult, n_substeps, simulate
 
@@ -33,6 +33,10 @@ class Scenario:
     nominal: ArmParams = field(default_factory=ArmParams)
     friction: bool = True
     disturbance: bool = True
+    # (49) scaled, as in ArmPlant; the defaults are (49) as printed
+    friction_scale: float = 1.0
+    disturbance_amplitude: float = DISTURBANCE_AMPLITUDE
+    disturbance_frequency: float = DISTURBANCE_FREQUENCY
     reference: SineReference = field(default_factory=SineReference)
     q0: tuple[float, float] = (1.3, 0.3)
     qdot0: tuple[float, float] = (0.0, 0.0)
@@ -44,10 +48,16 @@ class Scenario:
         if not (math.isfinite(self.T) and self.T > 0):
             raise ValueError(f"T must be finite and > 0 s, got {self.T!r}")
         n_substeps(self.Ts, self.h)  # validates Ts and h
+        self.plant_model()  # validates the (49) scales
         for name in ("q0", "qdot0"):
             v = np.asarray(getattr(self, name), dtype=float)
             if v.shape != (2,) or not np.all(np.isfinite(v)):
                 raise ValueError(f"{name} must be two finite numbers, got {getattr(self, name)!r}")
+
+    def plant_model(self) -> ArmPlant:
+        """The true arm (47) with (49) as this scenario switches and scales it."""
+        return ArmPlant(self.plant, self.friction, self.disturbance, self.friction_scale, self.disturbance_amplitude,
+                        self.disturbance_frequency)  # fmt: skip
 
     def with_(self, **changes: object) -> "Scenario":
         """A copy with some fields changed (validated again)."""
@@ -97,7 +107,7 @@ def run(
     if engine == "python":
         res = simulate(
             py_law,
-            ArmPlant(scenario.plant, scenario.friction, scenario.disturbance),
+            scenario.plant_model(),
             scenario.reference,
             scenario.q0,
             scenario.qdot0,
@@ -117,6 +127,9 @@ def run(
             nominal=scenario.nominal,
             friction=scenario.friction,
             disturbance=scenario.disturbance,
+            friction_scale=scenario.friction_scale,
+            disturbance_amplitude=scenario.disturbance_amplitude,
+            disturbance_frequency=scenario.disturbance_frequency,
             reference=scenario.reference,
             q0=scenario.q0,
             qdot0=scenario.qdot0,

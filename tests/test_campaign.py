@@ -22,7 +22,6 @@ from click.testing import CliRunner
 
 from ntsmc.campaign import (
     VOLATILE_COLUMNS,
-    CampaignPlant,
     SpecError,
     Store,
     execute,
@@ -168,10 +167,10 @@ class TestSpec:
         (lambda s: s["scenario"]["plant"].update(m1=0.0), "scenario.plant.m1 is 0.0, outside the allowed (0, inf) kg"),
         (lambda s: s["scenario"].update(nominal={"m1": {"dist": "uniform", "low": 1, "high": 2}}),
          "scenario.nominal.m1 must be a finite number > 0 (constant"),
-        (lambda s: s["scenario"].update(disturbance_amplitude=0.4),
-         "scenario.disturbance_amplitude = 0.4: the native engine (the C core) applies (49) as printed"),
-        (lambda s: s["scenario"].update(friction_scale={"dist": "uniform", "low": 0.5, "high": 2}),
-         "set engine = \"python\" to vary friction_scale"),
+        (lambda s: s["scenario"].update(disturbance_amplitude=-0.4),
+         "scenario.disturbance_amplitude is -0.4, outside the allowed [0, inf) N·m"),
+        (lambda s: s["scenario"].update(disturbance_frequency={"dist": "uniform", "low": 0.0, "high": 2}),
+         "scenario.disturbance_frequency"),
         (lambda s: s.update(controller=[]), "controller must be one or more [[controller]] tables"),
         (lambda s: s.pop("controller"), "needs at least one [[controller]]"),
         (lambda s: s["controller"][0].update(law="pid"), "controller[0].law must be one of st-ntsmc, ntsmc-sign"),
@@ -286,32 +285,18 @@ class TestRun:
         # (the peak torque is at t = 0, computed from the nominal model alone: the same for both)
         assert a["control_effort_q1"] != b["control_effort_q1"] and a["max_error"] != b["max_error"]
 
-    def test_engines_agree_at_the_printed_disturbance(self) -> None:
+    @pytest.mark.parametrize("scaled", [{}, {"friction_scale": {"dist": "uniform", "low": 0.5, "high": 2.0},
+                                             "disturbance_amplitude": {"dist": "uniform", "low": 0.0, "high": 1.0},
+                                             "disturbance_frequency": 3.0}])  # fmt: skip
+    def test_engines_agree_with_49_as_printed_and_scaled(self, scaled: dict) -> None:
         s = spec(T=0.05)
+        s["scenario"].update(scaled)
         s["criteria"] = {}
         c_nat, c_py = parse_spec(s), parse_spec({**s, "engine": "python"})
         for label in ("st-ntsmc", "yu"):
             a, b = execute(c_nat.task(0, label)), execute(c_py.task(0, label))
             assert c_nat.task(0, label)["inputs"] == c_py.task(0, label)["inputs"]
             assert abs(a["max_error"] - b["max_error"]) <= LOOP_Q_TOL
-
-    def test_scaled_plant(self) -> None:
-        p, q, qd, tau = ArmParams(m2=1.5), np.array([0.4, -0.7]), np.array([0.3, 1.1]), np.array([2.0, -1.0])
-        for t in (0.0, 0.7, 3.1):
-            ref = ArmPlant(p, True, True).accel(t, q, qd, tau)
-            assert np.array_equal(CampaignPlant(p, True, True).accel(t, q, qd, tau), ref)  # (49) as printed: bit for bit
-            assert np.array_equal(CampaignPlant(p, True, True, disturbance_amplitude=0.0).accel(t, q, qd, tau),
-                                  ArmPlant(p, True, False).accel(t, q, qd, tau))  # fmt: skip
-            assert np.array_equal(CampaignPlant(p, True, True, friction_scale=0.0).accel(t, q, qd, tau),
-                                  ArmPlant(p, False, True).accel(t, q, qd, tau))  # fmt: skip
-            # the disturbance enters linearly through M⁻¹: amplitude A, frequency ω
-            # (48) with m1 = 1, m2 = 1.5, l = 1: m11 = m2 + 2 m2 c2 + (m1 + m2), m12 = m2 + m2 c2, m22 = m2
-            M = np.array([[1.5 + 2 * 1.5 * math.cos(q[1]) + 2.5, 1.5 + 1.5 * math.cos(q[1])],
-                          [1.5 + 1.5 * math.cos(q[1]), 1.5]])  # fmt: skip
-            d = np.array([0.7 * math.sin(3.0 * t), 0.7 * math.cos(6.0 * t)])
-            got = CampaignPlant(p, False, True, disturbance_amplitude=0.7, disturbance_frequency=3.0).accel(t, q, qd, tau)
-            np.testing.assert_allclose(got - ArmPlant(p, False, False).accel(t, q, qd, tau), np.linalg.solve(M, d),
-                                       rtol=1e-12, atol=1e-14)  # fmt: skip
 
     def test_python_engine_applies_the_scaled_disturbance(self) -> None:
         def row(**scenario: Any) -> dict[str, Any]:
@@ -511,10 +496,14 @@ def test_worst_case_commands_reproduce_the_row(small_db: Path, tmp_path: Path) -
     again = json.loads((tmp_path / "re.metrics.json").read_text())
     assert again["max_error"] == stored["max_error"] and again["payload"] == stored["payload"]
     assert (tmp_path / "re.csv").read_text().startswith("t,q1,q2,")
-    # `ntsmc simulate` approximates it: the drawn m1 is not expressible there, and says so
-    assert not case["simulate_exact"] and any("m1" in w for w in case["simulate_differs"])
+    # `ntsmc simulate` with the written config is the same run: the drawn m1 is in its [scenario.plant]
+    assert case["simulate_exact"] and case["simulate_differs"] == []
     res = CliRunner().invoke(main, shlex.split(case["simulate_command"])[1:])
     assert res.exit_code == 0, res.output
+    metrics = json.loads(Path(case["config"]).with_suffix(".metrics.json").read_text())[case["law"]]
+    for j in ("q1", "q2"):
+        for m in ("rms_error", "peak_torque", "control_effort"):
+            assert metrics[j][m] == stored[f"{m}_{j}"]  # same C loop, same inputs: bit for bit
 
 
 def test_simulate_command_is_exact_when_expressible(tmp_path: Path) -> None:

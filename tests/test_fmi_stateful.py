@@ -78,10 +78,10 @@ _TYPES = {"Real": "Float64", "Float64": "Float64", "Integer": "Int32", "Int32": 
 # Allowed ranges of the parameters (modelDescription.xml descriptions, ntsmc_core.c checks).
 POSITIVE = {"beta1[1]", "beta1[2]", "beta2[1]", "beta2[2]", "lambda", "eps_guard", "k1", "k2", "eta[1]", "eta[2]",
             "boundary_layer", "beta[1]", "beta[2]", "eta1[1]", "eta1[2]", "eta2[1]", "eta2[2]", "m1", "m2", "l1", "l2",
-            "h_max"}  # fmt: skip
+            "h_max", "disturbance_frequency"}  # fmt: skip
 OPEN_UNIT = {"alpha", "phi"}
 OPEN_1_2 = {"gamma"}
-NON_NEGATIVE = {"g", "omega"}
+NON_NEGATIVE = {"g", "omega", "friction_scale", "disturbance_amplitude"}
 
 
 def in_range(name: str, value: object) -> bool:
@@ -399,6 +399,8 @@ def good_value(v: Var) -> st.SearchStrategy[object]:
         return st.sampled_from([1e-5, 1e-4, 1e-3])
     if n in ("m1", "m2", "l1", "l2"):
         return st.floats(0.2, 5.0)
+    if n in ("friction_scale", "disturbance_amplitude"):
+        return st.floats(0.0, 3.0)  # (49) is 1 and 0.2 N·m; F grows with qdot, so keep it physical
     if n in POSITIVE:
         return st.floats(0.05, 50.0)
     if n in OPEN_UNIT:

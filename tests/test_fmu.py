@@ -634,21 +634,43 @@ def test_dostep_does_only_the_work_of_the_step(paths: dict, v: int) -> None:
         assert f.real(["z[1]", "z[2]"]) == [0.0, 0.0] and f.real(["time"]) == [0.0]
 
 
+PRINTED_49 = {"friction_scale": 1.0, "disturbance_amplitude": 0.2, "disturbance_frequency": 1.0}
+SCALED_49 = {"friction_scale": 1.7, "disturbance_amplitude": 0.9, "disturbance_frequency": 3.3}
+
+
 @pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
+@pytest.mark.parametrize("terms", [PRINTED_49, SCALED_49], ids=["49-printed", "49-scaled"])
 @pytest.mark.parametrize("H,h_max,n", [(1e-4, 1e-4, 1), (1e-4, 1e-4 / 3, 3), (3e-4, 1e-4, 3), (1e-4, 3e-5, 4)])
-def test_plant_step_is_n_rk4_substeps_of_the_core(paths: dict, v: int, H: float, h_max: float, n: int) -> None:
+def test_plant_step_is_n_rk4_substeps_of_the_core(paths: dict, v: int, terms: dict, H: float, h_max: float,
+                                                  n: int) -> None:  # fmt: skip
     arm = ArmParams()
     with Inst(paths["plant", v]) as f:
-        assert f.set(["h_max"], [h_max]) == OK
+        assert f.set(["h_max", *terms], [h_max, *terms.values()]) == OK
         f.init()
         x = np.array([1.3, 0.3, 0.0, 0.0])
         lib = native._lib()
+        e = native.terms49(True, True, **terms)
         for k in range(50):
             tau = np.array([3.0 * math.sin(k), -2.0])
             assert f.set(["tau[1]", "tau[2]"], list(tau)) == OK
             assert f.step(k * H, H) == OK
-            lib.ntsmc_arm_rk4(ct.byref(native.arm_params(arm)), 1, 1, k * H, H, n, native._ptr(tau), native._ptr(x))
+            lib.ntsmc_arm_rk4(ct.byref(native.arm_params(arm)), ct.byref(e), k * H, H, n, native._ptr(tau),
+                              native._ptr(x))  # fmt: skip
             assert f.real(["q[1]", "q[2]", "qdot[1]", "qdot[2]"]) == list(x)
+
+
+@pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
+@pytest.mark.parametrize("name,value,message", [
+    ("friction_scale", -1.0, "friction_scale = -1 is invalid: friction_scale must be finite and >= 0"),
+    ("disturbance_amplitude", -0.1, "disturbance_amplitude must be finite and >= 0"),
+    ("disturbance_frequency", 0.0, "disturbance_frequency must be finite and > 0"),
+])  # fmt: skip
+def test_plant_refuses_invalid_49_scales(paths: dict, v: int, name: str, value: float, message: str) -> None:
+    with Inst(paths["plant", v]) as f:
+        assert f.set([name], [value]) == OK  # checked when initialization ends
+        f.enter_init()
+        n0 = len(f.messages)
+        assert f.exit_init() == ERROR and message in new_messages(f, n0)
 
 
 @pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
@@ -872,10 +894,10 @@ def test_cli_fmu_export_writes_the_four_fmus(tmp_path: Path) -> None:
         assert validate_fmu(str(tmp_path / "out" / name)) == []
     # each file says whether it carries the certificate of `ntsmc report`; a missing one is a warning
     missing = [n for n in got if certificate.issued(tmp_path / "out" / n) is None]
-    out = " ".join(res.output.split())
+    out = "".join(res.output.split())  # the console may wrap anywhere
     for name in got:
-        assert f"{name} (no certificate)" in out if name in missing else f"{name} (certificate of" in out
-    assert ("carry no certificate" in out) == bool(missing)
+        assert f"{name}(nocertificate)" in out if name in missing else f"{name}(certificateof" in out
+    assert ("carrynocertificate" in out) == bool(missing)
 
 
 def test_certificate_issue_date_is_read_back(paths: dict, tmp_path: Path) -> None:

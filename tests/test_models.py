@@ -96,3 +96,33 @@ def test_payload_and_validation() -> None:
         ArmParams().with_payload(-0.1)
     with pytest.raises(ValueError, match="gain"):
         DoubleIntegrator(2, gain=0.0)
+
+
+def test_scaled_49_terms() -> None:
+    """ArmPlant's (49): at the printed values exactly (49); A = 0 or scale 0 adds exactly nothing; τ_d enters
+    linearly through M⁻¹ with amplitude A and frequency ω."""
+    p, q, qd, tau = ArmParams(m2=1.5), np.array([0.4, -0.7]), np.array([0.3, 1.1]), np.array([2.0, -1.0])
+    for t in (0.0, 0.7, 3.1):
+        printed = ArmPlant(p, True, True).accel(t, q, qd, tau)
+        assert np.array_equal(ArmPlant(p, True, True, 1.0, 0.2, 1.0).accel(t, q, qd, tau), printed)
+        assert np.array_equal(ArmPlant(p, True, True, disturbance_amplitude=0.0).accel(t, q, qd, tau),
+                              ArmPlant(p, True, False).accel(t, q, qd, tau))  # fmt: skip
+        assert np.array_equal(ArmPlant(p, True, True, friction_scale=0.0).accel(t, q, qd, tau),
+                              ArmPlant(p, False, True).accel(t, q, qd, tau))  # fmt: skip
+        # (48) with m1 = 1, m2 = 1.5, l = 1: m11 = m2 + 2 m2 c2 + (m1 + m2), m12 = m2 + m2 c2, m22 = m2
+        M = np.array([[1.5 + 2 * 1.5 * np.cos(q[1]) + 2.5, 1.5 + 1.5 * np.cos(q[1])],
+                      [1.5 + 1.5 * np.cos(q[1]), 1.5]])  # fmt: skip
+        d = np.array([0.7 * np.sin(3.0 * t), 0.7 * np.cos(6.0 * t)])
+        got = ArmPlant(p, False, True, disturbance_amplitude=0.7, disturbance_frequency=3.0).accel(t, q, qd, tau)
+        np.testing.assert_allclose(got - ArmPlant(p, False, False).accel(t, q, qd, tau), np.linalg.solve(M, d),
+                                   rtol=1e-12, atol=1e-14)  # a difference of two accelerations: a few ulps of them
+
+
+@pytest.mark.parametrize("kw,message", [
+    ({"friction_scale": -1.0}, "friction_scale must be finite and >= 0"),
+    ({"disturbance_amplitude": float("nan")}, "disturbance_amplitude must be finite and >= 0 N·m"),
+    ({"disturbance_frequency": 0.0}, "disturbance_frequency must be finite and > 0 rad/s"),
+])  # fmt: skip
+def test_scaled_49_terms_are_validated(kw: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        ArmPlant(ArmParams(), **kw)

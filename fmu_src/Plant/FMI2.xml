@@ -74,11 +74,11 @@
       <Real start="9.81" unit="m/s2" min="0"/>
     </ScalarVariable>
     <!-- index 7 -->
-    <ScalarVariable name="friction" valueReference="6" description="Friction F = (qdot1 + 2 sin q1, 0.5 sin q2) of (49) acts on the arm" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="friction" valueReference="6" description="Friction F = friction_scale (qdot1 + 2 sin q1, 0.5 sin q2) of (49) acts on the arm" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
     <!-- index 8 -->
-    <ScalarVariable name="disturbance" valueReference="7" description="Disturbance tau_d = (0.2 sin t, 0.2 cos 2t) of (49) acts on the arm" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="disturbance" valueReference="7" description="Disturbance tau_d = A (sin(w t), cos(2 w t)) of (49) acts on the arm (A = 0.2, w = 1 as printed)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
     <!-- index 9 -->
@@ -108,6 +108,18 @@
     <!-- index 15 -->
     <ScalarVariable name="qdot[2]" valueReference="14" description="Angular velocity of joint 2; the start value is qdot(0), (51) by default" causality="output" variability="continuous" initial="exact">
       <Real start="0.0" unit="rad/s"/>
+    </ScalarVariable>
+    <!-- index 16 -->
+    <ScalarVariable name="friction_scale" valueReference="15" description="Factor on the friction F of (49) (&gt;= 0; 1 as printed)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="1.0" min="0"/>
+    </ScalarVariable>
+    <!-- index 17 -->
+    <ScalarVariable name="disturbance_amplitude" valueReference="16" description="A of the disturbance tau_d = A (sin(w t), cos(2 w t)) (&gt;= 0; 0.2 as printed in (49))" causality="parameter" variability="tunable" initial="exact">
+      <Real start="0.2" unit="N.m" min="0"/>
+    </ScalarVariable>
+    <!-- index 18 -->
+    <ScalarVariable name="disturbance_frequency" valueReference="17" description="w of the disturbance tau_d = A (sin(w t), cos(2 w t)) (&gt; 0; 1 as printed in (49))" causality="parameter" variability="tunable" initial="exact">
+      <Real start="1.0" unit="rad/s"/>
     </ScalarVariable>
   </ModelVariables>
 

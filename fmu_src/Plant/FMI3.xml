@@ -49,8 +49,8 @@
     <Float64 name="l1" valueReference="3" description="Length of link 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="1.0" unit="m"/>
     <Float64 name="l2" valueReference="4" description="Length of link 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="1.0" unit="m"/>
     <Float64 name="g" valueReference="5" description="Gravity (&gt;= 0)" causality="parameter" variability="tunable" initial="exact" start="9.81" unit="m/s2" min="0"/>
-    <Boolean name="friction" valueReference="6" description="Friction F = (qdot1 + 2 sin q1, 0.5 sin q2) of (49) acts on the arm" causality="parameter" variability="fixed" initial="exact" start="true"/>
-    <Boolean name="disturbance" valueReference="7" description="Disturbance tau_d = (0.2 sin t, 0.2 cos 2t) of (49) acts on the arm" causality="parameter" variability="fixed" initial="exact" start="true"/>
+    <Boolean name="friction" valueReference="6" description="Friction F = friction_scale (qdot1 + 2 sin q1, 0.5 sin q2) of (49) acts on the arm" causality="parameter" variability="fixed" initial="exact" start="true"/>
+    <Boolean name="disturbance" valueReference="7" description="Disturbance tau_d = A (sin(w t), cos(2 w t)) of (49) acts on the arm (A = 0.2, w = 1 as printed)" causality="parameter" variability="fixed" initial="exact" start="true"/>
     <Float64 name="h_max" valueReference="8" description="Largest RK4 step: a communication step H takes ceil(H/h_max) steps of equal size (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="0.0001" unit="s"/>
     <Float64 name="tau[1]" valueReference="9" description="Applied torque of joint 1, held over the communication step" causality="input" variability="continuous" start="0.0" unit="N.m"/>
     <Float64 name="tau[2]" valueReference="10" description="Applied torque of joint 2, held over the communication step" causality="input" variability="continuous" start="0.0" unit="N.m"/>
@@ -58,6 +58,9 @@
     <Float64 name="q[2]" valueReference="12" description="Angle of joint 2; the start value is q(0), (51) by default" causality="output" variability="continuous" initial="exact" start="0.3" unit="rad"/>
     <Float64 name="qdot[1]" valueReference="13" description="Angular velocity of joint 1; the start value is qdot(0), (51) by default" causality="output" variability="continuous" initial="exact" start="0.0" unit="rad/s"/>
     <Float64 name="qdot[2]" valueReference="14" description="Angular velocity of joint 2; the start value is qdot(0), (51) by default" causality="output" variability="continuous" initial="exact" start="0.0" unit="rad/s"/>
+    <Float64 name="friction_scale" valueReference="15" description="Factor on the friction F of (49) (&gt;= 0; 1 as printed)" causality="parameter" variability="tunable" initial="exact" start="1.0" min="0"/>
+    <Float64 name="disturbance_amplitude" valueReference="16" description="A of the disturbance tau_d = A (sin(w t), cos(2 w t)) (&gt;= 0; 0.2 as printed in (49))" causality="parameter" variability="tunable" initial="exact" start="0.2" unit="N.m" min="0"/>
+    <Float64 name="disturbance_frequency" valueReference="17" description="w of the disturbance tau_d = A (sin(w t), cos(2 w t)) (&gt; 0; 1 as printed in (49))" causality="parameter" variability="tunable" initial="exact" start="1.0" unit="rad/s"/>
   </ModelVariables>
 
   <ModelStructure>

@@ -26,6 +26,8 @@ typedef enum {
     /* outputs (the state; start values are the initial state (51)) */
     vr_q_1, vr_q_2,
     vr_qdot_1, vr_qdot_2,
+    /* parameters added later: (49) scaled, at the end so that the references above stay */
+    vr_friction_scale, vr_disturbance_amplitude, vr_disturbance_frequency,
     N_VARIABLES
 } ValueReference;
 
@@ -33,6 +35,7 @@ typedef struct {
     ntsmc_arm_params arm;
     bool friction;    /* F(q, qdot) of (49) */
     bool disturbance; /* tau_d(t) of (49) */
+    double friction_scale, disturbance_amplitude, disturbance_frequency; /* ntsmc_terms49 */
     double h_max;     /* largest RK4 step */
     double tau[NTSMC_N];
     double x[2 * NTSMC_N]; /* q1, q2, qdot1, qdot2 */

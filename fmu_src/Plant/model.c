@@ -1,6 +1,8 @@
 /* Plant FMU equations: doStep(t, H) integrates the arm (47) from t to t + H
  * with tau held, by n = ceil(H / h_max) classic RK4 steps of H / n (the
- * disturbance tau_d is evaluated at every stage time). */
+ * disturbance tau_d is evaluated at every stage time). The terms (49) are
+ * switchable (friction, disturbance) and scalable (friction_scale,
+ * disturbance_amplitude, disturbance_frequency; (49) as printed by default). */
 #include <limits.h>
 #include <math.h>
 #include <string.h>
@@ -33,15 +35,35 @@ const ModelVariable *modelVariable(unsigned int vr)
         REAL(vr_q_2, "q[2]", ExactOutput, x[1]),
         REAL(vr_qdot_1, "qdot[1]", ExactOutput, x[2]),
         REAL(vr_qdot_2, "qdot[2]", ExactOutput, x[3]),
+        REAL(vr_friction_scale, "friction_scale", TunableParameter, friction_scale),
+        REAL(vr_disturbance_amplitude, "disturbance_amplitude", TunableParameter, disturbance_amplitude),
+        REAL(vr_disturbance_frequency, "disturbance_frequency", TunableParameter, disturbance_frequency),
     };
     return vr < N_VARIABLES ? &variables[vr] : NULL;
 }
 
+/* The (49) terms of the parameters. */
+static ntsmc_terms49 terms(const ModelInstance *comp)
+{
+    ntsmc_terms49 e;
+    e.friction = M(friction);
+    e.disturbance = M(disturbance);
+    e.friction_scale = M(friction_scale);
+    e.disturbance_amplitude = M(disturbance_amplitude);
+    e.disturbance_frequency = M(disturbance_frequency);
+    return e;
+}
+
 void setStartValues(ModelInstance *comp)
 {
+    ntsmc_terms49 e;
     ntsmc_arm_params_default(&M(arm));
-    M(friction) = true;
-    M(disturbance) = true;
+    ntsmc_terms49_default(&e);
+    M(friction) = e.friction != 0;
+    M(disturbance) = e.disturbance != 0;
+    M(friction_scale) = e.friction_scale;
+    M(disturbance_amplitude) = e.disturbance_amplitude;
+    M(disturbance_frequency) = e.disturbance_frequency;
     M(h_max) = 1e-4;
     M(tau)[0] = M(tau)[1] = 0.0;
     M(x)[0] = 1.3; /* (51) */
@@ -56,6 +78,13 @@ Status checkParameters(ModelInstance *comp, const char *caller)
     if (ntsmc_arm_params_check(&M(arm), msg, sizeof msg) != 0) {
         logError(comp, "%s: parameter %s", caller, msg);
         return Error;
+    }
+    {
+        const ntsmc_terms49 e = terms(comp);
+        if (ntsmc_terms49_check(&e, msg, sizeof msg) != 0) {
+            logError(comp, "%s: parameter %s", caller, msg);
+            return Error;
+        }
     }
     if (!(M(h_max) > 0.0)) {
         logError(comp, "%s: parameter h_max = %.17g is invalid: h_max must be finite and > 0 s", caller, M(h_max));
@@ -82,7 +111,10 @@ Status doModelStep(ModelInstance *comp, double t, double h)
     }
     n = ratio < 1.0 ? 1 : (int)ceil(ratio);
     memcpy(x, M(x), sizeof x);
-    ntsmc_arm_rk4(&M(arm), M(friction), M(disturbance), t, h, n, M(tau), x);
+    {
+        const ntsmc_terms49 e = terms(comp);
+        ntsmc_arm_rk4(&M(arm), &e, t, h, n, M(tau), x);
+    }
     for (i = 0; i < 2 * NTSMC_N; i++) {
         if (!isfinite(x[i])) { /* the step is refused and the state kept */
             logError(comp, "doStep: the arm state became non-finite integrating from t = %.17g s over %g s with "

@@ -192,6 +192,24 @@ NTSMC_EXPORT int ntsmc_arm_params_check(const ntsmc_arm_params *a, char *msg, si
     return 0;
 }
 
+NTSMC_EXPORT void ntsmc_terms49_default(ntsmc_terms49 *e)
+{
+    e->friction = 1;
+    e->disturbance = 1;
+    e->friction_scale = 1.0;
+    e->disturbance_amplitude = 0.2;
+    e->disturbance_frequency = 1.0;
+}
+
+NTSMC_EXPORT int ntsmc_terms49_check(const ntsmc_terms49 *e, char *msg, size_t len)
+{
+    clear_msg(msg, len);
+    if (check_scalar("friction_scale", e->friction_scale, NON_NEGATIVE, msg, len)) return -1;
+    if (check_scalar("disturbance_amplitude", e->disturbance_amplitude, NON_NEGATIVE, msg, len)) return -1;
+    if (check_scalar("disturbance_frequency", e->disturbance_frequency, POSITIVE, msg, len)) return -1;
+    return 0;
+}
+
 /* ---- reference (50) --------------------------------------------------- */
 
 NTSMC_EXPORT void ntsmc_reference_eval(const ntsmc_reference *r, double t,
@@ -271,7 +289,7 @@ static int solve2(const double M[N * N], const double b[N], double x[N])
     return 0;
 }
 
-NTSMC_EXPORT void ntsmc_arm_accel(const ntsmc_arm_params *a, int friction, int disturbance, double t,
+NTSMC_EXPORT void ntsmc_arm_accel(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t,
                                   const double q[N], const double qdot[N], const double tau[N],
                                   double qddot[N])
 {
@@ -279,13 +297,15 @@ NTSMC_EXPORT void ntsmc_arm_accel(const ntsmc_arm_params *a, int friction, int d
     int i;
     ntsmc_arm_terms(a, q, qdot, M, C, G);
     for (i = 0; i < N; i++) rhs[i] = tau[i] - C[i] - G[i];
-    if (friction) {
-        rhs[0] = rhs[0] + (qdot[0] + 2.0 * sin(q[0]));
-        rhs[1] = rhs[1] + 0.5 * sin(q[1]);
+    /* at the printed values the scale factors are exactly 1 and 0.2: (49) to the bit */
+    if (e->friction) {
+        rhs[0] = rhs[0] + e->friction_scale * (qdot[0] + 2.0 * sin(q[0]));
+        rhs[1] = rhs[1] + e->friction_scale * (0.5 * sin(q[1]));
     }
-    if (disturbance) {
-        rhs[0] = rhs[0] + 0.2 * sin(t);
-        rhs[1] = rhs[1] + 0.2 * cos(2.0 * t);
+    if (e->disturbance) {
+        const double wt = e->disturbance_frequency * t;
+        rhs[0] = rhs[0] + e->disturbance_amplitude * sin(wt);
+        rhs[1] = rhs[1] + e->disturbance_amplitude * cos(2.0 * wt);
     }
     /* M of (48) is positive definite for m, l > 0: det = l1^2 l2^2 m2 (m1 + m2 sin^2 q2). */
     if (solve2(M, rhs, qddot) != 0) {
@@ -294,15 +314,15 @@ NTSMC_EXPORT void ntsmc_arm_accel(const ntsmc_arm_params *a, int friction, int d
     }
 }
 
-static void arm_deriv(const ntsmc_arm_params *a, int friction, int disturbance, double t,
+static void arm_deriv(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t,
                       const double x[2 * N], const double tau[N], double dx[2 * N])
 {
     dx[0] = x[2];
     dx[1] = x[3];
-    ntsmc_arm_accel(a, friction, disturbance, t, x, x + N, tau, dx + N);
+    ntsmc_arm_accel(a, e, t, x, x + N, tau, dx + N);
 }
 
-NTSMC_EXPORT void ntsmc_arm_rk4(const ntsmc_arm_params *a, int friction, int disturbance, double t, double Ts,
+NTSMC_EXPORT void ntsmc_arm_rk4(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
                                 int n_sub, const double tau[N], double x[2 * N])
 {
     const double h = Ts / n_sub;
@@ -311,13 +331,13 @@ NTSMC_EXPORT void ntsmc_arm_rk4(const ntsmc_arm_params *a, int friction, int dis
     for (j = 0; j < n_sub; j++) {
         /* stage times from the step index, not accumulated */
         const double tj = t + j * h;
-        arm_deriv(a, friction, disturbance, tj, x, tau, k1);
+        arm_deriv(a, e, tj, x, tau, k1);
         for (i = 0; i < 2 * N; i++) xs[i] = x[i] + 0.5 * h * k1[i];
-        arm_deriv(a, friction, disturbance, tj + 0.5 * h, xs, tau, k2);
+        arm_deriv(a, e, tj + 0.5 * h, xs, tau, k2);
         for (i = 0; i < 2 * N; i++) xs[i] = x[i] + 0.5 * h * k2[i];
-        arm_deriv(a, friction, disturbance, tj + 0.5 * h, xs, tau, k3);
+        arm_deriv(a, e, tj + 0.5 * h, xs, tau, k3);
         for (i = 0; i < 2 * N; i++) xs[i] = x[i] + h * k3[i];
-        arm_deriv(a, friction, disturbance, tj + h, xs, tau, k4);
+        arm_deriv(a, e, tj + h, xs, tau, k4);
         for (i = 0; i < 2 * N; i++) x[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
 }
@@ -442,6 +462,7 @@ NTSMC_EXPORT int ntsmc_loop_config_check(const ntsmc_loop_config *cfg, char *msg
         if (msg != NULL && len > 0) snprintf(msg, len, "nominal %s", sub);
         return -1;
     }
+    if (ntsmc_terms49_check(&cfg->terms, msg, len)) return -1;
     if (check_scalar("Ts", cfg->Ts, POSITIVE, msg, len)) return -1;
     if (cfg->n_sub < 1) {
         if (msg != NULL && len > 0) snprintf(msg, len, "n_sub = %d is invalid: n_sub must be an integer >= 1", cfg->n_sub);
@@ -489,7 +510,7 @@ NTSMC_EXPORT int ntsmc_closed_loop(const ntsmc_loop_config *cfg, size_t n_steps,
         }
         if (k == n_steps) break; /* last row: computed, not applied */
         ntsmc_integral_update(&cfg->law, cfg->Ts, sk, zk);
-        ntsmc_arm_rk4(&cfg->plant, cfg->friction, cfg->disturbance, tk, cfg->Ts, cfg->n_sub, uk, x);
+        ntsmc_arm_rk4(&cfg->plant, &cfg->terms, tk, cfg->Ts, cfg->n_sub, uk, x);
     }
     return 0;
 }

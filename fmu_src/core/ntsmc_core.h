@@ -33,6 +33,17 @@ typedef struct {
     double beta[NTSMC_N], eta1[NTSMC_N], eta2[NTSMC_N], gamma, phi;
 } ntsmc_law_params;
 
+/* The unknown terms (49) of the true plant, switchable and scalable:
+ * F = friction_scale [qdot1 + 2 sin q1, 0.5 sin q2],
+ * tau_d = disturbance_amplitude [sin(w t), cos(2 w t)], w = disturbance_frequency.
+ * The defaults (1, 0.2 N.m, 1 rad/s) are (49) as printed. */
+typedef struct {
+    int friction, disturbance;           /* on (1) / off (0) */
+    double friction_scale;               /* >= 0 */
+    double disturbance_amplitude;        /* N.m, >= 0 */
+    double disturbance_frequency;        /* rad/s, > 0 */
+} ntsmc_terms49;
+
 /* Reference (50) generalised: q_d,i = offset_i + amplitude_i sin(omega t + phase_i). */
 typedef struct {
     double offset[NTSMC_N], amplitude[NTSMC_N], omega, phase[NTSMC_N];
@@ -42,11 +53,13 @@ typedef struct {
 void ntsmc_law_params_default(ntsmc_law_params *p);
 void ntsmc_arm_params_default(ntsmc_arm_params *a);   /* m = l = 1, g = 9.81 */
 void ntsmc_reference_default(ntsmc_reference *r);     /* (50) */
+void ntsmc_terms49_default(ntsmc_terms49 *e);         /* (49) as printed, both on */
 
 /* Validates p; returns 0 if valid, else writes the parameter's name and its
  * allowed range into msg (NUL-terminated, at most len bytes) and returns -1. */
 int ntsmc_law_params_check(const ntsmc_law_params *p, char *msg, size_t len);
 int ntsmc_arm_params_check(const ntsmc_arm_params *a, char *msg, size_t len);
+int ntsmc_terms49_check(const ntsmc_terms49 *e, char *msg, size_t len);
 
 /* Reference value, velocity and acceleration at t. */
 void ntsmc_reference_eval(const ntsmc_reference *r, double t,
@@ -74,13 +87,13 @@ int ntsmc_control(const ntsmc_law_params *p, double t,
 void ntsmc_integral_update(const ntsmc_law_params *p, double Ts, const double s[NTSMC_N], double z[NTSMC_N]);
 
 /* True plant (47): qddot = M^{-1}(tau + tau_d(t) + F(q, qdot) - C - G), with the
- * friction F and the disturbance tau_d of (49) switched on by the flags. */
-void ntsmc_arm_accel(const ntsmc_arm_params *a, int friction, int disturbance, double t,
+ * friction F and the disturbance tau_d of (49) as e says. */
+void ntsmc_arm_accel(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t,
                      const double q[NTSMC_N], const double qdot[NTSMC_N], const double tau[NTSMC_N],
                      double qddot[NTSMC_N]);
 
 /* n_sub classic RK4 steps of size Ts/n_sub with tau held; state x = (q1, q2, qdot1, qdot2). */
-void ntsmc_arm_rk4(const ntsmc_arm_params *a, int friction, int disturbance, double t, double Ts,
+void ntsmc_arm_rk4(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
                    int n_sub, const double tau[NTSMC_N], double x[2 * NTSMC_N]);
 
 /* Whole sampled-data closed loop (docs/equations.md, "Sampled-data loop"): n_steps
@@ -90,14 +103,14 @@ void ntsmc_arm_rk4(const ntsmc_arm_params *a, int friction, int disturbance, dou
 typedef struct {
     ntsmc_law_params law;
     ntsmc_arm_params plant, nominal;
-    int friction, disturbance;
+    ntsmc_terms49 terms;
     ntsmc_reference ref;
     double q0[NTSMC_N], qdot0[NTSMC_N];
     double Ts;
     int n_sub;
 } ntsmc_loop_config;
 
-/* Validates a whole loop configuration (law, plant, nominal, Ts > 0, n_sub >= 1,
+/* Validates a whole loop configuration (law, plant, nominal, terms, Ts > 0, n_sub >= 1,
  * finite initial state and reference); same contract as ntsmc_law_params_check. */
 int ntsmc_loop_config_check(const ntsmc_loop_config *cfg, char *msg, size_t len);
 

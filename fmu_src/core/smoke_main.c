@@ -21,8 +21,7 @@ int main(void)
     ntsmc_arm_params_default(&cfg.plant);
     ntsmc_arm_params_default(&cfg.nominal);
     ntsmc_reference_default(&cfg.ref);
-    cfg.friction = 1;
-    cfg.disturbance = 1;
+    ntsmc_terms49_default(&cfg.terms);
     cfg.q0[0] = 1.3; /* (51) */
     cfg.q0[1] = 0.3;
     cfg.qdot0[0] = 0.0;
