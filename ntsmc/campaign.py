@@ -395,8 +395,6 @@ class Campaign:
         crit = {k: v for k, v in vars(self.criteria).items() if v is not None}
         spec: dict[str, Any] = {"format": SPEC_FORMAT, "seed": self.seed, "engine": self.engine, "T": self.T,
                                 "Ts": self.Ts}  # fmt: skip
-        if not full:
-            spec["rows_version"] = ROWS_VERSION
         if self.h is not None:
             spec["h"] = self.h
         spec.update({"scenario": sc, "controller": ctrls, "criteria": crit})
@@ -406,8 +404,9 @@ class Campaign:
 
     @cached_property
     def spec_hash(self) -> str:
-        """SHA-256 (hex, 16 digits) of the part of the spec that determines the rows."""
-        canon = json.dumps(self.to_spec(full=False), sort_keys=True, separators=(",", ":"))
+        """SHA-256 (hex, 16 digits) of the part of the spec that determines the rows, and of ROWS_VERSION."""
+        hashed = {"rows_version": ROWS_VERSION, **self.to_spec(full=False)}
+        canon = json.dumps(hashed, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(canon.encode()).hexdigest()[:16]
 
     @property
