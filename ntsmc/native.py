@@ -313,9 +313,10 @@ def closed_loop(
     At t_k = k·Ts the law reads q, q̇ and the reference (50) and computes u_k, s_k
     from z_k with the nominal arm `nominal`; z advances by forward Euler of (30);
     the true arm `plant` takes n_sub RK4 steps of Ts/n_sub with u_k held and
-    τ_d at the stage times; F and τ_d of (49) are switched and scaled as in ArmPlant. Returns arrays t (n_steps+1,) and q, qdot, e, edot,
-    s, u, z (n_steps+1, 2); row k is the state at t_k and the u, s, z computed
-    there (the last row's u, s are computed, not applied).
+    τ_d at the stage times; F and τ_d of (49) are switched and scaled as in
+    ArmPlant. Returns arrays t (n_steps+1,) and q, qdot, e, edot, s, u, z
+    (n_steps+1, 2); row k is the state at t_k and the u, s, z computed there
+    (the last row's u, s are computed, not applied).
 
     ValueError for invalid parameters (the C check's message);
     FloatingPointError if the state stops being finite.
