@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import tomllib
 from contextlib import contextmanager
+from dataclasses import replace
 from pathlib import Path
 from typing import Iterator
 
@@ -111,8 +112,6 @@ def _load_config(path: Path | None) -> tuple[dict[str, object], dict[str, object
 
 def _arm(scenario: object, key: str, table: object) -> object:
     """The scenario's `key` arm (plant or nominal) with the fields of a [scenario.<key>] table changed."""
-    from dataclasses import replace
-
     if not isinstance(table, dict):
         raise ValueError(f"[scenario] {key} must be a table of {', '.join(ARM_KEYS)}, got {table!r}")
     bad = sorted(set(table) - set(ARM_KEYS))
