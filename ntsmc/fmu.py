@@ -32,13 +32,20 @@ from typing import Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
+from ntsmc.registry import (
+    ARM_KEYS,
+    GAINS,
+    LAW_IDS,
+    N_JOINTS,
+    get_law,
+    law_gains,
+)
 from ntsmc.simulate import SimulationResult
 
 MODELS = ("controller", "plant")
 FMI_VERSIONS = (2, 3)
 
-# law index of the controller FMU's parameter `law` (ntsmc_law in ntsmc_core.h)
-LAW_INDEX = {"st-ntsmc": 0, "ntsmc-sign": 1, "ntsmc-sat": 2, "ntsmc-smooth": 3, "c-tsmc": 4}
+LAW_INDEX = LAW_IDS  # the controller FMU's Int32 parameter `law`
 
 # controller outputs in the order they are read each step (contiguous value references)
 _CTRL_OUTPUTS = ("tau[1]", "tau[2]", "s[1]", "s[2]", "e[1]", "e[2]", "edot[1]", "edot[2]", "z[1]", "z[2]")
@@ -227,7 +234,12 @@ class Slave:
 
     def _open2(self, ident: str, name: str, logging_on: bool) -> None:
         from fmpy import calloc, free
-        from fmpy.fmi2 import FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions
+        from fmpy.fmi2 import (
+            FMU2Slave,
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+        )
         from fmpy.logging import addLoggerProxy
 
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self._unzip, modelIdentifier=ident, instanceName=name)
@@ -372,29 +384,27 @@ class Slave:
 def controller_parameters(law: str, gains: Mapping[str, object] | None, scenario: object) -> dict[str, float | int | bool]:
     """Start values of the controller FMU for `law` with `gains` on `scenario` (ntsmc.scenarios.Scenario).
 
-    The gains are validated by the C core's check through ntsmc.native (the
-    same check the FMU runs, with the Python laws' keyword names); what is not
-    given keeps its default (Table 1).
+    The gains (registry keys) are validated by the registry; every gain of the law
+    is set, the ones not given at their registry default (Table 1). The FMU checks
+    them again when it leaves initialization.
     """
-    from ntsmc import native
-
-    p = native.law_params(law, dict(gains or {}))
+    spec = get_law(law)
+    values = {**spec.defaults(), **law_gains(spec, gains)}
     ref, nom = scenario.reference, scenario.nominal  # type: ignore[attr-defined]
-    if ref.n != 2:
-        raise ValueError(f"the controller FMU drives 2 joints; the reference has {ref.n}")
-    start: dict[str, float | int | bool] = {"law": LAW_INDEX[law], "use_external_reference": False,
-                                            "use_external_model": False}  # fmt: skip
-    for name in ("beta1", "beta2", "eta", "beta", "eta1", "eta2"):
-        for i in range(2):
-            start[f"{name}[{i + 1}]"] = float(getattr(p, name)[i])
-    for name in ("alpha", "lambda", "eps_guard", "k1", "k2", "boundary_layer", "gamma", "phi"):
-        start[name] = float(getattr(p, name))
-    for i in range(2):
+    if ref.n != N_JOINTS:
+        raise ValueError(f"the controller FMU drives {N_JOINTS} joints; the reference has {ref.n}")
+    start: dict[str, float | int | bool] = {"law": spec.id, "use_external_reference": False,
+                                            "use_external_model": False}
+    for key, value in values.items():
+        names = GAINS[key].fmi_names()
+        vals = value if isinstance(value, tuple) else (value,)
+        start.update({name: float(v) for name, v in zip(names, vals, strict=True)})
+    for i in range(N_JOINTS):
         start[f"offset[{i + 1}]"] = float(ref.offset[i])
         start[f"amplitude[{i + 1}]"] = float(ref.amplitude[i])
         start[f"phase[{i + 1}]"] = float(ref.phase[i])
     start["omega"] = float(ref.omega)
-    for name in ("m1", "m2", "l1", "l2", "g"):
+    for name in ARM_KEYS:
         start[name] = float(getattr(nom, name))
     return start
 

@@ -28,10 +28,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Sequence, Union
+from typing import Any, Sequence, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from ntsmc.registry import CONDITION_KEYS
 
 Array = NDArray[np.float64]
 Gain = Union[float, Sequence[float], Array]
@@ -415,23 +417,47 @@ def recommend_lipschitz(delta1: float, delta2: float, safety: float = 0.2) -> tu
 
 
 # ------------------------------------------------------------------ evaluate
-GAIN_KEYS = ("k1", "k2", "delta", "beta1", "beta2", "alpha", "lambda", "eta", "dbar", "delta1", "delta2", "eps0")
+GAIN_KEYS = CONDITION_KEYS  # registry keys: the gains the conditions involve, then the bounds
+CONDITION_IDS = ("theorem9-34", "theorem4", "theorem7", "lipschitz")
+CONDITION_ALIASES = {"34": "theorem9-34", "theorem9": "theorem9-34", "(34)": "theorem9-34", "4": "theorem4",
+                     "7": "theorem7", "lipschitz": "lipschitz"}
+_NEEDS = {"theorem9-34": "k1, k2 and delta", "theorem4": "alpha, beta1 and lambda", "theorem7": "eta and dbar",
+          "lipschitz": "k1, k2 and delta1 or delta2"}
 
 
-def evaluate(params: dict[str, object]) -> dict[str, object]:
-    """Every condition that the given keys allow (GAIN_KEYS; 'lam' is accepted for 'lambda').
+def condition_id(name: str) -> str:
+    """A condition id from its id or a short alias ('34', 'theorem4', …); ValueError listing them."""
+    cid = CONDITION_ALIASES.get(name.strip().lower(), name.strip().lower())
+    if cid not in CONDITION_IDS:
+        raise ValueError(f"unknown condition {name!r}; known: {', '.join(CONDITION_IDS)} (or 34, 4, 7)")
+    return cid
 
-    Returns {"inputs", "conditions": [Condition.to_dict()...], "certificates", "passed"}:
-    conditions need a perturbation bound (δ for (34), D̄ for Theorem 7, δ₁/δ₂ for the
-    Lipschitz condition) except Theorem 4's; certificates are the largest bounds the gains
-    certify (no pass/fail). ValueError for an unknown key, a bad value, or nothing to evaluate.
+
+def evaluate(params: dict[str, object], *, joints: int | None = None, require: Sequence[str] = ()) -> dict[str, object]:
+    """Every condition that the given keys allow (ntsmc.registry.CONDITION_KEYS).
+
+    Returns {"inputs", "conditions": [Condition.to_dict()...], "evaluated", "certificates",
+    "passed"}: conditions need a perturbation bound (δ for (34), D̄ for Theorem 7, δ₁/δ₂
+    for the Lipschitz condition) except Theorem 4's; certificates are the largest bounds
+    the gains certify (no pass/fail). `passed` is true only when at least one condition
+    was evaluated and every one passes. `joints`: per-joint values must have 1 or this
+    many entries. `require`: condition ids (or aliases) that must be evaluated.
+
+    ValueError for an unknown key, a bad value, a per-joint list of the wrong length,
+    a required condition the inputs cannot evaluate, no condition at all, or a
+    non-finite margin (inputs at the edge of floating point, not a verdict).
     """
     p = dict(params)
-    if "lam" in p:
-        p.setdefault("lambda", p.pop("lam"))
     unknown = sorted(set(p) - set(GAIN_KEYS))
     if unknown:
-        raise ValueError(f"unknown gain key(s) {', '.join(unknown)}; allowed: {', '.join(GAIN_KEYS)}")
+        hint = " (λ is spelled lambda)" if "lam" in unknown else ""
+        raise ValueError(f"unknown key(s) {', '.join(unknown)}{hint}; allowed: {', '.join(GAIN_KEYS)}")
+    if joints is not None:
+        for k, v in p.items():
+            size = len(v) if isinstance(v, (list, tuple, np.ndarray)) else 1
+            if size not in (1, joints):
+                raise ValueError(f"{k} has {size} values; give one or {joints} (one per joint of the {joints}-joint "
+                                 "model)")
     has = lambda *ks: all(p.get(k) is not None for k in ks)  # noqa: E731
     conds: list[Condition] = []
     if has("k1", "k2", "delta"):
@@ -442,6 +468,14 @@ def evaluate(params: dict[str, object]) -> dict[str, object]:
         conds.append(condition_theorem7(p["eta"], p["dbar"]))  # type: ignore[arg-type]
     if has("k1", "k2") and (has("delta1") or has("delta2")):
         conds.append(condition_lipschitz(p["k1"], p["k2"], p.get("delta1") or 0.0, p.get("delta2") or 0.0))  # type: ignore[arg-type]
+    for c in conds:
+        if not all(math.isfinite(m) for m in c.margin):
+            raise ValueError(f"condition {c.id}: the margin is not a finite number ({list(c.margin)}) for these "
+                             "inputs; they are beyond what double precision can decide")
+    evaluated = [c.id for c in conds]
+    missing = [cid for cid in (condition_id(r) for r in require) if cid not in evaluated]
+    if missing:
+        raise ValueError("required condition(s) not evaluated: " + "; ".join(f"{m} needs {_NEEDS[m]}" for m in missing))
     cert: dict[str, object] = {}
     if has("k1", "k2"):
         k1v, k2v = _broadcast(positive("k1", p["k1"]), positive("k2", p["k2"]))  # type: ignore[arg-type]
@@ -452,12 +486,71 @@ def evaluate(params: dict[str, object]) -> dict[str, object]:
         cert["delta2_max_exact_P36"] = [delta2_max_exact(a, b, d1) for a, b in zip(k1v, k2v)]
     if has("eta"):
         cert["dbar_max_theorem7"] = float(positive("eta", p["eta"]).min())  # type: ignore[arg-type]
-    if not conds and not cert:
-        raise ValueError("nothing to evaluate: give k1, k2 (with delta, or delta1/delta2), alpha, beta1, lambda, "
-                         "or eta with dbar")
+    if not conds:
+        got = ", ".join(sorted(p)) or "nothing"
+        raise ValueError(f"no condition can be evaluated from {got}: " + "; ".join(
+            f"{cid} needs {need}" for cid, need in _NEEDS.items()) + " (a certificate alone certifies nothing)")
     return {
         "inputs": _clean({k: v for k, v in p.items() if v is not None}),
         "conditions": [c.to_dict() for c in conds],
+        "evaluated": evaluated,
         "certificates": _clean(cert),
         "passed": all(c.passes for c in conds),
     }
+
+
+# ------------------------------------------------------------------ design
+BOUNDARY_STEP = 1e-9  # relative step across a condition's boundary when verifying a supremum/infimum
+
+
+def design(k1: float | None, k2: float | None, delta: float | None, delta1: float | None,
+                  delta2: float | None, safety: float) -> dict[str, Any]:  # fmt: skip
+    """The design answers the given arguments allow, each verified by this module's conditions.
+
+    Smallest k₂ of (34) for k₁ and δ; largest δ (34) and δ₂ (Lipschitz route) that k₁, k₂
+    certify; recommended (k₁, k₂) for δ or for δ₁, δ₂. Every answer is checked on both
+    sides of its boundary (BOUNDARY_STEP) before it is returned.
+    """
+    if not (math.isfinite(safety) and safety > 0):
+        raise ValueError(f"safety must be > 0, got {safety!r}")
+    items: list[dict[str, Any]] = []
+
+    def add(what: str, value: str, note: str, verified: bool, **data: Any) -> None:
+        items.append({"what": what, "value": value, "note": note, "verified": bool(verified), **data})
+
+    if k1 is not None and delta is not None:
+        inf = k2_min_34(k1, delta)
+        if not math.isfinite(inf):
+            raise ValueError(f"no k2 works for k1 = {k1:g}, delta = {delta:g}: (34) needs k1 > 2·delta = {2 * delta:g}")
+        rec = inf * (1 + safety)
+        ok = (condition_34(k1, rec, delta).passes and condition_34(k1, inf * (1 + BOUNDARY_STEP), delta).passes
+              and not condition_34(k1, inf * (1 - BOUNDARY_STEP), delta).passes)  # fmt: skip
+        add("smallest k2 (34)", f"k2 > {inf:.6g}", f"recommended k2 = {rec:.6g} (safety {safety:g})", ok,
+            k2_infimum=inf, k2_recommended=rec)  # fmt: skip
+    if k1 is not None and k2 is not None:
+        sup = delta_max_34(k1, k2)
+        ok = condition_34(k1, k2, sup * (1 - BOUNDARY_STEP)).passes and not condition_34(k1, k2, sup * (1 + BOUNDARY_STEP)).passes
+        add("largest δ (34)", f"δ < {sup:.6g}", f"(33) |d| ≤ δ|s|^½ certified for δ below this; exact for P of (36): "
+            f"δ < {delta_max_p36(k1, k2):.6g}", ok, delta_supremum=sup, delta_supremum_exact_P36=delta_max_p36(k1, k2))  # fmt: skip
+        d1 = delta1 or 0.0
+        sup2 = delta2_max_lipschitz(k1, k2, d1)
+        if sup2 > 0:
+            ok2 = (condition_lipschitz(k1, k2, d1, sup2 * (1 - BOUNDARY_STEP)).passes
+                   and not condition_lipschitz(k1, k2, d1, sup2 * (1 + BOUNDARY_STEP)).passes)  # fmt: skip
+            add("largest δ2 (Lipschitz)", f"δ2 < {sup2:.6g}", f"|dρ2/dt| ≤ δ2 certified (δ1 = {d1:g}); exact for P of "
+                f"(36): δ2 < {delta2_max_exact(k1, k2, d1):.6g}", ok2, delta2_supremum=sup2)  # fmt: skip
+    if delta is not None and k1 is None and k2 is None:
+        rk1, rk2 = recommend_34(delta, safety)
+        c = condition_34(rk1, rk2, delta)
+        add("recommended (k1, k2) for δ", f"k1 = {rk1:.6g}, k2 = {rk2:.6g}",
+            f"smallest k2 on (34) for δ(1 + {safety:g}); margin {c.worst_margin:.3g}", c.passes, k1=rk1, k2=rk2)  # fmt: skip
+    if (delta1 is not None or delta2 is not None) and k1 is None and k2 is None:
+        rk1, rk2 = recommend_lipschitz(delta1 or 0.0, delta2 or 0.0, safety)
+        c = condition_lipschitz(rk1, rk2, delta1 or 0.0, delta2 or 0.0)
+        add("recommended (k1, k2) for δ1, δ2", f"k1 = {rk1:.6g}, k2 = {rk2:.6g}",
+            f"least k1 + k2 on the Moreno-Osorio boundary for (1 + {safety:g})·(δ1, δ2); margin {c.worst_margin:.3g}",
+            c.passes, k1=rk1, k2=rk2)  # fmt: skip
+    if not items:
+        raise ValueError("give --k1 with --delta (smallest k2), --k1 with --k2 (largest δ), or --delta / --delta1, "
+                         "--delta2 alone (recommended gains)")
+    return {"items": items, "verified": all(i["verified"] for i in items)}

@@ -26,32 +26,18 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ntsmc.models import SecondOrderModel
+from ntsmc.registry import GAINS, LAW_NAMES, get_law, python_kwargs
 
 Vector = NDArray[np.float64]
 
-LAW_NAMES = ("st-ntsmc", "ntsmc-sign", "ntsmc-sat", "ntsmc-smooth", "c-tsmc")
-EPS_GUARD_DEFAULT = 1e-9  # rad; below this ‖ε‖ the terminal term is frozen (docs/equations.md)
+__all__ = ["LAW_NAMES", "NTSMC", "STNTSMC", "CTSMC", "Law", "SurfaceParams", "make_law", "surface", "surface_A"]
+EPS_GUARD_DEFAULT = float(GAINS["eps_guard"].default or 0.0)  # rad; below this ‖ε‖ the terminal term is frozen
 
 
-def _positive_vector(name: str, value: ArrayLike, n: int) -> Vector:
-    arr = np.atleast_1d(np.asarray(value, dtype=float))
-    if arr.ndim != 1 or arr.size not in (1, n):
-        raise ValueError(f"{name} must be a scalar or have {n} entries (one per joint), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise ValueError(f"{name} must be finite and > 0, got {arr.tolist()}")
-    return np.full(n, arr[0]) if arr.size == 1 else arr.copy()
-
-
-def _scalar_in(name: str, value: float, lo: float, hi: float, *, lo_open: bool = True, hi_open: bool = True) -> float:
-    v = float(value)
-    ok_lo = v > lo if lo_open else v >= lo
-    ok_hi = v < hi if hi_open else v <= hi
-    if not (math.isfinite(v) and ok_lo and ok_hi):
-        lb = "(" if lo_open else "["
-        rb = ")" if hi_open else "]"
-        hi_s = "inf" if math.isinf(hi) else f"{hi:g}"
-        raise ValueError(f"{name} must be in {lb}{lo:g}, {hi_s}{rb}, got {value!r}")
-    return v
+def _gain(key: str, value: ArrayLike, n: int) -> Vector | float:
+    """A gain validated by its registry entry: a float, or an n-vector for a per-joint gain."""
+    v = GAINS[key].coerce(value, n)
+    return np.array(v, dtype=float) if isinstance(v, tuple) else v
 
 
 def _dot(a: Vector, b: Vector) -> float:
@@ -98,11 +84,11 @@ class SurfaceParams:
     ) -> "SurfaceParams":
         """Validated construction; scalars broadcast to all n joints."""
         return cls(
-            beta1=_positive_vector("beta1", beta1, n),
-            beta2=_positive_vector("beta2", beta2, n),
-            alpha=_scalar_in("alpha", alpha, 0.0, 1.0),
-            lam=_scalar_in("lam", lam, 0.0, math.inf),
-            eps_guard=_scalar_in("eps_guard", eps_guard, 0.0, math.inf),
+            beta1=_gain("beta1", beta1, n),  # type: ignore[arg-type]
+            beta2=_gain("beta2", beta2, n),  # type: ignore[arg-type]
+            alpha=_gain("alpha", alpha, n),  # type: ignore[arg-type]
+            lam=_gain("lambda", lam, n),  # type: ignore[arg-type]
+            eps_guard=_gain("eps_guard", eps_guard, n),  # type: ignore[arg-type]
         )
 
 
@@ -212,8 +198,8 @@ class NTSMC(_SurfaceLaw):
             raise ValueError(f"switching must be one of 'sign', 'sat', 'smooth', got {switching!r}")
         self.switching = switching
         self.name = f"ntsmc-{switching}"
-        self.eta = _positive_vector("eta", eta, self.n)
-        self.boundary_layer = _scalar_in("boundary_layer", boundary_layer, 0.0, math.inf)
+        self.eta: Vector = _gain("eta", eta, self.n)  # type: ignore[assignment]
+        self.boundary_layer = float(_gain("boundary_layer", boundary_layer, self.n))  # type: ignore[arg-type]
 
     def psi(self, s: Vector) -> Vector:
         """The switching function of (20) / Remark 8."""
@@ -257,8 +243,8 @@ class STNTSMC(_SurfaceLaw):
         eps_guard: float = EPS_GUARD_DEFAULT,
     ) -> None:
         super().__init__(model, beta1, beta2, alpha, lam, eps_guard)
-        self.k1 = _positive_vector("k1", k1, self.n)
-        self.k2 = _positive_vector("k2", k2, self.n)
+        self.k1: Vector = _gain("k1", k1, self.n)  # type: ignore[assignment]
+        self.k2: Vector = _gain("k2", k2, self.n)  # type: ignore[assignment]
 
     def control(
         self, t: float, x1: Vector, x2: Vector, xd: Vector, xd_dot: Vector, xd_ddot: Vector, z: Vector
@@ -294,11 +280,11 @@ class CTSMC:
     ) -> None:
         self.model = model
         self.n = model.n
-        self.beta = _positive_vector("beta", beta, self.n)
-        self.eta1 = _positive_vector("eta1", eta1, self.n)
-        self.eta2 = _positive_vector("eta2", eta2, self.n)
-        self.gamma = _scalar_in("gamma", gamma, 1.0, 2.0)
-        self.phi = _scalar_in("phi", phi, 0.0, 1.0)
+        self.beta: Vector = _gain("beta", beta, self.n)  # type: ignore[assignment]
+        self.eta1: Vector = _gain("eta1", eta1, self.n)  # type: ignore[assignment]
+        self.eta2: Vector = _gain("eta2", eta2, self.n)  # type: ignore[assignment]
+        self.gamma = float(_gain("gamma", gamma, self.n))  # type: ignore[arg-type]
+        self.phi = float(_gain("phi", phi, self.n))  # type: ignore[arg-type]
 
     def control(
         self, t: float, x1: Vector, x2: Vector, xd: Vector, xd_dot: Vector, xd_ddot: Vector, z: Vector | None = None
@@ -315,18 +301,20 @@ class CTSMC:
 
 
 def make_law(name: str, model: SecondOrderModel, **gains: object) -> Law:
-    """Build a law by name ('st-ntsmc', 'ntsmc-sign', 'ntsmc-sat', 'ntsmc-smooth', 'c-tsmc').
+    """Build a law of the registry by name, with gains by their boundary keys (`lambda`, `k1`, …).
 
-    Gains not given take Table 1's values (ST-NTSMC, C-TSMC) or ntsmc's NTSMC
-    defaults (η = 15, φ = 0.05, with the ST-NTSMC surface of Table 1).
+    Gains not given take the registry's defaults: Table 1 (ST-NTSMC, C-TSMC) or
+    ntsmc's NTSMC defaults (η = 15, φ = 0.05, with the ST-NTSMC surface of Table 1).
+    ValueError names a gain the law does not take, or a bad value.
     """
-    try:
-        if name == "st-ntsmc":
-            return STNTSMC(model, **gains)  # type: ignore[arg-type]
-        if name in ("ntsmc-sign", "ntsmc-sat", "ntsmc-smooth"):
-            return NTSMC(model, switching=name.split("-")[1], **gains)  # type: ignore[arg-type]
-        if name == "c-tsmc":
-            return CTSMC(model, **gains)  # type: ignore[arg-type]
-    except TypeError as exc:  # an unknown gain name
-        raise ValueError(f"law {name!r}: {exc}") from None
-    raise ValueError(f"law must be one of {', '.join(LAW_NAMES)}; got {name!r}")
+    spec = get_law(name)
+    unknown = sorted(set(gains) - set(spec.gains))
+    if unknown:
+        hint = " (λ is spelled lambda)" if "lam" in unknown else ""
+        raise ValueError(f"{', '.join(unknown)} is not a gain of {name}{hint}; its gains are {', '.join(spec.gains)}")
+    kw = python_kwargs(gains)
+    if spec.family == "st-ntsmc":
+        return STNTSMC(model, **kw)  # type: ignore[arg-type]
+    if spec.family == "ntsmc":
+        return NTSMC(model, switching=spec.switching, **kw)  # type: ignore[arg-type]
+    return CTSMC(model, **kw)  # type: ignore[arg-type]

@@ -16,10 +16,17 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from ntsmc.registry import (
+    ARM_PARAMS,
+    DISTURBANCE_AMPLITUDE,
+    DISTURBANCE_FREQUENCY,
+    TERMS49,
+)
+
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
 
-G_EARTH = 9.81  # m/s², the paper's g
+G_EARTH = float(ARM_PARAMS["g"].default or 0.0)  # m/s², the paper's g
 
 
 class SecondOrderModel(Protocol):
@@ -51,17 +58,14 @@ class ArmParams:
     g: float = G_EARTH
 
     def __post_init__(self) -> None:
-        for name in ("m1", "m2", "l1", "l2"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
-        if not (math.isfinite(self.g) and self.g >= 0):
-            raise ValueError(f"g must be finite and >= 0 m/s², got {self.g!r}")
+        for key, spec in ARM_PARAMS.items():
+            spec.coerce(getattr(self, key))  # ValueError naming the field and its range
 
     def with_payload(self, payload: float) -> "ArmParams":
         """The same arm with a point payload (kg) at the tip of link 2."""
-        if not (math.isfinite(payload) and payload >= 0):
-            raise ValueError(f"payload must be finite and >= 0 kg, got {payload!r}")
+        if isinstance(payload, bool) or not (isinstance(payload, (int, float)) and math.isfinite(payload)
+                                             and payload >= 0):
+            raise ValueError(f"payload must be a finite number >= 0 kg, got {payload!r}")
         return ArmParams(self.m1, self.m2 + payload, self.l1, self.l2, self.g)
 
 
@@ -134,22 +138,11 @@ def friction_49(q: Vector, qdot: Vector) -> Vector:
     return np.array([qdot[0] + 2.0 * math.sin(q[0]), 0.5 * math.sin(q[1])])
 
 
-DISTURBANCE_AMPLITUDE = 0.2  # N·m, (49) as printed
-DISTURBANCE_FREQUENCY = 1.0  # rad/s of joint 1, (49) as printed; joint 2 runs at twice it
-
-
 def disturbance_49(t: float, amplitude: float = DISTURBANCE_AMPLITUDE,
-                   frequency: float = DISTURBANCE_FREQUENCY) -> Vector:  # fmt: skip
+                   frequency: float = DISTURBANCE_FREQUENCY) -> Vector:
     """τ_d(t) of (49), A [sin ωt, cos 2ωt] (N·m); as printed A = 0.2, ω = 1 (then ω t is t exactly)."""
     wt = frequency * t
     return np.array([amplitude * math.sin(wt), amplitude * math.cos(2.0 * wt)])
-
-
-def _nonneg(name: str, value: float, unit: str, strict: bool = False) -> float:
-    v = float(value)
-    if not (math.isfinite(v) and (v > 0 if strict else v >= 0)):
-        raise ValueError(f"{name} must be finite and {'>' if strict else '>='} 0{unit}, got {value!r}")
-    return v
 
 
 class ArmPlant:
@@ -163,13 +156,13 @@ class ArmPlant:
 
     def __init__(self, params: ArmParams | None = None, friction: bool = True, disturbance: bool = True,
                  friction_scale: float = 1.0, disturbance_amplitude: float = DISTURBANCE_AMPLITUDE,
-                 disturbance_frequency: float = DISTURBANCE_FREQUENCY) -> None:  # fmt: skip
+                 disturbance_frequency: float = DISTURBANCE_FREQUENCY) -> None:
         self.params = params or ArmParams()
         self.friction = bool(friction)
         self.disturbance = bool(disturbance)
-        self.friction_scale = _nonneg("friction_scale", friction_scale, "")
-        self.disturbance_amplitude = _nonneg("disturbance_amplitude", disturbance_amplitude, " N·m")
-        self.disturbance_frequency = _nonneg("disturbance_frequency", disturbance_frequency, " rad/s", strict=True)
+        self.friction_scale = float(TERMS49["friction_scale"].coerce(friction_scale))  # type: ignore[arg-type]
+        self.disturbance_amplitude = float(TERMS49["disturbance_amplitude"].coerce(disturbance_amplitude))  # type: ignore[arg-type]
+        self.disturbance_frequency = float(TERMS49["disturbance_frequency"].coerce(disturbance_frequency))  # type: ignore[arg-type]
 
     def accel(self, t: float, q: Vector, qdot: Vector, tau: Vector) -> Vector:
         """q̈ from (47); Cramer's rule on the 2×2 M because this is the simulator's hot path."""

@@ -6,10 +6,10 @@ of docs/equations.md at C speed) and pointwise access to the C laws
 tests and the verification suite can compare the C implementation with the
 independent Python one in ntsmc.laws.
 
-Parameters use the Python laws' keyword names (beta1, beta2, alpha, lam, k1,
-k2, eps_guard, eta, boundary_layer, beta, eta1, eta2, gamma, phi); vector
-gains take a scalar (both joints) or one value per joint; what is not given
-takes the C core's defaults (Table 1; NTSMC η = 15, boundary layer 0.05).
+Parameters use the registry's keys (ntsmc.registry: beta1, beta2, alpha, lambda,
+k1, k2, eps_guard, eta, boundary_layer, beta, eta1, eta2, gamma, phi); per-joint
+gains take a scalar (both joints) or one value per joint; what is not given takes
+the C core's defaults (Table 1; NTSMC η = 15, boundary layer 0.05).
 The shared library is built on first use by `ntsmc.build.ensure_built`;
 the environment variable NTSMC_CORE_LIB, when set, names a shared library
 to load instead (a sanitizer or debug build of the same sources).
@@ -18,7 +18,6 @@ to load instead (a sanitizer or debug build of the same sources).
 from __future__ import annotations
 
 import ctypes as ct
-import math
 import os
 from functools import lru_cache
 from typing import Mapping, Sequence, Union
@@ -26,28 +25,21 @@ from typing import Mapping, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ntsmc.models import DISTURBANCE_AMPLITUDE, DISTURBANCE_FREQUENCY, ArmParams
+from ntsmc.models import ArmParams
 from ntsmc.references import SineReference
+from ntsmc.registry import (
+    DISTURBANCE_AMPLITUDE,
+    DISTURBANCE_FREQUENCY,
+    GAINS,
+    LAW_IDS,
+    N_JOINTS,
+    SURFACE_GAINS,
+    get_law,
+    law_gains,
+)
 
 Array = NDArray[np.float64]
-N = 2  # NTSMC_N: the C core is written for the two-link arm's two joints
-
-LAW_IDS = {"st-ntsmc": 0, "ntsmc-sign": 1, "ntsmc-sat": 2, "ntsmc-smooth": 3, "c-tsmc": 4}
-
-_SURFACE_KEYS = ("beta1", "beta2", "alpha", "lam", "eps_guard")
-# The keyword arguments each Python law accepts (ntsmc.laws), so that a gain
-# meant for another law is an error here too instead of being ignored.
-LAW_KEYS: dict[str, tuple[str, ...]] = {
-    "st-ntsmc": _SURFACE_KEYS + ("k1", "k2"),
-    "ntsmc-sign": _SURFACE_KEYS + ("eta", "boundary_layer"),
-    "ntsmc-sat": _SURFACE_KEYS + ("eta", "boundary_layer"),
-    "ntsmc-smooth": _SURFACE_KEYS + ("eta", "boundary_layer"),
-    "c-tsmc": ("beta", "eta1", "eta2", "gamma", "phi"),
-}
-_VECTOR_KEYS = ("beta1", "beta2", "eta", "beta", "eta1", "eta2")
-# k1, k2 are per-joint in ntsmc.laws but one scalar each in the C core's struct.
-_SCALAR_KEYS = {"alpha": "alpha", "lam": "lambda", "eps_guard": "eps_guard", "k1": "k1", "k2": "k2",
-                "boundary_layer": "boundary_layer", "gamma": "gamma", "phi": "phi"}  # fmt: skip
+N = N_JOINTS  # NTSMC_N: the C core is written for the two-link arm's two joints
 
 _Vec = ct.c_double * N
 
@@ -59,7 +51,7 @@ class LawParamsC(ct.Structure):
         ("law", ct.c_int),
         ("beta1", _Vec), ("beta2", _Vec), ("alpha", ct.c_double), ("lambda", ct.c_double),
         ("eps_guard", ct.c_double),
-        ("k1", ct.c_double), ("k2", ct.c_double),
+        ("k1", _Vec), ("k2", _Vec),
         ("eta", _Vec), ("boundary_layer", ct.c_double),
         ("beta", _Vec), ("eta1", _Vec), ("eta2", _Vec), ("gamma", ct.c_double), ("phi", ct.c_double),
     ]  # fmt: skip
@@ -153,31 +145,28 @@ def _raise_check(rc: int, buf: ct.Array[ct.c_char]) -> None:
 ParamValue = Union[float, Sequence[float], Array]
 
 
-def law_params(law: str, params: Mapping[str, ParamValue] | None = None, *, keys: Sequence[str] | None = None) -> LawParamsC:
-    """The C parameter struct for `law` with `params` over the core's defaults, validated by the C check.
+def law_params(law: str, params: Mapping[str, ParamValue] | None = None, *,
+               keys: Sequence[str] | None = None) -> LawParamsC:
+    """The C parameter struct for `law` with `params` (registry keys) over the core's defaults.
 
-    Raises ValueError for an unknown law, a key the law does not take, a
-    malformed value, or a value the C core refuses (its message names the
-    parameter and its allowed range).
+    The values are validated by the registry (ntsmc.registry.law_gains) and again by
+    the C core's own check, which is the core's guarantee. Raises ValueError for an
+    unknown law, a key the law does not take, a malformed value, or a value out of range.
     """
-    if law not in LAW_IDS:
-        raise ValueError(f"law must be one of {', '.join(LAW_IDS)}; got {law!r}")
-    allowed = tuple(keys) if keys is not None else LAW_KEYS[law]
+    spec = get_law(law)
+    if keys is not None:  # a subset of the law's gains (the surface alone)
+        bad = sorted(set(params or {}) - set(keys))
+        if bad:
+            raise ValueError(f"{', '.join(bad)} is not a surface parameter; they are {', '.join(keys)}")
+    gains = law_gains(spec, params)
     p = LawParamsC()
     _lib().ntsmc_law_params_default(ct.byref(p))
-    p.law = LAW_IDS[law]
-    for key, value in (params or {}).items():
-        if key not in allowed:
-            raise ValueError(f"law {law!r} takes no parameter {key!r}; it takes {', '.join(allowed)}")
-        if key in _VECTOR_KEYS:
-            getattr(p, key)[:] = _vec(key, value).tolist()
+    p.law = spec.id
+    for key, value in gains.items():
+        if GAINS[key].shape == "joint":
+            getattr(p, key)[:] = list(value)  # type: ignore[arg-type]
         else:
-            v = _vec(key, value)
-            if v[0] != v[1] and not (math.isnan(v[0]) and math.isnan(v[1])):
-                raise ValueError(
-                    f"{key} must be one value for both joints in the C core (FMU), got {v.tolist()}"
-                )
-            setattr(p, _SCALAR_KEYS[key], float(v[0]))
+            setattr(p, key, float(value))  # type: ignore[arg-type]
     check_params(p)
     return p
 
@@ -215,9 +204,9 @@ def surface(params: Mapping[str, ParamValue] | LawParamsC | None, t: float, eps:
             deps: ArrayLike) -> tuple[Array, Array]:
     """(s, A) of the surface (3) and (21), with the eps_guard rule, from the C core.
 
-    params: the surface keys (beta1, beta2, alpha, lam, eps_guard) or a struct.
+    params: the surface keys (beta1, beta2, alpha, lambda, eps_guard) or a struct.
     """
-    p = params if isinstance(params, LawParamsC) else law_params("st-ntsmc", params, keys=_SURFACE_KEYS)
+    p = params if isinstance(params, LawParamsC) else law_params("st-ntsmc", params, keys=SURFACE_GAINS)
     e, de = _vec("eps", eps), _vec("deps", deps)
     s, A = np.empty(N), np.empty(N)
     _lib().ntsmc_surface(ct.byref(p), float(t), _ptr(e), _ptr(de), _ptr(s), _ptr(A))

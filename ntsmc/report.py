@@ -216,14 +216,14 @@ def _equivalence_figure(ctx: ReportContext) -> None:
 
 def part_gains(ctx: ReportContext) -> dict[str, Any]:
     """The gain conditions evaluated on each controller FMU's default (start) parameters."""
-    from ntsmc.cli_verify import load_gain_file
+    from ntsmc.config import read_gain_file
     from ntsmc.fmu import iter_fmus
     from ntsmc.gains import evaluate
 
     out: dict[str, Any] = {}
     for model, fmi, path in iter_fmus():
         if model == "controller":
-            out[path.name] = evaluate(load_gain_file(path))
+            out[path.name] = evaluate(read_gain_file(path))
     return {"fmus": out}
 
 

@@ -14,14 +14,24 @@ from typing import Callable, Literal, Mapping
 
 import numpy as np
 
-from ntsmc.laws import LAW_NAMES, make_law
-from ntsmc.models import DISTURBANCE_AMPLITUDE, DISTURBANCE_FREQUENCY, ArmParams, ArmPlant, TwoLinkArm
+from ntsmc.laws import make_law
+from ntsmc.models import ArmParams, ArmPlant, TwoLinkArm
 from ntsmc.references import SineReference
+from ntsmc.registry import (
+    DISTURBANCE_AMPLITUDE,
+    DISTURBANCE_FREQUENCY,
+    ENGINES,
+    MISMATCH_PAYLOAD,
+    Q0_PAPER,
+    QDOT0_PAPER,
+    check_engine,
+    get_law,
+    law_gains,
+)
 from ntsmc.simulate import SimulationResult, n_substeps, simulate
 
+__all__ = ["ENGINES", "SCENARIOS", "Scenario", "get_scenario", "mismatch_scenario", "paper_scenario", "run"]
 Engine = Literal["python", "native"]
-ENGINES: tuple[str, ...] = ("python", "native")
-MISMATCH_PAYLOAD = 0.5  # kg at the tip of link 2: +50 % on m2, a typical gripped load
 
 
 @dataclass(frozen=True)
@@ -38,15 +48,15 @@ class Scenario:
     disturbance_amplitude: float = DISTURBANCE_AMPLITUDE
     disturbance_frequency: float = DISTURBANCE_FREQUENCY
     reference: SineReference = field(default_factory=SineReference)
-    q0: tuple[float, float] = (1.3, 0.3)
-    qdot0: tuple[float, float] = (0.0, 0.0)
+    q0: tuple[float, float] = Q0_PAPER
+    qdot0: tuple[float, float] = QDOT0_PAPER
     T: float = 10.0
     Ts: float = 1e-4
     h: float | None = None  # plant RK4 step; None = Ts
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.T) and self.T > 0):
-            raise ValueError(f"T must be finite and > 0 s, got {self.T!r}")
+        if isinstance(self.T, bool) or not (isinstance(self.T, (int, float)) and math.isfinite(self.T) and self.T > 0):
+            raise ValueError(f"T must be a finite number > 0 s, got {self.T!r}")
         n_substeps(self.Ts, self.h)  # validates Ts and h
         self.plant_model()  # validates the (49) scales
         for name in ("q0", "qdot0"):
@@ -56,8 +66,8 @@ class Scenario:
 
     def plant_model(self) -> ArmPlant:
         """The true arm (47) with (49) as this scenario switches and scales it."""
-        return ArmPlant(self.plant, self.friction, self.disturbance, self.friction_scale, self.disturbance_amplitude,
-                        self.disturbance_frequency)  # fmt: skip
+        return ArmPlant(self.plant, self.friction, self.disturbance, self.friction_scale,
+                        self.disturbance_amplitude, self.disturbance_frequency)
 
     def with_(self, **changes: object) -> "Scenario":
         """A copy with some fields changed (validated again)."""
@@ -98,13 +108,13 @@ def run(
     engine="python" runs the oracle (ntsmc.laws, ntsmc.simulate); "native" runs the
     same loop in the C core (ntsmc.native), about a thousand times faster.
     """
-    gains = dict(gains or {})
-    if law not in LAW_NAMES:
-        raise ValueError(f"law must be one of {', '.join(LAW_NAMES)}; got {law!r}")
-    # build the Python law even for the native engine: it validates the gains with the same messages
-    py_law = make_law(law, TwoLinkArm(scenario.nominal), **gains)
-    meta = {"scenario": scenario.name, "law": law, "gains": {k: np.asarray(v).tolist() for k, v in gains.items()}}
+    spec = get_law(law)
+    check_engine(engine)
+    gains = law_gains(spec, gains)  # validated once, by the registry
+    meta = {"scenario": scenario.name, "law": law, "gains": {k: list(v) if isinstance(v, tuple) else v
+                                                             for k, v in gains.items()}}
     if engine == "python":
+        py_law = make_law(law, TwoLinkArm(scenario.nominal), **gains)
         res = simulate(
             py_law,
             scenario.plant_model(),
@@ -137,13 +147,11 @@ def run(
             n_sub=n_substeps(scenario.Ts, scenario.h),
             n_steps=K,
         )
-        res = SimulationResult(
-            t=out["t"], q=out["q"], qdot=out["qdot"], e=out["e"], edot=out["edot"], s=out["s"], tau=out["u"], z=out["z"]
-        )
-        res.meta = {"engine": "native", "Ts": scenario.Ts, "n_sub": n_substeps(scenario.Ts, scenario.h), "T": K * scenario.Ts}
+        res = SimulationResult(t=out["t"], q=out["q"], qdot=out["qdot"], e=out["e"], edot=out["edot"], s=out["s"],
+                               tau=out["u"], z=out["z"])
+        res.meta = {"engine": "native", "Ts": scenario.Ts, "n_sub": n_substeps(scenario.Ts, scenario.h),
+                    "T": K * scenario.Ts}
         if progress is not None:
             progress(K, K)
-    else:
-        raise ValueError(f"engine must be one of {', '.join(ENGINES)}; got {engine!r}")
     res.meta.update(meta)
     return res

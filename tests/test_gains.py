@@ -167,8 +167,14 @@ def test_recommend_lipschitz_passes(d1: float, d2: float) -> None:
         (lambda: G.condition_theorem4(0.3, 12.0, -3.0), "lambda"),
         (lambda: G.condition_theorem7(15.0, -1.0), "dbar"),
         (lambda: G.condition_34([9.0, 9.0, 9.0], [5.0, 5.0], 0.1), "per-joint"),
-        (lambda: G.evaluate({"kk1": 3}), "unknown gain key"),
-        (lambda: G.evaluate({}), "nothing to evaluate"),
+        (lambda: G.evaluate({"kk1": 3}), "unknown key"),
+        (lambda: G.evaluate({"lam": 3}), "λ is spelled lambda"),
+        (lambda: G.evaluate({}), "no condition can be evaluated"),
+        (lambda: G.evaluate({"k1": 9, "k2": 5}), "no condition can be evaluated"),
+        (lambda: G.evaluate({"k1": [9, 9, 9], "k2": 5, "delta": 0.2}, joints=2), "k1 has 3 values; give one or 2"),
+        (lambda: G.evaluate({"k1": 9, "k2": 5, "alpha": 0.3, "beta1": 12, "lambda": 3}, require=["34"]),
+         "theorem9-34 needs k1, k2 and delta"),
+        (lambda: G.evaluate({"k1": 9, "k2": 1e308, "delta": 1e-308}), "not a finite number"),
     ],
 )
 def test_bad_values_name_the_parameter(call, name: str) -> None:  # type: ignore[no-untyped-def]
@@ -177,8 +183,8 @@ def test_bad_values_name_the_parameter(call, name: str) -> None:  # type: ignore
 
 
 def test_evaluate_applies_what_it_can() -> None:
-    r = G.evaluate({"k1": 9, "k2": 5, "alpha": 0.3, "beta1": [12, 12], "lam": 3})
-    assert [c["id"] for c in r["conditions"]] == ["theorem4"]
+    r = G.evaluate({"k1": 9, "k2": 5, "alpha": 0.3, "beta1": [12, 12], "lambda": 3})
+    assert [c["id"] for c in r["conditions"]] == ["theorem4"] and r["evaluated"] == ["theorem4"]
     assert r["certificates"]["delta_max_34"] == [pytest.approx(DELTA_MAX_TABLE1, rel=EXACT)]
     assert r["passed"]
 
@@ -196,6 +202,24 @@ def test_check_exit_codes() -> None:
     assert run("check", "--alpha", "1.2", "--beta1", "12", "--lambda", "3")[0] == 2
     assert run("check", "--k1", "x")[0] == 2
     assert run("check")[0] == 2
+
+
+@pytest.mark.parametrize("args, culprit", [
+    (("--k1", "9", "--k2", "5"), "no condition can be evaluated"),  # a gate that checks nothing must not pass
+    (("--eta", "15"), "no condition can be evaluated"),
+    (("--k1", "9,9,9", "--k2", "5", "--delta", "0.2"), "k1 has 3 values"),
+    (("--k2", "1e308", "--k1", "9", "--delta", "1e-308"), "not a finite number"),
+    (("--k1", "9", "--k2", "5", "--alpha", "0.3", "--beta1", "12", "--lambda", "3", "--require", "34"),
+     "theorem9-34 needs k1, k2 and delta"),
+    (("--k1", "9", "--k2", "5", "--delta", "0.2", "--require", "pid"), "unknown condition 'pid'"),
+])
+def test_check_refuses_inputs_that_certify_nothing(args: tuple[str, ...], culprit: str) -> None:
+    code, out = run("check", *args)
+    assert code == 2 and culprit in out and "Traceback" not in out
+
+
+def test_check_require_passes_when_the_condition_is_evaluated() -> None:
+    assert run("check", "--k1", "9", "--k2", "5", "--delta", "0.2", "--require", "34")[0] == 0
 
 
 def test_check_json_and_per_joint_flags() -> None:
@@ -231,10 +255,21 @@ def test_check_from_the_controller_fmu() -> None:
     code, out = run("check", "--from", str(locate("controller", 3)), "--json")
     assert code == 0
     r = json.loads(out)
-    assert r["inputs"]["k1"] == 9.0 and r["inputs"]["beta1"] == [12.0, 12.0]  # Table 1 start values
-    assert r["certificates"]["delta_max_34"] == [pytest.approx(DELTA_MAX_TABLE1, rel=EXACT)]
+    assert r["inputs"]["k1"] == [9.0, 9.0] and r["inputs"]["beta1"] == [12.0, 12.0]  # Table 1 start values
+    assert r["certificates"]["delta_max_34"] == [pytest.approx(DELTA_MAX_TABLE1, rel=EXACT)] * 2
     code, _ = run("check", "--from", str(locate("controller", 2)), "--delta", "0.3")
     assert code == 1
+    code, _ = run("check", "--from", str(locate("controller", 2)), "--delta", "0.2", "--require", "34,theorem4")
+    assert code == 0
+
+
+def test_check_from_a_simulate_config_reads_its_gains_table(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    cfg = tmp_path / "run.toml"
+    cfg.write_text('[gains]\nk1 = [9.0, 8.5]\nk2 = 5.0\neps_guard = 1e-9\n[bounds]\ndelta = 0.2\n'
+                   '[scenario]\nT = 2.0\n')
+    code, out = run("check", "--from", str(cfg), "--json")
+    assert code == 0, out
+    assert json.loads(out)["inputs"] == {"k1": [9.0, 8.5], "k2": 5.0, "delta": 0.2}
 
 
 def test_design_prints_verified_values() -> None:

@@ -120,8 +120,8 @@ def test_scaled_49_terms() -> None:
 
 @pytest.mark.parametrize("kw,message", [
     ({"friction_scale": -1.0}, "friction_scale must be finite and >= 0"),
-    ({"disturbance_amplitude": float("nan")}, "disturbance_amplitude must be finite and >= 0 N·m"),
-    ({"disturbance_frequency": 0.0}, "disturbance_frequency must be finite and > 0 rad/s"),
+    ({"disturbance_amplitude": float("nan")}, "disturbance_amplitude = nan is invalid: disturbance_amplitude must be finite and >= 0"),
+    ({"disturbance_frequency": 0.0}, "disturbance_frequency = 0 is invalid: disturbance_frequency must be finite and > 0"),
 ])  # fmt: skip
 def test_scaled_49_terms_are_validated(kw: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):

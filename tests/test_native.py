@@ -12,6 +12,7 @@ import pytest
 
 from ntsmc import native
 from ntsmc.laws import LAW_NAMES, make_law, surface, surface_A
+from ntsmc.registry import python_kwargs
 from ntsmc.models import ArmParams, ArmPlant, TwoLinkArm, arm_terms
 from ntsmc.references import SineReference
 from ntsmc.simulate import simulate
@@ -32,7 +33,7 @@ SQRT6 = math.sqrt(6.0)
 # h0 = (1, -1), so f = -M0^-1 h0 = (-0.5, 1) and b^-1 = M0.
 M0 = np.array([[2.0, 0.0], [0.0, 1.0]])
 H0 = np.array([1.0, -1.0])
-SURF = dict(beta1=2.0, beta2=3.0, alpha=0.25, lam=1.0)
+SURF = dict(beta1=2.0, beta2=3.0, alpha=0.25, **{"lambda": 1.0})
 
 
 class TestSurfaceByHand:
@@ -46,7 +47,7 @@ class TestSurfaceByHand:
 
     def test_decay_and_power(self) -> None:
         # ε = (2, 0): r = 4, α = 1/2: r^(−α) = 1/2, r^(−α−1) = 1/8; λ = 1, t = ln 2: e^(−λt) = 1/2
-        p = dict(beta1=1.0, beta2=4.0, alpha=0.5, lam=1.0)
+        p = dict(beta1=1.0, beta2=4.0, alpha=0.5, **{"lambda": 1.0})
         s, A = native.surface(p, math.log(2.0), [2.0, 0.0], [1.0, 3.0])
         # s = ε̇ + ε + 4·(1/2)(1/2)ε = (1 + 2 + 2, 3)
         np.testing.assert_allclose(s, [5.0, 3.0], atol=EXACT)
@@ -54,7 +55,7 @@ class TestSurfaceByHand:
         np.testing.assert_allclose(A, [-0.5, 0.75], atol=EXACT)
 
     def test_per_joint_gains(self) -> None:
-        p = dict(beta1=[1.0, 2.0], beta2=[3.0, 5.0], alpha=0.25, lam=1.0)
+        p = dict(beta1=[1.0, 2.0], beta2=[3.0, 5.0], alpha=0.25, **{"lambda": 1.0})
         s, _ = native.surface(p, 0.0, [0.6, 0.8], [0.0, 0.0])
         np.testing.assert_allclose(s, [0.6 + 1.8, 1.6 + 4.0], atol=EXACT)
 
@@ -69,14 +70,14 @@ class TestGuard:
 
     def test_below_guard_is_linear_term(self) -> None:
         # ε_g = 1e-3, α = 1/2: r_g^(−α) = 1e3 while ‖ε‖ < 1e-3; λ = 2, t = 0
-        p = dict(beta1=1.0, beta2=1.0, alpha=0.5, lam=2.0, eps_guard=1e-3)
+        p = dict(beta1=1.0, beta2=1.0, alpha=0.5, eps_guard=1e-3, **{"lambda": 2.0})
         eps, deps = np.array([1e-4, -2e-4]), np.array([1.0, -2.0])
         s, A = native.surface(p, 0.0, eps, deps)
         np.testing.assert_allclose(s, deps + eps + 1e3 * eps, rtol=EXACT)
         np.testing.assert_allclose(A, 1e3 * (deps - 2.0 * eps), rtol=EXACT)
 
     def test_surface_continuous_across_guard(self) -> None:
-        p = dict(beta1=1.0, beta2=1.0, alpha=0.5, lam=2.0, eps_guard=1e-3)
+        p = dict(beta1=1.0, beta2=1.0, alpha=0.5, eps_guard=1e-3, **{"lambda": 2.0})
         d = np.array([0.6, 0.8])
         inside, _ = native.surface(p, 0.0, d * (1e-3 * (1 - 1e-12)), [0.0, 0.0])
         outside, _ = native.surface(p, 0.0, d * (1e-3 * (1 + 1e-12)), [0.0, 0.0])
@@ -196,22 +197,25 @@ class TestValidation:
         [
             ("st-ntsmc", "alpha", 1.0, "alpha = 1 is invalid: alpha must be in (0, 1)"),
             ("st-ntsmc", "alpha", 0.0, "alpha must be in (0, 1)"),
-            ("st-ntsmc", "lam", 0.0, "lambda must be finite and > 0"),
-            ("st-ntsmc", "beta1", [1.0, -1.0], "beta1[1] = -1 is invalid: beta1 must be finite and > 0"),
-            ("st-ntsmc", "beta2", 0.0, "beta2[0]"),
+            ("st-ntsmc", "lambda", 0.0, "lambda must be finite and > 0"),
+            ("st-ntsmc", "beta1", [1.0, -1.0], "beta1[2] = -1 is invalid: beta1 must be finite and > 0"),
+            ("st-ntsmc", "beta2", 0.0, "beta2 = 0 is invalid"),
+            ("st-ntsmc", "k1", [9.0, 0.0], "k1[2] = 0 is invalid: k1 must be finite and > 0"),
+            ("st-ntsmc", "k1", True, "k1 must be a number"),
+            ("st-ntsmc", "alpha", [0.3, 0.3], "alpha must be a number"),
             ("st-ntsmc", "k1", -9.0, "k1 = -9 is invalid"),
             ("st-ntsmc", "k2", 0.0, "k2"),
             ("st-ntsmc", "eps_guard", 0.0, "eps_guard must be finite and > 0"),
             ("st-ntsmc", "alpha", float("nan"), "alpha = nan is invalid"),
-            ("st-ntsmc", "lam", float("inf"), "lambda = inf is invalid"),
-            ("ntsmc-sign", "eta", [15.0, 0.0], "eta[1]"),
+            ("st-ntsmc", "lambda", float("inf"), "lambda = inf is invalid"),
+            ("ntsmc-sign", "eta", [15.0, 0.0], "eta[2]"),
             ("ntsmc-sat", "boundary_layer", -0.05, "boundary_layer must be finite and > 0"),
             ("c-tsmc", "gamma", 2.0, "gamma must be in (1, 2)"),
             ("c-tsmc", "gamma", 1.0, "gamma must be in (1, 2)"),
             ("c-tsmc", "phi", 1.0, "phi must be in (0, 1)"),
-            ("c-tsmc", "beta", 0.0, "beta[0]"),
-            ("c-tsmc", "eta1", -1.0, "eta1[0]"),
-            ("c-tsmc", "eta2", [45.0, float("nan")], "eta2[1]"),
+            ("c-tsmc", "beta", 0.0, "beta = 0 is invalid"),
+            ("c-tsmc", "eta1", -1.0, "eta1 = -1 is invalid"),
+            ("c-tsmc", "eta2", [45.0, float("nan")], "eta2[2] = nan"),
         ],
     )
     def test_message_names_parameter_and_range(self, law: str, key: str, value: object, text: str) -> None:
@@ -221,7 +225,8 @@ class TestValidation:
 
     def test_defaults_are_table_1(self) -> None:
         p = native.law_params("st-ntsmc")
-        assert (list(p.beta1), list(p.beta2), p.k1, p.k2, p.alpha) == ([12.0] * 2, [10.0] * 2, 9.0, 5.0, 0.3)
+        assert (list(p.beta1), list(p.beta2), list(p.k1), list(p.k2), p.alpha) == ([12.0] * 2, [10.0] * 2, [9.0] * 2,
+                                                                                 [5.0] * 2, 0.3)
         assert getattr(p, "lambda") == 3.0 and p.eps_guard == 1e-9
         assert (list(p.eta), p.boundary_layer) == ([15.0] * 2, 0.05)
         assert (list(p.beta), list(p.eta1), list(p.eta2), p.gamma, p.phi) == ([10.0] * 2, [25.0] * 2, [45.0] * 2,
@@ -234,15 +239,20 @@ class TestValidation:
             native.check_params(p)
 
     def test_unknown_key_and_law(self) -> None:
-        with pytest.raises(ValueError, match="takes no parameter 'k1'"):
+        with pytest.raises(ValueError, match="k1 is not a gain of c-tsmc"):
             native.law_params("c-tsmc", {"k1": 9.0})
         with pytest.raises(ValueError, match="law must be one of"):
             native.law_params("pid", {})
 
-    def test_k1_per_joint_must_agree(self) -> None:
-        assert native.law_params("st-ntsmc", {"k1": [7.0, 7.0]}).k1 == 7.0
-        with pytest.raises(ValueError, match="k1 must be one value for both joints"):
-            native.law_params("st-ntsmc", {"k1": [7.0, 8.0]})
+    def test_k1_k2_are_per_joint_in_the_c_core(self) -> None:
+        p = native.law_params("st-ntsmc", {"k1": [7.0, 8.0], "k2": 3.0})
+        assert (list(p.k1), list(p.k2)) == ([7.0, 8.0], [3.0, 3.0])
+
+    def test_the_c_check_refuses_what_the_registry_refuses(self) -> None:
+        p = native.law_params("st-ntsmc")
+        p.k2[1] = -1.0  # past the registry: the C core's own check
+        with pytest.raises(ValueError, match=r"k2\[2\] = -1 is invalid: k2 must be finite and > 0"):
+            native.check_params(p)
 
     @pytest.mark.parametrize(
         "field, value, text",
@@ -282,7 +292,7 @@ def _random_gains(rng: np.random.Generator, law: str) -> dict[str, object]:
         return dict(beta=rng.uniform(0.5, 20, 2), eta1=rng.uniform(1, 50, 2), eta2=rng.uniform(1, 80, 2),
                     gamma=rng.uniform(1.05, 1.95), phi=rng.uniform(0.05, 0.95))  # fmt: skip
     g: dict[str, object] = dict(beta1=rng.uniform(0.5, 20, 2), beta2=rng.uniform(0.5, 20, 2),
-                                alpha=rng.uniform(0.02, 0.98), lam=rng.uniform(0.1, 10))  # fmt: skip
+                                alpha=rng.uniform(0.02, 0.98), **{"lambda": rng.uniform(0.1, 10)})
     if law == "st-ntsmc":
         g.update(k1=rng.uniform(0.5, 20), k2=rng.uniform(0.5, 20))
     else:
@@ -343,8 +353,8 @@ class TestAgainstPythonLaws:
 
         for _ in range(1000):
             g = dict(beta1=rng.uniform(0.5, 20, 2), beta2=rng.uniform(0.5, 20, 2), alpha=float(rng.uniform(0.02, 0.98)),
-                     lam=float(rng.uniform(0.1, 10)), eps_guard=float(rng.choice([1e-9, 1e-6, 1e-3])))  # fmt: skip
-            sp = SurfaceParams.build(2, **g)  # type: ignore[arg-type]
+                     eps_guard=float(rng.choice([1e-9, 1e-6, 1e-3])), **{"lambda": float(rng.uniform(0.1, 10))})
+            sp = SurfaceParams.build(2, **python_kwargs(g))  # type: ignore[arg-type]
             t = float(rng.uniform(0, 3))
             eps, deps = _error_scale(rng) * rng.normal(size=2), rng.normal(size=2)
             s_c, A_c = native.surface(g, t, eps, deps)

@@ -99,233 +99,241 @@
       <Real start="1e-09" unit="rad"/>
     </ScalarVariable>
     <!-- index 12 -->
-    <ScalarVariable name="k1" valueReference="11" description="ST-NTSMC (30): super-twisting gain k1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="k1[1]" valueReference="11" description="ST-NTSMC (30): super-twisting gain k1, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
       <Real start="9.0"/>
     </ScalarVariable>
     <!-- index 13 -->
-    <ScalarVariable name="k2" valueReference="12" description="ST-NTSMC (30): super-twisting integral gain k2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
-      <Real start="5.0" unit="rad/s3"/>
+    <ScalarVariable name="k1[2]" valueReference="12" description="ST-NTSMC (30): super-twisting gain k1, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="9.0"/>
     </ScalarVariable>
     <!-- index 14 -->
-    <ScalarVariable name="eta[1]" valueReference="13" description="NTSMC (20): switching gain eta, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
-      <Real start="15.0" unit="rad/s2"/>
+    <ScalarVariable name="k2[1]" valueReference="13" description="ST-NTSMC (30): super-twisting integral gain k2, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="5.0" unit="rad/s3"/>
     </ScalarVariable>
     <!-- index 15 -->
-    <ScalarVariable name="eta[2]" valueReference="14" description="NTSMC (20): switching gain eta, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
-      <Real start="15.0" unit="rad/s2"/>
+    <ScalarVariable name="k2[2]" valueReference="14" description="ST-NTSMC (30): super-twisting integral gain k2, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="5.0" unit="rad/s3"/>
     </ScalarVariable>
     <!-- index 16 -->
-    <ScalarVariable name="boundary_layer" valueReference="15" description="NTSMC sat and smooth switching: boundary layer (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
-      <Real start="0.05" unit="rad/s"/>
+    <ScalarVariable name="eta[1]" valueReference="15" description="NTSMC (20): switching gain eta, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="15.0" unit="rad/s2"/>
     </ScalarVariable>
     <!-- index 17 -->
-    <ScalarVariable name="beta[1]" valueReference="16" description="C-TSMC (52): surface gain beta, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
-      <Real start="10.0"/>
+    <ScalarVariable name="eta[2]" valueReference="16" description="NTSMC (20): switching gain eta, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="15.0" unit="rad/s2"/>
     </ScalarVariable>
     <!-- index 18 -->
-    <ScalarVariable name="beta[2]" valueReference="17" description="C-TSMC (52): surface gain beta, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
-      <Real start="10.0"/>
+    <ScalarVariable name="boundary_layer" valueReference="17" description="NTSMC sat and smooth switching: boundary layer (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="0.05" unit="rad/s"/>
     </ScalarVariable>
     <!-- index 19 -->
-    <ScalarVariable name="eta1[1]" valueReference="18" description="C-TSMC (52): linear reaching gain eta1, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
-      <Real start="25.0" unit="1/s2"/>
+    <ScalarVariable name="beta[1]" valueReference="18" description="C-TSMC (52): surface gain beta, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="10.0"/>
     </ScalarVariable>
     <!-- index 20 -->
-    <ScalarVariable name="eta1[2]" valueReference="19" description="C-TSMC (52): linear reaching gain eta1, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
-      <Real start="25.0" unit="1/s2"/>
+    <ScalarVariable name="beta[2]" valueReference="19" description="C-TSMC (52): surface gain beta, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="10.0"/>
     </ScalarVariable>
     <!-- index 21 -->
-    <ScalarVariable name="eta2[1]" valueReference="20" description="C-TSMC (52): power reaching gain eta2, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
-      <Real start="45.0"/>
+    <ScalarVariable name="eta1[1]" valueReference="20" description="C-TSMC (52): linear reaching gain eta1, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="25.0" unit="1/s2"/>
     </ScalarVariable>
     <!-- index 22 -->
-    <ScalarVariable name="eta2[2]" valueReference="21" description="C-TSMC (52): power reaching gain eta2, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
-      <Real start="45.0"/>
+    <ScalarVariable name="eta1[2]" valueReference="21" description="C-TSMC (52): linear reaching gain eta1, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="25.0" unit="1/s2"/>
     </ScalarVariable>
     <!-- index 23 -->
-    <ScalarVariable name="gamma" valueReference="22" description="C-TSMC (52): surface exponent gamma, 1 &lt; gamma &lt; 2" causality="parameter" variability="tunable" initial="exact">
-      <Real start="1.5"/>
+    <ScalarVariable name="eta2[1]" valueReference="22" description="C-TSMC (52): power reaching gain eta2, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="45.0"/>
     </ScalarVariable>
     <!-- index 24 -->
-    <ScalarVariable name="phi" valueReference="23" description="C-TSMC (52): reaching exponent phi, 0 &lt; phi &lt; 1" causality="parameter" variability="tunable" initial="exact">
-      <Real start="0.3"/>
+    <ScalarVariable name="eta2[2]" valueReference="23" description="C-TSMC (52): power reaching gain eta2, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="45.0"/>
     </ScalarVariable>
     <!-- index 25 -->
-    <ScalarVariable name="offset[1]" valueReference="24" description="Internal reference: offset of joint 1" causality="parameter" variability="tunable" initial="exact">
-      <Real start="1.0" unit="rad"/>
+    <ScalarVariable name="gamma" valueReference="24" description="C-TSMC (52): surface exponent gamma, 1 &lt; gamma &lt; 2" causality="parameter" variability="tunable" initial="exact">
+      <Real start="1.5"/>
     </ScalarVariable>
     <!-- index 26 -->
-    <ScalarVariable name="offset[2]" valueReference="25" description="Internal reference: offset of joint 2" causality="parameter" variability="tunable" initial="exact">
-      <Real start="1.0" unit="rad"/>
+    <ScalarVariable name="phi" valueReference="25" description="C-TSMC (52): reaching exponent phi, 0 &lt; phi &lt; 1" causality="parameter" variability="tunable" initial="exact">
+      <Real start="0.3"/>
     </ScalarVariable>
     <!-- index 27 -->
-    <ScalarVariable name="amplitude[1]" valueReference="26" description="Internal reference: amplitude of joint 1" causality="parameter" variability="tunable" initial="exact">
-      <Real start="0.2" unit="rad"/>
+    <ScalarVariable name="offset[1]" valueReference="26" description="Internal reference: offset of joint 1" causality="parameter" variability="tunable" initial="exact">
+      <Real start="1.0" unit="rad"/>
     </ScalarVariable>
     <!-- index 28 -->
-    <ScalarVariable name="amplitude[2]" valueReference="27" description="Internal reference: amplitude of joint 2" causality="parameter" variability="tunable" initial="exact">
-      <Real start="0.2" unit="rad"/>
+    <ScalarVariable name="offset[2]" valueReference="27" description="Internal reference: offset of joint 2" causality="parameter" variability="tunable" initial="exact">
+      <Real start="1.0" unit="rad"/>
     </ScalarVariable>
     <!-- index 29 -->
-    <ScalarVariable name="omega" valueReference="28" description="Internal reference: angular frequency (&gt;= 0)" causality="parameter" variability="tunable" initial="exact">
-      <Real start="1.5707963267948966" unit="rad/s" min="0"/>
+    <ScalarVariable name="amplitude[1]" valueReference="28" description="Internal reference: amplitude of joint 1" causality="parameter" variability="tunable" initial="exact">
+      <Real start="0.2" unit="rad"/>
     </ScalarVariable>
     <!-- index 30 -->
-    <ScalarVariable name="phase[1]" valueReference="29" description="Internal reference: phase of joint 1" causality="parameter" variability="tunable" initial="exact">
-      <Real start="0.0" unit="rad"/>
+    <ScalarVariable name="amplitude[2]" valueReference="29" description="Internal reference: amplitude of joint 2" causality="parameter" variability="tunable" initial="exact">
+      <Real start="0.2" unit="rad"/>
     </ScalarVariable>
     <!-- index 31 -->
-    <ScalarVariable name="phase[2]" valueReference="30" description="Internal reference: phase of joint 2" causality="parameter" variability="tunable" initial="exact">
-      <Real start="-1.5707963267948966" unit="rad"/>
+    <ScalarVariable name="omega" valueReference="30" description="Internal reference: angular frequency (&gt;= 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="1.5707963267948966" unit="rad/s" min="0"/>
     </ScalarVariable>
     <!-- index 32 -->
-    <ScalarVariable name="m1" valueReference="31" description="Built-in nominal arm: mass of link 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
-      <Real start="1.0" unit="kg"/>
+    <ScalarVariable name="phase[1]" valueReference="31" description="Internal reference: phase of joint 1" causality="parameter" variability="tunable" initial="exact">
+      <Real start="0.0" unit="rad"/>
     </ScalarVariable>
     <!-- index 33 -->
-    <ScalarVariable name="m2" valueReference="32" description="Built-in nominal arm: mass of link 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
-      <Real start="1.0" unit="kg"/>
+    <ScalarVariable name="phase[2]" valueReference="32" description="Internal reference: phase of joint 2" causality="parameter" variability="tunable" initial="exact">
+      <Real start="-1.5707963267948966" unit="rad"/>
     </ScalarVariable>
     <!-- index 34 -->
-    <ScalarVariable name="l1" valueReference="33" description="Built-in nominal arm: length of link 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
-      <Real start="1.0" unit="m"/>
+    <ScalarVariable name="m1" valueReference="33" description="Built-in nominal arm: mass of link 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="1.0" unit="kg"/>
     </ScalarVariable>
     <!-- index 35 -->
-    <ScalarVariable name="l2" valueReference="34" description="Built-in nominal arm: length of link 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
-      <Real start="1.0" unit="m"/>
+    <ScalarVariable name="m2" valueReference="34" description="Built-in nominal arm: mass of link 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="1.0" unit="kg"/>
     </ScalarVariable>
     <!-- index 36 -->
-    <ScalarVariable name="g" valueReference="35" description="Built-in nominal arm: gravity (&gt;= 0)" causality="parameter" variability="tunable" initial="exact">
-      <Real start="9.81" unit="m/s2" min="0"/>
+    <ScalarVariable name="l1" valueReference="35" description="Built-in nominal arm: length of link 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="1.0" unit="m"/>
     </ScalarVariable>
     <!-- index 37 -->
-    <ScalarVariable name="q[1]" valueReference="36" description="Measured angle of joint 1" causality="input" variability="continuous">
-      <Real start="0.0" unit="rad"/>
+    <ScalarVariable name="l2" valueReference="36" description="Built-in nominal arm: length of link 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="1.0" unit="m"/>
     </ScalarVariable>
     <!-- index 38 -->
-    <ScalarVariable name="q[2]" valueReference="37" description="Measured angle of joint 2" causality="input" variability="continuous">
-      <Real start="0.0" unit="rad"/>
+    <ScalarVariable name="g" valueReference="37" description="Built-in nominal arm: gravity (&gt;= 0)" causality="parameter" variability="tunable" initial="exact">
+      <Real start="9.81" unit="m/s2" min="0"/>
     </ScalarVariable>
     <!-- index 39 -->
-    <ScalarVariable name="qdot[1]" valueReference="38" description="Measured angular velocity of joint 1" causality="input" variability="continuous">
-      <Real start="0.0" unit="rad/s"/>
+    <ScalarVariable name="q[1]" valueReference="38" description="Measured angle of joint 1" causality="input" variability="continuous">
+      <Real start="0.0" unit="rad"/>
     </ScalarVariable>
     <!-- index 40 -->
-    <ScalarVariable name="qdot[2]" valueReference="39" description="Measured angular velocity of joint 2" causality="input" variability="continuous">
-      <Real start="0.0" unit="rad/s"/>
+    <ScalarVariable name="q[2]" valueReference="39" description="Measured angle of joint 2" causality="input" variability="continuous">
+      <Real start="0.0" unit="rad"/>
     </ScalarVariable>
     <!-- index 41 -->
-    <ScalarVariable name="q_d[1]" valueReference="40" description="Reference angle of joint 1 (used if use_external_reference)" causality="input" variability="continuous">
-      <Real start="0.0" unit="rad"/>
+    <ScalarVariable name="qdot[1]" valueReference="40" description="Measured angular velocity of joint 1" causality="input" variability="continuous">
+      <Real start="0.0" unit="rad/s"/>
     </ScalarVariable>
     <!-- index 42 -->
-    <ScalarVariable name="q_d[2]" valueReference="41" description="Reference angle of joint 2 (used if use_external_reference)" causality="input" variability="continuous">
-      <Real start="0.0" unit="rad"/>
+    <ScalarVariable name="qdot[2]" valueReference="41" description="Measured angular velocity of joint 2" causality="input" variability="continuous">
+      <Real start="0.0" unit="rad/s"/>
     </ScalarVariable>
     <!-- index 43 -->
-    <ScalarVariable name="qdot_d[1]" valueReference="42" description="Reference velocity of joint 1 (used if use_external_reference)" causality="input" variability="continuous">
-      <Real start="0.0" unit="rad/s"/>
+    <ScalarVariable name="q_d[1]" valueReference="42" description="Reference angle of joint 1 (used if use_external_reference)" causality="input" variability="continuous">
+      <Real start="0.0" unit="rad"/>
     </ScalarVariable>
     <!-- index 44 -->
-    <ScalarVariable name="qdot_d[2]" valueReference="43" description="Reference velocity of joint 2 (used if use_external_reference)" causality="input" variability="continuous">
-      <Real start="0.0" unit="rad/s"/>
+    <ScalarVariable name="q_d[2]" valueReference="43" description="Reference angle of joint 2 (used if use_external_reference)" causality="input" variability="continuous">
+      <Real start="0.0" unit="rad"/>
     </ScalarVariable>
     <!-- index 45 -->
-    <ScalarVariable name="qddot_d[1]" valueReference="44" description="Reference acceleration of joint 1 (used if use_external_reference)" causality="input" variability="continuous">
-      <Real start="0.0" unit="rad/s2"/>
+    <ScalarVariable name="qdot_d[1]" valueReference="44" description="Reference velocity of joint 1 (used if use_external_reference)" causality="input" variability="continuous">
+      <Real start="0.0" unit="rad/s"/>
     </ScalarVariable>
     <!-- index 46 -->
-    <ScalarVariable name="qddot_d[2]" valueReference="45" description="Reference acceleration of joint 2 (used if use_external_reference)" causality="input" variability="continuous">
-      <Real start="0.0" unit="rad/s2"/>
+    <ScalarVariable name="qdot_d[2]" valueReference="45" description="Reference velocity of joint 2 (used if use_external_reference)" causality="input" variability="continuous">
+      <Real start="0.0" unit="rad/s"/>
     </ScalarVariable>
     <!-- index 47 -->
-    <ScalarVariable name="M0[1,1]" valueReference="46" description="Nominal inertia matrix M0, row 1, column 1 (used if use_external_model)" causality="input" variability="continuous">
-      <Real start="1.0" unit="kg.m2"/>
-    </ScalarVariable>
-    <!-- index 48 -->
-    <ScalarVariable name="M0[1,2]" valueReference="47" description="Nominal inertia matrix M0, row 1, column 2 (used if use_external_model)" causality="input" variability="continuous">
-      <Real start="0.0" unit="kg.m2"/>
-    </ScalarVariable>
-    <!-- index 49 -->
-    <ScalarVariable name="M0[2,1]" valueReference="48" description="Nominal inertia matrix M0, row 2, column 1 (used if use_external_model)" causality="input" variability="continuous">
-      <Real start="0.0" unit="kg.m2"/>
-    </ScalarVariable>
-    <!-- index 50 -->
-    <ScalarVariable name="M0[2,2]" valueReference="49" description="Nominal inertia matrix M0, row 2, column 2 (used if use_external_model)" causality="input" variability="continuous">
-      <Real start="1.0" unit="kg.m2"/>
-    </ScalarVariable>
-    <!-- index 51 -->
-    <ScalarVariable name="h0[1]" valueReference="50" description="Nominal C0 + G0, joint 1 (used if use_external_model)" causality="input" variability="continuous">
-      <Real start="0.0" unit="N.m"/>
-    </ScalarVariable>
-    <!-- index 52 -->
-    <ScalarVariable name="h0[2]" valueReference="51" description="Nominal C0 + G0, joint 2 (used if use_external_model)" causality="input" variability="continuous">
-      <Real start="0.0" unit="N.m"/>
-    </ScalarVariable>
-    <!-- index 53 -->
-    <ScalarVariable name="tau[1]" valueReference="52" description="Control torque of joint 1: u_k from the inputs at the current communication point, to be held until the next" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N.m"/>
-    </ScalarVariable>
-    <!-- index 54 -->
-    <ScalarVariable name="tau[2]" valueReference="53" description="Control torque of joint 2: u_k from the inputs at the current communication point, to be held until the next" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N.m"/>
-    </ScalarVariable>
-    <!-- index 55 -->
-    <ScalarVariable name="s[1]" valueReference="54" description="Sliding variable of joint 1: surface (3) for laws 0-3, e + beta sig(edot)^gamma for law 4" causality="output" variability="continuous" initial="calculated">
-      <Real/>
-    </ScalarVariable>
-    <!-- index 56 -->
-    <ScalarVariable name="s[2]" valueReference="55" description="Sliding variable of joint 2: surface (3) for laws 0-3, e + beta sig(edot)^gamma for law 4" causality="output" variability="continuous" initial="calculated">
-      <Real/>
-    </ScalarVariable>
-    <!-- index 57 -->
-    <ScalarVariable name="e[1]" valueReference="56" description="Tracking error q - q_d of joint 1" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
-    </ScalarVariable>
-    <!-- index 58 -->
-    <ScalarVariable name="e[2]" valueReference="57" description="Tracking error q - q_d of joint 2" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
-    </ScalarVariable>
-    <!-- index 59 -->
-    <ScalarVariable name="edot[1]" valueReference="58" description="Tracking error velocity qdot - qdot_d of joint 1" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s"/>
-    </ScalarVariable>
-    <!-- index 60 -->
-    <ScalarVariable name="edot[2]" valueReference="59" description="Tracking error velocity qdot - qdot_d of joint 2" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s"/>
-    </ScalarVariable>
-    <!-- index 61 -->
-    <ScalarVariable name="z[1]" valueReference="60" description="Super-twisting integral state z_k of (30) and (32), joint 1 (stays at its start value for laws 1-4); the start value is z(0)" causality="output" variability="discrete" initial="exact">
+    <ScalarVariable name="qddot_d[1]" valueReference="46" description="Reference acceleration of joint 1 (used if use_external_reference)" causality="input" variability="continuous">
       <Real start="0.0" unit="rad/s2"/>
     </ScalarVariable>
+    <!-- index 48 -->
+    <ScalarVariable name="qddot_d[2]" valueReference="47" description="Reference acceleration of joint 2 (used if use_external_reference)" causality="input" variability="continuous">
+      <Real start="0.0" unit="rad/s2"/>
+    </ScalarVariable>
+    <!-- index 49 -->
+    <ScalarVariable name="M0[1,1]" valueReference="48" description="Nominal inertia matrix M0, row 1, column 1 (used if use_external_model)" causality="input" variability="continuous">
+      <Real start="1.0" unit="kg.m2"/>
+    </ScalarVariable>
+    <!-- index 50 -->
+    <ScalarVariable name="M0[1,2]" valueReference="49" description="Nominal inertia matrix M0, row 1, column 2 (used if use_external_model)" causality="input" variability="continuous">
+      <Real start="0.0" unit="kg.m2"/>
+    </ScalarVariable>
+    <!-- index 51 -->
+    <ScalarVariable name="M0[2,1]" valueReference="50" description="Nominal inertia matrix M0, row 2, column 1 (used if use_external_model)" causality="input" variability="continuous">
+      <Real start="0.0" unit="kg.m2"/>
+    </ScalarVariable>
+    <!-- index 52 -->
+    <ScalarVariable name="M0[2,2]" valueReference="51" description="Nominal inertia matrix M0, row 2, column 2 (used if use_external_model)" causality="input" variability="continuous">
+      <Real start="1.0" unit="kg.m2"/>
+    </ScalarVariable>
+    <!-- index 53 -->
+    <ScalarVariable name="h0[1]" valueReference="52" description="Nominal C0 + G0, joint 1 (used if use_external_model)" causality="input" variability="continuous">
+      <Real start="0.0" unit="N.m"/>
+    </ScalarVariable>
+    <!-- index 54 -->
+    <ScalarVariable name="h0[2]" valueReference="53" description="Nominal C0 + G0, joint 2 (used if use_external_model)" causality="input" variability="continuous">
+      <Real start="0.0" unit="N.m"/>
+    </ScalarVariable>
+    <!-- index 55 -->
+    <ScalarVariable name="tau[1]" valueReference="54" description="Control torque of joint 1: u_k from the inputs at the current communication point, to be held until the next" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- index 56 -->
+    <ScalarVariable name="tau[2]" valueReference="55" description="Control torque of joint 2: u_k from the inputs at the current communication point, to be held until the next" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- index 57 -->
+    <ScalarVariable name="s[1]" valueReference="56" description="Sliding variable of joint 1: surface (3) for laws 0-3, e + beta sig(edot)^gamma for law 4" causality="output" variability="continuous" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 58 -->
+    <ScalarVariable name="s[2]" valueReference="57" description="Sliding variable of joint 2: surface (3) for laws 0-3, e + beta sig(edot)^gamma for law 4" causality="output" variability="continuous" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 59 -->
+    <ScalarVariable name="e[1]" valueReference="58" description="Tracking error q - q_d of joint 1" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <!-- index 60 -->
+    <ScalarVariable name="e[2]" valueReference="59" description="Tracking error q - q_d of joint 2" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <!-- index 61 -->
+    <ScalarVariable name="edot[1]" valueReference="60" description="Tracking error velocity qdot - qdot_d of joint 1" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
     <!-- index 62 -->
-    <ScalarVariable name="z[2]" valueReference="61" description="Super-twisting integral state z_k of (30) and (32), joint 2 (stays at its start value for laws 1-4); the start value is z(0)" causality="output" variability="discrete" initial="exact">
+    <ScalarVariable name="edot[2]" valueReference="61" description="Tracking error velocity qdot - qdot_d of joint 2" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <!-- index 63 -->
+    <ScalarVariable name="z[1]" valueReference="62" description="Super-twisting integral state z_k of (30) and (32), joint 1 (stays at its start value for laws 1-4); the start value is z(0)" causality="output" variability="discrete" initial="exact">
+      <Real start="0.0" unit="rad/s2"/>
+    </ScalarVariable>
+    <!-- index 64 -->
+    <ScalarVariable name="z[2]" valueReference="63" description="Super-twisting integral state z_k of (30) and (32), joint 2 (stays at its start value for laws 1-4); the start value is z(0)" causality="output" variability="discrete" initial="exact">
       <Real start="0.0" unit="rad/s2"/>
     </ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
     <Outputs>
-      <Unknown index="53" dependencies="37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
-      <Unknown index="54" dependencies="37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
-      <Unknown index="55" dependencies="37 38 39 41 42 43"/>
-      <Unknown index="56" dependencies="37 38 40 41 42 44"/>
-      <Unknown index="57" dependencies="37 41"/>
-      <Unknown index="58" dependencies="38 42"/>
+      <Unknown index="55" dependencies="39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54"/>
+      <Unknown index="56" dependencies="39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54"/>
+      <Unknown index="57" dependencies="39 40 41 43 44 45"/>
+      <Unknown index="58" dependencies="39 40 42 43 44 46"/>
       <Unknown index="59" dependencies="39 43"/>
       <Unknown index="60" dependencies="40 44"/>
-      <Unknown index="61" dependencies=""/>
-      <Unknown index="62" dependencies=""/>
+      <Unknown index="61" dependencies="41 45"/>
+      <Unknown index="62" dependencies="42 46"/>
+      <Unknown index="63" dependencies=""/>
+      <Unknown index="64" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="53"/>
-      <Unknown index="54"/>
       <Unknown index="55"/>
       <Unknown index="56"/>
       <Unknown index="57"/>
       <Unknown index="58"/>
       <Unknown index="59"/>
       <Unknown index="60"/>
+      <Unknown index="61"/>
+      <Unknown index="62"/>
     </InitialUnknowns>
   </ModelStructure>
 

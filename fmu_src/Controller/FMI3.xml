@@ -59,78 +59,80 @@
     <Float64 name="alpha" valueReference="8" description="Surface (3): exponent alpha, 0 &lt; alpha &lt; 1" causality="parameter" variability="tunable" initial="exact" start="0.3"/>
     <Float64 name="lambda" valueReference="9" description="Surface (3): decay rate lambda of the terminal term e^(-lambda t), t counted from the start time (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="3.0" unit="1/s"/>
     <Float64 name="eps_guard" valueReference="10" description="Error norm below which (eps^T eps)^-alpha is frozen: the guard at eps = 0 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="1e-09" unit="rad"/>
-    <Float64 name="k1" valueReference="11" description="ST-NTSMC (30): super-twisting gain k1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="9.0"/>
-    <Float64 name="k2" valueReference="12" description="ST-NTSMC (30): super-twisting integral gain k2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="5.0" unit="rad/s3"/>
-    <Float64 name="eta[1]" valueReference="13" description="NTSMC (20): switching gain eta, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="15.0" unit="rad/s2"/>
-    <Float64 name="eta[2]" valueReference="14" description="NTSMC (20): switching gain eta, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="15.0" unit="rad/s2"/>
-    <Float64 name="boundary_layer" valueReference="15" description="NTSMC sat and smooth switching: boundary layer (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="0.05" unit="rad/s"/>
-    <Float64 name="beta[1]" valueReference="16" description="C-TSMC (52): surface gain beta, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="10.0"/>
-    <Float64 name="beta[2]" valueReference="17" description="C-TSMC (52): surface gain beta, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="10.0"/>
-    <Float64 name="eta1[1]" valueReference="18" description="C-TSMC (52): linear reaching gain eta1, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="25.0" unit="1/s2"/>
-    <Float64 name="eta1[2]" valueReference="19" description="C-TSMC (52): linear reaching gain eta1, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="25.0" unit="1/s2"/>
-    <Float64 name="eta2[1]" valueReference="20" description="C-TSMC (52): power reaching gain eta2, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="45.0"/>
-    <Float64 name="eta2[2]" valueReference="21" description="C-TSMC (52): power reaching gain eta2, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="45.0"/>
-    <Float64 name="gamma" valueReference="22" description="C-TSMC (52): surface exponent gamma, 1 &lt; gamma &lt; 2" causality="parameter" variability="tunable" initial="exact" start="1.5"/>
-    <Float64 name="phi" valueReference="23" description="C-TSMC (52): reaching exponent phi, 0 &lt; phi &lt; 1" causality="parameter" variability="tunable" initial="exact" start="0.3"/>
-    <Float64 name="offset[1]" valueReference="24" description="Internal reference: offset of joint 1" causality="parameter" variability="tunable" initial="exact" start="1.0" unit="rad"/>
-    <Float64 name="offset[2]" valueReference="25" description="Internal reference: offset of joint 2" causality="parameter" variability="tunable" initial="exact" start="1.0" unit="rad"/>
-    <Float64 name="amplitude[1]" valueReference="26" description="Internal reference: amplitude of joint 1" causality="parameter" variability="tunable" initial="exact" start="0.2" unit="rad"/>
-    <Float64 name="amplitude[2]" valueReference="27" description="Internal reference: amplitude of joint 2" causality="parameter" variability="tunable" initial="exact" start="0.2" unit="rad"/>
-    <Float64 name="omega" valueReference="28" description="Internal reference: angular frequency (&gt;= 0)" causality="parameter" variability="tunable" initial="exact" start="1.5707963267948966" unit="rad/s" min="0"/>
-    <Float64 name="phase[1]" valueReference="29" description="Internal reference: phase of joint 1" causality="parameter" variability="tunable" initial="exact" start="0.0" unit="rad"/>
-    <Float64 name="phase[2]" valueReference="30" description="Internal reference: phase of joint 2" causality="parameter" variability="tunable" initial="exact" start="-1.5707963267948966" unit="rad"/>
-    <Float64 name="m1" valueReference="31" description="Built-in nominal arm: mass of link 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="1.0" unit="kg"/>
-    <Float64 name="m2" valueReference="32" description="Built-in nominal arm: mass of link 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="1.0" unit="kg"/>
-    <Float64 name="l1" valueReference="33" description="Built-in nominal arm: length of link 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="1.0" unit="m"/>
-    <Float64 name="l2" valueReference="34" description="Built-in nominal arm: length of link 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="1.0" unit="m"/>
-    <Float64 name="g" valueReference="35" description="Built-in nominal arm: gravity (&gt;= 0)" causality="parameter" variability="tunable" initial="exact" start="9.81" unit="m/s2" min="0"/>
-    <Float64 name="q[1]" valueReference="36" description="Measured angle of joint 1" causality="input" variability="continuous" start="0.0" unit="rad"/>
-    <Float64 name="q[2]" valueReference="37" description="Measured angle of joint 2" causality="input" variability="continuous" start="0.0" unit="rad"/>
-    <Float64 name="qdot[1]" valueReference="38" description="Measured angular velocity of joint 1" causality="input" variability="continuous" start="0.0" unit="rad/s"/>
-    <Float64 name="qdot[2]" valueReference="39" description="Measured angular velocity of joint 2" causality="input" variability="continuous" start="0.0" unit="rad/s"/>
-    <Float64 name="q_d[1]" valueReference="40" description="Reference angle of joint 1 (used if use_external_reference)" causality="input" variability="continuous" start="0.0" unit="rad"/>
-    <Float64 name="q_d[2]" valueReference="41" description="Reference angle of joint 2 (used if use_external_reference)" causality="input" variability="continuous" start="0.0" unit="rad"/>
-    <Float64 name="qdot_d[1]" valueReference="42" description="Reference velocity of joint 1 (used if use_external_reference)" causality="input" variability="continuous" start="0.0" unit="rad/s"/>
-    <Float64 name="qdot_d[2]" valueReference="43" description="Reference velocity of joint 2 (used if use_external_reference)" causality="input" variability="continuous" start="0.0" unit="rad/s"/>
-    <Float64 name="qddot_d[1]" valueReference="44" description="Reference acceleration of joint 1 (used if use_external_reference)" causality="input" variability="continuous" start="0.0" unit="rad/s2"/>
-    <Float64 name="qddot_d[2]" valueReference="45" description="Reference acceleration of joint 2 (used if use_external_reference)" causality="input" variability="continuous" start="0.0" unit="rad/s2"/>
-    <Float64 name="M0[1,1]" valueReference="46" description="Nominal inertia matrix M0, row 1, column 1 (used if use_external_model)" causality="input" variability="continuous" start="1.0" unit="kg.m2"/>
-    <Float64 name="M0[1,2]" valueReference="47" description="Nominal inertia matrix M0, row 1, column 2 (used if use_external_model)" causality="input" variability="continuous" start="0.0" unit="kg.m2"/>
-    <Float64 name="M0[2,1]" valueReference="48" description="Nominal inertia matrix M0, row 2, column 1 (used if use_external_model)" causality="input" variability="continuous" start="0.0" unit="kg.m2"/>
-    <Float64 name="M0[2,2]" valueReference="49" description="Nominal inertia matrix M0, row 2, column 2 (used if use_external_model)" causality="input" variability="continuous" start="1.0" unit="kg.m2"/>
-    <Float64 name="h0[1]" valueReference="50" description="Nominal C0 + G0, joint 1 (used if use_external_model)" causality="input" variability="continuous" start="0.0" unit="N.m"/>
-    <Float64 name="h0[2]" valueReference="51" description="Nominal C0 + G0, joint 2 (used if use_external_model)" causality="input" variability="continuous" start="0.0" unit="N.m"/>
-    <Float64 name="tau[1]" valueReference="52" description="Control torque of joint 1: u_k from the inputs at the current communication point, to be held until the next" causality="output" variability="continuous" initial="calculated" unit="N.m"/>
-    <Float64 name="tau[2]" valueReference="53" description="Control torque of joint 2: u_k from the inputs at the current communication point, to be held until the next" causality="output" variability="continuous" initial="calculated" unit="N.m"/>
-    <Float64 name="s[1]" valueReference="54" description="Sliding variable of joint 1: surface (3) for laws 0-3, e + beta sig(edot)^gamma for law 4" causality="output" variability="continuous" initial="calculated"/>
-    <Float64 name="s[2]" valueReference="55" description="Sliding variable of joint 2: surface (3) for laws 0-3, e + beta sig(edot)^gamma for law 4" causality="output" variability="continuous" initial="calculated"/>
-    <Float64 name="e[1]" valueReference="56" description="Tracking error q - q_d of joint 1" causality="output" variability="continuous" initial="calculated" unit="rad"/>
-    <Float64 name="e[2]" valueReference="57" description="Tracking error q - q_d of joint 2" causality="output" variability="continuous" initial="calculated" unit="rad"/>
-    <Float64 name="edot[1]" valueReference="58" description="Tracking error velocity qdot - qdot_d of joint 1" causality="output" variability="continuous" initial="calculated" unit="rad/s"/>
-    <Float64 name="edot[2]" valueReference="59" description="Tracking error velocity qdot - qdot_d of joint 2" causality="output" variability="continuous" initial="calculated" unit="rad/s"/>
-    <Float64 name="z[1]" valueReference="60" description="Super-twisting integral state z_k of (30) and (32), joint 1 (stays at its start value for laws 1-4); the start value is z(0)" causality="output" variability="discrete" initial="exact" start="0.0" unit="rad/s2"/>
-    <Float64 name="z[2]" valueReference="61" description="Super-twisting integral state z_k of (30) and (32), joint 2 (stays at its start value for laws 1-4); the start value is z(0)" causality="output" variability="discrete" initial="exact" start="0.0" unit="rad/s2"/>
+    <Float64 name="k1[1]" valueReference="11" description="ST-NTSMC (30): super-twisting gain k1, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="9.0"/>
+    <Float64 name="k1[2]" valueReference="12" description="ST-NTSMC (30): super-twisting gain k1, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="9.0"/>
+    <Float64 name="k2[1]" valueReference="13" description="ST-NTSMC (30): super-twisting integral gain k2, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="5.0" unit="rad/s3"/>
+    <Float64 name="k2[2]" valueReference="14" description="ST-NTSMC (30): super-twisting integral gain k2, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="5.0" unit="rad/s3"/>
+    <Float64 name="eta[1]" valueReference="15" description="NTSMC (20): switching gain eta, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="15.0" unit="rad/s2"/>
+    <Float64 name="eta[2]" valueReference="16" description="NTSMC (20): switching gain eta, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="15.0" unit="rad/s2"/>
+    <Float64 name="boundary_layer" valueReference="17" description="NTSMC sat and smooth switching: boundary layer (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="0.05" unit="rad/s"/>
+    <Float64 name="beta[1]" valueReference="18" description="C-TSMC (52): surface gain beta, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="10.0"/>
+    <Float64 name="beta[2]" valueReference="19" description="C-TSMC (52): surface gain beta, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="10.0"/>
+    <Float64 name="eta1[1]" valueReference="20" description="C-TSMC (52): linear reaching gain eta1, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="25.0" unit="1/s2"/>
+    <Float64 name="eta1[2]" valueReference="21" description="C-TSMC (52): linear reaching gain eta1, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="25.0" unit="1/s2"/>
+    <Float64 name="eta2[1]" valueReference="22" description="C-TSMC (52): power reaching gain eta2, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="45.0"/>
+    <Float64 name="eta2[2]" valueReference="23" description="C-TSMC (52): power reaching gain eta2, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="45.0"/>
+    <Float64 name="gamma" valueReference="24" description="C-TSMC (52): surface exponent gamma, 1 &lt; gamma &lt; 2" causality="parameter" variability="tunable" initial="exact" start="1.5"/>
+    <Float64 name="phi" valueReference="25" description="C-TSMC (52): reaching exponent phi, 0 &lt; phi &lt; 1" causality="parameter" variability="tunable" initial="exact" start="0.3"/>
+    <Float64 name="offset[1]" valueReference="26" description="Internal reference: offset of joint 1" causality="parameter" variability="tunable" initial="exact" start="1.0" unit="rad"/>
+    <Float64 name="offset[2]" valueReference="27" description="Internal reference: offset of joint 2" causality="parameter" variability="tunable" initial="exact" start="1.0" unit="rad"/>
+    <Float64 name="amplitude[1]" valueReference="28" description="Internal reference: amplitude of joint 1" causality="parameter" variability="tunable" initial="exact" start="0.2" unit="rad"/>
+    <Float64 name="amplitude[2]" valueReference="29" description="Internal reference: amplitude of joint 2" causality="parameter" variability="tunable" initial="exact" start="0.2" unit="rad"/>
+    <Float64 name="omega" valueReference="30" description="Internal reference: angular frequency (&gt;= 0)" causality="parameter" variability="tunable" initial="exact" start="1.5707963267948966" unit="rad/s" min="0"/>
+    <Float64 name="phase[1]" valueReference="31" description="Internal reference: phase of joint 1" causality="parameter" variability="tunable" initial="exact" start="0.0" unit="rad"/>
+    <Float64 name="phase[2]" valueReference="32" description="Internal reference: phase of joint 2" causality="parameter" variability="tunable" initial="exact" start="-1.5707963267948966" unit="rad"/>
+    <Float64 name="m1" valueReference="33" description="Built-in nominal arm: mass of link 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="1.0" unit="kg"/>
+    <Float64 name="m2" valueReference="34" description="Built-in nominal arm: mass of link 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="1.0" unit="kg"/>
+    <Float64 name="l1" valueReference="35" description="Built-in nominal arm: length of link 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="1.0" unit="m"/>
+    <Float64 name="l2" valueReference="36" description="Built-in nominal arm: length of link 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="1.0" unit="m"/>
+    <Float64 name="g" valueReference="37" description="Built-in nominal arm: gravity (&gt;= 0)" causality="parameter" variability="tunable" initial="exact" start="9.81" unit="m/s2" min="0"/>
+    <Float64 name="q[1]" valueReference="38" description="Measured angle of joint 1" causality="input" variability="continuous" start="0.0" unit="rad"/>
+    <Float64 name="q[2]" valueReference="39" description="Measured angle of joint 2" causality="input" variability="continuous" start="0.0" unit="rad"/>
+    <Float64 name="qdot[1]" valueReference="40" description="Measured angular velocity of joint 1" causality="input" variability="continuous" start="0.0" unit="rad/s"/>
+    <Float64 name="qdot[2]" valueReference="41" description="Measured angular velocity of joint 2" causality="input" variability="continuous" start="0.0" unit="rad/s"/>
+    <Float64 name="q_d[1]" valueReference="42" description="Reference angle of joint 1 (used if use_external_reference)" causality="input" variability="continuous" start="0.0" unit="rad"/>
+    <Float64 name="q_d[2]" valueReference="43" description="Reference angle of joint 2 (used if use_external_reference)" causality="input" variability="continuous" start="0.0" unit="rad"/>
+    <Float64 name="qdot_d[1]" valueReference="44" description="Reference velocity of joint 1 (used if use_external_reference)" causality="input" variability="continuous" start="0.0" unit="rad/s"/>
+    <Float64 name="qdot_d[2]" valueReference="45" description="Reference velocity of joint 2 (used if use_external_reference)" causality="input" variability="continuous" start="0.0" unit="rad/s"/>
+    <Float64 name="qddot_d[1]" valueReference="46" description="Reference acceleration of joint 1 (used if use_external_reference)" causality="input" variability="continuous" start="0.0" unit="rad/s2"/>
+    <Float64 name="qddot_d[2]" valueReference="47" description="Reference acceleration of joint 2 (used if use_external_reference)" causality="input" variability="continuous" start="0.0" unit="rad/s2"/>
+    <Float64 name="M0[1,1]" valueReference="48" description="Nominal inertia matrix M0, row 1, column 1 (used if use_external_model)" causality="input" variability="continuous" start="1.0" unit="kg.m2"/>
+    <Float64 name="M0[1,2]" valueReference="49" description="Nominal inertia matrix M0, row 1, column 2 (used if use_external_model)" causality="input" variability="continuous" start="0.0" unit="kg.m2"/>
+    <Float64 name="M0[2,1]" valueReference="50" description="Nominal inertia matrix M0, row 2, column 1 (used if use_external_model)" causality="input" variability="continuous" start="0.0" unit="kg.m2"/>
+    <Float64 name="M0[2,2]" valueReference="51" description="Nominal inertia matrix M0, row 2, column 2 (used if use_external_model)" causality="input" variability="continuous" start="1.0" unit="kg.m2"/>
+    <Float64 name="h0[1]" valueReference="52" description="Nominal C0 + G0, joint 1 (used if use_external_model)" causality="input" variability="continuous" start="0.0" unit="N.m"/>
+    <Float64 name="h0[2]" valueReference="53" description="Nominal C0 + G0, joint 2 (used if use_external_model)" causality="input" variability="continuous" start="0.0" unit="N.m"/>
+    <Float64 name="tau[1]" valueReference="54" description="Control torque of joint 1: u_k from the inputs at the current communication point, to be held until the next" causality="output" variability="continuous" initial="calculated" unit="N.m"/>
+    <Float64 name="tau[2]" valueReference="55" description="Control torque of joint 2: u_k from the inputs at the current communication point, to be held until the next" causality="output" variability="continuous" initial="calculated" unit="N.m"/>
+    <Float64 name="s[1]" valueReference="56" description="Sliding variable of joint 1: surface (3) for laws 0-3, e + beta sig(edot)^gamma for law 4" causality="output" variability="continuous" initial="calculated"/>
+    <Float64 name="s[2]" valueReference="57" description="Sliding variable of joint 2: surface (3) for laws 0-3, e + beta sig(edot)^gamma for law 4" causality="output" variability="continuous" initial="calculated"/>
+    <Float64 name="e[1]" valueReference="58" description="Tracking error q - q_d of joint 1" causality="output" variability="continuous" initial="calculated" unit="rad"/>
+    <Float64 name="e[2]" valueReference="59" description="Tracking error q - q_d of joint 2" causality="output" variability="continuous" initial="calculated" unit="rad"/>
+    <Float64 name="edot[1]" valueReference="60" description="Tracking error velocity qdot - qdot_d of joint 1" causality="output" variability="continuous" initial="calculated" unit="rad/s"/>
+    <Float64 name="edot[2]" valueReference="61" description="Tracking error velocity qdot - qdot_d of joint 2" causality="output" variability="continuous" initial="calculated" unit="rad/s"/>
+    <Float64 name="z[1]" valueReference="62" description="Super-twisting integral state z_k of (30) and (32), joint 1 (stays at its start value for laws 1-4); the start value is z(0)" causality="output" variability="discrete" initial="exact" start="0.0" unit="rad/s2"/>
+    <Float64 name="z[2]" valueReference="63" description="Super-twisting integral state z_k of (30) and (32), joint 2 (stays at its start value for laws 1-4); the start value is z(0)" causality="output" variability="discrete" initial="exact" start="0.0" unit="rad/s2"/>
   </ModelVariables>
 
   <ModelStructure>
-    <Output valueReference="52" dependencies="36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-    <Output valueReference="53" dependencies="36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51"/>
-    <Output valueReference="54" dependencies="36 37 38 40 41 42"/>
-    <Output valueReference="55" dependencies="36 37 39 40 41 43"/>
-    <Output valueReference="56" dependencies="36 40"/>
-    <Output valueReference="57" dependencies="37 41"/>
+    <Output valueReference="54" dependencies="38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53"/>
+    <Output valueReference="55" dependencies="38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53"/>
+    <Output valueReference="56" dependencies="38 39 40 42 43 44"/>
+    <Output valueReference="57" dependencies="38 39 41 42 43 45"/>
     <Output valueReference="58" dependencies="38 42"/>
     <Output valueReference="59" dependencies="39 43"/>
-    <Output valueReference="60" dependencies=""/>
-    <Output valueReference="61" dependencies=""/>
-    <InitialUnknown valueReference="52"/>
-    <InitialUnknown valueReference="53"/>
+    <Output valueReference="60" dependencies="40 44"/>
+    <Output valueReference="61" dependencies="41 45"/>
+    <Output valueReference="62" dependencies=""/>
+    <Output valueReference="63" dependencies=""/>
     <InitialUnknown valueReference="54"/>
     <InitialUnknown valueReference="55"/>
     <InitialUnknown valueReference="56"/>
     <InitialUnknown valueReference="57"/>
     <InitialUnknown valueReference="58"/>
     <InitialUnknown valueReference="59"/>
+    <InitialUnknown valueReference="60"/>
+    <InitialUnknown valueReference="61"/>
   </ModelStructure>
 
 </fmiModelDescription>

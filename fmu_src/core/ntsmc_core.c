@@ -50,6 +50,8 @@ NTSMC_EXPORT void ntsmc_law_params_default(ntsmc_law_params *p)
     for (i = 0; i < N; i++) {
         p->beta1[i] = 12.0; /* Table 1, ST-NTSMC */
         p->beta2[i] = 10.0;
+        p->k1[i] = 9.0;     /* Table 1, ST-NTSMC */
+        p->k2[i] = 5.0;
         p->eta[i] = 15.0;   /* not in the paper: NTSMC (20) has no Table 1 row */
         p->beta[i] = 10.0;  /* Table 1, C-TSMC */
         p->eta1[i] = 25.0;
@@ -58,8 +60,6 @@ NTSMC_EXPORT void ntsmc_law_params_default(ntsmc_law_params *p)
     p->alpha = 0.3;
     p->lambda = 3.0;
     p->eps_guard = 1e-9;
-    p->k1 = 9.0;
-    p->k2 = 5.0;
     p->boundary_layer = 0.05;
     p->gamma = 1.5;
     p->phi = 0.3;
@@ -143,7 +143,7 @@ static int check_vector(const char *name, const double v[N], enum range_kind k, 
     int i;
     for (i = 0; i < N; i++) {
         if (!in_range(v[i], k)) {
-            write_msg(msg, len, name, i, v[i], k);
+            write_msg(msg, len, name, i + 1, v[i], k); /* 1-based, as the FMI names */
             return -1;
         }
     }
@@ -169,8 +169,8 @@ NTSMC_EXPORT int ntsmc_law_params_check(const ntsmc_law_params *p, char *msg, si
     if (check_scalar("alpha", p->alpha, OPEN_UNIT, msg, len)) return -1;
     if (check_scalar("lambda", p->lambda, POSITIVE, msg, len)) return -1;
     if (check_scalar("eps_guard", p->eps_guard, POSITIVE, msg, len)) return -1;
-    if (check_scalar("k1", p->k1, POSITIVE, msg, len)) return -1;
-    if (check_scalar("k2", p->k2, POSITIVE, msg, len)) return -1;
+    if (check_vector("k1", p->k1, POSITIVE, msg, len)) return -1;
+    if (check_vector("k2", p->k2, POSITIVE, msg, len)) return -1;
     if (check_vector("eta", p->eta, POSITIVE, msg, len)) return -1;
     if (check_scalar("boundary_layer", p->boundary_layer, POSITIVE, msg, len)) return -1;
     if (check_vector("beta", p->beta, POSITIVE, msg, len)) return -1;
@@ -410,7 +410,7 @@ NTSMC_EXPORT int ntsmc_control(const ntsmc_law_params *p, double t,
             switch (p->law) {
             case NTSMC_LAW_ST_NTSMC:
                 /* (30) with -z: the closed loop is exactly (32) */
-                sw = p->k1 * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];
+                sw = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];
                 break;
             case NTSMC_LAW_NTSMC_SIGN:
                 sw = p->eta[i] * sign_of(s[i]);
@@ -443,7 +443,7 @@ NTSMC_EXPORT void ntsmc_integral_update(const ntsmc_law_params *p, double Ts, co
 {
     int i;
     if (p->law != NTSMC_LAW_ST_NTSMC) return; /* only ST-NTSMC has a state */
-    for (i = 0; i < N; i++) z[i] = z[i] - Ts * p->k2 * sign_of(s[i]);
+    for (i = 0; i < N; i++) z[i] = z[i] - Ts * p->k2[i] * sign_of(s[i]);
 }
 
 /* ---- closed loop ------------------------------------------------------ */

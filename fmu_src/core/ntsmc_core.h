@@ -26,7 +26,7 @@ typedef struct {
     /* surface (3) */
     double beta1[NTSMC_N], beta2[NTSMC_N], alpha, lambda, eps_guard;
     /* ST-NTSMC (30) */
-    double k1, k2;
+    double k1[NTSMC_N], k2[NTSMC_N];
     /* NTSMC (20) */
     double eta[NTSMC_N], boundary_layer;
     /* C-TSMC (52) */

@@ -1,4 +1,8 @@
-"""`ntsmc campaign`, `campaign-summary`, `campaign-export`, `campaign-rerun`: robustness campaigns."""
+"""`ntsmc campaign run|summary|export|rerun`: robustness campaigns.
+
+The spellings of the previous release (`ntsmc campaign SPEC`, `campaign-summary`,
+`campaign-export`, `campaign-rerun`) still work, with a deprecation message.
+"""
 
 from __future__ import annotations
 
@@ -9,8 +13,17 @@ from typing import Any, Mapping
 
 import click
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 from rich.table import Table
+
+from ntsmc.cli.options import check_output
 
 console = Console(stderr=True)
 REFRESH_S = 0.1  # s between progress-bar redraws: smooth to the eye, negligible next to 0.1 s runs
@@ -37,7 +50,22 @@ def _pass_table(summary: Mapping[str, Any]) -> Table:
     return table
 
 
-@click.command()
+class CampaignGroup(click.Group):
+    """`ntsmc campaign SPEC …` (the old spelling) is `ntsmc campaign run SPEC …`, with a deprecation message."""
+
+    def resolve_command(self, ctx: click.Context, args: list[str]) -> Any:
+        if args and args[0] not in self.commands and not args[0].startswith("-"):
+            click.echo("warning: `ntsmc campaign SPEC` is deprecated; use `ntsmc campaign run SPEC`", err=True)
+            args = ["run", *args]
+        return super().resolve_command(ctx, args)
+
+
+@click.group("campaign", cls=CampaignGroup)
+def campaign() -> None:
+    """Robustness campaigns: run a spec, summarize, export and rerun stored runs (see examples/campaign.toml)."""
+
+
+@campaign.command("run")
 @click.argument("spec", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--db", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="SQLite file of the results (default: <spec name>.db in the current directory). "
@@ -48,9 +76,15 @@ def _pass_table(summary: Mapping[str, Any]) -> Table:
               help="Run on the Dask distributed cluster of this scheduler (e.g. tcp://10.0.0.5:8786) instead.")
 @click.option("--summary/--no-summary", "with_summary", default=True, show_default=True,
               help="Write the summary (pass rates, worst cases, plots) to <db>_summary/ at the end.")
-def campaign(spec: Path, db: Path | None, workers: int | None, scheduler: str | None, with_summary: bool) -> None:
+def run_cmd(spec: Path, db: Path | None, workers: int | None, scheduler: str | None, with_summary: bool) -> None:
     """Run the robustness campaign of SPEC.toml (see examples/campaign.toml)."""
-    from ntsmc.campaign import SpecError, keep_run_memory, load_spec, run_campaign, summarize
+    from ntsmc.campaign import (
+        SpecError,
+        keep_run_memory,
+        load_spec,
+        run_campaign,
+        summarize,
+    )
 
     if scheduler is not None and workers is not None:
         raise click.UsageError("--workers sizes the local pool; with --scheduler the cluster's workers run the campaign")
@@ -91,7 +125,7 @@ def campaign(spec: Path, db: Path | None, workers: int | None, scheduler: str | 
         console.print(f"summary, worst cases and plots in {out}/")
 
 
-@click.command("campaign-summary")
+@campaign.command("summary")
 @click.argument("db", type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Directory for summary.json, summary.md, worst-case configs and plots (default: <db>_summary).")
@@ -114,15 +148,20 @@ def campaign_summary(db: Path, out_dir: Path | None, spec_hash: str | None, wors
     console.print(f"wrote {out}/summary.md, summary.json, {len(s['figures'])} figure(s)")
 
 
-@click.command("campaign-export")
+@campaign.command("export")
 @click.argument("db", type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @click.option("--csv", "csv_file", type=click.Path(dir_okay=False, path_type=Path), default=None)
 @click.option("--parquet", "parquet_file", type=click.Path(dir_okay=False, path_type=Path), default=None)
 @click.option("--spec-hash", default=None, help="Only this campaign of the file (default: all).")
-def campaign_export(db: Path, csv_file: Path | None, parquet_file: Path | None, spec_hash: str | None) -> None:
+@click.option("--force", is_flag=True, help="Replace an existing output file of another kind.")
+def campaign_export(db: Path, csv_file: Path | None, parquet_file: Path | None, spec_hash: str | None,
+                    force: bool) -> None:
     """Export the runs of a campaign database to CSV and/or Parquet (one row per run)."""
     from ntsmc.campaign import export
 
+    for opt, f in (("--csv", csv_file), ("--parquet", parquet_file)):
+        if f is not None:
+            check_output(f, [db], option=opt, force=force, kinds=(".csv",) if opt == "--csv" else (".parquet",))
     try:
         res = export(db, csv=csv_file, parquet=parquet_file, spec_hash=spec_hash)
     except ValueError as exc:
@@ -130,22 +169,24 @@ def campaign_export(db: Path, csv_file: Path | None, parquet_file: Path | None, 
     console.print(f"{res['rows']} rows -> {', '.join(str(f) for f in res['files'])}")
 
 
-@click.command("campaign-rerun")
+@campaign.command("rerun")
 @click.argument("db", type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @click.option("--sample", type=click.IntRange(min=0), required=True)
 @click.option("--controller", required=True, help="The controller's name in the spec.")
 @click.option("--spec-hash", default=None, help="Which campaign of the file (default: the one run last).")
 @click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Trajectory CSV (default: <db>_s<sample>_<controller>.csv); metrics beside it as .metrics.json.")
-def campaign_rerun(db: Path, sample: int, controller: str, spec_hash: str | None, out_file: Path | None) -> None:
+@click.option("--force", is_flag=True, help="Replace an existing output file of another kind.")
+def campaign_rerun(db: Path, sample: int, controller: str, spec_hash: str | None, out_file: Path | None,
+                   force: bool) -> None:
     """Run one stored run of a campaign again (same draw, same engine) and write its trajectory."""
-    from ntsmc.campaign import VOLATILE_COLUMNS, _slug, rerun
+    from ntsmc.campaign import VOLATILE_COLUMNS, rerun, slug
 
     try:
         row, res, stored = rerun(db, sample, controller, spec_hash)
     except ValueError as exc:
         raise click.UsageError(str(exc)) from None
-    out = out_file if out_file is not None else db.with_name(f"{db.stem}_s{sample}_{_slug(controller)}.csv")
+    out = out_file if out_file is not None else db.with_name(f"{db.stem}_s{sample}_{slug(controller)}.csv")
     if res is not None:
         res.to_csv(out)
     mpath = out.with_suffix(".metrics.json")
@@ -171,4 +212,15 @@ def _same(a: Any, b: Any) -> bool:
     return a == b
 
 
-CAMPAIGN_COMMANDS = (campaign, campaign_summary, campaign_export, campaign_rerun)
+def _deprecated(old: str, new: click.Command) -> click.Command:
+    """The old top-level spelling `old` of `ntsmc campaign <new>`, hidden, with a deprecation message."""
+
+    def callback(**kwargs: Any) -> Any:
+        click.echo(f"warning: `ntsmc {old}` is deprecated; use `ntsmc campaign {new.name}`", err=True)
+        return click.get_current_context().invoke(new, **kwargs)
+
+    return click.Command(old, callback=callback, params=new.params, help=new.help, hidden=True)
+
+
+CAMPAIGN_COMMANDS = (campaign, _deprecated("campaign-summary", campaign_summary),
+                     _deprecated("campaign-export", campaign_export), _deprecated("campaign-rerun", campaign_rerun))

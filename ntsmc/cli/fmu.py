@@ -9,8 +9,9 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from ntsmc.cli_sim import LAW_GAINS, _gain_options, _law_family, _number_list
-from ntsmc.laws import LAW_NAMES
+from ntsmc.cli.options import check_output, collect_gains, gain_options, usage_error
+from ntsmc.registry import GAINS, LAW_NAMES, law_gains
+from ntsmc.scenarios import SCENARIOS
 
 console = Console()
 err_console = Console(stderr=True)
@@ -81,25 +82,25 @@ def info_cmd(file: Path) -> None:
 @click.option("--fmi", "fmi", type=click.Choice(["2", "3"]), default="3", show_default=True,
               help="FMI version of both FMUs.")
 @click.option("--law", type=click.Choice(LAW_NAMES), default="st-ntsmc", show_default=True)
-@click.option("--scenario", "scenario_name", type=click.Choice(["paper", "mismatch"]), default="paper",
+@click.option("--scenario", "scenario_name", type=click.Choice(list(SCENARIOS)), default="paper",
               show_default=True)
 @click.option("--T", "T", type=float, default=None, help="Duration (s); the scenario's by default (10 s).")
 @click.option("--Ts", "Ts", type=float, default=None, help="Communication step = controller sample time (s).")
 @click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Write the result CSV (the columns of `ntsmc simulate`).")
-@_gain_options
+@gain_options(GAINS)
 def cosim(fmi: str, law: str, scenario_name: str, T: float | None, Ts: float | None, out_file: Path | None,
           **flag_gains: str | None) -> None:
     """Co-simulate the controller FMU and the plant FMU through fmpy (controller first: no delay)."""
     from ntsmc.fmu import FMUError, cosimulate
     from ntsmc.scenarios import get_scenario
 
-    gains = {k: _number_list(v) for k, v in flag_gains.items() if v is not None}
-    allowed = LAW_GAINS[_law_family(law)]
-    wrong = sorted(set(gains) - allowed)
-    if wrong:
-        raise click.BadParameter(f"{', '.join(wrong)} do(es) not apply to {law}; its gains are {sorted(allowed)}",
-                                 param_hint="gains")
+    if out_file is not None:
+        check_output(out_file, kinds=(".csv",))
+    try:
+        gains = law_gains(law, collect_gains(flag_gains, GAINS))
+    except ValueError as exc:
+        raise usage_error(exc) from None
     try:
         sc = get_scenario(scenario_name)
         changes = {k: v for k, v in (("T", T), ("Ts", Ts)) if v is not None}

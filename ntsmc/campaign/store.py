@@ -1,0 +1,165 @@
+"""The campaign database: every finished run committed at once to SQLite (WAL)."""
+
+from __future__ import annotations
+
+import json
+import math
+import sqlite3
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from ntsmc.campaign.runs import METRIC_COLUMNS, SUMMARY_METRICS, VERDICTS
+from ntsmc.campaign.spec import SCENARIO_VARS, Campaign, parse_spec
+
+# --------------------------------------------------------------------------- store
+
+_INPUT_TYPES = {k: ("INTEGER" if dom.kind == "bool" else "REAL") for k, (dom, _) in SCENARIO_VARS.items()}
+RUN_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("spec_hash", "TEXT NOT NULL"), ("sample", "INTEGER NOT NULL"), ("controller", "TEXT NOT NULL"),
+    ("law", "TEXT NOT NULL"),
+    *((k, t) for k, t in _INPUT_TYPES.items()),
+    ("gains", "TEXT NOT NULL"),
+    *((k, "REAL") for k in METRIC_COLUMNS + SUMMARY_METRICS),
+    *((k, "INTEGER") for k in VERDICTS),
+    ("status", "TEXT NOT NULL"), ("message", "TEXT"), ("runtime_s", "REAL"), ("cpu_s", "REAL"), ("worker", "TEXT"),
+    ("session", "INTEGER"), ("finished", "TEXT"),
+)  # fmt: skip
+# columns that describe how a row was computed, not what: they differ between executions
+VOLATILE_COLUMNS = ("runtime_s", "cpu_s", "worker", "session", "finished")
+
+_SCHEMA = f"""
+CREATE TABLE IF NOT EXISTS campaigns (
+    spec_hash TEXT PRIMARY KEY, name TEXT, spec TEXT NOT NULL, created TEXT, updated TEXT);
+CREATE TABLE IF NOT EXISTS sessions (
+    session INTEGER PRIMARY KEY AUTOINCREMENT, spec_hash TEXT NOT NULL, started TEXT, executor TEXT,
+    workers INTEGER, pending INTEGER, finished TEXT, completed INTEGER);
+CREATE TABLE IF NOT EXISTS runs (
+    {", ".join(f"{n} {t}" for n, t in RUN_COLUMNS)},
+    PRIMARY KEY (spec_hash, sample, controller));
+"""
+
+
+def _is_sqlite(path: Path) -> bool:
+    """Whether the file starts with SQLite's header (an empty file is a new database)."""
+    with open(path, "rb") as f:
+        head = f.read(16)
+    return head == b"" or head == b"SQLite format 3\x00"
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+
+
+class Store:
+    """The SQLite file of one or more campaigns: tables campaigns, sessions, runs (one row per run).
+
+    WAL journal: readers (export, summary, a test polling) never block the
+    writer. Each row is committed on its own, so a killed process loses at
+    most the runs that were still executing.
+    """
+
+    def __init__(self, path: str | Path, *, create: bool = True) -> None:
+        """Open (or, with create, make) the database; ValueError for a file that is not a campaign database."""
+        self.path = Path(path)
+        if not create and not self.path.is_file():
+            raise ValueError(f"{self.path}: no such campaign database")
+        if self.path.is_file() and not _is_sqlite(self.path):
+            raise ValueError(f"{self.path} is not a campaign database (not an SQLite file)")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            self.conn = sqlite3.connect(self.path, timeout=60.0)
+            self.conn.execute("PRAGMA journal_mode=WAL")
+            # NORMAL: a commit survives the process being killed (not a power cut), without an fsync per row
+            self.conn.execute("PRAGMA synchronous=NORMAL")
+            tables = {r[0] for r in self.conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            foreign = tables - {"campaigns", "sessions", "runs", "sqlite_sequence"}
+            if foreign and not tables & {"campaigns", "runs"}:
+                raise ValueError(f"{self.path} is an SQLite database of something else (tables "
+                                 f"{', '.join(sorted(foreign))}), not a campaign database")
+            self.conn.executescript(_SCHEMA)
+            self.conn.commit()
+        except sqlite3.DatabaseError as exc:
+            raise ValueError(f"{self.path} is not a usable campaign database: {exc}") from None
+
+    def close(self) -> None:
+        self.conn.close()
+
+    def __enter__(self) -> "Store":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def register(self, campaign: Campaign) -> None:
+        """Store (or update) the spec under its hash; the stored spec keeps the largest sample count."""
+        h = campaign.spec_hash
+        row = self.conn.execute("SELECT spec FROM campaigns WHERE spec_hash = ?", (h,)).fetchone()
+        spec = campaign.to_spec()
+        if row is not None:
+            spec["samples"] = max(spec["samples"], json.loads(row[0])["samples"])
+        self.conn.execute(
+            "INSERT INTO campaigns (spec_hash, name, spec, created, updated) VALUES (?, ?, ?, ?, ?) "
+            "ON CONFLICT(spec_hash) DO UPDATE SET name = excluded.name, spec = excluded.spec, updated = excluded.updated",
+            (h, campaign.name, json.dumps(spec), _now(), _now()),
+        )
+        self.conn.commit()
+
+    def campaign(self, spec_hash: str | None = None) -> Campaign:
+        """The stored spec of `spec_hash`, or of the campaign last run in this file."""
+        if spec_hash is None:
+            row = self.conn.execute("SELECT spec_hash FROM sessions ORDER BY session DESC LIMIT 1").fetchone()
+            row = row or self.conn.execute("SELECT spec_hash FROM campaigns ORDER BY updated DESC LIMIT 1").fetchone()
+            if row is None:
+                raise ValueError(f"{self.path} holds no campaign")
+            spec_hash = row[0]
+        got = self.conn.execute("SELECT spec FROM campaigns WHERE spec_hash = ?", (spec_hash,)).fetchone()
+        if got is None:
+            known = [r[0] for r in self.conn.execute("SELECT spec_hash FROM campaigns")]
+            raise ValueError(f"spec hash must be one of {', '.join(known) or '(none)'} in {self.path}; got {spec_hash!r}")
+        return parse_spec(json.loads(got[0]))
+
+    def done(self, spec_hash: str) -> set[tuple[int, str]]:
+        return {(int(s), str(c)) for s, c in
+                self.conn.execute("SELECT sample, controller FROM runs WHERE spec_hash = ?", (spec_hash,))}  # fmt: skip
+
+    def start_session(self, spec_hash: str, executor: str, workers: int, pending: int) -> int:
+        cur = self.conn.execute(
+            "INSERT INTO sessions (spec_hash, started, executor, workers, pending, completed) VALUES (?, ?, ?, ?, ?, 0)",
+            (spec_hash, _now(), executor, workers, pending),
+        )
+        self.conn.commit()
+        return int(cur.lastrowid)  # type: ignore[arg-type]
+
+    def end_session(self, session: int, completed: int) -> None:
+        self.conn.execute("UPDATE sessions SET finished = ?, completed = ? WHERE session = ?", (_now(), completed, session))
+        self.conn.commit()
+
+    def add(self, row: Mapping[str, Any], session: int) -> None:
+        """Insert one finished run and commit. A second row for the same key is an error, never an overwrite."""
+        vals = {**row, "session": session, "finished": _now()}
+        names = [n for n, _ in RUN_COLUMNS]
+        self.conn.execute(f"INSERT INTO runs ({', '.join(names)}) VALUES ({', '.join('?' * len(names))})",
+                          [_sql_value(vals.get(n)) for n in names])  # fmt: skip
+        self.conn.commit()
+
+    def rows(self, spec_hash: str | None = None) -> list[dict[str, Any]]:
+        """The stored runs (of one campaign if given) in (spec_hash, sample, controller) order."""
+        self.conn.row_factory = sqlite3.Row
+        try:
+            q = "SELECT * FROM runs" + (" WHERE spec_hash = ?" if spec_hash else "") + " ORDER BY spec_hash, sample, controller"
+            return [dict(r) for r in self.conn.execute(q, (spec_hash,) if spec_hash else ())]
+        finally:
+            self.conn.row_factory = None
+
+
+def _sql_value(v: Any) -> Any:
+    if isinstance(v, (bool, np.bool_)):
+        return int(v)
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return None  # SQLite has no inf/NaN literal semantics worth relying on; NULL = not measured
+    return v

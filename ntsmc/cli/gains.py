@@ -1,0 +1,113 @@
+"""`ntsmc gains check|design`: the gain conditions of the paper (as corrected by `ntsmc verify`)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import click
+
+from ntsmc import gains as G
+from ntsmc.cli.options import collect_gains, gain_options, usage_error
+from ntsmc.registry import BOUNDS, CONDITION_GAINS, CONDITION_KEYS, GAINS, N_JOINTS
+
+_PARAMS = {**{k: GAINS[k] for k in CONDITION_GAINS}, **BOUNDS}
+
+
+def _fmt(x: Any) -> str:
+    if isinstance(x, list):
+        return ", ".join(_fmt(v) for v in x)
+    if isinstance(x, str):
+        return x
+    return f"{x:.6g}"
+
+
+@click.group("gains")
+def gains() -> None:
+    """Gain conditions of the paper (as corrected by `ntsmc verify`) and gain design."""
+
+
+@gains.command("check")
+@gain_options(CONDITION_KEYS, _PARAMS)
+@click.option("--from", "from_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Read gains from a TOML/JSON file (the same keys, or a simulate config's [gains] table) or an "
+                   ".fmu (its start values); flags override it.")
+@click.option("--joints", type=click.IntRange(min=1), default=N_JOINTS, show_default=True,
+              help="Joint count: per-joint values must have 1 or this many entries.")
+@click.option("--require", "require", default=None, metavar="ID[,ID]",
+              help="Conditions that must be evaluated (e.g. 34,theorem4): exit 2 if the inputs cannot evaluate one "
+                   "(for CI gates).")
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON (for machines).")
+def check(from_file: Path | None, joints: int, require: str | None, as_json: bool, **kwargs: Any) -> None:
+    """Evaluate every condition the given gains and bounds allow, each with its margin.
+
+    Exit code 0 when every evaluated condition passes, 1 when one fails, 2 on bad input,
+    including inputs from which no condition (or a --require'd one) can be evaluated.
+    """
+    from ntsmc.config import read_gain_file
+
+    try:
+        params: dict[str, Any] = read_gain_file(from_file) if from_file is not None else {}
+        params.update(collect_gains(kwargs, CONDITION_KEYS))
+        req = [r for r in (require or "").split(",") if r.strip()]
+        result = G.evaluate(params, joints=joints, require=req)
+    except ValueError as exc:
+        raise usage_error(exc) from None
+    if as_json:
+        click.echo(json.dumps(result, indent=2, ensure_ascii=False))
+    else:
+        _print_check(result)
+    sys.exit(0 if result["passed"] else 1)
+
+
+def _print_check(result: dict[str, Any]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    table = Table(title="ntsmc gains check")
+    for col in ("condition", "equations", "statement", "margin", "result"):
+        table.add_column(col, overflow="fold")
+    for c in result["conditions"]:
+        table.add_row(c["id"], " ".join(c["equations"]), c["statement"], f"{_fmt(c['margin'])}  ({c['margin_of']})",
+                      "[green]pass[/]" if c["passed"] else "[red]FAIL[/]")
+    console.print(table)
+    if result["certificates"]:
+        console.print("certified bounds: " + "; ".join(f"{k} = {_fmt(v)}" for k, v in result["certificates"].items()))
+    n = len(result["conditions"])
+    console.print(f"[green]all {n} conditions pass[/]" if result["passed"] else "[red]some condition fails[/]")
+
+
+@gains.command("design")
+@click.option("--k1", default=None, type=float, help="given k1 (with --delta: smallest k2; with --k2: largest δ)")
+@click.option("--k2", default=None, type=float, help="given k2 (with --k1: the largest δ, δ2 it certifies)")
+@click.option("--delta", default=None, type=float, help="bound δ of (33) (alone: a recommended (k1, k2))")
+@click.option("--delta1", default=None, type=float,
+              help="Lipschitz route bound δ1 (with --delta2: recommended (k1, k2))")
+@click.option("--delta2", default=None, type=float, help="Lipschitz route bound δ2 on |dρ2/dt|")
+@click.option("--safety", default=0.2, show_default=True, type=float,
+              help="relative margin built into recommended values")
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+def design(k1: float | None, k2: float | None, delta: float | None, delta1: float | None, delta2: float | None,
+           safety: float, as_json: bool) -> None:
+    """Smallest k2 for k1 and δ; largest δ certified by k1, k2; a recommended (k1, k2) for a bound.
+
+    Every printed value is verified with the same conditions `gains check` uses.
+    Exit code 0 when every verification passes, 1 otherwise, 2 on bad input.
+    """
+    try:
+        result = G.design(k1, k2, delta, delta1, delta2, safety)
+    except ValueError as exc:
+        raise usage_error(exc) from None
+    if as_json:
+        click.echo(json.dumps(result, indent=2, ensure_ascii=False))
+    else:
+        from rich.console import Console
+
+        console = Console()
+        for item in result["items"]:
+            mark = "[green]verified[/]" if item["verified"] else "[red]NOT verified[/]"
+            console.print(f"{item['what']}: {item['value']}  — {item['note']}  {mark}")
+    sys.exit(0 if result["verified"] else 1)

@@ -1,0 +1,100 @@
+"""`ntsmc reproduce` and `ntsmc simulate`."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+from rich.table import Table
+
+from ntsmc.atomic import write_text
+from ntsmc.cli.options import (
+    check_output,
+    collect_gains,
+    console,
+    gain_options,
+    progress,
+    usage_error,
+)
+from ntsmc.metrics import joint_metrics
+from ntsmc.registry import ENGINES, GAINS, LAW_NAMES, get_law, law_gains
+from ntsmc.scenarios import SCENARIOS, get_scenario, run
+
+
+def metrics_table(title: str, metrics: dict[str, dict[str, dict[str, float | None]]]) -> Table:
+    """One row per metric, one column per controller and joint (fits an 80-column terminal)."""
+    cols = [(ctrl, joint) for ctrl, joints in metrics.items() for joint in joints]
+    names = list(metrics[cols[0][0]][cols[0][1]])
+    table = Table(title=title)
+    table.add_column("metric")
+    for ctrl, joint in cols:
+        table.add_column(f"{ctrl} {joint}", justify="right")
+    for n in names:
+        table.add_row(n, *("—" if (v := metrics[c][j][n]) is None else f"{v:.4g}" for c, j in cols))
+    return table
+
+
+@click.command()
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("reports/paper"),
+              show_default=True, help="Directory for figures, metrics.json, metrics.md and trajectories.")
+@click.option("--engine", type=click.Choice(ENGINES), default="native", show_default=True,
+              help="native: the C core (fast); python: the pure-Python oracle (about 10 s per controller).")
+def reproduce(out_dir: Path, engine: str) -> None:
+    """Reproduce the paper's Section 4: ST-NTSMC vs C-TSMC, Figures 2-5 and metrics."""
+    from ntsmc.reproduce import CONTROLLERS
+    from ntsmc.reproduce import reproduce as run_reproduce
+
+    with progress("reproduction (two 10 s runs at Ts = 1e-4 s)") as prog:
+        done: dict[str, float] = {}
+
+        def update(name: str, k: int, K: int) -> None:
+            done[name] = k / max(K, 1)
+            prog.update(round(1000 * sum(done.values())), 1000 * len(CONTROLLERS))
+
+        rep = run_reproduce(out_dir, engine=engine, progress=update)  # type: ignore[arg-type]
+    console.print(metrics_table("Paper scenario (50)-(51), Table 1 gains", rep.metrics))
+    disagree = [c for c in rep.claims if not c["holds"]]
+    console.print(f"{len(rep.claims) - len(disagree)} of {len(rep.claims)} paper claims agree with the measurement "
+                  f"(details in {out_dir / 'metrics.md'}).")
+    console.print(f"wrote {len(rep.files)} files to {out_dir}/")
+
+
+@click.command()
+@click.option("--law", type=click.Choice(LAW_NAMES), default="st-ntsmc", show_default=True)
+@click.option("--scenario", "scenario_name", type=click.Choice(list(SCENARIOS)), default="paper", show_default=True)
+@click.option("--config", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="TOML file with [gains] and [scenario] tables; flags override it.")
+@click.option("--T", "T", type=float, default=None, help="Duration (s).")
+@click.option("--Ts", "Ts", type=float, default=None, help="Controller sample time (s).")
+@click.option("--engine", type=click.Choice(ENGINES), default="native", show_default=True)
+@click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), default=Path("result.csv"),
+              show_default=True, help="Result CSV; its metrics go beside it as <name>.metrics.json.")
+@click.option("--force", is_flag=True, help="Replace an existing output file that is not a result CSV.")
+@gain_options(GAINS)
+def simulate(law: str, scenario_name: str, config: Path | None, T: float | None, Ts: float | None,
+             engine: str, out_file: Path, force: bool, **flag_gains: str | None) -> None:
+    """Run one law on a named scenario and write the result CSV and its metrics."""
+    from ntsmc.config import apply_scenario, read_simulate_config
+
+    mpath = out_file.with_suffix(".metrics.json")
+    check_output(out_file, [config], force=force, kinds=(".csv",))
+    check_output(mpath, [config], force=force, kinds=(".json",))
+    try:
+        gains, scen = read_simulate_config(config) if config is not None else ({}, {})
+        gains.update(collect_gains(flag_gains, GAINS))
+        gains = law_gains(get_law(law), gains)
+        if T is not None:
+            scen["T"] = T
+        if Ts is not None:
+            scen["Ts"] = Ts
+        scenario = apply_scenario(get_scenario(scenario_name), scen)
+        with progress(f"{law} on {scenario.name} ({scenario.T:g} s)") as prog:
+            res = run(scenario, law, gains, engine=engine, progress=prog.update)  # type: ignore[arg-type]
+        metrics = joint_metrics(res, window_start=min(2.0, scenario.T / 2))
+    except ValueError as exc:
+        raise usage_error(exc) from None
+    res.to_csv(out_file)
+    write_text(mpath, json.dumps({law: metrics}, indent=2) + "\n")
+    console.print(metrics_table(f"{law} on {scenario.name}", {law: metrics}))
+    console.print(f"wrote {out_file} and {mpath}")

@@ -1,0 +1,76 @@
+"""`ntsmc verify`: the verification suite."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import click
+
+from ntsmc.atomic import write_text
+from ntsmc.cli.options import check_output
+
+VERDICT_STYLE = {"holds": "green", "corrected": "yellow", "fails": "red"}
+
+
+# --------------------------------------------------------------------- verify
+@click.command("verify")
+@click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Write the records (a JSON list, the source of truth) to this file.")
+@click.option("--only", multiple=True, metavar="ID", help="Run only these checks (repeatable; default: all).")
+def verify(json_path: Path | None, only: tuple[str, ...]) -> None:
+    """Check each claim of the paper from its definitions; print a summary table.
+
+    Exit code 0 when every check ran (whatever its verdict: a verdict is a finding
+    about the paper), 1 when a check could not run, 2 on bad arguments.
+    """
+    from rich.console import Console
+
+    from verification.runner import CHECK_IDS, run
+
+    bad = [i for i in only if i not in CHECK_IDS]
+    if bad:
+        raise click.BadParameter(f"unknown check id(s) {', '.join(bad)}; known: {', '.join(CHECK_IDS)}", param_hint="--only")
+    if json_path is not None:
+        check_output(json_path, option="--json", kinds=(".json",))  # before 30 s of work, not after
+    console = Console(stderr=True)
+    ids = list(only) or list(CHECK_IDS)
+    done: list[dict[str, Any]] = []
+    with console.status("verifying …") as status:
+
+        def progress(cid: str, rec: dict[str, Any]) -> None:
+            done.append(rec)
+            status.update(f"verifying … {len(done)}/{len(ids)} ({cid}: {rec['verdict']})")
+
+        records = run(ids, progress=progress)
+    if json_path is not None:
+        write_text(json_path, json.dumps(records, indent=2, ensure_ascii=False) + "\n")
+    _print_records(records, json_path)
+    if any("error" in r["evidence"] for r in records):
+        sys.exit(1)
+
+
+def _print_records(records: list[dict[str, Any]], json_path: Path | None) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    from verification.summary import headline
+
+    table = Table(title="ntsmc verify: claims of Tran & Kang (2015)", show_lines=False)
+    table.add_column("check")
+    table.add_column("equations")
+    table.add_column("verdict")
+    table.add_column("key evidence", overflow="fold")
+    table.add_column("s", justify="right")
+    for r in records:
+        v = r["verdict"]
+        table.add_row(r["id"], " ".join(r["equations"]), f"[{VERDICT_STYLE[v]}]{v}[/]", headline(r),
+                      f"{r['evidence'].get('seconds', 0):.1f}")  # fmt: skip
+    console = Console()
+    console.print(table)
+    counts = {v: sum(r["verdict"] == v for r in records) for v in VERDICT_STYLE}
+    total = sum(r["evidence"].get("seconds", 0) for r in records)
+    console.print(f"{counts['holds']} hold, {counts['corrected']} corrected, {counts['fails']} fail "
+                  f"({total:.1f} s)" + (f"; records in {json_path}" if json_path else ""))  # fmt: skip

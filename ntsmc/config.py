@@ -1,0 +1,246 @@
+"""The one reader of users' files: simulate configs, worst-case configs, gain files, campaign specs.
+
+Every TOML or JSON input passes through `read_document` (UTF-8 text only; one-line
+errors naming the file) and then through a strict, registry-driven schema: a string
+is never a boolean or a number, a boolean is never a number, unknown keys are refused
+with the list of allowed ones. Errors are `ConfigError` (a ValueError) whose message
+names the file, the key and what is allowed.
+
+A simulate config (also what a campaign writes for a worst case)::
+
+    [gains]                 # registry keys of the law: beta1, lambda, k1 = [9, 8], …
+    [scenario]              # T Ts h q0 qdot0 payload friction disturbance friction_scale …
+    [scenario.plant]        # m1 m2 l1 l2 g of the true arm (47)
+    [scenario.nominal]      # … of the controller's nominal model
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from dataclasses import replace
+from pathlib import Path
+from typing import Any, Mapping
+
+from ntsmc.registry import (
+    ARM_KEYS,
+    ARM_PARAMS,
+    CONDITION_KEYS,
+    GAINS,
+    SCENARIO_KEYS,
+    TERMS49,
+)
+
+MAX_INPUT_BYTES = 16 * 2**20  # a config or spec is a few kB; anything this large is not one
+
+
+class ConfigError(ValueError):
+    """A user's file that cannot be used as it is; the message names the file and the key."""
+
+
+def read_document(path: str | Path, *, kinds: tuple[str, ...] = (".toml", ".json")) -> dict[str, Any]:
+    """The table of a TOML or JSON file (chosen by suffix), read strictly as UTF-8 text."""
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if suffix not in kinds:
+        raise ConfigError(f"{p}: the file must be one of {', '.join(kinds)}, got {suffix or 'no suffix'!r}")
+    try:
+        if p.is_dir():
+            raise ConfigError(f"{p} is a directory, not a {suffix[1:].upper()} file")
+        raw = p.read_bytes()
+    except FileNotFoundError:
+        raise ConfigError(f"{p}: no such file") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read {p}: {exc.strerror or exc}") from None
+    if len(raw) > MAX_INPUT_BYTES:
+        raise ConfigError(f"{p} is {len(raw)} bytes; a config is at most {MAX_INPUT_BYTES} bytes")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{p} is not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start})") from None
+    if "\x00" in text:
+        raise ConfigError(f"{p} is a binary file (it contains NUL bytes), not {suffix[1:].upper()} text")
+    try:
+        data = tomllib.loads(text) if suffix == ".toml" else json.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{p} is not valid TOML: {exc}") from None
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"{p} is not valid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{p} must hold a table (an object), got {type(data).__name__}")
+    return data
+
+
+# ----------------------------------------------------------------- strict value types
+def is_number(v: object) -> bool:
+    """An int or float, never a bool or a string."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def number(where: str, v: object, allowed: str = "a finite number") -> float:
+    """v as a float if it is a finite number; ConfigError naming `where` otherwise."""
+    if not is_number(v) or not math.isfinite(float(v)):  # type: ignore[arg-type]
+        raise ConfigError(f"{where} must be {allowed}, got {_show(v)}")
+    return float(v)  # type: ignore[arg-type]
+
+
+def boolean(where: str, v: object) -> bool:
+    """v if it is true or false (never the string "false", never 0/1)."""
+    if not isinstance(v, bool):
+        raise ConfigError(f"{where} must be true or false, got {_show(v)}")
+    return v
+
+
+def numbers(where: str, v: object) -> float | list[float]:
+    """A number or a non-empty list of numbers (a per-joint value), strictly typed."""
+    if isinstance(v, list):
+        if not v:
+            raise ConfigError(f"{where} must be a number or a non-empty list of numbers, got []")
+        return [number(f"{where}[{i + 1}]", x) for i, x in enumerate(v)]
+    return number(where, v, "a number or a list of numbers")
+
+
+def _show(v: object) -> str:
+    return repr(v) if isinstance(v, (str, bool)) or v is None else json.dumps(v, default=str)
+
+
+def check_keys(where: str, table: Mapping[str, Any], allowed: Any) -> None:
+    """ConfigError if `table` has a key outside `allowed`, listing the allowed keys."""
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        raise ConfigError(f"unknown key(s) {', '.join(unknown)} in {where}; allowed: {', '.join(allowed)}")
+
+
+def table(where: str, v: object) -> dict[str, Any]:
+    """v if it is a table; ConfigError otherwise."""
+    if not isinstance(v, dict):
+        raise ConfigError(f"{where} must be a table, got {_show(v)}")
+    return v
+
+
+# ----------------------------------------------------------------- simulate configs
+def read_simulate_config(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(gains, scenario) tables of a simulate config, with types checked; the values are not yet applied.
+
+    The gains keep their registry keys (checked against the law by the caller with
+    ntsmc.registry.law_gains); the scenario table is checked by `apply_scenario`.
+    """
+    p = Path(path)
+    data = read_document(p, kinds=(".toml",))
+    check_keys(f"{p}", data, ("gains", "scenario"))
+    gains = table(f"{p}: [gains]", data.get("gains", {}))
+    for k, v in gains.items():
+        numbers(f"{p}: [gains] {k}", v)
+    scen = table(f"{p}: [scenario]", data.get("scenario", {}))
+    check_keys(f"{p}: [scenario]", scen, SCENARIO_KEYS)
+    return dict(gains), dict(scen)
+
+
+def _pair(where: str, v: object) -> tuple[float, float]:
+    if not (isinstance(v, list) and len(v) == 2):
+        raise ConfigError(f"{where} must be two numbers (joint 1, joint 2), got {_show(v)}")
+    return (number(f"{where}[1]", v[0]), number(f"{where}[2]", v[1]))
+
+
+def apply_scenario(base: Any, scen: Mapping[str, Any], where: str = "[scenario]") -> Any:
+    """`base` (an ntsmc.scenarios.Scenario) with the fields of a [scenario] table changed.
+
+    [scenario.plant] / [scenario.nominal] change fields of the true arm and of the
+    nominal model; `payload` (kg) goes on the tip of link 2 of the (given) true arm,
+    else of the nominal one. ConfigError for a wrong type or a value out of range.
+    """
+    check_keys(where, scen, SCENARIO_KEYS)
+    changes: dict[str, Any] = {}
+    for key in ("T", "Ts", "h"):
+        if key in scen:
+            changes[key] = number(f"{where} {key}", scen[key], "a finite number > 0 (s)")
+    for key in ("q0", "qdot0"):
+        if key in scen:
+            changes[key] = _pair(f"{where} {key}", scen[key])
+    for key in ("friction", "disturbance"):
+        if key in scen:
+            changes[key] = boolean(f"{where} {key}", scen[key])
+    for key, spec in TERMS49.items():
+        if key in scen:
+            changes[key] = number(f"{where} {key}", scen[key], f"a number that {spec.range.text}")
+    for key in ("plant", "nominal"):
+        if key in scen:
+            arm = table(f"{where}.{key}", scen[key])
+            check_keys(f"{where}.{key}", arm, ARM_KEYS)
+            fields = {k: number(f"{where}.{key} {k}", v, f"a number that {ARM_PARAMS[k].range.text}")
+                      for k, v in arm.items()}
+            try:
+                changes[key] = replace(getattr(base, key), **fields)
+            except ValueError as exc:
+                raise ConfigError(f"{where}.{key}: {exc}") from None
+    if "payload" in scen:
+        payload = number(f"{where} payload", scen["payload"], "a finite number >= 0 (kg)")
+        arm = changes.get("plant", base.nominal)
+        try:
+            changes["plant"] = arm.with_payload(payload)
+        except ValueError as exc:
+            raise ConfigError(f"{where} {exc}") from None
+    try:
+        return base.with_(**changes)
+    except ValueError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+# ----------------------------------------------------------------- gain files
+def read_gain_file(path: str | Path) -> dict[str, Any]:
+    """Inputs of `gains check` from a TOML/JSON file or an .fmu (its start values).
+
+    TOML/JSON: either the keys of ntsmc.registry.CONDITION_KEYS at the top level, or
+    a simulate config whose [gains] table holds the gains (its [scenario] is ignored)
+    with the perturbation bounds (delta, dbar, delta1, delta2, eps0) at the top level
+    or in a [bounds] table. An .fmu gives its gains' start values, per-joint
+    variables `k1[1]`, `k1[2]`, … collected into lists.
+    """
+    p = Path(path)
+    if p.suffix.lower() == ".fmu":
+        return _fmu_gains(p)
+    data = read_document(p)
+    if "gains" in data or "scenario" in data or "bounds" in data:
+        check_keys(f"{p}", data, ("gains", "scenario", "bounds"))
+        merged = {**table(f"{p}: [gains]", data.get("gains", {})), **table(f"{p}: [bounds]", data.get("bounds", {}))}
+    else:
+        merged = data
+    out: dict[str, Any] = {}
+    for k, v in merged.items():
+        if k not in CONDITION_KEYS:
+            if "gains" in data and k in GAINS:
+                continue  # a gain of the law that no condition involves (eps_guard, C-TSMC's gains)
+            raise ConfigError(f"{p}: unknown key {k}; allowed: {', '.join(CONDITION_KEYS)}")
+        out[k] = numbers(f"{p}: {k}", v)
+    if not out:
+        raise ConfigError(f"{p} holds none of the keys {', '.join(CONDITION_KEYS)}")
+    return out
+
+
+def _fmu_gains(p: Path) -> dict[str, Any]:
+    from fmpy import read_model_description
+
+    if not p.is_file():
+        raise ConfigError(f"{p}: no such file")
+    try:
+        md = read_model_description(str(p))
+    except Exception as exc:  # noqa: BLE001 - any unreadable archive is a bad input
+        raise ConfigError(f"{p} is not a readable FMU: {str(exc).splitlines()[0] if str(exc) else exc!r}") from None
+    vec: dict[str, dict[int, float]] = {}
+    out: dict[str, Any] = {}
+    for v in md.modelVariables:
+        if v.start is None:
+            continue
+        base, _, idx = v.name.partition("[")
+        if base not in CONDITION_KEYS:
+            continue
+        if idx:
+            vec.setdefault(base, {})[int(idx.rstrip("]"))] = float(v.start)
+        else:
+            out[base] = float(v.start)
+    for base, entries in vec.items():
+        out[base] = [entries[i] for i in sorted(entries)]
+    if not out:
+        raise ConfigError(f"{p} has none of the variables {', '.join(CONDITION_KEYS)}")
+    return out

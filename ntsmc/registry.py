@@ -1,0 +1,317 @@
+"""The single source of truth for every name, id, range, default and unit that ntsmc shares.
+
+The Python oracle (ntsmc.laws), the native engine (ntsmc.native), the FMUs' start
+values, the command line, the one file reader (ntsmc.config), campaign specs,
+`gains check` and the verification suite take their names, ranges and defaults from
+here. The C core (fmu_src/core) and the two modelDescription.xml files are an
+independent copy that tests/test_registry.py checks against this module, so a renamed
+or re-ranged gain fails a test, not a user.
+
+Names are the paper's symbols at every boundary a user sees (CLI flags, TOML/JSON keys,
+FMI variables, messages): `lambda`, `beta1`, `k1`, … Inside Python, where `lambda` is
+reserved, the keyword is `lam`; `python_kwargs` is the one place that converts.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal, Mapping, Sequence
+
+Shape = Literal["joint", "scalar"]
+N_JOINTS = 2  # the two-link arm (47); the laws themselves are stated for any n
+
+
+@dataclass(frozen=True)
+class Range:
+    """An interval of allowed real values; `text` is the phrase the C core's messages use too."""
+
+    lo: float
+    hi: float = math.inf
+    lo_open: bool = True
+    hi_open: bool = True
+
+    def contains(self, v: float) -> bool:
+        """Whether the finite number v lies in the interval."""
+        if not math.isfinite(v):
+            return False
+        ok_lo = v > self.lo if self.lo_open else v >= self.lo
+        ok_hi = v < self.hi if self.hi_open else v <= self.hi
+        return ok_lo and ok_hi
+
+    @property
+    def text(self) -> str:
+        """'must be finite and > 0', 'must be in (0, 1)', …"""
+        if math.isinf(self.hi):
+            return f"must be finite and {'>' if self.lo_open else '>='} {_g(self.lo)}"
+        lb, rb = ("(" if self.lo_open else "["), (")" if self.hi_open else "]")
+        return f"must be in {lb}{_g(self.lo)}, {_g(self.hi)}{rb}"
+
+
+def _g(x: float) -> str:
+    return f"{x:g}"
+
+
+POSITIVE = Range(0.0)
+NON_NEGATIVE = Range(0.0, lo_open=False)
+OPEN_UNIT = Range(0.0, 1.0)
+OPEN_1_2 = Range(1.0, 2.0)
+
+
+@dataclass(frozen=True)
+class Param:
+    """One real parameter: a law's gain, an arm parameter or a bound of a gain condition.
+
+    `key` is its name at every boundary; `attr` its Python keyword (differs only for λ);
+    `shape` 'joint' means one value per joint (a scalar broadcasts), 'scalar' one value.
+    `default` is Table 1's value where the paper gives one (None: no default, e.g. a
+    perturbation bound). `equation` cites the paper.
+    """
+
+    key: str
+    symbol: str
+    shape: Shape
+    range: Range
+    default: float | None
+    unit: str
+    equation: str
+    description: str
+    attr: str = ""
+
+    @property
+    def py(self) -> str:
+        """The Python keyword."""
+        return self.attr or self.key
+
+    def fmi_names(self, n: int = N_JOINTS) -> list[str]:
+        """The FMU variable names: `k1[1]`, `k1[2]` for a per-joint gain, `alpha` for a scalar."""
+        return [f"{self.key}[{i + 1}]" for i in range(n)] if self.shape == "joint" else [self.key]
+
+    def coerce(self, value: object, n: int = N_JOINTS, *, where: str = "") -> float | tuple[float, ...]:
+        """The validated value: a float (scalar shape) or n floats (joint shape; a scalar broadcasts).
+
+        Strict about types: a bool or a string is never a number. ValueError with a
+        one-line message naming the parameter, the value and what is allowed.
+        """
+        name = f"{where}{self.key}"
+        if self.shape == "scalar":
+            v = _real(name, value, f"a number that {self.range.text}")
+            if not self.range.contains(v):
+                raise ValueError(f"{name} = {_show(value)} is invalid: {self.key} {self.range.text}")
+            return v
+        items = list(value) if isinstance(value, (list, tuple)) else None
+        if items is None and hasattr(value, "tolist") and not isinstance(value, (str, bytes)):
+            listed = value.tolist()  # a numpy array or scalar
+            items = listed if isinstance(listed, list) else None
+            value = listed if items is None else value
+        if items is None:
+            v = _real(name, value, f"a number or {n} numbers (one per joint)")
+            vals = (v,) * n
+        else:
+            if len(items) != n:
+                raise ValueError(f"{name} must be a number or {n} numbers (one per joint), got {len(items)}: "
+                                 f"{_show(value)}")
+            vals = tuple(_real(f"{name}[{i + 1}]", x, "a number") for i, x in enumerate(items))
+        for i, v in enumerate(vals):
+            if not self.range.contains(v):
+                sub = f"{name}[{i + 1}]" if items is not None else name
+                shown = items[i] if items is not None else value
+                raise ValueError(f"{sub} = {_show(shown)} is invalid: {self.key} {self.range.text}")
+        return vals
+
+
+def _real(name: str, value: object, allowed: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) and not _is_np_number(value):
+        raise ValueError(f"{name} must be {allowed}, got {_show(value)}")
+    return float(value)  # type: ignore[arg-type]
+
+
+def _is_np_number(value: object) -> bool:
+    import numpy as np
+
+    return isinstance(value, (np.integer, np.floating))
+
+
+def _show(value: object) -> str:
+    if isinstance(value, float):
+        return f"{value:.17g}" if float(f"{value:.15g}") != value else f"{value:.15g}"
+    return repr(value) if isinstance(value, (str, bytes, bool)) or value is None else str(value)
+
+
+def _p(key: str, symbol: str, shape: Shape, rng: Range, default: float | None, unit: str, eq: str, desc: str,
+       attr: str = "") -> Param:
+    return Param(key, symbol, shape, rng, default, unit, eq, desc, attr)
+
+
+# ----------------------------------------------------------------------------- gains
+GAINS: dict[str, Param] = {
+    p.key: p
+    for p in (
+        _p("beta1", "β₁", "joint", POSITIVE, 12.0, "1/s", "(3)", "surface linear gain"),
+        _p("beta2", "β₂", "joint", POSITIVE, 10.0, "", "(3)", "surface terminal gain"),
+        _p("alpha", "α", "scalar", OPEN_UNIT, 0.3, "", "(3)", "surface exponent"),
+        _p("lambda", "λ", "scalar", POSITIVE, 3.0, "1/s", "(3)", "decay rate of the terminal term e^(−λt)",
+           attr="lam"),
+        _p("eps_guard", "ε_g", "scalar", POSITIVE, 1e-9, "rad", "(3)",
+           "error norm below which (εᵀε)^(−α) is frozen (the guard at ε = 0)"),
+        _p("k1", "k₁", "joint", POSITIVE, 9.0, "", "(30)", "super-twisting gain"),
+        _p("k2", "k₂", "joint", POSITIVE, 5.0, "rad/s3", "(30)", "super-twisting integral gain"),
+        _p("eta", "η", "joint", POSITIVE, 15.0, "rad/s2", "(20)", "switching gain (not in Table 1: ntsmc's default)"),
+        _p("boundary_layer", "φ_b", "scalar", POSITIVE, 0.05, "rad/s", "(20), Remark 8",
+           "boundary layer of sat and smooth switching"),
+        _p("beta", "β", "joint", POSITIVE, 10.0, "", "(52)", "C-TSMC surface gain"),
+        _p("eta1", "η₁", "joint", POSITIVE, 25.0, "1/s2", "(52)", "C-TSMC linear reaching gain"),
+        _p("eta2", "η₂", "joint", POSITIVE, 45.0, "", "(52)", "C-TSMC power reaching gain"),
+        _p("gamma", "γ", "scalar", OPEN_1_2, 1.5, "", "(52)", "C-TSMC surface exponent"),
+        _p("phi", "φ", "scalar", OPEN_UNIT, 0.3, "", "(52)", "C-TSMC reaching exponent"),
+    )
+}
+
+SURFACE_GAINS = ("beta1", "beta2", "alpha", "lambda", "eps_guard")
+
+
+@dataclass(frozen=True)
+class Law:
+    """A control law: its name (CLI, specs), id (C enum, FMU parameter `law`), family and gains."""
+
+    name: str
+    id: int
+    title: str
+    family: Literal["st-ntsmc", "ntsmc", "c-tsmc"]
+    equations: str
+    gains: tuple[str, ...]
+    switching: str | None = None  # NTSMC's ψ of (20): sign, sat or smooth
+
+    def defaults(self) -> dict[str, float | tuple[float, ...]]:
+        """Every gain of the law at its default (Table 1), by boundary key."""
+        return {k: GAINS[k].coerce(GAINS[k].default) for k in self.gains}
+
+
+LAWS: tuple[Law, ...] = (
+    Law("st-ntsmc", 0, "ST-NTSMC", "st-ntsmc", "(28)-(30)", SURFACE_GAINS + ("k1", "k2")),
+    Law("ntsmc-sign", 1, "NTSMC sign", "ntsmc", "(20)", SURFACE_GAINS + ("eta", "boundary_layer"), "sign"),
+    Law("ntsmc-sat", 2, "NTSMC sat", "ntsmc", "(20)", SURFACE_GAINS + ("eta", "boundary_layer"), "sat"),
+    Law("ntsmc-smooth", 3, "NTSMC smooth", "ntsmc", "(20), Remark 8", SURFACE_GAINS + ("eta", "boundary_layer"),
+        "smooth"),
+    Law("c-tsmc", 4, "C-TSMC", "c-tsmc", "(52)", ("beta", "eta1", "eta2", "gamma", "phi")),
+)
+LAW_NAMES: tuple[str, ...] = tuple(law.name for law in LAWS)
+LAW_IDS: dict[str, int] = {law.name: law.id for law in LAWS}
+
+
+def get_law(name: str) -> Law:
+    """The law called `name`; ValueError listing the laws otherwise."""
+    for law in LAWS:
+        if law.name == name:
+            return law
+    raise ValueError(f"law must be one of {', '.join(LAW_NAMES)}; got {_show(name)}")
+
+
+def law_gains(law: str | Law, gains: Mapping[str, object] | None, n: int = N_JOINTS, *, where: str = "") -> dict[
+        str, float | tuple[float, ...]]:
+    """The user's gains for `law`, validated and shaped (boundary keys, no defaults filled in).
+
+    ValueError for a key the law does not take (naming the ones it takes) or a bad value.
+    """
+    spec = law if isinstance(law, Law) else get_law(law)
+    out: dict[str, float | tuple[float, ...]] = {}
+    for key, value in (gains or {}).items():
+        if key not in spec.gains:
+            hint = " (λ is spelled lambda)" if key == "lam" else ""
+            raise ValueError(f"{where}{key} is not a gain of {spec.name}{hint}; its gains are {', '.join(spec.gains)}")
+        out[key] = GAINS[key].coerce(value, n, where=where)
+    return out
+
+
+def python_kwargs(gains: Mapping[str, object]) -> dict[str, object]:
+    """Boundary keys → the Python laws' keywords (`lambda` → `lam`): the one conversion."""
+    return {GAINS[k].py if k in GAINS else k: v for k, v in gains.items()}
+
+
+# ---------------------------------------------------------------- arm and scenario
+ARM_PARAMS: dict[str, Param] = {
+    p.key: p
+    for p in (
+        _p("m1", "m₁", "scalar", POSITIVE, 1.0, "kg", "(48)", "mass of link 1"),
+        _p("m2", "m₂", "scalar", POSITIVE, 1.0, "kg", "(48)", "mass of link 2"),
+        _p("l1", "l₁", "scalar", POSITIVE, 1.0, "m", "(48)", "length of link 1"),
+        _p("l2", "l₂", "scalar", POSITIVE, 1.0, "m", "(48)", "length of link 2"),
+        _p("g", "g", "scalar", NON_NEGATIVE, 9.81, "m/s2", "(48)", "gravity"),
+    )
+}
+ARM_KEYS: tuple[str, ...] = tuple(ARM_PARAMS)
+
+# (51): the paper's initial state; (49) as printed
+Q0_PAPER = (1.3, 0.3)  # rad
+QDOT0_PAPER = (0.0, 0.0)  # rad/s
+DISTURBANCE_AMPLITUDE = 0.2  # N·m, (49)
+DISTURBANCE_FREQUENCY = 1.0  # rad/s of joint 1 (joint 2 at twice it), (49)
+MISMATCH_PAYLOAD = 0.5  # kg at the tip of link 2 in the `mismatch` scenario: +50 % on m2
+
+TERMS49: dict[str, Param] = {
+    p.key: p
+    for p in (
+        _p("friction_scale", "k_F", "scalar", NON_NEGATIVE, 1.0, "", "(49)", "scale of the friction F"),
+        _p("disturbance_amplitude", "A_d", "scalar", NON_NEGATIVE, DISTURBANCE_AMPLITUDE, "N.m", "(49)",
+           "amplitude of the disturbance τ_d"),
+        _p("disturbance_frequency", "ω_d", "scalar", POSITIVE, DISTURBANCE_FREQUENCY, "rad/s", "(49)",
+           "frequency of τ_d (joint 2 at twice it)"),
+    )
+}
+
+# The keys of a [scenario] table (simulate configs, worst-case configs) and their kinds
+SCENARIO_KEYS: dict[str, str] = {
+    "T": "s, duration (> 0)",
+    "Ts": "s, controller sample time (> 0)",
+    "h": "s, plant RK4 step (> 0, at most Ts)",
+    "q0": "rad, initial joint angles (two numbers)",
+    "qdot0": "rad/s, initial joint velocities (two numbers)",
+    "payload": "kg at the tip of link 2, unknown to the controller (>= 0)",
+    "friction": "true/false: F of (49) in the true arm",
+    "disturbance": "true/false: τ_d of (49) in the true arm",
+    **{k: f"{p.unit + ', ' if p.unit else ''}{p.description} ({p.range.text.removeprefix('must be ')})"
+       for k, p in TERMS49.items()},
+    "plant": "table of the true arm's m1 m2 l1 l2 g",
+    "nominal": "table of the controller's nominal m1 m2 l1 l2 g",
+}
+
+ENGINES: tuple[str, ...] = ("native", "python")
+
+
+def check_engine(engine: str) -> str:
+    """`engine` if it is one of ENGINES; ValueError otherwise."""
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}; got {_show(engine)}")
+    return engine
+
+
+# ----------------------------------------------------- bounds of the gain conditions
+BOUNDS: dict[str, Param] = {
+    p.key: p
+    for p in (
+        _p("delta", "δ", "joint", POSITIVE, None, "", "(33)", "perturbation bound |d| ≤ δ|s|^½ (Theorem 9)"),
+        _p("dbar", "D̄", "joint", NON_NEGATIVE, None, "rad/s2", "(2)", "bound max_i |d_i| ≤ D̄ (Theorem 7)"),
+        _p("delta1", "δ₁", "joint", NON_NEGATIVE, None, "", "Moreno–Osorio", "Lipschitz route: |ρ₁| ≤ δ₁|s|^½"),
+        _p("delta2", "δ₂", "joint", NON_NEGATIVE, None, "", "Moreno–Osorio", "Lipschitz route: |dρ₂/dt| ≤ δ₂"),
+        _p("eps0", "ε(0)", "joint", Range(-math.inf, math.inf), None, "rad", "(6)",
+           "ε at the start of the sliding phase, for Theorem 4's time bound"),
+    )
+}
+# The keys `gains check` reads: the gains its conditions involve, then the bounds
+CONDITION_GAINS: tuple[str, ...] = ("k1", "k2", "beta1", "beta2", "alpha", "lambda", "eta")
+CONDITION_KEYS: tuple[str, ...] = CONDITION_GAINS + tuple(BOUNDS)
+
+
+def param(key: str) -> Param:
+    """Any registered parameter by key (gain, bound, arm or (49) term)."""
+    for table in (GAINS, BOUNDS, ARM_PARAMS, TERMS49):
+        if key in table:
+            return table[key]
+    raise KeyError(key)
+
+
+def joint_values(value: float | Sequence[float], n: int = N_JOINTS) -> tuple[float, ...]:
+    """A scalar broadcast to n joints, or the n values as they are (already validated)."""
+    if isinstance(value, (int, float)):
+        return (float(value),) * n
+    return tuple(float(v) for v in value)
