@@ -381,6 +381,20 @@ class Slave:
 # ---- co-simulation -----------------------------------------------------------------
 
 
+def gain_start_values(law: str, gains: Mapping[str, object] | None = None) -> dict[str, float | int]:
+    """The controller FMU's `law` and every gain of the law by FMI name (`k1[1]`, `alpha`, …).
+
+    The gains (registry keys) are validated by the registry; those not given take
+    their registry default (Table 1).
+    """
+    spec = get_law(law)
+    start: dict[str, float | int] = {"law": spec.id}
+    for key, value in {**spec.defaults(), **law_gains(spec, gains)}.items():
+        vals = value if isinstance(value, tuple) else (value,)
+        start.update({name: float(v) for name, v in zip(GAINS[key].fmi_names(), vals, strict=True)})
+    return start
+
+
 def controller_parameters(law: str, gains: Mapping[str, object] | None, scenario: object) -> dict[str, float | int | bool]:
     """Start values of the controller FMU for `law` with `gains` on `scenario` (ntsmc.scenarios.Scenario).
 
@@ -388,17 +402,11 @@ def controller_parameters(law: str, gains: Mapping[str, object] | None, scenario
     is set, the ones not given at their registry default (Table 1). The FMU checks
     them again when it leaves initialization.
     """
-    spec = get_law(law)
-    values = {**spec.defaults(), **law_gains(spec, gains)}
     ref, nom = scenario.reference, scenario.nominal  # type: ignore[attr-defined]
     if ref.n != N_JOINTS:
         raise ValueError(f"the controller FMU drives {N_JOINTS} joints; the reference has {ref.n}")
-    start: dict[str, float | int | bool] = {"law": spec.id, "use_external_reference": False,
+    start: dict[str, float | int | bool] = {**gain_start_values(law, gains), "use_external_reference": False,
                                             "use_external_model": False}
-    for key, value in values.items():
-        names = GAINS[key].fmi_names()
-        vals = value if isinstance(value, tuple) else (value,)
-        start.update({name: float(v) for name, v in zip(names, vals, strict=True)})
     for i in range(N_JOINTS):
         start[f"offset[{i + 1}]"] = float(ref.offset[i])
         start[f"amplitude[{i + 1}]"] = float(ref.amplitude[i])

@@ -101,6 +101,7 @@ def _lib() -> ct.CDLL:
     lib = ct.CDLL(path)
     sigs = {
         "ntsmc_law_params_default": (None, [ct.POINTER(LawParamsC)]),
+        "ntsmc_arm_params_default": (None, [ct.POINTER(ArmParamsC)]),
         "ntsmc_law_params_check": (ct.c_int, [ct.POINTER(LawParamsC), ct.c_char_p, ct.c_size_t]),
         "ntsmc_arm_params_check": (ct.c_int, [ct.POINTER(ArmParamsC), ct.c_char_p, ct.c_size_t]),
         "ntsmc_loop_config_check": (ct.c_int, [ct.POINTER(LoopConfigC), ct.c_char_p, ct.c_size_t]),
@@ -169,6 +170,14 @@ def law_params(law: str, params: Mapping[str, ParamValue] | None = None, *,
             setattr(p, key, float(value))  # type: ignore[arg-type]
     check_params(p)
     return p
+
+
+def core_defaults() -> tuple[LawParamsC, ArmParamsC]:
+    """The C core's own defaults (ntsmc_law_params_default, ntsmc_arm_params_default), to compare with the registry."""
+    p, a = LawParamsC(), ArmParamsC()
+    _lib().ntsmc_law_params_default(ct.byref(p))
+    _lib().ntsmc_arm_params_default(ct.byref(a))
+    return p, a
 
 
 def check_params(p: LawParamsC) -> None:

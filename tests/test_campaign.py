@@ -177,10 +177,12 @@ class TestSpec:
         (lambda s: s["controller"][1].update(name="st-ntsmc"), "a controller named 'st-ntsmc' already exists"),
         (lambda s: s["controller"][1].update(gains={"k1": 3}), "unknown key(s) k1 in [controller[1].gains]; allowed: beta, eta1"),
         (lambda s: s["controller"][0]["gains"].update(alpha={"dist": "uniform", "low": 0.5, "high": 1.5}),
-         "controller[0].gains.alpha (uniform low=0.5 high=1.5) can be 1.5: alpha must be in (0, 1)"),
+         "controller[0].gains.alpha (uniform low=0.5 high=1.5) can be 1.5: alpha = 1.5 is invalid: alpha must be in (0, 1)"),
         (lambda s: s["controller"][0]["gains"].update(k2={"dist": "normal", "mean": 5, "std": 1}),
          "controller[0].gains.k2 (normal mean=5.0 std=1.0) is unbounded"),
-        (lambda s: s["controller"][0]["gains"].update(k1=[9.0, 8.0]), "k1 must be one value for both joints in the C core"),
+        (lambda s: s["controller"][0]["gains"].update(alpha=[0.3, 0.3]), "controller[0].gains.alpha is one value for all joints"),
+        (lambda s: s["controller"][0]["gains"].update(k1=[9.0, 8.0, 7.0]), "controller[0].gains.k1 must be a number, a distribution table or two of them"),
+        (lambda s: s["controller"][0]["gains"].update(k1=True), "controller[0].gains.k1"),
         (lambda s: s["criteria"].update(error_time=0.3), "criteria.error_time must be < T = 0.3 s"),
         (lambda s: s["criteria"].pop("error_time"), "criteria.error_tol and criteria.error_time go together"),
         (lambda s: s["criteria"].update(peak_torque=-1), "criteria.peak_torque must be in (0, inf)"),
@@ -198,14 +200,14 @@ class TestSpec:
         s = spec(engine="python")
         s["scenario"]["disturbance_amplitude"] = {"dist": "uniform", "low": 0.0, "high": 1.0}
         s["scenario"]["friction_scale"] = 2.0
-        s["controller"][0]["gains"]["k1"] = [9.0, 8.0]  # per-joint k1 exists in the Python laws only
+        s["controller"][0]["gains"]["k1"] = [9.0, 8.0]  # per joint, in both engines
         c = parse_spec(s)
         assert c.scenario["disturbance_amplitude"].varies
 
     def test_bad_toml_file(self, tmp_path: Path) -> None:
         with pytest.raises(SpecError, match="is not valid TOML"):
             load_spec(write_toml(tmp_path / "x.toml", "samples = = 3"))
-        with pytest.raises(SpecError, match="cannot read the spec"):
+        with pytest.raises(SpecError, match="missing.toml: no such file"):
             load_spec(tmp_path / "missing.toml")
 
 
@@ -479,7 +481,7 @@ def test_summary(small_db: Path, tmp_path: Path) -> None:
         assert Path(f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len(s["figures"]) == 2
     md = (out / "summary.md").read_text()
-    assert "| st-ntsmc | 6 |" in md and "ntsmc campaign-rerun" in md
+    assert "| st-ntsmc | 6 |" in md and "ntsmc campaign rerun" in md
     assert json.loads((out / "summary.json").read_text())["spec_hash"] == s["spec_hash"]
 
 
@@ -497,7 +499,6 @@ def test_worst_case_commands_reproduce_the_row(small_db: Path, tmp_path: Path) -
     assert again["max_error"] == stored["max_error"] and again["payload"] == stored["payload"]
     assert (tmp_path / "re.csv").read_text().startswith("t,q1,q2,")
     # `ntsmc simulate` with the written config is the same run: the drawn m1 is in its [scenario.plant]
-    assert case["simulate_exact"] and case["simulate_differs"] == []
     res = CliRunner().invoke(main, shlex.split(case["simulate_command"])[1:])
     assert res.exit_code == 0, res.output
     metrics = json.loads(Path(case["config"]).with_suffix(".metrics.json").read_text())[case["law"]]
@@ -515,7 +516,6 @@ def test_simulate_command_is_exact_when_expressible(tmp_path: Path) -> None:
     run_campaign(parse_spec(s), db, workers=1)
     summ = summarize(db, out_dir=tmp_path / "sum", worst=1, plots=False)
     case = summ["worst"]["st-ntsmc"][0]
-    assert case["simulate_exact"], case["simulate_differs"]
     res = CliRunner().invoke(main, shlex.split(case["simulate_command"])[1:])
     assert res.exit_code == 0, res.output
     metrics = json.loads(Path(case["config"]).with_suffix(".metrics.json").read_text())["st-ntsmc"]

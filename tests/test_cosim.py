@@ -46,7 +46,7 @@ def test_cosimulated_loop_is_the_native_loop_bit_for_bit(law: str, v: int) -> No
 def test_mismatch_scenario_gains_and_substeps_reach_the_fmus(v: int) -> None:
     """Plant parameters (payload), gain overrides and the plant's RK4 substeps all arrive in the FMUs."""
     sc = mismatch_scenario().with_(T=0.5, h=0.5e-4)
-    gains = {"beta1": [11.0, 13.0], "lam": 2.5, "k2": 6.0}
+    gains = {"beta1": [11.0, 13.0], "lambda": 2.5, "k1": [8.0, 9.5], "k2": 6.0}
     fmu = cosimulate("st-ntsmc", v, sc, gains)
     nat = run(sc, "st-ntsmc", gains, engine="native")
     for name in COLUMNS:

@@ -76,7 +76,7 @@ class Var:
 _TYPES = {"Real": "Float64", "Float64": "Float64", "Integer": "Int32", "Int32": "Int32", "Boolean": "Boolean"}
 
 # Allowed ranges of the parameters (modelDescription.xml descriptions, ntsmc_core.c checks).
-POSITIVE = {"beta1[1]", "beta1[2]", "beta2[1]", "beta2[2]", "lambda", "eps_guard", "k1", "k2", "eta[1]", "eta[2]",
+POSITIVE = {"beta1[1]", "beta1[2]", "beta2[1]", "beta2[2]", "lambda", "eps_guard", "k1[1]", "k1[2]", "k2[1]", "k2[2]", "eta[1]", "eta[2]",
             "boundary_layer", "beta[1]", "beta[2]", "eta1[1]", "eta1[2]", "eta2[1]", "eta2[2]", "m1", "m2", "l1", "l2",
             "h_max", "disturbance_frequency"}  # fmt: skip
 OPEN_UNIT = {"alpha", "phi"}

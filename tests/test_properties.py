@@ -71,7 +71,7 @@ K1 = (6.0, 14.0)
 K2 = (4.0, 15.0)
 PAYLOADS = (0.0, 0.125, 0.25, 0.375, 0.5)  # kg at the tip of link 2 unknown to the controller
 
-TABLE_1 = dict(beta1=12.0, beta2=10.0, alpha=0.3, lam=3.0, k1=9.0, k2=5.0)
+TABLE_1 = {"beta1": 12.0, "beta2": 10.0, "alpha": 0.3, "lambda": 3.0, "k1": 9.0, "k2": 5.0}
 
 
 def _slow_examples(divisor: int) -> int:
@@ -163,7 +163,7 @@ cases = st.builds(
     disturbance=st.booleans(),
     gains=st.fixed_dictionaries({
         "beta1": st.tuples(_in(BETA1), _in(BETA1)), "beta2": st.tuples(_in(BETA2), _in(BETA2)),
-        "alpha": _in(ALPHA), "lam": _in(LAM), "k1": _in(K1), "k2": _in(K2),
+        "alpha": _in(ALPHA), "lambda": _in(LAM), "k1": _in(K1), "k2": _in(K2),
     }),
 )  # fmt: skip
 
@@ -185,7 +185,7 @@ def _admissible(case: Case) -> SlidingBounds:
     """
     g = case.gains
     b1, b2 = np.asarray(g["beta1"]), np.asarray(g["beta2"])
-    alpha, lam = float(g["alpha"]), float(g["lam"])  # type: ignore[arg-type]
+    alpha, lam = float(g["alpha"]), float(g["lambda"])  # type: ignore[arg-type]
     assume(gain_check.condition_theorem4(alpha, b1, lam).passes)
     bounds = sliding_bounds(case.payload, case.friction, case.disturbance)
     for d2 in bounds.delta2:
@@ -245,7 +245,7 @@ def check_st_closed_loop(res: SimulationResult, case: Case, bounds: SlidingBound
     e_r_norm = float(np.linalg.norm(e_r))
     T_lin = math.log(e_r_norm / rho) / ((1.0 - THETA) * b1) if e_r_norm > rho else 0.0
     T_4 = gain_check.theorem4_time_bound(e_r, float(g["alpha"]), (1.0 - THETA) * np.asarray(g["beta1"]),  # type: ignore[arg-type]
-                                         g["beta2"], float(g["lam"]), t0=t_r)  # type: ignore[arg-type]
+                                         g["beta2"], float(g["lambda"]), t0=t_r)  # type: ignore[arg-type]
     t_e = t_r + min(T_lin, T_4)
     assert t_e <= res.t[-1] - 1.0, f"the derived bound t_r + T = {t_e:.3f} s leaves < 1 s of the horizon to check"
     k_e = int(math.ceil(t_e / TS - 1e-9))
@@ -319,7 +319,7 @@ _rate = st.one_of(st.just(0.0), _mag(-320, -200), _mag(-8, 1), _mag(2, 6))
 _surface_gains = st.fixed_dictionaries({
     "beta1": st.tuples(_pos(-3, 3), _pos(-3, 3)), "beta2": st.tuples(_pos(-3, 3), _pos(-3, 3)),
     "alpha": st.one_of(st.floats(1e-3, 1 - 1e-3), st.sampled_from([1e-9, 0.25, 0.5, 1 - 1e-9])),
-    "lam": _pos(-3, 2), "eps_guard": _pos(-12, -1),
+    "lambda": _pos(-3, 2), "eps_guard": _pos(-12, -1),
 })  # fmt: skip
 
 
@@ -441,17 +441,9 @@ def _native_outputs(p: Point, q, qdot, qd, vd, ad, M, h):  # type: ignore[no-unt
 
 def _fmu_start(p: Point) -> dict[str, object]:
     """The controller FMU's parameters and start values for the point (internal or external reference)."""
-    from ntsmc.fmu import LAW_INDEX
+    from ntsmc.fmu import gain_start_values
 
-    from ntsmc import native
-
-    c = native.law_params(p.law, p.gains)
-    start: dict[str, object] = {"law": LAW_INDEX[p.law], "use_external_reference": p.reference is None}
-    for name in ("beta1", "beta2", "eta", "beta", "eta1", "eta2"):
-        for i in range(2):
-            start[f"{name}[{i + 1}]"] = float(getattr(c, name)[i])
-    for name in ("alpha", "lambda", "eps_guard", "k1", "k2", "boundary_layer", "gamma", "phi"):
-        start[name] = float(getattr(c, name))
+    start: dict[str, object] = {**gain_start_values(p.law, p.gains), "use_external_reference": p.reference is None}
     if p.reference is not None:
         for i in range(2):
             start[f"offset[{i + 1}]"] = float(p.reference.offset[i])
@@ -522,7 +514,7 @@ def controller_fmus():  # type: ignore[no-untyped-def]
 @given(p=points, use_external_model=st.booleans())
 @example(p=Point("st-ntsmc", dict(TABLE_1), 0.0, ArmParams(), SineReference(), (0.0,) * 6, (0.0, 0.0), (0.3, -0.7),
                  (0.0, 0.0)), use_external_model=False)  # ε = 0: the guard
-@example(p=Point("ntsmc-sign", dict(beta1=12.0, beta2=10.0, alpha=0.3, lam=3.0), 0.0, ArmParams(), None, (0.0,) * 6,
+@example(p=Point("ntsmc-sign", {"beta1": 12.0, "beta2": 10.0, "alpha": 0.3, "lambda": 3.0}, 0.0, ArmParams(), None, (0.0,) * 6,
                  (1e-300, -1e-300), (0.0, 0.0), (0.0, 0.0)), use_external_model=True)  # subnormal ε, s ≈ 0
 def test_laws_agree_pointwise(controller_fmus, p: Point, use_external_model: bool) -> None:  # type: ignore[no-untyped-def]
     """Python oracle = C core = controller FMU (FMI 2 and 3) at fuzzed points, within POINTWISE_REL of the law's scale.

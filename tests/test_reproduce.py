@@ -100,9 +100,16 @@ def test_simulate_cli_takes_true_and_nominal_arms_from_the_config(tmp_path: Path
 @pytest.mark.parametrize(
     "table,message",
     [
-        ("[scenario.plant]\nmass = 2.0\n", "unknown [scenario.plant] key(s) ['mass']"),
-        ("[scenario.nominal]\nl1 = -1.0\n", "[scenario.nominal]: l1 must be a finite number > 0"),
-        ("[scenario]\nplant = 3\n", "plant must be a table of m1, m2, l1, l2, g"),
+        ("[scenario.plant]\nmass = 2.0\n", "unknown key(s) mass in [scenario].plant; allowed: m1, m2, l1, l2, g"),
+        ("[scenario.nominal]\nl1 = -1.0\n", "l1 = -1 is invalid: l1 must be finite and > 0"),
+        ("[scenario]\nplant = 3\n", "[scenario].plant must be a table, got 3"),
+        ("[scenario]\nfriction = \"false\"\n", "[scenario] friction must be true or false, got 'false'"),
+        ("[scenario]\ndisturbance = 0\n", "[scenario] disturbance must be true or false, got 0"),
+        ("[scenario]\nT = \"10\"\n", "[scenario] T must be a finite number > 0 (s), got '10'"),
+        ("[gains]\nk1 = true\n", "[gains] k1 must be a number or a list of numbers, got True"),
+        ("[gains]\nlam = 3.0\n", "lam is not a gain of st-ntsmc (λ is spelled lambda)"),
+        ("[scenario]\nq0 = [1.3]\n", "[scenario] q0 must be two numbers (joint 1, joint 2), got [1.3]"),
+        ("[scenario]\nTs = 1e-4\nT = 10\nmass = 1\n", "unknown key(s) mass in"),
     ],
 )
 def test_simulate_cli_rejects_bad_arm_tables(table: str, message: str, tmp_path: Path) -> None:
@@ -117,8 +124,11 @@ def test_simulate_cli_rejects_bad_arm_tables(table: str, message: str, tmp_path:
     "args,message",
     [
         (["--alpha", "1.5"], "alpha must be in (0, 1)"),
-        (["--law", "c-tsmc", "--k1", "3"], "k1 do(es) not apply to c-tsmc"),
-        (["--lambda", "-1"], "lam must be in (0, inf)"),
+        (["--law", "c-tsmc", "--k1", "3"], "k1 is not a gain of c-tsmc; its gains are beta, eta1, eta2, gamma, phi"),
+        (["--lambda", "-1"], "lambda = -1 is invalid: lambda must be finite and > 0"),
+        (["--k1", "abc"], "must be a number or comma-separated numbers (one per joint), got 'abc'"),
+        (["--k1", ""], "must be a number or comma-separated numbers (one per joint), got ''"),
+        (["--k2", "5,6,7"], "k2 must be a number or 2 numbers (one per joint), got 3"),
         (["--Ts", "0"], "Ts must be finite and > 0"),
     ],
 )

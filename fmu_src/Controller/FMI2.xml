@@ -95,7 +95,7 @@
       <Real start="3.0" unit="1/s"/>
     </ScalarVariable>
     <!-- index 11 -->
-    <ScalarVariable name="eps_guard" valueReference="10" description="Error norm below which (eps^T eps)^-alpha is frozen: the guard at eps = 0 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="eps_guard" valueReference="10" description="Surface (3): error norm below which (eps^T eps)^-alpha is frozen, the guard at eps = 0 (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
       <Real start="1e-09" unit="rad"/>
     </ScalarVariable>
     <!-- index 12 -->
@@ -123,7 +123,7 @@
       <Real start="15.0" unit="rad/s2"/>
     </ScalarVariable>
     <!-- index 18 -->
-    <ScalarVariable name="boundary_layer" valueReference="17" description="NTSMC sat and smooth switching: boundary layer (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="boundary_layer" valueReference="17" description="NTSMC (20), Remark 8: boundary layer of sat and smooth switching (&gt; 0)" causality="parameter" variability="tunable" initial="exact">
       <Real start="0.05" unit="rad/s"/>
     </ScalarVariable>
     <!-- index 19 -->

@@ -58,14 +58,14 @@
     <Float64 name="beta2[2]" valueReference="7" description="Surface (3): terminal gain beta2, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="10.0"/>
     <Float64 name="alpha" valueReference="8" description="Surface (3): exponent alpha, 0 &lt; alpha &lt; 1" causality="parameter" variability="tunable" initial="exact" start="0.3"/>
     <Float64 name="lambda" valueReference="9" description="Surface (3): decay rate lambda of the terminal term e^(-lambda t), t counted from the start time (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="3.0" unit="1/s"/>
-    <Float64 name="eps_guard" valueReference="10" description="Error norm below which (eps^T eps)^-alpha is frozen: the guard at eps = 0 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="1e-09" unit="rad"/>
+    <Float64 name="eps_guard" valueReference="10" description="Surface (3): error norm below which (eps^T eps)^-alpha is frozen, the guard at eps = 0 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="1e-09" unit="rad"/>
     <Float64 name="k1[1]" valueReference="11" description="ST-NTSMC (30): super-twisting gain k1, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="9.0"/>
     <Float64 name="k1[2]" valueReference="12" description="ST-NTSMC (30): super-twisting gain k1, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="9.0"/>
     <Float64 name="k2[1]" valueReference="13" description="ST-NTSMC (30): super-twisting integral gain k2, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="5.0" unit="rad/s3"/>
     <Float64 name="k2[2]" valueReference="14" description="ST-NTSMC (30): super-twisting integral gain k2, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="5.0" unit="rad/s3"/>
     <Float64 name="eta[1]" valueReference="15" description="NTSMC (20): switching gain eta, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="15.0" unit="rad/s2"/>
     <Float64 name="eta[2]" valueReference="16" description="NTSMC (20): switching gain eta, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="15.0" unit="rad/s2"/>
-    <Float64 name="boundary_layer" valueReference="17" description="NTSMC sat and smooth switching: boundary layer (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="0.05" unit="rad/s"/>
+    <Float64 name="boundary_layer" valueReference="17" description="NTSMC (20), Remark 8: boundary layer of sat and smooth switching (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="0.05" unit="rad/s"/>
     <Float64 name="beta[1]" valueReference="18" description="C-TSMC (52): surface gain beta, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="10.0"/>
     <Float64 name="beta[2]" valueReference="19" description="C-TSMC (52): surface gain beta, joint 2 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="10.0"/>
     <Float64 name="eta1[1]" valueReference="20" description="C-TSMC (52): linear reaching gain eta1, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="25.0" unit="1/s2"/>

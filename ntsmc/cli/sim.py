@@ -84,11 +84,10 @@ def simulate(law: str, scenario_name: str, config: Path | None, T: float | None,
         gains, scen = read_simulate_config(config) if config is not None else ({}, {})
         gains.update(collect_gains(flag_gains, GAINS))
         gains = law_gains(get_law(law), gains)
-        if T is not None:
-            scen["T"] = T
-        if Ts is not None:
-            scen["Ts"] = Ts
         scenario = apply_scenario(get_scenario(scenario_name), scen)
+        flags = {k: v for k, v in (("T", T), ("Ts", Ts)) if v is not None}
+        if flags:
+            scenario = scenario.with_(**flags)
         with progress(f"{law} on {scenario.name} ({scenario.T:g} s)") as prog:
             res = run(scenario, law, gains, engine=engine, progress=prog.update)  # type: ignore[arg-type]
         metrics = joint_metrics(res, window_start=min(2.0, scenario.T / 2))

@@ -1,0 +1,183 @@
+"""The copies that must exist agree with ntsmc.registry: the C core's enum, defaults and ranges, both
+controller modelDescription.xml files, the plant's, and the Python laws' defaults.
+
+The C sources and the XML files are written by hand (reviewable in a diff, like Reference-FMUs'), so
+each shared name, id, default, range and unit is checked here against the registry: a gain renamed
+or re-ranged in one place fails this file, not a user.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+from ntsmc import native
+from ntsmc.laws import make_law
+from ntsmc.models import ArmParams, ArmPlant, TwoLinkArm
+from ntsmc.registry import (
+    ARM_PARAMS,
+    GAINS,
+    LAW_NAMES,
+    LAWS,
+    TERMS49,
+    Param,
+    Range,
+    get_law,
+    law_gains,
+)
+
+SRC = Path(__file__).resolve().parents[1] / "fmu_src"
+# The non-gain parameters of the controller FMU: the law switch, the reference (50) and the nominal arm
+CONTROLLER_OTHER = {"law", "use_external_reference", "use_external_model", "offset[1]", "offset[2]", "amplitude[1]",
+                    "amplitude[2]", "omega", "phase[1]", "phase[2]", *ARM_PARAMS}
+
+
+def _variables(model: str, fmi: int) -> dict[str, dict[str, str | None]]:
+    """name -> {start, unit, min, max, causality, description} from fmu_src/<model>/FMI<fmi>.xml."""
+    root = ET.parse(SRC / model / f"FMI{fmi}.xml").getroot()
+    out: dict[str, dict[str, str | None]] = {}
+    for v in root.find("ModelVariables"):  # type: ignore[union-attr]
+        typed = v if fmi == 3 else next(iter(v))
+        out[v.get("name", "")] = {"start": typed.get("start"), "unit": typed.get("unit"), "min": typed.get("min"),
+                                  "max": typed.get("max"), "causality": v.get("causality"),
+                                  "description": v.get("description")}
+    return out
+
+
+def _probes(r: Range) -> list[tuple[float, bool]]:
+    """Values on both sides of each end of the range, with whether the range holds them."""
+    out = [(math.nan, False), (math.inf, False), (-math.inf, False)]
+    for end, is_open, inside in ((r.lo, r.lo_open, 1.0), (r.hi, r.hi_open, -1.0)):
+        if math.isfinite(end):
+            out += [(end, not is_open), (math.nextafter(end, end + inside), True),
+                    (math.nextafter(end, end - inside), False)]
+    return out
+
+
+@pytest.mark.parametrize("law", LAWS, ids=lambda law: law.name)
+def test_the_c_enum_names_each_law_with_its_registry_id(law) -> None:  # type: ignore[no-untyped-def]
+    p = native.law_params(law.name)
+    assert p.law == law.id
+    p.law = max(x.id for x in LAWS) + 1
+    with pytest.raises(ValueError) as info:
+        native.check_params(p)
+    for other in LAWS:  # the C message lists every id with the registry's name
+        assert f"{other.id} {other.name}" in str(info.value)
+    assert f"0..{len(LAWS) - 1}" in str(info.value)
+
+
+def test_the_c_defaults_are_the_registry_defaults() -> None:
+    p, a = native.core_defaults()
+    for key, g in GAINS.items():
+        got = list(getattr(p, key)) if g.shape == "joint" else [getattr(p, key)]
+        assert got == [g.default] * len(got), key
+    assert {k: getattr(a, k) for k in ARM_PARAMS} == {k: p.default for k, p in ARM_PARAMS.items()}
+
+
+@pytest.mark.parametrize("key", list(GAINS))
+def test_the_c_check_and_the_registry_allow_the_same_values(key: str) -> None:
+    g = GAINS[key]
+    law = next(law.name for law in LAWS if key in law.gains)
+    for value, allowed in _probes(g.range):
+        assert g.range.contains(value) == allowed, (key, value)
+        p = native.law_params(law)
+        if g.shape == "joint":
+            getattr(p, key)[1] = value
+        else:
+            setattr(p, key, value)
+        if allowed:
+            native.check_params(p)
+        else:
+            with pytest.raises(ValueError) as info:  # the C message: "<name> = v is invalid: <name> <range text>"
+                native.check_params(p)
+            assert f"is invalid: {key} {g.range.text}" in str(info.value), (key, value)
+        with pytest.raises(ValueError) if not allowed else _nothing():
+            law_gains(law, {key: value})
+
+
+class _nothing:
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+
+@pytest.mark.parametrize("fmi", (2, 3))
+def test_the_controller_model_description_has_every_gain_at_its_default(fmi: int) -> None:
+    variables = _variables("Controller", fmi)
+    params = {n for n, v in variables.items() if v["causality"] == "parameter"}
+    gain_names = {name for g in GAINS.values() for name in g.fmi_names()}
+    assert params == gain_names | CONTROLLER_OTHER  # no gain the registry does not know, none missing
+    for key, g in GAINS.items():
+        for name in g.fmi_names():
+            v = variables[name]
+            assert float(v["start"] or "nan") == g.default, name
+            assert (v["unit"] or "") == g.unit, name
+            assert g.equation.split(",")[0] in (v["description"] or ""), name  # cites the paper's equation
+            _check_min_max(name, v, g)
+    law = variables["law"]
+    assert (law["min"], law["max"]) == ("0", str(len(LAWS) - 1))
+    for law_spec in LAWS:  # the description lists every law's id
+        assert f"{law_spec.id} " in (law["description"] or "")
+
+
+def _check_min_max(name: str, v: dict[str, str | None], p: Param) -> None:
+    """FMI's min/max are inclusive: present only where the registry's range is closed at that end."""
+    if v["min"] is not None:
+        assert not p.range.lo_open and float(v["min"]) == p.range.lo, name
+    if v["max"] is not None:
+        assert not p.range.hi_open and float(v["max"]) == p.range.hi, name
+
+
+@pytest.mark.parametrize("fmi", (2, 3))
+@pytest.mark.parametrize("model", ("Controller", "Plant"))
+def test_arm_parameters_agree_with_the_registry(model: str, fmi: int) -> None:
+    variables = _variables(model, fmi)
+    for key, p in ARM_PARAMS.items():
+        v = variables[key]
+        assert float(v["start"] or "nan") == p.default and (v["unit"] or "") == p.unit, key
+        _check_min_max(key, v, p)
+    if model == "Plant":
+        for key, p in TERMS49.items():
+            v = variables[key]
+            assert float(v["start"] or "nan") == p.default and (v["unit"] or "") == p.unit, key
+            _check_min_max(key, v, p)
+
+
+@pytest.mark.parametrize("name", LAW_NAMES)
+def test_the_python_laws_take_the_registry_defaults(name: str) -> None:
+    law = make_law(name, TwoLinkArm())
+    for key, value in get_law(name).defaults().items():
+        got = getattr(law.surface_params, GAINS[key].py) if hasattr(law, "surface_params") and key in (
+            "beta1", "beta2", "alpha", "lambda", "eps_guard") else getattr(law, key)
+        expected = list(value) if isinstance(value, tuple) else value
+        assert (list(got) if hasattr(got, "__len__") else got) == expected, (name, key)
+
+
+def test_python_arm_and_plant_defaults_are_the_registry_defaults() -> None:
+    assert {k: getattr(ArmParams(), k) for k in ARM_PARAMS} == {k: p.default for k, p in ARM_PARAMS.items()}
+    plant = ArmPlant()
+    assert {k: getattr(plant, k) for k in TERMS49} == {k: p.default for k, p in TERMS49.items()}
+
+
+@pytest.mark.parametrize("value, message", [
+    (True, "k1 must be a number or 2 numbers (one per joint), got True"),
+    ("9", "k1 must be a number or 2 numbers (one per joint), got '9'"),
+    ([9.0, "8"], "k1[2] must be a number, got '8'"),
+    ([9.0, 8.0, 7.0], "k1 must be a number or 2 numbers (one per joint), got 3: [9.0, 8.0, 7.0]"),
+    ([9.0, -8.0], "k1[2] = -8 is invalid: k1 must be finite and > 0"),
+])
+def test_a_gain_is_strictly_typed_and_named_in_every_message(value: object, message: str) -> None:
+    with pytest.raises(ValueError) as info:
+        law_gains("st-ntsmc", {"k1": value})
+    assert str(info.value) == message
+
+
+def test_lambda_has_one_spelling() -> None:
+    with pytest.raises(ValueError, match="lam is not a gain of st-ntsmc"):
+        law_gains("st-ntsmc", {"lam": 3.0})
+    assert law_gains("st-ntsmc", {"lambda": 3})["lambda"] == 3.0
