@@ -413,10 +413,18 @@ double elapsedTime(const ModelInstance *comp)
  * anything else handed to fmi*SetFMUState or fmi*DeserializeFMUState. */
 #define STATE_MAGIC ((uint32_t)MODEL_STATE_MAGIC + (uint32_t)FMI_VERSION)
 
-/* What a serialized FMU state holds, byte for byte. */
+/* The layout version of FMUStateData: bumped whenever its meaning changes, so a
+ * state serialized by another build of this FMU is refused, not misread. */
+#define STATE_FORMAT 2u
+
+/* What a serialized FMU state holds, byte for byte. `checksum` is the CRC-32 of
+ * the whole struct with the checksum field zero (padding is zeroed when stored),
+ * so a flipped bit or a patched value is detected before anything is restored. */
 typedef struct {
     uint32_t magic;
     uint32_t size;
+    uint32_t format;
+    uint32_t checksum;
     double time, startTime, stepBase, stepSize;
     uint64_t nSteps;
     int32_t state;
@@ -461,25 +469,91 @@ static void freeAllStates(ModelInstance *comp)
     while (comp->states) disposeState((StateBlock *)comp->states);
 }
 
+/* CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320), bitwise: no table, no global. */
+static uint32_t crc32Bytes(const unsigned char *p, size_t n)
+{
+    uint32_t c = 0xFFFFFFFFu;
+    size_t i;
+    int k;
+    for (i = 0; i < n; i++) {
+        c ^= p[i];
+        for (k = 0; k < 8; k++) c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+    }
+    return c ^ 0xFFFFFFFFu;
+}
+
+static uint32_t stateChecksum(const FMUStateData *s)
+{
+    FMUStateData copy;
+    memcpy(&copy, s, sizeof copy);
+    copy.checksum = 0;
+    return crc32Bytes((const unsigned char *)&copy, sizeof copy);
+}
+
+/* The header and the bytes of a state: its magic, size, format and checksum. */
 static bool validStateData(ModelInstance *comp, const char *f, const FMUStateData *s)
 {
-    const int st = s->state;
     if (s->magic != STATE_MAGIC || s->size != (uint32_t)sizeof(FMUStateData)) {
         logError(comp, "%s: the FMU state is not a state of this FMU (" MODEL_NAME ", FMI %d)", f, FMI_VERSION);
         return false;
     }
-    if (!(st == Instantiated || st == InitializationMode || st == StepMode || st == Terminated) ||
-        !isfinite(s->time) || !isfinite(s->startTime)) {
-        logError(comp, "%s: the FMU state is corrupt", f);
+    if (s->format != STATE_FORMAT) {
+        logError(comp, "%s: the FMU state has format %lu; this build of " MODEL_NAME " reads format %u", f,
+                 (unsigned long)s->format, STATE_FORMAT);
         return false;
+    }
+    if (s->checksum != stateChecksum(s)) {
+        logError(comp, "%s: the FMU state is corrupt (its checksum does not match its bytes)", f);
+        return false;
+    }
+    return true;
+}
+
+/* What a restored state would put into the instance, checked as SetReal/SetInteger/SetBoolean and
+ * ExitInitializationMode check it: the machine state, finite times and values, booleans that are
+ * booleans, and, once initialization is over, every parameter in its range. */
+static bool validStateContents(ModelInstance *comp, const char *f, const FMUStateData *s)
+{
+    const int st = s->state;
+    unsigned int vr;
+    ModelInstance probe;
+    if (!(st == Instantiated || st == InitializationMode || st == StepMode || st == Terminated) ||
+        !isfinite(s->time) || !isfinite(s->startTime) || !isfinite(s->stepBase) || !isfinite(s->stepSize) ||
+        s->stepSize < 0.0) {
+        logError(comp, "%s: the FMU state is corrupt (machine state %d, time %g, step size %g)", f, st, s->time,
+                 s->stepSize);
+        return false;
+    }
+    for (vr = 0; vr < N_VARIABLES; vr++) {
+        const ModelVariable *v = modelVariable(vr);
+        const unsigned char *at = (const unsigned char *)&s->modelData + v->offset;
+        if (v->kind == Independent) continue;
+        if (v->type == Float64Type) {
+            double x;
+            memcpy(&x, at, sizeof x);
+            if (!isfinite(x)) {
+                logError(comp, "%s: the FMU state holds %s = %g; every value must be finite", f, v->name, x);
+                return false;
+            }
+        } else if (v->type == BooleanType && *at > 1u) {
+            logError(comp, "%s: the FMU state holds %s = %u, which is not a boolean", f, v->name, (unsigned)*at);
+            return false;
+        }
+    }
+    if (st == StepMode || st == Terminated) { /* its parameters passed ExitInitializationMode's check */
+        probe = *comp;
+        probe.modelData = s->modelData;
+        if (checkParameters(&probe, f) != OK) return false; /* logged with the parameter and its range */
     }
     return true;
 }
 
 static void storeState(const ModelInstance *comp, FMUStateData *s)
 {
+    memset(s, 0, sizeof *s); /* padding too: the checksum covers every byte */
     s->magic = STATE_MAGIC;
     s->size = (uint32_t)sizeof(FMUStateData);
+    s->format = STATE_FORMAT;
     s->time = comp->time;
     s->startTime = comp->startTime;
     s->stepBase = comp->stepBase;
@@ -488,6 +562,7 @@ static void storeState(const ModelInstance *comp, FMUStateData *s)
     s->state = (int32_t)comp->state;
     s->isDirtyValues = comp->isDirtyValues;
     s->modelData = comp->modelData;
+    s->checksum = stateChecksum(s);
 }
 
 Status getFMUState(ModelInstance *comp, const char *f, void **state)
@@ -508,7 +583,8 @@ Status getFMUState(ModelInstance *comp, const char *f, void **state)
 Status setFMUState(ModelInstance *comp, const char *f, const void *state)
 {
     const FMUStateData *s = (const FMUStateData *)state;
-    if (nullPointer(comp, f, "FMUState", state) || !validStateData(comp, f, s)) return Error;
+    if (nullPointer(comp, f, "FMUState", state) || !validStateData(comp, f, s) || !validStateContents(comp, f, s))
+        return Error; /* the instance is unchanged */
     comp->time = s->time;
     comp->startTime = s->startTime;
     comp->stepBase = s->stepBase;
@@ -560,7 +636,7 @@ Status deserializeFMUState(ModelInstance *comp, const char *f, const unsigned ch
         return Error;
     }
     memcpy(&tmp, buffer, sizeof tmp);
-    if (!validStateData(comp, f, &tmp)) return Error;
+    if (!validStateData(comp, f, &tmp) || !validStateContents(comp, f, &tmp)) return Error;
     if (*state) {
         if (!validStateData(comp, f, (const FMUStateData *)*state)) return Error;
         b = (StateBlock *)*state;
