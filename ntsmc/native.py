@@ -123,6 +123,11 @@ def _lib() -> ct.CDLL:
     return lib
 
 
+def load() -> None:
+    """Load (building if needed) the C core now, e.g. in a worker before its first run."""
+    _lib()
+
+
 def _ptr(a: Array) -> "ct._Pointer[ct.c_double]":
     return a.ctypes.data_as(_P)
 

@@ -28,7 +28,7 @@ from ntsmc.registry import (
     get_law,
     law_gains,
 )
-from ntsmc.simulate import SimulationResult, n_substeps, simulate
+from ntsmc.simulate import SimulationResult, check_run_size, n_substeps, simulate
 
 __all__ = ["ENGINES", "SCENARIOS", "Scenario", "get_scenario", "mismatch_scenario", "paper_scenario", "run"]
 Engine = Literal["python", "native"]
@@ -110,6 +110,7 @@ def run(
     """
     spec = get_law(law)
     check_engine(engine)
+    check_run_size(scenario.T, scenario.Ts)  # before any array is allocated
     gains = law_gains(spec, gains)  # validated once, by the registry
     meta = {"scenario": scenario.name, "law": law, "gains": {k: list(v) if isinstance(v, tuple) else v
                                                              for k, v in gains.items()}}

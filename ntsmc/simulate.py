@@ -108,6 +108,23 @@ class SimulationResult:
         return cls(t=col["t"], **arrays)
 
 
+# The arrays of one result (t and seven 2-column arrays) may take at most this much memory. A run
+# above it (T = 1e9 s, or Ts = 1e-12 s) is refused before anything is allocated.
+MAX_RESULT_BYTES = 4 * 2**30
+BYTES_PER_SAMPLE = 8 * (1 + 7 * 2)
+
+
+def check_run_size(T: float, Ts: float, n_joints: int = 2) -> int:
+    """The number of samples round(T/Ts); ValueError naming the figure and the way out above MAX_RESULT_BYTES."""
+    samples = T / Ts
+    need = (samples + 1) * 8 * (1 + 7 * n_joints)
+    if not math.isfinite(need) or need > MAX_RESULT_BYTES:
+        raise ValueError(f"a run of T = {T:g} s at Ts = {Ts:g} s has {samples:.3g} samples ({need / 2**30:.3g} GiB of "
+                         f"results), above the {MAX_RESULT_BYTES / 2**30:g} GiB limit: use a larger --Ts or a "
+                         "shorter --T")
+    return int(round(samples))
+
+
 def n_substeps(Ts: float, h: float | None) -> int:
     """Number of RK4 steps per sample: ceil(Ts/h), with h = Ts when not given."""
     if not (math.isfinite(Ts) and Ts > 0):

@@ -20,9 +20,12 @@ The package, one concept per module:
 from ntsmc.campaign.dist import Dist, SpecError, parse_dist
 from ntsmc.campaign.executors import (
     CampaignRun,
+    DatabaseBusy,
+    calibrate,
     default_workers,
     keep_run_memory,
     load_core,
+    pending_runs,
     run_campaign,
 )
 from ntsmc.campaign.export import export, export_columns
@@ -51,8 +54,35 @@ from ntsmc.campaign.summary import (
 )
 
 __all__ = [
-    "VOLATILE_COLUMNS", "Campaign", "CampaignRun", "Controller", "Criteria", "Dist", "SpecError", "Store",
-    "default_workers", "execute", "execute_with_result", "export", "export_columns", "keep_run_memory", "load_core",
-    "load_spec", "metrics_window", "parse_dist", "parse_spec", "rerun", "run_campaign", "run_metrics",
-    "simulate_config", "simulate_task", "slug", "summarize", "summary_markdown", "verdicts",
+    "VOLATILE_COLUMNS",
+    "Campaign",
+    "CampaignRun",
+    "Controller",
+    "Criteria",
+    "DatabaseBusy",
+    "Dist",
+    "SpecError",
+    "Store",
+    "calibrate",
+    "default_workers",
+    "execute",
+    "execute_with_result",
+    "export",
+    "export_columns",
+    "keep_run_memory",
+    "load_core",
+    "load_spec",
+    "metrics_window",
+    "parse_dist",
+    "parse_spec",
+    "pending_runs",
+    "rerun",
+    "run_campaign",
+    "run_metrics",
+    "simulate_config",
+    "simulate_task",
+    "slug",
+    "summarize",
+    "summary_markdown",
+    "verdicts",
 ]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from itertools import islice
 from pathlib import Path
@@ -13,6 +14,55 @@ from typing import Any, Callable, Iterator, Mapping
 from ntsmc.campaign.runs import execute
 from ntsmc.campaign.spec import Campaign
 from ntsmc.campaign.store import Store
+
+SCHEDULER_TIMEOUT_S = 10.0  # a scheduler that does not answer in this time is not there
+
+
+class DatabaseBusy(ValueError):
+    """Another campaign holds the database's lock."""
+
+
+@contextmanager
+def exclusive(db: str | Path) -> Iterator[None]:
+    """Hold the campaign database's lock (`<db>.lock`, an flock) for one campaign at a time.
+
+    A second campaign on the same database is refused at once (DatabaseBusy names the
+    holder), instead of duplicating work and dying on a unique-key conflict. The lock
+    is released by the kernel when the process ends, however it ends. Readers
+    (summary, export) need no lock: SQLite's WAL lets them read while a campaign writes.
+    """
+    import fcntl
+    import socket
+
+    path = Path(str(db) + ".lock")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 200, 0).decode(errors="replace").strip() or "another process"
+            raise DatabaseBusy(f"{db} is in use by another campaign ({holder}); wait for it to finish or use "
+                               "another --db") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"pid {os.getpid()} on {socket.gethostname()} since {time.strftime('%H:%M:%S')}\n".encode(), 0)
+        yield
+    finally:
+        os.close(fd)
+
+
+def connect(scheduler: str) -> Any:
+    """A dask.distributed Client of `scheduler`; ValueError with the address on any connection problem."""
+    from distributed import Client
+
+    try:
+        return Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
+    except (OSError, TimeoutError) as exc:
+        raise ValueError(f"cannot reach the Dask scheduler at {scheduler} within {SCHEDULER_TIMEOUT_S:g} s: "
+                         f"{exc.__class__.__name__}: {str(exc).splitlines()[0] if str(exc) else ''}") from None
+    except Exception as exc:  # noqa: BLE001 - a listener that is not a Dask scheduler answers with garbage
+        raise ValueError(f"{scheduler} does not answer as a Dask scheduler ({exc.__class__.__name__})") from None
+
 
 # --------------------------------------------------------------------------- engine
 
@@ -30,6 +80,30 @@ class CampaignRun:
     executor: str
     workers: int
     wall_s: float
+
+
+def pending_runs(campaign: Campaign, db: str | Path) -> int:
+    """How many runs of `campaign` are not yet stored in `db` (all of them for a new database)."""
+    if not Path(db).is_file():
+        return campaign.n_runs
+    labels = {c.label for c in campaign.controllers}
+    with Store(db) as store:
+        done = store.done(campaign.spec_hash)
+    return campaign.n_runs - sum(1 for s, c in done if s < campaign.samples and c in labels)
+
+
+def calibrate(campaign: Campaign, runs: int = 2) -> dict[str, float]:
+    """Seconds and database bytes per run, from `runs` runs of the campaign executed here and not stored."""
+    import json
+
+    load_core()
+    tasks = list(islice(campaign.tasks(skip=set()), runs))
+    t0 = time.perf_counter()
+    rows = [execute(t) for t in tasks]
+    seconds = (time.perf_counter() - t0) / max(1, len(rows))
+    # a row's stored size: its values as text plus SQLite's per-row and index overhead (about 100 bytes)
+    row_bytes = sum(len(json.dumps(r, default=str)) for r in rows) / max(1, len(rows)) + 100.0
+    return {"seconds_per_run": seconds, "bytes_per_run": row_bytes}
 
 
 def default_workers() -> int:
@@ -90,7 +164,7 @@ def load_core() -> None:
     """Load (and if needed build) the C core now, not inside the first run (e.g. client.run(load_core) on Dask)."""
     from ntsmc import native
 
-    native._lib()
+    native.load()
 
 
 def _worker_init() -> None:
@@ -167,7 +241,7 @@ def run_campaign(
     t0 = time.perf_counter()
     h = campaign.spec_hash
     own_client = None
-    with Store(db) as store:
+    with exclusive(db), Store(db) as store:
         store.register(campaign)
         done = store.done(h)
         done_here = {k for k in done if k[0] < campaign.samples and k[1] in {c.label for c in campaign.controllers}}
@@ -177,9 +251,7 @@ def run_campaign(
         if limit is not None:
             tasks = islice(tasks, limit)
         if client is None and scheduler is not None:
-            from distributed import Client
-
-            client = own_client = Client(scheduler)
+            client = own_client = connect(scheduler)
         if client is not None:
             executor, n_workers = f"dask {client.scheduler.address}", max(1, sum(client.nthreads().values()))
             rows = _iter_dask(tasks, client)

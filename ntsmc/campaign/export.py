@@ -8,6 +8,7 @@ from typing import Any, Mapping, Sequence
 
 from ntsmc.atomic import atomic_path, atomic_write
 from ntsmc.campaign.store import RUN_COLUMNS, Store
+from ntsmc.provenance import code_version
 
 # --------------------------------------------------------------------------- export
 
@@ -50,7 +51,13 @@ def export(db: str | Path, csv: str | Path | None = None, parquet: str | Path | 
             raise ValueError(f"{out} is the campaign database itself; choose another output file")
     with Store(db, create=False) as store:
         rows = store.rows(spec_hash)
+        engines = {h: store.campaign(h).engine for h in {r["spec_hash"] for r in rows}}
     cols = export_columns(rows)
+    # provenance of every row: the engine of its campaign and the code that exports it
+    version = code_version()
+    cols["engine"] = [engines[r["spec_hash"]] for r in rows]
+    cols["ntsmc_version"] = [version["ntsmc"]] * len(rows)
+    cols["ntsmc_git"] = [version["git"]] * len(rows)
     files = []
     if csv is not None:
         import csv as csvmod
@@ -68,6 +75,7 @@ def export(db: str | Path, csv: str | Path | None = None, parquet: str | Path | 
 
         types = {n: t.split()[0] for n, t in RUN_COLUMNS}
         pa_type = {"TEXT": pa.string(), "INTEGER": pa.int64(), "REAL": pa.float64()}
+        types.update(engine="TEXT", ntsmc_version="TEXT", ntsmc_git="TEXT")
         arrays = {n: pa.array(v, type=pa_type[types[n]] if n in types else pa.float64()) for n, v in cols.items()}
         parquet = Path(parquet)
         with atomic_path(parquet) as tmp:

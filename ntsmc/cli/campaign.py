@@ -7,6 +7,7 @@ The spellings of the previous release (`ntsmc campaign SPEC`, `campaign-summary`
 from __future__ import annotations
 
 import json
+import sys
 import time
 from pathlib import Path
 from typing import Any, Mapping
@@ -23,9 +24,12 @@ from rich.progress import (
 )
 from rich.table import Table
 
-from ntsmc.cli.options import check_output
+from ntsmc.atomic import write_text
+from ntsmc.cli.options import check_output, progress
+from ntsmc.provenance import code_version, column_units
 
 console = Console(stderr=True)
+LARGE_CAMPAIGN_RUNS = 20_000  # above this, a campaign asks (or needs --yes) before it starts
 REFRESH_S = 0.1  # s between progress-bar redraws: smooth to the eye, negligible next to 0.1 s runs
 
 
@@ -76,12 +80,19 @@ def campaign() -> None:
               help="Run on the Dask distributed cluster of this scheduler (e.g. tcp://10.0.0.5:8786) instead.")
 @click.option("--summary/--no-summary", "with_summary", default=True, show_default=True,
               help="Write the summary (pass rates, worst cases, plots) to <db>_summary/ at the end.")
-def run_cmd(spec: Path, db: Path | None, workers: int | None, scheduler: str | None, with_summary: bool) -> None:
+@click.option("--dry-run", is_flag=True, help="Print the runs to do and an estimate of time and disk, then stop.")
+@click.option("--yes", is_flag=True, help=f"Start a campaign of more than {LARGE_CAMPAIGN_RUNS:,} runs without asking.")
+def run_cmd(spec: Path, db: Path | None, workers: int | None, scheduler: str | None, with_summary: bool,
+            dry_run: bool, yes: bool) -> None:
     """Run the robustness campaign of SPEC.toml (see examples/campaign.toml)."""
     from ntsmc.campaign import (
+        DatabaseBusy,
         SpecError,
+        calibrate,
+        default_workers,
         keep_run_memory,
         load_spec,
+        pending_runs,
         run_campaign,
         summarize,
     )
@@ -93,36 +104,76 @@ def run_cmd(spec: Path, db: Path | None, workers: int | None, scheduler: str | N
     except SpecError as exc:
         raise SpecRefused(str(exc)) from None
     db = db if db is not None else Path(spec.stem + ".db")
+    if db.resolve() == spec.resolve():
+        raise click.BadParameter(f"{db} is the spec itself; the database must be another file", param_hint="--db")
+    try:
+        pending = pending_runs(camp, db)
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from None
+    n_workers = workers or default_workers()
+    if dry_run or (pending > LARGE_CAMPAIGN_RUNS and not yes):
+        cal = calibrate(camp)
+        hours = pending * cal["seconds_per_run"] / max(1, min(n_workers, pending or 1)) / 3600.0
+        mb = pending * cal["bytes_per_run"] / 1e6
+        text = (f"{camp.name} [{camp.spec_hash}]: {pending} of {camp.n_runs} runs to do ({camp.samples} samples x "
+                f"{len(camp.controllers)} controllers); about {_duration(hours)} on {n_workers} local worker(s) "
+                f"({cal['seconds_per_run']:.3g} s per run measured here) and {mb:.3g} MB in {db}")
+        if dry_run:
+            click.echo(text)
+            return
+        if not (sys.stdin.isatty() and click.confirm(text + ". Start it?", default=False, err=True)):
+            raise click.UsageError(f"{text}: more than {LARGE_CAMPAIGN_RUNS:,} runs; add --yes to start it "
+                                   "(or --dry-run to see the estimate only)")
     keep_run_memory()  # this process runs the campaign itself with --workers 1
-    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  TextColumn("{task.fields[passed]}"), TimeElapsedColumn(), TimeRemainingColumn(),
-                  console=console, auto_refresh=False) as prog:  # fmt: skip
-        # no refresh thread: the local pool forks its workers from this process
-        task = prog.add_task(f"{camp.name} [{camp.spec_hash}]", total=camp.n_runs, passed="")
-        counts = {"runs": 0, "passed": 0, "shown": 0.0}
+    counts = {"runs": 0, "passed": 0, "shown": 0.0}
+    try:
+        if console.is_terminal:
+            with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                          TextColumn("{task.fields[passed]}"), TimeElapsedColumn(), TimeRemainingColumn(),
+                          console=console, auto_refresh=False) as prog:
+                # no refresh thread: the local pool forks its workers from this process
+                task = prog.add_task(f"{camp.name} [{camp.spec_hash}]", total=camp.n_runs, passed="")
 
-        def update(done: int, total: int, row: Mapping[str, Any] | None) -> None:
-            if row is not None:
-                counts["runs"] += 1
-                counts["passed"] += int(row["passed"])
-            text = f"passed {counts['passed']}/{counts['runs']} new" if counts["runs"] else ""
-            prog.update(task, completed=done, total=total, passed=text)
-            now = time.monotonic()
-            if now - counts["shown"] >= REFRESH_S or done == total:
-                prog.refresh()
-                counts["shown"] = now
+                def update(done: int, total: int, row: Mapping[str, Any] | None) -> None:
+                    _count(counts, row)
+                    text = f"passed {counts['passed']}/{counts['runs']} new" if counts["runs"] else ""
+                    prog.update(task, completed=done, total=total, passed=text)
+                    now = time.monotonic()
+                    if now - counts["shown"] >= REFRESH_S or done == total:
+                        prog.refresh()
+                        counts["shown"] = now
 
-        try:
-            res = run_campaign(camp, db, workers=workers, scheduler=scheduler, progress=update)
-        except ValueError as exc:
-            raise click.UsageError(str(exc)) from None
+                res = run_campaign(camp, db, workers=workers, scheduler=scheduler, progress=update)
+        else:  # piped or in CI: plain lines every 10 % or 10 s
+            with progress(f"campaign {camp.name} [{camp.spec_hash}]") as lines:
+
+                def update(done: int, total: int, row: Mapping[str, Any] | None) -> None:
+                    _count(counts, row)
+                    lines.update(done, total)
+
+                res = run_campaign(camp, db, workers=workers, scheduler=scheduler, progress=update)
+    except DatabaseBusy as exc:
+        raise click.UsageError(str(exc)) from None
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from None
     console.print(f"{res.completed} runs stored in {db} ({res.skipped} were already there), "
-                  f"{res.executor} with {res.workers} worker(s), {res.wall_s:.1f} s")  # fmt: skip
+                  f"{res.executor} with {res.workers} worker(s), {res.wall_s:.1f} s; "
+                  f"passed {counts['passed']} of {counts['runs']} new")
     out = db.with_name(db.stem + "_summary") if with_summary else None
     summary = summarize(db, out_dir=out, spec_hash=res.spec_hash, plots=with_summary)
     console.print(_pass_table(summary))
     if out is not None:
         console.print(f"summary, worst cases and plots in {out}/")
+
+
+def _count(counts: dict[str, Any], row: Mapping[str, Any] | None) -> None:
+    if row is not None:
+        counts["runs"] += 1
+        counts["passed"] += int(row["passed"])
+
+
+def _duration(hours: float) -> str:
+    return f"{hours * 3600:.0f} s" if hours < 1 / 60 else f"{hours * 60:.0f} min" if hours < 2 else f"{hours:.1f} h"
 
 
 @campaign.command("summary")
@@ -182,15 +233,19 @@ def campaign_rerun(db: Path, sample: int, controller: str, spec_hash: str | None
     """Run one stored run of a campaign again (same draw, same engine) and write its trajectory."""
     from ntsmc.campaign import VOLATILE_COLUMNS, rerun, slug
 
+    out = out_file if out_file is not None else db.with_name(f"{db.stem}_s{sample}_{slug(controller)}.csv")
+    mpath = out.with_suffix(".metrics.json")
+    check_output(out, [db], force=force, kinds=(".csv",))
+    check_output(mpath, [db], option="--out (its .metrics.json)", force=force, kinds=(".json",))
     try:
         row, res, stored = rerun(db, sample, controller, spec_hash)
     except ValueError as exc:
         raise click.UsageError(str(exc)) from None
-    out = out_file if out_file is not None else db.with_name(f"{db.stem}_s{sample}_{slug(controller)}.csv")
     if res is not None:
         res.to_csv(out)
-    mpath = out.with_suffix(".metrics.json")
-    mpath.write_text(json.dumps({k: v for k, v in row.items() if k not in VOLATILE_COLUMNS}, indent=2) + "\n")
+    record = {k: v for k, v in row.items() if k not in VOLATILE_COLUMNS}
+    record["provenance"] = {**code_version(), "campaign_db": str(db), "columns": column_units()}
+    write_text(mpath, json.dumps(record, indent=2) + "\n")
     same = None
     if stored is not None:
         keys = [k for k in row if k not in VOLATILE_COLUMNS and k in stored]

@@ -12,6 +12,7 @@ from rich.table import Table
 from ntsmc.cli.options import check_output, collect_gains, gain_options, usage_error
 from ntsmc.registry import GAINS, LAW_NAMES, law_gains
 from ntsmc.scenarios import SCENARIOS
+from ntsmc.simulate import check_run_size
 
 console = Console()
 err_console = Console(stderr=True)
@@ -58,8 +59,9 @@ def info_cmd(file: Path) -> None:
 
     try:
         inf = info(file)
-    except Exception as exc:  # an unreadable or foreign file: say so, not a traceback
-        raise click.ClickException(f"cannot read {file}: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 - an unreadable or foreign file: say so, not a traceback
+        raise click.UsageError(f"cannot read {file} as an FMU: {str(exc).splitlines()[0] if str(exc) else exc!r}") \
+            from None
     console.print(f"[bold]{inf.model_name}[/bold]  FMI {inf.fmi_version}  (model identifier {inf.model_identifier}, "
                   f"version {_fmt(inf.version)})")  # fmt: skip
     if inf.description:
@@ -106,8 +108,14 @@ def cosim(fmi: str, law: str, scenario_name: str, T: float | None, Ts: float | N
         changes = {k: v for k, v in (("T", T), ("Ts", Ts)) if v is not None}
         if changes:
             sc = sc.with_(**changes)
+        check_run_size(sc.T, sc.Ts)
+    except ValueError as exc:
+        raise usage_error(exc) from None
+    try:
         res = cosimulate(law, int(fmi), sc, gains)
-    except (ValueError, FMUError, FileNotFoundError) as exc:
+    except ValueError as exc:  # a value the FMUs refuse, with their message
+        raise usage_error(exc) from None
+    except (FMUError, FileNotFoundError) as exc:
         raise click.ClickException(str(exc)) from None
     e = np.abs(res.e)
     table = Table(title=f"{law} through FMI {fmi} FMUs, scenario {scenario_name}, Ts = {res.meta['Ts']:g} s")

@@ -97,6 +97,9 @@ def check_output(out: Path, inputs: Iterable[Path | None] = (), *, option: str =
         raise click.BadParameter(f"{out} exists and is not a {'/'.join(kinds)} file; refusing to replace it "
                                  "(use --force to replace it)", param_hint=option)
     parent = out.parent if str(out.parent) else Path(".")
+    for up in (parent, *parent.parents):
+        if up.exists() and not up.is_dir():
+            raise click.BadParameter(f"cannot write {out}: {up} is a file, not a directory", param_hint=option)
     if not parent.exists():
         try:
             parent.mkdir(parents=True, exist_ok=True)

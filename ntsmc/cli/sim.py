@@ -18,6 +18,7 @@ from ntsmc.cli.options import (
     usage_error,
 )
 from ntsmc.metrics import joint_metrics
+from ntsmc.provenance import column_units, provenance
 from ntsmc.registry import ENGINES, GAINS, LAW_NAMES, get_law, law_gains
 from ntsmc.scenarios import SCENARIOS, get_scenario, run
 
@@ -94,6 +95,8 @@ def simulate(law: str, scenario_name: str, config: Path | None, T: float | None,
     except ValueError as exc:
         raise usage_error(exc) from None
     res.to_csv(out_file)
-    write_text(mpath, json.dumps({law: metrics}, indent=2) + "\n")
+    prov = provenance(engine=engine, law=law, gains=gains, scenario=scenario, columns=column_units(res.n),
+                      output=str(out_file))
+    write_text(mpath, json.dumps({law: metrics, "provenance": prov}, indent=2) + "\n")
     console.print(metrics_table(f"{law} on {scenario.name}", {law: metrics}))
     console.print(f"wrote {out_file} and {mpath}")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -38,11 +39,21 @@ def verify(json_path: Path | None, only: tuple[str, ...]) -> None:
     console = Console(stderr=True)
     ids = list(only) or list(CHECK_IDS)
     done: list[dict[str, Any]] = []
-    with console.status("verifying …") as status:
+    t0 = time.monotonic()
+    if console.is_terminal:
+        with console.status("verifying …") as status:
+
+            def progress(cid: str, rec: dict[str, Any]) -> None:
+                done.append(rec)
+                status.update(f"verifying … {len(done)}/{len(ids)} ({cid}: {rec['verdict']})")
+
+            records = run(ids, progress=progress)
+    else:  # piped or in CI: one plain line per finished check, so the log shows life
 
         def progress(cid: str, rec: dict[str, Any]) -> None:
             done.append(rec)
-            status.update(f"verifying … {len(done)}/{len(ids)} ({cid}: {rec['verdict']})")
+            console.print(f"verify: {len(done)}/{len(ids)} {cid}: {rec['verdict']} ({time.monotonic() - t0:.1f} s)",
+                          highlight=False)
 
         records = run(ids, progress=progress)
     if json_path is not None:

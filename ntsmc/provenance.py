@@ -1,0 +1,74 @@
+"""What produced a result: ntsmc's version and git revision, the engine, the law, every gain and scenario value.
+
+Every `*.metrics.json`, campaign export and report carries this record, so a number
+found in a file months later can be traced to the code and inputs that made it.
+"""
+
+from __future__ import annotations
+
+import platform
+import subprocess
+import sys
+from dataclasses import asdict, is_dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Mapping
+
+# The units of the result columns (CSV `t,q1,q2,…`; the same names in Parquet and NPZ)
+COLUMN_UNITS = {"t": "s", "q": "rad", "qdot": "rad/s", "e": "rad", "edot": "rad/s", "s": "rad/s", "tau": "N.m",
+                "z": "rad/s2"}
+
+
+def column_units(n_joints: int = 2) -> dict[str, str]:
+    """Column name → unit for a result with n joints (`q1`, `q2`, …)."""
+    out = {"t": COLUMN_UNITS["t"]}
+    for name, unit in COLUMN_UNITS.items():
+        if name != "t":
+            out.update({f"{name}{j + 1}": unit for j in range(n_joints)})
+    return out
+
+
+@lru_cache(maxsize=1)
+def code_version() -> dict[str, str | None]:
+    """ntsmc's version and, in a git checkout, its revision (with '+dirty' for uncommitted changes)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        ver: str | None = version("ntsmc")
+    except PackageNotFoundError:
+        ver = None
+    root = Path(__file__).resolve().parents[1]
+    rev: str | None = None
+    if (root / ".git").exists():
+        try:
+            rev = subprocess.run(["git", "-C", str(root), "describe", "--always", "--dirty", "--abbrev=12"],
+                                 capture_output=True, text=True, timeout=5, check=True).stdout.strip() or None
+        except (OSError, subprocess.SubprocessError):
+            rev = None
+    return {"ntsmc": ver, "git": rev, "python": platform.python_version(), "platform": sys.platform}
+
+
+def _plain(v: Any) -> Any:
+    if is_dataclass(v) and not isinstance(v, type):
+        return {k: _plain(x) for k, x in asdict(v).items()}
+    if isinstance(v, Mapping):
+        return {str(k): _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if hasattr(v, "tolist"):
+        return v.tolist()
+    return v
+
+
+def provenance(*, engine: str, law: str, gains: Mapping[str, Any], scenario: Any = None,
+               **extra: Any) -> dict[str, Any]:
+    """The record: versions, engine, law, the gains of the law (all of them, defaults filled in), the scenario."""
+    from ntsmc.registry import get_law
+
+    spec = get_law(law)
+    full = {**spec.defaults(), **dict(gains)}
+    rec: dict[str, Any] = {**code_version(), "engine": engine, "law": law, "gains": _plain(full)}
+    if scenario is not None:
+        rec["scenario"] = _plain(scenario)
+    rec.update({k: _plain(v) for k, v in extra.items()})
+    return rec
