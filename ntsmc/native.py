@@ -37,6 +37,7 @@ from ntsmc.registry import (
     get_law,
     law_gains,
 )
+from ntsmc.simulate import Diverged, SimulationResult
 
 Array = NDArray[np.float64]
 N = N_JOINTS  # NTSMC_N: the C core is written for the two-link arm's two joints
@@ -343,17 +344,25 @@ def closed_loop(
     buf = ct.create_string_buffer(_MSG_LEN)
     _raise_check(lib.ntsmc_loop_config_check(ct.byref(cfg), buf, _MSG_LEN), buf)
     rows = int(n_steps) + 1
-    out = {"t": np.empty(rows)}
+    out = {"t": np.full(rows, np.nan)}  # the C loop writes t[k] once row k is complete: NaN marks the rows it never did
     for key in ("q", "qdot", "e", "edot", "s", "u", "z"):
         out[key] = np.empty((rows, N))
     rc = lib.ntsmc_closed_loop(ct.byref(cfg), int(n_steps), *(_ptr(out[k]) for k in
                                ("t", "q", "qdot", "e", "edot", "s", "u", "z")))  # fmt: skip
     if rc != 0:
         # det M0 = l1² l2² m2 (m1 + m2 sin² q2) > 0 for every finite q: a singular M0 means the state diverged
-        raise FloatingPointError(f"the closed loop diverged (law {law}): the state stopped being finite, "
-                                 "so the nominal M0 could no longer be inverted")
+        k = int(np.argmax(np.isnan(out["t"])))  # the row whose law failed: the rows before it are the loop's
+        rows = {key: out[key][:k] for key in ("q", "qdot", "e", "edot", "s", "z")}
+        partial = SimulationResult(t=out["t"][:k], tau=out["u"][:k], **rows,
+                                   meta={"engine": "native", "law": law, "Ts": float(Ts), "T": (k - 1) * float(Ts)})
+        raise Diverged(f"the closed loop diverged at t = {k * float(Ts):.6g} s (law {law}): the state stopped being "
+                       "finite, so the nominal M0 could no longer be inverted", k * float(Ts), partial)
     finite = np.isfinite(out["q"]).all(axis=1) & np.isfinite(out["qdot"]).all(axis=1)
     if not finite.all():
-        k = int(np.argmin(finite))
-        raise FloatingPointError(f"the closed loop diverged at t = {out['t'][k]:.6g} s (law {law})")
+        k = int(np.argmin(finite))  # the first row whose state is not finite: rows before it are the loop's
+        rows = {key: out[key][:k] for key in ("q", "qdot", "e", "edot", "s", "z")}
+        partial = SimulationResult(t=out["t"][:k], tau=out["u"][:k], **rows,
+                                   meta={"engine": "native", "law": law, "Ts": float(Ts), "T": (k - 1) * float(Ts)})
+        raise Diverged(f"the closed loop diverged at t = {out['t'][k]:.6g} s (law {law})", float(out["t"][k]),
+                       partial)
     return out

@@ -138,15 +138,17 @@ def _show(value: object) -> str:
     return repr(value) if isinstance(value, (str, bytes, bool)) or value is None else str(value)
 
 
+def _table(*params: Param) -> dict[str, Param]:
+    return {p.key: p for p in params}
+
+
 def _p(key: str, symbol: str, shape: Shape, rng: Range, default: float | None, unit: str, eq: str, desc: str,
        attr: str = "") -> Param:
     return Param(key, symbol, shape, rng, default, unit, eq, desc, attr)
 
 
 # ----------------------------------------------------------------------------- gains
-GAINS: dict[str, Param] = {
-    p.key: p
-    for p in (
+GAINS: dict[str, Param] = _table(
         _p("beta1", "β₁", "joint", POSITIVE, 12.0, "1/s", "(3)", "surface linear gain"),
         _p("beta2", "β₂", "joint", POSITIVE, 10.0, "", "(3)", "surface terminal gain"),
         _p("alpha", "α", "scalar", OPEN_UNIT, 0.3, "", "(3)", "surface exponent"),
@@ -164,8 +166,7 @@ GAINS: dict[str, Param] = {
         _p("eta2", "η₂", "joint", POSITIVE, 45.0, "", "(52)", "C-TSMC power reaching gain"),
         _p("gamma", "γ", "scalar", OPEN_1_2, 1.5, "", "(52)", "C-TSMC surface exponent"),
         _p("phi", "φ", "scalar", OPEN_UNIT, 0.3, "", "(52)", "C-TSMC reaching exponent"),
-    )
-}
+)
 
 SURFACE_GAINS = ("beta1", "beta2", "alpha", "lambda", "eps_guard")
 
@@ -229,16 +230,13 @@ def python_kwargs(gains: Mapping[str, object]) -> dict[str, object]:
 
 
 # ---------------------------------------------------------------- arm and scenario
-ARM_PARAMS: dict[str, Param] = {
-    p.key: p
-    for p in (
+ARM_PARAMS: dict[str, Param] = _table(
         _p("m1", "m₁", "scalar", POSITIVE, 1.0, "kg", "(48)", "mass of link 1"),
         _p("m2", "m₂", "scalar", POSITIVE, 1.0, "kg", "(48)", "mass of link 2"),
         _p("l1", "l₁", "scalar", POSITIVE, 1.0, "m", "(48)", "length of link 1"),
         _p("l2", "l₂", "scalar", POSITIVE, 1.0, "m", "(48)", "length of link 2"),
         _p("g", "g", "scalar", NON_NEGATIVE, 9.81, "m/s2", "(48)", "gravity"),
-    )
-}
+)
 ARM_KEYS: tuple[str, ...] = tuple(ARM_PARAMS)
 
 # (51): the paper's initial state; (49) as printed
@@ -248,16 +246,13 @@ DISTURBANCE_AMPLITUDE = 0.2  # N·m, (49)
 DISTURBANCE_FREQUENCY = 1.0  # rad/s of joint 1 (joint 2 at twice it), (49)
 MISMATCH_PAYLOAD = 0.5  # kg at the tip of link 2 in the `mismatch` scenario: +50 % on m2
 
-TERMS49: dict[str, Param] = {
-    p.key: p
-    for p in (
+TERMS49: dict[str, Param] = _table(
         _p("friction_scale", "k_F", "scalar", NON_NEGATIVE, 1.0, "", "(49)", "scale of the friction F"),
         _p("disturbance_amplitude", "A_d", "scalar", NON_NEGATIVE, DISTURBANCE_AMPLITUDE, "N.m", "(49)",
            "amplitude of the disturbance τ_d"),
         _p("disturbance_frequency", "ω_d", "scalar", POSITIVE, DISTURBANCE_FREQUENCY, "rad/s", "(49)",
            "frequency of τ_d (joint 2 at twice it)"),
-    )
-}
+)
 
 # The keys of a [scenario] table (simulate configs, worst-case configs) and their kinds
 SCENARIO_KEYS: dict[str, str] = {
@@ -286,17 +281,14 @@ def check_engine(engine: str) -> str:
 
 
 # ----------------------------------------------------- bounds of the gain conditions
-BOUNDS: dict[str, Param] = {
-    p.key: p
-    for p in (
+BOUNDS: dict[str, Param] = _table(
         _p("delta", "δ", "joint", POSITIVE, None, "", "(33)", "perturbation bound |d| ≤ δ|s|^½ (Theorem 9)"),
         _p("dbar", "D̄", "joint", NON_NEGATIVE, None, "rad/s2", "(2)", "bound max_i |d_i| ≤ D̄ (Theorem 7)"),
         _p("delta1", "δ₁", "joint", NON_NEGATIVE, None, "", "Moreno–Osorio", "Lipschitz route: |ρ₁| ≤ δ₁|s|^½"),
         _p("delta2", "δ₂", "joint", NON_NEGATIVE, None, "", "Moreno–Osorio", "Lipschitz route: |dρ₂/dt| ≤ δ₂"),
         _p("eps0", "ε(0)", "joint", Range(-math.inf, math.inf), None, "rad", "(6)",
            "ε at the start of the sliding phase, for Theorem 4's time bound"),
-    )
-}
+)
 # The keys `gains check` reads: the gains its conditions involve, then the bounds
 CONDITION_GAINS: tuple[str, ...] = ("k1", "k2", "beta1", "beta2", "alpha", "lambda", "eta")
 CONDITION_KEYS: tuple[str, ...] = CONDITION_GAINS + tuple(BOUNDS)

@@ -108,6 +108,15 @@ class SimulationResult:
         return cls(t=col["t"], **arrays)
 
 
+class Diverged(FloatingPointError):
+    """The closed loop stopped being finite at time `t`; `result` holds the rows before it (None if unknown)."""
+
+    def __init__(self, message: str, t: float, result: "SimulationResult | None") -> None:
+        super().__init__(message)
+        self.t = t
+        self.result = result
+
+
 # The arrays of one result (t and seven 2-column arrays) may take at most this much memory. A run
 # above it (T = 1e9 s, or Ts = 1e-12 s) is refused before anything is allocated.
 MAX_RESULT_BYTES = 4 * 2**30
@@ -200,7 +209,11 @@ def simulate(
         if progress is not None and k % 1000 == 0:
             progress(k, K)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-            raise FloatingPointError(f"the closed loop diverged at t = {t:.6g} s (q = {q.tolist()}, qdot = {qd.tolist()})")
+            rows = {name: a[: k + 1] for name, a in out.items()}
+            partial = SimulationResult(t=tt[: k + 1], **rows, meta={"engine": "python", "law": law.name, "Ts": Ts,
+                                                                    "n_sub": N, "T": k * Ts})
+            raise Diverged(f"the closed loop diverged at t = {tt[k + 1]:.6g} s (q = {q.tolist()}, qdot = "
+                           f"{qd.tolist()})", float(tt[k + 1]), partial)
     if progress is not None:
         progress(K, K)
     return SimulationResult(t=tt, **out, meta={"engine": "python", "law": law.name, "Ts": Ts, "n_sub": N, "T": K * Ts})

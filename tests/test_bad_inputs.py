@@ -170,3 +170,23 @@ def test_outputs_have_the_normal_file_mode(tmp_path: Path) -> None:
     os.umask(mask)
     for f in (out, out.with_suffix(".metrics.json")):
         assert f.stat().st_mode & 0o777 == 0o666 & ~mask, f
+
+
+@pytest.mark.parametrize("engine", ("native", "python"))
+def test_a_diverged_run_writes_what_it_has_and_exits_non_zero(tmp_path: Path, engine: str) -> None:
+    import json
+
+    out = tmp_path / "d.csv"
+    # C-TSMC sampled at 0.05 s (500 times the paper's Ts) leaves the arm within a few samples
+    code, text, exc = _run(["simulate", "--law", "c-tsmc", "--Ts", "0.05", "--T", "5", "--engine", engine,
+                            "--out", str(out)])
+    assert code == 1 and "diverged at t = " in text and "Traceback" not in text, text
+    record = json.loads(out.with_suffix(".metrics.json").read_text())
+    rows = out.read_text().splitlines()[1:]
+    assert record["diverged"]["rows"] == len(rows) >= 2  # the rows before the divergence, each finite
+    assert record["diverged"]["t"] == pytest.approx(len(rows) * 0.05, rel=1e-12)
+    import math
+
+    header = out.read_text().splitlines()[0].split(",")
+    state = [header.index(c) for c in ("q1", "q2", "qdot1", "qdot2")]
+    assert all(math.isfinite(float(r.split(",")[i])) for r in rows for i in state)  # the state before it is finite

@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import click
+import numpy as np
 from rich.table import Table
 
 from ntsmc.atomic import write_text
@@ -21,6 +22,7 @@ from ntsmc.metrics import joint_metrics
 from ntsmc.provenance import column_units, provenance
 from ntsmc.registry import ENGINES, GAINS, LAW_NAMES, get_law, law_gains
 from ntsmc.scenarios import SCENARIOS, get_scenario, run
+from ntsmc.simulate import Diverged
 
 
 def metrics_table(title: str, metrics: dict[str, dict[str, dict[str, float | None]]]) -> Table:
@@ -89,14 +91,27 @@ def simulate(law: str, scenario_name: str, config: Path | None, T: float | None,
         flags = {k: v for k, v in (("T", T), ("Ts", Ts)) if v is not None}
         if flags:
             scenario = scenario.with_(**flags)
+        diverged: Diverged | None = None
         with progress(f"{law} on {scenario.name} ({scenario.T:g} s)") as prog:
-            res = run(scenario, law, gains, engine=engine, progress=prog.update)  # type: ignore[arg-type]
-        metrics = joint_metrics(res, window_start=min(2.0, scenario.T / 2))
+            try:
+                with np.errstate(all="ignore"):  # a diverging loop overflows on its way to NaN; it is reported
+                    res = run(scenario, law, gains, engine=engine, progress=prog.update)  # type: ignore[arg-type]
+            except Diverged as exc:
+                if exc.result is None or len(exc.result.t) < 2:
+                    raise click.ClickException(str(exc)) from None
+                diverged, res = exc, exc.result
+        metrics = joint_metrics(res, window_start=min(2.0, float(res.t[-1]) / 2))
     except ValueError as exc:
         raise usage_error(exc) from None
     res.to_csv(out_file)
     prov = provenance(engine=engine, law=law, gains=gains, scenario=scenario, columns=column_units(res.n),
                       output=str(out_file))
-    write_text(mpath, json.dumps({law: metrics, "provenance": prov}, indent=2) + "\n")
+    record: dict[str, object] = {law: metrics, "provenance": prov}
+    if diverged is not None:
+        record["diverged"] = {"t": diverged.t, "message": str(diverged), "rows": len(res.t)}
+    write_text(mpath, json.dumps(record, indent=2) + "\n")
+    if diverged is not None:
+        raise click.ClickException(f"{diverged}; wrote the {len(res.t)} rows before it to {out_file} (marked as "
+                                   f"diverged in {mpath})")
     console.print(metrics_table(f"{law} on {scenario.name}", {law: metrics}))
     console.print(f"wrote {out_file} and {mpath}")
