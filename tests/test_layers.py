@@ -1,0 +1,64 @@
+"""The package's layers import only downward, and no module reaches into another's private names.
+
+registry → the domain (laws, models, …, native, fmu) → verification/ → the application (report, campaign,
+cli). Every import counts, at the top of a module or inside a function.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+APPLICATION = ("ntsmc.cli", "ntsmc.campaign", "ntsmc.report")
+
+
+def _module(path: Path) -> str:
+    name = ".".join(path.relative_to(ROOT).with_suffix("").parts)
+    return name.removesuffix(".__init__")
+
+
+MODULES = {_module(p): p for d in ("ntsmc", "verification") for p in sorted((ROOT / d).rglob("*.py"))}
+
+
+def _imports(path: Path) -> list[tuple[str, list[str]]]:
+    """(module imported, names imported from it) for every import statement in the file."""
+    out: list[tuple[str, list[str]]] = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.append((node.module, [a.name for a in node.names]))
+        elif isinstance(node, ast.Import):
+            out += [(a.name, []) for a in node.names]
+    return out
+
+
+def _layer(module: str) -> int:
+    if module == "ntsmc.registry":
+        return 0
+    if module.startswith("verification"):
+        return 2
+    if module.startswith(APPLICATION) or module == "ntsmc.__main__":
+        return 3
+    return 1  # the domain
+
+
+@pytest.mark.parametrize("module", list(MODULES))
+def test_imports_go_only_downward(module: str) -> None:
+    for imported, _ in _imports(MODULES[module]):
+        if imported.split(".")[0] not in ("ntsmc", "verification") or imported == "ntsmc":
+            continue
+        assert _layer(imported) <= _layer(module), f"{module} (layer {_layer(module)}) imports {imported}"
+
+
+@pytest.mark.parametrize("module", list(MODULES))
+def test_no_private_name_is_imported_from_another_module(module: str) -> None:
+    for imported, names in _imports(MODULES[module]):
+        if imported.split(".")[0] in ("ntsmc", "verification") and imported != module:
+            private = [n for n in names if n.startswith("_") and not n.endswith("__")]
+            assert not private, f"{module} imports {private} from {imported}"
+
+
+def test_the_registry_imports_nothing_of_ntsmc() -> None:
+    assert [m for m, _ in _imports(MODULES["ntsmc.registry"]) if m.startswith(("ntsmc", "verification"))] == []
