@@ -58,6 +58,18 @@ class SimulationResult:
     def n(self) -> int:
         return int(self.q.shape[1])
 
+    def every(self, step: int) -> "SimulationResult":
+        """Every `step`-th row (the first one included; the last one too, so the end of the run is kept)."""
+        if isinstance(step, bool) or not isinstance(step, int) or step < 1:
+            raise ValueError(f"every must be an integer >= 1, got {step!r}")
+        if step == 1:
+            return self
+        idx = np.arange(0, len(self.t), step)
+        if idx[-1] != len(self.t) - 1:
+            idx = np.append(idx, len(self.t) - 1)
+        arrays = {name: getattr(self, name)[idx] for name in CSV_COLUMNS}
+        return SimulationResult(**arrays, meta={**self.meta, "every": step})
+
     def columns(self) -> dict[str, Array]:
         """Flat columns t, q1, q2, …, qdot1, …, z_n in the project's CSV order."""
         cols: dict[str, Array] = {"t": self.t}

@@ -140,3 +140,15 @@ def test_st_ntsmc_converges_on_the_paper_scenario(paper_oracle: Callable[[str], 
     # the error actually started large: the test is not passing on a trivially small trajectory
     assert np.abs(res.e[0]).max() == pytest.approx(0.5)
     assert math.isclose(res.t[-1], 10.0)
+
+
+def test_every_keeps_every_nth_row_and_the_last() -> None:
+    from ntsmc.scenarios import paper_scenario, run
+
+    res = run(paper_scenario().with_(T=0.0105), "st-ntsmc")  # 106 rows: 105 is not a multiple of 10
+    dec = res.every(10)
+    np.testing.assert_array_equal(dec.t, res.t[[*range(0, 106, 10), 105]])
+    np.testing.assert_array_equal(dec.tau, res.tau[[*range(0, 106, 10), 105]])
+    assert res.every(1) is res
+    with pytest.raises(ValueError, match="every must be an integer >= 1"):
+        res.every(0)

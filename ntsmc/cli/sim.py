@@ -73,10 +73,12 @@ def reproduce(out_dir: Path, engine: str) -> None:
 @click.option("--engine", type=click.Choice(ENGINES), default="native", show_default=True)
 @click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), default=Path("result.csv"),
               show_default=True, help="Result CSV; its metrics go beside it as <name>.metrics.json.")
+@click.option("--every", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Write every N-th sample (and the last); the metrics use every sample.")
 @click.option("--force", is_flag=True, help="Replace an existing output file that is not a result CSV.")
 @gain_options(GAINS)
 def simulate(law: str, scenario_name: str, config: Path | None, T: float | None, Ts: float | None,
-             engine: str, out_file: Path, force: bool, **flag_gains: str | None) -> None:
+             engine: str, out_file: Path, every: int, force: bool, **flag_gains: str | None) -> None:
     """Run one law on a named scenario and write the result CSV and its metrics."""
     from ntsmc.config import apply_scenario, read_simulate_config
 
@@ -103,9 +105,9 @@ def simulate(law: str, scenario_name: str, config: Path | None, T: float | None,
         metrics = joint_metrics(res, window_start=min(2.0, float(res.t[-1]) / 2))
     except ValueError as exc:
         raise usage_error(exc) from None
-    res.to_csv(out_file)
+    res.every(every).to_csv(out_file)
     prov = provenance(engine=engine, law=law, gains=gains, scenario=scenario, columns=column_units(res.n),
-                      output=str(out_file))
+                      output=str(out_file), every=every)
     record: dict[str, object] = {law: metrics, "provenance": prov}
     if diverged is not None:
         record["diverged"] = {"t": diverged.t, "message": str(diverged), "rows": len(res.t)}
