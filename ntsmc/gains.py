@@ -460,14 +460,15 @@ def evaluate(params: dict[str, object], *, joints: int | None = None, require: S
                                  "model)")
     has = lambda *ks: all(p.get(k) is not None for k in ks)  # noqa: E731
     conds: list[Condition] = []
-    if has("k1", "k2", "delta"):
-        conds.append(condition_34(p["k1"], p["k2"], p["delta"]))  # type: ignore[arg-type]
-    if has("alpha", "beta1", "lambda"):
-        conds.append(condition_theorem4(p["alpha"], p["beta1"], p["lambda"], p.get("beta2"), p.get("eps0")))  # type: ignore[arg-type]
-    if has("eta", "dbar"):
-        conds.append(condition_theorem7(p["eta"], p["dbar"]))  # type: ignore[arg-type]
-    if has("k1", "k2") and (has("delta1") or has("delta2")):
-        conds.append(condition_lipschitz(p["k1"], p["k2"], p.get("delta1") or 0.0, p.get("delta2") or 0.0))  # type: ignore[arg-type]
+    with np.errstate(all="ignore"):  # inputs at the edge of double precision: refused below, not warned about
+        if has("k1", "k2", "delta"):
+            conds.append(condition_34(p["k1"], p["k2"], p["delta"]))  # type: ignore[arg-type]
+        if has("alpha", "beta1", "lambda"):
+            conds.append(condition_theorem4(p["alpha"], p["beta1"], p["lambda"], p.get("beta2"), p.get("eps0")))  # type: ignore[arg-type]
+        if has("eta", "dbar"):
+            conds.append(condition_theorem7(p["eta"], p["dbar"]))  # type: ignore[arg-type]
+        if has("k1", "k2") and (has("delta1") or has("delta2")):
+            conds.append(condition_lipschitz(p["k1"], p["k2"], p.get("delta1") or 0.0, p.get("delta2") or 0.0))  # type: ignore[arg-type]
     for c in conds:
         if not all(math.isfinite(m) for m in c.margin):
             raise ValueError(f"condition {c.id}: the margin is not a finite number ({list(c.margin)}) for these "
