@@ -31,7 +31,7 @@ def export_cmd(directory: Path) -> None:
         paths = export(directory)
     except (ValueError, FileNotFoundError, OSError) as exc:
         raise click.ClickException(str(exc)) from None
-    from ntsmc.certificate import issued
+    from ntsmc.report.certificate import issued
 
     missing = []
     for p in paths:

@@ -22,12 +22,13 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from ntsmc import fmu as nfmu
-from ntsmc import certificate, native
+from ntsmc import native
 from ntsmc.binary import GLIBC_FLOOR, binary_facts, fmi_api
 from ntsmc.build import fmi_include_dir
 from ntsmc.cli import main
 from ntsmc.models import ArmParams
 from ntsmc.references import SineReference
+from ntsmc.report import certificate
 from ntsmc.scenarios import paper_scenario
 
 OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3

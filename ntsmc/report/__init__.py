@@ -29,7 +29,7 @@ from ntsmc.metrics import REACH_TOL, RMS_WINDOW_START, SETTLE_TOL, joint_metrics
 from ntsmc.reproduce import CONTROLLERS, LABELS
 from ntsmc.simulate import SimulationResult
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("numpy", "scipy", "casadi", "control", "fmpy", "matplotlib", "z3-solver", "hypothesis")
 
 
@@ -297,7 +297,7 @@ def build_report(
     parts: list[tuple[str, str, Callable[[ReportContext], dict[str, Any]]]] | None = None,
 ) -> list[Part]:
     """Run every part and write report.json, index.html and junit.xml into out_dir."""
-    from ntsmc.report_html import render_html
+    from ntsmc.report.html import render_html
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -335,7 +335,7 @@ def build_report(
     certify = Part("certify", "Certificates written into the FMUs")
     fmus_part = report["parts"].get("fmus", {})
     if fmus_part.get("ok"):
-        from ntsmc.certificate import embed
+        from ntsmc.report.certificate import embed
         from ntsmc.fmu import iter_fmus
 
         try:
