@@ -9,9 +9,8 @@ views of it.
 
 from __future__ import annotations
 
-import base64
-import io
 import json
+import math
 import platform
 import time
 import traceback
@@ -26,6 +25,7 @@ import numpy as np
 
 from ntsmc import __version__
 from ntsmc.metrics import REACH_TOL, RMS_WINDOW_START, SETTLE_TOL, joint_metrics
+from ntsmc.report.figures import Figure
 from ntsmc.reproduce import CONTROLLERS, LABELS
 from ntsmc.simulate import SimulationResult
 
@@ -50,16 +50,10 @@ class ReportContext:
     """What the parts share while the report is built."""
 
     out_dir: Path
-    figures: dict[str, str] = field(default_factory=dict)  # name -> data URI of a PNG
+    figures: dict[str, Figure] = field(default_factory=dict)  # key -> inline SVG with alt text and caption
     results: dict[str, SimulationResult] = field(default_factory=dict)  # "<engine>:st-ntsmc", "fmi3:c-tsmc", …
     campaign_db: Path | None = None
     engine: str = "python"
-
-
-def _png(fig: Any) -> str:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode()
 
 
 def _versions() -> dict[str, str]:
@@ -84,36 +78,6 @@ def part_reproduction(ctx: ReportContext) -> dict[str, Any]:
         ctx.results[f"{ctx.engine}:{law}"] = res
     return {"scenario": "paper", "engine": ctx.engine, "metrics": rep.metrics, "claims": rep.claims,
             "files": [str(p) for p in rep.files]}  # fmt: skip
-
-
-def _overlay_figures(ctx: ReportContext) -> None:
-    """Figures 2-5 with every available source (Python simulator, FMU co-simulations) overlaid."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    styles = {"python": ("-", 1.6), "native": ("-", 1.6), "fmi2": ("--", 1.0), "fmi3": (":", 1.0)}
-    colors = {"st-ntsmc": "tab:red", "c-tsmc": "tab:blue"}
-    series = {"tracking": ("q", "q{} (rad)"), "errors": ("e", "e{} (rad)"), "torques": ("tau", "τ{} (N·m)"),
-              "surfaces": ("s", "s{}")}  # fmt: skip
-    for key, (attr, ylabel) in series.items():
-        fig, axes = plt.subplots(2, 1, figsize=(8, 4.8), sharex=True, constrained_layout=True)
-        for name, res in ctx.results.items():
-            src, law = name.split(":")
-            ls, lw = styles.get(src, ("-", 1.0))
-            step = max(1, res.t.size // 4000)
-            for i, ax in enumerate(axes):
-                ax.plot(res.t[::step], getattr(res, attr)[::step, i], ls, lw=lw, color=colors.get(law),
-                        label=f"{LABELS.get(law, law)} ({src})")  # fmt: skip
-        for i, ax in enumerate(axes):
-            ax.set_ylabel(ylabel.format(i + 1))
-            ax.grid(True, alpha=0.3)
-        axes[0].legend(fontsize=7, ncol=2)
-        axes[-1].set_xlabel("t (s)")
-        fig.suptitle(f"Paper scenario: {key}")
-        ctx.figures[f"reproduction-{key}"] = _png(fig)
-        plt.close(fig)
 
 
 def part_verification(ctx: ReportContext) -> dict[str, Any]:
@@ -191,27 +155,23 @@ def part_cosimulation(ctx: ReportContext) -> dict[str, Any]:
                     "trajectories agree bit for bit; the tolerance of the acceptance test is 1e-9 rad."}  # fmt: skip
 
 
+EQUIVALENCE_TOL = 1e-9  # rad: the acceptance tolerance of the FMU equivalence test (tests/test_fmu.py)
+
+
 def _equivalence_figure(ctx: ReportContext) -> None:
-    import matplotlib
+    """max |Δq| of each FMU run against the Python-side run; no figure when every difference is exactly 0."""
+    from ntsmc.report import figures
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(8, 3), constrained_layout=True)
-    tiny = np.finfo(float).tiny  # exact agreement would vanish from a log axis; tiny marks it
+    diffs, t = {}, None
     for name, res in ctx.results.items():
         src, law = name.split(":")
         ref = ctx.results.get(f"{ctx.engine}:{law}")
-        if src.startswith("fmi") and ref is not None:
-            d = np.abs(res.q - ref.q).max(axis=1)
-            ax.semilogy(res.t[::50], np.maximum(d[::50], tiny), label=f"{LABELS.get(law, law)}, {src}")
-    ax.axhline(1e-9, color="k", ls="--", lw=0.8, label="1e-9 rad (acceptance)")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("max |Δq| (rad)")
-    ax.set_title(f"FMU co-simulation against the {ctx.engine} simulator")
-    ax.legend(fontsize=7)
-    ctx.figures["equivalence-dq"] = _png(fig)
-    plt.close(fig)
+        if src.startswith("fmi") and ref is not None and res.t.shape == ref.t.shape:
+            diffs[f"{LABELS.get(law, law)}, FMI {src[3:]}"] = np.abs(res.q - ref.q).max(axis=1)
+            t = res.t
+    fig = figures.equivalence(diffs, t, EQUIVALENCE_TOL) if diffs and t is not None else None
+    if fig is not None:
+        ctx.figures[fig.key] = fig
 
 
 def part_gains(ctx: ReportContext) -> dict[str, Any]:
@@ -228,15 +188,20 @@ def part_gains(ctx: ReportContext) -> dict[str, Any]:
 
 
 def part_campaign(ctx: ReportContext) -> dict[str, Any]:
-    """The summary of a campaign database given with --campaign."""
-    from ntsmc.campaign import summarize, summary_markdown
+    """The summary of a campaign database given with --campaign: pass rates, CDFs, worst cases."""
+    from ntsmc.campaign import Store, summarize
+    from ntsmc.report import figures
 
     if ctx.campaign_db is None:
         return {"skipped": "no campaign database given (ntsmc report --campaign DB)"}
-    summary = summarize(ctx.campaign_db, out_dir=ctx.out_dir / "campaign")
-    for i, path in enumerate(summary.get("figures", [])):
-        ctx.figures[f"campaign-{i}"] = "data:image/png;base64," + base64.b64encode(Path(path).read_bytes()).decode()
-    return {"summary": summary, "markdown": summary_markdown(summary)}
+    summary = summarize(ctx.campaign_db, out_dir=ctx.out_dir / "campaign", plots=False)
+    with Store(ctx.campaign_db) as store:
+        rows = store.rows(summary["spec_hash"])
+    labels = list(summary.get("controllers", {}))
+    if rows:
+        ctx.figures["campaign-pass"] = figures.campaign_pass_rates(summary["controllers"])
+        ctx.figures["campaign-cdf"] = figures.campaign_cdfs(rows, labels, summary.get("criteria", {}))
+    return {"summary": summary}
 
 
 PARTS: list[tuple[str, str, Callable[[ReportContext], dict[str, Any]]]] = [
@@ -248,6 +213,121 @@ PARTS: list[tuple[str, str, Callable[[ReportContext], dict[str, Any]]]] = [
     ("campaign", "Robustness campaign", part_campaign),
     ("benchmarks", "Benchmarks", part_benchmarks),
 ]
+
+
+# ---------------------------------------------------------------- figures
+
+
+def fmu_starts(fmus: dict[str, Any], model: str = "controller") -> dict[str, float | list[float]]:
+    """Numeric start values of the first FMU of `model` in the fmus part ('beta[1]', 'beta[2]' → 'beta': [..])."""
+    out: dict[str, Any] = {}
+    for f in fmus.values():
+        if f.get("model") != model:
+            continue
+        for v in f.get("variables", []):
+            try:
+                x = float(v.get("start"))
+            except (TypeError, ValueError):
+                continue
+            base, _, idx = str(v.get("name", "")).partition("[")
+            if idx:
+                out.setdefault(base, []).append(x)
+            else:
+                out[base] = x
+        break
+    return out
+
+
+def _first(v: Any) -> float:
+    return float(v[0]) if isinstance(v, (list, tuple)) else float(v)
+
+
+def time_bounds(res: SimulationResult, gains: dict[str, Any], reach_tol: float = REACH_TOL,
+                delta: float = 0.2) -> list[dict[str, Any]]:
+    """The time bounds of Theorems 4 and 9 for an ST-NTSMC run, with their premises.
+
+    Theorem 9 (46): s reaches 0 by T = 2V^½(0)/κ (35), (44) if |d| ≤ δ|s|^½ (33) with (34) for δ; per joint
+    from (s_i(0), z_i(0)). Theorem 4 (6), as derived: once s = 0 at t_r, ε reaches 0 within T_s of t_r;
+    t_r is the measured time from which max_i |s_i| ≤ reach_tol.
+    """
+    from ntsmc.gains import delta_max_34, theorem4_time_bound, theorem9_time_bound
+    from ntsmc.report.figures import reach_index
+
+    out: list[dict[str, Any]] = []
+    k1, k2 = gains.get("k1"), gains.get("k2")
+    if k1 is not None and k2 is not None:
+        for j in range(res.s.shape[1]):
+            k1j = float(k1[j]) if isinstance(k1, (list, tuple)) else float(k1)
+            k2j = float(k2[j]) if isinstance(k2, (list, tuple)) else float(k2)
+            T9 = theorem9_time_bound(float(res.s[0, j]), float(res.z[0, j]), k1j, k2j, delta)
+            out.append({"theorem": "Theorem 9 (46)", "row": "s", "t": T9 if math.isfinite(T9) else None,
+                        "label": f"Thm 9 bound, s{j + 1}",
+                        "premise": f"|d| ≤ δ|s|^½ (33) with δ = {delta:g} < δ_max(34) = "
+                                   f"{delta_max_34(k1j, k2j):.3g}; the paper's perturbation needs a far larger δ "
+                                   "(paper-assumptions)"})  # fmt: skip
+    i_r = reach_index(res.s, reach_tol)
+    if i_r is not None:
+        t_r = float(res.t[i_r])
+        out.append({"theorem": "measured", "row": "s", "t": t_r, "label": f"‖s‖∞ ≤ {reach_tol:g} from here",
+                    "premise": "measured reaching time t_r (the last time max_i |s_i| exceeds the band)"})  # fmt: skip
+        if all(gains.get(k) is not None for k in ("alpha", "beta1", "beta2", "lambda")):
+            Ts = theorem4_time_bound(res.e[i_r], float(gains["alpha"]), gains["beta1"], gains["beta2"],
+                                     float(gains["lambda"]), t0=t_r)  # fmt: skip
+            out.append({"theorem": "Theorem 4 (6), derived", "row": "e", "t": t_r + Ts if math.isfinite(Ts) else None,
+                        "label": "Thm 4 bound: ε = 0",
+                        "premise": f"s ≡ 0 from t_r = {t_r:.3g} s (sliding motion (5)); bound T_s = {Ts:.3g} s "
+                                   "from ε(t_r)"})  # fmt: skip
+    return out
+
+
+def _figures(ctx: ReportContext, parts: dict[str, Part]) -> None:
+    """The page's figures from the parts' data and the simulation results (each part's figures need that part)."""
+    from ntsmc.report import figures
+    from ntsmc.report.benchmarks import headlines
+
+    fmus = parts["fmus"].data.get("fmus", {}) if "fmus" in parts else {}
+    gains_inputs: dict[str, Any] = {}
+    if "gains" in parts:
+        first = next(iter(parts["gains"].data.get("fmus", {}).values()), {})
+        gains_inputs = dict(first.get("inputs", {}))
+    starts = fmu_starts(fmus)
+    runs = {law: ctx.results[f"{ctx.engine}:{law}"] for law in CONTROLLERS if f"{ctx.engine}:{law}" in ctx.results}
+    if runs:
+        bounds: dict[str, list[dict[str, Any]]] = {}
+        if "st-ntsmc" in runs and gains_inputs:
+            bounds["st-ntsmc"] = time_bounds(runs["st-ntsmc"], gains_inputs)
+            if "reproduction" in parts:
+                parts["reproduction"].data["time_bounds"] = bounds
+        for fig in (figures.tracking(runs), figures.convergence(runs, bounds)):
+            ctx.figures[fig.key] = fig
+        surfaces: dict[str, dict[str, float]] = {}
+        if "beta1" in gains_inputs or "beta1" in starts:
+            surfaces["st-ntsmc"] = {"beta1": _first(gains_inputs.get("beta1", starts.get("beta1")))}
+        if "beta" in starts and "gamma" in starts:
+            surfaces["c-tsmc"] = {"beta": _first(starts["beta"]), "gamma": _first(starts["gamma"])}
+        for fig in (figures.phase_portraits(runs, surfaces), figures.torques(runs)):
+            ctx.figures[fig.key] = fig
+    if gains_inputs.get("k1") is not None and gains_inputs.get("k2") is not None:
+        from ntsmc.gains import delta_max_34
+
+        k1, k2 = _first(gains_inputs["k1"]), _first(gains_inputs["k2"])
+        d2_lines: list[tuple[float, str]] = []
+        d_lines: list[tuple[float, str]] = []
+        ver = parts.get("verification")
+        rec = next((r for r in ver.data.get("records", []) if r.get("id") == "paper-assumptions"), None) if ver else None
+        joints = (rec or {}).get("evidence", {}).get("per_joint", {})
+        try:
+            steady = max(float(v["sup_|d_dot|_steady"]) for v in joints.values())
+            whole = max(float(v["sup_|d_dot|"]) for v in joints.values())
+            d2_lines = [(steady, "scenario, sup|ḋ| for t ≥ 2 s"), (whole, "scenario, sup|ḋ|")]
+        except (KeyError, TypeError, ValueError):
+            pass  # no scenario bounds without the check's evidence: the certified boundaries only
+        ctx.figures["gain-region"] = figures.gain_region(k1, k2, delta_max_34(k1, k2), d2_lines, d_lines)
+        ctx.figures["delta-max"] = figures.delta_max_curve(k1, k2)
+    if "benchmarks" in parts:
+        fig = figures.benchmark_bars(headlines(parts["benchmarks"].data))
+        if fig is not None:
+            ctx.figures[fig.key] = fig
 
 
 # ---------------------------------------------------------------- writers
@@ -317,11 +397,11 @@ def build_report(
         done.append(part)
         if on_done is not None:
             on_done(part)
-    if ctx.results:
-        try:
-            _overlay_figures(ctx)
-        except Exception as exc:  # noqa: BLE001
-            done.append(Part("figures", "Figures", ok=False, error=f"{type(exc).__name__}: {exc}"))
+    try:
+        _figures(ctx, {p.name: p for p in done if p.ok})
+    except Exception as exc:  # noqa: BLE001 - a figure that fails is reported and the report goes on
+        done.append(Part("figures", "Figures", ok=False,
+                         error=f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=8)}"))
     report = {
         "generated": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "versions": _versions(),
@@ -335,8 +415,8 @@ def build_report(
     certify = Part("certify", "Certificates written into the FMUs")
     fmus_part = report["parts"].get("fmus", {})
     if fmus_part.get("ok"):
-        from ntsmc.report.certificate import embed
         from ntsmc.fmu import iter_fmus
+        from ntsmc.report.certificate import embed
 
         try:
             for _, _, path in iter_fmus():

@@ -17,6 +17,8 @@ from typing import Any
 
 from jinja2 import Environment, select_autoescape
 
+from ntsmc.report.fmt import num
+
 BEGIN, END = "<!-- ntsmc-certificate:begin -->", "<!-- ntsmc-certificate:end -->"
 DOC, REPORT = "documentation/index.html", "documentation/report.json"
 
@@ -29,16 +31,17 @@ The full report is <code>documentation/report.json</code>.</p>
 <h3>Gain conditions for this FMU's default parameters</h3>
 <table><tr><th>condition</th><th>equations</th><th>statement</th><th>margin per joint</th><th>result</th></tr>
 {% for c in gains.conditions %}<tr><td>{{ c.id }}</td><td>{{ c.equations | join(', ') }}</td><td>{{ c.statement }}</td>
-<td>{{ c.margin | join(', ') }} ({{ c.margin_of }})</td><td>{{ 'pass' if c.passed else 'FAIL' }}</td></tr>{% endfor %}
+<td>{{ num(c.margin) }} ({{ c.margin_of }})</td><td>{{ 'pass' if c.passed else 'FAIL' }}</td></tr>{% endfor %}
 </table>
-<table><tr><th>largest perturbation bound these gains certify</th><th>value</th></tr>
-{% for k, v in gains.certificates.items() %}<tr><td><code>{{ k }}</code></td><td>{{ v }}</td></tr>{% endfor %}
+<table><tr><th>largest perturbation bound these gains certify</th><th>meaning</th><th>value per joint</th></tr>
+{% for k, v in gains.certificates.items() %}<tr><td><code>{{ k }}</code></td><td>{{ meaning.get(k, '') }}</td><td>{{ num(v) }}</td></tr>{% endfor %}
 </table>
 {% endif %}
 {% if records %}
 <h3>Verdicts on the paper's claims</h3>
-<table><tr><th>check</th><th>equations</th><th>verdict</th></tr>
-{% for r in records %}<tr><td><code>{{ r.id }}</code></td><td>{{ r.equations | join(', ') }}</td><td>{{ r.verdict }}</td></tr>{% endfor %}
+<table><tr><th>check</th><th>equations</th><th>verdict</th><th>key evidence</th></tr>
+{% for r in records %}<tr><td><code>{{ r.id }}</code></td><td>{{ r.equations | join(', ') }}</td><td>{{ r.verdict }}</td>
+<td>{{ headline(r) }}</td></tr>{% endfor %}
 </table>
 {% endif %}
 </section>"""
@@ -50,10 +53,12 @@ def certificate_section(report: dict[str, Any], fmu_name: str) -> str:
     facts = parts.get("fmus", {}).get("data", {}).get("fmus", {}).get(fmu_name, {})
     gains = parts.get("gains", {}).get("data", {}).get("fmus", {}).get(fmu_name)
     records = parts.get("verification", {}).get("data", {}).get("records", [])
+    from ntsmc.report.html import CERTIFICATE_MEANING, record_headline
+
     env = Environment(autoescape=select_autoescape(default=True))
     body = env.from_string(SECTION).render(
         versions=report.get("versions", {}), generated=report.get("generated"), fmu=fmu_name, facts=facts,
-        gains=gains, records=records,
+        gains=gains, records=records, num=num, meaning=CERTIFICATE_MEANING, headline=record_headline,
     )  # fmt: skip
     return f"{BEGIN}\n{body}\n{END}"
 
