@@ -1,11 +1,13 @@
-"""ntsmc.report: files written, parts that fail, JUnit structure, and the page in headless Chromium."""
+"""ntsmc.report: files written, parts that fail, JUnit structure, and the page as a person sees it in Chromium."""
 
 from __future__ import annotations
 
+import html
 import json
 import re
 import shutil
 import subprocess
+import tomllib
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -13,9 +15,41 @@ import numpy as np
 import pytest
 
 from ntsmc.report import PARTS, ReportContext, build_report
+from ntsmc.report.fmt import num
 
+ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]  # fmt: skip
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                  "--hide-scrollbars"]  # fmt: skip
+# The page must stay light enough to open on a phone: the full `ntsmc report --campaign` page is about 0.75 MB
+# (figures are inline SVG reduced to per-pixel envelopes); 1.5 MB leaves room for more sections, not for raw dumps.
+PAGE_BUDGET_BYTES = 1_500_000
+WIDTHS = (1400, 390)  # px: a desktop window and a phone-width viewport
+# cheap checks (about 3 s together) whose records give the verdict table, its links and the gain figure's scenario lines
+VERIFY_IDS = ("surface-derivative", "gain-condition", "paper-assumptions")
+FIGURES = ("convergence", "torques", "phase", "tracking", "gain-region", "delta-max", "campaign-pass",
+           "campaign-cdf", "benchmarks")  # fmt: skip
+
+# Runs inside the page (a same-origin srcdoc frame of the given width) and reports what a reader would meet.
+PROBE = r"""
+function probe(doc, win) {
+  var ids = function (sel) { return Array.prototype.slice.call(doc.querySelectorAll(sel)); };
+  var toc = ids('nav#toc a[href^="#"]');
+  var links = ids('a[href^="#"]');
+  var unresolved = links.filter(function (a) { return !doc.getElementById(a.getAttribute('href').slice(1)); })
+                        .map(function (a) { return a.getAttribute('href'); });
+  var figs = ids('figure').map(function (f) {
+    var cap = f.querySelector('figcaption');
+    var pic = f.querySelector('svg, img');
+    var alt = pic ? (pic.getAttribute('aria-label') || pic.getAttribute('alt') || '') : '';
+    var box = pic ? pic.getBoundingClientRect() : {width: 0, height: 0};
+    return {id: f.id, caption: cap ? cap.textContent.trim() : '', alt: alt, w: box.width, h: box.height};
+  });
+  return {text: doc.body.innerText, toc: toc.length, tocHrefs: toc.map(function (a) { return a.getAttribute('href'); }), links: links.length, unresolved: unresolved, figures: figs,
+          width: win.innerWidth, scrollWidth: doc.documentElement.scrollWidth,
+          height: doc.documentElement.scrollHeight};
+}
+"""
 
 
 def _chromium() -> str:
@@ -30,15 +64,32 @@ def _broken_part(ctx: ReportContext) -> dict:
     raise RuntimeError("this part is broken on purpose")
 
 
+def _some_checks(ctx: ReportContext) -> dict:
+    from verification.runner import run
+
+    return {"records": run(VERIFY_IDS)}
+
+
 @pytest.fixture(scope="module")
-def report_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def campaign_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The example campaign cut to 4 samples (8 native runs, about 1 s)."""
+    from ntsmc.campaign import parse_spec, run_campaign
+
+    spec = tomllib.loads((ROOT / "examples" / "campaign.toml").read_text())
+    spec["samples"] = 4
+    db = tmp_path_factory.mktemp("campaign") / "campaign.db"
+    run_campaign(parse_spec(spec), db, workers=1)
+    return db
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory: pytest.TempPathFactory, campaign_db: Path) -> Path:
     out = tmp_path_factory.mktemp("reports")
-    parts = [p for p in PARTS if p[0] not in ("reproduction", "verification")]
     # the native engine keeps this test fast; `ntsmc report` itself uses the Python oracle
-    reproduction = next(p for p in PARTS if p[0] == "reproduction")
-    ctx_parts = [reproduction, *parts, ("broken", "A part that fails", _broken_part)]
-    build_report(out, engine="native", parts=ctx_parts)
-    build_report(out, engine="native", parts=ctx_parts)  # twice: the FMU certificates must be replaced, not stacked
+    parts = [p if p[0] != "verification" else ("verification", p[1], _some_checks) for p in PARTS]
+    parts.append(("broken", "A part that fails", _broken_part))
+    build_report(out, engine="native", parts=parts, campaign_db=campaign_db)
+    build_report(out, engine="native", parts=parts, campaign_db=campaign_db)  # twice: certificates replaced, not stacked
     return out
 
 
@@ -49,9 +100,21 @@ def test_files_and_failed_part(report_dir: Path) -> None:
     assert "broken on purpose" in data["parts"]["broken"]["error"]
     assert set(data["parts"]["reproduction"]["data"]["metrics"]) == {"st-ntsmc", "c-tsmc"}
     assert "numpy" in data["versions"] and data["tolerances"]["settle_tol_rad"] == 1e-3
-    html = (report_dir / "index.html").read_text()
-    assert "A part that fails" in html and "FAILED" in html
-    assert not re.search(r"""(src|href)=["']https?://""", html)  # self-contained: nothing fetched
+    assert "figures" not in data["parts"], data["parts"].get("figures", {}).get("error")  # every figure was drawn
+    page = (report_dir / "index.html").read_text()
+    assert "A part that fails" in page and "FAILED" in page
+    assert not re.search(r"""(src|href)=["']https?://""", page)  # self-contained: nothing fetched
+    assert len(page.encode()) < PAGE_BUDGET_BYTES
+
+
+def test_time_bounds_of_the_theorems_are_recorded(report_dir: Path) -> None:
+    data = json.loads((report_dir / "report.json").read_text())
+    bounds = data["parts"]["reproduction"]["data"]["time_bounds"]["st-ntsmc"]
+    kinds = {b["theorem"] for b in bounds}
+    assert {"Theorem 9 (46)", "Theorem 4 (6), derived", "measured"} <= kinds
+    t_r = next(b["t"] for b in bounds if b["theorem"] == "measured")
+    t4 = next(b["t"] for b in bounds if b["theorem"].startswith("Theorem 4"))
+    assert 0 < t_r < t4 < 10.0  # the sliding motion's bound starts where s was reached and ends within the run
 
 
 def test_junit_has_one_case_per_part(report_dir: Path) -> None:
@@ -65,25 +128,75 @@ def test_junit_has_one_case_per_part(report_dir: Path) -> None:
     assert int(suite.get("errors", "0")) >= 1 and int(suite.get("tests", "0")) == len(names)
 
 
-def test_page_renders_in_headless_chromium(report_dir: Path, tmp_path: Path) -> None:
-    chromium = _chromium()
-    page = (report_dir / "index.html").resolve().as_uri()
-    common = [chromium, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}"]
-    dom = subprocess.run([*common, "--virtual-time-budget=5000", "--dump-dom", page],
-                         capture_output=True, text=True, timeout=120).stdout  # fmt: skip
-    m = re.search(r'data-images="(\d+)/(\d+)"', dom)
-    assert m, "the page's load handler did not run"
-    loaded, total = int(m.group(1)), int(m.group(2))
-    assert total >= 4 and loaded == total, f"{loaded} of {total} images loaded"
-    shot = tmp_path / "page.png"
-    subprocess.run([*common, f"--screenshot={shot}", "--window-size=1200,2000", page],
-                   capture_output=True, timeout=120, check=False)  # fmt: skip
+def _probe_page(chromium: str, page: Path, width: int, profile: Path) -> dict:
+    """Load the page in a same-origin frame `width` px wide (Chromium's windows are at least 500 px) and probe it."""
+    frame = profile.parent / f"probe_{width}.html"
+    wrapper = (
+        '<!DOCTYPE html><html><body style="margin:0">'
+        f'<iframe id="f" style="width:{width}px;height:1200px;border:0" srcdoc="{html.escape(page.read_text())}">'
+        f"</iframe><script>{PROBE}"
+        "document.getElementById('f').addEventListener('load', function () {"
+        " var f = document.getElementById('f');"
+        " document.body.setAttribute('data-probe', JSON.stringify(probe(f.contentDocument, f.contentWindow)));"
+        "});</script></body></html>"
+    )
+    frame.write_text(wrapper)
+    dom = subprocess.run([chromium, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "--virtual-time-budget=10000",
+                          f"--window-size={max(width, 500) + 20},1300", "--dump-dom", frame.as_uri()],
+                         capture_output=True, text=True, timeout=180, check=False).stdout  # fmt: skip
+    m = re.search(r'data-probe="([^"]*)"', dom)
+    assert m, "the probe did not run in the page"
+    return json.loads(html.unescape(m.group(1)))
+
+
+@pytest.mark.parametrize("width", WIDTHS)
+def test_page_reads_well_in_headless_chromium(report_dir: Path, tmp_path: Path, width: int) -> None:
+    p = _probe_page(_chromium(), report_dir / "index.html", width, tmp_path / "profile")
+    assert p["width"] == width
+    text = p["text"]
+    # no raw dumps: a JSON object, a Markdown table or image, or a Python float repr
+    assert not re.search(r'\{\s*"[^"\n]{1,80}"\s*:', text), "a JSON object is visible"
+    md_row = re.search(r"^\s*\|(?:[^|\n]*\|){2,}\s*$", text, re.M)  # | a | b |: three bars or more (|e1| is a norm)
+    assert not md_row and not re.search(r"\|\s*:?-{3,}", text), f"Markdown table: {md_row}"
+    assert "![" not in text, "a Markdown image is visible"
+    long_floats = re.findall(r"\d\.\d{8,}", text)
+    assert not long_floats, f"numbers not formatted for people: {long_floats[:5]}"
+    # navigation: a table of contents whose links, like every other in-page link, land somewhere
+    assert p["toc"] >= 7 and p["links"] > p["toc"]
+    assert p["unresolved"] == [], f"in-page links without a target: {p['unresolved']}"
+    assert {"#verdicts", "#reproduction", "#gains", "#campaign", "#benchmarks", "#evidence"} <= set(p["tocHrefs"])
+    # every figure: drawn at a readable size, with alt text and a caption
+    figs = {f["id"]: f for f in p["figures"]}
+    assert {f"fig-{k}" for k in FIGURES} <= set(figs), sorted(figs)
+    for f in figs.values():
+        assert len(f["alt"]) > 20 and len(f["caption"]) > 20, f["id"]
+        assert f["w"] >= min(300, 0.7 * width) and f["h"] > 100, f
+    # the page does not scroll sideways (wide tables scroll in their own box)
+    assert p["scrollWidth"] <= width + 1, f"page is {p['scrollWidth']} px wide in a {width} px viewport"
+    assert p["height"] > 2000
+
+
+def test_page_screenshot_is_not_blank(report_dir: Path, tmp_path: Path) -> None:
     import matplotlib.image as mpimg
 
+    page = (report_dir / "index.html").resolve().as_uri()
+    shot = tmp_path / "page.png"
+    subprocess.run([_chromium(), *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}", f"--screenshot={shot}",
+                    "--window-size=1400,2400", page], capture_output=True, timeout=120, check=False)  # fmt: skip
     img = mpimg.imread(shot)
-    assert img.shape[0] >= 1000 and img.shape[1] >= 1000
+    assert img.shape[0] >= 2000 and img.shape[1] >= 1400
     # not blank: a white page has one colour; text, tables and figures give many
     assert np.unique((img[..., :3] * 255).astype(np.uint8).reshape(-1, 3), axis=0).shape[0] > 50
+
+
+def test_numbers_for_people() -> None:
+    assert num(0.20809658632325165) == "0.208"
+    assert num(4.199999999999999) == "4.2"
+    assert num([0.20809658632325165, 3.2855676137449272]) == "0.208, 3.29"
+    assert num(423716.6386953583) == "4.24 × 10⁵"
+    assert num(6.49506413952958e-09, "rad") == "6.5 × 10⁻⁹ rad"
+    assert num(30000) == "30,000" and num(0.0) == "0" and num(None) == "—" and num(float("inf")) == "∞"
+    assert num(-0.0526) == "−0.0526"
 
 
 def test_every_fmu_carries_its_certificate(report_dir: Path) -> None:
@@ -99,8 +212,10 @@ def test_every_fmu_carries_its_certificate(report_dir: Path) -> None:
             rep = json.loads(z.read("documentation/report.json"))
         assert doc.count("Certificate of this FMU") == 1, path.name  # replaced, never stacked
         assert path.name in doc and "ntsmc_" in doc
+        section = doc.split("<!-- ntsmc-certificate:begin -->")[1].split("<!-- ntsmc-certificate:end -->")[0]
+        assert not re.findall(r"\d\.\d{8,}", section), "the certificate prints Python reprs"
         if model == "controller":
             conds = rep["parts"]["gains"]["data"]["fmus"][path.name]["conditions"]
             assert {c["id"] for c in conds} >= {"theorem4"} and all(c["passed"] for c in conds)
-            assert "theorem4" in doc and "delta_max_34" in doc
+            assert "theorem4" in doc and "delta_max_34" in doc and "0.208" in section
         assert validate_fmu(str(path)) == []  # the rewritten archive is still a valid FMU
