@@ -18,17 +18,34 @@ from ntsmc.report import PARTS, ReportContext, build_report
 from ntsmc.report.fmt import num
 
 ROOT = Path(__file__).resolve().parent.parent
-CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                  "--hide-scrollbars"]  # fmt: skip
+CHROMIUM_FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--hide-scrollbars",
+]
 # The page must stay light enough to open on a phone: the full `ntsmc report --campaign` page is about 0.75 MB
 # (figures are inline SVG reduced to per-pixel envelopes); 1.5 MB leaves room for more sections, not for raw dumps.
 PAGE_BUDGET_BYTES = 1_500_000
 WIDTHS = (1400, 390)  # px: a desktop window and a phone-width viewport
 # cheap checks (about 3 s together) whose records give the verdict table, its links and the gain figure's scenario lines
 VERIFY_IDS = ("surface-derivative", "gain-condition", "paper-assumptions")
-FIGURES = ("convergence", "torques", "phase", "tracking", "gain-region", "delta-max", "campaign-pass",
-           "campaign-cdf", "benchmarks")  # fmt: skip
+FIGURES = (
+    "convergence",
+    "torques",
+    "phase",
+    "tracking",
+    "gain-region",
+    "delta-max",
+    "campaign-pass",
+    "campaign-cdf",
+    "benchmarks",
+)
 
 # Runs inside the page (a same-origin srcdoc frame of the given width) and reports what a reader would meet.
 PROBE = r"""
@@ -89,7 +106,9 @@ def report_dir(tmp_path_factory: pytest.TempPathFactory, campaign_db: Path) -> P
     parts = [p if p[0] != "verification" else ("verification", p[1], _some_checks) for p in PARTS]
     parts.append(("broken", "A part that fails", _broken_part))
     build_report(out, engine="native", parts=parts, campaign_db=campaign_db)
-    build_report(out, engine="native", parts=parts, campaign_db=campaign_db)  # twice: certificates replaced, not stacked
+    build_report(
+        out, engine="native", parts=parts, campaign_db=campaign_db
+    )  # twice: certificates replaced, not stacked
     return out
 
 
@@ -141,9 +160,21 @@ def _probe_page(chromium: str, page: Path, width: int, profile: Path) -> dict:
         "});</script></body></html>"
     )
     frame.write_text(wrapper)
-    dom = subprocess.run([chromium, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "--virtual-time-budget=10000",
-                          f"--window-size={max(width, 500) + 20},1300", "--dump-dom", frame.as_uri()],
-                         capture_output=True, text=True, timeout=180, check=False).stdout  # fmt: skip
+    dom = subprocess.run(
+        [
+            chromium,
+            *CHROMIUM_FLAGS,
+            f"--user-data-dir={profile}",
+            "--virtual-time-budget=10000",
+            f"--window-size={max(width, 500) + 20},1300",
+            "--dump-dom",
+            frame.as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        check=False,
+    ).stdout
     m = re.search(r'data-probe="([^"]*)"', dom)
     assert m, "the probe did not run in the page"
     return json.loads(html.unescape(m.group(1)))
@@ -181,8 +212,19 @@ def test_page_screenshot_is_not_blank(report_dir: Path, tmp_path: Path) -> None:
 
     page = (report_dir / "index.html").resolve().as_uri()
     shot = tmp_path / "page.png"
-    subprocess.run([_chromium(), *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}", f"--screenshot={shot}",
-                    "--window-size=1400,2400", page], capture_output=True, timeout=120, check=False)  # fmt: skip
+    subprocess.run(
+        [
+            _chromium(),
+            *CHROMIUM_FLAGS,
+            f"--user-data-dir={tmp_path / 'profile'}",
+            f"--screenshot={shot}",
+            "--window-size=1400,2400",
+            page,
+        ],
+        capture_output=True,
+        timeout=120,
+        check=False,
+    )
     img = mpimg.imread(shot)
     assert img.shape[0] >= 2000 and img.shape[1] >= 1400
     # not blank: a white page has one colour; text, tables and figures give many

@@ -34,13 +34,15 @@ The full report is <code>documentation/report.json</code>.</p>
 <td>{{ num(c.margin) }} ({{ c.margin_of }})</td><td>{{ 'pass' if c.passed else 'FAIL' }}</td></tr>{% endfor %}
 </table>
 <table><tr><th>largest perturbation bound these gains certify</th><th>meaning</th><th>value per joint</th></tr>
-{% for k, v in gains.certificates.items() %}<tr><td><code>{{ k }}</code></td><td>{{ meaning.get(k, '') }}</td><td>{{ num(v) }}</td></tr>{% endfor %}
+{% for k, v in gains.certificates.items() %}<tr><td><code>{{ k }}</code></td><td>{{ meaning.get(k, '') }}</td>
+<td>{{ num(v) }}</td></tr>{% endfor %}
 </table>
 {% endif %}
 {% if records %}
 <h3>Verdicts on the paper's claims</h3>
 <table><tr><th>check</th><th>equations</th><th>verdict</th><th>key evidence</th></tr>
-{% for r in records %}<tr><td><code>{{ r.id }}</code></td><td>{{ r.equations | join(', ') }}</td><td>{{ r.verdict }}</td>
+{% for r in records %}<tr><td><code>{{ r.id }}</code></td><td>{{ r.equations | join(', ') }}</td>
+<td>{{ r.verdict }}</td>
 <td>{{ headline(r) }}</td></tr>{% endfor %}
 </table>
 {% endif %}

@@ -46,10 +46,19 @@ def _plt() -> Any:
 
 def _style() -> dict[str, Any]:
     return {
-        "font.size": 8, "axes.titlesize": 8.5, "axes.labelsize": 8, "legend.fontsize": 7,
-        "xtick.labelsize": 7, "ytick.labelsize": 7, "axes.grid": True, "grid.alpha": 0.3,
-        "svg.fonttype": "none", "lines.linewidth": 1.1, "axes.spines.top": False, "axes.spines.right": False,
-    }  # fmt: skip
+        "font.size": 8,
+        "axes.titlesize": 8.5,
+        "axes.labelsize": 8,
+        "legend.fontsize": 7,
+        "xtick.labelsize": 7,
+        "ytick.labelsize": 7,
+        "axes.grid": True,
+        "grid.alpha": 0.3,
+        "svg.fonttype": "none",
+        "lines.linewidth": 1.1,
+        "axes.spines.top": False,
+        "axes.spines.right": False,
+    }
 
 
 def to_svg(fig: Any, key: str, alt: str, caption: str) -> Figure:
@@ -112,8 +121,15 @@ def convergence(results: Mapping[str, Any], bounds: Mapping[str, Sequence[Mappin
     plt = _plt()
     laws = list(results)
     with plt.rc_context(_style()):
-        fig, axes = plt.subplots(2, len(laws), figsize=(3.6 * len(laws), 4.2), sharex=True, sharey="row",
-                                 squeeze=False, constrained_layout=True)  # fmt: skip
+        fig, axes = plt.subplots(
+            2,
+            len(laws),
+            figsize=(3.6 * len(laws), 4.2),
+            sharex=True,
+            sharey="row",
+            squeeze=False,
+            constrained_layout=True,
+        )
         for c, law in enumerate(laws):
             res = results[law]
             ax_e, ax_s = axes[0][c], axes[1][c]
@@ -133,19 +149,38 @@ def convergence(results: Mapping[str, Any], bounds: Mapping[str, Sequence[Mappin
                 tb = b.get("t")
                 if tb is not None and math.isfinite(tb) and 0 <= tb <= T:
                     ax.axvline(tb, color="k", ls=":", lw=1.0)
-                    ax.annotate(b["label"], (tb, 0.97), xycoords=("data", "axes fraction"), fontsize=6.5,
-                                ha="left", va="top", rotation=90, xytext=(2, 0), textcoords="offset points")  # fmt: skip
+                    ax.annotate(
+                        b["label"],
+                        (tb, 0.97),
+                        xycoords=("data", "axes fraction"),
+                        fontsize=6.5,
+                        ha="left",
+                        va="top",
+                        rotation=90,
+                        xytext=(2, 0),
+                        textcoords="offset points",
+                    )
                 else:
-                    ax.text(0.98, 0.96 - 0.09 * off[b.get("row", "s")], b["label"] + (
-                        f" = {num(tb, 's')}, beyond the run" if tb is not None else ""),
-                        transform=ax.transAxes, ha="right", va="top", fontsize=6.5)  # fmt: skip
+                    ax.text(
+                        0.98,
+                        0.96 - 0.09 * off[b.get("row", "s")],
+                        b["label"] + (f" = {num(tb, 's')}, beyond the run" if tb is not None else ""),
+                        transform=ax.transAxes,
+                        ha="right",
+                        va="top",
+                        fontsize=6.5,
+                    )
                     off[b.get("row", "s")] += 1
             ax_e.legend(loc="lower left", ncol=2)
-    alt = ("Log-scale tracking error |e_i(t)| and sliding variable norm ‖s(t)‖ against time, one column per "
-           "controller, with the theorems' time bounds as dotted vertical lines.")  # fmt: skip
-    cap = ("Finite-time convergence and steady-state precision. Upper envelope of |e_i| (rad, both joints) and of "
-           "‖s‖ over buckets of 20 samples (Ts = 0.1 ms). Dotted lines: the time bounds of the theorems that apply "
-           "(their values and premises are in the table below).")  # fmt: skip
+    alt = (
+        "Log-scale tracking error |e_i(t)| and sliding variable norm ‖s(t)‖ against time, one column per "
+        "controller, with the theorems' time bounds as dotted vertical lines."
+    )
+    cap = (
+        "Finite-time convergence and steady-state precision. Upper envelope of |e_i| (rad, both joints) and of "
+        "‖s‖ over buckets of 20 samples (Ts = 0.1 ms). Dotted lines: the time bounds of the theorems that apply "
+        "(their values and premises are in the table below)."
+    )
     return to_svg(fig, "convergence", alt, cap)
 
 
@@ -172,21 +207,35 @@ def phase_portraits(results: Mapping[str, Any], surfaces: Mapping[str, Mapping[s
             grid = np.linspace(-1.1 * emax, 1.1 * emax, 201)
             st = surfaces.get("st-ntsmc", {})
             if "beta1" in st:
-                ax.plot(grid, -st["beta1"] * grid, color="k", ls="--", lw=0.8,
-                        label=f"ST-NTSMC surface as t → ∞: ė = −{num(st['beta1'])} e")  # fmt: skip
+                ax.plot(
+                    grid,
+                    -st["beta1"] * grid,
+                    color="k",
+                    ls="--",
+                    lw=0.8,
+                    label=f"ST-NTSMC surface as t → ∞: ė = −{num(st['beta1'])} e",
+                )
             ct = surfaces.get("c-tsmc", {})
             if "beta" in ct and "gamma" in ct:
                 x = grid / ct["beta"]
-                ax.plot(grid, -np.sign(x) * np.abs(x) ** (1.0 / ct["gamma"]), color="k", ls=":", lw=0.9,
-                        label=f"C-TSMC surface: e + {num(ct['beta'])} sig(ė)^{num(ct['gamma'])} = 0")  # fmt: skip
+                ax.plot(
+                    grid,
+                    -np.sign(x) * np.abs(x) ** (1.0 / ct["gamma"]),
+                    color="k",
+                    ls=":",
+                    lw=0.9,
+                    label=f"C-TSMC surface: e + {num(ct['beta'])} sig(ė)^{num(ct['gamma'])} = 0",
+                )
             ax.set_ylim(ylo, yhi)
             ax.set_xlabel(f"e{j + 1} (rad)")
             ax.set_ylabel(f"ė{j + 1} (rad/s)")
             ax.set_title(f"joint {j + 1}")
         axes[0][0].legend(loc="best")
     alt = "Phase portraits of the tracking error: ė against e for each joint, both controllers, with the sliding surfaces."
-    cap = ("Phase portraits (e_j, ė_j), dots at t = 0. ST-NTSMC's surface (3) depends on time and on both joints; "
-           "drawn is its limit as e^(−λt) → 0. C-TSMC's surface (52) is drawn exactly.")  # fmt: skip
+    cap = (
+        "Phase portraits (e_j, ė_j), dots at t = 0. ST-NTSMC's surface (3) depends on time and on both joints; "
+        "drawn is its limit as e^(−λt) → 0. C-TSMC's surface (52) is drawn exactly."
+    )
     return to_svg(fig, "phase", alt, cap)
 
 
@@ -197,15 +246,15 @@ def torques(results: Mapping[str, Any]) -> Figure:
     has_z = "st-ntsmc" in results
     rows = len(laws) + (1 if has_z else 0)
     with plt.rc_context(_style()):
-        fig, axes = plt.subplots(rows, 1, figsize=(7.2, 1.75 * rows), sharex=True, squeeze=False,
-                                 constrained_layout=True)  # fmt: skip
+        fig, axes = plt.subplots(
+            rows, 1, figsize=(7.2, 1.75 * rows), sharex=True, squeeze=False, constrained_layout=True
+        )
         for r, law in enumerate(laws):
             ax, res = axes[r][0], results[law]
             for j in range(res.tau.shape[1]):
                 tm, lo, hi = envelope(res.t, res.tau[:, j])
                 shade = COLORS.get(law) if j == 0 else "#555555"
-                ax.fill_between(tm, lo, hi, color=shade, alpha=0.55 if j == 0 else 0.4, lw=0.4,
-                                label=f"τ{j + 1}")  # fmt: skip
+                ax.fill_between(tm, lo, hi, color=shade, alpha=0.55 if j == 0 else 0.4, lw=0.4, label=f"τ{j + 1}")
             _robust_ylim(ax, res.t, res.tau, "N·m")
             ax.set_ylabel("τ (N·m)")
             ax.set_title(f"{LABELS.get(law, law)} torque", loc="left")
@@ -220,9 +269,11 @@ def torques(results: Mapping[str, Any]) -> Figure:
             ax.legend(loc="upper right", ncol=2)
         axes[-1][0].set_xlabel("t (s)")
     alt = "Control torques against time, one panel per controller with its own scale, and ST-NTSMC's z(t)."
-    cap = ("Control torques τ1, τ2 (N·m), each controller on its own scale; the band is the range of τ within "
-           "each 20-sample bucket, so chattering shows as a wide band. Bottom: ST-NTSMC's super-twisting "
-           "state z (its units are those of s per second).")  # fmt: skip
+    cap = (
+        "Control torques τ1, τ2 (N·m), each controller on its own scale; the band is the range of τ within "
+        "each 20-sample bucket, so chattering shows as a wide band. Bottom: ST-NTSMC's super-twisting "
+        "state z (its units are those of s per second)."
+    )
     return to_svg(fig, "torques", alt, cap)
 
 
@@ -238,8 +289,14 @@ def _robust_ylim(ax: Any, t: np.ndarray, y: np.ndarray, unit: str, q: float = 0.
     for val, edge, va in ((ymax, hi, "top"), (ymin, lo, "bottom")):
         if (val > hi) if edge == hi else (val < lo):
             i = int(np.unravel_index(np.argmax(y) if edge == hi else np.argmin(y), y.shape)[0])
-            ax.annotate(f"peak {num(val, unit)} at t = {num(float(t[i]), 's')}, off scale", (float(t[i]), edge),
-                        xytext=(6, -3 if va == "top" else 3), textcoords="offset points", fontsize=6.5, va=va)
+            ax.annotate(
+                f"peak {num(val, unit)} at t = {num(float(t[i]), 's')}, off scale",
+                (float(t[i]), edge),
+                xytext=(6, -3 if va == "top" else 3),
+                textcoords="offset points",
+                fontsize=6.5,
+                va=va,
+            )
 
 
 def tracking(results: Mapping[str, Any], reference: Mapping[str, np.ndarray] | None = None) -> Figure:
@@ -290,8 +347,13 @@ def equivalence(diffs: Mapping[str, np.ndarray], t: np.ndarray, tol: float) -> F
 # ------------------------------------------------------------------ gains
 
 
-def gain_region(k1: float, k2: float, delta_cert: float, delta2_lines: Iterable[tuple[float, str]],
-                delta_lines: Iterable[tuple[float, str]] = ()) -> Figure:  # fmt: skip
+def gain_region(
+    k1: float,
+    k2: float,
+    delta_cert: float,
+    delta2_lines: Iterable[tuple[float, str]],
+    delta_lines: Iterable[tuple[float, str]] = (),
+) -> Figure:
     """The k₁–k₂ plane: the boundary k₂ = k₂min(k₁, δ) of (34), the Lipschitz (Moreno–Osorio) boundary, the point.
 
     delta_cert: the δ that (k₁, k₂) certify through (34) (the boundary through the point);
@@ -312,29 +374,55 @@ def gain_region(k1: float, k2: float, delta_cert: float, delta2_lines: Iterable[
             return np.where(np.isfinite(y) & (y < 10 * ymax), y, np.nan)
 
         y34 = curve(k2_min_34, delta_cert)
-        ax.fill_between(k1s, np.nan_to_num(y34, nan=ymax), ymax, color="#2a7", alpha=0.12, lw=0,
-                        label=f"(34) holds for δ = {num(delta_cert)}")  # fmt: skip
+        ax.fill_between(
+            k1s,
+            np.nan_to_num(y34, nan=ymax),
+            ymax,
+            color="#2a7",
+            alpha=0.12,
+            lw=0,
+            label=f"(34) holds for δ = {num(delta_cert)}",
+        )
         ax.plot(k1s, y34, color="#2a7", lw=1.4, label=f"(34) boundary, δ = {num(delta_cert)} (certified)")
         for d, what in delta_lines:
             ax.plot(k1s, curve(k2_min_34, d), color="#2a7", lw=0.9, ls="--", label=f"(34), δ = {num(d)} ({what})")
         d2_own = delta2_max_lipschitz(k1, k2)
-        ax.plot(k1s, curve(k2_min_lipschitz, 0.0, d2_own), color="#8e44ad", lw=1.2,
-                label=f"Lipschitz boundary, δ₂ = {num(d2_own)} (certified)")  # fmt: skip
+        ax.plot(
+            k1s,
+            curve(k2_min_lipschitz, 0.0, d2_own),
+            color="#8e44ad",
+            lw=1.2,
+            label=f"Lipschitz boundary, δ₂ = {num(d2_own)} (certified)",
+        )
         for d2, what in delta2_lines:
-            ax.plot(k1s, curve(k2_min_lipschitz, 0.0, d2), color="#8e44ad", lw=0.9, ls="--",
-                    label=f"Lipschitz, δ₂ = {num(d2)} ({what})")  # fmt: skip
+            ax.plot(
+                k1s,
+                curve(k2_min_lipschitz, 0.0, d2),
+                color="#8e44ad",
+                lw=0.9,
+                ls="--",
+                label=f"Lipschitz, δ₂ = {num(d2)} ({what})",
+            )
         ax.plot([k1], [k2], "o", color="k", ms=5, zorder=5)
-        ax.annotate(f"Table 1 (k1 = {num(k1)}, k2 = {num(k2)})\nδ < {num(delta_cert)}, δ₂ < {num(d2_own)}",
-                    (k1, k2), xytext=(8, -4), textcoords="offset points", fontsize=7, va="top")  # fmt: skip
+        ax.annotate(
+            f"Table 1 (k1 = {num(k1)}, k2 = {num(k2)})\nδ < {num(delta_cert)}, δ₂ < {num(d2_own)}",
+            (k1, k2),
+            xytext=(8, -4),
+            textcoords="offset points",
+            fontsize=7,
+            va="top",
+        )
         ax.set_xlim(0, kmax)
         ax.set_ylim(0, ymax)
         ax.set_xlabel("k1 (rad^½/s)")
         ax.set_ylabel("k2 (rad/s²)")
         ax.legend(loc="upper left", fontsize=6.3)
     alt = "The k1–k2 gain plane with the boundary of condition (34), the Lipschitz boundary and the Table 1 point."
-    cap = ("Gains above a boundary certify its perturbation bound: (34) for |d| ≤ δ|s|^½ (33), and the "
-           "Moreno–Osorio condition for a perturbation with |ḋ| ≤ δ₂. Dashed: the bounds the paper's scenario "
-           "would need (from the paper-assumptions check).")  # fmt: skip
+    cap = (
+        "Gains above a boundary certify its perturbation bound: (34) for |d| ≤ δ|s|^½ (33), and the "
+        "Moreno–Osorio condition for a perturbation with |ḋ| ≤ δ₂. Dashed: the bounds the paper's scenario "
+        "would need (from the paper-assumptions check)."
+    )
     return to_svg(fig, "gain-region", alt, cap)
 
 
@@ -346,34 +434,46 @@ def delta_max_curve(k1: float, k2: float) -> Figure:
     k1s = np.geomspace(max(k1 / 30.0, 0.05), k1 * 10.0, 120)
     with plt.rc_context(_style()):
         fig, ax = plt.subplots(figsize=(4.6, 3.4), constrained_layout=True)
-        for fn, lab, ls in ((delta_max_34, "δ_max of (34)", "-"), (delta_max_p36, "δ_max, exact for P (36)", "--"),
-                            (delta2_max_lipschitz, "δ₂max, Moreno–Osorio", "-"),
-                            (delta2_max_exact, "δ₂max, exact for P (36)", "--")):  # fmt: skip
+        for fn, lab, ls in (
+            (delta_max_34, "δ_max of (34)", "-"),
+            (delta_max_p36, "δ_max, exact for P (36)", "--"),
+            (delta2_max_lipschitz, "δ₂max, Moreno–Osorio", "-"),
+            (delta2_max_exact, "δ₂max, exact for P (36)", "--"),
+        ):
             y = np.array([fn(a, k2) for a in k1s], dtype=float)
             y = np.where(y > 0, y, np.nan)
             color = "#2a7" if "δ_max" in lab else "#8e44ad"
             ax.loglog(k1s, y, ls, color=color, label=lab)
         ax.axvline(k1, color="k", ls=":", lw=0.8)
         ax.plot([k1], [delta_max_34(k1, k2)], "o", color="k", ms=4)
-        ax.annotate(f"Table 1: {num(delta_max_34(k1, k2))}", (k1, delta_max_34(k1, k2)), xytext=(5, -10),
-                    textcoords="offset points", fontsize=7)  # fmt: skip
+        ax.annotate(
+            f"Table 1: {num(delta_max_34(k1, k2))}",
+            (k1, delta_max_34(k1, k2)),
+            xytext=(5, -10),
+            textcoords="offset points",
+            fontsize=7,
+        )
         ax.set_xlabel("k1 (rad^½/s)")
         ax.set_ylabel("largest certified bound")
         ax.set_title(f"k2 = {num(k2)}")
         ax.legend(loc="lower right", fontsize=6.5)
     alt = "The largest certified perturbation bounds as functions of k1 at the Table 1 value of k2, log-log."
-    cap = (f"The largest perturbation bound the gains certify, as a function of k1 at k2 = {num(k2)}: δ of (33) "
-           "through (34) and through the exact condition for P of (36); δ₂ (|ḋ| ≤ δ₂) through Moreno–Osorio and "
-           "exactly for P of (36).")  # fmt: skip
+    cap = (
+        f"The largest perturbation bound the gains certify, as a function of k1 at k2 = {num(k2)}: δ of (33) "
+        "through (34) and through the exact condition for P of (36); δ₂ (|ḋ| ≤ δ₂) through Moreno–Osorio and "
+        "exactly for P of (36)."
+    )
     return to_svg(fig, "delta-max", alt, cap)
 
 
 # ------------------------------------------------------------------ campaign
 
 
-CAMPAIGN_METRICS = (("max_error", "max |e| after the error time (rad)", "error_tol"),
-                    ("rms_error", "RMS error, worst joint (rad)", "rms_error"),
-                    ("peak_torque", "peak |τ| (N·m)", "peak_torque"))  # fmt: skip
+CAMPAIGN_METRICS = (
+    ("max_error", "max |e| after the error time (rad)", "error_tol"),
+    ("rms_error", "RMS error, worst joint (rad)", "rms_error"),
+    ("peak_torque", "peak |τ| (N·m)", "peak_torque"),
+)
 
 
 def campaign_cdfs(rows: Sequence[Mapping[str, Any]], labels: Sequence[str], criteria: Mapping[str, float]) -> Figure:
@@ -381,8 +481,9 @@ def campaign_cdfs(rows: Sequence[Mapping[str, Any]], labels: Sequence[str], crit
     plt = _plt()
     metrics = [m for m in CAMPAIGN_METRICS if any(r.get(m[0]) is not None for r in rows)]
     with plt.rc_context(_style()):
-        fig, axes = plt.subplots(1, len(metrics), figsize=(2.5 * len(metrics), 2.5), squeeze=False,
-                                 constrained_layout=True)  # fmt: skip
+        fig, axes = plt.subplots(
+            1, len(metrics), figsize=(2.5 * len(metrics), 2.5), squeeze=False, constrained_layout=True
+        )
         for ax, (m, xlabel, crit) in zip(axes[0], metrics):
             allv = np.array([r[m] for r in rows if r.get(m) is not None and r[m] > 0], dtype=float)
             log = allv.size > 1 and allv.max() / allv.min() > 30
@@ -401,8 +502,10 @@ def campaign_cdfs(rows: Sequence[Mapping[str, Any]], labels: Sequence[str], crit
             ax.set_ylabel("fraction of runs ≤ x")
         axes[0][0].legend(loc="lower right")
     alt = "Cumulative distributions of the campaign's maximum error, RMS error and peak torque, per controller."
-    cap = ("Empirical CDFs over the campaign's runs, per controller; dashed: the pass criterion. A curve that "
-           "ends below 1 has runs that did not finish.")  # fmt: skip
+    cap = (
+        "Empirical CDFs over the campaign's runs, per controller; dashed: the pass criterion. A curve that "
+        "ends below 1 has runs that did not finish."
+    )
     return to_svg(fig, "campaign-cdf", alt, cap)
 
 
@@ -422,8 +525,13 @@ def campaign_pass_rates(controllers: Mapping[str, Mapping[str, Any]]) -> Figure:
                 if rate is None:
                     continue
                 y = i + (k_i - (len(keys) - 1) / 2) * h
-                ax.barh(y, 100 * rate, height=h * 0.9, color=f"C{k_i}" if key != "passed" else "#333",
-                        label=names.get(key, key) if i == 0 else None)  # fmt: skip
+                ax.barh(
+                    y,
+                    100 * rate,
+                    height=h * 0.9,
+                    color=f"C{k_i}" if key != "passed" else "#333",
+                    label=names.get(key, key) if i == 0 else None,
+                )
                 ax.text(100 * rate + 1, y, f"{100 * rate:.0f} %", va="center", fontsize=6.5)
         ax.set_yticks(range(len(labels)), labels)
         ax.invert_yaxis()
@@ -457,6 +565,8 @@ def benchmark_bars(rows: Sequence[Mapping[str, Any]]) -> Figure | None:
         lo, hi = min(ratios + [0.5]), max(ratios + [1.5])
         ax.set_xlim(lo / 1.6, hi * 1.6)
     alt = "Each benchmark's measured figure as a share of its target, log-scale bars, with the target at 1."
-    cap = ("Headline benchmarks against their targets, as the share of the target each uses "
-           "(for a throughput target, target over measured): green meets it.")  # fmt: skip
+    cap = (
+        "Headline benchmarks against their targets, as the share of the target each uses "
+        "(for a throughput target, target over measured): green meets it."
+    )
     return to_svg(fig, "benchmarks", alt, cap)

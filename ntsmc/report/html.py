@@ -20,11 +20,16 @@ from ntsmc.report.figures import Figure
 from ntsmc.report.fmt import flatten, num
 
 METRIC_UNITS = {
-    "rms_error": ("RMS error, t ≥ 2 s", "rad"), "iae": ("∫|e| dt", "rad·s"), "settling_time": ("settling", "s"),
-    "peak_torque": ("peak |τ|", "N·m"), "control_effort": ("∫τ² dt", "N²·m²·s"),
-    "chattering_index": ("chattering", "N·m/s"), "reaching_time": ("reaching", "s"),
-    "max_error": ("max |e|", "rad"), "final_error": ("final |e|", "rad"),
-}  # fmt: skip
+    "rms_error": ("RMS error, t ≥ 2 s", "rad"),
+    "iae": ("∫|e| dt", "rad·s"),
+    "settling_time": ("settling", "s"),
+    "peak_torque": ("peak |τ|", "N·m"),
+    "control_effort": ("∫τ² dt", "N²·m²·s"),
+    "chattering_index": ("chattering", "N·m/s"),
+    "reaching_time": ("reaching", "s"),
+    "max_error": ("max |e|", "rad"),
+    "final_error": ("final |e|", "rad"),
+}
 CLAIM_UNITS = {k: v[1] for k, v in METRIC_UNITS.items()}
 
 SECTIONS = (
@@ -105,7 +110,8 @@ Their errors are in <a href="#about">About this report</a>; the rest of the page
 <span class="verdict fails">fails</span>: false, with a counterexample. The check's name leads to its evidence.</p>
 <div class="wide"><table><tr><th>check</th><th>equations</th><th>verdict</th><th>key evidence</th></tr>
 {% for rec in ver.data.records %}<tr><td><a href="#check-{{ rec.id }}"><code>{{ rec.id }}</code></a></td>
-<td>{{ rec.equations | join(', ') }}</td><td class="{{ rec.verdict }}">{{ rec.verdict }}</td><td>{{ headline(rec) }}</td></tr>
+<td>{{ rec.equations | join(', ') }}</td><td class="{{ rec.verdict }}">{{ rec.verdict }}</td>
+<td>{{ headline(rec) }}</td></tr>
 {% endfor %}</table></div>
 </section>
 {% endif %}
@@ -126,8 +132,10 @@ settling tolerance {{ num(r.tolerances.settle_tol_rad, 'rad') }}.</p>
 {{ fig('convergence') }}
 {% if rep.data.time_bounds %}
 <div class="wide"><table><tr><th>controller</th><th>time bound</th><th>value</th><th>premise</th></tr>
-{% for law, bs in rep.data.time_bounds.items() %}{% for b in bs %}<tr><td>{{ label(law) }}</td><td>{{ b.theorem }}: {{ b.label }}</td>
-<td class="n">{{ num(b.t, 's') if b.t is not none else '∞ (no bound)' }}</td><td>{{ b.premise }}</td></tr>{% endfor %}{% endfor %}
+{% for law, bs in rep.data.time_bounds.items() %}{% for b in bs %}<tr><td>{{ label(law) }}</td>
+<td>{{ b.theorem }}: {{ b.label }}</td>
+<td class="n">{{ num(b.t, 's') if b.t is not none else '∞ (no bound)' }}</td><td>{{ b.premise }}</td></tr>
+{% endfor %}{% endfor %}
 </table></div>
 <p class="small">C-TSMC (52) is the paper's baseline; no theorem of the paper bounds its times.</p>
 {% endif %}
@@ -166,7 +174,8 @@ run exactly (Δ = 0), so there is no difference to plot.</p>{% endif %}
 <section id="fmus"><h2>The FMUs</h2>
 <div class="wide"><table><tr><th>FMU</th><th>FMI</th><th>model</th><th>platform</th><th>glibc floor</th>
 <th>exported symbols</th><th>fmpy validation</th><th>doStep (median)</th></tr>
-{% for name, f in fm.data.fmus.items() %}<tr><td><code>{{ name }}</code></td><td>{{ f.fmi_version }}</td><td>{{ f.model_name }}</td>
+{% for name, f in fm.data.fmus.items() %}<tr><td><code>{{ name }}</code></td><td>{{ f.fmi_version }}</td>
+<td>{{ f.model_name }}</td>
 <td>{{ f.platforms | join(', ') }}</td><td>{{ f.glibc_floor }}</td>
 <td>{{ f.exported | length }}{{ ', all FMI' if f.only_fmi_exported else ', NOT only FMI' }}</td>
 <td class="{{ 'fails' if f.validation else 'holds' }}">{{ f.validation | join('; ') if f.validation else 'no problems' }}</td>
@@ -174,7 +183,8 @@ run exactly (Δ = 0), so there is no difference to plot.</p>{% endif %}
 </table></div>
 {% for name, f in fm.data.fmus.items() %}
 <details><summary><code>{{ name }}</code>: {{ f.variables | length }} variables</summary>
-<div class="wide"><table><tr><th>name</th><th>causality</th><th>variability</th><th>start</th><th>unit</th><th>description</th></tr>
+<div class="wide"><table><tr><th>name</th><th>causality</th><th>variability</th><th>start</th><th>unit</th>
+<th>description</th></tr>
 {% for v in f.variables %}<tr><td><code>{{ v.name }}</code></td><td>{{ v.causality }}</td><td>{{ v.variability }}</td>
 <td class="n">{{ start(v.start) }}</td><td>{{ v.unit }}</td><td>{{ v.description }}</td></tr>{% endfor %}
 </table></div></details>
@@ -193,7 +203,8 @@ Varying inputs: {{ s.varying_inputs | join(', ') or 'none' }}.</p>
 <div class="wide"><table><tr><th>controller</th><th>runs</th><th>pass rate</th><th>diverged</th><th>errors</th>
 <th>max |e| median / p95 / max</th><th>peak |τ| median / p95</th></tr>
 {% for label, c in s.controllers.items() %}{% set me = c.metrics.max_error %}{% set pt = c.metrics.peak_torque %}
-<tr><td>{{ label }}</td><td class="n">{{ num(c.runs) }}</td><td class="n">{{ pct(c.pass_rate) }}</td><td class="n">{{ c.diverged }}</td>
+<tr><td>{{ label }}</td><td class="n">{{ num(c.runs) }}</td><td class="n">{{ pct(c.pass_rate) }}</td>
+<td class="n">{{ c.diverged }}</td>
 <td class="n">{{ c.errors }}</td><td class="n">{{ num(me.median) }} / {{ num(me.p95) }} / {{ num(me.max, 'rad') }}</td>
 <td class="n">{{ num(pt.median) }} / {{ num(pt.p95, 'N·m') }}</td></tr>{% endfor %}
 </table></div>
@@ -201,11 +212,13 @@ Varying inputs: {{ s.varying_inputs | join(', ') or 'none' }}.</p>
 {{ fig('campaign-cdf') }}
 <h3>Worst cases</h3>
 <p class="small">Ranked by severity, the largest metric/limit ratio. Each runs again on its own with its command.</p>
-<div class="wide"><table><tr><th>controller</th><th>sample</th><th>result</th><th>severity</th><th>max |e|</th><th>peak |τ|</th>
+<div class="wide"><table><tr><th>controller</th><th>sample</th><th>result</th><th>severity</th><th>max |e|</th>
+<th>peak |τ|</th>
 <th>inputs that vary</th><th>re-run</th></tr>
 {% for label, cases in s.worst.items() %}{% for c in cases %}<tr><td>{{ label }}</td><td class="n">{{ c.sample }}</td>
 <td class="{{ 'pass' if c.passed else 'fail' }}">{{ c.status }}, {{ 'pass' if c.passed else 'fail' }}</td>
-<td class="n">{{ num(c.severity) }}</td><td class="n">{{ num(c.metrics.max_error, 'rad') }}</td><td class="n">{{ num(c.metrics.peak_torque, 'N·m') }}</td>
+<td class="n">{{ num(c.severity) }}</td><td class="n">{{ num(c.metrics.max_error, 'rad') }}</td>
+<td class="n">{{ num(c.metrics.peak_torque, 'N·m') }}</td>
 <td>{% for k in s.varying_inputs if k in c.inputs %}{{ k }} = {{ num(c.inputs[k]) }}{% if not loop.last %}, {% endif %}{% endfor %}</td>
 <td><code class="cmd">{{ c.rerun_command }}</code>{% if c.simulate_command %}<details><summary>as ntsmc simulate</summary>
 <code class="cmd">{{ c.simulate_command }}</code></details>{% endif %}</td></tr>{% endfor %}{% endfor %}
@@ -221,7 +234,8 @@ Varying inputs: {{ s.varying_inputs | join(', ') or 'none' }}.</p>
 2-core machine, see each record).</p>
 <div class="wide"><table><tr><th>what</th><th>script</th><th>measured</th><th>target</th><th>meets it</th></tr>
 {% for b in rows %}<tr><td>{{ b.what }}</td><td><code>{{ b.script }}</code></td><td class="n">{{ b.measured_text }}</td>
-<td class="n">{{ b.target_text }}</td><td class="{{ '' if b.meets is none else ('holds' if b.meets else 'fails') }}">{{ '—' if b.meets is none else ('yes' if b.meets else 'NO') }}</td></tr>{% endfor %}
+<td class="n">{{ b.target_text }}</td>
+<td class="{{ '' if b.meets is none else ('holds' if b.meets else 'fails') }}">{{ '—' if b.meets is none else ('yes' if b.meets else 'NO') }}</td></tr>{% endfor %}
 </table></div>
 {{ fig('benchmarks') }}
 <p>Raw records: {% for name, b in bench.data.items() %}<a download="{{ name }}.json" href="{{ data_uri(b) }}">{{ name }}.json</a>{% if not loop.last %} · {% endif %}{% endfor %}.</p>
@@ -282,8 +296,10 @@ def record_headline(record: Mapping[str, Any]) -> str:
     evidence = record.get("evidence", {})
     if not isinstance(evidence, Mapping):
         return num(evidence)
-    items = [f"{k} = {v}" for k, v in flatten({k: v for k, v in evidence.items()
-                                               if isinstance(v, (int, float, str)) and k != "seconds"})]  # fmt: skip
+    items = [
+        f"{k} = {v}"
+        for k, v in flatten({k: v for k, v in evidence.items() if isinstance(v, (int, float, str)) and k != "seconds"})
+    ]
     return "; ".join(items[:4])[:300]
 
 
@@ -296,14 +312,17 @@ def _metrics_table(metrics: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> Ma
     names = list(next(iter(next(iter(metrics.values())).values())))
     head = "".join(
         f"<th>{escape(METRIC_UNITS.get(n, (n, ''))[0])}"
-        + (f" ({escape(METRIC_UNITS[n][1])})" if METRIC_UNITS.get(n, ("", ""))[1] else "") + "</th>"
+        + (f" ({escape(METRIC_UNITS[n][1])})" if METRIC_UNITS.get(n, ("", ""))[1] else "")
+        + "</th>"
         for n in names
     )
     rows = "".join(
         f"<tr><td>{escape(LABELS.get(c, c))}</td><td>{escape(j)}</td>"
-        + "".join(f'<td class="n">{escape(num(v))}</td>' for v in vals.values()) + "</tr>"
-        for c, joints in metrics.items() for j, vals in joints.items()
-    )  # fmt: skip
+        + "".join(f'<td class="n">{escape(num(v))}</td>' for v in vals.values())
+        + "</tr>"
+        for c, joints in metrics.items()
+        for j, vals in joints.items()
+    )
     return Markup(f'<div class="wide"><table><tr><th>controller</th><th>joint</th>{head}</tr>{rows}</table></div>')
 
 
@@ -329,19 +348,24 @@ def certificate_tables(cert: Mapping[str, Any]) -> Markup:
         ok = bool(c.get("passed"))
         rows.append(
             f"<tr><td>{escape(c.get('id', ''))}</td><td>{escape(', '.join(c.get('equations') or []))}</td>"
-            f"<td>{escape(c.get('statement', ''))}</td><td class=\"n\">{escape(num(c.get('margin')))}</td>"
+            f'<td>{escape(c.get("statement", ""))}</td><td class="n">{escape(num(c.get("margin")))}</td>'
             f"<td>{escape(c.get('margin_of', ''))}</td>"
-            f"<td class=\"{'pass' if ok else 'fail'}\">{'pass' if ok else 'FAIL'}</td></tr>"
+            f'<td class="{"pass" if ok else "fail"}">{"pass" if ok else "FAIL"}</td></tr>'
         )
-    cond = ("<div class=\"wide\"><table><tr><th>condition</th><th>equations</th><th>statement</th><th>margin per joint</th>"
-            "<th>margin of</th><th>result</th></tr>" + "".join(rows) + "</table></div>")  # fmt: skip
+    cond = (
+        '<div class="wide"><table><tr><th>condition</th><th>equations</th><th>statement</th><th>margin per joint</th>'
+        "<th>margin of</th><th>result</th></tr>" + "".join(rows) + "</table></div>"
+    )
     bounds = "".join(
         f"<tr><td><code>{escape(k)}</code></td><td>{escape(CERTIFICATE_MEANING.get(k, ''))}</td>"
-        f"<td class=\"n\">{escape(num(v))}</td></tr>"
+        f'<td class="n">{escape(num(v))}</td></tr>'
         for k, v in cert.get("certificates", {}).items()
     )
-    cert_table = ("<div class=\"wide\"><table><tr><th>certified bound</th><th>meaning</th><th>value per joint</th></tr>"
-                  + bounds + "</table></div>")  # fmt: skip
+    cert_table = (
+        '<div class="wide"><table><tr><th>certified bound</th><th>meaning</th><th>value per joint</th></tr>'
+        + bounds
+        + "</table></div>"
+    )
     return Markup(cond + cert_table)
 
 
@@ -372,8 +396,12 @@ def _dostep(f: Mapping[str, Any]) -> str:
 
 
 def _criteria(c: Mapping[str, Any]) -> str:
-    names = {"error_tol": ("max |e|", "rad"), "error_time": ("from t", "s"), "peak_torque": ("peak |τ|", "N·m"),
-             "rms_error": ("RMS error", "rad")}  # fmt: skip
+    names = {
+        "error_tol": ("max |e|", "rad"),
+        "error_time": ("from t", "s"),
+        "peak_torque": ("peak |τ|", "N·m"),
+        "rms_error": ("RMS error", "rad"),
+    }
     parts = []
     for k, v in c.items():
         what, unit = names.get(k, (k, ""))
@@ -421,10 +449,25 @@ def render_html(report: dict[str, Any], figures: Mapping[str, Figure]) -> str:
     env = Environment(autoescape=select_autoescape(default=True))
     failed = [p for p in report.get("parts", {}).values() if not p.get("ok")]
     return env.from_string(TEMPLATE).render(
-        r=report, figures=figures, failed=failed, toc=toc(report), fig=fig, num=num, headline=record_headline,
-        metrics_table=_metrics_table, claim_unit=lambda m: CLAIM_UNITS.get(m, ""), label=lambda k: LABELS.get(k, k),
-        certificates=certificates, certificate_tables=certificate_tables, start=_start, dostep=_dostep,
-        criteria=_criteria, pct=lambda x: "—" if x is None else f"{100 * x:.1f} %", bench_rows=headlines,
-        data_uri=_data_uri, flatten=flatten, verdict_counts=verdict_counts,
+        r=report,
+        figures=figures,
+        failed=failed,
+        toc=toc(report),
+        fig=fig,
+        num=num,
+        headline=record_headline,
+        metrics_table=_metrics_table,
+        claim_unit=lambda m: CLAIM_UNITS.get(m, ""),
+        label=lambda k: LABELS.get(k, k),
+        certificates=certificates,
+        certificate_tables=certificate_tables,
+        start=_start,
+        dostep=_dostep,
+        criteria=_criteria,
+        pct=lambda x: "—" if x is None else f"{100 * x:.1f} %",
+        bench_rows=headlines,
+        data_uri=_data_uri,
+        flatten=flatten,
+        verdict_counts=verdict_counts,
         diff=lambda v, unit: "0 (bit-identical)" if v == 0 else num(v, unit),
-    )  # fmt: skip
+    )
