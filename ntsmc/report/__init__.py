@@ -261,7 +261,7 @@ def time_bounds(res: SimulationResult, gains: dict[str, Any], reach_tol: float =
             k2j = float(k2[j]) if isinstance(k2, (list, tuple)) else float(k2)
             T9 = theorem9_time_bound(float(res.s[0, j]), float(res.z[0, j]), k1j, k2j, delta)
             out.append({"theorem": "Theorem 9 (46)", "row": "s", "t": T9 if math.isfinite(T9) else None,
-                        "label": f"Thm 9 bound, s{j + 1}",
+                        "label": f"Thm 9 bound, s{j + 1}", "what": f"s{j + 1} reaches 0 by",
                         "premise": f"|d| ≤ δ|s|^½ (33) with δ = {delta:g} < δ_max(34) = "
                                    f"{delta_max_34(k1j, k2j):.3g}; the paper's perturbation needs a far larger δ "
                                    "(paper-assumptions)"})  # fmt: skip
@@ -269,12 +269,13 @@ def time_bounds(res: SimulationResult, gains: dict[str, Any], reach_tol: float =
     if i_r is not None:
         t_r = float(res.t[i_r])
         out.append({"theorem": "measured", "row": "s", "t": t_r, "label": f"‖s‖∞ ≤ {reach_tol:g} from here",
+                    "what": f"max_i |s_i| ≤ {reach_tol:g} from",
                     "premise": "measured reaching time t_r (the last time max_i |s_i| exceeds the band)"})  # fmt: skip
         if all(gains.get(k) is not None for k in ("alpha", "beta1", "beta2", "lambda")):
             Ts = theorem4_time_bound(res.e[i_r], float(gains["alpha"]), gains["beta1"], gains["beta2"],
                                      float(gains["lambda"]), t0=t_r)  # fmt: skip
             out.append({"theorem": "Theorem 4 (6), derived", "row": "e", "t": t_r + Ts if math.isfinite(Ts) else None,
-                        "label": "Thm 4 bound: ε = 0",
+                        "label": "Thm 4 bound: ε = 0", "what": "ε reaches 0 by",
                         "premise": f"s ≡ 0 from t_r = {t_r:.3g} s (sliding motion (5)); bound T_s = {Ts:.3g} s "
                                    "from ε(t_r)"})  # fmt: skip
     return out

@@ -65,7 +65,8 @@ def to_svg(fig: Any, key: str, alt: str, caption: str) -> Figure:
     """The figure as inline SVG markup (no XML prologue, ids salted by key, scalable by CSS)."""
     plt = _plt()
     buf = io.StringIO()
-    with plt.rc_context({"svg.hashsalt": key}):
+    # text stays text (selectable, small, crisp); the salt keeps ids distinct between the figures of one page
+    with plt.rc_context({"svg.hashsalt": key, "svg.fonttype": "none"}):
         fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None})
     plt.close(fig)
     svg = buf.getvalue()

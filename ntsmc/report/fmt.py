@@ -90,4 +90,6 @@ def flatten(value: Any, prefix: str = "", max_items: int = 8) -> list[tuple[str,
         if len(value) > max_items:
             rows.append((prefix, f"… ({len(value) - max_items} more entries)"))
         return rows
+    if prefix == "seconds" or prefix.endswith("› seconds"):  # a check's own run time
+        return [(prefix.replace("seconds", "run time"), num(value, "s"))]
     return [(prefix, num(value))]

@@ -84,6 +84,7 @@ TEMPLATE = r"""<!DOCTYPE html>
    body { font-size: 14px; padding: .6em .7em 3em; }
    table { font-size: 12.5px; } th, td { padding: 2px 5px; }
    nav#toc ol { columns: 1; }
+   figure:not(.half) svg { min-width: 600px; }  /* multi-panel figures keep legible labels: swipe inside the box */
  }
 </style></head>
 <body>
@@ -133,7 +134,7 @@ settling tolerance {{ num(r.tolerances.settle_tol_rad, 'rad') }}.</p>
 {% if rep.data.time_bounds %}
 <div class="wide"><table><tr><th>controller</th><th>time bound</th><th>value</th><th>premise</th></tr>
 {% for law, bs in rep.data.time_bounds.items() %}{% for b in bs %}<tr><td>{{ label(law) }}</td>
-<td>{{ b.theorem }}: {{ b.label }}</td>
+<td>{{ b.theorem }}: {{ b.what or b.label }}</td>
 <td class="n">{{ num(b.t, 's') if b.t is not none else '∞ (no bound)' }}</td><td>{{ b.premise }}</td></tr>
 {% endfor %}{% endfor %}
 </table></div>
@@ -434,7 +435,7 @@ def render_html(report: dict[str, Any], figures: Mapping[str, Figure]) -> str:
             return Markup("")
         numbers[key] = numbers.get(key) or len(numbers) + 1
         return Markup(
-            f'<figure id="fig-{escape(key)}" class="{escape(cls)}">{f.svg}'
+            f'<figure id="fig-{escape(key)}" class="{escape(cls)}"><div class="wide">{f.svg}</div>'
             f"<figcaption><b>Figure {numbers[key]}.</b> {escape(f.caption)}</figcaption></figure>"
         )
 
