@@ -23,8 +23,9 @@ VERDICT_STYLE = {"holds": "green", "corrected": "yellow", "fails": "red"}
 def verify(json_path: Path | None, only: tuple[str, ...]) -> None:
     """Check each claim of the paper from its definitions; print a summary table.
 
-    Exit code 0 when every check ran (whatever its verdict: a verdict is a finding
-    about the paper), 1 when a check could not run, 2 on bad arguments.
+    Exit code 0 when only the paper's claims fail (a verdict is a finding about the
+    paper); 1 when an ntsmc guarantee fails (conformance, an internal consistency
+    check, a check that could not run); 2 on bad arguments.
     """
     from rich.console import Console
 
@@ -47,7 +48,11 @@ def verify(json_path: Path | None, only: tuple[str, ...]) -> None:
         json_path.parent.mkdir(parents=True, exist_ok=True)
         json_path.write_text(json.dumps(records, indent=2, ensure_ascii=False) + "\n")
     _print_records(records, json_path)
-    if any("error" in r["evidence"] for r in records):
+    from verification.runner import failures
+
+    for line in failures(records):
+        console.print(f"[red]ntsmc failure[/] {line}")
+    if failures(records):
         sys.exit(1)
 
 

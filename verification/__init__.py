@@ -1,10 +1,12 @@
 """Verification suite: each claim of Tran & Kang (2015) checked from the definitions.
 
 ``run()`` returns the list of records (see verification.record); ``ntsmc verify``
-writes it as JSON and prints a summary. One module per family of checks.
+writes it as JSON, prints a summary and exits non-zero when ``failures()`` finds a
+failure of ntsmc itself. The checks are listed once, in ``verification.runner.CHECKS``.
 """
 
-from verification.record import REGISTRY, VERDICTS, Record
-from verification.runner import CHECK_IDS, run, run_one
+from verification.record import SUBJECTS, VERDICTS, EvidenceError, Record
+from verification.runner import CHECK_IDS, CHECKS, exit_code, failures, run, run_one
 
-__all__ = ["CHECK_IDS", "REGISTRY", "VERDICTS", "Record", "run", "run_one"]
+__all__ = ["CHECKS", "CHECK_IDS", "SUBJECTS", "VERDICTS", "EvidenceError", "Record", "exit_code", "failures", "run",
+           "run_one"]

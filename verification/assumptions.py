@@ -19,8 +19,8 @@ import z3
 
 from ntsmc import gains
 from verification.exact import decide, matmul, pd2, transpose
-from verification.record import Record, check
-from verification.symbolic import Array, arm_sx
+from verification.record import EvidenceError, Record, g3
+from verification.symbolic import Array, arm_sx, batch
 
 K1, K2 = 9.0, 5.0  # Table 1
 ARM = (1.0, 1.0, 1.0, 1.0, 9.81)  # m1, m2, l1, l2, g of Section 4
@@ -49,7 +49,123 @@ def trajectory_perturbation() -> dict[str, Array]:
     qdd = np.asarray(_accel_fn().map(N)(res.t[None, :], res.q.T, res.qdot.T, res.tau.T, p)).T
     _, dist = arm_sx()
     d, d_dot = (np.asarray(v).T for v in dist.map(N)(res.t[None, :], res.q.T, res.qdot.T, qdd.T, p))
-    return {"t": res.t, "q": res.q, "qdot": res.qdot, "tau": res.tau, "s": res.s, "e": res.e, "qdd": qdd, "d": d, "d_dot": d_dot}
+    return {"t": res.t, "q": res.q, "qdot": res.qdot, "tau": res.tau, "s": res.s, "e": res.e, "edot": res.edot, "z": res.z,
+            "qdd": qdd, "d": d, "d_dot": d_dot}
+
+
+# --- the trajectory validated before it is used as evidence
+BETA1, BETA2, ALPHA, LAM, EPS_GUARD = 12.0, 10.0, 0.3, 3.0, 1e-9  # Table 1 and ntsmc's guard
+TS = 1e-4  # the paper's sampling period
+FINE_SUBSTEPS = 8  # RK4 substeps per sample of the independent re-integration (error ~8⁴ = 4096× smaller)
+WINDOWS = tuple(float(k) for k in range(10))  # starts (s) of the re-integrated windows
+WINDOW_SAMPLES = 1000  # 0.1 s each: 10 % of the run, spread over all of it
+# RK4 at Ts against RK4 at Ts/8 over 1000 steps: truncation ~1e-16 rad, rounding ~1e-13; a real plant or integrator
+# fault (a sign, a stage time, a coefficient) moves q by > 1e-8 within 0.1 s. 1e-10 rad / 1e-8 rad/s separate them.
+STATE_TOL_Q, STATE_TOL_QDOT = 1e-10, 1e-8
+REF_TOL = 1e-12  # rad: e and ė against this module's (50) (one rounding of sin/cos)
+LAW_REL_TOL = 1e-10  # τ and s against the CasADi law, relative to the summed term sizes (as c-conformance)
+
+
+@lru_cache(maxsize=1)
+def _fine_window() -> ca.Function:
+    """WINDOW_SAMPLES samples of the true arm with τ held per sample, each by FINE_SUBSTEPS RK4 steps (CasADi)."""
+    accel = _accel_fn()
+    x, tau, t, p = ca.SX.sym("x", 4), ca.SX.sym("tau", 2), ca.SX.sym("t"), ca.SX.sym("p", 5)
+    h = TS / FINE_SUBSTEPS
+
+    def f(tt: ca.SX, xx: ca.SX) -> ca.SX:
+        return ca.vertcat(xx[2:], accel(tt, xx[:2], xx[2:], tau, p))
+
+    y = x
+    for j in range(FINE_SUBSTEPS):
+        tj = t + j * h
+        k1 = f(tj, y)
+        k2 = f(tj + h / 2, y + h / 2 * k1)
+        k3 = f(tj + h / 2, y + h / 2 * k2)
+        k4 = f(tj + h, y + h * k3)
+        y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    step = ca.Function("fine_step", [x, tau, t, p], [y])
+    return step.mapaccum("fine_window", WINDOW_SAMPLES)
+
+
+def _reference_50(t: Array) -> tuple[Array, Array]:
+    """(50) written here: q₁d = 1 + 0.2 sin(πt/2), q₂d = 1 − 0.2 cos(πt/2), and their derivatives."""
+    w = 0.5 * math.pi
+    qd = np.stack([1 + 0.2 * np.sin(w * t), 1 - 0.2 * np.cos(w * t)], axis=1)
+    vd = np.stack([0.2 * w * np.cos(w * t), 0.2 * w * np.sin(w * t)], axis=1)
+    return qd, vd
+
+
+def validate_trajectory(T: dict[str, Array]) -> dict[str, object]:
+    """The native trajectory checked independently of ntsmc before any number is read off it.
+
+    * plant and integrator: from the recorded state at the start of each window, the recorded τ (held per
+      sample) drives this module's own arm (48)-(49) through RK4 at Ts/8 (CasADi); q and q̇ at every sample of
+      the window against the record;
+    * reference and errors: e, ė against (50) as written here;
+    * law: s and τ of ST-NTSMC at every 10th sample against the CasADi law of c-conformance (guarded surface,
+      b = M⁻¹, f = −M⁻¹(C + G) from this module's arm) with the recorded z; z against Euler of ż = −k₂ sign s;
+    * convergence: every sample finite and the run complete.
+
+    Raises EvidenceError when a check fails (the trajectory is then no evidence); returns the accuracies.
+    """
+    from verification.conformance import guarded_functions
+
+    t, q, qd, tau, s, z = T["t"], T["q"], T["qdot"], T["tau"], T["s"], T["z"]
+    N = t.size
+    if N != 100_001 or not all(np.all(np.isfinite(T[k])) for k in ("q", "qdot", "tau", "s", "z")):
+        raise EvidenceError(f"the paper scenario did not run to 10 s with finite values ({N} samples)")
+    p = np.array(ARM)
+    fine = _fine_window()
+    dq = dqd = 0.0
+    for t0 in WINDOWS:
+        k0 = int(round(t0 / TS))
+        ks = slice(k0, k0 + WINDOW_SAMPLES)
+        x0 = np.concatenate([q[k0], qd[k0]])
+        X = np.asarray(fine(x0, tau[ks].T, t[ks][None, :], p)).T  # states at t_{k0+1} .. t_{k0+W}
+        ref = slice(k0 + 1, k0 + WINDOW_SAMPLES + 1)
+        dq = max(dq, float(np.abs(X[:, :2] - q[ref]).max()))
+        dqd = max(dqd, float(np.abs(X[:, 2:] - qd[ref]).max()))
+    qref, vref = _reference_50(t)
+    de = float(np.abs(T["e"] - (q - qref)).max())
+    dde = float(np.abs(T["edot"] - (qd - vref)).max())
+    # the law at every 10th sample
+    _, lawf = guarded_functions()
+    terms, _ = arm_sx()
+    idx = np.arange(0, N, 10)
+    M, C, G = (np.asarray(v) for v in terms.map(idx.size)(q[idx].T, qd[idx].T, p))
+    M0 = M.reshape(2, 2, idx.size, order="F").transpose(2, 0, 1).reshape(idx.size, 4)  # row-major per sample
+    h0 = (C + G).T
+    w = 0.5 * math.pi
+    ad = np.stack([-0.2 * w * w * np.sin(w * t[idx]), 0.2 * w * w * np.cos(w * t[idx])], axis=1)
+    Mn = idx.size
+    # the recorded e, ė (checked against (50) above to REF_TOL): e = q − q_d cancels to ~1e-16 absolute, which
+    # near ε = 0 is a large relative change of the terminal term
+    cols = [t[idx], T["e"][idx], T["edot"][idx], np.full((Mn, 2), BETA1), np.full((Mn, 2), BETA2),
+            np.full(Mn, ALPHA), np.full(Mn, LAM), np.full(Mn, EPS_GUARD), M0, h0, ad, z[idx], np.full(Mn, K1),
+            np.full(Mn, K2), np.zeros((Mn, 2)), np.full(Mn, 1.0), np.zeros(Mn)]  # fmt: skip
+    u_ad, s_ad, u_sc, s_sc = batch(lawf, *cols)
+    du = float(np.max(np.abs(tau[idx] - u_ad) / u_sc))
+    ds = float(np.max(np.abs(s[idx] - s_ad) / s_sc))
+    dz = float(np.abs(z[1:] - (z[:-1] - TS * K2 * np.sign(s[:-1]))).max())
+    out = {
+        "reintegrated": {"windows_s": list(WINDOWS), "samples_each": WINDOW_SAMPLES, "rk4_substeps": FINE_SUBSTEPS,
+                         "max_abs_q_difference_rad": dq, "max_abs_qdot_difference_rad_s": dqd,
+                         "tolerance_q_rad": STATE_TOL_Q, "tolerance_qdot_rad_s": STATE_TOL_QDOT},
+        "reference_50": {"max_abs_e_difference": de, "max_abs_edot_difference": dde, "tolerance": REF_TOL},
+        "law": {"samples": int(Mn), "tau_max_rel": du, "s_max_rel": ds, "tolerance_rel": LAW_REL_TOL,
+                "z_update_max_abs_error": dz},
+    }  # fmt: skip
+    bad = []
+    if not (dq <= STATE_TOL_Q and dqd <= STATE_TOL_QDOT):
+        bad.append(f"plant/integrator: |Δq| = {dq:.3g} rad, |Δq̇| = {dqd:.3g} rad/s against an independent RK4 at Ts/8")
+    if not (de <= REF_TOL and dde <= REF_TOL):
+        bad.append(f"reference (50): |Δe| = {de:.3g}, |Δė| = {dde:.3g}")
+    if not (du <= LAW_REL_TOL and ds <= LAW_REL_TOL and dz <= 1e-15):
+        bad.append(f"law: τ {du:.3g}, s {ds:.3g} (relative), z update {dz:.3g}")
+    if bad:
+        raise EvidenceError("the paper scenario's trajectory failed its independent validation: " + "; ".join(bad))
+    return out
 
 
 def _model_cross_check(T: dict[str, Array], every: int = 997) -> float:
@@ -99,9 +215,9 @@ def lipschitz_lemmas() -> dict[str, object]:
             "all_proved": all(x.status == "proved" for x in (mo_suff, ex_suff, ex_nec))}  # fmt: skip
 
 
-@check("paper-assumptions")
 def paper_assumptions() -> Record:
     T = trajectory_perturbation()
+    validation = validate_trajectory(T)
     cross = _model_cross_check(T)
     t, d, dd, s = T["t"], T["d"], T["d_dot"], T["s"]
     steady = t >= STEADY_FROM
@@ -135,7 +251,11 @@ def paper_assumptions() -> Record:
     worst_dd = max(v["sup_|d_dot|"] for v in per_joint.values())
     rec_k1, rec_k2 = gains.recommend_lipschitz(0.0, worst_dd)
     rec_ok = gains.condition_lipschitz(rec_k1, rec_k2, 0.0, worst_dd).passes
-    fails_33 = all(v["delta_33_needed_sup"] > dmax34 for v in per_joint.values())
+    with np.errstate(divide="ignore", invalid="ignore"):
+        one_sided = np.where(abs_s > 0, d / np.sqrt(abs_s), np.where(d > 0, np.inf, 0.0))
+    one_sided_need = {f"q{i + 1}": float(one_sided[:, i].max()) for i in range(2)}
+    fails_33 = all(v["delta_33_needed_sup"] > dmax34 for v in per_joint.values()) and all(
+        v > dmax34 for v in one_sided_need.values())
     return Record(
         id="paper-assumptions",
         equations=["(2)", "(33)", "(34)", "(47)", "(48)", "(49)"],
@@ -152,8 +272,10 @@ def paper_assumptions() -> Record:
         ),
         verdict="fails" if fails_33 else "holds",
         evidence={
+            "trajectory_validation": validation,
             "models_cross_check_max_rel": cross,
             "models_agree": cross <= MODEL_REL_TOL,
+            "one_sided_33": {"delta_needed_for_d_le_delta_sqrt_abs_s": one_sided_need},
             "assumption_2": "holds along the trajectory with D̄ = max_i sup|d_i|; not globally: F grows with |q̇₁|",
             "delta_max_34_table1": dmax34,
             "delta2_max_moreno_osorio_table1": d2_mo,
@@ -172,4 +294,16 @@ def paper_assumptions() -> Record:
             f"k₁ = 9, k₂ = 5 certify δ₂ < {d2_mo:.4g} (published) / {d2_exact:.4g} (exact for P of (36)); see per_joint "
             "for sup|ḋ| along the trajectory and from when each condition holds."
         ) if fails_33 else None,
+        headline=(f"(33) needs δ ≥ {g3(min(v['delta_33_needed_sup'] for v in per_joint.values()))} ≫ {g3(dmax34)}; "
+                  f"Lipschitz route: sup|ḋ| = {g3(worst_dd)} (t ≥ 2 s: "
+                  f"{g3(max(v['sup_|d_dot|_steady'] for v in per_joint.values()))}) vs δ₂ < {g3(d2_mo)} (published) / "
+                  f"{g3(d2_exact)} (P of (36)); trajectory validated to {g3(validation['reintegrated']['max_abs_q_difference_rad'])} rad"),
+        reading=(
+            "Refuted: the perturbation of the paper's own simulation satisfies (33) with a δ that (34) certifies for "
+            "k₁ = 9, k₂ = 5. Read with the absolute value, |d_i| ≤ δ|s_i|^½, δ would have to exceed "
+            "sup |d_i|/|s_i|^½ (evidence.per_joint); read one-sided as printed, d_i ≤ δ|s_i|^½, it fails as well, since d "
+            "takes both signs where s is near 0 (evidence.one_sided_33). d is the friction and disturbance of (49), "
+            "unknown to the controller, and does not vanish on s = 0: no δ bounds it there."
+        ) if fails_33 else "",
+        guarantees={"this_suites_arm_agrees_with_ntsmc_models": cross <= MODEL_REL_TOL},
     )

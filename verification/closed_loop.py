@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from verification.record import Record, check
+from verification.record import Record, g3
 from verification.symbolic import Array, batch, function, printed_A_21, printed_A_terms, surface_sx
 
 SEED = 20150182
@@ -128,8 +128,27 @@ def _law_sdot_fn() -> ca.Function:
     return function("sdot", [S.t, S.eps, S.deps, S.ddeps, *S.params], [S.s, S.sdot])
 
 
+# the gains given to ntsmc.laws here; the expected closed loop is built from these numbers and this
+# module's own ψ, never from the law object's attributes or methods
+LAW_BETA1, LAW_BETA2, LAW_ALPHA, LAM_LAW = np.array([12.0, 9.0]), np.array([10.0, 6.0]), 0.3, 3.0
+LAW_ETA, LAW_PHI = np.array([15.0, 11.0]), 0.05
+
+
+def _psi_np(kind: str, s: Array, phi: float) -> Array:
+    """The switching functions of (20) and Remark 8: sign, sat(s/φ), s/(‖s‖₂ + φ)."""
+    if kind == "sign":
+        return np.sign(s)
+    if kind == "sat":
+        return np.clip(s / phi, -1.0, 1.0)
+    return s / (float(np.linalg.norm(s)) + phi)
+
+
 def laws_ntsmc_residual(N: int, rng: np.random.Generator) -> dict[str, float]:
-    """ntsmc.laws.NTSMC on the arm: its u into (1) with a random d; AD ṡ against −ηψ(s) + d."""
+    """ntsmc.laws.NTSMC on the arm: its u into (1) with a random d; AD ṡ against −ηψ(s) + d.
+
+    The expected ṡ is built from the gains passed in and this module's ψ (anisotropic β₁, β₂, η), not from
+    the law's own switching function, so a wrong ψ or gain in ntsmc.laws cannot agree with itself.
+    """
     from ntsmc.laws import NTSMC
     from ntsmc.models import TwoLinkArm
 
@@ -137,16 +156,17 @@ def laws_ntsmc_residual(N: int, rng: np.random.Generator) -> dict[str, float]:
     fn = _law_sdot_fn()
     out = {}
     for kind in ("sign", "sat", "smooth"):
-        law = NTSMC(arm, switching=kind)  # type: ignore[arg-type]
-        p = law.surface_params
+        law = NTSMC(arm, beta1=LAW_BETA1, beta2=LAW_BETA2, alpha=LAW_ALPHA, lam=LAM_LAW, eta=LAW_ETA,
+                    switching=kind, boundary_layer=LAW_PHI)  # type: ignore[arg-type]
+
         worst = 0.0
         for P in _arm_points(N, rng):
             u, s = law.control(P["t"], P["q"], P["qd"], P["xd"], P["xd_dot"], P["xd_ddot"], P["z"])
             acc = arm.f(P["q"], P["qd"], P["t"]) + arm.b(P["q"], P["qd"], P["t"]) @ u + P["d"]
             s_ad, sdot = (np.asarray(v).ravel() for v in fn(P["t"], P["q"] - P["xd"], P["qd"] - P["xd_dot"],
-                                                             acc - P["xd_ddot"], p.beta1, p.beta2, p.alpha, p.lam))  # fmt: skip
-            target = -law.eta * law.psi(s_ad) + P["d"]
-            scale = np.abs(sdot - P["d"]) + np.abs(P["d"]) + np.abs(arm.b(P["q"], P["qd"], P["t"]) @ u) + law.eta + 1.0
+                                                             acc - P["xd_ddot"], LAW_BETA1, LAW_BETA2, LAW_ALPHA, LAM_LAW))  # fmt: skip
+            target = -LAW_ETA * _psi_np(kind, s_ad, LAW_PHI) + P["d"]
+            scale = np.abs(sdot - P["d"]) + np.abs(P["d"]) + np.abs(arm.b(P["q"], P["qd"], P["t"]) @ u) + LAW_ETA + 1.0
             worst = max(worst, float(np.max(np.abs(sdot - target) / scale)), float(np.max(np.abs(s - s_ad) / (np.abs(s) + 1))))
         out[kind] = worst
     return out
@@ -158,8 +178,9 @@ def laws_stw_residual(N: int, rng: np.random.Generator) -> dict[str, float]:
     from ntsmc.models import TwoLinkArm
 
     arm = TwoLinkArm()
-    law = STNTSMC(arm)
-    p = law.surface_params
+    k1, k2 = np.array([9.0, 7.0]), np.array([5.0, 4.0])
+    law = STNTSMC(arm, beta1=LAW_BETA1, beta2=LAW_BETA2, alpha=LAW_ALPHA, lam=LAM_LAW, k1=k1, k2=k2)
+
     fn = _law_sdot_fn()
     worst = worst_z = 0.0
     Ts = 1e-4
@@ -167,13 +188,13 @@ def laws_stw_residual(N: int, rng: np.random.Generator) -> dict[str, float]:
         u, s = law.control(P["t"], P["q"], P["qd"], P["xd"], P["xd_dot"], P["xd_ddot"], P["z"])
         acc = arm.f(P["q"], P["qd"], P["t"]) + arm.b(P["q"], P["qd"], P["t"]) @ u + P["d"]
         s_ad, sdot = (np.asarray(v).ravel() for v in fn(P["t"], P["q"] - P["xd"], P["qd"] - P["xd_dot"],
-                                                         acc - P["xd_ddot"], p.beta1, p.beta2, p.alpha, p.lam))  # fmt: skip
-        target = -law.k1 * np.sqrt(np.abs(s_ad)) * np.sign(s_ad) + P["z"] + P["d"]
+                                                         acc - P["xd_ddot"], LAW_BETA1, LAW_BETA2, LAW_ALPHA, LAM_LAW))  # fmt: skip
+        target = -k1 * np.sqrt(np.abs(s_ad)) * np.sign(s_ad) + P["z"] + P["d"]
         scale = np.abs(sdot) + np.abs(target) + np.abs(arm.b(P["q"], P["qd"], P["t"]) @ u) + 1.0
         worst = max(worst, float(np.max(np.abs(sdot - target) / scale)))
         # ż = −k₂ sign(s) of (32), one forward-Euler step (docs/equations.md, sampled-data loop)
         z_next = law.z_update(Ts, s, P["z"])
-        worst_z = max(worst_z, float(np.max(np.abs(z_next - (P["z"] + Ts * (-law.k2 * np.sign(s_ad)))))))
+        worst_z = max(worst_z, float(np.max(np.abs(z_next - (P["z"] + Ts * (-k2 * np.sign(s_ad)))))))
     return {"sdot_vs_32_max_rel_residual": worst, "z_update_max_abs_error": worst_z}
 
 
@@ -212,15 +233,14 @@ def simulate_scalar_stw(k1: float, k2: float, z_sign: float, s0: float, z0: floa
     return float(y[2]), float(y[0] ** 2)
 
 
-@check("closed-loop-ntsmc")
 def closed_loop_ntsmc() -> Record:
     rng = np.random.default_rng(SEED)
     generic = {f"n={n}": ntsmc_residuals(n, N_POINTS, rng) for n in (1, 2)}
     laws = laws_ntsmc_residual(300, rng)
-    ok = all(r["A_21_x_dropped"] <= REL_TOL for g in generic.values() for r in g.values()) and all(
-        v <= REL_TOL for v in laws.values()
-    )
+    ok = all(r["A_21_x_dropped"] <= REL_TOL for g in generic.values() for r in g.values())
+    laws_ok = all(v <= REL_TOL for v in laws.values())
     x_shows = min(r["A_21_x=1.3"] for g in generic.values() for r in g.values())
+    worst = max(r["A_21_x_dropped"] for g in generic.values() for r in g.values())
     return Record(
         id="closed-loop-ntsmc",
         equations=["(20)", "(23)", "(24)"],
@@ -229,7 +249,8 @@ def closed_loop_ntsmc() -> Record:
             "CasADi: f, b (any invertible matrix), d, ẍ₁d as free symbols; u of (20) (ψ = sign, sat, s/(‖s‖₂+φ)) "
             "substituted into ε̈ = f + d + bu − ẍ₁d, ṡ by AD of (3) (jtimes); residual ṡ − (−ηψ(s) + d) at 1000 "
             "random points per ψ for n = 1, 2 (cond(b) up to 100). The same with the printed (21) (x = 1.3). "
-            "ntsmc.laws.NTSMC on the arm: its u into (1) with random d, ṡ by AD at 300 random states per ψ."
+            "ntsmc.laws.NTSMC on the arm (β₁ = (12, 9), β₂ = (10, 6), η = (15, 11)): its u into (1) with random d, ṡ "
+            "by AD at 300 random states per ψ, against −ηψ(s) + d built from these gains and this check's own ψ."
         ),
         verdict="holds" if ok else "fails",
         evidence={
@@ -237,13 +258,16 @@ def closed_loop_ntsmc() -> Record:
             "generic_model_max_rel_residual": generic,
             "min_rel_residual_with_printed_x": x_shows,
             "ntsmc_laws_max_rel_residual": laws,
-            "note": "(24) holds with A of (21) once its stray x is dropped (check surface-derivative); with the x kept, ṡ differs from (24).",
+            "note": "(24) holds with A of (21), its x read as a multiplication sign (check surface-derivative).",
         },
         corrected=None if ok else "(24) is not reproduced; see the residuals.",
+        headline=(f"ṡ − (−ηψ(s) + d): {g3(worst)} (sign, sat, smooth); ntsmc.laws against its own "
+                  f"closed loop {g3(max(laws.values()))}"),
+        reading="" if ok else "(20) and (21) as printed, x read as multiplication.",
+        guarantees={"ntsmc_laws_ntsmc_gives_24": laws_ok},
     )
 
 
-@check("closed-loop-stw")
 def closed_loop_stw() -> Record:
     rng = np.random.default_rng(SEED + 1)
     generic = {f"n={n}": stw_residuals(n, N_POINTS, rng) for n in (1, 2)}
@@ -255,12 +279,13 @@ def closed_loop_stw() -> Record:
     printed_off = all(g["printed_plus_z_max_rel_residual"] > 1e-3 and g["printed_residual_plus_2z_max_rel"] <= REL_TOL for g in generic.values())
     corrected_ok = all(g["corrected_minus_z_max_rel_residual"] <= REL_TOL for g in generic.values())
     laws_ok = laws["sdot_vs_32_max_rel_residual"] <= REL_TOL and laws["z_update_max_abs_error"] == 0.0
-    if printed_off and corrected_ok and laws_ok:
+    if printed_off and corrected_ok:
         verdict = "corrected"
-    elif corrected_ok and laws_ok:
+    elif not printed_off and corrected_ok:
         verdict = "holds"
     else:
         verdict = "fails"
+    g2 = generic["n=2"]
     return Record(
         id="closed-loop-stw",
         equations=["(28)", "(29)", "(30)", "(31)", "(32)"],
@@ -284,6 +309,17 @@ def closed_loop_stw() -> Record:
         },
         corrected=(
             "u_STW = −b⁻¹(k₁|s|^½ sign(s) − z), ż = −k₂ sign(s). The printed +z gives ṡ = −k₁|s|^½ sign(s) − z + d "
-            "(residual against (32) exactly −2z), an unstable loop (a positive quasi-time eigenvalue)."
+            "(residual against (32) exactly −2z), an unstable loop (a positive quasi-time eigenvalue). Equivalently "
+            "(z ↦ −z): keep +z in u_STW and print ż = +k₂ sign(s)."
         ) if verdict != "holds" else None,
+        headline=(f"printed +z: residual = −2z (to {g3(g2['printed_residual_plus_2z_max_rel'])}), quasi-time eigenvalues "
+                  f"{[round(complex(e).real, 6) for e in eig_printed]}; −z: {g3(g2['corrected_minus_z_max_rel_residual'])}"),
+        reading=(
+            "Refuted: (30) as printed, u_STW = −b⁻¹(k₁|s|^½ sign s + z) with ż = −k₂ sign s, yields (32). Substituting "
+            "gives ṡ = −k₁|s|^½ sign s − z + d. No renaming rescues it: z ↦ −z turns the −z into +z but also ż = −k₂ sign s "
+            "into ż = +k₂ sign s, and (32) prints both +z and ż = −k₂ sign s; both signs are explicit in (30) and (32). "
+            "The loop as printed is unstable (quasi-time eigenvalue +0.5 for Table 1), so it is not a harmless "
+            "convention either. One sign of (30) is a misprint; (32) is the loop of the cited super-twisting algorithm."
+        ) if verdict != "holds" else "",
+        guarantees={"ntsmc_laws_stntsmc_gives_32": laws_ok},
     )

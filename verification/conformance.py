@@ -8,23 +8,24 @@ every law built on the surface (3), and for the ST integral state z across doSte
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
-from verification.record import Record, check
+from verification.record import Record, g3
 from verification.symbolic import Array, batch, function, surface_sx
 
 SEED = 20150186
 N_SURFACE = 10_000  # points for s and A through ntsmc.native
-N_FMU = 1250  # points per FMU instance; 2 instances × 4 laws × 2 FMI versions = 20,000 points
+N_FMU = 1000  # points per FMU instance; 2 instances × 5 laws × 2 FMI versions = 20,000 points
 # The C and the CasADi evaluations differ in operation order: a few ulps of the summed term sizes,
 # times cond(M0) ≤ 1e2 for u. 1e-10 (the issue's figure) holds everywhere, the guard region included,
 # because residuals are measured against the summed sizes of the terms, which do not cancel.
 REL_TOL = 1e-10
 SIGN_SKIP_REL = 1e-12  # a point whose s_i is within this (relative) of 0 can switch sign(s) between C and CasADi
-LAWS = ("st-ntsmc", "ntsmc-sign", "ntsmc-sat", "ntsmc-smooth")
+LAWS = ("st-ntsmc", "ntsmc-sign", "ntsmc-sat", "ntsmc-smooth", "c-tsmc")
 
 
 def _guarded() -> tuple[ca.Function, ca.Function]:
@@ -60,6 +61,32 @@ def _guarded() -> tuple[ca.Function, ca.Function]:
     lawf = function("guarded_law", [S.t, e, de, b1, b2, a, lam, eg, M0v, h0, xdd, z, k1, k2, eta, phi, law],
                     [u, s, u_scale, s_scale])  # fmt: skip
     return surf, lawf
+
+
+def _ctsmc() -> ca.Function:
+    """u and s of C-TSMC (52) for the arm-shaped model (b = M₀⁻¹, f = −M₀⁻¹h₀), written from (52), and their term sizes.
+
+    s = e + β sig(ė)^γ, u = b⁻¹[−f + ẍ_d − sig(ė)^(2−γ)/(βγ) − η₁s − η₂ sig(s)^φ] = h₀ + M₀(ẍ_d − …).
+    """
+    e, de, M0v, h0, xdd = ca.SX.sym("e", 2), ca.SX.sym("de", 2), ca.SX.sym("M0", 4), ca.SX.sym("h0", 2), ca.SX.sym("xdd", 2)
+    beta, eta1, eta2, gamma, phi = ca.SX.sym("beta", 2), ca.SX.sym("eta1", 2), ca.SX.sym("eta2", 2), ca.SX.sym("g"), ca.SX.sym("p")
+    M0 = ca.reshape(M0v, 2, 2).T
+
+    def sig(x: ca.SX, power: ca.SX) -> ca.SX:
+        return ca.fabs(x) ** power * ca.sign(x)
+
+    s = e + beta * sig(de, gamma)
+    v = xdd - sig(de, 2 - gamma) / (beta * gamma) - eta1 * s - eta2 * sig(s, phi)
+    u = h0 + ca.mtimes(M0, v)
+    v_scale = ca.fabs(xdd) + ca.fabs(de) ** (2 - gamma) / (beta * gamma) + eta1 * ca.fabs(s) + eta2 * ca.fabs(s) ** phi
+    u_scale = ca.fabs(h0) + ca.mtimes(ca.fabs(M0), v_scale)
+    s_scale = ca.fabs(e) + beta * ca.fabs(de) ** gamma
+    return function("ctsmc_52", [e, de, M0v, h0, xdd, beta, eta1, eta2, gamma, phi], [u, s, u_scale, s_scale])
+
+
+@lru_cache(maxsize=1)
+def ctsmc_function() -> ca.Function:
+    return _ctsmc()
 
 
 @lru_cache(maxsize=1)
@@ -112,24 +139,61 @@ def _random_params(rng: np.random.Generator) -> dict[str, float]:
         "k1": 10.0 ** rng.uniform(-0.3, 1.7), "k2": 10.0 ** rng.uniform(-0.3, 1.7),
         "eta[1]": 10.0 ** rng.uniform(0, 1.7), "eta[2]": 10.0 ** rng.uniform(0, 1.7),
         "boundary_layer": 10.0 ** rng.uniform(-2, 0),
+        "beta[1]": 10.0 ** rng.uniform(-0.5, 1.5), "beta[2]": 10.0 ** rng.uniform(-0.5, 1.5),
+        "eta1[1]": 10.0 ** rng.uniform(0, 1.7), "eta1[2]": 10.0 ** rng.uniform(0, 1.7),
+        "eta2[1]": 10.0 ** rng.uniform(0, 1.7), "eta2[2]": 10.0 ** rng.uniform(0, 1.7),
+        "gamma": rng.uniform(1.05, 1.95), "phi": rng.uniform(0.05, 0.95),
     }  # fmt: skip
 
 
+def _start_values(vr: dict[str, int], par: dict[str, float]) -> dict[str, float]:
+    """The parameters by the FMU's own names: a scalar gain the FMU declares per joint (k1[1], k1[2]) gets both."""
+    out = {}
+    for name, value in par.items():
+        if name in vr:
+            out[name] = value
+        elif f"{name}[1]" in vr:
+            out.update({f"{name}[{i}]": value for i in (1, 2)})
+        else:
+            raise ValueError(f"the controller FMU has no parameter {name!r}")
+    return out
+
+
+def _sign_change_rates(par: dict[str, float], t_surf: float, eps: Array, h: float) -> Array:
+    """ε̇ that puts s_i(t) a little on the side of the terminal term w_i and s_i(t + h) on the other side.
+
+    s = ε̇ + β₁ε + w with w = β₂e^(−λt)r^(−α)ε: ε̇ = −β₁ε − w + δ with δ_i = 0.1·(1 − e^(−λh))·w_i gives
+    s(t) = δ and s(t + h) = δ − (1 − e^(−λh))w = −0.9(1 − e^(−λh))w: the sign of s changes within the step, so a
+    doStep that evaluated s at t + h instead of t would integrate z the wrong way.
+    """
+    b1 = np.array([par["beta1[1]"], par["beta1[2]"]])
+    b2 = np.array([par["beta2[1]"], par["beta2[2]"]])
+    r = max(float(eps @ eps), par["eps_guard"] ** 2)
+    w = b2 * math.exp(-par["lambda"] * t_surf) * r ** (-par["alpha"]) * eps
+    return -b1 * eps - w + 0.1 * (1.0 - math.exp(-par["lambda"] * h)) * w
+
+
 def fmu_conformance(fmi: int, law: str, rng: np.random.Generator, instances: int = 2) -> dict[str, float]:
-    """u, s and z of the controller FMU against the CasADi law at `instances` × N_FMU fuzzed points."""
+    """u, s and z of the controller FMU against the CasADi law at `instances` × N_FMU fuzzed points.
+
+    Both FMU paths are driven: at about a third of the steps doStep follows the inputs without a read of the
+    outputs (the FMU then evaluates s_k itself for the z update); for ST-NTSMC, some of those steps are
+    built so that s changes sign within the step (_sign_change_rates). z is compared after every step with
+    the Euler step of ż = −k₂ sign(s_k), s_k from CasADi.
+    """
     from ntsmc.fmu import LAW_INDEX, Slave, locate
 
     _, lawf = guarded_functions()
     inputs = ["q[1]", "q[2]", "qdot[1]", "qdot[2]", "q_d[1]", "q_d[2]", "qdot_d[1]", "qdot_d[2]", "qddot_d[1]",
               "qddot_d[2]", "M0[1,1]", "M0[1,2]", "M0[2,1]", "M0[2,2]", "h0[1]", "h0[2]"]  # fmt: skip
     outputs = ["tau[1]", "tau[2]", "s[1]", "s[2]", "z[1]", "z[2]"]
-    rows = []
-    z_err = 0.0
+    rows: list[dict[str, object]] = []
     for inst in range(instances):
         par = _random_params(rng)
         t0 = float(rng.uniform(-2, 2))  # the master's start time: the surface's t counts from it
         with Slave(locate("controller", fmi), f"conformance{inst}") as sl:
-            sl.set_start({"law": LAW_INDEX[law], "use_external_reference": True, "use_external_model": True, **par})
+            sl.set_start({"law": LAW_INDEX[law], "use_external_reference": True, "use_external_model": True,
+                          **_start_values(sl.vr, par)})  # fmt: skip
             sl.initialize(t0)
             # one long first step, so that the points cover surface times t - t0 in [0, 2] s
             # (inputs at their start values 0: s = 0, z stays)
@@ -140,77 +204,114 @@ def fmu_conformance(fmi: int, law: str, rng: np.random.Generator, instances: int
             vin = [sl.vr[n] for n in inputs]
             vout = [sl.vr[n] for n in outputs]
             eps = _eps(rng, N_FMU)
-            z_prev = s_prev = None
-            h_prev = 0.0
             for k in range(N_FMU):
+                h = float(10.0 ** rng.uniform(-4, -2))
+                read = bool(rng.random() >= 1 / 3)
                 qd = rng.uniform(-np.pi, np.pi, 2)
                 q = qd + eps[k]
                 vd = rng.normal(size=2)
-                qdot = vd + rng.normal(size=2) * 10.0 ** rng.uniform(-3, 1)
+                if not read and law == "st-ntsmc" and rng.random() < 0.5:
+                    qdot = vd + _sign_change_rates(par, t - t0, eps[k], h)
+                else:
+                    qdot = vd + rng.normal(size=2) * 10.0 ** rng.uniform(-3, 1)
                 ad = rng.normal(size=2)
                 L = rng.normal(size=(2, 2))
                 M0 = L @ L.T + 0.1 * np.eye(2)  # symmetric positive definite, like an inertia matrix
                 h0 = rng.normal(size=2) * 10
                 setf(vin, [*q, *qdot, *qd, *vd, *ad, *M0.ravel(), *h0])
-                out = getf(vout)
-                u_c, s_c, z_c = np.array(out[0:2]), np.array(out[2:4]), np.array(out[4:6])
-                if z_prev is not None and law == "st-ntsmc":
-                    z_exp = z_prev - h_prev * par["k2"] * np.sign(s_prev)  # Euler of ż = −k₂ sign(s), (30)/(32)
-                    z_err = max(z_err, float(np.max(np.abs(z_c - z_exp))))
-                rows.append((t - t0, q - qd, qdot - vd, [par["beta1[1]"], par["beta1[2]"]], [par["beta2[1]"], par["beta2[2]"]],
-                             par["alpha"], par["lambda"], par["eps_guard"], M0.ravel(), h0, ad, z_c, par["k1"], par["k2"],
-                             [par["eta[1]"], par["eta[2]"]], par["boundary_layer"], LAW_INDEX[law], u_c, s_c))  # fmt: skip
-                h = float(10.0 ** rng.uniform(-4, -2))
+                out = getf(vout) if read else [math.nan] * 6
                 sl.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-                z_prev, s_prev, h_prev = z_c, s_c, h
+                z_after = np.array(getf([sl.vr["z[1]"], sl.vr["z[2]"]]))
+                rows.append({"inst": inst, "t": t - t0, "e": q - qd, "de": qdot - vd, "M0": M0.ravel(), "h0": h0, "ad": ad,
+                             "u": np.array(out[0:2]), "s": np.array(out[2:4]), "z": np.array(out[4:6]), "read": read,
+                             "h": h, "z_after": z_after, "par": par})  # fmt: skip
                 t += h
-    cols = [np.array([r[j] for r in rows], dtype=float) for j in range(17)]
-    u_ad, s_ad, u_sc, s_sc = batch(lawf, *cols)
-    u_c = np.array([r[17] for r in rows])
-    s_c = np.array([r[18] for r in rows])
+    N = len(rows)
+    col = lambda key: np.array([r[key] for r in rows], dtype=float)  # noqa: E731
+    pcol = lambda key: np.array([r["par"][key] for r in rows], dtype=float)  # noqa: E731  # type: ignore[index]
+    read = np.array([r["read"] for r in rows])
+    # z before each step: the previous step's z_after (0 at the start of an instance: inputs at 0 gave s = 0)
+    z_before = np.array([rows[i - 1]["z_after"] if i and rows[i - 1]["inst"] == rows[i]["inst"] else np.zeros(2)
+                         for i in range(N)], dtype=float)  # fmt: skip
+    if law == "c-tsmc":
+        u_ad, s_ad, u_sc, s_sc = batch(ctsmc_function(), col("e"), col("de"), col("M0"), col("h0"), col("ad"),
+                                       np.stack([pcol("beta[1]"), pcol("beta[2]")], 1),
+                                       np.stack([pcol("eta1[1]"), pcol("eta1[2]")], 1),
+                                       np.stack([pcol("eta2[1]"), pcol("eta2[2]")], 1), pcol("gamma"), pcol("phi"))  # fmt: skip
+    else:
+        cols = [col("t"), col("e"), col("de"), np.stack([pcol("beta1[1]"), pcol("beta1[2]")], 1),
+                np.stack([pcol("beta2[1]"), pcol("beta2[2]")], 1), pcol("alpha"), pcol("lambda"), pcol("eps_guard"),
+                col("M0"), col("h0"), col("ad"), z_before, pcol("k1"), pcol("k2"),
+                np.stack([pcol("eta[1]"), pcol("eta[2]")], 1), pcol("boundary_layer"), np.full(N, LAW_INDEX[law])]  # fmt: skip
+        u_ad, s_ad, u_sc, s_sc = batch(lawf, *cols)
+    u_c, s_c, z_c = col("u"), col("s"), col("z")
     rs = np.max(np.abs(s_c - s_ad) / s_sc, axis=1)
     ru = np.max(np.abs(u_c - u_ad) / u_sc, axis=1)
-    near = np.zeros(len(rows), dtype=bool)
+    near = np.zeros(N, dtype=bool)
     if law in ("st-ntsmc", "ntsmc-sign"):
         near = np.any(np.abs(s_ad) <= SIGN_SKIP_REL * s_sc, axis=1)
-    in_guard = np.linalg.norm(cols[1], axis=1) < cols[7]
+    in_guard = np.linalg.norm(col("e"), axis=1) < (pcol("eps_guard") if law != "c-tsmc" else 0.0)
+    z_read_err = float(np.max(np.abs(z_c[read] - z_before[read]))) if read.any() else 0.0
+    # z after the step: Euler of ż = −k₂ sign(s_k) for ST-NTSMC, unchanged for the other laws
+    k2 = pcol("k2")[:, None]
+    z_exp = z_before - col("h")[:, None] * k2 * np.sign(s_ad) if law == "st-ntsmc" else z_before
+    zmask = ~near
+    z_err_read = float(np.max(np.abs(col("z_after") - z_exp)[zmask & read])) if np.any(zmask & read) else 0.0
+    z_err_noread = float(np.max(np.abs(col("z_after") - z_exp)[zmask & ~read])) if np.any(zmask & ~read) else 0.0
+    crossing = np.zeros(N, dtype=bool)
+    if law == "st-ntsmc":  # the no-read steps at which s has another sign at t + h than at t (CasADi)
+        surf, _ = guarded_functions()
+        s_next, _, _, _ = batch(surf, col("t") + col("h"), *cols[1:8])
+        crossing = ~read & np.any(np.sign(s_next) != np.sign(s_ad), axis=1) & ~near
+    rr = read & ~near
     extra = {}
     if law == "st-ntsmc":
         # the same comparison against the printed (30) (+z) fails: the check can tell the conventions apart
         cols_p = list(cols)
-        cols_p[11] = -cols[11]
+        cols_p[11] = -z_before
         u_p, _, _, _ = batch(lawf, *cols_p)
-        extra["printed_plus_z_u_max_rel"] = float(np.max(np.abs(u_c - u_p) / u_sc))
-    return {**extra, "points": len(rows), "points_in_guard": int(in_guard.sum()), "skipped_sign_of_s_near_0": int(near.sum()),
-            "u_max_rel": float(ru[~near].max()), "s_max_rel": float(rs.max()),
-            "u_max_rel_guard": float(ru[in_guard & ~near].max()) if np.any(in_guard & ~near) else 0.0,
-            "z_update_max_abs_error": z_err}  # fmt: skip
+        extra["printed_plus_z_u_max_rel"] = float(np.max((np.abs(u_c - u_p) / u_sc)[rr]))
+        extra["no_read_steps_with_s_near_a_sign_change"] = int(crossing.sum())
+    return {**extra, "points": N, "points_read": int(read.sum()), "points_doStep_without_read": int((~read).sum()),
+            "points_in_guard": int(in_guard.sum()), "skipped_sign_of_s_near_0": int(near.sum()),
+            "u_max_rel": float(ru[rr].max()), "s_max_rel": float(rs[read].max()),
+            "u_max_rel_guard": float(ru[in_guard & rr].max()) if np.any(in_guard & rr) else 0.0,
+            "z_read_equals_state": z_read_err == 0.0,
+            "z_update_max_abs_error_after_read": z_err_read, "z_update_max_abs_error_without_read": z_err_noread,
+            "z_update_max_abs_error": max(z_err_read, z_err_noread, z_read_err)}  # fmt: skip
 
 
-@check("c-conformance")
 def c_conformance() -> Record:
     rng = np.random.default_rng(SEED)
     surf = surface_conformance(rng)
     fmus = {f"fmi{v}/{law}": fmu_conformance(v, law, rng) for v in (2, 3) for law in LAWS}
     worst = max(surf["s_max_rel"], surf["A_max_rel"], surf["s_max_rel_guard"], surf["A_max_rel_guard"],
                 *(max(r["u_max_rel"], r["s_max_rel"]) for r in fmus.values()))  # fmt: skip
-    z_ok = all(r["z_update_max_abs_error"] == 0.0 for r in fmus.values())
+    z_ok = all(r["z_update_max_abs_error"] == 0.0 and r["z_read_equals_state"] for r in fmus.values())
+    crossings = sum(r.get("no_read_steps_with_s_near_a_sign_change", 0) for r in fmus.values())
     ok = worst <= REL_TOL and z_ok
     total = surf["points"] + sum(r["points"] for r in fmus.values())
+    no_read = sum(r["points_doStep_without_read"] for r in fmus.values())
     return Record(
         id="c-conformance",
-        equations=["(3)", "(20)", "(21)", "(28)", "(29)", "(30)"],
-        claim="The C core inside the FMUs computes the same s, A and u as the equations (an implementation claim of ntsmc, not of the paper).",
+        equations=["(3)", "(20)", "(21)", "(28)", "(29)", "(30)", "(52)"],
+        claim="The C core inside the FMUs computes the same s, A, u and z as the equations (an implementation claim of ntsmc, not of the paper).",
         method=(
             f"s, A: ntsmc.native.surface (the C core by ctypes) at {N_SURFACE} fuzzed points (‖ε‖ 1e-12..1 and 0, "
             "ε_g 1e-12..1e-6, α in (0.01, 0.99)) against AD of the guarded surface. u, s: the controller FMUs "
-            "(FMI 2.0 and 3.0, external reference and nominal model M₀ SPD, h₀) for ST-NTSMC and NTSMC sign/sat/smooth, "
-            f"{2 * N_FMU} fuzzed points each with random parameters and doStep sizes 1e-4..1e-2 s, against (20)/(28)-(30) "
-            "in CasADi with b = M₀⁻¹, f = −M₀⁻¹h₀; the FMU's z against the Euler step of ż = −k₂ sign(s). Relative to "
-            "the summed term sizes."
+            "(FMI 2.0 and 3.0, external reference and nominal model M₀ SPD, h₀) for every law (ST-NTSMC, NTSMC "
+            f"sign/sat/smooth, C-TSMC), {2 * N_FMU} fuzzed points each with random parameters and doStep sizes "
+            "1e-4..1e-2 s, against (20)/(28)-(30) and (52) in CasADi with b = M₀⁻¹, f = −M₀⁻¹h₀. A third of the steps "
+            "call doStep without reading the outputs first; for ST-NTSMC half of those change the sign of s within the "
+            "step. z after every doStep against the Euler step of ż = −k₂ sign(s_k) (unchanged for the other laws), "
+            "exactly. Residuals relative to the summed term sizes."
         ),
         verdict="holds" if ok else "fails",
         evidence={"tolerance_rel": REL_TOL, "total_points": total, "max_rel_residual": worst, "native_surface": surf,
-                  "fmus": fmus, "z_update_exact": z_ok},  # fmt: skip
+                  "fmus": fmus, "z_update_exact": z_ok, "doStep_without_read": no_read,
+                  "no_read_steps_with_sign_change_of_s": crossings},  # fmt: skip
         corrected=None if ok else "the C core deviates from the equations beyond the tolerance; see evidence.",
+        headline=(f"{total:,} points (native + FMI 2/3, 5 laws), max rel. residual {g3(worst)}; z after doStep exact: "
+                  f"{z_ok} ({no_read:,} steps without a read, {crossings} across a sign change of s)"),
+        subject="ntsmc",
     )

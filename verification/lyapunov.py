@@ -8,7 +8,7 @@ import z3
 
 from ntsmc import gains
 from verification.exact import decide, find, pd2, quad
-from verification.record import Record, check
+from verification.record import Record, g3
 from verification.symbolic import Array, batch, function
 
 SEED = 20150183
@@ -103,7 +103,6 @@ def _second_inequality_sampled(rng: np.random.Generator, fns: dict[int, ca.Funct
     return {"points": count, "max_normalised_slack": float(worst)}
 
 
-@check("lyapunov-stw")
 def lyapunov_stw() -> Record:
     rng = np.random.default_rng(SEED)
     fns = _vdot_fns()
@@ -177,6 +176,16 @@ def lyapunov_stw() -> Record:
             "V̇ ≤ −ξᵀQξ/|s|^½ does not hold pointwise (it fails where ξ₁ξ₂ < 0); the correct intermediate step is "
             "V̇ ≤ −|ξ|ᵀQ|ξ|/|s|^½ with |ξ| = (|ξ₁|, |ξ₂|)."
         ) if verdict != "holds" else None,
+        headline=(f"(38)-(39) {identity.status} (z3); first inequality of (40) fails at s = {g3((cex_check or {}).get('s'))}, "
+                  f"z = {g3((cex_check or {}).get('z'))}, d = {g3((cex_check or {}).get('d'))}; "
+                  f"second one {'proved' if second_ok else 'not proved'}"),
+        reading=(
+            "Refuted: the first inequality of (40), V̇ ≤ −ξᵀQξ/|s|^½, for every d allowed by (33). The witness has d = 0, "
+            "which every reading of (33) allows (with or without the absolute value), so neither the pointwise reading "
+            "nor the worst case over admissible d rescues it: there −ξᵀQ₁ξ > −ξᵀQξ because Q₁ − Q is indefinite (its "
+            "(2,2) entry is 0, its off-diagonal 2δ·k₁/2 ≠ 0). The conclusion of (40), and Theorem 9 with it, survive "
+            "through the corrected intermediate step."
+        ) if verdict != "holds" else "",
     )
 
 
@@ -211,7 +220,6 @@ def _sampled_exact(rng: np.random.Generator, N: int) -> dict[str, float]:
     return {"points": N, "disagreements": disagree, "max_interior_below_vertices": vertex_gap}
 
 
-@check("gain-condition")
 def gain_condition() -> Record:
     rng = np.random.default_rng(SEED + 1)
     Q = z3_Q41()
@@ -231,7 +239,8 @@ def gain_condition() -> Record:
     lam_exact_out = float(np.linalg.eigvalsh(gains.lyapunov_q(K1, K2, dmax_exact * (1 + 1e-9), 0))[0])
     proved = all(x.status == "proved" for x in (equiv, exact_suff, exact_nec, implies))
     margins_ok = lam_in > 0 > lam_out and lam_exact_in > 0 > lam_exact_out
-    ok = proved and sampled["disagreements"] == 0 and sampled_exact["disagreements"] == 0 and margins_ok
+    ok = proved
+    numerics_ok = sampled["disagreements"] == 0 and sampled_exact["disagreements"] == 0 and margins_ok
     return Record(
         id="gain-condition",
         equations=["(34)", "(41)"],
@@ -259,4 +268,10 @@ def gain_condition() -> Record:
             "table1_k2_min_34_at_delta_0.2": gains.k2_min_34(K1, DELTA_EXAMPLE),
         },
         corrected=None if ok else "Q ≻ 0 and (34) are not equivalent; see the z3 counterexample.",
+        headline=(f"Q(41) ≻ 0 ⟺ (34) {equiv.status}; Table 1 certifies δ < {g3(dmax)} "
+                  f"(exact for P(36): {g3(dmax_exact)}); sampled disagreements {sampled['disagreements']}"),
+        reading="" if ok else "Q ≻ 0 and (34) read as printed, for all k₁, k₂, δ > 0.",
+        guarantees={"ntsmc_gains_agree_with_sampled_eigenvalues": sampled["disagreements"] == 0
+                    and sampled_exact["disagreements"] == 0,
+                    "ntsmc_gains_certified_delta_is_the_boundary": margins_ok},
     )

@@ -10,7 +10,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from ntsmc import gains
-from verification.record import Record, check
+from verification.record import EvidenceError, Record, g3
 from verification.symbolic import Array
 
 SEED = 20150185
@@ -19,6 +19,7 @@ N_FUZZ_9 = 16  # fuzzed (k₁, k₂, δ, s(0), z(0)) cases per disturbance type
 RTOL = 1e-11  # integration tolerances: reaching times to ~1e-9 relative
 XI_STOP = 1e-9  # ST runs end when ‖ξ‖ has fallen by this factor; the remaining time is O(1e-9) of the whole
 TIME_REL_TOL = 1e-7  # a measured time may exceed a bound only by this (integration error)
+VALIDATION_REL_TOL = 1e-8  # runs repeated at RTOL/100 must reproduce their times to this (a tenth of TIME_REL_TOL)
 K1, K2 = 9.0, 5.0  # Table 1
 
 
@@ -72,7 +73,6 @@ def counterexample_lambda_max() -> dict[str, float]:
     }
 
 
-@check("theorem7-reaching")
 def theorem7_reaching() -> Record:
     rng = np.random.default_rng(SEED)
     out: dict[str, dict[str, float]] = {}
@@ -123,7 +123,7 @@ def theorem7_reaching() -> Record:
             "vector s against ‖s(0)‖/(λ_min(η) − D̄). A diagonal η with unequal entries against other readings of "
             "η − D̄. The sliding phase from s = 0 with 2αλ_min(β₁) < λ integrated with theorem4's integrator."
         ),
-        verdict="corrected" if ok else "fails",
+        verdict="holds" if ok else "fails",
         evidence={
             "disturbances": out,
             "bound_violations": violations,
@@ -134,12 +134,17 @@ def theorem7_reaching() -> Record:
                 "reached_zero_by_t20": math.isfinite(T_stuck), "V^alpha_ratio_at_t20": ratio_stuck,
             },  # fmt: skip
         },
-        corrected=(
-            "With η = diag(η_i) and max_i |d_i| ≤ D̄ (or ‖d‖₂ ≤ D̄): V̇ = −Σ η_i|s_i| + sᵀd ≤ −(λ_min(η) − D̄)‖s‖₁ "
-            "≤ −√2(λ_min(η) − D̄)V^½, so s reaches 0 at T_r ≤ √2V^½(0)/(λ_min(η) − D̄) = ‖s(0)‖₂/(λ_min(η) − D̄) "
-            "(sharper: max_i |s_i(0)|/(η_i − D̄)); (26)-(27) integrate over the reaching phase [0, T_r], not "
-            "[T_r, T_s]. ε then reaches 0 at T_r + T_s only under Theorem 4's condition (2αλ_min(β₁) > λ, or its "
-            "small-V^α variant started at T_r); otherwise ε may decay only asymptotically."
+        corrected=None if ok else "the reaching time exceeds ‖s(0)‖/(λ_min(η) − D̄); see evidence.bound_violations.",
+        headline=(f"{len(violations)} violations of (27) with η − D̄ read as λ_min(η) − D̄; λ_max(η) is no bound "
+                  f"(T_r = {g3(cex['measured_T_r'])} > {g3(cex['bound_with_lambda_max'])}); ε needs Theorem 4's condition"),
+        reading=(
+            "η = diag(η_i) enters (24)-(27) as the scalar η − D̄. Read as λ_min(η) − D̄ = min_i η_i − D̄ (the hypothesis "
+            "'η larger than the upper bounds' asks every η_i > D̄, and V̇ = −Σ η_i|s_i| + sᵀd ≤ −(λ_min(η) − D̄)‖s‖₁ "
+            "is what (24) needs), (27) holds: with T_r the instant the reaching starts, s is 0 by "
+            "T_r + ‖s(T_r)‖₂/(λ_min(η) − D̄) (sharper: max_i |s_i|/(η_i − D̄)). Read as λ_max(η) or the mean it fails "
+            "(evidence.diag_eta_counterexample). 'ε converges to zero in finite time' is read with the surface of "
+            "Section 3.1, that is, under Theorem 4's condition 2αλ_min(β₁) > λ; without it ε may only decay "
+            "asymptotically (evidence.sliding_phase_without_theorem4_condition)."
         ),
     )
 
@@ -150,7 +155,7 @@ Switch = Callable[[Array], float] | None
 
 
 def st_run(k1: float, k2: float, s0: float, z0: float, rho: Rho, switch: Switch = None, xi_stop: float = XI_STOP,
-           t_max: float = 1e4) -> dict[str, float]:
+           t_max: float = 1e4, rtol: float = RTOL) -> dict[str, float]:
     """(32) with d = ρ(t, ξ, mode)|ξ₁| (so |d| ≤ δ|s|^½ ⟺ |ρ| ≤ δ), in quasi-time τ (dt = |ξ₁| dτ).
 
     |ξ₁|ξ̇ = ((−k₁ξ₁ + ξ₂ + ρ|ξ₁|)/2, −k₂ξ₁) is smooth between sign changes of ξ₁ and of `switch`
@@ -188,7 +193,7 @@ def st_run(k1: float, k2: float, s0: float, z0: float, rho: Rho, switch: Switch 
         # |ξ₁| = sx·ξ₁ and the mode are frozen over a segment; a segment ends where either would change
         sx = 1.0 if y[0] > 0 or (y[0] == 0 and y[1] > 0) else -1.0
         mode = 1.0 if switch is None or switch(y[:2]) >= 0 else -1.0
-        sol = solve_ivp(rhs, (tau, tau + 1e3), y, args=(sx, mode), rtol=RTOL, atol=1e-15 * max(n0, 1.0),
+        sol = solve_ivp(rhs, (tau, tau + 1e3), y, args=(sx, mode), rtol=rtol, atol=1e-15 * max(n0, 1.0) * rtol / RTOL,
                         events=(cross, flip, done, late))  # fmt: skip
         for k in range(1, sol.y.shape[1]):  # column 0 is the previous segment's end
             V = float(sol.y[:2, k] @ P @ sol.y[:2, k])
@@ -223,12 +228,12 @@ def rho_kinds(delta: float, k1: float, k2: float) -> dict[str, tuple[Rho, Switch
     }
 
 
-@check("theorem9-reaching")
 def theorem9_reaching() -> Record:
     rng = np.random.default_rng(SEED + 1)
     out: dict[str, dict[str, float]] = {}
     violations = []
     V_rise = -math.inf
+    accuracy9 = 0.0
     for kind in ("none", "plus_delta", "minus_delta", "sinusoid", "worst_for_V"):
         ratios, ratios_sharp = [], []
         for _ in range(N_FUZZ_9):
@@ -237,6 +242,9 @@ def theorem9_reaching() -> Record:
             delta = gains.delta_max_34(k1, k2) * float(rng.uniform(0.05, 0.95))
             s0, z0 = float(rng.normal() * 10.0 ** rng.uniform(-2, 1)), float(rng.normal() * 10.0 ** rng.uniform(-2, 1))
             res = st_run(k1, k2, s0, z0, *rho_kinds(delta, k1, k2)[kind])
+            if len(ratios) == 0:  # the first case of each perturbation, again at a 100× tighter tolerance
+                fine = st_run(k1, k2, s0, z0, *rho_kinds(delta, k1, k2)[kind], rtol=RTOL / 100)
+                accuracy9 = max(accuracy9, abs(fine["T"] - res["T"]) / fine["T"])
             bound = gains.theorem9_time_bound(s0, z0, k1, k2, delta)
             sharp = gains.theorem9_time_bound(s0, z0, k1, k2, delta, sharp=True)
             V_rise = max(V_rise, res["max_rel_V_rise"])
@@ -257,6 +265,9 @@ def theorem9_reaching() -> Record:
             "T_bound_sharp": gains.theorem9_time_bound(1.0, 0.0, K1, K2, d_eval, sharp=True),
             "T_measured_worst_for_V": res["T"],
         }
+    if not accuracy9 <= VALIDATION_REL_TOL:
+        raise EvidenceError(f"super-twisting reaching times not reproduced at a 100× tighter tolerance: rel. difference "
+                            f"{accuracy9:.3g} > {VALIDATION_REL_TOL:g}")
     ok = not violations and V_rise <= 1e-9
     return Record(
         id="theorem9-reaching",
@@ -271,10 +282,16 @@ def theorem9_reaching() -> Record:
         ),
         verdict="holds" if ok else "fails",
         evidence={
+            "integration_accuracy": {"max_rel_time_difference_at_rtol_over_100": accuracy9, "tolerance": VALIDATION_REL_TOL,
+                                     "cases": 5},
             "perturbations": out,
             "bound_violations": violations,
             "max_relative_increase_of_V": V_rise,
             "table1_s0_1_z0_0": table1,
         },
         corrected=None if ok else "the reaching-time bound (46) was exceeded; see bound_violations.",
+        headline=(f"{len(violations)} violations; bound/measured ≥ {g3(min(v['min_bound_over_measured'] for v in out.values()))}; "
+                  f"Table 1, δ = 0.2, s(0) = 1: T(46) = {g3(table1['delta=0.2']['T_bound_46'])} s vs "
+                  f"{g3(table1['delta=0.2']['T_measured_worst_for_V'])} s; integration accuracy {g3(accuracy9)}"),
+        reading="" if ok else "(46) read as printed, with κ of (44), for every perturbation allowed by (33).",
     )

@@ -1,4 +1,10 @@
-"""Runs the checks in the issue's order and collects their records."""
+"""The one ordered list of checks; runs them and collects their records; the CI gate.
+
+``CHECKS`` is the only place a check is listed: its id and the function that returns its
+Record. ``failures`` tells the paper's findings (any verdict) from failures of ntsmc
+(a check that could not run, a false guarantee, a failed claim of ntsmc itself);
+``ntsmc verify`` exits non-zero exactly when there is one.
+"""
 
 from __future__ import annotations
 
@@ -7,58 +13,78 @@ import time
 import traceback
 from typing import Any, Callable, Iterable
 
-from verification.record import REGISTRY, Record
+from verification.record import Record
 
-# Order of the issue (a-k); each id is registered by the module beside it.
-CHECK_MODULES: dict[str, str] = {
-    "surface-derivative": "verification.surface",
-    "closed-loop-ntsmc": "verification.closed_loop",
-    "closed-loop-stw": "verification.closed_loop",
-    "lyapunov-stw": "verification.lyapunov",
-    "gain-condition": "verification.lyapunov",
-    "theorem4-bound": "verification.theorem4",
-    "theorem7-reaching": "verification.reaching",
-    "theorem9-reaching": "verification.reaching",
-    "nonsingularity": "verification.surface",
-    "paper-assumptions": "verification.assumptions",
-    "c-conformance": "verification.conformance",
-    "linear-limit": "verification.linear_limit",
-}
-CHECK_IDS: tuple[str, ...] = tuple(CHECK_MODULES)
+# (id, "module:function"), in the order of the paper's claims; the conformance of ntsmc's C core last but one.
+CHECKS: tuple[tuple[str, str], ...] = (
+    ("surface-derivative", "verification.surface:surface_derivative"),
+    ("closed-loop-ntsmc", "verification.closed_loop:closed_loop_ntsmc"),
+    ("closed-loop-stw", "verification.closed_loop:closed_loop_stw"),
+    ("lyapunov-stw", "verification.lyapunov:lyapunov_stw"),
+    ("gain-condition", "verification.lyapunov:gain_condition"),
+    ("theorem4-bound", "verification.theorem4:theorem4_bound"),
+    ("theorem7-reaching", "verification.reaching:theorem7_reaching"),
+    ("theorem9-reaching", "verification.reaching:theorem9_reaching"),
+    ("nonsingularity", "verification.surface:nonsingularity"),
+    ("paper-assumptions", "verification.assumptions:paper_assumptions"),
+    ("c-conformance", "verification.conformance:c_conformance"),
+    ("linear-limit", "verification.linear_limit:linear_limit"),
+)
+CHECK_IDS: tuple[str, ...] = tuple(cid for cid, _ in CHECKS)
+_TARGET = dict(CHECKS)
+
+
+def _known(check_id: str) -> None:
+    if check_id not in _TARGET:
+        raise ValueError(f"unknown check id {check_id!r}; known: {', '.join(CHECK_IDS)}")
+
+
+def check_function(check_id: str) -> Callable[[], Record]:
+    """The function that runs one check (ValueError for an unknown id; the module's own errors otherwise)."""
+    _known(check_id)
+    module, _, name = _TARGET[check_id].partition(":")
+    fn: Callable[[], Record] = getattr(importlib.import_module(module), name)
+    return fn
 
 
 def run_one(check_id: str) -> dict[str, Any]:
     """Run one check; its record as a dict with the wall time in evidence['seconds'].
 
-    A check that raises is recorded as `fails` with the exception as evidence:
-    the claim it covers was not confirmed.
+    A check that raises (an EvidenceError included: evidence it could not validate) is
+    recorded as `fails` with the exception in evidence.error: the claim was not confirmed,
+    and ntsmc failed to check it (see failures()).
     """
-    if check_id not in CHECK_MODULES:
-        raise ValueError(f"unknown check id {check_id!r}; known: {', '.join(CHECK_IDS)}")
-    importlib.import_module(CHECK_MODULES[check_id])
+    _known(check_id)
     t0 = time.perf_counter()
     try:
-        rec = REGISTRY[check_id]().to_dict()
+        fn = check_function(check_id)
+        t0 = time.perf_counter()  # the check's own time, without importing its module
+        rec = fn()
+        if rec.id != check_id:
+            raise RuntimeError(f"check {check_id!r} returned the record of {rec.id!r}")
+        out = rec.to_dict()
     except Exception as exc:  # noqa: BLE001 - a crashing check is a failed check, reported with its cause
-        rec = Record(
+        error = f"{type(exc).__name__}: {exc}"
+        out = Record(
             id=check_id,
             equations=[],
             claim="(the check raised before reaching a verdict)",
             method="",
             verdict="fails",
-            evidence={"error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc(limit=6)},
+            evidence={"error": error, "traceback": traceback.format_exc(limit=6)},
             corrected="not established: the check could not run (see evidence.error)",
+            headline=f"error: {error}".splitlines()[0],
+            reading="(no verdict: the check could not run)",
         ).to_dict()
-    rec["evidence"]["seconds"] = round(time.perf_counter() - t0, 3)
-    return rec
+    out["evidence"]["seconds"] = round(time.perf_counter() - t0, 3)
+    return out
 
 
 def run(ids: Iterable[str] | None = None, progress: Callable[[str, dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
-    """Run the given checks (all by default) in the issue's order; returns the records."""
+    """Run the given checks (all by default) in the order of CHECKS; returns the records."""
     wanted = list(CHECK_IDS if ids is None else ids)
     for i in wanted:
-        if i not in CHECK_MODULES:
-            raise ValueError(f"unknown check id {i!r}; known: {', '.join(CHECK_IDS)}")
+        _known(i)
     records = []
     for cid in CHECK_IDS:
         if cid in wanted:
@@ -67,3 +93,29 @@ def run(ids: Iterable[str] | None = None, progress: Callable[[str, dict[str, Any
             if progress is not None:
                 progress(cid, rec)
     return records
+
+
+def failures(records: Iterable[dict[str, Any]]) -> list[str]:
+    """Failures of ntsmc among the records, one line each ([] when ntsmc's guarantees all hold).
+
+    A check that could not run (evidence.error), a false guarantee, and a verdict other than
+    `holds` on a claim of ntsmc itself (subject `ntsmc`) are failures; a verdict on a claim of
+    the paper is a finding, not a failure.
+    """
+    out = []
+    for r in records:
+        ev = r.get("evidence", {})
+        if "error" in ev:
+            out.append(f"{r['id']}: could not run: {str(ev['error']).splitlines()[0]}")
+            continue
+        if r.get("subject") == "ntsmc" and r.get("verdict") != "holds":
+            out.append(f"{r['id']}: ntsmc's claim {r.get('verdict')}")
+        for name, ok in r.get("guarantees", {}).items():
+            if not ok:
+                out.append(f"{r['id']}: guarantee {name} failed")
+    return out
+
+
+def exit_code(records: Iterable[dict[str, Any]]) -> int:
+    """1 when ntsmc failed (see failures), 0 otherwise: the exit code of `ntsmc verify`."""
+    return 1 if failures(records) else 0

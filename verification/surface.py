@@ -7,7 +7,7 @@ import math
 import casadi as ca
 import numpy as np
 
-from verification.record import Record, check
+from verification.record import Record, g3
 from verification.symbolic import Array, batch, function, printed_A_21, printed_A_terms, surface_sx
 
 SEED = 20150181  # fixed seed of every random sample in this module (paper: Article ID 181737)
@@ -155,7 +155,6 @@ def _guard_residual(rng: np.random.Generator, n_points: int = 200) -> dict[str, 
     return {"points": n_points, "s_rel_residual": worst_s, "A_rel_residual": worst_A, "all_finite": finite}
 
 
-@check("surface-derivative")
 def surface_derivative() -> Record:
     rng = np.random.default_rng(SEED)
     x_values = (1.0, 1.3, 0.0, 2.0)
@@ -184,27 +183,23 @@ def surface_derivative() -> Record:
         worst_law_s = max(worst_law_s, r["laws_s_rel_residual"])
         worst_law_A = max(worst_law_A, r["laws_A_rel_residual"])
     guard = _guard_residual(rng)
-    x_dropped_ok = worst["A_rel_residual_x=1"] <= REL_TOL and worst_sdot <= REL_TOL
+    as_product_ok = worst["A_rel_residual_x=1"] <= REL_TOL and worst_sdot <= REL_TOL
     laws_ok = worst_law_A <= REL_TOL and worst_law_s <= REL_TOL
     guard_ok = guard["A_rel_residual"] <= REL_TOL and guard["s_rel_residual"] <= REL_TOL and guard["all_finite"]
-    printed_wrong = min(worst["A_rel_residual_x=1.3"], worst["A_rel_residual_x=0"], worst["A_rel_residual_x=2"]) > 1e-3
-    if x_dropped_ok and printed_wrong:
-        verdict = "corrected"
-    elif x_dropped_ok:
-        verdict = "holds"
-    else:
-        verdict = "fails"
     evidence = {
         "tolerance_rel": REL_TOL,
-        "max_rel_residual_A_printed_x_dropped": worst["A_rel_residual_x=1"],
-        "max_rel_residual_A_printed_with_x": {"x=1.3 (q1(0))": worst["A_rel_residual_x=1.3"],
-                                              "x=0": worst["A_rel_residual_x=0"], "x=2": worst["A_rel_residual_x=2"]},
-        "residual_is_affine_in_x": worst_lin == 0.0,
+        "reading": "x in (21) is a multiplication sign: (−2α) x (εᵀε)^(−α−1) = (−2α)·(εᵀε)^(−α−1)",
+        "max_rel_residual_A_21_x_as_product": worst["A_rel_residual_x=1"],
         "max_rel_residual_sdot_23": worst_sdot,
+        "residual_is_affine_in_x": worst_lin == 0.0,
+        # x as a free scalar: the residual vanishes only at x = 1 (the middle term is needed, and only once)
+        "max_rel_residual_A_21_x_as_a_scalar_symbol": {"x=0": worst["A_rel_residual_x=0"], "x=1.3": worst["A_rel_residual_x=1.3"],
+                                                        "x=2": worst["A_rel_residual_x=2"]},
         "ntsmc_laws": {"max_rel_residual_s": worst_law_s, "max_rel_residual_A": worst_law_A, "agrees": laws_ok},
         "ntsmc_laws_guard_region": {**guard, "agrees": guard_ok},
         "per_sample_set": per_n,
     }
+    verdict = "holds" if as_product_ok else "fails"
     return Record(
         id="surface-derivative",
         equations=["(3)", "(21)", "(23)"],
@@ -212,18 +207,27 @@ def surface_derivative() -> Record:
         method=(
             "s(t, ε, ε̇) built from (3) in CasADi SX; ṡ = jtimes(s, (t, ε, ε̇), (1, ε̇, ε̈)) and "
             "A = jtimes(w, (t, ε), (1, ε̇)) for the terminal term w; compared with the printed (21), "
-            "its factor x kept as a free symbol, at 1000 random points for each n in {1, 2, 3} (‖ε‖ over "
+            "its x read as a multiplication sign, at 1000 random points for each n in {1, 2, 3} (‖ε‖ over "
             "1e-6..10, α in (0.01, 0.99)) and at 128 adversarial points (‖ε‖ down to 1.0001·ε_g, α in "
             "{0.001, 0.25, 0.5, 0.999}, ε̇ parallel/perpendicular/zero/random, t = 0 and 20); residuals "
-            "relative to the summed sizes of the three terms of (21). The same points against ntsmc.laws "
+            "relative to the summed sizes of the three terms of (21). x also kept as a free scalar symbol, to show "
+            "that the printed middle term is needed exactly once. The same points against ntsmc.laws "
             "(surface, surface_A); for ‖ε‖ < ε_g (ε = 0 included) against AD of the guarded surface."
         ),
         verdict=verdict,
         evidence=evidence,
-        corrected=(
-            "A = e^(−λt)[−λ(εᵀε)^(−α)ε − 2α(εᵀε)^(−α−1)(εᵀε̇)ε + (εᵀε)^(−α)ε̇]: the factor x in the middle "
-            "term of the printed (21) must be dropped (x = 1); (23) then holds exactly."
-        ) if verdict != "holds" else None,
+        corrected=None if verdict == "holds" else "A of (21) is not the derivative of the terminal term of (3); see evidence.",
+        headline=(f"A(21), x read as ×: rel. residual {g3(worst['A_rel_residual_x=1'])} (ṡ of (23): {g3(worst_sdot)}); "
+                  f"as a scalar symbol x only x = 1 fits (x = 0: {g3(worst['A_rel_residual_x=0'])}); "
+                  f"ntsmc.laws {g3(worst_law_A)}"),
+        reading=(
+            "The x in the middle term of (21), (−2α) x (εᵀε)^(−α−1)(εᵀε̇)ε, is read as a multiplication sign (the "
+            "print uses juxtaposition elsewhere, and ×/x are easily confused in typesetting): (21) is then exactly "
+            "the derivative of e^(−λt)(εᵀε)^(−α)ε along ε̇, to rounding. Read as a symbol, x has no definition in "
+            "the paper; a state vector x ∈ ℝ²ⁿ would not even make the term dimensionally consistent (it already is "
+            "an n-vector), and as a scalar the formula is right only for x = 1."
+        ),
+        guarantees={"ntsmc_laws_surface_and_A_agree": laws_ok, "ntsmc_laws_guard_region_agrees": guard_ok},
     )
 
 
@@ -295,7 +299,6 @@ def _law_u_growth() -> dict[str, object]:
     return table
 
 
-@check("nonsingularity")
 def nonsingularity() -> Record:
     iso = growth_exponents((10.0, 10.0))
     aniso = growth_exponents((10.0, 5.0))
@@ -330,7 +333,7 @@ def nonsingularity() -> Record:
             "the hand-derived exponents 1 − 2α, −2α, 1 − 4α. u = −b⁻¹[… + β₂A …] is bounded iff A is (ε̇ bounded). "
             "|u| of ntsmc.laws.STNTSMC (Table 1, with the ε_g guard) on the arm at t = 0 as ε → 0."
         ),
-        verdict="holds" if fits and len(s_ok) == len(reach_ok) == len(slide_ok_iso) == len(slide_ok_aniso) == len(ALPHAS) else "fails",
+        verdict="holds" if len(s_ok) == len(reach_ok) == len(slide_ok_iso) == len(slide_ok_aniso) == len(ALPHAS) else "fails",
         evidence={
             "max_fit_error_vs_predicted_exponent_alpha_ge_0.15": worst_fit,
             "boundedness_agrees_with_prediction_all_alpha": signs_agree,
@@ -353,4 +356,15 @@ def nonsingularity() -> Record:
             "where A = −λw). s itself is bounded only for α ≤ 1/2 (the term ~ ‖ε‖^(1−2α)). Table 1's α = 0.3: s → 0, "
             "u unbounded (‖ε‖^−0.2 on the surface). Implementations need a guard (ntsmc: ε_g)."
         ),
+        headline=(f"s bounded for α ≤ {max(s_ok) if s_ok else '—'}; u on s = 0 for α ≤ "
+                  f"{max((a for a in slide_ok_iso if a < 0.5), default='—')} (and 0.5, β ∝ I); reaching phase: "
+                  f"{'for no α' if not reach_ok else reach_ok}; α = 0.3: |u| ~ ‖ε‖^{g3(iso['0.3']['A_sliding'])} on s = 0"),
+        reading=(
+            "Refuted under every reading tried, the most charitable last: (i) s and u bounded as ε → 0 for every "
+            "α ∈ (0, 1): u grows like ‖ε‖^(−2α) in the reaching phase for every α; (ii) 'nonsingular' in the sense of "
+            "the NTSM literature, u bounded during sliding (on s = 0): only for α ≤ 1/4, not for Table 1's α = 0.3 "
+            "(‖ε‖^(−0.2)); (iii) only the surface s bounded: only for α ≤ 1/2, and the claim names the controls. The "
+            "factor e^(−λt) is positive at every finite t and does not remove the singularity."
+        ),
+        guarantees={"fitted_exponents_match_hand_derivation": fits},
     )

@@ -24,7 +24,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from ntsmc import gains
-from verification.record import Record, check
+from verification.record import EvidenceError, Record, g3
 from verification.symbolic import Array, batch, function, surface_sx
 
 SEED = 20150184
@@ -35,6 +35,13 @@ ATOL = 1e-15  # times V^α(0)
 T_MAX = 60.0  # s; cases whose level bound exceeds it are not integrated (slow linear tails, c < λ)
 # measured times may exceed a bound only by the integration error (n = 1 agrees with the closed form to ~1e-9)
 TIME_REL_TOL = 1e-7
+# the evidence's own accuracy: cases re-integrated at RTOL/100 must give the same times to this
+# (a tenth of TIME_REL_TOL, so that no verdict rests on integration error); polar vs ε coordinates likewise
+VALIDATION_REL_TOL = 1e-8
+# the ε-coordinate integration (Radau, rtol 1e-10, stiff near ε = 0) is the less accurate of the two; it agrees
+# to ~1e-8, and must stay below half the margin TIME_REL_TOL that a measured time may exceed a bound by
+CROSS_REL_TOL = 5e-8
+N_VALIDATE = 6  # fuzzed cases re-integrated at the tighter tolerance (plus Table 1's)
 
 
 @dataclass(frozen=True)
@@ -94,7 +101,7 @@ def eps_rhs(n: int) -> ca.Function:
     return function("eps5", [S.t, S.eps, S.beta1, S.beta2, S.alpha, S.lam], [f5, ca.jacobian(f5, S.eps)])
 
 
-def measured_time(case: Case, y_stop: float = Y_STOP, t_max: float = T_MAX) -> tuple[float, float]:
+def measured_time(case: Case, y_stop: float = Y_STOP, t_max: float = T_MAX, rtol: float = RTOL) -> tuple[float, float]:
     """Integrate (5) (polar coordinates, DOP853) until V^α = y_stop·V^α(0) or t = t_max.
 
     Returns (time the level was reached or inf, V^α(t)/V^α(0) at the end).
@@ -116,7 +123,8 @@ def measured_time(case: Case, y_stop: float = Y_STOP, t_max: float = T_MAX) -> t
 
     level.terminal = horizon.terminal = True  # type: ignore[attr-defined]
     # dt/dτ ≤ 1 and y falls at a rate ≥ 2αλ_min(β₂)-ish in τ: this τ span always reaches an event
-    sol = solve_ivp(rhs, (0.0, 1e7), x0, method="DOP853", rtol=RTOL, atol=ATOL * y0, events=(level, horizon))
+    sol = solve_ivp(rhs, (0.0, 1e7), x0, method="DOP853", rtol=rtol, atol=ATOL * y0 * rtol / RTOL,
+                    events=(level, horizon))
     if sol.t_events[0].size:
         return float(sol.y_events[0][0][-1]), y_stop
     return math.inf, float(sol.y[0, -1] / y0)
@@ -224,7 +232,6 @@ def _table1_case() -> Case:
     return Case(eps0=(0.3, -0.5), beta1=(12.0, 12.0), beta2=(10.0, 10.0), alpha=0.3, lam=3.0)
 
 
-@check("theorem4-bound")
 def theorem4_bound() -> Record:
     rng = np.random.default_rng(SEED)
     rows = []
@@ -232,6 +239,7 @@ def theorem4_bound() -> Record:
     n1_err = 0.0
     violations = []
     skipped_long = 0
+    integrated: list[Case] = []
     for case in fuzz_cases(N_FUZZ, rng):
         c, _ = case.rates()
         T_star = gains.theorem4_time_bound(case.eps0, case.alpha, case.beta1, case.beta2, case.lam)
@@ -242,6 +250,7 @@ def theorem4_bound() -> Record:
         T_meas, _ = measured_time(case)
         row = {"n": case.n, "c_minus_lambda": c - case.lam, "T_bound": T_star, "T_bound_level": T_lvl, "T_measured": T_meas}
         rows.append(row)
+        integrated.append(case)
         worst_ratio = max(worst_ratio, T_meas / T_lvl)
         if not T_meas <= T_lvl * (1 + TIME_REL_TOL) or T_meas > T_star * (1 + TIME_REL_TOL):
             violations.append(row)
@@ -269,15 +278,26 @@ def theorem4_bound() -> Record:
         cross.append(abs(measured_time(case, y_stop)[0] - measured_time_eps(case, ratio)) / measured_time_eps(case, ratio))
     table1 = _table1_case()
     vac = printed_bound_is_vacuous(table1)
+    # the evidence validated: the same motions at a 100× tighter tolerance, and in ε coordinates (cross)
+    T_table1, _ = measured_time(table1)
+    fine = []
+    for case, coarse_T in [(table1, T_table1)] + [(c, r["T_measured"]) for c, r in zip(integrated, rows)][:N_VALIDATE]:
+        fine_T, _ = measured_time(case, rtol=RTOL / 100)
+        fine.append(abs(coarse_T - fine_T) / fine_T)
+    accuracy = max(fine)
+    cross_max = max(cross) if cross else 0.0
+    if not (accuracy <= VALIDATION_REL_TOL and cross_max <= CROSS_REL_TOL):
+        raise EvidenceError(f"integrated reaching times not reproduced: at a 100× tighter tolerance {accuracy:.3g} "
+                            f"(allowed {VALIDATION_REL_TOL:g}), in ε coordinates {cross_max:.3g} (allowed {CROSS_REL_TOL:g})")
     above_ok = not math.isfinite(T_above) and abs(measured_scaled - predicted) <= 1e-6 * predicted and limit > 0
     ok = not violations and n1_err <= TIME_REL_TOL and math.isfinite(T_below) and above_ok
-    verdict = "corrected" if ok and vac["min_rhs_minus_T"] > 0 else ("holds" if ok else "fails")
+    verdict = "holds" if ok else "fails"
     return Record(
         id="theorem4-bound",
         equations=["(5)", "(6)", "(9)", "(10)", "(12)", "(13)", "(14)", "(15)", "(16)"],
         claim=(
             "The sliding motion (5) reaches ε = 0 in finite time if 2αλ_min(β₁) − λ > 0, with "
-            "T_s ≤ ln(1 + e^(2αλ_min(β₁)T_s)V^α(0)/a₂)/(2αλ_min(β₁) − λ) (6), a₂ of (15)."
+            "T_s ≤ ln(1 + e^(2αλ_min(β₁)t)V^α(0)/a₂)/(2αλ_min(β₁) − λ) (6), a₂ of (15)."
         ),
         method=(
             "(9) checked by AD of V along (5) at 1000 random points per n; the integrated (12) checked against its ODE "
@@ -289,6 +309,9 @@ def theorem4_bound() -> Record:
         ),
         verdict=verdict,
         evidence={
+            "integration_accuracy": {"max_rel_time_difference_at_rtol_over_100": accuracy, "tolerance": VALIDATION_REL_TOL,
+                                     "cases_at_rtol_over_100": len(fine), "polar_vs_eps_max_rel": cross_max,
+                                     "polar_vs_eps_tolerance": CROSS_REL_TOL, "polar_vs_eps_cases": len(cross)},
             "derived_bound": "T_s ≤ ln(1 + (c − λ)V^α(0)/b)/(c − λ), c = 2αλmin(β1), b = 2^(1−α)αλmin(β2), V(0) = ½‖ε(0)‖²",
             "inequality_9_by_AD": inequality_9_sampled(rng),
             "integrated_12_ode_residual": closed_form_derivative_residual(rng),
@@ -315,17 +338,22 @@ def theorem4_bound() -> Record:
                 "eps0": list(table1.eps0),
                 "c_minus_lambda": table1.rates()[0] - table1.lam,
                 "T_bound_derived": gains.theorem4_time_bound(table1.eps0, 0.3, 12.0, 10.0, 3.0),
-                "T_measured_to_1e-9_V^alpha": measured_time(table1)[0],
+                "T_measured_to_1e-9_V^alpha": T_table1,
                 "printed_6": vac,
             },
             "cases": rows,
         },
-        corrected=(
-            "Integrating (12) from 0 to T_s gives −V^α(0) ≤ −a₂[e^((c−λ)T_s) − 1] (no factor e^(cT_s) on the left of "
-            "(13)), hence T_s ≤ ln(1 + V^α(0)/a₂)/(c − λ) with c = 2αλ_min(β₁), a₂ of (15), V(0) = ½‖ε(0)‖². As printed, "
-            "(6) holds for every large T_s and bounds nothing. The condition c > λ is sufficient, not necessary: for "
-            "c ≤ λ the motion still reaches 0 by T_s ≤ ln(1 − (λ − c)V^α(0)/b)/(c − λ) (b = 2^(1−α)αλ_min(β₂)) when "
-            "(λ − c)V^α(0) < b (T_s ≤ V^α(0)/b at c = λ); otherwise no finite time is guaranteed, and for n = 1 ε "
-            "then only decays exponentially."
-        ) if verdict != "holds" else None,
+        corrected=None if verdict == "holds" else "the derived bound is violated; see evidence.bound_violations.",
+        headline=(f"{len(violations)} violations of (6) (t = 0) in {len(rows)} cases; n = 1 vs closed form {g3(n1_err)}; "
+                  f"integration accuracy {g3(max(accuracy, cross_max))}; with t = T_s (the proof's last line) (6) holds for every T"),
+        reading=(
+            "(6) has e^(2αλ_min(β₁)t)·V^α(0) with a lowercase t beside V^α(0): read as the initial instant t = 0 (the "
+            "value of e^(ct)V^α(t) at t = 0, which integrating (12) from 0 produces), (6) is T_s ≤ ln(1 + V^α(0)/a₂)/(c − λ), "
+            "c = 2αλ_min(β₁): exactly the bound derived here, and it holds. Any fixed t ≥ 0 gives a weaker true bound. "
+            "Not adopted: t = T_s, the proof's last line (after (16)), whose e^(cT_s) comes from a slip in (13) "
+            "(integrating (12) gives −V^α(0) on the left, not −e^(cT_s)V^α(0)); with it (6) is satisfied by every T ≥ 0 "
+            "and bounds nothing (evidence.table1.printed_6). The condition c > λ is sufficient, not necessary "
+            "(evidence.c_le_lambda_n1): for c ≤ λ the motion still reaches 0 by ln(1 − (λ − c)V^α(0)/b)/(c − λ) "
+            "(b = 2^(1−α)αλ_min(β₂)) when (λ − c)V^α(0) < b."
+        ),
     )
