@@ -18,19 +18,21 @@ from verification.record import VERDICTS, Record
 
 # The verdicts the suite reaches; a change in any of them is a change in what ntsmc claims about the paper.
 EXPECTED_VERDICTS = {
-    "surface-derivative": "corrected",
+    "surface-derivative": "holds",
     "closed-loop-ntsmc": "holds",
     "closed-loop-stw": "corrected",
     "lyapunov-stw": "corrected",
     "gain-condition": "holds",
-    "theorem4-bound": "corrected",
-    "theorem7-reaching": "corrected",
+    "theorem4-bound": "holds",
+    "theorem7-reaching": "holds",
     "theorem9-reaching": "holds",
     "nonsingularity": "fails",
     "paper-assumptions": "fails",
     "c-conformance": "holds",
-    "linear-limit": "corrected",
+    "linear-limit": "holds",
 }
+# the claims that are ntsmc's own (a verdict other than holds there is a failure of ntsmc, not a finding)
+NTSMC_CLAIMS = {"c-conformance"}
 PIN = 1e-9  # pinned numbers are deterministic (fixed seeds, closed forms); 1e-9 allows libm differences only
 PIN_SIM = 1e-6  # numbers read off an integrated trajectory (the native engine's RK4 with libm sin/cos)
 
@@ -45,14 +47,21 @@ def ev(records: dict[str, dict], cid: str) -> dict:
 
 
 # ------------------------------------------------------------------ records
-def test_every_check_runs_in_the_issues_order(records: dict[str, dict]) -> None:
+def test_every_check_runs_in_the_listed_order(records: dict[str, dict]) -> None:
     assert list(records) == list(verification.CHECK_IDS) == list(EXPECTED_VERDICTS)
+    assert [cid for cid, _ in verification.CHECKS] == list(verification.CHECK_IDS)
 
 
 def test_records_have_the_schema(records: dict[str, dict]) -> None:
     for r in records.values():
-        assert set(r) == {"id", "equations", "claim", "method", "verdict", "evidence", "corrected"}
+        assert set(r) == {"id", "equations", "claim", "method", "verdict", "evidence", "corrected", "headline",
+                          "reading", "subject", "guarantees"}
         assert r["verdict"] in VERDICTS
+        assert r["subject"] == ("ntsmc" if r["id"] in NTSMC_CLAIMS else "paper"), r["id"]
+        assert r["headline"] and "\n" not in r["headline"] and "see the JSON" not in r["headline"], r["id"]
+        if r["subject"] == "paper" and r["verdict"] != "holds":
+            assert "Refuted" in r["reading"] or "refuted" in r["reading"], r["id"]  # the reading it refutes, stated
+        assert all(r["guarantees"].values()), (r["id"], r["guarantees"])
         assert r["equations"] and all(re.fullmatch(r"\(\d+\)", e) for e in r["equations"]), r["id"]
         assert r["claim"] and r["method"]
         assert (r["corrected"] is None) == (r["verdict"] == "holds"), r["id"]
@@ -62,21 +71,53 @@ def test_records_have_the_schema(records: dict[str, dict]) -> None:
 
 def test_verdicts_are_pinned(records: dict[str, dict]) -> None:
     assert {k: r["verdict"] for k, r in records.items()} == EXPECTED_VERDICTS
+    assert verification.failures(records.values()) == []
+    assert verification.exit_code(records.values()) == 0
+
+
+def test_the_summary_prints_the_records_own_headline(records: dict[str, dict]) -> None:
+    from verification.summary import headline
+
+    for r in records.values():
+        assert headline(r) == r["headline"]
+    assert headline({"id": "x", "evidence": {"error": "boom\nmore"}}) == "error: boom"
+
+
+def _rec(**kw: object) -> dict:
+    base = {"id": "x", "verdict": "holds", "evidence": {}, "subject": "paper", "guarantees": {}}
+    return {**base, **kw}
+
+
+def test_failures_tell_findings_about_the_paper_from_failures_of_ntsmc() -> None:
+    assert verification.failures([_rec(verdict="fails"), _rec(verdict="corrected")]) == []
+    assert verification.failures([_rec(subject="ntsmc", verdict="fails")]) == ["x: ntsmc's claim fails"]
+    assert verification.failures([_rec(guarantees={"g": False, "h": True})]) == ["x: guarantee g failed"]
+    assert verification.failures([_rec(evidence={"error": "EvidenceError: no"})]) == ["x: could not run: EvidenceError: no"]
+    assert verification.exit_code([_rec(verdict="fails")]) == 0
+    assert verification.exit_code([_rec(guarantees={"g": False})]) == 1
 
 
 def test_a_record_without_correction_is_refused() -> None:
     with pytest.raises(ValueError, match="corrected statement"):
-        Record("x", ["(1)"], "c", "m", "fails")
+        Record("x", ["(1)"], "c", "m", "fails", headline="h", reading="r")
     with pytest.raises(ValueError, match="verdict"):
-        Record("x", ["(1)"], "c", "m", "maybe", corrected="y")
+        Record("x", ["(1)"], "c", "m", "maybe", corrected="y", headline="h")
+    with pytest.raises(ValueError, match="headline"):
+        Record("x", ["(1)"], "c", "m", "holds")
+    with pytest.raises(ValueError, match="reading"):
+        Record("x", ["(1)"], "c", "m", "fails", corrected="y", headline="h")
+    Record("x", ["(1)"], "c", "m", "fails", corrected="y", headline="h", subject="ntsmc")  # ntsmc's claims need none
 
 
 # ------------------------------------------------------------ per check
 def test_surface_derivative(records: dict[str, dict]) -> None:
     e = ev(records, "surface-derivative")
-    assert e["max_rel_residual_A_printed_x_dropped"] <= 1e-12
+    # x read as a multiplication sign: (21) is the derivative to rounding
+    assert e["max_rel_residual_A_21_x_as_product"] <= 1e-12
     assert e["max_rel_residual_sdot_23"] <= 1e-12
-    assert e["max_rel_residual_A_printed_with_x"]["x=1.3 (q1(0))"] > 0.1
+    assert "multiplication" in records["surface-derivative"]["reading"]
+    # as a scalar symbol only x = 1 fits: without the middle term (x = 0) A is wrong
+    assert e["max_rel_residual_A_21_x_as_a_scalar_symbol"]["x=0"] > 0.1
     assert e["residual_is_affine_in_x"]
     assert e["ntsmc_laws"]["agrees"] and e["ntsmc_laws_guard_region"]["agrees"]
     assert sum(v["points"] for k, v in e["per_sample_set"].items() if k.startswith("n=")) >= 3000
@@ -134,12 +175,15 @@ def test_theorem4_bound(records: dict[str, dict]) -> None:
     assert e["max_measured_over_bound"] <= 1 + 1e-7
     assert e["n1_max_rel_error_vs_closed_form"] <= 1e-7
     assert e["polar_vs_eps_coordinates_max_rel_time_difference"] <= 1e-6
+    acc = e["integration_accuracy"]
+    assert acc["max_rel_time_difference_at_rtol_over_100"] <= 1e-8 and acc["cases_at_rtol_over_100"] >= 7
+    assert "t = 0" in records["theorem4-bound"]["reading"]
     t1 = e["table1"]
     # c = 7.2, b = 2^0.7·0.3·10, V(0) = 0.17: T = ln(1 + (c − λ)V^α/b)/(c − λ)
     c, b = 7.2, 2**0.7 * 3.0
     assert t1["T_bound_derived"] == pytest.approx(math.log1p(4.2 * 0.17**0.3 / b) / 4.2, rel=PIN)
     assert t1["T_measured_to_1e-9_V^alpha"] <= t1["T_bound_derived"]
-    assert t1["printed_6"]["min_rhs_minus_T"] > 0  # every T satisfies the printed (6)
+    assert t1["printed_6"]["min_rhs_minus_T"] > 0  # with t = T_s every T satisfies (6): that reading bounds nothing
     cl = e["c_le_lambda_n1"]
     assert cl["below_threshold_T_measured"] == pytest.approx(cl["below_threshold_T_bound"], rel=1e-7)
     assert not cl["above_threshold_reached_zero_by_t20"]
@@ -155,12 +199,14 @@ def test_theorem7_reaching(records: dict[str, dict]) -> None:
     assert c["measured_T_r"] == pytest.approx(1.0, rel=1e-12)  # |s₂(0)|/(η₂ − D̄) = 1/(5 − 4)
     assert c["bound_with_lambda_max"] == pytest.approx(math.sqrt(2) / 11, rel=1e-12)
     assert not e["sliding_phase_without_theorem4_condition"]["reached_zero_by_t20"]
+    assert "λ_min(η)" in records["theorem7-reaching"]["reading"]
 
 
 def test_theorem9_reaching(records: dict[str, dict]) -> None:
     e = ev(records, "theorem9-reaching")
     assert e["bound_violations"] == []
     assert e["max_relative_increase_of_V"] < 0
+    assert e["integration_accuracy"]["max_rel_time_difference_at_rtol_over_100"] <= 1e-8
     assert min(v["min_bound_over_measured"] for v in e["perturbations"].values()) > 10
     t = e["table1_s0_1_z0_0"]["delta=0.2"]
     # V(0) = ξᵀPξ at ξ = (1, 0): (81 + 20)/2; T = 2√V(0)/κ
@@ -199,6 +245,12 @@ def test_paper_assumptions(records: dict[str, dict]) -> None:
     assert j2["sup_|d_dot|"] == pytest.approx(15.34763694617238, rel=PIN_SIM)
     assert j2["sup_|d_dot|_steady"] == pytest.approx(2.21730946476217, rel=PIN_SIM)
     assert e["recommended_gains_for_sup_d_dot"]["check_passes"]
+    # the one-sided reading of (33), d ≤ δ|s|^½ as printed, fails too
+    assert all(v > 1e4 for v in e["one_sided_33"]["delta_needed_for_d_le_delta_sqrt_abs_s"].values())
+    v = e["trajectory_validation"]
+    assert v["reintegrated"]["max_abs_q_difference_rad"] <= 1e-10
+    assert v["reference_50"]["max_abs_e_difference"] <= 1e-12
+    assert v["law"]["tau_max_rel"] <= 1e-10 and v["law"]["z_update_max_abs_error"] == 0.0
 
 
 def test_c_conformance(records: dict[str, dict]) -> None:
@@ -206,8 +258,12 @@ def test_c_conformance(records: dict[str, dict]) -> None:
     assert e["total_points"] >= 30_000 and e["native_surface"]["points"] >= 10_000
     assert e["max_rel_residual"] <= 1e-10
     assert e["z_update_exact"]
-    assert all(r["points_in_guard"] > 0 for r in e["fmus"].values())
+    assert all(r["points_in_guard"] > 0 for k, r in e["fmus"].items() if not k.endswith("c-tsmc"))
     assert e["fmus"]["fmi3/st-ntsmc"]["printed_plus_z_u_max_rel"] > 1e-3
+    assert set(e["fmus"]) == {f"fmi{v}/{law}" for v in (2, 3) for law in ("st-ntsmc", "ntsmc-sign", "ntsmc-sat",
+                                                                            "ntsmc-smooth", "c-tsmc")}
+    assert all(r["points_doStep_without_read"] > 100 for r in e["fmus"].values())
+    assert all(e["fmus"][f"fmi{v}/st-ntsmc"]["no_read_steps_with_s_near_a_sign_change"] > 50 for v in (2, 3))
 
 
 def test_linear_limit(records: dict[str, dict]) -> None:
@@ -235,6 +291,8 @@ def test_surface_check_catches_the_printed_x(monkeypatch: pytest.MonkeyPatch) ->
     rec = verification.run_one("surface-derivative")
     assert "error" not in rec["evidence"]
     assert not rec["evidence"]["ntsmc_laws"]["agrees"]
+    assert rec["verdict"] == "holds"  # the paper is right; ntsmc is not
+    assert "surface-derivative: guarantee ntsmc_laws_surface_and_A_agree failed" in verification.failures([rec])
 
 
 def test_stw_check_catches_the_printed_sign(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -245,13 +303,39 @@ def test_stw_check_catches_the_printed_sign(monkeypatch: pytest.MonkeyPatch) -> 
         return -b_inverse_times(self.model, x1, x2, t, bracket + self.k1 * np.sqrt(np.abs(s)) * np.sign(s) + z), s
 
     monkeypatch.setattr(STNTSMC, "control", printed)
-    assert verification.run_one("closed-loop-stw")["verdict"] == "fails"
+    rec = verification.run_one("closed-loop-stw")
+    assert rec["verdict"] == "corrected"  # a finding about the paper, unchanged
+    assert rec["guarantees"] == {"ntsmc_laws_stntsmc_gives_32": False}
 
 
 def test_gain_check_catches_a_wrong_margin(monkeypatch: pytest.MonkeyPatch) -> None:
     real = gains.delta_max_34
     monkeypatch.setattr(gains, "delta_max_34", lambda k1, k2: 1.01 * real(k1, k2))
-    assert verification.run_one("gain-condition")["verdict"] == "fails"
+    rec = verification.run_one("gain-condition")
+    assert rec["verdict"] == "holds"  # z3 decides the paper's claim; the wrong margin is ntsmc's
+    assert not rec["guarantees"]["ntsmc_gains_certified_delta_is_the_boundary"]
+
+
+def test_ntsmc_check_catches_a_switching_function_that_agrees_with_itself(monkeypatch: pytest.MonkeyPatch) -> None:
+    from ntsmc.laws import NTSMC
+
+    real = NTSMC.psi
+    monkeypatch.setattr(NTSMC, "psi", lambda self, s: 0.5 * real(self, s))  # half the switching gain
+    rec = verification.run_one("closed-loop-ntsmc")
+    assert rec["verdict"] == "holds"
+    assert rec["guarantees"] == {"ntsmc_laws_ntsmc_gives_24": False}
+
+
+def test_unvalidated_evidence_is_an_error_not_a_finding(monkeypatch: pytest.MonkeyPatch) -> None:
+    import verification.theorem4 as t4
+
+    real = t4.measured_time
+    # a sloppier integration whenever the check asks for the tighter one: the two disagree
+    monkeypatch.setattr(t4, "measured_time", lambda case, *a, rtol=t4.RTOL, **k: real(case, *a, rtol=1e-4, **k)
+                        if rtol < t4.RTOL else real(case, *a, **k))
+    rec = verification.run_one("theorem4-bound")
+    assert rec["evidence"]["error"].startswith("EvidenceError: integrated reaching times not reproduced")
+    assert verification.exit_code([rec]) == 1
 
 
 # ------------------------------------------------------------------ CLI
@@ -259,11 +343,21 @@ def test_cli_writes_the_records(tmp_path) -> None:  # type: ignore[no-untyped-de
     from ntsmc.cli import main
 
     out = tmp_path / "v.json"
-    res = CliRunner().invoke(main, ["verify", "--only", "surface-derivative", "--only", "gain-condition", "--json", str(out)])
-    assert res.exit_code == 0, res.output
+    res = CliRunner().invoke(main, ["verify", "--only", "surface-derivative", "--only", "nonsingularity", "--json", str(out)])
+    assert res.exit_code == 0, res.output  # a claim of the paper that fails is a finding: exit 0
     data = json.loads(out.read_text())
-    assert [r["id"] for r in data] == ["surface-derivative", "gain-condition"]
-    assert "corrected" in res.output and "holds" in res.output
+    assert [r["id"] for r in data] == ["surface-derivative", "nonsingularity"]
+    assert "fails" in res.output and "holds" in res.output
+
+
+def test_cli_exits_non_zero_when_an_ntsmc_guarantee_fails(monkeypatch: pytest.MonkeyPatch) -> None:
+    from ntsmc.cli import main
+
+    real = gains.delta_max_34
+    monkeypatch.setattr(gains, "delta_max_34", lambda k1, k2: 1.01 * real(k1, k2))
+    res = CliRunner().invoke(main, ["verify", "--only", "gain-condition"])
+    assert res.exit_code == 1, res.output
+    assert "guarantee ntsmc_gains_certified_delta_is_the_boundary failed" in " ".join(res.output.split())  # rich wraps
 
 
 def test_cli_rejects_an_unknown_check() -> None:
