@@ -123,7 +123,7 @@ def surface_A(t: float, eps: Vector, deps: Vector, p: SurfaceParams) -> Vector:
     """A = d/dt[e^(−λt) (εᵀε)^(−α) ε] (21), so that ṡ = ε̈ + β₁ε̇ + β₂A (23).
 
     Derived: A = e^(−λt)[−λ r^(−α) ε − 2α r^(−α−1)(εᵀε̇) ε + r^(−α) ε̇], r = εᵀε.
-    (The printed (21) carries a stray factor x in the middle term.) Where the
+    (The x in the middle term of the printed (21) is a multiplication sign.) Where the
     guard is active (‖ε‖ < eps_guard), r is the constant eps_guard², so the middle
     term vanishes and A stays the exact derivative of the guarded surface.
     """

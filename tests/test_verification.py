@@ -415,3 +415,15 @@ def test_ntsmc_reaching_never_exceeds_the_corrected_27(c: tuple) -> None:
     T = max(reach_time_component(s0[i], eta[i], lambda t, i=i: -dbar / om[i] * (math.cos(om[i] * t) - 1.0), s0[i] / eta[i])
             for i in range(eta.size))  # fmt: skip
     assert T <= gains.theorem7_reaching_bound(s0, eta, dbar) * (1 + 1e-9)
+
+
+# ------------------------------------------------------------- README
+def test_the_readme_verdict_table_matches_the_pinned_verdicts() -> None:
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    section = text.split("## What the paper gets wrong", 1)[1].split("\n## ", 1)[0]
+    rows = re.findall(r"^\| `([a-z0-9-]+)` \| [^|]+ \| (holds|corrected|fails) \|", section, flags=re.M)
+    assert dict(rows) == EXPECTED_VERDICTS
+    counts = {v: sum(x == v for x in EXPECTED_VERDICTS.values()) for v in VERDICTS}
+    assert f"gives {counts['holds']} holds, {counts['corrected']} corrected, {counts['fails']} fails" in section
