@@ -146,7 +146,7 @@ def _random_params(rng: np.random.Generator) -> dict[str, float]:
     }  # fmt: skip
 
 
-def _start_values(vr: dict[str, int], par: dict[str, float]) -> dict[str, float]:
+def start_values(vr: dict[str, int], par: dict[str, float]) -> dict[str, float]:
     """The parameters by the FMU's own names: a scalar gain the FMU declares per joint (k1[1], k1[2]) gets both."""
     out = {}
     for name, value in par.items():
@@ -193,7 +193,7 @@ def fmu_conformance(fmi: int, law: str, rng: np.random.Generator, instances: int
         t0 = float(rng.uniform(-2, 2))  # the master's start time: the surface's t counts from it
         with Slave(locate("controller", fmi), f"conformance{inst}") as sl:
             sl.set_start({"law": LAW_INDEX[law], "use_external_reference": True, "use_external_model": True,
-                          **_start_values(sl.vr, par)})  # fmt: skip
+                          **start_values(sl.vr, par)})  # fmt: skip
             sl.initialize(t0)
             # one long first step, so that the points cover surface times t - t0 in [0, 2] s
             # (inputs at their start values 0: s = 0, z stays)
