@@ -240,7 +240,6 @@ def gain_condition() -> Record:
     proved = all(x.status == "proved" for x in (equiv, exact_suff, exact_nec, implies))
     margins_ok = lam_in > 0 > lam_out and lam_exact_in > 0 > lam_exact_out
     ok = proved
-    numerics_ok = sampled["disagreements"] == 0 and sampled_exact["disagreements"] == 0 and margins_ok
     return Record(
         id="gain-condition",
         equations=["(34)", "(41)"],

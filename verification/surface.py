@@ -161,7 +161,6 @@ def surface_derivative() -> Record:
     per_n: dict[str, object] = {}
     worst = {f"A_rel_residual_x={x:g}": 0.0 for x in x_values}
     worst_lin = worst_sdot = worst_law_s = worst_law_A = 0.0
-    min_x_effect = math.inf
     for n in DIMS:
         P = random_points(n, N_RANDOM, rng)
         r = _eval(n, P, x_values)

@@ -1,0 +1,416 @@
+"""Mutation testing: do the tests (and `ntsmc verify`) notice a plausible single-point bug?
+
+A curated list of mutants of the C core, the FMU wrapper, the Python laws, models, gains and
+metrics. Each mutant is a (file, exact original snippet, replacement) triple, applied one at a
+time to a temporary copy of the tree, which then runs the tests that cover the file (and, with
+``--verify``, ``ntsmc verify``). A mutant is *killed* when a test fails (or the run exceeds its
+time limit), *survives* otherwise; a mutant whose snippet is no longer in the file (the code
+changed) is *stale* and one whose snippet occurs more than once is *ambiguous*: both are
+reported and left out of the kill rate, as are the mutants marked equivalent (no input can tell
+them from the original; the reason is given) that survive.
+
+    python -m verification.mutation [--only ID ...] [--verify] [--out DIR] [--jobs-timeout S]
+
+writes DIR/mutation.json and DIR/mutation.md (default: benchmarks/results/). It runs in the
+`thorough` profile, not in every CI run: about one to two minutes per mutant on two cores. Add a
+mutant here whenever a bug is found that the tests missed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CORE = "fmu_src/core/ntsmc_core.c"
+COSIM = "fmu_src/fmi/cosimulation.c"
+FMI2 = "fmu_src/fmi/fmi2Functions.c"
+FMI3 = "fmu_src/fmi/fmi3Functions.c"
+CTRL = "fmu_src/Controller/model.c"
+PLANT = "fmu_src/Plant/model.c"
+LAWS, MODELS, GAINS, METRICS = "ntsmc/laws.py", "ntsmc/models.py", "ntsmc/gains.py", "ntsmc/metrics.py"
+
+# The tests that cover each file (the first failure ends a run: -x).
+TESTS: dict[str, tuple[str, ...]] = {
+    CORE: ("tests/test_native.py", "tests/test_fmu_edges.py", "tests/test_cosim.py", "tests/test_fmu.py"),
+    COSIM: ("tests/test_fmu_edges.py", "tests/test_fmu.py", "tests/test_cosim.py", "tests/test_fmi_stateful.py"),
+    FMI2: ("tests/test_fmu.py", "tests/test_fmu_edges.py", "tests/test_fmi_stateful.py"),
+    FMI3: ("tests/test_fmu.py", "tests/test_fmu_edges.py", "tests/test_fmi_stateful.py"),
+    CTRL: ("tests/test_fmu_edges.py", "tests/test_fmu.py", "tests/test_cosim.py"),
+    PLANT: ("tests/test_fmu.py", "tests/test_cosim.py"),
+    LAWS: ("tests/test_laws.py", "tests/test_native.py", "tests/test_simulate.py"),
+    MODELS: ("tests/test_models.py", "tests/test_native.py", "tests/test_simulate.py"),
+    GAINS: ("tests/test_gains.py", "tests/test_fmu_edges.py"),
+    METRICS: ("tests/test_metrics.py", "tests/test_reproduce.py"),
+}
+C_FILES = {CORE, COSIM, FMI2, FMI3, CTRL, PLANT}
+
+
+@dataclass(frozen=True)
+class Mutant:
+    """One single-point change: `original` (exact, once in `path`) becomes `replacement`."""
+
+    id: str
+    path: str
+    original: str
+    replacement: str
+    note: str = ""
+    equivalent: str = ""  # why no input can distinguish it (then a survivor is not counted)
+
+
+M = Mutant
+MUTANTS: tuple[Mutant, ...] = (
+    # ---------------------------------------------------------------- C core: surface and A
+    M("core-guard-lt-le", CORE, "const int guarded = r < eg2;", "const int guarded = r <= eg2;",
+      equivalent="at r = ε_g² both branches give the same s, and A differs only by the middle term "
+                 "2α e^(−λt) r^(−α−1)(εᵀε̇)ε, which the tests reach only at measure-zero r"),
+    M("core-surface-decay-sign", CORE, "el = exp(-p->lambda * t);", "el = exp(p->lambda * t);"),
+    M("core-surface-alpha-sign", CORE, "ra = pow(r, -p->alpha);", "ra = pow(r, p->alpha);"),
+    M("core-A-mid-factor", CORE, "mid = el * 2.0 * p->alpha * ra / r * ed;", "mid = el * p->alpha * ra / r * ed;"),
+    M("core-A-mid-sign", CORE, "if (!guarded) A[i] = A[i] - mid * eps[i];", "if (!guarded) A[i] = A[i] + mid * eps[i];"),
+    M("core-A-mid-guarded", CORE, "if (!guarded) A[i] = A[i] - mid * eps[i];", "A[i] = A[i] - mid * eps[i];"),
+    M("core-A-lambda-sign", CORE, "A[i] = ela * (deps[i] - p->lambda * eps[i]);",
+      "A[i] = ela * (deps[i] + p->lambda * eps[i]);"),
+    M("core-s-beta1", CORE, "s[i] = deps[i] + p->beta1[i] * eps[i] + p->beta2[i] * ela * eps[i];",
+      "s[i] = deps[i] + p->beta2[i] * eps[i] + p->beta2[i] * ela * eps[i];"),
+    M("core-ed-index", CORE, "const double ed = eps[0] * deps[0] + eps[1] * deps[1];",
+      "const double ed = eps[0] * deps[0] + eps[1] * deps[0];"),
+    # ---------------------------------------------------------------- C core: laws
+    M("core-st-plus-z", CORE, "sw = p->k1 * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];",
+      "sw = p->k1 * sqrt(fabs(s[i])) * sign_of(s[i]) + z[i];", "the printed (30)"),
+    M("core-st-no-sqrt", CORE, "sw = p->k1 * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];",
+      "sw = p->k1 * fabs(s[i]) * sign_of(s[i]) - z[i];"),
+    M("core-sat-clip", CORE, "r = r > 1.0 ? 1.0 : (r < -1.0 ? -1.0 : r);", "r = r > 1.0 ? 1.0 : r;"),
+    M("core-smooth-norm", CORE, "sw = p->eta[i] * (s[i] / (nrm + p->boundary_layer));",
+      "sw = p->eta[i] * (s[i] / (fabs(s[i]) + p->boundary_layer));"),
+    M("core-sign-eta-index", CORE, "sw = p->eta[i] * sign_of(s[i]);", "sw = p->eta[0] * sign_of(s[i]);"),
+    M("core-bracket-beta1", CORE, "v[i] = f[i] - qd_ddot[i] + p->beta1[i] * ed[i] + p->beta2[i] * A[i];",
+      "v[i] = f[i] - qd_ddot[i] + p->beta1[i] * ed[i] + p->beta1[i] * A[i];"),
+    M("core-bracket-xdd-sign", CORE, "v[i] = f[i] - qd_ddot[i] + p->beta1[i] * ed[i] + p->beta2[i] * A[i];",
+      "v[i] = f[i] + qd_ddot[i] + p->beta1[i] * ed[i] + p->beta2[i] * A[i];"),
+    M("core-f-sign", CORE, "    f[0] = -f[0];\n", "    f[0] = f[0];\n"),
+    M("core-u-sign", CORE, "    u[1] = -Mv[1];\n", "    u[1] = Mv[1];\n"),
+    M("core-z-update-sign", CORE, "for (i = 0; i < N; i++) z[i] = z[i] - Ts * p->k2 * sign_of(s[i]);",
+      "for (i = 0; i < N; i++) z[i] = z[i] + Ts * p->k2 * sign_of(s[i]);"),
+    M("core-z-update-k1", CORE, "for (i = 0; i < N; i++) z[i] = z[i] - Ts * p->k2 * sign_of(s[i]);",
+      "for (i = 0; i < N; i++) z[i] = z[i] - Ts * p->k1 * sign_of(s[i]);"),
+    M("core-ctsmc-s", CORE, "            s[i] = e[i] + p->beta[i] * sg;\n            v[i]",
+      "            s[i] = e[i] - p->beta[i] * sg;\n            v[i]"),
+    M("core-ctsmc-2g", CORE, "v[i] = qd_ddot[i] - s2g / (p->beta[i] * p->gamma)",
+      "v[i] = qd_ddot[i] - s2g / (p->beta[i])"),
+    M("core-ctsmc-eta2", CORE, "- p->eta1[i] * s[i] - p->eta2[i] * sig_pow(s[i], p->phi);",
+      "- p->eta1[i] * s[i] - p->eta2[i] * sig_pow(s[i], p->gamma);"),
+    M("core-sig-pair", CORE, "*sig_2g = (a > 0.0 ? ax / a : 0.0) * sg;", "*sig_2g = (a > 0.0 ? ax * a : 0.0) * sg;"),
+    M("core-singular-tol", CORE, "return !isfinite(det) || !(fabs(det) > 1e-14 * scale);",
+      "return !isfinite(det) || !(fabs(det) > 1e-6 * scale);", "tolerance raised by eight orders"),
+    M("core-singular-none", CORE, "return !isfinite(det) || !(fabs(det) > 1e-14 * scale);",
+      "return !isfinite(det) || !(fabs(det) > 0.0 * scale);"),
+    # ---------------------------------------------------------------- C core: arm, plant, RK4, reference
+    M("core-coriolis-sign", CORE, "C[1] = h * (qdot[0] * qdot[0]);", "C[1] = -h * (qdot[0] * qdot[0]);"),
+    M("core-coriolis-2", CORE, "C[0] = -h * (qdot[1] * qdot[1]) - 2.0 * h * qdot[0] * qdot[1];",
+      "C[0] = -h * (qdot[1] * qdot[1]) - h * qdot[0] * qdot[1];"),
+    M("core-gravity-c12", CORE, "G[1] = m2 * l2 * g * c12;", "G[1] = m2 * l2 * g * c1;"),
+    M("core-m12", CORE, "const double m12 = l2 * l2 * m2 + l1 * l2 * m2 * c2;",
+      "const double m12 = l2 * l2 * m2 + 2.0 * l1 * l2 * m2 * c2;"),
+    M("core-friction-sign", CORE, "rhs[0] = rhs[0] + e->friction_scale * (qdot[0]",
+      "rhs[0] = rhs[0] - e->friction_scale * (qdot[0]"),
+    M("core-friction2", CORE, "rhs[1] = rhs[1] + e->friction_scale * (0.5 * sin(q[1]));",
+      "rhs[1] = rhs[1] + e->friction_scale * (0.5 * cos(q[1]));"),
+    M("core-disturbance-2w", CORE, "rhs[1] = rhs[1] + e->disturbance_amplitude * cos(2.0 * wt);",
+      "rhs[1] = rhs[1] + e->disturbance_amplitude * cos(wt);"),
+    M("core-rk4-stage-time", CORE, "arm_deriv(a, e, tj + 0.5 * h, xs, tau, k3);", "arm_deriv(a, e, tj + h, xs, tau, k3);"),
+    M("core-rk4-weight", CORE, "x[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);",
+      "x[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + k3[i] + 2.0 * k4[i]);"),
+    M("core-rk4-k3-step", CORE, "for (i = 0; i < 2 * N; i++) xs[i] = x[i] + h * k3[i];",
+      "for (i = 0; i < 2 * N; i++) xs[i] = x[i] + 0.5 * h * k3[i];"),
+    M("core-plant-time-offset", CORE, "ntsmc_arm_rk4(&cfg->plant, &cfg->terms, tk, cfg->Ts, cfg->n_sub, uk, x);",
+      "ntsmc_arm_rk4(&cfg->plant, &cfg->terms, tk + cfg->Ts, cfg->Ts, cfg->n_sub, uk, x);"),
+    M("core-ref-velocity", CORE, "qd_dot[i] = r->amplitude[i] * w * cos(arg);", "qd_dot[i] = r->amplitude[i] * cos(arg);"),
+    M("core-ref-accel-sign", CORE, "qd_ddot[i] = -r->amplitude[i] * w * w * sn;", "qd_ddot[i] = r->amplitude[i] * w * w * sn;"),
+    M("core-loop-e", CORE, "(e + N * k)[i] = x[i] - qd[i];", "(e + N * k)[i] = qd[i] - x[i];"),
+    M("core-open-unit", CORE, "case OPEN_UNIT: return v > 0.0 && v < 1.0;", "case OPEN_UNIT: return v > 0.0 && v <= 1.0;"),
+    M("core-positive", CORE, "case POSITIVE: return v > 0.0;", "case POSITIVE: return v >= 0.0;"),
+    # ---------------------------------------------------------------- FMU wrapper
+    M("ctrl-dostep-s-at-t-plus-h", CTRL, "ntsmc_surface(&M(params), elapsedTime(comp), e, ed, s, A);",
+      "ntsmc_surface(&M(params), elapsedTime(comp) + h, e, ed, s, A);", "s at t + h in doStep without a read"),
+    M("ctrl-dostep-stale-s", CTRL, "    if (comp->isDirtyValues) {\n        /* s_k alone",
+      "    if (0) {\n        /* s_k alone", "doStep always uses the last outputs' s"),
+    M("ctrl-dostep-h", CTRL, "ntsmc_integral_update(&M(params), h, s, M(z));",
+      "ntsmc_integral_update(&M(params), comp->stepSize, s, M(z));"),
+    M("ctrl-reference-time", CTRL, "ntsmc_reference_eval(&M(ref), comp->time, qd, vd, ad);",
+      "ntsmc_reference_eval(&M(ref), elapsedTime(comp), qd, vd, ad);"),
+    M("ctrl-h0", CTRL, "for (i = 0; i < NTSMC_N; i++) h0[i] = C0[i] + G0[i];",
+      "for (i = 0; i < NTSMC_N; i++) h0[i] = C0[i] - G0[i];"),
+    M("ctrl-finite-check", CTRL, "if (!isfinite(u[i]) || !isfinite(s[i]) || !isfinite(e[i]) || !isfinite(ed[i])) {",
+      "if (!isfinite(s[i]) || !isfinite(e[i]) || !isfinite(ed[i])) {"),
+    M("cosim-step-positive", COSIM, "if (!isfinite(h) || !(h > 0.0)) {", "if (!isfinite(h) || !(h >= 0.0)) {"),
+    M("cosim-time-check", COSIM, "if (!isfinite(t) || fabs(t - comp->time) > TIME_TOLERANCE * fmax(1.0, fabs(comp->time))) {",
+      "if (!isfinite(t)) {"),
+    M("cosim-dirty-after-step", COSIM, "    comp->nSteps++;\n    comp->time = comp->stepBase + (double)comp->nSteps * comp->stepSize;\n"
+      "    comp->isDirtyValues = true;\n", "    comp->nSteps++;\n    comp->time = comp->stepBase + (double)comp->nSteps * "
+      "comp->stepSize;\n"),
+    M("cosim-restore-clock", COSIM, "            comp->time = time0;\n", "\n"),
+    M("cosim-dirty-on-set", COSIM, "if (nvr > 0) comp->isDirtyValues = true;", "if (nvr > 1) comp->isDirtyValues = true;"),
+    M("cosim-nan-input", COSIM, "if (type == Float64Type && !isfinite(((const double *)values)[i])) {",
+      "if (0) {"),
+    M("cosim-tuning-check", COSIM, "if (tuning && checkParameters(comp, f) != OK) {", "if (0) {"),
+    M("cosim-state-mask", COSIM, "if (!((int)comp->state & mask)) {", "if (0) {"),
+    M("cosim-start-time", COSIM, "comp->time = startTime;", "comp->time = 0.0;"),
+    # ---------------------------------------------------------------- Python laws
+    M("laws-guard-lt-le", LAWS, "return (floor, True) if r < floor else (r, False)",
+      "return (floor, True) if r <= floor else (r, False)",
+      equivalent="at r = ε_g² both branches give the same r; the middle term of A is then reached only at "
+                 "measure-zero r, and the C core makes the same choice"),
+    M("laws-surface-beta2", LAWS, "return deps + p.beta1 * eps + p.beta2 * (math.exp(-p.lam * t) * r ** (-p.alpha)) * eps",
+      "return deps + p.beta1 * eps + p.beta1 * (math.exp(-p.lam * t) * r ** (-p.alpha)) * eps"),
+    M("laws-A-mid", LAWS, "A = A - (decay * 2.0 * p.alpha * r_a / r * _dot(eps, deps)) * eps",
+      "A = A - (decay * p.alpha * r_a / r * _dot(eps, deps)) * eps"),
+    M("laws-A-lambda", LAWS, "A = decay * r_a * (deps - p.lam * eps)", "A = decay * r_a * (deps + p.lam * eps)"),
+    M("laws-bracket-xdd", LAWS, "bracket = self.model.f(x1, x2, t) - xd_ddot + p.beta1 * deps + p.beta2 * A",
+      "bracket = self.model.f(x1, x2, t) + xd_ddot + p.beta1 * deps + p.beta2 * A"),
+    M("laws-st-plus-z", LAWS, "stw = self.k1 * np.sqrt(np.abs(s)) * np.sign(s) - z",
+      "stw = self.k1 * np.sqrt(np.abs(s)) * np.sign(s) + z"),
+    M("laws-z-update", LAWS, "return z - Ts * self.k2 * np.sign(s)", "return z + Ts * self.k2 * np.sign(s)"),
+    M("laws-sat", LAWS, "return np.clip(s / self.boundary_layer, -1.0, 1.0)", "return np.clip(s / self.boundary_layer, -1.0, 2.0)"),
+    M("laws-smooth", LAWS, "return s / (math.sqrt(_dot(s, s)) + self.boundary_layer)",
+      "return s / (_dot(s, s) + self.boundary_layer)"),
+    M("laws-ctsmc-eta2", LAWS, "- self.eta1 * s - self.eta2 * sig(s, self.phi)", "- self.eta1 * s - self.eta2 * sig(s, self.gamma)"),
+    M("laws-ctsmc-2g", LAWS, "v = xd_ddot - sig_2g / (self.beta * self.gamma)", "v = xd_ddot - sig_2g * (self.beta * self.gamma)"),
+    M("laws-sig-pair", LAWS, "return ax * a * sg, ratio * sg", "return ax * a * sg, ratio"),
+    M("laws-alpha-range", LAWS, "alpha=_scalar_in(\"alpha\", alpha, 0.0, 1.0),", "alpha=_scalar_in(\"alpha\", alpha, 0.0, 2.0),"),
+    M("laws-positive", LAWS, "if not np.all(np.isfinite(arr)) or np.any(arr <= 0):", "if not np.all(np.isfinite(arr)) or np.any(arr < 0):"),
+    # ---------------------------------------------------------------- Python models
+    M("models-coriolis-sign", MODELS, "h * (qdot[0] * qdot[0])])", "-h * (qdot[0] * qdot[0])])"),
+    M("models-m11", MODELS, "m11 = l2 * l2 * m2 + 2.0 * l1 * l2 * m2 * c2 + l1 * l1 * (m1 + m2)",
+      "m11 = l2 * l2 * m2 + l1 * l2 * m2 * c2 + l1 * l1 * (m1 + m2)"),
+    M("models-gravity", MODELS, "G = np.array([m2 * l2 * g * c12 + (m1 + m2) * l1 * g * c1, m2 * l2 * g * c12])",
+      "G = np.array([m2 * l2 * g * c12 + m1 * l1 * g * c1, m2 * l2 * g * c12])"),
+    M("models-friction", MODELS, "return np.array([qdot[0] + 2.0 * math.sin(q[0]), 0.5 * math.sin(q[1])])",
+      "return np.array([qdot[0] + 2.0 * math.sin(q[0]), 0.5 * math.sin(q[0])])"),
+    M("models-disturbance", MODELS, "return np.array([amplitude * math.sin(wt), amplitude * math.cos(2.0 * wt)])",
+      "return np.array([amplitude * math.sin(wt), amplitude * math.cos(wt)])"),
+    M("models-friction-sign", MODELS, "rhs += self.friction_scale * friction_49(q, qdot)", "rhs -= self.friction_scale * friction_49(q, qdot)"),
+    M("models-f-sign", MODELS, "return -np.array([(m22 * h[0] - m12 * h[1]) / det, (m11 * h[1] - m12 * h[0]) / det])",
+      "return np.array([(m22 * h[0] - m12 * h[1]) / det, (m11 * h[1] - m12 * h[0]) / det])"),
+    M("models-payload", MODELS, "return ArmParams(self.m1, self.m2 + payload, self.l1, self.l2, self.g)",
+      "return ArmParams(self.m1 + payload, self.m2, self.l1, self.l2, self.g)"),
+    # ---------------------------------------------------------------- gains
+    M("gains-lambda-max", GAINS, "return 2.0 * a * float(b1.min()), 2.0 ** (1.0 - a) * a * float(b2.min())",
+      "return 2.0 * a * float(b1.max()), 2.0 ** (1.0 - a) * a * float(b2.min())", "λmax(β₁) for λmin"),
+    M("gains-lambda-max-b2", GAINS, "return 2.0 * a * float(b1.min()), 2.0 ** (1.0 - a) * a * float(b2.min())",
+      "return 2.0 * a * float(b1.min()), 2.0 ** (1.0 - a) * a * float(b2.max())"),
+    M("gains-thm4-cond-max", GAINS, "    c = 2.0 * a * float(b1.min())\n    details",
+      "    c = 2.0 * a * float(b1.max())\n    details"),
+    M("gains-thm7-max", GAINS, "g = float(positive(\"eta\", eta).min()) - float(dbar)", "g = float(positive(\"eta\", eta).max()) - float(dbar)"),
+    M("gains-k2min", GAINS, "return k1 * delta * (5.0 * k1 + 4.0 * delta) / (2.0 * (k1 - 2.0 * delta))",
+      "return k1 * delta * (5.0 * k1 + 4.0 * delta) / (k1 - 2.0 * delta)"),
+    M("gains-q12", GAINS, "q12 = -(k1 + 2.0 * delta)", "q12 = -(k1 + delta)"),
+    M("gains-p36", GAINS, "return 0.5 * np.array([[k1 * k1 + 4.0 * k2, -k1], [-k1, 2.0]])",
+      "return 0.5 * np.array([[k1 * k1 + 2.0 * k2, -k1], [-k1, 2.0]])"),
+    M("gains-kappa", GAINS, "return math.sqrt(lp[0]) * lq / lp[1]", "return math.sqrt(lp[1]) * lq / lp[1]"),
+    M("gains-thm4-q", GAINS, "    q = g * Va / b\n", "    q = Va / b\n"),
+    M("gains-delta-max-34", GAINS, "return 4.0 * k1 * k2 / (b + math.sqrt(b * b + 32.0 * k1 * k1 * k2))",
+      "return 4.0 * k1 * k2 / (b + math.sqrt(b * b + 16.0 * k1 * k1 * k2))"),
+    M("gains-lipschitz-6", GAINS, "b = 6.0 + 8.0 * delta1 / k1", "b = 3.0 + 8.0 * delta1 / k1"),
+    # ---------------------------------------------------------------- metrics
+    M("metrics-window", METRICS, "win = t >= window_start - 1e-12 * max(1.0, abs(window_start))",
+      "win = t > window_start + 1e-12 * max(1.0, abs(window_start))"),
+    M("metrics-applied", METRICS, "applied = result.tau[:-1]  # the last row was computed, never applied",
+      "applied = result.tau"),
+    M("metrics-rms", METRICS, "\"rms_error\": float(math.sqrt(np.trapezoid(ew**2, tw) / (tw[-1] - tw[0]))),",
+      "\"rms_error\": float(math.sqrt(np.mean(ew**2))),"),
+    M("metrics-settle", METRICS, "return float(t[above[-1] + 1])", "return float(t[above[-1]])"),
+    M("metrics-settle-never", METRICS, "    if above[-1] == x.size - 1:\n        return None\n", ""),
+    M("metrics-effort", METRICS, "\"control_effort\": float(np.sum(tau**2) * Ts),", "\"control_effort\": float(np.sum(tau**2)),"),
+    M("metrics-chatter", METRICS, "\"chattering_index\": float(np.sum(np.abs(np.diff(tau))) / duration),",
+      "\"chattering_index\": float(np.sum(np.abs(np.diff(tau)))),"),
+    M("metrics-reach", METRICS, "\"reaching_time\": settle_time(t, result.s[:, i], reach_tol),",
+      "\"reaching_time\": settle_time(t, result.e[:, i], reach_tol),"),
+)
+
+
+@dataclass
+class Outcome:
+    id: str
+    path: str
+    status: str  # killed | survived | stale | ambiguous | build-error | equivalent
+    seconds: float = 0.0
+    killed_by: str = ""
+    verify_exit: int | None = None
+    note: str = ""
+    equivalent: str = ""
+    detail: list[str] = field(default_factory=list)
+
+
+def copy_tree(dst: Path) -> None:
+    """The tracked and untracked-but-not-ignored files of the tree, without .venv and build outputs."""
+    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard", "-z"], cwd=ROOT, check=True,
+                           capture_output=True).stdout.decode().split("\0")  # fmt: skip
+    for rel in filter(None, files):
+        src = ROOT / rel
+        if src.is_file():
+            (dst / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dst / rel)
+
+
+def _env(tree: Path) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if k != "NTSMC_CORE_LIB"}
+    env["PYTHONPATH"] = str(tree)  # the copy's ntsmc and verification, not the installed (editable) ones
+    env["HYPOTHESIS_PROFILE"] = "ci"
+    env["PYTHONDONTWRITEBYTECODE"] = "1"
+    return env
+
+
+def _build(tree: Path, timeout: float) -> tuple[bool, str]:
+    p = subprocess.run([sys.executable, "-m", "ntsmc.build"], cwd=tree, env=_env(tree), capture_output=True, text=True,
+                       timeout=timeout)  # fmt: skip
+    return p.returncode == 0, (p.stderr or p.stdout)[-2000:]
+
+
+def _pytest(tree: Path, tests: tuple[str, ...], timeout: float) -> tuple[int, str]:
+    args = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", *tests]
+    try:
+        p = subprocess.run(args, cwd=tree, env=_env(tree), capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return -1, "timeout"
+    failed = re.findall(r"^(?:FAILED|ERROR) (\S+)", p.stdout, flags=re.M)
+    return p.returncode, failed[0] if failed else p.stdout.strip().splitlines()[-1] if p.stdout.strip() else ""
+
+
+def _verify(tree: Path, timeout: float) -> int:
+    try:
+        return subprocess.run([sys.executable, "-m", "ntsmc", "verify"], cwd=tree, env=_env(tree), capture_output=True,
+                              timeout=timeout).returncode  # fmt: skip
+    except subprocess.TimeoutExpired:
+        return -1
+
+
+def run(mutants: tuple[Mutant, ...], verify: bool = False, timeout: float = 1200.0,
+        progress=print) -> dict[str, object]:  # type: ignore[no-untyped-def]
+    """Apply each mutant to a fresh copy of the tree, run its tests; the outcomes and the kill rate."""
+    outcomes: list[Outcome] = []
+    with tempfile.TemporaryDirectory(prefix="ntsmc-mutation-") as tmp:
+        tree = Path(tmp) / "tree"
+        copy_tree(tree)
+        ok, log = _build(tree, timeout)
+        if not ok:
+            raise RuntimeError(f"the unmutated copy does not build:\n{log}")
+        baseline = {}
+        for path in sorted({m.path for m in mutants}):
+            rc, what = _pytest(tree, TESTS[path], timeout)
+            if rc != 0:
+                raise RuntimeError(f"the unmutated tests of {path} fail ({what}): fix them before mutating")
+            baseline[path] = "passed"
+        verify_base = _verify(tree, timeout) if verify else None
+        for m in mutants:
+            target = tree / m.path
+            text = target.read_text()
+            n = text.count(m.original)
+            out = Outcome(m.id, m.path, "", note=m.note, equivalent=m.equivalent)
+            if n != 1:
+                out.status = "stale" if n == 0 else "ambiguous"
+                outcomes.append(out)
+                progress(f"{m.id}: {out.status}")
+                continue
+            t0 = time.perf_counter()
+            target.write_text(text.replace(m.original, m.replacement))
+            try:
+                if m.path in C_FILES:
+                    built, blog = _build(tree, timeout)
+                    if not built:
+                        out.status, out.detail = "build-error", [blog[-400:]]
+                if not out.status:
+                    rc, what = _pytest(tree, TESTS[m.path], timeout)
+                    out.status = "killed" if rc != 0 else ("equivalent" if m.equivalent else "survived")
+                    out.killed_by = what if rc != 0 else ""
+                    if verify:
+                        out.verify_exit = _verify(tree, timeout)
+            finally:
+                target.write_text(text)
+            out.seconds = round(time.perf_counter() - t0, 1)
+            outcomes.append(out)
+            progress(f"{m.id}: {out.status} {out.killed_by} ({out.seconds} s)")
+        if any(m.path in C_FILES for m in mutants):
+            _build(tree, timeout)  # leave the copy consistent (it is deleted anyway)
+    counted = [o for o in outcomes if o.status in ("killed", "survived")]
+    killed = sum(o.status == "killed" for o in counted)
+    return {
+        "mutants": len(outcomes),
+        "counted": len(counted),
+        "killed": killed,
+        "kill_rate": killed / len(counted) if counted else None,
+        "survivors": [o.id for o in outcomes if o.status == "survived"],
+        "equivalent": [o.id for o in outcomes if o.status == "equivalent"],
+        "stale": [o.id for o in outcomes if o.status in ("stale", "ambiguous")],
+        "build_errors": [o.id for o in outcomes if o.status == "build-error"],
+        "verify_baseline_exit": verify_base,
+        "verify_detected": (sum(o.verify_exit not in (0, None) for o in counted) if verify else None),
+        "outcomes": [asdict(o) for o in outcomes],
+    }
+
+
+def markdown(summary: dict[str, object]) -> str:
+    """The run as a Markdown report: the kill rate, then every mutant."""
+    rate = summary["kill_rate"]
+    lines = [
+        "# Mutation run",
+        "",
+        f"{summary['killed']} of {summary['counted']} counted mutants killed"
+        + (f" ({100 * rate:.1f} %)" if isinstance(rate, float) else "")
+        + f"; {len(summary['equivalent'])} equivalent, {len(summary['stale'])} stale, "  # type: ignore[arg-type]
+        f"{len(summary['build_errors'])} not compiling, of {summary['mutants']} listed.",  # type: ignore[arg-type]
+        "",
+        "| mutant | file | outcome | killed by | s |" + (" verify exit |" if summary["verify_detected"] is not None else ""),
+        "|---|---|---|---|---|" + ("---|" if summary["verify_detected"] is not None else ""),
+    ]
+    for o in summary["outcomes"]:  # type: ignore[attr-defined]
+        why = o["killed_by"] or o["equivalent"] or o["note"]
+        row = f"| `{o['id']}` | {o['path']} | {o['status']} | {why} | {o['seconds']} |"
+        if summary["verify_detected"] is not None:
+            row += f" {o['verify_exit']} |"
+        lines.append(row)
+    if summary["survivors"]:
+        lines += ["", "Survivors: " + ", ".join(f"`{s}`" for s in summary["survivors"])]  # type: ignore[attr-defined]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m verification.mutation", description=__doc__.splitlines()[0])
+    ap.add_argument("--only", nargs="*", metavar="ID", help="run only these mutants")
+    ap.add_argument("--path", nargs="*", metavar="FILE", help="run only the mutants of these files")
+    ap.add_argument("--verify", action="store_true", help="also run `ntsmc verify` on every mutant")
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results", help="directory of the reports")
+    ap.add_argument("--timeout", type=float, default=1200.0, help="seconds per test run (a timeout kills)")
+    ap.add_argument("--list", action="store_true", help="list the mutants and whether their snippets are found")
+    a = ap.parse_args(argv)
+    chosen = tuple(m for m in MUTANTS if (not a.only or m.id in a.only) and (not a.path or m.path in a.path))
+    unknown = set(a.only or ()) - {m.id for m in MUTANTS}
+    if unknown:
+        print(f"unknown mutant id(s): {', '.join(sorted(unknown))}", file=sys.stderr)
+        return 2
+    if a.list:
+        for m in chosen:
+            n = (ROOT / m.path).read_text().count(m.original)
+            print(f"{m.id:32s} {m.path:32s} {'ok' if n == 1 else 'stale' if n == 0 else 'ambiguous'}")
+        return 0
+    summary = run(chosen, verify=a.verify, timeout=a.timeout, progress=lambda s: print(s, flush=True))
+    a.out.mkdir(parents=True, exist_ok=True)
+    for name, text in (("mutation.json", json.dumps(summary, indent=2) + "\n"), ("mutation.md", markdown(summary))):
+        tmp = a.out / f".{name}.tmp"
+        tmp.write_text(text)
+        os.replace(tmp, a.out / name)
+    print(markdown(summary).splitlines()[2])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
