@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from verification.record import Record, g3
+from verification.record import EvidenceError, Record, g3
 from verification.symbolic import Array, batch, function, printed_A_21, printed_A_terms, surface_sx
 
 SEED = 20150182
@@ -15,6 +15,7 @@ N_POINTS = 1000  # random points per switching function / law
 # cancellation leaves ~1e-16 · cond(b) of the summed term sizes: 1e-11 flags any wrong term.
 REL_TOL = 1e-11
 K1, K2 = 9.0, 5.0  # Table 1
+SIM_REL_TOL = 1e-6  # the scalar ST runs at rtol 1e-10 and 1e-12 must agree to this (the figures are pinned to it)
 
 
 def _generic_symbols(n: int) -> dict[str, ca.SX]:
@@ -207,7 +208,8 @@ def quasi_time_matrix(k1: float, k2: float, z_sign: float) -> Array:
     return np.array([[-k1 / 2.0, z_sign / 2.0], [-k2, 0.0]])
 
 
-def simulate_scalar_stw(k1: float, k2: float, z_sign: float, s0: float, z0: float, t_end: float) -> tuple[float, float]:
+def simulate_scalar_stw(k1: float, k2: float, z_sign: float, s0: float, z0: float, t_end: float,
+                        rtol: float = 1e-10) -> tuple[float, float]:
     """Integrate ṡ = −k₁|s|^½ sign s + z_sign·z, ż = −k₂ sign s in τ-time up to t = t_end or ‖ξ‖ → 0.
 
     Returns (t reached, |s| there). In τ-time the system is linear and smooth
@@ -228,7 +230,7 @@ def simulate_scalar_stw(k1: float, k2: float, z_sign: float, s0: float, z0: floa
     reached_t.terminal = True  # type: ignore[attr-defined]
     vanished.terminal = True  # type: ignore[attr-defined]
     xi0 = np.array([np.sqrt(abs(s0)) * np.sign(s0), z0, 0.0])
-    sol = solve_ivp(rhs, (0.0, 1e4), xi0, rtol=1e-10, atol=1e-14, events=(reached_t, vanished))
+    sol = solve_ivp(rhs, (0.0, 1e4), xi0, rtol=rtol, atol=1e-14 * rtol / 1e-10, events=(reached_t, vanished))
     y = sol.y[:, -1]
     return float(y[2]), float(y[0] ** 2)
 
@@ -276,6 +278,12 @@ def closed_loop_stw() -> Record:
     eig_corrected = np.linalg.eigvals(quasi_time_matrix(K1, K2, +1.0))
     t_p, s_p = simulate_scalar_stw(K1, K2, -1.0, 0.01, 0.0, 2.0)
     t_c, s_c = simulate_scalar_stw(K1, K2, +1.0, 0.01, 0.0, 2.0)
+    # the two integrations validated by a 100× tighter tolerance (the figures are read off them)
+    t_p2, s_p2 = simulate_scalar_stw(K1, K2, -1.0, 0.01, 0.0, 2.0, rtol=1e-12)
+    t_c2, _ = simulate_scalar_stw(K1, K2, +1.0, 0.01, 0.0, 2.0, rtol=1e-12)
+    accuracy = max(abs(s_p2 - s_p) / s_p2, abs(t_c2 - t_c) / t_c2)
+    if not accuracy <= SIM_REL_TOL:
+        raise EvidenceError(f"the scalar super-twisting runs are not reproduced at a 100× tighter tolerance: {accuracy:.3g}")
     printed_off = all(g["printed_plus_z_max_rel_residual"] > 1e-3 and g["printed_residual_plus_2z_max_rel"] <= REL_TOL for g in generic.values())
     corrected_ok = all(g["corrected_minus_z_max_rel_residual"] <= REL_TOL for g in generic.values())
     laws_ok = laws["sdot_vs_32_max_rel_residual"] <= REL_TOL and laws["z_update_max_abs_error"] == 0.0
@@ -305,6 +313,7 @@ def closed_loop_stw() -> Record:
             "quasi_time_eigenvalues_minus_z": [str(complex(e)) for e in eig_corrected],
             "printed_plus_z_from_s0_0.01": {"t_end": t_p, "abs_s_at_t_end": s_p},
             "minus_z_from_s0_0.01": {"t_at_xi_below_1e-12": t_c, "abs_s_there": s_c},
+            "scalar_runs_accuracy_rel": accuracy,
             "ntsmc_laws": laws,
         },
         corrected=(

@@ -36,23 +36,23 @@ COSIM = "fmu_src/fmi/cosimulation.c"
 FMI2 = "fmu_src/fmi/fmi2Functions.c"
 FMI3 = "fmu_src/fmi/fmi3Functions.c"
 CTRL = "fmu_src/Controller/model.c"
-PLANT = "fmu_src/Plant/model.c"
 LAWS, MODELS, GAINS, METRICS = "ntsmc/laws.py", "ntsmc/models.py", "ntsmc/gains.py", "ntsmc/metrics.py"
 
-# The tests that cover each file (the first failure ends a run: -x).
+# The tests that cover each file, fastest and most sensitive first (the first failure ends a run: -x);
+# the 10 s oracle comparisons and the co-simulation loops are left to the full suite (minutes each).
+FAST = ("-k", "not 10s")
 TESTS: dict[str, tuple[str, ...]] = {
-    CORE: ("tests/test_native.py", "tests/test_fmu_edges.py", "tests/test_cosim.py", "tests/test_fmu.py"),
-    COSIM: ("tests/test_fmu_edges.py", "tests/test_fmu.py", "tests/test_cosim.py", "tests/test_fmi_stateful.py"),
-    FMI2: ("tests/test_fmu.py", "tests/test_fmu_edges.py", "tests/test_fmi_stateful.py"),
-    FMI3: ("tests/test_fmu.py", "tests/test_fmu_edges.py", "tests/test_fmi_stateful.py"),
-    CTRL: ("tests/test_fmu_edges.py", "tests/test_fmu.py", "tests/test_cosim.py"),
-    PLANT: ("tests/test_fmu.py", "tests/test_cosim.py"),
-    LAWS: ("tests/test_laws.py", "tests/test_native.py", "tests/test_simulate.py"),
-    MODELS: ("tests/test_models.py", "tests/test_native.py", "tests/test_simulate.py"),
+    CORE: ("tests/test_fmu_edges.py", "tests/test_native.py", "tests/test_fmu.py", *FAST),
+    COSIM: ("tests/test_fmu_edges.py", "tests/test_fmu.py", "tests/test_fmi_stateful.py"),
+    FMI2: ("tests/test_fmu_edges.py", "tests/test_fmu.py", "tests/test_fmi_stateful.py"),
+    FMI3: ("tests/test_fmu_edges.py", "tests/test_fmu.py", "tests/test_fmi_stateful.py"),
+    CTRL: ("tests/test_fmu_edges.py", "tests/test_fmu.py"),
+    LAWS: ("tests/test_laws.py", "tests/test_native.py", "tests/test_simulate.py", *FAST),
+    MODELS: ("tests/test_models.py", "tests/test_native.py", "tests/test_simulate.py", *FAST),
     GAINS: ("tests/test_gains.py", "tests/test_fmu_edges.py"),
     METRICS: ("tests/test_metrics.py", "tests/test_reproduce.py"),
 }
-C_FILES = {CORE, COSIM, FMI2, FMI3, CTRL, PLANT}
+C_FILES = {CORE, COSIM, FMI2, FMI3, CTRL}
 
 
 @dataclass(frozen=True)
