@@ -50,7 +50,7 @@ TESTS: dict[str, tuple[str, ...]] = {
     LAWS: ("tests/test_laws.py", "tests/test_native.py", "tests/test_simulate.py", *FAST),
     MODELS: ("tests/test_models.py", "tests/test_native.py", "tests/test_simulate.py", *FAST),
     GAINS: ("tests/test_gains.py", "tests/test_fmu_edges.py"),
-    METRICS: ("tests/test_metrics.py", "tests/test_reproduce.py"),
+    METRICS: ("tests/test_metric_windows.py", "tests/test_metrics.py", "tests/test_reproduce.py"),
 }
 C_FILES = {CORE, COSIM, FMI2, FMI3, CTRL}
 
