@@ -141,3 +141,33 @@ def test_gains_check_reports_the_anisotropic_theorem4_margin() -> None:
     conds = {c["id"]: c for c in json.loads(res.output)["conditions"]}
     assert conds["theorem4"]["margin"] == pytest.approx([-1.8], abs=1e-12)
     assert np.isclose(conds["theorem4"]["margin"][0], 2 * 0.3 * 2 - 3)
+
+
+# ------------------------------------------------------------- the ε = 0 guard's boundary
+def _native_surface(params: dict[str, object], t: float, eps: np.ndarray, deps: np.ndarray) -> tuple:
+    from ntsmc import native
+
+    legacy = {("lam" if k == "lambda" else k): v for k, v in params.items()}
+    try:
+        return native.surface(legacy, t, eps, deps)
+    except ValueError:  # the boundary spells it lambda
+        return native.surface(params, t, eps, deps)
+
+
+def test_the_guard_keeps_the_exact_formula_on_its_boundary() -> None:
+    # ε = (g, 0) with g = ε_g = 2⁻³⁰, so εᵀε = ε_g² exactly: the boundary belongs to the exact formula
+    # (docs/equations.md: ‖ε‖ ≥ ε_g), whose middle term −2α e^(−λt) r^(−α−1)(εᵀε̇)ε is present.
+    # With ε̇ = (1, 0), t = 0, λ = 1, α = ½: r^(−α) = g⁻¹ = 2³⁰, so
+    #   A = 2³⁰[(−g, 0) − 2·½·(1, 0) + (1, 0)] = (−1, 0), s = ε̇ + β₁ε + β₂·2³⁰ε = (1 + g + 1, 0) with β = 1.
+    # The guarded branch (no middle term) would give A = 2³⁰(1 − g, 0) ≈ (1.07e9, 0).
+    from ntsmc.laws import SurfaceParams, surface, surface_A
+
+    g = 2.0**-30
+    eps, deps = np.array([g, 0.0]), np.array([1.0, 0.0])
+    p = SurfaceParams.build(2, 1.0, 1.0, 0.5, 1.0, g)
+    assert surface_A(0.0, eps, deps, p) == pytest.approx([-1.0, 0.0], abs=1e-6)
+    assert surface(0.0, eps, deps, p) == pytest.approx([2.0 + g, 0.0], rel=1e-15)
+    s, A = _native_surface({"beta1": [1.0, 1.0], "beta2": [1.0, 1.0], "alpha": 0.5, "lambda": 1.0, "eps_guard": g},
+                           0.0, eps, deps)
+    assert A == pytest.approx([-1.0, 0.0], abs=1e-6)
+    assert s == pytest.approx([2.0 + g, 0.0], rel=1e-15)

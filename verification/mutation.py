@@ -71,8 +71,7 @@ M = Mutant
 MUTANTS: tuple[Mutant, ...] = (
     # ---------------------------------------------------------------- C core: surface and A
     M("core-guard-lt-le", CORE, "const int guarded = r < eg2;", "const int guarded = r <= eg2;",
-      equivalent="at r = ε_g² both branches give the same s, and A differs only by the middle term "
-                 "2α e^(−λt) r^(−α−1)(εᵀε̇)ε, which the tests reach only at measure-zero r"),
+      "the boundary ‖ε‖ = ε_g belongs to the exact formula"),
     M("core-surface-decay-sign", CORE, "el = exp(-p->lambda * t);", "el = exp(p->lambda * t);"),
     M("core-surface-alpha-sign", CORE, "ra = pow(r, -p->alpha);", "ra = pow(r, p->alpha);"),
     M("core-A-mid-factor", CORE, "mid = el * 2.0 * p->alpha * ra / r * ed;", "mid = el * p->alpha * ra / r * ed;"),
@@ -167,9 +166,7 @@ MUTANTS: tuple[Mutant, ...] = (
     M("cosim-start-time", COSIM, "comp->time = startTime;", "comp->time = 0.0;"),
     # ---------------------------------------------------------------- Python laws
     M("laws-guard-lt-le", LAWS, "return (floor, True) if r < floor else (r, False)",
-      "return (floor, True) if r <= floor else (r, False)",
-      equivalent="at r = ε_g² both branches give the same r; the middle term of A is then reached only at "
-                 "measure-zero r, and the C core makes the same choice"),
+      "return (floor, True) if r <= floor else (r, False)", "the boundary ‖ε‖ = ε_g belongs to the exact formula"),
     M("laws-surface-beta2", LAWS, "return deps + p.beta1 * eps + p.beta2 * (math.exp(-p.lam * t) * r ** (-p.alpha)) * eps",
       "return deps + p.beta1 * eps + p.beta1 * (math.exp(-p.lam * t) * r ** (-p.alpha)) * eps"),
     M("laws-A-mid", LAWS, "A = A - (decay * 2.0 * p.alpha * r_a / r * _dot(eps, deps)) * eps",
