@@ -16,7 +16,9 @@ from ntsmc.simulate import SimulationResult
 
 
 def _result(t: np.ndarray, e: np.ndarray, tau: np.ndarray) -> SimulationResult:
-    col = lambda x: x[:, None]  # noqa: E731
+    def col(x: np.ndarray) -> np.ndarray:
+        return x[:, None]
+
     zero = col(np.zeros_like(t))
     return SimulationResult(t=t, q=col(e), qdot=zero, e=col(e), edot=zero, s=col(e), tau=col(tau), z=zero)
 

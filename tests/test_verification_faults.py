@@ -55,7 +55,7 @@ def run_verify(lib: Path | None, out: Path, *ids: str) -> tuple[int, list[dict]]
     args = [sys.executable, "-m", "ntsmc", "verify", "--json", str(out)]
     for i in ids:
         args += ["--only", i]
-    proc = subprocess.run(args, env=env, capture_output=True, text=True, cwd=ROOT)
+    proc = subprocess.run(args, env=env, capture_output=True, text=True, cwd=ROOT, check=False)
     return proc.returncode, json.loads(out.read_text())
 
 

@@ -269,24 +269,24 @@ def _env(tree: Path) -> dict[str, str]:
 
 def _build(tree: Path, timeout: float) -> tuple[bool, str]:
     p = subprocess.run([sys.executable, "-m", "ntsmc.build"], cwd=tree, env=_env(tree), capture_output=True, text=True,
-                       timeout=timeout)  # fmt: skip
+                       timeout=timeout, check=False)  # fmt: skip
     return p.returncode == 0, (p.stderr or p.stdout)[-2000:]
 
 
 def _pytest(tree: Path, tests: tuple[str, ...], timeout: float) -> tuple[int, str]:
     args = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", *tests]
     try:
-        p = subprocess.run(args, cwd=tree, env=_env(tree), capture_output=True, text=True, timeout=timeout)
+        p = subprocess.run(args, cwd=tree, env=_env(tree), capture_output=True, text=True, timeout=timeout, check=False)
     except subprocess.TimeoutExpired:
         return -1, "timeout"
-    failed = re.findall(r"^(?:FAILED|ERROR) (\S+)", p.stdout, flags=re.M)
+    failed = re.findall(r"^(?:FAILED|ERROR) (\S+)", p.stdout, flags=re.MULTILINE)
     return p.returncode, failed[0] if failed else p.stdout.strip().splitlines()[-1] if p.stdout.strip() else ""
 
 
 def _verify(tree: Path, timeout: float) -> int:
     try:
         return subprocess.run([sys.executable, "-m", "ntsmc", "verify"], cwd=tree, env=_env(tree), capture_output=True,
-                              timeout=timeout).returncode  # fmt: skip
+                              timeout=timeout, check=False).returncode  # fmt: skip
     except subprocess.TimeoutExpired:
         return -1
 
