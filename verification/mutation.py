@@ -338,21 +338,37 @@ def run(mutants: tuple[Mutant, ...], verify: bool = False, timeout: float = 1200
             progress(f"{m.id}: {out.status} {out.killed_by} ({out.seconds} s)")
         if any(m.path in C_FILES for m in mutants):
             _build(tree, timeout)  # leave the copy consistent (it is deleted anyway)
-    counted = [o for o in outcomes if o.status in ("killed", "survived")]
-    killed = sum(o.status == "killed" for o in counted)
+    return summarize([asdict(o) for o in outcomes], verify, verify_base)
+
+
+def summarize(outcomes: list[dict[str, object]], verify: bool = False, verify_base: int | None = None) -> dict[str, object]:
+    """Kill rate (killed over killed + survived), survivors, equivalent, stale and non-compiling mutants."""
+    counted = [o for o in outcomes if o["status"] in ("killed", "survived")]
+    killed = sum(o["status"] == "killed" for o in counted)
     return {
         "mutants": len(outcomes),
         "counted": len(counted),
         "killed": killed,
         "kill_rate": killed / len(counted) if counted else None,
-        "survivors": [o.id for o in outcomes if o.status == "survived"],
-        "equivalent": [o.id for o in outcomes if o.status == "equivalent"],
-        "stale": [o.id for o in outcomes if o.status in ("stale", "ambiguous")],
-        "build_errors": [o.id for o in outcomes if o.status == "build-error"],
+        "survivors": [o["id"] for o in outcomes if o["status"] == "survived"],
+        "equivalent": [o["id"] for o in outcomes if o["status"] == "equivalent"],
+        "stale": [o["id"] for o in outcomes if o["status"] in ("stale", "ambiguous")],
+        "build_errors": [o["id"] for o in outcomes if o["status"] == "build-error"],
         "verify_baseline_exit": verify_base,
-        "verify_detected": (sum(o.verify_exit not in (0, None) for o in counted) if verify else None),
-        "outcomes": [asdict(o) for o in outcomes],
+        "verify_detected": (sum(o["verify_exit"] not in (0, None) for o in counted) if verify else None),
+        "outcomes": outcomes,
     }
+
+
+def merge(paths: list[Path]) -> dict[str, object]:
+    """Several runs' mutation.json as one (a later run's outcome of a mutant replaces an earlier one)."""
+    by_id: dict[str, dict[str, object]] = {}
+    for p in paths:
+        for o in json.loads(Path(p).read_text())["outcomes"]:
+            by_id[str(o["id"])] = o
+    order = {m.id: i for i, m in enumerate(MUTANTS)}
+    outcomes = sorted(by_id.values(), key=lambda o: order.get(str(o["id"]), len(order)))
+    return summarize(outcomes, any(o.get("verify_exit") is not None for o in outcomes))
 
 
 def markdown(summary: dict[str, object]) -> str:
@@ -388,6 +404,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results", help="directory of the reports")
     ap.add_argument("--timeout", type=float, default=1200.0, help="seconds per test run (a timeout kills)")
     ap.add_argument("--list", action="store_true", help="list the mutants and whether their snippets are found")
+    ap.add_argument("--merge", nargs="+", type=Path, metavar="JSON", help="merge earlier runs' mutation.json into --out")
     a = ap.parse_args(argv)
     chosen = tuple(m for m in MUTANTS if (not a.only or m.id in a.only) and (not a.path or m.path in a.path))
     unknown = set(a.only or ()) - {m.id for m in MUTANTS}
@@ -399,7 +416,10 @@ def main(argv: list[str] | None = None) -> int:
             n = (ROOT / m.path).read_text().count(m.original)
             print(f"{m.id:32s} {m.path:32s} {'ok' if n == 1 else 'stale' if n == 0 else 'ambiguous'}")
         return 0
-    summary = run(chosen, verify=a.verify, timeout=a.timeout, progress=lambda s: print(s, flush=True))
+    if a.merge:
+        summary = merge(a.merge)
+    else:
+        summary = run(chosen, verify=a.verify, timeout=a.timeout, progress=lambda s: print(s, flush=True))
     a.out.mkdir(parents=True, exist_ok=True)
     for name, text in (("mutation.json", json.dumps(summary, indent=2) + "\n"), ("mutation.md", markdown(summary))):
         tmp = a.out / f".{name}.tmp"
