@@ -47,7 +47,7 @@ TESTS: dict[str, tuple[str, ...]] = {
     FMI2: ("tests/test_fmu_edges.py", "tests/test_fmu.py", "tests/test_fmi_stateful.py"),
     FMI3: ("tests/test_fmu_edges.py", "tests/test_fmu.py", "tests/test_fmi_stateful.py"),
     CTRL: ("tests/test_fmu_edges.py", "tests/test_fmu.py"),
-    LAWS: ("tests/test_laws.py", "tests/test_native.py", "tests/test_simulate.py", *FAST),
+    LAWS: ("tests/test_laws.py", "tests/test_fmu_edges.py", "tests/test_native.py", "tests/test_simulate.py", *FAST),
     MODELS: ("tests/test_models.py", "tests/test_native.py", "tests/test_simulate.py", *FAST),
     GAINS: ("tests/test_gains.py", "tests/test_fmu_edges.py"),
     METRICS: ("tests/test_metric_windows.py", "tests/test_metrics.py", "tests/test_reproduce.py"),
