@@ -338,6 +338,16 @@ def test_unvalidated_evidence_is_an_error_not_a_finding(monkeypatch: pytest.Monk
     assert verification.exit_code([rec]) == 1
 
 
+def test_a_violation_confirmed_by_the_tighter_integration_is_a_finding(monkeypatch: pytest.MonkeyPatch) -> None:
+    import verification.theorem4 as t4
+
+    monkeypatch.setattr(t4, "N_FUZZ", 3)
+    monkeypatch.setattr(t4, "bound_to_level", lambda case, *a: 0.5 * 1e-3)  # a bound every run exceeds
+    rec = verification.run_one("theorem4-bound")
+    assert "error" not in rec["evidence"], rec["evidence"].get("error")
+    assert rec["verdict"] == "fails" and len(rec["evidence"]["bound_violations"]) == rec["evidence"]["integrated_cases"]
+
+
 # ------------------------------------------------------------------ CLI
 def test_cli_writes_the_records(tmp_path) -> None:  # type: ignore[no-untyped-def]
     from ntsmc.cli import main

@@ -249,6 +249,11 @@ def theorem9_reaching() -> Record:
             sharp = gains.theorem9_time_bound(s0, z0, k1, k2, delta, sharp=True)
             V_rise = max(V_rise, res["max_rel_V_rise"])
             if not res["T"] <= sharp * (1 + TIME_REL_TOL):
+                # a violation (a run that did not converge included) is a finding only if a tighter run confirms it
+                fine = st_run(k1, k2, s0, z0, *rho_kinds(delta, k1, k2)[kind], rtol=RTOL / 100)
+                if not (fine["T"] == res["T"] or abs(fine["T"] - res["T"]) <= VALIDATION_REL_TOL * fine["T"]):
+                    raise EvidenceError(f"a reaching-time violation not reproduced at a tighter tolerance: "
+                                        f"T = {res['T']!r} vs {fine['T']!r}")
                 violations.append({"kind": kind, "k1": k1, "k2": k2, "delta": delta, "s0": s0, "z0": z0, "T": res["T"], "bound": bound})
             ratios.append(bound / res["T"])
             ratios_sharp.append(sharp / res["T"])

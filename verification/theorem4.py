@@ -253,6 +253,10 @@ def theorem4_bound() -> Record:
         integrated.append(case)
         worst_ratio = max(worst_ratio, T_meas / T_lvl)
         if not T_meas <= T_lvl * (1 + TIME_REL_TOL) or T_meas > T_star * (1 + TIME_REL_TOL):
+            # a violation is a finding only if a 100× tighter integration confirms it
+            T_fine, _ = measured_time(case, rtol=RTOL / 100)
+            if abs(T_fine - T_meas) > VALIDATION_REL_TOL * T_fine:
+                raise EvidenceError(f"a bound violation not reproduced at a tighter tolerance: T = {T_meas!r} vs {T_fine!r}")
             violations.append(row)
         if case.n == 1:
             n1_err = max(n1_err, abs(T_meas - T_lvl) / T_lvl)
