@@ -118,7 +118,7 @@ def surface_conformance(rng: np.random.Generator) -> dict[str, float]:
     s_ad, A_ad, s_sc, A_sc = batch(surf, t, eps, deps, b1, b2, alpha, lam, eg)
     worst_s = worst_A = worst_s_guard = worst_A_guard = 0.0
     for i in range(N):
-        s_c, A_c = native.surface({"beta1": b1[i], "beta2": b2[i], "alpha": alpha[i], "lam": lam[i], "eps_guard": eg[i]},
+        s_c, A_c = native.surface({"beta1": b1[i], "beta2": b2[i], "alpha": alpha[i], "lambda": lam[i], "eps_guard": eg[i]},
                                   t[i], eps[i], deps[i])  # fmt: skip
         rs = float(np.max(np.abs(s_c - s_ad[i]) / np.maximum(s_sc[i], 1e-300)))
         ra = float(np.max(np.abs(A_c - A_ad[i]) / np.maximum(A_sc[i], 1e-300)))

@@ -24,6 +24,8 @@ from xml.sax.saxutils import escape, quoteattr
 import numpy as np
 
 from ntsmc import __version__
+from ntsmc.atomic import write_text
+from ntsmc.provenance import code_version
 from ntsmc.metrics import REACH_TOL, RMS_WINDOW_START, SETTLE_TOL, joint_metrics
 from ntsmc.report.figures import Figure
 from ntsmc.reproduce import CONTROLLERS, LABELS
@@ -57,7 +59,8 @@ class ReportContext:
 
 
 def _versions() -> dict[str, str]:
-    out = {"ntsmc": __version__, "python": platform.python_version(), "platform": platform.platform()}
+    out = {"ntsmc": __version__, "git": code_version()["git"] or "not a git checkout",
+           "python": platform.python_version(), "platform": platform.platform()}
     for pkg in PACKAGES:
         try:
             out[pkg] = metadata.version(pkg)
@@ -344,15 +347,21 @@ def junit_xml(parts: list[Part]) -> str:
             errors += 1
             body = f"<error message={quoteattr((p.error or '').splitlines()[0][:200])}>{escape(p.error or '')}</error>"
         cases.append(f'<testcase classname="ntsmc.report" name={quoteattr(p.name)} time="{p.seconds:.3f}">{body}</testcase>')
+    from verification.runner import failures as ntsmc_failures
+
     ver = next((p for p in parts if p.name == "verification" and p.ok), None)
     for rec in (ver.data.get("records", []) if ver else []):
-        body = f"<system-out>{escape(json.dumps(rec, default=str)[:4000])}</system-out>"
+        # A verdict on the paper is a finding, reported in the case's text; only what ntsmc itself
+        # guarantees (a check that ran, conformance, internal consistency) can fail the case.
+        finding = f"verdict on the paper: {rec.get('verdict')}: {rec.get('headline') or ''}\n"
+        body = f"<system-out>{escape(finding + json.dumps(rec, default=str)[:4000])}</system-out>"
+        own = ntsmc_failures([rec])
         if "error" in rec.get("evidence", {}):
             errors += 1
             body = f"<error message={quoteattr(str(rec['evidence']['error'])[:200])}/>" + body
-        elif rec["verdict"] == "fails":
+        elif own:
             failures += 1
-            body = f"<failure message={quoteattr('claim fails: ' + str(rec.get('corrected'))[:300])}/>" + body
+            body = f"<failure message={quoteattr('; '.join(own)[:300])}/>" + body
         cases.append(f'<testcase classname="ntsmc.verify" name={quoteattr(rec["id"])} '
                      f'time="{rec.get("evidence", {}).get("seconds", 0)}">{body}</testcase>')  # fmt: skip
     gains = next((p for p in parts if p.name == "gains" and p.ok), None)
@@ -429,9 +438,9 @@ def build_report(
         done.append(certify)
         report["parts"]["certify"] = {"title": certify.title, "ok": certify.ok, "seconds": 0.0,
                                       "error": certify.error, "data": certify.data}  # fmt: skip
-    (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
-    (out / "junit.xml").write_text(junit_xml(done))
-    (out / "index.html").write_text(render_html(report, ctx.figures))
+    write_text(out / "report.json", json.dumps(report, indent=2) + "\n")
+    write_text(out / "junit.xml", junit_xml(done))
+    write_text(out / "index.html", render_html(report, ctx.figures))
     return done
 
 

@@ -9,14 +9,14 @@ documentation, and the report JSON beside it.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
+import time
 import zipfile
 from pathlib import Path
 from typing import Any
 
 from jinja2 import Environment, select_autoescape
 
+from ntsmc.atomic import atomic_path
 from ntsmc.report.fmt import num
 
 BEGIN, END = "<!-- ntsmc-certificate:begin -->", "<!-- ntsmc-certificate:end -->"
@@ -94,16 +94,18 @@ def embed(fmu: str | Path, report: dict[str, Any]) -> None:
         entries = [(info, z.read(info.filename)) for info in z.infolist() if info.filename != REPORT]
     doc = next((data.decode() for info, data in entries if info.filename == DOC), "<html><body></body></html>")
     new_doc = _with_section(doc, certificate_section(report, fmu.name))
-    fd, tmp = tempfile.mkstemp(dir=fmu.parent, suffix=".fmu.tmp")
-    os.close(fd)
-    try:
+    with atomic_path(fmu) as tmp:  # the normal file mode, not mkstemp's 0600: others must read the FMU
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as out:
             for info, data in entries:
                 out.writestr(info, new_doc.encode() if info.filename == DOC else data)
             if not any(info.filename == DOC for info, _ in entries):
-                out.writestr(DOC, new_doc)
-            out.writestr(REPORT, json.dumps(report, indent=2) + "\n")
-        os.replace(tmp, fmu)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+                out.writestr(_entry(DOC), new_doc)
+            out.writestr(_entry(REPORT), json.dumps(report, indent=2) + "\n")
+
+
+def _entry(name: str) -> zipfile.ZipInfo:
+    """A new archive entry readable by everyone (rw-r--r--), dated now; writestr(name) would make it 0600."""
+    info = zipfile.ZipInfo(name, date_time=time.localtime()[:6])
+    info.compress_type = zipfile.ZIP_DEFLATED
+    info.external_attr = 0o100644 << 16
+    return info
