@@ -32,3 +32,7 @@ main.add_command(fmu); main.add_command(cosim)  # noqa: E702
 from ntsmc.cli_verify import gains, verify  # noqa: E402
 
 main.add_command(verify); main.add_command(gains)  # noqa: E702
+
+from ntsmc.ssp import ssp  # noqa: E402
+
+main.add_command(ssp)

@@ -45,6 +45,9 @@ _CTRL_OUTPUTS = ("tau[1]", "tau[2]", "s[1]", "s[2]", "e[1]", "e[2]", "edot[1]", 
 _STATE = ("q[1]", "q[2]", "qdot[1]", "qdot[2]")  # plant outputs = controller measurement inputs
 _TAU = ("tau[1]", "tau[2]")
 
+# Orders of the exchange at a communication point (see `cosimulate`).
+COUPLINGS = ("gauss-seidel", "jacobi")
+
 
 class FMUError(RuntimeError):
     """An FMU refused a call; the message carries the FMU's own log messages."""
@@ -422,6 +425,7 @@ def cosimulate(
     controller_fmu: str | Path | None = None,
     plant_fmu: str | Path | None = None,
     progress: Callable[[int, int], None] | None = None,
+    coupling: str = "gauss-seidel",
 ) -> SimulationResult:
     """Co-simulate the controller FMU and the plant FMU through fmpy (no added delay).
 
@@ -431,7 +435,20 @@ def cosimulate(
     k1, ...). The FMU files default to the built ones. Returns the same
     SimulationResult (row k: the state at t_k = k Ts and the τ, s, z computed
     there) as ntsmc.simulate; meta["engine"] = "fmi2"/"fmi3", meta["wall_s"]
-    the loop's wall time.
+    the loop's wall time, meta["coupling"] the coupling order.
+
+    coupling (one of COUPLINGS): "gauss-seidel" (default) sets the
+    controller's inputs q(t_k), q̇(t_k) before its outputs are read, so
+    τ_k = u(t_k, q(t_k), q̇(t_k), z_k), the sampled-data loop of
+    ntsmc.simulate. "jacobi" steps both FMUs from t_k with the inputs they
+    hold, then reads every output at t_k+1 and only then sets every input, as
+    OSP libcosim, Ecos and Simulink do: the controller's outputs at t_k are
+    evaluated at time t_k with z_k but with the measurement of t_k−1,
+    τ_k = u(t_k, q(t_k−1), q̇(t_k−1), z_k) for k ≥ 1 (τ_0 from q(t_0): both
+    engines exchange once at initialization), while doStep still advances z
+    with s from the inputs it holds, s(t_k, q(t_k)). Rows of the result then
+    hold the outputs as read at t_k (row k's s, e, ė belong to the stale
+    measurement).
 
     ValueError for a law, gain or scenario the FMUs refuse (with their
     message); FMUError if a step fails.
@@ -443,6 +460,8 @@ def cosimulate(
         raise ValueError(f"law must be one of {', '.join(LAW_NAMES)}; got {law!r}")
     if fmi not in FMI_VERSIONS:
         raise ValueError(f"fmi must be 2 or 3; got {fmi!r}")
+    if coupling not in COUPLINGS:
+        raise ValueError(f"coupling must be one of {', '.join(COUPLINGS)}; got {coupling!r}")
     sc = scenario if scenario is not None else paper_scenario()
     cstart = controller_parameters(law, gains, sc)
     pstart = plant_parameters(sc)
@@ -457,25 +476,28 @@ def cosimulate(
         X = np.empty((K + 1, 4))  # q1, q2, qdot1, qdot2 at t_k
         Y = np.empty((K + 1, len(_CTRL_OUTPUTS)))  # tau, s, e, edot, z computed at t_k
         X[0] = plant.get(_STATE)
-        wall = _loop(ctrl, plant, X, Y, Ts, K, progress)
+        wall = _loop(ctrl, plant, X, Y, Ts, K, progress, coupling)
     t = np.arange(K + 1) * Ts
     cols = {name: np.ascontiguousarray(Y[:, 2 * j:2 * j + 2]) for j, name in enumerate(("tau", "s", "e", "edot", "z"))}
     return SimulationResult(
         t=t, q=np.ascontiguousarray(X[:, :2]), qdot=np.ascontiguousarray(X[:, 2:]), **cols,
-        meta={"engine": f"fmi{fmi}", "law": law, "Ts": Ts, "T": K * Ts, "wall_s": wall,
+        meta={"engine": f"fmi{fmi}", "law": law, "Ts": Ts, "T": K * Ts, "wall_s": wall, "coupling": coupling,
               "scenario": getattr(sc, "name", None),
               "gains": {k: np.asarray(v).tolist() for k, v in dict(gains or {}).items()}},
     )  # fmt: skip
 
 
 def _loop(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: float, K: int,
-          progress: Callable[[int, int], None] | None) -> float:  # fmt: skip
+          progress: Callable[[int, int], None] | None, coupling: str = "gauss-seidel") -> float:  # fmt: skip
     """The step loop; returns its wall time (s). X[0] holds the initial plant state.
 
     Values are read and written in place in the rows of X and Y through
     pointer objects whose address is moved each step; every FMI status is
     checked (any non-OK status stops the loop with the FMU's message).
+    `coupling` is the exchange order of `cosimulate`.
     """
+    if coupling == "jacobi":
+        return _loop_jacobi(ctrl, plant, X, Y, Ts, K, progress)
     c_in, _ = ctrl.vrs(_STATE)  # controller inputs q[1], q[2], qdot[1], qdot[2]
     c_out, _ = ctrl.vrs(_CTRL_OUTPUTS)
     p_in, _ = plant.vrs(_TAU)
@@ -525,6 +547,68 @@ def _loop(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: float, K:
                     raise plant.failure(f"the step from t = {t:.17g} s")
         if progress is not None:
             progress(min(k1, K), K)
+    return time.perf_counter() - start
+
+
+def _loop_jacobi(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: float, K: int,
+                 progress: Callable[[int, int], None] | None) -> float:  # fmt: skip
+    """Jacobi order: at t_0 set q(t_0) and read τ_0; then per step: doStep both, read every output, set every input.
+
+    Row k of Y holds the controller outputs read at t_k before q(t_k) is set
+    (from the measurement of t_k−1 for k ≥ 1); row k of X the plant state.
+    """
+    c_in, _ = ctrl.vrs(_STATE)
+    c_out, _ = ctrl.vrs(_CTRL_OUTPUTS)
+    p_in, _ = plant.vrs(_TAU)
+    p_out, _ = plant.vrs(_STATE)
+    cc, c_set, c_get, c_step = ctrl.raw()
+    pc, p_set, p_get, p_step = plant.raw()
+    n2, n4, ny = ct.c_size_t(2), ct.c_size_t(4), ct.c_size_t(Y.shape[1])
+    x0, y0, xs, ys = X.ctypes.data, Y.ctypes.data, X.strides[0], Y.strides[0]
+    xk, yk = ct.c_void_p(x0), ct.c_void_p(y0)
+    tk = (np.arange(K + 1) * Ts).tolist()
+    chunk = 1000 if progress is not None else K + 1
+    if ctrl.fmi == 2:
+        no_set = ct.c_int(1)
+
+        def step(f: Callable[..., int], c: ct.c_void_p, t: float) -> int:
+            return f(c, t, Ts, no_set)
+    else:
+        no_set_b, last = ct.c_bool(True), ct.c_double()
+        ev, term, early, lst = ct.byref(ct.c_bool()), ct.byref(ct.c_bool()), ct.byref(ct.c_bool()), ct.byref(last)
+
+        def step(f: Callable[..., int], c: ct.c_void_p, t: float) -> int:
+            return f(c, t, Ts, no_set_b, ev, term, early, lst)
+
+    def sized(n: ct.c_size_t) -> tuple[object, ...]:
+        return () if ctrl.fmi == 2 else (n,)  # FMI 3 get/set take the number of values as well
+
+    e2, e4, ey = sized(n2), sized(n4), sized(ny)
+    start = time.perf_counter()
+    # initial exchange (the engines' initialization): q(t_0) into the controller, τ_0 into the plant
+    if c_set(cc, c_in, n4, xk, *e4) or c_get(cc, c_out, ny, yk, *ey):
+        raise ctrl.failure("setting q, qdot / getting the outputs at t = 0 s")
+    if p_set(pc, p_in, n2, yk, *e2):
+        raise plant.failure("setting tau at t = 0 s")
+    for k0 in range(0, K, chunk):
+        k1 = min(k0 + chunk, K)
+        for k in range(k0, k1):
+            t = tk[k]
+            if step(c_step, cc, t):
+                raise ctrl.failure(f"the step from t = {t:.17g} s")
+            if step(p_step, pc, t):
+                raise plant.failure(f"the step from t = {t:.17g} s")
+            xk.value, yk.value = x0 + (k + 1) * xs, y0 + (k + 1) * ys
+            if c_get(cc, c_out, ny, yk, *ey):  # outputs at t_k+1, inputs still q(t_k)
+                raise ctrl.failure(f"getting the outputs at t = {tk[k + 1]:.17g} s")
+            if p_get(pc, p_out, n4, xk, *e4):
+                raise plant.failure(f"getting q, qdot at t = {tk[k + 1]:.17g} s")
+            if c_set(cc, c_in, n4, xk, *e4):
+                raise ctrl.failure(f"setting q, qdot at t = {tk[k + 1]:.17g} s")
+            if p_set(pc, p_in, n2, yk, *e2):
+                raise plant.failure(f"setting tau at t = {tk[k + 1]:.17g} s")
+        if progress is not None:
+            progress(k1, K)
     return time.perf_counter() - start
 
 
