@@ -87,10 +87,12 @@ def info_cmd(file: Path) -> None:
 @click.option("--Ts", "Ts", type=float, default=None, help="Communication step = controller sample time (s).")
 @click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Write the result CSV (the columns of `ntsmc simulate`).")
+@click.option("--coupling", type=click.Choice(["gauss-seidel", "jacobi"]), default="gauss-seidel", show_default=True,
+              help="gauss-seidel: controller first, no delay; jacobi: step both, then exchange (libcosim, Ecos).")
 @_gain_options
 def cosim(fmi: str, law: str, scenario_name: str, T: float | None, Ts: float | None, out_file: Path | None,
-          **flag_gains: str | None) -> None:
-    """Co-simulate the controller FMU and the plant FMU through fmpy (controller first: no delay)."""
+          coupling: str, **flag_gains: str | None) -> None:
+    """Co-simulate the controller FMU and the plant FMU through fmpy (by default controller first: no delay)."""
     from ntsmc.fmu import FMUError, cosimulate
     from ntsmc.scenarios import get_scenario
 
@@ -105,7 +107,7 @@ def cosim(fmi: str, law: str, scenario_name: str, T: float | None, Ts: float | N
         changes = {k: v for k, v in (("T", T), ("Ts", Ts)) if v is not None}
         if changes:
             sc = sc.with_(**changes)
-        res = cosimulate(law, int(fmi), sc, gains)
+        res = cosimulate(law, int(fmi), sc, gains, coupling=coupling)
     except (ValueError, FMUError, FileNotFoundError) as exc:
         raise click.ClickException(str(exc)) from None
     e = np.abs(res.e)

@@ -426,6 +426,8 @@ def cosimulate(
     plant_fmu: str | Path | None = None,
     progress: Callable[[int, int], None] | None = None,
     coupling: str = "gauss-seidel",
+    time_points: Sequence[float] | None = None,
+    step_sizes: Sequence[float] | None = None,
 ) -> SimulationResult:
     """Co-simulate the controller FMU and the plant FMU through fmpy (no added delay).
 
@@ -446,9 +448,17 @@ def cosimulate(
     evaluated at time t_k with z_k but with the measurement of t_k−1,
     τ_k = u(t_k, q(t_k−1), q̇(t_k−1), z_k) for k ≥ 1 (τ_0 from q(t_0): both
     engines exchange once at initialization), while doStep still advances z
-    with s from the inputs it holds, s(t_k, q(t_k)). Rows of the result then
-    hold the outputs as read at t_k (row k's s, e, ė belong to the stale
-    measurement).
+    with s from the inputs it holds, s(t_k, q(t_k)). Row k of the result holds
+    the τ_k and z_k so applied, and the e, ė, s of the state at t_k (the
+    controller's outputs read again once q(t_k) is set: they are functions of
+    time, inputs and z only, so the extra read changes nothing).
+
+    time_points, step_sizes: the K + 1 times t_k passed to doStep (and the
+    result's t), by default k·Ts, and the K step sizes, by default Ts. Other
+    engines compute them their own way (libcosim: t_k = an integer count of
+    nanoseconds / 1e9 and h_k = t_k+1 − t_k; Ecos: t_k+1 = t_k + Ts, h_k =
+    Ts), which differs from k·Ts, Ts in the last bit at some k; with their
+    values the same FMUs are given the same calls.
 
     ValueError for a law, gain or scenario the FMUs refuse (with their
     message); FMUError if a step fails.
@@ -467,17 +477,29 @@ def cosimulate(
     pstart = plant_parameters(sc)
     Ts, T = float(sc.Ts), float(sc.T)  # type: ignore[attr-defined]
     K = int(round(T / Ts))
+    tk = (np.arange(K + 1) * Ts).tolist()  # t_k = k Ts, as in ntsmc.simulate and the C loop
+    if time_points is not None:
+        tp = np.asarray(time_points, dtype=float)
+        if tp.shape != (K + 1,) or not np.all(np.isfinite(tp)) or np.any(np.diff(tp) <= 0):
+            raise ValueError(f"time_points must be {K + 1} increasing finite times (t_0 .. t_K); got shape {tp.shape}")
+        tk = tp.tolist()
+    hk = [Ts] * K
+    if step_sizes is not None:
+        hs = np.asarray(step_sizes, dtype=float)
+        if hs.shape != (K,) or not np.all(np.isfinite(hs)) or np.any(hs <= 0):
+            raise ValueError(f"step_sizes must be {K} positive finite step sizes; got shape {hs.shape}")
+        hk = hs.tolist()
     with Slave(controller_fmu or locate("controller", fmi), "controller") as ctrl, \
          Slave(plant_fmu or locate("plant", fmi), "plant") as plant:  # fmt: skip
         ctrl.set_start(cstart)
         plant.set_start(pstart)
-        ctrl.initialize(0.0, K * Ts)
-        plant.initialize(0.0, K * Ts)
+        ctrl.initialize(tk[0], tk[-1])
+        plant.initialize(tk[0], tk[-1])
         X = np.empty((K + 1, 4))  # q1, q2, qdot1, qdot2 at t_k
         Y = np.empty((K + 1, len(_CTRL_OUTPUTS)))  # tau, s, e, edot, z computed at t_k
         X[0] = plant.get(_STATE)
-        wall = _loop(ctrl, plant, X, Y, Ts, K, progress, coupling)
-    t = np.arange(K + 1) * Ts
+        wall = _loop(ctrl, plant, X, Y, Ts, K, progress, coupling, tk, hk)
+    t = np.asarray(tk)
     cols = {name: np.ascontiguousarray(Y[:, 2 * j:2 * j + 2]) for j, name in enumerate(("tau", "s", "e", "edot", "z"))}
     return SimulationResult(
         t=t, q=np.ascontiguousarray(X[:, :2]), qdot=np.ascontiguousarray(X[:, 2:]), **cols,
@@ -487,17 +509,65 @@ def cosimulate(
     )  # fmt: skip
 
 
+def coupling_delay_effect(
+    law: str = "st-ntsmc",
+    fmi: int = 2,
+    scenario: object | None = None,
+    gains: Mapping[str, object] | None = None,
+    window_start: float | None = None,
+) -> dict[str, object]:
+    """What the one-sample measurement delay of Jacobi coupling does to `law` on `scenario` (default: the paper's).
+
+    Runs `cosimulate` twice, Gauss-Seidel (the sampled-data loop of
+    docs/equations.md, τ_k from q(t_k)) and Jacobi (τ_k from q(t_k−1)), and
+    returns per joint (lists, joint 1 first):
+
+    * ``max_dq``: max over the run of |q_jacobi − q_gauss-seidel| (rad);
+    * ``settling_time``: {coupling: time after which |e| ≤ ntsmc.metrics.SETTLE_TOL, None if never};
+    * ``steady_s``: {coupling: max |s| over t ≥ window_start (default ntsmc.metrics.RMS_WINDOW_START)};
+    * ``rms_error``: {coupling: RMS of e over t ≥ window_start (rad)};
+
+    with e = q − q_d and s the surface (3) (C-TSMC: its surface of (52)) at the
+    plant state of t_k in both loops.
+    """
+    from ntsmc.metrics import RMS_WINDOW_START, SETTLE_TOL, joint_metrics, settle_time
+    from ntsmc.scenarios import paper_scenario
+
+    sc = scenario if scenario is not None else paper_scenario()
+    w0 = RMS_WINDOW_START if window_start is None else float(window_start)
+    runs = {c: cosimulate(law, fmi, sc, gains, coupling=c) for c in COUPLINGS}
+    gs, ja = runs["gauss-seidel"], runs["jacobi"]
+    n = gs.n
+    out: dict[str, object] = {
+        "law": law, "fmi": fmi, "scenario": getattr(sc, "name", None), "Ts": gs.meta["Ts"], "T": gs.meta["T"],
+        "window_start": w0,
+        "max_dq": [float(np.max(np.abs(ja.q[:, j] - gs.q[:, j]))) for j in range(n)],
+    }  # fmt: skip
+    win = gs.t >= w0 - 1e-12 * max(1.0, abs(w0))
+    out["settling_time"] = {c: [settle_time(r.t, r.e[:, j], SETTLE_TOL) for j in range(n)] for c, r in runs.items()}
+    out["steady_s"] = {c: [float(np.max(np.abs(r.s[win, j]))) for j in range(n)] for c, r in runs.items()}
+    out["rms_error"] = {c: [joint_metrics(r, window_start=w0)[f"q{j + 1}"]["rms_error"] for j in range(n)]
+                        for c, r in runs.items()}  # fmt: skip
+    return out
+
+
 def _loop(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: float, K: int,
-          progress: Callable[[int, int], None] | None, coupling: str = "gauss-seidel") -> float:  # fmt: skip
+          progress: Callable[[int, int], None] | None, coupling: str = "gauss-seidel",
+          tk: list[float] | None = None, hk: list[float] | None = None) -> float:  # fmt: skip
     """The step loop; returns its wall time (s). X[0] holds the initial plant state.
 
     Values are read and written in place in the rows of X and Y through
     pointer objects whose address is moved each step; every FMI status is
     checked (any non-OK status stops the loop with the FMU's message).
-    `coupling` is the exchange order of `cosimulate`.
+    `coupling` is the exchange order of `cosimulate`, `tk` the times t_k (default k·Ts), `hk` the step
+    sizes (default Ts).
     """
+    if tk is None:
+        tk = (np.arange(K + 1) * Ts).tolist()
+    if hk is None:
+        hk = [Ts] * K
     if coupling == "jacobi":
-        return _loop_jacobi(ctrl, plant, X, Y, Ts, K, progress)
+        return _loop_jacobi(ctrl, plant, X, Y, K, progress, tk, hk)
     c_in, _ = ctrl.vrs(_STATE)  # controller inputs q[1], q[2], qdot[1], qdot[2]
     c_out, _ = ctrl.vrs(_CTRL_OUTPUTS)
     p_in, _ = plant.vrs(_TAU)
@@ -507,7 +577,6 @@ def _loop(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: float, K:
     n2, n4, ny = ct.c_size_t(2), ct.c_size_t(4), ct.c_size_t(Y.shape[1])
     x0, y0, xs, ys = X.ctypes.data, Y.ctypes.data, X.strides[0], Y.strides[0]
     xk, yk, xn = ct.c_void_p(x0), ct.c_void_p(y0), ct.c_void_p(x0 + xs)  # rows k, k and k + 1
-    tk = (np.arange(K + 1) * Ts).tolist()  # t_k = k Ts, as in ntsmc.simulate and the C loop
     chunk = 1000 if progress is not None else K + 1
     fmi2 = ctrl.fmi == 2
     if fmi2:
@@ -525,11 +594,11 @@ def _loop(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: float, K:
                     raise ctrl.failure(f"setting q, qdot / getting the outputs at t = {tk[k]:.17g} s")
                 if k == K:
                     break
-                t = tk[k]
-                if c_step(cc, t, Ts, no_set):
+                t, h = tk[k], hk[k]
+                if c_step(cc, t, h, no_set):
                     raise ctrl.failure(f"the step from t = {t:.17g} s")
                 xn.value = x0 + (k + 1) * xs
-                if p_set(pc, p_in, n2, yk) or p_step(pc, t, Ts, no_set) or p_get(pc, p_out, n4, xn):
+                if p_set(pc, p_in, n2, yk) or p_step(pc, t, h, no_set) or p_get(pc, p_out, n4, xn):
                     raise plant.failure(f"the step from t = {t:.17g} s")
         else:
             for k in range(k0, k1):
@@ -538,11 +607,11 @@ def _loop(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: float, K:
                     raise ctrl.failure(f"setting q, qdot / getting the outputs at t = {tk[k]:.17g} s")
                 if k == K:
                     break
-                t = tk[k]
-                if c_step(cc, t, Ts, no_set_b, ev, term, early, lst):
+                t, h = tk[k], hk[k]
+                if c_step(cc, t, h, no_set_b, ev, term, early, lst):
                     raise ctrl.failure(f"the step from t = {t:.17g} s")
                 xn.value = x0 + (k + 1) * xs
-                if (p_set(pc, p_in, n2, yk, n2) or p_step(pc, t, Ts, no_set_b, ev, term, early, lst)
+                if (p_set(pc, p_in, n2, yk, n2) or p_step(pc, t, h, no_set_b, ev, term, early, lst)
                         or p_get(pc, p_out, n4, xn, n4)):
                     raise plant.failure(f"the step from t = {t:.17g} s")
         if progress is not None:
@@ -550,12 +619,13 @@ def _loop(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: float, K:
     return time.perf_counter() - start
 
 
-def _loop_jacobi(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: float, K: int,
-                 progress: Callable[[int, int], None] | None) -> float:  # fmt: skip
+def _loop_jacobi(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, K: int,
+                 progress: Callable[[int, int], None] | None, tk: list[float], hk: list[float]) -> float:  # fmt: skip
     """Jacobi order: at t_0 set q(t_0) and read τ_0; then per step: doStep both, read every output, set every input.
 
-    Row k of Y holds the controller outputs read at t_k before q(t_k) is set
-    (from the measurement of t_k−1 for k ≥ 1); row k of X the plant state.
+    Row k of Y holds the controller's τ and z read at t_k before q(t_k) is set
+    (from the measurement of t_k−1 for k ≥ 1), and its s, e, ė read after;
+    row k of X the plant state.
     """
     c_in, _ = ctrl.vrs(_STATE)
     c_out, _ = ctrl.vrs(_CTRL_OUTPUTS)
@@ -566,19 +636,21 @@ def _loop_jacobi(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: fl
     n2, n4, ny = ct.c_size_t(2), ct.c_size_t(4), ct.c_size_t(Y.shape[1])
     x0, y0, xs, ys = X.ctypes.data, Y.ctypes.data, X.strides[0], Y.strides[0]
     xk, yk = ct.c_void_p(x0), ct.c_void_p(y0)
-    tk = (np.arange(K + 1) * Ts).tolist()
+    W = np.empty_like(Y)  # the outputs read once q(t_k) is set: s, e, edot of the state at t_k
+    w0, ws = W.ctypes.data, W.strides[0]
+    wk = ct.c_void_p(w0)
     chunk = 1000 if progress is not None else K + 1
     if ctrl.fmi == 2:
         no_set = ct.c_int(1)
 
-        def step(f: Callable[..., int], c: ct.c_void_p, t: float) -> int:
-            return f(c, t, Ts, no_set)
+        def step(f: Callable[..., int], c: ct.c_void_p, t: float, h: float) -> int:
+            return f(c, t, h, no_set)
     else:
         no_set_b, last = ct.c_bool(True), ct.c_double()
         ev, term, early, lst = ct.byref(ct.c_bool()), ct.byref(ct.c_bool()), ct.byref(ct.c_bool()), ct.byref(last)
 
-        def step(f: Callable[..., int], c: ct.c_void_p, t: float) -> int:
-            return f(c, t, Ts, no_set_b, ev, term, early, lst)
+        def step(f: Callable[..., int], c: ct.c_void_p, t: float, h: float) -> int:
+            return f(c, t, h, no_set_b, ev, term, early, lst)
 
     def sized(n: ct.c_size_t) -> tuple[object, ...]:
         return () if ctrl.fmi == 2 else (n,)  # FMI 3 get/set take the number of values as well
@@ -590,26 +662,30 @@ def _loop_jacobi(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: fl
         raise ctrl.failure("setting q, qdot / getting the outputs at t = 0 s")
     if p_set(pc, p_in, n2, yk, *e2):
         raise plant.failure("setting tau at t = 0 s")
+    W[0] = Y[0]
     for k0 in range(0, K, chunk):
         k1 = min(k0 + chunk, K)
         for k in range(k0, k1):
-            t = tk[k]
-            if step(c_step, cc, t):
+            t, h = tk[k], hk[k]
+            if step(c_step, cc, t, h):
                 raise ctrl.failure(f"the step from t = {t:.17g} s")
-            if step(p_step, pc, t):
+            if step(p_step, pc, t, h):
                 raise plant.failure(f"the step from t = {t:.17g} s")
             xk.value, yk.value = x0 + (k + 1) * xs, y0 + (k + 1) * ys
             if c_get(cc, c_out, ny, yk, *ey):  # outputs at t_k+1, inputs still q(t_k)
                 raise ctrl.failure(f"getting the outputs at t = {tk[k + 1]:.17g} s")
             if p_get(pc, p_out, n4, xk, *e4):
                 raise plant.failure(f"getting q, qdot at t = {tk[k + 1]:.17g} s")
-            if c_set(cc, c_in, n4, xk, *e4):
-                raise ctrl.failure(f"setting q, qdot at t = {tk[k + 1]:.17g} s")
+            wk.value = w0 + (k + 1) * ws
+            if c_set(cc, c_in, n4, xk, *e4) or c_get(cc, c_out, ny, wk, *ey):
+                raise ctrl.failure(f"setting q, qdot / getting the outputs at t = {tk[k + 1]:.17g} s")
             if p_set(pc, p_in, n2, yk, *e2):
                 raise plant.failure(f"setting tau at t = {tk[k + 1]:.17g} s")
         if progress is not None:
             progress(k1, K)
-    return time.perf_counter() - start
+    wall = time.perf_counter() - start
+    Y[:, 2:8] = W[:, 2:8]  # s, e, edot (see _CTRL_OUTPUTS)
+    return wall
 
 
 def iter_fmus() -> Iterator[tuple[str, int, Path]]:

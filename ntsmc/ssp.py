@@ -75,14 +75,17 @@ class _Var:
 
 
 @dataclass(frozen=True)
-class _Model:
+class FMUVariables:
+    """The variables (type, causality, unit) and unit definitions of one FMU's modelDescription.xml."""
+
     path: Path
     fmi: int
     variables: dict[str, _Var]
     units: dict[str, dict[str, float]]  # unit name -> BaseUnit attributes that are not 0 (factor, offset: not 1, 0)
 
 
-def _read_model(path: Path) -> _Model:
+def read_model(path: str | Path) -> FMUVariables:
+    """Read the variables and UnitDefinitions of the FMU at `path` (FMI 2 or 3; FMI 3 types as FMI 2 names)."""
     from fmpy import read_model_description
 
     md = read_model_description(str(path))
@@ -104,10 +107,10 @@ def _read_model(path: Path) -> _Model:
             if getattr(base, "offset", 0.0) not in (None, 0.0):
                 exps["offset"] = float(base.offset)
         units[u.name] = exps
-    return _Model(path=path, fmi=int(str(md.fmiVersion).split(".")[0]), variables=variables, units=units)
+    return FMUVariables(path=Path(path), fmi=int(str(md.fmiVersion).split(".")[0]), variables=variables, units=units)
 
 
-def fmu_values(model: _Model, values: Mapping[str, float | int | bool]) -> dict[str, float | int | bool]:
+def fmu_values(model: FMUVariables, values: Mapping[str, float | int | bool]) -> dict[str, float | int | bool]:
     """`values` keyed by the FMU's variable names: a scalar for a per-joint variable goes to each `name[i]`."""
     out: dict[str, float | int | bool] = {}
     for name, value in values.items():
@@ -143,7 +146,7 @@ def _units_element(tag: str, names: set[str], known: dict[str, dict[str, float]]
     return units
 
 
-def parameter_set(model: _Model, name: str, values: Mapping[str, float | int | bool]) -> bytes:
+def parameter_set(model: FMUVariables, name: str, values: Mapping[str, float | int | bool]) -> bytes:
     """The SSV document (SSP 1.0) of parameter set `name` for `model`, with the units it uses."""
     root = ET.Element(f"{{{SSV_NS}}}ParameterSet", version=SSP_VERSION, name=name)
     params = ET.SubElement(root, f"{{{SSV_NS}}}Parameters")
@@ -169,7 +172,7 @@ def _xml(root: ET.Element) -> bytes:
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
 
 
-def system_description(models: Mapping[str, _Model], sources: Mapping[str, str], bindings: Mapping[str, str],
+def system_description(models: Mapping[str, FMUVariables], sources: Mapping[str, str], bindings: Mapping[str, str],
                        name: str, T: float, Ts: float) -> bytes:  # fmt: skip
     """The SSD document: components `models` (from `sources` in the archive) bound to the SSV files `bindings`."""
     root = ET.Element(f"{{{SSD_NS}}}SystemStructureDescription", version=SSP_VERSION, name=name)
@@ -256,7 +259,7 @@ def export_ssp(
             raise ValueError(f"{p} is not a file")
         if dest.exists() and dest.resolve() == p.resolve():
             raise ValueError(f"{dest} is an input FMU; choose another file name")
-    models = {comp: _read_model(p) for comp, p in paths.items()}
+    models = {comp: read_model(p) for comp, p in paths.items()}
     for comp, m in models.items():
         if m.fmi != fmi:
             raise ValueError(f"{m.path.name} is an FMI {m.fmi} FMU; the SSP is for FMI {fmi}")

@@ -32,3 +32,21 @@ def paper_oracle() -> Callable[[str], SimulationResult]:
         return _oracle_cache[law]
 
     return get
+
+
+@pytest.fixture(scope="session")
+def libcosim() -> object:
+    """OSP libcosim (libcosimpy) with its log at warning level; the drivers in tests/engines.py."""
+    import engines
+
+    engines.libcosim_quiet()
+    return engines
+
+
+@pytest.fixture(scope="session")
+def ecos() -> object:
+    """Ecos (ecospy) with its libtbb loaded; the drivers in tests/engines.py."""
+    import engines
+
+    engines.load_ecos()
+    return engines

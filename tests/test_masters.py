@@ -1,0 +1,182 @@
+"""The FMUs in independent co-simulation engines: OSP libcosim (libcosimpy), Ecos (ecospy), fmutool -check.
+
+Both engines couple in Jacobi order: they step every FMU from t_k, then pass
+the outputs to the inputs. Given the same FMUs, start values, connections,
+time points and step sizes, ntsmc's Jacobi loop
+(`cosimulate(..., coupling="jacobi")`) makes the same FMI calls with the same
+arguments in the same order per instance, so the binaries execute the same
+floating-point operations: the trajectories are equal bit for bit, and the
+tests assert equality, not a tolerance. The engines' own time arithmetic is
+reproduced through `time_points` / `step_sizes`:
+
+* libcosim counts time in integer nanoseconds and passes t_k = ns/1e9 and
+  h_k = t_k+1 − t_k (both as doubles);
+* Ecos passes t_k+1 = t_k + Ts (accumulated) and h = Ts.
+
+On the default grid k·Ts these differ in the last bit at some k. For the laws
+that are continuous in s that changes q by ≤ 1e-11 rad over 10 s; NTSMC with
+sign switching chatters in a band of ~1e-5 rad, in which a last-bit change of
+t moves the trajectory to a different but equally valid chattering sequence
+(measured: 3.5e-5 rad over 10 s), which is why the per-law comparison uses the
+engines' own time points.
+
+The loops run T = 2 s: every step exercises the coupling (a difference in any
+step would show), and 2 s covers the reaching phase and the sliding phase of
+every law (ST-NTSMC settles at 0.62 s / 0.73 s, NTSMC at 0.8-1.5 s); the
+10 s loop is run through the SSP (tests/test_ssp.py).
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ntsmc.fmu import FMI_VERSIONS, MODELS, cosimulate, locate
+from ntsmc.laws import LAW_NAMES
+from ntsmc.scenarios import mismatch_scenario, paper_scenario
+
+T_LOOP = 2.0
+
+
+def _ntsmc_jacobi(law: str, fmi: int, sc: object, tr: object, step_sizes: object = None) -> object:
+    return cosimulate(law, fmi, sc, coupling="jacobi", time_points=tr.t, step_sizes=step_sizes)  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize("law", LAW_NAMES)
+def test_libcosim_fmi2_loop_is_ntsmc_jacobi_loop(libcosim, law: str) -> None:
+    sc = paper_scenario().with_(T=T_LOOP)
+    tr = libcosim.libcosim_loop(law, sc, locate("controller", 2), locate("plant", 2))
+    assert tr.x.shape == (int(round(T_LOOP / sc.Ts)) + 1, 4)
+    np.testing.assert_allclose(tr.t, np.arange(tr.t.size) * sc.Ts, rtol=0, atol=1e-15)  # ns/1e9 ≈ k·Ts
+    ours = _ntsmc_jacobi(law, 2, sc, tr, np.diff(tr.t))
+    np.testing.assert_array_equal(tr.q, ours.q)
+    np.testing.assert_array_equal(tr.qdot, ours.qdot)
+    gs = cosimulate(law, 2, sc, time_points=tr.t, step_sizes=np.diff(tr.t))
+    assert np.max(np.abs(tr.q - gs.q)) > 1e-7  # libcosim is not Gauss-Seidel: the comparison sees the order
+
+
+def test_libcosim_mismatch_scenario_reaches_the_fmus(libcosim) -> None:
+    """The start values (payload on link 2) arrive through libcosim's initial values."""
+    sc = mismatch_scenario().with_(T=0.5)
+    tr = libcosim.libcosim_loop("st-ntsmc", sc, locate("controller", 2), locate("plant", 2))
+    ours = _ntsmc_jacobi("st-ntsmc", 2, sc, tr, np.diff(tr.t))
+    np.testing.assert_array_equal(tr.q, ours.q)
+    paper = cosimulate("st-ntsmc", 2, paper_scenario().with_(T=0.5), coupling="jacobi")
+    assert np.max(np.abs(paper.q - tr.q)) > 1e-4
+
+
+def _fmil_errors(text: str) -> list[int]:
+    """Line numbers of the modelDescription.xml elements FMI Library reported an error for."""
+    lines = []
+    for m in re.finditer(r"\[Line:(\d+)\] Detected during parsing:\s*\n[^\n]*\[error\][^\n]*", text):
+        lines.append(int(m.group(1)))
+    return lines
+
+
+def test_libcosim_fmil_warns_only_about_the_time_variable(capfd) -> None:
+    """libcosim's bundled FMI Library wants a start value on the independent variable `time`; FMI 2.0 forbids one.
+
+    FMI 2.0 (section 2.2.7) gives the independent variable no start value;
+    FMIL's check of the causality/variability/initial combinations flags it as
+    an error but loads the FMU. The test checks that this is the only error it
+    reports, and that it concerns `time` in each FMU.
+    """
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.INFO)  # the line numbers are logged at info level
+    try:
+        capfd.readouterr()
+        ex = CosimExecution.from_step_size(100_000)
+        for model in MODELS:
+            ex.add_local_slave(CosimLocalSlave(fmu_path=str(locate(model, 2)), instance_name=model))
+        out = capfd.readouterr()
+    finally:
+        log_output_level(CosimLogLevel.WARNING)
+    text = out.out + out.err
+    assert text.count("[error]") == len(_fmil_errors(text)) > 0, text[-3000:]
+    assert "Start attribute is required" in text
+    md_lines = {m: zipfile.ZipFile(locate(m, 2)).read("modelDescription.xml").decode().splitlines() for m in MODELS}
+    for line in _fmil_errors(text):
+        # the element FMIL flags is the <Real> of a ScalarVariable named "time", in one of the two FMUs
+        assert any(line >= 2 and 'name="time"' in ls[line - 2] and "causality=\"independent\"" in ls[line - 2]
+                   for ls in md_lines.values()), line  # fmt: skip
+
+
+_LIBCOSIM_FMI3 = """
+import sys
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimSlave import CosimLocalSlave
+ex = CosimExecution.from_step_size(100_000)
+for name, path in (("controller", sys.argv[1]), ("plant", sys.argv[2])):
+    ex.add_local_slave(CosimLocalSlave(fmu_path=path, instance_name=name))
+print("steps", ex.step(10), flush=True)
+"""
+
+
+def test_libcosim_0_0_6_cannot_load_fmi3_fmus() -> None:
+    """libcosimpy 0.0.6 crashes (SIGSEGV) loading an FMI 3.0 FMU; libcosim supports FMI 1.0 and 2.0 only.
+
+    Checked in a subprocess: the crash is asserted for 0.0.6, so that a
+    release that loads FMI 3.0 fails this test and the FMI 3 loop is added.
+    The FMI 3 FMUs are run in Ecos instead.
+    """
+    import libcosimpy
+
+    version = getattr(libcosimpy, "__version__", None) or __import__("importlib.metadata").metadata.version("libcosimpy")
+    proc = subprocess.run([sys.executable, "-c", _LIBCOSIM_FMI3, str(locate("controller", 3)), str(locate("plant", 3))],
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert version == "0.0.6", f"libcosimpy {version}: check whether it loads FMI 3.0 and add the FMI 3 loop"
+    assert proc.returncode != 0 and "steps" not in proc.stdout, (proc.returncode, proc.stdout[-500:])
+
+
+@pytest.mark.parametrize("v", FMI_VERSIONS)
+@pytest.mark.parametrize("law", LAW_NAMES)
+def test_ecos_loop_is_ntsmc_jacobi_loop(ecos, law: str, v: int) -> None:
+    sc = paper_scenario().with_(T=T_LOOP)
+    tr = ecos.ecos_loop(law, sc, locate("controller", v), locate("plant", v))
+    assert tr.x.shape == (int(round(T_LOOP / sc.Ts)) + 1, 4)
+    np.testing.assert_allclose(tr.t, np.arange(tr.t.size) * sc.Ts, rtol=0, atol=1e-12)  # accumulated t + Ts
+    ours = _ntsmc_jacobi(law, v, sc, tr)
+    np.testing.assert_array_equal(tr.q, ours.q)
+    np.testing.assert_array_equal(tr.qdot, ours.qdot)
+    gs = cosimulate(law, v, sc, time_points=tr.t)
+    assert np.max(np.abs(tr.q - gs.q)) > 1e-7  # Ecos is not Gauss-Seidel
+
+
+def _fmutool_check(path: Path) -> subprocess.CompletedProcess[str]:
+    exe = Path(sys.executable).with_name("fmutool")
+    return subprocess.run([str(exe), "-input", str(path), "-check"], capture_output=True, text=True, timeout=300)
+
+
+@pytest.mark.parametrize("v", FMI_VERSIONS)
+@pytest.mark.parametrize("model", MODELS)
+def test_fmutool_check_passes(model: str, v: int) -> None:
+    proc = _fmutool_check(locate(model, v))
+    text = proc.stdout + proc.stderr
+    assert proc.returncode == 0, text[-3000:]
+    assert f"This FMU seems to be compliant with FMI-{v}.0." in text
+    assert f"No semantic error against the FMI-{v} standard." in text
+    assert "ERROR" not in text
+
+
+def test_fmutool_check_fails_on_a_broken_model_description(tmp_path: Path) -> None:
+    """The checker does reject: the controller with one valueReference removed."""
+    src = locate("controller", 2)
+    bad = tmp_path / "broken.fmu"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(bad, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b' valueReference="1"', b"", 1)
+            zout.writestr(item, data)
+    proc = _fmutool_check(bad)
+    assert proc.returncode != 0
+    assert "missing required attribute 'valueReference'" in proc.stdout + proc.stderr
