@@ -67,7 +67,9 @@ for _prefix, _uri in (("ssd", SSD_NS), ("ssc", SSC_NS), ("ssv", SSV_NS), ("osp",
 
 
 @dataclass(frozen=True)
-class _Var:
+class FMUVariable:
+    """One variable of a modelDescription.xml, as an SSP connector or parameter needs it."""
+
     name: str
     type: str  # Real, Integer or Boolean (FMI 3 Float64/Int32 are mapped)
     causality: str
@@ -80,7 +82,7 @@ class FMUVariables:
 
     path: Path
     fmi: int
-    variables: dict[str, _Var]
+    variables: dict[str, FMUVariable]
     units: dict[str, dict[str, float]]  # unit name -> BaseUnit attributes that are not 0 (factor, offset: not 1, 0)
 
 
@@ -90,10 +92,10 @@ def read_model(path: str | Path) -> FMUVariables:
 
     md = read_model_description(str(path))
     types = {"Float64": "Real", "Int32": "Integer"}
-    variables: dict[str, _Var] = {}
+    variables: dict[str, FMUVariable] = {}
     for v in md.modelVariables:
         unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
-        variables[v.name] = _Var(v.name, types.get(str(v.type), str(v.type)), str(v.causality), unit)
+        variables[v.name] = FMUVariable(v.name, types.get(str(v.type), str(v.type)), str(v.causality), unit)
     units: dict[str, dict[str, float]] = {}
     for u in md.unitDefinitions:
         base = u.baseUnit

@@ -9,7 +9,7 @@ import pytest
 from click.testing import CliRunner
 
 from ntsmc.cli import main
-from ntsmc.fmu import COUPLINGS, FMI_VERSIONS, coupling_delay_effect, cosimulate
+from ntsmc.fmu import COUPLINGS, FMI_VERSIONS, cosimulate, coupling_delay_effect
 from ntsmc.laws import make_law
 from ntsmc.metrics import SETTLE_TOL, settle_time
 from ntsmc.models import TwoLinkArm
@@ -37,7 +37,10 @@ def test_default_coupling_is_gauss_seidel_and_the_sampled_data_loop(v: int) -> N
 
 @pytest.mark.parametrize("v", FMI_VERSIONS)
 def test_jacobi_torque_is_the_law_at_the_previous_measurement(v: int) -> None:
-    """τ_k = u(t_k, q(t_k−1), q̇(t_k−1), z_k) for k ≥ 1, τ_0 = u(t_0, q(t_0), q̇(t_0), z_0), and z advances with s(t_k, q(t_k))."""
+    """τ_k = u(t_k, q(t_k−1), q̇(t_k−1), z_k) for k ≥ 1, τ_0 = u(t_0, q(t_0), q̇(t_0), z_0).
+
+    And z advances with s(t_k, q(t_k)), the row's s.
+    """
     res = cosimulate("st-ntsmc", v, SHORT, coupling="jacobi")
     law = make_law("st-ntsmc", TwoLinkArm(SHORT.nominal))
     z = np.zeros(2)

@@ -28,6 +28,7 @@ every law (ST-NTSMC settles at 0.62 s / 0.73 s, NTSMC at 0.8-1.5 s); the
 
 from __future__ import annotations
 
+import importlib.metadata
 import re
 import subprocess
 import sys
@@ -130,7 +131,7 @@ def test_libcosim_0_0_6_cannot_load_fmi3_fmus() -> None:
     """
     import libcosimpy
 
-    version = getattr(libcosimpy, "__version__", None) or __import__("importlib.metadata").metadata.version("libcosimpy")
+    version = getattr(libcosimpy, "__version__", None) or importlib.metadata.version("libcosimpy")
     proc = subprocess.run([sys.executable, "-c", _LIBCOSIM_FMI3, str(locate("controller", 3)), str(locate("plant", 3))],
                           capture_output=True, text=True, timeout=120)  # fmt: skip
     assert version == "0.0.6", f"libcosimpy {version}: check whether it loads FMI 3.0 and add the FMI 3 loop"
