@@ -37,6 +37,7 @@ def paper_oracle() -> Callable[[str], SimulationResult]:
 @pytest.fixture(scope="session")
 def libcosim() -> object:
     """OSP libcosim (libcosimpy) with its log at warning level; the drivers in tests/engines.py."""
+    pytest.importorskip("libcosimpy", reason="libcosimpy is not installed (its wheels are for x86_64 only)")
     import engines
 
     engines.libcosim_quiet()
@@ -46,6 +47,10 @@ def libcosim() -> object:
 @pytest.fixture(scope="session")
 def ecos() -> object:
     """Ecos (ecospy) with its libtbb loaded; the drivers in tests/engines.py."""
+    import importlib.util
+
+    if importlib.util.find_spec("ecospy") is None:  # not imported here: it loads its library at import
+        pytest.skip("ecospy is not installed")
     import engines
 
     engines.load_ecos()

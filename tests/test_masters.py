@@ -80,7 +80,7 @@ def _fmil_errors(text: str) -> list[int]:
     return lines
 
 
-def test_libcosim_fmil_warns_only_about_the_time_variable(capfd) -> None:
+def test_libcosim_fmil_warns_only_about_the_time_variable(libcosim, capfd) -> None:
     """libcosim's bundled FMI Library wants a start value on the independent variable `time`; FMI 2.0 forbids one.
 
     FMI 2.0 (section 2.2.7) gives the independent variable no start value;
@@ -122,7 +122,7 @@ print("steps", ex.step(10), flush=True)
 """
 
 
-def test_libcosim_0_0_6_cannot_load_fmi3_fmus() -> None:
+def test_libcosim_0_0_6_cannot_load_fmi3_fmus(libcosim) -> None:
     """libcosimpy 0.0.6 crashes (SIGSEGV) loading an FMI 3.0 FMU; libcosim supports FMI 1.0 and 2.0 only.
 
     Checked in a subprocess: the crash is asserted for 0.0.6, so that a
