@@ -13,12 +13,13 @@ reproduced through `time_points` / `step_sizes`:
   h_k = t_k+1 − t_k (both as doubles);
 * Ecos passes t_k+1 = t_k + Ts (accumulated) and h = Ts.
 
-On the default grid k·Ts these differ in the last bit at some k. For the laws
-that are continuous in s that changes q by ≤ 1e-11 rad over 10 s; NTSMC with
-sign switching chatters in a band of ~1e-5 rad, in which a last-bit change of
-t moves the trajectory to a different but equally valid chattering sequence
-(measured: 3.5e-5 rad over 10 s), which is why the per-law comparison uses the
-engines' own time points.
+On the default grid k·Ts these differ in the last bit at some k. For ST-NTSMC
+and NTSMC sat/smooth that changes q by ≤ 3e-12 rad over 10 s; NTSMC with sign
+switching chatters in a band of ~1e-5 rad and C-TSMC oscillates with period 2
+(README), and there a last-bit change of t moves the trajectory to a different
+but equally valid chattering sequence (measured over 10 s: 3.5e-5 rad for
+NTSMC sign, 1.4e-6 rad for C-TSMC under the mismatch). So the per-law
+comparison uses the engines' own time points, where equality is exact.
 
 The loops run T = 2 s: every step exercises the coupling (a difference in any
 step would show), and 2 s covers the reaching phase and the sliding phase of
