@@ -35,13 +35,13 @@ exchange (Jacobi order: OSP libcosim, Ecos) run the loop of
 
 from __future__ import annotations
 
-import os
-import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
+
+from ntsmc.atomic import atomic_path
 
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -277,53 +277,10 @@ def export_ssp(
             bindings[comp] = arcname
         ssd = DEFAULT_SSD if sname == scenario else f"{sname}.ssd"
         files[ssd] = system_description(models, sources, bindings, f"ntsmc {sname}", float(sc.T), float(sc.Ts))
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=dest.parent, prefix=f".{dest.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as z:
-            for arcname in sorted(files, key=lambda n: (n != DEFAULT_SSD, n)):
-                z.writestr(zipfile.ZipInfo(arcname, _ZIP_DATE), files[arcname], compress_type=zipfile.ZIP_DEFLATED)
-            for comp, p in paths.items():
-                # the FMU is already compressed: stored as it is
-                z.writestr(zipfile.ZipInfo(sources[comp], _ZIP_DATE), p.read_bytes(), compress_type=zipfile.ZIP_STORED)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; a normal file respects the umask
-        os.replace(tmp, dest)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(dest) as tmp, zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        for arcname in sorted(files, key=lambda n: (n != DEFAULT_SSD, n)):
+            z.writestr(zipfile.ZipInfo(arcname, _ZIP_DATE), files[arcname], compress_type=zipfile.ZIP_DEFLATED)
+        for comp, p in paths.items():
+            # the FMU is already compressed: stored as it is
+            z.writestr(zipfile.ZipInfo(sources[comp], _ZIP_DATE), p.read_bytes(), compress_type=zipfile.ZIP_STORED)
     return dest
-
-
-# ---- command line: `ntsmc ssp export` --------------------------------------------------------
-
-import click  # noqa: E402
-
-
-@click.group("ssp")
-def ssp() -> None:
-    """The closed loop as an SSP 1.0 package, for SSP engines (OSP libcosim, Ecos, ...)."""
-
-
-@ssp.command("export")
-@click.argument("file", type=click.Path(path_type=Path))
-@click.option("--fmi", "fmi", type=click.Choice(["2", "3"]), default="2", show_default=True,
-              help="FMI version of both FMUs (libcosim loads FMI 2.0 only).")
-@click.option("--law", default="st-ntsmc", show_default=True, help="The controller's law in every parameter set.")
-@click.option("--scenario", "scenario_name", default=DEFAULT_SCENARIO, show_default=True,
-              help="The scenario SystemStructure.ssd binds; every other named scenario is a variant SSD.")
-def export_cmd(file: Path, fmi: str, law: str, scenario_name: str) -> None:
-    """Write the controller, the plant, their connections and a parameter set per scenario to FILE (.ssp)."""
-    try:
-        path = export_ssp(file, fmi=int(fmi), law=law, scenario=scenario_name)
-    except (ValueError, FileNotFoundError) as exc:
-        raise click.UsageError(str(exc)) from None
-    except OSError as exc:
-        raise click.UsageError(f"cannot write {file}: {exc.strerror or exc}") from None
-    with zipfile.ZipFile(path) as z:
-        names = z.namelist()
-    ssds = [n for n in names if n.endswith(".ssd")]
-    click.echo(f"wrote {path}: FMI {fmi}, law {law}; {DEFAULT_SSD} binds {scenario_name}; "
-               f"variants {', '.join(n for n in ssds if n != DEFAULT_SSD) or 'none'}")

@@ -204,13 +204,23 @@ def test_cli_ssp_export_writes_the_archive(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(("args", "message"), [
     (["x.zip"], "must end in .ssp"),
-    (["x.ssp", "--law", "pid"], "law must be one of"),
-    (["x.ssp", "--scenario", "moon"], "scenario must be one of"),
+    (["x.ssp", "--law", "pid"], "'pid' is not one of"),
+    (["x.ssp", "--scenario", "moon"], "'moon' is not one of"),
     (["x.ssp", "--fmi", "1"], "'1' is not one of"),
 ])  # fmt: skip
 def test_cli_ssp_export_refuses_bad_arguments(tmp_path: Path, args: list[str], message: str) -> None:
     res = CliRunner().invoke(main, ["ssp", "export", *[str(tmp_path / a) if a.startswith("x.") else a for a in args]])
     assert res.exit_code == 2 and message in res.output and "Traceback" not in res.output
+    assert not list(tmp_path.iterdir())
+
+
+def test_export_refuses_a_bad_law_scenario_or_fmi_version(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="law must be one of"):
+        export_ssp(tmp_path / "a.ssp", law="pid")
+    with pytest.raises(ValueError, match="scenario must be one of"):
+        export_ssp(tmp_path / "a.ssp", scenario="moon")
+    with pytest.raises(ValueError, match="is an FMI 3 FMU; the SSP is for FMI 2"):
+        export_ssp(tmp_path / "a.ssp", fmi=2, plant_fmu=locate("plant", 3))
     assert not list(tmp_path.iterdir())
 
 
