@@ -130,7 +130,9 @@ def test_parameter_sets_are_the_scenarios_start_values(ssp2: Path) -> None:
                 parsed = {"Real": float, "Integer": int, "Boolean": lambda s: s == "true"}[typ](text)
                 assert parsed == value, (sname, comp, name)
     assert _ssv(ssp2, "resources/mismatch.plant.ssv")["m2"][1] == "1.5"  # the 0.5 kg payload
-    assert _ssv(ssp2, "resources/paper.controller.ssv")["k2"][1] == "5.0"  # Table 1
+    ctrl = _ssv(ssp2, "resources/paper.controller.ssv")
+    k2 = {n: v for n, (_, v, _) in ctrl.items() if n == "k2" or n.startswith("k2[")}  # scalar or per joint
+    assert k2 and set(k2.values()) == {"5.0"}  # Table 1
 
 
 def test_parameter_names_come_from_the_model_description() -> None:
