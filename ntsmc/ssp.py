@@ -262,7 +262,7 @@ def export_ssp(
         if dest.exists() and dest.resolve() == p.resolve():
             raise ValueError(f"{dest} is an input FMU; choose another file name")
     models = {comp: read_model(p) for comp, p in paths.items()}
-    for comp, m in models.items():
+    for m in models.values():
         if m.fmi != fmi:
             raise ValueError(f"{m.path.name} is an FMI {m.fmi} FMU; the SSP is for FMI {fmi}")
     sources = {comp: f"resources/{p.name}" for comp, p in paths.items()}
