@@ -17,7 +17,8 @@ from ntsmc.cli.fmu import cosim, fmu  # noqa: E402
 from ntsmc.cli.gains import gains  # noqa: E402
 from ntsmc.cli.report import report  # noqa: E402
 from ntsmc.cli.sim import reproduce, simulate  # noqa: E402
+from ntsmc.cli.ssp import ssp  # noqa: E402
 from ntsmc.cli.verify import verify  # noqa: E402
 
-for _cmd in (reproduce, simulate, report, *CAMPAIGN_COMMANDS, fmu, cosim, verify, gains):
+for _cmd in (reproduce, simulate, report, *CAMPAIGN_COMMANDS, fmu, cosim, ssp, verify, gains):
     main.add_command(_cmd)
