@@ -39,6 +39,7 @@ typedef struct {
     double h_max;     /* largest RK4 step */
     double tau[NTSMC_N];
     double x[2 * NTSMC_N]; /* q1, q2, qdot1, qdot2 */
+    ntsmc_rk4_memo memo;   /* tau_d at the last stage time, for the next step (keyed bit for bit) */
 } ModelData;
 
 #endif

@@ -1,8 +1,10 @@
 /* Plant FMU equations: doStep(t, H) integrates the arm (47) from t to t + H
  * with tau held, by n = ceil(H / h_max) classic RK4 steps of H / n (the
- * disturbance tau_d is evaluated at every stage time). The terms (49) are
- * switchable (friction, disturbance) and scalable (friction_scale,
- * disturbance_amplitude, disturbance_frequency; (49) as printed by default). */
+ * disturbance tau_d is evaluated at every stage time; its value at the last
+ * stage time is kept for the next doStep, whose first stage often falls on the
+ * same time). The terms (49) are switchable (friction, disturbance) and
+ * scalable (friction_scale, disturbance_amplitude, disturbance_frequency; (49)
+ * as printed by default). */
 #include <limits.h>
 #include <math.h>
 #include <string.h>
@@ -70,6 +72,7 @@ void setStartValues(ModelInstance *comp)
     M(x)[1] = 0.3;
     M(x)[2] = 0.0;
     M(x)[3] = 0.0;
+    M(memo).valid = 0;
 }
 
 Status checkParameters(ModelInstance *comp, const char *caller)
@@ -113,7 +116,7 @@ Status doModelStep(ModelInstance *comp, double t, double h)
     memcpy(x, M(x), sizeof x);
     {
         const ntsmc_terms49 e = terms(comp);
-        ntsmc_arm_rk4(&M(arm), &e, t, h, n, M(tau), x);
+        ntsmc_arm_rk4_memo(&M(arm), &e, t, h, n, M(tau), x, &M(memo));
     }
     for (i = 0; i < 2 * NTSMC_N; i++) {
         if (!isfinite(x[i])) { /* the step is refused and the state kept */

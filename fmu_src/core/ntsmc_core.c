@@ -10,6 +10,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 /* Built into the shared library with -fvisibility=hidden, only the API is
  * exported; inside an FMU nothing of the core is. */
@@ -219,9 +220,9 @@ NTSMC_EXPORT void ntsmc_reference_eval(const ntsmc_reference *r, double t,
     const double w = r->omega;
     for (i = 0; i < N; i++) {
         const double arg = w * t + r->phase[i];
-        const double sn = sin(arg);
+        const double sn = sin(arg), cs = cos(arg); /* one sincos (see arm_trig) */
         qd[i] = r->offset[i] + r->amplitude[i] * sn;
-        qd_dot[i] = r->amplitude[i] * w * cos(arg);
+        qd_dot[i] = r->amplitude[i] * w * cs;
         qd_ddot[i] = -r->amplitude[i] * w * w * sn;
     }
 }
@@ -258,12 +259,57 @@ NTSMC_EXPORT void ntsmc_surface(const ntsmc_law_params *p, double t, const doubl
 
 /* ---- arm (47)-(49) ---------------------------------------------------- */
 
-NTSMC_EXPORT void ntsmc_arm_terms(const ntsmc_arm_params *a, const double q[N], const double qdot[N],
-                                  double M[N * N], double C[N], double G[N])
+/* The trigonometry of (48)-(49) at one q: sin and cos of q1 and q2, cos(q1 + q2).
+ * Each value is computed once per state and shared by M, C, G and the friction F
+ * (and, in the closed loop, by the controller's nominal model and the first RK4
+ * stage of the plant at the same state). sin and cos of one argument are written
+ * side by side in one block, where GCC and Clang make them one sincos call;
+ * glibc's sincos returns exactly sin and cos, so the values are those of
+ * separate calls. s1 is only needed by the friction F. */
+typedef struct {
+    double s1, c1, s2, c2, c12;
+} arm_trig;
+
+/* All five values (the true plant with friction). */
+static void arm_trig_eval(const double q[N], arm_trig *tr)
+{
+    /* read once: a store to *tr could otherwise alias q and part the sin and cos calls */
+    const double q1 = q[0], q2 = q[1];
+    const double s1 = sin(q1), c1 = cos(q1), s2 = sin(q2), c2 = cos(q2), c12 = cos(q1 + q2);
+    tr->s1 = s1;
+    tr->c1 = c1;
+    tr->s2 = s2;
+    tr->c2 = c2;
+    tr->c12 = c12;
+}
+
+/* Without s1 (set to 0): what M, C, G alone need. */
+static void arm_trig_eval_mcg(const double q[N], arm_trig *tr)
+{
+    const double q1 = q[0], q2 = q[1];
+    const double c1 = cos(q1), s2 = sin(q2), c2 = cos(q2), c12 = cos(q1 + q2);
+    tr->s1 = 0.0;
+    tr->c1 = c1;
+    tr->s2 = s2;
+    tr->c2 = c2;
+    tr->c12 = c12;
+}
+
+/* The values the plant's terms e need at q. */
+static void arm_trig_for(const ntsmc_terms49 *e, const double q[N], arm_trig *tr)
+{
+    if (e->friction)
+        arm_trig_eval(q, tr);
+    else
+        arm_trig_eval_mcg(q, tr);
+}
+
+/* M, C, G of (48) from the trigonometry of q. */
+static void arm_terms_trig(const ntsmc_arm_params *a, const arm_trig *tr, const double qdot[N],
+                           double M[N * N], double C[N], double G[N])
 {
     const double m1 = a->m1, m2 = a->m2, l1 = a->l1, l2 = a->l2, g = a->g;
-    const double c1 = cos(q[0]), c2 = cos(q[1]), s2 = sin(q[1]);
-    const double c12 = cos(q[0] + q[1]);
+    const double c1 = tr->c1, c2 = tr->c2, s2 = tr->s2, c12 = tr->c12;
     const double m11 = l2 * l2 * m2 + 2.0 * l1 * l2 * m2 * c2 + l1 * l1 * (m1 + m2);
     const double m12 = l2 * l2 * m2 + l1 * l2 * m2 * c2;
     const double m22 = l2 * l2 * m2;
@@ -278,6 +324,14 @@ NTSMC_EXPORT void ntsmc_arm_terms(const ntsmc_arm_params *a, const double q[N], 
     G[1] = m2 * l2 * g * c12;
 }
 
+NTSMC_EXPORT void ntsmc_arm_terms(const ntsmc_arm_params *a, const double q[N], const double qdot[N],
+                                  double M[N * N], double C[N], double G[N])
+{
+    arm_trig tr;
+    arm_trig_eval_mcg(q, &tr);
+    arm_terms_trig(a, &tr, qdot, M, C, G);
+}
+
 /* x = M^{-1} b for a 2x2 row-major M by its explicit inverse (Cramer's rule);
  * -1 if det M is zero or not finite. */
 static int solve2(const double M[N * N], const double b[N], double x[N])
@@ -289,23 +343,30 @@ static int solve2(const double M[N * N], const double b[N], double x[N])
     return 0;
 }
 
-NTSMC_EXPORT void ntsmc_arm_accel(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t,
-                                  const double q[N], const double qdot[N], const double tau[N],
-                                  double qddot[N])
+/* tau_d(t) of (49) as e scales it: amplitude [sin(w t), cos(2 w t)]. */
+static void disturbance_at(const ntsmc_terms49 *e, double t, double d[N])
+{
+    const double wt = e->disturbance_frequency * t;
+    d[0] = e->disturbance_amplitude * sin(wt);
+    d[1] = e->disturbance_amplitude * cos(2.0 * wt);
+}
+
+/* qddot of (47) from the trigonometry of q and tau_d (d, read only if e->disturbance). */
+static void arm_accel_trig(const ntsmc_arm_params *a, const ntsmc_terms49 *e, const arm_trig *tr,
+                           const double d[N], const double qdot[N], const double tau[N], double qddot[N])
 {
     double M[N * N], C[N], G[N], rhs[N];
     int i;
-    ntsmc_arm_terms(a, q, qdot, M, C, G);
+    arm_terms_trig(a, tr, qdot, M, C, G);
     for (i = 0; i < N; i++) rhs[i] = tau[i] - C[i] - G[i];
     /* at the printed values the scale factors are exactly 1 and 0.2: (49) to the bit */
     if (e->friction) {
-        rhs[0] = rhs[0] + e->friction_scale * (qdot[0] + 2.0 * sin(q[0]));
-        rhs[1] = rhs[1] + e->friction_scale * (0.5 * sin(q[1]));
+        rhs[0] = rhs[0] + e->friction_scale * (qdot[0] + 2.0 * tr->s1);
+        rhs[1] = rhs[1] + e->friction_scale * (0.5 * tr->s2);
     }
     if (e->disturbance) {
-        const double wt = e->disturbance_frequency * t;
-        rhs[0] = rhs[0] + e->disturbance_amplitude * sin(wt);
-        rhs[1] = rhs[1] + e->disturbance_amplitude * cos(2.0 * wt);
+        rhs[0] = rhs[0] + d[0];
+        rhs[1] = rhs[1] + d[1];
     }
     /* M of (48) is positive definite for m, l > 0: det = l1^2 l2^2 m2 (m1 + m2 sin^2 q2). */
     if (solve2(M, rhs, qddot) != 0) {
@@ -314,32 +375,106 @@ NTSMC_EXPORT void ntsmc_arm_accel(const ntsmc_arm_params *a, const ntsmc_terms49
     }
 }
 
-static void arm_deriv(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t,
+NTSMC_EXPORT void ntsmc_arm_accel(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t,
+                                  const double q[N], const double qdot[N], const double tau[N],
+                                  double qddot[N])
+{
+    arm_trig tr;
+    double d[N] = {0.0, 0.0};
+    arm_trig_for(e, q, &tr);
+    if (e->disturbance) disturbance_at(e, t, d);
+    arm_accel_trig(a, e, &tr, d, qdot, tau, qddot);
+}
+
+/* dx of the state x = (q, qdot) from the trigonometry of x's q and tau_d at the stage time. */
+static void arm_deriv(const ntsmc_arm_params *a, const ntsmc_terms49 *e, const arm_trig *tr, const double d[N],
                       const double x[2 * N], const double tau[N], double dx[2 * N])
 {
     dx[0] = x[2];
     dx[1] = x[3];
-    ntsmc_arm_accel(a, e, t, x, x + N, tau, dx + N);
+    arm_accel_trig(a, e, tr, d, x + N, tau, dx + N);
+}
+
+/* Whether m holds tau_d at t for e's amplitude and frequency, all bit for bit
+ * (memcmp: -0.0 and 0.0 are different times here, sin(-0.0) = -0.0). */
+static int memo_hit(const ntsmc_rk4_memo *m, const ntsmc_terms49 *e, double t)
+{
+    return m->valid && memcmp(&m->t, &t, sizeof t) == 0
+           && memcmp(&m->amplitude, &e->disturbance_amplitude, sizeof m->amplitude) == 0
+           && memcmp(&m->frequency, &e->disturbance_frequency, sizeof m->frequency) == 0;
+}
+
+static void memo_store(ntsmc_rk4_memo *m, const ntsmc_terms49 *e, double t, const double d[N])
+{
+    m->valid = 1;
+    m->t = t;
+    m->amplitude = e->disturbance_amplitude;
+    m->frequency = e->disturbance_frequency;
+    m->d[0] = d[0];
+    m->d[1] = d[1];
+}
+
+/* ntsmc_arm_rk4 with two reuses of values already computed, so every stage sees
+ * the numbers it would compute itself:
+ * - tr0, if not NULL, is the trigonometry of the initial x (the caller's, at the
+ *   same state), used by the first stage of the first step;
+ * - memo (not NULL) carries tau_d of the last stage time to the next step's first
+ *   stage, across calls too, when that time is the same double (t + h of one
+ *   step and the next step's t are often, not always, equal).
+ * Stages 2 and 3 share the time tj + h/2 and so one tau_d. */
+static void arm_rk4(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts, int n_sub,
+                    const double tau[N], double x[2 * N], const arm_trig *tr0, ntsmc_rk4_memo *memo)
+{
+    const double h = Ts / n_sub;
+    const int dist = e->disturbance;
+    double k1[2 * N], k2[2 * N], k3[2 * N], k4[2 * N], xs[2 * N];
+    double d0[N] = {0.0, 0.0}, dh[N] = {0.0, 0.0}, d1[N] = {0.0, 0.0};
+    arm_trig tr;
+    int j, i;
+    for (j = 0; j < n_sub; j++) {
+        /* stage times from the step index, not accumulated */
+        const double tj = t + j * h, tm = tj + 0.5 * h, te = tj + h;
+        if (dist) {
+            if (memo_hit(memo, e, tj)) {
+                d0[0] = memo->d[0];
+                d0[1] = memo->d[1];
+            } else {
+                disturbance_at(e, tj, d0);
+            }
+            disturbance_at(e, tm, dh);
+            disturbance_at(e, te, d1);
+            memo_store(memo, e, te, d1);
+        }
+        if (j == 0 && tr0 != NULL)
+            tr = *tr0;
+        else
+            arm_trig_for(e, x, &tr);
+        arm_deriv(a, e, &tr, d0, x, tau, k1);
+        for (i = 0; i < 2 * N; i++) xs[i] = x[i] + 0.5 * h * k1[i];
+        arm_trig_for(e, xs, &tr);
+        arm_deriv(a, e, &tr, dh, xs, tau, k2);
+        for (i = 0; i < 2 * N; i++) xs[i] = x[i] + 0.5 * h * k2[i];
+        arm_trig_for(e, xs, &tr);
+        arm_deriv(a, e, &tr, dh, xs, tau, k3);
+        for (i = 0; i < 2 * N; i++) xs[i] = x[i] + h * k3[i];
+        arm_trig_for(e, xs, &tr);
+        arm_deriv(a, e, &tr, d1, xs, tau, k4);
+        for (i = 0; i < 2 * N; i++) x[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
 }
 
 NTSMC_EXPORT void ntsmc_arm_rk4(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
                                 int n_sub, const double tau[N], double x[2 * N])
 {
-    const double h = Ts / n_sub;
-    double k1[2 * N], k2[2 * N], k3[2 * N], k4[2 * N], xs[2 * N];
-    int j, i;
-    for (j = 0; j < n_sub; j++) {
-        /* stage times from the step index, not accumulated */
-        const double tj = t + j * h;
-        arm_deriv(a, e, tj, x, tau, k1);
-        for (i = 0; i < 2 * N; i++) xs[i] = x[i] + 0.5 * h * k1[i];
-        arm_deriv(a, e, tj + 0.5 * h, xs, tau, k2);
-        for (i = 0; i < 2 * N; i++) xs[i] = x[i] + 0.5 * h * k2[i];
-        arm_deriv(a, e, tj + 0.5 * h, xs, tau, k3);
-        for (i = 0; i < 2 * N; i++) xs[i] = x[i] + h * k3[i];
-        arm_deriv(a, e, tj + h, xs, tau, k4);
-        for (i = 0; i < 2 * N; i++) x[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-    }
+    ntsmc_rk4_memo memo;
+    memo.valid = 0;
+    arm_rk4(a, e, t, Ts, n_sub, tau, x, NULL, &memo);
+}
+
+NTSMC_EXPORT void ntsmc_arm_rk4_memo(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
+                                     int n_sub, const double tau[N], double x[2 * N], ntsmc_rk4_memo *memo)
+{
+    arm_rk4(a, e, t, Ts, n_sub, tau, x, NULL, memo);
 }
 
 /* ---- control laws ----------------------------------------------------- */
@@ -485,9 +620,12 @@ NTSMC_EXPORT int ntsmc_closed_loop(const ntsmc_loop_config *cfg, size_t n_steps,
                                    double *s, double *u, double *z)
 {
     double x[2 * N], zk[N], qd[N], qd_dot[N], qd_ddot[N], M0[N * N], C0[N], G0[N], h0[N];
+    arm_trig tr;
+    ntsmc_rk4_memo memo;
     size_t k;
     int i;
     if (ntsmc_loop_config_check(cfg, NULL, 0)) return -2;
+    memo.valid = 0;
     for (i = 0; i < N; i++) {
         x[i] = cfg->q0[i];
         x[N + i] = cfg->qdot0[i];
@@ -497,7 +635,9 @@ NTSMC_EXPORT int ntsmc_closed_loop(const ntsmc_loop_config *cfg, size_t n_steps,
         const double tk = (double)k * cfg->Ts;
         double *uk = u + N * k, *sk = s + N * k;
         ntsmc_reference_eval(&cfg->ref, tk, qd, qd_dot, qd_ddot);
-        ntsmc_arm_terms(&cfg->nominal, x, x + N, M0, C0, G0);
+        /* one trigonometry of x for the nominal model here and the plant's first RK4 stage */
+        arm_trig_for(&cfg->terms, x, &tr);
+        arm_terms_trig(&cfg->nominal, &tr, x + N, M0, C0, G0);
         for (i = 0; i < N; i++) h0[i] = C0[i] + G0[i];
         if (ntsmc_control(&cfg->law, tk, x, x + N, qd, qd_dot, qd_ddot, M0, h0, zk, uk, sk) != 0) return -1;
         t[k] = tk;
@@ -510,7 +650,7 @@ NTSMC_EXPORT int ntsmc_closed_loop(const ntsmc_loop_config *cfg, size_t n_steps,
         }
         if (k == n_steps) break; /* last row: computed, not applied */
         ntsmc_integral_update(&cfg->law, cfg->Ts, sk, zk);
-        ntsmc_arm_rk4(&cfg->plant, &cfg->terms, tk, cfg->Ts, cfg->n_sub, uk, x);
+        arm_rk4(&cfg->plant, &cfg->terms, tk, cfg->Ts, cfg->n_sub, uk, x, &tr, &memo);
     }
     return 0;
 }

@@ -96,6 +96,21 @@ void ntsmc_arm_accel(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t
 void ntsmc_arm_rk4(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
                    int n_sub, const double tau[NTSMC_N], double x[2 * NTSMC_N]);
 
+/* The disturbance tau_d of an RK4 call's last stage time, kept for the first stage
+ * of the next call when it falls on the same time with the same (49) terms (all
+ * compared bit for bit, so a stale memo is never used: it only misses). */
+typedef struct {
+    int valid;                     /* 0: empty */
+    double t, amplitude, frequency; /* the key */
+    double d[NTSMC_N];             /* tau_d(t) */
+} ntsmc_rk4_memo;
+
+/* ntsmc_arm_rk4 reusing and updating *memo (set memo->valid = 0 before the first
+ * call): the same x, bit for bit, with one tau_d evaluation fewer per call when
+ * consecutive calls meet at the same time. */
+void ntsmc_arm_rk4_memo(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
+                        int n_sub, const double tau[NTSMC_N], double x[2 * NTSMC_N], ntsmc_rk4_memo *memo);
+
 /* Whole sampled-data closed loop (docs/equations.md, "Sampled-data loop"): n_steps
  * controller steps; every output array has (n_steps + 1) rows of NTSMC_N columns
  * (t: n_steps + 1 values). Row k holds the state at t_k and the u, s, z computed there
