@@ -139,7 +139,7 @@ def _gain_options(fn):  # type: ignore[no-untyped-def]
 @click.option("--Ts", "Ts", type=float, default=None, help="Controller sample time (s).")
 @click.option("--engine", type=click.Choice(ENGINES), default="native", show_default=True)
 @click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), default=Path("result.csv"),
-              show_default=True, help="Result CSV; its metrics go beside it as <name>.metrics.json.")
+              show_default=True, help="Result CSV (Parquet if named .parquet); metrics go to <name>.metrics.json.")
 @_gain_options
 def simulate(law: str, scenario_name: str, config: Path | None, T: float | None, Ts: float | None,
              engine: str, out_file: Path, **flag_gains: str | None) -> None:
@@ -175,7 +175,7 @@ def simulate(law: str, scenario_name: str, config: Path | None, T: float | None,
         metrics = joint_metrics(res, window_start=min(2.0, scenario.T / 2))
     except ValueError as exc:
         raise click.UsageError(str(exc)) from None
-    res.to_csv(out_file)
+    res.save(out_file)  # CSV, or Parquet for a .parquet / .pq name
     mpath = out_file.with_suffix(".metrics.json")
     mpath.write_text(json.dumps({law: metrics}, indent=2) + "\n")
     console.print(_metrics_table(f"{law} on {scenario.name}", {law: metrics}))

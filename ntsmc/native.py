@@ -20,8 +20,9 @@ from __future__ import annotations
 import ctypes as ct
 import math
 import os
+import weakref
 from functools import lru_cache
-from typing import Mapping, Sequence, Union
+from typing import Callable, Mapping, Sequence, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -291,6 +292,60 @@ def reference_eval(r: SineReference, t: float) -> tuple[Array, Array, Array]:
     return qd, vd, ad
 
 
+_OUT_KEYS = ("t", "q", "qdot", "e", "edot", "s", "u", "z")
+_OUT_COLS = 1 + N * (len(_OUT_KEYS) - 1)  # doubles per row of one closed-loop result
+
+
+class _ResultMemory:
+    """Memory for closed-loop results, reused once the arrays of an earlier result are gone.
+
+    A 10 s run's arrays are 12 MB; allocated afresh, every run page-faults them
+    in again (the kernel hands out zeroed pages), which costs about a fifth of
+    the loop itself. Each result is a set of views of one block `mem` kept here,
+    reached through a per-result ndarray `token` that every view holds as its
+    base: when the caller drops the last array of a result the token dies (its
+    weak reference clears) and the block serves the next result. Holds at most
+    `slots` blocks (memory that stays allocated after the results are freed).
+    """
+
+    def __init__(self, slots: int = 2) -> None:
+        import threading
+
+        self._slots = slots
+        self._lock = threading.Lock()
+        # (block, weak reference to the token of the result using it; dead = free)
+        self._blocks: list[tuple[Array, Callable[[], object]]] = []
+
+    def views(self, rows: int) -> tuple[Array, dict[str, Array]]:
+        """(token, arrays) of a result of `rows` rows (uninitialised): t (rows,), the others (rows, N),
+        in the order of _OUT_KEYS, all views of the 1-d `token`."""
+        size = rows * _OUT_COLS
+        with self._lock:
+            free = [i for i, (_, user) in enumerate(self._blocks) if user() is None]
+            slot = next((i for i in free if self._blocks[i][0].size == size), None)
+            if slot is not None:
+                mem = self._blocks[slot][0]
+            else:
+                mem = np.empty(size)
+                slot = len(self._blocks) if len(self._blocks) < self._slots else (free[0] if free else None)
+                if slot == len(self._blocks):
+                    self._blocks.append((mem, _dead))
+            token = np.frombuffer(memoryview(mem), dtype=np.float64)
+            if slot is not None:  # else every block is in use: this one lives and dies with its result
+                self._blocks[slot] = (mem, weakref.ref(token))
+        out = {"t": token[:rows]}
+        for j, key in enumerate(_OUT_KEYS[1:]):
+            out[key] = token[rows * (1 + N * j) : rows * (1 + N * (j + 1))].reshape(rows, N)
+        return token, out
+
+
+def _dead() -> None:
+    return None
+
+
+_RESULT_MEMORY = _ResultMemory()
+
+
 def closed_loop(
     law: str,
     params: Mapping[str, ParamValue] | None,
@@ -316,7 +371,8 @@ def closed_loop(
     τ_d at the stage times; F and τ_d of (49) are switched and scaled as in
     ArmPlant. Returns arrays t (n_steps+1,) and q, qdot, e, edot, s, u, z
     (n_steps+1, 2); row k is the state at t_k and the u, s, z computed there
-    (the last row's u, s are computed, not applied).
+    (the last row's u, s are computed, not applied). The arrays are views of one
+    block, which serves a later call again once all of them are gone.
 
     ValueError for invalid parameters (the C check's message);
     FloatingPointError if the state stops being finite.
@@ -340,17 +396,15 @@ def closed_loop(
     buf = ct.create_string_buffer(_MSG_LEN)
     _raise_check(lib.ntsmc_loop_config_check(ct.byref(cfg), buf, _MSG_LEN), buf)
     rows = int(n_steps) + 1
-    out = {"t": np.empty(rows)}
-    for key in ("q", "qdot", "e", "edot", "s", "u", "z"):
-        out[key] = np.empty((rows, N))
-    rc = lib.ntsmc_closed_loop(ct.byref(cfg), int(n_steps), *(_ptr(out[k]) for k in
-                               ("t", "q", "qdot", "e", "edot", "s", "u", "z")))  # fmt: skip
+    token, out = _RESULT_MEMORY.views(rows)
+    rc = lib.ntsmc_closed_loop(ct.byref(cfg), int(n_steps), *(_ptr(out[k]) for k in _OUT_KEYS))
     if rc != 0:
         # det M0 = l1² l2² m2 (m1 + m2 sin² q2) > 0 for every finite q: a singular M0 means the state diverged
         raise FloatingPointError(f"the closed loop diverged (law {law}): the state stopped being finite, "
                                  "so the nominal M0 could no longer be inverted")
-    finite = np.isfinite(out["q"]).all(axis=1) & np.isfinite(out["qdot"]).all(axis=1)
-    if not finite.all():
+    # q and qdot are adjacent in the block: one pass over both, the row only on failure
+    if not np.isfinite(token[rows : rows * (1 + 2 * N)]).all():
+        finite = np.isfinite(out["q"]).all(axis=1) & np.isfinite(out["qdot"]).all(axis=1)
         k = int(np.argmin(finite))
         raise FloatingPointError(f"the closed loop diverged at t = {out['t'][k]:.6g} s (law {law})")
     return out

@@ -68,13 +68,22 @@ class SimulationResult:
         return cols
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write the columns as CSV with a header row (full double precision)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        cols = self.columns()
-        data = np.column_stack(list(cols.values()))
-        np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.17g")
-        return path
+        """Write the columns as CSV with a header row (ntsmc.output: every value reads back bit for bit)."""
+        from ntsmc.output import write_result
+
+        return write_result(self, path, "csv")
+
+    def to_parquet(self, path: str | Path) -> Path:
+        """Write the columns as a Parquet file of float64 columns (ntsmc.output)."""
+        from ntsmc.output import write_result
+
+        return write_result(self, path, "parquet")
+
+    def save(self, path: str | Path) -> Path:
+        """Write the columns as Parquet if the name ends in .parquet or .pq, else as CSV."""
+        from ntsmc.output import write_result
+
+        return write_result(self, path)
 
     def to_npz(self, path: str | Path) -> Path:
         """Write every array (and the metadata as JSON) to a compressed NPZ file."""
@@ -98,12 +107,11 @@ class SimulationResult:
 
     @classmethod
     def from_csv(cls, path: str | Path) -> "SimulationResult":
-        """Read a file written by `to_csv`."""
-        with open(path) as fh:
-            header = fh.readline().strip().split(",")
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-        col = {name: data[:, i] for i, name in enumerate(header)}
-        n = sum(1 for h in header if h.startswith("q") and h[1:].isdigit())
+        """Read a file written by `to_csv` (or, by its suffix, `to_parquet`)."""
+        from ntsmc.output import read_columns
+
+        col = read_columns(path)
+        n = sum(1 for h in col if h.startswith("q") and h[1:].isdigit())
         arrays = {name: np.column_stack([col[f"{name}{i + 1}"] for i in range(n)]) for name in CSV_COLUMNS[1:]}
         return cls(t=col["t"], **arrays)
 

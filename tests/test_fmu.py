@@ -660,6 +660,28 @@ def test_plant_step_is_n_rk4_substeps_of_the_core(paths: dict, v: int, terms: di
 
 
 @pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
+def test_plant_step_after_a_49_change_is_the_cores(paths: dict, v: int) -> None:
+    """The plant carries tau_d of a step's last stage time to the next step; a changed amplitude or
+    frequency between the steps must not reuse it (the step equals the core's RK4 without the carry)."""
+    arm, H = ArmParams(), 1e-4
+    with Inst(paths["plant", v]) as f:
+        f.init()
+        x = np.array([1.3, 0.3, 0.0, 0.0])
+        lib = native._lib()
+        tau = np.array([1.0, -2.0])
+        assert f.set(["tau[1]", "tau[2]"], list(tau)) == OK
+        steps = [PRINTED_49, PRINTED_49, SCALED_49, SCALED_49, {**SCALED_49, "disturbance_amplitude": 0.3},
+                 {**SCALED_49, "disturbance_frequency": 2.0}]  # k H + H == (k + 1) H for these k: the carry would hit
+        for k, terms in enumerate(steps):
+            assert f.set(list(terms), list(terms.values())) == OK
+            assert f.step(k * H, H) == OK
+            e = native.terms49(True, True, **terms)
+            lib.ntsmc_arm_rk4(ct.byref(native.arm_params(arm)), ct.byref(e), k * H, H, 1, native._ptr(tau),
+                              native._ptr(x))  # fmt: skip
+            assert f.real(["q[1]", "q[2]", "qdot[1]", "qdot[2]"]) == list(x), k
+
+
+@pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
 @pytest.mark.parametrize("name,value,message", [
     ("friction_scale", -1.0, "friction_scale = -1 is invalid: friction_scale must be finite and >= 0"),
     ("disturbance_amplitude", -0.1, "disturbance_amplitude must be finite and >= 0"),

@@ -429,3 +429,51 @@ class TestClosedLoop:
         out = native.closed_loop("st-ntsmc", {}, plant, ArmParams(), True, True, SineReference(), [1.3, 0.3], [0, 0],
                                  1e-4, 1, 50_000)  # fmt: skip
         assert float(np.max(np.abs(out["e"][-1]))) < 1e-3
+
+
+class TestResultMemory:
+    """closed_loop's result arrays: views of one block, reused only once an earlier result is gone."""
+
+    def _run(self, law: str = "st-ntsmc", steps: int = 2000) -> dict[str, np.ndarray]:
+        return native.closed_loop(law, {}, ArmParams(), ArmParams(), True, True, SineReference(), [1.3, 0.3],
+                                  [0.0, 0.0], 1e-4, 1, steps)  # fmt: skip
+
+    @staticmethod
+    def _address(out: dict[str, np.ndarray]) -> int:
+        return int(out["t"].__array_interface__["data"][0])
+
+    def test_a_held_result_is_never_written_by_a_later_run(self) -> None:
+        a = self._run("st-ntsmc")
+        keep = {k: v.copy() for k, v in a.items()}
+        b = self._run("c-tsmc")
+        c = self._run("ntsmc-sat")
+        for x, y in ((a, b), (a, c), (b, c)):
+            assert not any(np.shares_memory(x[k], y[k2]) for k in x for k2 in y)
+        for k, v in keep.items():
+            np.testing.assert_array_equal(a[k], v)
+        assert not np.array_equal(b["u"], a["u"])
+
+    def test_a_dropped_result_lends_its_memory_to_the_next(self) -> None:
+        first = self._run()
+        ref = {k: v.copy() for k, v in first.items()}
+        address = self._address(first)
+        del first
+        again = self._run()
+        assert self._address(again) == address  # the same block, so no page faults for it
+        for k, v in ref.items():
+            np.testing.assert_array_equal(again[k], v)  # and the same bits as on fresh memory
+
+    def test_one_array_kept_keeps_the_block(self) -> None:
+        out = self._run()
+        q = out["q"]
+        q_copy = q.copy()
+        address = self._address(out)
+        del out
+        other = self._run("c-tsmc")
+        assert self._address(other) != address
+        np.testing.assert_array_equal(q, q_copy)
+
+    def test_layout_is_that_of_separate_arrays(self) -> None:
+        out = self._run(steps=10)
+        assert out["t"].shape == (11,) and all(out[k].shape == (11, 2) for k in out if k != "t")
+        assert all(v.flags.c_contiguous and v.flags.writeable and v.dtype == np.float64 for v in out.values())

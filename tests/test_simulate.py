@@ -124,7 +124,7 @@ def test_result_files_round_trip(tmp_path) -> None:  # type: ignore[no-untyped-d
     res = simulate(law, ArmPlant(), SineReference(), [1.3, 0.3], [0, 0], T=0.05)
     back = SimulationResult.from_csv(res.to_csv(tmp_path / "r.csv"))
     for name in ("t", "q", "qdot", "e", "edot", "s", "tau", "z"):
-        np.testing.assert_array_equal(getattr(back, name), getattr(res, name))  # %.17g is exact for doubles
+        np.testing.assert_array_equal(getattr(back, name), getattr(res, name))  # shortest round-trip form
     header = (tmp_path / "r.csv").read_text().splitlines()[0]
     assert header == "t,q1,q2,qdot1,qdot2,e1,e2,edot1,edot2,s1,s2,tau1,tau2,z1,z2"
     npz = SimulationResult.from_npz(res.to_npz(tmp_path / "r.npz"))

@@ -1,0 +1,128 @@
+"""Writing a closed-loop result: CSV (a header row, then one row per sample t_k) or Parquet.
+
+Both hold the flat columns of `SimulationResult.columns` (t, q1, q2, …, z2) as
+float64. The CSV is written by pyarrow's columnar writer: every value in the
+shortest decimal form that reads back as the same double (so `read_csv` and
+numpy's `loadtxt` give back every value bit for bit, -0.0, nan and ±inf
+included), about five times faster than numpy's `savetxt` with ``%.17g``.
+
+A file is written atomically: into a temporary file beside the target, which
+then replaces it, so a reader never sees half a file; its mode is the usual
+one for a new file (0o666 less the umask), not the temporary file's 0o600.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import TYPE_CHECKING, Callable, Literal, Mapping
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    import pyarrow as pa
+
+    from ntsmc.simulate import SimulationResult
+
+Format = Literal["csv", "parquet"]
+FORMATS: tuple[Format, ...] = ("csv", "parquet")
+# file suffixes that select Parquet; every other suffix is CSV
+PARQUET_SUFFIXES = (".parquet", ".pq")
+
+
+def format_of(path: str | Path) -> Format:
+    """The format a file name asks for: Parquet for .parquet / .pq, else CSV."""
+    return "parquet" if Path(path).suffix.lower() in PARQUET_SUFFIXES else "csv"
+
+
+def _umask() -> int:
+    """The process umask, read without changing it where the system tells it (Linux /proc)."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)  # elsewhere: read by setting (and at once restoring) it
+    os.umask(mask)
+    return mask
+
+
+def _atomic_write(path: Path, write: Callable[[Path], None]) -> Path:
+    """Call write(temporary path), then move the temporary file onto `path` with a new file's mode."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+def _table(columns: Mapping[str, NDArray[np.float64]]) -> "pa.Table":
+    import pyarrow as pa
+
+    return pa.table({name: pa.array(np.ascontiguousarray(col, dtype=np.float64)) for name, col in columns.items()})
+
+
+def write_columns(columns: Mapping[str, NDArray[np.float64]], path: str | Path, fmt: Format | None = None) -> Path:
+    """Write float64 columns of equal length to `path` as CSV or Parquet (`fmt`, else by suffix); returns the path.
+
+    CSV: the header row is the column names joined by commas (unquoted), then
+    one row per index; Parquet: one float64 column each, uncompressed metadata
+    aside, as pyarrow writes it.
+    """
+    import pyarrow.csv as pcsv
+
+    path = Path(path)
+    fmt = format_of(path) if fmt is None else fmt
+    if fmt not in FORMATS:
+        raise ValueError(f"format must be one of {', '.join(FORMATS)}; got {fmt!r}")
+    for name in columns:
+        if "," in name or '"' in name or "\n" in name:
+            raise ValueError(f"column name {name!r} cannot be written unquoted in a CSV header")
+    table = _table(columns)
+
+    def write_csv(tmp: Path) -> None:
+        with open(tmp, "wb") as fh:
+            fh.write((",".join(columns) + "\n").encode())
+            pcsv.write_csv(table, fh, pcsv.WriteOptions(include_header=False, quoting_style="none"))
+
+    def write_parquet(tmp: Path) -> None:
+        import pyarrow.parquet as pq
+
+        pq.write_table(table, tmp)
+
+    return _atomic_write(path, write_csv if fmt == "csv" else write_parquet)
+
+
+def write_result(res: "SimulationResult", path: str | Path, fmt: Format | None = None) -> Path:
+    """Write a result's flat columns (SimulationResult.columns) as CSV or Parquet (`fmt`, else by suffix)."""
+    return write_columns(res.columns(), path, fmt)
+
+
+def read_columns(path: str | Path, fmt: Format | None = None) -> dict[str, NDArray[np.float64]]:
+    """The float64 columns of a file written by `write_columns` (CSV or Parquet, `fmt` else by suffix)."""
+    path = Path(path)
+    fmt = format_of(path) if fmt is None else fmt
+    if fmt == "parquet":
+        import pyarrow.parquet as pq
+
+        table = pq.read_table(path)
+    elif fmt == "csv":
+        import pyarrow as pa
+        import pyarrow.csv as pcsv
+
+        with open(path) as fh:
+            names = fh.readline().strip().split(",")
+        table = pcsv.read_csv(path, convert_options=pcsv.ConvertOptions(column_types={n: pa.float64() for n in names}))
+    else:
+        raise ValueError(f"format must be one of {', '.join(FORMATS)}; got {fmt!r}")
+    return {name: table.column(name).to_numpy().astype(np.float64, copy=False) for name in table.column_names}
