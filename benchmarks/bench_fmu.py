@@ -1,11 +1,14 @@
 """Benchmark of the FMUs: controller doStep from C, the closed loop through fmpy and
 through fmpy's container FMU, each side by side with the Python simulator.
 
-(a) controller doStep: benchmarks/fmu_dostep.c, compiled here, loads the
-    controller FMU's binary with dlopen and times fmi*DoStep alone (the step's
-    own work: s_k and z for ST-NTSMC, nothing for the stateless laws, whose
-    outputs are computed when read) and the whole per-step cycle (set q, q̇;
-    get τ, s, e, ė, z, which evaluates the law; doStep), for every law;
+(a) doStep from C: benchmarks/fmu_dostep.c, compiled here, loads the FMU
+    binaries with dlopen and times fmi*DoStep alone (the step's own work: the
+    controller's s_k and z for ST-NTSMC, nothing for the stateless laws, whose
+    outputs are computed when read; the plant's RK4) and the whole per-step
+    cycle (controller: set q, q̇; get τ, s, e, ė, z, which evaluates the law;
+    plant: set τ; get q, q̇; and doStep), for every law and the plant, of the
+    current FMUs and, in turns with them, of the FMUs built from a baseline
+    commit (--baseline, default main; built in a temporary directory);
 (b) the 10 s paper scenario (Ts = 1e-4 s: 100,000 macro steps, two FMUs)
     through fmpy with `ntsmc.fmu.cosimulate` (wall time of the step loop, and of
     the whole call with extraction and instantiation);
@@ -26,21 +29,27 @@ from __future__ import annotations
 import argparse
 import copy
 import json
+import os
 import platform
 import shutil
 import statistics
 import subprocess
+import sys
 import tempfile
 import time
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ntsmc import fmu as nfmu
-from ntsmc.build import fmi_include_dir
-from ntsmc.laws import LAW_NAMES
-from ntsmc.scenarios import paper_scenario, run
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from baseline import cc, load_average, resolve, tree  # noqa: E402
+
+from ntsmc import fmu as nfmu  # noqa: E402
+from ntsmc.build import fmi_include_dir  # noqa: E402
+from ntsmc.laws import LAW_NAMES  # noqa: E402
+from ntsmc.scenarios import paper_scenario, run  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 HARNESS = ROOT / "benchmarks" / "fmu_dostep.c"
@@ -49,44 +58,89 @@ T = 10.0
 STEPS = int(round(T / TS))
 LAW = "st-ntsmc"  # the paper's controller, for (b)-(d)
 CONTAINER_STEP = 0.01  # s: communication step of the master driving the container (100 fixed steps inside)
-TARGETS = {"doStep_ns": 200.0, "fmpy_loop_s": 1.5, "container_s": 0.2}  # issue 3, performance
+TARGETS = {"doStep_ns": 200.0, "cycle_ns_st_ntsmc": 150.0, "fmpy_loop_s": 1.5, "container_s": 0.2}
+CONTROLLER_OUT = ("tau[1]", "tau[2]", "s[1]", "s[2]", "e[1]", "e[2]", "edot[1]", "edot[2]", "z[1]", "z[2]")
 
 
 # ---- (a) doStep from C ------------------------------------------------------------
 
 
 def harness(v: int, work: Path) -> Path:
-    cc = shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        raise SystemExit("a C compiler (cc or gcc) is needed for the doStep harness")
     exe = work / f"fmu_dostep_fmi{v}"
-    subprocess.run([cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Werror", f"-DFMI_VERSION={v}",
+    subprocess.run([cc(), "-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Werror", f"-DFMI_VERSION={v}",
                     f"-I{fmi_include_dir()}", str(HARNESS), "-ldl", "-lm", "-o", str(exe)], check=True)  # fmt: skip
     return exe
 
 
-def dostep_costs(v: int, work: Path, steps: int, repeat: int) -> dict[str, dict[str, float]]:
-    exe = harness(v, work)
-    path = nfmu.locate("controller", v)
-    inf = nfmu.info(path)
+@dataclass(frozen=True)
+class Binary:
+    """An FMU's shared library, extracted, with what the harness needs to drive it."""
+
+    so: Path
+    token: str
+    vr_law: int
+    vr_in: int
+    vr_out: int
+    n_in: int
+    n_out: int
+
+
+def binary(fmu: Path, model: str, work: Path, tag: str) -> Binary:
+    """The extracted binary of a controller or plant .fmu and its (contiguous) input and output references."""
+    inf = nfmu.info(fmu)
     vr = {x.name: x.value_reference for x in inf.variables}
-    q = [vr[n] for n in ("q[1]", "q[2]", "qdot[1]", "qdot[2]")]
-    out = [vr[n] for n in ("tau[1]", "tau[2]", "s[1]", "s[2]", "e[1]", "e[2]", "edot[1]", "edot[2]", "z[1]", "z[2]")]
-    assert q == list(range(q[0], q[0] + 4)) and out == list(range(out[0], out[0] + 10)), "harness needs contiguous vrs"
-    unz = work / f"controller{v}"
-    with zipfile.ZipFile(path) as z:
+    ins, outs = (("q[1]", "q[2]", "qdot[1]", "qdot[2]"), CONTROLLER_OUT) if model == "controller" else \
+        (("tau[1]", "tau[2]"), ("q[1]", "q[2]", "qdot[1]", "qdot[2]"))  # fmt: skip
+    q, out = [vr[n] for n in ins], [vr[n] for n in outs]
+    assert q == list(range(q[0], q[0] + len(q))) and out == list(range(out[0], out[0] + len(out))), \
+        "the harness needs contiguous value references"  # fmt: skip
+    unz = work / f"{tag}-{fmu.stem}"
+    with zipfile.ZipFile(fmu) as z:
         z.extractall(unz)
     (so,) = (unz / "binaries").rglob(f"{inf.model_identifier}.so")
-    rows = {}
-    for law in LAW_NAMES:
-        proc = subprocess.run([str(exe), str(so), inf.instantiation_token, str(nfmu.LAW_INDEX[law]), str(vr["law"]),
-                               str(q[0]), str(out[0]), str(steps), str(repeat)], capture_output=True, text=True)  # fmt: skip
-        if proc.returncode != 0:
-            raise SystemExit(f"doStep harness failed ({proc.returncode}): {proc.stderr}")
-        res = json.loads(proc.stdout)
-        rows[law] = {"doStep_ns": statistics.median(res["doStep_ns"]), "cycle_ns": statistics.median(res["cycle_ns"]),
-                     "doStep_min_ns": min(res["doStep_ns"]), "cycle_min_ns": min(res["cycle_ns"])}  # fmt: skip
-    return rows
+    return Binary(so, inf.instantiation_token, vr.get("law", 0), q[0], out[0], len(q), len(out))
+
+
+def run_harness(exe: Path, b: Binary, law: int, steps: int, repeat: int) -> dict[str, list[float]]:
+    proc = subprocess.run([str(exe), str(b.so), b.token, str(law), str(b.vr_law), str(b.vr_in), str(b.vr_out),
+                           str(steps), str(repeat), str(b.n_in), str(b.n_out)], capture_output=True, text=True)  # fmt: skip
+    if proc.returncode != 0:
+        raise SystemExit(f"doStep harness failed ({proc.returncode}): {proc.stderr}")
+    return json.loads(proc.stdout)
+
+
+def dostep_costs(exes: dict[int, Path], binaries: dict[str, dict[tuple[str, int], Binary]], steps: int,
+                 rounds: int) -> dict[str, dict[str, dict[str, dict[str, float]]]]:
+    """{fmi<v>: {case: {build: figures}}}: cases are the controller for every law and the plant; builds are
+    "current" and, if given, "baseline", run in turns (rounds x 3 timed repeats each)."""
+    out: dict[str, dict[str, dict[str, dict[str, float]]]] = {}
+    cases = [("controller", law, nfmu.LAW_INDEX[law]) for law in LAW_NAMES] + [("plant", "plant", -1)]
+    for v, exe in exes.items():
+        out[f"fmi{v}"] = {}
+        for model, case, law in cases:
+            samples: dict[str, dict[str, list[float]]] = {k: {"doStep_ns": [], "cycle_ns": []} for k in binaries}
+            for _ in range(rounds):
+                for build, bins in binaries.items():
+                    res = run_harness(exe, bins[model, v], law, steps, 3)
+                    for key in ("doStep_ns", "cycle_ns"):
+                        samples[build][key] += res[key]
+            out[f"fmi{v}"][case] = {build: {"doStep_ns": statistics.median(x["doStep_ns"]),
+                                            "cycle_ns": statistics.median(x["cycle_ns"]),
+                                            "doStep_min_ns": min(x["doStep_ns"]), "cycle_min_ns": min(x["cycle_ns"])}
+                                    for build, x in samples.items()}  # fmt: skip
+            row = out[f"fmi{v}"][case]
+            text = "  ".join(f"{b} doStep {r['doStep_ns']:.0f} cycle {r['cycle_ns']:.0f} ns" for b, r in row.items())
+            print(f"  FMI {v} {case:<13} {text}", flush=True)
+    return out
+
+
+def baseline_fmus(rev: str, work: Path) -> dict[tuple[str, int], Path]:
+    """The four FMUs built from the tree of commit `rev` (in work/, outside the timing)."""
+    base = tree(rev, work / "baseline")
+    env = dict(os.environ, PYTHONPATH=str(base) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    subprocess.run([sys.executable, "-m", "ntsmc.build"], cwd=base, env=env, check=True, capture_output=True)
+    fmus = base / "build" / "out" / "fmus"
+    return {(m, v): fmus / f"ntsmc_{m}_fmi{v}.fmu" for m in ("controller", "plant") for v in nfmu.FMI_VERSIONS}
 
 
 # ---- (c) container FMU ---------------------------------------------------------------
@@ -172,17 +226,54 @@ def run_container(path: Path) -> tuple[float, float, np.ndarray, np.ndarray]:
 # ---- main -------------------------------------------------------------------------
 
 
+def _print_dostep(dostep: dict[str, dict[str, dict[str, dict[str, float]]]]) -> None:
+    """(a) with the baseline beside the current build: medians in ns, and current / baseline."""
+    print("| (a) from C, ns (median) | FMI 2.0 current | baseline | ratio | FMI 3.0 current | baseline | ratio |")
+    print("|---|---|---|---|---|---|---|")
+    for case in dostep["fmi2"]:
+        for key, what in (("cycle_ns", "set + get + doStep cycle"), ("doStep_ns", "doStep alone")):
+            cells = []
+            for v in ("fmi2", "fmi3"):
+                row = dostep[v][case]
+                cur, base = row["current"][key], row.get("baseline", {}).get(key)
+                cells += [f"{cur:.0f}", "" if base is None else f"{base:.0f}", "" if base is None else f"{cur / base:.2f}"]
+            name = f"plant {what}" if case == "plant" else f"controller {case}, {what}"
+            print(f"| {name} | " + " | ".join(cells) + " |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=5, help="rounds of (b) and (c) (medians reported)")
     ap.add_argument("--python-repeat", type=int, default=3, help="rounds that also run the Python simulator (~10 s each)")
     ap.add_argument("--dostep-steps", type=int, default=200_000, help="doStep calls per timed repeat in (a)")
+    ap.add_argument("--dostep-rounds", type=int, default=5, help="rounds of (a), 3 timed repeats per build each")
+    ap.add_argument("--baseline", default="main", help="commit whose FMUs (a) times beside the current ones")
+    ap.add_argument("--no-baseline", action="store_true", help="time the current FMUs only in (a)")
+    ap.add_argument("--only-dostep", action="store_true", help="run (a) only (and keep the other figures of fmu.json)")
     args = ap.parse_args()
     sc = paper_scenario()
     work = Path(tempfile.mkdtemp(prefix="ntsmc-bench-fmu-"))
+    load_before = load_average()
+    rev = None if args.no_baseline else resolve(args.baseline)
     try:
-        print("(a) controller doStep from C ...", flush=True)
-        dostep = {v: dostep_costs(v, work, args.dostep_steps, 7) for v in nfmu.FMI_VERSIONS}
+        fmus = {"current": {(m, v): nfmu.locate(m, v) for m in ("controller", "plant") for v in nfmu.FMI_VERSIONS}}
+        if rev is not None:
+            print(f"building the FMUs of {args.baseline} ({rev[:10]}) ...", flush=True)
+            fmus["baseline"] = baseline_fmus(rev, work)
+        bins = {b: {k: binary(p, k[0], work, b) for k, p in f.items()} for b, f in fmus.items()}
+        exes = {v: harness(v, work) for v in nfmu.FMI_VERSIONS}
+        print(f"(a) doStep from C, {' and '.join(bins)} in turns ...", flush=True)
+        dostep = dostep_costs(exes, bins, args.dostep_steps, args.dostep_rounds)
+        if args.only_dostep:
+            out = ROOT / "benchmarks" / "results" / "fmu.json"
+            old = json.loads(out.read_text()) if out.is_file() else {}
+            old.update(dostep=dostep, dostep_load_average_before_after=[load_before, load_average()],
+                       dostep_baseline=None if rev is None else {"rev": args.baseline, "commit": rev},
+                       targets=TARGETS)  # fmt: skip
+            out.write_text(json.dumps(old, indent=1))
+            _print_dostep(dostep)
+            print(f"load average before / after: {load_before} / {load_average()}; wrote {out.relative_to(ROOT)}")
+            return
         containers = {v: container_fmu(v, work) for v in nfmu.FMI_VERSIONS}
         reversed_c = container_fmu(3, work, reversed_order=True)
         native_ref = run(sc, LAW, engine="native")
@@ -228,7 +319,8 @@ def main() -> None:
         "targets": TARGETS,
         "python_simulator_s": py_med, "python_simulator_runs_s": python,
         "python_vs_native_max_dq_rad": dq_python,
-        "dostep": {f"fmi{v}": dostep[v] for v in dostep},
+        "dostep": dostep, "dostep_baseline": None if rev is None else {"rev": args.baseline, "commit": rev},
+        "load_average_before_after": [load_before, load_average()],
         "fmpy": {f"fmi{v}": {"loop_s": med(fmpy_loop[v]), "total_s": med(fmpy_total[v]), "runs_loop_s": fmpy_loop[v],
                              "ratio_python_over_loop": py_med / med(fmpy_loop[v]),
                              "max_dq_vs_native_rad": dq_fmpy[v]} for v in nfmu.FMI_VERSIONS},
@@ -259,13 +351,16 @@ def main() -> None:
     print("| measurement | FMI 2.0 | FMI 3.0 | target | Python simulator / this |")
     print("|---|---|---|---|---|")
     for law in LAW_NAMES:
-        a2, a3 = dostep[2][law], dostep[3][law]
+        a2, a3 = dostep["fmi2"][law]["current"], dostep["fmi3"][law]["current"]
         print(f"| (a) controller doStep, {law} (ns/call; min) | {a2['doStep_ns']:.0f} ({a2['doStep_min_ns']:.0f}) | "
               f"{a3['doStep_ns']:.0f} ({a3['doStep_min_ns']:.0f}) | "
               f"≤ {TARGETS['doStep_ns']:.0f} | {per_step_py_ns / a3['doStep_ns']:,.0f}× (per step) |")  # fmt: skip
     for law in LAW_NAMES:
-        a2, a3 = dostep[2][law], dostep[3][law]
-        print(f"| (a) set + get + doStep cycle, {law} (ns) | {a2['cycle_ns']:.0f} | {a3['cycle_ns']:.0f} | | |")
+        a2, a3 = dostep["fmi2"][law]["current"], dostep["fmi3"][law]["current"]
+        target = f"≤ {TARGETS['cycle_ns_st_ntsmc']:.0f}" if law == "st-ntsmc" else ""
+        print(f"| (a) set + get + doStep cycle, {law} (ns) | {a2['cycle_ns']:.0f} | {a3['cycle_ns']:.0f} | {target} | |")
+    print()
+    _print_dostep(dostep)
     f2, f3 = result["fmpy"]["fmi2"], result["fmpy"]["fmi3"]
     print(f"| (b) 10 s loop through fmpy, step loop (s) | {f2['loop_s']:.3f} | {f3['loop_s']:.3f} | "
           f"≤ {TARGETS['fmpy_loop_s']} | {f2['ratio_python_over_loop']:.0f}× / {f3['ratio_python_over_loop']:.0f}× |")

@@ -1,35 +1,54 @@
-"""Benchmark of the native closed-loop engine (ntsmc.native.closed_loop, the C core).
+"""Benchmark of the native closed-loop engine (the C core, and ntsmc.native.closed_loop around it).
 
 The paper scenario (47)-(51), Table 1 gains, Ts = 1e-4 s, 10 s: 100,000
-controller steps with one RK4 step of the arm each, for every law. Prints the
-median wall time over --repeat runs per law (with min and max), the cost per
-controller step, and, side by side in the same run, the Python oracle
-(ntsmc.simulate) on a 0.5 s slice scaled to 10 s with the native/Python ratio.
+controller steps with one RK4 step of the arm each, for every law. Three
+measurements, each side by side in the same run so that the ratios compare
+runs made under the same machine load (the load average is recorded):
+
+(a) the raw C loop (benchmarks/loop_raw.c: ntsmc_closed_loop into arrays
+    touched once) built from the current core and from a baseline commit's
+    core (--baseline, default main), runs interleaved; ns per controller step,
+    the ratio, and whether both give the same final state bit for bit;
+(b) the overhead of `ntsmc.native.closed_loop` (parameter checks, the result
+    arrays, the divergence check) over the bare ctypes call of
+    ntsmc_closed_loop into reused arrays of the same library, interleaved;
+(c) `ntsmc.native.closed_loop` per law (median, min, max) and the Python
+    oracle (ntsmc.simulate) on a 0.5 s slice scaled to 10 s.
 Writes benchmarks/results/native.json.
 
-    .venv/bin/python benchmarks/bench_native.py [--repeat 7] [--python-slice 0.5]
+    .venv/bin/python benchmarks/bench_native.py [--repeat 7] [--rounds 5] [--baseline main] [--python-slice 0.5]
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes as ct
 import json
 import platform
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Callable
 
-from ntsmc import native
-from ntsmc.laws import LAW_NAMES, make_law
-from ntsmc.models import ArmParams, ArmPlant, TwoLinkArm
-from ntsmc.references import SineReference
-from ntsmc.simulate import simulate
+import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from baseline import ROOT, compile_harness, core_sources, load_average, resolve  # noqa: E402
+
+from ntsmc import native  # noqa: E402
+from ntsmc.laws import LAW_NAMES, make_law  # noqa: E402
+from ntsmc.models import ArmParams, ArmPlant, TwoLinkArm  # noqa: E402
+from ntsmc.references import SineReference  # noqa: E402
+from ntsmc.simulate import simulate  # noqa: E402
+
+HARNESS = ROOT / "benchmarks" / "loop_raw.c"
 TS = 1e-4
 T = 10.0
 STEPS = int(round(T / TS))
+TARGETS = {"raw_ns_per_step_st_ntsmc": 250.0, "closed_loop_overhead": 0.05}
 
 
 def _times(fn: Callable[[], object], repeat: int) -> list[float]:
@@ -50,17 +69,104 @@ def _python(law: str, T_slice: float) -> None:
     simulate(make_law(law, TwoLinkArm()), ArmPlant(), SineReference(), [1.3, 0.3], [0.0, 0.0], T=T_slice, Ts=TS)
 
 
+# ---- (a) raw C loop, current and baseline core ---------------------------------------
+
+
+def raw_loops(rev: str, rounds: int, repeat: int) -> dict[str, dict[str, object]]:
+    work = Path(tempfile.mkdtemp(prefix="ntsmc-bench-native-"))
+    exes = {"current": compile_harness(HARNESS, ROOT / "fmu_src" / "core", work / "loop_current"),
+            "baseline": compile_harness(HARNESS, core_sources(rev, work / "base"), work / "loop_baseline")}  # fmt: skip
+    rows: dict[str, dict[str, object]] = {}
+    for law in LAW_NAMES:
+        law_id = str(native.LAW_IDS[law])
+        ns: dict[str, list[float]] = {k: [] for k in exes}
+        q_end: dict[str, list[float]] = {}
+        for _ in range(rounds):
+            for key, exe in exes.items():
+                res = json.loads(subprocess.run([str(exe), law_id, str(STEPS), str(repeat)], capture_output=True,
+                                                text=True, check=True).stdout)  # fmt: skip
+                ns[key] += res["ns_per_step"]
+                q_end[key] = res["q_end"]
+        cur, base = statistics.median(ns["current"]), statistics.median(ns["baseline"])
+        rows[law] = {"current_ns_per_step": cur, "baseline_ns_per_step": base, "ratio_current_over_baseline": cur / base,
+                     "current_min_ns": min(ns["current"]), "baseline_min_ns": min(ns["baseline"]),
+                     "same_final_state_bits": q_end["current"] == q_end["baseline"]}  # fmt: skip
+        print(f"  {law:<14}{cur:>9.0f}{base:>10.0f}{cur / base:>8.2f}{min(ns['current']):>8.0f}"
+              f"{min(ns['baseline']):>8.0f}   {'yes' if rows[law]['same_final_state_bits'] else 'NO'}", flush=True)
+    return rows
+
+
+# ---- (b) closed_loop over the bare ctypes call ------------------------------------------
+
+
+def overhead(law: str, pairs: int) -> dict[str, float]:
+    from ntsmc.models import DISTURBANCE_AMPLITUDE, DISTURBANCE_FREQUENCY
+
+    cfg = native.LoopConfigC()
+    cfg.law = native.law_params(law, {})
+    cfg.plant = native.arm_params(ArmParams())
+    cfg.nominal = native.arm_params(ArmParams())
+    cfg.terms = native.terms49(True, True, 1.0, DISTURBANCE_AMPLITUDE, DISTURBANCE_FREQUENCY)
+    cfg.ref = native.reference_params(SineReference())
+    cfg.q0[:] = [1.3, 0.3]
+    cfg.qdot0[:] = [0.0, 0.0]
+    cfg.Ts = TS
+    cfg.n_sub = 1
+    lib = native._lib()
+    bufs = [np.zeros(STEPS + 1)] + [np.zeros((STEPS + 1, 2)) for _ in range(7)]  # touched once, reused
+    ptrs = [native._ptr(b) for b in bufs]
+
+    def raw() -> None:
+        lib.ntsmc_closed_loop(ct.byref(cfg), STEPS, *ptrs)
+
+    raw()
+    _native(law)
+    api_s, raw_s = [], []
+    for _ in range(pairs):
+        t0 = time.perf_counter()
+        raw()
+        raw_s.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        _native(law)
+        api_s.append(time.perf_counter() - t0)
+    out = native.closed_loop(law, {}, ArmParams(), ArmParams(), True, True, SineReference(), [1.3, 0.3], [0.0, 0.0],
+                             TS, 1, STEPS)  # fmt: skip
+    same = all(np.array_equal(b, out[k]) for b, k in zip(bufs, ("t", "q", "qdot", "e", "edot", "s", "u", "z")))
+    ratios = [a / r for a, r in zip(api_s, raw_s)]
+    return {"raw_s": statistics.median(raw_s), "closed_loop_s": statistics.median(api_s),
+            "overhead": statistics.median(api_s) / statistics.median(raw_s) - 1.0,
+            "overhead_median_of_pairs": statistics.median(ratios) - 1.0, "same_bits": same}  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeat", type=int, default=7, help="runs per law of the native engine (median reported)")
+    ap.add_argument("--repeat", type=int, default=7, help="runs per law in (c) (median reported)")
+    ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds in (a) (3 runs each) and (b) (2 pairs)")
+    ap.add_argument("--baseline", default="main", help="commit whose core (a) times beside the current one")
     ap.add_argument("--python-slice", type=float, default=0.5,
                     help="seconds of simulated time for the Python oracle (0 to skip); scaled to 10 s")  # fmt: skip
     args = ap.parse_args()
+    rev = resolve(args.baseline)
+    load_before = load_average()
 
     _native("st-ntsmc")  # builds / loads the library outside the timing
+    print(f"(a) raw C loop, paper scenario, {STEPS:,} steps; current core vs {args.baseline} ({rev[:10]}), "
+          f"{args.rounds} interleaved rounds of 3 runs; ns/step")  # fmt: skip
+    print(f"  {'law':<14}{'current':>9}{'baseline':>10}{'ratio':>8}{'min cur':>8}{'min base':>9} same bits")
+    raw = raw_loops(rev, args.rounds, 3)
+
+    print("(b) native.closed_loop over the bare ctypes call into reused arrays (interleaved pairs)")
+    over = {}
+    for law in LAW_NAMES:
+        over[law] = overhead(law, 2 * args.rounds)
+        o = over[law]
+        print(f"  {law:<14} raw {o['raw_s'] * 1e3:6.2f} ms  closed_loop {o['closed_loop_s'] * 1e3:6.2f} ms  "
+              f"overhead {o['overhead']:+.1%} (median of pairs {o['overhead_median_of_pairs']:+.1%})"
+              f"{'' if o['same_bits'] else '  DIFFERENT BITS'}", flush=True)
+
     rows = []
-    print(f"native closed loop, paper scenario, {STEPS:,} steps (Ts = {TS:g} s, T = {T:g} s), median of {args.repeat}")
-    header = f"{'law':<14}{'median s':>10}{'min s':>9}{'max s':>9}{'ns/step':>9}"
+    print(f"(c) native closed loop, median of {args.repeat}")
+    header = f"  {'law':<14}{'median s':>10}{'min s':>9}{'max s':>9}{'ns/step':>9}"
     if args.python_slice > 0:
         header += f"{'python s (scaled)':>19}{'ratio':>8}"
     print(header)
@@ -68,17 +174,24 @@ def main() -> None:
         ts = _times(lambda: _native(law), args.repeat)
         med = statistics.median(ts)
         row = {"law": law, "median_s": med, "min_s": min(ts), "max_s": max(ts), "ns_per_step": med / STEPS * 1e9}
-        line = f"{law:<14}{med:>10.4f}{min(ts):>9.4f}{max(ts):>9.4f}{row['ns_per_step']:>9.0f}"
+        line = f"  {law:<14}{med:>10.4f}{min(ts):>9.4f}{max(ts):>9.4f}{row['ns_per_step']:>9.0f}"
         if args.python_slice > 0:
             py = statistics.median(_times(lambda: _python(law, args.python_slice), 1)) * (T / args.python_slice)
             row.update(python_scaled_s=py, ratio=py / med)
             line += f"{py:>19.2f}{py / med:>8.0f}"
         rows.append(row)
         print(line, flush=True)
+    load_after = load_average()
+    print(f"load average before / after: {load_before} / {load_after}")
     out = ROOT / "benchmarks" / "results" / "native.json"
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"machine": platform.platform(), "python": platform.python_version(),
-                               "steps": STEPS, "Ts": TS, "repeat": args.repeat, "rows": rows}, indent=1))  # fmt: skip
+    out.write_text(json.dumps({
+        "machine": platform.platform(), "python": platform.python_version(), "steps": STEPS, "Ts": TS,
+        "load_average_before_after": [load_before, load_after], "targets": TARGETS,
+        "raw_loop": {"baseline": args.baseline, "baseline_commit": rev, "rounds": args.rounds, "runs_per_round": 3,
+                     "laws": raw},
+        "closed_loop_overhead": over, "repeat": args.repeat, "rows": rows,
+    }, indent=1))  # fmt: skip
     print(f"wrote {out.relative_to(ROOT)}")
 
 

@@ -1,16 +1,20 @@
-/* Cost of the controller FMU's doStep measured from C, as an FMI importer
- * written in C would see it: loads the FMU binary with dlopen, instantiates
- * it through the FMI API (FMI_VERSION 2 or 3), and times
+/* Cost of an FMU's doStep measured from C, as an FMI importer written in C
+ * would see it: loads the FMU binary with dlopen, instantiates it through the
+ * FMI API (FMI_VERSION 2 or 3), and times
  *   doStep: fmi*DoStep alone, inputs unchanged: the work of the step itself
- *           (for ST-NTSMC s_k at the new time and the z update; the other laws
- *           have no state, and their outputs are computed when read), and
- *   cycle:  set q, qdot (4 values), get tau, s, e, edot, z (10 values), doStep:
- *           what a master pays per communication step, the law included.
+ *           (controller: for ST-NTSMC s_k at the new time and the z update; the
+ *           other laws have no state, and their outputs are computed when read;
+ *           plant: the RK4 steps), and
+ *   cycle:  set the inputs, get the outputs, doStep: what a master pays per
+ *           communication step (controller: set q, qdot (4 values), get tau, s,
+ *           e, edot, z (10 values), the law included; plant: set tau (2), get
+ *           q, qdot (4)).
  * Compiled and run by bench_fmu.py.
  *
- * usage: fmu_dostep BINARY TOKEN LAW VR_LAW VR_Q VR_TAU STEPS REPEATS
- * (VR_Q: first of the 4 contiguous inputs q, qdot; VR_TAU: first of the 10
- * contiguous outputs). Prints one JSON object: ns per call for each repeat. */
+ * usage: fmu_dostep BINARY TOKEN LAW VR_LAW VR_IN VR_OUT STEPS REPEATS [N_IN N_OUT]
+ * (VR_IN: first of the N_IN contiguous inputs, 4 by default; VR_OUT: first of
+ * the N_OUT contiguous outputs, 10 by default; LAW < 0: no law to set, the
+ * plant). Prints one JSON object: ns per call for each repeat. */
 #define _POSIX_C_SOURCE 199309L
 
 #include <dlfcn.h>
@@ -59,20 +63,32 @@ static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String ca
 int main(int argc, char **argv)
 {
     void *h;
-    int law, r, k, steps, repeats;
+    int law, r, k, steps, repeats, n_in = 4, n_out = 10;
     unsigned int vr_law, vr_in[4], vr_out[10];
     double ts = 1e-4, x[4] = {1.3, 0.3, 0.0, 0.0}, y[10], check = 0.0;
     int i, failed = 0;
     long n = 0; /* communication points t_n = n ts, as a master computes them */
 
-    if (argc != 9) {
-        fprintf(stderr, "usage: %s BINARY TOKEN LAW VR_LAW VR_Q VR_TAU STEPS REPEATS\n", argv[0]);
+    if (argc != 9 && argc != 11) {
+        fprintf(stderr, "usage: %s BINARY TOKEN LAW VR_LAW VR_IN VR_OUT STEPS REPEATS [N_IN N_OUT]\n", argv[0]);
         return 2;
+    }
+    if (argc == 11) {
+        n_in = atoi(argv[9]);
+        n_out = atoi(argv[10]);
+        if (n_in < 1 || n_in > 4 || n_out < 1 || n_out > 10) {
+            fprintf(stderr, "N_IN must be in 1..4 and N_OUT in 1..10\n");
+            return 2;
+        }
     }
     law = atoi(argv[3]);
     vr_law = (unsigned)atoi(argv[4]);
     for (i = 0; i < 4; i++) vr_in[i] = (unsigned)atoi(argv[5]) + (unsigned)i;
     for (i = 0; i < 10; i++) vr_out[i] = (unsigned)atoi(argv[6]) + (unsigned)i;
+    if (law < 0) { /* the plant: its input is a torque */
+        x[0] = 1.0;
+        x[1] = -2.0;
+    }
     steps = atoi(argv[7]);
     repeats = atoi(argv[8]);
     h = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
@@ -105,8 +121,8 @@ int main(int argc, char **argv)
         LOAD(h, doStep, "fmi2DoStep");
         LOAD(h, freeInst, "fmi2FreeInstance");
         c = inst("bench", fmi2CoSimulation, argv[2], "", &cb, fmi2False, fmi2False);
-        if (!c || setInt(c, &vr_law, 1, &lawv) || setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) || enter(c) ||
-            exitInit(c) || setReal(c, vr_in, 4, x))
+        if (!c || (law >= 0 && setInt(c, &vr_law, 1, &lawv)) || setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) ||
+            enter(c) || exitInit(c) || setReal(c, vr_in, (size_t)n_in, x))
             return 3;
         printf("{\"doStep_ns\": [");
         for (r = 0; r < repeats; r++) {
@@ -118,9 +134,9 @@ int main(int argc, char **argv)
         for (r = 0; r < repeats; r++) {
             const double t0 = now_ns();
             for (k = 0; k < steps; k++, n++) {
-                x[0] = 1.3 + 1e-3 * sin(1e-3 * k); /* inputs that change, as in a loop */
-                failed |= setReal(c, vr_in, 4, x);
-                failed |= getReal(c, vr_out, 10, y);
+                x[0] = (law >= 0 ? 1.3 : 1.0) + 1e-3 * sin(1e-3 * k); /* inputs that change, as in a loop */
+                failed |= setReal(c, vr_in, (size_t)n_in, x);
+                failed |= getReal(c, vr_out, (size_t)n_out, y);
                 check += y[0];
                 failed |= doStep(c, (double)n * ts, ts, fmi2True);
             }
@@ -151,8 +167,8 @@ int main(int argc, char **argv)
         LOAD(h, doStep, "fmi3DoStep");
         LOAD(h, freeInst, "fmi3FreeInstance");
         c = inst("bench", argv[2], NULL, fmi3False, fmi3False, fmi3False, fmi3False, NULL, 0, NULL, logger, NULL);
-        if (!c || setInt(c, &vr_law, 1, &lawv, 1) || enter(c, fmi3False, 0.0, 0.0, fmi3False, 0.0) || exitInit(c) ||
-            setReal(c, vr_in, 4, x, 4))
+        if (!c || (law >= 0 && setInt(c, &vr_law, 1, &lawv, 1)) || enter(c, fmi3False, 0.0, 0.0, fmi3False, 0.0) ||
+            exitInit(c) || setReal(c, vr_in, (size_t)n_in, x, (size_t)n_in))
             return 3;
         printf("{\"doStep_ns\": [");
         for (r = 0; r < repeats; r++) {
@@ -165,9 +181,9 @@ int main(int argc, char **argv)
         for (r = 0; r < repeats; r++) {
             const double t0 = now_ns();
             for (k = 0; k < steps; k++, n++) {
-                x[0] = 1.3 + 1e-3 * sin(1e-3 * k);
-                failed |= setReal(c, vr_in, 4, x, 4);
-                failed |= getReal(c, vr_out, 10, y, 10);
+                x[0] = (law >= 0 ? 1.3 : 1.0) + 1e-3 * sin(1e-3 * k);
+                failed |= setReal(c, vr_in, (size_t)n_in, x, (size_t)n_in);
+                failed |= getReal(c, vr_out, (size_t)n_out, y, (size_t)n_out);
                 check += y[0];
                 failed |= doStep(c, (double)n * ts, ts, fmi3True, &ev, &term, &early, &last);
             }

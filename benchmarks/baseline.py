@@ -1,0 +1,70 @@
+"""Side-by-side baselines for the benchmarks: the sources of an earlier commit, built in a temporary
+directory, so that the current code and the previous one are timed in one run under the same load.
+
+    core_sources(rev, dest)   fmu_src/core of `rev` (git show), for a C harness
+    tree(rev, dest)           the whole tree of `rev` (git archive), for its CLI or its FMUs
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import tarfile
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def load_average() -> list[float]:
+    """The 1, 5 and 15 minute load averages (what `uptime` prints), [] where the system has none."""
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except OSError:
+        return []
+
+
+def resolve(rev: str) -> str:
+    """The commit hash of `rev`; SystemExit with git's message if it is not a commit of this clone."""
+    proc = subprocess.run(["git", "rev-parse", "--verify", f"{rev}^{{commit}}"], cwd=ROOT, capture_output=True,
+                          text=True)  # fmt: skip
+    if proc.returncode != 0:
+        raise SystemExit(f"baseline {rev!r} is not a commit of this repository: {proc.stderr.strip()}")
+    return proc.stdout.strip()
+
+
+def core_sources(rev: str, dest: Path) -> Path:
+    """Write ntsmc_core.c and ntsmc_core.h of `rev` into dest; returns dest."""
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in ("ntsmc_core.c", "ntsmc_core.h"):
+        text = subprocess.run(["git", "show", f"{rev}:fmu_src/core/{name}"], cwd=ROOT, capture_output=True,
+                              check=True).stdout  # fmt: skip
+        (dest / name).write_bytes(text)
+    return dest
+
+
+def tree(rev: str, dest: Path) -> Path:
+    """Extract the tracked files of `rev` into dest (git archive); returns dest."""
+    dest.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryFile() as fh:
+        subprocess.run(["git", "archive", "--format=tar", rev], cwd=ROOT, stdout=fh, check=True)
+        fh.seek(0)
+        with tarfile.open(fileobj=fh) as tar:
+            tar.extractall(dest, filter="data") if hasattr(tarfile, "data_filter") else tar.extractall(dest)
+    return dest
+
+
+def cc() -> str:
+    """The C compiler (cc or gcc); SystemExit if there is none."""
+    found = shutil.which("cc") or shutil.which("gcc")
+    if found is None:
+        raise SystemExit("a C compiler (cc or gcc) is needed for the benchmark's C harness")
+    return found
+
+
+def compile_harness(harness: Path, core_dir: Path, exe: Path) -> Path:
+    """harness.c linked with the core in core_dir (-O2, the core's warnings), as exe."""
+    subprocess.run([cc(), "-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Werror", f"-I{core_dir}",
+                    str(harness), str(core_dir / "ntsmc_core.c"), "-lm", "-o", str(exe)], check=True)  # fmt: skip
+    return exe

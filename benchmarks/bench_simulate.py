@@ -1,0 +1,128 @@
+"""Benchmark of the whole `ntsmc simulate` command: the paper scenario, 10 s, native engine, result file out.
+
+Times the command as a user runs it (a new Python process: start-up, imports,
+the C loop, the metrics, writing the result and its metrics) with CSV and
+with Parquet output, and, side by side in the same run, the command of a
+baseline commit (--baseline, default main; its tree extracted and built in a
+temporary directory outside the timing) writing CSV. The commands take turns
+in every round, so the ratio compares runs made under the same machine load
+(the load average is recorded). Checks that the current and the baseline CSV
+hold the same values bit for bit, and that the Parquet file holds them too.
+Writes benchmarks/results/simulate.json.
+
+    .venv/bin/python benchmarks/bench_simulate.py [--rounds 7] [--baseline main] [--no-baseline]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from baseline import ROOT, load_average, resolve, tree  # noqa: E402
+
+TARGET_CSV_S = 0.5
+
+
+def _command(tree_root: Path | None, out: Path) -> tuple[list[str], dict[str, str]]:
+    """argv and environment of `ntsmc simulate --out out` for the current tree (None) or another one."""
+    env = dict(os.environ)
+    if tree_root is not None:  # the baseline's package first on the path (the editable install comes after)
+        env["PYTHONPATH"] = str(tree_root) + os.pathsep + env.get("PYTHONPATH", "")
+    return [sys.executable, "-m", "ntsmc", "simulate", "--out", str(out)], env
+
+
+def _time(argv: list[str], env: dict[str, str], cwd: Path) -> float:
+    t0 = time.perf_counter()
+    proc = subprocess.run(argv, env=env, cwd=cwd, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise SystemExit(f"{' '.join(argv)} failed ({proc.returncode}):\n{proc.stderr[-2000:]}")
+    return wall
+
+
+def _bits(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64).view(np.uint64)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--rounds", type=int, default=7, help="rounds; each runs every command once (medians reported)")
+    ap.add_argument("--baseline", default="main", help="commit whose `ntsmc simulate` is timed beside the current one")
+    ap.add_argument("--no-baseline", action="store_true", help="time the current command only")
+    args = ap.parse_args()
+    work = Path(tempfile.mkdtemp(prefix="ntsmc-bench-simulate-"))
+    try:
+        cmds: dict[str, tuple[list[str], dict[str, str]]] = {
+            "csv": _command(None, work / "run.csv"), "parquet": _command(None, work / "run.parquet")}  # fmt: skip
+        rev = None
+        if not args.no_baseline:
+            rev = resolve(args.baseline)
+            base = tree(rev, work / "baseline")
+            print(f"building the baseline {args.baseline} ({rev[:10]}) in {base} ...", flush=True)
+            argv, env = _command(base, work / "x")
+            subprocess.run([sys.executable, "-m", "ntsmc.build"], env=env, cwd=base, check=True, capture_output=True)
+            cmds["baseline csv"] = _command(base, work / "baseline.csv")
+        for argv, env in cmds.values():  # warm: build check, bytecode caches, page cache
+            _time(argv, env, work)
+        load_before = load_average()
+        walls: dict[str, list[float]] = {k: [] for k in cmds}
+        for r in range(args.rounds):
+            for key, (argv, env) in cmds.items():
+                walls[key].append(_time(argv, env, work))
+            print(f"round {r + 1}/{args.rounds}: " + ", ".join(f"{k} {v[-1]:.3f} s" for k, v in walls.items()),
+                  flush=True)  # fmt: skip
+        load_after = load_average()
+
+        from ntsmc.output import read_columns
+
+        cur = read_columns(work / "run.csv")
+        pq = read_columns(work / "run.parquet")
+        checks = {"parquet_equals_csv_bits": all(np.array_equal(_bits(cur[k]), _bits(pq[k])) for k in cur)}
+        if rev is not None:
+            old = np.loadtxt(work / "baseline.csv", delimiter=",", skiprows=1, ndmin=2)
+            checks["csv_equals_baseline_csv_bits"] = old.shape[1] == len(cur) and all(
+                np.array_equal(_bits(old[:, i]), _bits(col)) for i, col in enumerate(cur.values()))
+        sizes = {k: (work / n).stat().st_size for k, n in
+                 (("csv", "run.csv"), ("parquet", "run.parquet"), ("baseline csv", "baseline.csv")) if (work / n).exists()}  # fmt: skip
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+    med = {k: statistics.median(v) for k, v in walls.items()}
+    result = {
+        "what": "ntsmc simulate (paper scenario, st-ntsmc, 10 s at Ts = 1e-4: 100,001 rows x 15 columns, native "
+                "engine), whole command in a new process",
+        "machine": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
+        "load_average_before_after": [load_before, load_after], "rounds": args.rounds,
+        "target_csv_s": TARGET_CSV_S, "median_s": med, "min_s": {k: min(v) for k, v in walls.items()},
+        "runs_s": walls, "file_bytes": sizes, "checks": checks,
+        "baseline": None if rev is None else {"rev": args.baseline, "commit": rev,
+                                              "ratio_csv_current_over_baseline": med["csv"] / med["baseline csv"]},
+    }  # fmt: skip
+    out = ROOT / "benchmarks" / "results" / "simulate.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1))
+    print()
+    print("| `ntsmc simulate`, 10 s, native | median s | min s | target |")
+    print("|---|---|---|---|")
+    for k in walls:
+        print(f"| {k} | {med[k]:.3f} | {min(walls[k]):.3f} | {'≤ 0.5' if k == 'csv' else ''} |")
+    if rev is not None:
+        print(f"current / baseline (CSV): {med['csv'] / med['baseline csv']:.2f}")
+    print(f"checks: {checks}; load average before / after: {load_before} / {load_after}")
+    print(f"wrote {out.relative_to(ROOT)}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,68 @@
+/* The raw C closed loop: ntsmc_closed_loop of the C core on the paper scenario
+ * (core defaults: Table 1 gains, (49) as printed, reference (50), q(0) of (51)),
+ * Ts = 1e-4 s, one RK4 step per sample, into arrays allocated and touched once.
+ * Compiled by bench_native.py against the current core and against a baseline
+ * core (an earlier commit's ntsmc_core.c), so that both are timed side by side.
+ *
+ * usage: loop_raw LAW STEPS REPEATS
+ * Prints one JSON object: ns per controller step for each repeat, and the final
+ * q (to check that both builds compute the same trajectory). */
+#define _POSIX_C_SOURCE 199309L
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "ntsmc_core.h"
+
+static double now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
+}
+
+int main(int argc, char **argv)
+{
+    ntsmc_loop_config c;
+    size_t steps, rows;
+    double *t, *buf;
+    int r, repeats;
+    if (argc != 4) {
+        fprintf(stderr, "usage: %s LAW STEPS REPEATS\n", argv[0]);
+        return 2;
+    }
+    steps = (size_t)strtoul(argv[2], NULL, 10);
+    repeats = atoi(argv[3]);
+    rows = steps + 1;
+    t = malloc(rows * sizeof *t);
+    buf = malloc(7 * NTSMC_N * rows * sizeof *buf);
+    if (!t || !buf) return 3;
+    memset(t, 0, rows * sizeof *t); /* touched once: no page faults inside the timing */
+    memset(buf, 0, 7 * NTSMC_N * rows * sizeof *buf);
+    ntsmc_law_params_default(&c.law);
+    c.law.law = (ntsmc_law)atoi(argv[1]);
+    ntsmc_arm_params_default(&c.plant);
+    ntsmc_arm_params_default(&c.nominal);
+    ntsmc_terms49_default(&c.terms);
+    ntsmc_reference_default(&c.ref);
+    c.q0[0] = 1.3;
+    c.q0[1] = 0.3;
+    c.qdot0[0] = c.qdot0[1] = 0.0;
+    c.Ts = 1e-4;
+    c.n_sub = 1;
+    printf("{\"ns_per_step\": [");
+    for (r = 0; r < repeats; r++) {
+        const size_t R = NTSMC_N * rows;
+        const double t0 = now_ns();
+        if (ntsmc_closed_loop(&c, steps, t, buf, buf + R, buf + 2 * R, buf + 3 * R, buf + 4 * R, buf + 5 * R,
+                              buf + 6 * R) != 0)
+            return 4;
+        printf("%s%.2f", r ? ", " : "", (now_ns() - t0) / (double)steps);
+    }
+    printf("], \"q_end\": [%.17g, %.17g]}\n", buf[NTSMC_N * steps], buf[NTSMC_N * steps + 1]);
+    free(t);
+    free(buf);
+    return 0;
+}
