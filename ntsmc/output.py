@@ -6,20 +6,20 @@ shortest decimal form that reads back as the same double (so `read_csv` and
 numpy's `loadtxt` give back every value bit for bit, -0.0, nan and ±inf
 included), about five times faster than numpy's `savetxt` with ``%.17g``.
 
-A file is written atomically: into a temporary file beside the target, which
-then replaces it, so a reader never sees half a file; its mode is the usual
-one for a new file (0o666 less the umask), not the temporary file's 0o600.
+A file is written atomically (ntsmc.atomic): into a temporary file beside the
+target, which then replaces it, so a reader never sees half a file; its mode
+is the usual one for a new file (0o666 less the umask).
 """
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable, Literal, Mapping
+from typing import TYPE_CHECKING, Literal, Mapping
 
 import numpy as np
 from numpy.typing import NDArray
+
+from ntsmc.atomic import atomic_path
 
 if TYPE_CHECKING:
     import pyarrow as pa
@@ -35,35 +35,6 @@ PARQUET_SUFFIXES = (".parquet", ".pq")
 def format_of(path: str | Path) -> Format:
     """The format a file name asks for: Parquet for .parquet / .pq, else CSV."""
     return "parquet" if Path(path).suffix.lower() in PARQUET_SUFFIXES else "csv"
-
-
-def _umask() -> int:
-    """The process umask, read without changing it where the system tells it (Linux /proc)."""
-    try:
-        with open("/proc/self/status") as fh:
-            for line in fh:
-                if line.startswith("Umask:"):
-                    return int(line.split()[1], 8)
-    except (OSError, ValueError, IndexError):
-        pass
-    mask = os.umask(0o022)  # elsewhere: read by setting (and at once restoring) it
-    os.umask(mask)
-    return mask
-
-
-def _atomic_write(path: Path, write: Callable[[Path], None]) -> Path:
-    """Call write(temporary path), then move the temporary file onto `path` with a new file's mode."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
 
 
 def _table(columns: Mapping[str, NDArray[np.float64]]) -> "pa.Table":
@@ -100,7 +71,9 @@ def write_columns(columns: Mapping[str, NDArray[np.float64]], path: str | Path, 
 
         pq.write_table(table, tmp)
 
-    return _atomic_write(path, write_csv if fmt == "csv" else write_parquet)
+    with atomic_path(path) as tmp:
+        (write_csv if fmt == "csv" else write_parquet)(tmp)
+    return path
 
 
 def write_result(res: "SimulationResult", path: str | Path, fmt: Format | None = None) -> Path:
