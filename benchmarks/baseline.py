@@ -15,6 +15,10 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+# The default baseline: the last commit before the C core computed each libm value once per state, the
+# result files were written by pyarrow and closed_loop reused its result memory (the "previous code" of
+# the figures in benchmarks/results/ and the README).
+DEFAULT = "df85382bdc567ba468d58d2987730811a6bc2ba3"
 
 
 def load_average() -> list[float]:

@@ -8,7 +8,7 @@ through fmpy's container FMU, each side by side with the Python simulator.
     cycle (controller: set q, q̇; get τ, s, e, ė, z, which evaluates the law;
     plant: set τ; get q, q̇; and doStep), for every law and the plant, of the
     current FMUs and, in turns with them, of the FMUs built from a baseline
-    commit (--baseline, default main; built in a temporary directory);
+    commit (--baseline, default the commit before the libm reuse; built in a temporary directory);
 (b) the 10 s paper scenario (Ts = 1e-4 s: 100,000 macro steps, two FMUs)
     through fmpy with `ntsmc.fmu.cosimulate` (wall time of the step loop, and of
     the whole call with extraction and instantiation);
@@ -44,7 +44,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baseline import cc, load_average, resolve, tree  # noqa: E402
+from baseline import DEFAULT, cc, load_average, resolve, tree  # noqa: E402
 
 from ntsmc import fmu as nfmu  # noqa: E402
 from ntsmc.build import fmi_include_dir  # noqa: E402
@@ -102,8 +102,9 @@ def binary(fmu: Path, model: str, work: Path, tag: str) -> Binary:
 
 
 def run_harness(exe: Path, b: Binary, law: int, steps: int, repeat: int) -> dict[str, list[float]]:
-    proc = subprocess.run([str(exe), str(b.so), b.token, str(law), str(b.vr_law), str(b.vr_in), str(b.vr_out),
-                           str(steps), str(repeat), str(b.n_in), str(b.n_out)], capture_output=True, text=True)  # fmt: skip
+    argv = [str(exe), str(b.so), b.token, str(law), str(b.vr_law), str(b.vr_in), str(b.vr_out), str(steps),
+            str(repeat), str(b.n_in), str(b.n_out)]
+    proc = subprocess.run(argv, capture_output=True, text=True)
     if proc.returncode != 0:
         raise SystemExit(f"doStep harness failed ({proc.returncode}): {proc.stderr}")
     return json.loads(proc.stdout)
@@ -236,7 +237,8 @@ def _print_dostep(dostep: dict[str, dict[str, dict[str, dict[str, float]]]]) -> 
             for v in ("fmi2", "fmi3"):
                 row = dostep[v][case]
                 cur, base = row["current"][key], row.get("baseline", {}).get(key)
-                cells += [f"{cur:.0f}", "" if base is None else f"{base:.0f}", "" if base is None else f"{cur / base:.2f}"]
+                cells += [f"{cur:.0f}", "" if base is None else f"{base:.0f}",
+                          "" if base is None else f"{cur / base:.2f}"]
             name = f"plant {what}" if case == "plant" else f"controller {case}, {what}"
             print(f"| {name} | " + " | ".join(cells) + " |")
 
@@ -244,10 +246,10 @@ def _print_dostep(dostep: dict[str, dict[str, dict[str, dict[str, float]]]]) -> 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=5, help="rounds of (b) and (c) (medians reported)")
-    ap.add_argument("--python-repeat", type=int, default=3, help="rounds that also run the Python simulator (~10 s each)")
+    ap.add_argument("--python-repeat", type=int, default=3, help="rounds that also run the Python simulator (10 s each)")
     ap.add_argument("--dostep-steps", type=int, default=200_000, help="doStep calls per timed repeat in (a)")
     ap.add_argument("--dostep-rounds", type=int, default=5, help="rounds of (a), 3 timed repeats per build each")
-    ap.add_argument("--baseline", default="main", help="commit whose FMUs (a) times beside the current ones")
+    ap.add_argument("--baseline", default=DEFAULT, help="commit whose FMUs (a) times beside the current ones")
     ap.add_argument("--no-baseline", action="store_true", help="time the current FMUs only in (a)")
     ap.add_argument("--only-dostep", action="store_true", help="run (a) only (and keep the other figures of fmu.json)")
     args = ap.parse_args()
@@ -258,7 +260,7 @@ def main() -> None:
     try:
         fmus = {"current": {(m, v): nfmu.locate(m, v) for m in ("controller", "plant") for v in nfmu.FMI_VERSIONS}}
         if rev is not None:
-            print(f"building the FMUs of {args.baseline} ({rev[:10]}) ...", flush=True)
+            print(f"building the FMUs of the baseline {rev[:10]} ...", flush=True)
             fmus["baseline"] = baseline_fmus(rev, work)
         bins = {b: {k: binary(p, k[0], work, b) for k, p in f.items()} for b, f in fmus.items()}
         exes = {v: harness(v, work) for v in nfmu.FMI_VERSIONS}
@@ -358,7 +360,8 @@ def main() -> None:
     for law in LAW_NAMES:
         a2, a3 = dostep["fmi2"][law]["current"], dostep["fmi3"][law]["current"]
         target = f"≤ {TARGETS['cycle_ns_st_ntsmc']:.0f}" if law == "st-ntsmc" else ""
-        print(f"| (a) set + get + doStep cycle, {law} (ns) | {a2['cycle_ns']:.0f} | {a3['cycle_ns']:.0f} | {target} | |")
+        print(f"| (a) set + get + doStep cycle, {law} (ns) | {a2['cycle_ns']:.0f} | {a3['cycle_ns']:.0f} | {target} "
+              "| |")
     print()
     _print_dostep(dostep)
     f2, f3 = result["fmpy"]["fmi2"], result["fmpy"]["fmi3"]

@@ -7,7 +7,7 @@ runs made under the same machine load (the load average is recorded):
 
 (a) the raw C loop (benchmarks/loop_raw.c: ntsmc_closed_loop into arrays
     touched once) built from the current core and from a baseline commit's
-    core (--baseline, default main), runs interleaved; ns per controller step,
+    core (--baseline, default the commit before the libm reuse), runs interleaved; ns per controller step,
     the ratio, and whether both give the same final state bit for bit;
 (b) the overhead of `ntsmc.native.closed_loop` (parameter checks, the result
     arrays, the divergence check) over the bare ctypes call of
@@ -16,7 +16,7 @@ runs made under the same machine load (the load average is recorded):
     oracle (ntsmc.simulate) on a 0.5 s slice scaled to 10 s.
 Writes benchmarks/results/native.json.
 
-    .venv/bin/python benchmarks/bench_native.py [--repeat 7] [--rounds 5] [--baseline main] [--python-slice 0.5]
+    .venv/bin/python benchmarks/bench_native.py [--repeat 7] [--rounds 5] [--baseline REV] [--python-slice 0.5]
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ from typing import Callable
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baseline import ROOT, compile_harness, core_sources, load_average, resolve  # noqa: E402
+from baseline import DEFAULT, ROOT, compile_harness, core_sources, load_average, resolve  # noqa: E402
 
 from ntsmc import native  # noqa: E402
 from ntsmc.laws import LAW_NAMES, make_law  # noqa: E402
@@ -88,7 +88,8 @@ def raw_loops(rev: str, rounds: int, repeat: int) -> dict[str, dict[str, object]
                 ns[key] += res["ns_per_step"]
                 q_end[key] = res["q_end"]
         cur, base = statistics.median(ns["current"]), statistics.median(ns["baseline"])
-        rows[law] = {"current_ns_per_step": cur, "baseline_ns_per_step": base, "ratio_current_over_baseline": cur / base,
+        rows[law] = {"current_ns_per_step": cur, "baseline_ns_per_step": base,
+                     "ratio_current_over_baseline": cur / base,
                      "current_min_ns": min(ns["current"]), "baseline_min_ns": min(ns["baseline"]),
                      "same_final_state_bits": q_end["current"] == q_end["baseline"]}  # fmt: skip
         print(f"  {law:<14}{cur:>9.0f}{base:>10.0f}{cur / base:>8.2f}{min(ns['current']):>8.0f}"
@@ -142,7 +143,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=7, help="runs per law in (c) (median reported)")
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds in (a) (3 runs each) and (b) (2 pairs)")
-    ap.add_argument("--baseline", default="main", help="commit whose core (a) times beside the current one")
+    ap.add_argument("--baseline", default=DEFAULT, help="commit whose core (a) times beside the current one")
     ap.add_argument("--python-slice", type=float, default=0.5,
                     help="seconds of simulated time for the Python oracle (0 to skip); scaled to 10 s")  # fmt: skip
     args = ap.parse_args()
@@ -150,7 +151,7 @@ def main() -> None:
     load_before = load_average()
 
     _native("st-ntsmc")  # builds / loads the library outside the timing
-    print(f"(a) raw C loop, paper scenario, {STEPS:,} steps; current core vs {args.baseline} ({rev[:10]}), "
+    print(f"(a) raw C loop, paper scenario, {STEPS:,} steps; current core vs baseline {rev[:10]}, "
           f"{args.rounds} interleaved rounds of 3 runs; ns/step")  # fmt: skip
     print(f"  {'law':<14}{'current':>9}{'baseline':>10}{'ratio':>8}{'min cur':>8}{'min base':>9} same bits")
     raw = raw_loops(rev, args.rounds, 3)

@@ -3,14 +3,14 @@
 Times the command as a user runs it (a new Python process: start-up, imports,
 the C loop, the metrics, writing the result and its metrics) with CSV and
 with Parquet output, and, side by side in the same run, the command of a
-baseline commit (--baseline, default main; its tree extracted and built in a
+baseline commit (--baseline, default the commit before the libm reuse; its tree extracted and built in a
 temporary directory outside the timing) writing CSV. The commands take turns
 in every round, so the ratio compares runs made under the same machine load
 (the load average is recorded). Checks that the current and the baseline CSV
 hold the same values bit for bit, and that the Parquet file holds them too.
 Writes benchmarks/results/simulate.json.
 
-    .venv/bin/python benchmarks/bench_simulate.py [--rounds 7] [--baseline main] [--no-baseline]
+    .venv/bin/python benchmarks/bench_simulate.py [--rounds 7] [--baseline REV] [--no-baseline]
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baseline import ROOT, load_average, resolve, tree  # noqa: E402
+from baseline import DEFAULT, ROOT, load_average, resolve, tree  # noqa: E402
 
 TARGET_CSV_S = 0.5
 
@@ -59,7 +59,7 @@ def _bits(a: np.ndarray) -> np.ndarray:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rounds", type=int, default=7, help="rounds; each runs every command once (medians reported)")
-    ap.add_argument("--baseline", default="main", help="commit whose `ntsmc simulate` is timed beside the current one")
+    ap.add_argument("--baseline", default=DEFAULT, help="commit whose `ntsmc simulate` is timed beside the current one")
     ap.add_argument("--no-baseline", action="store_true", help="time the current command only")
     args = ap.parse_args()
     work = Path(tempfile.mkdtemp(prefix="ntsmc-bench-simulate-"))
@@ -70,7 +70,7 @@ def main() -> None:
         if not args.no_baseline:
             rev = resolve(args.baseline)
             base = tree(rev, work / "baseline")
-            print(f"building the baseline {args.baseline} ({rev[:10]}) in {base} ...", flush=True)
+            print(f"building the baseline {rev[:10]} in {base} ...", flush=True)
             argv, env = _command(base, work / "x")
             subprocess.run([sys.executable, "-m", "ntsmc.build"], env=env, cwd=base, check=True, capture_output=True)
             cmds["baseline csv"] = _command(base, work / "baseline.csv")
@@ -94,8 +94,8 @@ def main() -> None:
             old = np.loadtxt(work / "baseline.csv", delimiter=",", skiprows=1, ndmin=2)
             checks["csv_equals_baseline_csv_bits"] = old.shape[1] == len(cur) and all(
                 np.array_equal(_bits(old[:, i]), _bits(col)) for i, col in enumerate(cur.values()))
-        sizes = {k: (work / n).stat().st_size for k, n in
-                 (("csv", "run.csv"), ("parquet", "run.parquet"), ("baseline csv", "baseline.csv")) if (work / n).exists()}  # fmt: skip
+        files = (("csv", "run.csv"), ("parquet", "run.parquet"), ("baseline csv", "baseline.csv"))
+        sizes = {k: (work / n).stat().st_size for k, n in files if (work / n).exists()}
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
