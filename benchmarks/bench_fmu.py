@@ -246,7 +246,7 @@ def _print_dostep(dostep: dict[str, dict[str, dict[str, dict[str, float]]]]) -> 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=5, help="rounds of (b) and (c) (medians reported)")
-    ap.add_argument("--python-repeat", type=int, default=3, help="rounds that also run the Python simulator (10 s each)")
+    ap.add_argument("--python-repeat", type=int, default=3, help="rounds that also run the Python simulator")
     ap.add_argument("--dostep-steps", type=int, default=200_000, help="doStep calls per timed repeat in (a)")
     ap.add_argument("--dostep-rounds", type=int, default=5, help="rounds of (a), 3 timed repeats per build each")
     ap.add_argument("--baseline", default=DEFAULT, help="commit whose FMUs (a) times beside the current ones")
