@@ -119,18 +119,19 @@ def dostep_costs(exes: dict[int, Path], binaries: dict[str, dict[tuple[str, int]
     for v, exe in exes.items():
         out[f"fmi{v}"] = {}
         for model, case, law in cases:
-            samples: dict[str, dict[str, list[float]]] = {k: {"doStep_ns": [], "cycle_ns": []} for k in binaries}
+            keys = ("doStep_ns", "cycle_ns", "doStep_cpu_ns", "cycle_cpu_ns")
+            samples: dict[str, dict[str, list[float]]] = {k: {key: [] for key in keys} for k in binaries}
             for _ in range(rounds):
                 for build, bins in binaries.items():
                     res = run_harness(exe, bins[model, v], law, steps, 3)
-                    for key in ("doStep_ns", "cycle_ns"):
+                    for key in keys:
                         samples[build][key] += res[key]
-            out[f"fmi{v}"][case] = {build: {"doStep_ns": statistics.median(x["doStep_ns"]),
-                                            "cycle_ns": statistics.median(x["cycle_ns"]),
+            out[f"fmi{v}"][case] = {build: {**{key: statistics.median(x[key]) for key in keys},
                                             "doStep_min_ns": min(x["doStep_ns"]), "cycle_min_ns": min(x["cycle_ns"])}
                                     for build, x in samples.items()}  # fmt: skip
             row = out[f"fmi{v}"][case]
-            text = "  ".join(f"{b} doStep {r['doStep_ns']:.0f} cycle {r['cycle_ns']:.0f} ns" for b, r in row.items())
+            text = "  ".join(f"{b} doStep {r['doStep_ns']:.0f} ({r['doStep_cpu_ns']:.0f} CPU) "
+                             f"cycle {r['cycle_ns']:.0f} ({r['cycle_cpu_ns']:.0f} CPU) ns" for b, r in row.items())
             print(f"  FMI {v} {case:<13} {text}", flush=True)
     return out
 
@@ -232,7 +233,8 @@ def _print_dostep(dostep: dict[str, dict[str, dict[str, dict[str, float]]]]) -> 
     print("| (a) from C, ns (median) | FMI 2.0 current | baseline | ratio | FMI 3.0 current | baseline | ratio |")
     print("|---|---|---|---|---|---|---|")
     for case in dostep["fmi2"]:
-        for key, what in (("cycle_ns", "set + get + doStep cycle"), ("doStep_ns", "doStep alone")):
+        for key, what in (("cycle_ns", "set + get + doStep cycle"), ("cycle_cpu_ns", "cycle, CPU time"),
+                          ("doStep_ns", "doStep alone"), ("doStep_cpu_ns", "doStep alone, CPU time")):
             cells = []
             for v in ("fmi2", "fmi3"):
                 row = dostep[v][case]

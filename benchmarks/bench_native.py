@@ -7,8 +7,11 @@ runs made under the same machine load (the load average is recorded):
 
 (a) the raw C loop (benchmarks/loop_raw.c: ntsmc_closed_loop into arrays
     touched once) built from the current core and from a baseline commit's
-    core (--baseline, default the commit before the libm reuse), runs interleaved; ns per controller step,
-    the ratio, and whether both give the same final state bit for bit;
+    core (--baseline, default the commit before the libm reuse), runs
+    interleaved; ns per controller step (wall clock and CPU time: on a shared
+    machine the CPU time leaves out the waits for a core), the ratio, whether
+    both give the same final state bit for bit, and (where valgrind is
+    installed) the instructions per step, which no load changes;
 (b) the overhead of `ntsmc.native.closed_loop` (parameter checks, the result
     arrays, the divergence check) over the bare ctypes call of
     ntsmc_closed_loop into reused arrays of the same library, interleaved;
@@ -80,21 +83,49 @@ def raw_loops(rev: str, rounds: int, repeat: int) -> dict[str, dict[str, object]
     for law in LAW_NAMES:
         law_id = str(native.LAW_IDS[law])
         ns: dict[str, list[float]] = {k: [] for k in exes}
+        cpu: dict[str, list[float]] = {k: [] for k in exes}
         q_end: dict[str, list[float]] = {}
         for _ in range(rounds):
             for key, exe in exes.items():
                 res = json.loads(subprocess.run([str(exe), law_id, str(STEPS), str(repeat)], capture_output=True,
                                                 text=True, check=True).stdout)  # fmt: skip
                 ns[key] += res["ns_per_step"]
+                cpu[key] += res["cpu_ns_per_step"]
                 q_end[key] = res["q_end"]
         cur, base = statistics.median(ns["current"]), statistics.median(ns["baseline"])
         rows[law] = {"current_ns_per_step": cur, "baseline_ns_per_step": base,
                      "ratio_current_over_baseline": cur / base,
                      "current_min_ns": min(ns["current"]), "baseline_min_ns": min(ns["baseline"]),
                      "same_final_state_bits": q_end["current"] == q_end["baseline"]}  # fmt: skip
+        ir = {k: instructions_per_step(exe, law_id) for k, exe in exes.items()}
+        rows[law]["instructions_per_step"] = ir
+        ccur, cbase = statistics.median(cpu["current"]), statistics.median(cpu["baseline"])
+        rows[law].update(current_cpu_ns_per_step=ccur, baseline_cpu_ns_per_step=cbase,
+                         cpu_ratio_current_over_baseline=ccur / cbase)  # fmt: skip
         print(f"  {law:<14}{cur:>9.0f}{base:>10.0f}{cur / base:>8.2f}{min(ns['current']):>8.0f}"
-              f"{min(ns['baseline']):>8.0f}   {'yes' if rows[law]['same_final_state_bits'] else 'NO'}", flush=True)
+              f"{min(ns['baseline']):>9.0f}{ccur:>9.0f}{cbase:>10.0f}{ccur / cbase:>8.2f}   "
+              f"{'yes' if rows[law]['same_final_state_bits'] else 'NO'}"
+              + (f"   instructions/step {ir['current']:.0f} vs {ir['baseline']:.0f}" if ir["current"] else ""),
+              flush=True)  # fmt: skip
     return rows
+
+
+def instructions_per_step(exe: Path, law_id: str, steps: int = 10_000) -> float | None:
+    """Instructions per controller step of the raw loop, counted by valgrind's callgrind (None without valgrind):
+    a figure the machine's load does not change."""
+    import shutil
+
+    if shutil.which("valgrind") is None:
+        return None
+    with tempfile.TemporaryDirectory() as d:
+        out = Path(d) / "callgrind.out"
+        counts = []
+        for n in (steps, 2 * steps):  # the difference removes start-up and set-up
+            subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe), law_id, str(n),
+                            "1"], check=True, capture_output=True)  # fmt: skip
+            summary = next(line for line in out.read_text().splitlines() if line.startswith(("summary:", "totals:")))
+            counts.append(int(summary.split()[1]))
+    return (counts[1] - counts[0]) / steps
 
 
 # ---- (b) closed_loop over the bare ctypes call ------------------------------------------
@@ -122,21 +153,25 @@ def overhead(law: str, pairs: int) -> dict[str, float]:
 
     raw()
     _native(law)
-    api_s, raw_s = [], []
+    api_s, raw_s, api_cpu, raw_cpu = [], [], [], []
     for _ in range(pairs):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         raw()
         raw_s.append(time.perf_counter() - t0)
-        t0 = time.perf_counter()
+        raw_cpu.append(time.thread_time() - c0)
+        t0, c0 = time.perf_counter(), time.thread_time()
         _native(law)
         api_s.append(time.perf_counter() - t0)
+        api_cpu.append(time.thread_time() - c0)
     out = native.closed_loop(law, {}, ArmParams(), ArmParams(), True, True, SineReference(), [1.3, 0.3], [0.0, 0.0],
                              TS, 1, STEPS)  # fmt: skip
     same = all(np.array_equal(b, out[k]) for b, k in zip(bufs, ("t", "q", "qdot", "e", "edot", "s", "u", "z")))
     ratios = [a / r for a, r in zip(api_s, raw_s)]
     return {"raw_s": statistics.median(raw_s), "closed_loop_s": statistics.median(api_s),
             "overhead": statistics.median(api_s) / statistics.median(raw_s) - 1.0,
-            "overhead_median_of_pairs": statistics.median(ratios) - 1.0, "same_bits": same}  # fmt: skip
+            "overhead_median_of_pairs": statistics.median(ratios) - 1.0, "same_bits": same,
+            "raw_cpu_s": statistics.median(raw_cpu), "closed_loop_cpu_s": statistics.median(api_cpu),
+            "cpu_overhead": statistics.median(api_cpu) / statistics.median(raw_cpu) - 1.0}  # fmt: skip
 
 
 def main() -> None:
@@ -153,7 +188,8 @@ def main() -> None:
     _native("st-ntsmc")  # builds / loads the library outside the timing
     print(f"(a) raw C loop, paper scenario, {STEPS:,} steps; current core vs baseline {rev[:10]}, "
           f"{args.rounds} interleaved rounds of 3 runs; ns/step")  # fmt: skip
-    print(f"  {'law':<14}{'current':>9}{'baseline':>10}{'ratio':>8}{'min cur':>8}{'min base':>9} same bits")
+    print(f"  {'law':<14}{'current':>9}{'baseline':>10}{'ratio':>8}{'min cur':>8}{'min base':>9}{'cpu cur':>9}"
+          f"{'cpu base':>10}{'ratio':>8}   same bits")  # fmt: skip
     raw = raw_loops(rev, args.rounds, 3)
 
     print("(b) native.closed_loop over the bare ctypes call into reused arrays (interleaved pairs)")
@@ -162,7 +198,8 @@ def main() -> None:
         over[law] = overhead(law, 2 * args.rounds)
         o = over[law]
         print(f"  {law:<14} raw {o['raw_s'] * 1e3:6.2f} ms  closed_loop {o['closed_loop_s'] * 1e3:6.2f} ms  "
-              f"overhead {o['overhead']:+.1%} (median of pairs {o['overhead_median_of_pairs']:+.1%})"
+              f"overhead {o['overhead']:+.1%} (median of pairs {o['overhead_median_of_pairs']:+.1%}; "
+              f"CPU time {o['cpu_overhead']:+.1%})"
               f"{'' if o['same_bits'] else '  DIFFERENT BITS'}", flush=True)
 
     rows = []

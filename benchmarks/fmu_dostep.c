@@ -14,7 +14,8 @@
  * usage: fmu_dostep BINARY TOKEN LAW VR_LAW VR_IN VR_OUT STEPS REPEATS [N_IN N_OUT]
  * (VR_IN: first of the N_IN contiguous inputs, 4 by default; VR_OUT: first of
  * the N_OUT contiguous outputs, 10 by default; LAW < 0: no law to set, the
- * plant). Prints one JSON object: ns per call for each repeat. */
+ * plant). Prints one JSON object: ns per call for each repeat (wall clock, and
+ * CPU time as doStep_cpu_ns, cycle_cpu_ns); REPEATS <= 64. */
 #define _POSIX_C_SOURCE 199309L
 
 #include <dlfcn.h>
@@ -43,6 +44,25 @@ static double now_ns(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
+}
+
+/* CPU time of this process: on a shared machine it leaves out the waits for a core. */
+static double cpu_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
+}
+
+#define MAX_REPEATS 64
+static double wall_ns[2][MAX_REPEATS], used_ns[2][MAX_REPEATS]; /* [doStep, cycle][repeat] */
+
+static void print_list(const char *name, const double *v, int n, int last)
+{
+    int i;
+    printf("\"%s\": [", name);
+    for (i = 0; i < n; i++) printf("%s%.2f", i ? ", " : "", v[i]);
+    printf("]%s", last ? "" : ", ");
 }
 
 #if FMI_VERSION == 2
@@ -91,6 +111,10 @@ int main(int argc, char **argv)
     }
     steps = atoi(argv[7]);
     repeats = atoi(argv[8]);
+    if (repeats < 1 || repeats > MAX_REPEATS) {
+        fprintf(stderr, "REPEATS must be in 1..%d\n", MAX_REPEATS);
+        return 2;
+    }
     h = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
     if (!h) {
         fprintf(stderr, "dlopen: %s\n", dlerror());
@@ -124,15 +148,14 @@ int main(int argc, char **argv)
         if (!c || (law >= 0 && setInt(c, &vr_law, 1, &lawv)) || setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) ||
             enter(c) || exitInit(c) || setReal(c, vr_in, (size_t)n_in, x))
             return 3;
-        printf("{\"doStep_ns\": [");
         for (r = 0; r < repeats; r++) {
-            const double t0 = now_ns();
+            const double t0 = now_ns(), c0 = cpu_ns();
             for (k = 0; k < steps; k++, n++) failed |= doStep(c, (double)n * ts, ts, fmi2True);
-            printf("%s%.2f", r ? ", " : "", (now_ns() - t0) / steps);
+            used_ns[0][r] = (cpu_ns() - c0) / steps;
+            wall_ns[0][r] = (now_ns() - t0) / steps;
         }
-        printf("], \"cycle_ns\": [");
         for (r = 0; r < repeats; r++) {
-            const double t0 = now_ns();
+            const double t0 = now_ns(), c0 = cpu_ns();
             for (k = 0; k < steps; k++, n++) {
                 x[0] = (law >= 0 ? 1.3 : 1.0) + 1e-3 * sin(1e-3 * k); /* inputs that change, as in a loop */
                 failed |= setReal(c, vr_in, (size_t)n_in, x);
@@ -140,7 +163,8 @@ int main(int argc, char **argv)
                 check += y[0];
                 failed |= doStep(c, (double)n * ts, ts, fmi2True);
             }
-            printf("%s%.2f", r ? ", " : "", (now_ns() - t0) / steps);
+            used_ns[1][r] = (cpu_ns() - c0) / steps;
+            wall_ns[1][r] = (now_ns() - t0) / steps;
         }
         freeInst(c);
     }
@@ -170,16 +194,15 @@ int main(int argc, char **argv)
         if (!c || (law >= 0 && setInt(c, &vr_law, 1, &lawv, 1)) || enter(c, fmi3False, 0.0, 0.0, fmi3False, 0.0) ||
             exitInit(c) || setReal(c, vr_in, (size_t)n_in, x, (size_t)n_in))
             return 3;
-        printf("{\"doStep_ns\": [");
         for (r = 0; r < repeats; r++) {
-            const double t0 = now_ns();
+            const double t0 = now_ns(), c0 = cpu_ns();
             for (k = 0; k < steps; k++, n++)
                 failed |= doStep(c, (double)n * ts, ts, fmi3True, &ev, &term, &early, &last);
-            printf("%s%.2f", r ? ", " : "", (now_ns() - t0) / steps);
+            used_ns[0][r] = (cpu_ns() - c0) / steps;
+            wall_ns[0][r] = (now_ns() - t0) / steps;
         }
-        printf("], \"cycle_ns\": [");
         for (r = 0; r < repeats; r++) {
-            const double t0 = now_ns();
+            const double t0 = now_ns(), c0 = cpu_ns();
             for (k = 0; k < steps; k++, n++) {
                 x[0] = (law >= 0 ? 1.3 : 1.0) + 1e-3 * sin(1e-3 * k);
                 failed |= setReal(c, vr_in, (size_t)n_in, x, (size_t)n_in);
@@ -187,12 +210,18 @@ int main(int argc, char **argv)
                 check += y[0];
                 failed |= doStep(c, (double)n * ts, ts, fmi3True, &ev, &term, &early, &last);
             }
-            printf("%s%.2f", r ? ", " : "", (now_ns() - t0) / steps);
+            used_ns[1][r] = (cpu_ns() - c0) / steps;
+            wall_ns[1][r] = (now_ns() - t0) / steps;
         }
         freeInst(c);
     }
 #endif
-    printf("], \"failed\": %d, \"checksum_finite\": %d}\n", failed != 0, isfinite(check) ? 1 : 0);
+    printf("{");
+    print_list("doStep_ns", wall_ns[0], repeats, 0);
+    print_list("cycle_ns", wall_ns[1], repeats, 0);
+    print_list("doStep_cpu_ns", used_ns[0], repeats, 0);
+    print_list("cycle_cpu_ns", used_ns[1], repeats, 0);
+    printf("\"failed\": %d, \"checksum_finite\": %d}\n", failed != 0, isfinite(check) ? 1 : 0);
     dlclose(h);
     return failed ? 4 : 0;
 }

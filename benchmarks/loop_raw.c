@@ -5,8 +5,10 @@
  * core (an earlier commit's ntsmc_core.c), so that both are timed side by side.
  *
  * usage: loop_raw LAW STEPS REPEATS
- * Prints one JSON object: ns per controller step for each repeat, and the final
- * q (to check that both builds compute the same trajectory). */
+ * Prints one JSON object: ns per controller step for each repeat, wall clock and
+ * CPU time of this process (on a shared machine the CPU time leaves out the time
+ * spent waiting for a core), and the final q (to check that both builds compute
+ * the same trajectory). */
 #define _POSIX_C_SOURCE 199309L
 
 #include <stdio.h>
@@ -16,10 +18,10 @@
 
 #include "ntsmc_core.h"
 
-static double now_ns(void)
+static double now_ns(clockid_t clock)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(clock, &ts);
     return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
 }
 
@@ -29,6 +31,7 @@ int main(int argc, char **argv)
     size_t steps, rows;
     double *t, *buf;
     int r, repeats;
+    double *wall, *cpu;
     if (argc != 4) {
         fprintf(stderr, "usage: %s LAW STEPS REPEATS\n", argv[0]);
         return 2;
@@ -38,7 +41,9 @@ int main(int argc, char **argv)
     rows = steps + 1;
     t = malloc(rows * sizeof *t);
     buf = malloc(7 * NTSMC_N * rows * sizeof *buf);
-    if (!t || !buf) return 3;
+    wall = malloc((size_t)(repeats > 0 ? repeats : 1) * sizeof *wall);
+    cpu = malloc((size_t)(repeats > 0 ? repeats : 1) * sizeof *cpu);
+    if (!t || !buf || !wall || !cpu) return 3;
     memset(t, 0, rows * sizeof *t); /* touched once: no page faults inside the timing */
     memset(buf, 0, 7 * NTSMC_N * rows * sizeof *buf);
     ntsmc_law_params_default(&c.law);
@@ -52,16 +57,22 @@ int main(int argc, char **argv)
     c.qdot0[0] = c.qdot0[1] = 0.0;
     c.Ts = 1e-4;
     c.n_sub = 1;
-    printf("{\"ns_per_step\": [");
     for (r = 0; r < repeats; r++) {
         const size_t R = NTSMC_N * rows;
-        const double t0 = now_ns();
+        const double t0 = now_ns(CLOCK_MONOTONIC), c0 = now_ns(CLOCK_PROCESS_CPUTIME_ID);
         if (ntsmc_closed_loop(&c, steps, t, buf, buf + R, buf + 2 * R, buf + 3 * R, buf + 4 * R, buf + 5 * R,
                               buf + 6 * R) != 0)
             return 4;
-        printf("%s%.2f", r ? ", " : "", (now_ns() - t0) / (double)steps);
+        cpu[r] = (now_ns(CLOCK_PROCESS_CPUTIME_ID) - c0) / (double)steps;
+        wall[r] = (now_ns(CLOCK_MONOTONIC) - t0) / (double)steps;
     }
+    printf("{\"ns_per_step\": [");
+    for (r = 0; r < repeats; r++) printf("%s%.2f", r ? ", " : "", wall[r]);
+    printf("], \"cpu_ns_per_step\": [");
+    for (r = 0; r < repeats; r++) printf("%s%.2f", r ? ", " : "", cpu[r]);
     printf("], \"q_end\": [%.17g, %.17g]}\n", buf[NTSMC_N * steps], buf[NTSMC_N * steps + 1]);
+    free(wall);
+    free(cpu);
     free(t);
     free(buf);
     return 0;

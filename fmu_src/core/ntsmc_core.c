@@ -304,32 +304,62 @@ static void arm_trig_for(const ntsmc_terms49 *e, const double q[N], arm_trig *tr
         arm_trig_eval_mcg(q, tr);
 }
 
-/* M, C, G of (48) from the trigonometry of q. */
-static void arm_terms_trig(const ntsmc_arm_params *a, const arm_trig *tr, const double qdot[N],
-                           double M[N * N], double C[N], double G[N])
+/* The parameter-only factors of (48), each the leading product of its term as
+ * the formulas are written and evaluated (left to right), e.g. 2 l1 l2 m2 of
+ * ((2 l1) l2 m2) cos q2: computed once per arm, they round as they would inside
+ * the full expressions, so M, C, G are the same numbers bit for bit. */
+typedef struct {
+    double l22m2;      /* l2 l2 m2: m22, and the first term of m11 and m12 */
+    double two_l1l2m2; /* 2 l1 l2 m2 (times cos q2 in m11) */
+    double l11m12;     /* l1 l1 (m1 + m2) */
+    double l1l2m2;     /* l1 l2 m2 (times cos q2 in m12) */
+    double m2l1l2;     /* m2 l1 l2 (times sin q2: h) */
+    double m2l2g;      /* m2 l2 g (times cos(q1 + q2)) */
+    double m12l1g;     /* (m1 + m2) l1 g (times cos q1) */
+} arm_const;
+
+static void arm_const_of(const ntsmc_arm_params *a, arm_const *k)
 {
     const double m1 = a->m1, m2 = a->m2, l1 = a->l1, l2 = a->l2, g = a->g;
+    k->l22m2 = l2 * l2 * m2;
+    k->two_l1l2m2 = 2.0 * l1 * l2 * m2;
+    k->l11m12 = l1 * l1 * (m1 + m2);
+    k->l1l2m2 = l1 * l2 * m2;
+    k->m2l1l2 = m2 * l1 * l2;
+    k->m2l2g = m2 * l2 * g;
+    k->m12l1g = (m1 + m2) * l1 * g;
+}
+
+/* M, C, G of (48) from the arm's factors and the trigonometry of q:
+ * m11 = l2^2 m2 + 2 l1 l2 m2 c2 + l1^2 (m1 + m2), m12 = l2^2 m2 + l1 l2 m2 c2,
+ * m22 = l2^2 m2, h = m2 l1 l2 s2, C = (-h qdot2^2 - 2 h qdot1 qdot2, h qdot1^2),
+ * G = (m2 l2 g c12 + (m1 + m2) l1 g c1, m2 l2 g c12). */
+static void arm_terms_trig(const arm_const *k, const arm_trig *tr, const double qdot[N],
+                           double M[N * N], double C[N], double G[N])
+{
     const double c1 = tr->c1, c2 = tr->c2, s2 = tr->s2, c12 = tr->c12;
-    const double m11 = l2 * l2 * m2 + 2.0 * l1 * l2 * m2 * c2 + l1 * l1 * (m1 + m2);
-    const double m12 = l2 * l2 * m2 + l1 * l2 * m2 * c2;
-    const double m22 = l2 * l2 * m2;
-    const double h = m2 * l1 * l2 * s2;
+    const double m11 = k->l22m2 + k->two_l1l2m2 * c2 + k->l11m12;
+    const double m12 = k->l22m2 + k->l1l2m2 * c2;
+    const double m22 = k->l22m2;
+    const double h = k->m2l1l2 * s2;
     M[0] = m11;
     M[1] = m12;
     M[2] = m12;
     M[3] = m22;
     C[0] = -h * (qdot[1] * qdot[1]) - 2.0 * h * qdot[0] * qdot[1];
     C[1] = h * (qdot[0] * qdot[0]);
-    G[0] = m2 * l2 * g * c12 + (m1 + m2) * l1 * g * c1;
-    G[1] = m2 * l2 * g * c12;
+    G[0] = k->m2l2g * c12 + k->m12l1g * c1;
+    G[1] = k->m2l2g * c12;
 }
 
 NTSMC_EXPORT void ntsmc_arm_terms(const ntsmc_arm_params *a, const double q[N], const double qdot[N],
                                   double M[N * N], double C[N], double G[N])
 {
     arm_trig tr;
+    arm_const k;
+    arm_const_of(a, &k);
     arm_trig_eval_mcg(q, &tr);
-    arm_terms_trig(a, &tr, qdot, M, C, G);
+    arm_terms_trig(&k, &tr, qdot, M, C, G);
 }
 
 /* x = M^{-1} b for a 2x2 row-major M by its explicit inverse (Cramer's rule);
@@ -352,12 +382,12 @@ static void disturbance_at(const ntsmc_terms49 *e, double t, double d[N])
 }
 
 /* qddot of (47) from the trigonometry of q and tau_d (d, read only if e->disturbance). */
-static void arm_accel_trig(const ntsmc_arm_params *a, const ntsmc_terms49 *e, const arm_trig *tr,
+static void arm_accel_trig(const arm_const *k, const ntsmc_terms49 *e, const arm_trig *tr,
                            const double d[N], const double qdot[N], const double tau[N], double qddot[N])
 {
     double M[N * N], C[N], G[N], rhs[N];
     int i;
-    arm_terms_trig(a, tr, qdot, M, C, G);
+    arm_terms_trig(k, tr, qdot, M, C, G);
     for (i = 0; i < N; i++) rhs[i] = tau[i] - C[i] - G[i];
     /* at the printed values the scale factors are exactly 1 and 0.2: (49) to the bit */
     if (e->friction) {
@@ -380,19 +410,21 @@ NTSMC_EXPORT void ntsmc_arm_accel(const ntsmc_arm_params *a, const ntsmc_terms49
                                   double qddot[N])
 {
     arm_trig tr;
+    arm_const k;
     double d[N] = {0.0, 0.0};
+    arm_const_of(a, &k);
     arm_trig_for(e, q, &tr);
     if (e->disturbance) disturbance_at(e, t, d);
-    arm_accel_trig(a, e, &tr, d, qdot, tau, qddot);
+    arm_accel_trig(&k, e, &tr, d, qdot, tau, qddot);
 }
 
 /* dx of the state x = (q, qdot) from the trigonometry of x's q and tau_d at the stage time. */
-static void arm_deriv(const ntsmc_arm_params *a, const ntsmc_terms49 *e, const arm_trig *tr, const double d[N],
+static void arm_deriv(const arm_const *k, const ntsmc_terms49 *e, const arm_trig *tr, const double d[N],
                       const double x[2 * N], const double tau[N], double dx[2 * N])
 {
     dx[0] = x[2];
     dx[1] = x[3];
-    arm_accel_trig(a, e, tr, d, x + N, tau, dx + N);
+    arm_accel_trig(k, e, tr, d, x + N, tau, dx + N);
 }
 
 /* Whether m holds tau_d at t for e's amplitude and frequency, all bit for bit
@@ -422,7 +454,7 @@ static void memo_store(ntsmc_rk4_memo *m, const ntsmc_terms49 *e, double t, cons
  *   stage, across calls too, when that time is the same double (t + h of one
  *   step and the next step's t are often, not always, equal).
  * Stages 2 and 3 share the time tj + h/2 and so one tau_d. */
-static void arm_rk4(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts, int n_sub,
+static void arm_rk4(const arm_const *a, const ntsmc_terms49 *e, double t, double Ts, int n_sub,
                     const double tau[N], double x[2 * N], const arm_trig *tr0, ntsmc_rk4_memo *memo)
 {
     const double h = Ts / n_sub;
@@ -467,14 +499,18 @@ NTSMC_EXPORT void ntsmc_arm_rk4(const ntsmc_arm_params *a, const ntsmc_terms49 *
                                 int n_sub, const double tau[N], double x[2 * N])
 {
     ntsmc_rk4_memo memo;
+    arm_const k;
     memo.valid = 0;
-    arm_rk4(a, e, t, Ts, n_sub, tau, x, NULL, &memo);
+    arm_const_of(a, &k);
+    arm_rk4(&k, e, t, Ts, n_sub, tau, x, NULL, &memo);
 }
 
 NTSMC_EXPORT void ntsmc_arm_rk4_memo(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
                                      int n_sub, const double tau[N], double x[2 * N], ntsmc_rk4_memo *memo)
 {
-    arm_rk4(a, e, t, Ts, n_sub, tau, x, NULL, memo);
+    arm_const k;
+    arm_const_of(a, &k);
+    arm_rk4(&k, e, t, Ts, n_sub, tau, x, NULL, memo);
 }
 
 /* ---- control laws ----------------------------------------------------- */
@@ -621,11 +657,14 @@ NTSMC_EXPORT int ntsmc_closed_loop(const ntsmc_loop_config *cfg, size_t n_steps,
 {
     double x[2 * N], zk[N], qd[N], qd_dot[N], qd_ddot[N], M0[N * N], C0[N], G0[N], h0[N];
     arm_trig tr;
+    arm_const kn, kp; /* the nominal and the true arm */
     ntsmc_rk4_memo memo;
     size_t k;
     int i;
     if (ntsmc_loop_config_check(cfg, NULL, 0)) return -2;
     memo.valid = 0;
+    arm_const_of(&cfg->nominal, &kn);
+    arm_const_of(&cfg->plant, &kp);
     for (i = 0; i < N; i++) {
         x[i] = cfg->q0[i];
         x[N + i] = cfg->qdot0[i];
@@ -637,7 +676,7 @@ NTSMC_EXPORT int ntsmc_closed_loop(const ntsmc_loop_config *cfg, size_t n_steps,
         ntsmc_reference_eval(&cfg->ref, tk, qd, qd_dot, qd_ddot);
         /* one trigonometry of x for the nominal model here and the plant's first RK4 stage */
         arm_trig_for(&cfg->terms, x, &tr);
-        arm_terms_trig(&cfg->nominal, &tr, x + N, M0, C0, G0);
+        arm_terms_trig(&kn, &tr, x + N, M0, C0, G0);
         for (i = 0; i < N; i++) h0[i] = C0[i] + G0[i];
         if (ntsmc_control(&cfg->law, tk, x, x + N, qd, qd_dot, qd_ddot, M0, h0, zk, uk, sk) != 0) return -1;
         t[k] = tk;
@@ -650,7 +689,7 @@ NTSMC_EXPORT int ntsmc_closed_loop(const ntsmc_loop_config *cfg, size_t n_steps,
         }
         if (k == n_steps) break; /* last row: computed, not applied */
         ntsmc_integral_update(&cfg->law, cfg->Ts, sk, zk);
-        arm_rk4(&cfg->plant, &cfg->terms, tk, cfg->Ts, cfg->n_sub, uk, x, &tr, &memo);
+        arm_rk4(&kp, &cfg->terms, tk, cfg->Ts, cfg->n_sub, uk, x, &tr, &memo);
     }
     return 0;
 }
