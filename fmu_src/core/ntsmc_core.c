@@ -10,6 +10,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 /* Built into the shared library with -fvisibility=hidden, only the API is
  * exported; inside an FMU nothing of the core is. */
@@ -219,9 +220,9 @@ NTSMC_EXPORT void ntsmc_reference_eval(const ntsmc_reference *r, double t,
     const double w = r->omega;
     for (i = 0; i < N; i++) {
         const double arg = w * t + r->phase[i];
-        const double sn = sin(arg);
+        const double sn = sin(arg), cs = cos(arg); /* one sincos (see arm_trig) */
         qd[i] = r->offset[i] + r->amplitude[i] * sn;
-        qd_dot[i] = r->amplitude[i] * w * cos(arg);
+        qd_dot[i] = r->amplitude[i] * w * cs;
         qd_ddot[i] = -r->amplitude[i] * w * w * sn;
     }
 }
@@ -258,24 +259,107 @@ NTSMC_EXPORT void ntsmc_surface(const ntsmc_law_params *p, double t, const doubl
 
 /* ---- arm (47)-(49) ---------------------------------------------------- */
 
-NTSMC_EXPORT void ntsmc_arm_terms(const ntsmc_arm_params *a, const double q[N], const double qdot[N],
-                                  double M[N * N], double C[N], double G[N])
+/* The trigonometry of (48)-(49) at one q: sin and cos of q1 and q2, cos(q1 + q2).
+ * Each value is computed once per state and shared by M, C, G and the friction F
+ * (and, in the closed loop, by the controller's nominal model and the first RK4
+ * stage of the plant at the same state). sin and cos of one argument are written
+ * side by side in one block, where GCC and Clang make them one sincos call;
+ * glibc's sincos returns exactly sin and cos, so the values are those of
+ * separate calls. s1 is only needed by the friction F. */
+typedef struct {
+    double s1, c1, s2, c2, c12;
+} arm_trig;
+
+/* All five values (the true plant with friction). */
+static void arm_trig_eval(const double q[N], arm_trig *tr)
+{
+    /* read once: a store to *tr could otherwise alias q and part the sin and cos calls */
+    const double q1 = q[0], q2 = q[1];
+    const double s1 = sin(q1), c1 = cos(q1), s2 = sin(q2), c2 = cos(q2), c12 = cos(q1 + q2);
+    tr->s1 = s1;
+    tr->c1 = c1;
+    tr->s2 = s2;
+    tr->c2 = c2;
+    tr->c12 = c12;
+}
+
+/* Without s1 (set to 0): what M, C, G alone need. */
+static void arm_trig_eval_mcg(const double q[N], arm_trig *tr)
+{
+    const double q1 = q[0], q2 = q[1];
+    const double c1 = cos(q1), s2 = sin(q2), c2 = cos(q2), c12 = cos(q1 + q2);
+    tr->s1 = 0.0;
+    tr->c1 = c1;
+    tr->s2 = s2;
+    tr->c2 = c2;
+    tr->c12 = c12;
+}
+
+/* The values the plant's terms e need at q. */
+static void arm_trig_for(const ntsmc_terms49 *e, const double q[N], arm_trig *tr)
+{
+    if (e->friction)
+        arm_trig_eval(q, tr);
+    else
+        arm_trig_eval_mcg(q, tr);
+}
+
+/* The parameter-only factors of (48), each the leading product of its term as
+ * the formulas are written and evaluated (left to right), e.g. 2 l1 l2 m2 of
+ * ((2 l1) l2 m2) cos q2: computed once per arm, they round as they would inside
+ * the full expressions, so M, C, G are the same numbers bit for bit. */
+typedef struct {
+    double l22m2;      /* l2 l2 m2: m22, and the first term of m11 and m12 */
+    double two_l1l2m2; /* 2 l1 l2 m2 (times cos q2 in m11) */
+    double l11m12;     /* l1 l1 (m1 + m2) */
+    double l1l2m2;     /* l1 l2 m2 (times cos q2 in m12) */
+    double m2l1l2;     /* m2 l1 l2 (times sin q2: h) */
+    double m2l2g;      /* m2 l2 g (times cos(q1 + q2)) */
+    double m12l1g;     /* (m1 + m2) l1 g (times cos q1) */
+} arm_const;
+
+static void arm_const_of(const ntsmc_arm_params *a, arm_const *k)
 {
     const double m1 = a->m1, m2 = a->m2, l1 = a->l1, l2 = a->l2, g = a->g;
-    const double c1 = cos(q[0]), c2 = cos(q[1]), s2 = sin(q[1]);
-    const double c12 = cos(q[0] + q[1]);
-    const double m11 = l2 * l2 * m2 + 2.0 * l1 * l2 * m2 * c2 + l1 * l1 * (m1 + m2);
-    const double m12 = l2 * l2 * m2 + l1 * l2 * m2 * c2;
-    const double m22 = l2 * l2 * m2;
-    const double h = m2 * l1 * l2 * s2;
+    k->l22m2 = l2 * l2 * m2;
+    k->two_l1l2m2 = 2.0 * l1 * l2 * m2;
+    k->l11m12 = l1 * l1 * (m1 + m2);
+    k->l1l2m2 = l1 * l2 * m2;
+    k->m2l1l2 = m2 * l1 * l2;
+    k->m2l2g = m2 * l2 * g;
+    k->m12l1g = (m1 + m2) * l1 * g;
+}
+
+/* M, C, G of (48) from the arm's factors and the trigonometry of q:
+ * m11 = l2^2 m2 + 2 l1 l2 m2 c2 + l1^2 (m1 + m2), m12 = l2^2 m2 + l1 l2 m2 c2,
+ * m22 = l2^2 m2, h = m2 l1 l2 s2, C = (-h qdot2^2 - 2 h qdot1 qdot2, h qdot1^2),
+ * G = (m2 l2 g c12 + (m1 + m2) l1 g c1, m2 l2 g c12). */
+static void arm_terms_trig(const arm_const *k, const arm_trig *tr, const double qdot[N],
+                           double M[N * N], double C[N], double G[N])
+{
+    const double c1 = tr->c1, c2 = tr->c2, s2 = tr->s2, c12 = tr->c12;
+    const double m11 = k->l22m2 + k->two_l1l2m2 * c2 + k->l11m12;
+    const double m12 = k->l22m2 + k->l1l2m2 * c2;
+    const double m22 = k->l22m2;
+    const double h = k->m2l1l2 * s2;
     M[0] = m11;
     M[1] = m12;
     M[2] = m12;
     M[3] = m22;
     C[0] = -h * (qdot[1] * qdot[1]) - 2.0 * h * qdot[0] * qdot[1];
     C[1] = h * (qdot[0] * qdot[0]);
-    G[0] = m2 * l2 * g * c12 + (m1 + m2) * l1 * g * c1;
-    G[1] = m2 * l2 * g * c12;
+    G[0] = k->m2l2g * c12 + k->m12l1g * c1;
+    G[1] = k->m2l2g * c12;
+}
+
+NTSMC_EXPORT void ntsmc_arm_terms(const ntsmc_arm_params *a, const double q[N], const double qdot[N],
+                                  double M[N * N], double C[N], double G[N])
+{
+    arm_trig tr;
+    arm_const k;
+    arm_const_of(a, &k);
+    arm_trig_eval_mcg(q, &tr);
+    arm_terms_trig(&k, &tr, qdot, M, C, G);
 }
 
 /* x = M^{-1} b for a 2x2 row-major M by its explicit inverse (Cramer's rule);
@@ -289,23 +373,30 @@ static int solve2(const double M[N * N], const double b[N], double x[N])
     return 0;
 }
 
-NTSMC_EXPORT void ntsmc_arm_accel(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t,
-                                  const double q[N], const double qdot[N], const double tau[N],
-                                  double qddot[N])
+/* tau_d(t) of (49) as e scales it: amplitude [sin(w t), cos(2 w t)]. */
+static void disturbance_at(const ntsmc_terms49 *e, double t, double d[N])
+{
+    const double wt = e->disturbance_frequency * t;
+    d[0] = e->disturbance_amplitude * sin(wt);
+    d[1] = e->disturbance_amplitude * cos(2.0 * wt);
+}
+
+/* qddot of (47) from the trigonometry of q and tau_d (d, read only if e->disturbance). */
+static void arm_accel_trig(const arm_const *k, const ntsmc_terms49 *e, const arm_trig *tr,
+                           const double d[N], const double qdot[N], const double tau[N], double qddot[N])
 {
     double M[N * N], C[N], G[N], rhs[N];
     int i;
-    ntsmc_arm_terms(a, q, qdot, M, C, G);
+    arm_terms_trig(k, tr, qdot, M, C, G);
     for (i = 0; i < N; i++) rhs[i] = tau[i] - C[i] - G[i];
     /* at the printed values the scale factors are exactly 1 and 0.2: (49) to the bit */
     if (e->friction) {
-        rhs[0] = rhs[0] + e->friction_scale * (qdot[0] + 2.0 * sin(q[0]));
-        rhs[1] = rhs[1] + e->friction_scale * (0.5 * sin(q[1]));
+        rhs[0] = rhs[0] + e->friction_scale * (qdot[0] + 2.0 * tr->s1);
+        rhs[1] = rhs[1] + e->friction_scale * (0.5 * tr->s2);
     }
     if (e->disturbance) {
-        const double wt = e->disturbance_frequency * t;
-        rhs[0] = rhs[0] + e->disturbance_amplitude * sin(wt);
-        rhs[1] = rhs[1] + e->disturbance_amplitude * cos(2.0 * wt);
+        rhs[0] = rhs[0] + d[0];
+        rhs[1] = rhs[1] + d[1];
     }
     /* M of (48) is positive definite for m, l > 0: det = l1^2 l2^2 m2 (m1 + m2 sin^2 q2). */
     if (solve2(M, rhs, qddot) != 0) {
@@ -314,32 +405,112 @@ NTSMC_EXPORT void ntsmc_arm_accel(const ntsmc_arm_params *a, const ntsmc_terms49
     }
 }
 
-static void arm_deriv(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t,
+NTSMC_EXPORT void ntsmc_arm_accel(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t,
+                                  const double q[N], const double qdot[N], const double tau[N],
+                                  double qddot[N])
+{
+    arm_trig tr;
+    arm_const k;
+    double d[N] = {0.0, 0.0};
+    arm_const_of(a, &k);
+    arm_trig_for(e, q, &tr);
+    if (e->disturbance) disturbance_at(e, t, d);
+    arm_accel_trig(&k, e, &tr, d, qdot, tau, qddot);
+}
+
+/* dx of the state x = (q, qdot) from the trigonometry of x's q and tau_d at the stage time. */
+static void arm_deriv(const arm_const *k, const ntsmc_terms49 *e, const arm_trig *tr, const double d[N],
                       const double x[2 * N], const double tau[N], double dx[2 * N])
 {
     dx[0] = x[2];
     dx[1] = x[3];
-    ntsmc_arm_accel(a, e, t, x, x + N, tau, dx + N);
+    arm_accel_trig(k, e, tr, d, x + N, tau, dx + N);
+}
+
+/* Whether m holds tau_d at t for e's amplitude and frequency, all bit for bit
+ * (memcmp: -0.0 and 0.0 are different times here, sin(-0.0) = -0.0). */
+static int memo_hit(const ntsmc_rk4_memo *m, const ntsmc_terms49 *e, double t)
+{
+    return m->valid && memcmp(&m->t, &t, sizeof t) == 0
+           && memcmp(&m->amplitude, &e->disturbance_amplitude, sizeof m->amplitude) == 0
+           && memcmp(&m->frequency, &e->disturbance_frequency, sizeof m->frequency) == 0;
+}
+
+static void memo_store(ntsmc_rk4_memo *m, const ntsmc_terms49 *e, double t, const double d[N])
+{
+    m->valid = 1;
+    m->t = t;
+    m->amplitude = e->disturbance_amplitude;
+    m->frequency = e->disturbance_frequency;
+    m->d[0] = d[0];
+    m->d[1] = d[1];
+}
+
+/* ntsmc_arm_rk4 with two reuses of values already computed, so every stage sees
+ * the numbers it would compute itself:
+ * - tr0, if not NULL, is the trigonometry of the initial x (the caller's, at the
+ *   same state), used by the first stage of the first step;
+ * - memo (not NULL) carries tau_d of the last stage time to the next step's first
+ *   stage, across calls too, when that time is the same double (t + h of one
+ *   step and the next step's t are often, not always, equal).
+ * Stages 2 and 3 share the time tj + h/2 and so one tau_d. */
+static void arm_rk4(const arm_const *a, const ntsmc_terms49 *e, double t, double Ts, int n_sub,
+                    const double tau[N], double x[2 * N], const arm_trig *tr0, ntsmc_rk4_memo *memo)
+{
+    const double h = Ts / n_sub;
+    const int dist = e->disturbance;
+    double k1[2 * N], k2[2 * N], k3[2 * N], k4[2 * N], xs[2 * N];
+    double d0[N] = {0.0, 0.0}, dh[N] = {0.0, 0.0}, d1[N] = {0.0, 0.0};
+    arm_trig tr;
+    int j, i;
+    for (j = 0; j < n_sub; j++) {
+        /* stage times from the step index, not accumulated */
+        const double tj = t + j * h, tm = tj + 0.5 * h, te = tj + h;
+        if (dist) {
+            if (memo_hit(memo, e, tj)) {
+                d0[0] = memo->d[0];
+                d0[1] = memo->d[1];
+            } else {
+                disturbance_at(e, tj, d0);
+            }
+            disturbance_at(e, tm, dh);
+            disturbance_at(e, te, d1);
+            memo_store(memo, e, te, d1);
+        }
+        if (j == 0 && tr0 != NULL)
+            tr = *tr0;
+        else
+            arm_trig_for(e, x, &tr);
+        arm_deriv(a, e, &tr, d0, x, tau, k1);
+        for (i = 0; i < 2 * N; i++) xs[i] = x[i] + 0.5 * h * k1[i];
+        arm_trig_for(e, xs, &tr);
+        arm_deriv(a, e, &tr, dh, xs, tau, k2);
+        for (i = 0; i < 2 * N; i++) xs[i] = x[i] + 0.5 * h * k2[i];
+        arm_trig_for(e, xs, &tr);
+        arm_deriv(a, e, &tr, dh, xs, tau, k3);
+        for (i = 0; i < 2 * N; i++) xs[i] = x[i] + h * k3[i];
+        arm_trig_for(e, xs, &tr);
+        arm_deriv(a, e, &tr, d1, xs, tau, k4);
+        for (i = 0; i < 2 * N; i++) x[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
 }
 
 NTSMC_EXPORT void ntsmc_arm_rk4(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
                                 int n_sub, const double tau[N], double x[2 * N])
 {
-    const double h = Ts / n_sub;
-    double k1[2 * N], k2[2 * N], k3[2 * N], k4[2 * N], xs[2 * N];
-    int j, i;
-    for (j = 0; j < n_sub; j++) {
-        /* stage times from the step index, not accumulated */
-        const double tj = t + j * h;
-        arm_deriv(a, e, tj, x, tau, k1);
-        for (i = 0; i < 2 * N; i++) xs[i] = x[i] + 0.5 * h * k1[i];
-        arm_deriv(a, e, tj + 0.5 * h, xs, tau, k2);
-        for (i = 0; i < 2 * N; i++) xs[i] = x[i] + 0.5 * h * k2[i];
-        arm_deriv(a, e, tj + 0.5 * h, xs, tau, k3);
-        for (i = 0; i < 2 * N; i++) xs[i] = x[i] + h * k3[i];
-        arm_deriv(a, e, tj + h, xs, tau, k4);
-        for (i = 0; i < 2 * N; i++) x[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-    }
+    ntsmc_rk4_memo memo;
+    arm_const k;
+    memo.valid = 0;
+    arm_const_of(a, &k);
+    arm_rk4(&k, e, t, Ts, n_sub, tau, x, NULL, &memo);
+}
+
+NTSMC_EXPORT void ntsmc_arm_rk4_memo(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
+                                     int n_sub, const double tau[N], double x[2 * N], ntsmc_rk4_memo *memo)
+{
+    arm_const k;
+    arm_const_of(a, &k);
+    arm_rk4(&k, e, t, Ts, n_sub, tau, x, NULL, memo);
 }
 
 /* ---- control laws ----------------------------------------------------- */
@@ -485,9 +656,15 @@ NTSMC_EXPORT int ntsmc_closed_loop(const ntsmc_loop_config *cfg, size_t n_steps,
                                    double *s, double *u, double *z)
 {
     double x[2 * N], zk[N], qd[N], qd_dot[N], qd_ddot[N], M0[N * N], C0[N], G0[N], h0[N];
+    arm_trig tr;
+    arm_const kn, kp; /* the nominal and the true arm */
+    ntsmc_rk4_memo memo;
     size_t k;
     int i;
     if (ntsmc_loop_config_check(cfg, NULL, 0)) return -2;
+    memo.valid = 0;
+    arm_const_of(&cfg->nominal, &kn);
+    arm_const_of(&cfg->plant, &kp);
     for (i = 0; i < N; i++) {
         x[i] = cfg->q0[i];
         x[N + i] = cfg->qdot0[i];
@@ -497,7 +674,9 @@ NTSMC_EXPORT int ntsmc_closed_loop(const ntsmc_loop_config *cfg, size_t n_steps,
         const double tk = (double)k * cfg->Ts;
         double *uk = u + N * k, *sk = s + N * k;
         ntsmc_reference_eval(&cfg->ref, tk, qd, qd_dot, qd_ddot);
-        ntsmc_arm_terms(&cfg->nominal, x, x + N, M0, C0, G0);
+        /* one trigonometry of x for the nominal model here and the plant's first RK4 stage */
+        arm_trig_for(&cfg->terms, x, &tr);
+        arm_terms_trig(&kn, &tr, x + N, M0, C0, G0);
         for (i = 0; i < N; i++) h0[i] = C0[i] + G0[i];
         if (ntsmc_control(&cfg->law, tk, x, x + N, qd, qd_dot, qd_ddot, M0, h0, zk, uk, sk) != 0) return -1;
         t[k] = tk;
@@ -510,7 +689,7 @@ NTSMC_EXPORT int ntsmc_closed_loop(const ntsmc_loop_config *cfg, size_t n_steps,
         }
         if (k == n_steps) break; /* last row: computed, not applied */
         ntsmc_integral_update(&cfg->law, cfg->Ts, sk, zk);
-        ntsmc_arm_rk4(&cfg->plant, &cfg->terms, tk, cfg->Ts, cfg->n_sub, uk, x);
+        arm_rk4(&kp, &cfg->terms, tk, cfg->Ts, cfg->n_sub, uk, x, &tr, &memo);
     }
     return 0;
 }

@@ -83,7 +83,7 @@ def simulate(law: str, scenario_name: str, config: Path | None, T: float | None,
     from ntsmc.config import apply_scenario, read_simulate_config
 
     mpath = out_file.with_suffix(".metrics.json")
-    check_output(out_file, [config], force=force, kinds=(".csv",))
+    check_output(out_file, [config], force=force, kinds=(".csv", ".parquet", ".pq"))
     check_output(mpath, [config], force=force, kinds=(".json",))
     try:
         gains, scen = read_simulate_config(config) if config is not None else ({}, {})
@@ -105,7 +105,7 @@ def simulate(law: str, scenario_name: str, config: Path | None, T: float | None,
         metrics = joint_metrics(res, window_start=min(2.0, float(res.t[-1]) / 2))
     except ValueError as exc:
         raise usage_error(exc) from None
-    res.every(every).to_csv(out_file)
+    res.every(every).save(out_file)  # CSV, or Parquet for a .parquet / .pq name
     prov = provenance(engine=engine, law=law, gains=gains, scenario=scenario, columns=column_units(res.n),
                       output=str(out_file), every=every)
     record: dict[str, object] = {law: metrics, "provenance": prov}
