@@ -1,12 +1,19 @@
 # ntsmc native sources: the C core (laws, arm, closed loop), its shared library
-# for ctypes, a smoke test, and (fmus.cmake) the FMUs.
-#   cmake -S fmu_src -B build -DFMI_INCLUDE_DIR=<fmpy>/c-code -DNTSMC_OUT=<dir>
+# for ctypes, a smoke test, the C test drivers (tests/) and (fmus.cmake) the FMUs,
+# with the FMU binaries cross-built for the other platforms when their toolchain
+# is installed (cross.cmake).
+#   cmake -S fmu_src -B build -DNTSMC_OUT=<dir>
 cmake_minimum_required(VERSION 3.16)
 project(ntsmc C)
 
-set(FMI_INCLUDE_DIR "" CACHE PATH "directory of the FMI 2.0/3.0 headers (fmpy's c-code/)")
+set(FMI_INCLUDE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/include" CACHE PATH
+  "directory of the FMI 2.0/3.0 headers (default: the vendored copies in include/)")
 set(NTSMC_OUT "${CMAKE_BINARY_DIR}/out" CACHE PATH "where the shared core library and the smoke test are placed")
 set(NTSMC_FMU_DIR "${NTSMC_OUT}/fmus" CACHE PATH "where the packed .fmu files are placed")
+# The cross builds (cross.cmake) configure this same source tree with a toolchain
+# file and this option: only the FMU binaries and the C test drivers, no core
+# library for ctypes, no packing.
+option(NTSMC_FMU_BINARIES_ONLY "build only the FMU binaries and the C test drivers" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
@@ -36,6 +43,7 @@ check_ipo_supported(RESULT NTSMC_IPO LANGUAGES C)
 set(NTSMC_CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/core/ntsmc_core.c)
 set(NTSMC_CORE_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/core)
 
+if(NOT NTSMC_FMU_BINARIES_ONLY)
 # Objects for static linking into FMUs and programs: every symbol hidden.
 add_library(ntsmc_core_obj OBJECT ${NTSMC_CORE_SOURCES})
 target_include_directories(ntsmc_core_obj PUBLIC ${NTSMC_CORE_INCLUDE})
@@ -70,5 +78,10 @@ target_link_libraries(ntsmc_smoke PRIVATE ntsmc_core_static)
 set_target_properties(ntsmc_smoke PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${NTSMC_OUT})
 enable_testing()
 add_test(NAME ntsmc_smoke COMMAND ntsmc_smoke)
+endif()
 
+if(NOT NTSMC_FMU_BINARIES_ONLY)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/cross.cmake OPTIONAL)  # before fmus.cmake: the packing takes its binaries
+endif()
 include(${CMAKE_CURRENT_SOURCE_DIR}/fmus.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/tests/tests.cmake OPTIONAL)

@@ -1,23 +1,32 @@
 # The Controller and Plant FMUs, each for FMI 2.0 and FMI 3.0 co-simulation,
 # packed into ${NTSMC_FMU_DIR}/ntsmc_<model>_fmi<2|3>.fmu. Included by
-# CMakeLists.txt; needs FMI_INCLUDE_DIR (fmpy's c-code/ with the FMI headers).
+# CMakeLists.txt; the FMI headers are the vendored ones in include/.
 #
-# Each .fmu holds modelDescription.xml, binaries/<platform>/<id>.so, the C
-# sources needed to rebuild it (FMI 3.0: sources/buildDescription.xml, FMI 2.0:
-# the SourceFiles list in modelDescription.xml) and documentation/index.html.
+# Each .fmu holds modelDescription.xml, binaries/<platform>/<id>.so|.dll for the
+# host platform and for every platform cross.cmake built (NTSMC_CROSS_TARGETS),
+# the C sources needed to rebuild it (FMI 3.0: sources/buildDescription.xml,
+# FMI 2.0: the SourceFiles list in modelDescription.xml) and
+# documentation/index.html. With NTSMC_FMU_BINARIES_ONLY (a cross build) only the
+# binaries are built, into ${NTSMC_BINARY_OUT}/fmi<2|3>/.
 
 if(NOT FMI_INCLUDE_DIR OR NOT EXISTS "${FMI_INCLUDE_DIR}/fmi2Functions.h" OR NOT EXISTS "${FMI_INCLUDE_DIR}/fmi3Functions.h")
-  message(FATAL_ERROR "FMI_INCLUDE_DIR (${FMI_INCLUDE_DIR}) must hold fmi2Functions.h and fmi3Functions.h (fmpy's c-code/)")
+  message(FATAL_ERROR "FMI_INCLUDE_DIR (${FMI_INCLUDE_DIR}) must hold fmi2Functions.h and fmi3Functions.h (the vendored include/)")
 endif()
 if(NOT DEFINED NTSMC_FMU_DIR)
   set(NTSMC_FMU_DIR "${NTSMC_OUT}/fmus")
+endif()
+if(NOT DEFINED NTSMC_BINARY_OUT)
+  set(NTSMC_BINARY_OUT "${NTSMC_OUT}/binaries")
 endif()
 
 set(NTSMC_FMI_DIR ${CMAKE_CURRENT_SOURCE_DIR}/fmi)
 
 # the version of the FMUs is the package's (pyproject.toml beside fmu_src/)
-set(NTSMC_FMU_VERSION "0")
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/../pyproject.toml)
+# (or the one given: an installed package has no pyproject.toml)
+if(NOT NTSMC_FMU_VERSION)
+  set(NTSMC_FMU_VERSION "0")
+endif()
+if(NTSMC_FMU_VERSION STREQUAL "0" AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/../pyproject.toml)
   file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/../pyproject.toml _ntsmc_version_line REGEX "^version *=")
   string(REGEX REPLACE "^version *= *\"([^\"]*)\".*" "\\1" _ntsmc_version "${_ntsmc_version_line}")
   if(_ntsmc_version)
@@ -41,6 +50,13 @@ elseif(WIN32)
   set(_ntsmc_fmi3_platform x86_64-windows)
   set(_ntsmc_fmi2_platform win64)
 endif()
+# a cross build is told its folders (cross.cmake); an empty one is not built
+if(DEFINED NTSMC_FMI3_PLATFORM)
+  set(_ntsmc_fmi3_platform "${NTSMC_FMI3_PLATFORM}")
+endif()
+if(DEFINED NTSMC_FMI2_PLATFORM)
+  set(_ntsmc_fmi2_platform "${NTSMC_FMI2_PLATFORM}")
+endif()
 
 # ntsmc_add_fmu(<Model folder> <model identifier> <FMI major version>)
 function(ntsmc_add_fmu model identifier version)
@@ -49,6 +65,9 @@ function(ntsmc_add_fmu model identifier version)
   set(stage ${CMAKE_CURRENT_BINARY_DIR}/fmu/${target})
   set(fmu ${NTSMC_FMU_DIR}/${target}.fmu)
   set(platform ${_ntsmc_fmi${version}_platform})
+  if(NOT platform)
+    return()
+  endif()
 
   set(sources ${NTSMC_FMI_DIR}/fmi${version}Functions.c ${NTSMC_FMI_DIR}/cosimulation.c ${model_dir}/model.c
               ${NTSMC_CORE_SOURCES})
@@ -58,8 +77,13 @@ function(ntsmc_add_fmu model identifier version)
   target_include_directories(${target} PRIVATE ${model_dir} ${NTSMC_FMI_DIR} ${NTSMC_CORE_INCLUDE} ${FMI_INCLUDE_DIR})
   target_compile_definitions(${target} PRIVATE FMI_VERSION=${version})
   target_compile_options(${target} PRIVATE ${NTSMC_WARNINGS} ${NTSMC_OPT})
+  if(NTSMC_FMU_BINARIES_ONLY)
+    set(libdir ${NTSMC_BINARY_OUT}/fmi${version})
+  else()
+    set(libdir ${CMAKE_CURRENT_BINARY_DIR}/lib/${target})
+  endif()
   set_target_properties(${target} PROPERTIES PREFIX "" OUTPUT_NAME ${identifier}
-    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/lib/${target})
+    LIBRARY_OUTPUT_DIRECTORY ${libdir} RUNTIME_OUTPUT_DIRECTORY ${libdir})
   if(NTSMC_IPO)
     set_property(TARGET ${target} PROPERTY INTERPROCEDURAL_OPTIMIZATION ON)
   endif()
@@ -73,6 +97,14 @@ function(ntsmc_add_fmu model identifier version)
     target_link_options(${target} PRIVATE "LINKER:--version-script=${NTSMC_FMI_DIR}/exports.map"
       "LINKER:--no-undefined" "LINKER:-Bsymbolic" -static-libgcc)
     set_target_properties(${target} PROPERTIES LINK_DEPENDS ${NTSMC_FMI_DIR}/exports.map)
+  elseif(WIN32 AND CMAKE_C_COMPILER_ID STREQUAL "GNU")
+    # mingw-w64: the DLL exports what the FMI headers mark __declspec(dllexport)
+    # (the FMI API) and nothing else; libgcc is linked in, so it imports only
+    # KERNEL32 and the C runtime (msvcrt); -s: no symbol table (a third of the size)
+    target_link_options(${target} PRIVATE -static-libgcc "LINKER:--no-undefined" -s)
+  endif()
+  if(NTSMC_FMU_BINARIES_ONLY)
+    return()
   endif()
 
   # modelDescription.xml from the template: the token is the one in config.h
@@ -87,18 +119,32 @@ function(ntsmc_add_fmu model identifier version)
   endif()
   set(doc ${model_dir}/documentation/index.html)
 
+  # the binaries of the cross builds (cross.cmake) for this FMI version
+  set(cross_copy)
+  set(cross_depends)
+  foreach(cross ${NTSMC_CROSS_TARGETS})
+    set(folder ${NTSMC_CROSS_${cross}_FMI${version}})
+    if(folder)
+      set(bin ${NTSMC_CROSS_OUT}/${cross}/fmi${version}/${identifier}${NTSMC_CROSS_${cross}_SUFFIX})
+      list(APPEND cross_copy COMMAND ${CMAKE_COMMAND} -E make_directory ${stage}/binaries/${folder}
+        COMMAND ${CMAKE_COMMAND} -E copy ${bin} ${stage}/binaries/${folder}/)
+      list(APPEND cross_depends ${bin} ntsmc_cross_${cross})
+    endif()
+  endforeach()
+
   add_custom_command(OUTPUT ${fmu}
     COMMAND ${CMAKE_COMMAND} -E rm -rf ${stage}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${stage}/binaries/${platform} ${stage}/sources ${stage}/documentation
       ${NTSMC_FMU_DIR}
     COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:${target}> ${stage}/binaries/${platform}/
+    ${cross_copy}
     COMMAND ${CMAKE_COMMAND} -E copy ${sources} ${headers} ${extra_sources} ${stage}/sources/
     COMMAND ${CMAKE_COMMAND} -E copy ${md} ${stage}/modelDescription.xml
     COMMAND ${CMAKE_COMMAND} -E copy ${doc} ${stage}/documentation/index.html
     COMMAND ${CMAKE_COMMAND} -E rm -f ${fmu}
     COMMAND ${CMAKE_COMMAND} -E chdir ${stage}
       ${CMAKE_COMMAND} -E tar cf ${fmu} --format=zip modelDescription.xml binaries sources documentation
-    DEPENDS ${target} ${md} ${headers} ${extra_sources} ${doc}
+    DEPENDS ${target} ${md} ${headers} ${extra_sources} ${doc} ${cross_depends}
     COMMENT "Packing ${target}.fmu"
     VERBATIM)
   add_custom_target(${target}_fmu ALL DEPENDS ${fmu})

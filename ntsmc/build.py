@@ -1,12 +1,25 @@
 """Build the native parts of ntsmc from fmu_src/: the C core's shared library
-(used by `ntsmc.native` through ctypes), its smoke test, and the FMUs.
+(used by `ntsmc.native` through ctypes), its smoke test, the C test drivers
+and the FMUs, with their binaries cross-built for x86_64-windows and
+aarch64-linux when those toolchains are installed (fmu_src/cross.cmake).
 
-`ensure_built()` runs CMake (with Ninja when available, else Make) into
-``build/`` under the repository root, but only when an output is missing or
-a file under fmu_src/ changed: a hash of every source file, the FMI header
-directory and the generator is stored in ``build/ntsmc-build.json`` after a
-successful build. A file lock makes concurrent callers (pytest-xdist workers,
-two shells) wait for one build instead of racing.
+`ensure_built()` runs CMake (with Ninja when available, else Make), but only
+when an output is missing or a file under fmu_src/ changed: a hash of every
+source file, the generator and the cross compilers found is stored in
+``ntsmc-build.json`` after a successful build. A file lock in the build
+directory makes concurrent callers (pytest-xdist workers, two shells) wait for
+one build instead of racing.
+
+Where: in a checkout (fmu_src/ beside pyproject.toml) the sources are the
+checkout's and the build goes to ``build/`` beside them. In an installed
+package the sources are the package data ``ntsmc/_fmu_src`` (which may be
+read-only) and the build goes to a per-user cache,
+``$NTSMC_BUILD_DIR`` or ``$XDG_CACHE_HOME/ntsmc/<version>`` (default
+``~/.cache/ntsmc/<version>``; Windows: ``%LOCALAPPDATA%\ntsmc\<version>``),
+the lock with it.
+
+``NTSMC_CROSS`` = AUTO (default), ON (a missing cross toolchain is an error)
+or OFF (host binaries only) is passed to CMake.
 
     python -m ntsmc.build [--force]
 """
@@ -25,14 +38,44 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-SOURCE_DIR = REPO_ROOT / "fmu_src"
-BUILD_DIR = REPO_ROOT / "build"
+PACKAGE_DIR = Path(__file__).resolve().parent
+REPO_ROOT = PACKAGE_DIR.parent
+PACKAGED_SOURCE_DIR = PACKAGE_DIR / "_fmu_src"  # the copy a wheel ships (setup.py)
+
+
+def _in_checkout() -> bool:
+    return (REPO_ROOT / "fmu_src" / "CMakeLists.txt").is_file() and (REPO_ROOT / "pyproject.toml").is_file()
+
+
+def _package_version() -> str:
+    from ntsmc import __version__
+
+    return __version__
+
+
+def user_cache_dir() -> Path:
+    """The per-user build directory of an installed ntsmc (see the module docstring)."""
+    explicit = os.environ.get("NTSMC_BUILD_DIR")
+    if explicit:
+        return Path(explicit)
+    if sys.platform == "win32":
+        base = Path(os.environ.get("LOCALAPPDATA") or Path.home() / "AppData" / "Local")
+    else:
+        xdg = os.environ.get("XDG_CACHE_HOME")
+        base = Path(xdg) if xdg and Path(xdg).is_absolute() else Path.home() / ".cache"
+    return base / "ntsmc" / _package_version()
+
+
+SOURCE_DIR = REPO_ROOT / "fmu_src" if _in_checkout() else PACKAGED_SOURCE_DIR
+BUILD_DIR = REPO_ROOT / "build" if _in_checkout() else user_cache_dir()
 
 _STAMP = "ntsmc-build.json"
 _LOCK = ".ntsmc-build.lock"
+_PLATFORMS = "ntsmc-platforms.json"  # written by fmu_src/cross.cmake
 # Bumped when the way this module drives CMake changes, so old build trees are redone.
-_DRIVER_VERSION = "1"
+_DRIVER_VERSION = "2"
+# the cross compilers fmu_src/cross.cmake looks for: installing one makes the next call rebuild
+_CROSS_COMPILERS = ("x86_64-w64-mingw32-gcc-win32", "x86_64-w64-mingw32-gcc", "aarch64-linux-gnu-gcc")
 _TAIL_LINES = 60  # enough of the compiler output to show the first error and its context
 
 
@@ -54,6 +97,20 @@ class BuildPaths:
     fmu_dir: Path
     rebuilt: bool = False
 
+    @property
+    def tests_dir(self) -> Path:
+        """The host's C test drivers (fmu_src/tests/): ntsmc_fmi_loop, ntsmc_alloc_probe."""
+        return self.out_dir / "tests"
+
+    def cross_platforms(self) -> dict[str, dict[str, object]]:
+        """Per cross platform (x86_64-windows, aarch64-linux): built (bool) and, if not, the reason;
+        if built, its binaries' directory ``out`` (fmi2/, fmi3/, tests/). Empty when not recorded."""
+        try:
+            data = json.loads((self.out_dir / _PLATFORMS).read_text())
+        except (OSError, ValueError):
+            return {}
+        return data if isinstance(data, dict) else {}
+
 
 def _lib_name() -> str:
     if sys.platform == "win32":
@@ -63,15 +120,16 @@ def _lib_name() -> str:
     return "libntsmc_core.so"
 
 
-def fmi_include_dir() -> Path | None:
-    """fmpy's copy of the FMI 2.0/3.0 headers (``<fmpy>/c-code``), or None without fmpy."""
-    try:
-        from importlib.resources import files
+def fmi_include_dir() -> Path:
+    """The vendored FMI 2.0/3.0 headers (fmu_src/include/, the standard's own, with their license)."""
+    return SOURCE_DIR / "include"
 
-        path = Path(str(files("fmpy") / "c-code"))
-    except (ImportError, ModuleNotFoundError, TypeError):
-        return None
-    return path if (path / "fmi2Functions.h").is_file() else None
+
+def _cross_setting() -> str:
+    value = os.environ.get("NTSMC_CROSS", "AUTO").upper()
+    if value not in ("AUTO", "ON", "OFF"):
+        raise BuildError(f"NTSMC_CROSS must be AUTO, ON or OFF; got {value!r}")
+    return value
 
 
 def _find_cmake() -> str:
@@ -219,11 +277,12 @@ def ensure_built(
     out_dir = bld / "out"
     fmu_dir = out_dir / "fmus"
     core_lib = out_dir / _lib_name()
-    fmi_dir = fmi_include_dir()
+    cross = _cross_setting()
     with _locked(bld / _LOCK):
         cmake = _find_cmake()
         generator, make_program = _find_generator()
-        digest = source_hash(src, _DRIVER_VERSION, str(fmi_dir or ""), generator)
+        compilers = [f"{c}={shutil.which(c) or ''}" for c in _CROSS_COMPILERS]
+        digest = source_hash(src, _DRIVER_VERSION, generator, cross, _package_version(), *compilers)
         if not force and _up_to_date(_read_stamp(bld), digest, out_dir, core_lib):
             return BuildPaths(out_dir, core_lib, fmu_dir, rebuilt=False)
         _check_compiler()
@@ -238,7 +297,9 @@ def ensure_built(
             "-DCMAKE_BUILD_TYPE=Release",
             f"-DNTSMC_OUT={out_dir}",
             f"-DNTSMC_FMU_DIR={fmu_dir}",
-            f"-DFMI_INCLUDE_DIR={fmi_dir or ''}",
+            f"-DFMI_INCLUDE_DIR={src / 'include'}",
+            f"-DNTSMC_FMU_VERSION={_package_version()}",
+            f"-DNTSMC_CROSS={cross}",
         ]  # fmt: skip
         if make_program:
             configure.append(f"-DCMAKE_MAKE_PROGRAM={make_program}")
@@ -264,8 +325,10 @@ def main(argv: list[str] | None = None) -> int:
     except BuildError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
+    skipped = "; ".join(f"{name} skipped: {rec.get('reason')}" for name, rec in paths.cross_platforms().items()
+                        if not rec.get("built"))  # fmt: skip
     if not paths.rebuilt:
-        print(f"ntsmc native build up to date ({paths.out_dir})")
+        print(f"ntsmc native build up to date ({paths.out_dir})" + (f"; {skipped}" if skipped else ""))
         return 0
     print(f"ntsmc native build in {paths.out_dir}:")
     print(f"  core library  {paths.core_lib}")
@@ -274,6 +337,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  FMU           {fmu}")
     if not fmus:
         print("  FMUs          none (fmu_src/fmus.cmake not present or builds none)")
+    for name, rec in paths.cross_platforms().items():
+        state = "cross-built" if rec.get("built") else f"skipped: {rec.get('reason')}"
+        print(f"  {name:<15} {state}")
     return 0
 
 

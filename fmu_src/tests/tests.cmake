@@ -1,0 +1,34 @@
+# The C test drivers, built with the FMUs (included by CMakeLists.txt):
+#   ntsmc_fmi_loop     the closed loop of two FMU binaries loaded at run time
+#                      (fmi_loop.c); built for the host and, by cross.cmake,
+#                      for every cross platform, so that each platform's
+#                      binaries are run by tests/test_cross.py
+#   ntsmc_alloc_probe  counts allocations in the set/get/doStep cycle
+#                      (alloc_probe.c; glibc hosts only, not cross-built)
+# They go to ${NTSMC_OUT}/tests/ (cross builds: ${NTSMC_BINARY_OUT}/tests/).
+# fmi_cycle.c, the memory checkers' driver, is compiled by tests/test_memory.py
+# itself: it needs sanitizer and valgrind variants of the FMU sources.
+
+if(NTSMC_FMU_BINARIES_ONLY)
+  set(_ntsmc_tests_out ${NTSMC_BINARY_OUT}/tests)
+else()
+  set(_ntsmc_tests_out ${NTSMC_OUT}/tests)
+endif()
+
+add_executable(ntsmc_fmi_loop ${CMAKE_CURRENT_SOURCE_DIR}/tests/fmi_loop.c)
+target_include_directories(ntsmc_fmi_loop PRIVATE ${FMI_INCLUDE_DIR})
+target_compile_options(ntsmc_fmi_loop PRIVATE ${NTSMC_WARNINGS} ${NTSMC_OPT})
+target_link_libraries(ntsmc_fmi_loop PRIVATE ${CMAKE_DL_LIBS})
+set_target_properties(ntsmc_fmi_loop PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${_ntsmc_tests_out})
+if(WIN32 AND CMAKE_C_COMPILER_ID STREQUAL "GNU")
+  target_link_options(ntsmc_fmi_loop PRIVATE -static-libgcc)  # runs where only the C runtime is installed
+endif()
+
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND NOT CMAKE_CROSSCOMPILING)
+  add_executable(ntsmc_alloc_probe ${CMAKE_CURRENT_SOURCE_DIR}/tests/alloc_probe.c)
+  target_include_directories(ntsmc_alloc_probe PRIVATE ${FMI_INCLUDE_DIR})
+  # -O1 and no builtins: the counting wrappers must stay calls to glibc's entry points
+  target_compile_options(ntsmc_alloc_probe PRIVATE ${NTSMC_WARNINGS} -O1 -fno-builtin)
+  target_link_libraries(ntsmc_alloc_probe PRIVATE ${CMAKE_DL_LIBS})
+  set_target_properties(ntsmc_alloc_probe PROPERTIES ENABLE_EXPORTS ON RUNTIME_OUTPUT_DIRECTORY ${_ntsmc_tests_out})
+endif()
