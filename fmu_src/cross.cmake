@@ -54,7 +54,8 @@ function(ntsmc_cross name fmi3 fmi2 suffix package)
       message(FATAL_ERROR "NTSMC_CROSS=ON but ${name} cannot be built: ${reason}")
     endif()
     message(STATUS "ntsmc: ${name} binaries skipped: ${reason}")
-    set(_ntsmc_platforms_json "${_ntsmc_platforms_json}, \"${name}\": {\"built\": false, \"reason\": \"${reason}\"}"
+    set(_ntsmc_platforms_json
+      "${_ntsmc_platforms_json}, \"${name}\": {\"built\": false, \"reason\": \"${reason}\", \"fmi3\": \"${fmi3}\", \"fmi2\": \"${fmi2}\"}"
       PARENT_SCOPE)
     return()
   endif()

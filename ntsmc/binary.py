@@ -1,7 +1,8 @@
-"""What an FMU's Linux binary needs and offers: its dynamic symbols and glibc versions.
+"""What an FMU's binaries need and offer: exported symbols, libraries and glibc versions.
 
-Read straight from the ELF file (no binutils needed), so the same facts are
-available to the tests, the report and any machine that only has Python.
+Read straight from the ELF (Linux) and PE (Windows) files, no binutils needed,
+so the same facts are available to the tests, the report and any machine that
+only has Python.
 """
 
 from __future__ import annotations
@@ -12,8 +13,20 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-PLATFORM_DIR = {2: "linux64", 3: "x86_64-linux"}  # binaries/<dir>/ of FMI 2.0 and FMI 3.0
-GLIBC_FLOOR = (2, 17)  # the oldest glibc the binaries must load on (issue 3, packaging)
+PLATFORM_DIR = {2: "linux64", 3: "x86_64-linux"}  # binaries/<dir>/ of the x86_64 Linux build, FMI 2.0 / 3.0
+GLIBC_FLOOR = (2, 17)  # the oldest glibc the Linux binaries must load on
+
+# Every binaries/<folder> an FMU of ntsmc can carry, per FMI version, and what is in it. FMI 2.0
+# names no folder for aarch64 (win32/64, linux32/64, darwin32/64 only), so its FMUs carry none.
+PLATFORMS: dict[int, tuple[str, ...]] = {3: ("x86_64-linux", "x86_64-windows", "aarch64-linux"), 2: ("linux64", "win64")}
+MACHINE = {"x86_64-linux": "x86_64", "linux64": "x86_64", "x86_64-windows": "x86_64", "win64": "x86_64",
+           "aarch64-linux": "aarch64"}  # fmt: skip
+# the only libraries a binary may need: the platform's C runtime (and, on Windows, the kernel)
+RUNTIME_LIBRARIES = {
+    "linux": {"libc.so.6", "libm.so.6"},
+    "windows": {"kernel32.dll", "msvcrt.dll"},
+}
+_BINARY_SUFFIX = {"linux": ".so", "windows": ".dll", "darwin": ".dylib"}
 
 
 def elf_dynamic(data: bytes) -> tuple[list[tuple[str, bool, int]], set[str]]:
@@ -52,8 +65,120 @@ def elf_dynamic(data: bytes) -> tuple[list[tuple[str, bool, int]], set[str]]:
     return symbols, versions
 
 
+def elf_machine(data: bytes) -> str:
+    """The architecture of an ELF64 LE file: x86_64, aarch64 or the raw e_machine number."""
+    if not (data[:4] == b"\x7fELF" and data[4] == 2 and data[5] == 1):
+        raise ValueError("not an ELF64 little-endian file")
+    (machine,) = struct.unpack_from("<H", data, 0x12)
+    return {62: "x86_64", 183: "aarch64"}.get(machine, str(machine))
+
+
+def elf_needed(data: bytes) -> list[str]:
+    """The DT_NEEDED libraries of an ELF64 LE shared object."""
+    (shoff,) = struct.unpack_from("<Q", data, 0x28)
+    shentsize, shnum = struct.unpack_from("<HH", data, 0x3A)
+    secs = [struct.unpack_from("<IIQQQQIIQQ", data, shoff + i * shentsize) for i in range(shnum)]
+    needed = []
+    for sec in secs:
+        if sec[1] == 6:  # SHT_DYNAMIC
+            strtab = secs[sec[6]]
+            for j in range(sec[5] // 16):
+                tag, val = struct.unpack_from("<qQ", data, sec[4] + 16 * j)
+                if tag == 0:
+                    break
+                if tag == 1:  # DT_NEEDED
+                    start = strtab[4] + val
+                    needed.append(data[start : data.index(b"\0", start)].decode())
+    return needed
+
+
+def pe_exports_imports(data: bytes) -> tuple[str, list[str], list[str]]:
+    """(machine, exported names, imported DLL names) of a PE32+ (64-bit Windows) DLL."""
+    if data[:2] != b"MZ":
+        raise ValueError("not a PE file (no MZ header)")
+    (pe,) = struct.unpack_from("<I", data, 0x3C)
+    if data[pe : pe + 4] != b"PE\0\0":
+        raise ValueError("not a PE file (no PE signature)")
+    machine, nsec = struct.unpack_from("<HH", data, pe + 4)
+    (opt_size,) = struct.unpack_from("<H", data, pe + 20)
+    opt = pe + 24
+    (magic,) = struct.unpack_from("<H", data, opt)
+    if magic != 0x20B:
+        raise ValueError("not a PE32+ (64-bit) file")
+    export_rva, _ = struct.unpack_from("<II", data, opt + 112)
+    import_rva, _ = struct.unpack_from("<II", data, opt + 120)
+    sections = [struct.unpack_from("<8sIIII", data, opt + opt_size + 40 * i) for i in range(nsec)]
+
+    def offset(rva: int) -> int:
+        for _, vsize, vaddr, rawsize, rawptr in sections:
+            if vaddr <= rva < vaddr + max(vsize, rawsize):
+                return rawptr + rva - vaddr
+        raise ValueError(f"RVA {rva:#x} is in no section")
+
+    def cstr(rva: int) -> str:
+        start = offset(rva)
+        return data[start : data.index(b"\0", start)].decode()
+
+    exports: list[str] = []
+    if export_rva:
+        nnames, names_rva = struct.unpack_from("<I4xI", data, offset(export_rva) + 24)
+        exports = [cstr(struct.unpack_from("<I", data, offset(names_rva) + 4 * i)[0]) for i in range(nnames)]
+    imports: list[str] = []
+    if import_rva:
+        pos = offset(import_rva)
+        while True:
+            desc = struct.unpack_from("<IIIII", data, pos)
+            if not any(desc):
+                break
+            imports.append(cstr(desc[3]))
+            pos += 20
+    return {0x8664: "x86_64", 0xAA64: "aarch64"}.get(machine, hex(machine)), exports, imports
+
+
+@dataclass(frozen=True)
+class PlatformBinary:
+    """One binaries/<folder>/<model identifier>.<suffix> of an FMU."""
+
+    folder: str
+    path: str  # inside the .fmu
+    machine: str  # x86_64 / aarch64
+    exported: tuple[str, ...]
+    libraries: tuple[str, ...]  # DT_NEEDED (ELF) or imported DLLs (PE)
+    glibc_versions: tuple[tuple[int, ...], ...]  # empty for Windows
+    other_versions: tuple[str, ...]  # non-glibc symbol versions needed (e.g. GCC_*)
+
+
+def _system(folder: str) -> str:
+    return "windows" if folder.startswith("win") or folder.endswith("-windows") else (
+        "darwin" if "darwin" in folder else "linux")  # fmt: skip
+
+
+def fmu_platforms(fmu: str | Path, model_identifier: str) -> list[str]:
+    """The binaries/<folder> of an .fmu that hold the model's binary (x86_64-linux, win64, ...), sorted."""
+    with zipfile.ZipFile(fmu) as z:
+        names = set(z.namelist())
+    folders = {n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") == 2}
+    return sorted(f for f in folders if f"binaries/{f}/{model_identifier}{_BINARY_SUFFIX[_system(f)]}" in names)
+
+
+def platform_binary(fmu: str | Path, folder: str, model_identifier: str) -> PlatformBinary:
+    """Read binaries/<folder>/<model_identifier>.so|.dll from an .fmu archive."""
+    system = _system(folder)
+    inner = f"binaries/{folder}/{model_identifier}{_BINARY_SUFFIX[system]}"
+    with zipfile.ZipFile(fmu) as z:
+        data = z.read(inner)
+    if system == "windows":
+        machine, exported, imports = pe_exports_imports(data)
+        return PlatformBinary(folder, inner, machine, tuple(sorted(exported)), tuple(imports), (), ())
+    symbols, versions = elf_dynamic(data)
+    glibc = tuple(sorted(tuple(int(x) for x in n.split("_")[1].split(".")) for n in versions if n.startswith("GLIBC_")))
+    exported_elf = tuple(sorted(name for name, defined, bind in symbols if defined and bind in (1, 2)))
+    return PlatformBinary(folder, inner, elf_machine(data), exported_elf, tuple(elf_needed(data)), glibc,
+                          tuple(sorted(v for v in versions if not v.startswith("GLIBC_"))))  # fmt: skip
+
+
 def fmi_api(fmi: int) -> set[str]:
-    """Every function the FMI 2.0 / 3.0 header declares (fmpy's copy of the standard's headers)."""
+    """Every function the FMI 2.0 / 3.0 header declares (the vendored standard headers, fmu_src/include/)."""
     from ntsmc.build import fmi_include_dir
 
     header = (fmi_include_dir() / f"fmi{fmi}Functions.h").read_text()

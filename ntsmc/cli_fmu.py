@@ -32,11 +32,15 @@ def export_cmd(directory: Path) -> None:
     except (ValueError, FileNotFoundError, OSError) as exc:
         raise click.ClickException(str(exc)) from None
     from ntsmc.certificate import issued
+    from ntsmc.fmu import missing_platforms, platforms
 
     missing = []
     for p in paths:
         when = issued(p)
         console.print(f"wrote {p}" + (f" (certificate of {when})" if when else " (no certificate)"))
+        console.print(f"  binaries: {', '.join(platforms(p))}", highlight=False)
+        for folder, why in missing_platforms(p).items():
+            console.print(f"  no {folder} binary: {why}", highlight=False)
         if when is None:
             missing.append(p.name)
     if missing:

@@ -79,13 +79,67 @@ def all_fmus() -> list[Path]:
     return [locate(m, v) for m in MODELS for v in FMI_VERSIONS]
 
 
+def platforms(path: str | Path) -> list[str]:
+    """The binaries/<platform> folders of one of ntsmc's .fmu files that hold its binary, in the
+    order of ntsmc.binary.PLATFORMS (e.g. x86_64-linux, x86_64-windows, aarch64-linux)."""
+    from ntsmc.binary import PLATFORMS, fmu_platforms
+
+    path = Path(path)
+    fmi = 2 if path.stem.endswith("_fmi2") else 3
+    found = fmu_platforms(path, path.stem.rsplit("_fmi", 1)[0])
+    order = {name: i for i, name in enumerate(PLATFORMS[fmi])}
+    return sorted(found, key=lambda f: (order.get(f, len(order)), f))
+
+
+def missing_platforms(path: str | Path) -> dict[str, str]:
+    """The platforms of ntsmc.binary.PLATFORMS one of ntsmc's .fmu files lacks, each with why
+    (the cross toolchain was not installed when it was built, or FMI 2.0 names no such folder)."""
+    from ntsmc.binary import PLATFORMS
+    from ntsmc.build import ensure_built
+
+    path = Path(path)
+    fmi = 2 if path.stem.endswith("_fmi2") else 3
+    have = set(platforms(path))
+    cross = ensure_built().cross_platforms()
+    reasons = {}
+    for folder in PLATFORMS[fmi]:
+        if folder in have:
+            continue
+        rec = next((r for name, r in cross.items() if folder in (r.get("fmi3"), r.get("fmi2"), name)), None)
+        reasons[folder] = str(rec.get("reason")) if rec and rec.get("reason") else "not built on this machine"
+    if fmi == 2:
+        reasons["aarch64"] = ("FMI 2.0 names no platform folder for it: use the FMI 3.0 FMU (aarch64-linux) "
+                              "or rebuild this one from its sources/")  # fmt: skip
+    return reasons
+
+
+def _copy_atomically(src: Path, dest: Path) -> Path:
+    """Copy src to dest through a temporary file in dest's directory and os.replace, mode 0666 & ~umask."""
+    import os
+
+    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
+    try:
+        with os.fdopen(fd, "wb") as out, open(src, "rb") as inp:
+            shutil.copyfileobj(inp, out)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, dest)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return dest
+
+
 def export(dest: str | Path) -> list[Path]:
-    """Copy the four .fmu files into directory `dest` (created if needed); return the new paths."""
+    """Copy the four .fmu files into directory `dest` (created if needed); return the new paths.
+
+    Each file is written atomically. `platforms` says which binaries each carries."""
     dest = Path(dest)
     if dest.exists() and not dest.is_dir():
         raise ValueError(f"{dest} exists and is not a directory")
     dest.mkdir(parents=True, exist_ok=True)
-    return [Path(shutil.copy2(src, dest / src.name)) for src in all_fmus()]
+    return [_copy_atomically(src, dest / src.name) for src in all_fmus()]
 
 
 # ---- description ---------------------------------------------------------------
