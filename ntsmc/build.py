@@ -15,7 +15,7 @@ checkout's and the build goes to ``build/`` beside them. In an installed
 package the sources are the package data ``ntsmc/_fmu_src`` (which may be
 read-only) and the build goes to a per-user cache,
 ``$NTSMC_BUILD_DIR`` or ``$XDG_CACHE_HOME/ntsmc/<version>`` (default
-``~/.cache/ntsmc/<version>``; Windows: ``%LOCALAPPDATA%\ntsmc\<version>``),
+``~/.cache/ntsmc/<version>``; Windows: ``%LOCALAPPDATA%/ntsmc/<version>``),
 the lock with it.
 
 ``NTSMC_CROSS`` = AUTO (default), ON (a missing cross toolchain is an error)

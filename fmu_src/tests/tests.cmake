@@ -32,3 +32,12 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND NOT CMAKE_CROSSCOMPILING)
   target_link_libraries(ntsmc_alloc_probe PRIVATE ${CMAKE_DL_LIBS})
   set_target_properties(ntsmc_alloc_probe PROPERTIES ENABLE_EXPORTS ON RUNTIME_OUTPUT_DIRECTORY ${_ntsmc_tests_out})
 endif()
+
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND NOT CMAKE_CROSSCOMPILING)
+  # libntsmc_ulp_shim.so: moves libm results by one ulp (ulp_shim.c), for the cross tolerance
+  add_library(ntsmc_ulp_shim MODULE ${CMAKE_CURRENT_SOURCE_DIR}/tests/ulp_shim.c)
+  target_compile_options(ntsmc_ulp_shim PRIVATE ${NTSMC_WARNINGS} -O1 -fno-builtin)
+  target_link_libraries(ntsmc_ulp_shim PRIVATE ${CMAKE_DL_LIBS} ${MATH_LIBRARY})
+  set_target_properties(ntsmc_ulp_shim PROPERTIES PREFIX "lib" C_VISIBILITY_PRESET default
+    LIBRARY_OUTPUT_DIRECTORY ${_ntsmc_tests_out})
+endif()
