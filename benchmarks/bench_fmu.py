@@ -76,7 +76,7 @@ def dostep_costs(v: int, work: Path, steps: int, repeat: int) -> dict[str, dict[
     unz = work / f"controller{v}"
     with zipfile.ZipFile(path) as z:
         z.extractall(unz)
-    (so,) = (unz / "binaries").rglob(f"{inf.model_identifier}.so")
+    so = unz / "binaries" / ("linux64" if v == 2 else "x86_64-linux") / f"{inf.model_identifier}.so"  # the host's
     rows = {}
     for law in LAW_NAMES:
         proc = subprocess.run([str(exe), str(so), inf.instantiation_token, str(nfmu.LAW_INDEX[law]), str(vr["law"]),

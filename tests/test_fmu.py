@@ -23,8 +23,8 @@ from fmpy.validation import validate_fmu
 
 from ntsmc import fmu as nfmu
 from ntsmc import certificate, native
-from ntsmc.binary import GLIBC_FLOOR, binary_facts, fmi_api
-from ntsmc.build import fmi_include_dir
+from ntsmc.binary import GLIBC_FLOOR, PLATFORM_DIR, binary_facts, fmi_api
+from ntsmc.build import ensure_built, fmi_include_dir
 from ntsmc.cli import main
 from ntsmc.models import ArmParams
 from ntsmc.references import SineReference
@@ -692,92 +692,20 @@ def test_instances_share_no_state(paths: dict, v: int) -> None:
 
 # ---- no allocation in the step loop ----------------------------------------------
 
-_ALLOC_PROBE = r"""
-/* Counts malloc/calloc/realloc/free while an FMU runs set/get/doStep cycles. */
-#define _GNU_SOURCE
-#include <dlfcn.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include "fmi%(v)dFunctions.h"
-extern void *__libc_malloc(size_t), *__libc_calloc(size_t, size_t), *__libc_realloc(void *, size_t);
-extern void __libc_free(void *);
-static long counting = 1, calls, setup_calls;
-void *malloc(size_t n) { calls += counting; return __libc_malloc(n); }
-void *calloc(size_t a, size_t b) { calls += counting; return __libc_calloc(a, b); }
-void *realloc(void *p, size_t n) { calls += counting; return __libc_realloc(p, n); }
-void free(void *p) { calls += counting && p; __libc_free(p); }
-#define SYM(var, name) *(void **)(&var) = dlsym(h, name); if (!var) return 2
-int main(int argc, char **argv) {
-    void *h = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    unsigned int in[4] = {%(in)s}, out[4] = {%(out)s};
-    double x[4] = {1.2, 0.4, 0.1, -0.1}, y[4];
-    int k, failed = 0;
-    (void)argc;
-    if (!h) return 2;
-#if %(v)d == 2
-    {
-        fmi2InstantiateTYPE *inst; fmi2SetupExperimentTYPE *setup; fmi2EnterInitializationModeTYPE *enter;
-        fmi2ExitInitializationModeTYPE *exitInit; fmi2SetRealTYPE *set; fmi2GetRealTYPE *get; fmi2DoStepTYPE *step;
-        fmi2CallbackFunctions cb = {NULL, calloc, free, NULL, NULL};
-        fmi2Component c;
-        SYM(inst, "fmi2Instantiate"); SYM(setup, "fmi2SetupExperiment"); SYM(enter, "fmi2EnterInitializationMode");
-        SYM(exitInit, "fmi2ExitInitializationMode"); SYM(set, "fmi2SetReal"); SYM(get, "fmi2GetReal");
-        SYM(step, "fmi2DoStep");
-        c = inst("probe", fmi2CoSimulation, argv[2], "", &cb, 0, 0);
-        if (!c || setup(c, 0, 0.0, 0.0, 0, 0.0) || enter(c) || exitInit(c)) return 3;
-        setup_calls = calls;
-        calls = 0;
-        for (k = 0; k < 1000; k++) {
-            failed |= set(c, in, %(nin)d, x); failed |= get(c, out, 4, y); failed |= step(c, k * 1e-4, 1e-4, 1);
-            failed |= (step(c, 0.5, 1e-4, 1) != fmi2Error); /* a refusal, logged: no allocation either */
-        }
-    }
-#else
-    {
-        fmi3InstantiateCoSimulationTYPE *inst; fmi3EnterInitializationModeTYPE *enter;
-        fmi3ExitInitializationModeTYPE *exitInit; fmi3SetFloat64TYPE *set; fmi3GetFloat64TYPE *get;
-        fmi3DoStepTYPE *step;
-        fmi3Instance c; fmi3Boolean a, b, e; fmi3Float64 last;
-        SYM(inst, "fmi3InstantiateCoSimulation"); SYM(enter, "fmi3EnterInitializationMode");
-        SYM(exitInit, "fmi3ExitInitializationMode"); SYM(set, "fmi3SetFloat64"); SYM(get, "fmi3GetFloat64");
-        SYM(step, "fmi3DoStep");
-        c = inst("probe", argv[2], NULL, 0, 0, 0, 0, NULL, 0, NULL, NULL, NULL);
-        if (!c || enter(c, 0, 0.0, 0.0, 0, 0.0) || exitInit(c)) return 3;
-        setup_calls = calls;
-        calls = 0;
-        for (k = 0; k < 1000; k++) {
-            failed |= set(c, in, %(nin)d, x, %(nin)d); failed |= get(c, out, 4, y, 4);
-            failed |= step(c, k * 1e-4, 1e-4, 1, &a, &b, &e, &last);
-            failed |= (step(c, 0.5, 1e-4, 1, &a, &b, &e, &last) != fmi3Error);
-        }
-    }
-#endif
-    counting = 0;
-    printf("%%ld %%ld %%d\n", setup_calls, calls, failed);
-    return 0;
-}
-"""
-
-
 @pytest.mark.parametrize("model,v", ALL, ids=IDS)
 def test_no_memory_is_allocated_in_the_set_get_dostep_cycle(paths: dict, model: str, v: int, tmp_path: Path) -> None:
     md = read_model_description(str(paths[model, v]))
     vr = {x.name: x.valueReference for x in md.modelVariables}
     names_in = ["q[1]", "q[2]", "qdot[1]", "qdot[2]"] if model == "controller" else ["tau[1]", "tau[2]"]
     names_out = ["tau[1]", "tau[2]", "s[1]", "z[2]"] if model == "controller" else ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
-    src = tmp_path / "probe.c"
-    src.write_text(_ALLOC_PROBE % {"v": v, "in": ", ".join(str(vr[n]) for n in names_in), "nin": len(names_in),
-                                   "out": ", ".join(str(vr[n]) for n in names_out)})  # fmt: skip
-    cc = shutil.which("cc") or shutil.which("gcc")
-    assert cc, "a C compiler is needed (the FMUs are built with one)"
-    exe = tmp_path / "probe"
-    subprocess.run([cc, "-std=c99", "-O1", f"-I{fmi_include_dir()}", str(src), "-rdynamic", "-ldl", "-o", str(exe)],
-                   check=True)  # fmt: skip
+    exe = ensure_built().tests_dir / "ntsmc_alloc_probe"  # fmu_src/tests/alloc_probe.c, built by CMake
+    assert exe.is_file(), f"{exe} is missing: the build makes it on Linux hosts"
     with zipfile.ZipFile(paths[model, v]) as z:
         z.extractall(tmp_path / "fmu")
-    (so,) = (tmp_path / "fmu" / "binaries").rglob("*.so")
+    so = tmp_path / "fmu" / "binaries" / PLATFORM_DIR[v] / f"{md.coSimulation.modelIdentifier}.so"  # the host's
     token = md.guid if v == 2 else md.instantiationToken
-    proc = subprocess.run([str(exe), str(so), token], capture_output=True, text=True)
+    proc = subprocess.run([str(exe), str(v), str(so), token, ",".join(str(vr[n]) for n in names_in),
+                           ",".join(str(vr[n]) for n in names_out)], capture_output=True, text=True)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     setup_calls, calls, failed = map(int, proc.stdout.split())
     assert failed == 0

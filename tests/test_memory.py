@@ -134,7 +134,8 @@ def _sanitized_fmus(dest: Path) -> Path:
     for model, fmi in CASES:
         name = f"ntsmc_{model}_fmi{fmi}"
         with zipfile.ZipFile(built / f"{name}.fmu") as zin:
-            binaries = [n for n in zin.namelist() if n.startswith("binaries/") and n.endswith(".so")]
+            host = "linux64" if fmi == 2 else "x86_64-linux"  # the cross-built binaries are not instrumented
+            binaries = [n for n in zin.namelist() if n.startswith(f"binaries/{host}/") and n.endswith(".so")]
             assert len(binaries) == 1, f"{name}.fmu: expected one Linux binary, found {binaries}"
             so = dest / f"{name}.so"
             sources, includes = _sources(model, fmi)

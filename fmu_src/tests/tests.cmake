@@ -30,7 +30,8 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND NOT CMAKE_CROSSCOMPILING)
   # -O1 and no builtins: the counting wrappers must stay calls to glibc's entry points
   target_compile_options(ntsmc_alloc_probe PRIVATE ${NTSMC_WARNINGS} -O1 -fno-builtin)
   target_link_libraries(ntsmc_alloc_probe PRIVATE ${CMAKE_DL_LIBS})
-  set_target_properties(ntsmc_alloc_probe PROPERTIES ENABLE_EXPORTS ON RUNTIME_OUTPUT_DIRECTORY ${_ntsmc_tests_out})
+  set_target_properties(ntsmc_alloc_probe PROPERTIES ENABLE_EXPORTS ON C_VISIBILITY_PRESET default
+    RUNTIME_OUTPUT_DIRECTORY ${_ntsmc_tests_out})
 endif()
 
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND NOT CMAKE_CROSSCOMPILING)
