@@ -220,7 +220,9 @@ def test_closed_loop_under_emulation_matches_x86_64_linux(built: BuildPaths, hos
         wine = _wine()
         shutil.copy(out / "tests" / "ntsmc_fmi_loop.exe", tmp_path)
         args = _loop_args(built, v, folder, tmp_path, ".dll")
-        prefix = built.out_dir.parent / "wine-prefix"  # created once (about 6 s), then reused
+        # created once (about 6 s), then reused; outside the checkout: its dosdevices/z: links to /
+        prefix = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ntsmc" / "wine-prefix"
+        prefix.parent.mkdir(parents=True, exist_ok=True)
         env = dict(os.environ, WINEPREFIX=str(prefix), WINEDEBUG="-all", WINEDLLOVERRIDES="mscoree,mshtml=")
         rows = _run([wine, "ntsmc_fmi_loop.exe", *args], tmp_path, env)
     else:
