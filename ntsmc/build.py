@@ -282,9 +282,11 @@ def ensure_built(
         cmake = _find_cmake()
         generator, make_program = _find_generator()
         compilers = [f"{c}={shutil.which(c) or ''}" for c in _CROSS_COMPILERS]
-        digest = source_hash(src, _DRIVER_VERSION, generator, cross, _package_version(), *compilers)
+        # ON builds what AUTO builds when every toolchain is there (and fails otherwise, below)
+        digest = source_hash(src, _DRIVER_VERSION, generator, "OFF" if cross == "OFF" else "AUTO",
+                             _package_version(), *compilers)  # fmt: skip
         if not force and _up_to_date(_read_stamp(bld), digest, out_dir, core_lib):
-            return BuildPaths(out_dir, core_lib, fmu_dir, rebuilt=False)
+            return _require_cross(BuildPaths(out_dir, core_lib, fmu_dir, rebuilt=False), cross)
         _check_compiler()
         stamp_path = bld / _STAMP
         stamp_path.unlink(missing_ok=True)
@@ -312,7 +314,16 @@ def ensure_built(
         tmp = stamp_path.with_suffix(".tmp")
         tmp.write_text(json.dumps({"hash": digest, "outputs": outputs}, indent=1))
         os.replace(tmp, stamp_path)
-        return BuildPaths(out_dir, core_lib, fmu_dir, rebuilt=True)
+        return _require_cross(BuildPaths(out_dir, core_lib, fmu_dir, rebuilt=True), cross)
+
+
+def _require_cross(paths: BuildPaths, cross: str) -> BuildPaths:
+    """With NTSMC_CROSS=ON every cross platform must have been built."""
+    if cross == "ON":
+        missing = {k: v.get("reason") for k, v in paths.cross_platforms().items() if not v.get("built")}
+        if missing:
+            raise BuildError("NTSMC_CROSS=ON but " + "; ".join(f"{k} was not built: {v}" for k, v in missing.items()))
+    return paths
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -129,3 +129,71 @@ def test_smoke_program_tracks_the_paper_reference(core_copy: tuple[Path, Path]) 
     lines = proc.stdout.splitlines()
     assert [ln.split()[0] for ln in lines] == ["st-ntsmc", "ntsmc-sign", "ntsmc-sat", "ntsmc-smooth", "c-tsmc"]
     assert all("t = 10.0000" in ln for ln in lines)
+
+
+# ---- FMI headers, cross builds -----------------------------------------------------------
+
+FMI_HEADERS = ("fmi2FunctionTypes.h", "fmi2Functions.h", "fmi2TypesPlatform.h", "fmi3FunctionTypes.h",
+               "fmi3Functions.h", "fmi3PlatformTypes.h")  # fmt: skip
+
+
+def test_fmi_headers_are_the_vendored_ones() -> None:
+    include = build.SOURCE_DIR / "include"
+    assert build.fmi_include_dir() == include
+    for name in FMI_HEADERS:
+        text = (include / name).read_text()
+        assert "Modelica Association Project" in text and "BSD" in text, name  # the standard's, with its license
+    assert "2-Clause BSD" in (include / "LICENSE.txt").read_text()
+    ensure_built()
+    cache = (build.BUILD_DIR / "cmake" / "CMakeCache.txt").read_text()
+    (line,) = [ln for ln in cache.splitlines() if ln.startswith("FMI_INCLUDE_DIR:")]
+    assert Path(line.split("=", 1)[1]) == include
+    assert "fmpy" not in line
+
+
+@pytest.fixture
+def fmu_copy(tmp_path: Path) -> tuple[Path, Path]:
+    """A private copy of all native sources and a build dir for it."""
+    src = tmp_path / "src"
+    shutil.copytree(build.SOURCE_DIR, src, ignore=shutil.ignore_patterns("__pycache__"))
+    return src, tmp_path / "build"
+
+
+def test_without_cross_builds_the_fmus_carry_the_host_binary_and_say_why(
+    fmu_copy: tuple[Path, Path], monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import zipfile
+
+    src, bld = fmu_copy
+    monkeypatch.setenv("NTSMC_CROSS", "OFF")
+    monkeypatch.setattr(build, "SOURCE_DIR", src)
+    monkeypatch.setattr(build, "BUILD_DIR", bld)
+    assert build.main([]) == 0
+    printed = capsys.readouterr().out
+    assert "x86_64-windows  skipped: NTSMC_CROSS=OFF" in printed and "aarch64-linux   skipped" in printed
+    paths = ensure_built(source_dir=src, build_dir=bld)
+    assert {k: v["built"] for k, v in paths.cross_platforms().items()} == {"x86_64-windows": False,
+                                                                          "aarch64-linux": False}  # fmt: skip
+    with zipfile.ZipFile(paths.fmu_dir / "ntsmc_controller_fmi3.fmu") as z:
+        folders = {n.split("/")[1] for n in z.namelist() if n.startswith("binaries/") and n.count("/") == 2}
+    assert folders == {"x86_64-linux"}
+    assert build.main([]) == 0  # up to date: one line, still naming what was skipped
+    assert "skipped: NTSMC_CROSS=OFF" in capsys.readouterr().out
+
+
+def test_an_unknown_cross_setting_is_a_build_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("NTSMC_CROSS", "sometimes")
+    with pytest.raises(BuildError, match="NTSMC_CROSS must be AUTO, ON or OFF"):
+        ensure_built()
+
+
+def test_installed_package_builds_into_the_user_cache(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    from ntsmc import __version__
+
+    monkeypatch.delenv("NTSMC_BUILD_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert build.user_cache_dir() == tmp_path / "xdg" / "ntsmc" / __version__
+    monkeypatch.setenv("XDG_CACHE_HOME", "relative/ignored")  # the XDG spec: only absolute paths count
+    assert build.user_cache_dir() == Path.home() / ".cache" / "ntsmc" / __version__
+    monkeypatch.setenv("NTSMC_BUILD_DIR", str(tmp_path / "explicit"))
+    assert build.user_cache_dir() == tmp_path / "explicit"
