@@ -18,9 +18,17 @@ GLIBC_FLOOR = (2, 17)  # the oldest glibc the Linux binaries must load on
 
 # Every binaries/<folder> an FMU of ntsmc can carry, per FMI version, and what is in it. FMI 2.0
 # names no folder for aarch64 (win32/64, linux32/64, darwin32/64 only), so its FMUs carry none.
-PLATFORMS: dict[int, tuple[str, ...]] = {3: ("x86_64-linux", "x86_64-windows", "aarch64-linux"), 2: ("linux64", "win64")}
-MACHINE = {"x86_64-linux": "x86_64", "linux64": "x86_64", "x86_64-windows": "x86_64", "win64": "x86_64",
-           "aarch64-linux": "aarch64"}  # fmt: skip
+PLATFORMS: dict[int, tuple[str, ...]] = {
+    3: ("x86_64-linux", "x86_64-windows", "aarch64-linux"),
+    2: ("linux64", "win64"),
+}
+MACHINE = {
+    "x86_64-linux": "x86_64",
+    "linux64": "x86_64",
+    "x86_64-windows": "x86_64",
+    "win64": "x86_64",
+    "aarch64-linux": "aarch64",
+}
 # the only libraries a binary may need: the platform's C runtime (and, on Windows, the kernel)
 RUNTIME_LIBRARIES = {
     "linux": {"libc.so.6", "libm.so.6"},
@@ -149,8 +157,11 @@ class PlatformBinary:
 
 
 def _system(folder: str) -> str:
-    return "windows" if folder.startswith("win") or folder.endswith("-windows") else (
-        "darwin" if "darwin" in folder else "linux")  # fmt: skip
+    return (
+        "windows"
+        if folder.startswith("win") or folder.endswith("-windows")
+        else ("darwin" if "darwin" in folder else "linux")
+    )
 
 
 def fmu_platforms(fmu: str | Path, model_identifier: str) -> list[str]:
@@ -173,8 +184,15 @@ def platform_binary(fmu: str | Path, folder: str, model_identifier: str) -> Plat
     symbols, versions = elf_dynamic(data)
     glibc = tuple(sorted(tuple(int(x) for x in n.split("_")[1].split(".")) for n in versions if n.startswith("GLIBC_")))
     exported_elf = tuple(sorted(name for name, defined, bind in symbols if defined and bind in (1, 2)))
-    return PlatformBinary(folder, inner, elf_machine(data), exported_elf, tuple(elf_needed(data)), glibc,
-                          tuple(sorted(v for v in versions if not v.startswith("GLIBC_"))))  # fmt: skip
+    return PlatformBinary(
+        folder,
+        inner,
+        elf_machine(data),
+        exported_elf,
+        tuple(elf_needed(data)),
+        glibc,
+        tuple(sorted(v for v in versions if not v.startswith("GLIBC_"))),
+    )
 
 
 def fmi_api(fmi: int) -> set[str]:

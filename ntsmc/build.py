@@ -262,9 +262,7 @@ def _cached_generator(cmake_dir: Path) -> str | None:
     return None
 
 
-def ensure_built(
-    force: bool = False, *, source_dir: Path | None = None, build_dir: Path | None = None
-) -> BuildPaths:
+def ensure_built(force: bool = False, *, source_dir: Path | None = None, build_dir: Path | None = None) -> BuildPaths:
     """Build fmu_src/ into build/ if anything is missing or changed; return the output paths.
 
     force: rebuild even when up to date. source_dir/build_dir default to the
@@ -283,8 +281,9 @@ def ensure_built(
         generator, make_program = _find_generator()
         compilers = [f"{c}={shutil.which(c) or ''}" for c in _CROSS_COMPILERS]
         # ON builds what AUTO builds when every toolchain is there (and fails otherwise, below)
-        digest = source_hash(src, _DRIVER_VERSION, generator, "OFF" if cross == "OFF" else "AUTO",
-                             _package_version(), *compilers)  # fmt: skip
+        digest = source_hash(
+            src, _DRIVER_VERSION, generator, "OFF" if cross == "OFF" else "AUTO", _package_version(), *compilers
+        )
         if not force and _up_to_date(_read_stamp(bld), digest, out_dir, core_lib):
             return _require_cross(BuildPaths(out_dir, core_lib, fmu_dir, rebuilt=False), cross)
         _check_compiler()
@@ -295,14 +294,20 @@ def ensure_built(
         if cached is not None and cached != generator:
             shutil.rmtree(cmake_dir)  # CMake refuses to switch generators in one tree
         configure = [
-            cmake, "-S", str(src), "-B", str(cmake_dir), "-G", generator,
+            cmake,
+            "-S",
+            str(src),
+            "-B",
+            str(cmake_dir),
+            "-G",
+            generator,
             "-DCMAKE_BUILD_TYPE=Release",
             f"-DNTSMC_OUT={out_dir}",
             f"-DNTSMC_FMU_DIR={fmu_dir}",
             f"-DFMI_INCLUDE_DIR={src / 'include'}",
             f"-DNTSMC_FMU_VERSION={_package_version()}",
             f"-DNTSMC_CROSS={cross}",
-        ]  # fmt: skip
+        ]
         if make_program:
             configure.append(f"-DCMAKE_MAKE_PROGRAM={make_program}")
         _run(configure, bld)
@@ -336,8 +341,9 @@ def main(argv: list[str] | None = None) -> int:
     except BuildError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    skipped = "; ".join(f"{name} skipped: {rec.get('reason')}" for name, rec in paths.cross_platforms().items()
-                        if not rec.get("built"))  # fmt: skip
+    skipped = "; ".join(
+        f"{name} skipped: {rec.get('reason')}" for name, rec in paths.cross_platforms().items() if not rec.get("built")
+    )
     if not paths.rebuilt:
         print(f"ntsmc native build up to date ({paths.out_dir})" + (f"; {skipped}" if skipped else ""))
         return 0

@@ -85,7 +85,9 @@ def test_compile_error_raises_with_compiler_output(core_copy: tuple[Path, Path])
 def test_warnings_are_errors(core_copy: tuple[Path, Path]) -> None:
     src, bld = core_copy
     core_c = src / "core" / "ntsmc_core.c"
-    core_c.write_text(core_c.read_text() + "\nint ntsmc_extra(int a);\nint ntsmc_extra(int a) { int unused_local; return a; }\n")
+    core_c.write_text(
+        core_c.read_text() + "\nint ntsmc_extra(int a);\nint ntsmc_extra(int a) { int unused_local; return a; }\n"
+    )
     with pytest.raises(BuildError, match="unused_local"):
         ensure_built(source_dir=src, build_dir=bld)
 
@@ -96,15 +98,20 @@ def test_concurrent_callers_build_once(core_copy: tuple[Path, Path]) -> None:
         "import sys; from pathlib import Path; from ntsmc.build import ensure_built; "
         "p = ensure_built(source_dir=Path(sys.argv[1]), build_dir=Path(sys.argv[2])); print(p.rebuilt)"
     )
-    procs = [subprocess.Popen([sys.executable, "-c", code, str(src), str(bld)], stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True) for _ in range(3)]  # fmt: skip
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", code, str(src), str(bld)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+        for _ in range(3)
+    ]
     results = [p.communicate(timeout=300) for p in procs]
     assert all(p.returncode == 0 for p in procs), [r[1] for r in results]
     assert sorted(r[0].strip() for r in results) == ["False", "False", "True"]
 
 
-def test_cli_is_one_line_when_up_to_date(core_copy: tuple[Path, Path], monkeypatch: pytest.MonkeyPatch,
-                                         capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_cli_is_one_line_when_up_to_date(
+    core_copy: tuple[Path, Path], monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     src, bld = core_copy
     monkeypatch.setattr(build, "SOURCE_DIR", src)
     monkeypatch.setattr(build, "BUILD_DIR", bld)
@@ -133,8 +140,14 @@ def test_smoke_program_tracks_the_paper_reference(core_copy: tuple[Path, Path]) 
 
 # ---- FMI headers, cross builds -----------------------------------------------------------
 
-FMI_HEADERS = ("fmi2FunctionTypes.h", "fmi2Functions.h", "fmi2TypesPlatform.h", "fmi3FunctionTypes.h",
-               "fmi3Functions.h", "fmi3PlatformTypes.h")  # fmt: skip
+FMI_HEADERS = (
+    "fmi2FunctionTypes.h",
+    "fmi2Functions.h",
+    "fmi2TypesPlatform.h",
+    "fmi3FunctionTypes.h",
+    "fmi3Functions.h",
+    "fmi3PlatformTypes.h",
+)
 
 
 def test_fmi_headers_are_the_vendored_ones() -> None:
@@ -172,8 +185,10 @@ def test_without_cross_builds_the_fmus_carry_the_host_binary_and_say_why(
     printed = capsys.readouterr().out
     assert "x86_64-windows  skipped: NTSMC_CROSS=OFF" in printed and "aarch64-linux   skipped" in printed
     paths = ensure_built(source_dir=src, build_dir=bld)
-    assert {k: v["built"] for k, v in paths.cross_platforms().items()} == {"x86_64-windows": False,
-                                                                          "aarch64-linux": False}  # fmt: skip
+    assert {k: v["built"] for k, v in paths.cross_platforms().items()} == {
+        "x86_64-windows": False,
+        "aarch64-linux": False,
+    }
     with zipfile.ZipFile(paths.fmu_dir / "ntsmc_controller_fmi3.fmu") as z:
         folders = {n.split("/")[1] for n in z.namelist() if n.startswith("binaries/") and n.count("/") == 2}
     assert folders == {"x86_64-linux"}

@@ -74,8 +74,9 @@ def _fmu(built: BuildPaths, model: str, v: int) -> Path:
 
 
 @pytest.mark.parametrize("model,v,folder", BINARY_CASES, ids=[f"{m}-fmi{v}-{f}" for m, v, f in BINARY_CASES])
-def test_binary_exports_only_the_fmi_api_and_needs_only_the_c_runtime(built: BuildPaths, model: str, v: int,
-                                                                      folder: str) -> None:  # fmt: skip
+def test_binary_exports_only_the_fmi_api_and_needs_only_the_c_runtime(
+    built: BuildPaths, model: str, v: int, folder: str
+) -> None:
     _require_cross(built, folder)
     b = platform_binary(_fmu(built, model, v), folder, f"ntsmc_{model}")
     assert b.machine == MACHINE[folder]
@@ -101,7 +102,7 @@ def test_pe_reader_agrees_with_objdump(built: BuildPaths, v: int, tmp_path: Path
         z.extract(b.path, tmp_path)
     text = subprocess.run([objdump, "-p", str(tmp_path / b.path)], capture_output=True, text=True, check=True).stdout
     dlls = [line.split(":", 1)[1].strip() for line in text.splitlines() if "DLL Name:" in line]
-    table = text[text.index("[Ordinal/Name Pointer] Table"):].split("\n\n")[0].splitlines()[1:]
+    table = text[text.index("[Ordinal/Name Pointer] Table") :].split("\n\n")[0].splitlines()[1:]
     names = [line.split()[-1] for line in table if line.strip()]
     assert dlls == list(b.libraries)
     assert sorted(names) == list(b.exported)
@@ -128,9 +129,17 @@ def _loop_args(built: BuildPaths, v: int, folder: str, dest: Path, suffix: str) 
         args += [f"ntsmc_{model}{suffix}", md.guid if v == 2 else md.instantiationToken]
     c, p = mds["controller"], mds["plant"]
     state = ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
-    args += [str(_vr(c, "law")), ",".join(str(_vr(c, n)) for n in state), f"{_vr(c, 'tau[1]')},{_vr(c, 'tau[2]')}",
-             f"{_vr(p, 'tau[1]')},{_vr(p, 'tau[2]')}", ",".join(str(_vr(p, n)) for n in state),
-             repr(T), repr(TS), str(EVERY), ",".join(map(str, LAWS))]  # fmt: skip
+    args += [
+        str(_vr(c, "law")),
+        ",".join(str(_vr(c, n)) for n in state),
+        f"{_vr(c, 'tau[1]')},{_vr(c, 'tau[2]')}",
+        f"{_vr(p, 'tau[1]')},{_vr(p, 'tau[2]')}",
+        ",".join(str(_vr(p, n)) for n in state),
+        repr(T),
+        repr(TS),
+        str(EVERY),
+        ",".join(map(str, LAWS)),
+    ]
     args[1], args[3] = f"./{args[1]}", f"./{args[3]}"  # dlopen: a path, not a library name
     return args
 
@@ -211,8 +220,9 @@ def _qemu() -> tuple[str, str]:
 
 
 @pytest.mark.parametrize("name,v", LOOP_CASES, ids=[f"{n}-fmi{v}" for n, v in LOOP_CASES])
-def test_closed_loop_under_emulation_matches_x86_64_linux(built: BuildPaths, host_runs: dict, name: str, v: int,
-                                                          tmp_path: Path) -> None:  # fmt: skip
+def test_closed_loop_under_emulation_matches_x86_64_linux(
+    built: BuildPaths, host_runs: dict, name: str, v: int, tmp_path: Path
+) -> None:
     rec = _require_cross(built, CROSS[name][0])
     folder = CROSS[name][0] if v == 3 else CROSS[name][1]
     out = Path(str(rec["out"]))

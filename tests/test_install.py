@@ -38,8 +38,9 @@ def _run(cmd: list[str], cwd: Path, env: dict[str, str], timeout: float = 900) -
 
 
 def _snapshot(root: Path) -> dict[str, tuple[int, int]]:
-    return {p.relative_to(root).as_posix(): (p.stat().st_size, p.stat().st_mtime_ns) for p in root.rglob("*")
-            if p.is_file()}  # fmt: skip
+    return {
+        p.relative_to(root).as_posix(): (p.stat().st_size, p.stat().st_mtime_ns) for p in root.rglob("*") if p.is_file()
+    }
 
 
 @pytest.fixture(scope="module")
@@ -60,8 +61,9 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     venv_dir = base / "venv"
     venv.EnvBuilder(with_pip=False).create(venv_dir)
     py = venv_dir / "bin" / "python"
-    purelib = Path(_run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], base,
-                        env).stdout.strip())  # fmt: skip
+    purelib = Path(
+        _run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], base, env).stdout.strip()
+    )
     (purelib / "ntsmc_test_deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
     _run([sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps", "-q", str(wheel)], base, env)
     return {"base": base, "wheel": wheel, "bin": venv_dir / "bin", "package": purelib / "ntsmc"}
@@ -70,9 +72,18 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 def test_wheel_carries_the_native_sources_and_vendored_headers(installed: dict[str, Path]) -> None:
     with zipfile.ZipFile(installed["wheel"]) as z:
         names = set(z.namelist())
-    for rel in ("CMakeLists.txt", "fmus.cmake", "cross.cmake", "core/ntsmc_core.c", "fmi/fmi3Functions.c",
-                "include/fmi2Functions.h", "include/fmi3Functions.h", "include/LICENSE.txt",
-                "tests/fmi_loop.c", "toolchains/x86_64-windows.cmake"):  # fmt: skip
+    for rel in (
+        "CMakeLists.txt",
+        "fmus.cmake",
+        "cross.cmake",
+        "core/ntsmc_core.c",
+        "fmi/fmi3Functions.c",
+        "include/fmi2Functions.h",
+        "include/fmi3Functions.h",
+        "include/LICENSE.txt",
+        "tests/fmi_loop.c",
+        "toolchains/x86_64-windows.cmake",
+    ):
         assert f"ntsmc/_fmu_src/{rel}" in names, rel
 
 
@@ -81,11 +92,17 @@ def test_installed_ntsmc_simulates_and_exports_from_another_directory(installed:
     cache, work = base / "cache", base / "elsewhere"
     work.mkdir()
     env = {k: v for k, v in os.environ.items() if not k.startswith(("NTSMC_", "PYTHON", "VIRTUAL_ENV"))}
-    env.update(PATH=f"{installed['bin']}{os.pathsep}{env.get('PATH', '')}", XDG_CACHE_HOME=str(cache),
-               PYTHONDONTWRITEBYTECODE="1")  # fmt: skip
+    env.update(
+        PATH=f"{installed['bin']}{os.pathsep}{env.get('PATH', '')}",
+        XDG_CACHE_HOME=str(cache),
+        PYTHONDONTWRITEBYTECODE="1",
+    )
     ntsmc = str(installed["bin"] / "ntsmc")
-    where = _run([str(installed["bin"] / "python"), "-c", "import ntsmc.build as b; print(b.SOURCE_DIR); print(b.BUILD_DIR)"],
-                 work, env).stdout.split()  # fmt: skip
+    where = _run(
+        [str(installed["bin"] / "python"), "-c", "import ntsmc.build as b; print(b.SOURCE_DIR); print(b.BUILD_DIR)"],
+        work,
+        env,
+    ).stdout.split()
     assert Path(where[0]) == installed["package"] / "_fmu_src"
     assert Path(where[1]).parent == cache / "ntsmc"
     before = _snapshot(installed["package"])
@@ -97,8 +114,12 @@ def test_installed_ntsmc_simulates_and_exports_from_another_directory(installed:
 
     out = _run([ntsmc, "fmu", "export", "fmus"], work, env).stdout
     exported = sorted(p.name for p in (work / "fmus").glob("*.fmu"))
-    assert exported == ["ntsmc_controller_fmi2.fmu", "ntsmc_controller_fmi3.fmu", "ntsmc_plant_fmi2.fmu",
-                        "ntsmc_plant_fmi3.fmu"]  # fmt: skip
+    assert exported == [
+        "ntsmc_controller_fmi2.fmu",
+        "ntsmc_controller_fmi3.fmu",
+        "ntsmc_plant_fmi2.fmu",
+        "ntsmc_plant_fmi3.fmu",
+    ]
     assert "binaries: x86_64-linux" in out and "binaries: linux64" in out, out
 
     build_dir = Path(where[1])
