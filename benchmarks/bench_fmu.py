@@ -97,7 +97,7 @@ def binary(fmu: Path, model: str, work: Path, tag: str) -> Binary:
     unz = work / f"{tag}-{fmu.stem}"
     with zipfile.ZipFile(fmu) as z:
         z.extractall(unz)
-    (so,) = (unz / "binaries").rglob(f"{inf.model_identifier}.so")
+    so = unz / "binaries" / PLATFORM_DIR[2 if inf.fmi_version.startswith("2") else 3] / f"{inf.model_identifier}.so"
     return Binary(so, inf.instantiation_token, vr.get("law", 0), q[0], out[0], len(q), len(out))
 
 
