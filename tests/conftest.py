@@ -1,12 +1,16 @@
-"""Shared fixtures: the paper scenario run once per session by the Python oracle."""
+"""Shared fixtures: the paper scenario run once per session by the Python oracle; the built FMUs, as archives
+and unzipped for tests/fmi_driver.py."""
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Callable
 
 import pytest
+from fmi_driver import FMU, unzip
 from hypothesis import HealthCheck, settings
 
+from ntsmc import fmu as nfmu
 from ntsmc.scenarios import paper_scenario, run
 from ntsmc.simulate import SimulationResult
 
@@ -30,5 +34,25 @@ def paper_oracle() -> Callable[[str], SimulationResult]:
         if law not in _oracle_cache:
             _oracle_cache[law] = run(paper_scenario(), law, engine="python")
         return _oracle_cache[law]
+
+    return get
+
+
+@pytest.fixture(scope="session")
+def fmu_paths() -> dict[tuple[str, int], Path]:
+    """(model, FMI version) -> the built FMU archive, for the controller and the plant, FMI 2.0 and 3.0."""
+    return {(m, v): nfmu.locate(m, v) for m in nfmu.MODELS for v in nfmu.FMI_VERSIONS}
+
+
+@pytest.fixture(scope="session")
+def unzipped_fmu(fmu_paths: dict[tuple[str, int], Path],
+                 tmp_path_factory: pytest.TempPathFactory) -> Callable[[str, int], FMU]:  # fmt: skip
+    """(model, FMI version) -> that FMU unzipped once per session, for fmi_driver.Instance."""
+    cache: dict[tuple[str, int], FMU] = {}
+
+    def get(model: str, fmi: int) -> FMU:
+        if (model, fmi) not in cache:
+            cache[model, fmi] = unzip(fmu_paths[model, fmi], tmp_path_factory.mktemp(f"{model}-fmi{fmi}"))
+        return cache[model, fmi]
 
     return get
