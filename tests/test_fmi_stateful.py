@@ -41,20 +41,16 @@ import tempfile
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Callable
+from typing import Callable
 
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-from fmpy.fmi3 import FMU3Slave, fmi3IntermediateUpdateCallback, fmi3LogMessageCallback
+from fmi_driver import ERROR, FMI2_MODEL_EXCHANGE, FMU, OK, Instance, Var, unzip
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import Bundle, RuleBasedStateMachine, consumes, initialize, invariant, precondition, rule
 
 from ntsmc.build import ensure_built
 
-OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
 MAX_INSTANCES = 3  # enough to see cross-talk, few enough to keep every rule cheap
 # The FMUs accept a communication point within 1e-9·max(1, |t|) of their own time
 # (cosimulation.c, TIME_TOLERANCE); a master accumulating t += h stays within
@@ -64,17 +60,6 @@ TIME_AGREEMENT = 1e-12  # FMU time vs the shadow's accumulated time, relative to
 
 
 # ------------------------------------------------------------- variables
-@dataclass(frozen=True)
-class Var:
-    name: str
-    vr: int
-    type: str  # Float64, Int32, Boolean
-    kind: str  # independent, fixed, tunable, input, exact_output, calculated
-    start: object
-
-
-_TYPES = {"Real": "Float64", "Float64": "Float64", "Integer": "Int32", "Int32": "Int32", "Boolean": "Boolean"}
-
 # Allowed ranges of the parameters (modelDescription.xml descriptions, ntsmc_core.c checks).
 POSITIVE = {"beta1[1]", "beta1[2]", "beta2[1]", "beta2[2]", "lambda", "eps_guard", "k1[1]", "k1[2]", "k2[1]", "k2[2]", "eta[1]", "eta[2]",
             "boundary_layer", "beta[1]", "beta[2]", "eta1[1]", "eta1[2]", "eta2[1]", "eta2[2]", "m1", "m2", "l1", "l2",
@@ -101,59 +86,19 @@ def in_range(name: str, value: object) -> bool:
     return True
 
 
-@dataclass(frozen=True)
-class FMUFile:
-    model: str
-    fmi: int
-    unzipdir: str
-    token: str
-    identifier: str
-    variables: tuple[Var, ...]
-
-    def by_type(self, t: str) -> list[Var]:
-        return [v for v in self.variables if v.type == t]
-
-
-def _kind(v: Any) -> str:
-    if v.causality == "independent":
-        return "independent"
-    if v.causality == "parameter":
-        return "fixed" if v.variability == "fixed" else "tunable"
-    if v.causality == "input":
-        return "input"
-    return "exact_output" if v.initial == "exact" else "calculated"
-
-
-def _start(t: str, s: object) -> object:
-    if s is None:
-        return None
-    if t == "Float64":
-        return float(s)  # type: ignore[arg-type]
-    if t == "Int32":
-        return int(s)  # type: ignore[call-overload]
-    return str(s).lower() in ("true", "1")
-
-
 # tests/test_memory.py runs this module again on FMUs whose binaries are built with
 # AddressSanitizer and UndefinedBehaviorSanitizer, found in this directory:
 FMU_DIR_OVERRIDE = "NTSMC_STATEFUL_FMU_DIR"
 
 
 @lru_cache(maxsize=None)
-def fmu_file(model: str, fmi: int) -> FMUFile:
+def fmu_file(model: str, fmi: int) -> FMU:
     override = os.environ.get(FMU_DIR_OVERRIDE)
     path = (Path(override) if override else ensure_built().fmu_dir) / f"ntsmc_{model}_fmi{fmi}.fmu"
     assert path.is_file(), f"{path} was not built: run `python -m ntsmc.build` and read its output"
-    md = read_model_description(str(path))
     unzipdir = tempfile.mkdtemp(prefix=f"ntsmc-stateful-{model}{fmi}-")
     _TMPDIRS.append(unzipdir)
-    extract(str(path), unzipdir)
-    variables = tuple(
-        Var(v.name, int(v.valueReference), _TYPES[v.type], _kind(v), _start(_TYPES[v.type], v.start))
-        for v in md.modelVariables
-    )
-    token = md.guid if fmi == 2 else md.instantiationToken
-    return FMUFile(model, fmi, unzipdir, token, md.coSimulation.modelIdentifier, variables)
+    return unzip(path, unzipdir)
 
 
 _TMPDIRS: list[str] = []
@@ -168,181 +113,6 @@ def _cleanup_unzipped():  # type: ignore[no-untyped-def]
     fmu_file.cache_clear()
 
 
-# ------------------------------------------------------------- adapters
-LOGS: dict[int, list[tuple[int, str, str]]] = {}  # instance environment id -> (status, category, message)
-
-
-def _fmi2_logger(env: object, name: bytes, status: int, category: bytes, message: bytes) -> None:
-    key = int(env or 0)
-    LOGS.setdefault(key, []).append((int(status), (category or b"").decode(), (message or b"").decode()))
-
-
-def _fmi3_logger(env: object, status: int, category: bytes, message: bytes) -> None:
-    key = int(env or 0)
-    LOGS.setdefault(key, []).append((int(status), (category or b"").decode(), (message or b"").decode()))
-
-
-_FMI2_LOG = fmi2CallbackLoggerTYPE(_fmi2_logger)
-_FMI3_LOG = fmi3LogMessageCallback(_fmi3_logger)
-
-
-def _status(call: Callable[[], object]) -> int:
-    try:
-        res = call()
-    except FMICallException as exc:
-        return int(exc.status)
-    return int(res) if isinstance(res, int) else OK
-
-
-class Instance:
-    """One FMU instance through fmpy's low-level FMU2Slave / FMU3Slave with statuses instead of exceptions."""
-
-    _next_env = iter(range(1, 1 << 30))
-
-    def __init__(self, f: FMUFile, name: str = "inst", token: str | None = None, fmi2_type: int = 1,
-                 event_mode: bool = False) -> None:  # fmt: skip
-        self.f = f
-        self.env = next(Instance._next_env)
-        LOGS[self.env] = []
-        cls = FMU2Slave if f.fmi == 2 else FMU3Slave
-        self.slave = cls(guid=f.token, unzipDirectory=f.unzipdir, modelIdentifier=f.identifier, instanceName=name)
-        tok = (f.token if token is None else token).encode()
-        if f.fmi == 2:
-            self.callbacks = fmi2CallbackFunctions()
-            self.callbacks.logger = _FMI2_LOG
-            self.callbacks.componentEnvironment = ct.c_void_p(self.env)
-            uri = Path(f.unzipdir, "resources").as_uri().encode()
-            self.c = self.slave.fmi2Instantiate(name.encode(), fmi2_type, tok, uri, ct.byref(self.callbacks), 0, 0)
-        else:
-            self.c = self.slave.fmi3InstantiateCoSimulation(
-                name.encode(), tok, (f.unzipdir + "/resources/").encode(), False, False, event_mode, False,
-                None, 0, ct.c_void_p(self.env), _FMI3_LOG, fmi3IntermediateUpdateCallback())
-        if not self.c:
-            self.slave.freeLibrary()
-
-    # -- helpers
-    def errors(self) -> list[str]:
-        return [m for s, _, m in LOGS[self.env] if s >= ERROR]
-
-    def _f(self, name: str) -> Any:
-        return getattr(self.slave, ("fmi2" if self.f.fmi == 2 else "fmi3") + name)
-
-    # -- mode changes
-    def setup(self, start: float) -> int:
-        return _status(lambda: self.slave.fmi2SetupExperiment(self.c, 0, 0.0, start, 0, 0.0))
-
-    def enter_init(self, start: float) -> int:
-        if self.f.fmi == 2:
-            return _status(lambda: self.slave.fmi2EnterInitializationMode(self.c))
-        return _status(lambda: self.slave.fmi3EnterInitializationMode(self.c, False, 0.0, start, False, 0.0))
-
-    def exit_init(self) -> int:
-        return _status(lambda: self._f("ExitInitializationMode")(self.c))
-
-    def terminate(self) -> int:
-        return _status(lambda: self._f("Terminate")(self.c))
-
-    def reset(self) -> int:
-        return _status(lambda: self._f("Reset")(self.c))
-
-    def free(self) -> None:
-        self._f("FreeInstance")(self.c)
-        self.slave.freeLibrary()
-
-    # -- variables
-    _CT = {"Float64": ct.c_double, "Int32": ct.c_int32}
-
-    def _ctype(self, t: str) -> Any:
-        if t == "Boolean":
-            return ct.c_int if self.f.fmi == 2 else ct.c_bool
-        return self._CT[t]
-
-    def _fname(self, op: str, t: str) -> str:
-        if self.f.fmi == 2:
-            return {"Float64": f"{op}Real", "Int32": f"{op}Integer", "Boolean": f"{op}Boolean"}[t]
-        return f"{op}{t}"
-
-    def get(self, t: str, vrs: list[int], n_values: int | None = None, null_values: bool = False) -> tuple[int, list]:
-        vr_arr = (ct.c_uint * max(1, len(vrs)))(*vrs)
-        vals = (self._ctype(t) * (max(1, len(vrs)) + 1))()
-        f = self._f(self._fname("Get", t))
-        arg = None if null_values else vals
-        if self.f.fmi == 2:
-            status = _status(lambda: f(self.c, vr_arr, len(vrs), arg))
-        else:
-            status = _status(lambda: f(self.c, vr_arr, len(vrs), arg, len(vrs) if n_values is None else n_values))
-        return status, [bool(x) if t == "Boolean" else x for x in vals[: len(vrs)]]
-
-    def set(self, t: str, vrs: list[int], values: list, n_values: int | None = None, null_values: bool = False) -> int:
-        vr_arr = (ct.c_uint * max(1, len(vrs)))(*vrs)
-        vals = (self._ctype(t) * (max(1, len(vrs)) + 1))(*values)
-        f = self._f(self._fname("Set", t))
-        arg = None if null_values else vals
-        if self.f.fmi == 2:
-            return _status(lambda: f(self.c, vr_arr, len(vrs), arg))
-        return _status(lambda: f(self.c, vr_arr, len(vrs), arg, len(vrs) if n_values is None else n_values))
-
-    # -- stepping
-    def do_step(self, t: float, h: float, null_outputs: bool = False) -> int:
-        if self.f.fmi == 2:
-            return _status(lambda: self.slave.fmi2DoStep(self.c, t, h, 1))
-        out = [ct.c_bool(), ct.c_bool(), ct.c_bool(), ct.c_double()]
-        args = [None] * 4 if null_outputs else [ct.byref(o) for o in out]
-        status = _status(lambda: self.slave.fmi3DoStep(self.c, t, h, True, *args))
-        if status == OK:
-            assert not out[0].value and not out[1].value and not out[2].value, "doStep asked for events/termination"
-            assert out[3].value == self.time_now(), "lastSuccessfulTime is not the FMU's time"
-        return status
-
-    def time_now(self) -> float:
-        status, (t,) = self.get("Float64", [0])
-        assert status == OK
-        return float(t)
-
-    # -- FMU state
-    def get_state(self, null: bool = False) -> tuple[int, ct.c_void_p]:
-        s = ct.c_void_p()
-        return _status(lambda: self._f("GetFMUstate" if self.f.fmi == 2 else "GetFMUState")(
-            self.c, None if null else ct.byref(s))), s  # fmt: skip
-
-    def set_state(self, s: ct.c_void_p) -> int:
-        return _status(lambda: self._f("SetFMUstate" if self.f.fmi == 2 else "SetFMUState")(self.c, s))
-
-    def free_state(self, s: ct.c_void_p) -> int:
-        status = _status(lambda: self._f("FreeFMUstate" if self.f.fmi == 2 else "FreeFMUState")(self.c, ct.byref(s)))
-        if status == OK:
-            assert not s.value, "FreeFMUState did not set the state pointer to NULL"
-        return status
-
-    def serialize(self, s: ct.c_void_p) -> tuple[int, bytes]:
-        size = ct.c_size_t()
-        n = "SerializedFMUstateSize" if self.f.fmi == 2 else "SerializedFMUStateSize"
-        status = _status(lambda: self._f(n)(self.c, s, ct.byref(size)))
-        if status != OK:
-            return status, b""
-        buf = ct.create_string_buffer(size.value)
-        n = "SerializeFMUstate" if self.f.fmi == 2 else "SerializeFMUState"
-        status = _status(lambda: self._f(n)(self.c, s, ct.cast(buf, ct.POINTER(ct.c_char if self.f.fmi == 2 else
-                                                                                  ct.c_uint8)), size.value))  # fmt: skip
-        return status, buf.raw
-
-    def deserialize(self, data: bytes, into: ct.c_void_p | None = None) -> tuple[int, ct.c_void_p]:
-        s = into if into is not None else ct.c_void_p()
-        buf = ct.create_string_buffer(data, len(data)) if data else ct.create_string_buffer(1)
-        n = "DeSerializeFMUstate" if self.f.fmi == 2 else "DeserializeFMUState"
-        ptr = ct.cast(buf, ct.POINTER(ct.c_char if self.f.fmi == 2 else ct.c_uint8))
-        return _status(lambda: self._f(n)(self.c, ptr, len(data), ct.byref(s))), s
-
-    def fingerprint(self) -> bytes:
-        """The instance's serialized FMU state (allowed in every state): its whole memory, for independence checks."""
-        status, s = self.get_state()
-        assert status == OK, "GetFMUState failed on a bystander instance"
-        status, data = self.serialize(s)
-        assert status == OK
-        assert self.free_state(s) == OK
-        return data
-
-
 # ------------------------------------------------------------- the shadow
 READABLE = {"init", "step", "terminated"}
 SETTABLE = {"instantiated", "init", "step"}
@@ -352,7 +122,7 @@ SETTABLE = {"instantiated", "init", "step"}
 class Shadow:
     """What the standard and the model description say the instance must look like."""
 
-    f: FMUFile
+    f: FMU
     mode: str = "instantiated"
     time: float = 0.0
     values: dict[int, object] | None = None  # vr -> value; absent = not predictable; None = the start values
@@ -470,7 +240,6 @@ class FMIMachine(RuleBasedStateMachine):
         self.saved.clear()
         for inst, _ in self.alive.values():
             inst.free()
-            LOGS.pop(inst.env, None)
         self.alive.clear()
 
     def _expect(self, inst: Instance, status: int, expected: int | set[int], what: str,
@@ -487,7 +256,7 @@ class FMIMachine(RuleBasedStateMachine):
         """Run fn on one instance with a fresh log; every other instance's memory must not change."""
         inst, _ = self.alive[env]
         others = {e: i.fingerprint() for e, (i, _) in self.alive.items() if e != env}
-        LOGS[inst.env].clear()
+        inst.messages.clear()
         status = fn(inst)
         for e, before in others.items():
             assert self.alive[e][0].fingerprint() == before, f"{what} on one instance changed another instance"
@@ -500,7 +269,7 @@ class FMIMachine(RuleBasedStateMachine):
             vs = [v for v in self.f.by_type(t) if calculated or v.kind != "calculated"]
             if not vs:
                 continue
-            status, vals = inst.get(t, [v.vr for v in vs])
+            status, vals = inst.get_vr(t, [v.vr for v in vs])
             if sh.mode == "init" and not sh.params_valid() and any(v.kind == "calculated" for v in vs):
                 assert status == ERROR, f"outputs read in init mode with invalid parameters: status {status}"
                 continue
@@ -526,7 +295,7 @@ class FMIMachine(RuleBasedStateMachine):
 
     def _new(self) -> int:
         inst = Instance(self.f, name=f"i{len(self.alive)}")
-        assert inst.c, f"instantiation failed: {LOGS[inst.env]}"
+        assert inst.c, f"instantiation failed: {inst.messages}"
         self.alive[inst.env] = (inst, Shadow(self.f))
         return inst.env
 
@@ -542,12 +311,11 @@ class FMIMachine(RuleBasedStateMachine):
         elif kind == "name":
             inst = Instance(self.f, name="")
         elif self.FMI == 2:
-            inst = Instance(self.f, fmi2_type=0)
+            inst = Instance(self.f, fmi2_type=FMI2_MODEL_EXCHANGE)
         else:
             inst = Instance(self.f, event_mode=True)
         assert not inst.c, f"instantiation with a wrong {kind} succeeded"
-        assert any(s >= ERROR for s, _, _ in LOGS[inst.env]), f"instantiation with a wrong {kind}: nothing logged"
-        LOGS.pop(inst.env, None)
+        assert any(s >= ERROR for s, _, _ in inst.messages), f"instantiation with a wrong {kind}: nothing logged"
 
     @rule(env=consumes(instances))
     def free_instance(self, env: int) -> None:
@@ -559,7 +327,6 @@ class FMIMachine(RuleBasedStateMachine):
                 del self.saved[key]
         inst, _ = self.alive.pop(env)
         inst.free()
-        LOGS.pop(inst.env, None)
 
     # ---- mode changes
     @rule(env=instances, start=st.one_of(START_TIMES, NON_FINITE))
@@ -578,7 +345,7 @@ class FMIMachine(RuleBasedStateMachine):
         if env not in self.alive:
             return
         inst, sh = self.alive[env]
-        status = self._call(env, "enterInitializationMode", lambda i: i.enter_init(start))
+        status = self._call(env, "enterInitializationMode", lambda i: i.enter_initialization_mode(start))
         ok = sh.mode == "instantiated" and (self.FMI == 2 or math.isfinite(start))
         self._expect(inst, status, OK if ok else ERROR, f"EnterInitializationMode in {sh.mode}")
         if ok:
@@ -650,7 +417,7 @@ class FMIMachine(RuleBasedStateMachine):
     def _set(self, env: int, vs: list[Var], values: list) -> None:
         inst, sh = self.alive[env]
         t = vs[0].type
-        status = self._call(env, f"set {[v.name for v in vs]}", lambda i: i.set(t, [v.vr for v in vs], values))
+        status = self._call(env, f"set {[v.name for v in vs]}", lambda i: i.set_vr(t, [v.vr for v in vs], values))
         finite = all(not isinstance(x, float) or math.isfinite(x) for x in values)
         ok = finite and all(sh.settable(v) for v in vs)
         # a tunable parameter set in step mode is checked at once (model.h, TunableParameter)
@@ -677,7 +444,7 @@ class FMIMachine(RuleBasedStateMachine):
         inst, sh = self.alive[env]
         t = data.draw(st.sampled_from([x for x in ("Float64", "Int32", "Boolean") if self.f.by_type(x)]), label="type")
         vs = data.draw(st.lists(st.sampled_from(self.f.by_type(t)), min_size=1, max_size=8), label="variables")
-        status, vals = self._call(env, "get", lambda i: i.get(t, [v.vr for v in vs]))  # type: ignore[arg-type,return-value]
+        status, vals = self._call(env, "get", lambda i: i.get_vr(t, [v.vr for v in vs]))  # type: ignore[arg-type,return-value]
         if sh.mode not in READABLE:
             self._expect(inst, status, ERROR, f"get in {sh.mode}")
             return
@@ -719,10 +486,10 @@ class FMIMachine(RuleBasedStateMachine):
         null = kind == "null"
         values = [1.0 if t == "Float64" else 1] * len(vrs)
         if op == "get":
-            status = self._call(env, f"get ({kind})", lambda i: i.get(t, vrs, n_values, null)[0])
+            status = self._call(env, f"get ({kind})", lambda i: i.get_vr(t, vrs, n_values, null)[0])
             legal_state = sh.mode in READABLE
         else:
-            status = self._call(env, f"set ({kind})", lambda i: i.set(t, vrs, values, n_values, null))
+            status = self._call(env, f"set ({kind})", lambda i: i.set_vr(t, vrs, values, n_values, null))
             legal_state = sh.mode in SETTABLE
         self._expect(inst, status, ERROR, f"{op} with {kind} in {sh.mode}")
         assert legal_state or inst.errors(), "refused without a log message"
@@ -747,7 +514,7 @@ class FMIMachine(RuleBasedStateMachine):
             if self.FMI == 2:
                 self._expect(inst, self._call(env, "setupExperiment", lambda i: i.setup(sh.time)), OK,
                              "fmi2SetupExperiment in instantiated")
-            self._expect(inst, self._call(env, "enter", lambda i: i.enter_init(sh.time)), OK,
+            self._expect(inst, self._call(env, "enter", lambda i: i.enter_initialization_mode(sh.time)), OK,
                          "EnterInitializationMode in instantiated")
             sh.mode = "init"
         elif sh.mode == "init":

@@ -23,9 +23,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Callable
 
 import numpy as np
 import pytest
+from fmi_driver import FMU, Instance
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
@@ -459,13 +461,10 @@ def _fmu_start(p: Point) -> dict[str, object]:
 class _ControllerFMU:
     """One reusable controller instance per FMI version: reset, parameters, initialize, step to t, inputs, outputs."""
 
-    def __init__(self, fmi: int) -> None:
-        from test_fmi_stateful import Instance, fmu_file
-
-        self.f = fmu_file("controller", fmi)
-        self.inst = Instance(self.f, name="equivalence")
-        assert self.inst.c
-        self.vars = {v.name: v for v in self.f.variables}
+    def __init__(self, fmu: FMU) -> None:
+        self.fmi = fmu.fmi
+        self.inst = Instance(fmu, name="equivalence")
+        assert self.inst.c, self.inst.messages
 
     def evaluate(self, p: Point, q, qdot, qd, vd, ad, use_external_model: bool, M, h):  # type: ignore[no-untyped-def]
         inst = self.inst
@@ -473,11 +472,8 @@ class _ControllerFMU:
         start = _fmu_start(p)
         start["use_external_model"] = use_external_model
         for name, value in start.items():
-            v = self.vars[name]
-            assert inst.set(v.type, [v.vr], [value]) == 0, f"{name} = {value}: {inst.errors()[-2:]}"
-        if self.f.fmi == 2:
-            assert inst.setup(0.0) == 0
-        assert inst.enter_init(0.0) == 0 and inst.exit_init() == 0, inst.errors()[-2:]
+            assert inst.set([name], [value]) == 0, f"{name} = {value}: {inst.errors()[-2:]}"
+        assert inst.enter_init(0.0) == 0 and inst.exit_init() == 0, inst.errors()[-2:]  # FMI 2.0: after setup
         if p.t > 0:
             # to t by one step from the start (the surface's t counts from the start time), with
             # inputs that make ε = ε̇ = 0 at 0: s = 0 there, so the step leaves z at its start value
@@ -485,17 +481,16 @@ class _ControllerFMU:
                 from ntsmc import native
 
                 x0, v0, _ = native.reference_eval(p.reference, 0.0)
-                assert inst.set("Float64", [self.vars[n].vr for n in ("q[1]", "q[2]", "qdot[1]", "qdot[2]")],
-                                [*map(float, x0), *map(float, v0)]) == 0  # fmt: skip
+                assert inst.set(["q[1]", "q[2]", "qdot[1]", "qdot[2]"], [*map(float, x0), *map(float, v0)]) == 0
             assert inst.do_step(0.0, p.t) == 0, inst.errors()[-2:]
         inputs = {"q[1]": q[0], "q[2]": q[1], "qdot[1]": qdot[0], "qdot[2]": qdot[1], "q_d[1]": qd[0], "q_d[2]": qd[1],
                   "qdot_d[1]": vd[0], "qdot_d[2]": vd[1], "qddot_d[1]": ad[0], "qddot_d[2]": ad[1],
                   "M0[1,1]": M[0, 0], "M0[1,2]": M[0, 1], "M0[2,1]": M[1, 0], "M0[2,2]": M[1, 1],
                   "h0[1]": h[0], "h0[2]": h[1]}  # fmt: skip
         names = list(inputs)
-        assert inst.set("Float64", [self.vars[n].vr for n in names], [float(inputs[n]) for n in names]) == 0
+        assert inst.set(names, [float(inputs[n]) for n in names]) == 0
         outs = ["tau[1]", "tau[2]", "s[1]", "s[2]", "e[1]", "e[2]", "edot[1]", "edot[2]", "z[1]", "z[2]"]
-        status, vals = inst.get("Float64", [self.vars[n].vr for n in outs])
+        status, vals = inst.get(outs)
         assert status == 0, inst.errors()[-2:]
         return np.array(vals[0:2]), np.array(vals[2:4]), np.array(vals[4:6]), np.array(vals[6:8]), np.array(vals[8:10])
 
@@ -504,8 +499,8 @@ class _ControllerFMU:
 
 
 @pytest.fixture(scope="module")
-def controller_fmus():  # type: ignore[no-untyped-def]
-    fmus = {v: _ControllerFMU(v) for v in (2, 3)}
+def controller_fmus(unzipped_fmu: Callable[[str, int], FMU]):  # type: ignore[no-untyped-def]
+    fmus = {v: _ControllerFMU(unzipped_fmu("controller", v)) for v in (2, 3)}
     yield fmus
     for f in fmus.values():
         f.close()

@@ -14,9 +14,10 @@ model refuses the step; this test keeps it fixed.
 
 from __future__ import annotations
 
-import pytest
+from typing import Callable
 
-from test_fmi_stateful import ERROR, Instance, fmu_file
+import pytest
+from fmi_driver import ERROR, Instance
 
 T0 = -300.0  # s
 OFFSET = 1e-8  # s: inside the FMU's tolerance 1e-9 · max(1, |t|) = 3e-7 s, so the point is adopted
@@ -24,14 +25,11 @@ HUGE = {"q[1]": 1e307, "qdot[1]": 1.7e308}  # s = ε̇ + β₁ε + … overflows
 
 
 @pytest.mark.parametrize("fmi", [2, 3])
-def test_refused_step_keeps_the_time(fmi: int) -> None:
-    inst = Instance(fmu_file("controller", fmi))
+def test_refused_step_keeps_the_time(unzipped_fmu: Callable, fmi: int) -> None:
+    inst = Instance(unzipped_fmu("controller", fmi))
     try:
-        if fmi == 2:
-            inst.setup(T0)
-        assert inst.enter_init(T0) == 0 and inst.exit_init() == 0
-        vars_ = {v.name: v for v in inst.f.variables}
-        assert inst.set("Float64", [vars_[n].vr for n in HUGE], list(HUGE.values())) == 0
+        assert inst.enter_init(T0) == 0 and inst.exit_init() == 0  # FMI 2.0: fmi2SetupExperiment(T0) first
+        assert inst.set(list(HUGE), list(HUGE.values())) == 0
         status = inst.do_step(T0 + OFFSET, 1e-3)
         assert status == ERROR and any("non-finite" in m for m in inst.errors())
         assert inst.time_now() == T0, f"time {inst.time_now()!r} after a refused step from {T0!r}"
