@@ -2,25 +2,20 @@
 would restore exactly as SetReal and ExitInitializationMode do, and a format version and a CRC-32 over its
 bytes reject anything the FMU did not write. A refused state leaves the instance unchanged.
 
-Driven through fmpy's own FMI classes (an implementation independent of ntsmc's), FMI 2 and FMI 3.
+Driven through raw FMI calls on the FMU's binary (tests/fmi_driver.py, independent of ntsmc's own
+importer), FMI 2 and FMI 3.
 """
 
 from __future__ import annotations
 
 import math
-import shutil
 import struct
-import tempfile
 import zlib
 from collections.abc import Iterator
-from pathlib import Path
+from typing import Callable
 
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-from fmpy.fmi3 import FMU3Slave
-
-from ntsmc.fmu import locate
+from fmi_driver import ERROR, FMU, OK, Instance
 
 CHECKSUM_OFFSET = 12  # magic, size, format, then the CRC-32 (fmu_src/fmi/cosimulation.c, FMUStateData)
 MARK = 9.123456789012345  # a value no variable has by chance, to find a parameter's bytes in the state
@@ -29,77 +24,51 @@ MARK = 9.123456789012345  # a value no variable has by chance, to find a paramet
 class Controller:
     """One controller instance in step mode with a distinctive k1[1], and the messages it logged."""
 
-    def __init__(self, fmi: int) -> None:
-        path = locate("controller", fmi)
-        self.md = read_model_description(str(path))
-        self.dir = extract(str(path), tempfile.mkdtemp(prefix="ntsmc-state-"))
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.messages: list[str] = []
-        kw = dict(guid=self.md.guid, unzipDirectory=self.dir, instanceName="c",
-                  modelIdentifier=self.md.coSimulation.modelIdentifier)
-        if fmi == 2:
-            self.fmu = FMU2Slave(**kw)
-            self.fmu.instantiate(callbacks=self._fmi2_callbacks(), loggingOn=True)
-            self.fmu.setupExperiment(startTime=0.0)
-        else:
-            self.fmu = FMU3Slave(**kw)
-            self.fmu.instantiate(loggingOn=True, logMessage=self._fmi3_logger())
-        self.fmi = fmi
-        self.fmu.enterInitializationMode() if fmi == 2 else self.fmu.enterInitializationMode(startTime=0.0)
+    def __init__(self, fmu: FMU) -> None:
+        self.inst = Instance(fmu, name="c", logging_on=True)
+        assert self.inst.c, self.inst.messages
+        assert self.inst.enter_init(0.0) == OK, self.inst.text()
         self.set("k1[1]", MARK)
-        self.fmu.exitInitializationMode()
+        assert self.inst.exit_init() == OK, self.inst.text()
         self.set("q[1]", 1.3)
         self.set("q[2]", 0.3)
-        self.fmu.doStep(0.0, 1e-4)
+        assert self.inst.do_step(0.0, 1e-4) == OK, self.inst.text()
 
-    def _fmi2_callbacks(self) -> fmi2CallbackFunctions:
-        def log(env: object, name: bytes, status: int, category: bytes, message: bytes) -> None:
-            self.messages.append(message.decode(errors="replace"))
-
-        self._keep = fmi2CallbackLoggerTYPE(log)
-        cb = fmi2CallbackFunctions()
-        cb.logger = self._keep
-        cb.allocateMemory, cb.freeMemory = defaultCallbacks.allocateMemory, defaultCallbacks.freeMemory
-        return cb
-
-    def _fmi3_logger(self):  # type: ignore[no-untyped-def]
-        from fmpy.fmi3 import fmi3LogMessageCallback
-
-        def log(env: object, status: int, category: bytes, message: bytes) -> None:
-            self.messages.append(message.decode(errors="replace"))
-
-        self._keep = fmi3LogMessageCallback(log)
-        return self._keep
+    @property
+    def messages(self) -> list[str]:
+        return [m for _, _, m in self.inst.messages]
 
     def set(self, name: str, value: float) -> None:
-        if self.fmi == 2:
-            self.fmu.setReal([self.vr[name]], [value])
-        else:
-            self.fmu.setFloat64([self.vr[name]], [value])
+        assert self.inst.set([name], [value]) == OK, self.inst.text()
 
     def get(self, name: str) -> float:
-        return (self.fmu.getReal if self.fmi == 2 else self.fmu.getFloat64)([self.vr[name]])[0]
+        return self.inst.real([name])[0]
 
     def serialize(self) -> bytes:
-        state = self.fmu.getFMUState()
-        data = bytes(self.fmu.serializeFMUState(state))
-        self.fmu.freeFMUState(state)
+        status, state = self.inst.get_state()
+        assert status == OK, self.inst.text()
+        status, data = self.inst.serialize(state)
+        assert status == OK, self.inst.text()
+        assert self.inst.free_state(state) == OK
         return data
 
-    def restore(self, data: bytes) -> None:
-        state = self.fmu.deserializeFMUState(data)
-        self.fmu.setFMUState(state)
-        self.fmu.freeFMUState(state)
+    def restore(self, data: bytes) -> int:
+        """DeserializeFMUState, SetFMUState, FreeFMUState: the first status that is not OK, else OK."""
+        status, state = self.inst.deserialize(data)
+        if status != OK:
+            return status
+        status = self.inst.set_state(state)
+        assert self.inst.free_state(state) == OK
+        return status
 
     def close(self) -> None:
-        self.fmu.terminate()
-        self.fmu.freeInstance()
-        shutil.rmtree(self.dir, ignore_errors=True)
+        assert self.inst.terminate() == OK, self.inst.text()
+        self.inst.free()
 
 
 @pytest.fixture(params=(2, 3), ids=("fmi2", "fmi3"))
-def ctrl(request: pytest.FixtureRequest) -> Iterator[Controller]:
-    c = Controller(request.param)
+def ctrl(request: pytest.FixtureRequest, unzipped_fmu: Callable[[str, int], FMU]) -> Iterator[Controller]:
+    c = Controller(unzipped_fmu("controller", request.param))
     yield c
     c.close()
 
@@ -121,8 +90,7 @@ def _patch(data: bytes, old: float, new: float) -> bytes:
 def _refused(c: Controller, data: bytes, *words: str) -> None:
     before = [c.get(n) for n in ("tau[1]", "tau[2]", "s[1]", "z[1]", "k1[1]")]
     n = len(c.messages)
-    with pytest.raises(Exception):  # fmpy raises on the Error status
-        c.restore(data)
+    assert c.restore(data) == ERROR
     text = " ".join(c.messages[n:])
     for w in words:
         assert w in text, text
@@ -132,7 +100,7 @@ def _refused(c: Controller, data: bytes, *words: str) -> None:
 def test_an_unchanged_state_round_trips(ctrl: Controller) -> None:
     data = ctrl.serialize()
     tau = ctrl.get("tau[1]")
-    ctrl.restore(data)
+    assert ctrl.restore(data) == OK
     assert ctrl.get("tau[1]") == tau and ctrl.get("k1[1]") == MARK
     assert _with_checksum(data) == data  # the stored checksum is the CRC-32 this test computes
 
@@ -165,8 +133,8 @@ def test_another_format_is_refused(ctrl: Controller) -> None:
 
 def test_a_truncated_state_is_refused(ctrl: Controller) -> None:
     data = ctrl.serialize()
-    with pytest.raises(Exception):
-        ctrl.fmu.deserializeFMUState(data[:-8])
+    status, state = ctrl.inst.deserialize(data[:-8])
+    assert status == ERROR and not state.value
     assert any("bytes" in m for m in ctrl.messages)
 
 
