@@ -322,8 +322,6 @@ class Instance:
             assert out[3].value == self.time_now(), "lastSuccessfulTime is not the FMU's time"
         return status
 
-    step = do_step
-
     def time_now(self) -> float:
         """The FMU's time (the independent variable), asserting OK."""
         (time,) = [v for v in self.fmu.variables if v.kind == "independent"]
@@ -342,8 +340,6 @@ class Instance:
         if self.c:
             self.lib["FreeInstance"](self.c)
         self.c = None
-
-    close = free
 
     def __enter__(self) -> Instance:
         assert self.c, f"instantiation failed: {self.messages}"

@@ -61,9 +61,9 @@ TIME_AGREEMENT = 1e-12  # FMU time vs the shadow's accumulated time, relative to
 
 # ------------------------------------------------------------- variables
 # Allowed ranges of the parameters (modelDescription.xml descriptions, ntsmc_core.c checks).
-POSITIVE = {"beta1[1]", "beta1[2]", "beta2[1]", "beta2[2]", "lambda", "eps_guard", "k1[1]", "k1[2]", "k2[1]", "k2[2]", "eta[1]", "eta[2]",
-            "boundary_layer", "beta[1]", "beta[2]", "eta1[1]", "eta1[2]", "eta2[1]", "eta2[2]", "m1", "m2", "l1", "l2",
-            "h_max", "disturbance_frequency"}  # fmt: skip
+POSITIVE = {"beta1[1]", "beta1[2]", "beta2[1]", "beta2[2]", "lambda", "eps_guard", "k1[1]", "k1[2]", "k2[1]", "k2[2]",
+            "eta[1]", "eta[2]", "boundary_layer", "beta[1]", "beta[2]", "eta1[1]", "eta1[2]", "eta2[1]", "eta2[2]",
+            "m1", "m2", "l1", "l2", "h_max", "disturbance_frequency"}  # fmt: skip
 OPEN_UNIT = {"alpha", "phi"}
 OPEN_1_2 = {"gamma"}
 NON_NEGATIVE = {"g", "omega", "friction_scale", "disturbance_amplitude"}
@@ -206,6 +206,7 @@ BAD_STEP_SIZES = st.sampled_from([0.0, -1e-3, math.nan, math.inf, -math.inf])
 # Mostly t0 >= 0, some negative: the surface (3) counts t from the start time, so any finite t0 is valid.
 START_TIMES = st.one_of(st.just(0.0), st.floats(0.0, 1e3), st.floats(-1e3, 0.0))
 UNKNOWN_VRS = st.sampled_from([9999, 2**32 - 1, 1000])
+VALUE_KINDS = st.sampled_from(["good", "good", "good", "range", "nonfinite", "huge"])  # mostly good values
 
 
 def _same(a: object, b: object) -> bool:
@@ -246,11 +247,13 @@ class FMIMachine(RuleBasedStateMachine):
                 logged: tuple[str, ...] = ()) -> None:  # fmt: skip
         allowed = {expected} if isinstance(expected, int) else expected
         msgs = inst.errors()
-        assert status in allowed, f"{what}: status {status}, the standard prescribes {sorted(allowed)}; log: {msgs[-3:]}"
+        assert status in allowed, (f"{what}: status {status}, the standard prescribes {sorted(allowed)}; "
+                                   f"log: {msgs[-3:]}")
         if status == ERROR:
             assert msgs, f"{what}: returned Error without logging why"
             if logged:
-                assert any(any(w in m for w in logged) for m in msgs), f"{what}: Error, but the log {msgs[-3:]} does not say {logged}"
+                assert any(any(w in m for w in logged) for m in msgs), \
+                    f"{what}: Error, but the log {msgs[-3:]} does not say {logged}"
 
     def _call(self, env: int, what: str, fn: Callable[[Instance], int]) -> int:
         """Run fn on one instance with a fresh log; every other instance's memory must not change."""
@@ -387,7 +390,7 @@ class FMIMachine(RuleBasedStateMachine):
         sh.restart()
 
     # ---- variables
-    @rule(env=instances, data=st.data(), value_kind=st.sampled_from(["good", "good", "good", "range", "nonfinite", "huge"]))
+    @rule(env=instances, data=st.data(), value_kind=VALUE_KINDS)
     def set_one(self, env: int, data: st.DataObject, value_kind: str) -> None:
         if env not in self.alive:
             return
@@ -467,7 +470,8 @@ class FMIMachine(RuleBasedStateMachine):
                 assert _same(x, sh.values[v.vr]), f"{v.name} = {x!r}, but {sh.values[v.vr]!r} was set"
 
     def bad_access(self, env: int, data: st.DataObject, kind: str) -> None:
-        """Wrong type, unknown value reference, NULL value array, (FMI 3) nValues ≠ nValueReferences: Error, no change."""
+        """Wrong type, unknown value reference, NULL value array, (FMI 3) nValues ≠ nValueReferences:
+        Error, no change."""
         if env not in self.alive:
             return
         inst, sh = self.alive[env]
@@ -527,7 +531,8 @@ class FMIMachine(RuleBasedStateMachine):
         elif sh.mode == "step":
             status = self._call(env, "doStep", lambda i: i.do_step(sh.time, h))
             if sh.wild:
-                self._expect(inst, status, {OK, ERROR}, "doStep after huge values", ("non-finite", "singular", "too many"))
+                self._expect(inst, status, {OK, ERROR}, "doStep after huge values",
+                             ("non-finite", "singular", "too many"))
             else:
                 self._expect(inst, status, OK, "doStep in step mode")
             if status == OK:
@@ -680,7 +685,8 @@ class FMIMachine(RuleBasedStateMachine):
                 sh.values.pop(v.vr, None)
 
     @rule(env=instances, data=st.data(),
-          kind=st.sampled_from(["instantiate", "access", "access", "access", "null_step", "corrupt_state", "null_state"]))
+          kind=st.sampled_from(["instantiate", "access", "access", "access", "null_step", "corrupt_state",
+                                "null_state"]))
     def misuse(self, env: int, data: st.DataObject, kind: str) -> None:
         """One misuse of the API (the cases are cheap and deterministic, so they share one rule)."""
         if kind == "instantiate":
@@ -690,11 +696,12 @@ class FMIMachine(RuleBasedStateMachine):
         elif kind == "null_step":
             self.null_step_outputs(env)
         elif kind == "corrupt_state":
-            self.deserialize_corrupt(env, data.draw(st.sampled_from(["short", "long", "garbage", "flipped_magic", "empty"])))
+            corruption = st.sampled_from(["short", "long", "garbage", "flipped_magic", "empty"])
+            self.deserialize_corrupt(env, data.draw(corruption))
         else:
             self.get_state_null(env)
 
-    @rule(env=instances, data=st.data(), value_kind=st.sampled_from(["good", "good", "good", "range", "nonfinite", "huge"]))
+    @rule(env=instances, data=st.data(), value_kind=VALUE_KINDS)
     def set_one_more(self, env: int, data: st.DataObject, value_kind: str) -> None:
         """set_one again: setting values is the most varied part of the API, so it gets twice the share."""
         self.set_one(env, data, value_kind)

@@ -39,7 +39,7 @@ def test_illegal_call_order_is_refused_with_a_message_and_changes_nothing(unzipp
     fkind = "Int32" if model == "controller" else "Boolean"
     with Instance(unzipped_fmu(model, v)) as f, Instance(unzipped_fmu(model, v), name="reference") as ref:
         refusals = [
-            ("doStep before initialization", lambda: f.step(0.0, TS)),
+            ("doStep before initialization", lambda: f.do_step(0.0, TS)),
             ("get in Instantiated", lambda: f.get(out)[0]),
             ("exit without enter", f.exit_init),
             ("terminate in Instantiated", f.terminate),
@@ -56,10 +56,10 @@ def test_illegal_call_order_is_refused_with_a_message_and_changes_nothing(unzipp
         ref.init()
         for what, call, text in [
             ("fixed parameter in step mode", lambda: f.set([fixed], [1], fkind), "only be set before"),
-            ("wrong communication point", lambda: f.step(1.0, TS), "currentCommunicationPoint"),
-            ("zero step", lambda: f.step(0.0, 0.0), "must be finite and > 0"),
-            ("negative step", lambda: f.step(0.0, -TS), "must be finite and > 0"),
-            ("NaN step", lambda: f.step(0.0, math.nan), "must be finite and > 0"),
+            ("wrong communication point", lambda: f.do_step(1.0, TS), "currentCommunicationPoint"),
+            ("zero step", lambda: f.do_step(0.0, 0.0), "must be finite and > 0"),
+            ("negative step", lambda: f.do_step(0.0, -TS), "must be finite and > 0"),
+            ("NaN step", lambda: f.do_step(0.0, math.nan), "must be finite and > 0"),
             ("unknown value reference", lambda: f.get_vr("Float64", [9999])[0], "unknown value reference"),
             ("null value array", lambda: f.get_vr("Float64", [f.vr[out[0]]], null_values=True)[0], "NULL"),
             ("unknown log category", lambda: f.debug_logging(True, ["logNothing"]), "unknown log category"),
@@ -77,11 +77,11 @@ def test_illegal_call_order_is_refused_with_a_message_and_changes_nothing(unzipp
         # after all these refusals the instance still computes exactly what a fresh one does
         assert f.real(out) == ref.real(out)
         for k in range(20):
-            assert f.step(k * TS, TS) == OK and ref.step(k * TS, TS) == OK
+            assert f.do_step(k * TS, TS) == OK and ref.do_step(k * TS, TS) == OK
         assert f.real(out) == ref.real(out)
         assert f.terminate() == OK
         n0 = len(f.messages)
-        assert f.step(20 * TS, TS) == ERROR and "illegal call sequence" in f.since(n0)
+        assert f.do_step(20 * TS, TS) == ERROR and "illegal call sequence" in f.since(n0)
         assert f.get(out)[0] == OK  # reading is allowed after termination
         assert f.reset() == OK
         assert f.get(out)[0] == ERROR  # back in Instantiated
@@ -149,7 +149,7 @@ def test_invalid_parameter_is_refused_naming_parameter_and_range(unzipped_fmu: C
         assert f.set([other, name], [7.0, value]) == ERROR
         assert rule in f.since(n0)
         assert f.real([name, other]) == before
-        assert f.step(0.0, TS) == OK
+        assert f.do_step(0.0, TS) == OK
 
 
 @pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
@@ -180,7 +180,7 @@ def test_nan_and_inf_inputs_are_refused_and_no_output_is_ever_nan(unzipped_fmu: 
                 assert f.set([name], [bad]) == ERROR
                 assert name in f.since(n0) and "finite" in f.since(n0)
         assert f.real(outs) == before  # nothing was stored
-        assert f.step(0.0, TS) == OK
+        assert f.do_step(0.0, TS) == OK
         assert all(math.isfinite(x) for x in f.real(outs))
         if model == "controller":
             # finite inputs so large that the law overflows: an error, and the outputs stay finite
@@ -192,7 +192,7 @@ def test_nan_and_inf_inputs_are_refused_and_no_output_is_ever_nan(unzipped_fmu: 
         else:
             assert f.set(["tau[1]"], [1e300]) == OK
             n0 = len(f.messages)
-            assert f.step(TS, TS) == ERROR and "non-finite" in f.since(n0)
+            assert f.do_step(TS, TS) == ERROR and "non-finite" in f.since(n0)
             assert all(math.isfinite(x) for x in f.real(outs))  # the state was kept
 
 
@@ -326,25 +326,25 @@ def test_log_categories_are_declared_and_honoured(fmu_paths: dict, unzipped_fmu:
     assert {c.name for c in md.logCategories} == CATEGORIES
     with Instance(unzipped_fmu(model, v), logging_on=False) as f:
         f.init()
-        assert f.step(1.0, TS) == ERROR
+        assert f.do_step(1.0, TS) == ERROR
         # without debug logging only the refusal is reported
         assert [c for _, c, _ in f.messages] == ["logStatusError"]
         assert f.debug_logging(False, ["logStatusError"]) == OK
-        assert f.step(1.0, TS) == ERROR
+        assert f.do_step(1.0, TS) == ERROR
         assert len(f.messages) == 1  # errors switched off: nothing
         assert f.debug_logging(True, ["logEvents"]) == OK
         assert f.terminate() == OK
         assert [c for _, c, _ in f.messages[1:]] == ["logEvents"]
     with Instance(unzipped_fmu(model, v), logging_on=True) as f:
         f.init()
-        assert f.step(1.0, TS) == ERROR
+        assert f.do_step(1.0, TS) == ERROR
         cats = [c for _, c, _ in f.messages]
         assert "logEvents" in cats and "logStatusError" in cats
         assert set(cats) <= CATEGORIES
         assert all(st == ERROR for st, c, _ in f.messages if c == "logStatusError")
         assert f.debug_logging(False, []) == OK  # all categories off
         n0 = len(f.messages)
-        assert f.step(1.0, TS) == ERROR and f.terminate() == OK  # an error and an event, both silent
+        assert f.do_step(1.0, TS) == ERROR and f.terminate() == OK  # an error and an event, both silent
         assert len(f.messages) == n0
 
 

@@ -44,7 +44,7 @@ def test_controller_outputs_are_the_core_law_at_the_inputs_just_set(unzipped_fmu
             u, s = native.control(law, None, t, q, qd, xd, vd, ad, M, C + G, z)
             assert [tau1, tau2, s1, s2] == [*u, *s]
             assert [e1, e2] == list(q - xd) and [z1, z2] == list(z)
-            assert f.step(t, TS) == OK
+            assert f.do_step(t, TS) == OK
             z = native.integral_update(law, None, TS, s, z)
 
 
@@ -70,7 +70,7 @@ def test_external_reference_and_model_inputs_reproduce_the_built_in_ones(unzippe
                          [*xd, *vd, *ad, *M.ravel(), *(C + G)]) == OK  # fmt: skip
             ya, yb = a.real(names), b.real(names)
             np.testing.assert_allclose(yb, ya, rtol=1e-12, atol=1e-12)  # numpy's sine vs the C one: a few ulps
-            assert a.step(t, TS) == OK and b.step(t, TS) == OK
+            assert a.do_step(t, TS) == OK and b.do_step(t, TS) == OK
             x = x + TS * np.array([x[2], x[3], -0.5, 0.5])  # any smooth motion
 
 
@@ -96,7 +96,7 @@ def test_surface_time_counts_from_the_start_time(unzipped_fmu: Callable, v: int,
                 assert f.set(["q[1]", "q[2]", "qdot[1]", "qdot[2]"], list(x)) == OK
                 assert f.set(["q_d[1]", "q_d[2]"], [1.0, 1.0]) == OK
             assert a.real(names) == b.real(names)
-            assert a.step(k * TS, TS) == OK and b.step(t0 + k * TS, TS) == OK
+            assert a.do_step(k * TS, TS) == OK and b.do_step(t0 + k * TS, TS) == OK
             x = x + TS * np.array([x[2], x[3], -0.5, 0.5])
 
 
@@ -112,7 +112,7 @@ def test_dostep_does_only_the_work_of_the_step(unzipped_fmu: Callable, v: int) -
             assert f.set(["law"], [nfmu.LAW_INDEX[law]], "Int32") == OK
             f.init()
             assert f.set(list(big), list(big.values())) == OK
-            assert f.step(0.0, TS) == OK, f.text()
+            assert f.do_step(0.0, TS) == OK, f.text()
             q, qd = np.array([big["q[1]"], big["q[2]"]]), np.array([big["qdot[1]"], big["qdot[2]"]])
             xd, vd, ad = native.reference_eval(SineReference(), 0.0)
             M, C, G = native.arm_terms(ArmParams(), q, qd)
@@ -127,7 +127,7 @@ def test_dostep_does_only_the_work_of_the_step(unzipped_fmu: Callable, v: int) -
         f.init()
         assert f.set(["q[1]", "qdot[1]"], [1e307, 1.7e308]) == OK  # s = edot + beta1 e overflows
         n0 = len(f.messages)
-        assert f.step(0.0, TS) == ERROR and "surface (3) is non-finite" in f.since(n0)
+        assert f.do_step(0.0, TS) == ERROR and "surface (3) is non-finite" in f.since(n0)
         assert f.real(["z[1]", "z[2]"]) == [0.0, 0.0] and f.real(["time"]) == [0.0]
 
 
@@ -150,7 +150,7 @@ def test_plant_step_is_n_rk4_substeps_of_the_core(unzipped_fmu: Callable, v: int
         for k in range(50):
             tau = np.array([3.0 * math.sin(k), -2.0])
             assert f.set(["tau[1]", "tau[2]"], list(tau)) == OK
-            assert f.step(k * H, H) == OK
+            assert f.do_step(k * H, H) == OK
             lib.ntsmc_arm_rk4(ct.byref(native.arm_params(arm)), ct.byref(e), k * H, H, n, native._ptr(tau),
                               native._ptr(x))  # fmt: skip
             assert f.real(["q[1]", "q[2]", "qdot[1]", "qdot[2]"]) == list(x)
@@ -170,6 +170,6 @@ def test_instances_share_no_state(unzipped_fmu: Callable, v: int) -> None:
                 r = alone[law]
                 assert f.set(["q[1]", "q[2]", "qdot[1]", "qdot[2]"], [*r.q[k], *r.qdot[k]]) == OK
                 assert f.real(["tau[1]", "tau[2]"]) == list(r.tau[k])
-                assert f.step(k * TS, TS) == OK
+                assert f.do_step(k * TS, TS) == OK
 
 

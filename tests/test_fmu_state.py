@@ -10,6 +10,7 @@ from typing import Callable
 import pytest
 from fmi_driver import ALL, ERROR, IDS, OK, TS, Instance
 
+
 # ---- FMU state ----------------------------------------------------------------------
 
 
@@ -25,7 +26,7 @@ def _drive(f: Instance, model: str, k0: int, n: int) -> list[list[float]]:
             assert f.set(["tau[1]", "tau[2]"], [20.0 * math.sin(0.01 * k), 5.0]) == OK
             names = ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
         rows.append(f.real(names))
-        assert f.step(k * TS, TS) == OK, f.text()
+        assert f.do_step(k * TS, TS) == OK, f.text()
         rows.append(f.real(names))
     return rows
 
