@@ -47,6 +47,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from baseline import DEFAULT, cc, load_average, resolve, tree  # noqa: E402
 
 from ntsmc import fmu as nfmu  # noqa: E402
+from ntsmc.binary import PLATFORM_DIR  # noqa: E402
 from ntsmc.build import fmi_include_dir  # noqa: E402
 from ntsmc.laws import LAW_NAMES  # noqa: E402
 from ntsmc.scenarios import paper_scenario, run  # noqa: E402
