@@ -232,3 +232,26 @@ def test_export_never_overwrites_an_input_fmu(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="is an input FMU"):
         export_ssp(fake, plant_fmu=fake)
     assert fake.read_bytes() == locate("plant", 2).read_bytes()
+
+
+def test_initial_state_of_the_plant_set_reaches_ecos_not_libcosim(libcosim, ecos, ssp2: Path, tmp_path: Path) -> None:
+    """q(0) is a start value of the plant's outputs q[i] (initial = exact, which FMI 2.0 lets a master set).
+
+    Ecos applies it. libcosim 0.0.6 skips a parameter-set value for a variable
+    that is not an input or parameter ("Non-input causality" warning), so it
+    starts from the FMU's default, (51). Every named scenario starts at (51),
+    so the exported archives run identically in both; an edited q(0) does not.
+    """
+    edited = tmp_path / "q0.ssp"
+    with zipfile.ZipFile(ssp2) as zin, zipfile.ZipFile(edited, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item)
+            if item.filename == "resources/paper.plant.ssv":
+                root = ET.fromstring(data)
+                (par,) = [p for p in root.iter(f"{{{NS['ssv']}}}Parameter") if p.get("name") == "q[1]"]
+                par[0].set("value", "1.0")
+                data = ET.tostring(root, xml_declaration=True, encoding="UTF-8")
+            zout.writestr(item, data)
+    assert _ssv(edited, "resources/paper.plant.ssv")["q[1]"][1] == "1.0"
+    assert ecos.ecos_ssp(edited, "paper", 1e-3, 1e-4).q[0, 0] == 1.0
+    assert libcosim.libcosim_ssp(edited, 1e-3, 1e-4).q[0, 0] == 1.3  # (51): the edit is ignored
