@@ -226,6 +226,12 @@ def test_export_refuses_a_bad_law_scenario_or_fmi_version(tmp_path: Path) -> Non
     assert not list(tmp_path.iterdir())
 
 
+def test_cli_ssp_export_says_when_it_cannot_write(tmp_path: Path) -> None:
+    (tmp_path / "file").write_text("not a directory")
+    res = CliRunner().invoke(main, ["ssp", "export", str(tmp_path / "file" / "x.ssp")])
+    assert res.exit_code == 2 and "cannot write" in res.output and "Traceback" not in res.output
+
+
 def test_export_never_overwrites_an_input_fmu(tmp_path: Path) -> None:
     fake = tmp_path / "plant.ssp"  # an FMU the user named .ssp
     fake.write_bytes(locate("plant", 2).read_bytes())

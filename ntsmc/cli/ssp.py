@@ -29,10 +29,8 @@ def export_cmd(file: Path, fmi: str, law: str, scenario_name: str) -> None:
     """Write the controller, the plant, their connections and a parameter set per scenario to FILE (.ssp)."""
     try:
         path = export_ssp(file, fmi=int(fmi), law=law, scenario=scenario_name)
-    except (ValueError, FileNotFoundError) as exc:
+    except (ValueError, FileNotFoundError) as exc:  # a bad argument, a missing FMU, an unwritable FILE
         raise click.UsageError(str(exc)) from None
-    except OSError as exc:
-        raise click.UsageError(f"cannot write {file}: {exc.strerror or exc}") from None
     with zipfile.ZipFile(path) as z:
         variants = [n for n in z.namelist() if n.endswith(".ssd") and n != DEFAULT_SSD]
     click.echo(f"wrote {path}: FMI {fmi}, law {law}; {DEFAULT_SSD} binds {scenario_name}; "
