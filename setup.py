@@ -27,4 +27,5 @@ class BuildPyWithNativeSources(build_py):
         shutil.copytree(src, dest, ignore=shutil.ignore_patterns("__pycache__", ".*", "*.pyc"))
 
 
-setup(cmdclass={"build_py": BuildPyWithNativeSources})
+# setuptools' own build tree apart from the CMake tree that ntsmc.build keeps in build/
+setup(cmdclass={"build_py": BuildPyWithNativeSources}, options={"build": {"build_base": "build/setuptools"}})

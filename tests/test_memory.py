@@ -57,9 +57,9 @@ def _require(tool: str, package: str) -> str:
 
 
 def _headers() -> Path:
-    d = fmi_include_dir()
-    if d is None:
-        pytest.fail("the FMI headers come with fmpy (fmpy/c-code): install the test dependencies (pip install -e '.[test]')")
+    d = fmi_include_dir()  # the vendored standard headers, fmu_src/include/
+    if not (d / "fmi2Functions.h").is_file():
+        pytest.fail(f"the FMI headers are missing from {d}: restore fmu_src/include/ from the repository")
     return d
 
 
