@@ -63,6 +63,20 @@ def simulate_config(campaign: Campaign, row: Mapping[str, Any]) -> dict[str, Any
     return cfg
 
 
+def _coverage(rows: list[dict[str, Any]], camp: Campaign) -> dict[str, int]:
+    """Which samples the stored rows cover: how many have every controller, and the first sample that does not.
+
+    The spec hash does not include the sample count (so that raising it extends a campaign); this says
+    exactly which part of the stored spec the summary describes.
+    """
+    per: dict[int, int] = {}
+    for r in rows:
+        per[r["sample"]] = per.get(r["sample"], 0) + 1
+    full = {s for s, n in per.items() if n >= len(camp.controllers)}
+    first_missing = next((s for s in range(camp.samples) if s not in full), camp.samples)
+    return {"complete": len(full), "of": camp.samples, "complete_through": first_missing - 1}
+
+
 def _severity(row: Mapping[str, Any], crit: Criteria) -> float:
     """How far a run is beyond its limits: the largest metric/limit ratio (inf if it did not finish)."""
     if row["status"] != "ok":
@@ -117,7 +131,7 @@ def summarize(db: str | Path, out_dir: str | Path | None = None, spec_hash: str 
     summary: dict[str, Any] = {
         "name": camp.name, "description": camp.description, "spec_hash": h, "db": str(db), "engine": camp.engine,
         "T": camp.T, "Ts": camp.Ts, "seed": camp.seed, "samples": camp.samples, "runs_expected": camp.n_runs,
-        "runs_stored": len(rows), "sessions": sessions,
+        "runs_stored": len(rows), "sessions": sessions, "samples_covered": _coverage(rows, camp),
         "criteria": {k: v for k, v in vars(crit).items() if v is not None},
         "varying_inputs": varying, "controllers": {}, "worst": {}, "files": [], "figures": [],
     }  # fmt: skip
@@ -200,7 +214,9 @@ def summary_markdown(s: Mapping[str, Any]) -> str:
     if s["description"]:
         lines += [s["description"], ""]
     crit = ", ".join(f"{k} = {v:g}" for k, v in s["criteria"].items()) or "none (a run passes when it finishes)"
-    lines += [f"{s['runs_stored']} of {s['runs_expected']} runs stored ({s['samples']} samples, seed {s['seed']}, "
+    cov = s["samples_covered"]
+    lines += [f"{s['runs_stored']} of {s['runs_expected']} runs stored ({s['samples']} samples, seed {s['seed']}; "
+              f"samples 0..{cov['complete_through']} complete, {cov['complete']} of {cov['of']} in all; "
               f"engine {s['engine']}, T = {s['T']:g} s, Ts = {s['Ts']:g} s). Criteria: {crit}. "
               f"Varying inputs: {', '.join(s['varying_inputs']) or 'none'}.", ""]  # fmt: skip
     lines += ["| controller | runs | pass rate | diverged | max_error median / p95 / max (rad) | peak_torque p95 (N·m) |",

@@ -43,8 +43,10 @@ class SpecRefused(click.ClickException):
 
 
 def _pass_table(summary: Mapping[str, Any]) -> Table:
+    cov = summary["samples_covered"]
     table = Table(title=f"campaign {summary['name']} ({summary['spec_hash']}): "
-                        f"{summary['runs_stored']} of {summary['runs_expected']} runs")  # fmt: skip
+                        f"{summary['runs_stored']} of {summary['runs_expected']} runs; samples 0..{cov['complete_through']}"
+                        f" complete")
     for col in ("controller", "runs", "pass rate", "diverged", "max |e| p95 (rad)", "peak |τ| p95 (N·m)"):
         table.add_column(col, justify="left" if col == "controller" else "right")
     for label, c in summary["controllers"].items():
