@@ -242,8 +242,11 @@ def _first(v: Any) -> float:
     return float(v[0]) if isinstance(v, (list, tuple)) else float(v)
 
 
+THEOREM9_DELTA = 0.2  # the δ of (33) at which the theorem9-reaching check evaluates Table 1 (just below δ_max = 0.208)
+
+
 def time_bounds(res: SimulationResult, gains: dict[str, Any], reach_tol: float = REACH_TOL,
-                delta: float = 0.2) -> list[dict[str, Any]]:
+                delta: float = THEOREM9_DELTA) -> list[dict[str, Any]]:
     """The time bounds of Theorems 4 and 9 for an ST-NTSMC run, with their premises.
 
     Theorem 9 (46): s reaches 0 by T = 2V^½(0)/κ (35), (44) if |d| ≤ δ|s|^½ (33) with (34) for δ; per joint
