@@ -32,18 +32,28 @@ from typing import Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
+from ntsmc.registry import (
+    ARM_KEYS,
+    GAINS,
+    LAW_IDS,
+    N_JOINTS,
+    get_law,
+    law_gains,
+)
 from ntsmc.simulate import SimulationResult
 
 MODELS = ("controller", "plant")
 FMI_VERSIONS = (2, 3)
 
-# law index of the controller FMU's parameter `law` (ntsmc_law in ntsmc_core.h)
-LAW_INDEX = {"st-ntsmc": 0, "ntsmc-sign": 1, "ntsmc-sat": 2, "ntsmc-smooth": 3, "c-tsmc": 4}
+LAW_INDEX = LAW_IDS  # the controller FMU's Int32 parameter `law`
 
 # controller outputs in the order they are read each step (contiguous value references)
 _CTRL_OUTPUTS = ("tau[1]", "tau[2]", "s[1]", "s[2]", "e[1]", "e[2]", "edot[1]", "edot[2]", "z[1]", "z[2]")
 _STATE = ("q[1]", "q[2]", "qdot[1]", "qdot[2]")  # plant outputs = controller measurement inputs
 _TAU = ("tau[1]", "tau[2]")
+
+# Orders of the exchange at a communication point (see `cosimulate`).
+COUPLINGS = ("gauss-seidel", "jacobi")
 
 
 class FMUError(RuntimeError):
@@ -227,7 +237,12 @@ class Slave:
 
     def _open2(self, ident: str, name: str, logging_on: bool) -> None:
         from fmpy import calloc, free
-        from fmpy.fmi2 import FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions
+        from fmpy.fmi2 import (
+            FMU2Slave,
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+        )
         from fmpy.logging import addLoggerProxy
 
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self._unzip, modelIdentifier=ident, instanceName=name)
@@ -369,32 +384,38 @@ class Slave:
 # ---- co-simulation -----------------------------------------------------------------
 
 
+def gain_start_values(law: str, gains: Mapping[str, object] | None = None) -> dict[str, float | int]:
+    """The controller FMU's `law` and every gain of the law by FMI name (`k1[1]`, `alpha`, …).
+
+    The gains (registry keys) are validated by the registry; those not given take
+    their registry default (Table 1).
+    """
+    spec = get_law(law)
+    start: dict[str, float | int] = {"law": spec.id}
+    for key, value in {**spec.defaults(), **law_gains(spec, gains)}.items():
+        vals = value if isinstance(value, tuple) else (value,)
+        start.update({name: float(v) for name, v in zip(GAINS[key].fmi_names(), vals, strict=True)})
+    return start
+
+
 def controller_parameters(law: str, gains: Mapping[str, object] | None, scenario: object) -> dict[str, float | int | bool]:
     """Start values of the controller FMU for `law` with `gains` on `scenario` (ntsmc.scenarios.Scenario).
 
-    The gains are validated by the C core's check through ntsmc.native (the
-    same check the FMU runs, with the Python laws' keyword names); what is not
-    given keeps its default (Table 1).
+    The gains (registry keys) are validated by the registry; every gain of the law
+    is set, the ones not given at their registry default (Table 1). The FMU checks
+    them again when it leaves initialization.
     """
-    from ntsmc import native
-
-    p = native.law_params(law, dict(gains or {}))
     ref, nom = scenario.reference, scenario.nominal  # type: ignore[attr-defined]
-    if ref.n != 2:
-        raise ValueError(f"the controller FMU drives 2 joints; the reference has {ref.n}")
-    start: dict[str, float | int | bool] = {"law": LAW_INDEX[law], "use_external_reference": False,
-                                            "use_external_model": False}  # fmt: skip
-    for name in ("beta1", "beta2", "eta", "beta", "eta1", "eta2"):
-        for i in range(2):
-            start[f"{name}[{i + 1}]"] = float(getattr(p, name)[i])
-    for name in ("alpha", "lambda", "eps_guard", "k1", "k2", "boundary_layer", "gamma", "phi"):
-        start[name] = float(getattr(p, name))
-    for i in range(2):
+    if ref.n != N_JOINTS:
+        raise ValueError(f"the controller FMU drives {N_JOINTS} joints; the reference has {ref.n}")
+    start: dict[str, float | int | bool] = {**gain_start_values(law, gains), "use_external_reference": False,
+                                            "use_external_model": False}
+    for i in range(N_JOINTS):
         start[f"offset[{i + 1}]"] = float(ref.offset[i])
         start[f"amplitude[{i + 1}]"] = float(ref.amplitude[i])
         start[f"phase[{i + 1}]"] = float(ref.phase[i])
     start["omega"] = float(ref.omega)
-    for name in ("m1", "m2", "l1", "l2", "g"):
+    for name in ARM_KEYS:
         start[name] = float(getattr(nom, name))
     return start
 
@@ -422,6 +443,9 @@ def cosimulate(
     controller_fmu: str | Path | None = None,
     plant_fmu: str | Path | None = None,
     progress: Callable[[int, int], None] | None = None,
+    coupling: str = "gauss-seidel",
+    time_points: Sequence[float] | None = None,
+    step_sizes: Sequence[float] | None = None,
 ) -> SimulationResult:
     """Co-simulate the controller FMU and the plant FMU through fmpy (no added delay).
 
@@ -431,7 +455,28 @@ def cosimulate(
     k1, ...). The FMU files default to the built ones. Returns the same
     SimulationResult (row k: the state at t_k = k Ts and the τ, s, z computed
     there) as ntsmc.simulate; meta["engine"] = "fmi2"/"fmi3", meta["wall_s"]
-    the loop's wall time.
+    the loop's wall time, meta["coupling"] the coupling order.
+
+    coupling (one of COUPLINGS): "gauss-seidel" (default) sets the
+    controller's inputs q(t_k), q̇(t_k) before its outputs are read, so
+    τ_k = u(t_k, q(t_k), q̇(t_k), z_k), the sampled-data loop of
+    ntsmc.simulate. "jacobi" steps both FMUs from t_k with the inputs they
+    hold, then reads every output at t_k+1 and only then sets every input, as
+    OSP libcosim, Ecos and Simulink do: the controller's outputs at t_k are
+    evaluated at time t_k with z_k but with the measurement of t_k−1,
+    τ_k = u(t_k, q(t_k−1), q̇(t_k−1), z_k) for k ≥ 1 (τ_0 from q(t_0): both
+    engines exchange once at initialization), while doStep still advances z
+    with s from the inputs it holds, s(t_k, q(t_k)). Row k of the result holds
+    the τ_k and z_k so applied, and the e, ė, s of the state at t_k (the
+    controller's outputs read again once q(t_k) is set: they are functions of
+    time, inputs and z only, so the extra read changes nothing).
+
+    time_points, step_sizes: the K + 1 times t_k passed to doStep (and the
+    result's t), by default k·Ts, and the K step sizes, by default Ts. Other
+    engines compute them their own way (libcosim: t_k = an integer count of
+    nanoseconds / 1e9 and h_k = t_k+1 − t_k; Ecos: t_k+1 = t_k + Ts, h_k =
+    Ts), which differs from k·Ts, Ts in the last bit at some k; with their
+    values the same FMUs are given the same calls.
 
     ValueError for a law, gain or scenario the FMUs refuse (with their
     message); FMUError if a step fails.
@@ -443,39 +488,104 @@ def cosimulate(
         raise ValueError(f"law must be one of {', '.join(LAW_NAMES)}; got {law!r}")
     if fmi not in FMI_VERSIONS:
         raise ValueError(f"fmi must be 2 or 3; got {fmi!r}")
+    if coupling not in COUPLINGS:
+        raise ValueError(f"coupling must be one of {', '.join(COUPLINGS)}; got {coupling!r}")
     sc = scenario if scenario is not None else paper_scenario()
     cstart = controller_parameters(law, gains, sc)
     pstart = plant_parameters(sc)
     Ts, T = float(sc.Ts), float(sc.T)  # type: ignore[attr-defined]
     K = int(round(T / Ts))
+    tk = (np.arange(K + 1) * Ts).tolist()  # t_k = k Ts, as in ntsmc.simulate and the C loop
+    if time_points is not None:
+        tp = np.asarray(time_points, dtype=float)
+        if tp.shape != (K + 1,) or not np.all(np.isfinite(tp)) or np.any(np.diff(tp) <= 0):
+            raise ValueError(f"time_points must be {K + 1} increasing finite times (t_0 .. t_K); got shape {tp.shape}")
+        tk = tp.tolist()
+    hk = [Ts] * K
+    if step_sizes is not None:
+        hs = np.asarray(step_sizes, dtype=float)
+        if hs.shape != (K,) or not np.all(np.isfinite(hs)) or np.any(hs <= 0):
+            raise ValueError(f"step_sizes must be {K} positive finite step sizes; got shape {hs.shape}")
+        hk = hs.tolist()
     with Slave(controller_fmu or locate("controller", fmi), "controller") as ctrl, \
          Slave(plant_fmu or locate("plant", fmi), "plant") as plant:  # fmt: skip
         ctrl.set_start(cstart)
         plant.set_start(pstart)
-        ctrl.initialize(0.0, K * Ts)
-        plant.initialize(0.0, K * Ts)
+        ctrl.initialize(tk[0], tk[-1])
+        plant.initialize(tk[0], tk[-1])
         X = np.empty((K + 1, 4))  # q1, q2, qdot1, qdot2 at t_k
         Y = np.empty((K + 1, len(_CTRL_OUTPUTS)))  # tau, s, e, edot, z computed at t_k
         X[0] = plant.get(_STATE)
-        wall = _loop(ctrl, plant, X, Y, Ts, K, progress)
-    t = np.arange(K + 1) * Ts
+        wall = _loop(ctrl, plant, X, Y, Ts, K, progress, coupling, tk, hk)
+    t = np.asarray(tk)
     cols = {name: np.ascontiguousarray(Y[:, 2 * j:2 * j + 2]) for j, name in enumerate(("tau", "s", "e", "edot", "z"))}
     return SimulationResult(
         t=t, q=np.ascontiguousarray(X[:, :2]), qdot=np.ascontiguousarray(X[:, 2:]), **cols,
-        meta={"engine": f"fmi{fmi}", "law": law, "Ts": Ts, "T": K * Ts, "wall_s": wall,
+        meta={"engine": f"fmi{fmi}", "law": law, "Ts": Ts, "T": K * Ts, "wall_s": wall, "coupling": coupling,
               "scenario": getattr(sc, "name", None),
               "gains": {k: np.asarray(v).tolist() for k, v in dict(gains or {}).items()}},
     )  # fmt: skip
 
 
+def coupling_delay_effect(
+    law: str = "st-ntsmc",
+    fmi: int = 2,
+    scenario: object | None = None,
+    gains: Mapping[str, object] | None = None,
+    window_start: float | None = None,
+) -> dict[str, object]:
+    """What the one-sample measurement delay of Jacobi coupling does to `law` on `scenario` (default: the paper's).
+
+    Runs `cosimulate` twice, Gauss-Seidel (the sampled-data loop of
+    docs/equations.md, τ_k from q(t_k)) and Jacobi (τ_k from q(t_k−1)), and
+    returns per joint (lists, joint 1 first):
+
+    * ``max_dq``: max over the run of |q_jacobi − q_gauss-seidel| (rad);
+    * ``settling_time``: {coupling: time after which |e| ≤ ntsmc.metrics.SETTLE_TOL, None if never};
+    * ``steady_s``: {coupling: max |s| over t ≥ window_start (default ntsmc.metrics.RMS_WINDOW_START)};
+    * ``rms_error``: {coupling: RMS of e over t ≥ window_start (rad)};
+
+    with e = q − q_d and s the surface (3) (C-TSMC: its surface of (52)) at the
+    plant state of t_k in both loops.
+    """
+    from ntsmc.metrics import RMS_WINDOW_START, SETTLE_TOL, joint_metrics, settle_time
+    from ntsmc.scenarios import paper_scenario
+
+    sc = scenario if scenario is not None else paper_scenario()
+    w0 = RMS_WINDOW_START if window_start is None else float(window_start)
+    runs = {c: cosimulate(law, fmi, sc, gains, coupling=c) for c in COUPLINGS}
+    gs, ja = runs["gauss-seidel"], runs["jacobi"]
+    n = gs.n
+    out: dict[str, object] = {
+        "law": law, "fmi": fmi, "scenario": getattr(sc, "name", None), "Ts": gs.meta["Ts"], "T": gs.meta["T"],
+        "window_start": w0,
+        "max_dq": [float(np.max(np.abs(ja.q[:, j] - gs.q[:, j]))) for j in range(n)],
+    }  # fmt: skip
+    win = gs.t >= w0 - 1e-12 * max(1.0, abs(w0))
+    out["settling_time"] = {c: [settle_time(r.t, r.e[:, j], SETTLE_TOL) for j in range(n)] for c, r in runs.items()}
+    out["steady_s"] = {c: [float(np.max(np.abs(r.s[win, j]))) for j in range(n)] for c, r in runs.items()}
+    out["rms_error"] = {c: [joint_metrics(r, window_start=w0)[f"q{j + 1}"]["rms_error"] for j in range(n)]
+                        for c, r in runs.items()}  # fmt: skip
+    return out
+
+
 def _loop(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: float, K: int,
-          progress: Callable[[int, int], None] | None) -> float:  # fmt: skip
+          progress: Callable[[int, int], None] | None, coupling: str = "gauss-seidel",
+          tk: list[float] | None = None, hk: list[float] | None = None) -> float:  # fmt: skip
     """The step loop; returns its wall time (s). X[0] holds the initial plant state.
 
     Values are read and written in place in the rows of X and Y through
     pointer objects whose address is moved each step; every FMI status is
     checked (any non-OK status stops the loop with the FMU's message).
+    `coupling` is the exchange order of `cosimulate`, `tk` the times t_k (default k·Ts), `hk` the step
+    sizes (default Ts).
     """
+    if tk is None:
+        tk = (np.arange(K + 1) * Ts).tolist()
+    if hk is None:
+        hk = [Ts] * K
+    if coupling == "jacobi":
+        return _loop_jacobi(ctrl, plant, X, Y, K, progress, tk, hk)
     c_in, _ = ctrl.vrs(_STATE)  # controller inputs q[1], q[2], qdot[1], qdot[2]
     c_out, _ = ctrl.vrs(_CTRL_OUTPUTS)
     p_in, _ = plant.vrs(_TAU)
@@ -485,7 +595,6 @@ def _loop(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: float, K:
     n2, n4, ny = ct.c_size_t(2), ct.c_size_t(4), ct.c_size_t(Y.shape[1])
     x0, y0, xs, ys = X.ctypes.data, Y.ctypes.data, X.strides[0], Y.strides[0]
     xk, yk, xn = ct.c_void_p(x0), ct.c_void_p(y0), ct.c_void_p(x0 + xs)  # rows k, k and k + 1
-    tk = (np.arange(K + 1) * Ts).tolist()  # t_k = k Ts, as in ntsmc.simulate and the C loop
     chunk = 1000 if progress is not None else K + 1
     fmi2 = ctrl.fmi == 2
     if fmi2:
@@ -503,11 +612,11 @@ def _loop(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: float, K:
                     raise ctrl.failure(f"setting q, qdot / getting the outputs at t = {tk[k]:.17g} s")
                 if k == K:
                     break
-                t = tk[k]
-                if c_step(cc, t, Ts, no_set):
+                t, h = tk[k], hk[k]
+                if c_step(cc, t, h, no_set):
                     raise ctrl.failure(f"the step from t = {t:.17g} s")
                 xn.value = x0 + (k + 1) * xs
-                if p_set(pc, p_in, n2, yk) or p_step(pc, t, Ts, no_set) or p_get(pc, p_out, n4, xn):
+                if p_set(pc, p_in, n2, yk) or p_step(pc, t, h, no_set) or p_get(pc, p_out, n4, xn):
                     raise plant.failure(f"the step from t = {t:.17g} s")
         else:
             for k in range(k0, k1):
@@ -516,16 +625,85 @@ def _loop(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: float, K:
                     raise ctrl.failure(f"setting q, qdot / getting the outputs at t = {tk[k]:.17g} s")
                 if k == K:
                     break
-                t = tk[k]
-                if c_step(cc, t, Ts, no_set_b, ev, term, early, lst):
+                t, h = tk[k], hk[k]
+                if c_step(cc, t, h, no_set_b, ev, term, early, lst):
                     raise ctrl.failure(f"the step from t = {t:.17g} s")
                 xn.value = x0 + (k + 1) * xs
-                if (p_set(pc, p_in, n2, yk, n2) or p_step(pc, t, Ts, no_set_b, ev, term, early, lst)
+                if (p_set(pc, p_in, n2, yk, n2) or p_step(pc, t, h, no_set_b, ev, term, early, lst)
                         or p_get(pc, p_out, n4, xn, n4)):
                     raise plant.failure(f"the step from t = {t:.17g} s")
         if progress is not None:
             progress(min(k1, K), K)
     return time.perf_counter() - start
+
+
+def _loop_jacobi(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, K: int,
+                 progress: Callable[[int, int], None] | None, tk: list[float], hk: list[float]) -> float:  # fmt: skip
+    """Jacobi order: at t_0 set q(t_0) and read τ_0; then per step: doStep both, read every output, set every input.
+
+    Row k of Y holds the controller's τ and z read at t_k before q(t_k) is set
+    (from the measurement of t_k−1 for k ≥ 1), and its s, e, ė read after;
+    row k of X the plant state.
+    """
+    c_in, _ = ctrl.vrs(_STATE)
+    c_out, _ = ctrl.vrs(_CTRL_OUTPUTS)
+    p_in, _ = plant.vrs(_TAU)
+    p_out, _ = plant.vrs(_STATE)
+    cc, c_set, c_get, c_step = ctrl.raw()
+    pc, p_set, p_get, p_step = plant.raw()
+    n2, n4, ny = ct.c_size_t(2), ct.c_size_t(4), ct.c_size_t(Y.shape[1])
+    x0, y0, xs, ys = X.ctypes.data, Y.ctypes.data, X.strides[0], Y.strides[0]
+    xk, yk = ct.c_void_p(x0), ct.c_void_p(y0)
+    W = np.empty_like(Y)  # the outputs read once q(t_k) is set: s, e, edot of the state at t_k
+    w0, ws = W.ctypes.data, W.strides[0]
+    wk = ct.c_void_p(w0)
+    chunk = 1000 if progress is not None else K + 1
+    if ctrl.fmi == 2:
+        no_set = ct.c_int(1)
+
+        def step(f: Callable[..., int], c: ct.c_void_p, t: float, h: float) -> int:
+            return f(c, t, h, no_set)
+    else:
+        no_set_b, last = ct.c_bool(True), ct.c_double()
+        ev, term, early, lst = ct.byref(ct.c_bool()), ct.byref(ct.c_bool()), ct.byref(ct.c_bool()), ct.byref(last)
+
+        def step(f: Callable[..., int], c: ct.c_void_p, t: float, h: float) -> int:
+            return f(c, t, h, no_set_b, ev, term, early, lst)
+
+    def sized(n: ct.c_size_t) -> tuple[object, ...]:
+        return () if ctrl.fmi == 2 else (n,)  # FMI 3 get/set take the number of values as well
+
+    e2, e4, ey = sized(n2), sized(n4), sized(ny)
+    start = time.perf_counter()
+    # initial exchange (the engines' initialization): q(t_0) into the controller, τ_0 into the plant
+    if c_set(cc, c_in, n4, xk, *e4) or c_get(cc, c_out, ny, yk, *ey):
+        raise ctrl.failure("setting q, qdot / getting the outputs at t = 0 s")
+    if p_set(pc, p_in, n2, yk, *e2):
+        raise plant.failure("setting tau at t = 0 s")
+    W[0] = Y[0]
+    for k0 in range(0, K, chunk):
+        k1 = min(k0 + chunk, K)
+        for k in range(k0, k1):
+            t, h = tk[k], hk[k]
+            if step(c_step, cc, t, h):
+                raise ctrl.failure(f"the step from t = {t:.17g} s")
+            if step(p_step, pc, t, h):
+                raise plant.failure(f"the step from t = {t:.17g} s")
+            xk.value, yk.value = x0 + (k + 1) * xs, y0 + (k + 1) * ys
+            if c_get(cc, c_out, ny, yk, *ey):  # outputs at t_k+1, inputs still q(t_k)
+                raise ctrl.failure(f"getting the outputs at t = {tk[k + 1]:.17g} s")
+            if p_get(pc, p_out, n4, xk, *e4):
+                raise plant.failure(f"getting q, qdot at t = {tk[k + 1]:.17g} s")
+            wk.value = w0 + (k + 1) * ws
+            if c_set(cc, c_in, n4, xk, *e4) or c_get(cc, c_out, ny, wk, *ey):
+                raise ctrl.failure(f"setting q, qdot / getting the outputs at t = {tk[k + 1]:.17g} s")
+            if p_set(pc, p_in, n2, yk, *e2):
+                raise plant.failure(f"setting tau at t = {tk[k + 1]:.17g} s")
+        if progress is not None:
+            progress(k1, K)
+    wall = time.perf_counter() - start
+    Y[:, 2:8] = W[:, 2:8]  # s, e, edot (see _CTRL_OUTPUTS)
+    return wall
 
 
 def iter_fmus() -> Iterator[tuple[str, int, Path]]:

@@ -6,10 +6,10 @@ of docs/equations.md at C speed) and pointwise access to the C laws
 tests and the verification suite can compare the C implementation with the
 independent Python one in ntsmc.laws.
 
-Parameters use the Python laws' keyword names (beta1, beta2, alpha, lam, k1,
-k2, eps_guard, eta, boundary_layer, beta, eta1, eta2, gamma, phi); vector
-gains take a scalar (both joints) or one value per joint; what is not given
-takes the C core's defaults (Table 1; NTSMC η = 15, boundary layer 0.05).
+Parameters use the registry's keys (ntsmc.registry: beta1, beta2, alpha, lambda,
+k1, k2, eps_guard, eta, boundary_layer, beta, eta1, eta2, gamma, phi); per-joint
+gains take a scalar (both joints) or one value per joint; what is not given takes
+the C core's defaults (Table 1; NTSMC η = 15, boundary layer 0.05).
 The shared library is built on first use by `ntsmc.build.ensure_built`;
 the environment variable NTSMC_CORE_LIB, when set, names a shared library
 to load instead (a sanitizer or debug build of the same sources).
@@ -18,36 +18,30 @@ to load instead (a sanitizer or debug build of the same sources).
 from __future__ import annotations
 
 import ctypes as ct
-import math
 import os
+import weakref
 from functools import lru_cache
-from typing import Mapping, Sequence, Union
+from typing import Callable, Mapping, Sequence, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ntsmc.models import DISTURBANCE_AMPLITUDE, DISTURBANCE_FREQUENCY, ArmParams
+from ntsmc.models import ArmParams
 from ntsmc.references import SineReference
+from ntsmc.registry import (
+    DISTURBANCE_AMPLITUDE,
+    DISTURBANCE_FREQUENCY,
+    GAINS,
+    LAW_IDS,
+    N_JOINTS,
+    SURFACE_GAINS,
+    get_law,
+    law_gains,
+)
+from ntsmc.simulate import Diverged, SimulationResult
 
 Array = NDArray[np.float64]
-N = 2  # NTSMC_N: the C core is written for the two-link arm's two joints
-
-LAW_IDS = {"st-ntsmc": 0, "ntsmc-sign": 1, "ntsmc-sat": 2, "ntsmc-smooth": 3, "c-tsmc": 4}
-
-_SURFACE_KEYS = ("beta1", "beta2", "alpha", "lam", "eps_guard")
-# The keyword arguments each Python law accepts (ntsmc.laws), so that a gain
-# meant for another law is an error here too instead of being ignored.
-LAW_KEYS: dict[str, tuple[str, ...]] = {
-    "st-ntsmc": _SURFACE_KEYS + ("k1", "k2"),
-    "ntsmc-sign": _SURFACE_KEYS + ("eta", "boundary_layer"),
-    "ntsmc-sat": _SURFACE_KEYS + ("eta", "boundary_layer"),
-    "ntsmc-smooth": _SURFACE_KEYS + ("eta", "boundary_layer"),
-    "c-tsmc": ("beta", "eta1", "eta2", "gamma", "phi"),
-}
-_VECTOR_KEYS = ("beta1", "beta2", "eta", "beta", "eta1", "eta2")
-# k1, k2 are per-joint in ntsmc.laws but one scalar each in the C core's struct.
-_SCALAR_KEYS = {"alpha": "alpha", "lam": "lambda", "eps_guard": "eps_guard", "k1": "k1", "k2": "k2",
-                "boundary_layer": "boundary_layer", "gamma": "gamma", "phi": "phi"}  # fmt: skip
+N = N_JOINTS  # NTSMC_N: the C core is written for the two-link arm's two joints
 
 _Vec = ct.c_double * N
 
@@ -59,7 +53,7 @@ class LawParamsC(ct.Structure):
         ("law", ct.c_int),
         ("beta1", _Vec), ("beta2", _Vec), ("alpha", ct.c_double), ("lambda", ct.c_double),
         ("eps_guard", ct.c_double),
-        ("k1", ct.c_double), ("k2", ct.c_double),
+        ("k1", _Vec), ("k2", _Vec),
         ("eta", _Vec), ("boundary_layer", ct.c_double),
         ("beta", _Vec), ("eta1", _Vec), ("eta2", _Vec), ("gamma", ct.c_double), ("phi", ct.c_double),
     ]  # fmt: skip
@@ -109,6 +103,7 @@ def _lib() -> ct.CDLL:
     lib = ct.CDLL(path)
     sigs = {
         "ntsmc_law_params_default": (None, [ct.POINTER(LawParamsC)]),
+        "ntsmc_arm_params_default": (None, [ct.POINTER(ArmParamsC)]),
         "ntsmc_law_params_check": (ct.c_int, [ct.POINTER(LawParamsC), ct.c_char_p, ct.c_size_t]),
         "ntsmc_arm_params_check": (ct.c_int, [ct.POINTER(ArmParamsC), ct.c_char_p, ct.c_size_t]),
         "ntsmc_loop_config_check": (ct.c_int, [ct.POINTER(LoopConfigC), ct.c_char_p, ct.c_size_t]),
@@ -128,6 +123,11 @@ def _lib() -> ct.CDLL:
         fn.restype = res
         fn.argtypes = args
     return lib
+
+
+def load() -> None:
+    """Load (building if needed) the C core now, e.g. in a worker before its first run."""
+    _lib()
 
 
 def _ptr(a: Array) -> "ct._Pointer[ct.c_double]":
@@ -153,33 +153,38 @@ def _raise_check(rc: int, buf: ct.Array[ct.c_char]) -> None:
 ParamValue = Union[float, Sequence[float], Array]
 
 
-def law_params(law: str, params: Mapping[str, ParamValue] | None = None, *, keys: Sequence[str] | None = None) -> LawParamsC:
-    """The C parameter struct for `law` with `params` over the core's defaults, validated by the C check.
+def law_params(law: str, params: Mapping[str, ParamValue] | None = None, *,
+               keys: Sequence[str] | None = None) -> LawParamsC:
+    """The C parameter struct for `law` with `params` (registry keys) over the core's defaults.
 
-    Raises ValueError for an unknown law, a key the law does not take, a
-    malformed value, or a value the C core refuses (its message names the
-    parameter and its allowed range).
+    The values are validated by the registry (ntsmc.registry.law_gains) and again by
+    the C core's own check, which is the core's guarantee. Raises ValueError for an
+    unknown law, a key the law does not take, a malformed value, or a value out of range.
     """
-    if law not in LAW_IDS:
-        raise ValueError(f"law must be one of {', '.join(LAW_IDS)}; got {law!r}")
-    allowed = tuple(keys) if keys is not None else LAW_KEYS[law]
+    spec = get_law(law)
+    if keys is not None:  # a subset of the law's gains (the surface alone)
+        bad = sorted(set(params or {}) - set(keys))
+        if bad:
+            raise ValueError(f"{', '.join(bad)} is not a surface parameter; they are {', '.join(keys)}")
+    gains = law_gains(spec, params)
     p = LawParamsC()
     _lib().ntsmc_law_params_default(ct.byref(p))
-    p.law = LAW_IDS[law]
-    for key, value in (params or {}).items():
-        if key not in allowed:
-            raise ValueError(f"law {law!r} takes no parameter {key!r}; it takes {', '.join(allowed)}")
-        if key in _VECTOR_KEYS:
-            getattr(p, key)[:] = _vec(key, value).tolist()
+    p.law = spec.id
+    for key, value in gains.items():
+        if GAINS[key].shape == "joint":
+            getattr(p, key)[:] = list(value)  # type: ignore[arg-type]
         else:
-            v = _vec(key, value)
-            if v[0] != v[1] and not (math.isnan(v[0]) and math.isnan(v[1])):
-                raise ValueError(
-                    f"{key} must be one value for both joints in the C core (FMU), got {v.tolist()}"
-                )
-            setattr(p, _SCALAR_KEYS[key], float(v[0]))
+            setattr(p, key, float(value))  # type: ignore[arg-type]
     check_params(p)
     return p
+
+
+def core_defaults() -> tuple[LawParamsC, ArmParamsC]:
+    """The C core's own defaults (ntsmc_law_params_default, ntsmc_arm_params_default), to compare with the registry."""
+    p, a = LawParamsC(), ArmParamsC()
+    _lib().ntsmc_law_params_default(ct.byref(p))
+    _lib().ntsmc_arm_params_default(ct.byref(a))
+    return p, a
 
 
 def check_params(p: LawParamsC) -> None:
@@ -215,9 +220,9 @@ def surface(params: Mapping[str, ParamValue] | LawParamsC | None, t: float, eps:
             deps: ArrayLike) -> tuple[Array, Array]:
     """(s, A) of the surface (3) and (21), with the eps_guard rule, from the C core.
 
-    params: the surface keys (beta1, beta2, alpha, lam, eps_guard) or a struct.
+    params: the surface keys (beta1, beta2, alpha, lambda, eps_guard) or a struct.
     """
-    p = params if isinstance(params, LawParamsC) else law_params("st-ntsmc", params, keys=_SURFACE_KEYS)
+    p = params if isinstance(params, LawParamsC) else law_params("st-ntsmc", params, keys=SURFACE_GAINS)
     e, de = _vec("eps", eps), _vec("deps", deps)
     s, A = np.empty(N), np.empty(N)
     _lib().ntsmc_surface(ct.byref(p), float(t), _ptr(e), _ptr(de), _ptr(s), _ptr(A))
@@ -291,6 +296,60 @@ def reference_eval(r: SineReference, t: float) -> tuple[Array, Array, Array]:
     return qd, vd, ad
 
 
+_OUT_KEYS = ("t", "q", "qdot", "e", "edot", "s", "u", "z")
+_OUT_COLS = 1 + N * (len(_OUT_KEYS) - 1)  # doubles per row of one closed-loop result
+
+
+class _ResultMemory:
+    """Memory for closed-loop results, reused once the arrays of an earlier result are gone.
+
+    A 10 s run's arrays are 12 MB; allocated afresh, every run page-faults them
+    in again (the kernel hands out zeroed pages), which costs about a fifth of
+    the loop itself. Each result is a set of views of one block `mem` kept here,
+    reached through a per-result ndarray `token` that every view holds as its
+    base: when the caller drops the last array of a result the token dies (its
+    weak reference clears) and the block serves the next result. Holds at most
+    `slots` blocks (memory that stays allocated after the results are freed).
+    """
+
+    def __init__(self, slots: int = 2) -> None:
+        import threading
+
+        self._slots = slots
+        self._lock = threading.Lock()
+        # (block, weak reference to the token of the result using it; dead = free)
+        self._blocks: list[tuple[Array, Callable[[], object]]] = []
+
+    def views(self, rows: int) -> tuple[Array, dict[str, Array]]:
+        """(token, arrays) of a result of `rows` rows (uninitialised): t (rows,), the others (rows, N),
+        in the order of _OUT_KEYS, all views of the 1-d `token`."""
+        size = rows * _OUT_COLS
+        with self._lock:
+            free = [i for i, (_, user) in enumerate(self._blocks) if user() is None]
+            slot = next((i for i in free if self._blocks[i][0].size == size), None)
+            if slot is not None:
+                mem = self._blocks[slot][0]
+            else:
+                mem = np.empty(size)
+                slot = len(self._blocks) if len(self._blocks) < self._slots else (free[0] if free else None)
+                if slot == len(self._blocks):
+                    self._blocks.append((mem, _dead))
+            token = np.frombuffer(memoryview(mem), dtype=np.float64)
+            if slot is not None:  # else every block is in use: this one lives and dies with its result
+                self._blocks[slot] = (mem, weakref.ref(token))
+        out = {"t": token[:rows]}
+        for j, key in enumerate(_OUT_KEYS[1:]):
+            out[key] = token[rows * (1 + N * j) : rows * (1 + N * (j + 1))].reshape(rows, N)
+        return token, out
+
+
+def _dead() -> None:
+    return None
+
+
+_RESULT_MEMORY = _ResultMemory()
+
+
 def closed_loop(
     law: str,
     params: Mapping[str, ParamValue] | None,
@@ -316,7 +375,8 @@ def closed_loop(
     τ_d at the stage times; F and τ_d of (49) are switched and scaled as in
     ArmPlant. Returns arrays t (n_steps+1,) and q, qdot, e, edot, s, u, z
     (n_steps+1, 2); row k is the state at t_k and the u, s, z computed there
-    (the last row's u, s are computed, not applied).
+    (the last row's u, s are computed, not applied). The arrays are views of one
+    block, which serves a later call again once all of them are gone.
 
     ValueError for invalid parameters (the C check's message);
     FloatingPointError if the state stops being finite.
@@ -340,17 +400,24 @@ def closed_loop(
     buf = ct.create_string_buffer(_MSG_LEN)
     _raise_check(lib.ntsmc_loop_config_check(ct.byref(cfg), buf, _MSG_LEN), buf)
     rows = int(n_steps) + 1
-    out = {"t": np.empty(rows)}
-    for key in ("q", "qdot", "e", "edot", "s", "u", "z"):
-        out[key] = np.empty((rows, N))
-    rc = lib.ntsmc_closed_loop(ct.byref(cfg), int(n_steps), *(_ptr(out[k]) for k in
-                               ("t", "q", "qdot", "e", "edot", "s", "u", "z")))  # fmt: skip
+    token, out = _RESULT_MEMORY.views(rows)
+    out["t"].fill(np.nan)  # the C loop writes t[k] once row k is complete: NaN marks the rows it never did
+    rc = lib.ntsmc_closed_loop(ct.byref(cfg), int(n_steps), *(_ptr(out[k]) for k in _OUT_KEYS))
     if rc != 0:
         # det M0 = l1² l2² m2 (m1 + m2 sin² q2) > 0 for every finite q: a singular M0 means the state diverged
-        raise FloatingPointError(f"the closed loop diverged (law {law}): the state stopped being finite, "
-                                 "so the nominal M0 could no longer be inverted")
-    finite = np.isfinite(out["q"]).all(axis=1) & np.isfinite(out["qdot"]).all(axis=1)
-    if not finite.all():
-        k = int(np.argmin(finite))
-        raise FloatingPointError(f"the closed loop diverged at t = {out['t'][k]:.6g} s (law {law})")
+        k = int(np.argmax(np.isnan(out["t"])))  # the row whose law failed: the rows before it are the loop's
+        part = {key: out[key][:k] for key in ("q", "qdot", "e", "edot", "s", "z")}
+        partial = SimulationResult(t=out["t"][:k], tau=out["u"][:k], **part,
+                                   meta={"engine": "native", "law": law, "Ts": float(Ts), "T": (k - 1) * float(Ts)})
+        raise Diverged(f"the closed loop diverged at t = {k * float(Ts):.6g} s (law {law}): the state stopped being "
+                       "finite, so the nominal M0 could no longer be inverted", k * float(Ts), partial)
+    # q and qdot are adjacent in the block: one pass over both, the row only on failure
+    if not np.isfinite(token[rows : rows * (1 + 2 * N)]).all():
+        finite = np.isfinite(out["q"]).all(axis=1) & np.isfinite(out["qdot"]).all(axis=1)
+        k = int(np.argmin(finite))  # the first row whose state is not finite: rows before it are the loop's
+        part = {key: out[key][:k] for key in ("q", "qdot", "e", "edot", "s", "z")}
+        partial = SimulationResult(t=out["t"][:k], tau=out["u"][:k], **part,
+                                   meta={"engine": "native", "law": law, "Ts": float(Ts), "T": (k - 1) * float(Ts)})
+        raise Diverged(f"the closed loop diverged at t = {out['t'][k]:.6g} s (law {law})", float(out["t"][k]),
+                       partial)
     return out

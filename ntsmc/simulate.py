@@ -58,6 +58,18 @@ class SimulationResult:
     def n(self) -> int:
         return int(self.q.shape[1])
 
+    def every(self, step: int) -> "SimulationResult":
+        """Every `step`-th row (the first one included; the last one too, so the end of the run is kept)."""
+        if isinstance(step, bool) or not isinstance(step, int) or step < 1:
+            raise ValueError(f"every must be an integer >= 1, got {step!r}")
+        if step == 1:
+            return self
+        idx = np.arange(0, len(self.t), step)
+        if idx[-1] != len(self.t) - 1:
+            idx = np.append(idx, len(self.t) - 1)
+        arrays = {name: getattr(self, name)[idx] for name in CSV_COLUMNS}
+        return SimulationResult(**arrays, meta={**self.meta, "every": step})
+
     def columns(self) -> dict[str, Array]:
         """Flat columns t, q1, q2, …, qdot1, …, z_n in the project's CSV order."""
         cols: dict[str, Array] = {"t": self.t}
@@ -68,13 +80,22 @@ class SimulationResult:
         return cols
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write the columns as CSV with a header row (full double precision)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        cols = self.columns()
-        data = np.column_stack(list(cols.values()))
-        np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.17g")
-        return path
+        """Write the columns as CSV with a header row (ntsmc.output: every value reads back bit for bit)."""
+        from ntsmc.output import write_result
+
+        return write_result(self, path, "csv")
+
+    def to_parquet(self, path: str | Path) -> Path:
+        """Write the columns as a Parquet file of float64 columns (ntsmc.output)."""
+        from ntsmc.output import write_result
+
+        return write_result(self, path, "parquet")
+
+    def save(self, path: str | Path) -> Path:
+        """Write the columns as Parquet if the name ends in .parquet or .pq, else as CSV."""
+        from ntsmc.output import write_result
+
+        return write_result(self, path)
 
     def to_npz(self, path: str | Path) -> Path:
         """Write every array (and the metadata as JSON) to a compressed NPZ file."""
@@ -98,14 +119,39 @@ class SimulationResult:
 
     @classmethod
     def from_csv(cls, path: str | Path) -> "SimulationResult":
-        """Read a file written by `to_csv`."""
-        with open(path) as fh:
-            header = fh.readline().strip().split(",")
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-        col = {name: data[:, i] for i, name in enumerate(header)}
-        n = sum(1 for h in header if h.startswith("q") and h[1:].isdigit())
+        """Read a file written by `to_csv` (or, by its suffix, `to_parquet`)."""
+        from ntsmc.output import read_columns
+
+        col = read_columns(path)
+        n = sum(1 for h in col if h.startswith("q") and h[1:].isdigit())
         arrays = {name: np.column_stack([col[f"{name}{i + 1}"] for i in range(n)]) for name in CSV_COLUMNS[1:]}
         return cls(t=col["t"], **arrays)
+
+
+class Diverged(FloatingPointError):
+    """The closed loop stopped being finite at time `t`; `result` holds the rows before it (None if unknown)."""
+
+    def __init__(self, message: str, t: float, result: "SimulationResult | None") -> None:
+        super().__init__(message)
+        self.t = t
+        self.result = result
+
+
+# The arrays of one result (t and seven 2-column arrays) may take at most this much memory. A run
+# above it (T = 1e9 s, or Ts = 1e-12 s) is refused before anything is allocated.
+MAX_RESULT_BYTES = 4 * 2**30
+BYTES_PER_SAMPLE = 8 * (1 + 7 * 2)
+
+
+def check_run_size(T: float, Ts: float, n_joints: int = 2) -> int:
+    """The number of samples round(T/Ts); ValueError naming the figure and the way out above MAX_RESULT_BYTES."""
+    samples = T / Ts
+    need = (samples + 1) * 8 * (1 + 7 * n_joints)
+    if not math.isfinite(need) or need > MAX_RESULT_BYTES:
+        raise ValueError(f"a run of T = {T:g} s at Ts = {Ts:g} s has {samples:.3g} samples ({need / 2**30:.3g} GiB of "
+                         f"results), above the {MAX_RESULT_BYTES / 2**30:g} GiB limit: use a larger --Ts or a "
+                         "shorter --T")
+    return int(round(samples))
 
 
 def n_substeps(Ts: float, h: float | None) -> int:
@@ -183,7 +229,11 @@ def simulate(
         if progress is not None and k % 1000 == 0:
             progress(k, K)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-            raise FloatingPointError(f"the closed loop diverged at t = {t:.6g} s (q = {q.tolist()}, qdot = {qd.tolist()})")
+            rows = {name: a[: k + 1] for name, a in out.items()}
+            partial = SimulationResult(t=tt[: k + 1], **rows, meta={"engine": "python", "law": law.name, "Ts": Ts,
+                                                                    "n_sub": N, "T": k * Ts})
+            raise Diverged(f"the closed loop diverged at t = {tt[k + 1]:.6g} s (q = {q.tolist()}, qdot = "
+                           f"{qd.tolist()})", float(tt[k + 1]), partial)
     if progress is not None:
         progress(K, K)
     return SimulationResult(t=tt, **out, meta={"engine": "python", "law": law.name, "Ts": Ts, "n_sub": N, "T": K * Ts})

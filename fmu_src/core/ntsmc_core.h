@@ -26,7 +26,7 @@ typedef struct {
     /* surface (3) */
     double beta1[NTSMC_N], beta2[NTSMC_N], alpha, lambda, eps_guard;
     /* ST-NTSMC (30) */
-    double k1, k2;
+    double k1[NTSMC_N], k2[NTSMC_N];
     /* NTSMC (20) */
     double eta[NTSMC_N], boundary_layer;
     /* C-TSMC (52) */
@@ -95,6 +95,21 @@ void ntsmc_arm_accel(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t
 /* n_sub classic RK4 steps of size Ts/n_sub with tau held; state x = (q1, q2, qdot1, qdot2). */
 void ntsmc_arm_rk4(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
                    int n_sub, const double tau[NTSMC_N], double x[2 * NTSMC_N]);
+
+/* The disturbance tau_d of an RK4 call's last stage time, kept for the first stage
+ * of the next call when it falls on the same time with the same (49) terms (all
+ * compared bit for bit, so a stale memo is never used: it only misses). */
+typedef struct {
+    int valid;                     /* 0: empty */
+    double t, amplitude, frequency; /* the key */
+    double d[NTSMC_N];             /* tau_d(t) */
+} ntsmc_rk4_memo;
+
+/* ntsmc_arm_rk4 reusing and updating *memo (set memo->valid = 0 before the first
+ * call): the same x, bit for bit, with one tau_d evaluation fewer per call when
+ * consecutive calls meet at the same time. */
+void ntsmc_arm_rk4_memo(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
+                        int n_sub, const double tau[NTSMC_N], double x[2 * NTSMC_N], ntsmc_rk4_memo *memo);
 
 /* Whole sampled-data closed loop (docs/equations.md, "Sampled-data loop"): n_steps
  * controller steps; every output array has (n_steps + 1) rows of NTSMC_N columns
