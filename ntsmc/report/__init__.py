@@ -25,8 +25,8 @@ import numpy as np
 
 from ntsmc import __version__
 from ntsmc.atomic import write_text
-from ntsmc.provenance import code_version
 from ntsmc.metrics import REACH_TOL, RMS_WINDOW_START, SETTLE_TOL, joint_metrics
+from ntsmc.provenance import code_version
 from ntsmc.report.figures import Figure
 from ntsmc.reproduce import CONTROLLERS, LABELS
 from ntsmc.simulate import SimulationResult

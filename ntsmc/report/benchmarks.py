@@ -49,6 +49,7 @@ def headlines(results: Mapping[str, Any]) -> list[dict[str, Any]]:
     """One row per headline figure: what, script, measured (text), target (text), meets, ratio (measured/limit)."""
     rows: list[dict[str, Any] | None] = []
     for name, rec in results.items():
+        first = len(rows)
         own = rec.get("headline") if isinstance(rec, Mapping) else None
         if isinstance(own, list):
             for h in own:
@@ -104,18 +105,40 @@ def headlines(results: Mapping[str, Any]) -> list[dict[str, Any]]:
             for fmi in ("fmi2", "fmi3"):
                 dostep = _get(rec, "dostep", fmi)
                 if isinstance(dostep, Mapping) and dostep:
-                    worst = max(dostep.items(), key=lambda kv: _get(kv[1], "doStep_ns") or 0.0)
+                    # {law: figures} or, with a baseline measured side by side, {law: {"current": figures, ...}}
+                    laws = {
+                        law: (v.get("current", v) if isinstance(v, Mapping) else {})
+                        for law, v in dostep.items()
+                        if law != "plant"  # the plant FMU's doStep is no controller figure
+                    }
+                    worst = max(laws.items(), key=lambda kv: _get(kv[1], "doStep_ns") or 0.0)
+                    cpu = _get(worst[1], "doStep_cpu_ns")
+                    detail = f"slowest law, {worst[0]}" + (f"; CPU time {num(cpu, 'ns')}" if cpu is not None else "")
                     rows.append(
                         _row(
-                            f"controller doStep, {fmi.upper()[:3]} {fmi[3:]}",
+                            f"controller doStep, FMI {fmi[3:]}",
                             "bench_fmu.py",
                             _get(worst[1], "doStep_ns"),
                             "ns",
                             targets.get("doStep_ns"),
                             "max",
-                            f"slowest law, {worst[0]}",
+                            detail,
                         )
                     )
+                    st = laws.get("st-ntsmc", {})
+                    if targets.get("cycle_ns_st_ntsmc") is not None and _get(st, "cycle_ns") is not None:
+                        cpu = _get(st, "cycle_cpu_ns")
+                        rows.append(
+                            _row(
+                                f"ST-NTSMC per-step cycle, FMI {fmi[3:]}",
+                                "bench_fmu.py",
+                                _get(st, "cycle_ns"),
+                                "ns",
+                                targets.get("cycle_ns_st_ntsmc"),
+                                "max",
+                                f"CPU time {num(cpu, 'ns')}" if cpu is not None else "",
+                            )
+                        )
             for key, what, tkey in (
                 ("fmpy", "10 s loop of two FMUs through fmpy", "fmpy_loop_s"),
                 ("container", "10 s loop in fmpy's container FMU", "container_s"),
@@ -130,6 +153,16 @@ def headlines(results: Mapping[str, Any]) -> list[dict[str, Any]]:
                             targets.get(tkey),
                         )
                     )
+        elif name == "simulate":
+            rows.append(
+                _row(
+                    "ntsmc simulate, 10 s to CSV",
+                    "bench_simulate.py",
+                    _get(rec, "median_s", "csv"),
+                    "s",
+                    _get(rec, "target_csv_s"),
+                )
+            )
         elif name == "native":
             per = [r for r in (_get(rec, "rows") or []) if isinstance(r, Mapping) and "median_s" in r]
             if per:
@@ -145,4 +178,19 @@ def headlines(results: Mapping[str, Any]) -> list[dict[str, Any]]:
                         f"slowest law, {worst.get('law')}",
                     )
                 )
+        load = _load(rec)
+        for r in rows[first:]:
+            if r is not None:
+                r["load"] = load
     return [r for r in rows if r is not None]
+
+
+def _load(rec: Any) -> str:
+    """The machine's 1-minute load average when the record was measured ("—" if it does not say)."""
+    for key in ("load_average_before_after", "dostep_load_average_before_after"):
+        v = _get(rec, key)
+        while isinstance(v, list) and v:
+            v = v[0]
+        if isinstance(v, (int, float)):
+            return num(float(v))
+    return "—"

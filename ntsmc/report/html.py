@@ -231,12 +231,13 @@ Varying inputs: {{ s.varying_inputs | join(', ') or 'none' }}.</p>
 {% set bench = r.parts.get('benchmarks') %}
 {% if bench and bench.ok %}{% set rows = bench_rows(bench.data) %}
 <section id="benchmarks"><h2>Benchmarks</h2>
-<p>The latest committed figures of the scripts in <code>benchmarks/</code> (medians; they were measured on a shared
-2-core machine, see each record).</p>
-<div class="wide"><table><tr><th>what</th><th>script</th><th>measured</th><th>target</th><th>meets it</th></tr>
+<p>The latest committed figures of the scripts in <code>benchmarks/</code>: wall-clock medians on a 2-core machine
+shared with other work; <i>load</i> is its 1-minute load average when the figure was measured (above 2, wall
+times include waiting for a core: the CPU time, where the record has it, is the cost itself).</p>
+<div class="wide"><table><tr><th>what</th><th>script</th><th>measured</th><th>target</th><th>meets it</th><th>load</th></tr>
 {% for b in rows %}<tr><td>{{ b.what }}</td><td><code>{{ b.script }}</code></td><td class="n">{{ b.measured_text }}</td>
 <td class="n">{{ b.target_text }}</td>
-<td class="{{ '' if b.meets is none else ('holds' if b.meets else 'fails') }}">{{ '—' if b.meets is none else ('yes' if b.meets else 'NO') }}</td></tr>{% endfor %}
+<td class="{{ '' if b.meets is none else ('holds' if b.meets else 'fails') }}">{{ '—' if b.meets is none else ('yes' if b.meets else 'NO') }}</td><td class="n">{{ b.load }}</td></tr>{% endfor %}
 </table></div>
 {{ fig('benchmarks') }}
 <p>Raw records: {% for name, b in bench.data.items() %}<a download="{{ name }}.json" href="{{ data_uri(b) }}">{{ name }}.json</a>{% if not loop.last %} · {% endif %}{% endfor %}.</p>
