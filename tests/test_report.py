@@ -130,7 +130,7 @@ def test_time_bounds_of_the_theorems_are_recorded(report_dir: Path) -> None:
     data = json.loads((report_dir / "report.json").read_text())
     bounds = data["parts"]["reproduction"]["data"]["time_bounds"]["st-ntsmc"]
     kinds = {b["theorem"] for b in bounds}
-    assert {"Theorem 9 (46)", "Theorem 4 (6), derived", "measured"} <= kinds
+    assert {"Theorem 9 (46)", "Theorem 4 (6), closed form", "measured"} <= kinds
     t_r = next(b["t"] for b in bounds if b["theorem"] == "measured")
     t4 = next(b["t"] for b in bounds if b["theorem"].startswith("Theorem 4"))
     assert 0 < t_r < t4 < 10.0  # the sliding motion's bound starts where s was reached and ends within the run

@@ -280,7 +280,7 @@ def time_bounds(res: SimulationResult, gains: dict[str, Any], reach_tol: float =
         if all(gains.get(k) is not None for k in ("alpha", "beta1", "beta2", "lambda")):
             Ts = theorem4_time_bound(res.e[i_r], float(gains["alpha"]), gains["beta1"], gains["beta2"],
                                      float(gains["lambda"]), t0=t_r)  # fmt: skip
-            out.append({"theorem": "Theorem 4 (6), derived", "row": "e", "t": t_r + Ts if math.isfinite(Ts) else None,
+            out.append({"theorem": "Theorem 4 (6), closed form", "row": "e", "t": t_r + Ts if math.isfinite(Ts) else None,
                         "label": "Thm 4 bound: ε = 0", "what": "ε reaches 0 by",
                         "premise": f"s ≡ 0 from t_r = {t_r:.3g} s (sliding motion (5)); bound T_s = {Ts:.3g} s "
                                    "from ε(t_r)"})  # fmt: skip
