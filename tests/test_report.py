@@ -134,6 +134,10 @@ def test_time_bounds_of_the_theorems_are_recorded(report_dir: Path) -> None:
     t_r = next(b["t"] for b in bounds if b["theorem"] == "measured")
     t4 = next(b["t"] for b in bounds if b["theorem"].startswith("Theorem 4"))
     assert 0 < t_r < t4 < 10.0  # the sliding motion's bound starts where s was reached and ends within the run
+    ntsmc = data["parts"]["reproduction"]["data"]["time_bounds"]["ntsmc-sign"]
+    t7 = next(b["t"] for b in ntsmc if b["theorem"].startswith("Theorem 7"))
+    t7_measured = next(b["t"] for b in ntsmc if b["theorem"] == "measured")
+    assert t7_measured <= t7 < 10.0  # Theorem 7's bound holds on NTSMC's own run
 
 
 def test_junit_has_one_case_per_part(report_dir: Path) -> None:

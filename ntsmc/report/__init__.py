@@ -287,6 +287,46 @@ def time_bounds(res: SimulationResult, gains: dict[str, Any], reach_tol: float =
     return out
 
 
+def matched_perturbation_sup(res: SimulationResult) -> float:
+    """max_i sup_t |d_i| along a run of the paper scenario, with d = M(q)⁻¹(τ_d(t) + F(q, q̇)) of (47)-(49).
+
+    On the paper's arm (nominal model = true arm) this is the perturbation of (2) that enters ṡ of NTSMC (24).
+    """
+    from ntsmc.models import ArmParams, arm_terms, disturbance_49, friction_49
+
+    p = ArmParams()
+    worst = 0.0
+    for k in range(res.t.size):
+        q, qd = res.q[k], res.qdot[k]
+        M, _, _ = arm_terms(p, q, qd)
+        d = np.linalg.solve(M, disturbance_49(float(res.t[k])) + friction_49(q, qd))
+        worst = max(worst, float(np.abs(d).max()))
+    return worst
+
+
+def theorem7_bounds(res: SimulationResult, eta: Any, reach_tol: float = REACH_TOL) -> list[dict[str, Any]]:
+    """Theorem 7's reaching bound T_r ≤ ‖s(0)‖/(λmin(η) − D̄) (27) for an NTSMC run, D̄ its measured sup|d_i|."""
+    from ntsmc.gains import theorem7_reaching_bound
+    from ntsmc.report.figures import reach_index
+
+    dbar = matched_perturbation_sup(res)
+    bound = theorem7_reaching_bound(res.s[0], eta, dbar)
+    eta_min = min(eta) if isinstance(eta, (list, tuple)) else float(eta)
+    out = [{"theorem": "Theorem 7 (27)", "row": "s", "t": bound if math.isfinite(bound) else None,
+            "label": "Thm 7 bound: s = 0", "what": "s reaches 0 by",
+            "premise": f"max_i |d_i| ≤ D̄ (2), with D̄ = {dbar:.3g} the sup along this run (d = M⁻¹(τ_d + F)), "
+                       f"λmin(η) = {eta_min:.3g} > D̄"}]  # fmt: skip
+    i_r = reach_index(res.s, reach_tol)
+    if i_r is not None:
+        out.append({"theorem": "measured", "row": "s", "t": float(res.t[i_r]), "label": f"‖s‖∞ ≤ {reach_tol:g} from here",
+                    "what": f"max_i |s_i| ≤ {reach_tol:g} from",
+                    "premise": "measured reaching time (the last time max_i |s_i| exceeds the band)"})  # fmt: skip
+    return out
+
+
+NTSMC_LAW = "ntsmc-sign"  # the NTSMC (20) that Theorem 7 is about: sign switching
+
+
 def _figures(ctx: ReportContext, parts: dict[str, Part]) -> None:
     """The page's figures from the parts' data and the simulation results (each part's figures need that part)."""
     from ntsmc.report import figures
@@ -305,7 +345,19 @@ def _figures(ctx: ReportContext, parts: dict[str, Part]) -> None:
             bounds["st-ntsmc"] = time_bounds(runs["st-ntsmc"], gains_inputs)
             if "reproduction" in parts:
                 parts["reproduction"].data["time_bounds"] = bounds
-        for fig in (figures.tracking(runs), figures.convergence(runs, bounds)):
+        conv_runs = dict(runs)
+        eta = gains_inputs.get("eta", starts.get("eta"))
+        if eta is not None:
+            try:  # NTSMC (20) on the same scenario, for Theorem 7's bound; the C core, bit-identical to the oracle
+                from ntsmc.scenarios import paper_scenario, run
+
+                conv_runs[NTSMC_LAW] = run(paper_scenario(), NTSMC_LAW, engine="native")
+                bounds[NTSMC_LAW] = theorem7_bounds(conv_runs[NTSMC_LAW], eta)
+                if "reproduction" in parts:
+                    parts["reproduction"].data["time_bounds"] = bounds
+            except (ImportError, OSError, ValueError, FileNotFoundError):
+                conv_runs.pop(NTSMC_LAW, None)  # no native engine here: the two paper controllers only
+        for fig in (figures.tracking(runs), figures.convergence(conv_runs, bounds)):
             ctx.figures[fig.key] = fig
         surfaces: dict[str, dict[str, float]] = {}
         if "beta1" in gains_inputs or "beta1" in starts:

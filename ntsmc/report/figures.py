@@ -19,8 +19,8 @@ import numpy as np
 
 from ntsmc.report.fmt import num
 
-LABELS = {"st-ntsmc": "ST-NTSMC", "c-tsmc": "C-TSMC"}
-COLORS = {"st-ntsmc": "#c0392b", "c-tsmc": "#2c6fbb"}
+LABELS = {"st-ntsmc": "ST-NTSMC", "c-tsmc": "C-TSMC", "ntsmc-sign": "NTSMC (sign)"}
+COLORS = {"st-ntsmc": "#c0392b", "c-tsmc": "#2c6fbb", "ntsmc-sign": "#1e8449"}
 JOINT_STYLES = ("-", "--")
 BUCKETS = 500  # envelope buckets per trajectory: ~2 per pixel column of a 700 px wide panel
 
@@ -125,7 +125,7 @@ def convergence(results: Mapping[str, Any], bounds: Mapping[str, Sequence[Mappin
         fig, axes = plt.subplots(
             2,
             len(laws),
-            figsize=(3.6 * len(laws), 4.2),
+            figsize=(3.6 * len(laws) if len(laws) < 3 else 3.0 * len(laws), 4.2),
             sharex=True,
             sharey="row",
             squeeze=False,
@@ -149,17 +149,13 @@ def convergence(results: Mapping[str, Any], bounds: Mapping[str, Sequence[Mappin
                 ax = ax_e if b.get("row") == "e" else ax_s
                 tb = b.get("t")
                 if tb is not None and math.isfinite(tb) and 0 <= tb <= T:
-                    ax.axvline(tb, color="k", ls=":", lw=1.0)
-                    ax.annotate(
-                        b["label"],
-                        (tb, 0.97),
-                        xycoords=("data", "axes fraction"),
-                        fontsize=6.5,
-                        ha="left",
-                        va="top",
-                        rotation=90,
-                        xytext=(2, 0),
-                        textcoords="offset points",
+                    measured = b.get("theorem") == "measured"
+                    ax.axvline(
+                        tb,
+                        color="0.45" if measured else "k",
+                        ls="--" if measured else ":",
+                        lw=1.0,
+                        label=f"{b['label']} ({num(tb, 's')})",
                     )
                 else:
                     ax.text(
@@ -173,14 +169,22 @@ def convergence(results: Mapping[str, Any], bounds: Mapping[str, Sequence[Mappin
                     )
                     off[b.get("row", "s")] += 1
             ax_e.legend(loc="lower left", ncol=2)
+            if any(b.get("row", "s") == "s" and b.get("t") is not None and b["t"] <= T for b in bounds.get(law, [])):
+                ax_s.legend(loc="center right" if off["s"] else "upper right", fontsize=6)
     alt = (
         "Log-scale tracking error |e_i(t)| and sliding variable norm ‖s(t)‖ against time, one column per "
         "controller, with the theorems' time bounds as dotted vertical lines."
     )
     cap = (
         "Finite-time convergence and steady-state precision. Upper envelope of |e_i| (rad, both joints) and of "
-        "‖s‖ over buckets of 20 samples (Ts = 0.1 ms). Dotted lines: the time bounds of the theorems that apply "
+        "‖s‖ over buckets of 20 samples (Ts = 0.1 ms). Dotted: the time bounds of the theorems that apply; dashed: "
+        "the measured reaching time "
         "(their values and premises are in the table below)."
+        + (
+            " NTSMC (20) with sign switching, not in the paper's figures, runs the same scenario for Theorem 7."
+            if "ntsmc-sign" in results
+            else ""
+        )
     )
     return to_svg(fig, "convergence", alt, cap)
 

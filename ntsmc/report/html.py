@@ -138,7 +138,9 @@ settling tolerance {{ num(r.tolerances.settle_tol_rad, 'rad') }}.</p>
 <td class="n">{{ num(b.t, 's') if b.t is not none else '∞ (no bound)' }}</td><td>{{ b.premise }}</td></tr>
 {% endfor %}{% endfor %}
 </table></div>
-<p class="small">C-TSMC (52) is the paper's baseline; no theorem of the paper bounds its times.</p>
+<p class="small">C-TSMC (52) is the paper's baseline; no theorem of the paper bounds its times. Theorem 4's bound applies
+once s = 0; the NTSMC column shows Theorem 7's reaching bound (for ST-NTSMC, Theorem 9 gives one only under (33),
+which the paper's perturbation does not satisfy).</p>
 {% endif %}
 {{ fig('torques') }}
 {{ fig('phase') }}
@@ -426,7 +428,7 @@ def render_html(report: dict[str, Any], figures: Mapping[str, Figure]) -> str:
     """The page for a report dict (as written to report.json) and its figures."""
     from markupsafe import escape
 
-    from ntsmc.reproduce import LABELS
+    from ntsmc.report.figures import LABELS
 
     numbers: dict[str, int] = {}
 
