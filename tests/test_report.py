@@ -29,7 +29,7 @@ CHROMIUM_FLAGS = [
     "--disable-sync",
     "--hide-scrollbars",
 ]
-# The page must stay light enough to open on a phone: the full `ntsmc report --campaign` page is about 0.5 MB
+# The page must stay light enough to open on a phone: the full `ntsmc report --campaign` page is about 0.57 MB
 # (figures are inline SVG reduced to per-pixel envelopes); 1.5 MB leaves room for more sections, not for raw dumps.
 PAGE_BUDGET_BYTES = 1_500_000
 WIDTHS = (1400, 390)  # px: a desktop window and a phone-width viewport
