@@ -29,7 +29,7 @@ CHROMIUM_FLAGS = [
     "--disable-sync",
     "--hide-scrollbars",
 ]
-# The page must stay light enough to open on a phone: the full `ntsmc report --campaign` page is about 0.75 MB
+# The page must stay light enough to open on a phone: the full `ntsmc report --campaign` page is about 0.57 MB
 # (figures are inline SVG reduced to per-pixel envelopes); 1.5 MB leaves room for more sections, not for raw dumps.
 PAGE_BUDGET_BYTES = 1_500_000
 WIDTHS = (1400, 390)  # px: a desktop window and a phone-width viewport
@@ -130,10 +130,14 @@ def test_time_bounds_of_the_theorems_are_recorded(report_dir: Path) -> None:
     data = json.loads((report_dir / "report.json").read_text())
     bounds = data["parts"]["reproduction"]["data"]["time_bounds"]["st-ntsmc"]
     kinds = {b["theorem"] for b in bounds}
-    assert {"Theorem 9 (46)", "Theorem 4 (6), derived", "measured"} <= kinds
+    assert {"Theorem 9 (46)", "Theorem 4 (6), closed form", "measured"} <= kinds
     t_r = next(b["t"] for b in bounds if b["theorem"] == "measured")
     t4 = next(b["t"] for b in bounds if b["theorem"].startswith("Theorem 4"))
     assert 0 < t_r < t4 < 10.0  # the sliding motion's bound starts where s was reached and ends within the run
+    ntsmc = data["parts"]["reproduction"]["data"]["time_bounds"]["ntsmc-sign"]
+    t7 = next(b["t"] for b in ntsmc if b["theorem"].startswith("Theorem 7"))
+    t7_measured = next(b["t"] for b in ntsmc if b["theorem"] == "measured")
+    assert t7_measured <= t7 < 10.0  # Theorem 7's bound holds on NTSMC's own run
 
 
 def test_junit_has_one_case_per_part(report_dir: Path) -> None:

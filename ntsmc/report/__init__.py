@@ -25,8 +25,8 @@ import numpy as np
 
 from ntsmc import __version__
 from ntsmc.atomic import write_text
-from ntsmc.provenance import code_version
 from ntsmc.metrics import REACH_TOL, RMS_WINDOW_START, SETTLE_TOL, joint_metrics
+from ntsmc.provenance import code_version
 from ntsmc.report.figures import Figure
 from ntsmc.reproduce import CONTROLLERS, LABELS
 from ntsmc.simulate import SimulationResult
@@ -245,8 +245,11 @@ def _first(v: Any) -> float:
     return float(v[0]) if isinstance(v, (list, tuple)) else float(v)
 
 
+THEOREM9_DELTA = 0.2  # the δ of (33) at which the theorem9-reaching check evaluates Table 1 (just below δ_max = 0.208)
+
+
 def time_bounds(res: SimulationResult, gains: dict[str, Any], reach_tol: float = REACH_TOL,
-                delta: float = 0.2) -> list[dict[str, Any]]:
+                delta: float = THEOREM9_DELTA) -> list[dict[str, Any]]:
     """The time bounds of Theorems 4 and 9 for an ST-NTSMC run, with their premises.
 
     Theorem 9 (46): s reaches 0 by T = 2V^½(0)/κ (35), (44) if |d| ≤ δ|s|^½ (33) with (34) for δ; per joint
@@ -277,11 +280,51 @@ def time_bounds(res: SimulationResult, gains: dict[str, Any], reach_tol: float =
         if all(gains.get(k) is not None for k in ("alpha", "beta1", "beta2", "lambda")):
             Ts = theorem4_time_bound(res.e[i_r], float(gains["alpha"]), gains["beta1"], gains["beta2"],
                                      float(gains["lambda"]), t0=t_r)  # fmt: skip
-            out.append({"theorem": "Theorem 4 (6), derived", "row": "e", "t": t_r + Ts if math.isfinite(Ts) else None,
+            out.append({"theorem": "Theorem 4 (6), closed form", "row": "e", "t": t_r + Ts if math.isfinite(Ts) else None,
                         "label": "Thm 4 bound: ε = 0", "what": "ε reaches 0 by",
                         "premise": f"s ≡ 0 from t_r = {t_r:.3g} s (sliding motion (5)); bound T_s = {Ts:.3g} s "
                                    "from ε(t_r)"})  # fmt: skip
     return out
+
+
+def matched_perturbation_sup(res: SimulationResult) -> float:
+    """max_i sup_t |d_i| along a run of the paper scenario, with d = M(q)⁻¹(τ_d(t) + F(q, q̇)) of (47)-(49).
+
+    On the paper's arm (nominal model = true arm) this is the perturbation of (2) that enters ṡ of NTSMC (24).
+    """
+    from ntsmc.models import ArmParams, arm_terms, disturbance_49, friction_49
+
+    p = ArmParams()
+    worst = 0.0
+    for k in range(res.t.size):
+        q, qd = res.q[k], res.qdot[k]
+        M, _, _ = arm_terms(p, q, qd)
+        d = np.linalg.solve(M, disturbance_49(float(res.t[k])) + friction_49(q, qd))
+        worst = max(worst, float(np.abs(d).max()))
+    return worst
+
+
+def theorem7_bounds(res: SimulationResult, eta: Any, reach_tol: float = REACH_TOL) -> list[dict[str, Any]]:
+    """Theorem 7's reaching bound T_r ≤ ‖s(0)‖/(λmin(η) − D̄) (27) for an NTSMC run, D̄ its measured sup|d_i|."""
+    from ntsmc.gains import theorem7_reaching_bound
+    from ntsmc.report.figures import reach_index
+
+    dbar = matched_perturbation_sup(res)
+    bound = theorem7_reaching_bound(res.s[0], eta, dbar)
+    eta_min = min(eta) if isinstance(eta, (list, tuple)) else float(eta)
+    out = [{"theorem": "Theorem 7 (27)", "row": "s", "t": bound if math.isfinite(bound) else None,
+            "label": "Thm 7 bound: s = 0", "what": "s reaches 0 by",
+            "premise": f"max_i |d_i| ≤ D̄ (2), with D̄ = {dbar:.3g} the sup along this run (d = M⁻¹(τ_d + F)), "
+                       f"λmin(η) = {eta_min:.3g} > D̄"}]  # fmt: skip
+    i_r = reach_index(res.s, reach_tol)
+    if i_r is not None:
+        out.append({"theorem": "measured", "row": "s", "t": float(res.t[i_r]), "label": f"‖s‖∞ ≤ {reach_tol:g} from here",
+                    "what": f"max_i |s_i| ≤ {reach_tol:g} from",
+                    "premise": "measured reaching time (the last time max_i |s_i| exceeds the band)"})  # fmt: skip
+    return out
+
+
+NTSMC_LAW = "ntsmc-sign"  # the NTSMC (20) that Theorem 7 is about: sign switching
 
 
 def _figures(ctx: ReportContext, parts: dict[str, Part]) -> None:
@@ -302,7 +345,19 @@ def _figures(ctx: ReportContext, parts: dict[str, Part]) -> None:
             bounds["st-ntsmc"] = time_bounds(runs["st-ntsmc"], gains_inputs)
             if "reproduction" in parts:
                 parts["reproduction"].data["time_bounds"] = bounds
-        for fig in (figures.tracking(runs), figures.convergence(runs, bounds)):
+        conv_runs = dict(runs)
+        eta = gains_inputs.get("eta", starts.get("eta"))
+        if eta is not None:
+            try:  # NTSMC (20) on the same scenario, for Theorem 7's bound; the C core, bit-identical to the oracle
+                from ntsmc.scenarios import paper_scenario, run
+
+                conv_runs[NTSMC_LAW] = run(paper_scenario(), NTSMC_LAW, engine="native")
+                bounds[NTSMC_LAW] = theorem7_bounds(conv_runs[NTSMC_LAW], eta)
+                if "reproduction" in parts:
+                    parts["reproduction"].data["time_bounds"] = bounds
+            except (ImportError, OSError, ValueError, FileNotFoundError):
+                conv_runs.pop(NTSMC_LAW, None)  # no native engine here: the two paper controllers only
+        for fig in (figures.tracking(runs), figures.convergence(conv_runs, bounds)):
             ctx.figures[fig.key] = fig
         surfaces: dict[str, dict[str, float]] = {}
         if "beta1" in gains_inputs or "beta1" in starts:
