@@ -23,10 +23,10 @@ CORE = ROOT / "fmu_src" / "core"
 # (name, exact original snippet of ntsmc_core.c, replacement): a plant, an integrator, a reference and a law fault
 FAULTS = [
     ("friction-sign", "rhs[0] = rhs[0] + e->friction_scale * (qdot[0]", "rhs[0] = rhs[0] - e->friction_scale * (qdot[0]"),
-    ("rk4-stage-time", "arm_deriv(a, e, tj + 0.5 * h, xs, tau, k3);", "arm_deriv(a, e, tj + h, xs, tau, k3);"),
-    ("reference-velocity", "qd_dot[i] = r->amplitude[i] * w * cos(arg);", "qd_dot[i] = r->amplitude[i] * cos(arg);"),
-    ("printed-plus-z", "sw = p->k1 * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];",
-     "sw = p->k1 * sqrt(fabs(s[i])) * sign_of(s[i]) + z[i];"),
+    ("rk4-stage-time", "arm_deriv(a, e, &tr, dh, xs, tau, k3);", "arm_deriv(a, e, &tr, d1, xs, tau, k3);"),
+    ("reference-velocity", "qd_dot[i] = r->amplitude[i] * w * cs;", "qd_dot[i] = r->amplitude[i] * cs;"),
+    ("printed-plus-z", "sw = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];",
+     "sw = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) + z[i];"),
 ]
 
 
