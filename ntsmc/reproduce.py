@@ -15,6 +15,7 @@ from typing import Callable
 
 import numpy as np
 
+from ntsmc.fmt import num
 from ntsmc.metrics import RMS_WINDOW_START, SETTLE_TOL, joint_metrics
 from ntsmc.scenarios import Engine, Scenario, paper_scenario, run
 from ntsmc.simulate import SimulationResult
@@ -116,7 +117,7 @@ def _plot(results: dict[str, SimulationResult], out_dir: Path) -> list[Path]:
 
 
 def _fmt(v: float | None) -> str:
-    return "not settled" if v is None else f"{v:.4g}"
+    return num(v, digits=4, plain=True, none="not settled")
 
 
 def _markdown(scenario: Scenario, metrics: dict, claims: list[dict[str, object]], engine: str) -> str:

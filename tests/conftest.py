@@ -7,12 +7,13 @@ from pathlib import Path
 from typing import Callable
 
 import pytest
-from fmi_driver import FMU, unzip
 from hypothesis import HealthCheck, settings
 
 from ntsmc import fmu as nfmu
 from ntsmc.scenarios import paper_scenario, run
 from ntsmc.simulate import SimulationResult
+
+from fmi_driver import FMU, unzip
 
 # CI runs a bounded, derandomized profile; `HYPOTHESIS_PROFILE=thorough` runs many more examples.
 settings.register_profile("ci", max_examples=40, derandomize=True, deadline=None,

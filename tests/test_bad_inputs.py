@@ -133,9 +133,9 @@ def test_bad_input_is_a_clear_message_and_changes_no_file(name: str, tmp_path: P
 
 
 def test_a_second_campaign_on_a_busy_database_is_refused_at_once(stored_campaign: Path, tmp_path: Path) -> None:
-    from ntsmc.campaign.executors import exclusive
-
     import shutil
+
+    from ntsmc.campaign.executors import exclusive
 
     for f in ("s.toml", "p.db"):
         shutil.copy(stored_campaign / f, tmp_path / f)

@@ -33,7 +33,7 @@ from ntsmc.campaign import (
 )
 from ntsmc.cli import main
 from ntsmc.metrics import joint_metrics
-from ntsmc.models import ArmParams, ArmPlant
+from ntsmc.models import ArmParams
 from ntsmc.scenarios import Scenario, run
 
 from conftest import SEED

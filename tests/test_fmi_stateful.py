@@ -44,12 +44,13 @@ from pathlib import Path
 from typing import Callable
 
 import pytest
-from fmi_driver import ERROR, FMI2_MODEL_EXCHANGE, FMU, OK, Instance, Var, unzip
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import Bundle, RuleBasedStateMachine, consumes, initialize, invariant, precondition, rule
 
 from ntsmc.build import ensure_built
+
+from fmi_driver import ERROR, FMI2_MODEL_EXCHANGE, FMU, OK, Instance, Var, unzip
 
 MAX_INSTANCES = 3  # enough to see cross-talk, few enough to keep every rule cheap
 # The FMUs accept a communication point within 1e-9·max(1, |t|) of their own time

@@ -16,12 +16,13 @@ from pathlib import Path
 from typing import Callable
 
 import pytest
-from fmi_driver import ALL, ERROR, FMI2_MODEL_EXCHANGE, IDS, OK, TS, Instance
 from fmpy import read_model_description
 
 from ntsmc import fmu as nfmu
 from ntsmc.binary import PLATFORM_DIR
 from ntsmc.build import ensure_built
+
+from fmi_driver import ALL, ERROR, FMI2_MODEL_EXCHANGE, IDS, OK, TS, Instance
 
 CATEGORIES = {"logEvents", "logStatusWarning", "logStatusError"}
 _vp, _sz = ct.c_void_p, ct.c_size_t

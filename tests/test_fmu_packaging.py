@@ -15,16 +15,17 @@ from typing import Callable
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from fmi_driver import ALL, ERROR, IDS, OK, TYPES, Instance
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from ntsmc.report import certificate
 from ntsmc import fmu as nfmu
 from ntsmc.binary import GLIBC_FLOOR, binary_facts, fmi_api
 from ntsmc.build import fmi_include_dir
 from ntsmc.cli import main
+from ntsmc.report import certificate
 from ntsmc.scenarios import paper_scenario
+
+from fmi_driver import ALL, ERROR, IDS, OK, TYPES, Instance
 
 
 def source_files(md: object) -> list[str]:

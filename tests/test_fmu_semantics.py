@@ -11,13 +11,14 @@ from typing import Callable
 
 import numpy as np
 import pytest
-from fmi_driver import ERROR, OK, TS, Instance
 
 from ntsmc import fmu as nfmu
 from ntsmc import native
 from ntsmc.models import ArmParams
 from ntsmc.references import SineReference
 from ntsmc.scenarios import paper_scenario
+
+from fmi_driver import ERROR, OK, TS, Instance
 
 # ---- equations: direct feedthrough, z update, external inputs, plant steps ----------
 

@@ -8,8 +8,8 @@ import math
 from typing import Callable
 
 import pytest
-from fmi_driver import ALL, ERROR, IDS, OK, TS, Instance
 
+from fmi_driver import ALL, ERROR, IDS, OK, TS, Instance
 
 # ---- FMU state ----------------------------------------------------------------------
 

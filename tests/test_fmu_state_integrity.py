@@ -15,6 +15,7 @@ from collections.abc import Iterator
 from typing import Callable
 
 import pytest
+
 from fmi_driver import ERROR, FMU, OK, Instance
 
 CHECKSUM_OFFSET = 12  # magic, size, format, then the CRC-32 (fmu_src/fmi/cosimulation.c, FMUStateData)

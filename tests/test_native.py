@@ -12,9 +12,9 @@ import pytest
 
 from ntsmc import native
 from ntsmc.laws import LAW_NAMES, make_law, surface, surface_A
-from ntsmc.registry import python_kwargs
 from ntsmc.models import ArmParams, ArmPlant, TwoLinkArm, arm_terms
 from ntsmc.references import SineReference
+from ntsmc.registry import python_kwargs
 from ntsmc.simulate import simulate
 
 from conftest import SEED

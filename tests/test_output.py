@@ -10,7 +10,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import SEED
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -18,6 +17,8 @@ from ntsmc.cli import main
 from ntsmc.output import format_of, read_columns, write_columns
 from ntsmc.scenarios import paper_scenario, run
 from ntsmc.simulate import SimulationResult
+
+from conftest import SEED
 
 # doubles at the edges of the format: signed zeros, subnormals, extremes, and values whose
 # shortest decimal form needs all 17 digits

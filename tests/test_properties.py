@@ -27,7 +27,6 @@ from typing import Callable
 
 import numpy as np
 import pytest
-from fmi_driver import FMU, Instance
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
@@ -36,6 +35,8 @@ from ntsmc.models import ArmParams, arm_terms, disturbance_49, friction_49
 from ntsmc.references import SineReference
 from ntsmc.scenarios import Scenario, paper_scenario, run
 from ntsmc.simulate import SimulationResult
+
+from fmi_driver import FMU, Instance
 
 # ---------------------------------------------------------------- constants
 TS = 1e-4  # s, the paper's sample time
@@ -582,11 +583,11 @@ def test_python_and_native_loops_agree(law: str, start) -> None:  # type: ignore
     Sensitivity: the Python loop with every torque moved by one ulp (seeded
     random direction), the closest model of "the same law rounded differently".
     """
-    from conftest import SEED
-
     from ntsmc.laws import make_law
     from ntsmc.models import ArmPlant, TwoLinkArm
     from ntsmc.simulate import simulate
+
+    from conftest import SEED
 
     case = Case(start[0], start[1], 0.0, True, True, {})
     sc = case.scenario(T=T_SHORT)

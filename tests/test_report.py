@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ntsmc.fmt import num
 from ntsmc.report import PARTS, ReportContext, build_report
-from ntsmc.report.fmt import num
 
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM_FLAGS = [

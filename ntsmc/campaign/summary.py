@@ -13,6 +13,7 @@ from ntsmc.atomic import write_text
 from ntsmc.campaign.runs import SUMMARY_METRICS, execute_with_result
 from ntsmc.campaign.spec import SCENARIO_VARS, SPEC_ARM_KEYS, Campaign, Criteria
 from ntsmc.campaign.store import Store
+from ntsmc.fmt import num
 from ntsmc.models import ArmParams
 
 # --------------------------------------------------------------------------- summary
@@ -201,11 +202,7 @@ def _shell_quote(s: str) -> str:
 
 
 def _fmt(v: Any) -> str:
-    if v is None:
-        return "—"
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    return str(v)
+    return num(v, digits=4, plain=True)
 
 
 def summary_markdown(s: Mapping[str, Any]) -> str:

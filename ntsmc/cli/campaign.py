@@ -26,6 +26,7 @@ from rich.table import Table
 
 from ntsmc.atomic import write_text
 from ntsmc.cli.options import check_output, progress
+from ntsmc.fmt import num
 from ntsmc.provenance import code_version, column_units
 
 console = Console(stderr=True)
@@ -260,7 +261,7 @@ def campaign_rerun(db: Path, sample: int, controller: str, spec_hash: str | None
 
 
 def _num(v: Any) -> str:
-    return "—" if v is None else f"{v:.4g}"
+    return num(v, digits=4, plain=True)
 
 
 def _same(a: Any, b: Any) -> bool:

@@ -11,17 +11,14 @@ import click
 
 from ntsmc import gains as G
 from ntsmc.cli.options import collect_gains, gain_options, usage_error
+from ntsmc.fmt import num
 from ntsmc.registry import BOUNDS, CONDITION_GAINS, CONDITION_KEYS, GAINS, N_JOINTS
 
 _PARAMS = {**{k: GAINS[k] for k in CONDITION_GAINS}, **BOUNDS}
 
 
 def _fmt(x: Any) -> str:
-    if isinstance(x, list):
-        return ", ".join(_fmt(v) for v in x)
-    if isinstance(x, str):
-        return x
-    return f"{x:.6g}"
+    return num(x, digits=6, plain=True)
 
 
 @click.group("gains")

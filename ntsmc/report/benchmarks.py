@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping
 
-from ntsmc.report.fmt import num
+from ntsmc.fmt import num
 
 
 def _get(d: Any, *path: str) -> Any:

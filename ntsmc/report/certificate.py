@@ -17,7 +17,7 @@ from typing import Any
 from jinja2 import Environment, select_autoescape
 
 from ntsmc.atomic import atomic_path
-from ntsmc.report.fmt import num
+from ntsmc.fmt import num
 
 BEGIN, END = "<!-- ntsmc-certificate:begin -->", "<!-- ntsmc-certificate:end -->"
 DOC, REPORT = "documentation/index.html", "documentation/report.json"

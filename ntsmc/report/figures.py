@@ -17,7 +17,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from ntsmc.report.fmt import num
+from ntsmc.fmt import num
 
 LABELS = {"st-ntsmc": "ST-NTSMC", "c-tsmc": "C-TSMC", "ntsmc-sign": "NTSMC (sign)"}
 COLORS = {"st-ntsmc": "#c0392b", "c-tsmc": "#2c6fbb", "ntsmc-sign": "#1e8449"}

@@ -2,7 +2,7 @@
 
 The page opens with the verdicts (each row links to its evidence further down),
 has a table of contents linked to section ids, folds long evidence into
-<details>, and formats every number for people (ntsmc.report.fmt). The raw
+<details>, and formats every number for people (ntsmc.fmt). The raw
 benchmark records are offered as downloads (data: links), never printed.
 """
 
@@ -15,9 +15,9 @@ from typing import Any, Mapping
 from jinja2 import Environment, select_autoescape
 from markupsafe import Markup
 
+from ntsmc.fmt import flatten, num
 from ntsmc.report.benchmarks import headlines
 from ntsmc.report.figures import Figure
-from ntsmc.report.fmt import flatten, num
 
 METRIC_UNITS = {
     "rms_error": ("RMS error, t ≥ 2 s", "rad"),

@@ -17,6 +17,7 @@ from __future__ import annotations
 from typing import Callable
 
 import pytest
+
 from fmi_driver import ERROR, Instance
 
 T0 = -300.0  # s

@@ -1,7 +1,8 @@
 """Numbers and evidence for people: significant digits, ×10ⁿ exponents, units, no Python reprs.
 
-The report page and the FMU certificate both format every number through `num`,
-so a value reads the same in both (0.208, 4.2, 4.24 × 10⁵, 30,000).
+Every number ntsmc shows a person goes through `num`: the report page and the FMU
+certificate in its typeset style (0.208, 4.2, 4.24 × 10⁵, 30,000), the terminal and the
+Markdown files in its plain style (`plain=True`: printf's %g at the given digits, ASCII).
 """
 
 from __future__ import annotations
@@ -12,14 +13,20 @@ from typing import Any
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
 
-def num(v: Any, unit: str = "", digits: int = 3) -> str:
+def num(v: Any, unit: str = "", digits: int = 3, *, plain: bool = False, none: str = "—") -> str:
     """A number with `digits` significant digits (integers in full, with thousands separators) and its unit.
 
-    None → "—"; booleans → "yes"/"no"; ±inf → "∞"; very large or small magnitudes use × 10ⁿ.
-    Sequences of numbers are joined with ", "; anything else is its str.
+    None → `none`; booleans → "yes"/"no"; ±inf → "∞"; very large or small magnitudes use × 10ⁿ.
+    Sequences of numbers are joined with ", "; anything else is its str. With plain, a float is
+    f"{v:.{digits}g}" and an int str(v), for terminals and Markdown.
     """
     if v is None:
-        return "—"
+        return none
+    if plain and isinstance(v, (int, float)) and not isinstance(v, bool):
+        text = f"{v:.{digits}g}" if isinstance(v, float) else str(v)
+        return f"{text} {unit}" if unit else text
+    if plain and isinstance(v, (list, tuple)):
+        return ", ".join(num(x, digits=digits, plain=True, none=none) for x in v) + (f" {unit}" if unit else "")
     if isinstance(v, bool):
         return "yes" if v else "no"
     if isinstance(v, (list, tuple)):
