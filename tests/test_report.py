@@ -45,6 +45,7 @@ FIGURES = (
     "campaign-pass",
     "campaign-cdf",
     "benchmarks",
+    "coupling",
 )
 
 # Runs inside the page (a same-origin srcdoc frame of the given width) and reports what a reader would meet.
@@ -120,6 +121,10 @@ def test_files_and_failed_part(report_dir: Path) -> None:
     assert set(data["parts"]["reproduction"]["data"]["metrics"]) == {"st-ntsmc", "c-tsmc"}
     assert "numpy" in data["versions"] and data["tolerances"]["settle_tol_rad"] == 1e-3
     assert "figures" not in data["parts"], data["parts"].get("figures", {}).get("error")  # every figure was drawn
+    # the one-sample delay of Jacobi coupling is measured for each controller: small, but not zero
+    coupling = data["parts"]["cosimulation"]["data"]["coupling"]
+    assert set(coupling) == {"st-ntsmc", "c-tsmc"}
+    assert all(0 < dq < 1e-2 for c in coupling.values() for dq in c["max_dq"])
     page = (report_dir / "index.html").read_text()
     assert "A part that fails" in page and "FAILED" in page
     assert not re.search(r"""(src|href)=["']https?://""", page)  # self-contained: nothing fetched

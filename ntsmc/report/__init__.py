@@ -152,10 +152,39 @@ def part_cosimulation(ctx: ReportContext) -> dict[str, Any]:
             if ref is not None:
                 diffs[f"{law}, FMI {fmi} vs {ctx.engine}"] = trajectory_difference(res, ref)
     _equivalence_figure(ctx)
-    return {"differences": diffs, "metrics": metrics,
+    coupling = _coupling(ctx)
+    return {"differences": diffs, "metrics": metrics, "coupling": coupling,
             "note": "Controller first, then plant, at each communication step Ts = 1e-4 s: no added delay. "
                     "The C core evaluates every expression in the order of the Python oracle, so the "
                     "trajectories agree bit for bit; the tolerance of the acceptance test is 1e-9 rad."}  # fmt: skip
+
+
+def _coupling(ctx: ReportContext) -> dict[str, Any]:
+    """The one-sample delay of Jacobi coupling (FMI 2 FMUs) for each controller: max |Δq|, settling, steady |s|."""
+    from ntsmc.fmu import cosimulate
+    from ntsmc.metrics import RMS_WINDOW_START, SETTLE_TOL, settle_time
+    from ntsmc.report import figures
+
+    out: dict[str, Any] = {}
+    diffs: dict[str, np.ndarray] = {}
+    t = None
+    for law in CONTROLLERS:
+        gs = ctx.results.get(f"fmi2:{law}") or cosimulate(law, fmi=2)
+        ja = cosimulate(law, fmi=2, coupling="jacobi")
+        win = gs.t >= RMS_WINDOW_START
+        out[law] = {
+            "max_dq": [float(np.max(np.abs(ja.q[:, j] - gs.q[:, j]))) for j in range(gs.n)],
+            "settling_gauss_seidel": [settle_time(gs.t, gs.e[:, j], SETTLE_TOL) for j in range(gs.n)],
+            "settling_jacobi": [settle_time(ja.t, ja.e[:, j], SETTLE_TOL) for j in range(ja.n)],
+            "steady_s_gauss_seidel": [float(np.max(np.abs(gs.s[win, j]))) for j in range(gs.n)],
+            "steady_s_jacobi": [float(np.max(np.abs(ja.s[win, j]))) for j in range(ja.n)],
+        }
+        diffs[LABELS.get(law, law)] = np.abs(ja.q - gs.q).max(axis=1)
+        t = gs.t
+    if t is not None:
+        fig = figures.coupling(diffs, t)
+        ctx.figures[fig.key] = fig
+    return out
 
 
 EQUIVALENCE_TOL = 1e-9  # rad: the acceptance tolerance of the FMU equivalence test (tests/test_fmu.py)

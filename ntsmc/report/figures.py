@@ -349,6 +349,24 @@ def equivalence(diffs: Mapping[str, np.ndarray], t: np.ndarray, tol: float) -> F
     return to_svg(fig, "equivalence", alt, cap)
 
 
+def coupling(diffs: Mapping[str, np.ndarray], t: np.ndarray) -> Figure:
+    """max_i |q_i(Jacobi) − q_i(Gauss-Seidel)| against time per law, on a log axis: the one-sample delay."""
+    plt = _plt()
+    with plt.rc_context(_style()):
+        fig, ax = plt.subplots(figsize=(7.2, 2.4), constrained_layout=True)
+        for name, d in diffs.items():
+            tm, _, hi = envelope(t, d)
+            keep = hi > 0
+            ax.semilogy(tm[keep], hi[keep], label=f"{name} (max {num(float(d.max()), 'rad')})")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("max |Δq| (rad)")
+        ax.legend()
+    alt = "Difference between Jacobi and Gauss-Seidel coupling of the two FMUs against time, log scale, per law."
+    cap = ("What a master that steps both FMUs and then exchanges values (Jacobi: libcosim, Ecos, Simulink) does "
+           "to the paper scenario: max_i |q_i| difference from ntsmc's controller-first loop (Gauss-Seidel).")
+    return to_svg(fig, "coupling", alt, cap)
+
+
 # ------------------------------------------------------------------ gains
 
 

@@ -169,6 +169,19 @@ which the paper's perturbation does not satisfy).</p>
 {% if cos.data.note %}<p>{{ cos.data.note }}</p>{% endif %}
 {% if 'equivalence' in figures %}{{ fig('equivalence') }}{% else %}<p>Every sample of every FMU run equals the Python-side
 run exactly (Δ = 0), so there is no difference to plot.</p>{% endif %}
+{% if cos.data.coupling %}<h3 id="coupling">Coupling order: the one-sample delay of other masters</h3>
+<p>ntsmc's loop sets the controller's inputs and reads its torque at the same communication point (Gauss-Seidel,
+<code>ntsmc cosim --coupling gauss-seidel</code>). A master that steps every FMU and then exchanges values (Jacobi:
+libcosim, Ecos, Simulink; <code>--coupling jacobi</code>) hands the controller q, q̇ of the previous point.</p>
+<div class="wide"><table><tr><th>controller</th><th>joint</th><th>max |Δq|</th><th>settling, Gauss-Seidel</th>
+<th>settling, Jacobi</th><th>max |s|, t ≥ 2 s, Gauss-Seidel</th><th>max |s|, t ≥ 2 s, Jacobi</th></tr>
+{% for law, c in cos.data.coupling.items() %}{% for j in range(c.max_dq | length) %}<tr><td>{{ label(law) }}</td>
+<td class="n">{{ j + 1 }}</td><td class="n">{{ num(c.max_dq[j], 'rad') }}</td>
+<td class="n">{{ num(c.settling_gauss_seidel[j], 's', none='not settled') }}</td>
+<td class="n">{{ num(c.settling_jacobi[j], 's', none='not settled') }}</td>
+<td class="n">{{ num(c.steady_s_gauss_seidel[j], 'rad/s') }}</td><td class="n">{{ num(c.steady_s_jacobi[j], 'rad/s') }}</td>
+</tr>{% endfor %}{% endfor %}</table></div>
+{% if 'coupling' in figures %}{{ fig('coupling') }}{% endif %}{% endif %}
 </section>
 {% endif %}
 
