@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ntsmc.fmt import num
 from ntsmc.report import PARTS, ReportContext, build_report
-from ntsmc.report.fmt import num
 
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM_FLAGS = [
@@ -29,7 +29,7 @@ CHROMIUM_FLAGS = [
     "--disable-sync",
     "--hide-scrollbars",
 ]
-# The page must stay light enough to open on a phone: the full `ntsmc report --campaign` page is about 0.75 MB
+# The page must stay light enough to open on a phone: the full `ntsmc report --campaign` page is about 0.57 MB
 # (figures are inline SVG reduced to per-pixel envelopes); 1.5 MB leaves room for more sections, not for raw dumps.
 PAGE_BUDGET_BYTES = 1_500_000
 WIDTHS = (1400, 390)  # px: a desktop window and a phone-width viewport
@@ -45,6 +45,7 @@ FIGURES = (
     "campaign-pass",
     "campaign-cdf",
     "benchmarks",
+    "coupling",
 )
 
 # Runs inside the page (a same-origin srcdoc frame of the given width) and reports what a reader would meet.
@@ -120,6 +121,10 @@ def test_files_and_failed_part(report_dir: Path) -> None:
     assert set(data["parts"]["reproduction"]["data"]["metrics"]) == {"st-ntsmc", "c-tsmc"}
     assert "numpy" in data["versions"] and data["tolerances"]["settle_tol_rad"] == 1e-3
     assert "figures" not in data["parts"], data["parts"].get("figures", {}).get("error")  # every figure was drawn
+    # the one-sample delay of Jacobi coupling is measured for each controller: small, but not zero
+    coupling = data["parts"]["cosimulation"]["data"]["coupling"]
+    assert set(coupling) == {"st-ntsmc", "c-tsmc"}
+    assert all(0 < dq < 1e-2 for c in coupling.values() for dq in c["max_dq"])
     page = (report_dir / "index.html").read_text()
     assert "A part that fails" in page and "FAILED" in page
     assert not re.search(r"""(src|href)=["']https?://""", page)  # self-contained: nothing fetched
@@ -130,10 +135,14 @@ def test_time_bounds_of_the_theorems_are_recorded(report_dir: Path) -> None:
     data = json.loads((report_dir / "report.json").read_text())
     bounds = data["parts"]["reproduction"]["data"]["time_bounds"]["st-ntsmc"]
     kinds = {b["theorem"] for b in bounds}
-    assert {"Theorem 9 (46)", "Theorem 4 (6), derived", "measured"} <= kinds
+    assert {"Theorem 9 (46)", "Theorem 4 (6), closed form", "measured"} <= kinds
     t_r = next(b["t"] for b in bounds if b["theorem"] == "measured")
     t4 = next(b["t"] for b in bounds if b["theorem"].startswith("Theorem 4"))
     assert 0 < t_r < t4 < 10.0  # the sliding motion's bound starts where s was reached and ends within the run
+    ntsmc = data["parts"]["reproduction"]["data"]["time_bounds"]["ntsmc-sign"]
+    t7 = next(b["t"] for b in ntsmc if b["theorem"].startswith("Theorem 7"))
+    t7_measured = next(b["t"] for b in ntsmc if b["theorem"] == "measured")
+    assert t7_measured <= t7 < 10.0  # Theorem 7's bound holds on NTSMC's own run
 
 
 def test_junit_has_one_case_per_part(report_dir: Path) -> None:

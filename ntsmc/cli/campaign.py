@@ -26,6 +26,7 @@ from rich.table import Table
 
 from ntsmc.atomic import write_text
 from ntsmc.cli.options import check_output, progress
+from ntsmc.fmt import num
 from ntsmc.provenance import code_version, column_units
 
 console = Console(stderr=True)
@@ -43,8 +44,10 @@ class SpecRefused(click.ClickException):
 
 
 def _pass_table(summary: Mapping[str, Any]) -> Table:
+    cov = summary["samples_covered"]
     table = Table(title=f"campaign {summary['name']} ({summary['spec_hash']}): "
-                        f"{summary['runs_stored']} of {summary['runs_expected']} runs")  # fmt: skip
+                        f"{summary['runs_stored']} of {summary['runs_expected']} runs; samples 0..{cov['complete_through']}"
+                        f" complete")
     for col in ("controller", "runs", "pass rate", "diverged", "max |e| p95 (rad)", "peak |τ| p95 (N·m)"):
         table.add_column(col, justify="left" if col == "controller" else "right")
     for label, c in summary["controllers"].items():
@@ -258,7 +261,7 @@ def campaign_rerun(db: Path, sample: int, controller: str, spec_hash: str | None
 
 
 def _num(v: Any) -> str:
-    return "—" if v is None else f"{v:.4g}"
+    return num(v, digits=4, plain=True)
 
 
 def _same(a: Any, b: Any) -> bool:

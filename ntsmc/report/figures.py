@@ -17,10 +17,10 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from ntsmc.report.fmt import num
+from ntsmc.fmt import num
 
-LABELS = {"st-ntsmc": "ST-NTSMC", "c-tsmc": "C-TSMC"}
-COLORS = {"st-ntsmc": "#c0392b", "c-tsmc": "#2c6fbb"}
+LABELS = {"st-ntsmc": "ST-NTSMC", "c-tsmc": "C-TSMC", "ntsmc-sign": "NTSMC (sign)"}
+COLORS = {"st-ntsmc": "#c0392b", "c-tsmc": "#2c6fbb", "ntsmc-sign": "#1e8449"}
 JOINT_STYLES = ("-", "--")
 BUCKETS = 500  # envelope buckets per trajectory: ~2 per pixel column of a 700 px wide panel
 
@@ -125,7 +125,7 @@ def convergence(results: Mapping[str, Any], bounds: Mapping[str, Sequence[Mappin
         fig, axes = plt.subplots(
             2,
             len(laws),
-            figsize=(3.6 * len(laws), 4.2),
+            figsize=(3.6 * len(laws) if len(laws) < 3 else 3.0 * len(laws), 4.2),
             sharex=True,
             sharey="row",
             squeeze=False,
@@ -149,17 +149,13 @@ def convergence(results: Mapping[str, Any], bounds: Mapping[str, Sequence[Mappin
                 ax = ax_e if b.get("row") == "e" else ax_s
                 tb = b.get("t")
                 if tb is not None and math.isfinite(tb) and 0 <= tb <= T:
-                    ax.axvline(tb, color="k", ls=":", lw=1.0)
-                    ax.annotate(
-                        b["label"],
-                        (tb, 0.97),
-                        xycoords=("data", "axes fraction"),
-                        fontsize=6.5,
-                        ha="left",
-                        va="top",
-                        rotation=90,
-                        xytext=(2, 0),
-                        textcoords="offset points",
+                    measured = b.get("theorem") == "measured"
+                    ax.axvline(
+                        tb,
+                        color="0.45" if measured else "k",
+                        ls="--" if measured else ":",
+                        lw=1.0,
+                        label=f"{b['label']} ({num(tb, 's')})",
                     )
                 else:
                     ax.text(
@@ -173,14 +169,22 @@ def convergence(results: Mapping[str, Any], bounds: Mapping[str, Sequence[Mappin
                     )
                     off[b.get("row", "s")] += 1
             ax_e.legend(loc="lower left", ncol=2)
+            if any(b.get("row", "s") == "s" and b.get("t") is not None and b["t"] <= T for b in bounds.get(law, [])):
+                ax_s.legend(loc="center right" if off["s"] else "upper right", fontsize=6)
     alt = (
         "Log-scale tracking error |e_i(t)| and sliding variable norm ‖s(t)‖ against time, one column per "
         "controller, with the theorems' time bounds as dotted vertical lines."
     )
     cap = (
         "Finite-time convergence and steady-state precision. Upper envelope of |e_i| (rad, both joints) and of "
-        "‖s‖ over buckets of 20 samples (Ts = 0.1 ms). Dotted lines: the time bounds of the theorems that apply "
+        "‖s‖ over buckets of 20 samples (Ts = 0.1 ms). Dotted: the time bounds of the theorems that apply; dashed: "
+        "the measured reaching time "
         "(their values and premises are in the table below)."
+        + (
+            " NTSMC (20) with sign switching, not in the paper's figures, runs the same scenario for Theorem 7."
+            if "ntsmc-sign" in results
+            else ""
+        )
     )
     return to_svg(fig, "convergence", alt, cap)
 
@@ -343,6 +347,24 @@ def equivalence(diffs: Mapping[str, np.ndarray], t: np.ndarray, tol: float) -> F
     alt = "Difference between the FMU co-simulations and the Python-side simulation against time, log scale."
     cap = "max_i |Δq_i| of each FMU co-simulation against the Python-side run; samples where they agree exactly are left out."
     return to_svg(fig, "equivalence", alt, cap)
+
+
+def coupling(diffs: Mapping[str, np.ndarray], t: np.ndarray) -> Figure:
+    """max_i |q_i(Jacobi) − q_i(Gauss-Seidel)| against time per law, on a log axis: the one-sample delay."""
+    plt = _plt()
+    with plt.rc_context(_style()):
+        fig, ax = plt.subplots(figsize=(7.2, 2.4), constrained_layout=True)
+        for name, d in diffs.items():
+            tm, _, hi = envelope(t, d)
+            keep = hi > 0
+            ax.semilogy(tm[keep], hi[keep], label=f"{name} (max {num(float(d.max()), 'rad')})")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("max |Δq| (rad)")
+        ax.legend()
+    alt = "Difference between Jacobi and Gauss-Seidel coupling of the two FMUs against time, log scale, per law."
+    cap = ("What a master that steps both FMUs and then exchanges values (Jacobi: libcosim, Ecos, Simulink) does "
+           "to the paper scenario: max_i |q_i| difference from ntsmc's controller-first loop (Gauss-Seidel).")
+    return to_svg(fig, "coupling", alt, cap)
 
 
 # ------------------------------------------------------------------ gains

@@ -2,7 +2,7 @@
 
 The page opens with the verdicts (each row links to its evidence further down),
 has a table of contents linked to section ids, folds long evidence into
-<details>, and formats every number for people (ntsmc.report.fmt). The raw
+<details>, and formats every number for people (ntsmc.fmt). The raw
 benchmark records are offered as downloads (data: links), never printed.
 """
 
@@ -15,9 +15,9 @@ from typing import Any, Mapping
 from jinja2 import Environment, select_autoescape
 from markupsafe import Markup
 
+from ntsmc.fmt import flatten, num
 from ntsmc.report.benchmarks import headlines
 from ntsmc.report.figures import Figure
-from ntsmc.report.fmt import flatten, num
 
 METRIC_UNITS = {
     "rms_error": ("RMS error, t ≥ 2 s", "rad"),
@@ -138,7 +138,9 @@ settling tolerance {{ num(r.tolerances.settle_tol_rad, 'rad') }}.</p>
 <td class="n">{{ num(b.t, 's') if b.t is not none else '∞ (no bound)' }}</td><td>{{ b.premise }}</td></tr>
 {% endfor %}{% endfor %}
 </table></div>
-<p class="small">C-TSMC (52) is the paper's baseline; no theorem of the paper bounds its times.</p>
+<p class="small">C-TSMC (52) is the paper's baseline; no theorem of the paper bounds its times. Theorem 4's bound applies
+once s = 0; the NTSMC column shows Theorem 7's reaching bound (for ST-NTSMC, Theorem 9 gives one only under (33),
+which the paper's perturbation does not satisfy).</p>
 {% endif %}
 {{ fig('torques') }}
 {{ fig('phase') }}
@@ -167,6 +169,19 @@ settling tolerance {{ num(r.tolerances.settle_tol_rad, 'rad') }}.</p>
 {% if cos.data.note %}<p>{{ cos.data.note }}</p>{% endif %}
 {% if 'equivalence' in figures %}{{ fig('equivalence') }}{% else %}<p>Every sample of every FMU run equals the Python-side
 run exactly (Δ = 0), so there is no difference to plot.</p>{% endif %}
+{% if cos.data.coupling %}<h3 id="coupling">Coupling order: the one-sample delay of other masters</h3>
+<p>ntsmc's loop sets the controller's inputs and reads its torque at the same communication point (Gauss-Seidel,
+<code>ntsmc cosim --coupling gauss-seidel</code>). A master that steps every FMU and then exchanges values (Jacobi:
+libcosim, Ecos, Simulink; <code>--coupling jacobi</code>) hands the controller q, q̇ of the previous point.</p>
+<div class="wide"><table><tr><th>controller</th><th>joint</th><th>max |Δq|</th><th>settling, Gauss-Seidel</th>
+<th>settling, Jacobi</th><th>max |s|, t ≥ 2 s, Gauss-Seidel</th><th>max |s|, t ≥ 2 s, Jacobi</th></tr>
+{% for law, c in cos.data.coupling.items() %}{% for j in range(c.max_dq | length) %}<tr><td>{{ label(law) }}</td>
+<td class="n">{{ j + 1 }}</td><td class="n">{{ num(c.max_dq[j], 'rad') }}</td>
+<td class="n">{{ num(c.settling_gauss_seidel[j], 's', none='not settled') }}</td>
+<td class="n">{{ num(c.settling_jacobi[j], 's', none='not settled') }}</td>
+<td class="n">{{ num(c.steady_s_gauss_seidel[j], 'rad/s') }}</td><td class="n">{{ num(c.steady_s_jacobi[j], 'rad/s') }}</td>
+</tr>{% endfor %}{% endfor %}</table></div>
+{% if 'coupling' in figures %}{{ fig('coupling') }}{% endif %}{% endif %}
 </section>
 {% endif %}
 
@@ -231,12 +246,13 @@ Varying inputs: {{ s.varying_inputs | join(', ') or 'none' }}.</p>
 {% set bench = r.parts.get('benchmarks') %}
 {% if bench and bench.ok %}{% set rows = bench_rows(bench.data) %}
 <section id="benchmarks"><h2>Benchmarks</h2>
-<p>The latest committed figures of the scripts in <code>benchmarks/</code> (medians; they were measured on a shared
-2-core machine, see each record).</p>
-<div class="wide"><table><tr><th>what</th><th>script</th><th>measured</th><th>target</th><th>meets it</th></tr>
+<p>The latest committed figures of the scripts in <code>benchmarks/</code>: wall-clock medians on a 2-core machine
+shared with other work; <i>load</i> is its 1-minute load average when the figure was measured (above 2, wall
+times include waiting for a core: the CPU time, where the record has it, is the cost itself).</p>
+<div class="wide"><table><tr><th>what</th><th>script</th><th>measured</th><th>target</th><th>meets it</th><th>load</th></tr>
 {% for b in rows %}<tr><td>{{ b.what }}</td><td><code>{{ b.script }}</code></td><td class="n">{{ b.measured_text }}</td>
 <td class="n">{{ b.target_text }}</td>
-<td class="{{ '' if b.meets is none else ('holds' if b.meets else 'fails') }}">{{ '—' if b.meets is none else ('yes' if b.meets else 'NO') }}</td></tr>{% endfor %}
+<td class="{{ '' if b.meets is none else ('holds' if b.meets else 'fails') }}">{{ '—' if b.meets is none else ('yes' if b.meets else 'NO') }}</td><td class="n">{{ b.load }}</td></tr>{% endfor %}
 </table></div>
 {{ fig('benchmarks') }}
 <p>Raw records: {% for name, b in bench.data.items() %}<a download="{{ name }}.json" href="{{ data_uri(b) }}">{{ name }}.json</a>{% if not loop.last %} · {% endif %}{% endfor %}.</p>
@@ -425,7 +441,7 @@ def render_html(report: dict[str, Any], figures: Mapping[str, Figure]) -> str:
     """The page for a report dict (as written to report.json) and its figures."""
     from markupsafe import escape
 
-    from ntsmc.reproduce import LABELS
+    from ntsmc.report.figures import LABELS
 
     numbers: dict[str, int] = {}
 
