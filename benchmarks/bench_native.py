@@ -14,7 +14,9 @@ runs made under the same machine load (the load average is recorded):
     installed) the instructions per step, which no load changes;
 (b) the overhead of `ntsmc.native.closed_loop` (parameter checks, the result
     arrays, the divergence check) over the bare ctypes call of
-    ntsmc_closed_loop into reused arrays of the same library, interleaved;
+    ntsmc_closed_loop into reused arrays of the same library, interleaved,
+    and split within each call (the time of closed_loop outside its foreign
+    call over the foreign call's), which the load disturbs least;
 (c) `ntsmc.native.closed_loop` per law (median, min, max) and the Python
     oracle (ntsmc.simulate) on a 0.5 s slice scaled to 10 s.
 Writes benchmarks/results/native.json.
@@ -37,6 +39,11 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
+
+try:
+    import resource  # POSIX: page-fault counts
+except ImportError:  # pragma: no cover - Windows
+    resource = None  # type: ignore[assignment]
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from baseline import DEFAULT, ROOT, compile_harness, core_sources, load_average, resolve  # noqa: E402
@@ -163,6 +170,28 @@ def overhead(law: str, pairs: int) -> dict[str, float]:
         _native(law)
         api_s.append(time.perf_counter() - t0)
         api_cpu.append(time.thread_time() - c0)
+    # the same split inside each call: the foreign call timed by a wrapper, the rest of closed_loop around it
+    # (both halves of one call see the same machine load)
+    foreign = lib.ntsmc_closed_loop
+    inner: list[float] = []
+
+    def timed(*a: object) -> object:
+        t0 = time.perf_counter()
+        rc = foreign(*a)
+        inner.append(time.perf_counter() - t0)
+        return rc
+
+    lib.ntsmc_closed_loop = timed
+    split, faults = [], []
+    try:
+        for _ in range(2 * pairs):
+            f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt if resource else 0
+            t0 = time.perf_counter()
+            _native(law)
+            split.append((time.perf_counter() - t0 - inner[-1]) / inner[-1])
+            faults.append((resource.getrusage(resource.RUSAGE_SELF).ru_minflt if resource else 0) - f0)
+    finally:
+        lib.ntsmc_closed_loop = foreign
     out = native.closed_loop(law, {}, ArmParams(), ArmParams(), True, True, SineReference(), [1.3, 0.3], [0.0, 0.0],
                              TS, 1, STEPS)  # fmt: skip
     same = all(np.array_equal(b, out[k]) for b, k in zip(bufs, ("t", "q", "qdot", "e", "edot", "s", "u", "z")))
@@ -171,7 +200,9 @@ def overhead(law: str, pairs: int) -> dict[str, float]:
             "overhead": statistics.median(api_s) / statistics.median(raw_s) - 1.0,
             "overhead_median_of_pairs": statistics.median(ratios) - 1.0, "same_bits": same,
             "raw_cpu_s": statistics.median(raw_cpu), "closed_loop_cpu_s": statistics.median(api_cpu),
-            "cpu_overhead": statistics.median(api_cpu) / statistics.median(raw_cpu) - 1.0}  # fmt: skip
+            "cpu_overhead": statistics.median(api_cpu) / statistics.median(raw_cpu) - 1.0,
+            "overhead_within_call": statistics.median(split),
+            "page_faults_per_call": statistics.median(faults) if resource else None}  # fmt: skip
 
 
 def main() -> None:
@@ -199,7 +230,8 @@ def main() -> None:
         o = over[law]
         print(f"  {law:<14} raw {o['raw_s'] * 1e3:6.2f} ms  closed_loop {o['closed_loop_s'] * 1e3:6.2f} ms  "
               f"overhead {o['overhead']:+.1%} (median of pairs {o['overhead_median_of_pairs']:+.1%}; "
-              f"CPU time {o['cpu_overhead']:+.1%})"
+              f"CPU time {o['cpu_overhead']:+.1%}; within one call {o['overhead_within_call']:+.2%}; "
+              f"{o['page_faults_per_call']} page faults per call)"
               f"{'' if o['same_bits'] else '  DIFFERENT BITS'}", flush=True)
 
     rows = []
@@ -209,12 +241,12 @@ def main() -> None:
         header += f"{'python s (scaled)':>19}{'ratio':>8}"
     print(header)
     for law in LAW_NAMES:
-        ts = _times(lambda: _native(law), args.repeat)
+        ts = _times(lambda law=law: _native(law), args.repeat)
         med = statistics.median(ts)
         row = {"law": law, "median_s": med, "min_s": min(ts), "max_s": max(ts), "ns_per_step": med / STEPS * 1e9}
         line = f"  {law:<14}{med:>10.4f}{min(ts):>9.4f}{max(ts):>9.4f}{row['ns_per_step']:>9.0f}"
         if args.python_slice > 0:
-            py = statistics.median(_times(lambda: _python(law, args.python_slice), 1)) * (T / args.python_slice)
+            py = statistics.median(_times(lambda law=law: _python(law, args.python_slice), 1)) * (T / args.python_slice)
             row.update(python_scaled_s=py, ratio=py / med)
             line += f"{py:>19.2f}{py / med:>8.0f}"
         rows.append(row)

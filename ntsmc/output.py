@@ -13,6 +13,7 @@ is the usual one for a new file (0o666 less the umask).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal, Mapping
 
@@ -43,6 +44,20 @@ def _table(columns: Mapping[str, NDArray[np.float64]]) -> "pa.Table":
     return pa.table({name: pa.array(np.ascontiguousarray(col, dtype=np.float64)) for name, col in columns.items()})
 
 
+_ROWS_PER_THREAD = 25_000  # below this a block is not worth a thread
+
+
+def _row_parts(rows: int) -> list[tuple[int, int]]:
+    """[start, stop) row blocks for formatting a CSV: one per usable core, at least _ROWS_PER_THREAD rows each."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        cores = os.cpu_count() or 1
+    n = max(1, min(cores, rows // _ROWS_PER_THREAD))
+    edges = [rows * i // n for i in range(n + 1)]
+    return list(zip(edges[:-1], edges[1:]))
+
+
 def write_columns(columns: Mapping[str, NDArray[np.float64]], path: str | Path, fmt: Format | None = None) -> Path:
     """Write float64 columns of equal length to `path` as CSV or Parquet (`fmt`, else by suffix); returns the path.
 
@@ -50,6 +65,7 @@ def write_columns(columns: Mapping[str, NDArray[np.float64]], path: str | Path, 
     one row per index; Parquet: one float64 column each, uncompressed metadata
     aside, as pyarrow writes it.
     """
+    import pyarrow as pa
     import pyarrow.csv as pcsv
 
     path = Path(path)
@@ -62,9 +78,25 @@ def write_columns(columns: Mapping[str, NDArray[np.float64]], path: str | Path, 
     table = _table(columns)
 
     def write_csv(tmp: Path) -> None:
+        options = pcsv.WriteOptions(include_header=False, quoting_style="none")
         with open(tmp, "wb") as fh:
             fh.write((",".join(columns) + "\n").encode())
-            pcsv.write_csv(table, fh, pcsv.WriteOptions(include_header=False, quoting_style="none"))
+            parts = _row_parts(table.num_rows)
+            if len(parts) == 1:
+                pcsv.write_csv(table, fh, options)
+                return
+            # the formatting of the numbers dominates: blocks of rows formatted on the cores at once
+            # (pyarrow releases the GIL), then written in their order: the same bytes as one pass
+            from concurrent.futures import ThreadPoolExecutor
+
+            def block(span: tuple[int, int]) -> bytes:
+                sink = pa.BufferOutputStream()
+                pcsv.write_csv(table.slice(span[0], span[1] - span[0]), sink, options)
+                return sink.getvalue().to_pybytes()
+
+            with ThreadPoolExecutor(len(parts)) as pool:
+                for data in pool.map(block, parts):
+                    fh.write(data)
 
     def write_parquet(tmp: Path) -> None:
         import pyarrow.parquet as pq

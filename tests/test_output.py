@@ -10,7 +10,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from conftest import SEED
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -18,6 +17,8 @@ from ntsmc.cli import main
 from ntsmc.output import format_of, read_columns, write_columns
 from ntsmc.scenarios import paper_scenario, run
 from ntsmc.simulate import SimulationResult
+
+from conftest import SEED
 
 # doubles at the edges of the format: signed zeros, subnormals, extremes, and values whose
 # shortest decimal form needs all 17 digits
@@ -118,3 +119,14 @@ def test_simulate_writes_parquet_for_a_parquet_name(tmp_path: Path) -> None:
     for name, col in ref.items():
         assert _same_bits(col, back[name]), name
     assert (tmp_path / "run.metrics.json").is_file()
+
+
+def test_csv_in_row_blocks_is_the_same_bytes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import ntsmc.output as output
+
+    cols = {"t": np.arange(1001) * 1e-4, "q1": np.random.default_rng(SEED).standard_normal(1001)}
+    one = write_columns(cols, tmp_path / "one.csv").read_bytes()
+    monkeypatch.setattr(output, "_ROWS_PER_THREAD", 100)
+    monkeypatch.setattr(output.os, "sched_getaffinity", lambda pid: {0, 1, 2}, raising=False)
+    assert len(output._row_parts(1001)) == 3
+    assert write_columns(cols, tmp_path / "blocks.csv").read_bytes() == one
