@@ -65,12 +65,15 @@ def _lib_name() -> str:
 
 def fmi_include_dir() -> Path | None:
     """fmpy's copy of the FMI 2.0/3.0 headers (``<fmpy>/c-code``), or None without fmpy."""
-    try:
-        from importlib.resources import files
+    from importlib.util import find_spec
 
-        path = Path(str(files("fmpy") / "c-code"))
-    except (ImportError, ModuleNotFoundError, TypeError):
+    try:  # found without importing fmpy (about 0.1 s, paid by every command that loads the core)
+        spec = find_spec("fmpy")
+    except (ImportError, ValueError):
         return None
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    path = Path(list(spec.submodule_search_locations)[0]) / "c-code"
     return path if (path / "fmi2Functions.h").is_file() else None
 
 
