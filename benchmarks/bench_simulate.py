@@ -3,12 +3,14 @@
 Times the command as a user runs it (a new Python process: start-up, imports,
 the C loop, the metrics, writing the result and its metrics) with CSV and
 with Parquet output, and, side by side in the same run, the command of a
-baseline commit (--baseline, default the commit before the libm reuse; its tree extracted and built in a
-temporary directory outside the timing) writing CSV. The commands take turns
-in every round, so the ratio compares runs made under the same machine load
-(the load average is recorded). Checks that the current and the baseline CSV
-hold the same values bit for bit, and that the Parquet file holds them too.
-Writes benchmarks/results/simulate.json.
+baseline commit (--baseline, default the commit before the libm reuse; its
+tree extracted and built in a temporary directory outside the timing)
+writing CSV. The commands take turns in every round, so the ratio compares
+runs made under the same machine load (the load average is recorded, and
+the CPU time of each command beside its wall time: on a shared machine it
+leaves out the waits for a core). Checks that the current and the baseline
+CSV hold the same values bit for bit, and that the Parquet file holds them
+too. Writes benchmarks/results/simulate.json.
 
     .venv/bin/python benchmarks/bench_simulate.py [--rounds 7] [--baseline REV] [--no-baseline]
 """
@@ -43,13 +45,24 @@ def _command(tree_root: Path | None, out: Path) -> tuple[list[str], dict[str, st
     return [sys.executable, "-m", "ntsmc", "simulate", "--out", str(out)], env
 
 
-def _time(argv: list[str], env: dict[str, str], cwd: Path) -> float:
-    t0 = time.perf_counter()
+def _cpu_children() -> float:
+    """User + system CPU seconds of the finished child processes (0 where the system does not count them)."""
+    try:
+        import resource
+    except ImportError:  # not POSIX
+        return 0.0
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def _time(argv: list[str], env: dict[str, str], cwd: Path) -> tuple[float, float]:
+    """(wall s, CPU s) of one run of the command."""
+    c0, t0 = _cpu_children(), time.perf_counter()
     proc = subprocess.run(argv, env=env, cwd=cwd, capture_output=True, text=True)
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(argv)} failed ({proc.returncode}):\n{proc.stderr[-2000:]}")
-    return wall
+    return wall, _cpu_children() - c0
 
 
 def _bits(a: np.ndarray) -> np.ndarray:
@@ -78,11 +91,14 @@ def main() -> None:
             _time(argv, env, work)
         load_before = load_average()
         walls: dict[str, list[float]] = {k: [] for k in cmds}
+        cpus: dict[str, list[float]] = {k: [] for k in cmds}
         for r in range(args.rounds):
             for key, (argv, env) in cmds.items():
-                walls[key].append(_time(argv, env, work))
-            print(f"round {r + 1}/{args.rounds}: " + ", ".join(f"{k} {v[-1]:.3f} s" for k, v in walls.items()),
-                  flush=True)  # fmt: skip
+                wall, cpu = _time(argv, env, work)
+                walls[key].append(wall)
+                cpus[key].append(cpu)
+            print(f"round {r + 1}/{args.rounds}: " + ", ".join(f"{k} {walls[k][-1]:.3f} s ({cpus[k][-1]:.3f} s CPU)"
+                                                               for k in walls), flush=True)  # fmt: skip
         load_after = load_average()
 
         from ntsmc.output import read_columns
@@ -106,6 +122,7 @@ def main() -> None:
         "machine": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
         "load_average_before_after": [load_before, load_after], "rounds": args.rounds,
         "target_csv_s": TARGET_CSV_S, "median_s": med, "min_s": {k: min(v) for k, v in walls.items()},
+        "median_cpu_s": {k: statistics.median(v) for k, v in cpus.items()}, "runs_cpu_s": cpus,
         "runs_s": walls, "file_bytes": sizes, "checks": checks,
         "baseline": None if rev is None else {"rev": args.baseline, "commit": rev,
                                               "ratio_csv_current_over_baseline": med["csv"] / med["baseline csv"]},
@@ -114,10 +131,11 @@ def main() -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1))
     print()
-    print("| `ntsmc simulate`, 10 s, native | median s | min s | target |")
-    print("|---|---|---|---|")
+    print("| `ntsmc simulate`, 10 s, native | median s | min s | median CPU s | target |")
+    print("|---|---|---|---|---|")
     for k in walls:
-        print(f"| {k} | {med[k]:.3f} | {min(walls[k]):.3f} | {'≤ 0.5' if k == 'csv' else ''} |")
+        print(f"| {k} | {med[k]:.3f} | {min(walls[k]):.3f} | {statistics.median(cpus[k]):.3f} | "
+              f"{'≤ 0.5' if k == 'csv' else ''} |")
     if rev is not None:
         print(f"current / baseline (CSV): {med['csv'] / med['baseline csv']:.2f}")
     print(f"checks: {checks}; load average before / after: {load_before} / {load_after}")
