@@ -47,6 +47,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from baseline import DEFAULT, cc, load_average, resolve, tree  # noqa: E402
 
 from ntsmc import fmu as nfmu  # noqa: E402
+from ntsmc.binary import PLATFORM_DIR  # noqa: E402
 from ntsmc.build import fmi_include_dir  # noqa: E402
 from ntsmc.laws import LAW_NAMES  # noqa: E402
 from ntsmc.scenarios import paper_scenario, run  # noqa: E402
@@ -97,7 +98,7 @@ def binary(fmu: Path, model: str, work: Path, tag: str) -> Binary:
     unz = work / f"{tag}-{fmu.stem}"
     with zipfile.ZipFile(fmu) as z:
         z.extractall(unz)
-    (so,) = (unz / "binaries").rglob(f"{inf.model_identifier}.so")
+    so = unz / "binaries" / PLATFORM_DIR[2 if inf.fmi_version.startswith("2") else 3] / f"{inf.model_identifier}.so"
     return Binary(so, inf.instantiation_token, vr.get("law", 0), q[0], out[0], len(q), len(out))
 
 

@@ -33,12 +33,16 @@ def export_cmd(directory: Path) -> None:
         paths = export(directory)
     except (ValueError, FileNotFoundError, OSError) as exc:
         raise click.ClickException(str(exc)) from None
-    from ntsmc.certificate import issued
+    from ntsmc.fmu import missing_platforms, platforms
+    from ntsmc.report.certificate import issued
 
     missing = []
     for p in paths:
         when = issued(p)
         console.print(f"wrote {p}" + (f" (certificate of {when})" if when else " (no certificate)"))
+        console.print(f"  binaries: {', '.join(platforms(p))}", highlight=False)
+        for folder, why in missing_platforms(p).items():
+            console.print(f"  no {folder} binary: {why}", highlight=False)
         if when is None:
             missing.append(p.name)
     if missing:
@@ -90,10 +94,12 @@ def info_cmd(file: Path) -> None:
 @click.option("--Ts", "Ts", type=float, default=None, help="Communication step = controller sample time (s).")
 @click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Write the result CSV (the columns of `ntsmc simulate`).")
+@click.option("--coupling", type=click.Choice(["gauss-seidel", "jacobi"]), default="gauss-seidel", show_default=True,
+              help="gauss-seidel: controller first, no delay; jacobi: step both, then exchange (libcosim, Ecos).")
 @gain_options(GAINS)
 def cosim(fmi: str, law: str, scenario_name: str, T: float | None, Ts: float | None, out_file: Path | None,
-          **flag_gains: str | None) -> None:
-    """Co-simulate the controller FMU and the plant FMU through fmpy (controller first: no delay)."""
+          coupling: str, **flag_gains: str | None) -> None:
+    """Co-simulate the controller FMU and the plant FMU through fmpy (by default controller first: no delay)."""
     from ntsmc.fmu import FMUError, cosimulate
     from ntsmc.scenarios import get_scenario
 
@@ -112,7 +118,7 @@ def cosim(fmi: str, law: str, scenario_name: str, T: float | None, Ts: float | N
     except ValueError as exc:
         raise usage_error(exc) from None
     try:
-        res = cosimulate(law, int(fmi), sc, gains)
+        res = cosimulate(law, int(fmi), sc, gains, coupling=coupling)
     except ValueError as exc:  # a value the FMUs refuse, with their message
         raise usage_error(exc) from None
     except (FMUError, FileNotFoundError) as exc:

@@ -1,0 +1,278 @@
+"""The FMI API of the controller and plant FMUs: the state machine, refusals of wrong calls and invalid
+values (each with a logged reason, and changing nothing), parameter range checks, no allocation in the step
+loop, and the log categories.
+
+Every FMU is driven through its own binary with raw FMI calls (tests/fmi_driver.py), so that refusals are
+seen as status codes and the FMU's log messages, not as exceptions of an importer.
+"""
+
+from __future__ import annotations
+
+import ctypes as ct
+import math
+import subprocess
+import zipfile
+from pathlib import Path
+from typing import Callable
+
+import pytest
+from fmi_driver import ALL, ERROR, FMI2_MODEL_EXCHANGE, IDS, OK, TS, Instance
+from fmpy import read_model_description
+
+from ntsmc import fmu as nfmu
+from ntsmc.binary import PLATFORM_DIR
+from ntsmc.build import ensure_built
+
+CATEGORIES = {"logEvents", "logStatusWarning", "logStatusError"}
+_vp, _sz = ct.c_void_p, ct.c_size_t
+
+
+# ---- state machine ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("model,v", ALL, ids=IDS)
+def test_illegal_call_order_is_refused_with_a_message_and_changes_nothing(unzipped_fmu: Callable, model: str,
+                                                                          v: int) -> None:
+    out = ["tau[1]", "tau[2]", "z[1]"] if model == "controller" else ["q[1]", "qdot[2]"]
+    inp = "q[1]" if model == "controller" else "tau[1]"
+    fixed = "law" if model == "controller" else "friction"
+    fkind = "Int32" if model == "controller" else "Boolean"
+    with Instance(unzipped_fmu(model, v)) as f, Instance(unzipped_fmu(model, v), name="reference") as ref:
+        refusals = [
+            ("doStep before initialization", lambda: f.do_step(0.0, TS)),
+            ("get in Instantiated", lambda: f.get(out)[0]),
+            ("exit without enter", f.exit_init),
+            ("terminate in Instantiated", f.terminate),
+        ]
+        for what, call in refusals:
+            n0 = len(f.messages)
+            assert call() == ERROR, what
+            assert "illegal call sequence" in f.since(n0), what
+        assert f.enter_init() == OK
+        n0 = len(f.messages)
+        assert f.enter_init() == ERROR and "illegal call sequence" in f.since(n0)
+        assert f.exit_init() == OK
+        assert f.set([inp], [0.25]) == OK and ref.set([inp], [0.25]) == OK
+        ref.init()
+        for what, call, text in [
+            ("fixed parameter in step mode", lambda: f.set([fixed], [1], fkind), "only be set before"),
+            ("wrong communication point", lambda: f.do_step(1.0, TS), "currentCommunicationPoint"),
+            ("zero step", lambda: f.do_step(0.0, 0.0), "must be finite and > 0"),
+            ("negative step", lambda: f.do_step(0.0, -TS), "must be finite and > 0"),
+            ("NaN step", lambda: f.do_step(0.0, math.nan), "must be finite and > 0"),
+            ("unknown value reference", lambda: f.get_vr("Float64", [9999])[0], "unknown value reference"),
+            ("null value array", lambda: f.get_vr("Float64", [f.vr[out[0]]], null_values=True)[0], "NULL"),
+            ("unknown log category", lambda: f.debug_logging(True, ["logNothing"]), "unknown log category"),
+            ("directional derivative", lambda: f.fn(f"fmi{v}GetDirectionalDerivative", _vp, _sz, _vp, _sz, _vp, _vp,
+                                                    *([_sz, _vp, _sz] if v == 3 else []))(
+                f.c, None, 0, None, 0, None, None, *([0, None, 0] if v == 3 else [])), "not supported"),
+            ("event mode", lambda: f.fn(f"fmi{v}EnterEventMode")(f.c), "not supported"),
+        ]:  # fmt: skip
+            n0 = len(f.messages)
+            assert call() == ERROR, what
+            assert text in f.since(n0), (what, f.since(n0))
+        if v == 3:
+            n0 = len(f.messages)
+            assert f.get_vr("Float64", [f.vr[n] for n in out], 8)[0] == ERROR and "nValues" in f.since(n0)
+        # after all these refusals the instance still computes exactly what a fresh one does
+        assert f.real(out) == ref.real(out)
+        for k in range(20):
+            assert f.do_step(k * TS, TS) == OK and ref.do_step(k * TS, TS) == OK
+        assert f.real(out) == ref.real(out)
+        assert f.terminate() == OK
+        n0 = len(f.messages)
+        assert f.do_step(20 * TS, TS) == ERROR and "illegal call sequence" in f.since(n0)
+        assert f.get(out)[0] == OK  # reading is allowed after termination
+        assert f.reset() == OK
+        assert f.get(out)[0] == ERROR  # back in Instantiated
+
+
+@pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
+def test_instantiation_refuses_a_wrong_token_and_model_exchange(unzipped_fmu: Callable, v: int) -> None:
+    fmu = unzipped_fmu("controller", v)
+    wrong = Instance(fmu, token="{00000000-0000-0000-0000-000000000000}")
+    assert wrong.c is None
+    assert any("instantiation token" in m for m in wrong.errors()), wrong.messages
+    if v == 2:
+        # Model Exchange: fmi2Instantiate with fmi2ModelExchange returns NULL
+        assert Instance(fmu, fmi2_type=FMI2_MODEL_EXCHANGE).c is None
+    else:
+        event_mode = Instance(fmu, event_mode=True)  # hasEventMode="false"
+        assert event_mode.c is None
+        assert any("eventModeUsed" in m for m in event_mode.errors()), event_mode.messages
+
+
+# ---- parameter refusals -------------------------------------------------------------
+
+CONTROLLER_BAD = [
+    ("alpha", 0.0, "alpha must be in (0, 1)"), ("alpha", 1.0, "alpha must be in (0, 1)"),
+    ("alpha", 1.5, "alpha must be in (0, 1)"), ("lambda", 0.0, "lambda must be finite and > 0"),
+    ("lambda", -3.0, "lambda must be finite and > 0"), ("beta1[1]", -1.0, "beta1 must be finite and > 0"),
+    ("beta2[2]", 0.0, "beta2 must be finite and > 0"), ("k1[2]", 0.0, "k1 must be finite and > 0"),
+    ("k2[1]", -5.0, "k2 must be finite and > 0"), ("eta[2]", 0.0, "eta must be finite and > 0"),
+    ("boundary_layer", 0.0, "boundary_layer must be finite and > 0"),
+    ("eps_guard", 0.0, "eps_guard must be finite and > 0"), ("gamma", 1.0, "gamma must be in (1, 2)"),
+    ("gamma", 2.0, "gamma must be in (1, 2)"), ("phi", 1.0, "phi must be in (0, 1)"),
+    ("beta[1]", 0.0, "beta must be finite and > 0"), ("eta1[2]", -1.0, "eta1 must be finite and > 0"),
+    ("eta2[1]", 0.0, "eta2 must be finite and > 0"), ("m2", 0.0, "m2 must be finite and > 0"),
+    ("l1", -1.0, "l1 must be finite and > 0"), ("g", -9.81, "g must be finite and >= 0"),
+    ("omega", -1.0, "omega must be finite and >= 0"),
+]  # fmt: skip
+PLANT_BAD = [
+    ("m1", 0.0, "m1 must be finite and > 0"), ("l2", -1.0, "l2 must be finite and > 0"),
+    ("g", -1.0, "g must be finite and >= 0"), ("h_max", 0.0, "h_max must be finite and > 0"),
+    ("h_max", -1e-4, "h_max must be finite and > 0"),
+]  # fmt: skip
+BAD = [("controller", *b) for b in CONTROLLER_BAD] + [("plant", *b) for b in PLANT_BAD]
+
+
+@pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
+@pytest.mark.parametrize("model,name,value,rule", BAD, ids=[f"{m}-{n}={x:g}" for m, n, x, _ in BAD])
+def test_invalid_parameter_is_refused_naming_parameter_and_range(unzipped_fmu: Callable, v: int, model: str, name: str,
+                                                                 value: float, rule: str) -> None:
+    with Instance(unzipped_fmu(model, v)) as f:
+        good = f.var[name].start
+        # accepted while instantiated (ranges are checked as a whole at the end of initialization) ...
+        assert f.set([name], [value]) == OK
+        assert f.enter_init() == OK
+        n0 = len(f.messages)
+        assert f.exit_init() == ERROR
+        msg = f.since(n0)
+        assert f"{name} = " in msg and rule in msg, msg
+        # ... and the instance stays in initialization mode: corrected, it goes on
+        assert f.set([name], [float(good)]) == OK
+        assert f.exit_init() == OK
+        # a tunable parameter set in step mode is checked at once and the whole call undone
+        other = "beta1[2]" if model == "controller" else "m2"
+        before = f.real([name, other])
+        n0 = len(f.messages)
+        assert f.set([other, name], [7.0, value]) == ERROR
+        assert rule in f.since(n0)
+        assert f.real([name, other]) == before
+        assert f.do_step(0.0, TS) == OK
+
+
+@pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
+@pytest.mark.parametrize("law", [-1, 5])
+def test_law_index_outside_0_to_4_is_refused(unzipped_fmu: Callable, v: int, law: int) -> None:
+    with Instance(unzipped_fmu("controller", v)) as f:
+        assert f.set(["law"], [law], "Int32") == OK
+        assert f.enter_init() == OK
+        n0 = len(f.messages)
+        assert f.exit_init() == ERROR
+        assert f"law = {law} is invalid" in f.since(n0) and "0..4" in f.since(n0)
+
+
+# ---- non-finite inputs, singular model ---------------------------------------------
+
+
+@pytest.mark.parametrize("model,v", ALL, ids=IDS)
+def test_nan_and_inf_inputs_are_refused_and_no_output_is_ever_nan(unzipped_fmu: Callable, model: str, v: int) -> None:
+    fmu = unzipped_fmu(model, v)
+    inputs = [v_.name for v_ in fmu.md.modelVariables if v_.causality == "input"]
+    outs = [v_.name for v_ in fmu.md.modelVariables if v_.causality == "output"]
+    with Instance(fmu) as f:
+        f.init()
+        before = f.real(outs)
+        for name in inputs:
+            for bad in (math.nan, math.inf, -math.inf):
+                n0 = len(f.messages)
+                assert f.set([name], [bad]) == ERROR
+                assert name in f.since(n0) and "finite" in f.since(n0)
+        assert f.real(outs) == before  # nothing was stored
+        assert f.do_step(0.0, TS) == OK
+        assert all(math.isfinite(x) for x in f.real(outs))
+        if model == "controller":
+            # finite inputs so large that the law overflows: an error, and the outputs stay finite
+            assert f.set(["qdot[1]"], [1e308]) == OK
+            n0 = len(f.messages)
+            st, vals = f.get(outs)
+            assert st == ERROR and "non-finite" in f.since(n0)
+            assert all(math.isfinite(x) for x in vals)
+        else:
+            assert f.set(["tau[1]"], [1e300]) == OK
+            n0 = len(f.messages)
+            assert f.do_step(TS, TS) == ERROR and "non-finite" in f.since(n0)
+            assert all(math.isfinite(x) for x in f.real(outs))  # the state was kept
+
+
+@pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
+def test_singular_external_inertia_is_an_error_not_a_nan(unzipped_fmu: Callable, v: int) -> None:
+    with Instance(unzipped_fmu("controller", v)) as f:
+        assert f.set(["use_external_model"], [True], "Boolean") == OK
+        f.init()
+        assert f.set(["M0[1,1]", "M0[2,2]"], [0.0, 0.0]) == OK
+        n0 = len(f.messages)
+        st, tau = f.get(["tau[1]", "tau[2]"])
+        assert st == ERROR and "singular" in f.since(n0)
+        assert all(math.isfinite(x) for x in tau)
+
+
+@pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
+@pytest.mark.parametrize("name,value,message", [
+    ("friction_scale", -1.0, "friction_scale = -1 is invalid: friction_scale must be finite and >= 0"),
+    ("disturbance_amplitude", -0.1, "disturbance_amplitude must be finite and >= 0"),
+    ("disturbance_frequency", 0.0, "disturbance_frequency must be finite and > 0"),
+])  # fmt: skip
+def test_plant_refuses_invalid_49_scales(unzipped_fmu: Callable, v: int, name: str, value: float, message: str) -> None:
+    with Instance(unzipped_fmu("plant", v)) as f:
+        assert f.set([name], [value]) == OK  # checked when initialization ends
+        f.enter_init()
+        n0 = len(f.messages)
+        assert f.exit_init() == ERROR and message in f.since(n0)
+
+
+# ---- no allocation in the step loop ----------------------------------------------
+
+@pytest.mark.parametrize("model,v", ALL, ids=IDS)
+def test_no_memory_is_allocated_in_the_set_get_dostep_cycle(fmu_paths: dict, model: str, v: int, tmp_path: Path) -> None:
+    md = read_model_description(str(fmu_paths[model, v]))
+    vr = {x.name: x.valueReference for x in md.modelVariables}
+    names_in = ["q[1]", "q[2]", "qdot[1]", "qdot[2]"] if model == "controller" else ["tau[1]", "tau[2]"]
+    names_out = ["tau[1]", "tau[2]", "s[1]", "z[2]"] if model == "controller" else ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
+    exe = ensure_built().tests_dir / "ntsmc_alloc_probe"  # fmu_src/tests/alloc_probe.c, built by CMake
+    assert exe.is_file(), f"{exe} is missing: the build makes it on Linux hosts"
+    with zipfile.ZipFile(fmu_paths[model, v]) as z:
+        z.extractall(tmp_path / "fmu")
+    so = tmp_path / "fmu" / "binaries" / PLATFORM_DIR[v] / f"{md.coSimulation.modelIdentifier}.so"  # the host's
+    token = md.guid if v == 2 else md.instantiationToken
+    proc = subprocess.run([str(exe), str(v), str(so), token, ",".join(str(vr[n]) for n in names_in),
+                           ",".join(str(vr[n]) for n in names_out)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    setup_calls, calls, failed = map(int, proc.stdout.split())
+    assert failed == 0
+    assert setup_calls > 0  # the probe sees the FMU's allocations (instantiation allocates)
+    assert calls == 0, f"{calls} allocations in 1000 cycles"
+
+
+# ---- logging ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("model,v", ALL, ids=IDS)
+def test_log_categories_are_declared_and_honoured(fmu_paths: dict, unzipped_fmu: Callable, model: str, v: int) -> None:
+    md = read_model_description(str(fmu_paths[model, v]))
+    assert {c.name for c in md.logCategories} == CATEGORIES
+    with Instance(unzipped_fmu(model, v), logging_on=False) as f:
+        f.init()
+        assert f.do_step(1.0, TS) == ERROR
+        # without debug logging only the refusal is reported
+        assert [c for _, c, _ in f.messages] == ["logStatusError"]
+        assert f.debug_logging(False, ["logStatusError"]) == OK
+        assert f.do_step(1.0, TS) == ERROR
+        assert len(f.messages) == 1  # errors switched off: nothing
+        assert f.debug_logging(True, ["logEvents"]) == OK
+        assert f.terminate() == OK
+        assert [c for _, c, _ in f.messages[1:]] == ["logEvents"]
+    with Instance(unzipped_fmu(model, v), logging_on=True) as f:
+        f.init()
+        assert f.do_step(1.0, TS) == ERROR
+        cats = [c for _, c, _ in f.messages]
+        assert "logEvents" in cats and "logStatusError" in cats
+        assert set(cats) <= CATEGORIES
+        assert all(st == ERROR for st, c, _ in f.messages if c == "logStatusError")
+        assert f.debug_logging(False, []) == OK  # all categories off
+        n0 = len(f.messages)
+        assert f.do_step(1.0, TS) == ERROR and f.terminate() == OK  # an error and an event, both silent
+        assert len(f.messages) == n0
+
+
