@@ -171,3 +171,20 @@ def test_the_guard_keeps_the_exact_formula_on_its_boundary() -> None:
                            0.0, eps, deps)
     assert A == pytest.approx([-1.0, 0.0], abs=1e-6)
     assert s == pytest.approx([2.0 + g, 0.0], rel=1e-15)
+
+
+# ------------------------------------------------------------- the built-in reference runs on the master's clock
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_the_builtin_reference_is_a_function_of_the_masters_time(fmi: int) -> None:
+    # (50): q₁d = 1 + 0.2 sin(πt/2), q₂d = 1 − 0.2 cos(πt/2), t the master's time (not the time since the start).
+    # Started at t₀ = 1 s with q = 0: e = −q_d(1) = (−1.2, −1.0); after a step of 0.5 s, e = −q_d(1.5)
+    # = (−1 − 0.2 sin(3π/4), −1 + 0.2 cos(3π/4)) = (−1 − 0.1√2, −1 − 0.1√2). Time since the start would give
+    # −q_d(0) = (−1.0, −0.8) and then −q_d(0.5) instead.
+    sl = Slave(locate("controller", fmi), "edge-reference")
+    with sl:
+        sl.set_start({"law": LAW_INDEX["st-ntsmc"], "use_external_reference": False, "use_external_model": False})
+        sl.initialize(1.0)
+        _set(sl, {"q[1]": 0.0, "q[2]": 0.0, "qdot[1]": 0.0, "qdot[2]": 0.0})
+        assert sl.get(["e[1]", "e[2]"]) == pytest.approx([-1.2, -1.0], abs=1e-15)
+        sl.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=0.5)
+        assert sl.get(["e[1]", "e[2]"]) == pytest.approx([-1 - 0.1 * math.sqrt(2)] * 2, abs=1e-15)

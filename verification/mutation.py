@@ -144,7 +144,7 @@ MUTANTS: tuple[Mutant, ...] = (
     M("ctrl-dostep-stale-s", CTRL, "    if (comp->isDirtyValues) {\n        /* s_k alone",
       "    if (0) {\n        /* s_k alone", "doStep always uses the last outputs' s"),
     M("ctrl-dostep-h", CTRL, "ntsmc_integral_update(&M(params), h, s, M(z));",
-      "ntsmc_integral_update(&M(params), comp->stepSize, s, M(z));"),
+      "ntsmc_integral_update(&M(params), 0.5 * h, s, M(z));"),
     M("ctrl-reference-time", CTRL, "ntsmc_reference_eval(&M(ref), comp->time, qd, vd, ad);",
       "ntsmc_reference_eval(&M(ref), elapsedTime(comp), qd, vd, ad);"),
     M("ctrl-h0", CTRL, "for (i = 0; i < NTSMC_N; i++) h0[i] = C0[i] + G0[i];",
