@@ -43,7 +43,8 @@ LAWS, MODELS, GAINS, METRICS = "ntsmc/laws.py", "ntsmc/models.py", "ntsmc/gains.
 FAST = ("-k", "not 10s")
 TESTS: dict[str, tuple[str, ...]] = {
     CORE: ("tests/test_fmu_edges.py", "tests/test_native.py", "tests/test_fmu.py", *FAST),
-    COSIM: ("tests/test_fmu_edges.py", "tests/test_fmu.py", "tests/test_fmi_stateful.py"),
+    COSIM: ("tests/test_fmu_edges.py", "tests/test_fmu.py", "tests/regressions/test_fmu_refused_step.py",
+            "tests/test_fmi_stateful.py"),
     FMI2: ("tests/test_fmu_edges.py", "tests/test_fmu.py", "tests/test_fmi_stateful.py"),
     FMI3: ("tests/test_fmu_edges.py", "tests/test_fmu.py", "tests/test_fmi_stateful.py"),
     CTRL: ("tests/test_fmu_edges.py", "tests/test_fmu.py"),
@@ -157,7 +158,8 @@ MUTANTS: tuple[Mutant, ...] = (
     M("cosim-dirty-after-step", COSIM, "    comp->nSteps++;\n    comp->time = comp->stepBase + (double)comp->nSteps * comp->stepSize;\n"
       "    comp->isDirtyValues = true;\n", "    comp->nSteps++;\n    comp->time = comp->stepBase + (double)comp->nSteps * "
       "comp->stepSize;\n"),
-    M("cosim-restore-clock", COSIM, "            comp->time = time0;\n", "\n"),
+    M("cosim-restore-clock", COSIM, "            comp->time = time0;\n", "            comp->time = time0 + h;\n",
+      "a refused step moves the clock"),
     M("cosim-dirty-on-set", COSIM, "if (nvr > 0) comp->isDirtyValues = true;", "if (nvr > 1) comp->isDirtyValues = true;"),
     M("cosim-nan-input", COSIM, "if (type == Float64Type && !isfinite(((const double *)values)[i])) {",
       "if (0) {"),
