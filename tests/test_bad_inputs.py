@@ -190,3 +190,38 @@ def test_a_diverged_run_writes_what_it_has_and_exits_non_zero(tmp_path: Path, en
     header = out.read_text().splitlines()[0].split(",")
     state = [header.index(c) for c in ("q1", "q2", "qdot1", "qdot2")]
     assert all(math.isfinite(float(r.split(",")[i])) for r in rows for i in state)  # the state before it is finite
+
+
+def test_a_listener_that_is_not_a_dask_scheduler_is_named(tmp_path: Path) -> None:
+    import socket
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))  # loopback only, a port the kernel picks
+    server.listen(4)
+    server.settimeout(0.5)
+    port = server.getsockname()[1]
+    stop = threading.Event()
+
+    def answer_garbage() -> None:  # bounded: stops with the test, at the latest after 60 accepts
+        for _ in range(60):
+            if stop.is_set():
+                break
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                continue
+            with conn:
+                conn.sendall(b"\xff" * 64 + b"not a dask scheduler")
+
+    thread = threading.Thread(target=answer_garbage, daemon=True)
+    thread.start()
+    try:
+        (tmp_path / "s.toml").write_text(SMALL_SPEC)
+        code, out, _ = _run(["campaign", "run", str(tmp_path / "s.toml"), "--db", str(tmp_path / "p.db"),
+                             "--scheduler", f"tcp://127.0.0.1:{port}"])
+    finally:
+        stop.set()
+        thread.join(timeout=5)
+        server.close()
+    assert code == 2 and f"tcp://127.0.0.1:{port} does not answer as a Dask scheduler" in " ".join(out.split()), out
