@@ -88,3 +88,22 @@ def test_invalid_gains_and_arguments_are_value_errors() -> None:
     assert res.exit_code != 0 and "Ts" in res.output
     res = CliRunner().invoke(main, ["cosim", "--law", "c-tsmc", "--alpha", "0.5", "--T", "0.01"])
     assert res.exit_code != 0 and "alpha" in res.output
+
+
+def test_lambda_and_per_joint_gains_give_one_result_in_every_engine(tmp_path: Path) -> None:
+    """`lambda` and per-joint k1, k2 reach the oracle, the C core and both FMUs alike: the same bits everywhere,
+    from the library and from the command line."""
+    sc = mismatch_scenario().with_(T=0.2)
+    gains = {"lambda": 2.5, "k1": [8.0, 10.5], "k2": [6.0, 4.5], "beta1": [11.0, 13.0]}
+    runs = {"python": run(sc, "st-ntsmc", gains, engine="python"), "native": run(sc, "st-ntsmc", gains)}
+    runs.update({f"fmi{v}": cosimulate("st-ntsmc", v, sc, gains) for v in FMI_VERSIONS})
+    for name, res in runs.items():
+        for col in COLUMNS:
+            np.testing.assert_array_equal(getattr(res, col), getattr(runs["native"], col), err_msg=f"{name} {col}")
+    plain = run(sc, "st-ntsmc", {"lambda": 2.5, "beta1": [11.0, 13.0]})
+    assert np.max(np.abs(plain.z - runs["native"].z)) > 1e-3  # the per-joint k1, k2 made a difference
+    out = tmp_path / "cli.csv"
+    res = CliRunner().invoke(main, ["simulate", "--scenario", "mismatch", "--T", "0.2", "--lambda", "2.5", "--k1",
+                                    "8,10.5", "--k2", "6,4.5", "--beta1", "11,13", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    np.testing.assert_array_equal(SimulationResult.from_csv(out).z, runs["native"].z)
