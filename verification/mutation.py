@@ -397,6 +397,11 @@ def markdown(summary: dict[str, object]) -> str:
         lines.append(row)
     if summary["survivors"]:
         lines += ["", "Survivors: " + ", ".join(f"`{s}`" for s in summary["survivors"])]  # type: ignore[attr-defined]
+    runs = summary.get("runs") or []
+    if runs:
+        lines += ["", "Runs (two cores shared with other work; the load average is the machine's):", ""]
+        lines += [f"* `{r['command']}`: {r['started']}, {r['wall_s']} s, load average {r['load_average_at_end']}"
+                  for r in runs]  # type: ignore[union-attr]
     return "\n".join(lines) + "\n"
 
 
@@ -420,10 +425,15 @@ def main(argv: list[str] | None = None) -> int:
             n = (ROOT / m.path).read_text().count(m.original)
             print(f"{m.id:32s} {m.path:32s} {'ok' if n == 1 else 'stale' if n == 0 else 'ambiguous'}")
         return 0
+    t0 = time.time()
     if a.merge:
         summary = merge(a.merge)
+        summary["runs"] = [run_info for p in a.merge for run_info in json.loads(Path(p).read_text()).get("runs", [])]
     else:
         summary = run(chosen, verify=a.verify, timeout=a.timeout, progress=lambda s: print(s, flush=True))
+        summary["runs"] = [{"command": "python -m verification.mutation " + " ".join(argv if argv is not None else sys.argv[1:]),
+                            "started": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(t0)),
+                            "wall_s": round(time.time() - t0), "load_average_at_end": list(os.getloadavg())}]
     a.out.mkdir(parents=True, exist_ok=True)
     for name, text in (("mutation.json", json.dumps(summary, indent=2) + "\n"), ("mutation.md", markdown(summary))):
         tmp = a.out / f".{name}.tmp"
