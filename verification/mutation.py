@@ -360,6 +360,7 @@ def summarize(outcomes: list[dict[str, object]], verify: bool = False, verify_ba
         "build_errors": [o["id"] for o in outcomes if o["status"] == "build-error"],
         "verify_baseline_exit": verify_base,
         "verify_detected": (sum(o["verify_exit"] not in (0, None) for o in counted) if verify else None),
+        "verify_runs": (sum(o["verify_exit"] is not None for o in counted) if verify else None),
         "outcomes": outcomes,
     }
 
@@ -393,8 +394,11 @@ def markdown(summary: dict[str, object]) -> str:
         why = o["killed_by"] or o["equivalent"] or o["note"]
         row = f"| `{o['id']}` | {o['path']} | {o['status']} | {why} | {o['seconds']} |"
         if summary["verify_detected"] is not None:
-            row += f" {o['verify_exit']} |"
+            row += f" {'' if o['verify_exit'] is None else o['verify_exit']} |"
         lines.append(row)
+    if summary["verify_detected"] is not None:
+        lines += ["", f"`ntsmc verify` exits non-zero on {summary['verify_detected']} of the {summary.get('verify_runs')} "
+                  "counted mutants it was run on (`--verify`; empty cells: not run)."]
     if summary["survivors"]:
         lines += ["", "Survivors: " + ", ".join(f"`{s}`" for s in summary["survivors"])]  # type: ignore[attr-defined]
     runs = summary.get("runs") or []
