@@ -397,8 +397,8 @@ def markdown(summary: dict[str, object]) -> str:
             row += f" {'' if o['verify_exit'] is None else o['verify_exit']} |"
         lines.append(row)
     if summary["verify_detected"] is not None:
-        lines += ["", f"`ntsmc verify` exits non-zero on {summary['verify_detected']} of the {summary.get('verify_runs')} "
-                  "counted mutants it was run on (`--verify`; empty cells: not run)."]
+        lines += ["", (f"`ntsmc verify` exits non-zero on {summary['verify_detected']} of the {summary.get('verify_runs')} "
+                       "counted mutants it was run on (`--verify`; empty cells: not run).")]
     if summary["survivors"]:
         lines += ["", "Survivors: " + ", ".join(f"`{s}`" for s in summary["survivors"])]  # type: ignore[attr-defined]
     runs = summary.get("runs") or []
