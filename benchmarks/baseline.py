@@ -31,8 +31,9 @@ def load_average() -> list[float]:
 
 def resolve(rev: str) -> str:
     """The commit hash of `rev`; SystemExit with git's message if it is not a commit of this clone."""
-    proc = subprocess.run(["git", "rev-parse", "--verify", f"{rev}^{{commit}}"], cwd=ROOT, capture_output=True,
-                          text=True)  # fmt: skip
+    proc = subprocess.run(
+        ["git", "rev-parse", "--verify", f"{rev}^{{commit}}"], cwd=ROOT, capture_output=True, text=True
+    )
     if proc.returncode != 0:
         raise SystemExit(f"baseline {rev!r} is not a commit of this repository: {proc.stderr.strip()}")
     return proc.stdout.strip()
@@ -42,8 +43,9 @@ def core_sources(rev: str, dest: Path) -> Path:
     """Write ntsmc_core.c and ntsmc_core.h of `rev` into dest; returns dest."""
     dest.mkdir(parents=True, exist_ok=True)
     for name in ("ntsmc_core.c", "ntsmc_core.h"):
-        text = subprocess.run(["git", "show", f"{rev}:fmu_src/core/{name}"], cwd=ROOT, capture_output=True,
-                              check=True).stdout  # fmt: skip
+        text = subprocess.run(
+            ["git", "show", f"{rev}:fmu_src/core/{name}"], cwd=ROOT, capture_output=True, check=True
+        ).stdout
         (dest / name).write_bytes(text)
     return dest
 
@@ -69,6 +71,22 @@ def cc() -> str:
 
 def compile_harness(harness: Path, core_dir: Path, exe: Path) -> Path:
     """harness.c linked with the core in core_dir (-O2, the core's warnings), as exe."""
-    subprocess.run([cc(), "-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Werror", f"-I{core_dir}",
-                    str(harness), str(core_dir / "ntsmc_core.c"), "-lm", "-o", str(exe)], check=True)  # fmt: skip
+    subprocess.run(
+        [
+            cc(),
+            "-std=c99",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-Wpedantic",
+            "-Werror",
+            f"-I{core_dir}",
+            str(harness),
+            str(core_dir / "ntsmc_core.c"),
+            "-lm",
+            "-o",
+            str(exe),
+        ],
+        check=True,
+    )
     return exe

@@ -56,8 +56,17 @@ def main() -> None:
     ap.add_argument("--no-dask", action="store_true", help="leave out the Dask LocalCluster measurement")
     args = ap.parse_args()
 
-    from ntsmc.campaign import (Store, execute, keep_run_memory, load_core, load_spec, parse_spec, run_campaign,
-                                run_metrics, simulate_task)  # fmt: skip
+    from ntsmc.campaign import (
+        Store,
+        execute,
+        keep_run_memory,
+        load_core,
+        load_spec,
+        parse_spec,
+        run_campaign,
+        run_metrics,
+        simulate_task,
+    )
 
     spec = load_spec(ROOT / "examples" / "campaign.toml").to_spec()
     spec["samples"] = max(1, args.runs // 2)  # two controllers per sample
@@ -97,17 +106,23 @@ def main() -> None:
                 cpu[name] = statistics.median(r["cpu_s"] for r in rows)
                 # CPU time the runs got per second of wall time: 2.0 when two free cores did the work
                 cores.setdefault(name, []).append(sum(r["cpu_s"] for r in rows) / res.wall_s)
+
         return go
 
-    configs: list[tuple[str, dict[str, Any]]] = [("1 worker (in process)", {"workers": 1}),
-                                                 ("2 workers (process pool)", {"workers": 2})]  # fmt: skip
+    configs: list[tuple[str, dict[str, Any]]] = [
+        ("1 worker (in process)", {"workers": 1}),
+        ("2 workers (process pool)", {"workers": 2}),
+    ]
     times: dict[str, list[float]] = {}
     with ExitStack() as stack:
         if not args.no_dask:
             from distributed import Client, LocalCluster
 
-            cluster = stack.enter_context(LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                                       host="127.0.0.1", dashboard_address=None))  # fmt: skip
+            cluster = stack.enter_context(
+                LocalCluster(
+                    n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+                )
+            )
             client = stack.enter_context(Client(cluster))
             client.run(load_core)  # before timing; Dask workers keep glibc's default allocator
             configs.append(("2 workers (Dask LocalCluster)", {"client": client}))
@@ -124,7 +139,7 @@ def main() -> None:
     res = {
         "what": f"campaign of examples/campaign.toml: {n} runs of 10 s at Ts = 1e-4 (100,000 steps each), native engine",
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.python_implementation()} "
-                   f"{platform.python_version()}",
+        f"{platform.python_version()}",
         "load_average_before_after": [round(load_before[0], 2), round(load_after[0], 2)],
         "repeat": args.repeat,
         "wall_s": walls,
@@ -136,30 +151,38 @@ def main() -> None:
         "runs_per_minute_with_2_free_cores_from_cpu_time": 2 * 60.0 / cpu["2 workers (process pool)"],
         "target_runs_per_minute_on_2_cores": TARGET_PER_MIN,
         "meets_target": two >= TARGET_PER_MIN,
-    }  # fmt: skip
+    }
     out = ROOT / "benchmarks" / "results" / "campaign.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(res, indent=2) + "\n")
-    print(f"{n} ten-second runs at Ts = 1e-4, native engine (median of {args.repeat}; "
-          f"load average {load_before[0]:.2f} -> {load_after[0]:.2f} on {os.cpu_count()} cores)\n")  # fmt: skip
+    print(
+        f"{n} ten-second runs at Ts = 1e-4, native engine (median of {args.repeat}; "
+        f"load average {load_before[0]:.2f} -> {load_after[0]:.2f} on {os.cpu_count()} cores)\n"
+    )
     print("| executor | wall time | runs per minute | cores obtained (run CPU time / wall) |")
     print("|---|---|---|---|")
     for k, w in walls.items():
         print(f"| {k} | {w:.2f} s | {per_min[k]:.0f} | {statistics.median(cores[k]):.2f} |")
-    print(f"\nscaling 1 -> 2 workers: {two / one:.2f}x; target >= {TARGET_PER_MIN:.0f} runs/min on 2 cores: "
-          f"{'met' if two >= TARGET_PER_MIN else 'NOT met'}\n")  # fmt: skip
+    print(
+        f"\nscaling 1 -> 2 workers: {two / one:.2f}x; target >= {TARGET_PER_MIN:.0f} runs/min on 2 cores: "
+        f"{'met' if two >= TARGET_PER_MIN else 'NOT met'}\n"
+    )
     print(f"| one run (mean of {len(tasks)}) | wall | user CPU | system CPU |")
     print("|---|---|---|---|")
-    for key, label in (("default_allocator", "whole run, glibc default (arrays page-faulted in every run)"),
-                       ("keep_run_memory", "whole run, as in a campaign (keep_run_memory)"),
-                       ("closed_loop_in_C_with_marshalling", "of which the C closed loop + result arrays")):
+    for key, label in (
+        ("default_allocator", "whole run, glibc default (arrays page-faulted in every run)"),
+        ("keep_run_memory", "whole run, as in a campaign (keep_run_memory)"),
+        ("closed_loop_in_C_with_marshalling", "of which the C closed loop + result arrays"),
+    ):
         p = per_run[key]
         print(f"| {label} | {1e3 * p['wall_s']:.1f} ms | {1e3 * p['user_s']:.1f} ms | {1e3 * p['sys_s']:.1f} ms |")
     print(f"| of which metrics (numpy) | {1e3 * per_run['metrics_wall_s']:.1f} ms | | |")
     print(f"| SQLite insert + commit (WAL) | {1e3 * per_run['sqlite_commit_wall_s']:.2f} ms | | |")
-    print("\nmedian CPU time per run inside the campaigns: "
-          + ", ".join(f"{k}: {1e3 * v:.1f} ms" for k, v in cpu.items())
-          + f"; two free cores at that CPU time: {res['runs_per_minute_with_2_free_cores_from_cpu_time']:.0f} runs/min")
+    print(
+        "\nmedian CPU time per run inside the campaigns: "
+        + ", ".join(f"{k}: {1e3 * v:.1f} ms" for k, v in cpu.items())
+        + f"; two free cores at that CPU time: {res['runs_per_minute_with_2_free_cores_from_cpu_time']:.0f} runs/min"
+    )
 
 
 if __name__ == "__main__":

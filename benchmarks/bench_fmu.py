@@ -68,8 +68,25 @@ CONTROLLER_OUT = ("tau[1]", "tau[2]", "s[1]", "s[2]", "e[1]", "e[2]", "edot[1]",
 
 def harness(v: int, work: Path) -> Path:
     exe = work / f"fmu_dostep_fmi{v}"
-    subprocess.run([cc(), "-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Werror", f"-DFMI_VERSION={v}",
-                    f"-I{fmi_include_dir()}", str(HARNESS), "-ldl", "-lm", "-o", str(exe)], check=True)  # fmt: skip
+    subprocess.run(
+        [
+            cc(),
+            "-std=c99",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-Wpedantic",
+            "-Werror",
+            f"-DFMI_VERSION={v}",
+            f"-I{fmi_include_dir()}",
+            str(HARNESS),
+            "-ldl",
+            "-lm",
+            "-o",
+            str(exe),
+        ],
+        check=True,
+    )
     return exe
 
 
@@ -90,11 +107,15 @@ def binary(fmu: Path, model: str, work: Path, tag: str) -> Binary:
     """The extracted binary of a controller or plant .fmu and its (contiguous) input and output references."""
     inf = nfmu.info(fmu)
     vr = {x.name: x.value_reference for x in inf.variables}
-    ins, outs = (("q[1]", "q[2]", "qdot[1]", "qdot[2]"), CONTROLLER_OUT) if model == "controller" else \
-        (("tau[1]", "tau[2]"), ("q[1]", "q[2]", "qdot[1]", "qdot[2]"))  # fmt: skip
+    ins, outs = (
+        (("q[1]", "q[2]", "qdot[1]", "qdot[2]"), CONTROLLER_OUT)
+        if model == "controller"
+        else (("tau[1]", "tau[2]"), ("q[1]", "q[2]", "qdot[1]", "qdot[2]"))
+    )
     q, out = [vr[n] for n in ins], [vr[n] for n in outs]
-    assert q == list(range(q[0], q[0] + len(q))) and out == list(range(out[0], out[0] + len(out))), \
-        "the harness needs contiguous value references"  # fmt: skip
+    assert q == list(range(q[0], q[0] + len(q))) and out == list(range(out[0], out[0] + len(out))), (
+        "the harness needs contiguous value references"
+    )
     unz = work / f"{tag}-{fmu.stem}"
     with zipfile.ZipFile(fmu) as z:
         z.extractall(unz)
@@ -103,16 +124,28 @@ def binary(fmu: Path, model: str, work: Path, tag: str) -> Binary:
 
 
 def run_harness(exe: Path, b: Binary, law: int, steps: int, repeat: int) -> dict[str, list[float]]:
-    argv = [str(exe), str(b.so), b.token, str(law), str(b.vr_law), str(b.vr_in), str(b.vr_out), str(steps),
-            str(repeat), str(b.n_in), str(b.n_out)]
+    argv = [
+        str(exe),
+        str(b.so),
+        b.token,
+        str(law),
+        str(b.vr_law),
+        str(b.vr_in),
+        str(b.vr_out),
+        str(steps),
+        str(repeat),
+        str(b.n_in),
+        str(b.n_out),
+    ]
     proc = subprocess.run(argv, capture_output=True, text=True)
     if proc.returncode != 0:
         raise SystemExit(f"doStep harness failed ({proc.returncode}): {proc.stderr}")
     return json.loads(proc.stdout)
 
 
-def dostep_costs(exes: dict[int, Path], binaries: dict[str, dict[tuple[str, int], Binary]], steps: int,
-                 rounds: int) -> dict[str, dict[str, dict[str, dict[str, float]]]]:
+def dostep_costs(
+    exes: dict[int, Path], binaries: dict[str, dict[tuple[str, int], Binary]], steps: int, rounds: int
+) -> dict[str, dict[str, dict[str, dict[str, float]]]]:
     """{fmi<v>: {case: {build: figures}}}: cases are the controller for every law and the plant; builds are
     "current" and, if given, "baseline", run in turns (rounds x 3 timed repeats each)."""
     out: dict[str, dict[str, dict[str, dict[str, float]]]] = {}
@@ -127,12 +160,20 @@ def dostep_costs(exes: dict[int, Path], binaries: dict[str, dict[tuple[str, int]
                     res = run_harness(exe, bins[model, v], law, steps, 3)
                     for key in keys:
                         samples[build][key] += res[key]
-            out[f"fmi{v}"][case] = {build: {**{key: statistics.median(x[key]) for key in keys},
-                                            "doStep_min_ns": min(x["doStep_ns"]), "cycle_min_ns": min(x["cycle_ns"])}
-                                    for build, x in samples.items()}  # fmt: skip
+            out[f"fmi{v}"][case] = {
+                build: {
+                    **{key: statistics.median(x[key]) for key in keys},
+                    "doStep_min_ns": min(x["doStep_ns"]),
+                    "cycle_min_ns": min(x["cycle_ns"]),
+                }
+                for build, x in samples.items()
+            }
             row = out[f"fmi{v}"][case]
-            text = "  ".join(f"{b} doStep {r['doStep_ns']:.0f} ({r['doStep_cpu_ns']:.0f} CPU) "
-                             f"cycle {r['cycle_ns']:.0f} ({r['cycle_cpu_ns']:.0f} CPU) ns" for b, r in row.items())
+            text = "  ".join(
+                f"{b} doStep {r['doStep_ns']:.0f} ({r['doStep_cpu_ns']:.0f} CPU) "
+                f"cycle {r['cycle_ns']:.0f} ({r['cycle_cpu_ns']:.0f} CPU) ns"
+                for b, r in row.items()
+            )
             print(f"  FMI {v} {case:<13} {text}", flush=True)
     return out
 
@@ -179,28 +220,47 @@ def container_fmu(v: int, work: Path, reversed_order: bool = False) -> Path:
     ctrl = Component(name="controller", filename=cpath, modelDescription=cmd)
     plant = Component(name="plant", filename=ppath, modelDescription=pmd)
     state = ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
-    law = ModelVariable(type="Int32", variability="fixed", causality="parameter", initial="exact", name="law",
-                        start=str(nfmu.LAW_INDEX[LAW]))  # fmt: skip
+    law = ModelVariable(
+        type="Int32",
+        variability="fixed",
+        causality="parameter",
+        initial="exact",
+        name="law",
+        start=str(nfmu.LAW_INDEX[LAW]),
+    )
     # the container numbers its variables in this order: keep the mapping dict in the same order
     mappings: dict = {law: [(ctrl, cv["law"])]}
     outputs = []
     for comp, vars_, names in ((plant, pv, state), (ctrl, cv, ["tau[1]", "tau[2]", "z[1]", "z[2]"])):
         for n in names:
-            mv = ModelVariable(type="Float64", variability="continuous", causality="output", initial="calculated",
-                               name=f"{comp.name}.{n}")  # fmt: skip
+            mv = ModelVariable(
+                type="Float64",
+                variability="continuous",
+                causality="output",
+                initial="calculated",
+                name=f"{comp.name}.{n}",
+            )
             outputs.append(mv)
             mappings[mv] = [(comp, vars_[n])]
     time_var = ModelVariable(type="Float64", variability="continuous", causality="independent", name="time")
     md = ModelDescription(
-        fmiVersion="3.0", modelName="ntsmc_closed_loop", instantiationToken="{ntsmc-closed-loop}",
+        fmiVersion="3.0",
+        modelName="ntsmc_closed_loop",
+        instantiationToken="{ntsmc-closed-loop}",
         defaultExperiment=DefaultExperiment(startTime="0", stopTime=str(T), stepSize=str(TS)),
-        coSimulation=CoSimulation(fixedInternalStepSize=TS), modelVariables=[time_var, law, *outputs],
-    )  # fmt: skip
+        coSimulation=CoSimulation(fixedInternalStepSize=TS),
+        modelVariables=[time_var, law, *outputs],
+    )
     to_ctrl = Connection(plant, [pv[n] for n in state], ctrl, [cv[n] for n in state])
     to_plant = Connection(ctrl, [cv["tau[1]"], cv["tau[2]"]], plant, [pv["tau[1]"], pv["tau[2]"]])
     conns = [to_plant, to_ctrl] if reversed_order else [to_ctrl, to_plant]
-    cfg = Configuration(parallelDoStep=False, modelDescription=md, components=[ctrl, plant], connections=conns,
-                        variableMappings=mappings)  # fmt: skip
+    cfg = Configuration(
+        parallelDoStep=False,
+        modelDescription=md,
+        components=[ctrl, plant],
+        connections=conns,
+        variableMappings=mappings,
+    )
     unz = work / f"container{v}{'r' if reversed_order else ''}"
     unz.mkdir()
     out = work / f"ntsmc_closed_loop_fmi{v}{'_reversed' if reversed_order else ''}.fmu"
@@ -234,14 +294,21 @@ def _print_dostep(dostep: dict[str, dict[str, dict[str, dict[str, float]]]]) -> 
     print("| (a) from C, ns (median) | FMI 2.0 current | baseline | ratio | FMI 3.0 current | baseline | ratio |")
     print("|---|---|---|---|---|---|---|")
     for case in dostep["fmi2"]:
-        for key, what in (("cycle_ns", "set + get + doStep cycle"), ("cycle_cpu_ns", "cycle, CPU time"),
-                          ("doStep_ns", "doStep alone"), ("doStep_cpu_ns", "doStep alone, CPU time")):
+        for key, what in (
+            ("cycle_ns", "set + get + doStep cycle"),
+            ("cycle_cpu_ns", "cycle, CPU time"),
+            ("doStep_ns", "doStep alone"),
+            ("doStep_cpu_ns", "doStep alone, CPU time"),
+        ):
             cells = []
             for v in ("fmi2", "fmi3"):
                 row = dostep[v][case]
                 cur, base = row["current"][key], row.get("baseline", {}).get(key)
-                cells += [f"{cur:.0f}", "" if base is None else f"{base:.0f}",
-                          "" if base is None else f"{cur / base:.2f}"]
+                cells += [
+                    f"{cur:.0f}",
+                    "" if base is None else f"{base:.0f}",
+                    "" if base is None else f"{cur / base:.2f}",
+                ]
             name = f"plant {what}" if case == "plant" else f"controller {case}, {what}"
             print(f"| {name} | " + " | ".join(cells) + " |")
 
@@ -272,9 +339,12 @@ def main() -> None:
         if args.only_dostep:
             out = ROOT / "benchmarks" / "results" / "fmu.json"
             old = json.loads(out.read_text()) if out.is_file() else {}
-            old.update(dostep=dostep, dostep_load_average_before_after=[load_before, load_average()],
-                       dostep_baseline=None if rev is None else {"rev": args.baseline, "commit": rev},
-                       targets=TARGETS)  # fmt: skip
+            old.update(
+                dostep=dostep,
+                dostep_load_average_before_after=[load_before, load_average()],
+                dostep_baseline=None if rev is None else {"rev": args.baseline, "commit": rev},
+                targets=TARGETS,
+            )
             out.write_text(json.dumps(old, indent=1))
             _print_dostep(dostep)
             print(f"load average before / after: {load_before} / {load_average()}; wrote {out.relative_to(ROOT)}")
@@ -292,8 +362,10 @@ def main() -> None:
         dq_cont: dict[int, float] = {}
         rounds = max(args.repeat, args.python_repeat)
         for r in range(rounds):
-            print(f"round {r + 1}/{rounds}: (b) fmpy, (c) container" + (", (d) Python" if r < args.python_repeat
-                                                                        else ""), flush=True)  # fmt: skip
+            print(
+                f"round {r + 1}/{rounds}: (b) fmpy, (c) container" + (", (d) Python" if r < args.python_repeat else ""),
+                flush=True,
+            )
             for v in nfmu.FMI_VERSIONS:
                 if r < args.repeat:
                     t0 = time.perf_counter()
@@ -319,71 +391,113 @@ def main() -> None:
     py_med = statistics.median(python)
     med = statistics.median
     result = {
-        "machine": platform.platform(), "python": platform.python_version(), "law": LAW, "scenario": "paper",
-        "steps": STEPS, "Ts": TS, "T": T, "repeat": args.repeat, "python_repeat": args.python_repeat,
+        "machine": platform.platform(),
+        "python": platform.python_version(),
+        "law": LAW,
+        "scenario": "paper",
+        "steps": STEPS,
+        "Ts": TS,
+        "T": T,
+        "repeat": args.repeat,
+        "python_repeat": args.python_repeat,
         "targets": TARGETS,
-        "python_simulator_s": py_med, "python_simulator_runs_s": python,
+        "python_simulator_s": py_med,
+        "python_simulator_runs_s": python,
         "python_vs_native_max_dq_rad": dq_python,
-        "dostep": dostep, "dostep_baseline": None if rev is None else {"rev": args.baseline, "commit": rev},
+        "dostep": dostep,
+        "dostep_baseline": None if rev is None else {"rev": args.baseline, "commit": rev},
         "load_average_before_after": [load_before, load_average()],
-        "fmpy": {f"fmi{v}": {"loop_s": med(fmpy_loop[v]), "total_s": med(fmpy_total[v]), "runs_loop_s": fmpy_loop[v],
-                             "ratio_python_over_loop": py_med / med(fmpy_loop[v]),
-                             "max_dq_vs_native_rad": dq_fmpy[v]} for v in nfmu.FMI_VERSIONS},
-        "container": {f"fmi{v}": {"loop_s": med(cont_loop[v]), "total_s": med(cont_total[v]),
-                                  "runs_loop_s": cont_loop[v], "ratio_python_over_loop": py_med / med(cont_loop[v]),
-                                  "max_dq_vs_native_rad": dq_cont[v]} for v in nfmu.FMI_VERSIONS},
+        "fmpy": {
+            f"fmi{v}": {
+                "loop_s": med(fmpy_loop[v]),
+                "total_s": med(fmpy_total[v]),
+                "runs_loop_s": fmpy_loop[v],
+                "ratio_python_over_loop": py_med / med(fmpy_loop[v]),
+                "max_dq_vs_native_rad": dq_fmpy[v],
+            }
+            for v in nfmu.FMI_VERSIONS
+        },
+        "container": {
+            f"fmi{v}": {
+                "loop_s": med(cont_loop[v]),
+                "total_s": med(cont_total[v]),
+                "runs_loop_s": cont_loop[v],
+                "ratio_python_over_loop": py_med / med(cont_loop[v]),
+                "max_dq_vs_native_rad": dq_cont[v],
+            }
+            for v in nfmu.FMI_VERSIONS
+        },
         "container_semantics": (
             "fmpy container FMU, connections plant.q,qdot -> controller then controller.tau -> plant, fixed step "
             "Ts: each fixed step, both FMUs doStep with their inputs, then the connections are updated in that "
             "order; the controller has direct feedthrough, so the tau handed to the plant is u_{k+1} computed from "
             "q(t_{k+1}): no delay, the semantics of ntsmc.simulate (compared at every 0.01 s with the native "
             "engine). With the connections listed the other way round tau is read before q arrives (one-step "
-            "measurement delay)."),
+            "measurement delay)."
+        ),
         "container_reversed_order_max_dq_vs_no_delay_rad": dq_reversed,
         "container_fmi3_note": (
             "with FMI 3.0 components the container formats a text for every FMI call it makes (its call "
-            "logging), which costs more than the two FMUs' own work; the FMI 2.0 components do not pay it"),
-    }  # fmt: skip
+            "logging), which costs more than the two FMUs' own work; the FMI 2.0 components do not pay it"
+        ),
+    }
     out = ROOT / "benchmarks" / "results" / "fmu.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1))
 
     per_step_py_ns = py_med / STEPS * 1e9
     print()
-    print(f"FMU benchmark, paper scenario, {LAW}, {STEPS:,} steps of Ts = {TS:g} s; medians; "
-          f"Python simulator {py_med:.2f} s ({per_step_py_ns / 1e3:.0f} µs/step)")  # fmt: skip
+    print(
+        f"FMU benchmark, paper scenario, {LAW}, {STEPS:,} steps of Ts = {TS:g} s; medians; "
+        f"Python simulator {py_med:.2f} s ({per_step_py_ns / 1e3:.0f} µs/step)"
+    )
     print()
     print("| measurement | FMI 2.0 | FMI 3.0 | target | Python simulator / this |")
     print("|---|---|---|---|---|")
     for law in LAW_NAMES:
         a2, a3 = dostep["fmi2"][law]["current"], dostep["fmi3"][law]["current"]
-        print(f"| (a) controller doStep, {law} (ns/call; min) | {a2['doStep_ns']:.0f} ({a2['doStep_min_ns']:.0f}) | "
-              f"{a3['doStep_ns']:.0f} ({a3['doStep_min_ns']:.0f}) | "
-              f"≤ {TARGETS['doStep_ns']:.0f} | {per_step_py_ns / a3['doStep_ns']:,.0f}× (per step) |")  # fmt: skip
+        print(
+            f"| (a) controller doStep, {law} (ns/call; min) | {a2['doStep_ns']:.0f} ({a2['doStep_min_ns']:.0f}) | "
+            f"{a3['doStep_ns']:.0f} ({a3['doStep_min_ns']:.0f}) | "
+            f"≤ {TARGETS['doStep_ns']:.0f} | {per_step_py_ns / a3['doStep_ns']:,.0f}× (per step) |"
+        )
     for law in LAW_NAMES:
         a2, a3 = dostep["fmi2"][law]["current"], dostep["fmi3"][law]["current"]
         target = f"≤ {TARGETS['cycle_ns_st_ntsmc']:.0f}" if law == "st-ntsmc" else ""
-        print(f"| (a) set + get + doStep cycle, {law} (ns) | {a2['cycle_ns']:.0f} | {a3['cycle_ns']:.0f} | {target} "
-              "| |")
+        print(
+            f"| (a) set + get + doStep cycle, {law} (ns) | {a2['cycle_ns']:.0f} | {a3['cycle_ns']:.0f} | {target} | |"
+        )
     print()
     _print_dostep(dostep)
     f2, f3 = result["fmpy"]["fmi2"], result["fmpy"]["fmi3"]
-    print(f"| (b) 10 s loop through fmpy, step loop (s) | {f2['loop_s']:.3f} | {f3['loop_s']:.3f} | "
-          f"≤ {TARGETS['fmpy_loop_s']} | {f2['ratio_python_over_loop']:.0f}× / {f3['ratio_python_over_loop']:.0f}× |")
-    print(f"| (b) same, whole call incl. extraction and instantiation (s) | {f2['total_s']:.3f} | {f3['total_s']:.3f} "
-          f"| | |")  # fmt: skip
+    print(
+        f"| (b) 10 s loop through fmpy, step loop (s) | {f2['loop_s']:.3f} | {f3['loop_s']:.3f} | "
+        f"≤ {TARGETS['fmpy_loop_s']} | {f2['ratio_python_over_loop']:.0f}× / {f3['ratio_python_over_loop']:.0f}× |"
+    )
+    print(
+        f"| (b) same, whole call incl. extraction and instantiation (s) | {f2['total_s']:.3f} | {f3['total_s']:.3f} "
+        f"| | |"
+    )
     c2, c3 = result["container"]["fmi2"], result["container"]["fmi3"]
-    print(f"| (c) 10 s loop in fmpy's container FMU (s) | {c2['loop_s']:.3f} | {c3['loop_s']:.3f} | "
-          f"≤ {TARGETS['container_s']} | {c2['ratio_python_over_loop']:.0f}× / {c3['ratio_python_over_loop']:.0f}× |")
-    print(f"| (c) same, whole call incl. extraction and instantiation (s) | {c2['total_s']:.3f} | {c3['total_s']:.3f} "
-          f"| | |")  # fmt: skip
+    print(
+        f"| (c) 10 s loop in fmpy's container FMU (s) | {c2['loop_s']:.3f} | {c3['loop_s']:.3f} | "
+        f"≤ {TARGETS['container_s']} | {c2['ratio_python_over_loop']:.0f}× / {c3['ratio_python_over_loop']:.0f}× |"
+    )
+    print(
+        f"| (c) same, whole call incl. extraction and instantiation (s) | {c2['total_s']:.3f} | {c3['total_s']:.3f} "
+        f"| | |"
+    )
     print(f"| (d) Python simulator, 10 s (s) | {py_med:.2f} | | | 1× |")
     print()
-    print(f"max |Δq| vs the native engine over 10 s: fmpy loop {dq_fmpy[2]:.1e} / {dq_fmpy[3]:.1e} rad, "
-          f"container {dq_cont[2]:.1e} / {dq_cont[3]:.1e} rad (no delay, at every 0.01 s), Python simulator "
-          f"{dq_python:.1e} rad; container with the connections reversed (one-step delay): {dq_reversed:.1e} rad")
-    print("(c) with FMI 3.0 components the container formats a log text for every FMI call it makes, "
-          "which dominates its time; the FMUs' own cost is the FMI 2.0 figure.")
+    print(
+        f"max |Δq| vs the native engine over 10 s: fmpy loop {dq_fmpy[2]:.1e} / {dq_fmpy[3]:.1e} rad, "
+        f"container {dq_cont[2]:.1e} / {dq_cont[3]:.1e} rad (no delay, at every 0.01 s), Python simulator "
+        f"{dq_python:.1e} rad; container with the connections reversed (one-step delay): {dq_reversed:.1e} rad"
+    )
+    print(
+        "(c) with FMI 3.0 components the container formats a log text for every FMI call it makes, "
+        "which dominates its time; the FMUs' own cost is the FMI 2.0 figure."
+    )
     print(f"wrote {out.relative_to(ROOT)}")
 
 

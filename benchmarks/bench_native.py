@@ -43,7 +43,7 @@ import numpy as np
 try:
     import resource  # POSIX: page-fault counts
 except ImportError:  # pragma: no cover - Windows
-    resource = None  # type: ignore[assignment]
+    resource = None
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from baseline import DEFAULT, ROOT, compile_harness, core_sources, load_average, resolve  # noqa: E402
@@ -71,8 +71,9 @@ def _times(fn: Callable[[], object], repeat: int) -> list[float]:
 
 
 def _native(law: str) -> None:
-    native.closed_loop(law, {}, ArmParams(), ArmParams(), True, True, SineReference(), [1.3, 0.3], [0.0, 0.0],
-                       TS, 1, STEPS)  # fmt: skip
+    native.closed_loop(
+        law, {}, ArmParams(), ArmParams(), True, True, SineReference(), [1.3, 0.3], [0.0, 0.0], TS, 1, STEPS
+    )
 
 
 def _python(law: str, T_slice: float) -> None:
@@ -84,8 +85,10 @@ def _python(law: str, T_slice: float) -> None:
 
 def raw_loops(rev: str, rounds: int, repeat: int) -> dict[str, dict[str, object]]:
     work = Path(tempfile.mkdtemp(prefix="ntsmc-bench-native-"))
-    exes = {"current": compile_harness(HARNESS, ROOT / "fmu_src" / "core", work / "loop_current"),
-            "baseline": compile_harness(HARNESS, core_sources(rev, work / "base"), work / "loop_baseline")}  # fmt: skip
+    exes = {
+        "current": compile_harness(HARNESS, ROOT / "fmu_src" / "core", work / "loop_current"),
+        "baseline": compile_harness(HARNESS, core_sources(rev, work / "base"), work / "loop_baseline"),
+    }
     rows: dict[str, dict[str, object]] = {}
     for law in LAW_NAMES:
         law_id = str(native.LAW_IDS[law])
@@ -94,26 +97,36 @@ def raw_loops(rev: str, rounds: int, repeat: int) -> dict[str, dict[str, object]
         q_end: dict[str, list[float]] = {}
         for _ in range(rounds):
             for key, exe in exes.items():
-                res = json.loads(subprocess.run([str(exe), law_id, str(STEPS), str(repeat)], capture_output=True,
-                                                text=True, check=True).stdout)  # fmt: skip
+                res = json.loads(
+                    subprocess.run(
+                        [str(exe), law_id, str(STEPS), str(repeat)], capture_output=True, text=True, check=True
+                    ).stdout
+                )
                 ns[key] += res["ns_per_step"]
                 cpu[key] += res["cpu_ns_per_step"]
                 q_end[key] = res["q_end"]
         cur, base = statistics.median(ns["current"]), statistics.median(ns["baseline"])
-        rows[law] = {"current_ns_per_step": cur, "baseline_ns_per_step": base,
-                     "ratio_current_over_baseline": cur / base,
-                     "current_min_ns": min(ns["current"]), "baseline_min_ns": min(ns["baseline"]),
-                     "same_final_state_bits": q_end["current"] == q_end["baseline"]}  # fmt: skip
+        rows[law] = {
+            "current_ns_per_step": cur,
+            "baseline_ns_per_step": base,
+            "ratio_current_over_baseline": cur / base,
+            "current_min_ns": min(ns["current"]),
+            "baseline_min_ns": min(ns["baseline"]),
+            "same_final_state_bits": q_end["current"] == q_end["baseline"],
+        }
         ir = {k: instructions_per_step(exe, law_id) for k, exe in exes.items()}
         rows[law]["instructions_per_step"] = ir
         ccur, cbase = statistics.median(cpu["current"]), statistics.median(cpu["baseline"])
-        rows[law].update(current_cpu_ns_per_step=ccur, baseline_cpu_ns_per_step=cbase,
-                         cpu_ratio_current_over_baseline=ccur / cbase)  # fmt: skip
-        print(f"  {law:<14}{cur:>9.0f}{base:>10.0f}{cur / base:>8.2f}{min(ns['current']):>8.0f}"
-              f"{min(ns['baseline']):>9.0f}{ccur:>9.0f}{cbase:>10.0f}{ccur / cbase:>8.2f}   "
-              f"{'yes' if rows[law]['same_final_state_bits'] else 'NO'}"
-              + (f"   instructions/step {ir['current']:.0f} vs {ir['baseline']:.0f}" if ir["current"] else ""),
-              flush=True)  # fmt: skip
+        rows[law].update(
+            current_cpu_ns_per_step=ccur, baseline_cpu_ns_per_step=cbase, cpu_ratio_current_over_baseline=ccur / cbase
+        )
+        print(
+            f"  {law:<14}{cur:>9.0f}{base:>10.0f}{cur / base:>8.2f}{min(ns['current']):>8.0f}"
+            f"{min(ns['baseline']):>9.0f}{ccur:>9.0f}{cbase:>10.0f}{ccur / cbase:>8.2f}   "
+            f"{'yes' if rows[law]['same_final_state_bits'] else 'NO'}"
+            + (f"   instructions/step {ir['current']:.0f} vs {ir['baseline']:.0f}" if ir["current"] else ""),
+            flush=True,
+        )
     return rows
 
 
@@ -128,8 +141,11 @@ def instructions_per_step(exe: Path, law_id: str, steps: int = 10_000) -> float 
         out = Path(d) / "callgrind.out"
         counts = []
         for n in (steps, 2 * steps):  # the difference removes start-up and set-up
-            subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe), law_id, str(n),
-                            "1"], check=True, capture_output=True)  # fmt: skip
+            subprocess.run(
+                ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(exe), law_id, str(n), "1"],
+                check=True,
+                capture_output=True,
+            )
             summary = next(line for line in out.read_text().splitlines() if line.startswith(("summary:", "totals:")))
             counts.append(int(summary.split()[1]))
     return (counts[1] - counts[0]) / steps
@@ -192,17 +208,23 @@ def overhead(law: str, pairs: int) -> dict[str, float]:
             faults.append((resource.getrusage(resource.RUSAGE_SELF).ru_minflt if resource else 0) - f0)
     finally:
         lib.ntsmc_closed_loop = foreign
-    out = native.closed_loop(law, {}, ArmParams(), ArmParams(), True, True, SineReference(), [1.3, 0.3], [0.0, 0.0],
-                             TS, 1, STEPS)  # fmt: skip
+    out = native.closed_loop(
+        law, {}, ArmParams(), ArmParams(), True, True, SineReference(), [1.3, 0.3], [0.0, 0.0], TS, 1, STEPS
+    )
     same = all(np.array_equal(b, out[k]) for b, k in zip(bufs, ("t", "q", "qdot", "e", "edot", "s", "u", "z")))
     ratios = [a / r for a, r in zip(api_s, raw_s)]
-    return {"raw_s": statistics.median(raw_s), "closed_loop_s": statistics.median(api_s),
-            "overhead": statistics.median(api_s) / statistics.median(raw_s) - 1.0,
-            "overhead_median_of_pairs": statistics.median(ratios) - 1.0, "same_bits": same,
-            "raw_cpu_s": statistics.median(raw_cpu), "closed_loop_cpu_s": statistics.median(api_cpu),
-            "cpu_overhead": statistics.median(api_cpu) / statistics.median(raw_cpu) - 1.0,
-            "overhead_within_call": statistics.median(split),
-            "page_faults_per_call": statistics.median(faults) if resource else None}  # fmt: skip
+    return {
+        "raw_s": statistics.median(raw_s),
+        "closed_loop_s": statistics.median(api_s),
+        "overhead": statistics.median(api_s) / statistics.median(raw_s) - 1.0,
+        "overhead_median_of_pairs": statistics.median(ratios) - 1.0,
+        "same_bits": same,
+        "raw_cpu_s": statistics.median(raw_cpu),
+        "closed_loop_cpu_s": statistics.median(api_cpu),
+        "cpu_overhead": statistics.median(api_cpu) / statistics.median(raw_cpu) - 1.0,
+        "overhead_within_call": statistics.median(split),
+        "page_faults_per_call": statistics.median(faults) if resource else None,
+    }
 
 
 def main() -> None:
@@ -210,17 +232,25 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=7, help="runs per law in (c) (median reported)")
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds in (a) (3 runs each) and (b) (2 pairs)")
     ap.add_argument("--baseline", default=DEFAULT, help="commit whose core (a) times beside the current one")
-    ap.add_argument("--python-slice", type=float, default=0.5,
-                    help="seconds of simulated time for the Python oracle (0 to skip); scaled to 10 s")  # fmt: skip
+    ap.add_argument(
+        "--python-slice",
+        type=float,
+        default=0.5,
+        help="seconds of simulated time for the Python oracle (0 to skip); scaled to 10 s",
+    )
     args = ap.parse_args()
     rev = resolve(args.baseline)
     load_before = load_average()
 
     _native("st-ntsmc")  # builds / loads the library outside the timing
-    print(f"(a) raw C loop, paper scenario, {STEPS:,} steps; current core vs baseline {rev[:10]}, "
-          f"{args.rounds} interleaved rounds of 3 runs; ns/step")  # fmt: skip
-    print(f"  {'law':<14}{'current':>9}{'baseline':>10}{'ratio':>8}{'min cur':>8}{'min base':>9}{'cpu cur':>9}"
-          f"{'cpu base':>10}{'ratio':>8}   same bits")  # fmt: skip
+    print(
+        f"(a) raw C loop, paper scenario, {STEPS:,} steps; current core vs baseline {rev[:10]}, "
+        f"{args.rounds} interleaved rounds of 3 runs; ns/step"
+    )
+    print(
+        f"  {'law':<14}{'current':>9}{'baseline':>10}{'ratio':>8}{'min cur':>8}{'min base':>9}{'cpu cur':>9}"
+        f"{'cpu base':>10}{'ratio':>8}   same bits"
+    )
     raw = raw_loops(rev, args.rounds, 3)
 
     print("(b) native.closed_loop over the bare ctypes call into reused arrays (interleaved pairs)")
@@ -228,11 +258,14 @@ def main() -> None:
     for law in LAW_NAMES:
         over[law] = overhead(law, 2 * args.rounds)
         o = over[law]
-        print(f"  {law:<14} raw {o['raw_s'] * 1e3:6.2f} ms  closed_loop {o['closed_loop_s'] * 1e3:6.2f} ms  "
-              f"overhead {o['overhead']:+.1%} (median of pairs {o['overhead_median_of_pairs']:+.1%}; "
-              f"CPU time {o['cpu_overhead']:+.1%}; within one call {o['overhead_within_call']:+.2%}; "
-              f"{o['page_faults_per_call']} page faults per call)"
-              f"{'' if o['same_bits'] else '  DIFFERENT BITS'}", flush=True)
+        print(
+            f"  {law:<14} raw {o['raw_s'] * 1e3:6.2f} ms  closed_loop {o['closed_loop_s'] * 1e3:6.2f} ms  "
+            f"overhead {o['overhead']:+.1%} (median of pairs {o['overhead_median_of_pairs']:+.1%}; "
+            f"CPU time {o['cpu_overhead']:+.1%}; within one call {o['overhead_within_call']:+.2%}; "
+            f"{o['page_faults_per_call']} page faults per call)"
+            f"{'' if o['same_bits'] else '  DIFFERENT BITS'}",
+            flush=True,
+        )
 
     rows = []
     print(f"(c) native closed loop, median of {args.repeat}")
@@ -255,13 +288,29 @@ def main() -> None:
     print(f"load average before / after: {load_before} / {load_after}")
     out = ROOT / "benchmarks" / "results" / "native.json"
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({
-        "machine": platform.platform(), "python": platform.python_version(), "steps": STEPS, "Ts": TS,
-        "load_average_before_after": [load_before, load_after], "targets": TARGETS,
-        "raw_loop": {"baseline": args.baseline, "baseline_commit": rev, "rounds": args.rounds, "runs_per_round": 3,
-                     "laws": raw},
-        "closed_loop_overhead": over, "repeat": args.repeat, "rows": rows,
-    }, indent=1))  # fmt: skip
+    out.write_text(
+        json.dumps(
+            {
+                "machine": platform.platform(),
+                "python": platform.python_version(),
+                "steps": STEPS,
+                "Ts": TS,
+                "load_average_before_after": [load_before, load_after],
+                "targets": TARGETS,
+                "raw_loop": {
+                    "baseline": args.baseline,
+                    "baseline_commit": rev,
+                    "rounds": args.rounds,
+                    "runs_per_round": 3,
+                    "laws": raw,
+                },
+                "closed_loop_overhead": over,
+                "repeat": args.repeat,
+                "rows": rows,
+            },
+            indent=1,
+        )
+    )
     print(f"wrote {out.relative_to(ROOT)}")
 
 

@@ -26,7 +26,7 @@ from ntsmc.scenarios import paper_scenario, run
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _median_time(fn, repeat: int) -> float:  # type: ignore[no-untyped-def]
+def _median_time(fn, repeat: int) -> float:
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -45,8 +45,9 @@ def main() -> None:
         whole = _median_time(lambda: subprocess.run(cmd, check=True, capture_output=True), args.repeat)
     native = _median_time(lambda: [run(sc, law, engine="native") for law in ("st-ntsmc", "c-tsmc")], args.repeat)
     short = sc.with_(T=1.0)
-    python_1s = _median_time(lambda: [run(short, law, engine="python") for law in ("st-ntsmc", "c-tsmc")],
-                             max(1, args.repeat // 2))  # fmt: skip
+    python_1s = _median_time(
+        lambda: [run(short, law, engine="python") for law in ("st-ntsmc", "c-tsmc")], max(1, args.repeat // 2)
+    )
     python = python_1s * 10.0
     res = {
         "what": "ntsmc reproduce: 2 x 10 s at Ts = 1e-4 (2 x 100,000 steps)",

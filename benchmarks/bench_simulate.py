@@ -78,7 +78,9 @@ def main() -> None:
     work = Path(tempfile.mkdtemp(prefix="ntsmc-bench-simulate-"))
     try:
         cmds: dict[str, tuple[list[str], dict[str, str]]] = {
-            "csv": _command(None, work / "run.csv"), "parquet": _command(None, work / "run.parquet")}  # fmt: skip
+            "csv": _command(None, work / "run.csv"),
+            "parquet": _command(None, work / "run.parquet"),
+        }
         rev = None
         if not args.no_baseline:
             rev = resolve(args.baseline)
@@ -97,8 +99,11 @@ def main() -> None:
                 wall, cpu = _time(argv, env, work)
                 walls[key].append(wall)
                 cpus[key].append(cpu)
-            print(f"round {r + 1}/{args.rounds}: " + ", ".join(f"{k} {walls[k][-1]:.3f} s ({cpus[k][-1]:.3f} s CPU)"
-                                                               for k in walls), flush=True)  # fmt: skip
+            print(
+                f"round {r + 1}/{args.rounds}: "
+                + ", ".join(f"{k} {walls[k][-1]:.3f} s ({cpus[k][-1]:.3f} s CPU)" for k in walls),
+                flush=True,
+            )
         load_after = load_average()
 
         from ntsmc.output import read_columns
@@ -109,7 +114,8 @@ def main() -> None:
         if rev is not None:
             old = np.loadtxt(work / "baseline.csv", delimiter=",", skiprows=1, ndmin=2)
             checks["csv_equals_baseline_csv_bits"] = old.shape[1] == len(cur) and all(
-                np.array_equal(_bits(old[:, i]), _bits(col)) for i, col in enumerate(cur.values()))
+                np.array_equal(_bits(old[:, i]), _bits(col)) for i, col in enumerate(cur.values())
+            )
         files = (("csv", "run.csv"), ("parquet", "run.parquet"), ("baseline csv", "baseline.csv"))
         sizes = {k: (work / n).stat().st_size for k, n in files if (work / n).exists()}
     finally:
@@ -118,15 +124,24 @@ def main() -> None:
     med = {k: statistics.median(v) for k, v in walls.items()}
     result = {
         "what": "ntsmc simulate (paper scenario, st-ntsmc, 10 s at Ts = 1e-4: 100,001 rows x 15 columns, native "
-                "engine), whole command in a new process",
-        "machine": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
-        "load_average_before_after": [load_before, load_after], "rounds": args.rounds,
-        "target_csv_s": TARGET_CSV_S, "median_s": med, "min_s": {k: min(v) for k, v in walls.items()},
-        "median_cpu_s": {k: statistics.median(v) for k, v in cpus.items()}, "runs_cpu_s": cpus,
-        "runs_s": walls, "file_bytes": sizes, "checks": checks,
-        "baseline": None if rev is None else {"rev": args.baseline, "commit": rev,
-                                              "ratio_csv_current_over_baseline": med["csv"] / med["baseline csv"]},
-    }  # fmt: skip
+        "engine), whole command in a new process",
+        "machine": platform.platform(),
+        "python": platform.python_version(),
+        "cpus": os.cpu_count(),
+        "load_average_before_after": [load_before, load_after],
+        "rounds": args.rounds,
+        "target_csv_s": TARGET_CSV_S,
+        "median_s": med,
+        "min_s": {k: min(v) for k, v in walls.items()},
+        "median_cpu_s": {k: statistics.median(v) for k, v in cpus.items()},
+        "runs_cpu_s": cpus,
+        "runs_s": walls,
+        "file_bytes": sizes,
+        "checks": checks,
+        "baseline": None
+        if rev is None
+        else {"rev": args.baseline, "commit": rev, "ratio_csv_current_over_baseline": med["csv"] / med["baseline csv"]},
+    }
     out = ROOT / "benchmarks" / "results" / "simulate.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1))
@@ -134,8 +149,10 @@ def main() -> None:
     print("| `ntsmc simulate`, 10 s, native | median s | min s | median CPU s | target |")
     print("|---|---|---|---|---|")
     for k in walls:
-        print(f"| {k} | {med[k]:.3f} | {min(walls[k]):.3f} | {statistics.median(cpus[k]):.3f} | "
-              f"{'≤ 0.5' if k == 'csv' else ''} |")
+        print(
+            f"| {k} | {med[k]:.3f} | {min(walls[k]):.3f} | {statistics.median(cpus[k]):.3f} | "
+            f"{'≤ 0.5' if k == 'csv' else ''} |"
+        )
     if rev is not None:
         print(f"current / baseline (CSV): {med['csv'] / med['baseline csv']:.2f}")
     print(f"checks: {checks}; load average before / after: {load_before} / {load_after}")

@@ -38,8 +38,12 @@ def main() -> None:
         out = Path(tmp) / "verify.json"
         for _ in range(args.repeat):
             t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "ntsmc", "verify", "--json", str(out)], cwd=ROOT, check=True,
-                           stdout=subprocess.DEVNULL)  # fmt: skip
+            subprocess.run(
+                [sys.executable, "-m", "ntsmc", "verify", "--json", str(out)],
+                cwd=ROOT,
+                check=True,
+                stdout=subprocess.DEVNULL,
+            )
             walls.append(time.perf_counter() - t0)
             for rec in json.loads(out.read_text()):
                 per_check.setdefault(rec["id"], []).append(float(rec["evidence"]["seconds"]))
@@ -60,8 +64,10 @@ def main() -> None:
     dest = ROOT / "benchmarks" / "results" / "verify.json"
     dest.parent.mkdir(parents=True, exist_ok=True)
     dest.write_text(json.dumps(result, indent=2) + "\n")
-    print(f"| ntsmc verify | median {med:.1f} s over {args.repeat} | target ≤ {TARGET_S:.0f} s | "
-          f"{'meets' if med <= TARGET_S else 'misses'} |")  # fmt: skip
+    print(
+        f"| ntsmc verify | median {med:.1f} s over {args.repeat} | target ≤ {TARGET_S:.0f} s | "
+        f"{'meets' if med <= TARGET_S else 'misses'} |"
+    )
     print("\n| check | median s |\n|---|---|")
     for k, v in result["per_check_s_median"].items():
         print(f"| {k} | {v:.2f} |")

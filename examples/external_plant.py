@@ -60,21 +60,45 @@ def run(fmu_path: str | Path, T: float = 3.0) -> dict[str, np.ndarray]:
     md = read_model_description(str(fmu_path))
     vr = {v.name: v.valueReference for v in md.modelVariables}
     unzipdir = extract(str(fmu_path), unzipdir=tempfile.mkdtemp(prefix="ntsmc-example-"))
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
-                    instanceName="controller")  # fmt: skip
+    fmu = FMU2Slave(
+        guid=md.guid,
+        unzipDirectory=unzipdir,
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="controller",
+    )
     try:
         fmu.instantiate()
         fmu.setBoolean([vr["use_external_model"]], [True])
         fmu.setInteger([vr["law"]], [0])  # ST-NTSMC (28)-(30) with Table 1's gains
-        reference = {"offset[1]": 0.30, "offset[2]": 0.20, "amplitude[1]": 0.10, "amplitude[2]": 0.05,
-                     "omega": 1.0, "phase[1]": 0.0, "phase[2]": 1.5707963267948966}  # fmt: skip
+        reference = {
+            "offset[1]": 0.30,
+            "offset[2]": 0.20,
+            "amplitude[1]": 0.10,
+            "amplitude[2]": 0.05,
+            "omega": 1.0,
+            "phase[1]": 0.0,
+            "phase[2]": 1.5707963267948966,
+        }
         fmu.setReal([vr[n] for n in reference], list(reference.values()))
         fmu.setupExperiment(startTime=0.0, stopTime=T)
         fmu.enterInitializationMode()
         fmu.exitInitializationMode()
 
-        inputs = [vr[n] for n in ("q[1]", "q[2]", "qdot[1]", "qdot[2]",
-                                  "M0[1,1]", "M0[1,2]", "M0[2,1]", "M0[2,2]", "h0[1]", "h0[2]")]  # fmt: skip
+        inputs = [
+            vr[n]
+            for n in (
+                "q[1]",
+                "q[2]",
+                "qdot[1]",
+                "qdot[2]",
+                "M0[1,1]",
+                "M0[1,2]",
+                "M0[2,1]",
+                "M0[2,2]",
+                "h0[1]",
+                "h0[2]",
+            )
+        ]
         outputs = [vr[n] for n in ("tau[1]", "tau[2]", "e[1]", "e[2]")]
         m0, b0 = NOMINAL_SCALE * M_TRUE, NOMINAL_SCALE * B_TRUE
         K = int(round(T / TS))
@@ -108,8 +132,10 @@ def main(argv: list[str]) -> None:
     res = run(path)
     e = np.abs(res["q"] - res["q_d"])
     late = res["t"] >= 2.0
-    print(f"gantry under {path.name}: max |e| for t >= 2 s: x {e[late, 0].max():.2e} m, y {e[late, 1].max():.2e} m; "
-          f"peak |tau| {np.abs(res['tau']).max(axis=0).round(2).tolist()} N")
+    print(
+        f"gantry under {path.name}: max |e| for t >= 2 s: x {e[late, 0].max():.2e} m, y {e[late, 1].max():.2e} m; "
+        f"peak |tau| {np.abs(res['tau']).max(axis=0).round(2).tolist()} N"
+    )
 
 
 if __name__ == "__main__":

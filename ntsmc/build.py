@@ -137,7 +137,7 @@ def _find_cmake() -> str:
     if found:
         return found
     try:  # the PyPI wheel (a dependency of fmpy)
-        import cmake  # type: ignore[import-not-found]
+        import cmake
 
         candidate = Path(cmake.CMAKE_BIN_DIR) / ("cmake.exe" if sys.platform == "win32" else "cmake")
         if candidate.is_file():
@@ -155,7 +155,7 @@ def _find_generator() -> tuple[str, str | None]:
     ninja = shutil.which("ninja")
     if ninja is None:
         try:
-            import ninja as ninja_pkg  # type: ignore[import-not-found]
+            import ninja as ninja_pkg
 
             cand = Path(ninja_pkg.BIN_DIR) / ("ninja.exe" if sys.platform == "win32" else "ninja")
             ninja = str(cand) if cand.is_file() else None

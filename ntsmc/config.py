@@ -80,9 +80,9 @@ def is_number(v: object) -> bool:
 
 def number(where: str, v: object, allowed: str = "a finite number") -> float:
     """v as a float if it is a finite number; ConfigError naming `where` otherwise."""
-    if not is_number(v) or not math.isfinite(float(v)):  # type: ignore[arg-type]
+    if not is_number(v) or not math.isfinite(float(v)):
         raise ConfigError(f"{where} must be {allowed}, got {_show(v)}")
-    return float(v)  # type: ignore[arg-type]
+    return float(v)
 
 
 def boolean(where: str, v: object) -> bool:
@@ -168,8 +168,9 @@ def apply_scenario(base: Any, scen: Mapping[str, Any], where: str = "[scenario]"
         if key in scen:
             arm = table(f"{where}.{key}", scen[key])
             check_keys(f"{where}.{key}", arm, ARM_KEYS)
-            fields = {k: number(f"{where}.{key} {k}", v, f"a number that {ARM_PARAMS[k].range.text}")
-                      for k, v in arm.items()}
+            fields = {
+                k: number(f"{where}.{key} {k}", v, f"a number that {ARM_PARAMS[k].range.text}") for k, v in arm.items()
+            }
             try:
                 changes[key] = replace(getattr(base, key), **fields)
             except ValueError as exc:

@@ -118,8 +118,10 @@ def missing_platforms(path: str | Path) -> dict[str, str]:
         rec = next((r for name, r in cross.items() if folder in (r.get("fmi3"), r.get("fmi2"), name)), None)
         reasons[folder] = str(rec.get("reason")) if rec and rec.get("reason") else "not built on this machine"
     if fmi == 2:
-        reasons["aarch64"] = ("FMI 2.0 names no platform folder for it: use the FMI 3.0 FMU (aarch64-linux) "
-                              "or rebuild this one from its sources/")  # fmt: skip
+        reasons["aarch64"] = (
+            "FMI 2.0 names no platform folder for it: use the FMI 3.0 FMU (aarch64-linux) "
+            "or rebuild this one from its sources/"
+        )
     return reasons
 
 
@@ -188,10 +190,16 @@ class FMUInfo:
 
 
 _CAPABILITIES = (
-    "canHandleVariableCommunicationStepSize", "canGetAndSetFMUstate", "canSerializeFMUstate",
-    "canBeInstantiatedOnlyOncePerProcess", "canInterpolateInputs", "maxOutputDerivativeOrder",
-    "providesDirectionalDerivative", "hasEventMode", "needsExecutionTool",
-)  # fmt: skip
+    "canHandleVariableCommunicationStepSize",
+    "canGetAndSetFMUstate",
+    "canSerializeFMUstate",
+    "canBeInstantiatedOnlyOncePerProcess",
+    "canInterpolateInputs",
+    "maxOutputDerivativeOrder",
+    "providesDirectionalDerivative",
+    "hasEventMode",
+    "needsExecutionTool",
+)
 
 
 def info(path: str | Path) -> FMUInfo:
@@ -206,24 +214,38 @@ def info(path: str | Path) -> FMUInfo:
     if cs is None:
         raise ValueError(f"{path} is not a co-simulation FMU")
     de = md.defaultExperiment
-    exp = {k: (None if de is None or getattr(de, k) is None else float(getattr(de, k)))
-           for k in ("startTime", "stopTime", "stepSize", "tolerance")}  # fmt: skip
+    exp = {
+        k: (None if de is None or getattr(de, k) is None else float(getattr(de, k)))
+        for k in ("startTime", "stopTime", "stepSize", "tolerance")
+    }
     caps = {k: getattr(cs, k) for k in _CAPABILITIES if hasattr(cs, k)}
     variables = [
         VariableInfo(
-            name=v.name, value_reference=int(v.valueReference), type=str(v.type), causality=str(v.causality),
-            variability=str(v.variability), initial=v.initial, start=None if v.start is None else str(v.start),
-            unit=v.unit or (v.declaredType.unit if v.declaredType is not None else None), description=v.description,
-        )  # fmt: skip
+            name=v.name,
+            value_reference=int(v.valueReference),
+            type=str(v.type),
+            causality=str(v.causality),
+            variability=str(v.variability),
+            initial=v.initial,
+            start=None if v.start is None else str(v.start),
+            unit=v.unit or (v.declaredType.unit if v.declaredType is not None else None),
+            description=v.description,
+        )
         for v in md.modelVariables
     ]
     return FMUInfo(
-        path=path, fmi_version=str(md.fmiVersion), model_name=str(md.modelName),
-        model_identifier=str(cs.modelIdentifier), description=md.description,
+        path=path,
+        fmi_version=str(md.fmiVersion),
+        model_name=str(md.modelName),
+        model_identifier=str(cs.modelIdentifier),
+        description=md.description,
         instantiation_token=str(md.guid if md.fmiVersion.startswith("2") else md.instantiationToken),
-        version=md.version, default_experiment=exp, capabilities=caps,
-        log_categories=[(c.name, c.description) for c in md.logCategories], variables=variables,
-    )  # fmt: skip
+        version=md.version,
+        default_experiment=exp,
+        capabilities=caps,
+        log_categories=[(c.name, c.description) for c in md.logCategories],
+        variables=variables,
+    )
 
 
 # ---- running an FMU --------------------------------------------------------------
@@ -239,8 +261,9 @@ _KEYS = itertools.count(1)
 _FMI2_LOGGER: list[object] = []
 
 
-def _fmi2_log(env: int | None, instance: bytes | None, status: int, category: bytes | None,
-              message: bytes | None) -> None:  # fmt: skip
+def _fmi2_log(
+    env: int | None, instance: bytes | None, status: int, category: bytes | None, message: bytes | None
+) -> None:
     ref = _SLAVES.get(env or 0)
     slave = ref() if ref is not None else None
     if slave is not None:
@@ -286,8 +309,9 @@ class Slave:
         self._bind()
 
     def _log(self, status: int, category: bytes | None, message: bytes | None) -> None:
-        self.messages.append((int(status), (category or b"").decode(errors="replace"),
-                              (message or b"").decode(errors="replace")))  # fmt: skip
+        self.messages.append(
+            (int(status), (category or b"").decode(errors="replace"), (message or b"").decode(errors="replace"))
+        )
 
     def _open2(self, ident: str, name: str, logging_on: bool) -> None:
         from fmpy import calloc, free
@@ -314,11 +338,15 @@ class Slave:
     def _open3(self, ident: str, name: str, logging_on: bool) -> None:
         from fmpy.fmi3 import FMU3Slave
 
-        self.fmu = FMU3Slave(guid=self.md.instantiationToken, unzipDirectory=self._unzip, modelIdentifier=ident,
-                             instanceName=name)  # fmt: skip
-        self._guard(lambda: self.fmu.instantiate(loggingOn=logging_on,
-                                                 logMessage=lambda env, status, cat, msg: self._log(status, cat, msg)),
-                    "fmi3InstantiateCoSimulation")  # fmt: skip
+        self.fmu = FMU3Slave(
+            guid=self.md.instantiationToken, unzipDirectory=self._unzip, modelIdentifier=ident, instanceName=name
+        )
+        self._guard(
+            lambda: self.fmu.instantiate(
+                loggingOn=logging_on, logMessage=lambda env, status, cat, msg: self._log(status, cat, msg)
+            ),
+            "fmi3InstantiateCoSimulation",
+        )
 
     def _bind(self) -> None:
         """Raw FMI functions of the loaded binary for the step loop.
@@ -372,11 +400,17 @@ class Slave:
                 raise ValueError(f"{self.path.name} has no variable {name!r}")
             t, vr = self.types[name], [self.vr[name]]
             if t in ("Real", "Float64"):
-                setter = (lambda v=vr, x=float(value): self.fmu.setReal(v, [x])) if self.fmi == 2 else \
-                         (lambda v=vr, x=float(value): self.fmu.setFloat64(v, [x]))  # fmt: skip
+                setter = (
+                    (lambda v=vr, x=float(value): self.fmu.setReal(v, [x]))
+                    if self.fmi == 2
+                    else (lambda v=vr, x=float(value): self.fmu.setFloat64(v, [x]))
+                )
             elif t in ("Integer", "Int32"):
-                setter = (lambda v=vr, x=int(value): self.fmu.setInteger(v, [x])) if self.fmi == 2 else \
-                         (lambda v=vr, x=int(value): self.fmu.setInt32(v, [x]))  # fmt: skip
+                setter = (
+                    (lambda v=vr, x=int(value): self.fmu.setInteger(v, [x]))
+                    if self.fmi == 2
+                    else (lambda v=vr, x=int(value): self.fmu.setInt32(v, [x]))
+                )
             elif t == "Boolean":
                 setter = lambda v=vr, x=bool(value): self.fmu.setBoolean(v, [x])  # noqa: E731
             else:
@@ -386,20 +420,23 @@ class Slave:
     def initialize(self, start_time: float = 0.0, stop_time: float | None = None) -> None:
         """Enter and exit initialization mode; ValueError with the FMU's message if a parameter is refused."""
         if self.fmi == 2:
-            self._guard(lambda: self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time),
-                        "fmi2SetupExperiment")  # fmt: skip
+            self._guard(
+                lambda: self.fmu.setupExperiment(startTime=start_time, stopTime=stop_time), "fmi2SetupExperiment"
+            )
             self._guard(self.fmu.enterInitializationMode, "fmi2EnterInitializationMode")
             self._guard(self.fmu.exitInitializationMode, "fmi2ExitInitializationMode", ValueError)
         else:
-            self._guard(lambda: self.fmu.enterInitializationMode(startTime=start_time, stopTime=stop_time),
-                        "fmi3EnterInitializationMode")  # fmt: skip
+            self._guard(
+                lambda: self.fmu.enterInitializationMode(startTime=start_time, stopTime=stop_time),
+                "fmi3EnterInitializationMode",
+            )
             self._guard(self.fmu.exitInitializationMode, "fmi3ExitInitializationMode", ValueError)
 
     def get(self, names: Sequence[str]) -> list[float]:
         """Float64/Real values by name."""
         vr = [self.vr[n] for n in names]
         f = self.fmu.getReal if self.fmi == 2 else self.fmu.getFloat64
-        return list(self._guard(lambda: f(vr), "get " + ", ".join(names)))  # type: ignore[arg-type]
+        return list(self._guard(lambda: f(vr), "get " + ", ".join(names)))
 
     # -- raw calls for the step loop: status codes, no exceptions -----------------
 
@@ -452,18 +489,23 @@ def gain_start_values(law: str, gains: Mapping[str, object] | None = None) -> di
     return start
 
 
-def controller_parameters(law: str, gains: Mapping[str, object] | None, scenario: object) -> dict[str, float | int | bool]:
+def controller_parameters(
+    law: str, gains: Mapping[str, object] | None, scenario: object
+) -> dict[str, float | int | bool]:
     """Start values of the controller FMU for `law` with `gains` on `scenario` (ntsmc.scenarios.Scenario).
 
     The gains (registry keys) are validated by the registry; every gain of the law
     is set, the ones not given at their registry default (Table 1). The FMU checks
     them again when it leaves initialization.
     """
-    ref, nom = scenario.reference, scenario.nominal  # type: ignore[attr-defined]
+    ref, nom = scenario.reference, scenario.nominal
     if ref.n != N_JOINTS:
         raise ValueError(f"the controller FMU drives {N_JOINTS} joints; the reference has {ref.n}")
-    start: dict[str, float | int | bool] = {**gain_start_values(law, gains), "use_external_reference": False,
-                                            "use_external_model": False}
+    start: dict[str, float | int | bool] = {
+        **gain_start_values(law, gains),
+        "use_external_reference": False,
+        "use_external_model": False,
+    }
     for i in range(N_JOINTS):
         start[f"offset[{i + 1}]"] = float(ref.offset[i])
         start[f"amplitude[{i + 1}]"] = float(ref.amplitude[i])
@@ -477,14 +519,19 @@ def controller_parameters(law: str, gains: Mapping[str, object] | None, scenario
 def plant_parameters(scenario: object) -> dict[str, float | bool]:
     """Start values of the plant FMU for `scenario`: true parameters, (49) switched and scaled, RK4 step, (51)."""
     sc = scenario
-    h = sc.h if sc.h is not None else sc.Ts  # type: ignore[attr-defined]
-    start: dict[str, float | bool] = {name: float(getattr(sc.plant, name)) for name in ("m1", "m2", "l1", "l2", "g")}  # type: ignore[attr-defined]
-    start.update(friction=bool(sc.friction), disturbance=bool(sc.disturbance), h_max=float(h),  # type: ignore[attr-defined]
-                 friction_scale=float(sc.friction_scale), disturbance_amplitude=float(sc.disturbance_amplitude),  # type: ignore[attr-defined]
-                 disturbance_frequency=float(sc.disturbance_frequency))  # type: ignore[attr-defined]
+    h = sc.h if sc.h is not None else sc.Ts
+    start: dict[str, float | bool] = {name: float(getattr(sc.plant, name)) for name in ("m1", "m2", "l1", "l2", "g")}
+    start.update(
+        friction=bool(sc.friction),
+        disturbance=bool(sc.disturbance),
+        h_max=float(h),
+        friction_scale=float(sc.friction_scale),
+        disturbance_amplitude=float(sc.disturbance_amplitude),
+        disturbance_frequency=float(sc.disturbance_frequency),
+    )
     for i in range(2):
-        start[f"q[{i + 1}]"] = float(sc.q0[i])  # type: ignore[attr-defined]
-        start[f"qdot[{i + 1}]"] = float(sc.qdot0[i])  # type: ignore[attr-defined]
+        start[f"q[{i + 1}]"] = float(sc.q0[i])
+        start[f"qdot[{i + 1}]"] = float(sc.qdot0[i])
     return start
 
 
@@ -547,7 +594,7 @@ def cosimulate(
     sc = scenario if scenario is not None else paper_scenario()
     cstart = controller_parameters(law, gains, sc)
     pstart = plant_parameters(sc)
-    Ts, T = float(sc.Ts), float(sc.T)  # type: ignore[attr-defined]
+    Ts, T = float(sc.Ts), float(sc.T)
     K = int(round(T / Ts))
     tk = (np.arange(K + 1) * Ts).tolist()  # t_k = k Ts, as in ntsmc.simulate and the C loop
     if time_points is not None:
@@ -561,8 +608,10 @@ def cosimulate(
         if hs.shape != (K,) or not np.all(np.isfinite(hs)) or np.any(hs <= 0):
             raise ValueError(f"step_sizes must be {K} positive finite step sizes; got shape {hs.shape}")
         hk = hs.tolist()
-    with Slave(controller_fmu or locate("controller", fmi), "controller") as ctrl, \
-         Slave(plant_fmu or locate("plant", fmi), "plant") as plant:  # fmt: skip
+    with (
+        Slave(controller_fmu or locate("controller", fmi), "controller") as ctrl,
+        Slave(plant_fmu or locate("plant", fmi), "plant") as plant,
+    ):
         ctrl.set_start(cstart)
         plant.set_start(pstart)
         ctrl.initialize(tk[0], tk[-1])
@@ -572,13 +621,25 @@ def cosimulate(
         X[0] = plant.get(_STATE)
         wall = _loop(ctrl, plant, X, Y, Ts, K, progress, coupling, tk, hk)
     t = np.asarray(tk)
-    cols = {name: np.ascontiguousarray(Y[:, 2 * j:2 * j + 2]) for j, name in enumerate(("tau", "s", "e", "edot", "z"))}
+    cols = {
+        name: np.ascontiguousarray(Y[:, 2 * j : 2 * j + 2]) for j, name in enumerate(("tau", "s", "e", "edot", "z"))
+    }
     return SimulationResult(
-        t=t, q=np.ascontiguousarray(X[:, :2]), qdot=np.ascontiguousarray(X[:, 2:]), **cols,
-        meta={"engine": f"fmi{fmi}", "law": law, "Ts": Ts, "T": K * Ts, "wall_s": wall, "coupling": coupling,
-              "scenario": getattr(sc, "name", None),
-              "gains": {k: np.asarray(v).tolist() for k, v in dict(gains or {}).items()}},
-    )  # fmt: skip
+        t=t,
+        q=np.ascontiguousarray(X[:, :2]),
+        qdot=np.ascontiguousarray(X[:, 2:]),
+        **cols,
+        meta={
+            "engine": f"fmi{fmi}",
+            "law": law,
+            "Ts": Ts,
+            "T": K * Ts,
+            "wall_s": wall,
+            "coupling": coupling,
+            "scenario": getattr(sc, "name", None),
+            "gains": {k: np.asarray(v).tolist() for k, v in dict(gains or {}).items()},
+        },
+    )
 
 
 def coupling_delay_effect(
@@ -611,21 +672,35 @@ def coupling_delay_effect(
     gs, ja = runs["gauss-seidel"], runs["jacobi"]
     n = gs.n
     out: dict[str, object] = {
-        "law": law, "fmi": fmi, "scenario": getattr(sc, "name", None), "Ts": gs.meta["Ts"], "T": gs.meta["T"],
+        "law": law,
+        "fmi": fmi,
+        "scenario": getattr(sc, "name", None),
+        "Ts": gs.meta["Ts"],
+        "T": gs.meta["T"],
         "window_start": w0,
         "max_dq": [float(np.max(np.abs(ja.q[:, j] - gs.q[:, j]))) for j in range(n)],
-    }  # fmt: skip
+    }
     win = gs.t >= w0 - 1e-12 * max(1.0, abs(w0))
     out["settling_time"] = {c: [settle_time(r.t, r.e[:, j], SETTLE_TOL) for j in range(n)] for c, r in runs.items()}
     out["steady_s"] = {c: [float(np.max(np.abs(r.s[win, j]))) for j in range(n)] for c, r in runs.items()}
-    out["rms_error"] = {c: [joint_metrics(r, window_start=w0)[f"q{j + 1}"]["rms_error"] for j in range(n)]
-                        for c, r in runs.items()}  # fmt: skip
+    out["rms_error"] = {
+        c: [joint_metrics(r, window_start=w0)[f"q{j + 1}"]["rms_error"] for j in range(n)] for c, r in runs.items()
+    }
     return out
 
 
-def _loop(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: float, K: int,
-          progress: Callable[[int, int], None] | None, coupling: str = "gauss-seidel",
-          tk: list[float] | None = None, hk: list[float] | None = None) -> float:  # fmt: skip
+def _loop(
+    ctrl: Slave,
+    plant: Slave,
+    X: np.ndarray,
+    Y: np.ndarray,
+    Ts: float,
+    K: int,
+    progress: Callable[[int, int], None] | None,
+    coupling: str = "gauss-seidel",
+    tk: list[float] | None = None,
+    hk: list[float] | None = None,
+) -> float:
     """The step loop; returns its wall time (s). X[0] holds the initial plant state.
 
     Values are read and written in place in the rows of X and Y through
@@ -683,16 +758,27 @@ def _loop(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, Ts: float, K:
                 if c_step(cc, t, h, no_set_b, ev, term, early, lst):
                     raise ctrl.failure(f"the step from t = {t:.17g} s")
                 xn.value = x0 + (k + 1) * xs
-                if (p_set(pc, p_in, n2, yk, n2) or p_step(pc, t, h, no_set_b, ev, term, early, lst)
-                        or p_get(pc, p_out, n4, xn, n4)):
+                if (
+                    p_set(pc, p_in, n2, yk, n2)
+                    or p_step(pc, t, h, no_set_b, ev, term, early, lst)
+                    or p_get(pc, p_out, n4, xn, n4)
+                ):
                     raise plant.failure(f"the step from t = {t:.17g} s")
         if progress is not None:
             progress(min(k1, K), K)
     return time.perf_counter() - start
 
 
-def _loop_jacobi(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray, K: int,
-                 progress: Callable[[int, int], None] | None, tk: list[float], hk: list[float]) -> float:  # fmt: skip
+def _loop_jacobi(
+    ctrl: Slave,
+    plant: Slave,
+    X: np.ndarray,
+    Y: np.ndarray,
+    K: int,
+    progress: Callable[[int, int], None] | None,
+    tk: list[float],
+    hk: list[float],
+) -> float:
     """Jacobi order: at t_0 set q(t_0) and read τ_0; then per step: doStep both, read every output, set every input.
 
     Row k of Y holds the controller's τ and z read at t_k before q(t_k) is set

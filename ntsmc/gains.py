@@ -211,8 +211,12 @@ def condition_34(k1: Gain, k2: Gain, delta: Gain) -> Condition:
         statement="k1 > 2δ and k2 > k1·δ(5k1 + 4δ)/(2(k1 − 2δ))  (Q of (41) positive definite)",
         margin=tuple(float(a - d) for a, d in zip(dmax, dv)),
         margin_of="δ_max(k1, k2) − δ, the perturbation bound δ of (33) still certified",
-        details={"delta_max": dmax, "k2_min": k2min, "k2_margin": [float(b - m) for b, m in zip(k2v, k2min)],
-                 "lambda_min_Q41": lq},  # fmt: skip
+        details={
+            "delta_max": dmax,
+            "k2_min": k2min,
+            "k2_margin": [float(b - m) for b, m in zip(k2v, k2min)],
+            "lambda_min_Q41": lq,
+        },
     )
 
 
@@ -263,8 +267,9 @@ def theorem4_printed_rhs(T: float, eps0: ArrayLike, alpha: float, beta1: Gain, b
     return (math.log(Va / a2) + c * T + math.log1p(math.exp(-c * T) * a2 / Va)) / g
 
 
-def condition_theorem4(alpha: float, beta1: Gain, lam: float, beta2: Gain | None = None,
-                       eps0: ArrayLike | None = None) -> Condition:
+def condition_theorem4(
+    alpha: float, beta1: Gain, lam: float, beta2: Gain | None = None, eps0: ArrayLike | None = None
+) -> Condition:
     """Theorem 4's condition 2αλ_min(β₁) − λ > 0; margin = 2αλ_min(β₁) − λ (1/s).
 
     With beta2 and eps0 the details add the derived bound on T_s (finite also for
@@ -362,8 +367,12 @@ def delta2_max_exact(k1: float, k2: float, delta1: float = 0.0) -> float:
 
 def condition_lipschitz(k1: Gain, k2: Gain, delta1: Gain, delta2: Gain) -> Condition:
     """Moreno-Osorio condition per joint; margin = δ₂_max(k₁, k₂, δ₁) − δ₂ (positive iff it holds)."""
-    k1v, k2v, d1v, d2v = _broadcast(positive("k1", k1), positive("k2", k2), positive("delta1", delta1, allow_zero=True),
-                                    positive("delta2", delta2, allow_zero=True))  # fmt: skip
+    k1v, k2v, d1v, d2v = _broadcast(
+        positive("k1", k1),
+        positive("k2", k2),
+        positive("delta1", delta1, allow_zero=True),
+        positive("delta2", delta2, allow_zero=True),
+    )
     d2max = [delta2_max_lipschitz(a, b, d1) for a, b, d1 in zip(k1v, k2v, d1v)]
     # k₂_min grows with δ₂, so the condition holds ⟺ δ₂ < δ₂_max (δ₂_max = 0 when k₁ ≤ 2δ₁ or k₂ is too small)
     margin = [float(dm - d2) for dm, d2 in zip(d2max, d2v)]
@@ -410,8 +419,12 @@ def recommend_lipschitz(delta1: float, delta2: float, safety: float = 0.2) -> tu
         raise ValueError("delta1 and delta2 must not both be 0")
     scale = max(d1, math.sqrt(d2), 1e-12)
     lo = math.log(max(2.0 * d1, 1e-3 * scale) * (1 + 1e-9))
-    res = minimize_scalar(lambda lk: math.exp(lk) + k2_min_lipschitz(math.exp(lk), d1, d2),
-                          bounds=(lo, math.log(1e3 * scale)), method="bounded", options={"xatol": 1e-10})  # fmt: skip
+    res = minimize_scalar(
+        lambda lk: math.exp(lk) + k2_min_lipschitz(math.exp(lk), d1, d2),
+        bounds=(lo, math.log(1e3 * scale)),
+        method="bounded",
+        options={"xatol": 1e-10},
+    )
     k1 = math.exp(res.x)
     return k1, k2_min_lipschitz(k1, d1, d2)
 
@@ -419,10 +432,20 @@ def recommend_lipschitz(delta1: float, delta2: float, safety: float = 0.2) -> tu
 # ------------------------------------------------------------------ evaluate
 GAIN_KEYS = CONDITION_KEYS  # registry keys: the gains the conditions involve, then the bounds
 CONDITION_IDS = ("theorem9-34", "theorem4", "theorem7", "lipschitz")
-CONDITION_ALIASES = {"34": "theorem9-34", "theorem9": "theorem9-34", "(34)": "theorem9-34", "4": "theorem4",
-                     "7": "theorem7", "lipschitz": "lipschitz"}
-_NEEDS = {"theorem9-34": "k1, k2 and delta", "theorem4": "alpha, beta1 and lambda", "theorem7": "eta and dbar",
-          "lipschitz": "k1, k2 and delta1 or delta2"}
+CONDITION_ALIASES = {
+    "34": "theorem9-34",
+    "theorem9": "theorem9-34",
+    "(34)": "theorem9-34",
+    "4": "theorem4",
+    "7": "theorem7",
+    "lipschitz": "lipschitz",
+}
+_NEEDS = {
+    "theorem9-34": "k1, k2 and delta",
+    "theorem4": "alpha, beta1 and lambda",
+    "theorem7": "eta and dbar",
+    "lipschitz": "k1, k2 and delta1 or delta2",
+}
 
 
 def condition_id(name: str) -> str:
@@ -456,41 +479,47 @@ def evaluate(params: dict[str, object], *, joints: int | None = None, require: S
         for k, v in p.items():
             size = len(v) if isinstance(v, (list, tuple, np.ndarray)) else 1
             if size not in (1, joints):
-                raise ValueError(f"{k} has {size} values; give one or {joints} (one per joint of the {joints}-joint "
-                                 "model)")
+                raise ValueError(
+                    f"{k} has {size} values; give one or {joints} (one per joint of the {joints}-joint model)"
+                )
     has = lambda *ks: all(p.get(k) is not None for k in ks)  # noqa: E731
     conds: list[Condition] = []
     with np.errstate(all="ignore"):  # inputs at the edge of double precision: refused below, not warned about
         if has("k1", "k2", "delta"):
-            conds.append(condition_34(p["k1"], p["k2"], p["delta"]))  # type: ignore[arg-type]
+            conds.append(condition_34(p["k1"], p["k2"], p["delta"]))
         if has("alpha", "beta1", "lambda"):
-            conds.append(condition_theorem4(p["alpha"], p["beta1"], p["lambda"], p.get("beta2"), p.get("eps0")))  # type: ignore[arg-type]
+            conds.append(condition_theorem4(p["alpha"], p["beta1"], p["lambda"], p.get("beta2"), p.get("eps0")))
         if has("eta", "dbar"):
-            conds.append(condition_theorem7(p["eta"], p["dbar"]))  # type: ignore[arg-type]
+            conds.append(condition_theorem7(p["eta"], p["dbar"]))
         if has("k1", "k2") and (has("delta1") or has("delta2")):
-            conds.append(condition_lipschitz(p["k1"], p["k2"], p.get("delta1") or 0.0, p.get("delta2") or 0.0))  # type: ignore[arg-type]
+            conds.append(condition_lipschitz(p["k1"], p["k2"], p.get("delta1") or 0.0, p.get("delta2") or 0.0))
     for c in conds:
         if not all(math.isfinite(m) for m in c.margin):
-            raise ValueError(f"condition {c.id}: the margin is not a finite number ({list(c.margin)}) for these "
-                             "inputs; they are beyond what double precision can decide")
+            raise ValueError(
+                f"condition {c.id}: the margin is not a finite number ({list(c.margin)}) for these "
+                "inputs; they are beyond what double precision can decide"
+            )
     evaluated = [c.id for c in conds]
     missing = [cid for cid in (condition_id(r) for r in require) if cid not in evaluated]
     if missing:
         raise ValueError("required condition(s) not evaluated: " + "; ".join(f"{m} needs {_NEEDS[m]}" for m in missing))
     cert: dict[str, object] = {}
     if has("k1", "k2"):
-        k1v, k2v = _broadcast(positive("k1", p["k1"]), positive("k2", p["k2"]))  # type: ignore[arg-type]
+        k1v, k2v = _broadcast(positive("k1", p["k1"]), positive("k2", p["k2"]))
         d1 = float(positive("delta1", p.get("delta1") or 0.0, allow_zero=True).max())
         cert["delta_max_34"] = [delta_max_34(a, b) for a, b in zip(k1v, k2v)]
         cert["delta_max_exact_P36"] = [delta_max_p36(a, b) for a, b in zip(k1v, k2v)]
         cert["delta2_max_lipschitz"] = [delta2_max_lipschitz(a, b, d1) for a, b in zip(k1v, k2v)]
         cert["delta2_max_exact_P36"] = [delta2_max_exact(a, b, d1) for a, b in zip(k1v, k2v)]
     if has("eta"):
-        cert["dbar_max_theorem7"] = float(positive("eta", p["eta"]).min())  # type: ignore[arg-type]
+        cert["dbar_max_theorem7"] = float(positive("eta", p["eta"]).min())
     if not conds:
         got = ", ".join(sorted(p)) or "nothing"
-        raise ValueError(f"no condition can be evaluated from {got}: " + "; ".join(
-            f"{cid} needs {need}" for cid, need in _NEEDS.items()) + " (a certificate alone certifies nothing)")
+        raise ValueError(
+            f"no condition can be evaluated from {got}: "
+            + "; ".join(f"{cid} needs {need}" for cid, need in _NEEDS.items())
+            + " (a certificate alone certifies nothing)"
+        )
     return {
         "inputs": _clean({k: v for k, v in p.items() if v is not None}),
         "conditions": [c.to_dict() for c in conds],
@@ -504,8 +533,9 @@ def evaluate(params: dict[str, object], *, joints: int | None = None, require: S
 BOUNDARY_STEP = 1e-9  # relative step across a condition's boundary when verifying a supremum/infimum
 
 
-def design(k1: float | None, k2: float | None, delta: float | None, delta1: float | None,
-                  delta2: float | None, safety: float) -> dict[str, Any]:  # fmt: skip
+def design(
+    k1: float | None, k2: float | None, delta: float | None, delta1: float | None, delta2: float | None, safety: float
+) -> dict[str, Any]:
     """The design answers the given arguments allow, each verified by this module's conditions.
 
     Smallest k₂ of (34) for k₁ and δ; largest δ (34) and δ₂ (Lipschitz route) that k₁, k₂
@@ -524,34 +554,72 @@ def design(k1: float | None, k2: float | None, delta: float | None, delta1: floa
         if not math.isfinite(inf):
             raise ValueError(f"no k2 works for k1 = {k1:g}, delta = {delta:g}: (34) needs k1 > 2·delta = {2 * delta:g}")
         rec = inf * (1 + safety)
-        ok = (condition_34(k1, rec, delta).passes and condition_34(k1, inf * (1 + BOUNDARY_STEP), delta).passes
-              and not condition_34(k1, inf * (1 - BOUNDARY_STEP), delta).passes)  # fmt: skip
-        add("smallest k2 (34)", f"k2 > {inf:.6g}", f"recommended k2 = {rec:.6g} (safety {safety:g})", ok,
-            k2_infimum=inf, k2_recommended=rec)  # fmt: skip
+        ok = (
+            condition_34(k1, rec, delta).passes
+            and condition_34(k1, inf * (1 + BOUNDARY_STEP), delta).passes
+            and not condition_34(k1, inf * (1 - BOUNDARY_STEP), delta).passes
+        )
+        add(
+            "smallest k2 (34)",
+            f"k2 > {inf:.6g}",
+            f"recommended k2 = {rec:.6g} (safety {safety:g})",
+            ok,
+            k2_infimum=inf,
+            k2_recommended=rec,
+        )
     if k1 is not None and k2 is not None:
         sup = delta_max_34(k1, k2)
-        ok = condition_34(k1, k2, sup * (1 - BOUNDARY_STEP)).passes and not condition_34(k1, k2, sup * (1 + BOUNDARY_STEP)).passes
-        add("largest δ (34)", f"δ < {sup:.6g}", f"(33) |d| ≤ δ|s|^½ certified for δ below this; exact for P of (36): "
-            f"δ < {delta_max_p36(k1, k2):.6g}", ok, delta_supremum=sup, delta_supremum_exact_P36=delta_max_p36(k1, k2))  # fmt: skip
+        ok = (
+            condition_34(k1, k2, sup * (1 - BOUNDARY_STEP)).passes
+            and not condition_34(k1, k2, sup * (1 + BOUNDARY_STEP)).passes
+        )
+        add(
+            "largest δ (34)",
+            f"δ < {sup:.6g}",
+            f"(33) |d| ≤ δ|s|^½ certified for δ below this; exact for P of (36): δ < {delta_max_p36(k1, k2):.6g}",
+            ok,
+            delta_supremum=sup,
+            delta_supremum_exact_P36=delta_max_p36(k1, k2),
+        )
         d1 = delta1 or 0.0
         sup2 = delta2_max_lipschitz(k1, k2, d1)
         if sup2 > 0:
-            ok2 = (condition_lipschitz(k1, k2, d1, sup2 * (1 - BOUNDARY_STEP)).passes
-                   and not condition_lipschitz(k1, k2, d1, sup2 * (1 + BOUNDARY_STEP)).passes)  # fmt: skip
-            add("largest δ2 (Lipschitz)", f"δ2 < {sup2:.6g}", f"|dρ2/dt| ≤ δ2 certified (δ1 = {d1:g}); exact for P of "
-                f"(36): δ2 < {delta2_max_exact(k1, k2, d1):.6g}", ok2, delta2_supremum=sup2)  # fmt: skip
+            ok2 = (
+                condition_lipschitz(k1, k2, d1, sup2 * (1 - BOUNDARY_STEP)).passes
+                and not condition_lipschitz(k1, k2, d1, sup2 * (1 + BOUNDARY_STEP)).passes
+            )
+            add(
+                "largest δ2 (Lipschitz)",
+                f"δ2 < {sup2:.6g}",
+                f"|dρ2/dt| ≤ δ2 certified (δ1 = {d1:g}); exact for P of (36): δ2 < {delta2_max_exact(k1, k2, d1):.6g}",
+                ok2,
+                delta2_supremum=sup2,
+            )
     if delta is not None and k1 is None and k2 is None:
         rk1, rk2 = recommend_34(delta, safety)
         c = condition_34(rk1, rk2, delta)
-        add("recommended (k1, k2) for δ", f"k1 = {rk1:.6g}, k2 = {rk2:.6g}",
-            f"smallest k2 on (34) for δ(1 + {safety:g}); margin {c.worst_margin:.3g}", c.passes, k1=rk1, k2=rk2)  # fmt: skip
+        add(
+            "recommended (k1, k2) for δ",
+            f"k1 = {rk1:.6g}, k2 = {rk2:.6g}",
+            f"smallest k2 on (34) for δ(1 + {safety:g}); margin {c.worst_margin:.3g}",
+            c.passes,
+            k1=rk1,
+            k2=rk2,
+        )
     if (delta1 is not None or delta2 is not None) and k1 is None and k2 is None:
         rk1, rk2 = recommend_lipschitz(delta1 or 0.0, delta2 or 0.0, safety)
         c = condition_lipschitz(rk1, rk2, delta1 or 0.0, delta2 or 0.0)
-        add("recommended (k1, k2) for δ1, δ2", f"k1 = {rk1:.6g}, k2 = {rk2:.6g}",
+        add(
+            "recommended (k1, k2) for δ1, δ2",
+            f"k1 = {rk1:.6g}, k2 = {rk2:.6g}",
             f"least k1 + k2 on the Moreno-Osorio boundary for (1 + {safety:g})·(δ1, δ2); margin {c.worst_margin:.3g}",
-            c.passes, k1=rk1, k2=rk2)  # fmt: skip
+            c.passes,
+            k1=rk1,
+            k2=rk2,
+        )
     if not items:
-        raise ValueError("give --k1 with --delta (smallest k2), --k1 with --k2 (largest δ), or --delta / --delta1, "
-                         "--delta2 alone (recommended gains)")
+        raise ValueError(
+            "give --k1 with --delta (smallest k2), --k1 with --k2 (largest δ), or --delta / --delta1, "
+            "--delta2 alone (recommended gains)"
+        )
     return {"items": items, "verified": all(i["verified"] for i in items)}

@@ -84,11 +84,11 @@ class SurfaceParams:
     ) -> "SurfaceParams":
         """Validated construction; scalars broadcast to all n joints."""
         return cls(
-            beta1=_gain("beta1", beta1, n),  # type: ignore[arg-type]
-            beta2=_gain("beta2", beta2, n),  # type: ignore[arg-type]
-            alpha=_gain("alpha", alpha, n),  # type: ignore[arg-type]
-            lam=_gain("lambda", lam, n),  # type: ignore[arg-type]
-            eps_guard=_gain("eps_guard", eps_guard, n),  # type: ignore[arg-type]
+            beta1=_gain("beta1", beta1, n),
+            beta2=_gain("beta2", beta2, n),
+            alpha=_gain("alpha", alpha, n),
+            lam=_gain("lambda", lam, n),
+            eps_guard=_gain("eps_guard", eps_guard, n),
         )
 
 
@@ -198,8 +198,8 @@ class NTSMC(_SurfaceLaw):
             raise ValueError(f"switching must be one of 'sign', 'sat', 'smooth', got {switching!r}")
         self.switching = switching
         self.name = f"ntsmc-{switching}"
-        self.eta: Vector = _gain("eta", eta, self.n)  # type: ignore[assignment]
-        self.boundary_layer = float(_gain("boundary_layer", boundary_layer, self.n))  # type: ignore[arg-type]
+        self.eta: Vector = _gain("eta", eta, self.n)
+        self.boundary_layer = float(_gain("boundary_layer", boundary_layer, self.n))
 
     def psi(self, s: Vector) -> Vector:
         """The switching function of (20) / Remark 8."""
@@ -243,8 +243,8 @@ class STNTSMC(_SurfaceLaw):
         eps_guard: float = EPS_GUARD_DEFAULT,
     ) -> None:
         super().__init__(model, beta1, beta2, alpha, lam, eps_guard)
-        self.k1: Vector = _gain("k1", k1, self.n)  # type: ignore[assignment]
-        self.k2: Vector = _gain("k2", k2, self.n)  # type: ignore[assignment]
+        self.k1: Vector = _gain("k1", k1, self.n)
+        self.k2: Vector = _gain("k2", k2, self.n)
 
     def control(
         self, t: float, x1: Vector, x2: Vector, xd: Vector, xd_dot: Vector, xd_ddot: Vector, z: Vector
@@ -280,11 +280,11 @@ class CTSMC:
     ) -> None:
         self.model = model
         self.n = model.n
-        self.beta: Vector = _gain("beta", beta, self.n)  # type: ignore[assignment]
-        self.eta1: Vector = _gain("eta1", eta1, self.n)  # type: ignore[assignment]
-        self.eta2: Vector = _gain("eta2", eta2, self.n)  # type: ignore[assignment]
-        self.gamma = float(_gain("gamma", gamma, self.n))  # type: ignore[arg-type]
-        self.phi = float(_gain("phi", phi, self.n))  # type: ignore[arg-type]
+        self.beta: Vector = _gain("beta", beta, self.n)
+        self.eta1: Vector = _gain("eta1", eta1, self.n)
+        self.eta2: Vector = _gain("eta2", eta2, self.n)
+        self.gamma = float(_gain("gamma", gamma, self.n))
+        self.phi = float(_gain("phi", phi, self.n))
 
     def control(
         self, t: float, x1: Vector, x2: Vector, xd: Vector, xd_dot: Vector, xd_ddot: Vector, z: Vector | None = None
@@ -314,7 +314,7 @@ def make_law(name: str, model: SecondOrderModel, **gains: object) -> Law:
         raise ValueError(f"{', '.join(unknown)} is not a gain of {name}{hint}; its gains are {', '.join(spec.gains)}")
     kw = python_kwargs(gains)
     if spec.family == "st-ntsmc":
-        return STNTSMC(model, **kw)  # type: ignore[arg-type]
+        return STNTSMC(model, **kw)
     if spec.family == "ntsmc":
-        return NTSMC(model, switching=spec.switching, **kw)  # type: ignore[arg-type]
-    return CTSMC(model, **kw)  # type: ignore[arg-type]
+        return NTSMC(model, switching=spec.switching, **kw)
+    return CTSMC(model, **kw)

@@ -63,8 +63,9 @@ class ArmParams:
 
     def with_payload(self, payload: float) -> "ArmParams":
         """The same arm with a point payload (kg) at the tip of link 2."""
-        if isinstance(payload, bool) or not (isinstance(payload, (int, float)) and math.isfinite(payload)
-                                             and payload >= 0):
+        if isinstance(payload, bool) or not (
+            isinstance(payload, (int, float)) and math.isfinite(payload) and payload >= 0
+        ):
             raise ValueError(f"payload must be a finite number >= 0 kg, got {payload!r}")
         return ArmParams(self.m1, self.m2 + payload, self.l1, self.l2, self.g)
 
@@ -138,8 +139,9 @@ def friction_49(q: Vector, qdot: Vector) -> Vector:
     return np.array([qdot[0] + 2.0 * math.sin(q[0]), 0.5 * math.sin(q[1])])
 
 
-def disturbance_49(t: float, amplitude: float = DISTURBANCE_AMPLITUDE,
-                   frequency: float = DISTURBANCE_FREQUENCY) -> Vector:
+def disturbance_49(
+    t: float, amplitude: float = DISTURBANCE_AMPLITUDE, frequency: float = DISTURBANCE_FREQUENCY
+) -> Vector:
     """τ_d(t) of (49), A [sin ωt, cos 2ωt] (N·m); as printed A = 0.2, ω = 1 (then ω t is t exactly)."""
     wt = frequency * t
     return np.array([amplitude * math.sin(wt), amplitude * math.cos(2.0 * wt)])
@@ -154,15 +156,21 @@ class ArmPlant:
 
     n = 2
 
-    def __init__(self, params: ArmParams | None = None, friction: bool = True, disturbance: bool = True,
-                 friction_scale: float = 1.0, disturbance_amplitude: float = DISTURBANCE_AMPLITUDE,
-                 disturbance_frequency: float = DISTURBANCE_FREQUENCY) -> None:
+    def __init__(
+        self,
+        params: ArmParams | None = None,
+        friction: bool = True,
+        disturbance: bool = True,
+        friction_scale: float = 1.0,
+        disturbance_amplitude: float = DISTURBANCE_AMPLITUDE,
+        disturbance_frequency: float = DISTURBANCE_FREQUENCY,
+    ) -> None:
         self.params = params or ArmParams()
         self.friction = bool(friction)
         self.disturbance = bool(disturbance)
-        self.friction_scale = float(TERMS49["friction_scale"].coerce(friction_scale))  # type: ignore[arg-type]
-        self.disturbance_amplitude = float(TERMS49["disturbance_amplitude"].coerce(disturbance_amplitude))  # type: ignore[arg-type]
-        self.disturbance_frequency = float(TERMS49["disturbance_frequency"].coerce(disturbance_frequency))  # type: ignore[arg-type]
+        self.friction_scale = float(TERMS49["friction_scale"].coerce(friction_scale))
+        self.disturbance_amplitude = float(TERMS49["disturbance_amplitude"].coerce(disturbance_amplitude))
+        self.disturbance_frequency = float(TERMS49["disturbance_frequency"].coerce(disturbance_frequency))
 
     def accel(self, t: float, q: Vector, qdot: Vector, tau: Vector) -> Vector:
         """q̈ from (47); Cramer's rule on the 2×2 M because this is the simulator's hot path."""

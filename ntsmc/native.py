@@ -51,19 +51,27 @@ class LawParamsC(ct.Structure):
 
     _fields_ = [
         ("law", ct.c_int),
-        ("beta1", _Vec), ("beta2", _Vec), ("alpha", ct.c_double), ("lambda", ct.c_double),
+        ("beta1", _Vec),
+        ("beta2", _Vec),
+        ("alpha", ct.c_double),
+        ("lambda", ct.c_double),
         ("eps_guard", ct.c_double),
-        ("k1", _Vec), ("k2", _Vec),
-        ("eta", _Vec), ("boundary_layer", ct.c_double),
-        ("beta", _Vec), ("eta1", _Vec), ("eta2", _Vec), ("gamma", ct.c_double), ("phi", ct.c_double),
-    ]  # fmt: skip
+        ("k1", _Vec),
+        ("k2", _Vec),
+        ("eta", _Vec),
+        ("boundary_layer", ct.c_double),
+        ("beta", _Vec),
+        ("eta1", _Vec),
+        ("eta2", _Vec),
+        ("gamma", ct.c_double),
+        ("phi", ct.c_double),
+    ]
 
 
 class ArmParamsC(ct.Structure):
     """ntsmc_arm_params."""
 
-    _fields_ = [("m1", ct.c_double), ("m2", ct.c_double), ("l1", ct.c_double), ("l2", ct.c_double),
-                ("g", ct.c_double)]  # fmt: skip
+    _fields_ = [("m1", ct.c_double), ("m2", ct.c_double), ("l1", ct.c_double), ("l2", ct.c_double), ("g", ct.c_double)]
 
 
 class ReferenceC(ct.Structure):
@@ -75,18 +83,29 @@ class ReferenceC(ct.Structure):
 class Terms49C(ct.Structure):
     """ntsmc_terms49: (49) switched and scaled."""
 
-    _fields_ = [("friction", ct.c_int), ("disturbance", ct.c_int), ("friction_scale", ct.c_double),
-                ("disturbance_amplitude", ct.c_double), ("disturbance_frequency", ct.c_double)]  # fmt: skip
+    _fields_ = [
+        ("friction", ct.c_int),
+        ("disturbance", ct.c_int),
+        ("friction_scale", ct.c_double),
+        ("disturbance_amplitude", ct.c_double),
+        ("disturbance_frequency", ct.c_double),
+    ]
 
 
 class LoopConfigC(ct.Structure):
     """ntsmc_loop_config."""
 
     _fields_ = [
-        ("law", LawParamsC), ("plant", ArmParamsC), ("nominal", ArmParamsC),
-        ("terms", Terms49C), ("ref", ReferenceC),
-        ("q0", _Vec), ("qdot0", _Vec), ("Ts", ct.c_double), ("n_sub", ct.c_int),
-    ]  # fmt: skip
+        ("law", LawParamsC),
+        ("plant", ArmParamsC),
+        ("nominal", ArmParamsC),
+        ("terms", Terms49C),
+        ("ref", ReferenceC),
+        ("q0", _Vec),
+        ("qdot0", _Vec),
+        ("Ts", ct.c_double),
+        ("n_sub", ct.c_int),
+    ]
 
 
 _P = ct.POINTER(ct.c_double)
@@ -114,10 +133,12 @@ def _lib() -> ct.CDLL:
         "ntsmc_integral_update": (None, [ct.POINTER(LawParamsC), ct.c_double, _P, _P]),
         "ntsmc_terms49_check": (ct.c_int, [ct.POINTER(Terms49C), ct.c_char_p, ct.c_size_t]),
         "ntsmc_arm_accel": (None, [ct.POINTER(ArmParamsC), ct.POINTER(Terms49C), ct.c_double, _P, _P, _P, _P]),
-        "ntsmc_arm_rk4": (None, [ct.POINTER(ArmParamsC), ct.POINTER(Terms49C), ct.c_double, ct.c_double,
-                                 ct.c_int, _P, _P]),
+        "ntsmc_arm_rk4": (
+            None,
+            [ct.POINTER(ArmParamsC), ct.POINTER(Terms49C), ct.c_double, ct.c_double, ct.c_int, _P, _P],
+        ),
         "ntsmc_closed_loop": (ct.c_int, [ct.POINTER(LoopConfigC), ct.c_size_t, _P, _P, _P, _P, _P, _P, _P, _P]),
-    }  # fmt: skip
+    }
     for name, (res, args) in sigs.items():
         fn = getattr(lib, name)
         fn.restype = res
@@ -153,8 +174,9 @@ def _raise_check(rc: int, buf: ct.Array[ct.c_char]) -> None:
 ParamValue = Union[float, Sequence[float], Array]
 
 
-def law_params(law: str, params: Mapping[str, ParamValue] | None = None, *,
-               keys: Sequence[str] | None = None) -> LawParamsC:
+def law_params(
+    law: str, params: Mapping[str, ParamValue] | None = None, *, keys: Sequence[str] | None = None
+) -> LawParamsC:
     """The C parameter struct for `law` with `params` (registry keys) over the core's defaults.
 
     The values are validated by the registry (ntsmc.registry.law_gains) and again by
@@ -172,9 +194,9 @@ def law_params(law: str, params: Mapping[str, ParamValue] | None = None, *,
     p.law = spec.id
     for key, value in gains.items():
         if GAINS[key].shape == "joint":
-            getattr(p, key)[:] = list(value)  # type: ignore[arg-type]
+            getattr(p, key)[:] = list(value)
         else:
-            setattr(p, key, float(value))  # type: ignore[arg-type]
+            setattr(p, key, float(value))
     check_params(p)
     return p
 
@@ -216,8 +238,9 @@ def _as_struct(law: str, params: Mapping[str, ParamValue] | LawParamsC | None) -
     return law_params(law, params)
 
 
-def surface(params: Mapping[str, ParamValue] | LawParamsC | None, t: float, eps: ArrayLike,
-            deps: ArrayLike) -> tuple[Array, Array]:
+def surface(
+    params: Mapping[str, ParamValue] | LawParamsC | None, t: float, eps: ArrayLike, deps: ArrayLike
+) -> tuple[Array, Array]:
     """(s, A) of the surface (3) and (21), with the eps_guard rule, from the C core.
 
     params: the surface keys (beta1, beta2, alpha, lambda, eps_guard) or a struct.
@@ -229,9 +252,19 @@ def surface(params: Mapping[str, ParamValue] | LawParamsC | None, t: float, eps:
     return s, A
 
 
-def control(law: str, params: Mapping[str, ParamValue] | LawParamsC | None, t: float, q: ArrayLike,
-            qdot: ArrayLike, qd: ArrayLike, qd_dot: ArrayLike, qd_ddot: ArrayLike, M0: ArrayLike,
-            h0: ArrayLike, z: ArrayLike | None = None) -> tuple[Array, Array]:
+def control(
+    law: str,
+    params: Mapping[str, ParamValue] | LawParamsC | None,
+    t: float,
+    q: ArrayLike,
+    qdot: ArrayLike,
+    qd: ArrayLike,
+    qd_dot: ArrayLike,
+    qd_ddot: ArrayLike,
+    M0: ArrayLike,
+    h0: ArrayLike,
+    z: ArrayLike | None = None,
+) -> tuple[Array, Array]:
     """(u, s) of the C law for the arm-shaped nominal model M0 (2×2), h0 = C0 + G0.
 
     s is the law's own surface: (3) for (20)/(28), Yu's s for (52). z is the
@@ -239,20 +272,21 @@ def control(law: str, params: Mapping[str, ParamValue] | LawParamsC | None, t: f
     """
     p = _as_struct(law, params)
     M = np.ascontiguousarray(np.asarray(M0, dtype=np.float64).reshape(N * N))
-    args = [_vec(n, v) for n, v in (("q", q), ("qdot", qdot), ("qd", qd), ("qd_dot", qd_dot),
-                                    ("qd_ddot", qd_ddot))]  # fmt: skip
+    args = [_vec(n, v) for n, v in (("q", q), ("qdot", qdot), ("qd", qd), ("qd_dot", qd_dot), ("qd_ddot", qd_ddot))]
     h = _vec("h0", h0)
     zz = _vec("z", 0.0 if z is None else z)
     u, s = np.empty(N), np.empty(N)
-    rc = _lib().ntsmc_control(ct.byref(p), float(t), *(_ptr(a) for a in args), _ptr(M), _ptr(h), _ptr(zz),
-                              _ptr(u), _ptr(s))  # fmt: skip
+    rc = _lib().ntsmc_control(
+        ct.byref(p), float(t), *(_ptr(a) for a in args), _ptr(M), _ptr(h), _ptr(zz), _ptr(u), _ptr(s)
+    )
     if rc != 0:
         raise ValueError(f"M0 must be invertible (b = M0^-1, Assumption 1), got {M.reshape(N, N).tolist()}")
     return u, s
 
 
-def integral_update(law: str, params: Mapping[str, ParamValue] | LawParamsC | None, Ts: float, s: ArrayLike,
-                    z: ArrayLike) -> Array:
+def integral_update(
+    law: str, params: Mapping[str, ParamValue] | LawParamsC | None, Ts: float, s: ArrayLike, z: ArrayLike
+) -> Array:
     """z_next of the C core: z − Ts k2 sign(s) for ST-NTSMC, z for the other laws."""
     p = _as_struct(law, params)
     zz = _vec("z", z).copy()
@@ -263,29 +297,54 @@ def integral_update(law: str, params: Mapping[str, ParamValue] | LawParamsC | No
 def arm_terms(a: ArmParams, q: ArrayLike, qdot: ArrayLike) -> tuple[Array, Array, Array]:
     """M (2×2), C, G of (48) from the C core."""
     M, C, G = np.empty(N * N), np.empty(N), np.empty(N)
-    _lib().ntsmc_arm_terms(ct.byref(arm_params(a)), _ptr(_vec("q", q)), _ptr(_vec("qdot", qdot)),
-                           _ptr(M), _ptr(C), _ptr(G))  # fmt: skip
+    _lib().ntsmc_arm_terms(
+        ct.byref(arm_params(a)), _ptr(_vec("q", q)), _ptr(_vec("qdot", qdot)), _ptr(M), _ptr(C), _ptr(G)
+    )
     return M.reshape(N, N), C, G
 
 
-def terms49(friction: bool = True, disturbance: bool = True, friction_scale: float = 1.0,
-            disturbance_amplitude: float = DISTURBANCE_AMPLITUDE,
-            disturbance_frequency: float = DISTURBANCE_FREQUENCY) -> Terms49C:  # fmt: skip
+def terms49(
+    friction: bool = True,
+    disturbance: bool = True,
+    friction_scale: float = 1.0,
+    disturbance_amplitude: float = DISTURBANCE_AMPLITUDE,
+    disturbance_frequency: float = DISTURBANCE_FREQUENCY,
+) -> Terms49C:
     """The C struct of (49) switched and scaled (ArmPlant's meaning); ValueError (the C check's message)."""
-    e = Terms49C(int(bool(friction)), int(bool(disturbance)), float(friction_scale), float(disturbance_amplitude),
-                 float(disturbance_frequency))  # fmt: skip
+    e = Terms49C(
+        int(bool(friction)),
+        int(bool(disturbance)),
+        float(friction_scale),
+        float(disturbance_amplitude),
+        float(disturbance_frequency),
+    )
     buf = ct.create_string_buffer(_MSG_LEN)
     _raise_check(_lib().ntsmc_terms49_check(ct.byref(e), buf, _MSG_LEN), buf)
     return e
 
 
-def arm_accel(a: ArmParams, friction: bool, disturbance: bool, t: float, q: ArrayLike, qdot: ArrayLike,
-              tau: ArrayLike, **scales: float) -> Array:
+def arm_accel(
+    a: ArmParams,
+    friction: bool,
+    disturbance: bool,
+    t: float,
+    q: ArrayLike,
+    qdot: ArrayLike,
+    tau: ArrayLike,
+    **scales: float,
+) -> Array:
     """q̈ of the true arm (47) with F, τ_d of (49) switched by the flags and scaled by `scales`
     (friction_scale, disturbance_amplitude, disturbance_frequency), from the C core."""
     out = np.empty(N)
-    _lib().ntsmc_arm_accel(ct.byref(arm_params(a)), ct.byref(terms49(friction, disturbance, **scales)), float(t),
-                           _ptr(_vec("q", q)), _ptr(_vec("qdot", qdot)), _ptr(_vec("tau", tau)), _ptr(out))
+    _lib().ntsmc_arm_accel(
+        ct.byref(arm_params(a)),
+        ct.byref(terms49(friction, disturbance, **scales)),
+        float(t),
+        _ptr(_vec("q", q)),
+        _ptr(_vec("qdot", qdot)),
+        _ptr(_vec("tau", tau)),
+        _ptr(out),
+    )
     return out
 
 
@@ -389,8 +448,13 @@ def closed_loop(
     cfg.law = law_params(law, params)
     cfg.plant = arm_params(plant)
     cfg.nominal = arm_params(nominal)
-    cfg.terms = Terms49C(int(bool(friction)), int(bool(disturbance)), float(friction_scale),
-                         float(disturbance_amplitude), float(disturbance_frequency))  # fmt: skip
+    cfg.terms = Terms49C(
+        int(bool(friction)),
+        int(bool(disturbance)),
+        float(friction_scale),
+        float(disturbance_amplitude),
+        float(disturbance_frequency),
+    )
     cfg.ref = reference_params(reference)
     cfg.q0[:] = _vec("q0", q0).tolist()
     cfg.qdot0[:] = _vec("qdot0", qdot0).tolist()
@@ -407,17 +471,28 @@ def closed_loop(
         # det M0 = l1² l2² m2 (m1 + m2 sin² q2) > 0 for every finite q: a singular M0 means the state diverged
         k = int(np.argmax(np.isnan(out["t"])))  # the row whose law failed: the rows before it are the loop's
         part = {key: out[key][:k] for key in ("q", "qdot", "e", "edot", "s", "z")}
-        partial = SimulationResult(t=out["t"][:k], tau=out["u"][:k], **part,
-                                   meta={"engine": "native", "law": law, "Ts": float(Ts), "T": (k - 1) * float(Ts)})
-        raise Diverged(f"the closed loop diverged at t = {k * float(Ts):.6g} s (law {law}): the state stopped being "
-                       "finite, so the nominal M0 could no longer be inverted", k * float(Ts), partial)
+        partial = SimulationResult(
+            t=out["t"][:k],
+            tau=out["u"][:k],
+            **part,
+            meta={"engine": "native", "law": law, "Ts": float(Ts), "T": (k - 1) * float(Ts)},
+        )
+        raise Diverged(
+            f"the closed loop diverged at t = {k * float(Ts):.6g} s (law {law}): the state stopped being "
+            "finite, so the nominal M0 could no longer be inverted",
+            k * float(Ts),
+            partial,
+        )
     # q and qdot are adjacent in the block: one pass over both, the row only on failure
     if not np.isfinite(token[rows : rows * (1 + 2 * N)]).all():
         finite = np.isfinite(out["q"]).all(axis=1) & np.isfinite(out["qdot"]).all(axis=1)
         k = int(np.argmin(finite))  # the first row whose state is not finite: rows before it are the loop's
         part = {key: out[key][:k] for key in ("q", "qdot", "e", "edot", "s", "z")}
-        partial = SimulationResult(t=out["t"][:k], tau=out["u"][:k], **part,
-                                   meta={"engine": "native", "law": law, "Ts": float(Ts), "T": (k - 1) * float(Ts)})
-        raise Diverged(f"the closed loop diverged at t = {out['t'][k]:.6g} s (law {law})", float(out["t"][k]),
-                       partial)
+        partial = SimulationResult(
+            t=out["t"][:k],
+            tau=out["u"][:k],
+            **part,
+            meta={"engine": "native", "law": law, "Ts": float(Ts), "T": (k - 1) * float(Ts)},
+        )
+        raise Diverged(f"the closed loop diverged at t = {out['t'][k]:.6g} s (law {law})", float(out["t"][k]), partial)
     return out

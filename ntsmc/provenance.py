@@ -15,8 +15,16 @@ from pathlib import Path
 from typing import Any, Mapping
 
 # The units of the result columns (CSV `t,q1,q2,…`; the same names in Parquet and NPZ)
-COLUMN_UNITS = {"t": "s", "q": "rad", "qdot": "rad/s", "e": "rad", "edot": "rad/s", "s": "rad/s", "tau": "N.m",
-                "z": "rad/s2"}
+COLUMN_UNITS = {
+    "t": "s",
+    "q": "rad",
+    "qdot": "rad/s",
+    "e": "rad",
+    "edot": "rad/s",
+    "s": "rad/s",
+    "tau": "N.m",
+    "z": "rad/s2",
+}
 
 
 def column_units(n_joints: int = 2) -> dict[str, str]:
@@ -41,8 +49,16 @@ def code_version() -> dict[str, str | None]:
     rev: str | None = None
     if (root / ".git").exists():
         try:
-            rev = subprocess.run(["git", "-C", str(root), "describe", "--always", "--dirty", "--abbrev=12"],
-                                 capture_output=True, text=True, timeout=5, check=True).stdout.strip() or None
+            rev = (
+                subprocess.run(
+                    ["git", "-C", str(root), "describe", "--always", "--dirty", "--abbrev=12"],
+                    capture_output=True,
+                    text=True,
+                    timeout=5,
+                    check=True,
+                ).stdout.strip()
+                or None
+            )
         except (OSError, subprocess.SubprocessError):
             rev = None
     return {"ntsmc": ver, "git": rev, "python": platform.python_version(), "platform": sys.platform}
@@ -60,8 +76,9 @@ def _plain(v: Any) -> Any:
     return v
 
 
-def provenance(*, engine: str, law: str, gains: Mapping[str, Any], scenario: Any = None,
-               **extra: Any) -> dict[str, Any]:
+def provenance(
+    *, engine: str, law: str, gains: Mapping[str, Any], scenario: Any = None, **extra: Any
+) -> dict[str, Any]:
     """The record: versions, engine, law, the gains of the law (all of them, defaults filled in), the scenario."""
     from ntsmc.registry import get_law
 

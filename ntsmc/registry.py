@@ -109,8 +109,9 @@ class Param:
             vals = (v,) * n
         else:
             if len(items) != n:
-                raise ValueError(f"{name} must be a number or {n} numbers (one per joint), got {len(items)}: "
-                                 f"{_show(value)}")
+                raise ValueError(
+                    f"{name} must be a number or {n} numbers (one per joint), got {len(items)}: {_show(value)}"
+                )
             vals = tuple(_real(f"{name}[{i + 1}]", x, "a number") for i, x in enumerate(items))
         for i, v in enumerate(vals):
             if not self.range.contains(v):
@@ -123,7 +124,7 @@ class Param:
 def _real(name: str, value: object, allowed: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) and not _is_np_number(value):
         raise ValueError(f"{name} must be {allowed}, got {_show(value)}")
-    return float(value)  # type: ignore[arg-type]
+    return float(value)
 
 
 def _is_np_number(value: object) -> bool:
@@ -142,30 +143,54 @@ def _table(*params: Param) -> dict[str, Param]:
     return {p.key: p for p in params}
 
 
-def _p(key: str, symbol: str, shape: Shape, rng: Range, default: float | None, unit: str, eq: str, desc: str,
-       attr: str = "") -> Param:
+def _p(
+    key: str,
+    symbol: str,
+    shape: Shape,
+    rng: Range,
+    default: float | None,
+    unit: str,
+    eq: str,
+    desc: str,
+    attr: str = "",
+) -> Param:
     return Param(key, symbol, shape, rng, default, unit, eq, desc, attr)
 
 
 # ----------------------------------------------------------------------------- gains
 GAINS: dict[str, Param] = _table(
-        _p("beta1", "β₁", "joint", POSITIVE, 12.0, "1/s", "(3)", "surface linear gain"),
-        _p("beta2", "β₂", "joint", POSITIVE, 10.0, "", "(3)", "surface terminal gain"),
-        _p("alpha", "α", "scalar", OPEN_UNIT, 0.3, "", "(3)", "surface exponent"),
-        _p("lambda", "λ", "scalar", POSITIVE, 3.0, "1/s", "(3)", "decay rate of the terminal term e^(−λt)",
-           attr="lam"),
-        _p("eps_guard", "ε_g", "scalar", POSITIVE, 1e-9, "rad", "(3)",
-           "error norm below which (εᵀε)^(−α) is frozen (the guard at ε = 0)"),
-        _p("k1", "k₁", "joint", POSITIVE, 9.0, "", "(30)", "super-twisting gain"),
-        _p("k2", "k₂", "joint", POSITIVE, 5.0, "rad/s3", "(30)", "super-twisting integral gain"),
-        _p("eta", "η", "joint", POSITIVE, 15.0, "rad/s2", "(20)", "switching gain (not in Table 1: ntsmc's default)"),
-        _p("boundary_layer", "φ_b", "scalar", POSITIVE, 0.05, "rad/s", "(20), Remark 8",
-           "boundary layer of sat and smooth switching"),
-        _p("beta", "β", "joint", POSITIVE, 10.0, "", "(52)", "C-TSMC surface gain"),
-        _p("eta1", "η₁", "joint", POSITIVE, 25.0, "1/s2", "(52)", "C-TSMC linear reaching gain"),
-        _p("eta2", "η₂", "joint", POSITIVE, 45.0, "", "(52)", "C-TSMC power reaching gain"),
-        _p("gamma", "γ", "scalar", OPEN_1_2, 1.5, "", "(52)", "C-TSMC surface exponent"),
-        _p("phi", "φ", "scalar", OPEN_UNIT, 0.3, "", "(52)", "C-TSMC reaching exponent"),
+    _p("beta1", "β₁", "joint", POSITIVE, 12.0, "1/s", "(3)", "surface linear gain"),
+    _p("beta2", "β₂", "joint", POSITIVE, 10.0, "", "(3)", "surface terminal gain"),
+    _p("alpha", "α", "scalar", OPEN_UNIT, 0.3, "", "(3)", "surface exponent"),
+    _p("lambda", "λ", "scalar", POSITIVE, 3.0, "1/s", "(3)", "decay rate of the terminal term e^(−λt)", attr="lam"),
+    _p(
+        "eps_guard",
+        "ε_g",
+        "scalar",
+        POSITIVE,
+        1e-9,
+        "rad",
+        "(3)",
+        "error norm below which (εᵀε)^(−α) is frozen (the guard at ε = 0)",
+    ),
+    _p("k1", "k₁", "joint", POSITIVE, 9.0, "", "(30)", "super-twisting gain"),
+    _p("k2", "k₂", "joint", POSITIVE, 5.0, "rad/s3", "(30)", "super-twisting integral gain"),
+    _p("eta", "η", "joint", POSITIVE, 15.0, "rad/s2", "(20)", "switching gain (not in Table 1: ntsmc's default)"),
+    _p(
+        "boundary_layer",
+        "φ_b",
+        "scalar",
+        POSITIVE,
+        0.05,
+        "rad/s",
+        "(20), Remark 8",
+        "boundary layer of sat and smooth switching",
+    ),
+    _p("beta", "β", "joint", POSITIVE, 10.0, "", "(52)", "C-TSMC surface gain"),
+    _p("eta1", "η₁", "joint", POSITIVE, 25.0, "1/s2", "(52)", "C-TSMC linear reaching gain"),
+    _p("eta2", "η₂", "joint", POSITIVE, 45.0, "", "(52)", "C-TSMC power reaching gain"),
+    _p("gamma", "γ", "scalar", OPEN_1_2, 1.5, "", "(52)", "C-TSMC surface exponent"),
+    _p("phi", "φ", "scalar", OPEN_UNIT, 0.3, "", "(52)", "C-TSMC reaching exponent"),
 )
 
 SURFACE_GAINS = ("beta1", "beta2", "alpha", "lambda", "eps_guard")
@@ -192,8 +217,15 @@ LAWS: tuple[Law, ...] = (
     Law("st-ntsmc", 0, "ST-NTSMC", "st-ntsmc", "(28)-(30)", SURFACE_GAINS + ("k1", "k2")),
     Law("ntsmc-sign", 1, "NTSMC sign", "ntsmc", "(20)", SURFACE_GAINS + ("eta", "boundary_layer"), "sign"),
     Law("ntsmc-sat", 2, "NTSMC sat", "ntsmc", "(20)", SURFACE_GAINS + ("eta", "boundary_layer"), "sat"),
-    Law("ntsmc-smooth", 3, "NTSMC smooth", "ntsmc", "(20), Remark 8", SURFACE_GAINS + ("eta", "boundary_layer"),
-        "smooth"),
+    Law(
+        "ntsmc-smooth",
+        3,
+        "NTSMC smooth",
+        "ntsmc",
+        "(20), Remark 8",
+        SURFACE_GAINS + ("eta", "boundary_layer"),
+        "smooth",
+    ),
     Law("c-tsmc", 4, "C-TSMC", "c-tsmc", "(52)", ("beta", "eta1", "eta2", "gamma", "phi")),
 )
 LAW_NAMES: tuple[str, ...] = tuple(law.name for law in LAWS)
@@ -208,8 +240,9 @@ def get_law(name: str) -> Law:
     raise ValueError(f"law must be one of {', '.join(LAW_NAMES)}; got {_show(name)}")
 
 
-def law_gains(law: str | Law, gains: Mapping[str, object] | None, n: int = N_JOINTS, *, where: str = "") -> dict[
-        str, float | tuple[float, ...]]:
+def law_gains(
+    law: str | Law, gains: Mapping[str, object] | None, n: int = N_JOINTS, *, where: str = ""
+) -> dict[str, float | tuple[float, ...]]:
     """The user's gains for `law`, validated and shaped (boundary keys, no defaults filled in).
 
     ValueError for a key the law does not take (naming the ones it takes) or a bad value.
@@ -231,11 +264,11 @@ def python_kwargs(gains: Mapping[str, object]) -> dict[str, object]:
 
 # ---------------------------------------------------------------- arm and scenario
 ARM_PARAMS: dict[str, Param] = _table(
-        _p("m1", "m₁", "scalar", POSITIVE, 1.0, "kg", "(48)", "mass of link 1"),
-        _p("m2", "m₂", "scalar", POSITIVE, 1.0, "kg", "(48)", "mass of link 2"),
-        _p("l1", "l₁", "scalar", POSITIVE, 1.0, "m", "(48)", "length of link 1"),
-        _p("l2", "l₂", "scalar", POSITIVE, 1.0, "m", "(48)", "length of link 2"),
-        _p("g", "g", "scalar", NON_NEGATIVE, 9.81, "m/s2", "(48)", "gravity"),
+    _p("m1", "m₁", "scalar", POSITIVE, 1.0, "kg", "(48)", "mass of link 1"),
+    _p("m2", "m₂", "scalar", POSITIVE, 1.0, "kg", "(48)", "mass of link 2"),
+    _p("l1", "l₁", "scalar", POSITIVE, 1.0, "m", "(48)", "length of link 1"),
+    _p("l2", "l₂", "scalar", POSITIVE, 1.0, "m", "(48)", "length of link 2"),
+    _p("g", "g", "scalar", NON_NEGATIVE, 9.81, "m/s2", "(48)", "gravity"),
 )
 ARM_KEYS: tuple[str, ...] = tuple(ARM_PARAMS)
 
@@ -247,11 +280,27 @@ DISTURBANCE_FREQUENCY = 1.0  # rad/s of joint 1 (joint 2 at twice it), (49)
 MISMATCH_PAYLOAD = 0.5  # kg at the tip of link 2 in the `mismatch` scenario: +50 % on m2
 
 TERMS49: dict[str, Param] = _table(
-        _p("friction_scale", "k_F", "scalar", NON_NEGATIVE, 1.0, "", "(49)", "scale of the friction F"),
-        _p("disturbance_amplitude", "A_d", "scalar", NON_NEGATIVE, DISTURBANCE_AMPLITUDE, "N.m", "(49)",
-           "amplitude of the disturbance τ_d"),
-        _p("disturbance_frequency", "ω_d", "scalar", POSITIVE, DISTURBANCE_FREQUENCY, "rad/s", "(49)",
-           "frequency of τ_d (joint 2 at twice it)"),
+    _p("friction_scale", "k_F", "scalar", NON_NEGATIVE, 1.0, "", "(49)", "scale of the friction F"),
+    _p(
+        "disturbance_amplitude",
+        "A_d",
+        "scalar",
+        NON_NEGATIVE,
+        DISTURBANCE_AMPLITUDE,
+        "N.m",
+        "(49)",
+        "amplitude of the disturbance τ_d",
+    ),
+    _p(
+        "disturbance_frequency",
+        "ω_d",
+        "scalar",
+        POSITIVE,
+        DISTURBANCE_FREQUENCY,
+        "rad/s",
+        "(49)",
+        "frequency of τ_d (joint 2 at twice it)",
+    ),
 )
 
 # The keys of a [scenario] table (simulate configs, worst-case configs) and their kinds
@@ -264,8 +313,10 @@ SCENARIO_KEYS: dict[str, str] = {
     "payload": "kg at the tip of link 2, unknown to the controller (>= 0)",
     "friction": "true/false: F of (49) in the true arm",
     "disturbance": "true/false: τ_d of (49) in the true arm",
-    **{k: f"{p.unit + ', ' if p.unit else ''}{p.description} ({p.range.text.removeprefix('must be ')})"
-       for k, p in TERMS49.items()},
+    **{
+        k: f"{p.unit + ', ' if p.unit else ''}{p.description} ({p.range.text.removeprefix('must be ')})"
+        for k, p in TERMS49.items()
+    },
     "plant": "table of the true arm's m1 m2 l1 l2 g",
     "nominal": "table of the controller's nominal m1 m2 l1 l2 g",
 }
@@ -282,12 +333,20 @@ def check_engine(engine: str) -> str:
 
 # ----------------------------------------------------- bounds of the gain conditions
 BOUNDS: dict[str, Param] = _table(
-        _p("delta", "δ", "joint", POSITIVE, None, "", "(33)", "perturbation bound |d| ≤ δ|s|^½ (Theorem 9)"),
-        _p("dbar", "D̄", "joint", NON_NEGATIVE, None, "rad/s2", "(2)", "bound max_i |d_i| ≤ D̄ (Theorem 7)"),
-        _p("delta1", "δ₁", "joint", NON_NEGATIVE, None, "", "Moreno–Osorio", "Lipschitz route: |ρ₁| ≤ δ₁|s|^½"),
-        _p("delta2", "δ₂", "joint", NON_NEGATIVE, None, "", "Moreno–Osorio", "Lipschitz route: |dρ₂/dt| ≤ δ₂"),
-        _p("eps0", "ε(0)", "joint", Range(-math.inf, math.inf), None, "rad", "(6)",
-           "ε at the start of the sliding phase, for Theorem 4's time bound"),
+    _p("delta", "δ", "joint", POSITIVE, None, "", "(33)", "perturbation bound |d| ≤ δ|s|^½ (Theorem 9)"),
+    _p("dbar", "D̄", "joint", NON_NEGATIVE, None, "rad/s2", "(2)", "bound max_i |d_i| ≤ D̄ (Theorem 7)"),
+    _p("delta1", "δ₁", "joint", NON_NEGATIVE, None, "", "Moreno–Osorio", "Lipschitz route: |ρ₁| ≤ δ₁|s|^½"),
+    _p("delta2", "δ₂", "joint", NON_NEGATIVE, None, "", "Moreno–Osorio", "Lipschitz route: |dρ₂/dt| ≤ δ₂"),
+    _p(
+        "eps0",
+        "ε(0)",
+        "joint",
+        Range(-math.inf, math.inf),
+        None,
+        "rad",
+        "(6)",
+        "ε at the start of the sliding phase, for Theorem 4's time bound",
+    ),
 )
 # The keys `gains check` reads: the gains its conditions involve, then the bounds
 CONDITION_GAINS: tuple[str, ...] = ("k1", "k2", "beta1", "beta2", "alpha", "lambda", "eta")

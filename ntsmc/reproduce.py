@@ -140,7 +140,7 @@ def _markdown(scenario: Scenario, metrics: dict, claims: list[dict[str, object]]
     for c in claims:
         verdict = "agrees" if c["holds"] else "**disagrees**"
         lines.append(
-            f"| {c['claim']} ({c['metric']}) | {c['joint']} | {_fmt(c['st-ntsmc'])} | {_fmt(c['c-tsmc'])} | {verdict} |"  # type: ignore[arg-type]
+            f"| {c['claim']} ({c['metric']}) | {c['joint']} | {_fmt(c['st-ntsmc'])} | {_fmt(c['c-tsmc'])} | {verdict} |"
         )
     bad = [c for c in claims if not c["holds"]]
     lines.append("")

@@ -66,12 +66,18 @@ class Scenario:
 
     def plant_model(self) -> ArmPlant:
         """The true arm (47) with (49) as this scenario switches and scales it."""
-        return ArmPlant(self.plant, self.friction, self.disturbance, self.friction_scale,
-                        self.disturbance_amplitude, self.disturbance_frequency)
+        return ArmPlant(
+            self.plant,
+            self.friction,
+            self.disturbance,
+            self.friction_scale,
+            self.disturbance_amplitude,
+            self.disturbance_frequency,
+        )
 
     def with_(self, **changes: object) -> "Scenario":
         """A copy with some fields changed (validated again)."""
-        return replace(self, **changes)  # type: ignore[arg-type]
+        return replace(self, **changes)
 
 
 def paper_scenario() -> Scenario:
@@ -112,8 +118,11 @@ def run(
     check_engine(engine)
     check_run_size(scenario.T, scenario.Ts)  # before any array is allocated
     gains = law_gains(spec, gains)  # validated once, by the registry
-    meta = {"scenario": scenario.name, "law": law, "gains": {k: list(v) if isinstance(v, tuple) else v
-                                                             for k, v in gains.items()}}
+    meta = {
+        "scenario": scenario.name,
+        "law": law,
+        "gains": {k: list(v) if isinstance(v, tuple) else v for k, v in gains.items()},
+    }
     if engine == "python":
         py_law = make_law(law, TwoLinkArm(scenario.nominal), **gains)
         res = simulate(
@@ -148,10 +157,15 @@ def run(
             n_sub=n_substeps(scenario.Ts, scenario.h),
             n_steps=K,
         )
-        res = SimulationResult(t=out["t"], q=out["q"], qdot=out["qdot"], e=out["e"], edot=out["edot"], s=out["s"],
-                               tau=out["u"], z=out["z"])
-        res.meta = {"engine": "native", "Ts": scenario.Ts, "n_sub": n_substeps(scenario.Ts, scenario.h),
-                    "T": K * scenario.Ts}
+        res = SimulationResult(
+            t=out["t"], q=out["q"], qdot=out["qdot"], e=out["e"], edot=out["edot"], s=out["s"], tau=out["u"], z=out["z"]
+        )
+        res.meta = {
+            "engine": "native",
+            "Ts": scenario.Ts,
+            "n_sub": n_substeps(scenario.Ts, scenario.h),
+            "T": K * scenario.Ts,
+        }
         if progress is not None:
             progress(K, K)
     res.meta.update(meta)

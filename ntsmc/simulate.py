@@ -33,8 +33,7 @@ class Plant(Protocol):
 
     n: int
 
-    def accel(self, t: float, q: Array, qdot: Array, tau: Array) -> Array:
-        ...
+    def accel(self, t: float, q: Array, qdot: Array, tau: Array) -> Array: ...
 
 
 @dataclass
@@ -148,9 +147,11 @@ def check_run_size(T: float, Ts: float, n_joints: int = 2) -> int:
     samples = T / Ts
     need = (samples + 1) * 8 * (1 + 7 * n_joints)
     if not math.isfinite(need) or need > MAX_RESULT_BYTES:
-        raise ValueError(f"a run of T = {T:g} s at Ts = {Ts:g} s has {samples:.3g} samples ({need / 2**30:.3g} GiB of "
-                         f"results), above the {MAX_RESULT_BYTES / 2**30:g} GiB limit: use a larger --Ts or a "
-                         "shorter --T")
+        raise ValueError(
+            f"a run of T = {T:g} s at Ts = {Ts:g} s has {samples:.3g} samples ({need / 2**30:.3g} GiB of "
+            f"results), above the {MAX_RESULT_BYTES / 2**30:g} GiB limit: use a larger --Ts or a "
+            "shorter --T"
+        )
     return int(round(samples))
 
 
@@ -230,10 +231,14 @@ def simulate(
             progress(k, K)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
             rows = {name: a[: k + 1] for name, a in out.items()}
-            partial = SimulationResult(t=tt[: k + 1], **rows, meta={"engine": "python", "law": law.name, "Ts": Ts,
-                                                                    "n_sub": N, "T": k * Ts})
-            raise Diverged(f"the closed loop diverged at t = {tt[k + 1]:.6g} s (q = {q.tolist()}, qdot = "
-                           f"{qd.tolist()})", float(tt[k + 1]), partial)
+            partial = SimulationResult(
+                t=tt[: k + 1], **rows, meta={"engine": "python", "law": law.name, "Ts": Ts, "n_sub": N, "T": k * Ts}
+            )
+            raise Diverged(
+                f"the closed loop diverged at t = {tt[k + 1]:.6g} s (q = {q.tolist()}, qdot = {qd.tolist()})",
+                float(tt[k + 1]),
+                partial,
+            )
     if progress is not None:
         progress(K, K)
     return SimulationResult(t=tt, **out, meta={"engine": "python", "law": law.name, "Ts": Ts, "n_sub": N, "T": K * Ts})

@@ -143,8 +143,11 @@ def _units_element(tag: str, names: set[str], known: dict[str, dict[str, float]]
         if name not in known:
             raise ValueError(f"unit {name!r} has no definition in the FMUs' UnitDefinitions")
         u = ET.SubElement(units, f"{{{SSC_NS}}}Unit", name=name)
-        ET.SubElement(u, f"{{{SSC_NS}}}BaseUnit", {k: _fmt(v, "Integer" if k in _BASE_UNITS else "Real")
-                                                    for k, v in known[name].items()})  # fmt: skip
+        ET.SubElement(
+            u,
+            f"{{{SSC_NS}}}BaseUnit",
+            {k: _fmt(v, "Integer" if k in _BASE_UNITS else "Real") for k, v in known[name].items()},
+        )
     return units
 
 
@@ -174,12 +177,19 @@ def _xml(root: ET.Element) -> bytes:
     return ET.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
 
 
-def system_description(models: Mapping[str, FMUVariables], sources: Mapping[str, str], bindings: Mapping[str, str],
-                       name: str, T: float, Ts: float) -> bytes:  # fmt: skip
+def system_description(
+    models: Mapping[str, FMUVariables],
+    sources: Mapping[str, str],
+    bindings: Mapping[str, str],
+    name: str,
+    T: float,
+    Ts: float,
+) -> bytes:
     """The SSD document: components `models` (from `sources` in the archive) bound to the SSV files `bindings`."""
     root = ET.Element(f"{{{SSD_NS}}}SystemStructureDescription", version=SSP_VERSION, name=name)
-    system = ET.SubElement(root, f"{{{SSD_NS}}}System", name=SYSTEM_NAME,
-                           description="ntsmc controller driving the two-link arm (47)-(49)")  # fmt: skip
+    system = ET.SubElement(
+        root, f"{{{SSD_NS}}}System", name=SYSTEM_NAME, description="ntsmc controller driving the two-link arm (47)-(49)"
+    )
     elements = ET.SubElement(system, f"{{{SSD_NS}}}Elements")
     used: set[str] = set()
     for comp, model in models.items():
@@ -195,15 +205,17 @@ def system_description(models: Mapping[str, FMUVariables], sources: Mapping[str,
                 used.add(var.unit)
             ET.SubElement(c, f"{{{SSC_NS}}}{var.type}", attrs)
         pb = ET.SubElement(el, f"{{{SSD_NS}}}ParameterBindings")
-        ET.SubElement(pb, f"{{{SSD_NS}}}ParameterBinding", type="application/x-ssp-parameter-set",
-                      source=bindings[comp])  # fmt: skip
+        ET.SubElement(
+            pb, f"{{{SSD_NS}}}ParameterBinding", type="application/x-ssp-parameter-set", source=bindings[comp]
+        )
     connections = ET.SubElement(system, f"{{{SSD_NS}}}Connections")
     for a, av, b, bv in CONNECTIONS:
         for comp, var in ((a, av), (b, bv)):
             if var not in models[comp].variables:
                 raise ValueError(f"{models[comp].path.name} declares no variable {var!r} for the connection")
-        ET.SubElement(connections, f"{{{SSD_NS}}}Connection", startElement=a, startConnector=av, endElement=b,
-                      endConnector=bv)  # fmt: skip
+        ET.SubElement(
+            connections, f"{{{SSD_NS}}}Connection", startElement=a, startConnector=av, endElement=b, endConnector=bv
+        )
     known = {k: v for m in models.values() for k, v in m.units.items()}
     units = _units_element(f"{{{SSD_NS}}}Units", used, known)
     if units is not None:
@@ -254,8 +266,10 @@ def export_ssp(
         dest = dest / "closed_loop.ssp"
     if dest.suffix != ".ssp":
         raise ValueError(f"the SSP file name must end in .ssp; got {str(dest)!r}")
-    paths = {"controller": Path(controller_fmu or locate("controller", fmi)),
-             "plant": Path(plant_fmu or locate("plant", fmi))}  # fmt: skip
+    paths = {
+        "controller": Path(controller_fmu or locate("controller", fmi)),
+        "plant": Path(plant_fmu or locate("plant", fmi)),
+    }
     for p in paths.values():
         if not p.is_file():
             raise ValueError(f"{p} is not a file")
@@ -283,8 +297,7 @@ def export_ssp(
                 z.writestr(zipfile.ZipInfo(arcname, _ZIP_DATE), files[arcname], compress_type=zipfile.ZIP_DEFLATED)
             for comp, p in paths.items():
                 # the FMU is already compressed: stored as it is
-                z.writestr(zipfile.ZipInfo(sources[comp], _ZIP_DATE), p.read_bytes(),
-                           compress_type=zipfile.ZIP_STORED)  # fmt: skip
+                z.writestr(zipfile.ZipInfo(sources[comp], _ZIP_DATE), p.read_bytes(), compress_type=zipfile.ZIP_STORED)
     except OSError as exc:
         raise ValueError(f"cannot write {dest}: {exc.strerror or exc}") from None
     return dest

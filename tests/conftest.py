@@ -16,10 +16,10 @@ from ntsmc.simulate import SimulationResult
 from fmi_driver import FMU, unzip
 
 # CI runs a bounded, derandomized profile; `HYPOTHESIS_PROFILE=thorough` runs many more examples.
-settings.register_profile("ci", max_examples=40, derandomize=True, deadline=None,
-                          suppress_health_check=[HealthCheck.too_slow])
-settings.register_profile("thorough", max_examples=2000, deadline=None,
-                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile(
+    "ci", max_examples=40, derandomize=True, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.register_profile("thorough", max_examples=2000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(__import__("os").environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 SEED = 20150101  # fixed seed for every numpy Generator in the tests
@@ -69,8 +69,9 @@ def fmu_paths() -> dict[tuple[str, int], Path]:
 
 
 @pytest.fixture(scope="session")
-def unzipped_fmu(fmu_paths: dict[tuple[str, int], Path],
-                 tmp_path_factory: pytest.TempPathFactory) -> Callable[[str, int], FMU]:  # fmt: skip
+def unzipped_fmu(
+    fmu_paths: dict[tuple[str, int], Path], tmp_path_factory: pytest.TempPathFactory
+) -> Callable[[str, int], FMU]:
     """(model, FMI version) -> that FMU unzipped once per session, for fmi_driver.Instance."""
     cache: dict[tuple[str, int], FMU] = {}
 

@@ -69,17 +69,28 @@ def _libcosim_record(ex: object, plant: int, K: int) -> tuple[np.ndarray, np.nda
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimObserver import CosimObserver
 
-    refs = {v.name.decode(): v.reference for v in ex.slave_variables(plant)}  # type: ignore[attr-defined]
+    refs = {v.name.decode(): v.reference for v in ex.slave_variables(plant)}
     obs = CosimObserver.create_time_series(buffer_size=K + 1)
-    ex.add_observer(obs)  # type: ignore[attr-defined]
+    ex.add_observer(obs)
     for name in STATE:
         obs.start_time_series(plant, refs[name], CosimVariableType.REAL)
-    if not ex.step(K):  # type: ignore[attr-defined]
+    if not ex.step(K):
         raise RuntimeError(f"libcosim's execution stopped before step {K}")
-    get = wrap_function(lib=libcosimc(), funcname="cosim_observer_slave_get_real_samples",
-                        argtypes=[ct.c_void_p, ct.c_int, ct.c_uint32, ct.c_int64, ct.c_size_t,
-                                  ct.POINTER(ct.c_double), ct.POINTER(ct.c_int64), ct.POINTER(ct.c_int64)],
-                        restype=ct.c_int64)  # fmt: skip
+    get = wrap_function(
+        lib=libcosimc(),
+        funcname="cosim_observer_slave_get_real_samples",
+        argtypes=[
+            ct.c_void_p,
+            ct.c_int,
+            ct.c_uint32,
+            ct.c_int64,
+            ct.c_size_t,
+            ct.POINTER(ct.c_double),
+            ct.POINTER(ct.c_int64),
+            ct.POINTER(ct.c_int64),
+        ],
+        restype=ct.c_int64,
+    )
     x = np.empty((K + 1, len(STATE)))
     steps, times = (ct.c_int64 * (K + 1))(), (ct.c_int64 * (K + 1))()
     for j, name in enumerate(STATE):
@@ -99,7 +110,7 @@ def libcosim_loop(law: str, scenario: object, controller: Path, plant: Path) -> 
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimSlave import CosimLocalSlave
 
-    Ts, K = float(scenario.Ts), int(round(scenario.T / scenario.Ts))  # type: ignore[attr-defined]
+    Ts, K = float(scenario.Ts), int(round(scenario.T / scenario.Ts))
     step_ns = int(round(Ts * NS))
     if step_ns / NS != Ts:
         raise ValueError(f"Ts = {Ts!r} s is not a whole number of nanoseconds")
@@ -113,8 +124,11 @@ def libcosim_loop(law: str, scenario: object, controller: Path, plant: Path) -> 
             if model.variables[name].causality == "output":
                 continue  # the plant's q(0), q̇(0): its defaults are (51), which every named scenario uses
             typ = model.variables[name].type
-            setter = {"Real": ex.real_initial_value, "Integer": ex.integer_initial_value,
-                      "Boolean": ex.boolean_initial_value}[typ]  # fmt: skip
+            setter = {
+                "Real": ex.real_initial_value,
+                "Integer": ex.integer_initial_value,
+                "Boolean": ex.boolean_initial_value,
+            }[typ]
             cast = {"Real": float, "Integer": int, "Boolean": bool}[typ]
             if not setter(idx[comp], refs[comp][name], cast(value)):
                 raise RuntimeError(f"libcosim refused {comp}.{name} = {value!r}")
@@ -163,16 +177,16 @@ def _ecos_run(sim: object, T: float, Ts: float, parameter_set: str | None) -> Tr
 
     class Record(SimulationListener):
         def post(self, info: object) -> None:
-            times.append(float(info.time))  # type: ignore[attr-defined]
-            rows.append([sim.get_real(i) for i in ids])  # type: ignore[attr-defined]
+            times.append(float(info.time))
+            rows.append([sim.get_real(i) for i in ids])
 
-    sim.add_listener("ntsmc-record", Record())  # type: ignore[attr-defined]
-    sim.init(parameter_set=parameter_set)  # type: ignore[attr-defined]
-    times.append(sim.get_time())  # type: ignore[attr-defined]
-    rows.append([sim.get_real(i) for i in ids])  # type: ignore[attr-defined]
-    sim.step(K)  # type: ignore[attr-defined]
-    sim.terminate()  # type: ignore[attr-defined]
-    sim.free()  # type: ignore[attr-defined]
+    sim.add_listener("ntsmc-record", Record())
+    sim.init(parameter_set=parameter_set)
+    times.append(sim.get_time())
+    rows.append([sim.get_real(i) for i in ids])
+    sim.step(K)
+    sim.terminate()
+    sim.free()
     if len(rows) != K + 1:
         raise RuntimeError(f"Ecos made {len(rows) - 1} steps, expected {K}")
     return Trajectory(np.asarray(times), np.asarray(rows))
@@ -195,8 +209,8 @@ def ecos_loop(law: str, scenario: object, controller: Path, plant: Path) -> Traj
             cast = {"Real": float, "Integer": int, "Boolean": bool}[model.variables[name].type]
             params[f"{comp}::{name}"] = cast(value)
     ss.add_parameter_set("ntsmc", params)
-    sim = EcosSimulation(structure=ss, step_size=float(scenario.Ts))  # type: ignore[attr-defined]
-    return _ecos_run(sim, float(scenario.T), float(scenario.Ts), "ntsmc")  # type: ignore[attr-defined]
+    sim = EcosSimulation(structure=ss, step_size=float(scenario.Ts))
+    return _ecos_run(sim, float(scenario.T), float(scenario.Ts), "ntsmc")
 
 
 def ecos_ssp(path: Path, parameter_set: str, T: float, Ts: float) -> Trajectory:

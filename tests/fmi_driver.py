@@ -108,8 +108,10 @@ def unzip(archive: str | Path, dest: str | Path) -> FMU:
     md = read_model_description(str(archive))
     with zipfile.ZipFile(archive) as z:
         z.extractall(dest)
-    variables = tuple(Var(v.name, int(v.valueReference), TYPES[v.type], _kind(v),
-                          _parse_start(TYPES[v.type], v.start)) for v in md.modelVariables)  # fmt: skip
+    variables = tuple(
+        Var(v.name, int(v.valueReference), TYPES[v.type], _kind(v), _parse_start(TYPES[v.type], v.start))
+        for v in md.modelVariables
+    )
     fmi = int(md.fmiVersion.split(".")[0])
     token = md.guid if fmi == 2 else md.instantiationToken
     return FMU(archive, dest, fmi, md.coSimulation.modelIdentifier, token, variables, md)
@@ -127,8 +129,13 @@ FMI3_LOG_MESSAGE = ct.CFUNCTYPE(None, _vp, _i, _s, _s)
 
 
 class _Fmi2Callbacks(ct.Structure):
-    _fields_ = [("logger", FMI2_LOGGER), ("allocateMemory", FMI2_ALLOCATE), ("freeMemory", FMI2_FREE),
-                ("stepFinished", FMI2_STEP_FINISHED), ("componentEnvironment", _vp)]  # fmt: skip
+    _fields_ = [
+        ("logger", FMI2_LOGGER),
+        ("allocateMemory", FMI2_ALLOCATE),
+        ("freeMemory", FMI2_FREE),
+        ("stepFinished", FMI2_STEP_FINISHED),
+        ("componentEnvironment", _vp),
+    ]
 
 
 _LIBC = ct.CDLL(None)
@@ -176,12 +183,20 @@ _PROTOTYPES: dict[int, dict[str, tuple[Any, list[Any]]]] = {
 }
 # the functions whose names differ between the versions beyond the fmi2/fmi3 prefix
 _NAMES = {
-    2: {"GetFMUState": "GetFMUstate", "SetFMUState": "SetFMUstate", "FreeFMUState": "FreeFMUstate",
-        "SerializedFMUStateSize": "SerializedFMUstateSize", "SerializeFMUState": "SerializeFMUstate",
-        "DeserializeFMUState": "DeSerializeFMUstate", "GetFloat64": "GetReal", "SetFloat64": "SetReal",
-        "GetInt32": "GetInteger", "SetInt32": "SetInteger"},
+    2: {
+        "GetFMUState": "GetFMUstate",
+        "SetFMUState": "SetFMUstate",
+        "FreeFMUState": "FreeFMUstate",
+        "SerializedFMUStateSize": "SerializedFMUstateSize",
+        "SerializeFMUState": "SerializeFMUstate",
+        "DeserializeFMUState": "DeSerializeFMUstate",
+        "GetFloat64": "GetReal",
+        "SetFloat64": "SetReal",
+        "GetInt32": "GetInteger",
+        "SetInt32": "SetInteger",
+    },
     3: {},
-}  # fmt: skip
+}
 
 
 class _Library:
@@ -225,8 +240,15 @@ class Instance:
     Nothing here asserts anything about the FMU, except where a method says so.
     """
 
-    def __init__(self, fmu: FMU, name: str = "inst", logging_on: bool = False, token: str | None = None,
-                 fmi2_type: int = FMI2_CO_SIMULATION, event_mode: bool = False) -> None:  # fmt: skip
+    def __init__(
+        self,
+        fmu: FMU,
+        name: str = "inst",
+        logging_on: bool = False,
+        token: str | None = None,
+        fmi2_type: int = FMI2_CO_SIMULATION,
+        event_mode: bool = False,
+    ) -> None:
         self.fmu = fmu
         self.fmi = fmu.fmi
         self.md = fmu.md
@@ -241,14 +263,26 @@ class Instance:
             self._logger = FMI2_LOGGER(self._log2)
             self._callbacks = _Fmi2Callbacks(self._logger, _CALLOC, _FREE, FMI2_STEP_FINISHED(), self.env)
             uri = (fmu.unzipdir / "resources").resolve().as_uri().encode()
-            self.c = self.lib.functions["fmi2Instantiate"](name.encode(), fmi2_type, tok, uri,
-                                                          ct.byref(self._callbacks), False, logging_on)  # fmt: skip
+            self.c = self.lib.functions["fmi2Instantiate"](
+                name.encode(), fmi2_type, tok, uri, ct.byref(self._callbacks), False, logging_on
+            )
         else:
             self._logger = FMI3_LOG_MESSAGE(self._log3)
             resources = (str(fmu.unzipdir.resolve()) + "/resources/").encode()
             self.c = self.lib.functions["fmi3InstantiateCoSimulation"](
-                name.encode(), tok, resources, False, logging_on, event_mode, False, None, 0, self.env, self._logger,
-                None)  # fmt: skip
+                name.encode(),
+                tok,
+                resources,
+                False,
+                logging_on,
+                event_mode,
+                False,
+                None,
+                0,
+                self.env,
+                self._logger,
+                None,
+            )
 
     # -- logging
     def _log2(self, env: object, name: bytes, status: int, category: bytes, message: bytes) -> None:
@@ -257,8 +291,9 @@ class Instance:
         self.messages.append((int(status), (category or b"").decode(errors="replace"), text))
 
     def _log3(self, env: object, status: int, category: bytes, message: bytes) -> None:
-        self.messages.append((int(status), (category or b"").decode(errors="replace"),
-                              (message or b"").decode(errors="replace")))  # fmt: skip
+        self.messages.append(
+            (int(status), (category or b"").decode(errors="replace"), (message or b"").decode(errors="replace"))
+        )
 
     def text(self) -> str:
         """Every message logged so far, joined."""
@@ -354,8 +389,9 @@ class Instance:
             return ct.c_int if self.fmi == 2 else ct.c_bool
         return {"Float64": ct.c_double, "Int32": ct.c_int32}[t]
 
-    def get_vr(self, t: str, vrs: list[int], n_values: int | None = None,
-               null_values: bool = False) -> tuple[int, list]:  # fmt: skip
+    def get_vr(
+        self, t: str, vrs: list[int], n_values: int | None = None, null_values: bool = False
+    ) -> tuple[int, list]:
         """Get of type t by value reference; FMI 3.0 passes nValues = `n_values` (default: len(vrs));
         `null_values` passes NULL as the value array. The values are those of the array after the call."""
         n = len(vrs)
@@ -369,8 +405,9 @@ class Instance:
             status = f(self.c, vr_arr, n, arg, n if n_values is None else n_values)
         return status, [bool(x) if t == "Boolean" else x for x in vals[:n]]
 
-    def set_vr(self, t: str, vrs: list[int], values: list, n_values: int | None = None,
-               null_values: bool = False) -> int:  # fmt: skip
+    def set_vr(
+        self, t: str, vrs: list[int], values: list, n_values: int | None = None, null_values: bool = False
+    ) -> int:
         """Set of type t by value reference (arguments as for get_vr)."""
         n = len(vrs)
         vr_arr = (ct.c_uint * max(1, n))(*vrs)

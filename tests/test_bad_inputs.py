@@ -17,8 +17,13 @@ from click.testing import CliRunner
 from ntsmc.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
-SMALL_SPEC = (ROOT / "examples" / "campaign.toml").read_text().replace("samples = 500 ", "samples = 3 ").replace(
-    "T = 10.0 ", "T = 0.2 ").replace("error_time = 2.0 ", "error_time = 0.1 ")
+SMALL_SPEC = (
+    (ROOT / "examples" / "campaign.toml")
+    .read_text()
+    .replace("samples = 500 ", "samples = 3 ")
+    .replace("T = 10.0 ", "T = 0.2 ")
+    .replace("error_time = 2.0 ", "error_time = 0.1 ")
+)
 
 
 @dataclass(frozen=True)
@@ -37,43 +42,69 @@ CASES = {
     "export-csv-onto-db": Case("campaign export {d}/p.db --csv {d}/p.db", "also an input", campaign_db=True),
     "export-parquet-onto-db": Case("campaign export {d}/p.db --parquet {d}/p.db", "also an input", campaign_db=True),
     "old-export-onto-db": Case("campaign-export {d}/p.db --csv {d}/p.db", "also an input", campaign_db=True),
-    "rerun-onto-db": Case("campaign rerun {d}/p.db --sample 1 --controller ST-NTSMC --out {d}/p.db", "also an input",
-                          campaign_db=True),
-    "simulate-onto-config": Case("simulate --config {d}/mine.toml --out {d}/mine.toml", "also an input",
-                                 {"mine.toml": CONFIG}),
-    "simulate-replaces-a-toml": Case("simulate --T 0.1 --out {d}/other.toml", "refusing to replace it",
-                                     {"other.toml": CONFIG}),
-    "campaign-db-is-the-spec": Case("campaign run {d}/s.toml --db {d}/s.toml", "is the spec itself",
-                                    {"s.toml": SMALL_SPEC}),
+    "rerun-onto-db": Case(
+        "campaign rerun {d}/p.db --sample 1 --controller ST-NTSMC --out {d}/p.db", "also an input", campaign_db=True
+    ),
+    "simulate-onto-config": Case(
+        "simulate --config {d}/mine.toml --out {d}/mine.toml", "also an input", {"mine.toml": CONFIG}
+    ),
+    "simulate-replaces-a-toml": Case(
+        "simulate --T 0.1 --out {d}/other.toml", "refusing to replace it", {"other.toml": CONFIG}
+    ),
+    "campaign-db-is-the-spec": Case(
+        "campaign run {d}/s.toml --db {d}/s.toml", "is the spec itself", {"s.toml": SMALL_SPEC}
+    ),
     # values read wrongly before
-    "friction-string-false": Case("simulate --config {d}/c.toml --out {d}/r.csv",
-                                  "friction must be true or false, got 'false'",
-                                  {"c.toml": '[scenario]\nfriction = "false"\nT = 0.1\n'}),
-    "disturbance-string-false": Case("simulate --config {d}/c.toml --out {d}/r.csv",
-                                     "disturbance must be true or false, got 'false'",
-                                     {"c.toml": '[scenario]\ndisturbance = "false"\nT = 0.1\n'}),
-    "gain-boolean": Case("simulate --config {d}/c.toml --out {d}/r.csv", "k1 must be a number",
-                         {"c.toml": "[gains]\nk1 = true\n[scenario]\nT = 0.1\n"}),
-    "duration-string": Case("simulate --config {d}/c.toml --out {d}/r.csv", "T must be a finite number > 0 (s), got '10'",
-                            {"c.toml": '[scenario]\nT = "10"\n'}),
-    "binary-config": Case("simulate --config {d}/c.toml --out {d}/r.csv", "is not UTF-8 text",
-                          {"c.toml": b"\xff\xfe\x00\x01binary"}),
-    "unknown-table": Case("simulate --config {d}/c.toml --out {d}/r.csv", "unknown key(s) plot",
-                          {"c.toml": "[plot]\nx = 1\n"}),
-    "lam-spelling": Case("simulate --config {d}/c.toml --out {d}/r.csv", "λ is spelled lambda",
-                         {"c.toml": "[gains]\nlam = 3.0\n[scenario]\nT = 0.1\n"}),
+    "friction-string-false": Case(
+        "simulate --config {d}/c.toml --out {d}/r.csv",
+        "friction must be true or false, got 'false'",
+        {"c.toml": '[scenario]\nfriction = "false"\nT = 0.1\n'},
+    ),
+    "disturbance-string-false": Case(
+        "simulate --config {d}/c.toml --out {d}/r.csv",
+        "disturbance must be true or false, got 'false'",
+        {"c.toml": '[scenario]\ndisturbance = "false"\nT = 0.1\n'},
+    ),
+    "gain-boolean": Case(
+        "simulate --config {d}/c.toml --out {d}/r.csv",
+        "k1 must be a number",
+        {"c.toml": "[gains]\nk1 = true\n[scenario]\nT = 0.1\n"},
+    ),
+    "duration-string": Case(
+        "simulate --config {d}/c.toml --out {d}/r.csv",
+        "T must be a finite number > 0 (s), got '10'",
+        {"c.toml": '[scenario]\nT = "10"\n'},
+    ),
+    "binary-config": Case(
+        "simulate --config {d}/c.toml --out {d}/r.csv", "is not UTF-8 text", {"c.toml": b"\xff\xfe\x00\x01binary"}
+    ),
+    "unknown-table": Case(
+        "simulate --config {d}/c.toml --out {d}/r.csv", "unknown key(s) plot", {"c.toml": "[plot]\nx = 1\n"}
+    ),
+    "lam-spelling": Case(
+        "simulate --config {d}/c.toml --out {d}/r.csv",
+        "λ is spelled lambda",
+        {"c.toml": "[gains]\nlam = 3.0\n[scenario]\nT = 0.1\n"},
+    ),
     # a gain check that certifies nothing must not pass
     "gains-no-delta": Case("gains check --k1 9 --k2 5", "no condition can be evaluated"),
     "gains-no-dbar": Case("gains check --eta 15", "no condition can be evaluated"),
     "gains-nan-margin": Case("gains check --k1 9 --k2 1e308 --delta 1e-308", "not a finite number"),
     "gains-three-joints": Case("gains check --k1 9,9,9 --k2 5 --delta 0.2", "k1 has 3 values"),
-    "gains-require": Case("gains check --from {d}/g.json --require 34", "theorem9-34 needs k1, k2 and delta",
-                          {"g.json": '{"alpha": 0.3, "beta1": 12, "lambda": 3}'}),
+    "gains-require": Case(
+        "gains check --from {d}/g.json --require 34",
+        "theorem9-34 needs k1, k2 and delta",
+        {"g.json": '{"alpha": 0.3, "beta1": 12, "lambda": 3}'},
+    ),
     "gains-bad-json": Case("gains check --from {d}/g.json", "is not valid JSON", {"g.json": "{k1: 9"}),
-    "rerun-sample-outside": Case("campaign rerun {d}/p.db --sample 99999 --controller ST-NTSMC",
-                                 "sample must be in 0..2", campaign_db=True),
-    "rerun-unknown-controller": Case("campaign rerun {d}/p.db --sample 1 --controller PID",
-                                     "controller must be one of ST-NTSMC, C-TSMC", campaign_db=True),
+    "rerun-sample-outside": Case(
+        "campaign rerun {d}/p.db --sample 99999 --controller ST-NTSMC", "sample must be in 0..2", campaign_db=True
+    ),
+    "rerun-unknown-controller": Case(
+        "campaign rerun {d}/p.db --sample 1 --controller PID",
+        "controller must be one of ST-NTSMC, C-TSMC",
+        campaign_db=True,
+    ),
     # tracebacks before
     "gain-letters": Case("simulate --T 0.1 --k1 abc --out {d}/r.csv", "got 'abc'"),
     "gain-empty": Case("simulate --T 0.1 --k1 '' --out {d}/r.csv", "got ''"),
@@ -84,25 +115,33 @@ CASES = {
     "out-under-a-file": Case("simulate --T 0.1 --out {d}/f.txt/r.csv", "is a file, not a directory", {"f.txt": "x"}),
     "verify-json-under-a-file": Case("verify --json {d}/f.txt/v.json", "is a file, not a directory", {"f.txt": "x"}),
     "corrupt-db": Case("campaign summary {d}/x.db", "is not a campaign database", {"x.db": b"not sqlite at all"}),
-    "foreign-db": Case("campaign export {d}/x.db --csv {d}/o.csv", "is not a usable campaign database",
-                       {"x.db": b"SQLite format 3\x00" + bytes(100)}),
+    "foreign-db": Case(
+        "campaign export {d}/x.db --csv {d}/o.csv",
+        "is not a usable campaign database",
+        {"x.db": b"SQLite format 3\x00" + bytes(100)},
+    ),
     "fmu-info-not-an-fmu": Case("fmu info {d}/x.fmu", "cannot read", {"x.fmu": "garbage"}),
-    "huge-campaign-needs-yes": Case("campaign run {d}/big.toml --db {d}/big.db", "add --yes to start it",
-                                    {"big.toml": SMALL_SPEC.replace("samples = 3 ", "samples = 10000000 ")}),
+    "huge-campaign-needs-yes": Case(
+        "campaign run {d}/big.toml --db {d}/big.db",
+        "add --yes to start it",
+        {"big.toml": SMALL_SPEC.replace("samples = 3 ", "samples = 10000000 ")},
+    ),
 }
 
 
 def _hashes(d: Path) -> dict[str, str]:
-    return {str(p.relative_to(d)): hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(d.rglob("*"))
-            if p.is_file()}
+    return {
+        str(p.relative_to(d)): hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(d.rglob("*")) if p.is_file()
+    }
 
 
 @pytest.fixture(scope="module")
 def stored_campaign(tmp_path_factory: pytest.TempPathFactory) -> Path:
     d = tmp_path_factory.mktemp("campaign")
     (d / "s.toml").write_text(SMALL_SPEC)
-    res = CliRunner().invoke(main, ["campaign", "run", str(d / "s.toml"), "--db", str(d / "p.db"), "--workers", "1",
-                                    "--no-summary"])
+    res = CliRunner().invoke(
+        main, ["campaign", "run", str(d / "s.toml"), "--db", str(d / "p.db"), "--workers", "1", "--no-summary"]
+    )
     assert res.exit_code == 0, res.output
     return d
 
@@ -140,15 +179,25 @@ def test_a_second_campaign_on_a_busy_database_is_refused_at_once(stored_campaign
     for f in ("s.toml", "p.db"):
         shutil.copy(stored_campaign / f, tmp_path / f)
     with exclusive(tmp_path / "p.db"):  # another campaign holds the database
-        code, out, exc = _run(["campaign", "run", str(tmp_path / "s.toml"), "--db", str(tmp_path / "p.db"),
-                               "--workers", "1"])
+        code, out, exc = _run(
+            ["campaign", "run", str(tmp_path / "s.toml"), "--db", str(tmp_path / "p.db"), "--workers", "1"]
+        )
     assert code == 2 and "is in use by another campaign (pid" in " ".join(out.split()), out
 
 
 def test_an_unreachable_scheduler_is_named_with_its_address(tmp_path: Path) -> None:
     (tmp_path / "s.toml").write_text(SMALL_SPEC)
-    code, out, _ = _run(["campaign", "run", str(tmp_path / "s.toml"), "--db", str(tmp_path / "p.db"), "--scheduler",
-                         "tcp://127.0.0.1:1"])
+    code, out, _ = _run(
+        [
+            "campaign",
+            "run",
+            str(tmp_path / "s.toml"),
+            "--db",
+            str(tmp_path / "p.db"),
+            "--scheduler",
+            "tcp://127.0.0.1:1",
+        ]
+    )
     assert code == 2 and "cannot reach the Dask scheduler at tcp://127.0.0.1:1" in " ".join(out.split()), out
 
 
@@ -178,8 +227,9 @@ def test_a_diverged_run_writes_what_it_has_and_exits_non_zero(tmp_path: Path, en
 
     out = tmp_path / "d.csv"
     # C-TSMC sampled at 0.05 s (500 times the paper's Ts) leaves the arm within a few samples
-    code, text, exc = _run(["simulate", "--law", "c-tsmc", "--Ts", "0.05", "--T", "5", "--engine", engine,
-                            "--out", str(out)])
+    code, text, exc = _run(
+        ["simulate", "--law", "c-tsmc", "--Ts", "0.05", "--T", "5", "--engine", engine, "--out", str(out)]
+    )
     assert code == 1 and "diverged at t = " in text and "Traceback" not in text, text
     record = json.loads(out.with_suffix(".metrics.json").read_text())
     rows = out.read_text().splitlines()[1:]
@@ -218,8 +268,17 @@ def test_a_listener_that_is_not_a_dask_scheduler_is_named(tmp_path: Path) -> Non
     thread.start()
     try:
         (tmp_path / "s.toml").write_text(SMALL_SPEC)
-        code, out, _ = _run(["campaign", "run", str(tmp_path / "s.toml"), "--db", str(tmp_path / "p.db"),
-                             "--scheduler", f"tcp://127.0.0.1:{port}"])
+        code, out, _ = _run(
+            [
+                "campaign",
+                "run",
+                str(tmp_path / "s.toml"),
+                "--db",
+                str(tmp_path / "p.db"),
+                "--scheduler",
+                f"tcp://127.0.0.1:{port}",
+            ]
+        )
     finally:
         stop.set()
         thread.join(timeout=5)

@@ -128,66 +128,116 @@ class TestSpec:
         s["scenario"]["nominal"] = {"m1": 1.0, "l2": 1.0}
         assert parse_spec(s).spec_hash == h
 
-    @pytest.mark.parametrize("change", [
-        lambda s: s.update(seed=SEED + 1),
-        lambda s: s.update(T=0.4),
-        lambda s: s["scenario"]["payload"].update(high=1.5),
-        lambda s: s["criteria"].update(error_tol=0.01),
-        lambda s: s["controller"][1].update(name="yu2"),
-        lambda s: s.update(engine="python"),
-    ])  # fmt: skip
+    @pytest.mark.parametrize(
+        "change",
+        [
+            lambda s: s.update(seed=SEED + 1),
+            lambda s: s.update(T=0.4),
+            lambda s: s["scenario"]["payload"].update(high=1.5),
+            lambda s: s["criteria"].update(error_tol=0.01),
+            lambda s: s["controller"][1].update(name="yu2"),
+            lambda s: s.update(engine="python"),
+        ],
+    )
     def test_hash_changes_with_what_changes_a_row(self, change: Any) -> None:
         s = spec()
         change(s)
         assert parse_spec(s).spec_hash != parse_spec(spec()).spec_hash
 
-    @pytest.mark.parametrize(("change", "message"), [
-        (lambda s: s.update(samples=0), "samples must be an integer >= 1"),
-        (lambda s: s.update(seed=-1), "seed must be an integer in [0, 2^63)"),
-        (lambda s: s.update(engine="gpu"), "engine must be one of native, python"),
-        (lambda s: s.update(Ts=0.2), "Ts must be in (0, T/2]"),
-        (lambda s: s.update(bogus=1), "unknown key(s) bogus at the top level; allowed: name"),
-        (lambda s: s["scenario"].update(q1=1), "unknown key(s) q1 in [scenario]; allowed: q0, qdot0"),
-        (lambda s: s["scenario"].update(q0=[1.0]), "scenario.q0 must be a list of two entries"),
-        (lambda s: s["scenario"].update(payload={"dist": "uniform", "low": -0.5, "high": 1}),
-         "scenario.payload (uniform low=-0.5 high=1.0) can take -0.5, outside the allowed [0, inf) kg"),
-        (lambda s: s["scenario"].update(payload={"dist": "normal", "mean": 0.5, "std": 0.1}),
-         "scenario.payload (normal mean=0.5 std=0.1) can take -inf, outside the allowed [0, inf) kg (bound it"),
-        (lambda s: s["scenario"].update(payload={"dist": "gamma", "k": 2}), "scenario.payload.dist must be one of constant"),
-        (lambda s: s["scenario"].update(payload={"dist": "uniform", "low": 0.0}), "scenario.payload: dist = 'uniform' needs high"),
-        (lambda s: s["scenario"].update(payload={"dist": "uniform", "low": 0, "high": 1, "mean": 2}),
-         "takes no mean; it takes high, low"),
-        (lambda s: s["scenario"].update(payload={"dist": "uniform", "low": 1.0, "high": 1.0}), "low must be < high"),
-        (lambda s: s["scenario"].update(payload={"dist": "normal", "mean": 0, "std": 1, "low": 40, "high": 41}),
-         "holds almost none of normal"),
-        (lambda s: s["scenario"].update(friction=1), "scenario.friction must be true, false or a choice table"),
-        (lambda s: s["scenario"].update(friction={"dist": "uniform", "low": 0, "high": 1}), "its dist must be constant or choice"),
-        (lambda s: s["scenario"].update(friction={"dist": "choice", "values": [True, False], "weights": [1]}),
-         "weights must be a list of 2 numbers"),
-        (lambda s: s["scenario"]["plant"].update(m1=0.0), "scenario.plant.m1 is 0.0, outside the allowed (0, inf) kg"),
-        (lambda s: s["scenario"].update(nominal={"m1": {"dist": "uniform", "low": 1, "high": 2}}),
-         "scenario.nominal.m1 must be a finite number > 0 (constant"),
-        (lambda s: s["scenario"].update(disturbance_amplitude=-0.4),
-         "scenario.disturbance_amplitude is -0.4, outside the allowed [0, inf) N·m"),
-        (lambda s: s["scenario"].update(disturbance_frequency={"dist": "uniform", "low": 0.0, "high": 2}),
-         "scenario.disturbance_frequency"),
-        (lambda s: s.update(controller=[]), "controller must be one or more [[controller]] tables"),
-        (lambda s: s.pop("controller"), "needs at least one [[controller]]"),
-        (lambda s: s["controller"][0].update(law="pid"), "controller[0].law must be one of st-ntsmc, ntsmc-sign"),
-        (lambda s: s["controller"][1].update(name="st-ntsmc"), "a controller named 'st-ntsmc' already exists"),
-        (lambda s: s["controller"][1].update(gains={"k1": 3}), "unknown key(s) k1 in [controller[1].gains]; allowed: beta, eta1"),
-        (lambda s: s["controller"][0]["gains"].update(alpha={"dist": "uniform", "low": 0.5, "high": 1.5}),
-         "controller[0].gains.alpha (uniform low=0.5 high=1.5) can be 1.5: alpha = 1.5 is invalid: alpha must be in (0, 1)"),
-        (lambda s: s["controller"][0]["gains"].update(k2={"dist": "normal", "mean": 5, "std": 1}),
-         "controller[0].gains.k2 (normal mean=5.0 std=1.0) is unbounded"),
-        (lambda s: s["controller"][0]["gains"].update(alpha=[0.3, 0.3]), "controller[0].gains.alpha is one value for all joints"),
-        (lambda s: s["controller"][0]["gains"].update(k1=[9.0, 8.0, 7.0]), "controller[0].gains.k1 must be a number, a distribution table or two of them"),
-        (lambda s: s["controller"][0]["gains"].update(k1=True), "controller[0].gains.k1"),
-        (lambda s: s["criteria"].update(error_time=0.3), "criteria.error_time must be < T = 0.3 s"),
-        (lambda s: s["criteria"].pop("error_time"), "criteria.error_tol and criteria.error_time go together"),
-        (lambda s: s["criteria"].update(peak_torque=-1), "criteria.peak_torque must be in (0, inf)"),
-        (lambda s: s["criteria"].update(settle=1), "unknown key(s) settle in [criteria]; allowed: error_tol"),
-    ])  # fmt: skip
+    @pytest.mark.parametrize(
+        ("change", "message"),
+        [
+            (lambda s: s.update(samples=0), "samples must be an integer >= 1"),
+            (lambda s: s.update(seed=-1), "seed must be an integer in [0, 2^63)"),
+            (lambda s: s.update(engine="gpu"), "engine must be one of native, python"),
+            (lambda s: s.update(Ts=0.2), "Ts must be in (0, T/2]"),
+            (lambda s: s.update(bogus=1), "unknown key(s) bogus at the top level; allowed: name"),
+            (lambda s: s["scenario"].update(q1=1), "unknown key(s) q1 in [scenario]; allowed: q0, qdot0"),
+            (lambda s: s["scenario"].update(q0=[1.0]), "scenario.q0 must be a list of two entries"),
+            (
+                lambda s: s["scenario"].update(payload={"dist": "uniform", "low": -0.5, "high": 1}),
+                "scenario.payload (uniform low=-0.5 high=1.0) can take -0.5, outside the allowed [0, inf) kg",
+            ),
+            (
+                lambda s: s["scenario"].update(payload={"dist": "normal", "mean": 0.5, "std": 0.1}),
+                "scenario.payload (normal mean=0.5 std=0.1) can take -inf, outside the allowed [0, inf) kg (bound it",
+            ),
+            (
+                lambda s: s["scenario"].update(payload={"dist": "gamma", "k": 2}),
+                "scenario.payload.dist must be one of constant",
+            ),
+            (
+                lambda s: s["scenario"].update(payload={"dist": "uniform", "low": 0.0}),
+                "scenario.payload: dist = 'uniform' needs high",
+            ),
+            (
+                lambda s: s["scenario"].update(payload={"dist": "uniform", "low": 0, "high": 1, "mean": 2}),
+                "takes no mean; it takes high, low",
+            ),
+            (
+                lambda s: s["scenario"].update(payload={"dist": "uniform", "low": 1.0, "high": 1.0}),
+                "low must be < high",
+            ),
+            (
+                lambda s: s["scenario"].update(payload={"dist": "normal", "mean": 0, "std": 1, "low": 40, "high": 41}),
+                "holds almost none of normal",
+            ),
+            (lambda s: s["scenario"].update(friction=1), "scenario.friction must be true, false or a choice table"),
+            (
+                lambda s: s["scenario"].update(friction={"dist": "uniform", "low": 0, "high": 1}),
+                "its dist must be constant or choice",
+            ),
+            (
+                lambda s: s["scenario"].update(friction={"dist": "choice", "values": [True, False], "weights": [1]}),
+                "weights must be a list of 2 numbers",
+            ),
+            (
+                lambda s: s["scenario"]["plant"].update(m1=0.0),
+                "scenario.plant.m1 is 0.0, outside the allowed (0, inf) kg",
+            ),
+            (
+                lambda s: s["scenario"].update(nominal={"m1": {"dist": "uniform", "low": 1, "high": 2}}),
+                "scenario.nominal.m1 must be a finite number > 0 (constant",
+            ),
+            (
+                lambda s: s["scenario"].update(disturbance_amplitude=-0.4),
+                "scenario.disturbance_amplitude is -0.4, outside the allowed [0, inf) N·m",
+            ),
+            (
+                lambda s: s["scenario"].update(disturbance_frequency={"dist": "uniform", "low": 0.0, "high": 2}),
+                "scenario.disturbance_frequency",
+            ),
+            (lambda s: s.update(controller=[]), "controller must be one or more [[controller]] tables"),
+            (lambda s: s.pop("controller"), "needs at least one [[controller]]"),
+            (lambda s: s["controller"][0].update(law="pid"), "controller[0].law must be one of st-ntsmc, ntsmc-sign"),
+            (lambda s: s["controller"][1].update(name="st-ntsmc"), "a controller named 'st-ntsmc' already exists"),
+            (
+                lambda s: s["controller"][1].update(gains={"k1": 3}),
+                "unknown key(s) k1 in [controller[1].gains]; allowed: beta, eta1",
+            ),
+            (
+                lambda s: s["controller"][0]["gains"].update(alpha={"dist": "uniform", "low": 0.5, "high": 1.5}),
+                "controller[0].gains.alpha (uniform low=0.5 high=1.5) can be 1.5: alpha = 1.5 is invalid: alpha must be in (0, 1)",
+            ),
+            (
+                lambda s: s["controller"][0]["gains"].update(k2={"dist": "normal", "mean": 5, "std": 1}),
+                "controller[0].gains.k2 (normal mean=5.0 std=1.0) is unbounded",
+            ),
+            (
+                lambda s: s["controller"][0]["gains"].update(alpha=[0.3, 0.3]),
+                "controller[0].gains.alpha is one value for all joints",
+            ),
+            (
+                lambda s: s["controller"][0]["gains"].update(k1=[9.0, 8.0, 7.0]),
+                "controller[0].gains.k1 must be a number, a distribution table or two of them",
+            ),
+            (lambda s: s["controller"][0]["gains"].update(k1=True), "controller[0].gains.k1"),
+            (lambda s: s["criteria"].update(error_time=0.3), "criteria.error_time must be < T = 0.3 s"),
+            (lambda s: s["criteria"].pop("error_time"), "criteria.error_tol and criteria.error_time go together"),
+            (lambda s: s["criteria"].update(peak_torque=-1), "criteria.peak_torque must be in (0, inf)"),
+            (lambda s: s["criteria"].update(settle=1), "unknown key(s) settle in [criteria]; allowed: error_tol"),
+        ],
+    )
     def test_bad_spec_names_the_key_and_what_is_allowed(self, change: Any, message: str) -> None:
         s = copy.deepcopy(spec())
         change(s)
@@ -233,11 +283,13 @@ class TestSampling:
     def test_distributions(self) -> None:
         n = 4000
         s = spec(samples=n)
-        s["scenario"].update({
-            "q0": [{"dist": "uniform", "low": 1.0, "high": 2.0}, {"dist": "loguniform", "low": 0.01, "high": 1.0}],
-            "qdot0": [{"dist": "normal", "mean": 0.0, "std": 1.0, "low": 0.0}, {"dist": "constant", "value": 0.5}],
-            "friction": {"dist": "choice", "values": [True, False], "weights": [3.0, 1.0]},
-        })  # fmt: skip
+        s["scenario"].update(
+            {
+                "q0": [{"dist": "uniform", "low": 1.0, "high": 2.0}, {"dist": "loguniform", "low": 0.01, "high": 1.0}],
+                "qdot0": [{"dist": "normal", "mean": 0.0, "std": 1.0, "low": 0.0}, {"dist": "constant", "value": 0.5}],
+                "friction": {"dist": "choice", "values": [True, False], "weights": [3.0, 1.0]},
+            }
+        )
         c = parse_spec(s)
         draws = [c.draw_scenario(i) for i in range(n)]
         u = np.array([d["q0_1"] for d in draws])
@@ -264,9 +316,16 @@ class TestRun:
         x, gains = c.draw_scenario(1), c.task(1, "st-ntsmc")["gains"]
         assert row["payload"] == x["payload"] > 0 and json.loads(row["gains"]) == gains
         # rebuilt by hand: the payload sits on the true m2, the nominal model stays at m = l = 1
-        sc = Scenario(name="check", plant=ArmParams(m1=x["m1"], m2=1.0 + x["payload"]), nominal=ArmParams(),
-                      friction=x["friction"], disturbance=True, q0=(x["q0_1"], x["q0_2"]),
-                      qdot0=(x["qdot0_1"], x["qdot0_2"]), T=0.3)  # fmt: skip
+        sc = Scenario(
+            name="check",
+            plant=ArmParams(m1=x["m1"], m2=1.0 + x["payload"]),
+            nominal=ArmParams(),
+            friction=x["friction"],
+            disturbance=True,
+            q0=(x["q0_1"], x["q0_2"]),
+            qdot0=(x["qdot0_1"], x["qdot0_2"]),
+            T=0.3,
+        )
         res = run(sc, "st-ntsmc", gains)
         jm = joint_metrics(res, window_start=0.15)
         for j in ("q1", "q2"):
@@ -287,9 +346,17 @@ class TestRun:
         # (the peak torque is at t = 0, computed from the nominal model alone: the same for both)
         assert a["control_effort_q1"] != b["control_effort_q1"] and a["max_error"] != b["max_error"]
 
-    @pytest.mark.parametrize("scaled", [{}, {"friction_scale": {"dist": "uniform", "low": 0.5, "high": 2.0},
-                                             "disturbance_amplitude": {"dist": "uniform", "low": 0.0, "high": 1.0},
-                                             "disturbance_frequency": 3.0}])  # fmt: skip
+    @pytest.mark.parametrize(
+        "scaled",
+        [
+            {},
+            {
+                "friction_scale": {"dist": "uniform", "low": 0.5, "high": 2.0},
+                "disturbance_amplitude": {"dist": "uniform", "low": 0.0, "high": 1.0},
+                "disturbance_frequency": 3.0,
+            },
+        ],
+    )
     def test_engines_agree_with_49_as_printed_and_scaled(self, scaled: dict) -> None:
         s = spec(T=0.05)
         s["scenario"].update(scaled)
@@ -315,14 +382,29 @@ class TestRun:
     @pytest.mark.parametrize("engine", ["native", "python"])
     def test_divergence_is_a_failed_row(self, engine: str) -> None:
         # C-TSMC sampled at 10 ms with a 5 kg payload blows up within 0.2 s
-        c = parse_spec({"samples": 1, "seed": 1, "T": 1.0, "Ts": 0.01, "engine": engine,
-                        "controller": [{"law": "c-tsmc"}], "scenario": {"payload": 5.0}})  # fmt: skip
+        c = parse_spec(
+            {
+                "samples": 1,
+                "seed": 1,
+                "T": 1.0,
+                "Ts": 0.01,
+                "engine": engine,
+                "controller": [{"law": "c-tsmc"}],
+                "scenario": {"payload": 5.0},
+            }
+        )
         row = execute(c.task(0, "c-tsmc"))
         assert row["status"] == "diverged" and row["passed"] == 0 and row["max_error"] is None
 
     def test_divergence_tops_the_worst_cases(self, tmp_path: Path) -> None:
-        s = {"samples": 2, "seed": 1, "T": 1.0, "Ts": 0.01, "controller": [{"law": "c-tsmc"}],
-             "scenario": {"payload": {"dist": "choice", "values": [0.0, 5.0]}}}  # fmt: skip
+        s = {
+            "samples": 2,
+            "seed": 1,
+            "T": 1.0,
+            "Ts": 0.01,
+            "controller": [{"law": "c-tsmc"}],
+            "scenario": {"payload": {"dist": "choice", "values": [0.0, 5.0]}},
+        }
         run_campaign(parse_spec(s), tmp_path / "d.db", workers=1)
         summ = summarize(tmp_path / "d.db", out_dir=tmp_path / "sum", plots=False)
         statuses = sorted(r["status"] for r in rows_of(tmp_path / "d.db"))
@@ -343,8 +425,10 @@ class TestEngines:
         a = run_campaign(c, tmp_path / "serial.db", workers=1)
         b = run_campaign(c, tmp_path / "pool.db", workers=2)
         # in-process cluster: no sockets, threads run the C core in parallel (ctypes drops the GIL)
-        with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster, \
-                Client(cluster) as client:  # fmt: skip
+        with (
+            LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster,
+            Client(cluster) as client,
+        ):
             d = run_campaign(c, tmp_path / "dask.db", client=client)
         assert (a.executor, b.executor) == ("serial", "process-pool") and d.executor.startswith("dask")
         rows = [rows_of(tmp_path / f"{n}.db") for n in ("serial", "pool", "dask")]
@@ -356,8 +440,9 @@ class TestEngines:
         from distributed import LocalCluster
 
         c = parse_spec(spec(samples=2))
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                          dashboard_address=None) as cluster:  # fmt: skip
+        with LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+        ) as cluster:
             res = run_campaign(c, tmp_path / "d.db", scheduler=cluster.scheduler_address)
         assert res.executor == f"dask {cluster.scheduler_address}" and res.completed == 4
         run_campaign(c, tmp_path / "s.db", workers=1)
@@ -374,8 +459,11 @@ class TestEngines:
         assert (third.completed, third.skipped) == (4, 8) and third.spec_hash == first.spec_hash
         with Store(db) as st:
             rows = st.rows()
-            assert [r["session"] for r in rows if (r["sample"], r["controller"]) in
-                    {(0, "st-ntsmc"), (0, "yu"), (1, "st-ntsmc")}] == [1, 1, 1]  # fmt: skip
+            assert [
+                r["session"]
+                for r in rows
+                if (r["sample"], r["controller"]) in {(0, "st-ntsmc"), (0, "yu"), (1, "st-ntsmc")}
+            ] == [1, 1, 1]
             assert len(rows) == 12
             with pytest.raises(sqlite3.IntegrityError):  # a stored run is never replaced
                 st.add(rows[0], session=99)
@@ -387,12 +475,29 @@ class TestEngines:
         import psutil
 
         samples = 100
-        spec_file = write_toml(tmp_path / "kill.toml", SMALL_TOML.replace("samples = 3", f"samples = {samples}")
-                               .replace("T = 0.3", "T = 1.0"))  # fmt: skip
+        spec_file = write_toml(
+            tmp_path / "kill.toml",
+            SMALL_TOML.replace("samples = 3", f"samples = {samples}").replace("T = 0.3", "T = 1.0"),
+        )
         db = tmp_path / "kill.db"
-        proc = subprocess.Popen([sys.executable, "-m", "ntsmc", "campaign", str(spec_file), "--db", str(db),
-                                 "--workers", str(workers), "--no-summary"], cwd=tmp_path, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL, start_new_session=True)  # fmt: skip
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "ntsmc",
+                "campaign",
+                str(spec_file),
+                "--db",
+                str(db),
+                "--workers",
+                str(workers),
+                "--no-summary",
+            ],
+            cwd=tmp_path,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )
         try:
             deadline = time.monotonic() + 60
             stored = 0

@@ -66,8 +66,9 @@ def test_cosim_result_has_the_simulator_columns(tmp_path: Path) -> None:
 
 def test_cli_cosim_writes_the_result_csv(tmp_path: Path) -> None:
     out = tmp_path / "run.csv"
-    res = CliRunner().invoke(main, ["cosim", "--fmi", "2", "--law", "ntsmc-sat", "--T", "0.05", "--eta", "12,14",
-                                    "--out", str(out)])  # fmt: skip
+    res = CliRunner().invoke(
+        main, ["cosim", "--fmi", "2", "--law", "ntsmc-sat", "--T", "0.05", "--eta", "12,14", "--out", str(out)]
+    )
     assert res.exit_code == 0, res.output
     assert "500 communication steps" in res.output
     got = SimulationResult.from_csv(out)
@@ -103,7 +104,25 @@ def test_lambda_and_per_joint_gains_give_one_result_in_every_engine(tmp_path: Pa
     plain = run(sc, "st-ntsmc", {"lambda": 2.5, "beta1": [11.0, 13.0]})
     assert np.max(np.abs(plain.z - runs["native"].z)) > 1e-3  # the per-joint k1, k2 made a difference
     out = tmp_path / "cli.csv"
-    res = CliRunner().invoke(main, ["simulate", "--scenario", "mismatch", "--T", "0.2", "--lambda", "2.5", "--k1",
-                                    "8,10.5", "--k2", "6,4.5", "--beta1", "11,13", "--out", str(out)])
+    res = CliRunner().invoke(
+        main,
+        [
+            "simulate",
+            "--scenario",
+            "mismatch",
+            "--T",
+            "0.2",
+            "--lambda",
+            "2.5",
+            "--k1",
+            "8,10.5",
+            "--k2",
+            "6,4.5",
+            "--beta1",
+            "11,13",
+            "--out",
+            str(out),
+        ],
+    )
     assert res.exit_code == 0, res.output
     np.testing.assert_array_equal(SimulationResult.from_csv(out).z, runs["native"].z)

@@ -76,8 +76,9 @@ def test_explicit_time_points_and_step_sizes_equal_the_default_grid() -> None:
     K = int(round(SHORT.T / SHORT.Ts))
     for c in COUPLINGS:
         a = cosimulate("ntsmc-smooth", 2, SHORT, coupling=c)
-        b = cosimulate("ntsmc-smooth", 2, SHORT, coupling=c, time_points=np.arange(K + 1) * SHORT.Ts,
-                       step_sizes=[SHORT.Ts] * K)  # fmt: skip
+        b = cosimulate(
+            "ntsmc-smooth", 2, SHORT, coupling=c, time_points=np.arange(K + 1) * SHORT.Ts, step_sizes=[SHORT.Ts] * K
+        )
         np.testing.assert_array_equal(a.q, b.q)
         np.testing.assert_array_equal(a.t, b.t)
 
@@ -93,8 +94,9 @@ def test_coupling_and_time_arguments_are_checked() -> None:
 
 def test_cli_cosim_coupling_option(tmp_path: Path) -> None:
     out = tmp_path / "jacobi.csv"
-    res = CliRunner().invoke(main, ["cosim", "--fmi", "2", "--law", "ntsmc-sign", "--T", "0.05", "--coupling",
-                                    "jacobi", "--out", str(out)])  # fmt: skip
+    res = CliRunner().invoke(
+        main, ["cosim", "--fmi", "2", "--law", "ntsmc-sign", "--T", "0.05", "--coupling", "jacobi", "--out", str(out)]
+    )
     assert res.exit_code == 0, res.output
     got = SimulationResult.from_csv(out)
     ref = cosimulate("ntsmc-sign", 2, SHORT, coupling="jacobi")

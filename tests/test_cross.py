@@ -112,7 +112,7 @@ def test_pe_reader_agrees_with_objdump(built: BuildPaths, v: int, tmp_path: Path
 
 
 def _vr(md: object, name: str) -> int:
-    return next(int(x.valueReference) for x in md.modelVariables if x.name == name)  # type: ignore[attr-defined]
+    return next(int(x.valueReference) for x in md.modelVariables if x.name == name)
 
 
 def _loop_args(built: BuildPaths, v: int, folder: str, dest: Path, suffix: str) -> list[str]:

@@ -29,7 +29,7 @@ def test_controller_tracks_the_gantry_through_its_external_model_inputs() -> Non
     |e| at a few 1e-10 m (measured 2.7e-10), the bound leaves room for libm
     differences between platforms.
     """
-    res = _example().run(locate("controller", 2), T=2.5)  # type: ignore[attr-defined]
+    res = _example().run(locate("controller", 2), T=2.5)
     e = np.abs(res["q"] - res["q_d"])
     late = res["t"] >= 2.0
     assert e[0].max() > 0.1  # it starts far from the reference

@@ -62,9 +62,33 @@ TIME_AGREEMENT = 1e-12  # FMU time vs the shadow's accumulated time, relative to
 
 # ------------------------------------------------------------- variables
 # Allowed ranges of the parameters (modelDescription.xml descriptions, ntsmc_core.c checks).
-POSITIVE = {"beta1[1]", "beta1[2]", "beta2[1]", "beta2[2]", "lambda", "eps_guard", "k1[1]", "k1[2]", "k2[1]", "k2[2]",
-            "eta[1]", "eta[2]", "boundary_layer", "beta[1]", "beta[2]", "eta1[1]", "eta1[2]", "eta2[1]", "eta2[2]",
-            "m1", "m2", "l1", "l2", "h_max", "disturbance_frequency"}  # fmt: skip
+POSITIVE = {
+    "beta1[1]",
+    "beta1[2]",
+    "beta2[1]",
+    "beta2[2]",
+    "lambda",
+    "eps_guard",
+    "k1[1]",
+    "k1[2]",
+    "k2[1]",
+    "k2[2]",
+    "eta[1]",
+    "eta[2]",
+    "boundary_layer",
+    "beta[1]",
+    "beta[2]",
+    "eta1[1]",
+    "eta1[2]",
+    "eta2[1]",
+    "eta2[2]",
+    "m1",
+    "m2",
+    "l1",
+    "l2",
+    "h_max",
+    "disturbance_frequency",
+}
 OPEN_UNIT = {"alpha", "phi"}
 OPEN_1_2 = {"gamma"}
 NON_NEGATIVE = {"g", "omega", "friction_scale", "disturbance_amplitude"}
@@ -73,7 +97,7 @@ NON_NEGATIVE = {"g", "omega", "friction_scale", "disturbance_amplitude"}
 def in_range(name: str, value: object) -> bool:
     """Whether a parameter value is inside its allowed range (every other variable: any finite value)."""
     if name == "law":
-        return 0 <= int(value) <= 4  # type: ignore[call-overload]
+        return 0 <= int(value) <= 4
     if not isinstance(value, float):
         return True
     if name in POSITIVE:
@@ -106,7 +130,7 @@ _TMPDIRS: list[str] = []
 
 
 @pytest.fixture(scope="module", autouse=True)
-def _cleanup_unzipped():  # type: ignore[no-untyped-def]
+def _cleanup_unzipped():
     yield
     for d in _TMPDIRS:
         shutil.rmtree(d, ignore_errors=True)
@@ -244,17 +268,20 @@ class FMIMachine(RuleBasedStateMachine):
             inst.free()
         self.alive.clear()
 
-    def _expect(self, inst: Instance, status: int, expected: int | set[int], what: str,
-                logged: tuple[str, ...] = ()) -> None:  # fmt: skip
+    def _expect(
+        self, inst: Instance, status: int, expected: int | set[int], what: str, logged: tuple[str, ...] = ()
+    ) -> None:
         allowed = {expected} if isinstance(expected, int) else expected
         msgs = inst.errors()
-        assert status in allowed, (f"{what}: status {status}, the standard prescribes {sorted(allowed)}; "
-                                   f"log: {msgs[-3:]}")
+        assert status in allowed, (
+            f"{what}: status {status}, the standard prescribes {sorted(allowed)}; log: {msgs[-3:]}"
+        )
         if status == ERROR:
             assert msgs, f"{what}: returned Error without logging why"
             if logged:
-                assert any(any(w in m for w in logged) for m in msgs), \
+                assert any(any(w in m for w in logged) for m in msgs), (
                     f"{what}: Error, but the log {msgs[-3:]} does not say {logged}"
+                )
 
     def _call(self, env: int, what: str, fn: Callable[[Instance], int]) -> int:
         """Run fn on one instance with a fresh log; every other instance's memory must not change."""
@@ -364,9 +391,13 @@ class FMIMachine(RuleBasedStateMachine):
         inst, sh = self.alive[env]
         status = self._call(env, "exitInitializationMode", lambda i: i.exit_init())
         ok = sh.mode == "init" and sh.params_valid()
-        self._expect(inst, status, OK if ok else ERROR, f"ExitInitializationMode in {sh.mode} "
-                     f"(parameters {'valid' if sh.params_valid() else 'invalid'})",
-                     logged=() if ok or sh.mode != "init" else ("is invalid",))  # fmt: skip
+        self._expect(
+            inst,
+            status,
+            OK if ok else ERROR,
+            f"ExitInitializationMode in {sh.mode} (parameters {'valid' if sh.params_valid() else 'invalid'})",
+            logged=() if ok or sh.mode != "init" else ("is invalid",),
+        )
         if ok:
             sh.mode = "step"
 
@@ -398,7 +429,7 @@ class FMIMachine(RuleBasedStateMachine):
         inst, sh = self.alive[env]
         v = data.draw(st.sampled_from(self.f.variables), label="variable")
         if value_kind == "range" and bad_range_value(v) is not None:
-            value = data.draw(bad_range_value(v), label="value")  # type: ignore[arg-type]
+            value = data.draw(bad_range_value(v), label="value")
         elif value_kind == "nonfinite" and v.type == "Float64":
             value = data.draw(NON_FINITE, label="value")
         elif value_kind == "huge" and v.type == "Float64":
@@ -448,7 +479,7 @@ class FMIMachine(RuleBasedStateMachine):
         inst, sh = self.alive[env]
         t = data.draw(st.sampled_from([x for x in ("Float64", "Int32", "Boolean") if self.f.by_type(x)]), label="type")
         vs = data.draw(st.lists(st.sampled_from(self.f.by_type(t)), min_size=1, max_size=8), label="variables")
-        status, vals = self._call(env, "get", lambda i: i.get_vr(t, [v.vr for v in vs]))  # type: ignore[arg-type,return-value]
+        status, vals = self._call(env, "get", lambda i: i.get_vr(t, [v.vr for v in vs]))
         if sh.mode not in READABLE:
             self._expect(inst, status, ERROR, f"get in {sh.mode}")
             return
@@ -517,14 +548,23 @@ class FMIMachine(RuleBasedStateMachine):
         inst, sh = self.alive[env]
         if sh.mode == "instantiated":
             if self.FMI == 2:
-                self._expect(inst, self._call(env, "setupExperiment", lambda i: i.setup(sh.time)), OK,
-                             "fmi2SetupExperiment in instantiated")
-            self._expect(inst, self._call(env, "enter", lambda i: i.enter_initialization_mode(sh.time)), OK,
-                         "EnterInitializationMode in instantiated")
+                self._expect(
+                    inst,
+                    self._call(env, "setupExperiment", lambda i: i.setup(sh.time)),
+                    OK,
+                    "fmi2SetupExperiment in instantiated",
+                )
+            self._expect(
+                inst,
+                self._call(env, "enter", lambda i: i.enter_initialization_mode(sh.time)),
+                OK,
+                "EnterInitializationMode in instantiated",
+            )
             sh.mode = "init"
         elif sh.mode == "init":
-            repair = [v for v in self.f.variables if v.kind in ("fixed", "tunable")
-                      and not in_range(v.name, sh.values[v.vr])]  # fmt: skip
+            repair = [
+                v for v in self.f.variables if v.kind in ("fixed", "tunable") and not in_range(v.name, sh.values[v.vr])
+            ]
             for v in repair:
                 self._set(env, [v], [v.start])
             self._expect(inst, self._call(env, "exit", lambda i: i.exit_init()), OK, "ExitInitializationMode")
@@ -532,8 +572,9 @@ class FMIMachine(RuleBasedStateMachine):
         elif sh.mode == "step":
             status = self._call(env, "doStep", lambda i: i.do_step(sh.time, h))
             if sh.wild:
-                self._expect(inst, status, {OK, ERROR}, "doStep after huge values",
-                             ("non-finite", "singular", "too many"))
+                self._expect(
+                    inst, status, {OK, ERROR}, "doStep after huge values", ("non-finite", "singular", "too many")
+                )
             else:
                 self._expect(inst, status, OK, "doStep in step mode")
             if status == OK:
@@ -543,15 +584,22 @@ class FMIMachine(RuleBasedStateMachine):
                         sh.values.pop(v.vr, None)
 
     # ---- stepping
-    @rule(env=instances, h=st.one_of(STEP_SIZES, STEP_SIZES, STEP_SIZES, BAD_STEP_SIZES),
-          offset=st.sampled_from(["exact", "exact", "exact", "tiny", "wrong", "nan"]))
+    @rule(
+        env=instances,
+        h=st.one_of(STEP_SIZES, STEP_SIZES, STEP_SIZES, BAD_STEP_SIZES),
+        offset=st.sampled_from(["exact", "exact", "exact", "tiny", "wrong", "nan"]),
+    )
     def do_step(self, env: int, h: float, offset: str) -> None:
         if env not in self.alive:
             return
         inst, sh = self.alive[env]
         scale = max(1.0, abs(sh.time))
-        t = {"exact": sh.time, "tiny": sh.time + 0.05 * TIME_TOLERANCE * scale,
-             "wrong": sh.time + 1e3 * TIME_TOLERANCE * scale + 1e-6, "nan": math.nan}[offset]  # fmt: skip
+        t = {
+            "exact": sh.time,
+            "tiny": sh.time + 0.05 * TIME_TOLERANCE * scale,
+            "wrong": sh.time + 1e3 * TIME_TOLERANCE * scale + 1e-6,
+            "nan": math.nan,
+        }[offset]
         status = self._call(env, "doStep", lambda i: i.do_step(t, h))
         ok = sh.mode == "step" and math.isfinite(h) and h > 0 and offset in ("exact", "tiny")
         if ok and sh.wild:
@@ -583,7 +631,7 @@ class FMIMachine(RuleBasedStateMachine):
             return -1
         inst, sh = self.alive[env]
         reads = self._read_all(inst, sh) if sh.mode in READABLE else {}
-        status, ptr = self._call(env, "GetFMUState", lambda i: i.get_state())  # type: ignore[arg-type,return-value]
+        status, ptr = self._call(env, "GetFMUState", lambda i: i.get_state())
         self._expect(inst, status, OK, f"GetFMUState in {sh.mode}")
         key = next(self._keys)
         self.saved[key] = (env, ptr, sh.copy(), reads)
@@ -622,9 +670,9 @@ class FMIMachine(RuleBasedStateMachine):
             return -1
         env, ptr, snap, reads = self.saved[key]
         inst, sh = self.alive[env]
-        status, data = self._call(env, "SerializeFMUState", lambda i: i.serialize(ptr))  # type: ignore[arg-type,return-value]
+        status, data = self._call(env, "SerializeFMUState", lambda i: i.serialize(ptr))
         self._expect(inst, status, OK, "SerializeFMUState")
-        status, copy = self._call(env, "DeserializeFMUState", lambda i: i.deserialize(data))  # type: ignore[arg-type,return-value]
+        status, copy = self._call(env, "DeserializeFMUState", lambda i: i.deserialize(data))
         self._expect(inst, status, OK, "DeserializeFMUState")
         status, again = inst.serialize(copy)
         assert status == OK and again == data, "serialize(deserialize(b)) != b"
@@ -640,11 +688,16 @@ class FMIMachine(RuleBasedStateMachine):
         st_, ptr = inst.get_state()
         _, good = inst.serialize(ptr)
         inst.free_state(ptr)
-        data = {"short": good[:-1], "long": good + b"\0", "garbage": bytes(range(256)) * (len(good) // 256 + 1),
-                "flipped_magic": bytes([good[0] ^ 0xFF]) + good[1:], "empty": b""}[kind]  # fmt: skip
+        data = {
+            "short": good[:-1],
+            "long": good + b"\0",
+            "garbage": bytes(range(256)) * (len(good) // 256 + 1),
+            "flipped_magic": bytes([good[0] ^ 0xFF]) + good[1:],
+            "empty": b"",
+        }[kind]
         if kind == "garbage":
             data = data[: len(good)]
-        status, s = self._call(env, f"DeserializeFMUState({kind})", lambda i: i.deserialize(data))  # type: ignore[arg-type,return-value]
+        status, s = self._call(env, f"DeserializeFMUState({kind})", lambda i: i.deserialize(data))
         self._expect(inst, status, ERROR, f"DeserializeFMUState of a {kind} buffer")
         assert not s.value, "a refused deserialization returned a state"
 
@@ -685,9 +738,11 @@ class FMIMachine(RuleBasedStateMachine):
             if v.kind == "exact_output":
                 sh.values.pop(v.vr, None)
 
-    @rule(env=instances, data=st.data(),
-          kind=st.sampled_from(["instantiate", "access", "access", "access", "null_step", "corrupt_state",
-                                "null_state"]))
+    @rule(
+        env=instances,
+        data=st.data(),
+        kind=st.sampled_from(["instantiate", "access", "access", "access", "null_step", "corrupt_state", "null_state"]),
+    )
     def misuse(self, env: int, data: st.DataObject, kind: str) -> None:
         """One misuse of the API (the cases are cheap and deterministic, so they share one rule)."""
         if kind == "instantiate":
@@ -712,8 +767,11 @@ class FMIMachine(RuleBasedStateMachine):
         """get_some again, for the same reason."""
         self.get_some(env, data)
 
-    @rule(env=instances, h=st.one_of(STEP_SIZES, STEP_SIZES, STEP_SIZES, BAD_STEP_SIZES),
-          offset=st.sampled_from(["exact", "exact", "exact", "tiny", "wrong", "nan"]))
+    @rule(
+        env=instances,
+        h=st.one_of(STEP_SIZES, STEP_SIZES, STEP_SIZES, BAD_STEP_SIZES),
+        offset=st.sampled_from(["exact", "exact", "exact", "tiny", "wrong", "nan"]),
+    )
     def do_step_more(self, env: int, h: float, offset: str) -> None:
         """do_step again, for the same reason."""
         self.do_step(env, h, offset)
@@ -728,8 +786,9 @@ class FMIMachine(RuleBasedStateMachine):
 
 # The active profile (tests/conftest.py) sets max_examples and derandomization; each example is a
 # sequence of up to 100 rules on up to MAX_INSTANCES instances.
-STATEFUL_SETTINGS = settings(settings.default, stateful_step_count=100,
-                             suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+STATEFUL_SETTINGS = settings(
+    settings.default, stateful_step_count=100, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much]
+)
 
 
 def _machine(model: str, fmi: int) -> type[FMIMachine]:

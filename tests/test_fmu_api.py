@@ -32,8 +32,9 @@ _vp, _sz = ct.c_void_p, ct.c_size_t
 
 
 @pytest.mark.parametrize("model,v", ALL, ids=IDS)
-def test_illegal_call_order_is_refused_with_a_message_and_changes_nothing(unzipped_fmu: Callable, model: str,
-                                                                          v: int) -> None:
+def test_illegal_call_order_is_refused_with_a_message_and_changes_nothing(
+    unzipped_fmu: Callable, model: str, v: int
+) -> None:
     out = ["tau[1]", "tau[2]", "z[1]"] if model == "controller" else ["q[1]", "qdot[2]"]
     inp = "q[1]" if model == "controller" else "tau[1]"
     fixed = "law" if model == "controller" else "friction"
@@ -64,11 +65,22 @@ def test_illegal_call_order_is_refused_with_a_message_and_changes_nothing(unzipp
             ("unknown value reference", lambda: f.get_vr("Float64", [9999])[0], "unknown value reference"),
             ("null value array", lambda: f.get_vr("Float64", [f.vr[out[0]]], null_values=True)[0], "NULL"),
             ("unknown log category", lambda: f.debug_logging(True, ["logNothing"]), "unknown log category"),
-            ("directional derivative", lambda: f.fn(f"fmi{v}GetDirectionalDerivative", _vp, _sz, _vp, _sz, _vp, _vp,
-                                                    *([_sz, _vp, _sz] if v == 3 else []))(
-                f.c, None, 0, None, 0, None, None, *([0, None, 0] if v == 3 else [])), "not supported"),
+            (
+                "directional derivative",
+                lambda: f.fn(
+                    f"fmi{v}GetDirectionalDerivative",
+                    _vp,
+                    _sz,
+                    _vp,
+                    _sz,
+                    _vp,
+                    _vp,
+                    *([_sz, _vp, _sz] if v == 3 else []),
+                )(f.c, None, 0, None, 0, None, None, *([0, None, 0] if v == 3 else [])),
+                "not supported",
+            ),
             ("event mode", lambda: f.fn(f"fmi{v}EnterEventMode")(f.c), "not supported"),
-        ]:  # fmt: skip
+        ]:
             n0 = len(f.messages)
             assert call() == ERROR, what
             assert text in f.since(n0), (what, f.since(n0))
@@ -106,31 +118,44 @@ def test_instantiation_refuses_a_wrong_token_and_model_exchange(unzipped_fmu: Ca
 # ---- parameter refusals -------------------------------------------------------------
 
 CONTROLLER_BAD = [
-    ("alpha", 0.0, "alpha must be in (0, 1)"), ("alpha", 1.0, "alpha must be in (0, 1)"),
-    ("alpha", 1.5, "alpha must be in (0, 1)"), ("lambda", 0.0, "lambda must be finite and > 0"),
-    ("lambda", -3.0, "lambda must be finite and > 0"), ("beta1[1]", -1.0, "beta1 must be finite and > 0"),
-    ("beta2[2]", 0.0, "beta2 must be finite and > 0"), ("k1[2]", 0.0, "k1 must be finite and > 0"),
-    ("k2[1]", -5.0, "k2 must be finite and > 0"), ("eta[2]", 0.0, "eta must be finite and > 0"),
+    ("alpha", 0.0, "alpha must be in (0, 1)"),
+    ("alpha", 1.0, "alpha must be in (0, 1)"),
+    ("alpha", 1.5, "alpha must be in (0, 1)"),
+    ("lambda", 0.0, "lambda must be finite and > 0"),
+    ("lambda", -3.0, "lambda must be finite and > 0"),
+    ("beta1[1]", -1.0, "beta1 must be finite and > 0"),
+    ("beta2[2]", 0.0, "beta2 must be finite and > 0"),
+    ("k1[2]", 0.0, "k1 must be finite and > 0"),
+    ("k2[1]", -5.0, "k2 must be finite and > 0"),
+    ("eta[2]", 0.0, "eta must be finite and > 0"),
     ("boundary_layer", 0.0, "boundary_layer must be finite and > 0"),
-    ("eps_guard", 0.0, "eps_guard must be finite and > 0"), ("gamma", 1.0, "gamma must be in (1, 2)"),
-    ("gamma", 2.0, "gamma must be in (1, 2)"), ("phi", 1.0, "phi must be in (0, 1)"),
-    ("beta[1]", 0.0, "beta must be finite and > 0"), ("eta1[2]", -1.0, "eta1 must be finite and > 0"),
-    ("eta2[1]", 0.0, "eta2 must be finite and > 0"), ("m2", 0.0, "m2 must be finite and > 0"),
-    ("l1", -1.0, "l1 must be finite and > 0"), ("g", -9.81, "g must be finite and >= 0"),
+    ("eps_guard", 0.0, "eps_guard must be finite and > 0"),
+    ("gamma", 1.0, "gamma must be in (1, 2)"),
+    ("gamma", 2.0, "gamma must be in (1, 2)"),
+    ("phi", 1.0, "phi must be in (0, 1)"),
+    ("beta[1]", 0.0, "beta must be finite and > 0"),
+    ("eta1[2]", -1.0, "eta1 must be finite and > 0"),
+    ("eta2[1]", 0.0, "eta2 must be finite and > 0"),
+    ("m2", 0.0, "m2 must be finite and > 0"),
+    ("l1", -1.0, "l1 must be finite and > 0"),
+    ("g", -9.81, "g must be finite and >= 0"),
     ("omega", -1.0, "omega must be finite and >= 0"),
-]  # fmt: skip
+]
 PLANT_BAD = [
-    ("m1", 0.0, "m1 must be finite and > 0"), ("l2", -1.0, "l2 must be finite and > 0"),
-    ("g", -1.0, "g must be finite and >= 0"), ("h_max", 0.0, "h_max must be finite and > 0"),
+    ("m1", 0.0, "m1 must be finite and > 0"),
+    ("l2", -1.0, "l2 must be finite and > 0"),
+    ("g", -1.0, "g must be finite and >= 0"),
+    ("h_max", 0.0, "h_max must be finite and > 0"),
     ("h_max", -1e-4, "h_max must be finite and > 0"),
-]  # fmt: skip
+]
 BAD = [("controller", *b) for b in CONTROLLER_BAD] + [("plant", *b) for b in PLANT_BAD]
 
 
 @pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
 @pytest.mark.parametrize("model,name,value,rule", BAD, ids=[f"{m}-{n}={x:g}" for m, n, x, _ in BAD])
-def test_invalid_parameter_is_refused_naming_parameter_and_range(unzipped_fmu: Callable, v: int, model: str, name: str,
-                                                                 value: float, rule: str) -> None:
+def test_invalid_parameter_is_refused_naming_parameter_and_range(
+    unzipped_fmu: Callable, v: int, model: str, name: str, value: float, rule: str
+) -> None:
     with Instance(unzipped_fmu(model, v)) as f:
         good = f.var[name].start
         # accepted while instantiated (ranges are checked as a whole at the end of initialization) ...
@@ -210,11 +235,14 @@ def test_singular_external_inertia_is_an_error_not_a_nan(unzipped_fmu: Callable,
 
 
 @pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
-@pytest.mark.parametrize("name,value,message", [
-    ("friction_scale", -1.0, "friction_scale = -1 is invalid: friction_scale must be finite and >= 0"),
-    ("disturbance_amplitude", -0.1, "disturbance_amplitude must be finite and >= 0"),
-    ("disturbance_frequency", 0.0, "disturbance_frequency must be finite and > 0"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "name,value,message",
+    [
+        ("friction_scale", -1.0, "friction_scale = -1 is invalid: friction_scale must be finite and >= 0"),
+        ("disturbance_amplitude", -0.1, "disturbance_amplitude must be finite and >= 0"),
+        ("disturbance_frequency", 0.0, "disturbance_frequency must be finite and > 0"),
+    ],
+)
 def test_plant_refuses_invalid_49_scales(unzipped_fmu: Callable, v: int, name: str, value: float, message: str) -> None:
     with Instance(unzipped_fmu("plant", v)) as f:
         assert f.set([name], [value]) == OK  # checked when initialization ends
@@ -225,20 +253,35 @@ def test_plant_refuses_invalid_49_scales(unzipped_fmu: Callable, v: int, name: s
 
 # ---- no allocation in the step loop ----------------------------------------------
 
+
 @pytest.mark.parametrize("model,v", ALL, ids=IDS)
-def test_no_memory_is_allocated_in_the_set_get_dostep_cycle(fmu_paths: dict, model: str, v: int, tmp_path: Path) -> None:
+def test_no_memory_is_allocated_in_the_set_get_dostep_cycle(
+    fmu_paths: dict, model: str, v: int, tmp_path: Path
+) -> None:
     md = read_model_description(str(fmu_paths[model, v]))
     vr = {x.name: x.valueReference for x in md.modelVariables}
     names_in = ["q[1]", "q[2]", "qdot[1]", "qdot[2]"] if model == "controller" else ["tau[1]", "tau[2]"]
-    names_out = ["tau[1]", "tau[2]", "s[1]", "z[2]"] if model == "controller" else ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
+    names_out = (
+        ["tau[1]", "tau[2]", "s[1]", "z[2]"] if model == "controller" else ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
+    )
     exe = ensure_built().tests_dir / "ntsmc_alloc_probe"  # fmu_src/tests/alloc_probe.c, built by CMake
     assert exe.is_file(), f"{exe} is missing: the build makes it on Linux hosts"
     with zipfile.ZipFile(fmu_paths[model, v]) as z:
         z.extractall(tmp_path / "fmu")
     so = tmp_path / "fmu" / "binaries" / PLATFORM_DIR[v] / f"{md.coSimulation.modelIdentifier}.so"  # the host's
     token = md.guid if v == 2 else md.instantiationToken
-    proc = subprocess.run([str(exe), str(v), str(so), token, ",".join(str(vr[n]) for n in names_in),
-                           ",".join(str(vr[n]) for n in names_out)], capture_output=True, text=True)
+    proc = subprocess.run(
+        [
+            str(exe),
+            str(v),
+            str(so),
+            token,
+            ",".join(str(vr[n]) for n in names_in),
+            ",".join(str(vr[n]) for n in names_out),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 0, proc.stderr
     setup_calls, calls, failed = map(int, proc.stdout.split())
     assert failed == 0
@@ -275,5 +318,3 @@ def test_log_categories_are_declared_and_honoured(fmu_paths: dict, unzipped_fmu:
         n0 = len(f.messages)
         assert f.do_step(1.0, TS) == ERROR and f.terminate() == OK  # an error and an event, both silent
         assert len(f.messages) == n0
-
-

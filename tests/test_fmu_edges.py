@@ -18,19 +18,49 @@ from ntsmc import gains
 from ntsmc.fmu import LAW_INDEX, Slave, locate
 from verification.conformance import start_values
 
-INPUTS = ["q[1]", "q[2]", "qdot[1]", "qdot[2]", "q_d[1]", "q_d[2]", "qdot_d[1]", "qdot_d[2]", "qddot_d[1]",
-          "qddot_d[2]", "M0[1,1]", "M0[1,2]", "M0[2,1]", "M0[2,2]", "h0[1]", "h0[2]"]  # fmt: skip
+INPUTS = [
+    "q[1]",
+    "q[2]",
+    "qdot[1]",
+    "qdot[2]",
+    "q_d[1]",
+    "q_d[2]",
+    "qdot_d[1]",
+    "qdot_d[2]",
+    "qddot_d[1]",
+    "qddot_d[2]",
+    "M0[1,1]",
+    "M0[1,2]",
+    "M0[2,1]",
+    "M0[2,2]",
+    "h0[1]",
+    "h0[2]",
+]
 
 # ST-NTSMC with round gains: β₁ = β₂ = 1, α = ½, λ = 1, k₂ = 2; external reference q_d = 0 and model M₀ = I, h₀ = 0
-ST_GAINS = {"beta1[1]": 1.0, "beta1[2]": 1.0, "beta2[1]": 1.0, "beta2[2]": 1.0, "alpha": 0.5, "lambda": 1.0,
-            "k1": 3.0, "k2": 2.0}  # fmt: skip
+ST_GAINS = {
+    "beta1[1]": 1.0,
+    "beta1[2]": 1.0,
+    "beta2[1]": 1.0,
+    "beta2[2]": 1.0,
+    "alpha": 0.5,
+    "lambda": 1.0,
+    "k1": 3.0,
+    "k2": 2.0,
+}
 H = 0.1  # s, the communication step
 
 
 def _controller(fmi: int, law: str, gains_: dict[str, float], name: str) -> Slave:
     sl = Slave(locate("controller", fmi), name)
-    sl.set_start({"law": LAW_INDEX[law], "use_external_reference": True, "use_external_model": True,
-                  **start_values(sl.vr, gains_)})  # fmt: skip
+    sl.set_start(
+        {
+            "law": LAW_INDEX[law],
+            "use_external_reference": True,
+            "use_external_model": True,
+            **start_values(sl.vr, gains_),
+        }
+    )
     sl.initialize(0.0)
     return sl
 
@@ -64,8 +94,9 @@ def test_dostep_advances_z_with_the_sign_of_s_at_the_start_of_the_step(fmi: int,
             assert sl.get(["z[1]", "z[2]"]) == pytest.approx(list(z_expected), abs=1e-15)
 
 
-def _tau(sl: Slave, M0: tuple[float, float, float, float], h0: tuple[float, float],
-         qddot_d: tuple[float, float]) -> list[float]:
+def _tau(
+    sl: Slave, M0: tuple[float, float, float, float], h0: tuple[float, float], qddot_d: tuple[float, float]
+) -> list[float]:
     v = _state((0.0, 0.0), (0.0, 0.0))
     v.update(dict(zip(["M0[1,1]", "M0[1,2]", "M0[2,1]", "M0[2,2]"], M0)))
     v.update({"h0[1]": h0[0], "h0[2]": h0[1], "qddot_d[1]": qddot_d[0], "qddot_d[2]": qddot_d[1]})
@@ -73,8 +104,16 @@ def _tau(sl: Slave, M0: tuple[float, float, float, float], h0: tuple[float, floa
     return sl.get(["tau[1]", "tau[2]"])
 
 
-CTSMC_GAINS = {"beta[1]": 10.0, "beta[2]": 10.0, "eta1[1]": 25.0, "eta1[2]": 25.0, "eta2[1]": 45.0, "eta2[2]": 45.0,
-               "gamma": 1.5, "phi": 0.3}  # fmt: skip
+CTSMC_GAINS = {
+    "beta[1]": 10.0,
+    "beta[2]": 10.0,
+    "eta1[1]": 25.0,
+    "eta1[2]": 25.0,
+    "eta2[1]": 45.0,
+    "eta2[2]": 45.0,
+    "gamma": 1.5,
+    "phi": 0.3,
+}
 
 
 @pytest.mark.parametrize("law,gains_", [("st-ntsmc", ST_GAINS), ("c-tsmc", CTSMC_GAINS)], ids=["st-ntsmc", "c-tsmc"])
@@ -91,8 +130,11 @@ def test_an_ill_conditioned_nominal_inertia_is_valid_and_solved_exactly(fmi: int
         assert tau == [3.25, 3.25 + 1.75 * eps]
 
 
-@pytest.mark.parametrize("M0", [(1.0, 1.0, 1.0, 1.0), (1.0, 1.0, 1.0, 1.0 + 2.0**-48), (0.0, 0.0, 0.0, 0.0),
-                                (1e300, 1e300, 1e300, 1e300)], ids=["det-0", "det-ratio-1.8e-15", "zero", "overflow"])
+@pytest.mark.parametrize(
+    "M0",
+    [(1.0, 1.0, 1.0, 1.0), (1.0, 1.0, 1.0, 1.0 + 2.0**-48), (0.0, 0.0, 0.0, 0.0), (1e300, 1e300, 1e300, 1e300)],
+    ids=["det-0", "det-ratio-1.8e-15", "zero", "overflow"],
+)
 @pytest.mark.parametrize("fmi", [2, 3])
 def test_a_numerically_singular_nominal_inertia_is_refused(fmi: int, M0: tuple[float, float, float, float]) -> None:
     # |det|/(|m₁₁m₂₂| + |m₁₂m₂₁|) = 2⁻⁴⁸/2 ≈ 1.8e-15 < 1e-14: refused, like an exactly singular M₀ and one whose
@@ -167,8 +209,9 @@ def test_the_guard_keeps_the_exact_formula_on_its_boundary() -> None:
     p = SurfaceParams.build(2, 1.0, 1.0, 0.5, 1.0, g)
     assert surface_A(0.0, eps, deps, p) == pytest.approx([-1.0, 0.0], abs=1e-6)
     assert surface(0.0, eps, deps, p) == pytest.approx([2.0 + g, 0.0], rel=1e-15)
-    s, A = _native_surface({"beta1": [1.0, 1.0], "beta2": [1.0, 1.0], "alpha": 0.5, "lambda": 1.0, "eps_guard": g},
-                           0.0, eps, deps)
+    s, A = _native_surface(
+        {"beta1": [1.0, 1.0], "beta2": [1.0, 1.0], "alpha": 0.5, "lambda": 1.0, "eps_guard": g}, 0.0, eps, deps
+    )
     assert A == pytest.approx([-1.0, 0.0], abs=1e-6)
     assert s == pytest.approx([2.0 + g, 0.0], rel=1e-15)
 

@@ -53,7 +53,7 @@ def test_fmu_archive_layout(fmu_paths: dict, model: str, v: int) -> None:
     assert f"binaries/{platform}/{ident}.so" in names
     assert "documentation/index.html" in names
     assert md.fmiVersion == f"{v}.0"
-    sources = {n[len("sources/"):] for n in names if n.startswith("sources/") and not n.endswith("/")}
+    sources = {n[len("sources/") :] for n in names if n.startswith("sources/") and not n.endswith("/")}
     if v == 3:
         assert "buildDescription.xml" in sources
     listed = set(source_files(md))
@@ -81,9 +81,24 @@ def test_sources_rebuild_an_identical_fmu(fmu_paths: dict, model: str, v: int, t
     cc = shutil.which("cc") or shutil.which("gcc")
     assert cc, "a C compiler is needed (the FMUs are built with one)"
     so = tmp_path / f"{ident}.so"
-    cmd = [cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-shared", "-fPIC",
-           f"-DFMI_VERSION={v}", f"-I{unz / 'sources'}", f"-I{fmi_include_dir()}",
-           *(str(unz / "sources" / f) for f in files), "-lm", "-o", str(so)]  # fmt: skip
+    cmd = [
+        cc,
+        "-std=c99",
+        "-O2",
+        "-Wall",
+        "-Wextra",
+        "-Wpedantic",
+        "-Werror",
+        "-shared",
+        "-fPIC",
+        f"-DFMI_VERSION={v}",
+        f"-I{unz / 'sources'}",
+        f"-I{fmi_include_dir()}",
+        *(str(unz / "sources" / f) for f in files),
+        "-lm",
+        "-o",
+        str(so),
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     platform = "linux64" if v == 2 else "x86_64-linux"
@@ -137,8 +152,10 @@ def test_every_variable_has_the_described_name_type_and_start(unzipped_fmu: Call
                 assert f.set([var.name], [math.nan]) == ERROR
                 msg = f.since(n0)
                 assert var.name in msg, (var.name, msg)
-                expect = {"independent": "independent", "output": "calculated output" if var.initial ==
-                          "calculated" else "must be finite"}.get(var.causality, "must be finite")  # fmt: skip
+                expect = {
+                    "independent": "independent",
+                    "output": "calculated output" if var.initial == "calculated" else "must be finite",
+                }.get(var.causality, "must be finite")
                 assert expect in msg, (var.name, msg)
             else:
                 wrong = "Int32" if kind == "Boolean" else "Boolean"
@@ -184,8 +201,19 @@ def test_certificate_issue_date_is_read_back(fmu_paths: dict, tmp_path: Path) ->
 def test_cli_fmu_info_lists_variables_defaults_and_units(fmu_paths: dict) -> None:
     res = CliRunner().invoke(main, ["fmu", "info", str(fmu_paths["controller", 2])], env={"COLUMNS": "250"})
     assert res.exit_code == 0, res.output
-    for text in ("ntsmc_controller", "FMI 2.0", "beta1[1]", "12.0", "1/s", "tau[2]", "N.m", "lambda", "3.0",
-                 "canGetAndSetFMUstate=True", "logStatusError"):
+    for text in (
+        "ntsmc_controller",
+        "FMI 2.0",
+        "beta1[1]",
+        "12.0",
+        "1/s",
+        "tau[2]",
+        "N.m",
+        "lambda",
+        "3.0",
+        "canGetAndSetFMUstate=True",
+        "logStatusError",
+    ):
         assert text in res.output, text
     res = CliRunner().invoke(main, ["fmu", "info", str(fmu_paths["plant", 3])], env={"COLUMNS": "250"})
     assert res.exit_code == 0 and "h_max" in res.output and "0.0001" in res.output and "1.3" in res.output

@@ -38,8 +38,9 @@ def test_controller_outputs_are_the_core_law_at_the_inputs_just_set(unzipped_fmu
             t = k * TS
             q, qd = 1.0 + 0.3 * rng.standard_normal(2), rng.standard_normal(2)
             assert f.set(["q[1]", "q[2]", "qdot[1]", "qdot[2]"], [*q, *qd]) == OK
-            tau1, tau2, s1, s2, e1, e2, z1, z2 = f.real(["tau[1]", "tau[2]", "s[1]", "s[2]", "e[1]", "e[2]",
-                                                         "z[1]", "z[2]"])  # fmt: skip
+            tau1, tau2, s1, s2, e1, e2, z1, z2 = f.real(
+                ["tau[1]", "tau[2]", "s[1]", "s[2]", "e[1]", "e[2]", "z[1]", "z[2]"]
+            )
             xd, vd, ad = native.reference_eval(ref, t)
             M, C, G = native.arm_terms(arm, q, qd)
             u, s = native.control(law, None, t, q, qd, xd, vd, ad, M, C + G, z)
@@ -66,9 +67,26 @@ def test_external_reference_and_model_inputs_reproduce_the_built_in_ones(unzippe
             M, C, G = native.arm_terms(arm, x[:2], x[2:])
             for f in (a, b):
                 assert f.set(["q[1]", "q[2]", "qdot[1]", "qdot[2]"], list(x)) == OK
-            assert b.set(["q_d[1]", "q_d[2]", "qdot_d[1]", "qdot_d[2]", "qddot_d[1]", "qddot_d[2]",
-                          "M0[1,1]", "M0[1,2]", "M0[2,1]", "M0[2,2]", "h0[1]", "h0[2]"],
-                         [*xd, *vd, *ad, *M.ravel(), *(C + G)]) == OK  # fmt: skip
+            assert (
+                b.set(
+                    [
+                        "q_d[1]",
+                        "q_d[2]",
+                        "qdot_d[1]",
+                        "qdot_d[2]",
+                        "qddot_d[1]",
+                        "qddot_d[2]",
+                        "M0[1,1]",
+                        "M0[1,2]",
+                        "M0[2,1]",
+                        "M0[2,2]",
+                        "h0[1]",
+                        "h0[2]",
+                    ],
+                    [*xd, *vd, *ad, *M.ravel(), *(C + G)],
+                )
+                == OK
+            )
             ya, yb = a.real(names), b.real(names)
             np.testing.assert_allclose(yb, ya, rtol=1e-12, atol=1e-12)  # numpy's sine vs the C one: a few ulps
             assert a.do_step(t, TS) == OK and b.do_step(t, TS) == OK
@@ -139,8 +157,9 @@ SCALED_49 = {"friction_scale": 1.7, "disturbance_amplitude": 0.9, "disturbance_f
 @pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
 @pytest.mark.parametrize("terms", [PRINTED_49, SCALED_49], ids=["49-printed", "49-scaled"])
 @pytest.mark.parametrize("H,h_max,n", [(1e-4, 1e-4, 1), (1e-4, 1e-4 / 3, 3), (3e-4, 1e-4, 3), (1e-4, 3e-5, 4)])
-def test_plant_step_is_n_rk4_substeps_of_the_core(unzipped_fmu: Callable, v: int, terms: dict, H: float, h_max: float,
-                                                  n: int) -> None:  # fmt: skip
+def test_plant_step_is_n_rk4_substeps_of_the_core(
+    unzipped_fmu: Callable, v: int, terms: dict, H: float, h_max: float, n: int
+) -> None:
     arm = ArmParams()
     with Instance(unzipped_fmu("plant", v)) as f:
         assert f.set(["h_max", *terms], [h_max, *terms.values()]) == OK
@@ -152,8 +171,9 @@ def test_plant_step_is_n_rk4_substeps_of_the_core(unzipped_fmu: Callable, v: int
             tau = np.array([3.0 * math.sin(k), -2.0])
             assert f.set(["tau[1]", "tau[2]"], list(tau)) == OK
             assert f.do_step(k * H, H) == OK
-            lib.ntsmc_arm_rk4(ct.byref(native.arm_params(arm)), ct.byref(e), k * H, H, n, native._ptr(tau),
-                              native._ptr(x))  # fmt: skip
+            lib.ntsmc_arm_rk4(
+                ct.byref(native.arm_params(arm)), ct.byref(e), k * H, H, n, native._ptr(tau), native._ptr(x)
+            )
             assert f.real(["q[1]", "q[2]", "qdot[1]", "qdot[2]"]) == list(x)
 
 
@@ -168,14 +188,21 @@ def test_plant_step_after_a_49_change_is_the_cores(unzipped_fmu: Callable, v: in
         lib = native._lib()
         tau = np.array([1.0, -2.0])
         assert f.set(["tau[1]", "tau[2]"], list(tau)) == OK
-        steps = [PRINTED_49, PRINTED_49, SCALED_49, SCALED_49, {**SCALED_49, "disturbance_amplitude": 0.3},
-                 {**SCALED_49, "disturbance_frequency": 2.0}]  # k H + H == (k + 1) H for these k: the carry would hit
+        steps = [
+            PRINTED_49,
+            PRINTED_49,
+            SCALED_49,
+            SCALED_49,
+            {**SCALED_49, "disturbance_amplitude": 0.3},
+            {**SCALED_49, "disturbance_frequency": 2.0},
+        ]  # k H + H == (k + 1) H for these k: the carry would hit
         for k, terms in enumerate(steps):
             assert f.set(list(terms), list(terms.values())) == OK
             assert f.do_step(k * H, H) == OK
             e = native.terms49(True, True, **terms)
-            lib.ntsmc_arm_rk4(ct.byref(native.arm_params(arm)), ct.byref(e), k * H, H, 1, native._ptr(tau),
-                              native._ptr(x))
+            lib.ntsmc_arm_rk4(
+                ct.byref(native.arm_params(arm)), ct.byref(e), k * H, H, 1, native._ptr(tau), native._ptr(x)
+            )
             assert f.real(["q[1]", "q[2]", "qdot[1]", "qdot[2]"]) == list(x), k
 
 
@@ -194,5 +221,3 @@ def test_instances_share_no_state(unzipped_fmu: Callable, v: int) -> None:
                 assert f.set(["q[1]", "q[2]", "qdot[1]", "qdot[2]"], [*r.q[k], *r.qdot[k]]) == OK
                 assert f.real(["tau[1]", "tau[2]"]) == list(r.tau[k])
                 assert f.do_step(k * TS, TS) == OK
-
-

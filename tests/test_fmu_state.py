@@ -71,9 +71,7 @@ def test_fmu_state_of_another_model_is_refused(unzipped_fmu: Callable) -> None:
         st, own = c.get_state()
         st, cdata = c.serialize(own)
         n0 = len(c.messages)
-        assert c.deserialize(data + cdata[len(data):])[0] == ERROR  # right size, plant's header
+        assert c.deserialize(data + cdata[len(data) :])[0] == ERROR  # right size, plant's header
         assert "not a state of this FMU" in c.since(n0)
         p.free_state(s)
         c.free_state(own)
-
-

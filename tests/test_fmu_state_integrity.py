@@ -77,15 +77,15 @@ def ctrl(request: pytest.FixtureRequest, unzipped_fmu: Callable[[str, int], FMU]
 def _with_checksum(data: bytes) -> bytes:
     """The same bytes with a correct CRC-32: a patch made by someone who knows the format."""
     raw = bytearray(data)
-    raw[CHECKSUM_OFFSET:CHECKSUM_OFFSET + 4] = b"\0\0\0\0"
-    raw[CHECKSUM_OFFSET:CHECKSUM_OFFSET + 4] = struct.pack("<I", zlib.crc32(bytes(raw)))
+    raw[CHECKSUM_OFFSET : CHECKSUM_OFFSET + 4] = b"\0\0\0\0"
+    raw[CHECKSUM_OFFSET : CHECKSUM_OFFSET + 4] = struct.pack("<I", zlib.crc32(bytes(raw)))
     return bytes(raw)
 
 
 def _patch(data: bytes, old: float, new: float) -> bytes:
     at = data.find(struct.pack("<d", old))
     assert at > CHECKSUM_OFFSET and data.count(struct.pack("<d", old)) == 1, "the marked value must occur once"
-    return _with_checksum(data[:at] + struct.pack("<d", new) + data[at + 8:])
+    return _with_checksum(data[:at] + struct.pack("<d", new) + data[at + 8 :])
 
 
 def _refused(c: Controller, data: bytes, *words: str) -> None:
@@ -113,10 +113,10 @@ def test_one_flipped_byte_is_refused(ctrl: Controller) -> None:
     _refused(ctrl, bytes(data), "checksum")
 
 
-@pytest.mark.parametrize("value, words", [(-9.0, ("k1[1]", "must be finite and > 0")),
-                                          (math.nan, ("k1[1]", "finite"))])
-def test_a_patched_gain_is_refused_even_with_a_valid_checksum(ctrl: Controller, value: float,
-                                                             words: tuple[str, ...]) -> None:
+@pytest.mark.parametrize("value, words", [(-9.0, ("k1[1]", "must be finite and > 0")), (math.nan, ("k1[1]", "finite"))])
+def test_a_patched_gain_is_refused_even_with_a_valid_checksum(
+    ctrl: Controller, value: float, words: tuple[str, ...]
+) -> None:
     _refused(ctrl, _patch(ctrl.serialize(), MARK, value), *words)
 
 
@@ -137,5 +137,3 @@ def test_a_truncated_state_is_refused(ctrl: Controller) -> None:
     status, state = ctrl.inst.deserialize(data[:-8])
     assert status == ERROR and not state.value
     assert any("bytes" in m for m in ctrl.messages)
-
-

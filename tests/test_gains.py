@@ -74,7 +74,9 @@ def test_kappa_and_time_bound_by_hand() -> None:
     assert G.theorem9_kappa(K1, K2, 0.1) == pytest.approx(math.sqrt(lp[0]) * lq[0] / lp[1], rel=EXACT)
     assert G.theorem9_kappa(K1, K2, 0.1, sharp=True) == pytest.approx(lq[0] / math.sqrt(lp[1]), rel=EXACT)
     # ξ(0) = (1, 0): V(0) = P₁₁ = 50.5
-    assert G.theorem9_time_bound(1.0, 0.0, K1, K2, 0.1) == pytest.approx(2 * math.sqrt(50.5) / G.theorem9_kappa(K1, K2, 0.1), rel=EXACT)
+    assert G.theorem9_time_bound(1.0, 0.0, K1, K2, 0.1) == pytest.approx(
+        2 * math.sqrt(50.5) / G.theorem9_kappa(K1, K2, 0.1), rel=EXACT
+    )
     assert G.theorem9_time_bound(1.0, 0.0, K1, K2, 0.3) == math.inf  # (34) fails: no bound
 
 
@@ -130,7 +132,11 @@ def test_lipschitz_delta2_max_by_hand() -> None:
 def test_lipschitz_exact_is_weaker_and_on_its_boundary() -> None:
     d2 = G.delta2_max_exact(K1, K2)
     assert d2 == pytest.approx(4.5, rel=1e-12)  # k₂ = δ₂ + 2δ₂²/k₁²: 40.5(5 − δ₂) = δ₂²
-    assert G.lipschitz_exact_min_eig(K1, K2, 0.0, d2 * (1 - 1e-9)) > 0 > G.lipschitz_exact_min_eig(K1, K2, 0.0, d2 * (1 + 1e-9))
+    assert (
+        G.lipschitz_exact_min_eig(K1, K2, 0.0, d2 * (1 - 1e-9))
+        > 0
+        > G.lipschitz_exact_min_eig(K1, K2, 0.0, d2 * (1 + 1e-9))
+    )
     assert d2 > G.delta2_max_lipschitz(K1, K2)
 
 
@@ -172,12 +178,14 @@ def test_recommend_lipschitz_passes(d1: float, d2: float) -> None:
         (lambda: G.evaluate({}), "no condition can be evaluated"),
         (lambda: G.evaluate({"k1": 9, "k2": 5}), "no condition can be evaluated"),
         (lambda: G.evaluate({"k1": [9, 9, 9], "k2": 5, "delta": 0.2}, joints=2), "k1 has 3 values; give one or 2"),
-        (lambda: G.evaluate({"k1": 9, "k2": 5, "alpha": 0.3, "beta1": 12, "lambda": 3}, require=["34"]),
-         "theorem9-34 needs k1, k2 and delta"),
+        (
+            lambda: G.evaluate({"k1": 9, "k2": 5, "alpha": 0.3, "beta1": 12, "lambda": 3}, require=["34"]),
+            "theorem9-34 needs k1, k2 and delta",
+        ),
         (lambda: G.evaluate({"k1": 9, "k2": 1e308, "delta": 1e-308}), "not a finite number"),
     ],
 )
-def test_bad_values_name_the_parameter(call, name: str) -> None:  # type: ignore[no-untyped-def]
+def test_bad_values_name_the_parameter(call, name: str) -> None:
     with pytest.raises(ValueError, match=name):
         call()
 
@@ -204,15 +212,20 @@ def test_check_exit_codes() -> None:
     assert run("check")[0] == 2
 
 
-@pytest.mark.parametrize("args, culprit", [
-    (("--k1", "9", "--k2", "5"), "no condition can be evaluated"),  # a gate that checks nothing must not pass
-    (("--eta", "15"), "no condition can be evaluated"),
-    (("--k1", "9,9,9", "--k2", "5", "--delta", "0.2"), "k1 has 3 values"),
-    (("--k2", "1e308", "--k1", "9", "--delta", "1e-308"), "not a finite number"),
-    (("--k1", "9", "--k2", "5", "--alpha", "0.3", "--beta1", "12", "--lambda", "3", "--require", "34"),
-     "theorem9-34 needs k1, k2 and delta"),
-    (("--k1", "9", "--k2", "5", "--delta", "0.2", "--require", "pid"), "unknown condition 'pid'"),
-])
+@pytest.mark.parametrize(
+    "args, culprit",
+    [
+        (("--k1", "9", "--k2", "5"), "no condition can be evaluated"),  # a gate that checks nothing must not pass
+        (("--eta", "15"), "no condition can be evaluated"),
+        (("--k1", "9,9,9", "--k2", "5", "--delta", "0.2"), "k1 has 3 values"),
+        (("--k2", "1e308", "--k1", "9", "--delta", "1e-308"), "not a finite number"),
+        (
+            ("--k1", "9", "--k2", "5", "--alpha", "0.3", "--beta1", "12", "--lambda", "3", "--require", "34"),
+            "theorem9-34 needs k1, k2 and delta",
+        ),
+        (("--k1", "9", "--k2", "5", "--delta", "0.2", "--require", "pid"), "unknown condition 'pid'"),
+    ],
+)
 def test_check_refuses_inputs_that_certify_nothing(args: tuple[str, ...], culprit: str) -> None:
     code, out = run("check", *args)
     assert code == 2 and culprit in out and "Traceback" not in out
@@ -223,20 +236,43 @@ def test_check_require_passes_when_the_condition_is_evaluated() -> None:
 
 
 def test_check_json_and_per_joint_flags() -> None:
-    code, out = run("check", "--k1", "9", "--k2", "5", "--delta", "0.1,0.3", "--alpha", "0.3", "--beta1", "12,6",
-                    "--lambda", "3", "--eta", "15", "--dbar", "2", "--delta2", "1", "--json")  # fmt: skip
+    code, out = run(
+        "check",
+        "--k1",
+        "9",
+        "--k2",
+        "5",
+        "--delta",
+        "0.1,0.3",
+        "--alpha",
+        "0.3",
+        "--beta1",
+        "12,6",
+        "--lambda",
+        "3",
+        "--eta",
+        "15",
+        "--dbar",
+        "2",
+        "--delta2",
+        "1",
+        "--json",
+    )
     assert code == 1
     r = json.loads(out)
     by_id = {c["id"]: c for c in r["conditions"]}
     assert set(by_id) == {"theorem9-34", "theorem4", "theorem7", "lipschitz"}
-    assert by_id["theorem9-34"]["margin"] == [pytest.approx(DELTA_MAX_TABLE1 - 0.1), pytest.approx(DELTA_MAX_TABLE1 - 0.3)]
+    assert by_id["theorem9-34"]["margin"] == [
+        pytest.approx(DELTA_MAX_TABLE1 - 0.1),
+        pytest.approx(DELTA_MAX_TABLE1 - 0.3),
+    ]
     assert by_id["theorem4"]["margin"] == [pytest.approx(2 * 0.3 * 6 - 3)]  # λmin(β1) = 6
     assert not r["passed"]
 
 
-def test_check_from_toml_json_and_flag_override(tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_check_from_toml_json_and_flag_override(tmp_path) -> None:
     toml = tmp_path / "g.toml"
-    toml.write_text('k1 = 9.0\nk2 = 5.0\ndelta = 0.3\nbeta1 = [12.0, 12.0]\nalpha = 0.3\nlambda = 3.0\n')
+    toml.write_text("k1 = 9.0\nk2 = 5.0\ndelta = 0.3\nbeta1 = [12.0, 12.0]\nalpha = 0.3\nlambda = 3.0\n")
     assert run("check", "--from", str(toml))[0] == 1
     assert run("check", "--from", str(toml), "--delta", "0.2")[0] == 0  # the flag wins
     js = tmp_path / "g.json"
@@ -263,10 +299,9 @@ def test_check_from_the_controller_fmu() -> None:
     assert code == 0
 
 
-def test_check_from_a_simulate_config_reads_its_gains_table(tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_check_from_a_simulate_config_reads_its_gains_table(tmp_path) -> None:
     cfg = tmp_path / "run.toml"
-    cfg.write_text('[gains]\nk1 = [9.0, 8.5]\nk2 = 5.0\neps_guard = 1e-9\n[bounds]\ndelta = 0.2\n'
-                   '[scenario]\nT = 2.0\n')
+    cfg.write_text("[gains]\nk1 = [9.0, 8.5]\nk2 = 5.0\neps_guard = 1e-9\n[bounds]\ndelta = 0.2\n[scenario]\nT = 2.0\n")
     code, out = run("check", "--from", str(cfg), "--json")
     assert code == 0, out
     assert json.loads(out)["inputs"] == {"k1": [9.0, 8.5], "k2": 5.0, "delta": 0.2}

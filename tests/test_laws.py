@@ -20,7 +20,7 @@ IDENTITY = 1e-9  # closed-loop identities: cancellation of terms up to ~1e3 in s
 def p1(**kw: float) -> SurfaceParams:
     base = dict(beta1=2.0, beta2=3.0, alpha=0.5, lam=1.0, eps_guard=1e-9)
     base.update(kw)
-    return SurfaceParams.build(1, **base)  # type: ignore[arg-type]
+    return SurfaceParams.build(1, **base)
 
 
 class TestSurface:
@@ -48,8 +48,9 @@ class TestSurface:
     def test_A_is_the_time_derivative(self, alpha: float) -> None:
         """ṡ = ε̈ + β₁ε̇ + β₂A (23), against a central difference along ε(t) = ε₀ + ε̇₀t + ½ε̈t²."""
         rng = np.random.default_rng(SEED)
-        p = SurfaceParams.build(3, beta1=rng.uniform(1, 5, 3), beta2=rng.uniform(1, 5, 3), alpha=alpha, lam=2.0,
-                                eps_guard=1e-9)  # fmt: skip
+        p = SurfaceParams.build(
+            3, beta1=rng.uniform(1, 5, 3), beta2=rng.uniform(1, 5, 3), alpha=alpha, lam=2.0, eps_guard=1e-9
+        )
         for _ in range(20):
             e0, v0, a0 = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
             t0, h = rng.uniform(0, 2), 1e-5
@@ -108,7 +109,7 @@ class TestLawsByHand:
 
     @pytest.mark.parametrize("switching,psi", [("sign", 1.0), ("sat", 0.5), ("smooth", 1.0 / 3.0)])
     def test_ntsmc(self, switching: str, psi: float) -> None:
-        law = NTSMC(self.model, eta=4.0, switching=switching, boundary_layer=10.0, **self.surf)  # type: ignore[arg-type]
+        law = NTSMC(self.model, eta=4.0, switching=switching, boundary_layer=10.0, **self.surf)
         u, s = law.control(*self.args)
         assert u == pytest.approx([-(-3.5 + 4.0 * psi) / 2.0], abs=EXACT)
         assert law.z_update(0.1, s, np.array([0.25])) == pytest.approx([0.25], abs=0)
@@ -125,15 +126,23 @@ class TestLawsByHand:
         np.testing.assert_allclose(law.psi(np.array([3.0, 4.0])), [0.5, 2.0 / 3.0], rtol=EXACT)
 
 
-def _random_arm_point(rng: np.random.Generator) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    return (float(rng.uniform(0, 3)), rng.uniform(-np.pi, np.pi, 2), rng.uniform(-3, 3, 2),
-            rng.uniform(-np.pi, np.pi, 2), rng.uniform(-3, 3, 2), rng.uniform(-3, 3, 2))  # fmt: skip
+def _random_arm_point(
+    rng: np.random.Generator,
+) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    return (
+        float(rng.uniform(0, 3)),
+        rng.uniform(-np.pi, np.pi, 2),
+        rng.uniform(-3, 3, 2),
+        rng.uniform(-np.pi, np.pi, 2),
+        rng.uniform(-3, 3, 2),
+        rng.uniform(-3, 3, 2),
+    )
 
 
 class TestClosedLoops:
     """Substitute the law into the true arm (47) and compare ṡ with the claimed closed loops."""
 
-    def _sdot_and_d(self, law, t, q, qd, xd, vd, ad, z):  # type: ignore[no-untyped-def]
+    def _sdot_and_d(self, law, t, q, qd, xd, vd, ad, z):
         plant = ArmPlant(ArmParams(), friction=True, disturbance=True)
         u, s = law.control(t, q, qd, xd, vd, ad, z)
         qdd = plant.accel(t, q, qd, u)
@@ -158,8 +167,9 @@ class TestClosedLoops:
             t, q, qd, xd, vd, ad = _random_arm_point(rng)
             z = rng.normal(size=2)
             sdot, s, d = self._sdot_and_d(law, t, q, qd, xd, vd, ad, z)
-            np.testing.assert_allclose(sdot, -law.k1 * np.sqrt(np.abs(s)) * np.sign(s) + z + d,
-                                       atol=IDENTITY, rtol=IDENTITY)  # fmt: skip
+            np.testing.assert_allclose(
+                sdot, -law.k1 * np.sqrt(np.abs(s)) * np.sign(s) + z + d, atol=IDENTITY, rtol=IDENTITY
+            )
 
     def test_c_tsmc_is_52_for_the_arm(self) -> None:
         """The generic form used by CTSMC equals the printed (52) when f, b come from the arm."""
@@ -172,8 +182,7 @@ class TestClosedLoops:
             de = qd - vd
             sig = lambda x, a: np.abs(x) ** a * np.sign(x)  # noqa: E731
             s52 = (q - xd) + 10.0 * sig(de, 1.5)
-            tau52 = (C0 + G0 + M0 @ ad - M0 @ (sig(de, 0.5) / (10.0 * 1.5))
-                     - M0 @ (25.0 * s52 + 45.0 * sig(s52, 0.3)))  # fmt: skip
+            tau52 = C0 + G0 + M0 @ ad - M0 @ (sig(de, 0.5) / (10.0 * 1.5)) - M0 @ (25.0 * s52 + 45.0 * sig(s52, 0.3))
             np.testing.assert_allclose(s, s52, atol=IDENTITY)
             np.testing.assert_allclose(u, tau52, atol=IDENTITY, rtol=IDENTITY)
 
@@ -182,21 +191,35 @@ class TestValidation:
     @pytest.mark.parametrize(
         "kwargs,name",
         [
-            ({"alpha": 0.0}, "alpha"), ({"alpha": 1.0}, "alpha"), ({"alpha": float("nan")}, "alpha"),
-            ({"lam": 0.0}, "lam"), ({"lam": -1.0}, "lam"), ({"beta1": 0.0}, "beta1"), ({"beta2": -2.0}, "beta2"),
-            ({"k1": 0.0}, "k1"), ({"k2": -5.0}, "k2"), ({"beta1": [1.0, 2.0, 3.0]}, "beta1"),
+            ({"alpha": 0.0}, "alpha"),
+            ({"alpha": 1.0}, "alpha"),
+            ({"alpha": float("nan")}, "alpha"),
+            ({"lam": 0.0}, "lam"),
+            ({"lam": -1.0}, "lam"),
+            ({"beta1": 0.0}, "beta1"),
+            ({"beta2": -2.0}, "beta2"),
+            ({"k1": 0.0}, "k1"),
+            ({"k2": -5.0}, "k2"),
+            ({"beta1": [1.0, 2.0, 3.0]}, "beta1"),
             ({"eps_guard": 0.0}, "eps_guard"),
         ],
-    )  # fmt: skip
+    )
     def test_st_ntsmc_rejects(self, kwargs: dict, name: str) -> None:
         with pytest.raises(ValueError, match=name):
             STNTSMC(TwoLinkArm(), **kwargs)
 
     @pytest.mark.parametrize(
         "kwargs,name",
-        [({"gamma": 1.0}, "gamma"), ({"gamma": 2.0}, "gamma"), ({"phi": 1.0}, "phi"), ({"phi": 0.0}, "phi"),
-         ({"beta": 0.0}, "beta"), ({"eta1": -1.0}, "eta1"), ({"eta2": [1.0]*3}, "eta2")],
-    )  # fmt: skip
+        [
+            ({"gamma": 1.0}, "gamma"),
+            ({"gamma": 2.0}, "gamma"),
+            ({"phi": 1.0}, "phi"),
+            ({"phi": 0.0}, "phi"),
+            ({"beta": 0.0}, "beta"),
+            ({"eta1": -1.0}, "eta1"),
+            ({"eta2": [1.0] * 3}, "eta2"),
+        ],
+    )
     def test_c_tsmc_rejects(self, kwargs: dict, name: str) -> None:
         with pytest.raises(ValueError, match=name):
             CTSMC(TwoLinkArm(), **kwargs)
@@ -207,7 +230,7 @@ class TestValidation:
         with pytest.raises(ValueError, match="boundary_layer"):
             NTSMC(TwoLinkArm(), boundary_layer=0.0)
         with pytest.raises(ValueError, match="switching"):
-            NTSMC(TwoLinkArm(), switching="tanh")  # type: ignore[arg-type]
+            NTSMC(TwoLinkArm(), switching="tanh")
 
     def test_message_names_the_range(self) -> None:
         with pytest.raises(ValueError, match=r"alpha must be in \(0, 1\)"):

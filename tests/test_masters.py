@@ -47,7 +47,7 @@ T_LOOP = 2.0
 
 
 def _ntsmc_jacobi(law: str, fmi: int, sc: object, tr: object, step_sizes: object = None) -> object:
-    return cosimulate(law, fmi, sc, coupling="jacobi", time_points=tr.t, step_sizes=step_sizes)  # type: ignore[attr-defined]
+    return cosimulate(law, fmi, sc, coupling="jacobi", time_points=tr.t, step_sizes=step_sizes)
 
 
 @pytest.mark.parametrize("law", LAW_NAMES)
@@ -108,8 +108,10 @@ def test_libcosim_fmil_warns_only_about_the_time_variable(libcosim, capfd) -> No
     md_lines = {m: zipfile.ZipFile(locate(m, 2)).read("modelDescription.xml").decode().splitlines() for m in MODELS}
     for line in _fmil_errors(text):
         # the element FMIL flags is the <Real> of a ScalarVariable named "time", in one of the two FMUs
-        assert any(line >= 2 and 'name="time"' in ls[line - 2] and "causality=\"independent\"" in ls[line - 2]
-                   for ls in md_lines.values()), line  # fmt: skip
+        assert any(
+            line >= 2 and 'name="time"' in ls[line - 2] and 'causality="independent"' in ls[line - 2]
+            for ls in md_lines.values()
+        ), line
 
 
 _LIBCOSIM_FMI3 = """
@@ -133,8 +135,12 @@ def test_libcosim_0_0_6_cannot_load_fmi3_fmus(libcosim) -> None:
     import libcosimpy
 
     version = getattr(libcosimpy, "__version__", None) or importlib.metadata.version("libcosimpy")
-    proc = subprocess.run([sys.executable, "-c", _LIBCOSIM_FMI3, str(locate("controller", 3)), str(locate("plant", 3))],
-                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-c", _LIBCOSIM_FMI3, str(locate("controller", 3)), str(locate("plant", 3))],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert version == "0.0.6", f"libcosimpy {version}: check whether it loads FMI 3.0 and add the FMI 3 loop"
     assert proc.returncode != 0 and "steps" not in proc.stdout, (proc.returncode, proc.stdout[-500:])
 

@@ -51,8 +51,10 @@ TAIL = 4000  # characters of a failing tool's output shown in the assertion
 def _require(tool: str, package: str) -> str:
     path = shutil.which(tool)
     if path is None:
-        pytest.fail(f"{tool} is required for the memory tests and was not found on PATH: "
-                    f"install it (Debian: apt-get install {package})")  # fmt: skip
+        pytest.fail(
+            f"{tool} is required for the memory tests and was not found on PATH: "
+            f"install it (Debian: apt-get install {package})"
+        )
     return path
 
 
@@ -66,16 +68,24 @@ def _headers() -> Path:
 def _sources(model: str, fmi: int) -> tuple[list[str], list[str]]:
     """(the FMU's C sources, its include flags), as fmu_src/fmus.cmake compiles them."""
     folder = SRC / MODELS[model]
-    sources = [SRC / "fmi" / f"fmi{fmi}Functions.c", SRC / "fmi" / "cosimulation.c", folder / "model.c",
-               SRC / "core" / "ntsmc_core.c"]  # fmt: skip
+    sources = [
+        SRC / "fmi" / f"fmi{fmi}Functions.c",
+        SRC / "fmi" / "cosimulation.c",
+        folder / "model.c",
+        SRC / "core" / "ntsmc_core.c",
+    ]
     includes = [f"-I{p}" for p in (folder, SRC / "fmi", SRC / "core", _headers())]
     return [str(s) for s in sources], includes + [f"-DFMI_VERSION={fmi}"]
 
 
-def _run(cmd: list[str], what: str, env: dict[str, str] | None = None, timeout: float = 600) -> subprocess.CompletedProcess[str]:
+def _run(
+    cmd: list[str], what: str, env: dict[str, str] | None = None, timeout: float = 600
+) -> subprocess.CompletedProcess[str]:
     proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, timeout=timeout)
-    assert proc.returncode == 0, (f"{what} exited with {proc.returncode}\n$ {' '.join(cmd)}\n"
-                                  f"--- stdout\n{proc.stdout[-TAIL:]}\n--- stderr\n{proc.stderr[-TAIL:]}")  # fmt: skip
+    assert proc.returncode == 0, (
+        f"{what} exited with {proc.returncode}\n$ {' '.join(cmd)}\n"
+        f"--- stdout\n{proc.stdout[-TAIL:]}\n--- stderr\n{proc.stderr[-TAIL:]}"
+    )
     return proc
 
 
@@ -109,9 +119,19 @@ def test_cycle_loop_under_asan_and_ubsan(work: Path, model: str, fmi: int) -> No
 def test_cycle_loop_under_valgrind(work: Path, model: str, fmi: int) -> None:
     valgrind = _require("valgrind", "valgrind")
     exe = _compile_driver(work / f"cycle_{model}{fmi}", model, fmi, DEBUG)
-    proc = _run([valgrind, "--leak-check=full", "--error-exitcode=1", "--errors-for-leak-kinds=all",
-                 "--show-leak-kinds=all", "--track-origins=yes", str(exe), str(CYCLES)],
-                f"valgrind {exe.name}")  # fmt: skip
+    proc = _run(
+        [
+            valgrind,
+            "--leak-check=full",
+            "--error-exitcode=1",
+            "--errors-for-leak-kinds=all",
+            "--show-leak-kinds=all",
+            "--track-origins=yes",
+            str(exe),
+            str(CYCLES),
+        ],
+        f"valgrind {exe.name}",
+    )
     assert "ERROR SUMMARY: 0 errors" in proc.stderr, proc.stderr[-TAIL:]
     assert "All heap blocks were freed -- no leaks are possible" in proc.stderr, proc.stderr[-TAIL:]
     _check_summary(proc, model, fmi)
@@ -121,8 +141,10 @@ def _asan_runtime() -> str:
     gcc = _require("gcc", "gcc")
     lib = subprocess.run([gcc, "-print-file-name=libasan.so"], stdout=subprocess.PIPE, text=True).stdout.strip()
     if not lib or not Path(lib).is_file():
-        pytest.fail(f"gcc's AddressSanitizer runtime libasan.so was not found ({lib!r}): "
-                    "install it (Debian: apt-get install libasan8, which comes with gcc 12)")  # fmt: skip
+        pytest.fail(
+            f"gcc's AddressSanitizer runtime libasan.so was not found ({lib!r}): "
+            "install it (Debian: apt-get install libasan8, which comes with gcc 12)"
+        )
     return str(Path(lib).resolve())
 
 
@@ -139,9 +161,13 @@ def _sanitized_fmus(dest: Path) -> Path:
             assert len(binaries) == 1, f"{name}.fmu: expected one Linux binary, found {binaries}"
             so = dest / f"{name}.so"
             sources, includes = _sources(model, fmi)
-            _run([gcc, *WARNINGS, *DEBUG, *SANITIZE, "-shared", "-fPIC", *includes, *sources, "-o", str(so), "-lm"],
-                 f"compiling the sanitized {name}")  # fmt: skip
-            assert b"__asan_init" in so.read_bytes() and b"__ubsan_handle" in so.read_bytes(), f"{so} is not instrumented"
+            _run(
+                [gcc, *WARNINGS, *DEBUG, *SANITIZE, "-shared", "-fPIC", *includes, *sources, "-o", str(so), "-lm"],
+                f"compiling the sanitized {name}",
+            )
+            assert b"__asan_init" in so.read_bytes() and b"__ubsan_handle" in so.read_bytes(), (
+                f"{so} is not instrumented"
+            )
             with zipfile.ZipFile(dest / f"{name}.fmu", "w", zipfile.ZIP_DEFLATED) as zout:
                 for item in zin.infolist():
                     data = so.read_bytes() if item.filename == binaries[0] else zin.read(item.filename)
@@ -154,13 +180,33 @@ def test_stateful_machines_on_sanitized_binaries(work: Path) -> None:
     # pytest captures fd 2 in the child, and a sanitizer report ends the process: reports go to files
     logs = work / "sanitizer_logs"
     logs.mkdir(exist_ok=True)
-    env = dict(os.environ, LD_PRELOAD=_asan_runtime(), NTSMC_STATEFUL_FMU_DIR=str(fmus),
-               ASAN_OPTIONS=f"detect_leaks=0:halt_on_error=1:log_path={logs}/asan",
-               UBSAN_OPTIONS=f"{UBSAN_OPTIONS}:log_path={logs}/ubsan")  # fmt: skip
-    proc = subprocess.run([sys.executable, "-m", "pytest", str(REPO / "tests" / "test_fmi_stateful.py"), "-q", "-p",
-                           "no:cacheprovider", "-x"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                          env=env, timeout=600)  # fmt: skip
+    env = dict(
+        os.environ,
+        LD_PRELOAD=_asan_runtime(),
+        NTSMC_STATEFUL_FMU_DIR=str(fmus),
+        ASAN_OPTIONS=f"detect_leaks=0:halt_on_error=1:log_path={logs}/asan",
+        UBSAN_OPTIONS=f"{UBSAN_OPTIONS}:log_path={logs}/ubsan",
+    )
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            str(REPO / "tests" / "test_fmi_stateful.py"),
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "-x",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        timeout=600,
+    )
     reports = "".join(p.read_text(errors="replace") for p in sorted(logs.iterdir()))
     assert not reports, f"sanitizer reports from the stateful tests:\n{reports[-TAIL:]}"
-    assert proc.returncode == 0, f"the stateful tests on sanitized FMUs failed:\n{proc.stdout[-TAIL:]}{proc.stderr[-TAIL:]}"
+    assert proc.returncode == 0, (
+        f"the stateful tests on sanitized FMUs failed:\n{proc.stdout[-TAIL:]}{proc.stderr[-TAIL:]}"
+    )
     assert re.search(r"\b4 passed\b", proc.stdout), proc.stdout[-TAIL:]

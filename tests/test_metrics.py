@@ -16,8 +16,16 @@ QUAD = 1e-6  # trapezoidal rule on 1e-3 s samples of smooth signals: error O(h²
 def _result(t: np.ndarray, e: np.ndarray, tau: np.ndarray, s: np.ndarray | None = None) -> SimulationResult:
     col = lambda x: x[:, None]  # noqa: E731
     s = e if s is None else s
-    return SimulationResult(t=t, q=col(e), qdot=col(np.gradient(e, t)), e=col(e), edot=col(np.gradient(e, t)),
-                            s=col(s), tau=col(tau), z=col(np.zeros_like(t)))  # fmt: skip
+    return SimulationResult(
+        t=t,
+        q=col(e),
+        qdot=col(np.gradient(e, t)),
+        e=col(e),
+        edot=col(np.gradient(e, t)),
+        s=col(s),
+        tau=col(tau),
+        z=col(np.zeros_like(t)),
+    )
 
 
 def test_known_signals() -> None:

@@ -24,7 +24,7 @@ def _potential(p: ArmParams, q: np.ndarray) -> float:
     return p.g * (p.m1 * p.l1 * np.sin(q[0]) + p.m2 * (p.l1 * np.sin(q[0]) + p.l2 * np.sin(q[0] + q[1])))
 
 
-def _grad(fn, x: np.ndarray, h: float = 1e-6) -> np.ndarray:  # type: ignore[no-untyped-def]
+def _grad(fn, x: np.ndarray, h: float = 1e-6) -> np.ndarray:
     return np.array([(fn(x + h * e) - fn(x - h * e)) / (2 * h) for e in np.eye(x.size)])
 
 
@@ -55,8 +55,10 @@ def test_coriolis_from_christoffel_symbols(rng: np.random.Generator) -> None:
     p = ArmParams()
     for _ in range(20):
         q, qdot = rng.uniform(-np.pi, np.pi, 2), rng.normal(size=2)
-        dM = np.stack([(arm_terms(p, q + 1e-6 * e, qdot)[0] - arm_terms(p, q - 1e-6 * e, qdot)[0]) / 2e-6
-                       for e in np.eye(2)], axis=-1)  # dM[i, j, k] = ∂M_ij/∂q_k  # fmt: skip
+        dM = np.stack(
+            [(arm_terms(p, q + 1e-6 * e, qdot)[0] - arm_terms(p, q - 1e-6 * e, qdot)[0]) / 2e-6 for e in np.eye(2)],
+            axis=-1,
+        )  # dM[i, j, k] = ∂M_ij/∂q_k
         C_el = np.einsum("ijk,j,k->i", dM, qdot, qdot) - 0.5 * np.einsum("jki,j,k->i", dM, qdot, qdot)
         np.testing.assert_allclose(arm_terms(p, q, qdot)[1], C_el, atol=FD)
 
@@ -69,8 +71,10 @@ def test_unforced_arm_conserves_energy() -> None:
     e0 = _kinetic(p, q, qd) + _potential(p, q)
     for k in range(20000):
         f = lambda q_, v_: (v_, plant.accel(0.0, q_, v_, np.zeros(2)))  # noqa: E731
-        a1 = f(q, qd); a2 = f(q + 0.5 * dt * a1[0], qd + 0.5 * dt * a1[1])  # noqa: E702
-        a3 = f(q + 0.5 * dt * a2[0], qd + 0.5 * dt * a2[1]); a4 = f(q + dt * a3[0], qd + dt * a3[1])  # noqa: E702
+        a1 = f(q, qd)
+        a2 = f(q + 0.5 * dt * a1[0], qd + 0.5 * dt * a1[1])  # noqa: E702
+        a3 = f(q + 0.5 * dt * a2[0], qd + 0.5 * dt * a2[1])
+        a4 = f(q + dt * a3[0], qd + dt * a3[1])  # noqa: E702
         q = q + dt / 6 * (a1[0] + 2 * a2[0] + 2 * a3[0] + a4[0])
         qd = qd + dt / 6 * (a1[1] + 2 * a2[1] + 2 * a3[1] + a4[1])
     assert _kinetic(p, q, qd) + _potential(p, q) == pytest.approx(e0, abs=1e-9)
@@ -82,8 +86,9 @@ def test_nominal_model_inverts_the_plant(rng: np.random.Generator) -> None:
     arm, plant = TwoLinkArm(p), ArmPlant(p, friction=False, disturbance=False)
     for _ in range(20):
         q, qd, tau = rng.uniform(-3, 3, 2), rng.normal(size=2), rng.normal(size=2) * 10
-        np.testing.assert_allclose(plant.accel(0.0, q, qd, tau), arm.f(q, qd, 0.0) + arm.b(q, qd, 0.0) @ tau,
-                                   rtol=ROUND, atol=ROUND)  # fmt: skip
+        np.testing.assert_allclose(
+            plant.accel(0.0, q, qd, tau), arm.f(q, qd, 0.0) + arm.b(q, qd, 0.0) @ tau, rtol=ROUND, atol=ROUND
+        )
         np.testing.assert_allclose(arm.b_inv(q, qd, 0.0) @ arm.b(q, qd, 0.0), np.eye(2), atol=ROUND)
 
 
@@ -105,24 +110,37 @@ def test_scaled_49_terms() -> None:
     for t in (0.0, 0.7, 3.1):
         printed = ArmPlant(p, True, True).accel(t, q, qd, tau)
         assert np.array_equal(ArmPlant(p, True, True, 1.0, 0.2, 1.0).accel(t, q, qd, tau), printed)
-        assert np.array_equal(ArmPlant(p, True, True, disturbance_amplitude=0.0).accel(t, q, qd, tau),
-                              ArmPlant(p, True, False).accel(t, q, qd, tau))  # fmt: skip
-        assert np.array_equal(ArmPlant(p, True, True, friction_scale=0.0).accel(t, q, qd, tau),
-                              ArmPlant(p, False, True).accel(t, q, qd, tau))  # fmt: skip
+        assert np.array_equal(
+            ArmPlant(p, True, True, disturbance_amplitude=0.0).accel(t, q, qd, tau),
+            ArmPlant(p, True, False).accel(t, q, qd, tau),
+        )
+        assert np.array_equal(
+            ArmPlant(p, True, True, friction_scale=0.0).accel(t, q, qd, tau),
+            ArmPlant(p, False, True).accel(t, q, qd, tau),
+        )
         # (48) with m1 = 1, m2 = 1.5, l = 1: m11 = m2 + 2 m2 c2 + (m1 + m2), m12 = m2 + m2 c2, m22 = m2
-        M = np.array([[1.5 + 2 * 1.5 * np.cos(q[1]) + 2.5, 1.5 + 1.5 * np.cos(q[1])],
-                      [1.5 + 1.5 * np.cos(q[1]), 1.5]])  # fmt: skip
+        M = np.array([[1.5 + 2 * 1.5 * np.cos(q[1]) + 2.5, 1.5 + 1.5 * np.cos(q[1])], [1.5 + 1.5 * np.cos(q[1]), 1.5]])
         d = np.array([0.7 * np.sin(3.0 * t), 0.7 * np.cos(6.0 * t)])
         got = ArmPlant(p, False, True, disturbance_amplitude=0.7, disturbance_frequency=3.0).accel(t, q, qd, tau)
-        np.testing.assert_allclose(got - ArmPlant(p, False, False).accel(t, q, qd, tau), np.linalg.solve(M, d),
-                                   rtol=1e-12, atol=1e-14)  # a difference of two accelerations: a few ulps of them
+        np.testing.assert_allclose(
+            got - ArmPlant(p, False, False).accel(t, q, qd, tau), np.linalg.solve(M, d), rtol=1e-12, atol=1e-14
+        )  # a difference of two accelerations: a few ulps of them
 
 
-@pytest.mark.parametrize("kw,message", [
-    ({"friction_scale": -1.0}, "friction_scale must be finite and >= 0"),
-    ({"disturbance_amplitude": float("nan")}, "disturbance_amplitude = nan is invalid: disturbance_amplitude must be finite and >= 0"),
-    ({"disturbance_frequency": 0.0}, "disturbance_frequency = 0 is invalid: disturbance_frequency must be finite and > 0"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "kw,message",
+    [
+        ({"friction_scale": -1.0}, "friction_scale must be finite and >= 0"),
+        (
+            {"disturbance_amplitude": float("nan")},
+            "disturbance_amplitude = nan is invalid: disturbance_amplitude must be finite and >= 0",
+        ),
+        (
+            {"disturbance_frequency": 0.0},
+            "disturbance_frequency = 0 is invalid: disturbance_frequency must be finite and > 0",
+        ),
+    ],
+)
 def test_scaled_49_terms_are_validated(kw: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         ArmPlant(ArmParams(), **kw)

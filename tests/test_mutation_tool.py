@@ -9,15 +9,35 @@ from verification.mutation import MUTANTS, markdown, merge, summarize
 
 
 def _o(mid: str, status: str, **kw: object) -> dict[str, object]:
-    return {"id": mid, "path": "p", "status": status, "seconds": 1.0, "killed_by": "", "verify_exit": None, "note": "",
-            "equivalent": "", "detail": [], **kw}
+    return {
+        "id": mid,
+        "path": "p",
+        "status": status,
+        "seconds": 1.0,
+        "killed_by": "",
+        "verify_exit": None,
+        "note": "",
+        "equivalent": "",
+        "detail": [],
+        **kw,
+    }
 
 
 def test_the_kill_rate_leaves_out_stale_equivalent_and_non_compiling_mutants() -> None:
-    s = summarize([_o("a", "killed", killed_by="t::x"), _o("b", "survived"), _o("c", "stale"), _o("d", "ambiguous"),
-                   _o("e", "equivalent", equivalent="why"), _o("f", "build-error")])
+    s = summarize(
+        [
+            _o("a", "killed", killed_by="t::x"),
+            _o("b", "survived"),
+            _o("c", "stale"),
+            _o("d", "ambiguous"),
+            _o("e", "equivalent", equivalent="why"),
+            _o("f", "build-error"),
+        ]
+    )
     assert (s["counted"], s["killed"], s["kill_rate"]) == (2, 1, 0.5)
-    assert s["survivors"] == ["b"] and s["stale"] == ["c", "d"] and s["equivalent"] == ["e"] and s["build_errors"] == ["f"]
+    assert (
+        s["survivors"] == ["b"] and s["stale"] == ["c", "d"] and s["equivalent"] == ["e"] and s["build_errors"] == ["f"]
+    )
     md = markdown(s)
     assert "1 of 2 counted mutants killed (50.0 %)" in md and "Survivors: `b`" in md and "| why |" in md
 

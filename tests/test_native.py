@@ -66,7 +66,7 @@ class TestGuard:
         assert np.all(np.isfinite(s)) and np.all(np.isfinite(A))
         np.testing.assert_array_equal(s, [0.3, -0.7])  # ε = 0: only ε̇ remains
         # A = e^0 ε_g^(−2α) ε̇ with ε_g = 1e-9, α = 0.3
-        np.testing.assert_allclose(A, 1e-18 ** -0.3 * np.array([0.3, -0.7]), rtol=EXACT)
+        np.testing.assert_allclose(A, 1e-18**-0.3 * np.array([0.3, -0.7]), rtol=EXACT)
 
     def test_below_guard_is_linear_term(self) -> None:
         # ε_g = 1e-3, α = 1/2: r_g^(−α) = 1e3 while ‖ε‖ < 1e-3; λ = 2, t = 0
@@ -103,8 +103,7 @@ class TestLawsByHand:
 
     def _u(self, law: str, params: dict, z: list[float] | None = None) -> tuple[np.ndarray, np.ndarray]:
         a = self.args
-        return native.control(law, params, a["t"], a["q"], a["qdot"], a["qd"], a["qd_dot"], a["qd_ddot"], M0, H0,
-                              z)  # fmt: skip
+        return native.control(law, params, a["t"], a["q"], a["qdot"], a["qd"], a["qd_dot"], a["qd_ddot"], M0, H0, z)
 
     def test_st_ntsmc(self) -> None:
         # u = −M0[bracket + k₁|s|^½ sign(s) − z] with k₁ = 4, z = (0.5, −0.25)
@@ -173,14 +172,17 @@ class TestArmByHand:
 
     def test_accel(self) -> None:
         tau = np.array([2.0 * self.g, 1.0])  # cancels C + G
-        np.testing.assert_allclose(native.arm_accel(ArmParams(), False, False, 0.0, self.q, self.qd, tau), [0, 0],
-                                   atol=EXACT)  # fmt: skip
+        np.testing.assert_allclose(
+            native.arm_accel(ArmParams(), False, False, 0.0, self.q, self.qd, tau), [0, 0], atol=EXACT
+        )
         # F = (q̇₁ + 2 sin q₁, 0.5 sin q₂) = (1, 0.5): q̈ = M⁻¹(1, 0.5) = (0.25, 0.25)
-        np.testing.assert_allclose(native.arm_accel(ArmParams(), True, False, 0.0, self.q, self.qd, tau),
-                                   [0.25, 0.25], atol=EXACT)  # fmt: skip
+        np.testing.assert_allclose(
+            native.arm_accel(ArmParams(), True, False, 0.0, self.q, self.qd, tau), [0.25, 0.25], atol=EXACT
+        )
         # + τ_d(0) = (0, 0.2): q̈ = M⁻¹(1, 0.7) = (0.15, 0.55)
-        np.testing.assert_allclose(native.arm_accel(ArmParams(), True, True, 0.0, self.q, self.qd, tau),
-                                   [0.15, 0.55], atol=EXACT)  # fmt: skip
+        np.testing.assert_allclose(
+            native.arm_accel(ArmParams(), True, True, 0.0, self.q, self.qd, tau), [0.15, 0.55], atol=EXACT
+        )
 
     def test_reference_50(self) -> None:
         # t = 1: q1d = 1 + 0.2 sin(π/2) = 1.2, q2d = 1 − 0.2 cos(π/2) = 1
@@ -225,12 +227,22 @@ class TestValidation:
 
     def test_defaults_are_table_1(self) -> None:
         p = native.law_params("st-ntsmc")
-        assert (list(p.beta1), list(p.beta2), list(p.k1), list(p.k2), p.alpha) == ([12.0] * 2, [10.0] * 2, [9.0] * 2,
-                                                                                 [5.0] * 2, 0.3)
+        assert (list(p.beta1), list(p.beta2), list(p.k1), list(p.k2), p.alpha) == (
+            [12.0] * 2,
+            [10.0] * 2,
+            [9.0] * 2,
+            [5.0] * 2,
+            0.3,
+        )
         assert getattr(p, "lambda") == 3.0 and p.eps_guard == 1e-9
         assert (list(p.eta), p.boundary_layer) == ([15.0] * 2, 0.05)
-        assert (list(p.beta), list(p.eta1), list(p.eta2), p.gamma, p.phi) == ([10.0] * 2, [25.0] * 2, [45.0] * 2,
-                                                                               1.5, 0.3)  # fmt: skip
+        assert (list(p.beta), list(p.eta1), list(p.eta2), p.gamma, p.phi) == (
+            [10.0] * 2,
+            [25.0] * 2,
+            [45.0] * 2,
+            1.5,
+            0.3,
+        )
 
     def test_law_id_out_of_range(self) -> None:
         p = native.law_params("st-ntsmc")
@@ -256,9 +268,13 @@ class TestValidation:
 
     @pytest.mark.parametrize(
         "field, value, text",
-        [("m1", 0.0, "m1 = 0 is invalid: m1 must be finite and > 0"), ("l2", -1.0, "l2"),
-         ("g", -9.81, "g = -9.81 is invalid: g must be finite and >= 0"), ("m2", float("nan"), "m2 = nan")],
-    )  # fmt: skip
+        [
+            ("m1", 0.0, "m1 = 0 is invalid: m1 must be finite and > 0"),
+            ("l2", -1.0, "l2"),
+            ("g", -9.81, "g = -9.81 is invalid: g must be finite and >= 0"),
+            ("m2", float("nan"), "m2 = nan"),
+        ],
+    )
     def test_arm_params_check(self, field: str, value: float, text: str) -> None:
         a = native.ArmParamsC(1.0, 1.0, 1.0, 1.0, 9.81)
         setattr(a, field, value)
@@ -274,9 +290,20 @@ class TestValidation:
         assert buf.raw[7:8] == b"\0" and buf.value == b"alpha ="
 
     def test_loop_config(self) -> None:
-        base = dict(law="st-ntsmc", params={}, plant=ArmParams(), nominal=ArmParams(), friction=True,
-                    disturbance=True, reference=SineReference(), q0=[1.3, 0.3], qdot0=[0, 0], Ts=1e-4, n_sub=1,
-                    n_steps=10)  # fmt: skip
+        base = dict(
+            law="st-ntsmc",
+            params={},
+            plant=ArmParams(),
+            nominal=ArmParams(),
+            friction=True,
+            disturbance=True,
+            reference=SineReference(),
+            q0=[1.3, 0.3],
+            qdot0=[0, 0],
+            Ts=1e-4,
+            n_sub=1,
+            n_steps=10,
+        )
         with pytest.raises(ValueError, match="Ts = 0 is invalid: Ts must be finite and > 0"):
             native.closed_loop(**{**base, "Ts": 0.0})
         with pytest.raises(ValueError, match="n_sub must be an integer >= 1"):
@@ -289,10 +316,19 @@ class TestValidation:
 
 def _random_gains(rng: np.random.Generator, law: str) -> dict[str, object]:
     if law == "c-tsmc":
-        return dict(beta=rng.uniform(0.5, 20, 2), eta1=rng.uniform(1, 50, 2), eta2=rng.uniform(1, 80, 2),
-                    gamma=rng.uniform(1.05, 1.95), phi=rng.uniform(0.05, 0.95))  # fmt: skip
-    g: dict[str, object] = dict(beta1=rng.uniform(0.5, 20, 2), beta2=rng.uniform(0.5, 20, 2),
-                                alpha=rng.uniform(0.02, 0.98), **{"lambda": rng.uniform(0.1, 10)})
+        return dict(
+            beta=rng.uniform(0.5, 20, 2),
+            eta1=rng.uniform(1, 50, 2),
+            eta2=rng.uniform(1, 80, 2),
+            gamma=rng.uniform(1.05, 1.95),
+            phi=rng.uniform(0.05, 0.95),
+        )
+    g: dict[str, object] = dict(
+        beta1=rng.uniform(0.5, 20, 2),
+        beta2=rng.uniform(0.5, 20, 2),
+        alpha=rng.uniform(0.02, 0.98),
+        **{"lambda": rng.uniform(0.1, 10)},
+    )
     if law == "st-ntsmc":
         g.update(k1=rng.uniform(0.5, 20), k2=rng.uniform(0.5, 20))
     else:
@@ -330,37 +366,60 @@ class TestAgainstPythonLaws:
             u_c, s_c = native.control(law, gains, t, q, qdot, qd, vd, ad, M, C + G, z)
             # the largest summand inside the law sets the rounding scale
             if law == "c-tsmc":
-                terms = [np.abs(model.f(q, qdot, t)), np.abs(ad), np.abs(s_py) * (gains["eta1"] + gains["eta2"]),  # type: ignore[operator]
-                         np.abs(qdot - vd) ** (2 - gains["gamma"]) / gains["beta"]]  # type: ignore[operator]
-                s_terms = [np.abs(q - qd), gains["beta"] * np.abs(qdot - vd) ** gains["gamma"]]  # type: ignore[operator]
+                terms = [
+                    np.abs(model.f(q, qdot, t)),
+                    np.abs(ad),
+                    np.abs(s_py) * (gains["eta1"] + gains["eta2"]),
+                    np.abs(qdot - vd) ** (2 - gains["gamma"]) / gains["beta"],
+                ]
+                s_terms = [np.abs(q - qd), gains["beta"] * np.abs(qdot - vd) ** gains["gamma"]]
             else:
                 sp = py.surface_params
                 A = surface_A(t, q - qd, qdot - vd, sp)
-                terms = [np.abs(model.f(q, qdot, t)), np.abs(ad), sp.beta1 * np.abs(qdot - vd), sp.beta2 * np.abs(A),
-                         np.full(2, 30.0 + float(np.max(np.abs(z))) + 20 * math.sqrt(float(np.max(np.abs(s_py)))))]
-                s_terms = [np.abs(qdot - vd), sp.beta1 * np.abs(q - qd), np.abs(surface(t, q - qd, qdot - vd, sp))
-                           + sp.beta2 * np.abs(q - qd) * max(float((q - qd) @ (q - qd)), sp.eps_guard**2) ** -sp.alpha]
+                terms = [
+                    np.abs(model.f(q, qdot, t)),
+                    np.abs(ad),
+                    sp.beta1 * np.abs(qdot - vd),
+                    sp.beta2 * np.abs(A),
+                    np.full(2, 30.0 + float(np.max(np.abs(z))) + 20 * math.sqrt(float(np.max(np.abs(s_py))))),
+                ]
+                s_terms = [
+                    np.abs(qdot - vd),
+                    sp.beta1 * np.abs(q - qd),
+                    np.abs(surface(t, q - qd, qdot - vd, sp))
+                    + sp.beta2 * np.abs(q - qd) * max(float((q - qd) @ (q - qd)), sp.eps_guard**2) ** -sp.alpha,
+                ]
             u_scale = float(np.max(np.abs(M))) * float(np.max(sum(terms)))
             s_scale = float(np.max(sum(s_terms)))
             np.testing.assert_allclose(s_c, s_py, rtol=0, atol=POINTWISE_REL * s_scale)
             np.testing.assert_allclose(u_c, u_py, rtol=0, atol=POINTWISE_REL * u_scale)
-            np.testing.assert_allclose(native.integral_update(law, gains, 1e-4, s_c, z), py.z_update(1e-4, s_py, z),
-                                       rtol=0, atol=1e-15)  # fmt: skip
+            np.testing.assert_allclose(
+                native.integral_update(law, gains, 1e-4, s_c, z), py.z_update(1e-4, s_py, z), rtol=0, atol=1e-15
+            )
 
     def test_surface_and_A(self) -> None:
         rng = np.random.default_rng([SEED, 99])
         from ntsmc.laws import SurfaceParams
 
         for _ in range(1000):
-            g = dict(beta1=rng.uniform(0.5, 20, 2), beta2=rng.uniform(0.5, 20, 2), alpha=float(rng.uniform(0.02, 0.98)),
-                     eps_guard=float(rng.choice([1e-9, 1e-6, 1e-3])), **{"lambda": float(rng.uniform(0.1, 10))})
-            sp = SurfaceParams.build(2, **python_kwargs(g))  # type: ignore[arg-type]
+            g = dict(
+                beta1=rng.uniform(0.5, 20, 2),
+                beta2=rng.uniform(0.5, 20, 2),
+                alpha=float(rng.uniform(0.02, 0.98)),
+                eps_guard=float(rng.choice([1e-9, 1e-6, 1e-3])),
+                **{"lambda": float(rng.uniform(0.1, 10))},
+            )
+            sp = SurfaceParams.build(2, **python_kwargs(g))
             t = float(rng.uniform(0, 3))
             eps, deps = _error_scale(rng) * rng.normal(size=2), rng.normal(size=2)
             s_c, A_c = native.surface(g, t, eps, deps)
             A_py = surface_A(t, eps, deps, sp)
             ra = max(float(eps @ eps), sp.eps_guard**2) ** -sp.alpha
-            scale = math.exp(-sp.lam * t) * ra * (float(np.max(np.abs(deps))) + (sp.lam + 2) * float(np.max(np.abs(eps))) * 2)
+            scale = (
+                math.exp(-sp.lam * t)
+                * ra
+                * (float(np.max(np.abs(deps))) + (sp.lam + 2) * float(np.max(np.abs(eps))) * 2)
+            )
             np.testing.assert_allclose(A_c, A_py, rtol=0, atol=POINTWISE_REL * scale)
             np.testing.assert_allclose(s_c, surface(t, eps, deps, sp), rtol=POINTWISE_REL, atol=POINTWISE_REL)
 
@@ -371,13 +430,21 @@ class TestAgainstPythonLaws:
             fr, di = bool(rng.integers(2)), bool(rng.integers(2))
             t = float(rng.uniform(0, 10))
             q, qd, tau = rng.uniform(-4, 4, 2), rng.normal(size=2) * 3, rng.normal(size=2) * 50
-            np.testing.assert_allclose(native.arm_accel(a, fr, di, t, q, qd, tau), ArmPlant(a, fr, di).accel(t, q, qd, tau),
-                                       rtol=1e-12, atol=1e-12)  # fmt: skip
+            np.testing.assert_allclose(
+                native.arm_accel(a, fr, di, t, q, qd, tau),
+                ArmPlant(a, fr, di).accel(t, q, qd, tau),
+                rtol=1e-12,
+                atol=1e-12,
+            )
             M, C, G = native.arm_terms(a, q, qd)
             for x, y in zip((M, C, G), arm_terms(a, q, qd)):
                 np.testing.assert_allclose(x, y, rtol=1e-14, atol=1e-13)
-            ref = SineReference(tuple(rng.normal(size=2)), tuple(rng.uniform(0, 1, 2)), float(rng.uniform(0, 5)),
-                                tuple(rng.uniform(-3, 3, 2)))  # fmt: skip
+            ref = SineReference(
+                tuple(rng.normal(size=2)),
+                tuple(rng.uniform(0, 1, 2)),
+                float(rng.uniform(0, 5)),
+                tuple(rng.uniform(-3, 3, 2)),
+            )
             for x, y in zip(native.reference_eval(ref, t), ref(t)):
                 np.testing.assert_allclose(x, y, rtol=1e-14, atol=1e-14)
 
@@ -386,14 +453,27 @@ class TestClosedLoop:
     T_SHORT = 0.5  # s: the Python oracle takes ~0.5 s for this per law
 
     def _native(self, law: str, T: float) -> dict[str, np.ndarray]:
-        return native.closed_loop(law, {}, ArmParams(), ArmParams(), True, True, SineReference(), [1.3, 0.3],
-                                  [0.0, 0.0], 1e-4, 1, int(round(T / 1e-4)))  # fmt: skip
+        return native.closed_loop(
+            law,
+            {},
+            ArmParams(),
+            ArmParams(),
+            True,
+            True,
+            SineReference(),
+            [1.3, 0.3],
+            [0.0, 0.0],
+            1e-4,
+            1,
+            int(round(T / 1e-4)),
+        )
 
     @pytest.mark.parametrize("law", LAW_NAMES)
     def test_matches_python_simulator_short(self, law: str) -> None:
         out = self._native(law, self.T_SHORT)
-        py = simulate(make_law(law, TwoLinkArm()), ArmPlant(), SineReference(), [1.3, 0.3], [0.0, 0.0],
-                      T=self.T_SHORT, Ts=1e-4)  # fmt: skip
+        py = simulate(
+            make_law(law, TwoLinkArm()), ArmPlant(), SineReference(), [1.3, 0.3], [0.0, 0.0], T=self.T_SHORT, Ts=1e-4
+        )
         np.testing.assert_array_equal(out["t"], py.t)
         assert float(np.max(np.abs(out["q"] - py.q))) <= LOOP_Q_TOL
         assert float(np.max(np.abs(out["qdot"] - py.qdot))) <= 1e3 * LOOP_Q_TOL
@@ -401,7 +481,7 @@ class TestClosedLoop:
         np.testing.assert_allclose(out["z"], py.z, atol=1e-12)
 
     @pytest.mark.parametrize("law", LAW_NAMES)
-    def test_matches_python_oracle_10s(self, law: str, paper_oracle) -> None:  # type: ignore[no-untyped-def]
+    def test_matches_python_oracle_10s(self, law: str, paper_oracle) -> None:
         py = paper_oracle(law)
         out = self._native(law, 10.0)
         assert out["q"].shape == py.q.shape == (100_001, 2)
@@ -421,23 +501,35 @@ class TestClosedLoop:
         np.testing.assert_allclose(out["edot"][5], out["qdot"][5] - vd, atol=1e-15)
         # the control stored in row k is the law at row k's state (with z_k)
         M, C, G = arm_terms(ArmParams(), out["q"][5], out["qdot"][5])
-        u, s = native.control("st-ntsmc", {}, out["t"][5], out["q"][5], out["qdot"][5], *SineReference()(out["t"][5]),
-                              M, C + G, out["z"][5])  # fmt: skip
+        u, s = native.control(
+            "st-ntsmc",
+            {},
+            out["t"][5],
+            out["q"][5],
+            out["qdot"][5],
+            *SineReference()(out["t"][5]),
+            M,
+            C + G,
+            out["z"][5],
+        )
         np.testing.assert_array_equal(u, out["u"][5])
         np.testing.assert_array_equal(s, out["s"][5])
 
     def test_substeps_converge(self) -> None:
         # the plant's RK4 error falls as (Ts/n_sub)^4: n_sub = 1 and 4 agree closely over 0.1 s
-        a = native.closed_loop("c-tsmc", {}, ArmParams(), ArmParams(), False, False, SineReference(), [1.3, 0.3],
-                               [0, 0], 1e-3, 1, 100)  # fmt: skip
-        b = native.closed_loop("c-tsmc", {}, ArmParams(), ArmParams(), False, False, SineReference(), [1.3, 0.3],
-                               [0, 0], 1e-3, 4, 100)  # fmt: skip
+        a = native.closed_loop(
+            "c-tsmc", {}, ArmParams(), ArmParams(), False, False, SineReference(), [1.3, 0.3], [0, 0], 1e-3, 1, 100
+        )
+        b = native.closed_loop(
+            "c-tsmc", {}, ArmParams(), ArmParams(), False, False, SineReference(), [1.3, 0.3], [0, 0], 1e-3, 4, 100
+        )
         assert 0 < float(np.max(np.abs(a["q"] - b["q"]))) < 1e-6
 
     def test_payload_mismatch_runs_and_tracks(self) -> None:
         plant = ArmParams().with_payload(0.5)
-        out = native.closed_loop("st-ntsmc", {}, plant, ArmParams(), True, True, SineReference(), [1.3, 0.3], [0, 0],
-                                 1e-4, 1, 50_000)  # fmt: skip
+        out = native.closed_loop(
+            "st-ntsmc", {}, plant, ArmParams(), True, True, SineReference(), [1.3, 0.3], [0, 0], 1e-4, 1, 50_000
+        )
         assert float(np.max(np.abs(out["e"][-1]))) < 1e-3
 
 
@@ -445,8 +537,9 @@ class TestResultMemory:
     """closed_loop's result arrays: views of one block, reused only once an earlier result is gone."""
 
     def _run(self, law: str = "st-ntsmc", steps: int = 2000) -> dict[str, np.ndarray]:
-        return native.closed_loop(law, {}, ArmParams(), ArmParams(), True, True, SineReference(), [1.3, 0.3],
-                                  [0.0, 0.0], 1e-4, 1, steps)  # fmt: skip
+        return native.closed_loop(
+            law, {}, ArmParams(), ArmParams(), True, True, SineReference(), [1.3, 0.3], [0.0, 0.0], 1e-4, 1, steps
+        )
 
     @staticmethod
     def _address(out: dict[str, np.ndarray]) -> int:

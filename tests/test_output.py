@@ -22,9 +22,27 @@ from conftest import SEED
 
 # doubles at the edges of the format: signed zeros, subnormals, extremes, and values whose
 # shortest decimal form needs all 17 digits
-EDGE = np.array([0.0, -0.0, 5e-324, -5e-324, 2.2250738585072014e-308, 2.225073858507201e-308,
-                 1.7976931348623157e308, -1.7976931348623157e308, np.inf, -np.inf, 0.1 + 0.2, 1.3, 1e-7,
-                 9007199254740993.0, 123456789012345678.0, np.nextafter(1.0, 2.0), np.nextafter(1.0, 0.0)])  # fmt: skip
+EDGE = np.array(
+    [
+        0.0,
+        -0.0,
+        5e-324,
+        -5e-324,
+        2.2250738585072014e-308,
+        2.225073858507201e-308,
+        1.7976931348623157e308,
+        -1.7976931348623157e308,
+        np.inf,
+        -np.inf,
+        0.1 + 0.2,
+        1.3,
+        1e-7,
+        9007199254740993.0,
+        123456789012345678.0,
+        np.nextafter(1.0, 2.0),
+        np.nextafter(1.0, 0.0),
+    ]
+)
 
 
 def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
@@ -97,7 +115,7 @@ def test_written_atomically_with_a_new_files_mode(tmp_path: Path, monkeypatch: p
     assert [p.name for p in target.parent.iterdir()] == ["r.csv"]  # no temporary file left behind
 
     def fail_halfway(table: object, fh: object, options: object) -> None:
-        fh.write(b"1,2\n")  # type: ignore[attr-defined]
+        fh.write(b"1,2\n")
         raise OSError("disk full")
 
     monkeypatch.setattr(pcsv, "write_csv", fail_halfway)

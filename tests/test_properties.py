@@ -119,7 +119,7 @@ def sliding_bounds(payload: float, friction: bool, disturbance: bool) -> Sliding
         M0, C0, G0 = arm_terms(nominal, q, v)
         d[k] = a + np.linalg.solve(M0, C0 + G0 - tau[k])
     ddot = np.abs(np.gradient(d, h, axis=0)).max(axis=0)
-    return SlidingBounds(tuple(map(float, ddot)), tuple(map(float, np.abs(tau).max(axis=0))))  # type: ignore[arg-type]
+    return SlidingBounds(tuple(map(float, ddot)), tuple(map(float, np.abs(tau).max(axis=0))))
 
 
 # ------------------------------------------------------------ strategies
@@ -137,10 +137,15 @@ class Case:
     def scenario(self, T: float = T_HORIZON) -> Scenario:
         qd0, vd0, _ = SineReference()(0.0)
         return paper_scenario().with_(
-            name="property", plant=ArmParams().with_payload(self.payload), friction=self.friction,
-            disturbance=self.disturbance, q0=tuple(map(float, qd0 + np.array(self.dq))),
-            qdot0=tuple(map(float, vd0 + np.array(self.dqdot))), T=T, Ts=TS,
-        )  # fmt: skip
+            name="property",
+            plant=ArmParams().with_payload(self.payload),
+            friction=self.friction,
+            disturbance=self.disturbance,
+            q0=tuple(map(float, qd0 + np.array(self.dq))),
+            qdot0=tuple(map(float, vd0 + np.array(self.dqdot))),
+            T=T,
+            Ts=TS,
+        )
 
 
 def _in(lo_hi: tuple[float, float]) -> st.SearchStrategy[float]:
@@ -164,11 +169,17 @@ cases = st.builds(
     payload=st.sampled_from(PAYLOADS),
     friction=st.booleans(),
     disturbance=st.booleans(),
-    gains=st.fixed_dictionaries({
-        "beta1": st.tuples(_in(BETA1), _in(BETA1)), "beta2": st.tuples(_in(BETA2), _in(BETA2)),
-        "alpha": _in(ALPHA), "lambda": _in(LAM), "k1": _in(K1), "k2": _in(K2),
-    }),
-)  # fmt: skip
+    gains=st.fixed_dictionaries(
+        {
+            "beta1": st.tuples(_in(BETA1), _in(BETA1)),
+            "beta2": st.tuples(_in(BETA2), _in(BETA2)),
+            "alpha": _in(ALPHA),
+            "lambda": _in(LAM),
+            "k1": _in(K1),
+            "k2": _in(K2),
+        }
+    ),
+)
 
 PAPER_CASE = Case((0.3, -0.5), (0.0, 0.1 * math.pi), 0.0, True, True, dict(TABLE_1))  # (51): q(0) = (1.3, 0.3)
 
@@ -188,11 +199,11 @@ def _admissible(case: Case) -> SlidingBounds:
     """
     g = case.gains
     b1, b2 = np.asarray(g["beta1"]), np.asarray(g["beta2"])
-    alpha, lam = float(g["alpha"]), float(g["lambda"])  # type: ignore[arg-type]
+    alpha, lam = float(g["alpha"]), float(g["lambda"])
     assume(gain_check.condition_theorem4(alpha, b1, lam).passes)
     bounds = sliding_bounds(case.payload, case.friction, case.disturbance)
     for d2 in bounds.delta2:
-        assume(gain_check.lipschitz_exact_min_eig(float(g["k1"]), float(g["k2"]), 0.0, DELTA2_SAFETY * d2) > 0)  # type: ignore[arg-type]
+        assume(gain_check.lipschitz_exact_min_eig(float(g["k1"]), float(g["k2"]), 0.0, DELTA2_SAFETY * d2) > 0)
     assume(float(np.linalg.norm(case.dq)) >= (TS * float(b2.max())) ** (1.0 / (2.0 * alpha)))
     return bounds
 
@@ -238,7 +249,7 @@ def check_st_closed_loop(res: SimulationResult, case: Case, bounds: SlidingBound
     assert t_r <= T_REACH_MAX, f"reaching took {t_r:.3f} s > {T_REACH_MAX:g} s"
 
     g = case.gains
-    b1 = float(np.min(g["beta1"]))  # type: ignore[arg-type]
+    b1 = float(np.min(g["beta1"]))
     s_tail = res.s[kr:]
     s_bar = float(np.linalg.norm(s_tail, axis=1).max())
     if len(s_tail) > 1:
@@ -247,14 +258,17 @@ def check_st_closed_loop(res: SimulationResult, case: Case, bounds: SlidingBound
     e_r = res.e[kr]
     e_r_norm = float(np.linalg.norm(e_r))
     T_lin = math.log(e_r_norm / rho) / ((1.0 - THETA) * b1) if e_r_norm > rho else 0.0
-    T_4 = gain_check.theorem4_time_bound(e_r, float(g["alpha"]), (1.0 - THETA) * np.asarray(g["beta1"]),  # type: ignore[arg-type]
-                                         g["beta2"], float(g["lambda"]), t0=t_r)  # type: ignore[arg-type]
+    T_4 = gain_check.theorem4_time_bound(
+        e_r, float(g["alpha"]), (1.0 - THETA) * np.asarray(g["beta1"]), g["beta2"], float(g["lambda"]), t0=t_r
+    )
     t_e = t_r + min(T_lin, T_4)
     assert t_e <= res.t[-1] - 1.0, f"the derived bound t_r + T = {t_e:.3f} s leaves < 1 s of the horizon to check"
     k_e = int(math.ceil(t_e / TS - 1e-9))
     e_tail = np.linalg.norm(res.e[k_e:], axis=1)
-    assert e_tail.max() <= rho, (f"‖ε‖ = {e_tail.max():.3g} > ρ = {rho:.3g} rad after t = {t_e:.3f} s "
-                                 f"(t_r = {t_r:.3f} s, T_lin = {T_lin:.3f} s, T_4 = {T_4:.3f} s)")  # fmt: skip
+    assert e_tail.max() <= rho, (
+        f"‖ε‖ = {e_tail.max():.3g} > ρ = {rho:.3g} rad after t = {t_e:.3f} s "
+        f"(t_r = {t_r:.3f} s, T_lin = {T_lin:.3f} s, T_4 = {T_4:.3f} s)"
+    )
 
     tau_lim = SLIDING_TORQUE_MARGIN * np.asarray(bounds.tau_ref)
     tau_tail = np.abs(res.tau[kr:]).max(axis=0)
@@ -319,22 +333,33 @@ def _pos(lo: float, hi: float) -> st.SearchStrategy[float]:
 _err = st.one_of(st.just(0.0), _mag(-320, -200), _mag(-12, -7), _mag(-6, 1), _mag(2, 6))
 _rate = st.one_of(st.just(0.0), _mag(-320, -200), _mag(-8, 1), _mag(2, 6))
 
-_surface_gains = st.fixed_dictionaries({
-    "beta1": st.tuples(_pos(-3, 3), _pos(-3, 3)), "beta2": st.tuples(_pos(-3, 3), _pos(-3, 3)),
-    "alpha": st.one_of(st.floats(1e-3, 1 - 1e-3), st.sampled_from([1e-9, 0.25, 0.5, 1 - 1e-9])),
-    "lambda": _pos(-3, 2), "eps_guard": _pos(-12, -1),
-})  # fmt: skip
+_surface_gains = st.fixed_dictionaries(
+    {
+        "beta1": st.tuples(_pos(-3, 3), _pos(-3, 3)),
+        "beta2": st.tuples(_pos(-3, 3), _pos(-3, 3)),
+        "alpha": st.one_of(st.floats(1e-3, 1 - 1e-3), st.sampled_from([1e-9, 0.25, 0.5, 1 - 1e-9])),
+        "lambda": _pos(-3, 2),
+        "eps_guard": _pos(-12, -1),
+    }
+)
 
 
 def _law_gains(law: str) -> st.SearchStrategy[dict[str, object]]:
     if law == "c-tsmc":
-        return st.fixed_dictionaries({
-            "beta": st.tuples(_pos(-2, 2), _pos(-2, 2)), "eta1": st.tuples(_pos(-2, 3), _pos(-2, 3)),
-            "eta2": st.tuples(_pos(-2, 3), _pos(-2, 3)), "gamma": st.floats(1 + 1e-6, 2 - 1e-6),
-            "phi": st.floats(1e-6, 1 - 1e-6),
-        })  # fmt: skip
-    extra = ({"k1": _pos(-3, 3), "k2": _pos(-3, 3)} if law == "st-ntsmc"
-             else {"eta": st.tuples(_pos(-3, 3), _pos(-3, 3)), "boundary_layer": _pos(-4, 1)})  # fmt: skip
+        return st.fixed_dictionaries(
+            {
+                "beta": st.tuples(_pos(-2, 2), _pos(-2, 2)),
+                "eta1": st.tuples(_pos(-2, 3), _pos(-2, 3)),
+                "eta2": st.tuples(_pos(-2, 3), _pos(-2, 3)),
+                "gamma": st.floats(1 + 1e-6, 2 - 1e-6),
+                "phi": st.floats(1e-6, 1 - 1e-6),
+            }
+        )
+    extra = (
+        {"k1": _pos(-3, 3), "k2": _pos(-3, 3)}
+        if law == "st-ntsmc"
+        else {"eta": st.tuples(_pos(-3, 3), _pos(-3, 3)), "boundary_layer": _pos(-4, 1)}
+    )
     return st.tuples(_surface_gains, st.fixed_dictionaries(extra)).map(lambda p: {**p[0], **p[1]})
 
 
@@ -372,7 +397,9 @@ points = st.sampled_from(("st-ntsmc", "ntsmc-sign", "ntsmc-sat", "ntsmc-smooth",
         qd=st.tuples(*([st.one_of(st.just(0.0), st.floats(-5, 5))] * 6)),
         eps=st.tuples(_err, _err),
         deps=st.tuples(_rate, _rate),
-        z=st.tuples(st.one_of(st.just(0.0), st.floats(-10, 10), _mag(2, 4)), st.one_of(st.just(0.0), st.floats(-10, 10))),
+        z=st.tuples(
+            st.one_of(st.just(0.0), st.floats(-10, 10), _mag(2, 4)), st.one_of(st.just(0.0), st.floats(-10, 10))
+        ),
     )
 )
 
@@ -389,7 +416,7 @@ def _reference_values(p: Point) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return c
 
 
-def _python_law(p: Point, q: np.ndarray, qdot: np.ndarray, qd: np.ndarray, vd: np.ndarray, ad: np.ndarray):  # type: ignore[no-untyped-def]
+def _python_law(p: Point, q: np.ndarray, qdot: np.ndarray, qd: np.ndarray, vd: np.ndarray, ad: np.ndarray):
     """(u, s, rounding scale of u, rounding scale of s) of the Python oracle at the point."""
     from ntsmc.laws import make_law
     from ntsmc.models import TwoLinkArm
@@ -403,30 +430,38 @@ def _python_law(p: Point, q: np.ndarray, qdot: np.ndarray, qd: np.ndarray, vd: n
     e, de = q - qd, qdot - vd
     f_scale = np.abs(np.linalg.solve(M, C + G)) + np.abs(np.linalg.inv(M)) @ np.abs(C + G)
     if p.law == "c-tsmc":
-        g = law  # type: ignore[assignment]
-        u_terms = (f_scale + np.abs(ad) + np.abs(de) ** (2 - g.gamma) / (g.beta * g.gamma) + g.eta1 * np.abs(s)
-                   + g.eta2 * np.abs(s) ** g.phi)  # fmt: skip
+        g = law
+        u_terms = (
+            f_scale
+            + np.abs(ad)
+            + np.abs(de) ** (2 - g.gamma) / (g.beta * g.gamma)
+            + g.eta1 * np.abs(s)
+            + g.eta2 * np.abs(s) ** g.phi
+        )
         s_scale = np.abs(e) + g.beta * np.abs(de) ** g.gamma
         s_switch = np.zeros(2)
     else:
         from ntsmc.laws import surface_A
 
-        sp = law.surface_params  # type: ignore[attr-defined]
+        sp = law.surface_params
         A = surface_A(p.t, e, de, sp)
         r = max(float(e @ e), sp.eps_guard**2)
         term = sp.beta2 * math.exp(-sp.lam * p.t) * r ** (-sp.alpha) * np.abs(e)
         s_scale = np.abs(de) + sp.beta1 * np.abs(e) + term
         # |A| summands: λr^(−α)|ε|, 2α r^(−α−1)|εᵀε̇||ε|, r^(−α)|ε̇|, all times e^(−λt)
-        A_scale = math.exp(-sp.lam * p.t) * r ** (-sp.alpha) * (sp.lam * np.abs(e) + np.abs(de)
-                                                              + 2 * sp.alpha * float(np.abs(e) @ np.abs(de)) / r * np.abs(e))  # fmt: skip
+        A_scale = (
+            math.exp(-sp.lam * p.t)
+            * r ** (-sp.alpha)
+            * (sp.lam * np.abs(e) + np.abs(de) + 2 * sp.alpha * float(np.abs(e) @ np.abs(de)) / r * np.abs(e))
+        )
         assert np.all(np.abs(A) <= A_scale * (1 + 1e-9) + 1e-300)
         if p.law == "st-ntsmc":
-            sw = law.k1 * np.sqrt(np.abs(s)) + np.abs(z)  # type: ignore[attr-defined]
-            s_switch = 2 * law.k1 * np.sqrt(POINTWISE_REL * s_scale)  # type: ignore[attr-defined]
+            sw = law.k1 * np.sqrt(np.abs(s)) + np.abs(z)
+            s_switch = 2 * law.k1 * np.sqrt(POINTWISE_REL * s_scale)
         else:
-            eta = law.eta  # type: ignore[attr-defined]
-            sw = eta * (np.abs(s) / law.boundary_layer if p.law != "ntsmc-sign" else 1.0)  # type: ignore[attr-defined]
-            s_switch = 2 * eta * (1.0 if p.law == "ntsmc-sign" else POINTWISE_REL * s_scale / law.boundary_layer)  # type: ignore[attr-defined]
+            eta = law.eta
+            sw = eta * (np.abs(s) / law.boundary_layer if p.law != "ntsmc-sign" else 1.0)
+            s_switch = 2 * eta * (1.0 if p.law == "ntsmc-sign" else POINTWISE_REL * s_scale / law.boundary_layer)
         u_terms = f_scale + np.abs(ad) + sp.beta1 * np.abs(de) + sp.beta2 * A_scale + sw
     m = float(np.abs(M).max())
     u_tol = POINTWISE_REL * m * float(u_terms.max())
@@ -436,7 +471,7 @@ def _python_law(p: Point, q: np.ndarray, qdot: np.ndarray, qd: np.ndarray, vd: n
     return u, s, u_tol_vec, POINTWISE_REL * float(s_scale.max()), (M, C + G)
 
 
-def _native_outputs(p: Point, q, qdot, qd, vd, ad, M, h):  # type: ignore[no-untyped-def]
+def _native_outputs(p: Point, q, qdot, qd, vd, ad, M, h):
     from ntsmc import native
 
     return native.control(p.law, p.gains, p.t, q, qdot, qd, vd, ad, M, h, p.z)
@@ -467,7 +502,7 @@ class _ControllerFMU:
         self.inst = Instance(fmu, name="equivalence")
         assert self.inst.c, self.inst.messages
 
-    def evaluate(self, p: Point, q, qdot, qd, vd, ad, use_external_model: bool, M, h):  # type: ignore[no-untyped-def]
+    def evaluate(self, p: Point, q, qdot, qd, vd, ad, use_external_model: bool, M, h):
         inst = self.inst
         assert inst.reset() == 0
         start = _fmu_start(p)
@@ -484,10 +519,24 @@ class _ControllerFMU:
                 x0, v0, _ = native.reference_eval(p.reference, 0.0)
                 assert inst.set(["q[1]", "q[2]", "qdot[1]", "qdot[2]"], [*map(float, x0), *map(float, v0)]) == 0
             assert inst.do_step(0.0, p.t) == 0, inst.errors()[-2:]
-        inputs = {"q[1]": q[0], "q[2]": q[1], "qdot[1]": qdot[0], "qdot[2]": qdot[1], "q_d[1]": qd[0], "q_d[2]": qd[1],
-                  "qdot_d[1]": vd[0], "qdot_d[2]": vd[1], "qddot_d[1]": ad[0], "qddot_d[2]": ad[1],
-                  "M0[1,1]": M[0, 0], "M0[1,2]": M[0, 1], "M0[2,1]": M[1, 0], "M0[2,2]": M[1, 1],
-                  "h0[1]": h[0], "h0[2]": h[1]}  # fmt: skip
+        inputs = {
+            "q[1]": q[0],
+            "q[2]": q[1],
+            "qdot[1]": qdot[0],
+            "qdot[2]": qdot[1],
+            "q_d[1]": qd[0],
+            "q_d[2]": qd[1],
+            "qdot_d[1]": vd[0],
+            "qdot_d[2]": vd[1],
+            "qddot_d[1]": ad[0],
+            "qddot_d[2]": ad[1],
+            "M0[1,1]": M[0, 0],
+            "M0[1,2]": M[0, 1],
+            "M0[2,1]": M[1, 0],
+            "M0[2,2]": M[1, 1],
+            "h0[1]": h[0],
+            "h0[2]": h[1],
+        }
         names = list(inputs)
         assert inst.set(names, [float(inputs[n]) for n in names]) == 0
         outs = ["tau[1]", "tau[2]", "s[1]", "s[2]", "e[1]", "e[2]", "edot[1]", "edot[2]", "z[1]", "z[2]"]
@@ -500,7 +549,7 @@ class _ControllerFMU:
 
 
 @pytest.fixture(scope="module")
-def controller_fmus(unzipped_fmu: Callable[[str, int], FMU]):  # type: ignore[no-untyped-def]
+def controller_fmus(unzipped_fmu: Callable[[str, int], FMU]):
     fmus = {v: _ControllerFMU(unzipped_fmu("controller", v)) for v in (2, 3)}
     yield fmus
     for f in fmus.values():
@@ -508,11 +557,27 @@ def controller_fmus(unzipped_fmu: Callable[[str, int], FMU]):  # type: ignore[no
 
 
 @given(p=points, use_external_model=st.booleans())
-@example(p=Point("st-ntsmc", dict(TABLE_1), 0.0, ArmParams(), SineReference(), (0.0,) * 6, (0.0, 0.0), (0.3, -0.7),
-                 (0.0, 0.0)), use_external_model=False)  # ε = 0: the guard
-@example(p=Point("ntsmc-sign", {"beta1": 12.0, "beta2": 10.0, "alpha": 0.3, "lambda": 3.0}, 0.0, ArmParams(), None, (0.0,) * 6,
-                 (1e-300, -1e-300), (0.0, 0.0), (0.0, 0.0)), use_external_model=True)  # subnormal ε, s ≈ 0
-def test_laws_agree_pointwise(controller_fmus, p: Point, use_external_model: bool) -> None:  # type: ignore[no-untyped-def]
+@example(
+    p=Point(
+        "st-ntsmc", dict(TABLE_1), 0.0, ArmParams(), SineReference(), (0.0,) * 6, (0.0, 0.0), (0.3, -0.7), (0.0, 0.0)
+    ),
+    use_external_model=False,
+)  # ε = 0: the guard
+@example(
+    p=Point(
+        "ntsmc-sign",
+        {"beta1": 12.0, "beta2": 10.0, "alpha": 0.3, "lambda": 3.0},
+        0.0,
+        ArmParams(),
+        None,
+        (0.0,) * 6,
+        (1e-300, -1e-300),
+        (0.0, 0.0),
+        (0.0, 0.0),
+    ),
+    use_external_model=True,
+)  # subnormal ε, s ≈ 0
+def test_laws_agree_pointwise(controller_fmus, p: Point, use_external_model: bool) -> None:
     """Python oracle = C core = controller FMU (FMI 2 and 3) at fuzzed points, within POINTWISE_REL of the law's scale.
 
     The FMU gets the nominal M₀, h₀ = C₀ + G₀ either from its built-in arm or
@@ -549,22 +614,24 @@ TRAJ_FLOOR_ULPS = 1000.0
 T_SHORT = 0.3  # s: the Python oracle runs ~1 s per simulated second, and it runs twice here
 LAWS = ("st-ntsmc", "ntsmc-sign", "ntsmc-sat", "ntsmc-smooth", "c-tsmc")
 
-starts = st.tuples(st.tuples(st.floats(-math.pi, math.pi), st.floats(-math.pi, math.pi)),
-                   st.tuples(st.floats(-5.0, 5.0), st.floats(-5.0, 5.0)))  # fmt: skip
+starts = st.tuples(
+    st.tuples(st.floats(-math.pi, math.pi), st.floats(-math.pi, math.pi)),
+    st.tuples(st.floats(-5.0, 5.0), st.floats(-5.0, 5.0)),
+)
 
 
 class _OneUlpNoise:
     """A law whose torque is moved by one ulp, in a seeded random direction, at every sample."""
 
-    def __init__(self, law, seed: int) -> None:  # type: ignore[no-untyped-def]
+    def __init__(self, law, seed: int) -> None:
         self.law, self.name, self.model = law, law.name, law.model
         self.rng = np.random.default_rng(seed)
 
-    def control(self, t, x1, x2, xd, xd_dot, xd_ddot, z):  # type: ignore[no-untyped-def]
+    def control(self, t, x1, x2, xd, xd_dot, xd_ddot, z):
         u, s = self.law.control(t, x1, x2, xd, xd_dot, xd_ddot, z)
         return np.nextafter(u, np.where(self.rng.random(u.shape) < 0.5, -np.inf, np.inf)), s
 
-    def z_update(self, Ts, s, z):  # type: ignore[no-untyped-def]
+    def z_update(self, Ts, s, z):
         return self.law.z_update(Ts, s, z)
 
 
@@ -577,7 +644,7 @@ def _tolerance(reference: np.ndarray, perturbed: list[np.ndarray]) -> float:
 @settings(max_examples=_slow_examples(8))
 @given(law=st.sampled_from(LAWS), start=starts)
 @example(law="st-ntsmc", start=((0.3, -0.5), (0.0, 0.1 * math.pi)))
-def test_python_and_native_loops_agree(law: str, start) -> None:  # type: ignore[no-untyped-def]
+def test_python_and_native_loops_agree(law: str, start) -> None:
     """The Python oracle's loop and the C core's loop, from the same start, agree within the loop's rounding sensitivity.
 
     Sensitivity: the Python loop with every torque moved by one ulp (seeded
@@ -593,18 +660,27 @@ def test_python_and_native_loops_agree(law: str, start) -> None:  # type: ignore
     sc = case.scenario(T=T_SHORT)
     py = run(sc, law, {}, engine="python")
     nat = run(sc, law, {}, engine="native")
-    noisy = simulate(_OneUlpNoise(make_law(law, TwoLinkArm(sc.nominal)), SEED), ArmPlant(sc.plant, True, True),
-                     sc.reference, sc.q0, sc.qdot0, T=sc.T, Ts=sc.Ts)  # fmt: skip
+    noisy = simulate(
+        _OneUlpNoise(make_law(law, TwoLinkArm(sc.nominal)), SEED),
+        ArmPlant(sc.plant, True, True),
+        sc.reference,
+        sc.q0,
+        sc.qdot0,
+        T=sc.T,
+        Ts=sc.Ts,
+    )
     tol = _tolerance(py.q, [noisy.q])
     dq = float(np.abs(nat.q - py.q).max())
-    assert dq <= tol, f"{law}: max |Δq| = {dq:.3g} rad > {tol:.3g} (1-ulp sensitivity {float(np.abs(noisy.q - py.q).max()):.3g})"
+    assert dq <= tol, (
+        f"{law}: max |Δq| = {dq:.3g} rad > {tol:.3g} (1-ulp sensitivity {float(np.abs(noisy.q - py.q).max()):.3g})"
+    )
     np.testing.assert_array_equal(nat.t, py.t)
 
 
 @pytest.mark.parametrize("fmi", [2, 3])
 @settings(max_examples=_slow_examples(4))
 @given(law=st.sampled_from(LAWS), start=starts)
-def test_fmu_and_native_loops_agree(fmi: int, law: str, start) -> None:  # type: ignore[no-untyped-def]
+def test_fmu_and_native_loops_agree(fmi: int, law: str, start) -> None:
     """The FMU co-simulation and the C core's loop agree over the full horizon within the loop's sensitivity.
 
     Sensitivity: the native loop from q(0), q̇(0) moved by one ulp in each of

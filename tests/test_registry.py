@@ -31,19 +31,35 @@ from ntsmc.registry import (
 
 SRC = Path(__file__).resolve().parents[1] / "fmu_src"
 # The non-gain parameters of the controller FMU: the law switch, the reference (50) and the nominal arm
-CONTROLLER_OTHER = {"law", "use_external_reference", "use_external_model", "offset[1]", "offset[2]", "amplitude[1]",
-                    "amplitude[2]", "omega", "phase[1]", "phase[2]", *ARM_PARAMS}
+CONTROLLER_OTHER = {
+    "law",
+    "use_external_reference",
+    "use_external_model",
+    "offset[1]",
+    "offset[2]",
+    "amplitude[1]",
+    "amplitude[2]",
+    "omega",
+    "phase[1]",
+    "phase[2]",
+    *ARM_PARAMS,
+}
 
 
 def _variables(model: str, fmi: int) -> dict[str, dict[str, str | None]]:
     """name -> {start, unit, min, max, causality, description} from fmu_src/<model>/FMI<fmi>.xml."""
     root = ET.parse(SRC / model / f"FMI{fmi}.xml").getroot()
     out: dict[str, dict[str, str | None]] = {}
-    for v in root.find("ModelVariables"):  # type: ignore[union-attr]
+    for v in root.find("ModelVariables"):
         typed = v if fmi == 3 else next(iter(v))
-        out[v.get("name", "")] = {"start": typed.get("start"), "unit": typed.get("unit"), "min": typed.get("min"),
-                                  "max": typed.get("max"), "causality": v.get("causality"),
-                                  "description": v.get("description")}
+        out[v.get("name", "")] = {
+            "start": typed.get("start"),
+            "unit": typed.get("unit"),
+            "min": typed.get("min"),
+            "max": typed.get("max"),
+            "causality": v.get("causality"),
+            "description": v.get("description"),
+        }
     return out
 
 
@@ -52,13 +68,16 @@ def _probes(r: Range) -> list[tuple[float, bool]]:
     out = [(math.nan, False), (math.inf, False), (-math.inf, False)]
     for end, is_open, inside in ((r.lo, r.lo_open, 1.0), (r.hi, r.hi_open, -1.0)):
         if math.isfinite(end):
-            out += [(end, not is_open), (math.nextafter(end, end + inside), True),
-                    (math.nextafter(end, end - inside), False)]
+            out += [
+                (end, not is_open),
+                (math.nextafter(end, end + inside), True),
+                (math.nextafter(end, end - inside), False),
+            ]
     return out
 
 
 @pytest.mark.parametrize("law", LAWS, ids=lambda law: law.name)
-def test_the_c_enum_names_each_law_with_its_registry_id(law) -> None:  # type: ignore[no-untyped-def]
+def test_the_c_enum_names_each_law_with_its_registry_id(law) -> None:
     p = native.law_params(law.name)
     assert p.law == law.id
     p.law = max(x.id for x in LAWS) + 1
@@ -152,8 +171,11 @@ def test_arm_parameters_agree_with_the_registry(model: str, fmi: int) -> None:
 def test_the_python_laws_take_the_registry_defaults(name: str) -> None:
     law = make_law(name, TwoLinkArm())
     for key, value in get_law(name).defaults().items():
-        got = getattr(law.surface_params, GAINS[key].py) if hasattr(law, "surface_params") and key in (
-            "beta1", "beta2", "alpha", "lambda", "eps_guard") else getattr(law, key)
+        got = (
+            getattr(law.surface_params, GAINS[key].py)
+            if hasattr(law, "surface_params") and key in ("beta1", "beta2", "alpha", "lambda", "eps_guard")
+            else getattr(law, key)
+        )
         expected = list(value) if isinstance(value, tuple) else value
         assert (list(got) if hasattr(got, "__len__") else got) == expected, (name, key)
 
@@ -164,13 +186,16 @@ def test_python_arm_and_plant_defaults_are_the_registry_defaults() -> None:
     assert {k: getattr(plant, k) for k in TERMS49} == {k: p.default for k, p in TERMS49.items()}
 
 
-@pytest.mark.parametrize("value, message", [
-    (True, "k1 must be a number or 2 numbers (one per joint), got True"),
-    ("9", "k1 must be a number or 2 numbers (one per joint), got '9'"),
-    ([9.0, "8"], "k1[2] must be a number, got '8'"),
-    ([9.0, 8.0, 7.0], "k1 must be a number or 2 numbers (one per joint), got 3: [9.0, 8.0, 7.0]"),
-    ([9.0, -8.0], "k1[2] = -8 is invalid: k1 must be finite and > 0"),
-])
+@pytest.mark.parametrize(
+    "value, message",
+    [
+        (True, "k1 must be a number or 2 numbers (one per joint), got True"),
+        ("9", "k1 must be a number or 2 numbers (one per joint), got '9'"),
+        ([9.0, "8"], "k1[2] must be a number, got '8'"),
+        ([9.0, 8.0, 7.0], "k1 must be a number or 2 numbers (one per joint), got 3: [9.0, 8.0, 7.0]"),
+        ([9.0, -8.0], "k1[2] = -8 is invalid: k1 must be finite and > 0"),
+    ],
+)
 def test_a_gain_is_strictly_typed_and_named_in_every_message(value: object, message: str) -> None:
     with pytest.raises(ValueError) as info:
         law_gains("st-ntsmc", {"k1": value})

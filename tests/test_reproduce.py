@@ -70,10 +70,24 @@ def test_metrics_md_sets_claims_against_measurement(reproduced: Path) -> None:
 
 def test_simulate_cli_writes_csv_and_metrics(tmp_path: Path) -> None:
     cfg = tmp_path / "run.toml"
-    cfg.write_text('[gains]\nk1 = 12.0\nbeta1 = [12.0, 10.0]\n[scenario]\nT = 0.5\npayload = 0.5\n')
+    cfg.write_text("[gains]\nk1 = 12.0\nbeta1 = [12.0, 10.0]\n[scenario]\nT = 0.5\npayload = 0.5\n")
     out = tmp_path / "r.csv"
-    res = CliRunner().invoke(main, ["simulate", "--law", "st-ntsmc", "--scenario", "mismatch", "--config", str(cfg),
-                                    "--k2", "6", "--out", str(out)])  # fmt: skip
+    res = CliRunner().invoke(
+        main,
+        [
+            "simulate",
+            "--law",
+            "st-ntsmc",
+            "--scenario",
+            "mismatch",
+            "--config",
+            str(cfg),
+            "--k2",
+            "6",
+            "--out",
+            str(out),
+        ],
+    )
     assert res.exit_code == 0, res.output
     r = SimulationResult.from_csv(out)
     assert r.t[-1] == pytest.approx(0.5)
@@ -103,9 +117,9 @@ def test_simulate_cli_takes_true_and_nominal_arms_from_the_config(tmp_path: Path
         ("[scenario.plant]\nmass = 2.0\n", "unknown key(s) mass in [scenario].plant; allowed: m1, m2, l1, l2, g"),
         ("[scenario.nominal]\nl1 = -1.0\n", "l1 = -1 is invalid: l1 must be finite and > 0"),
         ("[scenario]\nplant = 3\n", "[scenario].plant must be a table, got 3"),
-        ("[scenario]\nfriction = \"false\"\n", "[scenario] friction must be true or false, got 'false'"),
+        ('[scenario]\nfriction = "false"\n', "[scenario] friction must be true or false, got 'false'"),
         ("[scenario]\ndisturbance = 0\n", "[scenario] disturbance must be true or false, got 0"),
-        ("[scenario]\nT = \"10\"\n", "[scenario] T must be a finite number > 0 (s), got '10'"),
+        ('[scenario]\nT = "10"\n', "[scenario] T must be a finite number > 0 (s), got '10'"),
         ("[gains]\nk1 = true\n", "[gains] k1 must be a number or a list of numbers, got True"),
         ("[gains]\nlam = 3.0\n", "lam is not a gain of st-ntsmc (λ is spelled lambda)"),
         ("[scenario]\nq0 = [1.3]\n", "[scenario] q0 must be two numbers (joint 1, joint 2), got [1.3]"),

@@ -25,17 +25,17 @@ class ConstantLaw:
         self.model = DoubleIntegrator(1)
         self.u = np.array([u])
 
-    def control(self, t, x1, x2, xd, xd_dot, xd_ddot, z):  # type: ignore[no-untyped-def]
+    def control(self, t, x1, x2, xd, xd_dot, xd_ddot, z):
         return self.u.copy(), x1 - xd
 
-    def z_update(self, Ts, s, z):  # type: ignore[no-untyped-def]
+    def z_update(self, Ts, s, z):
         return z
 
 
 class UnitPlant:
     n = 1
 
-    def accel(self, t, q, qdot, tau):  # type: ignore[no-untyped-def]
+    def accel(self, t, q, qdot, tau):
         return tau.copy()
 
 
@@ -53,7 +53,7 @@ def test_zero_order_hold_delays_nothing() -> None:
     """A law reading q at t_k acts on [t_k, t_k+1): the first sample already applies u_0."""
 
     class Step(ConstantLaw):
-        def control(self, t, x1, x2, xd, xd_dot, xd_ddot, z):  # type: ignore[no-untyped-def]
+        def control(self, t, x1, x2, xd, xd_dot, xd_ddot, z):
             return np.array([1.0 if t >= 0.05 - 1e-12 else 0.0]), x1
 
     res = simulate(Step(0.0), UnitPlant(), ZERO_REF, [0.0], [0.0], T=0.1, Ts=0.01)
@@ -119,7 +119,7 @@ def test_dimension_mismatch_is_an_error() -> None:
         simulate(make_law("st-ntsmc", TwoLinkArm()), ArmPlant(), SineReference(), [0, np.nan], [0, 0], T=0.1)
 
 
-def test_result_files_round_trip(tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_result_files_round_trip(tmp_path) -> None:
     law = make_law("st-ntsmc", TwoLinkArm())
     res = simulate(law, ArmPlant(), SineReference(), [1.3, 0.3], [0, 0], T=0.05)
     back = SimulationResult.from_csv(res.to_csv(tmp_path / "r.csv"))

@@ -19,10 +19,12 @@ from ntsmc.laws import LAW_NAMES
 from ntsmc.scenarios import SCENARIOS, get_scenario
 from ntsmc.ssp import CONNECTIONS, DEFAULT_SSD, FMUVariable, FMUVariables, export_ssp, fmu_values, read_model
 
-NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
-      "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
-      "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
-      "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations"}  # fmt: skip
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+}
 
 # The SSP runs on the default grid k·Ts of `ntsmc cosim`. ST-NTSMC is continuous in s, so the
 # engines' last-bit differences in t_k (see tests/test_masters.py) move q by ~1e-14 (libcosim)
@@ -35,8 +37,10 @@ def _schemas() -> dict[str, xmlschema.XMLSchema]:
     import pyssp_standard
 
     res = Path(pyssp_standard.__file__).parent / "resources"  # the normative SSP 1.0 XSDs (Modelica Association)
-    return {".ssd": xmlschema.XMLSchema(str(res / "SystemStructureDescription.xsd")),
-            ".ssv": xmlschema.XMLSchema(str(res / "SystemStructureParameterValues.xsd"))}  # fmt: skip
+    return {
+        ".ssd": xmlschema.XMLSchema(str(res / "SystemStructureDescription.xsd")),
+        ".ssv": xmlschema.XMLSchema(str(res / "SystemStructureParameterValues.xsd")),
+    }
 
 
 @pytest.fixture(scope="module")
@@ -89,8 +93,10 @@ def test_archive_holds_both_fmus_every_connection_units_and_the_experiment(ssp2:
         for name, comp in comps.items():
             assert comp.get("type") == "application/x-fmu-sharedlibrary"
             assert z.read(comp.get("source")) == locate(name, 2).read_bytes()  # the built FMU, unchanged
-    conns = {(c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
-             for c in root.iter(f"{{{NS['ssd']}}}Connection")}  # fmt: skip
+    conns = {
+        (c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
+        for c in root.iter(f"{{{NS['ssd']}}}Connection")
+    }
     assert conns == set(CONNECTIONS) and len(CONNECTIONS) == 6
     # a connector per input and output, with the FMU's unit, each unit defined with its SI exponents
     defined = {u.get("name"): u.find("ssc:BaseUnit", NS).attrib for u in root.iter(f"{{{NS['ssc']}}}Unit")}
@@ -114,11 +120,15 @@ def test_parameter_sets_are_the_scenarios_start_values(ssp2: Path) -> None:
         sc = get_scenario(sname)
         ssd = DEFAULT_SSD if sname == "paper" else f"{sname}.ssd"
         assert ssd in names
-        bound = {c.get("name"): c.find(".//ssd:ParameterBinding", NS).get("source")
-                 for c in _ssd(ssp2, ssd).iter(f"{{{NS['ssd']}}}Component")}  # fmt: skip
+        bound = {
+            c.get("name"): c.find(".//ssd:ParameterBinding", NS).get("source")
+            for c in _ssd(ssp2, ssd).iter(f"{{{NS['ssd']}}}Component")
+        }
         assert bound == {"controller": f"resources/{sname}.controller.ssv", "plant": f"resources/{sname}.plant.ssv"}
-        for comp, values in (("controller", controller_parameters("st-ntsmc", None, sc)),
-                             ("plant", plant_parameters(sc))):  # fmt: skip
+        for comp, values in (
+            ("controller", controller_parameters("st-ntsmc", None, sc)),
+            ("plant", plant_parameters(sc)),
+        ):
             model = read_model(locate(comp, 2))
             got = _ssv(ssp2, bound[comp])
             want = fmu_values(model, values)
@@ -180,8 +190,9 @@ def test_ssp_of_every_law_runs_in_both_engines_as_ntsmc(libcosim, ecos, tmp_path
     sc = get_scenario("paper").with_(T=T)
     path = export_ssp(tmp_path / f"{law}.ssp", law=law)
     lc = libcosim.libcosim_ssp(path, T, sc.Ts)
-    np.testing.assert_array_equal(lc.q, cosimulate(law, 2, sc, coupling="jacobi", time_points=lc.t,
-                                                   step_sizes=np.diff(lc.t)).q)  # fmt: skip
+    np.testing.assert_array_equal(
+        lc.q, cosimulate(law, 2, sc, coupling="jacobi", time_points=lc.t, step_sizes=np.diff(lc.t)).q
+    )
     ec = ecos.ecos_ssp(path, "paper", T, sc.Ts)
     np.testing.assert_array_equal(ec.q, cosimulate(law, 2, sc, coupling="jacobi", time_points=ec.t).q)
 
@@ -204,12 +215,15 @@ def test_cli_ssp_export_writes_the_archive(tmp_path: Path) -> None:
         assert "resources/ntsmc_controller_fmi3.fmu" in z.namelist()
 
 
-@pytest.mark.parametrize(("args", "message"), [
-    (["x.zip"], "must end in .ssp"),
-    (["x.ssp", "--law", "pid"], "'pid' is not one of"),
-    (["x.ssp", "--scenario", "moon"], "'moon' is not one of"),
-    (["x.ssp", "--fmi", "1"], "'1' is not one of"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["x.zip"], "must end in .ssp"),
+        (["x.ssp", "--law", "pid"], "'pid' is not one of"),
+        (["x.ssp", "--scenario", "moon"], "'moon' is not one of"),
+        (["x.ssp", "--fmi", "1"], "'1' is not one of"),
+    ],
+)
 def test_cli_ssp_export_refuses_bad_arguments(tmp_path: Path, args: list[str], message: str) -> None:
     res = CliRunner().invoke(main, ["ssp", "export", *[str(tmp_path / a) if a.startswith("x.") else a for a in args]])
     assert res.exit_code == 2 and message in res.output and "Traceback" not in res.output

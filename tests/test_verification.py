@@ -54,8 +54,19 @@ def test_every_check_runs_in_the_listed_order(records: dict[str, dict]) -> None:
 
 def test_records_have_the_schema(records: dict[str, dict]) -> None:
     for r in records.values():
-        assert set(r) == {"id", "equations", "claim", "method", "verdict", "evidence", "corrected", "headline",
-                          "reading", "subject", "guarantees"}
+        assert set(r) == {
+            "id",
+            "equations",
+            "claim",
+            "method",
+            "verdict",
+            "evidence",
+            "corrected",
+            "headline",
+            "reading",
+            "subject",
+            "guarantees",
+        }
         assert r["verdict"] in VERDICTS
         assert r["subject"] == ("ntsmc" if r["id"] in NTSMC_CLAIMS else "paper"), r["id"]
         assert r["headline"] and "\n" not in r["headline"] and "see the JSON" not in r["headline"], r["id"]
@@ -92,7 +103,9 @@ def test_failures_tell_findings_about_the_paper_from_failures_of_ntsmc() -> None
     assert verification.failures([_rec(verdict="fails"), _rec(verdict="corrected")]) == []
     assert verification.failures([_rec(subject="ntsmc", verdict="fails")]) == ["x: ntsmc's claim fails"]
     assert verification.failures([_rec(guarantees={"g": False, "h": True})]) == ["x: guarantee g failed"]
-    assert verification.failures([_rec(evidence={"error": "EvidenceError: no"})]) == ["x: could not run: EvidenceError: no"]
+    assert verification.failures([_rec(evidence={"error": "EvidenceError: no"})]) == [
+        "x: could not run: EvidenceError: no"
+    ]
     assert verification.exit_code([_rec(verdict="fails")]) == 0
     assert verification.exit_code([_rec(guarantees={"g": False})]) == 1
 
@@ -156,7 +169,12 @@ def test_lyapunov_counterexample_by_hand(records: dict[str, dict]) -> None:
 
 def test_gain_condition_margins(records: dict[str, dict]) -> None:
     e = ev(records, "gain-condition")
-    for k in ("z3_Q41_pd_iff_34", "z3_exact_condition_sufficient", "z3_exact_condition_necessary", "z3_34_implies_exact"):
+    for k in (
+        "z3_Q41_pd_iff_34",
+        "z3_exact_condition_sufficient",
+        "z3_exact_condition_necessary",
+        "z3_34_implies_exact",
+    ):
         assert e[k]["status"] == "proved", k
     # 36δ² + 425δ − 90 = 0 and 9δ² + 80δ − 360 = 0 for k₁ = 9, k₂ = 5
     assert e["table1_delta_max_34"] == pytest.approx((-425 + math.sqrt(425**2 + 4 * 36 * 90)) / 72, rel=PIN)
@@ -187,7 +205,9 @@ def test_theorem4_bound(records: dict[str, dict]) -> None:
     cl = e["c_le_lambda_n1"]
     assert cl["below_threshold_T_measured"] == pytest.approx(cl["below_threshold_T_bound"], rel=1e-7)
     assert not cl["above_threshold_reached_zero_by_t20"]
-    assert cl["above_threshold_V^alpha*e^(ct)_at_t20_measured"] == pytest.approx(cl["above_threshold_V^alpha*e^(ct)_at_t20_exact"], rel=1e-6)
+    assert cl["above_threshold_V^alpha*e^(ct)_at_t20_measured"] == pytest.approx(
+        cl["above_threshold_V^alpha*e^(ct)_at_t20_exact"], rel=1e-6
+    )
     assert cl["above_threshold_limit_t_to_inf"] > 0
 
 
@@ -260,8 +280,9 @@ def test_c_conformance(records: dict[str, dict]) -> None:
     assert e["z_update_exact"]
     assert all(r["points_in_guard"] > 0 for k, r in e["fmus"].items() if not k.endswith("c-tsmc"))
     assert e["fmus"]["fmi3/st-ntsmc"]["printed_plus_z_u_max_rel"] > 1e-3
-    assert set(e["fmus"]) == {f"fmi{v}/{law}" for v in (2, 3) for law in ("st-ntsmc", "ntsmc-sign", "ntsmc-sat",
-                                                                            "ntsmc-smooth", "c-tsmc")}
+    assert set(e["fmus"]) == {
+        f"fmi{v}/{law}" for v in (2, 3) for law in ("st-ntsmc", "ntsmc-sign", "ntsmc-sat", "ntsmc-smooth", "c-tsmc")
+    }
     assert all(r["points_doStep_without_read"] > 100 for r in e["fmus"].values())
     assert all(e["fmus"][f"fmi{v}/st-ntsmc"]["no_read_steps_with_s_near_a_sign_change"] > 50 for v in (2, 3))
 
@@ -298,7 +319,7 @@ def test_surface_check_catches_the_printed_x(monkeypatch: pytest.MonkeyPatch) ->
 def test_stw_check_catches_the_printed_sign(monkeypatch: pytest.MonkeyPatch) -> None:
     from ntsmc.laws import STNTSMC, b_inverse_times
 
-    def printed(self: STNTSMC, t, x1, x2, xd, xd_dot, xd_ddot, z):  # type: ignore[no-untyped-def]
+    def printed(self: STNTSMC, t, x1, x2, xd, xd_dot, xd_ddot, z):
         s, bracket = self._equivalent(t, x1, x2, xd, xd_dot, xd_ddot)
         return -b_inverse_times(self.model, x1, x2, t, bracket + self.k1 * np.sqrt(np.abs(s)) * np.sign(s) + z), s
 
@@ -331,8 +352,11 @@ def test_unvalidated_evidence_is_an_error_not_a_finding(monkeypatch: pytest.Monk
 
     real = t4.measured_time
     # a sloppier integration whenever the check asks for the tighter one: the two disagree
-    monkeypatch.setattr(t4, "measured_time", lambda case, *a, rtol=t4.RTOL, **k: real(case, *a, rtol=1e-4, **k)
-                        if rtol < t4.RTOL else real(case, *a, **k))
+    monkeypatch.setattr(
+        t4,
+        "measured_time",
+        lambda case, *a, rtol=t4.RTOL, **k: real(case, *a, rtol=1e-4, **k) if rtol < t4.RTOL else real(case, *a, **k),
+    )
     rec = verification.run_one("theorem4-bound")
     assert rec["evidence"]["error"].startswith("EvidenceError: integrated reaching times not reproduced")
     assert verification.exit_code([rec]) == 1
@@ -349,11 +373,13 @@ def test_a_violation_confirmed_by_the_tighter_integration_is_a_finding(monkeypat
 
 
 # ------------------------------------------------------------------ CLI
-def test_cli_writes_the_records(tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_cli_writes_the_records(tmp_path) -> None:
     from ntsmc.cli import main
 
     out = tmp_path / "v.json"
-    res = CliRunner().invoke(main, ["verify", "--only", "surface-derivative", "--only", "nonsingularity", "--json", str(out)])
+    res = CliRunner().invoke(
+        main, ["verify", "--only", "surface-derivative", "--only", "nonsingularity", "--json", str(out)]
+    )
     assert res.exit_code == 0, res.output  # a claim of the paper that fails is a finding: exit 0
     data = json.loads(out.read_text())
     assert [r["id"] for r in data] == ["surface-derivative", "nonsingularity"]
@@ -411,19 +437,25 @@ def test_sliding_motion_never_exceeds_the_derived_bound(c: tuple) -> None:
         assert T_meas == pytest.approx(T_lvl, rel=TIME_REL_TOL)
 
 
-@given(st.integers(1, 3).flatmap(lambda n: st.tuples(
-    st.lists(st.floats(0.3, 30), min_size=n, max_size=n),
-    st.floats(0.0, 0.95),
-    st.lists(st.floats(0.01, 10), min_size=n, max_size=n),
-    st.lists(st.floats(0.5, 20), min_size=n, max_size=n),
-)))
+@given(
+    st.integers(1, 3).flatmap(
+        lambda n: st.tuples(
+            st.lists(st.floats(0.3, 30), min_size=n, max_size=n),
+            st.floats(0.0, 0.95),
+            st.lists(st.floats(0.01, 10), min_size=n, max_size=n),
+            st.lists(st.floats(0.5, 20), min_size=n, max_size=n),
+        )
+    )
+)
 def test_ntsmc_reaching_never_exceeds_the_corrected_27(c: tuple) -> None:
     from verification.reaching import reach_time_component
 
     eta, frac, s0, om = (np.asarray(x, dtype=float) if isinstance(x, list) else x for x in c)
     dbar = float(eta.min() * frac)
-    T = max(reach_time_component(s0[i], eta[i], lambda t, i=i: -dbar / om[i] * (math.cos(om[i] * t) - 1.0), s0[i] / eta[i])
-            for i in range(eta.size))  # fmt: skip
+    T = max(
+        reach_time_component(s0[i], eta[i], lambda t, i=i: -dbar / om[i] * (math.cos(om[i] * t) - 1.0), s0[i] / eta[i])
+        for i in range(eta.size)
+    )
     assert T <= gains.theorem7_reaching_bound(s0, eta, dbar) * (1 + 1e-9)
 
 

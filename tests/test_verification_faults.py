@@ -22,11 +22,18 @@ CORE = ROOT / "fmu_src" / "core"
 
 # (name, exact original snippet of ntsmc_core.c, replacement): a plant, an integrator, a reference and a law fault
 FAULTS = [
-    ("friction-sign", "rhs[0] = rhs[0] + e->friction_scale * (qdot[0]", "rhs[0] = rhs[0] - e->friction_scale * (qdot[0]"),
+    (
+        "friction-sign",
+        "rhs[0] = rhs[0] + e->friction_scale * (qdot[0]",
+        "rhs[0] = rhs[0] - e->friction_scale * (qdot[0]",
+    ),
     ("rk4-stage-time", "arm_deriv(a, e, &tr, dh, xs, tau, k3);", "arm_deriv(a, e, &tr, d1, xs, tau, k3);"),
     ("reference-velocity", "qd_dot[i] = r->amplitude[i] * w * cs;", "qd_dot[i] = r->amplitude[i] * cs;"),
-    ("printed-plus-z", "sw = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];",
-     "sw = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) + z[i];"),
+    (
+        "printed-plus-z",
+        "sw = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];",
+        "sw = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) + z[i];",
+    ),
 ]
 
 
@@ -43,8 +50,23 @@ def build_core(tmp: Path, original: str, replacement: str) -> Path:
     mutated = tmp / "ntsmc_core.c"
     mutated.write_text(src.replace(original, replacement))
     lib = tmp / "libntsmc_core_fault.so"
-    subprocess.run([_compiler(), "-std=c99", "-O2", "-fPIC", "-shared", "-DNTSMC_SHARED_BUILD", f"-I{CORE}",
-                    str(mutated), "-o", str(lib), "-lm"], check=True, capture_output=True)  # fmt: skip
+    subprocess.run(
+        [
+            _compiler(),
+            "-std=c99",
+            "-O2",
+            "-fPIC",
+            "-shared",
+            "-DNTSMC_SHARED_BUILD",
+            f"-I{CORE}",
+            str(mutated),
+            "-o",
+            str(lib),
+            "-lm",
+        ],
+        check=True,
+        capture_output=True,
+    )
     return lib
 
 

@@ -8,5 +8,15 @@ failure of ntsmc itself. The checks are listed once, in ``verification.runner.CH
 from verification.record import SUBJECTS, VERDICTS, EvidenceError, Record
 from verification.runner import CHECK_IDS, CHECKS, exit_code, failures, run, run_one
 
-__all__ = ["CHECKS", "CHECK_IDS", "SUBJECTS", "VERDICTS", "EvidenceError", "Record", "exit_code", "failures", "run",
-           "run_one"]
+__all__ = [
+    "CHECKS",
+    "CHECK_IDS",
+    "SUBJECTS",
+    "VERDICTS",
+    "EvidenceError",
+    "Record",
+    "exit_code",
+    "failures",
+    "run",
+    "run_one",
+]

@@ -49,8 +49,19 @@ def trajectory_perturbation() -> dict[str, Array]:
     qdd = np.asarray(_accel_fn().map(N)(res.t[None, :], res.q.T, res.qdot.T, res.tau.T, p)).T
     _, dist = arm_sx()
     d, d_dot = (np.asarray(v).T for v in dist.map(N)(res.t[None, :], res.q.T, res.qdot.T, qdd.T, p))
-    return {"t": res.t, "q": res.q, "qdot": res.qdot, "tau": res.tau, "s": res.s, "e": res.e, "edot": res.edot, "z": res.z,
-            "qdd": qdd, "d": d, "d_dot": d_dot}
+    return {
+        "t": res.t,
+        "q": res.q,
+        "qdot": res.qdot,
+        "tau": res.tau,
+        "s": res.s,
+        "e": res.e,
+        "edot": res.edot,
+        "z": res.z,
+        "qdd": qdd,
+        "d": d,
+        "d_dot": d_dot,
+    }
 
 
 # --- the trajectory validated before it is used as evidence
@@ -141,21 +152,48 @@ def validate_trajectory(T: dict[str, Array]) -> dict[str, object]:
     Mn = idx.size
     # the recorded e, ė (checked against (50) above to REF_TOL): e = q − q_d cancels to ~1e-16 absolute, which
     # near ε = 0 is a large relative change of the terminal term
-    cols = [t[idx], T["e"][idx], T["edot"][idx], np.full((Mn, 2), BETA1), np.full((Mn, 2), BETA2),
-            np.full(Mn, ALPHA), np.full(Mn, LAM), np.full(Mn, EPS_GUARD), M0, h0, ad, z[idx], np.full(Mn, K1),
-            np.full(Mn, K2), np.zeros((Mn, 2)), np.full(Mn, 1.0), np.zeros(Mn)]  # fmt: skip
+    cols = [
+        t[idx],
+        T["e"][idx],
+        T["edot"][idx],
+        np.full((Mn, 2), BETA1),
+        np.full((Mn, 2), BETA2),
+        np.full(Mn, ALPHA),
+        np.full(Mn, LAM),
+        np.full(Mn, EPS_GUARD),
+        M0,
+        h0,
+        ad,
+        z[idx],
+        np.full(Mn, K1),
+        np.full(Mn, K2),
+        np.zeros((Mn, 2)),
+        np.full(Mn, 1.0),
+        np.zeros(Mn),
+    ]
     u_ad, s_ad, u_sc, s_sc = batch(lawf, *cols)
     du = float(np.max(np.abs(tau[idx] - u_ad) / u_sc))
     ds = float(np.max(np.abs(s[idx] - s_ad) / s_sc))
     dz = float(np.abs(z[1:] - (z[:-1] - TS * K2 * np.sign(s[:-1]))).max())
     out = {
-        "reintegrated": {"windows_s": list(WINDOWS), "samples_each": WINDOW_SAMPLES, "rk4_substeps": FINE_SUBSTEPS,
-                         "max_abs_q_difference_rad": dq, "max_abs_qdot_difference_rad_s": dqd,
-                         "tolerance_q_rad": STATE_TOL_Q, "tolerance_qdot_rad_s": STATE_TOL_QDOT},
+        "reintegrated": {
+            "windows_s": list(WINDOWS),
+            "samples_each": WINDOW_SAMPLES,
+            "rk4_substeps": FINE_SUBSTEPS,
+            "max_abs_q_difference_rad": dq,
+            "max_abs_qdot_difference_rad_s": dqd,
+            "tolerance_q_rad": STATE_TOL_Q,
+            "tolerance_qdot_rad_s": STATE_TOL_QDOT,
+        },
         "reference_50": {"max_abs_e_difference": de, "max_abs_edot_difference": dde, "tolerance": REF_TOL},
-        "law": {"samples": int(Mn), "tau_max_rel": du, "s_max_rel": ds, "tolerance_rel": LAW_REL_TOL,
-                "z_update_max_abs_error": dz},
-    }  # fmt: skip
+        "law": {
+            "samples": int(Mn),
+            "tau_max_rel": du,
+            "s_max_rel": ds,
+            "tolerance_rel": LAW_REL_TOL,
+            "z_update_max_abs_error": dz,
+        },
+    }
     bad = []
     if not (dq <= STATE_TOL_Q and dqd <= STATE_TOL_QDOT):
         bad.append(f"plant/integrator: |Δq| = {dq:.3g} rad, |Δq̇| = {dqd:.3g} rad/s against an independent RK4 at Ts/8")
@@ -179,7 +217,9 @@ def _model_cross_check(T: dict[str, Array], every: int = 997) -> float:
         acc = plant.accel(t, q, qd, tau)
         d_models = acc - (nominal.f(q, qd, t) + nominal.b(q, qd, t) @ tau)
         scale = np.abs(acc).max() + np.abs(d_models).max() + 1.0
-        worst = max(worst, float(np.abs(acc - T["qdd"][k]).max() / scale), float(np.abs(d_models - T["d"][k]).max() / scale))
+        worst = max(
+            worst, float(np.abs(acc - T["qdd"][k]).max() / scale), float(np.abs(d_models - T["d"][k]).max() / scale)
+        )
     return worst
 
 
@@ -210,9 +250,12 @@ def lipschitz_lemmas() -> dict[str, object]:
     exact = k2 > d2 + 2 * d2 * d2 / (k1 * k1)
     ex_suff = decide(z3.Implies(z3.And(pos, exact, r2 >= -d2, r2 <= d2), pd2(Qm(0, r2))))
     ex_nec = decide(z3.Implies(z3.And(pos, z3.Not(exact)), z3.Not(pd2(Qm(0, d2)))))
-    return {"moreno_osorio_sufficient_for_P36": mo_suff.to_dict(), "exact_rho1_0_sufficient": ex_suff.to_dict(),
-            "exact_rho1_0_necessary": ex_nec.to_dict(),
-            "all_proved": all(x.status == "proved" for x in (mo_suff, ex_suff, ex_nec))}  # fmt: skip
+    return {
+        "moreno_osorio_sufficient_for_P36": mo_suff.to_dict(),
+        "exact_rho1_0_sufficient": ex_suff.to_dict(),
+        "exact_rho1_0_necessary": ex_nec.to_dict(),
+        "all_proved": all(x.status == "proved" for x in (mo_suff, ex_suff, ex_nec)),
+    }
 
 
 def paper_assumptions() -> Record:
@@ -237,7 +280,11 @@ def paper_assumptions() -> Record:
             "sup_|d|": float(np.abs(d[:, i]).max()),
             "sup_|d|_steady": float(np.abs(d[steady, i]).max()),
             "delta_33_needed_sup": float(need[:, i].max()),
-            "at_min_|s|_steady": {"t": float(t[steady][k_min]), "|s|": float(abs_s[steady, i][k_min]), "|d|": float(abs(d[steady, i][k_min]))},
+            "at_min_|s|_steady": {
+                "t": float(t[steady][k_min]),
+                "|s|": float(abs_s[steady, i][k_min]),
+                "|d|": float(abs(d[steady, i][k_min])),
+            },
             "fraction_of_steady_samples_violating_33_with_delta_max_34": float(np.mean(need[steady, i] >= dmax34)),
             "sup_|d_dot|": sup_dd,
             "sup_|d_dot|_steady": sup_dd_steady,
@@ -247,7 +294,7 @@ def paper_assumptions() -> Record:
             "margin_exact_P36_steady": d2_exact - sup_dd_steady,
             "t_from_which_moreno_osorio_holds": settle_time(dd[:, i], t, d2_mo),
             "t_from_which_exact_P36_holds": settle_time(dd[:, i], t, d2_exact),
-        }  # fmt: skip
+        }
     worst_dd = max(v["sup_|d_dot|"] for v in per_joint.values())
     rec_k1, rec_k2 = gains.recommend_lipschitz(0.0, worst_dd)
     rec_ok = gains.condition_lipschitz(rec_k1, rec_k2, 0.0, worst_dd).passes
@@ -255,7 +302,8 @@ def paper_assumptions() -> Record:
         one_sided = np.where(abs_s > 0, d / np.sqrt(abs_s), np.where(d > 0, np.inf, 0.0))
     one_sided_need = {f"q{i + 1}": float(one_sided[:, i].max()) for i in range(2)}
     fails_33 = all(v["delta_33_needed_sup"] > dmax34 for v in per_joint.values()) and all(
-        v > dmax34 for v in one_sided_need.values())
+        v > dmax34 for v in one_sided_need.values()
+    )
     return Record(
         id="paper-assumptions",
         equations=["(2)", "(33)", "(34)", "(47)", "(48)", "(49)"],
@@ -293,17 +341,23 @@ def paper_assumptions() -> Record:
             "|ḋ| ≤ δ₂, k₂ > 3δ₂ + 2δ₂²/k₁² for ρ₁ = 0; exactly, for the P of (36), k₂ > δ₂ + 2δ₂²/k₁²). Table 1's "
             f"k₁ = 9, k₂ = 5 certify δ₂ < {d2_mo:.4g} (published) / {d2_exact:.4g} (exact for P of (36)); see per_joint "
             "for sup|ḋ| along the trajectory and from when each condition holds."
-        ) if fails_33 else None,
-        headline=(f"(33) needs δ ≥ {g3(min(v['delta_33_needed_sup'] for v in per_joint.values()))} ≫ {g3(dmax34)}; "
-                  f"Lipschitz route: sup|ḋ| = {g3(worst_dd)} (t ≥ 2 s: "
-                  f"{g3(max(v['sup_|d_dot|_steady'] for v in per_joint.values()))}) vs δ₂ < {g3(d2_mo)} (published) / "
-                  f"{g3(d2_exact)} (P of (36)); trajectory validated to {g3(validation['reintegrated']['max_abs_q_difference_rad'])} rad"),
+        )
+        if fails_33
+        else None,
+        headline=(
+            f"(33) needs δ ≥ {g3(min(v['delta_33_needed_sup'] for v in per_joint.values()))} ≫ {g3(dmax34)}; "
+            f"Lipschitz route: sup|ḋ| = {g3(worst_dd)} (t ≥ 2 s: "
+            f"{g3(max(v['sup_|d_dot|_steady'] for v in per_joint.values()))}) vs δ₂ < {g3(d2_mo)} (published) / "
+            f"{g3(d2_exact)} (P of (36)); trajectory validated to {g3(validation['reintegrated']['max_abs_q_difference_rad'])} rad"
+        ),
         reading=(
             "Refuted: the perturbation of the paper's own simulation satisfies (33) with a δ that (34) certifies for "
             "k₁ = 9, k₂ = 5. Read with the absolute value, |d_i| ≤ δ|s_i|^½, δ would have to exceed "
             "sup |d_i|/|s_i|^½ (evidence.per_joint); read one-sided as printed, d_i ≤ δ|s_i|^½, it fails as well, since d "
             "takes both signs where s is near 0 (evidence.one_sided_33). d is the friction and disturbance of (49), "
             "unknown to the controller, and does not vanish on s = 0: no δ bounds it there."
-        ) if fails_33 else "",
+        )
+        if fails_33
+        else "",
         guarantees={"this_suites_arm_agrees_with_ntsmc_models": cross <= MODEL_REL_TOL},
     )

@@ -21,7 +21,13 @@ SIM_REL_TOL = 1e-6  # the scalar ST runs at rtol 1e-10 and 1e-12 must agree to t
 def _generic_symbols(n: int) -> dict[str, ca.SX]:
     """Unknown f(x, t), invertible b(x, t), disturbance d and reference acceleration ẍ₁d of (1) at one point."""
     Bv = ca.SX.sym("B", n * n)  # column-major entries of b, so that batch() can map over points
-    return {"f": ca.SX.sym("f", n), "Bv": Bv, "B": ca.reshape(Bv, n, n), "d": ca.SX.sym("d", n), "xdd": ca.SX.sym("xdd", n)}
+    return {
+        "f": ca.SX.sym("f", n),
+        "Bv": Bv,
+        "B": ca.reshape(Bv, n, n),
+        "d": ca.SX.sym("d", n),
+        "xdd": ca.SX.sym("xdd", n),
+    }
 
 
 def _psi(kind: str, s: ca.SX, phi: ca.SX) -> ca.SX:
@@ -80,8 +86,17 @@ def ntsmc_residuals(n: int, N: int, rng: np.random.Generator) -> dict[str, dict[
             u = -ca.solve(G["B"], G["f"] - G["xdd"] + S.beta1 * S.deps + S.beta2 * A_used + eta * psi)
             sdot = _sdot_closed(n, u, G)
             res = sdot - (-eta * psi + G["d"])
-            scale = ca.fabs(G["f"]) + ca.fabs(G["d"]) + ca.fabs(G["xdd"]) + S.beta1 * ca.fabs(S.deps) + S.beta2 * printed_A_terms(S) + eta
-            fn = function("res", [S.t, S.eps, S.deps, *S.params, G["f"], G["Bv"], G["d"], G["xdd"], eta, phi], [res, scale])
+            scale = (
+                ca.fabs(G["f"])
+                + ca.fabs(G["d"])
+                + ca.fabs(G["xdd"])
+                + S.beta1 * ca.fabs(S.deps)
+                + S.beta2 * printed_A_terms(S)
+                + eta
+            )
+            fn = function(
+                "res", [S.t, S.eps, S.deps, *S.params, G["f"], G["Bv"], G["d"], G["xdd"], eta, phi], [res, scale]
+            )
             r, sc = batch(fn, *cols)
             row[label] = float(np.max(np.abs(r) / sc))
         out[kind] = row
@@ -98,13 +113,26 @@ def stw_residuals(n: int, N: int, rng: np.random.Generator) -> dict[str, float]:
     u_eq = -ca.solve(G["B"], G["f"] - G["xdd"] + S.beta1 * S.deps + S.beta2 * A)  # (29)
     st = k1 * ca.sqrt(ca.fabs(S.s)) * ca.sign(S.s)
     rhs_32 = -st + z + G["d"]
-    scale = ca.fabs(G["f"]) + ca.fabs(G["d"]) + ca.fabs(G["xdd"]) + S.beta1 * ca.fabs(S.deps) + S.beta2 * printed_A_terms(S) + ca.fabs(st) + ca.fabs(z)
+    scale = (
+        ca.fabs(G["f"])
+        + ca.fabs(G["d"])
+        + ca.fabs(G["xdd"])
+        + S.beta1 * ca.fabs(S.deps)
+        + S.beta2 * printed_A_terms(S)
+        + ca.fabs(st)
+        + ca.fabs(z)
+    )
     cols = [P[k] for k in ("t", "eps", "deps", "beta1", "beta2", "alpha", "lam", "f", "B", "d", "xdd", "k1", "z")]
     out: dict[str, float] = {}
-    for label, u_stw in (("printed_plus_z", -ca.solve(G["B"], st + z)), ("corrected_minus_z", -ca.solve(G["B"], st - z))):
+    for label, u_stw in (
+        ("printed_plus_z", -ca.solve(G["B"], st + z)),
+        ("corrected_minus_z", -ca.solve(G["B"], st - z)),
+    ):
         sdot = _sdot_closed(n, u_eq + u_stw, G)
         res = sdot - rhs_32
-        fn = function("res", [S.t, S.eps, S.deps, *S.params, G["f"], G["Bv"], G["d"], G["xdd"], k1, z], [res, scale, res + 2 * z])
+        fn = function(
+            "res", [S.t, S.eps, S.deps, *S.params, G["f"], G["Bv"], G["d"], G["xdd"], k1, z], [res, scale, res + 2 * z]
+        )
         r, sc, r2 = batch(fn, *cols)
         out[f"{label}_max_rel_residual"] = float(np.max(np.abs(r) / sc))
         if label == "printed_plus_z":
@@ -115,12 +143,18 @@ def stw_residuals(n: int, N: int, rng: np.random.Generator) -> dict[str, float]:
 def _arm_points(N: int, rng: np.random.Generator) -> list[dict[str, Array]]:
     pts = []
     for _ in range(N):
-        pts.append({
-            "t": rng.uniform(0, 5),
-            "q": rng.uniform(-np.pi, np.pi, 2), "qd": rng.normal(size=2) * 2,
-            "xd": rng.uniform(-np.pi, np.pi, 2), "xd_dot": rng.normal(size=2), "xd_ddot": rng.normal(size=2),
-            "d": rng.normal(size=2) * 3, "z": rng.normal(size=2) * 5,
-        })  # fmt: skip
+        pts.append(
+            {
+                "t": rng.uniform(0, 5),
+                "q": rng.uniform(-np.pi, np.pi, 2),
+                "qd": rng.normal(size=2) * 2,
+                "xd": rng.uniform(-np.pi, np.pi, 2),
+                "xd_dot": rng.normal(size=2),
+                "xd_ddot": rng.normal(size=2),
+                "d": rng.normal(size=2) * 3,
+                "z": rng.normal(size=2) * 5,
+            }
+        )
     return pts
 
 
@@ -157,18 +191,39 @@ def laws_ntsmc_residual(N: int, rng: np.random.Generator) -> dict[str, float]:
     fn = _law_sdot_fn()
     out = {}
     for kind in ("sign", "sat", "smooth"):
-        law = NTSMC(arm, beta1=LAW_BETA1, beta2=LAW_BETA2, alpha=LAW_ALPHA, lam=LAM_LAW, eta=LAW_ETA,
-                    switching=kind, boundary_layer=LAW_PHI)  # type: ignore[arg-type]
+        law = NTSMC(
+            arm,
+            beta1=LAW_BETA1,
+            beta2=LAW_BETA2,
+            alpha=LAW_ALPHA,
+            lam=LAM_LAW,
+            eta=LAW_ETA,
+            switching=kind,
+            boundary_layer=LAW_PHI,
+        )
 
         worst = 0.0
         for P in _arm_points(N, rng):
             u, s = law.control(P["t"], P["q"], P["qd"], P["xd"], P["xd_dot"], P["xd_ddot"], P["z"])
             acc = arm.f(P["q"], P["qd"], P["t"]) + arm.b(P["q"], P["qd"], P["t"]) @ u + P["d"]
-            s_ad, sdot = (np.asarray(v).ravel() for v in fn(P["t"], P["q"] - P["xd"], P["qd"] - P["xd_dot"],
-                                                             acc - P["xd_ddot"], LAW_BETA1, LAW_BETA2, LAW_ALPHA, LAM_LAW))  # fmt: skip
+            s_ad, sdot = (
+                np.asarray(v).ravel()
+                for v in fn(
+                    P["t"],
+                    P["q"] - P["xd"],
+                    P["qd"] - P["xd_dot"],
+                    acc - P["xd_ddot"],
+                    LAW_BETA1,
+                    LAW_BETA2,
+                    LAW_ALPHA,
+                    LAM_LAW,
+                )
+            )
             target = -LAW_ETA * _psi_np(kind, s_ad, LAW_PHI) + P["d"]
             scale = np.abs(sdot - P["d"]) + np.abs(P["d"]) + np.abs(arm.b(P["q"], P["qd"], P["t"]) @ u) + LAW_ETA + 1.0
-            worst = max(worst, float(np.max(np.abs(sdot - target) / scale)), float(np.max(np.abs(s - s_ad) / (np.abs(s) + 1))))
+            worst = max(
+                worst, float(np.max(np.abs(sdot - target) / scale)), float(np.max(np.abs(s - s_ad) / (np.abs(s) + 1)))
+            )
         out[kind] = worst
     return out
 
@@ -188,8 +243,19 @@ def laws_stw_residual(N: int, rng: np.random.Generator) -> dict[str, float]:
     for P in _arm_points(N, rng):
         u, s = law.control(P["t"], P["q"], P["qd"], P["xd"], P["xd_dot"], P["xd_ddot"], P["z"])
         acc = arm.f(P["q"], P["qd"], P["t"]) + arm.b(P["q"], P["qd"], P["t"]) @ u + P["d"]
-        s_ad, sdot = (np.asarray(v).ravel() for v in fn(P["t"], P["q"] - P["xd"], P["qd"] - P["xd_dot"],
-                                                         acc - P["xd_ddot"], LAW_BETA1, LAW_BETA2, LAW_ALPHA, LAM_LAW))  # fmt: skip
+        s_ad, sdot = (
+            np.asarray(v).ravel()
+            for v in fn(
+                P["t"],
+                P["q"] - P["xd"],
+                P["qd"] - P["xd_dot"],
+                acc - P["xd_ddot"],
+                LAW_BETA1,
+                LAW_BETA2,
+                LAW_ALPHA,
+                LAM_LAW,
+            )
+        )
         target = -k1 * np.sqrt(np.abs(s_ad)) * np.sign(s_ad) + P["z"] + P["d"]
         scale = np.abs(sdot) + np.abs(target) + np.abs(arm.b(P["q"], P["qd"], P["t"]) @ u) + 1.0
         worst = max(worst, float(np.max(np.abs(sdot - target) / scale)))
@@ -208,8 +274,9 @@ def quasi_time_matrix(k1: float, k2: float, z_sign: float) -> Array:
     return np.array([[-k1 / 2.0, z_sign / 2.0], [-k2, 0.0]])
 
 
-def simulate_scalar_stw(k1: float, k2: float, z_sign: float, s0: float, z0: float, t_end: float,
-                        rtol: float = 1e-10) -> tuple[float, float]:
+def simulate_scalar_stw(
+    k1: float, k2: float, z_sign: float, s0: float, z0: float, t_end: float, rtol: float = 1e-10
+) -> tuple[float, float]:
     """Integrate ṡ = −k₁|s|^½ sign s + z_sign·z, ż = −k₂ sign s in τ-time up to t = t_end or ‖ξ‖ → 0.
 
     Returns (t reached, |s| there). In τ-time the system is linear and smooth
@@ -227,8 +294,8 @@ def simulate_scalar_stw(k1: float, k2: float, z_sign: float, s0: float, z0: floa
     def vanished(_tau: float, y: Array) -> float:
         return float(np.hypot(y[0], y[1])) - 1e-12
 
-    reached_t.terminal = True  # type: ignore[attr-defined]
-    vanished.terminal = True  # type: ignore[attr-defined]
+    reached_t.terminal = True
+    vanished.terminal = True
     xi0 = np.array([np.sqrt(abs(s0)) * np.sign(s0), z0, 0.0])
     sol = solve_ivp(rhs, (0.0, 1e4), xi0, rtol=rtol, atol=1e-14 * rtol / 1e-10, events=(reached_t, vanished))
     y = sol.y[:, -1]
@@ -263,8 +330,10 @@ def closed_loop_ntsmc() -> Record:
             "note": "(24) holds with A of (21), its x read as a multiplication sign (check surface-derivative).",
         },
         corrected=None if ok else "(24) is not reproduced; see the residuals.",
-        headline=(f"ṡ − (−ηψ(s) + d): {g3(worst)} (sign, sat, smooth); ntsmc.laws against its own "
-                  f"closed loop {g3(max(laws.values()))}"),
+        headline=(
+            f"ṡ − (−ηψ(s) + d): {g3(worst)} (sign, sat, smooth); ntsmc.laws against its own "
+            f"closed loop {g3(max(laws.values()))}"
+        ),
         reading="" if ok else "(20) and (21) as printed, x read as multiplication.",
         guarantees={"ntsmc_laws_ntsmc_gives_24": laws_ok},
     )
@@ -283,8 +352,13 @@ def closed_loop_stw() -> Record:
     t_c2, _ = simulate_scalar_stw(K1, K2, +1.0, 0.01, 0.0, 2.0, rtol=1e-12)
     accuracy = max(abs(s_p2 - s_p) / s_p2, abs(t_c2 - t_c) / t_c2)
     if not accuracy <= SIM_REL_TOL:
-        raise EvidenceError(f"the scalar super-twisting runs are not reproduced at a 100× tighter tolerance: {accuracy:.3g}")
-    printed_off = all(g["printed_plus_z_max_rel_residual"] > 1e-3 and g["printed_residual_plus_2z_max_rel"] <= REL_TOL for g in generic.values())
+        raise EvidenceError(
+            f"the scalar super-twisting runs are not reproduced at a 100× tighter tolerance: {accuracy:.3g}"
+        )
+    printed_off = all(
+        g["printed_plus_z_max_rel_residual"] > 1e-3 and g["printed_residual_plus_2z_max_rel"] <= REL_TOL
+        for g in generic.values()
+    )
     corrected_ok = all(g["corrected_minus_z_max_rel_residual"] <= REL_TOL for g in generic.values())
     laws_ok = laws["sdot_vs_32_max_rel_residual"] <= REL_TOL and laws["z_update_max_abs_error"] == 0.0
     if printed_off and corrected_ok:
@@ -309,7 +383,9 @@ def closed_loop_stw() -> Record:
         evidence={
             "tolerance_rel": REL_TOL,
             "generic_model": generic,
-            "quasi_time_eigenvalues_printed_plus_z": [complex(e).real for e in eig_printed] if np.all(np.isreal(eig_printed)) else [str(complex(e)) for e in eig_printed],
+            "quasi_time_eigenvalues_printed_plus_z": [complex(e).real for e in eig_printed]
+            if np.all(np.isreal(eig_printed))
+            else [str(complex(e)) for e in eig_printed],
             "quasi_time_eigenvalues_minus_z": [str(complex(e)) for e in eig_corrected],
             "printed_plus_z_from_s0_0.01": {"t_end": t_p, "abs_s_at_t_end": s_p},
             "minus_z_from_s0_0.01": {"t_at_xi_below_1e-12": t_c, "abs_s_there": s_c},
@@ -320,15 +396,21 @@ def closed_loop_stw() -> Record:
             "u_STW = −b⁻¹(k₁|s|^½ sign(s) − z), ż = −k₂ sign(s). The printed +z gives ṡ = −k₁|s|^½ sign(s) − z + d "
             "(residual against (32) exactly −2z), an unstable loop (a positive quasi-time eigenvalue). Equivalently "
             "(z ↦ −z): keep +z in u_STW and print ż = +k₂ sign(s)."
-        ) if verdict != "holds" else None,
-        headline=(f"printed +z: residual = −2z (to {g3(g2['printed_residual_plus_2z_max_rel'])}), quasi-time eigenvalues "
-                  f"{[round(complex(e).real, 6) for e in eig_printed]}; −z: {g3(g2['corrected_minus_z_max_rel_residual'])}"),
+        )
+        if verdict != "holds"
+        else None,
+        headline=(
+            f"printed +z: residual = −2z (to {g3(g2['printed_residual_plus_2z_max_rel'])}), quasi-time eigenvalues "
+            f"{[round(complex(e).real, 6) for e in eig_printed]}; −z: {g3(g2['corrected_minus_z_max_rel_residual'])}"
+        ),
         reading=(
             "Refuted: (30) as printed, u_STW = −b⁻¹(k₁|s|^½ sign s + z) with ż = −k₂ sign s, yields (32). Substituting "
             "gives ṡ = −k₁|s|^½ sign s − z + d. No renaming rescues it: z ↦ −z turns the −z into +z but also ż = −k₂ sign s "
             "into ż = +k₂ sign s, and (32) prints both +z and ż = −k₂ sign s; both signs are explicit in (30) and (32). "
             "The loop as printed is unstable (quasi-time eigenvalue +0.5 for Table 1), so it is not a harmless "
             "convention either. One sign of (30) is a misprint; (32) is the loop of the cited super-twisting algorithm."
-        ) if verdict != "holds" else "",
+        )
+        if verdict != "holds"
+        else "",
         guarantees={"ntsmc_laws_stntsmc_gives_32": laws_ok},
     )

@@ -58,8 +58,11 @@ def _guarded() -> tuple[ca.Function, ca.Function]:
     bracket = f - xdd + b1 * de + b2 * S.A
     u = -ca.solve(b, bracket + term)
     u_scale = ca.fabs(h0) + ca.mtimes(ca.fabs(M0), ca.fabs(xdd) + b1 * ca.fabs(de) + b2 * A_scale + ca.fabs(term))
-    lawf = function("guarded_law", [S.t, e, de, b1, b2, a, lam, eg, M0v, h0, xdd, z, k1, k2, eta, phi, law],
-                    [u, s, u_scale, s_scale])  # fmt: skip
+    lawf = function(
+        "guarded_law",
+        [S.t, e, de, b1, b2, a, lam, eg, M0v, h0, xdd, z, k1, k2, eta, phi, law],
+        [u, s, u_scale, s_scale],
+    )
     return surf, lawf
 
 
@@ -68,8 +71,20 @@ def _ctsmc() -> ca.Function:
 
     s = e + β sig(ė)^γ, u = b⁻¹[−f + ẍ_d − sig(ė)^(2−γ)/(βγ) − η₁s − η₂ sig(s)^φ] = h₀ + M₀(ẍ_d − …).
     """
-    e, de, M0v, h0, xdd = ca.SX.sym("e", 2), ca.SX.sym("de", 2), ca.SX.sym("M0", 4), ca.SX.sym("h0", 2), ca.SX.sym("xdd", 2)
-    beta, eta1, eta2, gamma, phi = ca.SX.sym("beta", 2), ca.SX.sym("eta1", 2), ca.SX.sym("eta2", 2), ca.SX.sym("g"), ca.SX.sym("p")
+    e, de, M0v, h0, xdd = (
+        ca.SX.sym("e", 2),
+        ca.SX.sym("de", 2),
+        ca.SX.sym("M0", 4),
+        ca.SX.sym("h0", 2),
+        ca.SX.sym("xdd", 2),
+    )
+    beta, eta1, eta2, gamma, phi = (
+        ca.SX.sym("beta", 2),
+        ca.SX.sym("eta1", 2),
+        ca.SX.sym("eta2", 2),
+        ca.SX.sym("g"),
+        ca.SX.sym("p"),
+    )
     M0 = ca.reshape(M0v, 2, 2).T
 
     def sig(x: ca.SX, power: ca.SX) -> ca.SX:
@@ -118,32 +133,51 @@ def surface_conformance(rng: np.random.Generator) -> dict[str, float]:
     s_ad, A_ad, s_sc, A_sc = batch(surf, t, eps, deps, b1, b2, alpha, lam, eg)
     worst_s = worst_A = worst_s_guard = worst_A_guard = 0.0
     for i in range(N):
-        s_c, A_c = native.surface({"beta1": b1[i], "beta2": b2[i], "alpha": alpha[i], "lambda": lam[i], "eps_guard": eg[i]},
-                                  t[i], eps[i], deps[i])  # fmt: skip
+        s_c, A_c = native.surface(
+            {"beta1": b1[i], "beta2": b2[i], "alpha": alpha[i], "lambda": lam[i], "eps_guard": eg[i]},
+            t[i],
+            eps[i],
+            deps[i],
+        )
         rs = float(np.max(np.abs(s_c - s_ad[i]) / np.maximum(s_sc[i], 1e-300)))
         ra = float(np.max(np.abs(A_c - A_ad[i]) / np.maximum(A_sc[i], 1e-300)))
         if np.linalg.norm(eps[i]) < eg[i]:
             worst_s_guard, worst_A_guard = max(worst_s_guard, rs), max(worst_A_guard, ra)
         else:
             worst_s, worst_A = max(worst_s, rs), max(worst_A, ra)
-    return {"points": N, "points_in_guard": int(np.sum(np.linalg.norm(eps, axis=1) < eg)),
-            "s_max_rel": worst_s, "A_max_rel": worst_A, "s_max_rel_guard": worst_s_guard, "A_max_rel_guard": worst_A_guard}  # fmt: skip
+    return {
+        "points": N,
+        "points_in_guard": int(np.sum(np.linalg.norm(eps, axis=1) < eg)),
+        "s_max_rel": worst_s,
+        "A_max_rel": worst_A,
+        "s_max_rel_guard": worst_s_guard,
+        "A_max_rel_guard": worst_A_guard,
+    }
 
 
 def _random_params(rng: np.random.Generator) -> dict[str, float]:
     return {
-        "beta1[1]": 10.0 ** rng.uniform(-0.3, 1.7), "beta1[2]": 10.0 ** rng.uniform(-0.3, 1.7),
-        "beta2[1]": 10.0 ** rng.uniform(-0.3, 1.7), "beta2[2]": 10.0 ** rng.uniform(-0.3, 1.7),
-        "alpha": rng.uniform(0.05, 0.95), "lambda": 10.0 ** rng.uniform(-1, 1),
+        "beta1[1]": 10.0 ** rng.uniform(-0.3, 1.7),
+        "beta1[2]": 10.0 ** rng.uniform(-0.3, 1.7),
+        "beta2[1]": 10.0 ** rng.uniform(-0.3, 1.7),
+        "beta2[2]": 10.0 ** rng.uniform(-0.3, 1.7),
+        "alpha": rng.uniform(0.05, 0.95),
+        "lambda": 10.0 ** rng.uniform(-1, 1),
         "eps_guard": 10.0 ** rng.uniform(-11, -7),
-        "k1": 10.0 ** rng.uniform(-0.3, 1.7), "k2": 10.0 ** rng.uniform(-0.3, 1.7),
-        "eta[1]": 10.0 ** rng.uniform(0, 1.7), "eta[2]": 10.0 ** rng.uniform(0, 1.7),
+        "k1": 10.0 ** rng.uniform(-0.3, 1.7),
+        "k2": 10.0 ** rng.uniform(-0.3, 1.7),
+        "eta[1]": 10.0 ** rng.uniform(0, 1.7),
+        "eta[2]": 10.0 ** rng.uniform(0, 1.7),
         "boundary_layer": 10.0 ** rng.uniform(-2, 0),
-        "beta[1]": 10.0 ** rng.uniform(-0.5, 1.5), "beta[2]": 10.0 ** rng.uniform(-0.5, 1.5),
-        "eta1[1]": 10.0 ** rng.uniform(0, 1.7), "eta1[2]": 10.0 ** rng.uniform(0, 1.7),
-        "eta2[1]": 10.0 ** rng.uniform(0, 1.7), "eta2[2]": 10.0 ** rng.uniform(0, 1.7),
-        "gamma": rng.uniform(1.05, 1.95), "phi": rng.uniform(0.05, 0.95),
-    }  # fmt: skip
+        "beta[1]": 10.0 ** rng.uniform(-0.5, 1.5),
+        "beta[2]": 10.0 ** rng.uniform(-0.5, 1.5),
+        "eta1[1]": 10.0 ** rng.uniform(0, 1.7),
+        "eta1[2]": 10.0 ** rng.uniform(0, 1.7),
+        "eta2[1]": 10.0 ** rng.uniform(0, 1.7),
+        "eta2[2]": 10.0 ** rng.uniform(0, 1.7),
+        "gamma": rng.uniform(1.05, 1.95),
+        "phi": rng.uniform(0.05, 0.95),
+    }
 
 
 def start_values(vr: dict[str, int], par: dict[str, float]) -> dict[str, float]:
@@ -184,16 +218,38 @@ def fmu_conformance(fmi: int, law: str, rng: np.random.Generator, instances: int
     from ntsmc.fmu import LAW_INDEX, Slave, locate
 
     _, lawf = guarded_functions()
-    inputs = ["q[1]", "q[2]", "qdot[1]", "qdot[2]", "q_d[1]", "q_d[2]", "qdot_d[1]", "qdot_d[2]", "qddot_d[1]",
-              "qddot_d[2]", "M0[1,1]", "M0[1,2]", "M0[2,1]", "M0[2,2]", "h0[1]", "h0[2]"]  # fmt: skip
+    inputs = [
+        "q[1]",
+        "q[2]",
+        "qdot[1]",
+        "qdot[2]",
+        "q_d[1]",
+        "q_d[2]",
+        "qdot_d[1]",
+        "qdot_d[2]",
+        "qddot_d[1]",
+        "qddot_d[2]",
+        "M0[1,1]",
+        "M0[1,2]",
+        "M0[2,1]",
+        "M0[2,2]",
+        "h0[1]",
+        "h0[2]",
+    ]
     outputs = ["tau[1]", "tau[2]", "s[1]", "s[2]", "z[1]", "z[2]"]
     rows: list[dict[str, object]] = []
     for inst in range(instances):
         par = _random_params(rng)
         t0 = float(rng.uniform(-2, 2))  # the master's start time: the surface's t counts from it
         with Slave(locate("controller", fmi), f"conformance{inst}") as sl:
-            sl.set_start({"law": LAW_INDEX[law], "use_external_reference": True, "use_external_model": True,
-                          **start_values(sl.vr, par)})  # fmt: skip
+            sl.set_start(
+                {
+                    "law": LAW_INDEX[law],
+                    "use_external_reference": True,
+                    "use_external_model": True,
+                    **start_values(sl.vr, par),
+                }
+            )
             sl.initialize(t0)
             # one long first step, so that the points cover surface times t - t0 in [0, 2] s
             # (inputs at their start values 0: s = 0, z stays)
@@ -222,27 +278,68 @@ def fmu_conformance(fmi: int, law: str, rng: np.random.Generator, instances: int
                 out = getf(vout) if read else [math.nan] * 6
                 sl.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
                 z_after = np.array(getf([sl.vr["z[1]"], sl.vr["z[2]"]]))
-                rows.append({"inst": inst, "t": t - t0, "e": q - qd, "de": qdot - vd, "M0": M0.ravel(), "h0": h0, "ad": ad,
-                             "u": np.array(out[0:2]), "s": np.array(out[2:4]), "z": np.array(out[4:6]), "read": read,
-                             "h": h, "z_after": z_after, "par": par})  # fmt: skip
+                rows.append(
+                    {
+                        "inst": inst,
+                        "t": t - t0,
+                        "e": q - qd,
+                        "de": qdot - vd,
+                        "M0": M0.ravel(),
+                        "h0": h0,
+                        "ad": ad,
+                        "u": np.array(out[0:2]),
+                        "s": np.array(out[2:4]),
+                        "z": np.array(out[4:6]),
+                        "read": read,
+                        "h": h,
+                        "z_after": z_after,
+                        "par": par,
+                    }
+                )
                 t += h
     N = len(rows)
     col = lambda key: np.array([r[key] for r in rows], dtype=float)  # noqa: E731
-    pcol = lambda key: np.array([r["par"][key] for r in rows], dtype=float)  # noqa: E731  # type: ignore[index]
+    pcol = lambda key: np.array([r["par"][key] for r in rows], dtype=float)  # noqa: E731
     read = np.array([r["read"] for r in rows])
     # z before each step: the previous step's z_after (0 at the start of an instance: inputs at 0 gave s = 0)
-    z_before = np.array([rows[i - 1]["z_after"] if i and rows[i - 1]["inst"] == rows[i]["inst"] else np.zeros(2)
-                         for i in range(N)], dtype=float)  # fmt: skip
+    z_before = np.array(
+        [rows[i - 1]["z_after"] if i and rows[i - 1]["inst"] == rows[i]["inst"] else np.zeros(2) for i in range(N)],
+        dtype=float,
+    )
     if law == "c-tsmc":
-        u_ad, s_ad, u_sc, s_sc = batch(ctsmc_function(), col("e"), col("de"), col("M0"), col("h0"), col("ad"),
-                                       np.stack([pcol("beta[1]"), pcol("beta[2]")], 1),
-                                       np.stack([pcol("eta1[1]"), pcol("eta1[2]")], 1),
-                                       np.stack([pcol("eta2[1]"), pcol("eta2[2]")], 1), pcol("gamma"), pcol("phi"))  # fmt: skip
+        u_ad, s_ad, u_sc, s_sc = batch(
+            ctsmc_function(),
+            col("e"),
+            col("de"),
+            col("M0"),
+            col("h0"),
+            col("ad"),
+            np.stack([pcol("beta[1]"), pcol("beta[2]")], 1),
+            np.stack([pcol("eta1[1]"), pcol("eta1[2]")], 1),
+            np.stack([pcol("eta2[1]"), pcol("eta2[2]")], 1),
+            pcol("gamma"),
+            pcol("phi"),
+        )
     else:
-        cols = [col("t"), col("e"), col("de"), np.stack([pcol("beta1[1]"), pcol("beta1[2]")], 1),
-                np.stack([pcol("beta2[1]"), pcol("beta2[2]")], 1), pcol("alpha"), pcol("lambda"), pcol("eps_guard"),
-                col("M0"), col("h0"), col("ad"), z_before, pcol("k1"), pcol("k2"),
-                np.stack([pcol("eta[1]"), pcol("eta[2]")], 1), pcol("boundary_layer"), np.full(N, LAW_INDEX[law])]  # fmt: skip
+        cols = [
+            col("t"),
+            col("e"),
+            col("de"),
+            np.stack([pcol("beta1[1]"), pcol("beta1[2]")], 1),
+            np.stack([pcol("beta2[1]"), pcol("beta2[2]")], 1),
+            pcol("alpha"),
+            pcol("lambda"),
+            pcol("eps_guard"),
+            col("M0"),
+            col("h0"),
+            col("ad"),
+            z_before,
+            pcol("k1"),
+            pcol("k2"),
+            np.stack([pcol("eta[1]"), pcol("eta[2]")], 1),
+            pcol("boundary_layer"),
+            np.full(N, LAW_INDEX[law]),
+        ]
         u_ad, s_ad, u_sc, s_sc = batch(lawf, *cols)
     u_c, s_c, z_c = col("u"), col("s"), col("z")
     rs = np.max(np.abs(s_c - s_ad) / s_sc, axis=1)
@@ -272,21 +369,34 @@ def fmu_conformance(fmi: int, law: str, rng: np.random.Generator, instances: int
         u_p, _, _, _ = batch(lawf, *cols_p)
         extra["printed_plus_z_u_max_rel"] = float(np.max((np.abs(u_c - u_p) / u_sc)[rr]))
         extra["no_read_steps_with_s_near_a_sign_change"] = int(crossing.sum())
-    return {**extra, "points": N, "points_read": int(read.sum()), "points_doStep_without_read": int((~read).sum()),
-            "points_in_guard": int(in_guard.sum()), "skipped_sign_of_s_near_0": int(near.sum()),
-            "u_max_rel": float(ru[rr].max()), "s_max_rel": float(rs[read].max()),
-            "u_max_rel_guard": float(ru[in_guard & rr].max()) if np.any(in_guard & rr) else 0.0,
-            "z_read_equals_state": z_read_err == 0.0,
-            "z_update_max_abs_error_after_read": z_err_read, "z_update_max_abs_error_without_read": z_err_noread,
-            "z_update_max_abs_error": max(z_err_read, z_err_noread, z_read_err)}  # fmt: skip
+    return {
+        **extra,
+        "points": N,
+        "points_read": int(read.sum()),
+        "points_doStep_without_read": int((~read).sum()),
+        "points_in_guard": int(in_guard.sum()),
+        "skipped_sign_of_s_near_0": int(near.sum()),
+        "u_max_rel": float(ru[rr].max()),
+        "s_max_rel": float(rs[read].max()),
+        "u_max_rel_guard": float(ru[in_guard & rr].max()) if np.any(in_guard & rr) else 0.0,
+        "z_read_equals_state": z_read_err == 0.0,
+        "z_update_max_abs_error_after_read": z_err_read,
+        "z_update_max_abs_error_without_read": z_err_noread,
+        "z_update_max_abs_error": max(z_err_read, z_err_noread, z_read_err),
+    }
 
 
 def c_conformance() -> Record:
     rng = np.random.default_rng(SEED)
     surf = surface_conformance(rng)
     fmus = {f"fmi{v}/{law}": fmu_conformance(v, law, rng) for v in (2, 3) for law in LAWS}
-    worst = max(surf["s_max_rel"], surf["A_max_rel"], surf["s_max_rel_guard"], surf["A_max_rel_guard"],
-                *(max(r["u_max_rel"], r["s_max_rel"]) for r in fmus.values()))  # fmt: skip
+    worst = max(
+        surf["s_max_rel"],
+        surf["A_max_rel"],
+        surf["s_max_rel_guard"],
+        surf["A_max_rel_guard"],
+        *(max(r["u_max_rel"], r["s_max_rel"]) for r in fmus.values()),
+    )
     z_ok = all(r["z_update_max_abs_error"] == 0.0 and r["z_read_equals_state"] for r in fmus.values())
     crossings = sum(r.get("no_read_steps_with_s_near_a_sign_change", 0) for r in fmus.values())
     ok = worst <= REL_TOL and z_ok
@@ -307,11 +417,20 @@ def c_conformance() -> Record:
             "exactly. Residuals relative to the summed term sizes."
         ),
         verdict="holds" if ok else "fails",
-        evidence={"tolerance_rel": REL_TOL, "total_points": total, "max_rel_residual": worst, "native_surface": surf,
-                  "fmus": fmus, "z_update_exact": z_ok, "doStep_without_read": no_read,
-                  "no_read_steps_with_sign_change_of_s": crossings},  # fmt: skip
+        evidence={
+            "tolerance_rel": REL_TOL,
+            "total_points": total,
+            "max_rel_residual": worst,
+            "native_surface": surf,
+            "fmus": fmus,
+            "z_update_exact": z_ok,
+            "doStep_without_read": no_read,
+            "no_read_steps_with_sign_change_of_s": crossings,
+        },
         corrected=None if ok else "the C core deviates from the equations beyond the tolerance; see evidence.",
-        headline=(f"{total:,} points (native + FMI 2/3, 5 laws), max rel. residual {g3(worst)}; z after doStep exact: "
-                  f"{z_ok} ({no_read:,} steps without a read, {crossings} across a sign change of s)"),
+        headline=(
+            f"{total:,} points (native + FMI 2/3, 5 laws), max rel. residual {g3(worst)}; z after doStep exact: "
+            f"{z_ok} ({no_read:,} steps without a read, {crossings} across a sign change of s)"
+        ),
         subject="ntsmc",
     )

@@ -66,7 +66,7 @@ def find(condition: z3.BoolRef, timeout_ms: int = TIMEOUT_MS) -> Decision:
 
 def quad(M: list[list[z3.ArithRef]], x: list[z3.ArithRef]) -> z3.ArithRef:
     """xᵀMx for a 2×2 (symmetric or not) matrix."""
-    return sum(x[i] * M[i][j] * x[j] for i in range(2) for j in range(2))  # type: ignore[return-value]
+    return sum(x[i] * M[i][j] * x[j] for i in range(2) for j in range(2))
 
 
 def pd2(M: list[list[z3.ArithRef]]) -> z3.BoolRef:

@@ -42,8 +42,16 @@ def _simulate_ntsmc_sat(t_end: float) -> tuple[Array, Array]:
     from ntsmc.laws import NTSMC
     from ntsmc.models import DoubleIntegrator
 
-    law = NTSMC(DoubleIntegrator(2), beta1=BETA1, beta2=BETA2, alpha=ALPHA, lam=LAM, eta=ETA, switching="sat",
-                boundary_layer=PHI)  # fmt: skip
+    law = NTSMC(
+        DoubleIntegrator(2),
+        beta1=BETA1,
+        beta2=BETA2,
+        alpha=ALPHA,
+        lam=LAM,
+        eta=ETA,
+        switching="sat",
+        boundary_layer=PHI,
+    )
     zero = np.zeros(2)
 
     def rhs(t: float, x: Array) -> Array:
@@ -108,8 +116,10 @@ def linear_limit() -> Record:
         worst_slide = max(worst_slide, float(np.max(np.abs(es[:, i] - y_lin)) / abs(eps0[i])))
     sliding_settle = control.step_info(control.tf([BETA1], [1.0, BETA1]), SettlingTimeThreshold=SETTLE)["SettlingTime"]
     if not worst_slide <= REL_TOL:
-        raise EvidenceError(f"the integrated sliding motion (5) at t ≥ 10 s does not approach its linear limit: "
-                            f"{worst_slide:.3g} > {REL_TOL:g} (integration or evidence wrong)")
+        raise EvidenceError(
+            f"the integrated sliding motion (5) at t ≥ 10 s does not approach its linear limit: "
+            f"{worst_slide:.3g} > {REL_TOL:g} (integration or evidence wrong)"
+        )
     law_ok = worst <= REL_TOL and abs(per_joint["q1"]["settling_time_simulated"] - info["SettlingTime"]) < 5e-3
     ok = True  # the pointwise limit: e^(−λt) → 0 multiplies the only nonlinear term of (3)
     return Record(
@@ -133,16 +143,21 @@ def linear_limit() -> Record:
                 "settling_time_2pct_linear": float(info["SettlingTime"]),
                 "per_joint": per_joint,
             },
-            "sliding_limit": {"pole": float(np.real(control.poles(S))[0]), "time_constant_s": 1.0 / BETA1,
-                              "settling_time_2pct": float(sliding_settle),
-                              "max_rel_deviation_of_full_motion_5_from_linear": worst_slide},  # fmt: skip
+            "sliding_limit": {
+                "pole": float(np.real(control.poles(S))[0]),
+                "time_constant_s": 1.0 / BETA1,
+                "settling_time_2pct": float(sliding_settle),
+                "max_rel_deviation_of_full_motion_5_from_linear": worst_slide,
+            },
             "tolerance_rel": REL_TOL,
             "crossover_radius_table1": {f"t={t:g}": crossover_radius(t) for t in (0, 1, 2, 3, 5, 10)},
         },
         corrected=None,
-        headline=(f"poles {poles.tolist()}, settling {g3(float(info['SettlingTime']))} s; ntsmc.laws simulation vs linear "
-                  f"{g3(worst)}; (5) vs ε̇ = −β₁ε {g3(worst_slide)}; not uniform: terminal term dominates below "
-                  f"‖ε‖ = {g3(crossover_radius(3))} at t = 3 s"),
+        headline=(
+            f"poles {poles.tolist()}, settling {g3(float(info['SettlingTime']))} s; ntsmc.laws simulation vs linear "
+            f"{g3(worst)}; (5) vs ε̇ = −β₁ε {g3(worst_slide)}; not uniform: terminal term dominates below "
+            f"‖ε‖ = {g3(crossover_radius(3))} at t = 3 s"
+        ),
         reading=(
             "'Becomes linear after a period of time' is read pointwise: at every fixed ε the terminal term "
             "β₂e^(−λt)(εᵀε)^(−α)ε of (3) tends to 0, and the simulations follow the linear responses. Not claimed by "

@@ -69,7 +69,9 @@ def _vdot_fns() -> dict[int, ca.Function]:
         zdot = -b * side
         Vdot = ca.jtimes(V, ca.vertcat(s, z), ca.vertcat(sdot, zdot))
         rhs38 = -(1 / ca.sqrt(side * s)) * (ca.mtimes([xi.T, Q1, xi]) - d * ca.mtimes(Q2.T, xi))
-        scale = (1 / ca.sqrt(side * s)) * (ca.mtimes([ca.fabs(xi).T, ca.fabs(Q1), ca.fabs(xi)]) + ca.fabs(d) * ca.mtimes(ca.fabs(Q2).T, ca.fabs(xi)))
+        scale = (1 / ca.sqrt(side * s)) * (
+            ca.mtimes([ca.fabs(xi).T, ca.fabs(Q1), ca.fabs(xi)]) + ca.fabs(d) * ca.mtimes(ca.fabs(Q2).T, ca.fabs(xi))
+        )
         fns[side] = function("vdot_pos" if side > 0 else "vdot_neg", [s, z, d, a, b], [Vdot, rhs38, scale])
     return fns
 
@@ -120,8 +122,15 @@ def lyapunov_stw() -> Record:
     # first inequality of (40): V̇ ≤ −ξᵀQξ/|s|^½ pointwise, Table 1's gains and δ = 0.2 (satisfying (34))
     table = z3.And(k1 == K1, k2 == K2, de == DELTA_EXAMPLE)
     abs1 = z3.If(x1 >= 0, x1, -x1)
-    cex = find(z3.And(table, x1 != 0, dist <= de * abs1, dist >= -de * abs1,
-                      quad(z3_Q1(), xi) - dist * z3_Q2x(x1, x2) < quad(z3_Q41(), xi)))  # fmt: skip
+    cex = find(
+        z3.And(
+            table,
+            x1 != 0,
+            dist <= de * abs1,
+            dist >= -de * abs1,
+            quad(z3_Q1(), xi) - dist * z3_Q2x(x1, x2) < quad(z3_Q41(), xi),
+        )
+    )
     cex_check = None
     if cex.counterexample is not None:
         c = cex.counterexample
@@ -129,17 +138,33 @@ def lyapunov_stw() -> Record:
         Vdot, _, _ = (float(v) for v in fns[1 if sc > 0 else -1](sc, c["xi2"], c["d"], K1, K2))
         xv = np.array([c["xi1"], c["xi2"]])
         bound = -float(xv @ gains.q_matrix_41(K1, K2, DELTA_EXAMPLE) @ xv) / np.sqrt(abs(sc))
-        cex_check = {"s": sc, "z": c["xi2"], "d": c["d"], "Vdot_AD": Vdot, "paper_bound_-xiTQxi/|s|^0.5": bound,
-                     "violates": Vdot > bound}  # fmt: skip
+        cex_check = {
+            "s": sc,
+            "z": c["xi2"],
+            "d": c["d"],
+            "Vdot_AD": Vdot,
+            "paper_bound_-xiTQxi/|s|^0.5": bound,
+            "violates": Vdot > bound,
+        }
     # second inequality of (40), proved in three steps (Rayleigh for the 2×2 Q of (41))
     abs2 = z3.If(x2 >= 0, x2, -x2)
     Q = z3_Q41()
-    step_a = decide(z3.Implies(z3.And(POS, rho >= -de, rho <= de),  # needs no gain condition
-                               quad(z3_Qrho(rho), xi) >= Q[0][0] * x1 * x1 + 2 * Q[0][1] * abs1 * abs2 + Q[1][1] * x2 * x2))  # fmt: skip
+    step_a = decide(
+        z3.Implies(
+            z3.And(POS, rho >= -de, rho <= de),  # needs no gain condition
+            quad(z3_Qrho(rho), xi) >= Q[0][0] * x1 * x1 + 2 * Q[0][1] * abs1 * abs2 + Q[1][1] * x2 * x2,
+        )
+    )
     m11, m12, m22, u, v = z3.Reals("m11 m12 m22 u v")
-    step_b = decide(z3.Implies(z3.And(m11 >= 0, m22 >= 0, m11 * m22 - m12 * m12 >= 0), m11 * u * u + 2 * m12 * u * v + m22 * v * v >= 0))
+    step_b = decide(
+        z3.Implies(
+            z3.And(m11 >= 0, m22 >= 0, m11 * m22 - m12 * m12 >= 0), m11 * u * u + 2 * m12 * u * v + m22 * v * v >= 0
+        )
+    )
     detm = (Q[0][0] - mu) * (Q[1][1] - mu) - Q[0][1] * Q[1][0]
-    step_c = decide(z3.Implies(z3.And(detm == 0, 2 * mu <= Q[0][0] + Q[1][1]), z3.And(Q[0][0] - mu >= 0, Q[1][1] - mu >= 0)))
+    step_c = decide(
+        z3.Implies(z3.And(detm == 0, 2 * mu <= Q[0][0] + Q[1][1]), z3.And(Q[0][0] - mu >= 0, Q[1][1] - mu >= 0))
+    )
     sampled = _second_inequality_sampled(rng, fns, N_POINTS // 2)
     ok_38 = max(ad.values()) <= REL_TOL and identity.status == "proved"
     second_ok = all(x.status == "proved" for x in (step_a, step_b, step_c)) and sampled["max_normalised_slack"] <= 1e-9
@@ -166,8 +191,11 @@ def lyapunov_stw() -> Record:
             "z3_identity_38_39": identity.to_dict(),
             "z3_first_inequality_40_counterexample": cex.to_dict(),
             "counterexample_confirmed_by_AD": cex_check,
-            "z3_second_inequality_40": {"|xi|-bound": step_a.to_dict(), "psd_2x2": step_b.to_dict(),
-                                        "lambda_min_shift_psd": step_c.to_dict()},  # fmt: skip
+            "z3_second_inequality_40": {
+                "|xi|-bound": step_a.to_dict(),
+                "psd_2x2": step_b.to_dict(),
+                "lambda_min_shift_psd": step_c.to_dict(),
+            },
             "sampled_second_inequality": sampled,
         },
         corrected=(
@@ -175,17 +203,23 @@ def lyapunov_stw() -> Record:
             "V̇ ≤ −λ_min(Q)‖ξ‖²/|s|^½ holds with Q of (41) whenever Q ≻ 0, but the intermediate bound "
             "V̇ ≤ −ξᵀQξ/|s|^½ does not hold pointwise (it fails where ξ₁ξ₂ < 0); the correct intermediate step is "
             "V̇ ≤ −|ξ|ᵀQ|ξ|/|s|^½ with |ξ| = (|ξ₁|, |ξ₂|)."
-        ) if verdict != "holds" else None,
-        headline=(f"(38)-(39) {identity.status} (z3); first inequality of (40) fails at s = {g3((cex_check or {}).get('s'))}, "
-                  f"z = {g3((cex_check or {}).get('z'))}, d = {g3((cex_check or {}).get('d'))}; "
-                  f"second one {'proved' if second_ok else 'not proved'}"),
+        )
+        if verdict != "holds"
+        else None,
+        headline=(
+            f"(38)-(39) {identity.status} (z3); first inequality of (40) fails at s = {g3((cex_check or {}).get('s'))}, "
+            f"z = {g3((cex_check or {}).get('z'))}, d = {g3((cex_check or {}).get('d'))}; "
+            f"second one {'proved' if second_ok else 'not proved'}"
+        ),
         reading=(
             "Refuted: the first inequality of (40), V̇ ≤ −ξᵀQξ/|s|^½, for every d allowed by (33). The witness has d = 0, "
             "which every reading of (33) allows (with or without the absolute value), so neither the pointwise reading "
             "nor the worst case over admissible d rescues it: there −ξᵀQ₁ξ > −ξᵀQξ because Q₁ − Q is indefinite (its "
             "(2,2) entry is 0, its off-diagonal 2δ·k₁/2 ≠ 0). The conclusion of (40), and Theorem 9 with it, survive "
             "through the corrected intermediate step."
-        ) if verdict != "holds" else "",
+        )
+        if verdict != "holds"
+        else "",
     )
 
 
@@ -198,7 +232,9 @@ def _sampled_34(rng: np.random.Generator, N: int) -> dict[str, float]:
     k2m = np.array([gains.k2_min_34(ai, di) for ai, di in zip(a, d)])
     c34 = (a > 2 * d) & (b > k2m)
     with np.errstate(invalid="ignore"):
-        near = (np.abs(lam[:, 0]) <= BOUNDARY_REL * np.abs(lam[:, 1])) | (np.isfinite(k2m) & (np.abs(b - k2m) <= BOUNDARY_REL * b))
+        near = (np.abs(lam[:, 0]) <= BOUNDARY_REL * np.abs(lam[:, 1])) | (
+            np.isfinite(k2m) & (np.abs(b - k2m) <= BOUNDARY_REL * b)
+        )
     skipped = int(near.sum())
     disagree = int(((lam[:, 0] > 0) != c34)[~near].sum())
     return {"points": N, "disagreements": disagree, "skipped_near_boundary": skipped}
@@ -235,7 +271,9 @@ def gain_condition() -> Record:
     lam_in = float(np.linalg.eigvalsh(gains.q_matrix_41(K1, K2, dmax * (1 - 1e-9)))[0])
     lam_out = float(np.linalg.eigvalsh(gains.q_matrix_41(K1, K2, dmax * (1 + 1e-9)))[0])
     dmax_exact = gains.delta_max_p36(K1, K2)
-    lam_exact_in = min(float(np.linalg.eigvalsh(gains.lyapunov_q(K1, K2, r * dmax_exact * (1 - 1e-9), 0))[0]) for r in (-1, 1))
+    lam_exact_in = min(
+        float(np.linalg.eigvalsh(gains.lyapunov_q(K1, K2, r * dmax_exact * (1 - 1e-9), 0))[0]) for r in (-1, 1)
+    )
     lam_exact_out = float(np.linalg.eigvalsh(gains.lyapunov_q(K1, K2, dmax_exact * (1 + 1e-9), 0))[0])
     proved = all(x.status == "proved" for x in (equiv, exact_suff, exact_nec, implies))
     margins_ok = lam_in > 0 > lam_out and lam_exact_in > 0 > lam_exact_out
@@ -267,10 +305,14 @@ def gain_condition() -> Record:
             "table1_k2_min_34_at_delta_0.2": gains.k2_min_34(K1, DELTA_EXAMPLE),
         },
         corrected=None if ok else "Q ≻ 0 and (34) are not equivalent; see the z3 counterexample.",
-        headline=(f"Q(41) ≻ 0 ⟺ (34) {equiv.status}; Table 1 certifies δ < {g3(dmax)} "
-                  f"(exact for P(36): {g3(dmax_exact)}); sampled disagreements {sampled['disagreements']}"),
+        headline=(
+            f"Q(41) ≻ 0 ⟺ (34) {equiv.status}; Table 1 certifies δ < {g3(dmax)} "
+            f"(exact for P(36): {g3(dmax_exact)}); sampled disagreements {sampled['disagreements']}"
+        ),
         reading="" if ok else "Q ≻ 0 and (34) read as printed, for all k₁, k₂, δ > 0.",
-        guarantees={"ntsmc_gains_agree_with_sampled_eigenvalues": sampled["disagreements"] == 0
-                    and sampled_exact["disagreements"] == 0,
-                    "ntsmc_gains_certified_delta_is_the_boundary": margins_ok},
+        guarantees={
+            "ntsmc_gains_agree_with_sampled_eigenvalues": sampled["disagreements"] == 0
+            and sampled_exact["disagreements"] == 0,
+            "ntsmc_gains_certified_delta_is_the_boundary": margins_ok,
+        },
     )

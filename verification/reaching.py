@@ -89,7 +89,9 @@ def theorem7_reaching() -> Record:
             Ti = [reach_time_component(s0[i], eta[i], ds[i], abs(s0[i]) / eta[i]) for i in range(n)]
             T = max(Ti)
             if not T <= bound * (1 + TIME_REL_TOL):
-                violations.append({"kind": kind, "eta": eta.tolist(), "dbar": dbar, "s0": s0.tolist(), "T": T, "bound": bound})
+                violations.append(
+                    {"kind": kind, "eta": eta.tolist(), "dbar": dbar, "s0": s0.tolist(), "T": T, "bound": bound}
+                )
             ratios.append(bound / T)
             per_comp.append(max(abs(s0[i]) / (eta[i] - dbar) for i in range(n)) / T)
         out[kind] = {
@@ -130,13 +132,20 @@ def theorem7_reaching() -> Record:
             "componentwise_bound_exact_for_worst_constant": abs(worst_tight - 1.0) <= 1e-7,
             "diag_eta_counterexample": cex,
             "sliding_phase_without_theorem4_condition": {
-                "alpha": 0.25, "beta1": 1.0, "beta2": 2.0, "lambda": 3.0, "eps_at_T_r": stuck.eps0[0],
-                "reached_zero_by_t20": math.isfinite(T_stuck), "V^alpha_ratio_at_t20": ratio_stuck,
-            },  # fmt: skip
+                "alpha": 0.25,
+                "beta1": 1.0,
+                "beta2": 2.0,
+                "lambda": 3.0,
+                "eps_at_T_r": stuck.eps0[0],
+                "reached_zero_by_t20": math.isfinite(T_stuck),
+                "V^alpha_ratio_at_t20": ratio_stuck,
+            },
         },
         corrected=None if ok else "the reaching time exceeds ‖s(0)‖/(λ_min(η) − D̄); see evidence.bound_violations.",
-        headline=(f"{len(violations)} violations of (27) with η − D̄ read as λ_min(η) − D̄; λ_max(η) is no bound "
-                  f"(T_r = {g3(cex['measured_T_r'])} > {g3(cex['bound_with_lambda_max'])}); ε needs Theorem 4's condition"),
+        headline=(
+            f"{len(violations)} violations of (27) with η − D̄ read as λ_min(η) − D̄; λ_max(η) is no bound "
+            f"(T_r = {g3(cex['measured_T_r'])} > {g3(cex['bound_with_lambda_max'])}); ε needs Theorem 4's condition"
+        ),
         reading=(
             "η = diag(η_i) enters (24)-(27) as the scalar η − D̄. Read as λ_min(η) − D̄ = min_i η_i − D̄ (the hypothesis "
             "'η larger than the upper bounds' asks every η_i > D̄, and V̇ = −Σ η_i|s_i| + sᵀd ≤ −(λ_min(η) − D̄)‖s‖₁ "
@@ -154,8 +163,17 @@ Rho = Callable[[float, Array, float], float]
 Switch = Callable[[Array], float] | None
 
 
-def st_run(k1: float, k2: float, s0: float, z0: float, rho: Rho, switch: Switch = None, xi_stop: float = XI_STOP,
-           t_max: float = 1e4, rtol: float = RTOL) -> dict[str, float]:
+def st_run(
+    k1: float,
+    k2: float,
+    s0: float,
+    z0: float,
+    rho: Rho,
+    switch: Switch = None,
+    xi_stop: float = XI_STOP,
+    t_max: float = 1e4,
+    rtol: float = RTOL,
+) -> dict[str, float]:
     """(32) with d = ρ(t, ξ, mode)|ξ₁| (so |d| ≤ δ|s|^½ ⟺ |ρ| ≤ δ), in quasi-time τ (dt = |ξ₁| dτ).
 
     |ξ₁|ξ̇ = ((−k₁ξ₁ + ξ₂ + ρ|ξ₁|)/2, −k₂ξ₁) is smooth between sign changes of ξ₁ and of `switch`
@@ -188,13 +206,20 @@ def st_run(k1: float, k2: float, s0: float, z0: float, rho: Rho, switch: Switch 
         return x[2] - t_max
 
     for ev in (cross, flip, done, late):
-        ev.terminal = True  # type: ignore[attr-defined]
+        ev.terminal = True
     for _ in range(20_000):
         # |ξ₁| = sx·ξ₁ and the mode are frozen over a segment; a segment ends where either would change
         sx = 1.0 if y[0] > 0 or (y[0] == 0 and y[1] > 0) else -1.0
         mode = 1.0 if switch is None or switch(y[:2]) >= 0 else -1.0
-        sol = solve_ivp(rhs, (tau, tau + 1e3), y, args=(sx, mode), rtol=rtol, atol=1e-15 * max(n0, 1.0) * rtol / RTOL,
-                        events=(cross, flip, done, late))  # fmt: skip
+        sol = solve_ivp(
+            rhs,
+            (tau, tau + 1e3),
+            y,
+            args=(sx, mode),
+            rtol=rtol,
+            atol=1e-15 * max(n0, 1.0) * rtol / RTOL,
+            events=(cross, flip, done, late),
+        )
         for k in range(1, sol.y.shape[1]):  # column 0 is the previous segment's end
             V = float(sol.y[:2, k] @ P @ sol.y[:2, k])
             worst_rise = max(worst_rise, (V - V_prev) / V_prev)
@@ -252,14 +277,30 @@ def theorem9_reaching() -> Record:
                 # a violation (a run that did not converge included) is a finding only if a tighter run confirms it
                 fine = st_run(k1, k2, s0, z0, *rho_kinds(delta, k1, k2)[kind], rtol=RTOL / 100)
                 if not (fine["T"] == res["T"] or abs(fine["T"] - res["T"]) <= VALIDATION_REL_TOL * fine["T"]):
-                    raise EvidenceError(f"a reaching-time violation not reproduced at a tighter tolerance: "
-                                        f"T = {res['T']!r} vs {fine['T']!r}")
-                violations.append({"kind": kind, "k1": k1, "k2": k2, "delta": delta, "s0": s0, "z0": z0, "T": res["T"], "bound": bound})
+                    raise EvidenceError(
+                        f"a reaching-time violation not reproduced at a tighter tolerance: "
+                        f"T = {res['T']!r} vs {fine['T']!r}"
+                    )
+                violations.append(
+                    {
+                        "kind": kind,
+                        "k1": k1,
+                        "k2": k2,
+                        "delta": delta,
+                        "s0": s0,
+                        "z0": z0,
+                        "T": res["T"],
+                        "bound": bound,
+                    }
+                )
             ratios.append(bound / res["T"])
             ratios_sharp.append(sharp / res["T"])
-        out[kind] = {"cases": N_FUZZ_9, "min_bound_over_measured": float(min(ratios)),
-                     "median_bound_over_measured": float(np.median(ratios)),
-                     "min_sharp_bound_over_measured": float(min(ratios_sharp))}  # fmt: skip
+        out[kind] = {
+            "cases": N_FUZZ_9,
+            "min_bound_over_measured": float(min(ratios)),
+            "median_bound_over_measured": float(np.median(ratios)),
+            "min_sharp_bound_over_measured": float(min(ratios_sharp)),
+        }
     table1 = {}
     for delta in (0.0, 0.1, 0.2):
         res = st_run(K1, K2, 1.0, 0.0, *rho_kinds(delta, K1, K2)["worst_for_V"])
@@ -271,8 +312,10 @@ def theorem9_reaching() -> Record:
             "T_measured_worst_for_V": res["T"],
         }
     if not accuracy9 <= VALIDATION_REL_TOL:
-        raise EvidenceError(f"super-twisting reaching times not reproduced at a 100× tighter tolerance: rel. difference "
-                            f"{accuracy9:.3g} > {VALIDATION_REL_TOL:g}")
+        raise EvidenceError(
+            f"super-twisting reaching times not reproduced at a 100× tighter tolerance: rel. difference "
+            f"{accuracy9:.3g} > {VALIDATION_REL_TOL:g}"
+        )
     ok = not violations and V_rise <= 1e-9
     return Record(
         id="theorem9-reaching",
@@ -287,16 +330,21 @@ def theorem9_reaching() -> Record:
         ),
         verdict="holds" if ok else "fails",
         evidence={
-            "integration_accuracy": {"max_rel_time_difference_at_rtol_over_100": accuracy9, "tolerance": VALIDATION_REL_TOL,
-                                     "cases": 5},
+            "integration_accuracy": {
+                "max_rel_time_difference_at_rtol_over_100": accuracy9,
+                "tolerance": VALIDATION_REL_TOL,
+                "cases": 5,
+            },
             "perturbations": out,
             "bound_violations": violations,
             "max_relative_increase_of_V": V_rise,
             "table1_s0_1_z0_0": table1,
         },
         corrected=None if ok else "the reaching-time bound (46) was exceeded; see bound_violations.",
-        headline=(f"{len(violations)} violations; bound/measured ≥ {g3(min(v['min_bound_over_measured'] for v in out.values()))}; "
-                  f"Table 1, δ = 0.2, s(0) = 1: T(46) = {g3(table1['delta=0.2']['T_bound_46'])} s vs "
-                  f"{g3(table1['delta=0.2']['T_measured_worst_for_V'])} s; integration accuracy {g3(accuracy9)}"),
+        headline=(
+            f"{len(violations)} violations; bound/measured ≥ {g3(min(v['min_bound_over_measured'] for v in out.values()))}; "
+            f"Table 1, δ = 0.2, s(0) = 1: T(46) = {g3(table1['delta=0.2']['T_bound_46'])} s vs "
+            f"{g3(table1['delta=0.2']['T_measured_worst_for_V'])} s; integration accuracy {g3(accuracy9)}"
+        ),
         reading="" if ok else "(46) read as printed, with κ of (44), for every perturbation allowed by (33).",
     )

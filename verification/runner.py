@@ -81,7 +81,9 @@ def run_one(check_id: str) -> dict[str, Any]:
     return out
 
 
-def run(ids: Iterable[str] | None = None, progress: Callable[[str, dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
+def run(
+    ids: Iterable[str] | None = None, progress: Callable[[str, dict[str, Any]], None] | None = None
+) -> list[dict[str, Any]]:
     """Run the given checks (all by default) in the order of CHECKS; returns the records."""
     wanted = list(CHECK_IDS if ids is None else ids)
     for i in wanted:

@@ -117,11 +117,16 @@ def _laws_residual(P: dict[str, Array], A: Array, s: Array, scale: Array) -> tup
     for i in range(P["t"].size):
         if np.linalg.norm(P["eps"][i]) < EPS_GUARD:
             continue
-        p = SurfaceParams.build(P["eps"].shape[1], P["beta1"][i], P["beta2"][i], float(P["alpha"][i]),
-                                float(P["lam"][i]), EPS_GUARD)  # fmt: skip
+        p = SurfaceParams.build(
+            P["eps"].shape[1], P["beta1"][i], P["beta2"][i], float(P["alpha"][i]), float(P["lam"][i]), EPS_GUARD
+        )
         s_l = law_surface(float(P["t"][i]), P["eps"][i], P["deps"][i], p)
         A_l = law_A(float(P["t"][i]), P["eps"][i], P["deps"][i], p)
-        w_scale = np.abs(P["deps"][i]) + P["beta1"][i] * np.abs(P["eps"][i]) + P["beta2"][i] * np.abs(s[i] - P["deps"][i] - P["beta1"][i] * P["eps"][i])
+        w_scale = (
+            np.abs(P["deps"][i])
+            + P["beta1"][i] * np.abs(P["eps"][i])
+            + P["beta2"][i] * np.abs(s[i] - P["deps"][i] - P["beta1"][i] * P["eps"][i])
+        )
         rs = max(rs, _rel(s_l, s[i], w_scale))
         ra = max(ra, _rel(A_l, A[i], scale[i]))
     return rs, ra
@@ -165,13 +170,13 @@ def surface_derivative() -> Record:
         P = random_points(n, N_RANDOM, rng)
         r = _eval(n, P, x_values)
         A, s, scale = r.pop("_A"), r.pop("_s"), r.pop("_scale")
-        rs, ra = _laws_residual(P, A, s, scale)  # type: ignore[arg-type]
+        rs, ra = _laws_residual(P, A, s, scale)
         r["laws_s_rel_residual"], r["laws_A_rel_residual"] = rs, ra
         per_n[f"n={n}"] = r
     P = adversarial_points(rng)
     r = _eval(2, P, x_values)
     A, s, scale = r.pop("_A"), r.pop("_s"), r.pop("_scale")
-    r["laws_s_rel_residual"], r["laws_A_rel_residual"] = _laws_residual(P, A, s, scale)  # type: ignore[arg-type]
+    r["laws_s_rel_residual"], r["laws_A_rel_residual"] = _laws_residual(P, A, s, scale)
     per_n["adversarial(n=2)"] = r
     for r in per_n.values():
         assert isinstance(r, dict)
@@ -192,8 +197,11 @@ def surface_derivative() -> Record:
         "max_rel_residual_sdot_23": worst_sdot,
         "residual_is_affine_in_x": worst_lin == 0.0,
         # x as a free scalar: the residual vanishes only at x = 1 (the middle term is needed, and only once)
-        "max_rel_residual_A_21_x_as_a_scalar_symbol": {"x=0": worst["A_rel_residual_x=0"], "x=1.3": worst["A_rel_residual_x=1.3"],
-                                                        "x=2": worst["A_rel_residual_x=2"]},
+        "max_rel_residual_A_21_x_as_a_scalar_symbol": {
+            "x=0": worst["A_rel_residual_x=0"],
+            "x=1.3": worst["A_rel_residual_x=1.3"],
+            "x=2": worst["A_rel_residual_x=2"],
+        },
         "ntsmc_laws": {"max_rel_residual_s": worst_law_s, "max_rel_residual_A": worst_law_A, "agrees": laws_ok},
         "ntsmc_laws_guard_region": {**guard, "agrees": guard_ok},
         "per_sample_set": per_n,
@@ -215,10 +223,14 @@ def surface_derivative() -> Record:
         ),
         verdict=verdict,
         evidence=evidence,
-        corrected=None if verdict == "holds" else "A of (21) is not the derivative of the terminal term of (3); see evidence.",
-        headline=(f"A(21), x read as ×: rel. residual {g3(worst['A_rel_residual_x=1'])} (ṡ of (23): {g3(worst_sdot)}); "
-                  f"as a scalar symbol x only x = 1 fits (x = 0: {g3(worst['A_rel_residual_x=0'])}); "
-                  f"ntsmc.laws {g3(worst_law_A)}"),
+        corrected=None
+        if verdict == "holds"
+        else "A of (21) is not the derivative of the terminal term of (3); see evidence.",
+        headline=(
+            f"A(21), x read as ×: rel. residual {g3(worst['A_rel_residual_x=1'])} (ṡ of (23): {g3(worst_sdot)}); "
+            f"as a scalar symbol x only x = 1 fits (x = 0: {g3(worst['A_rel_residual_x=0'])}); "
+            f"ntsmc.laws {g3(worst_law_A)}"
+        ),
         reading=(
             "The x in the middle term of (21), (−2α) x (εᵀε)^(−α−1)(εᵀε̇)ε, is read as a multiplication sign (the "
             "print uses juxtaposition elsewhere, and ×/x are easily confused in typesetting): (21) is then exactly "
@@ -232,7 +244,7 @@ def surface_derivative() -> Record:
 
 # ------------------------------------------------------------------ nonsingularity
 ALPHAS = tuple(round(0.05 * k, 2) for k in range(1, 20))  # 0.05 .. 0.95
-RADII = tuple(10.0 ** -k for k in range(2, 13))  # ‖ε‖ from 1e-2 to 1e-12
+RADII = tuple(10.0**-k for k in range(2, 13))  # ‖ε‖ from 1e-2 to 1e-12
 FIT_POINTS = 5  # the slope is fitted over the five smallest radii (1e-8 .. 1e-12)
 SLOPE_TOL = 0.02  # fitted log-log slopes against the predicted exponents (lower-order terms decay by ≥ 1e-4 there)
 FIT_ALPHA_MIN = 0.15  # exponents are compared to SLOPE_TOL from here up (see nonsingularity)
@@ -332,7 +344,9 @@ def nonsingularity() -> Record:
             "the hand-derived exponents 1 − 2α, −2α, 1 − 4α. u = −b⁻¹[… + β₂A …] is bounded iff A is (ε̇ bounded). "
             "|u| of ntsmc.laws.STNTSMC (Table 1, with the ε_g guard) on the arm at t = 0 as ε → 0."
         ),
-        verdict="holds" if len(s_ok) == len(reach_ok) == len(slide_ok_iso) == len(slide_ok_aniso) == len(ALPHAS) else "fails",
+        verdict="holds"
+        if len(s_ok) == len(reach_ok) == len(slide_ok_iso) == len(slide_ok_aniso) == len(ALPHAS)
+        else "fails",
         evidence={
             "max_fit_error_vs_predicted_exponent_alpha_ge_0.15": worst_fit,
             "boundedness_agrees_with_prediction_all_alpha": signs_agree,
@@ -341,9 +355,13 @@ def nonsingularity() -> Record:
             "alpha_with_u_bounded_reaching_phase": reach_ok,
             "alpha_with_u_bounded_on_surface_isotropic_beta": slide_ok_iso,
             "alpha_with_u_bounded_on_surface_beta2_diag_10_5": slide_ok_aniso,
-            "table1_alpha_0.3": {"exponents_isotropic": iso["0.3"], "s": "bounded (→ 0 like ‖ε‖^0.4)",
-                                 "u_reaching": "unbounded like ‖ε‖^-0.6", "u_on_surface": "unbounded like ‖ε‖^-0.2",
-                                 "u_on_surface_in_time": "|A| ~ (T_s − t)^((1−4α)/(2α)) = (T_s − t)^(-1/3)"},  # fmt: skip
+            "table1_alpha_0.3": {
+                "exponents_isotropic": iso["0.3"],
+                "s": "bounded (→ 0 like ‖ε‖^0.4)",
+                "u_reaching": "unbounded like ‖ε‖^-0.6",
+                "u_on_surface": "unbounded like ‖ε‖^-0.2",
+                "u_on_surface_in_time": "|A| ~ (T_s − t)^((1−4α)/(2α)) = (T_s − t)^(-1/3)",
+            },
             "ntsmc_laws_|u|_table1_t0": _law_u_growth(),
             "exponents_isotropic": iso,
             "exponents_beta2_diag_10_5": aniso,
@@ -355,9 +373,11 @@ def nonsingularity() -> Record:
             "where A = −λw). s itself is bounded only for α ≤ 1/2 (the term ~ ‖ε‖^(1−2α)). Table 1's α = 0.3: s → 0, "
             "u unbounded (‖ε‖^−0.2 on the surface). Implementations need a guard (ntsmc: ε_g)."
         ),
-        headline=(f"s bounded for α ≤ {max(s_ok) if s_ok else '—'}; u on s = 0 for α ≤ "
-                  f"{max((a for a in slide_ok_iso if a < 0.5), default='—')} (and 0.5, β ∝ I); reaching phase: "
-                  f"{'for no α' if not reach_ok else reach_ok}; α = 0.3: |u| ~ ‖ε‖^{g3(iso['0.3']['A_sliding'])} on s = 0"),
+        headline=(
+            f"s bounded for α ≤ {max(s_ok) if s_ok else '—'}; u on s = 0 for α ≤ "
+            f"{max((a for a in slide_ok_iso if a < 0.5), default='—')} (and 0.5, β ∝ I); reaching phase: "
+            f"{'for no α' if not reach_ok else reach_ok}; α = 0.3: |u| ~ ‖ε‖^{g3(iso['0.3']['A_sliding'])} on s = 0"
+        ),
         reading=(
             "Refuted under every reading tried, the most charitable last: (i) s and u bounded as ε → 0 for every "
             "α ∈ (0, 1): u grows like ‖ε‖^(−2α) in the reaching phase for every α; (ii) 'nonsingular' in the sense of "

@@ -83,8 +83,6 @@ def surface_sx(n: int, guard: bool = False) -> SurfaceSX:
     return SurfaceSX(n, t, eps, deps, ddeps, beta1, beta2, alpha, lam, eg, w, s, A, sdot)
 
 
-
-
 def printed_A_21(S: SurfaceSX, x: ca.SX | float) -> ca.SX:
     """(21) exactly as printed, with its factor x in the middle term.
 
@@ -93,7 +91,11 @@ def printed_A_21(S: SurfaceSX, x: ca.SX | float) -> ca.SX:
     e, de, a, lam, t = S.eps, S.deps, S.alpha, S.lam, S.t
     r = ca.dot(e, e)
     decay = ca.exp(-lam * t)
-    return (-lam) * decay * r ** (-a) * e + decay * (-2 * a) * x * r ** (-a - 1) * ca.dot(e, de) * e + decay * r ** (-a) * de
+    return (
+        (-lam) * decay * r ** (-a) * e
+        + decay * (-2 * a) * x * r ** (-a - 1) * ca.dot(e, de) * e
+        + decay * r ** (-a) * de
+    )
 
 
 def printed_A_terms(S: SurfaceSX) -> ca.SX:
@@ -101,7 +103,11 @@ def printed_A_terms(S: SurfaceSX) -> ca.SX:
     e, de, a, lam, t = S.eps, S.deps, S.alpha, S.lam, S.t
     r = ca.dot(e, e)
     decay = ca.exp(-lam * t)
-    return decay * (lam * r ** (-a) * ca.fabs(e) + 2 * a * r ** (-a - 1) * ca.fabs(ca.dot(e, de)) * ca.fabs(e) + r ** (-a) * ca.fabs(de))
+    return decay * (
+        lam * r ** (-a) * ca.fabs(e)
+        + 2 * a * r ** (-a - 1) * ca.fabs(ca.dot(e, de)) * ca.fabs(e)
+        + r ** (-a) * ca.fabs(de)
+    )
 
 
 def function(name: str, inputs: list[ca.SX], outputs: list[ca.SX]) -> ca.Function:
@@ -139,7 +145,9 @@ def arm_sx() -> tuple[ca.Function, ca.Function]:
         ca.horzcat(l2**2 * m2 + 2 * l1 * l2 * m2 * c2 + l1**2 * (m1 + m2), l2**2 * m2 + l1 * l2 * m2 * c2),
         ca.horzcat(l2**2 * m2 + l1 * l2 * m2 * c2, l2**2 * m2),
     )
-    C = ca.vertcat(-m2 * l1 * l2 * s2 * qd[1] ** 2 - 2 * m2 * l1 * l2 * s2 * qd[0] * qd[1], m2 * l1 * l2 * s2 * qd[0] ** 2)
+    C = ca.vertcat(
+        -m2 * l1 * l2 * s2 * qd[1] ** 2 - 2 * m2 * l1 * l2 * s2 * qd[0] * qd[1], m2 * l1 * l2 * s2 * qd[0] ** 2
+    )
     G = ca.vertcat(m2 * l2 * g * c12 + (m1 + m2) * l1 * g * c1, m2 * l2 * g * c12)
     terms = ca.Function("arm_terms", [q, qd, p], [M, C, G])
     t = ca.SX.sym("t")

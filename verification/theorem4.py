@@ -29,7 +29,9 @@ from verification.symbolic import Array, batch, function, surface_sx
 
 SEED = 20150184
 N_FUZZ = 48  # fuzzed cases in `ntsmc verify` (the tests add hypothesis-driven ones)
-Y_STOP = 1e-9  # integrate until V^α has fallen by this factor: ‖ε‖ by Y_STOP^(1/2α), 4.7e-5 (α = 0.95) to 1e-90 (α = 0.05)
+Y_STOP = (
+    1e-9  # integrate until V^α has fallen by this factor: ‖ε‖ by Y_STOP^(1/2α), 4.7e-5 (α = 0.95) to 1e-90 (α = 0.05)
+)
 RTOL = 1e-11  # DOP853 relative tolerance: time errors ~1e-10 relative, far below any bound margin tested
 ATOL = 1e-15  # times V^α(0)
 T_MAX = 60.0  # s; cases whose level bound exceeds it are not integrated (slow linear tails, c < λ)
@@ -121,10 +123,11 @@ def measured_time(case: Case, y_stop: float = Y_STOP, t_max: float = T_MAX, rtol
     def horizon(_tau: float, x: Array) -> float:
         return x[-1] - t_max
 
-    level.terminal = horizon.terminal = True  # type: ignore[attr-defined]
+    level.terminal = horizon.terminal = True
     # dt/dτ ≤ 1 and y falls at a rate ≥ 2αλ_min(β₂)-ish in τ: this τ span always reaches an event
-    sol = solve_ivp(rhs, (0.0, 1e7), x0, method="DOP853", rtol=rtol, atol=ATOL * y0 * rtol / RTOL,
-                    events=(level, horizon))
+    sol = solve_ivp(
+        rhs, (0.0, 1e7), x0, method="DOP853", rtol=rtol, atol=ATOL * y0 * rtol / RTOL, events=(level, horizon)
+    )
     if sol.t_events[0].size:
         return float(sol.y_events[0][0][-1]), y_stop
     return math.inf, float(sol.y[0, -1] / y0)
@@ -140,9 +143,17 @@ def measured_time_eps(case: Case, ratio: float) -> float:
     def level(_t: float, x: Array) -> float:
         return float(np.linalg.norm(x)) - ratio * n0
 
-    level.terminal = True  # type: ignore[attr-defined]
-    sol = solve_ivp(lambda t, x: np.asarray(fn(t, x, *p)[0]).ravel(), (0.0, 100.0), e0, method="Radau",
-                    jac=lambda t, x: np.asarray(fn(t, x, *p)[1]), rtol=1e-11, atol=1e-6 * ratio * n0, events=level)  # fmt: skip
+    level.terminal = True
+    sol = solve_ivp(
+        lambda t, x: np.asarray(fn(t, x, *p)[0]).ravel(),
+        (0.0, 100.0),
+        e0,
+        method="Radau",
+        jac=lambda t, x: np.asarray(fn(t, x, *p)[1]),
+        rtol=1e-11,
+        atol=1e-6 * ratio * n0,
+        events=level,
+    )
     return float(sol.t_events[0][0]) if sol.t_events[0].size else math.inf
 
 
@@ -174,13 +185,15 @@ def fuzz_cases(N: int, rng: np.random.Generator) -> list[Case]:
     out = []
     for _ in range(N):
         n = int(rng.integers(1, 4))
-        out.append(Case(
-            eps0=tuple(rng.normal(size=n) * 10.0 ** rng.uniform(-2, 1)),
-            beta1=tuple(10.0 ** rng.uniform(-1, 1.5, n)),
-            beta2=tuple(10.0 ** rng.uniform(-1, 1.5, n)),
-            alpha=float(rng.uniform(0.05, 0.95)),
-            lam=float(10.0 ** rng.uniform(-1, 1)),
-        ))  # fmt: skip
+        out.append(
+            Case(
+                eps0=tuple(rng.normal(size=n) * 10.0 ** rng.uniform(-2, 1)),
+                beta1=tuple(10.0 ** rng.uniform(-1, 1.5, n)),
+                beta2=tuple(10.0 ** rng.uniform(-1, 1.5, n)),
+                alpha=float(rng.uniform(0.05, 0.95)),
+                lam=float(10.0 ** rng.uniform(-1, 1)),
+            )
+        )
     return out
 
 
@@ -191,8 +204,14 @@ def printed_bound_is_vacuous(case: Case) -> dict[str, float]:
     and it bounds nothing.
     """
     T = np.concatenate([np.linspace(0, 10, 2001), np.geomspace(10, 1e6, 400)])
-    gap = np.array([gains.theorem4_printed_rhs(x, case.eps0, case.alpha, case.beta1, case.beta2, case.lam) - x for x in T])
-    return {"min_rhs_minus_T": float(gap.min()), "at_T": float(T[int(gap.argmin())]), "rhs_minus_T_at_1e6": float(gap[-1])}
+    gap = np.array(
+        [gains.theorem4_printed_rhs(x, case.eps0, case.alpha, case.beta1, case.beta2, case.lam) - x for x in T]
+    )
+    return {
+        "min_rhs_minus_T": float(gap.min()),
+        "at_T": float(T[int(gap.argmin())]),
+        "rhs_minus_T_at_1e6": float(gap[-1]),
+    }
 
 
 def inequality_9_sampled(rng: np.random.Generator, N: int = 1000) -> dict[str, float]:
@@ -203,7 +222,9 @@ def inequality_9_sampled(rng: np.random.Generator, N: int = 1000) -> dict[str, f
         f5 = -S.beta1 * S.eps - S.beta2 * ca.exp(-S.lam * S.t) * ca.dot(S.eps, S.eps) ** (-S.alpha) * S.eps
         V = 0.5 * ca.dot(S.eps, S.eps)
         Vdot = ca.jtimes(V, S.eps, f5)
-        rhs9 = -2 * ca.mmin(S.beta1) * V - 2 ** (1 - S.alpha) * ca.mmin(S.beta2) * ca.exp(-S.lam * S.t) * V ** (1 - S.alpha)
+        rhs9 = -2 * ca.mmin(S.beta1) * V - 2 ** (1 - S.alpha) * ca.mmin(S.beta2) * ca.exp(-S.lam * S.t) * V ** (
+            1 - S.alpha
+        )
         fn = function("v9", [S.t, S.eps, *S.params], [Vdot, rhs9])
         from verification.surface import random_points
 
@@ -221,8 +242,13 @@ def closed_form_derivative_residual(rng: np.random.Generator, N: int = 1000) -> 
     res = ca.jacobian(y, t) - (-c * y - b * ca.exp(-lam * t))
     scale = ca.fabs(c * y) + ca.fabs(b * ca.exp(-lam * t))
     fn = function("cf", [t, y0, c, b, lam], [res, scale])
-    cols = [rng.uniform(0, 3, N), 10.0 ** rng.uniform(-2, 1, N), 10.0 ** rng.uniform(-1, 1, N), 10.0 ** rng.uniform(-1, 1, N),
-            10.0 ** rng.uniform(-1, 1, N)]  # fmt: skip
+    cols = [
+        rng.uniform(0, 3, N),
+        10.0 ** rng.uniform(-2, 1, N),
+        10.0 ** rng.uniform(-1, 1, N),
+        10.0 ** rng.uniform(-1, 1, N),
+        10.0 ** rng.uniform(-1, 1, N),
+    ]
     r, sc = batch(fn, *cols)
     return float(np.max(np.abs(r) / sc))
 
@@ -248,7 +274,13 @@ def theorem4_bound() -> Record:
             skipped_long += 1
             continue
         T_meas, _ = measured_time(case)
-        row = {"n": case.n, "c_minus_lambda": c - case.lam, "T_bound": T_star, "T_bound_level": T_lvl, "T_measured": T_meas}
+        row = {
+            "n": case.n,
+            "c_minus_lambda": c - case.lam,
+            "T_bound": T_star,
+            "T_bound_level": T_lvl,
+            "T_measured": T_meas,
+        }
         rows.append(row)
         integrated.append(case)
         worst_ratio = max(worst_ratio, T_meas / T_lvl)
@@ -256,7 +288,9 @@ def theorem4_bound() -> Record:
             # a violation is a finding only if a 100× tighter integration confirms it
             T_fine, _ = measured_time(case, rtol=RTOL / 100)
             if abs(T_fine - T_meas) > VALIDATION_REL_TOL * T_fine:
-                raise EvidenceError(f"a bound violation not reproduced at a tighter tolerance: T = {T_meas!r} vs {T_fine!r}")
+                raise EvidenceError(
+                    f"a bound violation not reproduced at a tighter tolerance: T = {T_meas!r} vs {T_fine!r}"
+                )
             violations.append(row)
         if case.n == 1:
             n1_err = max(n1_err, abs(T_meas - T_lvl) / T_lvl)
@@ -266,8 +300,8 @@ def theorem4_bound() -> Record:
     c_small, b_small = gains.theorem4_rates(0.25, 1.0, 2.0)
     y_thr = b_small / (3.0 - c_small)  # V^α(0) threshold
     e_thr = math.sqrt(2.0 * y_thr ** (1 / 0.25))
-    below = Case(eps0=(0.5 * e_thr,), **base)  # type: ignore[arg-type]
-    above = Case(eps0=(2.0 * e_thr,), **base)  # type: ignore[arg-type]
+    below = Case(eps0=(0.5 * e_thr,), **base)
+    above = Case(eps0=(2.0 * e_thr,), **base)
     T_below, _ = measured_time(below)
     T_horizon = 20.0
     T_above, ratio_above = measured_time(above, y_stop=0.0, t_max=T_horizon)
@@ -279,7 +313,9 @@ def theorem4_bound() -> Record:
     for case in [r for r in fuzz_cases(6, np.random.default_rng(SEED + 7)) if r.n >= 2][:3]:
         ratio = 1e-4
         y_stop = ratio ** (2 * case.alpha)
-        cross.append(abs(measured_time(case, y_stop)[0] - measured_time_eps(case, ratio)) / measured_time_eps(case, ratio))
+        cross.append(
+            abs(measured_time(case, y_stop)[0] - measured_time_eps(case, ratio)) / measured_time_eps(case, ratio)
+        )
     table1 = _table1_case()
     vac = printed_bound_is_vacuous(table1)
     # the evidence validated: the same motions at a 100× tighter tolerance, and in ε coordinates (cross)
@@ -291,8 +327,10 @@ def theorem4_bound() -> Record:
     accuracy = max(fine)
     cross_max = max(cross) if cross else 0.0
     if not (accuracy <= VALIDATION_REL_TOL and cross_max <= CROSS_REL_TOL):
-        raise EvidenceError(f"integrated reaching times not reproduced: at a 100× tighter tolerance {accuracy:.3g} "
-                            f"(allowed {VALIDATION_REL_TOL:g}), in ε coordinates {cross_max:.3g} (allowed {CROSS_REL_TOL:g})")
+        raise EvidenceError(
+            f"integrated reaching times not reproduced: at a 100× tighter tolerance {accuracy:.3g} "
+            f"(allowed {VALIDATION_REL_TOL:g}), in ε coordinates {cross_max:.3g} (allowed {CROSS_REL_TOL:g})"
+        )
     above_ok = not math.isfinite(T_above) and abs(measured_scaled - predicted) <= 1e-6 * predicted and limit > 0
     ok = not violations and n1_err <= TIME_REL_TOL and math.isfinite(T_below) and above_ok
     verdict = "holds" if ok else "fails"
@@ -313,9 +351,14 @@ def theorem4_bound() -> Record:
         ),
         verdict=verdict,
         evidence={
-            "integration_accuracy": {"max_rel_time_difference_at_rtol_over_100": accuracy, "tolerance": VALIDATION_REL_TOL,
-                                     "cases_at_rtol_over_100": len(fine), "polar_vs_eps_max_rel": cross_max,
-                                     "polar_vs_eps_tolerance": CROSS_REL_TOL, "polar_vs_eps_cases": len(cross)},
+            "integration_accuracy": {
+                "max_rel_time_difference_at_rtol_over_100": accuracy,
+                "tolerance": VALIDATION_REL_TOL,
+                "cases_at_rtol_over_100": len(fine),
+                "polar_vs_eps_max_rel": cross_max,
+                "polar_vs_eps_tolerance": CROSS_REL_TOL,
+                "polar_vs_eps_cases": len(cross),
+            },
             "derived_bound": "T_s ≤ ln(1 + (c − λ)V^α(0)/b)/(c − λ), c = 2αλmin(β1), b = 2^(1−α)αλmin(β2), V(0) = ½‖ε(0)‖²",
             "inequality_9_by_AD": inequality_9_sampled(rng),
             "integrated_12_ode_residual": closed_form_derivative_residual(rng),
@@ -348,8 +391,10 @@ def theorem4_bound() -> Record:
             "cases": rows,
         },
         corrected=None if verdict == "holds" else "the derived bound is violated; see evidence.bound_violations.",
-        headline=(f"{len(violations)} violations of (6) (t = 0) in {len(rows)} cases; n = 1 vs closed form {g3(n1_err)}; "
-                  f"integration accuracy {g3(max(accuracy, cross_max))}; with t = T_s (the proof's last line) (6) holds for every T"),
+        headline=(
+            f"{len(violations)} violations of (6) (t = 0) in {len(rows)} cases; n = 1 vs closed form {g3(n1_err)}; "
+            f"integration accuracy {g3(max(accuracy, cross_max))}; with t = T_s (the proof's last line) (6) holds for every T"
+        ),
         reading=(
             "(6) has e^(2αλ_min(β₁)t)·V^α(0) with a lowercase t beside V^α(0): read as the initial instant t = 0 (the "
             "value of e^(ct)V^α(t) at t = 0, which integrating (12) from 0 produces), (6) is T_s ≤ ln(1 + V^α(0)/a₂)/(c − λ), "

@@ -13,10 +13,9 @@ DIST_KINDS = ("constant", "uniform", "normal", "loguniform", "choice")
 # A truncated normal whose bounds hold less probability than this is almost surely a typo in the spec.
 MIN_NORMAL_MASS = 1e-9
 
+
 class SpecError(ValueError):
     """A campaign spec that cannot be run; the message names the key and what is allowed."""
-
-
 
 
 # --------------------------------------------------------------------------- distributions
@@ -104,9 +103,9 @@ def is_number(v: object) -> bool:
 
 
 def finite_number(path: str, v: object, what: str = "a finite number") -> float:
-    if not (is_number(v) and math.isfinite(float(v))):  # type: ignore[arg-type]
+    if not (is_number(v) and math.isfinite(float(v))):
         raise SpecError(f"{path} must be {what}, got {v!r}")
-    return float(v)  # type: ignore[arg-type]
+    return float(v)
 
 
 @dataclass(frozen=True)
@@ -128,7 +127,11 @@ class Domain:
         above = v >= self.lo if self.lo_closed else v > self.lo
         below = v <= self.hi if self.hi_closed else v < self.hi
         # an infinite end of a distribution is fine where the domain is unbounded on that side
-        return above and below and (math.isfinite(v) or (v < 0 and self.lo == -math.inf) or (v > 0 and self.hi == math.inf))
+        return (
+            above
+            and below
+            and (math.isfinite(v) or (v < 0 and self.lo == -math.inf) or (v > 0 and self.hi == math.inf))
+        )
 
     def describe(self) -> str:
         if self.kind == "bool":
@@ -233,7 +236,9 @@ def _parse_dist_table(path: str, raw: dict[str, Any], domain: Domain) -> Dist:
     d = Dist("normal", mean=mean, std=std, low=lo, high=hi)
     a, b = _normal_cdf_bounds(d)
     if b - a < MIN_NORMAL_MASS:
-        raise SpecError(f"{path}: [low, high] = [{lo:g}, {hi:g}] holds almost none of normal(mean={mean:g}, std={std:g})")
+        raise SpecError(
+            f"{path}: [low, high] = [{lo:g}, {hi:g}] holds almost none of normal(mean={mean:g}, std={std:g})"
+        )
     return d
 
 

@@ -42,8 +42,9 @@ def exclusive(db: str | Path) -> Iterator[None]:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             holder = os.pread(fd, 200, 0).decode(errors="replace").strip() or "another process"
-            raise DatabaseBusy(f"{db} is in use by another campaign ({holder}); wait for it to finish or use "
-                               "another --db") from None
+            raise DatabaseBusy(
+                f"{db} is in use by another campaign ({holder}); wait for it to finish or use another --db"
+            ) from None
         os.ftruncate(fd, 0)
         os.pwrite(fd, f"pid {os.getpid()} on {socket.gethostname()} since {time.strftime('%H:%M:%S')}\n".encode(), 0)
         yield
@@ -58,8 +59,10 @@ def connect(scheduler: str) -> Any:
     try:
         return Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
     except (OSError, TimeoutError) as exc:
-        raise ValueError(f"cannot reach the Dask scheduler at {scheduler} within {SCHEDULER_TIMEOUT_S:g} s: "
-                         f"{exc.__class__.__name__}: {str(exc).splitlines()[0] if str(exc) else ''}") from None
+        raise ValueError(
+            f"cannot reach the Dask scheduler at {scheduler} within {SCHEDULER_TIMEOUT_S:g} s: "
+            f"{exc.__class__.__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
+        ) from None
     except Exception as exc:  # noqa: BLE001 - a listener that is not a Dask scheduler answers with garbage
         raise ValueError(f"{scheduler} does not answer as a Dask scheduler ({exc.__class__.__name__})") from None
 
@@ -140,7 +143,9 @@ def keep_run_memory() -> bool:
 
     try:
         libc = ctypes.CDLL("libc.so.6")
-        return bool(libc.mallopt(_M_MMAP_THRESHOLD, _KEEP_BYTES)) and bool(libc.mallopt(_M_TRIM_THRESHOLD, 4 * _KEEP_BYTES))
+        return bool(libc.mallopt(_M_MMAP_THRESHOLD, _KEEP_BYTES)) and bool(
+            libc.mallopt(_M_TRIM_THRESHOLD, 4 * _KEEP_BYTES)
+        )
     except (OSError, AttributeError):  # not glibc
         return False
 
@@ -206,14 +211,18 @@ def _iter_dask(tasks: Iterator[dict[str, Any]], client: Any) -> Iterator[dict[st
     pending = as_completed()
     n = 0
     for t in islice(tasks, window):
-        pending.add(client.submit(execute, t, key=f"ntsmc-{t['spec_hash']}-{t['sample']}-{t['controller']}", pure=False))
+        pending.add(
+            client.submit(execute, t, key=f"ntsmc-{t['spec_hash']}-{t['sample']}-{t['controller']}", pure=False)
+        )
         n += 1
     for fut in pending:
         row = fut.result()
         fut.release()
         yield row
         for t in islice(tasks, 1):
-            pending.add(client.submit(execute, t, key=f"ntsmc-{t['spec_hash']}-{t['sample']}-{t['controller']}", pure=False))
+            pending.add(
+                client.submit(execute, t, key=f"ntsmc-{t['spec_hash']}-{t['sample']}-{t['controller']}", pure=False)
+            )
 
 
 def run_campaign(
@@ -277,5 +286,6 @@ def run_campaign(
             store.end_session(session, completed)
             if own_client is not None:
                 own_client.close()
-    return CampaignRun(h, Path(db), session, total, len(done_here), completed, executor, n_workers,
-                       time.perf_counter() - t0)  # fmt: skip
+    return CampaignRun(
+        h, Path(db), session, total, len(done_here), completed, executor, n_workers, time.perf_counter() - t0
+    )

@@ -39,8 +39,9 @@ def _gain_at(v: Any, j: int | None) -> float | None:
     return float(v[j]) if isinstance(v, list) else float(v)
 
 
-def export(db: str | Path, csv: str | Path | None = None, parquet: str | Path | None = None,
-           spec_hash: str | None = None) -> dict[str, Any]:  # fmt: skip
+def export(
+    db: str | Path, csv: str | Path | None = None, parquet: str | Path | None = None, spec_hash: str | None = None
+) -> dict[str, Any]:
     """Write the runs of `db` (all campaigns, or one) to CSV and/or Parquet; returns {'rows': n, 'files': [...]}."""
     if csv is None and parquet is None:
         raise ValueError("give csv and/or parquet: the file(s) to write")
@@ -67,7 +68,9 @@ def export(db: str | Path, csv: str | Path | None = None, parquet: str | Path | 
             w = csvmod.writer(fh)
             w.writerow(cols)
             for i in range(len(rows)):
-                w.writerow(["" if c[i] is None else (repr(c[i]) if isinstance(c[i], float) else c[i]) for c in cols.values()])
+                w.writerow(
+                    ["" if c[i] is None else (repr(c[i]) if isinstance(c[i], float) else c[i]) for c in cols.values()]
+                )
         files.append(csv)
     if parquet is not None:
         import pyarrow as pa

@@ -27,11 +27,21 @@ def simulate_task(task: Mapping[str, Any]) -> Any:
     from ntsmc.scenarios import Scenario, run
 
     x = task["inputs"]
-    sc = Scenario(name="campaign", plant=plant_of(x), nominal=ArmParams(**task["nominal"]), friction=x["friction"],
-                  disturbance=x["disturbance"], friction_scale=x["friction_scale"],
-                  disturbance_amplitude=x["disturbance_amplitude"], disturbance_frequency=x["disturbance_frequency"],
-                  q0=(x["q0_1"], x["q0_2"]), qdot0=(x["qdot0_1"], x["qdot0_2"]), T=task["T"], Ts=task["Ts"],
-                  h=task["h"])  # fmt: skip
+    sc = Scenario(
+        name="campaign",
+        plant=plant_of(x),
+        nominal=ArmParams(**task["nominal"]),
+        friction=x["friction"],
+        disturbance=x["disturbance"],
+        friction_scale=x["friction_scale"],
+        disturbance_amplitude=x["disturbance_amplitude"],
+        disturbance_frequency=x["disturbance_frequency"],
+        q0=(x["q0_1"], x["q0_2"]),
+        qdot0=(x["qdot0_1"], x["qdot0_2"]),
+        T=task["T"],
+        Ts=task["Ts"],
+        h=task["h"],
+    )
     return run(sc, task["law"], task["gains"], engine=task["engine"])
 
 
@@ -53,8 +63,8 @@ def run_metrics(res: Any, task: Mapping[str, Any]) -> dict[str, float | None]:
     after = res.t >= task["error_time"] - 1e-9 * task["Ts"]
     out["max_error"] = float(np.max(np.abs(res.e[after])))
     out["final_error"] = float(np.max(np.abs(res.e[-1])))
-    out["rms_error"] = max(jm[j]["rms_error"] for j in JOINTS)  # type: ignore[type-var]
-    out["peak_torque"] = max(jm[j]["peak_torque"] for j in JOINTS)  # type: ignore[type-var]
+    out["rms_error"] = max(jm[j]["rms_error"] for j in JOINTS)
+    out["peak_torque"] = max(jm[j]["peak_torque"] for j in JOINTS)
     return out
 
 

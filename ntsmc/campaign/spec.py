@@ -72,7 +72,6 @@ ROWS_VERSION = 2
 JOINTS = ("q1", "q2")
 
 
-
 # --------------------------------------------------------------------------- spec
 
 
@@ -93,8 +92,18 @@ SCENARIO_VARS: dict[str, tuple[Domain, Any]] = {
     "disturbance_amplitude": (Domain(lo=0.0, unit="N·m"), DISTURBANCE_AMPLITUDE),
     "disturbance_frequency": (Domain(lo=0.0, lo_closed=False, unit="rad/s"), DISTURBANCE_FREQUENCY),
 }
-_SCENARIO_KEYS = ("q0", "qdot0", "plant", "nominal", "payload", "friction", "friction_scale", "disturbance",
-                  "disturbance_amplitude", "disturbance_frequency")  # fmt: skip
+_SCENARIO_KEYS = (
+    "q0",
+    "qdot0",
+    "plant",
+    "nominal",
+    "payload",
+    "friction",
+    "friction_scale",
+    "disturbance",
+    "disturbance_amplitude",
+    "disturbance_frequency",
+)
 SPEC_ARM_KEYS = ("m1", "m2", "l1", "l2")
 _TOP_KEYS = ("name", "description", "samples", "seed", "engine", "T", "Ts", "h", "scenario", "controller", "criteria")
 _CRITERIA = {
@@ -171,8 +180,13 @@ class Campaign:
             gains = {k: ([d.to_spec() for d in g] if isinstance(g, tuple) else g.to_spec()) for k, g in c.gains.items()}
             ctrls.append({"name": c.label, "law": c.law, "gains": gains})
         crit = {k: v for k, v in vars(self.criteria).items() if v is not None}
-        spec: dict[str, Any] = {"format": SPEC_FORMAT, "seed": self.seed, "engine": self.engine, "T": self.T,
-                                "Ts": self.Ts}  # fmt: skip
+        spec: dict[str, Any] = {
+            "format": SPEC_FORMAT,
+            "seed": self.seed,
+            "engine": self.engine,
+            "T": self.T,
+            "Ts": self.Ts,
+        }
         if self.h is not None:
             spec["h"] = self.h
         spec.update({"scenario": sc, "controller": ctrls, "criteria": crit})
@@ -260,7 +274,9 @@ def _check_keys(path: str, raw: Mapping[str, Any], allowed: Sequence[str]) -> No
 
 def _parse_pair(path: str, raw: Any, names: tuple[str, str], out: dict[str, Dist]) -> None:
     if not (isinstance(raw, list) and len(raw) == 2):
-        raise SpecError(f"{path} must be a list of two entries (joint 1, joint 2), each a number or a distribution table; got {raw!r}")
+        raise SpecError(
+            f"{path} must be a list of two entries (joint 1, joint 2), each a number or a distribution table; got {raw!r}"
+        )
     for j, (name, item) in enumerate(zip(names, raw)):
         out[name] = parse_dist(f"{path}[{j}]", item, SCENARIO_VARS[name][0])
 
@@ -284,7 +300,7 @@ def _parse_controllers(raw: Any, nominal: ArmParams, engine: str) -> tuple[Contr
         if not (isinstance(label, str) and label.strip()):
             raise SpecError(f"{path}.name must be a non-empty string, got {label!r}")
         if any(o.label == label for o in out):
-            raise SpecError(f"{path}: a controller named {label!r} already exists; give each a distinct name = \"...\"")
+            raise SpecError(f'{path}: a controller named {label!r} already exists; give each a distinct name = "..."')
         gains_raw = _require_table(f"{path}.gains", c.get("gains", {}))
         _check_keys(f"{path}.gains", gains_raw, get_law(law).gains)
         gains: dict[str, Dist | tuple[Dist, ...]] = {}
@@ -292,10 +308,13 @@ def _parse_controllers(raw: Any, nominal: ArmParams, engine: str) -> tuple[Contr
             gpath = f"{path}.gains.{key}"
             if isinstance(g, list):
                 if GAINS[key].shape == "scalar":
-                    raise SpecError(f"{gpath} is one value for all joints: a number or a distribution table, "
-                                    f"not a list; got {g!r}")
+                    raise SpecError(
+                        f"{gpath} is one value for all joints: a number or a distribution table, not a list; got {g!r}"
+                    )
                 if len(g) != N_JOINTS:
-                    raise SpecError(f"{gpath} must be a number, a distribution table or two of them (one per joint); got {g!r}")
+                    raise SpecError(
+                        f"{gpath} must be a number, a distribution table or two of them (one per joint); got {g!r}"
+                    )
                 gains[key] = tuple(parse_dist(f"{gpath}[{j}]", x) for j, x in enumerate(g))
             else:
                 gains[key] = parse_dist(gpath, g)
@@ -372,8 +391,10 @@ def parse_spec(data: Mapping[str, Any]) -> Campaign:
     _check_keys("scenario", sc_raw, _SCENARIO_KEYS)
     nom_raw = _require_table("scenario.nominal", sc_raw.get("nominal", {}))
     _check_keys("scenario.nominal", nom_raw, SPEC_ARM_KEYS)
-    nom = {k: finite_number(f"scenario.nominal.{k}", v, "a finite number > 0 (constant: the controller's model)")
-           for k, v in nom_raw.items()}  # fmt: skip
+    nom = {
+        k: finite_number(f"scenario.nominal.{k}", v, "a finite number > 0 (constant: the controller's model)")
+        for k, v in nom_raw.items()
+    }
     try:
         nominal = ArmParams(**nom)
     except ValueError as exc:
@@ -404,9 +425,20 @@ def parse_spec(data: Mapping[str, Any]) -> Campaign:
         raise SpecError(f"criteria.error_time must be < T = {T:g} s, got {crit['error_time']!r}")
 
     controllers = _parse_controllers(data.get("controller"), nominal, engine)
-    return Campaign(samples=samples, seed=seed, controllers=controllers, scenario=scenario, nominal=nominal,
-                    criteria=Criteria(**crit), engine=engine, T=T, Ts=Ts, h=h, name=name,
-                    description=description)  # fmt: skip
+    return Campaign(
+        samples=samples,
+        seed=seed,
+        controllers=controllers,
+        scenario=scenario,
+        nominal=nominal,
+        criteria=Criteria(**crit),
+        engine=engine,
+        T=T,
+        Ts=Ts,
+        h=h,
+        name=name,
+        description=description,
+    )
 
 
 def load_spec(path: str | Path) -> Campaign:

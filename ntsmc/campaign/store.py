@@ -18,15 +18,22 @@ from ntsmc.campaign.spec import SCENARIO_VARS, Campaign, parse_spec
 
 _INPUT_TYPES = {k: ("INTEGER" if dom.kind == "bool" else "REAL") for k, (dom, _) in SCENARIO_VARS.items()}
 RUN_COLUMNS: tuple[tuple[str, str], ...] = (
-    ("spec_hash", "TEXT NOT NULL"), ("sample", "INTEGER NOT NULL"), ("controller", "TEXT NOT NULL"),
+    ("spec_hash", "TEXT NOT NULL"),
+    ("sample", "INTEGER NOT NULL"),
+    ("controller", "TEXT NOT NULL"),
     ("law", "TEXT NOT NULL"),
     *((k, t) for k, t in _INPUT_TYPES.items()),
     ("gains", "TEXT NOT NULL"),
     *((k, "REAL") for k in METRIC_COLUMNS + SUMMARY_METRICS),
     *((k, "INTEGER") for k in VERDICTS),
-    ("status", "TEXT NOT NULL"), ("message", "TEXT"), ("runtime_s", "REAL"), ("cpu_s", "REAL"), ("worker", "TEXT"),
-    ("session", "INTEGER"), ("finished", "TEXT"),
-)  # fmt: skip
+    ("status", "TEXT NOT NULL"),
+    ("message", "TEXT"),
+    ("runtime_s", "REAL"),
+    ("cpu_s", "REAL"),
+    ("worker", "TEXT"),
+    ("session", "INTEGER"),
+    ("finished", "TEXT"),
+)
 # columns that describe how a row was computed, not what: they differ between executions
 VOLATILE_COLUMNS = ("runtime_s", "cpu_s", "worker", "session", "finished")
 
@@ -77,8 +84,10 @@ class Store:
             tables = {r[0] for r in self.conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
             foreign = tables - {"campaigns", "sessions", "runs", "sqlite_sequence"}
             if foreign and not tables & {"campaigns", "runs"}:
-                raise ValueError(f"{self.path} is an SQLite database of something else (tables "
-                                 f"{', '.join(sorted(foreign))}), not a campaign database")
+                raise ValueError(
+                    f"{self.path} is an SQLite database of something else (tables "
+                    f"{', '.join(sorted(foreign))}), not a campaign database"
+                )
             self.conn.executescript(_SCHEMA)
             self.conn.commit()
         except sqlite3.DatabaseError as exc:
@@ -118,12 +127,16 @@ class Store:
         got = self.conn.execute("SELECT spec FROM campaigns WHERE spec_hash = ?", (spec_hash,)).fetchone()
         if got is None:
             known = [r[0] for r in self.conn.execute("SELECT spec_hash FROM campaigns")]
-            raise ValueError(f"spec hash must be one of {', '.join(known) or '(none)'} in {self.path}; got {spec_hash!r}")
+            raise ValueError(
+                f"spec hash must be one of {', '.join(known) or '(none)'} in {self.path}; got {spec_hash!r}"
+            )
         return parse_spec(json.loads(got[0]))
 
     def done(self, spec_hash: str) -> set[tuple[int, str]]:
-        return {(int(s), str(c)) for s, c in
-                self.conn.execute("SELECT sample, controller FROM runs WHERE spec_hash = ?", (spec_hash,))}  # fmt: skip
+        return {
+            (int(s), str(c))
+            for s, c in self.conn.execute("SELECT sample, controller FROM runs WHERE spec_hash = ?", (spec_hash,))
+        }
 
     def start_session(self, spec_hash: str, executor: str, workers: int, pending: int) -> int:
         cur = self.conn.execute(
@@ -131,25 +144,33 @@ class Store:
             (spec_hash, _now(), executor, workers, pending),
         )
         self.conn.commit()
-        return int(cur.lastrowid)  # type: ignore[arg-type]
+        return int(cur.lastrowid)
 
     def end_session(self, session: int, completed: int) -> None:
-        self.conn.execute("UPDATE sessions SET finished = ?, completed = ? WHERE session = ?", (_now(), completed, session))
+        self.conn.execute(
+            "UPDATE sessions SET finished = ?, completed = ? WHERE session = ?", (_now(), completed, session)
+        )
         self.conn.commit()
 
     def add(self, row: Mapping[str, Any], session: int) -> None:
         """Insert one finished run and commit. A second row for the same key is an error, never an overwrite."""
         vals = {**row, "session": session, "finished": _now()}
         names = [n for n, _ in RUN_COLUMNS]
-        self.conn.execute(f"INSERT INTO runs ({', '.join(names)}) VALUES ({', '.join('?' * len(names))})",
-                          [_sql_value(vals.get(n)) for n in names])  # fmt: skip
+        self.conn.execute(
+            f"INSERT INTO runs ({', '.join(names)}) VALUES ({', '.join('?' * len(names))})",
+            [_sql_value(vals.get(n)) for n in names],
+        )
         self.conn.commit()
 
     def rows(self, spec_hash: str | None = None) -> list[dict[str, Any]]:
         """The stored runs (of one campaign if given) in (spec_hash, sample, controller) order."""
         self.conn.row_factory = sqlite3.Row
         try:
-            q = "SELECT * FROM runs" + (" WHERE spec_hash = ?" if spec_hash else "") + " ORDER BY spec_hash, sample, controller"
+            q = (
+                "SELECT * FROM runs"
+                + (" WHERE spec_hash = ?" if spec_hash else "")
+                + " ORDER BY spec_hash, sample, controller"
+            )
             return [dict(r) for r in self.conn.execute(q, (spec_hash,) if spec_hash else ())]
         finally:
             self.conn.row_factory = None

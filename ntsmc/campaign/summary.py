@@ -51,10 +51,18 @@ def simulate_config(campaign: Campaign, row: Mapping[str, Any]) -> dict[str, Any
     nominal arm, the payload on m2), its nominal arm and its (49) switched and scaled: the same run.
     """
     x = _inputs(row)
-    scen = {"T": campaign.T, "Ts": campaign.Ts, "q0": [x["q0_1"], x["q0_2"]], "qdot0": [x["qdot0_1"], x["qdot0_2"]],
-            "payload": x["payload"], "friction": x["friction"], "disturbance": x["disturbance"],
-            "friction_scale": x["friction_scale"], "disturbance_amplitude": x["disturbance_amplitude"],
-            "disturbance_frequency": x["disturbance_frequency"]}  # fmt: skip
+    scen = {
+        "T": campaign.T,
+        "Ts": campaign.Ts,
+        "q0": [x["q0_1"], x["q0_2"]],
+        "qdot0": [x["qdot0_1"], x["qdot0_2"]],
+        "payload": x["payload"],
+        "friction": x["friction"],
+        "disturbance": x["disturbance"],
+        "friction_scale": x["friction_scale"],
+        "disturbance_amplitude": x["disturbance_amplitude"],
+        "disturbance_frequency": x["disturbance_frequency"],
+    }
     if campaign.h is not None:
         scen["h"] = campaign.h
     # plant_of: ArmParams(m1, m2, l1, l2) with the default g, then the payload
@@ -83,7 +91,11 @@ def _severity(row: Mapping[str, Any], crit: Criteria) -> float:
     if row["status"] != "ok":
         return math.inf
     ratios = []
-    for metric, limit in (("max_error", crit.error_tol), ("peak_torque", crit.peak_torque), ("rms_error", crit.rms_error)):
+    for metric, limit in (
+        ("max_error", crit.error_tol),
+        ("peak_torque", crit.peak_torque),
+        ("rms_error", crit.rms_error),
+    ):
         if limit is not None and row[metric] is not None:
             ratios.append(row[metric] / limit)
     if not ratios:  # no criteria: rank by tracking error
@@ -107,8 +119,9 @@ def _quantiles(vals: list[float]) -> dict[str, float | None]:
     return {"median": float(np.median(a)), "p95": float(np.quantile(a, 0.95)), "max": float(a.max())}
 
 
-def summarize(db: str | Path, out_dir: str | Path | None = None, spec_hash: str | None = None,
-              worst: int = 3, plots: bool = True) -> dict[str, Any]:  # fmt: skip
+def summarize(
+    db: str | Path, out_dir: str | Path | None = None, spec_hash: str | None = None, worst: int = 3, plots: bool = True
+) -> dict[str, Any]:
     """Pass rates, metric quantiles and worst cases of one campaign in `db` (default: the last one run).
 
     With out_dir: writes summary.json, summary.md, a re-run config per worst
@@ -130,40 +143,64 @@ def summarize(db: str | Path, out_dir: str | Path | None = None, spec_hash: str 
     crit = camp.criteria
     varying = [k for k, d in camp.scenario.items() if d.varies]
     summary: dict[str, Any] = {
-        "name": camp.name, "description": camp.description, "spec_hash": h, "db": str(db), "engine": camp.engine,
-        "T": camp.T, "Ts": camp.Ts, "seed": camp.seed, "samples": camp.samples, "runs_expected": camp.n_runs,
-        "runs_stored": len(rows), "sessions": sessions, "samples_covered": _coverage(rows, camp),
+        "name": camp.name,
+        "description": camp.description,
+        "spec_hash": h,
+        "db": str(db),
+        "engine": camp.engine,
+        "T": camp.T,
+        "Ts": camp.Ts,
+        "seed": camp.seed,
+        "samples": camp.samples,
+        "runs_expected": camp.n_runs,
+        "runs_stored": len(rows),
+        "sessions": sessions,
+        "samples_covered": _coverage(rows, camp),
         "criteria": {k: v for k, v in vars(crit).items() if v is not None},
-        "varying_inputs": varying, "controllers": {}, "worst": {}, "files": [], "figures": [],
-    }  # fmt: skip
+        "varying_inputs": varying,
+        "controllers": {},
+        "worst": {},
+        "files": [],
+        "figures": [],
+    }
     for c in camp.controllers:
         rs = [r for r in rows if r["controller"] == c.label]
         ok = [r for r in rs if r["status"] == "ok"]
         n = len(rs)
         entry: dict[str, Any] = {
-            "law": c.law, "runs": n,
+            "law": c.law,
+            "runs": n,
             "passed": sum(r["passed"] for r in rs),
             "pass_rate": (sum(r["passed"] for r in rs) / n) if n else None,
             "diverged": sum(r["status"] == "diverged" for r in rs),
             "errors": sum(r["status"] == "error" for r in rs),
-            "criteria_pass_rates": {v: (sum(r[v] for r in rs) / n if n else None)
-                                    for v in ("pass_error", "pass_torque", "pass_rms") if rs and rs[0][v] is not None},
+            "criteria_pass_rates": {
+                v: (sum(r[v] for r in rs) / n if n else None)
+                for v in ("pass_error", "pass_torque", "pass_rms")
+                if rs and rs[0][v] is not None
+            },
             "metrics": {m: _quantiles([r[m] for r in ok if r[m] is not None]) for m in SUMMARY_METRICS},
             "median_runtime_s": float(np.median([r["runtime_s"] for r in rs])) if rs else None,
-        }  # fmt: skip
+        }
         summary["controllers"][c.label] = entry
         ranked = sorted(rs, key=lambda r: (-_severity(r, crit), r["sample"]))[:worst]
         cases = []
         for r in ranked:
             cfg = simulate_config(camp, r)
             case: dict[str, Any] = {
-                "sample": r["sample"], "controller": c.label, "law": c.law, "passed": bool(r["passed"]),
-                "status": r["status"], "severity": _finite_or_none(_severity(r, crit)), "inputs": _inputs(r),
-                "gains": cfg["gains"], "metrics": {m: r[m] for m in SUMMARY_METRICS},
+                "sample": r["sample"],
+                "controller": c.label,
+                "law": c.law,
+                "passed": bool(r["passed"]),
+                "status": r["status"],
+                "severity": _finite_or_none(_severity(r, crit)),
+                "inputs": _inputs(r),
+                "gains": cfg["gains"],
+                "metrics": {m: r[m] for m in SUMMARY_METRICS},
                 "rerun_command": f"ntsmc campaign rerun {db} --spec-hash {h} --sample {r['sample']} "
-                                 f"--controller {_shell_quote(c.label)}",
+                f"--controller {_shell_quote(c.label)}",
                 "simulate_command": None,
-            }  # fmt: skip
+            }
             if out is not None:
                 wdir = out / "worst"
                 wdir.mkdir(exist_ok=True)
@@ -172,8 +209,10 @@ def summarize(db: str | Path, out_dir: str | Path | None = None, spec_hash: str 
                 write_text(path, header + _toml(cfg))
                 engine = " --engine python" if camp.engine == "python" else ""
                 case["config"] = str(path)
-                case["simulate_command"] = (f"ntsmc simulate --law {c.law} --scenario paper --config {path}{engine} "
-                                            f"--out {path.with_suffix('.csv')}")  # fmt: skip
+                case["simulate_command"] = (
+                    f"ntsmc simulate --law {c.law} --scenario paper --config {path}{engine} "
+                    f"--out {path.with_suffix('.csv')}"
+                )
                 summary["files"].append(str(path))
             cases.append(case)
         summary["worst"][c.label] = cases
@@ -212,26 +251,35 @@ def summary_markdown(s: Mapping[str, Any]) -> str:
         lines += [s["description"], ""]
     crit = ", ".join(f"{k} = {v:g}" for k, v in s["criteria"].items()) or "none (a run passes when it finishes)"
     cov = s["samples_covered"]
-    lines += [f"{s['runs_stored']} of {s['runs_expected']} runs stored ({s['samples']} samples, seed {s['seed']}; "
-              f"samples 0..{cov['complete_through']} complete, {cov['complete']} of {cov['of']} in all; "
-              f"engine {s['engine']}, T = {s['T']:g} s, Ts = {s['Ts']:g} s). Criteria: {crit}. "
-              f"Varying inputs: {', '.join(s['varying_inputs']) or 'none'}.", ""]  # fmt: skip
-    lines += ["| controller | runs | pass rate | diverged | max_error median / p95 / max (rad) | peak_torque p95 (N·m) |",
-              "|---|---|---|---|---|---|"]  # fmt: skip
+    lines += [
+        f"{s['runs_stored']} of {s['runs_expected']} runs stored ({s['samples']} samples, seed {s['seed']}; "
+        f"samples 0..{cov['complete_through']} complete, {cov['complete']} of {cov['of']} in all; "
+        f"engine {s['engine']}, T = {s['T']:g} s, Ts = {s['Ts']:g} s). Criteria: {crit}. "
+        f"Varying inputs: {', '.join(s['varying_inputs']) or 'none'}.",
+        "",
+    ]
+    lines += [
+        "| controller | runs | pass rate | diverged | max_error median / p95 / max (rad) | peak_torque p95 (N·m) |",
+        "|---|---|---|---|---|---|",
+    ]
     for label, c in s["controllers"].items():
         me, pt = c["metrics"]["max_error"], c["metrics"]["peak_torque"]
         rate = "—" if c["pass_rate"] is None else f"{100 * c['pass_rate']:.1f} %"
-        lines.append(f"| {label} | {c['runs']} | {rate} | {c['diverged']} | {_fmt(me['median'])} / {_fmt(me['p95'])} / "
-                     f"{_fmt(me['max'])} | {_fmt(pt['p95'])} |")  # fmt: skip
+        lines.append(
+            f"| {label} | {c['runs']} | {rate} | {c['diverged']} | {_fmt(me['median'])} / {_fmt(me['p95'])} / "
+            f"{_fmt(me['max'])} | {_fmt(pt['p95'])} |"
+        )
     lines.append("")
     for label, cases in s["worst"].items():
         lines += [f"### Worst cases: {label}", ""]
         for c in cases:
             varying = {k: c["inputs"][k] for k in s["varying_inputs"]}
-            lines.append(f"- sample {c['sample']} ({c['status']}, {'pass' if c['passed'] else 'fail'}, severity "
-                         f"{_fmt(c['severity'])}): max_error {_fmt(c['metrics']['max_error'])} rad, peak_torque "
-                         f"{_fmt(c['metrics']['peak_torque'])} N·m; inputs "
-                         f"{', '.join(f'{k} = {_fmt(v)}' for k, v in varying.items()) or '(fixed)'}")  # fmt: skip
+            lines.append(
+                f"- sample {c['sample']} ({c['status']}, {'pass' if c['passed'] else 'fail'}, severity "
+                f"{_fmt(c['severity'])}): max_error {_fmt(c['metrics']['max_error'])} rad, peak_torque "
+                f"{_fmt(c['metrics']['peak_torque'])} N·m; inputs "
+                f"{', '.join(f'{k} = {_fmt(v)}' for k, v in varying.items()) or '(fixed)'}"
+            )
             lines.append(f"  - re-run: `{c['rerun_command']}`")
             if c["simulate_command"]:
                 lines.append(f"  - or: `{c['simulate_command']}`")
@@ -262,12 +310,20 @@ def _plots(camp: Campaign, rows: list[dict[str, Any]], varying: list[str], out: 
                 ax.hist(v, bins=bins, histtype="step", linewidth=1.5, label=lab)
         if log:
             ax.set_xscale("log")
-        limit = {"max_error": camp.criteria.error_tol, "rms_error": camp.criteria.rms_error,
-                 "peak_torque": camp.criteria.peak_torque}[m]  # fmt: skip
+        limit = {
+            "max_error": camp.criteria.error_tol,
+            "rms_error": camp.criteria.rms_error,
+            "peak_torque": camp.criteria.peak_torque,
+        }[m]
         if limit is not None:
             ax.axvline(limit, color="k", linestyle="--", linewidth=1, label="limit")
-        ax.set_xlabel({"max_error": f"max |e| for t ≥ {camp.error_time:g} s (rad)", "rms_error": "RMS error, worst joint (rad)",
-                       "peak_torque": "peak |τ| (N·m)"}[m])  # fmt: skip
+        ax.set_xlabel(
+            {
+                "max_error": f"max |e| for t ≥ {camp.error_time:g} s (rad)",
+                "rms_error": "RMS error, worst joint (rad)",
+                "peak_torque": "peak |τ| (N·m)",
+            }[m]
+        )
         ax.set_ylabel("runs")
     axes[0][0].legend(fontsize=8)
     fig.suptitle(f"{camp.name}: distributions over {len(rows)} runs")
@@ -302,7 +358,7 @@ def _plots(camp: Campaign, rows: list[dict[str, Any]], varying: list[str], out: 
                 ax.set_ylabel("max |e| (rad)")
             ax.set_yscale("log")
             ax.set_xlabel(k)
-        for ax in list(axes.flat)[len(varying):]:
+        for ax in list(axes.flat)[len(varying) :]:
             ax.set_visible(False)
         axes[0][0].legend(fontsize=8)
         fig.suptitle(f"{camp.name}: severity vs inputs (x = failed)")
@@ -314,7 +370,9 @@ def _plots(camp: Campaign, rows: list[dict[str, Any]], varying: list[str], out: 
     return figs
 
 
-def rerun(db: str | Path, sample: int, controller: str, spec_hash: str | None = None) -> tuple[dict[str, Any], Any, dict[str, Any] | None]:
+def rerun(
+    db: str | Path, sample: int, controller: str, spec_hash: str | None = None
+) -> tuple[dict[str, Any], Any, dict[str, Any] | None]:
     """Run one stored (sample, controller) of `db` again from its stored spec.
 
     Returns (the new row, its SimulationResult or None if it did not finish,
@@ -324,8 +382,10 @@ def rerun(db: str | Path, sample: int, controller: str, spec_hash: str | None = 
         camp = store.campaign(spec_hash)
         stored = [r for r in store.rows(camp.spec_hash) if r["sample"] == sample and r["controller"] == controller]
     if not 0 <= sample < camp.samples:
-        raise ValueError(f"sample must be in 0..{camp.samples - 1} (the campaign {camp.spec_hash} has {camp.samples} "
-                         f"samples); got {sample}")
+        raise ValueError(
+            f"sample must be in 0..{camp.samples - 1} (the campaign {camp.spec_hash} has {camp.samples} "
+            f"samples); got {sample}"
+        )
     labels = [c.label for c in camp.controllers]
     if controller not in labels:
         raise ValueError(f"controller must be one of {', '.join(labels)}; got {controller!r}")

@@ -45,15 +45,23 @@ class SpecRefused(click.ClickException):
 
 def _pass_table(summary: Mapping[str, Any]) -> Table:
     cov = summary["samples_covered"]
-    table = Table(title=f"campaign {summary['name']} ({summary['spec_hash']}): "
-                        f"{summary['runs_stored']} of {summary['runs_expected']} runs; samples 0..{cov['complete_through']}"
-                        f" complete")
+    table = Table(
+        title=f"campaign {summary['name']} ({summary['spec_hash']}): "
+        f"{summary['runs_stored']} of {summary['runs_expected']} runs; samples 0..{cov['complete_through']}"
+        f" complete"
+    )
     for col in ("controller", "runs", "pass rate", "diverged", "max |e| p95 (rad)", "peak |τ| p95 (N·m)"):
         table.add_column(col, justify="left" if col == "controller" else "right")
     for label, c in summary["controllers"].items():
         me, pt = c["metrics"]["max_error"]["p95"], c["metrics"]["peak_torque"]["p95"]
-        table.add_row(label, str(c["runs"]), "—" if c["pass_rate"] is None else f"{100 * c['pass_rate']:.1f} %",
-                      str(c["diverged"]), "—" if me is None else f"{me:.3g}", "—" if pt is None else f"{pt:.4g}")  # fmt: skip
+        table.add_row(
+            label,
+            str(c["runs"]),
+            "—" if c["pass_rate"] is None else f"{100 * c['pass_rate']:.1f} %",
+            str(c["diverged"]),
+            "—" if me is None else f"{me:.3g}",
+            "—" if pt is None else f"{pt:.4g}",
+        )
     return table
 
 
@@ -74,19 +82,43 @@ def campaign() -> None:
 
 @campaign.command("run")
 @click.argument("spec", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--db", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="SQLite file of the results (default: <spec name>.db in the current directory). "
-                   "Runs already stored in it are not run again.")  # fmt: skip
-@click.option("--workers", type=click.IntRange(min=1), default=None,
-              help="Local worker processes (default: all cores; 1 runs in this process).")
-@click.option("--scheduler", default=None, metavar="ADDRESS",
-              help="Run on the Dask distributed cluster of this scheduler (e.g. tcp://10.0.0.5:8786) instead.")
-@click.option("--summary/--no-summary", "with_summary", default=True, show_default=True,
-              help="Write the summary (pass rates, worst cases, plots) to <db>_summary/ at the end.")
+@click.option(
+    "--db",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="SQLite file of the results (default: <spec name>.db in the current directory). "
+    "Runs already stored in it are not run again.",
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Local worker processes (default: all cores; 1 runs in this process).",
+)
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="Run on the Dask distributed cluster of this scheduler (e.g. tcp://10.0.0.5:8786) instead.",
+)
+@click.option(
+    "--summary/--no-summary",
+    "with_summary",
+    default=True,
+    show_default=True,
+    help="Write the summary (pass rates, worst cases, plots) to <db>_summary/ at the end.",
+)
 @click.option("--dry-run", is_flag=True, help="Print the runs to do and an estimate of time and disk, then stop.")
 @click.option("--yes", is_flag=True, help=f"Start a campaign of more than {LARGE_CAMPAIGN_RUNS:,} runs without asking.")
-def run_cmd(spec: Path, db: Path | None, workers: int | None, scheduler: str | None, with_summary: bool,
-            dry_run: bool, yes: bool) -> None:
+def run_cmd(
+    spec: Path,
+    db: Path | None,
+    workers: int | None,
+    scheduler: str | None,
+    with_summary: bool,
+    dry_run: bool,
+    yes: bool,
+) -> None:
     """Run the robustness campaign of SPEC.toml (see examples/campaign.toml)."""
     from ntsmc.campaign import (
         DatabaseBusy,
@@ -101,7 +133,9 @@ def run_cmd(spec: Path, db: Path | None, workers: int | None, scheduler: str | N
     )
 
     if scheduler is not None and workers is not None:
-        raise click.UsageError("--workers sizes the local pool; with --scheduler the cluster's workers run the campaign")
+        raise click.UsageError(
+            "--workers sizes the local pool; with --scheduler the cluster's workers run the campaign"
+        )
     try:
         camp = load_spec(spec)
     except SpecError as exc:
@@ -118,22 +152,33 @@ def run_cmd(spec: Path, db: Path | None, workers: int | None, scheduler: str | N
         cal = calibrate(camp)
         hours = pending * cal["seconds_per_run"] / max(1, min(n_workers, pending or 1)) / 3600.0
         mb = pending * cal["bytes_per_run"] / 1e6
-        text = (f"{camp.name} [{camp.spec_hash}]: {pending} of {camp.n_runs} runs to do ({camp.samples} samples x "
-                f"{len(camp.controllers)} controllers); about {_duration(hours)} on {n_workers} local worker(s) "
-                f"({cal['seconds_per_run']:.3g} s per run measured here) and {mb:.3g} MB in {db}")
+        text = (
+            f"{camp.name} [{camp.spec_hash}]: {pending} of {camp.n_runs} runs to do ({camp.samples} samples x "
+            f"{len(camp.controllers)} controllers); about {_duration(hours)} on {n_workers} local worker(s) "
+            f"({cal['seconds_per_run']:.3g} s per run measured here) and {mb:.3g} MB in {db}"
+        )
         if dry_run:
             click.echo(text)
             return
         if not (sys.stdin.isatty() and click.confirm(text + ". Start it?", default=False, err=True)):
-            raise click.UsageError(f"{text}: more than {LARGE_CAMPAIGN_RUNS:,} runs; add --yes to start it "
-                                   "(or --dry-run to see the estimate only)")
+            raise click.UsageError(
+                f"{text}: more than {LARGE_CAMPAIGN_RUNS:,} runs; add --yes to start it "
+                "(or --dry-run to see the estimate only)"
+            )
     keep_run_memory()  # this process runs the campaign itself with --workers 1
     counts = {"runs": 0, "passed": 0, "shown": 0.0}
     try:
         if console.is_terminal:
-            with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                          TextColumn("{task.fields[passed]}"), TimeElapsedColumn(), TimeRemainingColumn(),
-                          console=console, auto_refresh=False) as prog:
+            with Progress(
+                TextColumn("[bold]{task.description}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("{task.fields[passed]}"),
+                TimeElapsedColumn(),
+                TimeRemainingColumn(),
+                console=console,
+                auto_refresh=False,
+            ) as prog:
                 # no refresh thread: the local pool forks its workers from this process
                 task = prog.add_task(f"{camp.name} [{camp.spec_hash}]", total=camp.n_runs, passed="")
 
@@ -159,9 +204,11 @@ def run_cmd(spec: Path, db: Path | None, workers: int | None, scheduler: str | N
         raise click.UsageError(str(exc)) from None
     except ValueError as exc:
         raise click.UsageError(str(exc)) from None
-    console.print(f"{res.completed} runs stored in {db} ({res.skipped} were already there), "
-                  f"{res.executor} with {res.workers} worker(s), {res.wall_s:.1f} s; "
-                  f"passed {counts['passed']} of {counts['runs']} new")
+    console.print(
+        f"{res.completed} runs stored in {db} ({res.skipped} were already there), "
+        f"{res.executor} with {res.workers} worker(s), {res.wall_s:.1f} s; "
+        f"passed {counts['passed']} of {counts['runs']} new"
+    )
     out = db.with_name(db.stem + "_summary") if with_summary else None
     summary = summarize(db, out_dir=out, spec_hash=res.spec_hash, plots=with_summary)
     console.print(_pass_table(summary))
@@ -181,8 +228,13 @@ def _duration(hours: float) -> str:
 
 @campaign.command("summary")
 @click.argument("db", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Directory for summary.json, summary.md, worst-case configs and plots (default: <db>_summary).")
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="Directory for summary.json, summary.md, worst-case configs and plots (default: <db>_summary).",
+)
 @click.option("--spec-hash", default=None, help="Which campaign of the file (default: the one run last).")
 @click.option("--worst", type=click.IntRange(min=0), default=3, show_default=True, help="Worst cases per controller.")
 def campaign_summary(db: Path, out_dir: Path | None, spec_hash: str | None, worst: int) -> None:
@@ -197,8 +249,10 @@ def campaign_summary(db: Path, out_dir: Path | None, spec_hash: str | None, wors
     console.print(_pass_table(s))
     for label, cases in s["worst"].items():
         for c in cases:
-            console.print(f"[bold]{label}[/] worst: sample {c['sample']} ({c['status']}, "
-                          f"max |e| {_num(c['metrics']['max_error'])} rad) -> {c['rerun_command']}")  # fmt: skip
+            console.print(
+                f"[bold]{label}[/] worst: sample {c['sample']} ({c['status']}, "
+                f"max |e| {_num(c['metrics']['max_error'])} rad) -> {c['rerun_command']}"
+            )
     console.print(f"wrote {out}/summary.md, summary.json, {len(s['figures'])} figure(s)")
 
 
@@ -208,8 +262,9 @@ def campaign_summary(db: Path, out_dir: Path | None, spec_hash: str | None, wors
 @click.option("--parquet", "parquet_file", type=click.Path(dir_okay=False, path_type=Path), default=None)
 @click.option("--spec-hash", default=None, help="Only this campaign of the file (default: all).")
 @click.option("--force", is_flag=True, help="Replace an existing output file of another kind.")
-def campaign_export(db: Path, csv_file: Path | None, parquet_file: Path | None, spec_hash: str | None,
-                    force: bool) -> None:
+def campaign_export(
+    db: Path, csv_file: Path | None, parquet_file: Path | None, spec_hash: str | None, force: bool
+) -> None:
     """Export the runs of a campaign database to CSV and/or Parquet (one row per run)."""
     from ntsmc.campaign import export
 
@@ -228,11 +283,17 @@ def campaign_export(db: Path, csv_file: Path | None, parquet_file: Path | None, 
 @click.option("--sample", type=click.IntRange(min=0), required=True)
 @click.option("--controller", required=True, help="The controller's name in the spec.")
 @click.option("--spec-hash", default=None, help="Which campaign of the file (default: the one run last).")
-@click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Trajectory CSV (default: <db>_s<sample>_<controller>.csv); metrics beside it as .metrics.json.")
+@click.option(
+    "--out",
+    "out_file",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Trajectory CSV (default: <db>_s<sample>_<controller>.csv); metrics beside it as .metrics.json.",
+)
 @click.option("--force", is_flag=True, help="Replace an existing output file of another kind.")
-def campaign_rerun(db: Path, sample: int, controller: str, spec_hash: str | None, out_file: Path | None,
-                   force: bool) -> None:
+def campaign_rerun(
+    db: Path, sample: int, controller: str, spec_hash: str | None, out_file: Path | None, force: bool
+) -> None:
     """Run one stored run of a campaign again (same draw, same engine) and write its trajectory."""
     from ntsmc.campaign import VOLATILE_COLUMNS, rerun, slug
 
@@ -253,8 +314,10 @@ def campaign_rerun(db: Path, sample: int, controller: str, spec_hash: str | None
     if stored is not None:
         keys = [k for k in row if k not in VOLATILE_COLUMNS and k in stored]
         same = all(_same(row[k], stored[k]) for k in keys)
-    console.print(f"sample {sample}, {controller}: {row['status']}, passed = {bool(row['passed'])}, "
-                  f"max |e| = {_num(row['max_error'])} rad, peak |τ| = {_num(row['peak_torque'])} N·m")  # fmt: skip
+    console.print(
+        f"sample {sample}, {controller}: {row['status']}, passed = {bool(row['passed'])}, "
+        f"max |e| = {_num(row['max_error'])} rad, peak |τ| = {_num(row['peak_torque'])} N·m"
+    )
     if same is not None:
         console.print("identical to the stored row" if same else "[red]differs from the stored row[/]")
     console.print(f"wrote {out if res is not None else ''} {mpath}")
@@ -280,5 +343,9 @@ def _deprecated(old: str, new: click.Command) -> click.Command:
     return click.Command(old, callback=callback, params=new.params, help=new.help, hidden=True)
 
 
-CAMPAIGN_COMMANDS = (campaign, _deprecated("campaign-summary", campaign_summary),
-                     _deprecated("campaign-export", campaign_export), _deprecated("campaign-rerun", campaign_rerun))
+CAMPAIGN_COMMANDS = (
+    campaign,
+    _deprecated("campaign-summary", campaign_summary),
+    _deprecated("campaign-export", campaign_export),
+    _deprecated("campaign-rerun", campaign_rerun),
+)

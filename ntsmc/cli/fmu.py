@@ -47,8 +47,10 @@ def export_cmd(directory: Path) -> None:
             missing.append(p.name)
     if missing:
         # a rebuild of the FMUs (changed sources) drops the certificate that `ntsmc report` embeds
-        console.print(f"[yellow]warning:[/] {', '.join(missing)} carry no certificate; run `ntsmc report` "
-                      "and export again to embed one")
+        console.print(
+            f"[yellow]warning:[/] {', '.join(missing)} carry no certificate; run `ntsmc report` "
+            "and export again to embed one"
+        )
 
 
 def _fmt(v: object) -> str:
@@ -64,41 +66,72 @@ def info_cmd(file: Path) -> None:
     try:
         inf = info(file)
     except Exception as exc:  # noqa: BLE001 - an unreadable or foreign file: say so, not a traceback
-        raise click.UsageError(f"cannot read {file} as an FMU: {str(exc).splitlines()[0] if str(exc) else exc!r}") \
-            from None
-    console.print(f"[bold]{inf.model_name}[/bold]  FMI {inf.fmi_version}  (model identifier {inf.model_identifier}, "
-                  f"version {_fmt(inf.version)})")  # fmt: skip
+        raise click.UsageError(
+            f"cannot read {file} as an FMU: {str(exc).splitlines()[0] if str(exc) else exc!r}"
+        ) from None
+    console.print(
+        f"[bold]{inf.model_name}[/bold]  FMI {inf.fmi_version}  (model identifier {inf.model_identifier}, "
+        f"version {_fmt(inf.version)})"
+    )
     if inf.description:
         console.print(inf.description)
     de = inf.default_experiment
-    console.print(f"default experiment: start {_fmt(de['startTime'])} s, stop {_fmt(de['stopTime'])} s, "
-                  f"step {_fmt(de['stepSize'])} s")  # fmt: skip
+    console.print(
+        f"default experiment: start {_fmt(de['startTime'])} s, stop {_fmt(de['stopTime'])} s, "
+        f"step {_fmt(de['stepSize'])} s"
+    )
     console.print("capabilities: " + ", ".join(f"{k}={v}" for k, v in inf.capabilities.items()))
     console.print("log categories: " + ", ".join(n for n, _ in inf.log_categories))
     table = Table(title=f"{len(inf.variables)} variables", show_lines=False)
     for col in ("vr", "name", "type", "causality", "variability", "start", "unit", "description"):
         table.add_column(col, overflow="fold", justify="right" if col == "vr" else "left")
     for v in inf.variables:
-        table.add_row(str(v.value_reference), v.name, v.type, v.causality, v.variability, _fmt(v.start),
-                      _fmt(v.unit), _fmt(v.description))  # fmt: skip
+        table.add_row(
+            str(v.value_reference),
+            v.name,
+            v.type,
+            v.causality,
+            v.variability,
+            _fmt(v.start),
+            _fmt(v.unit),
+            _fmt(v.description),
+        )
     console.print(table)
 
 
 @click.command("cosim")
-@click.option("--fmi", "fmi", type=click.Choice(["2", "3"]), default="3", show_default=True,
-              help="FMI version of both FMUs.")
+@click.option(
+    "--fmi", "fmi", type=click.Choice(["2", "3"]), default="3", show_default=True, help="FMI version of both FMUs."
+)
 @click.option("--law", type=click.Choice(LAW_NAMES), default="st-ntsmc", show_default=True)
-@click.option("--scenario", "scenario_name", type=click.Choice(list(SCENARIOS)), default="paper",
-              show_default=True)
+@click.option("--scenario", "scenario_name", type=click.Choice(list(SCENARIOS)), default="paper", show_default=True)
 @click.option("--T", "T", type=float, default=None, help="Duration (s); the scenario's by default (10 s).")
 @click.option("--Ts", "Ts", type=float, default=None, help="Communication step = controller sample time (s).")
-@click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Write the result CSV (the columns of `ntsmc simulate`).")
-@click.option("--coupling", type=click.Choice(["gauss-seidel", "jacobi"]), default="gauss-seidel", show_default=True,
-              help="gauss-seidel: controller first, no delay; jacobi: step both, then exchange (libcosim, Ecos).")
+@click.option(
+    "--out",
+    "out_file",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Write the result CSV (the columns of `ntsmc simulate`).",
+)
+@click.option(
+    "--coupling",
+    type=click.Choice(["gauss-seidel", "jacobi"]),
+    default="gauss-seidel",
+    show_default=True,
+    help="gauss-seidel: controller first, no delay; jacobi: step both, then exchange (libcosim, Ecos).",
+)
 @gain_options(GAINS)
-def cosim(fmi: str, law: str, scenario_name: str, T: float | None, Ts: float | None, out_file: Path | None,
-          coupling: str, **flag_gains: str | None) -> None:
+def cosim(
+    fmi: str,
+    law: str,
+    scenario_name: str,
+    T: float | None,
+    Ts: float | None,
+    out_file: Path | None,
+    coupling: str,
+    **flag_gains: str | None,
+) -> None:
     """Co-simulate the controller FMU and the plant FMU through fmpy (by default controller first: no delay)."""
     from ntsmc.fmu import FMUError, cosimulate
     from ntsmc.scenarios import get_scenario

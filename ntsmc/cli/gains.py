@@ -28,14 +28,29 @@ def gains() -> None:
 
 @gains.command("check")
 @gain_options(CONDITION_KEYS, _PARAMS)
-@click.option("--from", "from_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Read gains from a TOML/JSON file (the same keys, or a simulate config's [gains] table) or an "
-                   ".fmu (its start values); flags override it.")
-@click.option("--joints", type=click.IntRange(min=1), default=N_JOINTS, show_default=True,
-              help="Joint count: per-joint values must have 1 or this many entries.")
-@click.option("--require", "require", default=None, metavar="ID[,ID]",
-              help="Conditions that must be evaluated (e.g. 34,theorem4): exit 2 if the inputs cannot evaluate one "
-                   "(for CI gates).")
+@click.option(
+    "--from",
+    "from_file",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Read gains from a TOML/JSON file (the same keys, or a simulate config's [gains] table) or an "
+    ".fmu (its start values); flags override it.",
+)
+@click.option(
+    "--joints",
+    type=click.IntRange(min=1),
+    default=N_JOINTS,
+    show_default=True,
+    help="Joint count: per-joint values must have 1 or this many entries.",
+)
+@click.option(
+    "--require",
+    "require",
+    default=None,
+    metavar="ID[,ID]",
+    help="Conditions that must be evaluated (e.g. 34,theorem4): exit 2 if the inputs cannot evaluate one "
+    "(for CI gates).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON (for machines).")
 def check(from_file: Path | None, joints: int, require: str | None, as_json: bool, **kwargs: Any) -> None:
     """Evaluate every condition the given gains and bounds allow, each with its margin.
@@ -68,8 +83,13 @@ def _print_check(result: dict[str, Any]) -> None:
     for col in ("condition", "equations", "statement", "margin", "result"):
         table.add_column(col, overflow="fold")
     for c in result["conditions"]:
-        table.add_row(c["id"], " ".join(c["equations"]), c["statement"], f"{_fmt(c['margin'])}  ({c['margin_of']})",
-                      "[green]pass[/]" if c["passed"] else "[red]FAIL[/]")
+        table.add_row(
+            c["id"],
+            " ".join(c["equations"]),
+            c["statement"],
+            f"{_fmt(c['margin'])}  ({c['margin_of']})",
+            "[green]pass[/]" if c["passed"] else "[red]FAIL[/]",
+        )
     console.print(table)
     if result["certificates"]:
         console.print("certified bounds: " + "; ".join(f"{k} = {_fmt(v)}" for k, v in result["certificates"].items()))
@@ -81,14 +101,23 @@ def _print_check(result: dict[str, Any]) -> None:
 @click.option("--k1", default=None, type=float, help="given k1 (with --delta: smallest k2; with --k2: largest δ)")
 @click.option("--k2", default=None, type=float, help="given k2 (with --k1: the largest δ, δ2 it certifies)")
 @click.option("--delta", default=None, type=float, help="bound δ of (33) (alone: a recommended (k1, k2))")
-@click.option("--delta1", default=None, type=float,
-              help="Lipschitz route bound δ1 (with --delta2: recommended (k1, k2))")
+@click.option(
+    "--delta1", default=None, type=float, help="Lipschitz route bound δ1 (with --delta2: recommended (k1, k2))"
+)
 @click.option("--delta2", default=None, type=float, help="Lipschitz route bound δ2 on |dρ2/dt|")
-@click.option("--safety", default=0.2, show_default=True, type=float,
-              help="relative margin built into recommended values")
+@click.option(
+    "--safety", default=0.2, show_default=True, type=float, help="relative margin built into recommended values"
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
-def design(k1: float | None, k2: float | None, delta: float | None, delta1: float | None, delta2: float | None,
-           safety: float, as_json: bool) -> None:
+def design(
+    k1: float | None,
+    k2: float | None,
+    delta: float | None,
+    delta1: float | None,
+    delta2: float | None,
+    safety: float,
+    as_json: bool,
+) -> None:
     """Smallest k2 for k1 and δ; largest δ certified by k1, k2; a recommended (k1, k2) for a bound.
 
     Every printed value is verified with the same conditions `gains check` uses.

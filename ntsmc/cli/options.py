@@ -34,8 +34,9 @@ def param_help(p: Param) -> str:
     shape = "one value or one per joint as 'a,b'" if p.shape == "joint" else "one value"
     default = "" if p.default is None else f"; default {p.default:g}"
     unit = f" {p.unit}" if p.unit else ""
-    return f"{p.symbol} of {p.equation}: {p.description}{unit} ({shape}; {p.range.text.removeprefix('must be ')}" \
-           f"{default})"
+    return (
+        f"{p.symbol} of {p.equation}: {p.description}{unit} ({shape}; {p.range.text.removeprefix('must be ')}{default})"
+    )
 
 
 def parse_values(text: str, option: str) -> float | list[float]:
@@ -44,8 +45,9 @@ def parse_values(text: str, option: str) -> float | list[float]:
     try:
         vals = [float(x) for x in parts]
     except ValueError:
-        raise click.BadParameter(f"must be a number or comma-separated numbers (one per joint), got {text!r}",
-                                 param_hint=option) from None
+        raise click.BadParameter(
+            f"must be a number or comma-separated numbers (one per joint), got {text!r}", param_hint=option
+        ) from None
     return vals[0] if len(vals) == 1 else vals
 
 
@@ -56,8 +58,7 @@ def gain_options(keys: Iterable[str], params: dict[str, Param] | None = None) ->
 
     def deco(fn: F) -> F:
         for key in reversed(keys):
-            fn = click.option(flag(key), key, type=str, default=None, metavar="X[,X]",
-                              help=param_help(table[key]))(fn)
+            fn = click.option(flag(key), key, type=str, default=None, metavar="X[,X]", help=param_help(table[key]))(fn)
         return fn
 
     return deco
@@ -79,8 +80,14 @@ def usage_error(exc: Exception) -> click.UsageError:
 
 
 # ------------------------------------------------------------------ outputs
-def check_output(out: Path, inputs: Iterable[Path | None] = (), *, option: str = "--out",
-                 force: bool = False, kinds: tuple[str, ...] = ()) -> Path:
+def check_output(
+    out: Path,
+    inputs: Iterable[Path | None] = (),
+    *,
+    option: str = "--out",
+    force: bool = False,
+    kinds: tuple[str, ...] = (),
+) -> Path:
     """Refuse, before any work, an output path that is an input, is unwritable, or is a file of another kind.
 
     `kinds`: the suffixes this output may replace without --force (e.g. .csv); an
@@ -89,13 +96,16 @@ def check_output(out: Path, inputs: Iterable[Path | None] = (), *, option: str =
     out = Path(out)
     for inp in inputs:
         if inp is not None and _same_file(out, Path(inp)):
-            raise click.BadParameter(f"{out} is also an input of this command; choose another output file",
-                                     param_hint=option)
+            raise click.BadParameter(
+                f"{out} is also an input of this command; choose another output file", param_hint=option
+            )
     if out.is_dir():
         raise click.BadParameter(f"{out} is a directory; give a file name", param_hint=option)
     if out.exists() and not force and kinds and out.suffix.lower() not in kinds:
-        raise click.BadParameter(f"{out} exists and is not a {'/'.join(kinds)} file; refusing to replace it "
-                                 "(use --force to replace it)", param_hint=option)
+        raise click.BadParameter(
+            f"{out} exists and is not a {'/'.join(kinds)} file; refusing to replace it (use --force to replace it)",
+            param_hint=option,
+        )
     parent = out.parent if str(out.parent) else Path(".")
     for up in (parent, *parent.parents):
         if up.exists() and not up.is_dir():
@@ -104,8 +114,9 @@ def check_output(out: Path, inputs: Iterable[Path | None] = (), *, option: str =
         try:
             parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise click.BadParameter(f"cannot create the directory {parent}: {exc.strerror or exc}",
-                                     param_hint=option) from None
+            raise click.BadParameter(
+                f"cannot create the directory {parent}: {exc.strerror or exc}", param_hint=option
+            ) from None
     if not os.access(parent, os.W_OK | os.X_OK):
         raise click.BadParameter(f"cannot write to {parent}: permission denied", param_hint=option)
     if out.exists() and not os.access(out, os.W_OK):
@@ -146,9 +157,15 @@ class Progress:
             )
             from rich.progress import Progress as Bar
 
-            self._bar = Bar(TextColumn("[bold]{task.description}"), BarColumn(),
-                            TextColumn("{task.percentage:>3.0f}%"), TimeElapsedColumn(), TimeRemainingColumn(),
-                            console=console, transient=False)
+            self._bar = Bar(
+                TextColumn("[bold]{task.description}"),
+                BarColumn(),
+                TextColumn("{task.percentage:>3.0f}%"),
+                TimeElapsedColumn(),
+                TimeRemainingColumn(),
+                console=console,
+                transient=False,
+            )
             self._bar.__enter__()
             self._task = self._bar.add_task(self.title, total=1.0)
         return self
@@ -164,8 +181,12 @@ class Progress:
             elapsed = now - self._t0
             eta = elapsed * (1 - frac) / frac if frac > 0 else float("nan")
             rate = done / elapsed if elapsed > 0 else float("nan")
-            console.print(f"{self.title}: {done}/{total} ({100 * frac:.0f} %), {rate:.3g}/s, "
-                          f"elapsed {elapsed:.1f} s, ETA {eta:.1f} s", highlight=False, soft_wrap=True)
+            console.print(
+                f"{self.title}: {done}/{total} ({100 * frac:.0f} %), {rate:.3g}/s, "
+                f"elapsed {elapsed:.1f} s, ETA {eta:.1f} s",
+                highlight=False,
+                soft_wrap=True,
+            )
             self._last_t, self._last_frac = now, frac
 
     def __exit__(self, *exc: object) -> None:

@@ -12,12 +12,28 @@ console = Console(stderr=True)
 
 
 @click.command()
-@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("reports"),
-              show_default=True, help="Directory for index.html, report.json and junit.xml.")
-@click.option("--engine", type=click.Choice(["python", "native"]), default="python", show_default=True,
-              help="Engine of the Python-side reproduction (python: the oracle, about 25 s).")
-@click.option("--campaign", "campaign_db", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
-              help="A campaign database (ntsmc campaign) whose summary the report includes.")
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=Path("reports"),
+    show_default=True,
+    help="Directory for index.html, report.json and junit.xml.",
+)
+@click.option(
+    "--engine",
+    type=click.Choice(["python", "native"]),
+    default="python",
+    show_default=True,
+    help="Engine of the Python-side reproduction (python: the oracle, about 25 s).",
+)
+@click.option(
+    "--campaign",
+    "campaign_db",
+    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    default=None,
+    help="A campaign database (ntsmc campaign) whose summary the report includes.",
+)
 def report(out_dir: Path, engine: str, campaign_db: Path | None) -> None:
     """Build the verification report: FMUs, reproduction (Python and FMU), verify, gain certificate."""
     from ntsmc.report import PARTS, build_report
@@ -29,7 +45,7 @@ def report(out_dir: Path, engine: str, campaign_db: Path | None) -> None:
         state["i"] += 1
         console.print(f"[bold][{state['i']}/{total}][/bold] {title} …")
 
-    def on_done(part) -> None:  # type: ignore[no-untyped-def]
+    def on_done(part) -> None:
         if part.ok:
             console.print(f"      done in {part.seconds:.1f} s")
         else:

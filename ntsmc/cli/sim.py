@@ -39,10 +39,21 @@ def metrics_table(title: str, metrics: dict[str, dict[str, dict[str, float | Non
 
 
 @click.command()
-@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("reports/paper"),
-              show_default=True, help="Directory for figures, metrics.json, metrics.md and trajectories.")
-@click.option("--engine", type=click.Choice(ENGINES), default="native", show_default=True,
-              help="native: the C core (fast); python: the pure-Python oracle (about 10 s per controller).")
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=Path("reports/paper"),
+    show_default=True,
+    help="Directory for figures, metrics.json, metrics.md and trajectories.",
+)
+@click.option(
+    "--engine",
+    type=click.Choice(ENGINES),
+    default="native",
+    show_default=True,
+    help="native: the C core (fast); python: the pure-Python oracle (about 10 s per controller).",
+)
 def reproduce(out_dir: Path, engine: str) -> None:
     """Reproduce the paper's Section 4: ST-NTSMC vs C-TSMC, Figures 2-5 and metrics."""
     from ntsmc.reproduce import CONTROLLERS
@@ -55,30 +66,57 @@ def reproduce(out_dir: Path, engine: str) -> None:
             done[name] = k / max(K, 1)
             prog.update(round(1000 * sum(done.values())), 1000 * len(CONTROLLERS))
 
-        rep = run_reproduce(out_dir, engine=engine, progress=update)  # type: ignore[arg-type]
+        rep = run_reproduce(out_dir, engine=engine, progress=update)
     console.print(metrics_table("Paper scenario (50)-(51), Table 1 gains", rep.metrics))
     disagree = [c for c in rep.claims if not c["holds"]]
-    console.print(f"{len(rep.claims) - len(disagree)} of {len(rep.claims)} paper claims agree with the measurement "
-                  f"(details in {out_dir / 'metrics.md'}).")
+    console.print(
+        f"{len(rep.claims) - len(disagree)} of {len(rep.claims)} paper claims agree with the measurement "
+        f"(details in {out_dir / 'metrics.md'})."
+    )
     console.print(f"wrote {len(rep.files)} files to {out_dir}/")
 
 
 @click.command()
 @click.option("--law", type=click.Choice(LAW_NAMES), default="st-ntsmc", show_default=True)
 @click.option("--scenario", "scenario_name", type=click.Choice(list(SCENARIOS)), default="paper", show_default=True)
-@click.option("--config", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="TOML file with [gains] and [scenario] tables; flags override it.")
+@click.option(
+    "--config",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="TOML file with [gains] and [scenario] tables; flags override it.",
+)
 @click.option("--T", "T", type=float, default=None, help="Duration (s).")
 @click.option("--Ts", "Ts", type=float, default=None, help="Controller sample time (s).")
 @click.option("--engine", type=click.Choice(ENGINES), default="native", show_default=True)
-@click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), default=Path("result.csv"),
-              show_default=True, help="Result CSV; its metrics go beside it as <name>.metrics.json.")
-@click.option("--every", type=click.IntRange(min=1), default=1, show_default=True,
-              help="Write every N-th sample (and the last); the metrics use every sample.")
+@click.option(
+    "--out",
+    "out_file",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=Path("result.csv"),
+    show_default=True,
+    help="Result CSV; its metrics go beside it as <name>.metrics.json.",
+)
+@click.option(
+    "--every",
+    type=click.IntRange(min=1),
+    default=1,
+    show_default=True,
+    help="Write every N-th sample (and the last); the metrics use every sample.",
+)
 @click.option("--force", is_flag=True, help="Replace an existing output file that is not a result CSV.")
 @gain_options(GAINS)
-def simulate(law: str, scenario_name: str, config: Path | None, T: float | None, Ts: float | None,
-             engine: str, out_file: Path, every: int, force: bool, **flag_gains: str | None) -> None:
+def simulate(
+    law: str,
+    scenario_name: str,
+    config: Path | None,
+    T: float | None,
+    Ts: float | None,
+    engine: str,
+    out_file: Path,
+    every: int,
+    force: bool,
+    **flag_gains: str | None,
+) -> None:
     """Run one law on a named scenario and write the result CSV and its metrics."""
     from ntsmc.config import apply_scenario, read_simulate_config
 
@@ -97,7 +135,7 @@ def simulate(law: str, scenario_name: str, config: Path | None, T: float | None,
         with progress(f"{law} on {scenario.name} ({scenario.T:g} s)") as prog:
             try:
                 with np.errstate(all="ignore"):  # a diverging loop overflows on its way to NaN; it is reported
-                    res = run(scenario, law, gains, engine=engine, progress=prog.update)  # type: ignore[arg-type]
+                    res = run(scenario, law, gains, engine=engine, progress=prog.update)
             except Diverged as exc:
                 if exc.result is None or len(exc.result.t) < 2:
                     raise click.ClickException(str(exc)) from None
@@ -106,14 +144,22 @@ def simulate(law: str, scenario_name: str, config: Path | None, T: float | None,
     except ValueError as exc:
         raise usage_error(exc) from None
     res.every(every).save(out_file)  # CSV, or Parquet for a .parquet / .pq name
-    prov = provenance(engine=engine, law=law, gains=gains, scenario=scenario, columns=column_units(res.n),
-                      output=str(out_file), every=every)
+    prov = provenance(
+        engine=engine,
+        law=law,
+        gains=gains,
+        scenario=scenario,
+        columns=column_units(res.n),
+        output=str(out_file),
+        every=every,
+    )
     record: dict[str, object] = {law: metrics, "provenance": prov}
     if diverged is not None:
         record["diverged"] = {"t": diverged.t, "message": str(diverged), "rows": len(res.t)}
     write_text(mpath, json.dumps(record, indent=2) + "\n")
     if diverged is not None:
-        raise click.ClickException(f"{diverged}; wrote the {len(res.t)} rows before it to {out_file} (marked as "
-                                   f"diverged in {mpath})")
+        raise click.ClickException(
+            f"{diverged}; wrote the {len(res.t)} rows before it to {out_file} (marked as diverged in {mpath})"
+        )
     console.print(metrics_table(f"{law} on {scenario.name}", {law: metrics}))
     console.print(f"wrote {out_file} and {mpath}")

@@ -19,12 +19,29 @@ def ssp() -> None:
 
 @ssp.command("export")
 @click.argument("file", type=click.Path(path_type=Path))
-@click.option("--fmi", "fmi", type=click.Choice(["2", "3"]), default="2", show_default=True,
-              help="FMI version of both FMUs (libcosim loads FMI 2.0 only).")
-@click.option("--law", type=click.Choice(LAW_NAMES), default="st-ntsmc", show_default=True,
-              help="The controller's law in every parameter set.")
-@click.option("--scenario", "scenario_name", type=click.Choice(list(SCENARIOS)), default=DEFAULT_SCENARIO,
-              show_default=True, help="The scenario SystemStructure.ssd binds; every other one is a variant SSD.")
+@click.option(
+    "--fmi",
+    "fmi",
+    type=click.Choice(["2", "3"]),
+    default="2",
+    show_default=True,
+    help="FMI version of both FMUs (libcosim loads FMI 2.0 only).",
+)
+@click.option(
+    "--law",
+    type=click.Choice(LAW_NAMES),
+    default="st-ntsmc",
+    show_default=True,
+    help="The controller's law in every parameter set.",
+)
+@click.option(
+    "--scenario",
+    "scenario_name",
+    type=click.Choice(list(SCENARIOS)),
+    default=DEFAULT_SCENARIO,
+    show_default=True,
+    help="The scenario SystemStructure.ssd binds; every other one is a variant SSD.",
+)
 def export_cmd(file: Path, fmi: str, law: str, scenario_name: str) -> None:
     """Write the controller, the plant, their connections and a parameter set per scenario to FILE (.ssp)."""
     try:
@@ -33,5 +50,7 @@ def export_cmd(file: Path, fmi: str, law: str, scenario_name: str) -> None:
         raise click.UsageError(str(exc)) from None
     with zipfile.ZipFile(path) as z:
         variants = [n for n in z.namelist() if n.endswith(".ssd") and n != DEFAULT_SSD]
-    click.echo(f"wrote {path}: FMI {fmi}, law {law}; {DEFAULT_SSD} binds {scenario_name}; "
-               f"variants {', '.join(variants) or 'none'}")
+    click.echo(
+        f"wrote {path}: FMI {fmi}, law {law}; {DEFAULT_SSD} binds {scenario_name}; "
+        f"variants {', '.join(variants) or 'none'}"
+    )

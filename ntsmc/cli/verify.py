@@ -18,8 +18,13 @@ VERDICT_STYLE = {"holds": "green", "corrected": "yellow", "fails": "red"}
 
 # --------------------------------------------------------------------- verify
 @click.command("verify")
-@click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Write the records (a JSON list, the source of truth) to this file.")
+@click.option(
+    "--json",
+    "json_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Write the records (a JSON list, the source of truth) to this file.",
+)
 @click.option("--only", multiple=True, metavar="ID", help="Run only these checks (repeatable; default: all).")
 def verify(json_path: Path | None, only: tuple[str, ...]) -> None:
     """Check each claim of the paper from its definitions; print a summary table.
@@ -34,7 +39,9 @@ def verify(json_path: Path | None, only: tuple[str, ...]) -> None:
 
     bad = [i for i in only if i not in CHECK_IDS]
     if bad:
-        raise click.BadParameter(f"unknown check id(s) {', '.join(bad)}; known: {', '.join(CHECK_IDS)}", param_hint="--only")
+        raise click.BadParameter(
+            f"unknown check id(s) {', '.join(bad)}; known: {', '.join(CHECK_IDS)}", param_hint="--only"
+        )
     if json_path is not None:
         check_output(json_path, option="--json", kinds=(".json",))  # before 30 s of work, not after
     console = Console(stderr=True)
@@ -53,8 +60,10 @@ def verify(json_path: Path | None, only: tuple[str, ...]) -> None:
 
         def progress(cid: str, rec: dict[str, Any]) -> None:
             done.append(rec)
-            console.print(f"verify: {len(done)}/{len(ids)} {cid}: {rec['verdict']} ({time.monotonic() - t0:.1f} s)",
-                          highlight=False)
+            console.print(
+                f"verify: {len(done)}/{len(ids)} {cid}: {rec['verdict']} ({time.monotonic() - t0:.1f} s)",
+                highlight=False,
+            )
 
         records = run(ids, progress=progress)
     if json_path is not None:
@@ -82,11 +91,18 @@ def _print_records(records: list[dict[str, Any]], json_path: Path | None) -> Non
     table.add_column("s", justify="right")
     for r in records:
         v = r["verdict"]
-        table.add_row(r["id"], " ".join(r["equations"]), f"[{VERDICT_STYLE[v]}]{v}[/]", headline(r),
-                      f"{r['evidence'].get('seconds', 0):.1f}")  # fmt: skip
+        table.add_row(
+            r["id"],
+            " ".join(r["equations"]),
+            f"[{VERDICT_STYLE[v]}]{v}[/]",
+            headline(r),
+            f"{r['evidence'].get('seconds', 0):.1f}",
+        )
     console = Console()
     console.print(table)
     counts = {v: sum(r["verdict"] == v for r in records) for v in VERDICT_STYLE}
     total = sum(r["evidence"].get("seconds", 0) for r in records)
-    console.print(f"{counts['holds']} hold, {counts['corrected']} corrected, {counts['fails']} fail "
-                  f"({total:.1f} s)" + (f"; records in {json_path}" if json_path else ""))  # fmt: skip
+    console.print(
+        f"{counts['holds']} hold, {counts['corrected']} corrected, {counts['fails']} fail "
+        f"({total:.1f} s)" + (f"; records in {json_path}" if json_path else "")
+    )

@@ -59,8 +59,12 @@ class ReportContext:
 
 
 def _versions() -> dict[str, str]:
-    out = {"ntsmc": __version__, "git": code_version()["git"] or "not a git checkout",
-           "python": platform.python_version(), "platform": platform.platform()}
+    out = {
+        "ntsmc": __version__,
+        "git": code_version()["git"] or "not a git checkout",
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+    }
     for pkg in PACKAGES:
         try:
             out[pkg] = metadata.version(pkg)
@@ -76,11 +80,16 @@ def part_reproduction(ctx: ReportContext) -> dict[str, Any]:
     """Section 4 through the Python-side simulator: `ntsmc reproduce` into <out>/paper/, kept for the overlays."""
     from ntsmc.reproduce import reproduce
 
-    rep = reproduce(ctx.out_dir / "paper", engine=ctx.engine)  # type: ignore[arg-type]
+    rep = reproduce(ctx.out_dir / "paper", engine=ctx.engine)
     for law, res in rep.results.items():
         ctx.results[f"{ctx.engine}:{law}"] = res
-    return {"scenario": "paper", "engine": ctx.engine, "metrics": rep.metrics, "claims": rep.claims,
-            "files": [str(p) for p in rep.files]}  # fmt: skip
+    return {
+        "scenario": "paper",
+        "engine": ctx.engine,
+        "metrics": rep.metrics,
+        "claims": rep.claims,
+        "files": [str(p) for p in rep.files],
+    }
 
 
 def part_verification(ctx: ReportContext) -> dict[str, Any]:
@@ -129,11 +138,17 @@ def part_fmus(ctx: ReportContext) -> dict[str, Any]:
             "default_experiment": fi.default_experiment,
             "doStep_ns (benchmarks/results/fmu.json)": dostep.get(f"fmi{fmi}") if model == "controller" else None,
             "variables": [
-                {"name": v.name, "causality": v.causality, "variability": v.variability, "start": v.start,
-                 "unit": v.unit or "", "description": v.description or ""}
+                {
+                    "name": v.name,
+                    "causality": v.causality,
+                    "variability": v.variability,
+                    "start": v.start,
+                    "unit": v.unit or "",
+                    "description": v.description or "",
+                }
                 for v in fi.variables
             ],
-        }  # fmt: skip
+        }
     return {"fmus": out}
 
 
@@ -153,10 +168,14 @@ def part_cosimulation(ctx: ReportContext) -> dict[str, Any]:
                 diffs[f"{law}, FMI {fmi} vs {ctx.engine}"] = trajectory_difference(res, ref)
     _equivalence_figure(ctx)
     coupling = _coupling(ctx)
-    return {"differences": diffs, "metrics": metrics, "coupling": coupling,
-            "note": "Controller first, then plant, at each communication step Ts = 1e-4 s: no added delay. "
-                    "The C core evaluates every expression in the order of the Python oracle, so the "
-                    "trajectories agree bit for bit; the tolerance of the acceptance test is 1e-9 rad."}  # fmt: skip
+    return {
+        "differences": diffs,
+        "metrics": metrics,
+        "coupling": coupling,
+        "note": "Controller first, then plant, at each communication step Ts = 1e-4 s: no added delay. "
+        "The C core evaluates every expression in the order of the Python oracle, so the "
+        "trajectories agree bit for bit; the tolerance of the acceptance test is 1e-9 rad.",
+    }
 
 
 def _coupling(ctx: ReportContext) -> dict[str, Any]:
@@ -277,8 +296,9 @@ def _first(v: Any) -> float:
 THEOREM9_DELTA = 0.2  # the δ of (33) at which the theorem9-reaching check evaluates Table 1 (just below δ_max = 0.208)
 
 
-def time_bounds(res: SimulationResult, gains: dict[str, Any], reach_tol: float = REACH_TOL,
-                delta: float = THEOREM9_DELTA) -> list[dict[str, Any]]:
+def time_bounds(
+    res: SimulationResult, gains: dict[str, Any], reach_tol: float = REACH_TOL, delta: float = THEOREM9_DELTA
+) -> list[dict[str, Any]]:
     """The time bounds of Theorems 4 and 9 for an ST-NTSMC run, with their premises.
 
     Theorem 9 (46): s reaches 0 by T = 2V^½(0)/κ (35), (44) if |d| ≤ δ|s|^½ (33) with (34) for δ; per joint
@@ -295,24 +315,45 @@ def time_bounds(res: SimulationResult, gains: dict[str, Any], reach_tol: float =
             k1j = float(k1[j]) if isinstance(k1, (list, tuple)) else float(k1)
             k2j = float(k2[j]) if isinstance(k2, (list, tuple)) else float(k2)
             T9 = theorem9_time_bound(float(res.s[0, j]), float(res.z[0, j]), k1j, k2j, delta)
-            out.append({"theorem": "Theorem 9 (46)", "row": "s", "t": T9 if math.isfinite(T9) else None,
-                        "label": f"Thm 9 bound, s{j + 1}", "what": f"s{j + 1} reaches 0 by",
-                        "premise": f"|d| ≤ δ|s|^½ (33) with δ = {delta:g} < δ_max(34) = "
-                                   f"{delta_max_34(k1j, k2j):.3g}; the paper's perturbation needs a far larger δ "
-                                   "(paper-assumptions)"})  # fmt: skip
+            out.append(
+                {
+                    "theorem": "Theorem 9 (46)",
+                    "row": "s",
+                    "t": T9 if math.isfinite(T9) else None,
+                    "label": f"Thm 9 bound, s{j + 1}",
+                    "what": f"s{j + 1} reaches 0 by",
+                    "premise": f"|d| ≤ δ|s|^½ (33) with δ = {delta:g} < δ_max(34) = "
+                    f"{delta_max_34(k1j, k2j):.3g}; the paper's perturbation needs a far larger δ "
+                    "(paper-assumptions)",
+                }
+            )
     i_r = reach_index(res.s, reach_tol)
     if i_r is not None:
         t_r = float(res.t[i_r])
-        out.append({"theorem": "measured", "row": "s", "t": t_r, "label": f"‖s‖∞ ≤ {reach_tol:g} from here",
-                    "what": f"max_i |s_i| ≤ {reach_tol:g} from",
-                    "premise": "measured reaching time t_r (the last time max_i |s_i| exceeds the band)"})  # fmt: skip
+        out.append(
+            {
+                "theorem": "measured",
+                "row": "s",
+                "t": t_r,
+                "label": f"‖s‖∞ ≤ {reach_tol:g} from here",
+                "what": f"max_i |s_i| ≤ {reach_tol:g} from",
+                "premise": "measured reaching time t_r (the last time max_i |s_i| exceeds the band)",
+            }
+        )
         if all(gains.get(k) is not None for k in ("alpha", "beta1", "beta2", "lambda")):
-            Ts = theorem4_time_bound(res.e[i_r], float(gains["alpha"]), gains["beta1"], gains["beta2"],
-                                     float(gains["lambda"]), t0=t_r)  # fmt: skip
-            out.append({"theorem": "Theorem 4 (6), closed form", "row": "e", "t": t_r + Ts if math.isfinite(Ts) else None,
-                        "label": "Thm 4 bound: ε = 0", "what": "ε reaches 0 by",
-                        "premise": f"s ≡ 0 from t_r = {t_r:.3g} s (sliding motion (5)); bound T_s = {Ts:.3g} s "
-                                   "from ε(t_r)"})  # fmt: skip
+            Ts = theorem4_time_bound(
+                res.e[i_r], float(gains["alpha"]), gains["beta1"], gains["beta2"], float(gains["lambda"]), t0=t_r
+            )
+            out.append(
+                {
+                    "theorem": "Theorem 4 (6), closed form",
+                    "row": "e",
+                    "t": t_r + Ts if math.isfinite(Ts) else None,
+                    "label": "Thm 4 bound: ε = 0",
+                    "what": "ε reaches 0 by",
+                    "premise": f"s ≡ 0 from t_r = {t_r:.3g} s (sliding motion (5)); bound T_s = {Ts:.3g} s from ε(t_r)",
+                }
+            )
     return out
 
 
@@ -341,15 +382,29 @@ def theorem7_bounds(res: SimulationResult, eta: Any, reach_tol: float = REACH_TO
     dbar = matched_perturbation_sup(res)
     bound = theorem7_reaching_bound(res.s[0], eta, dbar)
     eta_min = min(eta) if isinstance(eta, (list, tuple)) else float(eta)
-    out = [{"theorem": "Theorem 7 (27)", "row": "s", "t": bound if math.isfinite(bound) else None,
-            "label": "Thm 7 bound: s = 0", "what": "s reaches 0 by",
+    out = [
+        {
+            "theorem": "Theorem 7 (27)",
+            "row": "s",
+            "t": bound if math.isfinite(bound) else None,
+            "label": "Thm 7 bound: s = 0",
+            "what": "s reaches 0 by",
             "premise": f"max_i |d_i| ≤ D̄ (2), with D̄ = {dbar:.3g} the sup along this run (d = M⁻¹(τ_d + F)), "
-                       f"λmin(η) = {eta_min:.3g} > D̄"}]  # fmt: skip
+            f"λmin(η) = {eta_min:.3g} > D̄",
+        }
+    ]
     i_r = reach_index(res.s, reach_tol)
     if i_r is not None:
-        out.append({"theorem": "measured", "row": "s", "t": float(res.t[i_r]), "label": f"‖s‖∞ ≤ {reach_tol:g} from here",
-                    "what": f"max_i |s_i| ≤ {reach_tol:g} from",
-                    "premise": "measured reaching time (the last time max_i |s_i| exceeds the band)"})  # fmt: skip
+        out.append(
+            {
+                "theorem": "measured",
+                "row": "s",
+                "t": float(res.t[i_r]),
+                "label": f"‖s‖∞ ≤ {reach_tol:g} from here",
+                "what": f"max_i |s_i| ≤ {reach_tol:g} from",
+                "premise": "measured reaching time (the last time max_i |s_i| exceeds the band)",
+            }
+        )
     return out
 
 
@@ -402,7 +457,9 @@ def _figures(ctx: ReportContext, parts: dict[str, Part]) -> None:
         d2_lines: list[tuple[float, str]] = []
         d_lines: list[tuple[float, str]] = []
         ver = parts.get("verification")
-        rec = next((r for r in ver.data.get("records", []) if r.get("id") == "paper-assumptions"), None) if ver else None
+        rec = (
+            next((r for r in ver.data.get("records", []) if r.get("id") == "paper-assumptions"), None) if ver else None
+        )
         joints = (rec or {}).get("evidence", {}).get("per_joint", {})
         try:
             steady = max(float(v["sup_|d_dot|_steady"]) for v in joints.values())
@@ -430,11 +487,13 @@ def junit_xml(parts: list[Part]) -> str:
         if not p.ok:
             errors += 1
             body = f"<error message={quoteattr((p.error or '').splitlines()[0][:200])}>{escape(p.error or '')}</error>"
-        cases.append(f'<testcase classname="ntsmc.report" name={quoteattr(p.name)} time="{p.seconds:.3f}">{body}</testcase>')
+        cases.append(
+            f'<testcase classname="ntsmc.report" name={quoteattr(p.name)} time="{p.seconds:.3f}">{body}</testcase>'
+        )
     from verification.runner import failures as ntsmc_failures
 
     ver = next((p for p in parts if p.name == "verification" and p.ok), None)
-    for rec in (ver.data.get("records", []) if ver else []):
+    for rec in ver.data.get("records", []) if ver else []:
         # A verdict on the paper is a finding, reported in the case's text; only what ntsmc itself
         # guarantees (a check that ran, conformance, internal consistency) can fail the case.
         finding = f"verdict on the paper: {rec.get('verdict')}: {rec.get('headline') or ''}\n"
@@ -446,14 +505,18 @@ def junit_xml(parts: list[Part]) -> str:
         elif own:
             failures += 1
             body = f"<failure message={quoteattr('; '.join(own)[:300])}/>" + body
-        cases.append(f'<testcase classname="ntsmc.verify" name={quoteattr(rec["id"])} '
-                     f'time="{rec.get("evidence", {}).get("seconds", 0)}">{body}</testcase>')  # fmt: skip
+        cases.append(
+            f'<testcase classname="ntsmc.verify" name={quoteattr(rec["id"])} '
+            f'time="{rec.get("evidence", {}).get("seconds", 0)}">{body}</testcase>'
+        )
     gains = next((p for p in parts if p.name == "gains" and p.ok), None)
     for fmu, conds in (gains.data.get("fmus", {}) if gains else {}).items():
         for c in conds.get("conditions", []):
             body = "" if c.get("passed") else f"<failure message={quoteattr(str(c.get('statement', ''))[:300])}/>"
             failures += 0 if c.get("passed") else 1
-            cases.append(f'<testcase classname="ntsmc.gains.{escape(fmu)}" name={quoteattr(str(c.get("id")))}>{body}</testcase>')
+            cases.append(
+                f'<testcase classname="ntsmc.gains.{escape(fmu)}" name={quoteattr(str(c.get("id")))}>{body}</testcase>'
+            )
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
         f'<testsuites><testsuite name="ntsmc-report" tests="{len(cases)}" failures="{failures}" errors="{errors}">\n'
@@ -494,14 +557,17 @@ def build_report(
     try:
         _figures(ctx, {p.name: p for p in done if p.ok})
     except Exception as exc:  # noqa: BLE001 - a figure that fails is reported and the report goes on
-        done.append(Part("figures", "Figures", ok=False,
-                         error=f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=8)}"))
+        done.append(
+            Part("figures", "Figures", ok=False, error=f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=8)}")
+        )
     report = {
         "generated": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "versions": _versions(),
         "tolerances": {"rms_window_start_s": RMS_WINDOW_START, "settle_tol_rad": SETTLE_TOL, "reach_tol": REACH_TOL},
-        "parts": {p.name: {"title": p.title, "ok": p.ok, "seconds": round(p.seconds, 3), "error": p.error,
-                           "data": p.data} for p in done},  # fmt: skip
+        "parts": {
+            p.name: {"title": p.title, "ok": p.ok, "seconds": round(p.seconds, 3), "error": p.error, "data": p.data}
+            for p in done
+        },
     }
     from verification.record import jsonable
 
@@ -520,8 +586,13 @@ def build_report(
             certify.ok = False
             certify.error = f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=8)}"
         done.append(certify)
-        report["parts"]["certify"] = {"title": certify.title, "ok": certify.ok, "seconds": 0.0,
-                                      "error": certify.error, "data": certify.data}  # fmt: skip
+        report["parts"]["certify"] = {
+            "title": certify.title,
+            "ok": certify.ok,
+            "seconds": 0.0,
+            "error": certify.error,
+            "data": certify.data,
+        }
     write_text(out / "report.json", json.dumps(report, indent=2) + "\n")
     write_text(out / "junit.xml", junit_xml(done))
     write_text(out / "index.html", render_html(report, ctx.figures))

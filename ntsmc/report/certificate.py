@@ -59,9 +59,16 @@ def certificate_section(report: dict[str, Any], fmu_name: str) -> str:
 
     env = Environment(autoescape=select_autoescape(default=True))
     body = env.from_string(SECTION).render(
-        versions=report.get("versions", {}), generated=report.get("generated"), fmu=fmu_name, facts=facts,
-        gains=gains, records=records, num=num, meaning=CERTIFICATE_MEANING, headline=record_headline,
-    )  # fmt: skip
+        versions=report.get("versions", {}),
+        generated=report.get("generated"),
+        fmu=fmu_name,
+        facts=facts,
+        gains=gains,
+        records=records,
+        num=num,
+        meaning=CERTIFICATE_MEANING,
+        headline=record_headline,
+    )
     return f"{BEGIN}\n{body}\n{END}"
 
 

@@ -362,8 +362,10 @@ def coupling(diffs: Mapping[str, np.ndarray], t: np.ndarray) -> Figure:
         ax.set_ylabel("max |Δq| (rad)")
         ax.legend()
     alt = "Difference between Jacobi and Gauss-Seidel coupling of the two FMUs against time, log scale, per law."
-    cap = ("What a master that steps both FMUs and then exchanges values (Jacobi: libcosim, Ecos, Simulink) does "
-           "to the paper scenario: max_i |q_i| difference from ntsmc's controller-first loop (Gauss-Seidel).")
+    cap = (
+        "What a master that steps both FMUs and then exchanges values (Jacobi: libcosim, Ecos, Simulink) does "
+        "to the paper scenario: max_i |q_i| difference from ntsmc's controller-first loop (Gauss-Seidel)."
+    )
     return to_svg(fig, "coupling", alt, cap)
 
 

@@ -43,7 +43,7 @@ ZERO_ERROR_START = ((0.0, 0.0), (5.0, 0.0))
 NEAR_ZERO_PASS = ((0.93, -0.01), (4.34, 2.33))
 
 
-def _run(offsets: tuple[tuple[float, float], tuple[float, float]]):  # type: ignore[no-untyped-def]
+def _run(offsets: tuple[tuple[float, float], tuple[float, float]]):
     qd0, vd0, _ = SineReference()(0.0)
     dq, dv = (np.asarray(x) for x in offsets)
     sc = paper_scenario().with_(q0=tuple(map(float, qd0 + dq)), qdot0=tuple(map(float, vd0 + dv)), T=T)
