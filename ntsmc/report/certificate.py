@@ -22,31 +22,7 @@ from ntsmc.fmt import num
 BEGIN, END = "<!-- ntsmc-certificate:begin -->", "<!-- ntsmc-certificate:end -->"
 DOC, REPORT = "documentation/index.html", "documentation/report.json"
 
-SECTION = r"""<section id="certificate" style="border:2px solid #2a7;padding:.6em 1em;margin:1em 0">
-<h2>Certificate of this FMU</h2>
-<p>Issued by ntsmc {{ versions.ntsmc }} on {{ generated }} for <code>{{ fmu }}</code> (FMI {{ facts.fmi_version }},
-glibc floor {{ facts.glibc_floor }}, fmpy validation: {{ 'no problems' if not facts.validation else facts.validation | join('; ') }}).
-The full report is <code>documentation/report.json</code>.</p>
-{% if gains %}
-<h3>Gain conditions for this FMU's default parameters</h3>
-<table><tr><th>condition</th><th>equations</th><th>statement</th><th>margin per joint</th><th>result</th></tr>
-{% for c in gains.conditions %}<tr><td>{{ c.id }}</td><td>{{ c.equations | join(', ') }}</td><td>{{ c.statement }}</td>
-<td>{{ num(c.margin) }} ({{ c.margin_of }})</td><td>{{ 'pass' if c.passed else 'FAIL' }}</td></tr>{% endfor %}
-</table>
-<table><tr><th>largest perturbation bound these gains certify</th><th>meaning</th><th>value per joint</th></tr>
-{% for k, v in gains.certificates.items() %}<tr><td><code>{{ k }}</code></td><td>{{ meaning.get(k, '') }}</td>
-<td>{{ num(v) }}</td></tr>{% endfor %}
-</table>
-{% endif %}
-{% if records %}
-<h3>Verdicts on the paper's claims</h3>
-<table><tr><th>check</th><th>equations</th><th>verdict</th><th>key evidence</th></tr>
-{% for r in records %}<tr><td><code>{{ r.id }}</code></td><td>{{ r.equations | join(', ') }}</td>
-<td>{{ r.verdict }}</td>
-<td>{{ headline(r) }}</td></tr>{% endfor %}
-</table>
-{% endif %}
-</section>"""
+SECTION = Path(__file__).with_name("certificate.html.j2").read_text(encoding="utf-8")  # a Jinja template
 
 
 def certificate_section(report: dict[str, Any], fmu_name: str) -> str:
