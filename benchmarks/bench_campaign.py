@@ -137,7 +137,9 @@ def main() -> None:
     per_min = {k: 60.0 * n / w for k, w in walls.items()}
     one, two = per_min["1 worker (in process)"], per_min["2 workers (process pool)"]
     res = {
-        "what": f"campaign of examples/campaign.toml: {n} runs of 10 s at Ts = 1e-4 (100,000 steps each), native engine",
+        "what": (
+            f"campaign of examples/campaign.toml: {n} runs of 10 s at Ts = 1e-4 (100,000 steps each), native engine"
+        ),
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, {platform.python_implementation()} "
         f"{platform.python_version()}",
         "load_average_before_after": [round(load_before[0], 2), round(load_after[0], 2)],

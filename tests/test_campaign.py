@@ -217,7 +217,8 @@ class TestSpec:
             ),
             (
                 lambda s: s["controller"][0]["gains"].update(alpha={"dist": "uniform", "low": 0.5, "high": 1.5}),
-                "controller[0].gains.alpha (uniform low=0.5 high=1.5) can be 1.5: alpha = 1.5 is invalid: alpha must be in (0, 1)",
+                "controller[0].gains.alpha (uniform low=0.5 high=1.5) can be 1.5: alpha = 1.5 is invalid: alpha "
+                "must be in (0, 1)",
             ),
             (
                 lambda s: s["controller"][0]["gains"].update(k2={"dist": "normal", "mean": 5, "std": 1}),

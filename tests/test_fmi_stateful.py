@@ -260,7 +260,7 @@ class FMIMachine(RuleBasedStateMachine):
 
     # ---- bookkeeping
     def teardown(self) -> None:
-        for key, (env, ptr, _, _) in list(self.saved.items()):
+        for env, ptr, _, _ in list(self.saved.values()):
             if env in self.alive:
                 self.alive[env][0].free_state(ptr)
         self.saved.clear()

@@ -55,7 +55,9 @@ class TestSurface:
             e0, v0, a0 = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
             t0, h = rng.uniform(0, 2), 1e-5
 
-            def s_at(dt: float) -> np.ndarray:
+            def s_at(
+                dt: float, t0: float = t0, e0: np.ndarray = e0, v0: np.ndarray = v0, a0: np.ndarray = a0
+            ) -> np.ndarray:
                 return surface(t0 + dt, e0 + v0 * dt + 0.5 * a0 * dt**2, v0 + a0 * dt, p)
 
             fd = (s_at(h) - s_at(-h)) / (2 * h)

@@ -69,7 +69,7 @@ def test_unforced_arm_conserves_energy() -> None:
     plant = ArmPlant(p, friction=False, disturbance=False)
     q, qd, dt = np.array([1.3, 0.3]), np.array([0.5, -1.0]), 1e-4
     e0 = _kinetic(p, q, qd) + _potential(p, q)
-    for k in range(20000):
+    for _ in range(20000):
         f = lambda q_, v_: (v_, plant.accel(0.0, q_, v_, np.zeros(2)))  # noqa: E731
         a1 = f(q, qd)
         a2 = f(q + 0.5 * dt * a1[0], qd + 0.5 * dt * a1[1])  # noqa: E702

@@ -645,7 +645,8 @@ def _tolerance(reference: np.ndarray, perturbed: list[np.ndarray]) -> float:
 @given(law=st.sampled_from(LAWS), start=starts)
 @example(law="st-ntsmc", start=((0.3, -0.5), (0.0, 0.1 * math.pi)))
 def test_python_and_native_loops_agree(law: str, start) -> None:
-    """The Python oracle's loop and the C core's loop, from the same start, agree within the loop's rounding sensitivity.
+    """The Python oracle's loop and the C core's loop, from the same start, agree within the loop's rounding
+    sensitivity.
 
     Sensitivity: the Python loop with every torque moved by one ulp (seeded
     random direction), the closest model of "the same law rounded differently".

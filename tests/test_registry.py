@@ -131,7 +131,7 @@ def test_the_controller_model_description_has_every_gain_at_its_default(fmi: int
     params = {n for n, v in variables.items() if v["causality"] == "parameter"}
     gain_names = {name for g in GAINS.values() for name in g.fmi_names()}
     assert params == gain_names | CONTROLLER_OTHER  # no gain the registry does not know, none missing
-    for key, g in GAINS.items():
+    for g in GAINS.values():
         for name in g.fmi_names():
             v = variables[name]
             assert float(v["start"] or "nan") == g.default, name

@@ -63,7 +63,9 @@ function probe(doc, win) {
     var box = pic ? pic.getBoundingClientRect() : {width: 0, height: 0};
     return {id: f.id, caption: cap ? cap.textContent.trim() : '', alt: alt, w: box.width, h: box.height};
   });
-  return {text: doc.body.innerText, toc: toc.length, tocHrefs: toc.map(function (a) { return a.getAttribute('href'); }), links: links.length, unresolved: unresolved, figures: figs,
+  return {text: doc.body.innerText, toc: toc.length,
+          tocHrefs: toc.map(function (a) { return a.getAttribute('href'); }),
+          links: links.length, unresolved: unresolved, figures: figs,
           width: win.innerWidth, scrollWidth: doc.documentElement.scrollWidth,
           height: doc.documentElement.scrollHeight};
 }
@@ -257,7 +259,7 @@ def test_every_fmu_carries_its_certificate(report_dir: Path) -> None:
 
     from ntsmc.fmu import iter_fmus
 
-    for model, fmi, path in iter_fmus():
+    for model, _fmi, path in iter_fmus():
         with zipfile.ZipFile(path) as z:
             doc = z.read("documentation/index.html").decode()
             rep = json.loads(z.read("documentation/report.json"))

@@ -198,7 +198,7 @@ def test_theorem4_bound(records: dict[str, dict]) -> None:
     assert "t = 0" in records["theorem4-bound"]["reading"]
     t1 = e["table1"]
     # c = 7.2, b = 2^0.7·0.3·10, V(0) = 0.17: T = ln(1 + (c − λ)V^α/b)/(c − λ)
-    c, b = 7.2, 2**0.7 * 3.0
+    b = 2**0.7 * 3.0  # c − λ = 7.2 − 3 = 4.2 below
     assert t1["T_bound_derived"] == pytest.approx(math.log1p(4.2 * 0.17**0.3 / b) / 4.2, rel=PIN)
     assert t1["T_measured_to_1e-9_V^alpha"] <= t1["T_bound_derived"]
     assert t1["printed_6"]["min_rhs_minus_T"] > 0  # with t = T_s every T satisfies (6): that reading bounds nothing

@@ -339,7 +339,8 @@ def paper_assumptions() -> Record:
             "unbounded), so Theorem 9 does not cover it; Assumption 2 holds on bounded velocity sets only. The case is "
             "covered by the super-twisting result for Lipschitz perturbations (Moreno & Osorio 2012: ρ₂ = d, "
             "|ḋ| ≤ δ₂, k₂ > 3δ₂ + 2δ₂²/k₁² for ρ₁ = 0; exactly, for the P of (36), k₂ > δ₂ + 2δ₂²/k₁²). Table 1's "
-            f"k₁ = 9, k₂ = 5 certify δ₂ < {d2_mo:.4g} (published) / {d2_exact:.4g} (exact for P of (36)); see per_joint "
+            f"k₁ = 9, k₂ = 5 certify δ₂ < {d2_mo:.4g} (published) / {d2_exact:.4g} (exact for P of (36)); see "
+            "per_joint "
             "for sup|ḋ| along the trajectory and from when each condition holds."
         )
         if fails_33
@@ -348,12 +349,14 @@ def paper_assumptions() -> Record:
             f"(33) needs δ ≥ {g3(min(v['delta_33_needed_sup'] for v in per_joint.values()))} ≫ {g3(dmax34)}; "
             f"Lipschitz route: sup|ḋ| = {g3(worst_dd)} (t ≥ 2 s: "
             f"{g3(max(v['sup_|d_dot|_steady'] for v in per_joint.values()))}) vs δ₂ < {g3(d2_mo)} (published) / "
-            f"{g3(d2_exact)} (P of (36)); trajectory validated to {g3(validation['reintegrated']['max_abs_q_difference_rad'])} rad"
+            f"{g3(d2_exact)} (P of (36)); trajectory validated to "
+            f"{g3(validation['reintegrated']['max_abs_q_difference_rad'])} rad"
         ),
         reading=(
             "Refuted: the perturbation of the paper's own simulation satisfies (33) with a δ that (34) certifies for "
             "k₁ = 9, k₂ = 5. Read with the absolute value, |d_i| ≤ δ|s_i|^½, δ would have to exceed "
-            "sup |d_i|/|s_i|^½ (evidence.per_joint); read one-sided as printed, d_i ≤ δ|s_i|^½, it fails as well, since d "
+            "sup |d_i|/|s_i|^½ (evidence.per_joint); read one-sided as printed, d_i ≤ δ|s_i|^½, it fails as well, "
+            "since d "
             "takes both signs where s is near 0 (evidence.one_sided_33). d is the friction and disturbance of (49), "
             "unknown to the controller, and does not vanish on s = 0: no δ bounds it there."
         )

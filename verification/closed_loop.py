@@ -107,7 +107,7 @@ def stw_residuals(n: int, N: int, rng: np.random.Generator) -> dict[str, float]:
     """Residuals of ṡ − (32) for (28)-(30) with u_STW as printed (+z) and with −z."""
     S = surface_sx(n)
     G = _generic_symbols(n)
-    k1, k2, z = ca.SX.sym("k1", n), ca.SX.sym("k2", n), ca.SX.sym("z", n)
+    k1, z = ca.SX.sym("k1", n), ca.SX.sym("z", n)  # k₂ enters only ż, which the substitution leaves alone
     P = _random_system(n, N, rng)
     A = printed_A_21(S, 1.0)
     u_eq = -ca.solve(G["B"], G["f"] - G["xdd"] + S.beta1 * S.deps + S.beta2 * A)  # (29)
@@ -313,7 +313,10 @@ def closed_loop_ntsmc() -> Record:
     return Record(
         id="closed-loop-ntsmc",
         equations=["(20)", "(23)", "(24)"],
-        claim="Substituting the NTSMC law (20) into (1) gives ṡ = −η sign(s) + d (24); with sat or s/(‖s‖+φ) (Remark 8) ṡ = −ηψ(s) + d.",
+        claim=(
+            "Substituting the NTSMC law (20) into (1) gives ṡ = −η sign(s) + d (24); with sat or s/(‖s‖+φ) "
+            "(Remark 8) ṡ = −ηψ(s) + d."
+        ),
         method=(
             "CasADi: f, b (any invertible matrix), d, ẍ₁d as free symbols; u of (20) (ψ = sign, sat, s/(‖s‖₂+φ)) "
             "substituted into ε̈ = f + d + bu − ẍ₁d, ṡ by AD of (3) (jtimes); residual ṡ − (−ηψ(s) + d) at 1000 "
@@ -371,13 +374,18 @@ def closed_loop_stw() -> Record:
     return Record(
         id="closed-loop-stw",
         equations=["(28)", "(29)", "(30)", "(31)", "(32)"],
-        claim="Substituting (29) and (30) into (31) yields the super-twisting closed loop (32): ṡ = −k₁|s|^½ sign(s) + z + d, ż = −k₂ sign(s).",
+        claim=(
+            "Substituting (29) and (30) into (31) yields the super-twisting closed loop (32): ṡ = −k₁|s|^½ "
+            "sign(s) + z + d, ż = −k₂ sign(s)."
+        ),
         method=(
-            "CasADi: u = u_eq + u_STW with u_eq of (29) and u_STW of (30) as printed (+z) and with −z, substituted into "
+            "CasADi: u = u_eq + u_STW with u_eq of (29) and u_STW of (30) as printed (+z) and with −z, substituted "
+            "into "
             "(1) with free f, b, d, ẍ₁d; ṡ by AD of (3); residual against (32) at 1000 random points for n = 1, 2. "
             "Stability of each sign: the s-dynamics in ξ = (|s|^½ sign s, z) and time dτ = dt/|ξ₁| are linear; "
             "eigenvalues for Table 1's k₁ = 9, k₂ = 5, and an integration from s(0) = 0.01, z(0) = 0. "
-            "ntsmc.laws.STNTSMC on the arm at 300 random states (ṡ against (32), z_update against Euler of ż = −k₂ sign s)."
+            "ntsmc.laws.STNTSMC on the arm at 300 random states (ṡ against (32), z_update against Euler of ż = −k₂ "
+            "sign s)."
         ),
         verdict=verdict,
         evidence={
@@ -405,8 +413,10 @@ def closed_loop_stw() -> Record:
         ),
         reading=(
             "Refuted: (30) as printed, u_STW = −b⁻¹(k₁|s|^½ sign s + z) with ż = −k₂ sign s, yields (32). Substituting "
-            "gives ṡ = −k₁|s|^½ sign s − z + d. No renaming rescues it: z ↦ −z turns the −z into +z but also ż = −k₂ sign s "
-            "into ż = +k₂ sign s, and (32) prints both +z and ż = −k₂ sign s; both signs are explicit in (30) and (32). "
+            "gives ṡ = −k₁|s|^½ sign s − z + d. No renaming rescues it: z ↦ −z turns the −z into +z but also ż = "
+            "−k₂ sign s "
+            "into ż = +k₂ sign s, and (32) prints both +z and ż = −k₂ sign s; both signs are explicit in (30) and "
+            "(32). "
             "The loop as printed is unstable (quasi-time eigenvalue +0.5 for Table 1), so it is not a harmless "
             "convention either. One sign of (30) is a misprint; (32) is the loop of the cited super-twisting algorithm."
         )

@@ -405,7 +405,10 @@ def c_conformance() -> Record:
     return Record(
         id="c-conformance",
         equations=["(3)", "(20)", "(21)", "(28)", "(29)", "(30)", "(52)"],
-        claim="The C core inside the FMUs computes the same s, A, u and z as the equations (an implementation claim of ntsmc, not of the paper).",
+        claim=(
+            "The C core inside the FMUs computes the same s, A, u and z as the equations (an implementation "
+            "claim of ntsmc, not of the paper)."
+        ),
         method=(
             f"s, A: ntsmc.native.surface (the C core by ctypes) at {N_SURFACE} fuzzed points (‖ε‖ 1e-12..1 and 0, "
             "ε_g 1e-12..1e-6, α in (0.01, 0.99)) against AD of the guarded surface. u, s: the controller FMUs "

@@ -130,7 +130,8 @@ def linear_limit() -> Record:
             "python-control: the limiting sliding dynamics ε̇ = −β₁ε and the NTSMC loop with sat inside the boundary "
             "layer on the linear surface, d → ε = 1/((s + β₁)(s + η/φ)); poles, time constants, DC gain, 2 % settling "
             "(step_info). Simulations of the full nonlinear law (ntsmc.laws.NTSMC, sat, Table 1 surface, η = 15, "
-            "φ = 0.05) on ẍ = u + d with a step d = (0.5, −0.3) from t₀ = 10 s, and of the full sliding motion (5) from "
+            "φ = 0.05) on ẍ = u + d with a step d = (0.5, −0.3) from t₀ = 10 s, and of the full sliding motion (5) "
+            "from "
             "ε(t₀) = (0.1, −0.05), against forced/initial responses. The crossover radius where the terminal term "
             "equals β₁‖ε‖ tabulated over t."
         ),

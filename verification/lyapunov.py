@@ -207,12 +207,14 @@ def lyapunov_stw() -> Record:
         if verdict != "holds"
         else None,
         headline=(
-            f"(38)-(39) {identity.status} (z3); first inequality of (40) fails at s = {g3((cex_check or {}).get('s'))}, "
+            f"(38)-(39) {identity.status} (z3); first inequality of (40) fails at s = "
+            f"{g3((cex_check or {}).get('s'))}, "
             f"z = {g3((cex_check or {}).get('z'))}, d = {g3((cex_check or {}).get('d'))}; "
             f"second one {'proved' if second_ok else 'not proved'}"
         ),
         reading=(
-            "Refuted: the first inequality of (40), V̇ ≤ −ξᵀQξ/|s|^½, for every d allowed by (33). The witness has d = 0, "
+            "Refuted: the first inequality of (40), V̇ ≤ −ξᵀQξ/|s|^½, for every d allowed by (33). The witness has "
+            "d = 0, "
             "which every reading of (33) allows (with or without the absolute value), so neither the pointwise reading "
             "nor the worst case over admissible d rescues it: there −ξᵀQ₁ξ > −ξᵀQξ because Q₁ − Q is indefinite (its "
             "(2,2) entry is 0, its off-diagonal 2δ·k₁/2 ≠ 0). The conclusion of (40), and Theorem 9 with it, survive "

@@ -342,7 +342,8 @@ def theorem9_reaching() -> Record:
         },
         corrected=None if ok else "the reaching-time bound (46) was exceeded; see bound_violations.",
         headline=(
-            f"{len(violations)} violations; bound/measured ≥ {g3(min(v['min_bound_over_measured'] for v in out.values()))}; "
+            f"{len(violations)} violations; bound/measured ≥ "
+            f"{g3(min(v['min_bound_over_measured'] for v in out.values()))}; "
             f"Table 1, δ = 0.2, s(0) = 1: T(46) = {g3(table1['delta=0.2']['T_bound_46'])} s vs "
             f"{g3(table1['delta=0.2']['T_measured_worst_for_V'])} s; integration accuracy {g3(accuracy9)}"
         ),

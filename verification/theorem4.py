@@ -158,7 +158,9 @@ def measured_time_eps(case: Case, ratio: float) -> float:
 
 
 def bound_to_level(case: Case, y_stop: float = Y_STOP) -> float:
-    """Derived bound on the time to reach V^α = y_stop·V^α(0): first root of e^(−cT)[y₀ − b(e^((c−λ)T) − 1)/(c − λ)] = y_stop·y₀.
+    """Derived bound on the time to reach V^α = y_stop·V^α(0).
+
+    It is the first root of e^(−cT)[y₀ − b(e^((c−λ)T) − 1)/(c − λ)] = y_stop·y₀.
 
     For n = 1 (9) is an equality and this is the exact time (closed-form solution of the linear ODE for V^α).
     """
@@ -359,7 +361,9 @@ def theorem4_bound() -> Record:
                 "polar_vs_eps_tolerance": CROSS_REL_TOL,
                 "polar_vs_eps_cases": len(cross),
             },
-            "derived_bound": "T_s ≤ ln(1 + (c − λ)V^α(0)/b)/(c − λ), c = 2αλmin(β1), b = 2^(1−α)αλmin(β2), V(0) = ½‖ε(0)‖²",
+            "derived_bound": (
+                "T_s ≤ ln(1 + (c − λ)V^α(0)/b)/(c − λ), c = 2αλmin(β1), b = 2^(1−α)αλmin(β2), V(0) = ½‖ε(0)‖²"
+            ),
             "inequality_9_by_AD": inequality_9_sampled(rng),
             "integrated_12_ode_residual": closed_form_derivative_residual(rng),
             "fuzzed_cases": N_FUZZ,
@@ -393,14 +397,17 @@ def theorem4_bound() -> Record:
         corrected=None if verdict == "holds" else "the derived bound is violated; see evidence.bound_violations.",
         headline=(
             f"{len(violations)} violations of (6) (t = 0) in {len(rows)} cases; n = 1 vs closed form {g3(n1_err)}; "
-            f"integration accuracy {g3(max(accuracy, cross_max))}; with t = T_s (the proof's last line) (6) holds for every T"
+            f"integration accuracy {g3(max(accuracy, cross_max))}; with t = T_s (the proof's last line) (6) holds "
+            "for every T"
         ),
         reading=(
             "(6) has e^(2αλ_min(β₁)t)·V^α(0) with a lowercase t beside V^α(0): read as the initial instant t = 0 (the "
-            "value of e^(ct)V^α(t) at t = 0, which integrating (12) from 0 produces), (6) is T_s ≤ ln(1 + V^α(0)/a₂)/(c − λ), "
+            "value of e^(ct)V^α(t) at t = 0, which integrating (12) from 0 produces), (6) is T_s ≤ ln(1 + "
+            "V^α(0)/a₂)/(c − λ), "
             "c = 2αλ_min(β₁): exactly the bound derived here, and it holds. Any fixed t ≥ 0 gives a weaker true bound. "
             "Not adopted: t = T_s, the proof's last line (after (16)), whose e^(cT_s) comes from a slip in (13) "
-            "(integrating (12) gives −V^α(0) on the left, not −e^(cT_s)V^α(0)); with it (6) is satisfied by every T ≥ 0 "
+            "(integrating (12) gives −V^α(0) on the left, not −e^(cT_s)V^α(0)); with it (6) is satisfied by every "
+            "T ≥ 0 "
             "and bounds nothing (evidence.table1.printed_6). The condition c > λ is sufficient, not necessary "
             "(evidence.c_le_lambda_n1): for c ≤ λ the motion still reaches 0 by ln(1 − (λ − c)V^α(0)/b)/(c − λ) "
             "(b = 2^(1−α)αλ_min(β₂)) when (λ − c)V^α(0) < b."

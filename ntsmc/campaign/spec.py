@@ -275,7 +275,8 @@ def _check_keys(path: str, raw: Mapping[str, Any], allowed: Sequence[str]) -> No
 def _parse_pair(path: str, raw: Any, names: tuple[str, str], out: dict[str, Dist]) -> None:
     if not (isinstance(raw, list) and len(raw) == 2):
         raise SpecError(
-            f"{path} must be a list of two entries (joint 1, joint 2), each a number or a distribution table; got {raw!r}"
+            f"{path} must be a list of two entries (joint 1, joint 2), each a number or a distribution table; got "
+            f"{raw!r}"
         )
     for j, (name, item) in enumerate(zip(names, raw)):
         out[name] = parse_dist(f"{path}[{j}]", item, SCENARIO_VARS[name][0])

@@ -111,7 +111,8 @@ class Store:
             spec["samples"] = max(spec["samples"], json.loads(row[0])["samples"])
         self.conn.execute(
             "INSERT INTO campaigns (spec_hash, name, spec, created, updated) VALUES (?, ?, ?, ?, ?) "
-            "ON CONFLICT(spec_hash) DO UPDATE SET name = excluded.name, spec = excluded.spec, updated = excluded.updated",
+            "ON CONFLICT(spec_hash) DO UPDATE SET name = excluded.name, spec = excluded.spec, updated = "
+            "excluded.updated",
             (h, campaign.name, json.dumps(spec), _now(), _now()),
         )
         self.conn.commit()
@@ -140,7 +141,8 @@ class Store:
 
     def start_session(self, spec_hash: str, executor: str, workers: int, pending: int) -> int:
         cur = self.conn.execute(
-            "INSERT INTO sessions (spec_hash, started, executor, workers, pending, completed) VALUES (?, ?, ?, ?, ?, 0)",
+            "INSERT INTO sessions (spec_hash, started, executor, workers, pending, completed) VALUES (?, ?, ?, ?, "
+            "?, 0)",
             (spec_hash, _now(), executor, workers, pending),
         )
         self.conn.commit()

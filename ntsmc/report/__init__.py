@@ -232,7 +232,7 @@ def part_gains(ctx: ReportContext) -> dict[str, Any]:
     from ntsmc.gains import evaluate
 
     out: dict[str, Any] = {}
-    for model, fmi, path in iter_fmus():
+    for model, _fmi, path in iter_fmus():
         if model == "controller":
             out[path.name] = evaluate(read_gain_file(path))
     return {"fmus": out}

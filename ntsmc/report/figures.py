@@ -236,7 +236,10 @@ def phase_portraits(results: Mapping[str, Any], surfaces: Mapping[str, Mapping[s
             ax.set_ylabel(f"ė{j + 1} (rad/s)")
             ax.set_title(f"joint {j + 1}")
         axes[0][0].legend(loc="best")
-    alt = "Phase portraits of the tracking error: ė against e for each joint, both controllers, with the sliding surfaces."
+    alt = (
+        "Phase portraits of the tracking error: ė against e for each joint, both controllers, with the sliding "
+        "surfaces."
+    )
     cap = (
         "Phase portraits (e_j, ė_j), dots at t = 0. ST-NTSMC's surface (3) depends on time and on both joints; "
         "drawn is its limit as e^(−λt) → 0. C-TSMC's surface (52) is drawn exactly."
@@ -345,7 +348,10 @@ def equivalence(diffs: Mapping[str, np.ndarray], t: np.ndarray, tol: float) -> F
         ax.set_ylabel("max |Δq| (rad)")
         ax.legend()
     alt = "Difference between the FMU co-simulations and the Python-side simulation against time, log scale."
-    cap = "max_i |Δq_i| of each FMU co-simulation against the Python-side run; samples where they agree exactly are left out."
+    cap = (
+        "max_i |Δq_i| of each FMU co-simulation against the Python-side run; samples where they agree exactly "
+        "are left out."
+    )
     return to_svg(fig, "equivalence", alt, cap)
 
 
