@@ -51,6 +51,15 @@ LAW_INDEX = LAW_IDS  # the controller FMU's Int32 parameter `law`
 _CTRL_OUTPUTS = ("tau[1]", "tau[2]", "s[1]", "s[2]", "e[1]", "e[2]", "edot[1]", "edot[2]", "z[1]", "z[2]")
 _STATE = ("q[1]", "q[2]", "qdot[1]", "qdot[2]")  # plant outputs = controller measurement inputs
 _TAU = ("tau[1]", "tau[2]")
+# Every input of the controller FMU in value-reference order: the measurement, the external reference
+# (use_external_reference) and the external nominal model M0, h0 = C0 + G0 (use_external_model)
+CONTROLLER_INPUTS = (
+    *_STATE,
+    *(f"{name}[{i}]" for name in ("q_d", "qdot_d", "qddot_d") for i in (1, 2)),
+    *(f"M0[{i},{j}]" for i in (1, 2) for j in (1, 2)),
+    "h0[1]",
+    "h0[2]",
+)
 
 # Orders of the exchange at a communication point (see `cosimulate`).
 COUPLINGS = ("gauss-seidel", "jacobi")

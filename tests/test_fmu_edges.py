@@ -15,27 +15,10 @@ import numpy as np
 import pytest
 
 from ntsmc import gains
-from ntsmc.fmu import LAW_INDEX, Slave, locate
+from ntsmc.fmu import CONTROLLER_INPUTS, LAW_INDEX, Slave, locate
 from verification.conformance import start_values
 
-INPUTS = [
-    "q[1]",
-    "q[2]",
-    "qdot[1]",
-    "qdot[2]",
-    "q_d[1]",
-    "q_d[2]",
-    "qdot_d[1]",
-    "qdot_d[2]",
-    "qddot_d[1]",
-    "qddot_d[2]",
-    "M0[1,1]",
-    "M0[1,2]",
-    "M0[2,1]",
-    "M0[2,2]",
-    "h0[1]",
-    "h0[2]",
-]
+INPUTS = list(CONTROLLER_INPUTS)
 
 # ST-NTSMC with round gains: β₁ = β₂ = 1, α = ½, λ = 1, k₂ = 2; external reference q_d = 0 and model M₀ = I, h₀ = 0
 ST_GAINS = {

@@ -14,6 +14,7 @@ import pytest
 
 from ntsmc import fmu as nfmu
 from ntsmc import native
+from ntsmc.fmu import CONTROLLER_INPUTS
 from ntsmc.models import ArmParams
 from ntsmc.references import SineReference
 from ntsmc.scenarios import paper_scenario
@@ -69,20 +70,7 @@ def test_external_reference_and_model_inputs_reproduce_the_built_in_ones(unzippe
                 assert f.set(["q[1]", "q[2]", "qdot[1]", "qdot[2]"], list(x)) == OK
             assert (
                 b.set(
-                    [
-                        "q_d[1]",
-                        "q_d[2]",
-                        "qdot_d[1]",
-                        "qdot_d[2]",
-                        "qddot_d[1]",
-                        "qddot_d[2]",
-                        "M0[1,1]",
-                        "M0[1,2]",
-                        "M0[2,1]",
-                        "M0[2,2]",
-                        "h0[1]",
-                        "h0[2]",
-                    ],
+                    list(CONTROLLER_INPUTS[4:]),  # the reference and the nominal model
                     [*xd, *vd, *ad, *M.ravel(), *(C + G)],
                 )
                 == OK

@@ -206,3 +206,11 @@ def test_lambda_has_one_spelling() -> None:
     with pytest.raises(ValueError, match="lam is not a gain of st-ntsmc"):
         law_gains("st-ntsmc", {"lam": 3.0})
     assert law_gains("st-ntsmc", {"lambda": 3})["lambda"] == 3.0
+
+
+@pytest.mark.parametrize("fmi", (2, 3))
+def test_the_controller_inputs_are_those_of_the_model_description(fmi: int) -> None:
+    from ntsmc.fmu import CONTROLLER_INPUTS
+
+    variables = _variables("Controller", fmi)
+    assert tuple(n for n, v in variables.items() if v["causality"] == "input") == CONTROLLER_INPUTS

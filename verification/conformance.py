@@ -215,27 +215,10 @@ def fmu_conformance(fmi: int, law: str, rng: np.random.Generator, instances: int
     built so that s changes sign within the step (_sign_change_rates). z is compared after every step with
     the Euler step of ż = −k₂ sign(s_k), s_k from CasADi.
     """
-    from ntsmc.fmu import LAW_INDEX, Slave, locate
+    from ntsmc.fmu import CONTROLLER_INPUTS, LAW_INDEX, Slave, locate
 
     _, lawf = guarded_functions()
-    inputs = [
-        "q[1]",
-        "q[2]",
-        "qdot[1]",
-        "qdot[2]",
-        "q_d[1]",
-        "q_d[2]",
-        "qdot_d[1]",
-        "qdot_d[2]",
-        "qddot_d[1]",
-        "qddot_d[2]",
-        "M0[1,1]",
-        "M0[1,2]",
-        "M0[2,1]",
-        "M0[2,2]",
-        "h0[1]",
-        "h0[2]",
-    ]
+    inputs = list(CONTROLLER_INPUTS)
     outputs = ["tau[1]", "tau[2]", "s[1]", "s[2]", "z[1]", "z[2]"]
     rows: list[dict[str, object]] = []
     for inst in range(instances):
