@@ -134,9 +134,19 @@ def _is_np_number(value: object) -> bool:
 
 
 def _show(value: object) -> str:
-    if isinstance(value, float):
-        return f"{value:.17g}" if float(f"{value:.15g}") != value else f"{value:.15g}"
-    return repr(value) if isinstance(value, (str, bytes, bool)) or value is None else str(value)
+    """A value as the user wrote it: 9.81, not 9.8100000000000005 nor np.float64(9.81)."""
+    import numpy as np
+
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_show(x) for x in value) + "]"
+    if value is None or isinstance(value, (bool, str, bytes)):
+        return repr(value)
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        x = float(value)
+        return f"{x:.17g}" if float(f"{x:.15g}") != x else f"{x:.15g}"
+    return str(value)
 
 
 def _table(*params: Param) -> dict[str, Param]:

@@ -192,7 +192,7 @@ def test_python_arm_and_plant_defaults_are_the_registry_defaults() -> None:
         (True, "k1 must be a number or 2 numbers (one per joint), got True"),
         ("9", "k1 must be a number or 2 numbers (one per joint), got '9'"),
         ([9.0, "8"], "k1[2] must be a number, got '8'"),
-        ([9.0, 8.0, 7.0], "k1 must be a number or 2 numbers (one per joint), got 3: [9.0, 8.0, 7.0]"),
+        ([9.0, 8.0, 7.0], "k1 must be a number or 2 numbers (one per joint), got 3: [9, 8, 7]"),
         ([9.0, -8.0], "k1[2] = -8 is invalid: k1 must be finite and > 0"),
     ],
 )
