@@ -116,7 +116,7 @@ def part_fmus(ctx: ReportContext) -> dict[str, Any]:
 
     from ntsmc.binary import binary_facts, fmi_api
     from ntsmc.build import ensure_built
-    from ntsmc.fmu import info, iter_fmus
+    from ntsmc.fmu import info, iter_fmus, platforms
 
     ensure_built()
     bench = ROOT / "benchmarks" / "results" / "fmu.json"
@@ -129,7 +129,7 @@ def part_fmus(ctx: ReportContext) -> dict[str, Any]:
             "model": model,
             "fmi_version": fi.fmi_version,
             "model_name": fi.model_name,
-            "platforms": [facts.path.split("/")[1]],
+            "platforms": platforms(path),  # every binaries/<platform> the FMU carries (host first)
             "validation": [str(p) for p in validate_fmu(str(path))],
             "glibc_floor": facts.glibc_floor,
             "exported": list(facts.exported),
