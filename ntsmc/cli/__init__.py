@@ -1,24 +1,49 @@
-"""The `ntsmc` command line."""
+"""The `ntsmc` command line: one thin click adapter per module, loaded when its command runs.
+
+A command's module (and what it imports) is loaded only when that command is used, so that a short
+command such as `ntsmc simulate` does not pay for the imports of every other one.
+"""
 
 from __future__ import annotations
 
+import importlib
+
 import click
 
+# command name -> "module:attribute" of its click command, in the order `ntsmc --help` lists them
+COMMANDS = {
+    "reproduce": "ntsmc.cli.sim:reproduce",
+    "simulate": "ntsmc.cli.sim:simulate",
+    "report": "ntsmc.cli.report:report",
+    "campaign": "ntsmc.cli.campaign:campaign",
+    "fmu": "ntsmc.cli.fmu:fmu",
+    "cosim": "ntsmc.cli.fmu:cosim",
+    "ssp": "ntsmc.cli.ssp:ssp",
+    "verify": "ntsmc.cli.verify:verify",
+    "gains": "ntsmc.cli.gains:gains",
+}
+HIDDEN = ("campaign-summary", "campaign-export", "campaign-rerun")  # deprecated, in ntsmc.cli.campaign.DEPRECATED
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+
+class LazyGroup(click.Group):
+    """A group whose subcommands are imported when they are looked up."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return list(COMMANDS)
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name in HIDDEN:
+            from ntsmc.cli.campaign import DEPRECATED
+
+            return DEPRECATED[cmd_name]
+        target = COMMANDS.get(cmd_name)
+        if target is None:
+            return None
+        module, attr = target.split(":")
+        return getattr(importlib.import_module(module), attr)
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="ntsmc")
 def main() -> None:
     """Verified nonsingular terminal sliding-mode controllers (Tran & Kang 2015)."""
-
-
-# Subcommands live beside the code they drive; each module is a thin adapter.
-from ntsmc.cli.campaign import CAMPAIGN_COMMANDS  # noqa: E402
-from ntsmc.cli.fmu import cosim, fmu  # noqa: E402
-from ntsmc.cli.gains import gains  # noqa: E402
-from ntsmc.cli.report import report  # noqa: E402
-from ntsmc.cli.sim import reproduce, simulate  # noqa: E402
-from ntsmc.cli.ssp import ssp  # noqa: E402
-from ntsmc.cli.verify import verify  # noqa: E402
-
-for _cmd in (reproduce, simulate, report, *CAMPAIGN_COMMANDS, fmu, cosim, ssp, verify, gains):
-    main.add_command(_cmd)

@@ -343,9 +343,9 @@ def _deprecated(old: str, new: click.Command) -> click.Command:
     return click.Command(old, callback=callback, params=new.params, help=new.help, hidden=True)
 
 
-CAMPAIGN_COMMANDS = (
-    campaign,
-    _deprecated("campaign-summary", campaign_summary),
-    _deprecated("campaign-export", campaign_export),
-    _deprecated("campaign-rerun", campaign_rerun),
-)
+# The previous release's top-level spellings (ntsmc.cli resolves them here)
+DEPRECATED = {
+    "campaign-summary": _deprecated("campaign-summary", campaign_summary),
+    "campaign-export": _deprecated("campaign-export", campaign_export),
+    "campaign-rerun": _deprecated("campaign-rerun", campaign_rerun),
+}
