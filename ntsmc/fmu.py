@@ -135,20 +135,11 @@ def missing_platforms(path: str | Path) -> dict[str, str]:
 
 
 def _copy_atomically(src: Path, dest: Path) -> Path:
-    """Copy src to dest through a temporary file in dest's directory and os.replace, mode 0666 & ~umask."""
-    import os
+    """Copy src to dest through ntsmc.atomic (a temporary file beside dest, then a rename; mode 0666 & ~umask)."""
+    from ntsmc.atomic import atomic_path
 
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
-    try:
-        with os.fdopen(fd, "wb") as out, open(src, "rb") as inp:
-            shutil.copyfileobj(inp, out)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, dest)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(dest) as tmp:
+        shutil.copyfile(src, tmp)
     return dest
 
 

@@ -15,6 +15,7 @@ from typing import Callable
 
 import numpy as np
 
+from ntsmc.atomic import atomic_path, write_text
 from ntsmc.fmt import num
 from ntsmc.metrics import RMS_WINDOW_START, SETTLE_TOL, joint_metrics
 from ntsmc.scenarios import Engine, Scenario, paper_scenario, run
@@ -110,7 +111,8 @@ def _plot(results: dict[str, SimulationResult], out_dir: Path) -> list[Path]:
         fig.suptitle(title)
         for ext in ("png", "svg"):
             path = out_dir / f"{key}.{ext}"
-            fig.savefig(path, dpi=120)
+            with atomic_path(path) as tmp:
+                fig.savefig(tmp, dpi=120, format=ext)
             files.append(path)
         plt.close(fig)
     return files
@@ -176,9 +178,9 @@ def reproduce(
         files.append(res.to_npz(out / f"{name}.npz"))
     metrics = {name: joint_metrics(res) for name, res in results.items()}
     claims = compare_claims(metrics)
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    (out / "claims.json").write_text(json.dumps(claims, indent=2) + "\n")
-    (out / "metrics.md").write_text(_markdown(scenario, metrics, claims, engine))
+    write_text(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
+    write_text(out / "claims.json", json.dumps(claims, indent=2) + "\n")
+    write_text(out / "metrics.md", _markdown(scenario, metrics, claims, engine))
     files += [out / "metrics.json", out / "claims.json", out / "metrics.md"]
     files += _plot(results, out)
     return Reproduction(results=results, metrics=metrics, claims=claims, files=files)

@@ -100,10 +100,12 @@ class SimulationResult:
         """Write every array (and the metadata as JSON) to a compressed NPZ file."""
         import json
 
+        from ntsmc.atomic import atomic_path
+
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {name: getattr(self, name) for name in CSV_COLUMNS}
-        np.savez_compressed(path, meta=np.array(json.dumps(self.meta, default=str)), **arrays)
+        with atomic_path(path) as tmp:
+            np.savez_compressed(tmp, meta=np.array(json.dumps(self.meta, default=str)), **arrays)
         return path
 
     @classmethod

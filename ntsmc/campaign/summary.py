@@ -9,7 +9,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ntsmc.atomic import write_text
+from ntsmc.atomic import atomic_path, write_text
 from ntsmc.campaign.runs import SUMMARY_METRICS, execute_with_result
 from ntsmc.campaign.spec import SCENARIO_VARS, SPEC_ARM_KEYS, Campaign, Criteria
 from ntsmc.campaign.store import Store
@@ -221,8 +221,8 @@ def summarize(
             summary["figures"] = _plots(camp, rows, varying, out)
         jpath, mpath = out / "summary.json", out / "summary.md"
         summary["files"] += [str(jpath), str(mpath)]
-        jpath.write_text(json.dumps(summary, indent=2, allow_nan=False, default=_json_default) + "\n")
-        mpath.write_text(summary_markdown(summary))
+        write_text(jpath, json.dumps(summary, indent=2, allow_nan=False, default=_json_default) + "\n")
+        write_text(mpath, summary_markdown(summary))
     return summary
 
 
@@ -329,7 +329,8 @@ def _plots(camp: Campaign, rows: list[dict[str, Any]], varying: list[str], out: 
     fig.suptitle(f"{camp.name}: distributions over {len(rows)} runs")
     fig.tight_layout()
     path = out / "distributions.png"
-    fig.savefig(path, dpi=120)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
     plt.close(fig)
     figs.append(str(path))
     # severity against each varying input, failures marked
@@ -364,7 +365,8 @@ def _plots(camp: Campaign, rows: list[dict[str, Any]], varying: list[str], out: 
         fig.suptitle(f"{camp.name}: severity vs inputs (x = failed)")
         fig.tight_layout()
         path = out / "inputs.png"
-        fig.savefig(path, dpi=120)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=120, format="png")
         plt.close(fig)
         figs.append(str(path))
     return figs
