@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 
 from ntsmc.simulate import SimulationResult
 
-RMS_WINDOW_START = 2.0  # s: the paper's transients are over by then; the issue fixes this window
+RMS_WINDOW_START = 2.0  # s: the paper's transients are over by then; the steady-state metrics start here
 SETTLE_TOL = 1e-3  # rad: settling tolerance of `ntsmc reproduce`
 REACH_TOL = 1e-2  # units of s: |s| band that counts as "reached" the surface
 

@@ -14,7 +14,7 @@ from ntsmc.laws import LAW_NAMES
 from ntsmc.scenarios import mismatch_scenario, paper_scenario, run
 from ntsmc.simulate import CSV_COLUMNS, SimulationResult
 
-# Issue 3, item 8: the co-simulated loop reproduces the Python oracle to this
+# Requirement: the co-simulated loop reproduces the Python oracle to this
 # accuracy over the 10 s paper scenario (rad).
 LOOP_Q_TOL = 1e-9
 

@@ -1,4 +1,4 @@
-"""Memory safety of the FMU sources (issue 5, item 4).
+"""Memory safety of the FMU sources.
 
 Three checks, each for the controller and the plant, FMI 2.0 and FMI 3.0:
 
@@ -36,7 +36,7 @@ from ntsmc.build import ensure_built, fmi_include_dir
 REPO = Path(__file__).resolve().parents[1]
 SRC = REPO / "fmu_src"
 DRIVER = SRC / "tests" / "fmi_cycle.c"
-CYCLES = 10_000  # the issue's loop length
+CYCLES = 10_000  # instantiate/step/free cycles the requirement asks for
 MODELS = {"controller": "Controller", "plant": "Plant"}
 CASES = [(m, v) for m in MODELS for v in (2, 3)]
 

@@ -1,6 +1,6 @@
 """Closed-loop and equivalence properties, fuzzed by hypothesis.
 
-Closed loop (issue 5, item 1): from initial states in a box around the
+Closed loop: from initial states in a box around the
 reference, with gains the gain checker (ntsmc.gains) passes and perturbations
 inside the bounds those gains are certified for, ST-NTSMC drives the tracking
 error into a ball whose radius and entry time are derived below, without NaN,
@@ -152,7 +152,7 @@ def _in(lo_hi: tuple[float, float]) -> st.SearchStrategy[float]:
     return st.floats(*lo_hi, allow_nan=False, allow_infinity=False)
 
 
-# Offsets reach ±π in q and ±5 rad/s in q̇ (the issue's box); mixing in
+# Offsets reach ±π in q and ±5 rad/s in q̇ (the required box); mixing in
 # tiny magnitudes lets hypothesis probe the neighbourhood of ε = 0, where the
 # first sample's torque grows like ‖ε(0)‖^(−2α) (see the exclusion in _admissible).
 _offset_q = st.one_of(

@@ -21,7 +21,7 @@ SEED = 20150186
 N_SURFACE = 10_000  # points for s and A through ntsmc.native
 N_FMU = 1000  # points per FMU instance; 2 instances × 5 laws × 2 FMI versions = 20,000 points
 # The C and the CasADi evaluations differ in operation order: a few ulps of the summed term sizes,
-# times cond(M0) ≤ 1e2 for u. 1e-10 (the figure) holds everywhere, the guard region included,
+# times cond(M0) ≤ 1e2 for u. 1e-10 (the required figure) holds everywhere, the guard region included,
 # because residuals are measured against the summed sizes of the terms, which do not cancel.
 REL_TOL = 1e-10
 SIGN_SKIP_REL = 1e-12  # a point whose s_i is within this (relative) of 0 can switch sign(s) between C and CasADi

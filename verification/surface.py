@@ -11,7 +11,7 @@ from verification.record import Record, g3
 from verification.symbolic import Array, batch, function, printed_A_21, printed_A_terms, surface_sx
 
 SEED = 20150181  # fixed seed of every random sample in this module (paper: Article ID 181737)
-N_RANDOM = 1000  # random points per dimension n (the issue asks for >= 1000)
+N_RANDOM = 1000  # random points per dimension n (at least 1000 are required)
 DIMS = (1, 2, 3)
 # Two float64 evaluations of the same derivative in different operation orders
 # differ by a few ulps of the largest term; 1e-12 of the summed term sizes leaves

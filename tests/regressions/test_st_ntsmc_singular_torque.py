@@ -1,4 +1,4 @@
-"""Counterexamples hypothesis found to the closed-loop property over the full box of issue 5.
+"""Counterexamples hypothesis found to the closed-loop property over the full box of initial states.
 
 Both are properties of the law (3)/(28)-(30) with Table 1's gains sampled at
 Ts = 1e-4 s, not of the code (the C core and the Python oracle agree on them
