@@ -24,7 +24,7 @@ EXACT = 1e-12  # hand-derived values: a few roundings of O(1)..O(1e3) numbers
 # the same formula but numpy's BLAS (dot, matvec) fuses multiply-adds, so single
 # operations differ by an ulp; 1e-12 leaves ~4 decades of room for cancellation.
 POINTWISE_REL = 1e-12
-# The project's equivalence tolerance for the closed loop (FMU issue, item 8).
+# The project's equivalence tolerance for the closed loop (the FMUs and the native engine against the oracle).
 LOOP_Q_TOL = 1e-9  # rad
 
 SQRT6 = math.sqrt(6.0)
