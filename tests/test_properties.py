@@ -8,7 +8,7 @@ and with the torque of the sliding phase under a limit derived from the arm's
 inverse dynamics. The same check runs on the native engine (many examples),
 the Python oracle and the FMU co-simulation (a few each: they are slower).
 
-Equivalence (item 2): the Python laws, the C core and the controller FMU give
+Equivalence: the Python laws, the C core and the controller FMU give
 the same outputs for the same inputs, at fuzzed points that include ε = 0,
 values below the guard, huge and tiny values; and the closed loops of the two
 engines agree within a tolerance measured from the loop's own sensitivity to
