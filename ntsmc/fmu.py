@@ -28,7 +28,7 @@ import time
 import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterator, Mapping, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -689,6 +689,25 @@ def coupling_delay_effect(
     return out
 
 
+def _wiring(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray) -> tuple[Any, ...]:
+    """What both coupling loops call through: the value references, the raw FMI functions and the row addresses.
+
+    Returns (c_in, c_out, p_in, p_out, cc, c_set, c_get, c_step, pc, p_set, p_get, p_step, n2, n4, ny,
+    x0, y0, xs, ys): the controller's inputs q, q̇ and its outputs, the plant's input τ and outputs q, q̇;
+    each FMU's instance and its set/get/doStep; the counts 2, 4 and Y's width; the base addresses and
+    row strides of X (plant state) and Y (controller outputs).
+    """
+    c_in, _ = ctrl.vrs(_STATE)  # controller inputs q[1], q[2], qdot[1], qdot[2]
+    c_out, _ = ctrl.vrs(_CTRL_OUTPUTS)
+    p_in, _ = plant.vrs(_TAU)
+    p_out, _ = plant.vrs(_STATE)
+    cc, c_set, c_get, c_step = ctrl.raw()
+    pc, p_set, p_get, p_step = plant.raw()
+    n2, n4, ny = ct.c_size_t(2), ct.c_size_t(4), ct.c_size_t(Y.shape[1])
+    x0, y0, xs, ys = X.ctypes.data, Y.ctypes.data, X.strides[0], Y.strides[0]
+    return c_in, c_out, p_in, p_out, cc, c_set, c_get, c_step, pc, p_set, p_get, p_step, n2, n4, ny, x0, y0, xs, ys
+
+
 def _loop(
     ctrl: Slave,
     plant: Slave,
@@ -715,14 +734,9 @@ def _loop(
         hk = [Ts] * K
     if coupling == "jacobi":
         return _loop_jacobi(ctrl, plant, X, Y, K, progress, tk, hk)
-    c_in, _ = ctrl.vrs(_STATE)  # controller inputs q[1], q[2], qdot[1], qdot[2]
-    c_out, _ = ctrl.vrs(_CTRL_OUTPUTS)
-    p_in, _ = plant.vrs(_TAU)
-    p_out, _ = plant.vrs(_STATE)
-    cc, c_set, c_get, c_step = ctrl.raw()
-    pc, p_set, p_get, p_step = plant.raw()
-    n2, n4, ny = ct.c_size_t(2), ct.c_size_t(4), ct.c_size_t(Y.shape[1])
-    x0, y0, xs, ys = X.ctypes.data, Y.ctypes.data, X.strides[0], Y.strides[0]
+    (c_in, c_out, p_in, p_out, cc, c_set, c_get, c_step, pc, p_set, p_get, p_step, n2, n4, ny, x0, y0, xs, ys) = (
+        _wiring(ctrl, plant, X, Y)
+    )
     xk, yk, xn = ct.c_void_p(x0), ct.c_void_p(y0), ct.c_void_p(x0 + xs)  # rows k, k and k + 1
     chunk = 1000 if progress is not None else K + 1
     fmi2 = ctrl.fmi == 2
@@ -785,14 +799,9 @@ def _loop_jacobi(
     (from the measurement of t_k−1 for k ≥ 1), and its s, e, ė read after;
     row k of X the plant state.
     """
-    c_in, _ = ctrl.vrs(_STATE)
-    c_out, _ = ctrl.vrs(_CTRL_OUTPUTS)
-    p_in, _ = plant.vrs(_TAU)
-    p_out, _ = plant.vrs(_STATE)
-    cc, c_set, c_get, c_step = ctrl.raw()
-    pc, p_set, p_get, p_step = plant.raw()
-    n2, n4, ny = ct.c_size_t(2), ct.c_size_t(4), ct.c_size_t(Y.shape[1])
-    x0, y0, xs, ys = X.ctypes.data, Y.ctypes.data, X.strides[0], Y.strides[0]
+    (c_in, c_out, p_in, p_out, cc, c_set, c_get, c_step, pc, p_set, p_get, p_step, n2, n4, ny, x0, y0, xs, ys) = (
+        _wiring(ctrl, plant, X, Y)
+    )
     xk, yk = ct.c_void_p(x0), ct.c_void_p(y0)
     W = np.empty_like(Y)  # the outputs read once q(t_k) is set: s, e, edot of the state at t_k
     w0, ws = W.ctypes.data, W.strides[0]

@@ -289,6 +289,16 @@ def summary_markdown(s: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _save_png(fig: Any, path: Path) -> str:
+    """Write a matplotlib figure as PNG atomically, close it, and return its path."""
+    import matplotlib.pyplot as plt
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+    plt.close(fig)
+    return str(path)
+
+
 def _plots(camp: Campaign, rows: list[dict[str, Any]], varying: list[str], out: Path) -> list[str]:
     import matplotlib
 
@@ -328,11 +338,7 @@ def _plots(camp: Campaign, rows: list[dict[str, Any]], varying: list[str], out: 
     axes[0][0].legend(fontsize=8)
     fig.suptitle(f"{camp.name}: distributions over {len(rows)} runs")
     fig.tight_layout()
-    path = out / "distributions.png"
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=120, format="png")
-    plt.close(fig)
-    figs.append(str(path))
+    figs.append(_save_png(fig, out / "distributions.png"))
     # severity against each varying input, failures marked
     if varying:
         ncol = min(3, len(varying))
@@ -364,11 +370,7 @@ def _plots(camp: Campaign, rows: list[dict[str, Any]], varying: list[str], out: 
         axes[0][0].legend(fontsize=8)
         fig.suptitle(f"{camp.name}: severity vs inputs (x = failed)")
         fig.tight_layout()
-        path = out / "inputs.png"
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=120, format="png")
-        plt.close(fig)
-        figs.append(str(path))
+        figs.append(_save_png(fig, out / "inputs.png"))
     return figs
 
 
