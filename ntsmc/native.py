@@ -459,7 +459,6 @@ def reference_eval(r: SineReference, t: float) -> tuple[Array, Array, Array]:
 
 
 _OUT_KEYS = ("t", "q", "qdot", "e", "edot", "s", "u", "z")
-_OUT_COLS = 1 + N * (len(_OUT_KEYS) - 1)  # doubles per row of one closed-loop result
 
 
 class _ResultMemory:
@@ -484,8 +483,14 @@ class _ResultMemory:
 
     def views(self, rows: int) -> tuple[Array, dict[str, Array]]:
         """(token, arrays) of a result of `rows` rows (uninitialised): t (rows,), the others (rows, N),
-        in the order of _OUT_KEYS, all views of the 1-d `token`."""
-        size = rows * _OUT_COLS
+        in the order of _OUT_KEYS, all views of the 1-d `token`.
+
+        Every array starts on a 64-byte boundary (a cache line): packed end to end, a (rows, 2) array
+        would start 8 bytes into a 16-byte row whenever rows is odd, and a quarter of its rows would
+        straddle two cache lines, which slows the C loop's stores by a few per cent.
+        """
+        t_len, a_len = _aligned(rows), _aligned(rows * N)
+        size = t_len + a_len * (len(_OUT_KEYS) - 1) + _ALIGN
         with self._lock:
             free = [i for i, (_, user) in enumerate(self._blocks) if user() is None]
             slot = next((i for i in free if self._blocks[i][0].size == size), None)
@@ -499,10 +504,20 @@ class _ResultMemory:
             token = np.frombuffer(memoryview(mem), dtype=np.float64)
             if slot is not None:  # else every block is in use: this one lives and dies with its result
                 self._blocks[slot] = (mem, weakref.ref(token))
-        out = {"t": token[:rows]}
+        start = (-token.ctypes.data % (8 * _ALIGN)) // 8  # numpy's blocks are 8-byte aligned at least
+        out = {"t": token[start : start + rows]}
         for j, key in enumerate(_OUT_KEYS[1:]):
-            out[key] = token[rows * (1 + N * j) : rows * (1 + N * (j + 1))].reshape(rows, N)
+            lo = start + t_len + a_len * j
+            out[key] = token[lo : lo + rows * N].reshape(rows, N)
         return token, out
+
+
+_ALIGN = 8  # doubles in a 64-byte cache line
+
+
+def _aligned(count: int) -> int:
+    """count rounded up to a whole number of cache lines of doubles."""
+    return -(-count // _ALIGN) * _ALIGN
 
 
 def _dead() -> None:

@@ -580,3 +580,11 @@ class TestResultMemory:
         out = self._run(steps=10)
         assert out["t"].shape == (11,) and all(out[k].shape == (11, 2) for k in out if k != "t")
         assert all(v.flags.c_contiguous and v.flags.writeable and v.dtype == np.float64 for v in out.values())
+
+    @pytest.mark.parametrize("steps", [10, 11, 2000])
+    def test_every_array_starts_on_a_cache_line(self, steps: int) -> None:
+        # packed end to end, a (rows, 2) array starts 8 bytes into a row when rows is odd, and a quarter of its
+        # rows straddle two cache lines: the C loop's stores measurably slow down
+        out = self._run(steps=steps)
+        assert all(v.__array_interface__["data"][0] % 64 == 0 for v in out.values())
+        assert not any(np.shares_memory(out[a], out[b]) for a in out for b in out if a != b)
