@@ -3,17 +3,23 @@ directory, so that the current code and the previous one are timed in one run un
 
     core_sources(rev, dest)   fmu_src/core of `rev` (git show), for a C harness
     tree(rev, dest)           the whole tree of `rev` (git archive), for its CLI or its FMUs
+    CommandRounds             whole commands of the current and a baseline tree, taking turns
 """
 
 from __future__ import annotations
 
 import os
+import platform
 import re
 import shutil
+import statistics
 import subprocess
+import sys
 import tarfile
 import tempfile
+import time
 from pathlib import Path
+from typing import Any, Callable
 
 ROOT = Path(__file__).resolve().parent.parent
 # The default baseline: the last commit before the C core computed each libm value once per state, the
@@ -106,3 +112,133 @@ def compile_harness(harness: Path, core_dir: Path, exe: Path, opt: str = "-O2") 
         check=True,
     )
     return exe
+
+
+# ---- whole commands, current and baseline tree, taking turns ----------------------------------------------------
+
+
+def tree_env(tree_root: Path | None) -> dict[str, str]:
+    """The environment of a command of the current tree (None) or of another one (its package first on the path,
+    before the editable install)."""
+    env = dict(os.environ)
+    if tree_root is not None:
+        env["PYTHONPATH"] = str(tree_root) + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+def prepare_baseline(rev: str, work: Path) -> Path:
+    """The tree of `rev` extracted under work, its C core and FMUs built and its modules compiled (outside timing)."""
+    base = tree(rev, work / "baseline")
+    print(f"building the baseline {rev[:10]} in {base} ...", flush=True)
+    env = tree_env(base)
+    subprocess.run([sys.executable, "-m", "ntsmc.build"], env=env, cwd=base, check=True, capture_output=True)
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(base)], check=True, capture_output=True)
+    return base
+
+
+def cpu_children() -> float:
+    """User + system CPU seconds of the finished child processes and theirs (0 where the system has no count)."""
+    try:
+        import resource
+    except ImportError:  # not POSIX
+        return 0.0
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def timed(argv: list[str], env: dict[str, str], cwd: Path) -> tuple[float, float]:
+    """(wall s, CPU s) of one run of the command; SystemExit with its stderr if it fails."""
+    c0, t0 = cpu_children(), time.perf_counter()
+    proc = subprocess.run(argv, env=env, cwd=cwd, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise SystemExit(f"{' '.join(argv)} failed ({proc.returncode}):\n{proc.stderr[-3000:]}")
+    return wall, cpu_children() - c0
+
+
+class CommandRounds:
+    """Rounds in which each command (current tree, baseline tree) runs once in turn, so that their ratio compares
+    runs made under the same machine load: wall and CPU seconds per command, and per round the seconds of the
+    items (checks, report parts) that `items(key)` reads from that run's output."""
+
+    def __init__(
+        self, cmds: dict[str, tuple[list[str], dict[str, str]]], cwd: Path, items: Callable[[str], dict[str, float]]
+    ) -> None:
+        self.cmds, self.cwd, self.items = cmds, cwd, items
+        self.walls: dict[str, list[float]] = {k: [] for k in cmds}
+        self.cpus: dict[str, list[float]] = {k: [] for k in cmds}
+        self.per_item: dict[str, dict[str, list[float]]] = {k: {} for k in cmds}
+        self.load_before_after: list[list[float]] = []
+
+    def run(self, rounds: int) -> CommandRounds:
+        self.load_before_after = [load_average()]
+        for r in range(rounds):
+            for k, (argv, env) in self.cmds.items():
+                wall, cpu = timed(argv, env, self.cwd)
+                self.walls[k].append(wall)
+                self.cpus[k].append(cpu)
+                for name, seconds in self.items(k).items():
+                    self.per_item[k].setdefault(name, []).append(seconds)
+            print(
+                f"round {r + 1}/{rounds}: "
+                + ", ".join(f"{k} {self.walls[k][-1]:.1f} s ({self.cpus[k][-1]:.1f} s CPU)" for k in self.walls)
+                + f"; load {load_average()}",
+                flush=True,
+            )
+        self.load_before_after.append(load_average())
+        return self
+
+    def result(self, what: str, target_s: float, label: str, items_key: str) -> dict[str, Any]:
+        """The JSON record: medians, every round, per-item medians, the target, and the report's headline rows
+        (`label`: how the report names the command)."""
+        med = {k: statistics.median(v) for k, v in self.walls.items()}
+        med_cpu = {k: statistics.median(v) for k, v in self.cpus.items()}
+        load = self.load_before_after[0]
+        load_text = f"load {load[0]:g}" if load else "load not known"
+        return {
+            "what": what,
+            "machine": f"{platform.machine()}, {os.cpu_count()} cores, CPython {platform.python_version()}",
+            "load_average_before_after": self.load_before_after,
+            "rounds": len(self.walls["current"]),
+            "wall_s_median": med["current"],
+            "cpu_s_median": med_cpu["current"],
+            "wall_s_all": self.walls,
+            "cpu_s_all": self.cpus,
+            items_key: {k: {c: statistics.median(v) for c, v in per.items()} for k, per in self.per_item.items()},
+            "target_s": target_s,
+            "meets_target": med["current"] <= target_s,
+            "baseline": None,
+            "headline": [
+                {"what": f"{label} (wall, {load_text})", "measured": med["current"], "unit": "s", "target": target_s},
+                {"what": f"{label} (CPU, workers included)", "measured": med_cpu["current"], "unit": "s"},
+            ],
+        }
+
+    def baseline_record(self, rev: str, commit: str) -> dict[str, Any]:
+        """The baseline's medians and the current / baseline ratios."""
+        med = {k: statistics.median(v) for k, v in self.walls.items()}
+        med_cpu = {k: statistics.median(v) for k, v in self.cpus.items()}
+        return {
+            "rev": rev,
+            "commit": commit,
+            "wall_s_median": med["baseline"],
+            "cpu_s_median": med_cpu["baseline"],
+            "ratio_wall_current_over_baseline": med["current"] / med["baseline"],
+            "ratio_cpu_current_over_baseline": med_cpu["current"] / med_cpu["baseline"],
+        }
+
+    def print_tables(self, command: str, target_text: str, item: str) -> None:
+        """Markdown tables: the commands' medians, then the items' medians per command."""
+        med = {k: statistics.median(v) for k, v in self.walls.items()}
+        med_cpu = {k: statistics.median(v) for k, v in self.cpus.items()}
+        print()
+        print(f"| `{command}` (median of {len(self.walls['current'])}) | wall s | CPU s | target |")
+        print("|---|---|---|---|")
+        for k in self.walls:
+            print(f"| {k} | {med[k]:.1f} | {med_cpu[k]:.1f} | {target_text if k == 'current' else ''} |")
+        print(f"load average before / after: {self.load_before_after[0]} / {self.load_before_after[-1]}")
+        print(f"\n| {item} | " + " | ".join(f"{k} median s" for k in self.per_item) + " |")
+        print("|---|" + "---|" * len(self.per_item))
+        for c in self.per_item["current"]:
+            cells = " | ".join(f"{statistics.median(self.per_item[k].get(c, [0.0])):.2f}" for k in self.per_item)
+            print(f"| {c} | {cells} |")

@@ -19,11 +19,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import re
 import shutil
-import statistics
 import sys
 import tempfile
 import xml.etree.ElementTree as ET
@@ -31,8 +28,8 @@ from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baseline import ROOT, load_average, resolve  # noqa: E402
-from bench_verify import VERIFY_BASELINE, compare_records, prepare_baseline, timed, tree_env  # noqa: E402
+from baseline import ROOT, CommandRounds, prepare_baseline, resolve, tree_env  # noqa: E402
+from bench_verify import VERIFY_BASELINE, compare_records  # noqa: E402
 
 TARGET_S = 25.0
 
@@ -82,15 +79,6 @@ def compare_reports(cur: Path, base: Path) -> dict[str, Any]:
     }
 
 
-def headline(result: dict[str, Any]) -> list[dict[str, Any]]:
-    """The rows the report's benchmark section shows: the wall time against the target, and the CPU time."""
-    load = result["load_average_before_after"][0]
-    load_text = f"load {load[0]:g}" if load else "load not known"
-    wall = {"what": f"ntsmc report after set-up (wall, {load_text})", "measured": result["wall_s_median"], "unit": "s"}
-    cpu = {"what": "ntsmc report after set-up (CPU, workers included)", "measured": result["cpu_s_median"], "unit": "s"}
-    return [{**wall, "target": TARGET_S}, cpu]
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rounds", type=int, default=3, help="rounds; each runs every command once (medians reported)")
@@ -108,63 +96,27 @@ def main() -> None:
             k: ([sys.executable, "-m", "ntsmc", "report", "--out", str(work / f"out-{k}")], tree_env(root))
             for k, root in trees.items()
         }
-        load_before = load_average()
-        walls: dict[str, list[float]] = {k: [] for k in cmds}
-        cpus: dict[str, list[float]] = {k: [] for k in cmds}
-        per_part: dict[str, dict[str, list[float]]] = {k: {} for k in cmds}
-        for r in range(args.rounds):
-            for k, (argv, env) in cmds.items():
-                wall, cpu = timed(argv, env, work)
-                walls[k].append(wall)
-                cpus[k].append(cpu)
-                rep = json.loads((work / f"out-{k}" / "report.json").read_text())
-                for name, part in rep["parts"].items():
-                    per_part[k].setdefault(name, []).append(float(part["seconds"]))
-            print(
-                f"round {r + 1}/{args.rounds}: "
-                + ", ".join(f"{k} {walls[k][-1]:.1f} s ({cpus[k][-1]:.1f} s CPU)" for k in walls)
-                + f"; load {load_average()}",
-                flush=True,
-            )
-        load_after = load_average()
+
+        def parts(k: str) -> dict[str, float]:
+            rep = json.loads((work / f"out-{k}" / "report.json").read_text())
+            return {name: float(part["seconds"]) for name, part in rep["parts"].items()}
+
+        bench = CommandRounds(cmds, work, parts).run(args.rounds)
         checks = compare_reports(work / "out-current", work / "out-baseline") if rev is not None else None
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    med = {k: statistics.median(v) for k, v in walls.items()}
-    med_cpu = {k: statistics.median(v) for k, v in cpus.items()}
-    result: dict[str, Any] = {
-        "what": "ntsmc report --out DIR after set-up (environment and FMUs built; a new process per round)",
-        "machine": f"{platform.machine()}, {os.cpu_count()} cores, CPython {platform.python_version()}",
-        "load_average_before_after": [load_before, load_after],
-        "rounds": args.rounds,
-        "wall_s_median": med["current"],
-        "cpu_s_median": med_cpu["current"],
-        "wall_s_all": walls,
-        "cpu_s_all": cpus,
-        "per_part_s_median": {k: {p: statistics.median(v) for p, v in parts.items()} for k, parts in per_part.items()},
-        "target_s": TARGET_S,
-        "meets_target": med["current"] <= TARGET_S,
-        "baseline": None,
-    }
-    result["headline"] = headline(result)
+    result = bench.result(
+        "ntsmc report --out DIR after set-up (environment and FMUs built; a new process per round)",
+        TARGET_S,
+        "ntsmc report after set-up",
+        "per_part_s_median",
+    )
     if rev is not None:
-        result["baseline"] = {
-            "rev": args.baseline,
-            "commit": rev,
-            "wall_s_median": med["baseline"],
-            "cpu_s_median": med_cpu["baseline"],
-            "ratio_wall_current_over_baseline": med["current"] / med["baseline"],
-            "ratio_cpu_current_over_baseline": med_cpu["current"] / med_cpu["baseline"],
-            "checks": checks,
-        }
+        result["baseline"] = {**bench.baseline_record(args.baseline, rev), "checks": checks}
     dest = ROOT / "benchmarks" / "results" / "report.json"
     dest.parent.mkdir(parents=True, exist_ok=True)
     dest.write_text(json.dumps(result, indent=2) + "\n")
-    print()
-    print(f"| `ntsmc report` (median of {args.rounds}) | wall s | CPU s | target |")
-    print("|---|---|---|---|")
-    for k in walls:
-        print(f"| {k} | {med[k]:.1f} | {med_cpu[k]:.1f} | {'≤ 25' if k == 'current' else ''} |")
+    bench.print_tables("ntsmc report", "≤ 25", "part")
     if rev is not None:
         b = result["baseline"]
         print(
@@ -172,12 +124,6 @@ def main() -> None:
             f"CPU {b['ratio_cpu_current_over_baseline']:.2f}"
         )
         print(f"checks: {json.dumps(checks)}")
-    print(f"load average before / after: {load_before} / {load_after}")
-    print("\n| part | " + " | ".join(f"{k} median s" for k in per_part) + " |")
-    print("|---|" + "---|" * len(per_part))
-    for p in per_part["current"]:
-        cells = " | ".join(f"{statistics.median(per_part[k].get(p, [0.0])):.2f}" for k in per_part)
-        print(f"| {p} | {cells} |")
     print(f"wrote {dest.relative_to(ROOT)}")
 
 

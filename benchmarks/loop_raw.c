@@ -8,7 +8,10 @@
  * Prints one JSON object: ns per controller step for each repeat, wall clock and
  * CPU time of this process (on a shared machine the CPU time leaves out the time
  * spent waiting for a core), and the final q (to check that both builds compute
- * the same trajectory). */
+ * the same trajectory). One untimed run comes first: the first run of a process
+ * pays for the lazy binding of libm, cold caches and branch predictors, and was
+ * 10-40 % slower than the ones after it; the figures are those of a loop that
+ * runs again and again, as in a campaign. */
 #define _POSIX_C_SOURCE 199309L
 
 #include <stdio.h>
@@ -57,6 +60,10 @@ int main(int argc, char **argv)
     c.qdot0[0] = c.qdot0[1] = 0.0;
     c.Ts = 1e-4;
     c.n_sub = 1;
+    if (ntsmc_closed_loop(&c, steps < 20000 ? steps : 20000, t, buf, buf + NTSMC_N * rows, buf + 2 * NTSMC_N * rows,
+                          buf + 3 * NTSMC_N * rows, buf + 4 * NTSMC_N * rows, buf + 5 * NTSMC_N * rows,
+                          buf + 6 * NTSMC_N * rows) != 0)
+        return 4; /* the untimed warm-up */
     for (r = 0; r < repeats; r++) {
         const size_t R = NTSMC_N * rows;
         const double t0 = now_ns(CLOCK_MONOTONIC), c0 = now_ns(CLOCK_PROCESS_CPUTIME_ID);
