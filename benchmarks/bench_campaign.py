@@ -8,9 +8,10 @@ core, metrics, SQLite commits -- side by side in one run, in interleaved repetit
 * 1 worker (the campaign's own process) and a 2-process local pool;
 * Dask LocalClusters of 1 and of 2 worker processes (one thread each; workers set up once, as always);
 * the previous code (--baseline REV, default the commit before runs were batched per task) with a
-  2-process pool and a 2-worker Dask cluster, in a subprocess on the same C core library (NTSMC_CORE_LIB),
-  so that the ratio is that of the campaign machinery alone (--baseline-core own: on its own C core,
-  built from its tree, for the ratio of the whole code). Its rows must equal the current ones.
+  2-process pool and a 2-worker Dask cluster, in a subprocess on its own C core, built from its tree, so
+  that the ratio is that of the whole code (--baseline-core current: on the current C core library
+  through NTSMC_CORE_LIB, for the ratio of the campaign machinery alone, where the C interface is the
+  same). Its rows must equal the current ones.
 
 Medians of the repetitions. The machine may be shared: the load average before and after is recorded,
 and beside the wall-clock figures the CPU time of every process of a campaign (this process with the
@@ -331,9 +332,10 @@ def main() -> None:
     ap.add_argument(
         "--baseline-core",
         choices=("current", "own"),
-        default="current",
-        help="the C core the previous code runs on: the current build's (the ratio is the campaign code's "
-        "alone; needs the same C interface) or its own, built from its tree (the ratio is the whole code's)",
+        default="own",
+        help="the C core the previous code runs on: its own, built from its tree (the ratio is the whole "
+        "code's; the default, as the C interface has changed since the default baseline) or the current "
+        "build's (the ratio is the campaign code's alone; needs the same C interface)",
     )
     ap.add_argument("--as-baseline", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--scheduler", default=None, help=argparse.SUPPRESS)
