@@ -28,13 +28,12 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baseline import DEFAULT, ROOT, load_average, resolve, tree  # noqa: E402
+from baseline import DEFAULT, ROOT, load_average, resolve, timed, tree  # noqa: E402
 
 TARGET_CSV_S = 0.5
 
@@ -50,26 +49,6 @@ def _command(tree_root: Path | None, out: Path) -> tuple[list[str], dict[str, st
     if tree_root is not None:  # the baseline's package first on the path (the editable install comes after)
         env["PYTHONPATH"] = str(tree_root) + os.pathsep + env.get("PYTHONPATH", "")
     return [sys.executable, "-m", "ntsmc", "simulate", "--out", str(out)], env
-
-
-def _cpu_children() -> float:
-    """User + system CPU seconds of the finished child processes (0 where the system does not count them)."""
-    try:
-        import resource
-    except ImportError:  # not POSIX
-        return 0.0
-    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return ru.ru_utime + ru.ru_stime
-
-
-def _time(argv: list[str], env: dict[str, str], cwd: Path) -> tuple[float, float]:
-    """(wall s, CPU s) of one run of the command."""
-    c0, t0 = _cpu_children(), time.perf_counter()
-    proc = subprocess.run(argv, env=env, cwd=cwd, capture_output=True, text=True)
-    wall = time.perf_counter() - t0
-    if proc.returncode != 0:
-        raise SystemExit(f"{' '.join(argv)} failed ({proc.returncode}):\n{proc.stderr[-2000:]}")
-    return wall, _cpu_children() - c0
 
 
 def _bits(a: np.ndarray) -> np.ndarray:
@@ -97,13 +76,13 @@ def main() -> None:
             subprocess.run([sys.executable, "-m", "ntsmc.build"], env=env, cwd=base, check=True, capture_output=True)
             cmds["baseline csv"] = _command(base, work / "baseline.csv")
         for argv, env in cmds.values():  # warm: build check, bytecode caches (written here), page cache
-            _time(argv, env, work)
+            timed(argv, env, work)
         load_before = load_average()
         walls: dict[str, list[float]] = {k: [] for k in cmds}
         cpus: dict[str, list[float]] = {k: [] for k in cmds}
         for r in range(args.rounds):
             for key, (argv, env) in cmds.items():
-                wall, cpu = _time(argv, env, work)
+                wall, cpu = timed(argv, env, work)
                 walls[key].append(wall)
                 cpus[key].append(cpu)
             print(
