@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from ntsmc.registry import (
+    ACTUATOR_GAINS,
     ARM_KEYS,
     ARM_PARAMS,
     CONDITION_KEYS,
@@ -264,10 +265,11 @@ def read_gain_file(path: str | Path) -> dict[str, Any]:
     """Inputs of `gains check` from a TOML/JSON file or an .fmu (its start values).
 
     TOML/JSON: either the keys of ntsmc.registry.CONDITION_KEYS at the top level, or
-    a simulate config whose [gains] table holds the gains (its [scenario] is ignored)
+    a simulate config whose [gains] table holds the gains (of its [scenario] only Ts is read)
     with the perturbation bounds (delta, dbar, delta1, delta2, eps0) at the top level
     or in a [bounds] table. An .fmu gives its gains' start values, per-joint
-    variables `k1[1]`, `k1[2]`, … collected into lists.
+    variables `k1[1]`, `k1[2]`, … collected into lists. The actuator options keep their
+    registry form: tau_max may be inf, anti_windup and discretisation a name or a code.
     """
     p = Path(path)
     if p.suffix.lower() == ".fmu":
@@ -276,6 +278,9 @@ def read_gain_file(path: str | Path) -> dict[str, Any]:
     if "gains" in data or "scenario" in data or "bounds" in data:
         check_keys(f"{p}", data, ("gains", "scenario", "bounds"))
         merged = {**table(f"{p}: [gains]", data.get("gains", {})), **table(f"{p}: [bounds]", data.get("bounds", {}))}
+        scenario = table(f"{p}: [scenario]", data.get("scenario", {}))
+        if "Ts" in scenario:
+            merged["Ts"] = scenario["Ts"]
     else:
         merged = data
     out: dict[str, Any] = {}
@@ -284,10 +289,28 @@ def read_gain_file(path: str | Path) -> dict[str, Any]:
             if "gains" in data and k in GAINS:
                 continue  # a gain of the law that no condition involves (eps_guard, C-TSMC's gains)
             raise ConfigError(f"{p}: unknown key {k}; allowed: {', '.join(CONDITION_KEYS)}")
-        out[k] = numbers(f"{p}: {k}", v)
+        out[k] = _actuator_option(f"{p}: ", k, v) if k in GAINS and _is_actuator_option(k) else numbers(f"{p}: {k}", v)
     if not out:
         raise ConfigError(f"{p} holds none of the keys {', '.join(CONDITION_KEYS)}")
     return out
+
+
+def _is_actuator_option(key: str) -> bool:
+    """tau_max (a limit: +inf is none) and the choices anti_windup, discretisation."""
+    return key in ACTUATOR_GAINS or bool(GAINS[key].choices)
+
+
+def _actuator_option(where: str, key: str, v: object) -> Any:
+    """An actuator option as the registry validates it: tau_max a number or list (inf allowed), a choice its name."""
+    prm = GAINS[key]
+    n = len(v) if isinstance(v, list) and v else 1
+    try:
+        val = prm.coerce(v, n, where=where)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    if isinstance(val, tuple):
+        return list(val) if isinstance(v, list) else val[0]
+    return prm.choice_name(val) if prm.choices else val
 
 
 def _fmu_gains(p: Path) -> dict[str, Any]:
@@ -313,6 +336,9 @@ def _fmu_gains(p: Path) -> dict[str, Any]:
             out[base] = float(v.start)
     for base, entries in vec.items():
         out[base] = [entries[i] for i in sorted(entries)]
+    for key in ("anti_windup", "discretisation"):  # Int32 codes: their names, as a config writes them
+        if key in out:
+            out[key] = _actuator_option(f"{p}: ", key, out[key])
     if not out:
         raise ConfigError(f"{p} has none of the variables {', '.join(CONDITION_KEYS)}")
     return out

@@ -41,7 +41,7 @@ Gain = Union[float, Sequence[float], Array]
 
 @dataclass(frozen=True)
 class Condition:
-    """One evaluated condition: passes iff every joint's margin is > 0."""
+    """One evaluated condition: passes iff every joint's margin is > 0 (>= 0 when not `strict`)."""
 
     id: str
     equations: tuple[str, ...]
@@ -49,10 +49,11 @@ class Condition:
     margin: tuple[float, ...]  # per joint; > 0 iff the condition holds for that joint
     margin_of: str  # what the margin measures
     details: dict[str, object] = field(default_factory=dict)
+    strict: bool = True  # False: the condition is a non-strict inequality, margin 0 passes
 
     @property
     def passes(self) -> bool:
-        return all(m > 0 for m in self.margin)
+        return all((m > 0) if self.strict else (m >= 0) for m in self.margin)
 
     @property
     def worst_margin(self) -> float:
@@ -67,6 +68,7 @@ class Condition:
             "margin": [_num(m) for m in self.margin],
             "worst_margin": _num(self.worst_margin),
             "margin_of": self.margin_of,
+            "strict": self.strict,
             "details": _clean(self.details),
         }
 
@@ -429,9 +431,212 @@ def recommend_lipschitz(delta1: float, delta2: float, safety: float = 0.2) -> tu
     return k1, k2_min_lipschitz(k1, d1, d2)
 
 
+# ------------------------------------------ implicit discretisation (I7)
+def lipschitz_max_implicit(k2: float) -> float:
+    """Largest L with |ḋ| ≤ L for which the implicit steady state of (I7) is invariant: 2k₂/3 (L ≤ it, inclusive).
+
+    In the projection branch w_{k+1} = η_{k+1} − η_k = ∫ ḋ (Λ_k − Λ_{k−1}) dt with Λ_k the hat of height Ts
+    on [t_{k−1}, t_{k+1}]; ∫|Λ_k − Λ_{k−1}| = 3Ts²/2, so sup|w| = (3/2)L Ts² ≤ θ = k₂Ts² ⟺ L ≤ 2k₂/3
+    (docs/equations.md, Implicit discretisation). The printed 2L ≤ k₂ bounds |η_{k+1}| + |η_k| instead.
+    """
+    return 2.0 * k2 / 3.0
+
+
+def condition_implicit_i7(k2: Gain, lipschitz: Gain, Ts: float | None = None) -> Condition:
+    """(I7) per joint for discretisation = implicit: L ≤ 2k₂/3 with |ḋ| ≤ L (L is δ₂ with δ₁ = 0).
+
+    Margin 2k₂/3 − L (rad/s³), non-strict: L = 2k₂/3 still keeps |w| ≤ θ, the projection branch (I2).
+    With Ts the details give the steady-state bound |s| ≤ L·Ts² it certifies.
+    """
+    k2v, lv = _broadcast(positive("k2", k2), positive("delta2", lipschitz, allow_zero=True))
+    sup = [lipschitz_max_implicit(b) for b in k2v]
+    details: dict[str, object] = {"L_max": sup, "k2_over_2_printed": [b / 2.0 for b in k2v]}
+    if Ts is not None:
+        details["Ts"] = Ts
+        details["s_bound_L_Ts2"] = [float(v) * Ts * Ts for v in lv]
+    return Condition(
+        id="I7",
+        equations=("(32)", "(I1)-(I5)", "(I7)"),
+        statement="discretisation = implicit, |ḋ| ≤ L = δ2: L ≤ 2·k2/3 keeps ŝ = 0 and |s| ≤ L·Ts² in steady state",
+        margin=tuple(float(m - v) for m, v in zip(sup, lv)),
+        margin_of="2k2/3 − δ2 (rad/s³), the bound on |ḋ| the implicit steady state still holds for",
+        details=details,
+        strict=False,
+    )
+
+
+# ------------------------------------------------------- actuator limits (S1)-(S4)
+REFERENCE_SAMPLES = 2048  # per period of the reference; the largest sample is then refined by a bounded search
+
+
+def _nominal_and_reference(model: str) -> tuple[Any, Any, float]:
+    """The model's nominal (f, b⁻¹ of (1)), its default reference (ntsmc.registry.MODELS) and period (0: constant)."""
+    from ntsmc.references import SineReference
+    from ntsmc.registry import get_model
+
+    spec = get_model(model)
+    if spec.kind == "arm":
+        from ntsmc.models import TwoLinkArm
+
+        nominal: Any = TwoLinkArm()
+    else:
+        from ntsmc.plants import plant_scenario
+
+        nominal = plant_scenario(spec.name).nominal_model()
+    ref = SineReference(spec.offset, spec.amplitude, spec.omega, spec.phase)
+    return nominal, ref, (2.0 * math.pi / spec.omega if spec.omega > 0 else 0.0)
+
+
+def reference_needs(
+    model: str, dbar: ArrayLike | None = None, tau_max: ArrayLike | None = None, samples: int = REFERENCE_SAMPLES
+) -> dict[str, Any]:
+    """What tracking the model's default reference exactly needs of the actuator, per joint.
+
+    On q = q_d the true plant needs τ* = M₀(q_d)(q̈_d − d) + h₀(q_d, q̇_d) (from (1) with f = −M₀⁻¹h₀,
+    b = M₀⁻¹): `peak_torque_i` = max_t |M₀(q̈_d − f)|_i + Σ_j |M₀,ij| D̄_j bounds |τ*_i| for every |d_j| ≤ D̄_j
+    and is attained by a d of that bound (d = 0 without dbar). With tau_max, `z_box_min_i` = min_t Z_i(q_d)
+    of (S3). Maxima over one period: REFERENCE_SAMPLES samples, the largest refined by a bounded search.
+    """
+    from scipy.optimize import minimize_scalar
+
+    nominal, ref, period = _nominal_and_reference(model)
+    n = ref.n
+    dv = np.zeros(n) if dbar is None else np.broadcast_to(np.asarray(dbar, dtype=float), (n,))
+    tm = None if tau_max is None else np.broadcast_to(np.asarray(tau_max, dtype=float), (n,))
+
+    def at(t: float) -> tuple[Array, Array]:
+        qd, qd_dot, qd_ddot = ref(t)
+        M0 = np.atleast_2d(nominal.b_inv(qd, qd_dot, t))
+        tau = M0 @ (qd_ddot - nominal.f(qd, qd_dot, t))
+        need = np.abs(tau) + np.abs(M0) @ dv
+        if tm is None or np.any(np.isinf(tm)):  # (S3): Z_i = +inf as soon as one τmax_j is
+            return need, np.full(n, math.inf)
+        return need, np.abs(np.linalg.inv(M0)) @ tm
+
+    ts = np.linspace(0.0, period, samples, endpoint=False) if period > 0 else np.zeros(1)
+    vals = [at(float(t)) for t in ts]
+    need = np.array([v[0] for v in vals])
+    box = np.array([v[1] for v in vals])
+    peak = need.max(axis=0)
+    t_peak = ts[need.argmax(axis=0)]
+    zmin = box.min(axis=0)
+    if period > 0:
+        dt = period / samples
+        for i in range(n):
+            j = int(need[:, i].argmax())
+            res = minimize_scalar(
+                lambda t, i=i: -at(float(t))[0][i],
+                bounds=(ts[j] - dt, ts[j] + dt),
+                method="bounded",
+                options={"xatol": 1e-12 * period},
+            )
+            if -res.fun > peak[i]:
+                peak[i], t_peak[i] = -res.fun, res.x
+            if math.isfinite(zmin[i]):
+                j = int(box[:, i].argmin())
+                res = minimize_scalar(
+                    lambda t, i=i: at(float(t))[1][i],
+                    bounds=(ts[j] - dt, ts[j] + dt),
+                    method="bounded",
+                    options={"xatol": 1e-12 * period},
+                )
+                zmin[i] = min(zmin[i], res.fun)
+    return {
+        "model": model,
+        "peak_torque": [float(x) for x in peak],
+        "t_peak": [float(x) for x in t_peak],
+        "z_box_min": [float(x) for x in zmin],
+        "period": period,
+    }
+
+
+def condition_torque_limit(tau_max: Gain, model: str, dbar: Gain | None = None) -> Condition:
+    """The torque exact tracking of the model's reference needs stays below τmax: margin τmax_i − peak_torque_i (N·m).
+
+    Necessary for (S1) to let the loop track the reference under every |d| ≤ D̄ (d = 0 without dbar): on
+    q = q_d the applied torque must be τ*, and (S1) gives at most τmax. It is G4's hypothesis |u| < τmax in the
+    limit of convergence (u → τ*), not a sufficient condition for convergence: the reaching and sliding
+    phases demand the extra M₀(β₁ε̇ + β₂A + k₁|s|^½ sign s − z − d), which only a run of the loop can bound.
+    """
+    n = _model_joints(model)
+    tmv = _per_joint("tau_max", _limit("tau_max", tau_max), n, model)
+    dv = None if dbar is None else _per_joint("dbar", positive("dbar", dbar, allow_zero=True), n, model)
+    need = reference_needs(model, dv, tmv)
+    margin = tuple(float(t - p) for t, p in zip(tmv, need["peak_torque"]))
+    return Condition(
+        id="torque-limit",
+        equations=("(1)", "(47)", "(S1)"),
+        statement="max over the reference of |M0(q̈d − d) + h0| < τmax for every |d| ≤ D̄  (the torque tracking "
+        "needs; necessary, not sufficient)",
+        margin=margin,
+        margin_of="τmax_i − peak needed torque (N·m)",
+        details={
+            "model": model,
+            "peak_torque": need["peak_torque"],
+            "t_peak": need["t_peak"],
+            "dbar": None if dv is None else [float(x) for x in dv],
+            "unlimited_joints": [i for i in range(n) if math.isinf(tmv[i])],
+        },
+    )
+
+
+def condition_z_box(
+    tau_max: Gain, model: str, dbar: Gain, k2: Gain | None = None, Ts: float | None = None
+) -> Condition:
+    """anti_windup = conditioned: the box (S3) holds every z = −d the loop needs, D̄_i < min_t Z_i(q_d(t)).
+
+    In steady state z of (32) (explicit) or δ̂ of (I5) (implicit) equals −d or d̄, and (S4) projects both onto
+    [−Z, Z]: a d outside the box cannot be compensated. Margin min Z_i − D̄_i (rad/s²); necessary. The
+    explicit z moves by k₂Ts per sample around −d, so with k2 and Ts the details give the margin left after it.
+    """
+    n = _model_joints(model)
+    tmv = _per_joint("tau_max", _limit("tau_max", tau_max), n, model)
+    dv = _per_joint("dbar", positive("dbar", dbar, allow_zero=True), n, model)
+    need = reference_needs(model, None, tmv)
+    margin = tuple(float(z - d) for z, d in zip(need["z_box_min"], dv))
+    details: dict[str, object] = {"model": model, "z_box_min": need["z_box_min"], "dbar": [float(x) for x in dv]}
+    if k2 is not None and Ts is not None:
+        step = _per_joint("k2", positive("k2", k2), n, model) * Ts
+        details["margin_after_k2_Ts"] = [float(m - st) for m, st in zip(margin, step)]
+    return Condition(
+        id="z-box",
+        equations=("(32)", "(S3)", "(S4)"),
+        statement="anti_windup = conditioned: D̄ < min over the reference of Z = |M0⁻¹|·τmax  (z can reach −d)",
+        margin=margin,
+        margin_of="min_t Z_i − D̄_i (rad/s²)",
+        details={**details, "unlimited_joints": [i for i in range(n) if math.isinf(need["z_box_min"][i])]},
+    )
+
+
+def _model_joints(model: str) -> int:
+    from ntsmc.registry import get_model
+
+    return get_model(model).n
+
+
+def _per_joint(name: str, arr: Array, n: int, model: str) -> Array:
+    """arr broadcast to the n joints of `model`; ValueError when it has neither 1 nor n entries."""
+    if arr.size not in (1, n):
+        raise ValueError(f"{name} has {arr.size} values; give one or {n} (one per joint of the {model} model)")
+    return np.full(n, arr[0]) if arr.size == 1 else arr
+
+
+def _limit(name: str, value: ArrayLike) -> Array:
+    """A per-joint actuator limit: values in (0, inf], +inf meaning no limit; ValueError naming it otherwise."""
+    try:
+        arr = np.atleast_1d(np.asarray(value, dtype=float))
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number or a list of numbers, got {value!r}") from None
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"{name} must be a number or a 1-D list of numbers, got shape {arr.shape}")
+    if np.any(np.isnan(arr) | (arr <= 0)):
+        raise ValueError(f"{name} must be in (0, inf] (inf: no limit), got {arr.tolist()}")
+    return arr
+
+
 # ------------------------------------------------------------------ evaluate
-GAIN_KEYS = CONDITION_KEYS  # registry keys: the gains the conditions involve, then the bounds
-CONDITION_IDS = ("theorem9-34", "theorem4", "theorem7", "lipschitz")
+GAIN_KEYS = CONDITION_KEYS  # registry keys: the gains the conditions involve, then the bounds, then Ts
+CONDITION_IDS = ("theorem9-34", "theorem4", "theorem7", "lipschitz", "I7", "torque-limit", "z-box")
 CONDITION_ALIASES = {
     "34": "theorem9-34",
     "theorem9": "theorem9-34",
@@ -439,42 +644,86 @@ CONDITION_ALIASES = {
     "4": "theorem4",
     "7": "theorem7",
     "lipschitz": "lipschitz",
+    "i7": "I7",
+    "(i7)": "I7",
+    "implicit": "I7",
+    "torque": "torque-limit",
+    "s1": "torque-limit",
+    "zbox": "z-box",
+    "s3": "z-box",
 }
 _NEEDS = {
     "theorem9-34": "k1, k2 and delta",
     "theorem4": "alpha, beta1 and lambda",
     "theorem7": "eta and dbar",
     "lipschitz": "k1, k2 and delta1 or delta2",
+    "I7": "k2, delta2 (the bound L on |ḋ|, with delta1 absent or 0) and discretisation = implicit",
+    "torque-limit": "tau_max (finite on some joint) and the model (--model; the arm for 2 joints), dbar optional",
+    "z-box": "tau_max (finite on every joint), dbar, anti_windup = conditioned (the default) and the model",
 }
 
 
 def condition_id(name: str) -> str:
-    """A condition id from its id or a short alias ('34', 'theorem4', …); ValueError listing them."""
-    cid = CONDITION_ALIASES.get(name.strip().lower(), name.strip().lower())
+    """A condition id from its id or a short alias ('34', 'theorem4', 'i7', 'torque', …); ValueError listing them."""
+    key = name.strip().lower()
+    cid = CONDITION_ALIASES.get(key, key)
     if cid not in CONDITION_IDS:
-        raise ValueError(f"unknown condition {name!r}; known: {', '.join(CONDITION_IDS)} (or 34, 4, 7)")
+        raise ValueError(
+            f"unknown condition {name!r}; known: {', '.join(CONDITION_IDS)} (or 34, 4, 7, i7, torque, zbox)"
+        )
     return cid
 
 
-def evaluate(params: dict[str, object], *, joints: int | None = None, require: Sequence[str] = ()) -> dict[str, object]:
+def _g(v: object) -> str:
+    return str(_clean(v))
+
+
+def _choice(p: dict[str, object], key: str) -> str:
+    """The name of an actuator choice (anti_windup, discretisation), the registry default when absent."""
+    from ntsmc.registry import GAINS
+
+    prm = GAINS[key]
+    value = p.get(key)
+    code = prm.coerce(prm.default if value is None else value)
+    return prm.choice_name(float(code))  # type: ignore[arg-type]
+
+
+def evaluate(
+    params: dict[str, object],
+    *,
+    joints: int | None = None,
+    require: Sequence[str] = (),
+    model: str | None = None,
+) -> dict[str, object]:
     """Every condition that the given keys allow (ntsmc.registry.CONDITION_KEYS).
 
     Returns {"inputs", "conditions": [Condition.to_dict()...], "evaluated", "certificates",
     "passed"}: conditions need a perturbation bound (δ for (34), D̄ for Theorem 7, δ₁/δ₂
-    for the Lipschitz condition) except Theorem 4's; certificates are the largest bounds
-    the gains certify (no pass/fail). `passed` is true only when at least one condition
-    was evaluated and every one passes. `joints`: per-joint values must have 1 or this
-    many entries. `require`: condition ids (or aliases) that must be evaluated.
+    for the Lipschitz condition, L = δ₂ for (I7)) except Theorem 4's and the torque limit's;
+    certificates are the largest bounds the gains certify (no pass/fail). `passed` is true
+    only when at least one condition was evaluated and every one passes. `joints`: per-joint
+    values must have 1 or this many entries. `require`: condition ids (or aliases) that must
+    be evaluated. `model`: the plant whose default reference and nominal model the torque
+    conditions use (ntsmc.registry.MODELS; the arm when absent and joints is 2 or absent).
 
     ValueError for an unknown key, a bad value, a per-joint list of the wrong length,
     a required condition the inputs cannot evaluate, no condition at all, or a
     non-finite margin (inputs at the edge of floating point, not a verdict).
     """
+    from ntsmc.registry import get_model
+
     p = dict(params)
     unknown = sorted(set(p) - set(GAIN_KEYS))
     if unknown:
         hint = " (λ is spelled lambda)" if "lam" in unknown else ""
         raise ValueError(f"unknown key(s) {', '.join(unknown)}{hint}; allowed: {', '.join(GAIN_KEYS)}")
+    if model is not None:
+        n_model = get_model(model).n
+        if joints is not None and joints != n_model:
+            raise ValueError(f"joints = {joints} contradicts model {model}, which has {n_model} joints")
+        joints = n_model
+    elif joints in (None, 2):
+        model = "arm"
     if joints is not None:
         for k, v in p.items():
             size = len(v) if isinstance(v, (list, tuple, np.ndarray)) else 1
@@ -483,6 +732,16 @@ def evaluate(params: dict[str, object], *, joints: int | None = None, require: S
                     f"{k} has {size} values; give one or {joints} (one per joint of the {joints}-joint model)"
                 )
     has = lambda *ks: all(p.get(k) is not None for k in ks)  # noqa: E731
+    disc, aw = _choice(p, "discretisation"), _choice(p, "anti_windup")
+    Ts = None
+    if has("Ts"):
+        ts = positive("Ts", p["Ts"])
+        if ts.size != 1:
+            raise ValueError(f"Ts must be one number (s), got {ts.tolist()}")
+        Ts = float(ts[0])
+    tau_max = _limit("tau_max", p["tau_max"]) if has("tau_max") else None
+    limited = tau_max is not None and bool(np.any(np.isfinite(tau_max)))
+    why: dict[str, str] = {}  # why a condition that is not evaluated could not be
     conds: list[Condition] = []
     with np.errstate(all="ignore"):  # inputs at the edge of double precision: refused below, not warned about
         if has("k1", "k2", "delta"):
@@ -493,8 +752,37 @@ def evaluate(params: dict[str, object], *, joints: int | None = None, require: S
             conds.append(condition_theorem7(p["eta"], p["dbar"]))
         if has("k1", "k2") and (has("delta1") or has("delta2")):
             conds.append(condition_lipschitz(p["k1"], p["k2"], p.get("delta1") or 0.0, p.get("delta2") or 0.0))
+        d1 = positive("delta1", p["delta1"], allow_zero=True) if has("delta1") else np.zeros(1)
+        if disc != "implicit":
+            why["I7"] = f"I7 holds for discretisation = implicit only (given: {disc})"
+        elif not has("k2", "delta2"):
+            why["I7"] = "I7 needs k2 and delta2 (the bound L on |ḋ|) with discretisation = implicit"
+        elif np.any(d1 > 0):
+            why["I7"] = "I7 needs delta1 = 0: (I7) bounds |ḋ| ≤ L = delta2 for the whole perturbation"
+        else:
+            conds.append(condition_implicit_i7(p["k2"], p["delta2"], Ts))
+        if not limited:
+            given = "none" if tau_max is None else _g(tau_max.tolist())
+            for cid in ("torque-limit", "z-box"):
+                why[cid] = f"{cid} needs tau_max finite on some joint (given: {given})"
+        elif model is None:
+            why["torque-limit"] = why["z-box"] = (
+                f"the torque conditions need the model (--model) of the {joints}-joint plant: its reference and "
+                "nominal model"
+            )
+        else:
+            conds.append(condition_torque_limit(tau_max, model, p.get("dbar")))
+            if aw != "conditioned":
+                why["z-box"] = f"z-box is a condition of anti_windup = conditioned (given: {aw})"
+            elif not has("dbar"):
+                why["z-box"] = "z-box needs dbar, the bound on |d| that z must compensate"
+            elif not np.all(np.isfinite(tau_max)):
+                why["z-box"] = "z-box needs tau_max finite on every joint (the box (S3) is unbounded otherwise)"
+            else:
+                conds.append(condition_z_box(tau_max, model, p["dbar"], p.get("k2"), Ts))
     for c in conds:
-        if not all(math.isfinite(m) for m in c.margin):
+        unlimited = set(c.details.get("unlimited_joints", ()))  # type: ignore[call-overload]
+        if not all(math.isfinite(m) or (m == math.inf and i in unlimited) for i, m in enumerate(c.margin)):
             raise ValueError(
                 f"condition {c.id}: the margin is not a finite number ({list(c.margin)}) for these "
                 "inputs; they are beyond what double precision can decide"
@@ -502,18 +790,21 @@ def evaluate(params: dict[str, object], *, joints: int | None = None, require: S
     evaluated = [c.id for c in conds]
     missing = [cid for cid in (condition_id(r) for r in require) if cid not in evaluated]
     if missing:
-        raise ValueError("required condition(s) not evaluated: " + "; ".join(f"{m} needs {_NEEDS[m]}" for m in missing))
+        raise ValueError(
+            "required condition(s) not evaluated: " + "; ".join(why.get(m, f"{m} needs {_NEEDS[m]}") for m in missing)
+        )
     cert: dict[str, object] = {}
     if has("k1", "k2"):
         k1v, k2v = _broadcast(positive("k1", p["k1"]), positive("k2", p["k2"]))
-        d1 = float(positive("delta1", p.get("delta1") or 0.0, allow_zero=True).max())
+        d1max = float(d1.max())
         cert["delta_max_34"] = [delta_max_34(a, b) for a, b in zip(k1v, k2v)]
         cert["delta_max_exact_P36"] = [delta_max_p36(a, b) for a, b in zip(k1v, k2v)]
-        cert["delta2_max_lipschitz"] = [delta2_max_lipschitz(a, b, d1) for a, b in zip(k1v, k2v)]
-        cert["delta2_max_exact_P36"] = [delta2_max_exact(a, b, d1) for a, b in zip(k1v, k2v)]
-        # discretisation = implicit: the steady state |s| ≤ L Ts² holds for |ḋ| ≤ L ≤ k₂/2
+        cert["delta2_max_lipschitz"] = [delta2_max_lipschitz(a, b, d1max) for a, b in zip(k1v, k2v)]
+        cert["delta2_max_exact_P36"] = [delta2_max_exact(a, b, d1max) for a, b in zip(k1v, k2v)]
+    if has("k2"):
+        # discretisation = implicit: the steady state |s| ≤ L Ts² holds for |ḋ| ≤ L ≤ 2k₂/3
         # (docs/equations.md, Implicit discretisation, (I7))
-        cert["lipschitz_max_implicit_I7"] = [b / 2.0 for b in k2v]
+        cert["lipschitz_max_implicit_I7"] = [lipschitz_max_implicit(b) for b in positive("k2", p["k2"])]
     if has("eta"):
         cert["dbar_max_theorem7"] = float(positive("eta", p["eta"]).min())
     if not conds:
@@ -523,10 +814,21 @@ def evaluate(params: dict[str, object], *, joints: int | None = None, require: S
             + "; ".join(f"{cid} needs {need}" for cid, need in _NEEDS.items())
             + " (a certificate alone certifies nothing)"
         )
+    inputs = {k: v for k, v in p.items() if v is not None}
+    for key, name in (("discretisation", disc), ("anti_windup", aw)):
+        if key in inputs:
+            inputs[key] = name
     return {
-        "inputs": _clean({k: v for k, v in p.items() if v is not None}),
+        "inputs": _clean(inputs),
+        "model": model,
         "conditions": [c.to_dict() for c in conds],
         "evaluated": evaluated,
+        # why a condition of the actuator options the inputs name (discretisation, tau_max) was not evaluated
+        "not_evaluated": {
+            cid: why[cid]
+            for cid, key in (("I7", "discretisation"), ("torque-limit", "tau_max"), ("z-box", "tau_max"))
+            if key in p and cid in why and cid not in evaluated
+        },
         "certificates": _clean(cert),
         "passed": all(c.passes for c in conds),
     }

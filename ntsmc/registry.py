@@ -563,14 +563,21 @@ BOUNDS: dict[str, Param] = _table(
         "ε at the start of the sliding phase, for Theorem 4's time bound",
     ),
 )
-# The keys `gains check` reads: the gains its conditions involve, then the bounds
-CONDITION_GAINS: tuple[str, ...] = ("k1", "k2", "beta1", "beta2", "alpha", "lambda", "eta")
-CONDITION_KEYS: tuple[str, ...] = CONDITION_GAINS + tuple(BOUNDS)
+# The sample time of the sampled-data loop as `gains check` reads it (the controller FMU's parameter Ts,
+# a simulate config's [scenario] Ts): the (I7) bound |s| ≤ L·Ts² of the implicit discretisation
+SAMPLING: dict[str, Param] = _table(
+    _p("Ts", "T_s", "scalar", POSITIVE, None, "s", "Sampled-data loop", "controller sample time"),
+)
+# The keys `gains check` reads: the gains its conditions involve (with the actuator options), the bounds, Ts
+CONDITION_GAINS: tuple[str, ...] = (
+    ("k1", "k2", "beta1", "beta2", "alpha", "lambda", "eta") + ACTUATOR_GAINS + ("anti_windup", "discretisation")
+)
+CONDITION_KEYS: tuple[str, ...] = CONDITION_GAINS + tuple(BOUNDS) + tuple(SAMPLING)
 
 
 def param(key: str) -> Param:
     """Any registered parameter by key (gain, bound, arm or (49) term)."""
-    for table in (GAINS, BOUNDS, ARM_PARAMS, TERMS49):
+    for table in (GAINS, BOUNDS, SAMPLING, ARM_PARAMS, TERMS49):
         if key in table:
             return table[key]
     raise KeyError(key)

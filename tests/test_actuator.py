@@ -218,8 +218,8 @@ def test_the_implicit_loop_keeps_s_within_l_ts_squared(A: float, w: float, Ts: f
 
 
 def test_gains_check_certifies_the_lipschitz_bound_of_the_implicit_steady_state() -> None:
-    """(I7): with k₂ the implicit loop's |s| ≤ L Ts² holds for L ≤ k₂/2; `gains check` states it per joint."""
+    """(I7): with k₂ the implicit loop's |s| ≤ L Ts² holds for L ≤ 2k₂/3; `gains check` states it per joint."""
     from ntsmc.gains import evaluate
 
     r = evaluate({"k1": 9.0, "k2": [5.0, 4.0], "delta": 0.2})
-    assert r["certificates"]["lipschitz_max_implicit_I7"] == [2.5, 2.0]
+    assert r["certificates"]["lipschitz_max_implicit_I7"] == [2.0 * 5.0 / 3.0, 2.0 * 4.0 / 3.0]

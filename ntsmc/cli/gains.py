@@ -12,9 +12,18 @@ import click
 from ntsmc import gains as G
 from ntsmc.cli.options import collect_gains, gain_options, usage_error
 from ntsmc.fmt import num
-from ntsmc.registry import BOUNDS, CONDITION_GAINS, CONDITION_KEYS, GAINS, MODEL_NAMES, N_JOINTS, get_model
+from ntsmc.registry import (
+    BOUNDS,
+    CONDITION_GAINS,
+    CONDITION_KEYS,
+    GAINS,
+    MODEL_NAMES,
+    N_JOINTS,
+    SAMPLING,
+    get_model,
+)
 
-_PARAMS = {**{k: GAINS[k] for k in CONDITION_GAINS}, **BOUNDS}
+_PARAMS = {**{k: GAINS[k] for k in CONDITION_GAINS}, **BOUNDS, **SAMPLING}
 
 
 def _fmt(x: Any) -> str:
@@ -48,7 +57,9 @@ def gains() -> None:
     "model_name",
     default=None,
     metavar="|".join(MODEL_NAMES),
-    help="The plant whose joints the gains are for (arm, servo, chain3, chain6, chainN): sets --joints.",
+    help="The plant whose joints the gains are for (arm, servo, chain3, chain6, chainN): sets --joints; its default "
+    "reference and nominal model are what the torque conditions (torque-limit, z-box) evaluate [default: the arm "
+    "for 2 joints].",
 )
 @click.option(
     "--require",
@@ -69,6 +80,10 @@ def check(
 ) -> None:
     """Evaluate every condition the given gains and bounds allow, each with its margin.
 
+    With --discretisation implicit and --delta2 (the bound L on |ḋ|) also (I7); with --tau-max the torque
+    that tracking the model's reference needs (torque-limit) and, for the conditioned anti-windup with
+    --dbar, the box of z (z-box).
+
     Exit code 0 when every evaluated condition passes, 1 when one fails, 2 on bad input,
     including inputs from which no condition (or a --require'd one) can be evaluated.
     """
@@ -84,7 +99,7 @@ def check(
         params: dict[str, Any] = read_gain_file(from_file) if from_file is not None else {}
         params.update(collect_gains(kwargs, CONDITION_KEYS))
         req = [r for r in (require or "").split(",") if r.strip()]
-        result = G.evaluate(params, joints=joints, require=req)
+        result = G.evaluate(params, joints=joints, require=req, model=model_name)
     except ValueError as exc:
         raise usage_error(exc) from None
     if as_json:
@@ -113,6 +128,8 @@ def _print_check(result: dict[str, Any]) -> None:
     console.print(table)
     if result["certificates"]:
         console.print("certified bounds: " + "; ".join(f"{k} = {_fmt(v)}" for k, v in result["certificates"].items()))
+    for cid, why in result.get("not_evaluated", {}).items():
+        console.print(f"not evaluated: {cid}: {why}", highlight=False)
     n = len(result["conditions"])
     console.print(f"[green]all {n} conditions pass[/]" if result["passed"] else "[red]some condition fails[/]")
 
