@@ -823,11 +823,11 @@ def evaluate(
         "model": model,
         "conditions": [c.to_dict() for c in conds],
         "evaluated": evaluated,
-        # why a condition of the actuator options the inputs name (discretisation, tau_max) was not evaluated
+        # why a condition of an actuator option that is on (implicit, a finite limit) was not evaluated
         "not_evaluated": {
             cid: why[cid]
-            for cid, key in (("I7", "discretisation"), ("torque-limit", "tau_max"), ("z-box", "tau_max"))
-            if key in p and cid in why and cid not in evaluated
+            for cid, on in (("I7", disc == "implicit"), ("torque-limit", limited), ("z-box", limited))
+            if on and cid in why and cid not in evaluated
         },
         "certificates": _clean(cert),
         "passed": all(c.passes for c in conds),

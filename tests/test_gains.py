@@ -321,3 +321,271 @@ def test_design_prints_verified_values() -> None:
     assert run("design", "--delta2", "2")[0] == 0
     assert run("design")[0] == 2
     assert run("design", "--k1", "0.1", "--delta", "0.2")[0] == 2  # k1 ≤ 2δ: no k2
+
+
+# ------------------------------------------------- (I7): implicit discretisation
+def _implicit_loop_worst_w(L: float, k1: float = 9.0, k2: float = 5.0, Ts: float = 1e-3) -> tuple[float, float]:
+    """The discrete loop of (I1)-(I5), s_{k+1} = s_k + Ts(ν_k − δ̂_k + d̄_k), with the ḋ = ±L that maximises |w|.
+
+    d is at rest (0) until the adversarial pattern ḋ = L sign(Λ_k − Λ_{k−1}) on [t_{k−2}, t_{k+1}] of the
+    derivation; ḋ is piecewise constant on 64 sub-steps per sample, so d is piecewise linear and the sample
+    means d̄ are exact trapezoid sums. Returns (max |w|/θ, max |s|/(L Ts²)) over the run.
+    """
+    from ntsmc.actuator import implicit_st
+
+    sub, k, K = 64, 7, 12
+    h = Ts / sub
+    ddot = np.zeros(K * sub)
+    for j in range((k - 2) * sub, (k + 1) * sub):
+        t = (j + 0.5) * h  # the midpoint of the sub-step: Λ_k − Λ_{k−1} has one sign on each
+        lam_k, lam_km1 = max(0.0, Ts - abs(t - k * Ts)), max(0.0, Ts - abs(t - (k - 1) * Ts))
+        ddot[j] = L * math.copysign(1.0, lam_k - lam_km1)
+    d = np.concatenate([[0.0], np.cumsum(ddot) * h])
+    dbar = [float(np.mean(0.5 * (d[i * sub : (i + 1) * sub] + d[i * sub + 1 : (i + 1) * sub + 1]))) for i in range(K)]
+    s = z = dhat = spred = 0.0
+    primed = False
+    worst_w = worst_s = 0.0
+    for i in range(K):
+        if primed:
+            dhat += (s - spred) / Ts  # (I5)
+        worst_w = max(worst_w, abs(s + Ts * z) / (Ts * Ts * k2))
+        worst_s = max(worst_s, abs(s) / (L * Ts * Ts))
+        shat, z, nu = implicit_st(s, z, Ts, k1, k2)
+        spred, primed = shat, True
+        s = s + Ts * (nu - dhat + dbar[i])
+    return worst_w, worst_s
+
+
+def test_i7_is_sharp_at_two_thirds_of_k2_on_the_discrete_loop() -> None:
+    # the derivation: sup |w| = (3/2) L Ts², so the branch (I2) is kept iff L ≤ 2k₂/3
+    w, s = _implicit_loop_worst_w(0.5 * 5.0)
+    assert w == pytest.approx(0.75, rel=1e-9) and s <= 1.0  # L = k₂/2: |w| = 3/4 θ
+    # 1e-6 either side of 2k₂/3: far above the rounding of the loop's sums (about 1e-13 relative)
+    w_in, s_in = _implicit_loop_worst_w(2.0 * 5.0 / 3.0 * (1 - 1e-6))
+    w_out, _ = _implicit_loop_worst_w(2.0 * 5.0 / 3.0 * (1 + 1e-6))
+    assert w_in <= 1.0 < w_out
+    assert s_in <= 1.0  # |s| ≤ L Ts² while the branch holds
+    # the condition agrees with the loop on both sides
+    assert G.condition_implicit_i7(5.0, 2.0 * 5.0 / 3.0 * (1 - 1e-6)).passes
+    assert not G.condition_implicit_i7(5.0, 2.0 * 5.0 / 3.0 * (1 + 1e-6)).passes
+
+
+def test_i7_margin_on_both_sides_of_its_bound() -> None:
+    L_max = G.lipschitz_max_implicit(5.0)
+    assert L_max == 2.0 * 5.0 / 3.0
+    at = G.condition_implicit_i7(5.0, L_max)
+    assert at.passes and at.margin == (0.0,) and not at.strict  # L = 2k₂/3 keeps |w| ≤ θ: inclusive
+    below = G.condition_implicit_i7(5.0, math.nextafter(L_max, 0.0))
+    above = G.condition_implicit_i7(5.0, math.nextafter(L_max, math.inf))
+    assert below.passes and below.margin[0] > 0
+    assert not above.passes and above.margin[0] < 0
+    c = G.condition_implicit_i7([5.0, 4.0], [3.0, 3.0], Ts=1e-3)
+    assert c.margin[0] > 0 > c.margin[1] and not c.passes
+    assert c.details["s_bound_L_Ts2"] == [pytest.approx(3e-6, rel=EXACT)] * 2
+
+
+def test_evaluate_i7_needs_implicit_delta2_and_no_delta1() -> None:
+    r = G.evaluate({"k2": 5.0, "delta2": 3.0, "discretisation": "implicit"})
+    assert r["evaluated"] == ["I7"] and r["passed"]
+    assert r["inputs"]["discretisation"] == "implicit"
+    r = G.evaluate({"k2": 5.0, "delta2": 3.0, "discretisation": 1})  # the FMU's Int32 code
+    assert r["evaluated"] == ["I7"]
+    with pytest.raises(ValueError, match=r"I7 holds for discretisation = implicit only \(given: explicit\)"):
+        G.evaluate({"k1": 9.0, "k2": 5.0, "delta2": 1.0}, require=["I7"])
+    with pytest.raises(ValueError, match="I7 needs delta1 = 0"):
+        G.evaluate({"k1": 9.0, "k2": 5.0, "delta1": 0.1, "delta2": 1.0, "discretisation": "implicit"}, require=["i7"])
+    with pytest.raises(ValueError, match="I7 needs k2 and delta2"):
+        G.evaluate({"k1": 9.0, "k2": 5.0, "delta": 0.2, "discretisation": "implicit"}, require=["I7"])
+    with pytest.raises(ValueError, match="discretisation = 'implicite' is invalid"):
+        G.evaluate({"k2": 5.0, "delta2": 1.0, "discretisation": "implicite"})
+    r = G.evaluate({"k1": 9.0, "k2": 5.0, "delta": 0.2, "discretisation": "implicit"})
+    assert "I7 needs k2 and delta2" in r["not_evaluated"]["I7"]  # named, since the inputs ask for implicit
+
+
+# ------------------------------------------------ torque limit (T1), box (T2)
+def _servo_torque_by_hand(dbar: float = 0.0) -> float:
+    """max_t |J q̈_d + b q̇_d + m_l g r sin q_d|/N + (J/N)·D̄ on the servo's reference, on a 10⁶-point grid.
+
+    Written from docs/equations.md (servo) and the registry's parameters, not from ntsmc.plants.
+    """
+    from ntsmc.registry import SERVO_PARAMS, get_model
+
+    p = {k: v.default for k, v in SERVO_PARAMS.items()}
+    J = p["J_l"] + p["N"] ** 2 * p["J_m"]
+    m = get_model("servo")
+    t = np.linspace(0.0, 2 * math.pi / m.omega, 1_000_001)
+    a, w = m.amplitude[0], m.omega
+    q = m.offset[0] + a * np.sin(w * t + m.phase[0])
+    qd = a * w * np.cos(w * t + m.phase[0])
+    qdd = -a * w * w * np.sin(w * t + m.phase[0])
+    tau = (J * qdd + p["b"] * qd + p["m_l"] * p["g"] * p["r"] * np.sin(q)) / p["N"]
+    return float(np.max(np.abs(tau))) + J / p["N"] * dbar
+
+
+def test_peak_torque_of_the_servo_reference_by_hand() -> None:
+    # grid spacing 4e-6 s: the grid maximum is within (ω dt)² ~ 1e-11 (relative) of the true one
+    need = G.reference_needs("servo")
+    assert need["peak_torque"][0] == pytest.approx(_servo_torque_by_hand(), rel=1e-9)
+    # the servo's M₀ is constant, so D̄ adds (J/N)·D̄ at the same instant
+    assert G.reference_needs("servo", 40.0)["peak_torque"][0] == pytest.approx(_servo_torque_by_hand(40.0), rel=1e-9)
+
+
+@pytest.mark.parametrize("model", ["servo", "arm", "chain3"])
+def test_torque_limit_on_both_sides_of_the_peak(model: str) -> None:
+    peak = G.reference_needs(model, 0.5)["peak_torque"]
+    at = G.condition_torque_limit(peak, model, 0.5)
+    assert not at.passes and max(at.margin) == 0.0  # strict: τmax = the need leaves nothing for the correction
+    up = [math.nextafter(x, math.inf) for x in peak]
+    down = [math.nextafter(x, 0.0) for x in peak]
+    assert G.condition_torque_limit(up, model, 0.5).passes
+    assert not G.condition_torque_limit(down, model, 0.5).passes
+    # one joint unlimited: its margin is +inf, the others decide
+    if len(peak) > 1:
+        c = G.condition_torque_limit([math.inf] + down[1:], model, 0.5)
+        assert c.margin[0] == math.inf and not c.passes
+        assert G.condition_torque_limit([math.inf] + up[1:], model, 0.5).passes
+
+
+def test_z_box_on_both_sides_of_the_servo_box() -> None:
+    # the servo's M₀⁻¹ = N/J is constant: Z = N·τmax/J exactly, and the margin is Z − D̄
+    need = G.reference_needs("servo", None, 0.5)
+    Z = need["z_box_min"][0]
+    assert Z == pytest.approx(20.0 * 0.5 / (0.01 + 400 * 1e-5), rel=EXACT)
+    assert not G.condition_z_box(0.5, "servo", Z).passes  # strict
+    assert G.condition_z_box(0.5, "servo", math.nextafter(Z, 0.0)).passes
+    c = G.condition_z_box(0.5, "servo", 100.0, k2=120.0, Ts=1e-4)
+    assert c.details["margin_after_k2_Ts"] == [pytest.approx(Z - 100.0 - 120.0 * 1e-4, rel=EXACT)]
+
+
+def test_evaluate_torque_conditions_and_why_not() -> None:
+    r = G.evaluate({"tau_max": 0.5, "dbar": 100.0}, model="servo")
+    assert r["evaluated"] == ["torque-limit", "z-box"] and r["model"] == "servo"
+    r = G.evaluate({"tau_max": 0.5, "dbar": 100.0, "anti_windup": "none"}, model="servo")
+    assert r["evaluated"] == ["torque-limit"]
+    assert "anti_windup = conditioned (given: none)" in r["not_evaluated"]["z-box"]
+    with pytest.raises(
+        ValueError, match=r"torque-limit needs tau_max finite on some joint \(given: \['inf', 'inf'\]\)"
+    ):
+        G.evaluate({"k1": 9, "k2": 5, "delta": 0.2, "tau_max": [math.inf, math.inf]}, require=["torque"])
+    with pytest.raises(ValueError, match="the torque conditions need the model"):
+        G.evaluate({"k1": 9, "k2": 5, "delta": 0.2, "tau_max": 10.0}, joints=3, require=["torque-limit"])
+    with pytest.raises(ValueError, match="z-box needs dbar"):
+        G.evaluate({"tau_max": 10.0}, require=["zbox"])
+    with pytest.raises(ValueError, match=r"tau_max must be in \(0, inf\]"):
+        G.evaluate({"tau_max": -1.0})
+    with pytest.raises(ValueError, match="tau_max has 3 values; give one or 2"):
+        G.evaluate({"tau_max": [1.0, 2.0, 3.0]})
+    with pytest.raises(ValueError, match="joints = 2 contradicts model chain3"):
+        G.evaluate({"tau_max": 1.0}, joints=2, model="chain3")
+
+
+@pytest.mark.parametrize(
+    "args, culprit",
+    [
+        (("--k2", "5", "--delta2", "1", "--discretisation", "implicite"), "discretisation = 'implicite' is invalid"),
+        (("--k2", "5", "--delta2", "1", "--require", "I7"), "I7 holds for discretisation = implicit only"),
+        (("--k2", "5", "--discretisation", "implicit", "--require", "I7"), "I7 needs k2 and delta2"),
+        (("--tau-max", "-3"), "tau_max must be in (0, inf]"),
+        (("--tau-max", "x"), "must be a number or comma-separated numbers"),
+        (("--tau-max", "1,2,3"), "tau_max has 3 values; give one or 2"),
+        (("--model", "chain3", "--tau-max", "1,2"), "tau_max has 2 values; give one or 3"),
+        (("--model", "servo", "--tau-max", "1", "--anti-windup", "none", "--require", "z-box"), "anti_windup"),
+        (("--Ts", "0", "--k2", "5", "--delta2", "1", "--discretisation", "implicit"), "Ts must be finite"),
+    ],
+)
+def test_check_refuses_bad_actuator_inputs(args: tuple[str, ...], culprit: str) -> None:
+    code, out = run("check", *args)
+    assert code == 2 and culprit in out and "Traceback" not in out, out
+    assert len([line for line in out.splitlines() if line.startswith("Error")]) == 1
+
+
+def test_check_i7_and_torque_from_flags() -> None:
+    L_max = repr(2.0 * 5.0 / 3.0)
+    above = repr(math.nextafter(2.0 * 5.0 / 3.0, math.inf))
+    base = ("check", "--k2", "5", "--discretisation", "implicit", "--require", "I7", "--json")
+    code, out = run(*base, "--delta2", L_max)
+    assert code == 0 and json.loads(out)["conditions"][0]["margin"] == [0.0]
+    assert run(*base, "--delta2", above)[0] == 1
+    peak = G.reference_needs("chain3", 1.0)["peak_torque"]
+    flags = ("check", "--model", "chain3", "--dbar", "1", "--require", "torque", "--json", "--tau-max")
+    code, out = run(*flags, ",".join(repr(math.nextafter(x, math.inf)) for x in peak))
+    r = json.loads(out)
+    assert code == 0 and len(r["conditions"][0]["margin"]) == 3 and r["evaluated"] == ["torque-limit", "z-box"]
+    code, out = run(*flags, ",".join(repr(x) for x in peak))
+    assert code == 1 and json.loads(out)["conditions"][0]["passed"] is False
+
+
+def _with_start_values(src, dest, values: dict[str, str]):
+    """A copy of the FMU `src` whose modelDescription.xml has these start values, as an exporting tool writes them."""
+    import re
+    import zipfile
+
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                text = data.decode()
+                for name, start in values.items():
+                    # FMI 3.0: <Float64 name="Ts" … start="…"/>; FMI 2.0: <ScalarVariable name="Ts" …> <Real start="…"
+                    pat = re.compile(r'(name="' + re.escape(name) + r'"[^>]*?(?:>\s*<\w+)?[^>]*? start=")[^"]*(")')
+                    text, count = pat.subn(lambda m, v=start: m.group(1) + v + m.group(2), text, count=1)
+                    assert count == 1, name
+                data = text.encode()
+            zout.writestr(item, data)
+    return dest
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_check_from_an_fmu_exported_with_implicit_discretisation(tmp_path, fmi: int) -> None:
+    from ntsmc.config import read_gain_file
+    from ntsmc.fmu import locate
+
+    starts = {
+        "discretisation": "1",
+        "anti_windup": "0",
+        "Ts": "0.001",
+        "tau_max[1]": "40",
+        "tau_max[2]": "INF",
+        "k2[1]": "6",
+    }
+    fmu = _with_start_values(locate("controller", fmi), tmp_path / f"implicit_fmi{fmi}.fmu", starts)
+    got = read_gain_file(fmu)
+    assert got["discretisation"] == "implicit" and got["anti_windup"] == "none" and got["Ts"] == 0.001
+    assert got["tau_max"] == [40.0, math.inf] and got["k2"] == [6.0, 5.0]
+    code, out = run("check", "--from", str(fmu), "--delta2", "3.5", "--require", "I7,torque-limit", "--json")
+    r = json.loads(out)
+    i7 = next(c for c in r["conditions"] if c["id"] == "I7")
+    # joint 1: 2·6/3 − 3.5 = 0.5; joint 2: 2·5/3 − 3.5 < 0
+    assert code == 1 and i7["margin"] == [pytest.approx(0.5, rel=EXACT), pytest.approx(10 / 3 - 3.5, rel=EXACT)]
+    assert i7["details"]["s_bound_L_Ts2"] == [pytest.approx(3.5e-6, rel=EXACT)] * 2
+    torque = next(c for c in r["conditions"] if c["id"] == "torque-limit")
+    assert torque["margin"][1] == "inf" and torque["passed"]
+    assert "anti_windup = conditioned (given: none)" in r["not_evaluated"]["z-box"]
+    # δ₂ = 1.5 is also below what Moreno–Osorio certifies for k1 = 9, k2 = 5 (1.64): every condition passes
+    assert run("check", "--from", str(fmu), "--delta2", "1.5", "--require", "I7")[0] == 0
+
+
+def test_check_from_the_default_fmu_reads_the_actuator_options_without_evaluating_them() -> None:
+    from ntsmc.fmu import locate
+
+    code, out = run("check", "--from", str(locate("controller", 3)), "--json")
+    r = json.loads(out)
+    assert code == 0 and r["inputs"]["tau_max"] == ["inf", "inf"] and r["inputs"]["discretisation"] == "explicit"
+    assert r["inputs"]["Ts"] == 1e-4 and r["inputs"]["anti_windup"] == "conditioned"
+    assert "torque-limit" not in r["evaluated"] and "I7" not in r["evaluated"]
+
+
+def test_check_from_toml_with_actuator_options(tmp_path) -> None:
+    cfg = tmp_path / "run.toml"
+    cfg.write_text(
+        '[gains]\nk1 = 9.0\nk2 = 5.0\ntau_max = [60.0, inf]\ndiscretisation = "implicit"\n'
+        "[bounds]\ndelta2 = 3.0\n[scenario]\nTs = 1e-3\nT = 2.0\n"
+    )
+    code, out = run("check", "--from", str(cfg), "--require", "I7,torque", "--json")
+    r = json.loads(out)
+    assert r["inputs"]["Ts"] == 1e-3 and r["inputs"]["tau_max"] == [60.0, "inf"]
+    assert set(r["evaluated"]) >= {"I7", "torque-limit"} and code == 1  # lipschitz fails at δ₂ = 3
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[gains]\nk2 = 5.0\ndiscretisation = "implicite"\n')
+    code, out = run("check", "--from", str(bad))
+    assert code == 2 and "discretisation = 'implicite' is invalid" in out
