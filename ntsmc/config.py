@@ -330,10 +330,14 @@ def _fmu_gains(p: Path) -> dict[str, Any]:
         base, _, idx = v.name.partition("[")
         if base not in CONDITION_KEYS:
             continue
+        try:  # an FMI 3.0 array variable holds its start values separated by spaces
+            starts = [float(x) for x in str(v.start).split()]
+        except ValueError:
+            raise ConfigError(f"{p}: the start value {v.start!r} of {v.name} is not a number") from None
         if idx:
-            vec.setdefault(base, {})[int(idx.rstrip("]"))] = float(v.start)
+            vec.setdefault(base, {})[int(idx.rstrip("]"))] = starts[0]
         else:
-            out[base] = float(v.start)
+            out[base] = starts[0] if len(starts) == 1 else starts
     for base, entries in vec.items():
         out[base] = [entries[i] for i in sorted(entries)]
     for key in ("anti_windup", "discretisation"):  # Int32 codes: their names, as a config writes them

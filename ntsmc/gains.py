@@ -19,6 +19,12 @@ conditions, as corrected by the verification suite (`ntsmc verify`):
       k₂ > k₁(5δ₁k₁ + 6δ₂ + 4(δ₁ + δ₂/k₁)²)/(2(k₁ − 2δ₁)).
   `lyapunov_q` gives the exact matrix condition for the P of (36), which the
   suite proves weaker than both published conditions.
+* (I7), `discretisation = implicit` (docs/equations.md, Implicit discretisation): with |ḋ| ≤ L
+  the steady state ŝ = 0, |s| ≤ L Ts² is invariant iff L ≤ 2k₂/3 (inclusive; Ts cancels).
+* Actuator limits (docs/equations.md, "What can be checked before a run"): the torque exact
+  tracking of the model's reference needs, max_t |M₀(q̈_d − d) + h₀| < τmax for |d| ≤ D̄ (T1),
+  and for the conditioned anti-windup D̄ < min_t Z(q_d) (T2), both necessary; with a run of the
+  model's scenario, its peak demanded torque below τmax (G4's hypothesis on that scenario).
 
 All gains are per joint (the ST loop (32) is componentwise); vector inputs
 give one margin per joint and a condition passes when every joint passes.
@@ -608,6 +614,69 @@ def condition_z_box(
     )
 
 
+def scenario_run_torque(
+    model: str, gains: dict[str, object], tau_max: Array, Ts: float | None = None
+) -> dict[str, Any]:
+    """ST-NTSMC on the model's default scenario (ntsmc.scenarios.model_scenario), native engine, without and with τmax.
+
+    `gains`: registry keys of st-ntsmc (the others are ignored; the model's defaults fill the rest). Returns the
+    peak |u_i| of the unlimited run, whether the limited run is the same bit for bit, and max|e_i| over the
+    second half of each run.
+    """
+    from ntsmc.registry import get_law
+    from ntsmc.scenarios import model_scenario, run
+    from ntsmc.simulate import Diverged
+
+    law = get_law("st-ntsmc")
+    sc = model_scenario(model)
+    if Ts is not None:
+        sc = sc.with_(Ts=Ts)
+    g = {k: (list(v) if isinstance(v, np.ndarray) else v) for k, v in gains.items() if k in law.gains}
+    g.pop("tau_max", None)
+    try:
+        free = run(sc, law.name, g, engine="native")
+        limited = run(sc, law.name, {**g, "tau_max": [float(x) for x in tau_max]}, engine="native")
+    except Diverged as exc:
+        raise ValueError(f"the run of the {model} scenario diverged: {str(exc).splitlines()[0]}") from None
+    tail = free.t >= 0.5 * float(free.t[-1])
+    same = all(np.array_equal(getattr(free, f), getattr(limited, f)) for f in ("q", "qdot", "s", "tau", "z"))
+    return {
+        "scenario": sc.name,
+        "T": float(free.t[-1]),
+        "Ts": float(sc.Ts),
+        "peak_torque_unlimited": [float(x) for x in np.max(np.abs(free.tau), axis=0)],
+        "peak_torque_limited": [float(x) for x in np.max(np.abs(limited.tau), axis=0)],
+        "limited_run_identical": bool(same),
+        "max_error_second_half_unlimited": [float(x) for x in np.max(np.abs(free.e[tail]), axis=0)],
+        "max_error_second_half_limited": [float(x) for x in np.max(np.abs(limited.e[tail]), axis=0)],
+    }
+
+
+def condition_torque_run(
+    tau_max: Gain, model: str, gains: dict[str, object] | None = None, Ts: float | None = None
+) -> Condition:
+    """G4 on one scenario: the unlimited run of ST-NTSMC demands |u_i| < τmax_i at every sample.
+
+    Margin τmax_i − max_k |u_i(t_k)| (N·m). It passes exactly when (S1) never clamps in this run. The details
+    say whether the limited run then equals the unlimited one bit for bit (G3; with anti_windup = conditioned
+    the box (S4) may still clip z, then it differs) and give the tracking error of both. One scenario, not a
+    proof for others.
+    """
+    n = _model_joints(model)
+    tmv = _per_joint("tau_max", _limit("tau_max", tau_max), n, model)
+    runs = scenario_run_torque(model, dict(gains or {}), tmv, Ts)
+    margin = tuple(float(t - p) for t, p in zip(tmv, runs["peak_torque_unlimited"]))
+    return Condition(
+        id="torque-run",
+        equations=("(28)-(30)", "(S1)", "G4"),
+        statement="the unlimited ST-NTSMC run of the model's default scenario demands max_k |u(t_k)| < τmax  "
+        "((S1) never clamps in it)",
+        margin=margin,
+        margin_of="τmax_i − peak demanded torque of the run (N·m)",
+        details={"model": model, **runs, "unlimited_joints": [i for i in range(n) if math.isinf(tmv[i])]},
+    )
+
+
 def _model_joints(model: str) -> int:
     from ntsmc.registry import get_model
 
@@ -636,7 +705,7 @@ def _limit(name: str, value: ArrayLike) -> Array:
 
 # ------------------------------------------------------------------ evaluate
 GAIN_KEYS = CONDITION_KEYS  # registry keys: the gains the conditions involve, then the bounds, then Ts
-CONDITION_IDS = ("theorem9-34", "theorem4", "theorem7", "lipschitz", "I7", "torque-limit", "z-box")
+CONDITION_IDS = ("theorem9-34", "theorem4", "theorem7", "lipschitz", "I7", "torque-limit", "z-box", "torque-run")
 CONDITION_ALIASES = {
     "34": "theorem9-34",
     "theorem9": "theorem9-34",
@@ -651,6 +720,8 @@ CONDITION_ALIASES = {
     "s1": "torque-limit",
     "zbox": "z-box",
     "s3": "z-box",
+    "run": "torque-run",
+    "g4": "torque-run",
 }
 _NEEDS = {
     "theorem9-34": "k1, k2 and delta",
@@ -660,6 +731,7 @@ _NEEDS = {
     "I7": "k2, delta2 (the bound L on |ḋ|, with delta1 absent or 0) and discretisation = implicit",
     "torque-limit": "tau_max (finite on some joint) and the model (--model; the arm for 2 joints), dbar optional",
     "z-box": "tau_max (finite on every joint), dbar, anti_windup = conditioned (the default) and the model",
+    "torque-run": "tau_max (finite on some joint), the model and --run (a simulation of its default scenario)",
 }
 
 
@@ -694,6 +766,7 @@ def evaluate(
     joints: int | None = None,
     require: Sequence[str] = (),
     model: str | None = None,
+    run: bool = False,
 ) -> dict[str, object]:
     """Every condition that the given keys allow (ntsmc.registry.CONDITION_KEYS).
 
@@ -705,6 +778,7 @@ def evaluate(
     values must have 1 or this many entries. `require`: condition ids (or aliases) that must
     be evaluated. `model`: the plant whose default reference and nominal model the torque
     conditions use (ntsmc.registry.MODELS; the arm when absent and joints is 2 or absent).
+    `run`: also simulate ST-NTSMC on the model's default scenario for `torque-run` (native engine).
 
     ValueError for an unknown key, a bad value, a per-joint list of the wrong length,
     a required condition the inputs cannot evaluate, no condition at all, or a
@@ -763,10 +837,10 @@ def evaluate(
             conds.append(condition_implicit_i7(p["k2"], p["delta2"], Ts))
         if not limited:
             given = "none" if tau_max is None else _g(tau_max.tolist())
-            for cid in ("torque-limit", "z-box"):
+            for cid in ("torque-limit", "z-box", "torque-run"):
                 why[cid] = f"{cid} needs tau_max finite on some joint (given: {given})"
         elif model is None:
-            why["torque-limit"] = why["z-box"] = (
+            why["torque-limit"] = why["z-box"] = why["torque-run"] = (
                 f"the torque conditions need the model (--model) of the {joints}-joint plant: its reference and "
                 "nominal model"
             )
@@ -780,6 +854,10 @@ def evaluate(
                 why["z-box"] = "z-box needs tau_max finite on every joint (the box (S3) is unbounded otherwise)"
             else:
                 conds.append(condition_z_box(tau_max, model, p["dbar"], p.get("k2"), Ts))
+            if run:
+                conds.append(condition_torque_run(tau_max, model, p, Ts))
+            else:
+                why["torque-run"] = "torque-run simulates the model's scenario: give --run"
     for c in conds:
         unlimited = set(c.details.get("unlimited_joints", ()))  # type: ignore[call-overload]
         if not all(math.isfinite(m) or (m == math.inf and i in unlimited) for i, m in enumerate(c.margin)):
@@ -826,7 +904,12 @@ def evaluate(
         # why a condition of an actuator option that is on (implicit, a finite limit) was not evaluated
         "not_evaluated": {
             cid: why[cid]
-            for cid, on in (("I7", disc == "implicit"), ("torque-limit", limited), ("z-box", limited))
+            for cid, on in (
+                ("I7", disc == "implicit"),
+                ("torque-limit", limited),
+                ("z-box", limited),
+                ("torque-run", run),
+            )
             if on and cid in why and cid not in evaluated
         },
         "certificates": _clean(cert),

@@ -589,3 +589,37 @@ def test_check_from_toml_with_actuator_options(tmp_path) -> None:
     bad.write_text('[gains]\nk2 = 5.0\ndiscretisation = "implicite"\n')
     code, out = run("check", "--from", str(bad))
     assert code == 2 and "discretisation = 'implicite' is invalid" in out
+
+
+def test_torque_run_on_both_sides_of_the_runs_peak() -> None:
+    # the paper scenario without a limit demands peak |u_i|; a limit one ulp above never clamps, so the
+    # limited run is the same bit for bit (G3); one ulp below clamps the peak sample and the runs part
+    free = G.condition_torque_run(math.inf, "arm").details
+    peak = free["peak_torque_unlimited"]
+    assert free["limited_run_identical"] and all(p > 10.0 for p in peak)  # the reaching phase asks tens of N·m
+    up = G.condition_torque_run([math.nextafter(p, math.inf) for p in peak], "arm")
+    assert up.passes and up.details["limited_run_identical"]
+    at = G.condition_torque_run(peak, "arm")
+    assert not at.passes and at.details["limited_run_identical"]  # strict; (S1) leaves |u| = τmax as it is
+    down = G.condition_torque_run([math.nextafter(peak[0], 0.0), math.inf], "arm")
+    assert not down.passes and down.margin[1] == math.inf and not down.details["limited_run_identical"]
+
+
+def test_check_run_flag_and_its_absence() -> None:
+    code, out = run("check", "--model", "servo", "--tau-max", "0.5", "--require", "torque-run")
+    assert code == 2 and "torque-run simulates the model's scenario: give --run" in out
+    code, out = run("check", "--model", "servo", "--tau-max", "0.5", "--run", "--json")
+    r = json.loads(out)
+    tr = next(c for c in r["conditions"] if c["id"] == "torque-run")
+    # the servo's reaching phase asks about 1.17 N·m (docs/equations.md), more than 0.5 but not more than 2
+    assert code == 1 and not tr["passed"] and 1.0 < tr["details"]["peak_torque_unlimited"][0] < 2.0
+    assert not tr["details"]["limited_run_identical"]
+    assert run("check", "--model", "servo", "--tau-max", "2", "--run", "--require", "torque-run")[0] == 0
+
+
+def test_check_from_the_array_controller_fmu() -> None:
+    from ntsmc.fmu import locate_controller
+
+    code, out = run("check", "--from", str(locate_controller(None)), "--delta", "0.2", "--tau-max", "60,30", "--json")
+    r = json.loads(out)  # FMI 3.0 arrays: the start values "12.0 12.0" of the default n = 2
+    assert code == 0 and r["inputs"]["beta1"] == [12.0, 12.0] and "torque-limit" in r["evaluated"]

@@ -69,12 +69,20 @@ def gains() -> None:
     help="Conditions that must be evaluated (e.g. 34,theorem4): exit 2 if the inputs cannot evaluate one "
     "(for CI gates).",
 )
+@click.option(
+    "--run",
+    "run_scenario",
+    is_flag=True,
+    help="With --tau-max: simulate ST-NTSMC on the model's default scenario (native engine, these gains, "
+    "the given Ts), without and with the limit, for the condition torque-run (its peak demanded torque).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON (for machines).")
 def check(
     from_file: Path | None,
     joints: int | None,
     model_name: str | None,
     require: str | None,
+    run_scenario: bool,
     as_json: bool,
     **kwargs: Any,
 ) -> None:
@@ -99,7 +107,7 @@ def check(
         params: dict[str, Any] = read_gain_file(from_file) if from_file is not None else {}
         params.update(collect_gains(kwargs, CONDITION_KEYS))
         req = [r for r in (require or "").split(",") if r.strip()]
-        result = G.evaluate(params, joints=joints, require=req, model=model_name)
+        result = G.evaluate(params, joints=joints, require=req, model=model_name, run=run_scenario)
     except ValueError as exc:
         raise usage_error(exc) from None
     if as_json:
