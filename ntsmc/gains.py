@@ -659,7 +659,7 @@ def condition_torque_run(
 
     Margin τmax_i − max_k |u_i(t_k)| (N·m). It passes exactly when (S1) never clamps in this run. The details
     say whether the limited run then equals the unlimited one bit for bit (G3; with anti_windup = conditioned
-    the box (S4) may still clip z, then it differs) and give the tracking error of both. One scenario, not a
+    the box (S4) may still clip z or δ̂, then it differs) and give the tracking error of both. One scenario, not a
     proof for others.
     """
     n = _model_joints(model)

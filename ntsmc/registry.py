@@ -566,7 +566,7 @@ BOUNDS: dict[str, Param] = _table(
 # The sample time of the sampled-data loop as `gains check` reads it (the controller FMU's parameter Ts,
 # a simulate config's [scenario] Ts): the (I7) bound |s| ≤ L·Ts² of the implicit discretisation
 SAMPLING: dict[str, Param] = _table(
-    _p("Ts", "T_s", "scalar", POSITIVE, None, "s", "Sampled-data loop", "controller sample time"),
+    _p("Ts", "T_s", "scalar", POSITIVE, None, "s", "the sampled-data loop", "controller sample time"),
 )
 # The keys `gains check` reads: the gains its conditions involve (with the actuator options), the bounds, Ts
 CONDITION_GAINS: tuple[str, ...] = (

@@ -43,7 +43,7 @@ def gains() -> None:
     type=click.Path(dir_okay=False, path_type=Path),
     default=None,
     help="Read gains from a TOML/JSON file (the same keys, or a simulate config's [gains] table) or an "
-    ".fmu (its start values); flags override it.",
+    ".fmu (its start values, the actuator options and Ts included); flags override it.",
 )
 @click.option(
     "--joints",
@@ -90,7 +90,7 @@ def check(
 
     With --discretisation implicit and --delta2 (the bound L on |ḋ|) also (I7); with --tau-max the torque
     that tracking the model's reference needs (torque-limit) and, for the conditioned anti-windup with
-    --dbar, the box of z (z-box).
+    --dbar, the box of z (z-box); with --run also the peak torque of the model's scenario (torque-run).
 
     Exit code 0 when every evaluated condition passes, 1 when one fails, 2 on bad input,
     including inputs from which no condition (or a --require'd one) can be evaluated.
