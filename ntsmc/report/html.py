@@ -143,6 +143,7 @@ CERTIFICATE_MEANING = {
     "delta2_max_lipschitz": "largest δ₂ of |ḋ| ≤ δ₂ (Moreno–Osorio condition)",
     "delta2_max_exact_P36": "largest δ₂ of |ḋ| ≤ δ₂ for the P of (36) (exact)",
     "dbar_max_theorem7": "largest D̄ of (2) that Theorem 7 allows (λmin(η))",
+    "lipschitz_max_implicit_I7": "largest L of |ḋ| ≤ L for which the implicit steady state |s| ≤ L·Ts² holds (I7)",
 }
 
 
