@@ -32,6 +32,7 @@ give one margin per joint and a condition passes when every joint passes.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any, Sequence, Union
@@ -493,6 +494,25 @@ def _nominal_and_reference(model: str) -> tuple[Any, Any, float]:
     return nominal, ref, (2.0 * math.pi / spec.omega if spec.omega > 0 else 0.0)
 
 
+def _reference_terms(nominal: Any, ref: Any, t: float) -> tuple[Array, Array, Array]:
+    """At q_d(t): M₀(q̈_d − f) (the torque of (1) with d = 0), |M₀| and |M₀⁻¹| (entrywise)."""
+    qd, qd_dot, qd_ddot = ref(t)
+    M0 = np.atleast_2d(nominal.b_inv(qd, qd_dot, t))
+    return M0 @ (qd_ddot - nominal.f(qd, qd_dot, t)), np.abs(M0), np.abs(np.linalg.inv(M0))
+
+
+@functools.lru_cache(maxsize=32)
+def _reference_samples(model: str, samples: int) -> tuple[Array, Array, Array, Array]:
+    """t_k, M₀(q̈_d − f), |M₀|, |M₀⁻¹| at `samples` instants of one period of the model's reference (cached)."""
+    nominal, ref, period = _nominal_and_reference(model)
+    ts = np.linspace(0.0, period, samples, endpoint=False) if period > 0 else np.zeros(1)
+    terms = [_reference_terms(nominal, ref, float(t)) for t in ts]
+    out = (ts, np.array([x[0] for x in terms]), np.array([x[1] for x in terms]), np.array([x[2] for x in terms]))
+    for a in out:
+        a.setflags(write=False)  # shared by every call: read-only
+    return out
+
+
 def reference_needs(
     model: str, dbar: ArrayLike | None = None, tau_max: ArrayLike | None = None, samples: int = REFERENCE_SAMPLES
 ) -> dict[str, Any]:
@@ -509,20 +529,15 @@ def reference_needs(
     n = ref.n
     dv = np.zeros(n) if dbar is None else np.broadcast_to(np.asarray(dbar, dtype=float), (n,))
     tm = None if tau_max is None else np.broadcast_to(np.asarray(tau_max, dtype=float), (n,))
+    unbounded = tm is None or bool(np.any(np.isinf(tm)))  # (S3): Z_i = +inf as soon as one τmax_j is
 
     def at(t: float) -> tuple[Array, Array]:
-        qd, qd_dot, qd_ddot = ref(t)
-        M0 = np.atleast_2d(nominal.b_inv(qd, qd_dot, t))
-        tau = M0 @ (qd_ddot - nominal.f(qd, qd_dot, t))
-        need = np.abs(tau) + np.abs(M0) @ dv
-        if tm is None or np.any(np.isinf(tm)):  # (S3): Z_i = +inf as soon as one τmax_j is
-            return need, np.full(n, math.inf)
-        return need, np.abs(np.linalg.inv(M0)) @ tm
+        tau, absM, absMinv = _reference_terms(nominal, ref, t)
+        return np.abs(tau) + absM @ dv, (np.full(n, math.inf) if unbounded else absMinv @ tm)
 
-    ts = np.linspace(0.0, period, samples, endpoint=False) if period > 0 else np.zeros(1)
-    vals = [at(float(t)) for t in ts]
-    need = np.array([v[0] for v in vals])
-    box = np.array([v[1] for v in vals])
+    ts, tau_s, absM_s, absMinv_s = _reference_samples(model, samples)
+    need = np.abs(tau_s) + absM_s @ dv
+    box = np.full((len(ts), n), math.inf) if unbounded else absMinv_s @ tm
     peak = need.max(axis=0)
     t_peak = ts[need.argmax(axis=0)]
     zmin = box.min(axis=0)
