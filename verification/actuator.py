@@ -239,7 +239,7 @@ def implicit_discretisation() -> Record:
         claim=(
             "The implicit super-twisting step of ntsmc (I1)-(I5) has s = 0 as an exact fixed point of the "
             "unperturbed discrete loop, reaches it in two samples from |s|, |s + Ts z| ≤ Ts² k₂, and in steady state "
-            "keeps |s| ≤ L Ts² for a perturbation with |ḋ| ≤ L ≤ k₂/2 (I7)."
+            "keeps |s| ≤ L Ts² for a perturbation with |ḋ| ≤ L ≤ 2k₂/3 (I7; the perturbation here has L ≤ k₂/2)."
         ),
         method=(
             "The discrete loop s_{k+1} = s_k + Ts ν_k with the C core's step (ntsmc.native.implicit_st) from "
