@@ -39,7 +39,7 @@ from ntsmc.plants import (
     plant_scenario,
     servo_energy,
 )
-from ntsmc.plants.fmi_xml import CHAIN_SIZES, templates
+from ntsmc.plants.fmi_xml import CHAIN_SIZES, chain_token, templates
 from ntsmc.registry import CHAIN_PARAMS, N_MAX_PLANT, SERVO_PARAMS, get_law, get_model
 from ntsmc.scenarios import model_scenario, run
 from ntsmc.simulate import SimulationResult
@@ -602,6 +602,33 @@ def test_plant_fmu_binary_exports_only_the_fmi_api(model: str, fmi: int) -> None
     facts = binary_facts(nfmu.fmu_dir() / f"ntsmc_{model}_fmi{fmi}.fmu", fmi, f"ntsmc_{model}")
     assert facts.glibc_versions and max(facts.glibc_versions) <= GLIBC_FLOOR
     assert set(facts.exported) == fmi_api(fmi)
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_each_fmu_refuses_the_instantiation_token_of_every_other(fmi: int, tmp_path: Path) -> None:
+    """Every FMU of one FMI version (the plants, each chain size, the controllers and their n-joint variants) has
+    its own token; its binary instantiates with it and refuses each other FMU's token, logging why."""
+    fmus = {p.name: unzip(p, tmp_path / p.stem) for p in sorted(nfmu.fmu_dir().glob(f"ntsmc_*_fmi{fmi}.fmu"))}
+    names = set(fmus)
+    assert {f"ntsmc_{m}_fmi{fmi}.fmu" for m in PLANT_FMUS} <= names
+    controllers = (
+        {f"ntsmc_controller_n{n}_fmi2.fmu" for n in (1, 3, 6)} if fmi == 2 else {"ntsmc_controller_n_fmi3.fmu"}
+    )
+    assert {f"ntsmc_controller_fmi{fmi}.fmu", *controllers} <= names
+    tokens = {name: f.token for name, f in fmus.items()}
+    assert len(set(tokens.values())) == len(tokens), tokens
+    for n in CHAIN_SIZES:
+        assert tokens[f"ntsmc_chain{n}_fmi{fmi}.fmu"] == chain_token(n)
+    for name, fmu in fmus.items():
+        with Instance(fmu) as own:
+            assert own.c is not None, (name, own.text())
+        for other, token in tokens.items():
+            if other == name:
+                continue
+            wrong = Instance(fmu, token=token)
+            assert wrong.c is None, (name, other)
+            reason = f'wrong instantiation token / GUID "{token}" for {fmu.identifier}'
+            assert any(reason in m for m in wrong.errors()), (name, other, wrong.messages)
 
 
 @pytest.mark.parametrize("model", ["servo", "chain3"])

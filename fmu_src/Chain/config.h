@@ -13,7 +13,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "chain_size.h" /* NTSMC_PLANT_N, in the variant's folder (ntsmc_chain3/, ntsmc_chain6/) */
+#include "chain_size.h" /* NTSMC_PLANT_N, NTSMC_CHAIN_TOKEN, in the variant's folder (ntsmc_chain3/, ntsmc_chain6/) */
 #include "ntsmc_plants.h"
 
 #if NTSMC_PLANT_N < 1 || NTSMC_PLANT_N > NTSMC_PLANT_N_MAX
@@ -24,8 +24,12 @@
 #define NTSMC_STR2(x) #x
 #define NTSMC_STR(x) NTSMC_STR2(x)
 #define MODEL_NAME "ntsmc_chain" NTSMC_STR(NTSMC_PLANT_N)
-/* one literal (fmus.cmake reads it from this line); the sizes differ in the FMU state's magic */
-#define INSTANTIATION_TOKEN "{9d2e7c41-3f6b-4a8e-b1c5-2e7a90c4d100}"
+/* each size its own token (a name-based UUID of MODEL_NAME, in chain_size.h and the size's modelDescription
+ * templates), so that one size's modelDescription does not instantiate another size's binary */
+#ifndef NTSMC_CHAIN_TOKEN
+#error "chain_size.h must define NTSMC_CHAIN_TOKEN"
+#endif
+#define INSTANTIATION_TOKEN NTSMC_CHAIN_TOKEN
 #define MODEL_STATE_MAGIC (0x4e544300u + 16u * (unsigned)NTSMC_PLANT_N) /* "NTC" + n */
 
 enum {

@@ -1,8 +1,8 @@
 """The modelDescription.xml templates of the Servo and Chain FMUs, written from the registry.
 
 The committed templates (fmu_src/Servo/FMI2.xml, FMI3.xml, buildDescription.xml; fmu_src/Chain/ntsmc_chain<n>/
-FMI2.xml, FMI3.xml, buildDescription.xml and chain_size.h)
-are this module's output, so that the FMU build needs no Python; tests/test_plants.py checks that
+FMI2.xml, FMI3.xml, buildDescription.xml and chain_size.h, which carries the size and the size's own instantiation
+token) are this module's output, so that the FMU build needs no Python; tests/test_plants.py checks that
 they are still equal to it, and that the C variable tables (Servo/model.c, Chain/model.c) give
 the same names in the same value-reference order. Regenerate with
 ``python -m ntsmc.plants.fmi_xml`` after changing a parameter in ntsmc.registry.
@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
+from ntsmc.fmu_xml import token as variant_token
 from ntsmc.registry import CHAIN_PARAMS, SERVO_PARAMS, Param, get_model
 
 CHAIN_SIZES = (3, 6)  # the chain FMUs built (fmu_src/fmus.cmake)
@@ -192,8 +193,17 @@ def _type_attrs(v: Var) -> str:
     return t
 
 
-def model_description(identifier: str, description: str, variables: list[Var], fmi: int) -> str:
-    """The modelDescription.xml template (CMake fills in @INSTANTIATION_TOKEN@ and @NTSMC_FMU_VERSION@)."""
+def chain_token(n: int) -> str:
+    """The instantiation token of ntsmc_chain<n>: a name-based UUID of the identifier, so that each size has its own
+    (a chain3 modelDescription does not instantiate the chain6 binary), stable across builds."""
+    return variant_token(f"ntsmc_chain{n}")
+
+
+def model_description(
+    identifier: str, description: str, variables: list[Var], fmi: int, token: str = "@INSTANTIATION_TOKEN@"
+) -> str:
+    """The modelDescription.xml template (CMake fills in @NTSMC_FMU_VERSION@, and @INSTANTIATION_TOKEN@ from the
+    model's config.h where `token` is left at that placeholder)."""
     units = sorted({v.unit for v in variables if v.unit})
     lines = ['<?xml version="1.0" encoding="UTF-8"?>', "<fmiModelDescription"]
     if fmi == 2:
@@ -201,14 +211,14 @@ def model_description(identifier: str, description: str, variables: list[Var], f
             '  fmiVersion="2.0"',
             f'  modelName="{identifier}"',
             f"  description={quoteattr(description)}",
-            '  guid="@INSTANTIATION_TOKEN@"',
+            f'  guid="{token}"',
         ]
     else:
         lines += [
             '  fmiVersion="3.0"',
             f'  modelName="{identifier}"',
             f"  description={quoteattr(description)}",
-            '  instantiationToken="@INSTANTIATION_TOKEN@"',
+            f'  instantiationToken="{token}"',
         ]
     lines += [
         '  version="@NTSMC_FMU_VERSION@"',
@@ -323,12 +333,14 @@ def templates(src: Path) -> dict[Path, str]:
     for n in CHAIN_SIZES:
         for v in (2, 3):
             out[src / "Chain" / f"ntsmc_chain{n}" / f"FMI{v}.xml"] = model_description(
-                f"ntsmc_chain{n}", chain_description(n), chain_variables(n), v
+                f"ntsmc_chain{n}", chain_description(n), chain_variables(n), v, chain_token(n)
             )
         out[src / "Chain" / f"ntsmc_chain{n}" / "buildDescription.xml"] = build_description(f"ntsmc_chain{n}")
         out[src / "Chain" / f"ntsmc_chain{n}" / "chain_size.h"] = (
             f"/* The number of links of ntsmc_chain{n} (written by ntsmc/plants/fmi_xml.py). */\n"
             f"#define NTSMC_PLANT_N {n}\n"
+            f"/* its instantiation token, the one of its modelDescription.xml */\n"
+            f'#define NTSMC_CHAIN_TOKEN "{chain_token(n)}"\n'
         )
     out[src / "Servo" / "buildDescription.xml"] = build_description("ntsmc_servo")
     return out

@@ -3,7 +3,7 @@
   fmiVersion="3.0"
   modelName="ntsmc_chain3"
   description="3-link planar chain (point masses at the link ends, viscous joint friction) integrated by fixed-step RK4 with the input torques held over each step; outputs its nominal M0 (row-major), h0 = C0 + G0"
-  instantiationToken="@INSTANTIATION_TOKEN@"
+  instantiationToken="{723433d3-7ced-59e8-8fc9-9297f3c51aab}"
   version="@NTSMC_FMU_VERSION@"
   generationTool="ntsmc"
   license="BSD-2-Clause"

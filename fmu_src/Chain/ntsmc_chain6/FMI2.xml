@@ -3,7 +3,7 @@
   fmiVersion="2.0"
   modelName="ntsmc_chain6"
   description="6-link planar chain (point masses at the link ends, viscous joint friction) integrated by fixed-step RK4 with the input torques held over each step; outputs its nominal M0 (row-major), h0 = C0 + G0"
-  guid="@INSTANTIATION_TOKEN@"
+  guid="{01406774-880d-5fbd-9521-09e91cb7aee3}"
   version="@NTSMC_FMU_VERSION@"
   generationTool="ntsmc"
   license="BSD-2-Clause"
