@@ -537,6 +537,9 @@ SCENARIO_KEYS: dict[str, str] = {
 }
 
 ENGINES: tuple[str, ...] = ("native", "python")
+# The engine a run takes unless told otherwise: the C core, which runs every model of MODELS (the arm by
+# ntsmc_closed_loop, the servo and the chains by ntsmc_plant_closed_loop) with the oracle's values bit for bit.
+DEFAULT_ENGINE = "native"
 
 
 def check_engine(engine: str) -> str:

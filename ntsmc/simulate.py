@@ -139,6 +139,13 @@ class Diverged(FloatingPointError):
         self.result = result
 
 
+class NotPositiveDefinite(ValueError):
+    """An inertia matrix M that a solve M x = b needs is not positive definite at the state reached (a pivot ≤ 0 or
+    not finite). M of a chain with positive masses and lengths is positive definite at every finite state, so within
+    a closed loop this is the state having stopped being finite: `simulate` reports it as Diverged, as the C core's
+    solve (ntsmc_spd_solve) makes the native loop do."""
+
+
 # The arrays of one result (t and seven 2-column arrays) may take at most this much memory. A run
 # above it (T = 1e9 s, or Ts = 1e-12 s) is refused before anything is allocated.
 MAX_RESULT_BYTES = 4 * 2**30
@@ -210,13 +217,26 @@ def simulate(
     accel = plant.accel
     step = getattr(law, "control_step", None)  # a law behind an actuator (ntsmc.actuator): state beyond z
     state = law.initial_state() if step is not None else None  # type: ignore[attr-defined]
+
+    def diverged(rows: int, why: str) -> Diverged:
+        """Diverged at t_rows, with the `rows` rows before it (those of the native loop in the same case)."""
+        part = SimulationResult(
+            t=tt[:rows],
+            **{name: a[:rows] for name, a in out.items()},
+            meta={"engine": "python", "law": law.name, "Ts": Ts, "n_sub": N, "T": (rows - 1) * Ts},
+        )
+        return Diverged(f"the closed loop diverged at t = {tt[rows]:.6g} s ({why})", float(tt[rows]), part)
+
     for k in range(K + 1):
         t = tt[k]
         xd, vd, ad = reference(t)
-        if step is not None:
-            u, s, z, state = step(Ts, t, q, qd, xd, vd, ad, state)
-        else:
-            u, s = law.control(t, q, qd, xd, vd, ad, z)
+        try:
+            if step is not None:
+                u, s, z, state = step(Ts, t, q, qd, xd, vd, ad, state)
+            else:
+                u, s = law.control(t, q, qd, xd, vd, ad, z)
+        except NotPositiveDefinite as exc:  # the nominal model at a state that is no longer finite
+            raise diverged(k, f"the law's nominal model: {exc}") from None
         out["q"][k] = q
         out["qdot"][k] = qd
         out["e"][k] = q - xd
@@ -228,26 +248,21 @@ def simulate(
             break
         if step is None:
             z = law.z_update(Ts, s, z)
-        for j in range(N):
-            ts = t + j * dt
-            k1q, k1v = qd, accel(ts, q, qd, u)
-            k2q, k2v = qd + 0.5 * dt * k1v, accel(ts + 0.5 * dt, q + 0.5 * dt * k1q, qd + 0.5 * dt * k1v, u)
-            k3q, k3v = qd + 0.5 * dt * k2v, accel(ts + 0.5 * dt, q + 0.5 * dt * k2q, qd + 0.5 * dt * k2v, u)
-            k4q, k4v = qd + dt * k3v, accel(ts + dt, q + dt * k3q, qd + dt * k3v, u)
-            q = q + (dt / 6.0) * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
-            qd = qd + (dt / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+        try:
+            for j in range(N):
+                ts = t + j * dt
+                k1q, k1v = qd, accel(ts, q, qd, u)
+                k2q, k2v = qd + 0.5 * dt * k1v, accel(ts + 0.5 * dt, q + 0.5 * dt * k1q, qd + 0.5 * dt * k1v, u)
+                k3q, k3v = qd + 0.5 * dt * k2v, accel(ts + 0.5 * dt, q + 0.5 * dt * k2q, qd + 0.5 * dt * k2v, u)
+                k4q, k4v = qd + dt * k3v, accel(ts + dt, q + dt * k3q, qd + dt * k3v, u)
+                q = q + (dt / 6.0) * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
+                qd = qd + (dt / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+        except NotPositiveDefinite as exc:  # the plant at an RK4 stage that is no longer finite
+            raise diverged(k + 1, f"the plant: {exc}") from None
         if progress is not None and k % 1000 == 0:
             progress(k, K)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-            rows = {name: a[: k + 1] for name, a in out.items()}
-            partial = SimulationResult(
-                t=tt[: k + 1], **rows, meta={"engine": "python", "law": law.name, "Ts": Ts, "n_sub": N, "T": k * Ts}
-            )
-            raise Diverged(
-                f"the closed loop diverged at t = {tt[k + 1]:.6g} s (q = {q.tolist()}, qdot = {qd.tolist()})",
-                float(tt[k + 1]),
-                partial,
-            )
+            raise diverged(k + 1, f"q = {q.tolist()}, qdot = {qd.tolist()}")
     if progress is not None:
         progress(K, K)
     return SimulationResult(t=tt, **out, meta={"engine": "python", "law": law.name, "Ts": Ts, "n_sub": N, "T": K * Ts})

@@ -178,6 +178,73 @@ def test_model_campaign_export_and_summary(tmp_path: Path) -> None:
     assert max(j["peak_torque"] for j in prov["st-ntsmc"].values()) == case["metrics"]["peak_torque"]
 
 
+# C-TSMC, and ST-NTSMC with large gains, sampled at 50 ms on the chain blow up within 0.2 s; ST-NTSMC with its
+# defaults tracks: the campaign holds rows of both kinds
+DIVERGING_CHAIN3_TOML = f"""
+name = "chain3-diverging"
+model = "chain3"
+samples = 2
+seed = {SEED}
+T = 1.0
+Ts = 0.05
+
+[scenario.plant]
+m = {{dist = "uniform", low = 0.8, high = 1.2}}
+
+[[controller]]
+law = "st-ntsmc"
+
+[[controller]]
+law = "st-ntsmc"
+name = "hot"
+[controller.gains]
+k1 = 2000.0
+k2 = 50000.0
+
+[[controller]]
+law = "c-tsmc"
+"""
+
+
+@pytest.mark.parametrize("text", [CHAIN3_TOML, DIVERGING_CHAIN3_TOML], ids=["tracking", "diverging"])
+def test_model_campaign_rows_are_the_same_on_both_engines(text: str, tmp_path: Path) -> None:
+    """A chain3 campaign run on the native engine (the default) and on the oracle: the same rows bit for bit, a
+    diverged run a row with its status on both, never a crash; only the volatile columns and the hash differ."""
+    rows = {}
+    for engine in ("default", "native", "python"):
+        spec_file = tmp_path / f"{engine}.toml"
+        spec_file.write_text(text if engine == "default" else f'engine = "{engine}"\n{text}')
+        db = tmp_path / f"{engine}.db"
+        args = ["campaign", "run", str(spec_file), "--db", str(db), "--workers", "1", "--no-summary"]
+        res = CliRunner().invoke(main, args)
+        assert res.exit_code == 0, res.output
+        camp = load_spec(spec_file)
+        assert camp.engine == ("python" if engine == "python" else "native")
+        with Store(db) as st:
+            rows[engine] = [
+                {k: v for k, v in r.items() if k not in (*VOLATILE_COLUMNS, "spec_hash")} for r in st.rows()
+            ]
+            assert {r["spec_hash"] for r in st.rows()} == {camp.spec_hash}
+        assert len(rows[engine]) == camp.n_runs
+    assert rows["default"] == rows["native"] == rows["python"]
+    statuses = sorted({r["status"] for r in rows["python"]})
+    if text is DIVERGING_CHAIN3_TOML:
+        assert statuses == ["diverged", "ok"]
+        for r in rows["python"]:
+            assert (r["status"] == "ok") == (r["controller"] == "st-ntsmc"), r
+            if r["status"] == "diverged":
+                assert r["message"].startswith("the closed loop diverged at t = ") and r["rms_error"] is None
+    else:
+        assert statuses == ["ok"]
+
+
+def test_arm_spec_hash_is_unchanged() -> None:
+    """The arm's example spec keeps its hash (its stored rows stay those of this spec) with the native default."""
+    camp = load_spec(ROOT / "examples" / "campaign.toml")
+    assert (camp.model, camp.engine) == ("arm", "native")
+    assert camp.spec_hash == "83962bab3b57dfae"
+
+
 def test_arm_database_keeps_its_schema(tmp_path: Path) -> None:
     """An arm campaign's database gets no servo/chain table; a chain campaign added to it leaves the arm rows alone."""
     from test_campaign import SMALL_TOML
@@ -203,7 +270,7 @@ def test_arm_database_keeps_its_schema(tmp_path: Path) -> None:
 
 def test_model_spec_round_trip_and_hash() -> None:
     camp = load_spec(EXAMPLE)
-    assert camp.model == "chain3" and camp.engine == "python" and camp.samples == 20
+    assert camp.model == "chain3" and camp.engine == "native" and camp.samples == 20
     again = parse_spec(camp.to_spec())
     assert again == camp and again.spec_hash == camp.spec_hash
     assert set(camp.scenario) == set(model_vars("chain3"))
@@ -215,7 +282,7 @@ def test_model_spec_round_trip_and_hash() -> None:
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        ('engine = "native"', 'the native engine runs the arm only; model servo runs on engine = "python"'),
+        ('engine = "fortran"', "engine must be one of native, python; got 'fortran'"),
         ("[scenario.plant]\nm1 = 1.0", "unknown key(s) m1 in [scenario.plant]; servo's parameters:"),
         ("[scenario]\nq0 = [0.1, 0.2]", "scenario.q0 must be a list of 1 entries (one per joint) for servo"),
         ("[scenario]\npayload = 0.5", "unknown key(s) payload in [scenario] of model servo"),

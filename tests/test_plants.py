@@ -491,7 +491,7 @@ def test_simulate_model_servo_writes_one_joint(tmp_path: Path) -> None:
     import json
 
     prov = json.loads(out.with_suffix(".metrics.json").read_text())["provenance"]
-    assert prov["engine"] == "python" and prov["scenario"]["model"] == "servo"
+    assert prov["engine"] == "native" and prov["scenario"]["model"] == "servo"  # the default engine, as the arm's
     assert prov["gains"]["k2"] == [120.0]  # the servo's default, not Table 1's
 
 
@@ -510,20 +510,44 @@ def test_simulate_model_user_errors_exit_2(tmp_path: Path, args: list[str], mess
     assert "Traceback" not in res.output
 
 
-def test_simulate_chain3_native_writes_the_python_engine_values(tmp_path: Path) -> None:
-    outs = {}
-    for engine in ("native", "python"):
-        outs[engine] = tmp_path / f"{engine}.csv"
-        args = ["simulate", "--model", "chain3", "--engine", engine, "--T", "0.1", "--out", str(outs[engine])]
-        res = CliRunner().invoke(main, args)
-        assert res.exit_code == 0, res.output
-    a, b = SimulationResult.from_csv(outs["native"]), SimulationResult.from_csv(outs["python"])
-    assert a.q.shape == (101, 3)
-    _assert_bit_identical(a, b)  # the CSV writes every value so that it reads back bit for bit
+@pytest.mark.parametrize("model", ["servo", "chain3"])
+def test_simulate_model_default_engine_is_native_with_the_python_engine_values(model: str, tmp_path: Path) -> None:
     import json
 
-    prov = json.loads(outs["native"].with_suffix(".metrics.json").read_text())["provenance"]
-    assert prov["engine"] == "native"
+    outs = {}
+    for engine in ("default", "native", "python"):
+        outs[engine] = tmp_path / f"{engine}.csv"
+        args = ["simulate", "--model", model, "--T", "0.1", "--out", str(outs[engine])]
+        res = CliRunner().invoke(main, args if engine == "default" else [*args, "--engine", engine])
+        assert res.exit_code == 0, res.output
+    got = {engine: SimulationResult.from_csv(path) for engine, path in outs.items()}
+    spec = get_model(model)
+    assert got["default"].q.shape == (round(0.1 / spec.Ts) + 1, spec.n)
+    _assert_bit_identical(got["default"], got["python"])  # the CSV writes every value so that it reads back exactly
+    _assert_bit_identical(got["native"], got["python"])
+    prov = {e: json.loads(p.with_suffix(".metrics.json").read_text())["provenance"] for e, p in outs.items()}
+    assert [prov[e]["engine"] for e in ("default", "native", "python")] == ["native", "native", "python"]
+    metrics = {e: json.loads(p.with_suffix(".metrics.json").read_text())["st-ntsmc"] for e, p in outs.items()}
+    assert metrics["default"] == metrics["python"]
+
+
+def test_oracle_reports_a_diverging_chain_as_the_native_loop_does() -> None:
+    """The chain's Cholesky solve fails at an RK4 stage that is no longer finite: the oracle raises Diverged at the
+    native loop's time, with the native loop's rows (and not the solve's ValueError)."""
+    from ntsmc.simulate import Diverged
+
+    sc = model_scenario("chain3").with_(T=20.0, Ts=0.2)
+    gains = {"k1": 500.0, "k2": 5000.0}
+    caught = {}
+    for engine in ("native", "python"):
+        with np.errstate(all="ignore"), pytest.raises(Diverged) as info:
+            run(sc, "st-ntsmc", gains, engine=engine)
+        caught[engine] = info.value
+    assert "M is not positive definite" in str(caught["python"])  # the case where the oracle's solve refuses
+    assert caught["python"].t == caught["native"].t
+    a, b = caught["native"].result, caught["python"].result
+    assert a is not None and b is not None and len(a.t) >= 2
+    _assert_bit_identical(a, b)
 
 
 def test_simulate_config_picks_the_model_and_its_parameters(tmp_path: Path) -> None:
@@ -648,15 +672,18 @@ def test_plant_fmu_range_checks_are_the_registry_ranges(plant_fmu, model: str, f
             assert inst.set([name], [p.default]) == OK
 
 
-def test_campaign_spec_takes_every_model_and_the_native_engine_for_the_arm_only() -> None:
+def test_campaign_spec_takes_every_model_on_either_engine_native_by_default() -> None:
     from ntsmc.campaign.spec import SpecError, parse_spec
 
     base = {"samples": 1, "seed": 1, "controller": [{"law": "st-ntsmc"}]}
     assert parse_spec({**base, "model": "arm"}).to_spec() == parse_spec(base).to_spec()  # the same campaign, hash
-    servo = parse_spec({**base, "model": "servo"})
-    assert (servo.model, servo.engine, servo.n) == ("servo", "python", 1)
-    with pytest.raises(SpecError, match="the native engine runs the arm only"):
-        parse_spec({**base, "model": "servo", "engine": "native"})
+    for model, n in (("arm", 2), ("servo", 1), ("chain3", 3), ("chain5", 5)):
+        camp = parse_spec({**base, "model": model})
+        assert (camp.model, camp.engine, camp.n) == (model, "native", n)
+        python = parse_spec({**base, "model": model, "engine": "python"})
+        assert python.engine == "python" and python.spec_hash != camp.spec_hash  # the engine is part of the spec
+    with pytest.raises(SpecError, match="engine must be one of native, python"):
+        parse_spec({**base, "model": "servo", "engine": "fortran"})
     with pytest.raises(SpecError, match="model must be one of arm, servo"):
         parse_spec({**base, "model": "crane"})
 

@@ -4,7 +4,8 @@ A servo or chain campaign (``model = "servo"``, ``"chain3"``, …) draws the mod
 (ntsmc.registry SERVO_PARAMS / CHAIN_PARAMS: a scalar parameter ``g`` is one variable, a joint
 parameter ``m`` one variable per joint ``m_1`` … ``m_n``), the initial state per joint (``q0_1`` …
 ``q0_n``, ``qdot0_1`` …) and the unmodelled friction switch; the controller's nominal parameters are
-constants. Runs go through ntsmc.scenarios.run on an ntsmc.plants.PlantScenario (the Python oracle).
+constants. Runs go through ntsmc.scenarios.run on an ntsmc.plants.PlantScenario, on the spec's engine: the native
+one (ntsmc.native.plant_closed_loop, the default) or the Python oracle, the same rows bit for bit.
 Their rows live in the store's table ``model_runs``: the drawn inputs and the per-joint metrics as
 JSON columns, the campaign-level metrics and verdicts as columns, as the arm's rows.
 """

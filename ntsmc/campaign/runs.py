@@ -13,6 +13,7 @@ import numpy as np
 from ntsmc.campaign.spec import JOINTS, SCENARIO_VARS, metrics_window
 from ntsmc.metrics import METRIC_NAMES
 from ntsmc.models import ArmParams
+from ntsmc.simulate import Diverged
 
 # --------------------------------------------------------------------------- one run
 
@@ -110,6 +111,8 @@ def execute_with_result(task: Mapping[str, Any]) -> tuple[dict[str, Any], Any]:
         with np.errstate(all="ignore"):  # a diverging run overflows on its way to NaN; it is detected and stored
             res = simulate_task(task)
         metrics = run_metrics(res, task)
+    except Diverged as exc:
+        status, message, res = "diverged", _diverged_message(task, exc), None
     except FloatingPointError as exc:
         status, message, res = "diverged", str(exc), None
     except ValueError as exc:  # e.g. a gain combination the law refuses
@@ -132,6 +135,14 @@ def execute_with_result(task: Mapping[str, Any]) -> tuple[dict[str, Any], Any]:
         "worker": f"{socket.gethostname()}:{os.getpid()}",
     }
     return row, res
+
+
+def _diverged_message(task: Mapping[str, Any], exc: Diverged) -> str:
+    """The message of a diverged row. A servo or chain row names the time alone, so that both engines write the same
+    row (the native loop stops at the first state that is not finite, the oracle says which value it was)."""
+    if task.get("model", "arm") == "arm":
+        return str(exc)
+    return f"the closed loop diverged at t = {exc.t:.6g} s"
 
 
 def _model_row(

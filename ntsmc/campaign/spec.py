@@ -22,8 +22,9 @@ one row.
   distribution plots.
 
 A spec with `model = "servo"` or `"chainN"` is a campaign over that plant instead
-(ntsmc.campaign.models: its own scenario variables, the Python oracle, its own table
-in the store); the arm's spec, hash and rows are those of the arm-only schema.
+(ntsmc.campaign.models: its own scenario variables, its own table in the store; either
+engine, the native one by default as for the arm); the arm's spec, hash and rows are
+those of the arm-only schema.
 
 Both engines apply (49) switched (`friction`, `disturbance`) and scaled
 (`friction_scale`, `disturbance_amplitude`, `disturbance_frequency`), as
@@ -57,6 +58,7 @@ from ntsmc.campaign.dist import (
 from ntsmc.metrics import RMS_WINDOW_START
 from ntsmc.models import ArmParams
 from ntsmc.registry import (
+    DEFAULT_ENGINE,
     DISTURBANCE_AMPLITUDE,
     DISTURBANCE_FREQUENCY,
     ENGINES,
@@ -74,6 +76,10 @@ SPEC_FORMAT = 1  # bumped when the meaning of a spec (and so of its hash) change
 # bumped when the computation of a row changes, so that stored rows are not mixed with new ones:
 # 2 = τ_d computed as A·sin(ωt) in both engines (1: (A/0.2)·(0.2 sin ωt), Python engine only)
 ROWS_VERSION = 2
+# the same for the rows of a servo or chain campaign (hashed only there, so that an arm spec keeps its hash):
+# 2 = a run whose state stops being finite is a row of status "diverged" on both engines (1: on the Python
+# engine, status "error" with the chain's "M is not positive definite")
+MODEL_ROWS_VERSION = 2
 JOINTS = ("q1", "q2")
 
 
@@ -171,7 +177,7 @@ class Campaign:
     scenario: dict[str, Dist]
     nominal: ArmParams = field(default_factory=ArmParams)
     criteria: Criteria = field(default_factory=Criteria)
-    engine: str = "native"
+    engine: str = DEFAULT_ENGINE
     T: float = 10.0
     Ts: float = 1e-4
     h: float | None = None
@@ -226,6 +232,8 @@ class Campaign:
     def spec_hash(self) -> str:
         """SHA-256 (hex, 16 digits) of the part of the spec that determines the rows, and of ROWS_VERSION."""
         hashed = {"rows_version": ROWS_VERSION, **self.to_spec(full=False)}
+        if self.model != "arm":
+            hashed["model_rows_version"] = MODEL_ROWS_VERSION
         canon = json.dumps(hashed, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(canon.encode()).hexdigest()[:16]
 
@@ -428,13 +436,9 @@ def parse_spec(data: Mapping[str, Any]) -> Campaign:
         model = get_model(model).name
     except ValueError as exc:
         raise SpecError(str(exc)) from None
-    engine = data.get("engine", "native" if model == "arm" else "python")
+    engine = data.get("engine", DEFAULT_ENGINE)
     if engine not in ENGINES:
         raise SpecError(f"engine must be one of {', '.join(ENGINES)}; got {engine!r}")
-    if model != "arm" and engine != "python":
-        raise SpecError(
-            f'engine = {engine!r}: the native engine runs the arm only; model {model} runs on engine = "python"'
-        )
     T = finite_number("T", data.get("T", 10.0), "a finite number > 0 (s)")
     Ts = finite_number("Ts", data.get("Ts", 1e-4), "a finite number > 0 (s)")
     if T <= 0:

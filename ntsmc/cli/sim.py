@@ -21,7 +21,17 @@ from ntsmc.cli.options import (
 )
 from ntsmc.metrics import joint_metrics
 from ntsmc.provenance import code_version, column_units, provenance
-from ntsmc.registry import ENGINES, GAINS, LAW_NAMES, MODEL_NAMES, N_MAX_PLANT, get_law, get_model, law_gains
+from ntsmc.registry import (
+    DEFAULT_ENGINE,
+    ENGINES,
+    GAINS,
+    LAW_NAMES,
+    MODEL_NAMES,
+    N_MAX_PLANT,
+    get_law,
+    get_model,
+    law_gains,
+)
 from ntsmc.scenarios import SCENARIOS, model_scenario, run
 from ntsmc.simulate import Diverged
 
@@ -115,9 +125,9 @@ def preload_writer(path: Path) -> None:
 @click.option(
     "--engine",
     type=click.Choice(ENGINES),
-    default=None,
-    help="native: the C core (any model, the same values bit for bit) [default for the arm]; python: the oracle "
-    "[default otherwise].",
+    default=DEFAULT_ENGINE,
+    show_default=True,
+    help="native: the C core (every model, the oracle's values bit for bit); python: the oracle.",
 )
 @click.option(
     "--out",
@@ -143,7 +153,7 @@ def simulate(
     config: Path | None,
     T: float | None,
     Ts: float | None,
-    engine: str | None,
+    engine: str,
     out_file: Path,
     every: int,
     force: bool,
@@ -159,8 +169,6 @@ def simulate(
         gains, scen = read_simulate_config(config) if config is not None else ({}, {})
         cfg_model = scenario_model(scen, f"{config}: [scenario]")
         model = get_model(model_name or cfg_model or "arm")
-        if engine is None:
-            engine = "native" if model.kind == "arm" else "python"
         gains.update(collect_gains(flag_gains, GAINS))
         gains = law_gains(get_law(law), gains, model.n)
         scenario = apply_scenario(model_scenario(model.name, scenario_name), scen)

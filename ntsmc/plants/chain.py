@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ntsmc.registry import CHAIN_PARAMS, N_MAX_PLANT
+from ntsmc.simulate import NotPositiveDefinite
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -178,7 +179,7 @@ def chain_energy(p: ChainParams, q: Vector, qdot: Vector) -> float:
 def cholesky_solve(M: Matrix, rhs: Vector) -> Vector:
     """x with M x = rhs for a symmetric positive definite M, by M = LLᵀ (the order of ntsmc_spd_solve in C).
 
-    ValueError if M is not positive definite (a pivot ≤ 0 or not finite).
+    NotPositiveDefinite (a ValueError) if M is not positive definite (a pivot ≤ 0 or not finite).
     """
     n = len(rhs)
     L = [[0.0] * n for _ in range(n)]
@@ -187,7 +188,7 @@ def cholesky_solve(M: Matrix, rhs: Vector) -> Vector:
         for k in range(j):
             d = d - L[j][k] * L[j][k]
         if not d > 0.0 or not math.isfinite(d):
-            raise ValueError(f"M is not positive definite (pivot {j + 1} = {d!r})")
+            raise NotPositiveDefinite(f"M is not positive definite (pivot {j + 1} = {d!r})")
         L[j][j] = math.sqrt(d)
         for i in range(j + 1, n):
             v = float(M[i, j])
