@@ -531,6 +531,22 @@ def test_simulate_model_default_engine_is_native_with_the_python_engine_values(m
     assert metrics["default"] == metrics["python"]
 
 
+def test_simulate_diverging_chain_writes_the_same_rows_on_both_engines(tmp_path: Path) -> None:
+    """A run that diverges is no usage error on either engine: the rows before it, marked as diverged, exit 1."""
+    import json
+
+    got = {}
+    for engine in ("native", "python"):
+        out = tmp_path / f"{engine}.csv"
+        args = ["simulate", "--model", "chain3", "--engine", engine, "--T", "20", "--Ts", "0.2", "--out", str(out)]
+        res = CliRunner().invoke(main, [*args, "--k1", "500", "--k2", "5000"])
+        assert res.exit_code == 1 and "diverged at t = 0.6 s" in res.output, res.output
+        record = json.loads(out.with_suffix(".metrics.json").read_text())
+        assert record["diverged"]["rows"] == 3 and record["provenance"]["engine"] == engine
+        got[engine] = SimulationResult.from_csv(out)
+    _assert_bit_identical(got["native"], got["python"])
+
+
 def test_oracle_reports_a_diverging_chain_as_the_native_loop_does() -> None:
     """The chain's Cholesky solve fails at an RK4 stage that is no longer finite: the oracle raises Diverged at the
     native loop's time, with the native loop's rows (and not the solve's ValueError)."""
