@@ -269,7 +269,12 @@ class ActuatedLaw:
         k2 = law.k2  # type: ignore[attr-defined]
         if self.limited and self.conditioned:
             M0 = law.model.b_inv(x1, x2, t)  # type: ignore[attr-defined]
-            Minv = inverse2(M0) if self.n == 2 else np.linalg.inv(M0)
+            if self.n == 2:
+                Minv = inverse2(M0)
+            else:
+                from ntsmc.plants.chain import spd_inverse  # the C core's Cholesky inverse, in its order
+
+                Minv = spd_inverse(M0)
             dw = shortfall(Minv, tau, u)
             Z = z_box(Minv, self.tau_max)
         else:

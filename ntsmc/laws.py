@@ -40,16 +40,25 @@ def _gain(key: str, value: ArrayLike, n: int) -> Vector | float:
     return np.array(v, dtype=float) if isinstance(v, tuple) else v
 
 
+def _sum_in_order(terms: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Σ_j terms[..., j], added left to right from the first term: the C core's order. (numpy's sum adds eight or
+    more terms pairwise, in another order, so that a chain of eight links would round differently.)"""
+    acc = terms[..., 0]
+    for j in range(1, terms.shape[-1]):
+        acc = acc + terms[..., j]
+    return acc
+
+
 def _dot(a: Vector, b: Vector) -> float:
-    """aᵀb as a plain sum of products: BLAS ddot fuses multiply-adds and rounds differently."""
-    return float((a * b).sum())
+    """aᵀb as a plain sum of products in order: BLAS ddot fuses multiply-adds and rounds differently."""
+    return float(_sum_in_order(a * b))
 
 
 def b_inverse_times(model: SecondOrderModel, x1: Vector, x2: Vector, t: float, v: Vector) -> Vector:
     """b(x, t)⁻¹ v, using the model's own b⁻¹ when it supplies one (the arm: b⁻¹ = M₀)."""
     b_inv = getattr(model, "b_inv", None)
     if b_inv is not None:
-        return (b_inv(x1, x2, t) * v).sum(axis=1)  # not @: BLAS dgemv fuses multiply-adds
+        return _sum_in_order(b_inv(x1, x2, t) * v)  # not @: BLAS dgemv fuses multiply-adds
     return np.linalg.solve(model.b(x1, x2, t), v)
 
 

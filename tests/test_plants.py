@@ -40,7 +40,7 @@ from ntsmc.plants import (
     servo_energy,
 )
 from ntsmc.plants.fmi_xml import CHAIN_SIZES, chain_token, templates
-from ntsmc.registry import CHAIN_PARAMS, N_MAX_PLANT, SERVO_PARAMS, get_law, get_model
+from ntsmc.registry import CHAIN_PARAMS, LAW_NAMES, N_MAX_PLANT, SERVO_PARAMS, get_law, get_model
 from ntsmc.scenarios import model_scenario, run
 from ntsmc.simulate import SimulationResult
 
@@ -292,13 +292,28 @@ def test_native_plant_loop_other_laws_are_the_oracle_bit_for_bit(law: str) -> No
     _assert_bit_identical(run(sc, law, engine="native"), run(sc, law, engine="python"))
 
 
+@pytest.mark.parametrize("n", range(1, N_MAX_PLANT + 1))
+def test_native_plant_loop_is_the_oracle_bit_for_bit_on_every_chain_size(n: int) -> None:
+    """Every chainN the default (native) engine runs gives the oracle's bits, eight links included (where a sum of
+    eight or more terms in numpy's own order would round differently), for every law."""
+    sc = model_scenario(f"chain{n}").with_(T=0.05)
+    for law in LAW_NAMES:
+        _assert_bit_identical(run(sc, law, engine="native"), run(sc, law, engine="python"))
+
+
 @pytest.mark.parametrize(
     "options",
-    [{"tau_max": 20.0, "anti_windup": "conditioned"}, {"discretisation": "implicit"}],
-    ids=["saturated-conditioned", "implicit"],
+    [
+        {"tau_max": 20.0, "anti_windup": "conditioned"},
+        {"discretisation": "implicit"},
+        {"tau_max": 20.0, "anti_windup": "conditioned", "discretisation": "implicit"},
+    ],
+    ids=["saturated-conditioned", "implicit", "saturated-conditioned-implicit"],
 )
-def test_native_plant_loop_actuator_options_are_the_oracle_bit_for_bit(options: dict[str, object]) -> None:
-    sc = model_scenario("chain3").with_(T=0.2)
+@pytest.mark.parametrize("model", ["chain3", "chain8"])
+def test_native_plant_loop_actuator_options_are_the_oracle_bit_for_bit(model: str, options: dict[str, object]) -> None:
+    # the conditioned integrator needs M0^-1: by the Cholesky factor, as the C core, not by LAPACK
+    sc = model_scenario(model).with_(T=0.2)
     native_res = run(sc, "st-ntsmc", options, engine="native")
     _assert_bit_identical(native_res, run(sc, "st-ntsmc", options, engine="python"))
     if "tau_max" in options:

@@ -176,12 +176,13 @@ def chain_energy(p: ChainParams, q: Vector, qdot: Vector) -> float:
     return e
 
 
-def cholesky_solve(M: Matrix, rhs: Vector) -> Vector:
-    """x with M x = rhs for a symmetric positive definite M, by M = LLᵀ (the order of ntsmc_spd_solve in C).
+def cholesky_factor(M: Matrix) -> list[list[float]]:
+    """L (lower triangular) with M = LLᵀ for a symmetric positive definite M, in the C core's order (cholesky of
+    ntsmc_core.c, ntsmc_spd_solve of ntsmc_plants.c).
 
     NotPositiveDefinite (a ValueError) if M is not positive definite (a pivot ≤ 0 or not finite).
     """
-    n = len(rhs)
+    n = M.shape[0]
     L = [[0.0] * n for _ in range(n)]
     for j in range(n):
         d = float(M[j, j])
@@ -195,6 +196,12 @@ def cholesky_solve(M: Matrix, rhs: Vector) -> Vector:
             for k in range(j):
                 v = v - L[i][k] * L[j][k]
             L[i][j] = v / L[j][j]
+    return L
+
+
+def cholesky_substitute(L: list[list[float]], rhs: Vector) -> Vector:
+    """x with LLᵀ x = rhs: L y = rhs forward, then Lᵀ x = y backward (cholesky_solve of ntsmc_core.c)."""
+    n = len(rhs)
     y = [0.0] * n
     for i in range(n):
         v = float(rhs[i])
@@ -208,6 +215,27 @@ def cholesky_solve(M: Matrix, rhs: Vector) -> Vector:
             v = v - L[k][i] * x[k]
         x[i] = v / L[i][i]
     return np.array(x)
+
+
+def cholesky_solve(M: Matrix, rhs: Vector) -> Vector:
+    """x with M x = rhs for a symmetric positive definite M, by M = LLᵀ (the order of ntsmc_spd_solve in C).
+
+    NotPositiveDefinite (a ValueError) if M is not positive definite (a pivot ≤ 0 or not finite).
+    """
+    return cholesky_substitute(cholesky_factor(M), rhs)
+
+
+def spd_inverse(M: Matrix) -> Matrix:
+    """M⁻¹ of a symmetric positive definite M, column j solving M x = e_j from one factor LLᵀ: the C core's
+    nominal_inverse for n ≠ 2 (LAPACK's inverse rounds differently). NotPositiveDefinite as cholesky_factor."""
+    L = cholesky_factor(M)
+    n = len(L)
+    out = np.empty((n, n))
+    for j in range(n):
+        e = np.zeros(n)
+        e[j] = 1.0
+        out[:, j] = cholesky_substitute(L, e)
+    return out
 
 
 def solve_nominal(M0: Matrix, h0: Vector) -> Vector:
