@@ -223,7 +223,7 @@ def simulate(
         part = SimulationResult(
             t=tt[:rows],
             **{name: a[:rows] for name, a in out.items()},
-            meta={"engine": "python", "law": law.name, "Ts": Ts, "n_sub": N, "T": (rows - 1) * Ts},
+            meta={"engine": "python", "law": law.name, "Ts": Ts, "n_sub": N, "T": max(rows - 1, 0) * Ts},
         )
         return Diverged(f"the closed loop diverged at t = {tt[rows]:.6g} s ({why})", float(tt[rows]), part)
 
