@@ -39,8 +39,8 @@ from ntsmc.plants import (
     plant_scenario,
     servo_energy,
 )
-from ntsmc.plants.fmi_xml import CHAIN_SIZES, templates
-from ntsmc.registry import CHAIN_PARAMS, N_MAX_PLANT, SERVO_PARAMS, get_law, get_model
+from ntsmc.plants.fmi_xml import CHAIN_SIZES, chain_token, templates
+from ntsmc.registry import CHAIN_PARAMS, LAW_NAMES, N_MAX_PLANT, SERVO_PARAMS, get_law, get_model
 from ntsmc.scenarios import model_scenario, run
 from ntsmc.simulate import SimulationResult
 
@@ -292,13 +292,28 @@ def test_native_plant_loop_other_laws_are_the_oracle_bit_for_bit(law: str) -> No
     _assert_bit_identical(run(sc, law, engine="native"), run(sc, law, engine="python"))
 
 
+@pytest.mark.parametrize("n", range(1, N_MAX_PLANT + 1))
+def test_native_plant_loop_is_the_oracle_bit_for_bit_on_every_chain_size(n: int) -> None:
+    """Every chainN the default (native) engine runs gives the oracle's bits, eight links included (where a sum of
+    eight or more terms in numpy's own order would round differently), for every law."""
+    sc = model_scenario(f"chain{n}").with_(T=0.05)
+    for law in LAW_NAMES:
+        _assert_bit_identical(run(sc, law, engine="native"), run(sc, law, engine="python"))
+
+
 @pytest.mark.parametrize(
     "options",
-    [{"tau_max": 20.0, "anti_windup": "conditioned"}, {"discretisation": "implicit"}],
-    ids=["saturated-conditioned", "implicit"],
+    [
+        {"tau_max": 20.0, "anti_windup": "conditioned"},
+        {"discretisation": "implicit"},
+        {"tau_max": 20.0, "anti_windup": "conditioned", "discretisation": "implicit"},
+    ],
+    ids=["saturated-conditioned", "implicit", "saturated-conditioned-implicit"],
 )
-def test_native_plant_loop_actuator_options_are_the_oracle_bit_for_bit(options: dict[str, object]) -> None:
-    sc = model_scenario("chain3").with_(T=0.2)
+@pytest.mark.parametrize("model", ["chain3", "chain8"])
+def test_native_plant_loop_actuator_options_are_the_oracle_bit_for_bit(model: str, options: dict[str, object]) -> None:
+    # the conditioned integrator needs M0^-1: by the Cholesky factor, as the C core, not by LAPACK
+    sc = model_scenario(model).with_(T=0.2)
     native_res = run(sc, "st-ntsmc", options, engine="native")
     _assert_bit_identical(native_res, run(sc, "st-ntsmc", options, engine="python"))
     if "tau_max" in options:
@@ -491,7 +506,7 @@ def test_simulate_model_servo_writes_one_joint(tmp_path: Path) -> None:
     import json
 
     prov = json.loads(out.with_suffix(".metrics.json").read_text())["provenance"]
-    assert prov["engine"] == "python" and prov["scenario"]["model"] == "servo"
+    assert prov["engine"] == "native" and prov["scenario"]["model"] == "servo"  # the default engine, as the arm's
     assert prov["gains"]["k2"] == [120.0]  # the servo's default, not Table 1's
 
 
@@ -510,20 +525,60 @@ def test_simulate_model_user_errors_exit_2(tmp_path: Path, args: list[str], mess
     assert "Traceback" not in res.output
 
 
-def test_simulate_chain3_native_writes_the_python_engine_values(tmp_path: Path) -> None:
-    outs = {}
-    for engine in ("native", "python"):
-        outs[engine] = tmp_path / f"{engine}.csv"
-        args = ["simulate", "--model", "chain3", "--engine", engine, "--T", "0.1", "--out", str(outs[engine])]
-        res = CliRunner().invoke(main, args)
-        assert res.exit_code == 0, res.output
-    a, b = SimulationResult.from_csv(outs["native"]), SimulationResult.from_csv(outs["python"])
-    assert a.q.shape == (101, 3)
-    _assert_bit_identical(a, b)  # the CSV writes every value so that it reads back bit for bit
+@pytest.mark.parametrize("model", ["servo", "chain3"])
+def test_simulate_model_default_engine_is_native_with_the_python_engine_values(model: str, tmp_path: Path) -> None:
     import json
 
-    prov = json.loads(outs["native"].with_suffix(".metrics.json").read_text())["provenance"]
-    assert prov["engine"] == "native"
+    outs = {}
+    for engine in ("default", "native", "python"):
+        outs[engine] = tmp_path / f"{engine}.csv"
+        args = ["simulate", "--model", model, "--T", "0.1", "--out", str(outs[engine])]
+        res = CliRunner().invoke(main, args if engine == "default" else [*args, "--engine", engine])
+        assert res.exit_code == 0, res.output
+    got = {engine: SimulationResult.from_csv(path) for engine, path in outs.items()}
+    spec = get_model(model)
+    assert got["default"].q.shape == (round(0.1 / spec.Ts) + 1, spec.n)
+    _assert_bit_identical(got["default"], got["python"])  # the CSV writes every value so that it reads back exactly
+    _assert_bit_identical(got["native"], got["python"])
+    prov = {e: json.loads(p.with_suffix(".metrics.json").read_text())["provenance"] for e, p in outs.items()}
+    assert [prov[e]["engine"] for e in ("default", "native", "python")] == ["native", "native", "python"]
+    metrics = {e: json.loads(p.with_suffix(".metrics.json").read_text())["st-ntsmc"] for e, p in outs.items()}
+    assert metrics["default"] == metrics["python"]
+
+
+def test_simulate_diverging_chain_writes_the_same_rows_on_both_engines(tmp_path: Path) -> None:
+    """A run that diverges is no usage error on either engine: the rows before it, marked as diverged, exit 1."""
+    import json
+
+    got = {}
+    for engine in ("native", "python"):
+        out = tmp_path / f"{engine}.csv"
+        args = ["simulate", "--model", "chain3", "--engine", engine, "--T", "20", "--Ts", "0.2", "--out", str(out)]
+        res = CliRunner().invoke(main, [*args, "--k1", "500", "--k2", "5000"])
+        assert res.exit_code == 1 and "diverged at t = 0.6 s" in res.output, res.output
+        record = json.loads(out.with_suffix(".metrics.json").read_text())
+        assert record["diverged"]["rows"] == 3 and record["provenance"]["engine"] == engine
+        got[engine] = SimulationResult.from_csv(out)
+    _assert_bit_identical(got["native"], got["python"])
+
+
+def test_oracle_reports_a_diverging_chain_as_the_native_loop_does() -> None:
+    """The chain's Cholesky solve fails at an RK4 stage that is no longer finite: the oracle raises Diverged at the
+    native loop's time, with the native loop's rows (and not the solve's ValueError)."""
+    from ntsmc.simulate import Diverged
+
+    sc = model_scenario("chain3").with_(T=20.0, Ts=0.2)
+    gains = {"k1": 500.0, "k2": 5000.0}
+    caught = {}
+    for engine in ("native", "python"):
+        with np.errstate(all="ignore"), pytest.raises(Diverged) as info:
+            run(sc, "st-ntsmc", gains, engine=engine)
+        caught[engine] = info.value
+    assert "M is not positive definite" in str(caught["python"])  # the case where the oracle's solve refuses
+    assert caught["python"].t == caught["native"].t
+    a, b = caught["native"].result, caught["python"].result
+    assert a is not None and b is not None and len(a.t) >= 2
+    _assert_bit_identical(a, b)
 
 
 def test_simulate_config_picks_the_model_and_its_parameters(tmp_path: Path) -> None:
@@ -604,6 +659,33 @@ def test_plant_fmu_binary_exports_only_the_fmi_api(model: str, fmi: int) -> None
     assert set(facts.exported) == fmi_api(fmi)
 
 
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_each_fmu_refuses_the_instantiation_token_of_every_other(fmi: int, tmp_path: Path) -> None:
+    """Every FMU of one FMI version (the plants, each chain size, the controllers and their n-joint variants) has
+    its own token; its binary instantiates with it and refuses each other FMU's token, logging why."""
+    fmus = {p.name: unzip(p, tmp_path / p.stem) for p in sorted(nfmu.fmu_dir().glob(f"ntsmc_*_fmi{fmi}.fmu"))}
+    names = set(fmus)
+    assert {f"ntsmc_{m}_fmi{fmi}.fmu" for m in PLANT_FMUS} <= names
+    controllers = (
+        {f"ntsmc_controller_n{n}_fmi2.fmu" for n in (1, 3, 6)} if fmi == 2 else {"ntsmc_controller_n_fmi3.fmu"}
+    )
+    assert {f"ntsmc_controller_fmi{fmi}.fmu", *controllers} <= names
+    tokens = {name: f.token for name, f in fmus.items()}
+    assert len(set(tokens.values())) == len(tokens), tokens
+    for n in CHAIN_SIZES:
+        assert tokens[f"ntsmc_chain{n}_fmi{fmi}.fmu"] == chain_token(n)
+    for name, fmu in fmus.items():
+        with Instance(fmu) as own:
+            assert own.c is not None, (name, own.text())
+        for other, token in tokens.items():
+            if other == name:
+                continue
+            wrong = Instance(fmu, token=token)
+            assert wrong.c is None, (name, other)
+            reason = f'wrong instantiation token / GUID "{token}" for {fmu.identifier}'
+            assert any(reason in m for m in wrong.errors()), (name, other, wrong.messages)
+
+
 @pytest.mark.parametrize("model", ["servo", "chain3"])
 @pytest.mark.parametrize("fmi", [2, 3])
 def test_plant_fmu_range_checks_are_the_registry_ranges(plant_fmu, model: str, fmi: int) -> None:  # type: ignore[no-untyped-def]
@@ -621,15 +703,18 @@ def test_plant_fmu_range_checks_are_the_registry_ranges(plant_fmu, model: str, f
             assert inst.set([name], [p.default]) == OK
 
 
-def test_campaign_spec_takes_every_model_and_the_native_engine_for_the_arm_only() -> None:
+def test_campaign_spec_takes_every_model_on_either_engine_native_by_default() -> None:
     from ntsmc.campaign.spec import SpecError, parse_spec
 
     base = {"samples": 1, "seed": 1, "controller": [{"law": "st-ntsmc"}]}
     assert parse_spec({**base, "model": "arm"}).to_spec() == parse_spec(base).to_spec()  # the same campaign, hash
-    servo = parse_spec({**base, "model": "servo"})
-    assert (servo.model, servo.engine, servo.n) == ("servo", "python", 1)
-    with pytest.raises(SpecError, match="the native engine runs the arm only"):
-        parse_spec({**base, "model": "servo", "engine": "native"})
+    for model, n in (("arm", 2), ("servo", 1), ("chain3", 3), ("chain5", 5)):
+        camp = parse_spec({**base, "model": model})
+        assert (camp.model, camp.engine, camp.n) == (model, "native", n)
+        python = parse_spec({**base, "model": model, "engine": "python"})
+        assert python.engine == "python" and python.spec_hash != camp.spec_hash  # the engine is part of the spec
+    with pytest.raises(SpecError, match="engine must be one of native, python"):
+        parse_spec({**base, "model": "servo", "engine": "fortran"})
     with pytest.raises(SpecError, match="model must be one of arm, servo"):
         parse_spec({**base, "model": "crane"})
 
