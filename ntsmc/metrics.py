@@ -39,6 +39,20 @@ def settle_time(t: NDArray[np.float64], x: NDArray[np.float64], tol: float) -> f
     return float(t[above[-1] + 1])
 
 
+def _check_duration(t: NDArray[np.float64]) -> None:
+    """The chattering index is a total variation per second of the run: it needs t[-1] > t[0]."""
+    if not t[-1] > t[0]:
+        raise ValueError(f"the result must end after it starts: its t runs from {t[0]:g} s to {t[-1]:g} s")
+
+
+def _check_window(window_start: float, tw: NDArray[np.float64]) -> None:
+    """The RMS error divides by the window's span: the window's samples must not all be at one time."""
+    if tw[-1] == tw[0]:
+        raise ValueError(
+            f"window_start = {window_start} s leaves a window that spans no time (it starts and ends at {tw[0]:g} s)"
+        )
+
+
 def joint_metrics(
     result: SimulationResult,
     window_start: float = RMS_WINDOW_START,
@@ -51,6 +65,10 @@ def joint_metrics(
     time after which |e| ≤ settle_tol (None if never); peak_torque: max |τ|;
     control_effort: ∫ τ² dt; chattering_index: total variation of τ per second;
     reaching_time: time after which |s| ≤ reach_tol (None if never).
+
+    ValueError for a tolerance that is not finite and > 0, a result that does not end after it
+    starts (no time to take the chattering index per second over), and a window of fewer than two
+    samples or of no time span (no RMS over it).
     """
     for name, v in (("settle_tol", settle_tol), ("reach_tol", reach_tol)):
         if not (math.isfinite(v) and v > 0):
@@ -60,10 +78,12 @@ def joint_metrics(
         raise ValueError("the result must have at least two samples")
     Ts = float(t[1] - t[0])
     duration = float(t[-1] - t[0])
+    _check_duration(t)
     win = t >= window_start - 1e-12 * max(1.0, abs(window_start))
     if win.sum() < 2:
         raise ValueError(f"window_start = {window_start} s leaves fewer than two samples (result ends at {t[-1]:g} s)")
     tw = t[win]
+    _check_window(window_start, tw)
     applied = result.tau[:-1]  # the last row was computed, never applied
     out: dict[str, dict[str, float | None]] = {}
     for i in range(result.n):
@@ -155,12 +175,14 @@ def vectorised_metrics(
         raise ValueError("the result must have at least two samples")
     Ts = float(t[1] - t[0])
     duration = float(t[-1] - t[0])
+    _check_duration(t)
     dt = np.diff(t)
     ascending = bool((dt >= 0.0).all())  # a simulation's t is; then every window is a tail of the rows
     win = _suffix(t, window_start - 1e-12 * max(1.0, abs(window_start)), ascending)
     tw = t[win]
     if tw.size < 2:
         raise ValueError(f"window_start = {window_start} s leaves fewer than two samples (result ends at {t[-1]:g} s)")
+    _check_window(window_start, tw)
     n = result.n
     abs_e = np.abs(result.e.T, order="C")  # (joints, rows)
     # ∫|e| and ∫e² (e² = |e|² exactly) over the window, per joint

@@ -9,6 +9,7 @@ the reference gives None, and the same ValueError where the reference raises one
 from __future__ import annotations
 
 import math
+import re
 import struct
 from pathlib import Path
 
@@ -42,7 +43,7 @@ def assert_same_metrics(res: SimulationResult, window_start: float, error_time: 
     try:
         ref = joint_metrics(res, window_start=window_start, **tols)
     except ValueError as exc:  # e.g. the square root of a negative integral over t out of order
-        with pytest.raises(ValueError, match=str(exc)):
+        with pytest.raises(ValueError, match=re.escape(str(exc))):
             vectorised_metrics(res, window_start=window_start, error_time=error_time, **tols)
         return
     got = vectorised_metrics(res, window_start=window_start, error_time=error_time, **tols)
@@ -120,5 +121,17 @@ def test_the_same_refusals() -> None:
             joint_metrics(res, **kwargs)
         with pytest.raises(ValueError, match=message):
             vectorised_metrics(res, **kwargs)
+    # a run that spans no time has no chattering index per second, a window that spans none no RMS error
+    flat = SimulationResult(t=np.zeros(11), q=e, qdot=e, e=e, edot=e, s=e, tau=e, z=e)
+    ends = SimulationResult(t=np.r_[t[:-1], 0.5], q=e, qdot=e, e=e, edot=e, s=e, tau=e, z=e)
+    for bad, kwargs, message in (
+        (flat, {"window_start": 0.0}, "must end after it starts"),
+        (SimulationResult(t=t[::-1], q=e, qdot=e, e=e, edot=e, s=e, tau=e, z=e), {}, "must end after it starts"),
+        (ends, {"window_start": 0.5}, "spans no time"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            joint_metrics(bad, **kwargs)
+        with pytest.raises(ValueError, match=message):
+            vectorised_metrics(bad, **kwargs)
     with pytest.raises(ValueError):  # no sample at or after error_time: max |e| of nothing
         vectorised_metrics(res, window_start=0.5, error_time=2.0)
