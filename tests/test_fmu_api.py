@@ -1,6 +1,6 @@
 """The FMI API of the controller and plant FMUs: the state machine, refusals of wrong calls and invalid
-values (each with a logged reason, and changing nothing), parameter range checks, no allocation in the step
-loop, and the log categories.
+values (each with a logged reason, and changing nothing), parameter range checks, and the log
+categories (no allocation in the step loop: tests/test_memory.py).
 
 Every FMU is driven through its own binary with raw FMI calls (tests/fmi_driver.py), so that refusals are
 seen as status codes and the FMU's log messages, not as exceptions of an importer.
@@ -10,17 +10,12 @@ from __future__ import annotations
 
 import ctypes as ct
 import math
-import subprocess
-import zipfile
-from pathlib import Path
 from typing import Callable
 
 import pytest
 from fmpy import read_model_description
 
 from ntsmc import fmu as nfmu
-from ntsmc.binary import PLATFORM_DIR
-from ntsmc.build import ensure_built
 
 from fmi_driver import ALL, ERROR, FMI2_MODEL_EXCHANGE, IDS, OK, TS, Instance
 
@@ -276,44 +271,6 @@ def test_plant_refuses_invalid_49_scales(unzipped_fmu: Callable, v: int, name: s
         f.enter_init()
         n0 = len(f.messages)
         assert f.exit_init() == ERROR and message in f.since(n0)
-
-
-# ---- no allocation in the step loop ----------------------------------------------
-
-
-@pytest.mark.parametrize("model,v", ALL, ids=IDS)
-def test_no_memory_is_allocated_in_the_set_get_dostep_cycle(
-    fmu_paths: dict, model: str, v: int, tmp_path: Path
-) -> None:
-    md = read_model_description(str(fmu_paths[model, v]))
-    vr = {x.name: x.valueReference for x in md.modelVariables}
-    names_in = ["q[1]", "q[2]", "qdot[1]", "qdot[2]"] if model == "controller" else ["tau[1]", "tau[2]"]
-    names_out = (
-        ["tau[1]", "tau[2]", "s[1]", "z[2]"] if model == "controller" else ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
-    )
-    exe = ensure_built().tests_dir / "ntsmc_alloc_probe"  # fmu_src/tests/alloc_probe.c, built by CMake
-    assert exe.is_file(), f"{exe} is missing: the build makes it on Linux hosts"
-    with zipfile.ZipFile(fmu_paths[model, v]) as z:
-        z.extractall(tmp_path / "fmu")
-    so = tmp_path / "fmu" / "binaries" / PLATFORM_DIR[v] / f"{md.coSimulation.modelIdentifier}.so"  # the host's
-    token = md.guid if v == 2 else md.instantiationToken
-    proc = subprocess.run(
-        [
-            str(exe),
-            str(v),
-            str(so),
-            token,
-            ",".join(str(vr[n]) for n in names_in),
-            ",".join(str(vr[n]) for n in names_out),
-        ],
-        capture_output=True,
-        text=True,
-    )
-    assert proc.returncode == 0, proc.stderr
-    setup_calls, calls, failed = map(int, proc.stdout.split())
-    assert failed == 0
-    assert setup_calls > 0  # the probe sees the FMU's allocations (instantiation allocates)
-    assert calls == 0, f"{calls} allocations in 1000 cycles"
 
 
 # ---- logging ------------------------------------------------------------------------

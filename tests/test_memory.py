@@ -27,11 +27,14 @@ import shutil
 import subprocess
 import sys
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
+from ntsmc.binary import PLATFORM_DIR
 from ntsmc.build import ensure_built, fmi_include_dir
+from ntsmc.fmu import locate
 
 REPO = Path(__file__).resolve().parents[1]
 SRC = REPO / "fmu_src"
@@ -211,3 +214,161 @@ def test_stateful_machines_on_sanitized_binaries(work: Path) -> None:
         f"the stateful tests on sanitized FMUs failed:\n{proc.stdout[-TAIL:]}{proc.stderr[-TAIL:]}"
     )
     assert re.search(r"\b4 passed\b", proc.stdout), proc.stdout[-TAIL:]
+
+
+# ---- no allocation in the step loop ---------------------------------------------------------------------------
+#
+# fmu_src/tests/alloc_probe.c counts every malloc/calloc/realloc/free the FMU binary makes (its own
+# definitions of them, exported, interpose glibc's) during 1000 set/get/doStep cycles, each with one refused
+# doStep. The actuator and delay options take other paths through get and doStep (the implicit
+# discretisation, the saturation and its conditioned integrator, the stale-measurement prediction): each is
+# run, and shown to have taken effect, by comparing the probe's outputs with those of a run without it.
+
+PROBE_IO = {  # model -> (inputs set each cycle, the four outputs read)
+    "controller": (("q[1]", "q[2]", "qdot[1]", "qdot[2]"), ("tau[1]", "tau[2]", "s[1]", "z[2]")),
+    "plant": (("tau[1]", "tau[2]"), ("q[1]", "q[2]", "qdot[1]", "qdot[2]")),
+}
+_KIND = {"Real": "r", "Float64": "r", "Integer": "i", "Int32": "i", "Boolean": "b"}
+ST_NTSMC, NTSMC_SIGN = 0, 1  # the controller's `law`
+EXPLICIT, IMPLICIT = 0, 1  # its `discretisation`
+NO_ANTI_WINDUP, CONDITIONED = 0, 1  # its `anti_windup`
+TAU_MAX = 4.0  # N.m: below the unlimited |tau| of both joints at the probe's inputs (8.9 and 4.3 N.m)
+
+
+@dataclass(frozen=True)
+class ProbeRun:
+    """One probe run: setup and cycle allocation counts, and max |y_j| and sum of y_j over the cycles."""
+
+    setup_calls: int
+    calls: int
+    failed: int
+    ymax: tuple[float, ...]
+    ysum: tuple[float, ...]
+
+
+def _probe(
+    fmu: Path,
+    model: str,
+    fmi: int,
+    tmp: Path,
+    parameters: dict[str, float | int | bool] | None = None,
+    outputs: tuple[str, ...] | None = None,
+    values: tuple[float, ...] | None = None,
+    every: int = 1,
+) -> ProbeRun:
+    """Run ntsmc_alloc_probe on the host binary of `fmu` with `parameters` set before initialization (by FMI
+    name), reading `outputs` (default PROBE_IO's), the inputs set to `values` every `every`-th cycle."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(fmu))
+    var = {x.name: x for x in md.modelVariables}
+    exe = ensure_built().tests_dir / "ntsmc_alloc_probe"  # fmu_src/tests/alloc_probe.c, built by CMake
+    assert exe.is_file(), f"{exe} is missing: the build makes it on Linux hosts"
+    binary = tmp / f"{md.coSimulation.modelIdentifier}_fmi{fmi}.so"
+    if not binary.is_file():
+        with zipfile.ZipFile(fmu) as z:
+            binary.write_bytes(z.read(f"binaries/{PLATFORM_DIR[fmi]}/{md.coSimulation.modelIdentifier}.so"))
+    inputs, default_outputs = PROBE_IO[model]
+    options = []
+    for name, value in (parameters or {}).items():
+        kind = _KIND[var[name].type]
+        text = repr(float(value)) if kind == "r" else str(int(value))  # strtod reads "inf"; a Boolean is 0 or 1
+        options.append(f"{kind}:{var[name].valueReference}={text}")
+    if values is not None:
+        options.append("values=" + ",".join(repr(float(x)) for x in values))
+    options.append(f"every={every}")
+    cmd = [
+        str(exe),
+        str(fmi),
+        str(binary),
+        md.guid if fmi == 2 else md.instantiationToken,
+        ",".join(str(var[n].valueReference) for n in inputs),
+        ",".join(str(var[n].valueReference) for n in outputs or default_outputs),
+        *options,
+    ]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, f"$ {' '.join(cmd)}\nexit {proc.returncode}\n{proc.stderr[-TAIL:]}"
+    fields = proc.stdout.split()
+    assert len(fields) == 11, proc.stdout
+    y = [float(f) for f in fields[3:]]
+    return ProbeRun(int(fields[0]), int(fields[1]), int(fields[2]), tuple(y[0::2]), tuple(y[1::2]))
+
+
+def _assert_allocation_free(run: ProbeRun, what: str) -> None:
+    assert run.failed == 0, f"{what}: an FMI call of the cycle did not return the status it should"
+    assert run.setup_calls > 0, f"{what}: the probe saw no allocation at all (instantiation allocates)"
+    assert run.calls == 0, f"{what}: {run.calls} allocations in 1000 set/get/doStep cycles"
+
+
+@pytest.fixture(scope="module")
+def probe_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return tmp_path_factory.mktemp("alloc_probe")
+
+
+@pytest.mark.parametrize("model, fmi", CASES)
+def test_no_memory_is_allocated_in_the_set_get_dostep_cycle(probe_dir: Path, model: str, fmi: int) -> None:
+    _assert_allocation_free(_probe(locate(model, fmi), model, fmi, probe_dir), f"{model} FMI {fmi}")
+
+
+@pytest.mark.parametrize("fmi", (2, 3))
+def test_no_memory_is_allocated_by_the_stale_measurement_prediction(probe_dir: Path, fmi: int) -> None:
+    """compensate_delay with q, q̇ set every other cycle: every second doStep predicts them (RK4 of the
+    nominal arm), and the get after it uses the prediction, which changes tau from the uncompensated run."""
+    fmu = locate("controller", fmi)
+    on = _probe(fmu, "controller", fmi, probe_dir, {"compensate_delay": True}, every=2)
+    _assert_allocation_free(on, f"compensate_delay, FMI {fmi}")
+    off = _probe(fmu, "controller", fmi, probe_dir, every=2)
+    assert on.ysum[0] != off.ysum[0]  # the stale steps used the prediction
+    fresh = _probe(fmu, "controller", fmi, probe_dir, {"compensate_delay": True}, every=1)
+    _assert_allocation_free(fresh, f"compensate_delay with fresh inputs, FMI {fmi}")
+    assert fresh == _probe(fmu, "controller", fmi, probe_dir)  # inputs set before every get: nothing to predict
+
+
+@pytest.mark.parametrize("fmi", (2, 3))
+@pytest.mark.parametrize("law", (ST_NTSMC, NTSMC_SIGN), ids=("st-ntsmc", "ntsmc-sign"))
+def test_no_memory_is_allocated_by_the_implicit_discretisation(probe_dir: Path, law: int, fmi: int) -> None:
+    """discretisation implicit: ST-NTSMC's implicit super-twisting step (in doStep) and NTSMC's projected sign
+    (in get). The projection differs from sign(s) only for |s| < eta Ts (1.5e-3 at the defaults), so the
+    NTSMC run holds the reference still (amplitudes 0) and measures e = 0, q̇ = ±1e-5 rad/s."""
+    fmu = locate("controller", fmi)
+    near = {"amplitude[1]": 0.0, "amplitude[2]": 0.0} if law == NTSMC_SIGN else {}
+    values = (1.0, 1.0, 1e-5, -1e-5) if law == NTSMC_SIGN else None
+    runs = {
+        disc: _probe(fmu, "controller", fmi, probe_dir, {"law": law, "discretisation": disc, **near}, values=values)
+        for disc in (EXPLICIT, IMPLICIT)
+    }
+    _assert_allocation_free(runs[IMPLICIT], f"law {law} implicit, FMI {fmi}")
+    assert runs[IMPLICIT].ysum[0] != runs[EXPLICIT].ysum[0]  # the implicit form was evaluated
+
+
+@pytest.mark.parametrize("fmi", (2, 3))
+def test_no_memory_is_allocated_by_a_binding_torque_limit_with_conditioned_anti_windup(
+    probe_dir: Path, fmi: int
+) -> None:
+    """tau_max = 4 N.m binds on both joints; the conditioned integrator (doStep) then holds z at 0 where the
+    unconditioned one winds up: at the inputs q = (0.8, 1.2) rad, q̇ = 0 each step of z would deepen the
+    saturation."""
+    fmu = locate("controller", fmi)
+    outputs = ("tau[1]", "tau[2]", "z[1]", "z[2]")
+    limit = {"tau_max[1]": TAU_MAX, "tau_max[2]": TAU_MAX}
+    runs = {
+        aw: _probe(fmu, "controller", fmi, probe_dir, {**limit, "anti_windup": aw}, outputs, (0.8, 1.2, 0.0, 0.0))
+        for aw in (CONDITIONED, NO_ANTI_WINDUP)
+    }
+    _assert_allocation_free(runs[CONDITIONED], f"tau_max with conditioned anti-windup, FMI {fmi}")
+    _assert_allocation_free(runs[NO_ANTI_WINDUP], f"tau_max without anti-windup, FMI {fmi}")
+    unlimited = _probe(fmu, "controller", fmi, probe_dir, outputs=outputs, values=(0.8, 1.2, 0.0, 0.0))
+    assert min(unlimited.ymax[:2]) > TAU_MAX  # the limit binds ...
+    assert runs[CONDITIONED].ymax[:2] == (TAU_MAX, TAU_MAX)  # ... and is applied
+    assert runs[CONDITIONED].ymax[2:] == (0.0, 0.0) and min(runs[NO_ANTI_WINDUP].ymax[2:]) > 0.4
+
+
+@pytest.mark.parametrize("fmi", (2, 3))
+def test_no_memory_is_allocated_with_every_actuator_and_delay_option_at_once(probe_dir: Path, fmi: int) -> None:
+    """ST-NTSMC with compensate_delay (inputs set every third cycle), the implicit discretisation and
+    tau_max = 4 N.m with conditioned anti-windup: every path of doStep in one run."""
+    fmu = locate("controller", fmi)
+    options = {"compensate_delay": True, "discretisation": IMPLICIT, "tau_max[1]": TAU_MAX, "tau_max[2]": TAU_MAX}
+    run = _probe(fmu, "controller", fmi, probe_dir, options, every=3)
+    _assert_allocation_free(run, f"every option, FMI {fmi}")
+    assert run.ymax[:2] == (TAU_MAX, TAU_MAX)
