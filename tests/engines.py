@@ -44,10 +44,18 @@ class Trajectory:
 
 
 def start_values(
-    law: str, scenario: object, paths: Mapping[str, Path], compensate_delay: bool = False
+    law: str,
+    scenario: object,
+    paths: Mapping[str, Path],
+    compensate_delay: bool = False,
+    gains: Mapping[str, object] | None = None,
 ) -> dict[str, dict[str, float | int | bool]]:
-    """The start values ntsmc.fmu.cosimulate sets, keyed by the FMUs' own variable names."""
-    values = {"controller": controller_parameters(law, None, scenario), "plant": plant_parameters(scenario)}
+    """The start values ntsmc.fmu.cosimulate sets, keyed by the FMUs' own variable names.
+
+    gains: registry keys, as cosimulate's `gains` (the actuator options among them: tau_max, a Real per
+    joint; anti_windup and discretisation, Integer parameters holding the choice's code).
+    """
+    values = {"controller": controller_parameters(law, gains, scenario), "plant": plant_parameters(scenario)}
     if compensate_delay:  # as cosimulate(..., compensate_delay=True) sets it
         values["controller"]["compensate_delay"] = True
     return {comp: fmu_values(read_model(paths[comp]), values[comp]) for comp in paths}
@@ -110,9 +118,15 @@ def _libcosim_record(ex: object, plant: int, K: int) -> tuple[np.ndarray, np.nda
 
 
 def libcosim_loop(
-    law: str, scenario: object, controller: Path, plant: Path, compensate_delay: bool = False
+    law: str,
+    scenario: object,
+    controller: Path,
+    plant: Path,
+    compensate_delay: bool = False,
+    gains: Mapping[str, object] | None = None,
 ) -> Trajectory:
-    """The FMI 2.0 closed loop in libcosim: fixed step Ts, start values as ntsmc sets them, the six connections."""
+    """The FMI 2.0 closed loop in libcosim: fixed step Ts, start values as ntsmc sets them (`gains` as
+    cosimulate's), each through libcosim's setter of its type (real, integer, boolean), the six connections."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimSlave import CosimLocalSlave
 
@@ -124,7 +138,7 @@ def libcosim_loop(
     ex = CosimExecution.from_step_size(step_ns)
     idx = {comp: ex.add_local_slave(CosimLocalSlave(fmu_path=str(p), instance_name=comp)) for comp, p in paths.items()}
     refs = {comp: {v.name.decode(): v.reference for v in ex.slave_variables(i)} for comp, i in idx.items()}
-    for comp, values in start_values(law, scenario, paths, compensate_delay).items():
+    for comp, values in start_values(law, scenario, paths, compensate_delay, gains).items():
         model = read_model(paths[comp])
         for name, value in values.items():
             if model.variables[name].causality == "output":
@@ -198,8 +212,17 @@ def _ecos_run(sim: object, T: float, Ts: float, parameter_set: str | None) -> Tr
     return Trajectory(np.asarray(times), np.asarray(rows))
 
 
-def ecos_loop(law: str, scenario: object, controller: Path, plant: Path, compensate_delay: bool = False) -> Trajectory:
-    """The closed loop (FMI 2.0 or 3.0 FMUs) in Ecos: fixed step Ts, start values as a parameter set."""
+def ecos_loop(
+    law: str,
+    scenario: object,
+    controller: Path,
+    plant: Path,
+    compensate_delay: bool = False,
+    gains: Mapping[str, object] | None = None,
+) -> Trajectory:
+    """The closed loop (FMI 2.0 or 3.0 FMUs) in Ecos: fixed step Ts, start values (`gains` as cosimulate's) as
+    an Ecos parameter set, each value of its variable's Python type (float, int, bool), which Ecos applies at
+    init through the FMU's setter of that type."""
     from ecospy import EcosSimulation, EcosSimulationStructure
 
     paths = {"controller": controller, "plant": plant}
@@ -209,7 +232,7 @@ def ecos_loop(law: str, scenario: object, controller: Path, plant: Path, compens
     for a, av, b, bv in CONNECTIONS:
         ss.make_real_connection(f"{a}::{av}", f"{b}::{bv}")
     params: dict[str, float | int | bool] = {}
-    for comp, values in start_values(law, scenario, paths, compensate_delay).items():
+    for comp, values in start_values(law, scenario, paths, compensate_delay, gains).items():
         model = read_model(paths[comp])
         for name, value in values.items():
             cast = {"Real": float, "Integer": int, "Boolean": bool}[model.variables[name].type]

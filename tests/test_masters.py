@@ -21,6 +21,9 @@ but equally valid chattering sequence (measured over 10 s: 3.5e-5 rad for
 NTSMC sign, 1.4e-6 rad for C-TSMC under the mismatch). So the per-law
 comparison uses the engines' own time points, where equality is exact.
 
+The actuator options (tau_max, anti_windup, discretisation) are set through each engine's own setters and
+compared the same way, bit for bit, for ST-NTSMC and NTSMC sign.
+
 The loops run T = 2 s: every step exercises the coupling (a difference in any
 step would show), and 2 s covers the reaching phase and the sliding phase of
 every law (ST-NTSMC settles at 0.62 s / 0.73 s, NTSMC at 0.8-1.5 s); the
@@ -104,6 +107,81 @@ def test_libcosim_compensation_makes_the_delay_deviation_ten_times_smaller(libco
     compensated = np.abs(comp.q - gs.q)[window].max()
     assert delayed > 1e-4  # the delay is there: 1.1e-4 to 2.1e-4 rad
     assert delayed >= REDUCTION_TARGET * compensated, (delayed, compensated)
+
+
+# The actuator options in the engines: tau_max (Real), anti_windup and discretisation (Integer parameters holding
+# the choice's code), set through each engine's own API: libcosim's real_initial_value / integer_initial_value,
+# an Ecos parameter set of floats and ints. 15 N.m binds in the reaching phase of both laws (their unlimited peaks
+# on the paper scenario are larger, checked below); the implicit discretisation needs the communication step to be
+# the controller's Ts, which both engines' steps are (libcosim's ns/1e9 differences to ~1e-16 s, within the FMU's
+# 1e-9 relative check). The engines make the same FMI calls as ntsmc's Jacobi loop, so the trajectories are
+# compared bit for bit; each option is shown to have reached the FMU by the difference it makes to ntsmc's loop
+# with the option at its default (an engine that dropped it would give that loop). anti_windup's default is
+# conditioned, so `none` is the case that shows an engine sets it.
+#
+# Implicit ST-NTSMC runs with compensate_delay: its perturbation estimate accumulates the residual between the
+# measured and the predicted s, and under the one-sample delay of Jacobi coupling the measurement lags the
+# prediction by a step, so without the compensation the loop is unstable once it slides (measured in ntsmc's
+# own Jacobi loop: max |e| 1.9e-2 rad at 0.8 s where Gauss-Seidel has 1.3e-3, 0.26 rad and |tau| 1.3e7 N.m at
+# 1 s, the plant's state non-finite at 1.09 s; with compensate_delay, max |e| over 2-10 s is 1.4e-9 rad).
+TAU_MAX = 15.0  # N.m
+LIMIT = {"tau_max": TAU_MAX, "anti_windup": "conditioned"}
+ACTUATOR_CASES = [  # (law, gains, compensate_delay, the gains of the loop it must differ from)
+    ("st-ntsmc", LIMIT, False, {}),
+    ("st-ntsmc", {"tau_max": TAU_MAX, "anti_windup": "none"}, False, LIMIT),
+    ("st-ntsmc", {"discretisation": "implicit"}, True, {}),
+    ("ntsmc-sign", {"tau_max": TAU_MAX}, False, {}),  # NTSMC has no integral state: anti_windup is not its gain
+    ("ntsmc-sign", {"discretisation": "implicit"}, False, {}),
+]
+ACTUATOR_IDS = [
+    f"{law}-{'-'.join(f'{k}={v}' for k, v in g.items())}{'-compensated' if c else ''}"
+    for law, g, c, _ in ACTUATOR_CASES
+]
+
+
+def _assert_option_reached_the_fmu(
+    law: str, fmi: int, sc: object, tr: object, ours: object, steps: object, compensate: bool, baseline: dict
+) -> None:
+    """The option changed ntsmc's own Jacobi loop, so an engine that dropped it would not be equal to it."""
+    other = cosimulate(
+        law, fmi, sc, baseline, coupling="jacobi", time_points=tr.t, step_sizes=steps, compensate_delay=compensate
+    )
+    # a dropped option gives `other` itself (0); measured 6.9e-6 rad (NTSMC sign implicit) to 0.85 rad (its tau_max)
+    assert np.max(np.abs(ours.q - other.q)) > 1e-7
+    if "tau_max" in ours.meta["gains"]:
+        assert np.max(np.abs(ours.tau)) == TAU_MAX  # the applied torque is clamped to the limit ...
+        if "tau_max" not in baseline:
+            assert np.max(np.abs(other.tau)) > TAU_MAX  # ... which binds
+
+
+@pytest.mark.parametrize("law, gains, compensate, baseline", ACTUATOR_CASES, ids=ACTUATOR_IDS)
+def test_libcosim_loop_with_actuator_options_is_ntsmc_jacobi_loop(
+    libcosim, law: str, gains: dict, compensate: bool, baseline: dict
+) -> None:
+    sc = paper_scenario().with_(T=T_LOOP)
+    paths = locate("controller", 2), locate("plant", 2)
+    tr = libcosim.libcosim_loop(law, sc, *paths, compensate_delay=compensate, gains=gains)
+    steps = np.diff(tr.t)
+    ours = cosimulate(
+        law, 2, sc, gains, coupling="jacobi", time_points=tr.t, step_sizes=steps, compensate_delay=compensate
+    )
+    np.testing.assert_array_equal(tr.q, ours.q)
+    np.testing.assert_array_equal(tr.qdot, ours.qdot)
+    _assert_option_reached_the_fmu(law, 2, sc, tr, ours, steps, compensate, baseline)
+
+
+@pytest.mark.parametrize("v", FMI_VERSIONS)
+@pytest.mark.parametrize("law, gains, compensate, baseline", ACTUATOR_CASES, ids=ACTUATOR_IDS)
+def test_ecos_loop_with_actuator_options_is_ntsmc_jacobi_loop(
+    ecos, law: str, gains: dict, compensate: bool, baseline: dict, v: int
+) -> None:
+    sc = paper_scenario().with_(T=T_LOOP)
+    paths = locate("controller", v), locate("plant", v)
+    tr = ecos.ecos_loop(law, sc, *paths, compensate_delay=compensate, gains=gains)
+    ours = cosimulate(law, v, sc, gains, coupling="jacobi", time_points=tr.t, compensate_delay=compensate)
+    np.testing.assert_array_equal(tr.q, ours.q)
+    np.testing.assert_array_equal(tr.qdot, ours.qdot)
+    _assert_option_reached_the_fmu(law, v, sc, tr, ours, None, compensate, baseline)
 
 
 def _fmil_errors(text: str) -> list[int]:
