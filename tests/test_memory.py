@@ -1,6 +1,6 @@
 """Memory safety of the FMU sources.
 
-Three checks, each for the controller and the plant, FMI 2.0 and FMI 3.0:
+Four checks, each for the controller and the plant, FMI 2.0 and FMI 3.0:
 
 1. fmu_src/tests/fmi_cycle.c, compiled with the FMU's sources by gcc with
    AddressSanitizer + UndefinedBehaviorSanitizer (-O1 -g,
@@ -14,6 +14,13 @@ Three checks, each for the controller and the plant, FMI 2.0 and FMI 3.0:
    process, on FMUs whose binaries are the sanitizer builds of the same sources
    (libasan preloaded into Python; leak detection off there because the
    interpreter itself keeps memory until exit, leaks are covered by 1 and 2).
+
+4. fmu_src/tests/alloc_probe.c, built with the FMUs, counts the allocations of
+   each FMU binary in 1000 set / get / doStep cycles: none, in the plain step
+   and in every path the controller's actuator and delay options open
+   (compensate_delay with stale inputs, the implicit discretisation of
+   ST-NTSMC and NTSMC sign, a binding tau_max with and without the conditioned
+   integrator), FMI 2.0 and 3.0, two joints and the n-joint controllers.
 
 Nothing is skipped: a missing compiler, sanitizer runtime or valgrind is a
 failure that says what to install.
@@ -29,12 +36,13 @@ import sys
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Mapping, Sequence
 
 import pytest
 
 from ntsmc.binary import PLATFORM_DIR
 from ntsmc.build import ensure_built, fmi_include_dir
-from ntsmc.fmu import locate
+from ntsmc.fmu import locate, locate_controller
 
 REPO = Path(__file__).resolve().parents[1]
 SRC = REPO / "fmu_src"
@@ -251,13 +259,17 @@ def _probe(
     model: str,
     fmi: int,
     tmp: Path,
-    parameters: dict[str, float | int | bool] | None = None,
+    parameters: Mapping[str, float | int | bool | Sequence[float]] | None = None,
     outputs: tuple[str, ...] | None = None,
-    values: tuple[float, ...] | None = None,
+    values: Sequence[float] | None = None,
     every: int = 1,
+    inputs: tuple[str, ...] | None = None,
+    outvalues: int | None = None,
 ) -> ProbeRun:
     """Run ntsmc_alloc_probe on the host binary of `fmu` with `parameters` set before initialization (by FMI
-    name), reading `outputs` (default PROBE_IO's), the inputs set to `values` every `every`-th cycle."""
+    name; a structural parameter in configuration mode, a sequence as the elements of an FMI 3.0 array),
+    reading `outputs` (outvalues values: FMI 3.0 arrays), `inputs` (both by default PROBE_IO's) set to `values`
+    every `every`-th cycle."""
     from fmpy import read_model_description
 
     md = read_model_description(str(fmu))
@@ -268,15 +280,21 @@ def _probe(
     if not binary.is_file():
         with zipfile.ZipFile(fmu) as z:
             binary.write_bytes(z.read(f"binaries/{PLATFORM_DIR[fmi]}/{md.coSimulation.modelIdentifier}.so"))
-    inputs, default_outputs = PROBE_IO[model]
+    default_inputs, default_outputs = PROBE_IO[model]
     options = []
     for name, value in (parameters or {}).items():
-        kind = _KIND[var[name].type]
-        text = repr(float(value)) if kind == "r" else str(int(value))  # strtod reads "inf"; a Boolean is 0 or 1
+        kind = "c" if var[name].causality == "structuralParameter" else _KIND[var[name].type]
+        if kind == "r":  # strtod reads "inf"
+            text = ",".join(repr(float(x)) for x in (value if isinstance(value, Sequence) else [value]))
+        else:
+            text = str(int(value))  # a Boolean is 0 or 1
         options.append(f"{kind}:{var[name].valueReference}={text}")
     if values is not None:
         options.append("values=" + ",".join(repr(float(x)) for x in values))
+    if outvalues is not None:
+        options.append(f"outvalues={outvalues}")
     options.append(f"every={every}")
+    inputs = inputs or default_inputs
     cmd = [
         str(exe),
         str(fmi),
@@ -372,3 +390,53 @@ def test_no_memory_is_allocated_with_every_actuator_and_delay_option_at_once(pro
     run = _probe(fmu, "controller", fmi, probe_dir, options, every=3)
     _assert_allocation_free(run, f"every option, FMI {fmi}")
     assert run.ymax[:2] == (TAU_MAX, TAU_MAX)
+
+
+def _n_joint_io(n: int, fmi: int) -> tuple[tuple[str, ...], tuple[str, ...], list[float], int | None]:
+    """(inputs, outputs, input values, output values) of an n-joint controller: q, q̇, M0, h0 in; the first
+    three torques (one for n = 1) and z[1] out. M0 is diagonally dominant, so symmetric positive definite."""
+    q = [1.2, 0.4, 0.9, 1.1, 0.7, 1.3][:n]
+    qdot = [0.1, -0.1, 0.2, -0.2, 0.05, -0.05][:n]
+    M0 = [(1.0 + 0.1 * i if i == j else 0.1) for i in range(n) for j in range(n)]
+    values = q + qdot + M0 + [0.5] * n
+    if fmi == 3:  # arrays of n (M0: n x n) elements
+        outputs = ("tau", "z", "s", "e") if n == 1 else ("tau", "z")
+        return ("q", "qdot", "M0", "h0"), outputs, values, len(outputs) * n
+    vec = [f"{name}[{i + 1}]" for name in ("q", "qdot") for i in range(n)]
+    mat = [f"M0[{i + 1},{j + 1}]" for i in range(n) for j in range(n)]
+    taus = tuple(f"tau[{i + 1}]" for i in range(min(n, 3)))
+    outputs = ("tau[1]", "z[1]", "s[1]", "e[1]") if n == 1 else (*taus, "z[1]")
+    return (*vec, *mat, *(f"h0[{i + 1}]" for i in range(n))), outputs, values, None
+
+
+N_JOINT_CASES = [(2, 1), (2, 3), (2, 6), (3, 1), (3, 3), (3, 6)]  # (FMI version, n)
+TAU_MAX_N = 0.5  # N.m: below the unlimited |tau_i| of every joint at _n_joint_io's inputs
+
+
+@pytest.mark.parametrize("fmi, n", N_JOINT_CASES, ids=[f"fmi{v}-n{n}" for v, n in N_JOINT_CASES])
+def test_no_memory_is_allocated_by_the_n_joint_controllers_with_every_option(probe_dir: Path, fmi: int, n: int) -> None:
+    """The n-joint controllers (FMI 2.0 variants of fixed n, the FMI 3.0 one with n set in configuration mode)
+    with the external nominal model: the plain law, and ST-NTSMC and NTSMC sign with compensate_delay (inputs
+    set every third cycle: the prediction solves M0 a = tau - h0), the implicit discretisation and a binding
+    tau_max (ST-NTSMC: the conditioned integrator, which inverts M0: Cholesky for n != 2)."""
+    fmu = locate_controller(n) if fmi == 2 else locate_controller(None)
+    inputs, outputs, values, outvalues = _n_joint_io(n, fmi)
+    base: dict[str, float | int | bool | Sequence[float]] = {"use_external_model": True}
+    if fmi == 3:
+        base["n"] = n
+    limit = {"tau_max": [TAU_MAX_N] * n} if fmi == 3 else {f"tau_max[{i + 1}]": TAU_MAX_N for i in range(n)}
+    every_option = {"compensate_delay": True, "discretisation": IMPLICIT, **limit}
+    ntau = 1 if n == 1 else 3
+
+    def run(options: dict, every: int = 1) -> ProbeRun:
+        return _probe(fmu, "controller", fmi, probe_dir, {**base, **options}, outputs, values, every, inputs, outvalues)
+
+    plain = run({})
+    _assert_allocation_free(plain, f"n = {n}, FMI {fmi}")
+    assert min(plain.ymax[:ntau]) > TAU_MAX_N
+    for law in (ST_NTSMC, NTSMC_SIGN):
+        limited = run({"law": law, **limit})
+        full = run({"law": law, **every_option}, every=3)
+        _assert_allocation_free(full, f"law {law} with every option, n = {n}, FMI {fmi}")
+        assert full.ymax[:ntau] == (TAU_MAX_N,) * ntau  # the limit applied on every joint read
+        assert full.ysum != limited.ysum  # the prediction and the implicit form changed the torques
