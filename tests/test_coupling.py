@@ -301,3 +301,34 @@ def test_compensated_loop_is_the_same_under_fmi2_and_fmi3() -> None:
         b = cosimulate(law, 3, SHORT, coupling="jacobi", compensate_delay=True)
         for name in ("q", "qdot", "tau", "s", "z"):
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=f"{law}: {name}")
+
+
+@pytest.mark.parametrize("v", FMI_VERSIONS)
+@pytest.mark.parametrize(
+    ("discretisation", "compensate", "jacobi", "warns"),
+    [(1, False, True, True), (1, False, False, False), (1, True, True, False), (0, False, True, False)],
+    ids=["implicit-jacobi", "implicit-gauss-seidel", "implicit-jacobi-compensated", "explicit-jacobi"],
+)
+def test_implicit_discretisation_on_a_stale_measurement_is_warned_once(
+    unzipped_fmu, v: int, discretisation: int, compensate: bool, jacobi: bool, warns: bool
+) -> None:
+    """Under Jacobi coupling the implicit step sees its own torque one sample late and the loop diverges (ntsmc
+    cosim: non-finite at t ≈ 1.09 s); the FMU says so, once, whenever its torque is read from a stale
+    measurement with discretisation = implicit and compensate_delay off, and stays silent otherwise."""
+    h = 1e-4
+    names = ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
+    with Instance(unzipped_fmu("controller", v), name="c", logging_on=True) as inst:
+        assert inst.enter_init(0.0) == OK, inst.text()
+        assert inst.set(["discretisation"], [discretisation]) == OK, inst.text()
+        assert inst.set(["compensate_delay"], [compensate]) == OK, inst.text()
+        assert inst.exit_init() == OK, inst.text()
+        x = [1.3, 0.3, 0.0, 0.0]
+        for k in range(5):
+            if not jacobi:
+                assert inst.set(names, x) == OK
+            inst.real(["tau[1]", "tau[2]"])  # Jacobi: read after the step, before the set
+            if jacobi:
+                assert inst.set(names, x) == OK
+            assert inst.do_step(k * h, h) == OK, inst.text()
+        warnings = [m for s, _, m in inst.messages if s == 1 and "compensate_delay = true" in m]
+    assert len(warnings) == (1 if warns else 0), inst.messages

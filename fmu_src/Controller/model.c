@@ -297,7 +297,7 @@ void inputSet(ModelInstance *comp, const ModelVariable *v)
 bool modelStateValid(ModelInstance *comp, const char *f, const ModelData *data)
 {
     const DelayState *d = &data->delay;
-    const unsigned char *flags[3];
+    const unsigned char *flags[4];
     const double *values[9];
     const size_t counts[9] = {NTSMC_NMAX, 2 * NTSMC_NMAX, NTSMC_NMAX, 1, 2 * NTSMC_NMAX, 2 * NTSMC_NMAX, 2 * NTSMC_NMAX, NTSMC_NMAX,
                               NTSMC_NMAX};
@@ -305,6 +305,7 @@ bool modelStateValid(ModelInstance *comp, const char *f, const ModelData *data)
     flags[0] = (const unsigned char *)&d->measurementSet;
     flags[1] = (const unsigned char *)&d->tauFromStale;
     flags[2] = (const unsigned char *)&d->predValid;
+    flags[3] = (const unsigned char *)&d->warnedImplicitStale;
     values[0] = d->tauHeld;
     values[1] = d->xPred;
     values[2] = d->tauPred;
@@ -314,7 +315,7 @@ bool modelStateValid(ModelInstance *comp, const char *f, const ModelData *data)
     values[6] = d->residualPrev;
     values[7] = d->tauRes;
     values[8] = d->tauResPrev;
-    for (i = 0; i < 3; i++) {
+    for (i = 0; i < 4; i++) {
         if (*flags[i] > 1u) {
             logError(comp, "%s: the FMU state holds a compensation flag = %u, which is not a boolean", f,
                      (unsigned)*flags[i]);
@@ -519,6 +520,15 @@ Status calculateValues(ModelInstance *comp)
     if (!M(delay).measurementSet) { /* a Jacobi master hands the plant what it reads before it sets q, qdot */
         memcpy(M(delay).tauHeld, u, (size_t)n * sizeof u[0]);
         M(delay).tauFromStale = true;
+        if (M(params).discretisation == NTSMC_DISC_IMPLICIT && !M(compensate_delay) &&
+            !M(delay).warnedImplicitStale) {
+            /* the implicit step predicts s one sample ahead with the torque it computes now; a plant that
+             * applies that torque one sample late makes its residual estimate (I5) feed back the delay */
+            logWarning(comp, "at t = %.17g s tau was computed from q, qdot not set since the last doStep (a "
+                       "master that exchanges after stepping, Jacobi): with discretisation = implicit this one-step "
+                       "delay destabilises the loop; set compensate_delay = true, or couple Gauss-Seidel", t);
+            M(delay).warnedImplicitStale = true;
+        }
     } else if (!M(delay).tauFromStale) { /* a Gauss-Seidel master reads tau after setting them */
         memcpy(M(delay).tauHeld, u, (size_t)n * sizeof u[0]);
     }

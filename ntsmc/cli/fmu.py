@@ -10,7 +10,7 @@ from rich.console import Console
 from rich.table import Table
 
 from ntsmc.cli.options import check_output, collect_gains, gain_options, usage_error
-from ntsmc.registry import GAINS, LAW_NAMES, law_gains
+from ntsmc.registry import GAINS, LAW_NAMES, law_gains, param
 from ntsmc.scenarios import SCENARIOS
 from ntsmc.simulate import check_run_size
 
@@ -167,6 +167,18 @@ def cosim(
         check_run_size(sc.T, sc.Ts)
     except ValueError as exc:
         raise usage_error(exc) from None
+    disc = gains.get("discretisation")
+    if (
+        coupling == "jacobi"
+        and not compensate_delay
+        and disc is not None
+        and param("discretisation").choice_name(float(disc)) == "implicit"
+    ):
+        err_console.print(
+            "warning: discretisation = implicit under jacobi coupling without --compensate-delay: the one-step "
+            "delay destabilises the implicit step (the loop diverges); add --compensate-delay",
+            style="yellow",
+        )
     try:
         res = cosimulate(law, int(fmi), sc, gains, coupling=coupling, compensate_delay=compensate_delay)
     except ValueError as exc:  # a value the FMUs refuse, with their message
