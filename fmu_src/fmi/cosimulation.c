@@ -497,7 +497,7 @@ double elapsedTime(const ModelInstance *comp)
 
 /* The layout version of FMUStateData: bumped whenever its meaning changes, so a
  * state serialized by another build of this FMU is refused, not misread. */
-#define STATE_FORMAT 4u /* 4: the controller holds n, arrays of NTSMC_NMAX joints and the delay compensation */
+#define STATE_FORMAT 5u /* 5: the controller holds n, arrays of NTSMC_NMAX joints, the delay compensation and its warning */
 
 /* What a serialized FMU state holds, byte for byte. `checksum` is the CRC-32 of
  * the whole struct with the checksum field zero (padding is zeroed when stored),
