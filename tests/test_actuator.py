@@ -126,6 +126,23 @@ def test_with_the_defaults_the_step_is_the_old_law_bit_for_bit(data: st.DataObje
     np.testing.assert_array_equal(nxt[:2], native.integral_update(law, None, Ts, s0, x["z"]))
 
 
+@given(st.data())
+def test_no_limit_gives_the_bits_of_a_limit_that_never_binds(data: st.DataObject) -> None:
+    """τmax = +inf skips the saturation (S1), which is then the identity: the same τ, s and next state, every
+    bit (the sign of a zero too), as a finite limit that no torque reaches, which saturates."""
+    x = _state(data)
+    law = data.draw(st.sampled_from(["st-ntsmc", "ntsmc-sign", "ntsmc-sat", "ntsmc-smooth", "c-tsmc"]))
+    M0, C0, G0 = native.arm_terms(ArmParams(), x["q"], x["qdot"])
+    st_ = np.zeros(native.STATE_LEN)
+    st_[:2] = x["z"]
+    tail = (x["qd"], x["qd_dot"], x["qd_ddot"], M0.reshape(4), C0 + G0, st_)
+    free = native.control_step(law, {"tau_max": math.inf}, 1e-3, x["t"], x["q"], x["qdot"], *tail)
+    # a finite limit (so saturated, and for ST-NTSMC the conditioned integrator) far above any torque here
+    bound = native.control_step(law, {"tau_max": 1e300}, 1e-3, x["t"], x["q"], x["qdot"], *tail)
+    for a, b in zip(free, bound):
+        assert a.tobytes() == b.tobytes()
+
+
 OPTIONS = [
     ("st-ntsmc", {"discretisation": "implicit"}),
     ("st-ntsmc", {"tau_max": [6.0, 3.0]}),

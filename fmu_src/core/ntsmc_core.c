@@ -431,8 +431,8 @@ NTSMC_EXPORT void ntsmc_arm_terms(const ntsmc_arm_params *a, const double q[N], 
  * -1 if det M is zero or not finite. */
 HOT int solve2(const double M[N * N], const double b[N], double x[N])
 {
-    const double det = M[0] * M[3] - M[1] * M[2];
-    if (det == 0.0 || !isfinite(det)) return -1;
+    const double det = M[0] * M[3] - M[1] * M[2], ad = fabs(det);
+    if (!(ad > 0.0 && ad < (double)INFINITY)) return -1; /* det zero or not finite, in two compares */
     x[0] = (M[3] * b[0] - M[1] * b[1]) / det;
     x[1] = (M[0] * b[1] - M[2] * b[0]) / det;
     return 0;
@@ -729,15 +729,15 @@ static void nominal_inverse(int n, const double M0[], double Minv[])
 
 /* The state at t_{k+1}: (30) by forward Euler or (I1)-(I5), conditioned by (S2)-(S4).
  * The state layout (ntsmc_actuator.h) for n joints: z[n], dhat[n], spred[n], primed. */
-static void act_next(const ntsmc_law_params *p, int n, double Ts, const double M0[], const double s[],
-                     const double uc[], const double u[], const double shat[], const double zp[],
-                     const double dhat[], const double gain[], const double *st, double *next)
+HOT void act_next(const ntsmc_law_params *p, ntsmc_law law, int n, int implicit, int unlimited, double Ts,
+                  const double M0[], const double s[], const double uc[], const double u[], const double shat[],
+                  const double zp[], const double dhat[], const double gain[], const double *st, double *next)
 {
     double step[NMAX], dw[NMAX], Z[NMAX], zn[NMAX], dn[NMAX], sp[NMAX];
-    const int implicit = p->discretisation == NTSMC_DISC_IMPLICIT;
-    const int cond = p->anti_windup == NTSMC_AW_CONDITIONED && ntsmc_act_limited(n, p->tau_max);
+    /* unlimited: ntsmc_act_limited is 0 */
+    const int cond = p->anti_windup == NTSMC_AW_CONDITIONED && !unlimited && ntsmc_act_limited(n, p->tau_max);
     int i;
-    if (p->law != NTSMC_LAW_ST_NTSMC) { /* no state */
+    if (law != NTSMC_LAW_ST_NTSMC) { /* no state */
         if (next != st) memcpy(next, st, sizeof(double) * NTSMC_ACT_STATE_LEN(n));
         return;
     }
@@ -778,25 +778,24 @@ static void act_next(const ntsmc_law_params *p, int n, double Ts, const double M
  * in three places: the implicit switching term sw, the saturation of u, and the
  * state update (act_next). st is the controller state of NTSMC_ACT_STATE_LEN(n)
  * doubles (z first); next, if not NULL, receives the state at t_{k+1}. */
-HOT int control_n(const ntsmc_law_params *p, int n, double Ts, double t,
-                           const double q[], const double qdot[],
-                           const double qd[], const double qd_dot[], const double qd_ddot[],
-                           const double M0[], const double h0[],
-                           const double *st, double u[], double s[], double *next)
+HOT int control_n(const ntsmc_law_params *p, ntsmc_law law, int n, int implicit, int unlimited, double Ts,
+                  double t, const double q[], const double qdot[],
+                  const double qd[], const double qd_dot[], const double qd_ddot[],
+                  const double M0[], const double h0[],
+                  const double *st, double u[], double s[], double *next)
 {
-    /* zeroed: GCC cannot see that n >= 1 fills what is read */
-    double e[NMAX] = {0.0}, ed[NMAX] = {0.0}, A[NMAX], f[NMAX], v[NMAX] = {0.0}, Mv[NMAX], uc[NMAX];
-    double shat[NMAX] = {0.0}, zp[NMAX] = {0.0}, dhat[NMAX] = {0.0}, gain[NMAX];
+    double e[NMAX], ed[NMAX], A[NMAX], f[NMAX], v[NMAX], sw[NMAX], Mv[NMAX], uc[NMAX], gain[NMAX];
+    double shat[NMAX], zp[NMAX], dhat[NMAX]; /* the implicit scheme's; act_next reads them in any case */
     const double *z = st;
-    const int implicit = p->discretisation == NTSMC_DISC_IMPLICIT;
-    int i;
-    for (i = 0; i < n; i++) {
+    int i = 0;
+    do { /* n >= 1: joint 1 is always written, as GCC's uninitialised-use analysis sees */
         e[i] = q[i] - qd[i];
         ed[i] = qdot[i] - qd_dot[i];
         gain[i] = 1.0;
-    }
+        shat[i] = zp[i] = dhat[i] = 0.0;
+    } while (++i < n);
     if (nominal_solve(n, M0, h0, f) != 0) {
-        if (p->law == NTSMC_LAW_C_TSMC)
+        if (law == NTSMC_LAW_C_TSMC)
             for (i = 0; i < n; i++) {
                 double sg, s2g;
                 sig_pair(ed[i], p->gamma, &sg, &s2g);
@@ -808,7 +807,7 @@ HOT int control_n(const ntsmc_law_params *p, int n, double Ts, double t,
         return -1;
     }
     for (i = 0; i < n; i++) f[i] = -f[i];
-    if (p->law == NTSMC_LAW_C_TSMC) {
+    if (law == NTSMC_LAW_C_TSMC) {
         /* s = e + beta sig(edot)^gamma,
          * v = qd_ddot - beta^-1 gamma^-1 sig(edot)^(2-gamma) - eta1 s - eta2 sig(s)^phi */
         for (i = 0; i < n; i++) {
@@ -820,62 +819,124 @@ HOT int control_n(const ntsmc_law_params *p, int n, double Ts, double t,
             v[i] = v[i] - f[i];
         }
         matvec(n, M0, v, u);
-        ntsmc_act_saturate(n, p->tau_max, u, u);
+        if (!unlimited) ntsmc_act_saturate(n, p->tau_max, u, u); /* else (S1) is the identity */
         if (next != NULL && next != st) memcpy(next, st, sizeof(double) * NTSMC_ACT_STATE_LEN(n));
         return 0;
     }
     surface_n(p, n, t, e, ed, s, A);
-    {
-        double nrm = 0.0, psi[NMAX] = {0.0}, g[NMAX] = {0.0};
-        if (p->law == NTSMC_LAW_NTSMC_SMOOTH) {
-            nrm = s[0] * s[0];
-            for (i = 1; i < n; i++) nrm = nrm + s[i] * s[i];
-            nrm = sqrt(nrm);
-        }
-        if (implicit && p->law == NTSMC_LAW_NTSMC_SIGN) ntsmc_act_implicit_sign(n, s, p->eta, Ts, psi);
-        if (implicit && p->law == NTSMC_LAW_ST_NTSMC)
+    /* the switching term sw of each joint; one loop per case, each unrolled for n = 2 */
+    switch (law) {
+    case NTSMC_LAW_ST_NTSMC:
+        if (implicit) {
+            double g[NMAX];
             ntsmc_act_sampled_gain(n, Ts, t, e, p->beta1, p->beta2, p->alpha, p->lambda, p->eps_guard, g);
-        for (i = 0; i < n; i++) {
-            double sw;
-            switch (p->law) {
-            case NTSMC_LAW_ST_NTSMC:
-                if (implicit) {
-                    /* (I5) the residual of the last prediction, then (I1)-(I4), (I6): sw = (dhat - nu) / g */
-                    const double nu = ntsmc_act_implicit_st(s[i], z[i], Ts, p->k1[i], p->k2[i], &shat[i], &zp[i]);
-                    dhat[i] = st[3 * n] != 0.0 ? st[n + i] + (s[i] - st[2 * n + i]) / Ts : st[n + i];
-                    sw = (dhat[i] - nu) / g[i];
-                    gain[i] = g[i];
-                } else {
-                    /* (30) with -z: the closed loop is exactly (32) */
-                    sw = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];
-                }
-                break;
-            case NTSMC_LAW_NTSMC_SIGN:
-                sw = p->eta[i] * (implicit ? psi[i] : sign_of(s[i]));
-                break;
-            case NTSMC_LAW_NTSMC_SAT: {
-                double r = s[i] / p->boundary_layer;
-                r = r > 1.0 ? 1.0 : (r < -1.0 ? -1.0 : r);
-                sw = p->eta[i] * r;
-                break;
+            for (i = 0; i < n; i++) {
+                /* (I5) the residual of the last prediction, then (I1)-(I4), (I6): sw = (dhat - nu) / g */
+                double sh, zq;
+                const double nu = ntsmc_act_implicit_st(s[i], z[i], Ts, p->k1[i], p->k2[i], &sh, &zq);
+                shat[i] = sh;
+                zp[i] = zq;
+                dhat[i] = st[3 * n] != 0.0 ? st[n + i] + (s[i] - st[2 * n + i]) / Ts : st[n + i];
+                sw[i] = (dhat[i] - nu) / g[i];
+                gain[i] = g[i];
             }
-            case NTSMC_LAW_NTSMC_SMOOTH:
-                sw = p->eta[i] * (s[i] / (nrm + p->boundary_layer));
-                break;
-            case NTSMC_LAW_C_TSMC:
-            default:
-                sw = 0.0;
-                break;
-            }
-            v[i] = f[i] - qd_ddot[i] + p->beta1[i] * ed[i] + p->beta2[i] * A[i];
-            v[i] = v[i] + sw;
+        } else {
+            /* (30) with -z: the closed loop is exactly (32) */
+            for (i = 0; i < n; i++) sw[i] = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];
         }
+        break;
+    case NTSMC_LAW_NTSMC_SIGN:
+        if (implicit) {
+            double psi[NMAX];
+            ntsmc_act_implicit_sign(n, s, p->eta, Ts, psi);
+            for (i = 0; i < n; i++) sw[i] = p->eta[i] * psi[i];
+        } else {
+            for (i = 0; i < n; i++) sw[i] = p->eta[i] * sign_of(s[i]);
+        }
+        break;
+    case NTSMC_LAW_NTSMC_SAT:
+        for (i = 0; i < n; i++) {
+            double r = s[i] / p->boundary_layer;
+            r = r > 1.0 ? 1.0 : (r < -1.0 ? -1.0 : r);
+            sw[i] = p->eta[i] * r;
+        }
+        break;
+    case NTSMC_LAW_NTSMC_SMOOTH: {
+        double nrm = s[0] * s[0];
+        for (i = 1; i < n; i++) nrm = nrm + s[i] * s[i];
+        nrm = sqrt(nrm);
+        for (i = 0; i < n; i++) sw[i] = p->eta[i] * (s[i] / (nrm + p->boundary_layer));
+        break;
+    }
+    case NTSMC_LAW_C_TSMC:
+    default:
+        for (i = 0; i < n; i++) sw[i] = 0.0;
+        break;
+    }
+    for (i = 0; i < n; i++) {
+        v[i] = f[i] - qd_ddot[i] + p->beta1[i] * ed[i] + p->beta2[i] * A[i];
+        v[i] = v[i] + sw[i];
     }
     matvec(n, M0, v, Mv);
     for (i = 0; i < n; i++) uc[i] = -Mv[i];
-    ntsmc_act_saturate(n, p->tau_max, uc, u);
-    if (next != NULL) act_next(p, n, Ts, M0, s, uc, u, shat, zp, dhat, gain, st, next);
+    if (unlimited)
+        for (i = 0; i < n; i++) u[i] = uc[i]; /* (S1) is the identity */
+    else
+        ntsmc_act_saturate(n, p->tau_max, uc, u);
+    if (next != NULL) act_next(p, law, n, implicit, unlimited, Ts, M0, s, uc, u, shat, zp, dhat, gain, st, next);
     return 0;
+}
+
+/* control_n for the arm's n = 2 and one law, compiled once per law (not inlined
+ * into the closed loop, which keeps the register allocation of the two apart). */
+#if defined(__GNUC__)
+#define NOINLINE static __attribute__((noinline))
+#elif defined(_MSC_VER)
+#define NOINLINE static __declspec(noinline)
+#else
+#define NOINLINE static
+#endif
+#define CONTROL2(name, LAW)                                                                                      \
+    NOINLINE int name(const ntsmc_law_params *p, int implicit, int unlimited, double Ts, double t,             \
+                      const double q[], const double qdot[], const double qd[], const double qd_dot[],          \
+                      const double qd_ddot[], const double M0[], const double h0[], const double *st, double u[], \
+                      double s[], double *next)                                                                 \
+    {                                                                                                           \
+        return control_n(p, LAW, N, implicit, unlimited, Ts, t, q, qdot, qd, qd_dot, qd_ddot, M0, h0, st, u, s, \
+                         next);                                                                                 \
+    }
+CONTROL2(control2_st, NTSMC_LAW_ST_NTSMC)
+CONTROL2(control2_sign, NTSMC_LAW_NTSMC_SIGN)
+CONTROL2(control2_sat, NTSMC_LAW_NTSMC_SAT)
+CONTROL2(control2_smooth, NTSMC_LAW_NTSMC_SMOOTH)
+CONTROL2(control2_ctsmc, NTSMC_LAW_C_TSMC)
+
+/* the n = 2 control of one law: what ntsmc_control_step runs for n = 2 */
+typedef int (*control2_fn)(const ntsmc_law_params *p, int implicit, int unlimited, double Ts, double t,
+                           const double q[], const double qdot[], const double qd[], const double qd_dot[],
+                           const double qd_ddot[], const double M0[], const double h0[], const double *st,
+                           double u[], double s[], double *next);
+
+static control2_fn control2_of(ntsmc_law law)
+{
+    switch (law) {
+    case NTSMC_LAW_ST_NTSMC: return control2_st;
+    case NTSMC_LAW_NTSMC_SIGN: return control2_sign;
+    case NTSMC_LAW_NTSMC_SAT: return control2_sat;
+    case NTSMC_LAW_NTSMC_SMOOTH: return control2_smooth;
+    case NTSMC_LAW_C_TSMC: return control2_ctsmc;
+    }
+    return NULL;
+}
+
+/* 1 if every tau_max[i] is +inf: no limit, and (S1) is the identity (v > inf and
+ * v < -inf are false for every v, NaN too), so the saturation is a copy. */
+HOT int act_unlimited(int n, const double tau_max[])
+{
+    int i;
+    for (i = 0; i < n; i++)
+        if (!(tau_max[i] == (double)INFINITY)) return 0;
+    return 1;
 }
 
 NTSMC_EXPORT int ntsmc_control_step(const ntsmc_law_params *p, double Ts, double t,
@@ -884,8 +945,13 @@ NTSMC_EXPORT int ntsmc_control_step(const ntsmc_law_params *p, double Ts, double
                                     const double M0[], const double h0[],
                                     const double *st, double u[], double s[], double *next)
 {
-    if (p->n == N) return control_n(p, N, Ts, t, q, qdot, qd, qd_dot, qd_ddot, M0, h0, st, u, s, next);
-    return control_n(p, p->n, Ts, t, q, qdot, qd, qd_dot, qd_ddot, M0, h0, st, u, s, next);
+    const int implicit = p->discretisation == NTSMC_DISC_IMPLICIT;
+    const control2_fn control2 = p->n == N ? control2_of(p->law) : NULL;
+    if (control2 != NULL)
+        return control2(p, implicit, act_unlimited(N, p->tau_max), Ts, t, q, qdot, qd, qd_dot, qd_ddot, M0, h0, st, u,
+                        s, next);
+    return control_n(p, p->law, p->n, implicit, act_unlimited(p->n, p->tau_max), Ts, t, q, qdot, qd, qd_dot, qd_ddot,
+                     M0, h0, st, u, s, next);
 }
 
 NTSMC_EXPORT int ntsmc_control(const ntsmc_law_params *p, double t,
@@ -949,10 +1015,21 @@ NTSMC_EXPORT int ntsmc_loop_config_check(const ntsmc_loop_config *cfg, char *msg
     return 0;
 }
 
-NTSMC_EXPORT int ntsmc_closed_loop(const ntsmc_loop_config *cfg, size_t n_steps,
-                                   double *t, double *q, double *qdot, double *e, double *edot,
-                                   double *s, double *u, double *z)
+/* The loop of ntsmc_closed_loop with the law's n = 2 control (the function that
+ * ntsmc_control_step calls, so the same bits) and the RK4 step of ntsmc_arm_rk4.
+ * Each value the loop reads is in a local copy of cfg that no store to the output
+ * rows can change. cfg was checked. */
+static int closed_loop_run(const ntsmc_loop_config *cfg, control2_fn control2, size_t n_steps,
+                           double *t, double *q, double *qdot, double *e, double *edot,
+                           double *s, double *u, double *z)
 {
+    const ntsmc_law_params lp = cfg->law;
+    const ntsmc_reference ref = cfg->ref;
+    const double Ts = cfg->Ts;
+    const int n_sub = cfg->n_sub;
+    const int implicit = lp.discretisation == NTSMC_DISC_IMPLICIT;
+    const int unlimited = act_unlimited(N, lp.tau_max);
+    const ntsmc_terms49 terms = cfg->terms;
     double x[2 * N], zk[NTSMC_ACT_STATE_LEN(N)] = {0.0}, qd[N], qd_dot[N], qd_ddot[N], M0[N * N], C0[N], G0[N],
         h0[N];
     double next[NTSMC_ACT_STATE_LEN(N)];
@@ -961,25 +1038,24 @@ NTSMC_EXPORT int ntsmc_closed_loop(const ntsmc_loop_config *cfg, size_t n_steps,
     ntsmc_rk4_memo memo;
     size_t k;
     int i;
-    if (ntsmc_loop_config_check(cfg, NULL, 0)) return -2;
     memo.valid = 0;
     arm_const_of(&cfg->nominal, &kn);
     arm_const_of(&cfg->plant, &kp);
     for (i = 0; i < N; i++) {
         x[i] = cfg->q0[i];
         x[N + i] = cfg->qdot0[i];
-        zk[i] = 0.0;
     }
     for (k = 0; k <= n_steps; k++) {
-        const double tk = (double)k * cfg->Ts;
+        const double tk = (double)k * Ts;
         double *uk = u + N * k, *sk = s + N * k;
-        reference_at(&cfg->ref, tk, qd, qd_dot, qd_ddot);
+        reference_at(&ref, tk, qd, qd_dot, qd_ddot);
         /* one trigonometry of x for the nominal model here and the plant's first RK4 stage */
-        arm_trig_for(&cfg->terms, x, &tr);
+        arm_trig_for(&terms, x, &tr);
         arm_terms_trig(&kn, &tr, x + N, M0, C0, G0);
         for (i = 0; i < N; i++) h0[i] = C0[i] + G0[i];
         /* z_{k+1} (and the implicit scheme's state) written over zk once row k is recorded */
-        if (ntsmc_control_step(&cfg->law, cfg->Ts, tk, x, x + N, qd, qd_dot, qd_ddot, M0, h0, zk, uk, sk, next) != 0)
+        if (control2(&lp, implicit, unlimited, Ts, tk, x, x + N, qd, qd_dot, qd_ddot, M0, h0, zk, uk, sk,
+                     next) != 0)
             return -1;
         t[k] = tk;
         for (i = 0; i < N; i++) {
@@ -991,7 +1067,17 @@ NTSMC_EXPORT int ntsmc_closed_loop(const ntsmc_loop_config *cfg, size_t n_steps,
         }
         if (k == n_steps) break; /* last row: computed, not applied */
         memcpy(zk, next, sizeof zk);
-        arm_rk4(&kp, &cfg->terms, tk, cfg->Ts, cfg->n_sub, uk, x, &tr, &memo);
+        arm_rk4(&kp, &terms, tk, Ts, n_sub, uk, x, &tr, &memo);
     }
     return 0;
+}
+
+NTSMC_EXPORT int ntsmc_closed_loop(const ntsmc_loop_config *cfg, size_t n_steps,
+                                   double *t, double *q, double *qdot, double *e, double *edot,
+                                   double *s, double *u, double *z)
+{
+    control2_fn control2;
+    if (ntsmc_loop_config_check(cfg, NULL, 0)) return -2;
+    control2 = control2_of(cfg->law.law); /* not NULL: the check admits the five laws only */
+    return closed_loop_run(cfg, control2, n_steps, t, q, qdot, e, edot, s, u, z);
 }
