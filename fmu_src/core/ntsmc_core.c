@@ -261,11 +261,12 @@ NTSMC_EXPORT int ntsmc_terms49_check(const ntsmc_terms49 *e, char *msg, size_t l
 
 /* ---- reference (50) --------------------------------------------------- */
 
-HOT void reference_at(const ntsmc_reference *r, double t, double qd[], double qd_dot[], double qd_ddot[])
+/* over n = r->n joints (a constant N in the closed loop) */
+HOT void reference_at(const ntsmc_reference *r, int n, double t, double qd[], double qd_dot[], double qd_ddot[])
 {
     int i;
     const double w = r->omega;
-    for (i = 0; i < r->n; i++) {
+    for (i = 0; i < n; i++) {
         const double arg = w * t + r->phase[i];
         const double sn = sin(arg), cs = cos(arg); /* one sincos (see arm_trig) */
         qd[i] = r->offset[i] + r->amplitude[i] * sn;
@@ -277,7 +278,7 @@ HOT void reference_at(const ntsmc_reference *r, double t, double qd[], double qd
 NTSMC_EXPORT void ntsmc_reference_eval(const ntsmc_reference *r, double t, double qd[], double qd_dot[],
                                        double qd_ddot[])
 {
-    reference_at(r, t, qd, qd_dot, qd_ddot);
+    reference_at(r, r->n, t, qd, qd_dot, qd_ddot);
 }
 
 /* ---- surface (3) and A (21) ------------------------------------------- */
@@ -1032,7 +1033,6 @@ static int closed_loop_run(const ntsmc_loop_config *cfg, control2_fn control2, s
     const ntsmc_terms49 terms = cfg->terms;
     double x[2 * N], zk[NTSMC_ACT_STATE_LEN(N)] = {0.0}, qd[N], qd_dot[N], qd_ddot[N], M0[N * N], C0[N], G0[N],
         h0[N];
-    double next[NTSMC_ACT_STATE_LEN(N)];
     arm_trig tr;
     arm_const kn, kp; /* the nominal and the true arm */
     ntsmc_rk4_memo memo;
@@ -1047,15 +1047,15 @@ static int closed_loop_run(const ntsmc_loop_config *cfg, control2_fn control2, s
     }
     for (k = 0; k <= n_steps; k++) {
         const double tk = (double)k * Ts;
-        double *uk = u + N * k, *sk = s + N * k;
-        reference_at(&ref, tk, qd, qd_dot, qd_ddot);
+        double *uk = u + N * k, *sk = s + N * k, z_row[N];
+        reference_at(&ref, N, tk, qd, qd_dot, qd_ddot); /* ref.n = N (checked) */
         /* one trigonometry of x for the nominal model here and the plant's first RK4 stage */
         arm_trig_for(&terms, x, &tr);
         arm_terms_trig(&kn, &tr, x + N, M0, C0, G0);
         for (i = 0; i < N; i++) h0[i] = C0[i] + G0[i];
-        /* z_{k+1} (and the implicit scheme's state) written over zk once row k is recorded */
-        if (control2(&lp, implicit, unlimited, Ts, tk, x, x + N, qd, qd_dot, qd_ddot, M0, h0, zk, uk, sk,
-                     next) != 0)
+        /* z_{k+1} (and the implicit scheme's state) written over zk (the control's next may be its st) */
+        for (i = 0; i < N; i++) z_row[i] = zk[i];
+        if (control2(&lp, implicit, unlimited, Ts, tk, x, x + N, qd, qd_dot, qd_ddot, M0, h0, zk, uk, sk, zk) != 0)
             return -1;
         t[k] = tk;
         for (i = 0; i < N; i++) {
@@ -1063,10 +1063,9 @@ static int closed_loop_run(const ntsmc_loop_config *cfg, control2_fn control2, s
             (qdot + N * k)[i] = x[N + i];
             (e + N * k)[i] = x[i] - qd[i];
             (edot + N * k)[i] = x[N + i] - qd_dot[i];
-            (z + N * k)[i] = zk[i];
+            (z + N * k)[i] = z_row[i];
         }
         if (k == n_steps) break; /* last row: computed, not applied */
-        memcpy(zk, next, sizeof zk);
         arm_rk4(&kp, &terms, tk, Ts, n_sub, uk, x, &tr, &memo);
     }
     return 0;
