@@ -134,15 +134,15 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "core-st-plus-z",
         CORE,
-        "sw = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];",
-        "sw = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) + z[i];",
+        "sw[i] = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];",
+        "sw[i] = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) + z[i];",
         "the printed (30)",
     ),
     M(
         "core-st-no-sqrt",
         CORE,
-        "sw = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];",
-        "sw = p->k1[i] * fabs(s[i]) * sign_of(s[i]) - z[i];",
+        "sw[i] = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];",
+        "sw[i] = p->k1[i] * fabs(s[i]) * sign_of(s[i]) - z[i];",
     ),
     M("core-sat-clip", CORE, "r = r > 1.0 ? 1.0 : (r < -1.0 ? -1.0 : r);", "r = r > 1.0 ? 1.0 : r;"),
     M(
@@ -155,8 +155,8 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "core-sign-eta-index",
         CORE,
-        "sw = p->eta[i] * (implicit ? psi[i] : sign_of(s[i]));",
-        "sw = p->eta[0] * (implicit ? psi[i] : sign_of(s[i]));",
+        "sw[i] = p->eta[i] * sign_of(s[i]);",
+        "sw[i] = p->eta[0] * sign_of(s[i]);",
     ),
     M(
         "core-bracket-beta1",
@@ -265,8 +265,8 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "core-plant-time-offset",
         CORE,
-        "arm_rk4(&kp, &cfg->terms, tk, cfg->Ts, cfg->n_sub, uk, x, &tr, &memo);",
-        "arm_rk4(&kp, &cfg->terms, tk + cfg->Ts, cfg->Ts, cfg->n_sub, uk, x, &tr, &memo);",
+        "arm_rk4(&kp, &terms, tk, Ts, n_sub, uk, x, &tr, &memo);",
+        "arm_rk4(&kp, &terms, tk + Ts, Ts, n_sub, uk, x, &tr, &memo);",
     ),
     M("core-ref-velocity", CORE, "qd_dot[i] = r->amplitude[i] * w * cs;", "qd_dot[i] = r->amplitude[i] * cs;"),
     M(

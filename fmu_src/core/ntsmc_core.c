@@ -888,48 +888,6 @@ HOT int control_n(const ntsmc_law_params *p, ntsmc_law law, int n, int implicit,
     return 0;
 }
 
-/* control_n for the arm's n = 2 and one law, compiled once per law (not inlined
- * into the closed loop, which keeps the register allocation of the two apart). */
-#if defined(__GNUC__)
-#define NOINLINE static __attribute__((noinline))
-#elif defined(_MSC_VER)
-#define NOINLINE static __declspec(noinline)
-#else
-#define NOINLINE static
-#endif
-#define CONTROL2(name, LAW)                                                                                      \
-    NOINLINE int name(const ntsmc_law_params *p, int implicit, int unlimited, double Ts, double t,             \
-                      const double q[], const double qdot[], const double qd[], const double qd_dot[],          \
-                      const double qd_ddot[], const double M0[], const double h0[], const double *st, double u[], \
-                      double s[], double *next)                                                                 \
-    {                                                                                                           \
-        return control_n(p, LAW, N, implicit, unlimited, Ts, t, q, qdot, qd, qd_dot, qd_ddot, M0, h0, st, u, s, \
-                         next);                                                                                 \
-    }
-CONTROL2(control2_st, NTSMC_LAW_ST_NTSMC)
-CONTROL2(control2_sign, NTSMC_LAW_NTSMC_SIGN)
-CONTROL2(control2_sat, NTSMC_LAW_NTSMC_SAT)
-CONTROL2(control2_smooth, NTSMC_LAW_NTSMC_SMOOTH)
-CONTROL2(control2_ctsmc, NTSMC_LAW_C_TSMC)
-
-/* the n = 2 control of one law: what ntsmc_control_step runs for n = 2 */
-typedef int (*control2_fn)(const ntsmc_law_params *p, int implicit, int unlimited, double Ts, double t,
-                           const double q[], const double qdot[], const double qd[], const double qd_dot[],
-                           const double qd_ddot[], const double M0[], const double h0[], const double *st,
-                           double u[], double s[], double *next);
-
-static control2_fn control2_of(ntsmc_law law)
-{
-    switch (law) {
-    case NTSMC_LAW_ST_NTSMC: return control2_st;
-    case NTSMC_LAW_NTSMC_SIGN: return control2_sign;
-    case NTSMC_LAW_NTSMC_SAT: return control2_sat;
-    case NTSMC_LAW_NTSMC_SMOOTH: return control2_smooth;
-    case NTSMC_LAW_C_TSMC: return control2_ctsmc;
-    }
-    return NULL;
-}
-
 /* 1 if every tau_max[i] is +inf: no limit, and (S1) is the identity (v > inf and
  * v < -inf are false for every v, NaN too), so the saturation is a copy. */
 HOT int act_unlimited(int n, const double tau_max[])
@@ -940,19 +898,71 @@ HOT int act_unlimited(int n, const double tau_max[])
     return 1;
 }
 
-NTSMC_EXPORT int ntsmc_control_step(const ntsmc_law_params *p, double Ts, double t,
-                                    const double q[], const double qdot[],
-                                    const double qd[], const double qd_dot[], const double qd_ddot[],
-                                    const double M0[], const double h0[],
-                                    const double *st, double u[], double s[], double *next)
+/* ntsmc_control_step for the arm's n = 2 and one law, compiled once per law and
+ * not inlined: ntsmc_control_step jumps to it with its own arguments, and the
+ * closed loop calls it (its register allocation kept apart from the loop's). */
+#if defined(__GNUC__)
+#define NOINLINE static __attribute__((noinline))
+#elif defined(_MSC_VER)
+#define NOINLINE static __declspec(noinline)
+#else
+#define NOINLINE static
+#endif
+#define CONTROL_STEP_ARGS                                                                                       \
+    const ntsmc_law_params *p, double Ts, double t, const double q[], const double qdot[], const double qd[],   \
+        const double qd_dot[], const double qd_ddot[], const double M0[], const double h0[], const double *st,  \
+        double u[], double s[], double *next
+#define CONTROL2(name, LAW)                                                                                     \
+    NOINLINE int name(CONTROL_STEP_ARGS)                                                                        \
+    {                                                                                                           \
+        return control_n(p, LAW, N, p->discretisation == NTSMC_DISC_IMPLICIT, act_unlimited(N, p->tau_max), Ts, \
+                         t, q, qdot, qd, qd_dot, qd_ddot, M0, h0, st, u, s, next);                              \
+    }
+CONTROL2(control2_st, NTSMC_LAW_ST_NTSMC)
+CONTROL2(control2_sign, NTSMC_LAW_NTSMC_SIGN)
+CONTROL2(control2_sat, NTSMC_LAW_NTSMC_SAT)
+CONTROL2(control2_smooth, NTSMC_LAW_NTSMC_SMOOTH)
+CONTROL2(control2_ctsmc, NTSMC_LAW_C_TSMC)
+
+/* any n, any law code */
+NOINLINE int control_any(CONTROL_STEP_ARGS)
 {
-    const int implicit = p->discretisation == NTSMC_DISC_IMPLICIT;
-    const control2_fn control2 = p->n == N ? control2_of(p->law) : NULL;
-    if (control2 != NULL)
-        return control2(p, implicit, act_unlimited(N, p->tau_max), Ts, t, q, qdot, qd, qd_dot, qd_ddot, M0, h0, st, u,
-                        s, next);
-    return control_n(p, p->law, p->n, implicit, act_unlimited(p->n, p->tau_max), Ts, t, q, qdot, qd, qd_dot, qd_ddot,
-                     M0, h0, st, u, s, next);
+    return control_n(p, p->law, p->n, p->discretisation == NTSMC_DISC_IMPLICIT, act_unlimited(p->n, p->tau_max), Ts,
+                     t, q, qdot, qd, qd_dot, qd_ddot, M0, h0, st, u, s, next);
+}
+
+typedef int (*control_fn)(CONTROL_STEP_ARGS);
+
+/* the control of p: one of the n = 2 laws, else the general one */
+static control_fn control_of(const ntsmc_law_params *p)
+{
+    if (p->n == N) {
+        switch (p->law) {
+        case NTSMC_LAW_ST_NTSMC: return control2_st;
+        case NTSMC_LAW_NTSMC_SIGN: return control2_sign;
+        case NTSMC_LAW_NTSMC_SAT: return control2_sat;
+        case NTSMC_LAW_NTSMC_SMOOTH: return control2_smooth;
+        case NTSMC_LAW_C_TSMC: return control2_ctsmc;
+        }
+    }
+    return control_any;
+}
+
+#define CONTROL_STEP_PASS p, Ts, t, q, qdot, qd, qd_dot, qd_ddot, M0, h0, st, u, s, next
+
+/* control_of(p) called directly (each a tail call with these same arguments) */
+NTSMC_EXPORT int ntsmc_control_step(CONTROL_STEP_ARGS)
+{
+    if (p->n == N) {
+        switch (p->law) {
+        case NTSMC_LAW_ST_NTSMC: return control2_st(CONTROL_STEP_PASS);
+        case NTSMC_LAW_NTSMC_SIGN: return control2_sign(CONTROL_STEP_PASS);
+        case NTSMC_LAW_NTSMC_SAT: return control2_sat(CONTROL_STEP_PASS);
+        case NTSMC_LAW_NTSMC_SMOOTH: return control2_smooth(CONTROL_STEP_PASS);
+        case NTSMC_LAW_C_TSMC: return control2_ctsmc(CONTROL_STEP_PASS);
+        }
+    }
+    return control_any(CONTROL_STEP_PASS);
 }
 
 NTSMC_EXPORT int ntsmc_control(const ntsmc_law_params *p, double t,
@@ -1020,7 +1030,7 @@ NTSMC_EXPORT int ntsmc_loop_config_check(const ntsmc_loop_config *cfg, char *msg
  * ntsmc_control_step calls, so the same bits) and the RK4 step of ntsmc_arm_rk4.
  * Each value the loop reads is in a local copy of cfg that no store to the output
  * rows can change. cfg was checked. */
-static int closed_loop_run(const ntsmc_loop_config *cfg, control2_fn control2, size_t n_steps,
+static int closed_loop_run(const ntsmc_loop_config *cfg, control_fn control, size_t n_steps,
                            double *t, double *q, double *qdot, double *e, double *edot,
                            double *s, double *u, double *z)
 {
@@ -1028,8 +1038,6 @@ static int closed_loop_run(const ntsmc_loop_config *cfg, control2_fn control2, s
     const ntsmc_reference ref = cfg->ref;
     const double Ts = cfg->Ts;
     const int n_sub = cfg->n_sub;
-    const int implicit = lp.discretisation == NTSMC_DISC_IMPLICIT;
-    const int unlimited = act_unlimited(N, lp.tau_max);
     const ntsmc_terms49 terms = cfg->terms;
     double x[2 * N], zk[NTSMC_ACT_STATE_LEN(N)] = {0.0}, qd[N], qd_dot[N], qd_ddot[N], M0[N * N], C0[N], G0[N],
         h0[N];
@@ -1055,7 +1063,7 @@ static int closed_loop_run(const ntsmc_loop_config *cfg, control2_fn control2, s
         for (i = 0; i < N; i++) h0[i] = C0[i] + G0[i];
         /* z_{k+1} (and the implicit scheme's state) written over zk (the control's next may be its st) */
         for (i = 0; i < N; i++) z_row[i] = zk[i];
-        if (control2(&lp, implicit, unlimited, Ts, tk, x, x + N, qd, qd_dot, qd_ddot, M0, h0, zk, uk, sk, zk) != 0)
+        if (control(&lp, Ts, tk, x, x + N, qd, qd_dot, qd_ddot, M0, h0, zk, uk, sk, zk) != 0)
             return -1;
         t[k] = tk;
         for (i = 0; i < N; i++) {
@@ -1075,8 +1083,7 @@ NTSMC_EXPORT int ntsmc_closed_loop(const ntsmc_loop_config *cfg, size_t n_steps,
                                    double *t, double *q, double *qdot, double *e, double *edot,
                                    double *s, double *u, double *z)
 {
-    control2_fn control2;
     if (ntsmc_loop_config_check(cfg, NULL, 0)) return -2;
-    control2 = control2_of(cfg->law.law); /* not NULL: the check admits the five laws only */
-    return closed_loop_run(cfg, control2, n_steps, t, q, qdot, e, edot, s, u, z);
+    /* n = 2 and one of the five laws (checked): the law's own control */
+    return closed_loop_run(cfg, control_of(&cfg->law), n_steps, t, q, qdot, e, edot, s, u, z);
 }
