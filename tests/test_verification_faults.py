@@ -31,8 +31,8 @@ FAULTS = [
     ("reference-velocity", "qd_dot[i] = r->amplitude[i] * w * cs;", "qd_dot[i] = r->amplitude[i] * cs;"),
     (
         "printed-plus-z",
-        "sw = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];",
-        "sw = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) + z[i];",
+        "sw[i] = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];",
+        "sw[i] = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) + z[i];",
     ),
 ]
 
