@@ -432,8 +432,8 @@ NTSMC_EXPORT void ntsmc_arm_terms(const ntsmc_arm_params *a, const double q[N], 
  * -1 if det M is zero or not finite. */
 HOT int solve2(const double M[N * N], const double b[N], double x[N])
 {
-    const double det = M[0] * M[3] - M[1] * M[2], ad = fabs(det);
-    if (!(ad > 0.0 && ad < (double)INFINITY)) return -1; /* det zero or not finite, in two compares */
+    const double det = M[0] * M[3] - M[1] * M[2];
+    if (det == 0.0 || !isfinite(det)) return -1;
     x[0] = (M[3] * b[0] - M[1] * b[1]) / det;
     x[1] = (M[0] * b[1] - M[2] * b[0]) / det;
     return 0;
