@@ -54,3 +54,12 @@ def test_a_later_run_replaces_an_earlier_outcome(tmp_path: Path) -> None:
 def test_every_mutant_id_is_unique_and_changes_its_snippet() -> None:
     assert len({m.id for m in MUTANTS}) == len(MUTANTS)
     assert all(m.original != m.replacement for m in MUTANTS)
+
+
+def test_every_mutant_snippet_occurs_once_in_its_file() -> None:
+    # a snippet the code no longer has (stale) or has twice (ambiguous) is a mutant that silently never runs:
+    # the kill rate would then be measured on fewer bugs than the list claims
+    from verification.mutation import ROOT
+
+    counts = {m.id: (ROOT / m.path).read_text().count(m.original) for m in MUTANTS}
+    assert {k: n for k, n in counts.items() if n != 1} == {}

@@ -127,8 +127,8 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "core-ed-index",
         CORE,
-        "const double ed = eps[0] * deps[0] + eps[1] * deps[1];",
-        "const double ed = eps[0] * deps[0] + eps[1] * deps[0];",
+        "for (i = 1; i < n; i++) ed = ed + eps[i] * deps[i];",
+        "for (i = 1; i < n; i++) ed = ed + eps[i] * deps[0];",
     ),
     # ---------------------------------------------------------------- C core: laws
     M(
@@ -148,9 +148,9 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "core-smooth-norm",
         CORE,
-        "? sqrt(s[0] * s[0] + s[1] * s[1]) : 0.0;",
-        "? fabs(s[0]) + fabs(s[1]) : 0.0;",
-        "the 1-norm for the Euclidean norm of Remark 8",
+        "for (i = 1; i < n; i++) nrm = nrm + s[i] * s[i];",
+        "for (i = 1; i < n; i++) nrm = nrm + fabs(s[i]);",
+        "|s_i| for s_i^2 in the Euclidean norm of Remark 8",
     ),
     M(
         "core-sign-eta-index",
@@ -170,19 +170,29 @@ MUTANTS: tuple[Mutant, ...] = (
         "v[i] = f[i] - qd_ddot[i] + p->beta1[i] * ed[i] + p->beta2[i] * A[i];",
         "v[i] = f[i] + qd_ddot[i] + p->beta1[i] * ed[i] + p->beta2[i] * A[i];",
     ),
-    M("core-f-sign", CORE, "    f[0] = -f[0];\n", "    f[0] = f[0];\n"),
-    M("core-u-sign", CORE, "    uc[1] = -Mv[1];\n", "    uc[1] = Mv[1];\n"),
+    M(
+        "core-f-sign",
+        CORE,
+        "for (i = 0; i < n; i++) f[i] = -f[i];",
+        "for (i = 0; i < n; i++) f[i] = i == 0 ? f[i] : -f[i];",
+    ),
+    M(
+        "core-u-sign",
+        CORE,
+        "for (i = 0; i < n; i++) uc[i] = -Mv[i];",
+        "for (i = 0; i < n; i++) uc[i] = i == 1 ? Mv[i] : -Mv[i];",
+    ),
     M(
         "core-z-update-sign",
         CORE,
-        "for (i = 0; i < N; i++) z[i] = z[i] - Ts * p->k2[i] * sign_of(s[i]);",
-        "for (i = 0; i < N; i++) z[i] = z[i] + Ts * p->k2[i] * sign_of(s[i]);",
+        "for (i = 0; i < p->n; i++) z[i] = z[i] - Ts * p->k2[i] * sign_of(s[i]);",
+        "for (i = 0; i < p->n; i++) z[i] = z[i] + Ts * p->k2[i] * sign_of(s[i]);",
     ),
     M(
         "core-z-update-k1",
         CORE,
-        "for (i = 0; i < N; i++) z[i] = z[i] - Ts * p->k2[i] * sign_of(s[i]);",
-        "for (i = 0; i < N; i++) z[i] = z[i] - Ts * p->k1[i] * sign_of(s[i]);",
+        "for (i = 0; i < p->n; i++) z[i] = z[i] - Ts * p->k2[i] * sign_of(s[i]);",
+        "for (i = 0; i < p->n; i++) z[i] = z[i] - Ts * p->k1[i] * sign_of(s[i]);",
     ),
     M(
         "core-ctsmc-s",
@@ -313,8 +323,11 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "ctrl-stale-never-set",
         CTRL,
-        "if (vr >= vr_q_1 && vr <= vr_qdot_2) M(delay).measurementSet = true;",
-        "if (vr == vr_h0_2) M(delay).measurementSet = true;",
+        "    if (v->offset >= offsetof(ModelData, q) && v->offset < offsetof(ModelData, q) + sizeof M(q))\n"
+        "        M(delay).measurementSet = true;\n"
+        "    if (v->offset >= offsetof(ModelData, qdot) && v->offset < offsetof(ModelData, qdot) + sizeof M(qdot))\n"
+        "        M(delay).measurementSet = true;\n",
+        "    (void)v;\n",
         "a set of q, qdot is never seen: the compensation predicts over a fresh measurement",
     ),
     M(
@@ -333,7 +346,8 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "cosim-time-check",
         COSIM,
-        "if (!isfinite(t) || fabs(t - comp->time) > TIME_TOLERANCE * fmax(1.0, fabs(comp->time))) {",
+        "if (!isfinite(t) || fabs(t - comp->time) > TIME_TOLERANCE * (fabs(comp->time) > 1.0 ? fabs(comp->time) : "
+        "1.0)) {",
         "if (!isfinite(t)) {",
     ),
     M(
