@@ -19,6 +19,10 @@
 #                   folder for it (its standard names are win32/64, linux32/64, darwin32/64), so the
 #                   FMI 2 FMUs carry no aarch64 binary: on aarch64 use the FMI 3 FMUs, or rebuild the
 #                   FMI 2 FMU from its sources/
+#   x86_64-darwin   zig's C compiler (PyPI: ziglang; ./run's .venv has it)  FMI 3 x86_64-darwin, FMI 2 darwin64
+#   aarch64-darwin  the same zig                                             FMI 3 aarch64-darwin
+#                   zig is NTSMC_ZIG (ntsmc.build passes the ziglang wheel's) or zig on PATH; its cache
+#                   is ${CMAKE_BINARY_DIR}/zig-cache, shared by both targets (toolchains/zig-macos.cmake)
 
 set(NTSMC_CROSS "AUTO" CACHE STRING "cross-build the FMU binaries for the other platforms: AUTO, ON or OFF")
 set_property(CACHE NTSMC_CROSS PROPERTY STRINGS AUTO ON OFF)
@@ -35,13 +39,23 @@ else()
   set(_ntsmc_cross_host OFF)
 endif()
 
+if(NOT NTSMC_ZIG AND NOT NTSMC_CROSS STREQUAL "OFF")
+  find_program(NTSMC_ZIG NAMES zig)
+endif()
+set(NTSMC_ZIG_CACHE "${CMAKE_BINARY_DIR}/zig-cache")
+
 # ntsmc_cross(<name> <FMI 3 folder> <FMI 2 folder or ""> <binary suffix> <Debian package> <compiler names...>)
+# ntsmc_cross(<name> <FMI 3 folder> <FMI 2 folder or ""> <binary suffix> ZIG)  (the target: toolchains/<name>.cmake)
 function(ntsmc_cross name fmi3 fmi2 suffix package)
   set(compilers ${ARGN})
   if(NTSMC_CROSS STREQUAL "OFF")
     set(reason "NTSMC_CROSS=OFF")
   elseif(NOT _ntsmc_cross_host)
     set(reason "cross builds are made from an x86_64 Linux host only")
+  elseif(package STREQUAL "ZIG")
+    if(NOT NTSMC_ZIG)
+      set(reason "zig was not found (pip install ziglang==0.17.0, which ./run installs into .venv)")
+    endif()
   else()
     find_program(NTSMC_CROSS_CC_${name} NAMES ${compilers})
     if(NOT NTSMC_CROSS_CC_${name})
@@ -59,7 +73,14 @@ function(ntsmc_cross name fmi3 fmi2 suffix package)
       PARENT_SCOPE)
     return()
   endif()
-  set(cc ${NTSMC_CROSS_CC_${name}})
+  if(package STREQUAL "ZIG")
+    # the toolchain file writes the zig cc wrapper for the target into the cross build tree
+    set(cc "${NTSMC_ZIG} cc")
+    set(cc_args -DNTSMC_ZIG=${NTSMC_ZIG} -DNTSMC_ZIG_CACHE=${NTSMC_ZIG_CACHE})
+  else()
+    set(cc ${NTSMC_CROSS_CC_${name}})
+    set(cc_args -DNTSMC_CROSS_CC=${cc})
+  endif()
   message(STATUS "ntsmc: ${name} binaries cross-built with ${cc}")
   set(out ${NTSMC_CROSS_OUT}/${name})
   set(byproducts)
@@ -95,7 +116,7 @@ function(ntsmc_cross name fmi3 fmi2 suffix package)
     DOWNLOAD_COMMAND "" UPDATE_COMMAND "" INSTALL_COMMAND ""
     CMAKE_ARGS
       -DCMAKE_TOOLCHAIN_FILE=${CMAKE_CURRENT_SOURCE_DIR}/toolchains/${name}.cmake
-      -DNTSMC_CROSS_CC=${cc}
+      ${cc_args}
       -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE}
       -DNTSMC_FMU_BINARIES_ONLY=ON
       -DNTSMC_BINARY_OUT=${out}
@@ -118,6 +139,8 @@ endfunction()
 ntsmc_cross(x86_64-windows x86_64-windows win64 .dll gcc-mingw-w64-x86-64-win32
   x86_64-w64-mingw32-gcc-win32 x86_64-w64-mingw32-gcc)
 ntsmc_cross(aarch64-linux aarch64-linux "" .so gcc-aarch64-linux-gnu aarch64-linux-gnu-gcc)
+ntsmc_cross(x86_64-darwin x86_64-darwin darwin64 .dylib ZIG)
+ntsmc_cross(aarch64-darwin aarch64-darwin "" .dylib ZIG)
 
 string(REGEX REPLACE "^, " "" _ntsmc_platforms_json "${_ntsmc_platforms_json}")
 file(MAKE_DIRECTORY ${NTSMC_OUT})

@@ -20,6 +20,10 @@ if(NOT DEFINED NTSMC_BINARY_OUT)
 endif()
 
 set(NTSMC_FMI_DIR ${CMAKE_CURRENT_SOURCE_DIR}/fmi)
+# The FMI headers are the standard's, vendored as published: system headers, so that the warnings
+# turned into errors are about this project's code. (clang, which makes the macOS binaries, warns on
+# the `()` callback prototypes of fmi3FunctionTypes.h.) Also for the C test drivers (tests/tests.cmake).
+include_directories(SYSTEM ${FMI_INCLUDE_DIR})
 
 # the version of the FMUs is the package's (pyproject.toml beside fmu_src/)
 # (or the one given: an installed package has no pyproject.toml)
@@ -44,7 +48,9 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
     set(_ntsmc_fmi2_platform linux64)
   endif()
 elseif(CMAKE_SYSTEM_NAME STREQUAL "Darwin")
-  set(_ntsmc_fmi3_platform ${CMAKE_SYSTEM_PROCESSOR}-darwin)
+  # FMI 3.0 names Apple silicon aarch64-darwin, where CMake says arm64
+  string(REGEX REPLACE "^arm64$" "aarch64" _ntsmc_arch "${CMAKE_SYSTEM_PROCESSOR}")
+  set(_ntsmc_fmi3_platform ${_ntsmc_arch}-darwin)
   set(_ntsmc_fmi2_platform darwin64)
 elseif(WIN32)
   set(_ntsmc_fmi3_platform x86_64-windows)
@@ -84,7 +90,13 @@ function(ntsmc_add_fmu model identifier version)
   set(headers ${NTSMC_FMI_DIR}/model.h ${model_dir}/config.h ${NTSMC_CORE_INCLUDE}/ntsmc_core.h
               ${NTSMC_CORE_INCLUDE}/ntsmc_actuator.h ${V_HEADERS})
 
-  add_library(${target} MODULE ${sources})
+  # macOS: a dylib (MH_DYLIB, like the Reference-FMUs' binaries), which CMake makes of a SHARED
+  # library; its MODULE is a bundle (MH_BUNDLE) named .so
+  if(APPLE)
+    add_library(${target} SHARED ${sources})
+  else()
+    add_library(${target} MODULE ${sources})
+  endif()
   target_include_directories(${target} PRIVATE ${model_dir} ${header_dirs} ${NTSMC_FMI_DIR} ${NTSMC_CORE_INCLUDE}
     ${FMI_INCLUDE_DIR})
   target_compile_definitions(${target} PRIVATE FMI_VERSION=${version} ${V_DEFINES})
@@ -122,6 +134,13 @@ function(ntsmc_add_fmu model identifier version)
     # (the FMI API) and nothing else; libgcc is linked in, so it imports only
     # KERNEL32 and the C runtime (msvcrt); -s: no symbol table (a third of the size)
     target_link_options(${target} PRIVATE -static-libgcc "LINKER:--no-undefined" -s)
+  elseif(APPLE)
+    # the FMI API is the only code with default visibility (the FMI headers' FMI2_Export /
+    # FMI3_Export), so it is all the dylib exports; an undefined symbol is a link error; libm is
+    # part of libSystem, the one library it needs
+    target_link_options(${target} PRIVATE "LINKER:-undefined,error")
+    # its install name (LC_ID_DYLIB) @rpath/<id>.dylib, not the path it was built at
+    set_target_properties(${target} PROPERTIES INSTALL_NAME_DIR "@rpath" BUILD_WITH_INSTALL_NAME_DIR ON)
   endif()
   if(NTSMC_FMU_BINARIES_ONLY)
     return()

@@ -1,8 +1,8 @@
 """What an FMU's binaries need and offer: exported symbols, libraries and glibc versions.
 
-Read straight from the ELF (Linux) and PE (Windows) files, no binutils needed,
-so the same facts are available to the tests, the report and any machine that
-only has Python.
+Read straight from the ELF (Linux), PE (Windows) and Mach-O (macOS) files, no
+binutils needed, so the same facts are available to the tests, the report and
+any machine that only has Python.
 """
 
 from __future__ import annotations
@@ -17,10 +17,11 @@ PLATFORM_DIR = {2: "linux64", 3: "x86_64-linux"}  # binaries/<dir>/ of the x86_6
 GLIBC_FLOOR = (2, 17)  # the oldest glibc the Linux binaries must load on
 
 # Every binaries/<folder> an FMU of ntsmc can carry, per FMI version, and what is in it. FMI 2.0
-# names no folder for aarch64 (win32/64, linux32/64, darwin32/64 only), so its FMUs carry none.
+# names no folder for aarch64 (win32/64, linux32/64, darwin32/64 only), so its FMUs carry no
+# aarch64 Linux binary, and its darwin64 holds the x86_64 macOS one.
 PLATFORMS: dict[int, tuple[str, ...]] = {
-    3: ("x86_64-linux", "x86_64-windows", "aarch64-linux"),
-    2: ("linux64", "win64"),
+    3: ("x86_64-linux", "x86_64-windows", "aarch64-linux", "x86_64-darwin", "aarch64-darwin"),
+    2: ("linux64", "win64", "darwin64"),
 }
 MACHINE = {
     "x86_64-linux": "x86_64",
@@ -28,11 +29,24 @@ MACHINE = {
     "x86_64-windows": "x86_64",
     "win64": "x86_64",
     "aarch64-linux": "aarch64",
+    "x86_64-darwin": "x86_64",
+    "darwin64": "x86_64",
+    "aarch64-darwin": "aarch64",
 }
-# the only libraries a binary may need: the platform's C runtime (and, on Windows, the kernel)
+# the only libraries a binary may need: the platform's C runtime (and, on Windows, the kernel;
+# on macOS libSystem is the C runtime, libm included)
 RUNTIME_LIBRARIES = {
     "linux": {"libc.so.6", "libm.so.6"},
     "windows": {"kernel32.dll", "msvcrt.dll"},
+    "darwin": {"/usr/lib/libSystem.B.dylib"},
+}
+# What a binary exports beyond the FMI API, and why. zig's Mach-O linker exports the two symbols it
+# synthesizes for every dylib, its Mach header and the C++ ABI's DSO handle (Apple's ld64 keeps them
+# private; zig ignores -exported_symbols_list): nothing of the FMU's own code.
+LINKER_EXPORTS: dict[str, frozenset[str]] = {
+    "linux": frozenset(),
+    "windows": frozenset(),
+    "darwin": frozenset({"_mh_dylib_header", "__dso_handle"}),
 }
 _BINARY_SUFFIX = {"linux": ".so", "windows": ".dll", "darwin": ".dylib"}
 
@@ -143,6 +157,111 @@ def pe_exports_imports(data: bytes) -> tuple[str, list[str], list[str]]:
     return {0x8664: "x86_64", 0xAA64: "aarch64"}.get(machine, hex(machine)), exports, imports
 
 
+MACHO_CPU = {0x01000007: "x86_64", 0x0100000C: "aarch64"}  # CPU_TYPE_X86_64, CPU_TYPE_ARM64
+MH_DYLIB = 6  # the Mach-O file type of a dynamic library
+_LC_DYLIBS = {0xC, 0x80000018, 0x8000001F, 0x20, 0x80000023}  # LC_(LOAD|LOAD_WEAK|REEXPORT|LAZY_LOAD|LOAD_UPWARD)_DYLIB
+
+
+@dataclass(frozen=True)
+class MachOImage:
+    """One architecture of a Mach-O file (a thin file has one, a universal one several)."""
+
+    machine: str  # x86_64 / aarch64 or the raw CPU type
+    filetype: int  # MH_DYLIB for an FMU binary
+    install_name: str  # LC_ID_DYLIB
+    libraries: tuple[str, ...]  # the LC_LOAD_DYLIB (and weak, re-export, lazy, upward) names
+    exported: tuple[str, ...]  # the export trie's names, sorted, without the C compiler's leading underscore
+    min_macos: tuple[int, int, int]  # LC_BUILD_VERSION's minos (or LC_VERSION_MIN_MACOSX); (0, 0, 0) if neither
+    signed: bool  # has an LC_CODE_SIGNATURE (arm64 macOS runs signed code only)
+
+
+def _uleb128(data: bytes, pos: int) -> tuple[int, int]:
+    value = shift = 0
+    while True:
+        byte = data[pos]
+        pos += 1
+        value |= (byte & 0x7F) << shift
+        shift += 7
+        if byte < 0x80:
+            return value, pos
+
+
+def _export_trie(data: bytes, start: int, size: int) -> list[str]:
+    """The names of a dyld export trie: each node is a ULEB128 terminal size, the terminal's bytes,
+    a child count and per child a NUL-terminated edge label and the ULEB128 offset of its node."""
+    names: list[str] = []
+    pending = [(0, b"")] if size else []
+    seen: set[int] = set()
+    while pending:
+        node, prefix = pending.pop()
+        if node in seen or node >= size:
+            raise ValueError(f"export trie node at {node:#x} is out of the trie or visited twice")
+        seen.add(node)
+        terminal, pos = _uleb128(data, start + node)
+        if terminal:
+            names.append(prefix.decode())
+        pos += terminal
+        children = data[pos]
+        pos += 1
+        for _ in range(children):
+            end = data.index(b"\0", pos)
+            label = data[pos:end]
+            child, pos = _uleb128(data, end + 1)
+            pending.append((child, prefix + label))
+    return names
+
+
+def _macho_image(data: bytes, base: int) -> MachOImage:
+    magic, cpu, _, filetype, ncmds, _, _ = struct.unpack_from("<IiIIIII", data, base)
+    if magic != 0xFEEDFACF:
+        raise ValueError("not a 64-bit little-endian Mach-O image (magic %#x)" % magic)
+    pos = base + 32
+    install_name = ""
+    libraries: list[str] = []
+    exported: list[str] = []
+    min_macos = (0, 0, 0)
+    signed = False
+
+    def cstr(at: int) -> str:
+        return data[at : data.index(b"\0", at)].decode()
+
+    for _ in range(ncmds):
+        cmd, size = struct.unpack_from("<II", data, pos)
+        if cmd == 0xD:  # LC_ID_DYLIB
+            install_name = cstr(pos + struct.unpack_from("<I", data, pos + 8)[0])
+        elif cmd in _LC_DYLIBS:
+            libraries.append(cstr(pos + struct.unpack_from("<I", data, pos + 8)[0]))
+        elif cmd in (0x22, 0x80000022):  # LC_DYLD_INFO(_ONLY): export_off, export_size at +40
+            off, n = struct.unpack_from("<II", data, pos + 40)
+            exported += _export_trie(data, base + off, n)
+        elif cmd == 0x80000033:  # LC_DYLD_EXPORTS_TRIE
+            off, n = struct.unpack_from("<II", data, pos + 8)
+            exported += _export_trie(data, base + off, n)
+        elif cmd in (0x32, 0x24):  # LC_BUILD_VERSION (minos at +12), LC_VERSION_MIN_MACOSX (at +8)
+            (v,) = struct.unpack_from("<I", data, pos + (12 if cmd == 0x32 else 8))
+            min_macos = (v >> 16, (v >> 8) & 0xFF, v & 0xFF)
+        elif cmd == 0x1D:  # LC_CODE_SIGNATURE
+            signed = True
+        pos += size
+    return MachOImage(
+        MACHO_CPU.get(cpu, hex(cpu)),
+        filetype,
+        install_name,
+        tuple(libraries),
+        tuple(sorted(n[1:] if n.startswith("_") else n for n in exported)),
+        min_macos,
+        signed,
+    )
+
+
+def macho_images(data: bytes) -> list[MachOImage]:
+    """The images of a Mach-O file: one for a thin 64-bit file, one per architecture for a universal one."""
+    if data[:4] == b"\xca\xfe\xba\xbe":  # FAT_MAGIC, big-endian header and fat_arch entries
+        (count,) = struct.unpack_from(">I", data, 4)
+        return [_macho_image(data, struct.unpack_from(">iiIII", data, 8 + 20 * i)[2]) for i in range(count)]
+    return [_macho_image(data, 0)]
+
+
 @dataclass(frozen=True)
 class PlatformBinary:
     """One binaries/<folder>/<model identifier>.<suffix> of an FMU."""
@@ -151,12 +270,13 @@ class PlatformBinary:
     path: str  # inside the .fmu
     machine: str  # x86_64 / aarch64
     exported: tuple[str, ...]
-    libraries: tuple[str, ...]  # DT_NEEDED (ELF) or imported DLLs (PE)
-    glibc_versions: tuple[tuple[int, ...], ...]  # empty for Windows
+    libraries: tuple[str, ...]  # DT_NEEDED (ELF), imported DLLs (PE) or loaded dylibs (Mach-O)
+    glibc_versions: tuple[tuple[int, ...], ...]  # empty for Windows and macOS
     other_versions: tuple[str, ...]  # non-glibc symbol versions needed (e.g. GCC_*)
 
 
-def _system(folder: str) -> str:
+def folder_system(folder: str) -> str:
+    """The operating system of a binaries/<folder>: linux, windows or darwin."""
     return (
         "windows"
         if folder.startswith("win") or folder.endswith("-windows")
@@ -169,18 +289,24 @@ def fmu_platforms(fmu: str | Path, model_identifier: str) -> list[str]:
     with zipfile.ZipFile(fmu) as z:
         names = set(z.namelist())
     folders = {n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") == 2}
-    return sorted(f for f in folders if f"binaries/{f}/{model_identifier}{_BINARY_SUFFIX[_system(f)]}" in names)
+    return sorted(f for f in folders if f"binaries/{f}/{model_identifier}{_BINARY_SUFFIX[folder_system(f)]}" in names)
 
 
 def platform_binary(fmu: str | Path, folder: str, model_identifier: str) -> PlatformBinary:
-    """Read binaries/<folder>/<model_identifier>.so|.dll from an .fmu archive."""
-    system = _system(folder)
+    """Read binaries/<folder>/<model_identifier>.so|.dll|.dylib from an .fmu archive."""
+    system = folder_system(folder)
     inner = f"binaries/{folder}/{model_identifier}{_BINARY_SUFFIX[system]}"
     with zipfile.ZipFile(fmu) as z:
         data = z.read(inner)
     if system == "windows":
         machine, exported, imports = pe_exports_imports(data)
         return PlatformBinary(folder, inner, machine, tuple(sorted(exported)), tuple(imports), (), ())
+    if system == "darwin":  # a universal file: the architectures joined by "+", what any of them exports or needs
+        images = macho_images(data)
+        machine = "+".join(sorted(i.machine for i in images))
+        exported_macho = tuple(sorted({name for i in images for name in i.exported}))
+        libraries = tuple(dict.fromkeys(lib for i in images for lib in i.libraries))
+        return PlatformBinary(folder, inner, machine, exported_macho, libraries, (), ())
     symbols, versions = elf_dynamic(data)
     glibc = tuple(sorted(tuple(int(x) for x in n.split("_")[1].split(".")) for n in versions if n.startswith("GLIBC_")))
     exported_elf = tuple(sorted(name for name, defined, bind in symbols if defined and bind in (1, 2)))

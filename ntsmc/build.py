@@ -1,7 +1,9 @@
 """Build the native parts of ntsmc from fmu_src/: the C core's shared library
 (used by `ntsmc.native` through ctypes), its smoke test, the C test drivers
-and the FMUs, with their binaries cross-built for x86_64-windows and
-aarch64-linux when those toolchains are installed (fmu_src/cross.cmake).
+and the FMUs, with their binaries cross-built for x86_64-windows,
+aarch64-linux, x86_64-darwin and aarch64-darwin when those toolchains are
+installed (fmu_src/cross.cmake; the macOS ones with zig's C compiler from the
+``ziglang`` wheel, which this module hands to CMake as NTSMC_ZIG).
 
 `ensure_built()` runs CMake (with Ninja when available, else Make), but only
 when an output is missing or a file under fmu_src/ changed: a hash of every
@@ -102,7 +104,8 @@ class BuildPaths:
         return self.out_dir / "tests"
 
     def cross_platforms(self) -> dict[str, dict[str, object]]:
-        """Per cross platform (x86_64-windows, aarch64-linux): built (bool) and, if not, the reason;
+        """Per cross platform (x86_64-windows, aarch64-linux, x86_64-darwin, aarch64-darwin): built (bool)
+        and, if not, the reason;
         if built, its binaries' directory ``out`` (fmi2/, fmi3/, tests/). Empty when not recorded."""
         try:
             data = json.loads((self.out_dir / _PLATFORMS).read_text())
@@ -147,6 +150,32 @@ def _find_cmake() -> str:
         "cmake was not found: install it (Debian: apt-get install cmake; or pip install cmake) "
         "and run `python -m ntsmc.build` again"
     )
+
+
+def find_zig() -> Path | None:
+    """zig of the ``ziglang`` wheel (its C compiler cross-builds the macOS binaries), or zig on PATH, or None."""
+    try:
+        import ziglang
+
+        cand = Path(ziglang.__file__).resolve().parent / ("zig.exe" if sys.platform == "win32" else "zig")
+        if cand.is_file():
+            return cand
+    except ImportError:
+        pass
+    found = shutil.which("zig")
+    return Path(found) if found else None
+
+
+def _zig_version(zig: Path | None) -> str:
+    """The version of the ziglang wheel (the project's pinned one), or "" without the wheel."""
+    if zig is None:
+        return ""
+    try:
+        from importlib.metadata import PackageNotFoundError, version
+
+        return version("ziglang")
+    except PackageNotFoundError:
+        return "zig on PATH"
 
 
 def _find_generator() -> tuple[str, str | None]:
@@ -278,7 +307,9 @@ def ensure_built(force: bool = False, *, source_dir: Path | None = None, build_d
     with _locked(bld / _LOCK):
         cmake = _find_cmake()
         generator, make_program = _find_generator()
+        zig = find_zig()
         compilers = [f"{c}={shutil.which(c) or ''}" for c in _CROSS_COMPILERS]
+        compilers.append(f"zig={zig or ''}:{_zig_version(zig)}")
         # ON builds what AUTO builds when every toolchain is there (and fails otherwise, below)
         digest = source_hash(
             src, _DRIVER_VERSION, generator, "OFF" if cross == "OFF" else "AUTO", _package_version(), *compilers
@@ -309,6 +340,8 @@ def ensure_built(force: bool = False, *, source_dir: Path | None = None, build_d
         ]
         if make_program:
             configure.append(f"-DCMAKE_MAKE_PROGRAM={make_program}")
+        # "" too: a zig found by an earlier configure must not stay in CMake's cache once it is gone
+        configure.append(f"-DNTSMC_ZIG={zig or ''}")
         _run(configure, bld)
         # two jobs at most: the machine is shared, and the build is small
         _run([cmake, "--build", str(cmake_dir), "--parallel", "2"], bld)

@@ -191,6 +191,8 @@ def test_without_cross_builds_the_fmus_carry_the_host_binary_and_say_why(
     assert {k: v["built"] for k, v in paths.cross_platforms().items()} == {
         "x86_64-windows": False,
         "aarch64-linux": False,
+        "x86_64-darwin": False,
+        "aarch64-darwin": False,
     }
     with zipfile.ZipFile(paths.fmu_dir / "ntsmc_controller_fmi3.fmu") as z:
         folders = {n.split("/")[1] for n in z.namelist() if n.startswith("binaries/") and n.count("/") == 2}

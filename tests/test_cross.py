@@ -1,13 +1,16 @@
 """Every binary an FMU carries: what it exports and needs, and that it runs the closed loop.
 
-The FMUs carry x86_64-linux, x86_64-windows and aarch64-linux binaries (FMI 3.0; FMI 2.0:
-linux64 and win64), the last two cross-built by fmu_src/cross.cmake when their toolchain is
-installed. For each binary: it exports exactly the FMI API of its version, and it needs nothing
-beyond the platform's C runtime (Linux: libc, libm, glibc <= 2.17; Windows: KERNEL32 and msvcrt,
-no libgcc or libwinpthread DLL). The C closed-loop driver (fmu_src/tests/fmi_loop.c), cross-built
-with the binaries, runs the controller and plant binaries of each platform for 10 s at
-Ts = 1e-4 for every law, under wine (Windows) and qemu-user (aarch64), and the trajectory is
-compared with the x86_64 Linux run.
+The FMUs carry x86_64-linux, x86_64-windows, aarch64-linux, x86_64-darwin and aarch64-darwin
+binaries (FMI 3.0; FMI 2.0: linux64, win64 and darwin64), all but the first cross-built by
+fmu_src/cross.cmake when their toolchain is installed. For each binary: it exports exactly the FMI
+API of its version (macOS: plus the two symbols zig's linker adds, ntsmc.binary.LINKER_EXPORTS),
+and it needs nothing beyond the platform's C runtime (Linux: libc, libm, glibc <= 2.17; Windows:
+KERNEL32 and msvcrt, no libgcc or libwinpthread DLL; macOS: libSystem). The macOS binaries are
+checked structurally only, here and in tests/test_darwin.py: no emulator runs them. The C
+closed-loop driver (fmu_src/tests/fmi_loop.c), cross-built with the binaries, runs the controller
+and plant binaries of the Windows and aarch64 Linux platforms for 10 s at Ts = 1e-4 for every law,
+under wine (Windows) and qemu-user (aarch64), and the trajectory is compared with the x86_64
+Linux run.
 
 Tolerance: the platforms' libm differ in the last bits (mingw-w64 brings its own pow, exp, sin
 and cos), and a sliding-mode loop can amplify such differences. How far is measured, not
@@ -35,14 +38,28 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from ntsmc.binary import GLIBC_FLOOR, MACHINE, PLATFORMS, RUNTIME_LIBRARIES, fmi_api, platform_binary
+from ntsmc.binary import (
+    GLIBC_FLOOR,
+    LINKER_EXPORTS,
+    MACHINE,
+    PLATFORMS,
+    RUNTIME_LIBRARIES,
+    fmi_api,
+    folder_system,
+    platform_binary,
+)
 from ntsmc.build import BuildPaths, ensure_built
 
 T, TS, EVERY = 10.0, 1e-4, 100  # the paper's experiment; every 100th step (1001 rows per law) is compared
 LAWS = {0: "st-ntsmc", 1: "ntsmc-sign", 2: "ntsmc-sat", 3: "ntsmc-smooth", 4: "c-tsmc"}
 FLOOR_RAD = 1e-9  # agreement where the loop does not amplify ulp-level differences
 ULP_FACTOR = 10.0  # a libm a few ulps off, in several functions, vs the measured one-ulp spread
-CROSS = {"x86_64-windows": ("x86_64-windows", "win64"), "aarch64-linux": ("aarch64-linux", "")}
+CROSS = {
+    "x86_64-windows": ("x86_64-windows", "win64"),
+    "aarch64-linux": ("aarch64-linux", ""),
+    "x86_64-darwin": ("x86_64-darwin", "darwin64"),
+    "aarch64-darwin": ("aarch64-darwin", ""),
+}
 BINARY_CASES = [(m, v, folder) for m in ("controller", "plant") for v in (2, 3) for folder in PLATFORMS[v]]
 LOOP_CASES = [("x86_64-windows", 3), ("x86_64-windows", 2), ("aarch64-linux", 3)]
 
@@ -80,9 +97,10 @@ def test_binary_exports_only_the_fmi_api_and_needs_only_the_c_runtime(
     _require_cross(built, folder)
     b = platform_binary(_fmu(built, model, v), folder, f"ntsmc_{model}")
     assert b.machine == MACHINE[folder]
-    assert set(b.exported) == fmi_api(v)
-    system = "windows" if "win" in folder else "linux"
-    assert {lib.lower() for lib in b.libraries} <= RUNTIME_LIBRARIES[system], b.libraries
+    system = folder_system(folder)
+    assert set(b.exported) == fmi_api(v) | LINKER_EXPORTS[system]
+    assert {lib.lower() for lib in b.libraries} <= {lib.lower() for lib in RUNTIME_LIBRARIES[system]}, b.libraries
+    assert b.libraries, "a binary that loads no C runtime at all is not one the platform's loader made"
     assert not b.other_versions, b.other_versions  # e.g. GCC_*: libgcc is linked in
     if system == "linux":
         assert b.glibc_versions and max(b.glibc_versions) <= GLIBC_FLOOR, b.glibc_versions

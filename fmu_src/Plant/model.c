@@ -16,7 +16,7 @@
  * h_max = H / n must give n steps despite rounding. */
 #define SUBSTEP_SLACK 1e-12
 
-#define VAR(vr, name, type, kind, field) [vr] = {name, type, kind, offsetof(ModelData, field)}
+#define VAR(vr, name, type, kind, field) [vr] = {name, type, kind, offsetof(ModelData, field), false}
 #define REAL(vr, name, kind, field) VAR(vr, name, Float64Type, kind, field)
 
 const ModelVariable *modelVariable(unsigned int vr)

@@ -12,7 +12,7 @@
 /* H / h_max this close above an integer n still takes n steps, not n + 1 (as the Plant FMU) */
 #define SUBSTEP_SLACK 1e-12
 
-#define VAR(vr, name, type, kind, field) [vr] = {name, type, kind, offsetof(ModelData, field)}
+#define VAR(vr, name, type, kind, field) [vr] = {name, type, kind, offsetof(ModelData, field), false}
 #define REAL(vr, name, kind, field) VAR(vr, name, Float64Type, kind, field)
 
 const ModelVariable *modelVariable(unsigned int vr)
