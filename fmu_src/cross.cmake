@@ -20,7 +20,8 @@
 #                   FMI 2 FMUs carry no aarch64 binary: on aarch64 use the FMI 3 FMUs, or rebuild the
 #                   FMI 2 FMU from its sources/
 #   x86_64-darwin   zig's C compiler (PyPI: ziglang; ./run's .venv has it)  FMI 3 x86_64-darwin, FMI 2 darwin64
-#   aarch64-darwin  the same zig                                             FMI 3 aarch64-darwin
+#   aarch64-darwin  the same zig                                             FMI 3 aarch64-darwin, and
+#                   the arm64 half of FMI 2 darwin64 when LLVM's llvm-lipo is installed (Debian: llvm)
 #                   zig is NTSMC_ZIG (ntsmc.build passes the ziglang wheel's) or zig on PATH; its cache
 #                   is ${CMAKE_BINARY_DIR}/zig-cache, shared by both targets (toolchains/zig-macos.cmake)
 
@@ -82,6 +83,11 @@ function(ntsmc_cross name fmi3 fmi2 suffix package)
     set(cc_args -DNTSMC_CROSS_CC=${cc})
   endif()
   message(STATUS "ntsmc: ${name} binaries cross-built with ${cc}")
+  set(note "")
+  if(NTSMC_CROSS_NOTE)  # what the caller wants said about this platform's binaries
+    message(STATUS "ntsmc: ${NTSMC_CROSS_NOTE}")
+    set(note ", \"note\": \"${NTSMC_CROSS_NOTE}\"")
+  endif()
   set(out ${NTSMC_CROSS_OUT}/${name})
   set(byproducts)
   foreach(version 2 3)
@@ -132,7 +138,7 @@ function(ntsmc_cross name fmi3 fmi2 suffix package)
   set(NTSMC_CROSS_${name}_FMI2 "${fmi2}" PARENT_SCOPE)
   set(NTSMC_CROSS_${name}_SUFFIX "${suffix}" PARENT_SCOPE)
   set(_ntsmc_platforms_json
-    "${_ntsmc_platforms_json}, \"${name}\": {\"built\": true, \"compiler\": \"${cc}\", \"fmi3\": \"${fmi3}\", \"fmi2\": \"${fmi2}\", \"out\": \"${out}\"}"
+    "${_ntsmc_platforms_json}, \"${name}\": {\"built\": true, \"compiler\": \"${cc}\", \"fmi3\": \"${fmi3}\", \"fmi2\": \"${fmi2}\"${note}, \"out\": \"${out}\"}"
     PARENT_SCOPE)
 endfunction()
 
@@ -140,7 +146,19 @@ ntsmc_cross(x86_64-windows x86_64-windows win64 .dll gcc-mingw-w64-x86-64-win32
   x86_64-w64-mingw32-gcc-win32 x86_64-w64-mingw32-gcc)
 ntsmc_cross(aarch64-linux aarch64-linux "" .so gcc-aarch64-linux-gnu aarch64-linux-gnu-gcc)
 ntsmc_cross(x86_64-darwin x86_64-darwin darwin64 .dylib ZIG)
-ntsmc_cross(aarch64-darwin aarch64-darwin "" .dylib ZIG)
+# FMI 2.0 has one macOS folder, darwin64, for both CPUs (fmpy looks there on Apple silicon too): it
+# holds a universal binary, x86_64 and arm64, which LLVM's lipo joins (fmus.cmake). Without it,
+# darwin64 holds the x86_64 binary only and the record says so.
+file(GLOB _ntsmc_llvm_bins LIST_DIRECTORIES true /usr/lib/llvm-*/bin)
+find_program(NTSMC_LIPO NAMES llvm-lipo HINTS ${_ntsmc_llvm_bins})
+if(NTSMC_LIPO)
+  set(_ntsmc_darwin64_arm darwin64)
+else()
+  set(_ntsmc_darwin64_arm "")
+  set(NTSMC_CROSS_NOTE "FMI 2.0 darwin64 holds x86_64 only: no llvm-lipo to add arm64 (Debian: apt-get install llvm)")
+endif()
+ntsmc_cross(aarch64-darwin aarch64-darwin "${_ntsmc_darwin64_arm}" .dylib ZIG)
+unset(NTSMC_CROSS_NOTE)
 
 string(REGEX REPLACE "^, " "" _ntsmc_platforms_json "${_ntsmc_platforms_json}")
 file(MAKE_DIRECTORY ${NTSMC_OUT})

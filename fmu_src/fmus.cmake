@@ -162,16 +162,30 @@ function(ntsmc_add_fmu model identifier version)
   endif()
   set(doc ${model_dir}/documentation/index.html)
 
-  # the binaries of the cross builds (cross.cmake) for this FMI version
+  # the binaries of the cross builds (cross.cmake) for this FMI version; where two builds fill one
+  # folder (FMI 2.0 darwin64: x86_64 and arm64) llvm-lipo joins them into one universal binary
   set(cross_copy)
   set(cross_depends)
+  set(folders)
   foreach(cross ${NTSMC_CROSS_TARGETS})
     set(folder ${NTSMC_CROSS_${cross}_FMI${version}})
     if(folder)
-      set(bin ${NTSMC_CROSS_OUT}/${cross}/fmi${version}/${identifier}${NTSMC_CROSS_${cross}_SUFFIX})
-      list(APPEND cross_copy COMMAND ${CMAKE_COMMAND} -E make_directory ${stage}/binaries/${folder}
-        COMMAND ${CMAKE_COMMAND} -E copy ${bin} ${stage}/binaries/${folder}/)
+      set(suffix_${folder} ${NTSMC_CROSS_${cross}_SUFFIX})
+      set(bin ${NTSMC_CROSS_OUT}/${cross}/fmi${version}/${identifier}${suffix_${folder}})
+      list(APPEND folders ${folder})
+      list(APPEND bins_${folder} ${bin})
       list(APPEND cross_depends ${bin} ntsmc_cross_${cross})
+    endif()
+  endforeach()
+  list(REMOVE_DUPLICATES folders)
+  foreach(folder ${folders})
+    list(APPEND cross_copy COMMAND ${CMAKE_COMMAND} -E make_directory ${stage}/binaries/${folder})
+    list(LENGTH bins_${folder} count)
+    if(count EQUAL 1)
+      list(APPEND cross_copy COMMAND ${CMAKE_COMMAND} -E copy ${bins_${folder}} ${stage}/binaries/${folder}/)
+    else()
+      list(APPEND cross_copy COMMAND ${NTSMC_LIPO} -create ${bins_${folder}}
+        -output ${stage}/binaries/${folder}/${identifier}${suffix_${folder}})
     endif()
   endforeach()
 

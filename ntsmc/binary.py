@@ -18,7 +18,8 @@ GLIBC_FLOOR = (2, 17)  # the oldest glibc the Linux binaries must load on
 
 # Every binaries/<folder> an FMU of ntsmc can carry, per FMI version, and what is in it. FMI 2.0
 # names no folder for aarch64 (win32/64, linux32/64, darwin32/64 only), so its FMUs carry no
-# aarch64 Linux binary, and its darwin64 holds the x86_64 macOS one.
+# aarch64 Linux binary, and its darwin64 holds a universal macOS binary (x86_64 and arm64; x86_64
+# only where the build had no llvm-lipo, which its record notes).
 PLATFORMS: dict[int, tuple[str, ...]] = {
     3: ("x86_64-linux", "x86_64-windows", "aarch64-linux", "x86_64-darwin", "aarch64-darwin"),
     2: ("linux64", "win64", "darwin64"),
@@ -30,7 +31,7 @@ MACHINE = {
     "win64": "x86_64",
     "aarch64-linux": "aarch64",
     "x86_64-darwin": "x86_64",
-    "darwin64": "x86_64",
+    "darwin64": "aarch64+x86_64",  # universal: what PlatformBinary.machine says of both CPUs
     "aarch64-darwin": "aarch64",
 }
 # the only libraries a binary may need: the platform's C runtime (and, on Windows, the kernel;
@@ -254,12 +255,18 @@ def _macho_image(data: bytes, base: int) -> MachOImage:
     )
 
 
+def macho_slices(data: bytes) -> list[bytes]:
+    """The Mach-O files inside a universal ("fat") file, in its order; a thin file is its own one slice."""
+    if data[:4] == b"\xca\xfe\xba\xbe":  # FAT_MAGIC: big-endian header and fat_arch entries
+        (count,) = struct.unpack_from(">I", data, 4)
+        entries = [struct.unpack_from(">iiIII", data, 8 + 20 * i) for i in range(count)]
+        return [data[offset : offset + size] for _, _, offset, size, _ in entries]
+    return [data]
+
+
 def macho_images(data: bytes) -> list[MachOImage]:
     """The images of a Mach-O file: one for a thin 64-bit file, one per architecture for a universal one."""
-    if data[:4] == b"\xca\xfe\xba\xbe":  # FAT_MAGIC, big-endian header and fat_arch entries
-        (count,) = struct.unpack_from(">I", data, 4)
-        return [_macho_image(data, struct.unpack_from(">iiIII", data, 8 + 20 * i)[2]) for i in range(count)]
-    return [_macho_image(data, 0)]
+    return [_macho_image(s, 0) for s in macho_slices(data)]
 
 
 @dataclass(frozen=True)

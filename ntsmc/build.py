@@ -166,6 +166,15 @@ def find_zig() -> Path | None:
     return Path(found) if found else None
 
 
+def _find_lipo() -> str | None:
+    """LLVM's llvm-lipo, where fmu_src/cross.cmake looks for it (it makes FMI 2.0 darwin64 universal)."""
+    found = shutil.which("llvm-lipo")
+    if found:
+        return found
+    candidates = sorted(Path("/usr/lib").glob("llvm-*/bin/llvm-lipo"))
+    return str(candidates[-1]) if candidates else None
+
+
 def _zig_version(zig: Path | None) -> str:
     """The version of the ziglang wheel (the project's pinned one), or "" without the wheel."""
     if zig is None:
@@ -310,6 +319,7 @@ def ensure_built(force: bool = False, *, source_dir: Path | None = None, build_d
         zig = find_zig()
         compilers = [f"{c}={shutil.which(c) or ''}" for c in _CROSS_COMPILERS]
         compilers.append(f"zig={zig or ''}:{_zig_version(zig)}")
+        compilers.append(f"lipo={_find_lipo() or ''}")
         # ON builds what AUTO builds when every toolchain is there (and fails otherwise, below)
         digest = source_hash(
             src, _DRIVER_VERSION, generator, "OFF" if cross == "OFF" else "AUTO", _package_version(), *compilers
@@ -390,7 +400,7 @@ def main(argv: list[str] | None = None) -> int:
         print("  FMUs          none (fmu_src/fmus.cmake not present or builds none)")
     for name, rec in paths.cross_platforms().items():
         state = "cross-built" if rec.get("built") else f"skipped: {rec.get('reason')}"
-        print(f"  {name:<15} {state}")
+        print(f"  {name:<15} {state}" + (f"; {rec['note']}" if rec.get("note") else ""))
     return 0
 
 

@@ -96,7 +96,11 @@ def test_binary_exports_only_the_fmi_api_and_needs_only_the_c_runtime(
 ) -> None:
     _require_cross(built, folder)
     b = platform_binary(_fmu(built, model, v), folder, f"ntsmc_{model}")
-    assert b.machine == MACHINE[folder]
+    arm = built.cross_platforms().get("aarch64-darwin", {})
+    if folder == "darwin64" and not (arm.get("built") and arm.get("fmi2") == "darwin64"):
+        assert b.machine == "x86_64"  # built without llvm-lipo: x86_64 only, as the record notes
+    else:
+        assert b.machine == MACHINE[folder]
     system = folder_system(folder)
     assert set(b.exported) == fmi_api(v) | LINKER_EXPORTS[system]
     assert {lib.lower() for lib in b.libraries} <= {lib.lower() for lib in RUNTIME_LIBRARIES[system]}, b.libraries

@@ -1,9 +1,11 @@
 """The macOS binaries of every FMU, checked without a Mac.
 
 fmu_src/cross.cmake cross-builds them with zig's C compiler (the ziglang wheel): FMI 3.0
-x86_64-darwin and aarch64-darwin, FMI 2.0 darwin64 (x86_64). No macOS runner or emulator is
-available, so they are not run here; what can be known from the files is checked: each is a thin
-64-bit Mach-O dylib of the folder's CPU, for macOS 11 or newer, whose install name is not the path
+x86_64-darwin and aarch64-darwin, FMI 2.0 darwin64, a universal file of the same two builds joined
+by LLVM's llvm-lipo (x86_64 only where the build had no llvm-lipo: its record notes it). No macOS
+runner or emulator is available, so they are not run here; what can be known from the files is
+checked: each (each architecture of a universal one) is a 64-bit Mach-O dylib of the folder's CPU,
+for macOS 11 or newer, whose install name is not the path
 it was built at, that loads nothing but /usr/lib/libSystem.B.dylib (the C runtime, libm included)
 and exports exactly the FMI API of its version plus the two symbols zig's linker synthesizes
 (ntsmc.binary.LINKER_EXPORTS); the arm64 ones carry the code signature Apple silicon requires.
@@ -25,12 +27,19 @@ from click.testing import CliRunner
 from fmpy.validation import validate_fmu
 
 from ntsmc import build
-from ntsmc.binary import LINKER_EXPORTS, MACHINE, MH_DYLIB, RUNTIME_LIBRARIES, fmi_api, macho_images
+from ntsmc.binary import (
+    LINKER_EXPORTS,
+    MH_DYLIB,
+    RUNTIME_LIBRARIES,
+    MachOImage,
+    fmi_api,
+    macho_images,
+    macho_slices,
+)
 from ntsmc.build import BuildPaths, ensure_built
 from ntsmc.cli import main
 
 DARWIN = {3: ("x86_64-darwin", "aarch64-darwin"), 2: ("darwin64",)}
-CROSS_OF = {"x86_64-darwin": "x86_64-darwin", "darwin64": "x86_64-darwin", "aarch64-darwin": "aarch64-darwin"}
 MIN_MACOS = (11, 0, 0)  # toolchains/<arch>-darwin.cmake's zig target: the first macOS of Apple silicon
 
 
@@ -42,6 +51,18 @@ def built() -> BuildPaths:
         if not rec.get("built"):
             pytest.skip(f"{name} binaries were not built: {rec.get('reason', 'no record of the cross build')}")
     return paths
+
+
+def _universal(built: BuildPaths) -> bool:
+    """Whether darwin64 holds arm64 beside x86_64 (the build found llvm-lipo)."""
+    return built.cross_platforms()["aarch64-darwin"].get("fmi2") == "darwin64"
+
+
+def _builds(built: BuildPaths, folder: str) -> list[str]:
+    """The cross builds whose binaries binaries/<folder> holds, in the file's order."""
+    if folder == "darwin64":
+        return ["x86_64-darwin", "aarch64-darwin"] if _universal(built) else ["x86_64-darwin"]
+    return [folder]
 
 
 def _fmus(built: BuildPaths) -> list[Path]:
@@ -80,17 +101,34 @@ def test_every_darwin_binary_is_a_dylib_of_its_cpu_that_needs_only_libsystem_and
         for folder in DARWIN[v]:
             images = macho_images(_dylib(fmu, folder))
             where = f"{fmu.name} {folder}"
-            assert [i.machine for i in images] == [MACHINE[folder]], where  # thin, of the folder's CPU
-            (image,) = images
-            assert image.filetype == MH_DYLIB, where
-            assert image.install_name == f"@rpath/{_identifier(fmu)}.dylib", where  # not the build path
-            assert set(image.libraries) == RUNTIME_LIBRARIES["darwin"], (where, image.libraries)
-            assert set(image.exported) == fmi_api(v) | LINKER_EXPORTS["darwin"], (where, image.exported)
-            assert image.min_macos == MIN_MACOS, (where, image.min_macos)
-            if image.machine == "aarch64":  # arm64 macOS loads signed code only (zig signs ad hoc)
-                assert image.signed, where
-            checked += 1
-    assert checked >= 8 * 2
+            assert [i.machine for i in images] == [b.split("-")[0] for b in _builds(built, folder)], where
+            for image in images:
+                _check_image(image, fmu, v, where)
+                checked += 1
+    assert checked >= 8 * 3
+
+
+def _check_image(image: MachOImage, fmu: Path, v: int, where: str) -> None:
+    assert image.filetype == MH_DYLIB, where
+    assert image.install_name == f"@rpath/{_identifier(fmu)}.dylib", where  # not the build path
+    assert set(image.libraries) == RUNTIME_LIBRARIES["darwin"], (where, image.libraries)
+    assert set(image.exported) == fmi_api(v) | LINKER_EXPORTS["darwin"], (where, image.exported)
+    assert image.min_macos == MIN_MACOS, (where, image.min_macos)
+    if image.machine == "aarch64":  # arm64 macOS loads signed code only (zig signs ad hoc)
+        assert image.signed, where
+
+
+def test_the_universal_darwin64_binary_is_the_two_builds_unchanged(built: BuildPaths) -> None:
+    """lipo only wraps: each architecture of darwin64 is byte for byte that cross build's FMI 2.0 binary."""
+    if not _universal(built):
+        pytest.skip(str(built.cross_platforms()["aarch64-darwin"].get("note")))
+    for fmu in _fmus(built):
+        if _version(fmu) != 2:
+            continue
+        slices = macho_slices(_dylib(fmu, "darwin64"))
+        for name, piece in zip(_builds(built, "darwin64"), slices, strict=True):
+            out = Path(str(built.cross_platforms()[name]["out"]))
+            assert piece == (out / "fmi2" / f"{_identifier(fmu)}.dylib").read_bytes(), (fmu.name, name)
 
 
 def test_the_mach_o_reader_agrees_with_lief(built: BuildPaths) -> None:
@@ -101,22 +139,23 @@ def test_the_mach_o_reader_agrees_with_lief(built: BuildPaths) -> None:
     for fmu in _fmus(built):
         for folder in DARWIN[_version(fmu)]:
             data = _dylib(fmu, folder)
-            (mine,) = macho_images(data)
+            images = macho_images(data)
             fat = lief.MachO.parse(list(data))
-            assert fat is not None and fat.size == 1, (fmu.name, folder)
-            theirs = fat.at(0)
-            assert cpu[theirs.header.cpu_type] == mine.machine
-            assert int(theirs.header.file_type.value) == mine.filetype
-            exported = sorted(s.name[1:] if s.name.startswith("_") else s.name for s in theirs.exported_symbols)
-            assert exported == list(mine.exported), (fmu.name, folder)
-            loaded = [
-                c.name
-                for c in theirs.commands
-                if isinstance(c, lief.MachO.DylibCommand) and c.command != lief.MachO.LoadCommand.TYPE.ID_DYLIB
-            ]
-            assert loaded == list(mine.libraries)
-            assert tuple(theirs.build_version.minos) == mine.min_macos
-            assert theirs.has_code_signature == mine.signed
+            assert fat is not None and fat.size == len(images), (fmu.name, folder)
+            for k, mine in enumerate(images):
+                theirs = fat.at(k)
+                assert cpu[theirs.header.cpu_type] == mine.machine
+                assert int(theirs.header.file_type.value) == mine.filetype
+                exported = sorted(s.name[1:] if s.name.startswith("_") else s.name for s in theirs.exported_symbols)
+                assert exported == list(mine.exported), (fmu.name, folder)
+                loaded = [
+                    c.name
+                    for c in theirs.commands
+                    if isinstance(c, lief.MachO.DylibCommand) and c.command != lief.MachO.LoadCommand.TYPE.ID_DYLIB
+                ]
+                assert loaded == list(mine.libraries)
+                assert tuple(theirs.build_version.minos) == mine.min_macos
+                assert theirs.has_code_signature == mine.signed
 
 
 def test_the_fmus_with_darwin_binaries_validate(built: BuildPaths) -> None:
