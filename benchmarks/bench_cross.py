@@ -4,8 +4,11 @@ Measured side by side in one run, each a median over --repeat runs, wall and CPU
 process's children):
 
 (a) a from-scratch native build (ntsmc.build.ensure_built into a temporary directory) with the
-    cross builds (NTSMC_CROSS=AUTO: x86_64-windows and aarch64-linux when their toolchains are
-    installed) and without (NTSMC_CROSS=OFF), and a rebuild when nothing changed;
+    cross builds (NTSMC_CROSS=AUTO: x86_64-windows, aarch64-linux, x86_64-darwin and
+    aarch64-darwin when their toolchains are installed), the same without zig (no macOS
+    binaries: the difference is their cost, zig's cache of the libSystem stubs included, since a
+    fresh build directory has a fresh zig cache) and without any (NTSMC_CROSS=OFF), and a rebuild
+    when nothing changed;
 (b) wine's start-up: the Windows closed-loop driver started without arguments (it prints its
     usage and exits), in a prefix that already exists;
 (c) the 10 s closed loop at Ts = 1e-4 for all five laws (one driver process) natively, under wine
@@ -37,6 +40,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 import test_cross as tc  # noqa: E402  (the driver's arguments, as the tests build them)
 
+from ntsmc import build  # noqa: E402
 from ntsmc.build import BuildPaths, ensure_built  # noqa: E402
 
 
@@ -52,13 +56,17 @@ def _measure(fn: Callable[[], object], repeat: int) -> dict[str, float]:
     return {"wall_s": statistics.median(walls), "cpu_s": statistics.median(cpus), "runs": repeat}
 
 
-def _fresh_build(cross: str) -> None:
+def _fresh_build(cross: str, zig: bool = True) -> None:
     old = os.environ.get("NTSMC_CROSS")
     os.environ["NTSMC_CROSS"] = cross
+    find_zig = build.find_zig
+    if not zig:
+        build.find_zig = lambda: None
     try:
         with tempfile.TemporaryDirectory() as d:
             ensure_built(build_dir=Path(d))
     finally:
+        build.find_zig = find_zig
         if old is None:
             os.environ.pop("NTSMC_CROSS", None)
         else:
@@ -79,6 +87,7 @@ def main() -> None:
     cross = built.cross_platforms()
     results: dict[str, object] = {
         "build_from_scratch_with_cross": _measure(lambda: _fresh_build("AUTO"), args.repeat),
+        "build_from_scratch_with_cross_but_macos": _measure(lambda: _fresh_build("AUTO", zig=False), args.repeat),
         "build_from_scratch_host_only": _measure(lambda: _fresh_build("OFF"), args.repeat),
         "rebuild_nothing_changed": _measure(ensure_built, args.repeat),
         "cross_platforms_built": sorted(k for k, v in cross.items() if v.get("built")),

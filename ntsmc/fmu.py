@@ -158,7 +158,7 @@ def missing_platforms(path: str | Path) -> dict[str, str]:
         rec = next((r for name, r in cross.items() if folder in (r.get("fmi3"), r.get("fmi2"), name)), None)
         reasons[folder] = str(rec.get("reason")) if rec and rec.get("reason") else "not built on this machine"
     if fmi == 2:
-        reasons["aarch64"] = (
+        reasons["aarch64 Linux"] = (
             "FMI 2.0 names no platform folder for it: use the FMI 3.0 FMU (aarch64-linux) "
             "or rebuild this one from its sources/"
         )

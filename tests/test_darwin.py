@@ -209,3 +209,48 @@ def test_without_zig_cross_on_is_a_configure_error_naming_the_platform(tmp_path:
     if "x86_64-windows cannot be built" in proc.stderr or "aarch64-linux cannot be built" in proc.stderr:
         pytest.skip("a Debian cross toolchain is missing too, and cross.cmake stops at the first")
     assert "NTSMC_CROSS=ON but x86_64-darwin cannot be built: zig was not found" in proc.stderr, proc.stderr[-2000:]
+
+
+# ---- rebuilding on a Mac -------------------------------------------------------------------
+
+REBUILD_FLAGS = ["-std=c99", "-O2", "-dynamiclib", "-fvisibility=hidden"]  # the README's Mac command
+REBUILD_CASES = [(m, v) for m in ("controller", "plant") for v in (3, 2)]
+
+
+@pytest.mark.parametrize("model,v", REBUILD_CASES, ids=[f"{m}-fmi{v}" for m, v in REBUILD_CASES])
+def test_the_readmes_mac_rebuild_from_sources_makes_a_dylib_exporting_the_fmi_api(
+    built: BuildPaths, model: str, v: int, tmp_path: Path
+) -> None:
+    """The README's command for a Mac user, from the FMU's sources/ and the FMI headers alone, with zig's
+    cc standing in for Apple's (FMI 3.0 for arm64, FMI 2.0 for x86_64)."""
+    from fmpy import read_model_description
+
+    zig = build.find_zig()
+    assert zig is not None  # the darwin binaries were built (the fixture), so zig is there
+    fmu = built.fmu_dir / f"ntsmc_{model}_fmi{v}.fmu"
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(tmp_path)
+    (conf,) = read_model_description(str(fmu)).buildConfigurations
+    files = [f for fs in conf.sourceFileSets for f in fs.sourceFiles]
+    target = "aarch64-macos.11.0" if v == 3 else "x86_64-macos.11.0"
+    cache = str(built.out_dir.parent / "cmake" / "zig-cache")  # the build's: the libSystem stubs are compiled
+    env = dict(os.environ, ZIG_GLOBAL_CACHE_DIR=cache, ZIG_LOCAL_CACHE_DIR=cache)
+    out = tmp_path / f"ntsmc_{model}.dylib"
+    cmd = [
+        str(zig),
+        "cc",
+        "-target",
+        target,
+        *REBUILD_FLAGS,
+        f"-DFMI_VERSION={v}",
+        "-I.",
+        f"-I{build.fmi_include_dir()}",
+    ]
+    proc = subprocess.run(
+        [*cmd, *files, "-o", str(out)], cwd=tmp_path / "sources", capture_output=True, text=True, env=env
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    (image,) = macho_images(out.read_bytes())
+    assert image.machine == target.split("-")[0]
+    assert set(image.exported) == fmi_api(v) | LINKER_EXPORTS["darwin"]
+    assert set(image.libraries) == RUNTIME_LIBRARIES["darwin"]
