@@ -83,6 +83,8 @@ def test_wheel_carries_the_native_sources_and_vendored_headers(installed: dict[s
         "include/LICENSE.txt",
         "tests/fmi_loop.c",
         "toolchains/x86_64-windows.cmake",
+        "toolchains/zig-macos.cmake",
+        "toolchains/aarch64-darwin.cmake",
     ):
         assert f"ntsmc/_fmu_src/{rel}" in names, rel
 
