@@ -176,7 +176,7 @@ def _find_lipo() -> str | None:
 
 
 def _zig_version(zig: Path | None) -> str:
-    """The version of the ziglang wheel (the project's pinned one), or "" without the wheel."""
+    """For the build's hash: the ziglang wheel's version, "zig on PATH" for another zig, "" for none."""
     if zig is None:
         return ""
     try:
