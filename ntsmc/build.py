@@ -1,7 +1,9 @@
 """Build the native parts of ntsmc from fmu_src/: the C core's shared library
 (used by `ntsmc.native` through ctypes), its smoke test, the C test drivers
-and the FMUs, with their binaries cross-built for x86_64-windows and
-aarch64-linux when those toolchains are installed (fmu_src/cross.cmake).
+and the FMUs, with their binaries cross-built for x86_64-windows,
+aarch64-linux, x86_64-darwin and aarch64-darwin when those toolchains are
+installed (fmu_src/cross.cmake; the macOS ones with zig's C compiler from the
+``ziglang`` wheel, which this module hands to CMake as NTSMC_ZIG).
 
 `ensure_built()` runs CMake (with Ninja when available, else Make), but only
 when an output is missing or a file under fmu_src/ changed: a hash of every
@@ -102,7 +104,8 @@ class BuildPaths:
         return self.out_dir / "tests"
 
     def cross_platforms(self) -> dict[str, dict[str, object]]:
-        """Per cross platform (x86_64-windows, aarch64-linux): built (bool) and, if not, the reason;
+        """Per cross platform (x86_64-windows, aarch64-linux, x86_64-darwin, aarch64-darwin): built (bool)
+        and, if not, the reason;
         if built, its binaries' directory ``out`` (fmi2/, fmi3/, tests/). Empty when not recorded."""
         try:
             data = json.loads((self.out_dir / _PLATFORMS).read_text())
@@ -147,6 +150,41 @@ def _find_cmake() -> str:
         "cmake was not found: install it (Debian: apt-get install cmake; or pip install cmake) "
         "and run `python -m ntsmc.build` again"
     )
+
+
+def find_zig() -> Path | None:
+    """zig of the ``ziglang`` wheel (its C compiler cross-builds the macOS binaries), or zig on PATH, or None."""
+    try:
+        import ziglang
+
+        cand = Path(ziglang.__file__).resolve().parent / ("zig.exe" if sys.platform == "win32" else "zig")
+        if cand.is_file():
+            return cand
+    except ImportError:
+        pass
+    found = shutil.which("zig")
+    return Path(found) if found else None
+
+
+def _find_lipo() -> str | None:
+    """LLVM's llvm-lipo, where fmu_src/cross.cmake looks for it (it makes FMI 2.0 darwin64 universal)."""
+    found = shutil.which("llvm-lipo")
+    if found:
+        return found
+    candidates = sorted(Path("/usr/lib").glob("llvm-*/bin/llvm-lipo"))
+    return str(candidates[-1]) if candidates else None
+
+
+def _zig_version(zig: Path | None) -> str:
+    """For the build's hash: the ziglang wheel's version, "zig on PATH" for another zig, "" for none."""
+    if zig is None:
+        return ""
+    try:
+        from importlib.metadata import PackageNotFoundError, version
+
+        return version("ziglang")
+    except PackageNotFoundError:
+        return "zig on PATH"
 
 
 def _find_generator() -> tuple[str, str | None]:
@@ -278,7 +316,10 @@ def ensure_built(force: bool = False, *, source_dir: Path | None = None, build_d
     with _locked(bld / _LOCK):
         cmake = _find_cmake()
         generator, make_program = _find_generator()
+        zig = find_zig()
         compilers = [f"{c}={shutil.which(c) or ''}" for c in _CROSS_COMPILERS]
+        compilers.append(f"zig={zig or ''}:{_zig_version(zig)}")
+        compilers.append(f"lipo={_find_lipo() or ''}")
         # ON builds what AUTO builds when every toolchain is there (and fails otherwise, below)
         digest = source_hash(
             src, _DRIVER_VERSION, generator, "OFF" if cross == "OFF" else "AUTO", _package_version(), *compilers
@@ -309,6 +350,8 @@ def ensure_built(force: bool = False, *, source_dir: Path | None = None, build_d
         ]
         if make_program:
             configure.append(f"-DCMAKE_MAKE_PROGRAM={make_program}")
+        # "" too: a zig found by an earlier configure must not stay in CMake's cache once it is gone
+        configure.append(f"-DNTSMC_ZIG={zig or ''}")
         _run(configure, bld)
         # two jobs at most: the machine is shared, and the build is small
         _run([cmake, "--build", str(cmake_dir), "--parallel", "2"], bld)
@@ -357,7 +400,7 @@ def main(argv: list[str] | None = None) -> int:
         print("  FMUs          none (fmu_src/fmus.cmake not present or builds none)")
     for name, rec in paths.cross_platforms().items():
         state = "cross-built" if rec.get("built") else f"skipped: {rec.get('reason')}"
-        print(f"  {name:<15} {state}")
+        print(f"  {name:<15} {state}" + (f"; {rec['note']}" if rec.get("note") else ""))
     return 0
 
 
