@@ -327,7 +327,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "        M(delay).measurementSet = true;\n"
         "    if (v->offset >= offsetof(ModelData, qdot) && v->offset < offsetof(ModelData, qdot) + sizeof M(qdot))\n"
         "        M(delay).measurementSet = true;\n",
-        "    (void)v;\n",
+        "    (void)comp;\n    (void)v;\n",
         "a set of q, qdot is never seen: the compensation predicts over a fresh measurement",
     ),
     M(
