@@ -98,6 +98,9 @@ def test_installed_ntsmc_simulates_and_exports_from_another_directory(installed:
         PATH=f"{installed['bin']}{os.pathsep}{env.get('PATH', '')}",
         XDG_CACHE_HOME=str(cache),
         PYTHONDONTWRITEBYTECODE="1",
+        # the host's binaries: what is tested here is the installed package's own build, in the user's cache;
+        # the cross builds of the same sources (about 80 s more here) are tested on the checkout's build
+        NTSMC_CROSS="OFF",
     )
     ntsmc = str(installed["bin"] / "ntsmc")
     where = _run(
