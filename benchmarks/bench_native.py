@@ -15,7 +15,9 @@ runs made under the same machine load (the load average is recorded):
     installed) the instructions per step, which no load changes;
 (b) the overhead of `ntsmc.native.closed_loop` (parameter checks, the result
     arrays, the divergence check) over the bare ctypes call of
-    ntsmc_closed_loop into reused arrays of the same library, interleaved,
+    ntsmc_closed_loop of the same library, interleaved: into the memory
+    closed_loop itself writes (its overhead), and into separate reused arrays
+    of the bare call's own (which adds the effect of where the arrays lie);
     and split within each call (the time of closed_loop outside its foreign
     call over the foreign call's), which the load disturbs least;
 (c) `ntsmc.native.closed_loop` per law (median, min, max) and the Python
@@ -173,17 +175,33 @@ def overhead(law: str, pairs: int) -> dict[str, float]:
     bufs = [np.zeros(STEPS + 1)] + [np.zeros((STEPS + 1, 2)) for _ in range(7)]  # touched once, reused
     ptrs = [native._ptr(b) for b in bufs]
 
+    # The same bare call into the very memory closed_loop writes: the block its result memory lends to the next
+    # result once the last one is dropped (the block stays owned by the result memory, so the pointers stay
+    # valid; no result holds it while the bare call writes). Where the arrays lie moves the C loop by a few per
+    # cent either way, by law (cache-set and 4K-alias effects of the two layouts), which is not closed_loop's
+    # overhead: the ratio to this call is.
+    _, block = native._RESULT_MEMORY.views(STEPS + 1)
+    block_ptrs = [native._ptr(block[k]) for k in native._OUT_KEYS]
+    del block, _
+
     def raw() -> None:
         lib.ntsmc_closed_loop(ct.byref(cfg), STEPS, *ptrs)
 
+    def raw_same_memory() -> None:
+        lib.ntsmc_closed_loop(ct.byref(cfg), STEPS, *block_ptrs)
+
     raw()
+    raw_same_memory()
     _native(law)
-    api_s, raw_s, api_cpu, raw_cpu = [], [], [], []
+    api_s, raw_s, same_s, api_cpu, raw_cpu = [], [], [], [], []
     for _ in range(pairs):
         t0, c0 = time.perf_counter(), time.thread_time()
         raw()
         raw_s.append(time.perf_counter() - t0)
         raw_cpu.append(time.thread_time() - c0)
+        t0 = time.perf_counter()
+        raw_same_memory()
+        same_s.append(time.perf_counter() - t0)
         t0, c0 = time.perf_counter(), time.thread_time()
         _native(law)
         api_s.append(time.perf_counter() - t0)
@@ -217,7 +235,11 @@ def overhead(law: str, pairs: int) -> dict[str, float]:
     ratios = [a / r for a, r in zip(api_s, raw_s)]
     return {
         "raw_s": statistics.median(raw_s),
+        "raw_same_memory_s": statistics.median(same_s),
         "closed_loop_s": statistics.median(api_s),
+        "overhead_over_the_same_memory": statistics.median(api_s) / statistics.median(same_s) - 1.0,
+        "overhead_over_the_same_memory_median_of_triples": statistics.median([a / r for a, r in zip(api_s, same_s)])
+        - 1.0,
         "overhead": statistics.median(api_s) / statistics.median(raw_s) - 1.0,
         "overhead_median_of_pairs": statistics.median(ratios) - 1.0,
         "same_bits": same,
@@ -255,14 +277,19 @@ def main() -> None:
     )
     raw = raw_loops(rev, args.rounds, 3)
 
-    print("(b) native.closed_loop over the bare ctypes call into reused arrays (interleaved pairs)")
+    print("(b) native.closed_loop over the bare ctypes call into the same memory and into its own arrays (interleaved)")
     over = {}
     for law in LAW_NAMES:
         over[law] = overhead(law, 2 * args.rounds)
         o = over[law]
         print(
-            f"  {law:<14} raw {o['raw_s'] * 1e3:6.2f} ms  closed_loop {o['closed_loop_s'] * 1e3:6.2f} ms  "
-            f"overhead {o['overhead']:+.1%} (median of pairs {o['overhead_median_of_pairs']:+.1%}; "
+            f"  {law:<14} raw {o['raw_s'] * 1e3:6.2f} ms, into closed_loop's memory "
+            f"{o['raw_same_memory_s'] * 1e3:6.2f} ms  closed_loop {o['closed_loop_s'] * 1e3:6.2f} ms  "
+            "over the same memory "
+            f"{o['overhead_over_the_same_memory']:+.1%} (median of triples "
+            f"{o['overhead_over_the_same_memory_median_of_triples']:+.1%}); "
+            f"over the bare call's own arrays {o['overhead']:+.1%} "
+            f"(median of pairs {o['overhead_median_of_pairs']:+.1%}; "
             f"CPU time {o['cpu_overhead']:+.1%}; within one call {o['overhead_within_call']:+.2%}; "
             f"{o['page_faults_per_call']} page faults per call)"
             f"{'' if o['same_bits'] else '  DIFFERENT BITS'}",

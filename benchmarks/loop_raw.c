@@ -11,7 +11,9 @@
  * the same trajectory). One untimed run comes first: the first run of a process
  * pays for the lazy binding of libm, cold caches and branch predictors, and was
  * 10-40 % slower than the ones after it; the figures are those of a loop that
- * runs again and again, as in a campaign. */
+ * runs again and again, as in a campaign. The warm-up is 5,000 steps whatever
+ * STEPS (fewer only if STEPS is smaller), so that the difference of two counts
+ * of instructions at STEPS >= 5,000 leaves it out. */
 #define _POSIX_C_SOURCE 199309L
 
 #include <stdio.h>
@@ -60,7 +62,7 @@ int main(int argc, char **argv)
     c.qdot0[0] = c.qdot0[1] = 0.0;
     c.Ts = 1e-4;
     c.n_sub = 1;
-    if (ntsmc_closed_loop(&c, steps < 20000 ? steps : 20000, t, buf, buf + NTSMC_N * rows, buf + 2 * NTSMC_N * rows,
+    if (ntsmc_closed_loop(&c, steps < 5000 ? steps : 5000, t, buf, buf + NTSMC_N * rows, buf + 2 * NTSMC_N * rows,
                           buf + 3 * NTSMC_N * rows, buf + 4 * NTSMC_N * rows, buf + 5 * NTSMC_N * rows,
                           buf + 6 * NTSMC_N * rows) != 0)
         return 4; /* the untimed warm-up */

@@ -176,15 +176,16 @@ def _find_lipo() -> str | None:
 
 
 def _zig_version(zig: Path | None) -> str:
-    """For the build's hash: the ziglang wheel's version, "zig on PATH" for another zig, "" for none."""
+    """For the build's hash: the size and modification time of the zig executable ("" for none), which a new
+    ziglang wheel or another zig changes; a stat, where the wheel's version would cost every command the import
+    of importlib.metadata (tens of ms)."""
     if zig is None:
         return ""
     try:
-        from importlib.metadata import PackageNotFoundError, version
-
-        return version("ziglang")
-    except PackageNotFoundError:
-        return "zig on PATH"
+        st = zig.stat()
+    except OSError:
+        return "zig not readable"
+    return f"{st.st_size}:{st.st_mtime_ns}"
 
 
 def _find_generator() -> tuple[str, str | None]:

@@ -31,3 +31,22 @@ def test_installed_version_of_an_absent_package_is_none() -> None:
 
 def test_code_version_names_the_installed_version() -> None:
     assert code_version()["ntsmc"] == importlib.metadata.version("ntsmc")
+
+
+def test_a_simulate_command_does_not_import_importlib_metadata(tmp_path) -> None:
+    # importlib.metadata and the e-mail parser it pulls in cost a short command some tens of ms: neither the
+    # provenance nor the build's up-to-date check may need them
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from ntsmc.cli import main\n"
+        "try:\n"
+        f"    main(['simulate', '--T', '0.01', '--out', {str(tmp_path / 'run.csv')!r}])\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "print('importlib.metadata' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert (tmp_path / "run.csv").is_file(), out  # the command ran
+    assert out.strip().splitlines()[-1] == "False", out
