@@ -527,6 +527,17 @@ def _dead() -> None:
 _RESULT_MEMORY = _ResultMemory()
 
 
+def _rows_before(out: dict[str, Array], k: int, law: str, Ts: float) -> SimulationResult:
+    """The first k rows of a closed loop's arrays as the SimulationResult a Diverged carries."""
+    part = {key: out[key][:k] for key in ("q", "qdot", "e", "edot", "s", "z")}
+    return SimulationResult(
+        t=out["t"][:k],
+        tau=out["u"][:k],
+        **part,
+        meta={"engine": "native", "law": law, "Ts": float(Ts), "T": (k - 1) * float(Ts)},
+    )
+
+
 def closed_loop(
     law: str,
     params: Mapping[str, ParamValue] | None,
@@ -592,13 +603,7 @@ def closed_loop(
         lib.ntsmc_closed_loop(ct.byref(cfg), int(n_steps), *ptrs)
         # det M0 = l1² l2² m2 (m1 + m2 sin² q2) > 0 for every finite q: a singular M0 means the state diverged
         k = int(np.argmax(np.isnan(out["t"])))  # the row whose law failed: the rows before it are the loop's
-        part = {key: out[key][:k] for key in ("q", "qdot", "e", "edot", "s", "z")}
-        partial = SimulationResult(
-            t=out["t"][:k],
-            tau=out["u"][:k],
-            **part,
-            meta={"engine": "native", "law": law, "Ts": float(Ts), "T": (k - 1) * float(Ts)},
-        )
+        partial = _rows_before(out, k, law, Ts)
         raise Diverged(
             f"the closed loop diverged at t = {k * float(Ts):.6g} s (law {law}): the state stopped being "
             "finite, so the nominal M0 could no longer be inverted",
@@ -610,13 +615,7 @@ def closed_loop(
     if not (np.isfinite(out["q"][-1]).all() and np.isfinite(out["qdot"][-1]).all()):
         finite = np.isfinite(out["q"]).all(axis=1) & np.isfinite(out["qdot"]).all(axis=1)
         k = int(np.argmin(finite))  # the first row whose state is not finite: rows before it are the loop's
-        part = {key: out[key][:k] for key in ("q", "qdot", "e", "edot", "s", "z")}
-        partial = SimulationResult(
-            t=out["t"][:k],
-            tau=out["u"][:k],
-            **part,
-            meta={"engine": "native", "law": law, "Ts": float(Ts), "T": (k - 1) * float(Ts)},
-        )
+        partial = _rows_before(out, k, law, Ts)
         raise Diverged(f"the closed loop diverged at t = {out['t'][k]:.6g} s (law {law})", float(out["t"][k]), partial)
     return out
 
@@ -740,13 +739,7 @@ def plant_closed_loop(
     finite = np.isfinite(out["q"]).all(axis=1) & np.isfinite(out["qdot"]).all(axis=1) & ~np.isnan(out["t"])
     if rc != 0 or not finite.all():
         k = int(np.argmin(finite)) if not finite.all() else rows
-        part = {key: out[key][:k] for key in ("q", "qdot", "e", "edot", "s", "z")}
-        partial = SimulationResult(
-            t=out["t"][:k],
-            tau=out["u"][:k],
-            **part,
-            meta={"engine": "native", "law": law, "Ts": float(Ts), "T": (k - 1) * float(Ts)},
-        )
+        partial = _rows_before(out, k, law, Ts)
         raise Diverged(
             f"the closed loop diverged at t = {k * float(Ts):.6g} s (law {law}): the state stopped being finite",
             k * float(Ts),
