@@ -180,6 +180,11 @@ def load() -> None:
     _lib()
 
 
+def core_loads() -> int:
+    """How many times this process has loaded the C core: 1 once it is loaded (it stays loaded), 0 before."""
+    return _lib.cache_info().misses
+
+
 def _ptr(a: Array) -> "ct._Pointer[ct.c_double]":
     return a.ctypes.data_as(_P)
 

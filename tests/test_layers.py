@@ -62,3 +62,33 @@ def test_no_private_name_is_imported_from_another_module(module: str) -> None:
 
 def test_the_registry_imports_nothing_of_ntsmc() -> None:
     assert [m for m, _ in _imports(MODULES["ntsmc.registry"]) if m.startswith(("ntsmc", "verification"))] == []
+
+
+def _module_aliases(path: Path) -> dict[str, str]:
+    """Local name -> module of this package, for every module the file imports as a name (`from ntsmc import
+    native`, `import verification.record as record`)."""
+    out: dict[str, str] = {}
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            for a in node.names:
+                if f"{node.module}.{a.name}" in MODULES:
+                    out[a.asname or a.name] = f"{node.module}.{a.name}"
+        elif isinstance(node, ast.Import):
+            out.update({a.asname: a.name for a in node.names if a.asname and a.name in MODULES})
+    return out
+
+
+@pytest.mark.parametrize("module", list(MODULES))
+def test_no_private_name_of_another_module_is_used(module: str) -> None:
+    aliases = _module_aliases(MODULES[module])
+    used = [
+        f"{aliases[node.value.id]}.{node.attr}"
+        for node in ast.walk(ast.parse(MODULES[module].read_text()))
+        if isinstance(node, ast.Attribute)
+        and isinstance(node.value, ast.Name)
+        and node.value.id in aliases
+        and aliases[node.value.id] != module
+        and node.attr.startswith("_")
+        and not node.attr.endswith("__")
+    ]
+    assert not used, f"{module} uses {used}"

@@ -12,6 +12,7 @@ from itertools import islice
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping
 
+from ntsmc import native
 from ntsmc.campaign.runs import execute
 from ntsmc.campaign.spec import Campaign
 from ntsmc.campaign.store import Store
@@ -169,8 +170,6 @@ def _die_with_parent() -> None:
 
 def load_core() -> None:
     """Load (and if needed build) the C core now, not inside the first run (e.g. client.run(load_core) on Dask)."""
-    from ntsmc import native
-
     native.load()
 
 
@@ -192,9 +191,7 @@ def worker_setup() -> None:
 def worker_state() -> dict[str, Any]:
     """This process's campaign set-up, e.g. for client.run(worker_state) on a Dask cluster: whether
     worker_setup ran here, and how many times the C core was loaded (once, however many tasks ran)."""
-    from ntsmc import native
-
-    return {"pid": os.getpid(), "set_up": os.getpid() in _SET_UP, "core_loads": native._lib.cache_info().misses}
+    return {"pid": os.getpid(), "set_up": os.getpid() in _SET_UP, "core_loads": native.core_loads()}
 
 
 def execute_chunk(tasks: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -263,7 +260,7 @@ def _iter_dask(tasks: Iterator[dict[str, Any]], client: Any, chunk: int) -> Iter
 
     from distributed import as_completed
 
-    from ntsmc.campaign.daskplugin import CampaignWorkerSetup
+    from ntsmc.campaign.daskplugin import CampaignWorkerSetup  # here: it imports distributed (heavy)
 
     client.register_plugin(CampaignWorkerSetup())  # each worker, and each that joins later, once before its tasks
     threads = max(1, sum(client.nthreads().values()))
