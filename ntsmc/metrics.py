@@ -39,6 +39,15 @@ def settle_time(t: NDArray[np.float64], x: NDArray[np.float64], tol: float) -> f
     return float(t[above[-1] + 1])
 
 
+def reach_index(s: NDArray[np.float64], tol: float) -> int | None:
+    """First sample from which max_i |s_i| stays at or below tol (None if it never does)."""
+    inside = np.abs(s).max(axis=1) <= tol
+    if not inside[-1]:
+        return None
+    outside = np.flatnonzero(~inside)
+    return 0 if outside.size == 0 else int(outside[-1] + 1)
+
+
 def _check_duration(t: NDArray[np.float64]) -> None:
     """The chattering index is a total variation per second of the run: it needs t[-1] > t[0]."""
     if not t[-1] > t[0]:

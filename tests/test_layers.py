@@ -64,6 +64,27 @@ def test_the_registry_imports_nothing_of_ntsmc() -> None:
     assert [m for m, _ in _imports(MODULES["ntsmc.registry"]) if m.startswith(("ntsmc", "verification"))] == []
 
 
+def test_the_theorems_time_bounds_are_the_domains() -> None:
+    """ntsmc.theorems (the bounds of Theorems 4, 7 and 9 along a run) sits in the domain, beside the gains it
+    applies; the report and the verification import it, it imports neither."""
+    assert _layer("ntsmc.theorems") == 1
+    imported = {m for m, _ in _imports(MODULES["ntsmc.theorems"])}
+    assert not [m for m in imported if m.startswith(("verification", *APPLICATION))], imported
+
+
+def test_the_report_package_only_hands_names_on() -> None:
+    """ntsmc/report/__init__.py holds its docstring, re-exports of the report's modules and __all__, nothing else."""
+    tree = ast.parse(MODULES["ntsmc.report"].read_text())
+    for node in tree.body:
+        if isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant):
+            continue  # the docstring
+        if isinstance(node, ast.ImportFrom):
+            assert node.module and node.module.startswith("ntsmc.report."), ast.dump(node)
+            continue
+        targets = node.targets if isinstance(node, ast.Assign) else []
+        assert [t.id for t in targets if isinstance(t, ast.Name)] == ["__all__"], ast.dump(node)
+
+
 def _module_aliases(path: Path) -> dict[str, str]:
     """Local name -> module of this package, for every module the file imports as a name (`from ntsmc import
     native`, `import verification.record as record`)."""

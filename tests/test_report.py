@@ -147,7 +147,7 @@ def test_the_oracle_part_fails_when_an_engine_differs_by_one_ulp(
 ) -> None:
     import dataclasses
 
-    import ntsmc.report as report
+    import ntsmc.report.parts as report
     from ntsmc.reproduce import CONTROLLERS
     from ntsmc.scenarios import paper_scenario, run
 

@@ -18,6 +18,14 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 
 from ntsmc.fmt import num
+from ntsmc.gains import (
+    delta2_max_exact,
+    delta2_max_lipschitz,
+    delta_max_34,
+    delta_max_p36,
+    k2_min_34,
+    k2_min_lipschitz,
+)
 
 LABELS = {"st-ntsmc": "ST-NTSMC", "c-tsmc": "C-TSMC", "ntsmc-sign": "NTSMC (sign)"}
 COLORS = {"st-ntsmc": "#c0392b", "c-tsmc": "#2c6fbb", "ntsmc-sign": "#1e8449"}
@@ -103,15 +111,6 @@ def _floor(y: np.ndarray, tiny: float = 1e-300) -> np.ndarray:
 
 
 # ------------------------------------------------------------------ reproduction
-
-
-def reach_index(s: np.ndarray, tol: float) -> int | None:
-    """First sample from which max_i |s_i| stays at or below tol (None if it never does)."""
-    inside = np.abs(s).max(axis=1) <= tol
-    if not inside[-1]:
-        return None
-    outside = np.flatnonzero(~inside)
-    return 0 if outside.size == 0 else int(outside[-1] + 1)
 
 
 def convergence(results: Mapping[str, Any], bounds: Mapping[str, Sequence[Mapping[str, Any]]]) -> Figure:
@@ -392,8 +391,6 @@ def gain_region(
     delta2_lines: (δ₂, what it is) for the Lipschitz boundaries k₂ = k₂min_L(k₁, 0, δ₂);
     delta_lines: further (δ, what it is) boundaries of (34).
     """
-    from ntsmc.gains import delta2_max_lipschitz, k2_min_34, k2_min_lipschitz
-
     plt = _plt()
     kmax = max(4.0 * k1, 30.0)
     with plt.rc_context(_style()):
@@ -460,8 +457,6 @@ def gain_region(
 
 def delta_max_curve(k1: float, k2: float) -> Figure:
     """δ_max(k₁) at fixed k₂ for (34), for the exact bound of P (36), and δ₂max for the Lipschitz conditions."""
-    from ntsmc.gains import delta2_max_exact, delta2_max_lipschitz, delta_max_34, delta_max_p36
-
     plt = _plt()
     k1s = np.geomspace(max(k1 / 30.0, 0.05), k1 * 10.0, 120)
     with plt.rc_context(_style()):
