@@ -4,10 +4,14 @@ directory, so that the current code and the previous one are timed in one run un
     core_sources(rev, dest)   fmu_src/core of `rev` (git show), for a C harness
     tree(rev, dest)           the whole tree of `rev` (git archive), for its CLI or its FMUs
     CommandRounds             whole commands of the current and a baseline tree, taking turns
+    command_rounds(...)       CommandRounds of one command in the current tree and (with a baseline) the other
+    bench_main(...)           the main() of a whole-command benchmark: arguments, work directory, results file
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import os
 import platform
 import re
@@ -19,7 +23,7 @@ import tarfile
 import tempfile
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, NamedTuple
 
 ROOT = Path(__file__).resolve().parent.parent
 # The default baseline: the last commit before the C core computed each libm value once per state, the
@@ -242,3 +246,67 @@ class CommandRounds:
         for c in self.per_item["current"]:
             cells = " | ".join(f"{statistics.median(self.per_item[k].get(c, [0.0])):.2f}" for k in self.per_item)
             print(f"| {c} | {cells} |")
+
+
+def command_rounds(
+    work: Path,
+    rev: str | None,
+    argv: Callable[[str], list[str]],
+    items: Callable[[str], dict[str, float]],
+    rounds: int,
+    warm: Callable[[list[str]], list[str]] | None = None,
+) -> CommandRounds:
+    """`rounds` rounds of the command argv("current") in this tree and, with a baseline `rev`, argv("baseline") in
+    its tree (prepared under work first, outside the timing); `warm` gives each command's warm-up run, if any."""
+    trees: dict[str, Path | None] = {"current": None}
+    if rev is not None:
+        trees["baseline"] = prepare_baseline(rev, work)
+    cmds = {k: (argv(k), tree_env(root)) for k, root in trees.items()}
+    if warm is not None:
+        for cmd, env in cmds.values():  # warm: build check, bytecode, page cache
+            timed(warm(cmd), env, work)
+    return CommandRounds(cmds, work, items).run(rounds)
+
+
+class Measured(NamedTuple):
+    """What a benchmark's measurement gives bench_main: the results file's record, and what to print after it is
+    written (the tables)."""
+
+    result: dict[str, Any]
+    show: Callable[[], None]
+
+
+def bench_main(
+    doc: str,
+    name: str,
+    measure: Callable[[argparse.Namespace, Path, str | None], Measured],
+    *,
+    rounds: int,
+    baseline: str,
+    baseline_help: str,
+    indent: int = 2,
+    final_newline: bool = True,
+) -> None:
+    """The main() of a whole-command benchmark: --rounds, --baseline and --no-baseline parsed, a work directory
+    (removed afterwards) in which measure(args, work, baseline commit or None) runs, its record written to
+    benchmarks/results/<name>.json (json.dumps with `indent`, each file in the format the docs read), then shown.
+
+    doc: the script's docstring (its first paragraph is the --help description).
+    """
+    ap = argparse.ArgumentParser(description=doc.split("\n\n")[0])
+    ap.add_argument(
+        "--rounds", type=int, default=rounds, help="rounds; each runs every command once (medians reported)"
+    )
+    ap.add_argument("--baseline", default=baseline, help=baseline_help)
+    ap.add_argument("--no-baseline", action="store_true", help="time the current command only")
+    args = ap.parse_args()
+    work = Path(tempfile.mkdtemp(prefix=f"ntsmc-bench-{name}-"))
+    try:
+        measured = measure(args, work, None if args.no_baseline else resolve(args.baseline))
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    dest = ROOT / "benchmarks" / "results" / f"{name}.json"
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    dest.write_text(json.dumps(measured.result, indent=indent) + ("\n" if final_newline else ""))
+    measured.show()
+    print(f"wrote {dest.relative_to(ROOT)}")

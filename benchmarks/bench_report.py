@@ -20,15 +20,13 @@ from __future__ import annotations
 import argparse
 import json
 import re
-import shutil
 import sys
-import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baseline import ROOT, CommandRounds, prepare_baseline, resolve, tree_env  # noqa: E402
+from baseline import Measured, bench_main, command_rounds  # noqa: E402
 from bench_verify import VERIFY_BASELINE, compare_records  # noqa: E402
 
 TARGET_S = 25.0
@@ -79,32 +77,21 @@ def compare_reports(cur: Path, base: Path) -> dict[str, Any]:
     }
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--rounds", type=int, default=3, help="rounds; each runs every command once (medians reported)")
-    ap.add_argument("--baseline", default=VERIFY_BASELINE, help="commit whose `ntsmc report` is timed beside")
-    ap.add_argument("--no-baseline", action="store_true", help="time the current command only")
-    args = ap.parse_args()
-    work = Path(tempfile.mkdtemp(prefix="ntsmc-bench-report-"))
-    try:
-        trees: dict[str, Path | None] = {"current": None}
-        rev = None
-        if not args.no_baseline:
-            rev = resolve(args.baseline)
-            trees["baseline"] = prepare_baseline(rev, work)
-        cmds = {
-            k: ([sys.executable, "-m", "ntsmc", "report", "--out", str(work / f"out-{k}")], tree_env(root))
-            for k, root in trees.items()
-        }
+def measure(args: argparse.Namespace, work: Path, rev: str | None) -> Measured:
+    """Rounds of `ntsmc report` in this tree and the baseline's; the record of benchmarks/results/report.json."""
 
-        def parts(k: str) -> dict[str, float]:
-            rep = json.loads((work / f"out-{k}" / "report.json").read_text())
-            return {name: float(part["seconds"]) for name, part in rep["parts"].items()}
+    def parts(k: str) -> dict[str, float]:
+        rep = json.loads((work / f"out-{k}" / "report.json").read_text())
+        return {name: float(part["seconds"]) for name, part in rep["parts"].items()}
 
-        bench = CommandRounds(cmds, work, parts).run(args.rounds)
-        checks = compare_reports(work / "out-current", work / "out-baseline") if rev is not None else None
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
+    bench = command_rounds(
+        work,
+        rev,
+        lambda k: [sys.executable, "-m", "ntsmc", "report", "--out", str(work / f"out-{k}")],
+        parts,
+        args.rounds,
+    )
+    checks = compare_reports(work / "out-current", work / "out-baseline") if rev is not None else None
     result = bench.result(
         "ntsmc report --out DIR after set-up (environment and FMUs built; a new process per round)",
         TARGET_S,
@@ -113,18 +100,29 @@ def main() -> None:
     )
     if rev is not None:
         result["baseline"] = {**bench.baseline_record(args.baseline, rev), "checks": checks}
-    dest = ROOT / "benchmarks" / "results" / "report.json"
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    dest.write_text(json.dumps(result, indent=2) + "\n")
-    bench.print_tables("ntsmc report", "≤ 25", "part")
-    if rev is not None:
-        b = result["baseline"]
-        print(
-            f"current / baseline: wall {b['ratio_wall_current_over_baseline']:.2f}, "
-            f"CPU {b['ratio_cpu_current_over_baseline']:.2f}"
-        )
-        print(f"checks: {json.dumps(checks)}")
-    print(f"wrote {dest.relative_to(ROOT)}")
+
+    def show() -> None:
+        bench.print_tables("ntsmc report", "≤ 25", "part")
+        if rev is not None:
+            b = result["baseline"]
+            print(
+                f"current / baseline: wall {b['ratio_wall_current_over_baseline']:.2f}, "
+                f"CPU {b['ratio_cpu_current_over_baseline']:.2f}"
+            )
+            print(f"checks: {json.dumps(checks)}")
+
+    return Measured(result, show)
+
+
+def main() -> None:
+    bench_main(
+        __doc__,
+        "report",
+        measure,
+        rounds=3,
+        baseline=VERIFY_BASELINE,
+        baseline_help="commit whose `ntsmc report` is timed beside",
+    )
 
 
 if __name__ == "__main__":

@@ -20,20 +20,19 @@ too. Writes benchmarks/results/simulate.json.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
-import shutil
 import statistics
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from ntsmc.output import read_columns
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baseline import DEFAULT, ROOT, load_average, resolve, timed, tree  # noqa: E402
+from baseline import DEFAULT, Measured, bench_main, load_average, timed, tree  # noqa: E402
 
 TARGET_CSV_S = 0.5
 
@@ -55,57 +54,45 @@ def _bits(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64).view(np.uint64)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--rounds", type=int, default=7, help="rounds; each runs every command once (medians reported)")
-    ap.add_argument("--baseline", default=DEFAULT, help="commit whose `ntsmc simulate` is timed beside the current one")
-    ap.add_argument("--no-baseline", action="store_true", help="time the current command only")
-    args = ap.parse_args()
-    work = Path(tempfile.mkdtemp(prefix="ntsmc-bench-simulate-"))
-    try:
-        cmds: dict[str, tuple[list[str], dict[str, str]]] = {
-            "csv": _command(None, work / "run.csv"),
-            "parquet": _command(None, work / "run.parquet"),
-        }
-        rev = None
-        if not args.no_baseline:
-            rev = resolve(args.baseline)
-            base = tree(rev, work / "baseline")
-            print(f"building the baseline {rev[:10]} in {base} ...", flush=True)
-            argv, env = _command(base, work / "x")
-            subprocess.run([sys.executable, "-m", "ntsmc.build"], env=env, cwd=base, check=True, capture_output=True)
-            cmds["baseline csv"] = _command(base, work / "baseline.csv")
-        for argv, env in cmds.values():  # warm: build check, bytecode caches (written here), page cache
-            timed(argv, env, work)
-        load_before = load_average()
-        walls: dict[str, list[float]] = {k: [] for k in cmds}
-        cpus: dict[str, list[float]] = {k: [] for k in cmds}
-        for r in range(args.rounds):
-            for key, (argv, env) in cmds.items():
-                wall, cpu = timed(argv, env, work)
-                walls[key].append(wall)
-                cpus[key].append(cpu)
-            print(
-                f"round {r + 1}/{args.rounds}: "
-                + ", ".join(f"{k} {walls[k][-1]:.3f} s ({cpus[k][-1]:.3f} s CPU)" for k in walls),
-                flush=True,
-            )
-        load_after = load_average()
+def measure(args: argparse.Namespace, work: Path, rev: str | None) -> Measured:
+    """Rounds of `ntsmc simulate` (CSV, Parquet, the baseline's CSV); the record of benchmarks/results/simulate.json."""
+    cmds: dict[str, tuple[list[str], dict[str, str]]] = {
+        "csv": _command(None, work / "run.csv"),
+        "parquet": _command(None, work / "run.parquet"),
+    }
+    if rev is not None:
+        base = tree(rev, work / "baseline")
+        print(f"building the baseline {rev[:10]} in {base} ...", flush=True)
+        argv, env = _command(base, work / "x")
+        subprocess.run([sys.executable, "-m", "ntsmc.build"], env=env, cwd=base, check=True, capture_output=True)
+        cmds["baseline csv"] = _command(base, work / "baseline.csv")
+    for argv, env in cmds.values():  # warm: build check, bytecode caches (written here), page cache
+        timed(argv, env, work)
+    load_before = load_average()
+    walls: dict[str, list[float]] = {k: [] for k in cmds}
+    cpus: dict[str, list[float]] = {k: [] for k in cmds}
+    for r in range(args.rounds):
+        for key, (argv, env) in cmds.items():
+            wall, cpu = timed(argv, env, work)
+            walls[key].append(wall)
+            cpus[key].append(cpu)
+        print(
+            f"round {r + 1}/{args.rounds}: "
+            + ", ".join(f"{k} {walls[k][-1]:.3f} s ({cpus[k][-1]:.3f} s CPU)" for k in walls),
+            flush=True,
+        )
+    load_after = load_average()
 
-        from ntsmc.output import read_columns
-
-        cur = read_columns(work / "run.csv")
-        pq = read_columns(work / "run.parquet")
-        checks = {"parquet_equals_csv_bits": all(np.array_equal(_bits(cur[k]), _bits(pq[k])) for k in cur)}
-        if rev is not None:
-            old = np.loadtxt(work / "baseline.csv", delimiter=",", skiprows=1, ndmin=2)
-            checks["csv_equals_baseline_csv_bits"] = old.shape[1] == len(cur) and all(
-                np.array_equal(_bits(old[:, i]), _bits(col)) for i, col in enumerate(cur.values())
-            )
-        files = (("csv", "run.csv"), ("parquet", "run.parquet"), ("baseline csv", "baseline.csv"))
-        sizes = {k: (work / n).stat().st_size for k, n in files if (work / n).exists()}
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
+    cur = read_columns(work / "run.csv")
+    pq = read_columns(work / "run.parquet")
+    checks = {"parquet_equals_csv_bits": all(np.array_equal(_bits(cur[k]), _bits(pq[k])) for k in cur)}
+    if rev is not None:
+        old = np.loadtxt(work / "baseline.csv", delimiter=",", skiprows=1, ndmin=2)
+        checks["csv_equals_baseline_csv_bits"] = old.shape[1] == len(cur) and all(
+            np.array_equal(_bits(old[:, i]), _bits(col)) for i, col in enumerate(cur.values())
+        )
+    files = (("csv", "run.csv"), ("parquet", "run.parquet"), ("baseline csv", "baseline.csv"))
+    sizes = {k: (work / n).stat().st_size for k, n in files if (work / n).exists()}
 
     med = {k: statistics.median(v) for k, v in walls.items()}
     result = {
@@ -128,21 +115,34 @@ def main() -> None:
         if rev is None
         else {"rev": args.baseline, "commit": rev, "ratio_csv_current_over_baseline": med["csv"] / med["baseline csv"]},
     }
-    out = ROOT / "benchmarks" / "results" / "simulate.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=1))
-    print()
-    print("| `ntsmc simulate`, 10 s, native | median s | min s | median CPU s | target |")
-    print("|---|---|---|---|---|")
-    for k in walls:
-        print(
-            f"| {k} | {med[k]:.3f} | {min(walls[k]):.3f} | {statistics.median(cpus[k]):.3f} | "
-            f"{'≤ 0.5' if k == 'csv' else ''} |"
-        )
-    if rev is not None:
-        print(f"current / baseline (CSV): {med['csv'] / med['baseline csv']:.2f}")
-    print(f"checks: {checks}; load average before / after: {load_before} / {load_after}")
-    print(f"wrote {out.relative_to(ROOT)}")
+
+    def show() -> None:
+        print()
+        print("| `ntsmc simulate`, 10 s, native | median s | min s | median CPU s | target |")
+        print("|---|---|---|---|---|")
+        for k in walls:
+            print(
+                f"| {k} | {med[k]:.3f} | {min(walls[k]):.3f} | {statistics.median(cpus[k]):.3f} | "
+                f"{'≤ 0.5' if k == 'csv' else ''} |"
+            )
+        if rev is not None:
+            print(f"current / baseline (CSV): {med['csv'] / med['baseline csv']:.2f}")
+        print(f"checks: {checks}; load average before / after: {load_before} / {load_after}")
+
+    return Measured(result, show)
+
+
+def main() -> None:
+    bench_main(
+        __doc__,
+        "simulate",
+        measure,
+        rounds=7,
+        baseline=DEFAULT,
+        baseline_help="commit whose `ntsmc simulate` is timed beside the current one",
+        indent=1,
+        final_newline=False,
+    )
 
 
 if __name__ == "__main__":

@@ -18,14 +18,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baseline import ROOT, CommandRounds, prepare_baseline, resolve, timed, tree_env  # noqa: E402
+from baseline import Measured, bench_main, command_rounds  # noqa: E402
 
 TARGET_S = 12.0
 # the last commit before the checks ran side by side and the CasADi right-hand sides were translated
@@ -45,34 +43,22 @@ def compare_records(cur: list[dict[str, Any]], base: list[dict[str, Any]]) -> di
     }
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--rounds", type=int, default=3, help="rounds; each runs every command once (medians reported)")
-    ap.add_argument("--baseline", default=VERIFY_BASELINE, help="commit whose `ntsmc verify` is timed beside")
-    ap.add_argument("--no-baseline", action="store_true", help="time the current command only")
-    args = ap.parse_args()
-    work = Path(tempfile.mkdtemp(prefix="ntsmc-bench-verify-"))
-    try:
-        trees: dict[str, Path | None] = {"current": None}
-        rev = None
-        if not args.no_baseline:
-            rev = resolve(args.baseline)
-            trees["baseline"] = prepare_baseline(rev, work)
-        cmds = {
-            k: ([sys.executable, "-m", "ntsmc", "verify", "--json", str(work / f"{k}.json")], tree_env(root))
-            for k, root in trees.items()
-        }
-        for argv, env in cmds.values():  # warm: build check, bytecode, page cache (one cheap check)
-            timed([*argv[:-2], "--only", "linear-limit"], env, work)
-        records: dict[str, list[dict[str, Any]]] = {}
+def measure(args: argparse.Namespace, work: Path, rev: str | None) -> Measured:
+    """Rounds of `ntsmc verify --json` in this tree and the baseline's; the record of benchmarks/results/verify.json."""
+    records: dict[str, list[dict[str, Any]]] = {}
 
-        def checks(k: str) -> dict[str, float]:
-            records[k] = json.loads((work / f"{k}.json").read_text())
-            return {rec["id"]: float(rec["evidence"]["seconds"]) for rec in records[k]}
+    def checks(k: str) -> dict[str, float]:
+        records[k] = json.loads((work / f"{k}.json").read_text())
+        return {rec["id"]: float(rec["evidence"]["seconds"]) for rec in records[k]}
 
-        bench = CommandRounds(cmds, work, checks).run(args.rounds)
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
+    bench = command_rounds(
+        work,
+        rev,
+        lambda k: [sys.executable, "-m", "ntsmc", "verify", "--json", str(work / f"{k}.json")],
+        checks,
+        args.rounds,
+        warm=lambda argv: [*argv[:-2], "--only", "linear-limit"],  # one cheap check
+    )
     result = bench.result(
         "ntsmc verify --json (all checks, a new process per round, worker processes included)",
         TARGET_S,
@@ -85,17 +71,28 @@ def main() -> None:
             **bench.baseline_record(args.baseline, rev),
             "records": compare_records(records["current"], records["baseline"]),
         }
-    dest = ROOT / "benchmarks" / "results" / "verify.json"
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    dest.write_text(json.dumps(result, indent=2) + "\n")
-    bench.print_tables("ntsmc verify", "≤ 12", "check")
-    if rev is not None:
-        b = result["baseline"]
-        print(
-            f"current / baseline: wall {b['ratio_wall_current_over_baseline']:.2f}, "
-            f"CPU {b['ratio_cpu_current_over_baseline']:.2f}; records: {b['records']}"
-        )
-    print(f"wrote {dest.relative_to(ROOT)}")
+
+    def show() -> None:
+        bench.print_tables("ntsmc verify", "≤ 12", "check")
+        if rev is not None:
+            b = result["baseline"]
+            print(
+                f"current / baseline: wall {b['ratio_wall_current_over_baseline']:.2f}, "
+                f"CPU {b['ratio_cpu_current_over_baseline']:.2f}; records: {b['records']}"
+            )
+
+    return Measured(result, show)
+
+
+def main() -> None:
+    bench_main(
+        __doc__,
+        "verify",
+        measure,
+        rounds=3,
+        baseline=VERIFY_BASELINE,
+        baseline_help="commit whose `ntsmc verify` is timed beside",
+    )
 
 
 if __name__ == "__main__":
