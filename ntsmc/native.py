@@ -24,12 +24,14 @@ import ctypes as ct
 import os
 import weakref
 from functools import lru_cache
-from typing import TYPE_CHECKING, Callable, Mapping, Sequence, Union
+from typing import Callable, Mapping, Sequence, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ntsmc.build import ensure_built
 from ntsmc.models import ArmParams
+from ntsmc.plants import ChainParams, ServoParams
 from ntsmc.references import SineReference
 from ntsmc.registry import (
     DISTURBANCE_AMPLITUDE,
@@ -43,9 +45,6 @@ from ntsmc.registry import (
     law_gains,
 )
 from ntsmc.simulate import Diverged, SimulationResult
-
-if TYPE_CHECKING:
-    from ntsmc.plants import ChainParams, ServoParams
 
 Array = NDArray[np.float64]
 N = N_JOINTS  # NTSMC_N: the two-link arm's joints (the arm, the closed loop)
@@ -136,8 +135,6 @@ _MSG_LEN = 512
 def _lib() -> ct.CDLL:
     path = os.environ.get("NTSMC_CORE_LIB")
     if not path:
-        from ntsmc.build import ensure_built
-
         path = str(ensure_built().core_lib)
     lib = ct.CDLL(path)
     sigs = {
@@ -673,11 +670,11 @@ def _plant_lib() -> ct.CDLL:
     return lib
 
 
-def _servo_c(p: "ServoParams") -> ServoParamsC:
+def _servo_c(p: ServoParams) -> ServoParamsC:
     return ServoParamsC(*(float(getattr(p, k)) for k, _ in ServoParamsC._fields_))
 
 
-def _chain_c(p: "ChainParams") -> ChainParamsC:
+def _chain_c(p: ChainParams) -> ChainParamsC:
     c = ChainParamsC()
     c.n = int(p.n)
     c.m[: p.n] = [float(x) for x in p.masses]
@@ -710,8 +707,6 @@ def plant_closed_loop(
 
     ValueError for invalid parameters (the C check's message); Diverged if the state stops being finite.
     """
-    from ntsmc.plants import ChainParams, ServoParams
-
     if not (isinstance(n_steps, (int, np.integer)) and n_steps >= 0):
         raise ValueError(f"n_steps must be an integer >= 0, got {n_steps!r}")
     if not (isinstance(n_sub, (int, np.integer)) and 1 <= n_sub <= 2**31 - 1):
