@@ -1,4 +1,4 @@
-"""Gain conditions of Tran & Kang (2015) and gain design: pure functions.
+"""Gain conditions of Tran & Kang (2015) and gain design: pure functions, but for the one that simulates.
 
 Each condition returns a `Condition` with a *margin* that is positive exactly
 when the condition holds, in the units of the quantity it bounds. The
@@ -28,6 +28,11 @@ conditions, as corrected by the verification suite (`ntsmc verify`):
 
 All gains are per joint (the ST loop (32) is componentwise); vector inputs
 give one margin per joint and a condition passes when every joint passes.
+
+Every function here is a pure function of its inputs (and of the model's reference and nominal model)
+except `condition_torque_run`, which simulates the model's scenario twice through
+ntsmc.scenarios.scenario_run_torque; `evaluate` calls it only with run=True. The time bounds the
+theorems give along a simulated run are ntsmc.theorems'.
 """
 
 from __future__ import annotations
@@ -40,7 +45,11 @@ from typing import Any, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ntsmc.registry import CONDITION_KEYS
+from ntsmc.models import TwoLinkArm
+from ntsmc.plants import plant_scenario
+from ntsmc.references import SineReference
+from ntsmc.registry import CONDITION_KEYS, GAINS, get_model
+from ntsmc.scenarios import scenario_run_torque
 
 Array = NDArray[np.float64]
 Gain = Union[float, Sequence[float], Array]
@@ -478,17 +487,10 @@ REFERENCE_SAMPLES = 2048  # per period of the reference; the largest sample is t
 
 def _nominal_and_reference(model: str) -> tuple[Any, Any, float]:
     """The model's nominal (f, b⁻¹ of (1)), its default reference (ntsmc.registry.MODELS) and period (0: constant)."""
-    from ntsmc.references import SineReference
-    from ntsmc.registry import get_model
-
     spec = get_model(model)
     if spec.kind == "arm":
-        from ntsmc.models import TwoLinkArm
-
         nominal: Any = TwoLinkArm()
     else:
-        from ntsmc.plants import plant_scenario
-
         nominal = plant_scenario(spec.name).nominal_model()
     ref = SineReference(spec.offset, spec.amplitude, spec.omega, spec.phase)
     return nominal, ref, (2.0 * math.pi / spec.omega if spec.omega > 0 else 0.0)
@@ -629,44 +631,6 @@ def condition_z_box(
     )
 
 
-def scenario_run_torque(
-    model: str, gains: dict[str, object], tau_max: Array, Ts: float | None = None
-) -> dict[str, Any]:
-    """ST-NTSMC on the model's default scenario (ntsmc.scenarios.model_scenario), native engine, without and with τmax.
-
-    `gains`: registry keys of st-ntsmc (the others are ignored; the model's defaults fill the rest). Returns the
-    peak |u_i| of the unlimited run, whether the limited run is the same bit for bit, and max|e_i| over the
-    second half of each run.
-    """
-    from ntsmc.registry import get_law
-    from ntsmc.scenarios import model_scenario, run
-    from ntsmc.simulate import Diverged
-
-    law = get_law("st-ntsmc")
-    sc = model_scenario(model)
-    if Ts is not None:
-        sc = sc.with_(Ts=Ts)
-    g = {k: (list(v) if isinstance(v, np.ndarray) else v) for k, v in gains.items() if k in law.gains}
-    g.pop("tau_max", None)
-    try:
-        free = run(sc, law.name, g, engine="native")
-        limited = run(sc, law.name, {**g, "tau_max": [float(x) for x in tau_max]}, engine="native")
-    except Diverged as exc:
-        raise ValueError(f"the run of the {model} scenario diverged: {str(exc).splitlines()[0]}") from None
-    tail = free.t >= 0.5 * float(free.t[-1])
-    same = all(np.array_equal(getattr(free, f), getattr(limited, f)) for f in ("q", "qdot", "s", "tau", "z"))
-    return {
-        "scenario": sc.name,
-        "T": float(free.t[-1]),
-        "Ts": float(sc.Ts),
-        "peak_torque_unlimited": [float(x) for x in np.max(np.abs(free.tau), axis=0)],
-        "peak_torque_limited": [float(x) for x in np.max(np.abs(limited.tau), axis=0)],
-        "limited_run_identical": bool(same),
-        "max_error_second_half_unlimited": [float(x) for x in np.max(np.abs(free.e[tail]), axis=0)],
-        "max_error_second_half_limited": [float(x) for x in np.max(np.abs(limited.e[tail]), axis=0)],
-    }
-
-
 def condition_torque_run(
     tau_max: Gain, model: str, gains: dict[str, object] | None = None, Ts: float | None = None
 ) -> Condition:
@@ -675,7 +639,7 @@ def condition_torque_run(
     Margin τmax_i − max_k |u_i(t_k)| (N·m). It passes exactly when (S1) never clamps in this run. The details
     say whether the limited run then equals the unlimited one bit for bit (G3; with anti_windup = conditioned
     the box (S4) may still clip z or δ̂, then it differs) and give the tracking error of both. One scenario, not a
-    proof for others.
+    proof for others. Not a pure function: it runs the scenario (ntsmc.scenarios.scenario_run_torque).
     """
     n = _model_joints(model)
     tmv = _per_joint("tau_max", _limit("tau_max", tau_max), n, model)
@@ -693,8 +657,6 @@ def condition_torque_run(
 
 
 def _model_joints(model: str) -> int:
-    from ntsmc.registry import get_model
-
     return get_model(model).n
 
 
@@ -767,12 +729,15 @@ def _g(v: object) -> str:
 
 def _choice(p: dict[str, object], key: str) -> str:
     """The name of an actuator choice (anti_windup, discretisation), the registry default when absent."""
-    from ntsmc.registry import GAINS
-
     prm = GAINS[key]
     value = p.get(key)
     code = prm.coerce(prm.default if value is None else value)
     return prm.choice_name(float(code))  # type: ignore[arg-type]
+
+
+# The part of evaluate's record that one condition (or the torque pair) gives: the conditions it evaluated,
+# and why each of its conditions that it could not evaluate was not (by condition id).
+_Part = tuple[list[Condition], dict[str, str]]
 
 
 def evaluate(
@@ -793,120 +758,33 @@ def evaluate(
     values must have 1 or this many entries. `require`: condition ids (or aliases) that must
     be evaluated. `model`: the plant whose default reference and nominal model the torque
     conditions use (ntsmc.registry.MODELS; the arm when absent and joints is 2 or absent).
-    `run`: also simulate ST-NTSMC on the model's default scenario for `torque-run` (native engine).
+    `run`: also simulate ST-NTSMC on the model's default scenario for `torque-run` (native engine):
+    the one condition that is not a pure function of the inputs (condition_torque_run).
 
     ValueError for an unknown key, a bad value, a per-joint list of the wrong length,
     a required condition the inputs cannot evaluate, no condition at all, or a
     non-finite margin (inputs at the edge of floating point, not a verdict).
     """
-    from ntsmc.registry import get_model
-
     p = dict(params)
-    unknown = sorted(set(p) - set(GAIN_KEYS))
-    if unknown:
-        hint = " (λ is spelled lambda)" if "lam" in unknown else ""
-        raise ValueError(f"unknown key(s) {', '.join(unknown)}{hint}; allowed: {', '.join(GAIN_KEYS)}")
-    if model is not None:
-        n_model = get_model(model).n
-        if joints is not None and joints != n_model:
-            raise ValueError(f"joints = {joints} contradicts model {model}, which has {n_model} joints")
-        joints = n_model
-    elif joints in (None, 2):
-        model = "arm"
-    if joints is not None:
-        for k, v in p.items():
-            size = len(v) if isinstance(v, (list, tuple, np.ndarray)) else 1
-            if size not in (1, joints):
-                raise ValueError(
-                    f"{k} has {size} values; give one or {joints} (one per joint of the {joints}-joint model)"
-                )
-    has = lambda *ks: all(p.get(k) is not None for k in ks)  # noqa: E731
+    joints, model = _joints_and_model(p, joints, model)
     disc, aw = _choice(p, "discretisation"), _choice(p, "anti_windup")
-    Ts = None
-    if has("Ts"):
-        ts = positive("Ts", p["Ts"])
-        if ts.size != 1:
-            raise ValueError(f"Ts must be one number (s), got {ts.tolist()}")
-        Ts = float(ts[0])
-    tau_max = _limit("tau_max", p["tau_max"]) if has("tau_max") else None
+    Ts = _sample_time(p)
+    tau_max = _limit("tau_max", p["tau_max"]) if _given(p, "tau_max") else None
     limited = tau_max is not None and bool(np.any(np.isfinite(tau_max)))
-    why: dict[str, str] = {}  # why a condition that is not evaluated could not be
-    conds: list[Condition] = []
+    parts: list[_Part] = []
     with np.errstate(all="ignore"):  # inputs at the edge of double precision: refused below, not warned about
-        if has("k1", "k2", "delta"):
-            conds.append(condition_34(p["k1"], p["k2"], p["delta"]))
-        if has("alpha", "beta1", "lambda"):
-            conds.append(condition_theorem4(p["alpha"], p["beta1"], p["lambda"], p.get("beta2"), p.get("eps0")))
-        if has("eta", "dbar"):
-            conds.append(condition_theorem7(p["eta"], p["dbar"]))
-        if has("k1", "k2") and (has("delta1") or has("delta2")):
-            conds.append(condition_lipschitz(p["k1"], p["k2"], p.get("delta1") or 0.0, p.get("delta2") or 0.0))
-        d1 = positive("delta1", p["delta1"], allow_zero=True) if has("delta1") else np.zeros(1)
-        if disc != "implicit":
-            why["I7"] = f"I7 holds for discretisation = implicit only (given: {disc})"
-        elif not has("k2", "delta2"):
-            why["I7"] = "I7 needs k2 and delta2 (the bound L on |ḋ|) with discretisation = implicit"
-        elif np.any(d1 > 0):
-            why["I7"] = "I7 needs delta1 = 0: (I7) bounds |ḋ| ≤ L = delta2 for the whole perturbation"
-        else:
-            conds.append(condition_implicit_i7(p["k2"], p["delta2"], Ts))
-        if not limited:
-            given = "none" if tau_max is None else _g(tau_max.tolist())
-            for cid in ("torque-limit", "z-box", "torque-run"):
-                why[cid] = f"{cid} needs tau_max finite on some joint (given: {given})"
-        elif model is None:
-            why["torque-limit"] = why["z-box"] = why["torque-run"] = (
-                f"the torque conditions need the model (--model) of the {joints}-joint plant: its reference and "
-                "nominal model"
-            )
-        else:
-            conds.append(condition_torque_limit(tau_max, model, p.get("dbar")))
-            if aw != "conditioned":
-                why["z-box"] = f"z-box is a condition of anti_windup = conditioned (given: {aw})"
-            elif not has("dbar"):
-                why["z-box"] = "z-box needs dbar, the bound on |d| that z must compensate"
-            elif not np.all(np.isfinite(tau_max)):
-                why["z-box"] = "z-box needs tau_max finite on every joint (the box (S3) is unbounded otherwise)"
-            else:
-                conds.append(condition_z_box(tau_max, model, p["dbar"], p.get("k2"), Ts))
-            if run:
-                conds.append(condition_torque_run(tau_max, model, p, Ts))
-            else:
-                why["torque-run"] = "torque-run simulates the model's scenario: give --run"
-    for c in conds:
-        unlimited = set(c.details.get("unlimited_joints", ()))  # type: ignore[call-overload]
-        if not all(math.isfinite(m) or (m == math.inf and i in unlimited) for i, m in enumerate(c.margin)):
-            raise ValueError(
-                f"condition {c.id}: the margin is not a finite number ({list(c.margin)}) for these "
-                "inputs; they are beyond what double precision can decide"
-            )
+        parts += [_theorem9_part(p), _theorem4_part(p), _theorem7_part(p), _lipschitz_part(p)]
+        d1 = positive("delta1", p["delta1"], allow_zero=True) if _given(p, "delta1") else np.zeros(1)
+        parts.append(_implicit_part(p, disc, d1, Ts))
+        parts.append(_actuator_part(p, tau_max, model, joints, aw, Ts))
+        parts.append(_torque_run_part(p, tau_max, model, joints, run, Ts))
+    conds = [c for part_conds, _ in parts for c in part_conds]
+    why = {cid: text for _, part_why in parts for cid, text in part_why.items()}
+    _check_finite(conds)
     evaluated = [c.id for c in conds]
-    missing = [cid for cid in (condition_id(r) for r in require) if cid not in evaluated]
-    if missing:
-        raise ValueError(
-            "required condition(s) not evaluated: " + "; ".join(why.get(m, f"{m} needs {_NEEDS[m]}") for m in missing)
-        )
-    cert: dict[str, object] = {}
-    if has("k1", "k2"):
-        k1v, k2v = _broadcast(positive("k1", p["k1"]), positive("k2", p["k2"]))
-        d1max = float(d1.max())
-        cert["delta_max_34"] = [delta_max_34(a, b) for a, b in zip(k1v, k2v)]
-        cert["delta_max_exact_P36"] = [delta_max_p36(a, b) for a, b in zip(k1v, k2v)]
-        cert["delta2_max_lipschitz"] = [delta2_max_lipschitz(a, b, d1max) for a, b in zip(k1v, k2v)]
-        cert["delta2_max_exact_P36"] = [delta2_max_exact(a, b, d1max) for a, b in zip(k1v, k2v)]
-    if has("k2"):
-        # discretisation = implicit: the steady state |s| ≤ L Ts² holds for |ḋ| ≤ L ≤ 2k₂/3
-        # (docs/equations.md, Implicit discretisation, (I7))
-        cert["lipschitz_max_implicit_I7"] = [lipschitz_max_implicit(b) for b in positive("k2", p["k2"])]
-    if has("eta"):
-        cert["dbar_max_theorem7"] = float(positive("eta", p["eta"]).min())
-    if not conds:
-        got = ", ".join(sorted(p)) or "nothing"
-        raise ValueError(
-            f"no condition can be evaluated from {got}: "
-            + "; ".join(f"{cid} needs {need}" for cid, need in _NEEDS.items())
-            + " (a certificate alone certifies nothing)"
-        )
+    _check_required(require, evaluated, why)
+    cert = _certificates(p, d1)
+    _check_some(p, conds)
     inputs = {k: v for k, v in p.items() if v is not None}
     for key, name in (("discretisation", disc), ("anti_windup", aw)):
         if key in inputs:
@@ -930,6 +808,177 @@ def evaluate(
         "certificates": _clean(cert),
         "passed": all(c.passes for c in conds),
     }
+
+
+def _given(p: dict[str, object], *keys: str) -> bool:
+    return all(p.get(k) is not None for k in keys)
+
+
+def _joints_and_model(p: dict[str, object], joints: int | None, model: str | None) -> tuple[int | None, str | None]:
+    """The joint count and the model of evaluate's inputs, after checking the keys and the per-joint sizes.
+
+    The model sets the joint count (ValueError if `joints` contradicts it); without a model, 2 joints (or none
+    given) mean the arm. Every value must have 1 or `joints` entries.
+    """
+    unknown = sorted(set(p) - set(GAIN_KEYS))
+    if unknown:
+        hint = " (λ is spelled lambda)" if "lam" in unknown else ""
+        raise ValueError(f"unknown key(s) {', '.join(unknown)}{hint}; allowed: {', '.join(GAIN_KEYS)}")
+    if model is not None:
+        n_model = get_model(model).n
+        if joints is not None and joints != n_model:
+            raise ValueError(f"joints = {joints} contradicts model {model}, which has {n_model} joints")
+        joints = n_model
+    elif joints in (None, 2):
+        model = "arm"
+    if joints is not None:
+        for k, v in p.items():
+            size = len(v) if isinstance(v, (list, tuple, np.ndarray)) else 1
+            if size not in (1, joints):
+                raise ValueError(
+                    f"{k} has {size} values; give one or {joints} (one per joint of the {joints}-joint model)"
+                )
+    return joints, model
+
+
+def _sample_time(p: dict[str, object]) -> float | None:
+    """Ts of the inputs (one number, s), None when not given."""
+    if not _given(p, "Ts"):
+        return None
+    ts = positive("Ts", p["Ts"])
+    if ts.size != 1:
+        raise ValueError(f"Ts must be one number (s), got {ts.tolist()}")
+    return float(ts[0])
+
+
+def _theorem9_part(p: dict[str, object]) -> _Part:
+    """Theorem 9's (34) for δ, with k1, k2 and delta."""
+    return ([condition_34(p["k1"], p["k2"], p["delta"])] if _given(p, "k1", "k2", "delta") else []), {}
+
+
+def _theorem4_part(p: dict[str, object]) -> _Part:
+    """Theorem 4's 2αλ_min(β₁) > λ, with alpha, beta1 and lambda (the bound T_s too with beta2 and eps0)."""
+    if not _given(p, "alpha", "beta1", "lambda"):
+        return [], {}
+    return [condition_theorem4(p["alpha"], p["beta1"], p["lambda"], p.get("beta2"), p.get("eps0"))], {}
+
+
+def _theorem7_part(p: dict[str, object]) -> _Part:
+    """Theorem 7's λ_min(η) > D̄, with eta and dbar."""
+    return ([condition_theorem7(p["eta"], p["dbar"])] if _given(p, "eta", "dbar") else []), {}
+
+
+def _lipschitz_part(p: dict[str, object]) -> _Part:
+    """The Lipschitz route (Moreno & Osorio 2012), with k1, k2 and delta1 or delta2 (the other one 0)."""
+    if not (_given(p, "k1", "k2") and (_given(p, "delta1") or _given(p, "delta2"))):
+        return [], {}
+    return [condition_lipschitz(p["k1"], p["k2"], p.get("delta1") or 0.0, p.get("delta2") or 0.0)], {}
+
+
+def _implicit_part(p: dict[str, object], disc: str, d1: Array, Ts: float | None) -> _Part:
+    """(I7) for the implicit discretisation, with k2 and delta2 (L) and delta1 absent or 0 (d1)."""
+    if disc != "implicit":
+        return [], {"I7": f"I7 holds for discretisation = implicit only (given: {disc})"}
+    if not _given(p, "k2", "delta2"):
+        return [], {"I7": "I7 needs k2 and delta2 (the bound L on |ḋ|) with discretisation = implicit"}
+    if np.any(d1 > 0):
+        return [], {"I7": "I7 needs delta1 = 0: (I7) bounds |ḋ| ≤ L = delta2 for the whole perturbation"}
+    return [condition_implicit_i7(p["k2"], p["delta2"], Ts)], {}
+
+
+def _no_torque_conditions(cid: str, tau_max: Array | None, model: str | None, joints: int | None) -> str:
+    """Why the torque condition `cid` cannot be evaluated at all ('' when it can: a finite limit and a model)."""
+    if tau_max is None or not bool(np.any(np.isfinite(tau_max))):
+        given = "none" if tau_max is None else _g(tau_max.tolist())
+        return f"{cid} needs tau_max finite on some joint (given: {given})"
+    if model is None:
+        return (
+            f"the torque conditions need the model (--model) of the {joints}-joint plant: its reference and "
+            "nominal model"
+        )
+    return ""
+
+
+def _actuator_part(
+    p: dict[str, object], tau_max: Array | None, model: str | None, joints: int | None, aw: str, Ts: float | None
+) -> _Part:
+    """The torque limit (the torque tracking the model's reference needs) and, for anti_windup = conditioned
+    with dbar and tau_max finite on every joint, the z-box; pure functions of the inputs and the model."""
+    why = {cid: _no_torque_conditions(cid, tau_max, model, joints) for cid in ("torque-limit", "z-box")}
+    if why["torque-limit"] or tau_max is None or model is None:
+        return [], why
+    conds = [condition_torque_limit(tau_max, model, p.get("dbar"))]
+    if aw != "conditioned":
+        return conds, {"z-box": f"z-box is a condition of anti_windup = conditioned (given: {aw})"}
+    if not _given(p, "dbar"):
+        return conds, {"z-box": "z-box needs dbar, the bound on |d| that z must compensate"}
+    if not np.all(np.isfinite(tau_max)):
+        return conds, {"z-box": "z-box needs tau_max finite on every joint (the box (S3) is unbounded otherwise)"}
+    return [*conds, condition_z_box(tau_max, model, p["dbar"], p.get("k2"), Ts)], {}
+
+
+def _torque_run_part(
+    p: dict[str, object], tau_max: Array | None, model: str | None, joints: int | None, run: bool, Ts: float | None
+) -> _Part:
+    """torque-run, the one condition that simulates (the model's default scenario, native engine, twice): only
+    with `run`, a finite tau_max and the model."""
+    why = _no_torque_conditions("torque-run", tau_max, model, joints)
+    if why or tau_max is None or model is None:
+        return [], {"torque-run": why}
+    if not run:
+        return [], {"torque-run": "torque-run simulates the model's scenario: give --run"}
+    return [condition_torque_run(tau_max, model, p, Ts)], {}
+
+
+def _check_finite(conds: Sequence[Condition]) -> None:
+    """ValueError when a margin is not a finite number (+inf is one only on a joint without a limit)."""
+    for c in conds:
+        unlimited = set(c.details.get("unlimited_joints", ()))  # type: ignore[call-overload]
+        if not all(math.isfinite(m) or (m == math.inf and i in unlimited) for i, m in enumerate(c.margin)):
+            raise ValueError(
+                f"condition {c.id}: the margin is not a finite number ({list(c.margin)}) for these "
+                "inputs; they are beyond what double precision can decide"
+            )
+
+
+def _check_required(require: Sequence[str], evaluated: Sequence[str], why: dict[str, str]) -> None:
+    """ValueError naming why each required condition (an id or an alias) was not evaluated."""
+    missing = [cid for cid in (condition_id(r) for r in require) if cid not in evaluated]
+    if missing:
+        raise ValueError(
+            "required condition(s) not evaluated: " + "; ".join(why.get(m, f"{m} needs {_NEEDS[m]}") for m in missing)
+        )
+
+
+def _check_some(p: dict[str, object], conds: Sequence[Condition]) -> None:
+    """ValueError when no condition was evaluated, with what each one needs."""
+    if not conds:
+        got = ", ".join(sorted(p)) or "nothing"
+        raise ValueError(
+            f"no condition can be evaluated from {got}: "
+            + "; ".join(f"{cid} needs {need}" for cid, need in _NEEDS.items())
+            + " (a certificate alone certifies nothing)"
+        )
+
+
+def _certificates(p: dict[str, object], d1: Array) -> dict[str, object]:
+    """The largest bounds the gains certify (no pass/fail): δ of (34), δ₂ of the Lipschitz route and of P (36)
+    (for δ₁ = max d1), L of (I7), D̄ of Theorem 7."""
+    cert: dict[str, object] = {}
+    if _given(p, "k1", "k2"):
+        k1v, k2v = _broadcast(positive("k1", p["k1"]), positive("k2", p["k2"]))
+        d1max = float(d1.max())
+        cert["delta_max_34"] = [delta_max_34(a, b) for a, b in zip(k1v, k2v)]
+        cert["delta_max_exact_P36"] = [delta_max_p36(a, b) for a, b in zip(k1v, k2v)]
+        cert["delta2_max_lipschitz"] = [delta2_max_lipschitz(a, b, d1max) for a, b in zip(k1v, k2v)]
+        cert["delta2_max_exact_P36"] = [delta2_max_exact(a, b, d1max) for a, b in zip(k1v, k2v)]
+    if _given(p, "k2"):
+        # discretisation = implicit: the steady state |s| ≤ L Ts² holds for |ḋ| ≤ L ≤ 2k₂/3
+        # (docs/equations.md, Implicit discretisation, (I7))
+        cert["lipschitz_max_implicit_I7"] = [lipschitz_max_implicit(b) for b in positive("k2", p["k2"])]
+    if _given(p, "eta"):
+        cert["dbar_max_theorem7"] = float(positive("eta", p["eta"]).min())
+    return cert
 
 
 # ------------------------------------------------------------------ design

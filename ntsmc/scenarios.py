@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Callable, Literal, Mapping
+from typing import Any, Callable, Literal, Mapping
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ntsmc.laws import make_law
 from ntsmc.models import ArmParams, ArmPlant, TwoLinkArm
@@ -32,7 +33,7 @@ from ntsmc.registry import (
     get_model,
     law_gains,
 )
-from ntsmc.simulate import SimulationResult, check_run_size, n_substeps, simulate
+from ntsmc.simulate import Diverged, SimulationResult, check_run_size, n_substeps, simulate
 
 __all__ = [
     "ENGINES",
@@ -264,3 +265,38 @@ def run(
             progress(K, K)
     res.meta.update(meta)
     return res
+
+
+def scenario_run_torque(
+    model: str, gains: Mapping[str, object], tau_max: NDArray[np.float64], Ts: float | None = None
+) -> dict[str, Any]:
+    """ST-NTSMC on the model's default scenario (model_scenario), native engine, without and with τmax.
+
+    `gains`: registry keys of st-ntsmc (the others are ignored; the model's defaults fill the rest). Returns the
+    peak |u_i| of the unlimited run, whether the limited run is the same bit for bit, and max|e_i| over the
+    second half of each run. The evidence of the gain condition torque-run (ntsmc.gains.condition_torque_run),
+    the one condition that simulates.
+    """
+    law = get_law("st-ntsmc")
+    sc = model_scenario(model)
+    if Ts is not None:
+        sc = sc.with_(Ts=Ts)
+    g = {k: (list(v) if isinstance(v, np.ndarray) else v) for k, v in gains.items() if k in law.gains}
+    g.pop("tau_max", None)
+    try:
+        free = run(sc, law.name, g, engine="native")
+        limited = run(sc, law.name, {**g, "tau_max": [float(x) for x in tau_max]}, engine="native")
+    except Diverged as exc:
+        raise ValueError(f"the run of the {model} scenario diverged: {str(exc).splitlines()[0]}") from None
+    tail = free.t >= 0.5 * float(free.t[-1])
+    same = all(np.array_equal(getattr(free, f), getattr(limited, f)) for f in ("q", "qdot", "s", "tau", "z"))
+    return {
+        "scenario": sc.name,
+        "T": float(free.t[-1]),
+        "Ts": float(sc.Ts),
+        "peak_torque_unlimited": [float(x) for x in np.max(np.abs(free.tau), axis=0)],
+        "peak_torque_limited": [float(x) for x in np.max(np.abs(limited.tau), axis=0)],
+        "limited_run_identical": bool(same),
+        "max_error_second_half_unlimited": [float(x) for x in np.max(np.abs(free.e[tail]), axis=0)],
+        "max_error_second_half_limited": [float(x) for x in np.max(np.abs(limited.e[tail]), axis=0)],
+    }

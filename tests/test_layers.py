@@ -85,6 +85,14 @@ def test_the_report_package_only_hands_names_on() -> None:
         assert [t.id for t in targets if isinstance(t, ast.Name)] == ["__all__"], ast.dump(node)
 
 
+def test_the_gain_conditions_import_no_simulation_but_the_one_run() -> None:
+    """ntsmc.gains is pure functions but torque-run's: it reaches the simulation through ntsmc.scenarios only, for
+    the one function that runs (scenario_run_torque), never the engines themselves."""
+    imported = {m: names for m, names in _imports(MODULES["ntsmc.gains"])}
+    assert not {"ntsmc.simulate", "ntsmc.native", "ntsmc.fmu"} & set(imported), sorted(imported)
+    assert imported.get("ntsmc.scenarios", ["scenario_run_torque"]) == ["scenario_run_torque"], imported
+
+
 def _module_aliases(path: Path) -> dict[str, str]:
     """Local name -> module of this package, for every module the file imports as a name (`from ntsmc import
     native`, `import verification.record as record`)."""
