@@ -15,6 +15,7 @@ from typing import Any, Callable, Literal, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from ntsmc import native
 from ntsmc.laws import make_law
 from ntsmc.models import ArmParams, ArmPlant, TwoLinkArm
 from ntsmc.plants import PlantScenario, plant_scenario
@@ -149,8 +150,6 @@ def _run_plant(
     full = {**defaults, **model.default_gains(spec), **law_gains(spec, gains, model.n)}
     n_sub = n_substeps(scenario.Ts, scenario.h)
     if engine == "native":
-        from ntsmc import native
-
         K = int(round(scenario.T / scenario.Ts))
         out = native.plant_closed_loop(
             law,
@@ -232,8 +231,6 @@ def run(
             progress=progress,
         )
     elif engine == "native":
-        from ntsmc import native
-
         K = int(round(scenario.T / scenario.Ts))
         out = native.closed_loop(
             law,
