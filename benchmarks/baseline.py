@@ -231,6 +231,18 @@ class CommandRounds:
             "ratio_cpu_current_over_baseline": med_cpu["current"] / med_cpu["baseline"],
         }
 
+    def print_summary(
+        self, command: str, target_text: str, item: str, baseline: dict[str, Any] | None, suffix: str = ""
+    ) -> None:
+        """print_tables, then (with the baseline's record, baseline_record) the current / baseline ratios and
+        `suffix` on the same line."""
+        self.print_tables(command, target_text, item)
+        if baseline is not None:
+            print(
+                f"current / baseline: wall {baseline['ratio_wall_current_over_baseline']:.2f}, "
+                f"CPU {baseline['ratio_cpu_current_over_baseline']:.2f}{suffix}"
+            )
+
     def print_tables(self, command: str, target_text: str, item: str) -> None:
         """Markdown tables: the commands' medians, then the items' medians per command."""
         med = {k: statistics.median(v) for k, v in self.walls.items()}

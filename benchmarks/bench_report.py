@@ -102,13 +102,8 @@ def measure(args: argparse.Namespace, work: Path, rev: str | None) -> Measured:
         result["baseline"] = {**bench.baseline_record(args.baseline, rev), "checks": checks}
 
     def show() -> None:
-        bench.print_tables("ntsmc report", "≤ 25", "part")
+        bench.print_summary("ntsmc report", "≤ 25", "part", result["baseline"])
         if rev is not None:
-            b = result["baseline"]
-            print(
-                f"current / baseline: wall {b['ratio_wall_current_over_baseline']:.2f}, "
-                f"CPU {b['ratio_cpu_current_over_baseline']:.2f}"
-            )
             print(f"checks: {json.dumps(checks)}")
 
     return Measured(result, show)

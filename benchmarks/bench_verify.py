@@ -73,13 +73,8 @@ def measure(args: argparse.Namespace, work: Path, rev: str | None) -> Measured:
         }
 
     def show() -> None:
-        bench.print_tables("ntsmc verify", "≤ 12", "check")
-        if rev is not None:
-            b = result["baseline"]
-            print(
-                f"current / baseline: wall {b['ratio_wall_current_over_baseline']:.2f}, "
-                f"CPU {b['ratio_cpu_current_over_baseline']:.2f}; records: {b['records']}"
-            )
+        b = result["baseline"]
+        bench.print_summary("ntsmc verify", "≤ 12", "check", b, f"; records: {b['records']}" if b else "")
 
     return Measured(result, show)
 
