@@ -886,7 +886,7 @@ def _implicit_part(p: dict[str, object], disc: str, d1: Array, Ts: float | None)
     return [condition_implicit_i7(p["k2"], p["delta2"], Ts)], {}
 
 
-def _no_torque_conditions(cid: str, tau_max: Array | None, model: str | None, joints: int | None) -> str:
+def _why_no_torque(cid: str, tau_max: Array | None, model: str | None, joints: int | None) -> str:
     """Why the torque condition `cid` cannot be evaluated at all ('' when it can: a finite limit and a model)."""
     if tau_max is None or not bool(np.any(np.isfinite(tau_max))):
         given = "none" if tau_max is None else _g(tau_max.tolist())
@@ -904,7 +904,7 @@ def _actuator_part(
 ) -> _Part:
     """The torque limit (the torque tracking the model's reference needs) and, for anti_windup = conditioned
     with dbar and tau_max finite on every joint, the z-box; pure functions of the inputs and the model."""
-    why = {cid: _no_torque_conditions(cid, tau_max, model, joints) for cid in ("torque-limit", "z-box")}
+    why = {cid: _why_no_torque(cid, tau_max, model, joints) for cid in ("torque-limit", "z-box")}
     if why["torque-limit"] or tau_max is None or model is None:
         return [], why
     conds = [condition_torque_limit(tau_max, model, p.get("dbar"))]
@@ -922,7 +922,7 @@ def _torque_run_part(
 ) -> _Part:
     """torque-run, the one condition that simulates (the model's default scenario, native engine, twice): only
     with `run`, a finite tau_max and the model."""
-    why = _no_torque_conditions("torque-run", tau_max, model, joints)
+    why = _why_no_torque("torque-run", tau_max, model, joints)
     if why or tau_max is None or model is None:
         return [], {"torque-run": why}
     if not run:

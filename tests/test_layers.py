@@ -1,7 +1,7 @@
 """The package's layers import only downward, and no module reaches into another's private names.
 
-registry → the domain (laws, models, …, native, fmu) → verification/ → the application (report, campaign,
-cli). Every import counts, at the top of a module or inside a function.
+registry → the domain (laws, models, gains, theorems, …, native, fmu) → verification/ → the application
+(report, campaign, cli). Every import counts, at the top of a module or inside a function.
 """
 
 from __future__ import annotations
@@ -66,10 +66,11 @@ def test_the_registry_imports_nothing_of_ntsmc() -> None:
 
 def test_the_theorems_time_bounds_are_the_domains() -> None:
     """ntsmc.theorems (the bounds of Theorems 4, 7 and 9 along a run) sits in the domain, beside the gains it
-    applies; the report and the verification import it, it imports neither."""
+    applies: the report takes its bounds from there, and it imports neither the verification nor the application."""
     assert _layer("ntsmc.theorems") == 1
     imported = {m for m, _ in _imports(MODULES["ntsmc.theorems"])}
     assert not [m for m in imported if m.startswith(("verification", *APPLICATION))], imported
+    assert "ntsmc.theorems" in {m for m, _ in _imports(MODULES["ntsmc.report.assembly"])}
 
 
 def test_the_report_package_only_hands_names_on() -> None:
