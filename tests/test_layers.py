@@ -1,7 +1,7 @@
 """The package's layers import only downward, and no module reaches into another's private names.
 
-registry → the domain (laws, models, …, native, fmu) → verification/ → the application (report, campaign,
-cli). Every import counts, at the top of a module or inside a function.
+registry → the domain (laws, models, gains, theorems, …, native, fmu) → verification/ → the application
+(report, campaign, cli). Every import counts, at the top of a module or inside a function.
 """
 
 from __future__ import annotations
@@ -62,3 +62,63 @@ def test_no_private_name_is_imported_from_another_module(module: str) -> None:
 
 def test_the_registry_imports_nothing_of_ntsmc() -> None:
     assert [m for m, _ in _imports(MODULES["ntsmc.registry"]) if m.startswith(("ntsmc", "verification"))] == []
+
+
+def test_the_theorems_time_bounds_are_the_domains() -> None:
+    """ntsmc.theorems (the bounds of Theorems 4, 7 and 9 along a run) sits in the domain, beside the gains it
+    applies: the report takes its bounds from there, and it imports neither the verification nor the application."""
+    assert _layer("ntsmc.theorems") == 1
+    imported = {m for m, _ in _imports(MODULES["ntsmc.theorems"])}
+    assert not [m for m in imported if m.startswith(("verification", *APPLICATION))], imported
+    assert "ntsmc.theorems" in {m for m, _ in _imports(MODULES["ntsmc.report.assembly"])}
+
+
+def test_the_report_package_only_hands_names_on() -> None:
+    """ntsmc/report/__init__.py holds its docstring, re-exports of the report's modules and __all__, nothing else."""
+    tree = ast.parse(MODULES["ntsmc.report"].read_text())
+    for node in tree.body:
+        if isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant):
+            continue  # the docstring
+        if isinstance(node, ast.ImportFrom):
+            assert node.module and node.module.startswith("ntsmc.report."), ast.dump(node)
+            continue
+        targets = node.targets if isinstance(node, ast.Assign) else []
+        assert [t.id for t in targets if isinstance(t, ast.Name)] == ["__all__"], ast.dump(node)
+
+
+def test_the_gain_conditions_import_no_simulation_but_the_one_run() -> None:
+    """ntsmc.gains is pure functions but torque-run's: it reaches the simulation through ntsmc.scenarios only, for
+    the one function that runs (scenario_run_torque), never the engines themselves."""
+    imported = {m: names for m, names in _imports(MODULES["ntsmc.gains"])}
+    assert not {"ntsmc.simulate", "ntsmc.native", "ntsmc.fmu"} & set(imported), sorted(imported)
+    assert imported.get("ntsmc.scenarios", ["scenario_run_torque"]) == ["scenario_run_torque"], imported
+
+
+def _module_aliases(path: Path) -> dict[str, str]:
+    """Local name -> module of this package, for every module the file imports as a name (`from ntsmc import
+    native`, `import verification.record as record`)."""
+    out: dict[str, str] = {}
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            for a in node.names:
+                if f"{node.module}.{a.name}" in MODULES:
+                    out[a.asname or a.name] = f"{node.module}.{a.name}"
+        elif isinstance(node, ast.Import):
+            out.update({a.asname: a.name for a in node.names if a.asname and a.name in MODULES})
+    return out
+
+
+@pytest.mark.parametrize("module", list(MODULES))
+def test_no_private_name_of_another_module_is_used(module: str) -> None:
+    aliases = _module_aliases(MODULES[module])
+    used = [
+        f"{aliases[node.value.id]}.{node.attr}"
+        for node in ast.walk(ast.parse(MODULES[module].read_text()))
+        if isinstance(node, ast.Attribute)
+        and isinstance(node.value, ast.Name)
+        and node.value.id in aliases
+        and aliases[node.value.id] != module
+        and node.attr.startswith("_")
+        and not node.attr.endswith("__")
+    ]
+    assert not used, f"{module} uses {used}"
