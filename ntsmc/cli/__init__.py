@@ -42,6 +42,15 @@ class LazyGroup(click.Group):
         module, attr = target.split(":")
         return getattr(importlib.import_module(module), attr)
 
+    def invoke(self, ctx: click.Context) -> object:
+        """Run the command; an output it could not write (a full disk, an I/O error) is one line and exit 1."""
+        from ntsmc.atomic import WriteError
+
+        try:
+            return super().invoke(ctx)
+        except WriteError as exc:  # the old file is kept (ntsmc.atomic); the message names the file and why
+            raise click.ClickException(str(exc)) from None
+
 
 @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="ntsmc")
