@@ -31,6 +31,8 @@ Format = Literal["csv", "parquet"]
 FORMATS: tuple[Format, ...] = ("csv", "parquet")
 # file suffixes that select Parquet; every other suffix is CSV
 PARQUET_SUFFIXES = (".parquet", ".pq")
+# the suffixes a result file may have (the commands refuse any other: the suffix names the format)
+RESULT_SUFFIXES = (".csv", *PARQUET_SUFFIXES)
 
 
 def format_of(path: str | Path) -> Format:

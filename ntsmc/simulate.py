@@ -64,7 +64,8 @@ class SimulationResult:
             raise ValueError(f"every must be an integer >= 1, got {step!r}")
         if step == 1:
             return self
-        idx = np.arange(0, len(self.t), step)
+        # a step beyond the rows keeps the first and the last (np.arange takes no step above int64)
+        idx = np.arange(0, len(self.t), min(step, max(1, len(self.t))))
         if idx[-1] != len(self.t) - 1:
             idx = np.append(idx, len(self.t) - 1)
         arrays = {name: getattr(self, name)[idx] for name in CSV_COLUMNS}

@@ -57,6 +57,8 @@ def export(
         if out is not None and Path(out).resolve() == Path(db).resolve():
             raise ValueError(f"{out} is the campaign database itself; choose another output file")
     with Store(db, create=False) as store:
+        if spec_hash is not None:
+            store.campaign(spec_hash)  # ValueError listing the stored hashes: an unknown one exports nothing
         rows = store.rows(spec_hash)
         engines = {h: store.campaign(h).engine for h in {r["spec_hash"] for r in rows}}
     cols = export_columns(rows)

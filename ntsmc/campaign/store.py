@@ -250,18 +250,18 @@ class Store:
         """The stored runs (of one campaign if given) in (spec_hash, sample, controller) order."""
         self.conn.row_factory = sqlite3.Row
         try:
+            one = spec_hash is not None  # '' is a hash given (and matches nothing), not "all campaigns"
             q = (
                 "SELECT * FROM runs"
-                + (" WHERE spec_hash = ?" if spec_hash else "")
+                + (" WHERE spec_hash = ?" if one else "")
                 + " ORDER BY spec_hash, sample, controller"
             )
-            out = [dict(r) for r in self.conn.execute(q, (spec_hash,) if spec_hash else ())]
+            args = (spec_hash,) if one else ()
+            out = [dict(r) for r in self.conn.execute(q, args)]
             if self._has_models():
                 out += [
                     flatten_model_row(dict(r))
-                    for r in self.conn.execute(
-                        q.replace("FROM runs", "FROM model_runs"), (spec_hash,) if spec_hash else ()
-                    )
+                    for r in self.conn.execute(q.replace("FROM runs", "FROM model_runs"), args)
                 ]
                 out.sort(key=lambda r: (r["spec_hash"], r["sample"], r["controller"]))
             return out

@@ -7,6 +7,7 @@ The spellings of the previous release (`ntsmc campaign SPEC`, `campaign-summary`
 from __future__ import annotations
 
 import json
+import sqlite3
 import sys
 import time
 from pathlib import Path
@@ -25,7 +26,15 @@ from rich.progress import (
 from rich.table import Table
 
 from ntsmc.atomic import write_text
-from ntsmc.cli.options import check_output, progress
+from ntsmc.cli.options import (
+    FORCE_HELP,
+    Output,
+    PathArg,
+    check_output_dir,
+    check_outputs,
+    check_result_outputs,
+    progress,
+)
 from ntsmc.fmt import num
 from ntsmc.provenance import code_version, column_units
 
@@ -81,10 +90,10 @@ def campaign() -> None:
 
 
 @campaign.command("run")
-@click.argument("spec", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("spec", type=PathArg(dir_okay=False, path_type=Path))
 @click.option(
     "--db",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=PathArg(dir_okay=False, path_type=Path),
     default=None,
     help="SQLite file of the results (default: <spec name>.db in the current directory). "
     "Runs already stored in it are not run again.",
@@ -152,6 +161,9 @@ def run_cmd(
     db = db if db is not None else Path(spec.stem + ".db")
     if db.resolve() == spec.resolve():
         raise click.BadParameter(f"{db} is the spec itself; the database must be another file", param_hint="--db")
+    check_outputs([Output(db, "--db")], [spec])  # the database is written: a regular file in a writable place
+    if with_summary:
+        check_output_dir(db.with_name(db.stem + "_summary"), option="--db (its _summary directory)")
     try:
         pending = pending_runs(camp, db)
     except ValueError as exc:
@@ -213,6 +225,8 @@ def run_cmd(
         raise click.UsageError(str(exc)) from None
     except ValueError as exc:
         raise click.UsageError(str(exc)) from None
+    except sqlite3.OperationalError as exc:  # a full disk, a read-only file: the rows stored so far are kept
+        raise click.ClickException(f"cannot write {db}: {exc}") from None
     console.print(
         f"{res.completed} runs stored in {db} ({res.skipped} were already there), "
         f"{res.executor} with {res.workers} worker(s), {res.chunk} run(s) per task, {res.wall_s:.1f} s; "
@@ -236,11 +250,11 @@ def _duration(hours: float) -> str:
 
 
 @campaign.command("summary")
-@click.argument("db", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.argument("db", type=PathArg(exists=True, dir_okay=False, path_type=Path))
 @click.option(
     "--out",
     "out_dir",
-    type=click.Path(file_okay=False, path_type=Path),
+    type=PathArg(file_okay=False, path_type=Path),
     default=None,
     help="Directory for summary.json, summary.md, worst-case configs and plots (default: <db>_summary).",
 )
@@ -251,6 +265,7 @@ def campaign_summary(db: Path, out_dir: Path | None, spec_hash: str | None, wors
     from ntsmc.campaign import summarize
 
     out = out_dir if out_dir is not None else db.with_name(db.stem + "_summary")
+    check_output_dir(out, [db])
     try:
         s = summarize(db, out_dir=out, spec_hash=spec_hash, worst=worst)
     except ValueError as exc:
@@ -266,20 +281,20 @@ def campaign_summary(db: Path, out_dir: Path | None, spec_hash: str | None, wors
 
 
 @campaign.command("export")
-@click.argument("db", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-@click.option("--csv", "csv_file", type=click.Path(dir_okay=False, path_type=Path), default=None)
-@click.option("--parquet", "parquet_file", type=click.Path(dir_okay=False, path_type=Path), default=None)
+@click.argument("db", type=PathArg(exists=True, dir_okay=False, path_type=Path))
+@click.option("--csv", "csv_file", type=PathArg(dir_okay=False, path_type=Path), default=None)
+@click.option("--parquet", "parquet_file", type=PathArg(dir_okay=False, path_type=Path), default=None)
 @click.option("--spec-hash", default=None, help="Only this campaign of the file (default: all).")
-@click.option("--force", is_flag=True, help="Replace an existing output file of another kind.")
+@click.option("--force", is_flag=True, hidden=True, help=FORCE_HELP)
 def campaign_export(
     db: Path, csv_file: Path | None, parquet_file: Path | None, spec_hash: str | None, force: bool
 ) -> None:
     """Export the runs of a campaign database to CSV and/or Parquet (one row per run)."""
     from ntsmc.campaign import export
+    from ntsmc.output import PARQUET_SUFFIXES
 
-    for opt, f in (("--csv", csv_file), ("--parquet", parquet_file)):
-        if f is not None:
-            check_output(f, [db], option=opt, force=force, kinds=(".csv",) if opt == "--csv" else (".parquet",))
+    wanted = (("--csv", csv_file, (".csv",)), ("--parquet", parquet_file, PARQUET_SUFFIXES))
+    check_outputs([Output(f, opt, kinds) for opt, f, kinds in wanted if f is not None], [db])
     try:
         res = export(db, csv=csv_file, parquet=parquet_file, spec_hash=spec_hash)
     except ValueError as exc:
@@ -288,18 +303,19 @@ def campaign_export(
 
 
 @campaign.command("rerun")
-@click.argument("db", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.argument("db", type=PathArg(exists=True, dir_okay=False, path_type=Path))
 @click.option("--sample", type=click.IntRange(min=0), required=True)
 @click.option("--controller", required=True, help="The controller's name in the spec.")
 @click.option("--spec-hash", default=None, help="Which campaign of the file (default: the one run last).")
 @click.option(
     "--out",
     "out_file",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=PathArg(dir_okay=False, path_type=Path),
     default=None,
-    help="Trajectory CSV (default: <db>_s<sample>_<controller>.csv); metrics beside it as .metrics.json.",
+    help="Trajectory CSV, or Parquet for a .parquet / .pq name (default: <db>_s<sample>_<controller>.csv); "
+    "metrics beside it as .metrics.json.",
 )
-@click.option("--force", is_flag=True, help="Replace an existing output file of another kind.")
+@click.option("--force", is_flag=True, hidden=True, help=FORCE_HELP)
 def campaign_rerun(
     db: Path, sample: int, controller: str, spec_hash: str | None, out_file: Path | None, force: bool
 ) -> None:
@@ -307,15 +323,13 @@ def campaign_rerun(
     from ntsmc.campaign import VOLATILE_COLUMNS, rerun, slug
 
     out = out_file if out_file is not None else db.with_name(f"{db.stem}_s{sample}_{slug(controller)}.csv")
-    mpath = out.with_suffix(".metrics.json")
-    check_output(out, [db], force=force, kinds=(".csv",))
-    check_output(mpath, [db], option="--out (its .metrics.json)", force=force, kinds=(".json",))
+    mpath = check_result_outputs(out, [db])
     try:
         row, res, stored = rerun(db, sample, controller, spec_hash)
     except ValueError as exc:
         raise click.UsageError(str(exc)) from None
     if res is not None:
-        res.to_csv(out)
+        res.save(out)  # CSV, or Parquet for a .parquet / .pq name
     record = {k: v for k, v in row.items() if k not in VOLATILE_COLUMNS}
     record["provenance"] = {**code_version(), "campaign_db": str(db), "columns": column_units()}
     write_text(mpath, json.dumps(record, indent=2) + "\n")

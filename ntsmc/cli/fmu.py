@@ -9,7 +9,17 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from ntsmc.cli.options import check_output, collect_gains, gain_options, usage_error
+from ntsmc.cli.options import (
+    Output,
+    PathArg,
+    check_output,
+    check_output_dir,
+    check_outputs,
+    collect_gains,
+    gain_options,
+    usage_error,
+)
+from ntsmc.output import RESULT_SUFFIXES
 from ntsmc.registry import GAINS, LAW_NAMES, law_gains, param
 from ntsmc.scenarios import SCENARIOS
 from ntsmc.simulate import check_run_size
@@ -24,20 +34,26 @@ def fmu() -> None:
 
 
 @fmu.command("export")
-@click.argument("directory", type=click.Path(file_okay=False, path_type=Path))
+@click.argument("directory", type=PathArg(file_okay=False, path_type=Path))
 def export_cmd(directory: Path) -> None:
     """Copy the .fmu files into DIRECTORY for use in other FMI tools.
 
     The four two-joint FMUs (controller and plant, FMI 2.0 and 3.0), and the controller for other
     joint counts: FMI 2.0 for n = 1, 3, 6 (q[1]..q[n]) and FMI 3.0 with arrays sized by its
     structural parameter n (1..8)."""
-    from ntsmc.fmu import export
+    from ntsmc.fmu import all_fmus, controller_variants, export
 
+    check_output_dir(directory, option="DIRECTORY")
+    try:
+        sources = all_fmus() + controller_variants()
+    except (ValueError, FileNotFoundError) as exc:
+        raise click.ClickException(str(exc)) from None
+    check_outputs([Output(directory / p.name, "DIRECTORY", (".fmu",)) for p in sources], sources)
     try:
         paths = export(directory)
     except (ValueError, FileNotFoundError, OSError) as exc:
         raise click.ClickException(str(exc)) from None
-    from ntsmc.fmu import all_fmus, missing_platforms, platforms
+    from ntsmc.fmu import missing_platforms, platforms
     from ntsmc.report.certificate import issued
 
     certified = {p.name for p in all_fmus()}  # the report certifies the two-joint FMUs
@@ -67,7 +83,7 @@ def _fmt(v: object) -> str:
 
 
 @fmu.command("info")
-@click.argument("file", type=click.Path(exists=True, path_type=Path))
+@click.argument("file", type=PathArg(exists=True, path_type=Path))
 def info_cmd(file: Path) -> None:
     """List the model, capabilities and variables (start values, units) of an FMU FILE."""
     from ntsmc.fmu import info
@@ -119,9 +135,9 @@ def info_cmd(file: Path) -> None:
 @click.option(
     "--out",
     "out_file",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=PathArg(dir_okay=False, path_type=Path),
     default=None,
-    help="Write the result CSV (the columns of `ntsmc simulate`).",
+    help="Write the result: CSV, or Parquet for a .parquet / .pq name (the columns of `ntsmc simulate`).",
 )
 @click.option(
     "--coupling",
@@ -154,7 +170,7 @@ def cosim(
     from ntsmc.scenarios import get_scenario
 
     if out_file is not None:
-        check_output(out_file, kinds=(".csv",))
+        check_output(out_file, kinds=RESULT_SUFFIXES)
     try:
         gains = law_gains(law, collect_gains(flag_gains, GAINS))
     except ValueError as exc:
@@ -196,5 +212,5 @@ def cosim(
     console.print(table)
     console.print(f"{len(res.t) - 1} communication steps in {res.meta['wall_s']:.3f} s")
     if out_file is not None:
-        res.to_csv(out_file)
+        res.save(out_file)  # the format its suffix names
         console.print(f"wrote {out_file}")

@@ -10,7 +10,7 @@ from typing import Any
 import click
 
 from ntsmc import gains as G
-from ntsmc.cli.options import collect_gains, gain_options, usage_error
+from ntsmc.cli.options import PathArg, collect_gains, gain_options, usage_error
 from ntsmc.fmt import num
 from ntsmc.registry import (
     BOUNDS,
@@ -40,7 +40,7 @@ def gains() -> None:
 @click.option(
     "--from",
     "from_file",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=PathArg(dir_okay=False, path_type=Path),
     default=None,
     help="Read gains from a TOML/JSON file (the same keys, or a simulate config's [gains] table) or an "
     ".fmu (its start values, the actuator options and Ts included); flags override it.",

@@ -1,4 +1,4 @@
-"""What the commands share: gain options generated from the registry, output-path checks, progress.
+"""What the commands share: gain options generated from the registry, path types and output checks, progress.
 
 Every command that takes gains uses `gain_options` (one flag per registry key, named
 after the paper's symbol: `--lambda`, `--k1 9,8`, `--boundary-layer`), so a flag, its
@@ -8,10 +8,12 @@ help, its range and its default are written once, in ntsmc.registry.
 from __future__ import annotations
 
 import os
+import stat
 import sys
 import time
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -85,52 +87,161 @@ def usage_error(exc: Exception) -> click.UsageError:
     return click.UsageError(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
 
 
-# ------------------------------------------------------------------ outputs
-def check_output(
-    out: Path,
-    inputs: Iterable[Path | None] = (),
-    *,
-    option: str = "--out",
-    force: bool = False,
-    kinds: tuple[str, ...] = (),
-) -> Path:
-    """Refuse, before any work, an output path that is an input, is unwritable, or is a file of another kind.
+# ------------------------------------------------------------------ paths and outputs
+# --force of the commands that had it: every output's suffix now names its format and only regular files are
+# replaced, so nothing is left for it to allow; it is still accepted so that existing scripts keep working
+FORCE_HELP = "No effect (kept for existing scripts): an output is replaced when its suffix names what is written."
 
-    `kinds`: the suffixes this output may replace without --force (e.g. .csv); an
-    existing file with another suffix (a database, a config) is refused unless force.
+
+class PathArg(click.Path):
+    """click.Path that refuses an empty name, and for a file a name ending in a slash.
+
+    pathlib reads '' as '.' (the current directory) and drops a trailing slash, so without this
+    `--out ''` would write into the current directory and `--out r.csv/` to r.csv.
+    """
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, str):  # a default is already a Path
+            if not value.strip():
+                self.fail(f"an empty path names no file; got {value!r}", param, ctx)
+            if not self.dir_okay and value.endswith(("/", os.sep)):
+                self.fail(f"{value!r} ends in a slash, which names a directory; give a file name", param, ctx)
+        return super().convert(value, param, ctx)
+
+
+@dataclass(frozen=True)
+class Output:
+    """A file a command writes: its path, the option that names it, and the suffixes it may have.
+
+    `kinds`: the suffixes (lower case) of the formats the command writes there; the suffix chooses
+    the format, so a name with another suffix is refused (empty: any suffix).
+    """
+
+    path: Path
+    option: str = "--out"
+    kinds: tuple[str, ...] = ()
+
+
+_KIND_NAMES = (
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISFIFO, "a FIFO"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def _not_regular(path: Path) -> str | None:
+    """What `path` is if it exists and is not a regular file ('a directory', 'a FIFO', …), following links."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:  # absent (or a dangling link, which the rename replaces)
+        return None
+    if stat.S_ISREG(mode):
+        return None
+    what = "a directory" if stat.S_ISDIR(mode) else next((n for f, n in _KIND_NAMES if f(mode)), "not a regular file")
+    return f"a link to {os.path.realpath(path)}, {what}" if path.is_symlink() else what
+
+
+def _check_place(out: Path, option: str) -> None:
+    """Refuse an output whose directory cannot be made or written; nothing is created here."""
+    parent = out.parent
+    for up in (parent, *parent.parents):
+        if os.path.lexists(up):
+            if not up.is_dir():
+                raise click.BadParameter(f"cannot write {out}: {up} is a file, not a directory", param_hint=option)
+            if not os.access(up, os.W_OK | os.X_OK):
+                raise click.BadParameter(
+                    f"cannot write {out}: {up} is not writable (permission denied)", param_hint=option
+                )
+            return
+
+
+def check_outputs(outputs: Iterable[Output], inputs: Iterable[Path | None] = ()) -> None:
+    """Refuse, before any work and before anything is created, outputs that cannot or must not be written.
+
+    Each output must name a file (not '' nor a directory), be a regular file if it exists (never a device,
+    a FIFO or a link to one), carry one of its `kinds` of suffix, lie under directories that exist or can be
+    made, and differ from every input and from every other output (also through a link). click.BadParameter
+    (exit 2) names the path and the option.
+    """
+    ins = [Path(p) for p in inputs if p is not None]
+    seen: list[Output] = []
+    for o in outputs:
+        out, option = Path(o.path), o.option
+        if not out.name or out.name in (".", ".."):
+            raise click.BadParameter(f"{str(o.path)!r} names no file; give a file name", param_hint=option)
+        for inp in ins:
+            if _same_file(out, inp):
+                raise click.BadParameter(
+                    f"{out} is also an input of this command; choose another output file", param_hint=option
+                )
+        for other in seen:
+            if _same_file(out, other.path):
+                raise click.BadParameter(
+                    f"{out} is also the file of {other.option}; give each output its own file", param_hint=option
+                )
+        what = _not_regular(out)
+        if what == "a directory":
+            raise click.BadParameter(f"{out} is a directory; give a file name", param_hint=option)
+        if what is not None:
+            raise click.BadParameter(f"{out} is {what}, not a regular file; refusing to write to it", param_hint=option)
+        if o.kinds and out.suffix.lower() not in o.kinds:
+            raise click.BadParameter(
+                f"the name {out.name} must end in {' or '.join(o.kinds)} (the suffix chooses the format written); "
+                f"got {repr(out.suffix) if out.suffix else 'no suffix'}",
+                param_hint=option,
+            )
+        _check_place(out, option)
+        if out.exists() and not os.access(out, os.W_OK):
+            raise click.BadParameter(f"cannot replace {out}: permission denied", param_hint=option)
+        seen.append(o)
+
+
+def check_output(
+    out: Path, inputs: Iterable[Path | None] = (), *, option: str = "--out", kinds: tuple[str, ...] = ()
+) -> Path:
+    """`check_outputs` for a command with one output file; returns it."""
+    check_outputs([Output(Path(out), option, kinds)], inputs)
+    return Path(out)
+
+
+def check_result_outputs(out: Path, inputs: Iterable[Path | None] = (), *, option: str = "--out") -> Path:
+    """Check a result file (CSV or Parquet by its suffix) and the <name>.metrics.json beside it; return the latter."""
+    from ntsmc.output import RESULT_SUFFIXES
+
+    out = Path(out)
+    # a path with no file name is refused by its own check, before the metrics name would be needed
+    metrics = out.with_suffix(".metrics.json") if out.name not in ("", ".", "..") else out
+    check_outputs([Output(out, option, RESULT_SUFFIXES), Output(metrics, f"{option} (its .metrics.json)")], inputs)
+    return metrics
+
+
+def check_output_dir(out: Path, inputs: Iterable[Path | None] = (), *, option: str = "--out") -> Path:
+    """Refuse, before any work, an output directory that is a file, lies under one, or is not writable.
+
+    Nothing is created here: the command makes the directory when it writes its first file.
     """
     out = Path(out)
+    if not str(out).strip():
+        raise click.BadParameter("an empty path names no directory", param_hint=option)
+    what = _not_regular(out)
+    if what is None and out.exists():
+        what = "a file"
+    if what not in (None, "a directory"):
+        raise click.BadParameter(f"{out} is {what}, not a directory; give a directory name", param_hint=option)
     for inp in inputs:
         if inp is not None and _same_file(out, Path(inp)):
-            raise click.BadParameter(
-                f"{out} is also an input of this command; choose another output file", param_hint=option
-            )
-    if out.is_dir():
-        raise click.BadParameter(f"{out} is a directory; give a file name", param_hint=option)
-    if out.exists() and not force and kinds and out.suffix.lower() not in kinds:
-        raise click.BadParameter(
-            f"{out} exists and is not a {'/'.join(kinds)} file; refusing to replace it (use --force to replace it)",
-            param_hint=option,
-        )
-    parent = out.parent if str(out.parent) else Path(".")
-    for up in (parent, *parent.parents):
-        if up.exists() and not up.is_dir():
-            raise click.BadParameter(f"cannot write {out}: {up} is a file, not a directory", param_hint=option)
-    if not parent.exists():
-        try:
-            parent.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise click.BadParameter(
-                f"cannot create the directory {parent}: {exc.strerror or exc}", param_hint=option
-            ) from None
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise click.BadParameter(f"cannot write to {parent}: permission denied", param_hint=option)
-    if out.exists() and not os.access(out, os.W_OK):
-        raise click.BadParameter(f"cannot replace {out}: permission denied", param_hint=option)
+            raise click.BadParameter(f"{out} is also an input of this command", param_hint=option)
+    if what == "a directory":
+        if not os.access(out, os.W_OK | os.X_OK):
+            raise click.BadParameter(f"cannot write into {out}: permission denied", param_hint=option)
+    else:
+        _check_place(out, option)
     return out
 
 
 def _same_file(a: Path, b: Path) -> bool:
+    """Whether two paths name one file: the same inode if both exist, else the same resolved path."""
     try:
         if a.exists() and b.exists():
             return os.path.samefile(a, b)

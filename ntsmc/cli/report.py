@@ -9,6 +9,8 @@ from typing import Any
 import click
 from rich.console import Console
 
+from ntsmc.cli.options import PathArg, check_output_dir
+
 console = Console(stderr=True)
 
 
@@ -16,7 +18,7 @@ console = Console(stderr=True)
 @click.option(
     "--out",
     "out_dir",
-    type=click.Path(file_okay=False, path_type=Path),
+    type=PathArg(file_okay=False, path_type=Path),
     default=Path("reports"),
     show_default=True,
     help="Directory for index.html, report.json and junit.xml.",
@@ -32,7 +34,7 @@ console = Console(stderr=True)
 @click.option(
     "--campaign",
     "campaign_db",
-    type=click.Path(exists=True, dir_okay=False, path_type=Path),
+    type=PathArg(exists=True, dir_okay=False, path_type=Path),
     default=None,
     help="A campaign database (ntsmc campaign) whose summary the report includes.",
 )
@@ -40,6 +42,7 @@ def report(out_dir: Path, engine: str, campaign_db: Path | None) -> None:
     """Build the verification report: FMUs, reproduction (native, FMUs, the oracle against both), verify, gains."""
     from ntsmc.report import BESIDE, PARTS, Part, build_report
 
+    check_output_dir(out_dir, [campaign_db])
     total = len(PARTS)
     state: dict[str, Any] = {"i": 0, "last": None}
 

@@ -12,7 +12,10 @@ from rich.table import Table
 
 from ntsmc.atomic import write_text
 from ntsmc.cli.options import (
-    check_output,
+    FORCE_HELP,
+    PathArg,
+    check_output_dir,
+    check_result_outputs,
     collect_gains,
     console,
     gain_options,
@@ -33,7 +36,7 @@ from ntsmc.registry import (
     law_gains,
 )
 from ntsmc.scenarios import SCENARIOS, model_scenario, run
-from ntsmc.simulate import Diverged
+from ntsmc.simulate import Diverged, check_run_size
 
 
 def metrics_table(title: str, metrics: dict[str, dict[str, dict[str, float | None]]]) -> Table:
@@ -53,7 +56,7 @@ def metrics_table(title: str, metrics: dict[str, dict[str, dict[str, float | Non
 @click.option(
     "--out",
     "out_dir",
-    type=click.Path(file_okay=False, path_type=Path),
+    type=PathArg(file_okay=False, path_type=Path),
     default=Path("reports/paper"),
     show_default=True,
     help="Directory for figures, metrics.json, metrics.md and trajectories.",
@@ -70,6 +73,7 @@ def reproduce(out_dir: Path, engine: str) -> None:
     from ntsmc.reproduce import CONTROLLERS
     from ntsmc.reproduce import reproduce as run_reproduce
 
+    check_output_dir(out_dir)
     with progress("reproduction (two 10 s runs at Ts = 1e-4 s)") as prog:
         done: dict[str, float] = {}
 
@@ -116,7 +120,7 @@ def preload_writer(path: Path) -> None:
 )
 @click.option(
     "--config",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=PathArg(dir_okay=False, path_type=Path),
     default=None,
     help="TOML file with [gains] and [scenario] tables; flags override it.",
 )
@@ -132,7 +136,7 @@ def preload_writer(path: Path) -> None:
 @click.option(
     "--out",
     "out_file",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=PathArg(dir_okay=False, path_type=Path),
     default=Path("result.csv"),
     show_default=True,
     help="Result CSV; its metrics go beside it as <name>.metrics.json.",
@@ -144,7 +148,7 @@ def preload_writer(path: Path) -> None:
     show_default=True,
     help="Write every N-th sample (and the last); the metrics use every sample.",
 )
-@click.option("--force", is_flag=True, help="Replace an existing output file that is not a result CSV.")
+@click.option("--force", is_flag=True, hidden=True, help=FORCE_HELP)
 @gain_options(GAINS)
 def simulate(
     law: str,
@@ -162,19 +166,25 @@ def simulate(
     """Run one law on a plant model's scenario and write the result CSV and its metrics."""
     from ntsmc.config import apply_scenario, read_simulate_config, scenario_model
 
-    mpath = out_file.with_suffix(".metrics.json")
-    check_output(out_file, [config], force=force, kinds=(".csv", ".parquet", ".pq"))
-    check_output(mpath, [config], force=force, kinds=(".json",))
+    mpath = check_result_outputs(out_file, [config])
     try:
         gains, scen = read_simulate_config(config) if config is not None else ({}, {})
         cfg_model = scenario_model(scen, f"{config}: [scenario]")
-        model = get_model(model_name or cfg_model or "arm")
+        # '' is a name given, and refused by get_model: not the default
+        model = get_model(model_name if model_name is not None else cfg_model or "arm")
         gains.update(collect_gains(flag_gains, GAINS))
         gains = law_gains(get_law(law), gains, model.n)
         scenario = apply_scenario(model_scenario(model.name, scenario_name), scen)
         flags = {k: v for k, v in (("T", T), ("Ts", Ts)) if v is not None}
         if flags:
             scenario = scenario.with_(**flags)
+        rows = check_run_size(scenario.T, scenario.Ts, model.n) + 1
+        if every > rows:
+            raise click.BadParameter(
+                f"{every} is more than the {rows} samples of this run (T = {scenario.T:g} s at Ts = "
+                f"{scenario.Ts:g} s); must be in 1..{rows}",
+                param_hint="--every",
+            )
         diverged: Diverged | None = None
         # While the loop runs (in C, without the GIL): the provenance's version lookup and `git describe`, and
         # the import of the result writer (pyarrow), each some tens of ms of a short command. Not daemons: an

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from ntsmc.cli.options import Output, PathArg, check_outputs
 from ntsmc.laws import LAW_NAMES
 from ntsmc.scenarios import SCENARIOS
 from ntsmc.ssp import DEFAULT_SCENARIO, DEFAULT_SSD, export_ssp
@@ -18,7 +19,7 @@ def ssp() -> None:
 
 
 @ssp.command("export")
-@click.argument("file", type=click.Path(path_type=Path))
+@click.argument("file", type=PathArg(path_type=Path))
 @click.option(
     "--fmi",
     "fmi",
@@ -43,9 +44,19 @@ def ssp() -> None:
     help="The scenario SystemStructure.ssd binds; every other one is a variant SSD.",
 )
 def export_cmd(file: Path, fmi: str, law: str, scenario_name: str) -> None:
-    """Write the controller, the plant, their connections and a parameter set per scenario to FILE (.ssp)."""
+    """Write the controller, the plant, their connections and a parameter set per scenario to FILE (.ssp).
+
+    FILE may be a directory: the archive is then DIRECTORY/closed_loop.ssp."""
+    from ntsmc.fmu import locate
+
+    dest = file / "closed_loop.ssp" if file.is_dir() else file
     try:
-        path = export_ssp(file, fmi=int(fmi), law=law, scenario=scenario_name)
+        fmus = [locate("controller", int(fmi)), locate("plant", int(fmi))]
+    except FileNotFoundError as exc:
+        raise click.ClickException(str(exc)) from None
+    check_outputs([Output(dest, "FILE", (".ssp",))], fmus)
+    try:
+        path = export_ssp(dest, fmi=int(fmi), law=law, scenario=scenario_name)
     except (ValueError, FileNotFoundError) as exc:  # a bad argument, a missing FMU, an unwritable FILE
         raise click.UsageError(str(exc)) from None
     with zipfile.ZipFile(path) as z:

@@ -11,7 +11,7 @@ from typing import Any
 import click
 
 from ntsmc.atomic import write_text
-from ntsmc.cli.options import check_output
+from ntsmc.cli.options import PathArg, check_output
 
 VERDICT_STYLE = {"holds": "green", "corrected": "yellow", "fails": "red"}
 
@@ -21,7 +21,7 @@ VERDICT_STYLE = {"holds": "green", "corrected": "yellow", "fails": "red"}
 @click.option(
     "--json",
     "json_path",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=PathArg(dir_okay=False, path_type=Path),
     default=None,
     help="Write the records (a JSON list, the source of truth) to this file.",
 )
