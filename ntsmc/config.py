@@ -33,6 +33,8 @@ from ntsmc.registry import (
     GAINS,
     SCENARIO_KEYS,
     TERMS49,
+    allows_inf,
+    huge_int,
 )
 
 MAX_INPUT_BYTES = 16 * 2**20  # a config or spec is a few kB; anything this large is not one
@@ -72,6 +74,8 @@ def read_document(path: str | Path, *, kinds: tuple[str, ...] = (".toml", ".json
         raise ConfigError(f"{p} is not valid TOML: {exc}") from None
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{p} is not valid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})") from None
+    except ValueError as exc:  # an integer of more than 4300 digits, which Python will not convert
+        raise ConfigError(f"{p} cannot be read: {str(exc).split(';')[0]}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"{p} must hold a table (an object), got {type(data).__name__}")
     return data
@@ -83,11 +87,20 @@ def is_number(v: object) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def number(where: str, v: object, allowed: str = "a finite number") -> float:
-    """v as a float if it is a finite number; ConfigError naming `where` otherwise."""
-    if not is_number(v) or not math.isfinite(float(v)):
+def number(where: str, v: object, allowed: str = "a finite number", *, inf: bool = False) -> float:
+    """v as a float if it is a finite number (or +inf, with `inf`); ConfigError naming `where` otherwise.
+
+    `inf`: for a parameter whose range includes +inf (tau_max: no limit), which TOML writes `inf`.
+    """
+    if not is_number(v):
+        raise ConfigError(f"{where} must be {allowed}, got {_show_text(v)}")
+    try:
+        x = float(v)
+    except OverflowError:  # an integer of hundreds of digits (TOML and JSON integers have no bound here)
+        raise ConfigError(f"{where} must be {allowed}, got {huge_int(v)}") from None
+    if not (math.isfinite(x) or (inf and x == math.inf)):
         raise ConfigError(f"{where} must be {allowed}, got {_show(v)}")
-    return float(v)
+    return x
 
 
 def boolean(where: str, v: object) -> bool:
@@ -97,13 +110,20 @@ def boolean(where: str, v: object) -> bool:
     return v
 
 
-def numbers(where: str, v: object) -> float | list[float]:
-    """A number or a non-empty list of numbers (a per-joint value), strictly typed."""
+def numbers(where: str, v: object, *, inf: bool = False) -> float | list[float]:
+    """A number or a non-empty list of numbers (a per-joint value), strictly typed (+inf allowed with `inf`)."""
     if isinstance(v, list):
         if not v:
             raise ConfigError(f"{where} must be a number or a non-empty list of numbers, got []")
-        return [number(f"{where}[{i + 1}]", x) for i, x in enumerate(v)]
-    return number(where, v, "a number or a list of numbers")
+        return [number(f"{where}[{i + 1}]", x, inf=inf) for i, x in enumerate(v)]
+    return number(where, v, "a number or a list of numbers", inf=inf)
+
+
+def _show_text(v: object) -> str:
+    """How a string in place of a number is shown: "inf" with the literal to write instead."""
+    if isinstance(v, str) and v.strip().lower() in ("inf", "+inf", "infinity", "+infinity"):
+        return f"{v!r} (a string: write inf unquoted in TOML, Infinity in JSON)"
+    return _show(v)
 
 
 def _show(v: object) -> str:
@@ -138,7 +158,7 @@ def read_simulate_config(path: str | Path) -> tuple[dict[str, Any], dict[str, An
     for k, v in gains.items():
         if k in GAINS and GAINS[k].choices and isinstance(v, str):
             continue  # a choice by name (discretisation = "implicit"): the registry checks it
-        numbers(f"{p}: [gains] {k}", v)
+        numbers(f"{p}: [gains] {k}", v, inf=allows_inf(k))  # the registry checks the range
     scen = table(f"{p}: [scenario]", data.get("scenario", {}))
     check_keys(f"{p}: [scenario]", scen, SCENARIO_KEYS)
     return dict(gains), dict(scen)

@@ -145,7 +145,21 @@ class Param:
 def _real(name: str, value: object, allowed: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) and not _is_np_number(value):
         raise ValueError(f"{name} must be {allowed}, got {_show(value)}")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:  # an int beyond any double (a JSON or TOML integer of hundreds of digits)
+        raise ValueError(f"{name} must be {allowed}, got {huge_int(value)}") from None
+
+
+def allows_inf(key: str) -> bool:
+    """Whether gain `key` takes +inf (its range includes it: a limit such as tau_max, where inf is none)."""
+    return key in GAINS and not GAINS[key].choices and GAINS[key].range.contains(math.inf)
+
+
+def huge_int(value: object) -> str:
+    """'an integer of about 400 digits': an int too large for a double (str() of it may itself be refused)."""
+    bits = value.bit_length() if isinstance(value, int) else 0
+    return f"an integer of about {int(bits * 0.30103) + 1} digits"
 
 
 def _is_np_number(value: object) -> bool:

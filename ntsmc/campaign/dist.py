@@ -148,19 +148,27 @@ NONNEG = Domain(lo=0.0)
 BOOL = Domain(kind="bool")
 
 
-def parse_dist(path: str, raw: Any, domain: Domain = REAL) -> Dist:
+def _constant(path: str, v: object, what: str, inf: bool) -> float:
+    """A constant's value: a finite number, or +inf where `inf` (a limit such as tau_max, as TOML's `inf`)."""
+    if inf and is_number(v) and float(v) == math.inf:
+        return math.inf
+    return finite_number(path, v, what.replace("a finite number", "a finite number, inf") if inf else what)
+
+
+def parse_dist(path: str, raw: Any, domain: Domain = REAL, *, inf: bool = False) -> Dist:
     """A Dist from its spec form (a bare value or a table with `dist`), checked against `domain`.
 
+    inf: a constant may be +inf (a parameter whose range includes it, e.g. tau_max: no limit).
     Raises SpecError naming `path` and what is allowed.
     """
     if isinstance(raw, dict):
-        d = _parse_dist_table(path, raw, domain)
+        d = _parse_dist_table(path, raw, domain, inf)
     elif domain.kind == "bool":
         if not isinstance(raw, bool):
             raise SpecError(f"{path} must be true, false or a choice table, got {raw!r}")
         d = Dist("constant", value=raw)
     else:
-        d = Dist("constant", value=finite_number(path, raw, "a finite number or a distribution table"))
+        d = Dist("constant", value=_constant(path, raw, "a finite number or a distribution table", inf))
     for v in d.support():
         if not domain.contains(v):
             reach = "is" if d.kind == "constant" else f"({d.describe()}) can take"
@@ -178,7 +186,7 @@ _DIST_KEYS = {
 }
 
 
-def _parse_dist_table(path: str, raw: dict[str, Any], domain: Domain) -> Dist:
+def _parse_dist_table(path: str, raw: dict[str, Any], domain: Domain, inf: bool = False) -> Dist:
     kind = raw.get("dist")
     if kind not in DIST_KINDS:
         raise SpecError(f"{path}.dist must be one of {', '.join(DIST_KINDS)}; got {kind!r}")
@@ -198,7 +206,7 @@ def _parse_dist_table(path: str, raw: dict[str, Any], domain: Domain) -> Dist:
             if not isinstance(v, bool):
                 raise SpecError(f"{path}.value must be true or false, got {v!r}")
             return Dist("constant", value=v)
-        return Dist("constant", value=finite_number(f"{path}.value", v))
+        return Dist("constant", value=_constant(f"{path}.value", v, "a finite number", inf))
     if kind == "choice":
         vals = raw["values"]
         if not (isinstance(vals, list) and vals):

@@ -67,6 +67,7 @@ from ntsmc.registry import (
     N_JOINTS,
     Q0_PAPER,
     QDOT0_PAPER,
+    allows_inf,
     get_law,
     get_model,
     law_gains,
@@ -372,9 +373,9 @@ def _parse_controllers(raw: Any, nominal: ArmParams, engine: str, n: int = N_JOI
                         f"{gpath} must be a number, a distribution table or {'two' if n == 2 else n} of them (one per "
                         f"joint); got {g!r}"
                     )
-                gains[key] = tuple(parse_dist(f"{gpath}[{j}]", x) for j, x in enumerate(g))
+                gains[key] = tuple(parse_dist(f"{gpath}[{j}]", x, inf=allows_inf(key)) for j, x in enumerate(g))
             else:
-                gains[key] = parse_dist(gpath, g)
+                gains[key] = parse_dist(gpath, g, inf=allows_inf(key))
         ctrl = Controller(label, law, gains)
         _check_gains(path, ctrl, n)
         out.append(ctrl)
@@ -396,7 +397,8 @@ def _check_gains(path: str, c: Controller, n: int = N_JOINTS) -> None:
     for key, g in c.gains.items():
         for j, d in enumerate(g if isinstance(g, tuple) else (g,)):
             where = f"{path}.gains.{key}" + (f"[{j}]" if isinstance(g, tuple) else "")
-            if any(is_number(v) and not math.isfinite(v) for v in d.support()):
+            # a constant inf (tau_max: no limit) is for the registry to judge below; a range needs both ends
+            if d.kind != "constant" and any(is_number(v) and not math.isfinite(v) for v in d.support()):
                 raise SpecError(f"{where} ({d.describe()}) is unbounded: a gain distribution needs low and high")
             for v in d.support():
                 val: Any = v
