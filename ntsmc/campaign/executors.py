@@ -23,33 +23,60 @@ class DatabaseBusy(ValueError):
     """Another campaign holds the database's lock."""
 
 
+def lock_path(db: str | Path) -> Path:
+    """The lock file of a campaign database: beside the file itself, every link and `..` resolved.
+
+    So every path to one database (a symbolic link, a link to its directory, a relative path) meets
+    the same lock; a lock per path string let a second campaign through a link duplicate the runs.
+    """
+    real = Path(os.path.realpath(db))
+    return real.with_name(real.name + ".lock")
+
+
 @contextmanager
 def exclusive(db: str | Path) -> Iterator[None]:
-    """Hold the campaign database's lock (`<db>.lock`, an flock) for one campaign at a time.
+    """Hold the campaign database's lock (`<db>.lock` beside the real file, an flock) for one campaign at a time.
 
     A second campaign on the same database is refused at once (DatabaseBusy names the
     holder), instead of duplicating work and dying on a unique-key conflict. The lock
-    is released by the kernel when the process ends, however it ends. Readers
-    (summary, export) need no lock: SQLite's WAL lets them read while a campaign writes.
+    is released by the kernel when the process ends, however it ends, and its file is
+    removed when the campaign ends. Readers (summary, export) need no lock: SQLite's WAL
+    lets them read while a campaign writes. The database file itself is not flocked:
+    closing another descriptor of it would drop SQLite's own POSIX locks in this process.
     """
     import fcntl
     import socket
 
-    path = Path(str(db) + ".lock")
+    path = lock_path(db)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
-    try:
+    while True:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             holder = os.pread(fd, 200, 0).decode(errors="replace").strip() or "another process"
+            os.close(fd)
             raise DatabaseBusy(
                 f"{db} is in use by another campaign ({holder}); wait for it to finish or use another --db"
             ) from None
+        # the holder before us may have removed the file between our open and our lock: then this lock
+        # is on a file no one else will open, and we take the lock again on the file at the path
+        try:
+            same = os.path.samestat(os.fstat(fd), os.stat(path))
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)
+    try:
         os.ftruncate(fd, 0)
         os.pwrite(fd, f"pid {os.getpid()} on {socket.gethostname()} since {time.strftime('%H:%M:%S')}\n".encode(), 0)
         yield
     finally:
+        try:
+            path.unlink(missing_ok=True)  # while still holding the lock, so no one else holds one on this file
+        except OSError:
+            pass  # a directory that became read-only: the stale file is harmless, its lock is gone with us
         os.close(fd)
 
 
