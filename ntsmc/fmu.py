@@ -182,7 +182,7 @@ def export(dest: str | Path) -> list[Path]:
     dest = Path(dest)
     if dest.exists() and not dest.is_dir():
         raise ValueError(f"{dest} exists and is not a directory")
-    dest.mkdir(parents=True, exist_ok=True)
+    # dest is made by the first copy (ntsmc.atomic), and removed again if that copy fails
     return [_copy_atomically(src, dest / src.name) for src in all_fmus() + controller_variants()]
 
 

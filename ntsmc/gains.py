@@ -947,6 +947,11 @@ def design(
     """
     if not (math.isfinite(safety) and safety > 0):
         raise ValueError(f"safety must be > 0, got {safety!r}")
+    from ntsmc.registry import param
+
+    for key, v in (("k1", k1), ("k2", k2), ("delta", delta), ("delta1", delta1), ("delta2", delta2)):
+        if v is not None:
+            param(key).coerce(v, 1)  # NaN, inf or a value out of range: the registry's message, not a design
     items: list[dict[str, Any]] = []
 
     def add(what: str, value: str, note: str, verified: bool, **data: Any) -> None:

@@ -163,6 +163,10 @@ def check_run_size(T: float, Ts: float, n_joints: int = 2) -> int:
             f"results), above the {MAX_RESULT_BYTES / 2**30:g} GiB limit: use a larger --Ts or a "
             "shorter --T"
         )
+    if round(samples) < 1:  # else the run ends before its first sample and fails later, without the figures
+        raise ValueError(
+            f"a run of T = {T:g} s at Ts = {Ts:g} s has no sample after t = 0 (round(T/Ts) = 0): give T >= Ts"
+        )
     return int(round(samples))
 
 

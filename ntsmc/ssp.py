@@ -256,7 +256,7 @@ def export_ssp(
     The archive is written to a
     temporary file next to `dest` and moved into place; an FMU it packs is
     never overwritten. ValueError for a bad argument or an FMU that lacks a
-    variable of the loop, or a `dest` that cannot be written.
+    variable of the loop; ntsmc.atomic.WriteError (an OSError) for a `dest` that cannot be written.
     """
     from ntsmc.fmu import FMI_VERSIONS, controller_parameters, locate, plant_parameters
     from ntsmc.laws import LAW_NAMES
@@ -298,13 +298,10 @@ def export_ssp(
             bindings[comp] = arcname
         ssd = DEFAULT_SSD if sname == scenario else f"{sname}.ssd"
         files[ssd] = system_description(models, sources, bindings, f"ntsmc {sname}", float(sc.T), float(sc.Ts))
-    try:
-        with atomic_path(dest) as tmp, zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as z:
-            for arcname in sorted(files, key=lambda n: (n != DEFAULT_SSD, n)):
-                z.writestr(zipfile.ZipInfo(arcname, _ZIP_DATE), files[arcname], compress_type=zipfile.ZIP_DEFLATED)
-            for comp, p in paths.items():
-                # the FMU is already compressed: stored as it is
-                z.writestr(zipfile.ZipInfo(sources[comp], _ZIP_DATE), p.read_bytes(), compress_type=zipfile.ZIP_STORED)
-    except OSError as exc:
-        raise ValueError(f"cannot write {dest}: {exc.strerror or exc}") from None
+    with atomic_path(dest) as tmp, zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        for arcname in sorted(files, key=lambda n: (n != DEFAULT_SSD, n)):
+            z.writestr(zipfile.ZipInfo(arcname, _ZIP_DATE), files[arcname], compress_type=zipfile.ZIP_DEFLATED)
+        for comp, p in paths.items():
+            # the FMU is already compressed: stored as it is
+            z.writestr(zipfile.ZipInfo(sources[comp], _ZIP_DATE), p.read_bytes(), compress_type=zipfile.ZIP_STORED)
     return dest

@@ -115,6 +115,14 @@ CASES = {
     "huge-T": Case("simulate --T 1e9 --out {d}/r.csv", "above the 4 GiB limit: use a larger --Ts or a shorter --T"),
     "tiny-Ts": Case("simulate --Ts 1e-12 --out {d}/r.csv", "above the 4 GiB limit"),
     "cosim-huge-T": Case("cosim --T 1e9", "above the 4 GiB limit"),
+    "tiny-T": Case("simulate --T 1e-300 --out {d}/r.csv", "a run of T = 1e-300 s at Ts = 0.0001 s has no sample"),
+    "cosim-tiny-T": Case("cosim --T 1e-9 --out {d}/co.csv", "has no sample after t = 0 (round(T/Ts) = 0)"),
+    "design-nan": Case("gains design --k1 nan --delta 0.2", "k1 = nan is invalid: k1 must be finite and > 0"),
+    "design-inf": Case("gains design --k1 9 --k2 1e999", "k2 = inf is invalid"),
+    "gains-joints-huge": Case(
+        "gains check --joints 99999999999999999999 --k1 9 --k2 5 --delta 0.2",
+        "99999999999999999999 is not in the range 1<=x<=8",
+    ),
     "cosim-bad-gain": Case("cosim --T 0.01 --alpha 2", "alpha = 2 is invalid: alpha must be in (0, 1)"),
     "out-under-a-file": Case("simulate --T 0.1 --out {d}/f.txt/r.csv", "is a file, not a directory", {"f.txt": "x"}),
     "verify-json-under-a-file": Case("verify --json {d}/f.txt/v.json", "is a file, not a directory", {"f.txt": "x"}),
@@ -662,7 +670,9 @@ def test_a_config_reads_inf_where_the_flag_does(tmp_path: Path, value: str) -> N
     )
     assert flag[0] == 0, flag[1]
     assert (tmp_path / "r.csv").read_bytes() == (tmp_path / "f.csv").read_bytes()
-    gains = [json.loads((tmp_path / f).read_text())["provenance"]["gains"] for f in ("r.metrics.json", "f.metrics.json")]
+    gains = [
+        json.loads((tmp_path / f).read_text())["provenance"]["gains"] for f in ("r.metrics.json", "f.metrics.json")
+    ]
     assert gains[0] == gains[1] and gains[0]["tau_max"][0] == "inf"
 
 
@@ -672,3 +682,10 @@ def test_a_campaign_spec_reads_inf_for_tau_max(tmp_path: Path) -> None:
     (tmp_path / "s.toml").write_text(spec)
     code, out, _ = _run(["campaign", "run", str(tmp_path / "s.toml"), "--db", str(tmp_path / "p.db"), "--dry-run"])
     assert code == 0 and "6 of 6 runs to do" in " ".join(out.split()), out
+
+
+def test_a_chunk_larger_than_the_campaign_is_one_task(tmp_path: Path) -> None:
+    (tmp_path / "s.toml").write_text(SMALL_SPEC)
+    args = ["campaign", "run", str(tmp_path / "s.toml"), "--db", str(tmp_path / "p.db"), "--no-summary"]
+    code, out, _ = _run([*args, "--workers", "2", "--chunk", "99999999999999999999"])
+    assert code == 0 and "6 runs stored" in " ".join(out.split()) and "6 run(s) per task" in " ".join(out.split()), out

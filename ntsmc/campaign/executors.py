@@ -342,6 +342,7 @@ def run_campaign(
     t0 = time.perf_counter()
     h = campaign.spec_hash
     own_client = None
+    chunk = None if chunk is None else min(chunk, campaign.n_runs)  # no task holds more runs than there are
     with exclusive(db), Store(db) as store:
         store.register(campaign)
         done = store.done(h)

@@ -189,9 +189,8 @@ def summarize(
         h = camp.spec_hash
         rows = store.rows(h)
         sessions = store.conn.execute("SELECT COUNT(*) FROM sessions WHERE spec_hash = ?", (h,)).fetchone()[0]
+    # the directories are made by the first file written into them (ntsmc.atomic), and removed again if it fails
     out = Path(out_dir) if out_dir is not None else None
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
     crit = camp.criteria
     varying = [k for k, d in camp.scenario.items() if d.varies]
     summary: dict[str, Any] = {
@@ -255,9 +254,7 @@ def summarize(
                 "simulate_command": None,
             }
             if out is not None:
-                wdir = out / "worst"
-                wdir.mkdir(exist_ok=True)
-                path = wdir / f"{slug(c.label)}_s{r['sample']}.toml"
+                path = out / "worst" / f"{slug(c.label)}_s{r['sample']}.toml"
                 header = f"# campaign {camp.name} ({h}), sample {r['sample']}, controller {c.label}\n"
                 write_text(path, header + _toml(cfg))
                 engine = " --engine python" if camp.engine == "python" else ""

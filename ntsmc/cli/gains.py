@@ -19,6 +19,7 @@ from ntsmc.registry import (
     GAINS,
     MODEL_NAMES,
     N_JOINTS,
+    N_MAX_PLANT,
     SAMPLING,
     get_model,
 )
@@ -47,10 +48,10 @@ def gains() -> None:
 )
 @click.option(
     "--joints",
-    type=click.IntRange(min=1),
+    type=click.IntRange(min=1, max=N_MAX_PLANT),
     default=None,
-    help=f"Joint count: per-joint values must have 1 or this many entries [default: the model's, {N_JOINTS} for "
-    "the arm].",
+    help=f"Joint count (1..{N_MAX_PLANT}, as the plant models and the n-joint controller FMU): per-joint values "
+    f"must have 1 or this many entries [default: the model's, {N_JOINTS} for the arm].",
 )
 @click.option(
     "--model",

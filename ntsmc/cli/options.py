@@ -165,8 +165,8 @@ def check_outputs(outputs: Iterable[Output], inputs: Iterable[Path | None] = ())
     (exit 2) names the path and the option.
     """
     ins = [Path(p) for p in inputs if p is not None]
-    seen: list[Output] = []
-    for o in outputs:
+    outs = list(outputs)
+    for k, o in enumerate(outs):  # first what the paths name, so that one path given twice is said as such
         out, option = Path(o.path), o.option
         if not out.name or out.name in (".", ".."):
             raise click.BadParameter(f"{str(o.path)!r} names no file; give a file name", param_hint=option)
@@ -175,11 +175,13 @@ def check_outputs(outputs: Iterable[Output], inputs: Iterable[Path | None] = ())
                 raise click.BadParameter(
                     f"{out} is also an input of this command; choose another output file", param_hint=option
                 )
-        for other in seen:
+        for other in outs[:k]:
             if _same_file(out, other.path):
                 raise click.BadParameter(
                     f"{out} is also the file of {other.option}; give each output its own file", param_hint=option
                 )
+    for o in outs:
+        out, option = Path(o.path), o.option
         what = _not_regular(out)
         if what == "a directory":
             raise click.BadParameter(f"{out} is a directory; give a file name", param_hint=option)
@@ -194,7 +196,6 @@ def check_outputs(outputs: Iterable[Output], inputs: Iterable[Path | None] = ())
         _check_place(out, option)
         if out.exists() and not os.access(out, os.W_OK):
             raise click.BadParameter(f"cannot replace {out}: permission denied", param_hint=option)
-        seen.append(o)
 
 
 def check_output(
