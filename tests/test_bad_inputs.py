@@ -231,6 +231,18 @@ CASES = {
     "fmu-export-onto-a-fifo": Case(
         "fmu export {d}/x", "ntsmc_controller_fmi2.fmu is a FIFO", fifos=("x/ntsmc_controller_fmi2.fmu",)
     ),
+    "config-is-a-fifo": Case(
+        "simulate --config {d}/c.toml --out {d}/r.csv", "c.toml is a FIFO, not a regular file", fifos=("c.toml",)
+    ),
+    "config-links-to-a-device": Case(
+        "simulate --config {d}/c.toml --out {d}/r.csv",
+        "c.toml is a link to /dev/null, a character device, not a regular file",
+        links={"c.toml": "/dev/null"},
+    ),
+    "spec-is-a-fifo": Case("campaign run {d}/s.toml --db {d}/q.db", "s.toml is a FIFO", fifos=("s.toml",)),
+    "export-db-is-a-fifo": Case("campaign export {d}/x.db --csv {d}/e.csv", "x.db is a FIFO", fifos=("x.db",)),
+    "fmu-info-fifo": Case("fmu info {d}/x.fmu", "x.fmu is a FIFO, not a regular file or a directory", fifos=("x.fmu",)),
+    "gains-from-fifo": Case("gains check --from {d}/g.json", "g.json is a FIFO", fifos=("g.json",)),
     "gains-from-empty": Case("gains check --from ''", "an empty path names no file"),
     "gains-model-empty": Case("gains check --model '' --k1 9 --k2 5 --delta 0.2", "model must be one of arm"),
     # numbers: TOML reads inf where the command line does; a string is never a number, nor a giant integer one

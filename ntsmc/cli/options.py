@@ -93,35 +93,6 @@ def usage_error(exc: Exception) -> click.UsageError:
 FORCE_HELP = "No effect (kept for existing scripts): an output is replaced when its suffix names what is written."
 
 
-class PathArg(click.Path):
-    """click.Path that refuses an empty name, and for a file a name ending in a slash.
-
-    pathlib reads '' as '.' (the current directory) and drops a trailing slash, so without this
-    `--out ''` would write into the current directory and `--out r.csv/` to r.csv.
-    """
-
-    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
-        if isinstance(value, str):  # a default is already a Path
-            if not value.strip():
-                self.fail(f"an empty path names no file; got {value!r}", param, ctx)
-            if not self.dir_okay and value.endswith(("/", os.sep)):
-                self.fail(f"{value!r} ends in a slash, which names a directory; give a file name", param, ctx)
-        return super().convert(value, param, ctx)
-
-
-@dataclass(frozen=True)
-class Output:
-    """A file a command writes: its path, the option that names it, and the suffixes it may have.
-
-    `kinds`: the suffixes (lower case) of the formats the command writes there; the suffix chooses
-    the format, so a name with another suffix is refused (empty: any suffix).
-    """
-
-    path: Path
-    option: str = "--out"
-    kinds: tuple[str, ...] = ()
-
-
 _KIND_NAMES = (
     (stat.S_ISCHR, "a character device"),
     (stat.S_ISBLK, "a block device"),
@@ -140,6 +111,43 @@ def _not_regular(path: Path) -> str | None:
         return None
     what = "a directory" if stat.S_ISDIR(mode) else next((n for f, n in _KIND_NAMES if f(mode)), "not a regular file")
     return f"a link to {os.path.realpath(path)}, {what}" if path.is_symlink() else what
+
+
+class PathArg(click.Path):
+    """click.Path that refuses an empty name, for a file a name ending in a slash, and a device or a FIFO.
+
+    pathlib reads '' as '.' (the current directory) and drops a trailing slash, so without this
+    `--out ''` would write into the current directory and `--out r.csv/` to r.csv. Reading a FIFO
+    would wait for a writer forever; replacing a device node (`--out /dev/full`) would destroy it.
+    """
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, str):  # a default is already a Path
+            if not value.strip():
+                self.fail(f"an empty path names no file; got {value!r}", param, ctx)
+            if not self.dir_okay and value.endswith(("/", os.sep)):
+                self.fail(f"{value!r} ends in a slash, which names a directory; give a file name", param, ctx)
+        # a device or a FIFO is neither read (a FIFO would block the command) nor replaced
+        what = _not_regular(Path(os.fspath(value)))
+        if what is not None and what != "a directory":
+            wanted = {(True, False): "a regular file", (False, True): "a directory"}.get(
+                (self.file_okay, self.dir_okay), "a regular file or a directory"
+            )
+            self.fail(f"{os.fspath(value)} is {what}, not {wanted}", param, ctx)
+        return super().convert(value, param, ctx)
+
+
+@dataclass(frozen=True)
+class Output:
+    """A file a command writes: its path, the option that names it, and the suffixes it may have.
+
+    `kinds`: the suffixes (lower case) of the formats the command writes there; the suffix chooses
+    the format, so a name with another suffix is refused (empty: any suffix).
+    """
+
+    path: Path
+    option: str = "--out"
+    kinds: tuple[str, ...] = ()
 
 
 def _check_place(out: Path, option: str) -> None:
