@@ -54,7 +54,7 @@ def read_document(path: str | Path, *, kinds: tuple[str, ...] = (".toml", ".json
         if p.is_dir():
             raise ConfigError(f"{p} is a directory, not a {suffix[1:].upper()} file")
         if p.exists() and not p.is_file():  # a FIFO would block the read, a device never end it
-            raise ConfigError(f"{p} is not a regular file, not a {suffix[1:].upper()} file")
+            raise ConfigError(f"{p} is not a regular file; give a {suffix[1:].upper()} file")
         raw = p.read_bytes()
     except FileNotFoundError:
         raise ConfigError(f"{p}: no such file") from None

@@ -106,10 +106,12 @@ def code_version() -> dict[str, str | None]:
     return {"ntsmc": ver, "git": rev, "python": platform.python_version(), "platform": sys.platform}
 
 
-def _finite_or_text(v: Any) -> Any:
-    """A number (or numbers) with +-inf written as 'inf' / '-inf', so that the record is strict JSON."""
+def finite_or_text(v: Any) -> Any:
+    """A value with every +-inf (in lists and tables too) written as 'inf' / '-inf', so that it is strict JSON."""
+    if isinstance(v, Mapping):
+        return {k: finite_or_text(x) for k, x in v.items()}
     if isinstance(v, (list, tuple)):
-        return [_finite_or_text(x) for x in v]
+        return [finite_or_text(x) for x in v]
     if isinstance(v, float) and math.isinf(v):
         return "inf" if v > 0 else "-inf"
     return v
@@ -137,7 +139,7 @@ def provenance(
     full = {**spec.defaults(), **dict(gains)}
     # a choice by its name, a limit that is off as the string "inf": strict JSON
     full = {
-        k: GAINS[k].choice_name(v) if k in GAINS and GAINS[k].choices else _finite_or_text(v) for k, v in full.items()
+        k: GAINS[k].choice_name(v) if k in GAINS and GAINS[k].choices else finite_or_text(v) for k, v in full.items()
     }
     rec: dict[str, Any] = {**code_version(), "engine": engine, "law": law, "gains": _plain(full)}
     if scenario is not None:

@@ -694,6 +694,12 @@ def test_a_campaign_spec_reads_inf_for_tau_max(tmp_path: Path) -> None:
     (tmp_path / "s.toml").write_text(spec)
     code, out, _ = _run(["campaign", "run", str(tmp_path / "s.toml"), "--db", str(tmp_path / "p.db"), "--dry-run"])
     assert code == 0 and "6 of 6 runs to do" in " ".join(out.split()), out
+    code, out, _ = _run(["campaign", "run", str(tmp_path / "s.toml"), "--db", str(tmp_path / "p.db"), "--workers", "1"])
+    assert code == 0, out  # the summary's JSON is strict: the limit that is off as "inf"
+    worst = sorted((tmp_path / "p_summary" / "worst").glob("ST-NTSMC_s*.toml"))[0]
+    assert "tau_max = inf" in worst.read_text()
+    code, out, _ = _run(["simulate", "--config", str(worst), "--out", str(tmp_path / "w.csv")])
+    assert code == 0, out  # a worst case written with inf is read back
 
 
 def test_a_chunk_larger_than_the_campaign_is_one_task(tmp_path: Path) -> None:

@@ -15,6 +15,7 @@ from ntsmc.campaign.spec import SCENARIO_VARS, SPEC_ARM_KEYS, Campaign, Criteria
 from ntsmc.campaign.store import Store
 from ntsmc.fmt import num
 from ntsmc.models import ArmParams
+from ntsmc.provenance import finite_or_text
 from ntsmc.registry import get_model
 
 # --------------------------------------------------------------------------- summary
@@ -271,7 +272,9 @@ def summarize(
             summary["figures"] = _plots(camp, rows, varying, out)
         jpath, mpath = out / "summary.json", out / "summary.md"
         summary["files"] += [str(jpath), str(mpath)]
-        write_text(jpath, json.dumps(summary, indent=2, allow_nan=False, default=_json_default) + "\n")
+        # a worst case's gains may hold tau_max = inf (no limit): 'inf', as the provenance records write it
+        strict = finite_or_text(summary)
+        write_text(jpath, json.dumps(strict, indent=2, allow_nan=False, default=_json_default) + "\n")
         write_text(mpath, summary_markdown(summary))
     return summary
 
