@@ -154,6 +154,16 @@ CASES = {
         "r.metrics.json is a directory; give a file name",
         {"r.metrics.json/x": "x"},
     ),
+    "out-name-too-long": Case(
+        "simulate --T 0.01 --out {d}/" + "a" * 240 + ".csv",
+        "is 244 bytes; at most 236 here (the file system takes 255, and the temporary file written beside it adds 19)",
+    ),
+    "out-directory-name-too-long": Case(
+        "simulate --T 0.01 --out {d}/" + "a" * 300 + "/r.csv", "is 300 bytes; the file system takes at most 255"
+    ),
+    "summary-out-name-too-long": Case(
+        "campaign summary {d}/p.db --out {d}/" + "a" * 300, "is 300 bytes; the file system takes", campaign_db=True
+    ),
     "model-empty": Case("simulate --model '' --T 0.01 --out {d}/r.csv", "model must be one of arm"),
     "refused-run-creates-no-directory": Case(
         "simulate --T 0.01 --out {d}/newdir/r.csv --tau-max 0", "tau_max = 0 is invalid: tau_max must be > 0 or inf"

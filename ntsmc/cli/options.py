@@ -150,6 +150,33 @@ class Output:
     kinds: tuple[str, ...] = ()
 
 
+def _check_length(out: Path, option: str) -> None:
+    """Refuse a name longer than the file system takes, the temporary file's name beside it included.
+
+    ntsmc.atomic writes `.<name>.<8 random>.part<suffix>` first: its length decides, not the name's.
+    """
+    up = next((u for u in (out.parent, *out.parent.parents) if os.path.isdir(u)), Path("."))
+    try:
+        limit = os.pathconf(up, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        limit = 255
+    for part in out.parent.parts:
+        if len(os.fsencode(part)) > limit:
+            raise click.BadParameter(
+                f"the directory name {part[:40]}… is {len(os.fsencode(part))} bytes; the file system takes at most "
+                f"{limit}",
+                param_hint=option,
+            )
+    extra = len(".." + "12345678" + ".part") + len(os.fsencode(out.suffix))
+    name = len(os.fsencode(out.name))
+    if name + extra > limit:
+        raise click.BadParameter(
+            f"the file name {out.name[:40]}… is {name} bytes; at most {limit - extra} here (the file system takes "
+            f"{limit}, and the temporary file written beside it adds {extra})",
+            param_hint=option,
+        )
+
+
 def _check_place(out: Path, option: str) -> None:
     """Refuse an output whose directory cannot be made or written; nothing is created here."""
     parent = out.parent
@@ -201,8 +228,9 @@ def check_outputs(outputs: Iterable[Output], inputs: Iterable[Path | None] = ())
                 f"got {repr(out.suffix) if out.suffix else 'no suffix'}",
                 param_hint=option,
             )
+        _check_length(out, option)
         _check_place(out, option)
-        if out.exists() and not os.access(out, os.W_OK):
+        if os.path.exists(out) and not os.access(out, os.W_OK):
             raise click.BadParameter(f"cannot replace {out}: permission denied", param_hint=option)
 
 
@@ -234,7 +262,7 @@ def check_output_dir(out: Path, inputs: Iterable[Path | None] = (), *, option: s
     if not str(out).strip():
         raise click.BadParameter("an empty path names no directory", param_hint=option)
     what = _not_regular(out)
-    if what is None and out.exists():
+    if what is None and os.path.exists(out):
         what = "a file"
     if what not in (None, "a directory"):
         raise click.BadParameter(f"{out} is {what}, not a directory; give a directory name", param_hint=option)
@@ -245,6 +273,7 @@ def check_output_dir(out: Path, inputs: Iterable[Path | None] = (), *, option: s
         if not os.access(out, os.W_OK | os.X_OK):
             raise click.BadParameter(f"cannot write into {out}: permission denied", param_hint=option)
     else:
+        _check_length(out / "x", option)  # its own name as a directory component
         _check_place(out, option)
     return out
 
