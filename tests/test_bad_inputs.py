@@ -164,6 +164,14 @@ CASES = {
     "summary-out-name-too-long": Case(
         "campaign summary {d}/p.db --out {d}/" + "a" * 300, "is 300 bytes; the file system takes", campaign_db=True
     ),
+    "out-a-link-loop": Case(
+        "simulate --T 0.01 --out {d}/loop.csv", "loop.csv is a loop of symbolic links", links={"loop.csv": "loop.csv"}
+    ),
+    "out-under-a-dangling-link": Case(
+        "simulate --T 0.01 --out {d}/gone/r.csv",
+        "gone is a link to nothing, not a directory",
+        links={"gone": "nowhere"},
+    ),
     "model-empty": Case("simulate --model '' --T 0.01 --out {d}/r.csv", "model must be one of arm"),
     "refused-run-creates-no-directory": Case(
         "simulate --T 0.01 --out {d}/newdir/r.csv --tau-max 0", "tau_max = 0 is invalid: tau_max must be > 0 or inf"

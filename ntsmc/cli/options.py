@@ -7,6 +7,7 @@ help, its range and its default are written once, in ntsmc.registry.
 
 from __future__ import annotations
 
+import errno
 import os
 import stat
 import sys
@@ -105,8 +106,8 @@ def _not_regular(path: Path) -> str | None:
     """What `path` is if it exists and is not a regular file ('a directory', 'a FIFO', …), following links."""
     try:
         mode = os.stat(path).st_mode
-    except OSError:  # absent (or a dangling link, which the rename replaces)
-        return None
+    except OSError as exc:  # absent (or a dangling link, which the rename replaces)
+        return "a loop of symbolic links" if exc.errno == errno.ELOOP else None
     if stat.S_ISREG(mode):
         return None
     what = "a directory" if stat.S_ISDIR(mode) else next((n for f, n in _KIND_NAMES if f(mode)), "not a regular file")
@@ -183,7 +184,8 @@ def _check_place(out: Path, option: str) -> None:
     for up in (parent, *parent.parents):
         if os.path.lexists(up):
             if not up.is_dir():
-                raise click.BadParameter(f"cannot write {out}: {up} is a file, not a directory", param_hint=option)
+                what = "a link to nothing" if not os.path.exists(up) else _not_regular(up) or "a file"
+                raise click.BadParameter(f"cannot write {out}: {up} is {what}, not a directory", param_hint=option)
             if not os.access(up, os.W_OK | os.X_OK):
                 raise click.BadParameter(
                     f"cannot write {out}: {up} is not writable (permission denied)", param_hint=option
@@ -259,8 +261,6 @@ def check_output_dir(out: Path, inputs: Iterable[Path | None] = (), *, option: s
     Nothing is created here: the command makes the directory when it writes its first file.
     """
     out = Path(out)
-    if not str(out).strip():
-        raise click.BadParameter("an empty path names no directory", param_hint=option)
     what = _not_regular(out)
     if what is None and os.path.exists(out):
         what = "a file"
@@ -285,7 +285,7 @@ def _same_file(a: Path, b: Path) -> bool:
             return os.path.samefile(a, b)
     except OSError:
         pass
-    return a.resolve() == b.resolve()
+    return os.path.realpath(a) == os.path.realpath(b)  # realpath, unlike resolve, never raises on a link loop
 
 
 # ------------------------------------------------------------------ progress
