@@ -14,8 +14,9 @@ is the usual one for a new file (0o666 less the umask).
 from __future__ import annotations
 
 import os
+from contextlib import nullcontext
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal, Mapping
+from typing import TYPE_CHECKING, Callable, Literal, Mapping
 
 import numpy as np
 from numpy.typing import NDArray
@@ -82,13 +83,20 @@ def write_columns(columns: Mapping[str, NDArray[np.float64]], path: str | Path, 
     one row per index; Parquet: one float64 column each, uncompressed metadata
     aside, as pyarrow writes it.
     """
-    import pyarrow as pa
-    import pyarrow.csv as pcsv
-
     path = Path(path)
     fmt = format_of(path) if fmt is None else fmt
     if fmt not in FORMATS:
         raise ValueError(f"format must be one of {', '.join(FORMATS)}; got {fmt!r}")
+    with atomic_path(path) as tmp:
+        _write_columns(columns, tmp, fmt)
+    return path
+
+
+def _write_columns(columns: Mapping[str, NDArray[np.float64]], tmp: Path, fmt: Format) -> None:
+    """Write the columns into the (temporary) file `tmp`, as `write_columns` describes."""
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
     for name in columns:
         if "," in name or '"' in name or "\n" in name:
             raise ValueError(f"column name {name!r} cannot be written unquoted in a CSV header")
@@ -129,14 +137,34 @@ def write_columns(columns: Mapping[str, NDArray[np.float64]], path: str | Path, 
 
         pq.write_table(table, tmp)
 
-    with atomic_path(path) as tmp:
-        (write_csv if fmt == "csv" else write_parquet)(tmp)
-    return path
+    (write_csv if fmt == "csv" else write_parquet)(tmp)
 
 
 def write_result(res: "SimulationResult", path: str | Path, fmt: Format | None = None) -> Path:
     """Write a result's flat columns (SimulationResult.columns) as CSV or Parquet (`fmt`, else by suffix)."""
     return write_columns(res.columns(), path, fmt)
+
+
+def write_result_and_record(
+    res: "SimulationResult | None", path: str | Path, record_path: str | Path, record: Callable[[], str]
+) -> Path:
+    """Write a result (CSV or Parquet by suffix; None: none) and its JSON record so that both change or neither.
+
+    Both go to temporary files first, so a failed write (a full disk) leaves the old pair as it was; only
+    then is the record renamed into place, and the result after it. `record()` gives the record's text once
+    the result's bytes are written, so that it may wait for work done meanwhile.
+    """
+    from ntsmc.atomic import WriteError, atomic_write, reason
+
+    path = Path(path)
+    with atomic_path(path) if res is not None else nullcontext(None) as tmp, atomic_write(record_path) as f:
+        if res is not None:
+            try:
+                _write_columns(res.columns(), tmp, format_of(path))
+            except OSError as exc:  # named here: the record's context around it would name the record
+                raise WriteError(path, reason(exc), exc.errno) from exc
+        f.write(record())
+    return path
 
 
 def read_columns(path: str | Path, fmt: Format | None = None) -> dict[str, NDArray[np.float64]]:

@@ -725,3 +725,23 @@ def test_a_chunk_larger_than_the_campaign_is_one_task(tmp_path: Path) -> None:
     args = ["campaign", "run", str(tmp_path / "s.toml"), "--db", str(tmp_path / "p.db"), "--no-summary"]
     code, out, _ = _run([*args, "--workers", "2", "--chunk", "99999999999999999999"])
     assert code == 0 and "6 runs stored" in " ".join(out.split()) and "6 run(s) per task" in " ".join(out.split()), out
+
+
+def test_a_result_and_its_metrics_change_together_or_not_at_all(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import errno
+
+    import ntsmc.cli.sim
+
+    (tmp_path / "r.csv").write_text("t,q1\n0,1\n")
+    (tmp_path / "r.metrics.json").write_text("{}\n")
+    before = _hashes(tmp_path)
+
+    def full(*args: object, **kwargs: object) -> None:  # the metrics' write fails after the result's bytes
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(ntsmc.cli.sim, "column_units", full)
+    code, out, _ = _run(["simulate", "--T", "0.05", "--out", str(tmp_path / "r.csv")])
+    assert code == 1 and f"cannot write {tmp_path / 'r.metrics.json'}: No space left on device" in out, out
+    assert _hashes(tmp_path) == before  # the old result kept with its old metrics, no temporary file

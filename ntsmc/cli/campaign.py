@@ -25,7 +25,6 @@ from rich.progress import (
 )
 from rich.table import Table
 
-from ntsmc.atomic import write_text
 from ntsmc.cli.options import (
     FORCE_HELP,
     Output,
@@ -321,6 +320,7 @@ def campaign_rerun(
 ) -> None:
     """Run one stored run of a campaign again (same draw, same engine) and write its trajectory."""
     from ntsmc.campaign import VOLATILE_COLUMNS, rerun, slug
+    from ntsmc.output import write_result_and_record
 
     out = out_file if out_file is not None else db.with_name(f"{db.stem}_s{sample}_{slug(controller)}.csv")
     mpath = check_result_outputs(out, [db])
@@ -328,11 +328,10 @@ def campaign_rerun(
         row, res, stored = rerun(db, sample, controller, spec_hash)
     except ValueError as exc:
         raise click.UsageError(str(exc)) from None
-    if res is not None:
-        res.save(out)  # CSV, or Parquet for a .parquet / .pq name
     record = {k: v for k, v in row.items() if k not in VOLATILE_COLUMNS}
     record["provenance"] = {**code_version(), "campaign_db": str(db), "columns": column_units()}
-    write_text(mpath, json.dumps(record, indent=2) + "\n")
+    # CSV, or Parquet for a .parquet / .pq name, and the metrics beside it: both files change, or neither
+    write_result_and_record(res, out, mpath, lambda: json.dumps(record, indent=2) + "\n")
     same = None
     if stored is not None:
         keys = [k for k in row if k not in VOLATILE_COLUMNS and k in stored]

@@ -10,7 +10,6 @@ import click
 import numpy as np
 from rich.table import Table
 
-from ntsmc.atomic import write_text
 from ntsmc.cli.options import (
     FORCE_HELP,
     PathArg,
@@ -23,6 +22,7 @@ from ntsmc.cli.options import (
     usage_error,
 )
 from ntsmc.metrics import joint_metrics
+from ntsmc.output import write_result_and_record
 from ntsmc.provenance import code_version, column_units, provenance
 from ntsmc.registry import (
     DEFAULT_ENGINE,
@@ -206,22 +206,26 @@ def simulate(
         metrics = joint_metrics(res, window_start=min(2.0, float(res.t[-1]) / 2))
     except ValueError as exc:
         raise usage_error(exc) from None
-    res.every(every).save(out_file)  # CSV, or Parquet for a .parquet / .pq name
-    for thread in helpers:
-        thread.join()  # code_version() is then answered from its cache
-    prov = provenance(
-        engine=engine,
-        law=law,
-        gains=res.meta.get("gains", gains) if model.kind != "arm" else gains,
-        scenario=scenario,
-        columns=column_units(res.n),
-        output=str(out_file),
-        every=every,
-    )
-    record: dict[str, object] = {law: metrics, "provenance": prov}
-    if diverged is not None:
-        record["diverged"] = {"t": diverged.t, "message": str(diverged), "rows": len(res.t)}
-    write_text(mpath, json.dumps(record, indent=2) + "\n")
+
+    def record() -> str:
+        for thread in helpers:
+            thread.join()  # code_version() is then answered from its cache
+        prov = provenance(
+            engine=engine,
+            law=law,
+            gains=res.meta.get("gains", gains) if model.kind != "arm" else gains,
+            scenario=scenario,
+            columns=column_units(res.n),
+            output=str(out_file),
+            every=every,
+        )
+        rec: dict[str, object] = {law: metrics, "provenance": prov}
+        if diverged is not None:
+            rec["diverged"] = {"t": diverged.t, "message": str(diverged), "rows": len(res.t)}
+        return json.dumps(rec, indent=2) + "\n"
+
+    # CSV, or Parquet for a .parquet / .pq name, and the metrics beside it: both files change, or neither
+    write_result_and_record(res.every(every), out_file, mpath, record)
     if diverged is not None:
         raise click.ClickException(
             f"{diverged}; wrote the {len(res.t)} rows before it to {out_file} (marked as diverged in {mpath})"
