@@ -64,7 +64,8 @@ class SimulationResult:
             raise ValueError(f"every must be an integer >= 1, got {step!r}")
         if step == 1:
             return self
-        idx = np.arange(0, len(self.t), step)
+        # a step beyond the rows keeps the first and the last (np.arange takes no step above int64)
+        idx = np.arange(0, len(self.t), min(step, max(1, len(self.t))))
         if idx[-1] != len(self.t) - 1:
             idx = np.append(idx, len(self.t) - 1)
         arrays = {name: getattr(self, name)[idx] for name in CSV_COLUMNS}
@@ -161,6 +162,10 @@ def check_run_size(T: float, Ts: float, n_joints: int = 2) -> int:
             f"a run of T = {T:g} s at Ts = {Ts:g} s has {samples:.3g} samples ({need / 2**30:.3g} GiB of "
             f"results), above the {MAX_RESULT_BYTES / 2**30:g} GiB limit: use a larger --Ts or a "
             "shorter --T"
+        )
+    if round(samples) < 1:  # else the run ends before its first sample and fails later, without the figures
+        raise ValueError(
+            f"a run of T = {T:g} s at Ts = {Ts:g} s has no sample after t = 0 (round(T/Ts) = 0): give T >= Ts"
         )
     return int(round(samples))
 

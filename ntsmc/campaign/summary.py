@@ -15,6 +15,7 @@ from ntsmc.campaign.spec import SCENARIO_VARS, SPEC_ARM_KEYS, Campaign, Criteria
 from ntsmc.campaign.store import Store
 from ntsmc.fmt import num
 from ntsmc.models import ArmParams
+from ntsmc.provenance import finite_or_text
 from ntsmc.registry import get_model
 
 # --------------------------------------------------------------------------- summary
@@ -189,9 +190,8 @@ def summarize(
         h = camp.spec_hash
         rows = store.rows(h)
         sessions = store.conn.execute("SELECT COUNT(*) FROM sessions WHERE spec_hash = ?", (h,)).fetchone()[0]
+    # the directories are made by the first file written into them (ntsmc.atomic), and removed again if it fails
     out = Path(out_dir) if out_dir is not None else None
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
     crit = camp.criteria
     varying = [k for k, d in camp.scenario.items() if d.varies]
     summary: dict[str, Any] = {
@@ -255,9 +255,7 @@ def summarize(
                 "simulate_command": None,
             }
             if out is not None:
-                wdir = out / "worst"
-                wdir.mkdir(exist_ok=True)
-                path = wdir / f"{slug(c.label)}_s{r['sample']}.toml"
+                path = out / "worst" / f"{slug(c.label)}_s{r['sample']}.toml"
                 header = f"# campaign {camp.name} ({h}), sample {r['sample']}, controller {c.label}\n"
                 write_text(path, header + _toml(cfg))
                 engine = " --engine python" if camp.engine == "python" else ""
@@ -274,7 +272,9 @@ def summarize(
             summary["figures"] = _plots(camp, rows, varying, out)
         jpath, mpath = out / "summary.json", out / "summary.md"
         summary["files"] += [str(jpath), str(mpath)]
-        write_text(jpath, json.dumps(summary, indent=2, allow_nan=False, default=_json_default) + "\n")
+        # a worst case's gains may hold tau_max = inf (no limit): 'inf', as the provenance records write it
+        strict = finite_or_text(summary)
+        write_text(jpath, json.dumps(strict, indent=2, allow_nan=False, default=_json_default) + "\n")
         write_text(mpath, summary_markdown(summary))
     return summary
 

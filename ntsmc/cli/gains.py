@@ -10,7 +10,7 @@ from typing import Any
 import click
 
 from ntsmc import gains as G
-from ntsmc.cli.options import collect_gains, gain_options, usage_error
+from ntsmc.cli.options import PathArg, collect_gains, gain_options, usage_error
 from ntsmc.fmt import num
 from ntsmc.registry import (
     BOUNDS,
@@ -19,6 +19,7 @@ from ntsmc.registry import (
     GAINS,
     MODEL_NAMES,
     N_JOINTS,
+    N_MAX_PLANT,
     SAMPLING,
     get_model,
 )
@@ -40,17 +41,17 @@ def gains() -> None:
 @click.option(
     "--from",
     "from_file",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=PathArg(dir_okay=False, path_type=Path),
     default=None,
     help="Read gains from a TOML/JSON file (the same keys, or a simulate config's [gains] table) or an "
     ".fmu (its start values, the actuator options and Ts included); flags override it.",
 )
 @click.option(
     "--joints",
-    type=click.IntRange(min=1),
+    type=click.IntRange(min=1, max=N_MAX_PLANT),
     default=None,
-    help=f"Joint count: per-joint values must have 1 or this many entries [default: the model's, {N_JOINTS} for "
-    "the arm].",
+    help=f"Joint count (1..{N_MAX_PLANT}, as the plant models and the n-joint controller FMU): per-joint values "
+    f"must have 1 or this many entries [default: the model's, {N_JOINTS} for the arm].",
 )
 @click.option(
     "--model",

@@ -10,9 +10,11 @@ import click
 import numpy as np
 from rich.table import Table
 
-from ntsmc.atomic import write_text
 from ntsmc.cli.options import (
-    check_output,
+    FORCE_HELP,
+    PathArg,
+    check_output_dir,
+    check_result_outputs,
     collect_gains,
     console,
     gain_options,
@@ -20,6 +22,7 @@ from ntsmc.cli.options import (
     usage_error,
 )
 from ntsmc.metrics import joint_metrics
+from ntsmc.output import write_result_and_record
 from ntsmc.provenance import code_version, column_units, provenance
 from ntsmc.registry import (
     DEFAULT_ENGINE,
@@ -33,7 +36,7 @@ from ntsmc.registry import (
     law_gains,
 )
 from ntsmc.scenarios import SCENARIOS, model_scenario, run
-from ntsmc.simulate import Diverged
+from ntsmc.simulate import Diverged, check_run_size
 
 
 def metrics_table(title: str, metrics: dict[str, dict[str, dict[str, float | None]]]) -> Table:
@@ -53,7 +56,7 @@ def metrics_table(title: str, metrics: dict[str, dict[str, dict[str, float | Non
 @click.option(
     "--out",
     "out_dir",
-    type=click.Path(file_okay=False, path_type=Path),
+    type=PathArg(file_okay=False, path_type=Path),
     default=Path("reports/paper"),
     show_default=True,
     help="Directory for figures, metrics.json, metrics.md and trajectories.",
@@ -70,6 +73,7 @@ def reproduce(out_dir: Path, engine: str) -> None:
     from ntsmc.reproduce import CONTROLLERS
     from ntsmc.reproduce import reproduce as run_reproduce
 
+    check_output_dir(out_dir)
     with progress("reproduction (two 10 s runs at Ts = 1e-4 s)") as prog:
         done: dict[str, float] = {}
 
@@ -116,7 +120,7 @@ def preload_writer(path: Path) -> None:
 )
 @click.option(
     "--config",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=PathArg(dir_okay=False, path_type=Path),
     default=None,
     help="TOML file with [gains] and [scenario] tables; flags override it.",
 )
@@ -132,7 +136,7 @@ def preload_writer(path: Path) -> None:
 @click.option(
     "--out",
     "out_file",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=PathArg(dir_okay=False, path_type=Path),
     default=Path("result.csv"),
     show_default=True,
     help="Result CSV; its metrics go beside it as <name>.metrics.json.",
@@ -144,7 +148,7 @@ def preload_writer(path: Path) -> None:
     show_default=True,
     help="Write every N-th sample (and the last); the metrics use every sample.",
 )
-@click.option("--force", is_flag=True, help="Replace an existing output file that is not a result CSV.")
+@click.option("--force", is_flag=True, hidden=True, help=FORCE_HELP)
 @gain_options(GAINS)
 def simulate(
     law: str,
@@ -162,19 +166,25 @@ def simulate(
     """Run one law on a plant model's scenario and write the result CSV and its metrics."""
     from ntsmc.config import apply_scenario, read_simulate_config, scenario_model
 
-    mpath = out_file.with_suffix(".metrics.json")
-    check_output(out_file, [config], force=force, kinds=(".csv", ".parquet", ".pq"))
-    check_output(mpath, [config], force=force, kinds=(".json",))
+    mpath = check_result_outputs(out_file, [config])
     try:
         gains, scen = read_simulate_config(config) if config is not None else ({}, {})
         cfg_model = scenario_model(scen, f"{config}: [scenario]")
-        model = get_model(model_name or cfg_model or "arm")
+        # '' is a name given, and refused by get_model: not the default
+        model = get_model(model_name if model_name is not None else cfg_model or "arm")
         gains.update(collect_gains(flag_gains, GAINS))
         gains = law_gains(get_law(law), gains, model.n)
         scenario = apply_scenario(model_scenario(model.name, scenario_name), scen)
         flags = {k: v for k, v in (("T", T), ("Ts", Ts)) if v is not None}
         if flags:
             scenario = scenario.with_(**flags)
+        rows = check_run_size(scenario.T, scenario.Ts, model.n) + 1
+        if every > rows:
+            raise click.BadParameter(
+                f"{every} is more than the {rows} samples of this run (T = {scenario.T:g} s at Ts = "
+                f"{scenario.Ts:g} s); must be in 1..{rows}",
+                param_hint="--every",
+            )
         diverged: Diverged | None = None
         # While the loop runs (in C, without the GIL): the provenance's version lookup and `git describe`, and
         # the import of the result writer (pyarrow), each some tens of ms of a short command. Not daemons: an
@@ -196,22 +206,26 @@ def simulate(
         metrics = joint_metrics(res, window_start=min(2.0, float(res.t[-1]) / 2))
     except ValueError as exc:
         raise usage_error(exc) from None
-    res.every(every).save(out_file)  # CSV, or Parquet for a .parquet / .pq name
-    for thread in helpers:
-        thread.join()  # code_version() is then answered from its cache
-    prov = provenance(
-        engine=engine,
-        law=law,
-        gains=res.meta.get("gains", gains) if model.kind != "arm" else gains,
-        scenario=scenario,
-        columns=column_units(res.n),
-        output=str(out_file),
-        every=every,
-    )
-    record: dict[str, object] = {law: metrics, "provenance": prov}
-    if diverged is not None:
-        record["diverged"] = {"t": diverged.t, "message": str(diverged), "rows": len(res.t)}
-    write_text(mpath, json.dumps(record, indent=2) + "\n")
+
+    def record() -> str:
+        for thread in helpers:
+            thread.join()  # code_version() is then answered from its cache
+        prov = provenance(
+            engine=engine,
+            law=law,
+            gains=res.meta.get("gains", gains) if model.kind != "arm" else gains,
+            scenario=scenario,
+            columns=column_units(res.n),
+            output=str(out_file),
+            every=every,
+        )
+        rec: dict[str, object] = {law: metrics, "provenance": prov}
+        if diverged is not None:
+            rec["diverged"] = {"t": diverged.t, "message": str(diverged), "rows": len(res.t)}
+        return json.dumps(rec, indent=2) + "\n"
+
+    # CSV, or Parquet for a .parquet / .pq name, and the metrics beside it: both files change, or neither
+    write_result_and_record(res.every(every), out_file, mpath, record)
     if diverged is not None:
         raise click.ClickException(
             f"{diverged}; wrote the {len(res.t)} rows before it to {out_file} (marked as diverged in {mpath})"
