@@ -1,0 +1,52 @@
+# The documentation site: `./run python -m ntsmc.docs build` regenerates the pages whose numbers come from
+# the registry and the records, then builds this into build/site. Nothing is fetched at build time or by
+# the built pages: no web fonts (font: false), no plugin that downloads, search built in.
+site_name: ntsmc
+site_description: Verified nonsingular terminal sliding-mode controllers (Tran & Kang 2015) as FMI 2.0/3.0 FMUs
+docs_dir: docs
+site_dir: build/site
+strict: true
+use_directory_urls: true
+
+theme:
+  name: material
+  font: false
+  features:
+    - navigation.sections
+    - toc.follow
+    - content.code.copy
+  palette:
+    - scheme: default
+      toggle:
+        icon: material/brightness-7
+        name: Dark mode
+    - scheme: slate
+      toggle:
+        icon: material/brightness-4
+        name: Light mode
+
+plugins:
+  - search
+
+markdown_extensions:
+  - toc:
+      permalink: true
+  - tables
+  - admonition
+  - attr_list
+
+# Strict mode turns each of these into an error: a link to a page or an anchor that does not exist, or a
+# page left out of the navigation.
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+
+nav:
+  - Get started: index.md
+  - FMU reference: fmu-reference.md
+  - Verification: verification.md
+  - Performance: performance.md
+  - Equations: equations.md
+  - Contributing: contributing.md
