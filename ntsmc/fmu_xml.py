@@ -273,7 +273,7 @@ def _fmt(value: object) -> str:
     return repr(float(value))
 
 
-def _elements(v: Var, n: int) -> list[tuple[str, object, str]]:
+def elements(v: Var, n: int) -> list[tuple[str, object, str]]:
     """(name, start, description) of each scalar element of v for n joints."""
 
     def start(*idx: int) -> object:
@@ -359,7 +359,7 @@ def fmi2(n: int) -> str:
     index: dict[str, int] = {}
     vr = 0
     for v in layout(n):
-        for name, start, text in _elements(v, n):
+        for name, start, text in elements(v, n):
             index[name] = vr + 1
             attrs = f'name="{name}" valueReference="{vr}" description={quoteattr(text)} causality="{v.causality}"'
             attrs += f' variability="{v.variability}"'
@@ -458,7 +458,7 @@ def fmi3_arrays() -> str:
         if v.shape == "scalar":
             start = v.start
         else:  # the start values at the default n = 2
-            start = " ".join(_fmt(s) for _, s, _ in _elements(v, 2)) if v.start is not None else None
+            start = " ".join(_fmt(s) for _, s, _ in elements(v, 2)) if v.start is not None else None
         if v.name == "use_external_model":
             start = False
         if start is not None:
