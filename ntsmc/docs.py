@@ -24,6 +24,7 @@ import argparse
 import html
 import json
 import math
+import os
 import re
 import subprocess
 import sys
@@ -441,7 +442,9 @@ def build_site(site_dir: Path = SITE_DIR, config: Path = MKDOCS_YML) -> float:
     """`mkdocs build --strict` of `config` into `site_dir`: the seconds it took; RuntimeError with its log."""
     t0 = time.monotonic()
     cmd = [sys.executable, "-m", "mkdocs", "build", "--strict", "--clean", "-f", str(config)]
-    done = subprocess.run([*cmd, "-d", str(site_dir)], capture_output=True, text=True)
+    # Material's banner about its end of life is not a warning of this site: keep it out of the CI log
+    env = {**os.environ, "NO_MKDOCS_2_WARNING": "1"}
+    done = subprocess.run([*cmd, "-d", str(site_dir)], capture_output=True, text=True, env=env)
     if done.returncode != 0:
         raise RuntimeError(f"mkdocs build --strict failed ({done.returncode}):\n{done.stderr}{done.stdout}")
     return time.monotonic() - t0
