@@ -101,7 +101,9 @@ class Row:
     description: str
 
 
-_EQUATION = re.compile(r"\(\d+\)(?:\s*[-–]\s*\(\d+\))?|Remark \d+")
+# An equation number of the paper, or a range of them: (3), (28)-(30), (47)–(49)
+_NUMBERS = r"\((\d+)\)(?:\s*[-–]\s*\((\d+)\))?"
+_EQUATION = re.compile(f"{_NUMBERS}|Remark \\d+")
 
 
 def _range_text(v: Var, p: Param | None) -> str:
@@ -131,7 +133,8 @@ def reference_rows(n: int = N_JOINTS) -> list[Row]:
         parts = elements(v, n)
         p = GAINS.get(v.name) or ARM_PARAMS.get(v.name)
         starts = tuple(p.default if p is not None else s for _, s, _ in parts)
-        equation = p.equation if p is not None else ", ".join(dict.fromkeys(_EQUATION.findall(v.description)))
+        cites = dict.fromkeys(m.group(0) for m in _EQUATION.finditer(v.description))
+        equation = p.equation if p is not None else ", ".join(cites)
         description = f"{p.symbol}: {p.description}" if p is not None else v.description
         rows.append(
             Row(
@@ -165,7 +168,7 @@ def equation_sections(equations_md: Path = DOCS_DIR / "equations.md") -> list[tu
             continue
         title = line.lstrip("#").strip()
         slug = slugify(title, "-")
-        for m in re.finditer(r"\((\d+)\)(?:\s*[-–]\s*\((\d+)\))?", title):
+        for m in re.finditer(_NUMBERS, title):
             out.append(((int(m.group(1)), int(m.group(2) or m.group(1))), slug))
     return out
 
@@ -178,7 +181,7 @@ def _linked(equation: str, sections: Sequence[tuple[tuple[int, int], str]]) -> s
         slug = next((s for (lo, hi), s in sections if lo <= first <= hi), None)
         return f"[{m.group(0)}](equations.md#{slug})" if slug else m.group(0)
 
-    return re.sub(r"\((\d+)\)(?:\s*[-–]\s*\((\d+)\))?", link, equation)
+    return re.sub(_NUMBERS, link, equation)
 
 
 def _start_text(row: Row) -> str:

@@ -24,8 +24,6 @@ from ntsmc.registry import ARM_PARAMS, GAINS
 ROOT = Path(__file__).resolve().parents[1]
 CONTROLLER = ROOT / "fmu_src" / "Controller"
 
-pytest.importorskip("mkdocs", reason="the docs build needs the test extra's mkdocs-material")
-
 
 # ------------------------------------------------------------------------------------ (a) number drift
 def test_every_generated_page_is_its_records_bytes() -> None:
@@ -256,6 +254,7 @@ def test_the_fmu_reference_lists_every_variable_of_the_model_description(descrip
         assert name in rows, f"{name} of {description} is missing from docs/fmu-reference.md"
         row = rows[name]
         typed = var if description == "FMI3.xml" else var[0]
+        assert row["type"] == {"Real": "Float64", "Integer": "Int32"}.get(typed.tag, typed.tag), name
         assert row["causality"] == var.get("causality"), name
         assert row["variability"] == var.get("variability"), name
         assert row["valueReference"] == var.get("valueReference"), name
