@@ -154,22 +154,26 @@ def reference_rows(n: int = N_JOINTS) -> list[Row]:
     return rows
 
 
+def slug(title: str) -> str:
+    """The anchor mkdocs gives a heading of this title (Python-Markdown's toc slugify, mkdocs' default)."""
+    from markdown.extensions.toc import slugify  # mkdocs' Markdown: only the docs build needs it
+
+    return slugify(title, "-")
+
+
 def equation_sections(equations_md: Path = DOCS_DIR / "equations.md") -> list[tuple[tuple[int, int], str]]:
     """((first, last) equation number, anchor) of each heading of docs/equations.md that names equations.
 
     "## ST-NTSMC (28)–(30), sign convention" covers 28 to 30. The anchor is mkdocs' own slug of the heading
-    (Python-Markdown's toc slugify), so a link made from it is the one the built page has.
+    (slug), so a link made from it is the one the built page has.
     """
-    from markdown.extensions.toc import slugify  # mkdocs' Markdown: only the docs build needs it
-
     out: list[tuple[tuple[int, int], str]] = []
     for line in equations_md.read_text(encoding="utf-8").splitlines():
         if not line.startswith("#"):
             continue
         title = line.lstrip("#").strip()
-        slug = slugify(title, "-")
         for m in re.finditer(_NUMBERS, title):
-            out.append(((int(m.group(1)), int(m.group(2) or m.group(1))), slug))
+            out.append(((int(m.group(1)), int(m.group(2) or m.group(1))), slug(title)))
     return out
 
 
@@ -178,8 +182,8 @@ def _linked(equation: str, sections: Sequence[tuple[tuple[int, int], str]]) -> s
 
     def link(m: re.Match[str]) -> str:
         first = int(m.group(1))
-        slug = next((s for (lo, hi), s in sections if lo <= first <= hi), None)
-        return f"[{m.group(0)}](equations.md#{slug})" if slug else m.group(0)
+        anchor = next((s for (lo, hi), s in sections if lo <= first <= hi), None)
+        return f"[{m.group(0)}](equations.md#{anchor})" if anchor else m.group(0)
 
     return re.sub(_NUMBERS, link, equation)
 
@@ -298,12 +302,8 @@ def _is_scalar(v: object) -> bool:
 
 
 def _is_row(v: object) -> bool:
-    """A dict of scalars (or lists of scalars): one row of a pivot table."""
-    return isinstance(v, Mapping) and bool(v) and all(_is_scalar(x) or _is_scalars(x) for x in v.values())
-
-
-def _is_scalars(v: object) -> bool:
-    return isinstance(v, list) and all(_is_scalar(x) for x in v)
+    """A dict of scalars (or lists of them, one per joint): one row of a pivot table."""
+    return isinstance(v, Mapping) and bool(v) and all(_is_scalar(x) or _is_numbers(x) for x in v.values())
 
 
 def _is_load(key: str) -> bool:
@@ -394,16 +394,11 @@ def performance_page(results: Mapping[str, Mapping[str, Any]], source: str) -> s
         "in one run on a shared 2-core machine, and the load average the script saw. The wall time moves with "
         "the machine's load; the CPU time and, where recorded, the instruction counts do not, and are the "
         "figures to compare across runs. Raw per-run lists stay in the records.\n\n",
-        "Records: " + ", ".join(f"[{name}](#{_slug(name)})" for name in results) + ".\n",
+        "Records: " + ", ".join(f"[{name}](#{slug(name)})" for name in results) + ".\n",
     ]
     for name, record in results.items():
         out.append(_benchmark_section(name, record))
     return "".join(out)
-
-
-def _slug(name: str) -> str:
-    """The anchor mkdocs gives a heading of this (plain, lower-case) name."""
-    return re.sub(r"[^\w-]+", "-", name.lower()).strip("-")
 
 
 # ----------------------------------------------------------------------------------------------- the build
