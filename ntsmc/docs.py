@@ -12,7 +12,8 @@ Three pages of docs/ are generated, never edited by hand, so that no figure on t
 
 The other pages (index, equations, contributing) are plain Markdown. The generated pages are committed,
 so they render on GitHub too, and tests/test_docs.py fails when a record changes and its page was not
-regenerated.
+regenerated. This is a tool of the checkout: it reads docs/, mkdocs.yml and the records beside the
+package, and needs the test extra's mkdocs-material.
 
     python -m ntsmc.docs build [--records DIR] [--benchmarks DIR] [--site DIR]   # pages, then mkdocs
     python -m ntsmc.docs build --check   # CI: write no page, fail if one is not what the records give
