@@ -12,6 +12,7 @@ import json
 import re
 import shutil
 import xml.etree.ElementTree as ET
+import zipfile
 from html.parser import HTMLParser
 from pathlib import Path
 from urllib.parse import unquote, urlsplit
@@ -241,19 +242,34 @@ def _same_start(page: str, xml: str) -> bool:
     return float(page.replace("∞", "inf").replace("−", "-")) == float(xml.replace("INF", "inf"))
 
 
-@pytest.mark.parametrize("description", ["FMI2.xml", "FMI3.xml"])
-def test_the_fmu_reference_lists_every_variable_of_the_model_description(description: str) -> None:
-    rows = _reference_rows()
-    root = ET.parse(CONTROLLER / description).getroot()
-    seen = set()
+def _model_variables(source: str, fmu_paths: dict[tuple[str, int], Path]) -> tuple[int, ET.Element]:
+    """(FMI version, ModelVariables) of the built controller FMU's modelDescription.xml or of its source."""
+    if source.startswith("built"):
+        fmi = int(source[-1])
+        with zipfile.ZipFile(fmu_paths["controller", fmi]) as z:
+            root = ET.fromstring(z.read("modelDescription.xml"))
+    else:
+        fmi, root = int(source[3]), ET.parse(CONTROLLER / source).getroot()
     variables = root.find("ModelVariables")
-    assert variables is not None
+    assert variables is not None, source
+    return fmi, variables
+
+
+@pytest.mark.parametrize("source", ["FMI2.xml", "FMI3.xml", "built FMI 2", "built FMI 3"])
+def test_the_fmu_reference_lists_every_variable_of_the_model_description(
+    source: str, fmu_paths: dict[tuple[str, int], Path]
+) -> None:
+    """Every variable of the controller's modelDescription.xml (fmu_src/Controller/ and the built .fmu), and
+    no other, with its causality, variability, value reference, type, unit and start value."""
+    rows = _reference_rows()
+    fmi, variables = _model_variables(source, fmu_paths)
+    seen = set()
     for var in variables:
         name = var.get("name", "")
         seen.add(name)
-        assert name in rows, f"{name} of {description} is missing from docs/fmu-reference.md"
+        assert name in rows, f"{name} of {source} is missing from docs/fmu-reference.md"
         row = rows[name]
-        typed = var if description == "FMI3.xml" else var[0]
+        typed = var if fmi == 3 else var[0]
         assert row["type"] == {"Real": "Float64", "Integer": "Int32"}.get(typed.tag, typed.tag), name
         assert row["causality"] == var.get("causality"), name
         assert row["variability"] == var.get("variability"), name
