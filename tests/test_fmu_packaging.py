@@ -228,3 +228,36 @@ def test_cli_fmu_info_on_a_non_fmu_is_a_clean_error(tmp_path: Path) -> None:
     bad.write_text("not a zip")
     res = CliRunner().invoke(main, ["fmu", "info", str(bad)])
     assert res.exit_code != 0 and "cannot read" in res.output
+
+
+def test_cli_fmu_info_piped_puts_each_variable_on_one_line_with_its_whole_description(fmu_paths: dict) -> None:
+    """CliRunner's output is not a terminal, like a pipe: no wrapping at rich's fallback of 80 columns."""
+    from ntsmc.fmu import info
+
+    inf = info(fmu_paths["controller", 2])
+    res = CliRunner().invoke(main, ["fmu", "info", str(fmu_paths["controller", 2])], env={"COLUMNS": None})
+    assert res.exit_code == 0, res.output
+    lines = res.output.splitlines()
+    for v in inf.variables:
+        row = [line for line in lines if f"│ {v.name} " in line]
+        assert len(row) == 1, (v.name, row)
+        assert v.description is None or v.description in row[0], v.name
+    # the model, its description, experiment, capabilities, log categories and the count; the table's top
+    # border, head and rule; its rows; its bottom border
+    assert len(lines) == 6 + 3 + len(inf.variables) + 1
+
+
+def test_cli_fmu_info_json_has_every_variable_of_the_model_description(fmu_paths: dict) -> None:
+    import json
+
+    from ntsmc.fmu import info
+
+    for key in (("controller", 2), ("controller", 3), ("plant", 3)):
+        res = CliRunner().invoke(main, ["fmu", "info", "--json", str(fmu_paths[key])])
+        assert res.exit_code == 0, res.output
+        record = json.loads(res.output)
+        inf = info(fmu_paths[key])
+        assert record["fmi_version"] == inf.fmi_version and record["model_identifier"] == inf.model_identifier
+        assert [(v["name"], v["value_reference"], v["start"]) for v in record["variables"]] == [
+            (v.name, v.value_reference, v.start) for v in inf.variables
+        ]

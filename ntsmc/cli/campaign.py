@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import click
-from rich.console import Console
 from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
@@ -28,6 +27,7 @@ from rich.table import Table
 from ntsmc.cli.options import (
     FORCE_HELP,
     Output,
+    OutputConsole,
     PathArg,
     check_output_dir,
     check_outputs,
@@ -37,7 +37,7 @@ from ntsmc.cli.options import (
 from ntsmc.fmt import num
 from ntsmc.provenance import code_version, column_units
 
-console = Console(stderr=True)
+console = OutputConsole(stderr=True)
 LARGE_CAMPAIGN_RUNS = 20_000  # above this, a campaign asks (or needs --yes) before it starts
 REFRESH_S = 0.1  # s between progress-bar redraws: smooth to the eye, negligible next to 0.1 s runs
 

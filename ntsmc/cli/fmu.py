@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
+import json
 from pathlib import Path
 
 import click
 import numpy as np
-from rich.console import Console
 from rich.table import Table
 
 from ntsmc.cli.options import (
     Output,
+    OutputConsole,
     PathArg,
     check_output,
     check_output_dir,
@@ -24,8 +26,8 @@ from ntsmc.registry import GAINS, LAW_NAMES, law_gains, param
 from ntsmc.scenarios import SCENARIOS
 from ntsmc.simulate import check_run_size
 
-console = Console()
-err_console = Console(stderr=True)
+console = OutputConsole()
+err_console = OutputConsole(stderr=True)
 
 
 @click.group("fmu")
@@ -84,8 +86,11 @@ def _fmt(v: object) -> str:
 
 @fmu.command("info")
 @click.argument("file", type=PathArg(exists=True, path_type=Path))
-def info_cmd(file: Path) -> None:
-    """List the model, capabilities and variables (start values, units) of an FMU FILE."""
+@click.option("--json", "as_json", is_flag=True, help="Print the same facts as one JSON object, for programs.")
+def info_cmd(file: Path, as_json: bool) -> None:
+    """List the model, capabilities and variables (start values, units) of an FMU FILE.
+
+    Piped or redirected, lines are not wrapped (one line per variable)."""
     from ntsmc.fmu import info
 
     try:
@@ -94,6 +99,11 @@ def info_cmd(file: Path) -> None:
         raise click.UsageError(
             f"cannot read {file} as an FMU: {str(exc).splitlines()[0] if str(exc) else exc!r}"
         ) from None
+    if as_json:
+        record = dataclasses.asdict(inf)
+        record["path"] = str(inf.path)
+        click.echo(json.dumps(record, indent=1))
+        return
     console.print(
         f"[bold]{inf.model_name}[/bold]  FMI {inf.fmi_version}  (model identifier {inf.model_identifier}, "
         f"version {_fmt(inf.version)})"
@@ -107,7 +117,8 @@ def info_cmd(file: Path) -> None:
     )
     console.print("capabilities: " + ", ".join(f"{k}={v}" for k, v in inf.capabilities.items()))
     console.print("log categories: " + ", ".join(n for n, _ in inf.log_categories))
-    table = Table(title=f"{len(inf.variables)} variables", show_lines=False)
+    console.print(f"{len(inf.variables)} variables:")
+    table = Table(show_lines=False)
     for col in ("vr", "name", "type", "causality", "variability", "start", "unit", "description"):
         table.add_column(col, overflow="fold", justify="right" if col == "vr" else "left")
     for v in inf.variables:

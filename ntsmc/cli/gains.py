@@ -10,7 +10,7 @@ from typing import Any
 import click
 
 from ntsmc import gains as G
-from ntsmc.cli.options import PathArg, collect_gains, gain_options, usage_error
+from ntsmc.cli.options import OutputConsole, PathArg, collect_gains, gain_options, usage_error
 from ntsmc.fmt import num
 from ntsmc.registry import (
     BOUNDS,
@@ -119,10 +119,9 @@ def check(
 
 
 def _print_check(result: dict[str, Any]) -> None:
-    from rich.console import Console
     from rich.table import Table
 
-    console = Console()
+    console = OutputConsole()
     table = Table(title="ntsmc gains check")
     for col in ("condition", "equations", "statement", "margin", "result"):
         table.add_column(col, overflow="fold")
@@ -176,9 +175,7 @@ def design(
     if as_json:
         click.echo(json.dumps(result, indent=2, ensure_ascii=False))
     else:
-        from rich.console import Console
-
-        console = Console()
+        console = OutputConsole()
         for item in result["items"]:
             mark = "[green]verified[/]" if item["verified"] else "[red]NOT verified[/]"
             console.print(f"{item['what']}: {item['value']}  — {item['note']}  {mark}")

@@ -19,12 +19,31 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import click
-from rich.console import Console
+from rich.console import Console, ConsoleDimensions
 
 from ntsmc.registry import GAINS, Param
 
 F = TypeVar("F", bound=Callable[..., Any])
-console = Console(stderr=True)
+
+# Lines and tables sent to a pipe or a file are not wrapped: a reader greps them or a program parses them, and
+# rich's fallback of 80 columns would cut a table's descriptions to a few characters.
+UNWRAPPED_WIDTH = 10_000
+
+
+class OutputConsole(Console):
+    """A rich Console that wraps at the terminal's width, and not at all when its output is not a terminal."""
+
+    @property
+    def size(self) -> ConsoleDimensions:
+        size = super().size
+        return size if self.is_terminal else ConsoleDimensions(UNWRAPPED_WIDTH, size.height)
+
+    @size.setter
+    def size(self, new_size: tuple[int, int]) -> None:
+        Console.size.fset(self, new_size)  # type: ignore[attr-defined]
+
+
+console = OutputConsole(stderr=True)
 
 
 def flag(key: str) -> str:

@@ -7,11 +7,10 @@ from pathlib import Path
 from typing import Any
 
 import click
-from rich.console import Console
 
-from ntsmc.cli.options import PathArg, check_output_dir
+from ntsmc.cli.options import OutputConsole, PathArg, check_output_dir
 
-console = Console(stderr=True)
+console = OutputConsole(stderr=True)
 
 
 @click.command()

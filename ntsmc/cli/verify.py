@@ -11,7 +11,7 @@ from typing import Any
 import click
 
 from ntsmc.atomic import write_text
-from ntsmc.cli.options import PathArg, check_output
+from ntsmc.cli.options import OutputConsole, PathArg, check_output
 
 VERDICT_STYLE = {"holds": "green", "corrected": "yellow", "fails": "red"}
 
@@ -41,7 +41,6 @@ def verify(json_path: Path | None, only: tuple[str, ...], workers: int | None) -
     (conformance, an internal consistency check, a check that could not run); 2 on
     bad arguments.
     """
-    from rich.console import Console
 
     from verification.runner import CHECK_IDS, run
 
@@ -52,7 +51,7 @@ def verify(json_path: Path | None, only: tuple[str, ...], workers: int | None) -
         )
     if json_path is not None:
         check_output(json_path, option="--json", kinds=(".json",))  # before the work, not after
-    console = Console(stderr=True)
+    console = OutputConsole(stderr=True)
     ids = list(only) or list(CHECK_IDS)
     done: list[dict[str, Any]] = []
     t0 = time.monotonic()
@@ -86,7 +85,6 @@ def verify(json_path: Path | None, only: tuple[str, ...], workers: int | None) -
 
 
 def _print_records(records: list[dict[str, Any]], json_path: Path | None, wall: float) -> None:
-    from rich.console import Console
     from rich.table import Table
 
     from verification.summary import headline
@@ -106,7 +104,7 @@ def _print_records(records: list[dict[str, Any]], json_path: Path | None, wall: 
             headline(r),
             f"{r['evidence'].get('seconds', 0):.1f}",
         )
-    console = Console()
+    console = OutputConsole()
     console.print(table)
     counts = {v: sum(r["verdict"] == v for r in records) for v in VERDICT_STYLE}
     total = sum(r["evidence"].get("seconds", 0) for r in records)
