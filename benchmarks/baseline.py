@@ -47,12 +47,13 @@ def resolve(rev: str) -> str:
 
 
 def core_sources(rev: str, dest: Path) -> Path:
-    """Write the C core of `rev` (ntsmc_core.c/.h, and ntsmc_actuator.c/.h where `rev` has them) into dest."""
+    """Write the C core of `rev` (ntsmc_core.c/.h, and ntsmc_actuator.c/.h and ntsmc_linalg.h where `rev` has
+    them) into dest."""
     dest.mkdir(parents=True, exist_ok=True)
-    for name in ("ntsmc_core.c", "ntsmc_core.h", "ntsmc_actuator.c", "ntsmc_actuator.h"):
+    for name in ("ntsmc_core.c", "ntsmc_core.h", "ntsmc_actuator.c", "ntsmc_actuator.h", "ntsmc_linalg.h"):
         proc = subprocess.run(["git", "show", f"{rev}:fmu_src/core/{name}"], cwd=ROOT, capture_output=True)
-        if proc.returncode != 0 and name.startswith("ntsmc_actuator"):
-            continue  # a revision before the actuator sources
+        if proc.returncode != 0 and name.startswith(("ntsmc_actuator", "ntsmc_linalg")):
+            continue  # a revision before the actuator sources or the shared linear algebra
         proc.check_returncode()
         (dest / name).write_bytes(proc.stdout)
     return dest

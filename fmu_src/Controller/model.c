@@ -36,6 +36,7 @@
 
 #include "model.h"
 #include "ntsmc_core.h"
+#include "ntsmc_linalg.h"
 
 /* Every variable of the layout, in value-reference order: S a scalar (name, type,
  * kind, field), V a per-joint vector (name, kind, array field: elements [1]..[n]),
@@ -537,7 +538,8 @@ Status calculateValues(ModelInstance *comp)
 
 /* x = (q, qdot) advanced over h by the nominal model with tau held: one classic RK4 step of the
  * built-in arm (48) without (49), or, with use_external_model, the exact step under the constant
- * acceleration M0^-1 (tau - h0) of the inputs M0, h0. Returns 0, or -1 if M0 is singular. */
+ * acceleration M0^-1 (tau - h0) of the inputs M0, h0, solved as the law solves M0^-1 h0 (one rule
+ * for M0 in both, ntsmc_linalg.h). Returns 0, or -1 (logged, x untouched) if M0 is refused. */
 static int nominalStep(ModelInstance *comp, double t, double h, const double tau[NTSMC_NMAX],
                        double x[2 * NTSMC_NMAX])
 {
@@ -551,34 +553,19 @@ static int nominalStep(ModelInstance *comp, double t, double h, const double tau
         return 0;
     }
     {
-        /* Gaussian elimination with partial pivoting of M0 a = tau - h0 */
         const int n = M(n);
-        double A[NTSMC_NMAX][NTSMC_NMAX + 1], a[NTSMC_NMAX];
-        int r, c, k;
-        for (r = 0; r < n; r++) {
-            for (c = 0; c < n; c++) A[r][c] = M(M0)[r * NTSMC_NMAX + c];
-            A[r][n] = tau[r] - M(h0)[r];
+        double M0[NTSMC_NMAX * NTSMC_NMAX], rhs[NTSMC_NMAX], a[NTSMC_NMAX];
+        int c, bi = 0, bj = 0, why;
+        for (i = 0; i < n; i++) {
+            for (c = 0; c < n; c++) M0[i * n + c] = M(M0)[i * NTSMC_NMAX + c];
+            rhs[i] = tau[i] - M(h0)[i];
         }
-        for (k = 0; k < n; k++) {
-            int p = k;
-            for (r = k + 1; r < n; r++)
-                if (fabs(A[r][k]) > fabs(A[p][k])) p = r;
-            if (A[p][k] == 0.0) return -1;
-            if (p != k)
-                for (c = 0; c <= n; c++) {
-                    const double tmp = A[k][c];
-                    A[k][c] = A[p][c];
-                    A[p][c] = tmp;
-                }
-            for (r = k + 1; r < n; r++) {
-                const double m = A[r][k] / A[k][k];
-                for (c = k; c <= n; c++) A[r][c] -= m * A[k][c];
-            }
-        }
-        for (k = n - 1; k >= 0; k--) {
-            double v = A[k][n];
-            for (c = k + 1; c < n; c++) v -= A[k][c] * a[c];
-            a[k] = v / A[k][k];
+        why = ntsmc_la_nominal_solve(n, M0, rhs, a, &bi, &bj);
+        if (why != NTSMC_LA_OK) {
+            char msg[320];
+            ntsmc_la_message(n, M0, why, bi, bj, "the nominal inertia", "M0", msg, sizeof msg);
+            logError(comp, "doStep: at t = %.17g s %s: q, qdot cannot be predicted", t, msg);
+            return -1;
         }
         for (i = 0; i < n; i++) {
             x[i] += h * x[n + i] + 0.5 * h * h * a[i];
@@ -638,10 +625,7 @@ static Status predict(ModelInstance *comp, double t, double h, DelayState *next)
     } else {
         measurement(comp, x, x + n);
     }
-    if (nominalStep(comp, t, h, d->tauHeld, x) != 0) {
-        logError(comp, "doStep: at t = %.17g s the nominal inertia M0 is singular: q, qdot cannot be predicted", t);
-        return Error;
-    }
+    if (nominalStep(comp, t, h, d->tauHeld, x) != 0) return Error; /* logged there, with the reason */
     memcpy(next->xPred, x, sizeof x);
     memcpy(next->tauPred, d->tauHeld, sizeof d->tauHeld);
     next->hPred = h;

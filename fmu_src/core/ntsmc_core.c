@@ -12,6 +12,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "ntsmc_linalg.h"
+
 /* Built into the shared library with -fvisibility=hidden, only the API is
  * exported; inside an FMU nothing of the core is. */
 #if defined(NTSMC_SHARED_BUILD) && defined(__GNUC__)
@@ -22,6 +24,9 @@
 
 #define N NTSMC_N /* the arm's joints */
 #define NMAX NTSMC_NMAX
+#if NTSMC_NMAX > NTSMC_LA_NMAX
+#error "ntsmc_linalg.h solves at most NTSMC_LA_NMAX joints"
+#endif
 
 /* The helpers of the hot paths (the closed loop, RK4, the arm) are inlined into
  * them whatever the optimisation level decides: they are called several times
@@ -428,17 +433,6 @@ NTSMC_EXPORT void ntsmc_arm_terms(const ntsmc_arm_params *a, const double q[N], 
     arm_terms_trig(&k, &tr, qdot, M, C, G);
 }
 
-/* x = M^{-1} b for a 2x2 row-major M by its explicit inverse (Cramer's rule);
- * -1 if det M is zero or not finite. */
-HOT int solve2(const double M[N * N], const double b[N], double x[N])
-{
-    const double det = M[0] * M[3] - M[1] * M[2];
-    if (det == 0.0 || !isfinite(det)) return -1;
-    x[0] = (M[3] * b[0] - M[1] * b[1]) / det;
-    x[1] = (M[0] * b[1] - M[2] * b[0]) / det;
-    return 0;
-}
-
 /* tau_d(t) of (49) as e scales it: amplitude [sin(w t), cos(2 w t)]. */
 HOT void disturbance_at(const ntsmc_terms49 *e, double t, double d[N])
 {
@@ -465,7 +459,7 @@ HOT void arm_accel_trig(const arm_const *k, const ntsmc_terms49 *e, const arm_tr
         rhs[1] = rhs[1] + d[1];
     }
     /* M of (48) is positive definite for m, l > 0: det = l1^2 l2^2 m2 (m1 + m2 sin^2 q2). */
-    if (solve2(M, rhs, qddot) != 0) {
+    if (ntsmc_la_solve2(M, rhs, qddot) != 0) {
         qddot[0] = (double)NAN;
         qddot[1] = (double)NAN;
     }
@@ -581,83 +575,12 @@ NTSMC_EXPORT void ntsmc_arm_rk4_memo(const ntsmc_arm_params *a, const ntsmc_term
 
 /* ---- control laws ----------------------------------------------------- */
 
-static int singular(const double M0[N * N])
-{
-    const double det = M0[0] * M0[3] - M0[1] * M0[2];
-    const double scale = fabs(M0[0] * M0[3]) + fabs(M0[1] * M0[2]);
-    return !isfinite(det) || !(fabs(det) > 1e-14 * scale);
-}
-
-/* Relative tolerances of the n x n nominal solve: an entry pair M_ij, M_ji differing by
- * more than SYM_TOL max|M| is not symmetric; a Cholesky pivot at or below PIVOT_TOL M_jj
- * (the same 1e-14 as the 2 x 2 determinant test) is a singular or indefinite M0. */
-#define SYM_TOL 1e-12
-#define PIVOT_TOL 1e-14
-
-/* The Cholesky factor L (lower, row-major n x n) of M0 = L L^T, from M0's lower
- * triangle; 0, or why not: 1 a non-finite entry, 2 not symmetric (i, j the entry),
- * 3 not positive definite (i = j the pivot). */
-static int cholesky(int n, const double M0[], double L[], int *bi, int *bj)
-{
-    double scale = 0.0;
-    int i, j, k;
-    for (i = 0; i < n * n; i++) {
-        if (!isfinite(M0[i])) {
-            *bi = i / n;
-            *bj = i % n;
-            return 1;
-        }
-        if (fabs(M0[i]) > scale) scale = fabs(M0[i]);
-    }
-    for (i = 0; i < n; i++)
-        for (j = 0; j < i; j++)
-            if (fabs(M0[i * n + j] - M0[j * n + i]) > SYM_TOL * scale) {
-                *bi = i;
-                *bj = j;
-                return 2;
-            }
-    for (j = 0; j < n; j++) {
-        double d = M0[j * n + j];
-        for (k = 0; k < j; k++) d = d - L[j * n + k] * L[j * n + k];
-        if (!(d > PIVOT_TOL * fabs(M0[j * n + j])) || !(d > 0.0)) {
-            *bi = *bj = j;
-            return 3;
-        }
-        L[j * n + j] = sqrt(d);
-        for (i = j + 1; i < n; i++) {
-            double v = M0[i * n + j];
-            for (k = 0; k < j; k++) v = v - L[i * n + k] * L[j * n + k];
-            L[i * n + j] = v / L[j * n + j];
-        }
-    }
-    return 0;
-}
-
-/* x = M0^{-1} b from the Cholesky factor L: L y = b, then L^T x = y. */
-static void cholesky_solve(int n, const double L[], const double b[], double x[])
-{
-    int i, k;
-    for (i = 0; i < n; i++) {
-        double v = b[i];
-        for (k = 0; k < i; k++) v = v - L[i * n + k] * x[k];
-        x[i] = v / L[i * n + i];
-    }
-    for (i = n - 1; i >= 0; i--) {
-        double v = x[i];
-        for (k = i + 1; k < n; k++) v = v - L[k * n + i] * x[k];
-        x[i] = v / L[i * n + i];
-    }
-}
-
-/* f = M0^{-1} h0 as ntsmc_control computes it; 0, or -1 if M0 is refused. */
+/* f = M0^{-1} h0 as ntsmc_control computes it (ntsmc_la_nominal_solve: the rule of
+ * ntsmc_linalg.h at every n, n = 2 by the explicit 2 x 2 inverse); 0, or -1 if M0 is refused. */
 HOT int nominal_solve(int n, const double M0[], const double h0[], double f[])
 {
-    double L[NMAX * NMAX];
     int bi, bj;
-    if (n == N) return (singular(M0) || solve2(M0, h0, f) != 0) ? -1 : 0; /* the arm's 2 x 2 path */
-    if (cholesky(n, M0, L, &bi, &bj) != 0) return -1;
-    cholesky_solve(n, L, h0, f);
-    return 0;
+    return ntsmc_la_nominal_solve(n, M0, h0, f, &bi, &bj) == NTSMC_LA_OK ? 0 : -1;
 }
 
 NTSMC_EXPORT int ntsmc_nominal_check(int n, const double M0[], char *msg, size_t len)
@@ -670,28 +593,9 @@ NTSMC_EXPORT int ntsmc_nominal_check(int n, const double M0[], char *msg, size_t
             snprintf(msg, len, "n = %d is invalid: the joint count n must be an integer in 1..%d", n, NMAX);
         return -1;
     }
-    if (n == N) {
-        if (!singular(M0)) return 0;
-        if (msg != NULL && len > 0)
-            snprintf(msg, len, "the nominal inertia M0 = [%g %g; %g %g] is singular (det = %g): "
-                     "M0 must be invertible (b = M0^-1, Assumption 1)", M0[0], M0[1], M0[2], M0[3],
-                     M0[0] * M0[3] - M0[1] * M0[2]);
-        return -1;
-    }
-    why = cholesky(n, M0, L, &bi, &bj);
-    if (why == 0) return 0;
-    if (msg != NULL && len > 0) {
-        if (why == 1)
-            snprintf(msg, len, "the nominal inertia M0[%d,%d] = %g is not finite", bi + 1, bj + 1, M0[bi * n + bj]);
-        else if (why == 2)
-            snprintf(msg, len, "the nominal inertia M0 (%d x %d) is not symmetric: M0[%d,%d] = %.17g but "
-                     "M0[%d,%d] = %.17g; M0 must be symmetric positive definite", n, n, bi + 1, bj + 1,
-                     M0[bi * n + bj], bj + 1, bi + 1, M0[bj * n + bi]);
-        else
-            snprintf(msg, len, "the nominal inertia M0 (%d x %d) is singular or not positive definite "
-                     "(Cholesky pivot %d <= %g M0[%d,%d]); M0 must be symmetric positive definite", n, n, bi + 1,
-                     PIVOT_TOL, bi + 1, bi + 1);
-    }
+    why = ntsmc_la_cholesky(n, M0, L, &bi, &bj);
+    if (why == NTSMC_LA_OK) return 0;
+    ntsmc_la_message(n, M0, why, bi, bj, "the nominal inertia", "M0", msg, len);
     return -1;
 }
 
@@ -703,28 +607,6 @@ HOT void matvec(int n, const double M[], const double x[], double y[])
         double v = M[i * n] * x[0];
         for (j = 1; j < n; j++) v = v + M[i * n + j] * x[j];
         y[i] = v;
-    }
-}
-
-/* M0^{-1} (n x n, row-major) for the conditioned integrator: n = 2 by the adjugate,
- * other n column by column from the Cholesky factor (M0 was accepted by nominal_solve). */
-static void nominal_inverse(int n, const double M0[], double Minv[])
-{
-    if (n == N) {
-        const double det = M0[0] * M0[3] - M0[1] * M0[2];
-        Minv[0] = M0[3] / det;
-        Minv[1] = -M0[1] / det;
-        Minv[2] = -M0[2] / det;
-        Minv[3] = M0[0] / det;
-    } else {
-        double L[NMAX * NMAX], col[NMAX], x[NMAX];
-        int bi, bj, i, j;
-        (void)cholesky(n, M0, L, &bi, &bj);
-        for (j = 0; j < n; j++) {
-            for (i = 0; i < n; i++) col[i] = i == j ? 1.0 : 0.0;
-            cholesky_solve(n, L, col, x);
-            for (i = 0; i < n; i++) Minv[i * n + j] = x[i];
-        }
     }
 }
 
@@ -749,7 +631,7 @@ HOT void act_next(const ntsmc_law_params *p, ntsmc_law law, int n, int implicit,
     if (cond) {
         double Minv[NMAX * NMAX];
         const double zero[NMAX] = {0.0};
-        nominal_inverse(n, M0, Minv);
+        ntsmc_la_nominal_inverse(n, M0, Minv); /* M0 was accepted by nominal_solve */
         ntsmc_act_shortfall(n, Minv, u, uc, dw);
         ntsmc_act_z_box(n, Minv, p->tau_max, Z);
         ntsmc_act_conditioned(n, step, dw, Z, zn);

@@ -91,8 +91,9 @@ void ntsmc_arm_terms(const ntsmc_arm_params *a, const double q[NTSMC_N], const d
  * M0 (n x n, row-major), h0 = C0 + G0: f = -M0^{-1} h0, b = M0^{-1}. z is the ST
  * integral state (ignored by other laws). Writes u (torque), s (the law's own
  * surface: (3) for (20)/(28), Yu's s for (52)); every vector has n entries.
- * M0^{-1} h0: n = 2 by the explicit 2 x 2 inverse (M0 need not be symmetric);
- * other n by the Cholesky factorisation, so M0 must be symmetric positive definite.
+ * M0 must be symmetric positive definite at every n, by the one rule of ntsmc_linalg.h
+ * (symmetric within a tolerance, Cholesky pivots above one); M0^{-1} h0 is then the
+ * explicit 2 x 2 inverse for n = 2 and the Cholesky solve for any other n.
  * Returns 0, or -1 if M0 is refused (u is then zero, s is written): see
  * ntsmc_nominal_check for the reason. */
 int ntsmc_control(const ntsmc_law_params *p, double t,
@@ -102,7 +103,8 @@ int ntsmc_control(const ntsmc_law_params *p, double t,
                   const double z[], double u[], double s[]);
 
 /* Whether ntsmc_control accepts the nominal inertia M0 (n x n, row-major): 0, or -1
- * with the reason in msg (singular / not symmetric / not positive definite). */
+ * with the reason in msg (not finite / not symmetric / singular or not positive definite),
+ * the same rule and message at every n. */
 int ntsmc_nominal_check(int n, const double M0[], char *msg, size_t len);
 
 /* One controller sample with the actuator options (docs/equations.md, "Actuator
@@ -151,7 +153,7 @@ void ntsmc_arm_rk4_memo(const ntsmc_arm_params *a, const ntsmc_terms49 *e, doubl
 /* Whole sampled-data closed loop (docs/equations.md, "Sampled-data loop"): n_steps
  * controller steps; every output array has (n_steps + 1) rows of NTSMC_N columns
  * (t: n_steps + 1 values). Row k holds the state at t_k and the u, s, z computed there
- * (row n_steps: computed but not applied). Returns 0, or -1 on a singular M0. */
+ * (row n_steps: computed but not applied). Returns 0, or -1 on a refused M0. */
 typedef struct {
     ntsmc_law_params law;
     ntsmc_arm_params plant, nominal;

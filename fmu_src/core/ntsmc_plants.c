@@ -9,7 +9,12 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "ntsmc_linalg.h"
+
 #define NMAX NTSMC_PLANT_N_MAX
+#if NTSMC_PLANT_N_MAX > NTSMC_LA_NMAX
+#error "ntsmc_linalg.h solves at most NTSMC_LA_NMAX links"
+#endif
 
 static void clear_msg(char *msg, size_t len)
 {
@@ -200,48 +205,21 @@ void ntsmc_chain_terms(const ntsmc_chain_params *p, const double *q, const doubl
     }
 }
 
-int ntsmc_spd_solve(int n, const double *M, const double *rhs, double *x)
-{
-    double L[NMAX][NMAX], y[NMAX], out[NMAX];
-    int i, j, k;
-    if (n < 1 || n > NMAX) return -1;
-    for (j = 0; j < n; j++) {
-        double d = M[j * n + j];
-        for (k = 0; k < j; k++) d = d - L[j][k] * L[j][k];
-        if (!(d > 0.0) || !isfinite(d)) return -1;
-        L[j][j] = sqrt(d);
-        for (i = j + 1; i < n; i++) {
-            double v = M[i * n + j];
-            for (k = 0; k < j; k++) v = v - L[i][k] * L[j][k];
-            L[i][j] = v / L[j][j];
-        }
-    }
-    for (i = 0; i < n; i++) {
-        double v = rhs[i];
-        for (k = 0; k < i; k++) v = v - L[i][k] * y[k];
-        y[i] = v / L[i][i];
-    }
-    for (i = n - 1; i >= 0; i--) {
-        double v = y[i];
-        for (k = i + 1; k < n; k++) v = v - L[k][i] * out[k];
-        out[i] = v / L[i][i];
-    }
-    memcpy(x, out, (size_t)n * sizeof *x);
-    return 0;
-}
-
 int ntsmc_chain_accel(const ntsmc_chain_params *p, int friction, const double *q, const double *qdot,
                       const double *tau, double *qddot)
 {
     double M[NMAX * NMAX], C[NMAX], G[NMAX], rhs[NMAX];
-    int i;
+    int i, bi, bj;
+    if (p->n < 1 || p->n > NMAX) return -1;
     ntsmc_chain_terms(p, q, qdot, M, C, G);
     for (i = 0; i < p->n; i++) {
         double r = tau[i] - C[i] - G[i];
         if (friction) r = r - p->b[i] * qdot[i];
         rhs[i] = r;
     }
-    return ntsmc_spd_solve(p->n, M, rhs, qddot);
+    /* M of a chain with positive masses and lengths is symmetric positive definite at every finite state:
+     * a refusal is a state no longer finite */
+    return ntsmc_la_spd_solve(p->n, M, rhs, qddot, &bi, &bj) == NTSMC_LA_OK ? 0 : -1;
 }
 
 int ntsmc_chain_rk4(const ntsmc_chain_params *p, int friction, double Ts, int n_sub, const double *tau, double *x)

@@ -48,10 +48,8 @@ int ntsmc_chain_params_check(const ntsmc_chain_params *p, char *msg, size_t len)
 /* M (n x n, row-major), the Coriolis and centrifugal vector C and gravity G at (q, qdot). */
 void ntsmc_chain_terms(const ntsmc_chain_params *p, const double *q, const double *qdot, double *M, double *C,
                        double *G);
-/* x with M x = rhs for the n x n row-major M by Cholesky; 0, or -1 (x untouched) if M is not
- * symmetric positive definite to working precision (a pivot <= 0 or not finite). */
-int ntsmc_spd_solve(int n, const double *M, const double *rhs, double *x);
-/* qddot = M^-1 (tau - C - G - friction b qdot); 0, or -1 if M is not positive definite. */
+/* qddot = M^-1 (tau - C - G - friction b qdot) by the Cholesky solve of ntsmc_linalg.h; 0, or -1
+ * (qddot untouched) if M is refused by its rule (not finite, not symmetric, not positive definite). */
 int ntsmc_chain_accel(const ntsmc_chain_params *p, int friction, const double *q, const double *qdot,
                       const double *tau, double *qddot);
 /* n_sub RK4 steps of Ts / n_sub with tau held; x = (q[0..n-1], qdot[0..n-1]). 0, or -1 (x
