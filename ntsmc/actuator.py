@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ntsmc.linalg import nominal_inverse
 from ntsmc.registry import ANTI_WINDUP, DISCRETISATION, GAINS
 
 Vector = NDArray[np.float64]
@@ -68,12 +69,6 @@ class ActuatorState:
 def saturate(u: Vector, tau_max: Vector) -> Vector:
     """(S1) τ_i = clamp(u_i, −τmax_i, τmax_i); τmax_i = +inf leaves u_i as it is."""
     return np.array([t if ui > t else (-t if ui < -t else ui) for ui, t in zip(u.tolist(), tau_max.tolist())])
-
-
-def inverse2(M: NDArray[np.float64]) -> NDArray[np.float64]:
-    """M⁻¹ of a 2×2 matrix by its adjugate (the order of operations of the C core)."""
-    det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
-    return np.array([[M[1, 1] / det, -M[0, 1] / det], [-M[1, 0] / det, M[0, 0] / det]])
 
 
 def shortfall(Minv: NDArray[np.float64], tau: Vector, u: Vector) -> Vector:
@@ -268,13 +263,8 @@ class ActuatedLaw:
             return tau, s, z, state
         k2 = law.k2  # type: ignore[attr-defined]
         if self.limited and self.conditioned:
-            M0 = law.model.b_inv(x1, x2, t)  # type: ignore[attr-defined]
-            if self.n == 2:
-                Minv = inverse2(M0)
-            else:
-                from ntsmc.plants.chain import spd_inverse  # the C core's Cholesky inverse, in its order
-
-                Minv = spd_inverse(M0)
+            # M₀ was accepted by the law's f (ntsmc.linalg.nominal_solve); its inverse in the C core's order
+            Minv = nominal_inverse(law.model.b_inv(x1, x2, t))  # type: ignore[attr-defined]
             dw = shortfall(Minv, tau, u)
             Z = z_box(Minv, self.tau_max)
         else:

@@ -19,6 +19,7 @@ from __future__ import annotations
 from typing import Mapping, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ntsmc.simulate import SimulationResult
 
@@ -158,6 +159,22 @@ def nominal_step(nominal: object, x: Sequence[float], tau: Sequence[float], h: f
     )
 
 
+def external_step(M0: ArrayLike, h0: ArrayLike, x: Sequence[float], tau: Sequence[float], h: float) -> np.ndarray:
+    """(q, q̇) = x of n joints advanced over h under the constant acceleration a = M₀⁻¹(τ − h₀) of a nominal model
+    fed from outside (use_external_model): q + h q̇ + h²a/2, q̇ + h a (docs/equations.md, "Stale measurement",
+    "External model"). a is solved as the law solves M₀⁻¹h₀ (ntsmc.linalg.nominal_solve), and every operation is
+    the controller FMU's in its order, so the result is the FMU's to the bit. NotPositiveDefinite for an M₀ the
+    law refuses."""
+    from ntsmc.linalg import nominal_solve
+
+    x = np.asarray(x, dtype=float)
+    hv = np.asarray(h0, dtype=float)
+    n = len(hv)
+    a = nominal_solve(np.asarray(M0, dtype=float).reshape(n, n), np.asarray(tau, dtype=float) - hv)
+    q, qd = x[:n], x[n:]
+    return np.concatenate([q + (h * qd + 0.5 * h * h * a), qd + h * a])
+
+
 def correction(history: Sequence[tuple[np.ndarray, np.ndarray]], tau: Sequence[float]) -> np.ndarray:
     """The correction added to the prediction made with torque `tau` (docs/equations.md).
 
@@ -166,7 +183,7 @@ def correction(history: Sequence[tuple[np.ndarray, np.ndarray]], tau: Sequence[f
     θ = clamp((τ − τ_k)·(τ_k − τ_k−1) / |τ_k − τ_k−1|², −1, 0) (θ = 0 if τ_k = τ_k−1).
     """
     if not history:
-        return np.zeros(4)
+        return np.zeros(2 * len(tau))
     r1, t1 = history[-1]
     if len(history) == 1:
         return np.array(r1, dtype=float)

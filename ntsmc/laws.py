@@ -55,7 +55,12 @@ def _dot(a: Vector, b: Vector) -> float:
 
 
 def b_inverse_times(model: SecondOrderModel, x1: Vector, x2: Vector, t: float, v: Vector) -> Vector:
-    """b(x, t)⁻¹ v, using the model's own b⁻¹ when it supplies one (the arm: b⁻¹ = M₀)."""
+    """b(x, t)⁻¹ v, using the model's own b⁻¹ when it supplies one (the arm: b⁻¹ = M₀).
+
+    Every model with an inertia supplies b⁻¹ = M₀ and solves its f = −M₀⁻¹h₀ by ntsmc.linalg.nominal_solve, which
+    refuses an M₀ that is not symmetric positive definite as the C core does. A model without b⁻¹ (the double
+    integrator, b = gain·I) needs only b invertible (Assumption 1), of either sign, so its b is solved by LAPACK,
+    not by the Cholesky factorisation: no C path shares that case."""
     b_inv = getattr(model, "b_inv", None)
     if b_inv is not None:
         return _sum_in_order(b_inv(x1, x2, t) * v)  # not @: BLAS dgemv fuses multiply-adds

@@ -16,6 +16,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from ntsmc.linalg import nominal_solve, solve2
 from ntsmc.registry import (
     ARM_PARAMS,
     DISTURBANCE_AMPLITUDE,
@@ -99,12 +100,10 @@ class TwoLinkArm:
         return arm_terms(self.params, q, qdot)
 
     def f(self, x1: Vector, x2: Vector, t: float) -> Vector:
-        """f = −M₀⁻¹(C₀ + G₀), by Cramer's rule (LAPACK's solve rounds differently from the C core)."""
+        """f = −M₀⁻¹(C₀ + G₀) by ntsmc.linalg.nominal_solve: M₀'s checks, then Cramer's rule (LAPACK's solve rounds
+        differently from the C core)."""
         M, C, G = self.terms(x1, x2)
-        h = C + G
-        m11, m12, m22 = M[0, 0], M[0, 1], M[1, 1]
-        det = m11 * m22 - m12 * m12
-        return -np.array([(m22 * h[0] - m12 * h[1]) / det, (m11 * h[1] - m12 * h[0]) / det])
+        return -nominal_solve(M, C + G)
 
     def b(self, x1: Vector, x2: Vector, t: float) -> Matrix:
         M, _, _ = self.terms(x1, x2)
@@ -173,13 +172,11 @@ class ArmPlant:
         self.disturbance_frequency = float(TERMS49["disturbance_frequency"].coerce(disturbance_frequency))
 
     def accel(self, t: float, q: Vector, qdot: Vector, tau: Vector) -> Vector:
-        """q̈ from (47); Cramer's rule on the 2×2 M because this is the simulator's hot path."""
+        """q̈ from (47); Cramer's rule on the 2×2 M (ntsmc.linalg.solve2) because this is the simulator's hot path."""
         M, C, G = arm_terms(self.params, q, qdot)
         rhs = tau - C - G
         if self.friction:
             rhs += self.friction_scale * friction_49(q, qdot)
         if self.disturbance:
             rhs += disturbance_49(t, self.disturbance_amplitude, self.disturbance_frequency)
-        m11, m12, m22 = M[0, 0], M[0, 1], M[1, 1]
-        det = m11 * m22 - m12 * m12
-        return np.array([(m22 * rhs[0] - m12 * rhs[1]) / det, (m11 * rhs[1] - m12 * rhs[0]) / det])
+        return solve2(M, rhs)

@@ -310,7 +310,7 @@ def control(
 
     s is the law's own surface: (3) for (20)/(28), Yu's s for (52). z is the
     ST-NTSMC integral state (ignored by the others). ValueError with the C core's
-    reason if M0 is refused (n = 2: singular; other n: not symmetric positive definite).
+    reason if M0 is refused (at every n: not finite, not symmetric, or not positive definite; ntsmc.linalg).
     """
     p = _as_struct(law, params)
     n = p.n

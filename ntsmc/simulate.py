@@ -21,6 +21,7 @@ from typing import Callable, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ntsmc.errors import NotPositiveDefinite
 from ntsmc.laws import Law
 from ntsmc.references import Reference
 
@@ -137,13 +138,6 @@ class Diverged(FloatingPointError):
         super().__init__(message)
         self.t = t
         self.result = result
-
-
-class NotPositiveDefinite(ValueError):
-    """An inertia matrix M that a solve M x = b needs is not positive definite at the state reached (a pivot ≤ 0 or
-    not finite). M of a chain with positive masses and lengths is positive definite at every finite state, so within
-    a closed loop this is the state having stopped being finite: `simulate` reports it as Diverged, as the C core's
-    solve (ntsmc_spd_solve) makes the native loop do."""
 
 
 # The arrays of one result (t and seven 2-column arrays) may take at most this much memory. A run

@@ -25,9 +25,7 @@ from ntsmc.plants.chain import (
     ExternalModel,
     chain_energy,
     chain_terms,
-    cholesky_solve,
     coriolis_matrix,
-    solve_nominal,
 )
 from ntsmc.plants.servo import ServoModel, ServoParams, ServoPlant, servo_energy
 from ntsmc.references import SineReference
@@ -45,12 +43,10 @@ __all__ = [
     "ServoPlant",
     "chain_energy",
     "chain_terms",
-    "cholesky_solve",
     "coriolis_matrix",
     "model_params",
     "plant_scenario",
     "servo_energy",
-    "solve_nominal",
 ]
 
 Params = ServoParams | ChainParams

@@ -10,7 +10,7 @@ aⱼₖ = μ_max(j,k) lⱼ lₖ, the absolute-angle terms are
 and with θ = S q (S lower triangular, all ones) the joint-space terms are M = SᵀDS, C = Sᵀc,
 G = Sᵀg: suffix sums. The n = 2 chain is the arm (48). Everything is scalar code in a fixed
 order, the same order as fmu_src/core/ntsmc_plants.c, so that the plant FMUs reproduce this
-oracle bit for bit; the n×n solve is a Cholesky factorisation (M is symmetric positive definite).
+oracle bit for bit; the n×n solve is ntsmc.linalg's Cholesky factorisation (M is symmetric positive definite).
 
 The friction B q̇ (B = diag(bᵢ), N·m·s/rad) is the plant's only term the nominal model leaves out.
 """
@@ -23,8 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ntsmc.linalg import cholesky_solve, nominal_solve
 from ntsmc.registry import CHAIN_PARAMS, N_MAX_PLANT
-from ntsmc.simulate import NotPositiveDefinite
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -176,79 +176,6 @@ def chain_energy(p: ChainParams, q: Vector, qdot: Vector) -> float:
     return e
 
 
-def cholesky_factor(M: Matrix) -> list[list[float]]:
-    """L (lower triangular) with M = LLᵀ for a symmetric positive definite M, in the C core's order (cholesky of
-    ntsmc_core.c, ntsmc_spd_solve of ntsmc_plants.c).
-
-    NotPositiveDefinite (a ValueError) if M is not positive definite (a pivot ≤ 0 or not finite).
-    """
-    n = M.shape[0]
-    L = [[0.0] * n for _ in range(n)]
-    for j in range(n):
-        d = float(M[j, j])
-        for k in range(j):
-            d = d - L[j][k] * L[j][k]
-        if not d > 0.0 or not math.isfinite(d):
-            raise NotPositiveDefinite(f"M is not positive definite (pivot {j + 1} = {d!r})")
-        L[j][j] = math.sqrt(d)
-        for i in range(j + 1, n):
-            v = float(M[i, j])
-            for k in range(j):
-                v = v - L[i][k] * L[j][k]
-            L[i][j] = v / L[j][j]
-    return L
-
-
-def cholesky_substitute(L: list[list[float]], rhs: Vector) -> Vector:
-    """x with LLᵀ x = rhs: L y = rhs forward, then Lᵀ x = y backward (cholesky_solve of ntsmc_core.c)."""
-    n = len(rhs)
-    y = [0.0] * n
-    for i in range(n):
-        v = float(rhs[i])
-        for k in range(i):
-            v = v - L[i][k] * y[k]
-        y[i] = v / L[i][i]
-    x = [0.0] * n
-    for i in range(n - 1, -1, -1):
-        v = y[i]
-        for k in range(i + 1, n):
-            v = v - L[k][i] * x[k]
-        x[i] = v / L[i][i]
-    return np.array(x)
-
-
-def cholesky_solve(M: Matrix, rhs: Vector) -> Vector:
-    """x with M x = rhs for a symmetric positive definite M, by M = LLᵀ (the order of ntsmc_spd_solve in C).
-
-    NotPositiveDefinite (a ValueError) if M is not positive definite (a pivot ≤ 0 or not finite).
-    """
-    return cholesky_substitute(cholesky_factor(M), rhs)
-
-
-def spd_inverse(M: Matrix) -> Matrix:
-    """M⁻¹ of a symmetric positive definite M, column j solving M x = e_j from one factor LLᵀ: the C core's
-    nominal_inverse for n ≠ 2 (LAPACK's inverse rounds differently). NotPositiveDefinite as cholesky_factor."""
-    L = cholesky_factor(M)
-    n = len(L)
-    out = np.empty((n, n))
-    for j in range(n):
-        e = np.zeros(n)
-        e[j] = 1.0
-        out[:, j] = cholesky_substitute(L, e)
-    return out
-
-
-def solve_nominal(M0: Matrix, h0: Vector) -> Vector:
-    """M₀⁻¹ h₀ as the C core's controller forms it: Cramer's rule for two joints (the arm's 2×2 path,
-    as TwoLinkArm.f), `cholesky_solve` for any other n (one joint included: (h/√M)/√M). The solve of
-    every nominal model here, so that the oracle and the controller FMUs fed by M0, h0 agree bit for bit."""
-    if len(h0) == 2:
-        m11, m12, m21, m22 = float(M0[0, 0]), float(M0[0, 1]), float(M0[1, 0]), float(M0[1, 1])
-        det = m11 * m22 - m12 * m21
-        return np.array([(m22 * h0[0] - m12 * h0[1]) / det, (m11 * h0[1] - m21 * h0[0]) / det])
-    return cholesky_solve(M0, h0)
-
-
 class ExternalModel:
     """A nominal model fed from outside, as a controller's use_external_model is: M₀ and h₀ set at each sample.
 
@@ -267,7 +194,7 @@ class ExternalModel:
         self.h0 = np.asarray(h0, dtype=float).reshape(self.n)
 
     def f(self, x1: Vector, x2: Vector, t: float) -> Vector:
-        return -solve_nominal(self.M0, self.h0)
+        return -nominal_solve(self.M0, self.h0)
 
     def b(self, x1: Vector, x2: Vector, t: float) -> Matrix:
         return np.linalg.inv(self.M0)
@@ -290,7 +217,7 @@ class ChainModel:
 
     def f(self, x1: Vector, x2: Vector, t: float) -> Vector:
         M, h = self.nominal(x1, x2)
-        return -solve_nominal(M, h)
+        return -nominal_solve(M, h)
 
     def b(self, x1: Vector, x2: Vector, t: float) -> Matrix:
         return np.linalg.inv(self.b_inv(x1, x2, t))
@@ -316,4 +243,4 @@ class ChainPlant:
             if self.friction:
                 r = r - self.params.friction[i] * float(qdot[i])
             rhs[i] = r
-        return cholesky_solve(M, rhs)
+        return cholesky_solve(M, rhs, "the chain's inertia", "M")  # ntsmc_la_spd_solve, at every n

@@ -90,11 +90,11 @@ class ServoModel:
         return np.array([[M0]]), np.array([h0])
 
     def f(self, x1: Vector, x2: Vector, t: float) -> Vector:
-        """f = −M₀⁻¹h₀ by the solve every nominal model here shares (ntsmc.plants.chain.solve_nominal)."""
-        from ntsmc.plants.chain import solve_nominal
+        """f = −M₀⁻¹h₀ by the solve every nominal model here shares (ntsmc.linalg.nominal_solve)."""
+        from ntsmc.linalg import nominal_solve
 
         M0, h0 = self.nominal(x1, x2)
-        return -solve_nominal(M0, h0)
+        return -nominal_solve(M0, h0)
 
     def b(self, x1: Vector, x2: Vector, t: float) -> Matrix:
         return np.array([[self.params.N / self.params.inertia]])
