@@ -517,7 +517,13 @@ class FMIMachine(RuleBasedStateMachine):
             self._expect(inst, status, ERROR, "get of outputs in init mode with invalid parameters", ("is invalid",))
             return
         if needs and sh.wild:
-            self._expect(inst, status, {OK, ERROR}, "get of outputs after huge inputs", ("non-finite", "singular"))
+            self._expect(
+                inst,
+                status,
+                {OK, ERROR},
+                "get of outputs after huge inputs",
+                ("non-finite", "singular", "not symmetric"),
+            )
         else:
             self._expect(inst, status, OK, f"get {[v.name for v in vs]} in {sh.mode}")
         if status != OK:
@@ -602,7 +608,11 @@ class FMIMachine(RuleBasedStateMachine):
             status = self._call(env, "doStep", lambda i: i.do_step(sh.time, h))
             if sh.wild:
                 self._expect(
-                    inst, status, {OK, ERROR}, "doStep after huge values", ("non-finite", "singular", "too many")
+                    inst,
+                    status,
+                    {OK, ERROR},
+                    "doStep after huge values",
+                    ("non-finite", "singular", "not symmetric", "too many"),
                 )
             else:
                 self._expect(inst, status, OK, "doStep in step mode")
@@ -632,7 +642,13 @@ class FMIMachine(RuleBasedStateMachine):
         status = self._call(env, "doStep", lambda i: i.do_step(t, h))
         ok = sh.mode == "step" and math.isfinite(h) and h > 0 and offset in ("exact", "tiny")
         if ok and sh.wild:
-            self._expect(inst, status, {OK, ERROR}, "doStep after huge values", ("non-finite", "singular", "too many"))
+            self._expect(
+                inst,
+                status,
+                {OK, ERROR},
+                "doStep after huge values",
+                ("non-finite", "singular", "not symmetric", "too many"),
+            )
         else:
             self._expect(inst, status, OK if ok else ERROR, f"doStep(t {offset}, h = {h}) in {sh.mode}")
         if status == OK:

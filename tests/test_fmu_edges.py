@@ -2,8 +2,8 @@
 
 * doStep without a prior read of the outputs, at a step where s changes sign: z must be advanced with
   sign(s) at t_k (the start of the step), not at t_k + h;
-* a valid but ill-conditioned nominal inertia M₀, and the singularity tolerance of the 2×2 solve
-  (|det M₀| > 1e-14 (|m₁₁m₂₂| + |m₁₂m₂₁|));
+* a valid but ill-conditioned nominal inertia M₀, and the singularity tolerance of the rule every M₀ is checked
+  by (ntsmc_linalg.h): a Cholesky pivot d_j > 1e-14 M_jj;
 * anisotropic gains, where λmin and λmax differ (Theorem 4's and Theorem 7's conditions and bounds).
 """
 
@@ -102,8 +102,8 @@ CTSMC_GAINS = {
 @pytest.mark.parametrize("law,gains_", [("st-ntsmc", ST_GAINS), ("c-tsmc", CTSMC_GAINS)], ids=["st-ntsmc", "c-tsmc"])
 @pytest.mark.parametrize("fmi", [2, 3])
 def test_an_ill_conditioned_nominal_inertia_is_valid_and_solved_exactly(fmi: int, law: str, gains_: dict) -> None:
-    # M₀ = [[1, 1], [1, 1 + 2⁻⁴⁰]]: det = 2⁻⁴⁰ ≈ 9.1e-13, |det|/(|m₁₁m₂₂| + |m₁₂m₂₁|) ≈ 4.5e-13 > 1e-14 (valid,
-    # condition number ≈ 4e12). h₀ = M₀(1, 2) = (3, 3 + 2⁻³⁹), so f = −M₀⁻¹h₀ = −(1, 2) exactly (every
+    # M₀ = [[1, 1], [1, 1 + 2⁻⁴⁰]]: the second Cholesky pivot d₂ = 2⁻⁴⁰ ≈ 9.1e-13 > 1e-14 m₂₂ (valid, condition
+    # number ≈ 4e12). h₀ = M₀(1, 2) = (3, 3 + 2⁻³⁹), so f = −M₀⁻¹h₀ = −(1, 2) exactly (every
     # intermediate of the 2×2 solve is representable). With e = ė = 0 both laws reduce to τ = M₀(ẍ_d − f) (s = 0,
     # A = 0, z = 0): ẍ_d = (0.5, −0.25) gives τ = M₀(1.5, 1.75) = (3.25, 3.25 + 1.75·2⁻⁴⁰), exactly.
     # A singularity tolerance raised by even two orders of magnitude would refuse this M₀.
@@ -116,12 +116,13 @@ def test_an_ill_conditioned_nominal_inertia_is_valid_and_solved_exactly(fmi: int
 @pytest.mark.parametrize(
     "M0",
     [(1.0, 1.0, 1.0, 1.0), (1.0, 1.0, 1.0, 1.0 + 2.0**-48), (0.0, 0.0, 0.0, 0.0), (1e300, 1e300, 1e300, 1e300)],
-    ids=["det-0", "det-ratio-1.8e-15", "zero", "overflow"],
+    ids=["det-0", "pivot-3.6e-15", "zero", "overflow"],
 )
 @pytest.mark.parametrize("fmi", [2, 3])
 def test_a_numerically_singular_nominal_inertia_is_refused(fmi: int, M0: tuple[float, float, float, float]) -> None:
-    # |det|/(|m₁₁m₂₂| + |m₁₂m₂₁|) = 2⁻⁴⁸/2 ≈ 1.8e-15 < 1e-14: refused, like an exactly singular M₀ and one whose
-    # determinant overflows; together with the test above this pins the tolerance between 1.8e-15 and 4.5e-13.
+    # the second Cholesky pivot d₂ = 2⁻⁴⁸ ≈ 3.6e-15 < 1e-14 m₂₂: refused, like an exactly singular M₀ and one of
+    # 1e300 entries (d₂ = 1e300 − 1e300 = 0); together with the test above this pins the pivot tolerance between
+    # 3.6e-15 and 9.1e-13 (relative to m₂₂ = 1).
     with _controller(fmi, "st-ntsmc", ST_GAINS, "edge-M0-singular") as sl:
         with pytest.raises(Exception):  # noqa: B017 - fmpy raises its own exception type for an error status
             _tau(sl, M0, (0.0, 0.0), (0.0, 0.0))

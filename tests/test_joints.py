@@ -35,6 +35,7 @@ from fmpy.validation import validate_fmu
 from ntsmc import fmu_xml, native
 from ntsmc.fmu import CONTROLLER_JOINTS_FMI2, controller_variants, export, locate, locate_controller
 from ntsmc.laws import make_law
+from ntsmc.linalg import nominal_solve
 from ntsmc.registry import GAINS, LAW_NAMES, LAWS
 
 JOINTS = (1, 3, 6)
@@ -79,39 +80,10 @@ class ChainPlant:
         return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
-def cholesky_solve(M: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """M⁻¹b by the Cholesky factorisation M = L Lᵀ, each sum left to right: the operations of the C core's
-    nominal solve, so that the oracle's f = −M⁻¹h is the controller FMU's to the bit."""
-    n = M.shape[0]
-    L = np.zeros((n, n))
-    for j in range(n):
-        d = float(M[j, j])
-        for k in range(j):
-            d = d - L[j, k] * L[j, k]
-        L[j, j] = math.sqrt(d)
-        for i in range(j + 1, n):
-            v = float(M[i, j])
-            for k in range(j):
-                v = v - L[i, k] * L[j, k]
-            L[i, j] = v / L[j, j]
-    x = np.zeros(n)
-    for i in range(n):
-        v = float(b[i])
-        for k in range(i):
-            v = v - L[i, k] * x[k]
-        x[i] = v / L[i, i]
-    for i in reversed(range(n)):
-        v = x[i]
-        for k in range(i + 1, n):
-            v = v - L[k, i] * x[k]
-        x[i] = v / L[i, i]
-    return x
-
-
 class NominalModel:
     """The plant without its disturbance as the oracle's model: f = −M⁻¹h, b = M⁻¹, b⁻¹ = M.
 
-    f is computed as the C core computes it (cholesky_solve): in the sliding phase the laws' sign(s)
+    f is computed as the C core computes it (ntsmc.linalg.nominal_solve): in the sliding phase the laws' sign(s)
     turns a one-ulp difference in s into a jump of Ts k₂ in z, so a trajectory comparison to 1e-9
     needs the same numbers, not merely a solve accurate to 1e-16 (numpy's LU)."""
 
@@ -120,7 +92,7 @@ class NominalModel:
         self.n = plant.n
 
     def f(self, x1: np.ndarray, x2: np.ndarray, t: float) -> np.ndarray:
-        return -cholesky_solve(self.plant.M, self.plant.h(x1, x2))
+        return -nominal_solve(self.plant.M, self.plant.h(x1, x2))
 
     def b(self, x1: np.ndarray, x2: np.ndarray, t: float) -> np.ndarray:
         return np.linalg.inv(self.plant.M)
@@ -329,13 +301,22 @@ def test_the_c_surface_sums_eps_over_every_joint(n: int) -> None:
     np.testing.assert_allclose(s1, surface(0.5, eps2, deps, sp), rtol=1e-14, atol=0)
 
 
-def test_the_two_joint_path_still_takes_a_non_symmetric_m0() -> None:
-    """n = 2 keeps the explicit 2 × 2 inverse of before: any invertible M0, as the n = 2 FMUs always took."""
-    M0 = np.array([[2.0, 0.5], [0.1, 1.0]])
-    u, _ = native.control("st-ntsmc", None, 0.1, [1.0, 0.5], [0, 0], [0.9, 0.4], [0, 0], [0, 0], M0, [1.0, 2.0])
-    assert np.all(np.isfinite(u))
-    with pytest.raises(ValueError, match="singular"):
-        native.control("st-ntsmc", None, 0.1, [1, 1], [0, 0], [0, 0], [0, 0], [0, 0], [[1, 2], [2, 4]], [0, 0])
+@pytest.mark.parametrize(
+    ("M0", "reason"),
+    [
+        ([[2.0, 0.5], [0.1, 1.0]], "(2 x 2) is not symmetric: M0[2,1] = 0.10000000000000001 but M0[1,2] = 0.5"),
+        ([[1.0, 2.0], [2.0, 1.0]], "(2 x 2) is singular or not positive definite (Cholesky pivot 2"),
+        ([[1.0, 2.0], [2.0, 4.0]], "(2 x 2) is singular or not positive definite (Cholesky pivot 2"),
+        ([[-1.0, 0.0], [0.0, -1.0]], "(2 x 2) is singular or not positive definite (Cholesky pivot 1"),
+    ],
+)
+def test_the_two_joint_path_refuses_by_the_n_joint_rule(M0: list[list[float]], reason: str) -> None:
+    """n = 2 solves an accepted M0 by the explicit 2 × 2 inverse, but accepts only what n = 3 accepts: an invertible
+    M0 that is not symmetric (here invertible, det = 1.95) or not positive definite (det = −3, and −I with det = 1)
+    is refused with the n-joint reason."""
+    with pytest.raises(ValueError) as info:
+        native.control("st-ntsmc", None, 0.1, [1.0, 0.5], [0, 0], [0.9, 0.4], [0, 0], [0, 0], M0, [1.0, 2.0])
+    assert reason in str(info.value), str(info.value)
 
 
 @pytest.mark.parametrize(

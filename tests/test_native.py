@@ -154,7 +154,7 @@ class TestLawsByHand:
         np.testing.assert_array_equal(z, [0.1, 0.2])
 
     def test_singular_m0_refused(self) -> None:
-        with pytest.raises(ValueError, match="M0 must be invertible"):
+        with pytest.raises(ValueError, match=r"singular or not positive definite \(Cholesky pivot 2"):
             native.control("st-ntsmc", {}, 0.0, [1, 1], [0, 0], [1, 1], [0, 0], [0, 0], [[1, 2], [2, 4]], H0)
 
 

@@ -574,7 +574,8 @@ def test_oracle_reports_a_diverging_chain_as_the_native_loop_does() -> None:
         with np.errstate(all="ignore"), pytest.raises(Diverged) as info:
             run(sc, "st-ntsmc", gains, engine=engine)
         caught[engine] = info.value
-    assert "M is not positive definite" in str(caught["python"])  # the case where the oracle's solve refuses
+    # the case where the oracle's solve refuses: the plant's M at a stage that is no longer finite
+    assert "(the plant: the chain's inertia M[1,1] = nan is not finite)" in str(caught["python"])
     assert caught["python"].t == caught["native"].t
     a, b = caught["native"].result, caught["python"].result
     assert a is not None and b is not None and len(a.t) >= 2
