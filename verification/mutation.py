@@ -37,6 +37,7 @@ COSIM = "fmu_src/fmi/cosimulation.c"
 FMI2 = "fmu_src/fmi/fmi2Functions.c"
 FMI3 = "fmu_src/fmi/fmi3Functions.c"
 CTRL = "fmu_src/Controller/model.c"
+LINALG = "fmu_src/core/ntsmc_linalg.h"
 ACT, PYACT = "fmu_src/core/ntsmc_actuator.c", "ntsmc/actuator.py"
 LAWS, MODELS, GAINS, METRICS = "ntsmc/laws.py", "ntsmc/models.py", "ntsmc/gains.py", "ntsmc/metrics.py"
 
@@ -62,6 +63,7 @@ TESTS: dict[str, tuple[str, ...]] = {
     FMI2: ("tests/test_fmu_edges.py", "tests/test_fmu_api.py", "tests/test_fmu_state.py", "tests/test_fmi_stateful.py"),
     FMI3: ("tests/test_fmu_edges.py", "tests/test_fmu_api.py", "tests/test_fmu_state.py", "tests/test_fmi_stateful.py"),
     CTRL: ("tests/test_fmu_edges.py", "tests/test_fmu_api.py", "tests/test_fmu_semantics.py", "tests/test_coupling.py"),
+    LINALG: ("tests/test_fmu_edges.py", "tests/test_linalg.py", "tests/test_native.py", *FAST),
     REGISTRY: ("tests/test_registry.py", "tests/test_laws.py", "tests/test_native.py"),
     LAWS: ("tests/test_laws.py", "tests/test_fmu_edges.py", "tests/test_native.py", "tests/test_simulate.py", *FAST),
     MODELS: ("tests/test_models.py", "tests/test_native.py", "tests/test_simulate.py", *FAST),
@@ -70,7 +72,7 @@ TESTS: dict[str, tuple[str, ...]] = {
     ACT: ("tests/test_actuator.py",),
     PYACT: ("tests/test_actuator.py",),
 }
-C_FILES = {CORE, COSIM, FMI2, FMI3, CTRL, ACT}
+C_FILES = {CORE, COSIM, FMI2, FMI3, CTRL, ACT, LINALG}
 
 
 @dataclass(frozen=True)
@@ -213,18 +215,21 @@ MUTANTS: tuple[Mutant, ...] = (
         "- p->eta1[i] * s[i] - p->eta2[i] * sig_pow(s[i], p->gamma);",
     ),
     M("core-sig-pair", CORE, "*sig_2g = (a > 0.0 ? ax / a : 0.0) * sg;", "*sig_2g = (a > 0.0 ? ax * a : 0.0) * sg;"),
+    # ---------------------------------------------------------------- the rule for M0 (ntsmc_linalg.h)
     M(
         "core-singular-tol",
-        CORE,
-        "return !isfinite(det) || !(fabs(det) > 1e-14 * scale);",
-        "return !isfinite(det) || !(fabs(det) > 1e-6 * scale);",
-        "tolerance raised by eight orders",
+        LINALG,
+        "#define NTSMC_LA_PIVOT_TOL 1e-14",
+        "#define NTSMC_LA_PIVOT_TOL 1e-6",
+        "singularity tolerance raised by eight orders",
     ),
+    M("core-singular-none", LINALG, "#define NTSMC_LA_PIVOT_TOL 1e-14", "#define NTSMC_LA_PIVOT_TOL 0.0"),
     M(
-        "core-singular-none",
-        CORE,
-        "return !isfinite(det) || !(fabs(det) > 1e-14 * scale);",
-        "return !isfinite(det) || !(fabs(det) > 0.0 * scale);",
+        "core-symmetry-none",
+        LINALG,
+        "if (fabs(M[i * n + j] - M[j * n + i]) > NTSMC_LA_SYM_TOL * scale) {",
+        "if (fabs(M[i * n + j] - M[j * n + i]) > 1.0 * scale) {",
+        "a non-symmetric M0 accepted (the two-joint FMUs' behaviour before the one rule)",
     ),
     # ---------------------------------------------------------------- C core: arm, plant, RK4, reference
     M("core-coriolis-sign", CORE, "C[1] = h * (qdot[0] * qdot[0]);", "C[1] = -h * (qdot[0] * qdot[0]);"),
@@ -493,12 +498,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "rhs += self.friction_scale * friction_49(q, qdot)",
         "rhs -= self.friction_scale * friction_49(q, qdot)",
     ),
-    M(
-        "models-f-sign",
-        MODELS,
-        "return -np.array([(m22 * h[0] - m12 * h[1]) / det, (m11 * h[1] - m12 * h[0]) / det])",
-        "return np.array([(m22 * h[0] - m12 * h[1]) / det, (m11 * h[1] - m12 * h[0]) / det])",
-    ),
+    M("models-f-sign", MODELS, "return -nominal_solve(M, C + G)", "return nominal_solve(M, C + G)"),
     M(
         "models-payload",
         MODELS,
