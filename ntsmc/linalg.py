@@ -182,7 +182,8 @@ def nominal_solve(M0: ArrayLike, h0: ArrayLike) -> Vector:
 
 
 def nominal_inverse(M0: ArrayLike) -> Matrix:
-    """M₀⁻¹ of an accepted M₀ as the conditioned integrator (S2)-(S4) takes it (ntsmc_la_nominal_inverse): the
-    adjugate for two joints, the Cholesky inverse for any other n."""
-    a = np.asarray(M0, dtype=float)
-    return inverse2(a) if a.shape == (2, 2) else spd_inverse(a)
+    """M₀⁻¹ = b of (1) as the conditioned integrator (S2)-(S4) takes it (ntsmc_la_nominal_inverse): the rule's
+    checks, then the adjugate for two joints and the Cholesky inverse for any other n. NotPositiveDefinite as
+    nominal_solve."""
+    L = cholesky_factor(M0)
+    return inverse2(M0) if len(L) == 2 else cholesky_inverse(L)

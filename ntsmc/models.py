@@ -16,7 +16,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from ntsmc.linalg import nominal_solve, solve2
+from ntsmc.linalg import nominal_inverse, nominal_solve, solve2
 from ntsmc.registry import (
     ARM_PARAMS,
     DISTURBANCE_AMPLITUDE,
@@ -107,7 +107,7 @@ class TwoLinkArm:
 
     def b(self, x1: Vector, x2: Vector, t: float) -> Matrix:
         M, _, _ = self.terms(x1, x2)
-        return np.linalg.inv(M)
+        return nominal_inverse(M)
 
     def b_inv(self, x1: Vector, x2: Vector, t: float) -> Matrix:
         """b⁻¹ = M₀(q): the laws multiply by it instead of inverting b."""

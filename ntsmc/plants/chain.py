@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ntsmc.linalg import cholesky_solve, nominal_solve
+from ntsmc.linalg import cholesky_solve, nominal_inverse, nominal_solve
 from ntsmc.registry import CHAIN_PARAMS, N_MAX_PLANT
 
 Vector = NDArray[np.float64]
@@ -197,7 +197,7 @@ class ExternalModel:
         return -nominal_solve(self.M0, self.h0)
 
     def b(self, x1: Vector, x2: Vector, t: float) -> Matrix:
-        return np.linalg.inv(self.M0)
+        return nominal_inverse(self.M0)
 
     def b_inv(self, x1: Vector, x2: Vector, t: float) -> Matrix:
         return self.M0
@@ -220,7 +220,7 @@ class ChainModel:
         return -nominal_solve(M, h)
 
     def b(self, x1: Vector, x2: Vector, t: float) -> Matrix:
-        return np.linalg.inv(self.b_inv(x1, x2, t))
+        return nominal_inverse(self.b_inv(x1, x2, t))
 
     def b_inv(self, x1: Vector, x2: Vector, t: float) -> Matrix:
         M, _, _ = chain_terms(self.params, x1, x2)
