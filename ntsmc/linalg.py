@@ -37,7 +37,6 @@ __all__ = [
     "nominal_inverse",
     "nominal_solve",
     "solve2",
-    "spd_inverse",
 ]
 
 # The tolerances of the rule, NTSMC_LA_SYM_TOL and NTSMC_LA_PIVOT_TOL of ntsmc_linalg.h: an entry pair
@@ -143,11 +142,6 @@ def cholesky_inverse(L: list[list[float]]) -> Matrix:
         e[j] = 1.0
         out[:, j] = cholesky_substitute(L, e)
     return out
-
-
-def spd_inverse(M: ArrayLike) -> Matrix:
-    """M⁻¹ of a symmetric positive definite M from one factor LLᵀ. NotPositiveDefinite as cholesky_factor."""
-    return cholesky_inverse(cholesky_factor(M))
 
 
 def solve2(M: ArrayLike, b: ArrayLike) -> Vector:

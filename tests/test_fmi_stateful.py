@@ -151,6 +151,10 @@ def _cleanup_unzipped():
 
 # ------------------------------------------------------------- the shadow
 READABLE = {"init", "step", "terminated"}
+# What an output read or a doStep may refuse after huge values or an arbitrary external M0 (one the nominal
+# inertia's rule refuses as singular, indefinite or not symmetric), with the words its message then holds
+WILD_REASONS = ("non-finite", "singular", "not symmetric")
+WILD_STEP_REASONS = (*WILD_REASONS, "too many")
 SETTABLE = {"instantiated", "init", "step"}
 
 
@@ -517,13 +521,7 @@ class FMIMachine(RuleBasedStateMachine):
             self._expect(inst, status, ERROR, "get of outputs in init mode with invalid parameters", ("is invalid",))
             return
         if needs and sh.wild:
-            self._expect(
-                inst,
-                status,
-                {OK, ERROR},
-                "get of outputs after huge inputs",
-                ("non-finite", "singular", "not symmetric"),
-            )
+            self._expect(inst, status, {OK, ERROR}, "get of outputs after huge inputs", WILD_REASONS)
         else:
             self._expect(inst, status, OK, f"get {[v.name for v in vs]} in {sh.mode}")
         if status != OK:
@@ -607,13 +605,7 @@ class FMIMachine(RuleBasedStateMachine):
         elif sh.mode == "step":
             status = self._call(env, "doStep", lambda i: i.do_step(sh.time, h))
             if sh.wild:
-                self._expect(
-                    inst,
-                    status,
-                    {OK, ERROR},
-                    "doStep after huge values",
-                    ("non-finite", "singular", "not symmetric", "too many"),
-                )
+                self._expect(inst, status, {OK, ERROR}, "doStep after huge values", WILD_STEP_REASONS)
             else:
                 self._expect(inst, status, OK, "doStep in step mode")
             if status == OK:
@@ -642,13 +634,7 @@ class FMIMachine(RuleBasedStateMachine):
         status = self._call(env, "doStep", lambda i: i.do_step(t, h))
         ok = sh.mode == "step" and math.isfinite(h) and h > 0 and offset in ("exact", "tiny")
         if ok and sh.wild:
-            self._expect(
-                inst,
-                status,
-                {OK, ERROR},
-                "doStep after huge values",
-                ("non-finite", "singular", "not symmetric", "too many"),
-            )
+            self._expect(inst, status, {OK, ERROR}, "doStep after huge values", WILD_STEP_REASONS)
         else:
             self._expect(inst, status, OK if ok else ERROR, f"doStep(t {offset}, h = {h}) in {sh.mode}")
         if status == OK:
