@@ -175,7 +175,7 @@ def layout(n: int) -> list[Var]:
             "matrix",
             "input",
             "continuous",
-            "Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2)",
+            "Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite)",
             lambda i, j: 1.0 if i == j else 0.0,
             "kg.m2",
         ),

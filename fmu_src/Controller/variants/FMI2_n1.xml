@@ -185,7 +185,7 @@
       <Real start="0.0" unit="rad/s2"/>
     </ScalarVariable>
     <!-- index 33 -->
-    <ScalarVariable name="M0[1,1]" valueReference="32" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 1, column 1" causality="input" variability="continuous">
+    <ScalarVariable name="M0[1,1]" valueReference="32" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 1, column 1" causality="input" variability="continuous">
       <Real start="1.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 34 -->

@@ -313,39 +313,39 @@
       <Real start="0.0" unit="rad/s2"/>
     </ScalarVariable>
     <!-- index 65 -->
-    <ScalarVariable name="M0[1,1]" valueReference="64" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 1, column 1" causality="input" variability="continuous">
+    <ScalarVariable name="M0[1,1]" valueReference="64" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 1, column 1" causality="input" variability="continuous">
       <Real start="1.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 66 -->
-    <ScalarVariable name="M0[1,2]" valueReference="65" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 1, column 2" causality="input" variability="continuous">
+    <ScalarVariable name="M0[1,2]" valueReference="65" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 1, column 2" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 67 -->
-    <ScalarVariable name="M0[1,3]" valueReference="66" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 1, column 3" causality="input" variability="continuous">
+    <ScalarVariable name="M0[1,3]" valueReference="66" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 1, column 3" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 68 -->
-    <ScalarVariable name="M0[2,1]" valueReference="67" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 2, column 1" causality="input" variability="continuous">
+    <ScalarVariable name="M0[2,1]" valueReference="67" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 2, column 1" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 69 -->
-    <ScalarVariable name="M0[2,2]" valueReference="68" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 2, column 2" causality="input" variability="continuous">
+    <ScalarVariable name="M0[2,2]" valueReference="68" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 2, column 2" causality="input" variability="continuous">
       <Real start="1.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 70 -->
-    <ScalarVariable name="M0[2,3]" valueReference="69" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 2, column 3" causality="input" variability="continuous">
+    <ScalarVariable name="M0[2,3]" valueReference="69" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 2, column 3" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 71 -->
-    <ScalarVariable name="M0[3,1]" valueReference="70" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 3, column 1" causality="input" variability="continuous">
+    <ScalarVariable name="M0[3,1]" valueReference="70" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 3, column 1" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 72 -->
-    <ScalarVariable name="M0[3,2]" valueReference="71" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 3, column 2" causality="input" variability="continuous">
+    <ScalarVariable name="M0[3,2]" valueReference="71" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 3, column 2" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 73 -->
-    <ScalarVariable name="M0[3,3]" valueReference="72" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 3, column 3" causality="input" variability="continuous">
+    <ScalarVariable name="M0[3,3]" valueReference="72" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 3, column 3" causality="input" variability="continuous">
       <Real start="1.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 74 -->

@@ -505,147 +505,147 @@
       <Real start="0.0" unit="rad/s2"/>
     </ScalarVariable>
     <!-- index 113 -->
-    <ScalarVariable name="M0[1,1]" valueReference="112" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 1, column 1" causality="input" variability="continuous">
+    <ScalarVariable name="M0[1,1]" valueReference="112" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 1, column 1" causality="input" variability="continuous">
       <Real start="1.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 114 -->
-    <ScalarVariable name="M0[1,2]" valueReference="113" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 1, column 2" causality="input" variability="continuous">
+    <ScalarVariable name="M0[1,2]" valueReference="113" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 1, column 2" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 115 -->
-    <ScalarVariable name="M0[1,3]" valueReference="114" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 1, column 3" causality="input" variability="continuous">
+    <ScalarVariable name="M0[1,3]" valueReference="114" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 1, column 3" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 116 -->
-    <ScalarVariable name="M0[1,4]" valueReference="115" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 1, column 4" causality="input" variability="continuous">
+    <ScalarVariable name="M0[1,4]" valueReference="115" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 1, column 4" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 117 -->
-    <ScalarVariable name="M0[1,5]" valueReference="116" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 1, column 5" causality="input" variability="continuous">
+    <ScalarVariable name="M0[1,5]" valueReference="116" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 1, column 5" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 118 -->
-    <ScalarVariable name="M0[1,6]" valueReference="117" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 1, column 6" causality="input" variability="continuous">
+    <ScalarVariable name="M0[1,6]" valueReference="117" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 1, column 6" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 119 -->
-    <ScalarVariable name="M0[2,1]" valueReference="118" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 2, column 1" causality="input" variability="continuous">
+    <ScalarVariable name="M0[2,1]" valueReference="118" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 2, column 1" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 120 -->
-    <ScalarVariable name="M0[2,2]" valueReference="119" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 2, column 2" causality="input" variability="continuous">
+    <ScalarVariable name="M0[2,2]" valueReference="119" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 2, column 2" causality="input" variability="continuous">
       <Real start="1.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 121 -->
-    <ScalarVariable name="M0[2,3]" valueReference="120" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 2, column 3" causality="input" variability="continuous">
+    <ScalarVariable name="M0[2,3]" valueReference="120" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 2, column 3" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 122 -->
-    <ScalarVariable name="M0[2,4]" valueReference="121" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 2, column 4" causality="input" variability="continuous">
+    <ScalarVariable name="M0[2,4]" valueReference="121" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 2, column 4" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 123 -->
-    <ScalarVariable name="M0[2,5]" valueReference="122" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 2, column 5" causality="input" variability="continuous">
+    <ScalarVariable name="M0[2,5]" valueReference="122" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 2, column 5" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 124 -->
-    <ScalarVariable name="M0[2,6]" valueReference="123" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 2, column 6" causality="input" variability="continuous">
+    <ScalarVariable name="M0[2,6]" valueReference="123" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 2, column 6" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 125 -->
-    <ScalarVariable name="M0[3,1]" valueReference="124" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 3, column 1" causality="input" variability="continuous">
+    <ScalarVariable name="M0[3,1]" valueReference="124" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 3, column 1" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 126 -->
-    <ScalarVariable name="M0[3,2]" valueReference="125" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 3, column 2" causality="input" variability="continuous">
+    <ScalarVariable name="M0[3,2]" valueReference="125" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 3, column 2" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 127 -->
-    <ScalarVariable name="M0[3,3]" valueReference="126" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 3, column 3" causality="input" variability="continuous">
+    <ScalarVariable name="M0[3,3]" valueReference="126" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 3, column 3" causality="input" variability="continuous">
       <Real start="1.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 128 -->
-    <ScalarVariable name="M0[3,4]" valueReference="127" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 3, column 4" causality="input" variability="continuous">
+    <ScalarVariable name="M0[3,4]" valueReference="127" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 3, column 4" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 129 -->
-    <ScalarVariable name="M0[3,5]" valueReference="128" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 3, column 5" causality="input" variability="continuous">
+    <ScalarVariable name="M0[3,5]" valueReference="128" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 3, column 5" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 130 -->
-    <ScalarVariable name="M0[3,6]" valueReference="129" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 3, column 6" causality="input" variability="continuous">
+    <ScalarVariable name="M0[3,6]" valueReference="129" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 3, column 6" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 131 -->
-    <ScalarVariable name="M0[4,1]" valueReference="130" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 4, column 1" causality="input" variability="continuous">
+    <ScalarVariable name="M0[4,1]" valueReference="130" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 4, column 1" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 132 -->
-    <ScalarVariable name="M0[4,2]" valueReference="131" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 4, column 2" causality="input" variability="continuous">
+    <ScalarVariable name="M0[4,2]" valueReference="131" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 4, column 2" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 133 -->
-    <ScalarVariable name="M0[4,3]" valueReference="132" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 4, column 3" causality="input" variability="continuous">
+    <ScalarVariable name="M0[4,3]" valueReference="132" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 4, column 3" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 134 -->
-    <ScalarVariable name="M0[4,4]" valueReference="133" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 4, column 4" causality="input" variability="continuous">
+    <ScalarVariable name="M0[4,4]" valueReference="133" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 4, column 4" causality="input" variability="continuous">
       <Real start="1.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 135 -->
-    <ScalarVariable name="M0[4,5]" valueReference="134" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 4, column 5" causality="input" variability="continuous">
+    <ScalarVariable name="M0[4,5]" valueReference="134" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 4, column 5" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 136 -->
-    <ScalarVariable name="M0[4,6]" valueReference="135" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 4, column 6" causality="input" variability="continuous">
+    <ScalarVariable name="M0[4,6]" valueReference="135" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 4, column 6" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 137 -->
-    <ScalarVariable name="M0[5,1]" valueReference="136" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 5, column 1" causality="input" variability="continuous">
+    <ScalarVariable name="M0[5,1]" valueReference="136" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 5, column 1" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 138 -->
-    <ScalarVariable name="M0[5,2]" valueReference="137" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 5, column 2" causality="input" variability="continuous">
+    <ScalarVariable name="M0[5,2]" valueReference="137" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 5, column 2" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 139 -->
-    <ScalarVariable name="M0[5,3]" valueReference="138" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 5, column 3" causality="input" variability="continuous">
+    <ScalarVariable name="M0[5,3]" valueReference="138" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 5, column 3" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 140 -->
-    <ScalarVariable name="M0[5,4]" valueReference="139" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 5, column 4" causality="input" variability="continuous">
+    <ScalarVariable name="M0[5,4]" valueReference="139" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 5, column 4" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 141 -->
-    <ScalarVariable name="M0[5,5]" valueReference="140" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 5, column 5" causality="input" variability="continuous">
+    <ScalarVariable name="M0[5,5]" valueReference="140" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 5, column 5" causality="input" variability="continuous">
       <Real start="1.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 142 -->
-    <ScalarVariable name="M0[5,6]" valueReference="141" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 5, column 6" causality="input" variability="continuous">
+    <ScalarVariable name="M0[5,6]" valueReference="141" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 5, column 6" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 143 -->
-    <ScalarVariable name="M0[6,1]" valueReference="142" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 6, column 1" causality="input" variability="continuous">
+    <ScalarVariable name="M0[6,1]" valueReference="142" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 6, column 1" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 144 -->
-    <ScalarVariable name="M0[6,2]" valueReference="143" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 6, column 2" causality="input" variability="continuous">
+    <ScalarVariable name="M0[6,2]" valueReference="143" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 6, column 2" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 145 -->
-    <ScalarVariable name="M0[6,3]" valueReference="144" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 6, column 3" causality="input" variability="continuous">
+    <ScalarVariable name="M0[6,3]" valueReference="144" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 6, column 3" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 146 -->
-    <ScalarVariable name="M0[6,4]" valueReference="145" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 6, column 4" causality="input" variability="continuous">
+    <ScalarVariable name="M0[6,4]" valueReference="145" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 6, column 4" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 147 -->
-    <ScalarVariable name="M0[6,5]" valueReference="146" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 6, column 5" causality="input" variability="continuous">
+    <ScalarVariable name="M0[6,5]" valueReference="146" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 6, column 5" causality="input" variability="continuous">
       <Real start="0.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 148 -->
-    <ScalarVariable name="M0[6,6]" valueReference="147" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite for n != 2): row 6, column 6" causality="input" variability="continuous">
+    <ScalarVariable name="M0[6,6]" valueReference="147" description="Nominal inertia matrix M0, row-major (used if use_external_model; symmetric positive definite): row 6, column 6" causality="input" variability="continuous">
       <Real start="1.0" unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 149 -->
