@@ -121,8 +121,8 @@ def test_an_ill_conditioned_nominal_inertia_is_valid_and_solved_exactly(fmi: int
 @pytest.mark.parametrize("fmi", [2, 3])
 def test_a_numerically_singular_nominal_inertia_is_refused(fmi: int, M0: tuple[float, float, float, float]) -> None:
     # the second Cholesky pivot d₂ = 2⁻⁴⁸ ≈ 3.6e-15 < 1e-14 m₂₂: refused, like an exactly singular M₀ and one of
-    # 1e300 entries (d₂ = 1e300 − 1e300 = 0); together with the test above this pins the pivot tolerance between
-    # 3.6e-15 and 9.1e-13 (relative to m₂₂ = 1).
+    # 1e300 entries (d₂ = 1e300 − L₂₁² ≈ 1.5e284, the rounding of L₂₁ = 1e300/√1e300: 1.5e-16 m₂₂); together with
+    # the test above this pins the pivot tolerance between 3.6e-15 and 9.1e-13 (relative to m₂₂ = 1).
     with _controller(fmi, "st-ntsmc", ST_GAINS, "edge-M0-singular") as sl:
         with pytest.raises(Exception):  # noqa: B017 - fmpy raises its own exception type for an error status
             _tau(sl, M0, (0.0, 0.0), (0.0, 0.0))
