@@ -302,6 +302,14 @@ bool modelStateValid(ModelInstance *comp, const char *f, const ModelData *data)
     const size_t counts[9] = {NTSMC_NMAX, 2 * NTSMC_NMAX, NTSMC_NMAX, 1, 2 * NTSMC_NMAX, 2 * NTSMC_NMAX, 2 * NTSMC_NMAX, NTSMC_NMAX,
                               NTSMC_NMAX};
     size_t i, j;
+    /* the copies the core dispatches on (ntsmc_control_step switches on params.law and indexes its
+     * per-joint arrays up to params.n): checked before anything reads them */
+    if (data->params.law < NTSMC_LAW_ST_NTSMC || data->params.law > NTSMC_LAW_C_TSMC || data->params.n < 1 ||
+        data->params.n > NTSMC_NMAX || data->ref.n != data->params.n) {
+        logError(comp, "%s: the FMU state holds params.law = %d, params.n = %d, ref.n = %d (allowed: a law code "
+                 "0..4, a joint count 1..%d)", f, (int)data->params.law, data->params.n, data->ref.n, NTSMC_NMAX);
+        return false;
+    }
     flags[0] = (const unsigned char *)&d->measurementSet;
     flags[1] = (const unsigned char *)&d->tauFromStale;
     flags[2] = (const unsigned char *)&d->predValid;
