@@ -17,6 +17,7 @@ import subprocess
 import sys
 import textwrap
 from pathlib import Path
+
 import pytest
 
 CHILD = textwrap.dedent(
@@ -63,4 +64,3 @@ def test_nan_over_the_law_copy_is_refused_without_a_crash(
     assert lines["restore"] == "3", run.stdout  # Error
     assert lines["tau"] == "True", run.stdout  # the instance is unchanged and still computes its outputs
     assert "params.law" in lines["errors"] or "padding" in lines["errors"], run.stdout
-
