@@ -141,11 +141,13 @@ def test_a_truncated_state_is_refused(ctrl: Controller) -> None:
     assert any("bytes" in m for m in ctrl.messages)
 
 
-def test_the_previous_format_is_refused(ctrl: Controller) -> None:
-    """Format 2 had no compensation state (compensate_delay): such a state must not be read as format 3."""
+@pytest.mark.parametrize("previous", [2, 5])
+def test_the_previous_format_is_refused(ctrl: Controller, previous: int) -> None:
+    """Format 2 had no compensation state (compensate_delay); format 5 neither zeroed ModelData's padding nor
+    kept the derived fields canonical: such states must not be read as the current format."""
     raw = bytearray(ctrl.serialize())
-    raw[8:12] = struct.pack("<I", 2)
-    _refused(ctrl, _with_checksum(bytes(raw)), "format 2")
+    raw[8:12] = struct.pack("<I", previous)
+    _refused(ctrl, _with_checksum(bytes(raw)), f"format {previous}")
 
 
 # ---- the compensation state (compensate_delay) ----------------------------------------------------------
@@ -251,5 +253,5 @@ def test_a_patched_compensation_value_is_refused(unzipped_fmu: Callable[[str, in
         n = len(inst.messages)
         bad = _with_checksum(data[:second] + struct.pack("<d", math.nan) + data[second + 8 :])
         status, state = inst.deserialize(bad)
-        assert status == ERROR and "non-finite compensation value" in inst.since(n)
+        assert status == ERROR and "delay.tauHeld[1] = nan" in inst.since(n)
         assert inst.real(OUTPUTS) == before  # nothing was restored

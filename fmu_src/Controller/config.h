@@ -154,8 +154,9 @@ typedef struct {
     DelayState delay;
 } ModelData;
 
-/* This model implements the optional hooks of fmu_src/fmi/model.h (inputSet, modelStateValid)
- * for the compensation's bookkeeping. */
+/* This model implements the optional hooks of fmu_src/fmi/model.h (inputSet, modelCanonicalState)
+ * for the compensation's bookkeeping and the FMU state, and lists every field of ModelData. */
 #define MODEL_HOOKS 1
+#define MODEL_STATE_FIELDS 1
 
 #endif

@@ -294,61 +294,6 @@ void inputSet(ModelInstance *comp, const ModelVariable *v)
     if (v->offset >= offsetof(ModelData, qdot) && v->offset < offsetof(ModelData, qdot) + sizeof M(qdot))
         M(delay).measurementSet = true;
 }
-bool modelStateValid(ModelInstance *comp, const char *f, const ModelData *data)
-{
-    const DelayState *d = &data->delay;
-    const unsigned char *flags[4];
-    const double *values[9];
-    const size_t counts[9] = {NTSMC_NMAX, 2 * NTSMC_NMAX, NTSMC_NMAX, 1, 2 * NTSMC_NMAX, 2 * NTSMC_NMAX, 2 * NTSMC_NMAX, NTSMC_NMAX,
-                              NTSMC_NMAX};
-    size_t i, j;
-    /* the copies the core dispatches on (ntsmc_control_step switches on params.law and indexes its
-     * per-joint arrays up to params.n): checked before anything reads them */
-    if (data->params.law < NTSMC_LAW_ST_NTSMC || data->params.law > NTSMC_LAW_C_TSMC || data->params.n < 1 ||
-        data->params.n > NTSMC_NMAX || data->ref.n != data->params.n) {
-        logError(comp, "%s: the FMU state holds params.law = %d, params.n = %d, ref.n = %d (allowed: a law code "
-                 "0..4, a joint count 1..%d)", f, (int)data->params.law, data->params.n, data->ref.n, NTSMC_NMAX);
-        return false;
-    }
-    flags[0] = (const unsigned char *)&d->measurementSet;
-    flags[1] = (const unsigned char *)&d->tauFromStale;
-    flags[2] = (const unsigned char *)&d->predValid;
-    flags[3] = (const unsigned char *)&d->warnedImplicitStale;
-    values[0] = d->tauHeld;
-    values[1] = d->xPred;
-    values[2] = d->tauPred;
-    values[3] = &d->hPred;
-    values[4] = d->correction;
-    values[5] = d->residual;
-    values[6] = d->residualPrev;
-    values[7] = d->tauRes;
-    values[8] = d->tauResPrev;
-    for (i = 0; i < 4; i++) {
-        if (*flags[i] > 1u) {
-            logError(comp, "%s: the FMU state holds a compensation flag = %u, which is not a boolean", f,
-                     (unsigned)*flags[i]);
-            return false;
-        }
-    }
-    for (i = 0; i < 9; i++) {
-        for (j = 0; j < counts[i]; j++) {
-            double x;
-            memcpy(&x, values[i] + j, sizeof x);
-            if (!isfinite(x)) {
-                logError(comp, "%s: the FMU state holds a non-finite compensation value (%g); every value must be "
-                         "finite", f, x);
-                return false;
-            }
-        }
-    }
-    if (d->hPred < 0.0 || d->nResiduals < 0 || d->nResiduals > 2) {
-        logError(comp, "%s: the FMU state holds a prediction step %g s and %d residuals (allowed: a step >= 0, "
-                 "0 to 2 residuals)", f, d->hPred, (int)d->nResiduals);
-        return false;
-    }
-    return true;
-}
-
 /* The (q, qdot) the law uses at comp->time: the inputs, or, with compensate_delay while they are stale
  * (not set since the last doStep), the prediction of the last doStep plus its correction. */
 static void measurement(ModelInstance *comp, double q[NTSMC_NMAX], double qdot[NTSMC_NMAX])
@@ -743,4 +688,192 @@ Status doModelStep(ModelInstance *comp, double t, double h)
     M(delay).measurementSet = false;
     M(delay).tauFromStale = false;
     return OK;
+}
+
+/* ---- the FMU state --------------------------------------------------------- */
+
+#define F_(name, member, type, size, range, checked, per, lo, hi)                                             \
+    {name, (uint32_t)offsetof(ModelData, member), (uint16_t)(size),                                            \
+     (uint16_t)(sizeof(((ModelData *)0)->member) / (size)), type, range, checked, per, lo, hi},
+#define F64(name, member, per) F_(name, member, FIELD_F64, sizeof(double), RANGE_FINITE, CHECKED_ALWAYS, per, 0, 0)
+#define BOOL(name, member) F_(name, member, FIELD_BOOL, sizeof(bool), RANGE_BOOL, CHECKED_ALWAYS, PER_ALL, 0, 0)
+#define I32(name, member, checked, lo, hi) F_(name, member, FIELD_I32, sizeof(int32_t), RANGE_INT, checked, PER_ALL, lo, hi)
+typedef char bool_is_one_byte[sizeof(bool) == 1 ? 1 : -1];
+typedef char enums_are_int32[sizeof(ntsmc_law) == sizeof(int32_t) && sizeof(int) == sizeof(int32_t) ? 1 : -1];
+
+/* The joint counts n can take: the layout's, or 1..NTSMC_NMAX with the structural parameter. */
+#define N_LO (ARRAY_LAYOUT ? 1 : LN)
+#define N_HI (ARRAY_LAYOUT ? NTSMC_NMAX : LN)
+
+/* Every field of ModelData in order; the names of the declared ones are those of modelDescription.xml.
+ * Ranges: law, anti_windup and discretisation are fixed parameters the setters accept as any integer
+ * until ExitInitializationMode checks them; n is checked by ExitConfigurationMode; the copies
+ * params.law, params.n, ref.n always hold a law and a joint count (the start values or what
+ * checkParameters copied). The doubles are finite (tau_max may be +inf): what they may hold beyond
+ * that follows from the machine state, the parameters and the other fields (modelCanonicalState). */
+static const StateField stateFields[] = {
+    I32("n", n, ARRAY_LAYOUT ? CHECKED_OUTSIDE_CONFIGURATION : CHECKED_ALWAYS, N_LO, N_HI)
+    I32("law", law, CHECKED_AFTER_INIT, NTSMC_LAW_ST_NTSMC, NTSMC_LAW_C_TSMC)
+    BOOL("use_external_reference", use_external_reference)
+    BOOL("use_external_model", use_external_model)
+    I32("params.law", params.law, CHECKED_ALWAYS, NTSMC_LAW_ST_NTSMC, NTSMC_LAW_C_TSMC)
+    I32("params.n", params.n, CHECKED_ALWAYS, N_LO, N_HI)
+    F64("beta1", params.beta1, PER_JOINT)
+    F64("beta2", params.beta2, PER_JOINT)
+    F64("alpha", params.alpha, PER_ALL)
+    F64("lambda", params.lambda, PER_ALL)
+    F64("eps_guard", params.eps_guard, PER_ALL)
+    F64("k1", params.k1, PER_JOINT)
+    F64("k2", params.k2, PER_JOINT)
+    F64("eta", params.eta, PER_JOINT)
+    F64("boundary_layer", params.boundary_layer, PER_ALL)
+    F64("beta", params.beta, PER_JOINT)
+    F64("eta1", params.eta1, PER_JOINT)
+    F64("eta2", params.eta2, PER_JOINT)
+    F64("gamma", params.gamma, PER_ALL)
+    F64("phi", params.phi, PER_ALL)
+    F_("tau_max", params.tau_max, FIELD_F64, sizeof(double), RANGE_FINITE_OR_INF, CHECKED_ALWAYS, PER_JOINT, 0, 0)
+    I32("anti_windup", params.anti_windup, CHECKED_AFTER_INIT, NTSMC_AW_NONE, NTSMC_AW_CONDITIONED)
+    I32("discretisation", params.discretisation, CHECKED_AFTER_INIT, NTSMC_DISC_EXPLICIT, NTSMC_DISC_IMPLICIT)
+    I32("ref.n", ref.n, CHECKED_ALWAYS, N_LO, N_HI)
+    F64("offset", ref.offset, PER_JOINT)
+    F64("amplitude", ref.amplitude, PER_JOINT)
+    F64("omega", ref.omega, PER_ALL)
+    F64("phase", ref.phase, PER_JOINT)
+    F64("m1", nominal.m1, PER_ALL)
+    F64("m2", nominal.m2, PER_ALL)
+    F64("l1", nominal.l1, PER_ALL)
+    F64("l2", nominal.l2, PER_ALL)
+    F64("g", nominal.g, PER_ALL)
+    F64("q", q, PER_JOINT)
+    F64("qdot", qdot, PER_JOINT)
+    F64("q_d", q_d, PER_JOINT)
+    F64("qdot_d", qdot_d, PER_JOINT)
+    F64("qddot_d", qddot_d, PER_JOINT)
+    F64("M0", M0, PER_MATRIX)
+    F64("h0", h0, PER_JOINT)
+    F64("tau", tau, PER_JOINT)
+    F64("s", s, PER_JOINT)
+    F64("e", e, PER_JOINT)
+    F64("edot", edot, PER_JOINT)
+    F64("state", state, PER_STATE)
+    F64("Ts", Ts, PER_ALL)
+    BOOL("compensate_delay", compensate_delay)
+    BOOL("delay.measurementSet", delay.measurementSet)
+    BOOL("delay.tauFromStale", delay.tauFromStale)
+    BOOL("delay.predValid", delay.predValid)
+    BOOL("delay.warnedImplicitStale", delay.warnedImplicitStale)
+    I32("delay.nResiduals", delay.nResiduals, CHECKED_ALWAYS, 0, 2)
+    F64("delay.tauHeld", delay.tauHeld, PER_JOINT)
+    F64("delay.xPred", delay.xPred, PER_JOINT2)
+    F64("delay.tauPred", delay.tauPred, PER_JOINT)
+    F64("delay.hPred", delay.hPred, PER_ALL)
+    F64("delay.correction", delay.correction, PER_JOINT2)
+    F64("delay.residual", delay.residual, PER_JOINT2)
+    F64("delay.residualPrev", delay.residualPrev, PER_JOINT2)
+    F64("delay.tauRes", delay.tauRes, PER_JOINT)
+    F64("delay.tauResPrev", delay.tauResPrev, PER_JOINT)
+};
+
+const StateField *modelStateFields(size_t *count)
+{
+    *count = sizeof stateFields / sizeof stateFields[0];
+    return stateFields;
+}
+
+/* Copies the elements [from, to) of the double array at `member` of `given` into m. */
+#define KEEP(m, given, member, from, to)                                                                       \
+    memcpy(&(m)->member[from], &(given)->member[from], (size_t)((to) - (from)) * sizeof(double))
+
+/* What the API holds, given the probe's machine state, clock and parameters (the argument for each
+ * line is what writes the field):
+ * - Every byte of ModelData that is no declared variable holds its start value (setStartValues, Reset)
+ *   until something below writes it: the elements beyond n of the scalar layouts, the derived copies,
+ *   the outputs, the implicit scheme's state and the compensation's bookkeeping. A declared variable
+ *   holds what its setter accepted (its range checked above and, once initialization is over, by
+ *   checkParameters).
+ * - Before initialization nothing else has run. In initialization mode a read of the outputs ran
+ *   checkParameters (params.n = ref.n = n, params.law = law if law was valid) and calculateValues
+ *   (the outputs and the held torque, n elements each).
+ * - Once stepping, checkParameters has passed: params.law = law, params.n = ref.n = n. Each successful
+ *   doStep (nSteps >= 1 from the first) advances the state for ST-NTSMC: z, and with the implicit
+ *   discretisation dhat and spred, with primed = 1; with a torque limit act_next also sets primed = 1
+ *   and carries dhat and spred, so with the explicit scheme they keep their start values and primed is
+ *   0 or 1. With compensate_delay each step leaves a prediction (predValid, hPred = the step size,
+ *   which doStep stores as stepSize) whose correction is correctionFor of the residuals and the
+ *   predicted torque; without it the prediction fields keep their start values. measurementSet and
+ *   tauFromStale change only after a step; the implicit-stale warning only with the implicit scheme
+ *   and no compensation.
+ * The doubles that come from the dynamics (z, dhat, spred, the prediction, residuals and outputs) have
+ * no bound the API guarantees beyond finiteness: a plant can drive them anywhere. */
+bool modelCanonicalState(ModelInstance *comp, const char *f, ModelInstance *probe)
+{
+    ModelInstance start;
+    ModelData given;
+    ModelData *m = &probe->modelData;
+    unsigned char declared[sizeof(ModelData)];
+    const int st = (int)probe->state;
+    const bool stepping = st == StepMode || st == Terminated, stepped = stepping && probe->nSteps >= 1;
+    unsigned int vr;
+    size_t b;
+    int n, i;
+
+    memset(&start, 0, sizeof start);
+    setStartValues(&start);
+    memset(declared, 0, sizeof declared);
+    for (vr = 0; vr < N_VARIABLES; vr++) {
+        const ModelVariable *v = modelVariable(vr);
+        const size_t size = v->type == Float64Type ? sizeof(double) : v->type == Int32Type ? sizeof(int32_t)
+                                                                                           : sizeof(bool);
+        if (v->kind != Independent) memset(declared + v->offset, 1, size);
+    }
+    given = *m;
+    for (b = 0; b < sizeof(ModelData); b++)
+        if (!declared[b]) ((unsigned char *)m)[b] = ((const unsigned char *)&start.modelData)[b];
+    if (st == Instantiated || st == ConfigurationMode) return true; /* n may be anything in configuration mode */
+
+    n = m->n; /* 1..NTSMC_NMAX: checked outside configuration mode */
+    if (stepping) {
+        if (checkParameters(probe, f) != OK) return false; /* logged with the parameter and its range */
+    } else {
+        /* initialization mode: the copies are the start values or what a read of the outputs copied */
+        m->params.law = given.params.law;
+        m->params.n = m->ref.n = given.params.n == start.modelData.params.n ? given.params.n : n;
+    }
+    KEEP(m, &given, tau, 0, n);
+    KEEP(m, &given, s, 0, n);
+    KEEP(m, &given, e, 0, n);
+    KEEP(m, &given, edot, 0, n);
+    KEEP(m, &given, delay.tauHeld, 0, n);
+    if (!stepped) return true;
+
+    if (m->params.law == NTSMC_LAW_ST_NTSMC) {
+        const double primed = given.state[3 * n];
+        if (m->params.discretisation == NTSMC_DISC_IMPLICIT) {
+            KEEP(m, &given, state, n, 3 * n);
+            m->state[3 * n] = 1.0;
+        } else if (primed == 0.0 || primed == 1.0) {
+            m->state[3 * n] = primed;
+        }
+    }
+    m->delay.measurementSet = given.delay.measurementSet;
+    m->delay.tauFromStale = given.delay.tauFromStale;
+    if (m->params.discretisation == NTSMC_DISC_IMPLICIT && !m->compensate_delay)
+        m->delay.warnedImplicitStale = given.delay.warnedImplicitStale;
+    if (m->compensate_delay) {
+        DelayState *d = &m->delay;
+        d->predValid = true;
+        d->hPred = probe->stepSize;
+        d->nResiduals = given.delay.nResiduals;
+        KEEP(m, &given, delay.xPred, 0, 2 * n);
+        KEEP(m, &given, delay.tauPred, 0, n);
+        KEEP(m, &given, delay.residual, 0, 2 * n);
+        KEEP(m, &given, delay.residualPrev, 0, 2 * n);
+        KEEP(m, &given, delay.tauRes, 0, n);
+        KEEP(m, &given, delay.tauResPrev, 0, n);
+        correctionFor(d, n, d->tauPred);
+        for (i = 2 * n; i < 2 * NTSMC_NMAX; i++) d->correction[i] = 0.0;
+    }
+    (void)comp;
+    return true;
 }

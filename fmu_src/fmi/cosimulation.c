@@ -497,7 +497,7 @@ double elapsedTime(const ModelInstance *comp)
 
 /* The layout version of FMUStateData: bumped whenever its meaning changes, so a
  * state serialized by another build of this FMU is refused, not misread. */
-#define STATE_FORMAT 5u /* 5: the controller holds n, arrays of NTSMC_NMAX joints, the delay compensation and its warning */
+#define STATE_FORMAT 6u /* 6: padding zero, every derived field and cached output as the API leaves it */
 
 /* What a serialized FMU state holds, byte for byte. `checksum` is the CRC-32 of
  * the whole struct with the checksum field zero (padding is zeroed when stored),
@@ -513,6 +513,244 @@ typedef struct {
     int32_t isDirtyValues;
     ModelData modelData;
 } FMUStateData;
+
+#define HEADER(name, type, range, lo, hi)                                                                      \
+    {#name, (uint32_t)offsetof(FMUStateData, name), (uint16_t)sizeof(((FMUStateData *)0)->name), 1, type, range, \
+     CHECKED_ALWAYS, PER_ALL, lo, hi}
+static const StateField headerFields[] = {
+    HEADER(magic, FIELD_U32, RANGE_NONE, 0, 0),
+    HEADER(size, FIELD_U32, RANGE_NONE, 0, 0),
+    HEADER(format, FIELD_U32, RANGE_NONE, 0, 0),
+    HEADER(checksum, FIELD_U32, RANGE_NONE, 0, 0),
+    HEADER(time, FIELD_F64, RANGE_FINITE, 0, 0),
+    HEADER(startTime, FIELD_F64, RANGE_FINITE, 0, 0),
+    HEADER(stepBase, FIELD_F64, RANGE_FINITE, 0, 0),
+    HEADER(stepSize, FIELD_F64, RANGE_FINITE, 0, 0),
+    HEADER(nSteps, FIELD_U64, RANGE_NONE, 0, 0),  /* against the clock: validClock */
+    HEADER(state, FIELD_I32, RANGE_NONE, 0, 0),   /* a ModelState: validClock */
+    HEADER(isDirtyValues, FIELD_I32, RANGE_INT, 0, 1),
+};
+#define N_HEADER_FIELDS (sizeof headerFields / sizeof headerFields[0])
+
+const StateField *stateHeaderFields(size_t *count)
+{
+    *count = N_HEADER_FIELDS;
+    return headerFields;
+}
+
+size_t stateModelDataOffset(void)
+{
+    return offsetof(FMUStateData, modelData);
+}
+
+/* The model's fields of ModelData: its table, or (a model without one) its declared variables. */
+static const StateField *modelFields(size_t *count)
+{
+#ifdef MODEL_STATE_FIELDS
+    return modelStateFields(count);
+#else
+    *count = 0;
+    return NULL;
+#endif
+}
+
+/* The declared variable whose value starts at byte `offset` of ModelData, or NULL. */
+static const ModelVariable *declaredAt(size_t offset)
+{
+    unsigned int vr;
+    for (vr = 0; vr < N_VARIABLES; vr++) {
+        const ModelVariable *v = modelVariable(vr);
+        if (v && v->name && v->kind != Independent && v->offset == offset) return v;
+    }
+    return NULL;
+}
+
+void stateFieldName(size_t offset, char *name, size_t len)
+{
+    const size_t base = offsetof(FMUStateData, modelData);
+    size_t i, n;
+    const StateField *fields;
+    for (i = 0; i < N_HEADER_FIELDS; i++)
+        if (offset >= headerFields[i].offset && offset < headerFields[i].offset + headerFields[i].size) {
+            snprintf(name, len, "%s", headerFields[i].name);
+            return;
+        }
+    fields = modelFields(&n);
+    if (offset >= base && offset < sizeof(FMUStateData)) {
+        const size_t at = offset - base;
+        for (i = 0; i < n; i++) {
+            const StateField *fd = &fields[i];
+            if (at >= fd->offset && at < fd->offset + (size_t)fd->size * fd->count) {
+                const size_t k = (at - fd->offset) / fd->size;
+                const ModelVariable *v = declaredAt(fd->offset + k * fd->size);
+                char own[96];
+                if (fd->count > 1) snprintf(own, sizeof own, "%s[%lu]", fd->name, (unsigned long)(k + 1));
+                else snprintf(own, sizeof own, "%s", fd->name);
+                if (v && strcmp(v->name, own) != 0) snprintf(name, len, "%s (%s)", own, v->name);
+                else snprintf(name, len, "%s", own);
+                return;
+            }
+        }
+        if (n == 0) {
+            const ModelVariable *v = NULL;
+            size_t start = at;
+            while (!v && start + 8 > at && start > 0 && !(v = declaredAt(start))) start--;
+            if (!v) v = declaredAt(start);
+            if (v) {
+                snprintf(name, len, "%s", v->name);
+                return;
+            }
+            snprintf(name, len, "byte %lu of the model's data", (unsigned long)at);
+            return;
+        }
+    }
+    snprintf(name, len, "padding byte %lu", (unsigned long)offset);
+}
+
+/* The element at p of field fd as text, for the refusals. */
+static void formatElement(const StateField *fd, const unsigned char *p, char *text, size_t len)
+{
+    double x;
+    int32_t i;
+    uint32_t u;
+    uint64_t w;
+    switch (fd->type) {
+    case FIELD_F64: memcpy(&x, p, sizeof x); snprintf(text, len, "%.17g", x); break;
+    case FIELD_I32: memcpy(&i, p, sizeof i); snprintf(text, len, "%ld", (long)i); break;
+    case FIELD_U32: memcpy(&u, p, sizeof u); snprintf(text, len, "%lu", (unsigned long)u); break;
+    case FIELD_U64: memcpy(&w, p, sizeof w); snprintf(text, len, "%llu", (unsigned long long)w); break;
+    default: snprintf(text, len, "%u", (unsigned)*p); break;
+    }
+}
+
+/* Whether the range of fd applies in machine state st. */
+static bool rangeApplies(const StateField *fd, int st)
+{
+    switch (fd->checked) {
+    case CHECKED_AFTER_INIT: return st == StepMode || st == Terminated;
+    case CHECKED_OUTSIDE_CONFIGURATION: return st != ConfigurationMode;
+    default: return true;
+    }
+}
+
+/* Every element of the fields against their range; `base` is where their offsets count from. */
+static bool validFields(ModelInstance *comp, const char *f, const unsigned char *state, size_t base,
+                        const StateField *fields, size_t n, int st)
+{
+    size_t i, k;
+    for (i = 0; i < n; i++) {
+        const StateField *fd = &fields[i];
+        if (!rangeApplies(fd, st)) continue;
+        for (k = 0; k < fd->count; k++) {
+            const unsigned char *p = state + base + fd->offset + k * fd->size;
+            const char *why = NULL;
+            char name[128], text[40];
+            double x;
+            int32_t v;
+            switch (fd->range) {
+            case RANGE_FINITE:
+            case RANGE_FINITE_OR_INF:
+                memcpy(&x, p, sizeof x);
+                if (!isfinite(x) && !(fd->range == RANGE_FINITE_OR_INF && x == (double)INFINITY))
+                    why = fd->range == RANGE_FINITE ? "it must be finite" : "it must be finite or +inf";
+                break;
+            case RANGE_BOOL:
+                if (*p > 1u) why = "it is not a boolean (0 or 1)";
+                break;
+            case RANGE_INT:
+                memcpy(&v, p, sizeof v);
+                if (v < fd->lo || v > fd->hi) why = "it is out of its range";
+                break;
+            default: break;
+            }
+            if (why) {
+                stateFieldName(base + fd->offset + k * fd->size, name, sizeof name);
+                formatElement(fd, p, text, sizeof text);
+                if (fd->range == RANGE_INT)
+                    logError(comp, "%s: the FMU state holds %s = %s: %s %ld..%ld", f, name, text, why,
+                             (long)fd->lo, (long)fd->hi);
+                else
+                    logError(comp, "%s: the FMU state holds %s = %s: %s", f, name, text, why);
+                return false;
+            }
+        }
+    }
+    return true;
+}
+
+/* The declared variables of a model without a field table: finite values, booleans that are booleans. */
+static bool validDeclared(ModelInstance *comp, const char *f, const FMUStateData *s)
+{
+    unsigned int vr;
+    for (vr = 0; vr < N_VARIABLES; vr++) {
+        const ModelVariable *v = modelVariable(vr);
+        const unsigned char *at = (const unsigned char *)&s->modelData + v->offset;
+        if (v->kind == Independent) continue;
+        if (v->type == Float64Type) {
+            double x;
+            memcpy(&x, at, sizeof x);
+            if (!isfinite(x) && !(v->maybeInf && x == (double)INFINITY)) {
+                logError(comp, "%s: the FMU state holds %s = %g; every value must be finite", f, v->name, x);
+                return false;
+            }
+        } else if (v->type == BooleanType && *at > 1u) {
+            logError(comp, "%s: the FMU state holds %s = %u, which is not a boolean", f, v->name, (unsigned)*at);
+            return false;
+        }
+    }
+    return true;
+}
+
+/* The machine state and the clock as the API leaves them (doStep, enterInitializationMode, reset):
+ * before initialization nothing has run (FMI 2.0's SetupExperiment sets time = stepBase); in
+ * initialization mode time = startTime = stepBase; once stepping, either no step has succeeded yet, or
+ * nSteps >= 1 steps of stepSize > 0 from stepBase, time = stepBase + nSteps * stepSize exactly as doStep
+ * computes it, and stepBase between the start time and the time. stepBase is a communication point
+ * the master passed, which doStep accepts within TIME_TOLERANCE of its clock, hence the tolerance below
+ * the start time. nSteps <= 2^53: (double)nSteps is then exact (no master runs 2^53 steps). */
+static bool validClock(ModelInstance *comp, const char *f, const FMUStateData *s)
+{
+    const int st = s->state;
+    const char *why = NULL;
+    if (!(st == Instantiated || st == InitializationMode || st == StepMode || st == Terminated
+#if defined(MODEL_HAS_ARRAYS)
+          || st == ConfigurationMode
+#endif
+          )) {
+        logError(comp, "%s: the FMU state holds state = %ld, which is not a machine state of " MODEL_NAME, f,
+                 (long)st);
+        return false;
+    }
+    if (st == Instantiated || st == ConfigurationMode) {
+        if (s->isDirtyValues != 1) why = "isDirtyValues: outputs are never computed before initialization";
+        else if (s->nSteps != 0 || s->stepSize != 0.0 || s->startTime != 0.0 || s->time != s->stepBase ||
+                 (FMI_VERSION == 3 && s->time != 0.0))
+            why = "time, startTime, stepBase, stepSize, nSteps: the clock has not started before initialization";
+    } else if (st == InitializationMode) {
+        if (s->nSteps != 0 || s->stepSize != 0.0 || s->time != s->startTime || s->stepBase != s->startTime)
+            why = "time, startTime, stepBase, stepSize, nSteps: in initialization mode time = startTime = stepBase "
+                  "and no step has been made";
+    } else if (s->nSteps == 0) {
+        if (s->stepSize != 0.0 || s->time != s->startTime || s->stepBase != s->startTime)
+            why = "nSteps = 0, stepSize, time, stepBase: before the first step time = startTime = stepBase, "
+                  "stepSize = 0";
+    } else {
+        const double tol = TIME_TOLERANCE * (fabs(s->startTime) > 1.0 ? fabs(s->startTime) : 1.0);
+        if (s->nSteps > ((uint64_t)1 << 53)) why = "nSteps: more steps than (double)nSteps counts exactly (2^53)";
+        else if (!(s->stepSize > 0.0)) why = "stepSize: after a step it is the step size, > 0";
+        else if (s->time != s->stepBase + (double)s->nSteps * s->stepSize)
+            why = "time, nSteps: time must be stepBase + nSteps * stepSize";
+        else if (!(s->stepBase <= s->time) || !(s->stepBase >= s->startTime - tol))
+            why = "stepBase: it must lie between startTime and time";
+    }
+    if (why) {
+        logError(comp, "%s: the FMU state (state %s, time %.17g s, startTime %.17g s, stepBase %.17g s, stepSize "
+                 "%.17g s, nSteps %llu) is not one the FMU can reach: %s", f, stateName((ModelState)st), s->time,
+                 s->startTime, s->stepBase, s->stepSize, (unsigned long long)s->nSteps, why);
+        return false;
+    }
+    return true;
+}
 
 /* An FMU state as handed to the master: the data first (so the pointer is
  * also a pointer to the data), then the links of its instance's list, so that
@@ -576,7 +814,8 @@ static uint32_t stateChecksum(const FMUStateData *s)
 static bool validStateData(ModelInstance *comp, const char *f, const FMUStateData *s)
 {
     if (s->magic != STATE_MAGIC || s->size != (uint32_t)sizeof(FMUStateData)) {
-        logError(comp, "%s: the FMU state is not a state of this FMU (" MODEL_NAME ", FMI %d)", f, FMI_VERSION);
+        logError(comp, "%s: the FMU state is not a state of this FMU (" MODEL_NAME ", FMI %d): magic = %lu, "
+                 "size = %lu", f, FMI_VERSION, (unsigned long)s->magic, (unsigned long)s->size);
         return false;
     }
     if (s->format != STATE_FORMAT) {
@@ -591,51 +830,83 @@ static bool validStateData(ModelInstance *comp, const char *f, const FMUStateDat
     return true;
 }
 
-/* What a restored state would put into the instance, checked as SetReal/SetInteger/SetBoolean and
- * ExitInitializationMode check it: the machine state, finite times and values, booleans that are
- * booleans, and, once initialization is over, every parameter in its range. */
+static void storeState(const ModelInstance *comp, FMUStateData *s);
+
+/* The instance a state restores (setFMUState). */
+static void restoreInto(ModelInstance *comp, const FMUStateData *s)
+{
+    comp->time = s->time;
+    comp->startTime = s->startTime;
+    comp->stepBase = s->stepBase;
+    comp->stepSize = s->stepSize;
+    comp->nSteps = s->nSteps;
+    comp->state = (ModelState)s->state;
+    comp->isDirtyValues = s->isDirtyValues != 0;
+    comp->modelData = s->modelData;
+}
+
+/* What a restored state would put into the instance: every field in its range (the field table, the
+ * machine state and clock), then the canonical round trip. A probe instance is built from the state;
+ * the model puts into it what the API would hold (modelCanonicalState); with clean outputs
+ * (!isDirtyValues) they are computed again from the probe's inputs, parameters and internal state, as
+ * getValues would; the probe is stored again and must give the same bytes, or the first field that
+ * differs is named. Without a model hook the parameters are checked as ExitInitializationMode checks
+ * them, once initialization is over. */
 static bool validStateContents(ModelInstance *comp, const char *f, const FMUStateData *s)
 {
-    const int st = s->state;
-    unsigned int vr;
+    const unsigned char *bytes = (const unsigned char *)s;
+    const StateField *fields;
+    size_t n, k;
     ModelInstance probe;
-    if (!(st == Instantiated || st == InitializationMode || st == StepMode || st == Terminated ||
-          st == ConfigurationMode) ||
-        !isfinite(s->time) || !isfinite(s->startTime) || !isfinite(s->stepBase) || !isfinite(s->stepSize) ||
-        s->stepSize < 0.0) {
-        logError(comp, "%s: the FMU state is corrupt (machine state %d, time %g, step size %g)", f, st, s->time,
-                 s->stepSize);
+    FMUStateData canon;
+    const unsigned char *cb = (const unsigned char *)&canon;
+    loggerType logger;
+
+    if (!validFields(comp, f, bytes, 0, headerFields, N_HEADER_FIELDS, s->state) || !validClock(comp, f, s))
         return false;
+    fields = modelFields(&n);
+    if (n > 0 ? !validFields(comp, f, bytes, offsetof(FMUStateData, modelData), fields, n, s->state)
+              : !validDeclared(comp, f, s))
+        return false;
+
+    probe = *comp;
+    probe.states = NULL;
+    restoreInto(&probe, s);
+#ifdef MODEL_HOOKS
+    if (!modelCanonicalState(comp, f, &probe)) return false;
+#else
+    if ((s->state == StepMode || s->state == Terminated) && checkParameters(&probe, f) != OK) return false;
+#endif
+    if (!probe.isDirtyValues) {
+        /* getValues computes them so: the parameters are checked first in initialization mode */
+        if (probe.state == InitializationMode && checkParameters(&probe, f) != OK) return false;
+        logger = probe.logger;
+        probe.logger = NULL; /* its own refusal below says why */
+        if (calculateValues(&probe) != OK) {
+            logError(comp, "%s: the FMU state holds outputs marked as computed (isDirtyValues = 0) that its inputs, "
+                     "parameters and internal state do not define", f);
+            return false;
+        }
+        probe.logger = logger;
     }
-    for (vr = 0; vr < N_VARIABLES; vr++) {
-        const ModelVariable *v = modelVariable(vr);
-        const unsigned char *at = (const unsigned char *)&s->modelData + v->offset;
-        if (v->kind == Independent) continue;
-        if (v->type == Float64Type) {
-            double x;
-            memcpy(&x, at, sizeof x);
-            if (!isfinite(x) && !(v->maybeInf && x == (double)INFINITY)) {
-                logError(comp, "%s: the FMU state holds %s = %g; every value must be finite", f, v->name, x);
-                return false;
-            }
-        } else if (v->type == BooleanType && *at > 1u) {
-            logError(comp, "%s: the FMU state holds %s = %u, which is not a boolean", f, v->name, (unsigned)*at);
+    storeState(&probe, &canon);
+    for (k = offsetof(FMUStateData, checksum) + sizeof canon.checksum; k < sizeof canon; k++) {
+        if (bytes[k] != cb[k]) {
+            char name[128];
+            stateFieldName(k, name, sizeof name);
+            logError(comp, "%s: the FMU state holds %s (byte %lu: 0x%02x) where the state's machine state, clock, "
+                     "inputs, parameters and internal state give 0x%02x: it is not a state the FMU can produce", f,
+                     name, (unsigned long)k, (unsigned)bytes[k], (unsigned)cb[k]);
             return false;
         }
     }
-    if (st == StepMode || st == Terminated) { /* its parameters passed ExitInitializationMode's check */
-        probe = *comp;
-        probe.modelData = s->modelData;
-        if (checkParameters(&probe, f) != OK) return false; /* logged with the parameter and its range */
-    }
-#ifdef MODEL_HOOKS
-    if (!modelStateValid(comp, f, &s->modelData)) return false;
-#endif
     return true;
 }
 
 static void storeState(const ModelInstance *comp, FMUStateData *s)
 {
+    const StateField *fields;
+    size_t n, i;
     memset(s, 0, sizeof *s); /* padding too: the checksum covers every byte */
     s->magic = STATE_MAGIC;
     s->size = (uint32_t)sizeof(FMUStateData);
@@ -647,7 +918,15 @@ static void storeState(const ModelInstance *comp, FMUStateData *s)
     s->nSteps = comp->nSteps;
     s->state = (int32_t)comp->state;
     s->isDirtyValues = comp->isDirtyValues;
-    s->modelData = comp->modelData;
+    fields = modelFields(&n);
+    if (n == 0) {
+        s->modelData = comp->modelData;
+    } else { /* field by field, so that ModelData's padding is zero whatever the instance's holds */
+        for (i = 0; i < n; i++)
+            memcpy((unsigned char *)&s->modelData + fields[i].offset,
+                   (const unsigned char *)&comp->modelData + fields[i].offset,
+                   (size_t)fields[i].size * fields[i].count);
+    }
     s->checksum = stateChecksum(s);
 }
 
@@ -671,14 +950,7 @@ Status setFMUState(ModelInstance *comp, const char *f, const void *state)
     const FMUStateData *s = (const FMUStateData *)state;
     if (nullPointer(comp, f, "FMUState", state) || !validStateData(comp, f, s) || !validStateContents(comp, f, s))
         return Error; /* the instance is unchanged */
-    comp->time = s->time;
-    comp->startTime = s->startTime;
-    comp->stepBase = s->stepBase;
-    comp->stepSize = s->stepSize;
-    comp->nSteps = s->nSteps;
-    comp->state = (ModelState)s->state;
-    comp->isDirtyValues = s->isDirtyValues != 0;
-    comp->modelData = s->modelData;
+    restoreInto(comp, s);
     return OK;
 }
 

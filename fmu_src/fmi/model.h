@@ -147,12 +147,56 @@ bool modelArrayElements(const ModelInstance *comp, unsigned int vr, unsigned int
 bool modelStructureValid(ModelInstance *comp, const char *caller);
 #endif
 
+/* ---- the FMU state, field by field ----------------------------------------- */
+
+/* One field of a serialized FMU state: `count` elements of one type at `offset` (from the start of the
+ * state for the wrapper's header fields, from the start of ModelData for a model's fields), and what an
+ * element can ever hold. SetFMUState and DeserializeFMUState check every element against it before
+ * anything else reads the state; the bytes no field covers are padding and must be zero. */
+typedef enum { FIELD_F64, FIELD_I32, FIELD_U32, FIELD_U64, FIELD_BOOL } FieldType;
+typedef enum {
+    RANGE_NONE,          /* any bit pattern of its type: checked by the wrapper's own code (magic, CRC, ...) */
+    RANGE_FINITE,        /* a finite double */
+    RANGE_FINITE_OR_INF, /* a finite double or +INF (a limit that is off) */
+    RANGE_BOOL,          /* a bool, exactly 0 or 1 */
+    RANGE_INT            /* an int32_t in lo..hi */
+} FieldRange;
+/* When lo..hi of a RANGE_INT field applies: in every machine state, only once initialization is over
+ * (a fixed parameter the setters accept as any value, checked by ExitInitializationMode), or in every
+ * machine state but configuration mode (a structural parameter, checked by ExitConfigurationMode). */
+typedef enum { CHECKED_ALWAYS, CHECKED_AFTER_INIT, CHECKED_OUTSIDE_CONFIGURATION } FieldChecked;
+/* How many elements a model's array field uses for n joints (the others hold their start values):
+ * all of them, n, 2n (q and qdot), n x n of NTSMC_NMAX columns, 3n + 1 (the implicit scheme's state). */
+typedef enum { PER_ALL, PER_JOINT, PER_JOINT2, PER_MATRIX, PER_STATE } FieldPer;
+
+typedef struct {
+    const char *name;
+    uint32_t offset;
+    uint16_t size;  /* of one element */
+    uint16_t count; /* elements */
+    uint8_t type;   /* FieldType */
+    uint8_t range;  /* FieldRange */
+    uint8_t checked; /* FieldChecked */
+    uint8_t per;    /* FieldPer */
+    int32_t lo, hi; /* RANGE_INT */
+} StateField;
+
+#ifdef MODEL_STATE_FIELDS
+/* Every field of ModelData, in order (a model's config.h defines MODEL_STATE_FIELDS): with it a state's
+ * padding is checked to be zero and every refusal names the field. Without it the declared variables
+ * are checked and the rest of ModelData is the model's own. */
+const StateField *modelStateFields(size_t *count);
+#endif
+
 #ifdef MODEL_HOOKS
 /* Optional (a model's config.h defines MODEL_HOOKS): setValues reports each input it wrote, and
- * SetFMUState / DeserializeFMUState ask whether the model's internal fields of a state are valid
- * (false: refused, logged by the model). */
+ * SetFMUState / DeserializeFMUState hand the model a probe instance holding the state to restore (its
+ * fields already checked against the field table): the model puts into the probe what the API would
+ * hold given the probe's machine state, clock, inputs and parameters (the copies it derives, the start
+ * values of what the machine state has not written yet, ...), and the wrapper refuses the state if its
+ * bytes differ from the probe's, naming the field. False: refused, logged by the model. */
 void inputSet(ModelInstance *comp, const ModelVariable *v);
-bool modelStateValid(ModelInstance *comp, const char *f, const ModelData *data);
+bool modelCanonicalState(ModelInstance *comp, const char *f, ModelInstance *probe);
 #endif
 
 /* ---- provided by cosimulation.c ------------------------------------------- */
@@ -196,5 +240,11 @@ Status serializeFMUState(ModelInstance *comp, const char *f, const void *state, 
                          size_t size);
 Status deserializeFMUState(ModelInstance *comp, const char *f, const unsigned char *buffer, size_t size,
                            void **state);
+/* The wrapper's fields of a serialized state (offsets from its start), where ModelData starts in it, and
+ * the name of the field (or padding) that holds byte `offset` of a state: for the test programs that
+ * print the layout (fmu_src/tests/state_fields.c) and for the refusals. */
+const StateField *stateHeaderFields(size_t *count);
+size_t stateModelDataOffset(void);
+void stateFieldName(size_t offset, char *name, size_t len);
 
 #endif
