@@ -320,6 +320,7 @@ static const ModelVariable *culprit(ModelInstance *comp, size_t base, size_t siz
 {
     unsigned char trial[sizeof(ntsmc_law_params) > sizeof(ntsmc_arm_params) ? sizeof(ntsmc_law_params)
                                                                                : sizeof(ntsmc_arm_params)];
+    char why[256]; /* a trial that passes clears its message: msg keeps the core's until one fails */
     unsigned int vr;
     for (vr = 0; vr < N_VARIABLES; vr++) {
         const ModelVariable *v = modelVariable(vr);
@@ -327,7 +328,10 @@ static const ModelVariable *culprit(ModelInstance *comp, size_t base, size_t siz
             continue;
         memcpy(trial, defaults, size);
         memcpy(trial + (v->offset - base), (const char *)&comp->modelData + v->offset, sizeof(double));
-        if (check(trial, msg, len) != 0) return v;
+        if (check(trial, why, sizeof why) != 0) {
+            snprintf(msg, len, "%s", why);
+            return v;
+        }
     }
     return NULL;
 }

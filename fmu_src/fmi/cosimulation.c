@@ -514,9 +514,10 @@ typedef struct {
     ModelData modelData;
 } FMUStateData;
 
-#define HEADER(name, type, range, lo, hi)                                                                      \
-    {#name, (uint32_t)offsetof(FMUStateData, name), (uint16_t)sizeof(((FMUStateData *)0)->name), 1, type, range, \
+#define HEADER_AS(label, name, type, range, lo, hi)                                                           \
+    {label, (uint32_t)offsetof(FMUStateData, name), (uint16_t)sizeof(((FMUStateData *)0)->name), 1, type, range, \
      CHECKED_ALWAYS, PER_ALL, lo, hi}
+#define HEADER(name, type, range, lo, hi) HEADER_AS(#name, name, type, range, lo, hi)
 static const StateField headerFields[] = {
     HEADER(magic, FIELD_U32, RANGE_NONE, 0, 0),
     HEADER(size, FIELD_U32, RANGE_NONE, 0, 0),
@@ -527,7 +528,7 @@ static const StateField headerFields[] = {
     HEADER(stepBase, FIELD_F64, RANGE_FINITE, 0, 0),
     HEADER(stepSize, FIELD_F64, RANGE_FINITE, 0, 0),
     HEADER(nSteps, FIELD_U64, RANGE_NONE, 0, 0),  /* against the clock: validClock */
-    HEADER(state, FIELD_I32, RANGE_NONE, 0, 0),   /* a ModelState: validClock */
+    HEADER_AS("machineState", state, FIELD_I32, RANGE_NONE, 0, 0), /* a ModelState: validClock */
     HEADER(isDirtyValues, FIELD_I32, RANGE_INT, 0, 1),
 };
 #define N_HEADER_FIELDS (sizeof headerFields / sizeof headerFields[0])
@@ -717,7 +718,7 @@ static bool validClock(ModelInstance *comp, const char *f, const FMUStateData *s
           || st == ConfigurationMode
 #endif
           )) {
-        logError(comp, "%s: the FMU state holds state = %ld, which is not a machine state of " MODEL_NAME, f,
+        logError(comp, "%s: the FMU state holds machineState = %ld, which is not a machine state of " MODEL_NAME, f,
                  (long)st);
         return false;
     }
@@ -744,7 +745,7 @@ static bool validClock(ModelInstance *comp, const char *f, const FMUStateData *s
             why = "stepBase: it must lie between startTime and time";
     }
     if (why) {
-        logError(comp, "%s: the FMU state (state %s, time %.17g s, startTime %.17g s, stepBase %.17g s, stepSize "
+        logError(comp, "%s: the FMU state (machineState %s, time %.17g s, startTime %.17g s, stepBase %.17g s, stepSize "
                  "%.17g s, nSteps %llu) is not one the FMU can reach: %s", f, stateName((ModelState)st), s->time,
                  s->startTime, s->stepBase, s->stepSize, (unsigned long long)s->nSteps, why);
         return false;
