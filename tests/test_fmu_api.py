@@ -302,3 +302,59 @@ def test_log_categories_are_declared_and_honoured(fmu_paths: dict, unzipped_fmu:
         n0 = len(f.messages)
         assert f.do_step(1.0, TS) == ERROR and f.terminate() == OK  # an error and an event, both silent
         assert len(f.messages) == n0
+
+
+# ---- refusals name what the caller passed ----------------------------------------------------------------
+
+
+def _refusal(f: Instance, call: Callable[[], object]) -> str:
+    n0 = len(f.messages)
+    status = call()
+    assert (status[0] if isinstance(status, tuple) else status) == ERROR
+    return f.since(n0)
+
+
+@pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
+def test_a_refused_get_or_set_names_the_value_reference_and_its_index_in_the_call(
+    unzipped_fmu: Callable, v: int
+) -> None:
+    """Each refusal of a get or set names the value reference the caller passed and its index in the call."""
+    with Instance(unzipped_fmu("controller", v)) as f:
+        assert f.enter_init() == OK
+        vr = f.vr
+        q1, law, tau1, time = vr["q[1]"], vr["law"], vr["tau[1]"], vr["time"]
+        cases = [
+            (lambda: f.get_vr("Float64", [q1, law]), f"law (value reference {law}, index 1 of the call) is of type"),
+            (lambda: f.get_vr("Float64", [q1, q1, 9999]), "unknown value reference 9999 (index 2 of the call)"),
+            (
+                lambda: f.set_vr("Float64", [q1, tau1], [0.0, 0.0]),
+                f"(value reference {tau1}, index 1 of the call) is a",
+            ),
+            (lambda: f.set_vr("Float64", [time], [0.0]), f"time (value reference {time}, index 0 of the call) is the"),
+            (lambda: f.set_vr("Float64", [q1, q1], [0.0, math.nan]), f"(value reference {q1}, index 1 of the call) ="),
+        ]
+        for call, text in cases:
+            said = _refusal(f, call)
+            assert text in said, said
+
+
+def test_the_array_fmu_names_the_callers_value_reference_not_an_elements(tmp_path) -> None:
+    """FMI 3.0 arrays: each value reference stands for elements that are the model's scalar variables; a
+    refusal names the value reference the caller passed (n is 44), never the element's internal index."""
+    from fmi_driver import unzip
+
+    fmu = unzip(nfmu.locate_controller(None), tmp_path / "arr")
+    with Instance(fmu) as f:
+        vr = f.vr
+        assert f.enter_init() == OK
+        said = _refusal(f, lambda: f.get_vr("Float64", [vr["n"]]))
+        assert f"n (value reference {vr['n']}, index 0 of the call) is of type Int32, not Float64" in said, said
+        said = _refusal(f, lambda: f.set_vr("Float64", [vr["q"], vr["tau"]], [0.0] * 4, n_values=4))
+        assert f"tau[1] (value reference {vr['tau']}, index 1 of the call) is a calculated output" in said, said
+        said = _refusal(f, lambda: f.set_vr("Float64", [vr["alpha"], vr["q"]], [0.5, 0.0, math.nan], n_values=3))
+        assert f"q[2] (value reference {vr['q']}, index 1 of the call) = nan refused" in said, said
+        assert f.reset() == OK and f.fn("fmi3EnterConfigurationMode")(f.c) == OK
+        said = _refusal(f, lambda: f.set_vr("Float64", [vr["alpha"]], [0.5]))
+        assert f"alpha (value reference {vr['alpha']}, index 0 of the call): only the structural" in said, said
+        internal = {str(x) for x in range(len(fmu.variables), 300)}  # the element indices beyond the FMU's own
+        assert not any(f"value reference {x}" in m for m in f.errors() for x in internal), f.errors()

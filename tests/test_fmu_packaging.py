@@ -160,7 +160,9 @@ def test_every_variable_has_the_described_name_type_and_start(unzipped_fmu: Call
             else:
                 wrong = "Int32" if kind == "Boolean" else "Boolean"
                 assert f.set([var.name], [1], wrong) == ERROR
-                assert f"{var.name} (value reference {var.valueReference}) is of type" in f.since(n0)
+                assert f"{var.name} (value reference {var.valueReference}, index 0 of the call) is of type" in f.since(
+                    n0
+                )
         assert f.enter_init() == OK
         for var in f.md.modelVariables:
             if var.start is not None:

@@ -288,47 +288,60 @@ Status reset(ModelInstance *comp)
 
 /* ---- variables ------------------------------------------------------------ */
 
-static const ModelVariable *lookup(ModelInstance *comp, const char *f, VariableType type, unsigned int vr)
+/* The caller's value reference of element i of a get/set and its index in the call (CallerRef). */
+static CallerRef callerOf(const unsigned int vr[], size_t i, const CallerRef *caller)
+{
+    CallerRef r;
+    r.vr = caller ? caller->vr : vr[i];
+    r.index = caller ? caller->index : i;
+    return r;
+}
+
+static const ModelVariable *lookup(ModelInstance *comp, const char *f, VariableType type, unsigned int vr,
+                                   CallerRef ref)
 {
     const ModelVariable *v = modelVariable(vr);
     if (!v) {
-        logError(comp, "%s: unknown value reference %u", f, vr);
+        logError(comp, "%s: unknown value reference %u (index %lu of the call)", f, ref.vr, (unsigned long)ref.index);
         return NULL;
     }
     if (v->type != type) {
-        logError(comp, "%s: %s (value reference %u) is of type %s, not %s", f, v->name, vr, typeName(v->type),
-                 typeName(type));
+        logError(comp, "%s: %s (value reference %u, index %lu of the call) is of type %s, not %s", f, v->name, ref.vr,
+                 (unsigned long)ref.index, typeName(v->type), typeName(type));
         return NULL;
     }
     return v;
 }
 
-static bool settable(ModelInstance *comp, const char *f, const ModelVariable *v)
+static bool settable(ModelInstance *comp, const char *f, const ModelVariable *v, CallerRef ref)
 {
     const int early = Instantiated | InitializationMode, always = early | StepMode;
+    char who[160];
+    snprintf(who, sizeof who, "%s (value reference %u, index %lu of the call)", v->name, ref.vr,
+             (unsigned long)ref.index);
     switch (v->kind) {
     case Independent:
-        logError(comp, "%s: %s is the independent variable and cannot be set", f, v->name);
+        logError(comp, "%s: %s is the independent variable and cannot be set", f, who);
         return false;
     case CalculatedOutput:
-        logError(comp, "%s: %s is a calculated output and cannot be set", f, v->name);
+        logError(comp, "%s: %s is a calculated output and cannot be set", f, who);
         return false;
     case FixedParameter:
     case ExactOutput:
         if ((int)comp->state & early) return true;
         logError(comp, "%s: %s is %s: it can only be set before ExitInitializationMode (the state is %s)", f,
-                 v->name, v->kind == FixedParameter ? "a fixed parameter" : "an output with a start value",
+                 who, v->kind == FixedParameter ? "a fixed parameter" : "an output with a start value",
                  stateName(comp->state));
         return false;
     case TunableParameter:
     case Input:
         if ((int)comp->state & always) return true;
-        logError(comp, "%s: %s cannot be set in state %s", f, v->name, stateName(comp->state));
+        logError(comp, "%s: %s cannot be set in state %s", f, who, stateName(comp->state));
         return false;
     case StructuralParameter:
         if (comp->state == ConfigurationMode) return true;
         logError(comp, "%s: %s is a structural parameter: it can only be set in configuration mode "
-                 "(fmi3EnterConfigurationMode; the state is %s)", f, v->name, stateName(comp->state));
+                 "(fmi3EnterConfigurationMode; the state is %s)", f, who, stateName(comp->state));
         return false;
     }
     return false;
@@ -342,7 +355,7 @@ static const VariableAccess *accessOf(const ModelInstance *comp, VariableType ty
 }
 
 Status getValues(ModelInstance *comp, const char *f, VariableType type, const unsigned int vr[], size_t nvr,
-                 void *values)
+                 void *values, const CallerRef *caller)
 {
     Status status = OK;
     size_t i;
@@ -356,7 +369,7 @@ Status getValues(ModelInstance *comp, const char *f, VariableType type, const un
         for (i = 0; i < nvr; i++) {
             const VariableAccess *a = accessOf(comp, type, vr[i]);
             if (!a) {
-                lookup(comp, f, type, vr[i]); /* logs why */
+                lookup(comp, f, type, vr[i], callerOf(vr, i, caller)); /* logs why */
                 return Error;
             }
             needsOutputs |= a->calculated;
@@ -389,7 +402,7 @@ Status getValues(ModelInstance *comp, const char *f, VariableType type, const un
 }
 
 Status setValues(ModelInstance *comp, const char *f, VariableType type, const unsigned int vr[], size_t nvr,
-                 const void *values)
+                 const void *values, const CallerRef *caller)
 {
     ModelData backup;
     int tuning = 0;
@@ -401,14 +414,15 @@ Status setValues(ModelInstance *comp, const char *f, VariableType type, const un
     for (i = 0; i < nvr; i++) {
         const VariableAccess *a = accessOf(comp, type, vr[i]);
         if (!a || !((int)comp->state & a->setStates)) {
-            const ModelVariable *v = lookup(comp, f, type, vr[i]); /* log why */
-            if (v) settable(comp, f, v);
+            const ModelVariable *v = lookup(comp, f, type, vr[i], callerOf(vr, i, caller)); /* log why */
+            if (v) settable(comp, f, v, callerOf(vr, i, caller));
             return Error;
         }
         if (type == Float64Type && !isfinite(((const double *)values)[i])
             && !(modelVariable(vr[i])->maybeInf && ((const double *)values)[i] == (double)INFINITY)) {
-            logError(comp, "%s: %s = %g refused: the value must be finite", f, modelVariable(vr[i])->name,
-                     ((const double *)values)[i]);
+            const CallerRef ref = callerOf(vr, i, caller);
+            logError(comp, "%s: %s (value reference %u, index %lu of the call) = %g refused: the value must be finite",
+                     f, modelVariable(vr[i])->name, ref.vr, (unsigned long)ref.index, ((const double *)values)[i]);
             return Error;
         }
         tuning |= a->tunes & stepMode;

@@ -117,21 +117,21 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 {
     BEGIN("fmi2GetReal", MASK_Get);
     CHECK_ARRAYS("fmi2GetReal");
-    return (fmi2Status)getValues(COMP, "fmi2GetReal", Float64Type, vr, nvr, value);
+    return (fmi2Status)getValues(COMP, "fmi2GetReal", Float64Type, vr, nvr, value, NULL);
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
 {
     BEGIN("fmi2GetInteger", MASK_Get);
     CHECK_ARRAYS("fmi2GetInteger");
-    return (fmi2Status)getValues(COMP, "fmi2GetInteger", Int32Type, vr, nvr, (void *)value);
+    return (fmi2Status)getValues(COMP, "fmi2GetInteger", Int32Type, vr, nvr, (void *)value, NULL);
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
 {
     BEGIN("fmi2GetBoolean", MASK_Get);
     CHECK_ARRAYS("fmi2GetBoolean");
-    return (fmi2Status)getValues(COMP, "fmi2GetBoolean", BooleanType, vr, nvr, value);
+    return (fmi2Status)getValues(COMP, "fmi2GetBoolean", BooleanType, vr, nvr, value, NULL);
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
@@ -139,7 +139,8 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     BEGIN("fmi2GetString", MASK_Get);
     CHECK_ARRAYS("fmi2GetString");
     if (nvr == 0) return fmi2OK;
-    logError(COMP, "fmi2GetString: value reference %u: " MODEL_NAME " has no String variables", vr[0]);
+    logError(COMP, "fmi2GetString: value reference %u (index 0 of the call): " MODEL_NAME " has no String variables",
+             vr[0]);
     return fmi2Error;
 }
 
@@ -147,21 +148,21 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 {
     BEGIN("fmi2SetReal", MASK_Set);
     CHECK_ARRAYS("fmi2SetReal");
-    return (fmi2Status)setValues(COMP, "fmi2SetReal", Float64Type, vr, nvr, value);
+    return (fmi2Status)setValues(COMP, "fmi2SetReal", Float64Type, vr, nvr, value, NULL);
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
 {
     BEGIN("fmi2SetInteger", MASK_Set);
     CHECK_ARRAYS("fmi2SetInteger");
-    return (fmi2Status)setValues(COMP, "fmi2SetInteger", Int32Type, vr, nvr, (const void *)value);
+    return (fmi2Status)setValues(COMP, "fmi2SetInteger", Int32Type, vr, nvr, (const void *)value, NULL);
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
 {
     BEGIN("fmi2SetBoolean", MASK_Set);
     CHECK_ARRAYS("fmi2SetBoolean");
-    return (fmi2Status)setValues(COMP, "fmi2SetBoolean", BooleanType, vr, nvr, value);
+    return (fmi2Status)setValues(COMP, "fmi2SetBoolean", BooleanType, vr, nvr, value, NULL);
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
@@ -169,7 +170,8 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     BEGIN("fmi2SetString", MASK_Set);
     CHECK_ARRAYS("fmi2SetString");
     if (nvr == 0) return fmi2OK;
-    logError(COMP, "fmi2SetString: value reference %u: " MODEL_NAME " has no String variables", vr[0]);
+    logError(COMP, "fmi2SetString: value reference %u (index 0 of the call): " MODEL_NAME " has no String variables",
+             vr[0]);
     return fmi2Error;
 }
 

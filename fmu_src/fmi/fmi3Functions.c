@@ -36,11 +36,13 @@ static fmi3Status notSupported(fmi3Instance instance, const char *f, const char 
 /* Array variables: each value reference stands for its elements (modelArrayElements),
  * nValues is the sum of their sizes. The elements are the model's scalar variables,
  * read and written one variable at a time by getValues / setValues. */
-static bool elementsOf(ModelInstance *comp, const char *f, fmi3ValueReference vr, unsigned int elements[],
-                       size_t *count)
+static bool elementsOf(ModelInstance *comp, const char *f, fmi3ValueReference vr, size_t index,
+                       unsigned int elements[], size_t *count)
 {
     if (modelArrayElements(comp, vr, elements, count)) return true;
-    if (modelStructureValid(comp, f)) logError(comp, "%s: unknown value reference %u", f, (unsigned)vr);
+    if (modelStructureValid(comp, f))
+        logError(comp, "%s: unknown value reference %u (index %lu of the call)", f, (unsigned)vr,
+                 (unsigned long)index);
     return false;
 }
 
@@ -58,10 +60,11 @@ static fmi3Status accessArrays(ModelInstance *comp, const char *f, VariableType 
         return fmi3Error;
     /* the sizes first: a refused call changes nothing */
     for (i = 0; i < nvr; i++) {
-        if (!elementsOf(comp, f, vr[i], elements, &count)) return fmi3Error;
+        if (!elementsOf(comp, f, vr[i], i, elements, &count)) return fmi3Error;
         if (comp->state == ConfigurationMode && modelVariable(elements[0])->kind != StructuralParameter) {
-            logError(comp, "%s: %s: only the structural parameters can be accessed in configuration mode", f,
-                     modelVariable(elements[0])->name);
+            logError(comp, "%s: %s (value reference %u, index %lu of the call): only the structural parameters can "
+                     "be accessed in configuration mode", f, modelVariable(elements[0])->name, (unsigned)vr[i],
+                     (unsigned long)i);
             return fmi3Error;
         }
         total += count;
@@ -78,9 +81,12 @@ static fmi3Status accessArrays(ModelInstance *comp, const char *f, VariableType 
     }
     for (i = 0, total = 0; i < nvr; i++) {
         Status st;
-        elementsOf(comp, f, vr[i], elements, &count);
-        st = set ? setValues(comp, f, type, elements, count, (const char *)values + total * width)
-                 : getValues(comp, f, type, elements, count, (char *)values + total * width);
+        CallerRef ref;
+        ref.vr = (unsigned int)vr[i];
+        ref.index = i;
+        elementsOf(comp, f, vr[i], i, elements, &count);
+        st = set ? setValues(comp, f, type, elements, count, (const char *)values + total * width, &ref)
+                 : getValues(comp, f, type, elements, count, (char *)values + total * width, &ref);
         total += count;
         if (st > status) status = st;
         if (set && st != OK) {
@@ -101,10 +107,10 @@ static bool invalidArrays(ModelInstance *comp, const char *f, const fmi3ValueRef
                           const void *values, size_t nValues);
 #define GET_VALUES(f, type, vr, nvr, values, nValues)                                                          \
     (invalidArrays(COMP, f, vr, nvr, values, nValues) ? fmi3Error                                              \
-                                                      : (fmi3Status)getValues(COMP, f, type, vr, nvr, values))
+                                                      : (fmi3Status)getValues(COMP, f, type, vr, nvr, values, NULL))
 #define SET_VALUES(f, type, vr, nvr, values, nValues)                                                          \
     (invalidArrays(COMP, f, vr, nvr, values, nValues) ? fmi3Error                                              \
-                                                      : (fmi3Status)setValues(COMP, f, type, vr, nvr, values))
+                                                      : (fmi3Status)setValues(COMP, f, type, vr, nvr, values, NULL))
 
 /* Arrays of scalars: one value per value reference. */
 static bool invalidArrays(ModelInstance *comp, const char *f, const fmi3ValueReference vr[], size_t nvr,
@@ -138,10 +144,10 @@ static fmi3Status wrongType(fmi3Instance instance, const char *f, const char *ty
     v = modelVariable(vr[0]);
 #endif
     if (v)
-        logError(COMP, "%s: %s (value reference %u) is not of type %s: " MODEL_NAME " has no %s variables", f,
-                 v->name, (unsigned)vr[0], typeName, typeName);
+        logError(COMP, "%s: %s (value reference %u, index 0 of the call) is not of type %s: " MODEL_NAME
+                 " has no %s variables", f, v->name, (unsigned)vr[0], typeName, typeName);
     else
-        logError(COMP, "%s: unknown value reference %u", f, (unsigned)vr[0]);
+        logError(COMP, "%s: unknown value reference %u (index 0 of the call)", f, (unsigned)vr[0]);
     return fmi3Error;
 }
 

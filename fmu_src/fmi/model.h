@@ -221,11 +221,19 @@ Status exitInitializationMode(ModelInstance *comp, const char *f);
 Status terminate(ModelInstance *comp);
 Status reset(ModelInstance *comp);
 
-/* values points to double, int32_t or BooleanValue according to type; one value per reference. */
+/* What a refusal of getValues / setValues names: the value reference the caller passed and its index in
+ * the call, never an element's own (an FMI 3.0 array's elements are the model's scalar variables). */
+typedef struct {
+    unsigned int vr;
+    size_t index;
+} CallerRef;
+
+/* values points to double, int32_t or BooleanValue according to type; one value per reference. caller:
+ * NULL when vr[] is the caller's own list, else the one value reference whose elements vr[] are. */
 Status getValues(ModelInstance *comp, const char *f, VariableType type, const unsigned int vr[], size_t nvr,
-                 void *values);
+                 void *values, const CallerRef *caller);
 Status setValues(ModelInstance *comp, const char *f, VariableType type, const unsigned int vr[], size_t nvr,
-                 const void *values);
+                 const void *values, const CallerRef *caller);
 
 Status doStep(ModelInstance *comp, const char *f, double currentCommunicationPoint, double communicationStepSize);
 /* comp->time - startTime, computed as (stepBase - startTime) + nSteps * stepSize
