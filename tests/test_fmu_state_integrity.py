@@ -12,6 +12,7 @@ import math
 import struct
 import zlib
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Callable
 
 import pytest
@@ -255,3 +256,158 @@ def test_a_patched_compensation_value_is_refused(unzipped_fmu: Callable[[str, in
         status, state = inst.deserialize(bad)
         assert status == ERROR and "delay.tauHeld[1] = nan" in inst.since(n)
         assert inst.real(OUTPUTS) == before  # nothing was restored
+
+
+# ---- every internal field, against what the API can produce (found by an adversarial scan) -------------
+
+from test_fmu_state_adversarial import (  # noqa: E402
+    LAYOUTS,
+    NAN8,
+    Rig,
+    _element_name,  # noqa: E402
+    field_table,
+    stepped_rig,
+    with_checksum,
+)
+from test_fmu_state_adversarial import _fmu as layout_fmu  # noqa: E402
+
+
+def _at(table: dict, name: str, k: int = 0) -> int:
+    """The offset of element k (0-based) of the field `name` in the state."""
+    (f,) = [f for f in table["fields"] if f["name"] == name]
+    assert 0 <= k < f["count"]
+    return f["offset"] + k * f["size"]
+
+
+def _put(data: bytes, at: int, packed: bytes) -> bytes:
+    raw = bytearray(data)
+    raw[at : at + len(packed)] = packed
+    return with_checksum(raw)
+
+
+def _refuses(rig: Rig, data: bytes, *words: str) -> None:
+    """data is refused by DeserializeFMUState, the message holding words; the instance gives the same outputs."""
+    before = rig.outputs()
+    n0 = len(rig.inst.messages)
+    status, state = rig.deserialize(data)
+    assert status == ERROR and not state.value
+    said = rig.inst.since(n0)
+    for w in words:
+        assert w in said, said
+    assert rig.outputs() == before
+
+
+@pytest.fixture(params=["fmi2", "fmi3", "fmi3-array-n8"])
+def implicit(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[tuple[Rig, dict]]:
+    """A stepped controller with the implicit scheme and the delay compensation, and its field table."""
+    layout = LAYOUTS[request.param]
+    rig = stepped_rig(layout_fmu(layout, tmp_path), layout)
+    yield rig, field_table(layout)
+    rig.free()
+
+
+@pytest.mark.parametrize(
+    "field, element, value",
+    [
+        ("state", "primed", 7.0),  # a 0/1 flag of the implicit scheme, stored as a double
+        ("state", "primed", 1e300),
+        ("state", "dhat", math.nan),
+        ("state", "spred", math.inf),
+        ("delay.hPred", 0, 1e300),  # the step of the prediction: the step size
+        ("delay.correction", 0, 1e300),  # follows from the residuals
+        ("delay.xPred", 0, math.nan),
+        ("delay.residual", 1, -math.inf),
+    ],
+)
+def test_an_internal_value_the_api_cannot_produce_is_refused(
+    implicit: tuple[Rig, dict], field: str, element: object, value: float
+) -> None:
+    """The implicit scheme's state (z, dhat, spred, primed for n joints) and the delay predictor's estimates:
+    non-finite values, a primed flag other than 0 or 1, a prediction step other than the step size, a
+    correction its residuals do not give; refused naming the element, for two joints and for n = 8."""
+    rig, table = implicit
+    n = rig.n
+    k = {"primed": 3 * n, "dhat": n, "spred": 2 * n}.get(element, element)  # type: ignore[arg-type]
+    (f,) = [f for f in table["fields"] if f["name"] == field]
+    data = rig.serialize()
+    _refuses(rig, _put(data, _at(table, field, k), struct.pack("<d", value)), _element_name(f, k))
+
+
+def test_an_internal_flag_set_to_7_is_refused(implicit: tuple[Rig, dict]) -> None:
+    rig, table = implicit
+    data = rig.serialize()
+    for flag in ("delay.measurementSet", "delay.tauFromStale", "delay.predValid", "delay.warnedImplicitStale"):
+        _refuses(rig, _put(data, _at(table, flag), b"\x07"), flag, "not a boolean")
+    _refuses(rig, _put(data, _at(table, "delay.nResiduals"), struct.pack("<i", 7)), "delay.nResiduals", "0..2")
+
+
+def test_a_cached_output_is_refused_unless_it_is_what_the_state_gives(implicit: tuple[Rig, dict]) -> None:
+    """With the outputs computed (isDirtyValues = 0) tau must be what the inputs, parameters and internal
+    state give: recomputed and compared. With them stale the value is never read (computed again first), so
+    a state holding another finite value is one the FMU could hold and is accepted."""
+    rig, table = implicit
+    assert rig.measurement(rig.k) == OK
+    status, before = rig.outputs()
+    assert status == OK
+    clean = rig.serialize()
+    assert struct.unpack_from("<i", clean, _at(table, "isDirtyValues"))[0] == 0
+    tau1 = struct.unpack_from("<d", clean, _at(table, "tau"))[0]
+    _refuses(rig, _put(clean, _at(table, "tau"), struct.pack("<d", tau1 + 1e3)), "tau[1]", "give")
+    dirty = _put(clean, _at(table, "isDirtyValues"), struct.pack("<i", 1))
+    status, state = rig.deserialize(_put(dirty, _at(table, "tau"), struct.pack("<d", tau1 + 1e3)))
+    assert status == OK and rig.inst.set_state(state) == OK and rig.inst.free_state(state) == OK
+    assert rig.outputs() == (OK, before)  # computed again from the same inputs
+
+
+def test_a_step_counter_inconsistent_with_the_time_is_refused(implicit: tuple[Rig, dict]) -> None:
+    """time = stepBase + nSteps stepSize, exactly as doStep computes it: 2^63 steps of 1e-4 s do not end at
+    t = 1.2e-3 s, nor do nSteps + 1; before any step in step mode nSteps is 0 and the clock at the start."""
+    rig, table = implicit
+    data = rig.serialize()
+    steps = struct.unpack_from("<Q", data, _at(table, "nSteps"))[0]
+    assert steps == rig.k
+    for bad in (1 << 63, steps + 1, 0):
+        _refuses(rig, _put(data, _at(table, "nSteps"), struct.pack("<Q", bad)), "nSteps")
+    _refuses(rig, _put(data, _at(table, "stepBase"), struct.pack("<d", 1.0)), "stepBase")
+
+
+@pytest.mark.parametrize("mode", ["instantiated", "initialization", "step"])
+def test_an_invalid_n_is_refused_in_every_machine_state_that_checks_it(tmp_path: Path, mode: str) -> None:
+    """The FMI 3.0 array FMU's structural parameter n: once ExitConfigurationMode accepted it (instantiated,
+    initialization and step mode) a state with n outside 1..8 is refused, naming n; in configuration mode the
+    setter accepts any n (ExitConfigurationMode refuses it), so a state there may hold one."""
+    layout = LAYOUTS["fmi3-array-n8"]
+    fmu = layout_fmu(layout, tmp_path)
+    table = field_table(layout)
+    rig = Rig(fmu, 8)
+    rig.configure()
+    if mode != "instantiated":
+        rig.initialise({"use_external_model": True})
+    if mode == "step":
+        assert rig.inst.exit_init() == OK
+        rig.step(3)
+    data = rig.serialize()
+    for n in (0, 9, -1):
+        n0 = len(rig.inst.messages)
+        status, state = rig.deserialize(_put(data, _at(table, "n"), struct.pack("<i", n)))
+        assert status == ERROR and f"n = {n}: it is out of its range 1..8" in rig.inst.since(n0)
+    rig.free()
+    configuring = Rig(fmu, 8)
+    assert configuring.call("EnterConfigurationMode") == OK and configuring.inst.set(["n"], [9]) == OK
+    status, state = configuring.deserialize(configuring.serialize())
+    assert status == OK and configuring.inst.set_state(state) == OK
+    assert configuring.call("ExitConfigurationMode") == ERROR  # as from the instance that set n = 9
+    configuring.free()
+
+
+def test_nan_over_the_law_copy_is_refused_naming_it(implicit: tuple[Rig, dict]) -> None:
+    """The crafted state that crashed the host (tests/regressions/test_fmu_state_crash.py), field by field:
+    NaN bytes over params.law and params.n, or params.law / params.n / ref.n other than law / n once
+    initialization is over."""
+    rig, table = implicit
+    data = rig.serialize()
+    at = _at(table, "params.law")
+    _refuses(rig, _put(data, at, NAN8), "params.n = 2146959360")  # NaN's low half is 0: params.law = 0 is a law
+    _refuses(rig, _put(data, at, struct.pack("<i", 3)), "params.law")
+    _refuses(rig, _put(data, _at(table, "params.n"), struct.pack("<i", 1)), "params.n")
+    _refuses(rig, _put(data, _at(table, "ref.n"), struct.pack("<i", 1)), "ref.n")

@@ -56,7 +56,9 @@ TESTS: dict[str, tuple[str, ...]] = {
         "tests/test_fmu_state_integrity.py",
         "tests/test_fmu_api.py",
         "tests/test_fmu_state.py",
+        "tests/test_fmu_state_adversarial.py",
         "tests/regressions/test_fmu_refused_step.py",
+        "tests/regressions/test_fmu_state_crash.py",
         "tests/test_fmi_stateful.py",
     ),
     FMI2: ("tests/test_fmu_edges.py", "tests/test_fmu_api.py", "tests/test_fmu_state.py", "tests/test_fmi_stateful.py"),
@@ -379,6 +381,20 @@ MUTANTS: tuple[Mutant, ...] = (
     M("cosim-tuning-check", COSIM, "if (tuning && checkParameters(comp, f) != OK) {", "if (0) {"),
     M("cosim-state-mask", COSIM, "if (!((int)comp->state & mask)) {", "if (!((int)comp->state & mask) && 0) {"),
     M("cosim-start-time", COSIM, "comp->time = startTime;", "comp->time = 0.0;"),
+    M(
+        "cosim-state-round-trip",
+        COSIM,
+        "        if (bytes[k] != cb[k]) {",
+        "        if (0 && bytes[k] != cb[k]) {",
+        "a state whose derived fields, padding or cached outputs the API cannot produce is restored",
+    ),
+    M(
+        "cosim-state-clock",
+        COSIM,
+        "else if (s->time != s->stepBase + (double)s->nSteps * s->stepSize)",
+        "else if (0)",
+        "a step counter inconsistent with the time is restored",
+    ),
     # ---------------------------------------------------------------- actuator (C and Python)
     M("act-sat-sign", ACT, "tau[i] = v > t ? t : (v < -t ? -t : v);", "tau[i] = v > t ? t : (v < -t ? t : v);"),
     M(
