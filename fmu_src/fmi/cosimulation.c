@@ -606,14 +606,16 @@ void stateFieldName(size_t offset, char *name, size_t len)
                 return;
             }
         }
-        if (n == 0) {
-            const ModelVariable *v = NULL;
-            size_t start = at;
-            while (!v && start + 8 > at && start > 0 && !(v = declaredAt(start))) start--;
-            if (!v) v = declaredAt(start);
-            if (v) {
-                snprintf(name, len, "%s", v->name);
-                return;
+        if (n == 0) { /* no table: the declared variable whose value holds the byte, else the model's own */
+            unsigned int vr;
+            for (vr = 0; vr < N_VARIABLES; vr++) {
+                const ModelVariable *v = modelVariable(vr);
+                const size_t size = v->type == Float64Type ? sizeof(double)
+                                    : v->type == Int32Type ? sizeof(int32_t) : sizeof(bool);
+                if (v->kind != Independent && at >= v->offset && at < v->offset + size) {
+                    snprintf(name, len, "%s", v->name);
+                    return;
+                }
             }
             snprintf(name, len, "byte %lu of the model's data", (unsigned long)at);
             return;
