@@ -445,16 +445,19 @@ def _rig_in(mode: str, fmu: FMU, layout: Layout) -> tuple[Rig, Callable[[], bool
     return rig, _carry_on_stepping(rig)
 
 
-@pytest.mark.parametrize("mode", MODES)
-def test_nan_bytes_at_every_offset_never_crash_nor_stick(layout: Layout, mode: str, tmp_path: Path) -> None:
+# every machine state a layout's state can carry: only the FMI 3.0 array FMU has a configuration mode
+SCANS = [(name, mode) for name, lay in LAYOUTS.items() for mode in MODES if mode != "configuration" or lay.n_array]
+
+
+@pytest.mark.parametrize(("layout_name", "mode"), SCANS, ids=[f"{n}-{m}" for n, m in SCANS])
+def test_nan_bytes_at_every_offset_never_crash_nor_stick(layout_name: str, mode: str, tmp_path: Path) -> None:
     """An accepted patch changed doubles only (every integer, flag, count, the padding and the CRC are
     checked; before initialization the fixed integer parameters are any integer, as their setters take),
     and leaves an instance that carries on (the same calls as from the unpatched state succeed)
     unless it changed only doubles the API bounds by no more than finiteness (a parameter or a z of
     -1e270: a state a master can reach, refused from as the API refuses it). A crash ends the test run:
     the offsets that crashed before are in tests/regressions."""
-    if mode == "configuration" and layout.n_array is None:
-        pytest.skip("only the FMI 3.0 array FMU has a configuration mode")
+    layout = LAYOUTS[layout_name]
     fmu = _fmu(layout, tmp_path)
     rig, carry_on = _rig_in(mode, fmu, layout)
     data = rig.serialize()
