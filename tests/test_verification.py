@@ -57,6 +57,25 @@ def ev(records: dict[str, dict], cid: str) -> dict:
 
 
 # ------------------------------------------------------------------ records
+def test_the_docs_verify_record_is_what_the_checks_give_now(records: dict[str, dict]) -> None:
+    """docs/records/verify.json feeds the documentation's verdict table: a change to the code that moves a
+    headline must re-record it (`./run ntsmc verify --json docs/records/verify.json`, then
+    `./run python -m ntsmc.docs build`). The headlines' digits are rounding residues of this machine's
+    libm and numpy, so they are compared on x86_64 Linux, where the record is made; the verdicts everywhere."""
+    import platform
+    from pathlib import Path
+
+    from verification.summary import headline
+
+    path = Path(__file__).resolve().parents[1] / "docs" / "records" / "verify.json"
+    stored = {r["id"]: r for r in json.loads(path.read_text())}
+    assert list(stored) == list(records)
+    for cid, r in records.items():
+        assert stored[cid]["verdict"] == r["verdict"], cid
+        if platform.system() == "Linux" and platform.machine() == "x86_64":
+            assert headline(stored[cid]) == headline(r), f"{cid}: re-record docs/records/verify.json"
+
+
 def test_every_check_runs_in_the_listed_order(records: dict[str, dict]) -> None:
     assert list(records) == list(verification.CHECK_IDS) == list(EXPECTED_VERDICTS)
     assert [cid for cid, _ in verification.CHECKS] == list(verification.CHECK_IDS)
