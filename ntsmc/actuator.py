@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ntsmc.linalg import nominal_inverse
+from ntsmc.linalg import b_inverse_times, nominal_inverse
 from ntsmc.registry import ANTI_WINDUP, DISCRETISATION, GAINS
 
 Vector = NDArray[np.float64]
@@ -228,7 +228,6 @@ class ActuatedLaw:
         need_next: bool = True,
     ) -> tuple[Vector, Vector, Vector, ActuatorState]:
         """One sample: the applied τ_k, s_k, z_k and the state at t_{k+1}."""
-        from ntsmc.laws import b_inverse_times
 
         law = self._law
         z = state.z

@@ -21,6 +21,12 @@ from typing import Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ntsmc.fmu import cosimulate
+from ntsmc.laws import LAW_NAMES
+from ntsmc.linalg import nominal_solve
+from ntsmc.metrics import RMS_WINDOW_START, SETTLE_TOL, joint_metrics, settle_time
+from ntsmc.models import ArmPlant
+from ntsmc.scenarios import paper_scenario
 from ntsmc.simulate import SimulationResult
 
 # The three loops a delay figure compares: the delay-free loop, the delayed one and the compensated one
@@ -41,8 +47,6 @@ def delay_runs(
     gauss_seidel: an already computed Gauss-Seidel run of the same law, FMI
     version, scenario and gains, reused instead of running it again.
     """
-    from ntsmc.fmu import cosimulate
-    from ntsmc.scenarios import paper_scenario
 
     sc = scenario if scenario is not None else paper_scenario()
     gs = gauss_seidel if gauss_seidel is not None else cosimulate(law, fmi, sc, gains)
@@ -72,7 +76,6 @@ def delay_metrics(runs: Mapping[str, SimulationResult], window_start: float | No
     with e = q − q_d and s the surface (3) (C-TSMC: its surface of (52)) at the
     plant state of t_k in every loop.
     """
-    from ntsmc.metrics import RMS_WINDOW_START, SETTLE_TOL, joint_metrics, settle_time
 
     gs = runs["gauss-seidel"]
     w0 = RMS_WINDOW_START if window_start is None else float(window_start)
@@ -122,7 +125,6 @@ def delay_certificate(
 
     gauss_seidel: already computed Gauss-Seidel runs by law, reused.
     """
-    from ntsmc.laws import LAW_NAMES
 
     out: dict[str, dict[str, object]] = {}
     for law in laws if laws is not None else LAW_NAMES:
@@ -141,7 +143,6 @@ def nominal_step(nominal: object, x: Sequence[float], tau: Sequence[float], h: f
     nominal: an ntsmc.models.ArmParams. The operations are those of the controller FMU (and of
     ntsmc.simulate's RK4), in the same order, so the result is the FMU's to the bit.
     """
-    from ntsmc.models import ArmPlant
 
     accel = ArmPlant(nominal, friction=False, disturbance=False).accel
     x = np.asarray(x, dtype=float)
@@ -165,7 +166,6 @@ def external_step(M0: ArrayLike, h0: ArrayLike, x: Sequence[float], tau: Sequenc
     "External model"). a is solved as the law solves M₀⁻¹h₀ (ntsmc.linalg.nominal_solve), and every operation is
     the controller FMU's in its order, so the result is the FMU's to the bit. NotPositiveDefinite for an M₀ the
     law refuses."""
-    from ntsmc.linalg import nominal_solve
 
     x = np.asarray(x, dtype=float)
     hv = np.asarray(h0, dtype=float)

@@ -686,36 +686,6 @@ def cosimulate(
     )
 
 
-def coupling_delay_effect(
-    law: str = "st-ntsmc",
-    fmi: int = 2,
-    scenario: object | None = None,
-    gains: Mapping[str, object] | None = None,
-    window_start: float | None = None,
-) -> dict[str, object]:
-    """What the one-sample measurement delay of Jacobi coupling does to `law` on `scenario` (default: the paper's).
-
-    Runs `cosimulate` three times, Gauss-Seidel (the sampled-data loop of
-    docs/equations.md, τ_k from q(t_k)), Jacobi (τ_k from q(t_k−1)) and Jacobi
-    with the controller's `compensate_delay`, and returns per joint (lists,
-    joint 1 first):
-
-    * ``max_dq``: max over the run of |q_jacobi − q_gauss-seidel| (rad);
-    * ``max_dq_compensated``: the same for the compensated Jacobi loop, and ``reduction`` the ratio of the two
-      maxima over the joints;
-    * ``settling_time``: {loop: time after which |e| ≤ ntsmc.metrics.SETTLE_TOL, None if never};
-    * ``steady_s``: {loop: max |s| over t ≥ window_start (default ntsmc.metrics.RMS_WINDOW_START)};
-    * ``rms_error``: {loop: RMS of e over t ≥ window_start (rad)};
-
-    the loops being ntsmc.delay.LOOPS, with e = q − q_d and s the surface (3)
-    (C-TSMC: its surface of (52)) at the plant state of t_k in every loop.
-    The implementation is ntsmc.delay.delay_effect.
-    """
-    from ntsmc.delay import delay_effect
-
-    return delay_effect(law, fmi, scenario, gains, window_start)
-
-
 def _wiring(ctrl: Slave, plant: Slave, X: np.ndarray, Y: np.ndarray) -> tuple[Any, ...]:
     """What both coupling loops call through: the value references, the raw FMI functions and the row addresses.
 

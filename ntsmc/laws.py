@@ -25,6 +25,7 @@ from typing import Literal, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ntsmc.linalg import b_inverse_times, sum_in_order
 from ntsmc.models import SecondOrderModel
 from ntsmc.registry import GAINS, LAW_NAMES, get_law, python_kwargs
 
@@ -40,31 +41,9 @@ def _gain(key: str, value: ArrayLike, n: int) -> Vector | float:
     return np.array(v, dtype=float) if isinstance(v, tuple) else v
 
 
-def _sum_in_order(terms: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Σ_j terms[..., j], added left to right from the first term: the C core's order. (numpy's sum adds eight or
-    more terms pairwise, in another order, so that a chain of eight links would round differently.)"""
-    acc = terms[..., 0]
-    for j in range(1, terms.shape[-1]):
-        acc = acc + terms[..., j]
-    return acc
-
-
 def _dot(a: Vector, b: Vector) -> float:
     """aᵀb as a plain sum of products in order: BLAS ddot fuses multiply-adds and rounds differently."""
-    return float(_sum_in_order(a * b))
-
-
-def b_inverse_times(model: SecondOrderModel, x1: Vector, x2: Vector, t: float, v: Vector) -> Vector:
-    """b(x, t)⁻¹ v, using the model's own b⁻¹ when it supplies one (the arm: b⁻¹ = M₀).
-
-    Every model with an inertia supplies b⁻¹ = M₀ and solves its f = −M₀⁻¹h₀ by ntsmc.linalg.nominal_solve, which
-    refuses an M₀ that is not symmetric positive definite as the C core does. A model without b⁻¹ (the double
-    integrator, b = gain·I) needs only b invertible (Assumption 1), of either sign, so its b is solved by LAPACK,
-    not by the Cholesky factorisation: no C path shares that case."""
-    b_inv = getattr(model, "b_inv", None)
-    if b_inv is not None:
-        return _sum_in_order(b_inv(x1, x2, t) * v)  # not @: BLAS dgemv fuses multiply-adds
-    return np.linalg.solve(model.b(x1, x2, t), v)
+    return float(sum_in_order(a * b))
 
 
 def sig(x: Vector, power: float) -> Vector:

@@ -16,6 +16,7 @@ blocks, and round differently from the C loops.
 from __future__ import annotations
 
 import math
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -24,6 +25,13 @@ from ntsmc.errors import NotPositiveDefinite
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
+
+
+class InputGain(Protocol):
+    """What b_inverse_times needs of a model of (2): its input gain b(x, t) (and, optionally, b_inv)."""
+
+    def b(self, x1: Vector, x2: Vector, t: float) -> Matrix: ...
+
 
 __all__ = [
     "NotPositiveDefinite",
@@ -36,7 +44,9 @@ __all__ = [
     "inverse2",
     "nominal_inverse",
     "nominal_solve",
+    "b_inverse_times",
     "solve2",
+    "sum_in_order",
 ]
 
 # The tolerances of the rule, NTSMC_LA_SYM_TOL and NTSMC_LA_PIVOT_TOL of ntsmc_linalg.h: an entry pair
@@ -181,3 +191,25 @@ def nominal_inverse(M0: ArrayLike) -> Matrix:
     nominal_solve."""
     L = cholesky_factor(M0)
     return inverse2(M0) if len(L) == 2 else cholesky_inverse(L)
+
+
+def sum_in_order(terms: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Σ_j terms[..., j], added left to right from the first term: the C core's order. (numpy's sum adds eight or
+    more terms pairwise, in another order, so that a chain of eight links would round differently.)"""
+    acc = terms[..., 0]
+    for j in range(1, terms.shape[-1]):
+        acc = acc + terms[..., j]
+    return acc
+
+
+def b_inverse_times(model: InputGain, x1: Vector, x2: Vector, t: float, v: Vector) -> Vector:
+    """b(x, t)⁻¹ v, using the model's own b⁻¹ when it supplies one (the arm: b⁻¹ = M₀).
+
+    Every model with an inertia supplies b⁻¹ = M₀ and solves its f = −M₀⁻¹h₀ by ntsmc.linalg.nominal_solve, which
+    refuses an M₀ that is not symmetric positive definite as the C core does. A model without b⁻¹ (the double
+    integrator, b = gain·I) needs only b invertible (Assumption 1), of either sign, so its b is solved by LAPACK,
+    not by the Cholesky factorisation: no C path shares that case."""
+    b_inv = getattr(model, "b_inv", None)
+    if b_inv is not None:
+        return sum_in_order(b_inv(x1, x2, t) * v)  # not @: BLAS dgemv fuses multiply-adds
+    return np.linalg.solve(model.b(x1, x2, t), v)

@@ -21,8 +21,10 @@ from typing import Callable, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ntsmc.atomic import atomic_path
 from ntsmc.errors import NotPositiveDefinite
 from ntsmc.laws import Law
+from ntsmc.output import read_columns, write_result
 from ntsmc.references import Reference
 
 Array = NDArray[np.float64]
@@ -83,27 +85,22 @@ class SimulationResult:
 
     def to_csv(self, path: str | Path) -> Path:
         """Write the columns as CSV with a header row (ntsmc.output: every value reads back bit for bit)."""
-        from ntsmc.output import write_result
 
         return write_result(self, path, "csv")
 
     def to_parquet(self, path: str | Path) -> Path:
         """Write the columns as a Parquet file of float64 columns (ntsmc.output)."""
-        from ntsmc.output import write_result
 
         return write_result(self, path, "parquet")
 
     def save(self, path: str | Path) -> Path:
         """Write the columns as Parquet if the name ends in .parquet or .pq, else as CSV."""
-        from ntsmc.output import write_result
 
         return write_result(self, path)
 
     def to_npz(self, path: str | Path) -> Path:
         """Write every array (and the metadata as JSON) to a compressed NPZ file."""
         import json
-
-        from ntsmc.atomic import atomic_path
 
         path = Path(path)
         arrays = {name: getattr(self, name) for name in CSV_COLUMNS}
@@ -124,7 +121,6 @@ class SimulationResult:
     @classmethod
     def from_csv(cls, path: str | Path) -> "SimulationResult":
         """Read a file written by `to_csv` (or, by its suffix, `to_parquet`)."""
-        from ntsmc.output import read_columns
 
         col = read_columns(path)
         n = sum(1 for h in col if h.startswith("q") and h[1:].isdigit())

@@ -18,7 +18,7 @@ from ntsmc.delay import (
     jacobi_estimates,
     nominal_step,
 )
-from ntsmc.fmu import COUPLINGS, FMI_VERSIONS, cosimulate, coupling_delay_effect
+from ntsmc.fmu import COUPLINGS, FMI_VERSIONS, cosimulate
 from ntsmc.laws import LAW_NAMES, make_law
 from ntsmc.metrics import SETTLE_TOL, settle_time
 from ntsmc.models import ArmParams, TwoLinkArm
@@ -118,9 +118,9 @@ def test_cli_cosim_coupling_option(tmp_path: Path) -> None:
 
 
 def test_delay_effect_is_measured_from_both_loops() -> None:
-    """coupling_delay_effect's figures are those of the two loops it runs (2 s: reaching and sliding are covered)."""
+    """delay_effect's figures are those of the two loops it runs (2 s: reaching and sliding are covered)."""
     sc = paper_scenario().with_(T=2.0)
-    d = coupling_delay_effect("st-ntsmc", 2, sc, window_start=1.0)
+    d = delay_effect("st-ntsmc", 2, sc, window_start=1.0)
     gs = cosimulate("st-ntsmc", 2, sc)
     ja = cosimulate("st-ntsmc", 2, sc, coupling="jacobi")
     assert d["max_dq"] == [float(np.max(np.abs(ja.q[:, j] - gs.q[:, j]))) for j in range(2)]

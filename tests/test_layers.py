@@ -123,3 +123,72 @@ def test_no_private_name_of_another_module_is_used(module: str) -> None:
         and not node.attr.endswith("__")
     ]
     assert not used, f"{module} uses {used}"
+
+
+def _runtime_imports(path: Path) -> set[str]:
+    """The ntsmc modules a module imports when it runs: at its top or inside a function, not in an
+    `if TYPE_CHECKING:` block (a type named for the checker only, which Python never imports)."""
+    tree = ast.parse(path.read_text())
+    skip: set[int] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            skip |= {id(n) for stmt in node.body for n in ast.walk(stmt)}
+    out: set[str] = set()
+    for node in ast.walk(tree):
+        if id(node) in skip:
+            continue
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0 and node.module.startswith("ntsmc"):
+            # `from ntsmc import native` imports the module ntsmc.native
+            subs = {f"{node.module}.{a.name}" for a in node.names} & set(MODULES)
+            out |= subs or {node.module}
+        elif isinstance(node, ast.Import):
+            out |= {a.name for a in node.names if a.name.startswith("ntsmc")}
+    return {m for m in out if m in MODULES}
+
+
+# The one circle allowed: Dask pickles the worker plugin by reference to its module, which must therefore
+# import the executor it sets up, while the executor imports the plugin where it registers it (deferring
+# distributed, a heavy import).
+ALLOWED_CIRCLES = [{"ntsmc.campaign.daskplugin", "ntsmc.campaign.executors"}]
+
+
+def test_no_import_circle_inside_the_package() -> None:
+    graph = {m: _runtime_imports(p) - {m} for m, p in MODULES.items() if m.startswith("ntsmc")}
+    # strongly connected components (Tarjan): every component of more than one module is a circle
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    circles: list[set[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = set()
+            while True:
+                w = stack.pop()
+                comp.add(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                circles.append(comp)
+
+    for v in graph:
+        if v not in index:
+            visit(v)
+    assert [c for c in circles if c not in ALLOWED_CIRCLES] == []
+
+
+def test_the_circle_test_sees_a_circle_hidden_in_a_function(tmp_path: Path) -> None:
+    a = tmp_path / "a.py"
+    a.write_text(
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from ntsmc.fmu import x\n"
+        "def f():\n    from ntsmc.delay import y\n"
+    )
+    assert _runtime_imports(a) == {"ntsmc.delay"}

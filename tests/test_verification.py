@@ -432,7 +432,8 @@ def test_surface_check_catches_the_printed_x(monkeypatch: pytest.MonkeyPatch) ->
 
 
 def test_stw_check_catches_the_printed_sign(monkeypatch: pytest.MonkeyPatch) -> None:
-    from ntsmc.laws import STNTSMC, b_inverse_times
+    from ntsmc.laws import STNTSMC
+    from ntsmc.linalg import b_inverse_times
 
     def printed(self: STNTSMC, t, x1, x2, xd, xd_dot, xd_ddot, z):
         s, bracket = self._equivalent(t, x1, x2, xd, xd_dot, xd_ddot)
