@@ -51,5 +51,6 @@ nav:
   - FMU reference: fmu-reference.md
   - Verification: verification.md
   - Performance: performance.md
+  - Release bundle: release.md
   - Equations: equations.md
   - Contributing: contributing.md

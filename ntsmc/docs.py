@@ -1,6 +1,6 @@
 """The documentation site: the pages whose numbers come from the registry and the records, and its build.
 
-Three pages of docs/ are generated, never edited by hand, so that no figure on the site is typed:
+Four pages of docs/ are generated, never edited by hand, so that no figure on the site is typed:
 
 * ``fmu-reference.md``: every variable of the two-joint controller FMU (FMI 2.0 and 3.0), from the
   controller's layout in ntsmc.fmu_xml and the registry's gains and arm parameters (causality, unit,
@@ -8,7 +8,9 @@ Three pages of docs/ are generated, never edited by hand, so that no figure on t
 * ``verification.md``: the verdict of each check, from a record of ``ntsmc verify --json``
   (docs/records/verify.json);
 * ``performance.md``: the targets, measured medians and ratios and the machine load of each benchmark
-  record (benchmarks/results/*.json).
+  record (benchmarks/results/*.json);
+* ``release.md``: what ``ntsmc release DIR`` writes, the tree and the FMUs of a bundle from its manifest
+  (docs/records/release.json, a copy of a bundle's manifest.json).
 
 The other pages (index, equations, contributing) are plain Markdown. The generated pages are committed,
 so they render on GitHub too, and tests/test_docs.py fails when a record changes and its page was not
@@ -36,6 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from ntsmc.atomic import write_text
+from ntsmc.fmt import file_tree, size
 from ntsmc.fmu_xml import Var, elements, layout
 from ntsmc.registry import ARM_PARAMS, GAINS, N_JOINTS, Param
 from verification.summary import headline
@@ -47,7 +50,8 @@ RECORDS_DIR = DOCS_DIR / "records"
 BENCHMARKS_DIR = ROOT / "benchmarks" / "results"
 SITE_DIR = ROOT / "build" / "site"
 VERIFY_RECORD = "verify.json"
-GENERATED = ("fmu-reference.md", "verification.md", "performance.md")
+RELEASE_RECORD = "release.json"
+GENERATED = ("fmu-reference.md", "verification.md", "performance.md", "release.md")
 
 
 def _marker(source: str) -> str:
@@ -402,6 +406,62 @@ def performance_page(results: Mapping[str, Mapping[str, Any]], source: str) -> s
     return "".join(out)
 
 
+# ------------------------------------------------------------------------------------------ release bundle
+def release_page(manifest: Mapping[str, Any], source: str) -> str:
+    """docs/release.md: the command, and the tree and FMUs of the bundle whose manifest is the record."""
+    files = manifest["files"]
+    tree = file_tree("DIR", [f["path"] for f in files], {f["path"]: f["size"] for f in files if "size" in f})
+    version = manifest.get("ntsmc", {})
+    out = [
+        _marker(source),
+        "# Release bundle\n\n",
+        "`ntsmc release DIR` writes what a user downloads, so that a correctly wired controller FMU needs no "
+        "clone of ntsmc:\n\n",
+        "* `fmus/`: every FMU, with the binaries of every platform it was built for: the two-joint controller "
+        "and arm plant (FMI 2.0 and 3.0), the n-joint controllers (FMI 2.0 for fixed n, FMI 3.0 with arrays) and "
+        "the plants beyond the arm;\n",
+        "* `certificates/`: for each controller, the gain conditions evaluated on its default parameters "
+        "(`ntsmc gains check --from FMU` gives the same);\n",
+        "* `pages/`: one page per FMU: what it is, the variables to connect with their units, the parameters "
+        "with defaults, ranges and units (from its modelDescription.xml and ntsmc's registry), the coupling rule "
+        "(`compensate_delay = true` under a Jacobi master), its closed-loop plot and its certificate;\n",
+        "* `plots/`: the closed loop of each plant, ST-NTSMC through the native engine;\n",
+        "* `closed_loop.ssp`: the arm's loop as SSP 1.0, holding the bundle's own FMI 2.0 FMUs;\n",
+        "* `index.md`, `index.html`: the FMUs with platforms, FMI version, size and SHA-256; `manifest.json`: the "
+        "same facts for programs and every file with its size and SHA-256; `SHA256SUMS`: for "
+        "`sha256sum -c SHA256SUMS` in DIR.\n\n",
+        "Progress goes to stderr, the tree and a summary (with `--json`, one JSON object) to stdout; every file "
+        "is written atomically. DIR must be new, empty or a previous bundle: its manifest.json lists every file "
+        "in it, and those files are replaced (or removed when the new bundle has no such file). A file the "
+        "manifest does not list is never touched: its presence makes the command refuse with a one-line message "
+        "and exit 2. It runs from any directory.\n\n",
+        "## A bundle\n\n",
+        f"The tree of the bundle whose manifest is `{source}` (ntsmc {cell(version.get('version'))}, git "
+        f"{cell(version.get('git_revision') or 'unknown')}, generated {cell(manifest.get('generated'))}); "
+        "manifest.json and SHA256SUMS carry no size, as neither can hold its own:\n\n",
+        f"```\n{tree}```\n\n",
+        f"{len(manifest['fmus'])} FMUs; {size(int(manifest['total_size']))} without manifest.json and SHA256SUMS. "
+        "Regenerate the record with\n\n",
+        f"```\n./run ntsmc release build/release\ncp build/release/manifest.json {source}\n"
+        "./run python -m ntsmc.docs build\n```\n\n",
+        "## FMUs\n\n",
+    ]
+    rows = [
+        [
+            f"`{f['name']}`",
+            cell(f["kind"]),
+            cell(f["fmi_version"]),
+            cell(f["joints"]),
+            cell(", ".join(f["platforms"])),
+            cell(size(int(f["size"]))),
+            f"`{f['sha256'][:16]}…`",
+        ]
+        for f in manifest["fmus"]
+    ]
+    out.append(_table(["FMU", "kind", "FMI", "joints", "platforms", "size", "SHA-256 (first 16 digits)"], rows))
+    return "".join(out)
+
+
 # ----------------------------------------------------------------------------------------------- the build
 def pages(records_dir: Path = RECORDS_DIR, benchmarks_dir: Path = BENCHMARKS_DIR) -> dict[str, str]:
     """Every generated page's text by its path under docs/, from the records in these directories.
@@ -417,6 +477,10 @@ def pages(records_dir: Path = RECORDS_DIR, benchmarks_dir: Path = BENCHMARKS_DIR
         "fmu-reference.md": fmu_reference_page(),
         "verification.md": verification_page(records, (RECORDS_DIR / VERIFY_RECORD).relative_to(ROOT).as_posix()),
         "performance.md": performance_page(results, BENCHMARKS_DIR.relative_to(ROOT).as_posix()),
+        "release.md": release_page(
+            json.loads((records_dir / RELEASE_RECORD).read_text(encoding="utf-8")),
+            (RECORDS_DIR / RELEASE_RECORD).relative_to(ROOT).as_posix(),
+        ),
     }
 
 

@@ -8,7 +8,7 @@ Markdown files in its plain style (`plain=True`: printf's %g at the given digits
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Mapping, Sequence
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
@@ -100,3 +100,39 @@ def flatten(value: Any, prefix: str = "", max_items: int = 8) -> list[tuple[str,
     if prefix == "seconds" or prefix.endswith("› seconds"):  # a check's own run time
         return [(prefix.replace("seconds", "run time"), num(value, "s"))]
     return [(prefix, num(value))]
+
+
+def size(n_bytes: int) -> str:
+    """A file size for people, in decimal units: 812 B, 41.2 kB, 3.07 MB (three significant digits)."""
+    for unit, scale in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n_bytes >= scale:
+            return f"{num(n_bytes / scale, digits=3, plain=True)} {unit}"
+    return f"{n_bytes} B"
+
+
+def file_tree(root: str, paths: Sequence[str], sizes: Mapping[str, int] | None = None) -> str:
+    """The files at `paths` (relative, '/'-separated) under `root` drawn as `tree` does, folders first, with
+    each file's size when `sizes` has it."""
+    nested: dict[str, Any] = {}
+    for path in paths:
+        node = nested
+        parts = path.split("/")
+        for part in parts[:-1]:
+            node = node.setdefault(part + "/", {})
+        node[parts[-1]] = path
+
+    def lines(node: Mapping[str, Any], prefix: str) -> list[str]:
+        keys = sorted(node, key=lambda k: (not k.endswith("/"), k))
+        out: list[str] = []
+        for i, key in enumerate(keys):
+            last = i == len(keys) - 1
+            branch, more = ("└── ", "    ") if last else ("├── ", "│   ")
+            value = node[key]
+            if isinstance(value, dict):
+                out += [prefix + branch + key, *lines(value, prefix + more)]
+            else:
+                shown = f"  ({size(sizes[value])})" if sizes is not None and value in sizes else ""
+                out.append(prefix + branch + key + shown)
+        return out
+
+    return "\n".join([root.rstrip("/") + "/", *lines(nested, "")]) + "\n"

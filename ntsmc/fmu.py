@@ -32,6 +32,7 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
+from ntsmc.atomic import copy_file
 from ntsmc.registry import (
     ARM_KEYS,
     GAINS,
@@ -129,6 +130,15 @@ def controller_variants() -> list[Path]:
     return [locate_controller(n) for n in CONTROLLER_JOINTS_FMI2] + [locate_controller(None)]
 
 
+# The plants beyond the arm (fmu_src/Servo, fmu_src/Chain): the servo and the chains of fmu_src/fmus.cmake
+PLANT_VARIANT_GLOBS = ("ntsmc_servo_fmi*.fmu", "ntsmc_chain*_fmi*.fmu")
+
+
+def plant_variants() -> list[Path]:
+    """The built plant FMUs beyond the arm (the servo, then the chains), FMI 2.0 before FMI 3.0 of each."""
+    return [p for pattern in PLANT_VARIANT_GLOBS for p in sorted(fmu_dir().glob(pattern))]
+
+
 def platforms(path: str | Path) -> list[str]:
     """The binaries/<platform> folders of one of ntsmc's .fmu files that hold its binary, in the
     order of ntsmc.binary.PLATFORMS (e.g. x86_64-linux, x86_64-windows, aarch64-linux)."""
@@ -165,13 +175,6 @@ def missing_platforms(path: str | Path) -> dict[str, str]:
     return reasons
 
 
-def _copy_atomically(src: Path, dest: Path) -> Path:
-    """Copy src to dest through ntsmc.atomic (a temporary file beside dest, then a rename; mode 0666 & ~umask)."""
-    from ntsmc.atomic import atomic_path
-
-    with atomic_path(dest) as tmp:
-        shutil.copyfile(src, tmp)
-    return dest
 
 
 def export(dest: str | Path) -> list[Path]:
@@ -183,7 +186,7 @@ def export(dest: str | Path) -> list[Path]:
     if dest.exists() and not dest.is_dir():
         raise ValueError(f"{dest} exists and is not a directory")
     # dest is made by the first copy (ntsmc.atomic), and removed again if that copy fails
-    return [_copy_atomically(src, dest / src.name) for src in all_fmus() + controller_variants()]
+    return [copy_file(src, dest / src.name) for src in all_fmus() + controller_variants()]
 
 
 # ---- description ---------------------------------------------------------------
@@ -202,6 +205,8 @@ class VariableInfo:
     start: str | None
     unit: str | None
     description: str | None
+    min: str | None = None  # the modelDescription's min and max attributes (None where it gives none)
+    max: str | None = None
 
 
 @dataclass(frozen=True)
@@ -262,6 +267,8 @@ def info(path: str | Path) -> FMUInfo:
             start=None if v.start is None else str(v.start),
             unit=v.unit or (v.declaredType.unit if v.declaredType is not None else None),
             description=v.description,
+            min=None if getattr(v, "min", None) is None else str(v.min),
+            max=None if getattr(v, "max", None) is None else str(v.max),
         )
         for v in md.modelVariables
     ]

@@ -1,7 +1,7 @@
 """The package's layers import only downward, and no module reaches into another's private names.
 
 registry → the domain (laws, models, gains, theorems, …, native, fmu) → verification/ → the application
-(report, campaign, cli, docs: the site's generated pages read the verify records through verification).
+(report, campaign, release, cli, docs: the site's generated pages read the verify records through verification).
 Every import counts, at the top of a module or inside a function.
 """
 
@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-APPLICATION = ("ntsmc.cli", "ntsmc.campaign", "ntsmc.report", "ntsmc.docs")
+APPLICATION = ("ntsmc.cli", "ntsmc.campaign", "ntsmc.report", "ntsmc.docs", "ntsmc.release")
 
 
 def _module(path: Path) -> str:

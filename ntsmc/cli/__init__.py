@@ -21,6 +21,7 @@ COMMANDS = {
     "ssp": "ntsmc.cli.ssp:ssp",
     "verify": "ntsmc.cli.verify:verify",
     "gains": "ntsmc.cli.gains:gains",
+    "release": "ntsmc.cli.release:release",
 }
 HIDDEN = ("campaign-summary", "campaign-export", "campaign-rerun")  # deprecated, in ntsmc.cli.campaign.DEPRECATED
 

@@ -329,6 +329,33 @@ def tracking(results: Mapping[str, Any], reference: Mapping[str, np.ndarray] | N
     return to_svg(fig, "tracking", alt, cap)
 
 
+def closed_loop(res: Any, key: str, title: str, caption: str) -> Figure:
+    """One closed loop: q_i(t) with its reference q_d,i = q_i − e_i, and |e_i(t)| on a log axis (upper envelope).
+
+    For a release bundle's page of one FMU: any joint count, one colour per joint, the reference dotted.
+    """
+    plt = _plt()
+    n = res.q.shape[1]
+    colors = plt.get_cmap("tab10").colors
+    step = max(1, res.t.size // 1500)
+    with plt.rc_context(_style()):
+        fig, (ax_q, ax_e) = plt.subplots(1, 2, figsize=(7.2, 2.6), constrained_layout=True)
+        for j in range(n):
+            c = colors[j % len(colors)]
+            ax_q.plot(res.t[::step], res.q[::step, j], color=c, label=f"q{j + 1}")
+            ax_q.plot(res.t[::step], res.q[::step, j] - res.e[::step, j], color=c, ls=":", lw=1.0)
+            tm, _, hi = envelope(res.t, np.abs(res.e[:, j]))
+            ax_e.semilogy(tm, _floor(hi), color=c, label=f"|e{j + 1}|")
+        ax_q.set_title(title)
+        ax_q.set_xlabel("t (s)")
+        ax_q.set_ylabel("q (rad); dotted: q_d")
+        ax_e.set_xlabel("t (s)")
+        ax_e.set_ylabel("|e_i| (rad)")
+        ax_q.legend(loc="best", ncol=2 if n > 3 else 1)
+    alt = f"{title}: joint angles and their references against time, and the tracking errors on a log axis."
+    return to_svg(fig, key, alt, caption)
+
+
 def equivalence(diffs: Mapping[str, np.ndarray], t: np.ndarray, tol: float) -> Figure | None:
     """max_i |Δq_i(t)| of each FMU run against the Python-side run, on a log axis; None if all are exactly 0."""
     if all(not np.any(d) for d in diffs.values()):

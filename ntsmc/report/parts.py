@@ -19,7 +19,7 @@ from ntsmc.build import ensure_built
 from ntsmc.campaign import Store, summarize
 from ntsmc.config import read_gain_file
 from ntsmc.delay import delay_metrics, delay_runs, deviation
-from ntsmc.fmu import controller_variants, cosimulate, fmu_dir, info, iter_fmus, platforms
+from ntsmc.fmu import controller_variants, cosimulate, info, iter_fmus, plant_variants, platforms
 from ntsmc.gains import evaluate
 from ntsmc.laws import LAW_NAMES
 from ntsmc.metrics import joint_metrics
@@ -136,7 +136,7 @@ def other_fmus() -> dict[str, dict[str, Any]]:
     from fmpy.validation import validate_fmu  # here: fmpy loads its XML schemas, for this part only
 
     paths = controller_variants()
-    paths += sorted(fmu_dir().glob("ntsmc_servo_fmi*.fmu")) + sorted(fmu_dir().glob("ntsmc_chain*_fmi*.fmu"))
+    paths += plant_variants()
     out: dict[str, dict[str, Any]] = {}
     for path in paths:
         fi = info(path)
