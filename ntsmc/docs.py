@@ -436,8 +436,8 @@ def release_page(manifest: Mapping[str, Any], source: str) -> str:
         "manifest does not list is never touched: its presence makes the command refuse with a one-line message "
         "and exit 2. It runs from any directory.\n\n",
         "## A bundle\n\n",
-        f"The tree of the bundle whose manifest is `{source}` (ntsmc {cell(version.get('version'))}, git "
-        f"{cell(version.get('git_revision') or 'unknown')}, generated {cell(manifest.get('generated'))}); "
+        f"The tree of the bundle whose manifest is `{source}` (ntsmc {cell(version.get('ntsmc'))}, git "
+        f"{cell(version.get('git') or 'unknown')}, generated {cell(manifest.get('generated'))}); "
         "manifest.json and SHA256SUMS carry no size, as neither can hold its own:\n\n",
         f"```\n{tree}```\n\n",
         f"{len(manifest['fmus'])} FMUs; {size(int(manifest['total_size']))} without manifest.json and SHA256SUMS. "

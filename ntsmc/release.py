@@ -59,6 +59,7 @@ from ntsmc.registry import (
     CHAIN_PARAMS,
     GAINS,
     LAW_IDS,
+    SAMPLING,
     SERVO_PARAMS,
     TERMS49,
     Param,
@@ -229,7 +230,7 @@ def _read_manifest(path: Path) -> dict[str, Any] | None:
 
 # The registry's parameters of each kind of FMU, by the base name of their FMI variables (k1[2] → k1)
 _REGISTRY: dict[str, dict[str, Param]] = {
-    "controller": {**ARM_PARAMS, **GAINS},
+    "controller": {**ARM_PARAMS, **GAINS, **SAMPLING},
     "arm": {**ARM_PARAMS, **TERMS49},
     "servo": SERVO_PARAMS,
     "chain": CHAIN_PARAMS,
@@ -389,9 +390,15 @@ def fmu_page(f: BundleFMU, fi: FMUInfo, facts: Mapping[str, Any], partners: Sequ
         )
         out.append(
             _table(
-                ["condition", "equations", "passes", "margin"],
+                ["condition", "equations", "statement", "passes", "margin"],
                 [
-                    [c["id"], c.get("equation", ""), "yes" if c["passes"] else "no", num(c["margin"], plain=True)]
+                    [
+                        c["id"],
+                        " ".join(c["equations"]),
+                        c["statement"],
+                        "yes" if c["passed"] else "no",
+                        f"{num(c['margin'], plain=True)} ({c['margin_of']})",
+                    ]
                     for c in cert["conditions"]
                 ],
             )
@@ -419,7 +426,7 @@ def index_markdown(manifest: Mapping[str, Any]) -> str:
     """index.md: the FMUs with their platforms, FMI version, size and SHA-256, then the SSP and the tree."""
     out = [
         "# ntsmc release bundle\n\n",
-        f"ntsmc {manifest['ntsmc'].get('version')} (git {manifest['ntsmc'].get('git_revision') or 'unknown'}), "
+        f"ntsmc {manifest['ntsmc'].get('ntsmc')} (git {manifest['ntsmc'].get('git') or 'unknown'}), "
         f"generated {manifest['generated']}. Verified nonsingular terminal sliding-mode controllers (Tran & Kang "
         "2015) as FMI 2.0/3.0 co-simulation FMUs, with the plants to test them on. Check the files with "
         f"`sha256sum -c {SUMS}`.\n\n",
@@ -471,7 +478,7 @@ def index_html(manifest: Mapping[str, Any]) -> str:
         '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>ntsmc release bundle</title>\n'
         "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"
         "td,th{border:1px solid #ccc;padding:.25em .5em;text-align:left}code{font-size:.8em}</style></head><body>\n"
-        f"<h1>ntsmc release bundle</h1>\n<p>ntsmc {esc(str(manifest['ntsmc'].get('version')))}, generated "
+        f"<h1>ntsmc release bundle</h1>\n<p>ntsmc {esc(str(manifest['ntsmc'].get('ntsmc')))}, generated "
         f"{esc(manifest['generated'])}. Check the files with <code>sha256sum -c {SUMS}</code>.</p>\n"
         "<table><tr><th>FMU</th><th>kind</th><th>FMI</th><th>joints</th><th>platforms</th><th>size</th>"
         f"<th>SHA-256</th></tr>\n{rows}</table>\n"

@@ -23,7 +23,7 @@ def release(directory: Path, as_json: bool) -> None:
 
     DIR must be new, empty, or a previous bundle (its manifest.json lists every file in it), which is
     replaced; a file of anyone else's in DIR refuses the run. Progress goes to stderr."""
-    from ntsmc.release import BundleError, build_bundle, bundle_tree
+    from ntsmc.release import BundleError, build_bundle, bundle_tree  # here: fmpy, matplotlib and the report's imports
 
     check_output_dir(directory, option="DIR")
     try:
