@@ -175,8 +175,6 @@ def missing_platforms(path: str | Path) -> dict[str, str]:
     return reasons
 
 
-
-
 def export(dest: str | Path) -> list[Path]:
     """Copy the four .fmu files and the controllers for other joint counts (controller_variants) into
     directory `dest` (created if needed); return the new paths.
