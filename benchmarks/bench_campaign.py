@@ -396,7 +396,7 @@ def main() -> None:
                 src = tree(rev, tmp / "baseline")
                 env = {**os.environ, "PYTHONPATH": str(src) + os.pathsep + os.environ.get("PYTHONPATH", "")}
                 if args.baseline_core == "current":  # the same C loop: only the campaign code differs
-                    env["NTSMC_CORE_LIB"] = str(native._lib()._name)
+                    env["NTSMC_CORE_LIB"] = native.core_library_path()
                 else:
                     env.pop("NTSMC_CORE_LIB", None)
                     print(f"building the baseline {rev[:10]} (host only) ...", flush=True)

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ntsmc.output import read_columns
+from ntsmc.result import read_columns
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from baseline import DEFAULT, Measured, bench_main, load_average, timed, tree  # noqa: E402

@@ -6,7 +6,7 @@ result, and a reader never sees half a file. The temporary file gets the mode a 
 `open(path, "w")` would give (0666 less the umask), not mkstemp's 0600, so a CI
 artifact step, a container or a colleague can read it.
 
-A write that fails (a full disk, a vanished directory, an I/O error) raises `WriteError`,
+A write that fails (a full disk, a vanished directory, an I/O error) raises `ntsmc.errors.WriteError`,
 an OSError whose message names the target and the reason; the old file, if there was
 one, is left as it was, and the directories created for the new one are removed again.
 """
@@ -21,16 +21,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
 
-
-class WriteError(OSError):
-    """An output that could not be written: 'cannot write <path>: <reason>' (the old file is kept)."""
-
-    def __init__(self, path: str | Path, why: str, errno: int | None = None) -> None:
-        super().__init__(errno, why)
-        self.path = Path(path)
-
-    def __str__(self) -> str:
-        return f"cannot write {self.path}: {self.strerror}"
+from ntsmc.errors import WriteError
 
 
 def _umask() -> int:

@@ -39,6 +39,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
+from ntsmc.errors import BuildError
+
 PACKAGE_DIR = Path(__file__).resolve().parent
 REPO_ROOT = PACKAGE_DIR.parent
 PACKAGED_SOURCE_DIR = PACKAGE_DIR / "_fmu_src"  # the copy a wheel ships (setup.py)
@@ -78,10 +80,6 @@ _DRIVER_VERSION = "2"
 # the cross compilers fmu_src/cross.cmake looks for: installing one makes the next call rebuild
 _CROSS_COMPILERS = ("x86_64-w64-mingw32-gcc-win32", "x86_64-w64-mingw32-gcc", "aarch64-linux-gnu-gcc")
 _TAIL_LINES = 60  # enough of the compiler output to show the first error and its context
-
-
-class BuildError(RuntimeError):
-    """The native build could not run or failed; the message carries the tool's output tail."""
 
 
 @dataclass(frozen=True)

@@ -25,6 +25,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any, Mapping
 
+from ntsmc.errors import ConfigError
 from ntsmc.registry import (
     ACTUATOR_GAINS,
     ARM_KEYS,
@@ -38,10 +39,6 @@ from ntsmc.registry import (
 )
 
 MAX_INPUT_BYTES = 16 * 2**20  # a config or spec is a few kB; anything this large is not one
-
-
-class ConfigError(ValueError):
-    """A user's file that cannot be used as it is; the message names the file and the key."""
 
 
 def read_document(path: str | Path, *, kinds: tuple[str, ...] = (".toml", ".json")) -> dict[str, Any]:

@@ -26,8 +26,8 @@ from ntsmc.laws import LAW_NAMES
 from ntsmc.linalg import nominal_solve
 from ntsmc.metrics import RMS_WINDOW_START, SETTLE_TOL, joint_metrics, settle_time
 from ntsmc.models import ArmPlant
+from ntsmc.result import SimulationResult
 from ntsmc.scenarios import paper_scenario
-from ntsmc.simulate import SimulationResult
 
 # The three loops a delay figure compares: the delay-free loop, the delayed one and the compensated one
 LOOPS: tuple[str, ...] = ("gauss-seidel", "jacobi", "jacobi-compensated")

@@ -32,6 +32,7 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
+from ntsmc.errors import FMUError
 from ntsmc.registry import (
     ARM_KEYS,
     GAINS,
@@ -40,7 +41,7 @@ from ntsmc.registry import (
     get_law,
     law_gains,
 )
-from ntsmc.simulate import SimulationResult
+from ntsmc.result import SimulationResult
 
 MODELS = ("controller", "plant")
 FMI_VERSIONS = (2, 3)
@@ -63,10 +64,6 @@ CONTROLLER_INPUTS = (
 
 # Orders of the exchange at a communication point (see `cosimulate`).
 COUPLINGS = ("gauss-seidel", "jacobi")
-
-
-class FMUError(RuntimeError):
-    """An FMU refused a call; the message carries the FMU's own log messages."""
 
 
 def fmu_filename(model: str, fmi: int) -> str:

@@ -28,11 +28,16 @@ from numpy.typing import ArrayLike, NDArray
 from ntsmc.linalg import b_inverse_times, sum_in_order
 from ntsmc.models import SecondOrderModel
 from ntsmc.registry import GAINS, LAW_NAMES, get_law, python_kwargs
+from ntsmc.registry import Law as LawSpec
 
 Vector = NDArray[np.float64]
 
 __all__ = ["LAW_NAMES", "NTSMC", "STNTSMC", "CTSMC", "Law", "SurfaceParams", "make_law", "surface", "surface_A"]
-EPS_GUARD_DEFAULT = float(GAINS["eps_guard"].default or 0.0)  # rad; below this ‖ε‖ the terminal term is frozen
+
+# Every gain's default, as the registry gives it (Table 1, or ntsmc's where the paper gives none): the
+# constructors' keyword defaults, which are written nowhere else
+_DEFAULTS: dict[str, float] = {key: float(p.default) for key, p in GAINS.items() if p.default is not None}
+EPS_GUARD_DEFAULT = _DEFAULTS["eps_guard"]  # rad; below this ‖ε‖ the terminal term is frozen
 
 
 def _gain(key: str, value: ArrayLike, n: int) -> Vector | float:
@@ -177,13 +182,13 @@ class NTSMC(_SurfaceLaw):
     def __init__(
         self,
         model: SecondOrderModel,
-        beta1: ArrayLike = 12.0,
-        beta2: ArrayLike = 10.0,
-        alpha: float = 0.3,
-        lam: float = 3.0,
-        eta: ArrayLike = 15.0,
+        beta1: ArrayLike = _DEFAULTS["beta1"],
+        beta2: ArrayLike = _DEFAULTS["beta2"],
+        alpha: float = _DEFAULTS["alpha"],
+        lam: float = _DEFAULTS["lambda"],
+        eta: ArrayLike = _DEFAULTS["eta"],
         switching: Literal["sign", "sat", "smooth"] = "sign",
-        boundary_layer: float = 0.05,
+        boundary_layer: float = _DEFAULTS["boundary_layer"],
         eps_guard: float = EPS_GUARD_DEFAULT,
     ) -> None:
         super().__init__(model, beta1, beta2, alpha, lam, eps_guard)
@@ -227,12 +232,12 @@ class STNTSMC(_SurfaceLaw):
     def __init__(
         self,
         model: SecondOrderModel,
-        beta1: ArrayLike = 12.0,
-        beta2: ArrayLike = 10.0,
-        alpha: float = 0.3,
-        lam: float = 3.0,
-        k1: ArrayLike = 9.0,
-        k2: ArrayLike = 5.0,
+        beta1: ArrayLike = _DEFAULTS["beta1"],
+        beta2: ArrayLike = _DEFAULTS["beta2"],
+        alpha: float = _DEFAULTS["alpha"],
+        lam: float = _DEFAULTS["lambda"],
+        k1: ArrayLike = _DEFAULTS["k1"],
+        k2: ArrayLike = _DEFAULTS["k2"],
         eps_guard: float = EPS_GUARD_DEFAULT,
     ) -> None:
         super().__init__(model, beta1, beta2, alpha, lam, eps_guard)
@@ -265,11 +270,11 @@ class CTSMC:
     def __init__(
         self,
         model: SecondOrderModel,
-        beta: ArrayLike = 10.0,
-        eta1: ArrayLike = 25.0,
-        eta2: ArrayLike = 45.0,
-        gamma: float = 1.5,
-        phi: float = 0.3,
+        beta: ArrayLike = _DEFAULTS["beta"],
+        eta1: ArrayLike = _DEFAULTS["eta1"],
+        eta2: ArrayLike = _DEFAULTS["eta2"],
+        gamma: float = _DEFAULTS["gamma"],
+        phi: float = _DEFAULTS["phi"],
     ) -> None:
         self.model = model
         self.n = model.n
@@ -293,18 +298,20 @@ class CTSMC:
         return z
 
 
-def make_law(name: str, model: SecondOrderModel, **gains: object) -> Law:
-    """Build a law of the registry by name, with gains by their boundary keys (`lambda`, `k1`, …).
+def make_law(name: str | LawSpec, model: SecondOrderModel, **gains: object) -> Law:
+    """Build a law of the registry by name (or its registry Law), with gains by their boundary keys (`lambda`, `k1`, …).
 
-    Gains not given take the registry's defaults: Table 1 (ST-NTSMC, C-TSMC) or
-    ntsmc's NTSMC defaults (η = 15, φ = 0.05, with the ST-NTSMC surface of Table 1).
+    Gains not given take the registry's defaults (ntsmc.registry.GAINS): Table 1 (ST-NTSMC (28)-(30), C-TSMC
+    (52)) or ntsmc's NTSMC (20) defaults for η and φ, with the ST-NTSMC surface (3) of Table 1.
     ValueError names a gain the law does not take, or a bad value.
     """
     spec = get_law(name)
     unknown = sorted(set(gains) - set(spec.gains))
     if unknown:
         hint = " (λ is spelled lambda)" if "lam" in unknown else ""
-        raise ValueError(f"{', '.join(unknown)} is not a gain of {name}{hint}; its gains are {', '.join(spec.gains)}")
+        raise ValueError(
+            f"{', '.join(unknown)} is not a gain of {spec.name}{hint}; its gains are {', '.join(spec.gains)}"
+        )
     from ntsmc.actuator import ACTUATOR_KEYS, wrap  # τmax, anti-windup, discretisation (ntsmc.actuator)
 
     options = {k: gains.pop(k) for k in ACTUATOR_KEYS if k in gains}

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ntsmc.simulate import SimulationResult
+from ntsmc.result import SimulationResult
 
 RMS_WINDOW_START = 2.0  # s: the paper's transients are over by then; the steady-state metrics start here
 SETTLE_TOL = 1e-3  # rad: settling tolerance of `ntsmc reproduce`

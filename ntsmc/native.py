@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ntsmc.build import ensure_built
+from ntsmc.errors import Diverged
 from ntsmc.models import ArmParams
 from ntsmc.plants import ChainParams, ServoParams
 from ntsmc.references import SineReference
@@ -41,10 +42,11 @@ from ntsmc.registry import (
     N_JOINTS,
     N_MAX_PLANT,
     SURFACE_GAINS,
+    Law,
     get_law,
     law_gains,
 )
-from ntsmc.simulate import Diverged, SimulationResult
+from ntsmc.result import SimulationResult
 
 Array = NDArray[np.float64]
 N = N_JOINTS  # NTSMC_N: the two-link arm's joints (the arm, the closed loop)
@@ -182,6 +184,12 @@ def core_loads() -> int:
     return _lib.cache_info().misses
 
 
+def core_library_path() -> str:
+    """The file of the C core this process runs (loaded, and built if needed, now): the value of NTSMC_CORE_LIB
+    that makes another process load the same library."""
+    return str(_lib()._name)
+
+
 def _ptr(a: Array) -> "ct._Pointer[ct.c_double]":
     return a.ctypes.data_as(_P)
 
@@ -206,9 +214,10 @@ ParamValue = Union[float, Sequence[float], Array]
 
 
 def law_params(
-    law: str, params: Mapping[str, ParamValue] | None = None, *, keys: Sequence[str] | None = None, n: int = N
+    law: str | Law, params: Mapping[str, ParamValue] | None = None, *, keys: Sequence[str] | None = None, n: int = N
 ) -> LawParamsC:
-    """The C parameter struct for `law` with `params` (registry keys) over the core's defaults, for n joints.
+    """The C parameter struct for `law` (a name or its registry Law) with `params` (registry keys) over the core's
+    defaults, for n joints.
 
     The values are validated by the registry (ntsmc.registry.law_gains) and again by
     the C core's own check, which is the core's guarantee. Raises ValueError for an

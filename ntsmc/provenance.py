@@ -17,6 +17,8 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any, Mapping
 
+from ntsmc.registry import GAINS, Law, get_law
+
 # The units of the result columns (CSV `t,q1,q2,…`; the same names in Parquet and NPZ)
 COLUMN_UNITS = {
     "t": "s",
@@ -130,18 +132,17 @@ def _plain(v: Any) -> Any:
 
 
 def provenance(
-    *, engine: str, law: str, gains: Mapping[str, Any], scenario: Any = None, **extra: Any
+    *, engine: str, law: str | Law, gains: Mapping[str, Any], scenario: Any = None, **extra: Any
 ) -> dict[str, Any]:
-    """The record: versions, engine, law, the gains of the law (all of them, defaults filled in), the scenario."""
-    from ntsmc.registry import GAINS, get_law
-
+    """The record: versions, engine, law (a name or its registry Law), the gains of the law (all of them,
+    defaults filled in), the scenario."""
     spec = get_law(law)
     full = {**spec.defaults(), **dict(gains)}
     # a choice by its name, a limit that is off as the string "inf": strict JSON
     full = {
         k: GAINS[k].choice_name(v) if k in GAINS and GAINS[k].choices else finite_or_text(v) for k, v in full.items()
     }
-    rec: dict[str, Any] = {**code_version(), "engine": engine, "law": law, "gains": _plain(full)}
+    rec: dict[str, Any] = {**code_version(), "engine": engine, "law": spec.name, "gains": _plain(full)}
     if scenario is not None:
         rec["scenario"] = _plain(scenario)
     rec.update({k: _plain(v) for k, v in extra.items()})

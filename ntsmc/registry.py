@@ -332,14 +332,21 @@ LAWS: tuple[Law, ...] = (
 )
 LAW_NAMES: tuple[str, ...] = tuple(law.name for law in LAWS)
 LAW_IDS: dict[str, int] = {law.name: law.id for law in LAWS}
+_LAWS_BY_NAME: dict[str, Law] = {law.name: law for law in LAWS}
 
 
-def get_law(name: str) -> Law:
-    """The law called `name`; ValueError listing the laws otherwise."""
-    for law in LAWS:
-        if law.name == name:
-            return law
-    raise ValueError(f"law must be one of {', '.join(LAW_NAMES)}; got {_show(name)}")
+def get_law(name: str | Law) -> Law:
+    """The law called `name` (a Law already looked up: itself); ValueError listing the laws otherwise.
+
+    One dictionary look-up: a command resolves its law once and hands the Law on, and the functions that take
+    a name or a Law (law_gains, make_law, provenance, native.law_params) resolve it here at no cost.
+    """
+    if isinstance(name, Law):
+        return name
+    law = _LAWS_BY_NAME.get(name) if isinstance(name, str) else None
+    if law is None:
+        raise ValueError(f"law must be one of {', '.join(LAW_NAMES)}; got {_show(name)}")
+    return law
 
 
 def law_gains(
@@ -349,7 +356,7 @@ def law_gains(
 
     ValueError for a key the law does not take (naming the ones it takes) or a bad value.
     """
-    spec = law if isinstance(law, Law) else get_law(law)
+    spec = get_law(law)
     out: dict[str, float | tuple[float, ...]] = {}
     for key, value in (gains or {}).items():
         if key not in spec.gains:

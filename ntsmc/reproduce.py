@@ -18,8 +18,8 @@ import numpy as np
 from ntsmc.atomic import atomic_path, write_text
 from ntsmc.fmt import num
 from ntsmc.metrics import RMS_WINDOW_START, SETTLE_TOL, joint_metrics
+from ntsmc.result import SimulationResult
 from ntsmc.scenarios import Engine, Scenario, paper_scenario, run
-from ntsmc.simulate import SimulationResult
 
 CONTROLLERS = ("st-ntsmc", "c-tsmc")
 LABELS = {"st-ntsmc": "ST-NTSMC", "c-tsmc": "C-TSMC"}

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ntsmc import native
+from ntsmc.errors import Diverged
 from ntsmc.laws import make_law
 from ntsmc.models import ArmParams, ArmPlant, TwoLinkArm
 from ntsmc.plants import PlantScenario, plant_scenario
@@ -34,7 +35,8 @@ from ntsmc.registry import (
     get_model,
     law_gains,
 )
-from ntsmc.simulate import Diverged, SimulationResult, check_run_size, n_substeps, simulate
+from ntsmc.result import SimulationResult, check_run_size
+from ntsmc.simulate import n_substeps, simulate
 
 __all__ = [
     "ENGINES",

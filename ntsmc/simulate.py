@@ -8,28 +8,23 @@ the ST integral state is advanced by z_{k+1} = z_k − Ts·k₂ sign(s_k).
 Two engines run these semantics: ``"python"`` (the oracle: ntsmc.laws and
 ntsmc.models, any model and reference) and ``"native"`` (the C core of
 fmu_src/core through ntsmc.native: the arm, the servo and the n-link chain with a
-sine reference).
+sine reference). Both give a `ntsmc.result.SimulationResult`.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Callable, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ntsmc.atomic import atomic_path
-from ntsmc.errors import NotPositiveDefinite
+from ntsmc.errors import Diverged, NotPositiveDefinite
 from ntsmc.laws import Law
-from ntsmc.output import read_columns, write_result
 from ntsmc.references import Reference
+from ntsmc.result import CSV_COLUMNS, SimulationResult
 
 Array = NDArray[np.float64]
-
-CSV_COLUMNS = ("t", "q", "qdot", "e", "edot", "s", "tau", "z")
 
 
 class Plant(Protocol):
@@ -38,126 +33,6 @@ class Plant(Protocol):
     n: int
 
     def accel(self, t: float, q: Array, qdot: Array, tau: Array) -> Array: ...
-
-
-@dataclass
-class SimulationResult:
-    """Sampled closed-loop trajectory: row k is the state at t_k and the τ, s, z computed there.
-
-    The last row's τ, s, z were computed at the final time but not applied.
-    """
-
-    t: Array
-    q: Array
-    qdot: Array
-    e: Array
-    edot: Array
-    s: Array
-    tau: Array
-    z: Array
-    meta: dict[str, object] = field(default_factory=dict)
-
-    @property
-    def n(self) -> int:
-        return int(self.q.shape[1])
-
-    def every(self, step: int) -> "SimulationResult":
-        """Every `step`-th row (the first one included; the last one too, so the end of the run is kept)."""
-        if isinstance(step, bool) or not isinstance(step, int) or step < 1:
-            raise ValueError(f"every must be an integer >= 1, got {step!r}")
-        if step == 1:
-            return self
-        # a step beyond the rows keeps the first and the last (np.arange takes no step above int64)
-        idx = np.arange(0, len(self.t), min(step, max(1, len(self.t))))
-        if idx[-1] != len(self.t) - 1:
-            idx = np.append(idx, len(self.t) - 1)
-        arrays = {name: getattr(self, name)[idx] for name in CSV_COLUMNS}
-        return SimulationResult(**arrays, meta={**self.meta, "every": step})
-
-    def columns(self) -> dict[str, Array]:
-        """Flat columns t, q1, q2, …, qdot1, …, z_n in the project's CSV order."""
-        cols: dict[str, Array] = {"t": self.t}
-        for name in CSV_COLUMNS[1:]:
-            arr = getattr(self, name)
-            for i in range(self.n):
-                cols[f"{name}{i + 1}"] = arr[:, i]
-        return cols
-
-    def to_csv(self, path: str | Path) -> Path:
-        """Write the columns as CSV with a header row (ntsmc.output: every value reads back bit for bit)."""
-
-        return write_result(self, path, "csv")
-
-    def to_parquet(self, path: str | Path) -> Path:
-        """Write the columns as a Parquet file of float64 columns (ntsmc.output)."""
-
-        return write_result(self, path, "parquet")
-
-    def save(self, path: str | Path) -> Path:
-        """Write the columns as Parquet if the name ends in .parquet or .pq, else as CSV."""
-
-        return write_result(self, path)
-
-    def to_npz(self, path: str | Path) -> Path:
-        """Write every array (and the metadata as JSON) to a compressed NPZ file."""
-        import json
-
-        path = Path(path)
-        arrays = {name: getattr(self, name) for name in CSV_COLUMNS}
-        with atomic_path(path) as tmp:
-            np.savez_compressed(tmp, meta=np.array(json.dumps(self.meta, default=str)), **arrays)
-        return path
-
-    @classmethod
-    def from_npz(cls, path: str | Path) -> "SimulationResult":
-        """Read a file written by `to_npz`."""
-        import json
-
-        with np.load(path) as f:
-            arrays = {name: f[name] for name in CSV_COLUMNS}
-            meta = json.loads(str(f["meta"])) if "meta" in f else {}
-        return cls(**arrays, meta=meta)
-
-    @classmethod
-    def from_csv(cls, path: str | Path) -> "SimulationResult":
-        """Read a file written by `to_csv` (or, by its suffix, `to_parquet`)."""
-
-        col = read_columns(path)
-        n = sum(1 for h in col if h.startswith("q") and h[1:].isdigit())
-        arrays = {name: np.column_stack([col[f"{name}{i + 1}"] for i in range(n)]) for name in CSV_COLUMNS[1:]}
-        return cls(t=col["t"], **arrays)
-
-
-class Diverged(FloatingPointError):
-    """The closed loop stopped being finite at time `t`; `result` holds the rows before it (None if unknown)."""
-
-    def __init__(self, message: str, t: float, result: "SimulationResult | None") -> None:
-        super().__init__(message)
-        self.t = t
-        self.result = result
-
-
-# The arrays of one result (t and seven 2-column arrays) may take at most this much memory. A run
-# above it (T = 1e9 s, or Ts = 1e-12 s) is refused before anything is allocated.
-MAX_RESULT_BYTES = 4 * 2**30
-BYTES_PER_SAMPLE = 8 * (1 + 7 * 2)
-
-
-def check_run_size(T: float, Ts: float, n_joints: int = 2) -> int:
-    """The number of samples round(T/Ts); ValueError naming the figure and the way out above MAX_RESULT_BYTES."""
-    samples = T / Ts
-    need = (samples + 1) * 8 * (1 + 7 * n_joints)
-    if not math.isfinite(need) or need > MAX_RESULT_BYTES:
-        raise ValueError(
-            f"a run of T = {T:g} s at Ts = {Ts:g} s has {samples:.3g} samples ({need / 2**30:.3g} GiB of "
-            f"results), above the {MAX_RESULT_BYTES / 2**30:g} GiB limit: use a larger --Ts or a "
-            "shorter --T"
-        )
-    if round(samples) < 1:  # else the run ends before its first sample and fails later, without the figures
-        raise ValueError(
-            f"a run of T = {T:g} s at Ts = {Ts:g} s has no sample after t = 0 (round(T/Ts) = 0): give T >= Ts"
-        )
-    return int(round(samples))
 
 
 def n_substeps(Ts: float, h: float | None) -> int:

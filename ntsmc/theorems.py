@@ -25,7 +25,7 @@ import numpy as np
 from ntsmc.gains import delta_max_34, theorem4_time_bound, theorem7_reaching_bound, theorem9_time_bound
 from ntsmc.metrics import REACH_TOL, reach_index
 from ntsmc.models import DISTURBANCE_AMPLITUDE, DISTURBANCE_FREQUENCY, ArmParams
-from ntsmc.simulate import SimulationResult
+from ntsmc.result import SimulationResult
 
 THEOREM9_DELTA = 0.2  # the δ of (33) at which the theorem9-reaching check evaluates Table 1 (just below δ_max = 0.208)
 

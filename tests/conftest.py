@@ -10,8 +10,8 @@ import pytest
 from hypothesis import HealthCheck, settings
 
 from ntsmc import fmu as nfmu
+from ntsmc.result import SimulationResult
 from ntsmc.scenarios import paper_scenario, run
-from ntsmc.simulate import SimulationResult
 
 from fmi_driver import FMU, unzip
 

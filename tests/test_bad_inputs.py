@@ -669,7 +669,7 @@ def test_every_path_parameter_refuses_an_empty_name() -> None:
 def test_cosim_and_rerun_write_the_format_their_suffix_names(tmp_path: Path, stored_campaign: Path) -> None:
     import pyarrow.parquet as pq
 
-    from ntsmc.output import read_columns
+    from ntsmc.result import read_columns
 
     code, out, _ = _run(["cosim", "--T", "0.01", "--out", str(tmp_path / "co.parquet")])
     assert code == 0, out

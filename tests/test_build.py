@@ -12,7 +12,8 @@ from pathlib import Path
 import pytest
 
 from ntsmc import build
-from ntsmc.build import BuildError, ensure_built
+from ntsmc.build import ensure_built
+from ntsmc.errors import BuildError
 
 HEADER = build.SOURCE_DIR / "core" / "ntsmc_core.h"
 

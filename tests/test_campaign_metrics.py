@@ -24,8 +24,8 @@ from ntsmc.campaign.spec import metrics_window
 from ntsmc.metrics import joint_metrics, vectorised_metrics
 from ntsmc.models import ArmParams
 from ntsmc.registry import LAW_NAMES
+from ntsmc.result import SimulationResult
 from ntsmc.scenarios import Scenario, run
-from ntsmc.simulate import SimulationResult
 
 from conftest import SEED
 

@@ -11,8 +11,8 @@ from click.testing import CliRunner
 from ntsmc.cli import main
 from ntsmc.fmu import FMI_VERSIONS, cosimulate
 from ntsmc.laws import LAW_NAMES
+from ntsmc.result import CSV_COLUMNS, SimulationResult
 from ntsmc.scenarios import mismatch_scenario, paper_scenario, run
-from ntsmc.simulate import CSV_COLUMNS, SimulationResult
 
 # Requirement: the co-simulated loop reproduces the Python oracle to this
 # accuracy over the 10 s paper scenario (rad).

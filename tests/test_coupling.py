@@ -22,8 +22,8 @@ from ntsmc.fmu import COUPLINGS, FMI_VERSIONS, cosimulate
 from ntsmc.laws import LAW_NAMES, make_law
 from ntsmc.metrics import SETTLE_TOL, settle_time
 from ntsmc.models import ArmParams, TwoLinkArm
+from ntsmc.result import SimulationResult
 from ntsmc.scenarios import paper_scenario, run
-from ntsmc.simulate import SimulationResult
 
 from fmi_driver import FMU, OK, Instance
 

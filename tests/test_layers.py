@@ -1,19 +1,23 @@
 """The package's layers import only downward, and no module reaches into another's private names.
 
-registry → the domain (laws, models, gains, theorems, …, native, fmu) → verification/ → the application
-(report, campaign, cli, docs: the site's generated pages read the verify records through verification).
-Every import counts, at the top of a module or inside a function.
+registry → the shared mathematics and types (errors, atomic, linalg, result) → the domain (laws, models, gains,
+theorems, …, native, fmu, jobs) → verification/ → the application (report, campaign, cli, docs: the site's
+generated pages read the verify records through verification). Every import counts, at the top of a module or
+inside a function.
 """
 
 from __future__ import annotations
 
 import ast
+import builtins
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 APPLICATION = ("ntsmc.cli", "ntsmc.campaign", "ntsmc.report", "ntsmc.docs")
+# the exceptions a caller may catch, atomic outputs, the one n×n solve, the result and its file formats
+SHARED = ("ntsmc.errors", "ntsmc.atomic", "ntsmc.linalg", "ntsmc.result")
 
 
 def _module(path: Path) -> str:
@@ -38,11 +42,13 @@ def _imports(path: Path) -> list[tuple[str, list[str]]]:
 def _layer(module: str) -> int:
     if module == "ntsmc.registry":
         return 0
+    if module in SHARED:
+        return 1
     if module.startswith("verification"):
-        return 2
-    if module.startswith(APPLICATION) or module == "ntsmc.__main__":
         return 3
-    return 1  # the domain
+    if module.startswith(APPLICATION) or module == "ntsmc.__main__":
+        return 4
+    return 2  # the domain
 
 
 @pytest.mark.parametrize("module", list(MODULES))
@@ -68,7 +74,7 @@ def test_the_registry_imports_nothing_of_ntsmc() -> None:
 def test_the_theorems_time_bounds_are_the_domains() -> None:
     """ntsmc.theorems (the bounds of Theorems 4, 7 and 9 along a run) sits in the domain, beside the gains it
     applies: the report takes its bounds from there, and it imports neither the verification nor the application."""
-    assert _layer("ntsmc.theorems") == 1
+    assert _layer("ntsmc.theorems") == _layer("ntsmc.laws")
     imported = {m for m, _ in _imports(MODULES["ntsmc.theorems"])}
     assert not [m for m in imported if m.startswith(("verification", *APPLICATION))], imported
     assert "ntsmc.theorems" in {m for m, _ in _imports(MODULES["ntsmc.report.assembly"])}
@@ -93,6 +99,49 @@ def test_the_gain_conditions_import_no_simulation_but_the_one_run() -> None:
     imported = {m: names for m, names in _imports(MODULES["ntsmc.gains"])}
     assert not {"ntsmc.simulate", "ntsmc.native", "ntsmc.fmu"} & set(imported), sorted(imported)
     assert imported.get("ntsmc.scenarios", ["scenario_run_torque"]) == ["scenario_run_torque"], imported
+
+
+def test_the_result_and_its_formats_stand_below_every_engine() -> None:
+    """ntsmc.result (SimulationResult, CSV, Parquet, NPZ) is a shared type: it imports only the layers below the
+    domain, and the engines (the oracle loop, the C core, the FMUs) import it rather than one another."""
+    imported = {m for m, _ in _imports(MODULES["ntsmc.result"]) if m.startswith(("ntsmc", "verification"))}
+    assert imported and all(_layer(m) <= _layer("ntsmc.result") for m in imported), sorted(imported)
+    for engine in ("ntsmc.simulate", "ntsmc.native", "ntsmc.fmu"):
+        assert "ntsmc.result" in {m for m, _ in _imports(MODULES[engine])}, engine
+
+
+def test_the_simulate_command_is_a_thin_adapter() -> None:
+    """`ntsmc simulate` parses, calls ntsmc.jobs.simulate and prints: the use case (threads, metrics, provenance,
+    the result files) is the domain's, none of it imported by the command's module."""
+    imported = {m for m, _ in _imports(MODULES["ntsmc.cli.sim"])}
+    assert "ntsmc.jobs" in imported
+    assert not {"threading", "json", "numpy", "ntsmc.metrics", "ntsmc.provenance", "ntsmc.result"} & imported
+
+
+def _exception_classes(path: Path) -> list[str]:
+    """The classes a module defines on a built-in exception or on another `…Error` class (by name)."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ClassDef):
+            for base in (b.id for b in node.bases if isinstance(b, ast.Name)):
+                builtin = getattr(builtins, base, None)
+                if base.endswith("Error") or (isinstance(builtin, type) and issubclass(builtin, BaseException)):
+                    found.append(node.name)
+                    break
+    return found
+
+
+def test_the_exceptions_a_caller_may_catch_live_in_errors() -> None:
+    """Every exception class of the library is defined in ntsmc.errors (the command line's click exceptions are
+    its own), so a caller catches it without importing the part that raises it."""
+    elsewhere = {
+        m: names
+        for m, p in MODULES.items()
+        if m.startswith("ntsmc") and m != "ntsmc.errors" and not m.startswith("ntsmc.cli")
+        if (names := _exception_classes(p))
+    }
+    assert elsewhere == {}
+    assert {"Diverged", "NotPositiveDefinite", "WriteError"} <= set(_exception_classes(MODULES["ntsmc.errors"]))
 
 
 def _module_aliases(path: Path) -> dict[str, str]:

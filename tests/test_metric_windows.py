@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from ntsmc.metrics import joint_metrics
-from ntsmc.simulate import SimulationResult
+from ntsmc.result import SimulationResult
 
 
 def _result(t: np.ndarray, e: np.ndarray, tau: np.ndarray) -> SimulationResult:

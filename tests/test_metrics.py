@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ntsmc.metrics import joint_metrics, settle_time
-from ntsmc.simulate import SimulationResult
+from ntsmc.result import SimulationResult
 
 QUAD = 1e-6  # trapezoidal rule on 1e-3 s samples of smooth signals: error O(h²) ≈ 1e-6
 

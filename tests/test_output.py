@@ -1,4 +1,4 @@
-"""Result files (ntsmc.output): CSV and Parquet give back every double bit for bit, are written
+"""Result files (ntsmc.result): CSV and Parquet give back every double bit for bit, are written
 atomically with a new file's mode, and `ntsmc simulate --out` picks the format by suffix."""
 
 from __future__ import annotations
@@ -14,9 +14,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from ntsmc.cli import main
-from ntsmc.output import format_of, read_columns, write_columns
+from ntsmc.result import SimulationResult, format_of, read_columns, write_columns
 from ntsmc.scenarios import paper_scenario, run
-from ntsmc.simulate import SimulationResult
 
 from conftest import SEED
 
@@ -140,7 +139,7 @@ def test_simulate_writes_parquet_for_a_parquet_name(tmp_path: Path) -> None:
 
 
 def test_csv_in_row_blocks_is_the_same_bytes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import ntsmc.output as output
+    import ntsmc.result as output
 
     cols = {"t": np.arange(1001) * 1e-4, "q1": np.random.default_rng(SEED).standard_normal(1001)}
     one = write_columns(cols, tmp_path / "one.csv").read_bytes()

@@ -41,8 +41,8 @@ from ntsmc.plants import (
 )
 from ntsmc.plants.fmi_xml import CHAIN_SIZES, chain_token, templates
 from ntsmc.registry import CHAIN_PARAMS, LAW_NAMES, N_MAX_PLANT, SERVO_PARAMS, get_law, get_model
+from ntsmc.result import SimulationResult
 from ntsmc.scenarios import model_scenario, run
-from ntsmc.simulate import SimulationResult
 
 from conftest import SEED
 from fmi_driver import FMU, OK, Instance, unzip
@@ -333,7 +333,7 @@ def test_native_plant_loop_keeps_nominal_and_true_plant_apart() -> None:
 
 def test_native_plant_loop_reports_a_diverging_chain_with_the_rows_before() -> None:
     # Ts = 0.2 s with k1 = 500, k2 = 5000: the sampled super-twisting overshoots and the state blows up
-    from ntsmc.simulate import Diverged
+    from ntsmc.errors import Diverged
 
     sc = model_scenario("chain3").with_(T=20.0, Ts=0.2)
     with np.errstate(all="ignore"), pytest.raises(Diverged) as info:
@@ -565,7 +565,7 @@ def test_simulate_diverging_chain_writes_the_same_rows_on_both_engines(tmp_path:
 def test_oracle_reports_a_diverging_chain_as_the_native_loop_does() -> None:
     """The chain's Cholesky solve fails at an RK4 stage that is no longer finite: the oracle raises Diverged at the
     native loop's time, with the native loop's rows (and not the solve's ValueError)."""
-    from ntsmc.simulate import Diverged
+    from ntsmc.errors import Diverged
 
     sc = model_scenario("chain3").with_(T=20.0, Ts=0.2)
     gains = {"k1": 500.0, "k2": 5000.0}
@@ -705,7 +705,8 @@ def test_plant_fmu_range_checks_are_the_registry_ranges(plant_fmu, model: str, f
 
 
 def test_campaign_spec_takes_every_model_on_either_engine_native_by_default() -> None:
-    from ntsmc.campaign.spec import SpecError, parse_spec
+    from ntsmc.campaign.spec import parse_spec
+    from ntsmc.errors import SpecError
 
     base = {"samples": 1, "seed": 1, "controller": [{"law": "st-ntsmc"}]}
     assert parse_spec({**base, "model": "arm"}).to_spec() == parse_spec(base).to_spec()  # the same campaign, hash

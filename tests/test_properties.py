@@ -33,8 +33,8 @@ from hypothesis import strategies as st
 from ntsmc import gains as gain_check
 from ntsmc.models import ArmParams, arm_terms, disturbance_49, friction_49
 from ntsmc.references import SineReference
+from ntsmc.result import SimulationResult
 from ntsmc.scenarios import Scenario, paper_scenario, run
-from ntsmc.simulate import SimulationResult
 
 from fmi_driver import FMU, Instance
 

@@ -14,8 +14,8 @@ from ntsmc.cli import main
 from ntsmc.metrics import METRIC_NAMES, joint_metrics
 from ntsmc.models import ArmParams
 from ntsmc.reproduce import FIGURES
+from ntsmc.result import SimulationResult
 from ntsmc.scenarios import paper_scenario, run
-from ntsmc.simulate import SimulationResult
 
 ISSUE_METRICS = {"rms_error", "settling_time", "peak_torque", "control_effort", "chattering_index"}
 

@@ -11,7 +11,8 @@ import pytest
 from ntsmc.laws import STNTSMC, make_law
 from ntsmc.models import ArmPlant, DoubleIntegrator, TwoLinkArm
 from ntsmc.references import CallableReference, SineReference, TableReference
-from ntsmc.simulate import SimulationResult, n_substeps, simulate
+from ntsmc.result import SimulationResult
+from ntsmc.simulate import n_substeps, simulate
 
 CONVERGED = 1e-6  # rad: ST-NTSMC on the paper scenario holds |e| ~ 1e-8 after 2 s; 1e-6 leaves 100x margin
 

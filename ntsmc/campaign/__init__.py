@@ -18,10 +18,9 @@ The package, one concept per module:
 * `summary`: pass rates, worst cases (each re-runnable as one command), plots, `rerun`.
 """
 
-from ntsmc.campaign.dist import Dist, SpecError, parse_dist
+from ntsmc.campaign.dist import Dist, parse_dist
 from ntsmc.campaign.executors import (
     CampaignRun,
-    DatabaseBusy,
     auto_chunk,
     calibrate,
     default_workers,
@@ -57,6 +56,7 @@ from ntsmc.campaign.summary import (
     summarize,
     summary_markdown,
 )
+from ntsmc.errors import DatabaseBusy, SpecError
 
 __all__ = [
     "VOLATILE_COLUMNS",

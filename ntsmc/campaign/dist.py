@@ -9,13 +9,11 @@ from typing import Any
 
 import numpy as np
 
+from ntsmc.errors import SpecError
+
 DIST_KINDS = ("constant", "uniform", "normal", "loguniform", "choice")
 # A truncated normal whose bounds hold less probability than this is almost surely a typo in the spec.
 MIN_NORMAL_MASS = 1e-9
-
-
-class SpecError(ValueError):
-    """A campaign spec that cannot be run; the message names the key and what is allowed."""
 
 
 # --------------------------------------------------------------------------- distributions

@@ -16,12 +16,9 @@ from ntsmc import native
 from ntsmc.campaign.runs import execute
 from ntsmc.campaign.spec import Campaign
 from ntsmc.campaign.store import Store
+from ntsmc.errors import DatabaseBusy
 
 SCHEDULER_TIMEOUT_S = 10.0  # a scheduler that does not answer in this time is not there
-
-
-class DatabaseBusy(ValueError):
-    """Another campaign holds the database's lock."""
 
 
 def lock_path(db: str | Path) -> Path:

@@ -14,7 +14,8 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from ntsmc.campaign.dist import BOOL, Dist, Domain, SpecError, finite_number, parse_dist
+from ntsmc.campaign.dist import BOOL, Dist, Domain, finite_number, parse_dist
+from ntsmc.errors import SpecError
 from ntsmc.registry import Model, get_model
 
 

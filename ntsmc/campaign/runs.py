@@ -11,9 +11,9 @@ from typing import Any, Mapping
 import numpy as np
 
 from ntsmc.campaign.spec import JOINTS, SCENARIO_VARS, metrics_window
+from ntsmc.errors import Diverged
 from ntsmc.metrics import METRIC_NAMES
 from ntsmc.models import ArmParams
-from ntsmc.simulate import Diverged
 
 # --------------------------------------------------------------------------- one run
 

@@ -43,18 +43,8 @@ from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
-from ntsmc.campaign.dist import (
-    BOOL,
-    NONNEG,
-    POSITIVE,
-    Dist,
-    Domain,
-    SpecError,
-    finite_number,
-    is_number,
-    parse_dist,
-    stream,
-)
+from ntsmc.campaign.dist import BOOL, NONNEG, POSITIVE, Dist, Domain, finite_number, is_number, parse_dist, stream
+from ntsmc.errors import SpecError
 from ntsmc.metrics import RMS_WINDOW_START
 from ntsmc.models import ArmParams
 from ntsmc.registry import (
@@ -528,7 +518,8 @@ def _parse_criteria(data: Mapping[str, Any], T: float) -> dict[str, float]:
 
 def load_spec(path: str | Path) -> Campaign:
     """Read and validate a campaign spec file (TOML), through the one file reader (ntsmc.config)."""
-    from ntsmc.config import ConfigError, read_document
+    from ntsmc.config import read_document
+    from ntsmc.errors import ConfigError
 
     try:
         data = read_document(path, kinds=(".toml",))

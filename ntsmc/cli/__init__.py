@@ -44,7 +44,7 @@ class LazyGroup(click.Group):
 
     def invoke(self, ctx: click.Context) -> object:
         """Run the command; an output it could not write (a full disk, an I/O error) is one line and exit 1."""
-        from ntsmc.atomic import WriteError
+        from ntsmc.errors import WriteError
 
         try:
             return super().invoke(ctx)

@@ -290,7 +290,7 @@ def campaign_export(
 ) -> None:
     """Export the runs of a campaign database to CSV and/or Parquet (one row per run)."""
     from ntsmc.campaign import export
-    from ntsmc.output import PARQUET_SUFFIXES
+    from ntsmc.result import PARQUET_SUFFIXES
 
     wanted = (("--csv", csv_file, (".csv",)), ("--parquet", parquet_file, PARQUET_SUFFIXES))
     check_outputs([Output(f, opt, kinds) for opt, f, kinds in wanted if f is not None], [db])
@@ -320,7 +320,7 @@ def campaign_rerun(
 ) -> None:
     """Run one stored run of a campaign again (same draw, same engine) and write its trajectory."""
     from ntsmc.campaign import VOLATILE_COLUMNS, rerun, slug
-    from ntsmc.output import write_result_and_record
+    from ntsmc.result import write_result_and_record
 
     out = out_file if out_file is not None else db.with_name(f"{db.stem}_s{sample}_{slug(controller)}.csv")
     mpath = check_result_outputs(out, [db])

@@ -21,10 +21,9 @@ from ntsmc.cli.options import (
     gain_options,
     usage_error,
 )
-from ntsmc.output import RESULT_SUFFIXES
 from ntsmc.registry import GAINS, LAW_NAMES, law_gains, param
+from ntsmc.result import RESULT_SUFFIXES, check_run_size
 from ntsmc.scenarios import SCENARIOS
-from ntsmc.simulate import check_run_size
 
 console = OutputConsole()
 err_console = OutputConsole(stderr=True)
@@ -177,7 +176,8 @@ def cosim(
     **flag_gains: str | None,
 ) -> None:
     """Co-simulate the controller FMU and the plant FMU through fmpy (by default controller first: no delay)."""
-    from ntsmc.fmu import FMUError, cosimulate
+    from ntsmc.errors import FMUError
+    from ntsmc.fmu import cosimulate
     from ntsmc.scenarios import get_scenario
 
     if out_file is not None:

@@ -265,11 +265,11 @@ def check_output(
 
 def check_result_outputs(out: Path, inputs: Iterable[Path | None] = (), *, option: str = "--out") -> Path:
     """Check a result file (CSV or Parquet by its suffix) and the <name>.metrics.json beside it; return the latter."""
-    from ntsmc.output import RESULT_SUFFIXES
+    from ntsmc.result import RESULT_SUFFIXES, metrics_path  # deferred: numpy, which --help does not need
 
     out = Path(out)
     # a path with no file name is refused by its own check, before the metrics name would be needed
-    metrics = out.with_suffix(".metrics.json") if out.name not in ("", ".", "..") else out
+    metrics = metrics_path(out)
     check_outputs([Output(out, option, RESULT_SUFFIXES), Output(metrics, f"{option} (its .metrics.json)")], inputs)
     return metrics
 

@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import json
-import threading
 from pathlib import Path
 
 import click
-import numpy as np
 from rich.table import Table
 
 from ntsmc.cli.options import (
@@ -17,26 +14,16 @@ from ntsmc.cli.options import (
     check_result_outputs,
     collect_gains,
     console,
+    flag,
     gain_options,
     progress,
     usage_error,
 )
-from ntsmc.metrics import joint_metrics
-from ntsmc.output import write_result_and_record
-from ntsmc.provenance import code_version, column_units, provenance
-from ntsmc.registry import (
-    DEFAULT_ENGINE,
-    ENGINES,
-    GAINS,
-    LAW_NAMES,
-    MODEL_NAMES,
-    N_MAX_PLANT,
-    get_law,
-    get_model,
-    law_gains,
-)
-from ntsmc.scenarios import SCENARIOS, model_scenario, run
-from ntsmc.simulate import Diverged, check_run_size
+from ntsmc.errors import Diverged, InvalidRequest
+from ntsmc.jobs import SimulateRequest
+from ntsmc.jobs import simulate as run_simulate
+from ntsmc.registry import DEFAULT_ENGINE, ENGINES, GAINS, LAW_NAMES, MODEL_NAMES, N_MAX_PLANT
+from ntsmc.scenarios import SCENARIOS
 
 
 def metrics_table(title: str, metrics: dict[str, dict[str, dict[str, float | None]]]) -> Table:
@@ -89,16 +76,6 @@ def reproduce(out_dir: Path, engine: str) -> None:
         f"(details in {out_dir / 'metrics.md'})."
     )
     console.print(f"wrote {len(rep.files)} files to {out_dir}/")
-
-
-def preload_writer(path: Path) -> None:
-    """Import the modules that write `path` (pyarrow's CSV or Parquet writer)."""
-    import pyarrow.csv  # noqa: F401
-
-    from ntsmc.output import format_of
-
-    if format_of(path) == "parquet":
-        import pyarrow.parquet  # noqa: F401
 
 
 @click.command()
@@ -164,71 +141,32 @@ def simulate(
     **flag_gains: str | None,
 ) -> None:
     """Run one law on a plant model's scenario and write the result CSV and its metrics."""
-    from ntsmc.config import apply_scenario, read_simulate_config, scenario_model
-
     mpath = check_result_outputs(out_file, [config])
+    request = SimulateRequest(
+        law=law,
+        model=model_name,
+        scenario=scenario_name,
+        config=config,
+        T=T,
+        Ts=Ts,
+        engine=engine,
+        out=out_file,
+        metrics=mpath,
+        every=every,
+        gains=collect_gains(flag_gains, GAINS),
+    )
     try:
-        gains, scen = read_simulate_config(config) if config is not None else ({}, {})
-        cfg_model = scenario_model(scen, f"{config}: [scenario]")
-        # '' is a name given, and refused by get_model: not the default
-        model = get_model(model_name if model_name is not None else cfg_model or "arm")
-        gains.update(collect_gains(flag_gains, GAINS))
-        gains = law_gains(get_law(law), gains, model.n)
-        scenario = apply_scenario(model_scenario(model.name, scenario_name), scen)
-        flags = {k: v for k, v in (("T", T), ("Ts", Ts)) if v is not None}
-        if flags:
-            scenario = scenario.with_(**flags)
-        rows = check_run_size(scenario.T, scenario.Ts, model.n) + 1
-        if every > rows:
-            raise click.BadParameter(
-                f"{every} is more than the {rows} samples of this run (T = {scenario.T:g} s at Ts = "
-                f"{scenario.Ts:g} s); must be in 1..{rows}",
-                param_hint="--every",
-            )
-        diverged: Diverged | None = None
-        # While the loop runs (in C, without the GIL): the provenance's version lookup and `git describe`, and
-        # the import of the result writer (pyarrow), each some tens of ms of a short command. Not daemons: an
-        # early exit waits for them rather than stopping an import half way.
-        helpers = [
-            threading.Thread(target=code_version, name="ntsmc-code-version"),
-            threading.Thread(target=preload_writer, args=(out_file,), name="ntsmc-writer-import"),
-        ]
-        for thread in helpers:
-            thread.start()
-        with progress(f"{law} on {scenario.name} ({scenario.T:g} s)") as prog:
-            try:
-                with np.errstate(all="ignore"):  # a diverging loop overflows on its way to NaN; it is reported
-                    res = run(scenario, law, gains, engine=engine, progress=prog.update)
-            except Diverged as exc:
-                if exc.result is None or len(exc.result.t) < 2:
-                    raise click.ClickException(str(exc)) from None
-                diverged, res = exc, exc.result
-        metrics = joint_metrics(res, window_start=min(2.0, float(res.t[-1]) / 2))
+        outcome = run_simulate(request, progress)
+    except InvalidRequest as exc:
+        raise click.BadParameter(str(exc), param_hint=flag(exc.field)) from None
     except ValueError as exc:
         raise usage_error(exc) from None
-
-    def record() -> str:
-        for thread in helpers:
-            thread.join()  # code_version() is then answered from its cache
-        prov = provenance(
-            engine=engine,
-            law=law,
-            gains=res.meta.get("gains", gains) if model.kind != "arm" else gains,
-            scenario=scenario,
-            columns=column_units(res.n),
-            output=str(out_file),
-            every=every,
-        )
-        rec: dict[str, object] = {law: metrics, "provenance": prov}
-        if diverged is not None:
-            rec["diverged"] = {"t": diverged.t, "message": str(diverged), "rows": len(res.t)}
-        return json.dumps(rec, indent=2) + "\n"
-
-    # CSV, or Parquet for a .parquet / .pq name, and the metrics beside it: both files change, or neither
-    write_result_and_record(res.every(every), out_file, mpath, record)
-    if diverged is not None:
+    except Diverged as exc:  # before its second row: nothing was written
+        raise click.ClickException(str(exc)) from None
+    if outcome.diverged is not None:
         raise click.ClickException(
-            f"{diverged}; wrote the {len(res.t)} rows before it to {out_file} (marked as diverged in {mpath})"
+            f"{outcome.diverged}; wrote the {outcome.rows} rows before it to {outcome.out} (marked as diverged in "
+            f"{outcome.metrics_file})"
         )
-    console.print(metrics_table(f"{law} on {scenario.name}", {law: metrics}))
-    console.print(f"wrote {out_file} and {mpath}")
+    console.print(metrics_table(outcome.title, outcome.metrics))
+    console.print(f"wrote {outcome.out} and {outcome.metrics_file}")

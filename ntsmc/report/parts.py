@@ -26,8 +26,8 @@ from ntsmc.metrics import joint_metrics
 from ntsmc.report import figures
 from ntsmc.report.figures import Figure
 from ntsmc.reproduce import CONTROLLERS, LABELS, reproduce
+from ntsmc.result import SimulationResult
 from ntsmc.scenarios import paper_scenario, run
-from ntsmc.simulate import SimulationResult
 from verification.runner import run as run_checks
 from verification.runner import usable_cores
 
