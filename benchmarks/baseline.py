@@ -5,7 +5,7 @@ directory, so that the current code and the previous one are timed in one run un
     tree(rev, dest)           the whole tree of `rev` (git archive), for its CLI or its FMUs
     CommandRounds             whole commands of the current and a baseline tree, taking turns
     command_rounds(...)       CommandRounds of one command in the current tree and (with a baseline) the other
-    bench_main(...)           the main() of a whole-command benchmark: arguments, work directory, results file
+    bench_main(...)           the main() of every benchmark: arguments, work directory, results file
 """
 
 from __future__ import annotations
@@ -24,6 +24,8 @@ import tempfile
 import time
 from pathlib import Path
 from typing import Any, Callable, NamedTuple
+
+from ntsmc.atomic import write_text
 
 ROOT = Path(__file__).resolve().parent.parent
 # The default baseline: the last commit before the C core computed each libm value once per state, the
@@ -282,10 +284,10 @@ def command_rounds(
 
 
 class Measured(NamedTuple):
-    """What a benchmark's measurement gives bench_main: the results file's record, and what to print after it is
-    written (the tables)."""
+    """What a benchmark's measurement gives bench_main: the results file's record (None: none to write), and
+    what to print after it is written (the tables)."""
 
-    result: dict[str, Any]
+    result: dict[str, Any] | None
     show: Callable[[], None]
 
 
@@ -294,32 +296,45 @@ def bench_main(
     name: str,
     measure: Callable[[argparse.Namespace, Path, str | None], Measured],
     *,
-    rounds: int,
-    baseline: str,
-    baseline_help: str,
+    rounds: int | None = None,
+    rounds_help: str = "rounds; each runs every command once (medians reported)",
+    baseline: str | None = None,
+    baseline_help: str = "",
+    baseline_optional: bool = True,
+    options: Callable[[argparse.ArgumentParser], None] | None = None,
     indent: int = 2,
     final_newline: bool = True,
 ) -> None:
-    """The main() of a whole-command benchmark: --rounds, --baseline and --no-baseline parsed, a work directory
-    (removed afterwards) in which measure(args, work, baseline commit or None) runs, its record written to
-    benchmarks/results/<name>.json (json.dumps with `indent`, each file in the format the docs read), then shown.
+    """The main() of every benchmark: its arguments parsed, a work directory (removed afterwards) in which
+    measure(args, work, baseline commit or None) runs, its record written to benchmarks/results/<name>.json
+    (json.dumps with `indent`, each file in the format the docs read; atomically, so that a killed run leaves
+    the last record), then shown.
 
-    doc: the script's docstring (its first paragraph is the --help description).
+    doc: the script's docstring (its first paragraph is the --help description). rounds: the default of
+    --rounds (None: no such option); baseline: the default of --baseline (None: no baseline, measure gets None),
+    with --no-baseline unless `baseline_optional` is False; options(parser) adds the script's own arguments.
+    A Measured whose record is None writes nothing (a run that hands its figures to another process).
     """
     ap = argparse.ArgumentParser(description=doc.split("\n\n")[0])
-    ap.add_argument(
-        "--rounds", type=int, default=rounds, help="rounds; each runs every command once (medians reported)"
-    )
-    ap.add_argument("--baseline", default=baseline, help=baseline_help)
-    ap.add_argument("--no-baseline", action="store_true", help="time the current command only")
+    if rounds is not None:
+        ap.add_argument("--rounds", type=int, default=rounds, help=rounds_help)
+    if baseline is not None:
+        ap.add_argument("--baseline", default=baseline, help=baseline_help)
+        if baseline_optional:
+            ap.add_argument("--no-baseline", action="store_true", help="time the current code only")
+    if options is not None:
+        options(ap)
     args = ap.parse_args()
+    rev = None if baseline is None or getattr(args, "no_baseline", False) else resolve(args.baseline)
     work = Path(tempfile.mkdtemp(prefix=f"ntsmc-bench-{name}-"))
     try:
-        measured = measure(args, work, None if args.no_baseline else resolve(args.baseline))
+        measured = measure(args, work, rev)
     finally:
         shutil.rmtree(work, ignore_errors=True)
+    if measured.result is None:
+        measured.show()
+        return
     dest = ROOT / "benchmarks" / "results" / f"{name}.json"
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    dest.write_text(json.dumps(measured.result, indent=indent) + ("\n" if final_newline else ""))
+    write_text(dest, json.dumps(measured.result, indent=indent) + ("\n" if final_newline else ""))
     measured.show()
     print(f"wrote {dest.relative_to(ROOT)}")

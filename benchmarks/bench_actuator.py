@@ -17,19 +17,20 @@ Writes benchmarks/results/actuator.json and benchmarks/results/actuator.png (ato
 
 from __future__ import annotations
 
-import json
+import argparse
 import platform
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from baseline import load_average  # noqa: E402
+from baseline import Measured, bench_main, load_average  # noqa: E402
 
-from ntsmc.atomic import atomic_path, write_text  # noqa: E402
+from ntsmc.atomic import atomic_path  # noqa: E402
 from ntsmc.metrics import joint_metrics  # noqa: E402
 from ntsmc.scenarios import get_scenario, run  # noqa: E402
 
@@ -169,7 +170,8 @@ def figure(path: Path) -> None:
     plt.close(fig)
 
 
-def main() -> None:
+def bench(args: argparse.Namespace, work: Path, rev: str | None) -> Measured:
+    """Both tables and the figure (benchmarks/results/actuator.png); the record of benchmarks/results/actuator.json."""
     res = {
         "what": "the actuator options of ST-NTSMC (docs/equations.md, Actuator limits, Implicit discretisation)",
         "machine": f"{platform.machine()}, {platform.python_implementation()} {platform.python_version()}",
@@ -185,9 +187,12 @@ def main() -> None:
         "load_average_after": load_average(),
     }
     res["headline"] = headline_rows(res["implicit_vs_explicit"])
-    OUT.mkdir(parents=True, exist_ok=True)
-    write_text(OUT / "actuator.json", json.dumps(res, indent=2) + "\n")
     figure(OUT / "actuator.png")
+    return Measured(res, lambda: show(res))
+
+
+def show(res: dict[str, Any]) -> None:
+    """The tables, one line per row."""
     for row in res["implicit_vs_explicit"]:
         imp, ratio = row["implicit"], row["explicit_over_implicit"]
         print(
@@ -204,6 +209,10 @@ def main() -> None:
             f" active {[f'{x:.3g}' for x in row['limit_active_s']]} s"
             f" max|z| {[f'{x:.3g}' for x in row['max_abs_z']]}"
         )
+
+
+def main() -> None:
+    bench_main(__doc__, "actuator", bench)
 
 
 if __name__ == "__main__":

@@ -43,6 +43,8 @@ from typing import Any, Callable
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
+from baseline import Measured, bench_main, load_average, tree  # noqa: E402
+
 TARGET_POOL_PER_MIN = 3000.0  # runs per minute on 2 free cores, local process pool
 TARGET_DASK_SCALING = 1.6  # Dask, 2 workers over 1 worker, on 2 cores
 # The commit before campaign runs were batched per task, Dask workers set up once and the metrics vectorised
@@ -322,13 +324,11 @@ def _baseline(base: dict[str, Any], argv: list[str], results: dict[str, list], r
         results.setdefault(name, []).append(m)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def options(ap: argparse.ArgumentParser) -> None:
+    """The campaign's size, the executors and the baseline's C core, beside bench_main's --baseline."""
     ap.add_argument("--runs", type=int, default=120, help="closed-loop runs per campaign (even)")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-dask", action="store_true", help="leave out the Dask cluster measurements")
-    ap.add_argument("--baseline", default=BASELINE, help="commit whose campaign code is timed beside the current")
-    ap.add_argument("--no-baseline", action="store_true", help="time the current code only")
     ap.add_argument(
         "--baseline-core",
         choices=("current", "own"),
@@ -339,12 +339,14 @@ def main() -> None:
     )
     ap.add_argument("--as-baseline", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--scheduler", default=None, help=argparse.SUPPRESS)
-    args = ap.parse_args()
+
+
+def bench(args: argparse.Namespace, work: Path, rev: str | None) -> Measured:
+    """Every executor, interleaved with the baseline's; the record of benchmarks/results/campaign.json. With
+    --as-baseline (the baseline's subprocess) the measurements go to stdout for the parent, and no record."""
     if args.as_baseline:
         baseline_main(args.runs, args.scheduler)
-        return
-
-    from baseline import load_average, resolve, tree
+        return Measured(None, lambda: None)
 
     from ntsmc import native
 
@@ -357,83 +359,81 @@ def main() -> None:
     results: dict[str, list[dict[str, Any]]] = {}
     rows: dict[str, list[dict[str, Any]]] = {}
     clusters: list[Cluster] = []
-    with tempfile.TemporaryDirectory() as tmp_dir:
-        tmp = Path(tmp_dir)
-        try:
-            configs: list[tuple[str, dict[str, Any], Cluster | None]] = [
-                ("1 worker (in process)", {"workers": 1}, None),
-                ("2 workers (process pool)", {"workers": 2}, None),
-            ]
-            if not args.no_dask:
-                for n in (1, 2):
-                    clusters.append(Cluster(n, tmp))
-                    clusters[-1].pause()
-                    # the CLI's path: run_campaign connects to the scheduler's address itself
-                    name = f"Dask, {n} worker{'s' if n > 1 else ''}"
-                    configs.append((name, {"scheduler": clusters[-1].address}, clusters[-1]))
+    tmp = work
+    try:
+        configs: list[tuple[str, dict[str, Any], Cluster | None]] = [
+            ("1 worker (in process)", {"workers": 1}, None),
+            ("2 workers (process pool)", {"workers": 2}, None),
+        ]
+        if not args.no_dask:
+            for n in (1, 2):
+                clusters.append(Cluster(n, tmp))
+                clusters[-1].pause()
+                # the CLI's path: run_campaign connects to the scheduler's address itself
+                name = f"Dask, {n} worker{'s' if n > 1 else ''}"
+                configs.append((name, {"scheduler": clusters[-1].address}, clusters[-1]))
 
-            def run(name: str, kw: dict[str, Any], cluster: Cluster | None, c: Any, **more: Any) -> dict[str, Any]:
-                # only the cluster measured runs: the others are stopped, their idle activity takes nothing
-                if cluster is None:
-                    return measure(c, kw, [], [], **more)
+        def run(name: str, kw: dict[str, Any], cluster: Cluster | None, c: Any, **more: Any) -> dict[str, Any]:
+            # only the cluster measured runs: the others are stopped, their idle activity takes nothing
+            if cluster is None:
+                return measure(c, kw, [], [], **more)
+            cluster.resume()
+            try:
+                return measure(c, kw, cluster.workers, cluster.others, **more)
+            finally:
+                cluster.pause()
+
+        for name, kw, cluster in configs:
+            run(name, kw, cluster, small)  # warm: worker set-up, C core loaded, caches
+        idle: dict[str, tuple[float, float]] = {}
+        for name, _, cluster in configs:
+            if cluster is not None:
                 cluster.resume()
-                try:
-                    return measure(c, kw, cluster.workers, cluster.others, **more)
-                finally:
-                    cluster.pause()
-
+                idle[name] = idle_rates(cluster.workers, cluster.others)
+                cluster.pause()
+        base = None
+        if rev is not None:
+            src = tree(rev, tmp / "baseline")
+            env = {**os.environ, "PYTHONPATH": str(src) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+            if args.baseline_core == "current":  # the same C loop: only the campaign code differs
+                env["NTSMC_CORE_LIB"] = native.core_library_path()
+            else:
+                env.pop("NTSMC_CORE_LIB", None)
+                print(f"building the baseline {rev[:10]} (host only) ...", flush=True)
+                build_env = {**env, "NTSMC_CROSS": "OFF"}
+                subprocess.run([sys.executable, "-m", "ntsmc.build"], env=build_env, cwd=src, check=True)
+            argv = [sys.executable, __file__, "--as-baseline"]
+            if not args.no_dask:  # its own workers: they run the baseline's code
+                bc = Cluster(2, tmp, env)
+                clusters.append(bc)
+                argv += ["--scheduler", bc.address]
+                if not all(Path(p).resolve().is_relative_to(src.resolve()) for p in bc.packages):
+                    raise SystemExit(f"the baseline's Dask workers import {bc.packages}, not {src}")
+                pids = {k: [p.pid for p in getattr(bc, k)] for k in ("workers", "others")}
+                env["BENCH_CLUSTER_PIDS"] = json.dumps(pids)
+                env["BENCH_CLUSTER_PGIDS"] = json.dumps([p.pid for p in bc.popens])
+                env["BENCH_CLUSTER_IDLE"] = json.dumps(idle_rates(bc.workers, bc.others))
+                bc.pause()  # the baseline's subprocess resumes it for its Dask campaign only
+            base = {"rev": args.baseline, "commit": rev, "env": env, "src": src, "core": args.baseline_core}
+            try:
+                _baseline(base, argv + ["--runs", "8"], results={}, rows={})  # warm: its workers load the C core
+            except BaselineFailed as exc:
+                base["error"] = str(exc)
+        # interleaved repetitions: every executor sees the same mix of load
+        for rep in range(args.repeat):
             for name, kw, cluster in configs:
-                run(name, kw, cluster, small)  # warm: worker set-up, C core loaded, caches
-            idle: dict[str, tuple[float, float]] = {}
-            for name, _, cluster in configs:
-                if cluster is not None:
-                    cluster.resume()
-                    idle[name] = idle_rates(cluster.workers, cluster.others)
-                    cluster.pause()
-            base = None
-            if not args.no_baseline:
-                rev = resolve(args.baseline)
-                src = tree(rev, tmp / "baseline")
-                env = {**os.environ, "PYTHONPATH": str(src) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-                if args.baseline_core == "current":  # the same C loop: only the campaign code differs
-                    env["NTSMC_CORE_LIB"] = native.core_library_path()
-                else:
-                    env.pop("NTSMC_CORE_LIB", None)
-                    print(f"building the baseline {rev[:10]} (host only) ...", flush=True)
-                    build_env = {**env, "NTSMC_CROSS": "OFF"}
-                    subprocess.run([sys.executable, "-m", "ntsmc.build"], env=build_env, cwd=src, check=True)
-                argv = [sys.executable, __file__, "--as-baseline"]
-                if not args.no_dask:  # its own workers: they run the baseline's code
-                    bc = Cluster(2, tmp, env)
-                    clusters.append(bc)
-                    argv += ["--scheduler", bc.address]
-                    if not all(Path(p).resolve().is_relative_to(src.resolve()) for p in bc.packages):
-                        raise SystemExit(f"the baseline's Dask workers import {bc.packages}, not {src}")
-                    pids = {k: [p.pid for p in getattr(bc, k)] for k in ("workers", "others")}
-                    env["BENCH_CLUSTER_PIDS"] = json.dumps(pids)
-                    env["BENCH_CLUSTER_PGIDS"] = json.dumps([p.pid for p in bc.popens])
-                    env["BENCH_CLUSTER_IDLE"] = json.dumps(idle_rates(bc.workers, bc.others))
-                    bc.pause()  # the baseline's subprocess resumes it for its Dask campaign only
-                base = {"rev": args.baseline, "commit": rev, "env": env, "src": src, "core": args.baseline_core}
+                m = run(name, kw, cluster, camp, keep_rows=rep == 0, idle=idle.get(name, (0.0, 0.0)))
+                if "rows" in m:
+                    rows[name] = m.pop("rows")
+                results.setdefault(name, []).append(m)
+            if base is not None and "error" not in base:
                 try:
-                    _baseline(base, argv + ["--runs", "8"], results={}, rows={})  # warm: its workers load the C core
+                    _baseline(base, argv + ["--runs", str(args.runs)], results, rows)
                 except BaselineFailed as exc:
                     base["error"] = str(exc)
-            # interleaved repetitions: every executor sees the same mix of load
-            for rep in range(args.repeat):
-                for name, kw, cluster in configs:
-                    m = run(name, kw, cluster, camp, keep_rows=rep == 0, idle=idle.get(name, (0.0, 0.0)))
-                    if "rows" in m:
-                        rows[name] = m.pop("rows")
-                    results.setdefault(name, []).append(m)
-                if base is not None and "error" not in base:
-                    try:
-                        _baseline(base, argv + ["--runs", str(args.runs)], results, rows)
-                    except BaselineFailed as exc:
-                        base["error"] = str(exc)
-        finally:
-            for c in clusters:
-                c.close()
+    finally:
+        for c in clusters:
+            c.close()
     load_after = load_average()
     elapsed = time.perf_counter() - t_start
 
@@ -515,14 +515,15 @@ def main() -> None:
         res["meets_targets"]["dask_scaling_from_cpu_time"] = (
             res["scaling_dask_2_over_1_worker_on_free_cores_from_cpu_time"] >= TARGET_DASK_SCALING
         )
-    out = ROOT / "benchmarks" / "results" / "campaign.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp_out = out.with_name(out.name + ".tmp")
-    tmp_out.write_text(json.dumps(res, indent=2) + "\n")
-    os.replace(tmp_out, out)
+    return Measured(res, lambda: show(res, table, per_run, n, args.no_dask))
 
+
+def show(res: dict[str, Any], table: dict[str, dict[str, Any]], per_run: dict[str, Any], n: int, no_dask: bool) -> None:
+    """The executors' table, the targets, the baseline's ratios and where one run's time goes."""
+    pool = table["2 workers (process pool)"]
+    (load_before, load_after), elapsed = res["load_average_before_after"], res["benchmark_wall_s"]
     print(
-        f"{n} ten-second runs at Ts = 1e-4, native engine (median of {args.repeat}; load average "
+        f"{n} ten-second runs at Ts = 1e-4, native engine (median of {res['repeat']}; load average "
         f"{load_before[:1]} -> {load_after[:1]} on {os.cpu_count()} cores; {elapsed:.0f} s in all)\n"
     )
     print(
@@ -541,7 +542,7 @@ def main() -> None:
         f"{pool['runs_per_minute_on_2_free_cores_from_cpu_time']:.0f} on 2 free cores (CPU time); "
         f"target >= {TARGET_POOL_PER_MIN:.0f}"
     )
-    if not args.no_dask:
+    if not no_dask:
         print(
             f"Dask 2 / 1 workers: {res['scaling_dask_2_over_1_worker']:.2f}x here, "
             f"{res['scaling_dask_2_over_1_worker_on_free_cores_from_cpu_time']:.2f}x on free cores (CPU time); "
@@ -563,6 +564,17 @@ def main() -> None:
     ref, vec = per_run["metrics_reference_cpu_s"], per_run["metrics_vectorised_cpu_s"]
     print(f"| of which metrics, vectorised (joint_metrics, the reference: {1e3 * ref:.2f} ms) || {1e3 * vec:.2f} ms ||")
     print(f"| SQLite insert + commit (WAL) | {1e3 * per_run['sqlite_commit_wall_s']:.2f} ms | | |")
+
+
+def main() -> None:
+    bench_main(
+        __doc__,
+        "campaign",
+        bench,
+        baseline=BASELINE,
+        baseline_help="commit whose campaign code is timed beside the current",
+        options=options,
+    )
 
 
 if __name__ == "__main__":

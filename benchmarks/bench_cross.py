@@ -37,8 +37,10 @@ from typing import Callable
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import test_cross as tc  # noqa: E402  (the driver's arguments, as the tests build them)
+from baseline import Measured, bench_main  # noqa: E402
 
 from ntsmc import build  # noqa: E402
 from ntsmc.build import BuildPaths, ensure_built  # noqa: E402
@@ -78,10 +80,8 @@ def _wine() -> str | None:
     return found or ("/usr/lib/wine/wine64" if Path("/usr/lib/wine/wine64").is_file() else None)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeat", type=int, default=3)
-    args = ap.parse_args()
+def bench(args: argparse.Namespace, work: Path, rev: str | None) -> Measured:
+    """The builds from scratch, the rebuild and the closed loop on every platform: benchmarks/results/cross.json."""
     load_before = os.getloadavg()[0]
     built: BuildPaths = ensure_built()
     cross = built.cross_platforms()
@@ -92,7 +92,6 @@ def main() -> None:
         "rebuild_nothing_changed": _measure(ensure_built, args.repeat),
         "cross_platforms_built": sorted(k for k, v in cross.items() if v.get("built")),
     }
-    work = Path(tempfile.mkdtemp())
     host = work / "host"
     host.mkdir()
     host_args = tc._loop_args(built, 3, "x86_64-linux", host, ".so")
@@ -118,12 +117,19 @@ def main() -> None:
         exe = Path(str(cross["aarch64-linux"]["out"])) / "tests" / "ntsmc_fmi_loop"
         loop["qemu"] = _measure(lambda: tc._run([qemu, "-L", "/usr/aarch64-linux-gnu", str(exe), *arm_args], arm), 1)
     results["closed_loop_5_laws_10s"] = loop
-    shutil.rmtree(work, ignore_errors=True)
     results["load_1min"] = {"before": load_before, "after": os.getloadavg()[0], "cores": os.cpu_count()}
-    out = ROOT / "benchmarks" / "results" / "cross.json"
     record = {"machine": platform.platform(), "python": platform.python_version(), **results}
-    out.write_text(json.dumps(record, indent=1) + "\n")
-    print(json.dumps(record, indent=1))
+    return Measured(record, lambda: print(json.dumps(record, indent=1)))
+
+
+def main() -> None:
+    bench_main(
+        __doc__,
+        "cross",
+        bench,
+        options=lambda ap: ap.add_argument("--repeat", type=int, default=3, help="builds of each kind (medians)"),
+        indent=1,
+    )
 
 
 if __name__ == "__main__":

@@ -43,11 +43,12 @@ import time
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baseline import DEFAULT, cc, load_average, resolve, tree  # noqa: E402
+from baseline import DEFAULT, Measured, bench_main, cc, load_average, tree  # noqa: E402
 
 from ntsmc import fmu as nfmu  # noqa: E402
 from ntsmc.binary import PLATFORM_DIR  # noqa: E402
@@ -360,83 +361,82 @@ def _print_dostep(dostep: dict[str, dict[str, dict[str, dict[str, float]]]]) -> 
             print(f"| {name} | " + " | ".join(cells) + " |")
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def options(ap: argparse.ArgumentParser) -> None:
+    """The rounds of each part and --only-dostep, beside bench_main's --baseline and --no-baseline."""
     ap.add_argument("--repeat", type=int, default=5, help="rounds of (b) and (c) (medians reported)")
     ap.add_argument("--python-repeat", type=int, default=3, help="rounds that also run the Python simulator")
     ap.add_argument("--dostep-steps", type=int, default=200_000, help="doStep calls per timed repeat in (a)")
     ap.add_argument("--dostep-rounds", type=int, default=5, help="rounds of (a), 3 timed repeats per build each")
-    ap.add_argument("--baseline", default=DEFAULT, help="commit whose FMUs (a) times beside the current ones")
-    ap.add_argument("--no-baseline", action="store_true", help="time the current FMUs only in (a)")
     ap.add_argument("--only-dostep", action="store_true", help="run (a) only (and keep the other figures of fmu.json)")
-    args = ap.parse_args()
+
+
+def bench(args: argparse.Namespace, work: Path, rev: str | None) -> Measured:
+    """(a) to (d); the record of benchmarks/results/fmu.json (with --only-dostep: its other figures kept)."""
     sc = paper_scenario()
-    work = Path(tempfile.mkdtemp(prefix="ntsmc-bench-fmu-"))
     load_before = load_average()
-    rev = None if args.no_baseline else resolve(args.baseline)
-    try:
-        fmus = {"current": {(m, v): nfmu.locate(m, v) for m in ("controller", "plant") for v in nfmu.FMI_VERSIONS}}
-        if rev is not None:
-            print(f"building the FMUs of the baseline {rev[:10]} ...", flush=True)
-            fmus["baseline"] = baseline_fmus(rev, work)
-        bins = {b: {k: binary(p, k[0], work, b) for k, p in f.items()} for b, f in fmus.items()}
-        exes = {v: harness(v, work) for v in nfmu.FMI_VERSIONS}
-        print(f"(a) doStep from C, {' and '.join(bins)} in turns ...", flush=True)
-        dostep = dostep_costs(exes, bins, args.dostep_steps, args.dostep_rounds)
-        print("(a) instructions per call (callgrind; the harness's own share included) ...", flush=True)
-        dostep_instructions = instruction_counts(exes, bins)
-        if args.only_dostep:
-            out = ROOT / "benchmarks" / "results" / "fmu.json"
-            old = json.loads(out.read_text()) if out.is_file() else {}
-            old.update(
-                dostep=dostep,
-                dostep_instructions=dostep_instructions,
-                dostep_load_average_before_after=[load_before, load_average()],
-                dostep_baseline=None if rev is None else {"rev": args.baseline, "commit": rev},
-                targets=TARGETS,
-            )
-            out.write_text(json.dumps(old, indent=1))
+    fmus = {"current": {(m, v): nfmu.locate(m, v) for m in ("controller", "plant") for v in nfmu.FMI_VERSIONS}}
+    if rev is not None:
+        print(f"building the FMUs of the baseline {rev[:10]} ...", flush=True)
+        fmus["baseline"] = baseline_fmus(rev, work)
+    bins = {b: {k: binary(p, k[0], work, b) for k, p in f.items()} for b, f in fmus.items()}
+    exes = {v: harness(v, work) for v in nfmu.FMI_VERSIONS}
+    print(f"(a) doStep from C, {' and '.join(bins)} in turns ...", flush=True)
+    dostep = dostep_costs(exes, bins, args.dostep_steps, args.dostep_rounds)
+    print("(a) instructions per call (callgrind; the harness's own share included) ...", flush=True)
+    dostep_instructions = instruction_counts(exes, bins)
+    if args.only_dostep:
+        out = ROOT / "benchmarks" / "results" / "fmu.json"
+        old = json.loads(out.read_text()) if out.is_file() else {}
+        load_after = load_average()
+        old.update(
+            dostep=dostep,
+            dostep_instructions=dostep_instructions,
+            dostep_load_average_before_after=[load_before, load_after],
+            dostep_baseline=None if rev is None else {"rev": args.baseline, "commit": rev},
+            targets=TARGETS,
+        )
+
+        def show_dostep() -> None:
             _print_dostep(dostep)
-            print(f"load average before / after: {load_before} / {load_average()}; wrote {out.relative_to(ROOT)}")
-            return
-        containers = {v: container_fmu(v, work) for v in nfmu.FMI_VERSIONS}
-        reversed_c = container_fmu(3, work, reversed_order=True)
-        native_ref = run(sc, LAW, engine="native")
-        fmpy_loop: dict[int, list[float]] = {v: [] for v in nfmu.FMI_VERSIONS}
-        fmpy_total: dict[int, list[float]] = {v: [] for v in nfmu.FMI_VERSIONS}
-        cont_loop: dict[int, list[float]] = {v: [] for v in nfmu.FMI_VERSIONS}
-        cont_total: dict[int, list[float]] = {v: [] for v in nfmu.FMI_VERSIONS}
-        python: list[float] = []
-        dq_python = float("nan")
-        dq_fmpy: dict[int, float] = {}
-        dq_cont: dict[int, float] = {}
-        rounds = max(args.repeat, args.python_repeat)
-        for r in range(rounds):
-            print(
-                f"round {r + 1}/{rounds}: (b) fmpy, (c) container" + (", (d) Python" if r < args.python_repeat else ""),
-                flush=True,
-            )
-            for v in nfmu.FMI_VERSIONS:
-                if r < args.repeat:
-                    t0 = time.perf_counter()
-                    res = nfmu.cosimulate(LAW, v, sc)
-                    fmpy_total[v].append(time.perf_counter() - t0)
-                    fmpy_loop[v].append(float(res.meta["wall_s"]))
-                    dq_fmpy[v] = float(np.max(np.abs(res.q - native_ref.q)))
-                    loop, total, tt, q = run_container(containers[v])
-                    cont_loop[v].append(loop)
-                    cont_total[v].append(total)
-                    idx = np.round(tt / TS).astype(int)
-                    dq_cont[v] = float(np.max(np.abs(q - native_ref.q[idx])))
-            if r < args.python_repeat:
+            print(f"load average before / after: {load_before} / {load_after}")
+
+        return Measured(old, show_dostep)
+    containers = {v: container_fmu(v, work) for v in nfmu.FMI_VERSIONS}
+    reversed_c = container_fmu(3, work, reversed_order=True)
+    native_ref = run(sc, LAW, engine="native")
+    fmpy_loop: dict[int, list[float]] = {v: [] for v in nfmu.FMI_VERSIONS}
+    fmpy_total: dict[int, list[float]] = {v: [] for v in nfmu.FMI_VERSIONS}
+    cont_loop: dict[int, list[float]] = {v: [] for v in nfmu.FMI_VERSIONS}
+    cont_total: dict[int, list[float]] = {v: [] for v in nfmu.FMI_VERSIONS}
+    python: list[float] = []
+    dq_python = float("nan")
+    dq_fmpy: dict[int, float] = {}
+    dq_cont: dict[int, float] = {}
+    rounds = max(args.repeat, args.python_repeat)
+    for r in range(rounds):
+        print(
+            f"round {r + 1}/{rounds}: (b) fmpy, (c) container" + (", (d) Python" if r < args.python_repeat else ""),
+            flush=True,
+        )
+        for v in nfmu.FMI_VERSIONS:
+            if r < args.repeat:
                 t0 = time.perf_counter()
-                py = run(sc, LAW, engine="python")
-                python.append(time.perf_counter() - t0)
-                dq_python = float(np.max(np.abs(py.q - native_ref.q)))
-        _, _, tt, q_rev = run_container(reversed_c)
-        dq_reversed = float(np.max(np.abs(q_rev - native_ref.q[np.round(tt / TS).astype(int)])))
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
+                res = nfmu.cosimulate(LAW, v, sc)
+                fmpy_total[v].append(time.perf_counter() - t0)
+                fmpy_loop[v].append(float(res.meta["wall_s"]))
+                dq_fmpy[v] = float(np.max(np.abs(res.q - native_ref.q)))
+                loop, total, tt, q = run_container(containers[v])
+                cont_loop[v].append(loop)
+                cont_total[v].append(total)
+                idx = np.round(tt / TS).astype(int)
+                dq_cont[v] = float(np.max(np.abs(q - native_ref.q[idx])))
+        if r < args.python_repeat:
+            t0 = time.perf_counter()
+            py = run(sc, LAW, engine="python")
+            python.append(time.perf_counter() - t0)
+            dq_python = float(np.max(np.abs(py.q - native_ref.q)))
+    _, _, tt, q_rev = run_container(reversed_c)
+    dq_reversed = float(np.max(np.abs(q_rev - native_ref.q[np.round(tt / TS).astype(int)])))
 
     py_med = statistics.median(python)
     med = statistics.median
@@ -492,10 +492,16 @@ def main() -> None:
             "logging), which costs more than the two FMUs' own work; the FMI 2.0 components do not pay it"
         ),
     }
-    out = ROOT / "benchmarks" / "results" / "fmu.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=1))
+    return Measured(result, lambda: show(result))
 
+
+def show(result: dict[str, Any]) -> None:
+    """The table of (a) to (d) and the trajectories' agreement, from the record."""
+    dostep, py_med = result["dostep"], result["python_simulator_s"]
+    dq_fmpy = {v: result["fmpy"][f"fmi{v}"]["max_dq_vs_native_rad"] for v in nfmu.FMI_VERSIONS}
+    dq_cont = {v: result["container"][f"fmi{v}"]["max_dq_vs_native_rad"] for v in nfmu.FMI_VERSIONS}
+    dq_python = result["python_vs_native_max_dq_rad"]
+    dq_reversed = result["container_reversed_order_max_dq_vs_no_delay_rad"]
     per_step_py_ns = py_med / STEPS * 1e9
     print()
     print(
@@ -549,7 +555,19 @@ def main() -> None:
         "(c) with FMI 3.0 components the container formats a log text for every FMI call it makes, "
         "which dominates its time; the FMUs' own cost is the FMI 2.0 figure."
     )
-    print(f"wrote {out.relative_to(ROOT)}")
+
+
+def main() -> None:
+    bench_main(
+        __doc__,
+        "fmu",
+        bench,
+        baseline=DEFAULT,
+        baseline_help="commit whose FMUs (a) times beside the current ones",
+        options=options,
+        indent=1,
+        final_newline=False,
+    )
 
 
 if __name__ == "__main__":

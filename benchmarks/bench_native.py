@@ -50,7 +50,16 @@ except ImportError:  # pragma: no cover - Windows
     resource = None
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baseline import DEFAULT, ROOT, cmake_opt, compile_harness, core_sources, load_average, resolve  # noqa: E402
+from baseline import (  # noqa: E402
+    DEFAULT,
+    ROOT,
+    Measured,
+    bench_main,
+    cmake_opt,
+    compile_harness,
+    core_sources,
+    load_average,
+)
 
 from ntsmc import native  # noqa: E402
 from ntsmc.laws import LAW_NAMES, make_law  # noqa: E402
@@ -251,19 +260,20 @@ def overhead(law: str, pairs: int) -> dict[str, float]:
     }
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def options(ap: argparse.ArgumentParser) -> None:
+    """--repeat and --python-slice, beside bench_main's --rounds and --baseline."""
     ap.add_argument("--repeat", type=int, default=7, help="runs per law in (c) (median reported)")
-    ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds in (a) (3 runs each) and (b) (2 pairs)")
-    ap.add_argument("--baseline", default=DEFAULT, help="commit whose core (a) times beside the current one")
     ap.add_argument(
         "--python-slice",
         type=float,
         default=0.5,
         help="seconds of simulated time for the Python oracle (0 to skip); scaled to 10 s",
     )
-    args = ap.parse_args()
-    rev = resolve(args.baseline)
+
+
+def bench(args: argparse.Namespace, work: Path, rev: str | None) -> Measured:
+    """(a), (b) and (c), each printed as it is measured; the record of benchmarks/results/native.json."""
+    assert rev is not None  # the baseline is not optional here: (a) is the ratio to it
     load_before = load_average()
 
     _native("st-ntsmc")  # builds / loads the library outside the timing
@@ -314,33 +324,41 @@ def main() -> None:
         rows.append(row)
         print(line, flush=True)
     load_after = load_average()
-    print(f"load average before / after: {load_before} / {load_after}")
-    out = ROOT / "benchmarks" / "results" / "native.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(
-        json.dumps(
-            {
-                "machine": platform.platform(),
-                "python": platform.python_version(),
-                "steps": STEPS,
-                "Ts": TS,
-                "load_average_before_after": [load_before, load_after],
-                "targets": TARGETS,
-                "raw_loop": {
-                    "baseline": args.baseline,
-                    "baseline_commit": rev,
-                    "rounds": args.rounds,
-                    "runs_per_round": 3,
-                    "laws": raw,
-                },
-                "closed_loop_overhead": over,
-                "repeat": args.repeat,
-                "rows": rows,
-            },
-            indent=1,
-        )
+    record = {
+        "machine": platform.platform(),
+        "python": platform.python_version(),
+        "steps": STEPS,
+        "Ts": TS,
+        "load_average_before_after": [load_before, load_after],
+        "targets": TARGETS,
+        "raw_loop": {
+            "baseline": args.baseline,
+            "baseline_commit": rev,
+            "rounds": args.rounds,
+            "runs_per_round": 3,
+            "laws": raw,
+        },
+        "closed_loop_overhead": over,
+        "repeat": args.repeat,
+        "rows": rows,
+    }
+    return Measured(record, lambda: print(f"load average before / after: {load_before} / {load_after}"))
+
+
+def main() -> None:
+    bench_main(
+        __doc__,
+        "native",
+        bench,
+        rounds=5,
+        rounds_help="interleaved rounds in (a) (3 runs each) and (b) (2 pairs)",
+        baseline=DEFAULT,
+        baseline_help="commit whose core (a) times beside the current one",
+        baseline_optional=False,
+        options=options,
+        indent=1,
+        final_newline=False,
     )
-    print(f"wrote {out.relative_to(ROOT)}")
 
 
 if __name__ == "__main__":

@@ -12,18 +12,17 @@ benchmarks/results/reproduce.json.
 from __future__ import annotations
 
 import argparse
-import json
 import platform
 import statistics
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
-from ntsmc.scenarios import paper_scenario, run
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from baseline import Measured, bench_main  # noqa: E402
 
-ROOT = Path(__file__).resolve().parent.parent
+from ntsmc.scenarios import paper_scenario, run  # noqa: E402
 
 
 def _median_time(fn, repeat: int) -> float:
@@ -35,14 +34,11 @@ def _median_time(fn, repeat: int) -> float:
     return statistics.median(times)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeat", type=int, default=5)
-    args = ap.parse_args()
+def bench(args: argparse.Namespace, work: Path, rev: str | None) -> Measured:
+    """The whole command, the two native simulations and the oracle's slice: benchmarks/results/reproduce.json."""
     sc = paper_scenario()
-    with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, "-m", "ntsmc", "reproduce", "--out", tmp]
-        whole = _median_time(lambda: subprocess.run(cmd, check=True, capture_output=True), args.repeat)
+    cmd = [sys.executable, "-m", "ntsmc", "reproduce", "--out", str(work / "out")]
+    whole = _median_time(lambda: subprocess.run(cmd, check=True, capture_output=True), args.repeat)
     native = _median_time(lambda: [run(sc, law, engine="native") for law in ("st-ntsmc", "c-tsmc")], args.repeat)
     short = sc.with_(T=1.0)
     python_1s = _median_time(
@@ -60,14 +56,25 @@ def main() -> None:
         "target_s": 20.0,
         "meets_target": whole <= 20.0,
     }
-    out = ROOT / "benchmarks" / "results" / "reproduce.json"
-    out.write_text(json.dumps(res, indent=2) + "\n")
-    print("| measurement (median of %d) | wall time |" % args.repeat)
-    print("|---|---|")
-    print(f"| `ntsmc reproduce` (whole command) | {whole:.2f} s |")
-    print(f"| two 10 s simulations, native engine | {native:.3f} s |")
-    print(f"| two 10 s simulations, Python oracle | {python:.1f} s |")
-    print(f"| Python oracle / native | {python / native:.0f}x |")
+
+    def show() -> None:
+        print("| measurement (median of %d) | wall time |" % args.repeat)
+        print("|---|---|")
+        print(f"| `ntsmc reproduce` (whole command) | {whole:.2f} s |")
+        print(f"| two 10 s simulations, native engine | {native:.3f} s |")
+        print(f"| two 10 s simulations, Python oracle | {python:.1f} s |")
+        print(f"| Python oracle / native | {python / native:.0f}x |")
+
+    return Measured(res, show)
+
+
+def main() -> None:
+    bench_main(
+        __doc__,
+        "reproduce",
+        bench,
+        options=lambda ap: ap.add_argument("--repeat", type=int, default=5, help="runs of each (medians reported)"),
+    )
 
 
 if __name__ == "__main__":
