@@ -8,6 +8,8 @@ or re-ranged in one place fails this file, not a user.
 
 from __future__ import annotations
 
+import ast
+import inspect
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -16,7 +18,7 @@ import pytest
 
 from ntsmc import native
 from ntsmc.actuator import ACTUATOR_KEYS
-from ntsmc.laws import make_law
+from ntsmc.laws import CTSMC, NTSMC, STNTSMC, make_law
 from ntsmc.models import ArmParams, ArmPlant, TwoLinkArm
 from ntsmc.registry import (
     ARM_PARAMS,
@@ -90,6 +92,29 @@ def test_the_c_enum_names_each_law_with_its_registry_id(law) -> None:
     for other in LAWS:  # the C message lists every id with the registry's name
         assert f"{other.id} {other.name}" in str(info.value)
     assert f"0..{len(LAWS) - 1}" in str(info.value)
+
+
+def test_the_python_laws_defaults_are_the_registry_defaults() -> None:
+    """The constructors of (20), (28)-(30) and (52) default every gain to the registry's value, and take it from
+    there: no default of theirs is a number typed in ntsmc/laws.py."""
+    keys = {p.py: k for k, p in GAINS.items()}
+    seen = set()
+    for cls in (NTSMC, STNTSMC, CTSMC):
+        for name, prm in inspect.signature(cls).parameters.items():
+            if name in ("model", "switching"):
+                continue
+            assert prm.default == GAINS[keys[name]].default, (cls.__name__, name)
+            seen.add(keys[name])
+    assert seen == {k for law in LAWS for k in law.gains} - set(ACTUATOR_KEYS)
+    tree = ast.parse((Path(__file__).resolve().parents[1] / "ntsmc" / "laws.py").read_text())
+    typed = [
+        (node.name, d.value)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.FunctionDef) and node.name == "__init__"
+        for d in node.args.defaults
+        if isinstance(d, ast.Constant) and isinstance(d.value, (int, float)) and not isinstance(d.value, bool)
+    ]
+    assert typed == []
 
 
 def test_the_c_defaults_are_the_registry_defaults() -> None:
