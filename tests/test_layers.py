@@ -113,8 +113,9 @@ def test_the_result_and_its_formats_stand_below_every_engine() -> None:
 def test_the_simulate_command_is_a_thin_adapter() -> None:
     """`ntsmc simulate` parses, calls ntsmc.jobs.simulate and prints: the use case (threads, metrics, provenance,
     the result files) is the domain's, none of it imported by the command's module."""
-    imported = {m for m, _ in _imports(MODULES["ntsmc.cli.sim"])}
-    assert "ntsmc.jobs" in imported
+    found = _imports(MODULES["ntsmc.cli.sim"])
+    imported = {m for m, _ in found}
+    assert ("ntsmc", ["jobs"]) in found
     assert not {"threading", "json", "numpy", "ntsmc.metrics", "ntsmc.provenance", "ntsmc.result"} & imported
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 from rich.table import Table
 
+from ntsmc import jobs
 from ntsmc.cli.options import (
     FORCE_HELP,
     PathArg,
@@ -20,8 +21,6 @@ from ntsmc.cli.options import (
     usage_error,
 )
 from ntsmc.errors import Diverged, InvalidRequest
-from ntsmc.jobs import SimulateRequest
-from ntsmc.jobs import simulate as run_simulate
 from ntsmc.registry import DEFAULT_ENGINE, ENGINES, GAINS, LAW_NAMES, MODEL_NAMES, N_MAX_PLANT
 from ntsmc.scenarios import SCENARIOS
 
@@ -142,7 +141,7 @@ def simulate(
 ) -> None:
     """Run one law on a plant model's scenario and write the result CSV and its metrics."""
     mpath = check_result_outputs(out_file, [config])
-    request = SimulateRequest(
+    request = jobs.SimulateRequest(
         law=law,
         model=model_name,
         scenario=scenario_name,
@@ -156,7 +155,7 @@ def simulate(
         gains=collect_gains(flag_gains, GAINS),
     )
     try:
-        outcome = run_simulate(request, progress)
+        outcome = jobs.simulate(request, progress)
     except InvalidRequest as exc:
         raise click.BadParameter(str(exc), param_hint=flag(exc.field)) from None
     except ValueError as exc:
