@@ -732,7 +732,7 @@ def test_a_result_and_its_metrics_change_together_or_not_at_all(
 ) -> None:
     import errno
 
-    import ntsmc.cli.sim
+    import ntsmc.jobs
 
     (tmp_path / "r.csv").write_text("t,q1\n0,1\n")
     (tmp_path / "r.metrics.json").write_text("{}\n")
@@ -741,7 +741,7 @@ def test_a_result_and_its_metrics_change_together_or_not_at_all(
     def full(*args: object, **kwargs: object) -> None:  # the metrics' write fails after the result's bytes
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(ntsmc.cli.sim, "column_units", full)
+    monkeypatch.setattr(ntsmc.jobs, "column_units", full)
     code, out, _ = _run(["simulate", "--T", "0.05", "--out", str(tmp_path / "r.csv")])
     assert code == 1 and f"cannot write {tmp_path / 'r.metrics.json'}: No space left on device" in out, out
     assert _hashes(tmp_path) == before  # the old result kept with its old metrics, no temporary file
