@@ -41,6 +41,7 @@ from typing import Any, Callable, Mapping, Sequence
 from ntsmc.atomic import copy_file, write_text
 from ntsmc.config import read_gain_file
 from ntsmc.delay import delay_effect
+from ntsmc.errors import BundleError
 from ntsmc.fmt import file_tree, num, size
 from ntsmc.fmu import (
     FMUInfo,
@@ -69,7 +70,7 @@ from ntsmc.registry import (
 from ntsmc.report.certificate import issued
 from ntsmc.report.figures import closed_loop
 from ntsmc.scenarios import model_scenario, run
-from ntsmc.simulate import SimulationResult
+from ntsmc.result import SimulationResult
 from ntsmc.ssp import DEFAULT_SCENARIO, export_ssp
 
 BUNDLE_KIND = "ntsmc-release-bundle"
@@ -83,10 +84,6 @@ SSP_FMI = 2  # OSP libcosim loads FMI 2.0 only; Ecos loads both
 FMU_DIR, PAGE_DIR, CERT_DIR, PLOT_DIR = "fmus", "pages", "certificates", "plots"
 LOOP_LAW = "st-ntsmc"  # the law of every closed-loop plot: the paper's controller, (28)-(30)
 ARRAY_LOOP = "chain3"  # the loop shown for the FMI 3.0 array controller (n a structural parameter): n = 3
-
-
-class BundleError(ValueError):
-    """A destination the bundle may not be written to (a file, or a directory with files of someone else)."""
 
 
 Progress = Callable[[str], None]
