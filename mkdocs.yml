@@ -38,17 +38,36 @@ markdown_extensions:
   - admonition
   - attr_list
 
-# Strict mode turns each of these into an error: a link to a page or an anchor that does not exist, or a
-# page left out of the navigation.
+# Strict mode (`strict: true` above, and `mkdocs build --strict`, which ntsmc.docs runs) turns each of these
+# into an error: a link to a page or an anchor that does not exist, an absolute link, or a page left out of
+# the navigation.
 validation:
-  omitted_files: warn
-  absolute_links: warn
-  unrecognized_links: warn
-  anchors: warn
+  nav:
+    omitted_files: warn
+    not_found: warn
+    absolute_links: warn
+  links:
+    not_found: warn
+    absolute_links: warn
+    unrecognized_links: warn
+    anchors: warn
 
 nav:
   - Get started: index.md
+  - Use it in your tool:
+      - Wiring and coupling: use/index.md
+      - fmpy: use/fmpy.md
+      - OSP libcosim: use/libcosim.md
+      - Ecos: use/ecos.md
+      - Simulink: use/simulink.md
+      - OpenModelica and Dymola: use/modelica.md
+      - A plant of your own: use/own-plant.md
+  - The FMUs: fmus.md
   - FMU reference: fmu-reference.md
+  - Gains and certificates: gains.md
+  - Simulation, campaigns and Dask: campaigns.md
+  - Actuator limits and discretisation: actuator.md
+  - What the paper gets wrong: paper.md
   - Verification: verification.md
   - Performance: performance.md
   - Equations: equations.md

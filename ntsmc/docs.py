@@ -1,6 +1,6 @@
 """The documentation site: the pages whose numbers come from the registry and the records, and its build.
 
-Three pages of docs/ are generated, never edited by hand, so that no figure on the site is typed:
+Three pages of docs/ are generated whole, never edited by hand, so that no figure on the site is typed:
 
 * ``fmu-reference.md``: every variable of the two-joint controller FMU (FMI 2.0 and 3.0), from the
   controller's layout in ntsmc.fmu_xml and the registry's gains and arm parameters (causality, unit,
@@ -10,13 +10,19 @@ Three pages of docs/ are generated, never edited by hand, so that no figure on t
 * ``performance.md``: the targets, measured medians and ratios and the machine load of each benchmark
   record (benchmarks/results/*.json).
 
-The other pages (index, equations, contributing) are plain Markdown. The generated pages are committed,
-so they render on GitHub too, and tests/test_docs.py fails when a record changes and its page was not
-regenerated. This is a tool of the checkout: it reads docs/, mkdocs.yml and the records beside the
+So is the wiring figure, ``wiring.svg`` (the six connections and the ten parameters a user sets, with the
+registry's defaults). README.md and the prose pages (get started, the tool pages, gains, campaigns,
+actuator, …) are written by hand, but their figures sit in generated regions, ``<!-- generated: NAME -->``
+… ``<!-- end generated -->``, which the build fills from the records (REGIONS): the coupling record
+(docs/records/closed-loop.json, measured by ``record``), the verify record and the benchmark records; an
+``include PATH`` region holds a script of the checkout that a test runs. Every generated file is
+committed, so it renders on GitHub too, and tests/test_docs.py fails when a record changes and a page was
+not regenerated. This is a tool of the checkout: it reads docs/, mkdocs.yml and the records beside the
 package, and needs the test extra's mkdocs-material.
 
-    python -m ntsmc.docs build [--records DIR] [--benchmarks DIR] [--site DIR]   # pages, then mkdocs
-    python -m ntsmc.docs build --check   # CI: write no page, fail if one is not what the records give
+    python -m ntsmc.docs build [--records DIR] [--benchmarks DIR] [--site DIR]   # pages, then mkdocs --strict
+    python -m ntsmc.docs build --check   # CI: write no file, fail if one is not what the records give
+    python -m ntsmc.docs record          # measure docs/records/closed-loop.json anew (about a minute)
 """
 
 from __future__ import annotations
@@ -36,8 +42,10 @@ from pathlib import Path
 from typing import Any
 
 from ntsmc.atomic import write_text
+from ntsmc.fmt import num
 from ntsmc.fmu_xml import Var, elements, layout
-from ntsmc.registry import ARM_PARAMS, GAINS, N_JOINTS, Param
+from ntsmc.registry import ARM_PARAMS, GAINS, LAWS, N_JOINTS, Param
+from ntsmc.ssp import CONNECTIONS
 from verification.summary import headline
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -47,7 +55,7 @@ RECORDS_DIR = DOCS_DIR / "records"
 BENCHMARKS_DIR = ROOT / "benchmarks" / "results"
 SITE_DIR = ROOT / "build" / "site"
 VERIFY_RECORD = "verify.json"
-GENERATED = ("fmu-reference.md", "verification.md", "performance.md")
+GENERATED = ("fmu-reference.md", "verification.md", "performance.md")  # whole pages of docs/
 
 
 def _marker(source: str) -> str:
@@ -264,7 +272,8 @@ def verification_page(records: Sequence[Mapping[str, Any]], source: str) -> str:
         "makes the command exit 1.\n\n",
         f"The committed record (`{source}`) has {len(records)} checks, {paper} of them claims of the paper: "
         f"{counts['holds']} hold, {counts['corrected']} corrected, {counts['fails']} fail. Regenerate it with\n\n"
-        f"```\n./run ntsmc verify --json {source}\n./run python -m ntsmc.docs build\n```\n\n",
+        "<!-- not run: rewrites the committed record -->\n"
+        f"```bash\n./run ntsmc verify --json {source}\n./run python -m ntsmc.docs build\n```\n\n",
     ]
     rows = [
         [
@@ -402,38 +411,504 @@ def performance_page(results: Mapping[str, Mapping[str, Any]], source: str) -> s
     return "".join(out)
 
 
-# ----------------------------------------------------------------------------------------------- the build
-def pages(records_dir: Path = RECORDS_DIR, benchmarks_dir: Path = BENCHMARKS_DIR) -> dict[str, str]:
-    """Every generated page's text by its path under docs/, from the records in these directories.
+# --------------------------------------------------------------------------------------- generated regions
+# A hand-written page (README.md, the prose pages of docs/) may hold regions that the build writes: the text
+# between `<!-- generated: NAME ARGS -->` and `<!-- end generated -->` is what REGIONS[NAME] gives from the
+# records, so the prose is edited by hand and its figures never are. `include PATH` puts a file of the
+# checkout in as a code block: a page shows the very script a test runs.
+REGION = re.compile(
+    r"(?P<open><!-- generated: (?P<spec>[^>]*?) -->\n)(?P<body>.*?)(?P<close><!-- end generated -->)", re.S
+)
+LOOP_RECORD = "closed-loop.json"
+WIRING_SVG = "docs/wiring.svg"
 
-    The pages name their sources by where the records live in the checkout, whichever directory they were
-    read from, so a copy of the records gives the committed bytes.
-    """
-    records = json.loads((records_dir / VERIFY_RECORD).read_text(encoding="utf-8"))
-    results = {
-        p.stem: json.loads(p.read_text(encoding="utf-8")) for p in sorted(benchmarks_dir.glob("*.json")) if p.is_file()
-    }
+# The ten parameters of the controller FMU a user sets in a tool, with why; their defaults and ranges are the
+# registry's (reference_rows), the wiring figure and the README's table show them.
+USER_PARAMETERS: dict[str, str] = {
+    "law": "the controller: ST-NTSMC, NTSMC (sign, sat, smooth switching) or C-TSMC",
+    "Ts": "the sample time; give the master's communication step this value",
+    "compensate_delay": "true under a Jacobi master (libcosim, Ecos, Simulink)",
+    "discretisation": "explicit, or implicit (the implicit super-twisting step)",
+    "tau_max": "the actuator limit per joint (N·m); inf: none",
+    "anti_windup": "what z does while the torque saturates",
+    "k1": "super-twisting gain of (30), per joint",
+    "k2": "super-twisting integral gain of (30), per joint",
+    "use_external_reference": "true: q_d, qdot_d, qddot_d come from inputs",
+    "use_external_model": "true: M0, h0 come from inputs (a plant of your own)",
+}
+
+
+@dataclass(frozen=True)
+class Records:
+    """The records the generated pages and regions are made from."""
+
+    verify: Sequence[Mapping[str, Any]]  # docs/records/verify.json
+    benchmarks: Mapping[str, Mapping[str, Any]]  # benchmarks/results/*.json by stem
+    loops: Mapping[str, Any]  # docs/records/closed-loop.json
+
+
+def load_records(records_dir: Path = RECORDS_DIR, benchmarks_dir: Path = BENCHMARKS_DIR) -> Records:
+    """The committed records (or copies of them in these directories)."""
+    bench = {p.stem: json.loads(p.read_text(encoding="utf-8")) for p in sorted(benchmarks_dir.glob("*.json"))}
+    return Records(
+        verify=json.loads((records_dir / VERIFY_RECORD).read_text(encoding="utf-8")),
+        benchmarks=bench,
+        loops=json.loads((records_dir / LOOP_RECORD).read_text(encoding="utf-8")),
+    )
+
+
+def _fig(x: object, unit: str = "") -> str:
+    """A measured figure as the prose pages show it: three significant digits (ntsmc.fmt, plain style)."""
+    return num(x, unit, plain=True)
+
+
+def _joints(values: Sequence[object], unit: str = "") -> str:
+    return " / ".join(_fig(v) for v in values) + (f" {unit}" if unit else "")
+
+
+def _units() -> dict[str, str]:
+    return {name: r.unit for r in reference_rows() for name in r.names}
+
+
+def _region_include(rec: Records, args: Sequence[str], base: str) -> str:
+    """`include PATH`: the file as a fenced code block (its language from the suffix)."""
+    (path,) = args
+    lang = {".py": "python", ".sh": "bash", ".toml": "toml", ".m": "matlab", ".mos": "modelica"}.get(
+        Path(path).suffix, ""
+    )
+    text = (ROOT / path).read_text(encoding="utf-8")
+    return f"```{lang}\n{text.rstrip()}\n```\n"
+
+
+def _region_wiring(rec: Records, args: Sequence[str], base: str) -> str:
+    """The six connections of the closed loop (ntsmc.ssp.CONNECTIONS) with the controller's units."""
+    units = _units()
+    groups: dict[tuple[str, str, str], list[tuple[str, str]]] = {}
+    for a, av, b, bv in CONNECTIONS:
+        groups.setdefault((a, b, av.split("[")[0]), []).append((av, bv))
+    rows = [
+        [
+            f"{a} " + ", ".join(f"`{x}`" for x, _ in pairs),
+            f"{b} " + ", ".join(f"`{y}`" for _, y in pairs),
+            cell(units.get(pairs[0][1] if b == "controller" else pairs[0][0], "")),
+        ]
+        for (a, b, _), pairs in groups.items()
+    ]
+    return _table(["from", "to", "unit"], rows)
+
+
+def user_parameter_rows() -> list[tuple[str, str, str, str]]:
+    """(FMI name, default, allowed values, why a user sets it) of USER_PARAMETERS, from the registry."""
+    by_name = {r.names[0].split("[")[0]: r for r in reference_rows()}
+    choices = {"law": tuple(law.name for law in sorted(LAWS, key=lambda law: law.id))}
+    choices |= {k: p.choices for k, p in GAINS.items() if p.choices}
+    out = []
+    for name, why in USER_PARAMETERS.items():
+        r = by_name[name]
+        shown = name if len(r.names) == 1 else f"{name}[i]"
+        default = _start_text(r)
+        if name in choices:  # an Int32 that codes a choice: the code and the choice's name
+            default = f"{default} ({choices[name][int(default)]})"
+        out.append((shown, default, r.range or "> 0", why))
+    return out
+
+
+def _region_parameters(rec: Records, args: Sequence[str], base: str) -> str:
+    rows = [[f"`{n}`", cell(d), cell(a), cell(w)] for n, d, a, w in user_parameter_rows()]
+    return _table(["parameter", "default", "allowed", "set it for"], rows)
+
+
+def _coupling_evidence(rec: Records) -> dict[str, str]:
+    c = rec.loops
+    st = c["delay"]["st-ntsmc"]
+    imp = c["implicit"]
     return {
-        "fmu-reference.md": fmu_reference_page(),
-        "verification.md": verification_page(records, (RECORDS_DIR / VERIFY_RECORD).relative_to(ROOT).as_posix()),
-        "performance.md": performance_page(results, BENCHMARKS_DIR.relative_to(ROOT).as_posix()),
+        "source": f"docs/records/{LOOP_RECORD}",
+        "s_gs": _fig(max(st["steady_s"]["gauss-seidel"])),
+        "s_jacobi": _fig(max(st["steady_s"]["jacobi"])),
+        "s_comp": _fig(max(st["steady_s"]["jacobi-compensated"])),
+        "reduction": _fig(st["reduction"]),
+        "diverges_at": _fig(imp["jacobi"]["non_finite_at_s"]),
+        "tau_peak": _fig(imp["jacobi"]["max_abs_tau"]),
+        "tracks": _fig(imp["jacobi-compensated"]["max_abs_e_from_window"]),
+        "window": _fig(imp["window_start"]),
     }
 
 
-def stale(generated: Mapping[str, str], docs_dir: Path = DOCS_DIR) -> list[str]:
-    """The generated pages whose committed bytes differ from `generated`."""
+COUPLING_RULE = (
+    "**Coupling rule.** A Jacobi master steps every FMU from t_k and only then passes the outputs on (OSP "
+    "libcosim, Ecos and, by its documentation, Simulink), so the controller computes τ at t_k from the q, q̇ of "
+    "t_k−1. Under such a master set the controller's `compensate_delay = true`; with `discretisation = implicit` "
+    "it is required, because without it the loop diverges. A Gauss-Seidel master, which sets q(t_k) before it "
+    "reads τ_k (fmpy's container with the plant → controller connections listed first, `ntsmc cosim`'s "
+    "default), need not: the controller predicts only when q, q̇ were not set since its last step, so there the "
+    "switch changes nothing, bit for bit."
+)
+
+
+def _region_coupling_rule(rec: Records, args: Sequence[str], base: str) -> str:
+    """The coupling rule and its evidence: ST-NTSMC on the paper scenario, from the coupling record."""
+    e = _coupling_evidence(rec)
+    return (
+        f"{COUPLING_RULE}\n\n"
+        f"Evidence (ST-NTSMC on the paper's scenario, FMI 2.0, `{e['source']}`): under Jacobi coupling the explicit "
+        f"loop slides to max |s| = {e['s_jacobi']} for t ≥ {e['window']} s instead of {e['s_gs']}; with "
+        f"`compensate_delay` it is back at {e['s_comp']}, and the deviation from the delay-free loop is "
+        f"{e['reduction']} times smaller. With `discretisation = implicit` and no compensation the plant's state "
+        f"is not finite from t = {e['diverges_at']} s on (|τ| up to {e['tau_peak']} N·m before); with it, max |e| "
+        f"for t ≥ {e['window']} s is {e['tracks']} rad.\n"
+    )
+
+
+def _region_delay_table(rec: Records, args: Sequence[str], base: str) -> str:
+    """Per law: Gauss-Seidel → Jacobi, per joint (q1 / q2), from the coupling record."""
+    rows = []
+    for law, d in rec.loops["delay"].items():
+        rows.append(
+            [
+                f"`{law}`",
+                _joints(d["max_dq"]),
+                f"{_joints(d['settling_time']['gauss-seidel'])} → {_joints(d['settling_time']['jacobi'])}",
+                f"{_joints(d['steady_s']['gauss-seidel'])} → {_joints(d['steady_s']['jacobi'])}",
+                f"{_joints(d['rms_error']['gauss-seidel'])} → {_joints(d['rms_error']['jacobi'])}",
+            ]
+        )
+    w = _fig(rec.loops["window_start"])
+    header = ["law", "max \\|Δq\\| (rad)", "settling (s)", f"max \\|s\\|, t ≥ {w} s", f"rms e, t ≥ {w} s (rad)"]
+    return _table(header, rows)
+
+
+def _region_compensation_table(rec: Records, args: Sequence[str], base: str) -> str:
+    rows = []
+    for law, d in rec.loops["delay"].items():
+        rows.append(
+            [
+                f"`{law}`",
+                f"{_joints(d['max_dq'])} → {_joints(d['max_dq_compensated'])}",
+                _fig(d["reduction"]),
+                _joints(d["settling_time"]["jacobi-compensated"]),
+                _joints(d["steady_s"]["jacobi-compensated"]),
+                _joints(d["rms_error"]["jacobi-compensated"]),
+            ]
+        )
+    w = _fig(rec.loops["window_start"])
+    header = [
+        "law",
+        "max \\|Δq\\| (rad), Jacobi → compensated",
+        "reduction",
+        "settling, compensated (s)",
+        f"max \\|s\\|, t ≥ {w} s",
+        f"rms e, t ≥ {w} s (rad)",
+    ]
+    return _table(header, rows)
+
+
+def _bench(rec: Records, name: str) -> Mapping[str, Any]:
+    return rec.benchmarks[name]
+
+
+def _region_times(rec: Records, args: Sequence[str], base: str) -> str:
+    """What the quick start's commands take after set-up, from the benchmark records."""
+    report, reproduce, simulate = (_bench(rec, n) for n in ("report", "reproduce", "simulate"))
+    load = report["load_average_before_after"][0][0]
+    return (
+        f"After the set-up, `ntsmc report` takes about {_fig(report['wall_s_median'], 's')} (the median of "
+        f"`benchmarks/results/report.json`, at a load of {_fig(load)} on 2 cores), `ntsmc reproduce` about "
+        f"{_fig(reproduce['reproduce_command_s'], 's')} and a 10 s `ntsmc simulate` about "
+        f"{_fig(simulate['median_s']['csv'], 's')} ([Performance]({base}performance.md)).\n"
+    )
+
+
+def _region_verify_summary(rec: Records, args: Sequence[str], base: str) -> str:
+    counts = {v: sum(r["verdict"] == v for r in rec.verify) for v in ("holds", "corrected", "fails")}
+    paper = sum(r.get("subject") == "paper" for r in rec.verify)
+    return (
+        f"The committed record has {len(rec.verify)} checks, {paper} of them claims of the paper: "
+        f"{counts['holds']} hold, {counts['corrected']} corrected, {counts['fails']} fail.\n"
+    )
+
+
+def _region_implicit_table(rec: Records, args: Sequence[str], base: str) -> str:
+    """Implicit against explicit ST-NTSMC at each Ts (benchmarks/results/actuator.json)."""
+    rows = []
+    for r in _bench(rec, "actuator")["implicit_vs_explicit"]:
+        ratio = r["explicit_over_implicit"]
+        rows.append(
+            [
+                _fig(r["Ts"]),
+                f"t ≥ {_fig(r['t_from'])} s",
+                _joints([100 * x for x in r["explicit"]["sign_reversal_fraction"]], "%"),
+                _joints([100 * x for x in r["implicit"]["sign_reversal_fraction"]], "%"),
+                _joints(ratio["chattering_index"]),
+                _joints(ratio["max_abs_s"]),
+                _joints(ratio["rms_error"]),
+            ]
+        )
+    header = ["Ts (s)", "window", "reversals explicit", "reversals implicit", "chattering ratio"]
+    return _table([*header, "max\\|s\\| ratio", "rms e ratio"], rows)
+
+
+def _region_limit_table(rec: Records, args: Sequence[str], base: str) -> str:
+    """A torque limit on ST-NTSMC, plain saturation against the conditioned integrator (actuator.json)."""
+    rows = [
+        [
+            cell(r["scenario"]),
+            _fig(r["tau_max"]),
+            cell(r["anti_windup"]),
+            _joints(r["limit_active_s"]),
+            _joints(r["settling_time"]),
+            _joints(r["overshoot"]),
+            _joints(r["max_abs_z"]),
+        ]
+        for r in _bench(rec, "actuator")["torque_limit"]
+    ]
+    header = ["scenario", "τmax (N·m)", "anti-windup", "limit active (s)", "settling (s)", "overshoot (rad)"]
+    return _table([*header, "max\\|z\\|"], rows)
+
+
+def _region_campaign_rates(rec: Records, args: Sequence[str], base: str) -> str:
+    """The campaign's throughput per executor (benchmarks/results/campaign.json)."""
+    c = _bench(rec, "campaign")
+    rows = [
+        [cell(name), _fig(e["runs_per_minute"]), _fig(e["runs_per_minute_on_2_free_cores_from_cpu_time"])]
+        for name, e in c["executors"].items()
+    ]
+    return f"{cell(c['what'])}:\n\n" + _table(["executor", "runs/min", "runs/min on 2 free cores (CPU time)"], rows)
+
+
+_METRIC_COLUMNS = (
+    ("rms_error", "rms error, t ≥ {w} s (rad)"),
+    ("settling_time", "settling (s)"),
+    ("peak_torque", "peak τ (N·m)"),
+    ("control_effort", "∫τ² dt (N²·m²·s)"),
+    ("chattering_index", "chattering (N·m/s)"),
+)
+
+
+def _metrics_table(metrics: Mapping[str, Mapping[str, Mapping[str, Any]]], window: object) -> str:
+    header = ["controller", "joint", *(title.format(w=_fig(window)) for _, title in _METRIC_COLUMNS)]
+    rows = [
+        [f"`{law}`", joint, *(num(m.get(key), plain=True, none="not settled") for key, _ in _METRIC_COLUMNS)]
+        for law, joints in metrics.items()
+        for joint, m in joints.items()
+    ]
+    return _table(header, rows)
+
+
+def _region_reproduction_table(rec: Records, args: Sequence[str], base: str) -> str:
+    """Section 4 reproduced: ntsmc.metrics.joint_metrics per controller and joint (the loop record)."""
+    return _metrics_table(rec.loops["reproduction"], rec.loops["window_start"])
+
+
+def _region_mismatch_table(rec: Records, args: Sequence[str], base: str) -> str:
+    return _metrics_table(rec.loops["mismatch"], rec.loops["window_start"])
+
+
+REGIONS: dict[str, Any] = {
+    "include": _region_include,
+    "wiring": _region_wiring,
+    "parameters": _region_parameters,
+    "coupling-rule": _region_coupling_rule,
+    "delay-table": _region_delay_table,
+    "compensation-table": _region_compensation_table,
+    "times": _region_times,
+    "verify-summary": _region_verify_summary,
+    "implicit-table": _region_implicit_table,
+    "limit-table": _region_limit_table,
+    "campaign-rates": _region_campaign_rates,
+    "reproduction-table": _region_reproduction_table,
+    "mismatch-table": _region_mismatch_table,
+}
+
+
+def rewrite_regions(text: str, rec: Records, where: str) -> str:
+    """`text` of the file `where` (its path in the checkout) with every generated region's body made anew from
+    the records, its links relative to that file; ValueError on an unknown region."""
+    depth = len(Path(where).parent.relative_to("docs").parts) if where.startswith("docs/") else None
+    base = "docs/" if depth is None else "../" * depth
+
+    def body(m: re.Match[str]) -> str:
+        name, *args = m.group("spec").split()
+        if name not in REGIONS:
+            raise ValueError(f"{where}: unknown generated region {name!r} (known: {', '.join(REGIONS)})")
+        return m.group("open") + REGIONS[name](rec, args, base) + m.group("close")
+
+    return REGION.sub(body, text)
+
+
+def hand_pages() -> list[Path]:
+    """README.md and the prose pages of docs/ (those the build does not write whole), in path order."""
+    whole = {DOCS_DIR / name for name in GENERATED}
+    return [ROOT / "README.md", *sorted(p for p in DOCS_DIR.rglob("*.md") if p not in whole)]
+
+
+# ---------------------------------------------------------------------------------------------- wiring figure
+def wiring_svg() -> str:
+    """docs/wiring.svg: plant and controller, the six connections and the ten parameters with their defaults."""
+    units = _units()
+    params = user_parameter_rows()
+    w, row = 760, 22
+    top = 40
+    box_h = 120 + row * len(params)
+    h = top + box_h + 40
+    esc = html.escape
+    out = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}" '
+        'font-family="sans-serif" font-size="14" role="img" aria-labelledby="title">',
+        '<title id="title">The closed loop: the plant FMU\'s q and qdot feed the controller FMU, whose tau '
+        "drives the plant; the controller's ten parameters with their defaults</title>",
+        '<defs><marker id="a" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="8" markerHeight="8" '
+        'orient="auto"><path d="M0,0 L10,5 L0,10 z" fill="#333"/></marker></defs>',
+        f'<rect x="1" y="1" width="{w - 2}" height="{h - 2}" fill="#fff" stroke="none"/>',
+        # the plant
+        f'<rect x="20" y="{top}" width="200" height="120" rx="8" fill="#eef3fb" stroke="#335"/>',
+        f'<text x="120" y="{top + 28}" text-anchor="middle" font-weight="bold">plant FMU</text>',
+        f'<text x="120" y="{top + 50}" text-anchor="middle" font-size="12">ntsmc_plant_fmi2/3.fmu</text>',
+        f'<text x="120" y="{top + 72}" text-anchor="middle" font-size="12">the arm (47)–(49)</text>',
+        # the controller
+        f'<rect x="420" y="{top}" width="320" height="{box_h}" rx="8" fill="#f4f8ee" stroke="#353"/>',
+        f'<text x="580" y="{top + 28}" text-anchor="middle" font-weight="bold">controller FMU</text>',
+        f'<text x="580" y="{top + 50}" text-anchor="middle" font-size="12">ntsmc_controller_fmi2/3.fmu</text>',
+        f'<text x="436" y="{top + 84}" font-size="13" font-style="italic">parameters (default)</text>',
+    ]
+    for i, (name, default, _, _) in enumerate(params):
+        y = top + 108 + i * row
+        out.append(f'<text x="436" y="{y}" font-size="13" font-family="monospace">{esc(name)} = {esc(default)}</text>')
+    arrows = (
+        ("q[1], q[2]", units.get("q[1]", ""), top + 30, True),
+        ("qdot[1], qdot[2]", units.get("qdot[1]", ""), top + 62, True),
+        ("tau[1], tau[2]", units.get("tau[1]", ""), top + 100, False),
+    )
+    for label, unit, y, rightwards in arrows:
+        x1, x2 = (220, 420) if rightwards else (420, 220)
+        out.append(f'<line x1="{x1}" y1="{y}" x2="{x2}" y2="{y}" stroke="#333" stroke-width="2" marker-end="url(#a)"/>')
+        out.append(f'<text x="320" y="{y - 6}" text-anchor="middle" font-size="13">{esc(label)} ({esc(unit)})</text>')
+    out.append(
+        f'<text x="20" y="{h - 16}" font-size="12">communication step = the controller\'s Ts; '
+        "Jacobi master: compensate_delay = true</text>"
+    )
+    out.append("</svg>")
+    return "\n".join(out) + "\n"
+
+
+# ---------------------------------------------------------------------------------------------- the loop record
+# The loops of the implicit discretisation the coupling rule rests on: (name, coupling, compensate_delay)
+LOOP_CASES = (
+    ("gauss-seidel", "gauss-seidel", False),
+    ("jacobi", "jacobi", False),
+    ("jacobi-compensated", "jacobi", True),
+)
+
+
+def loop_record() -> dict[str, Any]:
+    """docs/records/closed-loop.json, measured now: the closed loops the README and the prose pages quote.
+
+    * ``reproduction``, ``mismatch``: ntsmc.metrics.joint_metrics of ST-NTSMC and C-TSMC on the paper's scenario
+      and on the mismatch scenario (native engine), the table of Section 4;
+
+    * ``delay``: ntsmc.delay.delay_certificate, every law on the paper's scenario (FMI 2.0, 10 s): the
+      Gauss-Seidel, Jacobi and compensated Jacobi loops;
+    * ``implicit``: ST-NTSMC with discretisation = implicit under Jacobi coupling, without the compensation
+      (the first communication point whose plant state is not finite, found by bisecting the run's length,
+      and the largest |τ| before it) and with it (max |e| from the metrics' window on), beside the
+      Gauss-Seidel loop.
+    """
+    # numpy and the FMUs through fmpy: only this command needs them, not the pages' build
+    import numpy as np
+
+    from ntsmc.delay import delay_certificate
+    from ntsmc.fmu import FMUError, cosimulate
+    from ntsmc.metrics import RMS_WINDOW_START, joint_metrics
+    from ntsmc.reproduce import CONTROLLERS
+    from ntsmc.scenarios import mismatch_scenario, paper_scenario, run
+
+    sc = paper_scenario()
+    gains = {"discretisation": "implicit"}
+    implicit: dict[str, Any] = {"law": "st-ntsmc", "window_start": RMS_WINDOW_START}
+    for loop, coupling, compensate in LOOP_CASES:
+
+        def upto(k: int, coupling: str = coupling, compensate: bool = compensate) -> Any:
+            scenario = sc.with_(T=k * sc.Ts)
+            return cosimulate("st-ntsmc", 2, scenario, gains, coupling=coupling, compensate_delay=compensate)
+
+        K = round(sc.T / sc.Ts)
+        try:
+            r, failed = upto(K), None
+        except FMUError:  # a step of the loop failed (the plant's state not finite): find the first such step
+            ok, failed = 0, K
+            while failed - ok > 1:
+                mid = (ok + failed) // 2
+                try:
+                    upto(mid)
+                    ok = mid
+                except FMUError:
+                    failed = mid
+            r = upto(ok)
+        late = r.t >= RMS_WINDOW_START
+        implicit[loop] = {
+            "non_finite_at_s": None if failed is None else failed * sc.Ts,
+            "max_abs_tau": float(np.max(np.abs(r.tau))),
+            "max_abs_e_from_window": float(np.max(np.abs(r.e[late]))) if failed is None else None,
+        }
+    reproduction = {law: joint_metrics(run(paper_scenario(), law, engine="native")) for law in CONTROLLERS}
+    mismatch = {law: joint_metrics(run(mismatch_scenario(), law, engine="native")) for law in CONTROLLERS}
+    return {
+        "what": "the closed loops the prose pages quote: Section 4 reproduced (native engine, the paper's and the "
+        "mismatch scenario), and the coupling rule's evidence: the paper's scenario (47)-(51), FMI 2.0 FMUs "
+        "through fmpy, 10 s at Ts = 1e-4, Gauss-Seidel against Jacobi coupling, without and with compensate_delay",
+        "command": "python -m ntsmc.docs record",
+        "scenario": "paper",
+        "fmi": 2,
+        "window_start": RMS_WINDOW_START,
+        "reproduction": reproduction,
+        "mismatch": mismatch,
+        "delay": delay_certificate(2),
+        "implicit": implicit,
+    }
+
+
+# ----------------------------------------------------------------------------------------------- the build
+def _in_checkout(path: Path) -> str:
+    return path.relative_to(ROOT).as_posix()
+
+
+def pages(records_dir: Path = RECORDS_DIR, benchmarks_dir: Path = BENCHMARKS_DIR) -> dict[str, str]:
+    """Every file the build writes, by its path in the checkout, from the records in these directories.
+
+    The three generated pages and the wiring figure whole; README.md and the prose pages of docs/ that hold
+    generated regions with those regions made anew. The pages name their sources by where the records live in
+    the checkout, whichever directory they were read from, so a copy of the records gives the committed bytes.
+    """
+    rec = load_records(records_dir, benchmarks_dir)
+    out = {
+        "docs/fmu-reference.md": fmu_reference_page(),
+        "docs/verification.md": verification_page(rec.verify, _in_checkout(RECORDS_DIR / VERIFY_RECORD)),
+        "docs/performance.md": performance_page(rec.benchmarks, _in_checkout(BENCHMARKS_DIR)),
+        WIRING_SVG: wiring_svg(),
+    }
+    for path in hand_pages():
+        text = path.read_text(encoding="utf-8")
+        if REGION.search(text):
+            where = path.relative_to(ROOT).as_posix()
+            out[where] = rewrite_regions(text, rec, where)
+    return out
+
+
+def stale(generated: Mapping[str, str], root: Path = ROOT) -> list[str]:
+    """The files (paths in the checkout) whose committed bytes differ from `generated`."""
     return [
         name
         for name, text in generated.items()
-        if not (docs_dir / name).is_file() or (docs_dir / name).read_bytes() != text.encode("utf-8")
+        if not (root / name).is_file() or (root / name).read_bytes() != text.encode("utf-8")
     ]
 
 
-def write_pages(generated: Mapping[str, str], docs_dir: Path = DOCS_DIR) -> list[str]:
-    """Write the pages whose bytes change (atomically); the others keep their files and times. Returns those written."""
-    written = stale(generated, docs_dir)
+def write_pages(generated: Mapping[str, str], root: Path = ROOT) -> list[str]:
+    """Write the files whose bytes change (atomically); the others keep their files and times. Returns those written."""
+    written = stale(generated, root)
     for name in written:
-        write_text(docs_dir / name, generated[name])
+        (root / name).parent.mkdir(parents=True, exist_ok=True)
+        write_text(root / name, generated[name])
     return written
 
 
@@ -450,25 +925,36 @@ def build_site(site_dir: Path = SITE_DIR, config: Path = MKDOCS_YML) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """`build`: regenerate the pages, then build the site; with --check, refuse (exit 1) a page not current."""
+    """`build`: regenerate the pages, then build the site strictly; with --check, refuse (exit 1) a file that is
+    not current. `record`: measure docs/records/closed-loop.json anew (then run `build`)."""
     ap = argparse.ArgumentParser(prog="python -m ntsmc.docs", description=__doc__.split("\n\n")[0])
-    ap.add_argument("command", choices=("build",))
-    ap.add_argument("--records", type=Path, default=RECORDS_DIR, help="directory of verify.json (docs/records)")
+    ap.add_argument("command", choices=("build", "record"))
+    ap.add_argument("--records", type=Path, default=RECORDS_DIR, help="directory of the docs' records (docs/records)")
     ap.add_argument("--benchmarks", type=Path, default=BENCHMARKS_DIR, help="benchmark records (benchmarks/results)")
     ap.add_argument("--site", type=Path, default=SITE_DIR, help="where mkdocs writes the site (build/site)")
     ap.add_argument(
-        "--check", action="store_true", help="write no page: exit 1 if one differs from what the records give (CI)"
+        "--check", action="store_true", help="write no file: exit 1 if one differs from what the records give (CI)"
     )
     args = ap.parse_args(argv)
-    generated = pages(args.records, args.benchmarks)
+    if args.command == "record":
+        path = args.records / LOOP_RECORD
+        write_text(path, json.dumps(loop_record(), indent=1, allow_nan=False) + "\n")
+        print(f"wrote {path}")
+        return 0
+    try:
+        generated = pages(args.records, args.benchmarks)
+    except ValueError as exc:
+        print(exc, file=sys.stderr)
+        return 1
     if args.check:
-        for name in stale(generated):
-            print(f"docs/{name} is not current: run python -m ntsmc.docs build and commit it", file=sys.stderr)
-        if stale(generated):
+        late = stale(generated)
+        for name in late:
+            print(f"{name} is not current: run python -m ntsmc.docs build and commit it", file=sys.stderr)
+        if late:
             return 1
     else:
         for name in write_pages(generated):
-            print(f"wrote docs/{name}")
+            print(f"wrote {name}")
     try:
         seconds = build_site(args.site)
     except RuntimeError as exc:

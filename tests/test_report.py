@@ -5,12 +5,12 @@ from __future__ import annotations
 import html
 import json
 import re
-import shutil
 import subprocess
 import tomllib
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import chromium
 import numpy as np
 import pytest
 
@@ -19,17 +19,7 @@ from ntsmc.laws import LAW_NAMES
 from ntsmc.report import PARTS, ReportContext, build_report
 
 ROOT = Path(__file__).resolve().parent.parent
-CHROMIUM_FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--hide-scrollbars",
-]
+CHROMIUM_FLAGS = chromium.FLAGS
 # The page must stay light enough to open on a phone: the full `ntsmc report --campaign` page is about 0.57 MB
 # (figures are inline SVG reduced to per-pixel envelopes); 1.5 MB leaves room for more sections, not for raw dumps.
 PAGE_BUDGET_BYTES = 1_500_000
@@ -75,11 +65,7 @@ function probe(doc, win) {
 
 
 def _chromium() -> str:
-    for name in ("chromium", "chromium-browser"):
-        path = shutil.which(name)
-        if path:
-            return path
-    pytest.fail("headless Chromium is needed for this test: install Debian's `chromium` package (.ci/run does)")
+    return chromium.executable()
 
 
 def _broken_part(ctx: ReportContext) -> dict:
@@ -193,7 +179,7 @@ def test_junit_has_one_case_per_part(report_dir: Path) -> None:
     assert int(suite.get("errors", "0")) >= 1 and int(suite.get("tests", "0")) == len(names)
 
 
-def _probe_page(chromium: str, page: Path, width: int, profile: Path) -> dict:
+def _probe_page(page: Path, width: int, profile: Path) -> dict:
     """Load the page in a same-origin frame `width` px wide (Chromium's windows are at least 500 px) and probe it."""
     frame = profile.parent / f"probe_{width}.html"
     wrapper = (
@@ -206,29 +192,12 @@ def _probe_page(chromium: str, page: Path, width: int, profile: Path) -> dict:
         "});</script></body></html>"
     )
     frame.write_text(wrapper)
-    dom = subprocess.run(
-        [
-            chromium,
-            *CHROMIUM_FLAGS,
-            f"--user-data-dir={profile}",
-            "--virtual-time-budget=10000",
-            f"--window-size={max(width, 500) + 20},1300",
-            "--dump-dom",
-            frame.as_uri(),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=180,
-        check=False,
-    ).stdout
-    m = re.search(r'data-probe="([^"]*)"', dom)
-    assert m, "the probe did not run in the page"
-    return json.loads(html.unescape(m.group(1)))
+    return chromium.probe(frame, width, profile)
 
 
 @pytest.mark.parametrize("width", WIDTHS)
 def test_page_reads_well_in_headless_chromium(report_dir: Path, tmp_path: Path, width: int) -> None:
-    p = _probe_page(_chromium(), report_dir / "index.html", width, tmp_path / "profile")
+    p = _probe_page(report_dir / "index.html", width, tmp_path / "profile")
     assert p["width"] == width
     text = p["text"]
     # no raw dumps: a JSON object, a Markdown table or image, or a Python float repr

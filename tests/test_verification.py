@@ -575,16 +575,16 @@ def test_ntsmc_reaching_never_exceeds_the_corrected_27(c: tuple) -> None:
     assert T <= gains.theorem7_reaching_bound(s0, eta, dbar) * (1 + 1e-9)
 
 
-# ------------------------------------------------------------- README
-def test_the_readme_verdict_table_matches_the_pinned_verdicts() -> None:
+# ------------------------------------------------------------- the documentation's record
+def test_the_documentations_verify_record_has_the_pinned_verdicts() -> None:
+    """docs/records/verify.json, from which the verdict page and the README's count are generated, gives the
+    pinned verdicts."""
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
-    section = text.split("## What the paper gets wrong", 1)[1].split("\n## ", 1)[0]
-    rows = re.findall(r"^\| `([a-z0-9-]+)` \| [^|]+ \| (holds|corrected|fails) \|", section, flags=re.M)
-    assert dict(rows) == EXPECTED_VERDICTS
-    counts = {v: sum(x == v for x in EXPECTED_VERDICTS.values()) for v in VERDICTS}
-    assert f"gives {counts['holds']} holds, {counts['corrected']} corrected, {counts['fails']} fails" in section
+    path = Path(__file__).resolve().parents[1] / "docs" / "records" / "verify.json"
+    records = json.loads(path.read_text())
+    assert {r["id"]: r["verdict"] for r in records} == EXPECTED_VERDICTS
+    assert set(EXPECTED_VERDICTS.values()) <= set(VERDICTS)
 
 
 def test_delay_prediction_has_the_derived_orders(records: dict[str, dict]) -> None:
