@@ -213,7 +213,7 @@ def test_without_zig_cross_on_is_a_configure_error_naming_the_platform(tmp_path:
 
 # ---- rebuilding on a Mac -------------------------------------------------------------------
 
-REBUILD_FLAGS = ["-std=c99", "-O2", "-dynamiclib", "-fvisibility=hidden"]  # the README's Mac command
+REBUILD_FLAGS = ["-std=c99", "-O2", "-dynamiclib", "-fvisibility=hidden"]  # the Mac command of docs/fmus.md
 REBUILD_CASES = [(m, v) for m in ("controller", "plant") for v in (3, 2)]
 
 
@@ -221,7 +221,7 @@ REBUILD_CASES = [(m, v) for m in ("controller", "plant") for v in (3, 2)]
 def test_the_readmes_mac_rebuild_from_sources_makes_a_dylib_exporting_the_fmi_api(
     built: BuildPaths, model: str, v: int, tmp_path: Path
 ) -> None:
-    """The README's command for a Mac user, from the FMU's sources/ and the FMI headers alone, with zig's
+    """The command of docs/fmus.md for a Mac user, from the FMU's sources/ and the FMI headers alone, with zig's
     cc standing in for Apple's (FMI 3.0 for arm64, FMI 2.0 for x86_64)."""
     from fmpy import read_model_description
 

@@ -83,7 +83,9 @@ def blocks(path: Path) -> list[Block]:
 
 
 ALL = [b for p in pages() for b in blocks(p)]
-RUN = [b for b in ALL if b.not_run is None]
+# a block that stands on several pages (the export, the two orders of ntsmc's loop) is run once, where it
+# first stands: the same commands in the same copy prove nothing more the second time
+RUN = list({b.text: b for b in reversed(ALL) if b.not_run is None}.values())[::-1]
 
 
 def _commands(block: Block) -> str:
@@ -111,7 +113,7 @@ def test_the_command_blocks_follow_the_conventions() -> None:
             if re.search(r"^\s*(\./run|ntsmc|python|dask|pip) ", m.group(1), re.M):
                 problems.append(f"{path.relative_to(ROOT)}: a command in a fence without bash/sh/console")
     assert not problems, problems
-    assert len(RUN) >= 20, len(RUN)  # the README's and the pages' commands were found
+    assert len(RUN) >= 15, len(RUN)  # the README's and the pages' commands were found
     assert len(ALL) - len(RUN) <= MAX_NOT_RUN, [b.id for b in ALL if b.not_run is not None]
 
 
