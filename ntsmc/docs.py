@@ -623,7 +623,8 @@ def _region_verify_summary(rec: Records, args: Sequence[str], base: str) -> str:
     counts = {v: sum(r["verdict"] == v for r in rec.verify) for v in ("holds", "corrected", "fails")}
     paper = sum(r.get("subject") == "paper" for r in rec.verify)
     return (
-        f"The committed record has {len(rec.verify)} checks, {paper} of them claims of the paper: "
+        f"The committed record (`docs/records/{VERIFY_RECORD}`) has {len(rec.verify)} checks, {paper} of them "
+        "claims of the paper: "
         f"{counts['holds']} hold, {counts['corrected']} corrected, {counts['fails']} fail.\n"
     )
 
