@@ -54,7 +54,7 @@ from baseline import DEFAULT, ROOT, cmake_opt, compile_harness, core_sources, lo
 
 from ntsmc import native  # noqa: E402
 from ntsmc.laws import LAW_NAMES, make_law  # noqa: E402
-from ntsmc.models import ArmParams, ArmPlant, TwoLinkArm  # noqa: E402
+from ntsmc.plants import ArmParams, ArmPlant, TwoLinkArm  # noqa: E402
 from ntsmc.references import SineReference  # noqa: E402
 from ntsmc.simulate import simulate  # noqa: E402
 
@@ -75,9 +75,7 @@ def _times(fn: Callable[[], object], repeat: int) -> list[float]:
 
 
 def _native(law: str) -> None:
-    native.closed_loop(
-        law, {}, ArmParams(), ArmParams(), True, True, SineReference(), [1.3, 0.3], [0.0, 0.0], TS, 1, STEPS
-    )
+    native.closed_loop(law, {}, ArmParams(), ArmParams(), SineReference(), [1.3, 0.3], [0.0, 0.0], TS, 1, STEPS)
 
 
 def _python(law: str, T_slice: float) -> None:
@@ -159,7 +157,7 @@ def instructions_per_step(exe: Path, law_id: str, steps: int = 10_000) -> float 
 
 
 def overhead(law: str, pairs: int) -> dict[str, float]:
-    from ntsmc.models import DISTURBANCE_AMPLITUDE, DISTURBANCE_FREQUENCY
+    from ntsmc.registry import DISTURBANCE_AMPLITUDE, DISTURBANCE_FREQUENCY
 
     cfg = native.LoopConfigC()
     cfg.law = native.law_params(law, {})
@@ -228,9 +226,7 @@ def overhead(law: str, pairs: int) -> dict[str, float]:
             faults.append((resource.getrusage(resource.RUSAGE_SELF).ru_minflt if resource else 0) - f0)
     finally:
         lib.ntsmc_closed_loop = foreign
-    out = native.closed_loop(
-        law, {}, ArmParams(), ArmParams(), True, True, SineReference(), [1.3, 0.3], [0.0, 0.0], TS, 1, STEPS
-    )
+    out = native.closed_loop(law, {}, ArmParams(), ArmParams(), SineReference(), [1.3, 0.3], [0.0, 0.0], TS, 1, STEPS)
     same = all(np.array_equal(b, out[k]) for b, k in zip(bufs, ("t", "q", "qdot", "e", "edot", "s", "u", "z")))
     ratios = [a / r for a, r in zip(api_s, raw_s)]
     return {

@@ -241,7 +241,7 @@ _ARM_ONLY = ("payload", "disturbance", *TERMS49)
 
 
 def _apply_plant_scenario(base: Any, scen: Mapping[str, Any], where: str) -> Any:
-    """`base` (an ntsmc.plants.PlantScenario) with the fields of a [scenario] table changed."""
+    """`base` (an ntsmc.scenarios.Scenario of a servo or chain) with the fields of a [scenario] table changed."""
     from ntsmc.registry import get_model
 
     spec = get_model(base.model)

@@ -25,7 +25,7 @@ from ntsmc.fmu import cosimulate
 from ntsmc.laws import LAW_NAMES
 from ntsmc.linalg import nominal_solve
 from ntsmc.metrics import RMS_WINDOW_START, SETTLE_TOL, joint_metrics, settle_time
-from ntsmc.models import ArmPlant
+from ntsmc.plants import ArmPlant
 from ntsmc.scenarios import paper_scenario
 from ntsmc.simulate import SimulationResult
 
@@ -140,7 +140,7 @@ def nominal_step(nominal: object, x: Sequence[float], tau: Sequence[float], h: f
     """(q, q̇) = x advanced over h by one classic RK4 step of the nominal arm (47)-(48) without the
     unknown terms (49), τ held: Φ_h(x, τ) of docs/equations.md ("Stale measurement").
 
-    nominal: an ntsmc.models.ArmParams. The operations are those of the controller FMU (and of
+    nominal: an ntsmc.plants.ArmParams. The operations are those of the controller FMU (and of
     ntsmc.simulate's RK4), in the same order, so the result is the FMU's to the bit.
     """
 
@@ -202,7 +202,7 @@ def jacobi_estimates(x: np.ndarray, tau: np.ndarray, h: float, nominal: object) 
 
     x: (K+1, 4) the measurements q, q̇ the master sets after reading τ_k (those of t_k); tau: (K+1, 2)
     the torques τ_k the plant holds over [t_k, t_k+1); h: the communication step; nominal: the
-    controller's ntsmc.models.ArmParams. Row 0 is x_0 (before the first step the measurement is fresh);
+    controller's ntsmc.plants.ArmParams. Row 0 is x_0 (before the first step the measurement is fresh);
     row k ≥ 1 is Φ_h(x_k−1, τ_k−1) + the correction of the residuals measured up to t_k−1.
     """
     K = len(x) - 1

@@ -45,8 +45,7 @@ from typing import Any, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ntsmc.models import TwoLinkArm
-from ntsmc.plants import plant_scenario
+from ntsmc.plants import model_params, plant_kind
 from ntsmc.references import SineReference
 from ntsmc.registry import CONDITION_KEYS, GAINS, get_model
 from ntsmc.scenarios import scenario_run_torque
@@ -488,10 +487,7 @@ REFERENCE_SAMPLES = 2048  # per period of the reference; the largest sample is t
 def _nominal_and_reference(model: str) -> tuple[Any, Any, float]:
     """The model's nominal (f, b⁻¹ of (1)), its default reference (ntsmc.registry.MODELS) and period (0: constant)."""
     spec = get_model(model)
-    if spec.kind == "arm":
-        nominal: Any = TwoLinkArm()
-    else:
-        nominal = plant_scenario(spec.name).nominal_model()
+    nominal = plant_kind(spec).nominal_model(model_params(spec))
     ref = SineReference(spec.offset, spec.amplitude, spec.omega, spec.phase)
     return nominal, ref, (2.0 * math.pi / spec.omega if spec.omega > 0 else 0.0)
 

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ntsmc.linalg import b_inverse_times, sum_in_order
-from ntsmc.models import SecondOrderModel
+from ntsmc.plants.base import SecondOrderModel
 from ntsmc.registry import GAINS, LAW_NAMES, get_law, python_kwargs
 
 Vector = NDArray[np.float64]

@@ -1,7 +1,7 @@
 """ctypes binding of the C core in fmu_src/core (the code inside the FMUs).
 
 Two uses: the native closed-loop engine (`closed_loop`, the sampled-data loop
-of docs/equations.md at C speed) and pointwise access to the C laws
+of docs/equations.md at C speed, for every plant of ntsmc.plants) and pointwise access to the C laws
 (`surface`, `control`, `arm_accel`, `integral_update`, `check_params`) so that
 tests and the verification suite can compare the C implementation with the
 independent Python one in ntsmc.laws.
@@ -11,8 +11,8 @@ k1, k2, eps_guard, eta, boundary_layer, beta, eta1, eta2, gamma, phi); per-joint
 gains take a scalar (both joints) or one value per joint; what is not given takes
 the C core's defaults (Table 1; NTSMC η = 15, boundary layer 0.05).
 The laws take any joint count n, 1 <= n <= NMAX (`law_params(..., n=n)`; the vectors
-then have n entries, M0 is n×n); the arm, its RK4 and the closed loop are the
-two-joint case.
+then have n entries, M0 is n×n); the arm, its RK4 and its compiled closed loop are the
+two-joint case, the servo and the chain run the core's plant loop.
 The shared library is built on first use by `ntsmc.build.ensure_built`;
 the environment variable NTSMC_CORE_LIB, when set, names a shared library
 to load instead (a sanitizer or debug build of the same sources).
@@ -30,8 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ntsmc.build import ensure_built
-from ntsmc.models import ArmParams
-from ntsmc.plants import ChainParams, ServoParams
+from ntsmc.plants import ArmParams, ChainParams, Params, ServoParams, kind_of
 from ntsmc.references import SineReference
 from ntsmc.registry import (
     DISTURBANCE_AMPLITUDE,
@@ -543,54 +542,94 @@ def _rows_before(out: dict[str, Array], k: int, law: str, Ts: float) -> Simulati
 def closed_loop(
     law: str,
     params: Mapping[str, ParamValue] | None,
-    plant: ArmParams,
-    nominal: ArmParams,
-    friction: bool,
-    disturbance: bool,
+    plant: Params,
+    nominal: Params,
     reference: SineReference,
     q0: ArrayLike,
     qdot0: ArrayLike,
     Ts: float,
     n_sub: int,
     n_steps: int,
-    friction_scale: float = 1.0,
-    disturbance_amplitude: float = DISTURBANCE_AMPLITUDE,
-    disturbance_frequency: float = DISTURBANCE_FREQUENCY,
+    **options: object,
 ) -> dict[str, Array]:
-    """The sampled-data closed loop (docs/equations.md) of `law` and the arm (47)-(49), in C.
+    """The sampled-data closed loop (docs/equations.md) of `law` and any plant of ntsmc.plants, in C.
 
-    At t_k = k·Ts the law reads q, q̇ and the reference (50) and computes u_k, s_k
-    from z_k with the nominal arm `nominal`; z advances by forward Euler of (30);
-    the true arm `plant` takes n_sub RK4 steps of Ts/n_sub with u_k held and
-    τ_d at the stage times; F and τ_d of (49) are switched and scaled as in
-    ArmPlant. Returns arrays t (n_steps+1,) and q, qdot, e, edot, s, u, z
-    (n_steps+1, 2); row k is the state at t_k and the u, s, z computed there
-    (the last row's u, s are computed, not applied). The arrays are views of one
-    block, which serves a later call again once all of them are gone.
+    At t_k = k·Ts the law (20), (28)-(30) or (52) reads q, q̇ and the reference and computes u_k, s_k from
+    z_k with the nominal model of `nominal` (M₀, h₀); z advances by forward Euler of (30); the true `plant`
+    takes n_sub RK4 steps of Ts/n_sub with u_k held (the arm's τ_d at the stage times): the order of
+    ntsmc.simulate.simulate, bit for bit. `options` switch the plant's unmodelled terms, as its
+    ntsmc.plants.PlantKind names them (every plant's `friction`; the arm's `disturbance`, `friction_scale`,
+    `disturbance_amplitude`, `disturbance_frequency` of (49)); what is not given takes the plant's default.
 
-    ValueError for invalid parameters (the C check's message);
-    FloatingPointError if the state stops being finite.
+    `plant` and `nominal` are the parameters of one plant: ArmParams run the arm's compiled two-joint loop
+    (ntsmc_closed_loop), ServoParams and ChainParams the loop of the other plants (ntsmc_plant_closed_loop).
+    Returns arrays t (n_steps+1,) and q, qdot, e, edot, s, u, z (n_steps+1, n); row k is the state at t_k
+    and the u, s, z computed there (the last row's u, s are computed, not applied). The arm's arrays are
+    views of one block, which serves a later call again once all of them are gone.
+
+    ValueError for invalid parameters (the C check's message); Diverged if the state stops being finite.
     """
     if not (isinstance(n_steps, (int, np.integer)) and n_steps >= 0):
         raise ValueError(f"n_steps must be an integer >= 0, got {n_steps!r}")
     if not (isinstance(n_sub, (int, np.integer)) and 1 <= n_sub <= 2**31 - 1):
         raise ValueError(f"n_sub must be an integer >= 1, got {n_sub!r}")
+    kind = kind_of(plant)
+    if kind_of(nominal) is not kind:
+        raise ValueError(
+            f"plant and nominal must be the parameters of one plant, got {type(plant).__name__} and "
+            f"{type(nominal).__name__}"
+        )
+    opts = kind.check_options(options)
+    if isinstance(plant, ArmParams) and isinstance(nominal, ArmParams):
+        return _arm_loop(law, params, plant, nominal, opts, reference, q0, qdot0, Ts, n_sub, n_steps)
+    return _plant_loop(law, params, plant, nominal, opts, reference, q0, qdot0, Ts, n_sub, n_steps)
+
+
+def _loop_inputs(
+    cfg: "LoopConfigC | PlantLoopConfigC",
+    law: str,
+    params: Mapping[str, ParamValue] | None,
+    n: int,
+    reference: SineReference,
+    q0: ArrayLike,
+    qdot0: ArrayLike,
+    Ts: float,
+    n_sub: int,
+) -> None:
+    """The fields every closed-loop configuration shares: the law for n joints, reference, initial state, timing."""
+    cfg.law = law_params(law, params, n=n)
+    cfg.ref = reference_params(reference)
+    cfg.q0[:n] = _vec("q0", q0, n).tolist()
+    cfg.qdot0[:n] = _vec("qdot0", qdot0, n).tolist()
+    cfg.Ts = float(Ts)
+    cfg.n_sub = int(n_sub)
+
+
+def _arm_loop(
+    law: str,
+    params: Mapping[str, ParamValue] | None,
+    plant: ArmParams,
+    nominal: ArmParams,
+    opts: Mapping[str, object],
+    reference: SineReference,
+    q0: ArrayLike,
+    qdot0: ArrayLike,
+    Ts: float,
+    n_sub: int,
+    n_steps: int,
+) -> dict[str, Array]:
+    """closed_loop on the arm (47)-(49): the C core's two-joint loop, into reused result memory."""
     cfg = LoopConfigC()
-    cfg.law = law_params(law, params)
     cfg.plant = arm_params(plant)
     cfg.nominal = arm_params(nominal)
     cfg.terms = Terms49C(
-        int(bool(friction)),
-        int(bool(disturbance)),
-        float(friction_scale),
-        float(disturbance_amplitude),
-        float(disturbance_frequency),
+        int(bool(opts["friction"])),
+        int(bool(opts["disturbance"])),
+        float(opts["friction_scale"]),  # type: ignore[arg-type]
+        float(opts["disturbance_amplitude"]),  # type: ignore[arg-type]
+        float(opts["disturbance_frequency"]),  # type: ignore[arg-type]
     )
-    cfg.ref = reference_params(reference)
-    cfg.q0[:] = _vec("q0", q0).tolist()
-    cfg.qdot0[:] = _vec("qdot0", qdot0).tolist()
-    cfg.Ts = float(Ts)
-    cfg.n_sub = int(n_sub)
+    _loop_inputs(cfg, law, params, N, reference, q0, qdot0, Ts, n_sub)
     lib = _lib()
     buf = ct.create_string_buffer(_MSG_LEN)
     _raise_check(lib.ntsmc_loop_config_check(ct.byref(cfg), buf, _MSG_LEN), buf)
@@ -684,12 +723,12 @@ def _chain_c(p: ChainParams) -> ChainParamsC:
     return c
 
 
-def plant_closed_loop(
+def _plant_loop(
     law: str,
     params: Mapping[str, ParamValue] | None,
-    plant: "ServoParams | ChainParams",
-    nominal: "ServoParams | ChainParams",
-    friction: bool,
+    plant: ServoParams | ChainParams,
+    nominal: ServoParams | ChainParams,
+    opts: Mapping[str, object],
     reference: SineReference,
     q0: ArrayLike,
     qdot0: ArrayLike,
@@ -697,20 +736,7 @@ def plant_closed_loop(
     n_sub: int,
     n_steps: int,
 ) -> dict[str, Array]:
-    """The sampled-data closed loop (docs/equations.md) of `law` and the servo or n-link chain, in C.
-
-    As `closed_loop`, for the plants of ntsmc.plants: at t_k = k·Ts the law (20), (28)-(30) or (52)
-    reads q, q̇ and the reference with the nominal M₀, h₀ of `nominal` (use-external-model semantics),
-    z advances by forward Euler of (30), and the true `plant` (with its unmodelled friction when
-    `friction`) takes n_sub RK4 steps of Ts/n_sub with u_k held: the order of ntsmc.simulate.simulate,
-    bit for bit. Returns arrays t (n_steps+1,) and q, qdot, e, edot, s, u, z (n_steps+1, n).
-
-    ValueError for invalid parameters (the C check's message); Diverged if the state stops being finite.
-    """
-    if not (isinstance(n_steps, (int, np.integer)) and n_steps >= 0):
-        raise ValueError(f"n_steps must be an integer >= 0, got {n_steps!r}")
-    if not (isinstance(n_sub, (int, np.integer)) and 1 <= n_sub <= 2**31 - 1):
-        raise ValueError(f"n_sub must be an integer >= 1, got {n_sub!r}")
+    """closed_loop on the servo or the n-link chain (use-external-model semantics): ntsmc_plant_closed_loop."""
     cfg = PlantLoopConfigC()
     if isinstance(plant, ServoParams) and isinstance(nominal, ServoParams):
         cfg.kind, n = _PLANT_SERVO, 1
@@ -721,13 +747,8 @@ def plant_closed_loop(
         cfg.chain, cfg.chain_nominal = _chain_c(plant), _chain_c(nominal)
     else:
         raise ValueError("plant and nominal must both be ServoParams or both ChainParams")
-    cfg.law = law_params(law, params, n=n)
-    cfg.friction = int(bool(friction))
-    cfg.ref = reference_params(reference)
-    cfg.q0[:n] = _vec("q0", q0, n).tolist()
-    cfg.qdot0[:n] = _vec("qdot0", qdot0, n).tolist()
-    cfg.Ts = float(Ts)
-    cfg.n_sub = int(n_sub)
+    _loop_inputs(cfg, law, params, n, reference, q0, qdot0, Ts, n_sub)
+    cfg.friction = int(bool(opts["friction"]))
     lib = _plant_lib()
     buf = ct.create_string_buffer(_MSG_LEN)
     _raise_check(lib.ntsmc_plant_loop_config_check(ct.byref(cfg), buf, _MSG_LEN), buf)

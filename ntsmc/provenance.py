@@ -118,6 +118,8 @@ def finite_or_text(v: Any) -> Any:
 
 
 def _plain(v: Any) -> Any:
+    if callable(getattr(v, "as_record", None)):  # an object that says how a record shows it (a Scenario)
+        return _plain(v.as_record())
     if is_dataclass(v) and not isinstance(v, type):
         return {k: _plain(x) for k, x in asdict(v).items()}
     if isinstance(v, Mapping):

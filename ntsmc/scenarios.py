@@ -1,9 +1,14 @@
-"""Named closed-loop scenarios and the engine-independent way to run them.
+"""Closed-loop scenarios on every plant and the one engine-independent way to run them.
 
-`paper`: Section 4 as printed: the arm (47)-(49) with m = l = 1, friction and
-disturbance (49) unknown to the controller, reference (50), initial state (51),
-Ts = 1e-4 s, 10 s. `mismatch`: the same with a payload on the tip of link 2
-that the controller's nominal model does not know.
+A `Scenario` names its plant (`model`, a name of ntsmc.registry.MODELS), holds the true plant's and the
+nominal model's parameters (ntsmc.plants: ArmParams, ServoParams, ChainParams), the switches of the
+unmodelled terms (every plant's `friction`; the arm's disturbance and scales of (49)), the reference,
+the initial state and the timing. `run` runs a law on it, on the Python oracle or in the C core.
+
+The arm's named scenarios: `paper`, Section 4 as printed: the arm (47)-(49) with m = l = 1, friction and
+disturbance (49) unknown to the controller, reference (50), initial state (51), Ts = 1e-4 s, 10 s;
+`mismatch`, the same with a payload on the tip of link 2 that the controller's nominal model does not
+know. Every other model has one default scenario, named after it (ntsmc.registry.MODELS).
 """
 
 from __future__ import annotations
@@ -17,16 +22,12 @@ from numpy.typing import NDArray
 
 from ntsmc import native
 from ntsmc.laws import make_law
-from ntsmc.models import ArmParams, ArmPlant, TwoLinkArm
-from ntsmc.plants import PlantScenario, plant_scenario
+from ntsmc.plants import ArmParams, NominalModel, Params, Plant, PlantKind, kind_of, model_of, model_params
 from ntsmc.references import SineReference
 from ntsmc.registry import (
-    DISTURBANCE_AMPLITUDE,
-    DISTURBANCE_FREQUENCY,
     ENGINES,
     GAINS,
     MISMATCH_PAYLOAD,
-    N_JOINTS,
     Q0_PAPER,
     QDOT0_PAPER,
     check_engine,
@@ -38,8 +39,8 @@ from ntsmc.simulate import Diverged, SimulationResult, check_run_size, n_substep
 
 __all__ = [
     "ENGINES",
+    "MODEL_SCENARIOS",
     "SCENARIOS",
-    "PlantScenario",
     "Scenario",
     "get_scenario",
     "mismatch_scenario",
@@ -48,52 +49,110 @@ __all__ = [
     "run",
 ]
 Engine = Literal["python", "native"]
+_OPTIONS = ("friction", "disturbance", "friction_scale", "disturbance_amplitude", "disturbance_frequency")
 
 
 @dataclass(frozen=True)
 class Scenario:
-    """Everything but the law: true plant, nominal model, reference, initial state, timing."""
+    """Everything but the law: the plant (`model`), true and nominal parameters, switches, reference, state, timing.
+
+    `model` defaults to the model `plant` belongs to (ArmParams: arm; ServoParams: servo; ChainParams of n
+    links: chainN). The switches of the unmodelled terms are those of the plant's ntsmc.plants.PlantKind:
+    `friction` (the arm's F of (49), the servo's Coulomb term, the chain's B q̇) for every plant; for the arm
+    also `disturbance` (τ_d of (49)) and (49)'s scales `friction_scale`, `disturbance_amplitude`,
+    `disturbance_frequency`. A switch left None takes the plant's default ((49) as printed for the arm); a
+    switch the plant does not have stays None, and setting it is a ValueError.
+    """
 
     name: str
-    plant: ArmParams = field(default_factory=ArmParams)
-    nominal: ArmParams = field(default_factory=ArmParams)
-    friction: bool = True
-    disturbance: bool = True
-    # (49) scaled, as in ArmPlant; the defaults are (49) as printed
-    friction_scale: float = 1.0
-    disturbance_amplitude: float = DISTURBANCE_AMPLITUDE
-    disturbance_frequency: float = DISTURBANCE_FREQUENCY
+    plant: Params = field(default_factory=ArmParams)
+    nominal: Params = field(default_factory=ArmParams)
+    friction: bool | None = None
+    disturbance: bool | None = None
+    friction_scale: float | None = None
+    disturbance_amplitude: float | None = None
+    disturbance_frequency: float | None = None
     reference: SineReference = field(default_factory=SineReference)
-    q0: tuple[float, float] = Q0_PAPER
-    qdot0: tuple[float, float] = QDOT0_PAPER
+    q0: tuple[float, ...] = Q0_PAPER
+    qdot0: tuple[float, ...] = QDOT0_PAPER
     T: float = 10.0
     Ts: float = 1e-4
     h: float | None = None  # plant RK4 step; None = Ts
+    model: str = ""
 
     def __post_init__(self) -> None:
+        kind = kind_of(self.plant)
+        if kind_of(self.nominal) is not kind:
+            raise ValueError(
+                f"nominal must be the parameters of the same plant as plant ({type(self.plant).__name__}), "
+                f"got {type(self.nominal).__name__}"
+            )
+        spec = model_of(self.plant)
+        if self.model and get_model(self.model) != spec:
+            raise ValueError(f"model {self.model} is not the plant's: its parameters are {spec.name}'s")
+        object.__setattr__(self, "model", spec.name)
+        for key in _OPTIONS:
+            value = getattr(self, key)
+            if key not in kind.options:
+                if value is not None:
+                    raise ValueError(
+                        f"{key} = {value!r} is invalid: model {spec.name} has no {key}; "
+                        f"its switches are {', '.join(kind.options)}"
+                    )
+            elif value is None:
+                object.__setattr__(self, key, kind.options[key])
         if isinstance(self.T, bool) or not (isinstance(self.T, (int, float)) and math.isfinite(self.T) and self.T > 0):
             raise ValueError(f"T must be a finite number > 0 s, got {self.T!r}")
         n_substeps(self.Ts, self.h)  # validates Ts and h
-        self.plant_model()  # validates the (49) scales
+        self.plant_model()  # validates the switches and scales
+        if getattr(self.reference, "n", spec.n) != spec.n:
+            raise ValueError(
+                f"reference has {self.reference.n} joints; model {spec.name} has {spec.n} (one reference per joint)"
+            )
         for name in ("q0", "qdot0"):
             v = np.asarray(getattr(self, name), dtype=float)
-            if v.shape != (2,) or not np.all(np.isfinite(v)):
-                raise ValueError(f"{name} must be two finite numbers, got {getattr(self, name)!r}")
+            if v.shape != (spec.n,) or not np.all(np.isfinite(v)):
+                raise ValueError(f"{name} must be {spec.n} finite numbers (one per joint), got {getattr(self, name)!r}")
+            object.__setattr__(self, name, tuple(float(x) for x in v))
 
-    def plant_model(self) -> ArmPlant:
-        """The true arm (47) with (49) as this scenario switches and scales it."""
-        return ArmPlant(
-            self.plant,
-            self.friction,
-            self.disturbance,
-            self.friction_scale,
-            self.disturbance_amplitude,
-            self.disturbance_frequency,
-        )
+    @property
+    def n(self) -> int:
+        """The plant's joint count."""
+        return get_model(self.model).n
+
+    @property
+    def kind(self) -> PlantKind:
+        """The plant's family (ntsmc.plants.PLANT_KINDS)."""
+        return kind_of(self.plant)
+
+    def options(self) -> dict[str, Any]:
+        """The switches of the plant's unmodelled terms, by name (the keywords of its true plant)."""
+        return {key: getattr(self, key) for key in self.kind.options}
+
+    def nominal_model(self) -> NominalModel:
+        """The controller's model (f, b, b⁻¹ of (1); M₀, h₀) of the nominal parameters."""
+        return self.kind.nominal_model(self.nominal)
+
+    def plant_model(self) -> Plant:
+        """The true plant with its unmodelled terms as this scenario switches and scales them."""
+        return self.kind.true_plant(self.plant, **self.options())
 
     def with_(self, **changes: object) -> "Scenario":
         """A copy with some fields changed (validated again)."""
         return replace(self, **changes)
+
+    def as_record(self) -> dict[str, Any]:
+        """The scenario as a result's record shows it (ntsmc.provenance): its fields, the plant's switches only.
+
+        The arm's records predate `model` (PlantKind.records_model): they keep their fields and order, the
+        switches after the parameters; the other plants' name their model, the switches after the state.
+        """
+        head = {"name": self.name, "plant": self.plant, "nominal": self.nominal}
+        state = {"reference": self.reference, "q0": self.q0, "qdot0": self.qdot0}
+        timing = {"T": self.T, "Ts": self.Ts, "h": self.h}
+        if not self.kind.records_model:
+            return {**head, **self.options(), **state, **timing}
+        return {**head, **state, **self.options(), **timing, "model": self.model}
 
 
 def paper_scenario() -> Scenario:
@@ -108,61 +167,95 @@ def mismatch_scenario(payload: float = MISMATCH_PAYLOAD) -> Scenario:
 
 
 SCENARIOS: dict[str, Callable[[], Scenario]] = {"paper": paper_scenario, "mismatch": mismatch_scenario}
+# the models with named scenarios (the first is the default); every other model has its default_scenario
+MODEL_SCENARIOS: dict[str, dict[str, Callable[[], Scenario]]] = {"arm": SCENARIOS}
 
 
 def get_scenario(name: str) -> Scenario:
-    """A named scenario ('paper' or 'mismatch')."""
+    """A named scenario of the arm ('paper' or 'mismatch')."""
     try:
         return SCENARIOS[name]()
     except KeyError:
         raise ValueError(f"scenario must be one of {', '.join(SCENARIOS)}; got {name!r}") from None
 
 
-def model_scenario(model: str = "arm", scenario: str | None = None) -> "Scenario | PlantScenario":
-    """The scenario `scenario` of the arm ('paper' by default), or the default scenario of another model.
+def default_scenario(model: str) -> Scenario:
+    """The default scenario of `model` from the registry (ntsmc.registry.MODELS): nominal = true parameters."""
+    spec = get_model(model)
+    params = model_params(spec)
+    return Scenario(
+        name=spec.name,
+        plant=params,
+        nominal=params,
+        reference=SineReference(spec.offset, spec.amplitude, spec.omega, spec.phase),
+        q0=spec.q0,
+        qdot0=spec.qdot0,
+        T=spec.T,
+        Ts=spec.Ts,
+    )
+
+
+def model_scenario(model: str = "arm", scenario: str | None = None) -> Scenario:
+    """The scenario `scenario` of `model`, or its default one (the arm's: 'paper').
 
     The named scenarios paper and mismatch are the arm's; the servo and the chains have one
     default scenario each (ntsmc.registry.MODELS), changed through a config's [scenario] table.
     """
     spec = get_model(model)
-    if spec.kind == "arm":
-        return get_scenario(scenario or "paper")
-    if scenario not in (None, spec.name):
-        raise ValueError(
-            f"scenario {scenario} is one of the arm's ({', '.join(SCENARIOS)}); model {spec.name} has its own "
-            "default scenario: leave --scenario out and change it in a config's [scenario] table"
-        )
-    return plant_scenario(spec.name)
+    named = MODEL_SCENARIOS.get(spec.name)
+    if named is None:
+        if scenario not in (None, spec.name):
+            raise ValueError(
+                f"scenario {scenario} is one of the arm's ({', '.join(SCENARIOS)}); model {spec.name} has its own "
+                "default scenario: leave --scenario out and change it in a config's [scenario] table"
+            )
+        return default_scenario(spec.name)
+    name = scenario or next(iter(named))
+    if name not in named:
+        raise ValueError(f"scenario must be one of {', '.join(named)}; got {name!r}")
+    return named[name]()
 
 
-def _run_plant(
-    scenario: PlantScenario,
+def _listed(gains: Mapping[str, object]) -> dict[str, object]:
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in gains.items()}
+
+
+def run(
+    scenario: Scenario,
     law: str,
-    gains: Mapping[str, object] | None,
-    engine: str,
-    progress: Callable[[int, int], None] | None,
+    gains: Mapping[str, object] | None = None,
+    engine: Engine = "native",
+    progress: Callable[[int, int], None] | None = None,
 ) -> SimulationResult:
-    """The closed loop on a servo or chain: the Python oracle, or the same loop in the C core (native)."""
+    """Run `law` (a name of LAW_NAMES) with `gains` overrides on `scenario`, whatever its plant.
+
+    The gains are the registry's defaults (Table 1), then the model's (ntsmc.registry.Model.gains), then
+    `gains`, validated once by the registry. engine="python" runs the oracle (ntsmc.laws, ntsmc.simulate);
+    "native" runs the same loop in the C core (ntsmc.native.closed_loop), about a thousand times faster,
+    with the same values bit for bit.
+    """
     spec = get_law(law)
+    check_engine(engine)
     model = get_model(scenario.model)
-    check_run_size(scenario.T, scenario.Ts, model.n)
+    check_run_size(scenario.T, scenario.Ts, model.n)  # before any array is allocated
+    given = law_gains(spec, gains, model.n)
     defaults = {k: GAINS[k].coerce(GAINS[k].default, model.n) for k in spec.gains}
-    full = {**defaults, **model.default_gains(spec), **law_gains(spec, gains, model.n)}
+    full = {**defaults, **model.default_gains(spec), **given}
     n_sub = n_substeps(scenario.Ts, scenario.h)
     if engine == "native":
         K = int(round(scenario.T / scenario.Ts))
-        out = native.plant_closed_loop(
+        out = native.closed_loop(
             law,
             full,
-            plant=scenario.plant,
-            nominal=scenario.nominal,
-            friction=scenario.friction,
-            reference=scenario.reference,
-            q0=scenario.q0,
-            qdot0=scenario.qdot0,
-            Ts=scenario.Ts,
-            n_sub=n_sub,
-            n_steps=K,
+            scenario.plant,
+            scenario.nominal,
+            scenario.reference,
+            scenario.q0,
+            scenario.qdot0,
+            scenario.Ts,
+            n_sub,
+            K,
+            **scenario.options(),
         )
         res = SimulationResult(
             t=out["t"], q=out["q"], qdot=out["qdot"], e=out["e"], edot=out["edot"], s=out["s"], tau=out["u"], z=out["z"]
@@ -171,9 +264,8 @@ def _run_plant(
         if progress is not None:
             progress(K, K)
     else:
-        py_law = make_law(law, scenario.nominal_model(), **full)
         res = simulate(
-            py_law,
+            make_law(law, scenario.nominal_model(), **full),
             scenario.plant_model(),
             scenario.reference,
             scenario.q0,
@@ -183,84 +275,16 @@ def _run_plant(
             h=scenario.h,
             progress=progress,
         )
+    # the arm's records keep their form (the gains as given, no model): PlantKind.records_model
+    records_model = scenario.kind.records_model
     res.meta.update(
         {
             "scenario": scenario.name,
-            "model": model.name,
+            **({"model": model.name} if records_model else {}),
             "law": law,
-            "gains": {k: list(v) if isinstance(v, tuple) else v for k, v in full.items()},
+            "gains": _listed(full if records_model else given),
         }
     )
-    return res
-
-
-def run(
-    scenario: "Scenario | PlantScenario",
-    law: str,
-    gains: Mapping[str, object] | None = None,
-    engine: Engine = "native",
-    progress: Callable[[int, int], None] | None = None,
-) -> SimulationResult:
-    """Run `law` (a name of LAW_NAMES) with `gains` overrides on `scenario`.
-
-    engine="python" runs the oracle (ntsmc.laws, ntsmc.simulate); "native" runs the
-    same loop in the C core (ntsmc.native), about a thousand times faster.
-    """
-    spec = get_law(law)
-    check_engine(engine)
-    if isinstance(scenario, PlantScenario):
-        return _run_plant(scenario, law, gains, engine, progress)
-    check_run_size(scenario.T, scenario.Ts, N_JOINTS)  # before any array is allocated
-    gains = law_gains(spec, gains)  # validated once, by the registry
-    meta = {
-        "scenario": scenario.name,
-        "law": law,
-        "gains": {k: list(v) if isinstance(v, tuple) else v for k, v in gains.items()},
-    }
-    if engine == "python":
-        py_law = make_law(law, TwoLinkArm(scenario.nominal), **gains)
-        res = simulate(
-            py_law,
-            scenario.plant_model(),
-            scenario.reference,
-            scenario.q0,
-            scenario.qdot0,
-            T=scenario.T,
-            Ts=scenario.Ts,
-            h=scenario.h,
-            progress=progress,
-        )
-    elif engine == "native":
-        K = int(round(scenario.T / scenario.Ts))
-        out = native.closed_loop(
-            law,
-            gains,
-            plant=scenario.plant,
-            nominal=scenario.nominal,
-            friction=scenario.friction,
-            disturbance=scenario.disturbance,
-            friction_scale=scenario.friction_scale,
-            disturbance_amplitude=scenario.disturbance_amplitude,
-            disturbance_frequency=scenario.disturbance_frequency,
-            reference=scenario.reference,
-            q0=scenario.q0,
-            qdot0=scenario.qdot0,
-            Ts=scenario.Ts,
-            n_sub=n_substeps(scenario.Ts, scenario.h),
-            n_steps=K,
-        )
-        res = SimulationResult(
-            t=out["t"], q=out["q"], qdot=out["qdot"], e=out["e"], edot=out["edot"], s=out["s"], tau=out["u"], z=out["z"]
-        )
-        res.meta = {
-            "engine": "native",
-            "Ts": scenario.Ts,
-            "n_sub": n_substeps(scenario.Ts, scenario.h),
-            "T": K * scenario.Ts,
-        }
-        if progress is not None:
-            progress(K, K)
-    res.meta.update(meta)
     return res
 
 

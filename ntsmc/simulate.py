@@ -6,7 +6,7 @@ held over [t_k, t_k+1) while the plant takes N = ceil(Ts/h) RK4 steps of Ts/N;
 the ST integral state is advanced by z_{k+1} = z_k − Ts·k₂ sign(s_k).
 
 Two engines run these semantics: ``"python"`` (the oracle: ntsmc.laws and
-ntsmc.models, any model and reference) and ``"native"`` (the C core of
+ntsmc.plants, any model and reference) and ``"native"`` (the C core of
 fmu_src/core through ntsmc.native: the arm, the servo and the n-link chain with a
 sine reference).
 """
@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Protocol
+from typing import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -25,19 +25,12 @@ from ntsmc.atomic import atomic_path
 from ntsmc.errors import NotPositiveDefinite
 from ntsmc.laws import Law
 from ntsmc.output import read_columns, write_result
+from ntsmc.plants.base import Plant
 from ntsmc.references import Reference
 
 Array = NDArray[np.float64]
 
 CSV_COLUMNS = ("t", "q", "qdot", "e", "edot", "s", "tau", "z")
-
-
-class Plant(Protocol):
-    """True dynamics: q̈ = accel(t, q, q̇, τ)."""
-
-    n: int
-
-    def accel(self, t: float, q: Array, qdot: Array, tau: Array) -> Array: ...
 
 
 @dataclass
@@ -192,7 +185,7 @@ def simulate(
     h: float | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> SimulationResult:
-    """Run the sampled-data closed loop with the Python oracle (laws.py, models.py).
+    """Run the sampled-data closed loop with the Python oracle (ntsmc.laws, ntsmc.plants).
 
     T: duration (s); Ts: controller sample time (s), 1e-4 in the paper; h: plant
     RK4 step (≤ Ts, default Ts). The number of samples is round(T/Ts).

@@ -24,7 +24,8 @@ import numpy as np
 
 from ntsmc.gains import delta_max_34, theorem4_time_bound, theorem7_reaching_bound, theorem9_time_bound
 from ntsmc.metrics import REACH_TOL, reach_index
-from ntsmc.models import DISTURBANCE_AMPLITUDE, DISTURBANCE_FREQUENCY, ArmParams
+from ntsmc.plants import ArmParams
+from ntsmc.registry import DISTURBANCE_AMPLITUDE, DISTURBANCE_FREQUENCY
 from ntsmc.simulate import SimulationResult
 
 THEOREM9_DELTA = 0.2  # the δ of (33) at which the theorem9-reaching check evaluates Table 1 (just below δ_max = 0.208)
@@ -92,7 +93,7 @@ def matched_perturbation_sup(res: SimulationResult) -> float:
     """max_i sup_t |d_i| along a run of the paper scenario, with d = M(q)⁻¹(τ_d(t) + F(q, q̇)) of (47)-(49).
 
     On the paper's arm (nominal model = true arm) this is the perturbation of (2) that enters ṡ of NTSMC (24).
-    The expressions of ntsmc.models.arm_terms, disturbance_49 and friction_49, evaluated for every sample at
+    The expressions of ntsmc.plants.arm_terms, disturbance_49 and friction_49, evaluated for every sample at
     once (the same operations in the same order, libm's sin and cos, one LAPACK solve per sample).
     """
     p = ArmParams()

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from ntsmc import actuator, native
 from ntsmc.laws import make_law
-from ntsmc.models import ArmParams, TwoLinkArm
+from ntsmc.plants import ArmParams, TwoLinkArm
 from ntsmc.scenarios import get_scenario, run
 
 finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)

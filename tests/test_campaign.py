@@ -35,7 +35,7 @@ from ntsmc.campaign import (
 from ntsmc.campaign.executors import BALANCE_TASKS, SECONDS_PER_STEP, TASK_SECONDS
 from ntsmc.cli import main
 from ntsmc.metrics import joint_metrics
-from ntsmc.models import ArmParams
+from ntsmc.plants import ArmParams
 from ntsmc.scenarios import Scenario, run
 
 from conftest import SEED

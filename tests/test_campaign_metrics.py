@@ -22,7 +22,7 @@ from hypothesis.extra import numpy as hnp
 from ntsmc.campaign import load_spec, simulate_task
 from ntsmc.campaign.spec import metrics_window
 from ntsmc.metrics import joint_metrics, vectorised_metrics
-from ntsmc.models import ArmParams
+from ntsmc.plants import ArmParams
 from ntsmc.registry import LAW_NAMES
 from ntsmc.scenarios import Scenario, run
 from ntsmc.simulate import SimulationResult

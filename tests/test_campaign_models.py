@@ -17,9 +17,9 @@ from ntsmc.campaign import VOLATILE_COLUMNS, Store, load_spec, parse_spec, summa
 from ntsmc.campaign.models import model_vars
 from ntsmc.cli import main
 from ntsmc.metrics import METRIC_NAMES, joint_metrics
-from ntsmc.plants import model_params, plant_scenario
+from ntsmc.plants import model_params
 from ntsmc.registry import get_model
-from ntsmc.scenarios import run
+from ntsmc.scenarios import model_scenario, run
 
 from conftest import SEED
 
@@ -81,7 +81,7 @@ k1 = [10.0, {{dist = "uniform", low = 8.0, high = 12.0}}, 10.0]
 
 
 def _oracle(camp: Any, sample: int, label: str) -> Any:
-    """The same draw run directly: ntsmc.plants.plant_scenario changed by hand, then ntsmc.scenarios.run."""
+    """The same draw run directly: ntsmc.scenarios.model_scenario changed by hand, then ntsmc.scenarios.run."""
     m = get_model(camp.model)
     x = camp.draw_scenario(sample)
     gains = camp.controller(label).draw(camp.seed, sample)
@@ -89,7 +89,7 @@ def _oracle(camp: Any, sample: int, label: str) -> Any:
         k: (tuple(x[f"{k}_{j + 1}"] for j in range(m.n)) if p.shape == "joint" else x[k]) for k, p in m.params.items()
     }
     nominal = {k: tuple(v) if isinstance(v, list) else v for k, v in camp.model_nominal.items()}
-    sc = plant_scenario(m.name).with_(
+    sc = model_scenario(m.name).with_(
         plant=model_params(m, values),
         nominal=model_params(m, nominal),
         q0=tuple(x[f"q0_{j + 1}"] for j in range(m.n)),

@@ -21,7 +21,7 @@ from ntsmc.delay import (
 from ntsmc.fmu import COUPLINGS, FMI_VERSIONS, cosimulate
 from ntsmc.laws import LAW_NAMES, make_law
 from ntsmc.metrics import SETTLE_TOL, settle_time
-from ntsmc.models import ArmParams, TwoLinkArm
+from ntsmc.plants import ArmParams, TwoLinkArm
 from ntsmc.scenarios import paper_scenario, run
 from ntsmc.simulate import SimulationResult
 

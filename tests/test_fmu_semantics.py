@@ -15,7 +15,7 @@ import pytest
 from ntsmc import fmu as nfmu
 from ntsmc import native
 from ntsmc.fmu import CONTROLLER_INPUTS
-from ntsmc.models import ArmParams
+from ntsmc.plants import ArmParams
 from ntsmc.references import SineReference
 from ntsmc.scenarios import paper_scenario
 

@@ -370,7 +370,7 @@ def test_the_joint_count_is_checked(n: int) -> None:
 
 
 def test_the_arm_closed_loop_refuses_another_joint_count() -> None:
-    from ntsmc.models import ArmParams
+    from ntsmc.plants import ArmParams
     from ntsmc.references import SineReference
 
     with pytest.raises(ValueError, match="the C core takes 1..8 joints"):

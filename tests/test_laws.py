@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ntsmc.laws import CTSMC, NTSMC, STNTSMC, SurfaceParams, make_law, surface, surface_A
-from ntsmc.models import ArmParams, ArmPlant, DoubleIntegrator, TwoLinkArm, arm_terms, disturbance_49, friction_49
+from ntsmc.plants import ArmParams, ArmPlant, DoubleIntegrator, TwoLinkArm, arm_terms, disturbance_49, friction_49
 
 from conftest import SEED
 

@@ -24,7 +24,7 @@ from ntsmc.errors import NotPositiveDefinite
 from ntsmc.fmu import LAW_INDEX, locate, locate_controller
 from ntsmc.laws import LAW_NAMES, make_law
 from ntsmc.linalg import nominal_solve
-from ntsmc.plants.chain import ExternalModel
+from ntsmc.plants import ExternalModel
 
 from fmi_driver import ERROR, OK, Instance, unzip
 

@@ -1,11 +1,11 @@
-"""ntsmc.models: the arm (47)-(48) against Lagrangian mechanics, nominal f and b, validation."""
+"""ntsmc.plants.arm: the arm (47)-(48) against Lagrangian mechanics, nominal f and b, validation."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from ntsmc.models import ArmParams, ArmPlant, DoubleIntegrator, TwoLinkArm, arm_terms
+from ntsmc.plants import ArmParams, ArmPlant, DoubleIntegrator, TwoLinkArm, arm_terms
 
 from conftest import SEED
 

@@ -12,7 +12,7 @@ import pytest
 
 from ntsmc import native
 from ntsmc.laws import LAW_NAMES, make_law, surface, surface_A
-from ntsmc.models import ArmParams, ArmPlant, TwoLinkArm, arm_terms
+from ntsmc.plants import ArmParams, ArmPlant, TwoLinkArm, arm_terms
 from ntsmc.references import SineReference
 from ntsmc.registry import python_kwargs
 from ntsmc.simulate import simulate
@@ -454,18 +454,7 @@ class TestClosedLoop:
 
     def _native(self, law: str, T: float) -> dict[str, np.ndarray]:
         return native.closed_loop(
-            law,
-            {},
-            ArmParams(),
-            ArmParams(),
-            True,
-            True,
-            SineReference(),
-            [1.3, 0.3],
-            [0.0, 0.0],
-            1e-4,
-            1,
-            int(round(T / 1e-4)),
+            law, {}, ArmParams(), ArmParams(), SineReference(), [1.3, 0.3], [0.0, 0.0], 1e-4, 1, int(round(T / 1e-4))
         )
 
     @pytest.mark.parametrize("law", LAW_NAMES)
@@ -518,17 +507,39 @@ class TestClosedLoop:
     def test_substeps_converge(self) -> None:
         # the plant's RK4 error falls as (Ts/n_sub)^4: n_sub = 1 and 4 agree closely over 0.1 s
         a = native.closed_loop(
-            "c-tsmc", {}, ArmParams(), ArmParams(), False, False, SineReference(), [1.3, 0.3], [0, 0], 1e-3, 1, 100
+            "c-tsmc",
+            {},
+            ArmParams(),
+            ArmParams(),
+            SineReference(),
+            [1.3, 0.3],
+            [0, 0],
+            1e-3,
+            1,
+            100,
+            friction=False,
+            disturbance=False,
         )
         b = native.closed_loop(
-            "c-tsmc", {}, ArmParams(), ArmParams(), False, False, SineReference(), [1.3, 0.3], [0, 0], 1e-3, 4, 100
+            "c-tsmc",
+            {},
+            ArmParams(),
+            ArmParams(),
+            SineReference(),
+            [1.3, 0.3],
+            [0, 0],
+            1e-3,
+            4,
+            100,
+            friction=False,
+            disturbance=False,
         )
         assert 0 < float(np.max(np.abs(a["q"] - b["q"]))) < 1e-6
 
     def test_payload_mismatch_runs_and_tracks(self) -> None:
         plant = ArmParams().with_payload(0.5)
         out = native.closed_loop(
-            "st-ntsmc", {}, plant, ArmParams(), True, True, SineReference(), [1.3, 0.3], [0, 0], 1e-4, 1, 50_000
+            "st-ntsmc", {}, plant, ArmParams(), SineReference(), [1.3, 0.3], [0, 0], 1e-4, 1, 50_000
         )
         assert float(np.max(np.abs(out["e"][-1]))) < 1e-3
 
@@ -538,7 +549,7 @@ class TestResultMemory:
 
     def _run(self, law: str = "st-ntsmc", steps: int = 2000) -> dict[str, np.ndarray]:
         return native.closed_loop(
-            law, {}, ArmParams(), ArmParams(), True, True, SineReference(), [1.3, 0.3], [0.0, 0.0], 1e-4, 1, steps
+            law, {}, ArmParams(), ArmParams(), SineReference(), [1.3, 0.3], [0.0, 0.0], 1e-4, 1, steps
         )
 
     @staticmethod

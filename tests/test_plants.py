@@ -25,18 +25,19 @@ from scipy.integrate import solve_ivp
 from ntsmc import fmu as nfmu
 from ntsmc.cli import main
 from ntsmc.laws import make_law
-from ntsmc.models import ArmParams, ArmPlant, arm_terms
 from ntsmc.plants import (
+    ArmParams,
+    ArmPlant,
     ChainParams,
     ChainPlant,
     ExternalModel,
     ServoModel,
     ServoParams,
     ServoPlant,
+    arm_terms,
     chain_energy,
     chain_terms,
     coriolis_matrix,
-    plant_scenario,
     servo_energy,
 )
 from ntsmc.plants.fmi_xml import CHAIN_SIZES, chain_token, templates
@@ -344,18 +345,44 @@ def test_native_plant_loop_reports_a_diverging_chain_with_the_rows_before() -> N
     assert part.q.shape == (len(part.t), 3)
 
 
-def test_native_plant_loop_refuses_a_mismatched_nominal() -> None:
+def test_native_closed_loop_refuses_a_mismatched_nominal_and_a_foreign_switch() -> None:
     from ntsmc import native
 
     sc = model_scenario("servo")
-    with pytest.raises(ValueError, match="both be ServoParams or both ChainParams"):
-        native.plant_closed_loop(
-            "st-ntsmc", None, sc.plant, ChainParams(n=1), True, sc.reference, sc.q0, sc.qdot0, sc.Ts, 1, 10
-        )
+    args = (sc.reference, sc.q0, sc.qdot0, sc.Ts, 1, 10)
+    with pytest.raises(ValueError, match="parameters of one plant, got ServoParams and ChainParams"):
+        native.closed_loop("st-ntsmc", None, sc.plant, ChainParams(n=1), *args)
+    with pytest.raises(ValueError, match="parameters of one plant, got ArmParams and ServoParams"):
+        native.closed_loop("st-ntsmc", None, ArmParams(), sc.nominal, *args)
+    with pytest.raises(
+        ValueError, match="disturbance is not a switch of the servo's unmodelled terms; it takes friction"
+    ):
+        native.closed_loop("st-ntsmc", None, sc.plant, sc.nominal, *args, disturbance=False)
     with pytest.raises(ValueError, match="Ts must be finite and > 0 s"):  # the C core's own check
-        native.plant_closed_loop(
-            "st-ntsmc", None, sc.plant, sc.nominal, True, sc.reference, sc.q0, sc.qdot0, 0.0, 1, 10
-        )
+        native.closed_loop("st-ntsmc", None, sc.plant, sc.nominal, sc.reference, sc.q0, sc.qdot0, 0.0, 1, 10)
+
+
+def test_a_scenario_takes_only_its_plants_switches() -> None:
+    """A servo or chain scenario has friction and no (49) disturbance or scales; the arm's has all five."""
+    servo = model_scenario("servo")
+    assert servo.options() == {"friction": True} and servo.disturbance is None and servo.friction_scale is None
+    with pytest.raises(ValueError, match="disturbance = True is invalid: model servo has no disturbance"):
+        servo.with_(disturbance=True)
+    with pytest.raises(ValueError, match="friction_scale = 2.0 is invalid: model chain3 has no friction_scale"):
+        model_scenario("chain3").with_(friction_scale=2.0)
+    with pytest.raises(ValueError, match="nominal must be the parameters of the same plant"):
+        servo.with_(nominal=ArmParams())
+    with pytest.raises(ValueError, match="reference has 2 joints; model servo has 1"):
+        servo.with_(reference=model_scenario("arm").reference)
+    arm = model_scenario("arm")
+    assert arm.model == "arm" and arm.options() == {
+        "friction": True,
+        "disturbance": True,
+        "friction_scale": 1.0,
+        "disturbance_amplitude": 0.2,
+        "disturbance_frequency": 1.0,
+    }
+    assert model_scenario("chain4").with_(friction=False).plant_model().friction is False
 
 
 def test_arm_model_is_the_paper_scenario_unchanged() -> None:
@@ -431,7 +458,7 @@ def test_plant_fmu_refuses_an_invalid_parameter_with_its_range(plant_fmu, fmi: i
 def _fmu_closed_loop(fmu: FMU, model: str, T: float, fed: bool) -> dict[str, np.ndarray]:
     """ST-NTSMC of the oracle on the plant FMU, the FMU stepped by Ts with h_max = Ts (one RK4 step, as the
     oracle's default); `fed`: the law's model is the FMU's outputs M0, h0 (use_external_model)."""
-    sc = plant_scenario(model).with_(T=T)
+    sc = model_scenario(model).with_(T=T)
     n = sc.n
     spec = get_model(model)
     law_spec = get_law("st-ntsmc")
@@ -472,14 +499,14 @@ def _fmu_closed_loop(fmu: FMU, model: str, T: float, fed: bool) -> dict[str, np.
 @pytest.mark.parametrize("fmi", [2, 3])
 def test_plant_fmu_reproduces_the_oracle_bit_for_bit(plant_fmu, model: str, fmi: int) -> None:  # type: ignore[no-untyped-def]
     T = 0.3
-    ref = run(plant_scenario(model).with_(T=T), "st-ntsmc", engine="python")
+    ref = run(model_scenario(model).with_(T=T), "st-ntsmc", engine="python")
     got = _fmu_closed_loop(plant_fmu(model, fmi), model, T, fed=False)
     # the same RK4, the same accel in the same order of operations: the same doubles
     assert np.array_equal(got["q"], ref.q)
     assert np.array_equal(got["qdot"], ref.qdot)
     assert np.array_equal(got["tau"], ref.tau)
     # and the FMU's M0, h0 are the oracle's nominal model at each state
-    nominal = plant_scenario(model).nominal_model()
+    nominal = model_scenario(model).nominal_model()
     for k in (0, len(ref.t) // 2, len(ref.t) - 1):
         M0, h0 = nominal.nominal(ref.q[k], ref.qdot[k])
         assert np.array_equal(got["M0"][k], M0.ravel())
@@ -490,7 +517,7 @@ def test_plant_fmu_reproduces_the_oracle_bit_for_bit(plant_fmu, model: str, fmi:
 def test_law_fed_by_the_fmu_nominal_outputs_tracks_like_the_oracle(plant_fmu, model: str) -> None:  # type: ignore[no-untyped-def]
     # the controller's use_external_model path: the law knows nothing of the plant but M0, h0 from the FMU
     T = 0.3
-    ref = run(plant_scenario(model).with_(T=T), "st-ntsmc", engine="python")
+    ref = run(model_scenario(model).with_(T=T), "st-ntsmc", engine="python")
     got = _fmu_closed_loop(plant_fmu(model, 3), model, T, fed=True)
     assert np.array_equal(got["q"], ref.q)
     assert np.array_equal(got["tau"], ref.tau)
@@ -796,7 +823,7 @@ def _controller_fmu(n: int, fmi: int) -> Path:
 def test_n_joint_controller_fmu_drives_each_plant_fmu_like_the_oracle(model: str, fmi: int, tmp_path: Path) -> None:
     """ST-NTSMC in the controller FMU with use_external_model fed by the plant FMU's M0, h0, through fmpy."""
     T = 2.5
-    sc = plant_scenario(model).with_(T=T)
+    sc = model_scenario(model).with_(T=T)
     n = sc.n
     ctrl = _Slave(_controller_fmu(n, fmi), tmp_path, "ctrl", n)
     plant = _Slave(nfmu.fmu_dir() / f"ntsmc_{model}_fmi{fmi}.fmu", tmp_path, "plant")

@@ -31,7 +31,7 @@ from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from ntsmc import gains as gain_check
-from ntsmc.models import ArmParams, arm_terms, disturbance_49, friction_49
+from ntsmc.plants import ArmParams, arm_terms, disturbance_49, friction_49
 from ntsmc.references import SineReference
 from ntsmc.scenarios import Scenario, paper_scenario, run
 from ntsmc.simulate import SimulationResult
@@ -419,7 +419,7 @@ def _reference_values(p: Point) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def _python_law(p: Point, q: np.ndarray, qdot: np.ndarray, qd: np.ndarray, vd: np.ndarray, ad: np.ndarray):
     """(u, s, rounding scale of u, rounding scale of s) of the Python oracle at the point."""
     from ntsmc.laws import make_law
-    from ntsmc.models import TwoLinkArm
+    from ntsmc.plants import TwoLinkArm
 
     model = TwoLinkArm(p.arm)
     law = make_law(p.law, model, **p.gains)
@@ -652,7 +652,7 @@ def test_python_and_native_loops_agree(law: str, start) -> None:
     random direction), the closest model of "the same law rounded differently".
     """
     from ntsmc.laws import make_law
-    from ntsmc.models import ArmPlant, TwoLinkArm
+    from ntsmc.plants import ArmPlant, TwoLinkArm
     from ntsmc.simulate import simulate
 
     from conftest import SEED

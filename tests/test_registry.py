@@ -17,7 +17,7 @@ import pytest
 from ntsmc import native
 from ntsmc.actuator import ACTUATOR_KEYS
 from ntsmc.laws import make_law
-from ntsmc.models import ArmParams, ArmPlant, TwoLinkArm
+from ntsmc.plants import ArmParams, ArmPlant, TwoLinkArm
 from ntsmc.registry import (
     ARM_PARAMS,
     CONTROLLER_OPTIONS,

@@ -12,7 +12,7 @@ from click.testing import CliRunner
 
 from ntsmc.cli import main
 from ntsmc.metrics import METRIC_NAMES, joint_metrics
-from ntsmc.models import ArmParams
+from ntsmc.plants import ArmParams
 from ntsmc.reproduce import FIGURES
 from ntsmc.scenarios import paper_scenario, run
 from ntsmc.simulate import SimulationResult

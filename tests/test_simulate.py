@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ntsmc.laws import STNTSMC, make_law
-from ntsmc.models import ArmPlant, DoubleIntegrator, TwoLinkArm
+from ntsmc.plants import ArmPlant, DoubleIntegrator, TwoLinkArm
 from ntsmc.references import CallableReference, SineReference, TableReference
 from ntsmc.simulate import SimulationResult, n_substeps, simulate
 

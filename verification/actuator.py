@@ -19,7 +19,7 @@ import numpy as np
 
 from ntsmc import actuator, native
 from ntsmc.laws import make_law
-from ntsmc.models import ArmParams, TwoLinkArm
+from ntsmc.plants import ArmParams, TwoLinkArm
 from verification.record import Record, g3
 
 SEED = 20260613

@@ -25,7 +25,7 @@ from verification.symbolic import Array, arm_sx, batch
 K1, K2 = 9.0, 5.0  # Table 1
 ARM = (1.0, 1.0, 1.0, 1.0, 9.81)  # m1, m2, l1, l2, g of Section 4
 STEADY_FROM = 2.0  # s; the reaching transient of the paper scenario is over by then (|s| < 1e-6 after it)
-MODEL_REL_TOL = 1e-12  # this module's CasADi arm against ntsmc.models at the same states
+MODEL_REL_TOL = 1e-12  # this module's CasADi arm against ntsmc.plants.arm at the same states
 
 
 @lru_cache(maxsize=1)
@@ -207,8 +207,8 @@ def validate_trajectory(T: dict[str, Array]) -> dict[str, object]:
 
 
 def _model_cross_check(T: dict[str, Array], every: int = 997) -> float:
-    """This module's q̈ and d against ntsmc.models (ArmPlant.accel − nominal f − b τ) at every `every`-th sample."""
-    from ntsmc.models import ArmPlant, TwoLinkArm
+    """This module's q̈ and d against ntsmc.plants.arm (ArmPlant.accel − nominal f − b τ) at every `every`-th sample."""
+    from ntsmc.plants import ArmPlant, TwoLinkArm
 
     plant, nominal = ArmPlant(), TwoLinkArm()
     worst = 0.0

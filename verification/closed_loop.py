@@ -185,7 +185,7 @@ def laws_ntsmc_residual(N: int, rng: np.random.Generator) -> dict[str, float]:
     the law's own switching function, so a wrong ψ or gain in ntsmc.laws cannot agree with itself.
     """
     from ntsmc.laws import NTSMC
-    from ntsmc.models import TwoLinkArm
+    from ntsmc.plants import TwoLinkArm
 
     arm = TwoLinkArm()
     fn = _law_sdot_fn()
@@ -231,7 +231,7 @@ def laws_ntsmc_residual(N: int, rng: np.random.Generator) -> dict[str, float]:
 def laws_stw_residual(N: int, rng: np.random.Generator) -> dict[str, float]:
     """ntsmc.laws.STNTSMC on the arm: AD ṡ against (32), and z_update against Euler of ż = −k₂ sign(s)."""
     from ntsmc.laws import STNTSMC
-    from ntsmc.models import TwoLinkArm
+    from ntsmc.plants import TwoLinkArm
 
     arm = TwoLinkArm()
     k1, k2 = np.array([9.0, 7.0]), np.array([5.0, 4.0])

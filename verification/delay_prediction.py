@@ -73,7 +73,7 @@ def _errors(plant: object, nominal: object, x0: np.ndarray, taus: list[np.ndarra
 
 
 def delay_prediction() -> Record:
-    from ntsmc.models import ArmParams, ArmPlant
+    from ntsmc.plants import ArmParams, ArmPlant
 
     rng = np.random.default_rng(SEED)
     nominal = ArmParams()

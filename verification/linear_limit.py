@@ -40,7 +40,7 @@ def boundary_layer_loop(beta1: float = BETA1, eta: float = ETA, phi: float = PHI
 def _simulate_ntsmc_sat(t_end: float) -> tuple[Array, Array]:
     """The full nonlinear NTSMC (20) with sat (ntsmc.laws) on ẍ = u + d, x_d = 0, from ε = ε̇ = 0 at t₀."""
     from ntsmc.laws import NTSMC
-    from ntsmc.models import DoubleIntegrator
+    from ntsmc.plants import DoubleIntegrator
 
     law = NTSMC(
         DoubleIntegrator(2),

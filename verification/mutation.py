@@ -39,7 +39,7 @@ FMI3 = "fmu_src/fmi/fmi3Functions.c"
 CTRL = "fmu_src/Controller/model.c"
 LINALG = "fmu_src/core/ntsmc_linalg.h"
 ACT, PYACT = "fmu_src/core/ntsmc_actuator.c", "ntsmc/actuator.py"
-LAWS, MODELS, GAINS, METRICS = "ntsmc/laws.py", "ntsmc/models.py", "ntsmc/gains.py", "ntsmc/metrics.py"
+LAWS, MODELS, GAINS, METRICS = "ntsmc/laws.py", "ntsmc/plants/arm.py", "ntsmc/gains.py", "ntsmc/metrics.py"
 
 # The tests that cover each file, fastest and most sensitive first (the first failure ends a run: -x);
 # the 10 s oracle comparisons and the co-simulation loops are left to the full suite (minutes each).

@@ -292,7 +292,7 @@ def predicted_exponents(alpha: float, isotropic: bool) -> dict[str, float]:
 def _law_u_growth() -> dict[str, object]:
     """|u| of ntsmc.laws.STNTSMC (Table 1, arm) as ε → 0, at t = 0, on the surface and in the reaching phase."""
     from ntsmc.laws import STNTSMC
-    from ntsmc.models import TwoLinkArm
+    from ntsmc.plants import TwoLinkArm
 
     law = STNTSMC(TwoLinkArm())
     p = law.surface_params

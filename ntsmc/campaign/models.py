@@ -4,8 +4,8 @@ A servo or chain campaign (``model = "servo"``, ``"chain3"``, …) draws the mod
 (ntsmc.registry SERVO_PARAMS / CHAIN_PARAMS: a scalar parameter ``g`` is one variable, a joint
 parameter ``m`` one variable per joint ``m_1`` … ``m_n``), the initial state per joint (``q0_1`` …
 ``q0_n``, ``qdot0_1`` …) and the unmodelled friction switch; the controller's nominal parameters are
-constants. Runs go through ntsmc.scenarios.run on an ntsmc.plants.PlantScenario, on the spec's engine: the native
-one (ntsmc.native.plant_closed_loop, the default) or the Python oracle, the same rows bit for bit.
+constants. Runs go through ntsmc.scenarios.run on an ntsmc.scenarios.Scenario, on the spec's engine: the native
+one (ntsmc.native.closed_loop, the default) or the Python oracle, the same rows bit for bit.
 Their rows live in the store's table ``model_runs``: the drawn inputs and the per-joint metrics as
 JSON columns, the campaign-level metrics and verdicts as columns, as the arm's rows.
 """
@@ -128,8 +128,9 @@ def model_scenario_spec(c: Any) -> dict[str, Any]:
 
 
 def plant_scenario_of(task: Mapping[str, Any]) -> Any:
-    """The ntsmc.plants.PlantScenario of one servo or chain task: the drawn plant, the nominal model, T, Ts, h."""
-    from ntsmc.plants import model_params, plant_scenario
+    """The ntsmc.scenarios.Scenario of one servo or chain task: the drawn plant, the nominal model, T, Ts, h."""
+    from ntsmc.plants import model_params
+    from ntsmc.scenarios import model_scenario
 
     m = get_model(task["model"])
     x = task["inputs"]
@@ -137,7 +138,7 @@ def plant_scenario_of(task: Mapping[str, Any]) -> Any:
     for key, p in m.params.items():
         values[key] = tuple(x[f"{key}_{j + 1}"] for j in range(m.n)) if p.shape == "joint" else x[key]
     nominal = {k: tuple(v) if isinstance(v, list) else v for k, v in task["nominal"].items()}
-    return plant_scenario(m.name).with_(
+    return model_scenario(m.name).with_(
         plant=model_params(m, values),
         nominal=model_params(m, nominal),
         q0=tuple(x[f"q0_{j + 1}"] for j in range(m.n)),

@@ -12,7 +12,7 @@ import numpy as np
 
 from ntsmc.campaign.spec import JOINTS, SCENARIO_VARS, metrics_window
 from ntsmc.metrics import METRIC_NAMES
-from ntsmc.models import ArmParams
+from ntsmc.plants import ArmParams
 from ntsmc.simulate import Diverged
 
 # --------------------------------------------------------------------------- one run

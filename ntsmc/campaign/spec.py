@@ -28,7 +28,7 @@ those of the arm-only schema.
 
 Both engines apply (49) switched (`friction`, `disturbance`) and scaled
 (`friction_scale`, `disturbance_amplitude`, `disturbance_frequency`), as
-ntsmc.models.ArmPlant defines it; they agree bit for bit.
+ntsmc.plants.ArmPlant defines it; they agree bit for bit.
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ from ntsmc.campaign.dist import (
     stream,
 )
 from ntsmc.metrics import RMS_WINDOW_START
-from ntsmc.models import ArmParams
+from ntsmc.plants import ArmParams
 from ntsmc.registry import (
     DEFAULT_ENGINE,
     DISTURBANCE_AMPLITUDE,

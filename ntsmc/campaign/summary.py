@@ -14,7 +14,7 @@ from ntsmc.campaign.runs import SUMMARY_METRICS, execute_with_result
 from ntsmc.campaign.spec import SCENARIO_VARS, SPEC_ARM_KEYS, Campaign, Criteria
 from ntsmc.campaign.store import Store
 from ntsmc.fmt import num
-from ntsmc.models import ArmParams
+from ntsmc.plants import ArmParams
 from ntsmc.provenance import finite_or_text
 from ntsmc.registry import get_model
 

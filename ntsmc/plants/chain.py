@@ -19,15 +19,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any, Mapping
 
 import numpy as np
-from numpy.typing import NDArray
 
-from ntsmc.linalg import cholesky_solve, nominal_inverse, nominal_solve
-from ntsmc.registry import CHAIN_PARAMS, N_MAX_PLANT
-
-Vector = NDArray[np.float64]
-Matrix = NDArray[np.float64]
+from ntsmc.linalg import cholesky_solve
+from ntsmc.plants.base import Matrix, NominalModel, PlantKind, Vector
+from ntsmc.registry import CHAIN_PARAMS, N_MAX_PLANT, Model
 
 
 def _joint(key: str, value: object, n: int) -> tuple[float, ...]:
@@ -176,34 +174,7 @@ def chain_energy(p: ChainParams, q: Vector, qdot: Vector) -> float:
     return e
 
 
-class ExternalModel:
-    """A nominal model fed from outside, as a controller's use_external_model is: M₀ and h₀ set at each sample.
-
-    f = −M₀⁻¹h₀, b⁻¹ = M₀ (b = M₀⁻¹), whatever (q, q̇, t) the law passes: call `set` before each
-    control step with the plant's outputs M0, h0 at that state.
-    """
-
-    def __init__(self, n: int) -> None:
-        self.n = n
-        self.M0 = np.eye(n)
-        self.h0 = np.zeros(n)
-
-    def set(self, M0: Matrix, h0: Vector) -> None:
-        """The nominal model at the current state (M0 row-major n×n, h0 an n-vector)."""
-        self.M0 = np.asarray(M0, dtype=float).reshape(self.n, self.n)
-        self.h0 = np.asarray(h0, dtype=float).reshape(self.n)
-
-    def f(self, x1: Vector, x2: Vector, t: float) -> Vector:
-        return -nominal_solve(self.M0, self.h0)
-
-    def b(self, x1: Vector, x2: Vector, t: float) -> Matrix:
-        return nominal_inverse(self.M0)
-
-    def b_inv(self, x1: Vector, x2: Vector, t: float) -> Matrix:
-        return self.M0
-
-
-class ChainModel:
+class ChainModel(NominalModel):
     """Nominal n-link chain for the laws: f = −M₀⁻¹(C₀ + G₀), b = M₀⁻¹, b⁻¹ = M₀ (no friction)."""
 
     def __init__(self, params: ChainParams | None = None) -> None:
@@ -215,14 +186,8 @@ class ChainModel:
         M, C, G = chain_terms(self.params, q, qdot)
         return M, C + G
 
-    def f(self, x1: Vector, x2: Vector, t: float) -> Vector:
-        M, h = self.nominal(x1, x2)
-        return -nominal_solve(M, h)
-
-    def b(self, x1: Vector, x2: Vector, t: float) -> Matrix:
-        return nominal_inverse(self.b_inv(x1, x2, t))
-
     def b_inv(self, x1: Vector, x2: Vector, t: float) -> Matrix:
+        """b⁻¹ = M₀ (without h₀, which the laws' multiplication does not need)."""
         M, _, _ = chain_terms(self.params, x1, x2)
         return M
 
@@ -244,3 +209,26 @@ class ChainPlant:
                 r = r - self.params.friction[i] * float(qdot[i])
             rhs[i] = r
         return cholesky_solve(M, rhs, "the chain's inertia", "M")  # ntsmc_la_spd_solve, at every n
+
+
+class ChainKind(PlantKind):
+    """The n-link planar chain: ChainParams (n from the model: chain3, chain6, chainN), ChainModel, ChainPlant."""
+
+    kind = "chain"
+    params_type = ChainParams
+    options: Mapping[str, object] = {"friction": True}
+
+    def params(self, model: Model, values: Mapping[str, Any]) -> ChainParams:
+        """ChainParams of the model's n links with `values` (m, l, g, b) over the registry's."""
+        return ChainParams(n=model.n, **values)
+
+    def nominal_model(self, params: ChainParams) -> ChainModel:
+        """The nominal chain (no friction) of these parameters."""
+        return ChainModel(params)
+
+    def true_plant(self, params: ChainParams, **options: Any) -> ChainPlant:
+        """The true chain, its joint friction B q̇ as `friction` says."""
+        return ChainPlant(params, **self.check_options(options))  # type: ignore[arg-type]
+
+
+CHAIN = ChainKind()

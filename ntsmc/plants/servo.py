@@ -19,14 +19,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from typing import Any, Mapping
 
 import numpy as np
-from numpy.typing import NDArray
 
-from ntsmc.registry import SERVO_PARAMS
-
-Vector = NDArray[np.float64]
-Matrix = NDArray[np.float64]
+from ntsmc.plants.base import Matrix, NominalModel, PlantKind, Vector
+from ntsmc.registry import SERVO_PARAMS, Model
 
 
 def _default(key: str) -> float:
@@ -76,8 +74,11 @@ def servo_energy(p: ServoParams, q: float, qdot: float) -> float:
     return 0.5 * p.inertia * qdot * qdot + p.m_l * p.g * p.r * (1.0 - math.cos(q))
 
 
-class ServoModel:
-    """Nominal servo for the laws: f = −h₀/M₀, b = 1/M₀, b⁻¹ = M₀ (1×1)."""
+class ServoModel(NominalModel):
+    """Nominal servo for the laws: f = −h₀/M₀, b = 1/M₀, b⁻¹ = M₀ (1×1).
+
+    b and b⁻¹ are N/J and J/N as the C core forms them (ntsmc_servo_nominal), not M₀'s inverse.
+    """
 
     n = 1
 
@@ -89,17 +90,12 @@ class ServoModel:
         M0, h0 = servo_nominal(self.params, float(q[0]), float(qdot[0]))
         return np.array([[M0]]), np.array([h0])
 
-    def f(self, x1: Vector, x2: Vector, t: float) -> Vector:
-        """f = −M₀⁻¹h₀ by the solve every nominal model here shares (ntsmc.linalg.nominal_solve)."""
-        from ntsmc.linalg import nominal_solve
-
-        M0, h0 = self.nominal(x1, x2)
-        return -nominal_solve(M0, h0)
-
     def b(self, x1: Vector, x2: Vector, t: float) -> Matrix:
+        """b = N/J of (1)."""
         return np.array([[self.params.N / self.params.inertia]])
 
     def b_inv(self, x1: Vector, x2: Vector, t: float) -> Matrix:
+        """b⁻¹ = J/N = M₀."""
         return np.array([[self.params.inertia / self.params.N]])
 
 
@@ -113,4 +109,28 @@ class ServoPlant:
         self.coulomb = bool(coulomb)
 
     def accel(self, t: float, q: Vector, qdot: Vector, tau: Vector) -> Vector:
+        """q̈ of the true servo (ntsmc_servo_accel's order)."""
         return np.array([servo_accel(self.params, float(q[0]), float(qdot[0]), float(tau[0]), self.coulomb)])
+
+
+class ServoKind(PlantKind):
+    """The one-joint servo: ServoParams, ServoModel, ServoPlant; `friction` switches the Coulomb term."""
+
+    kind = "servo"
+    params_type = ServoParams
+    options: Mapping[str, object] = {"friction": True}
+
+    def params(self, model: Model, values: Mapping[str, Any]) -> ServoParams:
+        """ServoParams with `values` over the registry's."""
+        return ServoParams(**values)
+
+    def nominal_model(self, params: ServoParams) -> ServoModel:
+        """The nominal servo (no Coulomb friction) of these parameters."""
+        return ServoModel(params)
+
+    def true_plant(self, params: ServoParams, **options: Any) -> ServoPlant:
+        """The true servo, its Coulomb friction as `friction` says."""
+        return ServoPlant(params, coulomb=bool(self.check_options(options)["friction"]))
+
+
+SERVO = ServoKind()

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from ntsmc.laws import SurfaceParams, surface_A
-from ntsmc.models import ArmParams, arm_terms
+from ntsmc.plants import ArmParams, arm_terms
 from ntsmc.references import SineReference
 from ntsmc.scenarios import paper_scenario, run
 

@@ -1,47 +1,29 @@
-"""Second-order models ẍ₁ = f(x, t) + b(x, t) u + d (1).
+"""The two-link arm (47)-(49), the paper's plant (Section 4).
 
-A *nominal model* supplies f and b to a control law; a *plant* supplies the
-true acceleration including what the controller does not know (d). The
-two-link arm (47)-(49) is both: `TwoLinkArm` is the nominal f, b built from
-nominal parameters, `ArmPlant` the true dynamics with friction and
-disturbance of (49). `DoubleIntegrator` is a second nominal model.
+`TwoLinkArm` is the nominal model: f = −M₀⁻¹(C₀ + G₀), b = M₀⁻¹ of (1) from nominal parameters, and
+(M₀, h₀ = C₀ + G₀) as every nominal model of ntsmc.plants gives them; `ArmPlant` the true arm (47) with the
+friction and disturbance of (49) that the controller does not know. `ARM` is the arm's PlantKind.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Mapping
 
 import numpy as np
-from numpy.typing import NDArray
 
 from ntsmc.linalg import nominal_inverse, nominal_solve, solve2
+from ntsmc.plants.base import Matrix, NominalModel, PlantKind, Vector
 from ntsmc.registry import (
     ARM_PARAMS,
     DISTURBANCE_AMPLITUDE,
     DISTURBANCE_FREQUENCY,
     TERMS49,
+    Model,
 )
 
-Vector = NDArray[np.float64]
-Matrix = NDArray[np.float64]
-
 G_EARTH = float(ARM_PARAMS["g"].default or 0.0)  # m/s², the paper's g
-
-
-class SecondOrderModel(Protocol):
-    """Nominal model of (1): supplies f(x, t) and b(x, t) (Assumption 1: b invertible)."""
-
-    n: int
-
-    def f(self, x1: Vector, x2: Vector, t: float) -> Vector:
-        """Drift term f(x, t) of (1)."""
-        ...
-
-    def b(self, x1: Vector, x2: Vector, t: float) -> Matrix:
-        """Input matrix b(x, t) of (1)."""
-        ...
 
 
 @dataclass(frozen=True)
@@ -87,7 +69,7 @@ def arm_terms(p: ArmParams, q: Vector, qdot: Vector) -> tuple[Matrix, Vector, Ve
     return np.array([[m11, m12], [m12, m22]]), C, G
 
 
-class TwoLinkArm:
+class TwoLinkArm(NominalModel):
     """Nominal two-link arm: f = −M₀⁻¹(C₀ + G₀), b = M₀⁻¹ from (47)-(48)."""
 
     n = 2
@@ -99,6 +81,11 @@ class TwoLinkArm:
         """M₀(q), C₀(q, q̇), G₀(q) of (48) with the nominal parameters."""
         return arm_terms(self.params, q, qdot)
 
+    def nominal(self, q: Vector, qdot: Vector) -> tuple[Matrix, Vector]:
+        """(M₀, h₀ = C₀ + G₀) of (47)-(48): what the arm's plant FMU outputs for use_external_model."""
+        M, C, G = self.terms(q, qdot)
+        return M, C + G
+
     def f(self, x1: Vector, x2: Vector, t: float) -> Vector:
         """f = −M₀⁻¹(C₀ + G₀) by ntsmc.linalg.nominal_solve: M₀'s checks, then Cramer's rule (LAPACK's solve rounds
         differently from the C core)."""
@@ -106,6 +93,7 @@ class TwoLinkArm:
         return -nominal_solve(M, C + G)
 
     def b(self, x1: Vector, x2: Vector, t: float) -> Matrix:
+        """b = M₀⁻¹ of (1) (ntsmc.linalg.nominal_inverse)."""
         M, _, _ = self.terms(x1, x2)
         return nominal_inverse(M)
 
@@ -113,24 +101,6 @@ class TwoLinkArm:
         """b⁻¹ = M₀(q): the laws multiply by it instead of inverting b."""
         M, _, _ = self.terms(x1, x2)
         return M
-
-
-class DoubleIntegrator:
-    """ẍ₁ = gain · u: f = 0, b = gain · I (n joints)."""
-
-    def __init__(self, n: int = 1, gain: float = 1.0) -> None:
-        if not (isinstance(n, int) and n >= 1):
-            raise ValueError(f"n must be an integer >= 1, got {n!r}")
-        if not (math.isfinite(gain) and gain != 0):
-            raise ValueError(f"gain must be finite and non-zero (Assumption 1), got {gain!r}")
-        self.n = n
-        self.gain = float(gain)
-
-    def f(self, x1: Vector, x2: Vector, t: float) -> Vector:
-        return np.zeros(self.n)
-
-    def b(self, x1: Vector, x2: Vector, t: float) -> Matrix:
-        return self.gain * np.eye(self.n)
 
 
 def friction_49(q: Vector, qdot: Vector) -> Vector:
@@ -180,3 +150,31 @@ class ArmPlant:
         if self.disturbance:
             rhs += disturbance_49(t, self.disturbance_amplitude, self.disturbance_frequency)
         return solve2(M, rhs)
+
+
+class ArmKind(PlantKind):
+    """The two-link arm (47)-(49): ArmParams, TwoLinkArm, ArmPlant; (49)'s five switches and scales."""
+
+    kind = "arm"
+    params_type = ArmParams
+    options: Mapping[str, object] = {
+        "friction": True,
+        "disturbance": True,
+        **{key: float(spec.default or 0.0) for key, spec in TERMS49.items()},
+    }
+    records_model = False
+
+    def params(self, model: Model, values: Mapping[str, Any]) -> ArmParams:
+        """ArmParams with `values` (m1, m2, l1, l2, g) over the paper's."""
+        return ArmParams(**values)
+
+    def nominal_model(self, params: ArmParams) -> TwoLinkArm:
+        """The nominal arm (47)-(48) of these parameters."""
+        return TwoLinkArm(params)
+
+    def true_plant(self, params: ArmParams, **options: Any) -> ArmPlant:
+        """The true arm (47) with (49) switched and scaled by `options` (ArmPlant's keywords)."""
+        return ArmPlant(params, **self.check_options(options))  # type: ignore[arg-type]
+
+
+ARM = ArmKind()
