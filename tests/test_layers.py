@@ -1,6 +1,6 @@
 """The package's layers import only downward, and no module reaches into another's private names.
 
-registry → the domain (laws, models, gains, theorems, …, native, fmu) → verification/ → the application
+registry → the domain (laws, plants, gains, theorems, …, native, fmu) → verification/ → the application
 (report, campaign, cli, docs: the site's generated pages read the verify records through verification).
 Every import counts, at the top of a module or inside a function.
 """

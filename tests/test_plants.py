@@ -31,13 +31,19 @@ from ntsmc.plants import (
     ChainParams,
     ChainPlant,
     ExternalModel,
+    NominalModel,
     ServoModel,
     ServoParams,
     ServoPlant,
+    TwoLinkArm,
     arm_terms,
     chain_energy,
     chain_terms,
     coriolis_matrix,
+    kind_of,
+    model_of,
+    model_params,
+    plant_kind,
     servo_energy,
 )
 from ntsmc.plants.fmi_xml import CHAIN_SIZES, chain_token, templates
@@ -863,3 +869,49 @@ def test_n_joint_controller_fmu_drives_each_plant_fmu_like_the_oracle(model: str
     assert np.abs(q - ref.q).max() <= 1e-9
     late = ref.t >= 2.0
     assert np.abs(q[late] - np.array([sc.reference(t)[0] for t in ref.t[late]])).max() <= _tracking_bound(model)
+
+
+@pytest.mark.parametrize("model", ["arm", "servo", "chain3", "chain1"])
+def test_every_plant_answers_one_interface(model: str) -> None:
+    """Every PlantKind's nominal model gives (M₀, h₀) with b⁻¹ = M₀ and f = −M₀⁻¹h₀ of (1); its true plant with
+    the unmodelled terms switched off is that nominal model: q̈ = f + b τ."""
+    spec = get_model(model)
+    kind = plant_kind(spec)
+    params = model_params(spec)
+    assert isinstance(params, kind.params_type) and kind_of(params) is kind and model_of(params) == spec
+    nominal = kind.nominal_model(params)
+    assert isinstance(nominal, NominalModel) and nominal.n == spec.n
+    rng = np.random.default_rng(SEED)
+    q, qdot, tau = (rng.uniform(-1.0, 1.0, spec.n) for _ in range(3))
+    M0, h0 = nominal.nominal(q, qdot)
+    assert M0.shape == (spec.n, spec.n) and h0.shape == (spec.n,)
+    np.testing.assert_array_equal(nominal.b_inv(q, qdot, 0.0), M0)  # the servo's J/N is its M₀ to the bit
+    # M₀ f = −h₀ and M₀ b = I up to the rounding of one n×n solve (a few ulp of |M₀| |f|)
+    np.testing.assert_allclose(M0 @ nominal.f(q, qdot, 0.0), -h0, rtol=1e-12, atol=1e-12 * float(np.abs(h0).max()))
+    np.testing.assert_allclose(M0 @ nominal.b(q, qdot, 0.0), np.eye(spec.n), atol=1e-12)
+    off = {key: False for key in ("friction", "disturbance") if key in kind.options}
+    plant = kind.true_plant(params, **off)
+    assert plant.n == spec.n
+    exact = nominal.f(q, qdot, 0.0) + nominal.b(q, qdot, 0.0) @ tau
+    # the true plant solves M q̈ = τ − h (Cramer or Cholesky) where the model forms f + b τ: rounding apart
+    np.testing.assert_allclose(plant.accel(0.3, q, qdot, tau), exact, rtol=1e-10, atol=1e-10)
+
+
+def test_the_arms_nominal_model_is_its_terms() -> None:
+    """TwoLinkArm.nominal is (M₀, C₀ + G₀) of (48), bit for bit: what the arm's plant FMU outputs as M0, h0."""
+    q, qdot = np.array([1.3, 0.3]), np.array([0.2, -0.4])
+    M, C, G = arm_terms(ArmParams(), q, qdot)
+    M0, h0 = TwoLinkArm().nominal(q, qdot)
+    np.testing.assert_array_equal(M0, M)
+    np.testing.assert_array_equal(h0, C + G)
+    ext = ExternalModel(2)
+    ext.set(M0, h0)
+    np.testing.assert_array_equal(ext.f(q, qdot, 0.0), TwoLinkArm().f(q, qdot, 0.0))
+    np.testing.assert_array_equal(ext.b(q, qdot, 0.0), TwoLinkArm().b(q, qdot, 0.0))
+
+
+def test_a_plant_kind_refuses_a_switch_it_does_not_have() -> None:
+    with pytest.raises(ValueError, match="disturbance is not a switch of the chain's unmodelled terms"):
+        plant_kind("chain3").true_plant(ChainParams(), disturbance=True)
+    with pytest.raises(ValueError, match="plant parameters must be one of ArmParams, ServoParams, ChainParams"):
+        kind_of({"m1": 1.0})
