@@ -23,6 +23,7 @@ from __future__ import annotations
 import ctypes as ct
 import os
 import weakref
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import Callable, Mapping, Sequence, Union
 
@@ -580,43 +581,36 @@ def closed_loop(
             f"{type(nominal).__name__}"
         )
     opts = kind.check_options(options)
+    inputs = _LoopInputs(law, params, reference, q0, qdot0, float(Ts), int(n_sub))
     if isinstance(plant, ArmParams) and isinstance(nominal, ArmParams):
-        return _arm_loop(law, params, plant, nominal, opts, reference, q0, qdot0, Ts, n_sub, n_steps)
-    return _plant_loop(law, params, plant, nominal, opts, reference, q0, qdot0, Ts, n_sub, n_steps)
+        return _arm_loop(plant, nominal, opts, inputs, int(n_steps))
+    return _plant_loop(plant, nominal, opts, inputs, int(n_steps))  # type: ignore[arg-type]
 
 
-def _loop_inputs(
-    cfg: "LoopConfigC | PlantLoopConfigC",
-    law: str,
-    params: Mapping[str, ParamValue] | None,
-    n: int,
-    reference: SineReference,
-    q0: ArrayLike,
-    qdot0: ArrayLike,
-    Ts: float,
-    n_sub: int,
-) -> None:
-    """The fields every closed-loop configuration shares: the law for n joints, reference, initial state, timing."""
-    cfg.law = law_params(law, params, n=n)
-    cfg.ref = reference_params(reference)
-    cfg.q0[:n] = _vec("q0", q0, n).tolist()
-    cfg.qdot0[:n] = _vec("qdot0", qdot0, n).tolist()
-    cfg.Ts = float(Ts)
-    cfg.n_sub = int(n_sub)
+@dataclass(frozen=True)
+class _LoopInputs:
+    """What every closed loop takes besides its plant: the law and its gains, reference, initial state, timing."""
+
+    law: str
+    params: Mapping[str, ParamValue] | None
+    reference: SineReference
+    q0: ArrayLike
+    qdot0: ArrayLike
+    Ts: float
+    n_sub: int
+
+    def fill(self, cfg: "LoopConfigC | PlantLoopConfigC", n: int) -> None:
+        """The fields every closed-loop configuration shares, for n joints."""
+        cfg.law = law_params(self.law, self.params, n=n)
+        cfg.ref = reference_params(self.reference)
+        cfg.q0[:n] = _vec("q0", self.q0, n).tolist()
+        cfg.qdot0[:n] = _vec("qdot0", self.qdot0, n).tolist()
+        cfg.Ts = self.Ts
+        cfg.n_sub = self.n_sub
 
 
 def _arm_loop(
-    law: str,
-    params: Mapping[str, ParamValue] | None,
-    plant: ArmParams,
-    nominal: ArmParams,
-    opts: Mapping[str, object],
-    reference: SineReference,
-    q0: ArrayLike,
-    qdot0: ArrayLike,
-    Ts: float,
-    n_sub: int,
-    n_steps: int,
+    plant: ArmParams, nominal: ArmParams, opts: Mapping[str, object], inputs: _LoopInputs, n_steps: int
 ) -> dict[str, Array]:
     """closed_loop on the arm (47)-(49): the C core's two-joint loop, into reused result memory."""
     cfg = LoopConfigC()
@@ -629,7 +623,8 @@ def _arm_loop(
         float(opts["disturbance_amplitude"]),  # type: ignore[arg-type]
         float(opts["disturbance_frequency"]),  # type: ignore[arg-type]
     )
-    _loop_inputs(cfg, law, params, N, reference, q0, qdot0, Ts, n_sub)
+    inputs.fill(cfg, N)
+    law, Ts = inputs.law, inputs.Ts
     lib = _lib()
     buf = ct.create_string_buffer(_MSG_LEN)
     _raise_check(lib.ntsmc_loop_config_check(ct.byref(cfg), buf, _MSG_LEN), buf)
@@ -724,16 +719,10 @@ def _chain_c(p: ChainParams) -> ChainParamsC:
 
 
 def _plant_loop(
-    law: str,
-    params: Mapping[str, ParamValue] | None,
     plant: ServoParams | ChainParams,
     nominal: ServoParams | ChainParams,
     opts: Mapping[str, object],
-    reference: SineReference,
-    q0: ArrayLike,
-    qdot0: ArrayLike,
-    Ts: float,
-    n_sub: int,
+    inputs: _LoopInputs,
     n_steps: int,
 ) -> dict[str, Array]:
     """closed_loop on the servo or the n-link chain (use-external-model semantics): ntsmc_plant_closed_loop."""
@@ -747,7 +736,8 @@ def _plant_loop(
         cfg.chain, cfg.chain_nominal = _chain_c(plant), _chain_c(nominal)
     else:
         raise ValueError("plant and nominal must both be ServoParams or both ChainParams")
-    _loop_inputs(cfg, law, params, n, reference, q0, qdot0, Ts, n_sub)
+    inputs.fill(cfg, n)
+    law, Ts = inputs.law, inputs.Ts
     cfg.friction = int(bool(opts["friction"]))
     lib = _plant_lib()
     buf = ct.create_string_buffer(_MSG_LEN)

@@ -506,33 +506,22 @@ class TestClosedLoop:
 
     def test_substeps_converge(self) -> None:
         # the plant's RK4 error falls as (Ts/n_sub)^4: n_sub = 1 and 4 agree closely over 0.1 s
-        a = native.closed_loop(
-            "c-tsmc",
-            {},
-            ArmParams(),
-            ArmParams(),
-            SineReference(),
-            [1.3, 0.3],
-            [0, 0],
-            1e-3,
-            1,
-            100,
-            friction=False,
-            disturbance=False,
-        )
-        b = native.closed_loop(
-            "c-tsmc",
-            {},
-            ArmParams(),
-            ArmParams(),
-            SineReference(),
-            [1.3, 0.3],
-            [0, 0],
-            1e-3,
-            4,
-            100,
-            friction=False,
-            disturbance=False,
+        a, b = (
+            native.closed_loop(
+                "c-tsmc",
+                {},
+                ArmParams(),
+                ArmParams(),
+                SineReference(),
+                [1.3, 0.3],
+                [0, 0],
+                1e-3,
+                n_sub,
+                100,
+                friction=False,
+                disturbance=False,
+            )
+            for n_sub in (1, 4)
         )
         assert 0 < float(np.max(np.abs(a["q"] - b["q"]))) < 1e-6
 
