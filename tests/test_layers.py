@@ -1,6 +1,6 @@
 """The package's layers import only downward, and no module reaches into another's private names.
 
-registry → the shared mathematics and types (errors, atomic, linalg, result) → the domain (laws, models, gains,
+registry → the shared mathematics and types (errors, atomic, linalg, result) → the domain (laws, plants, gains,
 theorems, …, native, fmu, jobs) → verification/ → the application (report, campaign, release, cli, docs: the site's
 generated pages read the verify records through verification). Every import counts, at the top of a module or
 inside a function.

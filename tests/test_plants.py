@@ -25,18 +25,25 @@ from scipy.integrate import solve_ivp
 from ntsmc import fmu as nfmu
 from ntsmc.cli import main
 from ntsmc.laws import make_law
-from ntsmc.models import ArmParams, ArmPlant, arm_terms
 from ntsmc.plants import (
+    ArmParams,
+    ArmPlant,
     ChainParams,
     ChainPlant,
     ExternalModel,
+    NominalModel,
     ServoModel,
     ServoParams,
     ServoPlant,
+    TwoLinkArm,
+    arm_terms,
     chain_energy,
     chain_terms,
     coriolis_matrix,
-    plant_scenario,
+    kind_of,
+    model_of,
+    model_params,
+    plant_kind,
     servo_energy,
 )
 from ntsmc.plants.fmi_xml import CHAIN_SIZES, chain_token, templates
@@ -344,18 +351,44 @@ def test_native_plant_loop_reports_a_diverging_chain_with_the_rows_before() -> N
     assert part.q.shape == (len(part.t), 3)
 
 
-def test_native_plant_loop_refuses_a_mismatched_nominal() -> None:
+def test_native_closed_loop_refuses_a_mismatched_nominal_and_a_foreign_switch() -> None:
     from ntsmc import native
 
     sc = model_scenario("servo")
-    with pytest.raises(ValueError, match="both be ServoParams or both ChainParams"):
-        native.plant_closed_loop(
-            "st-ntsmc", None, sc.plant, ChainParams(n=1), True, sc.reference, sc.q0, sc.qdot0, sc.Ts, 1, 10
-        )
+    args = (sc.reference, sc.q0, sc.qdot0, sc.Ts, 1, 10)
+    with pytest.raises(ValueError, match="parameters of one plant, got ServoParams and ChainParams"):
+        native.closed_loop("st-ntsmc", None, sc.plant, ChainParams(n=1), *args)
+    with pytest.raises(ValueError, match="parameters of one plant, got ArmParams and ServoParams"):
+        native.closed_loop("st-ntsmc", None, ArmParams(), sc.nominal, *args)
+    with pytest.raises(
+        ValueError, match="disturbance is not a switch of the servo's unmodelled terms; it takes friction"
+    ):
+        native.closed_loop("st-ntsmc", None, sc.plant, sc.nominal, *args, disturbance=False)
     with pytest.raises(ValueError, match="Ts must be finite and > 0 s"):  # the C core's own check
-        native.plant_closed_loop(
-            "st-ntsmc", None, sc.plant, sc.nominal, True, sc.reference, sc.q0, sc.qdot0, 0.0, 1, 10
-        )
+        native.closed_loop("st-ntsmc", None, sc.plant, sc.nominal, sc.reference, sc.q0, sc.qdot0, 0.0, 1, 10)
+
+
+def test_a_scenario_takes_only_its_plants_switches() -> None:
+    """A servo or chain scenario has friction and no (49) disturbance or scales; the arm's has all five."""
+    servo = model_scenario("servo")
+    assert servo.options() == {"friction": True} and servo.disturbance is None and servo.friction_scale is None
+    with pytest.raises(ValueError, match="disturbance = True is invalid: model servo has no disturbance"):
+        servo.with_(disturbance=True)
+    with pytest.raises(ValueError, match="friction_scale = 2.0 is invalid: model chain3 has no friction_scale"):
+        model_scenario("chain3").with_(friction_scale=2.0)
+    with pytest.raises(ValueError, match="nominal must be the parameters of the same plant"):
+        servo.with_(nominal=ArmParams())
+    with pytest.raises(ValueError, match="reference has 2 joints; model servo has 1"):
+        servo.with_(reference=model_scenario("arm").reference)
+    arm = model_scenario("arm")
+    assert arm.model == "arm" and arm.options() == {
+        "friction": True,
+        "disturbance": True,
+        "friction_scale": 1.0,
+        "disturbance_amplitude": 0.2,
+        "disturbance_frequency": 1.0,
+    }
+    assert model_scenario("chain4").with_(friction=False).plant_model().friction is False
 
 
 def test_arm_model_is_the_paper_scenario_unchanged() -> None:
@@ -431,7 +464,7 @@ def test_plant_fmu_refuses_an_invalid_parameter_with_its_range(plant_fmu, fmi: i
 def _fmu_closed_loop(fmu: FMU, model: str, T: float, fed: bool) -> dict[str, np.ndarray]:
     """ST-NTSMC of the oracle on the plant FMU, the FMU stepped by Ts with h_max = Ts (one RK4 step, as the
     oracle's default); `fed`: the law's model is the FMU's outputs M0, h0 (use_external_model)."""
-    sc = plant_scenario(model).with_(T=T)
+    sc = model_scenario(model).with_(T=T)
     n = sc.n
     spec = get_model(model)
     law_spec = get_law("st-ntsmc")
@@ -472,14 +505,14 @@ def _fmu_closed_loop(fmu: FMU, model: str, T: float, fed: bool) -> dict[str, np.
 @pytest.mark.parametrize("fmi", [2, 3])
 def test_plant_fmu_reproduces_the_oracle_bit_for_bit(plant_fmu, model: str, fmi: int) -> None:  # type: ignore[no-untyped-def]
     T = 0.3
-    ref = run(plant_scenario(model).with_(T=T), "st-ntsmc", engine="python")
+    ref = run(model_scenario(model).with_(T=T), "st-ntsmc", engine="python")
     got = _fmu_closed_loop(plant_fmu(model, fmi), model, T, fed=False)
     # the same RK4, the same accel in the same order of operations: the same doubles
     assert np.array_equal(got["q"], ref.q)
     assert np.array_equal(got["qdot"], ref.qdot)
     assert np.array_equal(got["tau"], ref.tau)
     # and the FMU's M0, h0 are the oracle's nominal model at each state
-    nominal = plant_scenario(model).nominal_model()
+    nominal = model_scenario(model).nominal_model()
     for k in (0, len(ref.t) // 2, len(ref.t) - 1):
         M0, h0 = nominal.nominal(ref.q[k], ref.qdot[k])
         assert np.array_equal(got["M0"][k], M0.ravel())
@@ -490,7 +523,7 @@ def test_plant_fmu_reproduces_the_oracle_bit_for_bit(plant_fmu, model: str, fmi:
 def test_law_fed_by_the_fmu_nominal_outputs_tracks_like_the_oracle(plant_fmu, model: str) -> None:  # type: ignore[no-untyped-def]
     # the controller's use_external_model path: the law knows nothing of the plant but M0, h0 from the FMU
     T = 0.3
-    ref = run(plant_scenario(model).with_(T=T), "st-ntsmc", engine="python")
+    ref = run(model_scenario(model).with_(T=T), "st-ntsmc", engine="python")
     got = _fmu_closed_loop(plant_fmu(model, 3), model, T, fed=True)
     assert np.array_equal(got["q"], ref.q)
     assert np.array_equal(got["tau"], ref.tau)
@@ -797,7 +830,7 @@ def _controller_fmu(n: int, fmi: int) -> Path:
 def test_n_joint_controller_fmu_drives_each_plant_fmu_like_the_oracle(model: str, fmi: int, tmp_path: Path) -> None:
     """ST-NTSMC in the controller FMU with use_external_model fed by the plant FMU's M0, h0, through fmpy."""
     T = 2.5
-    sc = plant_scenario(model).with_(T=T)
+    sc = model_scenario(model).with_(T=T)
     n = sc.n
     ctrl = _Slave(_controller_fmu(n, fmi), tmp_path, "ctrl", n)
     plant = _Slave(nfmu.fmu_dir() / f"ntsmc_{model}_fmi{fmi}.fmu", tmp_path, "plant")
@@ -837,3 +870,49 @@ def test_n_joint_controller_fmu_drives_each_plant_fmu_like_the_oracle(model: str
     assert np.abs(q - ref.q).max() <= 1e-9
     late = ref.t >= 2.0
     assert np.abs(q[late] - np.array([sc.reference(t)[0] for t in ref.t[late]])).max() <= _tracking_bound(model)
+
+
+@pytest.mark.parametrize("model", ["arm", "servo", "chain3", "chain1"])
+def test_every_plant_answers_one_interface(model: str) -> None:
+    """Every PlantKind's nominal model gives (M₀, h₀) with b⁻¹ = M₀ and f = −M₀⁻¹h₀ of (1); its true plant with
+    the unmodelled terms switched off is that nominal model: q̈ = f + b τ."""
+    spec = get_model(model)
+    kind = plant_kind(spec)
+    params = model_params(spec)
+    assert isinstance(params, kind.params_type) and kind_of(params) is kind and model_of(params) == spec
+    nominal = kind.nominal_model(params)
+    assert isinstance(nominal, NominalModel) and nominal.n == spec.n
+    rng = np.random.default_rng(SEED)
+    q, qdot, tau = (rng.uniform(-1.0, 1.0, spec.n) for _ in range(3))
+    M0, h0 = nominal.nominal(q, qdot)
+    assert M0.shape == (spec.n, spec.n) and h0.shape == (spec.n,)
+    np.testing.assert_array_equal(nominal.b_inv(q, qdot, 0.0), M0)  # the servo's J/N is its M₀ to the bit
+    # M₀ f = −h₀ and M₀ b = I up to the rounding of one n×n solve (a few ulp of |M₀| |f|)
+    np.testing.assert_allclose(M0 @ nominal.f(q, qdot, 0.0), -h0, rtol=1e-12, atol=1e-12 * float(np.abs(h0).max()))
+    np.testing.assert_allclose(M0 @ nominal.b(q, qdot, 0.0), np.eye(spec.n), atol=1e-12)
+    off = {key: False for key in ("friction", "disturbance") if key in kind.options}
+    plant = kind.true_plant(params, **off)
+    assert plant.n == spec.n
+    exact = nominal.f(q, qdot, 0.0) + nominal.b(q, qdot, 0.0) @ tau
+    # the true plant solves M q̈ = τ − h (Cramer or Cholesky) where the model forms f + b τ: rounding apart
+    np.testing.assert_allclose(plant.accel(0.3, q, qdot, tau), exact, rtol=1e-10, atol=1e-10)
+
+
+def test_the_arms_nominal_model_is_its_terms() -> None:
+    """TwoLinkArm.nominal is (M₀, C₀ + G₀) of (48), bit for bit: what the arm's plant FMU outputs as M0, h0."""
+    q, qdot = np.array([1.3, 0.3]), np.array([0.2, -0.4])
+    M, C, G = arm_terms(ArmParams(), q, qdot)
+    M0, h0 = TwoLinkArm().nominal(q, qdot)
+    np.testing.assert_array_equal(M0, M)
+    np.testing.assert_array_equal(h0, C + G)
+    ext = ExternalModel(2)
+    ext.set(M0, h0)
+    np.testing.assert_array_equal(ext.f(q, qdot, 0.0), TwoLinkArm().f(q, qdot, 0.0))
+    np.testing.assert_array_equal(ext.b(q, qdot, 0.0), TwoLinkArm().b(q, qdot, 0.0))
+
+
+def test_a_plant_kind_refuses_a_switch_it_does_not_have() -> None:
+    with pytest.raises(ValueError, match="disturbance is not a switch of the chain's unmodelled terms"):
+        plant_kind("chain3").true_plant(ChainParams(), disturbance=True)
+    with pytest.raises(ValueError, match="plant parameters must be one of ArmParams, ServoParams, ChainParams"):
+        kind_of({"m1": 1.0})
