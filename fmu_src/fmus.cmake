@@ -87,7 +87,7 @@ function(ntsmc_add_fmu model identifier version)
 
   set(sources ${NTSMC_FMI_DIR}/fmi${version}Functions.c ${NTSMC_FMI_DIR}/cosimulation.c ${model_dir}/model.c
               ${NTSMC_CORE_SOURCES} ${V_SOURCES})
-  set(headers ${NTSMC_FMI_DIR}/model.h ${model_dir}/config.h ${NTSMC_CORE_INCLUDE}/ntsmc_core.h
+  set(headers ${NTSMC_FMI_DIR}/model.h ${NTSMC_FMI_DIR}/variable_table.h ${model_dir}/config.h ${NTSMC_CORE_INCLUDE}/ntsmc_core.h
               ${NTSMC_CORE_INCLUDE}/ntsmc_actuator.h ${NTSMC_CORE_INCLUDE}/ntsmc_linalg.h ${V_HEADERS})
 
   # macOS: a dylib (MH_DYLIB, like the Reference-FMUs' binaries), which CMake makes of a SHARED
@@ -209,14 +209,14 @@ endfunction()
 
 foreach(version 2 3)
   ntsmc_add_fmu(Controller ntsmc_controller ${version})
-  ntsmc_add_fmu(Plant ntsmc_plant ${version})
+  ntsmc_add_fmu(Plant ntsmc_plant ${version} HEADERS ${NTSMC_FMI_DIR}/plant_step.h)
 endforeach()
 
 # The plants beyond the arm (core/ntsmc_plants.c): the servo, and the n-link chain at build-time
 # sizes, each size with its templates and chain_size.h in Chain/ntsmc_chain<n>/ (written from
 # ntsmc/registry.py by python -m ntsmc.plants.fmi_xml).
 set(_ntsmc_plants SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/core/ntsmc_plants.c)
-set(_ntsmc_plants_h ${CMAKE_CURRENT_SOURCE_DIR}/core/ntsmc_plants.h)
+set(_ntsmc_plants_h ${CMAKE_CURRENT_SOURCE_DIR}/core/ntsmc_plants.h ${NTSMC_FMI_DIR}/plant_step.h)
 foreach(version 2 3)
   ntsmc_add_fmu(Servo ntsmc_servo ${version} ${_ntsmc_plants} HEADERS ${_ntsmc_plants_h})
   foreach(n 3 6)

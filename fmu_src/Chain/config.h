@@ -4,9 +4,9 @@
  * each communication step. It also outputs its nominal model M0 (row-major) and
  * h0 = C0 + G0 for a controller's use_external_model.
  *
- * Value references (those of ntsmc_chain<n>/FMI<2|3>.xml), contiguous:
- * 0 time, 1 g, 2 friction, 3 h_max, then n each of m, l, b, tau, q, qdot, h0,
- * then the n*n entries of M0 row by row. */
+ * Value references (those of ntsmc_chain<n>/FMI<2|3>.xml), contiguous, in the order of the table
+ * below: 0 time, 1 g, 2 friction, 3 h_max, then n each of m, l, b, tau, q, qdot, h0, then the n*n
+ * entries of M0 row by row. */
 #ifndef NTSMC_CHAIN_CONFIG_H
 #define NTSMC_CHAIN_CONFIG_H
 
@@ -32,21 +32,28 @@
 #define INSTANTIATION_TOKEN NTSMC_CHAIN_TOKEN
 #define MODEL_STATE_MAGIC (0x4e544300u + 16u * (unsigned)NTSMC_PLANT_N) /* "NTC" + n */
 
-enum {
-    vr_time = 0,
-    vr_g = 1,
-    vr_friction = 2,
-    vr_h_max = 3,
-    vr_m = 4,
-    vr_l = vr_m + CHAIN_N,
-    vr_b = vr_l + CHAIN_N,
-    vr_tau = vr_b + CHAIN_N,
-    vr_q = vr_tau + CHAIN_N,
-    vr_qdot = vr_q + CHAIN_N,
-    vr_h0 = vr_qdot + CHAIN_N,
-    vr_M0 = vr_h0 + CHAIN_N,
-    N_VARIABLES = vr_M0 + CHAIN_N * CHAIN_N
-};
+/* Every variable in value-reference order (variable_table.h): S a scalar (name, type, kind, field), V a
+ * vector of the n links (name, kind, array), M the n x n matrix M0 (row-major, NTSMC_PLANT_N_MAX columns
+ * a row). */
+#define CHAIN_VARIABLES(S, V, M)                                                                               \
+    S(time, Float64Type, Independent, q[0])                                                                    \
+    S(g, Float64Type, TunableParameter, chain.g)                                                               \
+    S(friction, BooleanType, FixedParameter, friction)                                                         \
+    S(h_max, Float64Type, TunableParameter, h_max)                                                             \
+    V(m, TunableParameter, chain.m)                                                                            \
+    V(l, TunableParameter, chain.l)                                                                            \
+    V(b, TunableParameter, chain.b)                                                                            \
+    V(tau, Input, tau)                                                                                         \
+    V(q, ExactOutput, q)                                                                                       \
+    V(qdot, ExactOutput, qdot)                                                                                 \
+    V(h0, CalculatedOutput, h0)                                                                                \
+    M(M0, CalculatedOutput, M0)
+
+#define MODEL_TABLE_N CHAIN_N
+#define MODEL_TABLE_STRIDE NTSMC_PLANT_N_MAX
+#include "variable_table.h"
+MODEL_VALUE_REFERENCES(CHAIN_VARIABLES);
+#define N_VARIABLES N_TABLE_VARIABLES
 
 typedef struct {
     ntsmc_chain_params chain;

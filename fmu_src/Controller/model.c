@@ -38,56 +38,6 @@
 #include "ntsmc_core.h"
 #include "ntsmc_linalg.h"
 
-/* Every variable of the layout, in value-reference order: S a scalar (name, type,
- * kind, field), V a per-joint vector (name, kind, array field: elements [1]..[n]),
- * M the n x n matrix M0 (elements [i,j], row-major). The scalar layouts number
- * each element; the array layout numbers each S, V, M (modelArrayElements). */
-#define CONTROLLER_VARIABLES(S, V, M)                                                                          \
-    S("time", Float64Type, Independent, q[0])                                                                  \
-    S("law", Int32Type, FixedParameter, law)                                                                   \
-    S("use_external_reference", BooleanType, FixedParameter, use_external_reference)                          \
-    S("use_external_model", BooleanType, FixedParameter, use_external_model)                                  \
-    V("beta1", TunableParameter, params.beta1)                                                                 \
-    V("beta2", TunableParameter, params.beta2)                                                                 \
-    S("alpha", Float64Type, TunableParameter, params.alpha)                                                    \
-    S("lambda", Float64Type, TunableParameter, params.lambda)                                                  \
-    S("eps_guard", Float64Type, TunableParameter, params.eps_guard)                                            \
-    V("k1", TunableParameter, params.k1)                                                                       \
-    V("k2", TunableParameter, params.k2)                                                                       \
-    V("eta", TunableParameter, params.eta)                                                                     \
-    S("boundary_layer", Float64Type, TunableParameter, params.boundary_layer)                                  \
-    V("beta", TunableParameter, params.beta)                                                                   \
-    V("eta1", TunableParameter, params.eta1)                                                                   \
-    V("eta2", TunableParameter, params.eta2)                                                                   \
-    S("gamma", Float64Type, TunableParameter, params.gamma)                                                    \
-    S("phi", Float64Type, TunableParameter, params.phi)                                                        \
-    V("offset", TunableParameter, ref.offset)                                                                  \
-    V("amplitude", TunableParameter, ref.amplitude)                                                            \
-    S("omega", Float64Type, TunableParameter, ref.omega)                                                       \
-    V("phase", TunableParameter, ref.phase)                                                                    \
-    S("m1", Float64Type, TunableParameter, nominal.m1)                                                         \
-    S("m2", Float64Type, TunableParameter, nominal.m2)                                                         \
-    S("l1", Float64Type, TunableParameter, nominal.l1)                                                         \
-    S("l2", Float64Type, TunableParameter, nominal.l2)                                                         \
-    S("g", Float64Type, TunableParameter, nominal.g)                                                           \
-    V("q", Input, q)                                                                                           \
-    V("qdot", Input, qdot)                                                                                     \
-    V("q_d", Input, q_d)                                                                                       \
-    V("qdot_d", Input, qdot_d)                                                                                 \
-    V("qddot_d", Input, qddot_d)                                                                               \
-    M("M0", Input, M0)                                                                                         \
-    V("h0", Input, h0)                                                                                         \
-    V("tau", CalculatedOutput, tau)                                                                            \
-    V("s", CalculatedOutput, s)                                                                                \
-    V("e", CalculatedOutput, e)                                                                                \
-    V("edot", CalculatedOutput, edot)                                                                          \
-    V("z", ExactOutput, state)                                                                                 \
-    S("compensate_delay", BooleanType, FixedParameter, compensate_delay)                                      \
-    V("tau_max", TunableParameter, params.tau_max)                                                             \
-    S("anti_windup", Int32Type, FixedParameter, params.anti_windup)                                           \
-    S("discretisation", Int32Type, FixedParameter, params.discretisation)                                     \
-    S("Ts", Float64Type, FixedParameter, Ts)
-
 #if defined(MODEL_HAS_ARRAYS)
 #define ARRAY_LAYOUT 1
 #else
@@ -95,111 +45,13 @@
 #endif
 
 #define LN NTSMC_LAYOUT_N
-/* tau_max may be +INF (no limit); every other Float64 must be finite */
-#define MAY_BE_INF(off)                                                                                        \
-    ((off) >= offsetof(ModelData, params.tau_max)                                                              \
-     && (off) < offsetof(ModelData, params.tau_max) + sizeof(((ModelData *)0)->params.tau_max))
-#define ENTRY(name, type, kind, field)                                                                         \
-    {name, type, kind, offsetof(ModelData, field), MAY_BE_INF(offsetof(ModelData, field))},
-#define T_S(name, type, kind, field) ENTRY(name, type, kind, field)
-/* element j (1-based) of a vector, listed if the layout has j joints */
-#define T_E(j, name, kind, field) ENTRY(name "[" #j "]", Float64Type, kind, field[(j) - 1])
-#define T_NONE(j, name, kind, field)
-/* element (i, j) of M0, stored at row i of NTSMC_NMAX columns */
-#define T_ME(i, j, name, kind, field)                                                                          \
-    ENTRY(name "[" #i "," #j "]", Float64Type, kind, field[((i) - 1) * NTSMC_NMAX + (j) - 1])
-#define T_MNONE(i, j, name, kind, field)
-#define T_RNONE(i, name, kind, field)
-#if LN >= 2
-#define T_E2 T_E
-#define T_M2 T_ME
-#define T_R2 T_ROW
-#else
-#define T_E2 T_NONE
-#define T_M2 T_MNONE
-#define T_R2 T_RNONE
-#endif
-#if LN >= 3
-#define T_E3 T_E
-#define T_M3 T_ME
-#define T_R3 T_ROW
-#else
-#define T_E3 T_NONE
-#define T_M3 T_MNONE
-#define T_R3 T_RNONE
-#endif
-#if LN >= 4
-#define T_E4 T_E
-#define T_M4 T_ME
-#define T_R4 T_ROW
-#else
-#define T_E4 T_NONE
-#define T_M4 T_MNONE
-#define T_R4 T_RNONE
-#endif
-#if LN >= 5
-#define T_E5 T_E
-#define T_M5 T_ME
-#define T_R5 T_ROW
-#else
-#define T_E5 T_NONE
-#define T_M5 T_MNONE
-#define T_R5 T_RNONE
-#endif
-#if LN >= 6
-#define T_E6 T_E
-#define T_M6 T_ME
-#define T_R6 T_ROW
-#else
-#define T_E6 T_NONE
-#define T_M6 T_MNONE
-#define T_R6 T_RNONE
-#endif
-#if LN >= 7
-#define T_E7 T_E
-#define T_M7 T_ME
-#define T_R7 T_ROW
-#else
-#define T_E7 T_NONE
-#define T_M7 T_MNONE
-#define T_R7 T_RNONE
-#endif
-#if LN >= 8
-#define T_E8 T_E
-#define T_M8 T_ME
-#define T_R8 T_ROW
-#else
-#define T_E8 T_NONE
-#define T_M8 T_MNONE
-#define T_R8 T_RNONE
-#endif
-#if NTSMC_NMAX != 8
-#error "the variable table lists up to 8 joints: extend T_E*, T_M*, T_R* with NTSMC_NMAX"
-#endif
-#define T_V(name, kind, field)                                                                                 \
-    T_E(1, name, kind, field) T_E2(2, name, kind, field) T_E3(3, name, kind, field)                            \
-    T_E4(4, name, kind, field) T_E5(5, name, kind, field) T_E6(6, name, kind, field)                           \
-    T_E7(7, name, kind, field) T_E8(8, name, kind, field)
-#define T_ROW(i, name, kind, field)                                                                            \
-    T_ME(i, 1, name, kind, field) T_M2(i, 2, name, kind, field) T_M3(i, 3, name, kind, field)                  \
-    T_M4(i, 4, name, kind, field) T_M5(i, 5, name, kind, field) T_M6(i, 6, name, kind, field)                  \
-    T_M7(i, 7, name, kind, field) T_M8(i, 8, name, kind, field)
-#define T_M(name, kind, field)                                                                                 \
-    T_ROW(1, name, kind, field) T_R2(2, name, kind, field) T_R3(3, name, kind, field)                          \
-    T_R4(4, name, kind, field) T_R5(5, name, kind, field) T_R6(6, name, kind, field)                           \
-    T_R7(7, name, kind, field) T_R8(8, name, kind, field)
-
-#if LN == 2 && !ARRAY_LAYOUT
-/* the table lists exactly the value references of config.h */
-typedef char two_joint_layout_matches_config[(N_VR_2 == N_VARIABLES) ? 1 : -1];
-#endif
 
 const ModelVariable *modelVariable(unsigned int vr)
 {
     static const ModelVariable variables[N_VARIABLES] = {
-        CONTROLLER_VARIABLES(T_S, T_V, T_M)
+        MODEL_VARIABLE_ENTRIES(CONTROLLER_VARIABLES)
 #if ARRAY_LAYOUT
-        ENTRY("n", Int32Type, StructuralParameter, n)
+        VT_S(n, Int32Type, StructuralParameter, n)
 #endif
     };
     return vr < N_VARIABLES ? &variables[vr] : NULL;
@@ -686,6 +538,14 @@ Status doModelStep(ModelInstance *comp, double t, double h)
 #define F64(name, member, per) F_(name, member, FIELD_F64, sizeof(double), RANGE_FINITE, CHECKED_ALWAYS, per, 0, 0)
 #define BOOL(name, member) F_(name, member, FIELD_BOOL, sizeof(bool), RANGE_BOOL, CHECKED_ALWAYS, PER_ALL, 0, 0)
 #define I32(name, member, checked, lo, hi) F_(name, member, FIELD_I32, sizeof(int32_t), RANGE_INT, checked, PER_ALL, lo, hi)
+/* the gains of ntsmc_law_params, in its order (ntsmc_core.h): finite (tau_max: or +INF), the choices in their
+ * codes once initialization is over */
+#define SF_GAIN_RANGE(inf) ((inf) ? RANGE_FINITE_OR_INF : RANGE_FINITE)
+#define SF_GAIN_J(name, inf)                                                                                   \
+    F_(#name, params.name, FIELD_F64, sizeof(double), SF_GAIN_RANGE(inf), CHECKED_ALWAYS, PER_JOINT, 0, 0)
+#define SF_GAIN_D(name, inf)                                                                                   \
+    F_(#name, params.name, FIELD_F64, sizeof(double), SF_GAIN_RANGE(inf), CHECKED_ALWAYS, PER_ALL, 0, 0)
+#define SF_GAIN_I(name, lo, hi) I32(#name, params.name, CHECKED_AFTER_INIT, lo, hi)
 typedef char bool_is_one_byte[sizeof(bool) == 1 ? 1 : -1];
 typedef char enums_are_int32[sizeof(ntsmc_law) == sizeof(int32_t) && sizeof(int) == sizeof(int32_t) ? 1 : -1];
 
@@ -706,23 +566,7 @@ static const StateField stateFields[] = {
     BOOL("use_external_model", use_external_model)
     I32("params.law", params.law, CHECKED_ALWAYS, NTSMC_LAW_ST_NTSMC, NTSMC_LAW_C_TSMC)
     I32("params.n", params.n, CHECKED_ALWAYS, N_LO, N_HI)
-    F64("beta1", params.beta1, PER_JOINT)
-    F64("beta2", params.beta2, PER_JOINT)
-    F64("alpha", params.alpha, PER_ALL)
-    F64("lambda", params.lambda, PER_ALL)
-    F64("eps_guard", params.eps_guard, PER_ALL)
-    F64("k1", params.k1, PER_JOINT)
-    F64("k2", params.k2, PER_JOINT)
-    F64("eta", params.eta, PER_JOINT)
-    F64("boundary_layer", params.boundary_layer, PER_ALL)
-    F64("beta", params.beta, PER_JOINT)
-    F64("eta1", params.eta1, PER_JOINT)
-    F64("eta2", params.eta2, PER_JOINT)
-    F64("gamma", params.gamma, PER_ALL)
-    F64("phi", params.phi, PER_ALL)
-    F_("tau_max", params.tau_max, FIELD_F64, sizeof(double), RANGE_FINITE_OR_INF, CHECKED_ALWAYS, PER_JOINT, 0, 0)
-    I32("anti_windup", params.anti_windup, CHECKED_AFTER_INIT, NTSMC_AW_NONE, NTSMC_AW_CONDITIONED)
-    I32("discretisation", params.discretisation, CHECKED_AFTER_INIT, NTSMC_DISC_EXPLICIT, NTSMC_DISC_IMPLICIT)
+    NTSMC_LAW_GAINS(SF_GAIN_J, SF_GAIN_D, SF_GAIN_I)
     I32("ref.n", ref.n, CHECKED_ALWAYS, N_LO, N_HI)
     F64("offset", ref.offset, PER_JOINT)
     F64("amplitude", ref.amplitude, PER_JOINT)

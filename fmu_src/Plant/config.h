@@ -1,6 +1,6 @@
 /* Plant FMU: the two-link arm (47)-(49) of Tran & Kang (2015), integrated by
  * fixed-step classic RK4 with the input torque held over each communication
- * step. The value references below are those of FMI2.xml and FMI3.xml. */
+ * step. The value references of the table below are those of FMI2.xml and FMI3.xml. */
 #ifndef NTSMC_PLANT_CONFIG_H
 #define NTSMC_PLANT_CONFIG_H
 
@@ -14,22 +14,34 @@
 #define INSTANTIATION_TOKEN "{db101f4e-c952-4dfe-907e-0cd0ee175e7b}"
 #define MODEL_STATE_MAGIC 0x4e545030u /* "NTP0" */
 
-typedef enum {
-    vr_time = 0,
-    /* parameters */
-    vr_m1, vr_m2, vr_l1, vr_l2, vr_g,
-    vr_friction,
-    vr_disturbance,
-    vr_h_max,
-    /* inputs */
-    vr_tau_1, vr_tau_2,
-    /* outputs (the state; start values are the initial state (51)) */
-    vr_q_1, vr_q_2,
-    vr_qdot_1, vr_qdot_2,
-    /* parameters added later: (49) scaled, at the end so that the references above stay */
-    vr_friction_scale, vr_disturbance_amplitude, vr_disturbance_frequency,
-    N_VARIABLES
-} ValueReference;
+/* Every variable in value-reference order (variable_table.h): S a scalar (name, type, kind, field), V a
+ * vector of the two joints (name, kind, first element). A variable added later goes at the end, so that
+ * every earlier value reference stays. */
+#define PLANT_VARIABLES(S, V, M)                                                                               \
+    S(time, Float64Type, Independent, x[0])                                                                    \
+    /* parameters */                                                                                           \
+    S(m1, Float64Type, TunableParameter, arm.m1)                                                               \
+    S(m2, Float64Type, TunableParameter, arm.m2)                                                               \
+    S(l1, Float64Type, TunableParameter, arm.l1)                                                               \
+    S(l2, Float64Type, TunableParameter, arm.l2)                                                               \
+    S(g, Float64Type, TunableParameter, arm.g)                                                                 \
+    S(friction, BooleanType, FixedParameter, friction)                                                         \
+    S(disturbance, BooleanType, FixedParameter, disturbance)                                                   \
+    S(h_max, Float64Type, TunableParameter, h_max)                                                             \
+    /* input */                                                                                                \
+    V(tau, Input, tau[0])                                                                                      \
+    /* outputs (the state; start values are the initial state (51)) */                                         \
+    V(q, ExactOutput, x[0])                                                                                    \
+    V(qdot, ExactOutput, x[NTSMC_N])                                                                           \
+    /* parameters added later: (49) scaled */                                                                  \
+    S(friction_scale, Float64Type, TunableParameter, friction_scale)                                           \
+    S(disturbance_amplitude, Float64Type, TunableParameter, disturbance_amplitude)                             \
+    S(disturbance_frequency, Float64Type, TunableParameter, disturbance_frequency)
+
+#define MODEL_TABLE_N NTSMC_N
+#include "variable_table.h"
+MODEL_VALUE_REFERENCES(PLANT_VARIABLES);
+#define N_VARIABLES N_TABLE_VARIABLES
 
 typedef struct {
     ntsmc_arm_params arm;

@@ -5,42 +5,15 @@
  * same time). The terms (49) are switchable (friction, disturbance) and
  * scalable (friction_scale, disturbance_amplitude, disturbance_frequency; (49)
  * as printed by default). */
-#include <limits.h>
-#include <math.h>
 #include <string.h>
 
 #include "model.h"
 #include "ntsmc_core.h"
-
-/* H / h_max this close above an integer n still takes n steps, not n + 1:
- * h_max = H / n must give n steps despite rounding. */
-#define SUBSTEP_SLACK 1e-12
-
-#define VAR(vr, name, type, kind, field) [vr] = {name, type, kind, offsetof(ModelData, field), false}
-#define REAL(vr, name, kind, field) VAR(vr, name, Float64Type, kind, field)
+#include "plant_step.h"
 
 const ModelVariable *modelVariable(unsigned int vr)
 {
-    static const ModelVariable variables[N_VARIABLES] = {
-        REAL(vr_time, "time", Independent, x[0]),
-        REAL(vr_m1, "m1", TunableParameter, arm.m1),
-        REAL(vr_m2, "m2", TunableParameter, arm.m2),
-        REAL(vr_l1, "l1", TunableParameter, arm.l1),
-        REAL(vr_l2, "l2", TunableParameter, arm.l2),
-        REAL(vr_g, "g", TunableParameter, arm.g),
-        VAR(vr_friction, "friction", BooleanType, FixedParameter, friction),
-        VAR(vr_disturbance, "disturbance", BooleanType, FixedParameter, disturbance),
-        REAL(vr_h_max, "h_max", TunableParameter, h_max),
-        REAL(vr_tau_1, "tau[1]", Input, tau[0]),
-        REAL(vr_tau_2, "tau[2]", Input, tau[1]),
-        REAL(vr_q_1, "q[1]", ExactOutput, x[0]),
-        REAL(vr_q_2, "q[2]", ExactOutput, x[1]),
-        REAL(vr_qdot_1, "qdot[1]", ExactOutput, x[2]),
-        REAL(vr_qdot_2, "qdot[2]", ExactOutput, x[3]),
-        REAL(vr_friction_scale, "friction_scale", TunableParameter, friction_scale),
-        REAL(vr_disturbance_amplitude, "disturbance_amplitude", TunableParameter, disturbance_amplitude),
-        REAL(vr_disturbance_frequency, "disturbance_frequency", TunableParameter, disturbance_frequency),
-    };
+    static const ModelVariable variables[N_VARIABLES] = {MODEL_VARIABLE_ENTRIES(PLANT_VARIABLES)};
     return vr < N_VARIABLES ? &variables[vr] : NULL;
 }
 
@@ -78,22 +51,10 @@ void setStartValues(ModelInstance *comp)
 Status checkParameters(ModelInstance *comp, const char *caller)
 {
     char msg[256];
-    if (ntsmc_arm_params_check(&M(arm), msg, sizeof msg) != 0) {
-        logError(comp, "%s: parameter %s", caller, msg);
-        return Error;
-    }
-    {
-        const ntsmc_terms49 e = terms(comp);
-        if (ntsmc_terms49_check(&e, msg, sizeof msg) != 0) {
-            logError(comp, "%s: parameter %s", caller, msg);
-            return Error;
-        }
-    }
-    if (!(M(h_max) > 0.0)) {
-        logError(comp, "%s: parameter h_max = %.17g is invalid: h_max must be finite and > 0 s", caller, M(h_max));
-        return Error;
-    }
-    return OK;
+    const ntsmc_terms49 e = terms(comp);
+    int rc = ntsmc_arm_params_check(&M(arm), msg, sizeof msg);
+    if (rc == 0) rc = ntsmc_terms49_check(&e, msg, sizeof msg);
+    return plantCheck(comp, caller, rc, msg, M(h_max));
 }
 
 Status calculateValues(ModelInstance *comp)
@@ -104,26 +65,17 @@ Status calculateValues(ModelInstance *comp)
 
 Status doModelStep(ModelInstance *comp, double t, double h)
 {
-    const double ratio = h / M(h_max) - SUBSTEP_SLACK;
+    const ntsmc_terms49 e = terms(comp);
     double x[2 * NTSMC_N];
-    int n, i;
+    int n;
 
-    if (!(ratio < (double)INT_MAX)) {
-        logError(comp, "doStep: communicationStepSize / h_max = %g RK4 steps is too many", h / M(h_max));
-        return Error;
-    }
-    n = ratio < 1.0 ? 1 : (int)ceil(ratio);
+    if (plantSubsteps(comp, h, M(h_max), &n) != OK) return Error;
     memcpy(x, M(x), sizeof x);
-    {
-        const ntsmc_terms49 e = terms(comp);
-        ntsmc_arm_rk4_memo(&M(arm), &e, t, h, n, M(tau), x, &M(memo));
-    }
-    for (i = 0; i < 2 * NTSMC_N; i++) {
-        if (!isfinite(x[i])) { /* the step is refused and the state kept */
-            logError(comp, "doStep: the arm state became non-finite integrating from t = %.17g s over %g s with "
-                     "tau = (%g, %g)", t, h, M(tau)[0], M(tau)[1]);
-            return Error;
-        }
+    ntsmc_arm_rk4_memo(&M(arm), &e, t, h, n, M(tau), x, &M(memo));
+    if (!plantFinite(x, 2 * NTSMC_N)) { /* the step is refused and the state kept */
+        logError(comp, "doStep: the arm state became non-finite integrating from t = %.17g s over %g s with "
+                 "tau = (%g, %g)", t, h, M(tau)[0], M(tau)[1]);
+        return Error;
     }
     memcpy(M(x), x, sizeof x);
     return OK;

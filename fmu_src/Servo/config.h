@@ -16,19 +16,34 @@
 #define INSTANTIATION_TOKEN "{5b0c2f57-8a1e-4d0b-9b7e-4f3c1a2d6e01}"
 #define MODEL_STATE_MAGIC 0x4e545331u /* "NTS1" */
 
-typedef enum {
-    vr_time = 0,
-    /* parameters */
-    vr_J_m, vr_N, vr_J_l, vr_b, vr_tau_c, vr_v_s, vr_m_l, vr_r, vr_g,
-    vr_friction,
-    vr_h_max,
-    /* input */
-    vr_tau_1,
-    /* outputs: the state (start values are the initial state) and the nominal model */
-    vr_q_1, vr_qdot_1,
-    vr_M0_11, vr_h0_1,
-    N_VARIABLES
-} ValueReference;
+/* Every variable in value-reference order (variable_table.h): S a scalar (name, type, kind, field), V a
+ * vector and M a matrix of the one joint (name, kind, element). */
+#define SERVO_VARIABLES(S, V, M)                                                                               \
+    S(time, Float64Type, Independent, x[0])                                                                    \
+    /* parameters */                                                                                           \
+    S(J_m, Float64Type, TunableParameter, servo.J_m)                                                           \
+    S(N, Float64Type, TunableParameter, servo.N)                                                               \
+    S(J_l, Float64Type, TunableParameter, servo.J_l)                                                           \
+    S(b, Float64Type, TunableParameter, servo.b)                                                               \
+    S(tau_c, Float64Type, TunableParameter, servo.tau_c)                                                       \
+    S(v_s, Float64Type, TunableParameter, servo.v_s)                                                           \
+    S(m_l, Float64Type, TunableParameter, servo.m_l)                                                           \
+    S(r, Float64Type, TunableParameter, servo.r)                                                               \
+    S(g, Float64Type, TunableParameter, servo.g)                                                               \
+    S(friction, BooleanType, FixedParameter, friction)                                                         \
+    S(h_max, Float64Type, TunableParameter, h_max)                                                             \
+    /* input */                                                                                                \
+    V(tau, Input, tau)                                                                                         \
+    /* outputs: the state (start values are the initial state) and the nominal model */                        \
+    V(q, ExactOutput, x[0])                                                                                    \
+    V(qdot, ExactOutput, x[1])                                                                                 \
+    M(M0, CalculatedOutput, M0)                                                                                \
+    V(h0, CalculatedOutput, h0)
+
+#define MODEL_TABLE_N 1
+#include "variable_table.h"
+MODEL_VALUE_REFERENCES(SERVO_VARIABLES);
+#define N_VARIABLES N_TABLE_VARIABLES
 
 typedef struct {
     ntsmc_servo_params servo;

@@ -14,9 +14,10 @@
 
 #define COMP ((ModelInstance *)c)
 
-#define BEGIN(name, mask)                                                                                       \
-    if (!c) return fmi2Error;                                                                                  \
-    if (invalidState(COMP, name, mask)) return fmi2Error
+/* Every function names itself by __func__: its name is written once, in its definition. */
+#define BEGIN(mask)                                                                                            \
+    if (!c) return fmi2Error;                                                                           \
+    if (invalidState(COMP, __func__, mask)) return fmi2Error
 
 static fmi2Status notSupported(fmi2Component c, const char *f, const char *why)
 {
@@ -40,7 +41,7 @@ const char *fmi2GetVersion(void)
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[])
 {
-    BEGIN("fmi2SetDebugLogging", ANY_STATE);
+    BEGIN(ANY_STATE);
     return (fmi2Status)setDebugLogging(COMP, loggingOn != fmi2False, nCategories, categories);
 }
 
@@ -55,7 +56,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         if (functions->logger)
             functions->logger(functions->componentEnvironment, instanceName ? instanceName : "?", fmi2Error,
                               "logStatusError",
-                              "fmi2Instantiate: " MODEL_NAME " is a co-simulation FMU; Model Exchange is not supported");
+                              "%s: " MODEL_NAME " is a co-simulation FMU; Model Exchange is not supported", __func__);
         return NULL;
     }
     return createModelInstance(functions->logger, functions->componentEnvironment, instanceName, fmuGUID,
@@ -74,9 +75,9 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     (void)tolerance;
     (void)stopTimeDefined;
     (void)stopTime;
-    BEGIN("fmi2SetupExperiment", Instantiated);
+    BEGIN(Instantiated);
     if (!isfinite(startTime)) {
-        logError(COMP, "fmi2SetupExperiment: startTime = %g must be finite", startTime);
+        logError(COMP, "%s: startTime = %g must be finite", __func__, startTime);
         return fmi2Error;
     }
     COMP->time = COMP->stepBase = startTime;
@@ -85,92 +86,92 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 {
-    BEGIN("fmi2EnterInitializationMode", Instantiated);
-    return (fmi2Status)enterInitializationMode(COMP, "fmi2EnterInitializationMode", COMP->time);
+    BEGIN(Instantiated);
+    return (fmi2Status)enterInitializationMode(COMP, __func__, COMP->time);
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
-    BEGIN("fmi2ExitInitializationMode", InitializationMode);
-    return (fmi2Status)exitInitializationMode(COMP, "fmi2ExitInitializationMode");
+    BEGIN(InitializationMode);
+    return (fmi2Status)exitInitializationMode(COMP, __func__);
 }
 
 fmi2Status fmi2Terminate(fmi2Component c)
 {
-    BEGIN("fmi2Terminate", StepMode);
+    BEGIN(StepMode);
     return (fmi2Status)terminate(COMP);
 }
 
 fmi2Status fmi2Reset(fmi2Component c)
 {
-    BEGIN("fmi2Reset", ANY_STATE);
+    BEGIN(ANY_STATE);
     return (fmi2Status)reset(COMP);
 }
 
 /* ---- getting and setting variables ---------------------------------------- */
 
-#define CHECK_ARRAYS(name)                                                                                      \
-    if (nvr > 0 && (nullPointer(COMP, name, "vr[]", vr) || nullPointer(COMP, name, "value[]", value)))        \
+#define CHECK_ARRAYS()                                                                                         \
+    if (nvr > 0 && (nullPointer(COMP, __func__, "vr[]", vr) || nullPointer(COMP, __func__, "value[]", value))) \
     return fmi2Error
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
-    BEGIN("fmi2GetReal", MASK_Get);
-    CHECK_ARRAYS("fmi2GetReal");
-    return (fmi2Status)getValues(COMP, "fmi2GetReal", Float64Type, vr, nvr, value, NULL);
+    BEGIN(MASK_Get);
+    CHECK_ARRAYS();
+    return (fmi2Status)getValues(COMP, __func__, Float64Type, vr, nvr, value, NULL);
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
 {
-    BEGIN("fmi2GetInteger", MASK_Get);
-    CHECK_ARRAYS("fmi2GetInteger");
-    return (fmi2Status)getValues(COMP, "fmi2GetInteger", Int32Type, vr, nvr, (void *)value, NULL);
+    BEGIN(MASK_Get);
+    CHECK_ARRAYS();
+    return (fmi2Status)getValues(COMP, __func__, Int32Type, vr, nvr, (void *)value, NULL);
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
 {
-    BEGIN("fmi2GetBoolean", MASK_Get);
-    CHECK_ARRAYS("fmi2GetBoolean");
-    return (fmi2Status)getValues(COMP, "fmi2GetBoolean", BooleanType, vr, nvr, value, NULL);
+    BEGIN(MASK_Get);
+    CHECK_ARRAYS();
+    return (fmi2Status)getValues(COMP, __func__, BooleanType, vr, nvr, value, NULL);
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
 {
-    BEGIN("fmi2GetString", MASK_Get);
-    CHECK_ARRAYS("fmi2GetString");
+    BEGIN(MASK_Get);
+    CHECK_ARRAYS();
     if (nvr == 0) return fmi2OK;
-    logError(COMP, "fmi2GetString: value reference %u (index 0 of the call): " MODEL_NAME " has no String variables",
+    logError(COMP, "%s: value reference %u (index 0 of the call): " MODEL_NAME " has no String variables", __func__,
              vr[0]);
     return fmi2Error;
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
 {
-    BEGIN("fmi2SetReal", MASK_Set);
-    CHECK_ARRAYS("fmi2SetReal");
-    return (fmi2Status)setValues(COMP, "fmi2SetReal", Float64Type, vr, nvr, value, NULL);
+    BEGIN(MASK_Set);
+    CHECK_ARRAYS();
+    return (fmi2Status)setValues(COMP, __func__, Float64Type, vr, nvr, value, NULL);
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
 {
-    BEGIN("fmi2SetInteger", MASK_Set);
-    CHECK_ARRAYS("fmi2SetInteger");
-    return (fmi2Status)setValues(COMP, "fmi2SetInteger", Int32Type, vr, nvr, (const void *)value, NULL);
+    BEGIN(MASK_Set);
+    CHECK_ARRAYS();
+    return (fmi2Status)setValues(COMP, __func__, Int32Type, vr, nvr, (const void *)value, NULL);
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
 {
-    BEGIN("fmi2SetBoolean", MASK_Set);
-    CHECK_ARRAYS("fmi2SetBoolean");
-    return (fmi2Status)setValues(COMP, "fmi2SetBoolean", BooleanType, vr, nvr, value, NULL);
+    BEGIN(MASK_Set);
+    CHECK_ARRAYS();
+    return (fmi2Status)setValues(COMP, __func__, BooleanType, vr, nvr, value, NULL);
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
 {
-    BEGIN("fmi2SetString", MASK_Set);
-    CHECK_ARRAYS("fmi2SetString");
+    BEGIN(MASK_Set);
+    CHECK_ARRAYS();
     if (nvr == 0) return fmi2OK;
-    logError(COMP, "fmi2SetString: value reference %u (index 0 of the call): " MODEL_NAME " has no String variables",
+    logError(COMP, "%s: value reference %u (index 0 of the call): " MODEL_NAME " has no String variables", __func__,
              vr[0]);
     return fmi2Error;
 }
@@ -179,27 +180,27 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
-    BEGIN("fmi2GetFMUstate", ANY_STATE);
-    return (fmi2Status)getFMUState(COMP, "fmi2GetFMUstate", FMUstate);
+    BEGIN(ANY_STATE);
+    return (fmi2Status)getFMUState(COMP, __func__, FMUstate);
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
 {
-    BEGIN("fmi2SetFMUstate", ANY_STATE);
-    return (fmi2Status)setFMUState(COMP, "fmi2SetFMUstate", FMUstate);
+    BEGIN(ANY_STATE);
+    return (fmi2Status)setFMUState(COMP, __func__, FMUstate);
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
-    BEGIN("fmi2FreeFMUstate", ANY_STATE);
-    return (fmi2Status)freeFMUState(COMP, "fmi2FreeFMUstate", FMUstate);
+    BEGIN(ANY_STATE);
+    return (fmi2Status)freeFMUState(COMP, __func__, FMUstate);
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)
 {
-    BEGIN("fmi2SerializedFMUstateSize", ANY_STATE);
-    if (nullPointer(COMP, "fmi2SerializedFMUstateSize", "FMUstate", FMUstate) ||
-        nullPointer(COMP, "fmi2SerializedFMUstateSize", "size", size))
+    BEGIN(ANY_STATE);
+    if (nullPointer(COMP, __func__, "FMUstate", FMUstate) ||
+        nullPointer(COMP, __func__, "size", size))
         return fmi2Error;
     *size = serializedFMUStateSize();
     return fmi2OK;
@@ -207,16 +208,16 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size)
 {
-    BEGIN("fmi2SerializeFMUstate", ANY_STATE);
-    return (fmi2Status)serializeFMUState(COMP, "fmi2SerializeFMUstate", FMUstate, (unsigned char *)serializedState,
+    BEGIN(ANY_STATE);
+    return (fmi2Status)serializeFMUState(COMP, __func__, FMUstate, (unsigned char *)serializedState,
                                          size);
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate)
 {
-    BEGIN("fmi2DeSerializeFMUstate", ANY_STATE);
-    return (fmi2Status)deserializeFMUState(COMP, "fmi2DeSerializeFMUstate", (const unsigned char *)serializedState,
+    BEGIN(ANY_STATE);
+    return (fmi2Status)deserializeFMUState(COMP, __func__, (const unsigned char *)serializedState,
                                            size, FMUstate);
 }
 
@@ -225,7 +226,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
                                         const fmi2Real dvKnown[], fmi2Real dvUnknown[])
 {
     (void)vUnknown_ref, (void)nUnknown, (void)vKnown_ref, (void)nKnown, (void)dvKnown, (void)dvUnknown;
-    return notSupported(c, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative=\"false\"");
+    return notSupported(c, __func__, "providesDirectionalDerivative=\"false\"");
 }
 
 /* ---- Model Exchange: refused ---------------------------------------------- */
@@ -234,61 +235,61 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 
 fmi2Status fmi2EnterEventMode(fmi2Component c)
 {
-    return notSupported(c, "fmi2EnterEventMode", ME_ONLY);
+    return notSupported(c, __func__, ME_ONLY);
 }
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
 {
     (void)eventInfo;
-    return notSupported(c, "fmi2NewDiscreteStates", ME_ONLY);
+    return notSupported(c, __func__, ME_ONLY);
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c)
 {
-    return notSupported(c, "fmi2EnterContinuousTimeMode", ME_ONLY);
+    return notSupported(c, __func__, ME_ONLY);
 }
 
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation)
 {
     (void)noSetFMUStatePriorToCurrentPoint, (void)enterEventMode, (void)terminateSimulation;
-    return notSupported(c, "fmi2CompletedIntegratorStep", ME_ONLY);
+    return notSupported(c, __func__, ME_ONLY);
 }
 
 fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time)
 {
     (void)time;
-    return notSupported(c, "fmi2SetTime", ME_ONLY);
+    return notSupported(c, __func__, ME_ONLY);
 }
 
 fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx)
 {
     (void)x, (void)nx;
-    return notSupported(c, "fmi2SetContinuousStates", ME_ONLY);
+    return notSupported(c, __func__, ME_ONLY);
 }
 
 fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx)
 {
     (void)derivatives, (void)nx;
-    return notSupported(c, "fmi2GetDerivatives", ME_ONLY);
+    return notSupported(c, __func__, ME_ONLY);
 }
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni)
 {
     (void)eventIndicators, (void)ni;
-    return notSupported(c, "fmi2GetEventIndicators", ME_ONLY);
+    return notSupported(c, __func__, ME_ONLY);
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
 {
     (void)x, (void)nx;
-    return notSupported(c, "fmi2GetContinuousStates", ME_ONLY);
+    return notSupported(c, __func__, ME_ONLY);
 }
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx)
 {
     (void)x_nominal, (void)nx;
-    return notSupported(c, "fmi2GetNominalsOfContinuousStates", ME_ONLY);
+    return notSupported(c, __func__, ME_ONLY);
 }
 
 /* ---- co-simulation -------------------------------------------------------- */
@@ -297,36 +298,36 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
                                        const fmi2Integer order[], const fmi2Real value[])
 {
     (void)vr, (void)nvr, (void)order, (void)value;
-    return notSupported(c, "fmi2SetRealInputDerivatives", "canInterpolateInputs=\"false\"");
+    return notSupported(c, __func__, "canInterpolateInputs=\"false\"");
 }
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                         const fmi2Integer order[], fmi2Real value[])
 {
     (void)vr, (void)nvr, (void)order, (void)value;
-    return notSupported(c, "fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder=\"0\"");
+    return notSupported(c, __func__, "maxOutputDerivativeOrder=\"0\"");
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
     (void)noSetFMUStatePriorToCurrentPoint; /* nothing is kept for a roll-back */
-    BEGIN("fmi2DoStep", StepMode);
-    return (fmi2Status)doStep(COMP, "fmi2DoStep", currentCommunicationPoint, communicationStepSize);
+    BEGIN(StepMode);
+    return (fmi2Status)doStep(COMP, __func__, currentCommunicationPoint, communicationStepSize);
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c)
 {
     /* doStep never returns fmi2Pending, so there is never a step to cancel */
-    return notSupported(c, "fmi2CancelStep", "doStep is synchronous (no step in progress)");
+    return notSupported(c, __func__, "doStep is synchronous (no step in progress)");
 }
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
 {
-    BEGIN("fmi2GetStatus", StepMode | Terminated);
-    if (nullPointer(COMP, "fmi2GetStatus", "value", value)) return fmi2Error;
+    BEGIN(StepMode | Terminated);
+    if (nullPointer(COMP, __func__, "value", value)) return fmi2Error;
     if (s != fmi2DoStepStatus) {
-        logError(COMP, "fmi2GetStatus: status kind %d is not a fmi2Status", (int)s);
+        logError(COMP, "%s: status kind %d is not a fmi2Status", __func__, (int)s);
         return fmi2Error;
     }
     /* defined only after fmi2DoStep returned fmi2Pending, which never happens */
@@ -335,10 +336,10 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
 {
-    BEGIN("fmi2GetRealStatus", StepMode | Terminated);
-    if (nullPointer(COMP, "fmi2GetRealStatus", "value", value)) return fmi2Error;
+    BEGIN(StepMode | Terminated);
+    if (nullPointer(COMP, __func__, "value", value)) return fmi2Error;
     if (s != fmi2LastSuccessfulTime) {
-        logError(COMP, "fmi2GetRealStatus: status kind %d is not a Real status", (int)s);
+        logError(COMP, "%s: status kind %d is not a Real status", __func__, (int)s);
         return fmi2Error;
     }
     *value = COMP->time;
@@ -348,17 +349,17 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
 {
     (void)s, (void)value;
-    BEGIN("fmi2GetIntegerStatus", StepMode | Terminated);
-    logWarning(COMP, "fmi2GetIntegerStatus: FMI 2.0 defines no Integer status");
+    BEGIN(StepMode | Terminated);
+    logWarning(COMP, "%s: FMI 2.0 defines no Integer status", __func__);
     return fmi2Discard;
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
 {
-    BEGIN("fmi2GetBooleanStatus", StepMode | Terminated);
-    if (nullPointer(COMP, "fmi2GetBooleanStatus", "value", value)) return fmi2Error;
+    BEGIN(StepMode | Terminated);
+    if (nullPointer(COMP, __func__, "value", value)) return fmi2Error;
     if (s != fmi2Terminated) {
-        logError(COMP, "fmi2GetBooleanStatus: status kind %d is not a Boolean status", (int)s);
+        logError(COMP, "%s: status kind %d is not a Boolean status", __func__, (int)s);
         return fmi2Error;
     }
     *value = fmi2False; /* the models never ask to end the simulation */
@@ -367,10 +368,10 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 {
-    BEGIN("fmi2GetStringStatus", StepMode | Terminated);
-    if (nullPointer(COMP, "fmi2GetStringStatus", "value", value)) return fmi2Error;
+    BEGIN(StepMode | Terminated);
+    if (nullPointer(COMP, __func__, "value", value)) return fmi2Error;
     if (s != fmi2PendingStatus) {
-        logError(COMP, "fmi2GetStringStatus: status kind %d is not a String status", (int)s);
+        logError(COMP, "%s: status kind %d is not a String status", __func__, (int)s);
         return fmi2Error;
     }
     *value = "";

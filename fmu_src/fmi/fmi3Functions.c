@@ -4,6 +4,7 @@
  * variable types the models do not have exist (the standard requires them)
  * and refuse. */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "config.h"
@@ -21,9 +22,20 @@
 
 #define COMP ((ModelInstance *)instance)
 
-#define BEGIN(name, mask)                                                                                       \
+/* Every function names itself by __func__: its name is written once, in its definition. */
+#define BEGIN(mask)                                                                                            \
     if (!instance) return fmi3Error;                                                                           \
-    if (invalidState(COMP, name, mask)) return fmi3Error
+    if (invalidState(COMP, __func__, mask)) return fmi3Error
+
+/* A refused instantiation, before there is an instance to log with: "<function>: <why>". */
+static void refuseInstantiation(fmi3InstanceEnvironment env, fmi3LogMessageCallback logMessage, const char *f,
+                                const char *why)
+{
+    char msg[256];
+    if (!logMessage) return;
+    snprintf(msg, sizeof msg, "%s: %s", f, why);
+    logMessage(env, fmi3Error, "logStatusError", msg);
+}
 
 static fmi3Status notSupported(fmi3Instance instance, const char *f, const char *why)
 {
@@ -161,7 +173,7 @@ const char *fmi3GetVersion(void)
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
                                const fmi3String categories[])
 {
-    BEGIN("fmi3SetDebugLogging", ANY_STATE);
+    BEGIN(ANY_STATE);
     return (fmi3Status)setDebugLogging(COMP, loggingOn, nCategories, categories);
 }
 
@@ -171,9 +183,7 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String in
                                           fmi3LogMessageCallback logMessage)
 {
     (void)instanceName, (void)instantiationToken, (void)resourcePath, (void)visible, (void)loggingOn;
-    if (logMessage)
-        logMessage(instanceEnvironment, fmi3Error, "logStatusError",
-                   "fmi3InstantiateModelExchange: " MODEL_NAME " is a co-simulation FMU");
+    refuseInstantiation(instanceEnvironment, logMessage, __func__, MODEL_NAME " is a co-simulation FMU");
     return NULL;
 }
 
@@ -192,10 +202,8 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     (void)resourcePath, (void)visible, (void)earlyReturnAllowed, (void)requiredIntermediateVariables;
     (void)nRequiredIntermediateVariables, (void)intermediateUpdate;
     if (eventModeUsed) {
-        if (logMessage)
-            logMessage(instanceEnvironment, fmi3Error, "logStatusError",
-                       "fmi3InstantiateCoSimulation: eventModeUsed = true, but " MODEL_NAME
-                       " has no event mode (hasEventMode=\"false\")");
+        refuseInstantiation(instanceEnvironment, logMessage, __func__,
+                            "eventModeUsed = true, but " MODEL_NAME " has no event mode (hasEventMode=\"false\")");
         return NULL;
     }
     return createModelInstance(logMessage, instanceEnvironment, instanceName, instantiationToken, loggingOn);
@@ -210,9 +218,7 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
 {
     (void)instanceName, (void)instantiationToken, (void)resourcePath, (void)visible, (void)loggingOn;
     (void)clockUpdate, (void)lockPreemption, (void)unlockPreemption;
-    if (logMessage)
-        logMessage(instanceEnvironment, fmi3Error, "logStatusError",
-                   "fmi3InstantiateScheduledExecution: " MODEL_NAME " is a co-simulation FMU");
+    refuseInstantiation(instanceEnvironment, logMessage, __func__, MODEL_NAME " is a co-simulation FMU");
     return NULL;
 }
 
@@ -225,30 +231,30 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime)
 {
     (void)toleranceDefined, (void)tolerance, (void)stopTimeDefined, (void)stopTime; /* fixed-step models */
-    BEGIN("fmi3EnterInitializationMode", Instantiated);
-    return (fmi3Status)enterInitializationMode(COMP, "fmi3EnterInitializationMode", startTime);
+    BEGIN(Instantiated);
+    return (fmi3Status)enterInitializationMode(COMP, __func__, startTime);
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance)
 {
-    BEGIN("fmi3ExitInitializationMode", InitializationMode);
-    return (fmi3Status)exitInitializationMode(COMP, "fmi3ExitInitializationMode");
+    BEGIN(InitializationMode);
+    return (fmi3Status)exitInitializationMode(COMP, __func__);
 }
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance)
 {
-    return notSupported(instance, "fmi3EnterEventMode", "hasEventMode=\"false\"");
+    return notSupported(instance, __func__, "hasEventMode=\"false\"");
 }
 
 fmi3Status fmi3Terminate(fmi3Instance instance)
 {
-    BEGIN("fmi3Terminate", StepMode);
+    BEGIN(StepMode);
     return (fmi3Status)terminate(COMP);
 }
 
 fmi3Status fmi3Reset(fmi3Instance instance)
 {
-    BEGIN("fmi3Reset", ANY_STATE);
+    BEGIN(ANY_STATE);
     return (fmi3Status)reset(COMP);
 }
 
@@ -257,43 +263,43 @@ fmi3Status fmi3Reset(fmi3Instance instance)
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, fmi3Float64 values[], size_t nValues)
 {
-    BEGIN("fmi3GetFloat64", MASK_Get);
-    return GET_VALUES("fmi3GetFloat64", Float64Type, valueReferences, nValueReferences, values, nValues);
+    BEGIN(MASK_Get);
+    return GET_VALUES(__func__, Float64Type, valueReferences, nValueReferences, values, nValues);
 }
 
 fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         fmi3Int32 values[], size_t nValues)
 {
-    BEGIN("fmi3GetInt32", MASK_Get);
-    return GET_VALUES("fmi3GetInt32", Int32Type, valueReferences, nValueReferences, values, nValues);
+    BEGIN(MASK_Get);
+    return GET_VALUES(__func__, Int32Type, valueReferences, nValueReferences, values, nValues);
 }
 
 fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, fmi3Boolean values[], size_t nValues)
 {
-    BEGIN("fmi3GetBoolean", MASK_Get);
-    return GET_VALUES("fmi3GetBoolean", BooleanType, valueReferences, nValueReferences, values, nValues);
+    BEGIN(MASK_Get);
+    return GET_VALUES(__func__, BooleanType, valueReferences, nValueReferences, values, nValues);
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, const fmi3Float64 values[], size_t nValues)
 {
-    BEGIN("fmi3SetFloat64", MASK_Set);
-    return SET_VALUES("fmi3SetFloat64", Float64Type, valueReferences, nValueReferences, values, nValues);
+    BEGIN(MASK_Set);
+    return SET_VALUES(__func__, Float64Type, valueReferences, nValueReferences, values, nValues);
 }
 
 fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         const fmi3Int32 values[], size_t nValues)
 {
-    BEGIN("fmi3SetInt32", MASK_Set);
-    return SET_VALUES("fmi3SetInt32", Int32Type, valueReferences, nValueReferences, values, nValues);
+    BEGIN(MASK_Set);
+    return SET_VALUES(__func__, Int32Type, valueReferences, nValueReferences, values, nValues);
 }
 
 fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, const fmi3Boolean values[], size_t nValues)
 {
-    BEGIN("fmi3SetBoolean", MASK_Set);
-    return SET_VALUES("fmi3SetBoolean", BooleanType, valueReferences, nValueReferences, values, nValues);
+    BEGIN(MASK_Set);
+    return SET_VALUES(__func__, BooleanType, valueReferences, nValueReferences, values, nValues);
 }
 
 /* The variable types the models do not use. */
@@ -302,16 +308,16 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueR
                      ctype values[], size_t nValues)                                                           \
     {                                                                                                          \
         (void)values, (void)nValues;                                                                           \
-        BEGIN(#fname, MASK_Get);                                                                               \
-        return wrongType(instance, #fname, tname, valueReferences, nValueReferences);                          \
+        BEGIN(MASK_Get);                                                                               \
+        return wrongType(instance, __func__, tname, valueReferences, nValueReferences);                          \
     }
 #define ABSENT_SETTER(fname, ctype, tname)                                                                      \
     fmi3Status fname(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, \
                      const ctype values[], size_t nValues)                                                     \
     {                                                                                                          \
         (void)values, (void)nValues;                                                                           \
-        BEGIN(#fname, MASK_Set);                                                                               \
-        return wrongType(instance, #fname, tname, valueReferences, nValueReferences);                          \
+        BEGIN(MASK_Set);                                                                               \
+        return wrongType(instance, __func__, tname, valueReferences, nValueReferences);                          \
     }
 
 ABSENT_GETTER(fmi3GetFloat32, fmi3Float32, "Float32")
@@ -337,32 +343,32 @@ fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
                          size_t valueSizes[], fmi3Binary values[], size_t nValues)
 {
     (void)valueSizes, (void)values, (void)nValues;
-    BEGIN("fmi3GetBinary", MASK_Get);
-    return wrongType(instance, "fmi3GetBinary", "Binary", valueReferences, nValueReferences);
+    BEGIN(MASK_Get);
+    return wrongType(instance, __func__, "Binary", valueReferences, nValueReferences);
 }
 
 fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                          const size_t valueSizes[], const fmi3Binary values[], size_t nValues)
 {
     (void)valueSizes, (void)values, (void)nValues;
-    BEGIN("fmi3SetBinary", MASK_Set);
-    return wrongType(instance, "fmi3SetBinary", "Binary", valueReferences, nValueReferences);
+    BEGIN(MASK_Set);
+    return wrongType(instance, __func__, "Binary", valueReferences, nValueReferences);
 }
 
 fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         fmi3Clock values[])
 {
     (void)values;
-    BEGIN("fmi3GetClock", MASK_Get);
-    return wrongType(instance, "fmi3GetClock", "Clock", valueReferences, nValueReferences);
+    BEGIN(MASK_Get);
+    return wrongType(instance, __func__, "Clock", valueReferences, nValueReferences);
 }
 
 fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         const fmi3Clock values[])
 {
     (void)values;
-    BEGIN("fmi3SetClock", MASK_Set);
-    return wrongType(instance, "fmi3SetClock", "Clock", valueReferences, nValueReferences);
+    BEGIN(MASK_Set);
+    return wrongType(instance, __func__, "Clock", valueReferences, nValueReferences);
 }
 
 /* ---- variable dependencies ------------------------------------------------ */
@@ -371,7 +377,7 @@ fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueR
                                                size_t *nDependencies)
 {
     (void)valueReference, (void)nDependencies;
-    return notSupported(instance, "fmi3GetNumberOfVariableDependencies",
+    return notSupported(instance, __func__,
                         "the dependencies are declared in modelDescription.xml (ModelStructure)");
 }
 
@@ -382,7 +388,7 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
 {
     (void)dependent, (void)elementIndicesOfDependent, (void)independents, (void)elementIndicesOfIndependents;
     (void)dependencyKinds, (void)nDependencies;
-    return notSupported(instance, "fmi3GetVariableDependencies",
+    return notSupported(instance, __func__,
                         "the dependencies are declared in modelDescription.xml (ModelStructure)");
 }
 
@@ -390,27 +396,27 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
 {
-    BEGIN("fmi3GetFMUState", ANY_STATE);
-    return (fmi3Status)getFMUState(COMP, "fmi3GetFMUState", FMUState);
+    BEGIN(ANY_STATE);
+    return (fmi3Status)getFMUState(COMP, __func__, FMUState);
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState)
 {
-    BEGIN("fmi3SetFMUState", ANY_STATE);
-    return (fmi3Status)setFMUState(COMP, "fmi3SetFMUState", FMUState);
+    BEGIN(ANY_STATE);
+    return (fmi3Status)setFMUState(COMP, __func__, FMUState);
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
 {
-    BEGIN("fmi3FreeFMUState", ANY_STATE);
-    return (fmi3Status)freeFMUState(COMP, "fmi3FreeFMUState", FMUState);
+    BEGIN(ANY_STATE);
+    return (fmi3Status)freeFMUState(COMP, __func__, FMUState);
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size)
 {
-    BEGIN("fmi3SerializedFMUStateSize", ANY_STATE);
-    if (nullPointer(COMP, "fmi3SerializedFMUStateSize", "FMUState", FMUState) ||
-        nullPointer(COMP, "fmi3SerializedFMUStateSize", "size", size))
+    BEGIN(ANY_STATE);
+    if (nullPointer(COMP, __func__, "FMUState", FMUState) ||
+        nullPointer(COMP, __func__, "size", size))
         return fmi3Error;
     *size = serializedFMUStateSize();
     return fmi3OK;
@@ -419,15 +425,15 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUSta
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[],
                                  size_t size)
 {
-    BEGIN("fmi3SerializeFMUState", ANY_STATE);
-    return (fmi3Status)serializeFMUState(COMP, "fmi3SerializeFMUState", FMUState, serializedState, size);
+    BEGIN(ANY_STATE);
+    return (fmi3Status)serializeFMUState(COMP, __func__, FMUState, serializedState, size);
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
                                    fmi3FMUState *FMUState)
 {
-    BEGIN("fmi3DeserializeFMUState", ANY_STATE);
-    return (fmi3Status)deserializeFMUState(COMP, "fmi3DeserializeFMUState", serializedState, size, FMUState);
+    BEGIN(ANY_STATE);
+    return (fmi3Status)deserializeFMUState(COMP, __func__, serializedState, size, FMUState);
 }
 
 /* ---- derivatives, configuration, clocks, discrete states: not provided ---- */
@@ -438,7 +444,7 @@ fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueRe
 {
     (void)unknowns, (void)nUnknowns, (void)knowns, (void)nKnowns, (void)seed, (void)nSeed, (void)sensitivity;
     (void)nSensitivity;
-    return notSupported(instance, "fmi3GetDirectionalDerivative", "providesDirectionalDerivatives=\"false\"");
+    return notSupported(instance, __func__, "providesDirectionalDerivatives=\"false\"");
 }
 
 fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
@@ -447,7 +453,7 @@ fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueRefere
 {
     (void)unknowns, (void)nUnknowns, (void)knowns, (void)nKnowns, (void)seed, (void)nSeed, (void)sensitivity;
     (void)nSensitivity;
-    return notSupported(instance, "fmi3GetAdjointDerivative", "providesAdjointDerivatives=\"false\"");
+    return notSupported(instance, __func__, "providesAdjointDerivatives=\"false\"");
 }
 
 #if defined(MODEL_HAS_ARRAYS)
@@ -456,30 +462,30 @@ fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueRefere
  * refused, stays in configuration mode so that the master can correct it. */
 fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance)
 {
-    BEGIN("fmi3EnterConfigurationMode", Instantiated);
+    BEGIN(Instantiated);
     COMP->state = ConfigurationMode;
-    logEvent(COMP, "fmi3EnterConfigurationMode: the structural parameters may be set");
+    logEvent(COMP, "%s: the structural parameters may be set", __func__);
     return fmi3OK;
 }
 
 fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance)
 {
-    BEGIN("fmi3ExitConfigurationMode", ConfigurationMode);
-    if (!modelStructureValid(COMP, "fmi3ExitConfigurationMode")) return fmi3Error;
+    BEGIN(ConfigurationMode);
+    if (!modelStructureValid(COMP, __func__)) return fmi3Error;
     COMP->state = Instantiated;
     COMP->isDirtyValues = true;
-    logEvent(COMP, "fmi3ExitConfigurationMode: structural parameters accepted");
+    logEvent(COMP, "%s: structural parameters accepted", __func__);
     return fmi3OK;
 }
 #else
 fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance)
 {
-    return notSupported(instance, "fmi3EnterConfigurationMode", "there are no structural parameters");
+    return notSupported(instance, __func__, "there are no structural parameters");
 }
 
 fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance)
 {
-    return notSupported(instance, "fmi3ExitConfigurationMode", "there are no structural parameters");
+    return notSupported(instance, __func__, "there are no structural parameters");
 }
 #endif
 
@@ -490,7 +496,7 @@ fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReferenc
                                   fmi3IntervalQualifier qualifiers[])
 {
     (void)valueReferences, (void)nValueReferences, (void)intervals, (void)qualifiers;
-    return notSupported(instance, "fmi3GetIntervalDecimal", NO_CLOCKS);
+    return notSupported(instance, __func__, NO_CLOCKS);
 }
 
 fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -498,28 +504,28 @@ fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReferen
                                    fmi3IntervalQualifier qualifiers[])
 {
     (void)valueReferences, (void)nValueReferences, (void)counters, (void)resolutions, (void)qualifiers;
-    return notSupported(instance, "fmi3GetIntervalFraction", NO_CLOCKS);
+    return notSupported(instance, __func__, NO_CLOCKS);
 }
 
 fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                size_t nValueReferences, fmi3Float64 shifts[])
 {
     (void)valueReferences, (void)nValueReferences, (void)shifts;
-    return notSupported(instance, "fmi3GetShiftDecimal", NO_CLOCKS);
+    return notSupported(instance, __func__, NO_CLOCKS);
 }
 
 fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                 size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[])
 {
     (void)valueReferences, (void)nValueReferences, (void)counters, (void)resolutions;
-    return notSupported(instance, "fmi3GetShiftFraction", NO_CLOCKS);
+    return notSupported(instance, __func__, NO_CLOCKS);
 }
 
 fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                   size_t nValueReferences, const fmi3Float64 intervals[])
 {
     (void)valueReferences, (void)nValueReferences, (void)intervals;
-    return notSupported(instance, "fmi3SetIntervalDecimal", NO_CLOCKS);
+    return notSupported(instance, __func__, NO_CLOCKS);
 }
 
 fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -527,14 +533,14 @@ fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReferen
                                    const fmi3UInt64 resolutions[])
 {
     (void)valueReferences, (void)nValueReferences, (void)counters, (void)resolutions;
-    return notSupported(instance, "fmi3SetIntervalFraction", NO_CLOCKS);
+    return notSupported(instance, __func__, NO_CLOCKS);
 }
 
 fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                size_t nValueReferences, const fmi3Float64 shifts[])
 {
     (void)valueReferences, (void)nValueReferences, (void)shifts;
-    return notSupported(instance, "fmi3SetShiftDecimal", NO_CLOCKS);
+    return notSupported(instance, __func__, NO_CLOCKS);
 }
 
 fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -542,12 +548,12 @@ fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference 
                                 const fmi3UInt64 resolutions[])
 {
     (void)valueReferences, (void)nValueReferences, (void)counters, (void)resolutions;
-    return notSupported(instance, "fmi3SetShiftFraction", NO_CLOCKS);
+    return notSupported(instance, __func__, NO_CLOCKS);
 }
 
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance)
 {
-    return notSupported(instance, "fmi3EvaluateDiscreteStates", "hasEventMode=\"false\"");
+    return notSupported(instance, __func__, "hasEventMode=\"false\"");
 }
 
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate,
@@ -557,7 +563,7 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
 {
     (void)discreteStatesNeedUpdate, (void)terminateSimulation, (void)nominalsOfContinuousStatesChanged;
     (void)valuesOfContinuousStatesChanged, (void)nextEventTimeDefined, (void)nextEventTime;
-    return notSupported(instance, "fmi3UpdateDiscreteStates", "hasEventMode=\"false\"");
+    return notSupported(instance, __func__, "hasEventMode=\"false\"");
 }
 
 /* ---- Model Exchange: refused ---------------------------------------------- */
@@ -566,64 +572,64 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
 
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance)
 {
-    return notSupported(instance, "fmi3EnterContinuousTimeMode", ME_ONLY);
+    return notSupported(instance, __func__, ME_ONLY);
 }
 
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation)
 {
     (void)noSetFMUStatePriorToCurrentPoint, (void)enterEventMode, (void)terminateSimulation;
-    return notSupported(instance, "fmi3CompletedIntegratorStep", ME_ONLY);
+    return notSupported(instance, __func__, ME_ONLY);
 }
 
 fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time)
 {
     (void)time;
-    return notSupported(instance, "fmi3SetTime", ME_ONLY);
+    return notSupported(instance, __func__, ME_ONLY);
 }
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[],
                                    size_t nContinuousStates)
 {
     (void)continuousStates, (void)nContinuousStates;
-    return notSupported(instance, "fmi3SetContinuousStates", ME_ONLY);
+    return notSupported(instance, __func__, ME_ONLY);
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[],
                                              size_t nContinuousStates)
 {
     (void)derivatives, (void)nContinuousStates;
-    return notSupported(instance, "fmi3GetContinuousStateDerivatives", ME_ONLY);
+    return notSupported(instance, __func__, ME_ONLY);
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[], size_t nEventIndicators)
 {
     (void)eventIndicators, (void)nEventIndicators;
-    return notSupported(instance, "fmi3GetEventIndicators", ME_ONLY);
+    return notSupported(instance, __func__, ME_ONLY);
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[], size_t nContinuousStates)
 {
     (void)continuousStates, (void)nContinuousStates;
-    return notSupported(instance, "fmi3GetContinuousStates", ME_ONLY);
+    return notSupported(instance, __func__, ME_ONLY);
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[], size_t nContinuousStates)
 {
     (void)nominals, (void)nContinuousStates;
-    return notSupported(instance, "fmi3GetNominalsOfContinuousStates", ME_ONLY);
+    return notSupported(instance, __func__, ME_ONLY);
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators)
 {
     (void)nEventIndicators;
-    return notSupported(instance, "fmi3GetNumberOfEventIndicators", ME_ONLY);
+    return notSupported(instance, __func__, ME_ONLY);
 }
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates)
 {
     (void)nContinuousStates;
-    return notSupported(instance, "fmi3GetNumberOfContinuousStates", ME_ONLY);
+    return notSupported(instance, __func__, ME_ONLY);
 }
 
 /* ---- co-simulation -------------------------------------------------------- */
@@ -631,7 +637,7 @@ fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nConti
 fmi3Status fmi3EnterStepMode(fmi3Instance instance)
 {
     /* only defined as the way out of event mode, which these FMUs do not have */
-    return notSupported(instance, "fmi3EnterStepMode", "hasEventMode=\"false\" (step mode follows initialization)");
+    return notSupported(instance, __func__, "hasEventMode=\"false\" (step mode follows initialization)");
 }
 
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -639,7 +645,7 @@ fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueRefere
                                     size_t nValues)
 {
     (void)valueReferences, (void)nValueReferences, (void)orders, (void)values, (void)nValues;
-    return notSupported(instance, "fmi3GetOutputDerivatives", "maxOutputDerivativeOrder=\"0\"");
+    return notSupported(instance, __func__, "maxOutputDerivativeOrder=\"0\"");
 }
 
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint,
@@ -649,13 +655,13 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
 {
     Status status;
     (void)noSetFMUStatePriorToCurrentPoint; /* nothing is kept for a roll-back */
-    BEGIN("fmi3DoStep", StepMode);
-    if (nullPointer(COMP, "fmi3DoStep", "eventHandlingNeeded", eventHandlingNeeded) ||
-        nullPointer(COMP, "fmi3DoStep", "terminateSimulation", terminateSimulation) ||
-        nullPointer(COMP, "fmi3DoStep", "earlyReturn", earlyReturn) ||
-        nullPointer(COMP, "fmi3DoStep", "lastSuccessfulTime", lastSuccessfulTime))
+    BEGIN(StepMode);
+    if (nullPointer(COMP, __func__, "eventHandlingNeeded", eventHandlingNeeded) ||
+        nullPointer(COMP, __func__, "terminateSimulation", terminateSimulation) ||
+        nullPointer(COMP, __func__, "earlyReturn", earlyReturn) ||
+        nullPointer(COMP, __func__, "lastSuccessfulTime", lastSuccessfulTime))
         return fmi3Error;
-    status = doStep(COMP, "fmi3DoStep", currentCommunicationPoint, communicationStepSize);
+    status = doStep(COMP, __func__, currentCommunicationPoint, communicationStepSize);
     *eventHandlingNeeded = fmi3False;
     *terminateSimulation = fmi3False;
     *earlyReturn = fmi3False;
@@ -667,5 +673,5 @@ fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference 
                                       fmi3Float64 activationTime)
 {
     (void)clockReference, (void)activationTime;
-    return notSupported(instance, "fmi3ActivateModelPartition", "Scheduled Execution is not supported");
+    return notSupported(instance, __func__, "Scheduled Execution is not supported");
 }

@@ -35,15 +35,15 @@ typedef fmi3FMUState State;
 #endif
 
 #if defined(NTSMC_CONTROLLER_CONFIG_H)
-static const unsigned int INPUTS[] = {vr_q_1, vr_q_2, vr_qdot_1, vr_qdot_2};
-static const unsigned int OUTPUTS[] = {vr_tau_1, vr_tau_2, vr_s_1, vr_s_2, vr_e_1, vr_e_2, vr_edot_1, vr_edot_2,
-                                       vr_z_1, vr_z_2};
+static const unsigned int INPUTS[] = {vr_q, vr_q + 1, vr_qdot, vr_qdot + 1};
+static const unsigned int OUTPUTS[] = {vr_tau, vr_tau + 1, vr_s, vr_s + 1, vr_e, vr_e + 1, vr_edot, vr_edot + 1,
+                                       vr_z, vr_z + 1};
 static const unsigned int TUNABLE = vr_alpha; /* valid in (0, 1) */
 static const unsigned int FIXED_INT = vr_law;
 #define N_FIXED_INT_VALUES 5
 #else
-static const unsigned int INPUTS[] = {vr_tau_1, vr_tau_2};
-static const unsigned int OUTPUTS[] = {vr_q_1, vr_q_2, vr_qdot_1, vr_qdot_2};
+static const unsigned int INPUTS[] = {vr_tau, vr_tau + 1};
+static const unsigned int OUTPUTS[] = {vr_q, vr_q + 1, vr_qdot, vr_qdot + 1};
 static const unsigned int TUNABLE = vr_h_max; /* valid > 0 */
 #endif
 #define N_IN (sizeof INPUTS / sizeof INPUTS[0])
