@@ -60,7 +60,7 @@ endif()
 # Shared library for ctypes: exports the ntsmc_* API only (export macro plus a
 # version script where the linker takes one).
 add_library(ntsmc_core SHARED ${NTSMC_CORE_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/core/ntsmc_plants.c
-  ${CMAKE_CURRENT_SOURCE_DIR}/core/ntsmc_plant_loop.c)
+  ${CMAKE_CURRENT_SOURCE_DIR}/core/ntsmc_plant_loop.c ${CMAKE_CURRENT_SOURCE_DIR}/core/ntsmc_layout.c)
 target_include_directories(ntsmc_core PUBLIC ${NTSMC_CORE_INCLUDE})
 target_compile_definitions(ntsmc_core PRIVATE NTSMC_SHARED_BUILD)
 target_compile_options(ntsmc_core PRIVATE ${NTSMC_WARNINGS} ${NTSMC_OPT})

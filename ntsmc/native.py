@@ -29,7 +29,7 @@ from typing import Callable, Mapping, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ntsmc.build import ensure_built
+from ntsmc.build import BuildError, ensure_built
 from ntsmc.models import ArmParams
 from ntsmc.plants import ChainParams, ServoParams
 from ntsmc.references import SineReference
@@ -55,30 +55,16 @@ _Vec = ct.c_double * N
 _VecMax = ct.c_double * NMAX
 
 
-class LawParamsC(ct.Structure):
-    """ntsmc_law_params of ntsmc_core.h."""
+def _gain_field(key: str) -> tuple[str, type]:
+    """The C field of a gain of ntsmc_law_params: double[NMAX] per joint, an int code for a choice, else double."""
+    p = GAINS[key]
+    return (key, _VecMax if p.shape == "joint" else ct.c_int if p.choices else ct.c_double)
 
-    _fields_ = [
-        ("law", ct.c_int),
-        ("n", ct.c_int),
-        ("beta1", _VecMax),
-        ("beta2", _VecMax),
-        ("alpha", ct.c_double),
-        ("lambda", ct.c_double),
-        ("eps_guard", ct.c_double),
-        ("k1", _VecMax),
-        ("k2", _VecMax),
-        ("eta", _VecMax),
-        ("boundary_layer", ct.c_double),
-        ("beta", _VecMax),
-        ("eta1", _VecMax),
-        ("eta2", _VecMax),
-        ("gamma", ct.c_double),
-        ("phi", ct.c_double),
-        ("tau_max", _VecMax),
-        ("anti_windup", ct.c_int),
-        ("discretisation", ct.c_int),
-    ]
+
+class LawParamsC(ct.Structure):
+    """ntsmc_law_params of ntsmc_core.h: law, n, then the gains in the registry's order (NTSMC_LAW_GAINS)."""
+
+    _fields_ = [("law", ct.c_int), ("n", ct.c_int), *(_gain_field(k) for k in GAINS)]
 
 
 class ArmParamsC(ct.Structure):
@@ -169,7 +155,89 @@ def _lib() -> ct.CDLL:
         fn = getattr(lib, name)
         fn.restype = res
         fn.argtypes = args
+    check_layouts(lib)
     return lib
+
+
+class _FieldLayoutC(ct.Structure):
+    """ntsmc_field_layout of ntsmc_core.h."""
+
+    _fields_ = [("name", ct.c_char_p), ("offset", ct.c_size_t), ("size", ct.c_size_t)]
+
+
+class _StructLayoutC(ct.Structure):
+    """ntsmc_struct_layout of ntsmc_core.h."""
+
+    _fields_ = [
+        ("name", ct.c_char_p),
+        ("size", ct.c_size_t),
+        ("n_fields", ct.c_size_t),
+        ("fields", ct.POINTER(_FieldLayoutC)),
+    ]
+
+
+def c_layouts(lib: ct.CDLL) -> dict[str, tuple[int, list[tuple[str, int, int]]]]:
+    """The layouts the library reports (ntsmc_struct_layouts): C type name → (size, [(field, offset, size)])."""
+    fn = lib.ntsmc_struct_layouts
+    fn.restype = ct.POINTER(_StructLayoutC)
+    fn.argtypes = [ct.POINTER(ct.c_size_t)]
+    count = ct.c_size_t()
+    table = fn(ct.byref(count))
+    out: dict[str, tuple[int, list[tuple[str, int, int]]]] = {}
+    for i in range(count.value):
+        s = table[i]
+        fields = [(f.name.decode(), int(f.offset), int(f.size)) for f in (s.fields[j] for j in range(s.n_fields))]
+        out[s.name.decode()] = (int(s.size), fields)
+    return out
+
+
+def ctypes_structs() -> dict[str, type[ct.Structure]]:
+    """The ctypes mirror of each C struct the binding passes, by C type name."""
+    return {
+        "ntsmc_law_params": LawParamsC,
+        "ntsmc_arm_params": ArmParamsC,
+        "ntsmc_reference": ReferenceC,
+        "ntsmc_terms49": Terms49C,
+        "ntsmc_loop_config": LoopConfigC,
+        "ntsmc_servo_params": ServoParamsC,
+        "ntsmc_chain_params": ChainParamsC,
+        "ntsmc_plant_loop_config": PlantLoopConfigC,
+    }
+
+
+def layout_mismatch(
+    c_name: str, c_layout: tuple[int, list[tuple[str, int, int]]], struct: type[ct.Structure]
+) -> str | None:
+    """Why the ctypes struct differs from the C layout (the first field that does, or the size), or None."""
+    size, fields = c_layout
+    mine = [(name, getattr(struct, name).offset, getattr(struct, name).size) for name, *_ in struct._fields_]
+    for k in range(max(len(fields), len(mine))):
+        c = fields[k] if k < len(fields) else None
+        py = mine[k] if k < len(mine) else None
+        if c != py:
+            where = f"field {k + 1} of {c_name}"
+            cs = f"C {c[0]} at offset {c[1]}, {c[2]} bytes" if c else "C has no such field"
+            ps = f"ctypes {struct.__name__}.{py[0]} at offset {py[1]}, {py[2]} bytes" if py else "ctypes has none"
+            return f"{where}: {cs}; {ps}"
+    if ct.sizeof(struct) != size:
+        return f"{c_name} is {size} bytes in C, {ct.sizeof(struct)} bytes as ctypes {struct.__name__}"
+    return None
+
+
+def check_layouts(lib: ct.CDLL, structs: Mapping[str, type[ct.Structure]] | None = None) -> None:
+    """Check every ctypes struct against the layout the C library reports; BuildError naming the struct and field.
+
+    A struct the library does not describe, or a C struct without a ctypes mirror, is a mismatch too.
+    """
+    c = c_layouts(lib)
+    mine = dict(ctypes_structs() if structs is None else structs)
+    missing = sorted(set(mine) ^ set(c))
+    if missing:
+        raise BuildError(f"the C core and ntsmc.native describe different structs: {', '.join(missing)}")
+    for name, struct in mine.items():
+        why = layout_mismatch(name, c[name], struct)
+        if why:
+            raise BuildError(f"the C core's struct layout differs from ntsmc.native's: {why}")
 
 
 def load() -> None:

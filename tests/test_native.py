@@ -588,3 +588,61 @@ class TestResultMemory:
         out = self._run(steps=steps)
         assert all(v.__array_interface__["data"][0] % 64 == 0 for v in out.values())
         assert not any(np.shares_memory(out[a], out[b]) for a in out for b in out if a != b)
+
+
+# ---- the ctypes structs against the C headers (ntsmc_struct_layouts) -------------------------------
+
+
+def test_every_ctypes_struct_has_the_c_layout() -> None:
+    """Each struct the library describes has a ctypes mirror with the same fields at the same offsets."""
+    lib = native._lib()
+    c = native.c_layouts(lib)
+    assert set(c) == set(native.ctypes_structs())
+    for name, struct in native.ctypes_structs().items():
+        size, fields = c[name]
+        assert ct.sizeof(struct) == size, name
+        assert [f for f, *_ in fields] == [f for f, *_ in struct._fields_], name
+    native.check_layouts(lib)  # no error
+
+
+def test_the_law_struct_lists_the_registry_gains_in_order() -> None:
+    from ntsmc.registry import GAINS
+
+    _, fields = native.c_layouts(native._lib())["ntsmc_law_params"]
+    assert [f for f, *_ in fields] == ["law", "n", *GAINS]
+
+
+class _MissingGain(ct.Structure):
+    """ntsmc_law_params without its last gain: every field before it agrees, the end does not."""
+
+    _fields_ = native.LawParamsC._fields_[:-1]
+
+
+class _SwappedGains(ct.Structure):
+    """ntsmc_law_params with alpha and lambda swapped: the same size, a field named at the other's offset."""
+
+    _fields_ = [
+        (("lambda", "alpha")[("alpha", "lambda").index(name)] if name in ("alpha", "lambda") else name, t)
+        for name, t in native.LawParamsC._fields_
+    ]
+
+
+@pytest.mark.parametrize(
+    ("wrong", "named"),
+    [
+        (_MissingGain, "field 19 of ntsmc_law_params: C discretisation at offset"),
+        (_SwappedGains, "field 5 of ntsmc_law_params: C alpha at offset"),
+    ],
+)
+def test_a_wrong_ctypes_struct_is_refused_naming_the_struct_and_field(wrong: type[ct.Structure], named: str) -> None:
+    structs = {**native.ctypes_structs(), "ntsmc_law_params": wrong}
+    with pytest.raises(native.BuildError, match="struct layout differs") as err:
+        native.check_layouts(native._lib(), structs)
+    assert named in str(err.value)
+
+
+def test_a_struct_without_its_mirror_is_refused() -> None:
+    structs = dict(native.ctypes_structs())
+    del structs["ntsmc_terms49"]
+    with pytest.raises(native.BuildError, match="different structs: ntsmc_terms49"):
+        native.check_layouts(native._lib(), structs)

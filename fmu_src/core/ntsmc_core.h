@@ -28,20 +28,31 @@ typedef struct {
     double m1, m2, l1, l2, g;  /* kg, kg, m, m, m/s^2 */
 } ntsmc_arm_params;
 
+/* The gains of ntsmc_law_params after law and n, in the struct's order, which is that of
+ * ntsmc.registry.GAINS: J(name, inf) a per-joint double[NTSMC_NMAX], D(name, inf) a double (inf: 1 if
+ * +INF is a value, a limit that is off), I(name, lo, hi) an int code lo..hi (a choice). The struct, the
+ * FMU state's field table and the layout the ctypes binding is checked against (ntsmc_layout.c) are
+ * made from this one list. */
+#define NTSMC_LAW_GAINS(J, D, I)                                                                               \
+    /* surface (3) */                                                                                          \
+    J(beta1, 0) J(beta2, 0) D(alpha, 0) D(lambda, 0) D(eps_guard, 0)                                           \
+    /* ST-NTSMC (30) */                                                                                        \
+    J(k1, 0) J(k2, 0)                                                                                          \
+    /* NTSMC (20) */                                                                                           \
+    J(eta, 0) D(boundary_layer, 0)                                                                             \
+    /* C-TSMC (52) */                                                                                          \
+    J(beta, 0) J(eta1, 0) J(eta2, 0) D(gamma, 0) D(phi, 0)                                                     \
+    /* actuator (ntsmc_actuator.h): limit (N.m, > 0, +inf none), ntsmc_anti_windup, ntsmc_discretisation */    \
+    J(tau_max, 1) I(anti_windup, NTSMC_AW_NONE, NTSMC_AW_CONDITIONED)                                          \
+    I(discretisation, NTSMC_DISC_EXPLICIT, NTSMC_DISC_IMPLICIT)
+
+#define NTSMC_GAIN_J_(name, inf) double name[NTSMC_NMAX];
+#define NTSMC_GAIN_D_(name, inf) double name;
+#define NTSMC_GAIN_I_(name, lo, hi) int name;
 typedef struct {
     ntsmc_law law;
     int n; /* joint count, 1..NTSMC_NMAX; the per-joint arrays are read up to n */
-    /* surface (3) */
-    double beta1[NTSMC_NMAX], beta2[NTSMC_NMAX], alpha, lambda, eps_guard;
-    /* ST-NTSMC (30) */
-    double k1[NTSMC_NMAX], k2[NTSMC_NMAX];
-    /* NTSMC (20) */
-    double eta[NTSMC_NMAX], boundary_layer;
-    /* C-TSMC (52) */
-    double beta[NTSMC_NMAX], eta1[NTSMC_NMAX], eta2[NTSMC_NMAX], gamma, phi;
-    /* actuator (ntsmc_actuator.h): limit (N.m, > 0, +inf none), ntsmc_anti_windup, ntsmc_discretisation */
-    double tau_max[NTSMC_NMAX];
-    int anti_windup, discretisation;
+    NTSMC_LAW_GAINS(NTSMC_GAIN_J_, NTSMC_GAIN_D_, NTSMC_GAIN_I_)
 } ntsmc_law_params;
 
 /* The unknown terms (49) of the true plant, switchable and scalable:
@@ -149,6 +160,21 @@ typedef struct {
  * consecutive calls meet at the same time. */
 void ntsmc_arm_rk4_memo(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
                         int n_sub, const double tau[NTSMC_N], double x[2 * NTSMC_N], ntsmc_rk4_memo *memo);
+
+/* The layout of a struct the ctypes binding (ntsmc/native.py) mirrors: its size and each field's
+ * offset and size, by name, in declaration order (ntsmc_layout.c, in the shared library only). */
+typedef struct {
+    const char *name;
+    size_t offset, size;
+} ntsmc_field_layout;
+typedef struct {
+    const char *name; /* the C type name: "ntsmc_law_params", ... */
+    size_t size;
+    size_t n_fields;
+    const ntsmc_field_layout *fields;
+} ntsmc_struct_layout;
+/* Every such struct (count of them in *count): the table is static const. */
+const ntsmc_struct_layout *ntsmc_struct_layouts(size_t *count);
 
 /* Whole sampled-data closed loop (docs/equations.md, "Sampled-data loop"): n_steps
  * controller steps; every output array has (n_steps + 1) rows of NTSMC_N columns
