@@ -1,15 +1,16 @@
-"""The modelDescription.xml of the controller FMUs for other joint counts, generated from the registry.
+"""The modelDescription.xml of every controller FMU, generated from the registry.
 
-The two-joint controller's FMI2.xml and FMI3.xml in fmu_src/Controller/ are written by hand; the
-n-joint variants are generated here from ntsmc.registry (names, defaults, ranges, units) and the
-controller's variable layout (fmu_src/Controller/model.c, CONTROLLER_VARIABLES), and committed to
-fmu_src/Controller/variants/ so that a plain CMake build needs no Python:
+The files are generated here from ntsmc.registry (names, defaults, ranges, units) and the controller's
+variable layout (fmu_src/Controller/config.h, CONTROLLER_VARIABLES, whose order tests/test_joints.py
+checks against `layout`), and committed so that a plain CMake build needs no Python:
 
-* ``FMI2_n<n>.xml``: FMI 2.0, one scalar variable per element, ``q[1]`` … ``q[n]``, ``M0[i,j]``;
-  value references numbered element by element in the layout's order (at n = 2 exactly those
-  of the hand-written FMI2.xml, which tests/test_joints.py checks);
-* ``FMI3_arrays.xml`` and ``buildDescription.xml``: FMI 3.0, one array variable per vector with
-  ``<Dimension valueReference>`` of the structural parameter ``n`` (1..NTSMC_NMAX, default 2).
+* ``fmu_src/Controller/FMI2.xml``, ``FMI3.xml``, ``buildDescription.xml``: the two-joint controller
+  (``ntsmc_controller``), one scalar variable per element, with the descriptions of `TWO_JOINT_TEXT`;
+* ``fmu_src/Controller/variants/FMI2_n<n>.xml``: FMI 2.0, one scalar variable per element, ``q[1]`` …
+  ``q[n]``, ``M0[i,j]``; value references numbered element by element in the layout's order (at n = 2
+  exactly those of FMI2.xml);
+* ``variants/FMI3_arrays.xml`` and ``variants/buildDescription.xml``: FMI 3.0, one array variable per
+  vector with ``<Dimension valueReference>`` of the structural parameter ``n`` (1..NTSMC_NMAX, default 2).
 
     python -m ntsmc.fmu_xml [--check]    # rewrite the files (or only check that they are current)
 """
@@ -24,11 +25,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
+from ntsmc.atomic import write_text
 from ntsmc.registry import ARM_PARAMS, GAINS, LAWS
 
 NMAX = 8  # NTSMC_NMAX of fmu_src/core/ntsmc_core.h
 FMI2_JOINTS = (1, 3, 6)  # the extra FMI 2.0 controllers (fmus.cmake: NTSMC_FMI2_JOINTS)
-VARIANTS_DIR = Path(__file__).resolve().parent.parent / "fmu_src" / "Controller" / "variants"
+CONTROLLER_DIR = Path(__file__).resolve().parent.parent / "fmu_src" / "Controller"
+VARIANTS_DIR = CONTROLLER_DIR / "variants"
 _NAMESPACE = uuid.UUID("58fc917e-d28c-4c6b-b4a9-9f630a65f321")  # the two-joint controller's token
 
 
@@ -83,7 +86,17 @@ def _output(name: str, text: str, unit: str = "") -> Var:
 
 
 def layout(n: int) -> list[Var]:
-    """The controller's variables in value-reference order (model.c's CONTROLLER_VARIABLES)."""
+    """The controller's variables in value-reference order (config.h's CONTROLLER_VARIABLES).
+
+    A gain of the registry not listed here comes after the listed variables, in the registry's order: a
+    gain added later appends its value references, so that every earlier one stays.
+    """
+    listed = _listed(n)
+    names = {v.name for v in listed}
+    return listed + [_gain(k) for k in GAINS if k not in names]
+
+
+def _listed(n: int) -> list[Var]:
     laws = ", ".join(f"{law.id} {law.title} {law.equations}" for law in LAWS)
     return [
         Var("time", "Float64", "scalar", "independent", "continuous", "Simulation time", unit="s"),
@@ -352,18 +365,99 @@ def _dependencies(name: str, i: int, index: dict[str, int], n: int) -> list[int]
     return []
 
 
-def fmi2(n: int) -> str:
-    """modelDescription.xml (FMI 2.0 template for CMake's configure_file) of the n-joint controller."""
-    ident = f"ntsmc_controller_n{n}"
+# The descriptions of the two-joint controller's elements (FMI2.xml, FMI3.xml), by variable: {j} the joint,
+# {i}, {j} the row and column of M0. A variable not listed has the description of the n-joint variants.
+TWO_JOINT_TEXT: dict[str, str] = {
+    "law": (
+        "Control law: 0 ST-NTSMC (28)-(30), 1 NTSMC (20) with sign(s), 2 NTSMC with sat(s/boundary_layer), "
+        "3 NTSMC with s/(||s||+boundary_layer) (Remark 8), 4 C-TSMC (52)"
+    ),
+    "use_external_model": (
+        "true: the nominal model comes from the inputs M0 and h0 = C0 + G0; false: the built-in two-link arm "
+        "(48) with m1, m2, l1, l2, g"
+    ),
+    "beta1": "Surface (3): linear gain beta1, joint {j} (> 0)",
+    "beta2": "Surface (3): terminal gain beta2, joint {j} (> 0)",
+    "alpha": "Surface (3): exponent alpha, 0 < alpha < 1",
+    "lambda": (
+        "Surface (3): decay rate lambda of the terminal term e^(-lambda t), t counted from the start time (> 0)"
+    ),
+    "eps_guard": "Surface (3): error norm below which (eps^T eps)^-alpha is frozen, the guard at eps = 0 (> 0)",
+    "k1": "ST-NTSMC (30): super-twisting gain k1, joint {j} (> 0)",
+    "k2": "ST-NTSMC (30): super-twisting integral gain k2, joint {j} (> 0)",
+    "eta": "NTSMC (20): switching gain eta, joint {j} (> 0)",
+    "boundary_layer": "NTSMC (20), Remark 8: boundary layer of sat and smooth switching (> 0)",
+    "beta": "C-TSMC (52): surface gain beta, joint {j} (> 0)",
+    "eta1": "C-TSMC (52): linear reaching gain eta1, joint {j} (> 0)",
+    "eta2": "C-TSMC (52): power reaching gain eta2, joint {j} (> 0)",
+    "gamma": "C-TSMC (52): surface exponent gamma, 1 < gamma < 2",
+    "phi": "C-TSMC (52): reaching exponent phi, 0 < phi < 1",
+    "offset": "Internal reference: offset of joint {j}",
+    "amplitude": "Internal reference: amplitude of joint {j}",
+    "phase": "Internal reference: phase of joint {j}",
+    "m1": "Built-in nominal arm: mass of link 1 (> 0)",
+    "m2": "Built-in nominal arm: mass of link 2 (> 0)",
+    "l1": "Built-in nominal arm: length of link 1 (> 0)",
+    "l2": "Built-in nominal arm: length of link 2 (> 0)",
+    "g": "Built-in nominal arm: gravity (>= 0)",
+    "q": "Measured angle of joint {j}",
+    "qdot": "Measured angular velocity of joint {j}",
+    "q_d": "Reference angle of joint {j} (used if use_external_reference)",
+    "qdot_d": "Reference velocity of joint {j} (used if use_external_reference)",
+    "qddot_d": "Reference acceleration of joint {j} (used if use_external_reference)",
+    "M0": "Nominal inertia matrix M0, row {i}, column {j} (used if use_external_model)",
+    "h0": "Nominal C0 + G0, joint {j} (used if use_external_model)",
+    "tau": (
+        "Control torque of joint {j}: u_k from the inputs at the current communication point, to be held until the next"
+    ),
+    "s": "Sliding variable of joint {j}: surface (3) for laws 0-3, e + beta sig(edot)^gamma for law 4",
+    "e": "Tracking error q - q_d of joint {j}",
+    "edot": "Tracking error velocity qdot - qdot_d of joint {j}",
+    "z": (
+        "Super-twisting integral state z_k of (30) and (32), joint {j} (stays at its start value for laws 1-4); "
+        "the start value is z(0)"
+    ),
+    "tau_max": (
+        "Actuator limit of (47): the applied torque tau[{j}] is clamped to [-tau_max[{j}], tau_max[{j}]] "
+        "(> 0; INF: no limit)"
+    ),
+}
+TWO_JOINT_IDENT = "ntsmc_controller"
+_TWO_JOINT_DESCRIPTION = (
+    "Nonsingular terminal sliding-mode controllers of Tran and Kang (2015) for a two-joint arm: ST-NTSMC, NTSMC "
+    "(sign, sat, smooth) and C-TSMC, sampled at the communication step"
+)
+
+
+def two_joint_elements(v: Var) -> list[tuple[str, object, str]]:
+    """(name, start, description) of each element of v in the two-joint controller."""
+    text = TWO_JOINT_TEXT.get(v.name)
+    out = elements(v, 2)
+    if text is None:
+        return out
+    if v.shape == "scalar":
+        return [(name, start, text) for name, start, _ in out]
+    if v.shape == "vector":
+        return [(name, start, text.format(j=k + 1)) for k, (name, start, _) in enumerate(out)]
+    return [(name, start, text.format(i=k // 2 + 1, j=k % 2 + 1)) for k, (name, start, _) in enumerate(out)]
+
+
+def fmi2(n: int, *, two_joint: bool = False) -> str:
+    """modelDescription.xml (FMI 2.0 template for CMake's configure_file) of the n-joint controller.
+
+    two_joint (n = 2): the two-joint controller ``ntsmc_controller`` (Controller/FMI2.xml), whose token CMake
+    fills in from config.h.
+    """
+    ident = TWO_JOINT_IDENT if two_joint else f"ntsmc_controller_n{n}"
     rows: list[str] = []
     index: dict[str, int] = {}
     vr = 0
     for v in layout(n):
-        for name, start, text in elements(v, n):
+        for name, start, text in two_joint_elements(v) if two_joint else elements(v, n):
             index[name] = vr + 1
             attrs = f'name="{name}" valueReference="{vr}" description={quoteattr(text)} causality="{v.causality}"'
             attrs += f' variability="{v.variability}"'
-            if v.initial and not (v.causality == "output" and v.initial == "calculated"):
+            if v.initial and (two_joint or not (v.causality == "output" and v.initial == "calculated")):
                 attrs += f' initial="{v.initial}"'
             tag = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean"}[v.type]
             inner = ""
@@ -389,12 +483,11 @@ def fmi2(n: int) -> str:
     ]
     init_rows = [f'      <Unknown index="{index[f"{name}[{i + 1}]"]}"/>' for name, i in outputs if name != "z"]
     return f"""<?xml version="1.0" encoding="UTF-8"?>
-<!-- generated by `python -m ntsmc.fmu_xml` from ntsmc/registry.py: edit that, not this file -->
-<fmiModelDescription
+{_generated(two_joint)}<fmiModelDescription
   fmiVersion="2.0"
   modelName="{ident}"
-  description="{_description(n)}"
-  guid="{token(ident)}"
+  description="{_TWO_JOINT_DESCRIPTION if two_joint else _description(n)}"
+  guid="{"@INSTANTIATION_TOKEN@" if two_joint else token(ident)}"
   version="@NTSMC_FMU_VERSION@"
   generationTool="ntsmc"
   license="BSD-2-Clause"
@@ -438,6 +531,57 @@ def fmi2(n: int) -> str:
 
 </fmiModelDescription>
 """
+
+
+def _generated(two_joint: bool) -> str:
+    """The marker line of a variant; none in the two-joint descriptions, which stay as they were first published."""
+    return (
+        ""
+        if two_joint
+        else "<!-- generated by `python -m ntsmc.fmu_xml` from ntsmc/registry.py: edit that, not this file -->\n"
+    )
+
+
+def fmi3_two_joint() -> str:
+    """modelDescription.xml (FMI 3.0 template) of the two-joint controller: one scalar variable per element."""
+    rows: list[str] = []
+    vrs: dict[str, int] = {}
+    vr = 0
+    for v in layout(2):
+        for name, start, text in two_joint_elements(v):
+            vrs[name] = vr
+            attrs = f'name="{name}" valueReference="{vr}" description={quoteattr(text)}'
+            attrs += f' causality="{v.causality}" variability="{v.variability}"'
+            if v.initial:
+                attrs += f' initial="{v.initial}"'
+            if start is not None:
+                attrs += f' start="{_fmt(start)}"'
+            if v.unit:
+                attrs += f' unit="{v.unit}"'
+            if v.min:
+                attrs += f' min="{v.min}"'
+            if v.max:
+                attrs += f' max="{v.max}"'
+            rows.append(f"    <{v.type} {attrs}/>")
+            vr += 1
+    index = {name: k + 1 for name, k in vrs.items()}
+    outputs = [(v.name, i) for v in layout(2) if v.causality == "output" for i in range(2)]
+    structure = [
+        f'    <Output valueReference="{vrs[f"{name}[{i + 1}]"]}" dependencies="'
+        + " ".join(str(k - 1) for k in _dependencies(name, i, index, 2))
+        + '"/>'
+        for name, i in outputs
+    ]
+    structure += [
+        f'    <InitialUnknown valueReference="{vrs[f"{name}[{i + 1}]"]}"/>' for name, i in outputs if name != "z"
+    ]
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription
+  fmiVersion="3.0"
+  modelName="{TWO_JOINT_IDENT}"
+  description="{_TWO_JOINT_DESCRIPTION}"
+  instantiationToken="@INSTANTIATION_TOKEN@"
+{_FMI3_TAIL.format(ident=TWO_JOINT_IDENT, units=_UNITS, rows=chr(10).join(rows), structure=chr(10).join(structure))}"""
 
 
 N_VR = len(layout(2))  # the value reference of the structural parameter n: after every variable of the layout
@@ -494,13 +638,16 @@ def fmi3_arrays() -> str:
     ]
     structure += [f'    <InitialUnknown valueReference="{vrs[name]}"/>' for name in ("tau", "s", "e", "edot")]
     return f"""<?xml version="1.0" encoding="UTF-8"?>
-<!-- generated by `python -m ntsmc.fmu_xml` from ntsmc/registry.py: edit that, not this file -->
-<fmiModelDescription
+{_generated(False)}<fmiModelDescription
   fmiVersion="3.0"
   modelName="{ident}"
   description="{_description(None)}"
   instantiationToken="{token(ident)}"
-  version="@NTSMC_FMU_VERSION@"
+{_FMI3_TAIL.format(ident=ident, units=_UNITS, rows=chr(10).join(rows), structure=chr(10).join(structure))}"""
+
+
+# an FMI 3.0 description after its instantiationToken
+_FMI3_TAIL = """  version="@NTSMC_FMU_VERSION@"
   generationTool="ntsmc"
   license="BSD-2-Clause"
   variableNamingConvention="structured">
@@ -520,25 +667,29 @@ def fmi3_arrays() -> str:
     canReturnEarlyAfterIntermediateUpdate="false"
     hasEventMode="false"/>
 
-{_UNITS}
+{units}
   <ModelVariables>
-{chr(10).join(rows)}
+{rows}
   </ModelVariables>
 
   <ModelStructure>
-{chr(10).join(structure)}
+{structure}
   </ModelStructure>
 
 </fmiModelDescription>
 """
 
 
-def build_description() -> str:
-    """sources/buildDescription.xml of the array controller."""
-    return """<?xml version="1.0" encoding="UTF-8"?>
-<!-- generated by `python -m ntsmc.fmu_xml`: edit that, not this file -->
-<fmiBuildDescription fmiVersion="3.0">
-  <BuildConfiguration modelIdentifier="ntsmc_controller_n" \
+_BUILD_MARKER = "<!-- generated by `python -m ntsmc.fmu_xml`: edit that, not this file -->\n"
+
+
+def build_description(*, two_joint: bool = False) -> str:
+    """sources/buildDescription.xml of the array controller (two_joint: of the two-joint one)."""
+    ident, marker = (TWO_JOINT_IDENT, "") if two_joint else ("ntsmc_controller_n", _BUILD_MARKER)
+    arrays = "" if two_joint else '\n      <PreprocessorDefinition name="NTSMC_FMI3_ARRAYS"/>'
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+{marker}<fmiBuildDescription fmiVersion="3.0">
+  <BuildConfiguration modelIdentifier="{ident}" \
 description="C99; link with the math library (-lm) where it is separate">
     <SourceFileSet language="C99">
       <SourceFile name="fmi3Functions.c"/>
@@ -546,8 +697,7 @@ description="C99; link with the math library (-lm) where it is separate">
       <SourceFile name="model.c"/>
       <SourceFile name="ntsmc_core.c"/>
       <SourceFile name="ntsmc_actuator.c"/>
-      <PreprocessorDefinition name="FMI_VERSION" value="3"/>
-      <PreprocessorDefinition name="NTSMC_FMI3_ARRAYS"/>
+      <PreprocessorDefinition name="FMI_VERSION" value="3"/>{arrays}
     </SourceFileSet>
     <Library name="m" external="true" description="libm (sin, cos, exp, pow, sqrt, ceil)"/>
   </BuildConfiguration>
@@ -555,34 +705,33 @@ description="C99; link with the math library (-lm) where it is separate">
 """
 
 
-def files() -> dict[str, str]:
-    """Every generated file of Controller/variants/, by name."""
-    out = {f"FMI2_n{n}.xml": fmi2(n) for n in FMI2_JOINTS}
-    out["FMI3_arrays.xml"] = fmi3_arrays()
-    out["buildDescription.xml"] = build_description()
+def files() -> dict[Path, str]:
+    """Every generated file, by path: the two-joint controller's in Controller/, the variants' in variants/."""
+    out = {
+        CONTROLLER_DIR / "FMI2.xml": fmi2(2, two_joint=True),
+        CONTROLLER_DIR / "FMI3.xml": fmi3_two_joint(),
+        CONTROLLER_DIR / "buildDescription.xml": build_description(two_joint=True),
+    }
+    out.update({VARIANTS_DIR / f"FMI2_n{n}.xml": fmi2(n) for n in FMI2_JOINTS})
+    out[VARIANTS_DIR / "FMI3_arrays.xml"] = fmi3_arrays()
+    out[VARIANTS_DIR / "buildDescription.xml"] = build_description()
     return out
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Write (or with --check compare) fmu_src/Controller/variants/."""
+    """Write (or with --check compare) the generated descriptions of fmu_src/Controller/."""
     ap = argparse.ArgumentParser(prog="python -m ntsmc.fmu_xml", description=__doc__.split("\n\n")[0])
     ap.add_argument("--check", action="store_true", help="only check that the committed files are current")
     args = ap.parse_args(argv)
-    stale = [
-        name
-        for name, text in files().items()
-        if not (VARIANTS_DIR / name).is_file() or (VARIANTS_DIR / name).read_text() != text
-    ]
+    generated = files()
+    stale = [path for path, text in generated.items() if not path.is_file() or path.read_text() != text]
     if args.check:
-        for name in stale:
-            print(f"{VARIANTS_DIR / name} is not current: run python -m ntsmc.fmu_xml", file=sys.stderr)
+        for path in stale:
+            print(f"{path} is not current: run python -m ntsmc.fmu_xml", file=sys.stderr)
         return 1 if stale else 0
-    VARIANTS_DIR.mkdir(parents=True, exist_ok=True)
-    for name in stale:
-        tmp = VARIANTS_DIR / f".{name}.tmp"
-        tmp.write_text(files()[name])
-        tmp.replace(VARIANTS_DIR / name)
-        print(f"wrote {VARIANTS_DIR / name}")
+    for path in stale:
+        write_text(path, generated[path])
+        print(f"wrote {path}")
     return 0
 
 

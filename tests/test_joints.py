@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import ctypes as ct
 import math
+import re
 import shutil
 import subprocess
 import sys
@@ -400,13 +401,13 @@ def _variables(md: Any) -> list[tuple[object, ...]]:
     ]
 
 
-def test_the_generator_at_two_joints_is_the_hand_written_fmi2_description(tmp_path: Path) -> None:
-    """Same names, value references, causality, variability, start values and units as FMI2.xml (the generator
-    follows the layout that model.c numbers element by element)."""
-    hand = (Path(fmu_xml.__file__).parent.parent / "fmu_src" / "Controller" / "FMI2.xml").read_text()
+def test_the_two_joint_description_is_the_n_joint_one_at_two_joints(tmp_path: Path) -> None:
+    """Same names, value references, causality, variability, start values and units in FMI2.xml as in the
+    n-joint description at n = 2 (both follow the layout that model.c numbers element by element)."""
+    two = (fmu_xml.CONTROLLER_DIR / "FMI2.xml").read_text()
     token = "{58fc917e-d28c-4c6b-b4a9-9f630a65f321}"
-    a, b = tmp_path / "hand.xml", tmp_path / "gen.xml"
-    a.write_text(hand.replace("@INSTANTIATION_TOKEN@", token).replace("@NTSMC_FMU_VERSION@", "0"))
+    a, b = tmp_path / "two.xml", tmp_path / "gen.xml"
+    a.write_text(two.replace("@INSTANTIATION_TOKEN@", token).replace("@NTSMC_FMU_VERSION@", "0"))
     b.write_text(fmu_xml.fmi2(2).replace("@NTSMC_FMU_VERSION@", "0"))
     ha, gb = read_model_description(str(a)), read_model_description(str(b))
     gen = _variables(gb)
@@ -414,6 +415,21 @@ def test_the_generator_at_two_joints_is_the_hand_written_fmi2_description(tmp_pa
     assert _variables(ha) == gen
     deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in ha.outputs}
     assert deps == {u.variable.name: sorted(d.name for d in u.dependencies) for u in gb.outputs}
+
+
+def test_the_c_variable_table_is_the_generated_layout() -> None:
+    """CONTROLLER_VARIABLES of config.h, which numbers the C variables, lists the variables of fmu_xml.layout
+    in its order with their shapes and types: the descriptions name the value references the FMUs serve."""
+    text = (fmu_xml.CONTROLLER_DIR / "config.h").read_text()
+    table = text[text.index("#define CONTROLLER_VARIABLES(S, V, M)") :]
+    table = table[: table.index("\n\n")]
+    rows = re.findall(r"^\s+([SVM])\((\w+), (\w+)", table, re.M)
+    shapes = {"S": "scalar", "V": "vector", "M": "matrix"}
+    c = [
+        (name, shapes[kind], kind_or_type.removesuffix("Type") if kind == "S" else "Float64")
+        for kind, name, kind_or_type in rows
+    ]
+    assert c == [(v.name, v.shape, v.type) for v in fmu_xml.layout(2)]
 
 
 @pytest.mark.parametrize("n", CONTROLLER_JOINTS_FMI2)
