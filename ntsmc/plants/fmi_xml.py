@@ -3,7 +3,7 @@
 The committed templates (fmu_src/Servo/FMI2.xml, FMI3.xml, buildDescription.xml; fmu_src/Chain/ntsmc_chain<n>/
 FMI2.xml, FMI3.xml, buildDescription.xml and chain_size.h, which carries the size and the size's own instantiation
 token) are this module's output, so that the FMU build needs no Python; tests/test_plants.py checks that
-they are still equal to it, and that the C variable tables (Servo/model.c, Chain/model.c) give
+they are still equal to it, and that the C variable tables (Servo/config.h, Chain/config.h) give
 the same names in the same value-reference order. Regenerate with
 ``python -m ntsmc.plants.fmi_xml`` after changing a parameter in ntsmc.registry.
 """
