@@ -630,7 +630,10 @@ class _SwappedGains(ct.Structure):
 @pytest.mark.parametrize(
     ("wrong", "named"),
     [
-        (_MissingGain, "field 19 of ntsmc_law_params: C discretisation at offset"),
+        (
+            _MissingGain,
+            f"field {len(native.LawParamsC._fields_)} of ntsmc_law_params: C {native.LawParamsC._fields_[-1][0]} at",
+        ),
         (_SwappedGains, "field 5 of ntsmc_law_params: C alpha at offset"),
     ],
 )
