@@ -442,6 +442,14 @@ def two_joint_elements(v: Var) -> list[tuple[str, object, str]]:
     return [(name, start, text.format(i=k // 2 + 1, j=k % 2 + 1)) for k, (name, start, _) in enumerate(out)]
 
 
+def _value_attrs(v: Var, start: object) -> str:
+    """The start, unit, min and max attributes of an element (a start given as text is written as it is)."""
+    out = "" if start is None else f' start="{start if isinstance(start, str) else _fmt(start)}"'
+    out += f' unit="{v.unit}"' if v.unit else ""
+    out += f' min="{v.min}"' if v.min else ""
+    return out + (f' max="{v.max}"' if v.max else "")
+
+
 def fmi2(n: int, *, two_joint: bool = False) -> str:
     """modelDescription.xml (FMI 2.0 template for CMake's configure_file) of the n-joint controller.
 
@@ -460,15 +468,7 @@ def fmi2(n: int, *, two_joint: bool = False) -> str:
             if v.initial and (two_joint or not (v.causality == "output" and v.initial == "calculated")):
                 attrs += f' initial="{v.initial}"'
             tag = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean"}[v.type]
-            inner = ""
-            if start is not None:
-                inner += f' start="{_fmt(start)}"'
-            if v.unit:
-                inner += f' unit="{v.unit}"'
-            if v.min:
-                inner += f' min="{v.min}"'
-            if v.max:
-                inner += f' max="{v.max}"'
+            inner = _value_attrs(v, start)
             rows.append(
                 f"    <!-- index {vr + 1} -->\n    <ScalarVariable {attrs}>\n      <{tag}{inner}/>\n"
                 "    </ScalarVariable>"
@@ -554,14 +554,7 @@ def fmi3_two_joint() -> str:
             attrs += f' causality="{v.causality}" variability="{v.variability}"'
             if v.initial:
                 attrs += f' initial="{v.initial}"'
-            if start is not None:
-                attrs += f' start="{_fmt(start)}"'
-            if v.unit:
-                attrs += f' unit="{v.unit}"'
-            if v.min:
-                attrs += f' min="{v.min}"'
-            if v.max:
-                attrs += f' max="{v.max}"'
+            attrs += _value_attrs(v, start)
             rows.append(f"    <{v.type} {attrs}/>")
             vr += 1
     index = {name: k + 1 for name, k in vrs.items()}
@@ -605,14 +598,7 @@ def fmi3_arrays() -> str:
             start = " ".join(_fmt(s) for _, s, _ in elements(v, 2)) if v.start is not None else None
         if v.name == "use_external_model":
             start = False
-        if start is not None:
-            attrs += f' start="{start if isinstance(start, str) else _fmt(start)}"'
-        if v.unit:
-            attrs += f' unit="{v.unit}"'
-        if v.min:
-            attrs += f' min="{v.min}"'
-        if v.max:
-            attrs += f' max="{v.max}"'
+        attrs += _value_attrs(v, start)
         if v.shape == "scalar":
             rows.append(f"    <{v.type} {attrs}/>")
         else:
