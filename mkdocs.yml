@@ -48,6 +48,7 @@ validation:
 
 nav:
   - Get started: index.md
+  - Install: install.md
   - FMU reference: fmu-reference.md
   - Verification: verification.md
   - Performance: performance.md

@@ -68,7 +68,10 @@ if(MATH_LIBRARY)
   target_link_libraries(ntsmc_core PRIVATE ${MATH_LIBRARY})
 endif()
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
-  target_link_options(ntsmc_core PRIVATE
+  # as the FMU binaries (fmus.cmake): glibc floor 2.17 (fmi/glibc_compat.h), nothing of libgcc at run time,
+  # so that the wheel's copy needs only libc and libm, which every manylinux policy allows
+  target_compile_options(ntsmc_core PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/fmi/glibc_compat.h)
+  target_link_options(ntsmc_core PRIVATE -static-libgcc
     "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/core/ntsmc_core.map" "LINKER:--no-undefined")
   set_target_properties(ntsmc_core PROPERTIES LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/ntsmc_core.map)
 endif()

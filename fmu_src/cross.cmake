@@ -19,7 +19,7 @@
 #                   folder for it (its standard names are win32/64, linux32/64, darwin32/64), so the
 #                   FMI 2 FMUs carry no aarch64 binary: on aarch64 use the FMI 3 FMUs, or rebuild the
 #                   FMI 2 FMU from its sources/
-#   x86_64-darwin   zig's C compiler (PyPI: ziglang; ./run's .venv has it)  FMI 3 x86_64-darwin, FMI 2 darwin64
+#   x86_64-darwin   zig's C compiler (PyPI: ziglang; .venv, wheel build)  FMI 3 x86_64-darwin, FMI 2 darwin64
 #   aarch64-darwin  the same zig                                             FMI 3 aarch64-darwin, and
 #                   the arm64 half of FMI 2 darwin64 when LLVM's llvm-lipo is installed (Debian: llvm)
 #                   zig is NTSMC_ZIG (ntsmc.build passes the ziglang wheel's) or zig on PATH; its cache
@@ -55,7 +55,7 @@ function(ntsmc_cross name fmi3 fmi2 suffix package)
     set(reason "cross builds are made from an x86_64 Linux host only")
   elseif(package STREQUAL "ZIG")
     if(NOT NTSMC_ZIG)
-      set(reason "zig was not found (pip install ziglang==0.17.0, which ./run installs into .venv)")
+      set(reason "zig was not found (pip install ziglang==0.17.0, or give its path as NTSMC_ZIG)")
     endif()
   else()
     find_program(NTSMC_CROSS_CC_${name} NAMES ${compilers})

@@ -12,13 +12,21 @@ source file, the generator and the cross compilers found is stored in
 directory makes concurrent callers (pytest-xdist workers, two shells) wait for
 one build instead of racing.
 
-Where: in a checkout (fmu_src/ beside pyproject.toml) the sources are the
-checkout's and the build goes to ``build/`` beside them. In an installed
-package the sources are the package data ``ntsmc/_fmu_src`` (which may be
-read-only) and the build goes to a per-user cache,
-``$NTSMC_BUILD_DIR`` or ``$XDG_CACHE_HOME/ntsmc/<version>`` (default
+Where: in a checkout (fmu_src/ beside pyproject.toml; also its editable
+install) the sources are the checkout's and the build goes to ``build/`` beside
+them. An installed wheel carries its build: the core library, the FMUs and the
+record of the cross platforms in ``ntsmc/_prebuilt`` (CMakeLists.txt installs
+them there), which `ensure_built` returns without building anything
+(`prebuilt`; the FMUs, which ``ntsmc report`` certifies, as a copy in the
+per-user cache below). Only an installed package without them, or ``--force``,
+builds the package data ``ntsmc/_fmu_src`` (which may be read-only) into a
+per-user cache, ``$NTSMC_BUILD_DIR`` or ``$XDG_CACHE_HOME/ntsmc/<version>`` (default
 ``~/.cache/ntsmc/<version>``; Windows: ``%LOCALAPPDATA%/ntsmc/<version>``),
 the lock with it.
+
+A build says on stderr what it builds, from where into where, and how far it
+got; the time it took is counted in `build_seconds`, which a command's rates
+leave out (ntsmc.cli.options.Progress).
 
 ``NTSMC_CROSS`` = AUTO (default), ON (a missing cross toolchain is an error)
 or OFF (host binaries only) is passed to CMake.
@@ -31,9 +39,11 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
+import time
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,7 +51,8 @@ from typing import Iterator
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 REPO_ROOT = PACKAGE_DIR.parent
-PACKAGED_SOURCE_DIR = PACKAGE_DIR / "_fmu_src"  # the copy a wheel ships (setup.py)
+PACKAGED_SOURCE_DIR = PACKAGE_DIR / "_fmu_src"  # the copy a wheel ships (CMakeLists.txt installs it)
+PREBUILT_DIR = PACKAGE_DIR / "_prebuilt"  # a wheel's native build (CMakeLists.txt installs it)
 
 
 def _in_checkout() -> bool:
@@ -71,6 +82,7 @@ SOURCE_DIR = REPO_ROOT / "fmu_src" if _in_checkout() else PACKAGED_SOURCE_DIR
 BUILD_DIR = REPO_ROOT / "build" if _in_checkout() else user_cache_dir()
 
 _STAMP = "ntsmc-build.json"
+_PREBUILT_STAMP = "ntsmc-prebuilt.json"  # which of the wheel's FMUs the cache holds copies of
 _LOCK = ".ntsmc-build.lock"
 _PLATFORMS = "ntsmc-platforms.json"  # written by fmu_src/cross.cmake
 # Bumped when the way this module drives CMake changes, so old build trees are redone.
@@ -78,6 +90,7 @@ _DRIVER_VERSION = "2"
 # the cross compilers fmu_src/cross.cmake looks for: installing one makes the next call rebuild
 _CROSS_COMPILERS = ("x86_64-w64-mingw32-gcc-win32", "x86_64-w64-mingw32-gcc", "aarch64-linux-gnu-gcc")
 _TAIL_LINES = 60  # enough of the compiler output to show the first error and its context
+_BUILD_SECONDS = [0.0]  # wall time this process spent in native builds (build_seconds)
 
 
 class BuildError(RuntimeError):
@@ -106,12 +119,64 @@ class BuildPaths:
     def cross_platforms(self) -> dict[str, dict[str, object]]:
         """Per cross platform (x86_64-windows, aarch64-linux, x86_64-darwin, aarch64-darwin): built (bool)
         and, if not, the reason;
-        if built, its binaries' directory ``out`` (fmi2/, fmi3/, tests/). Empty when not recorded."""
+        if built, its binaries' directory ``out`` (fmi2/, fmi3/, tests/; not in a wheel's prebuilt record, whose
+        build tree is gone). Empty when not recorded."""
         try:
             data = json.loads((self.out_dir / _PLATFORMS).read_text())
         except (OSError, ValueError):
             return {}
-        return data if isinstance(data, dict) else {}
+        if not isinstance(data, dict):
+            return {}
+        if self.out_dir == PREBUILT_DIR:
+            data = {k: {f: v for f, v in rec.items() if f != "out"} for k, rec in data.items() if isinstance(rec, dict)}
+        return data
+
+
+def build_seconds() -> float:
+    """Wall-clock seconds this process has spent building the native parts (0 when nothing was built):
+    a command's rates subtract what it grew by while they were measured."""
+    return _BUILD_SECONDS[0]
+
+
+def prebuilt() -> BuildPaths | None:
+    """The native build an installed wheel carries (``ntsmc/_prebuilt``), or None: in a checkout, whose
+    build/ is kept up to date from fmu_src/ instead, and in a package installed without it.
+
+    The core library is loaded where it is installed; the FMUs are used from a copy in the per-user cache
+    (`_prebuilt_fmus`), as `ntsmc report` writes its certificate into them."""
+    core_lib = PREBUILT_DIR / _lib_name()
+    if _in_checkout() or not core_lib.is_file():
+        return None
+    return BuildPaths(PREBUILT_DIR, core_lib, _prebuilt_fmus(BUILD_DIR), rebuilt=False)
+
+
+def _prebuilt_fmus(cache: Path) -> Path:
+    """``<cache>/fmus``: the wheel's FMUs, copied there once (again when the installed ones change, by size and
+    time), since nothing is written where ntsmc is installed (the location may be read-only)."""
+    src = PREBUILT_DIR / "fmus"
+    dest = cache / "fmus"
+    want = {p.name: [p.stat().st_size, p.stat().st_mtime_ns] for p in sorted(src.glob("*.fmu"))}
+    stamp = cache / _PREBUILT_STAMP
+
+    def current() -> bool:
+        try:
+            return json.loads(stamp.read_text()) == want and all((dest / name).is_file() for name in want)
+        except (OSError, ValueError):
+            return False
+
+    if current():
+        return dest
+    with _locked(cache / _LOCK):
+        if not current():  # another process may have copied them while this one waited
+            dest.mkdir(parents=True, exist_ok=True)
+            for name in want:
+                tmp = dest / f".{name}.tmp"
+                shutil.copyfile(src / name, tmp)
+                os.replace(tmp, dest / name)
+            tmp = stamp.with_suffix(".tmp")
+            tmp.write_text(json.dumps(want, indent=1))
+            os.replace(tmp, stamp)
+    return dest
 
 
 def _lib_name() -> str:
@@ -262,15 +327,34 @@ def _locked(path: Path) -> Iterator[None]:
                 fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
 
-def _run(cmd: list[str], cwd: Path) -> str:
+_STEP = re.compile(r"^\[(\d+)/(\d+)\]")  # Ninja's "[3/80] Building C object ..."; Make's "[ 4%] ..." is not
+
+
+def _run(cmd: list[str], cwd: Path, progress: str | None = None) -> str:
+    """Run one CMake step; with `progress`, report on stderr each tenth of the build steps Ninja counts
+    ("ntsmc: <progress> 30 % (24/80)"), so that a build at first use is seen to advance."""
+    lines: list[str] = []
+    shown, total = -1, None  # the outer build's step count: the cross builds' own steps, echoed as they finish, differ
     try:
-        proc = subprocess.run(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        with subprocess.Popen(
+            cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace"
+        ) as proc:
+            assert proc.stdout is not None
+            for line in proc.stdout:
+                lines.append(line.rstrip("\n"))
+                step = _STEP.match(line) if progress else None
+                if step and int(step[2]) > 0 and total in (None, step[2]):
+                    total = step[2]
+                    tenth = 10 * int(step[1]) // int(step[2])
+                    if tenth > shown:
+                        shown = tenth
+                        print(f"ntsmc: {progress} {10 * tenth} % ({step[1]}/{step[2]})", file=sys.stderr, flush=True)
     except OSError as exc:
         raise BuildError(f"could not run {cmd[0]}: {exc}") from exc
     if proc.returncode != 0:
-        tail = "\n".join(proc.stdout.splitlines()[-_TAIL_LINES:])
+        tail = "\n".join(lines[-_TAIL_LINES:])
         raise BuildError(f"native build failed: `{' '.join(cmd)}` exited with {proc.returncode}:\n{tail}")
-    return proc.stdout
+    return "\n".join(lines)
 
 
 def _read_stamp(build_dir: Path) -> dict[str, object]:
@@ -304,8 +388,21 @@ def ensure_built(force: bool = False, *, source_dir: Path | None = None, build_d
     """Build fmu_src/ into build/ if anything is missing or changed; return the output paths.
 
     force: rebuild even when up to date. source_dir/build_dir default to the
-    repository's fmu_src/ and build/ (tests pass a copy). Raises BuildError.
+    repository's fmu_src/ and build/ (tests pass a copy); in an installed wheel, to its
+    prebuilt artefacts, which are returned as they are unless `force`. Raises BuildError.
     """
+    if source_dir is None and build_dir is None and not force:
+        shipped = prebuilt()
+        if shipped is not None:  # NTSMC_CROSS is a build's setting, and nothing is built
+            return shipped
+    t0 = time.monotonic()
+    try:
+        return _build(force, source_dir, build_dir)
+    finally:
+        _BUILD_SECONDS[0] += time.monotonic() - t0
+
+
+def _build(force: bool, source_dir: Path | None, build_dir: Path | None) -> BuildPaths:
     src = Path(source_dir) if source_dir is not None else SOURCE_DIR
     bld = Path(build_dir) if build_dir is not None else BUILD_DIR
     if not (src / "CMakeLists.txt").is_file():
@@ -328,6 +425,12 @@ def ensure_built(force: bool = False, *, source_dir: Path | None = None, build_d
         if not force and _up_to_date(_read_stamp(bld), digest, out_dir, core_lib):
             return _require_cross(BuildPaths(out_dir, core_lib, fmu_dir, rebuilt=False), cross)
         _check_compiler()
+        print(
+            f"ntsmc: building the C core and the FMUs (cross platforms: NTSMC_CROSS={cross}) from {src} "
+            f"into {out_dir}; once, then only when a source changes (a few minutes)",
+            file=sys.stderr,
+            flush=True,
+        )
         stamp_path = bld / _STAMP
         stamp_path.unlink(missing_ok=True)
         cmake_dir = bld / "cmake"
@@ -355,13 +458,14 @@ def ensure_built(force: bool = False, *, source_dir: Path | None = None, build_d
         configure.append(f"-DNTSMC_ZIG={zig or ''}")
         _run(configure, bld)
         # two jobs at most: the machine is shared, and the build is small
-        _run([cmake, "--build", str(cmake_dir), "--parallel", "2"], bld)
+        _run([cmake, "--build", str(cmake_dir), "--parallel", "2"], bld, progress="native build")
         if not core_lib.is_file():
             raise BuildError(f"the build finished but {core_lib} is missing")
         outputs = sorted(p.relative_to(out_dir).as_posix() for p in out_dir.rglob("*") if p.is_file())
         tmp = stamp_path.with_suffix(".tmp")
         tmp.write_text(json.dumps({"hash": digest, "outputs": outputs}, indent=1))
         os.replace(tmp, stamp_path)
+        print(f"ntsmc: native build done: {out_dir}", file=sys.stderr, flush=True)
         return _require_cross(BuildPaths(out_dir, core_lib, fmu_dir, rebuilt=True), cross)
 
 
@@ -379,7 +483,12 @@ def main(argv: list[str] | None = None) -> int:
     import argparse  # here: the library's users (every native run) do not load the argument parser
 
     ap = argparse.ArgumentParser(prog="python -m ntsmc.build", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--force", action="store_true", help="rebuild even when the outputs are up to date")
+    ap.add_argument(
+        "--force",
+        action="store_true",
+        help="rebuild even when the outputs are up to date (an installed wheel: into the per-user cache, "
+        "while ntsmc keeps loading the wheel's prebuilt parts)",
+    )
     args = ap.parse_args(argv)
     try:
         paths = ensure_built(force=args.force)
@@ -389,6 +498,10 @@ def main(argv: list[str] | None = None) -> int:
     skipped = "; ".join(
         f"{name} skipped: {rec.get('reason')}" for name, rec in paths.cross_platforms().items() if not rec.get("built")
     )
+    if paths.out_dir == PREBUILT_DIR:
+        where = f"ntsmc native build: prebuilt in the installed package ({paths.out_dir}; FMUs from {paths.fmu_dir})"
+        print(where + (f"; {skipped}" if skipped else ""))
+        return 0
     if not paths.rebuilt:
         print(f"ntsmc native build up to date ({paths.out_dir})" + (f"; {skipped}" if skipped else ""))
         return 0

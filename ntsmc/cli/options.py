@@ -21,6 +21,7 @@ from typing import Any, TypeVar
 import click
 from rich.console import Console, ConsoleDimensions
 
+from ntsmc.build import build_seconds
 from ntsmc.registry import GAINS, Param
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -309,13 +310,17 @@ def _same_file(a: Path, b: Path) -> bool:
 
 # ------------------------------------------------------------------ progress
 class Progress:
-    """Progress of one long job: a rich bar on a terminal, plain lines every 10 % or 10 s otherwise."""
+    """Progress of one long job: a rich bar on a terminal, plain lines every 10 % or 10 s otherwise.
+
+    The elapsed time, the rate and the ETA leave out a native build the job started (its first use of the C
+    core in a checkout), which reports its own progress (ntsmc.build)."""
 
     def __init__(self, title: str, *, interval_s: float = 10.0) -> None:
         self.title = title
         self.tty = console.is_terminal and sys.stderr.isatty()
         self.interval_s = interval_s
         self._t0 = time.monotonic()
+        self._build0 = build_seconds()
         self._last_t = self._t0
         self._last_frac = 0.0
         self._bar: Any = None
@@ -352,7 +357,7 @@ class Progress:
             return
         now = time.monotonic()
         if frac >= 1.0 or frac - self._last_frac >= 0.1 or now - self._last_t >= self.interval_s:
-            elapsed = now - self._t0
+            elapsed = now - self._t0 - (build_seconds() - self._build0)
             eta = elapsed * (1 - frac) / frac if frac > 0 else float("nan")
             rate = done / elapsed if elapsed > 0 else float("nan")
             console.print(
