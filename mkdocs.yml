@@ -54,6 +54,7 @@ validation:
 
 nav:
   - Get started: index.md
+  - Install: install.md
   - Use it in your tool:
       - Wiring and coupling: use/index.md
       - fmpy: use/fmpy.md
