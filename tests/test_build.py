@@ -40,6 +40,8 @@ def core_copy(tmp_path: Path) -> tuple[Path, Path]:
     src.mkdir()
     shutil.copy(build.SOURCE_DIR / "CMakeLists.txt", src)
     shutil.copytree(build.SOURCE_DIR / "core", src / "core")
+    (src / "fmi").mkdir()  # the glibc symbol versions the Linux core library binds to (fmu_src/CMakeLists.txt)
+    shutil.copy(build.SOURCE_DIR / "fmi" / "glibc_compat.h", src / "fmi")
     return src, tmp_path / "build"
 
 

@@ -64,7 +64,12 @@ def test_the_manylinux_wheel_runs_with_no_compiler_and_builds_nothing(tmp_path: 
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1", PIP_DISABLE_PIP_VERSION_CHECK="1")
     env.pop("NTSMC_BUILD_DIR", None)
     dist = tmp_path / "dist"
-    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist), str(src)], tmp_path, env)
+    given = os.environ.get("NTSMC_TEST_WHEEL")  # a wheel built before from this tree, to test again without the build
+    if given:
+        dist.mkdir()
+        shutil.copy2(given, dist)
+    else:
+        _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist), str(src)], tmp_path, env)
     (built,) = dist.glob("ntsmc-*.whl")
 
     # the manylinux policy the wheel meets (the build machine's glibc decides which), then the repair that tags it
@@ -77,7 +82,8 @@ def test_the_manylinux_wheel_runs_with_no_compiler_and_builds_nothing(tmp_path: 
     assert "external shared libraries are required" not in shown, shown
     _run([*auditwheel, "repair", "--plat", policy[1], "-w", str(tmp_path / "wheelhouse"), str(built)], tmp_path, env)
     (wheel,) = (tmp_path / "wheelhouse").glob("ntsmc-*.whl")
-    assert wheel.name.endswith(f"-py3-none-{policy[1]}.whl"), wheel.name
+    python_tag, abi_tag, platform_tags = wheel.name.removesuffix(".whl").split("-")[2:]
+    assert (python_tag, abi_tag) == ("py3", "none") and policy[1] in platform_tags.split("."), wheel.name
     with zipfile.ZipFile(wheel) as z:
         names = set(z.namelist())
     assert {n.split("/")[0] for n in names} == {"ntsmc", "ntsmc-0.1.0.dist-info"}, sorted(names)[:20]
@@ -138,13 +144,28 @@ def test_the_manylinux_wheel_runs_with_no_compiler_and_builds_nothing(tmp_path: 
     assert shipped == {"x86_64-linux"} | {r["fmi3"] for r in record.values() if r["built"]}, (shipped, record)
     carried = {f for line in export.stdout.splitlines() if "binaries:" in line for f in line.split(":")[1].split(", ")}
     assert {f.strip() for f in carried} >= shipped, export.stdout
-    assert len(list((work / "fmus").glob("*.fmu"))) == len(list((package / "_prebuilt" / "fmus").glob("*.fmu")))
+    assert sorted(p.name for p in (work / "fmus").glob("*.fmu")) == [  # the arm's controllers and plants
+        "ntsmc_controller_fmi2.fmu",
+        "ntsmc_controller_fmi3.fmu",
+        "ntsmc_controller_n1_fmi2.fmu",
+        "ntsmc_controller_n3_fmi2.fmu",
+        "ntsmc_controller_n6_fmi2.fmu",
+        "ntsmc_controller_n_fmi3.fmu",
+        "ntsmc_plant_fmi2.fmu",
+        "ntsmc_plant_fmi3.fmu",
+    ]
 
     outputs.append(_run([ntsmc, "verify", "--json", "verify.json"], work, run_env))
     assert json.loads((work / "verify.json").read_text())
 
-    outputs.append(_run([ntsmc, "report", "--out", "report"], work, run_env))
-    assert (work / "report" / "index.html").is_file() and (work / "report" / "report.json").is_file()
+    # every part of the report runs from the installed package but the benchmarks' one: their results are records
+    # of the repository (benchmarks/results/), which the wheel does not carry, and the report says so and exits 1
+    report = subprocess.run([ntsmc, "report", "--out", "report"], cwd=work, env=run_env, capture_output=True, text=True)
+    outputs.append(report)
+    parts = json.loads((work / "report" / "report.json").read_text())["parts"]
+    assert [name for name, part in parts.items() if not part["ok"]] == ["benchmarks"], report.stdout[-3000:]
+    assert "no benchmark results in benchmarks/results/" in parts["benchmarks"]["error"]
+    assert report.returncode == 1 and (work / "report" / "index.html").is_file(), report.stderr[-3000:]
 
     # nothing was built: no CMake tree or build stamp in the cache, no build announced; only the FMUs' copy there
     said = "\n".join(p.stdout + p.stderr for p in outputs)
