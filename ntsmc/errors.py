@@ -2,9 +2,9 @@
 
 Each is raised by one part of the package and named here once, so that a caller (a script, a notebook, the
 command line) catches it without importing the part that raises it: the ValueErrors of a bad input
-(`ConfigError`, `SpecError`, `InvalidRequest`, `DatabaseBusy`, `NotPositiveDefinite`, `BundleError`), the end of a run that
-stopped being finite (`Diverged`), an output that could not be written (`WriteError`) and a native tool that
-failed (`BuildError`, `FMUError`).
+(`ConfigError`, `SpecError`, `InvalidRequest`, `DatabaseBusy`, `NotPositiveDefinite`, `BundleError`), the end
+of a run that stopped being finite (`Diverged`), an output that could not be written (`WriteError`) and a
+native tool that failed (`BuildError`, `FMUError`).
 """
 
 from __future__ import annotations

@@ -69,8 +69,8 @@ from ntsmc.registry import (
 )
 from ntsmc.report.certificate import issued
 from ntsmc.report.figures import closed_loop
-from ntsmc.scenarios import model_scenario, run
 from ntsmc.result import SimulationResult
+from ntsmc.scenarios import model_scenario, run
 from ntsmc.ssp import DEFAULT_SCENARIO, export_ssp
 
 BUNDLE_KIND = "ntsmc-release-bundle"

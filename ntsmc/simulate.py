@@ -28,8 +28,6 @@ from ntsmc.result import CSV_COLUMNS, SimulationResult
 Array = NDArray[np.float64]
 
 
-
-
 def n_substeps(Ts: float, h: float | None) -> int:
     """Number of RK4 steps per sample: ceil(Ts/h), with h = Ts when not given."""
     if not (math.isfinite(Ts) and Ts > 0):
