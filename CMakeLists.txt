@@ -3,6 +3,7 @@
 # binaries where their toolchains are installed), then installed inside the package:
 #   ntsmc/_prebuilt/   libntsmc_core.so (.dylib, .dll), fmus/*.fmu, ntsmc-platforms.json
 #   ntsmc/_fmu_src/    the sources, to rebuild from (python -m ntsmc.build --force)
+#   ntsmc/_records/benchmarks/   the committed benchmark records (benchmarks/results/*.json)
 # An installed ntsmc loads these and never builds at first use (ntsmc.build.prebuilt).
 cmake_minimum_required(VERSION 3.16)
 project(ntsmc_wheel VERSION ${SKBUILD_PROJECT_VERSION} LANGUAGES NONE)
@@ -46,4 +47,6 @@ set(_ntsmc_prebuilt ntsmc/_prebuilt)
 install(TARGETS ntsmc_core LIBRARY DESTINATION ${_ntsmc_prebuilt} RUNTIME DESTINATION ${_ntsmc_prebuilt})
 install(DIRECTORY ${NTSMC_FMU_DIR}/ DESTINATION ${_ntsmc_prebuilt}/fmus FILES_MATCHING PATTERN "*.fmu")
 install(FILES ${NTSMC_OUT}/ntsmc-platforms.json DESTINATION ${_ntsmc_prebuilt})
+# the committed benchmark records, which `ntsmc report` shows against their targets (ntsmc.build.BENCHMARK_RECORDS)
+install(DIRECTORY benchmarks/results/ DESTINATION ntsmc/_records/benchmarks FILES_MATCHING PATTERN "*.json")
 install(DIRECTORY fmu_src/ DESTINATION ntsmc/_fmu_src PATTERN "__pycache__" EXCLUDE PATTERN ".*" EXCLUDE)

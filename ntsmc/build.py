@@ -55,6 +55,12 @@ PACKAGE_DIR = Path(__file__).resolve().parent
 REPO_ROOT = PACKAGE_DIR.parent
 PACKAGED_SOURCE_DIR = PACKAGE_DIR / "_fmu_src"  # the copy a wheel ships (CMakeLists.txt installs it)
 PREBUILT_DIR = PACKAGE_DIR / "_prebuilt"  # a wheel's native build (CMakeLists.txt installs it)
+# the committed benchmark records: benchmarks/results/ in a checkout, the copy a wheel ships when installed
+BENCHMARK_RECORDS = (
+    REPO_ROOT / "benchmarks" / "results"
+    if (REPO_ROOT / "benchmarks" / "results").is_dir()
+    else PACKAGE_DIR / "_records" / "benchmarks"
+)
 
 
 def _in_checkout() -> bool:

@@ -15,7 +15,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ntsmc.binary import binary_facts, fmi_api
-from ntsmc.build import ensure_built
+from ntsmc.build import BENCHMARK_RECORDS, ensure_built
 from ntsmc.campaign import Store, summarize
 from ntsmc.config import read_gain_file
 from ntsmc.delay import delay_metrics, delay_runs, deviation
@@ -85,7 +85,7 @@ def part_verification(ctx: ReportContext) -> dict[str, Any]:
 def part_benchmarks(ctx: ReportContext) -> dict[str, Any]:
     """The latest committed benchmark figures (benchmarks/results/*.json)."""
     out = {}
-    for path in sorted((ROOT / "benchmarks" / "results").glob("*.json")):
+    for path in sorted(BENCHMARK_RECORDS.glob("*.json")):
         out[path.stem] = json.loads(path.read_text())
     if not out:
         raise FileNotFoundError("no benchmark results in benchmarks/results/ (run the scripts in benchmarks/)")
@@ -97,7 +97,7 @@ def part_fmus(ctx: ReportContext) -> dict[str, Any]:
     from fmpy.validation import validate_fmu  # here: fmpy loads its XML schemas, for this part only
 
     ensure_built()
-    bench = ROOT / "benchmarks" / "results" / "fmu.json"
+    bench = BENCHMARK_RECORDS / "fmu.json"
     dostep = json.loads(bench.read_text()).get("dostep", {}) if bench.is_file() else {}
     out: dict[str, Any] = {}
     for model, fmi, path in iter_fmus():

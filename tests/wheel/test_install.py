@@ -158,14 +158,15 @@ def test_the_manylinux_wheel_runs_with_no_compiler_and_builds_nothing(tmp_path: 
     outputs.append(_run([ntsmc, "verify", "--json", "verify.json"], work, run_env))
     assert json.loads((work / "verify.json").read_text())
 
-    # every part of the report runs from the installed package but the benchmarks' one: their results are records
-    # of the repository (benchmarks/results/), which the wheel does not carry, and the report says so and exits 1
+    # every part of the report runs from the installed package, the benchmarks' one on the records the wheel carries
+    # (ntsmc/_records/benchmarks, a copy of benchmarks/results/)
     report = subprocess.run([ntsmc, "report", "--out", "report"], cwd=work, env=run_env, capture_output=True, text=True)
     outputs.append(report)
     parts = json.loads((work / "report" / "report.json").read_text())["parts"]
-    assert [name for name, part in parts.items() if not part["ok"]] == ["benchmarks"], report.stdout[-3000:]
-    assert "no benchmark results in benchmarks/results/" in parts["benchmarks"]["error"]
-    assert report.returncode == 1 and (work / "report" / "index.html").is_file(), report.stderr[-3000:]
+    assert [name for name, part in parts.items() if not part["ok"]] == [], report.stdout[-3000:]
+    shipped_records = sorted(p.stem for p in (REPO / "benchmarks" / "results").glob("*.json"))
+    assert sorted(parts["benchmarks"]["data"]) == shipped_records, parts["benchmarks"]
+    assert report.returncode == 0 and (work / "report" / "index.html").is_file(), report.stderr[-3000:]
 
     # nothing was built: no CMake tree or build stamp in the cache, no build announced; only the FMUs' copy there
     said = "\n".join(p.stdout + p.stderr for p in outputs)
