@@ -18,6 +18,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from ntsmc.registry import LAW_NAMES
 from verification.record import Record, g3
 from verification.symbolic import Array, batch, function, surface_sx
 
@@ -29,7 +30,7 @@ N_FMU = 1000  # points per FMU instance; 2 instances × 5 laws × 2 FMI versions
 # because residuals are measured against the summed sizes of the terms, which do not cancel.
 REL_TOL = 1e-10
 SIGN_SKIP_REL = 1e-12  # a point whose s_i is within this (relative) of 0 can switch sign(s) between C and CasADi
-LAWS = ("st-ntsmc", "ntsmc-sign", "ntsmc-sat", "ntsmc-smooth", "c-tsmc")
+LAWS = LAW_NAMES  # every law of the registry: one without a CasADi term below fails its conformance
 
 
 def _guarded(n: int = 2) -> tuple[ca.Function, ca.Function]:
