@@ -63,6 +63,10 @@ def test_the_manylinux_wheel_runs_with_no_compiler_and_builds_nothing(tmp_path: 
             shutil.copy2(item, src / name)
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1", PIP_DISABLE_PIP_VERSION_CHECK="1")
     env.pop("NTSMC_BUILD_DIR", None)
+    # NTSMC_WHEEL_CROSS sets the wheel build's cross platforms alone (AUTO, ON, OFF), leaving NTSMC_CROSS to the
+    # checkout's own build, which ./run keeps up to date before the test starts
+    if "NTSMC_WHEEL_CROSS" in os.environ:
+        env["NTSMC_CROSS"] = os.environ["NTSMC_WHEEL_CROSS"]
     dist = tmp_path / "dist"
     given = os.environ.get("NTSMC_TEST_WHEEL")  # a wheel built before from this tree, to test again without the build
     if given:
