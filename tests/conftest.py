@@ -1,15 +1,19 @@
 """Shared fixtures: the paper scenario run once per session by the Python oracle; the built FMUs, as archives
-and unzipped for tests/fmi_driver.py."""
+and unzipped for tests/fmi_driver.py; `shared_artefact`, which computes an expensive artefact once per session
+for all the pytest-xdist workers."""
 
 from __future__ import annotations
 
+import os
+import pickle
 from pathlib import Path
-from typing import Callable
+from typing import Callable, TypeVar
 
 import pytest
 from hypothesis import HealthCheck, settings
 
 from ntsmc import fmu as nfmu
+from ntsmc.build import _locked
 from ntsmc.scenarios import paper_scenario, run
 from ntsmc.simulate import SimulationResult
 
@@ -24,17 +28,58 @@ settings.load_profile(__import__("os").environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 SEED = 20150101  # fixed seed for every numpy Generator in the tests
 
-_oracle_cache: dict[str, SimulationResult] = {}
+T = TypeVar("T")
+_memo: dict[str, object] = {}
+
+
+def shared_artefact(factory: pytest.TempPathFactory, name: str, compute: Callable[[], T]) -> T:
+    """compute() once per test session, for every pytest-xdist worker: the first worker to ask computes it
+    under a file lock and leaves it pickled in the directory the session's workers share (the parent of each
+    worker's basetemp); the others wait for that lock and read it. Keyed by name only, so two different
+    artefacts need two names; a session starts with an empty directory, so nothing outlives the code that
+    made it. Without xdist it is computed once per process. Pickling keeps every float's bits."""
+    if name in _memo:
+        return _memo[name]  # type: ignore[return-value]
+    if os.environ.get("PYTEST_XDIST_WORKER") is None:
+        value = compute()
+    else:
+        where = factory.getbasetemp().parent / "shared-artefacts"
+        where.mkdir(exist_ok=True)
+        path = where / f"{name}.pickle"
+        with _locked(where / f"{name}.lock"):
+            if path.is_file():
+                value = pickle.loads(path.read_bytes())
+            else:
+                value = compute()
+                tmp = path.with_suffix(".tmp")
+                tmp.write_bytes(pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL))
+                os.replace(tmp, path)
+    _memo[name] = value
+    return value
 
 
 @pytest.fixture(scope="session")
-def paper_oracle() -> Callable[[str], SimulationResult]:
-    """law name -> the 10 s paper-scenario result of the pure-Python oracle (computed once per session)."""
+def shared(tmp_path_factory: pytest.TempPathFactory) -> Callable[[str, Callable[[], T]], T]:
+    """(name, compute) -> compute() made once per session for all the workers (`shared_artefact`): for a
+    module's expensive fixture that every worker running one of its tests would otherwise make again. What
+    compute returns must be picklable and only read by the tests (a directory: its path, made with
+    tmp_path_factory.mktemp, which lasts as long as the session)."""
+
+    def get(name: str, compute: Callable[[], T]) -> T:
+        return shared_artefact(tmp_path_factory, name, compute)
+
+    return get
+
+
+@pytest.fixture(scope="session")
+def paper_oracle(
+    shared: Callable[[str, Callable[[], SimulationResult]], SimulationResult],
+) -> Callable[[str], SimulationResult]:
+    """law name -> the 10 s paper-scenario result of the pure-Python oracle (computed once per session, for
+    all the workers: the oracle loop is the slowest computation of the suite)."""
 
     def get(law: str) -> SimulationResult:
-        if law not in _oracle_cache:
-            _oracle_cache[law] = run(paper_scenario(), law, engine="python")
-        return _oracle_cache[law]
+        return shared(f"paper-oracle-{law}", lambda: run(paper_scenario(), law, engine="python"))
 
     return get
 

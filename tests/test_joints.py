@@ -493,18 +493,17 @@ STEPS = int(round(T_END / TS))
 
 
 @pytest.fixture(scope="module")
-def oracle_runs() -> dict[tuple[str, int], np.ndarray]:
-    return {}
+def oracle_runs(shared: Any) -> Any:
+    """The oracle's runs, each made once per session for every worker (the FMI 3 and FMI 2 tests share them)."""
+    return shared
 
 
-def _oracle(cache: dict[tuple[str, int], np.ndarray], law: str, n: int) -> np.ndarray:
-    if (law, n) not in cache:
-        cache[(law, n)] = oracle_loop(law, n, STEPS)
-    return cache[(law, n)]
+def _oracle(cache: Any, law: str, n: int) -> np.ndarray:
+    return cache(f"joints-oracle-{law}-{n}-{STEPS}", lambda: oracle_loop(law, n, STEPS))
 
 
 @pytest.mark.parametrize("n", JOINTS)
-def test_the_fmi3_array_controller_drives_n_joints_like_the_oracle(n: int, tmp_path: Path, oracle_runs: dict) -> None:
+def test_the_fmi3_array_controller_drives_n_joints_like_the_oracle(n: int, tmp_path: Path, oracle_runs: Any) -> None:
     q = fmu_loop(locate_controller(None), "st-ntsmc", n, STEPS, tmp_path)
     ref = _oracle(oracle_runs, "st-ntsmc", n)
     assert np.max(np.abs(q - ref)) < TRAJECTORY_TOL
@@ -513,7 +512,7 @@ def test_the_fmi3_array_controller_drives_n_joints_like_the_oracle(n: int, tmp_p
 
 
 @pytest.mark.parametrize("n", CONTROLLER_JOINTS_FMI2)
-def test_the_fmi2_controllers_drive_n_joints_like_the_oracle(n: int, tmp_path: Path, oracle_runs: dict) -> None:
+def test_the_fmi2_controllers_drive_n_joints_like_the_oracle(n: int, tmp_path: Path, oracle_runs: Any) -> None:
     q = fmu_loop(locate_controller(n), "st-ntsmc", n, STEPS, tmp_path)
     ref = _oracle(oracle_runs, "st-ntsmc", n)
     assert np.max(np.abs(q - ref)) < TRAJECTORY_TOL

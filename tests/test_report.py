@@ -92,8 +92,7 @@ def _some_checks(ctx: ReportContext) -> dict:
     return {"records": run(VERIFY_IDS)}
 
 
-@pytest.fixture(scope="module")
-def campaign_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def _campaign_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The example campaign cut to 4 samples (8 native runs, about 1 s)."""
     from ntsmc.campaign import parse_spec, run_campaign
 
@@ -104,14 +103,20 @@ def campaign_db(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return db
 
 
-@pytest.fixture(scope="module")
-def report_dir(tmp_path_factory: pytest.TempPathFactory, campaign_db: Path) -> Path:
+def _report_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    campaign_db = _campaign_db(tmp_path_factory)
     out = tmp_path_factory.mktemp("reports")
     parts = [p if p[0] != "verification" else ("verification", p[1], _some_checks) for p in PARTS]
     parts.append(("broken", "A part that fails", _broken_part))
     build_report(out, parts=parts, campaign_db=campaign_db)
     build_report(out, parts=parts, campaign_db=campaign_db)  # twice: certificates replaced, not stacked
     return out
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory: pytest.TempPathFactory, shared) -> Path:  # type: ignore[no-untyped-def]
+    """The report (built twice into one directory), once per session for every worker: the tests only read it."""
+    return shared("test-report-dir", lambda: _report_dir(tmp_path_factory))
 
 
 def test_files_and_failed_part(report_dir: Path) -> None:

@@ -48,8 +48,9 @@ PIN_SIM = 1e-6  # numbers read off an integrated trajectory (the native engine's
 
 
 @pytest.fixture(scope="module")
-def records() -> dict[str, dict]:
-    return {r["id"]: r for r in verification.run()}
+def records(shared) -> dict[str, dict]:  # type: ignore[no-untyped-def]
+    """Every check's record, run once per session for every worker (the tests only read them)."""
+    return shared("test-verification-records", lambda: {r["id"]: r for r in verification.run()})
 
 
 def ev(records: dict[str, dict], cid: str) -> dict:
