@@ -48,7 +48,7 @@ from ntsmc.fmt import file_tree, num, size
 from ntsmc.fmu_xml import Var, elements, layout
 from ntsmc.registry import ARM_PARAMS, GAINS, LAWS, N_JOINTS, Param
 from ntsmc.ssp import CONNECTIONS
-from verification.summary import headline
+from ntsmc.verification.summary import headline
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS_DIR = ROOT / "docs"

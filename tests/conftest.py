@@ -13,8 +13,8 @@ import pytest
 from hypothesis import HealthCheck, settings
 
 from ntsmc import fmu as nfmu
-from ntsmc.result import SimulationResult
 from ntsmc.build import _locked
+from ntsmc.result import SimulationResult
 from ntsmc.scenarios import paper_scenario, run
 
 from fmi_driver import FMU, unzip

@@ -222,7 +222,7 @@ def test_the_implicit_loop_keeps_s_within_l_ts_squared(A: float, w: float, Ts: f
     the transient; the explicit loop stays above it (its period-2 orbit has amplitude of order k₂ Ts²)."""
     from hypothesis import assume
 
-    from verification.actuator import _scalar_loop
+    from ntsmc.verification.actuator import _scalar_loop
 
     L = A * w
     assume(2.0 * L <= 5.0)

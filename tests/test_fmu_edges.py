@@ -16,7 +16,7 @@ import pytest
 
 from ntsmc import gains
 from ntsmc.fmu import CONTROLLER_INPUTS, LAW_INDEX, Slave, locate
-from verification.conformance import start_values
+from ntsmc.verification.conformance import start_values
 
 INPUTS = list(CONTROLLER_INPUTS)
 

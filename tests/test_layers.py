@@ -22,6 +22,8 @@ SHARED = ("ntsmc.errors", "ntsmc.atomic", "ntsmc.linalg", "ntsmc.result")
 
 def _module(path: Path) -> str:
     name = ".".join(path.relative_to(ROOT).with_suffix("").parts)
+    if name.startswith("verification"):  # installed inside ntsmc (pyproject.toml's wheel.packages)
+        name = "ntsmc." + name
     return name.removesuffix(".__init__")
 
 
@@ -44,7 +46,7 @@ def _layer(module: str) -> int:
         return 0
     if module in SHARED:
         return 1
-    if module.startswith("verification"):
+    if module.startswith("ntsmc.verification"):
         return 3
     if module.startswith(APPLICATION) or module == "ntsmc.__main__":
         return 4
@@ -147,7 +149,7 @@ def test_the_exceptions_a_caller_may_catch_live_in_errors() -> None:
 
 def _module_aliases(path: Path) -> dict[str, str]:
     """Local name -> module of this package, for every module the file imports as a name (`from ntsmc import
-    native`, `import verification.record as record`)."""
+    native`, `import ntsmc.verification.record as record`)."""
     out: dict[str, str] = {}
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:

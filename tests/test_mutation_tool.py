@@ -1,11 +1,11 @@
-"""verification.mutation's bookkeeping: the kill rate counts killed and surviving mutants only."""
+"""ntsmc.verification.mutation's bookkeeping: the kill rate counts killed and surviving mutants only."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-from verification.mutation import MUTANTS, markdown, merge, summarize
+from ntsmc.verification.mutation import MUTANTS, markdown, merge, summarize
 
 
 def _o(mid: str, status: str, **kw: object) -> dict[str, object]:
@@ -59,7 +59,7 @@ def test_every_mutant_id_is_unique_and_changes_its_snippet() -> None:
 def test_every_mutant_snippet_occurs_once_in_its_file() -> None:
     # a snippet the code no longer has (stale) or has twice (ambiguous) is a mutant that silently never runs:
     # the kill rate would then be measured on fewer bugs than the list claims
-    from verification.mutation import ROOT
+    from ntsmc.verification.mutation import ROOT
 
     counts = {m.id: (ROOT / m.path).read_text().count(m.original) for m in MUTANTS}
     assert {k: n for k, n in counts.items() if n != 1} == {}

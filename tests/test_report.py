@@ -73,7 +73,7 @@ def _broken_part(ctx: ReportContext) -> dict:
 
 
 def _some_checks(ctx: ReportContext) -> dict:
-    from verification.runner import run
+    from ntsmc.verification.runner import run
 
     return {"records": run(VERIFY_IDS)}
 

@@ -12,9 +12,8 @@ from click.testing import CliRunner
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-import verification
-from ntsmc import gains
-from verification.record import VERDICTS, Record
+from ntsmc import gains, verification
+from ntsmc.verification.record import VERDICTS, Record
 
 # The verdicts the suite reaches; a change in any of them is a change in what ntsmc claims about the paper.
 EXPECTED_VERDICTS = {
@@ -66,7 +65,7 @@ def test_the_docs_verify_record_is_what_the_checks_give_now(records: dict[str, d
     import platform
     from pathlib import Path
 
-    from verification.summary import headline
+    from ntsmc.verification.summary import headline
 
     path = Path(__file__).resolve().parents[1] / "docs" / "records" / "verify.json"
     stored = {r["id"]: r for r in json.loads(path.read_text())}
@@ -117,7 +116,7 @@ def test_verdicts_are_pinned(records: dict[str, dict]) -> None:
 
 
 def test_the_summary_prints_the_records_own_headline(records: dict[str, dict]) -> None:
-    from verification.summary import headline
+    from ntsmc.verification.summary import headline
 
     for r in records.values():
         assert headline(r) == r["headline"]
@@ -334,8 +333,8 @@ def test_c_conformance_n(records: dict[str, dict]) -> None:
 
 @pytest.fixture()
 def fresh_conformance_functions():  # noqa: ANN201 - a fixture that yields nothing
-    """The cached CasADi functions of verification.conformance rebuilt before and after the test."""
-    from verification import conformance
+    """The cached CasADi functions of ntsmc.verification.conformance rebuilt before and after the test."""
+    from ntsmc.verification import conformance
 
     for fn in (conformance.guarded_functions, conformance.ctsmc_function):
         fn.cache_clear()
@@ -353,7 +352,7 @@ def test_c_conformance_n_catches_a_surface_summed_over_two_joints(
 
     import casadi as ca
 
-    from verification import conformance, symbolic
+    from ntsmc.verification import conformance, symbolic
 
     def two_joint_r(n: int, guard: bool = False) -> symbolic.SurfaceSX:
         S = symbolic.surface_sx(n, guard)
@@ -383,7 +382,7 @@ def test_c_conformance_n_catches_a_z_update_with_the_wrong_joints_gain(
 ) -> None:
     """z⁺ = z − Ts k₂,₁ sign(s) (the first joint's k₂ for every joint) from ntsmc.native: the check sees it at n > 1."""
     from ntsmc import native
-    from verification import conformance
+    from ntsmc.verification import conformance
 
     real = native.integral_update
 
@@ -465,7 +464,7 @@ def test_ntsmc_check_catches_a_switching_function_that_agrees_with_itself(monkey
 
 
 def test_unvalidated_evidence_is_an_error_not_a_finding(monkeypatch: pytest.MonkeyPatch) -> None:
-    import verification.theorem4 as t4
+    import ntsmc.verification.theorem4 as t4
 
     real = t4.measured_time
     # a sloppier integration whenever the check asks for the tighter one: the two disagree
@@ -480,7 +479,7 @@ def test_unvalidated_evidence_is_an_error_not_a_finding(monkeypatch: pytest.Monk
 
 
 def test_a_violation_confirmed_by_the_tighter_integration_is_a_finding(monkeypatch: pytest.MonkeyPatch) -> None:
-    import verification.theorem4 as t4
+    import ntsmc.verification.theorem4 as t4
 
     monkeypatch.setattr(t4, "N_FUZZ", 3)
     monkeypatch.setattr(t4, "bound_to_level", lambda case, *a: 0.5 * 1e-3)  # a bound every run exceeds
@@ -540,7 +539,7 @@ THEOREM4_EXAMPLES = 12 if settings.default.max_examples <= 100 else settings.def
 @settings(max_examples=THEOREM4_EXAMPLES)
 @given(case_strategy)
 def test_sliding_motion_never_exceeds_the_derived_bound(c: tuple) -> None:
-    from verification.theorem4 import T_MAX, TIME_REL_TOL, Case, bound_to_level, measured_time
+    from ntsmc.verification.theorem4 import T_MAX, TIME_REL_TOL, Case, bound_to_level, measured_time
 
     n, e0, b1, b2, a, lam = c
     case = Case(tuple(e0), tuple(b1), tuple(b2), a, lam)
@@ -565,7 +564,7 @@ def test_sliding_motion_never_exceeds_the_derived_bound(c: tuple) -> None:
     )
 )
 def test_ntsmc_reaching_never_exceeds_the_corrected_27(c: tuple) -> None:
-    from verification.reaching import reach_time_component
+    from ntsmc.verification.reaching import reach_time_component
 
     eta, frac, s0, om = (np.asarray(x, dtype=float) if isinstance(x, list) else x for x in c)
     dbar = float(eta.min() * frac)

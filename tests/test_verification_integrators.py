@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import verification
-from verification.compiled import agreement, scalar_function
-from verification.reaching import STRun, st_runs
-from verification.rk45 import dopri45_lanes
-from verification.theorem4 import eps_rhs, polar_rhs
+from ntsmc import verification
+from ntsmc.verification.compiled import agreement, scalar_function
+from ntsmc.verification.reaching import STRun, st_runs
+from ntsmc.verification.rk45 import dopri45_lanes
+from ntsmc.verification.theorem4 import eps_rhs, polar_rhs
 
 SEED = 20150101
 

@@ -20,7 +20,7 @@ import numpy as np
 from ntsmc import actuator, native
 from ntsmc.laws import make_law
 from ntsmc.plants import ArmParams, TwoLinkArm
-from verification.record import Record, g3
+from ntsmc.verification.record import Record, g3
 
 SEED = 20260613
 N_FUZZ = 2000

@@ -18,9 +18,9 @@ import numpy as np
 import z3
 
 from ntsmc import gains
-from verification.exact import decide, matmul, pd2, transpose
-from verification.record import EvidenceError, Record, g3
-from verification.symbolic import Array, arm_sx, batch
+from ntsmc.verification.exact import decide, matmul, pd2, transpose
+from ntsmc.verification.record import EvidenceError, Record, g3
+from ntsmc.verification.symbolic import Array, arm_sx, batch
 
 K1, K2 = 9.0, 5.0  # Table 1
 ARM = (1.0, 1.0, 1.0, 1.0, 9.81)  # m1, m2, l1, l2, g of Section 4
@@ -120,7 +120,7 @@ def validate_trajectory(T: dict[str, Array]) -> dict[str, object]:
 
     Raises EvidenceError when a check fails (the trajectory is then no evidence); returns the accuracies.
     """
-    from verification.conformance import guarded_functions
+    from ntsmc.verification.conformance import guarded_functions
 
     t, q, qd, tau, s, z = T["t"], T["q"], T["qdot"], T["tau"], T["s"], T["z"]
     N = t.size

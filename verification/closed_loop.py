@@ -6,8 +6,8 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from verification.record import EvidenceError, Record, g3
-from verification.symbolic import Array, batch, function, printed_A_21, printed_A_terms, surface_sx
+from ntsmc.verification.record import EvidenceError, Record, g3
+from ntsmc.verification.symbolic import Array, batch, function, printed_A_21, printed_A_terms, surface_sx
 
 SEED = 20150182
 N_POINTS = 1000  # random points per switching function / law
@@ -40,7 +40,7 @@ def _psi(kind: str, s: ca.SX, phi: ca.SX) -> ca.SX:
 
 def _random_system(n: int, N: int, rng: np.random.Generator) -> dict[str, Array]:
     """Random states and model values; b = R diag(σ) Rᵀ-like with condition number ≤ 100."""
-    from verification.surface import random_points
+    from ntsmc.verification.surface import random_points
 
     P = random_points(n, N, rng)
     B = np.empty((N, n * n))

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from verification.symbolic import Array
+from ntsmc.verification.symbolic import Array
 
 # CasADi operation code -> Python expression template over the operands {0}, {1}, as CasADi's
 # calculus.h evaluates them (OP_SQ is x*x, OP_TWICE 2*x, OP_INV 1/x; pow, exp, … the C library's)

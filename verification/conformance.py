@@ -19,8 +19,8 @@ import casadi as ca
 import numpy as np
 
 from ntsmc.registry import LAW_NAMES
-from verification.record import Record, g3
-from verification.symbolic import Array, batch, function, surface_sx
+from ntsmc.verification.record import Record, g3
+from ntsmc.verification.symbolic import Array, batch, function, surface_sx
 
 SEED = 20150186
 N_SURFACE = 10_000  # points for s and A through ntsmc.native

@@ -21,7 +21,7 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from verification.record import EvidenceError, Record, g3
+from ntsmc.verification.record import EvidenceError, Record, g3
 
 N_STATES = 20
 STEPS = (8e-3, 4e-3, 2e-3)  # s: large enough that the O(h³) error stays far above the integration's 1e-12

@@ -15,8 +15,8 @@ import control
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from verification.record import EvidenceError, Record, g3
-from verification.symbolic import Array
+from ntsmc.verification.record import EvidenceError, Record, g3
+from ntsmc.verification.symbolic import Array
 
 BETA1, BETA2, ALPHA, LAM = 12.0, 10.0, 0.3, 3.0  # Table 1
 ETA, PHI = 15.0, 0.05  # ntsmc's NTSMC defaults (η, boundary layer φ)

@@ -7,9 +7,9 @@ import numpy as np
 import z3
 
 from ntsmc import gains
-from verification.exact import decide, find, pd2, quad
-from verification.record import Record, g3
-from verification.symbolic import Array, batch, function
+from ntsmc.verification.exact import decide, find, pd2, quad
+from ntsmc.verification.record import Record, g3
+from ntsmc.verification.symbolic import Array, batch, function
 
 SEED = 20150183
 N_POINTS = 1000  # random points per side of s = 0

@@ -9,7 +9,7 @@ changed) is *stale* and one whose snippet occurs more than once is *ambiguous*: 
 reported and left out of the kill rate, as are the mutants marked equivalent (no input can tell
 them from the original; the reason is given) that survive.
 
-    python -m verification.mutation [--only ID ...] [--verify] [--out DIR] [--jobs-timeout S]
+    python -m ntsmc.verification.mutation [--only ID ...] [--verify] [--out DIR] [--jobs-timeout S]
 
 writes DIR/mutation.json and DIR/mutation.md (default: benchmarks/results/). It runs in the
 `thorough` profile, not in every CI run: about one to two minutes per mutant on two cores. Add a
@@ -811,7 +811,7 @@ def markdown(summary: dict[str, object]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m verification.mutation", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m ntsmc.verification.mutation", description=__doc__.splitlines()[0])
     ap.add_argument("--only", nargs="*", metavar="ID", help="run only these mutants")
     ap.add_argument("--path", nargs="*", metavar="FILE", help="run only the mutants of these files")
     ap.add_argument("--verify", action="store_true", help="also run `ntsmc verify` on every mutant")
@@ -840,7 +840,8 @@ def main(argv: list[str] | None = None) -> int:
         summary = run(chosen, verify=a.verify, timeout=a.timeout, progress=lambda s: print(s, flush=True))
         summary["runs"] = [
             {
-                "command": "python -m verification.mutation " + " ".join(argv if argv is not None else sys.argv[1:]),
+                "command": "python -m ntsmc.verification.mutation "
+                + " ".join(argv if argv is not None else sys.argv[1:]),
                 "started": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(t0)),
                 "wall_s": round(time.time() - t0),
                 "load_average_at_end": list(os.getloadavg()),

@@ -11,9 +11,9 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ntsmc import gains
-from verification.record import EvidenceError, Record, g3
-from verification.rk45 import Segment, dopri45_lanes
-from verification.symbolic import Array
+from ntsmc.verification.record import EvidenceError, Record, g3
+from ntsmc.verification.rk45 import Segment, dopri45_lanes
+from ntsmc.verification.symbolic import Array
 
 SEED = 20150185
 N_FUZZ_7 = 60  # fuzzed (η, D̄, s(0)) cases per disturbance type
@@ -105,7 +105,7 @@ def theorem7_reaching() -> Record:
         }
     cex = counterexample_lambda_max()
     # ε after reaching: the sliding motion (5) is Theorem 4's, which needs its own condition
-    from verification.theorem4 import Case, measured_time
+    from ntsmc.verification.theorem4 import Case, measured_time
 
     c_small, b_small = gains.theorem4_rates(0.25, 1.0, 2.0)
     e_thr = math.sqrt(2.0 * (b_small / (3.0 - c_small)) ** 4)
@@ -191,7 +191,7 @@ class STRun:
 
 
 class _STLanes:
-    """(32) in quasi-time for many runs at once (a verification.rk45.LaneProblem): lane i is runs[i].
+    """(32) in quasi-time for many runs at once (a ntsmc.verification.rk45.LaneProblem): lane i is runs[i].
 
     State (ξ₁, ξ₂, t); |ξ₁| = sx·ξ₁ and the mode are frozen over a segment, and a segment ends where either
     would change (events 0 and 1), where ‖ξ‖ fell below xi_stop·‖ξ(0)‖ (event 2) or t passed t_max (event 3).
@@ -289,7 +289,7 @@ def st_runs(runs: Sequence[STRun]) -> list[dict[str, float]]:
 
     |ξ₁|ξ̇ = ((−k₁ξ₁ + ξ₂ + ρ|ξ₁|)/2, −k₂ξ₁) is smooth between sign changes of ξ₁ and of Q₂ᵀξ for the switched
     perturbation (ρ is piecewise constant in mode = sign(Q₂ᵀξ)): those are events at which the integration
-    restarts, each segment an RK45 integration with solve_ivp's semantics (verification.rk45, all runs side by
+    restarts, each segment an RK45 integration with solve_ivp's semantics (ntsmc.verification.rk45, all runs side by
     side). Returns, per run, the time T at which ‖ξ‖ fell below xi_stop·‖ξ(0)‖ (inf if t passed t_max first)
     and the largest relative increase of V = ξᵀPξ (35) between output points.
     """

@@ -19,7 +19,7 @@ corrected, headline, reading, subject, guarantees}:
 
 A paper verdict is a finding about the paper; a false guarantee, a failed ntsmc claim or
 a check that could not run (``evidence.error``) is a failure of ntsmc (see
-``verification.runner.failures``).
+``ntsmc.verification.runner.failures``).
 """
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ from typing import Protocol
 import numpy as np
 from scipy.optimize import brentq
 
-from verification.symbolic import Array
+from ntsmc.verification.symbolic import Array
 
 EPS = 2.220446049250313e-16  # np.finfo(float).eps
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0

@@ -19,26 +19,26 @@ from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any
 
-from verification.record import Record
+from ntsmc.verification.record import Record
 
 # (id, "module:function"), in the order of the paper's claims; the conformance of ntsmc's C core last but one.
 CHECKS: tuple[tuple[str, str], ...] = (
-    ("surface-derivative", "verification.surface:surface_derivative"),
-    ("closed-loop-ntsmc", "verification.closed_loop:closed_loop_ntsmc"),
-    ("closed-loop-stw", "verification.closed_loop:closed_loop_stw"),
-    ("lyapunov-stw", "verification.lyapunov:lyapunov_stw"),
-    ("gain-condition", "verification.lyapunov:gain_condition"),
-    ("theorem4-bound", "verification.theorem4:theorem4_bound"),
-    ("theorem7-reaching", "verification.reaching:theorem7_reaching"),
-    ("theorem9-reaching", "verification.reaching:theorem9_reaching"),
-    ("nonsingularity", "verification.surface:nonsingularity"),
-    ("paper-assumptions", "verification.assumptions:paper_assumptions"),
-    ("c-conformance", "verification.conformance:c_conformance"),
-    ("c-conformance-n", "verification.conformance:c_conformance_n"),
-    ("linear-limit", "verification.linear_limit:linear_limit"),
-    ("delay-prediction", "verification.delay_prediction:delay_prediction"),
-    ("actuator-anti-windup", "verification.actuator:anti_windup"),
-    ("implicit-discretisation", "verification.actuator:implicit_discretisation"),
+    ("surface-derivative", "ntsmc.verification.surface:surface_derivative"),
+    ("closed-loop-ntsmc", "ntsmc.verification.closed_loop:closed_loop_ntsmc"),
+    ("closed-loop-stw", "ntsmc.verification.closed_loop:closed_loop_stw"),
+    ("lyapunov-stw", "ntsmc.verification.lyapunov:lyapunov_stw"),
+    ("gain-condition", "ntsmc.verification.lyapunov:gain_condition"),
+    ("theorem4-bound", "ntsmc.verification.theorem4:theorem4_bound"),
+    ("theorem7-reaching", "ntsmc.verification.reaching:theorem7_reaching"),
+    ("theorem9-reaching", "ntsmc.verification.reaching:theorem9_reaching"),
+    ("nonsingularity", "ntsmc.verification.surface:nonsingularity"),
+    ("paper-assumptions", "ntsmc.verification.assumptions:paper_assumptions"),
+    ("c-conformance", "ntsmc.verification.conformance:c_conformance"),
+    ("c-conformance-n", "ntsmc.verification.conformance:c_conformance_n"),
+    ("linear-limit", "ntsmc.verification.linear_limit:linear_limit"),
+    ("delay-prediction", "ntsmc.verification.delay_prediction:delay_prediction"),
+    ("actuator-anti-windup", "ntsmc.verification.actuator:anti_windup"),
+    ("implicit-discretisation", "ntsmc.verification.actuator:implicit_discretisation"),
 )
 CHECK_IDS: tuple[str, ...] = tuple(cid for cid, _ in CHECKS)
 _TARGET = dict(CHECKS)

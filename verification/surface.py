@@ -7,8 +7,8 @@ import math
 import casadi as ca
 import numpy as np
 
-from verification.record import Record, g3
-from verification.symbolic import Array, batch, function, printed_A_21, printed_A_terms, surface_sx
+from ntsmc.verification.record import Record, g3
+from ntsmc.verification.symbolic import Array, batch, function, printed_A_21, printed_A_terms, surface_sx
 
 SEED = 20150181  # fixed seed of every random sample in this module (paper: Article ID 181737)
 N_RANDOM = 1000  # random points per dimension n (at least 1000 are required)

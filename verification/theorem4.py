@@ -24,9 +24,9 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from ntsmc import gains
-from verification.compiled import ScalarFunction, agreement, scalar_function
-from verification.record import EvidenceError, Record, g3
-from verification.symbolic import Array, batch, function, surface_sx
+from ntsmc.verification.compiled import ScalarFunction, agreement, scalar_function
+from ntsmc.verification.record import EvidenceError, Record, g3
+from ntsmc.verification.symbolic import Array, batch, function, surface_sx
 
 SEED = 20150184
 N_FUZZ = 48  # fuzzed cases in `ntsmc verify` (the tests add hypothesis-driven ones)
@@ -45,7 +45,7 @@ VALIDATION_REL_TOL = 1e-8
 # to ~1e-8, and must stay below half the margin TIME_REL_TOL that a measured time may exceed a bound by
 CROSS_REL_TOL = 5e-8
 N_VALIDATE = 6  # fuzzed cases re-integrated at the tighter tolerance (plus Table 1's)
-# The integrations call the right-hand sides translated from CasADi into Python (verification.compiled), the same
+# The integrations call the right-hand sides translated from CasADi into Python (ntsmc.verification.compiled), the same
 # operations in the same order; checked against CasADi itself at N_AUDIT points per n. A slip of the translation
 # (a wrong operation) shows as an O(1) difference, another libm's rounding as a few ulps: 1e-13 tells them apart.
 COMPILED_REL_TOL = 1e-13
@@ -103,7 +103,7 @@ def polar_rhs(n: int) -> ca.Function:
 
 @lru_cache(maxsize=None)
 def polar_rhs_compiled(n: int) -> ScalarFunction:
-    """polar_rhs(n) translated into Python (verification.compiled): the same values without a CasADi call."""
+    """polar_rhs(n) translated into Python (ntsmc.verification.compiled): the same values without a CasADi call."""
     return scalar_function(polar_rhs(n))
 
 
@@ -117,7 +117,7 @@ def eps_rhs(n: int) -> ca.Function:
 
 @lru_cache(maxsize=None)
 def eps_rhs_compiled(n: int) -> ScalarFunction:
-    """eps_rhs(n) translated into Python (verification.compiled)."""
+    """eps_rhs(n) translated into Python (ntsmc.verification.compiled)."""
     return scalar_function(eps_rhs(n))
 
 
@@ -266,7 +266,7 @@ def inequality_9_sampled(rng: np.random.Generator, N: int = 1000) -> dict[str, f
             1 - S.alpha
         )
         fn = function("v9", [S.t, S.eps, *S.params], [Vdot, rhs9])
-        from verification.surface import random_points
+        from ntsmc.verification.surface import random_points
 
         P = random_points(n, N, rng)
         vd, r9 = batch(fn, P["t"], P["eps"], P["beta1"], P["beta2"], P["alpha"], P["lam"])

@@ -32,7 +32,7 @@ from ntsmc.report.parts import BESIDE, PARTS, Part, PartFn, ReportContext
 from ntsmc.reproduce import CONTROLLERS
 from ntsmc.scenarios import paper_scenario, run
 from ntsmc.theorems import theorem7_bounds, time_bounds
-from verification.record import jsonable
+from ntsmc.verification.record import jsonable
 
 PACKAGES = ("numpy", "scipy", "casadi", "control", "fmpy", "matplotlib", "z3-solver", "hypothesis")
 

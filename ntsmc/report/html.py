@@ -54,7 +54,7 @@ def record_headline(record: Mapping[str, Any]) -> str:
     if isinstance(own, str) and own:
         return own
     try:
-        from verification.summary import headline
+        from ntsmc.verification.summary import headline
 
         text = headline(dict(record))
         if text:

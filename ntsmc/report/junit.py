@@ -10,7 +10,7 @@ import json
 from xml.sax.saxutils import escape, quoteattr
 
 from ntsmc.report.parts import Part
-from verification.runner import failures as ntsmc_failures
+from ntsmc.verification.runner import failures as ntsmc_failures
 
 
 def junit_xml(parts: list[Part]) -> str:

@@ -28,8 +28,8 @@ from ntsmc.report.figures import Figure
 from ntsmc.reproduce import CONTROLLERS, LABELS, reproduce
 from ntsmc.result import SimulationResult
 from ntsmc.scenarios import paper_scenario, run
-from verification.runner import run as run_checks
-from verification.runner import usable_cores
+from ntsmc.verification.runner import run as run_checks
+from ntsmc.verification.runner import usable_cores
 
 ROOT = Path(__file__).resolve().parents[2]
 
