@@ -447,10 +447,11 @@ def release_page(manifest: Mapping[str, Any], source: str) -> str:
         f"The tree of the bundle whose manifest is `{source}` (ntsmc {cell(version.get('ntsmc'))}, git "
         f"{cell(version.get('git') or 'unknown')}, generated {cell(manifest.get('generated'))}); "
         "manifest.json and SHA256SUMS carry no size, as neither can hold its own:\n\n",
-        f"```\n{tree}```\n\n",
+        f"```text\n{tree}```\n\n",
         f"{len(manifest['fmus'])} FMUs; {size(int(manifest['total_size']))} without manifest.json and SHA256SUMS. "
         "Regenerate the record with\n\n",
-        f"```\n./run ntsmc release build/release\ncp build/release/manifest.json {source}\n"
+        "<!-- not run: it rewrites the committed record; tests/test_release.py runs the command -->\n"
+        f"```bash\n./run ntsmc release build/release\ncp build/release/manifest.json {source}\n"
         "./run python -m ntsmc.docs build\n```\n\n",
         "## FMUs\n\n",
     ]

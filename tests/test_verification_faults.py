@@ -61,6 +61,7 @@ def build_core(tmp: Path, original: str, replacement: str) -> Path:
             f"-I{CORE}",
             str(mutated),
             str(CORE / "ntsmc_actuator.c"),
+            str(CORE / "ntsmc_layout.c"),  # the struct layouts ntsmc.native checks its ctypes mirrors against
             "-o",
             str(lib),
             "-lm",
