@@ -136,11 +136,14 @@ def _exception_classes(path: Path) -> list[str]:
 
 def test_the_exceptions_a_caller_may_catch_live_in_errors() -> None:
     """Every exception class of the library is defined in ntsmc.errors (the command line's click exceptions are
-    its own), so a caller catches it without importing the part that raises it."""
+    its own; the verification suite's EvidenceError — a check that could not draw its evidence — is caught by
+    its runner and becomes the check's record, never a caller's), so a caller catches it without importing the
+    part that raises it."""
+    inside = ("ntsmc.cli", "ntsmc.verification")
     elsewhere = {
         m: names
         for m, p in MODULES.items()
-        if m.startswith("ntsmc") and m != "ntsmc.errors" and not m.startswith("ntsmc.cli")
+        if m.startswith("ntsmc") and m != "ntsmc.errors" and not m.startswith(inside)
         if (names := _exception_classes(p))
     }
     assert elsewhere == {}
