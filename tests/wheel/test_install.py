@@ -33,8 +33,9 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
-# what the wheel is built from: the package metadata, the Python packages, the native sources, their CMake file
-SOURCES = ("pyproject.toml", "CMakeLists.txt", "README.md", "LICENSE", "ntsmc", "verification", "fmu_src")
+# what the wheel is built from: the package metadata, the Python packages, the native sources, their CMake file,
+# the benchmark records the report shows
+SOURCES = ("pyproject.toml", "CMakeLists.txt", "README.md", "LICENSE", "ntsmc", "verification", "fmu_src", "benchmarks")
 # what must not be on PATH: a build at first use would need one of them
 BUILD_TOOLS = ("cc", "gcc", "c99", "clang", "cmake", "zig")
 
