@@ -13,6 +13,8 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from ntsmc.build import fmi_include_dir
+
 PLATFORM_DIR = {2: "linux64", 3: "x86_64-linux"}  # binaries/<dir>/ of the x86_64 Linux build, FMI 2.0 / 3.0
 GLIBC_FLOOR = (2, 17)  # the oldest glibc the Linux binaries must load on
 
@@ -330,7 +332,6 @@ def platform_binary(fmu: str | Path, folder: str, model_identifier: str) -> Plat
 
 def fmi_api(fmi: int) -> set[str]:
     """Every function the FMI 2.0 / 3.0 header declares (the vendored standard headers, fmu_src/include/)."""
-    from ntsmc.build import fmi_include_dir
 
     header = (fmi_include_dir() / f"fmi{fmi}Functions.h").read_text()
     return set(re.findall(rf"FMI{fmi}_Export\s+fmi{fmi}\w+TYPE\s+(fmi{fmi}\w+)\s*;", header))

@@ -49,6 +49,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
+from ntsmc import __version__
 from ntsmc.errors import BuildError
 
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -68,7 +69,6 @@ def _in_checkout() -> bool:
 
 
 def _package_version() -> str:
-    from ntsmc import __version__
 
     return __version__
 
@@ -208,7 +208,7 @@ def _find_cmake() -> str:
     if found:
         return found
     try:  # the PyPI wheel (a dependency of fmpy)
-        import cmake
+        import cmake  # deferred: the cmake wheel is slow to import
 
         candidate = Path(cmake.CMAKE_BIN_DIR) / ("cmake.exe" if sys.platform == "win32" else "cmake")
         if candidate.is_file():
@@ -224,7 +224,7 @@ def _find_cmake() -> str:
 def find_zig() -> Path | None:
     """zig of the ``ziglang`` wheel (its C compiler cross-builds the macOS binaries), or zig on PATH, or None."""
     try:
-        import ziglang
+        import ziglang  # deferred: the zig wheel is slow to import
 
         cand = Path(ziglang.__file__).resolve().parent / ("zig.exe" if sys.platform == "win32" else "zig")
         if cand.is_file():
@@ -262,7 +262,7 @@ def _find_generator() -> tuple[str, str | None]:
     ninja = shutil.which("ninja")
     if ninja is None:
         try:
-            import ninja as ninja_pkg
+            import ninja as ninja_pkg  # deferred: the ninja wheel is slow to import
 
             cand = Path(ninja_pkg.BIN_DIR) / ("ninja.exe" if sys.platform == "win32" else "ninja")
             ninja = str(cand) if cand.is_file() else None
@@ -307,7 +307,7 @@ def _locked(path: Path) -> Iterator[None]:
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "a+b") as fh:
         if sys.platform == "win32":
-            import msvcrt
+            import msvcrt  # platform-specific: only where it exists
 
             fh.seek(0)
             while True:
@@ -322,7 +322,7 @@ def _locked(path: Path) -> Iterator[None]:
                 fh.seek(0)
                 msvcrt.locking(fh.fileno(), msvcrt.LK_UNLCK, 1)
         else:
-            import fcntl
+            import fcntl  # platform-specific: only where it exists
 
             fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
             try:

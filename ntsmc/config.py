@@ -35,6 +35,7 @@ from ntsmc.registry import (
     SCENARIO_KEYS,
     TERMS49,
     allows_inf,
+    get_model,
     huge_int,
 )
 
@@ -220,7 +221,6 @@ def apply_scenario(base: Any, scen: Mapping[str, Any], where: str = "[scenario]"
 
 def scenario_model(scen: dict[str, Any], where: str = "[scenario]") -> str | None:
     """Remove and return the `model` key of a [scenario] table (None without one), checked against the registry."""
-    from ntsmc.registry import get_model
 
     if "model" not in scen:
         return None
@@ -239,7 +239,6 @@ _ARM_ONLY = ("payload", "disturbance", *TERMS49)
 
 def _apply_plant_scenario(base: Any, scen: Mapping[str, Any], where: str) -> Any:
     """`base` (an ntsmc.scenarios.Scenario of a servo or chain) with the fields of a [scenario] table changed."""
-    from ntsmc.registry import get_model
 
     spec = get_model(base.model)
     arm_only = sorted(set(scen) & set(_ARM_ONLY))
@@ -333,7 +332,7 @@ def _actuator_option(where: str, key: str, v: object) -> Any:
 
 
 def _fmu_gains(p: Path) -> dict[str, Any]:
-    from fmpy import read_model_description
+    from fmpy import read_model_description  # deferred: fmpy is slow to import
 
     if not p.is_file():
         raise ConfigError(f"{p}: no such file")

@@ -44,9 +44,14 @@ from pathlib import Path
 from typing import Any
 
 from ntsmc.atomic import write_text
+from ntsmc.delay import delay_certificate
 from ntsmc.fmt import file_tree, num, size
+from ntsmc.fmu import FMUError, cosimulate
 from ntsmc.fmu_xml import Var, elements, layout
+from ntsmc.metrics import RMS_WINDOW_START, joint_metrics
 from ntsmc.registry import ARM_PARAMS, GAINS, LAWS, N_JOINTS, Param
+from ntsmc.reproduce import CONTROLLERS
+from ntsmc.scenarios import mismatch_scenario, paper_scenario, run
 from ntsmc.ssp import CONNECTIONS
 from ntsmc.verification.summary import headline
 
@@ -875,13 +880,7 @@ def loop_record() -> dict[str, Any]:
       Gauss-Seidel loop.
     """
     # numpy and the FMUs through fmpy: only this command needs them, not the pages' build
-    import numpy as np
-
-    from ntsmc.delay import delay_certificate
-    from ntsmc.fmu import FMUError, cosimulate
-    from ntsmc.metrics import RMS_WINDOW_START, joint_metrics
-    from ntsmc.reproduce import CONTROLLERS
-    from ntsmc.scenarios import mismatch_scenario, paper_scenario, run
+    import numpy as np  # deferred: NumPy is slow to import
 
     sc = paper_scenario()
     gains = {"discretisation": "implicit"}

@@ -33,7 +33,10 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 import numpy as np
 
 from ntsmc.atomic import copy_file
+from ntsmc.binary import PLATFORMS, fmu_platforms
+from ntsmc.build import ensure_built
 from ntsmc.errors import FMUError
+from ntsmc.laws import LAW_NAMES
 from ntsmc.registry import (
     ARM_KEYS,
     GAINS,
@@ -43,6 +46,7 @@ from ntsmc.registry import (
     law_gains,
 )
 from ntsmc.result import SimulationResult
+from ntsmc.scenarios import paper_scenario
 
 MODELS = ("controller", "plant")
 FMI_VERSIONS = (2, 3)
@@ -78,7 +82,6 @@ def fmu_filename(model: str, fmi: int) -> str:
 
 def fmu_dir() -> Path:
     """The directory of the built .fmu files (builds fmu_src/ first when needed)."""
-    from ntsmc.build import ensure_built
 
     return ensure_built().fmu_dir
 
@@ -139,7 +142,6 @@ def plant_variants() -> list[Path]:
 def platforms(path: str | Path) -> list[str]:
     """The binaries/<platform> folders of one of ntsmc's .fmu files that hold its binary, in the
     order of ntsmc.binary.PLATFORMS (e.g. x86_64-linux, x86_64-windows, aarch64-linux)."""
-    from ntsmc.binary import PLATFORMS, fmu_platforms
 
     path = Path(path)
     fmi = 2 if path.stem.endswith("_fmi2") else 3
@@ -151,8 +153,6 @@ def platforms(path: str | Path) -> list[str]:
 def missing_platforms(path: str | Path) -> dict[str, str]:
     """The platforms of ntsmc.binary.PLATFORMS one of ntsmc's .fmu files lacks, each with why
     (the cross toolchain was not installed when it was built, or FMI 2.0 names no such folder)."""
-    from ntsmc.binary import PLATFORMS
-    from ntsmc.build import ensure_built
 
     path = Path(path)
     fmi = 2 if path.stem.endswith("_fmi2") else 3
@@ -236,7 +236,7 @@ _CAPABILITIES = (
 
 def info(path: str | Path) -> FMUInfo:
     """Read an FMU's modelDescription.xml (any FMU, not only ntsmc's)."""
-    from fmpy import read_model_description
+    from fmpy import read_model_description  # deferred: fmpy is slow to import
 
     path = Path(path)
     if not path.exists():
@@ -306,7 +306,7 @@ def _fmi2_log(
 
 def _fmi2_logger() -> object:
     if not _FMI2_LOGGER:
-        from fmpy.fmi2 import fmi2CallbackLoggerTYPE
+        from fmpy.fmi2 import fmi2CallbackLoggerTYPE  # deferred: fmpy is slow to import
 
         _FMI2_LOGGER.append(fmi2CallbackLoggerTYPE(_fmi2_log))
     return _FMI2_LOGGER[0]
@@ -322,7 +322,7 @@ class Slave:
     """
 
     def __init__(self, path: str | Path, instance_name: str, logging_on: bool = False) -> None:
-        from fmpy import extract, read_model_description
+        from fmpy import extract, read_model_description  # deferred: fmpy is slow to import
 
         self.path = Path(path)
         self.md = read_model_description(str(self.path))
@@ -348,14 +348,14 @@ class Slave:
         )
 
     def _open2(self, ident: str, name: str, logging_on: bool) -> None:
-        from fmpy import calloc, free
+        from fmpy import calloc, free  # deferred: fmpy is slow to import
         from fmpy.fmi2 import (
             FMU2Slave,
             fmi2CallbackAllocateMemoryTYPE,
             fmi2CallbackFreeMemoryTYPE,
             fmi2CallbackFunctions,
-        )
-        from fmpy.logging import addLoggerProxy
+        )  # deferred: fmpy is slow to import
+        from fmpy.logging import addLoggerProxy  # deferred: fmpy is slow to import
 
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self._unzip, modelIdentifier=ident, instanceName=name)
         self._key = next(_KEYS)
@@ -370,7 +370,7 @@ class Slave:
         self._guard(lambda: self.fmu.instantiate(callbacks=cb, loggingOn=logging_on), "fmi2Instantiate")
 
     def _open3(self, ident: str, name: str, logging_on: bool) -> None:
-        from fmpy.fmi3 import FMU3Slave
+        from fmpy.fmi3 import FMU3Slave  # deferred: fmpy is slow to import
 
         self.fmu = FMU3Slave(
             guid=self.md.instantiationToken, unzipDirectory=self._unzip, modelIdentifier=ident, instanceName=name
@@ -625,8 +625,6 @@ def cosimulate(
     ValueError for a law, gain or scenario the FMUs refuse (with their
     message); FMUError if a step fails.
     """
-    from ntsmc.laws import LAW_NAMES
-    from ntsmc.scenarios import paper_scenario
 
     if law not in LAW_NAMES:
         raise ValueError(f"law must be one of {', '.join(LAW_NAMES)}; got {law!r}")

@@ -47,7 +47,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ntsmc.plants import model_params, plant_kind
 from ntsmc.references import SineReference
-from ntsmc.registry import CONDITION_KEYS, GAINS, get_model
+from ntsmc.registry import CONDITION_KEYS, GAINS, get_model, param
 from ntsmc.scenarios import scenario_run_torque
 
 Array = NDArray[np.float64]
@@ -428,7 +428,7 @@ def recommend_34(delta: float, safety: float = 0.2) -> tuple[float, float]:
 
 def recommend_lipschitz(delta1: float, delta2: float, safety: float = 0.2) -> tuple[float, float]:
     """(k₁, k₂) minimising k₁ + k₂ on the boundary of the Moreno-Osorio condition for (1 + safety)(δ₁, δ₂)."""
-    from scipy.optimize import minimize_scalar
+    from scipy.optimize import minimize_scalar  # deferred: SciPy is slow to import
 
     d1 = float(positive("delta1", delta1, allow_zero=True)[0]) * (1.0 + safety)
     d2 = float(positive("delta2", delta2, allow_zero=True)[0]) * (1.0 + safety)
@@ -521,7 +521,7 @@ def reference_needs(
     and is attained by a d of that bound (d = 0 without dbar). With tau_max, `z_box_min_i` = min_t Z_i(q_d)
     of (S3). Maxima over one period: REFERENCE_SAMPLES samples, the largest refined by a bounded search.
     """
-    from scipy.optimize import minimize_scalar
+    from scipy.optimize import minimize_scalar  # deferred: SciPy is slow to import
 
     nominal, ref, period = _nominal_and_reference(model)
     n = ref.n
@@ -992,7 +992,6 @@ def design(
     """
     if not (math.isfinite(safety) and safety > 0):
         raise ValueError(f"safety must be > 0, got {safety!r}")
-    from ntsmc.registry import param
 
     for key, v in (("k1", k1), ("k2", k2), ("delta", delta), ("delta1", delta1), ("delta2", delta2)):
         if v is not None:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import ctypes as ct
 import os
+import threading
 import weakref
 from dataclasses import dataclass
 from functools import lru_cache
@@ -553,7 +554,6 @@ class _ResultMemory:
     """
 
     def __init__(self, slots: int = 2) -> None:
-        import threading
 
         self._slots = slots
         self._lock = threading.Lock()

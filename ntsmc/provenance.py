@@ -14,6 +14,7 @@ import subprocess
 import sys
 from dataclasses import asdict, is_dataclass
 from functools import lru_cache
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -83,8 +84,6 @@ def code_version() -> dict[str, str | None]:
     """ntsmc's version and, in a git checkout, its revision (with '+dirty' for uncommitted changes)."""
     ver: str | None = _installed_version()
     if ver is None:
-        from importlib.metadata import PackageNotFoundError, version
-
         try:
             ver = version("ntsmc")
         except PackageNotFoundError:

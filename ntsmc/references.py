@@ -102,7 +102,7 @@ class TableReference:
         qd_dot: ArrayLike | None = None,
         qd_ddot: ArrayLike | None = None,
     ) -> None:
-        from scipy.interpolate import CubicSpline
+        from scipy.interpolate import CubicSpline  # deferred: SciPy is slow to import
 
         tt = np.asarray(t, dtype=float)
         q = np.asarray(qd, dtype=float)

@@ -163,14 +163,14 @@ def huge_int(value: object) -> str:
 
 
 def _is_np_number(value: object) -> bool:
-    import numpy as np
+    import numpy as np  # deferred: the registry module imports nothing heavy
 
     return isinstance(value, (np.integer, np.floating))
 
 
 def _show(value: object) -> str:
     """A value as the user wrote it: 9.81, not 9.8100000000000005 nor np.float64(9.81)."""
-    import numpy as np
+    import numpy as np  # deferred: the registry module imports nothing heavy
 
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_show(x) for x in value) + "]"

@@ -76,10 +76,10 @@ def compare_claims(metrics: dict[str, dict[str, dict[str, float | None]]]) -> li
 
 
 def _plot(results: dict[str, SimulationResult], out_dir: Path) -> list[Path]:
-    import matplotlib
+    import matplotlib  # deferred: matplotlib is slow to import
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: matplotlib is slow to import
 
     plt.rcParams["svg.fonttype"] = "none"  # keep text as text: searchable, and smaller files
 

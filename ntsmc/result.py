@@ -214,7 +214,7 @@ def write_columns(columns: Mapping[str, NDArray[np.float64]], path: str | Path, 
 def _write_columns(columns: Mapping[str, NDArray[np.float64]], tmp: Path, fmt: Format) -> None:
     """Write the columns into the (temporary) file `tmp`, as `write_columns` describes."""
     import pyarrow as pa  # deferred, as in _table
-    import pyarrow.csv as pcsv
+    import pyarrow.csv as pcsv  # deferred: pyarrow is slow to import
 
     for name in columns:
         if "," in name or '"' in name or "\n" in name:
@@ -301,7 +301,7 @@ def read_columns(path: str | Path, fmt: Format | None = None) -> dict[str, NDArr
         table = pq.read_table(path)
     elif fmt == "csv":
         import pyarrow as pa  # deferred, as in _table
-        import pyarrow.csv as pcsv
+        import pyarrow.csv as pcsv  # deferred: pyarrow is slow to import
 
         with open(path) as fh:
             names = fh.readline().strip().split(",")

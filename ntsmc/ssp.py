@@ -43,6 +43,9 @@ from pathlib import Path
 from typing import Mapping
 
 from ntsmc.atomic import atomic_path
+from ntsmc.fmu import FMI_VERSIONS, controller_parameters, locate, plant_parameters
+from ntsmc.laws import LAW_NAMES
+from ntsmc.scenarios import SCENARIOS
 
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -89,7 +92,7 @@ class FMUVariables:
 
 def read_model(path: str | Path) -> FMUVariables:
     """Read the variables and UnitDefinitions of the FMU at `path` (FMI 2 or 3; FMI 3 types as FMI 2 names)."""
-    from fmpy import read_model_description
+    from fmpy import read_model_description  # deferred: fmpy is slow to import
 
     md = read_model_description(str(path))
     types = {"Float64": "Real", "Int32": "Integer"}
@@ -258,9 +261,6 @@ def export_ssp(
     never overwritten. ValueError for a bad argument or an FMU that lacks a
     variable of the loop; ntsmc.atomic.WriteError (an OSError) for a `dest` that cannot be written.
     """
-    from ntsmc.fmu import FMI_VERSIONS, controller_parameters, locate, plant_parameters
-    from ntsmc.laws import LAW_NAMES
-    from ntsmc.scenarios import SCENARIOS
 
     if fmi not in FMI_VERSIONS:
         raise ValueError(f"fmi must be 2 or 3; got {fmi!r}")

@@ -247,3 +247,30 @@ def test_the_circle_test_sees_a_circle_hidden_in_a_function(tmp_path: Path) -> N
         "def f():\n    from ntsmc.delay import y\n"
     )
     assert _runtime_imports(a) == {"ntsmc.delay"}
+
+
+def _unexplained_local_imports(path: Path) -> list[str]:
+    """The function-local import statements of a file that carry no same-line comment saying why they wait."""
+    lines = path.read_text().splitlines()
+    out: list[str] = []
+    for node in ast.walk(ast.parse("\n".join(lines))):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            for sub in ast.walk(node):
+                if isinstance(sub, (ast.Import, ast.ImportFrom)):
+                    text = lines[sub.lineno - 1 : sub.end_lineno]
+                    if not any("#" in line for line in text):
+                        out.append(f"{path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}:{sub.lineno}")
+    return out
+
+
+def test_every_function_local_import_says_why_it_waits() -> None:
+    # an import inside a function defers a heavy or platform-specific module, and its comment says which; one
+    # without a reason is a circle hidden or a top-level import misplaced
+    found = [where for p in MODULES.values() for where in _unexplained_local_imports(p)]
+    assert found == []
+
+
+def test_the_local_import_test_sees_an_unexplained_one(tmp_path: Path) -> None:
+    a = tmp_path / "a.py"
+    a.write_text("def f():\n    import json\n\ndef g():\n    import fcntl  # platform-specific\n")
+    assert _unexplained_local_imports(a) == [f"{a}:2"]

@@ -20,6 +20,7 @@ import numpy as np
 from ntsmc import actuator, native
 from ntsmc.laws import make_law
 from ntsmc.plants import ArmParams, TwoLinkArm
+from ntsmc.scenarios import get_scenario, run
 from ntsmc.verification.record import Record, g3
 
 SEED = 20260613
@@ -96,7 +97,6 @@ def anti_windup() -> Record:
         )
         oracle_mismatch += int(not same)
     # G4's consequence on a loop: the mismatch scenario at 15 N·m holds the limit for seconds
-    from ntsmc.scenarios import get_scenario, run
 
     sc = get_scenario("mismatch")
     runs = {aw: run(sc, "st-ntsmc", {"tau_max": 15.0, "anti_windup": aw}) for aw in ("none", "conditioned")}

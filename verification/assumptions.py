@@ -18,6 +18,9 @@ import numpy as np
 import z3
 
 from ntsmc import gains
+from ntsmc.plants import ArmPlant, TwoLinkArm
+from ntsmc.scenarios import paper_scenario, run
+from ntsmc.verification.conformance import guarded_functions
 from ntsmc.verification.exact import decide, matmul, pd2, transpose
 from ntsmc.verification.record import EvidenceError, Record, g3
 from ntsmc.verification.symbolic import Array, arm_sx, batch
@@ -41,7 +44,6 @@ def _accel_fn() -> ca.Function:
 
 def trajectory_perturbation() -> dict[str, Array]:
     """The paper scenario's trajectory (native engine) with d and ḋ at every sample (CasADi, AD for ḋ)."""
-    from ntsmc.scenarios import paper_scenario, run
 
     res = run(paper_scenario(), "st-ntsmc", engine="native")
     N = res.t.size
@@ -120,7 +122,6 @@ def validate_trajectory(T: dict[str, Array]) -> dict[str, object]:
 
     Raises EvidenceError when a check fails (the trajectory is then no evidence); returns the accuracies.
     """
-    from ntsmc.verification.conformance import guarded_functions
 
     t, q, qd, tau, s, z = T["t"], T["q"], T["qdot"], T["tau"], T["s"], T["z"]
     N = t.size
@@ -208,7 +209,6 @@ def validate_trajectory(T: dict[str, Array]) -> dict[str, object]:
 
 def _model_cross_check(T: dict[str, Array], every: int = 997) -> float:
     """This module's q̈ and d against ntsmc.plants.arm (ArmPlant.accel − nominal f − b τ) at every `every`-th sample."""
-    from ntsmc.plants import ArmPlant, TwoLinkArm
 
     plant, nominal = ArmPlant(), TwoLinkArm()
     worst = 0.0

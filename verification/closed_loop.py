@@ -6,7 +6,10 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ntsmc.laws import NTSMC, STNTSMC
+from ntsmc.plants import TwoLinkArm
 from ntsmc.verification.record import EvidenceError, Record, g3
+from ntsmc.verification.surface import random_points
 from ntsmc.verification.symbolic import Array, batch, function, printed_A_21, printed_A_terms, surface_sx
 
 SEED = 20150182
@@ -40,7 +43,6 @@ def _psi(kind: str, s: ca.SX, phi: ca.SX) -> ca.SX:
 
 def _random_system(n: int, N: int, rng: np.random.Generator) -> dict[str, Array]:
     """Random states and model values; b = R diag(σ) Rᵀ-like with condition number ≤ 100."""
-    from ntsmc.verification.surface import random_points
 
     P = random_points(n, N, rng)
     B = np.empty((N, n * n))
@@ -184,8 +186,6 @@ def laws_ntsmc_residual(N: int, rng: np.random.Generator) -> dict[str, float]:
     The expected ṡ is built from the gains passed in and this module's ψ (anisotropic β₁, β₂, η), not from
     the law's own switching function, so a wrong ψ or gain in ntsmc.laws cannot agree with itself.
     """
-    from ntsmc.laws import NTSMC
-    from ntsmc.plants import TwoLinkArm
 
     arm = TwoLinkArm()
     fn = _law_sdot_fn()
@@ -230,8 +230,6 @@ def laws_ntsmc_residual(N: int, rng: np.random.Generator) -> dict[str, float]:
 
 def laws_stw_residual(N: int, rng: np.random.Generator) -> dict[str, float]:
     """ntsmc.laws.STNTSMC on the arm: AD ṡ against (32), and z_update against Euler of ż = −k₂ sign(s)."""
-    from ntsmc.laws import STNTSMC
-    from ntsmc.plants import TwoLinkArm
 
     arm = TwoLinkArm()
     k1, k2 = np.array([9.0, 7.0]), np.array([5.0, 4.0])

@@ -18,7 +18,9 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from ntsmc.registry import LAW_NAMES
+from ntsmc import native
+from ntsmc.fmu import CONTROLLER_INPUTS, LAW_INDEX, Slave, locate, locate_controller
+from ntsmc.registry import GAINS, LAW_NAMES, SURFACE_GAINS, get_law
 from ntsmc.verification.record import Record, g3
 from ntsmc.verification.symbolic import Array, batch, function, surface_sx
 
@@ -127,8 +129,6 @@ def _eps(rng: np.random.Generator, N: int, n: int = 2) -> Array:
 
 def surface_conformance(rng: np.random.Generator, n: int = 2, points: int = N_SURFACE) -> dict[str, float]:
     """ntsmc.native.surface (C, n joints) against AD of the guarded surface at `points` fuzzed points."""
-    from ntsmc import native
-    from ntsmc.registry import SURFACE_GAINS
 
     surf, _ = guarded_functions(n)
     N = points
@@ -219,7 +219,6 @@ def fmu_conformance(fmi: int, law: str, rng: np.random.Generator, instances: int
     built so that s changes sign within the step (_sign_change_rates). z is compared after every step with
     the Euler step of ż = −k₂ sign(s_k), s_k from CasADi.
     """
-    from ntsmc.fmu import CONTROLLER_INPUTS, LAW_INDEX, Slave, locate
 
     _, lawf = guarded_functions()
     inputs = list(CONTROLLER_INPUTS)
@@ -461,7 +460,6 @@ def _random_params_n(rng: np.random.Generator, n: int) -> dict[str, float | Arra
 
 
 def _law_gains(law: str, par: dict[str, float | Array]) -> dict[str, float | Array]:
-    from ntsmc.registry import get_law
 
     keys = get_law(law).gains
     return {k: v for k, v in par.items() if k in keys}
@@ -493,7 +491,6 @@ def _point_n(rng: np.random.Generator, n: int, eps: Array, qdot_err: Array | Non
 
 def _casadi_n(law: str, n: int, rows: list[dict[str, object]]) -> tuple[Array, Array, Array, Array]:
     """(u, s, u scale, s scale) of the CasADi law for n joints at the rows (keys t, e, de, M0, h0, ad, z, par)."""
-    from ntsmc.fmu import LAW_INDEX
 
     N = len(rows)
 
@@ -605,7 +602,6 @@ def _residuals_n(law: str, n: int, rows: list[dict[str, object]]) -> dict[str, f
 
 def native_laws_n(n: int, law: str, rng: np.random.Generator) -> dict[str, float | int | bool]:
     """ntsmc.native.control and integral_update (C, n joints) at N_LAW_N points, new random gains at each."""
-    from ntsmc import native
 
     rows: list[dict[str, object]] = []
     eps = _eps(rng, N_LAW_N, n)
@@ -654,8 +650,6 @@ def fmu_conformance_n(fmi: int, n: int, law: str, rng: np.random.Generator) -> d
     with its structural parameter n set in configuration mode. A third of the steps call doStep without a read
     (for ST-NTSMC half of those with a sign change of s within the step); z after every doStep, exactly.
     """
-    from ntsmc.fmu import LAW_INDEX, Slave, locate_controller
-    from ntsmc.registry import GAINS
 
     par = _random_params_n(rng, n)
     t0 = float(rng.uniform(-2, 2))

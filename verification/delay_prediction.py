@@ -21,6 +21,8 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ntsmc.delay import correction, nominal_step
+from ntsmc.plants import ArmParams, ArmPlant
 from ntsmc.verification.record import EvidenceError, Record, g3
 
 N_STATES = 20
@@ -55,7 +57,6 @@ def _true_states(plant: object, x0: np.ndarray, taus: list[np.ndarray], h: float
 def _errors(plant: object, nominal: object, x0: np.ndarray, taus: list[np.ndarray], h: float) -> dict[str, list]:
     """|x̂_4 − x_4| (max over q, over q̇) of the stale x_3, of Φ_h(x_3, τ_3) and of the compensated estimate,
     and of the last-residual estimate Φ_h(x_3, τ_3) + r_3 (for the alternating case)."""
-    from ntsmc.delay import correction, nominal_step
 
     x = _true_states(plant, x0, taus, h)
     r2 = (x[2] - nominal_step(nominal, x[1], taus[1], h), taus[1])
@@ -73,7 +74,6 @@ def _errors(plant: object, nominal: object, x0: np.ndarray, taus: list[np.ndarra
 
 
 def delay_prediction() -> Record:
-    from ntsmc.plants import ArmParams, ArmPlant
 
     rng = np.random.default_rng(SEED)
     nominal = ArmParams()

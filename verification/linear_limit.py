@@ -15,6 +15,8 @@ import control
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ntsmc.laws import NTSMC
+from ntsmc.plants import DoubleIntegrator
 from ntsmc.verification.record import EvidenceError, Record, g3
 from ntsmc.verification.symbolic import Array
 
@@ -39,8 +41,6 @@ def boundary_layer_loop(beta1: float = BETA1, eta: float = ETA, phi: float = PHI
 
 def _simulate_ntsmc_sat(t_end: float) -> tuple[Array, Array]:
     """The full nonlinear NTSMC (20) with sat (ntsmc.laws) on ẍ = u + d, x_d = 0, from ε = ε̇ = 0 at t₀."""
-    from ntsmc.laws import NTSMC
-    from ntsmc.plants import DoubleIntegrator
 
     law = NTSMC(
         DoubleIntegrator(2),

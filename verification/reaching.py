@@ -14,6 +14,7 @@ from ntsmc import gains
 from ntsmc.verification.record import EvidenceError, Record, g3
 from ntsmc.verification.rk45 import Segment, dopri45_lanes
 from ntsmc.verification.symbolic import Array
+from ntsmc.verification.theorem4 import Case, measured_time
 
 SEED = 20150185
 N_FUZZ_7 = 60  # fuzzed (η, D̄, s(0)) cases per disturbance type
@@ -105,7 +106,6 @@ def theorem7_reaching() -> Record:
         }
     cex = counterexample_lambda_max()
     # ε after reaching: the sliding motion (5) is Theorem 4's, which needs its own condition
-    from ntsmc.verification.theorem4 import Case, measured_time
 
     c_small, b_small = gains.theorem4_rates(0.25, 1.0, 2.0)
     e_thr = math.sqrt(2.0 * (b_small / (3.0 - c_small)) ** 4)

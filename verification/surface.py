@@ -7,6 +7,10 @@ import math
 import casadi as ca
 import numpy as np
 
+from ntsmc.laws import STNTSMC, SurfaceParams
+from ntsmc.laws import surface as law_surface
+from ntsmc.laws import surface_A as law_A
+from ntsmc.plants import TwoLinkArm
 from ntsmc.verification.record import Record, g3
 from ntsmc.verification.symbolic import Array, batch, function, printed_A_21, printed_A_terms, surface_sx
 
@@ -109,9 +113,6 @@ def _eval(n: int, P: dict[str, Array], x_values: tuple[float, ...]) -> dict[str,
 
 
 def _laws_residual(P: dict[str, Array], A: Array, s: Array, scale: Array) -> tuple[float, float]:
-    from ntsmc.laws import SurfaceParams
-    from ntsmc.laws import surface as law_surface
-    from ntsmc.laws import surface_A as law_A
 
     rs, ra = 0.0, 0.0
     for i in range(P["t"].size):
@@ -134,9 +135,6 @@ def _laws_residual(P: dict[str, Array], A: Array, s: Array, scale: Array) -> tup
 
 def _guard_residual(rng: np.random.Generator, n_points: int = 200) -> dict[str, float]:
     """ntsmc.laws' guarded s and A against AD of the guarded surface, ‖ε‖ in [0, ε_g) (ε = 0 included)."""
-    from ntsmc.laws import SurfaceParams
-    from ntsmc.laws import surface as law_surface
-    from ntsmc.laws import surface_A as law_A
 
     S = surface_sx(2, guard=True)
     fn = function("guarded", [S.t, S.eps, S.deps, *S.params, S.eps_guard], [S.s, S.A])
@@ -291,8 +289,6 @@ def predicted_exponents(alpha: float, isotropic: bool) -> dict[str, float]:
 
 def _law_u_growth() -> dict[str, object]:
     """|u| of ntsmc.laws.STNTSMC (Table 1, arm) as ε → 0, at t = 0, on the surface and in the reaching phase."""
-    from ntsmc.laws import STNTSMC
-    from ntsmc.plants import TwoLinkArm
 
     law = STNTSMC(TwoLinkArm())
     p = law.surface_params

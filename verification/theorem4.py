@@ -26,6 +26,7 @@ from scipy.optimize import brentq
 from ntsmc import gains
 from ntsmc.verification.compiled import ScalarFunction, agreement, scalar_function
 from ntsmc.verification.record import EvidenceError, Record, g3
+from ntsmc.verification.surface import random_points
 from ntsmc.verification.symbolic import Array, batch, function, surface_sx
 
 SEED = 20150184
@@ -266,7 +267,6 @@ def inequality_9_sampled(rng: np.random.Generator, N: int = 1000) -> dict[str, f
             1 - S.alpha
         )
         fn = function("v9", [S.t, S.eps, *S.params], [Vdot, rhs9])
-        from ntsmc.verification.surface import random_points
 
         P = random_points(n, N, rng)
         vd, r9 = batch(fn, P["t"], P["eps"], P["beta1"], P["beta2"], P["alpha"], P["lam"])

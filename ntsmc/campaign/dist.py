@@ -57,7 +57,7 @@ class Dist:
         if self.kind == "loguniform":
             return float(math.exp(rng.uniform(math.log(self.low), math.log(self.high))))
         if self.kind == "normal":
-            from scipy.special import ndtri
+            from scipy.special import ndtri  # deferred: SciPy is slow to import
 
             a, b = _normal_cdf_bounds(self)
             x = self.mean + self.std * float(ndtri(rng.uniform(a, b)))
@@ -91,7 +91,7 @@ class Dist:
 
 
 def _normal_cdf_bounds(d: Dist) -> tuple[float, float]:
-    from scipy.special import ndtr
+    from scipy.special import ndtr  # deferred: SciPy is slow to import
 
     return float(ndtr((d.low - d.mean) / d.std)), float(ndtr((d.high - d.mean) / d.std))
 

@@ -2,15 +2,22 @@
 
 from __future__ import annotations
 
+import ctypes
+import json
 import math
+import multiprocessing as mp
 import os
+import signal
+import socket
 import sys
 import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from contextlib import contextmanager
 from dataclasses import dataclass
 from itertools import islice
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping
+from uuid import uuid4
 
 from ntsmc import native
 from ntsmc.campaign.runs import execute
@@ -42,8 +49,7 @@ def exclusive(db: str | Path) -> Iterator[None]:
     lets them read while a campaign writes. The database file itself is not flocked:
     closing another descriptor of it would drop SQLite's own POSIX locks in this process.
     """
-    import fcntl
-    import socket
+    import fcntl  # platform-specific: only where it exists
 
     path = lock_path(db)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -80,7 +86,7 @@ def exclusive(db: str | Path) -> Iterator[None]:
 
 def connect(scheduler: str) -> Any:
     """A dask.distributed Client of `scheduler`; ValueError with the address on any connection problem."""
-    from distributed import Client
+    from distributed import Client  # deferred: Dask is slow to import
 
     try:
         return Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
@@ -124,7 +130,6 @@ def pending_runs(campaign: Campaign, db: str | Path) -> int:
 
 def calibrate(campaign: Campaign, runs: int = 2) -> dict[str, float]:
     """Seconds and database bytes per run, from `runs` runs of the campaign executed here and not stored."""
-    import json
 
     load_core()
     tasks = list(islice(campaign.tasks(skip=set()), runs))
@@ -166,7 +171,6 @@ def keep_run_memory() -> bool:
     """
     if not sys.platform.startswith("linux"):
         return False
-    import ctypes
 
     try:
         libc = ctypes.CDLL("libc.so.6")
@@ -183,9 +187,6 @@ _PR_SET_PDEATHSIG = 1  # linux/prctl.h
 def _die_with_parent() -> None:
     """Linux: end this worker when the campaign process dies, even by SIGKILL (it would idle forever)."""
     if sys.platform.startswith("linux"):
-        import ctypes
-        import signal
-
         try:
             ctypes.CDLL("libc.so.6").prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM))
         except (OSError, AttributeError):
@@ -255,8 +256,6 @@ def _chunks(tasks: Iterator[dict[str, Any]], size: int) -> Iterator[list[dict[st
 
 
 def _iter_pool(tasks: Iterator[dict[str, Any]], workers: int, chunk: int) -> Iterator[list[dict[str, Any]]]:
-    import multiprocessing as mp
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     # fork (Linux): workers start in milliseconds with everything imported, and need no importable
     # __main__ (scripts on stdin, notebooks). The executor forks all of them before it starts its own
@@ -280,9 +279,8 @@ def _iter_pool(tasks: Iterator[dict[str, Any]], workers: int, chunk: int) -> Ite
 
 
 def _iter_dask(tasks: Iterator[dict[str, Any]], client: Any, chunk: int) -> Iterator[list[dict[str, Any]]]:
-    from uuid import uuid4
 
-    from distributed import as_completed
+    from distributed import as_completed  # deferred: Dask is slow to import
 
     from ntsmc.campaign.daskplugin import CampaignWorkerSetup  # here: it imports distributed (heavy)
 

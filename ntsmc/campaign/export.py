@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv as csvmod
 import json
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -69,8 +70,6 @@ def export(
     cols["ntsmc_git"] = [version["git"]] * len(rows)
     files = []
     if csv is not None:
-        import csv as csvmod
-
         csv = Path(csv)
         with atomic_write(csv) as fh:
             w = csvmod.writer(fh)
@@ -81,8 +80,8 @@ def export(
                 )
         files.append(csv)
     if parquet is not None:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
+        import pyarrow as pa  # deferred: pyarrow is slow to import
+        import pyarrow.parquet as pq  # deferred: pyarrow is slow to import
 
         types = {n: t.split()[0] for n, t in RUN_COLUMNS}
         pa_type = {"TEXT": pa.string(), "INTEGER": pa.int64(), "REAL": pa.float64()}

@@ -16,7 +16,9 @@ from typing import Any, Mapping
 
 from ntsmc.campaign.dist import BOOL, Dist, Domain, finite_number, parse_dist
 from ntsmc.errors import SpecError
+from ntsmc.plants import model_params
 from ntsmc.registry import Model, get_model
+from ntsmc.scenarios import model_scenario
 
 
 def _domain(model: Model, key: str) -> Domain:
@@ -27,7 +29,6 @@ def _domain(model: Model, key: str) -> Domain:
 def model_vars(name: str) -> dict[str, tuple[Domain, Any]]:
     """The drawn variables of a model's campaign: name -> (domain, default), in column order."""
     m = get_model(name)
-    from ntsmc.plants import model_params
 
     defaults = model_params(m)
     out: dict[str, tuple[Domain, Any]] = {}
@@ -60,7 +61,6 @@ def _per_joint(path: str, raw: Any, n: int) -> list[Any]:
 def parse_model_scenario(name: str, sc_raw: Mapping[str, Any]) -> tuple[dict[str, Dist], dict[str, Any]]:
     """The [scenario] table of a servo or chain campaign: (drawn variables, nominal parameters)."""
     m = get_model(name)
-    from ntsmc.plants import model_params
 
     unknown = sorted(set(sc_raw) - set(_KEYS))
     if unknown:
@@ -130,8 +130,6 @@ def model_scenario_spec(c: Any) -> dict[str, Any]:
 
 def plant_scenario_of(task: Mapping[str, Any]) -> Any:
     """The ntsmc.scenarios.Scenario of one servo or chain task: the drawn plant, the nominal model, T, Ts, h."""
-    from ntsmc.plants import model_params
-    from ntsmc.scenarios import model_scenario
 
     m = get_model(task["model"])
     x = task["inputs"]

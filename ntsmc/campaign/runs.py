@@ -10,10 +10,12 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from ntsmc.campaign.models import plant_scenario_of
 from ntsmc.campaign.spec import JOINTS, SCENARIO_VARS, metrics_window
 from ntsmc.errors import Diverged
-from ntsmc.metrics import METRIC_NAMES
+from ntsmc.metrics import METRIC_NAMES, vectorised_metrics
 from ntsmc.plants import ArmParams
+from ntsmc.scenarios import Scenario, run
 
 # --------------------------------------------------------------------------- one run
 
@@ -25,11 +27,8 @@ def plant_of(inputs: Mapping[str, Any]) -> ArmParams:
 
 def simulate_task(task: Mapping[str, Any]) -> Any:
     """The SimulationResult of one run (FloatingPointError if it diverges)."""
-    from ntsmc.scenarios import Scenario, run
 
     if task.get("model", "arm") != "arm":
-        from ntsmc.campaign.models import plant_scenario_of
-
         return run(plant_scenario_of(task), task["law"], task["gains"], engine=task["engine"])
     x = task["inputs"]
     sc = Scenario(
@@ -62,7 +61,6 @@ def run_metrics(res: Any, task: Mapping[str, Any]) -> dict[str, float | None]:
     rms_error: the worst joint's RMS error; peak_torque: max |τ| over joints.
     Computed by ntsmc.metrics.vectorised_metrics, whose values are joint_metrics' bit for bit.
     """
-    from ntsmc.metrics import vectorised_metrics
 
     m = vectorised_metrics(
         res, window_start=metrics_window(task["T"]), error_time=task["error_time"] - 1e-9 * task["Ts"]

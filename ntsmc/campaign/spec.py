@@ -44,7 +44,9 @@ from typing import Any, Iterable, Iterator, Mapping, Sequence
 import numpy as np
 
 from ntsmc.campaign.dist import BOOL, NONNEG, POSITIVE, Dist, Domain, finite_number, is_number, parse_dist, stream
-from ntsmc.errors import SpecError
+from ntsmc.campaign.models import model_scenario_spec, parse_model_scenario
+from ntsmc.config import read_document
+from ntsmc.errors import ConfigError, SpecError
 from ntsmc.metrics import RMS_WINDOW_START
 from ntsmc.plants import ArmParams
 from ntsmc.registry import (
@@ -445,8 +447,6 @@ def parse_spec(data: Mapping[str, Any]) -> Campaign:
 
     sc_raw = _require_table("scenario", data.get("scenario", {}))
     if model != "arm":
-        from ntsmc.campaign.models import parse_model_scenario
-
         scenario, model_nominal = parse_model_scenario(model, sc_raw)
     else:
         scenario, nominal = _parse_arm_scenario(sc_raw)
@@ -518,8 +518,6 @@ def _parse_criteria(data: Mapping[str, Any], T: float) -> dict[str, float]:
 
 def load_spec(path: str | Path) -> Campaign:
     """Read and validate a campaign spec file (TOML), through the one file reader (ntsmc.config)."""
-    from ntsmc.config import read_document
-    from ntsmc.errors import ConfigError
 
     try:
         data = read_document(path, kinds=(".toml",))
@@ -530,7 +528,6 @@ def load_spec(path: str | Path) -> Campaign:
 
 def _model_to_spec(c: Campaign, full: bool) -> dict[str, Any]:
     """to_spec of a servo or chain campaign (its own [scenario] schema, `model` in the spec and so in the hash)."""
-    from ntsmc.campaign.models import model_scenario_spec
 
     ctrls = []
     for ctl in c.controllers:

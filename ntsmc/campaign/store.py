@@ -11,8 +11,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from ntsmc.campaign.models import model_vars
 from ntsmc.campaign.runs import METRIC_COLUMNS, SUMMARY_METRICS, VERDICTS
 from ntsmc.campaign.spec import SCENARIO_VARS, Campaign, parse_spec
+from ntsmc.metrics import METRIC_NAMES
 
 # --------------------------------------------------------------------------- store
 
@@ -83,8 +85,6 @@ def flatten_model_row(row: Mapping[str, Any]) -> dict[str, Any]:
     Column order as the arm's rows: key, law, model, the drawn inputs (q0_1 … q0_n, qdot0_…, the model's
     parameters, friction as 0/1), gains, the per-joint metrics (<metric>_q<j>), then the campaign's columns.
     """
-    from ntsmc.campaign.models import model_vars
-    from ntsmc.metrics import METRIC_NAMES
 
     inputs = json.loads(row["inputs"])
     metrics = json.loads(row["joint_metrics"])

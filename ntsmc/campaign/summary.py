@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import json
 import math
+import shlex
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
 from ntsmc.atomic import atomic_path, write_text
+from ntsmc.campaign.models import model_vars, plant_scenario_of
 from ntsmc.campaign.runs import SUMMARY_METRICS, execute_with_result
 from ntsmc.campaign.spec import SCENARIO_VARS, SPEC_ARM_KEYS, Campaign, Criteria
-from ntsmc.campaign.store import Store
+from ntsmc.campaign.store import Store, flatten_model_row
 from ntsmc.fmt import num
 from ntsmc.plants import ArmParams
 from ntsmc.provenance import finite_or_text
@@ -46,7 +48,6 @@ def _vars(model: str = "arm") -> Mapping[str, Any]:
     """The drawn variables (name -> (domain, default)) of a campaign over `model`."""
     if model == "arm":
         return SCENARIO_VARS
-    from ntsmc.campaign.models import model_vars
 
     return model_vars(model)
 
@@ -58,7 +59,6 @@ def _inputs(row: Mapping[str, Any], model: str = "arm") -> dict[str, Any]:
 
 def _model_config(campaign: Campaign, row: Mapping[str, Any]) -> dict[str, Any]:
     """simulate_config of a servo or chain row: `ntsmc simulate --model <model> --config` reruns it."""
-    from ntsmc.campaign.models import plant_scenario_of
 
     x = _inputs(row, campaign.model)
     sc = plant_scenario_of(
@@ -288,7 +288,6 @@ def _json_default(v: Any) -> Any:
 
 
 def _shell_quote(s: str) -> str:
-    import shlex
 
     return shlex.quote(s)
 
@@ -344,7 +343,7 @@ def summary_markdown(s: Mapping[str, Any]) -> str:
 
 def _save_png(fig: Any, path: Path) -> str:
     """Write a matplotlib figure as PNG atomically, close it, and return its path."""
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: matplotlib is slow to import
 
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, format="png")
@@ -353,10 +352,10 @@ def _save_png(fig: Any, path: Path) -> str:
 
 
 def _plots(camp: Campaign, rows: list[dict[str, Any]], varying: list[str], out: Path) -> list[str]:
-    import matplotlib
+    import matplotlib  # deferred: matplotlib is slow to import
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: matplotlib is slow to import
 
     labels = [c.label for c in camp.controllers]
     figs = []
@@ -448,7 +447,5 @@ def rerun(
         raise ValueError(f"controller must be one of {', '.join(labels)}; got {controller!r}")
     row, res = execute_with_result(camp.task(sample, controller))
     if "joint_metrics" in row:  # a servo or chain row: in the stored rows' columns, to compare them
-        from ntsmc.campaign.store import flatten_model_row
-
         row = flatten_model_row(row)
     return row, res, (stored[0] if stored else None)

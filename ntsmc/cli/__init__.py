@@ -10,6 +10,8 @@ import importlib
 
 import click
 
+from ntsmc.errors import WriteError
+
 # command name -> "module:attribute" of its click command, in the order `ntsmc --help` lists them
 COMMANDS = {
     "reproduce": "ntsmc.cli.sim:reproduce",
@@ -34,7 +36,7 @@ class LazyGroup(click.Group):
 
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
         if cmd_name in HIDDEN:
-            from ntsmc.cli.campaign import DEPRECATED
+            from ntsmc.cli.campaign import DEPRECATED  # deferred: a subcommand's modules load when it runs
 
             return DEPRECATED[cmd_name]
         target = COMMANDS.get(cmd_name)
@@ -45,8 +47,6 @@ class LazyGroup(click.Group):
 
     def invoke(self, ctx: click.Context) -> object:
         """Run the command; an output it could not write (a full disk, an I/O error) is one line and exit 1."""
-        from ntsmc.errors import WriteError
-
         try:
             return super().invoke(ctx)
         except WriteError as exc:  # the old file is kept (ntsmc.atomic); the message names the file and why

@@ -147,7 +147,7 @@ def run_cmd(
         pending_runs,
         run_campaign,
         summarize,
-    )
+    )  # deferred: a subcommand's modules load when it runs
 
     if scheduler is not None and workers is not None:
         raise click.UsageError(
@@ -261,7 +261,7 @@ def _duration(hours: float) -> str:
 @click.option("--worst", type=click.IntRange(min=0), default=3, show_default=True, help="Worst cases per controller.")
 def campaign_summary(db: Path, out_dir: Path | None, spec_hash: str | None, worst: int) -> None:
     """Pass rates, worst cases (each re-runnable as one command) and distribution plots of a campaign."""
-    from ntsmc.campaign import summarize
+    from ntsmc.campaign import summarize  # deferred: a subcommand's modules load when it runs
 
     out = out_dir if out_dir is not None else db.with_name(db.stem + "_summary")
     check_output_dir(out, [db])
@@ -289,8 +289,8 @@ def campaign_export(
     db: Path, csv_file: Path | None, parquet_file: Path | None, spec_hash: str | None, force: bool
 ) -> None:
     """Export the runs of a campaign database to CSV and/or Parquet (one row per run)."""
-    from ntsmc.campaign import export
-    from ntsmc.result import PARQUET_SUFFIXES
+    from ntsmc.campaign import export  # deferred: a subcommand's modules load when it runs
+    from ntsmc.result import PARQUET_SUFFIXES  # deferred: a subcommand's modules load when it runs
 
     wanted = (("--csv", csv_file, (".csv",)), ("--parquet", parquet_file, PARQUET_SUFFIXES))
     check_outputs([Output(f, opt, kinds) for opt, f, kinds in wanted if f is not None], [db])
@@ -319,8 +319,8 @@ def campaign_rerun(
     db: Path, sample: int, controller: str, spec_hash: str | None, out_file: Path | None, force: bool
 ) -> None:
     """Run one stored run of a campaign again (same draw, same engine) and write its trajectory."""
-    from ntsmc.campaign import VOLATILE_COLUMNS, rerun, slug
-    from ntsmc.result import write_result_and_record
+    from ntsmc.campaign import VOLATILE_COLUMNS, rerun, slug  # deferred: a subcommand's modules load when it runs
+    from ntsmc.result import write_result_and_record  # deferred: a subcommand's modules load when it runs
 
     out = out_file if out_file is not None else db.with_name(f"{db.stem}_s{sample}_{slug(controller)}.csv")
     mpath = check_result_outputs(out, [db])

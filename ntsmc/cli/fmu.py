@@ -42,7 +42,7 @@ def export_cmd(directory: Path) -> None:
     The four two-joint FMUs (controller and plant, FMI 2.0 and 3.0), and the controller for other
     joint counts: FMI 2.0 for n = 1, 3, 6 (q[1]..q[n]) and FMI 3.0 with arrays sized by its
     structural parameter n (1..8)."""
-    from ntsmc.fmu import all_fmus, controller_variants, export
+    from ntsmc.fmu import all_fmus, controller_variants, export  # deferred: a subcommand's modules load when it runs
 
     check_output_dir(directory, option="DIRECTORY")
     try:
@@ -54,8 +54,8 @@ def export_cmd(directory: Path) -> None:
         paths = export(directory)
     except (ValueError, FileNotFoundError, OSError) as exc:
         raise click.ClickException(str(exc)) from None
-    from ntsmc.fmu import missing_platforms, platforms
-    from ntsmc.report.certificate import issued
+    from ntsmc.fmu import missing_platforms, platforms  # deferred: a subcommand's modules load when it runs
+    from ntsmc.report.certificate import issued  # deferred: a subcommand's modules load when it runs
 
     certified = {p.name for p in all_fmus()}  # the report certifies the two-joint FMUs
     missing = []
@@ -90,7 +90,7 @@ def info_cmd(file: Path, as_json: bool) -> None:
     """List the model, capabilities and variables (start values, units) of an FMU FILE.
 
     Piped or redirected, lines are not wrapped (one line per variable)."""
-    from ntsmc.fmu import info
+    from ntsmc.fmu import info  # deferred: a subcommand's modules load when it runs
 
     try:
         inf = info(file)
@@ -176,9 +176,9 @@ def cosim(
     **flag_gains: str | None,
 ) -> None:
     """Co-simulate the controller FMU and the plant FMU through fmpy (by default controller first: no delay)."""
-    from ntsmc.errors import FMUError
-    from ntsmc.fmu import cosimulate
-    from ntsmc.scenarios import get_scenario
+    from ntsmc.errors import FMUError  # deferred: a subcommand's modules load when it runs
+    from ntsmc.fmu import cosimulate  # deferred: a subcommand's modules load when it runs
+    from ntsmc.scenarios import get_scenario  # deferred: a subcommand's modules load when it runs
 
     if out_file is not None:
         check_output(out_file, kinds=RESULT_SUFFIXES)

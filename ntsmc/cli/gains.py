@@ -96,7 +96,7 @@ def check(
     Exit code 0 when every evaluated condition passes, 1 when one fails, 2 on bad input,
     including inputs from which no condition (or a --require'd one) can be evaluated.
     """
-    from ntsmc.config import read_gain_file
+    from ntsmc.config import read_gain_file  # deferred: a subcommand's modules load when it runs
 
     try:
         if model_name is not None:
@@ -119,7 +119,7 @@ def check(
 
 
 def _print_check(result: dict[str, Any]) -> None:
-    from rich.table import Table
+    from rich.table import Table  # deferred: rich is slow to import
 
     console = OutputConsole()
     table = Table(title="ntsmc gains check")

@@ -333,8 +333,8 @@ class Progress:
                 TextColumn,
                 TimeElapsedColumn,
                 TimeRemainingColumn,
-            )
-            from rich.progress import Progress as Bar
+            )  # deferred: rich is slow to import
+            from rich.progress import Progress as Bar  # deferred: rich is slow to import
 
             self._bar = Bar(
                 TextColumn("[bold]{task.description}"),

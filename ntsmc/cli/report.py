@@ -39,7 +39,7 @@ console = OutputConsole(stderr=True)
 )
 def report(out_dir: Path, engine: str, campaign_db: Path | None) -> None:
     """Build the verification report: FMUs, reproduction (native, FMUs, the oracle against both), verify, gains."""
-    from ntsmc.report import BESIDE, PARTS, Part, build_report
+    from ntsmc.report import BESIDE, PARTS, Part, build_report  # deferred: a subcommand's modules load when it runs
 
     check_output_dir(out_dir, [campaign_db])
     total = len(PARTS)

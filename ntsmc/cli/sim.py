@@ -56,8 +56,8 @@ def metrics_table(title: str, metrics: dict[str, dict[str, dict[str, float | Non
 )
 def reproduce(out_dir: Path, engine: str) -> None:
     """Reproduce the paper's Section 4: ST-NTSMC vs C-TSMC, Figures 2-5 and metrics."""
-    from ntsmc.reproduce import CONTROLLERS
-    from ntsmc.reproduce import reproduce as run_reproduce
+    from ntsmc.reproduce import CONTROLLERS  # deferred: a subcommand's modules load when it runs
+    from ntsmc.reproduce import reproduce as run_reproduce  # deferred: a subcommand's modules load when it runs
 
     check_output_dir(out_dir)
     with progress("reproduction (two 10 s runs at Ts = 1e-4 s)") as prog:

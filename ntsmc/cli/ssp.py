@@ -47,7 +47,7 @@ def export_cmd(file: Path, fmi: str, law: str, scenario_name: str) -> None:
     """Write the controller, the plant, their connections and a parameter set per scenario to FILE (.ssp).
 
     FILE may be a directory: the archive is then DIRECTORY/closed_loop.ssp."""
-    from ntsmc.fmu import locate
+    from ntsmc.fmu import locate  # deferred: a subcommand's modules load when it runs
 
     dest = file / "closed_loop.ssp" if file.is_dir() else file
     try:

@@ -42,7 +42,7 @@ def verify(json_path: Path | None, only: tuple[str, ...], workers: int | None) -
     bad arguments.
     """
 
-    from ntsmc.verification.runner import CHECK_IDS, run
+    from ntsmc.verification.runner import CHECK_IDS, run  # deferred: a subcommand's modules load when it runs
 
     bad = [i for i in only if i not in CHECK_IDS]
     if bad:
@@ -76,7 +76,7 @@ def verify(json_path: Path | None, only: tuple[str, ...], workers: int | None) -
     if json_path is not None:
         write_text(json_path, json.dumps(records, indent=2, ensure_ascii=False) + "\n")
     _print_records(records, json_path, time.monotonic() - t0)
-    from ntsmc.verification.runner import failures
+    from ntsmc.verification.runner import failures  # deferred: a subcommand's modules load when it runs
 
     for line in failures(records):
         console.print(f"[red]ntsmc failure[/] {line}")
@@ -85,9 +85,9 @@ def verify(json_path: Path | None, only: tuple[str, ...], workers: int | None) -
 
 
 def _print_records(records: list[dict[str, Any]], json_path: Path | None, wall: float) -> None:
-    from rich.table import Table
+    from rich.table import Table  # deferred: rich is slow to import
 
-    from ntsmc.verification.summary import headline
+    from ntsmc.verification.summary import headline  # deferred: a subcommand's modules load when it runs
 
     table = Table(title="ntsmc verify: claims of Tran & Kang (2015)", show_lines=False)
     table.add_column("check")

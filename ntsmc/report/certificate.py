@@ -18,6 +18,7 @@ from jinja2 import Environment, select_autoescape
 
 from ntsmc.atomic import atomic_path
 from ntsmc.fmt import num
+from ntsmc.report.html import CERTIFICATE_MEANING, record_headline
 
 BEGIN, END = "<!-- ntsmc-certificate:begin -->", "<!-- ntsmc-certificate:end -->"
 DOC, REPORT = "documentation/index.html", "documentation/report.json"
@@ -33,7 +34,6 @@ def certificate_section(report: dict[str, Any], fmu_name: str) -> str:
     records = parts.get("verification", {}).get("data", {}).get("records", [])
     # what a one-sample delay does, for the controller (the plant has no law to delay)
     delay = parts.get("cosimulation", {}).get("data", {}).get("coupling") if "controller" in fmu_name else None
-    from ntsmc.report.html import CERTIFICATE_MEANING, record_headline
 
     env = Environment(autoescape=select_autoescape(default=True))
     body = env.from_string(SECTION).render(

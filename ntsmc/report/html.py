@@ -14,11 +14,14 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from jinja2 import Environment, select_autoescape
-from markupsafe import Markup
+from markupsafe import Markup, escape
 
 from ntsmc.fmt import flatten, num
 from ntsmc.report.benchmarks import headlines
+from ntsmc.report.figures import LABELS as FIGURE_LABELS
 from ntsmc.report.figures import Figure
+from ntsmc.reproduce import LABELS
+from ntsmc.verification.summary import headline
 
 METRIC_UNITS = {
     "rms_error": ("RMS error, t ≥ 2 s", "rad"),
@@ -54,8 +57,6 @@ def record_headline(record: Mapping[str, Any]) -> str:
     if isinstance(own, str) and own:
         return own
     try:
-        from ntsmc.verification.summary import headline
-
         text = headline(dict(record))
         if text:
             return text
@@ -73,10 +74,6 @@ def record_headline(record: Mapping[str, Any]) -> str:
 
 def _metrics_table(metrics: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> Markup:
     """controller × joint rows, one column per metric, each header with its unit."""
-    from markupsafe import escape
-
-    from ntsmc.reproduce import LABELS
-
     names = list(next(iter(next(iter(metrics.values())).values())))
     head = "".join(
         f"<th>{escape(METRIC_UNITS.get(n, (n, ''))[0])}"
@@ -109,8 +106,6 @@ def certificates(fmus: Mapping[str, Any]) -> list[tuple[list[str], Any]]:
 
 def certificate_tables(cert: Mapping[str, Any]) -> Markup:
     """The conditions (with margins per joint) and the certified bounds of one gain evaluation, as HTML tables."""
-    from markupsafe import escape
-
     rows = []
     for c in cert.get("conditions", []):
         ok = bool(c.get("passed"))
@@ -191,10 +186,6 @@ def toc(report: Mapping[str, Any]) -> list[tuple[str, str]]:
 
 def render_html(report: dict[str, Any], figures: Mapping[str, Figure]) -> str:
     """The page for a report dict (as written to report.json) and its figures."""
-    from markupsafe import escape
-
-    from ntsmc.report.figures import LABELS
-
     numbers: dict[str, int] = {}
 
     def fig(key: str, cls: str = "") -> Markup:
@@ -227,7 +218,7 @@ def render_html(report: dict[str, Any], figures: Mapping[str, Figure]) -> str:
         headline=record_headline,
         metrics_table=_metrics_table,
         claim_unit=lambda m: CLAIM_UNITS.get(m, ""),
-        label=lambda k: LABELS.get(k, k),
+        label=lambda k: FIGURE_LABELS.get(k, k),
         certificates=certificates,
         certificate_tables=certificate_tables,
         start=_start,
