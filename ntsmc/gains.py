@@ -45,6 +45,7 @@ from typing import Any, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ntsmc.linalg import nominal_inverse
 from ntsmc.plants import model_params, plant_kind
 from ntsmc.references import SineReference
 from ntsmc.registry import CONDITION_KEYS, GAINS, get_model, param
@@ -496,7 +497,7 @@ def _reference_terms(nominal: Any, ref: Any, t: float) -> tuple[Array, Array, Ar
     """At q_d(t): M₀(q̈_d − f) (the torque of (1) with d = 0), |M₀| and |M₀⁻¹| (entrywise)."""
     qd, qd_dot, qd_ddot = ref(t)
     M0 = np.atleast_2d(nominal.b_inv(qd, qd_dot, t))
-    return M0 @ (qd_ddot - nominal.f(qd, qd_dot, t)), np.abs(M0), np.abs(np.linalg.inv(M0))
+    return M0 @ (qd_ddot - nominal.f(qd, qd_dot, t)), np.abs(M0), np.abs(nominal_inverse(M0))
 
 
 @functools.lru_cache(maxsize=32)

@@ -168,10 +168,12 @@ def solve2(M: ArrayLike, b: ArrayLike) -> Vector:
 
 
 def inverse2(M: ArrayLike) -> Matrix:
-    """M⁻¹ of a 2×2 M by its adjugate (ntsmc_la_inverse2; det M nonzero: M was accepted)."""
+    """M⁻¹ of a 2×2 M by its adjugate (ntsmc_la_inverse2; det M nonzero: M was accepted); M may be a stack of
+    them (shape (..., 2, 2)), each inverted alone."""
     a = np.asarray(M, dtype=float)
-    det = a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]
-    return np.array([[a[1, 1] / det, -a[0, 1] / det], [-a[1, 0] / det, a[0, 0] / det]])
+    m11, m12, m21, m22 = a[..., 0, 0], a[..., 0, 1], a[..., 1, 0], a[..., 1, 1]
+    det = m11 * m22 - m12 * m21
+    return np.stack([np.stack([m22 / det, -m12 / det], axis=-1), np.stack([-m21 / det, m11 / det], axis=-1)], axis=-2)
 
 
 def nominal_solve(M0: ArrayLike, h0: ArrayLike) -> Vector:

@@ -23,6 +23,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ntsmc.gains import delta_max_34, theorem4_time_bound, theorem7_reaching_bound, theorem9_time_bound
+from ntsmc.linalg import inverse2
 from ntsmc.metrics import REACH_TOL, reach_index
 from ntsmc.plants import ArmParams
 from ntsmc.registry import DISTURBANCE_AMPLITUDE, DISTURBANCE_FREQUENCY
@@ -116,7 +117,7 @@ def matched_perturbation_sup(res: SimulationResult) -> float:
         ],
         axis=-1,
     )
-    d = np.linalg.solve(M, rhs[..., None])[..., 0]
+    d = (inverse2(M) @ rhs[..., None])[..., 0]  # the arm's M of (47) at every sample, by its adjugate
     return float(np.abs(d).max()) if d.size else 0.0
 
 
