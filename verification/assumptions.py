@@ -362,5 +362,5 @@ def paper_assumptions() -> Record:
         )
         if fails_33
         else "",
-        guarantees={"this_suites_arm_agrees_with_ntsmc_models": cross <= MODEL_REL_TOL},
+        guarantees={"this_suites_arm_agrees_with_ntsmc_plants_arm": cross <= MODEL_REL_TOL},
     )
