@@ -28,7 +28,6 @@ from typing import Any, Mapping
 from ntsmc.errors import ConfigError
 from ntsmc.registry import (
     ACTUATOR_GAINS,
-    ARM_KEYS,
     ARM_PARAMS,
     CONDITION_KEYS,
     GAINS,
@@ -164,61 +163,6 @@ def read_simulate_config(path: str | Path) -> tuple[dict[str, Any], dict[str, An
     return dict(gains), dict(scen)
 
 
-def _pair(where: str, v: object) -> tuple[float, float]:
-    if not (isinstance(v, list) and len(v) == 2):
-        raise ConfigError(f"{where} must be two numbers (joint 1, joint 2), got {_show(v)}")
-    return (number(f"{where}[1]", v[0]), number(f"{where}[2]", v[1]))
-
-
-def apply_scenario(base: Any, scen: Mapping[str, Any], where: str = "[scenario]") -> Any:
-    """`base` (an ntsmc.scenarios.Scenario) with the fields of a [scenario] table changed.
-
-    [scenario.plant] / [scenario.nominal] change fields of the true arm and of the
-    nominal model; `payload` (kg) goes on the tip of link 2 of the (given) true arm,
-    else of the nominal one. ConfigError for a wrong type or a value out of range.
-    """
-    check_keys(where, scen, SCENARIO_KEYS)
-    if "model" in scen:
-        raise ConfigError(f"{where} model is chosen before the scenario is applied (ntsmc.config.scenario_model)")
-    if getattr(base, "model", "arm") != "arm":
-        return _apply_plant_scenario(base, scen, where)
-    changes: dict[str, Any] = {}
-    for key in ("T", "Ts", "h"):
-        if key in scen:
-            changes[key] = number(f"{where} {key}", scen[key], "a finite number > 0 (s)")
-    for key in ("q0", "qdot0"):
-        if key in scen:
-            changes[key] = _pair(f"{where} {key}", scen[key])
-    for key in ("friction", "disturbance"):
-        if key in scen:
-            changes[key] = boolean(f"{where} {key}", scen[key])
-    for key, spec in TERMS49.items():
-        if key in scen:
-            changes[key] = number(f"{where} {key}", scen[key], f"a number that {spec.range.text}")
-    for key in ("plant", "nominal"):
-        if key in scen:
-            arm = table(f"{where}.{key}", scen[key])
-            check_keys(f"{where}.{key}", arm, ARM_KEYS)
-            fields = {
-                k: number(f"{where}.{key} {k}", v, f"a number that {ARM_PARAMS[k].range.text}") for k, v in arm.items()
-            }
-            try:
-                changes[key] = replace(getattr(base, key), **fields)
-            except ValueError as exc:
-                raise ConfigError(f"{where}.{key}: {exc}") from None
-    if "payload" in scen:
-        payload = number(f"{where} payload", scen["payload"], "a finite number >= 0 (kg)")
-        arm = changes.get("plant", base.nominal)
-        try:
-            changes["plant"] = arm.with_payload(payload)
-        except ValueError as exc:
-            raise ConfigError(f"{where} {exc}") from None
-    try:
-        return base.with_(**changes)
-    except ValueError as exc:
-        raise ConfigError(f"{where}: {exc}") from None
-
-
 def scenario_model(scen: dict[str, Any], where: str = "[scenario]") -> str | None:
     """Remove and return the `model` key of a [scenario] table (None without one), checked against the registry."""
 
@@ -237,12 +181,22 @@ def scenario_model(scen: dict[str, Any], where: str = "[scenario]") -> str | Non
 _ARM_ONLY = ("payload", "disturbance", *TERMS49)
 
 
-def _apply_plant_scenario(base: Any, scen: Mapping[str, Any], where: str) -> Any:
-    """`base` (an ntsmc.scenarios.Scenario of a servo or chain) with the fields of a [scenario] table changed."""
+def apply_scenario(base: Any, scen: Mapping[str, Any], where: str = "[scenario]") -> Any:
+    """`base` (an ntsmc.scenarios.Scenario of any model) with the fields of a [scenario] table changed.
 
-    spec = get_model(base.model)
+    T, Ts, h, q0, q̇0 (one number per joint of the scenario's model), friction, and [scenario.plant] /
+    [scenario.nominal], which change fields of the true plant and of the nominal model (the registry's
+    parameters of the model). The arm's (49) adds `disturbance`, its scales, and `payload` (kg), which goes
+    on the tip of link 2 of the (given) true arm, else of the nominal one; another model refuses them.
+    ConfigError for a wrong type or a value out of range.
+    """
+    check_keys(where, scen, SCENARIO_KEYS)
+    if "model" in scen:
+        raise ConfigError(f"{where} model is chosen before the scenario is applied (ntsmc.config.scenario_model)")
+    spec = get_model(getattr(base, "model", "arm"))
+    arm = spec.name == "arm"
     arm_only = sorted(set(scen) & set(_ARM_ONLY))
-    if arm_only:
+    if arm_only and not arm:
         raise ConfigError(
             f"{where} {', '.join(arm_only)} belong(s) to the arm's (49); model {spec.name} takes "
             f"{', '.join(k for k in SCENARIO_KEYS if k not in _ARM_ONLY and k != 'model')}"
@@ -260,25 +214,41 @@ def _apply_plant_scenario(base: Any, scen: Mapping[str, Any], where: str) -> Any
                     f"{where} {key} must be {spec.n} numbers (one per joint of {spec.name}), got {_show(v)}"
                 )
             changes[key] = tuple(number(f"{where} {key}[{i + 1}]", x) for i, x in enumerate(v))
-    if "friction" in scen:
-        changes["friction"] = boolean(f"{where} friction", scen["friction"])
+    for key in ("friction", "disturbance"):
+        if key in scen:
+            changes[key] = boolean(f"{where} {key}", scen[key])
+    for key, term in TERMS49.items():
+        if key in scen:
+            changes[key] = number(f"{where} {key}", scen[key], f"a number that {term.range.text}")
     for key in ("plant", "nominal"):
         if key in scen:
             tab = table(f"{where}.{key}", scen[key])
             check_keys(f"{where}.{key}", tab, tuple(spec.params))
-            for k, v in tab.items():
-                numbers(f"{where}.{key} {k}", v)
+            if arm:  # the arm's parameters are scalars with registry ranges; the others' may be per link
+                tab = {
+                    k: number(f"{where}.{key} {k}", v, f"a number that {ARM_PARAMS[k].range.text}")
+                    for k, v in tab.items()
+                }
+            else:
+                for k, v in tab.items():
+                    numbers(f"{where}.{key} {k}", v)
             try:
                 changes[key] = replace(getattr(base, key), **tab)
             except ValueError as exc:
                 raise ConfigError(f"{where}.{key}: {exc}") from None
+    if "payload" in scen:
+        payload = number(f"{where} payload", scen["payload"], "a finite number >= 0 (kg)")
+        plant = changes.get("plant", base.nominal)
+        try:
+            changes["plant"] = plant.with_payload(payload)
+        except ValueError as exc:
+            raise ConfigError(f"{where} {exc}") from None
     try:
         return base.with_(**changes)
     except ValueError as exc:
         raise ConfigError(f"{where}: {exc}") from None
 
 
-# ----------------------------------------------------------------- gain files
 def read_gain_file(path: str | Path) -> dict[str, Any]:
     """Inputs of `gains check` from a TOML/JSON file or an .fmu (its start values).
 

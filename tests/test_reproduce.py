@@ -131,7 +131,7 @@ def test_simulate_cli_takes_true_and_nominal_arms_from_the_config(tmp_path: Path
         ('[scenario]\nT = "10"\n', "[scenario] T must be a finite number > 0 (s), got '10'"),
         ("[gains]\nk1 = true\n", "[gains] k1 must be a number or a list of numbers, got True"),
         ("[gains]\nlam = 3.0\n", "lam is not a gain of st-ntsmc (λ is spelled lambda)"),
-        ("[scenario]\nq0 = [1.3]\n", "[scenario] q0 must be two numbers (joint 1, joint 2), got [1.3]"),
+        ("[scenario]\nq0 = [1.3]\n", "[scenario] q0 must be 2 numbers (one per joint of arm), got [1.3]"),
         ("[scenario]\nTs = 1e-4\nT = 10\nmass = 1\n", "unknown key(s) mass in"),
     ],
 )
