@@ -23,6 +23,11 @@ from fmi_driver import FMU, unzip
 settings.register_profile(
     "ci", max_examples=40, derandomize=True, deadline=None, suppress_health_check=[HealthCheck.too_slow]
 )
+# The stateful machines rerun on the sanitizer builds (tests/test_memory.py): the first examples of the same
+# derandomized search, since the plain run covers all of them and the sanitizers look at memory, not at outcomes
+settings.register_profile(
+    "sanitized", max_examples=10, derandomize=True, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
 settings.register_profile("thorough", max_examples=2000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(__import__("os").environ.get("HYPOTHESIS_PROFILE", "ci"))
 

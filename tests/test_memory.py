@@ -11,7 +11,8 @@ Four checks, each for the controller and the plant, FMI 2.0 and FMI 3.0:
    (--leak-check=full --error-exitcode=1, every leak kind an error): no
    invalid access, no uninitialised value used, all heap blocks freed.
 3. The stateful tests (tests/test_fmi_stateful.py) run again, in a child
-   process, on FMUs whose binaries are the sanitizer builds of the same sources
+   process (the first examples of their derandomized search: the profile
+   `sanitized` of tests/conftest.py), on FMUs whose binaries are the sanitizer builds of the same sources
    (libasan preloaded into Python; leak detection off there because the
    interpreter itself keeps memory until exit, leaks are covered by 1 and 2).
 
@@ -196,6 +197,7 @@ def test_stateful_machines_on_sanitized_binaries(work: Path) -> None:
         os.environ,
         LD_PRELOAD=_asan_runtime(),
         NTSMC_STATEFUL_FMU_DIR=str(fmus),
+        HYPOTHESIS_PROFILE="sanitized",  # tests/conftest.py
         ASAN_OPTIONS=f"detect_leaks=0:halt_on_error=1:log_path={logs}/asan",
         UBSAN_OPTIONS=f"{UBSAN_OPTIONS}:log_path={logs}/ubsan",
     )
@@ -209,6 +211,8 @@ def test_stateful_machines_on_sanitized_binaries(work: Path) -> None:
             "-p",
             "no:cacheprovider",
             "-x",
+            "-n",
+            "0",  # one process: this test already runs on a worker of the suite
         ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

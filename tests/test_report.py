@@ -95,13 +95,12 @@ def _report_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     parts = [p if p[0] != "verification" else ("verification", p[1], _some_checks) for p in PARTS]
     parts.append(("broken", "A part that fails", _broken_part))
     build_report(out, parts=parts, campaign_db=campaign_db)
-    build_report(out, parts=parts, campaign_db=campaign_db)  # twice: certificates replaced, not stacked
     return out
 
 
 @pytest.fixture(scope="module")
 def report_dir(tmp_path_factory: pytest.TempPathFactory, shared) -> Path:  # type: ignore[no-untyped-def]
-    """The report (built twice into one directory), once per session for every worker: the tests only read it."""
+    """The report, built once per session for every worker: the tests only read it."""
     return shared("test-report-dir", lambda: _report_dir(tmp_path_factory))
 
 
@@ -267,8 +266,11 @@ def test_every_fmu_carries_its_certificate(report_dir: Path) -> None:
     from fmpy.validation import validate_fmu
 
     from ntsmc.fmu import iter_fmus
+    from ntsmc.report.certificate import embed
 
+    report = json.loads((report_dir / "report.json").read_text())
     for model, _fmi, path in iter_fmus():
+        embed(path, report)  # a second certificate, as a rebuilt report writes it, replaces the first
         with zipfile.ZipFile(path) as z:
             doc = z.read("documentation/index.html").decode()
             rep = json.loads(z.read("documentation/report.json"))
