@@ -46,7 +46,7 @@ from typing import Any
 from ntsmc.atomic import write_text
 from ntsmc.fmt import file_tree, num, size
 from ntsmc.fmu_xml import Var, elements, layout
-from ntsmc.registry import ARM_PARAMS, GAINS, LAWS, N_JOINTS, Param
+from ntsmc.registry import ARM_PARAMS, ENUMERATIONS, GAINS, N_JOINTS, Param
 from ntsmc.ssp import CONNECTIONS
 from ntsmc.verification.summary import headline
 
@@ -119,6 +119,8 @@ _EQUATION = re.compile(f"{_NUMBERS}|Remark \\d+")
 
 
 def _range_text(v: Var, p: Param | None) -> str:
+    if v.type == "Enumeration":  # its items: the value and the name a tool shows
+        return ", ".join(f"{it.value} {it.name}" for it in ENUMERATIONS[v.name].items)
     if p is not None and p.choices:
         return ", ".join(f"{i} {name}" for i, name in enumerate(p.choices))
     if p is not None:
@@ -560,15 +562,13 @@ def _region_wiring(rec: Records, args: Sequence[str], base: str) -> str:
 def user_parameter_rows() -> list[tuple[str, str, str, str]]:
     """(FMI name, default, allowed values, why a user sets it) of USER_PARAMETERS, from the registry."""
     by_name = {r.names[0].split("[")[0]: r for r in reference_rows()}
-    choices = {"law": tuple(law.name for law in sorted(LAWS, key=lambda law: law.id))}
-    choices |= {k: p.choices for k, p in GAINS.items() if p.choices}
     out = []
     for name, why in USER_PARAMETERS.items():
         r = by_name[name]
         shown = name if len(r.names) == 1 else f"{name}[i]"
         default = _start_text(r)
-        if name in choices:  # an Int32 that codes a choice: the code and the choice's name
-            default = f"{default} ({choices[name][int(default)]})"
+        if name in ENUMERATIONS:  # an enumeration: its value and the item's name
+            default = f"{default} ({ENUMERATIONS[name].item(int(default)).name})"
         out.append((shown, default, r.range or "> 0", why))
     return out
 

@@ -47,7 +47,7 @@ from ntsmc.result import SimulationResult
 MODELS = ("controller", "plant")
 FMI_VERSIONS = (2, 3)
 
-LAW_INDEX = LAW_IDS  # the controller FMU's Int32 parameter `law`
+LAW_INDEX = LAW_IDS  # the values of the controller FMU's enumeration parameter `law`
 
 # controller outputs in the order they are read each step (contiguous value references)
 _CTRL_OUTPUTS = ("tau[1]", "tau[2]", "s[1]", "s[2]", "e[1]", "e[2]", "edot[1]", "edot[2]", "z[1]", "z[2]")
@@ -439,12 +439,14 @@ class Slave:
                     if self.fmi == 2
                     else (lambda v=vr, x=float(value): self.fmu.setFloat64(v, [x]))
                 )
-            elif t in ("Integer", "Int32"):
+            elif t in ("Integer", "Int32") or (t == "Enumeration" and self.fmi == 2):
                 setter = (
                     (lambda v=vr, x=int(value): self.fmu.setInteger(v, [x]))
                     if self.fmi == 2
                     else (lambda v=vr, x=int(value): self.fmu.setInt32(v, [x]))
                 )
+            elif t == "Enumeration":  # FMI 3.0 sets an enumeration through fmi3SetInt64
+                setter = lambda v=vr, x=int(value): self.fmu.setInt64(v, [x])  # noqa: E731
             elif t == "Boolean":
                 setter = lambda v=vr, x=bool(value): self.fmu.setBoolean(v, [x])  # noqa: E731
             else:
@@ -519,7 +521,7 @@ def gain_start_values(law: str, gains: Mapping[str, object] | None = None) -> di
     start: dict[str, float | int] = {"law": spec.id}
     for key, value in {**spec.defaults(), **law_gains(spec, gains)}.items():
         vals = value if isinstance(value, tuple) else (value,)
-        cast = int if GAINS[key].choices else float  # a choice is an Int32 parameter: its code
+        cast = int if GAINS[key].choices else float  # a choice is an enumeration parameter: its code
         start.update({name: cast(v) for name, v in zip(GAINS[key].fmi_names(), vals, strict=True)})
     return start
 

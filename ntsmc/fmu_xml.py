@@ -26,7 +26,7 @@ from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 from ntsmc.atomic import write_text
-from ntsmc.registry import ARM_PARAMS, GAINS, LAWS
+from ntsmc.registry import ARM_PARAMS, ENUMERATIONS, GAINS, LAWS
 
 NMAX = 8  # NTSMC_NMAX of fmu_src/core/ntsmc_core.h
 FMI2_JOINTS = (1, 3, 6)  # the extra FMI 2.0 controllers (fmus.cmake: NTSMC_FMI2_JOINTS)
@@ -40,7 +40,7 @@ class Var:
     """One entry of the layout: shape 'scalar', 'vector' (per joint) or 'matrix' (n × n)."""
 
     name: str
-    type: str  # Float64, Int32, Boolean
+    type: str  # Float64, Int32, Boolean, Enumeration (of the registry's ENUMERATIONS[name])
     shape: str
     causality: str
     variability: str
@@ -100,7 +100,7 @@ def _listed(n: int) -> list[Var]:
     laws = ", ".join(f"{law.id} {law.title} {law.equations}" for law in LAWS)
     return [
         Var("time", "Float64", "scalar", "independent", "continuous", "Simulation time", unit="s"),
-        Var("law", "Int32", "scalar", "parameter", "fixed", f"Control law: {laws}", 0, "", "exact", "0", "4"),
+        Var("law", "Enumeration", "scalar", "parameter", "fixed", f"Control law: {laws}", 0, "", "exact"),
         Var(
             "use_external_reference",
             "Boolean",
@@ -229,7 +229,7 @@ def _listed(n: int) -> list[Var]:
         _gain("tau_max"),
         Var(
             "anti_windup",
-            "Int32",
+            "Enumeration",
             "scalar",
             "parameter",
             "fixed",
@@ -240,12 +240,10 @@ def _listed(n: int) -> list[Var]:
             ),
             1,
             initial="exact",
-            min="0",
-            max="1",
         ),
         Var(
             "discretisation",
-            "Int32",
+            "Enumeration",
             "scalar",
             "parameter",
             "fixed",
@@ -256,8 +254,6 @@ def _listed(n: int) -> list[Var]:
             ),
             0,
             initial="exact",
-            min="0",
-            max="1",
         ),
         Var(
             "Ts",
@@ -332,6 +328,28 @@ termination, reset"/>
 
   <DefaultExperiment startTime="0" stopTime="10" stepSize="1e-4"/>
 """
+
+
+def _type_definitions(fmi: int) -> str:
+    """<TypeDefinitions> of the enumerations (registry ENUMERATIONS), placed before <LogCategories>."""
+    rows = ["  <TypeDefinitions>"]
+    for e in ENUMERATIONS.values():
+        items = [
+            f"      <Item name={quoteattr(it.name)} value=\"{it.value}\" description={quoteattr(it.description)}/>"
+            for it in e.items
+        ]
+        if fmi == 2:
+            rows += [f'    <SimpleType name="{e.type_name}">', "      <Enumeration>"]
+            rows += ["  " + r for r in items] + ["      </Enumeration>", "    </SimpleType>"]
+        else:
+            rows += [f'    <EnumerationType name="{e.type_name}">'] + items + ["    </EnumerationType>"]
+    return "\n".join(rows) + "\n  </TypeDefinitions>\n"
+
+
+def _units(fmi: int) -> str:
+    """The unit definitions, type definitions, log categories and default experiment of a description."""
+    head, tail = _UNITS.split("\n  <LogCategories>", 1)
+    return f"{head}\n{_type_definitions(fmi)}\n  <LogCategories>{tail}"
 
 
 def _description(n: int | None) -> str:
@@ -442,6 +460,11 @@ def two_joint_elements(v: Var) -> list[tuple[str, object, str]]:
     return [(name, start, text.format(i=k // 2 + 1, j=k % 2 + 1)) for k, (name, start, _) in enumerate(out)]
 
 
+def _declared(v: Var) -> str:
+    """The declaredType attribute of an enumeration (its type in <TypeDefinitions>), else nothing."""
+    return f' declaredType="{ENUMERATIONS[v.name].type_name}"' if v.type == "Enumeration" else ""
+
+
 def _value_attrs(v: Var, start: object) -> str:
     """The start, unit, min and max attributes of an element (a start given as text is written as it is)."""
     out = "" if start is None else f' start="{start if isinstance(start, str) else _fmt(start)}"'
@@ -467,8 +490,8 @@ def fmi2(n: int, *, two_joint: bool = False) -> str:
             attrs += f' variability="{v.variability}"'
             if v.initial and (two_joint or not (v.causality == "output" and v.initial == "calculated")):
                 attrs += f' initial="{v.initial}"'
-            tag = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean"}[v.type]
-            inner = _value_attrs(v, start)
+            tag = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean", "Enumeration": "Enumeration"}[v.type]
+            inner = _declared(v) + _value_attrs(v, start)
             rows.append(
                 f"    <!-- index {vr + 1} -->\n    <ScalarVariable {attrs}>\n      <{tag}{inner}/>\n"
                 "    </ScalarVariable>"
@@ -515,7 +538,7 @@ def fmi2(n: int, *, two_joint: bool = False) -> str:
     </SourceFiles>
   </CoSimulation>
 
-{_UNITS}
+{_units(2)}
   <ModelVariables>
 {chr(10).join(rows)}
   </ModelVariables>
@@ -554,7 +577,7 @@ def fmi3_two_joint() -> str:
             attrs += f' causality="{v.causality}" variability="{v.variability}"'
             if v.initial:
                 attrs += f' initial="{v.initial}"'
-            attrs += _value_attrs(v, start)
+            attrs += _declared(v) + _value_attrs(v, start)
             rows.append(f"    <{v.type} {attrs}/>")
             vr += 1
     index = {name: k + 1 for name, k in vrs.items()}
@@ -574,7 +597,7 @@ def fmi3_two_joint() -> str:
   modelName="{TWO_JOINT_IDENT}"
   description="{_TWO_JOINT_DESCRIPTION}"
   instantiationToken="@INSTANTIATION_TOKEN@"
-{_FMI3_TAIL.format(ident=TWO_JOINT_IDENT, units=_UNITS, rows=chr(10).join(rows), structure=chr(10).join(structure))}"""
+{_FMI3_TAIL.format(ident=TWO_JOINT_IDENT, units=_units(3), rows=chr(10).join(rows), structure=chr(10).join(structure))}"""
 
 
 N_VR = len(layout(2))  # the value reference of the structural parameter n: after every variable of the layout
@@ -598,7 +621,7 @@ def fmi3_arrays() -> str:
             start = " ".join(_fmt(s) for _, s, _ in elements(v, 2)) if v.start is not None else None
         if v.name == "use_external_model":
             start = False
-        attrs += _value_attrs(v, start)
+        attrs += _declared(v) + _value_attrs(v, start)
         if v.shape == "scalar":
             rows.append(f"    <{v.type} {attrs}/>")
         else:
@@ -629,7 +652,7 @@ def fmi3_arrays() -> str:
   modelName="{ident}"
   description="{_description(None)}"
   instantiationToken="{token(ident)}"
-{_FMI3_TAIL.format(ident=ident, units=_UNITS, rows=chr(10).join(rows), structure=chr(10).join(structure))}"""
+{_FMI3_TAIL.format(ident=ident, units=_units(3), rows=chr(10).join(rows), structure=chr(10).join(structure))}"""
 
 
 # an FMI 3.0 description after its instantiationToken

@@ -641,3 +641,64 @@ CONTROLLER_OPTIONS: dict[str, Option] = {
         ),
     )
 }
+
+
+# ------------------------------------------------------------------ FMU enumerations
+@dataclass(frozen=True)
+class EnumItem:
+    """One item of an FMU enumeration: its name (the CLI's spelling of the choice), value (the code) and text."""
+
+    name: str
+    value: int
+    description: str
+
+
+@dataclass(frozen=True)
+class Enumeration:
+    """A fixed parameter of the controller FMU that is an FMI enumeration (`type_name` its declared type).
+
+    Its value is the code the C core and the Python laws use: a law's id (`law`, the laws (20), (28)-(30),
+    (52)) or the index of an actuator option in ANTI_WINDUP / DISCRETISATION ((30), (20)).
+    """
+
+    variable: str
+    type_name: str
+    items: tuple[EnumItem, ...]
+
+    def item(self, value: int) -> EnumItem:
+        """The item whose value is `value`; ValueError naming the value and the items otherwise."""
+        for it in self.items:
+            if it.value == value:
+                return it
+        allowed = ", ".join(f"{it.value} {it.name}" for it in self.items)
+        raise ValueError(f"{self.variable} = {_show(value)} is invalid: {self.variable} must be one of {allowed}")
+
+
+# What each actuator option does (docs/equations.md, "Actuator limits", "Implicit discretisation")
+_OPTION_TEXT: dict[str, dict[str, str]] = {
+    "anti_windup": {
+        "none": "plain saturation: z of (30) integrates on while a torque saturates",
+        "conditioned": "a step of z of (30) that would deepen the saturation is dropped, so z stays in the box of "
+        "the torques the actuator can give",
+    },
+    "discretisation": {
+        "explicit": "forward Euler of (30), sign(s) in (20)",
+        "implicit": "the implicit super-twisting step with the residual estimate for law st-ntsmc, the projection "
+        "sign law for ntsmc-sign; the other laws refuse it",
+    },
+}
+
+
+ENUMERATIONS: dict[str, Enumeration] = {
+    "law": Enumeration("law", "Law", tuple(EnumItem(law.name, law.id, f"{law.title} {law.equations}") for law in LAWS)),
+    "anti_windup": Enumeration(
+        "anti_windup",
+        "AntiWindup",
+        tuple(EnumItem(name, k, _OPTION_TEXT["anti_windup"][name]) for k, name in enumerate(ANTI_WINDUP)),
+    ),
+    "discretisation": Enumeration(
+        "discretisation",
+        "Discretisation",
+        tuple(EnumItem(name, k, _OPTION_TEXT["discretisation"][name]) for k, name in enumerate(DISCRETISATION)),
+    ),
+}

@@ -72,7 +72,7 @@ class FMUVariable:
     """One variable of a modelDescription.xml, as an SSP connector or parameter needs it."""
 
     name: str
-    type: str  # Real, Integer or Boolean (FMI 3 Float64/Int32 are mapped)
+    type: str  # Real, Integer or Boolean (FMI 3 Float64/Int32 and every Enumeration are mapped)
     causality: str
     unit: str | None
 
@@ -92,7 +92,9 @@ def read_model(path: str | Path) -> FMUVariables:
     from fmpy import read_model_description
 
     md = read_model_description(str(path))
-    types = {"Float64": "Real", "Int32": "Integer"}
+    # an Enumeration's parameter is an ssv:Integer holding the item's value: SSP 1.0's ssv:Enumeration names the
+    # item, and libcosim reads only ssv:Real, Integer, Boolean and String
+    types = {"Float64": "Real", "Int32": "Integer", "Enumeration": "Integer"}
     variables: dict[str, FMUVariable] = {}
     for v in md.modelVariables:
         unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None)

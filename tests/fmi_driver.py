@@ -12,7 +12,8 @@ every message the instance logs is kept with its status and category in `Instanc
         f.do_step(0.0, 1e-4)
         f.real(["tau[1]"])                     # get, asserting OK
 
-Variable types are spelled as in FMI 3.0 (Float64, Int32, Boolean) for both versions.
+Variable types are spelled as in FMI 3.0 (Float64, Int32, Boolean) for both versions, an enumeration by the
+functions that access it: Int32 (fmi2GetInteger) in FMI 2.0, Int64 (fmi3GetInt64) in FMI 3.0.
 """
 
 from __future__ import annotations
@@ -32,6 +33,12 @@ OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
 FMI2_MODEL_EXCHANGE, FMI2_CO_SIMULATION = 0, 1  # fmi2Type
 
 TYPES = {"Real": "Float64", "Float64": "Float64", "Integer": "Int32", "Int32": "Int32", "Boolean": "Boolean"}
+ENUMERATION_ACCESS = {2: "Int32", 3: "Int64"}  # the get/set functions of an Enumeration, by FMI version
+
+
+def access_type(fmpy_type: str, fmi: int) -> str:
+    """The driver's type of a variable fmpy reads as `fmpy_type`: that of the functions that get and set it."""
+    return ENUMERATION_ACCESS[fmi] if fmpy_type == "Enumeration" else TYPES[fmpy_type]
 
 
 # ---- the unzipped FMU -------------------------------------------------------------------
@@ -69,7 +76,7 @@ def _parse_start(t: str, s: object) -> object:
         return tuple(float(x) for x in str(s).split())
     if t == "Float64":
         return float(str(s))
-    if t == "Int32":
+    if t in ("Int32", "Int64"):
         return int(str(s))
     return str(s).lower() in ("true", "1")
 
@@ -110,11 +117,12 @@ def unzip(archive: str | Path, dest: str | Path) -> FMU:
     md = read_model_description(str(archive))
     with zipfile.ZipFile(archive) as z:
         z.extractall(dest)
-    variables = tuple(
-        Var(v.name, int(v.valueReference), TYPES[v.type], _kind(v), _parse_start(TYPES[v.type], v.start))
-        for v in md.modelVariables
-    )
     fmi = int(md.fmiVersion.split(".")[0])
+    variables = tuple(
+        Var(v.name, int(v.valueReference), t, _kind(v), _parse_start(t, v.start))
+        for v in md.modelVariables
+        for t in [access_type(v.type, fmi)]
+    )
     token = md.guid if fmi == 2 else md.instantiationToken
     return FMU(archive, dest, fmi, md.coSimulation.modelIdentifier, token, variables, md)
 
@@ -173,7 +181,7 @@ _PROTOTYPES: dict[int, dict[str, tuple[Any, list[Any]]]] = {
         "fmi3ExitInitializationMode": (_i, [_vp]),
         "fmi3Terminate": (_i, [_vp]),
         "fmi3Reset": (_i, [_vp]),
-        **{f"fmi3{op}{t}": _GET_SET3 for op in ("Get", "Set") for t in ("Float64", "Int32", "Boolean")},
+        **{f"fmi3{op}{t}": _GET_SET3 for op in ("Get", "Set") for t in ("Float64", "Int32", "Int64", "Boolean")},
         "fmi3DoStep": (_i, [_vp, _d, _d, _b, _vp, _vp, _vp, _vp]),
         "fmi3GetFMUState": (_i, [_vp, _vp]),
         "fmi3SetFMUState": (_i, [_vp, _vp]),
@@ -389,7 +397,7 @@ class Instance:
     def _ctype(self, t: str) -> Any:
         if t == "Boolean":
             return ct.c_int if self.fmi == 2 else ct.c_bool
-        return {"Float64": ct.c_double, "Int32": ct.c_int32}[t]
+        return {"Float64": ct.c_double, "Int32": ct.c_int32, "Int64": ct.c_int64}[t]
 
     def get_vr(
         self, t: str, vrs: list[int], n_values: int | None = None, null_values: bool = False

@@ -92,11 +92,13 @@ POSITIVE = {
 }
 # A torque limit: > 0 or +inf (no limit, the start value); the one kind of Float64 that may be infinite.
 POSITIVE_OR_INF = {"tau_max[1]", "tau_max[2]"}
-# The actuator choices (Int32): anti_windup 0..1; discretisation 0..1, implicit (1) only for laws 0 and 1.
+# The actuator choices (enumerations: Int32 access in FMI 2.0, Int64 in 3.0): anti_windup 0..1; discretisation
+# 0..1, implicit (1) only for laws 0 and 1.
 # The machine keeps discretisation explicit: the implicit scheme refuses a doStep of another size than
 # Ts, which tests/test_actuator.py checks; here the steps are of every size.
 CHOICES = {"anti_windup": (0, 1), "discretisation": (0, 1)}
 OPEN_UNIT = {"alpha", "phi"}
+ACCESS_TYPES = ("Float64", "Int32", "Int64", "Boolean")  # fmi_driver's: Int64 the FMI 3.0 enumerations
 OPEN_1_2 = {"gamma"}
 NON_NEGATIVE = {"g", "omega", "friction_scale", "disturbance_amplitude"}
 
@@ -203,7 +205,7 @@ class Shadow:
 def good_value(v: Var) -> st.SearchStrategy[object]:
     if v.type == "Boolean":
         return st.booleans()
-    if v.type == "Int32":
+    if v.type in ("Int32", "Int64"):
         if v.name == "discretisation":
             return st.just(0)
         return st.integers(*CHOICES[v.name]) if v.name in CHOICES else st.integers(0, 4)
@@ -324,7 +326,7 @@ class FMIMachine(RuleBasedStateMachine):
     def _read_all(self, inst: Instance, sh: Shadow, calculated: bool = True) -> dict[int, object]:
         """Every variable's value, by type; asserts the values the shadow knows and that floats are finite."""
         out: dict[int, object] = {}
-        for t in ("Float64", "Int32", "Boolean"):
+        for t in ACCESS_TYPES:
             vs = [v for v in self.f.by_type(t) if calculated or v.kind != "calculated"]
             if not vs:
                 continue
@@ -510,7 +512,7 @@ class FMIMachine(RuleBasedStateMachine):
         if env not in self.alive:
             return
         inst, sh = self.alive[env]
-        t = data.draw(st.sampled_from([x for x in ("Float64", "Int32", "Boolean") if self.f.by_type(x)]), label="type")
+        t = data.draw(st.sampled_from([x for x in ACCESS_TYPES if self.f.by_type(x)]), label="type")
         vs = data.draw(st.lists(st.sampled_from(self.f.by_type(t)), min_size=1, max_size=8), label="variables")
         status, vals = self._call(env, "get", lambda i: i.get_vr(t, [v.vr for v in vs]))
         if sh.mode not in READABLE:
@@ -543,7 +545,8 @@ class FMIMachine(RuleBasedStateMachine):
         op = data.draw(st.sampled_from(["get", "set"]), label="op")
         if kind == "wrong_type":
             v = data.draw(st.sampled_from(self.f.variables))
-            t = data.draw(st.sampled_from([x for x in ("Float64", "Int32", "Boolean") if x != v.type]))
+            types = [x for x in ACCESS_TYPES if x != v.type and (self.f.fmi == 3 or x != "Int64")]
+            t = data.draw(st.sampled_from(types))
             vrs = [v.vr]
         elif kind == "unknown_vr":
             t, vrs = "Float64", [data.draw(UNKNOWN_VRS)]

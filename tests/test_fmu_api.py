@@ -33,7 +33,7 @@ def test_illegal_call_order_is_refused_with_a_message_and_changes_nothing(
     out = ["tau[1]", "tau[2]", "z[1]"] if model == "controller" else ["q[1]", "qdot[2]"]
     inp = "q[1]" if model == "controller" else "tau[1]"
     fixed = "law" if model == "controller" else "friction"
-    fkind = "Int32" if model == "controller" else "Boolean"
+    fkind = None if model == "controller" else "Boolean"  # None: the variable's own type
     with Instance(unzipped_fmu(model, v)) as f, Instance(unzipped_fmu(model, v), name="reference") as ref:
         refusals = [
             ("doStep before initialization", lambda: f.do_step(0.0, TS)),
@@ -204,7 +204,7 @@ def test_invalid_parameter_is_refused_naming_parameter_and_range(
 @pytest.mark.parametrize("law", [-1, 5])
 def test_law_index_outside_0_to_4_is_refused(unzipped_fmu: Callable, v: int, law: int) -> None:
     with Instance(unzipped_fmu("controller", v)) as f:
-        assert f.set(["law"], [law], "Int32") == OK
+        assert f.set(["law"], [law]) == OK
         assert f.enter_init() == OK
         n0 = len(f.messages)
         assert f.exit_init() == ERROR

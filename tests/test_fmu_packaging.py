@@ -25,7 +25,7 @@ from ntsmc.cli import main
 from ntsmc.report import certificate
 from ntsmc.scenarios import paper_scenario
 
-from fmi_driver import ALL, ERROR, IDS, OK, TYPES, Instance
+from fmi_driver import ALL, ERROR, IDS, OK, Instance, access_type
 
 
 def source_files(md: object) -> list[str]:
@@ -136,7 +136,7 @@ def test_binary_needs_glibc_2_17_at_most_and_exports_only_the_fmi_api(fmu_paths:
 def _start(v: object) -> object:
     if v.type in ("Real", "Float64"):
         return float(v.start)
-    if v.type in ("Integer", "Int32"):
+    if v.type in ("Integer", "Int32", "Enumeration"):
         return int(v.start)
     return v.start in ("true", "1", True)
 
@@ -145,7 +145,7 @@ def _start(v: object) -> object:
 def test_every_variable_has_the_described_name_type_and_start(unzipped_fmu: Callable, model: str, v: int) -> None:
     with Instance(unzipped_fmu(model, v)) as f:
         for var in f.md.modelVariables:
-            kind = TYPES[var.type]
+            kind = access_type(var.type, v)
             n0 = len(f.messages)
             if kind == "Float64":
                 # the binary names the variable with this value reference in its refusal
@@ -166,7 +166,7 @@ def test_every_variable_has_the_described_name_type_and_start(unzipped_fmu: Call
         assert f.enter_init() == OK
         for var in f.md.modelVariables:
             if var.start is not None:
-                st, (val,) = f.get([var.name], TYPES[var.type])
+                st, (val,) = f.get([var.name], access_type(var.type, v))
                 assert st == OK and val == _start(var), (var.name, val, var.start)
 
 

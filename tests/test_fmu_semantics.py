@@ -32,7 +32,7 @@ def test_controller_outputs_are_the_core_law_at_the_inputs_just_set(unzipped_fmu
     ref = SineReference()
     arm = ArmParams()
     with Instance(unzipped_fmu("controller", v)) as f:
-        assert f.set(["law"], [nfmu.LAW_INDEX[law]], "Int32") == OK
+        assert f.set(["law"], [nfmu.LAW_INDEX[law]]) == OK
         f.init()
         z = np.zeros(2)
         for k in range(40):
@@ -93,7 +93,7 @@ def test_surface_time_counts_from_the_start_time(unzipped_fmu: Callable, v: int,
     fmu = unzipped_fmu("controller", v)
     with Instance(fmu, name="at0") as a, Instance(fmu, name="att0") as b:
         for f in (a, b):
-            assert f.set(["law"], [nfmu.LAW_INDEX[law]], "Int32") == OK
+            assert f.set(["law"], [nfmu.LAW_INDEX[law]]) == OK
             assert f.set(["use_external_reference"], [True], "Boolean") == OK
         a.init(0.0)
         b.init(t0)
@@ -116,7 +116,7 @@ def test_dostep_does_only_the_work_of_the_step(unzipped_fmu: Callable, v: int) -
     big = {"q[1]": 1.0, "q[2]": 1.0, "qdot[1]": 1e308, "qdot[2]": 0.0}
     for law in ("c-tsmc", "ntsmc-sign", "st-ntsmc"):
         with Instance(unzipped_fmu("controller", v)) as f:
-            assert f.set(["law"], [nfmu.LAW_INDEX[law]], "Int32") == OK
+            assert f.set(["law"], [nfmu.LAW_INDEX[law]]) == OK
             f.init()
             assert f.set(list(big), list(big.values())) == OK
             assert f.do_step(0.0, TS) == OK, f.text()
@@ -200,7 +200,7 @@ def test_instances_share_no_state(unzipped_fmu: Callable, v: int) -> None:
     sc = paper_scenario().with_(T=0.05)
     alone = {law: nfmu.cosimulate(law, v, sc) for law in ("st-ntsmc", "c-tsmc")}
     with Instance(unzipped_fmu("controller", v), name="a") as a, Instance(unzipped_fmu("controller", v), name="b") as b:
-        assert b.set(["law"], [4], "Int32") == OK
+        assert b.set(["law"], [4]) == OK
         a.init()
         b.init()
         for k in range(len(alone["st-ntsmc"].t) - 1):

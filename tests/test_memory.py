@@ -236,7 +236,7 @@ PROBE_IO = {  # model -> (inputs set each cycle, the four outputs read)
     "controller": (("q[1]", "q[2]", "qdot[1]", "qdot[2]"), ("tau[1]", "tau[2]", "s[1]", "z[2]")),
     "plant": (("tau[1]", "tau[2]"), ("q[1]", "q[2]", "qdot[1]", "qdot[2]")),
 }
-_KIND = {"Real": "r", "Float64": "r", "Integer": "i", "Int32": "i", "Boolean": "b"}
+_KIND = {"Real": "r", "Float64": "r", "Integer": "i", "Int32": "i", "Enumeration": "e", "Boolean": "b"}
 ST_NTSMC, NTSMC_SIGN = 0, 1  # the controller's `law`
 EXPLICIT, IMPLICIT = 0, 1  # its `discretisation`
 NO_ANTI_WINDUP, CONDITIONED = 0, 1  # its `anti_windup`

@@ -22,7 +22,10 @@ from ntsmc.laws import CTSMC, NTSMC, STNTSMC, make_law
 from ntsmc.plants import ArmParams, ArmPlant, TwoLinkArm
 from ntsmc.registry import (
     ARM_PARAMS,
+    ANTI_WINDUP,
     CONTROLLER_OPTIONS,
+    DISCRETISATION,
+    ENUMERATIONS,
     GAINS,
     LAW_NAMES,
     LAWS,
@@ -65,8 +68,40 @@ def _variables(model: str, fmi: int, path: Path | None = None) -> dict[str, dict
             "max": typed.get("max"),
             "causality": v.get("causality"),
             "description": v.get("description"),
+            "tag": typed.tag,
+            "declaredType": typed.get("declaredType"),
         }
     return out
+
+
+def _enumerations(path: Path, fmi: int) -> dict[str, list[tuple[str, int, str]]]:
+    """type name -> its items (name, value, description) from the <TypeDefinitions> of the file at `path`."""
+    root = ET.parse(path).getroot()
+    types = root.find("TypeDefinitions")
+    assert types is not None, path
+    out: dict[str, list[tuple[str, int, str]]] = {}
+    for t in types:
+        items = t.find("Enumeration") if fmi == 2 else t
+        assert t.tag == ("SimpleType" if fmi == 2 else "EnumerationType") and items is not None, (path, t.tag)
+        out[t.get("name", "")] = [
+            (i.get("name", ""), int(i.get("value", "")), i.get("description", "")) for i in items.iter("Item")
+        ]
+    return out
+
+
+def _check_enumerations(path: Path, fmi: int) -> None:
+    """law, anti_windup and discretisation are enumerations whose items are the registry's, in its order."""
+    variables = _variables("Controller", fmi, path)
+    expected = {e.type_name: [(it.name, it.value, it.description) for it in e.items] for e in ENUMERATIONS.values()}
+    assert _enumerations(path, fmi) == expected
+    for name, e in ENUMERATIONS.items():
+        v = variables[name]
+        assert (v["tag"], v["declaredType"]) == ("Enumeration", e.type_name), (path, name)
+        assert int(v["start"] or "-1") in {it.value for it in e.items}, (path, name)
+    # the registry's items are the laws' ids and names and the actuator options' indices and names
+    assert [(it.value, it.name) for it in ENUMERATIONS["law"].items] == [(law.id, law.name) for law in LAWS]
+    assert [it.name for it in ENUMERATIONS["anti_windup"].items] == list(ANTI_WINDUP)
+    assert [it.name for it in ENUMERATIONS["discretisation"].items] == list(DISCRETISATION)
 
 
 def _probes(r: Range) -> list[tuple[float, bool]]:
@@ -198,8 +233,8 @@ def test_the_controller_model_description_has_every_gain_at_its_default(fmi: int
             assert (v["unit"] or "") == g.unit, name
             assert g.equation.split(",")[0] in (v["description"] or ""), name  # cites the paper's equation
             _check_min_max(name, v, g)
+    _check_enumerations(SRC / "Controller" / f"FMI{fmi}.xml", fmi)
     law = variables["law"]
-    assert (law["min"], law["max"]) == ("0", str(len(LAWS) - 1))
     for law_spec in LAWS:  # the description lists every law's id
         assert f"{law_spec.id} " in (law["description"] or "")
 
@@ -315,8 +350,7 @@ def test_the_n_joint_controller_descriptions_have_every_gain_at_its_default(name
         v = variables[key]
         assert float(v["start"] or "nan") == p.default and (v["unit"] or "") == p.unit, key
         _check_min_max(key, v, p)
-    law = variables["law"]
-    assert (law["min"], law["max"]) == ("0", str(len(LAWS) - 1))
+    _check_enumerations(VARIANTS / name, fmi)
     if n is None:
         assert variables["n"]["causality"] == "structuralParameter"
         assert (variables["n"]["min"], variables["n"]["max"]) == ("1", str(native.NMAX))

@@ -39,6 +39,24 @@
     <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
   </UnitDefinitions>
 
+  <TypeDefinitions>
+    <EnumerationType name="Law">
+      <Item name="st-ntsmc" value="0" description="ST-NTSMC (28)-(30)"/>
+      <Item name="ntsmc-sign" value="1" description="NTSMC sign (20)"/>
+      <Item name="ntsmc-sat" value="2" description="NTSMC sat (20)"/>
+      <Item name="ntsmc-smooth" value="3" description="NTSMC smooth (20), Remark 8"/>
+      <Item name="c-tsmc" value="4" description="C-TSMC (52)"/>
+    </EnumerationType>
+    <EnumerationType name="AntiWindup">
+      <Item name="none" value="0" description="plain saturation: z of (30) integrates on while a torque saturates"/>
+      <Item name="conditioned" value="1" description="a step of z of (30) that would deepen the saturation is dropped, so z stays in the box of the torques the actuator can give"/>
+    </EnumerationType>
+    <EnumerationType name="Discretisation">
+      <Item name="explicit" value="0" description="forward Euler of (30), sign(s) in (20)"/>
+      <Item name="implicit" value="1" description="the implicit super-twisting step with the residual estimate for law st-ntsmc, the projection sign law for ntsmc-sign; the other laws refuse it"/>
+    </EnumerationType>
+  </TypeDefinitions>
+
   <LogCategories>
     <Category name="logEvents" description="Mode changes: instantiation, initialization, parameters accepted, termination, reset"/>
     <Category name="logStatusWarning" description="Warnings"/>
@@ -49,7 +67,7 @@
 
   <ModelVariables>
     <Float64 name="time" valueReference="0" description="Simulation time" causality="independent" variability="continuous" unit="s"/>
-    <Int32 name="law" valueReference="1" description="Control law: 0 ST-NTSMC (28)-(30), 1 NTSMC (20) with sign(s), 2 NTSMC with sat(s/boundary_layer), 3 NTSMC with s/(||s||+boundary_layer) (Remark 8), 4 C-TSMC (52)" causality="parameter" variability="fixed" initial="exact" start="0" min="0" max="4"/>
+    <Enumeration name="law" valueReference="1" description="Control law: 0 ST-NTSMC (28)-(30), 1 NTSMC (20) with sign(s), 2 NTSMC with sat(s/boundary_layer), 3 NTSMC with s/(||s||+boundary_layer) (Remark 8), 4 C-TSMC (52)" causality="parameter" variability="fixed" initial="exact" declaredType="Law" start="0"/>
     <Boolean name="use_external_reference" valueReference="2" description="true: the reference comes from the inputs q_d, qdot_d, qddot_d; false: the internal reference q_d,i = offset_i + amplitude_i sin(omega t + phase_i), (50) by default" causality="parameter" variability="fixed" initial="exact" start="false"/>
     <Boolean name="use_external_model" valueReference="3" description="true: the nominal model comes from the inputs M0 and h0 = C0 + G0; false: the built-in two-link arm (48) with m1, m2, l1, l2, g" causality="parameter" variability="fixed" initial="exact" start="false"/>
     <Float64 name="beta1[1]" valueReference="4" description="Surface (3): linear gain beta1, joint 1 (&gt; 0)" causality="parameter" variability="tunable" initial="exact" start="12.0" unit="1/s"/>
@@ -115,8 +133,8 @@
     <Boolean name="compensate_delay" valueReference="64" description="true: when q and qdot were not set since the last doStep (a master that steps every FMU, then exchanges), predict them at the current time by one RK4 step of the nominal model with the held torque plus the last residual (docs/equations.md, Stale measurement); false: use the inputs as they are" causality="parameter" variability="fixed" initial="exact" start="false"/>
     <Float64 name="tau_max[1]" valueReference="65" description="Actuator limit of (47): the applied torque tau[1] is clamped to [-tau_max[1], tau_max[1]] (&gt; 0; INF: no limit)" causality="parameter" variability="tunable" initial="exact" start="INF" unit="N.m"/>
     <Float64 name="tau_max[2]" valueReference="66" description="Actuator limit of (47): the applied torque tau[2] is clamped to [-tau_max[2], tau_max[2]] (&gt; 0; INF: no limit)" causality="parameter" variability="tunable" initial="exact" start="INF" unit="N.m"/>
-    <Int32 name="anti_windup" valueReference="67" description="What z of (30) does while a torque saturates: 0 none (plain saturation, z integrates on), 1 conditioned (a step that would deepen the saturation is dropped and z stays in the box of the torques the actuator can give; docs/equations.md, Actuator limits)" causality="parameter" variability="fixed" initial="exact" start="1" min="0" max="1"/>
-    <Int32 name="discretisation" valueReference="68" description="Sampled form of the switching term of (20), (30): 0 explicit (forward Euler of (30), sign(s) in (20)), 1 implicit (the implicit super-twisting step with the residual estimate for law 0, the projection sign law for law 1; other laws refuse it)" causality="parameter" variability="fixed" initial="exact" start="0" min="0" max="1"/>
+    <Enumeration name="anti_windup" valueReference="67" description="What z of (30) does while a torque saturates: 0 none (plain saturation, z integrates on), 1 conditioned (a step that would deepen the saturation is dropped and z stays in the box of the torques the actuator can give; docs/equations.md, Actuator limits)" causality="parameter" variability="fixed" initial="exact" declaredType="AntiWindup" start="1"/>
+    <Enumeration name="discretisation" valueReference="68" description="Sampled form of the switching term of (20), (30): 0 explicit (forward Euler of (30), sign(s) in (20)), 1 implicit (the implicit super-twisting step with the residual estimate for law 0, the projection sign law for law 1; other laws refuse it)" causality="parameter" variability="fixed" initial="exact" declaredType="Discretisation" start="0"/>
     <Float64 name="Ts" valueReference="69" description="Sample time the implicit discretisation assumes; doStep's communication step must equal it when discretisation = 1 (&gt; 0)" causality="parameter" variability="fixed" initial="exact" start="0.0001" unit="s"/>
   </ModelVariables>
 

@@ -59,7 +59,7 @@
  * end, so that every earlier value reference stays. */
 #define CONTROLLER_VARIABLES(S, V, M)                                                                          \
     S(time, Float64Type, Independent, q[0])                                                                    \
-    S(law, Int32Type, FixedParameter, law)                                                                     \
+    S(law, EnumerationType, FixedParameter, law)                                                                     \
     S(use_external_reference, BooleanType, FixedParameter, use_external_reference)                            \
     S(use_external_model, BooleanType, FixedParameter, use_external_model)                                    \
     V(beta1, TunableParameter, params.beta1)                                                                   \
@@ -99,8 +99,8 @@
     V(z, ExactOutput, state)                                                                                   \
     S(compensate_delay, BooleanType, FixedParameter, compensate_delay)                                        \
     V(tau_max, TunableParameter, params.tau_max)                                                               \
-    S(anti_windup, Int32Type, FixedParameter, params.anti_windup)                                             \
-    S(discretisation, Int32Type, FixedParameter, params.discretisation)                                       \
+    S(anti_windup, EnumerationType, FixedParameter, params.anti_windup)                                             \
+    S(discretisation, EnumerationType, FixedParameter, params.discretisation)                                       \
     S(Ts, Float64Type, FixedParameter, Ts)
 
 #if NTSMC_NMAX != 8

@@ -655,8 +655,7 @@ bool modelCanonicalState(ModelInstance *comp, const char *f, ModelInstance *prob
     memset(declared, 0, sizeof declared);
     for (vr = 0; vr < N_VARIABLES; vr++) {
         const ModelVariable *v = modelVariable(vr);
-        const size_t size = v->type == Float64Type ? sizeof(double) : v->type == Int32Type ? sizeof(int32_t)
-                                                                                           : sizeof(bool);
+        const size_t size = storageSize(v->type);
         if (v->kind != Independent) memset(declared + v->offset, 1, size);
     }
     given = *m;

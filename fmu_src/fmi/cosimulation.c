@@ -34,6 +34,7 @@ static const char *typeName(VariableType t)
     case Float64Type: return FMI_VERSION == 2 ? "Real" : "Float64";
     case Int32Type: return FMI_VERSION == 2 ? "Integer" : "Int32";
     case BooleanType: return "Boolean";
+    case EnumerationType: return FMI_VERSION == 2 ? "Enumeration" : "Enumeration (Int64)";
     }
     return "unknown";
 }
@@ -160,7 +161,7 @@ static void buildAccess(ModelInstance *comp)
         }
         a->offset = (uint32_t)(v->kind == Independent ? offsetof(ModelInstance, time)
                                                       : offsetof(ModelInstance, modelData) + v->offset);
-        a->type = (uint8_t)v->type;
+        a->type = (uint8_t)accessType(v->type);
         a->calculated = v->kind == CalculatedOutput;
         a->setStates = (uint8_t)setStatesOf(v->kind);
         a->tunes = v->kind == TunableParameter;
@@ -305,7 +306,13 @@ static const ModelVariable *lookup(ModelInstance *comp, const char *f, VariableT
         logError(comp, "%s: unknown value reference %u (index %lu of the call)", f, ref.vr, (unsigned long)ref.index);
         return NULL;
     }
-    if (v->type != type) {
+    if (FMI_VERSION == 3 && v->type == EnumerationType && type != EnumerationType) {
+        logError(comp, "%s: %s (value reference %u, index %lu of the call) is an Enumeration: FMI 3.0 gets and "
+                 "sets it through fmi3GetInt64 / fmi3SetInt64, not through the %s functions", f, v->name, ref.vr,
+                 (unsigned long)ref.index, typeName(type));
+        return NULL;
+    }
+    if (accessType(v->type) != type) {
         logError(comp, "%s: %s (value reference %u, index %lu of the call) is of type %s, not %s", f, v->name, ref.vr,
                  (unsigned long)ref.index, typeName(v->type), typeName(type));
         return NULL;
@@ -397,6 +404,9 @@ Status getValues(ModelInstance *comp, const char *f, VariableType type, const un
     case BooleanType:
         for (i = 0; i < nvr; i++) ((BooleanValue *)values)[i] = *(const bool *)(base + comp->access[vr[i]].offset);
         break;
+    case EnumerationType: /* FMI 3.0: Int64 values of an int32_t */
+        for (i = 0; i < nvr; i++) ((int64_t *)values)[i] = *(const int32_t *)(base + comp->access[vr[i]].offset);
+        break;
     }
     return status;
 }
@@ -425,6 +435,16 @@ Status setValues(ModelInstance *comp, const char *f, VariableType type, const un
                      f, modelVariable(vr[i])->name, ref.vr, (unsigned long)ref.index, ((const double *)values)[i]);
             return Error;
         }
+        if (type == EnumerationType
+            && (((const int64_t *)values)[i] < INT32_MIN || ((const int64_t *)values)[i] > INT32_MAX)) {
+            /* the items are checked where the Int32 parameters are (checkParameters); a value beyond Int32
+             * cannot even be stored */
+            const CallerRef ref = callerOf(vr, i, caller);
+            logError(comp, "%s: %s (value reference %u, index %lu of the call) = %lld refused: it is no item of "
+                     "the enumeration (the items are listed in modelDescription.xml)", f, modelVariable(vr[i])->name,
+                     ref.vr, (unsigned long)ref.index, (long long)((const int64_t *)values)[i]);
+            return Error;
+        }
         tuning |= a->tunes & stepMode;
     }
     if (tuning) backup = comp->modelData;
@@ -438,6 +458,10 @@ Status setValues(ModelInstance *comp, const char *f, VariableType type, const un
     case BooleanType:
         for (i = 0; i < nvr; i++)
             *(bool *)(base + comp->access[vr[i]].offset) = ((const BooleanValue *)values)[i] != 0;
+        break;
+    case EnumerationType: /* in Int32 range: checked above */
+        for (i = 0; i < nvr; i++)
+            *(int32_t *)(base + comp->access[vr[i]].offset) = (int32_t)((const int64_t *)values)[i];
         break;
     }
 #ifdef MODEL_HOOKS
@@ -610,8 +634,7 @@ void stateFieldName(size_t offset, char *name, size_t len)
             unsigned int vr;
             for (vr = 0; vr < N_VARIABLES; vr++) {
                 const ModelVariable *v = modelVariable(vr);
-                const size_t size = v->type == Float64Type ? sizeof(double)
-                                    : v->type == Int32Type ? sizeof(int32_t) : sizeof(bool);
+                const size_t size = storageSize(v->type);
                 if (v->kind != Independent && at >= v->offset && at < v->offset + size) {
                     snprintf(name, len, "%s", v->name);
                     return;

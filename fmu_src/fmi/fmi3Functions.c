@@ -61,8 +61,10 @@ static bool elementsOf(ModelInstance *comp, const char *f, fmi3ValueReference vr
 static fmi3Status accessArrays(ModelInstance *comp, const char *f, VariableType type, const fmi3ValueReference vr[],
                                size_t nvr, void *values, size_t nValues, bool set)
 {
-    const size_t width = type == Float64Type ? sizeof(double) : type == Int32Type ? sizeof(int32_t)
-                                                                                : sizeof(BooleanValue);
+    const size_t width = type == Float64Type       ? sizeof(double)
+                         : type == Int32Type       ? sizeof(int32_t)
+                         : type == EnumerationType ? sizeof(int64_t)
+                                                   : sizeof(BooleanValue);
     unsigned int elements[MODEL_MAX_ELEMENTS];
     size_t i, count, total = 0;
     ModelData backup;
@@ -274,6 +276,14 @@ fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
     return GET_VALUES(__func__, Int32Type, valueReferences, nValueReferences, values, nValues);
 }
 
+/* The Enumeration variables, whose FMI 3.0 accessors are the Int64 ones. */
+fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        fmi3Int64 values[], size_t nValues)
+{
+    BEGIN(MASK_Get);
+    return GET_VALUES(__func__, EnumerationType, valueReferences, nValueReferences, values, nValues);
+}
+
 fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, fmi3Boolean values[], size_t nValues)
 {
@@ -293,6 +303,13 @@ fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
 {
     BEGIN(MASK_Set);
     return SET_VALUES(__func__, Int32Type, valueReferences, nValueReferences, values, nValues);
+}
+
+fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        const fmi3Int64 values[], size_t nValues)
+{
+    BEGIN(MASK_Set);
+    return SET_VALUES(__func__, EnumerationType, valueReferences, nValueReferences, values, nValues);
 }
 
 fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -326,7 +343,6 @@ ABSENT_GETTER(fmi3GetUInt8, fmi3UInt8, "UInt8")
 ABSENT_GETTER(fmi3GetInt16, fmi3Int16, "Int16")
 ABSENT_GETTER(fmi3GetUInt16, fmi3UInt16, "UInt16")
 ABSENT_GETTER(fmi3GetUInt32, fmi3UInt32, "UInt32")
-ABSENT_GETTER(fmi3GetInt64, fmi3Int64, "Int64")
 ABSENT_GETTER(fmi3GetUInt64, fmi3UInt64, "UInt64")
 ABSENT_GETTER(fmi3GetString, fmi3String, "String")
 ABSENT_SETTER(fmi3SetFloat32, fmi3Float32, "Float32")
@@ -335,7 +351,6 @@ ABSENT_SETTER(fmi3SetUInt8, fmi3UInt8, "UInt8")
 ABSENT_SETTER(fmi3SetInt16, fmi3Int16, "Int16")
 ABSENT_SETTER(fmi3SetUInt16, fmi3UInt16, "UInt16")
 ABSENT_SETTER(fmi3SetUInt32, fmi3UInt32, "UInt32")
-ABSENT_SETTER(fmi3SetInt64, fmi3Int64, "Int64")
 ABSENT_SETTER(fmi3SetUInt64, fmi3UInt64, "UInt64")
 ABSENT_SETTER(fmi3SetString, fmi3String, "String")
 

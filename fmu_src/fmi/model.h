@@ -49,7 +49,21 @@ typedef enum { LOG_EVENTS, LOG_STATUS_WARNING, LOG_STATUS_ERROR, N_LOG_CATEGORIE
 /* The category names declared in every modelDescription.xml (LogCategories). */
 #define LOG_CATEGORY_NAMES { "logEvents", "logStatusWarning", "logStatusError" }
 
-typedef enum { Float64Type, Int32Type, BooleanType } VariableType;
+/* EnumerationType: an FMI enumeration stored as int32_t. FMI 2.0 accesses it through fmi2GetInteger /
+ * fmi2SetInteger (accessType gives Int32Type), FMI 3.0 through fmi3GetInt64 / fmi3SetInt64 (values int64_t). */
+typedef enum { Float64Type, Int32Type, BooleanType, EnumerationType } VariableType;
+
+/* The type of the get/set calls that serve a variable of type t. */
+static inline VariableType accessType(VariableType t)
+{
+    return FMI_VERSION == 2 && t == EnumerationType ? Int32Type : t;
+}
+
+/* The bytes a variable of type t takes in ModelData. */
+static inline size_t storageSize(VariableType t)
+{
+    return t == Float64Type ? sizeof(double) : t == BooleanType ? sizeof(bool) : sizeof(int32_t);
+}
 
 /* What a master may do with a variable; decides where fmi*Set* is accepted:
  * parameters and exact outputs (start values) before the end of

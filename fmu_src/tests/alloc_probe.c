@@ -13,6 +13,7 @@
  *   r:VR=X[,X...]  a Real/Float64 parameter set before initialization (X: strtod,
  *                  so "inf" too; FMI 3.0: several values for an array)
  *   i:VR=N         an Integer/Int32 parameter, likewise
+ *   e:VR=N         an Enumeration parameter, likewise (FMI 2.0: fmi2SetInteger, FMI 3.0: fmi3SetInt64)
  *   b:VR=0|1       a Boolean parameter, likewise
  *   c:VR=N         an Int32 structural parameter, set in configuration mode (FMI 3.0)
  *   values=X,...   the values the inputs are set to (default 1.2,0.4,0.1,-0.1 for
@@ -50,7 +51,7 @@ void free(void *p) { calls += counting && p; __libc_free(p); }
 #define CYCLES 1000
 
 typedef struct {
-    char kind; /* 'r', 'i', 'b' or 'c' */
+    char kind; /* 'r', 'i', 'e', 'b' or 'c' */
     unsigned int vr;
     size_t count; /* values of an 'r' parameter */
     double real[MAX_VALUES];
@@ -110,7 +111,7 @@ static int parse_option(const char *text, Options *o)
         else o->ny = (size_t)n;
         return 0;
     }
-    if (o->np >= MAX_PARAMS || !strchr("ribc", text[0]) || text[1] != ':') return -1;
+    if (o->np >= MAX_PARAMS || !strchr("riebc", text[0]) || text[1] != ':') return -1;
     p = &o->params[o->np];
     p->kind = text[0];
     p->vr = (unsigned int)strtoul(text + 2, &end, 10);
@@ -200,7 +201,7 @@ int main(int argc, char **argv)
             const fmi2Integer v = p->integer;
             const fmi2Boolean b = p->integer;
             fmi2Status st = p->kind == 'r'   ? (p->count == 1 ? set(c, &p->vr, 1, p->real) : fmi2Error)
-                            : p->kind == 'i' ? setInt(c, &p->vr, 1, &v)
+                            : p->kind == 'i' || p->kind == 'e' ? setInt(c, &p->vr, 1, &v)
                             : p->kind == 'b' ? setBool(c, &p->vr, 1, &b)
                                              : fmi2Error; /* no structural parameters in FMI 2.0 */
             if (st != fmi2OK) return 4;
@@ -223,6 +224,7 @@ int main(int argc, char **argv)
         fmi3ExitInitializationModeTYPE *exitInit;
         fmi3SetFloat64TYPE *set;
         fmi3SetInt32TYPE *setInt;
+        fmi3SetInt64TYPE *setInt64;
         fmi3SetBooleanTYPE *setBool;
         fmi3GetFloat64TYPE *get;
         fmi3DoStepTYPE *step;
@@ -237,6 +239,7 @@ int main(int argc, char **argv)
         SYM(exitInit, "fmi3ExitInitializationMode");
         SYM(set, "fmi3SetFloat64");
         SYM(setInt, "fmi3SetInt32");
+        SYM(setInt64, "fmi3SetInt64");
         SYM(setBool, "fmi3SetBoolean");
         SYM(get, "fmi3GetFloat64");
         SYM(step, "fmi3DoStep");
@@ -253,9 +256,11 @@ int main(int argc, char **argv)
         for (i = 0; i < o.np; i++) {
             const Param *p = &o.params[i];
             const fmi3Int32 v = p->integer;
+            const fmi3Int64 ev = p->integer;
             const fmi3Boolean bv = p->integer != 0;
             fmi3Status st = p->kind == 'r'   ? set(c, &p->vr, 1, p->real, p->count)
                             : p->kind == 'i' ? setInt(c, &p->vr, 1, &v, 1)
+                            : p->kind == 'e' ? setInt64(c, &p->vr, 1, &ev, 1)
                             : p->kind == 'b' ? setBool(c, &p->vr, 1, &bv, 1)
                                              : fmi3OK;
             if (st != fmi3OK) return 4;

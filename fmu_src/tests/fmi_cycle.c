@@ -178,8 +178,8 @@ static int set_int(Instance c, unsigned int vr, int v)
     fmi2Integer x = v;
     return fmi2SetInteger(c, &vr, 1, &x);
 #else
-    fmi3Int32 x = v;
-    return fmi3SetInt32(c, &vr, 1, &x, 1);
+    fmi3Int64 x = v; /* law is an Enumeration: FMI 3.0 sets it through fmi3SetInt64 */
+    return fmi3SetInt64(c, &vr, 1, &x, 1);
 #endif
 }
 #endif

@@ -11,7 +11,7 @@
  *   ntsmc_fmi_loop FMI CTRL_LIB CTRL_TOKEN PLANT_LIB PLANT_TOKEN VR_LAW
  *                  CTRL_IN CTRL_OUT PLANT_IN PLANT_OUT T TS EVERY LAWS
  *
- * FMI: 2 or 3. VR_LAW: value reference of the controller's Integer `law`.
+ * FMI: 2 or 3. VR_LAW: value reference of the controller's Enumeration `law`.
  * CTRL_IN: the four value references q[1],q[2],qdot[1],qdot[2] of the
  * controller; CTRL_OUT: its tau[1],tau[2]; PLANT_IN: the plant's tau[1],tau[2];
  * PLANT_OUT: its q[1],q[2],qdot[1],qdot[2] (comma-separated lists). T, TS: the
@@ -146,7 +146,7 @@ typedef struct {
     fmi3ExitInitializationModeTYPE *exit_init;
     fmi3SetFloat64TYPE *set_real;
     fmi3GetFloat64TYPE *get_real;
-    fmi3SetInt32TYPE *set_integer;
+    fmi3SetInt64TYPE *set_integer; /* law is an Enumeration: FMI 3.0 sets it through fmi3SetInt64 */
     fmi3DoStepTYPE *do_step;
     fmi3TerminateTYPE *terminate;
     fmi3FreeInstanceTYPE *free_instance;
@@ -159,7 +159,7 @@ static void load3(Library lib, Api3 *a)
     SYM(lib, a->exit_init, "fmi3ExitInitializationMode");
     SYM(lib, a->set_real, "fmi3SetFloat64");
     SYM(lib, a->get_real, "fmi3GetFloat64");
-    SYM(lib, a->set_integer, "fmi3SetInt32");
+    SYM(lib, a->set_integer, "fmi3SetInt64");
     SYM(lib, a->do_step, "fmi3DoStep");
     SYM(lib, a->terminate, "fmi3Terminate");
     SYM(lib, a->free_instance, "fmi3FreeInstance");
@@ -221,7 +221,7 @@ static int run3(const Setup *s, int law)
 {
     Api3 c, p;
     fmi3Instance ci, pi;
-    fmi3Int32 law_value = law;
+    fmi3Int64 law_value = law;
     fmi3Boolean event, terminate, early;
     fmi3Float64 last;
     double x[4], u[2], t;

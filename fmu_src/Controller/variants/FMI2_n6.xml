@@ -47,6 +47,30 @@
     <Unit name="kg.m2"><BaseUnit kg="1" m="2"/></Unit>
   </UnitDefinitions>
 
+  <TypeDefinitions>
+    <SimpleType name="Law">
+      <Enumeration>
+        <Item name="st-ntsmc" value="0" description="ST-NTSMC (28)-(30)"/>
+        <Item name="ntsmc-sign" value="1" description="NTSMC sign (20)"/>
+        <Item name="ntsmc-sat" value="2" description="NTSMC sat (20)"/>
+        <Item name="ntsmc-smooth" value="3" description="NTSMC smooth (20), Remark 8"/>
+        <Item name="c-tsmc" value="4" description="C-TSMC (52)"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="AntiWindup">
+      <Enumeration>
+        <Item name="none" value="0" description="plain saturation: z of (30) integrates on while a torque saturates"/>
+        <Item name="conditioned" value="1" description="a step of z of (30) that would deepen the saturation is dropped, so z stays in the box of the torques the actuator can give"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="Discretisation">
+      <Enumeration>
+        <Item name="explicit" value="0" description="forward Euler of (30), sign(s) in (20)"/>
+        <Item name="implicit" value="1" description="the implicit super-twisting step with the residual estimate for law st-ntsmc, the projection sign law for ntsmc-sign; the other laws refuse it"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
+
   <LogCategories>
     <Category name="logEvents" description="Mode changes: instantiation, initialization, parameters accepted, termination, reset"/>
     <Category name="logStatusWarning" description="Warnings"/>
@@ -62,7 +86,7 @@
     </ScalarVariable>
     <!-- index 2 -->
     <ScalarVariable name="law" valueReference="1" description="Control law: 0 ST-NTSMC (28)-(30), 1 NTSMC sign (20), 2 NTSMC sat (20), 3 NTSMC smooth (20), Remark 8, 4 C-TSMC (52)" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="0" min="0" max="4"/>
+      <Enumeration declaredType="Law" start="0"/>
     </ScalarVariable>
     <!-- index 3 -->
     <ScalarVariable name="use_external_reference" valueReference="2" description="true: the reference comes from the inputs q_d, qdot_d, qddot_d; false: the internal reference q_d,i = offset_i + amplitude_i sin(omega t + phase_i), (50) by default" causality="parameter" variability="fixed" initial="exact">
@@ -822,11 +846,11 @@
     </ScalarVariable>
     <!-- index 192 -->
     <ScalarVariable name="anti_windup" valueReference="191" description="What z of (30) does while a torque saturates: 0 none (plain saturation, z integrates on), 1 conditioned (a step that would deepen the saturation is dropped and z stays in the box of the torques the actuator can give; docs/equations.md, Actuator limits)" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="1" min="0" max="1"/>
+      <Enumeration declaredType="AntiWindup" start="1"/>
     </ScalarVariable>
     <!-- index 193 -->
     <ScalarVariable name="discretisation" valueReference="192" description="Sampled form of the switching term of (20), (30): 0 explicit (forward Euler of (30), sign(s) in (20)), 1 implicit (the implicit super-twisting step with the residual estimate for law 0, the projection sign law for law 1; other laws refuse it)" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="0" min="0" max="1"/>
+      <Enumeration declaredType="Discretisation" start="0"/>
     </ScalarVariable>
     <!-- index 194 -->
     <ScalarVariable name="Ts" valueReference="193" description="Sample time the implicit discretisation assumes; doStep's communication step must equal it when discretisation = 1 (&gt; 0)" causality="parameter" variability="fixed" initial="exact">
