@@ -359,7 +359,7 @@ def _fmu_gains(p: Path) -> dict[str, Any]:
             out[base] = starts[0] if len(starts) == 1 else starts
     for base, entries in vec.items():
         out[base] = [entries[i] for i in sorted(entries)]
-    for key in ("anti_windup", "discretisation"):  # Int32 codes: their names, as a config writes them
+    for key in ("anti_windup", "discretisation"):  # enumeration codes: their names, as a config writes them
         if key in out:
             out[key] = _actuator_option(f"{p}: ", key, out[key])
     if not out:

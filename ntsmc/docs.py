@@ -120,7 +120,7 @@ _EQUATION = re.compile(f"{_NUMBERS}|Remark \\d+")
 
 def _range_text(v: Var, p: Param | None) -> str:
     if v.type == "Enumeration":  # its items: the value and the name a tool shows
-        return ", ".join(f"{it.value} {it.name}" for it in ENUMERATIONS[v.name].items)
+        return ENUMERATIONS[v.name].allowed
     if p is not None and p.choices:
         return ", ".join(f"{i} {name}" for i, name in enumerate(p.choices))
     if p is not None:

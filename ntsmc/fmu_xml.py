@@ -335,7 +335,7 @@ def _type_definitions(fmi: int) -> str:
     rows = ["  <TypeDefinitions>"]
     for e in ENUMERATIONS.values():
         items = [
-            f"      <Item name={quoteattr(it.name)} value=\"{it.value}\" description={quoteattr(it.description)}/>"
+            f'      <Item name={quoteattr(it.name)} value="{it.value}" description={quoteattr(it.description)}/>'
             for it in e.items
         ]
         if fmi == 2:
@@ -591,13 +591,14 @@ def fmi3_two_joint() -> str:
     structure += [
         f'    <InitialUnknown valueReference="{vrs[f"{name}[{i + 1}]"]}"/>' for name, i in outputs if name != "z"
     ]
+    units = _units(3)
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription
   fmiVersion="3.0"
   modelName="{TWO_JOINT_IDENT}"
   description="{_TWO_JOINT_DESCRIPTION}"
   instantiationToken="@INSTANTIATION_TOKEN@"
-{_FMI3_TAIL.format(ident=TWO_JOINT_IDENT, units=_units(3), rows=chr(10).join(rows), structure=chr(10).join(structure))}"""
+{_FMI3_TAIL.format(ident=TWO_JOINT_IDENT, units=units, rows=chr(10).join(rows), structure=chr(10).join(structure))}"""
 
 
 N_VR = len(layout(2))  # the value reference of the structural parameter n: after every variable of the layout

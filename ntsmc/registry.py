@@ -204,7 +204,7 @@ def _p(
 
 
 # The actuator options (docs/equations.md, "Actuator limits", "Implicit discretisation"): the names of
-# the choices, whose index is the value everywhere a number is stored (C enum, FMU Int32 parameter)
+# the choices, whose index is the value everywhere a number is stored (C enum, FMU enumeration parameter)
 ANTI_WINDUP: tuple[str, ...] = ("none", "conditioned")
 DISCRETISATION: tuple[str, ...] = ("explicit", "implicit")
 
@@ -665,13 +665,17 @@ class Enumeration:
     type_name: str
     items: tuple[EnumItem, ...]
 
+    @property
+    def allowed(self) -> str:
+        """The items as a reader sees them: '0 none, 1 conditioned'."""
+        return ", ".join(f"{it.value} {it.name}" for it in self.items)
+
     def item(self, value: int) -> EnumItem:
         """The item whose value is `value`; ValueError naming the value and the items otherwise."""
         for it in self.items:
             if it.value == value:
                 return it
-        allowed = ", ".join(f"{it.value} {it.name}" for it in self.items)
-        raise ValueError(f"{self.variable} = {_show(value)} is invalid: {self.variable} must be one of {allowed}")
+        raise ValueError(f"{self.variable} = {_show(value)} is invalid: {self.variable} must be one of {self.allowed}")
 
 
 # What each actuator option does (docs/equations.md, "Actuator limits", "Implicit discretisation")

@@ -58,8 +58,8 @@ from ntsmc.provenance import code_version
 from ntsmc.registry import (
     ARM_PARAMS,
     CHAIN_PARAMS,
+    ENUMERATIONS,
     GAINS,
-    LAW_IDS,
     SAMPLING,
     SERVO_PARAMS,
     TERMS49,
@@ -254,10 +254,10 @@ def registry_kind(f: BundleFMU) -> str:
 
 def parameter_range(kind: str, name: str, var_type: str, lo: str | None, hi: str | None) -> str:
     """What a parameter accepts: the registry's range where it defines the parameter, else the modelDescription's
-    min and max; the controller's `law` its codes (ntsmc.registry.LAW_IDS)."""
+    min and max; the controller's enumerations their items (ntsmc.registry.ENUMERATIONS)."""
     base = name.partition("[")[0]
-    if kind == "controller" and base == "law":
-        return ", ".join(f"{code} {law}" for law, code in LAW_IDS.items())
+    if kind == "controller" and base in ENUMERATIONS:
+        return ENUMERATIONS[base].allowed
     p = _REGISTRY[kind].get(base)
     if p is not None and p.choices:
         return ", ".join(f"{i} {choice}" for i, choice in enumerate(p.choices))

@@ -10,12 +10,15 @@ from __future__ import annotations
 
 import ctypes as ct
 import math
-from typing import Callable
+from typing import Any, Callable
 
 import pytest
 from fmpy import read_model_description
+from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave
 
 from ntsmc import fmu as nfmu
+from ntsmc.registry import ENUMERATIONS
 
 from fmi_driver import ALL, ERROR, FMI2_MODEL_EXCHANGE, IDS, OK, TS, Instance
 
@@ -209,6 +212,74 @@ def test_law_index_outside_0_to_4_is_refused(unzipped_fmu: Callable, v: int, law
         n0 = len(f.messages)
         assert f.exit_init() == ERROR
         assert f"law = {law} is invalid" in f.since(n0) and "0..4" in f.since(n0)
+
+
+# ---- the enumerations law, anti_windup, discretisation ---------------------------------
+
+
+@pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
+def test_every_enumeration_item_is_set_and_read_back_through_fmpy(unzipped_fmu: Callable, v: int) -> None:
+    """fmpy, as a tool would: FMI 2.0's fmi2SetInteger / fmi2GetInteger, FMI 3.0's fmi3SetInt64 / fmi3GetInt64."""
+    fmu = unzipped_fmu("controller", v)
+    md = fmu.md
+    types = {t.name: t for t in md.typeDefinitions}
+    cls = FMU3Slave if v == 3 else FMU2Slave
+    slave: Any = cls(
+        guid=md.guid,
+        unzipDirectory=str(fmu.unzipdir),
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="enumerations",
+    )
+    slave.instantiate()
+    try:
+        if v == 3:
+            slave.enterInitializationMode(startTime=0.0)
+        else:
+            slave.setupExperiment(startTime=0.0)
+            slave.enterInitializationMode()
+        get, set_ = (slave.getInt64, slave.setInt64) if v == 3 else (slave.getInteger, slave.setInteger)
+        for name, e in ENUMERATIONS.items():
+            var = next(x for x in md.modelVariables if x.name == name)
+            assert (var.type, var.declaredType.name) == ("Enumeration", e.type_name), name
+            # fmpy reads the items the registry wrote
+            assert [(it.name, int(it.value)) for it in types[e.type_name].items] == [
+                (it.name, it.value) for it in e.items
+            ], name
+            for it in reversed(e.items):  # the last first: a value other than the start value
+                set_([var.valueReference], [it.value])
+                assert get([var.valueReference]) == [it.value], (name, it.name)
+            set_([var.valueReference], [int(var.start)])
+        slave.exitInitializationMode()
+    finally:
+        slave.freeInstance()
+
+
+def test_fmi3_refuses_the_enumerations_through_the_int32_functions_and_says_why(unzipped_fmu: Callable) -> None:
+    with Instance(unzipped_fmu("controller", 3)) as f:
+        assert f.enter_init() == OK
+        for name in ENUMERATIONS:
+            for what in ("get", "set"):
+                n0 = len(f.messages)
+                status = f.get_vr("Int32", [f.vr[name]])[0] if what == "get" else f.set_vr("Int32", [f.vr[name]], [0])
+                assert status == ERROR, (name, what)
+                said, where = f.since(n0), f"{name} (value reference {f.vr[name]}, index 0 of the call)"
+                assert f"{where} is of type Enumeration" in said, said
+                assert "fmi3GetInt64 / fmi3SetInt64" in said, said
+        assert f.get([*ENUMERATIONS]) == (OK, [0, 1, 0])  # the start values: st-ntsmc, conditioned, explicit
+
+
+@pytest.mark.parametrize("value", [2**31, -(2**31) - 1, 2**40 + 1])
+def test_fmi3_refuses_an_enumeration_value_beyond_int32_and_keeps_the_old_one(
+    unzipped_fmu: Callable, value: int
+) -> None:
+    """An Int64 that would wrap when stored (2**40 + 1 would read as 1) is no item: refused at the set."""
+    with Instance(unzipped_fmu("controller", 3)) as f:
+        assert f.enter_init() == OK
+        n0 = len(f.messages)
+        assert f.set(["law"], [value]) == ERROR
+        assert f"law (value reference {f.vr['law']}, index 0 of the call) = {value} refused" in f.since(n0)
+        assert f.get(["law"]) == (OK, [0])
+        assert f.exit_init() == OK
 
 
 # ---- non-finite inputs, singular model ---------------------------------------------

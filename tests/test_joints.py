@@ -154,7 +154,7 @@ class Controller:
             self.slave.enterConfigurationMode()
             self.slave.setInt32([self.vr["n"]], [n])
             self.slave.exitConfigurationMode()
-        self.set_int("law", next(x.id for x in LAWS if x.name == law))
+        self.set_enumeration("law", next(x.id for x in LAWS if x.name == law))
         self.set_bool("use_external_reference", True)
         self.set_bool("use_external_model", True)
         if self.fmi3:
@@ -169,8 +169,9 @@ class Controller:
             return [f"{name}[{i + 1},{j + 1}]" for i in range(self.n) for j in range(self.n)]
         return [f"{name}[{i + 1}]" for i in range(self.n)]
 
-    def set_int(self, name: str, value: int) -> None:
-        (self.slave.setInt32 if self.fmi3 else self.slave.setInteger)([self.vr[name]], [value])
+    def set_enumeration(self, name: str, value: int) -> None:
+        """An enumeration (law): fmi2SetInteger in FMI 2.0, fmi3SetInt64 in FMI 3.0."""
+        (self.slave.setInt64 if self.fmi3 else self.slave.setInteger)([self.vr[name]], [value])
 
     def set_bool(self, name: str, value: bool) -> None:
         self.slave.setBoolean([self.vr[name]], [value])

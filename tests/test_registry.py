@@ -21,8 +21,8 @@ from ntsmc.actuator import ACTUATOR_KEYS
 from ntsmc.laws import CTSMC, NTSMC, STNTSMC, make_law
 from ntsmc.plants import ArmParams, ArmPlant, TwoLinkArm
 from ntsmc.registry import (
-    ARM_PARAMS,
     ANTI_WINDUP,
+    ARM_PARAMS,
     CONTROLLER_OPTIONS,
     DISCRETISATION,
     ENUMERATIONS,

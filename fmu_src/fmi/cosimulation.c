@@ -307,8 +307,8 @@ static const ModelVariable *lookup(ModelInstance *comp, const char *f, VariableT
         return NULL;
     }
     if (FMI_VERSION == 3 && v->type == EnumerationType && type != EnumerationType) {
-        logError(comp, "%s: %s (value reference %u, index %lu of the call) is an Enumeration: FMI 3.0 gets and "
-                 "sets it through fmi3GetInt64 / fmi3SetInt64, not through the %s functions", f, v->name, ref.vr,
+        logError(comp, "%s: %s (value reference %u, index %lu of the call) is of type Enumeration: FMI 3.0 gets "
+                 "and sets it through fmi3GetInt64 / fmi3SetInt64, not through the %s functions", f, v->name, ref.vr,
                  (unsigned long)ref.index, typeName(type));
         return NULL;
     }
