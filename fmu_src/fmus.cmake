@@ -66,11 +66,15 @@ endif()
 
 # ntsmc_add_fmu(<Model folder> <model identifier> <FMI major version>
 #               [XML <modelDescription template>] [BUILD <FMI 3.0 buildDescription.xml>]
+#               [TWIN <modelDescription template of the integer-coded twin>]
 #               [DEFINES <compile definitions>...] [SOURCES <extra C sources>...] [HEADERS <extra headers>...])
 # The HEADERS are packed into sources/ beside the SOURCES, and their folders are on the include path.
 # A variant (XML given) takes its instantiation token from its modelDescription.
+# TWIN packs a second archive, <identifier>_int_fmi<version>.fmu, from the same stage (the same binaries, cross
+# ones included, sources and documentation: no second compile) with that modelDescription, whose token is this
+# one's: for masters that ignore enumerations, it declares them as integers (ntsmc/fmu_xml.py).
 function(ntsmc_add_fmu model identifier version)
-  cmake_parse_arguments(V "" "XML;BUILD" "DEFINES;SOURCES;HEADERS" ${ARGN})
+  cmake_parse_arguments(V "" "XML;BUILD;TWIN" "DEFINES;SOURCES;HEADERS" ${ARGN})
   set(model_dir ${CMAKE_CURRENT_SOURCE_DIR}/${model})
   set(header_dirs)
   foreach(h ${V_HEADERS})
@@ -205,10 +209,29 @@ function(ntsmc_add_fmu model identifier version)
     COMMENT "Packing ${target}.fmu"
     VERBATIM)
   add_custom_target(${target}_fmu ALL DEPENDS ${fmu})
+
+  if(V_TWIN)
+    set(twin ${identifier}_int_fmi${version})
+    set(twin_stage ${CMAKE_CURRENT_BINARY_DIR}/fmu/${twin})
+    set(twin_fmu ${NTSMC_FMU_DIR}/${twin}.fmu)
+    set(twin_md ${CMAKE_CURRENT_BINARY_DIR}/fmu/${twin}.modelDescription.xml)
+    configure_file(${V_TWIN} ${twin_md} @ONLY)
+    add_custom_command(OUTPUT ${twin_fmu}
+      COMMAND ${CMAKE_COMMAND} -E rm -rf ${twin_stage}
+      COMMAND ${CMAKE_COMMAND} -E copy_directory ${stage} ${twin_stage}
+      COMMAND ${CMAKE_COMMAND} -E copy ${twin_md} ${twin_stage}/modelDescription.xml
+      COMMAND ${CMAKE_COMMAND} -E rm -f ${twin_fmu}
+      COMMAND ${CMAKE_COMMAND} -E chdir ${twin_stage}
+        ${CMAKE_COMMAND} -E tar cf ${twin_fmu} --format=zip modelDescription.xml binaries sources documentation
+      DEPENDS ${fmu} ${twin_md}
+      COMMENT "Packing ${twin}.fmu (the binaries of ${target}.fmu)"
+      VERBATIM)
+    add_custom_target(${twin}_fmu ALL DEPENDS ${twin_fmu})
+  endif()
 endfunction()
 
 foreach(version 2 3)
-  ntsmc_add_fmu(Controller ntsmc_controller ${version})
+  ntsmc_add_fmu(Controller ntsmc_controller ${version} TWIN ${CMAKE_CURRENT_SOURCE_DIR}/Controller/variants/FMI${version}_int.xml)
   ntsmc_add_fmu(Plant ntsmc_plant ${version} HEADERS ${NTSMC_FMI_DIR}/plant_step.h)
 endforeach()
 

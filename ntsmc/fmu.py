@@ -2,7 +2,11 @@
 
 Four FMUs are built from fmu_src/ by `ntsmc.build.ensure_built`: the controller
 (the laws (20), (28)-(30), (52)) and the plant (the arm (47)-(49)), each for
-FMI 2.0 and FMI 3.0 co-simulation.
+FMI 2.0 and FMI 3.0 co-simulation. The controller's `law`, `anti_windup` and
+`discretisation` are FMI enumerations; its integer-coded twin
+(``ntsmc_controller_int_fmi2.fmu``, ``_fmi3.fmu``: the same binaries, the three
+declared Integer / Int64) serves the masters that ignore enumerations (OSP
+libcosim, Ecos).
 
 `cosimulate` couples a controller FMU and a plant FMU through fmpy at the
 communication step Ts, controller first (no added delay): at t_k it sets the
@@ -67,13 +71,28 @@ CONTROLLER_INPUTS = (
 COUPLINGS = ("gauss-seidel", "jacobi")
 
 
-def fmu_filename(model: str, fmi: int) -> str:
-    """File name of a built FMU, e.g. ``ntsmc_controller_fmi3.fmu``."""
+# The integer-coded twin of the two-joint controller (fmu_src/fmus.cmake, TWIN): its file name puts this after the
+# model, ntsmc_controller_int_fmi2.fmu; its model identifier (the binary's name) is the controller's.
+INTEGER_CODED = "_int"
+
+
+def fmu_filename(model: str, fmi: int, *, integer_coded: bool = False) -> str:
+    """File name of a built FMU, e.g. ``ntsmc_controller_fmi3.fmu``; integer_coded: the controller's twin that
+    declares law, anti_windup and discretisation as integers, ``ntsmc_controller_int_fmi3.fmu``."""
     if model not in MODELS:
         raise ValueError(f"model must be one of {', '.join(MODELS)}; got {model!r}")
     if fmi not in FMI_VERSIONS:
         raise ValueError(f"fmi must be 2 or 3; got {fmi!r}")
-    return f"ntsmc_{model}_fmi{fmi}.fmu"
+    if integer_coded and model != "controller":
+        raise ValueError(f"model {model!r} declares no enumeration: only the controller has an integer-coded twin")
+    return f"ntsmc_{model}{INTEGER_CODED if integer_coded else ''}_fmi{fmi}.fmu"
+
+
+def model_identifier(path: str | Path) -> str:
+    """The model identifier (the binaries' name) of one of ntsmc's .fmu files, from its file name: that of the
+    FMU it is named after, the twin's that of the controller."""
+    stem = Path(path).stem.rsplit("_fmi", 1)[0]
+    return stem.removesuffix(INTEGER_CODED) if stem == f"ntsmc_controller{INTEGER_CODED}" else stem
 
 
 def fmu_dir() -> Path:
@@ -83,9 +102,10 @@ def fmu_dir() -> Path:
     return ensure_built().fmu_dir
 
 
-def locate(model: str, fmi: int = 3) -> Path:
-    """Path of the built controller or plant FMU for FMI 2.0 or 3.0."""
-    path = fmu_dir() / fmu_filename(model, fmi)
+def locate(model: str, fmi: int = 3, *, integer_coded: bool = False) -> Path:
+    """Path of the built controller or plant FMU for FMI 2.0 or 3.0 (integer_coded: the controller's twin for the
+    masters that ignore enumerations, see fmu_filename)."""
+    path = fmu_dir() / fmu_filename(model, fmi, integer_coded=integer_coded)
     if not path.is_file():
         raise FileNotFoundError(f"{path} is missing: run `python -m ntsmc.build --force` and read its output")
     return path
@@ -94,6 +114,11 @@ def locate(model: str, fmi: int = 3) -> Path:
 def all_fmus() -> list[Path]:
     """The four built FMUs (controller and plant, FMI 2.0 and 3.0)."""
     return [locate(m, v) for m in MODELS for v in FMI_VERSIONS]
+
+
+def integer_coded_fmus() -> list[Path]:
+    """The integer-coded twins of the two-joint controller, FMI 2.0 then 3.0."""
+    return [locate("controller", v, integer_coded=True) for v in FMI_VERSIONS]
 
 
 # The controller for other joint counts (fmu_src/fmus.cmake, ntsmc.fmu_xml): FMI 2.0 with scalar
@@ -109,7 +134,8 @@ def controller_variant_filename(n: int | None) -> str:
     if n not in CONTROLLER_JOINTS_FMI2:
         raise ValueError(
             f"n = {n!r} is invalid: the FMI 2.0 controllers have n = {', '.join(map(str, CONTROLLER_JOINTS_FMI2))} "
-            "joints (n = 2: ntsmc_controller_fmi2.fmu; any n: the FMI 3.0 ntsmc_controller_n_fmi3.fmu)"
+            "joints (n = 2: ntsmc_controller_fmi2.fmu, or its integer-coded twin ntsmc_controller_int_fmi2.fmu; "
+            "any n: the FMI 3.0 ntsmc_controller_n_fmi3.fmu)"
         )
     return f"ntsmc_controller_n{n}_fmi2.fmu"
 
@@ -143,7 +169,7 @@ def platforms(path: str | Path) -> list[str]:
 
     path = Path(path)
     fmi = 2 if path.stem.endswith("_fmi2") else 3
-    found = fmu_platforms(path, path.stem.rsplit("_fmi", 1)[0])
+    found = fmu_platforms(path, model_identifier(path))
     order = {name: i for i, name in enumerate(PLATFORMS[fmi])}
     return sorted(found, key=lambda f: (order.get(f, len(order)), f))
 
@@ -172,16 +198,21 @@ def missing_platforms(path: str | Path) -> dict[str, str]:
     return reasons
 
 
+def exported_fmus() -> list[Path]:
+    """What `export` copies: the four .fmu files, the controller's integer-coded twins, the controllers for
+    other joint counts (controller_variants)."""
+    return all_fmus() + integer_coded_fmus() + controller_variants()
+
+
 def export(dest: str | Path) -> list[Path]:
-    """Copy the four .fmu files and the controllers for other joint counts (controller_variants) into
-    directory `dest` (created if needed); return the new paths.
+    """Copy the .fmu files of `exported_fmus` into directory `dest` (created if needed); return the new paths.
 
     Each file is written atomically. `platforms` says which binaries each carries."""
     dest = Path(dest)
     if dest.exists() and not dest.is_dir():
         raise ValueError(f"{dest} exists and is not a directory")
     # dest is made by the first copy (ntsmc.atomic), and removed again if that copy fails
-    return [copy_file(src, dest / src.name) for src in all_fmus() + controller_variants()]
+    return [copy_file(src, dest / src.name) for src in exported_fmus()]
 
 
 # ---- description ---------------------------------------------------------------
@@ -445,7 +476,7 @@ class Slave:
                     if self.fmi == 2
                     else (lambda v=vr, x=int(value): self.fmu.setInt32(v, [x]))
                 )
-            elif t == "Enumeration":  # FMI 3.0 sets an enumeration through fmi3SetInt64
+            elif t in ("Enumeration", "Int64"):  # FMI 3.0: an enumeration, or the twin's Int64, through fmi3SetInt64
                 setter = lambda v=vr, x=int(value): self.fmu.setInt64(v, [x])  # noqa: E731
             elif t == "Boolean":
                 setter = lambda v=vr, x=bool(value): self.fmu.setBoolean(v, [x])  # noqa: E731

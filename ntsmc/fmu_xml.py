@@ -10,7 +10,12 @@ checks against `layout`), and committed so that a plain CMake build needs no Pyt
   ``q[n]``, ``M0[i,j]``; value references numbered element by element in the layout's order (at n = 2
   exactly those of FMI2.xml);
 * ``variants/FMI3_arrays.xml`` and ``variants/buildDescription.xml``: FMI 3.0, one array variable per
-  vector with ``<Dimension valueReference>`` of the structural parameter ``n`` (1..NTSMC_NMAX, default 2).
+  vector with ``<Dimension valueReference>`` of the structural parameter ``n`` (1..NTSMC_NMAX, default 2);
+* ``variants/FMI2_int.xml``, ``variants/FMI3_int.xml``: the integer-coded twin of the two-joint controller
+  (``ntsmc_controller_int_fmi2.fmu``, ``_fmi3.fmu``, packed with the same binaries), for masters that ignore
+  enumerations (OSP libcosim, Ecos): the enumerations ``law``, ``anti_windup`` and ``discretisation`` declared
+  FMI 2.0 ``Integer`` / FMI 3.0 ``Int64`` (the type through which the binary serves them) with the items'
+  range as min and max; every value reference, name, start value and the token as in FMI2.xml / FMI3.xml.
 
     python -m ntsmc.fmu_xml [--check]    # rewrite the files (or only check that they are current)
 """
@@ -21,7 +26,7 @@ import argparse
 import math
 import sys
 import uuid
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -346,10 +351,25 @@ def _type_definitions(fmi: int) -> str:
     return "\n".join(rows) + "\n  </TypeDefinitions>\n"
 
 
-def _units(fmi: int) -> str:
-    """The unit definitions, type definitions, log categories and default experiment of a description."""
+def _units(fmi: int, *, integer_coded: bool = False) -> str:
+    """The unit definitions, type definitions, log categories and default experiment of a description
+    (integer_coded: the twin's, which declares no enumeration type)."""
+    if integer_coded:
+        return _UNITS
     head, tail = _UNITS.split("\n  <LogCategories>", 1)
     return f"{head}\n{_type_definitions(fmi)}\n  <LogCategories>{tail}"
+
+
+def integer_coded(variables: list[Var], fmi: int) -> list[Var]:
+    """The variables of the integer-coded twin: each enumeration declared FMI 2.0 Integer / FMI 3.0 Int64 (the
+    type of the calls that serve it, model.h accessType), min and max its items' values; the rest as it is."""
+    out = []
+    for v in variables:
+        if v.type == "Enumeration":
+            values = [it.value for it in ENUMERATIONS[v.name].items]
+            v = replace(v, type="Int32" if fmi == 2 else "Int64", min=str(min(values)), max=str(max(values)))
+        out.append(v)
+    return out
 
 
 def _description(n: int | None) -> str:
@@ -441,6 +461,11 @@ TWO_JOINT_TEXT: dict[str, str] = {
     ),
 }
 TWO_JOINT_IDENT = "ntsmc_controller"
+# what the integer-coded twin's description adds to the two-joint controller's
+_CODED = (
+    "; integer-coded: law, anti_windup and discretisation are integers holding the codes that the enumeration "
+    "FMU of the same binaries names (for masters that ignore enumerations)"
+)
 _TWO_JOINT_DESCRIPTION = (
     "Nonsingular terminal sliding-mode controllers of Tran and Kang (2015) for a two-joint arm: ST-NTSMC, NTSMC "
     "(sign, sat, smooth) and C-TSMC, sampled at the communication step"
@@ -473,17 +498,17 @@ def _value_attrs(v: Var, start: object) -> str:
     return out + (f' max="{v.max}"' if v.max else "")
 
 
-def fmi2(n: int, *, two_joint: bool = False) -> str:
+def fmi2(n: int, *, two_joint: bool = False, coded: bool = False) -> str:
     """modelDescription.xml (FMI 2.0 template for CMake's configure_file) of the n-joint controller.
 
     two_joint (n = 2): the two-joint controller ``ntsmc_controller`` (Controller/FMI2.xml), whose token CMake
-    fills in from config.h.
+    fills in from config.h; with coded, its integer-coded twin (variants/FMI2_int.xml, `integer_coded`).
     """
     ident = TWO_JOINT_IDENT if two_joint else f"ntsmc_controller_n{n}"
     rows: list[str] = []
     index: dict[str, int] = {}
     vr = 0
-    for v in layout(n):
+    for v in integer_coded(layout(n), 2) if coded else layout(n):
         for name, start, text in two_joint_elements(v) if two_joint else elements(v, n):
             index[name] = vr + 1
             attrs = f'name="{name}" valueReference="{vr}" description={quoteattr(text)} causality="{v.causality}"'
@@ -505,11 +530,12 @@ def fmi2(n: int, *, two_joint: bool = False) -> str:
         for name, i in outputs
     ]
     init_rows = [f'      <Unknown index="{index[f"{name}[{i + 1}]"]}"/>' for name, i in outputs if name != "z"]
+    text = (_TWO_JOINT_DESCRIPTION + (_CODED if coded else "")) if two_joint else _description(n)
     return f"""<?xml version="1.0" encoding="UTF-8"?>
-{_generated(two_joint)}<fmiModelDescription
+{_generated(two_joint and not coded)}<fmiModelDescription
   fmiVersion="2.0"
   modelName="{ident}"
-  description="{_TWO_JOINT_DESCRIPTION if two_joint else _description(n)}"
+  description="{text}"
   guid="{"@INSTANTIATION_TOKEN@" if two_joint else token(ident)}"
   version="@NTSMC_FMU_VERSION@"
   generationTool="ntsmc"
@@ -538,7 +564,7 @@ def fmi2(n: int, *, two_joint: bool = False) -> str:
     </SourceFiles>
   </CoSimulation>
 
-{_units(2)}
+{_units(2, integer_coded=coded)}
   <ModelVariables>
 {chr(10).join(rows)}
   </ModelVariables>
@@ -565,12 +591,13 @@ def _generated(two_joint: bool) -> str:
     )
 
 
-def fmi3_two_joint() -> str:
-    """modelDescription.xml (FMI 3.0 template) of the two-joint controller: one scalar variable per element."""
+def fmi3_two_joint(*, coded: bool = False) -> str:
+    """modelDescription.xml (FMI 3.0 template) of the two-joint controller: one scalar variable per element
+    (coded: of its integer-coded twin, variants/FMI3_int.xml, `integer_coded`)."""
     rows: list[str] = []
     vrs: dict[str, int] = {}
     vr = 0
-    for v in layout(2):
+    for v in integer_coded(layout(2), 3) if coded else layout(2):
         for name, start, text in two_joint_elements(v):
             vrs[name] = vr
             attrs = f'name="{name}" valueReference="{vr}" description={quoteattr(text)}'
@@ -591,12 +618,12 @@ def fmi3_two_joint() -> str:
     structure += [
         f'    <InitialUnknown valueReference="{vrs[f"{name}[{i + 1}]"]}"/>' for name, i in outputs if name != "z"
     ]
-    units = _units(3)
+    units = _units(3, integer_coded=coded)
     return f"""<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription
+{_generated(not coded)}<fmiModelDescription
   fmiVersion="3.0"
   modelName="{TWO_JOINT_IDENT}"
-  description="{_TWO_JOINT_DESCRIPTION}"
+  description="{_TWO_JOINT_DESCRIPTION + (_CODED if coded else "")}"
   instantiationToken="@INSTANTIATION_TOKEN@"
 {_FMI3_TAIL.format(ident=TWO_JOINT_IDENT, units=units, rows=chr(10).join(rows), structure=chr(10).join(structure))}"""
 
@@ -722,6 +749,8 @@ def files() -> dict[Path, str]:
         CONTROLLER_DIR / "FMI3.xml": fmi3_two_joint(),
         CONTROLLER_DIR / "buildDescription.xml": build_description(two_joint=True),
     }
+    out[VARIANTS_DIR / "FMI2_int.xml"] = fmi2(2, two_joint=True, coded=True)
+    out[VARIANTS_DIR / "FMI3_int.xml"] = fmi3_two_joint(coded=True)
     out.update({VARIANTS_DIR / f"FMI2_n{n}.xml": fmi2(n) for n in FMI2_JOINTS})
     out[VARIANTS_DIR / "FMI3_arrays.xml"] = fmi3_arrays()
     out[VARIANTS_DIR / "buildDescription.xml"] = build_description()

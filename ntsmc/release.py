@@ -3,8 +3,10 @@
 The bundle holds, under DIR:
 
 * ``fmus/``: every FMU ntsmc builds, for every platform it carries: the two-joint controller and arm
-  plant (FMI 2.0 and 3.0), the n-joint controllers (FMI 2.0 for n = 1, 3, 6; FMI 3.0 with arrays) and the
-  plants beyond the arm (servo, chains), byte for byte the built files;
+  plant (FMI 2.0 and 3.0), the controller's integer-coded twins (the same binaries; law, anti_windup and
+  discretisation declared as integers for the masters that ignore enumerations), the n-joint controllers
+  (FMI 2.0 for n = 1, 3, 6; FMI 3.0 with arrays) and the plants beyond the arm (servo, chains), byte for
+  byte the built files;
 * ``certificates/<fmu>.json``: for each controller, the gain conditions of ntsmc.gains evaluated on the
   FMU's own start values (the certificate of its default gains, as the report's "Gain certificate of the
   FMUs' default parameters" and ``ntsmc gains check --from FMU`` give it): Theorem 9's (34), Theorem 4's
@@ -44,11 +46,14 @@ from ntsmc.delay import delay_effect
 from ntsmc.errors import BundleError
 from ntsmc.fmt import file_tree, num, size
 from ntsmc.fmu import (
+    INTEGER_CODED,
     FMUInfo,
     all_fmus,
     controller_variant_filename,
     controller_variants,
+    fmu_filename,
     info,
+    integer_coded_fmus,
     missing_platforms,
     plant_variants,
     platforms,
@@ -121,6 +126,12 @@ class BundleFMU:
     def certificate(self) -> str | None:
         return f"{CERT_DIR}/{self.stem}.json" if self.kind == "controller" else None
 
+    @property
+    def twin_of(self) -> str | None:
+        """The enumeration FMU whose binaries an integer-coded twin carries (None for every other FMU)."""
+        head, sep, tail = self.name.rpartition(f"{INTEGER_CODED}_fmi")
+        return f"{head}_fmi{tail}" if sep and self.kind == "controller" else None
+
 
 def loop_of(path: Path) -> tuple[str, str]:
     """(kind, loop model) of one of ntsmc's FMU files by its name: ntsmc_controller[_nN]_fmiV, ntsmc_plant_fmiV,
@@ -129,6 +140,8 @@ def loop_of(path: Path) -> tuple[str, str]:
     name = path.stem.removeprefix("ntsmc_").rsplit("_fmi", 1)[0]
     if name in ("controller", "plant"):
         return name, "arm"
+    if name == f"controller{INTEGER_CODED}":  # the integer-coded twin: the two-joint controller's loop
+        return "controller", "arm"
     if name.startswith("controller_n"):
         joints = name.removeprefix("controller_n")
         if not joints:
@@ -138,9 +151,9 @@ def loop_of(path: Path) -> tuple[str, str]:
 
 
 def bundle_fmus() -> list[BundleFMU]:
-    """Every built FMU the bundle carries, in the order of the index: the two-joint FMUs, the n-joint
-    controllers, the plants beyond the arm."""
-    paths = all_fmus() + controller_variants() + plant_variants()
+    """Every built FMU the bundle carries, in the order of the index: the two-joint FMUs, the controller's
+    integer-coded twins, the n-joint controllers, the plants beyond the arm."""
+    paths = all_fmus() + integer_coded_fmus() + controller_variants() + plant_variants()
     return [BundleFMU(p, *loop_of(p)) for p in paths]
 
 
@@ -318,6 +331,13 @@ def fmu_page(f: BundleFMU, fi: FMUInfo, facts: Mapping[str, Any], partners: Sequ
         f"{what}. FMI {fi.fmi_version} co-simulation, model identifier `{fi.model_identifier}`, joints: "
         f"{_joints(fi)}. File [`{f.file}`](../{f.file}), {size(facts['size'])}, SHA-256 `{facts['sha256']}`.\n\n"
     )
+    if f.twin_of is not None:
+        out.append(
+            f"The integer-coded twin of [`{f.twin_of}`]({Path(f.twin_of).stem}.md), for masters that ignore FMI "
+            "enumerations (OSP libcosim, Ecos): the same binaries, value references, names, start values and "
+            "instantiation token; `law`, `anti_windup` and `discretisation` are declared "
+            f"{'Integer' if fi.fmi_version.startswith('2') else 'Int64'} holding the enumeration's codes.\n\n"
+        )
     out.append(
         "Binaries: "
         + ", ".join(f"`{p}`" for p in facts["platforms"])
@@ -580,20 +600,24 @@ def build_bundle(dest: str | Path, *, progress: Progress | None = None) -> dict[
             "caption": plot_caption(loop),
         }
     for f in fmus:
-        if f.kind == "controller" and f.loop == "arm":
+        if f.kind == "controller" and f.loop == "arm" and f.twin_of is None:
             fmi = int(infos[f.name].fmi_version.split(".")[0])
             say(f"measuring the Jacobi delay and its compensation, FMI {fmi} ({LOOP_LAW}, 10 s, three loops)")
             ev = delay_effect(LOOP_LAW, fmi)
             facts[f.name]["coupling_evidence"] = {
                 k: ev[k] for k in ("law", "fmi", "scenario", "max_dq", "max_dq_compensated", "reduction")
             }
+    for f in fmus:
+        if f.twin_of is not None and "coupling_evidence" in facts.get(f.twin_of, {}):
+            # the same binaries in the same loop: the measurement of the FMU it twins is its own
+            facts[f.name]["coupling_evidence"] = facts[f.twin_of]["coupling_evidence"]
     partners = _partners(fmus)
     for f in fmus:
         write_text(dest / f.page, fmu_page(f, infos[f.name], facts[f.name], partners[f.name]))
     say(f"writing {SSP_FILE} (FMI {SSP_FMI}, {LOOP_LAW}, scenario {DEFAULT_SCENARIO})")
-    ssp_fmus = [f for f in fmus if f.loop == "arm" and f.name.endswith(f"_fmi{SSP_FMI}.fmu")]
-    ctrl = next(f for f in ssp_fmus if f.kind == "controller")
-    plant = next(f for f in ssp_fmus if f.kind == "plant")
+    # the controller of the SSP is the integer-coded twin, as ntsmc.ssp packs it: its engines ignore enumerations
+    ctrl = next(f for f in fmus if f.name == fmu_filename("controller", SSP_FMI, integer_coded=True))
+    plant = next(f for f in fmus if f.name == fmu_filename("plant", SSP_FMI))
     ssp_path = export_ssp(
         dest / SSP_FILE, fmi=SSP_FMI, law=LOOP_LAW, controller_fmu=dest / ctrl.file, plant_fmu=dest / plant.file
     )

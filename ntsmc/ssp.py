@@ -4,7 +4,10 @@
 
 * ``resources/``: the controller FMU (the laws (20), (28)-(30), (52)) and the
   plant FMU (the arm (47)-(49)), both FMI 2.0 (the default, which every SSP
-  engine loads) or both FMI 3.0;
+  engine loads) or both FMI 3.0. The controller is its integer-coded twin
+  (``ntsmc_controller_int_fmi2.fmu``): OSP libcosim and Ecos, the engines that
+  run SSP archives, ignore FMI enumerations, and in the twin ``law``,
+  ``anti_windup`` and ``discretisation`` are integers (the same binaries);
 * ``SystemStructure.ssd``: the system ``closed_loop`` with both components,
   a connector with its unit for every input and output of each FMU, the six
   connections plant.q[i], plant.qdot[i] → controller and controller.tau[i] →
@@ -72,7 +75,7 @@ class FMUVariable:
     """One variable of a modelDescription.xml, as an SSP connector or parameter needs it."""
 
     name: str
-    type: str  # Real, Integer or Boolean (FMI 3 Float64/Int32 and every Enumeration are mapped)
+    type: str  # Real, Integer or Boolean (FMI 3 Float64/Int32/Int64 and every Enumeration are mapped)
     causality: str
     unit: str | None
 
@@ -93,8 +96,9 @@ def read_model(path: str | Path) -> FMUVariables:
 
     md = read_model_description(str(path))
     # an Enumeration's parameter is an ssv:Integer holding the item's value: SSP 1.0's ssv:Enumeration names the
-    # item, and libcosim reads only ssv:Real, Integer, Boolean and String
-    types = {"Float64": "Real", "Int32": "Integer", "Enumeration": "Integer"}
+    # item, and libcosim reads only ssv:Real, Integer, Boolean and String; the integer-coded twin's FMI 3.0
+    # Int64 is an ssv:Integer too (Ecos sets it through fmi3SetInt64)
+    types = {"Float64": "Real", "Int32": "Integer", "Int64": "Integer", "Enumeration": "Integer"}
     variables: dict[str, FMUVariable] = {}
     for v in md.modelVariables:
         unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
@@ -254,7 +258,9 @@ def export_ssp(
     of ntsmc.laws.LAW_NAMES) in every parameter set; gains: overrides of
     Table 1 with the Python laws' keyword names; scenario: the named
     scenario that ``SystemStructure.ssd`` binds (every other one is a variant
-    SSD; engines that read only the default SSD, such as Ecos, run this one).
+    SSD; engines that read only the default SSD, such as Ecos, run this one);
+    controller_fmu: the controller to pack, by default the integer-coded twin
+    (ntsmc.fmu.locate(..., integer_coded=True)).
     The archive is written to a
     temporary file next to `dest` and moved into place; an FMU it packs is
     never overwritten. ValueError for a bad argument or an FMU that lacks a
@@ -276,7 +282,7 @@ def export_ssp(
     if dest.suffix != ".ssp":
         raise ValueError(f"the SSP file name must end in .ssp; got {str(dest)!r}")
     paths = {
-        "controller": Path(controller_fmu or locate("controller", fmi)),
+        "controller": Path(controller_fmu or locate("controller", fmi, integer_coded=True)),
         "plant": Path(plant_fmu or locate("plant", fmi)),
     }
     for p in paths.values():

@@ -32,7 +32,14 @@ from fmpy import read_model_description
 OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
 FMI2_MODEL_EXCHANGE, FMI2_CO_SIMULATION = 0, 1  # fmi2Type
 
-TYPES = {"Real": "Float64", "Float64": "Float64", "Integer": "Int32", "Int32": "Int32", "Boolean": "Boolean"}
+TYPES = {
+    "Real": "Float64",
+    "Float64": "Float64",
+    "Integer": "Int32",
+    "Int32": "Int32",
+    "Int64": "Int64",  # the integer-coded twin's FMI 3.0 law, anti_windup, discretisation
+    "Boolean": "Boolean",
+}
 ENUMERATION_ACCESS = {2: "Int32", 3: "Int64"}  # the get/set functions of an Enumeration, by FMI version
 
 

@@ -499,7 +499,9 @@ def test_fmutool_checks_the_n_joint_controllers(which: int | None) -> None:
 def test_export_writes_the_n_joint_controllers(tmp_path: Path) -> None:
     names = sorted(p.name for p in export(tmp_path / "out"))
     assert names == sorted(
-        [locate(m, v).name for m in ("controller", "plant") for v in (2, 3)] + [p.name for p in controller_variants()]
+        [locate(m, v).name for m in ("controller", "plant") for v in (2, 3)]
+        + [locate("controller", v, integer_coded=True).name for v in (2, 3)]
+        + [p.name for p in controller_variants()]
     )
     assert "ntsmc_controller_n_fmi3.fmu" in names and "ntsmc_controller_n3_fmi2.fmu" in names
 

@@ -24,6 +24,10 @@ comparison uses the engines' own time points, where equality is exact.
 The actuator options (tau_max, anti_windup, discretisation) are set through each engine's own setters and
 compared the same way, bit for bit, for ST-NTSMC and NTSMC sign.
 
+Both engines ignore FMI enumerations, so they run the controller's integer-coded twin (the same binaries,
+law, anti_windup and discretisation declared as integers) and ntsmc's loop the enumeration FMU: the equality
+also shows that the twin is the same controller.
+
 The loops run T = 2 s: every step exercises the coupling (a difference in any
 step would show), and 2 s covers the reaching phase and the sliding phase of
 every law (ST-NTSMC settles at 0.62 s / 0.73 s, NTSMC at 0.8-1.5 s); the
@@ -50,6 +54,11 @@ from ntsmc.scenarios import mismatch_scenario, paper_scenario
 T_LOOP = 2.0
 
 
+def _loop_fmus(fmi: int) -> tuple[Path, Path]:
+    """The controller and plant an engine runs: the integer-coded twin, as the engines ignore enumerations."""
+    return locate("controller", fmi, integer_coded=True), locate("plant", fmi)
+
+
 def _ntsmc_jacobi(law: str, fmi: int, sc: object, tr: object, step_sizes: object = None) -> object:
     return cosimulate(law, fmi, sc, coupling="jacobi", time_points=tr.t, step_sizes=step_sizes)
 
@@ -57,7 +66,7 @@ def _ntsmc_jacobi(law: str, fmi: int, sc: object, tr: object, step_sizes: object
 @pytest.mark.parametrize("law", LAW_NAMES)
 def test_libcosim_fmi2_loop_is_ntsmc_jacobi_loop(libcosim, law: str) -> None:
     sc = paper_scenario().with_(T=T_LOOP)
-    tr = libcosim.libcosim_loop(law, sc, locate("controller", 2), locate("plant", 2))
+    tr = libcosim.libcosim_loop(law, sc, *_loop_fmus(2))
     assert tr.x.shape == (int(round(T_LOOP / sc.Ts)) + 1, 4)
     np.testing.assert_allclose(tr.t, np.arange(tr.t.size) * sc.Ts, rtol=0, atol=1e-15)  # ns/1e9 ≈ k·Ts
     ours = _ntsmc_jacobi(law, 2, sc, tr, np.diff(tr.t))
@@ -70,7 +79,7 @@ def test_libcosim_fmi2_loop_is_ntsmc_jacobi_loop(libcosim, law: str) -> None:
 def test_libcosim_mismatch_scenario_reaches_the_fmus(libcosim) -> None:
     """The start values (payload on link 2) arrive through libcosim's initial values."""
     sc = mismatch_scenario().with_(T=0.5)
-    tr = libcosim.libcosim_loop("st-ntsmc", sc, locate("controller", 2), locate("plant", 2))
+    tr = libcosim.libcosim_loop("st-ntsmc", sc, *_loop_fmus(2))
     ours = _ntsmc_jacobi("st-ntsmc", 2, sc, tr, np.diff(tr.t))
     np.testing.assert_array_equal(tr.q, ours.q)
     paper = cosimulate("st-ntsmc", 2, paper_scenario().with_(T=0.5), coupling="jacobi")
@@ -82,7 +91,7 @@ def test_libcosim_compensated_loop_is_ntsmc_compensated_jacobi_loop(libcosim, la
     """With compensate_delay the controller FMU tells libcosim's stale reads from its own inputs: libcosim's
     loop is ntsmc's compensated Jacobi loop bit for bit."""
     sc = paper_scenario().with_(T=T_LOOP)
-    tr = libcosim.libcosim_loop(law, sc, locate("controller", 2), locate("plant", 2), compensate_delay=True)
+    tr = libcosim.libcosim_loop(law, sc, *_loop_fmus(2), compensate_delay=True)
     ours = cosimulate(law, 2, sc, coupling="jacobi", time_points=tr.t, step_sizes=np.diff(tr.t), compensate_delay=True)
     np.testing.assert_array_equal(tr.q, ours.q)
     np.testing.assert_array_equal(tr.qdot, ours.qdot)
@@ -98,7 +107,7 @@ def test_libcosim_compensation_makes_the_delay_deviation_ten_times_smaller(libco
     where the delay's worst deviation (2.1e-4 rad) is reached.
     """
     sc = paper_scenario()
-    paths = locate("controller", 2), locate("plant", 2)
+    paths = _loop_fmus(2)
     plain = libcosim.libcosim_loop(law, sc, *paths)
     comp = libcosim.libcosim_loop(law, sc, *paths, compensate_delay=True)
     gs = cosimulate(law, 2, sc, time_points=plain.t, step_sizes=np.diff(plain.t))
@@ -159,7 +168,7 @@ def test_libcosim_loop_with_actuator_options_is_ntsmc_jacobi_loop(
     libcosim, law: str, gains: dict, compensate: bool, baseline: dict
 ) -> None:
     sc = paper_scenario().with_(T=T_LOOP)
-    paths = locate("controller", 2), locate("plant", 2)
+    paths = _loop_fmus(2)
     tr = libcosim.libcosim_loop(law, sc, *paths, compensate_delay=compensate, gains=gains)
     steps = np.diff(tr.t)
     ours = cosimulate(
@@ -176,7 +185,7 @@ def test_ecos_loop_with_actuator_options_is_ntsmc_jacobi_loop(
     ecos, law: str, gains: dict, compensate: bool, baseline: dict, v: int
 ) -> None:
     sc = paper_scenario().with_(T=T_LOOP)
-    paths = locate("controller", v), locate("plant", v)
+    paths = _loop_fmus(v)
     tr = ecos.ecos_loop(law, sc, *paths, compensate_delay=compensate, gains=gains)
     ours = cosimulate(law, v, sc, gains, coupling="jacobi", time_points=tr.t, compensate_delay=compensate)
     np.testing.assert_array_equal(tr.q, ours.q)
@@ -208,21 +217,42 @@ def test_libcosim_fmil_warns_only_about_the_time_variable(libcosim, capfd) -> No
     try:
         capfd.readouterr()
         ex = CosimExecution.from_step_size(100_000)
-        for model in MODELS:
-            ex.add_local_slave(CosimLocalSlave(fmu_path=str(locate(model, 2)), instance_name=model))
+        for model, path in zip(MODELS, _loop_fmus(2), strict=True):
+            ex.add_local_slave(CosimLocalSlave(fmu_path=str(path), instance_name=model))
         out = capfd.readouterr()
     finally:
         log_output_level(CosimLogLevel.WARNING)
     text = out.out + out.err
     assert text.count("[error]") == len(_fmil_errors(text)) > 0, text[-3000:]
     assert "Start attribute is required" in text
-    md_lines = {m: zipfile.ZipFile(locate(m, 2)).read("modelDescription.xml").decode().splitlines() for m in MODELS}
+    md_lines = {
+        m: zipfile.ZipFile(p).read("modelDescription.xml").decode().splitlines()
+        for m, p in zip(MODELS, _loop_fmus(2), strict=True)
+    }
     for line in _fmil_errors(text):
         # the element FMIL flags is the <Real> of a ScalarVariable named "time", in one of the two FMUs
         assert any(
             line >= 2 and 'name="time"' in ls[line - 2] and 'causality="independent"' in ls[line - 2]
             for ls in md_lines.values()
         ), line
+
+
+def test_libcosim_ignores_the_enumerations_the_twin_declares_as_integers(libcosim) -> None:
+    """libcosim 0.0.6 lists no Enumeration variable ("FMI 2.0 Enumeration variable type not supported"), so of the
+    enumeration FMU a user cannot set the law: the reason for the twin, where it lists them as integers."""
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    ex = CosimExecution.from_step_size(100_000)
+    listed = {}
+    for name, path in (("enumeration", locate("controller", 2)), ("twin", locate("controller", 2, integer_coded=True))):
+        i = ex.add_local_slave(CosimLocalSlave(fmu_path=str(path), instance_name=name))
+        listed[name] = {v.name.decode(): v.type for v in ex.slave_variables(i)}
+    coded = ("law", "anti_windup", "discretisation")
+    assert not set(coded) & set(listed["enumeration"])
+    assert all(listed["twin"][k] == CosimVariableType.INTEGER.value for k in coded), listed["twin"]
+    assert set(listed["twin"]) == set(listed["enumeration"]) | set(coded)
 
 
 _LIBCOSIM_FMI3 = """
@@ -260,7 +290,7 @@ def test_libcosim_0_0_6_cannot_load_fmi3_fmus(libcosim) -> None:
 @pytest.mark.parametrize("law", LAW_NAMES)
 def test_ecos_loop_is_ntsmc_jacobi_loop(ecos, law: str, v: int) -> None:
     sc = paper_scenario().with_(T=T_LOOP)
-    tr = ecos.ecos_loop(law, sc, locate("controller", v), locate("plant", v))
+    tr = ecos.ecos_loop(law, sc, *_loop_fmus(v))
     assert tr.x.shape == (int(round(T_LOOP / sc.Ts)) + 1, 4)
     np.testing.assert_allclose(tr.t, np.arange(tr.t.size) * sc.Ts, rtol=0, atol=1e-12)  # accumulated t + Ts
     ours = _ntsmc_jacobi(law, v, sc, tr)
@@ -276,7 +306,7 @@ def test_ecos_compensated_loop_is_ntsmc_compensated_jacobi_loop(ecos, law: str, 
     """Ecos (FMI 2.0 and 3.0) with compensate_delay: the same loop as ntsmc's, bit for bit, so the ratios of
     the libcosim test and of tests/test_coupling.py hold in Ecos too."""
     sc = paper_scenario().with_(T=T_LOOP)
-    tr = ecos.ecos_loop(law, sc, locate("controller", v), locate("plant", v), compensate_delay=True)
+    tr = ecos.ecos_loop(law, sc, *_loop_fmus(v), compensate_delay=True)
     ours = cosimulate(law, v, sc, coupling="jacobi", time_points=tr.t, compensate_delay=True)
     np.testing.assert_array_equal(tr.q, ours.q)
     np.testing.assert_array_equal(tr.qdot, ours.qdot)

@@ -61,7 +61,8 @@ def _files(dest: Path) -> set[str]:
 def test_the_bundle_holds_every_built_fmu_its_page_certificate_plot_the_ssp_and_the_index(bundle) -> None:
     dest, manifest, summary, stderr = bundle
     fmus = release.bundle_fmus()
-    assert len(fmus) >= 14  # 2 × controller + plant, 4 n-joint controllers, servo and two chains in FMI 2 and 3
+    # 2 × controller + plant, 2 integer-coded twins, 4 n-joint controllers, servo and two chains in FMI 2 and 3
+    assert len(fmus) >= 16
     want = {f"fmus/{f.name}" for f in fmus} | {f"pages/{f.stem}.md" for f in fmus}
     want |= {f"certificates/{f.stem}.json" for f in fmus if f.kind == "controller"}
     want |= {f"plots/{loop}.svg" for loop in ("arm", "servo", "chain3", "chain6")}
@@ -166,7 +167,7 @@ def test_the_controllers_certificates_are_the_gain_conditions_of_their_defaults(
 def test_the_coupling_evidence_is_measured_for_the_two_joint_controllers(bundle) -> None:
     dest, manifest, _, _ = bundle
     two_joint = [f for f in manifest["fmus"] if f["kind"] == "controller" and f["loop"] == "arm"]
-    assert len(two_joint) == 2
+    assert len(two_joint) == 4  # FMI 2.0 and 3.0, each with its integer-coded twin
     for f in two_joint:
         ev = f["coupling_evidence"]
         assert ev["reduction"] > REDUCTION_TARGET and max(ev["max_dq"]) > max(ev["max_dq_compensated"])
@@ -186,8 +187,7 @@ def test_a_closed_loop_of_the_bundles_ssp_fmus_is_the_native_engines(bundle, tmp
     dest = bundle[0]
     with zipfile.ZipFile(dest / "closed_loop.ssp") as z:
         assert DEFAULT_SSD in z.namelist()
-        for comp in ("controller", "plant"):
-            name = f"ntsmc_{comp}_fmi2.fmu"
+        for name in ("ntsmc_controller_int_fmi2.fmu", "ntsmc_plant_fmi2.fmu"):  # the controller's twin (ntsmc.ssp)
             z.extract(f"resources/{name}", tmp_path)
             assert (tmp_path / "resources" / name).read_bytes() == (dest / "fmus" / name).read_bytes()
     sc = paper_scenario().with_(T=1.0)
@@ -195,7 +195,7 @@ def test_a_closed_loop_of_the_bundles_ssp_fmus_is_the_native_engines(bundle, tmp
         "st-ntsmc",
         2,
         sc,
-        controller_fmu=tmp_path / "resources" / "ntsmc_controller_fmi2.fmu",
+        controller_fmu=tmp_path / "resources" / "ntsmc_controller_int_fmi2.fmu",
         plant_fmu=tmp_path / "resources" / "ntsmc_plant_fmi2.fmu",
     )
     native = run(sc, "st-ntsmc", engine="native")

@@ -33,6 +33,12 @@ NS = {
 SSP_Q_TOL = 1e-9
 
 
+def _packed(comp: str, fmi: int = 2) -> Path:
+    """The FMU the archive packs for a component: the controller's integer-coded twin (its engines, libcosim and
+    Ecos, ignore enumerations), the plant."""
+    return locate(comp, fmi, integer_coded=comp == "controller")
+
+
 def _schemas() -> dict[str, xmlschema.XMLSchema]:
     import pyssp_standard
 
@@ -92,7 +98,7 @@ def test_archive_holds_both_fmus_every_connection_units_and_the_experiment(ssp2:
     with zipfile.ZipFile(ssp2) as z:
         for name, comp in comps.items():
             assert comp.get("type") == "application/x-fmu-sharedlibrary"
-            assert z.read(comp.get("source")) == locate(name, 2).read_bytes()  # the built FMU, unchanged
+            assert z.read(comp.get("source")) == _packed(name).read_bytes()  # the built FMU, unchanged
     conns = {
         (c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
         for c in root.iter(f"{{{NS['ssd']}}}Connection")
@@ -102,7 +108,7 @@ def test_archive_holds_both_fmus_every_connection_units_and_the_experiment(ssp2:
     defined = {u.get("name"): u.find("ssc:BaseUnit", NS).attrib for u in root.iter(f"{{{NS['ssc']}}}Unit")}
     assert defined["N.m"] == {"kg": "1", "m": "2", "s": "-2"} and defined["rad/s"] == {"rad": "1", "s": "-1"}
     for name, comp in comps.items():
-        model = read_model(locate(name, 2))
+        model = read_model(_packed(name))
         got = {c.get("name"): (c.get("kind"), c[0].get("unit")) for c in comp.iter(f"{{{NS['ssd']}}}Connector")}
         want = {v.name: (v.causality, v.unit) for v in model.variables.values() if v.causality in ("input", "output")}
         assert got == want
@@ -129,7 +135,7 @@ def test_parameter_sets_are_the_scenarios_start_values(ssp2: Path) -> None:
             ("controller", controller_parameters("st-ntsmc", None, sc)),
             ("plant", plant_parameters(sc)),
         ):
-            model = read_model(locate(comp, 2))
+            model = read_model(_packed(comp))
             got = _ssv(ssp2, bound[comp])
             # +INF (no torque limit) is the FMU's start value and is left out of the set
             want = {k: v for k, v in fmu_values(model, values).items() if v != float("inf")}
@@ -213,7 +219,7 @@ def test_cli_ssp_export_writes_the_archive(tmp_path: Path) -> None:
     d.mkdir()
     assert CliRunner().invoke(main, ["ssp", "export", str(d), "--fmi", "3"]).exit_code == 0
     with zipfile.ZipFile(d / "closed_loop.ssp") as z:
-        assert "resources/ntsmc_controller_fmi3.fmu" in z.namelist()
+        assert "resources/ntsmc_controller_int_fmi3.fmu" in z.namelist()
 
 
 @pytest.mark.parametrize(

@@ -39,14 +39,15 @@ def fmu() -> None:
 def export_cmd(directory: Path) -> None:
     """Copy the .fmu files into DIRECTORY for use in other FMI tools.
 
-    The four two-joint FMUs (controller and plant, FMI 2.0 and 3.0), and the controller for other
-    joint counts: FMI 2.0 for n = 1, 3, 6 (q[1]..q[n]) and FMI 3.0 with arrays sized by its
+    The four two-joint FMUs (controller and plant, FMI 2.0 and 3.0), the controller's integer-coded
+    twins (law, anti_windup, discretisation as integers, for OSP libcosim and Ecos), and the controller
+    for other joint counts: FMI 2.0 for n = 1, 3, 6 (q[1]..q[n]) and FMI 3.0 with arrays sized by its
     structural parameter n (1..8)."""
-    from ntsmc.fmu import all_fmus, controller_variants, export
+    from ntsmc.fmu import all_fmus, export, exported_fmus, integer_coded_fmus
 
     check_output_dir(directory, option="DIRECTORY")
     try:
-        sources = all_fmus() + controller_variants()
+        sources = exported_fmus()
     except (ValueError, FileNotFoundError) as exc:
         raise click.ClickException(str(exc)) from None
     check_outputs([Output(directory / p.name, "DIRECTORY", (".fmu",)) for p in sources], sources)
@@ -58,9 +59,17 @@ def export_cmd(directory: Path) -> None:
     from ntsmc.report.certificate import issued
 
     certified = {p.name for p in all_fmus()}  # the report certifies the two-joint FMUs
+    twins = {p.name for p in integer_coded_fmus()}
     missing = []
     for p in paths:
         when = issued(p)
+        if p.name in twins:
+            console.print(
+                f"wrote {p} (integer-coded twin for masters that ignore enumerations: the binaries of "
+                f"{p.name.replace('_int_', '_')})"
+            )
+            console.print(f"  binaries: {', '.join(platforms(p))}", highlight=False)
+            continue
         if p.name not in certified:
             console.print(f"wrote {p} (n-joint controller; the report certifies the two-joint FMUs)")
             console.print(f"  binaries: {', '.join(platforms(p))}", highlight=False)
