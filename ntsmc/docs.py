@@ -45,6 +45,7 @@ from typing import Any
 
 from ntsmc.atomic import write_text
 from ntsmc.fmt import file_tree, num, size
+from ntsmc.fmu import fmu_filename
 from ntsmc.fmu_xml import Var, elements, layout
 from ntsmc.registry import ARM_PARAMS, ENUMERATIONS, GAINS, N_JOINTS, Param
 from ntsmc.ssp import CONNECTIONS
@@ -234,7 +235,12 @@ def fmu_reference_page() -> str:
         "A per-joint quantity is one variable per joint, `k1[1]`, `k1[2]`; `M0` is row by row. "
         "Ranges, defaults, units and equation numbers are ntsmc's registry, the one source the FMUs' "
         "modelDescription.xml files are tested against. Equation numbers are those of Tran & Kang (2015); "
-        "the derivations are in [Equations](equations.md).\n",
+        "the derivations are in [Equations](equations.md).\n\n",
+        f"Its integer-coded twin (`{fmu_filename('controller', 2, integer_coded=True)}`, "
+        f"`{fmu_filename('controller', 3, integer_coded=True)}`; [The FMUs](fmus.md#integer-coded-twin)) has the "
+        f"same variables, value references and defaults, with {', '.join(f'`{k}`' for k in ENUMERATIONS)} declared "
+        "Integer (FMI 2.0) / Int64 (FMI 3.0) instead of Enumeration, holding the codes listed as their range, for "
+        "masters that ignore enumerations (OSP libcosim, Ecos).\n",
     ]
     header = ["variable", "value reference", "type", "variability", "unit", "range", "default", "equation", "meaning"]
     for causality, title, lead in SECTIONS:

@@ -255,6 +255,30 @@ def test_libcosim_ignores_the_enumerations_the_twin_declares_as_integers(libcosi
     assert set(listed["twin"]) == set(listed["enumeration"]) | set(coded)
 
 
+@pytest.mark.parametrize("v", FMI_VERSIONS)
+def test_ecos_ignores_the_enumerations_the_twin_declares_as_integers(ecos, v: int) -> None:
+    """Ecos skips an Enumeration variable ("of unsupported type, skipping"), so a parameter set naming the law of
+    the enumeration FMU is refused; the twin's integer law it sets, and reads back."""
+    from ecospy import EcosSimulation, EcosSimulationStructure
+
+    got = {}
+    for coded in (False, True):
+        ss = EcosSimulationStructure()
+        ss.add_model("controller", str(locate("controller", v, integer_coded=coded)))
+        ss.add_parameter_set("law", {"controller::law": 4})
+        sim = EcosSimulation(structure=ss, step_size=1e-4)
+        try:
+            sim.init(parameter_set="law")
+            got[coded] = sim.get_integer("controller::law")
+        except Exception as exc:  # noqa: BLE001 - ecospy raises a bare Exception
+            got[coded] = str(exc)
+        finally:
+            sim.terminate()
+            sim.free()
+    assert "No int property controller::law found" in str(got[False])
+    assert got[True] == 4
+
+
 _LIBCOSIM_FMI3 = """
 import sys
 from libcosimpy.CosimExecution import CosimExecution
