@@ -38,6 +38,7 @@ from ntsmc.binary import (
 )
 from ntsmc.build import BuildPaths, ensure_built
 from ntsmc.cli import main
+from ntsmc.fmu import model_identifier
 
 DARWIN = {3: ("x86_64-darwin", "aarch64-darwin"), 2: ("darwin64",)}
 MIN_MACOS = (11, 0, 0)  # toolchains/<arch>-darwin.cmake's zig target: the first macOS of Apple silicon
@@ -74,7 +75,7 @@ def _version(fmu: Path) -> int:
 
 
 def _identifier(fmu: Path) -> str:
-    return fmu.stem.rsplit("_fmi", 1)[0]
+    return model_identifier(fmu)  # the integer-coded twin's binary is the controller's
 
 
 def _dylib(fmu: Path, folder: str) -> bytes:
@@ -169,8 +170,8 @@ def test_fmu_export_names_the_darwin_platforms(built: BuildPaths, tmp_path: Path
     lines = [line.strip() for line in res.output.splitlines()]
     fmi3 = "binaries: x86_64-linux, x86_64-windows, aarch64-linux, x86_64-darwin, aarch64-darwin"
     fmi2 = "binaries: linux64, win64, darwin64"
-    assert lines.count(fmi3) == 2 + 1  # controller, plant, the n-joint controller
-    assert lines.count(fmi2) == 2 + 3  # controller, plant, the controllers for 1, 3 and 6 joints
+    assert lines.count(fmi3) == 2 + 1 + 1  # controller, plant, the n-joint controller, the integer-coded twin
+    assert lines.count(fmi2) == 2 + 3 + 1  # controller, plant, the controllers for 1, 3 and 6 joints, the twin
     assert not any("darwin binary" in line for line in lines), res.output  # no "no ... binary: why" for them
 
 

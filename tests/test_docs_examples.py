@@ -50,7 +50,8 @@ def test_the_fmpy_script_is_ntsmcs_gauss_seidel_loop(fmi: int) -> None:
 
 
 def test_the_libcosim_script_is_ntsmcs_compensated_jacobi_loop(libcosim: object) -> None:
-    e = _script("libcosim_loop").run(str(locate("controller", 2)), str(locate("plant", 2)), T)
+    # the integer-coded twin, as the page runs it: libcosim ignores enumerations
+    e = _script("libcosim_loop").run(str(locate("controller", 2, integer_coded=True)), str(locate("plant", 2)), T)
     last, _ = _ntsmc_error(2, "jacobi", True)
     assert max(e) < 1e-3
     np.testing.assert_allclose(e, last, rtol=0, atol=SAME_LOOP_RAD)
@@ -58,7 +59,8 @@ def test_the_libcosim_script_is_ntsmcs_compensated_jacobi_loop(libcosim: object)
 
 @pytest.mark.parametrize("fmi", FMI_VERSIONS)
 def test_the_ecos_script_is_ntsmcs_compensated_jacobi_loop(ecos: object, fmi: int) -> None:
-    e = _script("ecos_loop").run(str(locate("controller", fmi)), str(locate("plant", fmi)), T)
+    # the integer-coded twin, as the page runs it: Ecos ignores enumerations
+    e = _script("ecos_loop").run(str(locate("controller", fmi, integer_coded=True)), str(locate("plant", fmi)), T)
     last, _ = _ntsmc_error(fmi, "jacobi", True)
     assert max(e) < 1e-3
     np.testing.assert_allclose(e, last, rtol=0, atol=SAME_LOOP_RAD)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -93,7 +94,9 @@ def test_the_twin_carries_the_enumeration_fmus_files_byte_for_byte(fmi: int) -> 
 
 
 @pytest.mark.parametrize("fmi", nfmu.FMI_VERSIONS)
-def test_the_twin_sets_the_law_through_its_integer_type_and_refuses_a_code_beyond_the_items(fmi: int, tmp_path) -> None:
+def test_the_twin_sets_the_law_through_its_integer_type_and_refuses_a_code_beyond_the_items(
+    fmi: int, tmp_path: Path
+) -> None:
     """The binary serves the twin's Integer (FMI 2.0 fmi2SetInteger) or Int64 (FMI 3.0 fmi3SetInt64): a code is
     read back, and 5, no law's code, is refused when initialization ends, with the reason logged."""
     access = "Int32" if fmi == 2 else "Int64"

@@ -698,6 +698,9 @@ def test_each_fmu_refuses_the_instantiation_token_of_every_other(fmi: int, tmp_p
     """Every FMU of one FMI version (the plants, each chain size, the controllers and their n-joint variants) has
     its own token; its binary instantiates with it and refuses each other FMU's token, logging why."""
     fmus = {p.name: unzip(p, tmp_path / p.stem) for p in sorted(nfmu.fmu_dir().glob(f"ntsmc_*_fmi{fmi}.fmu"))}
+    # the controller's integer-coded twin is its binary with another description: its token is the controller's
+    twin = fmus.pop(nfmu.fmu_filename("controller", fmi, integer_coded=True))
+    assert twin.token == fmus[nfmu.fmu_filename("controller", fmi)].token
     names = set(fmus)
     assert {f"ntsmc_{m}_fmi{fmi}.fmu" for m in PLANT_FMUS} <= names
     controllers = (

@@ -4,7 +4,9 @@
 
 Ecos runs FMI 2.0 and FMI 3.0 FMUs. It steps every FMU from t_k and then passes the outputs on, so the
 controller reads q, q̇ one sample old: `compensate_delay = true` predicts them at t_k. The step is the
-controller's Ts. It runs the paper's scenario for 2 s and prints the final tracking error.
+controller's Ts. It runs the paper's scenario for 2 s and prints the final tracking error. Ecos ignores FMI
+enumerations: CONTROLLER is the integer-coded twin (ntsmc_controller_int_fmi3.fmu or _fmi2.fmu), whose law,
+anti_windup and discretisation a parameter set can give as integers.
 """
 
 from __future__ import annotations

@@ -5,6 +5,8 @@
 libcosim loads FMI 2.0 FMUs. It steps every FMU from t_k and then passes the outputs on, so the controller
 reads q, q̇ one sample old: `compensate_delay = true` predicts them at t_k. The step is the controller's
 Ts, in libcosim's nanoseconds. It runs the paper's scenario for 2 s and prints the final tracking error.
+libcosim ignores FMI enumerations: CONTROLLER_FMI2 is the integer-coded twin (ntsmc_controller_int_fmi2.fmu),
+whose law, anti_windup and discretisation `integer_initial_value` sets.
 """
 
 from __future__ import annotations

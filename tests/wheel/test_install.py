@@ -152,6 +152,8 @@ def test_the_manylinux_wheel_runs_with_no_compiler_and_builds_nothing(tmp_path: 
     assert sorted(p.name for p in (work / "fmus").glob("*.fmu")) == [  # the arm's controllers and plants
         "ntsmc_controller_fmi2.fmu",
         "ntsmc_controller_fmi3.fmu",
+        "ntsmc_controller_int_fmi2.fmu",
+        "ntsmc_controller_int_fmi3.fmu",
         "ntsmc_controller_n1_fmi2.fmu",
         "ntsmc_controller_n3_fmi2.fmu",
         "ntsmc_controller_n6_fmi2.fmu",
