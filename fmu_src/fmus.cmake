@@ -7,7 +7,9 @@
 # the C sources needed to rebuild it (FMI 3.0: sources/buildDescription.xml,
 # FMI 2.0: the SourceFiles list in modelDescription.xml) and
 # documentation/index.html. With NTSMC_FMU_BINARIES_ONLY (a cross build) only the
-# binaries are built, into ${NTSMC_BINARY_OUT}/fmi<2|3>/.
+# binaries are built, into ${NTSMC_BINARY_OUT}/fmi<2|3>/. The two-joint controller is packed a second
+# time, as ntsmc_controller_int_fmi<2|3>.fmu (TWIN below): its integer-coded twin for masters that ignore
+# FMI enumerations.
 
 if(NOT FMI_INCLUDE_DIR OR NOT EXISTS "${FMI_INCLUDE_DIR}/fmi2Functions.h" OR NOT EXISTS "${FMI_INCLUDE_DIR}/fmi3Functions.h")
   message(FATAL_ERROR "FMI_INCLUDE_DIR (${FMI_INCLUDE_DIR}) must hold fmi2Functions.h and fmi3Functions.h (the vendored include/)")
