@@ -46,10 +46,10 @@ from typing import Any
 from ntsmc.atomic import write_text
 from ntsmc.delay import delay_certificate
 from ntsmc.fmt import file_tree, num, size
-from ntsmc.fmu import FMUError, cosimulate
+from ntsmc.fmu import FMUError, cosimulate, fmu_filename
 from ntsmc.fmu_xml import Var, elements, layout
 from ntsmc.metrics import RMS_WINDOW_START, joint_metrics
-from ntsmc.registry import ARM_PARAMS, GAINS, LAWS, N_JOINTS, Param
+from ntsmc.registry import ARM_PARAMS, ENUMERATIONS, GAINS, N_JOINTS, Param
 from ntsmc.reproduce import CONTROLLERS
 from ntsmc.scenarios import mismatch_scenario, paper_scenario, run
 from ntsmc.ssp import CONNECTIONS
@@ -124,6 +124,8 @@ _EQUATION = re.compile(f"{_NUMBERS}|Remark \\d+")
 
 
 def _range_text(v: Var, p: Param | None) -> str:
+    if v.type == "Enumeration":  # its items: the value and the name a tool shows
+        return ENUMERATIONS[v.name].allowed
     if p is not None and p.choices:
         return ", ".join(f"{i} {name}" for i, name in enumerate(p.choices))
     if p is not None:
@@ -237,7 +239,12 @@ def fmu_reference_page() -> str:
         "A per-joint quantity is one variable per joint, `k1[1]`, `k1[2]`; `M0` is row by row. "
         "Ranges, defaults, units and equation numbers are ntsmc's registry, the one source the FMUs' "
         "modelDescription.xml files are tested against. Equation numbers are those of Tran & Kang (2015); "
-        "the derivations are in [Equations](equations.md).\n",
+        "the derivations are in [Equations](equations.md).\n\n",
+        f"Its integer-coded twin (`{fmu_filename('controller', 2, integer_coded=True)}`, "
+        f"`{fmu_filename('controller', 3, integer_coded=True)}`; [The FMUs](fmus.md#integer-coded-twin)) has the "
+        f"same variables, value references and defaults, with {', '.join(f'`{k}`' for k in ENUMERATIONS)} declared "
+        "Integer (FMI 2.0) / Int64 (FMI 3.0) instead of Enumeration, holding the codes listed as their range, for "
+        "masters that ignore enumerations (OSP libcosim, Ecos).\n",
     ]
     header = ["variable", "value reference", "type", "variability", "unit", "range", "default", "equation", "meaning"]
     for causality, title, lead in SECTIONS:
@@ -565,15 +572,13 @@ def _region_wiring(rec: Records, args: Sequence[str], base: str) -> str:
 def user_parameter_rows() -> list[tuple[str, str, str, str]]:
     """(FMI name, default, allowed values, why a user sets it) of USER_PARAMETERS, from the registry."""
     by_name = {r.names[0].split("[")[0]: r for r in reference_rows()}
-    choices = {"law": tuple(law.name for law in sorted(LAWS, key=lambda law: law.id))}
-    choices |= {k: p.choices for k, p in GAINS.items() if p.choices}
     out = []
     for name, why in USER_PARAMETERS.items():
         r = by_name[name]
         shown = name if len(r.names) == 1 else f"{name}[i]"
         default = _start_text(r)
-        if name in choices:  # an Int32 that codes a choice: the code and the choice's name
-            default = f"{default} ({choices[name][int(default)]})"
+        if name in ENUMERATIONS:  # an enumeration: its value and the item's name
+            default = f"{default} ({ENUMERATIONS[name].item(int(default)).name})"
         out.append((shown, default, r.range or "> 0", why))
     return out
 

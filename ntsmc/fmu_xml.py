@@ -10,7 +10,12 @@ checks against `layout`), and committed so that a plain CMake build needs no Pyt
   ``q[n]``, ``M0[i,j]``; value references numbered element by element in the layout's order (at n = 2
   exactly those of FMI2.xml);
 * ``variants/FMI3_arrays.xml`` and ``variants/buildDescription.xml``: FMI 3.0, one array variable per
-  vector with ``<Dimension valueReference>`` of the structural parameter ``n`` (1..NTSMC_NMAX, default 2).
+  vector with ``<Dimension valueReference>`` of the structural parameter ``n`` (1..NTSMC_NMAX, default 2);
+* ``variants/FMI2_int.xml``, ``variants/FMI3_int.xml``: the integer-coded twin of the two-joint controller
+  (``ntsmc_controller_int_fmi2.fmu``, ``_fmi3.fmu``, packed with the same binaries), for masters that ignore
+  enumerations (OSP libcosim, Ecos): the enumerations ``law``, ``anti_windup`` and ``discretisation`` declared
+  FMI 2.0 ``Integer`` / FMI 3.0 ``Int64`` (the type through which the binary serves them) with the items'
+  range as min and max; every value reference, name, start value and the token as in FMI2.xml / FMI3.xml.
 
     python -m ntsmc.fmu_xml [--check]    # rewrite the files (or only check that they are current)
 """
@@ -21,12 +26,12 @@ import argparse
 import math
 import sys
 import uuid
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 from ntsmc.atomic import write_text
-from ntsmc.registry import ARM_PARAMS, GAINS, LAWS
+from ntsmc.registry import ARM_PARAMS, ENUMERATIONS, GAINS, LAWS
 
 NMAX = 8  # NTSMC_NMAX of fmu_src/core/ntsmc_core.h
 FMI2_JOINTS = (1, 3, 6)  # the extra FMI 2.0 controllers (fmus.cmake: NTSMC_FMI2_JOINTS)
@@ -40,7 +45,7 @@ class Var:
     """One entry of the layout: shape 'scalar', 'vector' (per joint) or 'matrix' (n × n)."""
 
     name: str
-    type: str  # Float64, Int32, Boolean
+    type: str  # Float64, Int32, Boolean, Enumeration (of the registry's ENUMERATIONS[name])
     shape: str
     causality: str
     variability: str
@@ -100,7 +105,7 @@ def _listed(n: int) -> list[Var]:
     laws = ", ".join(f"{law.id} {law.title} {law.equations}" for law in LAWS)
     return [
         Var("time", "Float64", "scalar", "independent", "continuous", "Simulation time", unit="s"),
-        Var("law", "Int32", "scalar", "parameter", "fixed", f"Control law: {laws}", 0, "", "exact", "0", "4"),
+        Var("law", "Enumeration", "scalar", "parameter", "fixed", f"Control law: {laws}", 0, "", "exact"),
         Var(
             "use_external_reference",
             "Boolean",
@@ -229,7 +234,7 @@ def _listed(n: int) -> list[Var]:
         _gain("tau_max"),
         Var(
             "anti_windup",
-            "Int32",
+            "Enumeration",
             "scalar",
             "parameter",
             "fixed",
@@ -240,12 +245,10 @@ def _listed(n: int) -> list[Var]:
             ),
             1,
             initial="exact",
-            min="0",
-            max="1",
         ),
         Var(
             "discretisation",
-            "Int32",
+            "Enumeration",
             "scalar",
             "parameter",
             "fixed",
@@ -256,8 +259,6 @@ def _listed(n: int) -> list[Var]:
             ),
             0,
             initial="exact",
-            min="0",
-            max="1",
         ),
         Var(
             "Ts",
@@ -332,6 +333,43 @@ termination, reset"/>
 
   <DefaultExperiment startTime="0" stopTime="10" stepSize="1e-4"/>
 """
+
+
+def _type_definitions(fmi: int) -> str:
+    """<TypeDefinitions> of the enumerations (registry ENUMERATIONS), placed before <LogCategories>."""
+    rows = ["  <TypeDefinitions>"]
+    for e in ENUMERATIONS.values():
+        items = [
+            f'      <Item name={quoteattr(it.name)} value="{it.value}" description={quoteattr(it.description)}/>'
+            for it in e.items
+        ]
+        if fmi == 2:
+            rows += [f'    <SimpleType name="{e.type_name}">', "      <Enumeration>"]
+            rows += ["  " + r for r in items] + ["      </Enumeration>", "    </SimpleType>"]
+        else:
+            rows += [f'    <EnumerationType name="{e.type_name}">'] + items + ["    </EnumerationType>"]
+    return "\n".join(rows) + "\n  </TypeDefinitions>\n"
+
+
+def _units(fmi: int, *, integer_coded: bool = False) -> str:
+    """The unit definitions, type definitions, log categories and default experiment of a description
+    (integer_coded: the twin's, which declares no enumeration type)."""
+    if integer_coded:
+        return _UNITS
+    head, tail = _UNITS.split("\n  <LogCategories>", 1)
+    return f"{head}\n{_type_definitions(fmi)}\n  <LogCategories>{tail}"
+
+
+def integer_coded(variables: list[Var], fmi: int) -> list[Var]:
+    """The variables of the integer-coded twin: each enumeration declared FMI 2.0 Integer / FMI 3.0 Int64 (the
+    type of the calls that serve it, model.h accessType), min and max its items' values; the rest as it is."""
+    out = []
+    for v in variables:
+        if v.type == "Enumeration":
+            values = [it.value for it in ENUMERATIONS[v.name].items]
+            v = replace(v, type="Int32" if fmi == 2 else "Int64", min=str(min(values)), max=str(max(values)))
+        out.append(v)
+    return out
 
 
 def _description(n: int | None) -> str:
@@ -423,6 +461,11 @@ TWO_JOINT_TEXT: dict[str, str] = {
     ),
 }
 TWO_JOINT_IDENT = "ntsmc_controller"
+# what the integer-coded twin's description adds to the two-joint controller's
+_CODED = (
+    "; integer-coded: law, anti_windup and discretisation are integers holding the codes that the enumeration "
+    "FMU of the same binaries names (for masters that ignore enumerations)"
+)
 _TWO_JOINT_DESCRIPTION = (
     "Nonsingular terminal sliding-mode controllers of Tran and Kang (2015) for a two-joint arm: ST-NTSMC, NTSMC "
     "(sign, sat, smooth) and C-TSMC, sampled at the communication step"
@@ -442,6 +485,11 @@ def two_joint_elements(v: Var) -> list[tuple[str, object, str]]:
     return [(name, start, text.format(i=k // 2 + 1, j=k % 2 + 1)) for k, (name, start, _) in enumerate(out)]
 
 
+def _declared(v: Var) -> str:
+    """The declaredType attribute of an enumeration (its type in <TypeDefinitions>), else nothing."""
+    return f' declaredType="{ENUMERATIONS[v.name].type_name}"' if v.type == "Enumeration" else ""
+
+
 def _value_attrs(v: Var, start: object) -> str:
     """The start, unit, min and max attributes of an element (a start given as text is written as it is)."""
     out = "" if start is None else f' start="{start if isinstance(start, str) else _fmt(start)}"'
@@ -450,25 +498,25 @@ def _value_attrs(v: Var, start: object) -> str:
     return out + (f' max="{v.max}"' if v.max else "")
 
 
-def fmi2(n: int, *, two_joint: bool = False) -> str:
+def fmi2(n: int, *, two_joint: bool = False, coded: bool = False) -> str:
     """modelDescription.xml (FMI 2.0 template for CMake's configure_file) of the n-joint controller.
 
     two_joint (n = 2): the two-joint controller ``ntsmc_controller`` (Controller/FMI2.xml), whose token CMake
-    fills in from config.h.
+    fills in from config.h; with coded, its integer-coded twin (variants/FMI2_int.xml, `integer_coded`).
     """
     ident = TWO_JOINT_IDENT if two_joint else f"ntsmc_controller_n{n}"
     rows: list[str] = []
     index: dict[str, int] = {}
     vr = 0
-    for v in layout(n):
+    for v in integer_coded(layout(n), 2) if coded else layout(n):
         for name, start, text in two_joint_elements(v) if two_joint else elements(v, n):
             index[name] = vr + 1
             attrs = f'name="{name}" valueReference="{vr}" description={quoteattr(text)} causality="{v.causality}"'
             attrs += f' variability="{v.variability}"'
             if v.initial and (two_joint or not (v.causality == "output" and v.initial == "calculated")):
                 attrs += f' initial="{v.initial}"'
-            tag = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean"}[v.type]
-            inner = _value_attrs(v, start)
+            tag = {"Float64": "Real", "Int32": "Integer", "Boolean": "Boolean", "Enumeration": "Enumeration"}[v.type]
+            inner = _declared(v) + _value_attrs(v, start)
             rows.append(
                 f"    <!-- index {vr + 1} -->\n    <ScalarVariable {attrs}>\n      <{tag}{inner}/>\n"
                 "    </ScalarVariable>"
@@ -482,11 +530,12 @@ def fmi2(n: int, *, two_joint: bool = False) -> str:
         for name, i in outputs
     ]
     init_rows = [f'      <Unknown index="{index[f"{name}[{i + 1}]"]}"/>' for name, i in outputs if name != "z"]
+    text = (_TWO_JOINT_DESCRIPTION + (_CODED if coded else "")) if two_joint else _description(n)
     return f"""<?xml version="1.0" encoding="UTF-8"?>
-{_generated(two_joint)}<fmiModelDescription
+{_generated(two_joint and not coded)}<fmiModelDescription
   fmiVersion="2.0"
   modelName="{ident}"
-  description="{_TWO_JOINT_DESCRIPTION if two_joint else _description(n)}"
+  description="{text}"
   guid="{"@INSTANTIATION_TOKEN@" if two_joint else token(ident)}"
   version="@NTSMC_FMU_VERSION@"
   generationTool="ntsmc"
@@ -515,7 +564,7 @@ def fmi2(n: int, *, two_joint: bool = False) -> str:
     </SourceFiles>
   </CoSimulation>
 
-{_UNITS}
+{_units(2, integer_coded=coded)}
   <ModelVariables>
 {chr(10).join(rows)}
   </ModelVariables>
@@ -542,19 +591,20 @@ def _generated(two_joint: bool) -> str:
     )
 
 
-def fmi3_two_joint() -> str:
-    """modelDescription.xml (FMI 3.0 template) of the two-joint controller: one scalar variable per element."""
+def fmi3_two_joint(*, coded: bool = False) -> str:
+    """modelDescription.xml (FMI 3.0 template) of the two-joint controller: one scalar variable per element
+    (coded: of its integer-coded twin, variants/FMI3_int.xml, `integer_coded`)."""
     rows: list[str] = []
     vrs: dict[str, int] = {}
     vr = 0
-    for v in layout(2):
+    for v in integer_coded(layout(2), 3) if coded else layout(2):
         for name, start, text in two_joint_elements(v):
             vrs[name] = vr
             attrs = f'name="{name}" valueReference="{vr}" description={quoteattr(text)}'
             attrs += f' causality="{v.causality}" variability="{v.variability}"'
             if v.initial:
                 attrs += f' initial="{v.initial}"'
-            attrs += _value_attrs(v, start)
+            attrs += _declared(v) + _value_attrs(v, start)
             rows.append(f"    <{v.type} {attrs}/>")
             vr += 1
     index = {name: k + 1 for name, k in vrs.items()}
@@ -568,13 +618,14 @@ def fmi3_two_joint() -> str:
     structure += [
         f'    <InitialUnknown valueReference="{vrs[f"{name}[{i + 1}]"]}"/>' for name, i in outputs if name != "z"
     ]
+    units = _units(3, integer_coded=coded)
     return f"""<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription
+{_generated(not coded)}<fmiModelDescription
   fmiVersion="3.0"
   modelName="{TWO_JOINT_IDENT}"
-  description="{_TWO_JOINT_DESCRIPTION}"
+  description="{_TWO_JOINT_DESCRIPTION + (_CODED if coded else "")}"
   instantiationToken="@INSTANTIATION_TOKEN@"
-{_FMI3_TAIL.format(ident=TWO_JOINT_IDENT, units=_UNITS, rows=chr(10).join(rows), structure=chr(10).join(structure))}"""
+{_FMI3_TAIL.format(ident=TWO_JOINT_IDENT, units=units, rows=chr(10).join(rows), structure=chr(10).join(structure))}"""
 
 
 N_VR = len(layout(2))  # the value reference of the structural parameter n: after every variable of the layout
@@ -598,7 +649,7 @@ def fmi3_arrays() -> str:
             start = " ".join(_fmt(s) for _, s, _ in elements(v, 2)) if v.start is not None else None
         if v.name == "use_external_model":
             start = False
-        attrs += _value_attrs(v, start)
+        attrs += _declared(v) + _value_attrs(v, start)
         if v.shape == "scalar":
             rows.append(f"    <{v.type} {attrs}/>")
         else:
@@ -629,7 +680,7 @@ def fmi3_arrays() -> str:
   modelName="{ident}"
   description="{_description(None)}"
   instantiationToken="{token(ident)}"
-{_FMI3_TAIL.format(ident=ident, units=_UNITS, rows=chr(10).join(rows), structure=chr(10).join(structure))}"""
+{_FMI3_TAIL.format(ident=ident, units=_units(3), rows=chr(10).join(rows), structure=chr(10).join(structure))}"""
 
 
 # an FMI 3.0 description after its instantiationToken
@@ -698,6 +749,8 @@ def files() -> dict[Path, str]:
         CONTROLLER_DIR / "FMI3.xml": fmi3_two_joint(),
         CONTROLLER_DIR / "buildDescription.xml": build_description(two_joint=True),
     }
+    out[VARIANTS_DIR / "FMI2_int.xml"] = fmi2(2, two_joint=True, coded=True)
+    out[VARIANTS_DIR / "FMI3_int.xml"] = fmi3_two_joint(coded=True)
     out.update({VARIANTS_DIR / f"FMI2_n{n}.xml": fmi2(n) for n in FMI2_JOINTS})
     out[VARIANTS_DIR / "FMI3_arrays.xml"] = fmi3_arrays()
     out[VARIANTS_DIR / "buildDescription.xml"] = build_description()

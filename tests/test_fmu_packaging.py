@@ -25,7 +25,7 @@ from ntsmc.cli import main
 from ntsmc.report import certificate
 from ntsmc.scenarios import paper_scenario
 
-from fmi_driver import ALL, ERROR, IDS, OK, TYPES, Instance
+from fmi_driver import ALL, ERROR, IDS, OK, Instance, access_type
 
 
 def source_files(md: object) -> list[str]:
@@ -136,7 +136,7 @@ def test_binary_needs_glibc_2_17_at_most_and_exports_only_the_fmi_api(fmu_paths:
 def _start(v: object) -> object:
     if v.type in ("Real", "Float64"):
         return float(v.start)
-    if v.type in ("Integer", "Int32"):
+    if v.type in ("Integer", "Int32", "Enumeration"):
         return int(v.start)
     return v.start in ("true", "1", True)
 
@@ -145,7 +145,7 @@ def _start(v: object) -> object:
 def test_every_variable_has_the_described_name_type_and_start(unzipped_fmu: Callable, model: str, v: int) -> None:
     with Instance(unzipped_fmu(model, v)) as f:
         for var in f.md.modelVariables:
-            kind = TYPES[var.type]
+            kind = access_type(var.type, v)
             n0 = len(f.messages)
             if kind == "Float64":
                 # the binary names the variable with this value reference in its refusal
@@ -166,20 +166,21 @@ def test_every_variable_has_the_described_name_type_and_start(unzipped_fmu: Call
         assert f.enter_init() == OK
         for var in f.md.modelVariables:
             if var.start is not None:
-                st, (val,) = f.get([var.name], TYPES[var.type])
+                st, (val,) = f.get([var.name], access_type(var.type, v))
                 assert st == OK and val == _start(var), (var.name, val, var.start)
 
 
 # ---- CLI ----------------------------------------------------------------------------
 
 
-def test_cli_fmu_export_writes_the_four_fmus_and_the_n_joint_controllers(tmp_path: Path) -> None:
+def test_cli_fmu_export_writes_the_four_fmus_the_twins_and_the_n_joint_controllers(tmp_path: Path) -> None:
     res = CliRunner().invoke(main, ["fmu", "export", str(tmp_path / "out")], env={"COLUMNS": "250"})
     assert res.exit_code == 0, res.output
     got = sorted(p.name for p in (tmp_path / "out").iterdir())
     four = sorted(nfmu.fmu_filename(m, v) for m, v in ALL)
+    twins = sorted(nfmu.fmu_filename("controller", v, integer_coded=True) for v in nfmu.FMI_VERSIONS)
     variants = sorted(p.name for p in nfmu.controller_variants())
-    assert got == sorted(four + variants)
+    assert got == sorted(four + twins + variants)
     for name in got:
         assert validate_fmu(str(tmp_path / "out" / name)) == []
     # each of the four says whether it carries the certificate of `ntsmc report`; a missing one is a warning
@@ -190,6 +191,8 @@ def test_cli_fmu_export_writes_the_four_fmus_and_the_n_joint_controllers(tmp_pat
     assert ("carrynocertificate" in out) == bool(missing)
     for name in variants:  # not certified: the report verifies the two-joint FMUs
         assert f"{name}(n-jointcontroller;thereportcertifiesthetwo-jointFMUs)" in out
+    for name in twins:
+        assert f"{name}(integer-codedtwinformastersthatignoreenumerations:thebinariesof" in out
 
 
 def test_certificate_issue_date_is_read_back(fmu_paths: dict, tmp_path: Path) -> None:
