@@ -61,6 +61,7 @@ nav:
       - OSP libcosim: use/libcosim.md
       - Ecos: use/ecos.md
       - Simulink: use/simulink.md
+      - FMI 3.0 clocks: use/clocks.md
       - OpenModelica and Dymola: use/modelica.md
       - A plant of your own: use/own-plant.md
   - The FMUs: fmus.md

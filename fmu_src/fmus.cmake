@@ -236,3 +236,13 @@ foreach(n ${NTSMC_FMI2_JOINTS})
 endforeach()
 ntsmc_add_fmu(Controller ntsmc_controller_n 3 XML ${CMAKE_CURRENT_SOURCE_DIR}/Controller/variants/FMI3_arrays.xml
   BUILD ${CMAKE_CURRENT_SOURCE_DIR}/Controller/variants/buildDescription.xml DEFINES NTSMC_FMI3_ARRAYS)
+
+# The clocked controllers (FMI 3.0 only): the two-joint and the array controller with the sample clock, a
+# time-based periodic clock of interval Ts, for Co-Simulation with event mode and Scheduled Execution
+# (NTSMC_CLOCKED). FMI 3.0 requires eventModeUsed for an FMU with clocks, so a master without clocks uses
+# the controllers above, which stay as they are.
+set(_ntsmc_variants ${CMAKE_CURRENT_SOURCE_DIR}/Controller/variants)
+ntsmc_add_fmu(Controller ntsmc_controller_clocked 3 XML ${_ntsmc_variants}/FMI3_clocked.xml
+  BUILD ${_ntsmc_variants}/buildDescription_clocked.xml DEFINES NTSMC_CLOCKED)
+ntsmc_add_fmu(Controller ntsmc_controller_n_clocked 3 XML ${_ntsmc_variants}/FMI3_arrays_clocked.xml
+  BUILD ${_ntsmc_variants}/buildDescription_arrays_clocked.xml DEFINES NTSMC_FMI3_ARRAYS NTSMC_CLOCKED)

@@ -10,7 +10,11 @@ checks against `layout`), and committed so that a plain CMake build needs no Pyt
   ``q[n]``, ``M0[i,j]``; value references numbered element by element in the layout's order (at n = 2
   exactly those of FMI2.xml);
 * ``variants/FMI3_arrays.xml`` and ``variants/buildDescription.xml``: FMI 3.0, one array variable per
-  vector with ``<Dimension valueReference>`` of the structural parameter ``n`` (1..NTSMC_NMAX, default 2).
+  vector with ``<Dimension valueReference>`` of the structural parameter ``n`` (1..NTSMC_NMAX, default 2);
+* ``variants/FMI3_clocked.xml``, ``variants/FMI3_arrays_clocked.xml`` and their build descriptions: the
+  two-joint and the array controller with the sample clock (`CLOCK_NAME`), a time-based periodic input
+  clock of interval Ts whose inputs and outputs are its clocked variables, for Co-Simulation with event
+  mode and Scheduled Execution (docs/use/clocks.md).
 
     python -m ntsmc.fmu_xml [--check]    # rewrite the files (or only check that they are current)
 """
@@ -565,8 +569,36 @@ def _generated(two_joint: bool) -> str:
     )
 
 
-def fmi3_two_joint() -> str:
-    """modelDescription.xml (FMI 3.0 template) of the two-joint controller: one scalar variable per element."""
+CLOCK_NAME = "sample_clock"
+CLOCKED_SUFFIX = "_clocked"  # of the model identifier of a clocked variant
+
+
+def _clocked_attrs(v: Var, clock_vr: int | None) -> str:
+    """variability and clocks of an input or output of a clocked variant (clock_vr), else variability."""
+    if clock_vr is None or v.causality not in ("input", "output"):
+        return f' variability="{v.variability}"'
+    return f' variability="discrete" clocks="{clock_vr}"'
+
+
+def _clock_row(vr: int) -> str:
+    """The sample clock: fixed periodic, its interval the fixed parameter Ts (fmi3GetIntervalDecimal), shift 0."""
+    text = (
+        "Sample clock of the law: ticks at the start time + k Ts; at each tick the outputs are computed from "
+        "the inputs set for it and the controller state advances over Ts (fmi3GetIntervalDecimal gives Ts)"
+    )
+    return (
+        f'    <Clock name="{CLOCK_NAME}" valueReference="{vr}" description={quoteattr(text)} causality="input" '
+        'variability="discrete" intervalVariability="fixed" priority="0"/>'
+    )
+
+
+def fmi3_two_joint(*, clocked: bool = False) -> str:
+    """modelDescription.xml (FMI 3.0 template) of the two-joint controller: one scalar variable per element.
+
+    clocked: the variant ``ntsmc_controller_clocked`` with the sample clock after every variable.
+    """
+    clock_vr = sum(len(two_joint_elements(v)) for v in layout(2)) if clocked else None
+    ident = TWO_JOINT_IDENT + (CLOCKED_SUFFIX if clocked else "")
     rows: list[str] = []
     vrs: dict[str, int] = {}
     vr = 0
@@ -574,12 +606,14 @@ def fmi3_two_joint() -> str:
         for name, start, text in two_joint_elements(v):
             vrs[name] = vr
             attrs = f'name="{name}" valueReference="{vr}" description={quoteattr(text)}'
-            attrs += f' causality="{v.causality}" variability="{v.variability}"'
+            attrs += f' causality="{v.causality}"' + _clocked_attrs(v, clock_vr)
             if v.initial:
                 attrs += f' initial="{v.initial}"'
             attrs += _declared(v) + _value_attrs(v, start)
             rows.append(f"    <{v.type} {attrs}/>")
             vr += 1
+    if clock_vr is not None:
+        rows.append(_clock_row(clock_vr))
     index = {name: k + 1 for name, k in vrs.items()}
     outputs = [(v.name, i) for v in layout(2) if v.causality == "output" for i in range(2)]
     structure = [
@@ -588,32 +622,46 @@ def fmi3_two_joint() -> str:
         + '"/>'
         for name, i in outputs
     ]
-    structure += [
-        f'    <InitialUnknown valueReference="{vrs[f"{name}[{i + 1}]"]}"/>' for name, i in outputs if name != "z"
-    ]
+    if not clocked:  # a clocked output is initialized at the clock's first tick, not declared (optional in FMI 3.0)
+        structure += [
+            f'    <InitialUnknown valueReference="{vrs[f"{name}[{i + 1}]"]}"/>' for name, i in outputs if name != "z"
+        ]
     units = _units(3)
+    tail = _fmi3_tail(ident, units, rows, structure, clocked)
+    if clocked:
+        return f"""<?xml version="1.0" encoding="UTF-8"?>
+{_generated(False)}<fmiModelDescription
+  fmiVersion="3.0"
+  modelName="{ident}"
+  description="{_TWO_JOINT_DESCRIPTION}; the sample clock as an FMI 3.0 clock"
+  instantiationToken="{token(ident)}"
+{tail}"""
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription
   fmiVersion="3.0"
   modelName="{TWO_JOINT_IDENT}"
   description="{_TWO_JOINT_DESCRIPTION}"
   instantiationToken="@INSTANTIATION_TOKEN@"
-{_FMI3_TAIL.format(ident=TWO_JOINT_IDENT, units=units, rows=chr(10).join(rows), structure=chr(10).join(structure))}"""
+{tail}"""
 
 
 N_VR = len(layout(2))  # the value reference of the structural parameter n: after every variable of the layout
 
 
-def fmi3_arrays() -> str:
-    """modelDescription.xml (FMI 3.0 template) of the array controller, sized by the structural parameter n."""
-    ident = "ntsmc_controller_n"
+def fmi3_arrays(*, clocked: bool = False) -> str:
+    """modelDescription.xml (FMI 3.0 template) of the array controller, sized by the structural parameter n.
+
+    clocked: the variant ``ntsmc_controller_n_clocked`` with the sample clock after n.
+    """
+    ident = "ntsmc_controller_n" + (CLOCKED_SUFFIX if clocked else "")
+    clock_vr = N_VR + 1 if clocked else None
     rows: list[str] = []
     vrs: dict[str, int] = {}
     variables = layout(2)
     for vr, v in enumerate(variables):
         vrs[v.name] = vr
         attrs = f'name="{v.name}" valueReference="{vr}" description={quoteattr(v.description)}'
-        attrs += f' causality="{v.causality}" variability="{v.variability}"'
+        attrs += f' causality="{v.causality}"' + _clocked_attrs(v, clock_vr)
         if v.initial:
             attrs += f' initial="{v.initial}"'
         if v.shape == "scalar":
@@ -634,6 +682,8 @@ def fmi3_arrays() -> str:
         f'array (M0: n x n); the built-in arm model needs n = 2" causality="structuralParameter" variability="fixed" '
         f'start="2" min="1" max="{NMAX}"/>'
     )
+    if clock_vr is not None:
+        rows.append(_clock_row(clock_vr))
     inputs = ["q", "qdot", "q_d", "qdot_d", "qddot_d", "M0", "h0"]
     deps = {
         "tau": inputs,
@@ -646,14 +696,32 @@ def fmi3_arrays() -> str:
         f'    <Output valueReference="{vrs[name]}" dependencies="{" ".join(str(vrs[d]) for d in ds)}"/>'
         for name, ds in deps.items()
     ]
-    structure += [f'    <InitialUnknown valueReference="{vrs[name]}"/>' for name in ("tau", "s", "e", "edot")]
+    if not clocked:  # as in fmi3_two_joint
+        structure += [f'    <InitialUnknown valueReference="{vrs[name]}"/>' for name in ("tau", "s", "e", "edot")]
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 {_generated(False)}<fmiModelDescription
   fmiVersion="3.0"
   modelName="{ident}"
   description="{_description(None)}"
   instantiationToken="{token(ident)}"
-{_FMI3_TAIL.format(ident=ident, units=_units(3), rows=chr(10).join(rows), structure=chr(10).join(structure))}"""
+{_fmi3_tail(ident, _units(3), rows, structure, clocked)}"""
+
+
+def _fmi3_tail(ident: str, units: str, rows: list[str], structure: list[str], clocked: bool) -> str:
+    """The description after its instantiationToken; clocked: event mode and Scheduled Execution, no FMU state."""
+    text = _FMI3_TAIL.format(ident=ident, units=units, rows="\n".join(rows), structure="\n".join(structure))
+    if not clocked:
+        return text
+    text = text.replace('canGetAndSetFMUState="true"', 'canGetAndSetFMUState="false"')
+    text = text.replace('canSerializeFMUState="true"', 'canSerializeFMUState="false"')
+    return text.replace(
+        '    hasEventMode="false"/>\n',
+        '    hasEventMode="true"\n    providesEvaluateDiscreteStates="false"/>\n\n'
+        f'  <ScheduledExecution\n    modelIdentifier="{ident}"\n    needsExecutionTool="false"\n'
+        '    canBeInstantiatedOnlyOncePerProcess="false"\n    canGetAndSetFMUState="false"\n'
+        '    canSerializeFMUState="false"\n    providesDirectionalDerivatives="false"\n'
+        '    providesAdjointDerivatives="false"/>\n',
+    )
 
 
 # an FMI 3.0 description after its instantiationToken
@@ -693,10 +761,14 @@ _FMI3_TAIL = """  version="@NTSMC_FMU_VERSION@"
 _BUILD_MARKER = "<!-- generated by `python -m ntsmc.fmu_xml`: edit that, not this file -->\n"
 
 
-def build_description(*, two_joint: bool = False) -> str:
-    """sources/buildDescription.xml of the array controller (two_joint: of the two-joint one)."""
+def build_description(*, two_joint: bool = False, clocked: bool = False) -> str:
+    """sources/buildDescription.xml of the array controller (two_joint: of the two-joint one; clocked: of its
+    clocked variant)."""
     ident, marker = (TWO_JOINT_IDENT, "") if two_joint else ("ntsmc_controller_n", _BUILD_MARKER)
     arrays = "" if two_joint else '\n      <PreprocessorDefinition name="NTSMC_FMI3_ARRAYS"/>'
+    if clocked:
+        ident, marker = ident + CLOCKED_SUFFIX, _BUILD_MARKER
+        arrays += '\n      <PreprocessorDefinition name="NTSMC_CLOCKED"/>'
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 {marker}<fmiBuildDescription fmiVersion="3.0">
   <BuildConfiguration modelIdentifier="{ident}" \
@@ -725,6 +797,10 @@ def files() -> dict[Path, str]:
     out.update({VARIANTS_DIR / f"FMI2_n{n}.xml": fmi2(n) for n in FMI2_JOINTS})
     out[VARIANTS_DIR / "FMI3_arrays.xml"] = fmi3_arrays()
     out[VARIANTS_DIR / "buildDescription.xml"] = build_description()
+    out[VARIANTS_DIR / "FMI3_clocked.xml"] = fmi3_two_joint(clocked=True)
+    out[VARIANTS_DIR / "buildDescription_clocked.xml"] = build_description(two_joint=True, clocked=True)
+    out[VARIANTS_DIR / "FMI3_arrays_clocked.xml"] = fmi3_arrays(clocked=True)
+    out[VARIANTS_DIR / "buildDescription_arrays_clocked.xml"] = build_description(clocked=True)
     return out
 
 

@@ -127,6 +127,26 @@ MODEL_VALUE_REFERENCES(CONTROLLER_VARIABLES);
 #define N_VARIABLES N_LAYOUT_VARIABLES
 #endif
 
+/* NTSMC_CLOCKED (FMI 3.0, the clocked variants ntsmc_controller_clocked and ntsmc_controller_n_clocked): the
+ * sample clock, a time-based periodic input clock of interval Ts (intervalVariability "fixed"), whose ticks
+ * the master activates in Co-Simulation event mode or Scheduled Execution; the inputs and outputs are its
+ * clocked variables. Its value reference follows every variable of modelDescription.xml: the elements of
+ * the scalar layout, or the array variables and n. */
+#if defined(NTSMC_CLOCKED)
+#if FMI_VERSION != 3
+#error "NTSMC_CLOCKED is an FMI 3.0 variant"
+#endif
+#define MODEL_HAS_CLOCK 1
+#define CT_ONE4(a, b, c, d) +1
+#define CT_ONE3(a, b, c) +1
+enum { N_TABLE_ENTRIES = 0 CONTROLLER_VARIABLES(CT_ONE4, CT_ONE3, CT_ONE3) };
+#if defined(MODEL_HAS_ARRAYS)
+#define MODEL_CLOCK_VR ((unsigned int)N_TABLE_ENTRIES + 1u) /* after n */
+#else
+#define MODEL_CLOCK_VR ((unsigned int)N_VARIABLES)
+#endif
+#endif
+
 /* The bookkeeping of the stale-measurement compensation (model.c, docs/equations.md "Stale
  * measurement"). The flags and the held torque are kept whether or not compensate_delay is on; the
  * prediction and its residuals only when it is. */

@@ -139,6 +139,13 @@ void setStartValues(ModelInstance *comp)
     M(delay).measurementSet = true; /* before the first doStep the inputs are the measurement of the start */
 }
 
+#if defined(MODEL_HAS_CLOCK)
+double modelClockInterval(const ModelInstance *comp)
+{
+    return comp->modelData.Ts; /* the sample time of the law, a fixed parameter checked > 0 */
+}
+#endif
+
 void inputSet(ModelInstance *comp, const ModelVariable *v)
 {
     /* q or qdot, in any layout: the variable's field lies inside ModelData's q or qdot */

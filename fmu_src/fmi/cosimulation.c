@@ -24,6 +24,8 @@ static const char *stateName(ModelState s)
     case StepMode: return "StepMode";
     case Terminated: return "Terminated";
     case ConfigurationMode: return "ConfigurationMode";
+    case EventMode: return "EventMode";
+    case ClockActivationMode: return "ClockActivationMode";
     }
     return "unknown";
 }
@@ -138,8 +140,13 @@ static int setStatesOf(VariableKind k)
     switch (k) {
     case FixedParameter:
     case ExactOutput: return early;
+#if defined(MODEL_HAS_CLOCK)
+    case TunableParameter: return early | StepMode | EventMode | ClockActivationMode;
+    case Input: return early | EventMode | ClockActivationMode; /* clocked: while the clock ticks */
+#else
     case TunableParameter:
     case Input: return early | StepMode;
+#endif
     case StructuralParameter: return ConfigurationMode;
     case Independent:
     case CalculatedOutput: return 0;
@@ -166,6 +173,9 @@ static void buildAccess(ModelInstance *comp)
         a->setStates = (uint8_t)setStatesOf(v->kind);
         a->tunes = v->kind == TunableParameter;
         a->input = v->kind == Input;
+#if defined(MODEL_HAS_CLOCK)
+        a->clocked = v->kind == Input || v->kind == CalculatedOutput || v->kind == ExactOutput;
+#endif
     }
 }
 
@@ -253,6 +263,8 @@ Status enterInitializationMode(ModelInstance *comp, const char *f, double startT
     comp->stepSize = 0.0;
     comp->nSteps = 0;
     comp->isDirtyValues = true;
+    comp->ticks = 0; /* the clock's first tick is at the start time */
+    comp->clockActive = false;
     comp->state = InitializationMode;
     logEvent(comp, "%s: start time %.17g s", f, startTime);
     return OK;
@@ -282,6 +294,8 @@ Status reset(ModelInstance *comp)
     comp->time = comp->startTime = comp->stepBase = comp->stepSize = 0.0;
     comp->nSteps = 0;
     comp->isDirtyValues = true;
+    comp->ticks = 0;
+    comp->clockActive = false;
     comp->state = Instantiated;
     logEvent(comp, "Reset: start values restored");
     return OK;
@@ -342,7 +356,17 @@ static bool settable(ModelInstance *comp, const char *f, const ModelVariable *v,
         return false;
     case TunableParameter:
     case Input:
+#if defined(MODEL_HAS_CLOCK)
+        if (v->kind == Input) {
+            logError(comp, "%s: %s is clocked by the sample clock: it can be set in initialization mode, in event "
+                     "mode while the clock is active (fmi3SetClock) and in clock activation mode (the state is %s)",
+                     f, who, stateName(comp->state));
+            return false;
+        }
+        if ((int)comp->state & (always | EventMode | ClockActivationMode)) return true;
+#else
         if ((int)comp->state & always) return true;
+#endif
         logError(comp, "%s: %s cannot be set in state %s", f, who, stateName(comp->state));
         return false;
     case StructuralParameter:
@@ -353,6 +377,24 @@ static bool settable(ModelInstance *comp, const char *f, const ModelVariable *v,
     }
     return false;
 }
+
+#if defined(MODEL_HAS_CLOCK)
+/* A clocked variable is accessed only while its clock ticks (FMI 3.0: in event mode while the clock is
+ * active; in Scheduled Execution in clock activation mode) and in initialization mode (and, to set a
+ * start value, before it): true, and logged, if vr is accessed at another time. */
+static bool clockedRefused(ModelInstance *comp, const char *f, unsigned int vr, CallerRef ref, bool set)
+{
+    const int st = (int)comp->state;
+    if (vr >= N_VARIABLES || !comp->access[vr].clocked) return false;
+    if ((st & (Instantiated | InitializationMode | ClockActivationMode)) || (st == EventMode && comp->clockActive))
+        return false;
+    logError(comp, "%s: %s (value reference %u, index %lu of the call) is clocked by the sample clock: it can be %s "
+             "only in event mode while the clock is active (fmi3SetClock), in clock activation mode and in "
+             "initialization mode (the state is %s%s)", f, modelVariable(vr)->name, ref.vr, (unsigned long)ref.index,
+             set ? "set" : "read", stateName(comp->state), st == EventMode ? ", the clock inactive" : "");
+    return true;
+}
+#endif
 
 /* The access entry of vr if it is a variable of `type`, else NULL (not logged: see lookup). */
 static const VariableAccess *accessOf(const ModelInstance *comp, VariableType type, unsigned int vr)
@@ -369,6 +411,11 @@ Status getValues(ModelInstance *comp, const char *f, VariableType type, const un
     int needsOutputs = 0;
     const char *base = (const char *)comp;
 
+#if defined(MODEL_HAS_CLOCK)
+    for (i = 0; i < nvr; i++)
+        if (accessOf(comp, type, vr[i]) && clockedRefused(comp, f, vr[i], callerOf(vr, i, caller), false))
+            return Error;
+#endif
     if (nvr > 0 && nvr == comp->nGetChecked && type == comp->getCheckedType &&
         memcmp(vr, comp->getChecked, nvr * sizeof vr[0]) == 0) {
         needsOutputs = comp->getCheckedCalculated;
@@ -418,7 +465,8 @@ Status setValues(ModelInstance *comp, const char *f, VariableType type, const un
     int tuning = 0;
     size_t i;
     char *base = (char *)comp;
-    const int stepMode = comp->state == StepMode;
+    /* once initialized (step, event or clock activation mode) a tuned parameter is checked at once */
+    const int stepMode = ((int)comp->state & (StepMode | EventMode | ClockActivationMode)) != 0;
 
     /* validate every value before writing any: a refused call changes nothing */
     for (i = 0; i < nvr; i++) {
@@ -428,6 +476,9 @@ Status setValues(ModelInstance *comp, const char *f, VariableType type, const un
             if (v) settable(comp, f, v, callerOf(vr, i, caller));
             return Error;
         }
+#if defined(MODEL_HAS_CLOCK)
+        if (clockedRefused(comp, f, vr[i], callerOf(vr, i, caller), true)) return Error;
+#endif
         if (type == Float64Type && !isfinite(((const double *)values)[i])
             && !(modelVariable(vr[i])->maybeInf && ((const double *)values)[i] == (double)INFINITY)) {
             const CallerRef ref = callerOf(vr, i, caller);
@@ -478,6 +529,100 @@ Status setValues(ModelInstance *comp, const char *f, VariableType type, const un
 
 /* ---- stepping ------------------------------------------------------------- */
 
+/* time = stepBase + nSteps * stepSize after a step from t over h: no drift at a constant step. */
+static void advanceTime(ModelInstance *comp, double t, double h)
+{
+    if (h != comp->stepSize || comp->nSteps == 0) {
+        comp->stepBase = t;
+        comp->stepSize = h;
+        comp->nSteps = 0;
+    }
+    comp->nSteps++;
+    comp->time = comp->stepBase + (double)comp->nSteps * comp->stepSize;
+    comp->isDirtyValues = true;
+}
+
+#if defined(MODEL_HAS_CLOCK)
+/* The time of tick k of the clock: startTime + k * interval. */
+static double tickTime(const ModelInstance *comp, uint64_t k)
+{
+    return comp->startTime + (double)k * modelClockInterval(comp);
+}
+
+static bool sameTime(double a, double b)
+{
+    return fabs(a - b) <= TIME_TOLERANCE * (fabs(b) > 1.0 ? fabs(b) : 1.0);
+}
+
+bool atNextTick(const ModelInstance *comp, double t)
+{
+    return sameTime(t, tickTime(comp, comp->ticks));
+}
+
+/* A step from t over h of a clocked instance: it may neither leave a tick unhandled nor pass the next. */
+static Status clockedStep(ModelInstance *comp, const char *f, double t, double h)
+{
+    const double next = tickTime(comp, comp->ticks);
+    if (atNextTick(comp, t)) {
+        logError(comp, "%s: the sample clock ticks at t = %.17g s and this tick was not handled: activate the clock "
+                 "in event mode (fmi3SetClock, then fmi3UpdateDiscreteStates) before stepping", f, next);
+        return Error;
+    }
+    if (t + h > next && !sameTime(t + h, next)) {
+        logError(comp, "%s: a step from t = %.17g s over h = %.17g s passes the tick of the sample clock at t = %.17g s "
+                 "(interval Ts = %.17g s): end the step on the tick and handle it in event mode", f, t, h, next,
+                 modelClockInterval(comp));
+        return Error;
+    }
+    return OK;
+}
+
+Status clockTick(ModelInstance *comp, const char *f)
+{
+    Status status;
+    if (!atNextTick(comp, comp->time)) {
+        logError(comp, "%s: t = %.17g s is no tick of the sample clock: the next tick is at t = %.17g s (interval Ts "
+                 "= %.17g s from the start time)", f, comp->time, tickTime(comp, comp->ticks),
+                 modelClockInterval(comp));
+        return Error;
+    }
+    if (comp->isDirtyValues) { /* the outputs of the tick, from the inputs set for it */
+        status = calculateValues(comp);
+        if (status != OK) return status;
+        comp->isDirtyValues = false;
+    }
+    status = doModelStep(comp, comp->time, modelClockInterval(comp));
+    if (status != OK) return status;
+    comp->ticks++;
+    return OK;
+}
+
+Status activatePartition(ModelInstance *comp, const char *f, double activationTime)
+{
+    const double time0 = comp->time, stepBase0 = comp->stepBase, stepSize0 = comp->stepSize;
+    const uint64_t nSteps0 = comp->nSteps;
+    const bool dirty0 = comp->isDirtyValues;
+    Status status;
+    if (!isfinite(activationTime) || !atNextTick(comp, activationTime)) {
+        logError(comp, "%s: activationTime = %.17g s is not the next tick of the sample clock, t = %.17g s (interval "
+                 "Ts = %.17g s from the start time): activate every tick, in order", f, activationTime,
+                 tickTime(comp, comp->ticks), modelClockInterval(comp));
+        return Error;
+    }
+    if (comp->ticks > 0) advanceTime(comp, comp->time, modelClockInterval(comp)); /* as doStep over Ts */
+    comp->isDirtyValues = true;
+    status = clockTick(comp, f);
+    if (status != OK) { /* a refused activation leaves the instance as it was */
+        comp->time = time0;
+        comp->stepBase = stepBase0;
+        comp->stepSize = stepSize0;
+        comp->nSteps = nSteps0;
+        comp->isDirtyValues = dirty0;
+    }
+    return status;
+}
+#endif
+
 Status doStep(ModelInstance *comp, const char *f, double currentCommunicationPoint, double communicationStepSize)
 {
     const double t = currentCommunicationPoint, h = communicationStepSize;
@@ -502,7 +647,12 @@ Status doStep(ModelInstance *comp, const char *f, double currentCommunicationPoi
             comp->nSteps = 0;
             comp->isDirtyValues = true;
         }
+#if defined(MODEL_HAS_CLOCK)
+        /* the model changes at the ticks (clockTick): a step only moves the time, within one interval */
+        status = clockedStep(comp, f, t, h);
+#else
         status = doModelStep(comp, t, h);
+#endif
         if (status != OK) {
             comp->time = time0;
             comp->stepBase = stepBase0;
@@ -511,14 +661,7 @@ Status doStep(ModelInstance *comp, const char *f, double currentCommunicationPoi
             return status;
         }
     }
-    if (h != comp->stepSize || comp->nSteps == 0) {
-        comp->stepBase = t;
-        comp->stepSize = h;
-        comp->nSteps = 0;
-    }
-    comp->nSteps++;
-    comp->time = comp->stepBase + (double)comp->nSteps * comp->stepSize;
-    comp->isDirtyValues = true;
+    advanceTime(comp, t, h);
     return OK;
 }
 

@@ -13,11 +13,20 @@
 
 /* Where each function may be called (FMI 3.0, co-simulation state machine). */
 #if defined(MODEL_HAS_ARRAYS)
-#define MASK_Get (InitializationMode | StepMode | Terminated | ConfigurationMode) /* config: structural only */
-#define MASK_Set (Instantiated | InitializationMode | StepMode | ConfigurationMode)
+#define MASK_Get0 (InitializationMode | StepMode | Terminated | ConfigurationMode) /* config: structural only */
+#define MASK_Set0 (Instantiated | InitializationMode | StepMode | ConfigurationMode)
 #else
-#define MASK_Get (InitializationMode | StepMode | Terminated)
-#define MASK_Set (Instantiated | InitializationMode | StepMode)
+#define MASK_Get0 (InitializationMode | StepMode | Terminated)
+#define MASK_Set0 (Instantiated | InitializationMode | StepMode)
+#endif
+#if defined(MODEL_HAS_CLOCK) /* the clocked variables are checked one by one (cosimulation.c) */
+#define MASK_Get (MASK_Get0 | EventMode | ClockActivationMode)
+#define MASK_Set (MASK_Set0 | EventMode | ClockActivationMode)
+#define MASK_Stepping (StepMode | EventMode | ClockActivationMode)
+#else
+#define MASK_Get MASK_Get0
+#define MASK_Set MASK_Set0
+#define MASK_Stepping StepMode
 #endif
 
 #define COMP ((ModelInstance *)instance)
@@ -203,12 +212,28 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
      * change nothing */
     (void)resourcePath, (void)visible, (void)earlyReturnAllowed, (void)requiredIntermediateVariables;
     (void)nRequiredIntermediateVariables, (void)intermediateUpdate;
+#if defined(MODEL_HAS_CLOCK)
+    {
+        ModelInstance *comp;
+        if (!eventModeUsed) { /* FMI 3.0: for FMUs that have clocks, eventModeUsed = true is required */
+            refuseInstantiation(instanceEnvironment, logMessage, __func__,
+                                "eventModeUsed = false, but " MODEL_NAME " has a clock, which needs event mode: "
+                                "instantiate with eventModeUsed = true, or use ntsmc_controller_fmi3.fmu (or "
+                                "ntsmc_controller_n_fmi3.fmu), the same controller without a clock");
+            return NULL;
+        }
+        comp = createModelInstance(logMessage, instanceEnvironment, instanceName, instantiationToken, loggingOn);
+        if (comp) comp->interfaceType = EventModeCoSimulation;
+        return comp;
+    }
+#else
     if (eventModeUsed) {
         refuseInstantiation(instanceEnvironment, logMessage, __func__,
                             "eventModeUsed = true, but " MODEL_NAME " has no event mode (hasEventMode=\"false\")");
         return NULL;
     }
     return createModelInstance(logMessage, instanceEnvironment, instanceName, instantiationToken, loggingOn);
+#endif
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,
@@ -218,10 +243,19 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
                                                fmi3LockPreemptionCallback lockPreemption,
                                                fmi3UnlockPreemptionCallback unlockPreemption)
 {
+#if defined(MODEL_HAS_CLOCK)
+    ModelInstance *comp;
+    /* one periodic clock whose ticks the master schedules: no countdown clock to announce, no preemption */
+    (void)resourcePath, (void)visible, (void)clockUpdate, (void)lockPreemption, (void)unlockPreemption;
+    comp = createModelInstance(logMessage, instanceEnvironment, instanceName, instantiationToken, loggingOn);
+    if (comp) comp->interfaceType = ScheduledExecution;
+    return comp;
+#else
     (void)instanceName, (void)instantiationToken, (void)resourcePath, (void)visible, (void)loggingOn;
     (void)clockUpdate, (void)lockPreemption, (void)unlockPreemption;
     refuseInstantiation(instanceEnvironment, logMessage, __func__, MODEL_NAME " is a co-simulation FMU");
     return NULL;
+#endif
 }
 
 void fmi3FreeInstance(fmi3Instance instance)
@@ -239,18 +273,33 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance)
 {
+    Status status;
     BEGIN(InitializationMode);
-    return (fmi3Status)exitInitializationMode(COMP, __func__);
+    status = exitInitializationMode(COMP, __func__);
+#if defined(MODEL_HAS_CLOCK)
+    /* the first tick of the clock is at the start time: the master handles it next */
+    if (status <= Warning) COMP->state = COMP->interfaceType == ScheduledExecution ? ClockActivationMode : EventMode;
+#endif
+    return (fmi3Status)status;
 }
 
+#if defined(MODEL_HAS_CLOCK)
+fmi3Status fmi3EnterEventMode(fmi3Instance instance)
+{
+    BEGIN(StepMode);
+    COMP->state = EventMode;
+    return fmi3OK;
+}
+#else
 fmi3Status fmi3EnterEventMode(fmi3Instance instance)
 {
     return notSupported(instance, __func__, "hasEventMode=\"false\"");
 }
+#endif
 
 fmi3Status fmi3Terminate(fmi3Instance instance)
 {
-    BEGIN(StepMode);
+    BEGIN(MASK_Stepping);
     return (fmi3Status)terminate(COMP);
 }
 
@@ -370,6 +419,64 @@ fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
     return wrongType(instance, __func__, "Binary", valueReferences, nValueReferences);
 }
 
+#if defined(MODEL_HAS_CLOCK)
+/* True (and logged) unless every vr[] is the sample clock's. */
+static bool notTheClock(ModelInstance *comp, const char *f, const fmi3ValueReference vr[], size_t nvr)
+{
+    size_t i;
+    if (nvr > 0 && nullPointer(comp, f, "valueReferences", vr)) return true;
+    for (i = 0; i < nvr; i++) {
+        if (vr[i] != MODEL_CLOCK_VR) {
+            logError(comp, "%s: value reference %u (index %lu of the call) is no clock: the sample clock is value "
+                     "reference %u", f, (unsigned)vr[i], (unsigned long)i, MODEL_CLOCK_VR);
+            return true;
+        }
+    }
+    return false;
+}
+
+fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        fmi3Clock values[])
+{
+    size_t i;
+    BEGIN(MASK_Get);
+    if (notTheClock(COMP, __func__, valueReferences, nValueReferences)) return fmi3Error;
+    if (nValueReferences > 0 && nullPointer(COMP, __func__, "values", values)) return fmi3Error;
+    for (i = 0; i < nValueReferences; i++) values[i] = COMP->clockActive ? fmi3ClockActive : fmi3ClockInactive;
+    return fmi3OK;
+}
+
+/* Event mode: activates the sample clock at a tick (the time must be the next tick), or deactivates it. */
+fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        const fmi3Clock values[])
+{
+    size_t i;
+    bool active;
+    BEGIN(EventMode);
+    if (notTheClock(COMP, __func__, valueReferences, nValueReferences)) return fmi3Error;
+    if (nValueReferences == 0) return fmi3OK;
+    if (nullPointer(COMP, __func__, "values", values)) return fmi3Error;
+    for (i = 1; i < nValueReferences; i++) {
+        if (values[i] != values[0]) {
+            logError(COMP, "%s: the sample clock (value reference %u) is both activated and deactivated in one call",
+                     __func__, MODEL_CLOCK_VR);
+            return fmi3Error;
+        }
+    }
+    active = values[0] == fmi3ClockActive;
+    if (active && !COMP->clockActive) {
+        if (!atNextTick(COMP, COMP->time)) {
+            logError(COMP, "%s: t = %.17g s is no tick of the sample clock: its ticks are at the start time + k Ts, "
+                     "Ts = %.17g s (the next at t = %.17g s)", __func__, COMP->time, modelClockInterval(COMP),
+                     COMP->startTime + (double)COMP->ticks * modelClockInterval(COMP));
+            return fmi3Error;
+        }
+        COMP->isDirtyValues = true; /* the outputs of this tick are computed from the inputs set for it */
+    }
+    COMP->clockActive = active;
+    return fmi3OK;
+}
+#else
 fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         fmi3Clock values[])
 {
@@ -385,6 +492,7 @@ fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueRef
     BEGIN(MASK_Set);
     return wrongType(instance, __func__, "Clock", valueReferences, nValueReferences);
 }
+#endif
 
 /* ---- variable dependencies ------------------------------------------------ */
 
@@ -409,6 +517,48 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
 
 /* ---- FMU state ------------------------------------------------------------ */
 
+#if defined(MODEL_HAS_CLOCK)
+/* A clocked instance has no FMU state (canGetAndSetFMUState="false"): the state of its clock is not part of one. */
+#define NO_STATE "canGetAndSetFMUState=\"false\": the clocked controller has no FMU state"
+
+fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
+{
+    (void)FMUState;
+    return notSupported(instance, __func__, NO_STATE);
+}
+
+fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState)
+{
+    (void)FMUState;
+    return notSupported(instance, __func__, NO_STATE);
+}
+
+fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
+{
+    (void)FMUState;
+    return notSupported(instance, __func__, NO_STATE);
+}
+
+fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size)
+{
+    (void)FMUState, (void)size;
+    return notSupported(instance, __func__, NO_STATE);
+}
+
+fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[],
+                                 size_t size)
+{
+    (void)FMUState, (void)serializedState, (void)size;
+    return notSupported(instance, __func__, NO_STATE);
+}
+
+fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
+                                   fmi3FMUState *FMUState)
+{
+    (void)serializedState, (void)size, (void)FMUState;
+    return notSupported(instance, __func__, NO_STATE);
+}
+#else
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
 {
     BEGIN(ANY_STATE);
@@ -450,6 +600,7 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
     BEGIN(ANY_STATE);
     return (fmi3Status)deserializeFMUState(COMP, __func__, serializedState, size, FMUState);
 }
+#endif
 
 /* ---- derivatives, configuration, clocks, discrete states: not provided ---- */
 
@@ -506,6 +657,50 @@ fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance)
 
 #define NO_CLOCKS "there are no clocks"
 
+#if defined(MODEL_HAS_CLOCK)
+#define MASK_Interval (InitializationMode | EventMode | ClockActivationMode)
+
+/* The interval of the fixed periodic sample clock: Ts, a fixed parameter, so the master reads it in
+ * initialization mode (changed there from the importer's point of view), unchanged afterwards. */
+fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                  size_t nValueReferences, fmi3Float64 intervals[],
+                                  fmi3IntervalQualifier qualifiers[])
+{
+    size_t i;
+    double Ts;
+    BEGIN(MASK_Interval);
+    Ts = modelClockInterval(COMP);
+    if (notTheClock(COMP, __func__, valueReferences, nValueReferences)) return fmi3Error;
+    if (nValueReferences > 0 &&
+        (nullPointer(COMP, __func__, "intervals", intervals) || nullPointer(COMP, __func__, "qualifiers", qualifiers)))
+        return fmi3Error;
+    if (!(Ts > 0.0) || !isfinite(Ts)) {
+        logError(COMP, "%s: parameter Ts = %.17g is invalid: Ts, the interval of the sample clock, must be finite and "
+                 "> 0 s", __func__, Ts);
+        return fmi3Error;
+    }
+    for (i = 0; i < nValueReferences; i++) {
+        intervals[i] = Ts;
+        qualifiers[i] = COMP->state == InitializationMode ? fmi3IntervalChanged : fmi3IntervalUnchanged;
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                               size_t nValueReferences, fmi3Float64 shifts[])
+{
+    size_t i;
+    BEGIN(MASK_Interval);
+    if (notTheClock(COMP, __func__, valueReferences, nValueReferences)) return fmi3Error;
+    if (nValueReferences > 0 && nullPointer(COMP, __func__, "shifts", shifts)) return fmi3Error;
+    for (i = 0; i < nValueReferences; i++) shifts[i] = 0.0; /* the first tick is at the start time */
+    return fmi3OK;
+}
+
+#undef NO_CLOCKS
+#define NO_CLOCKS "the sample clock's interval is Ts (set the fixed parameter Ts), its shift 0: read them with " \
+                  "fmi3GetIntervalDecimal and fmi3GetShiftDecimal"
+#else
 fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                   size_t nValueReferences, fmi3Float64 intervals[],
                                   fmi3IntervalQualifier qualifiers[])
@@ -513,6 +708,7 @@ fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReferenc
     (void)valueReferences, (void)nValueReferences, (void)intervals, (void)qualifiers;
     return notSupported(instance, __func__, NO_CLOCKS);
 }
+#endif
 
 fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                    size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[],
@@ -522,12 +718,14 @@ fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReferen
     return notSupported(instance, __func__, NO_CLOCKS);
 }
 
+#if !defined(MODEL_HAS_CLOCK)
 fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                size_t nValueReferences, fmi3Float64 shifts[])
 {
     (void)valueReferences, (void)nValueReferences, (void)shifts;
     return notSupported(instance, __func__, NO_CLOCKS);
 }
+#endif
 
 fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                 size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[])
@@ -568,7 +766,11 @@ fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference 
 
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance)
 {
+#if defined(MODEL_HAS_CLOCK)
+    return notSupported(instance, __func__, "providesEvaluateDiscreteStates=\"false\"");
+#else
     return notSupported(instance, __func__, "hasEventMode=\"false\"");
+#endif
 }
 
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate,
@@ -576,9 +778,27 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
                                     fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime)
 {
+#if defined(MODEL_HAS_CLOCK)
+    /* the tick: the outputs of the inputs set for it, then the controller's state over Ts */
+    BEGIN(EventMode);
+    if (COMP->clockActive) {
+        Status status = clockTick(COMP, __func__);
+        if (status > Warning) return (fmi3Status)status;
+        COMP->clockActive = false;
+    }
+    if (discreteStatesNeedUpdate) *discreteStatesNeedUpdate = fmi3False;
+    if (terminateSimulation) *terminateSimulation = fmi3False;
+    if (nominalsOfContinuousStatesChanged) *nominalsOfContinuousStatesChanged = fmi3False;
+    if (valuesOfContinuousStatesChanged) *valuesOfContinuousStatesChanged = fmi3False;
+    /* the ticks are the clock's, which the master reads with fmi3GetIntervalDecimal: no time event */
+    if (nextEventTimeDefined) *nextEventTimeDefined = fmi3False;
+    if (nextEventTime) *nextEventTime = 0.0;
+    return fmi3OK;
+#else
     (void)discreteStatesNeedUpdate, (void)terminateSimulation, (void)nominalsOfContinuousStatesChanged;
     (void)valuesOfContinuousStatesChanged, (void)nextEventTimeDefined, (void)nextEventTime;
     return notSupported(instance, __func__, "hasEventMode=\"false\"");
+#endif
 }
 
 /* ---- Model Exchange: refused ---------------------------------------------- */
@@ -649,11 +869,25 @@ fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nConti
 
 /* ---- co-simulation -------------------------------------------------------- */
 
+#if defined(MODEL_HAS_CLOCK)
+fmi3Status fmi3EnterStepMode(fmi3Instance instance)
+{
+    BEGIN(EventMode);
+    if (COMP->clockActive) {
+        logError(COMP, "%s: the sample clock is active at t = %.17g s: fmi3UpdateDiscreteStates handles its tick "
+                 "before step mode", __func__, COMP->time);
+        return fmi3Error;
+    }
+    COMP->state = StepMode;
+    return fmi3OK;
+}
+#else
 fmi3Status fmi3EnterStepMode(fmi3Instance instance)
 {
     /* only defined as the way out of event mode, which these FMUs do not have */
     return notSupported(instance, __func__, "hasEventMode=\"false\" (step mode follows initialization)");
 }
+#endif
 
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                     size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[],
@@ -677,7 +911,12 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
         nullPointer(COMP, __func__, "lastSuccessfulTime", lastSuccessfulTime))
         return fmi3Error;
     status = doStep(COMP, __func__, currentCommunicationPoint, communicationStepSize);
+#if defined(MODEL_HAS_CLOCK)
+    /* a step that ends on the next tick: the master handles it in event mode */
+    *eventHandlingNeeded = status <= Warning && atNextTick(COMP, COMP->time) ? fmi3True : fmi3False;
+#else
     *eventHandlingNeeded = fmi3False;
+#endif
     *terminateSimulation = fmi3False;
     *earlyReturn = fmi3False;
     *lastSuccessfulTime = COMP->time;
@@ -687,6 +926,16 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
 fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clockReference,
                                       fmi3Float64 activationTime)
 {
+#if defined(MODEL_HAS_CLOCK)
+    BEGIN(ClockActivationMode);
+    if (clockReference != MODEL_CLOCK_VR) {
+        logError(COMP, "%s: clockReference = %u is no clock: the sample clock is value reference %u", __func__,
+                 (unsigned)clockReference, MODEL_CLOCK_VR);
+        return fmi3Error;
+    }
+    return (fmi3Status)activatePartition(COMP, __func__, activationTime);
+#else
     (void)clockReference, (void)activationTime;
     return notSupported(instance, __func__, "Scheduled Execution is not supported");
+#endif
 }

@@ -39,10 +39,18 @@ typedef enum {
     InitializationMode = 1 << 1,
     StepMode = 1 << 2,
     Terminated = 1 << 3,
-    ConfigurationMode = 1 << 4 /* FMI 3.0, models with structural parameters */
+    ConfigurationMode = 1 << 4, /* FMI 3.0, models with structural parameters */
+    EventMode = 1 << 5,         /* FMI 3.0 Co-Simulation with eventModeUsed, models with a clock */
+    ClockActivationMode = 1 << 6 /* FMI 3.0 Scheduled Execution, models with a clock */
 } ModelState;
 
-#define ANY_STATE (Instantiated | InitializationMode | StepMode | Terminated | ConfigurationMode)
+#define ANY_STATE                                                                                              \
+    (Instantiated | InitializationMode | StepMode | Terminated | ConfigurationMode | EventMode | ClockActivationMode)
+
+/* How an FMI 3.0 instance was instantiated: a model with a clock (MODEL_HAS_CLOCK) is stepped in
+ * Co-Simulation with event mode or activated in Scheduled Execution; every other model in plain
+ * Co-Simulation. */
+typedef enum { PlainCoSimulation, EventModeCoSimulation, ScheduledExecution } InterfaceType;
 
 typedef enum { LOG_EVENTS, LOG_STATUS_WARNING, LOG_STATUS_ERROR, N_LOG_CATEGORIES } LogCategory;
 
@@ -107,6 +115,7 @@ typedef struct {
     uint8_t setStates; /* the ModelState mask in which it may be set (0: never) */
     uint8_t tunes;     /* a TunableParameter: set in step mode, the parameters are checked again */
     uint8_t input;     /* an Input: a set is reported to the model (MODEL_HOOKS) */
+    uint8_t clocked;   /* an input or output of the model's clock (MODEL_HAS_CLOCK): accessed while it ticks */
 } VariableAccess;
 
 #define ACCESS_UNKNOWN 0xFFu
@@ -136,6 +145,10 @@ typedef struct {
     size_t nGetChecked; /* 0: none */
     VariableType getCheckedType;
     bool getCheckedCalculated; /* the list holds a CalculatedOutput */
+    /* The clock of a model that has one (MODEL_HAS_CLOCK); an instance with a clock has no FMU state. */
+    InterfaceType interfaceType;
+    bool clockActive; /* set in event mode (fmi3SetClock), until fmi3UpdateDiscreteStates */
+    uint64_t ticks;   /* the clock ticks handled: the next one is at startTime + ticks * the interval */
 } ModelInstance;
 
 #define M(v) (comp->modelData.v)
@@ -152,6 +165,11 @@ Status calculateValues(ModelInstance *comp);
 Status checkParameters(ModelInstance *comp, const char *caller);
 /* Advances the model from t to t + h with the inputs set at t. */
 Status doModelStep(ModelInstance *comp, double t, double h);
+#if defined(MODEL_HAS_CLOCK)
+/* The interval of the model's time-based periodic clock (value reference MODEL_CLOCK_VR), from its
+ * parameters; the clock ticks at startTime + k * interval, k = 0, 1, ... */
+double modelClockInterval(const ModelInstance *comp);
+#endif
 #if defined(MODEL_HAS_ARRAYS)
 /* The element variables (value references of modelVariable) of the FMI 3.0 variable
  * vr, in row-major order, sized by the structural parameters: false if vr is unknown.
@@ -250,6 +268,18 @@ Status setValues(ModelInstance *comp, const char *f, VariableType type, const un
                  const void *values, const CallerRef *caller);
 
 Status doStep(ModelInstance *comp, const char *f, double currentCommunicationPoint, double communicationStepSize);
+#if defined(MODEL_HAS_CLOCK)
+/* The clock (MODEL_HAS_CLOCK). doStep of a clocked instance advances only the time (the model changes at
+ * the ticks) and refuses a step that starts on a tick not yet handled or ends past the next one.
+ * atNextTick: t is the time of the next tick (startTime + ticks * interval, to TIME_TOLERANCE). clockTick
+ * handles the tick at comp->time (which must be the next one): the outputs from the inputs set for it,
+ * then the model's step over one interval (doModelStep). activatePartition (Scheduled Execution) moves the
+ * time to the tick at activationTime, which must be the next one, as doStep over one interval would, and
+ * handles it. */
+bool atNextTick(const ModelInstance *comp, double t);
+Status clockTick(ModelInstance *comp, const char *f);
+Status activatePartition(ModelInstance *comp, const char *f, double activationTime);
+#endif
 /* comp->time - startTime, computed as (stepBase - startTime) + nSteps * stepSize
  * so that it is exactly k h after k steps of h from any start time. */
 double elapsedTime(const ModelInstance *comp);

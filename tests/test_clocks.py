@@ -1,0 +1,205 @@
+"""The sample clock as FMI 3.0 clocks: the clocked controllers in Co-Simulation event mode and in Scheduled
+Execution, through fmpy's FMI 3.0 interfaces, give the Gauss-Seidel loop of the plain controller bit for bit;
+they refuse the calls the clock forbids, and pass fmpy's validation and fmutool -check."""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi3 import FMICallException, FMU3ScheduledExecution, FMU3Slave
+from fmpy.validation import validate_fmu
+
+from ntsmc.clocked import CLOCK_NAME, CLOCKED_CONTROLLERS, cosimulate_clocked, locate_clocked
+from ntsmc.fmu import cosimulate, fmu_dir
+from ntsmc.fmu_xml import N_VR, layout, two_joint_elements
+from ntsmc.scenarios import paper_scenario
+
+# Short runs: 0.3 s of the paper's scenario at Ts = 1e-3 s is 300 ticks, in the reaching phase where the
+# torque is largest and every digit of it depends on the clock's ordering (a one-tick delay changes tau at
+# the first tick it reaches).
+SHORT = dataclasses.replace(paper_scenario(), T=0.3, Ts=1e-3)
+FIELDS = ("t", "q", "qdot", "tau", "s", "e", "edot", "z")
+
+
+@pytest.fixture(scope="module")
+def gauss_seidel() -> dict[tuple[str, str | None], object]:
+    """The plain FMI 3.0 controller's Gauss-Seidel loops, computed once per (law, discretisation)."""
+    return {}
+
+
+def _reference(cache: dict, law: str, gains: dict | None) -> object:
+    key = (law, None if gains is None else str(sorted(gains.items())))
+    if key not in cache:
+        cache[key] = cosimulate(law, fmi=3, scenario=SHORT, gains=gains)
+    return cache[key]
+
+
+@pytest.mark.parametrize(
+    "mode, arrays, law, gains",
+    [
+        ("event-mode", False, "st-ntsmc", None),
+        ("scheduled", False, "st-ntsmc", None),
+        ("event-mode", True, "st-ntsmc", None),
+        ("scheduled", True, "ntsmc-sign", None),
+        ("event-mode", False, "st-ntsmc", {"discretisation": "implicit"}),
+        ("scheduled", True, "c-tsmc", None),
+    ],
+)
+def test_the_clocked_loop_is_the_gauss_seidel_loop_bit_for_bit(
+    gauss_seidel: dict, mode: str, arrays: bool, law: str, gains: dict | None
+) -> None:
+    ref = _reference(gauss_seidel, law, gains)
+    got = cosimulate_clocked(law, SHORT, gains, mode=mode, arrays=arrays)
+    assert got.meta["coupling"] == f"clock: {mode}" and not got.meta["compensate_delay"]
+    for name in FIELDS:
+        a, b = np.asarray(getattr(got, name)), np.asarray(getattr(ref, name))
+        assert a.shape == b.shape and np.array_equal(a, b), (name, np.max(np.abs(a - b)))
+    assert np.max(np.abs(got.tau)) > 1.0  # the loop ran: a torque that does something
+
+
+def test_the_clock_follows_every_variable_in_both_layouts() -> None:
+    for arrays, expected in ((False, sum(len(two_joint_elements(v)) for v in layout(2))), (True, N_VR + 1)):
+        md = read_model_description(locate_clocked(arrays), validate=True)
+        clock = next(v for v in md.modelVariables if v.name == CLOCK_NAME)
+        assert clock.valueReference == expected and clock.type == "Clock" and clock.causality == "input"
+        assert md.coSimulation.hasEventMode and md.scheduledExecution is not None
+        clocked = {v.name for v in md.modelVariables if v.clocks}
+        io = {v.name for v in md.modelVariables if v.causality in ("input", "output") and v.type != "Clock"}
+        assert clocked == io and all(v.variability == "discrete" for v in md.modelVariables if v.clocks)
+
+
+class _Messages(list):
+    def __call__(self, env: object, status: int, category: bytes, message: bytes) -> None:
+        self.append(message.decode())
+
+
+def _instance(tmp: str, kind: type, log: _Messages, **kw: object) -> object:
+    path = locate_clocked(False)
+    md = read_model_description(path)
+    iface = md.scheduledExecution if kind is FMU3ScheduledExecution else md.coSimulation
+    f = kind(
+        guid=md.guid,
+        unzipDirectory=extract(path, unzipdir=tmp),
+        modelIdentifier=iface.modelIdentifier,
+        instanceName="c",
+    )
+    f.instantiate(logMessage=log, **kw)
+    f.vr = {v.name: v.valueReference for v in md.modelVariables}
+    return f
+
+
+def test_a_master_without_event_mode_is_refused_with_the_plain_controller_named() -> None:
+    log = _Messages()
+    with tempfile.TemporaryDirectory() as tmp, pytest.raises(Exception, match="Failed to instantiate"):
+        _instance(tmp, FMU3Slave, log)
+    assert any("eventModeUsed = false" in m and "ntsmc_controller_fmi3.fmu" in m for m in log), log
+
+
+def test_event_mode_refuses_what_the_clock_forbids() -> None:
+    log = _Messages()
+    with tempfile.TemporaryDirectory() as tmp:
+        f = _instance(tmp, FMU3Slave, log, eventModeUsed=True)
+        vr = f.vr
+        f.setFloat64([vr["Ts"]], [1e-3])
+        f.enterInitializationMode(startTime=0.0)
+        f.exitInitializationMode()  # event mode at the first tick, the clock not yet active
+        with pytest.raises(FMICallException):
+            f.setFloat64([vr["alpha"]], [1.5])  # a tunable parameter is checked in event mode too
+        assert "alpha" in log[-1] and "is invalid" in log[-1], log[-1]
+        with pytest.raises(FMICallException):
+            f.setFloat64([vr["q[1]"]], [0.1])
+        assert "clocked by the sample clock" in log[-1] and "the clock inactive" in log[-1], log[-1]
+        with pytest.raises(FMICallException):
+            f.enterStepMode()
+            f.doStep(0.0, 1e-3)  # the tick at t = 0 was not handled
+        assert "was not handled" in log[-1], log[-1]
+        f.enterEventMode()
+        f.setClock([vr[CLOCK_NAME]], [True])
+        f.setFloat64([vr["q[1]"]], [0.1])
+        assert np.isfinite(f.getFloat64([vr["tau[1]"]])[0])
+        with pytest.raises(FMICallException):
+            f.enterStepMode()  # the tick is handled by fmi3UpdateDiscreteStates first
+        assert "fmi3UpdateDiscreteStates" in log[-1], log[-1]
+        f.updateDiscreteStates()
+        assert f.getClock([vr[CLOCK_NAME]]) == [False]
+        f.enterStepMode()
+        with pytest.raises(FMICallException):
+            f.getFloat64([vr["tau[1]"]])  # clocked: not readable in step mode
+        with pytest.raises(FMICallException):
+            f.doStep(0.0, 1.5e-3)  # passes the tick at 1e-3
+        assert "passes the tick" in log[-1], log[-1]
+        event, *_ = f.doStep(0.0, 5e-4)
+        assert not event
+        event, *_ = f.doStep(5e-4, 5e-4)
+        assert event  # the step ended on the next tick
+        f.enterEventMode()
+        f.setClock([vr[CLOCK_NAME]], [True])
+        f.setFloat64([vr["q[1]"]], [0.1])
+        assert np.isfinite(f.getFloat64([vr["tau[1]"]])[0])  # readable again while the clock ticks
+        f.updateDiscreteStates()
+        with pytest.raises(FMICallException):
+            f.setClock([vr[CLOCK_NAME]], [True])  # t = 1e-3 was handled: the next tick is at 2e-3
+        assert "no tick of the sample clock" in log[-1], log[-1]
+        with pytest.raises(FMICallException):
+            f.getFMUState()
+        assert 'canGetAndSetFMUState="false"' in log[-1], log[-1]
+        f.terminate()
+        f.freeInstance()
+
+
+def test_scheduled_execution_activates_the_ticks_in_order() -> None:
+    log = _Messages()
+    with tempfile.TemporaryDirectory() as tmp:
+        f = _instance(tmp, FMU3ScheduledExecution, log)
+        vr = f.vr
+        f.setFloat64([vr["Ts"]], [1e-3])
+        f.enterInitializationMode(startTime=0.0)
+        f.exitInitializationMode()
+        with pytest.raises(FMICallException):
+            f.activateModelPartition(vr[CLOCK_NAME], 1e-3)  # the tick at 0 comes first
+        assert "not the next tick" in log[-1], log[-1]
+        with pytest.raises(FMICallException):
+            f.activateModelPartition(vr["tau[1]"], 0.0)
+        assert "is no clock" in log[-1], log[-1]
+        f.setFloat64([vr["q[1]"], vr["q[2]"]], [0.0, 0.0])
+        f.activateModelPartition(vr[CLOCK_NAME], 0.0)
+        tau0 = f.getFloat64([vr["tau[1]"], vr["tau[2]"]])
+        assert all(np.isfinite(tau0)) and any(abs(x) > 0 for x in tau0)
+        f.activateModelPartition(vr[CLOCK_NAME], 1e-3)
+        f.terminate()
+        f.freeInstance()
+
+
+def test_the_plain_controller_still_refuses_event_mode() -> None:
+    path = fmu_dir() / "ntsmc_controller_fmi3.fmu"
+    md = read_model_description(path)
+    assert not md.coSimulation.hasEventMode and md.scheduledExecution is None
+    assert not any(v.type == "Clock" for v in md.modelVariables)
+
+
+@pytest.mark.parametrize("arrays", [False, True])
+def test_the_clocked_fmus_pass_fmpy_validation(arrays: bool) -> None:
+    assert validate_fmu(str(locate_clocked(arrays))) == []
+
+
+@pytest.mark.parametrize("name", sorted(CLOCKED_CONTROLLERS.values()))
+def test_fmutool_checks_the_clocked_controllers(name: str) -> None:
+    exe = Path(sys.executable).with_name("fmutool")
+    assert exe.is_file() or shutil.which("fmutool"), "fmutool (fmu-manipulation-toolbox) is a test dependency"
+    out = subprocess.run(
+        [str(exe) if exe.is_file() else "fmutool", "-input", str(fmu_dir() / name), "-check"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    text = out.stdout + out.stderr
+    assert out.returncode == 0, text
+    assert "ERROR" not in text.upper().replace("ERRORS: 0", ""), text
