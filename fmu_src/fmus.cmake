@@ -242,7 +242,7 @@ ntsmc_add_fmu(Controller ntsmc_controller_n 3 XML ${CMAKE_CURRENT_SOURCE_DIR}/Co
 # (NTSMC_CLOCKED). FMI 3.0 requires eventModeUsed for an FMU with clocks, so a master without clocks uses
 # the controllers above, which stay as they are.
 set(_ntsmc_variants ${CMAKE_CURRENT_SOURCE_DIR}/Controller/variants)
-ntsmc_add_fmu(Controller ntsmc_controller_clocked 3 XML ${_ntsmc_variants}/FMI3_clocked.xml
-  BUILD ${_ntsmc_variants}/buildDescription_clocked.xml DEFINES NTSMC_CLOCKED)
-ntsmc_add_fmu(Controller ntsmc_controller_n_clocked 3 XML ${_ntsmc_variants}/FMI3_arrays_clocked.xml
-  BUILD ${_ntsmc_variants}/buildDescription_arrays_clocked.xml DEFINES NTSMC_FMI3_ARRAYS NTSMC_CLOCKED)
+ntsmc_add_fmu(Controller ntsmc_controller_clocked 3 XML ${_ntsmc_variants}/clocked/FMI3.xml
+  BUILD ${_ntsmc_variants}/clocked/buildDescription.xml DEFINES NTSMC_CLOCKED)
+ntsmc_add_fmu(Controller ntsmc_controller_n_clocked 3 XML ${_ntsmc_variants}/n_clocked/FMI3.xml
+  BUILD ${_ntsmc_variants}/n_clocked/buildDescription.xml DEFINES NTSMC_FMI3_ARRAYS NTSMC_CLOCKED)

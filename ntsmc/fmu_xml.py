@@ -11,7 +11,7 @@ checks against `layout`), and committed so that a plain CMake build needs no Pyt
   exactly those of FMI2.xml);
 * ``variants/FMI3_arrays.xml`` and ``variants/buildDescription.xml``: FMI 3.0, one array variable per
   vector with ``<Dimension valueReference>`` of the structural parameter ``n`` (1..NTSMC_NMAX, default 2);
-* ``variants/FMI3_clocked.xml``, ``variants/FMI3_arrays_clocked.xml`` and their build descriptions: the
+* ``variants/clocked/`` and ``variants/n_clocked/`` (FMI3.xml, buildDescription.xml): the
   two-joint and the array controller with the sample clock (`CLOCK_NAME`), a time-based periodic input
   clock of interval Ts whose inputs and outputs are its clocked variables, for Co-Simulation with event
   mode and Scheduled Execution (docs/use/clocks.md).
@@ -797,10 +797,11 @@ def files() -> dict[Path, str]:
     out.update({VARIANTS_DIR / f"FMI2_n{n}.xml": fmi2(n) for n in FMI2_JOINTS})
     out[VARIANTS_DIR / "FMI3_arrays.xml"] = fmi3_arrays()
     out[VARIANTS_DIR / "buildDescription.xml"] = build_description()
-    out[VARIANTS_DIR / "FMI3_clocked.xml"] = fmi3_two_joint(clocked=True)
-    out[VARIANTS_DIR / "buildDescription_clocked.xml"] = build_description(two_joint=True, clocked=True)
-    out[VARIANTS_DIR / "FMI3_arrays_clocked.xml"] = fmi3_arrays(clocked=True)
-    out[VARIANTS_DIR / "buildDescription_arrays_clocked.xml"] = build_description(clocked=True)
+    # the clocked variants, a folder each: an FMU packs its build description as sources/buildDescription.xml
+    out[VARIANTS_DIR / "clocked" / "FMI3.xml"] = fmi3_two_joint(clocked=True)
+    out[VARIANTS_DIR / "clocked" / "buildDescription.xml"] = build_description(two_joint=True, clocked=True)
+    out[VARIANTS_DIR / "n_clocked" / "FMI3.xml"] = fmi3_arrays(clocked=True)
+    out[VARIANTS_DIR / "n_clocked" / "buildDescription.xml"] = build_description(clocked=True)
     return out
 
 

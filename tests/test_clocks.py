@@ -9,23 +9,26 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
-from fmpy.fmi3 import FMICallException, FMU3ScheduledExecution, FMU3Slave
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi3 import FMU3ScheduledExecution, FMU3Slave
 from fmpy.validation import validate_fmu
 
+from ntsmc.build import fmi_include_dir
 from ntsmc.clocked import CLOCK_NAME, CLOCKED_CONTROLLERS, cosimulate_clocked, locate_clocked
 from ntsmc.fmu import cosimulate, fmu_dir
-from ntsmc.fmu_xml import N_VR, layout, two_joint_elements
+from ntsmc.fmu_xml import N_VR, layout, token, two_joint_elements
 from ntsmc.scenarios import paper_scenario
 
-# Short runs: 0.3 s of the paper's scenario at Ts = 1e-3 s is 300 ticks, in the reaching phase where the
+# Short runs: 1 s of the paper's scenario at Ts = 1e-3 s is 1000 ticks, in the reaching phase where the
 # torque is largest and every digit of it depends on the clock's ordering (a one-tick delay changes tau at
 # the first tick it reaches).
-SHORT = dataclasses.replace(paper_scenario(), T=0.3, Ts=1e-3)
+SHORT = dataclasses.replace(paper_scenario(), T=1.0, Ts=1e-3)
 FIELDS = ("t", "q", "qdot", "tau", "s", "e", "edot", "z")
 
 
@@ -202,4 +205,47 @@ def test_fmutool_checks_the_clocked_controllers(name: str) -> None:
     )
     text = out.stdout + out.stderr
     assert out.returncode == 0, text
-    assert "ERROR" not in text.upper().replace("ERRORS: 0", ""), text
+    assert "This FMU seems to be compliant with FMI-3.0." in text, text
+    assert "No semantic error against the FMI-3 standard." in text, text
+    assert "ERROR" not in text, text
+
+
+def test_the_clocked_sources_name_their_fmu_with_the_generated_token() -> None:
+    """config.h's names and tokens of the clocked variants (their sources/ rebuild them without CMake)."""
+    text = (Path(__file__).resolve().parents[1] / "fmu_src" / "Controller" / "config.h").read_text()
+    for ident in ("ntsmc_controller_clocked", "ntsmc_controller_n_clocked"):
+        assert f'#define NTSMC_VARIANT_NAME "{ident}"\n#define NTSMC_VARIANT_TOKEN "{token(ident)}"' in text, ident
+        md = read_model_description(fmu_dir() / f"{ident}_fmi3.fmu")
+        assert md.guid == token(ident) and md.coSimulation.modelIdentifier == ident
+
+
+def test_the_clocked_array_fmu_rebuilds_from_its_sources_and_build_description(tmp_path: Path) -> None:
+    """sources/ and buildDescription.xml alone (its preprocessor definitions) give the same clocked FMU."""
+    src = locate_clocked(True)
+    md = read_model_description(src)
+    (conf,) = md.buildConfigurations
+    files = [f for fs in conf.sourceFileSets for f in fs.sourceFiles]
+    defs = [
+        f"-D{d.name}" + (f"={d.value}" if d.value else "")
+        for fs in conf.sourceFileSets
+        for d in fs.preprocessorDefinitions
+    ]
+    assert "-DNTSMC_CLOCKED" in defs and "-DNTSMC_FMI3_ARRAYS" in defs, defs
+    unz = tmp_path / "fmu"
+    with zipfile.ZipFile(src) as z:
+        z.extractall(unz)
+    cc = shutil.which("cc") or shutil.which("gcc")
+    assert cc, "a C compiler is needed (the FMUs are built with one)"
+    so = unz / "binaries" / "x86_64-linux" / f"{md.coSimulation.modelIdentifier}.so"
+    cmd = [cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-shared", "-fPIC", *defs]
+    cmd += [f"-I{unz / 'sources'}", f"-I{fmi_include_dir()}", *(str(unz / "sources" / f) for f in files)]
+    proc = subprocess.run([*cmd, "-lm", "-o", str(so)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    rebuilt = tmp_path / src.name
+    with zipfile.ZipFile(rebuilt, "w") as z:
+        for p in unz.rglob("*"):
+            z.write(p, p.relative_to(unz).as_posix())
+    sc = dataclasses.replace(SHORT, T=0.1)
+    a = cosimulate_clocked("st-ntsmc", sc, mode="scheduled", arrays=True, controller_fmu=rebuilt)
+    b = cosimulate_clocked("st-ntsmc", sc, mode="scheduled", arrays=True)
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.tau, b.tau)

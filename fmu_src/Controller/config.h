@@ -34,6 +34,18 @@
 #define NTSMC_LAYOUT_N 2
 #endif
 
+/* the clocked variants name themselves, so that their sources/ alone rebuild them (the tokens are
+ * ntsmc.fmu_xml.token of the identifiers, which tests/test_clocks.py checks) */
+#if defined(NTSMC_CLOCKED) && !defined(NTSMC_VARIANT_NAME)
+#if defined(NTSMC_FMI3_ARRAYS)
+#define NTSMC_VARIANT_NAME "ntsmc_controller_n_clocked"
+#define NTSMC_VARIANT_TOKEN "{46bfaf24-7c3c-5dfd-a62d-516199202c9a}"
+#else
+#define NTSMC_VARIANT_NAME "ntsmc_controller_clocked"
+#define NTSMC_VARIANT_TOKEN "{9ed84e6e-022e-5925-9b1c-1ef7c5a3411b}"
+#endif
+#endif
+
 /* the scalar n-joint variants: their name and token come from fmus.cmake */
 #if defined(NTSMC_VARIANT_NAME)
 #define MODEL_NAME NTSMC_VARIANT_NAME

@@ -40,7 +40,7 @@
 static void refuseInstantiation(fmi3InstanceEnvironment env, fmi3LogMessageCallback logMessage, const char *f,
                                 const char *why)
 {
-    char msg[256];
+    char msg[512];
     if (!logMessage) return;
     snprintf(msg, sizeof msg, "%s: %s", f, why);
     logMessage(env, fmi3Error, "logStatusError", msg);
