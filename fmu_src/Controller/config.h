@@ -34,6 +34,18 @@
 #define NTSMC_LAYOUT_N 2
 #endif
 
+/* the clocked variants name themselves, so that their sources/ alone rebuild them (the tokens are
+ * ntsmc.fmu_xml.token of the identifiers, which tests/test_clocks.py checks) */
+#if defined(NTSMC_CLOCKED) && !defined(NTSMC_VARIANT_NAME)
+#if defined(NTSMC_FMI3_ARRAYS)
+#define NTSMC_VARIANT_NAME "ntsmc_controller_n_clocked"
+#define NTSMC_VARIANT_TOKEN "{46bfaf24-7c3c-5dfd-a62d-516199202c9a}"
+#else
+#define NTSMC_VARIANT_NAME "ntsmc_controller_clocked"
+#define NTSMC_VARIANT_TOKEN "{9ed84e6e-022e-5925-9b1c-1ef7c5a3411b}"
+#endif
+#endif
+
 /* the scalar n-joint variants: their name and token come from fmus.cmake */
 #if defined(NTSMC_VARIANT_NAME)
 #define MODEL_NAME NTSMC_VARIANT_NAME
@@ -125,6 +137,26 @@ MODEL_VALUE_REFERENCES(CONTROLLER_VARIABLES);
 #define N_VARIABLES (N_LAYOUT_VARIABLES + 1)
 #else
 #define N_VARIABLES N_LAYOUT_VARIABLES
+#endif
+
+/* NTSMC_CLOCKED (FMI 3.0, the clocked variants ntsmc_controller_clocked and ntsmc_controller_n_clocked): the
+ * sample clock, a time-based periodic input clock of interval Ts (intervalVariability "fixed"), whose ticks
+ * the master activates in Co-Simulation event mode or Scheduled Execution; the inputs and outputs are its
+ * clocked variables. Its value reference follows every variable of modelDescription.xml: the elements of
+ * the scalar layout, or the array variables and n. */
+#if defined(NTSMC_CLOCKED)
+#if FMI_VERSION != 3
+#error "NTSMC_CLOCKED is an FMI 3.0 variant"
+#endif
+#define MODEL_HAS_CLOCK 1
+#define CT_ONE4(a, b, c, d) +1
+#define CT_ONE3(a, b, c) +1
+enum { N_TABLE_ENTRIES = 0 CONTROLLER_VARIABLES(CT_ONE4, CT_ONE3, CT_ONE3) };
+#if defined(MODEL_HAS_ARRAYS)
+#define MODEL_CLOCK_VR ((unsigned int)N_TABLE_ENTRIES + 1u) /* after n */
+#else
+#define MODEL_CLOCK_VR ((unsigned int)N_VARIABLES)
+#endif
 #endif
 
 /* The bookkeeping of the stale-measurement compensation (model.c, docs/equations.md "Stale
