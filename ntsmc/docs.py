@@ -16,15 +16,16 @@ So is the wiring figure, ``wiring.svg`` (the six connections and the ten paramet
 registry's defaults). README.md and the prose pages (get started, the tool pages, gains, campaigns,
 actuator, …) are written by hand, but their figures sit in generated regions, ``<!-- generated: NAME -->``
 … ``<!-- end generated -->``, which the build fills from the records (REGIONS): the coupling record
-(docs/records/closed-loop.json, measured by ``record``), the verify record and the benchmark records; an
-``include PATH`` region holds a script of the checkout that a test runs. Every generated file is
-committed, so it renders on GitHub too, and tests/test_docs.py fails when a record changes and a page was
-not regenerated. This is a tool of the checkout: it reads docs/, mkdocs.yml and the records beside the
-package, and needs the test extra's mkdocs-material.
+(docs/records/closed-loop.json) and the plants record (docs/records/plants.json), both measured by
+``record``, the verify record and the benchmark records; an ``include PATH`` region holds a script of the
+checkout that a test runs, and an inline ``figure NAME`` region one figure inside a sentence (FIGURES).
+Every generated file is committed, so it renders on GitHub too, and tests/test_docs.py fails when a record
+changes and a page was not regenerated. This is a tool of the checkout: it reads docs/, mkdocs.yml and the
+records beside the package, and needs the test extra's mkdocs-material.
 
     python -m ntsmc.docs build [--records DIR] [--benchmarks DIR] [--site DIR]   # pages, then mkdocs --strict
     python -m ntsmc.docs build --check   # CI: write no file, fail if one is not what the records give
-    python -m ntsmc.docs record          # measure docs/records/closed-loop.json anew (about a minute)
+    python -m ntsmc.docs record [--only closed-loop.json|plants.json]   # measure the records anew (a minute)
 """
 
 from __future__ import annotations
@@ -46,7 +47,18 @@ from typing import Any
 from ntsmc.atomic import write_text
 from ntsmc.fmt import file_tree, num, size
 from ntsmc.fmu_xml import Var, elements, layout
-from ntsmc.registry import ARM_PARAMS, GAINS, LAWS, N_JOINTS, Param
+from ntsmc.registry import (
+    ARM_PARAMS,
+    GAINS,
+    LAWS,
+    N_JOINTS,
+    SERVO_PARAMS,
+    TERMS49,
+    Param,
+    get_law,
+    get_model,
+    joint_values,
+)
 from ntsmc.ssp import CONNECTIONS
 from ntsmc.verification.summary import headline
 
@@ -476,10 +488,15 @@ def release_page(manifest: Mapping[str, Any], source: str) -> str:
 # between `<!-- generated: NAME ARGS -->` and `<!-- end generated -->` is what REGIONS[NAME] gives from the
 # records, so the prose is edited by hand and its figures never are. `include PATH` puts a file of the
 # checkout in as a code block: a page shows the very script a test runs.
+# An inline region, `figure NAME` with no line break after its opening marker, stands inside a sentence: one
+# figure of FIGURES. (A marker quoted in prose, with no line break after it, is no region.)
 REGION = re.compile(
-    r"(?P<open><!-- generated: (?P<spec>[^>]*?) -->\n)(?P<body>.*?)(?P<close><!-- end generated -->)", re.S
+    r"(?P<open><!-- generated: (?:(?P<spec>[^>]*?) -->\n|(?P<inline>figure [^\s>]+) -->))"
+    r"(?P<body>.*?)(?P<close><!-- end generated -->)",
+    re.S,
 )
 LOOP_RECORD = "closed-loop.json"
+PLANTS_RECORD = "plants.json"
 WIRING_SVG = "docs/wiring.svg"
 
 # The ten parameters of the controller FMU a user sets in a tool, with why; their defaults and ranges are the
@@ -505,6 +522,7 @@ class Records:
     verify: Sequence[Mapping[str, Any]]  # docs/records/verify.json
     benchmarks: Mapping[str, Mapping[str, Any]]  # benchmarks/results/*.json by stem
     loops: Mapping[str, Any]  # docs/records/closed-loop.json
+    plants: Mapping[str, Any]  # docs/records/plants.json
 
 
 def load_records(records_dir: Path = RECORDS_DIR, benchmarks_dir: Path = BENCHMARKS_DIR) -> Records:
@@ -514,6 +532,7 @@ def load_records(records_dir: Path = RECORDS_DIR, benchmarks_dir: Path = BENCHMA
         verify=json.loads((records_dir / VERIFY_RECORD).read_text(encoding="utf-8")),
         benchmarks=bench,
         loops=json.loads((records_dir / LOOP_RECORD).read_text(encoding="utf-8")),
+        plants=json.loads((records_dir / PLANTS_RECORD).read_text(encoding="utf-8")),
     )
 
 
@@ -765,6 +784,140 @@ def _region_mismatch_table(rec: Records, args: Sequence[str], base: str) -> str:
     return _metrics_table(rec.loops["mismatch"], rec.loops["window_start"])
 
 
+# ---------------------------------------------------------------------------------- figures inside sentences
+def _check(rec: Records, check_id: str) -> Mapping[str, Any]:
+    """The evidence of one check of the verify record."""
+    return next(r for r in rec.verify if r["id"] == check_id)["evidence"]
+
+
+def _paper(rec: Records) -> Mapping[str, Any]:
+    return _check(rec, "paper-assumptions")
+
+
+def _servo(rec: Records) -> Mapping[str, Any]:
+    return rec.plants["servo"]
+
+
+def _default(params: Mapping[str, Param], key: str, unit: str = "") -> str:
+    return _fig(params[key].default, unit)
+
+
+def _gain(key: str) -> str:
+    """A gain's default (Table 1) from the registry."""
+    return _default(GAINS, key)
+
+
+def _servo_gain(key: str) -> str:
+    return _fig(dict(get_model("servo").gains)[key])
+
+
+def _servo_qdd() -> str:
+    spec = get_model("servo")
+    a, w = max(spec.amplitude), spec.omega
+    return f"{_fig(a)}·{_fig(w)}² = {_fig(a * w * w)}"
+
+
+def _servo_inertia() -> str:
+    p = SERVO_PARAMS
+    return _fig(float(p["J_l"].default) + float(p["N"].default) ** 2 * float(p["J_m"].default))
+
+
+def _servo_command(rec: Records, verb: str) -> str:
+    """The `ntsmc gains` command the servo's figures quote, with the record's δ₂."""
+    d2 = _fig(_servo(rec)["delta2"])
+    if verb == "check":
+        g = _servo(rec)["default_gains"]
+        return f"`ntsmc gains check --model servo --k1 {_fig(g['k1'])} --k2 {_fig(g['k2'])} --delta1 0 --delta2 {d2}`"
+    return f"`ntsmc gains design --delta1 0 --delta2 {d2}`"
+
+
+def _plant_bounds(rec: Records) -> str:
+    """The bound (k₁² + k₂)Ts²/β₁ of each plant, plants with the same bound and Ts named together."""
+    groups: dict[tuple[str, str], list[str]] = {}
+    for name, m in rec.plants["models"].items():
+        groups.setdefault((_fig(m["bound"]), _fig(m["Ts"])), []).append(name)
+    return ", ".join(f"{b} rad for {' and '.join(names)} (Ts = {ts} s)" for (b, ts), names in groups.items())
+
+
+def _plant_errors(rec: Records) -> str:
+    parts = [f"{_fig(m['max_abs_e_from_window'])} ({name})" for name, m in rec.plants["models"].items()]
+    return ", ".join(parts) + " rad"
+
+
+def _linalg_tolerance(name: str) -> str:
+    from ntsmc import linalg  # numpy: only the tolerances' figures need it, not the rest of the build
+
+    return _fig(getattr(linalg, name))
+
+
+def _reference_samples() -> str:
+    from ntsmc.gains import REFERENCE_SAMPLES  # numpy and the scenarios: only this figure needs them
+
+    return _fig(REFERENCE_SAMPLES)
+
+
+# What `<!-- generated: figure NAME -->` gives: one figure, from the records or, for a definition, the registry.
+FIGURES: dict[str, Any] = {
+    # the verify record (docs/records/verify.json)
+    "surface-residual": lambda rec: _fig(_check(rec, "surface-derivative")["max_rel_residual_A_21_x_as_product"]),
+    "theorem9-conservatism": lambda rec: _fig(
+        min(p["min_bound_over_measured"] for p in _check(rec, "theorem9-reaching")["perturbations"].values())
+    ),
+    "paper-delta2-published": lambda rec: _fig(_paper(rec)["delta2_max_moreno_osorio_table1"]),
+    "paper-delta2-exact": lambda rec: _fig(_paper(rec)["delta2_max_exact_P36_table1"]),
+    "paper-exact-from": lambda rec: _fig(
+        max(j["t_from_which_exact_P36_holds"] for j in _paper(rec)["per_joint"].values())
+    ),
+    "paper-published-from-q1": lambda rec: _fig(_paper(rec)["per_joint"]["q1"]["t_from_which_moreno_osorio_holds"]),
+    "paper-published-from-q2": lambda rec: _fig(_paper(rec)["per_joint"]["q2"]["t_from_which_moreno_osorio_holds"]),
+    "paper-steady-from": lambda rec: _fig(_paper(rec)["steady_from_s"]),
+    "paper-ddot2-steady": lambda rec: _fig(_paper(rec)["per_joint"]["q2"]["sup_|d_dot|_steady"]),
+    # the plants record (docs/records/plants.json)
+    "servo-ddot": lambda rec: _fig(_servo(rec)["ddot_bound"]),
+    "servo-table1-error": lambda rec: _fig(_servo(rec)["table1"]["max_abs_e_from_window"]),
+    "servo-error": lambda rec: _fig(rec.plants["models"]["servo"]["max_abs_e_from_window"]),
+    "servo-peak-torque": lambda rec: _fig(rec.plants["models"]["servo"]["peak_torque"]),
+    "servo-check-command": lambda rec: _servo_command(rec, "check"),
+    "servo-delta2-published": lambda rec: _fig(_servo(rec)["default_gains"]["delta2_max_published"]),
+    "servo-delta2-exact": lambda rec: _fig(_servo(rec)["default_gains"]["delta2_max_exact_P36"]),
+    "servo-design-command": lambda rec: _servo_command(rec, "design"),
+    "servo-design-k1": lambda rec: _fig(_servo(rec)["design"]["k1"]),
+    "servo-design-k2": lambda rec: _fig(_servo(rec)["design"]["k2"]),
+    "servo-design-error": lambda rec: _fig(_servo(rec)["design"]["as_printed"]["max_abs_e_from_window"]),
+    "servo-design-peak-torque": lambda rec: _fig(_servo(rec)["design"]["as_printed"]["peak_torque"]),
+    "servo-design-exact-error": lambda rec: _fig(_servo(rec)["design"]["max_abs_e_from_window"]),
+    "servo-design-exact-peak-torque": lambda rec: _fig(_servo(rec)["design"]["peak_torque"]),
+    "plants-bounds": _plant_bounds,
+    "plants-errors": _plant_errors,
+    "plants-window": lambda rec: _fig(rec.plants["window_start"]),
+    # definitions: the registry's defaults and ntsmc.linalg's tolerances
+    "eps-guard": lambda rec: _gain("eps_guard"),
+    "table1-k1": lambda rec: _gain("k1"),
+    "table1-k2": lambda rec: _gain("k2"),
+    "table1-alpha": lambda rec: _gain("alpha"),
+    "table1-surface-exponent": lambda rec: _fig(1.0 - 4.0 * float(GAINS["alpha"].default)),
+    "g": lambda rec: _default(ARM_PARAMS, "g"),
+    "friction-scale": lambda rec: _default(TERMS49, "friction_scale"),
+    "disturbance-amplitude": lambda rec: _default(TERMS49, "disturbance_amplitude", "N·m"),
+    "disturbance-frequency": lambda rec: _default(TERMS49, "disturbance_frequency", "rad/s"),
+    "servo-inertia": lambda rec: _servo_inertia(),
+    "servo-coulomb": lambda rec: _default(SERVO_PARAMS, "tau_c", "N·m"),
+    "servo-velocity-scale": lambda rec: _default(SERVO_PARAMS, "v_s", "rad/s"),
+    "servo-reference-acceleration": lambda rec: _servo_qdd(),
+    "servo-k1": lambda rec: _servo_gain("k1"),
+    "servo-k2": lambda rec: _servo_gain("k2"),
+    "symmetry-tolerance": lambda rec: _linalg_tolerance("SYM_TOL"),
+    "pivot-tolerance": lambda rec: _linalg_tolerance("PIVOT_TOL"),
+    "reference-samples": lambda rec: _reference_samples(),
+}
+
+
+def _region_figure(rec: Records, args: Sequence[str], base: str) -> str:
+    """`figure NAME`: one figure of FIGURES, for a region inside a sentence."""
+    (name,) = args
+    return str(FIGURES[name](rec))
+
+
 REGIONS: dict[str, Any] = {
     "include": _region_include,
     "wiring": _region_wiring,
@@ -779,6 +932,7 @@ REGIONS: dict[str, Any] = {
     "campaign-rates": _region_campaign_rates,
     "reproduction-table": _region_reproduction_table,
     "mismatch-table": _region_mismatch_table,
+    "figure": _region_figure,
 }
 
 
@@ -789,9 +943,11 @@ def rewrite_regions(text: str, rec: Records, where: str) -> str:
     base = "docs/" if depth is None else "../" * depth
 
     def body(m: re.Match[str]) -> str:
-        name, *args = m.group("spec").split()
+        name, *args = (m.group("spec") or m.group("inline")).split()
         if name not in REGIONS:
             raise ValueError(f"{where}: unknown generated region {name!r} (known: {', '.join(REGIONS)})")
+        if name == "figure" and (len(args) != 1 or args[0] not in FIGURES):
+            raise ValueError(f"{where}: unknown figure {' '.join(args)!r} (known: {', '.join(FIGURES)})")
         return m.group("open") + REGIONS[name](rec, args, base) + m.group("close")
 
     return REGION.sub(body, text)
@@ -928,6 +1084,99 @@ def loop_record() -> dict[str, Any]:
     }
 
 
+# ------------------------------------------------------------------------------------------- the plants record
+PLANT_MODELS = ("servo", "chain3", "chain6")  # the plants beyond the arm that docs/equations.md quotes
+
+
+def servo_ddot_bound() -> float:
+    """sup |ḋ| of the servo's smoothed Coulomb term on its default reference, τ_c max|q̈_d| / (J v_s), rad/s³.
+
+    d = −τ_c tanh(q̇/v_s)/J (docs/equations.md, the servo), so |ḋ| ≤ τ_c |q̈| / (J v_s), with J = J_l + N²J_m and
+    max|q̈_d| = amplitude·ω² of the sine reference, all the registry's defaults (SERVO_PARAMS, MODELS).
+    """
+    p = {k: float(v.default) for k, v in SERVO_PARAMS.items()}
+    spec = get_model("servo")
+    J = p["J_l"] + p["N"] ** 2 * p["J_m"]
+    qdd = max(spec.amplitude) * spec.omega**2
+    return p["tau_c"] * qdd / (J * p["v_s"])
+
+
+def plants_record() -> dict[str, Any]:
+    """docs/records/plants.json, measured now: ST-NTSMC on the servo and the chains (native engine, each model's
+    default scenario of ntsmc.registry.MODELS), the figures of docs/equations.md's plants section.
+
+    * ``models``: per plant its gains (Table 1, then the model's), the sampled super-twisting bound
+      (k₁² + k₂)Ts²/β₁ on |ε| after the transient, max |e| from the metrics' window on and the peak |τ|;
+    * ``servo``: the servo's sup |ḋ| bound (servo_ddot_bound) and ``delta2``, that bound as the page shows it
+      (the commands it prints use this value); the δ₂ the default gains certify (Moreno–Osorio, and exactly for
+      the P of (36)); the run with Table 1's k₁, k₂ (below sup |ḋ|) and the one with the gains
+      ``ntsmc gains design --delta1 0 --delta2 DELTA2`` recommends, with all their digits and as the page
+      prints them (``as_printed``, three digits): the peak |τ| is set where ε passes near 0, where the terminal
+      term's A is large, and moves with the gains' last digits.
+    """
+    # numpy, the gain design and the native engine: only this command needs them, not the pages' build
+    import numpy as np
+
+    from ntsmc import gains as G
+    from ntsmc.metrics import RMS_WINDOW_START
+    from ntsmc.scenarios import model_scenario, run
+
+    law = get_law("st-ntsmc")
+
+    def loop(model: str, gains: Mapping[str, float] | None = None) -> dict[str, Any]:
+        r = run(model_scenario(model), law.name, gains, engine="native")
+        return {
+            "max_abs_e_from_window": float(np.max(np.abs(r.e[r.t >= RMS_WINDOW_START]))),
+            "peak_torque": float(np.max(np.abs(r.tau))),
+        }
+
+    models: dict[str, Any] = {}
+    for name in PLANT_MODELS:
+        spec = get_model(name)
+        g = {**law.defaults(), **spec.default_gains(law)}
+        k1, k2 = (max(joint_values(g[k], spec.n)) for k in ("k1", "k2"))
+        beta1 = min(joint_values(g["beta1"], spec.n))
+        models[name] = {
+            "Ts": spec.Ts,
+            "T": spec.T,
+            "k1": k1,
+            "k2": k2,
+            "beta1": beta1,
+            "bound": (k1 * k1 + k2) * spec.Ts**2 / beta1,
+            **loop(name),
+        }
+    ddot = servo_ddot_bound()
+    delta2 = float(num(ddot, plain=True))
+    k1, k2 = models["servo"]["k1"], models["servo"]["k2"]
+    t1 = {k: float(GAINS[k].default) for k in ("k1", "k2")}
+    dk1, dk2 = G.recommend_lipschitz(0.0, delta2)
+    # the pair as the page prints it, which a reader types: the peak torque moves with the gains' last digits
+    shown = {"k1": float(num(dk1, plain=True)), "k2": float(num(dk2, plain=True))}
+    printed = {**shown, **loop("servo", shown)}
+    return {
+        "what": "ST-NTSMC on the plants beyond the arm, each model's default scenario (ntsmc.registry.MODELS), "
+        "native engine: the sampled super-twisting bound against the measured error, and the servo's gains "
+        "against the derivative of its smoothed Coulomb friction",
+        "command": "python -m ntsmc.docs record",
+        "engine": "native",
+        "window_start": RMS_WINDOW_START,
+        "models": models,
+        "servo": {
+            "ddot_bound": ddot,
+            "delta2": delta2,
+            "default_gains": {
+                "k1": k1,
+                "k2": k2,
+                "delta2_max_published": G.delta2_max_lipschitz(k1, k2, 0.0),
+                "delta2_max_exact_P36": G.delta2_max_exact(k1, k2, 0.0),
+                "certifies_delta2": G.condition_lipschitz(k1, k2, 0.0, delta2).passes,
+            },
+            "table1": {**t1, **loop("servo", t1)},
+            "design": {"k1": dk1, "k2": dk2, **loop("servo", {"k1": dk1, "k2": dk2}), "as_printed": printed},
+        },
+    }
+
+
 # ----------------------------------------------------------------------------------------------- the build
 def _in_checkout(path: Path) -> str:
     return path.relative_to(ROOT).as_posix()
@@ -998,13 +1247,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--benchmarks", type=Path, default=BENCHMARKS_DIR, help="benchmark records (benchmarks/results)")
     ap.add_argument("--site", type=Path, default=SITE_DIR, help="where mkdocs writes the site (build/site)")
     ap.add_argument(
+        "--only",
+        action="append",
+        choices=(LOOP_RECORD, PLANTS_RECORD),
+        help="record: measure only this record (repeatable; default: every record)",
+    )
+    ap.add_argument(
         "--check", action="store_true", help="write no file: exit 1 if one differs from what the records give (CI)"
     )
     args = ap.parse_args(argv)
     if args.command == "record":
-        path = args.records / LOOP_RECORD
-        write_text(path, json.dumps(loop_record(), indent=1, allow_nan=False) + "\n")
-        print(f"wrote {path}")
+        measure = {LOOP_RECORD: loop_record, PLANTS_RECORD: plants_record}
+        for name in args.only or measure:
+            path = args.records / name
+            write_text(path, json.dumps(measure[name](), indent=1, allow_nan=False) + "\n")
+            print(f"wrote {path}")
         return 0
     try:
         generated = pages(args.records, args.benchmarks)

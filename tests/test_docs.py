@@ -24,6 +24,7 @@ import chromium
 import pytest
 
 from ntsmc import docs
+from ntsmc.fmt import num
 from ntsmc.registry import ARM_PARAMS, GAINS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -101,6 +102,46 @@ def test_a_changed_script_makes_the_page_that_includes_it_stale(tmp_path: Path) 
     script = (ROOT / "examples/masters/fmpy_loop.py").read_text()
     assert f"```python\n{script.rstrip()}\n```" in page
     assert docs.rewrite_regions(page, rec, "docs/use/fmpy.md") == page
+
+
+def test_a_changed_plants_record_makes_the_equations_page_stale(tmp_path: Path) -> None:
+    """The servo's and the chains' figures of docs/equations.md are inline regions of the plants record: one
+    changed figure makes that page stale, and nothing else."""
+    records, bench = _copy_records(tmp_path)
+    path = records / docs.PLANTS_RECORD
+    data = json.loads(path.read_text())
+    data["servo"]["table1"]["max_abs_e_from_window"] = 7.77e-3
+    data["models"]["chain6"]["max_abs_e_from_window"] = 8.88e-8
+    path.write_text(json.dumps(data))
+    changed = docs.pages(records, bench)
+    assert docs.stale(changed) == ["docs/equations.md"]
+    page = changed["docs/equations.md"]
+    assert "leaves <!-- generated: figure servo-table1-error -->0.00777<!-- end generated --> rad of error" in page
+    assert "8.88e-08 (chain6)" in page
+
+
+def test_an_inline_figure_stands_inside_its_sentence() -> None:
+    rec = docs.load_records()
+    text = "with g = <!-- generated: figure g -->1<!-- end generated -->, as printed\n"
+    assert docs.rewrite_regions(text, rec, "docs/x.md") == text.replace("-->1<", f"-->{ARM_PARAMS['g'].default:g}<")
+    # a marker quoted in prose (no line break after it, not a figure) is left alone
+    quoted = "between `<!-- generated: NAME -->` and `<!-- end generated -->`\n"
+    assert docs.rewrite_regions(quoted, rec, "docs/x.md") == quoted
+    with pytest.raises(ValueError, match="docs/x.md: unknown figure 'no-such-figure'"):
+        docs.rewrite_regions(text.replace("figure g", "figure no-such-figure"), rec, "docs/x.md")
+
+
+def test_the_plants_record_is_what_the_registry_and_the_gain_design_give_now() -> None:
+    """The page prints `ntsmc gains design --delta2 D` with the record's D: D is the servo's |ḋ| bound of the
+    registry's parameters as the page shows it, and the design's answer for it is the record's gains (to the
+    last digit: the same function on the same input). A change to either means `python -m ntsmc.docs record`."""
+    from ntsmc import gains  # numpy and scipy: this test only
+
+    servo = docs.load_records().plants["servo"]
+    assert servo["ddot_bound"] == docs.servo_ddot_bound()
+    assert servo["delta2"] == float(num(servo["ddot_bound"], plain=True))
+    assert (servo["design"]["k1"], servo["design"]["k2"]) == gains.recommend_lipschitz(0.0, servo["delta2"])
+    assert not servo["default_gains"]["certifies_delta2"]  # the page says the check of the default gains fails
 
 
 def test_an_unknown_region_is_refused() -> None:
