@@ -152,7 +152,8 @@ def read_simulate_config(path: str | Path) -> tuple[dict[str, Any], dict[str, An
     """
     p = Path(path)
     data = read_document(p, kinds=(".toml",))
-    check_keys(f"{p}", data, ("gains", "scenario"))
+    # [bounds]: the perturbation bounds a gain certificate assumes (read by `gains check --from`; not a run's input)
+    check_keys(f"{p}", data, ("gains", "scenario", "bounds"))
     gains = table(f"{p}: [gains]", data.get("gains", {}))
     for k, v in gains.items():
         if k in GAINS and GAINS[k].choices and isinstance(v, str):

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-APPLICATION = ("ntsmc.cli", "ntsmc.campaign", "ntsmc.report", "ntsmc.docs", "ntsmc.release")
+APPLICATION = ("ntsmc.cli", "ntsmc.campaign", "ntsmc.tuning", "ntsmc.report", "ntsmc.docs", "ntsmc.release")
 # the exceptions a caller may catch, atomic outputs, the one n×n solve, the result and its file formats
 SHARED = ("ntsmc.errors", "ntsmc.atomic", "ntsmc.linalg", "ntsmc.result")
 

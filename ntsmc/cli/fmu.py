@@ -36,15 +36,33 @@ def fmu() -> None:
 
 @fmu.command("export")
 @click.argument("directory", type=PathArg(file_okay=False, path_type=Path))
-def export_cmd(directory: Path) -> None:
+@click.option(
+    "--gains",
+    "gains_file",
+    type=PathArg(exists=True, dir_okay=False, path_type=Path),
+    default=None,
+    help="A gain config (e.g. the tuned.toml of `ntsmc gains tune`): write the two-joint controller FMUs only, "
+    "with these gains (Table 1 for the others) as start values and their certificate inside.",
+)
+@click.option(
+    "--law",
+    type=click.Choice(LAW_NAMES),
+    default="st-ntsmc",
+    show_default=True,
+    help="The law of --gains (the FMU parameter `law`).",
+)
+def export_cmd(directory: Path, gains_file: Path | None, law: str) -> None:
     """Copy the .fmu files into DIRECTORY for use in other FMI tools.
 
     The four two-joint FMUs (controller and plant, FMI 2.0 and 3.0), and the controller for other
     joint counts: FMI 2.0 for n = 1, 3, 6 (q[1]..q[n]) and FMI 3.0 with arrays sized by its
-    structural parameter n (1..8)."""
+    structural parameter n (1..8). With --gains: the two-joint controllers with those start values."""
     from ntsmc.fmu import all_fmus, controller_variants, export
 
-    check_output_dir(directory, option="DIRECTORY")
+    check_output_dir(directory, [gains_file], option="DIRECTORY")
+    if gains_file is not None:
+        _export_with_gains(directory, gains_file, law)
+        return
     try:
         sources = all_fmus() + controller_variants()
     except (ValueError, FileNotFoundError) as exc:
@@ -77,6 +95,34 @@ def export_cmd(directory: Path) -> None:
             f"[yellow]warning:[/] {', '.join(missing)} carry no certificate; run `ntsmc report` "
             "and export again to embed one"
         )
+
+
+def _export_with_gains(directory: Path, gains_file: Path, law: str) -> None:
+    """`fmu export DIR --gains FILE`: the controller FMUs with the file's gains and their certificate."""
+    from ntsmc import gains as G  # here: numpy and the domain, which `fmu --help` does not need
+    from ntsmc.config import read_gain_file, read_simulate_config  # here: as above
+    from ntsmc.fmu import locate  # here: as above
+    from ntsmc.fmu_gains import export_with_gains  # here: as above
+
+    try:
+        gains, _ = read_simulate_config(gains_file)
+        gains = law_gains(law, gains)
+        certificate = G.evaluate(read_gain_file(gains_file), joints=2, model="arm")
+    except ValueError as exc:
+        raise usage_error(exc) from None
+    try:
+        sources = [locate("controller", v) for v in (2, 3)]
+    except (ValueError, FileNotFoundError) as exc:
+        raise click.ClickException(str(exc)) from None
+    check_outputs([Output(directory / p.name, "DIRECTORY", (".fmu",)) for p in sources], [*sources, gains_file])
+    try:
+        paths = export_with_gains(directory, law, gains, certificate)
+    except (ValueError, OSError) as exc:
+        raise click.ClickException(str(exc)) from None
+    verdict = "passes" if certificate["passed"] else "FAILS"
+    ids = ", ".join(c["id"] for c in certificate["conditions"])
+    for p in paths:
+        console.print(f"wrote {p} ({law}, the gains of {gains_file}; certificate {verdict}: {ids})", highlight=False)
 
 
 def _fmt(v: object) -> str:

@@ -1,4 +1,5 @@
-"""`ntsmc gains check|design`: the gain conditions of the paper (as corrected by `ntsmc verify`)."""
+"""`ntsmc gains check|design|tune`: the gain conditions of the paper (as corrected by `ntsmc verify`), gain design
+and certified tuning."""
 
 from __future__ import annotations
 
@@ -10,7 +11,16 @@ from typing import Any
 import click
 
 from ntsmc import gains as G
-from ntsmc.cli.options import OutputConsole, PathArg, collect_gains, gain_options, usage_error
+from ntsmc.cli.options import (
+    Output,
+    OutputConsole,
+    PathArg,
+    check_output_dir,
+    check_outputs,
+    collect_gains,
+    gain_options,
+    usage_error,
+)
 from ntsmc.fmt import num
 from ntsmc.registry import (
     BOUNDS,
@@ -180,3 +190,114 @@ def design(
             mark = "[green]verified[/]" if item["verified"] else "[red]NOT verified[/]"
             console.print(f"{item['what']}: {item['value']}  — {item['note']}  {mark}")
     sys.exit(0 if result["verified"] else 1)
+
+
+@gains.command("tune")
+@click.argument("spec", type=PathArg(dir_okay=False, path_type=Path))
+@click.option(
+    "--db",
+    type=PathArg(dir_okay=False, path_type=Path),
+    default=None,
+    help="Campaign database of the runs (default: <spec name>.db in the current directory). Runs already "
+    "stored in it are not run again: an interrupted tuning started again resumes.",
+)
+@click.option(
+    "--out",
+    "out_dir",
+    type=PathArg(file_okay=False, path_type=Path),
+    default=None,
+    help="Directory of the front (front.csv, .parquet, .json), the tuned config (tuned.toml) and the figures "
+    "(default: <spec name>_tune/).",
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Local worker processes (default: all cores; 1 runs in this process).",
+)
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="Run on the Dask distributed cluster of this scheduler (e.g. tcp://10.0.0.5:8786) instead.",
+)
+@click.option(
+    "--pick",
+    "rule",
+    default="knee",
+    show_default=True,
+    metavar="RULE",
+    help='The front point written as tuned.toml: "knee", or "min:OBJ[,OBJ<=VALUE…]" (the least OBJ among the '
+    "points within the bounds).",
+)
+@click.option("--no-figures", is_flag=True, help="Write the tables and the tuned config only.")
+def tune_cmd(
+    spec: Path,
+    db: Path | None,
+    out_dir: Path | None,
+    workers: int | None,
+    scheduler: str | None,
+    rule: str,
+    no_figures: bool,
+) -> None:
+    """Tune the gains of SPEC.toml (see examples/tune.toml): NSGA-II over the gain ranges, every point certified
+    by the required conditions and checked on the robustness set; the front, its figures and the picked point.
+
+    Exit code 0 when the front has a point, 1 when no candidate was certified and robust, 2 on bad input.
+    """
+    from ntsmc.errors import SpecError  # here: with the tuning imports below
+    from ntsmc.tuning import load_spec, parse_rule, pick, tune  # here: the campaign and pymoo, for tune only
+    from ntsmc.tuning.output import write_outputs  # here: as above
+
+    if scheduler is not None and workers is not None:
+        raise click.UsageError("--workers sizes the local pool; with --scheduler the cluster's workers run the runs")
+    try:
+        ts = load_spec(spec)
+    except SpecError as exc:
+        raise usage_error(exc) from None
+    try:
+        picker = parse_rule(rule, [o.name for o in ts.objectives])
+    except ValueError as exc:
+        raise usage_error(exc) from None
+    db = db if db is not None else Path(spec.stem + ".db")
+    out_dir = out_dir if out_dir is not None else Path(spec.stem + "_tune")
+    if db.resolve() == spec.resolve():
+        raise click.BadParameter(f"{db} is the spec itself; the database must be another file", param_hint="--db")
+    check_outputs([Output(db, "--db")], [spec])
+    check_output_dir(out_dir, [spec, db])
+    console = OutputConsole(stderr=True)
+
+    def on_generation(h: dict[str, Any]) -> None:
+        console.print(
+            f"generation {h['generation'] + 1}/{ts.generations}: {h['evaluations']} evaluations "
+            f"({h['certified']} certified, {h['feasible']} robust), front {h['front']} points, "
+            f"hypervolume {_fmt(h['hypervolume'])}",
+            highlight=False,
+        )
+
+    try:
+        result = tune(ts, db, workers=workers, scheduler=scheduler, progress=on_generation)
+    except ValueError as exc:
+        raise usage_error(exc) from None
+    front = result.front_points()
+    if not front:
+        console.print("[red]no candidate was certified and robust[/]: widen the ranges, the budget or the bounds")
+        sys.exit(1)
+    try:
+        chosen = pick(
+            picker, [[e.objectives[o.name] for o in ts.objectives] for e in front], [o.name for o in ts.objectives]
+        )
+    except ValueError as exc:
+        raise usage_error(exc) from None
+    paths = write_outputs(result, out_dir, chosen, picker.text(), figures=not no_figures)
+    c = front[chosen]
+    console.print(
+        f"front: {len(front)} certified points of {len(result.evaluations)} evaluations "
+        f"({result.runs} runs in {result.wall_s:.1f} s, {result.executor}); pick {picker.text()}: "
+        + ", ".join(f"{k} = {_fmt(c.gains[k])}" for k in ts.names)
+        + "; "
+        + ", ".join(f"{o.label} {_fmt(c.objectives[o.name])}" for o in ts.objectives),
+        highlight=False,
+    )
+    for p in paths.values():
+        console.print(f"wrote {p}", highlight=False)
