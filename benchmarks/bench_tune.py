@@ -211,6 +211,7 @@ def main() -> int:
     ap.add_argument("--samples", type=int, default=64, help="plants of the robustness set")
     ap.add_argument("--population", type=int, default=12)
     ap.add_argument("--generations", type=int, default=6)
+    ap.add_argument("--throughput-samples", type=int, default=16, help="plants of the robustness set of (c)")
     ap.add_argument("--out", type=Path, default=OUT)
     args = ap.parse_args()
     two = {"settling_time": "worst", "peak_torque": "worst"}
@@ -234,7 +235,8 @@ def main() -> int:
             "three_objectives": compare(
                 spec_dict(args.samples, args.population, args.generations, three), work, "three"
             ),
-            "throughput": throughput(d2, work),
+            "throughput_samples": args.throughput_samples,
+            "throughput": throughput(spec_dict(args.throughput_samples, args.population, args.generations, two), work),
         }
     record["wall_s"] = time.perf_counter() - t0
     record["load_average"] = [load0, load_average()]

@@ -44,6 +44,8 @@ from pathlib import Path
 from typing import Any
 
 from ntsmc.atomic import write_text
+from ntsmc.docs_tune import TUNE_RECORD, compare_table, table1_table, throughput_table
+from ntsmc.docs_tune import figures as tune_figures
 from ntsmc.fmt import file_tree, num, size
 from ntsmc.fmu_xml import Var, elements, layout
 from ntsmc.registry import ARM_PARAMS, GAINS, LAWS, N_JOINTS, Param
@@ -765,7 +767,23 @@ def _region_mismatch_table(rec: Records, args: Sequence[str], base: str) -> str:
     return _metrics_table(rec.loops["mismatch"], rec.loops["window_start"])
 
 
+def _region_tune_compare(rec: Records, args: Sequence[str], base: str) -> str:
+    """(a) of the tuning benchmark (benchmarks/results/tune.json) for the objective set args[0]."""
+    return compare_table(_bench(rec, TUNE_RECORD), args[0])
+
+
+def _region_tune_table1(rec: Records, args: Sequence[str], base: str) -> str:
+    return table1_table(_bench(rec, TUNE_RECORD))
+
+
+def _region_tune_throughput(rec: Records, args: Sequence[str], base: str) -> str:
+    return throughput_table(_bench(rec, TUNE_RECORD))
+
+
 REGIONS: dict[str, Any] = {
+    "tune-compare": _region_tune_compare,
+    "tune-table1": _region_tune_table1,
+    "tune-throughput": _region_tune_throughput,
     "include": _region_include,
     "wiring": _region_wiring,
     "parameters": _region_parameters,
@@ -950,6 +968,7 @@ def pages(records_dir: Path = RECORDS_DIR, benchmarks_dir: Path = BENCHMARKS_DIR
             _in_checkout(RECORDS_DIR / RELEASE_RECORD),
         ),
         WIRING_SVG: wiring_svg(),
+        **tune_figures(rec.benchmarks),
     }
     for path in hand_pages():
         text = path.read_text(encoding="utf-8")

@@ -24,7 +24,11 @@ _DESCRIPTION = "modelDescription.xml"
 
 
 def _fmt(v: float | int) -> str:
-    return str(v) if isinstance(v, int) else repr(float(v))
+    """A start value as xs:double or xs:int spells it (INF, not Python's inf)."""
+    if isinstance(v, int):
+        return str(v)
+    f = float(v)
+    return "INF" if f == float("inf") else "-INF" if f == float("-inf") else repr(f)
 
 
 def set_start_values(xml: str, start: Mapping[str, float | int], fmi: int) -> str:

@@ -132,3 +132,15 @@ def test_the_exported_fmus_carry_the_picked_gains_and_their_certificate(tuned: A
         check = runner.invoke(main, ["gains", "check", "--from", str(fmu), "--delta", "0.5", "--require", "34"])
         assert check.exit_code == 0, check.output
     assert len(list((tmp_path / "fmus").glob("*.fmu"))) == 2
+
+
+def test_the_report_has_a_tuning_section(tuned: Any, tmp_path: Path) -> None:
+    from ntsmc.report import PARTS, build_report
+
+    write_outputs(tuned, tmp_path / "tuned", 0, "knee", figures=False)
+    only = [p for p in PARTS if p[0] == "tune"]
+    (part,) = build_report(tmp_path / "report", tune_result=tmp_path / "tuned", parts=only)
+    assert part.ok, part.error
+    assert len(part.data["front"]) == len(tuned.front)
+    page = (tmp_path / "report" / "index.html").read_text()
+    assert "Certified gain tuning" in page and "tune-front" in page

@@ -37,11 +37,23 @@ console = OutputConsole(stderr=True)
     default=None,
     help="A campaign database (ntsmc campaign) whose summary the report includes.",
 )
-def report(out_dir: Path, engine: str, campaign_db: Path | None) -> None:
+@click.option(
+    "--tune",
+    "tune_result",
+    type=PathArg(exists=True, path_type=Path),
+    default=None,
+    help="A tuning result (the --out directory of `ntsmc gains tune`, or its front.json) whose front the report "
+    "includes.",
+)
+def report(out_dir: Path, engine: str, campaign_db: Path | None, tune_result: Path | None) -> None:
     """Build the verification report: FMUs, reproduction (native, FMUs, the oracle against both), verify, gains."""
     from ntsmc.report import BESIDE, PARTS, Part, build_report
 
-    check_output_dir(out_dir, [campaign_db])
+    check_output_dir(out_dir, [campaign_db, tune_result])
+    if tune_result is not None and tune_result.is_dir() and not (tune_result / "front.json").is_file():
+        raise click.BadParameter(
+            f"{tune_result} holds no front.json (the --out of ntsmc gains tune)", param_hint="--tune"
+        )
     total = len(PARTS)
     state: dict[str, Any] = {"i": 0, "last": None}
 
@@ -58,7 +70,9 @@ def report(out_dir: Path, engine: str, campaign_db: Path | None) -> None:
         else:
             console.print(f"      {who}[red]FAILED[/red] after {part.seconds:.1f} s: {part.error.splitlines()[0]}")
 
-    parts = build_report(out_dir, engine=engine, campaign_db=campaign_db, on_part=on_part, on_done=on_done)
+    parts = build_report(
+        out_dir, engine=engine, campaign_db=campaign_db, tune_result=tune_result, on_part=on_part, on_done=on_done
+    )
     failed = [p.name for p in parts if not p.ok]
     console.print(f"wrote {out_dir / 'index.html'}, {out_dir / 'report.json'}, {out_dir / 'junit.xml'}")
     if failed:

@@ -162,6 +162,7 @@ def build_report(
     out_dir: str | Path = "reports",
     engine: str = "native",
     campaign_db: str | Path | None = None,
+    tune_result: str | Path | None = None,
     on_part: Callable[[str, str], None] | None = None,
     on_done: Callable[[Part], None] | None = None,
     parts: list[tuple[str, str, PartFn]] | None = None,
@@ -174,7 +175,12 @@ def build_report(
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    ctx = ReportContext(out_dir=out, campaign_db=Path(campaign_db) if campaign_db else None, engine=engine)
+    ctx = ReportContext(
+        out_dir=out,
+        campaign_db=Path(campaign_db) if campaign_db else None,
+        engine=engine,
+        tune_result=Path(tune_result) if tune_result else None,
+    )
     listed = list(parts or PARTS)
     finished: dict[int, Part] = {}
     beside: list[tuple[int, threading.Thread]] = []

@@ -600,6 +600,34 @@ def campaign_pass_rates(controllers: Mapping[str, Mapping[str, Any]]) -> Figure:
 # ------------------------------------------------------------------ benchmarks
 
 
+def tune_front(doc: Mapping[str, Any]) -> Figure:
+    """The front of a tuning run (front.json of `ntsmc gains tune`) in its first two objectives, Table 1 beside."""
+    plt = _plt()
+    o = doc["objectives"]
+    labels = doc["objective_labels"]
+    j = 1 if len(o) > 1 else 0
+    with plt.rc_context(_style()):
+        fig, ax = plt.subplots(figsize=(5.2, 3.4))
+        pts = sorted((p["objectives"][o[0]], p["objectives"][o[j]]) for p in doc["front"])
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=4, label="front (certified, robust)")
+        pick = doc.get("pick")
+        if pick is not None:
+            c = doc["front"][pick["index"]]["objectives"]
+            ax.plot(c[o[0]], c[o[j]], "*", ms=12, color="C3", label=f"pick ({pick['rule']})")
+        t1 = doc["table1"]
+        if t1.get("failed_runs") == 0:
+            ax.plot(t1["objectives"][o[0]], t1["objectives"][o[j]], "s", color="k", ms=6, label="Table 1")
+        ax.set_xlabel(labels[0])
+        ax.set_ylabel(labels[j])
+        ax.legend()
+    alt = f"The tuning front in {labels[0]} against {labels[j]}, the picked point and Table 1's gains."
+    cap = (
+        "Every point is certified by the required conditions and finished every run of the robustness set; each "
+        "objective is aggregated over that set."
+    )
+    return to_svg(fig, "tune-front", alt, cap)
+
+
 def benchmark_bars(rows: Sequence[Mapping[str, Any]]) -> Figure | None:
     """Measured figure over its target for every headline benchmark that has one (log axis; < 1 meets a ≤ target)."""
     rows = [r for r in rows if r.get("ratio") is not None and r["ratio"] > 0]

@@ -40,6 +40,7 @@ SECTIONS = (
     ("equivalence", "FMU co-simulation against the Python side", "cosimulation"),
     ("fmus", "The FMUs", "fmus"),
     ("campaign", "Robustness campaign", "campaign"),
+    ("tune", "Certified gain tuning", "tune"),
     ("benchmarks", "Benchmarks", "benchmarks"),
     ("evidence", "Evidence of each check", "verification"),
     ("about", "About this report", None),

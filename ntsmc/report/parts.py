@@ -55,6 +55,7 @@ class ReportContext:
     results: dict[str, SimulationResult] = field(default_factory=dict)  # "<engine>:st-ntsmc", "fmi3:c-tsmc", …
     campaign_db: Path | None = None
     engine: str = "native"
+    tune_result: Path | None = None  # the --out directory of `ntsmc gains tune`, or its front.json
 
 
 # ---------------------------------------------------------------- parts
@@ -314,6 +315,37 @@ def part_campaign(ctx: ReportContext) -> dict[str, Any]:
     return {"summary": summary}
 
 
+def part_tune(ctx: ReportContext) -> dict[str, Any]:
+    """The front of a tuning run given with --tune: its points with their certificates, Table 1, the pick."""
+    if ctx.tune_result is None:
+        return {"skipped": "no tuning result given (ntsmc report --tune DIR)"}
+    path = ctx.tune_result / "front.json" if ctx.tune_result.is_dir() else ctx.tune_result
+    doc = json.loads(path.read_text(encoding="utf-8"))
+    if doc["front"]:
+        ctx.figures["tune-front"] = figures.tune_front(doc)
+    spec = doc["spec"]
+    return {
+        "source": str(path),
+        "name": spec["name"],
+        "spec_hash": doc["spec_hash"],
+        "law": spec["law"],
+        "model": spec["model"],
+        "samples": spec["robustness"]["samples"],
+        "require": spec["certificate"]["require"],
+        "objectives": doc["objectives"],
+        "objective_labels": doc["objective_labels"],
+        "searched": doc["searched"],
+        "front": [{k: p[k] for k in ("gains", "objectives", "margins")} for p in doc["front"]],
+        "table1": {k: doc["table1"][k] for k in ("gains", "objectives", "margins", "certified", "failed_runs")},
+        "pick": doc.get("pick"),
+        "evaluations": doc["evaluations"],
+        "certified": doc["certified"],
+        "feasible": doc["feasible"],
+        "hypervolume": doc["hypervolume"],
+        "reference": doc["reference"],
+    }
+
+
 PartFn = Callable[[ReportContext], dict[str, Any]]
 PARTS: list[tuple[str, str, PartFn]] = [
     ("fmus", "FMUs: build and facts", part_fmus),
@@ -323,6 +355,7 @@ PARTS: list[tuple[str, str, PartFn]] = [
     ("verification", "Verification of the paper's claims", part_verification),
     ("gains", "Gain certificate of the FMUs' default parameters", part_gains),
     ("campaign", "Robustness campaign", part_campaign),
+    ("tune", "Certified gain tuning", part_tune),
     ("benchmarks", "Benchmarks", part_benchmarks),
 ]
 

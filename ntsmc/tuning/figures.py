@@ -56,6 +56,14 @@ def front_figure(result: TuneResult, chosen: int, path: Path) -> None:
             ax.plot(result.table1.objectives[oi], result.table1.objectives[oj], "s", ms=7, color="k", label="Table 1")
         ax.set_xlabel(objs[i].label)
         ax.set_ylabel(objs[j].label)
+        # the view of the front and Table 1: a candidate far beyond them (a torque peak of 1e8 N·m) is left out
+        shown = [(e.objectives[oi], e.objectives[oj]) for e in front]
+        if result.table1.failed_runs == 0:
+            shown.append((result.table1.objectives[oi], result.table1.objectives[oj]))
+        for axis, vals in ((ax.set_xlim, [p[0] for p in shown]), (ax.set_ylim, [p[1] for p in shown])):
+            lo, hi = min(vals), max(vals)
+            pad = 0.15 * (hi - lo) if hi > lo else 0.15 * abs(hi) or 1.0
+            axis(lo - pad, hi + pad)
     axes[0][0].legend(loc="best")
     fig.suptitle(f"{result.spec.name}: front over {result.spec.samples} plants")
     _save(fig, path)
