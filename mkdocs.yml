@@ -66,6 +66,7 @@ nav:
   - The FMUs: fmus.md
   - FMU reference: fmu-reference.md
   - Gains and certificates: gains.md
+  - Certified gain tuning: tune.md
   - Simulation, campaigns and Dask: campaigns.md
   - Actuator limits and discretisation: actuator.md
   - What the paper gets wrong: paper.md

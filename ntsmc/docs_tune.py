@@ -18,6 +18,9 @@ RATE_SVG = "docs/tune-rate.svg"
 
 
 def _fig(x: object) -> str:
+    """A measured figure, three significant digits; a per-joint list whose joints agree as one value."""
+    if isinstance(x, list) and x and all(v == x[0] for v in x):
+        x = x[0]
     return num(x, plain=True)
 
 

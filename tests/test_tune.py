@@ -144,3 +144,21 @@ def test_the_report_has_a_tuning_section(tuned: Any, tmp_path: Path) -> None:
     assert len(part.data["front"]) == len(tuned.front)
     page = (tmp_path / "report" / "index.html").read_text()
     assert "Certified gain tuning" in page and "tune-front" in page
+
+
+def test_the_command_refuses_a_bad_spec_or_rule_in_one_line(tmp_path: Path) -> None:
+    spec = tmp_path / "bad.toml"
+    spec.write_text('law = "st-ntsmc"\n[gains]\nk1 = [5.0, 2.0]\n')
+    got = CliRunner().invoke(main, ["gains", "tune", str(spec), "--db", str(tmp_path / "t.db")])
+    assert got.exit_code == 2
+    assert "gains.k1 = [low, high] needs low < high" in got.output
+    assert "Traceback" not in got.output
+    good = tmp_path / "good.toml"
+    good.write_text(
+        'seed = 1\nT = 0.4\n[robustness]\nsamples = 1\n[gains]\nk1 = [2.0, 30.0]\n[objectives]\npeak_torque = "worst"\n'
+        '[certificate]\nrequire = ["34"]\ndelta = 0.5\n'
+    )
+    got = CliRunner().invoke(main, ["gains", "tune", str(good), "--db", str(tmp_path / "t.db"), "--pick", "max:x"])
+    assert got.exit_code == 2
+    assert "--pick 'max:x' is not a rule" in got.output
+    assert not (tmp_path / "t.db").exists()  # refused before any run

@@ -3,6 +3,7 @@ and certified tuning."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -231,6 +232,15 @@ def design(
     "points within the bounds).",
 )
 @click.option("--no-figures", is_flag=True, help="Write the tables and the tuned config only.")
+@click.option(
+    "--samples", type=click.IntRange(min=1), default=None, help="Plants of the robustness set [default: the spec's]."
+)
+@click.option(
+    "--population", type=click.IntRange(min=4), default=None, help="NSGA-II population [default: the spec's]."
+)
+@click.option(
+    "--generations", type=click.IntRange(min=1), default=None, help="NSGA-II generations [default: the spec's]."
+)
 def tune_cmd(
     spec: Path,
     db: Path | None,
@@ -239,6 +249,9 @@ def tune_cmd(
     scheduler: str | None,
     rule: str,
     no_figures: bool,
+    samples: int | None,
+    population: int | None,
+    generations: int | None,
 ) -> None:
     """Tune the gains of SPEC.toml (see examples/tune.toml): NSGA-II over the gain ranges, every point certified
     by the required conditions and checked on the robustness set; the front, its figures and the picked point.
@@ -255,6 +268,8 @@ def tune_cmd(
         ts = load_spec(spec)
     except SpecError as exc:
         raise usage_error(exc) from None
+    given = {"samples": samples, "population": population, "generations": generations}
+    ts = dataclasses.replace(ts, **{k: v for k, v in given.items() if v is not None})
     try:
         picker = parse_rule(rule, [o.name for o in ts.objectives])
     except ValueError as exc:
