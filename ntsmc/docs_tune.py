@@ -8,6 +8,7 @@ Figures: docs/tune-front.svg (the two-objective comparison in objective space) a
 from __future__ import annotations
 
 import html
+import math
 from typing import Any, Mapping, Sequence
 
 from ntsmc.fmt import num
@@ -116,7 +117,9 @@ def throughput_table(record: Mapping[str, Any]) -> str:
 
 
 # ------------------------------------------------------------------------------------------------ figures
-W, H, PAD = 560, 360, 56
+W, H, PAD = 620, 340, 72
+LEGEND_ROW = 16  # px per legend line, below the plot
+LOG_RATIO = 20.0  # an axis whose values span more than this factor is drawn logarithmic
 
 
 def _scale(lo: float, hi: float, a: float, b: float) -> Any:
@@ -149,36 +152,48 @@ def front_svg(record: Mapping[str, Any]) -> str:
     pts = [p for _, _, g in groups for p in g]
     xs, ys = [p[0] for p in pts] or [0.0, 1.0], [p[1] for p in pts] or [0.0, 1.0]
     fx = _scale(min(xs) * 0.95, max(xs) * 1.05, PAD, W - 20)
-    fy = _scale(min(ys) * 0.95, max(ys) * 1.05, H - PAD, 20)
+    if min(ys) > 0 and max(ys) / min(ys) > LOG_RATIO:  # a torque axis over decades: logarithmic
+        gy = _scale(math.log10(min(ys) * 0.9), math.log10(max(ys) * 1.1), H - PAD, 20)
+
+        def fy(v: float) -> float:
+            return gy(math.log10(v))
+
+        o2_axis = f"{o2} (worst, log scale)"
+    else:
+        fy = _scale(min(ys) * 0.95, max(ys) * 1.05, H - PAD, 20)
+        o2_axis = f"{o2} (worst)"
+    total = H + LEGEND_ROW * len(groups) + 10
     out = [
-        f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {W} {H}" width="{W}" height="{H}" '
+        f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {W} {total}" width="{W}" height="{total}" '
         'font-family="sans-serif" font-size="12" role="img">',
         f"<title>{html.escape(o1)} against {html.escape(o2)} on the robustness set</title>",
-        f'<rect x="0" y="0" width="{W}" height="{H}" fill="#fff"/>',
+        f'<rect x="0" y="0" width="{W}" height="{total}" fill="#fff"/>',
         f'<line x1="{PAD}" y1="{H - PAD}" x2="{W - 20}" y2="{H - PAD}" stroke="#333"/>',
         f'<line x1="{PAD}" y1="{H - PAD}" x2="{PAD}" y2="20" stroke="#333"/>',
     ]
     for v in (min(xs), max(xs)):
         out.append(f'<text x="{fx(v):.1f}" y="{H - PAD + 16}" text-anchor="middle">{_fig(v)}</text>')
     for v in (min(ys), max(ys)):
-        out.append(f'<text x="{PAD - 6}" y="{fy(v):.1f}" text-anchor="end">{_fig(v)}</text>')
-    out.append(f'<text x="{(W + PAD) / 2:.0f}" y="{H - 14}" text-anchor="middle">{html.escape(o1)} (worst)</text>')
+        out.append(f'<text x="{PAD - 6}" y="{fy(v) + 4:.1f}" text-anchor="end">{_fig(v)}</text>')
     out.append(
-        f'<text x="14" y="{H / 2:.0f}" transform="rotate(-90 14 {H / 2:.0f})" text-anchor="middle">'
-        f"{html.escape(o2)} (worst)</text>"
+        f'<text x="{(W + PAD) / 2:.0f}" y="{H - PAD + 36}" text-anchor="middle">{html.escape(o1)} (worst)</text>'
+    )
+    mid = (H - PAD) / 2
+    out.append(
+        f'<text x="16" y="{mid:.0f}" transform="rotate(-90 16 {mid:.0f})" text-anchor="middle">'
+        f"{html.escape(o2_axis)}</text>"
     )
     failing = c["pso"]["fail_certificate"]
     for i, (label, colour, g) in enumerate(groups):
         for x, y in sorted(g):
-            shape = (
-                f'<rect x="{fx(x) - 4:.1f}" y="{fy(y) - 4:.1f}" width="8" height="8" fill="{colour}"/>'
-                if label == "Table 1"
-                else f'<circle cx="{fx(x):.1f}" cy="{fy(y):.1f}" r="4" fill="{colour}" fill-opacity="0.8"/>'
-            )
-            out.append(shape)
-        text = label if label != groups[2][0] else f"{label}: {failing}"
-        out.append(f'<circle cx="{W - 250}" cy="{30 + 16 * i}" r="4" fill="{colour}"/>')
-        out.append(f'<text x="{W - 240}" y="{34 + 16 * i}">{html.escape(text)}</text>')
+            if label == "Table 1":
+                out.append(f'<rect x="{fx(x) - 4:.1f}" y="{fy(y) - 4:.1f}" width="8" height="8" fill="{colour}"/>')
+            else:
+                out.append(f'<circle cx="{fx(x):.1f}" cy="{fy(y):.1f}" r="4" fill="{colour}" fill-opacity="0.8"/>')
+        text = f"{label}: {failing}" if label == groups[2][0] else label
+        y0 = H + LEGEND_ROW * i
+        out.append(f'<circle cx="{PAD + 6}" cy="{y0 - 4}" r="4" fill="{colour}"/>')
+        out.append(f'<text x="{PAD + 16}" y="{y0}">{html.escape(text)}</text>')
     out.append("</svg>")
     return "\n".join(out) + "\n"
 
