@@ -33,6 +33,8 @@ from ntsmc.cli.options import (
     check_outputs,
     check_result_outputs,
     progress,
+    scheduler_option,
+    workers_option,
 )
 from ntsmc.fmt import num
 from ntsmc.provenance import code_version, column_units
@@ -97,18 +99,8 @@ def campaign() -> None:
     help="SQLite file of the results (default: <spec name>.db in the current directory). "
     "Runs already stored in it are not run again.",
 )
-@click.option(
-    "--workers",
-    type=click.IntRange(min=1),
-    default=None,
-    help="Local worker processes (default: all cores; 1 runs in this process).",
-)
-@click.option(
-    "--scheduler",
-    default=None,
-    metavar="ADDRESS",
-    help="Run on the Dask distributed cluster of this scheduler (e.g. tcp://10.0.0.5:8786) instead.",
-)
+@workers_option
+@scheduler_option
 @click.option(
     "--chunk",
     type=click.IntRange(min=1),

@@ -20,7 +20,9 @@ from ntsmc.cli.options import (
     check_outputs,
     collect_gains,
     gain_options,
+    scheduler_option,
     usage_error,
+    workers_option,
 )
 from ntsmc.fmt import num
 from ntsmc.registry import (
@@ -210,18 +212,8 @@ def design(
     help="Directory of the front (front.csv, .parquet, .json), the tuned config (tuned.toml) and the figures "
     "(default: <spec name>_tune/).",
 )
-@click.option(
-    "--workers",
-    type=click.IntRange(min=1),
-    default=None,
-    help="Local worker processes (default: all cores; 1 runs in this process).",
-)
-@click.option(
-    "--scheduler",
-    default=None,
-    metavar="ADDRESS",
-    help="Run on the Dask distributed cluster of this scheduler (e.g. tcp://10.0.0.5:8786) instead.",
-)
+@workers_option
+@scheduler_option
 @click.option(
     "--pick",
     "rule",

@@ -103,6 +103,21 @@ def collect_gains(kwargs: dict[str, Any], keys: Iterable[str]) -> dict[str, Any]
     return out
 
 
+# The executors' flags of the commands that run many closed loops (campaign run, gains tune): one spelling
+workers_option = click.option(
+    "--workers",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Local worker processes (default: all cores; 1 runs in this process).",
+)
+scheduler_option = click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="Run on the Dask distributed cluster of this scheduler (e.g. tcp://10.0.0.5:8786) instead.",
+)
+
+
 def usage_error(exc: Exception) -> click.UsageError:
     """A ValueError from the library as a one-line usage error (exit 2, no traceback)."""
     return click.UsageError(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
