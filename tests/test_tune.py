@@ -62,6 +62,10 @@ def test_a_candidate_that_fails_the_certificate_is_never_reported(tuned: Any, tm
     assert all(p["certified"] and p["certificate"]["passed"] for p in doc["front"])
     csv_rows = (tmp_path / "front.csv").read_text().splitlines()
     assert len(csv_rows) == 1 + len(reported)
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(tmp_path / "front.parquet").to_pylist()
+    assert [{k: r[k] for k in spec.names} for r in table] == [{k: g[k] for k in spec.names} for g in reported]
 
 
 def test_same_seed_same_front_and_resumed_equals_uninterrupted(tuned: Any, tmp_path: Path) -> None:
@@ -162,3 +166,23 @@ def test_the_command_refuses_a_bad_spec_or_rule_in_one_line(tmp_path: Path) -> N
     assert got.exit_code == 2
     assert "--pick 'max:x' is not a rule" in got.output
     assert not (tmp_path / "t.db").exists()  # refused before any run
+
+
+def test_the_other_certificates_are_constraints_too() -> None:
+    """The Lipschitz route, (I7) of the implicit discretisation and the torque limit, each with its bound."""
+    from ntsmc.tuning.search import certify
+
+    spec = parse_spec(
+        {
+            **TINY,
+            "gains": {"k1": [2.0, 30.0], "k2": [1.0, 60.0], "discretisation": "implicit", "tau_max": 60.0},
+            "certificate": {"require": ["lipschitz", "I7", "torque-limit"], "delta2": 3.0},
+        }
+    )
+    assert spec.require == ("lipschitz", "I7", "torque-limit")
+    # k2 = 1 < 3·L/2 = 4.5: (I7) fails; k2 = 40 with k1 = 20: the Lipschitz route (k2 > 9.05 for δ2 = 3) and (I7) hold
+    _, margins, passed = certify(spec, spec.gains_of([20.0, 1.0]))
+    assert not passed and margins["I7"] < 0
+    _, margins, passed = certify(spec, spec.gains_of([20.0, 40.0]))
+    assert margins["lipschitz"] > 0 and margins["I7"] > 0
+    assert passed == (margins["torque-limit"] > 0)
