@@ -12,6 +12,7 @@ A simulate config (also what a campaign writes for a worst case)::
     [scenario]              # model T Ts h q0 qdot0 payload friction disturbance friction_scale …
     [scenario.plant]        # m1 m2 l1 l2 g of the true arm (47); the servo's or chain's parameters
     [scenario.nominal]      # … of the controller's nominal model
+    [bounds]                # delta, dbar, delta1, delta2: what a gain certificate assumes (gains check --from)
 
 `model` (arm, servo, chain3, chain6, chainN) picks the plant; the servo and the chains take
 T Ts h q0 qdot0 friction and their own [scenario.plant] / [scenario.nominal] keys.
