@@ -47,6 +47,8 @@ from typing import Any
 from ntsmc import gains as G
 from ntsmc.atomic import write_text
 from ntsmc.delay import delay_certificate
+from ntsmc.docs_tune import TUNE_RECORD, compare_table, table1_table, throughput_table
+from ntsmc.docs_tune import figures as tune_figures
 from ntsmc.fmt import file_tree, num, size
 from ntsmc.fmu import FMUError, cosimulate, fmu_filename
 from ntsmc.fmu_xml import Var, elements, layout
@@ -929,7 +931,23 @@ def _region_figure(rec: Records, args: Sequence[str], base: str) -> str:
     return str(FIGURES[name](rec))
 
 
+def _region_tune_compare(rec: Records, args: Sequence[str], base: str) -> str:
+    """(a) of the tuning benchmark (benchmarks/results/tune.json) for the objective set args[0]."""
+    return compare_table(_bench(rec, TUNE_RECORD), args[0])
+
+
+def _region_tune_table1(rec: Records, args: Sequence[str], base: str) -> str:
+    return table1_table(_bench(rec, TUNE_RECORD))
+
+
+def _region_tune_throughput(rec: Records, args: Sequence[str], base: str) -> str:
+    return throughput_table(_bench(rec, TUNE_RECORD))
+
+
 REGIONS: dict[str, Any] = {
+    "tune-compare": _region_tune_compare,
+    "tune-table1": _region_tune_table1,
+    "tune-throughput": _region_tune_throughput,
     "include": _region_include,
     "wiring": _region_wiring,
     "parameters": _region_parameters,
@@ -1199,6 +1217,7 @@ def pages(records_dir: Path = RECORDS_DIR, benchmarks_dir: Path = BENCHMARKS_DIR
             _in_checkout(RECORDS_DIR / RELEASE_RECORD),
         ),
         WIRING_SVG: wiring_svg(),
+        **tune_figures(rec.benchmarks),
     }
     for path in hand_pages():
         text = path.read_text(encoding="utf-8")
