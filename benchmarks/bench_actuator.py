@@ -1,10 +1,10 @@
 """The actuator options against their targets, measured by the native engine (the C core).
 
-(a) Implicit vs explicit ST-NTSMC on the paper scenario at Ts = 1e-4, 1e-3, 1e-2 s, over
-    t >= 2 s (and t >= 3.25 s, after the last period-2 episode of the coarser Ts), per joint:
-    the fraction of torque steps that reverse sign (target <= 1 % at 1e-4), the chattering index
-    (total variation of tau per second; target >= 10x lower), max |s| (target >= 10x lower) and
-    the rms tracking error (target: no worse).
+(a) Implicit vs explicit ST-NTSMC and NTSMC sign on the paper and the 0.5 kg mismatch scenarios at
+    Ts = 1e-4, 1e-3, 1e-2 s, over t >= 2 s, per joint: the fraction of torque steps that reverse sign
+    (target <= 1 %), the total variation of tau, the rms and the max tracking error and max |s| on the
+    guarded surface (targets: each >= 10x lower), max |s| on the unguarded surface (3) beside it, and
+    over the whole run the peak |tau| (target: implicit not above explicit).
 (b) A torque limit tau_max on the paper and the 0.5 kg mismatch scenarios (30 N.m, and 15 N.m
     where the limit holds for seconds), plain saturation vs the conditioned integrator: settling
     time (1e-3 rad), overshoot (the largest excursion of e to the side opposite its start), the
@@ -32,11 +32,14 @@ from baseline import Measured, bench_main, load_average  # noqa: E402
 
 from ntsmc.atomic import atomic_path  # noqa: E402
 from ntsmc.metrics import joint_metrics  # noqa: E402
+from ntsmc.registry import GAINS  # noqa: E402
 from ntsmc.scenarios import get_scenario, run  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results"
 SAMPLE_TIMES = (1e-4, 1e-3, 1e-2)
-WINDOWS = (2.0, 3.25)  # s
+WINDOW = 2.0  # s: the figures of the sliding phase are taken from here on
+LAWS = ("st-ntsmc", "ntsmc-sign")  # the laws with an implicit scheme
+SCENARIOS = ("paper", "mismatch")
 
 
 def reversal_fraction(tau: np.ndarray, t: np.ndarray, t0: float) -> list[float]:
@@ -46,40 +49,87 @@ def reversal_fraction(tau: np.ndarray, t: np.ndarray, t0: float) -> list[float]:
     return ((d[1:] * d[:-1]) < 0).mean(axis=0).tolist()
 
 
-def chattering(tau: np.ndarray, t: np.ndarray, t0: float) -> list[float]:
-    """Per joint, the total variation of the applied τ per second over t >= t0 (N·m/s)."""
+def total_variation(tau: np.ndarray, t: np.ndarray, t0: float) -> list[float]:
+    """Per joint, the total variation Σ|τ_{k+1} − τ_k| of the applied τ over t >= t0 (N·m)."""
     x = tau[:-1][t[:-1] >= t0 - 1e-12]
-    return (np.abs(np.diff(x, axis=0)).sum(axis=0) / (t[-1] - t0)).tolist()
+    return np.abs(np.diff(x, axis=0)).sum(axis=0).tolist()
 
 
-def window_stats(res, t0: float) -> dict[str, list[float]]:
+def unguarded_surface(res, sc) -> np.ndarray:
+    """The surface (3) at each sample without the ε_g floor: ε̇ + β₁ε + β₂ e^(−λt) (εᵀε)^(−α) ε.
+
+    At ε = 0 the terminal term is its limit 0 (it is O(‖ε‖^(1−2α)), α < 1/2); the gains are the registry's
+    defaults, those the runs use.
+    """
+    b1, b2 = (np.asarray(GAINS[k].coerce(GAINS[k].default, sc_n(sc)), dtype=float) for k in ("beta1", "beta2"))
+    alpha, lam = float(GAINS["alpha"].default), float(GAINS["lambda"].default)
+    r = (res.e**2).sum(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scale = np.where(r > 0.0, np.exp(-lam * res.t) * np.power(np.where(r > 0.0, r, 1.0), -alpha), 0.0)
+    return res.edot + b1 * res.e + b2 * (scale[:, None] * res.e)
+
+
+def sc_n(sc) -> int:
+    """The scenario's joint count."""
+    return len(sc.q0)
+
+
+def window_stats(res, sc, t0: float) -> dict[str, list[float]]:
+    """Per joint over t >= t0: the figures of a discretisation's row (the peak |τ| over the whole run)."""
     w = res.t >= t0 - 1e-12
     return {
         "sign_reversal_fraction": reversal_fraction(res.tau, res.t, t0),
-        "chattering_index": chattering(res.tau, res.t, t0),
+        "total_variation": total_variation(res.tau, res.t, t0),
         "max_abs_s": np.abs(res.s[w]).max(axis=0).tolist(),
+        "max_abs_s_unguarded": np.abs(unguarded_surface(res, sc)[w]).max(axis=0).tolist(),
         "rms_error": np.sqrt((res.e[w] ** 2).mean(axis=0)).tolist(),
+        "max_abs_error": np.abs(res.e[w]).max(axis=0).tolist(),
+        "peak_abs_tau": np.abs(res.tau[:-1]).max(axis=0).tolist(),
+        "peak_at_s": res.t[:-1][np.abs(res.tau[:-1]).argmax(axis=0)].tolist(),
     }
+
+
+# (key of window_stats, at least this many times smaller implicit than explicit) for each ratio target
+RATIO_TARGETS = (
+    ("total_variation", 10.0),
+    ("rms_error", 10.0),
+    ("max_abs_error", 10.0),
+    ("max_abs_s", 10.0),
+)
+REVERSAL_TARGET = 0.01  # per joint, implicit, t >= 2 s
+
+
+def targets_of(st: dict[str, dict[str, list[float]]], ratio: dict[str, list[float]]) -> dict[str, bool]:
+    """Which of the discretisation targets a row meets (every joint): the reversals, the ratios, the peak."""
+    out = {"sign_reversals": max(st["implicit"]["sign_reversal_fraction"]) <= REVERSAL_TARGET}
+    for key, least in RATIO_TARGETS:
+        out[key] = min(ratio[key]) >= least
+    out["peak_abs_tau"] = max(st["implicit"]["peak_abs_tau"]) <= max(st["explicit"]["peak_abs_tau"])
+    return out
+
+
+def implicit_table() -> list[dict[str, object]]:
+    """Every law with an implicit scheme, on both scenarios, at every Ts: explicit against implicit, t >= 2 s."""
+    rows = []
+    for law in LAWS:
+        for name in SCENARIOS:
+            for Ts in SAMPLE_TIMES:
+                sc = get_scenario(name).with_(Ts=Ts)
+                runs = {d: run(sc, law, {"discretisation": d}) for d in ("explicit", "implicit")}
+                st = {d: window_stats(r, sc, WINDOW) for d, r in runs.items()}
+                ratio = {
+                    k: [a / b if b > 0 else float("inf") for a, b in zip(st["explicit"][k], st["implicit"][k])]
+                    for k in ("total_variation", "max_abs_s", "max_abs_s_unguarded", "rms_error", "max_abs_error")
+                }
+                row = {"law": law, "scenario": name, "Ts": Ts, "t_from": WINDOW, **st, "explicit_over_implicit": ratio}
+                row["meets"] = targets_of(st, ratio)
+                rows.append(row)
+    return rows
 
 
 def overshoot(e: np.ndarray) -> list[float]:
     """Per joint, the largest excursion of e to the side opposite its initial sign (rad)."""
     return np.maximum(0.0, -np.sign(e[0]) * e).max(axis=0).tolist()
-
-
-def implicit_table() -> list[dict[str, object]]:
-    rows = []
-    for Ts in SAMPLE_TIMES:
-        sc = get_scenario("paper").with_(Ts=Ts)
-        runs = {d: run(sc, "st-ntsmc", {"discretisation": d}) for d in ("explicit", "implicit")}
-        for t0 in WINDOWS:
-            st = {d: window_stats(r, t0) for d, r in runs.items()}
-            ratio = {
-                k: [a / b if b > 0 else float("inf") for a, b in zip(st["explicit"][k], st["implicit"][k])]
-                for k in ("chattering_index", "max_abs_s", "rms_error")
-            }
-            rows.append({"Ts": Ts, "t_from": t0, **st, "explicit_over_implicit": ratio})
-    return rows
 
 
 def limit_table() -> list[dict[str, object]]:
@@ -105,42 +155,30 @@ def limit_table() -> list[dict[str, object]]:
 
 
 def headline_rows(rows: list[dict[str, object]]) -> list[dict[str, object]]:
-    """The report's rows (ntsmc.report.benchmarks): the worse joint of each target, t >= 2 s, per Ts."""
+    """The report's rows (ntsmc.report.benchmarks): per law, scenario and Ts, the worse joint of each target."""
     out: list[dict[str, object]] = []
     for row in rows:
-        if row["t_from"] != WINDOWS[0]:
-            continue
         Ts, imp, ratio = row["Ts"], row["implicit"], row["explicit_over_implicit"]
-        out += [
+        head = f"implicit {row['law']}, {row['scenario']}, Ts = {Ts:g} s, t ≥ {row['t_from']:g} s"
+        out.append(
             {
-                "what": f"implicit ST-NTSMC, Ts = {Ts:g} s, t ≥ 2 s: torque sign reversals (worse joint)",
+                "what": f"{head}: torque sign reversals (worse joint)",
                 "measured": 100.0 * max(imp["sign_reversal_fraction"]),
                 "unit": "%",
-                "target": 1.0,
+                "target": 100.0 * REVERSAL_TARGET,
                 "kind": "max",
-            },
-            {
-                "what": f"implicit ST-NTSMC, Ts = {Ts:g} s: chattering index, explicit / implicit (worse joint)",
-                "measured": min(ratio["chattering_index"]),
-                "unit": "",
-                "target": 10.0,
-                "kind": "min",
-            },
-            {
-                "what": f"implicit ST-NTSMC, Ts = {Ts:g} s: max |s|, explicit / implicit (worse joint)",
-                "measured": min(ratio["max_abs_s"]),
-                "unit": "",
-                "target": 10.0,
-                "kind": "min",
-            },
-            {
-                "what": f"implicit ST-NTSMC, Ts = {Ts:g} s: rms error, explicit / implicit (worse joint)",
-                "measured": min(ratio["rms_error"]),
-                "unit": "",
-                "target": 1.0,
-                "kind": "min",
-            },
-        ]
+            }
+        )
+        for key, least in RATIO_TARGETS:
+            out.append(
+                {
+                    "what": f"{head}: {key.replace('_', ' ')}, explicit / implicit (worse joint)",
+                    "measured": min(ratio[key]),
+                    "unit": "",
+                    "target": least,
+                    "kind": "min",
+                }
+            )
     return out
 
 
@@ -179,10 +217,9 @@ def bench(args: argparse.Namespace, work: Path, rev: str | None) -> Measured:
         "implicit_vs_explicit": implicit_table(),
         "torque_limit": limit_table(),
         "targets": {
-            "sign_reversal_fraction_implicit_Ts_1e-4": "<= 0.01 per joint",
-            "chattering_index_ratio": ">= 10",
-            "max_abs_s_ratio": ">= 10",
-            "rms_error_ratio": ">= 1 (no worse)",
+            "sign_reversal_fraction": f"implicit, t >= {WINDOW:g} s: <= {REVERSAL_TARGET:g} per joint",
+            **{f"{k}_ratio": f"explicit / implicit, t >= {WINDOW:g} s: >= {v:g} per joint" for k, v in RATIO_TARGETS},
+            "peak_abs_tau": "implicit <= explicit over the whole run",
         },
         "load_average_after": load_average(),
     }
@@ -195,12 +232,17 @@ def show(res: dict[str, Any]) -> None:
     """The tables, one line per row."""
     for row in res["implicit_vs_explicit"]:
         imp, ratio = row["implicit"], row["explicit_over_implicit"]
+        missed = [k for k, ok in row["meets"].items() if not ok]
+
+        def g(key: str) -> list[str]:
+            return [f"{x:.3g}" for x in ratio[key]]  # noqa: B023 - used at once, in this iteration
+
         print(
-            f"Ts {row['Ts']:g} t>={row['t_from']:g}: reversals impl "
-            f"{[f'{x:.2%}' for x in imp['sign_reversal_fraction']]}"
-            f" expl {[f'{x:.2%}' for x in row['explicit']['sign_reversal_fraction']]}; chattering x"
-            f"{[f'{x:.3g}' for x in ratio['chattering_index']]}; max|s| x{[f'{x:.3g}' for x in ratio['max_abs_s']]};"
-            f" rms e x{[f'{x:.3g}' for x in ratio['rms_error']]}"
+            f"{row['law']} {row['scenario']} Ts {row['Ts']:g}: reversals "
+            f"{[f'{x:.3%}' for x in imp['sign_reversal_fraction']]}; TV x{g('total_variation')}; "
+            f"rms e x{g('rms_error')}; max e x{g('max_abs_error')}; max|s| x{g('max_abs_s')} "
+            f"(unguarded x{g('max_abs_s_unguarded')}); peak |tau| "
+            f"{max(imp['peak_abs_tau']):.4g} vs {max(row['explicit']['peak_abs_tau']):.4g}; misses {missed}"
         )
     for row in res["torque_limit"]:
         print(

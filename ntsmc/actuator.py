@@ -15,9 +15,11 @@ form s_{k+1} = s_k + Ts (ν_k + d̄_k):
   z_{k+1} = z_k − Ts k₂ σ, σ ∈ Sgn(ŝ_{k+1}), solved in closed form with the set-valued
   sign handled exactly (projection onto [−1, 1]), plus the perturbation estimate (I5)
   δ̂_k = δ̂_{k−1} + (s_k − ŝ_k)/Ts that accumulates the residual between the measured and
-  the predicted s, and the zero-order-hold gain (I6) of the surface (3), (21): the law commands
-  (ν_k − δ̂_k)/g_k;
-* the implicit sign law (P1) for NTSMC (20): ψ = proj_[−1,1](s/(Ts η)).
+  the predicted s, and the exact zero-order-hold landing (I6): the error acceleration held over the
+  sample that takes the nominal motion to ŝ_{k+1} − Ts δ̂_k on the surface (3) (zoh_accel); the
+  linearised gain (I6') of the surface only corrects the prediction for a torque shortfall;
+* the implicit sign law (P1) for NTSMC (20): ψ = proj_[−1,1](s/(Ts η)), ŝ_{k+1} = s − Ts η ψ, with the
+  same estimate (I5) and landing (I6).
 
 The controller's state is `ActuatorState` (z, δ̂, ŝ, primed). With the defaults
 (τmax = +inf, explicit) every law is exactly the one of ntsmc.laws.
@@ -44,10 +46,12 @@ __all__ = [
     "ActuatorState",
     "conditioned_update",
     "implicit_sign",
+    "implicit_sign_next",
     "implicit_st",
     "saturate",
     "shortfall",
     "z_box",
+    "zoh_accel",
 ]
 
 
@@ -141,7 +145,7 @@ def implicit_st(s: float, z: float, Ts: float, k1: float, k2: float) -> tuple[fl
 def sampled_gain(
     Ts: float, t: float, eps: Vector, beta1: Vector, beta2: Vector, alpha: float, lam: float, eps_guard: float
 ) -> Vector:
-    """(I6) g_i = 1 + Ts/2 (β₁ᵢ + β₂ᵢ e^(−λt) r^(−α) (1 − 2α εᵢ²/r)), r = εᵀε floored at ε_g².
+    """(I6') g_i = 1 + Ts/2 (β₁ᵢ + β₂ᵢ e^(−λt) r^(−α) (1 − 2α εᵢ²/r)), r = εᵀε floored at ε_g².
 
     ∂s_{k+1}/∂a_i for an s-acceleration a held over [t_k, t_k + Ts]: Ts g_i (the diagonal of
     Ts(I + Ts/2 (β₁ + β₂ ∂A/∂ε̇)), from (3) and (21)); where the floor is active the last factor is 1.
@@ -162,10 +166,99 @@ def sampled_gain(
     return g
 
 
+ZOH_ITERATIONS = 100  # the safeguarded Newton of zoh_accel stops earlier: at a bracket of a few ulp
+
+
+def zoh_accel(
+    Ts: float,
+    t: float,
+    eps: Vector,
+    deps: Vector,
+    target: Vector,
+    beta1: Vector,
+    beta2: Vector,
+    alpha: float,
+    lam: float,
+    eps_guard: float,
+) -> Vector:
+    """(I6) the error acceleration a, held over [t, t + Ts], that lands the nominal motion on s = target at t + Ts.
+
+    Under ε̈ = a held, ε' = ε + Ts ε̇ + Ts² a/2 and ε̇' = (2/Ts)(ε' − ε) − ε̇, so the guarded surface (3) at
+    t + Ts is s' = (2/Ts + β₁ + β₂ ρ) ε' − (2/Ts) ε − ε̇ with ρ = e^(−λ(t+Ts)) φ(‖ε'‖), φ(m) = max(m², ε_g²)^(−α).
+    s' = target gives ε'_i = b_i/(c_i + β₂ᵢ ρ), b = target + (2/Ts)ε + ε̇, c = 2/Ts + β₁, and m = ‖ε'‖ is the one
+    root of H(m) = m − ‖ε'(m)‖ (H' > 1 − 2α > 0 at every root): found by Newton safeguarded by bisection on
+    [0, ‖b/c‖]. Then a_i = (2/Ts²)(target_i − (ε̇_i + (β₁ᵢ + β₂ᵢ ρ) p_i))/(c_i + β₂ᵢ ρ), p = ε + Ts ε̇.
+    """
+    n = len(eps)
+    decay = math.exp(-lam * (t + Ts))
+    floor = eps_guard * eps_guard
+    inv = 2.0 / Ts
+    b = [float(target[i]) + inv * float(eps[i]) + float(deps[i]) for i in range(n)]
+    c = [inv + float(beta1[i]) for i in range(n)]
+    b2 = [float(beta2[i]) for i in range(n)]
+
+    def norm_w(m: float) -> tuple[float, float, float]:
+        """(‖ε'(m)‖, ρ(m), d‖ε'‖/dm)."""
+        r = m * m
+        floored = r < floor
+        rho = decay * math.pow(floor if floored else r, -alpha)
+        acc = 0.0
+        dacc = 0.0
+        for i in range(n):
+            den = c[i] + b2[i] * rho
+            w = b[i] / den
+            acc = acc + w * w
+            dacc = dacc + (w * w) * (b2[i] * rho / den)
+        nw = math.sqrt(acc)
+        if floored or nw == 0.0:
+            return nw, rho, 0.0
+        return nw, rho, (2.0 * alpha / m) * (dacc / nw)
+
+    lo = 0.0
+    hi = 0.0
+    for i in range(n):
+        hi = hi + (b[i] / c[i]) * (b[i] / c[i])
+    hi = math.sqrt(hi)
+    m = hi
+    for _ in range(ZOH_ITERATIONS):
+        if not (hi - lo > 4e-16 * hi):
+            break
+        nw, _, dnw = norm_w(m)
+        h = m - nw
+        if h > 0.0:
+            hi = m
+        elif h < 0.0:
+            lo = m
+        else:
+            break
+        slope = 1.0 - dnw
+        nxt = m - h / slope if slope > 0.0 else 0.5 * (lo + hi)
+        m = nxt if lo < nxt < hi else 0.5 * (lo + hi)
+    _, rho, _ = norm_w(m)
+    a = np.empty(n)
+    for i in range(n):
+        p = float(eps[i]) + Ts * float(deps[i])
+        free = float(deps[i]) + (float(beta1[i]) + b2[i] * rho) * p
+        a[i] = (inv / Ts) * ((float(target[i]) - free) / (c[i] + b2[i] * rho))
+    return a
+
+
 def implicit_sign(s: Vector, eta: Vector, Ts: float) -> Vector:
     """(P1) the implicit sign law of (20): ψ_i = proj_[−1,1](s_i/(Ts η_i)), so that η ψ = η Sgn(ŝ_{k+1})."""
     r = s / (Ts * eta)
     return np.clip(r, -1.0, 1.0)
+
+
+def implicit_sign_next(s: Vector, eta: Vector, Ts: float) -> Vector:
+    """(P1) the s it plans: ŝ = s − Ts η ψ, exactly 0 where |s| ≤ Ts η (the projection branch)."""
+    out = np.empty(len(s))
+    for i in range(len(s)):
+        r = float(s[i]) / (Ts * float(eta[i]))
+        if -1.0 <= r <= 1.0:
+            out[i] = 0.0
+        else:
+            out[i] = float(s[i]) - Ts * float(eta[i]) * (1.0 if r > 0.0 else -1.0)
+    return out
 
 
 class ActuatedLaw:
@@ -236,31 +329,39 @@ class ActuatedLaw:
             u, s = law.control(t, x1, x2, xd, xd_dot, xd_ddot, z)  # type: ignore[attr-defined]
         else:
             s, bracket = law._equivalent(t, x1, x2, xd, xd_dot, xd_ddot)  # type: ignore[attr-defined]
-            if self.family == "st":
-                if self.implicit:
-                    dhat = state.dhat + (s - state.spred) / Ts if state.primed else state.dhat.copy()
+            if self.implicit:
+                # (I5) the residual of the last prediction; (I1)-(I4) or (P1) the next s planned, ŝ; (I6) the
+                # held acceleration that lands the nominal motion on ŝ − Ts δ̂
+                dhat = state.dhat + (s - state.spred) / Ts if state.primed else state.dhat.copy()
+                if self.family == "st":
                     res = [
                         implicit_st(float(s[i]), float(z[i]), Ts, float(law.k1[i]), float(law.k2[i]))
                         for i in range(self.n)
                     ]  # type: ignore[attr-defined]
                     shat = np.array([r[0] for r in res])
                     zp = np.array([r[1] for r in res])
-                    nu = np.array([r[2] for r in res])
-                    sp_ = law.surface_params  # type: ignore[attr-defined]
-                    gain = sampled_gain(Ts, t, x1 - xd, sp_.beta1, sp_.beta2, sp_.alpha, sp_.lam, sp_.eps_guard)
-                    sw = (dhat - nu) / gain
                 else:
+                    shat = implicit_sign_next(s, law.eta, Ts)  # type: ignore[attr-defined]
+                    zp = z
+                sp_ = law.surface_params  # type: ignore[attr-defined]
+                eps, deps = x1 - xd, x2 - xd_dot
+                gain = sampled_gain(Ts, t, eps, sp_.beta1, sp_.beta2, sp_.alpha, sp_.lam, sp_.eps_guard)
+                a = zoh_accel(
+                    Ts, t, eps, deps, shat - Ts * dhat, sp_.beta1, sp_.beta2, sp_.alpha, sp_.lam, sp_.eps_guard
+                )
+                v = law.model.f(x1, x2, t) - xd_ddot - a  # type: ignore[attr-defined]
+            else:
+                if self.family == "st":
                     sw = law.k1 * np.sqrt(np.abs(s)) * np.sign(s) - z  # type: ignore[attr-defined]
-            else:  # ntsmc-sign
-                psi = implicit_sign(s, law.eta, Ts) if self.implicit else np.sign(s)  # type: ignore[attr-defined]
-                sw = law.eta * psi  # type: ignore[attr-defined]
-            u = -b_inverse_times(law.model, x1, x2, t, bracket + sw)  # type: ignore[attr-defined]
+                else:  # ntsmc-sign
+                    sw = law.eta * np.sign(s)  # type: ignore[attr-defined]
+                v = bracket + sw
+            u = -b_inverse_times(law.model, x1, x2, t, v)  # type: ignore[attr-defined]
         tau = saturate(u, self.tau_max) if self.limited else u
         if not need_next:
             return tau, s, z, state
-        if self.family != "st":
+        if self.family == "other" or (self.family == "sign" and not self.implicit):
             return tau, s, z, state
-        k2 = law.k2  # type: ignore[attr-defined]
         if self.limited and self.conditioned:
             # M₀ was accepted by the law's f (ntsmc.linalg.nominal_solve); its inverse in the C core's order
             Minv = nominal_inverse(law.model.b_inv(x1, x2, t))  # type: ignore[attr-defined]
@@ -269,7 +370,7 @@ class ActuatedLaw:
         else:
             dw = Z = None
         if not self.implicit:
-            step = -Ts * k2 * np.sign(s)
+            step = -Ts * law.k2 * np.sign(s)  # type: ignore[attr-defined]
             zn = conditioned_update(z, step, dw, Z) if dw is not None else z + step
             return tau, s, z, ActuatorState(zn, state.dhat, state.spred, True)
         assert shat is not None and zp is not None and dhat is not None

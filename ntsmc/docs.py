@@ -488,7 +488,7 @@ USER_PARAMETERS: dict[str, str] = {
     "law": "the controller: ST-NTSMC, NTSMC (sign, sat, smooth switching) or C-TSMC",
     "Ts": "the sample time; give the master's communication step this value",
     "compensate_delay": "true under a Jacobi master (libcosim, Ecos, Simulink)",
-    "discretisation": "explicit, or implicit (the implicit super-twisting step)",
+    "discretisation": "explicit, or implicit (ST-NTSMC, NTSMC sign: residual estimate, exact zero-order-hold landing)",
     "tau_max": "the actuator limit per joint (N·m); inf: none",
     "anti_windup": "what z does while the torque saturates",
     "k1": "super-twisting gain of (30), per joint",
@@ -588,9 +588,9 @@ def _coupling_evidence(rec: Records) -> dict[str, str]:
         "s_jacobi": _fig(max(st["steady_s"]["jacobi"])),
         "s_comp": _fig(max(st["steady_s"]["jacobi-compensated"])),
         "reduction": _fig(st["reduction"]),
-        "diverges_at": _fig(imp["jacobi"]["non_finite_at_s"]),
-        "tau_peak": _fig(imp["jacobi"]["max_abs_tau"]),
-        "tracks": _fig(imp["jacobi-compensated"]["max_abs_e_from_window"]),
+        "imp_gs": _fig(imp["gauss-seidel"]["max_abs_e_from_window"]),
+        "imp_jacobi": _fig(imp["jacobi"]["max_abs_e_from_window"]),
+        "imp_tau": _fig(imp["jacobi"]["max_abs_tau"]),
         "window": _fig(imp["window_start"]),
     }
 
@@ -598,9 +598,11 @@ def _coupling_evidence(rec: Records) -> dict[str, str]:
 COUPLING_RULE = (
     "**Coupling rule.** A Jacobi master steps every FMU from t_k and only then passes the outputs on (OSP "
     "libcosim, Ecos and, by its documentation, Simulink), so the controller computes τ at t_k from the q, q̇ of "
-    "t_k−1. Under such a master set the controller's `compensate_delay = true`; with `discretisation = implicit` "
-    "it is required, because without it the loop diverges. A Gauss-Seidel master, which sets q(t_k) before it "
-    "reads τ_k (fmpy's container with the plant → controller connections listed first, `ntsmc cosim`'s "
+    "t_k−1. Under such a master set the controller's `compensate_delay = true`: without it every explicit law stays "
+    "bounded and converges, but slides a delay's width off the surface; with `discretisation = implicit` the "
+    "controller predicts on a stale measurement whatever the switch says. A Gauss-Seidel master, which sets q(t_k) "
+    "before it reads τ_k "
+    "(fmpy's container with the plant → controller connections listed first, `ntsmc cosim`'s "
     "default), need not: the controller predicts only when q, q̇ were not set since its last step, so there the "
     "switch changes nothing, bit for bit."
 )
@@ -614,9 +616,9 @@ def _region_coupling_rule(rec: Records, args: Sequence[str], base: str) -> str:
         f"Evidence (ST-NTSMC on the paper's scenario, FMI 2.0, `{e['source']}`): under Jacobi coupling the explicit "
         f"loop slides to max |s| = {e['s_jacobi']} for t ≥ {e['window']} s instead of {e['s_gs']}; with "
         f"`compensate_delay` it is back at {e['s_comp']}, and the deviation from the delay-free loop is "
-        f"{e['reduction']} times smaller. With `discretisation = implicit` and no compensation the plant's state "
-        f"is not finite from t = {e['diverges_at']} s on (|τ| up to {e['tau_peak']} N·m before); with it, max |e| "
-        f"for t ≥ {e['window']} s is {e['tracks']} rad.\n"
+        f"{e['reduction']} times smaller. With `discretisation = implicit` under Jacobi coupling and without the "
+        f"switch, max |e| for t ≥ {e['window']} s is {e['imp_jacobi']} rad (Gauss-Seidel: {e['imp_gs']} rad), "
+        f"with |τ| at most {e['imp_tau']} N·m.\n"
     )
 
 
@@ -690,23 +692,28 @@ def _region_verify_summary(rec: Records, args: Sequence[str], base: str) -> str:
 
 
 def _region_implicit_table(rec: Records, args: Sequence[str], base: str) -> str:
-    """Implicit against explicit ST-NTSMC at each Ts (benchmarks/results/actuator.json)."""
+    """Implicit against explicit at each law, scenario and Ts, t ≥ 2 s (benchmarks/results/actuator.json)."""
     rows = []
     for r in _bench(rec, "actuator")["implicit_vs_explicit"]:
         ratio = r["explicit_over_implicit"]
+        missed = [k.replace("_", " ") for k, ok in r["meets"].items() if not ok]
         rows.append(
             [
+                f"`{r['law']}`",
+                cell(r["scenario"]),
                 _fig(r["Ts"]),
-                f"t ≥ {_fig(r['t_from'])} s",
-                _joints([100 * x for x in r["explicit"]["sign_reversal_fraction"]], "%"),
                 _joints([100 * x for x in r["implicit"]["sign_reversal_fraction"]], "%"),
-                _joints(ratio["chattering_index"]),
-                _joints(ratio["max_abs_s"]),
+                _joints(ratio["total_variation"]),
                 _joints(ratio["rms_error"]),
+                _joints(ratio["max_abs_error"]),
+                _joints(ratio["max_abs_s"]),
+                _joints(ratio["max_abs_s_unguarded"]),
+                f"{_fig(max(r['explicit']['peak_abs_tau']))} → {_fig(max(r['implicit']['peak_abs_tau']))}",
+                cell(", ".join(missed) if missed else "none"),
             ]
         )
-    header = ["Ts (s)", "window", "reversals explicit", "reversals implicit", "chattering ratio"]
-    return _table([*header, "max\\|s\\| ratio", "rms e ratio"], rows)
+    header = ["law", "scenario", "Ts (s)", "reversals implicit", "TV ratio", "rms e ratio", "max e ratio"]
+    return _table([*header, "max\\|s\\| ratio", "max\\|s\\| ratio (3)", "peak \\|τ\\| (N·m)", "targets missed"], rows)
 
 
 def _region_limit_table(rec: Records, args: Sequence[str], base: str) -> str:
@@ -869,19 +876,42 @@ def loop_record() -> dict[str, Any]:
 
     * ``delay``: ntsmc.delay.delay_certificate, every law on the paper's scenario (FMI 2.0, 10 s): the
       Gauss-Seidel, Jacobi and compensated Jacobi loops;
-    * ``implicit``: ST-NTSMC with discretisation = implicit under Jacobi coupling, without the compensation
-      (the first communication point whose plant state is not finite, found by bisecting the run's length,
-      and the largest |τ| before it) and with it (max |e| from the metrics' window on), beside the
-      Gauss-Seidel loop.
+    * ``implicit``: implicit_loops, ST-NTSMC with discretisation = implicit under Jacobi coupling without and
+      with the compensation, beside the Gauss-Seidel loop.
     """
-    # numpy and the FMUs through fmpy: only this command needs them, not the pages' build
-    import numpy as np
-
+    # the delay runs and the native engine: only this command needs them, not the pages' build
     from ntsmc.delay import delay_certificate
-    from ntsmc.fmu import FMUError, cosimulate
     from ntsmc.metrics import RMS_WINDOW_START, joint_metrics
     from ntsmc.reproduce import CONTROLLERS
     from ntsmc.scenarios import mismatch_scenario, paper_scenario, run
+
+    reproduction = {law: joint_metrics(run(paper_scenario(), law, engine="native")) for law in CONTROLLERS}
+    mismatch = {law: joint_metrics(run(mismatch_scenario(), law, engine="native")) for law in CONTROLLERS}
+    return {
+        "what": "the closed loops the prose pages quote: Section 4 reproduced (native engine, the paper's and the "
+        "mismatch scenario), and the coupling rule's evidence: the paper's scenario (47)-(51), FMI 2.0 FMUs "
+        "through fmpy, 10 s at Ts = 1e-4, Gauss-Seidel against Jacobi coupling, without and with compensate_delay",
+        "command": "python -m ntsmc.docs record",
+        "scenario": "paper",
+        "fmi": 2,
+        "window_start": RMS_WINDOW_START,
+        "reproduction": reproduction,
+        "mismatch": mismatch,
+        "delay": delay_certificate(2),
+        "implicit": implicit_loops(),
+    }
+
+
+def implicit_loops() -> dict[str, Any]:
+    """The ``implicit`` part of the loop record: ST-NTSMC with discretisation = implicit on the paper's scenario
+    (FMI 2.0, 10 s) in each loop of LOOP_CASES: the first communication point whose plant state is not finite
+    (None if none), the largest |τ| before it and max |e| from the metrics' window on."""
+    # numpy and the FMUs through fmpy: only the record needs them, not the pages' build
+    import numpy as np
+
+    from ntsmc.fmu import FMUError, cosimulate
+    from ntsmc.metrics import RMS_WINDOW_START
+    from ntsmc.scenarios import paper_scenario
 
     sc = paper_scenario()
     gains = {"discretisation": "implicit"}
@@ -911,21 +941,7 @@ def loop_record() -> dict[str, Any]:
             "max_abs_tau": float(np.max(np.abs(r.tau))),
             "max_abs_e_from_window": float(np.max(np.abs(r.e[late]))) if failed is None else None,
         }
-    reproduction = {law: joint_metrics(run(paper_scenario(), law, engine="native")) for law in CONTROLLERS}
-    mismatch = {law: joint_metrics(run(mismatch_scenario(), law, engine="native")) for law in CONTROLLERS}
-    return {
-        "what": "the closed loops the prose pages quote: Section 4 reproduced (native engine, the paper's and the "
-        "mismatch scenario), and the coupling rule's evidence: the paper's scenario (47)-(51), FMI 2.0 FMUs "
-        "through fmpy, 10 s at Ts = 1e-4, Gauss-Seidel against Jacobi coupling, without and with compensate_delay",
-        "command": "python -m ntsmc.docs record",
-        "scenario": "paper",
-        "fmi": 2,
-        "window_start": RMS_WINDOW_START,
-        "reproduction": reproduction,
-        "mismatch": mismatch,
-        "delay": delay_certificate(2),
-        "implicit": implicit,
-    }
+    return implicit
 
 
 # ----------------------------------------------------------------------------------------------- the build

@@ -221,7 +221,7 @@ def _listed(n: int) -> list[Var]:
                 "true: when q and qdot were not set since the last doStep (a master that steps every FMU, then "
                 "exchanges), predict them at the current time by one RK4 step of the nominal model with the "
                 "held torque plus the last residual (docs/equations.md, Stale measurement); false: use the "
-                "inputs as they are"
+                "inputs as they are, except with discretisation = implicit, which predicts them in either case"
             ),
             False,
             initial="exact",
@@ -251,8 +251,8 @@ def _listed(n: int) -> list[Var]:
             "fixed",
             (
                 "Sampled form of the switching term of (20), (30): 0 explicit (forward Euler of (30), sign(s) "
-                "in (20)), 1 implicit (the implicit super-twisting step with the residual estimate for law 0, "
-                "the projection sign law for law 1; other laws refuse it)"
+                "in (20)), 1 implicit (the implicit super-twisting step for law 0, the projection sign law for "
+                "law 1, each with the residual estimate and the zero-order-hold landing; other laws refuse it)"
             ),
             0,
             initial="exact",

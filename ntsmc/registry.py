@@ -636,7 +636,8 @@ CONTROLLER_OPTIONS: dict[str, Option] = {
             "compensate_delay",
             False,
             "predict q, q̇ at t_k from the nominal model, the held torque and the last residuals when the master "
-            "has not set them since the last doStep (Jacobi coupling: a one-sample-old measurement)",
+            "has not set them since the last doStep (Jacobi coupling: a one-sample-old measurement); "
+            "discretisation = implicit predicts them whatever this says",
             "Stale measurement",
         ),
     )

@@ -304,31 +304,51 @@ def test_compensated_loop_is_the_same_under_fmi2_and_fmi3() -> None:
 
 
 @pytest.mark.parametrize("v", FMI_VERSIONS)
-@pytest.mark.parametrize(
-    ("discretisation", "compensate", "jacobi", "warns"),
-    [(1, False, True, True), (1, False, False, False), (1, True, True, False), (0, False, True, False)],
-    ids=["implicit-jacobi", "implicit-gauss-seidel", "implicit-jacobi-compensated", "explicit-jacobi"],
-)
-def test_implicit_discretisation_on_a_stale_measurement_is_warned_once(
-    unzipped_fmu, v: int, discretisation: int, compensate: bool, jacobi: bool, warns: bool
-) -> None:
-    """Under Jacobi coupling the implicit step sees its own torque one sample late and the loop diverges (ntsmc
-    cosim: non-finite at t ≈ 1.09 s); the FMU says so, once, whenever its torque is read from a stale
-    measurement with discretisation = implicit and compensate_delay off, and stays silent otherwise."""
+def test_implicit_discretisation_predicts_a_stale_measurement_without_the_switch(unzipped_fmu, v: int) -> None:
+    """The implicit scheme predicts q, q̇ whenever they are stale, whatever compensate_delay says: under
+    Jacobi coupling the loop without the switch is the compensated one bit for bit, and nothing is warned."""
+    for law in ("st-ntsmc", "ntsmc-sign"):
+        plain = cosimulate(law, v, SHORT, {"discretisation": "implicit"}, coupling="jacobi")
+        comp = cosimulate(law, v, SHORT, {"discretisation": "implicit"}, coupling="jacobi", compensate_delay=True)
+        for name in ("q", "qdot", "tau", "s", "z"):
+            np.testing.assert_array_equal(getattr(plain, name), getattr(comp, name), err_msg=f"{law}: {name}")
+        stale = cosimulate(law, v, SHORT, coupling="jacobi")  # the explicit scheme uses the inputs as they are
+        assert np.any(stale.tau != cosimulate(law, v, SHORT, coupling="jacobi", compensate_delay=True).tau)
     h = 1e-4
     names = ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
     with Instance(unzipped_fmu("controller", v), name="c", logging_on=True) as inst:
         assert inst.enter_init(0.0) == OK, inst.text()
-        assert inst.set(["discretisation"], [discretisation]) == OK, inst.text()
-        assert inst.set(["compensate_delay"], [compensate]) == OK, inst.text()
+        assert inst.set(["discretisation"], [1]) == OK, inst.text()
         assert inst.exit_init() == OK, inst.text()
         x = [1.3, 0.3, 0.0, 0.0]
         for k in range(5):
-            if not jacobi:
-                assert inst.set(names, x) == OK
             inst.real(["tau[1]", "tau[2]"])  # Jacobi: read after the step, before the set
-            if jacobi:
-                assert inst.set(names, x) == OK
+            assert inst.set(names, x) == OK
             assert inst.do_step(k * h, h) == OK, inst.text()
-        warnings = [m for s, _, m in inst.messages if s == 1 and "compensate_delay = true" in m]
-    assert len(warnings) == (1 if warns else 0), inst.messages
+        warnings = [m for s, _, m in inst.messages if s == 1]
+    assert warnings == [], inst.messages
+
+
+# Every law, explicit and implicit, 10 s under Jacobi coupling without compensate_delay: 10,000 steps at
+# Ts = 1e-3 s (one of the sample times the discretisation is measured at) keep the test at ~1 s per loop.
+JACOBI_CASES = [(law, "explicit") for law in LAW_NAMES] + [(law, "implicit") for law in ("st-ntsmc", "ntsmc-sign")]
+# bounded: the delayed loop's peak |τ| over the delay-free one's, measured 1.00 to 1.17 (ST-NTSMC explicit)
+JACOBI_PEAK_FACTOR = 1.25
+# converging: max |e| over the last second over the delay-free loop's, measured 1.0 (implicit) to 5.5 (ST-NTSMC
+# explicit, the delay's own cost); a loop that drifts or oscillates away leaves that precision by decades
+JACOBI_ERROR_FACTOR = 10.0
+
+
+@pytest.mark.parametrize(("law", "discretisation"), JACOBI_CASES, ids=[f"{a}-{b}" for a, b in JACOBI_CASES])
+def test_every_law_under_jacobi_without_compensation_is_bounded_and_converges(law: str, discretisation: str) -> None:
+    sc = paper_scenario().with_(Ts=1e-3)
+    gains = {"discretisation": discretisation} if discretisation == "implicit" else {}
+    gs = cosimulate(law, 2, sc, gains)
+    jac = cosimulate(law, 2, sc, gains, coupling="jacobi")
+    assert np.all(np.isfinite(jac.q)) and np.all(np.isfinite(jac.tau))
+    assert np.abs(jac.tau).max() <= JACOBI_PEAK_FACTOR * np.abs(gs.tau).max(), (law, np.abs(jac.tau).max())
+    late = jac.t >= sc.T - 1.0
+    for j in range(2):
+        last, free = np.abs(jac.e[late, j]).max(), np.abs(gs.e[late, j]).max()
+        assert last <= JACOBI_ERROR_FACTOR * free, (law, j, last, free)
+        assert last <= 0.05 * abs(jac.e[0, j]), (law, j, last)  # far below where it started

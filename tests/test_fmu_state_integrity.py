@@ -336,7 +336,7 @@ def test_an_internal_value_the_api_cannot_produce_is_refused(
 def test_an_internal_flag_set_to_7_is_refused(implicit: tuple[Rig, dict]) -> None:
     rig, table = implicit
     data = rig.serialize()
-    for flag in ("delay.measurementSet", "delay.tauFromStale", "delay.predValid", "delay.warnedImplicitStale"):
+    for flag in ("delay.measurementSet", "delay.tauFromStale", "delay.predValid"):
         _refuses(rig, _put(data, _at(table, flag), b"\x07"), flag, "not a boolean")
     _refuses(rig, _put(data, _at(table, "delay.nResiduals"), struct.pack("<i", 7)), "delay.nResiduals", "0..2")
 

@@ -37,6 +37,7 @@ FIGURES = (
     "campaign-cdf",
     "benchmarks",
     "discretisation",
+    "torque-limit",
     "coupling",
 )
 

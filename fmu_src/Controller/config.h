@@ -129,12 +129,11 @@ MODEL_VALUE_REFERENCES(CONTROLLER_VARIABLES);
 
 /* The bookkeeping of the stale-measurement compensation (model.c, docs/equations.md "Stale
  * measurement"). The flags and the held torque are kept whether or not compensate_delay is on; the
- * prediction and its residuals only when it is. */
+ * prediction and its residuals only when the FMU predicts (compensate_delay, or the implicit scheme). */
 typedef struct {
     bool measurementSet;                /* q or qdot set since the last doStep (true before the first one) */
     bool tauFromStale;                  /* tauHeld was computed from a stale measurement since the last doStep */
     bool predValid;                     /* xPred, tauPred, hPred hold the prediction of the last doStep */
-    bool warnedImplicitStale;           /* the implicit-on-stale-measurement warning was logged */
     int32_t nResiduals;                 /* 0, 1 or 2: how many of residual, residualPrev are measured */
     double tauHeld[NTSMC_NMAX];         /* the torque the plant holds from the current time */
     double xPred[2 * NTSMC_NMAX];       /* nominal one-step prediction of (q, qdot) at the current time */

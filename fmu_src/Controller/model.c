@@ -24,7 +24,11 @@
  * one RK4 step of the nominal model with the held torque, and adds a
  * correction from its last two residuals (measured minus predicted at the
  * fresh measurements); the law then uses that estimate while the inputs are
- * stale. The held torque is what the master handed the plant: the last torque
+ * stale. The implicit discretisation predicts s one sample ahead with the
+ * torque it computes, so it always predicts (q, qdot) on a stale measurement,
+ * whatever compensate_delay says: without the estimate its residual (I5) would
+ * feed the delay back and the loop would diverge (docs/equations.md, "Stale
+ * measurement"). The held torque is what the master handed the plant: the last torque
  * computed from a stale measurement since the last doStep (a Jacobi master
  * transmits the outputs it reads before it sets the inputs), else the last one
  * computed (a Gauss-Seidel master reads tau after setting q, qdot). Detection
@@ -147,13 +151,21 @@ void inputSet(ModelInstance *comp, const ModelVariable *v)
     if (v->offset >= offsetof(ModelData, qdot) && v->offset < offsetof(ModelData, qdot) + sizeof M(qdot))
         M(delay).measurementSet = true;
 }
-/* The (q, qdot) the law uses at comp->time: the inputs, or, with compensate_delay while they are stale
+/* 1 if each doStep predicts (q, qdot) for the stale measurement of the next communication point:
+ * with compensate_delay, and always with the implicit discretisation (its residual (I5) needs the
+ * plant state of the sample it predicted). */
+static bool predicting(const ModelData *m)
+{
+    return m->compensate_delay || m->params.discretisation == NTSMC_DISC_IMPLICIT;
+}
+
+/* The (q, qdot) the law uses at comp->time: the inputs, or, when predicting while they are stale
  * (not set since the last doStep), the prediction of the last doStep plus its correction. */
 static void measurement(ModelInstance *comp, double q[NTSMC_NMAX], double qdot[NTSMC_NMAX])
 {
     int i;
     const DelayState *d = &M(delay);
-    if (M(compensate_delay) && !d->measurementSet && d->predValid) {
+    if (predicting(&comp->modelData) && !d->measurementSet && d->predValid) {
         for (i = 0; i < M(n); i++) {
             q[i] = d->xPred[i] + d->correction[i];
             qdot[i] = d->xPred[M(n) + i] + d->correction[M(n) + i];
@@ -330,15 +342,6 @@ Status calculateValues(ModelInstance *comp)
     if (!M(delay).measurementSet) { /* a Jacobi master hands the plant what it reads before it sets q, qdot */
         memcpy(M(delay).tauHeld, u, (size_t)n * sizeof u[0]);
         M(delay).tauFromStale = true;
-        if (M(params).discretisation == NTSMC_DISC_IMPLICIT && !M(compensate_delay) &&
-            !M(delay).warnedImplicitStale) {
-            /* the implicit step predicts s one sample ahead with the torque it computes now; a plant that
-             * applies that torque one sample late makes its residual estimate (I5) feed back the delay */
-            logWarning(comp, "at t = %.17g s tau was computed from q, qdot not set since the last doStep (a "
-                       "master that exchanges after stepping, Jacobi): with discretisation = implicit this one-step "
-                       "delay destabilises the loop; set compensate_delay = true, or couple Gauss-Seidel", t);
-            M(delay).warnedImplicitStale = true;
-        }
     } else if (!M(delay).tauFromStale) { /* a Gauss-Seidel master reads tau after setting them */
         memcpy(M(delay).tauHeld, u, (size_t)n * sizeof u[0]);
     }
@@ -409,7 +412,7 @@ static void correctionFor(DelayState *d, int n, const double tau[NTSMC_NMAX])
         d->correction[i] = d->residual[i] + theta * (d->residual[i] - d->residualPrev[i]);
 }
 
-/* The compensation state after a doStep from t over h (compensate_delay): the residual of the last
+/* The compensation state after a doStep from t over h (predicting): the residual of the last
  * prediction enters the history when the inputs are fresh (and the last prediction spanned the same
  * step), and the new prediction starts from the inputs, or, when they are stale, from the estimate. */
 static Status predict(ModelInstance *comp, double t, double h, DelayState *next)
@@ -450,14 +453,16 @@ static Status predict(ModelInstance *comp, double t, double h, DelayState *next)
     return OK;
 }
 
-/* z_k+1 = z_k - h k2 sign(s_k) for ST-NTSMC, with s_k from the measurement the law uses. */
+/* z_k+1 = z_k - h k2 sign(s_k) for ST-NTSMC, with s_k from the measurement the law uses; the implicit
+ * scheme's state (I5) for ST-NTSMC and NTSMC sign. */
 static Status advanceIntegral(ModelInstance *comp, double h)
 {
     double s[NTSMC_NMAX];
     const int n = M(n);
     int i;
-    if (M(params).law != NTSMC_LAW_ST_NTSMC) return OK; /* no state to advance */
-    if (M(params).discretisation == NTSMC_DISC_IMPLICIT || ntsmc_act_limited(n, M(params).tau_max)) {
+    const int implicit = M(params).discretisation == NTSMC_DISC_IMPLICIT;
+    if (M(params).law != NTSMC_LAW_ST_NTSMC && !implicit) return OK; /* no state to advance */
+    if (implicit || ntsmc_act_limited(n, M(params).tau_max)) {
         /* the actuator's state update needs the whole law at t_k (ntsmc_control_step) */
         double qd[NTSMC_NMAX], vd[NTSMC_NMAX], ad[NTSMC_NMAX], M0[NTSMC_NMAX * NTSMC_NMAX], h0[NTSMC_NMAX];
         double u[NTSMC_NMAX], q[NTSMC_NMAX], qdot[NTSMC_NMAX];
@@ -522,9 +527,10 @@ Status doModelStep(ModelInstance *comp, double t, double h)
 {
     DelayState next;
     /* comp->time == t; the prediction is computed first and committed only when the whole step succeeds */
-    if (M(compensate_delay) && predict(comp, t, h, &next) != OK) return Error;
+    const bool pred = predicting(&comp->modelData);
+    if (pred && predict(comp, t, h, &next) != OK) return Error;
     if (advanceIntegral(comp, h) != OK) return Error;
-    if (M(compensate_delay)) M(delay) = next;
+    if (pred) M(delay) = next;
     M(delay).measurementSet = false;
     M(delay).tauFromStale = false;
     return OK;
@@ -594,7 +600,6 @@ static const StateField stateFields[] = {
     BOOL("delay.measurementSet", delay.measurementSet)
     BOOL("delay.tauFromStale", delay.tauFromStale)
     BOOL("delay.predValid", delay.predValid)
-    BOOL("delay.warnedImplicitStale", delay.warnedImplicitStale)
     I32("delay.nResiduals", delay.nResiduals, CHECKED_ALWAYS, 0, 2)
     F64("delay.tauHeld", delay.tauHeld, PER_JOINT)
     F64("delay.xPred", delay.xPred, PER_JOINT2)
@@ -629,13 +634,12 @@ const StateField *modelStateFields(size_t *count)
  *   (the outputs and the held torque, n elements each).
  * - Once stepping, checkParameters has passed: params.law = law, params.n = ref.n = n. Each successful
  *   doStep (nSteps >= 1 from the first) advances the state for ST-NTSMC: z, and with the implicit
- *   discretisation dhat and spred, with primed = 1; with a torque limit act_next also sets primed = 1
+ *   discretisation (ST-NTSMC or NTSMC sign) dhat and spred, with primed = 1; with a torque limit act_next also sets primed = 1
  *   and carries dhat and spred, so with the explicit scheme they keep their start values and primed is
- *   0 or 1. With compensate_delay each step leaves a prediction (predValid, hPred = the step size,
+ *   0 or 1. With compensate_delay or the implicit scheme each step leaves a prediction (predValid, hPred = the step size,
  *   which doStep stores as stepSize) whose correction is correctionFor of the residuals and the
- *   predicted torque; without it the prediction fields keep their start values. measurementSet and
- *   tauFromStale change only after a step; the implicit-stale warning only with the implicit scheme
- *   and no compensation.
+ *   predicted torque; otherwise the prediction fields keep their start values. measurementSet and
+ *   tauFromStale change only after a step.
  * The doubles that come from the dynamics (z, dhat, spred, the prediction, residuals and outputs) have
  * no bound the API guarantees beyond finiteness: a plant can drive them anywhere. */
 bool modelCanonicalState(ModelInstance *comp, const char *f, ModelInstance *probe)
@@ -679,7 +683,7 @@ bool modelCanonicalState(ModelInstance *comp, const char *f, ModelInstance *prob
     KEEP(m, &given, delay.tauHeld, 0, n);
     if (!stepped) return true;
 
-    if (m->params.law == NTSMC_LAW_ST_NTSMC) {
+    if (m->params.law == NTSMC_LAW_ST_NTSMC || m->params.discretisation == NTSMC_DISC_IMPLICIT) {
         const double primed = given.state[3 * n];
         if (m->params.discretisation == NTSMC_DISC_IMPLICIT) {
             KEEP(m, &given, state, n, 3 * n);
@@ -690,9 +694,7 @@ bool modelCanonicalState(ModelInstance *comp, const char *f, ModelInstance *prob
     }
     m->delay.measurementSet = given.delay.measurementSet;
     m->delay.tauFromStale = given.delay.tauFromStale;
-    if (m->params.discretisation == NTSMC_DISC_IMPLICIT && !m->compensate_delay)
-        m->delay.warnedImplicitStale = given.delay.warnedImplicitStale;
-    if (m->compensate_delay) {
+    if (predicting(m)) {
         DelayState *d = &m->delay;
         d->predValid = true;
         d->hPred = probe->stepSize;

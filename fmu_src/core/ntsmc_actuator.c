@@ -1,8 +1,10 @@
 /* ntsmc actuator: saturation (S1), shortfall (S2), box (S3), conditioned
- * integrator (S4), implicit super-twisting (I1)-(I4) and implicit sign (P1).
+ * integrator (S4), implicit super-twisting (I1)-(I4), implicit sign (P1) and the
+ * zero-order-hold landing (I6).
  * docs/equations.md, "Actuator limits", "Implicit discretisation". The order
  * of the floating-point operations is that of ntsmc/actuator.py. */
 #include "ntsmc_actuator.h"
+#include "ntsmc_core.h" /* NTSMC_NMAX */
 
 #include <math.h>
 
@@ -111,5 +113,79 @@ NTSMC_EXPORT void ntsmc_act_sampled_gain(int n, double Ts, double t, const doubl
             const double shape = floored ? 1.0 : 1.0 - 2.0 * alpha * (eps[i] * eps[i]) / r;
             g[i] = 1.0 + 0.5 * Ts * (beta1[i] + beta2[i] * (decay_ra * shape));
         }
+    }
+}
+
+NTSMC_EXPORT void ntsmc_act_implicit_sign_next(int n, const double s[], const double eta[], double Ts,
+                                               double shat[])
+{
+    int i;
+    for (i = 0; i < n; i++) {
+        const double r = s[i] / (Ts * eta[i]);
+        if (-1.0 <= r && r <= 1.0)
+            shat[i] = 0.0; /* the projection branch: the deadbeat */
+        else
+            shat[i] = s[i] - Ts * eta[i] * (r > 0.0 ? 1.0 : -1.0);
+    }
+}
+
+/* m' = ||eps'(m)||, with rho(m) and d||eps'||/dm, for the solve of ntsmc_act_zoh_accel:
+ * eps'_i = b_i / (c_i + beta2_i rho), rho = decay max(m^2, floor)^(-alpha). */
+static double zoh_norm(int n, double m, double decay, double floor, double alpha, const double b[],
+                       const double c[], const double beta2[], double *rho_out, double *slope_out)
+{
+    const double r = m * m;
+    const int floored = r < floor;
+    const double rho = decay * pow(floored ? floor : r, -alpha);
+    double acc = 0.0, dacc = 0.0, nw;
+    int i;
+    for (i = 0; i < n; i++) {
+        const double den = c[i] + beta2[i] * rho;
+        const double w = b[i] / den;
+        acc = acc + w * w;
+        dacc = dacc + (w * w) * (beta2[i] * rho / den);
+    }
+    nw = sqrt(acc);
+    *rho_out = rho;
+    *slope_out = (floored || nw == 0.0) ? 0.0 : (2.0 * alpha / m) * (dacc / nw);
+    return nw;
+}
+
+NTSMC_EXPORT void ntsmc_act_zoh_accel(int n, double Ts, double t, const double eps[], const double deps[],
+                                      const double target[], const double beta1[], const double beta2[],
+                                      double alpha, double lambda, double eps_guard, double a[])
+{
+    double b[NTSMC_NMAX], c[NTSMC_NMAX];
+    const double decay = exp(-lambda * (t + Ts));
+    const double floor = eps_guard * eps_guard;
+    const double inv = 2.0 / Ts;
+    double lo = 0.0, hi = 0.0, m, rho, slope;
+    int i, k;
+    for (i = 0; i < n; i++) {
+        b[i] = target[i] + inv * eps[i] + deps[i];
+        c[i] = inv + beta1[i];
+    }
+    for (i = 0; i < n; i++) hi = hi + (b[i] / c[i]) * (b[i] / c[i]);
+    hi = sqrt(hi); /* ||eps'|| at rho = 0, the largest it can be: H(hi) >= 0 */
+    m = hi;
+    for (k = 0; k < NTSMC_ACT_ZOH_ITERATIONS; k++) {
+        double h, nxt;
+        if (!(hi - lo > 4e-16 * hi)) break;
+        h = m - zoh_norm(n, m, decay, floor, alpha, b, c, beta2, &rho, &slope);
+        if (h > 0.0)
+            hi = m;
+        else if (h < 0.0)
+            lo = m;
+        else
+            break;
+        slope = 1.0 - slope;
+        nxt = slope > 0.0 ? m - h / slope : 0.5 * (lo + hi);
+        m = (lo < nxt && nxt < hi) ? nxt : 0.5 * (lo + hi);
+    }
+    (void)zoh_norm(n, m, decay, floor, alpha, b, c, beta2, &rho, &slope);
+    for (i = 0; i < n; i++) {
+        const double p = eps[i] + Ts * deps[i];
+        const double free = deps[i] + (beta1[i] + beta2[i] * rho) * p;
+        a[i] = (inv / Ts) * ((target[i] - free) / (c[i] + beta2[i] * rho));
     }
 }

@@ -620,7 +620,7 @@ HOT void act_next(const ntsmc_law_params *p, ntsmc_law law, int n, int implicit,
     /* unlimited: ntsmc_act_limited is 0 */
     const int cond = p->anti_windup == NTSMC_AW_CONDITIONED && !unlimited && ntsmc_act_limited(n, p->tau_max);
     int i;
-    if (law != NTSMC_LAW_ST_NTSMC) { /* no state */
+    if (law != NTSMC_LAW_ST_NTSMC && !(law == NTSMC_LAW_NTSMC_SIGN && implicit)) { /* no state */
         if (next != st) memcpy(next, st, sizeof(double) * NTSMC_ACT_STATE_LEN(n));
         return;
     }
@@ -707,58 +707,59 @@ HOT int control_n(const ntsmc_law_params *p, ntsmc_law law, int n, int implicit,
         return 0;
     }
     surface_n(p, n, t, e, ed, s, A);
-    /* the switching term sw of each joint; one loop per case, each unrolled for n = 2 */
-    switch (law) {
-    case NTSMC_LAW_ST_NTSMC:
-        if (implicit) {
-            double g[NMAX];
-            ntsmc_act_sampled_gain(n, Ts, t, e, p->beta1, p->beta2, p->alpha, p->lambda, p->eps_guard, g);
+    if (implicit && (law == NTSMC_LAW_ST_NTSMC || law == NTSMC_LAW_NTSMC_SIGN)) {
+        /* (I5) the residual of the last prediction; (I1)-(I4) or (P1) the next s planned, shat; (I6) the
+         * held error acceleration that lands the nominal motion on shat - Ts dhat */
+        double target[NMAX], a[NMAX];
+        for (i = 0; i < n; i++) dhat[i] = st[3 * n] != 0.0 ? st[n + i] + (s[i] - st[2 * n + i]) / Ts : st[n + i];
+        if (law == NTSMC_LAW_ST_NTSMC) {
             for (i = 0; i < n; i++) {
-                /* (I5) the residual of the last prediction, then (I1)-(I4), (I6): sw = (dhat - nu) / g */
                 double sh, zq;
-                const double nu = ntsmc_act_implicit_st(s[i], z[i], Ts, p->k1[i], p->k2[i], &sh, &zq);
+                (void)ntsmc_act_implicit_st(s[i], z[i], Ts, p->k1[i], p->k2[i], &sh, &zq);
                 shat[i] = sh;
                 zp[i] = zq;
-                dhat[i] = st[3 * n] != 0.0 ? st[n + i] + (s[i] - st[2 * n + i]) / Ts : st[n + i];
-                sw[i] = (dhat[i] - nu) / g[i];
-                gain[i] = g[i];
             }
         } else {
+            ntsmc_act_implicit_sign_next(n, s, p->eta, Ts, shat);
+            for (i = 0; i < n; i++) zp[i] = z[i];
+        }
+        ntsmc_act_sampled_gain(n, Ts, t, e, p->beta1, p->beta2, p->alpha, p->lambda, p->eps_guard, gain);
+        for (i = 0; i < n; i++) target[i] = shat[i] - Ts * dhat[i];
+        ntsmc_act_zoh_accel(n, Ts, t, e, ed, target, p->beta1, p->beta2, p->alpha, p->lambda, p->eps_guard, a);
+        for (i = 0; i < n; i++) v[i] = (f[i] - qd_ddot[i]) - a[i];
+    } else {
+        /* the switching term sw of each joint; one loop per case, each unrolled for n = 2 */
+        switch (law) {
+        case NTSMC_LAW_ST_NTSMC:
             /* (30) with -z: the closed loop is exactly (32) */
             for (i = 0; i < n; i++) sw[i] = p->k1[i] * sqrt(fabs(s[i])) * sign_of(s[i]) - z[i];
-        }
-        break;
-    case NTSMC_LAW_NTSMC_SIGN:
-        if (implicit) {
-            double psi[NMAX];
-            ntsmc_act_implicit_sign(n, s, p->eta, Ts, psi);
-            for (i = 0; i < n; i++) sw[i] = p->eta[i] * psi[i];
-        } else {
+            break;
+        case NTSMC_LAW_NTSMC_SIGN:
             for (i = 0; i < n; i++) sw[i] = p->eta[i] * sign_of(s[i]);
+            break;
+        case NTSMC_LAW_NTSMC_SAT:
+            for (i = 0; i < n; i++) {
+                double r = s[i] / p->boundary_layer;
+                r = r > 1.0 ? 1.0 : (r < -1.0 ? -1.0 : r);
+                sw[i] = p->eta[i] * r;
+            }
+            break;
+        case NTSMC_LAW_NTSMC_SMOOTH: {
+            double nrm = s[0] * s[0];
+            for (i = 1; i < n; i++) nrm = nrm + s[i] * s[i];
+            nrm = sqrt(nrm);
+            for (i = 0; i < n; i++) sw[i] = p->eta[i] * (s[i] / (nrm + p->boundary_layer));
+            break;
         }
-        break;
-    case NTSMC_LAW_NTSMC_SAT:
+        case NTSMC_LAW_C_TSMC:
+        default:
+            for (i = 0; i < n; i++) sw[i] = 0.0;
+            break;
+        }
         for (i = 0; i < n; i++) {
-            double r = s[i] / p->boundary_layer;
-            r = r > 1.0 ? 1.0 : (r < -1.0 ? -1.0 : r);
-            sw[i] = p->eta[i] * r;
+            v[i] = f[i] - qd_ddot[i] + p->beta1[i] * ed[i] + p->beta2[i] * A[i];
+            v[i] = v[i] + sw[i];
         }
-        break;
-    case NTSMC_LAW_NTSMC_SMOOTH: {
-        double nrm = s[0] * s[0];
-        for (i = 1; i < n; i++) nrm = nrm + s[i] * s[i];
-        nrm = sqrt(nrm);
-        for (i = 0; i < n; i++) sw[i] = p->eta[i] * (s[i] / (nrm + p->boundary_layer));
-        break;
-    }
-    case NTSMC_LAW_C_TSMC:
-    default:
-        for (i = 0; i < n; i++) sw[i] = 0.0;
-        break;
-    }
-    for (i = 0; i < n; i++) {
-        v[i] = f[i] - qd_ddot[i] + p->beta1[i] * ed[i] + p->beta2[i] * A[i];
-        v[i] = v[i] + sw[i];
     }
     matvec(n, M0, v, Mv);
     for (i = 0; i < n; i++) uc[i] = -Mv[i];

@@ -21,7 +21,7 @@ from ntsmc.cli.options import (
     gain_options,
     usage_error,
 )
-from ntsmc.registry import GAINS, LAW_NAMES, law_gains, param
+from ntsmc.registry import GAINS, LAW_NAMES, law_gains
 from ntsmc.result import RESULT_SUFFIXES, check_run_size
 from ntsmc.scenarios import SCENARIOS
 
@@ -194,18 +194,6 @@ def cosim(
         check_run_size(sc.T, sc.Ts)
     except ValueError as exc:
         raise usage_error(exc) from None
-    disc = gains.get("discretisation")
-    if (
-        coupling == "jacobi"
-        and not compensate_delay
-        and disc is not None
-        and param("discretisation").choice_name(float(disc)) == "implicit"
-    ):
-        err_console.print(
-            "warning: discretisation = implicit under jacobi coupling without --compensate-delay: the one-step "
-            "delay destabilises the implicit step (the loop diverges); add --compensate-delay",
-            style="yellow",
-        )
     try:
         res = cosimulate(law, int(fmi), sc, gains, coupling=coupling, compensate_delay=compensate_delay)
     except ValueError as exc:  # a value the FMUs refuse, with their message

@@ -141,6 +141,10 @@ def _figures(ctx: ReportContext, parts: dict[str, Part]) -> None:
         fig = figures.discretisation(cases) if isinstance(cases, list) else None
         if fig is not None:
             ctx.figures[fig.key] = fig
+        limits = parts["benchmarks"].data.get("actuator", {}).get("torque_limit")
+        fig = figures.torque_limit(limits) if isinstance(limits, list) else None
+        if fig is not None:
+            ctx.figures[fig.key] = fig
 
 
 # ---------------------------------------------------------------- the build

@@ -627,19 +627,25 @@ def benchmark_bars(rows: Sequence[Mapping[str, Any]]) -> Figure | None:
 
 
 def discretisation(cases: Sequence[Mapping[str, Any]]) -> Figure | None:
-    """Explicit against implicit ST-NTSMC (benchmarks/results/actuator.json, `implicit_vs_explicit`): per sample
-    time and window, the worse joint's share of torque sign reversals and its max |s|, both on log axes."""
+    """Explicit against implicit discretisation (benchmarks/results/actuator.json, `implicit_vs_explicit`): per law,
+    scenario and sample time, the worse joint's share of torque sign reversals, its max |s| on the guarded surface
+    and on the unguarded surface (3), all on log axes."""
     rows = []
     for c in cases:
         try:
             ex, im = c["explicit"], c["implicit"]
+            label = (
+                f"{c.get('law', 'st-ntsmc')}, {c.get('scenario', 'paper')}, Ts = {num(float(c['Ts']), 's', plain=True)}"
+            )
             rows.append(
                 (
-                    f"Ts = {num(float(c['Ts']), 's', plain=True)}, t ≥ {num(float(c['t_from']), 's', plain=True)}",
+                    label,
                     100.0 * max(ex["sign_reversal_fraction"]),
                     100.0 * max(im["sign_reversal_fraction"]),
                     max(ex["max_abs_s"]),
                     max(im["max_abs_s"]),
+                    max(ex.get("max_abs_s_unguarded", ex["max_abs_s"])),
+                    max(im.get("max_abs_s_unguarded", im["max_abs_s"])),
                 )
             )
         except (KeyError, TypeError, ValueError):
@@ -648,11 +654,12 @@ def discretisation(cases: Sequence[Mapping[str, Any]]) -> Figure | None:
         return None
     plt = _plt()
     with plt.rc_context(_style()):
-        fig, axes = plt.subplots(1, 2, figsize=(7.2, 0.6 + 0.32 * len(rows)), constrained_layout=True, sharey=True)
+        fig, axes = plt.subplots(1, 3, figsize=(7.2, 0.8 + 0.3 * len(rows)), constrained_layout=True, sharey=True)
         y = np.arange(len(rows))
         for ax, (i_ex, i_im), label in (
-            (axes[0], (1, 2), "torque sign reversals, % of steps (worse joint)"),
-            (axes[1], (3, 4), "max |s| (worse joint)"),
+            (axes[0], (1, 2), "sign reversals, % of steps"),
+            (axes[1], (3, 4), "max |s|, guarded"),
+            (axes[2], (5, 6), "max |s|, surface (3)"),
         ):
             ax.barh(y - 0.2, [max(r[i_ex], 1e-12) for r in rows], height=0.38, color="#c0392b", label="explicit")
             ax.barh(y + 0.2, [max(r[i_im], 1e-12) for r in rows], height=0.38, color="#2a7", label="implicit")
@@ -663,12 +670,57 @@ def discretisation(cases: Sequence[Mapping[str, Any]]) -> Figure | None:
         axes[0].invert_yaxis()
         axes[0].legend(loc="lower right")
     alt = (
-        "Bars per sample time: the share of torque sign reversals and the max |s| of explicit and implicit "
-        "ST-NTSMC on the paper scenario, log axes."
+        "Bars per law, scenario and sample time: the share of torque sign reversals and the max |s| on the guarded "
+        "and on the unguarded surface of the explicit and the implicit loop, log axes."
     )
     cap = (
-        "Explicit (red) against implicit (green) discretisation of ST-NTSMC on the paper scenario (ntsmc's "
-        "`discretisation` option; benchmarks/bench_actuator.py): the worse joint's share of steps where the torque "
-        "changes sign, with the 1 % target, and its max |s| in the window."
+        "Explicit (red) against implicit (green) discretisation of ST-NTSMC and NTSMC sign on the paper and the "
+        "0.5 kg mismatch scenarios, t ≥ 2 s (ntsmc's `discretisation` option; benchmarks/bench_actuator.py): the "
+        "worse joint's share of steps where the torque changes sign, with the 1 % target, and its max |s| on the "
+        "surface with the ε_g floor the controller evaluates and on the paper's surface (3) without it."
     )
     return to_svg(fig, "discretisation", alt, cap)
+
+
+def torque_limit(rows: Sequence[Mapping[str, Any]]) -> Figure | None:
+    """Plain saturation against the conditioned integrator (benchmarks/results/actuator.json, `torque_limit`): per
+    scenario and limit, the worse joint's settling time and overshoot, and the time the limit is active."""
+    cases: dict[tuple[str, float], dict[str, Mapping[str, Any]]] = {}
+    for r in rows:
+        try:
+            cases.setdefault((str(r["scenario"]), float(r["tau_max"])), {})[str(r["anti_windup"])] = r
+        except (KeyError, TypeError, ValueError):
+            continue
+    pairs = [(k, v) for k, v in cases.items() if {"none", "conditioned"} <= set(v)]
+    if not pairs:
+        return None
+
+    def worst(r: Mapping[str, Any], key: str) -> float:
+        vals = [float("nan") if x is None else float(x) for x in r[key]]
+        return max(vals)
+
+    plt = _plt()
+    with plt.rc_context(_style()):
+        fig, axes = plt.subplots(1, 3, figsize=(7.2, 0.9 + 0.45 * len(pairs)), constrained_layout=True, sharey=True)
+        y = np.arange(len(pairs))
+        for ax, key, label in (
+            (axes[0], "settling_time", "settling time (s)"),
+            (axes[1], "overshoot", "overshoot (rad)"),
+            (axes[2], "limit_active_s", "limit active (s)"),
+        ):
+            for dy, aw, colour in ((-0.2, "none", "#c0392b"), (0.2, "conditioned", "#2a7")):
+                ax.barh(y + dy, [worst(v[aw], key) for _, v in pairs], height=0.38, color=colour, label=aw)
+            ax.set_xlabel(label)
+        axes[0].set_yticks(y, [f"{sc}, τmax = {num(tm, 'N·m', plain=True)}" for (sc, tm), _ in pairs])
+        axes[0].invert_yaxis()
+        axes[0].legend(loc="lower right", title="anti_windup")
+    alt = (
+        "Bars per scenario and torque limit: settling time, overshoot and time at the limit of ST-NTSMC with "
+        "plain saturation and with the conditioned integrator."
+    )
+    cap = (
+        "A torque limit on ST-NTSMC (benchmarks/bench_actuator.py): plain saturation (red) against the conditioned "
+        "integrator (green), the worse joint, on the paper scenario and the 0.5 kg mismatch, down to the limit where "
+        "it binds for the longest."
+    )
+    return to_svg(fig, "torque-limit", alt, cap)

@@ -421,7 +421,7 @@
       <Real start="0.0" unit="rad/s2"/>
     </ScalarVariable>
     <!-- index 92 -->
-    <ScalarVariable name="compensate_delay" valueReference="91" description="true: when q and qdot were not set since the last doStep (a master that steps every FMU, then exchanges), predict them at the current time by one RK4 step of the nominal model with the held torque plus the last residual (docs/equations.md, Stale measurement); false: use the inputs as they are" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="compensate_delay" valueReference="91" description="true: when q and qdot were not set since the last doStep (a master that steps every FMU, then exchanges), predict them at the current time by one RK4 step of the nominal model with the held torque plus the last residual (docs/equations.md, Stale measurement); false: use the inputs as they are, except with discretisation = implicit, which predicts them in either case" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 93 -->
@@ -441,7 +441,7 @@
       <Integer start="1" min="0" max="1"/>
     </ScalarVariable>
     <!-- index 97 -->
-    <ScalarVariable name="discretisation" valueReference="96" description="Sampled form of the switching term of (20), (30): 0 explicit (forward Euler of (30), sign(s) in (20)), 1 implicit (the implicit super-twisting step with the residual estimate for law 0, the projection sign law for law 1; other laws refuse it)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="discretisation" valueReference="96" description="Sampled form of the switching term of (20), (30): 0 explicit (forward Euler of (30), sign(s) in (20)), 1 implicit (the implicit super-twisting step for law 0, the projection sign law for law 1, each with the residual estimate and the zero-order-hold landing; other laws refuse it)" causality="parameter" variability="fixed" initial="exact">
       <Integer start="0" min="0" max="1"/>
     </ScalarVariable>
     <!-- index 98 -->
