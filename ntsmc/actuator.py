@@ -14,10 +14,10 @@ form s_{k+1} = s_k + Ts (ν_k + d̄_k):
 * the implicit super-twisting step (I1)-(I4): ŝ_{k+1} = s_k + Ts(−k₁⌈ŝ_{k+1}⌋^½ + z_{k+1}),
   z_{k+1} = z_k − Ts k₂ σ, σ ∈ Sgn(ŝ_{k+1}), solved in closed form with the set-valued
   sign handled exactly (projection onto [−1, 1]), plus the perturbation estimate (I5)
-  δ̂_k = δ̂_{k−1} + (s_k − ŝ_k)/Ts that accumulates the residual between the measured and
-  the predicted s, and the exact zero-order-hold landing (I6): the error acceleration held over the
-  sample that takes the nominal motion to ŝ_{k+1} − Ts δ̂_k on the surface (3) (zoh_accel); the
-  linearised gain (I6') of the surface only corrects the prediction for a torque shortfall;
+  δ̂_k = δ̂_{k−1} + (s_k − ŝ_k)/(Ts g_k) that accumulates the residual between the measured and
+  the predicted s as an error acceleration (g_k the linearised gain (I6') of the surface), and the
+  exact zero-order-hold landing (I6): the error acceleration held over the sample that takes the
+  nominal motion to ŝ_{k+1} on the surface (3) (zoh_accel), less δ̂_k;
 * the implicit sign law (P1) for NTSMC (20): ψ = proj_[−1,1](s/(Ts η)), ŝ_{k+1} = s − Ts η ψ, with the
   same estimate (I5) and landing (I6).
 
@@ -330,9 +330,13 @@ class ActuatedLaw:
         else:
             s, bracket = law._equivalent(t, x1, x2, xd, xd_dot, xd_ddot)  # type: ignore[attr-defined]
             if self.implicit:
-                # (I5) the residual of the last prediction; (I1)-(I4) or (P1) the next s planned, ŝ; (I6) the
-                # held acceleration that lands the nominal motion on ŝ − Ts δ̂
-                dhat = state.dhat + (s - state.spred) / Ts if state.primed else state.dhat.copy()
+                # (I5) the residual of the last prediction, as an error acceleration through the gain (I6');
+                # (I1)-(I4) or (P1) the next s planned, ŝ; (I6) the held acceleration that lands the nominal
+                # motion on ŝ, less the estimate δ̂
+                sp_ = law.surface_params  # type: ignore[attr-defined]
+                eps, deps = x1 - xd, x2 - xd_dot
+                gain = sampled_gain(Ts, t, eps, sp_.beta1, sp_.beta2, sp_.alpha, sp_.lam, sp_.eps_guard)
+                dhat = state.dhat + (s - state.spred) / (Ts * gain) if state.primed else state.dhat.copy()
                 if self.family == "st":
                     res = [
                         implicit_st(float(s[i]), float(z[i]), Ts, float(law.k1[i]), float(law.k2[i]))
@@ -343,13 +347,8 @@ class ActuatedLaw:
                 else:
                     shat = implicit_sign_next(s, law.eta, Ts)  # type: ignore[attr-defined]
                     zp = z
-                sp_ = law.surface_params  # type: ignore[attr-defined]
-                eps, deps = x1 - xd, x2 - xd_dot
-                gain = sampled_gain(Ts, t, eps, sp_.beta1, sp_.beta2, sp_.alpha, sp_.lam, sp_.eps_guard)
-                a = zoh_accel(
-                    Ts, t, eps, deps, shat - Ts * dhat, sp_.beta1, sp_.beta2, sp_.alpha, sp_.lam, sp_.eps_guard
-                )
-                v = law.model.f(x1, x2, t) - xd_ddot - a  # type: ignore[attr-defined]
+                a = zoh_accel(Ts, t, eps, deps, shat, sp_.beta1, sp_.beta2, sp_.alpha, sp_.lam, sp_.eps_guard)
+                v = (law.model.f(x1, x2, t) - xd_ddot) - (a - dhat)  # type: ignore[attr-defined]
             else:
                 if self.family == "st":
                     sw = law.k1 * np.sqrt(np.abs(s)) * np.sign(s) - z  # type: ignore[attr-defined]

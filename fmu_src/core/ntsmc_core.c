@@ -708,10 +708,13 @@ HOT int control_n(const ntsmc_law_params *p, ntsmc_law law, int n, int implicit,
     }
     surface_n(p, n, t, e, ed, s, A);
     if (implicit && (law == NTSMC_LAW_ST_NTSMC || law == NTSMC_LAW_NTSMC_SIGN)) {
-        /* (I5) the residual of the last prediction; (I1)-(I4) or (P1) the next s planned, shat; (I6) the
-         * held error acceleration that lands the nominal motion on shat - Ts dhat */
-        double target[NMAX], a[NMAX];
-        for (i = 0; i < n; i++) dhat[i] = st[3 * n] != 0.0 ? st[n + i] + (s[i] - st[2 * n + i]) / Ts : st[n + i];
+        /* (I5) the residual of the last prediction, as an error acceleration through the gain (I6'); (I1)-(I4)
+         * or (P1) the next s planned, shat; (I6) the held error acceleration that lands the nominal motion on
+         * shat, less the estimate dhat */
+        double a[NMAX];
+        ntsmc_act_sampled_gain(n, Ts, t, e, p->beta1, p->beta2, p->alpha, p->lambda, p->eps_guard, gain);
+        for (i = 0; i < n; i++)
+            dhat[i] = st[3 * n] != 0.0 ? st[n + i] + (s[i] - st[2 * n + i]) / (Ts * gain[i]) : st[n + i];
         if (law == NTSMC_LAW_ST_NTSMC) {
             for (i = 0; i < n; i++) {
                 double sh, zq;
@@ -723,10 +726,8 @@ HOT int control_n(const ntsmc_law_params *p, ntsmc_law law, int n, int implicit,
             ntsmc_act_implicit_sign_next(n, s, p->eta, Ts, shat);
             for (i = 0; i < n; i++) zp[i] = z[i];
         }
-        ntsmc_act_sampled_gain(n, Ts, t, e, p->beta1, p->beta2, p->alpha, p->lambda, p->eps_guard, gain);
-        for (i = 0; i < n; i++) target[i] = shat[i] - Ts * dhat[i];
-        ntsmc_act_zoh_accel(n, Ts, t, e, ed, target, p->beta1, p->beta2, p->alpha, p->lambda, p->eps_guard, a);
-        for (i = 0; i < n; i++) v[i] = (f[i] - qd_ddot[i]) - a[i];
+        ntsmc_act_zoh_accel(n, Ts, t, e, ed, shat, p->beta1, p->beta2, p->alpha, p->lambda, p->eps_guard, a);
+        for (i = 0; i < n; i++) v[i] = (f[i] - qd_ddot[i]) - (a[i] - dhat[i]);
     } else {
         /* the switching term sw of each joint; one loop per case, each unrolled for n = 2 */
         switch (law) {
