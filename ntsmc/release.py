@@ -243,7 +243,7 @@ COUPLING_RULE = (
     "master, one that sets q(t_k) before it reads τ_k (fmpy's container with the plant → controller "
     "connections first, `ntsmc cosim`), need not: the controller sees that the inputs were set since its "
     "last step and predicts nothing, so the loop is the delay-free one bit for bit either way. With "
-    "`discretisation = implicit`, an uncompensated Jacobi loop diverges."
+    "`discretisation = implicit` the controller predicts on a stale measurement whatever the switch says."
 )
 
 

@@ -84,14 +84,14 @@ def test_a_changed_loop_record_makes_every_page_that_quotes_it_stale(tmp_path: P
     records, bench = _copy_records(tmp_path)
     path = records / docs.LOOP_RECORD
     data = json.loads(path.read_text())
-    data["implicit"]["jacobi"]["non_finite_at_s"] = 7.125
+    data["implicit"]["jacobi"]["max_abs_e_from_window"] = 7.125e-9
     path.write_text(json.dumps(data))
     changed = docs.pages(records, bench)
     quoting = sorted(name for name, text in docs.pages().items() if "<!-- generated: coupling-rule -->" in text)
     assert sorted(docs.stale(changed)) == quoting
     assert {"README.md", "docs/use/fmpy.md", "docs/use/libcosim.md", "docs/use/ecos.md"} <= set(quoting)
     assert {"docs/use/simulink.md", "docs/use/modelica.md", "docs/actuator.md"} <= set(quoting)
-    assert "t = 7.12 s" in changed["README.md"]
+    assert "max |e| for t ≥ 2 s is 7.13e-09 rad" in changed["README.md"]
 
 
 def test_a_changed_script_makes_the_page_that_includes_it_stale(tmp_path: Path) -> None:
