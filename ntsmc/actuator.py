@@ -238,8 +238,8 @@ def zoh_accel(
     a = np.empty(n)
     for i in range(n):
         p = float(eps[i]) + Ts * float(deps[i])
-        free = float(deps[i]) + (float(beta1[i]) + b2[i] * rho) * p
-        a[i] = (inv / Ts) * ((float(target[i]) - free) / (c[i] + b2[i] * rho))
+        drift = float(deps[i]) + (float(beta1[i]) + b2[i] * rho) * p  # the part of s' free of a, ρ at the landed error
+        a[i] = (inv / Ts) * ((float(target[i]) - drift) / (c[i] + b2[i] * rho))
     return a
 
 

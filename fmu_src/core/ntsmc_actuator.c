@@ -185,7 +185,8 @@ NTSMC_EXPORT void ntsmc_act_zoh_accel(int n, double Ts, double t, const double e
     (void)zoh_norm(n, m, decay, floor, alpha, b, c, beta2, &rho, &slope);
     for (i = 0; i < n; i++) {
         const double p = eps[i] + Ts * deps[i];
-        const double free = deps[i] + (beta1[i] + beta2[i] * rho) * p;
-        a[i] = (inv / Ts) * ((target[i] - free) / (c[i] + beta2[i] * rho));
+        /* the part of s' free of a, rho at the landed error */
+        const double drift = deps[i] + (beta1[i] + beta2[i] * rho) * p;
+        a[i] = (inv / Ts) * ((target[i] - drift) / (c[i] + beta2[i] * rho));
     }
 }
