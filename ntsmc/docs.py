@@ -1087,11 +1087,7 @@ def implicit_loops() -> dict[str, Any]:
     """The ``implicit`` part of the loop record: ST-NTSMC with discretisation = implicit on the paper's scenario
     (FMI 2.0, 10 s) in each loop of LOOP_CASES: the first communication point whose plant state is not finite
     (None if none), the largest |τ| before it and max |e| from the metrics' window on."""
-    # numpy and the FMUs through fmpy: only the record needs them, not the pages' build
-    import numpy as np
-
-    from ntsmc.metrics import RMS_WINDOW_START
-    from ntsmc.scenarios import paper_scenario
+    import numpy as np  # deferred: NumPy is slow to import, and only the record needs it, not the pages' build
 
     sc = paper_scenario()
     gains = {"discretisation": "implicit"}
