@@ -141,10 +141,12 @@ def implicit_st(s: float, z: float, Ts: float, k1: float, k2: float) -> tuple[fl
 def sampled_gain(
     Ts: float, t: float, eps: Vector, beta1: Vector, beta2: Vector, alpha: float, lam: float, eps_guard: float
 ) -> Vector:
-    """(I6) g_i = 1 + Ts/2 (β₁ᵢ + β₂ᵢ e^(−λt) r^(−α) (1 − 2α εᵢ²/r)), r = εᵀε floored at ε_g².
+    """(I6) g_i = 1 + Ts/2 (β₁ᵢ + β₂ᵢ e^(−λt) r^(−α) max(0, 1 − 2α εᵢ²/r)), r = εᵀε floored at ε_g².
 
     ∂s_{k+1}/∂a_i for an s-acceleration a held over [t_k, t_k + Ts]: Ts g_i (the diagonal of
-    Ts(I + Ts/2 (β₁ + β₂ ∂A/∂ε̇)), from (3) and (21)); where the floor is active the last factor is 1.
+    Ts(I + Ts/2 (β₁ + β₂ ∂A/∂ε̇)), from (3) and (21)); where the floor is active the last factor is 1. The
+    last factor is negative only for α > 1/2 and εᵢ²/r > 1/(2α), where it could make g_i = 0 (the command
+    divides by g_i): there it counts as 0, so g_i ≥ 1 always.
     """
     n = len(eps)
     r = 0.0
@@ -157,7 +159,8 @@ def sampled_gain(
     decay_ra = math.exp(-lam * t) * math.pow(r, -alpha)
     g = np.empty(n)
     for i in range(n):
-        shape = 1.0 if floored else 1.0 - 2.0 * alpha * (float(eps[i]) * float(eps[i])) / r
+        # the last factor counted where it is >= 0: below it (alpha > 1/2 only) g could reach 0, a division by 0
+        shape = 1.0 if floored else max(0.0, 1.0 - 2.0 * alpha * (float(eps[i]) * float(eps[i])) / r)
         g[i] = 1.0 + 0.5 * Ts * (float(beta1[i]) + float(beta2[i]) * (decay_ra * shape))
     return g
 

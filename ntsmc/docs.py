@@ -727,6 +727,38 @@ def _region_limit_table(rec: Records, args: Sequence[str], base: str) -> str:
     return _table([*header, "max\\|z\\|"], rows)
 
 
+def _region_code_proof(rec: Records, args: Sequence[str], base: str) -> str:
+    """The run-time-error proof of the controller's C (benchmarks/results/eva.json): cases, alarms, box, gaps."""
+    r = _bench(rec, "eva")
+    runs = r["runs"]
+    open_runs = [x for x in runs if x["alarms"] or x["assertions_unknown"] or x["error"]]
+    out = [
+        f"{r['tool']}, options `{r['options']}`: {r['analyses']} analyses (joint counts "
+        f"{min(x['n'] for x in runs)}..{max(x['n'] for x in runs)}, laws "
+        f"{', '.join(str(c) for c in sorted({x['law'] for x in runs}))}, every limit finite or every one +inf) of "
+        + ", ".join(f"`{f}`" for f in r["functions"])
+        + f", in {_fig(r['seconds'], 's')} (source: `benchmarks/results/eva.json`). Open alarms: "
+        f"{r['alarms']}; outputs not proved finite: {r['outputs_unproved']}; analyses with neither: {r['clean']} "
+        f"of {r['analyses']}.\n\n",
+        "The box the proof holds in (`fmu_src/core/ntsmc_contracts.h`, inside the registry's ranges):\n\n",
+        _table(["bound", "value"], [[f"`{k}`", _fig(v)] for k, v in r["box"].items()]),
+    ]
+    if open_runs:
+        out.append("\nAnalyses with open alarms or unproved outputs:\n\n")
+        out.append(
+            _table(
+                ["n", "law", "limits", "alarms", "unproved outputs", "where"],
+                [
+                    [str(x["n"]), str(x["law"]), "finite" if x["limited"] else "+inf", str(x["alarms"])]
+                    + [str(x["assertions_unknown"]), cell("; ".join(x["where"][:4]) or x["error"])]
+                    for x in open_runs
+                ],
+            )
+        )
+    out.append("\nNot analysed:\n\n" + "".join(f"- {k}: {v}.\n" for k, v in r["not_covered"].items()))
+    return "".join(out)
+
+
 def _region_campaign_rates(rec: Records, args: Sequence[str], base: str) -> str:
     """The campaign's throughput per executor (benchmarks/results/campaign.json)."""
     c = _bench(rec, "campaign")
@@ -777,6 +809,7 @@ REGIONS: dict[str, Any] = {
     "implicit-table": _region_implicit_table,
     "limit-table": _region_limit_table,
     "campaign-rates": _region_campaign_rates,
+    "code-proof": _region_code_proof,
     "reproduction-table": _region_reproduction_table,
     "mismatch-table": _region_mismatch_table,
 }

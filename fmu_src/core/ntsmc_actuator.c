@@ -70,14 +70,17 @@ NTSMC_EXPORT double ntsmc_act_implicit_st(double s, double z, double Ts, double 
 {
     const double w = s + Ts * z;
     const double th = Ts * Ts * k2;
+    /* c = |w| - th, which is <= 0 exactly where |w| <= th (a difference of two doubles rounds to a value
+     * of its own sign): the branch on c tells a static analyser that c > 0 under the square root */
+    const double c = fabs(w) - th;
     double sigma, r;
-    if (fabs(w) <= th) {
+    if (c <= 0.0) {
         /* ŝ = 0 and σ = w/θ ∈ [-1, 1]: the projection of the set-valued sign */
         sigma = w / th;
         r = 0.0;
         *shat = 0.0;
     } else {
-        const double a = Ts * k1, c = fabs(w) - th;
+        const double a = Ts * k1;
         sigma = w > 0.0 ? 1.0 : -1.0;
         r = 2.0 * c / (a + sqrt(a * a + 4.0 * c)); /* r = sqrt|ŝ|, r² + a r = c */
         *shat = sigma * (r * r);
@@ -101,14 +104,18 @@ NTSMC_EXPORT void ntsmc_act_sampled_gain(int n, double Ts, double t, const doubl
 {
     double r = 0.0;
     const double floor = eps_guard * eps_guard;
-    int i, floored;
+    int i, floored = 0;
     for (i = 0; i < n; i++) r = r + eps[i] * eps[i];
-    floored = r < floor;
-    if (floored) r = floor;
+    if (r < floor) { /* one branch that sets both: a static analyser sees r >= floor where floored is 0 */
+        floored = 1;
+        r = floor;
+    }
     {
         const double decay_ra = exp(-lambda * t) * pow(r, -alpha);
         for (i = 0; i < n; i++) {
-            const double shape = floored ? 1.0 : 1.0 - 2.0 * alpha * (eps[i] * eps[i]) / r;
+            /* the last factor of (I6) counted where it is >= 0: below (alpha > 1/2 only) g could reach 0 */
+            const double f = floored ? 1.0 : 1.0 - 2.0 * alpha * (eps[i] * eps[i]) / r;
+            const double shape = f > 0.0 ? f : 0.0;
             g[i] = 1.0 + 0.5 * Ts * (beta1[i] + beta2[i] * (decay_ra * shape));
         }
     }

@@ -37,8 +37,8 @@ void ntsmc_act_conditioned(int n, const double step[], const double dw[], const 
 double ntsmc_act_implicit_st(double s, double z, double Ts, double k1, double k2, double *shat, double *zp);
 
 /* (I6) the sampled input gain of the surface (3) under a zero-order hold, per joint:
- * g[i] = 1 + Ts/2 (beta1[i] + beta2[i] e^(-lambda t) r^(-alpha) (1 - 2 alpha eps_i^2 / r)),
- * r = eps^T eps floored at eps_guard^2 (where floored, the last factor is 1). */
+ * g[i] = 1 + Ts/2 (beta1[i] + beta2[i] e^(-lambda t) r^(-alpha) max(0, 1 - 2 alpha eps_i^2 / r)),
+ * r = eps^T eps floored at eps_guard^2 (where floored, the last factor is 1); g[i] >= 1. */
 void ntsmc_act_sampled_gain(int n, double Ts, double t, const double eps[], const double beta1[],
                             const double beta2[], double alpha, double lambda, double eps_guard, double g[]);
 

@@ -299,9 +299,13 @@ HOT void surface_n(const ntsmc_law_params *p, int n, double t, const double eps[
     /* Below the guard r is frozen at eps_guard^2: the terminal term becomes
      * linear in eps, and its time derivative loses the middle term of (21)
      * because r_g is then constant. */
-    const int guarded = r < eg2;
+    int guarded = 0;
     double el, ra, ela, mid = 0.0;
-    if (guarded) r = eg2;
+    /* one branch that sets both, so that a static analyser sees r >= eg2 where guarded is 0 */
+    if (r < eg2) {
+        guarded = 1;
+        r = eg2;
+    }
     el = exp(-p->lambda * t);
     ra = pow(r, -p->alpha);
     ela = el * ra;
@@ -616,10 +620,8 @@ HOT void act_next(const ntsmc_law_params *p, ntsmc_law law, int n, int implicit,
                   const double M0[], const double s[], const double uc[], const double u[], const double shat[],
                   const double zp[], const double dhat[], const double gain[], const double *st, double *next)
 {
-    double step[NMAX], dw[NMAX], Z[NMAX], zn[NMAX], dn[NMAX], sp[NMAX];
-    /* unlimited: ntsmc_act_limited is 0 */
-    const int cond = p->anti_windup == NTSMC_AW_CONDITIONED && !unlimited && ntsmc_act_limited(n, p->tau_max);
-    int i;
+    double step[NMAX], dw[NMAX], Z[NMAX], zn[NMAX], dn[NMAX], sp[NMAX], Minv[NMAX * NMAX];
+    int cond, i;
     if (law != NTSMC_LAW_ST_NTSMC) { /* no state */
         if (next != st) memcpy(next, st, sizeof(double) * NTSMC_ACT_STATE_LEN(n));
         return;
@@ -628,10 +630,12 @@ HOT void act_next(const ntsmc_law_params *p, ntsmc_law law, int n, int implicit,
         zn[i] = st[i];
         step[i] = implicit ? zp[i] - st[i] : -Ts * p->k2[i] * sign_of(s[i]);
     }
+    /* unlimited: ntsmc_act_limited is 0. M0 was accepted by nominal_solve, so its inverse exists (a refusal
+     * would leave the update unconditioned, never read an unwritten factor). */
+    cond = p->anti_windup == NTSMC_AW_CONDITIONED && !unlimited && ntsmc_act_limited(n, p->tau_max)
+           && ntsmc_la_nominal_inverse(n, M0, Minv) == NTSMC_LA_OK;
     if (cond) {
-        double Minv[NMAX * NMAX];
         const double zero[NMAX] = {0.0};
-        ntsmc_la_nominal_inverse(n, M0, Minv); /* M0 was accepted by nominal_solve */
         ntsmc_act_shortfall(n, Minv, u, uc, dw);
         ntsmc_act_z_box(n, Minv, p->tau_max, Z);
         ntsmc_act_conditioned(n, step, dw, Z, zn);

@@ -55,6 +55,8 @@ typedef struct {
     NTSMC_LAW_GAINS(NTSMC_GAIN_J_, NTSMC_GAIN_D_, NTSMC_GAIN_I_)
 } ntsmc_law_params;
 
+#include "ntsmc_contracts.h" /* ACSL only: the preconditions of the run-time-error proof */
+
 /* The unknown terms (49) of the true plant, switchable and scalable:
  * F = friction_scale [qdot1 + 2 sin q1, 0.5 sin q2],
  * tau_d = disturbance_amplitude [sin(w t), cos(2 w t)], w = disturbance_frequency.
@@ -125,6 +127,12 @@ int ntsmc_nominal_check(int n, const double M0[], char *msg, size_t len);
  * next is not NULL, the state at t_{k+1} (next may alias st). With tau_max = +inf and
  * explicit discretisation, u, s are those of ntsmc_control and next's z that of
  * ntsmc_integral_update, bit for bit. Returns 0, or -1 if M0 is refused. */
+/*@ requires ntsmc_registry_ranges(p) && ntsmc_gains_in_box(p);
+    requires in_box(Ts, NTSMC_BOX_TS_LO, NTSMC_BOX_TS_HI) && in_box(t, 0.0, NTSMC_BOX_T_HI);
+    requires inputs_in_box(q, p->n) && inputs_in_box(qdot, p->n) && inputs_in_box(qd, p->n);
+    requires inputs_in_box(qd_dot, p->n) && inputs_in_box(qd_ddot, p->n) && inputs_in_box(h0, p->n);
+    requires inertia_in_box(M0, p->n);
+    requires inputs_in_box(st, 3 * p->n) && (st[3 * p->n] == 0.0 || st[3 * p->n] == 1.0); */
 int ntsmc_control_step(const ntsmc_law_params *p, double Ts, double t,
                        const double q[], const double qdot[],
                        const double qd[], const double qd_dot[], const double qd_ddot[],
@@ -134,6 +142,10 @@ int ntsmc_control_step(const ntsmc_law_params *p, double Ts, double t,
 /* ST integral state update (forward Euler of (30)) over the p->n joints:
  * z <- z - Ts k2 sign(s); the unconditioned explicit update (ntsmc_control_step
  * gives it for every option). */
+/*@ requires ntsmc_registry_ranges(p) && ntsmc_gains_in_box(p);
+    requires in_box(Ts, NTSMC_BOX_TS_LO, NTSMC_BOX_TS_HI);
+    requires \forall integer i; 0 <= i < p->n ==> \is_finite(s[i]);
+    requires inputs_in_box(z, p->n); */
 void ntsmc_integral_update(const ntsmc_law_params *p, double Ts, const double s[], double z[]);
 
 /* True plant (47): qddot = M^{-1}(tau + tau_d(t) + F(q, qdot) - C - G), with the

@@ -154,17 +154,20 @@ static inline int ntsmc_la_nominal_solve(int n, const double M0[], const double 
 }
 
 /* M0^{-1} of an M0 that ntsmc_la_nominal_solve accepted: n = 2 by the adjugate, other n from the
- * Cholesky factor. */
-static inline void ntsmc_la_nominal_inverse(int n, const double M0[], double Minv[])
+ * Cholesky factor; NTSMC_LA_OK, or (for an M0 the rule refuses, Minv untouched) why not, so that no
+ * path reads a factor that was not written. */
+static inline int ntsmc_la_nominal_inverse(int n, const double M0[], double Minv[])
 {
     if (n == 2) {
         ntsmc_la_inverse2(M0, Minv);
     } else {
         double L[NTSMC_LA_NMAX * NTSMC_LA_NMAX];
         int bi, bj;
-        (void)ntsmc_la_cholesky(n, M0, L, &bi, &bj);
+        const int why = ntsmc_la_cholesky(n, M0, L, &bi, &bj);
+        if (why != NTSMC_LA_OK) return why;
         ntsmc_la_cholesky_inverse(n, L, Minv);
     }
+    return NTSMC_LA_OK;
 }
 
 /* The reason for a refusal `why` of ntsmc_la_cholesky at (bi, bj) into msg (at most len bytes,

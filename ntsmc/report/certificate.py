@@ -33,6 +33,8 @@ def certificate_section(report: dict[str, Any], fmu_name: str) -> str:
     records = parts.get("verification", {}).get("data", {}).get("records", [])
     # what a one-sample delay does, for the controller (the plant has no law to delay)
     delay = parts.get("cosimulation", {}).get("data", {}).get("coupling") if "controller" in fmu_name else None
+    # the run-time-error proof of the controller's C (benchmarks/results/eva.json, through the report's benchmarks)
+    proof = parts.get("benchmarks", {}).get("data", {}).get("eva") if "controller" in fmu_name else None
     from ntsmc.report.html import CERTIFICATE_MEANING, record_headline
 
     env = Environment(autoescape=select_autoescape(default=True))
@@ -44,6 +46,7 @@ def certificate_section(report: dict[str, Any], fmu_name: str) -> str:
         gains=gains,
         records=records,
         delay=delay,
+        proof=proof,
         num=num,
         meaning=CERTIFICATE_MEANING,
         headline=record_headline,

@@ -1,0 +1,118 @@
+"""The run-time-error proof's preconditions against the registry, its record, and that EVA finds a seeded fault.
+
+The preconditions (fmu_src/core/ntsmc_contracts.h) are ACSL predicates a C compiler never reads: these tests are
+what ties them to ntsmc/registry.py. The seeded-fault test runs Frama-C EVA on one function of the actuator
+(about 2 s): it needs frama-c on PATH, which ./run installs (Debian's frama-c-base).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from ntsmc.registry import GAINS, Range
+from ntsmc.verification import eva
+
+ROOT = Path(__file__).resolve().parents[1]
+CONTRACTS = (ROOT / "fmu_src" / "core" / "ntsmc_contracts.h").read_text(encoding="utf-8")
+# the ACSL predicate of each range kind, as the registry states the range
+KINDS: dict[str, Range] = {
+    "positive": Range(0.0),
+    "open_unit": Range(0.0, 1.0),
+    "open_1_2": Range(1.0, 2.0),
+    "positive_or_inf": Range(0.0, math.inf, hi_open=False),
+}
+
+
+def _registry_predicate() -> str:
+    m = re.search(r"predicate ntsmc_registry_ranges\(ntsmc_law_params \*p\) =(.*?);\n", CONTRACTS, re.S)
+    assert m is not None, "ntsmc_contracts.h has no predicate ntsmc_registry_ranges"
+    return m[1]
+
+
+def test_contract_ranges_are_the_registry_ranges() -> None:
+    body = _registry_predicate()
+    seen: dict[str, Range] = {}
+    for kind, name, joint in re.findall(r"\b(positive_or_inf|positive|open_unit|open_1_2)\(p->(\w+)(\[i\])?\)", body):
+        assert name not in seen, f"{name} has two ranges in the contract"
+        seen[name] = KINDS[kind]
+        assert bool(joint) == (GAINS[name].shape == "joint"), f"{name}: per-joint in one, scalar in the other"
+    for name, lo, hi in re.findall(r"(-?\d+) <= p->(\w+) <= (-?\d+)", body):
+        seen[name] = Range(float(lo), float(hi), lo_open=False, hi_open=False)
+    seen.pop("law")
+    seen.pop("n")
+    assert sorted(seen) == sorted(GAINS), "the contract and the registry name different gains"
+    for key, param in GAINS.items():
+        if param.choices:
+            assert seen[key] == Range(0.0, len(param.choices) - 1.0, lo_open=False, hi_open=False), key
+        else:
+            assert seen[key] == param.range, f"{key}: contract {seen[key]}, registry {param.range}"
+    assert "0 <= p->law <= 4 && 1 <= p->n <= 8" in body
+
+
+def test_the_box_lies_inside_the_registry_ranges() -> None:
+    b = eva.box()
+    for key in ("beta1", "beta2", "k1", "k2", "eta", "beta", "eta1", "eta2", "lambda", "boundary_layer", "tau_max"):
+        assert GAINS[key].range.contains(b["gain_lo"]) and GAINS[key].range.contains(b["gain_hi"]), key
+    # the exponents over their whole open ranges: the doubles nearest inside each end, not a sub-interval
+    for key, lo, hi in (("alpha", 0.0, 1.0), ("phi", 0.0, 1.0), ("gamma", 1.0, 2.0)):
+        assert b[f"{key}_lo"] == math.nextafter(lo, hi) and b[f"{key}_hi"] == math.nextafter(hi, lo), key
+        assert GAINS[key].range == Range(lo, hi)
+    assert GAINS["eps_guard"].range.contains(b["eps_guard_lo"]) and b["eps_guard_lo"] < b["eps_guard_hi"]
+    assert 0.0 < b["ts_lo"] < b["ts_hi"] and b["m_off"] < b["m_lo"] < b["m_hi"]
+
+
+def test_record_covers_every_joint_count_law_and_limit_case() -> None:
+    record = json.loads((ROOT / "benchmarks" / "results" / "eva.json").read_text(encoding="utf-8"))
+    cases = {(r["n"], r["law"], r["limited"]) for r in record["runs"]}
+    assert cases == {(n, law, lim) for n in eva.JOINTS for law in eva.LAWS for lim in (0, 1)}
+    assert record["alarms"] == sum(r["alarms"] for r in record["runs"])
+    assert record["box"] == eva.box(), "eva.json was made with another box: run python -m ntsmc.verification.eva"
+    assert record["options"] == " ".join(eva.OPTIONS)
+
+
+_SIGN_DRIVER = """
+#include "__fc_builtin.h"
+#include "ntsmc_actuator.h"
+int main(void)
+{
+    double s[2], eta[2], psi[2];
+    int i;
+    for (i = 0; i < 2; i++) {
+        s[i] = Frama_C_double_interval(-1e3, 1e3);
+        eta[i] = Frama_C_double_interval(ETA_LO, 1e3);
+    }
+    ntsmc_act_implicit_sign(2, s, eta, Frama_C_double_interval(1e-6, 0.1), psi);
+    return psi[0] > 0.0;
+}
+"""
+
+
+def _alarms(tmp_path: Path, eta_lo: str) -> list[str]:
+    driver = tmp_path / f"drive_{len(list(tmp_path.iterdir()))}.c"
+    driver.write_text(_SIGN_DRIVER.replace("ETA_LO", eta_lo), encoding="utf-8")
+    core = ROOT / "fmu_src" / "core"
+    out = subprocess.run(
+        ["frama-c", f"-cpp-extra-args=-I{core}", str(driver), str(core / "ntsmc_actuator.c"), *eva.OPTIONS],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=tmp_path,
+    ).stdout
+    return eva.parse(out)[1]
+
+
+def test_eva_reports_a_division_by_a_parameter_that_may_be_zero(tmp_path: Path) -> None:
+    if shutil.which("frama-c") is None:
+        pytest.fail("frama-c is not on PATH: ./run installs Debian's frama-c-base (as root with apt)")
+    # (P1) divides s by Ts eta: clean with eta > 0 as the registry says, and 0/0 (NaN) reported at that
+    # division once a range lets eta = 0 through
+    assert _alarms(tmp_path, "1e-3") == []
+    seeded = _alarms(tmp_path, "0.0")
+    assert any(a.startswith("fmu_src/core/ntsmc_actuator.c:") and "NaN" in a for a in seeded), seeded
