@@ -43,7 +43,7 @@ def test_contract_ranges_are_the_registry_ranges() -> None:
         assert name not in seen, f"{name} has two ranges in the contract"
         seen[name] = KINDS[kind]
         assert bool(joint) == (GAINS[name].shape == "joint"), f"{name}: per-joint in one, scalar in the other"
-    for name, lo, hi in re.findall(r"(-?\d+) <= p->(\w+) <= (-?\d+)", body):
+    for lo, name, hi in re.findall(r"(-?\d+) <= p->(\w+) <= (-?\d+)", body):
         seen[name] = Range(float(lo), float(hi), lo_open=False, hi_open=False)
     seen.pop("law")
     seen.pop("n")
