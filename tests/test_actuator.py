@@ -240,3 +240,24 @@ def test_gains_check_certifies_the_lipschitz_bound_of_the_implicit_steady_state(
 
     r = evaluate({"k1": 9.0, "k2": [5.0, 4.0], "delta": 0.2})
     assert r["certificates"]["lipschitz_max_implicit_I7"] == [2.0 * 5.0 / 3.0, 2.0 * 4.0 / 3.0]
+
+
+def test_the_sampled_gain_stays_at_least_one_where_alpha_exceeds_one_half() -> None:
+    """(I6) with α = 0.9 at one joint: 1 − 2α ε²/r = −0.8 and β₂ e^(−λt) r^(−α) Ts/2 = 10 · 1e-2^(−1.8) · 5e-3
+    ≈ 200, which without the max(0, ·) would make g ≈ 1 + 0.06 − 160 < 0, through zero on the way; with it g is
+    1 + Ts/2 β₁ exactly, and the implicit command is finite and the same in the C core and the oracle."""
+    eps = np.array([0.01])
+    g = actuator.sampled_gain(1e-2, 0.0, eps, [12.0], [10.0], 0.9, 3.0, 1e-9)
+    assert g[0] == 1.0 + 0.5 * 1e-2 * 12.0
+    gains = {"alpha": 0.9, "discretisation": "implicit"}
+    arm = ArmParams()
+    q, qd = np.array([1.01, 1.0]), np.array([1.0, 1.0])
+    M0, C0, G0 = native.arm_terms(arm, q, np.zeros(2))
+    args = (1e-2, 0.0, q, np.zeros(2), qd, np.zeros(2), np.zeros(2), M0.reshape(4), C0 + G0)
+    tau, s, _ = native.control_step("st-ntsmc", gains, *args)
+    assert np.all(np.isfinite(tau))
+    law = make_law("st-ntsmc", TwoLinkArm(arm), **gains)
+    pst = actuator.ActuatorState(np.zeros(2), np.zeros(2), np.zeros(2), False)
+    ptau, ps, _, _ = law.control_step(1e-2, 0.0, q, np.zeros(2), qd, np.zeros(2), np.zeros(2), pst)
+    np.testing.assert_array_equal(ptau, tau)
+    np.testing.assert_array_equal(ps, s)
