@@ -95,8 +95,8 @@ MUTANTS: tuple[Mutant, ...] = (
     M(
         "core-guard-lt-le",
         CORE,
-        "const int guarded = r < eg2;",
-        "const int guarded = r <= eg2;",
+        "    if (r < eg2) {\n        guarded = 1;",
+        "    if (r <= eg2) {\n        guarded = 1;",
         "the boundary ‖ε‖ = ε_g belongs to the exact formula",
     ),
     M("core-surface-decay-sign", CORE, "el = exp(-p->lambda * t);", "el = exp(p->lambda * t);"),
@@ -408,7 +408,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "(step[i] * dw[i] < 0.0) ? 0.0 : step[i]",
         "(step[i] * dw[i] > 0.0) ? 0.0 : step[i]",
     ),
-    M("act-projection-region", ACT, "if (fabs(w) <= th) {", "if (fabs(w) < 0.5 * th) {"),
+    M("act-projection-region", ACT, "if (c <= 0.0) {", "if (c < -0.5 * th) {"),
     M("act-zoh-gain", ACT, "g[i] = 1.0 + 0.5 * Ts * (beta1[i]", "g[i] = 1.0 + Ts * (beta1[i]"),
     M(
         "pyact-residual",
