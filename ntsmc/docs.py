@@ -759,6 +759,23 @@ def _region_code_proof(rec: Records, args: Sequence[str], base: str) -> str:
     return "".join(out)
 
 
+def _region_code_coverage(rec: Records, args: Sequence[str], base: str) -> str:
+    """Branch coverage of the C core by the tests that call it (benchmarks/results/coverage.json)."""
+    r = _bench(rec, "coverage")
+    rows = [
+        [f"`{name}`", str(f["branches"]), str(f["taken"]), str(len(f["uncovered"]))]
+        + [str(sum(1 for u in f["uncovered"] if u["reason"]))]
+        for name, f in r["files"].items()
+    ]
+    return (
+        f"{r['taken']} of {r['branches']} branches taken ({_fig(r['percent'], '%')}) by "
+        + ", ".join(f"`{t}`" for t in r["tests"])
+        + f" (tests passed: {'yes' if r['tests_passed'] else 'no'}; source: `benchmarks/results/coverage.json`, "
+        "which lists each line with a branch never taken, its source text and, where known, why):\n\n"
+        + _table(["file", "branches", "taken", "lines with a branch not taken", "of them explained"], rows)
+    )
+
+
 def _region_campaign_rates(rec: Records, args: Sequence[str], base: str) -> str:
     """The campaign's throughput per executor (benchmarks/results/campaign.json)."""
     c = _bench(rec, "campaign")
@@ -810,6 +827,7 @@ REGIONS: dict[str, Any] = {
     "limit-table": _region_limit_table,
     "campaign-rates": _region_campaign_rates,
     "code-proof": _region_code_proof,
+    "code-coverage": _region_code_coverage,
     "reproduction-table": _region_reproduction_table,
     "mismatch-table": _region_mismatch_table,
 }

@@ -202,6 +202,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--law", type=int, nargs="+", default=list(LAWS), choices=LAWS, help="law codes")
     ap.add_argument("--jobs", type=int, default=2, help="analyses at once")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results", help="directory of eva.json")
+    ap.add_argument(
+        "--baseline",
+        type=Path,
+        help="a committed eva.json: fail (exit 1) only where this run has more open alarms or fewer clean analyses",
+    )
     args = ap.parse_args(argv)
     try:
         record = run(tuple(args.n), tuple(args.law), args.jobs)
@@ -214,6 +219,12 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"{record['alarms']} alarms in {record['analyses']} analyses ({record['clean']} clean), {record['seconds']} s"
     )
+    if args.baseline is not None:
+        base = json.loads(args.baseline.read_text(encoding="utf-8"))
+        worse = record["alarms"] > base["alarms"] or record["clean"] < base["clean"]
+        if worse:
+            print(f"error: worse than {args.baseline}: {base['alarms']} alarms, {base['clean']} clean", file=sys.stderr)
+        return 1 if worse else 0
     return 0 if record["clean"] == record["analyses"] else 1
 
 
