@@ -29,6 +29,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 from ntsmc.atomic import atomic_path
 
@@ -195,6 +196,28 @@ def box() -> dict[str, float]:
     }
 
 
+def regressions(record: dict[str, Any], base: dict[str, Any]) -> list[str]:
+    """The analyses of `record` that are worse than the same case (n, law, limit case) of the record `base`:
+    more open alarms, more unproved outputs, or an error. A run of a subset of the cases compares that subset."""
+
+    def key(r: dict[str, Any]) -> tuple[int, int, int]:
+        return (int(r["n"]), int(r["law"]), int(r["limited"]))
+
+    before = {key(r): r for r in base["runs"]}
+    out = []
+    for r in record["runs"]:
+        b = before.get(key(r))
+        if b is None:
+            out.append(f"n = {r['n']}, law {r['law']}, limited {r['limited']}: not in the baseline")
+        elif r["error"] or r["alarms"] > b["alarms"] or r["assertions_unknown"] > b["assertions_unknown"]:
+            out.append(
+                f"n = {r['n']}, law {r['law']}, limited {r['limited']}: {r['alarms']} alarms, "
+                f"{r['assertions_unknown']} outputs unproved (baseline {b['alarms']}, {b['assertions_unknown']})"
+                + (f", error {r['error']}" if r["error"] else "")
+            )
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command line: run the analyses and write DIR/eva.json."""
     ap = argparse.ArgumentParser(prog="python -m ntsmc.verification.eva", description=__doc__.splitlines()[0])
@@ -220,10 +243,9 @@ def main(argv: list[str] | None = None) -> int:
         f"{record['alarms']} alarms in {record['analyses']} analyses ({record['clean']} clean), {record['seconds']} s"
     )
     if args.baseline is not None:
-        base = json.loads(args.baseline.read_text(encoding="utf-8"))
-        worse = record["alarms"] > base["alarms"] or record["clean"] < base["clean"]
-        if worse:
-            print(f"error: worse than {args.baseline}: {base['alarms']} alarms, {base['clean']} clean", file=sys.stderr)
+        worse = regressions(record, json.loads(args.baseline.read_text(encoding="utf-8")))
+        for line in worse:
+            print(f"error: worse than {args.baseline}: {line}", file=sys.stderr)
         return 1 if worse else 0
     return 0 if record["clean"] == record["analyses"] else 1
 
