@@ -94,7 +94,8 @@ function(ntsmc_add_fmu model identifier version)
   set(sources ${NTSMC_FMI_DIR}/fmi${version}Functions.c ${NTSMC_FMI_DIR}/cosimulation.c ${model_dir}/model.c
               ${NTSMC_CORE_SOURCES} ${V_SOURCES})
   set(headers ${NTSMC_FMI_DIR}/model.h ${NTSMC_FMI_DIR}/variable_table.h ${model_dir}/config.h ${NTSMC_CORE_INCLUDE}/ntsmc_core.h
-              ${NTSMC_CORE_INCLUDE}/ntsmc_actuator.h ${NTSMC_CORE_INCLUDE}/ntsmc_linalg.h ${V_HEADERS})
+              ${NTSMC_CORE_INCLUDE}/ntsmc_actuator.h ${NTSMC_CORE_INCLUDE}/ntsmc_linalg.h
+              ${NTSMC_CORE_INCLUDE}/ntsmc_contracts.h ${V_HEADERS})
 
   # macOS: a dylib (MH_DYLIB, like the Reference-FMUs' binaries), which CMake makes of a SHARED
   # library; its MODULE is a bundle (MH_BUNDLE) named .so
