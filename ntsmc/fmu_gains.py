@@ -41,10 +41,10 @@ def set_start_values(xml: str, start: Mapping[str, float | int], fmi: int) -> st
     for name, value in start.items():
         esc = re.escape(name)
         if fmi == 3:
-            pat = re.compile(r'(<(?:Float64|Int32|Boolean)\s[^>]*?name="' + esc + r'"[^>]*?\sstart=")[^"]*(")', re.S)
+            pat = re.compile(r'(<(?:Float64|Int32|Int64|Boolean|Enumeration)\s[^>]*?name="' + esc + r'"[^>]*?\sstart=")[^"]*(")', re.S)
         else:
             pat = re.compile(
-                r'(<ScalarVariable\s[^>]*?name="' + esc + r'"[^>]*>\s*<(?:Real|Integer|Boolean)\s[^>]*?start=")'
+                r'(<ScalarVariable\s[^>]*?name="' + esc + r'"[^>]*>\s*<(?:Real|Integer|Boolean|Enumeration)\s[^>]*?start=")'
                 r'[^"]*(")',
                 re.S,
             )

@@ -679,7 +679,7 @@ HOT int control_n(const ntsmc_law_params *p, ntsmc_law law, int n, int implicit,
         e[i] = q[i] - qd[i];
         ed[i] = qdot[i] - qd_dot[i];
         gain[i] = 1.0;
-        shat[i] = zp[i] = dhat[i] = 0.0;
+        shat[i] = zp[i] = dhat[i] = uc[i] = 0.0;
     } while (++i < n);
     if (nominal_solve(n, M0, h0, f) != 0) {
         if (law == NTSMC_LAW_C_TSMC)
