@@ -1,0 +1,180 @@
+"""The kinds of bug a generated mutant plants where the rest of the suite does not look.
+
+* The rule for M0 (fmu_src/core/ntsmc_linalg.h, ntsmc/linalg.py): the pivot threshold and the symmetry
+  threshold pinned from both sides, on the exact floating-point boundary (a pivot *at* PIVOT_TOL M_jj is
+  refused, a difference *at* SYM_TOL max|M| accepted), at n = 2 and n = 3 with the near-singular pair on
+  joints other than the first, in the C core and the Python solver alike.
+* A valid, nearly singular M0 at n = 3 is solved by the Cholesky path to the bit in both and to the
+  accuracy its condition number allows against an independent solve.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from test_coupling import _external_reference_controller, _used
+
+from ntsmc import actuator, native
+from ntsmc.delay import correction, nominal_step
+from ntsmc.errors import NotPositiveDefinite
+from ntsmc.laws import make_law
+from ntsmc.linalg import PIVOT_TOL, SYM_TOL, cholesky_factor, nominal_solve
+from ntsmc.plants import ArmParams, ExternalModel, TwoLinkArm
+
+from fmi_driver import OK
+
+
+def _refused_py(M: np.ndarray) -> bool:
+    try:
+        cholesky_factor(M)
+    except NotPositiveDefinite:
+        return True
+    return False
+
+
+def _refused_c(M: np.ndarray) -> bool:
+    return native.nominal_refusal(M.shape[0], M) != ""
+
+
+def _pair(m11: float, n: int, at: int) -> np.ndarray:
+    """The block [[1, 1], [1, m11]] (pivot m11 − 1 at its second joint) on joints at, at + 1 of I_n."""
+    M = np.eye(n)
+    M[at : at + 2, at : at + 2] = [[1.0, 1.0], [1.0, m11]]
+    return M
+
+
+def _pivot_boundary() -> float:
+    """The least double m11 whose second pivot m11 − 1 (exact: Sterbenz) the Python rule accepts, by stepping
+    ulp by ulp from 1 + PIVOT_TOL: the doubles between it and the one below it hold the threshold."""
+    m = 1.0 + PIVOT_TOL
+    while not _refused_py(_pair(math.nextafter(m, 0.0), 2, 0)):
+        m = math.nextafter(m, 0.0)
+    while _refused_py(_pair(m, 2, 0)):
+        m = math.nextafter(m, math.inf)
+    return m
+
+
+@pytest.mark.parametrize(("n", "at"), [(2, 0), (3, 1)])
+def test_the_pivot_threshold_is_pinned_from_both_sides(n: int, at: int) -> None:
+    edge = _pivot_boundary()
+    below = math.nextafter(edge, 0.0)
+    # the threshold lies between the two pivots, one ulp of 1 apart: within 3 % of PIVOT_TOL, both sides
+    assert (below - 1.0) / below <= PIVOT_TOL < (edge - 1.0) / edge < 1.03 * PIVOT_TOL
+    cases = {
+        "the least accepted pivot": (edge, False),
+        "one ulp below it": (below, True),
+        "at half the threshold": (1.0 + 0.5 * PIVOT_TOL, True),
+        "at twice the threshold": (1.0 + 2.0 * PIVOT_TOL, False),
+    }
+    for what, (m11, refused) in cases.items():
+        M = _pair(m11, n, at)
+        assert (_refused_py(M), _refused_c(M)) == (refused, refused), what
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_the_symmetry_threshold_is_pinned_from_both_sides(n: int) -> None:
+    # max|M| = 1 (the diagonal), so the threshold is SYM_TOL itself; M_ij − M_ji = d exactly for these d
+    for d, refused in (
+        (SYM_TOL, False),
+        (0.5 * SYM_TOL, False),
+        (2.0 * SYM_TOL, True),
+        (math.nextafter(SYM_TOL, 1), True),
+    ):
+        M = np.eye(n)
+        M[n - 1, n - 2] = d  # below the diagonal, on the last two joints: not the first
+        assert abs(M[n - 1, n - 2] - M[n - 2, n - 1]) == d
+        assert (_refused_py(M), _refused_c(M)) == (refused, refused), d
+
+
+def test_a_nearly_singular_valid_m0_is_solved_at_n3() -> None:
+    """C-TSMC at e = ė = 0 is u = M0 (q̈_d + M0⁻¹h0): with pivots 1, ~1e-9, 1 (condition number ~1e10: accepted,
+    yet every sign and order of the substitution shows in M0⁻¹h0) the Python law and the C core agree to the bit,
+    and M0⁻¹h0 agrees with an independent LU solve to cond·eps, with a factor 10 for the two algorithms' roundings."""
+    M0 = _pair(1.0, 3, 1)
+    M0[0, 0], M0[0, 1], M0[1, 0] = 4.0, 0.25, 0.25  # pivots 2, 0.984375 (exact), then M0[2,2] − 1/0.984375
+    M0[2, 2] = 1.0 / 0.984375 + 1e-9
+    h0 = np.array([0.3, -1.2, 0.7])
+    x = np.asarray(nominal_solve(M0, h0))
+    ref = np.linalg.solve(M0, h0)
+    assert np.max(np.abs(x - ref)) <= 10 * np.linalg.cond(M0) * np.finfo(float).eps * np.max(np.abs(ref))
+    model = ExternalModel(3)
+    model.set(M0, h0)
+    law = make_law("c-tsmc", model)
+    z, qdd = np.zeros(3), np.array([0.5, -0.25, 1.5])
+    u_py, _ = law.control(0.0, z, z, z, z, qdd, z)
+    u_c, _ = native.control("c-tsmc", native.law_params("c-tsmc", n=3), 0.0, z, z, z, z, qdd, M0, h0)
+    assert u_py.tolist() == u_c.tolist()
+    # u − M0 q̈_d = M0 (−f) = M0 M0⁻¹h0 = h0 up to a backward-stable solve's residual, eps·‖M0‖·‖x‖ (a factor 10
+    # for the two products' roundings): the solve is M0⁻¹, not another matrix
+    tol = 10 * np.finfo(float).eps * np.abs(M0).sum(axis=1).max() * np.abs(x).max()
+    assert np.max(np.abs(u_c - M0 @ qdd - h0)) <= tol
+
+
+# ---- the late regimes: the implicit sign law inside its last band, the predictor under a reversing torque --------
+
+
+def test_the_implicit_sign_law_inside_its_last_band_on_the_second_joint() -> None:
+    """(P1) at 0 < |s₂| = 0.3 Ts η₂ < Ts η₂ (joint 2; joint 1 far outside): ψ₂ = 0.3, not sign(s₂) = 1. The C
+    core and the Python law agree to the bit; the explicit scheme differs on joint 2 by exactly the switching
+    term's change, M0 (0, η₂ (1 − 0.3)): the band is what the step used."""
+
+    Ts, t = 1e-3, 2.0
+    eta = np.asarray(make_law("ntsmc-sign", TwoLinkArm(ArmParams())).eta, dtype=float) * np.ones(2)
+    q, qdot = np.array([0.4, -0.2]), np.array([0.1, 0.05])
+    # joint 2 on its reference in position (ε₂ = 0), so s₂ = ε̇₂ (3): put ε̇₂ = 0.3 Ts η₂
+    qd, qd_dot = np.array([0.1, -0.2]), np.array([0.6, 0.05 - 0.3 * Ts * eta[1]])
+    qd_ddot = np.array([0.2, -0.3])
+    arm = ArmParams()
+    M0, C0, G0 = native.arm_terms(arm, q, qdot)
+    args = (Ts, t, q, qdot, qd, qd_dot, qd_ddot, M0.reshape(4), C0 + G0)
+    out = {}
+    for disc in ("implicit", "explicit"):
+        tau, s, _ = native.control_step("ntsmc-sign", {"discretisation": disc}, *args)
+        law = make_law("ntsmc-sign", TwoLinkArm(arm), discretisation=disc)
+        if disc == "implicit":
+            ptau, ps, _, _ = law.control_step(Ts, t, q, qdot, qd, qd_dot, qd_ddot, actuator.ActuatorState.zero(2))
+        else:  # the defaults: the law itself (ntsmc.actuator.wrap)
+            ptau, ps = law.control(t, q, qdot, qd, qd_dot, qd_ddot, np.zeros(2))
+        np.testing.assert_array_equal(ptau, tau)
+        np.testing.assert_array_equal(ps, s)
+        out[disc] = tau
+    assert abs(s[1] - 0.3 * Ts * eta[1]) <= 1e-12 and abs(s[0]) > Ts * eta[0]
+    # τ = −M0 (v + η ψ) in both: the difference is M0 times the switching terms' difference (0, η₂ (1 − 0.3))
+    expected = M0 @ np.array([0.0, eta[1] * (1.0 - 0.3)])
+    np.testing.assert_allclose(out["implicit"] - out["explicit"], expected, rtol=1e-6)
+
+
+@pytest.mark.parametrize("v", [2, 3])
+def test_the_estimate_under_a_reversing_torque_is_the_prediction_to_the_bit(unzipped_fmu, v: int) -> None:
+    """The FMU's stale estimate is ntsmc.delay's, bit for bit, while the torque reverses every step (the
+    measurements alternate about the reference, growing, then shrinking): the correction's θ, the projection of
+    τ − τ_k−1 onto τ_k−1 − τ_k−2 clamped to [−1, 0], then takes every regime — clamped at −1, inside, clamped at
+    0 — which a run whose torque never reverses leaves unexercised."""
+
+    h, nominal = 1e-4, ArmParams()
+    names = ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
+    base = np.array([2e-3, -1e-3, 4e-2, -3e-2])
+    thetas = []
+    with _external_reference_controller(unzipped_fmu("controller", v), True) as inst:
+        x = [base.copy()]
+        assert inst.set(names, list(x[0])) == OK
+        taus = [np.array(inst.real(["tau[1]", "tau[2]"]))]
+        history: list[tuple[np.ndarray, np.ndarray]] = []
+        pred = None
+        for k in range(10):
+            if pred is not None:
+                history = [*history, (x[k] - pred, taus[k - 1])][-2:]
+            pred = nominal_step(nominal, x[k], taus[k], h)
+            assert inst.do_step(k * h, h) == OK, inst.text()
+            assert _used(inst) == list(pred + correction(history, taus[k])), k
+            taus.append(np.array(inst.real(["tau[1]", "tau[2]"])))
+            if len(history) == 2:
+                last = history[1][1] - history[0][1]
+                thetas.append(float(np.dot(taus[k] - history[1][1], last) / np.dot(last, last)))
+            # about the reference, alternating and growing by 1.5 each step (the first four), then shrinking
+            x.append(base * (-1.5) ** (k + 1) if k < 4 else base * (-0.5) ** (k + 1))
+            assert inst.set(names, list(x[k + 1])) == OK
+    # every regime of θ = clamp(projection, −1, 0): below −1, inside, above 0 (the estimates above were exact in each)
+    assert min(thetas) < -1.0 and any(-1.0 < t < 0.0 for t in thetas) and max(thetas) > 0.0, thetas
