@@ -11,10 +11,15 @@
 from __future__ import annotations
 
 import math
+import struct
+from pathlib import Path
 
 import numpy as np
 import pytest
 from test_coupling import _external_reference_controller, _used
+from test_fmu_state_adversarial import LAYOUTS, H, field_table, stepped_rig
+from test_fmu_state_adversarial import _fmu as layout_fmu
+from test_fmu_state_integrity import _at, _put, _refuses
 
 from ntsmc import actuator, native
 from ntsmc.delay import correction, nominal_step
@@ -23,7 +28,9 @@ from ntsmc.laws import make_law
 from ntsmc.linalg import PIVOT_TOL, SYM_TOL, cholesky_factor, nominal_solve
 from ntsmc.plants import ArmParams, ExternalModel, TwoLinkArm
 
-from fmi_driver import OK
+from fmi_driver import ERROR, OK
+
+TERMINATED = 1 << 3  # the ModelState Terminated of fmu_src/fmi/model.h
 
 
 def _refused_py(M: np.ndarray) -> bool:
@@ -178,3 +185,67 @@ def test_the_estimate_under_a_reversing_torque_is_the_prediction_to_the_bit(unzi
             assert inst.set(names, list(x[k + 1])) == OK
     # every regime of θ = clamp(projection, −1, 0): below −1, inside, above 0 (the estimates above were exact in each)
     assert min(thetas) < -1.0 and any(-1.0 < t < 0.0 for t in thetas) and max(thetas) > 0.0, thetas
+
+
+# ---- the FMU state: the step counter's bound from both sides, a Terminated state restored and checked ---------
+
+
+def _u64(data: bytes, table: dict, name: str) -> int:
+    return struct.unpack_from("<Q", data, _at(table, name))[0]
+
+
+def _f64(data: bytes, table: dict, name: str) -> float:
+    return struct.unpack_from("<d", data, _at(table, name))[0]
+
+
+def _clocked(data: bytes, table: dict, steps: int) -> bytes:
+    """The state with nSteps = steps and the time doStep would then hold, outputs marked stale (so the cached
+    outputs, which belong to the old time, are never compared)."""
+    t = _f64(data, table, "stepBase") + float(steps) * _f64(data, table, "stepSize")
+    raw = _put(data, _at(table, "nSteps"), struct.pack("<Q", steps))
+    raw = _put(raw, _at(table, "time"), struct.pack("<d", t))
+    return _put(raw, _at(table, "isDirtyValues"), struct.pack("<i", 1))
+
+
+@pytest.mark.parametrize("layout_name", ["fmi2", "fmi3"])
+def test_the_step_counter_bound_is_pinned_from_both_sides(layout_name: str, tmp_path: Path) -> None:
+    """nSteps ≤ 2^53 (where (double)nSteps is still exact): 2^53 steps with the matching time are restored,
+    2^53 + 1 (whose double is 2^53 again, so the time matches too) is refused naming the bound."""
+    layout = LAYOUTS[layout_name]
+    rig = stepped_rig(layout_fmu(layout, tmp_path), layout)
+    table = field_table(layout)
+    try:
+        data = rig.serialize()
+        status, state = rig.deserialize(_clocked(data, table, 1 << 53))
+        assert status == OK, rig.inst.text()
+        assert rig.inst.free_state(state) == OK
+        _refuses(rig, _clocked(data, table, (1 << 53) + 1), "nSteps", "2^53")
+    finally:
+        rig.free()
+
+
+@pytest.mark.parametrize("layout_name", ["fmi2", "fmi3", "fmi3-array-n8"])
+def test_a_terminated_state_is_restored_and_checked_as_a_stepping_one(layout_name: str, tmp_path: Path) -> None:
+    """A state saved after Terminate restores into a fresh instance as Terminated (doStep refused there, its
+    outputs the saved ones); a gain out of its range or an inconsistent step counter in it is refused, as in
+    step mode: the parameters' ranges and the clock apply to a Terminated state too."""
+    layout = LAYOUTS[layout_name]
+    fmu = layout_fmu(layout, tmp_path)
+    rig = stepped_rig(fmu, layout)
+    table = field_table(layout)
+    other = stepped_rig(fmu, layout, steps=3)
+    try:
+        assert rig.inst.terminate() == OK
+        outputs = rig.outputs()
+        data = rig.serialize()
+        assert struct.unpack_from("<i", data, _at(table, "machineState"))[0] == TERMINATED
+        status, state = other.deserialize(data)
+        assert status == OK and other.inst.set_state(state) == OK and other.inst.free_state(state) == OK
+        assert other.outputs() == outputs
+        n0 = len(other.inst.messages)
+        assert other.inst.do_step(other.k * H, H) == ERROR and "Terminated" in other.inst.since(n0)
+        _refuses(rig, _put(data, _at(table, "k1"), struct.pack("<d", -1.0)), "k1")
+        _refuses(rig, _put(data, _at(table, "nSteps"), struct.pack("<Q", _u64(data, table, "nSteps") + 1)), "nSteps")
+    finally:
+        rig.free()
+        other.free()

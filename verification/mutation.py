@@ -55,6 +55,12 @@ DEFAULT_SEED = 2015  # the paper's year: any fixed seed makes the sample reprodu
 # the 10 s oracle comparisons and the co-simulation loops are left to the full suite (minutes each).
 FAST = ("-k", "not 10s")
 GAPS = "tests/test_mutation_gaps.py"
+# the n-joint comparisons of the C laws with the oracle (test_joints.py's FMU runs are left to the full suite)
+JOINTS = (
+    "tests/test_joints.py::test_the_c_laws_are_the_oracle_laws_for_n_joints",
+    "tests/test_joints.py::test_the_c_surface_sums_eps_over_every_joint",
+    "tests/test_joints.py::test_the_cholesky_solve_is_exact_on_a_known_system",
+)
 _FMU_STATE = (
     "tests/test_fmu_state_integrity.py",
     "tests/test_fmu_state.py",
@@ -70,6 +76,7 @@ TESTS: dict[str, tuple[str, ...]] = {
         "tests/test_registry.py",
         "tests/test_fmu_semantics.py",
         "tests/test_actuator.py",
+        *JOINTS,
         *FAST,
     ),
     LINALG: (
@@ -77,9 +84,10 @@ TESTS: dict[str, tuple[str, ...]] = {
         "tests/test_linalg.py",
         "tests/test_fmu_edges.py",
         "tests/test_native.py",
+        *JOINTS,
         *FAST,
     ),
-    ACT: ("tests/test_mutation_gaps.py", "tests/test_actuator.py", "tests/test_native.py", *FAST),
+    ACT: (GAPS, "tests/test_actuator.py", "tests/test_native.py", *FAST),
     PLANTS: (
         GAPS,
         "tests/test_plants.py",
@@ -87,7 +95,7 @@ TESTS: dict[str, tuple[str, ...]] = {
         "tests/test_native.py",
         *FAST,
     ),
-    PLANT_LOOP: ("tests/test_mutation_gaps.py", "tests/test_plants.py", "tests/test_native.py", *FAST),
+    PLANT_LOOP: (GAPS, "tests/test_plants.py", "tests/test_native.py", *FAST),
     COSIM: (
         GAPS,
         "tests/test_fmu_edges.py",
@@ -105,7 +113,15 @@ TESTS: dict[str, tuple[str, ...]] = {
         *_FMU_STATE,
         "tests/test_coupling.py",
     ),
-    LAWS: ("tests/test_laws.py", "tests/test_fmu_edges.py", "tests/test_native.py", "tests/test_simulate.py", *FAST),
+    LAWS: (
+        "tests/test_laws.py",
+        GAPS,
+        "tests/test_fmu_edges.py",
+        "tests/test_native.py",
+        *JOINTS,
+        "tests/test_simulate.py",
+        *FAST,
+    ),
 }
 C_FILES = frozenset(p for p in SOURCES if not p.endswith(".py"))
 
