@@ -1,15 +1,20 @@
 """The kinds of bug a generated mutant plants where the rest of the suite does not look.
 
-* The rule for M0 (fmu_src/core/ntsmc_linalg.h, ntsmc/linalg.py): the pivot threshold and the symmetry
-  threshold pinned from both sides, on the exact floating-point boundary (a pivot *at* PIVOT_TOL M_jj is
-  refused, a difference *at* SYM_TOL max|M| accepted), at n = 2 and n = 3 with the near-singular pair on
-  joints other than the first, in the C core and the Python solver alike.
-* A valid, nearly singular M0 at n = 3 is solved by the Cholesky path to the bit in both and to the
-  accuracy its condition number allows against an independent solve.
+* The rule for M0 (fmu_src/core/ntsmc_linalg.h, ntsmc/linalg.py): the pivot and the symmetry thresholds pinned
+  from both sides (the pivot between two adjacent doubles, the symmetry difference exactly on its threshold), at
+  n = 2 and n = 3 with the near-singular pair on joints other than the first, in the C core and the Python
+  solver alike; a valid, nearly singular M0 at n = 3 solved by the Cholesky path, to the bit in both.
+* Late regimes: the implicit sign law inside its last band |s| < Ts·η (on joint 2), and the FMU's delay predictor
+  under a reversing torque, through every regime of its correction's clamp, to the bit against ntsmc.delay.
+* The FMU state: the step counter's upper bound from both sides; a Terminated state restored, and its ranges and
+  clock checked as in step mode.
+* Every gain's range from both sides (each bound, one ulp either side, NaN, ±inf), on the last joint at n = 3 in
+  the C core and on joint 2 through the FMU, against the registry's range; every choice's codes.
 """
 
 from __future__ import annotations
 
+import ctypes as ct
 import math
 import struct
 from pathlib import Path
@@ -27,8 +32,9 @@ from ntsmc.errors import NotPositiveDefinite
 from ntsmc.laws import make_law
 from ntsmc.linalg import PIVOT_TOL, SYM_TOL, cholesky_factor, nominal_solve
 from ntsmc.plants import ArmParams, ExternalModel, TwoLinkArm
+from ntsmc.registry import GAINS, Range
 
-from fmi_driver import ERROR, OK
+from fmi_driver import ERROR, OK, Instance
 
 TERMINATED = 1 << 3  # the ModelState Terminated of fmu_src/fmi/model.h
 
@@ -249,3 +255,63 @@ def test_a_terminated_state_is_restored_and_checked_as_a_stepping_one(layout_nam
     finally:
         rig.free()
         other.free()
+
+
+# ---- every range bound of the C core's parameter check, from both sides, on the last of three joints ------------
+
+
+def _probes(r: Range) -> list[float]:
+    """Each bound, the doubles next to it on either side, and NaN and ±inf."""
+    out = [r.lo, math.nextafter(r.lo, math.inf), math.nextafter(r.lo, -math.inf), math.nan, math.inf, -math.inf]
+    if math.isfinite(r.hi):
+        out += [r.hi, math.nextafter(r.hi, math.inf), math.nextafter(r.hi, -math.inf)]
+    return out
+
+
+@pytest.mark.parametrize("key", [k for k, g in GAINS.items() if not g.choices])
+def test_every_gain_bound_is_the_registrys_from_both_sides_in_the_c_core(key: str) -> None:
+    """ntsmc_law_params_check accepts exactly the values the registry's range holds: at each bound, one ulp
+    inside and one outside, NaN and ±inf; a per-joint gain on joint 3 of n = 3 (every joint is checked, not only
+    the first), refused with −1 (the header's contract) and a message naming the gain."""
+    lib = native._lib()
+    r = GAINS[key].range
+    for v in _probes(r):
+        p = native.law_params("st-ntsmc", n=3)
+        if GAINS[key].shape == "joint":
+            getattr(p, key)[2] = v
+        else:
+            setattr(p, key, v)
+        msg = ct.create_string_buffer(512)
+        rc = lib.ntsmc_law_params_check(ct.byref(p), msg, 512)
+        assert rc == (0 if r.contains(v) else -1), (key, v, msg.value)
+        assert rc == 0 or key.encode() in msg.value, msg.value
+
+
+@pytest.mark.parametrize("key", [k for k, g in GAINS.items() if g.choices])
+def test_every_choice_code_is_the_registrys_in_the_c_core(key: str) -> None:
+    lib = native._lib()
+    for code in range(-1, len(GAINS[key].choices) + 1):
+        p = native.law_params("st-ntsmc", n=3)
+        setattr(p, key, code)
+        msg = ct.create_string_buffer(512)
+        rc = lib.ntsmc_law_params_check(ct.byref(p), msg, 512)
+        assert rc == (0 if 0 <= code < len(GAINS[key].choices) else -1), (key, code, msg.value)
+
+
+@pytest.mark.parametrize("v", [2, 3])
+def test_every_gain_bound_is_the_registrys_from_both_sides_through_the_fmu(unzipped_fmu, v: int) -> None:
+    """The controller FMU accepts (the set and ExitInitializationMode both OK) exactly the values the registry's
+    range holds, on joint 2 of a per-joint gain, at each bound and one ulp either side, NaN and ±inf."""
+    fmu = unzipped_fmu("controller", v)
+    for key, g in GAINS.items():
+        if g.choices:
+            continue
+        name = f"{key}[2]" if g.shape == "joint" else key
+        for x in _probes(g.range):
+            inst = Instance(fmu, name="c")
+            try:
+                assert inst.enter_init(0.0) == OK, inst.text()
+                accepted = inst.set([name], [x]) == OK and inst.exit_init() == OK
+                assert accepted == g.range.contains(x), (name, x, inst.text())
+            finally:
+                inst.free()
