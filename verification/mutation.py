@@ -7,7 +7,8 @@ tests that cover its file (and, with ``--verify``, ``ntsmc verify``). A mutant i
 fails (or the run exceeds its time limit), *survives* otherwise; one that does not compile is left out
 of the score, as is a survivor argued equivalent in EQUIVALENT (no input can tell it from the
 original; the reason is given there, one by one). A mutant whose original text is no longer where its
-id says (the file changed since the list was generated) is *stale*.
+id says (the file changed since the list was generated) is *stale*. After the mutants, every test that
+killed one runs once on the unmutated tree: a kill by a test that fails there too is not counted.
 
     python -m ntsmc.verification.mutation [--sample N] [--seed S] [--all] [--only ID ...] [--path FILE ...]
                                           [--operator OP ...] [--verify] [--list] [--out DIR]
@@ -156,7 +157,8 @@ def wilson(killed: int, n: int, z: float = 1.959963984540054) -> tuple[float, fl
 
 @dataclass
 class Outcome:
-    """What one mutant's run found (status: killed | survived | equivalent | stale | build-error)."""
+    """What one mutant's run found (status: killed | survived | equivalent | stale | build-error |
+    baseline-failure: the killing test fails on the unmutated tree as well, so the kill is not counted)."""
 
     id: str
     path: str
@@ -214,7 +216,8 @@ def _build(tree: Path, timeout: float) -> tuple[bool, str]:
 
 
 def _pytest(tree: Path, tests: tuple[str, ...], timeout: float) -> tuple[int, str]:
-    args = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-p", "no:xdist", "-p", "no:randomly"]
+    # one process (-n 0 overrides the suite's xdist options), in the files' order (no random order)
+    args = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-n", "0", "-p", "no:randomly"]
     try:
         p = subprocess.run(
             [*args, *tests], cwd=tree, env=_env(tree), capture_output=True, text=True, timeout=timeout, check=False
@@ -222,7 +225,15 @@ def _pytest(tree: Path, tests: tuple[str, ...], timeout: float) -> tuple[int, st
     except subprocess.TimeoutExpired:
         return -1, "timeout"
     failed = re.findall(r"^(?:FAILED|ERROR) (\S+)", p.stdout, flags=re.MULTILINE)
-    return p.returncode, failed[0] if failed else p.stdout.strip().splitlines()[-1] if p.stdout.strip() else ""
+    last = (p.stdout.strip() or p.stderr.strip()).splitlines()
+    return p.returncode, failed[0] if failed else last[-1] if last else ""
+
+
+def _failures(tree: Path, tests: tuple[str, ...], timeout: float) -> list[str]:
+    """The node ids among `tests` that fail (every one run, not only up to the first failure)."""
+    args = [sys.executable, "-m", "pytest", "-q", "-rf", "-p", "no:cacheprovider", "-n", "0", "-p", "no:randomly"]
+    p = subprocess.run([*args, *tests], cwd=tree, env=_env(tree), capture_output=True, text=True, timeout=timeout)
+    return re.findall(r"^(?:FAILED|ERROR) (\S+)", p.stdout, flags=re.MULTILINE)
 
 
 def _verify(tree: Path, timeout: float) -> int:
@@ -257,10 +268,6 @@ def run(
         ok, log = _build(tree, timeout)
         if not ok:
             raise RuntimeError(f"the unmutated copy does not build:\n{log}")
-        for path in sorted({m.path for m in chosen}):
-            rc, what = _pytest(tree, TESTS[path], timeout)
-            if rc != 0:
-                raise RuntimeError(f"the unmutated tests of {path} fail ({what}): fix them before mutating")
         verify_base = _verify(tree, timeout) if verify else None
         for m in chosen:
             target = tree / m.path
@@ -295,7 +302,15 @@ def run(
             if partial is not None:
                 write_text(partial, json.dumps({"outcomes": [asdict(o) for o in outcomes]}, indent=2) + "\n")
         if any(m.path in C_FILES for m in chosen):
-            _build(tree, timeout)  # leave the copy consistent (it is deleted anyway)
+            _build(tree, timeout)  # the unmutated tree again, for the check of the killers below
+        # A kill counts only if the test that failed passes on the unmutated tree: each killing test once (far
+        # cheaper than every covering file beforehand, and the same guarantee for what is counted)
+        killers = sorted({o.killed_by for o in outcomes if o.status == "killed" and "::" in o.killed_by})
+        if killers:
+            failing = set(_failures(tree, tuple(killers), timeout))
+            for o in outcomes:
+                if o.status == "killed" and o.killed_by in failing:
+                    o.status, o.detail = "baseline-failure", ["the killing test fails on the unmutated tree too"]
     return summarize([asdict(o) for o in outcomes], verify, verify_base)
 
 
@@ -331,6 +346,7 @@ def summarize(
         "equivalent": {str(o["id"]): o["equivalent"] for o in outcomes if o["status"] == "equivalent"},
         "stale": [o["id"] for o in outcomes if o["status"] == "stale"],
         "build_errors": [o["id"] for o in outcomes if o["status"] == "build-error"],
+        "baseline_failures": [o["id"] for o in outcomes if o["status"] == "baseline-failure"],
         "verify_baseline_exit": verify_base,
         "verify_detected": (sum(o["verify_exit"] not in (0, None) for o in counted) if verify else None),
         "verify_runs": (sum(o["verify_exit"] is not None for o in counted) if verify else None),
