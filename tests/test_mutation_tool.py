@@ -118,8 +118,11 @@ def test_the_kill_rate_leaves_out_stale_equivalent_and_non_compiling_mutants() -
         generated=10,
     )
     assert (s["counted"], s["killed"], s["kill_rate"]) == (2, 1, 0.5)
-    assert s["by_operator"] == {"index": "0/1", "sign": "1/1"}
-    assert s["survivors"] == ["b"] and s["stale"] == ["c"] and s["equivalent"] == {"e": "why"}
+    assert s["by_operator"] == [
+        {"operator": "index", "killed": 0, "counted": 1},
+        {"operator": "sign", "killed": 1, "counted": 1},
+    ]
+    assert s["survivors"] == ["b"] and s["stale"] == ["c"] and [e["id"] for e in s["equivalent"]] == ["e"]
     assert s["build_errors"] == ["f"]
     md = markdown(s)
     assert "1 of 2 counted mutants killed (50.0 %, 95 % interval" in md and "sample of 5 of the 10" in md
@@ -133,7 +136,7 @@ def test_a_later_run_replaces_an_earlier_outcome_and_equivalents_apply(tmp_path:
     (tmp_path / "2.json").write_text(json.dumps({"outcomes": [_o("x", "killed")]}))
     s = merge([tmp_path / "1.json", tmp_path / "2.json"])
     assert [o["id"] for o in s["outcomes"]][:2] == ["x", "y"] and s["kill_rate"] == 1.0
-    assert not eq or s["equivalent"] == {eq: EQUIVALENT[eq]}
+    assert not eq or [(e["id"], e["why"]) for e in s["equivalent"]] == [(eq, EQUIVALENT[eq])]
 
 
 def test_every_equivalent_names_a_generated_mutant(generated) -> None:

@@ -325,13 +325,16 @@ def summarize(
     killed = sum(o["status"] == "killed" for o in counted)
     interval = wilson(killed, len(counted))
 
-    def rate(group: str) -> dict[str, str]:
+    def rate(group: str, name: str) -> list[dict[str, object]]:
         keys = sorted({str(o[group]) for o in counted if group in o})
-        out = {}
-        for k in keys:
-            sel = [o for o in counted if o.get(group) == k]
-            out[k] = f"{sum(o['status'] == 'killed' for o in sel)}/{len(sel)}"
-        return out
+        return [
+            {
+                name: k,
+                "killed": sum(o["status"] == "killed" for o in counted if o.get(group) == k),
+                "counted": sum(o.get(group) == k for o in counted),
+            }
+            for k in keys
+        ]
 
     return {
         "generated": generated,
@@ -339,11 +342,16 @@ def summarize(
         "counted": len(counted),
         "killed": killed,
         "kill_rate": killed / len(counted) if counted else None,
-        "kill_rate_95ci": list(interval) if interval else None,
-        "by_operator": rate("operator"),
-        "by_file": rate("path"),
+        "kill_rate_95ci_low": interval[0] if interval else None,
+        "kill_rate_95ci_high": interval[1] if interval else None,
+        "by_operator": rate("operator", "operator"),
+        "by_file": rate("path", "file"),
         "survivors": [o["id"] for o in outcomes if o["status"] == "survived"],
-        "equivalent": {str(o["id"]): o["equivalent"] for o in outcomes if o["status"] == "equivalent"},
+        "equivalent": [
+            {"id": o["id"], "change": o["change"], "why": o["equivalent"]}
+            for o in outcomes
+            if o["status"] == "equivalent"
+        ],
         "stale": [o["id"] for o in outcomes if o["status"] == "stale"],
         "build_errors": [o["id"] for o in outcomes if o["status"] == "build-error"],
         "baseline_failures": [o["id"] for o in outcomes if o["status"] == "baseline-failure"],
@@ -369,7 +377,12 @@ def merge(paths: list[Path], generated: int | None = None) -> dict[str, object]:
 
 def markdown(summary: dict[str, object]) -> str:
     """The run as a Markdown report: the kill rate and its interval, then every mutant."""
-    rate, ci = summary["kill_rate"], summary.get("kill_rate_95ci")
+    rate = summary["kill_rate"]
+    ci = (
+        (summary["kill_rate_95ci_low"], summary["kill_rate_95ci_high"])
+        if summary.get("kill_rate_95ci_low") is not None
+        else None
+    )
     scope = (
         f" a seeded sample of {summary['run']} of the {summary['generated']} generated mutants"
         if summary.get("generated") and summary["generated"] != summary["run"]
