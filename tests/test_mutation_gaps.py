@@ -29,7 +29,7 @@ from test_fmu_state_integrity import _at, _put, _refuses
 from ntsmc import actuator, native
 from ntsmc.delay import correction, nominal_step
 from ntsmc.errors import NotPositiveDefinite
-from ntsmc.laws import make_law
+from ntsmc.laws import LAW_NAMES, make_law
 from ntsmc.linalg import PIVOT_TOL, SYM_TOL, cholesky_factor, nominal_solve
 from ntsmc.plants import ArmParams, ExternalModel, TwoLinkArm
 from ntsmc.registry import GAINS, Range
@@ -315,3 +315,60 @@ def test_every_gain_bound_is_the_registrys_from_both_sides_through_the_fmu(unzip
                 assert accepted == g.range.contains(x), (name, x, inst.text())
             finally:
                 inst.free()
+
+
+def test_the_implicit_scheme_is_accepted_for_exactly_its_two_laws() -> None:
+    lib = native._lib()
+    for law in LAW_NAMES:
+        p = native.law_params(law, n=3)
+        p.discretisation = 1  # implicit
+        msg = ct.create_string_buffer(512)
+        rc = lib.ntsmc_law_params_check(ct.byref(p), msg, 512)
+        assert rc == (0 if law in ("st-ntsmc", "ntsmc-sign") else -1), (law, msg.value)
+
+
+def test_a_refused_loop_configuration_returns_the_headers_codes() -> None:
+    """ntsmc_loop_config_check has ntsmc_law_params_check's contract (0, else −1 and the reason); the loop itself
+    returns −2 for a configuration the check refuses (ntsmc_core.h). An all-zero configuration has n = 0."""
+    lib = native._lib()
+    cfg = native.LoopConfigC()
+    msg = ct.create_string_buffer(512)
+    assert lib.ntsmc_loop_config_check(ct.byref(cfg), msg, 512) == -1
+    assert b"n = 0" in msg.value
+
+
+def test_the_implicit_super_twisting_step_from_a_primed_state_on_every_joint() -> None:
+    """With the implicit scheme primed (δ̂, ŝ from the last sample), the estimate δ̂ ← δ̂ + (s − ŝ)/Ts uses each
+    joint's own δ̂ and ŝ: distinct values per joint, the C core and the Python law to the bit."""
+    arm = ArmParams()
+    q, qdot = np.array([0.4, -0.2]), np.array([0.1, 0.05])
+    qd, qd_dot, qd_ddot = np.array([0.35, -0.1]), np.array([0.2, -0.3]), np.array([0.2, -0.3])
+    M0, C0, G0 = native.arm_terms(arm, q, qdot)
+    Ts, t = 1e-3, 0.7
+    z, dhat, spred = np.array([0.3, -0.7]), np.array([2.0, -5.0]), np.array([0.01, -0.04])
+    state = np.concatenate([z, dhat, spred, [1.0]])
+    tau, s, nxt = native.control_step(
+        "st-ntsmc", {"discretisation": "implicit"}, Ts, t, q, qdot, qd, qd_dot, qd_ddot, M0.reshape(4), C0 + G0, state
+    )
+    law = make_law("st-ntsmc", TwoLinkArm(arm), discretisation="implicit")
+    pst = actuator.ActuatorState(z.copy(), dhat.copy(), spred.copy(), True)
+    ptau, ps, _, pnext = law.control_step(Ts, t, q, qdot, qd, qd_dot, qd_ddot, pst)
+    np.testing.assert_array_equal(ptau, tau)
+    np.testing.assert_array_equal(ps, s)
+    np.testing.assert_array_equal(np.concatenate([pnext.z, pnext.dhat, pnext.spred]), nxt[:6])
+    # and the primed estimate is what entered: starting unprimed gives another torque
+    cold, _, _ = native.control_step(
+        "st-ntsmc",
+        {"discretisation": "implicit"},
+        Ts,
+        t,
+        q,
+        qdot,
+        qd,
+        qd_dot,
+        qd_ddot,
+        M0.reshape(4),
+        C0 + G0,
+        np.concatenate([z, dhat, spred, [0.0]]),
+    )
+    assert np.all(cold != tau)
