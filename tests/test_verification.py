@@ -33,6 +33,7 @@ EXPECTED_VERDICTS = {
     "delay-prediction": "holds",
     "actuator-anti-windup": "holds",
     "implicit-discretisation": "holds",
+    "fmu-twins": "holds",
 }
 # the claims that are ntsmc's own (a verdict other than holds there is a failure of ntsmc, not a finding)
 NTSMC_CLAIMS = {
@@ -41,6 +42,7 @@ NTSMC_CLAIMS = {
     "delay-prediction",
     "actuator-anti-windup",
     "implicit-discretisation",
+    "fmu-twins",
 }
 PIN = 1e-9  # pinned numbers are deterministic (fixed seeds, closed forms); 1e-9 allows libm differences only
 PIN_SIM = 1e-6  # numbers read off an integrated trajectory (the native engine's RK4 with libm sin/cos)
@@ -585,6 +587,17 @@ def test_the_documentations_verify_record_has_the_pinned_verdicts() -> None:
     records = json.loads(path.read_text())
     assert {r["id"]: r["verdict"] for r in records} == EXPECTED_VERDICTS
     assert set(EXPECTED_VERDICTS.values()) <= set(VERDICTS)
+
+
+def test_the_fmus_agree_with_their_twins(records: dict[str, dict]) -> None:
+    """The shipped FMUs' predictor (to the bit, through every regime of its clamp), their closed loop against the
+    Python oracle (the requirement's 1e-9 rad) and their FMU state (restored exactly), FMI 2.0 and 3.0."""
+    e = ev(records, "fmu-twins")
+    assert set(e["predictor"]) == set(e["fmu_state"]) == set(e["loop_max_abs_dq"]) == {"fmi2", "fmi3"}
+    for p in e["predictor"].values():
+        assert p["max_abs_difference"] == 0.0 and all(p["theta_regimes"].values())
+    assert max(d for r in e["loop_max_abs_dq"].values() for d in r.values()) <= e["loop_q_tol"] == 1e-9
+    assert all(s["restored_equal"] and s["deserialized_equal"] for s in e["fmu_state"].values())
 
 
 def test_delay_prediction_has_the_derived_orders(records: dict[str, dict]) -> None:

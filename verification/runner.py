@@ -39,6 +39,7 @@ CHECKS: tuple[tuple[str, str], ...] = (
     ("delay-prediction", "ntsmc.verification.delay_prediction:delay_prediction"),
     ("actuator-anti-windup", "ntsmc.verification.actuator:anti_windup"),
     ("implicit-discretisation", "ntsmc.verification.actuator:implicit_discretisation"),
+    ("fmu-twins", "ntsmc.verification.fmu_twins:fmu_twins"),
 )
 CHECK_IDS: tuple[str, ...] = tuple(cid for cid, _ in CHECKS)
 _TARGET = dict(CHECKS)
