@@ -127,7 +127,20 @@ TESTS: dict[str, tuple[str, ...]] = {
 C_FILES = frozenset(p for p in SOURCES if not p.endswith(".py"))
 
 # Survivors no input can tell from the original, each with its argument (the id is the generated one).
-EQUIVALENT: dict[str, str] = {}
+EQUIVALENT: dict[str, str] = {
+    "ctrl:constant:define:d18127": (
+        "ARRAY_LAYOUT 1 -> 2: it is read only as a truth value (#if ARRAY_LAYOUT, ARRAY_LAYOUT ? a : b), and 2 is "
+        "as true as 1"
+    ),
+    "core:constant:ntsmc_nominal_check:bf2f93": (
+        "bi = 0 -> 1: bi is read only after ntsmc_la_cholesky refused M0, and each of its three refusals writes bi "
+        "and bj first; the initial value is never read"
+    ),
+    "actuator:relational:ntsmc_act_conditioned:31a636": (
+        "v > Z -> v >= Z in the clamp to [-Z, Z]: at v = Z both give Z (the original through its last branch, v "
+        "itself), and Z = |M0^-1| tau_max > 0 (tau_max > 0 by its range), so there is no signed zero to tell apart"
+    ),
+}
 
 
 @functools.cache
