@@ -21,18 +21,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_coupling import _external_reference_controller, _used
 from test_fmu_state_adversarial import LAYOUTS, H, field_table, stepped_rig
 from test_fmu_state_adversarial import _fmu as layout_fmu
 from test_fmu_state_integrity import _at, _put, _refuses
 
 from ntsmc import actuator, native
-from ntsmc.delay import correction, nominal_step
 from ntsmc.errors import NotPositiveDefinite
 from ntsmc.laws import LAW_NAMES, make_law
 from ntsmc.linalg import PIVOT_TOL, SYM_TOL, cholesky_factor, nominal_solve
 from ntsmc.plants import ArmParams, ExternalModel, TwoLinkArm
 from ntsmc.registry import GAINS, Range
+from ntsmc.verification.fmu_twins import predictor
 
 from fmi_driver import ERROR, OK, Instance
 
@@ -160,37 +159,14 @@ def test_the_implicit_sign_law_inside_its_last_band_on_the_second_joint() -> Non
 
 
 @pytest.mark.parametrize("v", [2, 3])
-def test_the_estimate_under_a_reversing_torque_is_the_prediction_to_the_bit(unzipped_fmu, v: int) -> None:
+def test_the_estimate_under_a_reversing_torque_is_the_prediction_to_the_bit(v: int) -> None:
     """The FMU's stale estimate is ntsmc.delay's, bit for bit, while the torque reverses every step (the
     measurements alternate about the reference, growing, then shrinking): the correction's θ, the projection of
     τ − τ_k−1 onto τ_k−1 − τ_k−2 clamped to [−1, 0], then takes every regime — clamped at −1, inside, clamped at
-    0 — which a run whose torque never reverses leaves unexercised."""
-
-    h, nominal = 1e-4, ArmParams()
-    names = ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
-    base = np.array([2e-3, -1e-3, 4e-2, -3e-2])
-    thetas = []
-    with _external_reference_controller(unzipped_fmu("controller", v), True) as inst:
-        x = [base.copy()]
-        assert inst.set(names, list(x[0])) == OK
-        taus = [np.array(inst.real(["tau[1]", "tau[2]"]))]
-        history: list[tuple[np.ndarray, np.ndarray]] = []
-        pred = None
-        for k in range(10):
-            if pred is not None:
-                history = [*history, (x[k] - pred, taus[k - 1])][-2:]
-            pred = nominal_step(nominal, x[k], taus[k], h)
-            assert inst.do_step(k * h, h) == OK, inst.text()
-            assert _used(inst) == list(pred + correction(history, taus[k])), k
-            taus.append(np.array(inst.real(["tau[1]", "tau[2]"])))
-            if len(history) == 2:
-                last = history[1][1] - history[0][1]
-                thetas.append(float(np.dot(taus[k] - history[1][1], last) / np.dot(last, last)))
-            # about the reference, alternating and growing by 1.5 each step (the first four), then shrinking
-            x.append(base * (-1.5) ** (k + 1) if k < 4 else base * (-0.5) ** (k + 1))
-            assert inst.set(names, list(x[k + 1])) == OK
-    # every regime of θ = clamp(projection, −1, 0): below −1, inside, above 0 (the estimates above were exact in each)
-    assert min(thetas) < -1.0 and any(-1.0 < t < 0.0 for t in thetas) and max(thetas) > 0.0, thetas
+    0 — which a run whose torque never reverses leaves unexercised. The run is ntsmc verify's (fmu-twins)."""
+    p = predictor(v)
+    assert p["max_abs_difference"] == 0.0
+    assert p["theta_regimes"] == {"clamped_at_minus_1": True, "inside": True, "clamped_at_0": True}
 
 
 # ---- the FMU state: the step counter's bound from both sides, a Terminated state restored and checked ---------

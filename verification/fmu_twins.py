@@ -16,6 +16,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ntsmc.delay import correction, nominal_step
+from ntsmc.laws import LAW_NAMES
+from ntsmc.plants import ArmParams
+from ntsmc.scenarios import paper_scenario, run
 from ntsmc.verification.record import Record, g3
 
 H = 1e-4  # s: the communication step, = Ts (the implicit scheme requires it)
@@ -43,9 +47,6 @@ def _set(sl: object, names: tuple[str, ...], values: list[float]) -> None:
 
 def predictor(fmi: int) -> dict[str, object]:
     """The controller FMU's estimate against ntsmc.delay at every step (max |difference|, which must be 0)."""
-    from ntsmc.delay import correction, nominal_step
-    from ntsmc.plants import ArmParams
-
     nominal = ArmParams()
     base = np.array([2e-3, -1e-3, 4e-2, -3e-2])
     sl = _controller(fmi, f"twin-predictor-{fmi}", {"use_external_reference": True, "compensate_delay": True, "law": 2})
@@ -81,9 +82,7 @@ def predictor(fmi: int) -> dict[str, object]:
 
 def loop(fmi: int) -> dict[str, float]:
     """max |q_FMU − q_oracle| over LOOP_T s per law (the controller and the plant FMU against ntsmc.simulate)."""
-    from ntsmc.fmu import cosimulate
-    from ntsmc.laws import LAW_NAMES
-    from ntsmc.scenarios import paper_scenario, run
+    from ntsmc.fmu import cosimulate  # deferred: loads fmpy
 
     sc = paper_scenario().with_(T=LOOP_T)
     return {
