@@ -298,7 +298,7 @@ def verification_page(records: Sequence[Mapping[str, Any]], source: str) -> str:
 
 # --------------------------------------------------------------------------------------------- performance
 _FACTS = ("what", "machine", "python", "cpus", "repeat", "rounds", "steps", "Ts")
-MAX_LIST_ROWS = 20  # a longer list of entries (mutation's 98 outcomes) stays in its record, counted
+MAX_LIST_ROWS = 20  # a longer list of entries (the mutation run's outcomes) stays in its record, counted
 
 
 def measured(x: object) -> str:
