@@ -136,6 +136,15 @@ EQUIVALENT: dict[str, str] = {
         "bi = 0 -> 1: bi is read only after ntsmc_la_cholesky refused M0, and each of its three refusals writes bi "
         "and bj first; the initial value is never read"
     ),
+    "core:constant:arm_trig_eval_mcg:be8fb2": (
+        "s1 = 0 -> 1 in the trigonometry without sin q1: s1 is read only by the friction term of (49) in "
+        "arm_accel_trig, under e->friction, and arm_trig_for then fills it with arm_trig_eval (s1 = sin q1); "
+        "ntsmc_arm_terms' M, C, G never read it"
+    ),
+    "core:constant:ntsmc_arm_accel:4ae17a": (
+        "d = {0, 0} -> {1, 0}: d is read only under e->disturbance (arm_accel_trig), and then disturbance_at has "
+        "written both elements first"
+    ),
     "actuator:relational:ntsmc_act_conditioned:31a636": (
         "v > Z -> v >= Z in the clamp to [-Z, Z]: at v = Z both give Z (the original through its last branch, v "
         "itself), and Z = |M0^-1| tau_max > 0 (tau_max > 0 by its range), so there is no signed zero to tell apart"
