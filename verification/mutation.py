@@ -159,11 +159,11 @@ def mutants() -> tuple[Mutant, ...]:
 
 
 def sample(all_mutants: tuple[Mutant, ...], size: int, seed: int = DEFAULT_SEED) -> tuple[Mutant, ...]:
-    """A uniform sample of ``size`` mutants drawn with ``seed`` (in the list's order): the same seed, the same set."""
+    """A uniform sample of ``size`` mutants drawn with ``seed``, in the order drawn (so that every prefix of it, the
+    part an interrupted run finished, is a uniform sample too): the same seed, the same mutants in the same order."""
     if size >= len(all_mutants):
         return all_mutants
-    chosen = set(random.Random(seed).sample(range(len(all_mutants)), size))
-    return tuple(m for i, m in enumerate(all_mutants) if i in chosen)
+    return tuple(all_mutants[i] for i in random.Random(seed).sample(range(len(all_mutants)), size))
 
 
 def wilson(killed: int, n: int, z: float = 1.959963984540054) -> tuple[float, float] | None:
@@ -426,6 +426,8 @@ def markdown(summary: dict[str, object]) -> str:
         why = o["killed_by"] or o["equivalent"]
         change = str(o["change"]).replace("|", "\\|")
         lines.append(f"| `{o['id']}` | `{change}` | {o['status']} | {why} | {o['seconds']} |")
+    if summary.get("note"):
+        lines += ["", str(summary["note"])]
     if summary["survivors"]:
         lines += ["", "Survivors: " + ", ".join(f"`{s}`" for s in summary["survivors"])]
     runs = summary.get("runs") or []
