@@ -1,0 +1,350 @@
+"""The kinds of bug a generated mutant plants where the rest of the suite does not look.
+
+* The rule for M0 (fmu_src/core/ntsmc_linalg.h, ntsmc/linalg.py): the pivot and the symmetry thresholds pinned
+  from both sides (the pivot between two adjacent doubles, the symmetry difference exactly on its threshold), at
+  n = 2 and n = 3 with the near-singular pair on joints other than the first, in the C core and the Python
+  solver alike; a valid, nearly singular M0 at n = 3 solved by the Cholesky path, to the bit in both.
+* Late regimes: the implicit sign law inside its last band |s| < Ts·η (on joint 2), and the FMU's delay predictor
+  under a reversing torque, through every regime of its correction's clamp, to the bit against ntsmc.delay.
+* The FMU state: the step counter's upper bound from both sides; a Terminated state restored, and its ranges and
+  clock checked as in step mode.
+* Every gain's range from both sides (each bound, one ulp either side, NaN, ±inf), on the last joint at n = 3 in
+  the C core and on joint 2 through the FMU, against the registry's range; every choice's codes.
+"""
+
+from __future__ import annotations
+
+import ctypes as ct
+import math
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_fmu_state_adversarial import LAYOUTS, H, field_table, stepped_rig
+from test_fmu_state_adversarial import _fmu as layout_fmu
+from test_fmu_state_integrity import _at, _put, _refuses
+
+from ntsmc import actuator, native
+from ntsmc.errors import NotPositiveDefinite
+from ntsmc.laws import LAW_NAMES, make_law
+from ntsmc.linalg import PIVOT_TOL, SYM_TOL, cholesky_factor, nominal_solve
+from ntsmc.plants import ArmParams, ExternalModel, TwoLinkArm
+from ntsmc.registry import GAINS, Range
+from ntsmc.verification.fmu_twins import predictor
+
+from fmi_driver import ERROR, OK, Instance
+
+TERMINATED = 1 << 3  # the ModelState Terminated of fmu_src/fmi/model.h
+
+
+def _refused_py(M: np.ndarray) -> bool:
+    try:
+        cholesky_factor(M)
+    except NotPositiveDefinite:
+        return True
+    return False
+
+
+def _refused_c(M: np.ndarray) -> bool:
+    return native.nominal_refusal(M.shape[0], M) != ""
+
+
+def _pair(m11: float, n: int, at: int) -> np.ndarray:
+    """The block [[1, 1], [1, m11]] (pivot m11 − 1 at its second joint) on joints at, at + 1 of I_n."""
+    M = np.eye(n)
+    M[at : at + 2, at : at + 2] = [[1.0, 1.0], [1.0, m11]]
+    return M
+
+
+def _pivot_boundary() -> float:
+    """The least double m11 whose second pivot m11 − 1 (exact: Sterbenz) the Python rule accepts, by stepping
+    ulp by ulp from 1 + PIVOT_TOL: the doubles between it and the one below it hold the threshold."""
+    m = 1.0 + PIVOT_TOL
+    while not _refused_py(_pair(math.nextafter(m, 0.0), 2, 0)):
+        m = math.nextafter(m, 0.0)
+    while _refused_py(_pair(m, 2, 0)):
+        m = math.nextafter(m, math.inf)
+    return m
+
+
+@pytest.mark.parametrize(("n", "at"), [(2, 0), (3, 1)])
+def test_the_pivot_threshold_is_pinned_from_both_sides(n: int, at: int) -> None:
+    edge = _pivot_boundary()
+    below = math.nextafter(edge, 0.0)
+    # the threshold lies between the two pivots, one ulp of 1 apart: within 3 % of PIVOT_TOL, both sides
+    assert (below - 1.0) / below <= PIVOT_TOL < (edge - 1.0) / edge < 1.03 * PIVOT_TOL
+    cases = {
+        "the least accepted pivot": (edge, False),
+        "one ulp below it": (below, True),
+        "at half the threshold": (1.0 + 0.5 * PIVOT_TOL, True),
+        "at twice the threshold": (1.0 + 2.0 * PIVOT_TOL, False),
+    }
+    for what, (m11, refused) in cases.items():
+        M = _pair(m11, n, at)
+        assert (_refused_py(M), _refused_c(M)) == (refused, refused), what
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_the_symmetry_threshold_is_pinned_from_both_sides(n: int) -> None:
+    # max|M| = 1 (the diagonal), so the threshold is SYM_TOL itself; M_ij − M_ji = d exactly for these d
+    for d, refused in (
+        (SYM_TOL, False),
+        (0.5 * SYM_TOL, False),
+        (2.0 * SYM_TOL, True),
+        (math.nextafter(SYM_TOL, 1), True),
+    ):
+        M = np.eye(n)
+        M[n - 1, n - 2] = d  # below the diagonal, on the last two joints: not the first
+        assert abs(M[n - 1, n - 2] - M[n - 2, n - 1]) == d
+        assert (_refused_py(M), _refused_c(M)) == (refused, refused), d
+
+
+def test_a_nearly_singular_valid_m0_is_solved_at_n3() -> None:
+    """C-TSMC at e = ė = 0 is u = M0 (q̈_d + M0⁻¹h0): with pivots 1, ~1e-9, 1 (condition number ~1e10: accepted,
+    yet every sign and order of the substitution shows in M0⁻¹h0) the Python law and the C core agree to the bit,
+    and M0⁻¹h0 agrees with an independent LU solve to cond·eps, with a factor 10 for the two algorithms' roundings."""
+    M0 = _pair(1.0, 3, 1)
+    M0[0, 0], M0[0, 1], M0[1, 0] = 4.0, 0.25, 0.25  # pivots 2, 0.984375 (exact), then M0[2,2] − 1/0.984375
+    M0[2, 2] = 1.0 / 0.984375 + 1e-9
+    h0 = np.array([0.3, -1.2, 0.7])
+    x = np.asarray(nominal_solve(M0, h0))
+    ref = np.linalg.solve(M0, h0)
+    assert np.max(np.abs(x - ref)) <= 10 * np.linalg.cond(M0) * np.finfo(float).eps * np.max(np.abs(ref))
+    model = ExternalModel(3)
+    model.set(M0, h0)
+    law = make_law("c-tsmc", model)
+    z, qdd = np.zeros(3), np.array([0.5, -0.25, 1.5])
+    u_py, _ = law.control(0.0, z, z, z, z, qdd, z)
+    u_c, _ = native.control("c-tsmc", native.law_params("c-tsmc", n=3), 0.0, z, z, z, z, qdd, M0, h0)
+    assert u_py.tolist() == u_c.tolist()
+    # u − M0 q̈_d = M0 (−f) = M0 M0⁻¹h0 = h0 up to a backward-stable solve's residual, eps·‖M0‖·‖x‖ (a factor 10
+    # for the two products' roundings): the solve is M0⁻¹, not another matrix
+    tol = 10 * np.finfo(float).eps * np.abs(M0).sum(axis=1).max() * np.abs(x).max()
+    assert np.max(np.abs(u_c - M0 @ qdd - h0)) <= tol
+
+
+# ---- the late regimes: the implicit sign law inside its last band, the predictor under a reversing torque --------
+
+
+def test_the_implicit_sign_law_inside_its_last_band_on_the_second_joint() -> None:
+    """(P1) at 0 < |s₂| = 0.3 Ts η₂ < Ts η₂ (joint 2; joint 1 far outside): ψ₂ = 0.3, not sign(s₂) = 1. The C
+    core and the Python law agree to the bit; the explicit scheme differs on joint 2 by exactly the switching
+    term's change, M0 (0, η₂ (1 − 0.3)): the band is what the step used."""
+
+    Ts, t = 1e-3, 2.0
+    eta = np.asarray(make_law("ntsmc-sign", TwoLinkArm(ArmParams())).eta, dtype=float) * np.ones(2)
+    q, qdot = np.array([0.4, -0.2]), np.array([0.1, 0.05])
+    # joint 2 on its reference in position (ε₂ = 0), so s₂ = ε̇₂ (3): put ε̇₂ = 0.3 Ts η₂
+    qd, qd_dot = np.array([0.1, -0.2]), np.array([0.6, 0.05 - 0.3 * Ts * eta[1]])
+    qd_ddot = np.array([0.2, -0.3])
+    arm = ArmParams()
+    M0, C0, G0 = native.arm_terms(arm, q, qdot)
+    args = (Ts, t, q, qdot, qd, qd_dot, qd_ddot, M0.reshape(4), C0 + G0)
+    out = {}
+    for disc in ("implicit", "explicit"):
+        tau, s, _ = native.control_step("ntsmc-sign", {"discretisation": disc}, *args)
+        law = make_law("ntsmc-sign", TwoLinkArm(arm), discretisation=disc)
+        if disc == "implicit":
+            ptau, ps, _, _ = law.control_step(Ts, t, q, qdot, qd, qd_dot, qd_ddot, actuator.ActuatorState.zero(2))
+        else:  # the defaults: the law itself (ntsmc.actuator.wrap)
+            ptau, ps = law.control(t, q, qdot, qd, qd_dot, qd_ddot, np.zeros(2))
+        np.testing.assert_array_equal(ptau, tau)
+        np.testing.assert_array_equal(ps, s)
+        out[disc] = tau
+    assert abs(s[1] - 0.3 * Ts * eta[1]) <= 1e-12 and abs(s[0]) > Ts * eta[0]
+    # τ = −M0 (v + η ψ) in both: the difference is M0 times the switching terms' difference (0, η₂ (1 − 0.3))
+    expected = M0 @ np.array([0.0, eta[1] * (1.0 - 0.3)])
+    np.testing.assert_allclose(out["implicit"] - out["explicit"], expected, rtol=1e-6)
+
+
+@pytest.mark.parametrize("v", [2, 3])
+def test_the_estimate_under_a_reversing_torque_is_the_prediction_to_the_bit(v: int) -> None:
+    """The FMU's stale estimate is ntsmc.delay's, bit for bit, while the torque reverses every step (the
+    measurements alternate about the reference, growing, then shrinking): the correction's θ, the projection of
+    τ − τ_k−1 onto τ_k−1 − τ_k−2 clamped to [−1, 0], then takes every regime — clamped at −1, inside, clamped at
+    0 — which a run whose torque never reverses leaves unexercised. The run is ntsmc verify's (fmu-twins)."""
+    p = predictor(v)
+    assert p["max_abs_difference"] == 0.0
+    assert p["theta_regimes"] == {"clamped_at_minus_1": True, "inside": True, "clamped_at_0": True}
+
+
+# ---- the FMU state: the step counter's bound from both sides, a Terminated state restored and checked ---------
+
+
+def _u64(data: bytes, table: dict, name: str) -> int:
+    return struct.unpack_from("<Q", data, _at(table, name))[0]
+
+
+def _f64(data: bytes, table: dict, name: str) -> float:
+    return struct.unpack_from("<d", data, _at(table, name))[0]
+
+
+def _clocked(data: bytes, table: dict, steps: int) -> bytes:
+    """The state with nSteps = steps and the time doStep would then hold, outputs marked stale (so the cached
+    outputs, which belong to the old time, are never compared)."""
+    t = _f64(data, table, "stepBase") + float(steps) * _f64(data, table, "stepSize")
+    raw = _put(data, _at(table, "nSteps"), struct.pack("<Q", steps))
+    raw = _put(raw, _at(table, "time"), struct.pack("<d", t))
+    return _put(raw, _at(table, "isDirtyValues"), struct.pack("<i", 1))
+
+
+@pytest.mark.parametrize("layout_name", ["fmi2", "fmi3"])
+def test_the_step_counter_bound_is_pinned_from_both_sides(layout_name: str, tmp_path: Path) -> None:
+    """nSteps ≤ 2^53 (where (double)nSteps is still exact): 2^53 steps with the matching time are restored,
+    2^53 + 1 (whose double is 2^53 again, so the time matches too) is refused naming the bound."""
+    layout = LAYOUTS[layout_name]
+    rig = stepped_rig(layout_fmu(layout, tmp_path), layout)
+    table = field_table(layout)
+    try:
+        data = rig.serialize()
+        status, state = rig.deserialize(_clocked(data, table, 1 << 53))
+        assert status == OK, rig.inst.text()
+        assert rig.inst.free_state(state) == OK
+        _refuses(rig, _clocked(data, table, (1 << 53) + 1), "nSteps", "2^53")
+    finally:
+        rig.free()
+
+
+@pytest.mark.parametrize("layout_name", ["fmi2", "fmi3", "fmi3-array-n8"])
+def test_a_terminated_state_is_restored_and_checked_as_a_stepping_one(layout_name: str, tmp_path: Path) -> None:
+    """A state saved after Terminate restores into a fresh instance as Terminated (doStep refused there, its
+    outputs the saved ones); a gain out of its range or an inconsistent step counter in it is refused, as in
+    step mode: the parameters' ranges and the clock apply to a Terminated state too."""
+    layout = LAYOUTS[layout_name]
+    fmu = layout_fmu(layout, tmp_path)
+    rig = stepped_rig(fmu, layout)
+    table = field_table(layout)
+    other = stepped_rig(fmu, layout, steps=3)
+    try:
+        assert rig.inst.terminate() == OK
+        outputs = rig.outputs()
+        data = rig.serialize()
+        assert struct.unpack_from("<i", data, _at(table, "machineState"))[0] == TERMINATED
+        status, state = other.deserialize(data)
+        assert status == OK and other.inst.set_state(state) == OK and other.inst.free_state(state) == OK
+        assert other.outputs() == outputs
+        n0 = len(other.inst.messages)
+        assert other.inst.do_step(other.k * H, H) == ERROR and "Terminated" in other.inst.since(n0)
+        _refuses(rig, _put(data, _at(table, "k1"), struct.pack("<d", -1.0)), "k1")
+        _refuses(rig, _put(data, _at(table, "nSteps"), struct.pack("<Q", _u64(data, table, "nSteps") + 1)), "nSteps")
+    finally:
+        rig.free()
+        other.free()
+
+
+# ---- every range bound of the C core's parameter check, from both sides, on the last of three joints ------------
+
+
+def _probes(r: Range) -> list[float]:
+    """Each bound, the doubles next to it on either side, and NaN and ±inf."""
+    out = [r.lo, math.nextafter(r.lo, math.inf), math.nextafter(r.lo, -math.inf), math.nan, math.inf, -math.inf]
+    if math.isfinite(r.hi):
+        out += [r.hi, math.nextafter(r.hi, math.inf), math.nextafter(r.hi, -math.inf)]
+    return out
+
+
+@pytest.mark.parametrize("key", [k for k, g in GAINS.items() if not g.choices])
+def test_every_gain_bound_is_the_registrys_from_both_sides_in_the_c_core(key: str) -> None:
+    """ntsmc_law_params_check accepts exactly the values the registry's range holds: at each bound, one ulp
+    inside and one outside, NaN and ±inf; a per-joint gain on joint 3 of n = 3 (every joint is checked, not only
+    the first), refused with −1 (the header's contract) and a message naming the gain."""
+    lib = native._lib()
+    r = GAINS[key].range
+    for v in _probes(r):
+        p = native.law_params("st-ntsmc", n=3)
+        if GAINS[key].shape == "joint":
+            getattr(p, key)[2] = v
+        else:
+            setattr(p, key, v)
+        msg = ct.create_string_buffer(512)
+        rc = lib.ntsmc_law_params_check(ct.byref(p), msg, 512)
+        assert rc == (0 if r.contains(v) else -1), (key, v, msg.value)
+        assert rc == 0 or key.encode() in msg.value, msg.value
+
+
+@pytest.mark.parametrize("key", [k for k, g in GAINS.items() if g.choices])
+def test_every_choice_code_is_the_registrys_in_the_c_core(key: str) -> None:
+    lib = native._lib()
+    for code in range(-1, len(GAINS[key].choices) + 1):
+        p = native.law_params("st-ntsmc", n=3)
+        setattr(p, key, code)
+        msg = ct.create_string_buffer(512)
+        rc = lib.ntsmc_law_params_check(ct.byref(p), msg, 512)
+        assert rc == (0 if 0 <= code < len(GAINS[key].choices) else -1), (key, code, msg.value)
+
+
+@pytest.mark.parametrize("v", [2, 3])
+def test_every_gain_bound_is_the_registrys_from_both_sides_through_the_fmu(unzipped_fmu, v: int) -> None:
+    """The controller FMU accepts (the set and ExitInitializationMode both OK) exactly the values the registry's
+    range holds, on joint 2 of a per-joint gain, at each bound and one ulp either side, NaN and ±inf."""
+    fmu = unzipped_fmu("controller", v)
+    for key, g in GAINS.items():
+        if g.choices:
+            continue
+        name = f"{key}[2]" if g.shape == "joint" else key
+        for x in _probes(g.range):
+            inst = Instance(fmu, name="c")
+            try:
+                assert inst.enter_init(0.0) == OK, inst.text()
+                accepted = inst.set([name], [x]) == OK and inst.exit_init() == OK
+                assert accepted == g.range.contains(x), (name, x, inst.text())
+            finally:
+                inst.free()
+
+
+def test_the_implicit_scheme_is_accepted_for_exactly_its_two_laws() -> None:
+    lib = native._lib()
+    for law in LAW_NAMES:
+        p = native.law_params(law, n=3)
+        p.discretisation = 1  # implicit
+        msg = ct.create_string_buffer(512)
+        rc = lib.ntsmc_law_params_check(ct.byref(p), msg, 512)
+        assert rc == (0 if law in ("st-ntsmc", "ntsmc-sign") else -1), (law, msg.value)
+
+
+def test_a_refused_loop_configuration_returns_the_headers_codes() -> None:
+    """ntsmc_loop_config_check has ntsmc_law_params_check's contract (0, else −1 and the reason); the loop itself
+    returns −2 for a configuration the check refuses (ntsmc_core.h). An all-zero configuration has n = 0."""
+    lib = native._lib()
+    cfg = native.LoopConfigC()
+    msg = ct.create_string_buffer(512)
+    assert lib.ntsmc_loop_config_check(ct.byref(cfg), msg, 512) == -1
+    assert b"n = 0" in msg.value
+
+
+def test_the_implicit_super_twisting_step_from_a_primed_state_on_every_joint() -> None:
+    """With the implicit scheme primed (δ̂, ŝ from the last sample), the estimate δ̂ ← δ̂ + (s − ŝ)/Ts uses each
+    joint's own δ̂ and ŝ: distinct values per joint, the C core and the Python law to the bit."""
+    arm = ArmParams()
+    q, qdot = np.array([0.4, -0.2]), np.array([0.1, 0.05])
+    qd, qd_dot, qd_ddot = np.array([0.35, -0.1]), np.array([0.2, -0.3]), np.array([0.2, -0.3])
+    M0, C0, G0 = native.arm_terms(arm, q, qdot)
+    Ts, t = 1e-3, 0.7
+    z, dhat, spred = np.array([0.3, -0.7]), np.array([2.0, -5.0]), np.array([0.01, -0.04])
+    state = np.concatenate([z, dhat, spred, [1.0]])
+    tau, s, nxt = native.control_step(
+        "st-ntsmc", {"discretisation": "implicit"}, Ts, t, q, qdot, qd, qd_dot, qd_ddot, M0.reshape(4), C0 + G0, state
+    )
+    law = make_law("st-ntsmc", TwoLinkArm(arm), discretisation="implicit")
+    pst = actuator.ActuatorState(z.copy(), dhat.copy(), spred.copy(), True)
+    ptau, ps, _, pnext = law.control_step(Ts, t, q, qdot, qd, qd_dot, qd_ddot, pst)
+    np.testing.assert_array_equal(ptau, tau)
+    np.testing.assert_array_equal(ps, s)
+    np.testing.assert_array_equal(np.concatenate([pnext.z, pnext.dhat, pnext.spred]), nxt[:6])
+    # and the primed estimate is what entered: starting unprimed gives another torque
+    cold, _, _ = native.control_step(
+        "st-ntsmc",
+        {"discretisation": "implicit"},
+        Ts,
+        t,
+        q,
+        qdot,
+        qd,
+        qd_dot,
+        qd_ddot,
+        M0.reshape(4),
+        C0 + G0,
+        np.concatenate([z, dhat, spred, [0.0]]),
+    )
+    assert np.all(cold != tau)
