@@ -128,9 +128,10 @@ def test_a_nearly_singular_valid_m0_is_solved_at_n3() -> None:
 
 
 def test_the_implicit_sign_law_inside_its_last_band_on_the_second_joint() -> None:
-    """(P1) at 0 < |s₂| = 0.3 Ts η₂ < Ts η₂ (joint 2; joint 1 far outside): ψ₂ = 0.3, not sign(s₂) = 1. The C
-    core and the Python law agree to the bit; the explicit scheme differs on joint 2 by exactly the switching
-    term's change, M0 (0, η₂ (1 − 0.3)): the band is what the step used."""
+    """(P1) at 0 < |s₂| = 0.3 Ts η₂ < Ts η₂ (joint 2; joint 1 far outside): ψ₂ = 0.3, not sign(s₂) = 1, so
+    the step plans ŝ₂ = s₂ − Ts η₂ ψ₂ = 0 on joint 2 and ŝ₁ = s₁ − Ts η₁ on joint 1 (the landing (I6) then
+    aims at them). The C core and the Python law agree to the bit in both schemes: the band is what the
+    step used."""
 
     Ts, t = 1e-3, 2.0
     eta = np.asarray(make_law("ntsmc-sign", TwoLinkArm(ArmParams())).eta, dtype=float) * np.ones(2)
@@ -141,9 +142,9 @@ def test_the_implicit_sign_law_inside_its_last_band_on_the_second_joint() -> Non
     arm = ArmParams()
     M0, C0, G0 = native.arm_terms(arm, q, qdot)
     args = (Ts, t, q, qdot, qd, qd_dot, qd_ddot, M0.reshape(4), C0 + G0)
-    out = {}
+    out, planned = {}, {}
     for disc in ("implicit", "explicit"):
-        tau, s, _ = native.control_step("ntsmc-sign", {"discretisation": disc}, *args)
+        tau, s, planned[disc] = native.control_step("ntsmc-sign", {"discretisation": disc}, *args)
         law = make_law("ntsmc-sign", TwoLinkArm(arm), discretisation=disc)
         if disc == "implicit":
             ptau, ps, _, _ = law.control_step(Ts, t, q, qdot, qd, qd_dot, qd_ddot, actuator.ActuatorState.zero(2))
@@ -153,9 +154,11 @@ def test_the_implicit_sign_law_inside_its_last_band_on_the_second_joint() -> Non
         np.testing.assert_array_equal(ps, s)
         out[disc] = tau
     assert abs(s[1] - 0.3 * Ts * eta[1]) <= 1e-12 and abs(s[0]) > Ts * eta[0]
-    # τ = −M0 (v + η ψ) in both: the difference is M0 times the switching terms' difference (0, η₂ (1 − 0.3))
-    expected = M0 @ np.array([0.0, eta[1] * (1.0 - 0.3)])
-    np.testing.assert_allclose(out["implicit"] - out["explicit"], expected, rtol=1e-6)
+    # the state's planned s (z[2], δ̂[2], ŝ[2], primed): inside the band exactly 0, outside one step Ts η₁ closer
+    spred = planned["implicit"][4:6]
+    assert spred[1] == 0.0
+    assert spred[0] == s[0] - Ts * eta[0]
+    assert not np.array_equal(out["implicit"], out["explicit"])  # the implicit step is not the explicit law
 
 
 @pytest.mark.parametrize("v", [2, 3])
