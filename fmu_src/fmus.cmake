@@ -136,6 +136,11 @@ function(ntsmc_add_fmu model identifier version)
     target_link_options(${target} PRIVATE "LINKER:--version-script=${NTSMC_FMI_DIR}/exports.map"
       "LINKER:--no-undefined" "LINKER:-Bsymbolic" -static-libgcc)
     set_target_properties(${target} PROPERTIES LINK_DEPENDS ${NTSMC_FMI_DIR}/exports.map)
+    if(NTSMC_IPO AND CMAKE_C_COMPILER_ID STREQUAL "GNU")
+      # one link-time partition: glibc_compat.h's .symver directives are top-level asm, which binds only the
+      # calls of its own partition, so a call to pow or exp in another one would bind to glibc 2.29's
+      target_link_options(${target} PRIVATE -flto-partition=one)
+    endif()
   elseif(WIN32 AND CMAKE_C_COMPILER_ID STREQUAL "GNU")
     # mingw-w64: the DLL exports what the FMI headers mark __declspec(dllexport)
     # (the FMI API) and nothing else; libgcc is linked in, so it imports only

@@ -14,7 +14,6 @@ import subprocess
 import sys
 from dataclasses import asdict, is_dataclass
 from functools import lru_cache
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -84,6 +83,8 @@ def code_version() -> dict[str, str | None]:
     """ntsmc's version and, in a git checkout, its revision (with '+dirty' for uncommitted changes)."""
     ver: str | None = _installed_version()
     if ver is None:
+        from importlib.metadata import PackageNotFoundError, version  # deferred: slow (the email parser)
+
         try:
             ver = version("ntsmc")
         except PackageNotFoundError:

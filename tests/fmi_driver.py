@@ -128,6 +128,7 @@ def unzip(archive: str | Path, dest: str | Path) -> FMU:
     variables = tuple(
         Var(v.name, int(v.valueReference), t, _kind(v), _parse_start(t, v.start))
         for v in md.modelVariables
+        if v.type != "Clock"  # a clocked variant's sample clock: no getter or setter of a value type
         for t in [access_type(v.type, fmi)]
     )
     token = md.guid if fmi == 2 else md.instantiationToken

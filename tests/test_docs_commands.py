@@ -27,8 +27,9 @@ ROOT = Path(__file__).resolve().parents[1]
 LANGS = ("bash", "sh", "console")
 FENCE = re.compile(r"^(?P<indent>[ \t]*)```(?P<lang>[\w-]*)[ \t]*$")
 MARK = re.compile(r"^\s*<!-- (?P<kind>not run|exits): ?(?P<value>.*?) -->\s*$")
-# the blocks that cannot run here (suite, report, Dask, Mac, mutation run, wheel build, …): keep them few
-MAX_NOT_RUN = 14
+# the blocks that cannot run here (suite, report, Dask, Mac, mutation run, the full proof and coverage runs, wheel
+# build, …): keep them few
+MAX_NOT_RUN = 15
 # No time is asserted (the machine is shared): the blocks are meant to take under a minute of the suite
 # together, and a block that needs more takes smaller arguments. The timeout only stops a hung command.
 BLOCK_TIMEOUT_S = 300

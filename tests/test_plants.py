@@ -709,6 +709,10 @@ def test_each_fmu_refuses_the_instantiation_token_of_every_other(fmi: int, tmp_p
     assert {f"ntsmc_controller_fmi{fmi}.fmu", *controllers} <= names
     tokens = {name: f.token for name, f in fmus.items()}
     assert len(set(tokens.values())) == len(tokens), tokens
+    # the clocked variants (FMI 3.0) instantiate only with event mode (tests/test_clocks.py): their tokens are
+    # among the others every FMU here refuses
+    for name in [n for n in fmus if "_clocked_" in n]:
+        del fmus[name]
     for n in CHAIN_SIZES:
         assert tokens[f"ntsmc_chain{n}_fmi{fmi}.fmu"] == chain_token(n)
     for name, fmu in fmus.items():

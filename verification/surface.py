@@ -7,9 +7,8 @@ import math
 import casadi as ca
 import numpy as np
 
+from ntsmc import laws  # its functions looked up at each use: the check tests what ntsmc.laws holds then
 from ntsmc.laws import STNTSMC, SurfaceParams
-from ntsmc.laws import surface as law_surface
-from ntsmc.laws import surface_A as law_A
 from ntsmc.plants import TwoLinkArm
 from ntsmc.verification.record import Record, g3
 from ntsmc.verification.symbolic import Array, batch, function, printed_A_21, printed_A_terms, surface_sx
@@ -121,8 +120,8 @@ def _laws_residual(P: dict[str, Array], A: Array, s: Array, scale: Array) -> tup
         p = SurfaceParams.build(
             P["eps"].shape[1], P["beta1"][i], P["beta2"][i], float(P["alpha"][i]), float(P["lam"][i]), EPS_GUARD
         )
-        s_l = law_surface(float(P["t"][i]), P["eps"][i], P["deps"][i], p)
-        A_l = law_A(float(P["t"][i]), P["eps"][i], P["deps"][i], p)
+        s_l = laws.surface(float(P["t"][i]), P["eps"][i], P["deps"][i], p)
+        A_l = laws.surface_A(float(P["t"][i]), P["eps"][i], P["deps"][i], p)
         w_scale = (
             np.abs(P["deps"][i])
             + P["beta1"][i] * np.abs(P["eps"][i])
@@ -149,7 +148,7 @@ def _guard_residual(rng: np.random.Generator, n_points: int = 200) -> dict[str, 
         b1, b2 = 10.0 ** rng.uniform(-1, 2, 2), 10.0 ** rng.uniform(-1, 2, 2)
         s_ad, A_ad = (np.asarray(v).ravel() for v in fn(t, eps, deps, b1, b2, alpha, lam, EPS_GUARD))
         p = SurfaceParams.build(2, b1, b2, alpha, lam, EPS_GUARD)
-        s_l, A_l = law_surface(t, eps, deps, p), law_A(t, eps, deps, p)
+        s_l, A_l = laws.surface(t, eps, deps, p), laws.surface_A(t, eps, deps, p)
         finite &= bool(np.all(np.isfinite(s_l)) and np.all(np.isfinite(A_l)))
         scale_A = math.exp(-lam * t) * EPS_GUARD ** (-2 * alpha) * (lam * np.abs(eps) + np.abs(deps))
         scale_s = np.abs(deps) + b1 * np.abs(eps) + b2 * math.exp(-lam * t) * EPS_GUARD ** (-2 * alpha) * np.abs(eps)
