@@ -656,19 +656,21 @@ def fmi3_two_joint(*, coded: bool = False, clocked: bool = False) -> str:
     units = _units(3, integer_coded=coded)
     tail = _fmi3_tail(ident, units, rows, structure, clocked)
     if clocked:
-        return f"""<?xml version="1.0" encoding="UTF-8"?>
-{_generated(False)}<fmiModelDescription
+        description = f"{_TWO_JOINT_DESCRIPTION}; the sample clock as an FMI 3.0 clock"
+        return _fmi3_document(ident, description, token(ident), tail, marked=True)
+    description = _TWO_JOINT_DESCRIPTION + (_CODED if coded else "")
+    return _fmi3_document(TWO_JOINT_IDENT, description, "@INSTANTIATION_TOKEN@", tail, marked=coded)
+
+
+def _fmi3_document(ident: str, description: str, token_text: str, tail: str, *, marked: bool) -> str:
+    """An FMI 3.0 modelDescription: the head naming the model and its token, then `tail` (_fmi3_tail); marked:
+    with the generated-file marker line (every variant; the published two-joint description has none)."""
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+{_generated(not marked)}<fmiModelDescription
   fmiVersion="3.0"
   modelName="{ident}"
-  description="{_TWO_JOINT_DESCRIPTION}; the sample clock as an FMI 3.0 clock"
-  instantiationToken="{token(ident)}"
-{tail}"""
-    return f"""<?xml version="1.0" encoding="UTF-8"?>
-{_generated(not coded)}<fmiModelDescription
-  fmiVersion="3.0"
-  modelName="{TWO_JOINT_IDENT}"
-  description="{_TWO_JOINT_DESCRIPTION + (_CODED if coded else "")}"
-  instantiationToken="@INSTANTIATION_TOKEN@"
+  description="{description}"
+  instantiationToken="{token_text}"
 {tail}"""
 
 
@@ -725,13 +727,8 @@ def fmi3_arrays(*, clocked: bool = False) -> str:
     ]
     if not clocked:  # as in fmi3_two_joint
         structure += [f'    <InitialUnknown valueReference="{vrs[name]}"/>' for name in ("tau", "s", "e", "edot")]
-    return f"""<?xml version="1.0" encoding="UTF-8"?>
-{_generated(False)}<fmiModelDescription
-  fmiVersion="3.0"
-  modelName="{ident}"
-  description="{_description(None)}"
-  instantiationToken="{token(ident)}"
-{_fmi3_tail(ident, _units(3), rows, structure, clocked)}"""
+    tail = _fmi3_tail(ident, _units(3), rows, structure, clocked)
+    return _fmi3_document(ident, _description(None), token(ident), tail, marked=True)
 
 
 def _fmi3_tail(ident: str, units: str, rows: list[str], structure: list[str], clocked: bool) -> str:
