@@ -62,8 +62,11 @@ def ev(records: dict[str, dict], cid: str) -> dict:
 def test_the_docs_verify_record_is_what_the_checks_give_now(records: dict[str, dict]) -> None:
     """docs/records/verify.json feeds the documentation's verdict table: a change to the code that moves a
     headline must re-record it (`./run ntsmc verify --json docs/records/verify.json`, then
-    `./run python -m ntsmc.docs build`). The headlines' digits are rounding residues of this machine's
-    libm and numpy, so they are compared on x86_64 Linux, where the record is made; the verdicts everywhere."""
+    `./run python -m ntsmc.docs build`). Compared on x86_64 Linux, where the record is made; the verdicts
+    everywhere. A figure below RESIDUE is a rounding residue whose last digits differ between x86_64 CPUs (numpy and
+    libm choose their code paths by the CPU's features: the same commit gave 4.55e-14 on one machine and
+    4.75e-14 on another): it is compared by being below RESIDUE on both sides, every other figure digit for
+    digit."""
     import platform
     from pathlib import Path
 
@@ -75,7 +78,26 @@ def test_the_docs_verify_record_is_what_the_checks_give_now(records: dict[str, d
     for cid, r in records.items():
         assert stored[cid]["verdict"] == r["verdict"], cid
         if platform.system() == "Linux" and platform.machine() == "x86_64":
-            assert headline(stored[cid]) == headline(r), f"{cid}: re-record docs/records/verify.json"
+            assert _unresidued(headline(stored[cid])) == _unresidued(headline(r)), (
+                f"{cid}: re-record docs/records/verify.json"
+            )
+
+
+# Rounding, not a change: the double rounding unit 1.1e-16 grown over some 1e5 operations, a decade below the
+# conformance checks' own tolerance (verification/conformance.py REL_TOL = 1e-10), above which their verdict fails
+RESIDUE = 1e-11
+_FIGURE = re.compile(r"\b\d(?:\.\d+)?e-\d+\b")
+
+
+def _unresidued(text: str) -> str:
+    """`text` with every figure below RESIDUE replaced by a mark (a figure at or above it is kept as printed)."""
+    return _FIGURE.sub(lambda m: "<residue>" if float(m.group()) < RESIDUE else m.group(), text)
+
+
+def test_a_headline_is_compared_digit_for_digit_above_the_rounding_residue() -> None:
+    assert _unresidued("max rel. residual 4.55e-14 (n = 2)") == _unresidued("max rel. residual 4.75e-14 (n = 2)")
+    assert _unresidued("max rel. residual 4.55e-10") != _unresidued("max rel. residual 4.75e-10")
+    assert _unresidued("error 2.5e-3, ratio 594") != _unresidued("error 2.6e-3, ratio 594")
 
 
 def test_every_check_runs_in_the_listed_order(records: dict[str, dict]) -> None:
