@@ -139,7 +139,8 @@ def test_cycle_loop_under_valgrind(work: Path, model: str, fmi: int) -> None:
             "--error-exitcode=1",
             "--errors-for-leak-kinds=all",
             "--show-leak-kinds=all",
-            "--track-origins=yes",
+            # no --track-origins: it finds nothing more (memcheck reports every use of an uninitialised value
+            # without it) and takes a third of the run; rerun with it to see where such a value came from
             str(exe),
             str(CYCLES),
         ],

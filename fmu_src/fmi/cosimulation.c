@@ -179,6 +179,8 @@ static void buildAccess(ModelInstance *comp)
     }
 }
 
+static void crc32Table(uint32_t table[256]);
+
 ModelInstance *createModelInstance(loggerType logger, void *componentEnvironment, const char *instanceName,
                                    const char *instantiationToken, bool loggingOn)
 {
@@ -213,6 +215,7 @@ ModelInstance *createModelInstance(loggerType logger, void *componentEnvironment
     for (c = 0; c < N_LOG_CATEGORIES; c++) comp->logCategories[c] = loggingOn;
     comp->logCategories[LOG_STATUS_ERROR] = true;
     comp->state = Instantiated;
+    crc32Table(comp->crc32);
     buildAccess(comp);
     setStartValues(comp);
     comp->isDirtyValues = true;
@@ -972,25 +975,38 @@ static void freeAllStates(ModelInstance *comp)
     while (comp->states) disposeState((StateBlock *)comp->states);
 }
 
-/* CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320), bitwise: no table, no global. */
-static uint32_t crc32Bytes(const unsigned char *p, size_t n)
+/* CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320; zlib's crc32), a byte per look-up in the instance's
+ * table (made once, at instantiation, so nothing is global): a fifth of the work of the bitwise form, 8 shifts
+ * per byte, on a state of several KiB. */
+static void crc32Table(uint32_t table[256])
 {
-    uint32_t c = 0xFFFFFFFFu;
-    size_t i;
+    uint32_t i, r;
     int k;
-    for (i = 0; i < n; i++) {
-        c ^= p[i];
-        for (k = 0; k < 8; k++) c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+    for (i = 0; i < 256u; i++) {
+        r = i;
+        for (k = 0; k < 8; k++) r = (r >> 1) ^ (0xEDB88320u & (0u - (r & 1u)));
+        table[i] = r;
     }
-    return c ^ 0xFFFFFFFFu;
 }
 
-static uint32_t stateChecksum(const FMUStateData *s)
+static uint32_t crc32Update(const uint32_t table[256], uint32_t c, const unsigned char *p, size_t n)
 {
-    FMUStateData copy;
-    memcpy(&copy, s, sizeof copy);
-    copy.checksum = 0;
-    return crc32Bytes((const unsigned char *)&copy, sizeof copy);
+    size_t i;
+    for (i = 0; i < n; i++) c = table[(c ^ p[i]) & 0xFFu] ^ (c >> 8);
+    return c;
+}
+
+/* The CRC-32 of the state's bytes with its checksum field read as zero. */
+static uint32_t stateChecksum(const ModelInstance *comp, const FMUStateData *s)
+{
+    const unsigned char zero[sizeof s->checksum] = {0};
+    const unsigned char *bytes = (const unsigned char *)s;
+    const size_t at = offsetof(FMUStateData, checksum), after = at + sizeof s->checksum;
+    uint32_t c = 0xFFFFFFFFu;
+    c = crc32Update(comp->crc32, c, bytes, at);
+    c = crc32Update(comp->crc32, c, zero, sizeof zero);
+    c = crc32Update(comp->crc32, c, bytes + after, sizeof *s - after);
+    return c ^ 0xFFFFFFFFu;
 }
 
 /* The header and the bytes of a state: its magic, size, format and checksum. */
@@ -1006,7 +1022,7 @@ static bool validStateData(ModelInstance *comp, const char *f, const FMUStateDat
                  (unsigned long)s->format, STATE_FORMAT);
         return false;
     }
-    if (s->checksum != stateChecksum(s)) {
+    if (s->checksum != stateChecksum(comp, s)) {
         logError(comp, "%s: the FMU state is corrupt (its checksum does not match its bytes)", f);
         return false;
     }
@@ -1110,7 +1126,7 @@ static void storeState(const ModelInstance *comp, FMUStateData *s)
                    (const unsigned char *)&comp->modelData + fields[i].offset,
                    (size_t)fields[i].size * fields[i].count);
     }
-    s->checksum = stateChecksum(s);
+    s->checksum = stateChecksum(comp, s);
 }
 
 Status getFMUState(ModelInstance *comp, const char *f, void **state)

@@ -149,6 +149,7 @@ typedef struct {
     InterfaceType interfaceType;
     bool clockActive; /* set in event mode (fmi3SetClock), until fmi3UpdateDiscreteStates */
     uint64_t ticks;   /* the clock ticks handled: the next one is at startTime + ticks * the interval */
+    uint32_t crc32[256]; /* the CRC-32 table of the FMU states' checksums, made at instantiation */
 } ModelInstance;
 
 #define M(v) (comp->modelData.v)
