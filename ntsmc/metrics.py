@@ -26,6 +26,7 @@ METRIC_NAMES = (
     "control_effort",
     "chattering_index",
     "reaching_time",
+    "sign_reversals",
 )
 
 
@@ -46,6 +47,22 @@ def reach_index(s: NDArray[np.float64], tol: float) -> int | None:
         return None
     outside = np.flatnonzero(~inside)
     return 0 if outside.size == 0 else int(outside[-1] + 1)
+
+
+def sign_reversals(tau: NDArray[np.float64]) -> float:
+    """The share of torque sign reversals of one joint's applied torque samples τ_k (in time order).
+
+    A reversal at k is Δτ_k Δτ_{k+1} < 0 with Δτ_k = τ_{k+1} − τ_k: the torque turns back from one
+    sample to the next, the period-2 numerical chattering of the explicit discretisation of (20) and (30)
+    (sign(s) flipping each sample). The value is the number of reversals over the number of consecutive
+    step pairs: 1 for a torque that alternates every sample, 0 for a monotone one; 0 for fewer than three
+    samples (no pair of steps). It is the sign of the torque's increment that reverses, not of τ itself: a
+    torque chattering about a load it holds (gravity) keeps its sign and still reverses every sample.
+    """
+    if tau.size < 3:
+        return 0.0
+    d = np.diff(tau)
+    return float(np.count_nonzero(d[1:] * d[:-1] < 0.0) / (tau.size - 2))
 
 
 def _check_duration(t: NDArray[np.float64]) -> None:
@@ -73,7 +90,8 @@ def joint_metrics(
     rms_error, iae: RMS and integral of |e| over t ≥ window_start; settling_time:
     time after which |e| ≤ settle_tol (None if never); peak_torque: max |τ|;
     control_effort: ∫ τ² dt; chattering_index: total variation of τ per second;
-    reaching_time: time after which |s| ≤ reach_tol (None if never).
+    reaching_time: time after which |s| ≤ reach_tol (None if never); sign_reversals: the share of
+    torque sign reversals (`sign_reversals`) of the applied τ at t ≥ window_start.
 
     ValueError for a tolerance that is not finite and > 0, a result that does not end after it
     starts (no time to take the chattering index per second over), and a window of fewer than two
@@ -94,6 +112,7 @@ def joint_metrics(
     tw = t[win]
     _check_window(window_start, tw)
     applied = result.tau[:-1]  # the last row was computed, never applied
+    applied_win = applied[win[:-1]]
     out: dict[str, dict[str, float | None]] = {}
     for i in range(result.n):
         e = result.e[:, i]
@@ -107,6 +126,7 @@ def joint_metrics(
             "control_effort": float(np.sum(tau**2) * Ts),
             "chattering_index": float(np.sum(np.abs(np.diff(tau))) / duration),
             "reaching_time": settle_time(t, result.s[:, i], reach_tol),
+            "sign_reversals": sign_reversals(applied_win[:, i]),
         }
     return out
 
@@ -202,6 +222,8 @@ def vectorised_metrics(
     settling = _settle_rows(t, abs_e, settle_tol)
     reaching = _settle_rows(t, np.abs(result.s.T, order="C"), reach_tol)
     tau = np.ascontiguousarray(result.tau[:-1].T)  # the last row was computed, never applied
+    applied_win = tau[:, win.start :] if isinstance(win, slice) else tau[:, win[:-1]]
+    reversals = [sign_reversals(applied_win[i]) for i in range(n)]
     dtau = np.diff(tau, axis=1)
     np.abs(dtau, out=dtau)
     # max |τ| = max(max τ, −min τ), independent of order; + 0.0 makes a zero peak +0.0, as |τ| gives it
@@ -217,6 +239,7 @@ def vectorised_metrics(
             "control_effort": float(tau[i].sum() * Ts),
             "chattering_index": float(dtau[i].sum() / duration),
             "reaching_time": reaching[i],
+            "sign_reversals": reversals[i],
         }
     # no sample from error_time on: np.max's ValueError, as max |e[t ≥ error_time]| itself raises it
     after = abs_e[:, _suffix(t, error_time, ascending)]

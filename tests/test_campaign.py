@@ -33,6 +33,7 @@ from ntsmc.campaign import (
     summarize,
 )
 from ntsmc.campaign.executors import BALANCE_TASKS, SECONDS_PER_STEP, TASK_SECONDS
+from ntsmc.campaign.store import RUN_COLUMNS
 from ntsmc.cli import main
 from ntsmc.metrics import joint_metrics
 from ntsmc.plants import ArmParams
@@ -681,3 +682,17 @@ def test_cli(tmp_path: Path) -> None:
     res = CliRunner().invoke(main, ["campaign", str(bad), "--db", str(tmp_path / "bad.db")])
     assert res.exit_code == 2 and "Ts must be in (0, T/2]" in flat(res.output)
     assert not (tmp_path / "bad.db").exists()
+
+
+def test_a_database_made_before_sign_reversals_gets_its_columns(tmp_path: Path) -> None:
+    db = tmp_path / "old.db"
+    old = [(n, t) for n, t in RUN_COLUMNS if not n.startswith("sign_reversals")]
+    with sqlite3.connect(db) as conn:
+        conn.execute(f"CREATE TABLE runs ({', '.join(f'{n} {t}' for n, t in old)})")
+        conn.execute(
+            "CREATE TABLE campaigns (spec_hash TEXT PRIMARY KEY, name TEXT, spec TEXT NOT NULL, created TEXT, "
+            "updated TEXT)"
+        )
+    with Store(db) as store:
+        cols = {c[1] for c in store.conn.execute("PRAGMA table_info(runs)")}
+    assert {"sign_reversals_q1", "sign_reversals_q2"} <= cols

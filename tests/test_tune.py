@@ -10,12 +10,14 @@ from typing import Any
 import pytest
 from click.testing import CliRunner
 
+from ntsmc.campaign.store import Store
 from ntsmc.cli import main
 from ntsmc.config import read_gain_file
 from ntsmc.errors import SpecError
 from ntsmc.gains import evaluate
 from ntsmc.tuning import parse_rule, parse_spec, pick, tune
 from ntsmc.tuning.output import write_outputs
+from ntsmc.tuning.search import label_of
 from ntsmc.tuning.spec import condition_inputs
 
 # A tiny spec (seconds): 2 plants, a 0.4 s horizon, 4 candidates × 3 generations. δ = 0.5 puts most of the k1, k2
@@ -186,3 +188,29 @@ def test_the_other_certificates_are_constraints_too() -> None:
     _, margins, passed = certify(spec, spec.gains_of([20.0, 40.0]))
     assert margins["lipschitz"] > 0 and margins["I7"] > 0
     assert passed == (margins["torque-limit"] > 0)
+
+
+def test_sign_reversals_is_an_objective_on_the_arm(tmp_path: Path) -> None:
+    """A tiny arm tune minimising the reversals: each value is the worst joint's of the stored campaign rows."""
+    spec = parse_spec(
+        {
+            "seed": 3,
+            "T": 0.4,
+            "Ts": 1e-4,
+            "robustness": {"samples": 2, "payload": {"dist": "uniform", "low": 0.4, "high": 0.6}},
+            "gains": {"k1": [2.0, 30.0], "k2": [1.0, 60.0]},
+            "objectives": {"sign_reversals": "worst", "peak_torque": "worst"},
+            "certificate": {"require": ["34"], "delta": 0.5},
+            "search": {"population": 4, "generations": 1},
+        }
+    )
+    db = tmp_path / "arm.db"
+    result = tune(spec, db, workers=1)
+    with Store(db) as store:
+        got = store.conn.execute("SELECT controller, sign_reversals_q1, sign_reversals_q2 FROM runs").fetchall()
+    worst: dict[str, float] = {}
+    for label, r1, r2 in got:
+        worst[label] = max(worst.get(label, 0.0), r1, r2)
+    e = result.table1
+    assert e.objectives["sign_reversals"] == worst[label_of(e.gains)]
+    assert 0.0 < e.objectives["sign_reversals"] < 1.0  # Table 1's explicit loop chatters on part of its samples

@@ -143,10 +143,18 @@ class Store:
                     f"{', '.join(sorted(foreign))}), not a campaign database"
                 )
             self.conn.executescript(_SCHEMA)
+            self._add_metric_columns()
             self.conn.commit()
             self._models = "model_runs" in tables
         except sqlite3.DatabaseError as exc:
             raise ValueError(f"{self.path} is not a usable campaign database: {exc}") from None
+
+    def _add_metric_columns(self) -> None:
+        """The metric columns a database made before a metric was added lacks, added empty (NULL in its old rows)."""
+        have = {r[1] for r in self.conn.execute("PRAGMA table_info(runs)")}
+        for name, kind in RUN_COLUMNS:
+            if name not in have and kind == "REAL":
+                self.conn.execute(f"ALTER TABLE runs ADD COLUMN {name} REAL")
 
     def _has_models(self) -> bool:
         """Whether the model_runs table exists (another connection may have created it since this one opened)."""

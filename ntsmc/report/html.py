@@ -31,6 +31,7 @@ METRIC_UNITS = {
     "control_effort": ("∫τ² dt", "N²·m²·s"),
     "chattering_index": ("chattering", "N·m/s"),
     "reaching_time": ("reaching", "s"),
+    "sign_reversals": ("sign reversals of τ, t ≥ 2 s", ""),
     "max_error": ("max |e|", "rad"),
     "final_error": ("final |e|", "rad"),
 }

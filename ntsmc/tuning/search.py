@@ -140,6 +140,14 @@ def run_value(objective: str, row: Mapping[str, Any], T: float) -> float:
         return max(float(m["chattering_index"]) for m in joints)
     if objective == "control_effort":
         return float(sum(float(m["control_effort"]) for m in joints))
+    if objective == "sign_reversals":
+        vals = [m.get("sign_reversals") for m in joints]
+        if any(v is None for v in vals):
+            raise ValueError(
+                "objectives.sign_reversals: the database holds runs of this robustness set stored before the "
+                "campaign rows recorded sign_reversals; tune into another --db"
+            )
+        return max(float(v) for v in vals)
     raise ValueError(f"unknown objective {objective!r}")
 
 

@@ -44,6 +44,7 @@ OBJECTIVES: dict[str, str] = {
     "peak_torque": "N·m: max |τ| over the joints and the whole run",
     "chattering": "N·m/s: total variation of τ per second (the chattering index), worst joint",
     "control_effort": "N²·m²·s: ∫‖τ‖² dt, summed over the joints",
+    "sign_reversals": "1: share of the torque sign reversals Δτ_k Δτ_{k+1} < 0 in the metrics window, worst joint",
 }
 _TOP = ("name", "description", "law", "model", "seed", "engine", "T", "Ts", "h")
 _TABLES = ("robustness", "gains", "objectives", "certificate", "criteria", "search")
