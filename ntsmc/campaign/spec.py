@@ -451,7 +451,7 @@ def parse_spec(data: Mapping[str, Any]) -> Campaign:
     else:
         scenario, nominal = _parse_arm_scenario(sc_raw)
         model_nominal = {}
-    crit = _parse_criteria(data, T)
+    crit = parse_criteria(data, T)
     controllers = _parse_controllers(
         data.get("controller"), nominal if model == "arm" else ArmParams(), engine, get_model(model).n
     )
@@ -499,7 +499,8 @@ def _parse_arm_scenario(sc_raw: Mapping[str, Any]) -> tuple[dict[str, Dist], Arm
     return scenario, nominal
 
 
-def _parse_criteria(data: Mapping[str, Any], T: float) -> dict[str, float]:
+def parse_criteria(data: Mapping[str, Any], T: float) -> dict[str, float]:
+    """The [criteria] table of `data` (a campaign's, or a tuning spec's), validated for a horizon of T s."""
     crit_raw = _require_table("criteria", data.get("criteria", {}))
     _check_keys("criteria", crit_raw, tuple(_CRITERIA))
     crit: dict[str, float] = {}

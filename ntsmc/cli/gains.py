@@ -245,8 +245,9 @@ def tune_cmd(
     population: int | None,
     generations: int | None,
 ) -> None:
-    """Tune the gains of SPEC.toml (see examples/tune.toml): NSGA-II over the gain ranges, every point certified
-    by the required conditions and checked on the robustness set; the front, its figures and the picked point.
+    """Tune the gains of SPEC.toml (see examples/tune.toml; examples/tune_gantry.toml for a user's own plant, a
+    Python class): NSGA-II over the gain ranges, every point certified by the required conditions and checked on
+    the robustness set; the front, its figures and the picked point.
 
     Exit code 0 when the front has a point, 1 when no candidate was certified and robust, 2 on bad input.
     """

@@ -13,6 +13,7 @@ import numpy as np
 from ntsmc.atomic import atomic_path
 from ntsmc.scenarios import model_scenario, run
 from ntsmc.tuning.search import TuneResult
+from ntsmc.tuning.userplant import nominal_task, simulate_task
 
 
 def _plt() -> Any:
@@ -95,12 +96,20 @@ def response_figure(result: TuneResult, chosen: int, path: Path) -> None:
     (the arm: the paper's with the 0.5 kg payload), over the spec's horizon T."""
     plt = _plt()
     spec = result.spec
-    sc = model_scenario(spec.model, "mismatch" if spec.model == "arm" else None)
-    sc = dataclasses.replace(sc, T=spec.T, Ts=spec.Ts)
-    runs = {
-        "pick": run(sc, spec.law, result.front_points()[chosen].gains),
-        "Table 1": run(sc, spec.law, result.table1.gains),
-    }
+    picked = {"pick": result.front_points()[chosen].gains, "Table 1": result.table1.gains}
+    if spec.plant is not None and spec.user_robustness is not None:  # a user's plant: its defaults, Python engine
+        title = f"{spec.plant.cls} (its defaults)"
+        runs = {
+            label: simulate_task(
+                nominal_task(spec.plant, spec.user_robustness, spec.law, g, T=spec.T, Ts=spec.Ts, h=spec.h)
+            )
+            for label, g in picked.items()
+        }
+    else:
+        sc = model_scenario(spec.model, "mismatch" if spec.model == "arm" else None)
+        sc = dataclasses.replace(sc, T=spec.T, Ts=spec.Ts)
+        title = sc.name
+        runs = {label: run(sc, spec.law, g) for label, g in picked.items()}
     n = next(iter(runs.values())).n
     fig, axes = plt.subplots(2, n, figsize=(3.6 * n, 4.6), squeeze=False, sharex=True)
     for label, res in runs.items():
@@ -108,10 +117,11 @@ def response_figure(result: TuneResult, chosen: int, path: Path) -> None:
             axes[0][j].plot(res.t, res.e[:, j], label=label)
             axes[1][j].plot(res.t, res.tau[:, j], label=label)
             axes[0][j].set_title(f"joint {j + 1}")
-    axes[0][0].set_ylabel("e (rad)")
-    axes[1][0].set_ylabel("τ (N·m)")
+    user = spec.plant is not None  # a user's plant: its own units (metres and newtons for a gantry)
+    axes[0][0].set_ylabel("e (the plant's units)" if user else "e (rad)")
+    axes[1][0].set_ylabel("τ (the plant's units)" if user else "τ (N·m)")
     for ax in axes[1]:
         ax.set_xlabel("t (s)")
     axes[0][0].legend()
-    fig.suptitle(f"{sc.name}: picked gains against Table 1")
+    fig.suptitle(f"{title}: picked gains against Table 1")
     _save(fig, path)

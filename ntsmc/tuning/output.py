@@ -80,7 +80,9 @@ def tuned_config(result: TuneResult, e: Evaluation, rule: str) -> str:
     lines += [f"{k} = {_toml_value(v)}" for k, v in full_gains(spec.law, e.gains).items()]
     lines += ["", "[bounds]"] + [f"{k} = {_toml_value(v)}" for k, v in spec.bounds.items()]
     lines += ["", "[scenario]"]
-    if spec.model != "arm":
+    if spec.plant is not None:  # not a registry model: the checks and exports take the gains and Ts alone
+        lines.append(f"# model: {spec.plant.text}, a user's plant (tuned on the Python engine)")
+    elif spec.model != "arm":
         lines.append(f"model = {json.dumps(spec.model)}")
     lines.append(f"Ts = {spec.Ts!r}")
     return "\n".join(lines) + "\n"

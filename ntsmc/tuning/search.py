@@ -15,6 +15,9 @@ pool, or a Dask cluster) on the native engine and stored in the campaign databas
 killed and started again finds the runs of the generations it did in the database: pymoo, seeded, asks for
 the same candidates, gets the same answers and goes on from where the first run stopped, to the same front.
 
+On a user's own plant (ntsmc.tuning.userplant) the runs are the Python engine's, on a local pool, stored in the
+same database under a hash of what each depends on; the rest of the search is the same.
+
 Every point reported (the front, the pick) is one whose certificate passes: the front is taken over the
 certified and robust candidates only.
 """
@@ -38,6 +41,7 @@ from ntsmc.campaign.store import Store
 from ntsmc.gains import evaluate
 from ntsmc.registry import get_law
 from ntsmc.tuning.spec import Objective, TuneSpec, condition_inputs
+from ntsmc.tuning.userplant import run_all, tasks_for
 
 # pymoo's objective value of a candidate that is never simulated (its certificate or the robustness set
 # fails): finite, so that pymoo's crowding arithmetic stays finite; such a candidate is ranked by its
@@ -192,7 +196,11 @@ def nondominated(points: Sequence[Sequence[float]]) -> list[int]:
 # ------------------------------------------------------------------------------ certificate
 def certify(spec: TuneSpec, gains: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, float], bool]:
     """(the certificate of `gains`, the worst margin of each required condition, whether every one passes)."""
-    cert = evaluate(condition_inputs(spec, gains), model=spec.model, require=list(spec.require), run=spec.simulates)
+    if spec.plant is not None:  # no registry model: the conditions that need one are refused by the spec
+        cert = evaluate(condition_inputs(spec, gains), joints=spec.plant.n, require=list(spec.require))
+        cert["model"] = spec.model
+    else:
+        cert = evaluate(condition_inputs(spec, gains), model=spec.model, require=list(spec.require), run=spec.simulates)
     by_id = {c["id"]: c for c in cert["conditions"]}
     margins = {cid: float(by_id[cid]["worst_margin"]) for cid in spec.require}  # "inf" (no limit) reads as inf
     passed = all(by_id[cid]["passed"] for cid in spec.require)
@@ -232,13 +240,16 @@ class Evaluator:
         law = self.spec.law
         labels = [label_of(g) for g in gains_list]
         unique = {lab: g for lab, g in zip(labels, gains_list)}
-        ctrls = [{"name": lab, "law": law, "gains": g} for lab, g in unique.items()]
-        campaign = parse_campaign(self.spec.campaign_spec(ctrls))
-        done = run_campaign(campaign, self.db, workers=self.workers, client=self.client)
-        self.runs += done.completed
-        self.executor = done.executor
-        with Store(self.db) as store:
-            rows = store.rows(campaign.spec_hash)
+        if self.spec.plant is not None:
+            rows = self._user_rows(unique)
+        else:
+            ctrls = [{"name": lab, "law": law, "gains": g} for lab, g in unique.items()]
+            campaign = parse_campaign(self.spec.campaign_spec(ctrls))
+            done = run_campaign(campaign, self.db, workers=self.workers, client=self.client)
+            self.runs += done.completed
+            self.executor = done.executor
+            with Store(self.db) as store:
+                rows = store.rows(campaign.spec_hash)
         by_label: dict[str, list[dict[str, Any]]] = {}
         for r in rows:
             by_label.setdefault(r["controller"], []).append(r)
@@ -253,6 +264,27 @@ class Evaluator:
             }
             out.append((failed, objs))
         return out
+
+    def _user_rows(self, controllers: Mapping[str, Mapping[str, Any]]) -> list[dict[str, Any]]:
+        """The rows of a user's plant (ntsmc.tuning.userplant): the Python engine on a local pool."""
+        spec = self.spec
+        assert spec.plant is not None and spec.user_robustness is not None
+        tasks = tasks_for(
+            spec.plant,
+            spec.user_robustness,
+            law=spec.law,
+            controllers=controllers,
+            samples=spec.samples,
+            seed=spec.seed,
+            T=spec.T,
+            Ts=spec.Ts,
+            h=spec.h,
+            criteria=spec.criteria,
+        )
+        rows, ran = run_all(tasks, self.db, self.workers)
+        self.runs += ran
+        self.executor = "python"
+        return rows
 
     def evaluate(self, X: np.ndarray, generation: int) -> list[Evaluation]:
         """The evaluations of the search vectors X (one row per candidate)."""
@@ -312,6 +344,8 @@ def tune(
 
     t0 = time.perf_counter()
     db = Path(db)
+    if spec.plant is not None and scheduler is not None:
+        raise ValueError("a user's Python plant runs on the local pool (--workers), not on a Dask --scheduler")
     client = connect(scheduler) if scheduler is not None else None
     try:
         ev = Evaluator(spec, db, workers, client)

@@ -2,7 +2,8 @@
 
 A tuning spec (TOML, see examples/tune.toml)::
 
-    name, law, model, seed, T, Ts, engine      # as a campaign spec's top level
+    name, law, model, seed, T, Ts, engine      # as a campaign spec's top level; model may be a user's plant,
+                                               # {python = "file.py:Class"} (ntsmc.tuning.userplant)
     [robustness]                               # a campaign's [scenario] table: the population of plants
     samples = 64                               # ... and how many plants are drawn from it
     [gains]                                    # k1 = [2, 40]: searched in [2, 40]; k1 = 9: fixed;
@@ -18,6 +19,7 @@ candidate's objectives are a pure function of its gains.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -25,11 +27,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from ntsmc.campaign.spec import parse_criteria
 from ntsmc.campaign.spec import parse_spec as parse_campaign
 from ntsmc.config import read_document
 from ntsmc.errors import ConfigError, SpecError
 from ntsmc.gains import condition_id, evaluate
 from ntsmc.registry import BOUNDS, CONDITION_KEYS, GAINS, LAW_NAMES, get_law, get_model
+from ntsmc.tuning.userplant import UserPlant, UserRobustness, check_conditions, load_plant, parse_robustness
 
 # The search range of a gain given as "default": the registry's range where it is bounded, else this factor
 # around Table 1's value on the unbounded side (a decade would put most of the search where (34) fails).
@@ -90,6 +94,13 @@ class TuneSpec:
     h: float | None = None
     description: str = ""
     reference: dict[str, float] = field(default_factory=dict)  # hypervolume reference point, per objective
+    plant: UserPlant | None = None  # a user's plant (model = {python = "file.py:Class"}), else a registry model
+    user_robustness: UserRobustness | None = None  # its robustness set (in place of the campaign's [scenario])
+
+    @property
+    def joints(self) -> int:
+        """The plant's joint count."""
+        return self.plant.n if self.plant is not None else get_model(self.model).n
 
     @property
     def simulates(self) -> bool:
@@ -107,12 +118,15 @@ class TuneSpec:
             "name": self.name,
             "description": self.description,
             "law": self.law,
-            "model": self.model,
+            "model": self.model if self.plant is None else {"python": self.plant.text},
             "seed": self.seed,
             "engine": self.engine,
             "T": self.T,
             "Ts": self.Ts,
-            "robustness": {"samples": self.samples, **self.robustness},
+            "robustness": {
+                "samples": self.samples,
+                **(self.robustness if self.user_robustness is None else self.user_robustness.to_spec(self.joints)),
+            },
             "gains": {**{k: list(v) for k, v in self.ranges.items()}, **self.fixed},
             "objectives": {
                 o.name: (
@@ -273,8 +287,11 @@ def _parse_certificate(raw: Mapping[str, Any]) -> tuple[tuple[str, ...], dict[st
     return ids, bounds
 
 
-def parse_spec(data: Mapping[str, Any]) -> TuneSpec:
-    """Validate a tuning spec (the table of a TOML file); SpecError names the offending key."""
+def parse_spec(data: Mapping[str, Any], base: str | Path | None = None) -> TuneSpec:
+    """Validate a tuning spec (the table of a TOML file); SpecError names the offending key.
+
+    `base`: the folder a user's plant file (model = {python = "file.py:Class"}) is relative to (the spec's).
+    """
     data = dict(data)
     _check_keys("", data, _TOP + _TABLES)
     name = data.get("name", "tune")
@@ -284,14 +301,20 @@ def parse_spec(data: Mapping[str, Any]) -> TuneSpec:
     if law not in LAW_NAMES:
         raise SpecError(f"law must be one of {', '.join(LAW_NAMES)}; got {law!r}")
     model = data.get("model", "arm")
+    plant: UserPlant | None = None
     try:
-        model = get_model(model).name
+        if isinstance(model, dict):
+            plant = load_plant(model, None if base is None else Path(base))
+            model = f"python:{plant.text}"
+        else:
+            model = get_model(model).name
     except ValueError as exc:
         raise SpecError(str(exc)) from None
     seed = _int("seed", data.get("seed", 0), 0)
     rob = _table("robustness", data.get("robustness", {}))
     samples = _int("robustness.samples", rob.pop("samples", 64), 1)
-    ranges, fixed = _parse_gains(law, _table("gains", data.get("gains", {})), get_model(model).n)
+    n = plant.n if plant is not None else get_model(model).n
+    ranges, fixed = _parse_gains(law, _table("gains", data.get("gains", {})), n)
     objectives, reference = _parse_objectives(_table("objectives", data.get("objectives", {})))
     require, bounds = _parse_certificate(_table("certificate", data.get("certificate", {})))
     search = _table("search", data.get("search", {}))
@@ -305,7 +328,7 @@ def parse_spec(data: Mapping[str, Any]) -> TuneSpec:
         T=_real("T", data.get("T", 4.0)),
         Ts=_real("Ts", data.get("Ts", 1e-4)),
         h=None if data.get("h") is None else _real("h", data["h"]),
-        engine=str(data.get("engine", "native")),
+        engine=str(data.get("engine", "native" if plant is None else "python")),
         robustness=rob,
         samples=samples,
         ranges=ranges,
@@ -318,6 +341,8 @@ def parse_spec(data: Mapping[str, Any]) -> TuneSpec:
         population=_int("search.population", search.get("population", 16), 4),
         generations=_int("search.generations", search.get("generations", 6), 1),
     )
+    if plant is not None:
+        return _user_spec(spec, plant, rob)
     # the robustness set, the law's gains at their extremes and the criteria, as a campaign validates them
     probe = [{"name": "low", "law": law, "gains": {**fixed, **{k: r[0] for k, r in ranges.items()}}}]
     probe.append({"name": "high", "law": law, "gains": {**fixed, **{k: r[1] for k, r in ranges.items()}}})
@@ -331,6 +356,27 @@ def parse_spec(data: Mapping[str, Any]) -> TuneSpec:
     except ValueError as exc:
         raise SpecError(f"[certificate]: {exc}") from None
     return spec
+
+
+def _user_spec(spec: TuneSpec, plant: UserPlant, rob: Mapping[str, Any]) -> TuneSpec:
+    """The checks of a spec on a user's plant: the Python engine, its robustness set, criteria and certificate."""
+    if spec.engine != "python":
+        raise SpecError(f'engine: a user\'s plant runs on the Python engine (engine = "python"), got {spec.engine!r}')
+    check_conditions(spec.require, spec.fixed)
+    criteria = parse_criteria({"criteria": spec.criteria}, spec.T)
+    user = parse_robustness(plant, rob)
+    for key, v in (("T", spec.T), ("Ts", spec.Ts)):
+        if not v > 0:
+            raise SpecError(f"{key} must be > 0 s, got {v!r}")
+    if spec.h is not None and not 0 < spec.h <= spec.Ts:
+        raise SpecError(f"h (the plant's RK4 step) must be in (0, Ts] = (0, {spec.Ts:g}] s, got {spec.h!r}")
+    out = dataclasses.replace(spec, plant=plant, user_robustness=user, robustness={}, criteria=criteria)
+    try:  # the bounds and the required conditions, on the middle of the ranges
+        middle = out.gains_of([(a + b) / 2 for a, b in out.ranges.values()])
+        evaluate(condition_inputs(out, middle), joints=plant.n, require=list(out.require))
+    except ValueError as exc:
+        raise SpecError(f"[certificate]: {exc}") from None
+    return out
 
 
 def _condition_inputs(spec: TuneSpec, gains: Mapping[str, Any]) -> dict[str, Any]:
@@ -356,4 +402,4 @@ def load_spec(path: str | Path) -> TuneSpec:
         data = read_document(path, kinds=(".toml",))
     except ConfigError as exc:
         raise SpecError(str(exc)) from None
-    return parse_spec(data)
+    return parse_spec(data, Path(path).parent)
