@@ -288,9 +288,9 @@ def test_st_ntsmc_closed_loop_native(case: Case) -> None:
 
 @settings(max_examples=_slow_examples(40))
 @given(case=cases)
-@example(case=PAPER_CASE)
 def test_st_ntsmc_closed_loop_python(case: Case) -> None:
-    """The same property on the pure-Python oracle (≈1 s of wall time per simulated second)."""
+    """The same property on the pure-Python oracle (≈1 s of wall time per simulated second), on fuzzed cases
+    only: the paper's case runs on the C core and both FMUs above and below, and test_native's oracle loops."""
     bounds = _admissible(case)
     res = run(case.scenario(), "st-ntsmc", case.gains, engine="python")
     check_st_closed_loop(res, case, bounds)

@@ -287,3 +287,20 @@ def test_every_fmu_carries_its_certificate(report_dir: Path) -> None:
         else:
             assert "max |Δq|, compensated" not in section
         assert validate_fmu(str(path)) == []  # the rewritten archive is still a valid FMU
+
+
+def test_the_integer_coded_twins_carry_their_enumeration_fmus_certificate(report_dir: Path) -> None:
+    """The report certifies each controller's twin too (the same binary and start values): its documentation and
+    report.json are the enumeration FMU's, byte for byte."""
+    import zipfile
+
+    from ntsmc.fmu import FMI_VERSIONS, locate
+
+    for fmi in FMI_VERSIONS:
+        with (
+            zipfile.ZipFile(locate("controller", fmi)) as a,
+            zipfile.ZipFile(locate("controller", fmi, integer_coded=True)) as b,
+        ):
+            for name in ("documentation/index.html", "documentation/report.json"):
+                assert b.read(name) == a.read(name), f"FMI {fmi}: {name}"
+            assert "Certificate of this FMU" in b.read("documentation/index.html").decode()

@@ -19,7 +19,7 @@ from typing import Any, Callable
 
 from ntsmc import __version__
 from ntsmc.atomic import write_text
-from ntsmc.fmu import iter_fmus
+from ntsmc.fmu import iter_fmus, locate
 from ntsmc.gains import delta_max_34
 from ntsmc.metrics import REACH_TOL, RMS_WINDOW_START, SETTLE_TOL
 from ntsmc.provenance import code_version
@@ -233,9 +233,13 @@ def build_report(
     fmus_part = report["parts"].get("fmus", {})
     if fmus_part.get("ok"):
         try:
-            for _, _, path in iter_fmus():
+            for model, fmi, path in iter_fmus():
                 embed(path, report)
                 certify.data.setdefault("fmus", []).append(path.name)
+                if model == "controller":  # its integer-coded twin: the same binary and start values
+                    twin = locate(model, fmi, integer_coded=True)
+                    embed(twin, report, as_name=path.name)
+                    certify.data["fmus"].append(twin.name)
         except Exception as exc:  # noqa: BLE001
             certify.ok = False
             certify.error = f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=8)}"

@@ -76,13 +76,17 @@ def issued(fmu: str | Path) -> str | None:
             return None
 
 
-def embed(fmu: str | Path, report: dict[str, Any]) -> None:
-    """Write the certificate and report.json into the .fmu (atomically: a new archive replaces the old)."""
+def embed(fmu: str | Path, report: dict[str, Any], as_name: str | None = None) -> None:
+    """Write the certificate and report.json into the .fmu (atomically: a new archive replaces the old).
+
+    `as_name`: the FMU whose facts the certificate states, when not this file's own name (the integer-coded
+    twin carries its enumeration FMU's certificate: the same binary and start values, so the same certificate,
+    byte for byte)."""
     fmu = Path(fmu)
     with zipfile.ZipFile(fmu) as z:
         entries = [(info, z.read(info.filename)) for info in z.infolist() if info.filename != REPORT]
     doc = next((data.decode() for info, data in entries if info.filename == DOC), "<html><body></body></html>")
-    new_doc = _with_section(doc, certificate_section(report, fmu.name))
+    new_doc = _with_section(doc, certificate_section(report, as_name or fmu.name))
     with atomic_path(fmu) as tmp:  # the normal file mode, not mkstemp's 0600: others must read the FMU
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as out:
             for info, data in entries:

@@ -162,15 +162,14 @@ def test_the_manylinux_wheel_runs_with_no_compiler_and_builds_nothing(tmp_path: 
         "ntsmc_plant_fmi3.fmu",
     ]
 
-    outputs.append(_run([ntsmc, "verify", "--json", "verify.json"], work, run_env))
-    assert json.loads((work / "verify.json").read_text())
-
-    # every part of the report runs from the installed package, the benchmarks' one on the records the wheel carries
-    # (ntsmc/_records/benchmarks, a copy of benchmarks/results/)
+    # every part of the report runs from the installed package (its verification part is `ntsmc verify`'s checks,
+    # run once here for both), the benchmarks' one on the records the wheel carries (ntsmc/_records/benchmarks, a
+    # copy of benchmarks/results/)
     report = subprocess.run([ntsmc, "report", "--out", "report"], cwd=work, env=run_env, capture_output=True, text=True)
     outputs.append(report)
     parts = json.loads((work / "report" / "report.json").read_text())["parts"]
     assert [name for name, part in parts.items() if not part["ok"]] == [], report.stdout[-3000:]
+    assert parts["verification"]["data"]["records"], parts["verification"]  # the checks ran and recorded
     shipped_records = sorted(p.stem for p in (REPO / "benchmarks" / "results").glob("*.json"))
     assert sorted(parts["benchmarks"]["data"]) == shipped_records, parts["benchmarks"]
     assert report.returncode == 0 and (work / "report" / "index.html").is_file(), report.stderr[-3000:]
