@@ -18,6 +18,7 @@ import pytest
 
 from ntsmc import fmu as nfmu
 from ntsmc.registry import ENUMERATIONS
+from ntsmc.report.certificate import BEGIN, DOC, END, REPORT
 from ntsmc.scenarios import paper_scenario
 
 from fmi_driver import ERROR, OK, Instance, unzip
@@ -76,6 +77,17 @@ def test_the_twins_description_is_the_enumeration_fmus_but_for_the_declared_type
         assert (el.get("min"), el.get("max")) == (str(min(values)), str(max(values)))
 
 
+def _as_built(z: zipfile.ZipFile) -> dict[str, bytes]:
+    """An FMU's files as the build packed them: without the certificate `ntsmc report` may have written since
+    (documentation/report.json and its section of index.html; tests/test_report.py checks the twin's is the
+    enumeration FMU's), which another test of the session may be writing at any moment."""
+    files = {n: z.read(n) for n in z.namelist() if not n.endswith("/") and n != REPORT}
+    if DOC in files and BEGIN.encode() in files[DOC]:
+        head, rest = files[DOC].split(BEGIN.encode(), 1)
+        files[DOC] = head + rest.split(END.encode(), 1)[1]
+    return files
+
+
 @pytest.mark.parametrize("fmi", nfmu.FMI_VERSIONS)
 def test_the_twin_carries_the_enumeration_fmus_files_byte_for_byte(fmi: int) -> None:
     """Binaries (the host's and every cross-built one), sources and documentation: only the description differs."""
@@ -83,11 +95,10 @@ def test_the_twin_carries_the_enumeration_fmus_files_byte_for_byte(fmi: int) -> 
         zipfile.ZipFile(nfmu.locate("controller", fmi)) as a,
         zipfile.ZipFile(nfmu.locate("controller", fmi, integer_coded=True)) as b,
     ):
-        names = sorted(n for n in a.namelist() if not n.endswith("/"))
-        assert sorted(n for n in b.namelist() if not n.endswith("/")) == names
-        assert any(n.startswith("binaries/") for n in names)
-        differ = [n for n in names if a.read(n) != b.read(n)]
-    assert differ == ["modelDescription.xml"]
+        fa, fb = _as_built(a), _as_built(b)
+    assert sorted(fb) == sorted(fa)
+    assert any(n.startswith("binaries/") for n in fa)
+    assert [n for n in sorted(fa) if fa[n] != fb[n]] == ["modelDescription.xml"]
     assert nfmu.platforms(nfmu.locate("controller", fmi, integer_coded=True)) == nfmu.platforms(
         nfmu.locate("controller", fmi)
     )

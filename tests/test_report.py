@@ -267,11 +267,11 @@ def test_every_fmu_carries_its_certificate(report_dir: Path) -> None:
     from fmpy.validation import validate_fmu
 
     from ntsmc.fmu import iter_fmus
-    from ntsmc.report.certificate import embed
+    from ntsmc.report.certificate import certify_all
 
     report = json.loads((report_dir / "report.json").read_text())
+    certify_all(report)  # a second certificate, as a rebuilt report writes it, replaces the first
     for model, _fmi, path in iter_fmus():
-        embed(path, report)  # a second certificate, as a rebuilt report writes it, replaces the first
         with zipfile.ZipFile(path) as z:
             doc = z.read("documentation/index.html").decode()
             rep = json.loads(z.read("documentation/report.json"))

@@ -19,13 +19,12 @@ from typing import Any, Callable
 
 from ntsmc import __version__
 from ntsmc.atomic import write_text
-from ntsmc.fmu import iter_fmus, locate
 from ntsmc.gains import delta_max_34
 from ntsmc.metrics import REACH_TOL, RMS_WINDOW_START, SETTLE_TOL
 from ntsmc.provenance import code_version
 from ntsmc.report import figures
 from ntsmc.report.benchmarks import headlines
-from ntsmc.report.certificate import embed
+from ntsmc.report.certificate import certify_all
 from ntsmc.report.html import render_html
 from ntsmc.report.junit import junit_xml
 from ntsmc.report.parts import BESIDE, PARTS, Part, PartFn, ReportContext
@@ -233,13 +232,7 @@ def build_report(
     fmus_part = report["parts"].get("fmus", {})
     if fmus_part.get("ok"):
         try:
-            for model, fmi, path in iter_fmus():
-                embed(path, report)
-                certify.data.setdefault("fmus", []).append(path.name)
-                if model == "controller":  # its integer-coded twin: the same binary and start values
-                    twin = locate(model, fmi, integer_coded=True)
-                    embed(twin, report, as_name=path.name)
-                    certify.data["fmus"].append(twin.name)
+            certify.data["fmus"] = certify_all(report)
         except Exception as exc:  # noqa: BLE001
             certify.ok = False
             certify.error = f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=8)}"

@@ -18,6 +18,7 @@ from jinja2 import Environment, select_autoescape
 
 from ntsmc.atomic import atomic_path
 from ntsmc.fmt import num
+from ntsmc.fmu import iter_fmus, locate
 from ntsmc.report.html import CERTIFICATE_MEANING, record_headline
 
 BEGIN, END = "<!-- ntsmc-certificate:begin -->", "<!-- ntsmc-certificate:end -->"
@@ -94,6 +95,20 @@ def embed(fmu: str | Path, report: dict[str, Any], as_name: str | None = None) -
             if not any(info.filename == DOC for info, _ in entries):
                 out.writestr(_entry(DOC), new_doc)
             out.writestr(_entry(REPORT), json.dumps(report, indent=2) + "\n")
+
+
+def certify_all(report: dict[str, Any]) -> list[str]:
+    """Embed the certificate of `report` into every built controller and plant FMU and into each controller's
+    integer-coded twin (the same binary and start values: its enumeration FMU's certificate); the names written."""
+    done = []
+    for model, fmi, path in iter_fmus():
+        embed(path, report)
+        done.append(path.name)
+        if model == "controller":
+            twin = locate(model, fmi, integer_coded=True)
+            embed(twin, report, as_name=path.name)
+            done.append(twin.name)
+    return done
 
 
 def _entry(name: str) -> zipfile.ZipInfo:
