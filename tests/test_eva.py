@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import random
 import re
 import shutil
 import subprocess
@@ -116,3 +117,75 @@ def test_eva_reports_a_division_by_a_parameter_that_may_be_zero(tmp_path: Path) 
     assert _alarms(tmp_path, "1e-3") == []
     seeded = _alarms(tmp_path, "0.0")
     assert any(a.startswith("fmu_src/core/ntsmc_actuator.c:") and "NaN" in a for a in seeded), seeded
+
+
+# Each `admit` of the C sources is a relation the interval domain loses, assumed by EVA and checked here instead
+ADMITS = {"unfloored_m", "ratio_below_norm", "pow_quotient"}
+
+
+def test_every_admitted_fact_of_the_c_sources_has_its_check_here() -> None:
+    names = set()
+    for path in sorted((ROOT / "fmu_src" / "core").glob("*.[ch]")):
+        names |= set(re.findall(r"\badmit\s+(\w+)\s*:", path.read_text(encoding="utf-8")))
+    assert names == ADMITS
+
+
+def test_unfloored_iterate_is_at_least_half_the_smallest_guard() -> None:
+    # unfloored_m (ntsmc_actuator.c, zoh_norm): m m >= floor = eps_guard^2 >= EPS_GUARD_LO^2 (rounding is
+    # monotone); m m is monotone in m >= 0, so the largest double below EPS_GUARD_LO / 2 bounds every smaller one
+    lo = eva.box()["eps_guard_lo"]
+    m = math.nextafter(0.5 * lo, 0.0)
+    assert m * m < lo * lo
+
+
+def _zoh_ratio(b: list[float], c: list[float], beta2: list[float], rho: float) -> tuple[float, float]:
+    # the operations of zoh_norm (ntsmc_actuator.c) and of ntsmc/actuator.py's norm_w, in their order
+    acc = dacc = 0.0
+    for bi, ci, b2 in zip(b, c, beta2, strict=True):
+        den = ci + b2 * rho
+        w = bi / den
+        acc = acc + w * w
+        dacc = dacc + (w * w) * (b2 * rho / den)
+    nw = math.sqrt(acc)
+    return (dacc / nw if nw != 0.0 else 0.0), nw  # nw = 0: zoh_norm's slope is 0, the quotient not formed
+
+
+def test_slope_ratio_stays_below_twice_the_norm() -> None:
+    # ratio_below_norm: each beta2 rho / den <= 1, so dacc <= acc and dacc / nw <= nw to a few ulp; over the box's
+    # extremes (b from 0 to 1e80, c = 2/Ts + beta1 in [20, 2e6 + 1e3], rho from 0 to 1e24) and random draws
+    rng = random.Random(20261224)
+    edges_b = [5e-324, 1e-300, 1e-12, 1.0, 1e12, 1e80]
+    edges_c = [20.0, 2e6 + 1e3]
+    edges_rho = [0.0, 5e-324, 1e-12, 1.0, 1e24]
+    cases = [
+        ([b] * n, [c] * n, [b2] * n, rho)
+        for b in edges_b
+        for c in edges_c
+        for b2 in (1e-3, 1e3)
+        for rho in edges_rho
+        for n in (1, 8)
+    ]
+    for _ in range(20000):
+        n = rng.randint(1, 8)
+        b = [rng.choice((1.0, -1.0)) * 10.0 ** rng.uniform(-320, 80) for _ in range(n)]
+        c = [rng.uniform(20.0, 2e6 + 1e3) for _ in range(n)]
+        beta2 = [10.0 ** rng.uniform(-3, 3) for _ in range(n)]
+        cases.append((b, c, beta2, rng.choice((0.0, 10.0 ** rng.uniform(-300, 24)))))
+    for b, c, beta2, rho in cases:
+        ratio, nw = _zoh_ratio(b, c, beta2, rho)
+        assert math.isfinite(ratio) and ratio <= 2.0 * nw, (b, c, beta2, rho)
+
+
+def test_pow_quotient_of_the_ctsmc_surface_is_at_most_x_plus_two() -> None:
+    # pow_quotient (ntsmc_core.c, sig_pair): |x| / |x|^(gamma - 1) = |x|^(2 - gamma) <= max(|x|, 1), gamma in
+    # (1, 2); Python's math.pow is the C library's pow the core calls. Over subnormal, unit and large |x| and
+    # gamma at both ends of its open range and between
+    rng = random.Random(20261225)
+    xs = [5e-324, 1e-310, 1e-300, 1e-12, math.nextafter(1.0, 0.0), 1.0, math.nextafter(1.0, 2.0), 2e3, 1e300]
+    xs += [10.0 ** rng.uniform(-323, 308) for _ in range(20000)]
+    gammas = [math.nextafter(1.0, 2.0), 1.0 + 1e-9, 1.5, 2.0 - 1e-9, math.nextafter(2.0, 1.0)]
+    for ax in xs:
+        for gamma in [*gammas, rng.uniform(1.0, 2.0)]:
+            a = math.pow(ax, gamma - 1.0)
+            q = ax / a if a > 0.0 else 0.0
+            assert math.isfinite(q) and q <= ax + 2.0, (ax, gamma)

@@ -143,7 +143,9 @@ static double zoh_norm(int n, double m, double decay, double floor, double alpha
 {
     const double r = m * m;
     const int floored = r < floor;
-    const double rho = decay * pow(floored ? floor : r, -alpha);
+    /* the floor as a comparison of r itself (not of the flag), so that a static analyser sees r >= floor > 0
+     * under the pow, whose r^(-alpha) is then at most floor^(-alpha) */
+    const double rho = decay * pow(r < floor ? floor : r, -alpha);
     double acc = 0.0, dacc = 0.0, nw;
     int i;
     for (i = 0; i < n; i++) {
@@ -154,7 +156,19 @@ static double zoh_norm(int n, double m, double decay, double floor, double alpha
     }
     nw = sqrt(acc);
     *rho_out = rho;
-    *slope_out = (floored || nw == 0.0) ? 0.0 : (2.0 * alpha / m) * (dacc / nw);
+    if (floored || nw == 0.0) {
+        *slope_out = 0.0;
+    } else {
+        /* Two relations the interval domain loses, stated for it (each an `admit` that tests/test_eva.py checks):
+         * not floored, m m >= floor >= NTSMC_BOX_EPS_GUARD_LO^2 in the analysis box with m >= 0 (an iterate in
+         * [lo, hi], lo >= 0), and every double m < EPS_GUARD_LO / 2 has m m < EPS_GUARD_LO^2 (rounding is
+         * monotone), so 2 alpha / m is finite; and each factor beta2 rho / den <= 1 (den = c + beta2 rho), so
+         * dacc <= acc (monotone rounding again) and dacc / nw <= acc / sqrt(acc) = nw to a few ulp. */
+        const double ratio = dacc / nw;
+        /*@ admit unfloored_m: m >= 0.5 * NTSMC_BOX_EPS_GUARD_LO; */
+        /*@ admit ratio_below_norm: \is_finite(ratio) && ratio <= 2.0 * nw; */
+        *slope_out = (2.0 * alpha / m) * ratio;
+    }
     return nw;
 }
 
@@ -172,7 +186,10 @@ NTSMC_EXPORT void ntsmc_act_zoh_accel(int n, double Ts, double t, const double e
         b[i] = target[i] + inv * eps[i] + deps[i];
         c[i] = inv + beta1[i];
     }
-    for (i = 0; i < n; i++) hi = hi + (b[i] / c[i]) * (b[i] / c[i]);
+    for (i = 0; i < n; i++) {
+        const double bc = b[i] / c[i]; /* one value squared: >= 0 under the square root, to a reader and an analyser */
+        hi = hi + bc * bc;
+    }
     hi = sqrt(hi); /* ||eps'|| at rho = 0, the largest it can be: H(hi) >= 0 */
     m = hi;
     for (k = 0; k < NTSMC_ACT_ZOH_ITERATIONS; k++) {

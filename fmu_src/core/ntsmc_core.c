@@ -58,8 +58,13 @@ static double sig_pow(double x, double p)
 static void sig_pair(double x, double gamma, double *sig_g, double *sig_2g)
 {
     const double ax = fabs(x), a = pow(ax, gamma - 1.0), sg = sign_of(x);
+    const double q = a > 0.0 ? ax / a : 0.0; /* |x|^(2-gamma) */
+    /* |x|^(2-gamma) <= max(|x|, 1) (2 - gamma in (0, 1)); a relation between ax and a = pow(ax, gamma - 1) that
+     * the interval domain loses (ax / a over intervals reaches inf), stated for it with a margin for the
+     * rounding of pow and of the quotient: an `admit` that tests/test_eva.py checks. */
+    /*@ admit pow_quotient: \is_finite(q) && q <= ax + 2.0; */
     *sig_g = ax * a * sg;
-    *sig_2g = (a > 0.0 ? ax / a : 0.0) * sg;
+    *sig_2g = q * sg;
 }
 
 /* ---- defaults --------------------------------------------------------- */
@@ -621,7 +626,7 @@ HOT void act_next(const ntsmc_law_params *p, ntsmc_law law, int n, int implicit,
                   const double zp[], const double dhat[], const double gain[], const double *st, double *next)
 {
     double step[NMAX], dw[NMAX], Z[NMAX], zn[NMAX], dn[NMAX], sp[NMAX], Minv[NMAX * NMAX];
-    int cond, i;
+    int i;
     if (law != NTSMC_LAW_ST_NTSMC && !(law == NTSMC_LAW_NTSMC_SIGN && implicit)) { /* no state */
         if (next != st) memcpy(next, st, sizeof(double) * NTSMC_ACT_STATE_LEN(n));
         return;
@@ -631,10 +636,10 @@ HOT void act_next(const ntsmc_law_params *p, ntsmc_law law, int n, int implicit,
         step[i] = implicit ? zp[i] - st[i] : -Ts * p->k2[i] * sign_of(s[i]);
     }
     /* unlimited: ntsmc_act_limited is 0. M0 was accepted by nominal_solve, so its inverse exists (a refusal
-     * would leave the update unconditioned, never read an unwritten factor). */
-    cond = p->anti_windup == NTSMC_AW_CONDITIONED && !unlimited && ntsmc_act_limited(n, p->tau_max)
-           && ntsmc_la_nominal_inverse(n, M0, Minv) == NTSMC_LA_OK;
-    if (cond) {
+     * would leave the update unconditioned, never read an unwritten factor). The test is the branch itself, not a
+     * flag, so that a static analyser sees Minv written wherever the branch is taken. */
+    if (p->anti_windup == NTSMC_AW_CONDITIONED && !unlimited && ntsmc_act_limited(n, p->tau_max)
+        && ntsmc_la_nominal_inverse(n, M0, Minv) == NTSMC_LA_OK) {
         const double zero[NMAX] = {0.0};
         ntsmc_act_shortfall(n, Minv, u, uc, dw);
         ntsmc_act_z_box(n, Minv, p->tau_max, Z);
@@ -751,7 +756,10 @@ HOT int control_n(const ntsmc_law_params *p, ntsmc_law law, int n, int implicit,
             break;
         case NTSMC_LAW_NTSMC_SMOOTH: {
             double nrm = s[0] * s[0];
-            for (i = 1; i < n; i++) nrm = nrm + s[i] * s[i];
+            for (i = 1; i < n; i++) {
+                const double si = s[i]; /* one value squared, >= 0 to an analyser too */
+                nrm = nrm + si * si;
+            }
             nrm = sqrt(nrm);
             for (i = 0; i < n; i++) sw[i] = p->eta[i] * (s[i] / (nrm + p->boundary_layer));
             break;
