@@ -14,8 +14,10 @@
  * [EPS_GUARD_LO, EPS_GUARD_HI]; Ts (the sample time, the predictor's step) in [TS_LO, TS_HI]; t in
  * [0, T_HI]; every measured, reference, model and state input in [-X, X]; the nominal inertia M0
  * symmetric with its diagonal in [M_LO, M_HI] and |M0_ij| <= M_OFF off it; the arm's masses and
- * lengths in [ARM_LO, ARM_HI], g in [0, ARM_HI]. */
-#define NTSMC_BOX_GAIN_LO 1e-3
+ * lengths in [ARM_LO, ARM_HI], g in [0, ARM_HI]. Each bound is a double: one that a decimal does not
+ * represent is written as the double nearest it (in hexadecimal, the decimal beside it), the end of the
+ * driver's interval, so that the contract's comparison (over the reals) and the driver state one set. */
+#define NTSMC_BOX_GAIN_LO 0x1.0624dd2f1a9fcp-10 /* 1e-3 (the double nearest) */
 #define NTSMC_BOX_GAIN_HI 1e3
 #define NTSMC_BOX_ALPHA_LO 0x1p-1074
 #define NTSMC_BOX_ALPHA_HI 0x1.fffffffffffffp-1
@@ -23,15 +25,15 @@
 #define NTSMC_BOX_PHI_HI 0x1.fffffffffffffp-1
 #define NTSMC_BOX_GAMMA_LO 0x1.0000000000001p0
 #define NTSMC_BOX_GAMMA_HI 0x1.fffffffffffffp0
-#define NTSMC_BOX_EPS_GUARD_LO 1e-12
+#define NTSMC_BOX_EPS_GUARD_LO 0x1.19799812dea11p-40 /* 1e-12 (the double nearest) */
 #define NTSMC_BOX_EPS_GUARD_HI 1.0
-#define NTSMC_BOX_TS_LO 1e-6
-#define NTSMC_BOX_TS_HI 0.1
+#define NTSMC_BOX_TS_LO 0x1.0c6f7a0b5ed8dp-20 /* 1e-6 (the double nearest) */
+#define NTSMC_BOX_TS_HI 0x1.999999999999ap-4 /* 0.1 (the double nearest) */
 #define NTSMC_BOX_T_HI 1e4
 #define NTSMC_BOX_X 1e3
-#define NTSMC_BOX_M_LO 1e-2
+#define NTSMC_BOX_M_LO 0x1.47ae147ae147bp-7 /* 1e-2 (the double nearest) */
 #define NTSMC_BOX_M_HI 1e2
-#define NTSMC_BOX_M_OFF 1e-3
+#define NTSMC_BOX_M_OFF 0x1.0624dd2f1a9fcp-10 /* 1e-3 (the double nearest) */
 #define NTSMC_BOX_ARM_LO 1e-1
 #define NTSMC_BOX_ARM_HI 1e1
 

@@ -79,7 +79,7 @@ static void control(int n, int law, int limited)
         st[n + i] = box(-NTSMC_BOX_X, NTSMC_BOX_X);
         st[2 * n + i] = box(-NTSMC_BOX_X, NTSMC_BOX_X);
     }
-    st[3 * n] = (double)Frama_C_interval(0, 1);
+    st[3 * n] = Frama_C_interval(0, 1) ? 1.0 : 0.0; /* two states, each meeting the contract's disjunction */
     ntsmc_box_inertia(n, M0);
     /* next is written where M0 is accepted (0), u and s in any case */
     if (ntsmc_control_step(&p, Ts, t, q, qdot, qd, qd_dot, qd_ddot, M0, h0, st, u, s, next) == 0)
