@@ -189,3 +189,25 @@ def test_pow_quotient_of_the_ctsmc_surface_is_at_most_x_plus_two() -> None:
             a = math.pow(ax, gamma - 1.0)
             q = ax / a if a > 0.0 else 0.0
             assert math.isfinite(q) and q <= ax + 2.0, (ax, gamma)
+
+
+def test_regressions_report_each_case_worse_than_its_baseline() -> None:
+    def run(alarms: int = 0, outputs: int = 0, pre: int = 0, error: str = "") -> dict[str, object]:
+        return {
+            "n": 2,
+            "law": 0,
+            "limited": 1,
+            "alarms": alarms,
+            "assertions_unknown": outputs,
+            "preconditions_unknown": pre,
+            "error": error,
+        }
+
+    base = {"runs": [run(pre=1)]}
+    assert eva.regressions({"runs": [run(pre=1)]}, base) == []
+    assert eva.regressions({"runs": [run(pre=0)]}, base) == []  # better is not a regression
+    for worse in (run(alarms=1, pre=1), run(outputs=1, pre=1), run(pre=2), run(pre=1, error="frama-c failed")):
+        (line,) = eva.regressions({"runs": [worse]}, base)
+        assert line.startswith("n = 2, law 0, limited 1: ")
+    (line,) = eva.regressions({"runs": [{**run(), "n": 3}]}, base)
+    assert line.endswith("not in the baseline")

@@ -13,7 +13,8 @@ a libm function, or an output the driver asserts finite that may not be.
 
 writes DIR/eva.json (default benchmarks/results/): per analysis the alarm count and the alarms (file:line and
 kind), the functions analysed, the seconds; and the preconditions and the box. It needs frama-c on PATH (Debian's
-frama-c-base, in ./run's apt list). One analysis takes 10 to 40 s on one core.
+frama-c-base, in ./run's apt list). One analysis takes from about a second to about a minute and a half on one core
+(the record holds each one's seconds).
 """
 
 from __future__ import annotations
@@ -198,7 +199,8 @@ def box() -> dict[str, float]:
 
 def regressions(record: dict[str, Any], base: dict[str, Any]) -> list[str]:
     """The analyses of `record` that are worse than the same case (n, law, limit case) of the record `base`:
-    more open alarms, more unproved outputs, or an error. A run of a subset of the cases compares that subset."""
+    more open alarms, more unproved outputs, more preconditions left unknown at the driver's calls (the driver and
+    the contract drifting apart), or an error. A run of a subset of the cases compares that subset."""
 
     def key(r: dict[str, Any]) -> tuple[int, int, int]:
         return (int(r["n"]), int(r["law"]), int(r["limited"]))
@@ -209,10 +211,16 @@ def regressions(record: dict[str, Any], base: dict[str, Any]) -> list[str]:
         b = before.get(key(r))
         if b is None:
             out.append(f"n = {r['n']}, law {r['law']}, limited {r['limited']}: not in the baseline")
-        elif r["error"] or r["alarms"] > b["alarms"] or r["assertions_unknown"] > b["assertions_unknown"]:
+        elif (
+            r["error"]
+            or r["alarms"] > b["alarms"]
+            or r["assertions_unknown"] > b["assertions_unknown"]
+            or r["preconditions_unknown"] > b["preconditions_unknown"]
+        ):
             out.append(
                 f"n = {r['n']}, law {r['law']}, limited {r['limited']}: {r['alarms']} alarms, "
-                f"{r['assertions_unknown']} outputs unproved (baseline {b['alarms']}, {b['assertions_unknown']})"
+                f"{r['assertions_unknown']} outputs unproved, {r['preconditions_unknown']} preconditions unknown "
+                f"(baseline {b['alarms']}, {b['assertions_unknown']}, {b['preconditions_unknown']})"
                 + (f", error {r['error']}" if r["error"] else "")
             )
     return out
@@ -228,7 +236,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--baseline",
         type=Path,
-        help="a committed eva.json: fail (exit 1) only where this run has more open alarms or fewer clean analyses",
+        help="a committed eva.json: fail (exit 1) only where a case is worse than there (regressions())",
     )
     args = ap.parse_args(argv)
     try:
