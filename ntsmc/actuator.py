@@ -98,7 +98,7 @@ def z_box(Minv: NDArray[np.float64], tau_max: Vector) -> Vector:
     for i in range(n):
         acc = 0.0
         for j in range(n):
-            if math.isinf(tau_max[j]):
+            if tau_max[j] == math.inf:  # > 0 or +inf (checked): as the C core tests it
                 acc = math.inf
                 break
             acc = acc + abs(float(Minv[i, j])) * float(tau_max[j])

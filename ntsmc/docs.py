@@ -766,6 +766,10 @@ def _region_limit_table(rec: Records, args: Sequence[str], base: str) -> str:
     return _table([*header, "max\\|z\\|"], rows)
 
 
+# the EVA record's limit cases (verification/eva.py LIMITS), as the page names them
+_LIMITS = {1: "every one finite", 0: "every one +inf", 2: "each joint's finite or +inf"}
+
+
 def _region_code_proof(rec: Records, args: Sequence[str], base: str) -> str:
     """The run-time-error proof of the controller's C (benchmarks/results/eva.json): cases, alarms, box, gaps."""
     r = _bench(rec, "eva")
@@ -774,7 +778,8 @@ def _region_code_proof(rec: Records, args: Sequence[str], base: str) -> str:
     out = [
         f"{r['tool']}, options `{r['options']}`: {r['analyses']} analyses (joint counts "
         f"{min(x['n'] for x in runs)}..{max(x['n'] for x in runs)}, laws "
-        f"{', '.join(str(c) for c in sorted({x['law'] for x in runs}))}, every limit finite or every one +inf) of "
+        f"{', '.join(str(c) for c in sorted({x['law'] for x in runs}))}, limits "
+        f"{', '.join(_LIMITS[c] for c in sorted({x['limited'] for x in runs}, key=(1, 0, 2).index))}) of "
         + ", ".join(f"`{f}`" for f in r["functions"])
         + f", in {_fig(r['seconds'], 's')} (source: `benchmarks/results/eva.json`). Open alarms: "
         f"{r['alarms']}; outputs not proved finite: {r['outputs_unproved']}; analyses with neither: {r['clean']} "
@@ -788,7 +793,7 @@ def _region_code_proof(rec: Records, args: Sequence[str], base: str) -> str:
             _table(
                 ["n", "law", "limits", "alarms", "unproved outputs", "where"],
                 [
-                    [str(x["n"]), str(x["law"]), "finite" if x["limited"] else "+inf", str(x["alarms"])]
+                    [str(x["n"]), str(x["law"]), _LIMITS[x["limited"]], str(x["alarms"])]
                     + [str(x["assertions_unknown"]), cell("; ".join(x["where"][:4]) or x["error"])]
                     for x in open_runs
                 ],

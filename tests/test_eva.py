@@ -72,7 +72,7 @@ def test_the_box_lies_inside_the_registry_ranges() -> None:
 def test_record_covers_every_joint_count_law_and_limit_case() -> None:
     record = json.loads((ROOT / "benchmarks" / "results" / "eva.json").read_text(encoding="utf-8"))
     cases = {(r["n"], r["law"], r["limited"]) for r in record["runs"]}
-    assert cases == {(n, law, lim) for n in eva.JOINTS for law in eva.LAWS for lim in (0, 1)}
+    assert cases == {(n, law, lim) for n in eva.JOINTS for law in eva.LAWS for lim in (0, 1, 2)}
     assert record["alarms"] == sum(r["alarms"] for r in record["runs"])
     assert record["box"] == eva.box(), "eva.json was made with another box: run python -m ntsmc.verification.eva"
     assert record["options"] == " ".join(eva.OPTIONS)

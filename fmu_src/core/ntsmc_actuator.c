@@ -47,7 +47,9 @@ NTSMC_EXPORT void ntsmc_act_z_box(int n, const double Minv[], const double tau_m
     for (i = 0; i < n; i++) {
         double acc = 0.0;
         for (j = 0; j < n; j++) {
-            if (isinf(tau_max[j])) {
+            /* tau_max is > 0 or +inf (the parameter check): +inf is the one infinity, and a comparison lets a
+             * static analyser see tau_max[j] finite below it (fabs(M0^-1_ij) may be 0) */
+            if (tau_max[j] == (double)INFINITY) {
                 acc = (double)INFINITY;
                 break;
             }

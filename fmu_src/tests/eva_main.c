@@ -15,9 +15,10 @@ static double box(double lo, double hi)
     return Frama_C_double_interval(lo, hi);
 }
 
-/* a per-joint limit: finite in the box (limited), or +inf, no limit */
+/* a per-joint limit: finite in the box (limited 1), +inf, no limit (0), or either (2: each joint its own) */
 static double limit(int limited)
 {
+    if (limited == 2) return Frama_C_interval(0, 1) ? box(NTSMC_BOX_GAIN_LO, NTSMC_BOX_GAIN_HI) : (double)INFINITY;
     return limited ? box(NTSMC_BOX_GAIN_LO, NTSMC_BOX_GAIN_HI) : (double)INFINITY;
 }
 
@@ -46,6 +47,9 @@ static void law_params(ntsmc_law_params *p, int n, int law, int limited)
         p->eta1[i] = box(NTSMC_BOX_GAIN_LO, NTSMC_BOX_GAIN_HI);
         p->eta2[i] = box(NTSMC_BOX_GAIN_LO, NTSMC_BOX_GAIN_HI);
         p->tau_max[i] = limit(limited);
+        /* one state for both choices (the joint's limit in [GAIN_LO, +inf]), not 2^NMAX states */
+        /*@ slevel merge; */
+        ;
     }
     p->alpha = box(NTSMC_BOX_ALPHA_LO, NTSMC_BOX_ALPHA_HI);
     p->lambda = box(NTSMC_BOX_GAIN_LO, NTSMC_BOX_GAIN_HI);
@@ -65,7 +69,7 @@ static void control(int n, int law, int limited)
     double q[NTSMC_NMAX], qdot[NTSMC_NMAX], qd[NTSMC_NMAX], qd_dot[NTSMC_NMAX], qd_ddot[NTSMC_NMAX];
     double M0[NTSMC_NMAX * NTSMC_NMAX], h0[NTSMC_NMAX], u[NTSMC_NMAX], s[NTSMC_NMAX];
     double st[NTSMC_ACT_STATE_LEN(NTSMC_NMAX)], next[NTSMC_ACT_STATE_LEN(NTSMC_NMAX)], z[NTSMC_NMAX];
-    int i;
+    int i, status;
     const double Ts = box(NTSMC_BOX_TS_LO, NTSMC_BOX_TS_HI), t = box(0.0, NTSMC_BOX_T_HI);
     law_params(&p, n, law, limited);
     for (i = 0; i < n; i++) {
@@ -81,8 +85,11 @@ static void control(int n, int law, int limited)
     }
     st[3 * n] = Frama_C_interval(0, 1) ? 1.0 : 0.0; /* two states, each meeting the contract's disjunction */
     ntsmc_box_inertia(n, M0);
-    /* next is written where M0 is accepted (0), u and s in any case */
-    if (ntsmc_control_step(&p, Ts, t, q, qdot, qd, qd_dot, qd_ddot, M0, h0, st, u, s, next) == 0)
+    /* next is written where M0 is accepted (0), u and s in any case: the two outcomes kept apart, so that
+     * no state where next is unwritten is joined with one where it is */
+    status = ntsmc_control_step(&p, Ts, t, q, qdot, qd, qd_dot, qd_ddot, M0, h0, st, u, s, next);
+    /*@ split status; */
+    if (status == 0)
         for (i = 0; i < NTSMC_ACT_STATE_LEN(n); i++) {
             /*@ assert finite_next: \is_finite(next[i]); */
         }
@@ -119,8 +126,8 @@ static void predictor(int n)
 }
 
 /* The entry points, one an analysis (frama-c -main eva_N_LAW_LIMITED): one joint count, one law and one
- * limit case (every tau_max finite in the box: 1, or every one +inf: 0), so that no state of one is joined
- * with another's; the predictor with the first law. */
+ * limit case (every tau_max finite in the box: 1, every one +inf: 0, or each joint's either: 2), so that no
+ * state of one is joined with another's; the predictor with the first law. */
 #define EVA_CASE(N, LAW, LIMITED)                                                                              \
     void eva_##N##_##LAW##_##LIMITED(void);                                                                    \
     void eva_##N##_##LAW##_##LIMITED(void)                                                                     \
@@ -128,7 +135,7 @@ static void predictor(int n)
         control(N, LAW, LIMITED);                                                                             \
         if (LAW == NTSMC_LAW_ST_NTSMC) predictor(N);                                                          \
     }
-#define EVA_LIMITS(N, LAW) EVA_CASE(N, LAW, 0) EVA_CASE(N, LAW, 1)
+#define EVA_LIMITS(N, LAW) EVA_CASE(N, LAW, 0) EVA_CASE(N, LAW, 1) EVA_CASE(N, LAW, 2)
 #define EVA_LAWS(N) EVA_LIMITS(N, 0) EVA_LIMITS(N, 1) EVA_LIMITS(N, 2) EVA_LIMITS(N, 3) EVA_LIMITS(N, 4)
 EVA_LAWS(1)
 EVA_LAWS(2)
