@@ -415,7 +415,11 @@ def test_a_second_campaign_on_a_busy_database_is_refused_at_once(stored_campaign
     assert code == 2 and "is in use by another campaign (pid" in " ".join(out.split()), out
 
 
-def test_an_unreachable_scheduler_is_named_with_its_address(tmp_path: Path) -> None:
+def test_an_unreachable_scheduler_is_named_with_its_address(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from ntsmc.campaign import executors
+
+    # a refused port answers at once, but Dask retries until the timeout: 1 s instead of the product's 10 s
+    monkeypatch.setattr(executors, "SCHEDULER_TIMEOUT_S", 1.0)
     (tmp_path / "s.toml").write_text(SMALL_SPEC)
     code, out, _ = _run(
         [
