@@ -100,7 +100,7 @@ class Binary:
 
     so: Path
     token: str
-    vr_law: int
+    vr_law: str  # the harness's VR_LAW: the value reference, ":64" for an FMI 3.0 Enumeration (set as Int64)
     vr_in: int
     vr_out: int
     n_in: int
@@ -124,7 +124,10 @@ def binary(fmu: Path, model: str, work: Path, tag: str) -> Binary:
     with zipfile.ZipFile(fmu) as z:
         z.extractall(unz)
     so = unz / "binaries" / PLATFORM_DIR[2 if inf.fmi_version.startswith("2") else 3] / f"{inf.model_identifier}.so"
-    return Binary(so, inf.instantiation_token, vr.get("law", 0), q[0], out[0], len(q), len(out))
+    fmi3 = not inf.fmi_version.startswith("2")
+    law = next((x for x in inf.variables if x.name == "law"), None)
+    vr_law = f"{law.value_reference}:64" if law and fmi3 and law.type == "Enumeration" else str(vr.get("law", 0))
+    return Binary(so, inf.instantiation_token, vr_law, q[0], out[0], len(q), len(out))
 
 
 def run_harness(exe: Path, b: Binary, law: int, steps: int, repeat: int) -> dict[str, list[float]]:
@@ -133,7 +136,7 @@ def run_harness(exe: Path, b: Binary, law: int, steps: int, repeat: int) -> dict
         str(b.so),
         b.token,
         str(law),
-        str(b.vr_law),
+        b.vr_law,
         str(b.vr_in),
         str(b.vr_out),
         str(steps),
@@ -192,7 +195,7 @@ def instructions(exe: Path, b: Binary, law: int, what: str, steps: int = 5000) -
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / "callgrind.out"
         for n in (steps, 3 * steps):  # the difference removes loading, instantiation and set-up
-            argv = [str(exe), str(b.so), b.token, str(law), str(b.vr_law), str(b.vr_in), str(b.vr_out), str(n), "1"]
+            argv = [str(exe), str(b.so), b.token, str(law), b.vr_law, str(b.vr_in), str(b.vr_out), str(n), "1"]
             subprocess.run(
                 ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", *argv, str(b.n_in), str(b.n_out), what],
                 check=True,
@@ -238,11 +241,13 @@ def baseline_fmus(rev: str, work: Path) -> dict[tuple[str, int], Path]:
 # ---- (c) container FMU ---------------------------------------------------------------
 
 
-def _as_fmi3_type(var: object) -> object:
-    """The variable with its FMI 3.0 type name: the container's configuration knows only those
-    (fmpy writes an FMI 2.0 connection as type "Real", which the container refuses)."""
+def _as_fmi3_type(var: object, fmi: int) -> object:
+    """The variable with the FMI 3.0 type name of the functions that access it: the container's configuration
+    knows only those (fmpy writes an FMI 2.0 connection as type "Real", which the container refuses), and an
+    Enumeration is set through fmi2SetInteger in FMI 2.0, through fmi3SetInt64 in FMI 3.0."""
     var = copy.copy(var)
-    var.type = {"Real": "Float64", "Integer": "Int32"}.get(var.type, var.type)
+    enumeration = "Int32" if fmi == 2 else "Int64"
+    var.type = {"Real": "Float64", "Integer": "Int32", "Enumeration": enumeration}.get(var.type, var.type)
     return var
 
 
@@ -264,12 +269,12 @@ def container_fmu(v: int, work: Path, reversed_order: bool = False) -> Path:
 
     cpath, ppath = nfmu.locate("controller", v), nfmu.locate("plant", v)
     cmd, pmd = read_model_description(str(cpath)), read_model_description(str(ppath))
-    cv, pv = ({x.name: _as_fmi3_type(x) for x in m.modelVariables} for m in (cmd, pmd))
+    cv, pv = ({x.name: _as_fmi3_type(x, v) for x in m.modelVariables} for m in (cmd, pmd))
     ctrl = Component(name="controller", filename=cpath, modelDescription=cmd)
     plant = Component(name="plant", filename=ppath, modelDescription=pmd)
     state = ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
     law = ModelVariable(
-        type="Int32",
+        type=cv["law"].type,
         variability="fixed",
         causality="parameter",
         initial="exact",

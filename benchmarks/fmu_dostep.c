@@ -12,7 +12,10 @@
  * Compiled and run by bench_fmu.py.
  *
  * usage: fmu_dostep BINARY TOKEN LAW VR_LAW VR_IN VR_OUT STEPS REPEATS [N_IN N_OUT [WHAT]]
- * (VR_IN: first of the N_IN contiguous inputs, 4 by default; VR_OUT: first of
+ * (VR_LAW: the law's value reference; FMI 3.0 sets it through fmi3SetInt32, or with the suffix ":64"
+ * through fmi3SetInt64, as an FMI 3.0 Enumeration is set; FMI 2.0 ignores the suffix: an Enumeration is
+ * an Integer there;
+ * VR_IN: first of the N_IN contiguous inputs, 4 by default; VR_OUT: first of
  * the N_OUT contiguous outputs, 10 by default; LAW < 0: no law to set, the
  * plant; WHAT: both (default), doStep or cycle, the loops to run, so that an
  * instruction counter sees one of them alone). Prints one JSON object: ns per
@@ -86,7 +89,7 @@ static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String ca
 int main(int argc, char **argv)
 {
     void *h;
-    int law, r, k, steps, repeats, n_in = 4, n_out = 10, run_dostep = 1, run_cycle = 1;
+    int law, law64, r, k, steps, repeats, n_in = 4, n_out = 10, run_dostep = 1, run_cycle = 1;
     unsigned int vr_law, vr_in[4], vr_out[10];
     double ts = 1e-4, x[4] = {1.3, 0.3, 0.0, 0.0}, y[10], check = 0.0;
     int i, failed = 0;
@@ -116,6 +119,7 @@ int main(int argc, char **argv)
     }
     law = atoi(argv[3]);
     vr_law = (unsigned)atoi(argv[4]);
+    law64 = strstr(argv[4], ":64") != NULL;
     for (i = 0; i < 4; i++) vr_in[i] = (unsigned)atoi(argv[5]) + (unsigned)i;
     for (i = 0; i < 10; i++) vr_out[i] = (unsigned)atoi(argv[6]) + (unsigned)i;
     if (law < 0) { /* the plant: its input is a torque */
@@ -148,6 +152,7 @@ int main(int argc, char **argv)
         fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
         fmi2Component c;
         const fmi2Integer lawv = law;
+        (void)law64; /* an Enumeration is an Integer in FMI 2.0 */
         LOAD(h, inst, "fmi2Instantiate");
         LOAD(h, setInt, "fmi2SetInteger");
         LOAD(h, setup, "fmi2SetupExperiment");
@@ -185,6 +190,7 @@ int main(int argc, char **argv)
     {
         fmi3InstantiateCoSimulationTYPE *inst;
         fmi3SetInt32TYPE *setInt;
+        fmi3SetInt64TYPE *setInt64;
         fmi3EnterInitializationModeTYPE *enter;
         fmi3ExitInitializationModeTYPE *exitInit;
         fmi3SetFloat64TYPE *setReal;
@@ -193,10 +199,12 @@ int main(int argc, char **argv)
         fmi3FreeInstanceTYPE *freeInst;
         fmi3Instance c;
         const fmi3Int32 lawv = law;
+        const fmi3Int64 lawv64 = law;
         fmi3Boolean ev, term, early;
         fmi3Float64 last;
         LOAD(h, inst, "fmi3InstantiateCoSimulation");
         LOAD(h, setInt, "fmi3SetInt32");
+        LOAD(h, setInt64, "fmi3SetInt64");
         LOAD(h, enter, "fmi3EnterInitializationMode");
         LOAD(h, exitInit, "fmi3ExitInitializationMode");
         LOAD(h, setReal, "fmi3SetFloat64");
@@ -204,7 +212,8 @@ int main(int argc, char **argv)
         LOAD(h, doStep, "fmi3DoStep");
         LOAD(h, freeInst, "fmi3FreeInstance");
         c = inst("bench", argv[2], NULL, fmi3False, fmi3False, fmi3False, fmi3False, NULL, 0, NULL, logger, NULL);
-        if (!c || (law >= 0 && setInt(c, &vr_law, 1, &lawv, 1)) || enter(c, fmi3False, 0.0, 0.0, fmi3False, 0.0) ||
+        if (!c || (law >= 0 && (law64 ? setInt64(c, &vr_law, 1, &lawv64, 1) : setInt(c, &vr_law, 1, &lawv, 1))) ||
+            enter(c, fmi3False, 0.0, 0.0, fmi3False, 0.0) ||
             exitInit(c) || setReal(c, vr_in, (size_t)n_in, x, (size_t)n_in))
             return 3;
         for (r = 0; r < repeats && run_dostep; r++) {
