@@ -696,3 +696,35 @@ def test_a_database_made_before_sign_reversals_gets_its_columns(tmp_path: Path) 
     with Store(db) as store:
         cols = {c[1] for c in store.conn.execute("PRAGMA table_info(runs)")}
     assert {"sign_reversals_q1", "sign_reversals_q2"} <= cols
+
+
+def _slow_rows(tasks: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """A stand-in for executors.execute_chunk in the pool's workers (forked: they see the patched module)."""
+    time.sleep(0.05)
+    return tasks
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the forked workers see the patched module")
+@pytest.mark.parametrize("how", ["close", "interrupt"])
+def test_an_interrupted_pool_stops_its_workers_at_once(monkeypatch: pytest.MonkeyPatch, how: str) -> None:
+    """A campaign or a tune interrupted while its pool runs (Ctrl-C in the loop that stores the rows, or the loop
+    stopping early) leaves no worker process behind, and the interrupt reaches the caller: the workers are
+    terminated, not waited for (an interrupt inside the executor's bookkeeping could leave idle workers that the
+    interpreter waits for at exit forever)."""
+    import multiprocessing as mp
+
+    from ntsmc.campaign import executors
+
+    monkeypatch.setattr(executors, "execute_chunk", _slow_rows)
+    rows = executors._iter_pool(iter([{"run": k} for k in range(1000)]), 2, 1)
+    assert next(rows) in ([{"run": 0}], [{"run": 1}], [{"run": 2}], [{"run": 3}])  # the first window's chunks
+    workers = mp.active_children()
+    assert len(workers) == 2
+    if how == "close":
+        rows.close()
+    else:
+        with pytest.raises(KeyboardInterrupt):
+            rows.throw(KeyboardInterrupt())
+    for w in workers:
+        w.join(timeout=5.0)  # terminated: far less than the 1000 chunks of 0.05 s a wait for them would take
+        assert not w.is_alive(), w

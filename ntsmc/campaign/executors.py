@@ -264,18 +264,32 @@ def _iter_pool(tasks: Iterator[dict[str, Any]], workers: int, chunk: int) -> Ite
     ctx = mp.get_context(method)
     window = 2 * workers  # chunks in flight, bounded: a campaign of a million runs is never all in memory
     chunks = _chunks(tasks, chunk)
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init) as ex:
+    ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init)
+    inflight: set[Any] = set()
+    try:
         inflight = {ex.submit(execute_chunk, c) for c in islice(chunks, window)}
-        try:
-            while inflight:
-                done, inflight = wait(inflight, return_when=FIRST_COMPLETED)
-                for fut in done:
-                    for c in islice(chunks, 1):
-                        inflight.add(ex.submit(execute_chunk, c))
-                    yield fut.result()
-        finally:
-            for fut in inflight:
-                fut.cancel()
+        while inflight:
+            done, inflight = wait(inflight, return_when=FIRST_COMPLETED)
+            for fut in done:
+                for c in islice(chunks, 1):
+                    inflight.add(ex.submit(execute_chunk, c))
+                yield fut.result()
+    except BaseException:
+        # Interrupted (Ctrl-C, a kill, the consumer closing the generator, a failed run): the workers are
+        # stopped, not waited for, since the chunks in flight are not stored anyway. Waiting could hang: an
+        # interrupt that lands inside the executor's own bookkeeping (a submit that is starting the workers)
+        # can leave idle workers that nothing wakes, and the interpreter joins its children at exit.
+        _stop_pool(ex)
+        raise
+    ex.shutdown(wait=True)
+
+
+def _stop_pool(ex: ProcessPoolExecutor) -> None:
+    """Terminate the pool's worker processes and shut it down without waiting for its tasks."""
+    for proc in list((getattr(ex, "_processes", None) or {}).values()):  # CPython's executor keeps them there
+        if proc.is_alive():
+            proc.terminate()
+    ex.shutdown(wait=False, cancel_futures=True)
 
 
 def _iter_dask(tasks: Iterator[dict[str, Any]], client: Any, chunk: int) -> Iterator[list[dict[str, Any]]]:
