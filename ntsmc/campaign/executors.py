@@ -279,12 +279,12 @@ def _iter_pool(tasks: Iterator[dict[str, Any]], workers: int, chunk: int) -> Ite
         # stopped, not waited for, since the chunks in flight are not stored anyway. Waiting could hang: an
         # interrupt that lands inside the executor's own bookkeeping (a submit that is starting the workers)
         # can leave idle workers that nothing wakes, and the interpreter joins its children at exit.
-        _stop_pool(ex)
+        stop_pool(ex)
         raise
     ex.shutdown(wait=True)
 
 
-def _stop_pool(ex: ProcessPoolExecutor) -> None:
+def stop_pool(ex: ProcessPoolExecutor) -> None:
     """Terminate the pool's worker processes and shut it down without waiting for its tasks."""
     for proc in list((getattr(ex, "_processes", None) or {}).values()):  # CPython's executor keeps them there
         if proc.is_alive():

@@ -41,7 +41,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ntsmc.campaign.dist import Dist, parse_dist, stream
-from ntsmc.campaign.executors import default_workers
+from ntsmc.campaign.executors import default_workers, stop_pool
 from ntsmc.campaign.runs import verdicts
 from ntsmc.campaign.spec import metrics_window
 from ntsmc.campaign.store import Store
@@ -424,9 +424,14 @@ def _rows(tasks: list[dict[str, Any]], workers: int) -> Any:
     method = "fork" if sys.platform.startswith("linux") else "spawn"
     chunk = max(1, math.ceil(len(tasks) / (4 * workers)))
     chunks = [tasks[i : i + chunk] for i in range(0, len(tasks), chunk)]
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method)) as ex:
+    ex = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method))
+    try:
         for rows in ex.map(_execute_chunk, chunks):
             yield from rows
+    except BaseException:
+        stop_pool(ex)  # interrupted: the workers are terminated, not waited for (ntsmc.campaign.executors)
+        raise
+    ex.shutdown(wait=True)
 
 
 def tasks_for(
