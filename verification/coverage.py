@@ -28,7 +28,14 @@ ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "fmu_src" / "core"
 SOURCES = ("ntsmc_core.c", "ntsmc_actuator.c", "ntsmc_plants.c", "ntsmc_plant_loop.c", "ntsmc_layout.c")
 # the tests that call the core library through ntsmc.native (the FMUs carry their own copy of the core)
-TESTS = ("tests/test_native.py", "tests/test_actuator.py", "tests/test_linalg.py", "tests/test_joints.py")
+TESTS = (
+    "tests/test_native.py",
+    "tests/test_actuator.py",
+    "tests/test_linalg.py",
+    "tests/test_joints.py",
+    "tests/test_plants.py",
+    "tests/test_core_refusals.py",
+)
 # Why a branch is not taken, by a piece of its source line: checks of a caller's buffer that no caller leaves out,
 # and guards the callers make unreachable.
 REASONS = {
