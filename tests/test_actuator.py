@@ -4,6 +4,7 @@ and the C core (ntsmc.native), fuzzed by hypothesis (the derandomized profile of
 
 from __future__ import annotations
 
+import ctypes as ct
 import math
 
 import numpy as np
@@ -261,3 +262,50 @@ def test_the_sampled_gain_stays_at_least_one_where_alpha_exceeds_one_half() -> N
     ptau, ps, _, _ = law.control_step(1e-2, 0.0, q, np.zeros(2), qd, np.zeros(2), np.zeros(2), pst)
     np.testing.assert_array_equal(ptau, tau)
     np.testing.assert_array_equal(ps, s)
+
+
+def _act(name: str, *argtypes: object, restype: object = None) -> ct._CFuncPtr:
+    """An actuator function of the core library (ntsmc_actuator.h) with its C signature."""
+    fn = getattr(native._lib(), name)
+    fn.argtypes, fn.restype = list(argtypes), restype
+    return fn
+
+
+_D = ct.POINTER(ct.c_double)
+
+
+def _p(a: np.ndarray) -> "ct._Pointer[ct.c_double]":
+    return a.ctypes.data_as(_D)
+
+
+def test_a_limit_is_active_if_any_joint_has_a_finite_one() -> None:
+    limited = _act("ntsmc_act_limited", ct.c_int, _D, restype=ct.c_int)
+    assert limited(2, _p(np.array([math.inf, math.inf]))) == 0
+    assert limited(2, _p(np.array([math.inf, 5.0]))) == 1
+    assert limited(2, _p(np.array([5.0, math.inf]))) == 1
+
+
+def test_the_z_box_is_infinite_where_a_row_meets_an_infinite_limit() -> None:
+    # Z_i = sum_j |M0^-1_ij| tau_max_j (S3); an infinite tau_max_j makes every row infinite (+inf is the one
+    # infinity a limit takes), finite limits give the sum: |(0.5, -0.25)|.(2, 4) = 2, |(-0.25, 1)|.(2, 4) = 4.5
+    z_box = _act("ntsmc_act_z_box", ct.c_int, _D, _D, _D)
+    Minv = np.array([0.5, -0.25, -0.25, 1.0])
+    Z = np.full(2, np.nan)
+    z_box(2, _p(Minv), _p(np.array([2.0, 4.0])), _p(Z))
+    np.testing.assert_array_equal(Z, [2.0, 4.5])
+    for tau_max in ([math.inf, 4.0], [2.0, math.inf]):
+        z_box(2, _p(Minv), _p(np.array(tau_max)), _p(Z))
+        np.testing.assert_array_equal(Z, [math.inf, math.inf])
+
+
+def test_the_implicit_sign_and_its_next_surface_by_hand() -> None:
+    # r = s / (Ts eta) with Ts eta = 1: psi = clip(r, -1, 1); the next s is 0 inside the band |r| <= 1 (the
+    # deadbeat) and s - Ts eta sign(r) outside it; each value a binary fraction, so exact
+    sign = _act("ntsmc_act_implicit_sign", ct.c_int, _D, _D, ct.c_double, _D)
+    nxt = _act("ntsmc_act_implicit_sign_next", ct.c_int, _D, _D, ct.c_double, _D)
+    s, eta = np.array([2.0, -2.0, 0.5, -1.0]), np.full(4, 10.0)
+    psi, shat = np.full(4, np.nan), np.full(4, np.nan)
+    sign(4, _p(s), _p(eta), 0.1, _p(psi))
+    nxt(4, _p(s), _p(eta), 0.1, _p(shat))
+    np.testing.assert_allclose(psi, [1.0, -1.0, 0.5, -1.0], rtol=1e-15)  # 0.1 * 10 rounds to 1 exactly
+    np.testing.assert_allclose(shat, [1.0, -1.0, 0.0, 0.0], rtol=1e-15)

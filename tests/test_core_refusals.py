@@ -50,7 +50,8 @@ def _set(struct: ct.Structure, path: str, value: object) -> None:
             "st-ntsmc",
             "law",
             -1,
-            "law = -1 is invalid: law must be an integer in 0..4 (0 st-ntsmc, 1 ntsmc-sign, 2 ntsmc-sat, 3 ntsmc-smooth, 4 c-tsmc)",
+            "law = -1 is invalid: law must be an integer in 0..4 "
+            "(0 st-ntsmc, 1 ntsmc-sign, 2 ntsmc-sat, 3 ntsmc-smooth, 4 c-tsmc)",
         ),
         ("st-ntsmc", "n", 0, "n = 0 is invalid: the joint count n must be an integer in 1..8"),
         ("st-ntsmc", "n", 9, "n = 9 is invalid: the joint count n must be an integer in 1..8"),

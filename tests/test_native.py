@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from ntsmc import native
+from ntsmc.errors import Diverged
 from ntsmc.laws import LAW_NAMES, make_law, surface, surface_A
 from ntsmc.plants import ArmParams, ArmPlant, TwoLinkArm, arm_terms
 from ntsmc.references import SineReference
@@ -156,6 +157,87 @@ class TestLawsByHand:
     def test_singular_m0_refused(self) -> None:
         with pytest.raises(ValueError, match=r"singular or not positive definite \(Cholesky pivot 2"):
             native.control("st-ntsmc", {}, 0.0, [1, 1], [0, 0], [1, 1], [0, 0], [0, 0], [[1, 2], [2, 4]], H0)
+
+
+class TestLawsAtTheEdges:
+    """Each law's compiled copy (n = 2, and any n at n = 3) exactly on the reference and with a refused M0."""
+
+    # n = 3: M0 = diag(2, 1, 4), h0 = (1, −1, 2), q̈_d = (0.25, −0.5, 0.5); on the reference s = 0 and every
+    # term but f and q̈_d vanishes, so u = −M0 (f − q̈_d) = h0 + M0 q̈_d = (1.5, −1.5, 4) for (20)/(28) and (52)
+    M3 = np.diag([2.0, 1.0, 4.0])
+    H3 = np.array([1.0, -1.0, 2.0])
+    QDD3 = np.array([0.25, -0.5, 0.5])
+
+    @pytest.mark.parametrize("law", LAW_NAMES)
+    def test_every_law_on_the_reference_at_three_joints(self, law: str) -> None:
+        p = native.law_params(law, n=3)
+        q = np.array([1.0, 0.5, -0.25])
+        u, s = native.control(law, p, 0.0, q, [0.0] * 3, q, [0.0] * 3, self.QDD3, self.M3, self.H3, [0.0] * 3)
+        np.testing.assert_array_equal(s, [0.0] * 3)
+        np.testing.assert_array_equal(u, [1.5, -1.5, 4.0])  # exact: every product and sum is of binary fractions
+
+    @pytest.mark.parametrize("n", [2, 3])
+    @pytest.mark.parametrize("law", LAW_NAMES)
+    def test_a_refused_m0_gives_no_torque_and_still_the_surface(self, law: str, n: int) -> None:
+        # M0 = 0 fails its first Cholesky pivot: ntsmc_control returns -1, u = 0, and s is the surface at the point:
+        # ε = (0.6, 0.8, 0), ε̇ = (1, 2, 0), t = 0: (3) with SURF gives s = (4, 6, 0) (TestSurfaceByHand);
+        # (52) with the defaults β = 10, γ = 1.5: s = ε + β sig(ε̇)^1.5 = (0.6 + 10, 0.8 + 10·2^1.5, 0)
+        # and on the reference, ε = ε̇ = 0, s = 0 (below the guard for (3))
+        p = native.law_params(law, SURF if law != "c-tsmc" else {}, n=n)
+        e, de = np.array([0.6, 0.8, 0.0])[:n], np.array([1.0, 2.0, 0.0])[:n]
+        want = [4.0, 6.0, 0.0] if law != "c-tsmc" else [10.6, 0.8 + 10.0 * 2.0**1.5, 0.0]
+        lib, zero = native._lib(), np.zeros(n)
+        for eps, deps, s_want in ((e, de, want[:n]), (zero, zero, [0.0] * n)):
+            u, s = np.full(n, np.nan), np.full(n, np.nan)
+            args = [np.ascontiguousarray(a, dtype=np.float64) for a in (eps, deps, zero, zero, zero)]
+            M, h, z = np.zeros(n * n), np.ones(n), np.zeros(n)
+            rc = lib.ntsmc_control(ct.byref(p), 0.0, *(native._ptr(a) for a in args + [M, h, z, u, s]))
+            assert rc == -1
+            np.testing.assert_array_equal(u, np.zeros(n))
+            np.testing.assert_allclose(s, s_want, rtol=EXACT, atol=EXACT)
+
+    @pytest.mark.parametrize("n", [0, 9])
+    def test_the_nominal_check_refuses_a_joint_count_out_of_range(self, n: int) -> None:
+        buf = ct.create_string_buffer(256)
+        M = np.eye(2).reshape(4)
+        assert native._lib().ntsmc_nominal_check(n, native._ptr(M), buf, 256) == -1
+        assert buf.value.decode() == f"n = {n} is invalid: the joint count n must be an integer in 1..8"
+        assert native._lib().ntsmc_nominal_check(n, native._ptr(M), None, 0) == -1
+
+    def test_the_nominal_check_refuses_without_a_message_buffer(self) -> None:
+        M = np.zeros(4)  # not positive definite
+        assert native._lib().ntsmc_nominal_check(2, native._ptr(M), None, 0) == -1
+        assert native._lib().ntsmc_nominal_check(2, native._ptr(np.eye(2).reshape(4)), None, 0) == 0
+
+    def test_the_core_reference_default_is_50(self) -> None:
+        # (50): q1d = 1 + 0.2 sin(0.5πt), q2d = 1 − 0.2 cos(0.5πt) = 1 + 0.2 sin(0.5πt − π/2); joints 3.. as joint 1
+        lib = native._lib()
+        lib.ntsmc_reference_default.restype = None
+        lib.ntsmc_reference_default.argtypes = [ct.POINTER(native.ReferenceC)]
+        r = native.ReferenceC()
+        lib.ntsmc_reference_default(ct.byref(r))
+        assert r.n == 2 and r.omega == 0.5 * math.pi
+        assert list(r.offset) == [1.0] * native.NMAX and list(r.amplitude) == [0.2] * native.NMAX
+        assert list(r.phase) == [0.0, -0.5 * math.pi] + [0.0] * (native.NMAX - 2)
+
+    @pytest.mark.parametrize("law, gains", [("ntsmc-sign", {"eta": 1e150}), ("st-ntsmc", {"k1": 1e150})])
+    def test_a_diverging_arm_loop_keeps_the_rows_before_the_refused_m0(self, law: str, gains: dict) -> None:
+        # a switching gain of 1e150 drives the arm out of the finite numbers within one Ts = 0.1 s step, so at
+        # t_1 the nominal M0 of (48) is no longer finite: the loop stops there with row 0 only, the law's own
+        # value at t_0 (ntsmc_control at the nominal arm's M0, h0 of q0)
+        ref, q0, qdot0, Ts = SineReference(), np.array([1.3, 0.3]), np.zeros(2), 0.1
+        with np.errstate(all="ignore"), pytest.raises(Diverged) as info:
+            native.closed_loop(law, gains, ArmParams(), ArmParams(), ref, q0, qdot0, Ts, 1, 40)
+        assert info.value.t == Ts and "M0 could no longer be inverted" in str(info.value)
+        part = info.value.result
+        assert part is not None
+        M, C, G = native.arm_terms(ArmParams(), q0, qdot0)
+        qd, qd_dot, qd_ddot = native.reference_eval(ref, 0.0)
+        u0, s0 = native.control(law, gains, 0.0, q0, qdot0, qd, qd_dot, qd_ddot, M, C + G, [0.0, 0.0])
+        np.testing.assert_array_equal(part.t, [0.0])
+        np.testing.assert_array_equal(part.q, [q0])
+        np.testing.assert_array_equal(part.tau, [u0])  # the same compiled law, the same bits
+        np.testing.assert_array_equal(part.s, [s0])
 
 
 class TestArmByHand:
