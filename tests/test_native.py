@@ -240,6 +240,60 @@ class TestLawsAtTheEdges:
         np.testing.assert_array_equal(part.s, [s0])
 
 
+class _MemoC(ct.Structure):
+    """ntsmc_rk4_memo of ntsmc_core.h."""
+
+    _fields_ = [
+        ("valid", ct.c_int),
+        ("t", ct.c_double),
+        ("amplitude", ct.c_double),
+        ("frequency", ct.c_double),
+        ("d", ct.c_double * 2),
+    ]
+
+
+class TestArmRK4:
+    """ntsmc_arm_rk4 and ntsmc_arm_rk4_memo, the plant step the closed loop and the plant FMU take."""
+
+    @pytest.mark.parametrize("n_sub", [1, 3])
+    @pytest.mark.parametrize("friction, disturbance", [(True, True), (True, False), (False, True), (False, False)])
+    def test_the_rk4_step_is_the_closed_loops_plant_step(self, friction: bool, disturbance: bool, n_sub: int) -> None:
+        # row k+1 of the loop is ntsmc_arm_rk4 from row k with u_k held: the loop's reuse of the trigonometry and
+        # of tau_d changes no bit
+        Ts, arm = 1e-3, ArmParams()
+        out = native.closed_loop(
+            "st-ntsmc", {}, arm, arm, SineReference(), [1.3, 0.3], [0.0, 0.0], Ts, n_sub, 4,
+            friction=friction, disturbance=disturbance,
+        )  # fmt: skip
+        a, e = native.arm_params(arm), native.terms49(friction, disturbance)
+        for k in range(4):
+            x = np.concatenate([out["q"][k], out["qdot"][k]])
+            tau = np.ascontiguousarray(out["u"][k])
+            native._lib().ntsmc_arm_rk4(ct.byref(a), ct.byref(e), k * Ts, Ts, n_sub, native._ptr(tau), native._ptr(x))
+            np.testing.assert_array_equal(x, np.concatenate([out["q"][k + 1], out["qdot"][k + 1]]))
+
+    def test_the_memo_changes_no_bit_and_misses_on_a_new_time_amplitude_or_frequency(self) -> None:
+        # one memo across the calls against a fresh step each: equal bits whether the memo hits (t = (k+1) H after
+        # a step ending there, same terms) or misses (a changed amplitude, frequency or time)
+        lib, a, H = native._lib(), native.arm_params(ArmParams()), 1e-4
+        fn = lib.ntsmc_arm_rk4_memo
+        fn.restype = None
+        fn.argtypes = [*lib.ntsmc_arm_rk4.argtypes, ct.POINTER(_MemoC)]
+        memo = _MemoC()
+        memo.valid = 0
+        x_memo, x_fresh = np.array([1.3, 0.3, 0.0, 0.0]), np.array([1.3, 0.3, 0.0, 0.0])
+        tau = np.array([1.0, -2.0])
+        steps = [(0, 0.2, 1.0), (1, 0.2, 1.0), (2, 0.3, 1.0), (3, 0.3, 2.0), (7, 0.3, 2.0), (8, 0.3, 2.0)]
+        for k, amplitude, frequency in steps:
+            e = native.terms49(True, True, 1.0, amplitude, frequency)
+            fn(ct.byref(a), ct.byref(e), k * H, H, 2, native._ptr(tau), native._ptr(x_memo), ct.byref(memo))
+            lib.ntsmc_arm_rk4(ct.byref(a), ct.byref(e), k * H, H, 2, native._ptr(tau), native._ptr(x_fresh))
+            np.testing.assert_array_equal(x_memo, x_fresh)
+            # the key: the last stage time of the last substep, te = (t + 1·h) + h with h = H/2, as the C sums it
+            te = (k * H + 1 * (H / 2)) + H / 2
+            assert (memo.valid, memo.t, memo.amplitude, memo.frequency) == (1, te, amplitude, frequency)
+
+
 class TestArmByHand:
     # q = (0, π/2), q̇ = (1, 0), m = l = 1: c1 = 1, c2 = 0, s2 = 1, c12 = cos(π/2) ≈ 0
     # M = [[3, 1], [1, 1]] (det 2), C = (0, 1), G = (2g, 0)
