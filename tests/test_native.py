@@ -176,6 +176,19 @@ class TestLawsAtTheEdges:
         np.testing.assert_array_equal(s, [0.0] * 3)
         np.testing.assert_array_equal(u, [1.5, -1.5, 4.0])  # exact: every product and sum is of binary fractions
 
+    def test_the_explicit_st_step_on_the_reference_keeps_z(self) -> None:
+        # s = 0 exactly, so (30) by forward Euler gives z⁺ = z − Ts k2 sign(0) = z; the state's other entries
+        # (δ̂, ŝ) pass through and the primed flag is set
+        q = np.array([1.0, 0.5])
+        state = np.array([0.5, -0.25, 0.125, 0.0625, 1.5, -1.5, 0.0])
+        u, s, nxt = native.control_step(
+            "st-ntsmc", {}, 1e-3, 0.0, q, [0.0, 0.0], q, [0.0, 0.0], [0.0, 0.0], M0, H0, state
+        )
+        np.testing.assert_array_equal(s, [0.0, 0.0])
+        np.testing.assert_array_equal(nxt, [*state[:6], 1.0])
+        # u = −M0 [f + sw] with sw = k1·0 − z: −M0 (f − z) = h0 + M0 z = (1 + 1, −1 − 0.25)
+        np.testing.assert_array_equal(u, [2.0, -1.25])
+
     @pytest.mark.parametrize("n", [2, 3])
     @pytest.mark.parametrize("law", LAW_NAMES)
     def test_a_refused_m0_gives_no_torque_and_still_the_surface(self, law: str, n: int) -> None:

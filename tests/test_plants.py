@@ -281,11 +281,12 @@ def _assert_bit_identical(a: SimulationResult, b: SimulationResult) -> None:
         assert np.array_equal(x, y), (name, float(np.max(np.abs(x - y))))
 
 
+@pytest.mark.parametrize("friction", [True, False])
 @pytest.mark.parametrize("model", ["servo", "chain3", "chain6"])
-def test_native_plant_loop_is_the_oracle_bit_for_bit(model: str) -> None:
+def test_native_plant_loop_is_the_oracle_bit_for_bit(model: str, friction: bool) -> None:
     # the same operations in the same order (law with the nominal M0, h0, z update, RK4 with tau held):
-    # every array equal, not close
-    sc = model_scenario(model).with_(T=0.3)
+    # every array equal, not close; with the plant's friction (the servo's Coulomb term, the chain's b) and without
+    sc = model_scenario(model).with_(T=0.3, friction=friction)
     native_res = run(sc, "st-ntsmc", engine="native")
     python_res = run(sc, "st-ntsmc", engine="python")
     _assert_bit_identical(native_res, python_res)
@@ -923,3 +924,4 @@ def test_a_plant_kind_refuses_a_switch_it_does_not_have() -> None:
         plant_kind("chain3").true_plant(ChainParams(), disturbance=True)
     with pytest.raises(ValueError, match="plant parameters must be one of ArmParams, ServoParams, ChainParams"):
         kind_of({"m1": 1.0})
+
