@@ -176,6 +176,18 @@ class TestLawsAtTheEdges:
         np.testing.assert_array_equal(s, [0.0] * 3)
         np.testing.assert_array_equal(u, [1.5, -1.5, 4.0])  # exact: every product and sum is of binary fractions
 
+    def test_the_surface_below_the_guard_at_three_joints(self) -> None:
+        # ‖ε‖² = 1e-20 < eps_guard² = 1e-18: r is frozen at 1e-18, so at t = 0, ε̇ = 0 (3) and (21) are linear in
+        # ε: s = (β1 + β2 r^-α) ε, A = −λ r^-α ε, with r^-α = (1e-18)^-0.25 (SURF gains)
+        p = native.law_params("st-ntsmc", SURF, n=3)
+        eps = np.array([1e-10, 0.0, 0.0])
+        ra = 1e-18**-0.25
+        s, A = native.surface(p, 0.0, eps, np.zeros(3))
+        np.testing.assert_allclose(s, [(2.0 + 3.0 * ra) * 1e-10, 0.0, 0.0], rtol=EXACT, atol=0.0)
+        np.testing.assert_allclose(A, [-1.0 * ra * 1e-10, 0.0, 0.0], rtol=EXACT, atol=0.0)
+        s, A = native.surface(p, 0.0, np.zeros(3), np.zeros(3))  # on the reference: both 0
+        np.testing.assert_array_equal(np.concatenate([s, A]), np.zeros(6))
+
     def test_the_explicit_st_step_on_the_reference_keeps_z(self) -> None:
         # s = 0 exactly, so (30) by forward Euler gives z⁺ = z − Ts k2 sign(0) = z; the state's other entries
         # (δ̂, ŝ) pass through and the primed flag is set
@@ -285,10 +297,14 @@ class TestArmRK4:
             native._lib().ntsmc_arm_rk4(ct.byref(a), ct.byref(e), k * Ts, Ts, n_sub, native._ptr(tau), native._ptr(x))
             np.testing.assert_array_equal(x, np.concatenate([out["q"][k + 1], out["qdot"][k + 1]]))
 
-    def test_the_memo_changes_no_bit_and_misses_on_a_new_time_amplitude_or_frequency(self) -> None:
+    @pytest.mark.parametrize("friction, disturbance", [(True, True), (False, True), (True, False)])
+    def test_the_memo_changes_no_bit_and_misses_on_a_new_time_amplitude_or_frequency(
+        self, friction: bool, disturbance: bool
+    ) -> None:
         # one memo across the calls against a fresh step each: equal bits whether the memo hits (t = (k+1) H after
-        # a step ending there, same terms) or misses (a changed amplitude, frequency or time)
-        lib, a, H = native._lib(), native.arm_params(ArmParams()), 1e-4
+        # a step ending there, same terms) or misses (a changed amplitude, frequency or time). H = 2^-13 s: every
+        # stage time is exact, so a step's last stage time is the next step's t and only the terms decide
+        lib, a, H = native._lib(), native.arm_params(ArmParams()), 2.0**-13
         fn = lib.ntsmc_arm_rk4_memo
         fn.restype = None
         fn.argtypes = [*lib.ntsmc_arm_rk4.argtypes, ct.POINTER(_MemoC)]
@@ -298,13 +314,14 @@ class TestArmRK4:
         tau = np.array([1.0, -2.0])
         steps = [(0, 0.2, 1.0), (1, 0.2, 1.0), (2, 0.3, 1.0), (3, 0.3, 2.0), (7, 0.3, 2.0), (8, 0.3, 2.0)]
         for k, amplitude, frequency in steps:
-            e = native.terms49(True, True, 1.0, amplitude, frequency)
+            e = native.terms49(friction, disturbance, 1.0, amplitude, frequency)
             fn(ct.byref(a), ct.byref(e), k * H, H, 2, native._ptr(tau), native._ptr(x_memo), ct.byref(memo))
             lib.ntsmc_arm_rk4(ct.byref(a), ct.byref(e), k * H, H, 2, native._ptr(tau), native._ptr(x_fresh))
             np.testing.assert_array_equal(x_memo, x_fresh)
             # the key: the last stage time of the last substep, te = (t + 1·h) + h with h = H/2, as the C sums it
             te = (k * H + 1 * (H / 2)) + H / 2
-            assert (memo.valid, memo.t, memo.amplitude, memo.frequency) == (1, te, amplitude, frequency)
+            if disturbance:  # the memo holds tau_d only where (49) has it
+                assert (memo.valid, memo.t, memo.amplitude, memo.frequency) == (1, te, amplitude, frequency)
 
 
 class TestArmByHand:

@@ -309,6 +309,19 @@ def test_native_plant_loop_is_the_oracle_bit_for_bit_on_every_chain_size(n: int)
         _assert_bit_identical(run(sc, law, engine="native"), run(sc, law, engine="python"))
 
 
+@pytest.mark.parametrize("options", [{"discretisation": "implicit"}, {"discretisation": "implicit", "tau_max": 20.0}])
+@pytest.mark.parametrize("model", ["chain3", "chain8"])
+def test_native_plant_loop_implicit_ntsmc_sign_is_the_oracle_bit_for_bit(
+    model: str, options: dict[str, object]
+) -> None:
+    # the implicit scheme's other law (the conditioned integrator is the ST law's only): at any n the compiled
+    # general law, not the n = 2 one
+    sc = model_scenario(model).with_(T=0.2)
+    _assert_bit_identical(
+        run(sc, "ntsmc-sign", options, engine="native"), run(sc, "ntsmc-sign", options, engine="python")
+    )
+
+
 @pytest.mark.parametrize(
     "options",
     [
@@ -924,4 +937,3 @@ def test_a_plant_kind_refuses_a_switch_it_does_not_have() -> None:
         plant_kind("chain3").true_plant(ChainParams(), disturbance=True)
     with pytest.raises(ValueError, match="plant parameters must be one of ArmParams, ServoParams, ChainParams"):
         kind_of({"m1": 1.0})
-
