@@ -815,7 +815,8 @@ def _region_code_coverage(rec: Records, args: Sequence[str], base: str) -> str:
         f"{r['taken']} of {r['branches']} branches taken ({_fig(r['percent'], '%')}) by "
         + ", ".join(f"`{t}`" for t in r["tests"])
         + f" (tests passed: {'yes' if r['tests_passed'] else 'no'}; source: `benchmarks/results/coverage.json`, "
-        "which lists each line with a branch never taken, its source text and, where known, why):\n\n"
+        "which lists each line with a branch never taken, its source text and why; a test reaches every other "
+        "branch):\n\n"
         + _table(["file", "branches", "taken", "lines with a branch not taken", "of them explained"], rows)
     )
 

@@ -1,4 +1,5 @@
-"""The C branch coverage record (benchmarks/results/coverage.json, verification/coverage.py) against itself."""
+"""The C branch coverage record (benchmarks/results/coverage.json, verification/coverage.py) against itself: its sums,
+its source lines, and a reason for every branch not taken."""
 
 from __future__ import annotations
 
@@ -23,3 +24,6 @@ def test_the_record_sums_its_files_and_lists_every_branch_not_taken() -> None:
         source = (ROOT / name).read_text(encoding="utf-8").splitlines()
         for u in f["uncovered"]:
             assert source[u["line"] - 1].strip() == u["source"], (name, u["line"])
+            # a branch not taken is covered by a test or explained: its reason from coverage.REASONS
+            assert u["reason"], (name, u["line"], u["source"])
+            assert u["reason"] == next(r for k, r in coverage.REASONS.items() if k in u["source"]), (name, u["line"])

@@ -147,6 +147,15 @@ class TestLawsByHand:
         v1 = -1.0 + 1.0 / 3.0 + 3.0 + 2.0 * math.sqrt(3.0)
         np.testing.assert_allclose(u, [2.0 * (v0 + 0.5), v1 - 1.0], atol=EXACT)
 
+    def test_c_tsmc_saturated(self) -> None:
+        # the point of test_c_tsmc gives u = (2 (v0 + 0.5), v1 − 1) ≈ (−29.3, 4.8); tau_max = 1 clamps both (S1)
+        p = dict(beta=[1.0, 2.0], gamma=1.5, phi=0.5, eta1=1.0, eta2=2.0, tau_max=1.0)
+        u, s, _ = native.control_step(
+            "c-tsmc", p, 1e-3, 0.0, [1.5, 0.0], [4.5, -1.0], [1.0, 1.0], [0.5, 0.0], [0.5, -1.0], M0, H0
+        )
+        np.testing.assert_allclose(s, [8.5, -3.0], atol=EXACT)
+        np.testing.assert_array_equal(u, [-1.0, 1.0])
+
     def test_integral_update(self) -> None:
         p = dict(SURF, k1=4.0, k2=5.0)
         z = native.integral_update("st-ntsmc", p, 1e-3, [2.0, 0.0], [0.1, 0.2])

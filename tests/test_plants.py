@@ -309,6 +309,15 @@ def test_native_plant_loop_is_the_oracle_bit_for_bit_on_every_chain_size(n: int)
         _assert_bit_identical(run(sc, law, engine="native"), run(sc, law, engine="python"))
 
 
+@pytest.mark.parametrize("law", ["ntsmc-sat", "c-tsmc"])
+def test_native_plant_loop_saturated_laws_without_a_state_are_the_oracle_bit_for_bit(law: str) -> None:
+    # (S1) on the laws with no integrator, at any n (the compiled general law): the limit is reached
+    sc = model_scenario("chain3").with_(T=0.2)
+    native_res = run(sc, law, {"tau_max": 5.0}, engine="native")
+    _assert_bit_identical(native_res, run(sc, law, {"tau_max": 5.0}, engine="python"))
+    assert np.abs(native_res.tau).max() == 5.0
+
+
 @pytest.mark.parametrize("options", [{"discretisation": "implicit"}, {"discretisation": "implicit", "tau_max": 20.0}])
 @pytest.mark.parametrize("model", ["chain3", "chain8"])
 def test_native_plant_loop_implicit_ntsmc_sign_is_the_oracle_bit_for_bit(

@@ -36,13 +36,73 @@ TESTS = (
     "tests/test_plants.py",
     "tests/test_core_refusals.py",
 )
-# Why a branch is not taken, by a piece of its source line: checks of a caller's buffer that no caller leaves out,
-# and guards the callers make unreachable.
+# Why a branch is not taken, by a piece of its source line (the first piece that matches). The library is built at
+# -O3 as shipped: gcov counts the branches of every inlined copy of a function (the HOT ones are always inlined, at
+# n = 2 and at any n), so an arm may be taken in one copy and not in another; each reason says which.
 REASONS = {
-    "msg != NULL && len > 0": "no caller passes a NULL or empty message buffer together with an invalid value",
-    "msg == NULL || len == 0": "no caller passes a NULL or empty message buffer",
+    'msg != NULL && len > 0) snprintf(msg, len, "%s", text)': "refuse is inlined at each refusal; the arms not "
+    "taken are those of the n > NTSMC_NMAX refusal, which no configuration reaches (see that line)",
     "unreachable": "unreachable: accepted pivots give det > 0 (the comment says so)",
-    "strtod(buf, NULL) != v": "only values whose %.15g does not read back take the %.17g branch",
+    "k < NTSMC_ACT_ZOH_ITERATIONS": "the safeguarded Newton solve of the ZOH acceleration ends by its tolerance or "
+    "by h = 0 before NTSMC_ACT_ZOH_ITERATIONS iterations at every point the tests reach; the count only bounds an "
+    "iteration that would not converge",
+    "nxt = slope > 0.0": "1 - d||eps'||/dm <= 0 needs ||eps'|| to grow faster than m, which no tested point does; "
+    "the bisection arm guards it",
+    "/* sign(0) = 0 */": "sign_of is inlined into each law's copy; the tests give an exactly-zero s to the copies of "
+    "ntsmc_control at n = 2 and 3, ntsmc_integral_update and the explicit ST step, and one copy (gcov does not name "
+    "which) never receives s = 0",
+    "switch (k) {": "range_text is inlined twice in write_msg (scalar and vector message): no scalar is "
+    "POSITIVE_OR_INF and no vector OPEN_UNIT, OPEN_1_2 or NON_NEGATIVE, and the return after the switch is for a "
+    "value outside enum range_kind; in in_range the case POSITIVE_OR_INF is dead (the early return takes it), kept "
+    "so that the switch names every kind",
+    "if (ntsmc_la_solve2(M, rhs, qddot) != 0)": "det M of (48) = l1^2 l2^2 m2 (m1 + m2 sin^2 q2) > 0 at every "
+    "finite q: the solve fails only on a state no longer finite, which only the diverging closed-loop test produces, "
+    "and only at some of the loop's RK4 stages; ntsmc_arm_accel and the RK4 entry points see finite states",
+    "memcmp(&m->amplitude": "in ntsmc_arm_rk4 and the closed loop the (49) terms are the same for the memo's "
+    "whole life (one call, one loop), so the amplitude compares equal there; ntsmc_arm_rk4_memo's copy, across "
+    "calls that change it, is tested both ways",
+    "memcmp(&m->frequency": "as for the amplitude: constant within ntsmc_arm_rk4 and the closed loop",
+    "if (next != st) memcpy": "the only caller that passes next == st is the arm's closed loop, which runs n = 2 "
+    "and so never the any-n copy (control_any) of act_next",
+    "p->anti_windup == NTSMC_AW_CONDITIONED && !unlimited": "the conditioned integrator is the ST law's: the "
+    "registry refuses anti_windup = conditioned for the others, so their copies of act_next never pass the first "
+    "test, and the tests give the ST law a finite limit whenever they condition it",
+    "ntsmc_la_nominal_inverse(n, M0, Minv) == NTSMC_LA_OK": "act_next runs only after nominal_solve accepted the "
+    "same M0, and the inverse refuses only what that check refuses: never false",
+    "switch (law) {": "in control_any the switch never sees NTSMC_LAW_C_TSMC (that law returned above) nor a "
+    "code outside 0..4 (every caller checks the law first)",
+    "sw[i] = 0.0": "the C-TSMC/default arm of the switch: C-TSMC returns before it, and no checked law is outside 0..4",
+    "if (p->n == N) {": "control_of is called only by ntsmc_closed_loop, whose check requires n = 2, so n is 2 there",
+    "switch (p->law) {": "at n = 2 a law outside 0..4 would fall through to control_any; every caller passes a law "
+    "that ntsmc_law_params_check accepted",
+    "i < p->n && i < NMAX": "p->n <= NMAX (the callers check the law), so i < NMAX never ends the loop; it bounds "
+    "st for an unchecked n",
+    "for (k = 0; k <= n_steps; k++) {": "the loop leaves by its break at k == n_steps (the last row is computed, not "
+    "applied), so k <= n_steps is never false",
+    "if (det == 0.0 || !isfinite(det)) return -1;": "ntsmc_la_solve2 is inlined per caller: after an accepted "
+    "Cholesky factor (ntsmc_la_nominal_solve) det > 0 and finite; for the arm's M det > 0 at every finite q, so "
+    "only the diverging closed loop reaches a non-finite det and none an exact 0",
+    "|| !(d > 0.0)": "d > NTSMC_LA_PIVOT_TOL |M_jj| >= 0 already gives d > 0 (M is finite here), so the second test "
+    "never decides; it states d > 0 under the sqrt for a static analyser; in the chain's copy (ntsmc_plants.c) M "
+    "is positive definite at every finite state and the first test fails only on a state no longer finite",
+    "if (why != NTSMC_LA_OK) return why;": "in ntsmc_la_nominal_inverse at n != 2: it is called only on an M0 that "
+    "ntsmc_la_nominal_solve accepted, so the Cholesky factor exists",
+    "else if (why == NTSMC_LA_NOT_POSITIVE)": "ntsmc_la_message is called only with a refusal of ntsmc_la_cholesky, "
+    "which is one of the three named; the last else is for any other code",
+    "> NTSMC_LA_SYM_TOL * scale": "in the chain's solve (ntsmc_chain_accel) M is symmetric by construction "
+    "(ntsmc_chain_terms writes M[a][b] and M[b][a] from one sum); the core's copy is tested with an asymmetric M0",
+    "if (n > NTSMC_NMAX)": "NTSMC_PLANT_N_MAX == NTSMC_NMAX: ntsmc_chain_params_check has refused a chain longer "
+    "than NTSMC_PLANT_N_MAX before, so this guard only matters if the plant's bound is raised",
+    "if (ntsmc_control_step(&cfg->law": "the servo's M0 is its constant inertia (> 0) and a chain's M0 is accepted at "
+    "every finite q; a non-finite chain state ends the loop at ntsmc_chain_rk4 first, unless a step's RK4 sum "
+    "overflows with every stage finite, which no test produces",
+    "for (i = 0; i < NMAX; i++) {": "ntsmc_chain_params_default gives the chain FMU its start values and is not "
+    "exported by the shared library (no NTSMC_EXPORT), so no test of the library calls it",
+    "if (p->n < 1 || p->n > NMAX) return -1;": "ntsmc_chain_accel is called only by ntsmc_chain_rk4 on a chain the "
+    "plant loop's check accepted, so n is in 1..NTSMC_PLANT_N_MAX",
+    "if (ntsmc_chain_accel(p, friction,": "a chain stage fails only on a stage state no longer finite; the "
+    "diverging-chain test fails at the last stage, and the first three fail only if the RK4 sum of the previous "
+    "step or an earlier stage's update overflows with every value finite, which no test produces",
 }
 
 
