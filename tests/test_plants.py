@@ -281,11 +281,12 @@ def _assert_bit_identical(a: SimulationResult, b: SimulationResult) -> None:
         assert np.array_equal(x, y), (name, float(np.max(np.abs(x - y))))
 
 
+@pytest.mark.parametrize("friction", [True, False])
 @pytest.mark.parametrize("model", ["servo", "chain3", "chain6"])
-def test_native_plant_loop_is_the_oracle_bit_for_bit(model: str) -> None:
+def test_native_plant_loop_is_the_oracle_bit_for_bit(model: str, friction: bool) -> None:
     # the same operations in the same order (law with the nominal M0, h0, z update, RK4 with tau held):
-    # every array equal, not close
-    sc = model_scenario(model).with_(T=0.3)
+    # every array equal, not close; with the plant's friction (the servo's Coulomb term, the chain's b) and without
+    sc = model_scenario(model).with_(T=0.3, friction=friction)
     native_res = run(sc, "st-ntsmc", engine="native")
     python_res = run(sc, "st-ntsmc", engine="python")
     _assert_bit_identical(native_res, python_res)
@@ -306,6 +307,28 @@ def test_native_plant_loop_is_the_oracle_bit_for_bit_on_every_chain_size(n: int)
     sc = model_scenario(f"chain{n}").with_(T=0.05)
     for law in LAW_NAMES:
         _assert_bit_identical(run(sc, law, engine="native"), run(sc, law, engine="python"))
+
+
+@pytest.mark.parametrize("law", ["ntsmc-sat", "c-tsmc"])
+def test_native_plant_loop_saturated_laws_without_a_state_are_the_oracle_bit_for_bit(law: str) -> None:
+    # (S1) on the laws with no integrator, at any n (the compiled general law): the limit is reached
+    sc = model_scenario("chain3").with_(T=0.2)
+    native_res = run(sc, law, {"tau_max": 5.0}, engine="native")
+    _assert_bit_identical(native_res, run(sc, law, {"tau_max": 5.0}, engine="python"))
+    assert np.abs(native_res.tau).max() == 5.0
+
+
+@pytest.mark.parametrize("options", [{"discretisation": "implicit"}, {"discretisation": "implicit", "tau_max": 20.0}])
+@pytest.mark.parametrize("model", ["chain3", "chain8"])
+def test_native_plant_loop_implicit_ntsmc_sign_is_the_oracle_bit_for_bit(
+    model: str, options: dict[str, object]
+) -> None:
+    # the implicit scheme's other law (the conditioned integrator is the ST law's only): at any n the compiled
+    # general law, not the n = 2 one
+    sc = model_scenario(model).with_(T=0.2)
+    _assert_bit_identical(
+        run(sc, "ntsmc-sign", options, engine="native"), run(sc, "ntsmc-sign", options, engine="python")
+    )
 
 
 @pytest.mark.parametrize(
