@@ -33,25 +33,16 @@ from pathlib import Path
 import numpy as np
 
 from ntsmc.errors import FMUError
-from ntsmc.fmu import controller_parameters, fmu_dir, plant_parameters
+from ntsmc.fmu import controller_parameters, fmu_dir, locate_clocked, plant_parameters
 from ntsmc.laws import LAW_NAMES
 from ntsmc.result import SimulationResult
 from ntsmc.scenarios import paper_scenario
 
 CLOCK_MODES = ("event-mode", "scheduled")
 CLOCK_NAME = "sample_clock"  # ntsmc.fmu_xml.CLOCK_NAME, the clock of the clocked controllers
-CLOCKED_CONTROLLERS = {False: "ntsmc_controller_clocked_fmi3.fmu", True: "ntsmc_controller_n_clocked_fmi3.fmu"}
 _STATE = ("q", "qdot")  # plant outputs -> controller inputs, two joints each
 _OUTPUTS = ("tau", "s", "e", "edot", "z")
 _ELEMENT = re.compile(r"^(\w+)\[(\d+)\]$")
-
-
-def locate_clocked(arrays: bool = False) -> Path:
-    """Path of the built clocked controller: two joints, or (arrays) the array one sized by n."""
-    path = fmu_dir() / CLOCKED_CONTROLLERS[arrays]
-    if not path.is_file():
-        raise FileNotFoundError(f"{path} is missing: run `python -m ntsmc.build --force` and read its output")
-    return path
 
 
 class _Variables:

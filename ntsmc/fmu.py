@@ -198,10 +198,28 @@ def missing_platforms(path: str | Path) -> dict[str, str]:
     return reasons
 
 
+# The FMI 3.0 controllers that declare the sample time Ts as a time-based periodic clock (ntsmc.clocked):
+# two joints, and (True) the array one sized by n
+CLOCKED_CONTROLLERS = {False: "ntsmc_controller_clocked_fmi3.fmu", True: "ntsmc_controller_n_clocked_fmi3.fmu"}
+
+
+def locate_clocked(arrays: bool = False) -> Path:
+    """Path of the built clocked controller: two joints, or (arrays) the array one sized by n."""
+    path = fmu_dir() / CLOCKED_CONTROLLERS[arrays]
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} is missing: run `python -m ntsmc.build --force` and read its output")
+    return path
+
+
+def clocked_controllers() -> list[Path]:
+    """The built clocked controllers, two joints then arrays (CLOCKED_CONTROLLERS)."""
+    return [locate_clocked(False), locate_clocked(True)]
+
+
 def exported_fmus() -> list[Path]:
     """What `export` copies: the four .fmu files, the controller's integer-coded twins, the controllers for
-    other joint counts (controller_variants)."""
-    return all_fmus() + integer_coded_fmus() + controller_variants()
+    other joint counts (controller_variants) and the clocked controllers (clocked_controllers)."""
+    return all_fmus() + integer_coded_fmus() + controller_variants() + clocked_controllers()
 
 
 def export(dest: str | Path) -> list[Path]:

@@ -20,8 +20,8 @@ from fmpy.fmi3 import FMU3ScheduledExecution, FMU3Slave
 from fmpy.validation import validate_fmu
 
 from ntsmc.build import fmi_include_dir
-from ntsmc.clocked import CLOCK_NAME, CLOCKED_CONTROLLERS, cosimulate_clocked, locate_clocked
-from ntsmc.fmu import cosimulate, fmu_dir
+from ntsmc.clocked import CLOCK_NAME, cosimulate_clocked
+from ntsmc.fmu import CLOCKED_CONTROLLERS, cosimulate, fmu_dir, locate_clocked
 from ntsmc.fmu_xml import N_VR, layout, token, two_joint_elements
 from ntsmc.scenarios import paper_scenario
 

@@ -173,14 +173,15 @@ def test_every_variable_has_the_described_name_type_and_start(unzipped_fmu: Call
 # ---- CLI ----------------------------------------------------------------------------
 
 
-def test_cli_fmu_export_writes_the_four_fmus_the_twins_and_the_n_joint_controllers(tmp_path: Path) -> None:
+def test_cli_fmu_export_writes_the_four_fmus_the_twins_the_n_joint_and_the_clocked_controllers(tmp_path: Path) -> None:
     res = CliRunner().invoke(main, ["fmu", "export", str(tmp_path / "out")], env={"COLUMNS": "250"})
     assert res.exit_code == 0, res.output
     got = sorted(p.name for p in (tmp_path / "out").iterdir())
     four = sorted(nfmu.fmu_filename(m, v) for m, v in ALL)
     twins = sorted(nfmu.fmu_filename("controller", v, integer_coded=True) for v in nfmu.FMI_VERSIONS)
     variants = sorted(p.name for p in nfmu.controller_variants())
-    assert got == sorted(four + twins + variants)
+    clocked = sorted(nfmu.CLOCKED_CONTROLLERS.values())
+    assert got == sorted(four + twins + variants + clocked)
     for name in got:
         assert validate_fmu(str(tmp_path / "out" / name)) == []
     # each of the four says whether it carries the certificate of `ntsmc report`; a missing one is a warning
@@ -193,6 +194,8 @@ def test_cli_fmu_export_writes_the_four_fmus_the_twins_and_the_n_joint_controlle
         assert f"{name}(n-jointcontroller;thereportcertifiesthetwo-jointFMUs)" in out
     for name in twins:
         assert f"{name}(integer-codedtwinformastersthatignoreenumerations:thebinariesof" in out
+    for name in clocked:
+        assert f"{name}(FMI3.0withthesampletimeTsasatime-basedperiodicclock" in out
 
 
 def test_certificate_issue_date_is_read_back(fmu_paths: dict, tmp_path: Path) -> None:

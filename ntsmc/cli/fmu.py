@@ -55,11 +55,13 @@ def export_cmd(directory: Path, gains_file: Path | None, law: str) -> None:
     """Copy the .fmu files into DIRECTORY for use in other FMI tools.
 
     The four two-joint FMUs (controller and plant, FMI 2.0 and 3.0), the controller's integer-coded
-    twins (law, anti_windup, discretisation as integers, for OSP libcosim and Ecos), and the controller
+    twins (law, anti_windup, discretisation as integers, for OSP libcosim and Ecos), the controller
     for other joint counts: FMI 2.0 for n = 1, 3, 6 (q[1]..q[n]) and FMI 3.0 with arrays sized by its
-    structural parameter n (1..8). With --gains: the two-joint controllers with those start values."""
+    structural parameter n (1..8), and the FMI 3.0 controllers whose sample time is a clock (two joints
+    and arrays). With --gains: the two-joint controllers with those start values."""
     from ntsmc.fmu import (  # deferred: a subcommand's modules load when it runs
         all_fmus,
+        clocked_controllers,
         export,
         exported_fmus,
         integer_coded_fmus,
@@ -83,9 +85,17 @@ def export_cmd(directory: Path, gains_file: Path | None, law: str) -> None:
 
     certified = {p.name for p in all_fmus()}  # the report certifies the two-joint FMUs
     twins = {p.name for p in integer_coded_fmus()}
+    clocked = {p.name for p in clocked_controllers()}
     missing = []
     for p in paths:
         when = issued(p)
+        if p.name in clocked:
+            console.print(
+                f"wrote {p} (FMI 3.0 with the sample time Ts as a time-based periodic clock, for masters with "
+                "event mode or Scheduled Execution: docs/use/clocks.md)"
+            )
+            console.print(f"  binaries: {', '.join(platforms(p))}", highlight=False)
+            continue
         if p.name in twins:
             console.print(
                 f"wrote {p} (integer-coded twin for masters that ignore enumerations: the binaries of "

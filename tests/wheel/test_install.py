@@ -150,6 +150,7 @@ def test_the_manylinux_wheel_runs_with_no_compiler_and_builds_nothing(tmp_path: 
     carried = {f for line in export.stdout.splitlines() if "binaries:" in line for f in line.split(":")[1].split(", ")}
     assert {f.strip() for f in carried} >= shipped, export.stdout
     assert sorted(p.name for p in (work / "fmus").glob("*.fmu")) == [  # the arm's controllers and plants
+        "ntsmc_controller_clocked_fmi3.fmu",
         "ntsmc_controller_fmi2.fmu",
         "ntsmc_controller_fmi3.fmu",
         "ntsmc_controller_int_fmi2.fmu",
@@ -157,6 +158,7 @@ def test_the_manylinux_wheel_runs_with_no_compiler_and_builds_nothing(tmp_path: 
         "ntsmc_controller_n1_fmi2.fmu",
         "ntsmc_controller_n3_fmi2.fmu",
         "ntsmc_controller_n6_fmi2.fmu",
+        "ntsmc_controller_n_clocked_fmi3.fmu",
         "ntsmc_controller_n_fmi3.fmu",
         "ntsmc_plant_fmi2.fmu",
         "ntsmc_plant_fmi3.fmu",
