@@ -170,7 +170,8 @@ def test_fmu_export_names_the_darwin_platforms(built: BuildPaths, tmp_path: Path
     lines = [line.strip() for line in res.output.splitlines()]
     fmi3 = "binaries: x86_64-linux, x86_64-windows, aarch64-linux, x86_64-darwin, aarch64-darwin"
     fmi2 = "binaries: linux64, win64, darwin64"
-    assert lines.count(fmi3) == 2 + 1 + 1  # controller, plant, the n-joint controller, the integer-coded twin
+    # controller, plant, the n-joint controller, the integer-coded twin, the two clocked controllers
+    assert lines.count(fmi3) == 2 + 1 + 1 + 2
     assert lines.count(fmi2) == 2 + 3 + 1  # controller, plant, the controllers for 1, 3 and 6 joints, the twin
     assert not any("darwin binary" in line for line in lines), res.output  # no "no ... binary: why" for them
 

@@ -34,7 +34,14 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
 from ntsmc import fmu_xml, native
-from ntsmc.fmu import CONTROLLER_JOINTS_FMI2, controller_variants, export, locate, locate_controller
+from ntsmc.fmu import (
+    CLOCKED_CONTROLLERS,
+    CONTROLLER_JOINTS_FMI2,
+    controller_variants,
+    export,
+    locate,
+    locate_controller,
+)
 from ntsmc.laws import make_law
 from ntsmc.linalg import nominal_solve
 from ntsmc.registry import GAINS, LAW_NAMES, LAWS
@@ -502,6 +509,7 @@ def test_export_writes_the_n_joint_controllers(tmp_path: Path) -> None:
         [locate(m, v).name for m in ("controller", "plant") for v in (2, 3)]
         + [locate("controller", v, integer_coded=True).name for v in (2, 3)]
         + [p.name for p in controller_variants()]
+        + list(CLOCKED_CONTROLLERS.values())
     )
     assert "ntsmc_controller_n_fmi3.fmu" in names and "ntsmc_controller_n3_fmi2.fmu" in names
 
