@@ -194,11 +194,8 @@ def test_sign_reversals_is_an_objective_on_the_arm(tmp_path: Path) -> None:
     """A tiny arm tune minimising the reversals: each value is the worst joint's of the stored campaign rows."""
     spec = parse_spec(
         {
+            **TINY,
             "seed": 3,
-            "T": 0.4,
-            "Ts": 1e-4,
-            "robustness": {"samples": 2, "payload": {"dist": "uniform", "low": 0.4, "high": 0.6}},
-            "gains": {"k1": [2.0, 30.0], "k2": [1.0, 60.0]},
             "objectives": {"sign_reversals": "worst", "peak_torque": "worst"},
             "certificate": {"require": ["34"], "delta": 0.5},
             "search": {"population": 4, "generations": 1},

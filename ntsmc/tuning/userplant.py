@@ -364,6 +364,19 @@ def nominal_task(plant: UserPlant, robustness: UserRobustness, law: str, gains: 
     inputs: dict[str, Any] = dict(plant.params)
     inputs.update({f"q0_{j + 1}": v for j, v in enumerate(plant.q0)})
     inputs.update({f"qdot0_{j + 1}": v for j, v in enumerate(plant.qdot0)})
+    return _task(plant, robustness, law, gains, inputs, **run)
+
+
+def _task(
+    plant: UserPlant,
+    robustness: UserRobustness,
+    law: str,
+    gains: Mapping[str, Any],
+    inputs: Mapping[str, Any],
+    **more: Any,
+) -> dict[str, Any]:
+    """One run of the plant: which plant (its file's digest included), the law and its gains, the drawn inputs
+    and the reference, then `more` (the run's times, and for a robustness run its criteria and place)."""
     return {
         "path": str(plant.path),
         "cls": plant.cls,
@@ -374,7 +387,7 @@ def nominal_task(plant: UserPlant, robustness: UserRobustness, law: str, gains: 
         "gains": _shaped(law, gains, plant.n),
         "inputs": inputs,
         "reference": robustness.reference,
-        **run,
+        **more,
     }
 
 
@@ -455,24 +468,20 @@ def tasks_for(
         inputs = robustness.draw(seed, i)
         for label, gains in controllers.items():
             out.append(
-                {
-                    "path": str(plant.path),
-                    "cls": plant.cls,
-                    "digest": plant.digest,
-                    "n": plant.n,
-                    "params": list(plant.params),
-                    "law": law,
-                    "gains": _shaped(law, gains, plant.n),
-                    "inputs": inputs,
-                    "reference": robustness.reference,
-                    "T": T,
-                    "Ts": Ts,
-                    "h": h,
-                    "error_time": error_time,
-                    "criteria": crit,
-                    "controller": label,
-                    "sample": i,
-                }
+                _task(
+                    plant,
+                    robustness,
+                    law,
+                    gains,
+                    inputs,
+                    T=T,
+                    Ts=Ts,
+                    h=h,
+                    error_time=error_time,
+                    criteria=crit,
+                    controller=label,
+                    sample=i,
+                )
             )
     return out
 
