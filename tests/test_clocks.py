@@ -249,3 +249,30 @@ def test_the_clocked_array_fmu_rebuilds_from_its_sources_and_build_description(t
     a = cosimulate_clocked("st-ntsmc", sc, mode="scheduled", arrays=True, controller_fmu=rebuilt)
     b = cosimulate_clocked("st-ntsmc", sc, mode="scheduled", arrays=True)
     assert np.array_equal(a.q, b.q) and np.array_equal(a.tau, b.tau)
+
+
+def test_every_requested_interval_is_written_with_its_qualifier() -> None:
+    """fmi3GetIntervalDecimal writes an interval and a qualifier for each value reference asked for, the clock
+    named twice in one call included: changed in initialization mode (the master reads the fixed Ts there),
+    unchanged afterwards."""
+    from fmpy.fmi3 import fmi3Float64, fmi3IntervalQualifier, fmi3ValueReference
+
+    unset = 7  # no qualifier of the standard: a slot the call did not write keeps it
+    log = _Messages()
+    with tempfile.TemporaryDirectory() as tmp:
+        f = _instance(tmp, FMU3Slave, log, eventModeUsed=True)
+        clock = f.vr[CLOCK_NAME]
+        f.setFloat64([f.vr["Ts"]], [2e-3])
+
+        def ask() -> tuple[list[float], list[int]]:
+            refs = (fmi3ValueReference * 2)(clock, clock)
+            intervals, qualifiers = (fmi3Float64 * 2)(-1.0, -1.0), (fmi3IntervalQualifier * 2)(unset, unset)
+            f.getIntervalDecimal(refs, intervals, qualifiers)
+            return list(intervals), list(qualifiers)
+
+        f.enterInitializationMode(startTime=0.0)
+        assert ask() == ([2e-3, 2e-3], [2, 2])  # fmi3IntervalChanged
+        f.exitInitializationMode()
+        assert ask() == ([2e-3, 2e-3], [1, 1])  # fmi3IntervalUnchanged
+        f.terminate()
+        f.freeInstance()

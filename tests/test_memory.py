@@ -229,6 +229,56 @@ def test_stateful_machines_on_sanitized_binaries(work: Path) -> None:
     assert re.search(r"\b4 passed\b", proc.stdout), proc.stdout[-TAIL:]
 
 
+# ---- the native library under the sanitizers, at the largest joint count ------------------------------------
+
+# What the child runs on the sanitized library: every native loop at its largest joint count and at one, each law,
+# the actuator options at 8 joints (the buffers are NTSMC_NMAX long: only n = 8 fills them, so an index one past
+# n is out of bounds there and nowhere else)
+_NATIVE_UNDER_ASAN = """
+from ntsmc.laws import LAW_NAMES
+from ntsmc.scenarios import model_scenario, run
+for model in ("servo", "chain1", "chain8", "arm"):
+    sc = model_scenario(model).with_(T=0.02)
+    for law in LAW_NAMES:
+        assert run(sc, law, engine="native").meta["engine"] == "native"
+    for options in ({"discretisation": "implicit"}, {"tau_max": 5.0, "anti_windup": "conditioned"}):
+        run(sc, "st-ntsmc", options, engine="native")
+    run(sc, "ntsmc-sign", {"discretisation": "implicit", "tau_max": 5.0}, engine="native")
+print("native loops done")
+"""
+
+
+def test_the_native_loops_at_eight_joints_under_asan_and_ubsan(work: Path) -> None:
+    """The ctypes library (the C core, the plants, the plant loop: ntsmc_core's sources) built with ASan + UBSan
+    and loaded by Python through NTSMC_CORE_LIB: every native closed loop at n = 1 and n = 8 (the chain), the
+    servo and the arm, each law and the actuator options, with no sanitizer report."""
+    gcc = _require("gcc", "gcc")
+    core = SRC / "core"
+    sources = [core / f for f in ("ntsmc_core.c", "ntsmc_actuator.c", "ntsmc_plants.c", "ntsmc_plant_loop.c")]
+    so = work / "libntsmc_core_asan.so"
+    _run(
+        [gcc, *WARNINGS, *DEBUG, *SANITIZE, "-shared", "-fPIC", "-DNTSMC_SHARED_BUILD", f"-I{core}"]
+        + [str(p) for p in (*sources, core / "ntsmc_layout.c")]
+        + ["-o", str(so), "-lm"],
+        "compiling the sanitized core library",
+    )
+    logs = work / "native_sanitizer_logs"
+    logs.mkdir(exist_ok=True)
+    env = dict(
+        os.environ,
+        LD_PRELOAD=_asan_runtime(),
+        NTSMC_CORE_LIB=str(so),
+        ASAN_OPTIONS=f"detect_leaks=0:halt_on_error=1:log_path={logs}/asan",
+        UBSAN_OPTIONS=f"{UBSAN_OPTIONS}:log_path={logs}/ubsan",
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", _NATIVE_UNDER_ASAN], capture_output=True, text=True, env=env, timeout=600
+    )
+    reports = "".join(p.read_text(errors="replace") for p in sorted(logs.iterdir()))
+    assert not reports, f"sanitizer reports from the native loops:\n{reports[-TAIL:]}"
+    assert proc.returncode == 0 and "native loops done" in proc.stdout, proc.stdout[-TAIL:] + proc.stderr[-TAIL:]
+
+
 # ---- no allocation in the step loop ---------------------------------------------------------------------------
 #
 # fmu_src/tests/alloc_probe.c counts every malloc/calloc/realloc/free the FMU binary makes (its own

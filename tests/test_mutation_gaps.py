@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_fmu_state_adversarial import LAYOUTS, H, field_table, stepped_rig
+from test_fmu_state_adversarial import LAYOUTS, H, _rig_in, field_table, stepped_rig
 from test_fmu_state_adversarial import _fmu as layout_fmu
 from test_fmu_state_integrity import _at, _put, _refuses
 
@@ -236,6 +236,42 @@ def test_a_terminated_state_is_restored_and_checked_as_a_stepping_one(layout_nam
         other.free()
 
 
+# the choices, any integer until initialization ends, and their code counts
+AFTER_INIT = {"law": len(LAW_NAMES), **{k: len(g.choices) for k, g in GAINS.items() if g.choices}}
+
+
+@pytest.mark.parametrize("layout_name", ["fmi2", "fmi3", "fmi3-array-n8"])
+@pytest.mark.parametrize("key", AFTER_INIT)
+def test_a_choice_out_of_its_codes_is_checked_exactly_once_initialization_ended(
+    layout_name: str, key: str, tmp_path: Path
+) -> None:
+    """A choice (law, anti_windup, discretisation) holds any integer before ExitInitializationMode, as its setter
+    takes it, and one of its codes from then on: a state in initialization mode with the code one past the last
+    is restored (and refused by ExitInitializationMode, the choice named); the same patch of a Terminated state
+    and of a stepping one is refused naming the choice."""
+    layout = LAYOUTS[layout_name]
+    fmu = layout_fmu(layout, tmp_path)
+    table = field_table(layout)
+    bad = struct.pack("<i", AFTER_INIT[key])
+    rig, _ = _rig_in("initialization", fmu, layout)
+    try:
+        # outputs marked stale: clean cached outputs are checked against a recomputation, which the bad code refuses
+        data = _put(rig.serialize(), _at(table, "isDirtyValues"), struct.pack("<i", 1))
+        status, state = rig.deserialize(_put(data, _at(table, key), bad))
+        assert status == OK, rig.inst.text()
+        assert rig.inst.set_state(state) == OK and rig.inst.free_state(state) == OK, rig.inst.text()
+        n0 = len(rig.inst.messages)
+        assert rig.inst.exit_init() == ERROR and key in rig.inst.since(n0), rig.inst.since(n0)
+    finally:
+        rig.free()
+    for mode in ("step", "terminated"):
+        rig, _ = _rig_in(mode, fmu, layout)
+        try:
+            _refuses(rig, _put(rig.serialize(), _at(table, key), bad), key)
+        finally:
+            rig.free()
+
+
 # ---- every range bound of the C core's parameter check, from both sides, on the last of three joints ------------
 
 
@@ -351,3 +387,23 @@ def test_the_implicit_super_twisting_step_from_a_primed_state_on_every_joint() -
         np.concatenate([z, dhat, spred, [0.0]]),
     )
     assert np.all(cold != tau)
+
+
+@pytest.mark.parametrize("v", [2, 3])
+def test_the_reference_frequency_bound_is_pinned_from_both_sides_through_the_fmu(unzipped_fmu, v: int) -> None:
+    """omega of the built-in reference is finite and ≥ 0 rad/s: 0 (a constant reference) and −0 are taken, the
+    double below 0, NaN and ±inf refused with omega named; the closed side of the bound is its own probe."""
+    fmu = unzipped_fmu("controller", v)
+    below = math.nextafter(0.0, -math.inf)
+    for x, taken in [(0.0, True), (-0.0, True), (5e-324, True), (below, False), (math.nan, False)] + [
+        (math.inf, False),
+        (-math.inf, False),
+    ]:
+        inst = Instance(fmu, name="c")
+        try:
+            assert inst.enter_init(0.0) == OK, inst.text()
+            accepted = inst.set(["omega"], [x]) == OK and inst.exit_init() == OK
+            assert accepted == taken, (x, inst.text())
+            assert taken or "omega" in inst.text(), inst.text()
+        finally:
+            inst.free()

@@ -11,7 +11,7 @@ id says (the file changed since the list was generated) is *stale*. After the mu
 killed one runs once on the unmutated tree: a kill by a test that fails there too is not counted.
 
     python -m ntsmc.verification.mutation [--sample N] [--seed S] [--all] [--only ID ...] [--path FILE ...]
-                                          [--operator OP ...] [--verify] [--list] [--out DIR]
+                                          [--operator OP ...] [--verify] [--jobs J] [--list] [--out DIR]
 
 The full run (``--all``) takes about half a minute to a minute per mutant on two cores, hours over all
 of them; ``--sample N`` runs a seeded, uniform sample of the generated mutants, and the report states
@@ -26,13 +26,16 @@ import functools
 import json
 import math
 import os
+import queue
 import random
 import re
 import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -57,6 +60,9 @@ DEFAULT_SEED = 2015  # the paper's year: any fixed seed makes the sample reprodu
 FAST = ("-k", "not 10s")
 GAPS = "tests/test_mutation_gaps.py"
 # the n-joint comparisons of the C laws with the oracle (test_joints.py's FMU runs are left to the full suite)
+# the core library under ASan + UBSan at n = 8, where an index one past n leaves the NTSMC_NMAX buffers
+ASAN_NATIVE = "tests/test_memory.py::test_the_native_loops_at_eight_joints_under_asan_and_ubsan"
+REFUSALS = "tests/test_core_refusals.py"  # every C check called past the Python validation
 JOINTS = (
     "tests/test_joints.py::test_the_c_laws_are_the_oracle_laws_for_n_joints",
     "tests/test_joints.py::test_the_c_surface_sums_eps_over_every_joint",
@@ -72,40 +78,53 @@ _FMU_STATE = (
 TESTS: dict[str, tuple[str, ...]] = {
     CORE: (
         GAPS,
+        REFUSALS,
         "tests/test_fmu_edges.py",
         "tests/test_native.py",
         "tests/test_registry.py",
         "tests/test_fmu_semantics.py",
         "tests/test_actuator.py",
         *JOINTS,
+        ASAN_NATIVE,
         *FAST,
     ),
     LINALG: (
         GAPS,
         "tests/test_linalg.py",
+        REFUSALS,
         "tests/test_fmu_edges.py",
         "tests/test_native.py",
         *JOINTS,
+        ASAN_NATIVE,
         *FAST,
     ),
-    ACT: (GAPS, "tests/test_actuator.py", "tests/test_native.py", *FAST),
+    ACT: (GAPS, "tests/test_actuator.py", REFUSALS, "tests/test_native.py", ASAN_NATIVE, *FAST),
     PLANTS: (
         GAPS,
         "tests/test_plants.py",
+        REFUSALS,
         "tests/test_joints.py",
         "tests/test_native.py",
+        ASAN_NATIVE,
         *FAST,
     ),
-    PLANT_LOOP: (GAPS, "tests/test_plants.py", "tests/test_native.py", *FAST),
+    PLANT_LOOP: (GAPS, "tests/test_plants.py", REFUSALS, "tests/test_native.py", ASAN_NATIVE, *FAST),
     COSIM: (
         GAPS,
         "tests/test_fmu_edges.py",
         "tests/test_fmu_api.py",
         *_FMU_STATE,
         "tests/test_fmi_stateful.py",
+        "tests/test_clocks.py",
     ),
     FMI2: ("tests/test_fmu_edges.py", "tests/test_fmu_api.py", "tests/test_fmu_state.py", "tests/test_fmi_stateful.py"),
-    FMI3: ("tests/test_fmu_edges.py", "tests/test_fmu_api.py", "tests/test_fmu_state.py", "tests/test_fmi_stateful.py"),
+    FMI3: (
+        "tests/test_fmu_edges.py",
+        "tests/test_fmu_api.py",
+        "tests/test_fmu_state.py",
+        "tests/test_clocks.py",
+        "tests/test_fmi_stateful.py",
+    ),
     CTRL: (
         GAPS,
         "tests/test_fmu_edges.py",
@@ -148,6 +167,14 @@ EQUIVALENT: dict[str, str] = {
     "actuator:relational:ntsmc_act_conditioned:31a636": (
         "v > Z -> v >= Z in the clamp to [-Z, Z]: at v = Z both give Z (the original through its last branch, v "
         "itself), and Z = |M0^-1| tau_max > 0 (tau_max > 0 by its range), so there is no signed zero to tell apart"
+    ),
+    "actuator:relational:ntsmc_act_implicit_sign:066caf": (
+        "r < -1.0 -> r <= -1.0 in the projection onto [-1, 1]: at r = -1 exactly the original returns r itself and "
+        "the mutant the constant -1.0, the same double; -1 has no signed twin, so no input tells them apart"
+    ),
+    "core:sign:nominal_solve:f040dd": (
+        "a refused M0 returns 1 instead of -1: nominal_solve is static, and its only caller (ntsmc_control's "
+        "nominal step) tests the result with != 0, so both codes take the same refusal path; no caller sees the code"
     ),
 }
 
@@ -272,59 +299,91 @@ def _verify(tree: Path, timeout: float) -> int:
         return -1
 
 
+def _one(tree: Path, m: Mutant, verify: bool, timeout: float) -> Outcome:
+    """Apply m to the tree, build (a C file) and run its covering tests, restore the file: the outcome."""
+    target = tree / m.path
+    text = target.read_text()
+    out = Outcome(m.id, m.path, m.operator, m.function, m.line, "", equivalent=EQUIVALENT.get(m.id, ""))
+    try:
+        out.change = m.describe(text)
+        mutated = m.apply(text)
+    except ValueError:
+        out.status = "stale"
+        return out
+    t0 = time.perf_counter()
+    target.write_text(mutated)
+    try:
+        if m.path in C_FILES:
+            built, blog = _build(tree, timeout)
+            if not built:
+                out.status, out.detail = "build-error", [blog[-400:]]
+        if not out.status:
+            rc, what = _pytest(tree, TESTS[m.path], timeout)
+            out.status = "killed" if rc != 0 else ("equivalent" if out.equivalent else "survived")
+            out.killed_by = what if rc != 0 else ""
+            if verify:
+                out.verify_exit = _verify(tree, timeout)
+    finally:
+        target.write_text(text)  # the next build of this tree (the next C mutant's, or ensure_built's) restores it
+    out.seconds = round(time.perf_counter() - t0, 1)
+    return out
+
+
+def _tree(parent: Path, name: str, timeout: float) -> Path:
+    tree = parent / name
+    copy_tree(tree)
+    ok, log = _build(tree, timeout)
+    if not ok:
+        raise RuntimeError(f"the unmutated copy does not build:\n{log}")
+    return tree
+
+
 def run(
     chosen: tuple[Mutant, ...],
     verify: bool = False,
     timeout: float = 1200.0,
     progress=print,
     partial: Path | None = None,
+    jobs: int = 1,
 ) -> dict[str, object]:
     """Apply each mutant to a fresh copy of the tree, run its tests; the outcomes and the kill rate.
 
-    With ``partial``, the outcomes so far are written there (JSON, atomically) after every mutant, so that an
-    interrupted run can be merged (``--merge``)."""
-    outcomes: list[Outcome] = []
+    ``jobs`` copies of the tree run mutants side by side (each copy one mutant at a time). With ``partial``, the
+    outcomes so far are written there (JSON, atomically) after every mutant, so that an interrupted run can be
+    merged (``--merge``). The outcomes keep the order of ``chosen``."""
+    done: dict[int, Outcome] = {}
+    lock = threading.Lock()
     with tempfile.TemporaryDirectory(prefix="ntsmc-mutation-") as tmp:
-        tree = Path(tmp) / "tree"
-        copy_tree(tree)
-        ok, log = _build(tree, timeout)
-        if not ok:
-            raise RuntimeError(f"the unmutated copy does not build:\n{log}")
-        verify_base = _verify(tree, timeout) if verify else None
-        for m in chosen:
-            target = tree / m.path
-            text = target.read_text()
-            out = Outcome(m.id, m.path, m.operator, m.function, m.line, "", equivalent=EQUIVALENT.get(m.id, ""))
+        jobs = max(1, min(jobs, len(chosen) or 1))
+        with ThreadPoolExecutor(jobs) as pool:
+            trees: queue.SimpleQueue[Path] = queue.SimpleQueue()
+            for tree in pool.map(lambda j: _tree(Path(tmp), f"tree{j}", timeout), range(jobs)):
+                trees.put(tree)
+        verify_base = None
+        if verify:
+            tree = trees.get()
+            verify_base = _verify(tree, timeout)
+            trees.put(tree)
+
+        def work(i: int, m: Mutant) -> None:
+            tree = trees.get()
             try:
-                out.change = m.describe(text)
-                mutated = m.apply(text)
-            except ValueError:
-                out.status = "stale"
-                outcomes.append(out)
-                progress(f"{m.id}: stale")
-                continue
-            t0 = time.perf_counter()
-            target.write_text(mutated)
-            try:
-                if m.path in C_FILES:
-                    built, blog = _build(tree, timeout)
-                    if not built:
-                        out.status, out.detail = "build-error", [blog[-400:]]
-                if not out.status:
-                    rc, what = _pytest(tree, TESTS[m.path], timeout)
-                    out.status = "killed" if rc != 0 else ("equivalent" if out.equivalent else "survived")
-                    out.killed_by = what if rc != 0 else ""
-                    if verify:
-                        out.verify_exit = _verify(tree, timeout)
+                out = _one(tree, m, verify, timeout)
             finally:
-                target.write_text(text)
-            out.seconds = round(time.perf_counter() - t0, 1)
-            outcomes.append(out)
-            progress(f"{m.id}: {out.status} {out.killed_by} ({out.seconds} s)")
-            if partial is not None:
-                write_text(partial, json.dumps({"outcomes": [asdict(o) for o in outcomes]}, indent=2) + "\n")
-        if any(m.path in C_FILES for m in chosen):
-            _build(tree, timeout)  # the unmutated tree again, for the check of the killers below
+                trees.put(tree)
+            with lock:
+                done[i] = out
+                progress(f"{m.id}: {out.status} {out.killed_by} ({out.seconds} s)")
+                if partial is not None:
+                    so_far = [asdict(done[k]) for k in sorted(done)]
+                    write_text(partial, json.dumps({"outcomes": so_far}, indent=2) + "\n")
+
+        with ThreadPoolExecutor(jobs) as pool:
+            for f in [pool.submit(work, i, m) for i, m in enumerate(chosen)]:
+                f.result()
+        outcomes = [done[i] for i in range(len(chosen))]
+        tree = trees.get()
+        _build(tree, timeout)  # the unmutated tree again (its binaries may be a C mutant's), for the check below
         # A kill counts only if the test that failed passes on the unmutated tree: each killing test once (far
         # cheaper than every covering file beforehand, and the same guarantee for what is counted)
         killers = sorted({o.killed_by for o in outcomes if o.status == "killed" and "::" in o.killed_by})
@@ -455,6 +514,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--operator", nargs="*", choices=OPERATORS, help="run only the mutants of these operators")
     ap.add_argument("--verify", action="store_true", help="also run `ntsmc verify` on every mutant")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results", help="directory of the reports")
+    ap.add_argument("--jobs", type=int, default=1, help="copies of the tree run side by side (default 1)")
     ap.add_argument("--timeout", type=float, default=1200.0, help="seconds per test run (a timeout kills)")
     ap.add_argument("--list", action="store_true", help="list the chosen mutants and their changes")
     ap.add_argument(
@@ -464,6 +524,9 @@ def main(argv: list[str] | None = None) -> int:
     bad_paths = set(a.path or ()) - set(SOURCES)
     if bad_paths:
         print(f"--path {', '.join(sorted(bad_paths))}: not mutated; allowed: {', '.join(SOURCES)}", file=sys.stderr)
+        return 2
+    if a.jobs < 1:
+        print(f"--jobs {a.jobs}: must be at least 1", file=sys.stderr)
         return 2
     if a.sample is not None and a.sample < 1:
         print(f"--sample {a.sample}: must be at least 1", file=sys.stderr)
@@ -501,6 +564,7 @@ def main(argv: list[str] | None = None) -> int:
             timeout=a.timeout,
             progress=lambda s: print(s, flush=True),
             partial=a.out / "mutation.partial.json",
+            jobs=a.jobs,
         )
         summary["generated"] = len(everything)
         summary["runs"] = [
