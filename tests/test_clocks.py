@@ -276,3 +276,36 @@ def test_every_requested_interval_is_written_with_its_qualifier() -> None:
         assert ask() == ([2e-3, 2e-3], [1, 1])  # fmi3IntervalUnchanged
         f.terminate()
         f.freeInstance()
+
+
+def test_a_missing_reference_array_is_refused_by_every_clock_call() -> None:
+    """The clock calls with nValueReferences = 1 and valueReferences = NULL: refused with the argument named (a
+    call that read through the null pointer would end the master)."""
+    from fmpy.fmi3 import fmi3Boolean, fmi3Float64, fmi3IntervalQualifier
+
+    log = _Messages()
+    with tempfile.TemporaryDirectory() as tmp:
+        f = _instance(tmp, FMU3Slave, log, eventModeUsed=True)
+        f.enterInitializationMode(startTime=0.0)
+        calls = {
+            "fmi3GetIntervalDecimal": lambda: f.fmi3GetIntervalDecimal(
+                f.component, None, 1, (fmi3Float64 * 1)(), (fmi3IntervalQualifier * 1)()
+            ),
+            "fmi3GetShiftDecimal": lambda: f.fmi3GetShiftDecimal(f.component, None, 1, (fmi3Float64 * 1)()),
+        }
+        for name, call in calls.items():
+            n0 = len(log)
+            with pytest.raises(FMICallException):
+                call()
+            assert any(name in m and "valueReferences" in m for m in log[n0:]), log[n0:]
+        f.exitInitializationMode()  # event mode at the first tick
+        for name, call in {
+            "fmi3GetClock": lambda: f.fmi3GetClock(f.component, None, 1, (fmi3Boolean * 1)()),
+            "fmi3SetClock": lambda: f.fmi3SetClock(f.component, None, 1, (fmi3Boolean * 1)(True)),
+        }.items():
+            n0 = len(log)
+            with pytest.raises(FMICallException):
+                call()
+            assert any(name in m and "valueReferences" in m for m in log[n0:]), log[n0:]
+        f.terminate()
+        f.freeInstance()
