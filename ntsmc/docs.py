@@ -803,6 +803,17 @@ def _region_code_proof(rec: Records, args: Sequence[str], base: str) -> str:
     return "".join(out)
 
 
+def _region_code_functional(rec: Records, args: Sequence[str], base: str) -> str:
+    """The deductive proof of the torque limit and the integrator's box (benchmarks/results/wp.json)."""
+    r = _bench(rec, "wp")
+    return (
+        f"{r['tool']}, `{r['command']}`: {r['proved']} of {r['goals']} goals proved in {_fig(r['seconds'], 's')} "
+        "(source: `benchmarks/results/wp.json`), in WP's "
+        f"{r['model']} model: {r['model_argument']}.\n\n"
+        + "".join(f"- `{f}` (`{r['source']}`): {what}.\n" for f, what in r["properties"].items())
+    )
+
+
 def _region_code_coverage(rec: Records, args: Sequence[str], base: str) -> str:
     """Branch coverage of the C core by the tests that call it (benchmarks/results/coverage.json)."""
     r = _bench(rec, "coverage")
@@ -1022,6 +1033,7 @@ REGIONS: dict[str, Any] = {
     "limit-table": _region_limit_table,
     "campaign-rates": _region_campaign_rates,
     "code-proof": _region_code_proof,
+    "code-functional": _region_code_functional,
     "code-coverage": _region_code_coverage,
     "reproduction-table": _region_reproduction_table,
     "mismatch-table": _region_mismatch_table,

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from ntsmc.atomic import atomic_path
+from ntsmc.verification.wp import FUNCTIONS as WP_PROVED
 
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "fmu_src" / "core"
@@ -78,6 +79,8 @@ NOT_COVERED = {
         "num/den is guarded by den > 0 and its quotient clamped to [-1, 0]"
     ),
 }
+# WP_PROVED: the functions whose postconditions verification/wp.py proves (EVA checks their preconditions at every
+# call)
 LAWS = (0, 1, 2, 3, 4)
 # the limit cases: every tau_max finite in the box (1), every one +inf (0), each joint's either (2)
 LIMITS = (1, 0, 2)
@@ -124,7 +127,10 @@ def parse(log: str) -> tuple[int, list[str], int, int, int]:
         {
             f"{_short(m['file'])}:{m['line']}: {m['what'].strip()}"
             for m in _ALARM.finditer(log)
-            if not m["what"].startswith("function ntsmc_")  # the contract at the driver's call, not an alarm
+            # the contract at the driver's call, not an alarm; and the postconditions WP proves (verification/wp.py),
+            # relations between a result and an argument that the interval domain cannot state
+            if not m["what"].startswith("function ntsmc_")
+            and not any(m["what"].startswith(f"function {f}: postcondition") for f in WP_PROVED)
         }
     )
     funcs = _FUNCS.search(log)

@@ -22,13 +22,24 @@ NTSMC_EXPORT int ntsmc_act_limited(int n, const double tau_max[])
     return 0;
 }
 
+/* v clamped to [-t, t]: the one clamp of the saturation (S1) and of the conditioned integrator's box (S4).
+ * Its contract is proved by Frama-C's WP (verification/wp.py) in the real model, which is exact here: the body's
+ * only floating-point operations are comparisons and a negation, both exact in IEEE 754 for finite operands; for
+ * t = +inf the bound is no limit and the result is v (v > +inf and v < -inf are false for a finite v), finite as
+ * EVA proves every output. EVA checks the preconditions at every call, in every analysis of verification/eva.py. */
+/*@ requires finite_v: \is_finite(v);
+    requires limit: \is_plus_infinity(t) || (\is_finite(t) && t >= 0.0);
+    assigns \nothing;
+    ensures within: \is_plus_infinity(t) || (-t <= \result && \result <= t); */
+static double clamp(double v, double t)
+{
+    return v > t ? t : (v < -t ? -t : v);
+}
+
 NTSMC_EXPORT void ntsmc_act_saturate(int n, const double tau_max[], const double u[], double tau[])
 {
     int i;
-    for (i = 0; i < n; i++) {
-        const double t = tau_max[i], v = u[i];
-        tau[i] = v > t ? t : (v < -t ? -t : v);
-    }
+    for (i = 0; i < n; i++) tau[i] = clamp(u[i], tau_max[i]);
 }
 
 NTSMC_EXPORT void ntsmc_act_shortfall(int n, const double Minv[], const double tau[], const double u[], double dw[])
@@ -64,8 +75,7 @@ NTSMC_EXPORT void ntsmc_act_conditioned(int n, const double step[], const double
     int i;
     for (i = 0; i < n; i++) {
         const double st = (step[i] * dw[i] < 0.0) ? 0.0 : step[i];
-        const double v = z[i] + st;
-        z[i] = v > Z[i] ? Z[i] : (v < -Z[i] ? -Z[i] : v);
+        z[i] = clamp(z[i] + st, Z[i]);
     }
 }
 

@@ -37,6 +37,8 @@ def certificate_section(report: dict[str, Any], fmu_name: str) -> str:
     delay = parts.get("cosimulation", {}).get("data", {}).get("coupling") if "controller" in fmu_name else None
     # the run-time-error proof of the controller's C (benchmarks/results/eva.json, through the report's benchmarks)
     proof = parts.get("benchmarks", {}).get("data", {}).get("eva") if "controller" in fmu_name else None
+    # the deductive proof of the torque limit and the integrator's box (benchmarks/results/wp.json)
+    functional = parts.get("benchmarks", {}).get("data", {}).get("wp") if "controller" in fmu_name else None
 
     env = Environment(autoescape=select_autoescape(default=True))
     body = env.from_string(SECTION).render(
@@ -48,6 +50,7 @@ def certificate_section(report: dict[str, Any], fmu_name: str) -> str:
         records=records,
         delay=delay,
         proof=proof,
+        functional=functional,
         num=num,
         meaning=CERTIFICATE_MEANING,
         headline=record_headline,
