@@ -275,6 +275,7 @@ class Instance:
         self.lib = library(fmu)
         self.env = next(_ENVIRONMENTS)  # the instance environment passed to the FMU
         self.messages: list[tuple[int, str, str]] = []
+        self.names: list[str] = []  # the instance name each FMI 2.0 logger call carried
         tok = (fmu.token if token is None else token).encode()
         self.c: int | None
         if self.fmi == 2:
@@ -306,6 +307,7 @@ class Instance:
     def _log2(self, env: object, name: bytes, status: int, category: bytes, message: bytes) -> None:
         # an FMI 2.0 message is a printf format: the FMUs escape a literal % as %% and pass no arguments
         text = (message or b"").decode(errors="replace").replace("%%", "%")
+        self.names.append((name or b"").decode(errors="replace"))
         self.messages.append((int(status), (category or b"").decode(errors="replace"), text))
 
     def _log3(self, env: object, status: int, category: bytes, message: bytes) -> None:

@@ -309,3 +309,18 @@ def test_the_implicit_sign_and_its_next_surface_by_hand() -> None:
     nxt(4, _p(s), _p(eta), 0.1, _p(shat))
     np.testing.assert_allclose(psi, [1.0, -1.0, 0.5, -1.0], rtol=1e-15)  # 0.1 * 10 rounds to 1 exactly
     np.testing.assert_allclose(shat, [1.0, -1.0, 0.0, 0.0], rtol=1e-15)
+
+
+def test_the_implicit_sign_reads_each_joints_own_eta() -> None:
+    # Ts eta = (1, 2, 4, 8) (0.1 times 10, 20, 40, 80 rounds to them exactly): r = s / (Ts eta) = (0.5, -2.5,
+    # 0.5, -2.125); inside the band on joints 1 and 3, outside on 2 and 4, where the next s is s - Ts eta sign(r)
+    sign = _act("ntsmc_act_implicit_sign", ct.c_int, _D, _D, ct.c_double, _D)
+    nxt = _act("ntsmc_act_implicit_sign_next", ct.c_int, _D, _D, ct.c_double, _D)
+    s, eta = np.array([0.5, -5.0, 2.0, -17.0]), np.array([10.0, 20.0, 40.0, 80.0])
+    psi, shat = np.full(4, np.nan), np.full(4, np.nan)
+    sign(4, _p(s), _p(eta), 0.1, _p(psi))
+    nxt(4, _p(s), _p(eta), 0.1, _p(shat))
+    np.testing.assert_array_equal(psi, [0.5, -1.0, 0.5, -1.0])
+    np.testing.assert_array_equal(shat, [0.0, -3.0, 0.0, -9.0])
+    np.testing.assert_array_equal(shat, actuator.implicit_sign_next(s, eta, 0.1))
+    np.testing.assert_array_equal(psi, actuator.implicit_sign(s, eta, 0.1))

@@ -429,3 +429,18 @@ def test_the_array_fmu_names_the_callers_value_reference_not_an_elements(tmp_pat
         assert f"alpha (value reference {vr['alpha']}, index 0 of the call): only the structural" in said, said
         internal = {str(x) for x in range(len(fmu.variables), 300)}  # the element indices beyond the FMU's own
         assert not any(f"value reference {x}" in m for m in f.errors() for x in internal), f.errors()
+
+
+@pytest.mark.parametrize("model,v", ALL, ids=IDS)
+def test_every_message_carries_the_instance_name_the_master_gave(unzipped_fmu: Callable, model: str, v: int) -> None:
+    """The FMU keeps its own copy of instanceName, every byte of it: a one-character name and a long one with
+    multibyte characters come back whole in the messages (and, in FMI 2.0, as the logger's instance name)."""
+    for name in ["c", "ntsmc controller – joint 1 of 2 (ünïcode) " + "x" * 200]:
+        inst = Instance(unzipped_fmu(model, v), name=name, logging_on=True)
+        try:
+            assert inst.c, inst.text()
+            assert f'instance "{name}"' in inst.text(), inst.text()
+            if v == 2:
+                assert inst.names and set(inst.names) == {name}, inst.names
+        finally:
+            inst.free()

@@ -407,3 +407,32 @@ def test_the_reference_frequency_bound_is_pinned_from_both_sides_through_the_fmu
             assert taken or "omega" in inst.text(), inst.text()
         finally:
             inst.free()
+
+
+@pytest.mark.parametrize("layout_name", ["fmi2", "fmi3"])
+@pytest.mark.parametrize("start", [0.0, 4.0])
+def test_the_step_base_tolerance_is_pinned_from_both_sides(layout_name: str, start: float, tmp_path: Path) -> None:
+    """A restored stepping state's stepBase may lie below startTime by the time tolerance 1e-9 s times
+    max(1, |startTime|) (a master's rounding of the start), no more: half of it is restored, one and a half times
+    it refused naming stepBase; at startTime = 0 and at startTime = 4, where the relative tolerance applies."""
+    layout = LAYOUTS[layout_name]
+    rig = stepped_rig(layout_fmu(layout, tmp_path), layout)
+    table = field_table(layout)
+    tol = 1e-9 * max(1.0, abs(start))
+    try:
+        data = rig.serialize()
+        steps, h = _u64(data, table, "nSteps"), _f64(data, table, "stepSize")
+
+        def shifted(below: float) -> bytes:
+            base = start - below
+            raw = _put(data, _at(table, "startTime"), struct.pack("<d", start))
+            raw = _put(raw, _at(table, "stepBase"), struct.pack("<d", base))
+            raw = _put(raw, _at(table, "time"), struct.pack("<d", base + float(steps) * h))
+            return _put(raw, _at(table, "isDirtyValues"), struct.pack("<i", 1))
+
+        status, state = rig.deserialize(shifted(0.5 * tol))
+        assert status == OK, rig.inst.text()
+        assert rig.inst.free_state(state) == OK
+        _refuses(rig, shifted(1.5 * tol), "stepBase")
+    finally:
+        rig.free()

@@ -92,6 +92,7 @@ TESTS: dict[str, tuple[str, ...]] = {
     LINALG: (
         GAPS,
         "tests/test_linalg.py",
+        "tests/test_actuator.py",
         REFUSALS,
         "tests/test_fmu_edges.py",
         "tests/test_native.py",
@@ -196,18 +197,26 @@ EQUIVALENT: dict[str, str] = {
         "d = {0, 0} -> {1, 0}: d is read only under e->disturbance (arm_accel_trig), and then disturbance_at has "
         "written both elements first"
     ),
-    "actuator:relational:ntsmc_act_conditioned:31a636": (
-        "v > Z -> v >= Z in the clamp to [-Z, Z]: at v = Z both give Z (the original through its last branch, v "
-        "itself), and Z = |M0^-1| tau_max > 0 (tau_max > 0 by its range), so there is no signed zero to tell apart"
+    "actuator:relational:clamp:3c7167": (
+        "v > t -> v >= t in the clamp to [-t, t]: at v = t both give t (the original through its last branch, v "
+        "itself); t = 0, where -0.0 and +0.0 could be told apart, is never passed: tau_max > 0 by its range, and "
+        "Z_i = sum_j |M0^-1_ij| tau_max_j >= M0^-1_ii tau_max_i > 0 for the accepted, positive definite M0"
+    ),
+    "actuator:relational:clamp:65c150": (
+        "v < -t -> v <= -t in the clamp: at v = -t both give -t, the same double; t > 0 as for the other bound"
     ),
     "actuator:relational:ntsmc_act_implicit_sign:066caf": (
         "r < -1.0 -> r <= -1.0 in the projection onto [-1, 1]: at r = -1 exactly the original returns r itself and "
         "the mutant the constant -1.0, the same double; -1 has no signed twin, so no input tells them apart"
     ),
     "cosimulation:index:getValues:d1b1ae": (
-        "nvr > 0 -> nvr > 1 in the test of the checked-references cache: a call with one reference then always "
-        "takes the checking loop, which finds the same variable valid and the same needsOutputs the cache held and "
-        "stores the cache again; the cache saves time only"
+        "sizeof vr[0] -> sizeof vr[1] in the comparison with the checked-references cache: sizeof does not "
+        "evaluate its operand, and every element of vr has the one size"
+    ),
+    "plants:constant:ntsmc_chain_params_check:ada53b": (
+        "a refused mass returns -2 instead of -1: ntsmc_chain_params_check is not exported (the core library's "
+        "version script and the FMUs' hidden symbols), and each caller, the plant loop's check and the Chain "
+        "model's checkParameters, tests the code with != 0 and reports the message"
     ),
     "core:sign:nominal_solve:f040dd": (
         "a refused M0 returns 1 instead of -1: nominal_solve is static, and its only caller (ntsmc_control's "
