@@ -189,6 +189,12 @@ def _arm_config() -> native.LoopConfigC:
         ("ref.offset[0]", NAN, FINITE_ARM),
         ("ref.amplitude[1]", -INF, FINITE_ARM),
         ("ref.phase[0]", NAN, FINITE_ARM),
+        # every per-joint input on the other joint too: a check of joint 1 alone misses these
+        ("q0[1]", -INF, FINITE_ARM),
+        ("qdot0[0]", NAN, FINITE_ARM),
+        ("ref.offset[1]", INF, FINITE_ARM),
+        ("ref.amplitude[0]", NAN, FINITE_ARM),
+        ("ref.phase[1]", NAN, FINITE_ARM),
         ("ref.omega", -1.0, "omega = -1 is invalid: omega must be finite and >= 0"),
     ],
 )

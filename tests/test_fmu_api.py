@@ -282,6 +282,20 @@ def test_fmi3_refuses_an_enumeration_value_beyond_int32_and_keeps_the_old_one(
         assert f.exit_init() == OK
 
 
+@pytest.mark.parametrize("value", [2**31 - 1, -(2**31)])
+def test_fmi3_takes_an_enumeration_value_at_either_int32_bound_until_initialization_ends(
+    unzipped_fmu: Callable, value: int
+) -> None:
+    """The Int64 bounds of the stored Int32, from the side the set takes: INT32_MAX and INT32_MIN are stored as
+    they are (a choice is any integer until ExitInitializationMode, which refuses the code naming it)."""
+    with Instance(unzipped_fmu("controller", 3)) as f:
+        assert f.enter_init() == OK
+        assert f.set(["law"], [value]) == OK, f.text()
+        assert f.get(["law"]) == (OK, [value])
+        n0 = len(f.messages)
+        assert f.exit_init() == ERROR and "law" in f.since(n0), f.since(n0)
+
+
 # ---- non-finite inputs, singular model ---------------------------------------------
 
 

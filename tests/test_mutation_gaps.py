@@ -436,3 +436,38 @@ def test_the_step_base_tolerance_is_pinned_from_both_sides(layout_name: str, sta
         _refuses(rig, shifted(1.5 * tol), "stepBase")
     finally:
         rig.free()
+
+
+@pytest.mark.parametrize("v", [2, 3])
+@pytest.mark.parametrize("start", [0.0, 1.5, 6.0])
+def test_the_communication_point_tolerance_is_pinned_from_both_sides(unzipped_fmu, v: int, start: float) -> None:
+    """doStep takes a currentCommunicationPoint within 1e-9 s times max(1, |t|) of the FMU's time t (a master's
+    accumulated rounding) and refuses one further off, naming both times: 0.9 and 1.1 times the tolerance, at
+    t = 0, at 1.5 (inside (1, 2]: a relative tolerance only once |t| > 1) and at 6."""
+    tol = 1e-9 * max(1.0, abs(start))
+    for off, taken in [(0.9 * tol, True), (-0.9 * tol, True), (1.1 * tol, False), (-1.1 * tol, False)]:
+        inst = Instance(unzipped_fmu("controller", v), name="c")
+        try:
+            inst.init(start)
+            n0 = len(inst.messages)
+            assert (inst.do_step(start + off, 1e-3) == OK) == taken, (off, inst.since(n0))
+            assert taken or "currentCommunicationPoint" in inst.since(n0), inst.since(n0)
+        finally:
+            inst.free()
+
+
+def test_the_array_fmus_n_reads_back_as_set_in_configuration_mode(tmp_path: Path) -> None:
+    """In configuration mode n holds what the master set, even a count outside 1..8, which only
+    ExitConfigurationMode refuses: n's value reference maps to its element before any joint count applies."""
+    fmu = layout_fmu(LAYOUTS["fmi3-array-n8"], tmp_path)
+    inst = Instance(fmu, name="c", logging_on=True)
+    try:
+        assert inst.fn("fmi3EnterConfigurationMode")(inst.c) == OK
+        for n in (9, 0, -3, 8):
+            assert inst.set(["n"], [n]) == OK, inst.text()
+            assert inst.get(["n"], "Int32") == (OK, [n]), inst.text()
+        assert inst.set(["n"], [9]) == OK
+        n0 = len(inst.messages)
+        assert inst.fn("fmi3ExitConfigurationMode")(inst.c) == ERROR and "n = 9" in inst.since(n0), inst.since(n0)
+    finally:
+        inst.free()

@@ -218,6 +218,19 @@ EQUIVALENT: dict[str, str] = {
         "version script and the FMUs' hidden symbols), and each caller, the plant loop's check and the Chain "
         "model's checkParameters, tests the code with != 0 and reports the message"
     ),
+    "ctrl:sign:nominalStep:b2a5c2": (
+        "a refused M0 returns 1 instead of -1 from the predictor's nominal step: nominalStep is static, and its one "
+        "caller (predict) tests the result with != 0, so both codes return Error there, the reason logged first"
+    ),
+    "cosimulation:relational:validDeclared:378c39": (
+        "v->type == Float64Type -> != in the restore's last check of the declared variables: validFields runs "
+        "first over the field table, which covers every byte of the state (test_fmu_state_adversarial), with the "
+        "same rules (a Float64 finite, or +inf where it may be; a Boolean 0 or 1), so no state reaching "
+        "validDeclared fails its original test; the mutant's own test, the 8 bytes at an Int32 or Boolean "
+        "variable read as a double, is finite in every state validFields accepts: those variables (law, "
+        "anti_windup, discretisation, n, use_external_*, compensate_delay) are followed by an Int32 choice or "
+        "count or by Booleans, whose upper four bytes are below 0x7FF00000"
+    ),
     "core:sign:nominal_solve:f040dd": (
         "a refused M0 returns 1 instead of -1: nominal_solve is static, and its only caller (ntsmc_control's "
         "nominal step) tests the result with != 0, so both codes take the same refusal path; no caller sees the code"
