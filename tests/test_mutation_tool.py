@@ -10,7 +10,18 @@ import pytest
 
 from ntsmc.verification import mutation
 from ntsmc.verification.mutant_operators import OPERATORS, c_mutants, generate, perturb, py_mutants
-from ntsmc.verification.mutation import EQUIVALENT, ROOT, SOURCES, TESTS, markdown, merge, sample, summarize, wilson
+from ntsmc.verification.mutation import (
+    EQUIVALENT,
+    ROOT,
+    SOURCES,
+    TESTS,
+    closed_after,
+    markdown,
+    merge,
+    sample,
+    summarize,
+    wilson,
+)
 
 
 def _o(mid: str, status: str, **kw: object) -> dict[str, object]:
@@ -139,6 +150,19 @@ def test_a_later_run_replaces_an_earlier_outcome_and_equivalents_apply(tmp_path:
     assert not eq or [(e["id"], e["why"]) for e in s["equivalent"]] == [(eq, EQUIVALENT[eq])]
 
 
+def test_survivors_closed_after_the_run_are_recorded_beside_an_unchanged_score(tmp_path: Path) -> None:
+    (tmp_path / "run.json").write_text(json.dumps({"outcomes": [_o("x", "survived"), _o("y", "survived", line=2)]}))
+    (tmp_path / "later.json").write_text(json.dumps({"outcomes": [_o("x", "killed", killed_by="t::new")]}))
+    s = merge([tmp_path / "run.json"])
+    s["closed_after"] = closed_after(s, [tmp_path / "later.json"])
+    assert s["kill_rate"] == 0.0 and s["survivors"] == ["x", "y"]
+    assert s["closed_after"] == [
+        {"id": "x", "status": "killed", "killed_by": "t::new"},
+        {"id": "y", "status": "not rerun", "killed_by": ""},
+    ]
+    assert "* `x`: killed t::new" in markdown(s) and "* `y`: not rerun" in markdown(s)
+
+
 def test_every_equivalent_names_a_generated_mutant(generated) -> None:
     assert set(EQUIVALENT) <= {m.id for m in generated}
 
@@ -148,5 +172,28 @@ def test_a_user_mistake_is_one_line_and_exit_2(capsys: pytest.CaptureFixture[str
     assert mutation.main(["--path", "README.md", "--all"]) == 2
     assert mutation.main([]) == 2
     assert mutation.main(["--only", "no-such-mutant"]) == 2
+    assert mutation.main(["--jobs", "0", "--all"]) == 2
+    assert mutation.main(["--after", "x.json", "--all"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 4 and "--sample 0" in err[0] and "README.md" in err[1] and "no-such-mutant" in err[3]
+    assert (
+        len(err) == 6
+        and "--jobs 0" in err[4]
+        and "--after needs --merge" in err[5]
+        and "--sample 0" in err[0]
+        and "README.md" in err[1]
+        and "no-such-mutant" in err[3]
+    )
+
+
+def test_every_mutated_file_meets_the_tests_that_measure_its_coverage() -> None:
+    """Each mutated source has its covering tests and a second tier; each file of the C core meets, in one tier or
+    the other, every test file the coverage record runs against the core (verification/coverage.py TESTS)."""
+    from ntsmc.verification import coverage
+    from ntsmc.verification.mutation import C_FILES, SECOND
+
+    assert set(TESTS) == set(SOURCES) == set(SECOND)
+    for path in sorted(C_FILES):
+        if not path.startswith("fmu_src/core/"):
+            continue
+        files = {t.split("::")[0] for t in (*TESTS[path], *SECOND[path]) if t.startswith("tests/")}
+        assert set(coverage.TESTS) <= files, (path, sorted(set(coverage.TESTS) - files))

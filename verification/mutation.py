@@ -150,7 +150,16 @@ C_FILES = frozenset(p for p in SOURCES if not p.endswith(".py"))
 # The rest of the suite that runs each file's code (the closed loops, the engines side by side, the FMUs under
 # masters: minutes a file), run only on a mutant its covering tests above let through, so that a survivor is one
 # the suite lets through, not only its fastest part
-_LOOPS = ("tests/test_plants.py", "tests/test_joints.py", "tests/test_cosim.py", "tests/test_simulate.py")
+_LOOPS = (
+    "tests/test_plants.py",
+    "tests/test_joints.py",
+    "tests/test_cosim.py",
+    "tests/test_simulate.py",
+    "tests/test_linalg.py",
+    "tests/test_core_refusals.py",
+    "tests/test_actuator.py",
+    "tests/test_native.py",
+)
 _MASTERS = ("tests/test_coupling.py", "tests/test_fmu_semantics.py", "tests/test_fmu_twin.py", "tests/test_masters.py")
 SECOND: dict[str, tuple[str, ...]] = {
     **{p: (*_LOOPS, "tests/test_properties.py", "tests/test_coupling.py", *FAST) for p in (CORE, LINALG, ACT)},
@@ -380,8 +389,9 @@ def _one(tree: Path, m: Mutant, verify: bool, timeout: float) -> Outcome:
                 out.status, out.detail = "build-error", [blog[-400:]]
         if not out.status:
             rc, what = _pytest(tree, TESTS[m.path], timeout)
-            if rc == 0 and SECOND.get(m.path):
-                rc, what = _pytest(tree, SECOND[m.path], timeout)
+            rest = tuple(t for t in SECOND.get(m.path, ()) if t not in TESTS[m.path] or t in FAST)
+            if rc == 0 and any(t.startswith("tests/") for t in rest):
+                rc, what = _pytest(tree, rest, timeout)
             out.status = "killed" if rc != 0 else ("equivalent" if out.equivalent else "survived")
             out.killed_by = what if rc != 0 else ""
             if verify:
@@ -519,6 +529,22 @@ def merge(paths: list[Path], generated: int | None = None) -> dict[str, object]:
     return summarize(outcomes, any(o.get("verify_exit") is not None for o in outcomes), generated=generated)
 
 
+def closed_after(summary: dict[str, object], paths: list[Path]) -> list[dict[str, str]]:
+    """The survivors of `summary` as later runs (on a tree with tests written since) found them: each survivor's
+    last outcome there, killed and by what, or still surviving. The score is the first runs' alone: a test
+    written for a mutant the sample drew does not make the sample's estimate."""
+    later: dict[str, dict[str, object]] = {}
+    for p in paths:
+        for o in json.loads(Path(p).read_text())["outcomes"]:
+            later[str(o["id"])] = o
+    return [
+        {"id": sid, "status": str(later[sid]["status"]), "killed_by": str(later[sid].get("killed_by", ""))}
+        if sid in later
+        else {"id": sid, "status": "not rerun", "killed_by": ""}
+        for sid in map(str, summary["survivors"])
+    ]
+
+
 def markdown(summary: dict[str, object]) -> str:
     """The run as a Markdown report: the kill rate and its interval, then every mutant."""
     rate = summary["kill_rate"]
@@ -552,6 +578,9 @@ def markdown(summary: dict[str, object]) -> str:
         lines += ["", str(summary["note"])]
     if summary["survivors"]:
         lines += ["", "Survivors: " + ", ".join(f"`{s}`" for s in summary["survivors"])]
+    if summary.get("closed_after"):
+        lines += ["", "The survivors on the tree after the run (tests written since; not counted in the score):", ""]
+        lines += [f"* `{c['id']}`: {c['status']} {c['killed_by']}".rstrip() for c in summary["closed_after"]]
     runs = summary.get("runs") or []
     if runs:
         lines += ["", "Runs (two cores shared with other work; the load average is the machine's):", ""]
@@ -583,6 +612,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--merge", nargs="+", type=Path, metavar="JSON", help="merge earlier runs' mutation.json into --out"
     )
+    ap.add_argument(
+        "--after",
+        nargs="+",
+        type=Path,
+        metavar="JSON",
+        help="with --merge: runs of the survivors on a later tree, recorded beside the score (closed_after)",
+    )
     a = ap.parse_args(argv)
     bad_paths = set(a.path or ()) - set(SOURCES)
     if bad_paths:
@@ -593,6 +629,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if a.sample is not None and a.sample < 1:
         print(f"--sample {a.sample}: must be at least 1", file=sys.stderr)
+        return 2
+    if a.after and not a.merge:
+        print("--after needs --merge: it records later runs of a merged run's survivors", file=sys.stderr)
         return 2
     if a.sample is None and not (a.all or a.only or a.list or a.merge):
         print("choose --all, --sample N, --only ID ..., --list or --merge JSON ...", file=sys.stderr)
@@ -620,6 +659,9 @@ def main(argv: list[str] | None = None) -> int:
     if a.merge:
         summary = merge(a.merge, generated=len(everything))
         summary["runs"] = [info for p in a.merge for info in json.loads(Path(p).read_text()).get("runs", [])]
+        if a.after:
+            summary["closed_after"] = closed_after(summary, a.after)
+            summary["runs_after"] = [info for p in a.after for info in json.loads(Path(p).read_text()).get("runs", [])]
     else:
         summary = run(
             chosen,
