@@ -814,6 +814,27 @@ def _region_code_functional(rec: Records, args: Sequence[str], base: str) -> str
     )
 
 
+def _region_mutation_score(rec: Records, args: Sequence[str], base: str) -> str:
+    """The mutation run's score, its interval, and what became of its survivors (benchmarks/results/mutation.json)."""
+    r = _bench(rec, "mutation")
+    lo, hi = r["kill_rate_95ci_low"], r["kill_rate_95ci_high"]
+    out = [
+        f"{r['killed']} of {r['counted']} counted mutants killed ({_fig(100 * r['kill_rate'], '%')}, 95 % interval "
+        f"{_fig(100 * lo)}–{_fig(100 * hi, '%')}) on a seeded uniform sample of {r['run']} of the {r['generated']} "
+        f"generated mutants; {len(r['equivalent'])} argued equivalent, {len(r['build_errors'])} not compiling, "
+        f"{len(r['stale'])} stale (source: `benchmarks/results/mutation.json`, every outcome in "
+        "`benchmarks/results/mutation.md`).\n"
+    ]
+    if r.get("closed_after"):
+        killed = [c for c in r["closed_after"] if c["status"] == "killed"]
+        out.append(
+            f"\nOf its {len(r['closed_after'])} survivors, {len(killed)} are killed by tests written after the run "
+            "(not counted in the score above, which is the suite's on mutants it had not seen); the others:\n\n"
+            + "".join(f"- `{c['id']}`: {c['status']}\n" for c in r["closed_after"] if c["status"] != "killed")
+        )
+    return "".join(out)
+
+
 def _region_code_coverage(rec: Records, args: Sequence[str], base: str) -> str:
     """Branch coverage of the C core by the tests that call it (benchmarks/results/coverage.json)."""
     r = _bench(rec, "coverage")
@@ -1035,6 +1056,7 @@ REGIONS: dict[str, Any] = {
     "code-proof": _region_code_proof,
     "code-functional": _region_code_functional,
     "code-coverage": _region_code_coverage,
+    "mutation-score": _region_mutation_score,
     "reproduction-table": _region_reproduction_table,
     "mismatch-table": _region_mismatch_table,
     "figure": _region_figure,
