@@ -657,7 +657,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     t0 = time.time()
     if a.merge:
-        summary = merge(a.merge, generated=len(everything))
+        # the generated count of the tree the runs sampled (their records hold it), else this tree's
+        counts = [json.loads(Path(p).read_text()).get("generated") for p in a.merge]
+        summary = merge(a.merge, generated=next((c for c in counts if c), len(everything)))
         summary["runs"] = [info for p in a.merge for info in json.loads(Path(p).read_text()).get("runs", [])]
         if a.after:
             summary["closed_after"] = closed_after(summary, a.after)
