@@ -16,16 +16,18 @@ the report and the FMU certificate.
 
 from __future__ import annotations
 
+import math
 from typing import Mapping, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ntsmc.errors import NotPositiveDefinite
 from ntsmc.fmu import cosimulate
 from ntsmc.laws import LAW_NAMES
 from ntsmc.linalg import nominal_solve
 from ntsmc.metrics import RMS_WINDOW_START, SETTLE_TOL, joint_metrics, settle_time
-from ntsmc.plants import ArmPlant
+from ntsmc.plants import ArmPlant, arm_terms
 from ntsmc.result import SimulationResult
 from ntsmc.scenarios import paper_scenario
 
@@ -141,10 +143,26 @@ def nominal_step(nominal: object, x: Sequence[float], tau: Sequence[float], h: f
     unknown terms (49), τ held: Φ_h(x, τ) of docs/equations.md ("Stale measurement").
 
     nominal: an ntsmc.plants.ArmParams. The operations are those of the controller FMU (and of
-    ntsmc.simulate's RK4), in the same order, so the result is the FMU's to the bit.
+    ntsmc.simulate's RK4), in the same order, so the result is the FMU's to the bit. NotPositiveDefinite where the
+    FMU refuses the step (ntsmc_arm_rk4's guard): at a stage det M of (48), as the solve forms it, is below half
+    its lower bound l₁²l₂²m₂m₁, not positive or not finite (M singular to working precision; never in the EVA
+    proof's box, nor for any arm with 1 + (m₂/m₁)(1 + l₂/l₁)² ≤ 2.2e14: fmu_src/core/ntsmc_core.c).
     """
 
-    accel = ArmPlant(nominal, friction=False, disturbance=False).accel
+    plant = ArmPlant(nominal, friction=False, disturbance=False)
+    p = plant.params
+    floor = 0.5 * (p.l1 * p.l1) * (p.l2 * p.l2) * (p.m2 * p.m1)
+
+    def accel(t: float, q: np.ndarray, qd: np.ndarray, u: np.ndarray) -> np.ndarray:
+        M = arm_terms(p, q, qd)[0]
+        det = float(M[0, 0]) * float(M[1, 1]) - float(M[0, 1]) * float(M[1, 0])  # ntsmc_la_det2
+        if not (det >= floor) or not (det > 0.0) or not math.isfinite(det):
+            raise NotPositiveDefinite(
+                f"the built-in nominal arm's inertia M (48) is singular to working precision at a stage of the "
+                f"prediction (det M = {det:.17g} below half of l1^2 l2^2 m2 m1 = {2.0 * floor:.17g})"
+            )
+        return plant.accel(t, q, qd, u)
+
     x = np.asarray(x, dtype=float)
     u = np.asarray(tau, dtype=float)
     q, qd = x[:2], x[2:]

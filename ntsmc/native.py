@@ -149,7 +149,7 @@ def _lib() -> ct.CDLL:
         "ntsmc_terms49_check": (ct.c_int, [ct.POINTER(Terms49C), ct.c_char_p, ct.c_size_t]),
         "ntsmc_arm_accel": (None, [ct.POINTER(ArmParamsC), ct.POINTER(Terms49C), ct.c_double, _P, _P, _P, _P]),
         "ntsmc_arm_rk4": (
-            None,
+            ct.c_int,
             [ct.POINTER(ArmParamsC), ct.POINTER(Terms49C), ct.c_double, ct.c_double, ct.c_int, _P, _P],
         ),
         "ntsmc_closed_loop": (ct.c_int, [ct.POINTER(LoopConfigC), ct.c_size_t, _P, _P, _P, _P, _P, _P, _P, _P]),

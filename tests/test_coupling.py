@@ -232,6 +232,30 @@ def test_stale_estimate_is_the_prediction_to_the_bit(unzipped_fmu, v: int) -> No
 
 
 @pytest.mark.parametrize("v", FMI_VERSIONS)
+def test_prediction_with_a_nominal_arm_singular_to_working_precision_is_refused_with_its_reason(
+    unzipped_fmu, v: int
+) -> None:
+    """ntsmc_arm_rk4's guard (det M below half of l1^2 l2^2 m2 m1) refuses the doStep that predicts with such an
+    arm, and the FMU logs why; the same arm's step is accepted without compensate_delay (nothing is predicted)."""
+    names = ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
+    arm = {"m1": 3e-16, "m2": 1.0, "l1": 1.0, "l2": 0.02}  # K ~ 3.5e15 (tests/test_eva.py, SINGULAR_ARM)
+    for compensate in (True, False):
+        inst = Instance(unzipped_fmu("controller", v), name="c")
+        with inst:
+            assert inst.enter_init(0.0) == OK, inst.text()
+            assert inst.set(["use_external_reference", "compensate_delay"], [True, compensate]) == OK
+            assert inst.set(["law"], [2]) == OK, inst.text()
+            assert inst.set(list(arm), list(arm.values())) == OK, inst.text()
+            assert inst.exit_init() == OK, inst.text()
+            assert inst.set(names, [0.5, 0.0, 0.0, 0.0]) == OK
+            if compensate:
+                assert inst.do_step(0.0, 1e-4) != OK
+                assert "inertia M (48) is singular to working precision at a stage of the prediction" in inst.text()
+            else:
+                assert inst.do_step(0.0, 1e-4) == OK, inst.text()
+
+
+@pytest.mark.parametrize("v", FMI_VERSIONS)
 def test_without_compensation_a_stale_measurement_is_used_as_it_is(unzipped_fmu, v: int) -> None:
     names = ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
     with _external_reference_controller(unzipped_fmu("controller", v), False) as inst:

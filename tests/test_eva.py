@@ -7,16 +7,24 @@ what ties them to ntsmc/registry.py. The seeded-fault test runs Frama-C EVA on o
 
 from __future__ import annotations
 
+import ctypes as ct
+import ctypes.util
 import json
 import math
 import random
 import re
 import shutil
 import subprocess
+from fractions import Fraction
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from ntsmc import native
+from ntsmc.delay import nominal_step
+from ntsmc.errors import NotPositiveDefinite
+from ntsmc.plants import ArmParams
 from ntsmc.registry import GAINS, Range
 from ntsmc.verification import eva
 
@@ -211,3 +219,163 @@ def test_regressions_report_each_case_worse_than_its_baseline() -> None:
         assert line.startswith("n = 2, law 0, limited 1: ")
     (line,) = eva.regressions({"runs": [{**run(), "n": 3}]}, base)
     assert line.endswith("not in the baseline")
+
+
+# ---- the delay predictor: the arm's guard (ntsmc_arm_rk4) and the driver's model of fmin, fmax ----------------
+
+_U = 2.0**-53
+
+
+def _gamma(k: int) -> float:
+    return k * _U / (1.0 - k * _U)
+
+
+def _det_and_floor(m1: float, m2: float, l1: float, l2: float, q2: float) -> tuple[float, float]:
+    # det M of (48) as arm_terms_trig and ntsmc_la_det2 form it, and the guard's floor as arm_const_guarded forms
+    # it (ntsmc_core.c), each operation in the C order
+    c2 = math.cos(q2)
+    l22m2, two_l1l2m2, l11m12, l1l2m2 = l2 * l2 * m2, 2.0 * l1 * l2 * m2, l1 * l1 * (m1 + m2), l1 * l2 * m2
+    m11, m12, m22 = l22m2 + two_l1l2m2 * c2 + l11m12, l22m2 + l1l2m2 * c2, l22m2
+    return m11 * m22 - m12 * m12, 0.5 * (l1 * l1) * (l2 * l2) * (m2 * m1)
+
+
+def _k(m1: float, m2: float, l1: float, l2: float) -> float:
+    return 1.0 + (m2 / m1) * (1.0 + l2 / l1) ** 2
+
+
+def test_arm_guard_never_refuses_an_arm_of_the_box() -> None:
+    # ntsmc_core.c, arm_const_guarded: the guard det M >= l1^2 l2^2 m2 m1 / 2 never refuses an arm with
+    # K <= (1 - gamma_5) / (4 gamma_10); every arm of the box has a smaller K (the largest at m2 / m1 and l2 / l1
+    # at their most), and over the box's corners and random arms det M clears the floor at every q2
+    b = eva.box()
+    lo, hi = b["arm_lo"], b["arm_hi"]
+    k_box = _k(lo, hi, lo, hi)
+    assert k_box <= (1.0 - _gamma(5)) / (4.0 * _gamma(10)) / 1e8  # eight orders of magnitude to spare
+    rng = random.Random(20261226)
+    q2s = [0.0, math.pi, -math.pi, 0.5 * math.pi, 1e-300, math.nextafter(math.pi, 0.0), 1e3, -1e3]
+    arms = [(m1, m2, l1, l2) for m1 in (lo, hi) for m2 in (lo, hi) for l1 in (lo, hi) for l2 in (lo, hi)]
+    arms += [tuple(10.0 ** rng.uniform(math.log10(lo), math.log10(hi)) for _ in range(4)) for _ in range(5000)]
+    for arm in arms:
+        for q2 in [*q2s, rng.uniform(-1e3, 1e3)]:
+            det, floor = _det_and_floor(*arm, q2)
+            assert det >= floor > 0.0 and math.isfinite(det), (arm, q2)
+
+
+def test_arm_guard_rounding_bound_holds_inside_and_outside_the_box() -> None:
+    # the derivation of the guard's factor: det M as formed is within 2 gamma_10 K L of the real det of its
+    # cos q2 (exact rational arithmetic over the computed cos), for arms of every conditioning up to K ~ 1e17
+    rng = random.Random(20261227)
+    for _ in range(4000):
+        m1, m2, l1, l2 = (10.0 ** rng.uniform(-3.0, 3.0) for _ in range(4))
+        if rng.random() < 0.3:
+            m1 = m2 * 10.0 ** rng.uniform(-17.0, -8.0)
+        q2 = rng.choice([0.0, math.pi, rng.uniform(-4.0, 4.0)])
+        det, _ = _det_and_floor(m1, m2, l1, l2, q2)
+        c = Fraction(math.cos(q2))
+        F = [Fraction(v) for v in (m1, m2, l1, l2)]
+        L = F[2] ** 2 * F[3] ** 2 * F[1] * F[0]
+        real = L + F[2] ** 2 * F[3] ** 2 * F[1] ** 2 * (1 - c * c)
+        assert abs(Fraction(det) - real) <= Fraction(2.0 * _gamma(10) * _k(m1, m2, l1, l2)) * L * (1 + 1e-12)
+
+
+# an arm whose M is singular to working precision at q2 = 0: K = 1 + (m2 / m1) (1 + l2 / l1)^2 ~ 3.5e15, where
+# det M as formed (5.4e-20) has lost more than half of the real det (1.2e-19) to rounding
+SINGULAR_ARM = ArmParams(m1=3e-16, m2=1.0, l1=1.0, l2=0.02)
+
+
+def test_arm_guard_refuses_an_arm_singular_to_working_precision() -> None:
+    det, floor = _det_and_floor(SINGULAR_ARM.m1, SINGULAR_ARM.m2, SINGULAR_ARM.l1, SINGULAR_ARM.l2, 0.0)
+    assert 0.0 < det < floor and _k(SINGULAR_ARM.m1, SINGULAR_ARM.m2, SINGULAR_ARM.l1, SINGULAR_ARM.l2) > 2.2e14
+    lib = native._lib()
+    none = native.terms49(False, False)
+    tau = np.array([0.5, -0.25])
+    x0 = np.array([0.5, 0.0, 0.0, 0.0])
+    x = x0.copy()
+    assert (
+        lib.ntsmc_arm_rk4(
+            ct.byref(native.arm_params(SINGULAR_ARM)), ct.byref(none), 0.0, 1e-4, 1, native._ptr(tau), native._ptr(x)
+        )
+        == -1
+    )
+    assert list(x) == list(x0)  # untouched
+    # the plant's unguarded step takes the det as it is (finite, from a det with no correct digit) ...
+    memo = _Memo()
+    step = lib["ntsmc_arm_rk4_memo"]  # a function object of its own: the binding's is not changed
+    step.restype = None
+    step.argtypes = [*lib.ntsmc_arm_rk4.argtypes, ct.POINTER(_Memo)]
+    step(
+        ct.byref(native.arm_params(SINGULAR_ARM)),
+        ct.byref(none),
+        0.0,
+        1e-4,
+        1,
+        native._ptr(tau),
+        native._ptr(x),
+        ct.byref(memo),
+    )
+    assert np.all(np.isfinite(x))
+    # ... and the law's own rule refuses the nominal M0 of this arm at that state
+    M = native.arm_terms(SINGULAR_ARM, x0[:2], x0[2:])[0]
+    assert "singular or not positive definite" in native.nominal_refusal(2, M)
+    # the Python oracle of the prediction refuses it as the FMU does; the default arm's step is accepted
+    with pytest.raises(NotPositiveDefinite, match="singular to working precision"):
+        nominal_step(SINGULAR_ARM, x0, tau, 1e-4)
+    x = x0.copy()
+    assert (
+        lib.ntsmc_arm_rk4(
+            ct.byref(native.arm_params(ArmParams())), ct.byref(none), 0.0, 1e-4, 1, native._ptr(tau), native._ptr(x)
+        )
+        == 0
+    )
+    assert list(x) == list(nominal_step(ArmParams(), x0, tau, 1e-4))
+
+
+class _Memo(ct.Structure):
+    """ntsmc_rk4_memo of ntsmc_core.h."""
+
+    _fields_ = [
+        ("valid", ct.c_int),
+        ("t", ct.c_double),
+        ("amplitude", ct.c_double),
+        ("frequency", ct.c_double),
+        ("d", ct.c_double * 2),
+    ]
+
+
+def _driver_model(tmp_path: Path) -> ct.CDLL:
+    # eva_delay.c's fmin and fmax, renamed, compiled on their own
+    text = (ROOT / "fmu_src" / "tests" / "eva_delay.c").read_text(encoding="utf-8")
+    assert sorted(re.findall(r"^double (fmax|fmin)\(double x, double y\)$", text, re.M)) == ["fmax", "fmin"]
+    src = "\n".join(
+        m[0].replace(f"double {m[1]}(", f"double model_{m[1]}(")
+        for m in re.finditer(r"^double (fmax|fmin)\(double x, double y\)\n\{.*?^\}", text, re.M | re.S)
+    )
+    (tmp_path / "model.c").write_text(src + "\n", encoding="utf-8")
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.fail("no C compiler on PATH")
+    so = tmp_path / "model.so"
+    subprocess.run([cc, "-O0", "-shared", "-fPIC", "-o", str(so), str(tmp_path / "model.c")], check=True)
+    lib = ct.CDLL(str(so))
+    for name in ("model_fmax", "model_fmin"):
+        getattr(lib, name).restype = ct.c_double
+        getattr(lib, name).argtypes = [ct.c_double, ct.c_double]
+    return lib
+
+
+def test_the_delay_drivers_fmin_fmax_are_the_c_librarys(tmp_path: Path) -> None:
+    # Frama-C's libc declares fmin and fmax without a specification; eva_delay.c gives them C99's definition, which
+    # EVA then assumes of the C library's: the same value (or both NaN) over special and random arguments
+    model = _driver_model(tmp_path)
+    libm = ct.CDLL(ctypes.util.find_library("m") or "libm.so.6")
+    for name in ("fmax", "fmin"):
+        getattr(libm, name).restype = ct.c_double
+        getattr(libm, name).argtypes = [ct.c_double, ct.c_double]
+    rng = random.Random(20261228)
+    special = [0.0, -0.0, 1.0, -1.0, 5e-324, -5e-324, 1e308, -1e308, math.inf, -math.inf, math.nan]
+    pairs = [(x, y) for x in special for y in special]
+    pairs += [(rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0)) for _ in range(2000)]
+    for x, y in pairs:
+        for name in ("fmax", "fmin"):
+            got, want = getattr(model, f"model_{name}")(x, y), getattr(libm, name)(x, y)
+            assert got == want or (math.isnan(got) and math.isnan(want)), (name, x, y, got, want)

@@ -4,8 +4,10 @@ One EVA analysis per joint count n = 1..8, law (the registry's five) and limit c
 box: 1, every one +inf: 0, or each joint's either: 2) of the driver fmu_src/tests/eva_main.c, which builds every
 input nondeterministically over the preconditions of fmu_src/core/ntsmc_contracts.h (the registry's ranges in the
 stated analysis box) and calls the law evaluation with the actuator limits, the implicit step and the state update
-(ntsmc_control_step), the integral update (ntsmc_integral_update) and the delay predictor's step of an external
-model (NOT_COVERED lists what is left out, and why). An alarm is a place where EVA cannot exclude a run-time error:
+(ntsmc_control_step), the integral update (ntsmc_integral_update) and the delay predictor: its step of an external
+model, its correction (correctionFor, the controller FMU's own function: fmu_src/tests/eva_delay.c includes
+fmu_src/Controller/model.c) and, at n = 2, the built-in arm's RK4 step (ntsmc_arm_rk4); NOT_COVERED lists what is
+left out, and why. An alarm is a place where EVA cannot exclude a run-time error:
 a NaN, an uninitialised read, an out-of-bounds access, a failed precondition of a libm function, or an output the
 driver asserts finite that may not be.
 
@@ -37,8 +39,12 @@ from ntsmc.atomic import atomic_path
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "fmu_src" / "core"
 DRIVER = ROOT / "fmu_src" / "tests" / "eva_main.c"
+DELAY_DRIVER = ROOT / "fmu_src" / "tests" / "eva_delay.c"
 CONTRACTS = CORE / "ntsmc_contracts.h"
-SOURCES = (DRIVER, CORE / "ntsmc_core.c", CORE / "ntsmc_actuator.c")
+SOURCES = (DRIVER, DELAY_DRIVER, CORE / "ntsmc_core.c", CORE / "ntsmc_actuator.c")
+# eva_delay.c includes the controller FMU's model.c as its FMI 2.0 build compiles it
+INCLUDES = (CORE, ROOT / "fmu_src" / "Controller", ROOT / "fmu_src" / "fmi", ROOT / "fmu_src" / "include")
+DEFINES = ("FMI_VERSION=2",)
 # -warn-special-float nan: a NaN is an alarm, an infinity is not (tau_max = +inf is a value, "no limit");
 # every output the driver computes is asserted finite, so an overflow that reaches an output is an alarm.
 # -eva-auto-loop-unroll: the loops over the joints are unrolled (at most 8 x 8), so that each joint's value is
@@ -66,18 +72,11 @@ FUNCTIONS = (
     "ntsmc_act_implicit_sign",
     "ntsmc_act_sampled_gain",
     "ntsmc_la_nominal_solve",
+    "ntsmc_arm_rk4",
+    "correctionFor",
 )
-# What the analysis leaves out, and why (the record and the docs state it)
-NOT_COVERED = {
-    "ntsmc_arm_rk4 (the delay predictor with the built-in arm)": (
-        "M of (48) has det = l1^2 l2^2 m2 (m1 + m2 sin^2 q2) > 0, a relation between the entries that the interval "
-        "domain loses (m11 m22 - m12^2 over intervals contains 0), so every RK4 stage is reported as possibly NaN"
-    ),
-    "the delay predictor's correction (Controller/model.c, correctionFor)": (
-        "it is a static function of the FMU's model, analysed only with the FMU's instance; its one division "
-        "num/den is guarded by den > 0 and its quotient clamped to [-1, 0]"
-    ),
-}
+# What the analysis leaves out, and why (the record and the docs state it): nothing of the functions above
+NOT_COVERED: dict[str, str] = {}
 LAWS = (0, 1, 2, 3, 4)
 # the limit cases: every tau_max finite in the box (1), every one +inf (0), each joint's either (2)
 LIMITS = (1, 0, 2)
@@ -107,7 +106,8 @@ class Analysis:
 
 def parse_command(save: Path, sources: tuple[Path, ...] = SOURCES) -> list[str]:
     """The frama-c command line that parses the sources once into `save` (the analyses load it)."""
-    return ["frama-c", f"-cpp-extra-args=-I{CORE}", *map(str, sources), "-save", str(save)]
+    cpp = " ".join([*(f"-I{d}" for d in INCLUDES), *(f"-D{d}" for d in DEFINES)])
+    return ["frama-c", f"-cpp-extra-args={cpp}", *map(str, sources), "-save", str(save)]
 
 
 def command(n: int, law: int, limited: int, save: Path) -> list[str]:

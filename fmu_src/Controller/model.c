@@ -358,7 +358,8 @@ Status calculateValues(ModelInstance *comp)
 /* x = (q, qdot) advanced over h by the nominal model with tau held: one classic RK4 step of the
  * built-in arm (48) without (49), or, with use_external_model, the exact step under the constant
  * acceleration M0^-1 (tau - h0) of the inputs M0, h0, solved as the law solves M0^-1 h0 (one rule
- * for M0 in both, ntsmc_linalg.h). Returns 0, or -1 (logged, x untouched) if M0 is refused. */
+ * for M0 in both, ntsmc_linalg.h). Returns 0, or -1 (logged, x untouched) if M0 is refused or the arm's M
+ * is singular to working precision at a stage (ntsmc_arm_rk4's guard). */
 static int nominalStep(ModelInstance *comp, double t, double h, const double tau[NTSMC_NMAX],
                        double x[2 * NTSMC_NMAX])
 {
@@ -368,7 +369,14 @@ static int nominalStep(ModelInstance *comp, double t, double h, const double tau
         ntsmc_terms49_default(&none);
         none.friction = 0;
         none.disturbance = 0;
-        ntsmc_arm_rk4(&M(nominal), &none, t, h, 1, tau, x);
+        if (ntsmc_arm_rk4(&M(nominal), &none, t, h, 1, tau, x) != 0) {
+            const ntsmc_arm_params *a = &M(nominal);
+            logError(comp, "doStep: at t = %.17g s the built-in nominal arm's inertia M (48) is singular to working "
+                     "precision at a stage of the prediction (det M below half of l1^2 l2^2 m2 m1 = %g for m1 = %g, "
+                     "m2 = %g, l1 = %g, l2 = %g): q, qdot cannot be predicted", t,
+                     (a->l1 * a->l1) * (a->l2 * a->l2) * (a->m2 * a->m1), a->m1, a->m2, a->l1, a->l2);
+            return -1;
+        }
         return 0;
     }
     {
@@ -398,7 +406,11 @@ static int nominalStep(ModelInstance *comp, double t, double h, const double tau
  * whose torque is nearer along the last change of torque, r_k + theta (r_k - r_k-1) with theta the
  * projection of tau - tau_k-1 onto tau_k-1 - tau_k-2, clamped to [-1, 0] (docs/equations.md): r_k for a
  * torque that moves on smoothly, r_k-1 for one that alternates (period-2 chattering), under which the
- * torque-dependent part of r_k, an inertia mismatch, would otherwise be doubled. */
+ * torque-dependent part of r_k, an inertia mismatch, would otherwise be doubled. The preconditions of
+ * the absence-of-run-time-errors proof (fmu_src/tests/eva_delay.c, ntsmc_contracts.h): */
+/*@ requires 1 <= n <= NTSMC_NMAX && 0 <= d->nResiduals <= 2;
+    requires inputs_in_box(tau, n) && inputs_in_box(&d->tauRes[0], n) && inputs_in_box(&d->tauResPrev[0], n);
+    requires inputs_in_box(&d->residual[0], 2 * n) && inputs_in_box(&d->residualPrev[0], 2 * n); */
 static void correctionFor(DelayState *d, int n, const double tau[NTSMC_NMAX])
 {
     double num = 0.0, den = 0.0, theta = 0.0;

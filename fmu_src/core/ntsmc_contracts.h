@@ -13,8 +13,11 @@
  * +inf; the exponents over their whole open ranges (the doubles nearest inside the ends); eps_guard in
  * [EPS_GUARD_LO, EPS_GUARD_HI]; Ts (the sample time, the predictor's step) in [TS_LO, TS_HI]; t in
  * [0, T_HI]; every measured, reference, model and state input in [-X, X]; the nominal inertia M0
- * symmetric with its diagonal in [M_LO, M_HI] and |M0_ij| <= M_OFF off it; the arm's masses and
- * lengths in [ARM_LO, ARM_HI], g in [0, ARM_HI]. Each bound is a double: one that a decimal does not
+ * symmetric with its diagonal in [M_LO, M_HI] and |M0_ij| <= M_OFF off it; the delay predictor's
+ * built-in arm (ntsmc_arm_rk4 as the controller FMU calls it: one step without (49)) with its masses and
+ * lengths in [ARM_LO, ARM_HI], g in [0, ARM_HI], its state (q, qdot) and held torque in [-X, X], t in
+ * [0, T_HI], the step in [TS_LO, TS_HI]; the predictor's correction (correctionFor of the controller
+ * FMU) with its residuals (q, qdot measured minus predicted) and torques in [-X, X]. Each bound is a double: one that a decimal does not
  * represent is written as the double nearest it (in hexadecimal, the decimal beside it), the end of the
  * driver's interval, so that the contract's comparison (over the reals) and the driver state one set. */
 #define NTSMC_BOX_GAIN_LO 0x1.0624dd2f1a9fcp-10 /* 1e-3 (the double nearest) */
@@ -34,7 +37,7 @@
 #define NTSMC_BOX_M_LO 0x1.47ae147ae147bp-7 /* 1e-2 (the double nearest) */
 #define NTSMC_BOX_M_HI 1e2
 #define NTSMC_BOX_M_OFF 0x1.0624dd2f1a9fcp-10 /* 1e-3 (the double nearest) */
-#define NTSMC_BOX_ARM_LO 1e-1
+#define NTSMC_BOX_ARM_LO 0x1.999999999999ap-4 /* 1e-1 (the double nearest) */
 #define NTSMC_BOX_ARM_HI 1e1
 
 /*@ predicate positive(double x) = \is_finite(x) && x > 0.0;
@@ -81,6 +84,10 @@
     // end generated
     predicate inputs_in_box(double *v, integer n) =
       \forall integer i; 0 <= i < n ==> in_box(v[i], -NTSMC_BOX_X, NTSMC_BOX_X);
+    predicate arm_in_box(ntsmc_arm_params *a) =
+      in_box(a->m1, NTSMC_BOX_ARM_LO, NTSMC_BOX_ARM_HI) && in_box(a->m2, NTSMC_BOX_ARM_LO, NTSMC_BOX_ARM_HI) &&
+      in_box(a->l1, NTSMC_BOX_ARM_LO, NTSMC_BOX_ARM_HI) && in_box(a->l2, NTSMC_BOX_ARM_LO, NTSMC_BOX_ARM_HI) &&
+      in_box(a->g, 0.0, NTSMC_BOX_ARM_HI);
     predicate inertia_in_box(double *M, integer n) =
       \forall integer i, j; 0 <= i < n && 0 <= j < n ==>
         (i == j ? in_box(M[i * n + j], NTSMC_BOX_M_LO, NTSMC_BOX_M_HI)

@@ -396,6 +396,8 @@ typedef struct {
     double m2l1l2;     /* m2 l1 l2 (times sin q2: h) */
     double m2l2g;      /* m2 l2 g (times cos(q1 + q2)) */
     double m12l1g;     /* (m1 + m2) l1 g (times cos q1) */
+    int guarded;       /* 1: the solve of (47) refuses det M < det_floor (arm_accel_trig) */
+    double det_floor;  /* half the lower bound l1^2 l2^2 m2 m1 of det M (guarded only) */
 } arm_const;
 
 static void arm_const_of(const ntsmc_arm_params *a, arm_const *k)
@@ -408,6 +410,28 @@ static void arm_const_of(const ntsmc_arm_params *a, arm_const *k)
     k->m2l1l2 = m2 * l1 * l2;
     k->m2l2g = m2 * l2 * g;
     k->m12l1g = (m1 + m2) * l1 * g;
+    k->guarded = 0;
+    k->det_floor = 0.0;
+}
+
+/* The factors of arm_const_of with the guard of the solve of (47) (ntsmc_arm_rk4): det M of (48) is
+ * l1^2 l2^2 m2 (m1 + m2 (1 - c^2)) >= L = l1^2 l2^2 m2 m1 over the reals for the computed c = cos q2 (|c| <= 1),
+ * a relation of the entries that an interval analysis loses; the guard det M >= L / 2 states it for the
+ * computed det, so that the analysis sees det M >= L / 2 > 0 at the division. Rounding (u = 2^-53,
+ * gamma_k = k u / (1 - k u), no underflow or overflow): the entries as arm_terms_trig forms them are within
+ * gamma_5 (m11) and gamma_4 (m12) of their sums of absolute terms, so det M as ntsmc_la_det2 forms it is
+ * within gamma_10 (|m11| m22 + |m12|^2) <= 2 gamma_10 K L of the real det of its c, where
+ * K = 1 + (m2 / m1) (1 + l2 / l1)^2 bounds (l2^2 m2 + 2 l1 l2 m2 + l1^2 (m1 + m2)) m22 / L and
+ * (l2^2 m2 + l1 l2 m2)^2 / L; L / 2 as formed below is at most (1 + gamma_5) L / 2 (five roundings). So the
+ * guard never refuses an arm with K <= (1 - gamma_5) / (4 gamma_10), about 2.2e14: every arm of the analysis
+ * box (masses and lengths in [ARM_LO, ARM_HI] of ntsmc_contracts.h, K <= 1 + 100 * 101^2), and every arm whose
+ * M is not singular to working precision (the linalg rule refuses a pivot at a condition number near 1e14).
+ * tests/test_eva.py checks both sides. */
+static void arm_const_guarded(const ntsmc_arm_params *a, arm_const *k)
+{
+    arm_const_of(a, k);
+    k->guarded = 1;
+    k->det_floor = 0.5 * (a->l1 * a->l1) * (a->l2 * a->l2) * (a->m2 * a->m1);
 }
 
 /* M, C, G of (48) from the arm's factors and the trigonometry of q:
@@ -450,11 +474,12 @@ HOT void disturbance_at(const ntsmc_terms49 *e, double t, double d[N])
     d[1] = e->disturbance_amplitude * cos(2.0 * wt);
 }
 
-/* qddot of (47) from the trigonometry of q and tau_d (d, read only if e->disturbance). */
-HOT void arm_accel_trig(const arm_const *k, const ntsmc_terms49 *e, const arm_trig *tr,
-                           const double d[N], const double qdot[N], const double tau[N], double qddot[N])
+/* qddot of (47) from the trigonometry of q and tau_d (d, read only if e->disturbance); 0, or, for a guarded
+ * k (arm_const_guarded), -1 (qddot untouched) where det M is below k->det_floor, not positive or not finite. */
+HOT int arm_accel_trig(const arm_const *k, const ntsmc_terms49 *e, const arm_trig *tr,
+                       const double d[N], const double qdot[N], const double tau[N], double qddot[N])
 {
-    double M[N * N], C[N], G[N], rhs[N];
+    double M[N * N], C[N], G[N], rhs[N], det;
     int i;
     arm_terms_trig(k, tr, qdot, M, C, G);
     for (i = 0; i < N; i++) rhs[i] = tau[i] - C[i] - G[i];
@@ -467,11 +492,18 @@ HOT void arm_accel_trig(const arm_const *k, const ntsmc_terms49 *e, const arm_tr
         rhs[0] = rhs[0] + d[0];
         rhs[1] = rhs[1] + d[1];
     }
-    /* M of (48) is positive definite for m, l > 0: det = l1^2 l2^2 m2 (m1 + m2 sin^2 q2). */
-    if (ntsmc_la_solve2(M, rhs, qddot) != 0) {
+    /* M of (48) is positive definite for m, l > 0: det = l1^2 l2^2 m2 (m1 + m2 sin^2 q2). The solve is
+     * ntsmc_la_solve2's arithmetic; unguarded, a det it refuses gives NaN (the plant's, as ntsmc/linalg.py's). */
+    det = ntsmc_la_det2(M);
+    if (k->guarded) {
+        if (!(det >= k->det_floor) || !(det > 0.0) || !isfinite(det)) return -1;
+    } else if (det == 0.0 || !isfinite(det)) {
         qddot[0] = (double)NAN;
         qddot[1] = (double)NAN;
+        return 0;
     }
+    ntsmc_la_cramer2(M, rhs, det, qddot);
+    return 0;
 }
 
 NTSMC_EXPORT void ntsmc_arm_accel(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t,
@@ -484,16 +516,17 @@ NTSMC_EXPORT void ntsmc_arm_accel(const ntsmc_arm_params *a, const ntsmc_terms49
     arm_const_of(a, &k);
     arm_trig_for(e, q, &tr);
     if (e->disturbance) disturbance_at(e, t, d);
-    arm_accel_trig(&k, e, &tr, d, qdot, tau, qddot);
+    (void)arm_accel_trig(&k, e, &tr, d, qdot, tau, qddot); /* unguarded: always 0 */
 }
 
-/* dx of the state x = (q, qdot) from the trigonometry of x's q and tau_d at the stage time. */
-HOT void arm_deriv(const arm_const *k, const ntsmc_terms49 *e, const arm_trig *tr, const double d[N],
-                      const double x[2 * N], const double tau[N], double dx[2 * N])
+/* dx of the state x = (q, qdot) from the trigonometry of x's q and tau_d at the stage time; arm_accel_trig's
+ * status. */
+HOT int arm_deriv(const arm_const *k, const ntsmc_terms49 *e, const arm_trig *tr, const double d[N],
+                  const double x[2 * N], const double tau[N], double dx[2 * N])
 {
     dx[0] = x[2];
     dx[1] = x[3];
-    arm_accel_trig(k, e, tr, d, x + N, tau, dx + N);
+    return arm_accel_trig(k, e, tr, d, x + N, tau, dx + N);
 }
 
 /* Whether m holds tau_d at t for e's amplitude and frequency, all bit for bit
@@ -522,9 +555,11 @@ HOT void memo_store(ntsmc_rk4_memo *m, const ntsmc_terms49 *e, double t, const d
  * - memo (not NULL) carries tau_d of the last stage time to the next step's first
  *   stage, across calls too, when that time is the same double (t + h of one
  *   step and the next step's t are often, not always, equal).
- * Stages 2 and 3 share the time tj + h/2 and so one tau_d. */
-HOT void arm_rk4(const arm_const *a, const ntsmc_terms49 *e, double t, double Ts, int n_sub,
-                    const double tau[N], double x[2 * N], const arm_trig *tr0, ntsmc_rk4_memo *memo)
+ * Stages 2 and 3 share the time tj + h/2 and so one tau_d.
+ * 0, or, for a guarded a (arm_const_guarded), -1 at the first stage whose solve it refuses (x then holds
+ * the substeps before it). */
+HOT int arm_rk4(const arm_const *a, const ntsmc_terms49 *e, double t, double Ts, int n_sub,
+                const double tau[N], double x[2 * N], const arm_trig *tr0, ntsmc_rk4_memo *memo)
 {
     const double h = Ts / n_sub;
     const int dist = e->disturbance;
@@ -550,28 +585,34 @@ HOT void arm_rk4(const arm_const *a, const ntsmc_terms49 *e, double t, double Ts
             tr = *tr0;
         else
             arm_trig_for(e, x, &tr);
-        arm_deriv(a, e, &tr, d0, x, tau, k1);
+        if (arm_deriv(a, e, &tr, d0, x, tau, k1) != 0) return -1;
         for (i = 0; i < 2 * N; i++) xs[i] = x[i] + 0.5 * h * k1[i];
         arm_trig_for(e, xs, &tr);
-        arm_deriv(a, e, &tr, dh, xs, tau, k2);
+        if (arm_deriv(a, e, &tr, dh, xs, tau, k2) != 0) return -1;
         for (i = 0; i < 2 * N; i++) xs[i] = x[i] + 0.5 * h * k2[i];
         arm_trig_for(e, xs, &tr);
-        arm_deriv(a, e, &tr, dh, xs, tau, k3);
+        if (arm_deriv(a, e, &tr, dh, xs, tau, k3) != 0) return -1;
         for (i = 0; i < 2 * N; i++) xs[i] = x[i] + h * k3[i];
         arm_trig_for(e, xs, &tr);
-        arm_deriv(a, e, &tr, d1, xs, tau, k4);
+        if (arm_deriv(a, e, &tr, d1, xs, tau, k4) != 0) return -1;
         for (i = 0; i < 2 * N; i++) x[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
+    return 0;
 }
 
-NTSMC_EXPORT void ntsmc_arm_rk4(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
-                                int n_sub, const double tau[N], double x[2 * N])
+NTSMC_EXPORT int ntsmc_arm_rk4(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
+                               int n_sub, const double tau[N], double x[2 * N])
 {
     ntsmc_rk4_memo memo;
     arm_const k;
+    double xs[2 * N];
+    int i;
     memo.valid = 0;
-    arm_const_of(a, &k);
-    arm_rk4(&k, e, t, Ts, n_sub, tau, x, NULL, &memo);
+    arm_const_guarded(a, &k);
+    for (i = 0; i < 2 * N; i++) xs[i] = x[i];
+    if (arm_rk4(&k, e, t, Ts, n_sub, tau, xs, NULL, &memo) != 0) return -1; /* x untouched */
+    for (i = 0; i < 2 * N; i++) x[i] = xs[i];
+    return 0;
 }
 
 NTSMC_EXPORT void ntsmc_arm_rk4_memo(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
@@ -579,7 +620,7 @@ NTSMC_EXPORT void ntsmc_arm_rk4_memo(const ntsmc_arm_params *a, const ntsmc_term
 {
     arm_const k;
     arm_const_of(a, &k);
-    arm_rk4(&k, e, t, Ts, n_sub, tau, x, NULL, memo);
+    (void)arm_rk4(&k, e, t, Ts, n_sub, tau, x, NULL, memo); /* unguarded: always 0 */
 }
 
 /* ---- control laws ----------------------------------------------------- */
@@ -970,7 +1011,7 @@ static int closed_loop_run(const ntsmc_loop_config *cfg, control_fn control, siz
             (z + N * k)[i] = z_row[i];
         }
         if (k == n_steps) break; /* last row: computed, not applied */
-        arm_rk4(&kp, &terms, tk, Ts, n_sub, uk, x, &tr, &memo);
+        (void)arm_rk4(&kp, &terms, tk, Ts, n_sub, uk, x, &tr, &memo); /* unguarded: always 0 */
     }
     return 0;
 }

@@ -154,9 +154,15 @@ void ntsmc_arm_accel(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t
                      const double q[NTSMC_N], const double qdot[NTSMC_N], const double tau[NTSMC_N],
                      double qddot[NTSMC_N]);
 
-/* n_sub classic RK4 steps of size Ts/n_sub with tau held; state x = (q1, q2, qdot1, qdot2). */
-void ntsmc_arm_rk4(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
-                   int n_sub, const double tau[NTSMC_N], double x[2 * NTSMC_N]);
+/* n_sub classic RK4 steps of size Ts/n_sub with tau held; state x = (q1, q2, qdot1, qdot2). 0, or -1
+ * (x untouched) if at a stage det M of (48) is below half its lower bound l1^2 l2^2 m2 m1 (M singular to
+ * working precision: never for an arm with 1 + (m2 / m1) (1 + l2 / l1)^2 <= 2.2e14, ntsmc_core.c). The delay
+ * predictor's step (the controller FMU, ntsmc/delay.py); ntsmc_arm_rk4_memo is the plant's, unguarded. */
+/*@ requires arm_in_box(a) && e->friction == 0 && e->disturbance == 0 && n_sub == 1;
+    requires in_box(t, 0.0, NTSMC_BOX_T_HI) && in_box(Ts, NTSMC_BOX_TS_LO, NTSMC_BOX_TS_HI);
+    requires inputs_in_box(tau, 2) && inputs_in_box(x, 4); */
+int ntsmc_arm_rk4(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
+                  int n_sub, const double tau[NTSMC_N], double x[2 * NTSMC_N]);
 
 /* The disturbance tau_d of an RK4 call's last stage time, kept for the first stage
  * of the next call when it falls on the same time with the same (49) terms (all
@@ -167,9 +173,10 @@ typedef struct {
     double d[NTSMC_N];             /* tau_d(t) */
 } ntsmc_rk4_memo;
 
-/* ntsmc_arm_rk4 reusing and updating *memo (set memo->valid = 0 before the first
- * call): the same x, bit for bit, with one tau_d evaluation fewer per call when
- * consecutive calls meet at the same time. */
+/* ntsmc_arm_rk4 without its guard (a det M that ntsmc_la_solve2 refuses gives NaN), reusing and
+ * updating *memo (set memo->valid = 0 before the first call): the same x as ntsmc_arm_rk4 where it
+ * accepts, bit for bit, with one tau_d evaluation fewer per call when consecutive calls meet at the
+ * same time. */
 void ntsmc_arm_rk4_memo(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t, double Ts,
                         int n_sub, const double tau[NTSMC_N], double x[2 * NTSMC_N], ntsmc_rk4_memo *memo);
 

@@ -34,14 +34,27 @@
 #define NTSMC_LA_NOT_SYMMETRIC 2
 #define NTSMC_LA_NOT_POSITIVE 3 /* a pivot <= NTSMC_LA_PIVOT_TOL M_jj or <= 0: singular or indefinite */
 
+/* det M = M11 M22 - M12 M21 of a 2 x 2 M, as ntsmc_la_solve2 forms it. */
+static inline double ntsmc_la_det2(const double M[4])
+{
+    return M[0] * M[3] - M[1] * M[2];
+}
+
+/* x = M^{-1} b for a 2 x 2 M by Cramer's rule with det = ntsmc_la_det2(M), which the caller has
+ * checked (ntsmc_la_solve2's arithmetic once det is accepted). */
+static inline void ntsmc_la_cramer2(const double M[4], const double b[2], double det, double x[2])
+{
+    x[0] = (M[3] * b[0] - M[1] * b[1]) / det;
+    x[1] = (M[0] * b[1] - M[2] * b[0]) / det;
+}
+
 /* x = M^{-1} b for a 2 x 2 M by its explicit inverse (Cramer's rule), the two-joint arm's fast
  * path; -1 (x untouched) if det M is zero or not finite. */
 static inline int ntsmc_la_solve2(const double M[4], const double b[2], double x[2])
 {
-    const double det = M[0] * M[3] - M[1] * M[2];
+    const double det = ntsmc_la_det2(M);
     if (det == 0.0 || !isfinite(det)) return -1;
-    x[0] = (M[3] * b[0] - M[1] * b[1]) / det;
-    x[1] = (M[0] * b[1] - M[2] * b[0]) / det;
+    ntsmc_la_cramer2(M, b, det, x);
     return 0;
 }
 

@@ -3,12 +3,17 @@
  * analysis box (ntsmc_contracts.h, NTSMC_BOX_*), for every joint count n = 1..NTSMC_NMAX and all five
  * laws, with every actuator option, and calls the law evaluation with the actuator limits, the implicit
  * step and the state update (ntsmc_control_step), the integral update (ntsmc_integral_update) and the
- * delay predictor's constant-acceleration step of an external M0, h0 (the built-in arm's RK4 step is not
- * analysed: NOT_COVERED). Each output is asserted finite. Analysed only, never compiled into a binary:
- * verification/eva.py runs it (frama-c -eva, see there for the options and the record it writes). */
+ * delay predictor: its constant-acceleration step of an external M0, h0, and, from eva_delay.c, its
+ * correction (correctionFor) and the built-in arm's RK4 step (ntsmc_arm_rk4). Each output is asserted
+ * finite. Analysed only, never compiled into a binary: verification/eva.py runs it (frama-c -eva, see
+ * there for the options and the record it writes). */
 #include "__fc_builtin.h"
 #include "ntsmc_core.h"
 #include "ntsmc_linalg.h"
+
+/* eva_delay.c */
+void eva_delay_arm(void);
+void eva_delay_correction(int n);
 
 static double box(double lo, double hi)
 {
@@ -105,7 +110,7 @@ static void control(int n, int law, int limited)
 }
 
 /* the delay predictor's step of an external model: x += h v + h^2/2 a, v += h a, a = M0^-1 (tau - h0)
- * (the built-in arm's RK4 step is not analysed: verification/eva.py, NOT_COVERED) */
+ * (the built-in arm's RK4 step: eva_delay_arm) */
 static void predictor(int n)
 {
     double M0[NTSMC_NMAX * NTSMC_NMAX], rhs[NTSMC_NMAX], a[NTSMC_NMAX], x[2 * NTSMC_NMAX];
@@ -127,13 +132,18 @@ static void predictor(int n)
 
 /* The entry points, one an analysis (frama-c -main eva_N_LAW_LIMITED): one joint count, one law and one
  * limit case (every tau_max finite in the box: 1, every one +inf: 0, or each joint's either: 2), so that no
- * state of one is joined with another's; the predictor with the first law. */
+ * state of one is joined with another's; the predictor (its step of an external model and its correction;
+ * at n = 2 the built-in arm's step too) with the first law. */
 #define EVA_CASE(N, LAW, LIMITED)                                                                              \
     void eva_##N##_##LAW##_##LIMITED(void);                                                                    \
     void eva_##N##_##LAW##_##LIMITED(void)                                                                     \
     {                                                                                                         \
         control(N, LAW, LIMITED);                                                                             \
-        if (LAW == NTSMC_LAW_ST_NTSMC) predictor(N);                                                          \
+        if (LAW == NTSMC_LAW_ST_NTSMC) {                                                                      \
+            predictor(N);                                                                                     \
+            eva_delay_correction(N);                                                                          \
+            if (N == NTSMC_N) eva_delay_arm();                                                                \
+        }                                                                                                     \
     }
 #define EVA_LIMITS(N, LAW) EVA_CASE(N, LAW, 0) EVA_CASE(N, LAW, 1) EVA_CASE(N, LAW, 2)
 #define EVA_LAWS(N) EVA_LIMITS(N, 0) EVA_LIMITS(N, 1) EVA_LIMITS(N, 2) EVA_LIMITS(N, 3) EVA_LIMITS(N, 4)
