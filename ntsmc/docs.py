@@ -799,7 +799,10 @@ def _region_code_proof(rec: Records, args: Sequence[str], base: str) -> str:
                 ],
             )
         )
-    out.append("\nNot analysed:\n\n" + "".join(f"- {k}: {v}.\n" for k, v in r["not_covered"].items()))
+    if r["not_covered"]:
+        out.append("\nNot analysed:\n\n" + "".join(f"- {k}: {v}.\n" for k, v in r["not_covered"].items()))
+    else:
+        out.append("\nNot analysed: none of the functions the requirement names is left out.\n")
     return "".join(out)
 
 

@@ -238,7 +238,7 @@ def test_prediction_with_a_nominal_arm_singular_to_working_precision_is_refused_
     """ntsmc_arm_rk4's guard (det M below half of l1^2 l2^2 m2 m1) refuses the doStep that predicts with such an
     arm, and the FMU logs why; the same arm's step is accepted without compensate_delay (nothing is predicted)."""
     names = ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
-    arm = {"m1": 3e-16, "m2": 1.0, "l1": 1.0, "l2": 0.02}  # K ~ 3.5e15 (tests/test_eva.py, SINGULAR_ARM)
+    arm = {"m1": 3e-16, "m2": 1.0, "l1": 1.0, "l2": 0.02}  # K ~ 3.5e15 (tests/test_native.py, SINGULAR_ARM)
     for compensate in (True, False):
         inst = Instance(unzipped_fmu("controller", v), name="c")
         with inst:

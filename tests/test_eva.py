@@ -278,68 +278,26 @@ def test_arm_guard_rounding_bound_holds_inside_and_outside_the_box() -> None:
         assert abs(Fraction(det) - real) <= Fraction(2.0 * _gamma(10) * _k(m1, m2, l1, l2)) * L * (1 + 1e-12)
 
 
-# an arm whose M is singular to working precision at q2 = 0: K = 1 + (m2 / m1) (1 + l2 / l1)^2 ~ 3.5e15, where
-# det M as formed (5.4e-20) has lost more than half of the real det (1.2e-19) to rounding
-SINGULAR_ARM = ArmParams(m1=3e-16, m2=1.0, l1=1.0, l2=0.02)
-
-
-def test_arm_guard_refuses_an_arm_singular_to_working_precision() -> None:
-    det, floor = _det_and_floor(SINGULAR_ARM.m1, SINGULAR_ARM.m2, SINGULAR_ARM.l1, SINGULAR_ARM.l2, 0.0)
-    assert 0.0 < det < floor and _k(SINGULAR_ARM.m1, SINGULAR_ARM.m2, SINGULAR_ARM.l1, SINGULAR_ARM.l2) > 2.2e14
-    lib = native._lib()
-    none = native.terms49(False, False)
-    tau = np.array([0.5, -0.25])
-    x0 = np.array([0.5, 0.0, 0.0, 0.0])
-    x = x0.copy()
-    assert (
-        lib.ntsmc_arm_rk4(
-            ct.byref(native.arm_params(SINGULAR_ARM)), ct.byref(none), 0.0, 1e-4, 1, native._ptr(tau), native._ptr(x)
-        )
-        == -1
-    )
-    assert list(x) == list(x0)  # untouched
-    # the plant's unguarded step takes the det as it is (finite, from a det with no correct digit) ...
-    memo = _Memo()
-    step = lib["ntsmc_arm_rk4_memo"]  # a function object of its own: the binding's is not changed
-    step.restype = None
-    step.argtypes = [*lib.ntsmc_arm_rk4.argtypes, ct.POINTER(_Memo)]
-    step(
-        ct.byref(native.arm_params(SINGULAR_ARM)),
-        ct.byref(none),
-        0.0,
-        1e-4,
-        1,
-        native._ptr(tau),
-        native._ptr(x),
-        ct.byref(memo),
-    )
-    assert np.all(np.isfinite(x))
-    # ... and the law's own rule refuses the nominal M0 of this arm at that state
-    M = native.arm_terms(SINGULAR_ARM, x0[:2], x0[2:])[0]
-    assert "singular or not positive definite" in native.nominal_refusal(2, M)
-    # the Python oracle of the prediction refuses it as the FMU does; the default arm's step is accepted
+def test_the_oracle_of_the_prediction_refuses_the_arms_the_fmu_refuses() -> None:
+    # ntsmc.delay.nominal_step applies ntsmc_arm_rk4's guard as the FMU does (tests/test_native.py, TestArmRK4Guard,
+    # the C side; tests/test_coupling.py the FMU's message), and the law's own rule refuses that arm's M0 there
+    arm, x0 = ArmParams(m1=3e-16, m2=1.0, l1=1.0, l2=0.02), np.array([0.5, 0.0, 0.0, 0.0])
+    det, floor = _det_and_floor(arm.m1, arm.m2, arm.l1, arm.l2, 0.0)
+    assert 0.0 < det < floor and _k(arm.m1, arm.m2, arm.l1, arm.l2) > 2.2e14
     with pytest.raises(NotPositiveDefinite, match="singular to working precision"):
-        nominal_step(SINGULAR_ARM, x0, tau, 1e-4)
-    x = x0.copy()
-    assert (
-        lib.ntsmc_arm_rk4(
-            ct.byref(native.arm_params(ArmParams())), ct.byref(none), 0.0, 1e-4, 1, native._ptr(tau), native._ptr(x)
+        nominal_step(arm, x0, [0.5, -0.25], 1e-4)
+    M = native.arm_terms(arm, x0[:2], x0[2:])[0]
+    assert "singular or not positive definite" in native.nominal_refusal(2, M)
+    lib, e, tau = native._lib(), native.terms49(False, False), np.array([0.5, -0.25])
+    for arm in (ArmParams(), ArmParams(m1=0.1, m2=10.0, l1=0.1, l2=10.0)):
+        x = x0.copy()
+        assert (
+            lib.ntsmc_arm_rk4(
+                ct.byref(native.arm_params(arm)), ct.byref(e), 0.0, 1e-2, 1, native._ptr(tau), native._ptr(x)
+            )
+            == 0
         )
-        == 0
-    )
-    assert list(x) == list(nominal_step(ArmParams(), x0, tau, 1e-4))
-
-
-class _Memo(ct.Structure):
-    """ntsmc_rk4_memo of ntsmc_core.h."""
-
-    _fields_ = [
-        ("valid", ct.c_int),
-        ("t", ct.c_double),
-        ("amplitude", ct.c_double),
-        ("frequency", ct.c_double),
-        ("d", ct.c_double * 2),
-    ]
+        assert list(x) == list(nominal_step(arm, x0, tau, 1e-2))
 
 
 def _driver_model(tmp_path: Path) -> ct.CDLL:

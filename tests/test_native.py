@@ -333,6 +333,54 @@ class TestArmRK4:
                 assert (memo.valid, memo.t, memo.amplitude, memo.frequency) == (1, te, amplitude, frequency)
 
 
+# ntsmc_arm_rk4's guard (ntsmc_core.c, arm_const_guarded): an arm whose M is singular to working precision at
+# q2 = 0, K = 1 + (m2 / m1) (1 + l2 / l1)^2 ~ 3.5e15 > 2.2e14, where det M as formed (5.4e-20) has lost more than
+# half of the real det (1.2e-19) to rounding; the other side (every arm of the EVA box accepted) is
+# tests/test_eva.py's
+SINGULAR_ARM = ArmParams(m1=3e-16, m2=1.0, l1=1.0, l2=0.02)
+
+
+class TestArmRK4Guard:
+    """ntsmc_arm_rk4 (the delay predictor's step) refuses, x untouched, where ntsmc_arm_rk4_memo (the plant's,
+    unguarded) takes a det M with no correct digit or gives NaN, and is the memo's step bit for bit otherwise."""
+
+    @staticmethod
+    def _steps(arm: ArmParams, x0: list[float], h: float) -> tuple[int, np.ndarray, np.ndarray]:
+        lib, a, e = native._lib(), native.arm_params(arm), native.terms49(False, False)
+        tau = np.array([0.5, -0.25])
+        x, x_memo = np.array(x0), np.array(x0)
+        status = lib.ntsmc_arm_rk4(ct.byref(a), ct.byref(e), 0.0, h, 1, native._ptr(tau), native._ptr(x))
+        fn = lib.ntsmc_arm_rk4_memo
+        fn.restype = None
+        fn.argtypes = [*lib.ntsmc_arm_rk4.argtypes, ct.POINTER(_MemoC)]
+        memo = _MemoC()
+        memo.valid = 0
+        fn(ct.byref(a), ct.byref(e), 0.0, h, 1, native._ptr(tau), native._ptr(x_memo), ct.byref(memo))
+        return status, x, x_memo
+
+    @pytest.mark.parametrize(
+        "arm, x0, h, memo_finite",
+        [
+            (SINGULAR_ARM, [0.5, 0.0, 0.0, 0.0], 1e-4, True),  # at the first stage (q2 = 0)
+            (SINGULAR_ARM, [0.5, -0.5, 0.0, 2.0], 0.5, True),  # at the second: q2 + h/2 qdot2 = 0 exactly
+            (ArmParams(m1=1e-80, m2=1e-80, l1=1e-80, l2=1e-80), [0.5, 0.3, 0.0, 0.0], 1e-4, False),  # 0 >= floor 0
+            (ArmParams(l1=1e150, l2=1e5), [0.5, math.pi / 2, 0.0, 0.0], 1e-4, False),  # det = floor = +inf
+        ],
+        ids=["singular-stage-1", "singular-stage-2", "floor-underflows", "det-overflows"],
+    )
+    def test_a_singular_arm_is_refused_and_x_left_as_it_was(
+        self, arm: ArmParams, x0: list[float], h: float, memo_finite: bool
+    ) -> None:
+        status, x, x_memo = self._steps(arm, x0, h)
+        assert status == -1 and list(x) == x0
+        assert bool(np.all(np.isfinite(x_memo))) == memo_finite  # a det ntsmc_la_solve2 refuses gives NaN
+
+    @pytest.mark.parametrize("arm", [ArmParams(), ArmParams(m1=0.1, m2=10.0, l1=0.1, l2=10.0)], ids=["default", "k"])
+    def test_an_arm_of_the_box_is_the_unguarded_step_to_the_bit(self, arm: ArmParams) -> None:
+        status, x, x_memo = self._steps(arm, [0.5, 0.0, 1.0, -2.0], 1e-2)
+        assert status == 0 and list(x) == list(x_memo)
+
+
 class TestArmByHand:
     # q = (0, π/2), q̇ = (1, 0), m = l = 1: c1 = 1, c2 = 0, s2 = 1, c12 = cos(π/2) ≈ 0
     # M = [[3, 1], [1, 1]] (det 2), C = (0, 1), G = (2g, 0)
