@@ -157,7 +157,8 @@ void ntsmc_arm_accel(const ntsmc_arm_params *a, const ntsmc_terms49 *e, double t
 /* n_sub classic RK4 steps of size Ts/n_sub with tau held; state x = (q1, q2, qdot1, qdot2). 0, or -1
  * (x untouched) if at a stage det M of (48) is below half its lower bound l1^2 l2^2 m2 m1 (M singular to
  * working precision: never for an arm with 1 + (m2 / m1) (1 + l2 / l1)^2 <= 2.2e14, ntsmc_core.c). The delay
- * predictor's step (the controller FMU, ntsmc/delay.py); ntsmc_arm_rk4_memo is the plant's, unguarded. */
+ * predictor's step (the controller FMU, ntsmc/delay.py); ntsmc_arm_rk4_memo is the plant's, unguarded.
+ * The run-time-error proof's preconditions are the predictor's call: one step without (49). */
 /*@ requires arm_in_box(a) && e->friction == 0 && e->disturbance == 0 && n_sub == 1;
     requires in_box(t, 0.0, NTSMC_BOX_T_HI) && in_box(Ts, NTSMC_BOX_TS_LO, NTSMC_BOX_TS_HI);
     requires inputs_in_box(tau, 2) && inputs_in_box(x, 4); */
