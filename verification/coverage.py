@@ -55,9 +55,21 @@ REASONS = {
     "POSITIVE_OR_INF and no vector OPEN_UNIT, OPEN_1_2 or NON_NEGATIVE, and the return after the switch is for a "
     "value outside enum range_kind; in in_range the case POSITIVE_OR_INF is dead (the early return takes it), kept "
     "so that the switch names every kind",
-    "if (ntsmc_la_solve2(M, rhs, qddot) != 0)": "det M of (48) = l1^2 l2^2 m2 (m1 + m2 sin^2 q2) > 0 at every "
-    "finite q: the solve fails only on a state no longer finite, which only the diverging closed-loop test produces, "
-    "and only at some of the loop's RK4 stages; ntsmc_arm_accel and the RK4 entry points see finite states",
+    "} else if (det == 0.0 || !isfinite(det)) {": "det M of (48) = l1^2 l2^2 m2 (m1 + m2 sin^2 q2) > 0 at every "
+    "finite q: the plant's unguarded solve fails only on a state no longer finite, which only the diverging "
+    "closed-loop test produces, and only at some of the loop's RK4 stages; ntsmc_arm_accel and ntsmc_arm_rk4_memo "
+    "see finite states, and ntsmc_arm_rk4's copies are guarded (they never reach this test)",
+    "if (k->guarded) {": "arm_accel_trig is inlined into each RK4 stage of ntsmc_arm_rk4 (the delay predictor's "
+    "step: k->guarded is 1) and of the plant's steps and ntsmc_arm_accel (unguarded: 0), so in each copy one arm "
+    "is never taken",
+    "if (!(det >= k->det_floor) || !(det > 0.0) || !isfinite(det)) return -1;": "the guard of ntsmc_arm_rk4, "
+    "inlined at each of its four RK4 stages: tests/test_native.py (TestArmRK4Guard) refuses at the first stage "
+    "by each test (an arm singular to working precision, a floor that underflows, a det that overflows) and at the "
+    "second by the first; a refusal at the third or fourth needs a singular det at a stage state the first two "
+    "accepted, which no test produces; the plant's unguarded copies never evaluate it",
+    "return M[0] * M[3] - M[1] * M[2];": "ntsmc_la_det2 inlined into arm_accel_trig, where gcc places part of the "
+    "test on k->guarded (the line after it) on this line in some copies: as there, in each copy one arm is never "
+    "taken",
     "memcmp(&m->amplitude": "in ntsmc_arm_rk4 and the closed loop the (49) terms are the same for the memo's "
     "whole life (one call, one loop), so the amplitude compares equal there; ntsmc_arm_rk4_memo's copy, across "
     "calls that change it, is tested both ways",

@@ -419,14 +419,14 @@ static void arm_const_of(const ntsmc_arm_params *a, arm_const *k)
  * a relation of the entries that an interval analysis loses; the guard det M >= L / 2 states it for the
  * computed det, so that the analysis sees det M >= L / 2 > 0 at the division. Rounding (u = 2^-53,
  * gamma_k = k u / (1 - k u), no underflow or overflow): the entries as arm_terms_trig forms them are within
- * gamma_5 (m11) and gamma_4 (m12) of their sums of absolute terms, so det M as ntsmc_la_det2 forms it is
- * within gamma_10 (|m11| m22 + |m12|^2) <= 2 gamma_10 K L of the real det of its c, where
- * K = 1 + (m2 / m1) (1 + l2 / l1)^2 bounds (l2^2 m2 + 2 l1 l2 m2 + l1^2 (m1 + m2)) m22 / L and
+ * gamma_5 (m11) and gamma_4 (m12) of |m11|', |m12|', the sums of their terms' absolute values, so det M as
+ * ntsmc_la_det2 forms it is within gamma_10 (|m11|' m22 + |m12|'^2) <= 2 gamma_10 K L of the real det of its c,
+ * where K = 1 + (m2 / m1) (1 + l2 / l1)^2 bounds (l2^2 m2 + 2 l1 l2 m2 + l1^2 (m1 + m2)) m22 / L and
  * (l2^2 m2 + l1 l2 m2)^2 / L; L / 2 as formed below is at most (1 + gamma_5) L / 2 (five roundings). So the
  * guard never refuses an arm with K <= (1 - gamma_5) / (4 gamma_10), about 2.2e14: every arm of the analysis
  * box (masses and lengths in [ARM_LO, ARM_HI] of ntsmc_contracts.h, K <= 1 + 100 * 101^2), and every arm whose
  * M is not singular to working precision (the linalg rule refuses a pivot at a condition number near 1e14).
- * tests/test_eva.py checks both sides. */
+ * tests/test_eva.py (the box, the bound) and tests/test_native.py (the refusals) check both sides. */
 static void arm_const_guarded(const ntsmc_arm_params *a, arm_const *k)
 {
     arm_const_of(a, k);
