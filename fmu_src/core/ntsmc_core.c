@@ -396,8 +396,7 @@ typedef struct {
     double m2l1l2;     /* m2 l1 l2 (times sin q2: h) */
     double m2l2g;      /* m2 l2 g (times cos(q1 + q2)) */
     double m12l1g;     /* (m1 + m2) l1 g (times cos q1) */
-    int guarded;       /* 1: the solve of (47) refuses det M < det_floor (arm_accel_trig) */
-    double det_floor;  /* half the lower bound l1^2 l2^2 m2 m1 of det M (guarded only) */
+    double det_floor;  /* half the lower bound l1^2 l2^2 m2 m1 of det M (arm_const_guarded; else 0) */
 } arm_const;
 
 static void arm_const_of(const ntsmc_arm_params *a, arm_const *k)
@@ -410,7 +409,6 @@ static void arm_const_of(const ntsmc_arm_params *a, arm_const *k)
     k->m2l1l2 = m2 * l1 * l2;
     k->m2l2g = m2 * l2 * g;
     k->m12l1g = (m1 + m2) * l1 * g;
-    k->guarded = 0;
     k->det_floor = 0.0;
 }
 
@@ -430,7 +428,6 @@ static void arm_const_of(const ntsmc_arm_params *a, arm_const *k)
 static void arm_const_guarded(const ntsmc_arm_params *a, arm_const *k)
 {
     arm_const_of(a, k);
-    k->guarded = 1;
     k->det_floor = 0.5 * (a->l1 * a->l1) * (a->l2 * a->l2) * (a->m2 * a->m1);
 }
 
@@ -474,9 +471,10 @@ HOT void disturbance_at(const ntsmc_terms49 *e, double t, double d[N])
     d[1] = e->disturbance_amplitude * cos(2.0 * wt);
 }
 
-/* qddot of (47) from the trigonometry of q and tau_d (d, read only if e->disturbance); 0, or, for a guarded
- * k (arm_const_guarded), -1 (qddot untouched) where det M is below k->det_floor, not positive or not finite. */
-HOT int arm_accel_trig(const arm_const *k, const ntsmc_terms49 *e, const arm_trig *tr,
+/* qddot of (47) from the trigonometry of q and tau_d (d, read only if e->disturbance); 0, or, guarded (k from
+ * arm_const_guarded), -1 (qddot untouched) where det M is below k->det_floor, not positive or not finite.
+ * guarded is a constant at each call, so that each inlined copy holds one of the two tests. */
+HOT int arm_accel_trig(const arm_const *k, int guarded, const ntsmc_terms49 *e, const arm_trig *tr,
                        const double d[N], const double qdot[N], const double tau[N], double qddot[N])
 {
     double M[N * N], C[N], G[N], rhs[N], det;
@@ -495,7 +493,7 @@ HOT int arm_accel_trig(const arm_const *k, const ntsmc_terms49 *e, const arm_tri
     /* M of (48) is positive definite for m, l > 0: det = l1^2 l2^2 m2 (m1 + m2 sin^2 q2). The solve is
      * ntsmc_la_solve2's arithmetic; unguarded, a det it refuses gives NaN (the plant's, as ntsmc/linalg.py's). */
     det = ntsmc_la_det2(M);
-    if (k->guarded) {
+    if (guarded) {
         if (!(det >= k->det_floor) || !(det > 0.0) || !isfinite(det)) return -1;
     } else if (det == 0.0 || !isfinite(det)) {
         qddot[0] = (double)NAN;
@@ -516,17 +514,17 @@ NTSMC_EXPORT void ntsmc_arm_accel(const ntsmc_arm_params *a, const ntsmc_terms49
     arm_const_of(a, &k);
     arm_trig_for(e, q, &tr);
     if (e->disturbance) disturbance_at(e, t, d);
-    (void)arm_accel_trig(&k, e, &tr, d, qdot, tau, qddot); /* unguarded: always 0 */
+    (void)arm_accel_trig(&k, 0, e, &tr, d, qdot, tau, qddot); /* unguarded: always 0 */
 }
 
 /* dx of the state x = (q, qdot) from the trigonometry of x's q and tau_d at the stage time; arm_accel_trig's
  * status. */
-HOT int arm_deriv(const arm_const *k, const ntsmc_terms49 *e, const arm_trig *tr, const double d[N],
-                  const double x[2 * N], const double tau[N], double dx[2 * N])
+HOT int arm_deriv(const arm_const *k, int guarded, const ntsmc_terms49 *e, const arm_trig *tr,
+                  const double d[N], const double x[2 * N], const double tau[N], double dx[2 * N])
 {
     dx[0] = x[2];
     dx[1] = x[3];
-    return arm_accel_trig(k, e, tr, d, x + N, tau, dx + N);
+    return arm_accel_trig(k, guarded, e, tr, d, x + N, tau, dx + N);
 }
 
 /* Whether m holds tau_d at t for e's amplitude and frequency, all bit for bit
@@ -556,9 +554,9 @@ HOT void memo_store(ntsmc_rk4_memo *m, const ntsmc_terms49 *e, double t, const d
  *   stage, across calls too, when that time is the same double (t + h of one
  *   step and the next step's t are often, not always, equal).
  * Stages 2 and 3 share the time tj + h/2 and so one tau_d.
- * 0, or, for a guarded a (arm_const_guarded), -1 at the first stage whose solve it refuses (x then holds
+ * 0, or, guarded (a from arm_const_guarded), -1 at the first stage whose solve it refuses (x then holds
  * the substeps before it). */
-HOT int arm_rk4(const arm_const *a, const ntsmc_terms49 *e, double t, double Ts, int n_sub,
+HOT int arm_rk4(const arm_const *a, int guarded, const ntsmc_terms49 *e, double t, double Ts, int n_sub,
                 const double tau[N], double x[2 * N], const arm_trig *tr0, ntsmc_rk4_memo *memo)
 {
     const double h = Ts / n_sub;
@@ -585,16 +583,16 @@ HOT int arm_rk4(const arm_const *a, const ntsmc_terms49 *e, double t, double Ts,
             tr = *tr0;
         else
             arm_trig_for(e, x, &tr);
-        if (arm_deriv(a, e, &tr, d0, x, tau, k1) != 0) return -1;
+        if (arm_deriv(a, guarded, e, &tr, d0, x, tau, k1) != 0) return -1;
         for (i = 0; i < 2 * N; i++) xs[i] = x[i] + 0.5 * h * k1[i];
         arm_trig_for(e, xs, &tr);
-        if (arm_deriv(a, e, &tr, dh, xs, tau, k2) != 0) return -1;
+        if (arm_deriv(a, guarded, e, &tr, dh, xs, tau, k2) != 0) return -1;
         for (i = 0; i < 2 * N; i++) xs[i] = x[i] + 0.5 * h * k2[i];
         arm_trig_for(e, xs, &tr);
-        if (arm_deriv(a, e, &tr, dh, xs, tau, k3) != 0) return -1;
+        if (arm_deriv(a, guarded, e, &tr, dh, xs, tau, k3) != 0) return -1;
         for (i = 0; i < 2 * N; i++) xs[i] = x[i] + h * k3[i];
         arm_trig_for(e, xs, &tr);
-        if (arm_deriv(a, e, &tr, d1, xs, tau, k4) != 0) return -1;
+        if (arm_deriv(a, guarded, e, &tr, d1, xs, tau, k4) != 0) return -1;
         for (i = 0; i < 2 * N; i++) x[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
     return 0;
@@ -610,7 +608,7 @@ NTSMC_EXPORT int ntsmc_arm_rk4(const ntsmc_arm_params *a, const ntsmc_terms49 *e
     memo.valid = 0;
     arm_const_guarded(a, &k);
     for (i = 0; i < 2 * N; i++) xs[i] = x[i];
-    if (arm_rk4(&k, e, t, Ts, n_sub, tau, xs, NULL, &memo) != 0) return -1; /* x untouched */
+    if (arm_rk4(&k, 1, e, t, Ts, n_sub, tau, xs, NULL, &memo) != 0) return -1; /* x untouched */
     for (i = 0; i < 2 * N; i++) x[i] = xs[i];
     return 0;
 }
@@ -620,7 +618,7 @@ NTSMC_EXPORT void ntsmc_arm_rk4_memo(const ntsmc_arm_params *a, const ntsmc_term
 {
     arm_const k;
     arm_const_of(a, &k);
-    (void)arm_rk4(&k, e, t, Ts, n_sub, tau, x, NULL, memo); /* unguarded: always 0 */
+    (void)arm_rk4(&k, 0, e, t, Ts, n_sub, tau, x, NULL, memo); /* unguarded: always 0 */
 }
 
 /* ---- control laws ----------------------------------------------------- */
@@ -1011,7 +1009,7 @@ static int closed_loop_run(const ntsmc_loop_config *cfg, control_fn control, siz
             (z + N * k)[i] = z_row[i];
         }
         if (k == n_steps) break; /* last row: computed, not applied */
-        (void)arm_rk4(&kp, &terms, tk, Ts, n_sub, uk, x, &tr, &memo); /* unguarded: always 0 */
+        (void)arm_rk4(&kp, 0, &terms, tk, Ts, n_sub, uk, x, &tr, &memo); /* unguarded: always 0 */
     }
     return 0;
 }
