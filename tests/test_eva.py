@@ -2,7 +2,10 @@
 
 The preconditions (fmu_src/core/ntsmc_contracts.h) are ACSL predicates a C compiler never reads: these tests are
 what ties them to ntsmc/registry.py. The seeded-fault test runs Frama-C EVA on one function of the actuator
-(about 2 s): it needs frama-c on PATH, which ./run installs (Debian's frama-c-base).
+(about 2 s): it needs frama-c on PATH, which ./run installs (Debian's frama-c-base). What the proof assumes
+instead of proving is checked here too: each `admit` of the C sources, the guard of the delay predictor's arm
+step (it never refuses an arm of the box, by the rounding bound derived in ntsmc_core.c), and the driver's
+definition of fmin and fmax (the C library's).
 """
 
 from __future__ import annotations

@@ -58,18 +58,15 @@ REASONS = {
     "} else if (det == 0.0 || !isfinite(det)) {": "det M of (48) = l1^2 l2^2 m2 (m1 + m2 sin^2 q2) > 0 at every "
     "finite q: the plant's unguarded solve fails only on a state no longer finite, which only the diverging "
     "closed-loop test produces, and only at some of the loop's RK4 stages; ntsmc_arm_accel and ntsmc_arm_rk4_memo "
-    "see finite states, and ntsmc_arm_rk4's copies are guarded (they never reach this test)",
-    "if (k->guarded) {": "arm_accel_trig is inlined into each RK4 stage of ntsmc_arm_rk4 (the delay predictor's "
-    "step: k->guarded is 1) and of the plant's steps and ntsmc_arm_accel (unguarded: 0), so in each copy one arm "
-    "is never taken",
+    "see finite states (ntsmc_arm_rk4's copies hold the guard instead)",
     "if (!(det >= k->det_floor) || !(det > 0.0) || !isfinite(det)) return -1;": "the guard of ntsmc_arm_rk4, "
     "inlined at each of its four RK4 stages: tests/test_native.py (TestArmRK4Guard) refuses at the first stage "
     "by each test (an arm singular to working precision, a floor that underflows, a det that overflows) and at the "
     "second by the first; a refusal at the third or fourth needs a singular det at a stage state the first two "
-    "accepted, which no test produces; the plant's unguarded copies never evaluate it",
+    "accepted, which no test produces",
     "return M[0] * M[3] - M[1] * M[2];": "ntsmc_la_det2 inlined into arm_accel_trig, where gcc places part of the "
-    "test on k->guarded (the line after it) on this line in some copies: as there, in each copy one arm is never "
-    "taken",
+    "tests of det that follow (the guard's, the unguarded solve's) on this line in some copies: as there, the arms "
+    "not taken are the refusals that no test reaches in that copy",
     "memcmp(&m->amplitude": "in ntsmc_arm_rk4 and the closed loop the (49) terms are the same for the memo's "
     "whole life (one call, one loop), so the amplitude compares equal there; ntsmc_arm_rk4_memo's copy, across "
     "calls that change it, is tested both ways",
