@@ -27,7 +27,11 @@ FAULTS = [
         "rhs[0] = rhs[0] + e->friction_scale * (qdot[0]",
         "rhs[0] = rhs[0] - e->friction_scale * (qdot[0]",
     ),
-    ("rk4-stage-time", "arm_deriv(a, e, &tr, dh, xs, tau, k3);", "arm_deriv(a, e, &tr, d1, xs, tau, k3);"),
+    (
+        "rk4-stage-time",
+        "arm_deriv(a, guarded, e, &tr, dh, xs, tau, k3)",
+        "arm_deriv(a, guarded, e, &tr, d1, xs, tau, k3)",
+    ),
     ("reference-velocity", "qd_dot[i] = r->amplitude[i] * w * cs;", "qd_dot[i] = r->amplitude[i] * cs;"),
     (
         "printed-plus-z",
