@@ -189,19 +189,24 @@ def _sanitized_fmus(dest: Path) -> Path:
     return dest
 
 
-def test_stateful_machines_on_sanitized_binaries(work: Path) -> None:
-    fmus = _sanitized_fmus(work / "sanitized_fmus")
-    # pytest captures fd 2 in the child, and a sanitizer report ends the process: reports go to files
-    logs = work / "sanitizer_logs"
+def _sanitized_python(logs: Path, **extra: str) -> dict[str, str]:
+    """The environment of a Python child that loads sanitizer builds: libasan preloaded, leak detection off (the
+    interpreter keeps memory until exit), and the reports written under `logs` (pytest captures fd 2 in the
+    child, and a report ends the process)."""
     logs.mkdir(exist_ok=True)
-    env = dict(
+    return dict(
         os.environ,
         LD_PRELOAD=_asan_runtime(),
-        NTSMC_STATEFUL_FMU_DIR=str(fmus),
-        HYPOTHESIS_PROFILE="sanitized",  # tests/conftest.py
         ASAN_OPTIONS=f"detect_leaks=0:halt_on_error=1:log_path={logs}/asan",
         UBSAN_OPTIONS=f"{UBSAN_OPTIONS}:log_path={logs}/ubsan",
+        **extra,
     )
+
+
+def test_stateful_machines_on_sanitized_binaries(work: Path) -> None:
+    fmus = _sanitized_fmus(work / "sanitized_fmus")
+    logs = work / "sanitizer_logs"
+    env = _sanitized_python(logs, NTSMC_STATEFUL_FMU_DIR=str(fmus), HYPOTHESIS_PROFILE="sanitized")  # conftest.py
     proc = subprocess.run(
         [
             sys.executable,
@@ -263,14 +268,7 @@ def test_the_native_loops_at_eight_joints_under_asan_and_ubsan(work: Path) -> No
         "compiling the sanitized core library",
     )
     logs = work / "native_sanitizer_logs"
-    logs.mkdir(exist_ok=True)
-    env = dict(
-        os.environ,
-        LD_PRELOAD=_asan_runtime(),
-        NTSMC_CORE_LIB=str(so),
-        ASAN_OPTIONS=f"detect_leaks=0:halt_on_error=1:log_path={logs}/asan",
-        UBSAN_OPTIONS=f"{UBSAN_OPTIONS}:log_path={logs}/ubsan",
-    )
+    env = _sanitized_python(logs, NTSMC_CORE_LIB=str(so))
     proc = subprocess.run(
         [sys.executable, "-c", _NATIVE_UNDER_ASAN], capture_output=True, text=True, env=env, timeout=600
     )
