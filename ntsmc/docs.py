@@ -832,7 +832,8 @@ def _region_mutation_score(rec: Records, args: Sequence[str], base: str) -> str:
         killed = [c for c in r["closed_after"] if c["status"] == "killed"]
         out.append(
             f"\nOf its {len(r['closed_after'])} survivors, {len(killed)} are killed by tests written after the run "
-            "(not counted in the score above, which is the suite's on mutants it had not seen); the others:\n\n"
+            "(not counted in the score above, which is the suite's on mutants it had not seen); the others, with no "
+            "test for them yet:\n\n"
             + "".join(f"- `{c['id']}`: {c['status']}\n" for c in r["closed_after"] if c["status"] != "killed")
         )
     return "".join(out)
