@@ -174,9 +174,11 @@ def test_a_user_mistake_is_one_line_and_exit_2(capsys: pytest.CaptureFixture[str
     assert mutation.main(["--only", "no-such-mutant"]) == 2
     assert mutation.main(["--jobs", "0", "--all"]) == 2
     assert mutation.main(["--after", "x.json", "--all"]) == 2
+    assert mutation.main(["--out", "README.md", "--all"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert (
-        len(err) == 6
+        len(err) == 7
+        and "README.md: not a directory" in err[6]
         and "--jobs 0" in err[4]
         and "--after needs --merge" in err[5]
         and "--sample 0" in err[0]

@@ -100,3 +100,17 @@ def test_each_controller_certificate_states_the_functional_proof() -> None:
     assert "Functional properties of the controller" in html, html
     assert f"Goals proved: {record['proved']} of {record['goals']}" in html and "<code>clamp</code>" in html
     assert "Functional properties" not in certificate_section(report, "ntsmc_plant_fmi2.fmu")
+
+
+@pytest.mark.parametrize("tool", ["wp", "eva"])
+def test_an_out_that_is_a_file_is_one_line_and_exit_2(
+    tool: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from ntsmc.verification import eva
+
+    target = tmp_path / "record.json"
+    target.write_text("kept\n", encoding="utf-8")
+    assert {"wp": wp.main, "eva": eva.main}[tool](["--out", str(target)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(target) in err[0] and "not a directory" in err[0], err
+    assert target.read_text(encoding="utf-8") == "kept\n"

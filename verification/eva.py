@@ -243,6 +243,9 @@ def main(argv: list[str] | None = None) -> int:
         help="a committed eva.json: fail (exit 1) only where a case is worse than there (regressions())",
     )
     args = ap.parse_args(argv)
+    if args.out.exists() and not args.out.is_dir():
+        print(f"error: --out {args.out}: not a directory (the record goes into it)", file=sys.stderr)
+        return 2
     try:
         record = run(tuple(args.n), tuple(args.law), args.jobs)
     except RuntimeError as exc:

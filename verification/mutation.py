@@ -624,6 +624,9 @@ def main(argv: list[str] | None = None) -> int:
     if bad_paths:
         print(f"--path {', '.join(sorted(bad_paths))}: not mutated; allowed: {', '.join(SOURCES)}", file=sys.stderr)
         return 2
+    if a.out.exists() and not a.out.is_dir():
+        print(f"--out {a.out}: not a directory (the reports go into it)", file=sys.stderr)
+        return 2
     if a.jobs < 1:
         print(f"--jobs {a.jobs}: must be at least 1", file=sys.stderr)
         return 2

@@ -130,6 +130,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m ntsmc.verification.wp", description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results", help="directory of wp.json")
     args = ap.parse_args(argv)
+    if args.out.exists() and not args.out.is_dir():
+        print(f"error: --out {args.out}: not a directory (the record goes into it)", file=sys.stderr)
+        return 2
     try:
         record = run()
     except RuntimeError as exc:
