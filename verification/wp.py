@@ -9,7 +9,7 @@ precondition at every call in every one of its analyses, and that every output i
 WP runs in its real model (-wp-model real: floating-point values as real numbers). The model is exact for this
 function, and the record says why: the body's only floating-point operations are comparisons and a negation (a
 test here checks that the body has no other), each exact in IEEE 754 on finite operands. The infinite limit is the
-postcondition's first disjunct. The prover is Z3 through Why3 (Debian's why3 and z3), configured in a scratch file
+postcondition's first disjunct. The prover is Z3 (the z3-solver package's) through Why3 (Debian's), configured in a scratch file
 (WHY3CONFIG), so the user's Why3 setup is neither read nor changed.
 
     python -m ntsmc.verification.wp [--out DIR]
@@ -62,7 +62,7 @@ def tools() -> dict[str, str]:
     if missing:
         raise RuntimeError(
             f"{', '.join(missing)} not on PATH: WP needs Frama-C, Why3 and Z3 (Debian: apt-get install frama-c-base "
-            "why3 z3; ./run installs them as root)"
+            "why3, which ./run installs as root; z3 comes with the z3-solver package, on PATH inside ./run)"
         )
     return {t: str(p) for t, p in found.items()}
 
