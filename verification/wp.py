@@ -9,8 +9,8 @@ precondition at every call in every one of its analyses, and that every output i
 WP runs in its real model (-wp-model real: floating-point values as real numbers). The model is exact for this
 function, and the record says why: the body's only floating-point operations are comparisons and a negation (a
 test here checks that the body has no other), each exact in IEEE 754 on finite operands. The infinite limit is the
-postcondition's first disjunct. The prover is Z3 (the z3-solver package's) through Why3 (Debian's), configured in a scratch file
-(WHY3CONFIG), so the user's Why3 setup is neither read nor changed.
+postcondition's first disjunct. The prover is Z3 (the z3-solver package's) through Why3 (Debian's), configured in
+a scratch file (WHY3CONFIG), so the user's Why3 setup is neither read nor changed.
 
     python -m ntsmc.verification.wp [--out DIR]
 
