@@ -34,7 +34,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ntsmc.atomic import atomic_path
+from ntsmc.atomic import write_text
 from ntsmc.verification.wp import FUNCTIONS as WP_PROVED
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -251,9 +251,7 @@ def main(argv: list[str] | None = None) -> int:
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    args.out.mkdir(parents=True, exist_ok=True)
-    with atomic_path(args.out / "eva.json") as tmp:
-        Path(tmp).write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
+    write_text(args.out / "eva.json", json.dumps(record, indent=1) + "\n")  # its directories made as needed
     print(
         f"{record['alarms']} alarms in {record['analyses']} analyses ({record['clean']} clean), {record['seconds']} s"
     )

@@ -31,7 +31,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from ntsmc.atomic import atomic_path
+from ntsmc.atomic import write_text
 
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "fmu_src" / "core"
@@ -138,9 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    args.out.mkdir(parents=True, exist_ok=True)
-    with atomic_path(args.out / "wp.json") as tmp:
-        Path(tmp).write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
+    write_text(args.out / "wp.json", json.dumps(record, indent=1) + "\n")  # its directories made as needed
     names = ", ".join(record["functions"])
     print(f"{record['proved']} of {record['goals']} goals proved ({names}), {record['seconds']} s")
     return 0 if record["goals"] and record["proved"] == record["goals"] else 1
