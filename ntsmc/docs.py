@@ -857,6 +857,22 @@ def _region_code_coverage(rec: Records, args: Sequence[str], base: str) -> str:
     )
 
 
+def _region_code_fmu_coverage(rec: Records, args: Sequence[str], base: str) -> str:
+    """Branch coverage of the FMUs' wrapper and model sources (benchmarks/results/fmu_coverage.json)."""
+    r = _bench(rec, "fmu_coverage")
+    rows = [
+        [f"`fmu_src/{name}`", str(f["branches"]), str(f["taken"]), str(len(f["uncovered"]))]
+        for name, f in r["files"].items()
+    ]
+    return (
+        f"{r['taken']} of {r['branches']} branches taken ({_fig(r['percent'], '%')}) over "
+        f"{len(r['targets'])} FMU targets by {len(r['tests'])} test files ({cell(r['tests_summary'])}; source: "
+        "`benchmarks/results/fmu_coverage.json`, which lists each line with a branch never taken, its source text "
+        "and the targets that compile it):\n\n"
+        + _table(["file", "branches", "taken", "lines with a branch not taken"], rows)
+    )
+
+
 def _region_campaign_rates(rec: Records, args: Sequence[str], base: str) -> str:
     """The campaign's throughput per executor (benchmarks/results/campaign.json)."""
     c = _bench(rec, "campaign")
@@ -1060,6 +1076,7 @@ REGIONS: dict[str, Any] = {
     "code-proof": _region_code_proof,
     "code-functional": _region_code_functional,
     "code-coverage": _region_code_coverage,
+    "code-fmu-coverage": _region_code_fmu_coverage,
     "mutation-score": _region_mutation_score,
     "reproduction-table": _region_reproduction_table,
     "mismatch-table": _region_mismatch_table,

@@ -324,3 +324,98 @@ def test_the_implicit_sign_reads_each_joints_own_eta() -> None:
     np.testing.assert_array_equal(shat, [0.0, -3.0, 0.0, -9.0])
     np.testing.assert_array_equal(shat, actuator.implicit_sign_next(s, eta, 0.1))
     np.testing.assert_array_equal(psi, actuator.implicit_sign(s, eta, 0.1))
+
+
+# Inputs of the zero-order-hold solve (I6) found by a seeded search over the implicit step's inputs: (Ts, t, eps,
+# deps, target, beta1, beta2, alpha, lambda, eps_guard). At the first three the safeguarded Newton iterate leaves its
+# bracket [lo, hi] at least once and the bisection midpoint is taken (n = 1, 2, 3); at the last two the solve stops
+# on its bracket width (a few ulp of hi) with an iterate that further steps would move by an ulp (about 1 input in
+# 10,000 tells that stop from running on until H(m) = 0 in the acceleration's bits).
+ZOH_POINTS = {
+    "bisection-n1": (
+        0.005595175390256491,
+        0.13996862813214994,
+        [8.504847421602186e-08],
+        [-0.0034257402537812343],
+        [-0.00015720432014992343],
+        [0.2472982422629497],
+        [53.70950736426504],
+        0.1798163314975643,
+        2.290804932358668,
+        3.1629522258205545e-09,
+    ),
+    "bisection-n2": (
+        0.00018804806624218924,
+        0.6081097719209033,
+        [-1.4447674282916425e-07, 1.9203782226140123e-06],
+        [-7.535142813657947e-05, -0.06930190216921257],
+        [0.00637883650753967, -8.83460975211719e-06],
+        [0.25808562099440857, 2.5305066667391696],
+        [17.379860113115793, 0.19159154320008667],
+        0.4347677820465354,
+        0.8139758553308041,
+        1.016243582851801e-08,
+    ),
+    "bisection-n3": (
+        0.008341198561372543,
+        3.523268314065411,
+        [-3.5734453668591244e-10, 9.618391430281053e-06, -6.470244463287731e-10],
+        [-0.0003826642524608268, -0.000470906896180954, 0.015992511241654492],
+        [-6.577342304783173e-05, -5.581633155934834e-05, 1.7523960559413057e-06],
+        [3.0696357156657674, 0.3992467681750794, 19.841354645766057],
+        [0.3817682396625579, 2.485090566980627, 0.6238294410335502],
+        0.436880260568617,
+        0.5450403299900469,
+        5.515464428415893e-09,
+    ),
+    "bracket-stop-n1": (
+        0.0002215853075897994,
+        4.027498071274386,
+        [-6.240830880597007e-10],
+        [-0.00020126451781480667],
+        [-0.00016492414119094467],
+        [43.52560039631718],
+        [72.09941762984865],
+        0.3405090452948159,
+        1.5762540187017304,
+        3.798540092965263e-12,
+    ),
+    "bracket-stop-n2": (
+        0.0011911197523050547,
+        0.1641192865137836,
+        [0.0008425283355669705, -4.644821862092846e-05],
+        [0.0005618659662381039, 0.0001275770897939057],
+        [-0.00021815577713585658, 2.3594029616124284e-06],
+        [46.4043608212699, 0.4675998874890357],
+        [13.952829015736812, 1.3024253959995868],
+        0.39565663884272373,
+        2.898109265080273,
+        5.9014468174742834e-09,
+    ),
+}
+# The landing s' = target holds to the rounding of the terms it cancels: m is bracketed to 4e-16 of itself, rho
+# follows it as m^(-2 alpha), and s' subtracts terms of the size (2/Ts)|eps| + |deps| + |target|; measured
+# 1e-14 of that size at the points above, so 1e-13 is ten times the rounding and far below a wrong root (the m
+# of a misplaced bisection is off by tens of percent, its s' by as much of the size)
+LANDING_TOL = 1e-13
+
+
+@pytest.mark.parametrize("point", ZOH_POINTS.values(), ids=ZOH_POINTS)
+def test_the_zoh_solve_lands_on_its_target_at_its_bisection_and_its_stop(point: tuple) -> None:
+    """(I6) where the Newton iterate leaves [lo, hi] and the bisection midpoint is taken, and where the solve stops
+    on its bracket width: the C core's acceleration is the oracle's bit for bit, and under it held over Ts the
+    guarded surface (3) lands on the target on every joint: ε' = ε + Ts ε̇ + Ts²a/2, ε̇' = ε̇ + Ts a,
+    s' = ε̇' + (β₁ + β₂ρ) ε' with ρ = e^(−λ(t+Ts)) max(‖ε'‖², ε_g²)^(−α)."""
+    Ts, t, eps_l, deps_l, target_l, b1_l, b2_l, alpha, lam, guard = point
+    eps, deps, target, b1, b2 = (np.array(v) for v in (eps_l, deps_l, target_l, b1_l, b2_l))
+    n = len(eps)
+    zoh = _act("ntsmc_act_zoh_accel", ct.c_int, ct.c_double, ct.c_double, _D, _D, _D, _D, _D, *[ct.c_double] * 3, _D)
+    a_c = np.full(n, np.nan)
+    zoh(n, Ts, t, _p(eps), _p(deps), _p(target), _p(b1), _p(b2), alpha, lam, guard, _p(a_c))
+    a = actuator.zoh_accel(Ts, t, eps, deps, target, b1, b2, alpha, lam, guard)
+    np.testing.assert_array_equal(a_c, a)
+    e1 = eps + Ts * deps + 0.5 * Ts * Ts * a
+    rho = math.exp(-lam * (t + Ts)) * max(float(e1 @ e1), guard * guard) ** (-alpha)
+    s1 = deps + Ts * a + (b1 + b2 * rho) * e1
+    size = np.abs(target) + (2.0 / Ts) * np.abs(eps) + np.abs(deps)
+    assert np.all(np.abs(s1 - target) <= LANDING_TOL * size), (s1 - target) / size

@@ -458,3 +458,38 @@ def test_every_message_carries_the_instance_name_the_master_gave(unzipped_fmu: C
                 assert inst.names and set(inst.names) == {name}, inst.names
         finally:
             inst.free()
+
+
+@pytest.mark.parametrize("v", nfmu.FMI_VERSIONS)
+def test_a_type_mismatch_names_both_types_in_the_standards_own_words(unzipped_fmu: Callable, v: int) -> None:
+    """A get through the functions of another type names the variable's type and the type asked for as the FMI
+    version spells them: Real, Integer, Enumeration in FMI 2.0; Float64, Int32 and Enumeration (Int64), the
+    enumerations' access type, in FMI 3.0."""
+    real, integer, enum_access = ("Real", "Integer", "Enumeration") if v == 2 else ("Float64", "Int32", "Int64")
+    enum_word = "Enumeration" if v == 2 else "Enumeration (Int64)"
+    with Instance(unzipped_fmu("controller", v)) as f:
+        assert f.enter_init() == OK
+        q1, law = f.vr["q[1]"], f.vr["law"]
+        cases = [
+            (
+                lambda: f.get_vr("Int32", [q1]),
+                f"q[1] (value reference {q1}, index 0 of the call) is of type {real}, not {integer}",
+            )
+        ]
+        if v == 2:  # an enumeration read as a Real
+            cases.append(
+                (
+                    lambda: f.get_vr("Float64", [law]),
+                    f"law (value reference {law}, index 0 of the call) is of type {enum_word}, not {real}",
+                )
+            )
+        else:  # a Float64 read through the enumerations' Int64 functions
+            cases.append(
+                (
+                    lambda: f.get_vr(enum_access, [q1]),
+                    f"q[1] (value reference {q1}, index 0 of the call) is of type {real}, not {enum_word}",
+                )
+            )
+        for call, text in cases:
+            said = _refusal(f, call)
+            assert text in said, said

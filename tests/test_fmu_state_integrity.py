@@ -17,7 +17,9 @@ from typing import Callable
 
 import pytest
 
-from fmi_driver import ERROR, FMU, OK, Instance
+from ntsmc.fmu import fmu_dir
+
+from fmi_driver import ERROR, FMU, OK, Instance, unzip
 
 CHECKSUM_OFFSET = 12  # magic, size, format, then the CRC-32 (fmu_src/fmi/cosimulation.c, FMUStateData)
 MARK = 9.123456789012345  # a value no variable has by chance, to find a parameter's bytes in the state
@@ -411,3 +413,38 @@ def test_nan_over_the_law_copy_is_refused_naming_it(implicit: tuple[Rig, dict]) 
     _refuses(rig, _put(data, at, struct.pack("<i", 3)), "params.law")
     _refuses(rig, _put(data, _at(table, "params.n"), struct.pack("<i", 1)), "params.n")
     _refuses(rig, _put(data, _at(table, "ref.n"), struct.pack("<i", 1)), "ref.n")
+
+
+# ---- models without a field table (the plants): a refusal names the declared variable -----------------------
+
+
+@pytest.mark.parametrize("v", (2, 3), ids=("fmi2", "fmi3"))
+@pytest.mark.parametrize("model", ("servo", "chain3"))
+def test_a_plants_cached_output_that_its_state_does_not_give_is_refused_naming_it(
+    tmp_path: Path, model: str, v: int
+) -> None:
+    """A plant FMU keeps no field table: its state is checked by its declared variables, and its clean outputs are
+    computed again from the state. The nominal model h0[1] an output holds, changed by someone who knows the
+    format (checksum recomputed), is refused, the variable named, and the instance keeps its own values."""
+    fmu = unzip(fmu_dir() / f"ntsmc_{model}_fmi{v}.fmu", tmp_path / model)
+    with Instance(fmu, name="p", logging_on=True) as f:
+        assert f.enter_init(0.0) == OK and f.exit_init() == OK, f.text()
+        assert f.do_step(0.0, 1e-3) == OK, f.text()
+        h0 = f.real(["h0[1]"])[0]  # a get: the outputs are clean, and the state says so
+        status, state = f.get_state()
+        assert status == OK, f.text()
+        status, data = f.serialize(state)
+        assert status == OK and f.free_state(state) == OK, f.text()
+        packed = struct.pack("<d", h0)
+        at = data.find(packed)
+        assert at > CHECKSUM_OFFSET and data.count(packed) == 1, "h0[1]'s one copy in the state"
+        bad = _with_checksum(data[:at] + struct.pack("<d", h0 + 1.0) + data[at + 8 :])
+        n0 = len(f.messages)
+        status, state = f.deserialize(bad)
+        if status == OK:
+            status = f.set_state(state)
+            assert f.free_state(state) == OK
+        said = " ".join(m for _, _, m in f.messages[n0:])
+        assert status == ERROR, said
+        assert f"the FMU state holds h0[1] (byte {at}:" in said, said
+        assert f.real(["h0[1]"]) == [h0]

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from ntsmc import native
-from ntsmc.delay import external_step
+from ntsmc.delay import correction, external_step
 from ntsmc.errors import NotPositiveDefinite
 from ntsmc.fmu import LAW_INDEX, locate, locate_controller
 from ntsmc.laws import LAW_NAMES, make_law
@@ -146,7 +146,16 @@ class Controller:
     """One controller instance in step mode with the external nominal model and reference, any layout: scalar
     variables q[1]..q[n] (two-joint FMI 2.0/3.0, FMI 2.0 variants) or the FMI 3.0 arrays with n set."""
 
-    def __init__(self, fmu: Any, n: int, arrays: bool, compensate: bool) -> None:
+    def __init__(
+        self,
+        fmu: Any,
+        n: int,
+        arrays: bool,
+        compensate: bool,
+        law: str = "ntsmc-sat",  # any law; no integral state to advance
+        implicit: bool = False,
+        tau_max: float | None = None,
+    ) -> None:
         self.n, self.arrays = n, arrays
         self.f = Instance(fmu, name="c")
         f = self.f
@@ -156,7 +165,9 @@ class Controller:
         assert f.enter_init(0.0) == OK, f.text()
         flags = ["use_external_model", "use_external_reference", "compensate_delay"]
         assert f.set(flags, [True, True, compensate]) == OK, f.text()
-        assert f.set(["law"], [LAW_INDEX["ntsmc-sat"]]) == OK, f.text()  # any law; no integral state to advance
+        assert f.set(["law", "discretisation"], [LAW_INDEX[law], int(implicit)]) == OK, f.text()
+        if tau_max is not None:
+            self.set("tau_max", [tau_max] * n)
         assert f.exit_init() == OK, f.text()
 
     def __enter__(self) -> Controller:
@@ -187,6 +198,7 @@ LAYOUTS = [  # (id, n, how the FMU is found, arrays)
     ("fmi2-n3", 3, 3, False),
     ("fmi3-arrays-n2", 2, None, True),
     ("fmi3-arrays-n3", 3, None, True),
+    ("fmi3-arrays-n8", 8, None, True),  # the buffers' full length NTSMC_NMAX: an index past 2n leaves them only here
 ]
 
 
@@ -243,3 +255,47 @@ def test_the_stale_prediction_under_an_external_model_is_the_shared_solve_to_the
         used = c.get("e")[1] + c.get("edot")[1]  # the reference is 0: e, ė are the q, q̇ the law uses
         assert used == external_step(M0, h0, x, tau, h).tolist()
         assert used != x.tolist()  # the estimate, not the stale measurement
+
+
+def stale_history_twin(fmu: Any, n: int, arrays: bool, steps: int = 6) -> None:
+    """Jacobi steps (each doStep on a stale measurement, then a set) under an external model: after every step the
+    (q, q̇) the law used is ntsmc.delay's external_step from the last measurement plus the correction of the last
+    two residuals, to the bit. The residuals fill the history from the second step on (both of them, so the
+    torque-projection of the correction runs over all n joints from the third); the plant's state is the
+    prediction plus a drift the nominal model does not know, different on every joint."""
+    h = 1e-3
+    M0, h0 = _spd(n, 11 * n), np.linspace(1.5, -2.0, n)
+    drift = np.concatenate([np.linspace(1e-7, -2e-7, n), np.linspace(3e-4, -1e-4, n)])
+    x = [np.concatenate([np.linspace(0.4, -0.2, n), np.linspace(-1.0, 0.7, n)])]
+    with Controller(fmu, n, arrays, compensate=True) as c:
+        c.set("M0", M0.reshape(-1).tolist())
+        c.set("h0", h0.tolist())
+        c.set("q", x[0][:n].tolist())
+        c.set("qdot", x[0][n:].tolist())
+        status, tau = c.get("tau")
+        assert status == OK, c.f.text()
+        taus = [np.array(tau)]
+        history: list[tuple[np.ndarray, np.ndarray]] = []
+        pred = None
+        for k in range(steps):
+            if pred is not None:
+                history = [*history, (x[k] - pred, taus[k - 1])][-2:]
+            pred = external_step(M0, h0, x[k], taus[k], h)
+            assert c.f.do_step(k * h, h) == OK, c.f.text()
+            used = np.array(c.get("e")[1] + c.get("edot")[1])  # the reference is 0: e, ė are the q, q̇ it uses
+            assert used.tolist() == (pred + correction(history, taus[k])).tolist(), (n, k)
+            status, tau = c.get("tau")  # stale: the torque a Jacobi master hands on
+            assert status == OK, c.f.text()
+            taus.append(np.array(tau))
+            x.append(pred + drift * (1 + 0.3 * k))
+            c.set("q", x[k + 1][:n].tolist())
+            c.set("qdot", x[k + 1][n:].tolist())
+        assert len(history) == 2 and not np.array_equal(history[0][1], history[1][1])  # the projection ran
+
+
+@pytest.mark.parametrize("layout", LAYOUTS, ids=[x[0] for x in LAYOUTS])
+def test_the_stale_estimate_under_an_external_model_follows_its_twin_through_the_residual_history(
+    fmus: dict[str, Any], layout: tuple
+) -> None:
+    name, n, _, arrays = layout
+    stale_history_twin(fmus[name], n, arrays)

@@ -1,6 +1,6 @@
 """Memory safety of the FMU sources.
 
-Four checks, each for the controller and the plant, FMI 2.0 and FMI 3.0:
+Five checks, the first three for the controller and the plant, FMI 2.0 and FMI 3.0:
 
 1. fmu_src/tests/fmi_cycle.c, compiled with the FMU's sources by gcc with
    AddressSanitizer + UndefinedBehaviorSanitizer (-O1 -g,
@@ -16,7 +16,12 @@ Four checks, each for the controller and the plant, FMI 2.0 and FMI 3.0:
    (libasan preloaded into Python; leak detection off there because the
    interpreter itself keeps memory until exit, leaks are covered by 1 and 2).
 
-4. fmu_src/tests/alloc_probe.c, built with the FMUs, counts the allocations of
+4. The FMI 3.0 array controller's sanitizer build at n = 8 (its buffers full) with the external nominal
+   model and the stale-measurement compensation: the estimate through its residual history to its Python
+   twin's bit, and every law, stale and fresh steps, the implicit scheme and a binding limit, no report.
+   The core library's sanitizer build runs every native loop at n = 8 likewise.
+
+5. fmu_src/tests/alloc_probe.c, built with the FMUs, counts the allocations of
    each FMU binary in 1000 set / get / doStep cycles: none, in the plain step
    and in every path the controller's actuator and delay options open
    (compensate_delay with stale inputs, the implicit discretisation of
@@ -162,30 +167,39 @@ def _asan_runtime() -> str:
     return str(Path(lib).resolve())
 
 
+def _sanitized_fmu(name: str, model: str, fmi: int, dest: Path, defines: Sequence[str] = ()) -> Path:
+    """A copy of the built FMU `name` whose host binary is the ASan + UBSan build of the same sources (with the
+    variant's `defines`, as fmu_src/fmus.cmake compiles it)."""
+    gcc = _require("gcc", "gcc")
+    dest.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(ensure_built().fmu_dir / f"{name}.fmu") as zin:
+        host = "linux64" if fmi == 2 else "x86_64-linux"  # the cross-built binaries are not instrumented
+        binaries = [n for n in zin.namelist() if n.startswith(f"binaries/{host}/") and n.endswith(".so")]
+        assert len(binaries) == 1, f"{name}.fmu: expected one Linux binary, found {binaries}"
+        so = dest / f"{name}.so"
+        sources, includes = _sources(model, fmi)
+        if defines:  # a variant: its token and identifier from its description, as fmus.cmake passes them
+            xml = zin.read("modelDescription.xml").decode()
+            token = re.search(r'(?:guid|instantiationToken)="([^"]*)"', xml)
+            assert token, f"{name}.fmu: no instantiation token in its description"
+            defines = [*defines, f'NTSMC_VARIANT_TOKEN="{token[1]}"', f'NTSMC_VARIANT_NAME="{name}"']
+        _run(
+            [gcc, *WARNINGS, *DEBUG, *SANITIZE, "-shared", "-fPIC", *includes, *(f"-D{d}" for d in defines)]
+            + [*sources, "-o", str(so), "-lm"],
+            f"compiling the sanitized {name}",
+        )
+        assert b"__asan_init" in so.read_bytes() and b"__ubsan_handle" in so.read_bytes(), f"{so} is not instrumented"
+        with zipfile.ZipFile(dest / f"{name}.fmu", "w", zipfile.ZIP_DEFLATED) as zout:
+            for item in zin.infolist():
+                data = so.read_bytes() if item.filename == binaries[0] else zin.read(item.filename)
+                zout.writestr(item, data)
+    return dest / f"{name}.fmu"
+
+
 def _sanitized_fmus(dest: Path) -> Path:
     """Copies of the four built FMUs whose binaries are ASan + UBSan builds of the same sources."""
-    gcc = _require("gcc", "gcc")
-    built = ensure_built().fmu_dir
-    dest.mkdir(parents=True, exist_ok=True)
     for model, fmi in CASES:
-        name = f"ntsmc_{model}_fmi{fmi}"
-        with zipfile.ZipFile(built / f"{name}.fmu") as zin:
-            host = "linux64" if fmi == 2 else "x86_64-linux"  # the cross-built binaries are not instrumented
-            binaries = [n for n in zin.namelist() if n.startswith(f"binaries/{host}/") and n.endswith(".so")]
-            assert len(binaries) == 1, f"{name}.fmu: expected one Linux binary, found {binaries}"
-            so = dest / f"{name}.so"
-            sources, includes = _sources(model, fmi)
-            _run(
-                [gcc, *WARNINGS, *DEBUG, *SANITIZE, "-shared", "-fPIC", *includes, *sources, "-o", str(so), "-lm"],
-                f"compiling the sanitized {name}",
-            )
-            assert b"__asan_init" in so.read_bytes() and b"__ubsan_handle" in so.read_bytes(), (
-                f"{so} is not instrumented"
-            )
-            with zipfile.ZipFile(dest / f"{name}.fmu", "w", zipfile.ZIP_DEFLATED) as zout:
-                for item in zin.infolist():
-                    data = so.read_bytes() if item.filename == binaries[0] else zin.read(item.filename)
-                    zout.writestr(item, data)
+        _sanitized_fmu(f"ntsmc_{model}_fmi{fmi}", model, fmi, dest)
     return dest
 
 
@@ -275,6 +289,51 @@ def test_the_native_loops_at_eight_joints_under_asan_and_ubsan(work: Path) -> No
     reports = "".join(p.read_text(errors="replace") for p in sorted(logs.iterdir()))
     assert not reports, f"sanitizer reports from the native loops:\n{reports[-TAIL:]}"
     assert proc.returncode == 0 and "native loops done" in proc.stdout, proc.stdout[-TAIL:] + proc.stderr[-TAIL:]
+
+
+# What the child runs on the sanitized FMI 3.0 array controller at n = 8, where its buffers (NTSMC_NMAX long, 2n
+# for (q, q̇)) are full: the stale-measurement estimate under an external model through its residual history, to
+# the bit of its Python twin (tests/test_linalg.py), and every law with the implicit scheme and a binding limit
+_ARRAY_UNDER_ASAN = """
+import sys
+sys.path.insert(0, sys.argv[2])
+from fmi_driver import OK, unzip
+from test_linalg import Controller, stale_history_twin
+from ntsmc.fmu import LAW_INDEX
+fmu = unzip(sys.argv[1], sys.argv[3])
+stale_history_twin(fmu, 8, True, steps=8)
+for law in LAW_INDEX:
+    implicit = law in ("st-ntsmc", "ntsmc-sign")
+    with Controller(fmu, 8, True, compensate=True, law=law, implicit=implicit, tau_max=3.0) as c:
+        c.set("M0", [float(i == j) * (2.0 + i) for i in range(8) for j in range(8)])
+        c.set("h0", [0.5 - 0.1 * i for i in range(8)])
+        Ts = c.f.real(["Ts"])[0]  # the implicit scheme steps with h = Ts
+        for k in range(40):
+            if k % 2 == 0:  # every other doStep on a stale measurement: predicted, then a residual
+                c.set("q", [0.3 - 0.05 * i - 1e-3 * k for i in range(8)])
+                c.set("qdot", [-0.2 + 0.04 * i for i in range(8)])
+            status, tau = c.get("tau")
+            assert status == OK and max(abs(t) for t in tau) <= 3.0, (law, k, c.f.text())
+            assert c.f.do_step(k * Ts, Ts) == OK, c.f.text()
+print("array controller done")
+"""
+
+
+def test_the_array_controller_at_eight_joints_under_asan_and_ubsan(work: Path) -> None:
+    """The FMI 3.0 array controller built with ASan + UBSan, at n = 8 with the external nominal model and the
+    stale-measurement compensation: its estimate is its twin's to the bit through the residual history, and every
+    law runs stale and fresh steps under a binding limit, with no sanitizer report (an index one past 2n, or a
+    copy of one column too many of M0, is out of bounds only at n = 8)."""
+    fmu = _sanitized_fmu("ntsmc_controller_n_fmi3", "controller", 3, work / "sanitized_array", ["NTSMC_FMI3_ARRAYS"])
+    logs = work / "array_sanitizer_logs"
+    env = _sanitized_python(logs)
+    args = [str(fmu), str(REPO / "tests"), str(work / "array_unzipped")]
+    proc = subprocess.run(
+        [sys.executable, "-c", _ARRAY_UNDER_ASAN, *args], capture_output=True, text=True, env=env, timeout=600
+    )
+    reports = "".join(p.read_text(errors="replace") for p in sorted(logs.iterdir()))
+    assert not reports, f"sanitizer reports from the array controller:\n{reports[-TAIL:]}"
+    assert proc.returncode == 0 and "array controller done" in proc.stdout, proc.stdout[-TAIL:] + proc.stderr[-TAIL:]
 
 
 # ---- no allocation in the step loop ---------------------------------------------------------------------------

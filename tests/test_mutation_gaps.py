@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_fmu_state_adversarial import LAYOUTS, H, _rig_in, field_table, stepped_rig
+from test_fmu_state_adversarial import LAYOUTS, H, Rig, _rig_in, field_table, stepped_rig
 from test_fmu_state_adversarial import _fmu as layout_fmu
 from test_fmu_state_integrity import _at, _put, _refuses
 
@@ -36,6 +36,7 @@ from ntsmc.verification.fmu_twins import predictor
 from fmi_driver import ERROR, OK, Instance
 
 TERMINATED = 1 << 3  # the ModelState Terminated of fmu_src/fmi/model.h
+INSTANTIATED = 1 << 0  # and Instantiated
 
 
 def _refused_py(M: np.ndarray) -> bool:
@@ -471,3 +472,30 @@ def test_the_array_fmus_n_reads_back_as_set_in_configuration_mode(tmp_path: Path
         assert inst.fn("fmi3ExitConfigurationMode")(inst.c) == ERROR and "n = 9" in inst.since(n0), inst.since(n0)
     finally:
         inst.free()
+
+
+@pytest.mark.parametrize("layout_name", ["fmi2", "fmi3", "fmi3-array-n8"])
+def test_a_state_before_initialization_has_the_clock_its_fmi_version_gives(layout_name: str, tmp_path: Path) -> None:
+    """Before initialization the clock has not started: nSteps, stepSize, startTime 0 and time = stepBase. FMI 2.0's
+    fmi2SetupExperiment sets time = stepBase = its start time there, so an Instantiated FMI 2.0 state at time 5 s is
+    one the FMU makes and restores; FMI 3.0 has no such call, so the same state is refused in FMI 3.0 (and its
+    time = stepBase = 0 restored)."""
+    layout = LAYOUTS[layout_name]
+    rig = Rig(layout_fmu(layout, tmp_path), layout.n_array)
+    table = field_table(layout)
+    try:
+        fmi2 = rig.inst.fmi == 2
+        if fmi2:
+            assert rig.inst.setup(5.0) == OK, rig.inst.text()
+        data = rig.serialize()
+        assert struct.unpack_from("<i", data, _at(table, "machineState"))[0] == INSTANTIATED
+        at5 = data
+        for name in ("time", "stepBase"):
+            at5 = _put(at5, _at(table, name), struct.pack("<d", 5.0))
+        assert (at5 == data) == fmi2  # the state FMI 2.0's setup made
+        status, state = rig.deserialize(at5 if fmi2 else data)
+        assert status == OK and rig.inst.set_state(state) == OK and rig.inst.free_state(state) == OK, rig.inst.text()
+        if not fmi2:
+            _refuses(rig, at5, "the clock has not started before initialization")
+    finally:
+        rig.free()

@@ -64,6 +64,7 @@ GAPS = "tests/test_mutation_gaps.py"
 # the core library under ASan + UBSan at n = 8, where an index one past n leaves the NTSMC_NMAX buffers
 ASAN_NATIVE = "tests/test_memory.py::test_the_native_loops_at_eight_joints_under_asan_and_ubsan"
 REFUSALS = "tests/test_core_refusals.py"  # every C check called past the Python validation
+EVERY_FMU = "tests/test_fmi_every_fmu.py"  # the FMI functions' refusals and life cycle on every built FMU
 JOINTS = (
     "tests/test_joints.py::test_the_c_laws_are_the_oracle_laws_for_n_joints",
     "tests/test_joints.py::test_the_c_surface_sums_eps_over_every_joint",
@@ -115,14 +116,22 @@ TESTS: dict[str, tuple[str, ...]] = {
         GAPS,
         "tests/test_fmu_edges.py",
         "tests/test_fmu_api.py",
+        EVERY_FMU,
         *_FMU_STATE,
         "tests/test_fmi_stateful.py",
         "tests/test_clocks.py",
     ),
-    FMI2: ("tests/test_fmu_edges.py", "tests/test_fmu_api.py", "tests/test_fmu_state.py", "tests/test_fmi_stateful.py"),
+    FMI2: (
+        "tests/test_fmu_edges.py",
+        "tests/test_fmu_api.py",
+        EVERY_FMU,
+        "tests/test_fmu_state.py",
+        "tests/test_fmi_stateful.py",
+    ),
     FMI3: (
         "tests/test_fmu_edges.py",
         "tests/test_fmu_api.py",
+        EVERY_FMU,
         "tests/test_fmu_state.py",
         "tests/test_clocks.py",
         "tests/test_fmi_stateful.py",
@@ -181,6 +190,7 @@ SECOND: dict[str, tuple[str, ...]] = {
         "tests/test_cosim.py",
         "tests/test_joints.py",
         "tests/test_clocks.py",
+        "tests/test_linalg.py",
         "tests/test_memory.py",
         *FAST,
     ),
@@ -226,6 +236,12 @@ EQUIVALENT: dict[str, str] = {
         "a refused mass returns -2 instead of -1: ntsmc_chain_params_check is not exported (the core library's "
         "version script and the FMUs' hidden symbols), and each caller, the plant loop's check and the Chain "
         "model's checkParameters, tests the code with != 0 and reports the message"
+    ),
+    "plants:constant:ntsmc_servo_params_check:00889c": (
+        "a refused friction coefficient b returns -2 instead of -1: like the chain's check, ntsmc_servo_params_check "
+        "is not exported (no NTSMC_EXPORT: hidden in the core library and the FMUs), and its callers, the plant "
+        "loop's check (a truth test, then -1 of its own) and the Servo model's checkParameters (plantCheck: rc != "
+        "0), read only whether it is 0, the message being the same"
     ),
     "ctrl:sign:nominalStep:b2a5c2": (
         "a refused M0 returns 1 instead of -1 from the predictor's nominal step: nominalStep is static, and its one "
