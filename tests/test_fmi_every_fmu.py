@@ -2,7 +2,8 @@
 3.0) answers the FMI functions alike: what the standard forbids is refused with a logged reason and changes
 nothing, the functions of types it has no variables of name the variable, a NULL instance or array is an error
 and never a crash, and the plain Co-Simulation life cycle (initialise, step, FMU state round trip, terminate,
-reset) runs with the start values.
+reset) runs with the start values. Every instance function of the standard's header, called with NULL pointers and
+zero numbers in each machine state, answers with one of the standard's statuses.
 
 Driven through each FMU's own binary with raw FMI calls (tests/fmi_driver.py), the clocked ones through their
 plain Co-Simulation interface (their clocked use: tests/test_clocks.py).
@@ -11,6 +12,7 @@ plain Co-Simulation interface (their clocked use: tests/test_clocks.py).
 from __future__ import annotations
 
 import ctypes as ct
+import re
 from pathlib import Path
 
 import pytest
@@ -33,6 +35,38 @@ ABSENT_TYPES = {
 }
 STEP = 1e-4  # s: the controllers' default Ts, a step every FMU takes
 _vp, _sz = ct.c_void_p, ct.c_size_t
+HEADERS = Path(__file__).resolve().parents[1] / "fmu_src" / "include"
+# the scalar parameter types that are not passed as a pointer-sized integer (x86-64 and AArch64 pass them apart)
+_SCALARS = {
+    "fmi2Real": ct.c_double,
+    "fmi3Float64": ct.c_double,
+    "fmi3Float32": ct.c_float,
+    "fmi3Boolean": ct.c_bool,
+    "size_t": _sz,
+    "fmi3UInt64": ct.c_uint64,
+    "fmi3Int64": ct.c_int64,
+    "fmi3Clock": ct.c_bool,
+}
+
+
+def _prototypes(v: int) -> dict[str, list[object]]:
+    """The parameter types of every instance function of the standard's FMI v header (its `fmiNXxxTYPE(...)`
+    typedefs): a pointer or array is a pointer, a scalar its C type (int when not in _SCALARS)."""
+    text = (HEADERS / f"fmi{v}FunctionTypes.h").read_text(encoding="utf-8")
+    text = re.sub(r"/\*.*?\*/", "", text, flags=re.DOTALL)
+    out: dict[str, list[object]] = {}
+    for name, params in re.findall(rf"typedef\s+fmi{v}Status\s+(fmi{v}\w+)TYPE\s*\(([^)]*)\)", text):
+        types: list[object] = []
+        for param in (x.strip() for x in params.split(",")):
+            if "*" in param or "[" in param:
+                types.append(_vp)
+            else:
+                words = param.replace("const ", "").split()
+                types.append(_SCALARS.get(words[0], ct.c_int) if len(words) > 1 else ct.c_int)
+        if types and types[0] is ct.c_int:  # fmi2Component / fmi3Instance are pointers
+            types[0] = _vp
+        out[name] = types
+    return out
 
 
 def test_the_build_makes_every_fmu_this_file_sweeps() -> None:
@@ -136,3 +170,40 @@ def test_every_fmu_refuses_what_the_standard_forbids_and_runs_its_life_cycle(fmu
             assert read(f)[0] == OK  # reading is allowed after termination
         assert f.reset() == OK, f.text()
         _refused(f, "get after reset", lambda: read(f)[0], "illegal call sequence")
+
+
+@pytest.mark.parametrize("state", ("null instance", "instantiated", "step mode", "terminated"))
+def test_every_fmi_function_with_null_arguments_answers_with_a_status_in_every_machine_state(
+    fmu: FMU, state: str
+) -> None:
+    """Every instance function of the standard's header, called with a NULL instance, or on a live instance in
+    Instantiated, in step mode or Terminated with every pointer NULL and every number 0: a status from the
+    standard's set (an error where the call is not allowed or an argument is missing), never a crash; the instance
+    is freed afterwards. A NULL instance is always an error."""
+    v = fmu.fmi
+    protos = _prototypes(v)
+    assert len(protos) >= (30 if v == 2 else 45), sorted(protos)  # the header was read
+    clocked = fmu.md.modelIdentifier.endswith("_clocked")
+    f = Instance(fmu, name="null-args", logging_on=True, event_mode=clocked)
+    assert f.c, f.text()
+    try:
+        if state in ("step mode", "terminated"):
+            assert f.enter_init() == OK and f.exit_init() == OK, f.text()
+            if clocked:
+                assert f.fn("fmi3EnterStepMode")(f.c) == OK, f.text()
+            if state == "terminated":
+                assert f.terminate() == OK, f.text()
+        for name, types in sorted(protos.items()):
+            if name.endswith(("Instantiate", "FreeInstance")) or name == f"fmi{v}Reset":
+                continue  # the life cycle itself: made and ended around this loop
+            fn = f.lib.dll[name]
+            fn.argtypes, fn.restype = types, ct.c_int
+            args = [None if t is _vp else t(0) for t in types]  # type: ignore[operator]
+            if state != "null instance":
+                args[0] = f.c
+            status = fn(*args)
+            assert status in (OK, 1, 2, ERROR), (name, status)  # 1 warning, 2 discard
+            if state == "null instance":
+                assert status == ERROR, name
+    finally:
+        f.free()

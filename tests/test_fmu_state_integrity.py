@@ -448,3 +448,36 @@ def test_a_plants_cached_output_that_its_state_does_not_give_is_refused_naming_i
         assert status == ERROR, said
         assert f"the FMU state holds h0[1] (byte {at}:" in said, said
         assert f.real(["h0[1]"]) == [h0]
+
+
+@pytest.mark.parametrize("v", (2, 3), ids=("fmi2", "fmi3"))
+@pytest.mark.parametrize("model", ("plant", "servo", "chain3"))
+def test_a_nan_over_any_declared_value_of_a_plants_state_is_refused_naming_it(
+    tmp_path: Path, model: str, v: int
+) -> None:
+    """Every Float64 variable of a plant whose value the state holds once (its parameters, its state and outputs
+    after a step: distinct doubles), set to NaN by someone who knows the format, is refused by its own name."""
+    fmu = unzip(fmu_dir() / f"ntsmc_{model}_fmi{v}.fmu", tmp_path / model)
+    with Instance(fmu, name="p", logging_on=True) as f:
+        assert f.enter_init(0.0) == OK and f.exit_init() == OK, f.text()
+        assert f.set([x.name for x in fmu.variables if x.kind == "input"][:1], [0.7]) == OK, f.text()
+        assert f.do_step(0.0, 1e-3) == OK, f.text()
+        names = [x.name for x in fmu.variables if x.type == "Float64" and x.kind != "independent"]
+        values = f.real(names)
+        status, state = f.get_state()
+        assert status == OK, f.text()
+        status, data = f.serialize(state)
+        assert status == OK and f.free_state(state) == OK, f.text()
+        tried = []
+        for name, value in zip(names, values):
+            packed = struct.pack("<d", value)
+            if data.count(packed) != 1:
+                continue  # a value the state holds more than once (0, 1, a shared default): its bytes are not its own
+            at = data.find(packed)
+            n0 = len(f.messages)
+            status, bad = f.deserialize(_with_checksum(data[:at] + struct.pack("<d", math.nan) + data[at + 8 :]))
+            assert status == ERROR, (name, f.since(n0))
+            assert f"the FMU state holds {name} = nan; every value must be finite" in f.since(n0), (name, f.since(n0))
+            tried.append(name)
+        assert len(tried) >= 4, tried  # at least the state q, qdot of a joint (the plant's and the servo's)
+        assert f.real(names) == values  # every refusal left the instance as it was

@@ -499,3 +499,28 @@ def test_a_state_before_initialization_has_the_clock_its_fmi_version_gives(layou
             _refuses(rig, at5, "the clock has not started before initialization")
     finally:
         rig.free()
+
+
+# Ts = 4.6e15 * 2^-66 s (6.23e-5 s) is chosen so that 1e-9 Ts rounds to exactly 4.6e6 * 2^-66, a multiple of Ts's
+# ulp: Ts ± 1e-9 Ts is then a double whose distance from Ts is exactly the implicit step's tolerance 1e-9 Ts
+EDGE_TS = math.ldexp(4_600_000_000_000_000, -66)
+EDGE_D = math.ldexp(4_600_000, -66)
+EDGE_ULP = math.ldexp(1, -66)
+
+
+@pytest.mark.parametrize("v", (2, 3))
+@pytest.mark.parametrize("sign", (1.0, -1.0), ids=("longer", "shorter"))
+def test_the_implicit_step_size_tolerance_is_pinned_from_both_sides(unzipped_fmu, v: int, sign: float) -> None:
+    """The implicit discretisation takes a communication step h with |h - Ts| <= 1e-9 Ts, Ts's own: h at the bound
+    exactly is accepted, one ulp beyond it refused with the reason, longer and shorter than Ts."""
+    assert 1e-9 * EDGE_TS == EDGE_D and abs((EDGE_TS + sign * EDGE_D) - EDGE_TS) == EDGE_D  # the edge is exact
+    for h, status in ((EDGE_TS + sign * EDGE_D, OK), (EDGE_TS + sign * (EDGE_D + EDGE_ULP), ERROR)):
+        with Instance(unzipped_fmu("controller", v), name="edge") as f:
+            assert f.enter_init() == OK
+            assert f.set(["discretisation"], [1]) == OK and f.set(["Ts"], [EDGE_TS]) == OK, f.text()
+            assert f.exit_init() == OK, f.text()
+            assert f.set(["q[1]", "q[2]"], [1.3, 0.3]) == OK
+            n0 = len(f.messages)
+            assert f.do_step(0.0, h) == status, (h, f.text())
+            if status == ERROR:
+                assert "differs from Ts" in f.since(n0), f.since(n0)

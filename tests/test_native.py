@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ctypes as ct
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -338,6 +339,11 @@ class TestArmRK4:
 # half of the real det (1.2e-19) to rounding; the other side (every arm of the EVA box accepted) is
 # tests/test_eva.py's
 SINGULAR_ARM = ArmParams(m1=3e-16, m2=1.0, l1=1.0, l2=0.02)
+# l^4 = DBL_MAX / 4.9 with unit masses: m11 m22 = l^4 (3 + 2 cos q2) overflows where cos q2 > 0.95, q2 < 0.3176 rad.
+# From q2 = 0.3236 at q2' = -0.4 rad/s over h = 0.02 s the stages sit at 0.3236, 0.3196 (twice) and 0.3156 rad (the
+# accelerations are ~ g / l, nothing): only the fourth stage's det overflows; over h = 0.01 s it sits at 0.3196
+OVERFLOW_ARM = ArmParams(m1=1.0, m2=1.0, l1=(sys.float_info.max / 4.9) ** 0.25, l2=(sys.float_info.max / 4.9) ** 0.25)
+OVERFLOW_START = [0.5, 0.3235604292915224, 0.0, -0.4]
 
 
 class TestArmRK4Guard:
@@ -365,8 +371,9 @@ class TestArmRK4Guard:
             (SINGULAR_ARM, [0.5, -0.5, 0.0, 2.0], 0.5, True),  # at the second: q2 + h/2 qdot2 = 0 exactly
             (ArmParams(m1=1e-80, m2=1e-80, l1=1e-80, l2=1e-80), [0.5, 0.3, 0.0, 0.0], 1e-4, False),  # 0 >= floor 0
             (ArmParams(l1=1e150, l2=1e5), [0.5, math.pi / 2, 0.0, 0.0], 1e-4, False),  # det = floor = +inf
+            (OVERFLOW_ARM, OVERFLOW_START, 0.02, False),  # at the fourth stage alone
         ],
-        ids=["singular-stage-1", "singular-stage-2", "floor-underflows", "det-overflows"],
+        ids=["singular-stage-1", "singular-stage-2", "floor-underflows", "det-overflows", "det-overflows-stage-4"],
     )
     def test_a_singular_arm_is_refused_and_x_left_as_it_was(
         self, arm: ArmParams, x0: list[float], h: float, memo_finite: bool
@@ -374,6 +381,10 @@ class TestArmRK4Guard:
         status, x, x_memo = self._steps(arm, x0, h)
         assert status == -1 and list(x) == x0
         assert bool(np.all(np.isfinite(x_memo))) == memo_finite  # a det ntsmc_la_solve2 refuses gives NaN
+
+    def test_the_start_refused_at_the_fourth_stage_is_accepted_over_a_shorter_step(self) -> None:
+        status, x, x_memo = self._steps(OVERFLOW_ARM, OVERFLOW_START, 0.01)
+        assert status == 0 and list(x) == list(x_memo) and list(x) != OVERFLOW_START
 
     @pytest.mark.parametrize("arm", [ArmParams(), ArmParams(m1=0.1, m2=10.0, l1=0.1, l2=10.0)], ids=["default", "k"])
     def test_an_arm_of_the_box_is_the_unguarded_step_to_the_bit(self, arm: ArmParams) -> None:

@@ -61,9 +61,10 @@ REASONS = {
     "see finite states (ntsmc_arm_rk4's copies hold the guard instead)",
     "if (!(det >= k->det_floor) || !(det > 0.0) || !isfinite(det)) return -1;": "the guard of ntsmc_arm_rk4, "
     "inlined at each of its four RK4 stages: tests/test_native.py (TestArmRK4Guard) refuses at the first stage "
-    "by each test (an arm singular to working precision, a floor that underflows, a det that overflows) and at the "
-    "second by the first; a refusal at the third or fourth needs a singular det at a stage state the first two "
-    "accepted, which no test produces",
+    "by each test (an arm singular to working precision, a floor that underflows, a det that overflows), at the "
+    "second by the first and at the fourth by a det that overflows there alone; a refusal at the third needs a "
+    "singular det at a stage state the second accepted, and the second and third stages share their positions "
+    "q + h/2 qdot up to h^2 terms, which no test separates",
     "return M[0] * M[3] - M[1] * M[2];": "ntsmc_la_det2 inlined into arm_accel_trig, where gcc places part of the "
     "tests of det that follow (the guard's, the unguarded solve's) on this line in some copies: as there, the arms "
     "not taken are the refusals that no test reaches in that copy",

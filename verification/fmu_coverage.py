@@ -18,6 +18,7 @@ import argparse
 import gzip
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -28,31 +29,14 @@ from ntsmc.atomic import atomic_path
 from ntsmc.verification.mutation import copy_tree
 
 ROOT = Path(__file__).resolve().parents[1]
-# the tests that drive the FMUs through their FMI functions (raw calls, fmpy, the masters)
-TESTS = (
-    "tests/test_fmu_api.py",
-    "tests/test_fmu_edges.py",
-    "tests/test_fmu_semantics.py",
-    "tests/test_fmu_state.py",
-    "tests/test_fmu_state_integrity.py",
-    "tests/test_fmu_state_adversarial.py",
-    "tests/test_fmi_stateful.py",
-    "tests/test_clocks.py",
-    "tests/test_coupling.py",
-    "tests/test_joints.py",
-    "tests/test_linalg.py",
-    "tests/test_mutation_gaps.py",
-    "tests/test_models.py",
-    "tests/test_fmu_twin.py",
-    "tests/test_masters.py",
-    "tests/test_cosim.py",
-    "tests/regressions",
-)
+# the suite (its FMU tests, the masters, the twins, the memory checks: every test that loads an FMU binary)
+TESTS = ("tests",)
 
 
 def _env(tree: Path) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k != "NTSMC_CORE_LIB"}
     env.update(
+        PATH=os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")]),  # the venv's tools (z3)
         PYTHONPATH=str(tree),  # the copy's ntsmc, which builds and finds the copy's FMUs
         NTSMC_CROSS="OFF",  # the host binaries only: the others cannot run here
         CFLAGS="--coverage",
@@ -86,14 +70,14 @@ def measure(tree: Path, work: Path) -> dict[str, object]:
     targets: dict[str, dict[str, int]] = {}
     for objdir in sorted((tree / "build").rglob("*.dir")):
         name = objdir.name.removesuffix(".dir")
-        if not name.startswith("ntsmc_") or not (name.endswith("_fmi2") or name.endswith("_fmi3")):
-            continue
+        if not name.startswith("ntsmc_") or not name.endswith(("_fmi2", "_fmi3")) or "state_fields" in name:
+            continue  # the FMU targets, not the test programs built from the same sources
         total = taken_total = 0
         for f in _gcov(objdir, work / name):
             path = Path(f["file"])
             path = path if path.is_absolute() else (objdir / path).resolve()
-            if src_root not in path.parents or path.parent.name == "core":
-                continue  # the core is verification/coverage.py's; system headers are not ours
+            if src_root not in path.parents or path.parent.name in ("core", "tests"):
+                continue  # the core is verification/coverage.py's, the test drivers are not the FMU's
             rel = path.relative_to(src_root).as_posix()
             for line in f["lines"]:
                 br = line.get("branches", [])
@@ -131,7 +115,8 @@ def run(tests: tuple[str, ...] = TESTS, jobs: int = 2, progress=print) -> dict[s
         subprocess.run([sys.executable, "-m", "ntsmc.build"], cwd=tree, env=env, check=True, capture_output=True)
         progress(f"running {len(tests)} test files on them")
         proc = subprocess.run(
-            [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-n", str(jobs), *tests],
+            [sys.executable, "-m", "pytest", "-q", "-rfE", "-p", "no:cacheprovider", "-n", str(jobs), *tests]
+            + ["--ignore=tests/test_fmu_coverage.py"],  # it checks the record being made
             cwd=tree,
             env=env,
             capture_output=True,
@@ -143,12 +128,14 @@ def run(tests: tuple[str, ...] = TESTS, jobs: int = 2, progress=print) -> dict[s
     total = sum(int(f["branches"]) for f in files.values())  # type: ignore[union-attr, call-overload]
     taken = sum(int(f["taken"]) for f in files.values())  # type: ignore[union-attr, call-overload]
     summary = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else ""
+    failures = re.findall(r"^(?:FAILED|ERROR) (\S+)", proc.stdout, flags=re.MULTILINE)
     return {
         "what": "branch coverage of the FMUs' wrapper and model sources (fmu_src/fmi, fmu_src/<Model>) by the "
         "FMU-facing tests, every FMU target built with gcc --coverage (gcov)",
         "tests": list(tests),
         "tests_passed": proc.returncode == 0,
         "tests_summary": summary,
+        "tests_failed": failures,
         "branches": total,
         "taken": taken,
         "percent": round(100.0 * taken / total, 1) if total else 0.0,

@@ -232,6 +232,10 @@ EQUIVALENT: dict[str, str] = {
         "sizeof vr[0] -> sizeof vr[1] in the comparison with the checked-references cache: sizeof does not "
         "evaluate its operand, and every element of vr has the one size"
     ),
+    "ctrl:index:calculateValues:09eff1": (
+        "sizeof s[0] -> sizeof s[1] in the copy of the surface into the outputs: sizeof does not evaluate its "
+        "operand, and every element of s has the one size"
+    ),
     "plants:constant:ntsmc_chain_params_check:ada53b": (
         "a refused mass returns -2 instead of -1: ntsmc_chain_params_check is not exported (the core library's "
         "version script and the FMUs' hidden symbols), and each caller, the plant loop's check and the Chain "
@@ -242,6 +246,23 @@ EQUIVALENT: dict[str, str] = {
         "is not exported (no NTSMC_EXPORT: hidden in the core library and the FMUs), and its callers, the plant "
         "loop's check (a truth test, then -1 of its own) and the Servo model's checkParameters (plantCheck: rc != "
         "0), read only whether it is 0, the message being the same"
+    ),
+    "ctrl:index:calculateValues:723095": (
+        "e[i] -> e[0] in the check that every output of joint i is finite: s_i = edot_i + beta1_i e_i + beta2_i rho "
+        "e_i (3) with beta1_i > 0 by its range, so a non-finite e_i makes s_i non-finite (inf plus a finite value, "
+        "or inf - inf = NaN, or inf * 0 = NaN where rho = 0), and the test of s[i] just before it refuses the same "
+        "outputs with the same message; e[0] adds nothing the s[0] test has not refused at joint 1"
+    ),
+    "core:sign:arm_rk4:c1dea6": (
+        "a refusal at the fourth RK4 stage returns 1 instead of -1 from the static arm_rk4: its one guarded caller, "
+        "ntsmc_arm_rk4, tests the result with != 0 and returns -1 itself, and its two unguarded callers (the "
+        "memo step, the arm's closed loop) discard it; tests/test_native.py refuses at that stage"
+    ),
+    "plant_loop:constant:ntsmc_plant_closed_loop:161718": (
+        "-1 -> -2 where ntsmc_control_step refuses the nominal model: for the servo M0 is its inertia, constant and > "
+        "0 by the parameter check, and for a chain M0(q) at a finite q is positive definite with entries bounded by "
+        "the parameters (ntsmc_chain_rk4 returns -3 before a state stops being finite), so no configuration the "
+        "loop's check accepts reaches the return; its one caller (ntsmc.native) treats every nonzero code alike"
     ),
     "ctrl:sign:nominalStep:b2a5c2": (
         "a refused M0 returns 1 instead of -1 from the predictor's nominal step: nominalStep is static, and its one "

@@ -1,0 +1,39 @@
+"""The FMUs' branch coverage record (benchmarks/results/fmu_coverage.json, verification/fmu_coverage.py) against
+itself and the sources: its sums, its targets, and each line it lists as not fully covered, which must still be
+that line of the source (a C edit makes the record stale until it is measured again)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ntsmc.verification import fmu_coverage
+
+ROOT = Path(__file__).resolve().parents[1]
+RECORD = ROOT / "benchmarks" / "results" / "fmu_coverage.json"
+
+
+def test_the_record_sums_its_files_and_names_its_targets() -> None:
+    record = json.loads(RECORD.read_text(encoding="utf-8"))
+    files = record["files"]
+    assert record["branches"] == sum(f["branches"] for f in files.values())
+    assert record["taken"] == sum(f["taken"] for f in files.values())
+    assert record["percent"] == round(100.0 * record["taken"] / record["branches"], 1)
+    assert record["tests"] == list(fmu_coverage.TESTS) and record["tests_passed"]
+    # the wrapper of both FMI versions and every model folder, measured in every FMU target the build makes
+    assert {"fmi/cosimulation.c", "fmi/fmi2Functions.c", "fmi/fmi3Functions.c", "Controller/model.c"} <= set(files)
+    assert {"Plant/model.c", "Servo/model.c", "Chain/model.c"} <= set(files)
+    assert {"ntsmc_controller_fmi2", "ntsmc_controller_n_fmi3", "ntsmc_plant_fmi3", "ntsmc_servo_fmi2"} <= set(
+        record["targets"]
+    )
+    assert not any("state_fields" in t for t in record["targets"])  # test programs, not FMUs
+
+
+def test_every_line_the_record_lists_is_that_line_of_the_source() -> None:
+    record = json.loads(RECORD.read_text(encoding="utf-8"))
+    for name, f in record["files"].items():
+        assert (f["taken"] < f["branches"]) == bool(f["uncovered"]), name
+        source = (ROOT / "fmu_src" / name).read_text(encoding="utf-8").splitlines()
+        for u in f["uncovered"]:
+            assert source[u["line"] - 1].strip() == u["source"], (name, u["line"])
+            assert 0 < u["not_taken"] and u["targets"], (name, u["line"])
