@@ -309,3 +309,30 @@ def test_a_missing_reference_array_is_refused_by_every_clock_call() -> None:
             assert any(name in m and "valueReferences" in m for m in log[n0:]), log[n0:]
         f.terminate()
         f.freeInstance()
+
+
+@pytest.mark.parametrize("values", [(True, False), (False, True), (True, True, False)], ids=["on-off", "off-on", "3"])
+def test_the_clock_named_twice_with_two_values_is_refused_and_with_one_value_set(values: tuple[bool, ...]) -> None:
+    """fmi3SetClock with the sample clock named several times: every value compared with the first, so a call that
+    both activates and deactivates it is refused with the reason (whichever element disagrees), and one that names
+    it twice with the same value sets it."""
+    from fmpy.fmi3 import fmi3Boolean, fmi3ValueReference
+
+    log = _Messages()
+    with tempfile.TemporaryDirectory() as tmp:
+        f = _instance(tmp, FMU3Slave, log, eventModeUsed=True)
+        clock = f.vr[CLOCK_NAME]
+        f.enterInitializationMode(startTime=0.0)
+        f.exitInitializationMode()  # event mode at the first tick
+        n = len(values)
+        refs = (fmi3ValueReference * n)(*([clock] * n))
+        n0 = len(log)
+        with pytest.raises(FMICallException):
+            f.fmi3SetClock(f.component, refs, n, (fmi3Boolean * n)(*values))
+        assert any("both activated and deactivated in one call" in m for m in log[n0:]), log[n0:]
+        f.fmi3SetClock(f.component, refs, n, (fmi3Boolean * n)(*([values[0]] * n)))  # the same value: set
+        got = (fmi3Boolean * 1)()
+        f.fmi3GetClock(f.component, refs, 1, got)
+        assert bool(got[0]) == values[0]
+        f.terminate()
+        f.freeInstance()

@@ -524,3 +524,30 @@ def test_the_implicit_step_size_tolerance_is_pinned_from_both_sides(unzipped_fmu
             assert f.do_step(0.0, h) == status, (h, f.text())
             if status == ERROR:
                 assert "differs from Ts" in f.since(n0), f.since(n0)
+
+
+def test_the_implicit_sign_step_keeps_each_joints_integral_state() -> None:
+    """NTSMC sign has no integral: its implicit step carries z over unchanged, each joint its own (z = (0.3, −0.7),
+    joint 2's different from joint 1's), while it plans ŝ and primes the estimate."""
+    Ts, t = 1e-3, 2.0
+    q, qdot = np.array([0.4, -0.2]), np.array([0.1, 0.05])
+    qd, qd_dot, qd_ddot = np.array([0.1, -0.2]), np.array([0.6, 0.3]), np.array([0.2, -0.3])
+    M0, C0, G0 = native.arm_terms(ArmParams(), q, qdot)
+    z = [0.3, -0.7]
+    state = np.array([*z, 0.0, 0.0, 0.0, 0.0, 0.0])  # z, δ̂, ŝ, primed = 0
+    _, _, nxt = native.control_step(
+        "ntsmc-sign",
+        {"discretisation": "implicit"},
+        Ts,
+        t,
+        q,
+        qdot,
+        qd,
+        qd_dot,
+        qd_ddot,
+        M0.reshape(4),
+        C0 + G0,
+        state,
+    )
+    assert nxt[:2].tolist() == z
+    assert nxt[6] == 1.0  # primed: the step ran the implicit branch

@@ -264,6 +264,10 @@ EQUIVALENT: dict[str, str] = {
         "the parameters (ntsmc_chain_rk4 returns -3 before a state stops being finite), so no configuration the "
         "loop's check accepts reaches the return; its one caller (ntsmc.native) treats every nonzero code alike"
     ),
+    "plants:constant:ntsmc_chain_params_check:9dfb1a": (
+        "another refusal of ntsmc_chain_params_check returning -2 instead of -1: as for ada53b, the function is not "
+        "exported and both callers read only whether the code is 0"
+    ),
     "ctrl:sign:nominalStep:b2a5c2": (
         "a refused M0 returns 1 instead of -1 from the predictor's nominal step: nominalStep is static, and its one "
         "caller (predict) tests the result with != 0, so both codes return Error there, the reason logged first"
