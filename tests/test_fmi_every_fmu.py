@@ -89,6 +89,13 @@ def _output(fmu: FMU) -> tuple[int, int]:
     return out.vr, int(fmu.var["n"].start) if getattr(md, "dimensions", None) else 1
 
 
+def first_unknown(fmu: FMU) -> int:
+    """The smallest value reference past every declared variable but the sample clock (which the clocked FMUs
+    number right after them): an FMU's access table ends there."""
+    clock = {m.valueReference for m in fmu.md.modelVariables if m.type == "Clock"}
+    return 1 + max(m.valueReference for m in fmu.md.modelVariables if m.valueReference not in clock)
+
+
 def _refused(f: Instance, what: str, call, *words: str) -> None:
     n0 = len(f.messages)
     assert call() == ERROR, what
@@ -122,6 +129,10 @@ def test_every_fmu_refuses_what_the_standard_forbids_and_runs_its_life_cycle(fmu
         _refused(f, "enter twice", f.enter_init, "illegal call sequence")
         # arguments: an unknown reference, a NULL value or reference array, a type the FMU has none of
         _refused(f, "unknown value reference", lambda: f.get_vr("Float64", [9999])[0], "unknown value reference 9999")
+        past = first_unknown(fmu)  # the first reference past the declared ones: the edge of the access table
+        for t in ("Float64", "Int32", "Boolean"):
+            _refused(f, f"{t} reference {past}", lambda t=t: f.get_vr(t, [past])[0], f"value reference {past}")
+            _refused(f, f"set {t} reference {past}", lambda t=t: f.set_vr(t, [past], [0]), f"value reference {past}")
         _refused(f, "NULL values", lambda: f.get_vr("Float64", [vr], null_values=True)[0], "NULL")
         get = f.lib["GetFloat64"]
         null_refs = get(f.c, None, 1, (ct.c_double * 4)(), *([4] if v == 3 else []))

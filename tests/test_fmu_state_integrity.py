@@ -481,3 +481,36 @@ def test_a_nan_over_any_declared_value_of_a_plants_state_is_refused_naming_it(
             tried.append(name)
         assert len(tried) >= 4, tried  # at least the state q, qdot of a joint (the plant's and the servo's)
         assert f.real(names) == values  # every refusal left the instance as it was
+
+
+PLANT_MARK = 1.2345678901234567  # kg: a mass no other value of the plant's state has
+
+
+@pytest.mark.parametrize("v", (2, 3), ids=("fmi2", "fmi3"))
+def test_a_plants_parameters_are_checked_in_a_restored_state_once_initialization_is_over(
+    tmp_path: Path, v: int
+) -> None:
+    """The plant (no field table) checks its parameters' ranges in a restored state as ExitInitializationMode
+    does: a step-mode state whose m1 was made −1 (checksum recomputed) is refused naming m1, while an Instantiated
+    state holding m1 = −1 (a set before initialization is the master's to make; ExitInitializationMode will
+    refuse it) is one the FMU produces and restores."""
+    fmu = unzip(fmu_dir() / f"ntsmc_plant_fmi{v}.fmu", tmp_path / "plant")
+    with Instance(fmu, name="p", logging_on=True) as f:
+        assert f.set(["m1"], [-1.0]) == OK, f.text()  # Instantiated: any value, checked when initialization ends
+        status, state = f.get_state()
+        assert status == OK, f.text()
+        status, early = f.serialize(state)
+        assert status == OK and f.free_state(state) == OK, f.text()
+        status, back = f.deserialize(early)
+        assert status == OK and f.set_state(back) == OK and f.free_state(back) == OK, f.text()
+        assert f.set(["m1"], [PLANT_MARK]) == OK
+        assert f.enter_init(0.0) == OK and f.exit_init() == OK, f.text()
+        assert f.do_step(0.0, 1e-3) == OK, f.text()
+        status, state = f.get_state()
+        assert status == OK, f.text()
+        status, data = f.serialize(state)
+        assert status == OK and f.free_state(state) == OK, f.text()
+        n0 = len(f.messages)
+        status, bad = f.deserialize(_patch(data, PLANT_MARK, -1.0))
+        assert status == ERROR and "m1" in f.since(n0), f.since(n0)
+        assert f.real(["m1"]) == [PLANT_MARK]

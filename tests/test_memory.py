@@ -248,6 +248,43 @@ def test_stateful_machines_on_sanitized_binaries(work: Path) -> None:
     assert re.search(r"\b4 passed\b", proc.stdout), proc.stdout[-TAIL:]
 
 
+# What the child runs on each sanitized FMU: a get and a set of every type at the first value reference past the
+# declared ones, where the FMU's access table (one entry per value reference) ends: refused, nothing read past it
+_EDGE_UNDER_ASAN = """
+import sys
+sys.path.insert(0, sys.argv[1])
+from fmi_driver import ERROR, Instance, unzip
+from test_fmi_every_fmu import first_unknown
+for k, path in enumerate(sys.argv[3:]):
+    fmu = unzip(path, f"{sys.argv[2]}/{k}")
+    past = first_unknown(fmu)
+    with Instance(fmu, name="edge") as f:
+        assert f.enter_init() == 0
+        for t in ("Float64", "Int32", "Boolean"):
+            assert f.get_vr(t, [past])[0] == ERROR and f.set_vr(t, [past], [0]) == ERROR, (path, t)
+print("edges done")
+"""
+
+
+def test_the_first_reference_past_the_table_is_refused_under_asan_and_ubsan(work: Path) -> None:
+    """The four FMUs' sanitizer builds: the first value reference past the declared variables, in a get and a set
+    of each type, is refused without a read past the access table (an off-by-one in its bound is out of bounds
+    exactly there)."""
+    fmus = _sanitized_fmus(work / "sanitized_edge")
+    logs = work / "edge_sanitizer_logs"
+    paths = [str(fmus / f"ntsmc_{model}_fmi{fmi}.fmu") for model, fmi in CASES]
+    proc = subprocess.run(
+        [sys.executable, "-c", _EDGE_UNDER_ASAN, str(REPO / "tests"), str(work / "edge_unzipped"), *paths],
+        capture_output=True,
+        text=True,
+        env=_sanitized_python(logs),
+        timeout=600,
+    )
+    reports = "".join(p.read_text(errors="replace") for p in sorted(logs.iterdir()))
+    assert not reports, f"sanitizer reports at the table's edge:\n{reports[-TAIL:]}"
+    assert proc.returncode == 0 and "edges done" in proc.stdout, proc.stdout[-TAIL:] + proc.stderr[-TAIL:]
+
+
 # ---- the native library under the sanitizers, at the largest joint count ------------------------------------
 
 # What the child runs on the sanitized library: every native loop at its largest joint count and at one, each law,

@@ -268,6 +268,14 @@ EQUIVALENT: dict[str, str] = {
         "another refusal of ntsmc_chain_params_check returning -2 instead of -1: as for ada53b, the function is not "
         "exported and both callers read only whether the code is 0"
     ),
+    "plants:sign:ntsmc_chain_params_check:211af5": (
+        "a refused damping b returns 1 instead of -1: as for ada53b, ntsmc_chain_params_check is not exported and "
+        "both callers read only whether the code is 0"
+    ),
+    "actuator:relational:ntsmc_act_implicit_sign_next:a75ea6": (
+        "r > 0 -> r >= 0 in the sign of the step outside the band: that branch runs only when -1 <= r <= 1 is false, "
+        "so r is nonzero there (or NaN, for which both comparisons are false); the two tests differ only at r = 0"
+    ),
     "ctrl:sign:nominalStep:b2a5c2": (
         "a refused M0 returns 1 instead of -1 from the predictor's nominal step: nominalStep is static, and its one "
         "caller (predict) tests the result with != 0, so both codes return Error there, the reason logged first"
