@@ -9,6 +9,8 @@
     where the limit holds for seconds), plain saturation vs the conditioned integrator: settling
     time (1e-3 rad), overshoot (the largest excursion of e to the side opposite its start), the
     time the limit is active, max |z|.
+(c) What limits (a)'s error ratios: ST-NTSMC on the paper scenario at every Ts with the perturbation of (49)
+    (friction, disturbance) off, beside the same loop with it on.
 
 Writes benchmarks/results/actuator.json and benchmarks/results/actuator.png (atomically).
 
@@ -127,6 +129,29 @@ def implicit_table() -> list[dict[str, object]]:
     return rows
 
 
+def exact_model_table() -> list[dict[str, object]]:
+    """What limits the implicit loop's tracking error: ST-NTSMC on the paper scenario at every Ts with the
+    perturbation of (49) the law does not model (friction F, disturbance tau_d) off, beside the same loop with it
+    on. With it off the nominal model is the plant, and the error ratios explicit / implicit show what the scheme
+    alone gains; the implicit error that the perturbation adds is the one-sample lag of its estimate (I5), which
+    the held torque cannot follow within the sample (the L Ts^2 of (I7))."""
+    rows = []
+    for Ts in SAMPLE_TIMES:
+        row: dict[str, object] = {"law": "st-ntsmc", "scenario": "paper", "Ts": Ts, "t_from": WINDOW}
+        for label, on in (("perturbed", True), ("exact_model", False)):
+            sc = get_scenario("paper").with_(Ts=Ts, friction=on, disturbance=on)
+            runs = {d: run(sc, "st-ntsmc", {"discretisation": d}) for d in ("explicit", "implicit")}
+            st = {d: window_stats(r, sc, WINDOW) for d, r in runs.items()}
+            row[label] = {
+                f"{d}_{k}": st[d][k] for d in ("explicit", "implicit") for k in ("rms_error", "max_abs_error")
+            }
+            row[f"{label}_explicit_over_implicit"] = {
+                k: [a / b for a, b in zip(st["explicit"][k], st["implicit"][k])] for k in ("rms_error", "max_abs_error")
+            }
+        rows.append(row)
+    return rows
+
+
 def overshoot(e: np.ndarray) -> list[float]:
     """Per joint, the largest excursion of e to the side opposite its initial sign (rad)."""
     return np.maximum(0.0, -np.sign(e[0]) * e).max(axis=0).tolist()
@@ -216,6 +241,7 @@ def bench(args: argparse.Namespace, work: Path, rev: str | None) -> Measured:
         "load_average_before": load_average(),
         "implicit_vs_explicit": implicit_table(),
         "torque_limit": limit_table(),
+        "implicit_error_without_the_perturbation": exact_model_table(),
         "targets": {
             "sign_reversal_fraction": f"implicit, t >= {WINDOW:g} s: <= {REVERSAL_TARGET:g} per joint",
             **{f"{k}_ratio": f"explicit / implicit, t >= {WINDOW:g} s: >= {v:g} per joint" for k, v in RATIO_TARGETS},
@@ -243,6 +269,13 @@ def show(res: dict[str, Any]) -> None:
             f"rms e x{g('rms_error')}; max e x{g('max_abs_error')}; max|s| x{g('max_abs_s')} "
             f"(unguarded x{g('max_abs_s_unguarded')}); peak |tau| "
             f"{max(imp['peak_abs_tau']):.4g} vs {max(row['explicit']['peak_abs_tau']):.4g}; misses {missed}"
+        )
+    for row in res["implicit_error_without_the_perturbation"]:
+        a, b = row["perturbed_explicit_over_implicit"], row["exact_model_explicit_over_implicit"]
+        print(
+            f"st-ntsmc paper Ts {row['Ts']:g}: rms e x{[f'{x:.3g}' for x in a['rms_error']]} with the perturbation, "
+            f"x{[f'{x:.3g}' for x in b['rms_error']]} without; max e x{[f'{x:.3g}' for x in a['max_abs_error']]} "
+            f"and x{[f'{x:.3g}' for x in b['max_abs_error']]}"
         )
     for row in res["torque_limit"]:
         print(

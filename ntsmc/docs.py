@@ -866,7 +866,9 @@ def _region_code_fmu_coverage(rec: Records, args: Sequence[str], base: str) -> s
     ]
     return (
         f"{r['taken']} of {r['branches']} branches taken ({_fig(r['percent'], '%')}) over "
-        f"{len(r['targets'])} FMU targets by {len(r['tests'])} test files ({cell(r['tests_summary'])}; source: "
+        f"{len(r['targets'])} FMU targets by "
+        + ", ".join(f"`{t}`" for t in r["tests"])
+        + f" ({cell(r['tests_summary'])}; source: "
         "`benchmarks/results/fmu_coverage.json`, which lists each line with a branch never taken, its source text "
         "and the targets that compile it):\n\n"
         + _table(["file", "branches", "taken", "lines with a branch not taken"], rows)

@@ -535,19 +535,7 @@ def test_the_implicit_sign_step_keeps_each_joints_integral_state() -> None:
     M0, C0, G0 = native.arm_terms(ArmParams(), q, qdot)
     z = [0.3, -0.7]
     state = np.array([*z, 0.0, 0.0, 0.0, 0.0, 0.0])  # z, δ̂, ŝ, primed = 0
-    _, _, nxt = native.control_step(
-        "ntsmc-sign",
-        {"discretisation": "implicit"},
-        Ts,
-        t,
-        q,
-        qdot,
-        qd,
-        qd_dot,
-        qd_ddot,
-        M0.reshape(4),
-        C0 + G0,
-        state,
-    )
+    args = (Ts, t, q, qdot, qd, qd_dot, qd_ddot, M0.reshape(4), C0 + G0)
+    _, _, nxt = native.control_step("ntsmc-sign", {"discretisation": "implicit"}, *args, state)
     assert nxt[:2].tolist() == z
     assert nxt[6] == 1.0  # primed: the step ran the implicit branch
