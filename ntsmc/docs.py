@@ -830,12 +830,16 @@ def _region_mutation_score(rec: Records, args: Sequence[str], base: str) -> str:
     ]
     if r.get("closed_after"):
         killed = [c for c in r["closed_after"] if c["status"] == "killed"]
-        out.append(
-            f"\nOf its {len(r['closed_after'])} survivors, {len(killed)} are killed by tests written after the run "
-            "(not counted in the score above, which is the suite's on mutants it had not seen); the others, with no "
-            "test for them yet:\n\n"
-            + "".join(f"- `{c['id']}`: {c['status']}\n" for c in r["closed_after"] if c["status"] != "killed")
-        )
+        rest = [c for c in r["closed_after"] if c["status"] != "killed"]
+        unseen = "(not counted in the score above, which is the suite's on mutants it had not seen)"
+        if rest:
+            out.append(
+                f"\nOf its {len(r['closed_after'])} survivors, {len(killed)} are killed by tests written after the "
+                f"run {unseen}; the others, with no test for them yet:\n\n"
+                + "".join(f"- `{c['id']}`: {c['status']}\n" for c in rest)
+            )
+        else:
+            out.append(f"\nAll {len(killed)} of its survivors are killed by tests written after the run {unseen}.\n")
     return "".join(out)
 
 
