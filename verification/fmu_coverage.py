@@ -115,8 +115,9 @@ def run(tests: tuple[str, ...] = TESTS, jobs: int = 2, progress=print) -> dict[s
         subprocess.run([sys.executable, "-m", "ntsmc.build"], cwd=tree, env=env, check=True, capture_output=True)
         progress(f"running {len(tests)} test files on them")
         proc = subprocess.run(
-            [sys.executable, "-m", "pytest", "-q", "-rfE", "-p", "no:cacheprovider", "-n", str(jobs), *tests]
-            + ["--ignore=tests/test_fmu_coverage.py"],  # it checks the record being made
+            [sys.executable, "-m", "pytest", "-q", "-rfEs", "-p", "no:cacheprovider", "-n", str(jobs), *tests]
+            # the record being made is checked by the first; the second runs the docs' commands in a git checkout
+            + ["--ignore=tests/test_fmu_coverage.py", "--ignore=tests/test_docs_commands.py"],
             cwd=tree,
             env=env,
             capture_output=True,
@@ -129,6 +130,7 @@ def run(tests: tuple[str, ...] = TESTS, jobs: int = 2, progress=print) -> dict[s
     taken = sum(int(f["taken"]) for f in files.values())  # type: ignore[union-attr, call-overload]
     summary = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else ""
     failures = re.findall(r"^(?:FAILED|ERROR) (\S+)", proc.stdout, flags=re.MULTILINE)
+    skips = re.findall(r"^SKIPPED \[\d+\] (.+)$", proc.stdout, flags=re.MULTILINE)
     return {
         "what": "branch coverage of the FMUs' wrapper and model sources (fmu_src/fmi, fmu_src/<Model>) by the "
         "FMU-facing tests, every FMU target built with gcc --coverage (gcov)",
@@ -136,6 +138,7 @@ def run(tests: tuple[str, ...] = TESTS, jobs: int = 2, progress=print) -> dict[s
         "tests_passed": proc.returncode == 0,
         "tests_summary": summary,
         "tests_failed": failures,
+        "tests_skipped": sorted(set(skips)),  # where and why, as pytest reports them
         "branches": total,
         "taken": taken,
         "percent": round(100.0 * taken / total, 1) if total else 0.0,
