@@ -112,8 +112,10 @@ def run(tests: tuple[str, ...] = TESTS, jobs: int = 2, progress=print) -> dict[s
         copy_tree(tree)
         env = _env(tree)
         progress("building the FMUs with --coverage (host platform)")
-        subprocess.run([sys.executable, "-m", "ntsmc.build"], cwd=tree, env=env, check=True, capture_output=True)
-        progress(f"running {len(tests)} test files on them")
+        built = subprocess.run([sys.executable, "-m", "ntsmc.build"], cwd=tree, env=env, capture_output=True, text=True)
+        if built.returncode != 0:
+            raise RuntimeError(f"the coverage build failed:\n{(built.stderr or built.stdout)[-2000:]}")
+        progress(f"running {' '.join(tests)} on them (minutes)")
         proc = subprocess.run(
             [sys.executable, "-m", "pytest", "-q", "-rfEs", "-p", "no:cacheprovider", "-n", str(jobs), *tests]
             # the record being made is checked by the first; the second runs the docs' commands in a git checkout
@@ -133,7 +135,7 @@ def run(tests: tuple[str, ...] = TESTS, jobs: int = 2, progress=print) -> dict[s
     skips = re.findall(r"^SKIPPED \[\d+\] (.+)$", proc.stdout, flags=re.MULTILINE)
     return {
         "what": "branch coverage of the FMUs' wrapper and model sources (fmu_src/fmi, fmu_src/<Model>) by the "
-        "FMU-facing tests, every FMU target built with gcc --coverage (gcov)",
+        "suite, every FMU target built with gcc --coverage (gcov)",
         "tests": list(tests),
         "tests_passed": proc.returncode == 0,
         "tests_summary": summary,
@@ -155,10 +157,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2, help="test worker processes (default 2)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results", help="directory of fmu_coverage.json")
     args = ap.parse_args(argv)
+    if args.out.exists() and not args.out.is_dir():
+        print(f"--out {args.out}: not a directory (fmu_coverage.json goes into it)", file=sys.stderr)
+        return 2
     if args.jobs < 1:
         print(f"--jobs {args.jobs}: the worker count must be at least 1", file=sys.stderr)
         return 2
-    record = run(tuple(args.tests), args.jobs)
+    try:
+        record = run(tuple(args.tests), args.jobs)
+    except RuntimeError as exc:
+        print(exc, file=sys.stderr)
+        return 1
     args.out.mkdir(parents=True, exist_ok=True)
     with atomic_path(args.out / "fmu_coverage.json") as tmp:
         Path(tmp).write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
