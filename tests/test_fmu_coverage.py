@@ -37,3 +37,13 @@ def test_every_line_the_record_lists_is_that_line_of_the_source() -> None:
         for u in f["uncovered"]:
             assert source[u["line"] - 1].strip() == u["source"], (name, u["line"])
             assert 0 < u["not_taken"] and u["targets"], (name, u["line"])
+
+
+def test_a_careless_command_line_is_refused_before_anything_runs(tmp_path: Path, capsys) -> None:
+    a_file = tmp_path / "record.json"
+    a_file.write_text("{}", encoding="utf-8")
+    assert fmu_coverage.main(["--out", str(a_file)]) == 2
+    assert fmu_coverage.main(["--jobs", "0"]) == 2
+    said = capsys.readouterr().err
+    assert f"--out {a_file}: not a directory" in said and "--jobs 0: the worker count must be at least 1" in said
+    assert a_file.read_text(encoding="utf-8") == "{}"  # the file named is not written over
