@@ -36,8 +36,21 @@ ABSENT_TYPES = {
 STEP = 1e-4  # s: the controllers' default Ts, a step every FMU takes
 _vp, _sz = ct.c_void_p, ct.c_size_t
 HEADERS = Path(__file__).resolve().parents[1] / "fmu_src" / "include"
-# the scalar parameter types that are not passed as a pointer-sized integer (x86-64 and AArch64 pass them apart)
+# the parameter types that are not a C int: the floating-point ones (x86-64 and AArch64 pass them in other
+# registers), the 64-bit and bool ones, and the typedefs of pointers (an instance, a state, a string, an environment)
+_POINTERS = (
+    "fmi2Component",
+    "fmi3Instance",
+    "fmi2FMUstate",
+    "fmi3FMUState",
+    "fmi2String",
+    "fmi3String",
+    "fmi3Binary",
+    "fmi2ComponentEnvironment",
+    "fmi3InstanceEnvironment",
+)
 _SCALARS = {
+    **{t: _vp for t in _POINTERS},
     "fmi2Real": ct.c_double,
     "fmi3Float64": ct.c_double,
     "fmi3Float32": ct.c_float,
@@ -63,8 +76,7 @@ def _prototypes(v: int) -> dict[str, list[object]]:
             else:
                 words = param.replace("const ", "").split()
                 types.append(_SCALARS.get(words[0], ct.c_int) if len(words) > 1 else ct.c_int)
-        if types and types[0] is ct.c_int:  # fmi2Component / fmi3Instance are pointers
-            types[0] = _vp
+        assert types and types[0] is _vp, (name, params)  # every one takes the instance first
         out[name] = types
     return out
 
