@@ -26,7 +26,7 @@ import time
 from pathlib import Path
 
 from ntsmc.atomic import atomic_path
-from ntsmc.verification.mutation import copy_tree
+from ntsmc.verification.mutation import copy_tree, out_and_jobs_refusal
 
 ROOT = Path(__file__).resolve().parents[1]
 # the suite (its FMU tests, the masters, the twins, the memory checks: every test that loads an FMU binary)
@@ -157,11 +157,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2, help="test worker processes (default 2)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results", help="directory of fmu_coverage.json")
     args = ap.parse_args(argv)
-    if args.out.exists() and not args.out.is_dir():
-        print(f"--out {args.out}: not a directory (fmu_coverage.json goes into it)", file=sys.stderr)
-        return 2
-    if args.jobs < 1:
-        print(f"--jobs {args.jobs}: the worker count must be at least 1", file=sys.stderr)
+    refusal = out_and_jobs_refusal(args.out, args.jobs, "fmu_coverage.json goes into it")
+    if refusal:
+        print(refusal, file=sys.stderr)
         return 2
     try:
         record = run(tuple(args.tests), args.jobs)

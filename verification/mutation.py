@@ -645,6 +645,16 @@ def _write(out: Path, summary: dict[str, object]) -> None:
     write_text(out / "mutation.md", markdown(summary))
 
 
+def out_and_jobs_refusal(out: Path, jobs: int, what_goes_there: str) -> str | None:
+    """The one-line refusal of the verification runs' shared options: an --out that exists and is not a directory,
+    a --jobs below 1 (checked in that order); None if both are usable."""
+    if out.exists() and not out.is_dir():
+        return f"--out {out}: not a directory ({what_goes_there})"
+    if jobs < 1:
+        return f"--jobs {jobs}: the worker count must be at least 1"
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m ntsmc.verification.mutation", description=__doc__.splitlines()[0])
     ap.add_argument("--all", action="store_true", help="run every generated mutant (hours)")
@@ -673,11 +683,9 @@ def main(argv: list[str] | None = None) -> int:
     if bad_paths:
         print(f"--path {', '.join(sorted(bad_paths))}: not mutated; allowed: {', '.join(SOURCES)}", file=sys.stderr)
         return 2
-    if a.out.exists() and not a.out.is_dir():
-        print(f"--out {a.out}: not a directory (the reports go into it)", file=sys.stderr)
-        return 2
-    if a.jobs < 1:
-        print(f"--jobs {a.jobs}: must be at least 1", file=sys.stderr)
+    refusal = out_and_jobs_refusal(a.out, a.jobs, "the reports go into it")
+    if refusal:
+        print(refusal, file=sys.stderr)
         return 2
     if a.sample is not None and a.sample < 1:
         print(f"--sample {a.sample}: must be at least 1", file=sys.stderr)
