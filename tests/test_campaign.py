@@ -704,6 +704,54 @@ def _slow_rows(tasks: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return tasks
 
 
+def _exited_within(workers: list[Any], timeout: float) -> bool:
+    """Whether every process has exited within timeout, read from their sentinels (the pool's own thread may
+    reap them first, and is_alive in the thread that loses that race reads a live process that is gone)."""
+    from multiprocessing.connection import wait
+
+    pending = {w.sentinel for w in workers}
+    deadline = time.monotonic() + timeout
+    while pending and (left := deadline - time.monotonic()) > 0:
+        pending.difference_update(wait(list(pending), timeout=left))
+    return not pending
+
+
+def _stubborn_rows(tasks: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """A worker that ignores SIGTERM (as one with an inherited handler could); from the third run on it runs
+    for STUBBORN_SECONDS."""
+    import signal
+
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    time.sleep(STUBBORN_SECONDS if tasks[0]["run"] >= 2 else 0.01)
+    return tasks
+
+
+STUBBORN_SECONDS = 60.0
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the forked workers see the patched module")
+def test_a_worker_that_ignores_the_stop_is_killed_after_the_grace_period(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A worker that survives the pool's SIGTERM inside a long chunk is killed once the grace period has passed:
+    none outlives the stop, whatever signal handler it runs."""
+    import multiprocessing as mp
+
+    from ntsmc.campaign import executors
+
+    monkeypatch.setattr(executors, "execute_chunk", _stubborn_rows)
+    monkeypatch.setattr(executors, "STOP_GRACE_SECONDS", 0.5)
+    rows = executors._iter_pool(iter([{"run": k} for k in range(1000)]), 2, 1)
+    next(rows)
+    next(rows)  # both workers have run a chunk (both ignore SIGTERM now) and take the long ones
+    time.sleep(0.3)
+    workers = mp.active_children()
+    assert len(workers) == 2
+    t0 = time.monotonic()
+    rows.close()
+    # exited (read from the sentinels) long before the chunks' STUBBORN_SECONDS: killed, since SIGTERM is ignored
+    assert _exited_within(workers, 10.0), workers
+    assert time.monotonic() - t0 < STUBBORN_SECONDS / 2
+
+
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the forked workers see the patched module")
 @pytest.mark.parametrize("how", ["close", "interrupt"])
 def test_an_interrupted_pool_stops_its_workers_at_once(monkeypatch: pytest.MonkeyPatch, how: str) -> None:
@@ -725,6 +773,6 @@ def test_an_interrupted_pool_stops_its_workers_at_once(monkeypatch: pytest.Monke
     else:
         with pytest.raises(KeyboardInterrupt):
             rows.throw(KeyboardInterrupt())
-    for w in workers:
-        w.join(timeout=5.0)  # terminated: far less than the 1000 chunks of 0.05 s a wait for them would take
-        assert not w.is_alive(), w
+    # within the stop's grace period plus a margin for a loaded machine, far less than the 1000 chunks of
+    # 0.05 s a wait for them would take
+    assert _exited_within(workers, executors.STOP_GRACE_SECONDS + 5.0), workers

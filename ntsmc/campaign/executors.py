@@ -15,6 +15,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from contextlib import contextmanager
 from dataclasses import dataclass
 from itertools import islice
+from multiprocessing.connection import wait as wait_for_exit
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping
 from uuid import uuid4
@@ -228,6 +229,9 @@ def execute_chunk(tasks: list[dict[str, Any]]) -> list[dict[str, Any]]:
 def _worker_init() -> None:
     """Initializer of the local pool's processes (the campaign's own: Dask workers get the plugin)."""
     _die_with_parent()
+    # the default actions: a handler inherited by fork (a library's in the parent) could let a worker outlive
+    # its pool's terminate()
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     worker_setup()
 
 
@@ -284,12 +288,27 @@ def _iter_pool(tasks: Iterator[dict[str, Any]], workers: int, chunk: int) -> Ite
     ex.shutdown(wait=True)
 
 
+STOP_GRACE_SECONDS = 2.0  # a worker that SIGTERM has not ended by then is killed (SIGKILL cannot be caught)
+
+
 def stop_pool(ex: ProcessPoolExecutor) -> None:
-    """Terminate the pool's worker processes and shut it down without waiting for its tasks."""
-    for proc in list((getattr(ex, "_processes", None) or {}).values()):  # CPython's executor keeps them there
-        if proc.is_alive():
+    """Terminate the pool's worker processes, kill any that outlive ``STOP_GRACE_SECONDS``, and shut the pool down
+    without waiting for its tasks.
+
+    A process's exit is read from its sentinel, not from ``is_alive``: the executor's own thread may reap the
+    process at the same time, and the loser of that race sees a live process that is gone."""
+    procs = list((getattr(ex, "_processes", None) or {}).values())  # CPython's executor keeps them there
+    for proc in procs:
+        if proc.exitcode is None:
             proc.terminate()
     ex.shutdown(wait=False, cancel_futures=True)
+    pending = {proc.sentinel: proc for proc in procs if proc.exitcode is None}
+    deadline = time.monotonic() + STOP_GRACE_SECONDS
+    while pending and (left := deadline - time.monotonic()) > 0:
+        for sentinel in wait_for_exit(list(pending), timeout=left):
+            pending.pop(int(sentinel))  # type: ignore[call-overload]
+    for proc in pending.values():
+        proc.kill()
 
 
 def _iter_dask(tasks: Iterator[dict[str, Any]], client: Any, chunk: int) -> Iterator[list[dict[str, Any]]]:
