@@ -419,3 +419,53 @@ def test_the_zoh_solve_lands_on_its_target_at_its_bisection_and_its_stop(point: 
     s1 = deps + Ts * a + (b1 + b2 * rho) * e1
     size = np.abs(target) + (2.0 / Ts) * np.abs(eps) + np.abs(deps)
     assert np.all(np.abs(s1 - target) <= LANDING_TOL * size), (s1 - target) / size
+
+
+# A point of the same seeded search with alpha > 1/2 where the Newton slope 1 − d‖ε'‖/dm is negative at the fourth
+# iterate (−0.16): the solve takes the bisection midpoint there instead of a Newton step
+NONPOSITIVE_SLOPE = (
+    0.033637744861819904,
+    4.251932750565026,
+    [0.01649396376847978, 0.08216031956602139],
+    [-2.3807098482621127e-06, 0.01183774801357377],
+    [0.008526895200361395, 0.29403501088960515],
+    [12.35172072531874, 0.978516200832367],
+    [8.456876594257729, 0.21165530025086596],
+    0.9372420224896814,
+    0.030720897940857923,
+    2.2730470230854146e-10,
+)
+
+
+def test_the_zoh_solve_where_the_newton_slope_is_not_positive_is_the_oracles_to_the_bit() -> None:
+    """(I6) with α > 1/2, where H(m) = m − ‖ε'(m)‖ may fall as m grows. By hand, with H'(m) = 1 − (2α/m) Σ w_i²
+    β₂ᵢρ/(c_i + β₂ᵢρ) / ‖w‖ (ρ from m itself: not floored at these m): from m₀ = ‖b/c‖ two Newton steps stay in
+    the bracket (0, m), the third leaves it below 0, so m₃ is the midpoint m₂/2, where H > 0 and H' < 0: the solve
+    bisects there instead of a Newton step. The C core's acceleration is the oracle's bit for bit and finite."""
+    Ts, t, eps_l, deps_l, target_l, b1_l, b2_l, alpha, lam, guard = NONPOSITIVE_SLOPE
+    eps, deps, target, b1, b2 = (np.array(v) for v in (eps_l, deps_l, target_l, b1_l, b2_l))
+    n = len(eps)
+    b, c = target + (2.0 / Ts) * eps + deps, 2.0 / Ts + b1
+
+    def h_and_slope(m: float) -> tuple[float, float]:
+        assert m * m >= guard * guard  # not floored
+        rho = math.exp(-lam * (t + Ts)) * (m * m) ** (-alpha)
+        w = b / (c + b2 * rho)
+        nw = math.sqrt(float(w @ w))
+        return m - nw, 1.0 - (2.0 * alpha / m) * float(np.sum(w * w * (b2 * rho / (c + b2 * rho)))) / nw
+
+    m = math.sqrt(float(np.sum((b / c) ** 2)))
+    for newton_in_bracket in (True, True, False):
+        h, slope = h_and_slope(m)
+        assert h > 0.0 and slope > 0.0  # above the root (the bracket's upper end becomes m), Newton's slope
+        nxt = m - h / slope
+        assert (0.0 < nxt < m) == newton_in_bracket
+        m = nxt if newton_in_bracket else 0.5 * m
+    h, slope = h_and_slope(m)
+    assert h > 0.0 and slope < -0.1  # far below 0: the sign is not the rounding's
+    zoh = _act("ntsmc_act_zoh_accel", ct.c_int, ct.c_double, ct.c_double, _D, _D, _D, _D, _D, *[ct.c_double] * 3, _D)
+    a_c = np.full(n, np.nan)
+    zoh(n, Ts, t, _p(eps), _p(deps), _p(target), _p(b1), _p(b2), alpha, lam, guard, _p(a_c))
+    a = actuator.zoh_accel(Ts, t, eps, deps, target, b1, b2, alpha, lam, guard)
+    assert np.all(np.isfinite(a))
+    np.testing.assert_array_equal(a_c, a)

@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import ctypes as ct
+import math
 from typing import Any
 
 import numpy as np
@@ -90,6 +91,30 @@ def test_an_asymmetry_within_the_tolerance_is_accepted() -> None:
     M0 = np.array([[10.0, 1.0 + 1e-12], [1.0, 5.0]])
     assert native.nominal_refusal(2, M0) == ""
     assert np.all(np.isfinite(nominal_solve(M0, np.ones(2))))
+
+
+@pytest.mark.parametrize(
+    ("m0", "reason"),
+    [
+        (2.0, ""),
+        (1e-300, ""),  # one joint: the only pivot is M0 itself, relative to itself
+        (0.0, "(1 x 1) is singular or not positive definite (Cholesky pivot 1 <= 1e-14 M0[1,1])"),
+        (-1.0, "(1 x 1) is singular or not positive definite (Cholesky pivot 1 <= 1e-14 M0[1,1])"),
+        (math.nan, "the nominal inertia M0[1,1] = nan is not finite"),
+    ],
+    ids=["2", "1e-300", "0", "-1", "nan"],
+)
+def test_a_one_joint_m0_is_judged_by_the_c_core_as_by_python(m0: float, reason: str) -> None:
+    """n = 1 is a joint count like any other (1..8): the C core's check of M0 (ntsmc_nominal_check) accepts what
+    the Python rule accepts and refuses the rest with its message, not with a refusal of n."""
+    M0 = np.array([[m0]])
+    try:
+        nominal_solve(M0, np.ones(1))
+        py = ""
+    except NotPositiveDefinite as e:
+        py = str(e)
+    assert native.nominal_refusal(1, M0) == py
+    assert reason in py and bool(reason) == bool(py)
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 6, 8])

@@ -356,12 +356,21 @@ print("array controller done")
 """
 
 
+def _sanitized_array_controller(work: Path) -> Path:
+    """The FMI 3.0 array controller's ASan + UBSan build, compiled once per module's work directory."""
+    dest = work / "sanitized_array"
+    fmu = dest / "ntsmc_controller_n_fmi3.fmu"
+    if not fmu.is_file():
+        _sanitized_fmu("ntsmc_controller_n_fmi3", "controller", 3, dest, ["NTSMC_FMI3_ARRAYS"])
+    return fmu
+
+
 def test_the_array_controller_at_eight_joints_under_asan_and_ubsan(work: Path) -> None:
     """The FMI 3.0 array controller built with ASan + UBSan, at n = 8 with the external nominal model and the
     stale-measurement compensation: its estimate is its twin's to the bit through the residual history, and every
     law runs stale and fresh steps under a binding limit, with no sanitizer report (an index one past 2n, or a
     copy of one column too many of M0, is out of bounds only at n = 8)."""
-    fmu = _sanitized_fmu("ntsmc_controller_n_fmi3", "controller", 3, work / "sanitized_array", ["NTSMC_FMI3_ARRAYS"])
+    fmu = _sanitized_array_controller(work)
     logs = work / "array_sanitizer_logs"
     env = _sanitized_python(logs)
     args = [str(fmu), str(REPO / "tests"), str(work / "array_unzipped")]
@@ -371,6 +380,65 @@ def test_the_array_controller_at_eight_joints_under_asan_and_ubsan(work: Path) -
     reports = "".join(p.read_text(errors="replace") for p in sorted(logs.iterdir()))
     assert not reports, f"sanitizer reports from the array controller:\n{reports[-TAIL:]}"
     assert proc.returncode == 0 and "array controller done" in proc.stdout, proc.stdout[-TAIL:] + proc.stderr[-TAIL:]
+
+
+# What the child runs on the sanitized array controller at n = 8 with the implicit scheme and the delay compensation
+# (tests/test_fmu_state_adversarial.py's LIVE options): a state taken after 12 steps, restored by SetFMUState and
+# by DeserializeFMUState + SetFMUState, and the run from it, fresh and stale measurements alternating (the residual
+# history in use), compared with the run that continued without a restore
+_ROUND_TRIP_UNDER_ASAN = """
+import sys
+sys.path.insert(0, sys.argv[2])
+from fmi_driver import OK, unzip
+from test_fmu_state_adversarial import H, LAYOUTS, stepped_rig
+rig = stepped_rig(unzip(sys.argv[1], sys.argv[3]), LAYOUTS["fmi3-array-n8"])
+k0 = rig.k
+
+def carry_on():
+    outs = []
+    for k in range(k0, k0 + 10):
+        if k % 2 == 0:  # every other step on a stale measurement: predicted from the residuals
+            assert rig.measurement(k) == OK, rig.inst.text()
+        status, out = rig.outputs()
+        assert status == OK, rig.inst.text()
+        outs.append(out)
+        assert rig.inst.do_step(k * H, H) == OK, rig.inst.text()
+    return outs
+
+status, state = rig.inst.get_state()
+assert status == OK, rig.inst.text()
+status, data = rig.inst.serialize(state)
+assert status == OK, rig.inst.text()
+unrestored = carry_on()
+assert rig.inst.set_state(state) == OK, rig.inst.text()
+assert carry_on() == unrestored, "SetFMUState"
+status, copy = rig.inst.deserialize(data)
+assert status == OK and rig.inst.set_state(copy) == OK, rig.inst.text()
+assert carry_on() == unrestored, "DeserializeFMUState"
+assert rig.inst.free_state(state) == OK and rig.inst.free_state(copy) == OK
+rig.free()
+print("round trip done", len(unrestored[0]))
+"""
+
+
+def test_the_array_controllers_restored_state_continues_bit_for_bit_under_asan_and_ubsan(work: Path) -> None:
+    """The sanitized FMI 3.0 array controller at n = 8 (its residual history 2n = 16 doubles, the buffers full),
+    implicit scheme and delay compensation on: a state taken after 12 steps and restored, directly and through its
+    serialization, continues over fresh and stale steps to the bit of the run that was never restored (every
+    output of every joint), with no sanitizer report from the restore's checks of the state."""
+    fmu = _sanitized_array_controller(work)
+    logs = work / "round_trip_sanitizer_logs"
+    args = [str(fmu), str(REPO / "tests"), str(work / "round_trip_unzipped")]
+    proc = subprocess.run(
+        [sys.executable, "-c", _ROUND_TRIP_UNDER_ASAN, *args],
+        capture_output=True,
+        text=True,
+        env=_sanitized_python(logs),
+        timeout=600,
+    )
+    reports = "".join(p.read_text(errors="replace") for p in sorted(logs.iterdir()))
+    assert not reports, f"sanitizer reports from the state round trip:\n{reports[-TAIL:]}"
+    assert proc.returncode == 0 and "round trip done 40" in proc.stdout, proc.stdout[-TAIL:] + proc.stderr[-TAIL:]
 
 
 # ---- no allocation in the step loop ---------------------------------------------------------------------------

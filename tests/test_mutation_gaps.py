@@ -10,6 +10,8 @@
   clock checked as in step mode.
 * Every gain's range from both sides (each bound, one ulp either side, NaN, ±inf), on the last joint at n = 3 in
   the C core and on joint 2 through the FMU, against the registry's range; every choice's codes.
+* The delay compensation's residual history past 2n in a restored state (no state the FMU produces), at n = 2, 3,
+  6; the sampled gain (I6') with εᵀε on its floor exactly and one ulp either side, C core against the oracle.
 """
 
 from __future__ import annotations
@@ -539,3 +541,66 @@ def test_the_implicit_sign_step_keeps_each_joints_integral_state() -> None:
     _, _, nxt = native.control_step("ntsmc-sign", {"discretisation": "implicit"}, *args, state)
     assert nxt[:2].tolist() == z
     assert nxt[6] == 1.0  # primed: the step ran the implicit branch
+
+
+# ---- the residual history of the FMU state beyond the joints -------------------------------------------------
+
+
+@pytest.mark.parametrize("layout_name", ["fmi2", "fmi3", "fmi2-n3", "fmi2-n6"])
+def test_a_residual_beyond_the_joints_in_a_restored_state_is_refused(layout_name: str, tmp_path: Path) -> None:
+    """The delay compensation's residual holds measured minus predicted (q, q̇): 2n doubles of its 2·NTSMC_NMAX.
+    The FMU never writes the elements past 2n (they keep their start value 0), so a state holding a finite value
+    there, validly checksummed, is no state the FMU can produce: refused naming the element, each of them, at two,
+    three and six joints (the last element beyond 2n is NTSMC_NMAX's own, at n = 6 the buffer's end)."""
+    layout = LAYOUTS[layout_name]
+    table = field_table(layout)
+    rig = stepped_rig(layout_fmu(layout, tmp_path), layout)
+    try:
+        n = rig.n
+        (f,) = [f for f in table["fields"] if f["name"] == "delay.residual"]
+        data = rig.serialize()
+        assert f["count"] > 2 * n
+        residual = [struct.unpack_from("<d", data, _at(table, "delay.residual", k))[0] for k in range(f["count"])]
+        assert any(residual[: 2 * n]) and not any(residual[2 * n :])  # measured on the joints, the start value past
+        for k in range(2 * n, f["count"]):
+            patched = _put(data, _at(table, "delay.residual", k), struct.pack("<d", 1e-3))
+            _refuses(rig, patched, f"delay.residual[{k + 1}]", "not a state the FMU can produce")
+    finally:
+        rig.free()
+
+
+# ---- the sampled gain (I6') at its floor exactly ----------------------------------------------------------------
+
+
+@pytest.mark.parametrize("n", [1, 3])
+def test_the_sampled_gain_at_its_floor_exactly_keeps_the_shape_factor(n: int) -> None:
+    """(I6'): r = εᵀε is floored where r < ε_g², so at r = ε_g² exactly it is not floored and the last factor is
+    1 − 2α εᵢ²/r, not the floored 1. With ε = (ε_g, 0, ...) r is ε_g·ε_g, the floor's own product, to the bit; one
+    ulp of ε_g below it floors, one above does not. The C core is the oracle to the bit on each side, and at the
+    floor the gain of joint 1 is 1 + Ts/2 (β₁ + β₂ e^(−λt) r^(−α) (1 − 2α)), below the floored 1 + Ts/2 (β₁ + β₂
+    e^(−λt) r^(−α))."""
+    fn = native._lib().ntsmc_act_sampled_gain
+    D = ct.POINTER(ct.c_double)
+    fn.argtypes = [ct.c_int, ct.c_double, ct.c_double, D, D, D, *[ct.c_double] * 3, D]
+    fn.restype = None
+    Ts, t, alpha, lam, guard = 1e-3, 0.25, 0.3, 2.0, 1e-6
+    beta1, beta2 = np.linspace(2.0, 5.0, n), np.linspace(40.0, 10.0, n)
+
+    def gains(e1: float) -> tuple[np.ndarray, np.ndarray]:
+        eps = np.zeros(n)
+        eps[0] = e1
+        g_c = np.full(n, np.nan)
+        fn(n, Ts, t, *(a.ctypes.data_as(D) for a in (eps, beta1, beta2)), alpha, lam, guard, g_c.ctypes.data_as(D))
+        return g_c, actuator.sampled_gain(Ts, t, eps, beta1, beta2, alpha, lam, guard)
+
+    below, above = math.nextafter(guard, 0.0), math.nextafter(guard, 1.0)
+    assert below * below < guard * guard < above * above
+    decay_ra = math.exp(-lam * t) * math.pow(guard * guard, -alpha)
+    floored = 1.0 + 0.5 * Ts * (beta1[0] + beta2[0] * (decay_ra * 1.0))
+    at_floor = 1.0 + 0.5 * Ts * (beta1[0] + beta2[0] * (decay_ra * (1.0 - 2.0 * alpha)))
+    for e1 in (below, guard, above):
+        g_c, g_py = gains(e1)
+        assert g_c.tolist() == g_py.tolist(), e1
+    assert gains(below)[0][0] == floored
+    assert gains(guard)[0][0] == at_floor < floored
+    assert gains(above)[0][0] < floored  # not floored: the shape factor 1 − 2α < 1 again
