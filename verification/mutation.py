@@ -293,6 +293,37 @@ EQUIVALENT: dict[str, str] = {
         "a refused M0 returns 1 instead of -1: nominal_solve is static, and its only caller (ntsmc_control's "
         "nominal step) tests the result with != 0, so both codes take the same refusal path; no caller sees the code"
     ),
+    "ctrl:constant:predict:a5971d": (
+        "sizeof x[0] -> sizeof x[1] in the copy of qdot into the predictor's state: sizeof does not evaluate its "
+        "operand, and every element of x has the one size"
+    ),
+    "core:constant:arm_rk4:523836": (
+        "d0 = {0, 0} -> {0, 1}: d0 is read only by arm_accel_trig under e->disturbance (arm_deriv's first stage), "
+        "and under e->disturbance every substep writes both elements first (the memo's copy or disturbance_at); "
+        "without it neither is read, and with n_sub <= 0 the loop reads nothing"
+    ),
+    "cosimulation:constant:validDeclared:b5b90a": (
+        "the loop over the declared variables from vr 1 instead of 0: vr 0 is time in every model's table "
+        "(S(time, Float64Type, Independent, ...) first in the Servo, Plant, Chain and Controller configs), which "
+        "the loop skips (v->kind == Independent: continue), so vr 0 contributes no check in either"
+    ),
+    "cosimulation:relational:stateFieldName:e16710": (
+        "offset < sizeof(FMUStateData) -> <= in the naming of a refused byte: the two differ only at offset == "
+        "sizeof(FMUStateData), and both callers pass less: validFields a field's element (base + an offset inside "
+        "the header or ModelData, within the state) and the canonical comparison k < sizeof canon"
+    ),
+    "plants:constant:ntsmc_servo_params_check:bb5e41": (
+        'check("N", 0, p->N, 1, ...) -> 2: check reads `positive` only as a truth value (positive ? v > 0.0 : v >= '
+        '0.0, and positive ? ">" : ">=" in the message), and 2 is as true as 1: N is still checked as > 0, '
+        "with the same message"
+    ),
+    "actuator:drop:ntsmc_act_zoh_accel:a68231": (
+        "0.5 * (lo + hi) -> 0.5 * lo as the fallback where the Newton slope is not positive (reached, for alpha > "
+        "1/2: tests/test_actuator.py NONPOSITIVE_SLOPE): the next line keeps nxt only if lo < nxt < hi, else takes "
+        "0.5 * (lo + hi) itself; lo >= 0 always (0 at first, then an iterate, each >= 0: hi = ||b/c|| >= 0 and "
+        "every later m is in [lo, hi]), so 0.5 * lo < lo fails the test (0 < 0 at lo = 0) and m = 0.5 * (lo + hi), "
+        "the original's m (its midpoint passes the test or is taken by the same fallback)"
+    ),
 }
 
 
