@@ -47,3 +47,29 @@ def test_a_careless_command_line_is_refused_before_anything_runs(tmp_path: Path,
     said = capsys.readouterr().err
     assert f"--out {a_file}: not a directory" in said and "--jobs 0: the worker count must be at least 1" in said
     assert a_file.read_text(encoding="utf-8") == "{}"  # the file named is not written over
+
+
+def test_every_branch_the_suite_does_not_take_is_explained() -> None:
+    record = json.loads(RECORD.read_text(encoding="utf-8"))
+    unexplained = [
+        (name, u["line"], u["source"]) for name, f in record["files"].items() for u in f["uncovered"] if not u["reason"]
+    ]
+    assert not unexplained, unexplained
+    lines = sum(len(f["uncovered"]) for f in record["files"].values())
+    assert record["uncovered_lines"] == record["explained"] == lines
+    for f in record["files"].values():  # the reason is the one REASONS gives the line today
+        for u in f["uncovered"]:
+            assert u["reason"] == fmu_coverage.reason_for(u["source"]), u["source"]
+
+
+def test_every_reason_names_a_line_of_the_fmu_sources() -> None:
+    # a key that matches no line of fmu_src (outside the core) is stale: the line it explained was edited away
+    lines = [
+        line.strip()
+        for path in sorted((ROOT / "fmu_src").rglob("*"))
+        if path.suffix in (".c", ".h") and "core" not in path.relative_to(ROOT / "fmu_src").parts
+        for line in path.read_text(encoding="utf-8").splitlines()
+    ]
+    stale = [key for key in fmu_coverage.REASONS if not any(key in line for line in lines)]
+    assert not stale, stale
+    assert all(r.strip() for r in fmu_coverage.REASONS.values())

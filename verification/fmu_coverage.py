@@ -33,6 +33,172 @@ ROOT = Path(__file__).resolve().parents[1]
 TESTS = ("tests",)
 
 
+# Why a branch is not taken, by a piece of its source line (the first piece that is a substring of the stripped line
+# wins; the more specific pieces come first). The FMUs are built at -O3 with link-time optimisation as shipped: a
+# small function is inlined at each call, gcov counts every inlined copy on the function's own line, and a line is
+# counted once per distinct compiled form across the targets (see the module docstring), so an arm may be taken in
+# one copy or variant and not in another; the reasons say which. tests/test_fmu_wrapper_paths.py takes the arms a
+# master reaches cheaply from outside (FMI 2.0's status queries, NULL arrays and pointers, instantiation without a
+# logger, the plants' refusals, the clock calls); what is listed here is not reachable that way.
+REASONS = {
+    # ---- out of memory: malloc / calloc never fail in the tests
+    "if (c) memcpy(c, s, n);": "copyString's malloc never returns NULL in the tests: out of memory is refused by "
+    "createModelInstance (Instantiate: out of memory), which no test can provoke without an allocator of its own",
+    "!(comp->instanceName = copyString(instanceName))": "calloc of the instance and malloc of its name never fail in "
+    "the tests: the out-of-memory refusal is for a host that has run out",
+    "} else if (!(b = newState(comp, f))) {": "newState fails only when calloc does (out of memory), which no test "
+    "provokes; the refusal is logged by newState",
+    "if (!b) {": "calloc of an FMU state block never fails in the tests: the out-of-memory refusal is for a host that "
+    "has run out",
+    # ---- the macros' arms that the argument makes constant
+    "BEGIN(ANY_STATE);": "ANY_STATE names every machine state, so invalidState never refuses these functions; the "
+    "macro's NULL-instance arm is taken by the NULL sweep of tests/test_fmi_every_fmu.py",
+    "if (!comp) return true;": "invalidState is called only through BEGIN, which has returned fmi*Error for a NULL "
+    "instance already",
+    "if (!comp || !comp->logger || !comp->logCategories[category]) return;": "every log call has an instance (before "
+    "instantiation the stack instance of createModelInstance), so the !comp arm is never taken; no logger and a "
+    "category switched off are",
+    "j + 2 < sizeof escaped": "the escaped buffer is twice the text buffer and each character becomes at most two, "
+    "so it never fills before the text ends",
+    # ---- switches over an enum: the return after the switch is for a value outside it
+    "switch (s) {": "stateName is inlined at each message that names a machine state; each copy sees only the states "
+    "in which its refusal is tested (most refusals happen in one or two states), and the return after the switch "
+    "is for a value outside ModelState, which the wrapper never stores",
+    "switch (t) {": "typeName is inlined at each type-mismatch message; each copy sees only the types the tests "
+    "mismatch there (a model has no Int32 or Boolean variable of some kinds), and the return after the switch is "
+    "for a value outside VariableType",
+    "switch (type) {": "the FMI functions pass one of the four VariableType values; the arm for another value is the "
+    "compiler's, and in some variants a type has no variable to read (no Int32 in FMI 3.0, enumerations only in "
+    "the controllers)",
+    "switch (fd->type) {": "formatElement formats a field only when its range refuses it, and the U32 and U64 fields "
+    "(the header's magic, size, format, checksum, nSteps) have RANGE_NONE: their arms and the default never run",
+    "switch (v->kind) {": "settable runs only after the access table refused the variable in the current state, so "
+    "its cases for kinds the table never refuses in a tested state, and the return after the switch (a value "
+    "outside VariableKind), are not taken",
+    # ---- settable: reached only after the access table said no
+    "if ((int)comp->state & early) return true;": "settable is called only when the access table refused the "
+    "variable in this state, and the table's states are the ones settable accepts, so its accepting returns are "
+    "never taken",
+    "if ((int)comp->state & (always | EventMode | ClockActivationMode)) return true;": "as for the other accepting "
+    "returns of settable: called only when the access table refused the state, it never accepts",
+    "if ((int)comp->state & always) return true;": "as for the other accepting returns of settable: called only when "
+    "the access table refused the state, it never accepts",
+    "if (comp->state == ConfigurationMode) return true;": "as for the other accepting returns of settable: a "
+    "structural parameter reaches it only outside configuration mode",
+    "is clocked by the sample clock: it can be set in initialization mode": "no test sets a tunable parameter or an "
+    "input of a clocked controller in step mode or Terminated, where the access table refuses them (tests/"
+    "test_clocks.py sets them in event mode, where clockedRefused answers)",
+    "if (v->kind == Input) {": "no test sets a tunable parameter or an input of a clocked controller in step mode or "
+    "Terminated, the only states in which the access table sends them to settable",
+    # ---- inlined helpers
+    "if (p == NULL) {": "nullPointer is inlined into each of its callers in cosimulation.c and gcov counts every copy "
+    "on this line without naming the caller: the copies whose NULL arm is not taken are behind a NULL check of "
+    "their FMI function (the FMI functions' own NULL refusals are tested by name in tests/test_fmi_every_fmu.py "
+    "and tests/test_fmu_wrapper_paths.py)",
+    "r.vr = caller ? caller->vr : vr[i];": "callerOf is inlined at each refusal of getValues and setValues; caller is "
+    "non-NULL only when the array wrapper (the n-joint FMI 3.0 controllers) calls, so each copy in the other "
+    "variants takes one arm, and a copy in the array variants only the arm of the refusals tested through it",
+    "return a && a->type == (uint8_t)type ? a : NULL;": "accessOf is inlined into getValues and setValues: a is NULL "
+    "only for a reference past the table, which some copies never see because the caller's loop refused it first, "
+    "and in the clocked variants a type has no variable in some copies",
+    "if (h != comp->stepSize || comp->nSteps == 0) {": "advanceTime is inlined into doStep and activatePartition: in "
+    "activatePartition's copy h is always the clock interval Ts and nSteps is at least 1 after the first tick, so "
+    "the restart of the step count is not taken there",
+    "return fabs(a - b) <= TIME_TOLERANCE * (fabs(b) > 1.0 ? fabs(b) : 1.0);": "sameTime is inlined at each tick "
+    "check; the clocked tests run within the first second, so in some copies the tick time is never above 1 s",
+    "s->startTime, s->stepBase, s->stepSize, (unsigned long long)s->nSteps, why);": "stateName is inlined into "
+    "validClock's refusal: the tests refuse clocks in Instantiated, initialization and step mode, so its cases for "
+    "the other states and the return after the switch are not taken",
+    # ---- the state checks' inner conditions
+    "if (!v || !v->name) {": "every value reference below N_VARIABLES has a named variable in the model's table "
+    "(the tables are dense): the ACCESS_UNKNOWN arm is for a gap no model has",
+    "if (v && v->name && v->kind != Independent && v->offset == offset) return v;": "modelVariable gives a named "
+    "variable for every reference below N_VARIABLES, so the first two tests are never false",
+    "offset < headerFields[i].offset + headerFields[i].size) {": "the header fields are contiguous from offset 0 and "
+    "scanned in order, so an offset never lies before the field being tested",
+    "if (offset >= base && offset < sizeof(FMUStateData)) {": "stateFieldName is called with offsets inside the state "
+    "(a field of the table, or a byte of the canonical comparison after the header), so the padding arm after "
+    "ModelData is not taken",
+    "if (n == 0) { /* no table": "the controllers have a field table (MODEL_STATE_FIELDS), so in their variant the "
+    "arm for a model without one is never taken",
+    "for (vr = 0; vr < N_VARIABLES; vr++) {": "the state tests of the models without a field table patch declared "
+    "values only, so the search always finds the variable and never falls through to the model's own bytes",
+    "if (v->kind != Independent && at >= v->offset && at < v->offset + size) {": "the variables of a model without a "
+    "field table are laid out in value reference order, so a byte searched for is never before the variable tested",
+    "if (!isfinite(x) && !(v->maybeInf && x == (double)INFINITY)) {": "the models without a field table (the plants) "
+    "declare no variable that may be +inf, so the maybeInf test is never true; their non-finite values are refused "
+    "(tests/test_fmu_state_integrity.py)",
+    "} else if (v->type == BooleanType && *at > 1u) {": "no test patches a boolean of a plant's state (friction, "
+    "disturbance) to a value above 1 with the checksum recomputed; the NaN refusals of its doubles are tested",
+    "if (s->stepSize != 0.0 || s->time != s->startTime || s->stepBase != s->startTime)": "the tests patch the clock of "
+    "a state before its first step in time and stepSize; a patched stepBase alone is caught by the same refusal "
+    "and not tested separately",
+    "else if (!(s->stepBase <= s->time) || !(s->stepBase >= s->startTime - tol))": "a stepBase after the time fails "
+    "the earlier test time = stepBase + nSteps * stepSize first (nSteps >= 1, stepSize > 0), so the first test "
+    "of this line is never true",
+    "if (n > 0 ? !validFields(": "the controllers have a field table (n > 0), so in their variant the arm for a "
+    "model without one (validDeclared) is never taken",
+    "if (n == 0) {": "the controllers have a field table, so in their variant storeState always copies field by field",
+    # ---- the clock
+    "if (vr >= N_VARIABLES || !comp->access[vr].clocked) return false;": "clockedRefused is called only after "
+    "accessOf found the reference in the table, so vr >= N_VARIABLES is never true",
+    "if (!atNextTick(comp, comp->time)) {": "clockTick's callers check the tick first (fmi3SetClock refuses an "
+    "activation off the tick, activatePartition checks activationTime), so the refusal is never reached",
+    "if (status != OK) return status;": "the outputs and the step at a tick fail only when the law does (a non-finite "
+    "nominal model or output), which no clocked test produces; the plain controller's refusals are tested",
+    "if (status != OK) { /* a refused activation": "clockTick fails only when the law does, which no Scheduled "
+    "Execution test produces, so the restore of a refused activation is not run",
+    "if (!isfinite(activationTime) || !atNextTick(comp, activationTime)) {": "no test passes a non-finite "
+    "activationTime; it is refused by the same message as an activation off the next tick, which is tested",
+    "if (status > Warning) return (fmi3Status)status;": "clockTick fails only when the law does, which no clocked test "
+    "produces",
+    "if (comp) comp->interfaceType = EventModeCoSimulation;": "no test refuses the instantiation of a clocked "
+    "controller with eventModeUsed = true (a wrong token or instance name); the refusal is createModelInstance's, "
+    "tested through the other FMUs",
+    "if (comp) comp->interfaceType = ScheduledExecution;": "no test refuses the Scheduled Execution instantiation of "
+    "a clocked controller; the refusal is createModelInstance's, tested through the other FMUs",
+    "if (status <= Warning) COMP->state = COMP->interfaceType": "no test has the clocked controller's "
+    "ExitInitializationMode refuse an invalid parameter; the refusal is exitInitializationMode's, tested through "
+    "the plain controllers",
+    "comp->state == InitializationMode && checkParameters(comp, f) != OK": "no test reads a calculated output in "
+    "initialization mode after setting an invalid parameter; the same checkParameters refusal is tested when "
+    "initialization ends",
+    "if (!(Ts > 0.0) || !isfinite(Ts)) {": "no test reads the clock interval with Ts <= 0 in initialization mode; Ts "
+    "is a fixed parameter, refused by checkParameters when initialization ends",
+    # ---- the models
+    "ok = ok && isfinite(M(M0)[i][j])": "the chain's nominal model is finite at every finite state, and doStep refuses "
+    "a step that leaves a non-finite state, so calculateValues never meets a non-finite M0",
+    "if (!ok) {": "the chain's nominal model is finite at every finite state (doStep keeps the state finite), so the "
+    "refusal of a non-finite nominal model is never reached",
+    "if (!plantFinite(x, 2 * CHAIN_N)) {": "a torque that drives the chain to infinity makes its inertia matrix lose "
+    "positive definiteness first (ntsmc_chain_rk4 refuses, tested), so the finite check after it never refuses",
+    "if (!isfinite(M(M0)) || !isfinite(M(h0))) {": "the servo's nominal model is finite at every finite state, and "
+    "doStep refuses a step that leaves a non-finite state (tested)",
+    "if (M(n) < 1 || M(n) > NTSMC_NMAX) {": "n is fixed in the scalar layouts and checked by "
+    "fmi3ExitConfigurationMode (tested) and by the FMU state checks in the array layout, so checkParameters never "
+    "sees an n out of range",
+    "if (!(M(Ts) > 0.0) || !isfinite(M(Ts))) {": "no test sets the controller's Ts to a value <= 0 (a non-finite one "
+    "is refused by setValues); the parameter refusals of checkParameters are tested for the other parameters",
+    "if (!isfinite(u[i]) || !isfinite(s[i]) || !isfinite(e[i]) || !isfinite(ed[i])) {": "u is computed from s, e and "
+    "edot, so a non-finite s, e or edot makes u non-finite first and the || stops there; the overflow of u is tested",
+    "if (predicting(&comp->modelData) && !d->measurementSet && d->predValid) {": "a predicting controller with a "
+    "stale measurement and no valid prediction exists only before its first step, and every test of the "
+    "compensation sets q and qdot before it reads or steps",
+    "if (d->predValid && fabs(h - d->hPred) <= 1e-6 * h) {": "the tests step a compensating controller at one step "
+    "size, so a fresh measurement never follows a prediction over another step",
+    "if (!isfinite(next->xPred[i]) || !isfinite(next->correction[i])) {": "the prediction is computed from finite "
+    "inputs, a finite held torque and the finite nominal model; the non-finite arm is a defence no test reaches",
+    "if (ntsmc_control_step(&M(params), Ts, elapsedTime(comp)": "ntsmc_control_step fails only on a nominal M0 that "
+    "calculateValues refused already (with the message) before doStep advances the state",
+    "if (!isfinite(next[i])) {": "the controller state after a successful control step from finite inputs is "
+    "finite in every tested case; the refusal is a defence against an overflow no test produces",
+    "if (m->params.law == NTSMC_LAW_ST_NTSMC || m->params.discretisation == NTSMC_DISC_IMPLICIT) {": "no test restores "
+    "a stepped state of NTSMC sign with the implicit discretisation (the law other than ST-NTSMC that has a state)",
+    "} else if (primed == 0.0 || primed == 1.0) {": "no test restores a stepped explicit-scheme state whose primed "
+    "flag is neither 0 nor 1; such a state keeps the start value and the canonical comparison refuses it",
+}
+
+
 def _env(tree: Path) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k != "NTSMC_CORE_LIB"}
     env.update(
@@ -61,6 +227,11 @@ def _gcov(objdir: Path, work: Path) -> list[dict]:
         out.extend(json.loads(gzip.decompress(gz.read_bytes()))["files"])
         gz.unlink()
     return out
+
+
+def reason_for(source: str) -> str:
+    """The reason of REASONS for a stripped source line: that of the first key it contains, else ""."""
+    return next((r for k, r in REASONS.items() if k in source), "")
 
 
 def measure(tree: Path, work: Path) -> dict[str, object]:
@@ -99,7 +270,13 @@ def measure(tree: Path, work: Path) -> dict[str, object]:
         if ntaken < nbr:
             text = (src_root / rel).read_text(encoding="utf-8").splitlines()[line - 1].strip()
             entry["uncovered"].append(  # type: ignore[union-attr]
-                {"line": line, "not_taken": nbr - ntaken, "source": text, "targets": sorted(g["targets"])}  # type: ignore[arg-type]
+                {
+                    "line": line,
+                    "not_taken": nbr - ntaken,
+                    "source": text,
+                    "targets": sorted(g["targets"]),  # type: ignore[arg-type]
+                    "reason": reason_for(text),
+                }
             )
     return {"targets": targets, "files": files}
 
@@ -144,6 +321,8 @@ def run(tests: tuple[str, ...] = TESTS, jobs: int = 2, progress=print) -> dict[s
         "branches": total,
         "taken": taken,
         "percent": round(100.0 * taken / total, 1) if total else 0.0,
+        "uncovered_lines": sum(len(f["uncovered"]) for f in files.values()),  # type: ignore[union-attr, arg-type]
+        "explained": sum(1 for f in files.values() for u in f["uncovered"] if u["reason"]),  # type: ignore[union-attr, index, attr-defined]
         "seconds": round(time.perf_counter() - t0, 1),
         "targets": counts["targets"],
         "files": files,
