@@ -865,7 +865,13 @@ def _region_code_fmu_coverage(rec: Records, args: Sequence[str], base: str) -> s
     """Branch coverage of the FMUs' wrapper and model sources (benchmarks/results/fmu_coverage.json)."""
     r = _bench(rec, "fmu_coverage")
     rows = [
-        [f"`fmu_src/{name}`", str(f["branches"]), str(f["taken"]), str(len(f["uncovered"]))]
+        [
+            f"`fmu_src/{name}`",
+            str(f["branches"]),
+            str(f["taken"]),
+            str(len(f["uncovered"])),
+            str(sum(1 for u in f["uncovered"] if u.get("reason"))),
+        ]
         for name, f in r["files"].items()
     ]
     return (
@@ -873,9 +879,9 @@ def _region_code_fmu_coverage(rec: Records, args: Sequence[str], base: str) -> s
         f"{len(r['targets'])} FMU targets by "
         + ", ".join(f"`{t}`" for t in r["tests"])
         + f" ({cell(r['tests_summary'])}; source: "
-        "`benchmarks/results/fmu_coverage.json`, which lists each line with a branch never taken, its source text "
-        "and the targets that compile it):\n\n"
-        + _table(["file", "branches", "taken", "lines with a branch not taken"], rows)
+        "`benchmarks/results/fmu_coverage.json`, which lists each line with a branch never taken, its source text, "
+        "the targets that compile it and why no test takes it):\n\n"
+        + _table(["file", "branches", "taken", "lines with a branch not taken", "of them explained"], rows)
     )
 
 
