@@ -514,3 +514,36 @@ def test_a_plants_parameters_are_checked_in_a_restored_state_once_initialization
         status, bad = f.deserialize(_patch(data, PLANT_MARK, -1.0))
         assert status == ERROR and "m1" in f.since(n0), f.since(n0)
         assert f.real(["m1"]) == [PLANT_MARK]
+
+
+@pytest.mark.parametrize("v", (2, 3), ids=("fmi2", "fmi3"))
+@pytest.mark.parametrize("model", ("plant", "servo"))
+def test_a_plants_boolean_patched_above_one_in_its_state_is_refused_naming_it(
+    tmp_path: Path, model: str, v: int
+) -> None:
+    """A plant's Boolean parameter (friction) holds 0 or 1 in its state; the byte set to 7 by someone who knows
+    the format (checksum recomputed) is refused by the variable's name, and the instance keeps its own values.
+    The byte is found as the one that differs between the states of two instances that differ only in it."""
+    fmu = unzip(fmu_dir() / f"ntsmc_{model}_fmi{v}.fmu", tmp_path / model)
+    states = []
+    for friction in (True, False):
+        with Instance(fmu, name="p", logging_on=True) as f:
+            assert f.enter_init(0.0) == OK, f.text()
+            assert f.set(["friction"], [friction], "Boolean") == OK, f.text()
+            assert f.exit_init() == OK, f.text()
+            status, state = f.get_state()
+            assert status == OK, f.text()
+            status, data = f.serialize(state)
+            assert status == OK and f.free_state(state) == OK, f.text()
+            states.append(data)
+    on, off = states
+    (at,) = [k for k in range(CHECKSUM_OFFSET + 4, len(on)) if on[k] != off[k]]  # friction's one byte
+    assert (on[at], off[at]) == (1, 0)
+    with Instance(fmu, name="p", logging_on=True) as f:
+        assert f.enter_init(0.0) == OK and f.exit_init() == OK, f.text()
+        before = f.real(["q[1]"])
+        n0 = len(f.messages)
+        status, state = f.deserialize(_with_checksum(on[:at] + b"\x07" + on[at + 1 :]))
+        assert status == ERROR and not state.value, f.since(n0)
+        assert "the FMU state holds friction = 7, which is not a boolean" in f.since(n0), f.since(n0)
+        assert f.real(["q[1]"]) == before

@@ -342,3 +342,50 @@ def test_serialized_state_size_refuses_a_null_size_pointer(stepped: Instance) ->
     assert status == OK
     _refused(f, lambda: f.lib["SerializedFMUStateSize"](f.c, s, None), "invalid argument size = NULL")
     assert f.free_state(s) == OK
+
+
+NOT_A_SAMPLE_TIME = (0.0, -0.0, -5e-324, -1e-4)  # finite, so the setter accepts them: zero, both zeros, negative
+NOT_A_SAMPLE_TIME_IDS = ("0", "minus-0", "minus-denormal", "negative")
+
+
+@pytest.mark.parametrize("v", (2, 3), ids=("fmi2", "fmi3"))
+@pytest.mark.parametrize("Ts", NOT_A_SAMPLE_TIME, ids=NOT_A_SAMPLE_TIME_IDS)
+def test_a_sample_time_the_law_cannot_use_is_refused_by_the_first_read_of_an_output_and_by_initialization_end(
+    unzipped_fmu: Callable, v: int, Ts: float
+) -> None:
+    """Ts is a fixed parameter: its setter accepts any finite value in initialization mode (a non-finite one it
+    refuses itself), and the parameters are checked when an output is first computed there and when initialization
+    ends. Both refuse Ts <= 0, naming Ts and what it must be, and a valid Ts set afterwards is accepted."""
+    with Instance(unzipped_fmu("controller", v), name="Ts", logging_on=True) as f:
+        assert f.enter_init() == OK, f.text()
+        assert f.set(["Ts"], [Ts]) == OK, f.text()
+        why = f"parameter Ts = {Ts:.17g} is invalid: Ts must be finite and > 0 s"
+        getter = "fmi2GetReal" if v == 2 else "fmi3GetFloat64"
+        _refused(f, lambda: f.get(["tau[1]"])[0], getter, why)
+        _refused(f, f.exit_init, why)
+        assert f.set(["Ts"], [1e-4]) == OK and f.exit_init() == OK, f.text()
+
+
+@pytest.mark.parametrize("Ts", NOT_A_SAMPLE_TIME, ids=NOT_A_SAMPLE_TIME_IDS)
+def test_the_clocked_controller_refuses_to_give_the_interval_of_a_sample_time_it_cannot_use(
+    tmp_path: Path, Ts: float
+) -> None:
+    """fmi3GetIntervalDecimal answers with Ts, the interval of the sample clock: a Ts set to a value the law cannot
+    use (initialization mode accepts any finite value, to be checked when it ends) is refused, naming Ts and the
+    clock."""
+    with Instance(unzip(fmu_dir() / "ntsmc_controller_clocked_fmi3.fmu", tmp_path), event_mode=True) as f:
+        clock = next(m.valueReference for m in f.md.modelVariables if m.type == "Clock")
+        refs, u = (ct.c_uint * 1)(clock), ct.POINTER(ct.c_uint)
+        interval = f.fn("fmi3GetIntervalDecimal", u, _sz, _vp, _vp)
+        x, q = (ct.c_double * 1)(-1.0), (ct.c_int * 1)(-1)
+        assert f.enter_init() == OK
+        assert f.set(["Ts"], [Ts]) == OK, f.text()
+        _refused(
+            f,
+            lambda: interval(f.c, refs, 1, x, q),
+            "fmi3GetIntervalDecimal",
+            f"parameter Ts = {Ts:.17g} is invalid: Ts, the interval of the sample clock, must be finite and > 0 s",
+        )
+        assert x[0] == -1.0 and q[0] == -1  # nothing written
+        assert f.set(["Ts"], [2e-4]) == OK
+        assert interval(f.c, refs, 1, x, q) == OK and x[0] == 2e-4, f.text()
