@@ -65,6 +65,7 @@ GAPS = "tests/test_mutation_gaps.py"
 ASAN_NATIVE = "tests/test_memory.py::test_the_native_loops_at_eight_joints_under_asan_and_ubsan"
 REFUSALS = "tests/test_core_refusals.py"  # every C check called past the Python validation
 EVERY_FMU = "tests/test_fmi_every_fmu.py"  # the FMI functions' refusals and life cycle on every built FMU
+WRAPPER_PATHS = "tests/test_fmu_wrapper_paths.py"  # the calls of a careless or hostile master the others do not make
 JOINTS = (
     "tests/test_joints.py::test_the_c_laws_are_the_oracle_laws_for_n_joints",
     "tests/test_joints.py::test_the_c_surface_sums_eps_over_every_joint",
@@ -117,6 +118,7 @@ TESTS: dict[str, tuple[str, ...]] = {
         "tests/test_fmu_edges.py",
         "tests/test_fmu_api.py",
         EVERY_FMU,
+        WRAPPER_PATHS,
         *_FMU_STATE,
         "tests/test_fmi_stateful.py",
         "tests/test_clocks.py",
@@ -125,6 +127,7 @@ TESTS: dict[str, tuple[str, ...]] = {
         "tests/test_fmu_edges.py",
         "tests/test_fmu_api.py",
         EVERY_FMU,
+        WRAPPER_PATHS,
         "tests/test_fmu_state.py",
         "tests/test_fmi_stateful.py",
     ),
@@ -132,6 +135,7 @@ TESTS: dict[str, tuple[str, ...]] = {
         "tests/test_fmu_edges.py",
         "tests/test_fmu_api.py",
         EVERY_FMU,
+        WRAPPER_PATHS,
         "tests/test_fmu_state.py",
         "tests/test_clocks.py",
         "tests/test_fmi_stateful.py",
@@ -141,6 +145,7 @@ TESTS: dict[str, tuple[str, ...]] = {
         "tests/test_fmu_edges.py",
         "tests/test_fmu_api.py",
         "tests/test_fmu_semantics.py",
+        WRAPPER_PATHS,
         *_FMU_STATE,
         "tests/test_coupling.py",
     ),
@@ -316,6 +321,44 @@ EQUIVALENT: dict[str, str] = {
         'check("N", 0, p->N, 1, ...) -> 2: check reads `positive` only as a truth value (positive ? v > 0.0 : v >= '
         '0.0, and positive ? ">" : ">=" in the message), and 2 is as true as 1: N is still checked as > 0, '
         "with the same message"
+    ),
+    "linalg:relational:ntsmc_la_cholesky:454eff": (
+        "fabs(M[i]) > scale -> >= in the scale of the symmetry test: the two differ only where fabs(M[i]) == scale, "
+        "and there the assignment writes the value scale already holds (fabs gives +0.0 for either zero, and scale "
+        "starts at +0.0), so scale, and every test that reads it, is the same"
+    ),
+    "plants:sign:ntsmc_chain_params_check:bf8275": (
+        "a refused mass m returns 1 instead of -1: as for ada53b, ntsmc_chain_params_check is not exported and both "
+        "callers (the plant loop's check, the Chain model's plantCheck) read only whether the code is 0"
+    ),
+    "ctrl:relational:inputSet:b014d3": (
+        "v->offset < offsetof(ModelData, q) + sizeof M(q) -> <=: the two differ only for a variable at the first "
+        "byte after q, which is qdot (double q[NTSMC_NMAX], qdot[NTSMC_NMAX] in one declaration: no padding "
+        "between doubles), and a set of qdot marks the measurement fresh on the next line anyway"
+    ),
+    "core:sign:arm_rk4:8663f0": (
+        "a refusal at the second RK4 stage returns 1 instead of -1 from the static arm_rk4: as for c1dea6, its one "
+        "guarded caller tests the result with != 0 and returns -1 itself, and its unguarded callers discard it"
+    ),
+    "core:constant:ntsmc_loop_config_check:e765be": (
+        "len > 0 -> len > 1 before the plant's refusal message: the two differ only at len == 1, where snprintf "
+        "writes just the terminator into msg[0], and msg[0] is already the terminator (clear_msg at the start, and "
+        "ntsmc_law_params_check, which passed, writes nothing else; the arm check writes into its own buffer)"
+    ),
+    "plants:constant:ntsmc_chain_accel:216bb8": (
+        "a refused solve returns -2 instead of -1 from ntsmc_chain_accel: the function is not exported (the core "
+        "library's version script, the FMUs' hidden symbols), and its one caller, ntsmc_chain_rk4, tests the code "
+        "for truth at each of its four stages and returns -1 itself"
+    ),
+    "ctrl:constant:modelCanonicalState:b5b90a": (
+        "the loop that marks the declared variables' bytes from vr 1 instead of 0: as for cosimulation's "
+        "validDeclared b5b90a, vr 0 is time (Independent) in the controller's table, which the loop skips"
+    ),
+    "core:relational:control_n:f92312": (
+        "i < n -> i <= n in the switch's C-TSMC/default arm of control_n, which no call satisfying the contract "
+        "reaches: C-TSMC returns before the switch, and ntsmc_control_step requires 0 <= law <= 4 "
+        "(ntsmc_registry_ranges, ntsmc_core.h; every caller checks the law first: ntsmc_law_params_check, "
+        "ntsmc.native's validation, the FMU's checkParameters), so the arm is dead for the four laws that reach it"
     ),
     "actuator:drop:ntsmc_act_zoh_accel:a68231": (
         "0.5 * (lo + hi) -> 0.5 * lo as the fallback where the Newton slope is not positive (reached, for alpha > "
