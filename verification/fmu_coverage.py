@@ -128,8 +128,9 @@ REASONS = {
     "if (!isfinite(x) && !(v->maybeInf && x == (double)INFINITY)) {": "the models without a field table (the plants) "
     "declare no variable that may be +inf, so the maybeInf test is never true; their non-finite values are refused "
     "(tests/test_fmu_state_integrity.py)",
-    "} else if (v->type == BooleanType && *at > 1u) {": "no test patches a boolean of a plant's state (friction, "
-    "disturbance) to a value above 1 with the checksum recomputed; the NaN refusals of its doubles are tested",
+    "} else if (v->type == BooleanType && *at > 1u) {": "a plant's boolean patched above 1 is refused (tests/"
+    "test_fmu_state_integrity.py); the plants declare no Int32 or String value, so a variable that is neither a "
+    "double nor a boolean never reaches this test",
     "if (s->stepSize != 0.0 || s->time != s->startTime || s->stepBase != s->startTime)": "the tests patch the clock of "
     "a state before its first step in time and stepSize; a patched stepBase alone is caught by the same refusal "
     "and not tested separately",
@@ -160,11 +161,11 @@ REASONS = {
     "if (status <= Warning) COMP->state = COMP->interfaceType": "no test has the clocked controller's "
     "ExitInitializationMode refuse an invalid parameter; the refusal is exitInitializationMode's, tested through "
     "the plain controllers",
-    "comp->state == InitializationMode && checkParameters(comp, f) != OK": "no test reads a calculated output in "
-    "initialization mode after setting an invalid parameter; the same checkParameters refusal is tested when "
-    "initialization ends",
-    "if (!(Ts > 0.0) || !isfinite(Ts)) {": "no test reads the clock interval with Ts <= 0 in initialization mode; Ts "
-    "is a fixed parameter, refused by checkParameters when initialization ends",
+    "comp->state == InitializationMode && checkParameters(comp, f) != OK": "a read of an output in initialization "
+    "mode after an invalid Ts is refused (tests/test_fmu_wrapper_paths.py); in the plants' copies no parameter "
+    "the setters accept fails checkParameters there",
+    "if (!(Ts > 0.0) || !isfinite(Ts)) {": "Ts <= 0 is refused here (tests/test_fmu_wrapper_paths.py); a non-finite "
+    "Ts never reaches it: setValues refuses a non-finite value and a restored state a non-finite double",
     # ---- the models
     "ok = ok && isfinite(M(M0)[i][j])": "the chain's nominal model is finite at every finite state, and doStep refuses "
     "a step that leaves a non-finite state, so calculateValues never meets a non-finite M0",
@@ -177,8 +178,8 @@ REASONS = {
     "if (M(n) < 1 || M(n) > NTSMC_NMAX) {": "n is fixed in the scalar layouts and checked by "
     "fmi3ExitConfigurationMode (tested) and by the FMU state checks in the array layout, so checkParameters never "
     "sees an n out of range",
-    "if (!(M(Ts) > 0.0) || !isfinite(M(Ts))) {": "no test sets the controller's Ts to a value <= 0 (a non-finite one "
-    "is refused by setValues); the parameter refusals of checkParameters are tested for the other parameters",
+    "if (!(M(Ts) > 0.0) || !isfinite(M(Ts))) {": "Ts <= 0 is refused here (tests/test_fmu_wrapper_paths.py); a "
+    "non-finite Ts never reaches it: setValues refuses a non-finite value and a restored state a non-finite double",
     "if (!isfinite(u[i]) || !isfinite(s[i]) || !isfinite(e[i]) || !isfinite(ed[i])) {": "u is computed from s, e and "
     "edot, so a non-finite s, e or edot makes u non-finite first and the || stops there; the overflow of u is tested",
     "if (predicting(&comp->modelData) && !d->measurementSet && d->predValid) {": "a predicting controller with a "
