@@ -309,6 +309,28 @@ def test_native_plant_loop_is_the_oracle_bit_for_bit_on_every_chain_size(n: int)
         _assert_bit_identical(run(sc, law, engine="native"), run(sc, law, engine="python"))
 
 
+def _uneven_chain(n: int, scale: float) -> ChainParams:
+    """A chain whose links all differ (masses, lengths, frictions): a term that reads one link's parameter for
+    another's changes the dynamics, which the default chains (equal links) cannot show."""
+    k = np.arange(n)
+    return ChainParams(
+        n=n,
+        m=tuple(float(x) for x in scale * (1.2 - 0.1 * k)),
+        l=tuple(float(x) for x in 0.9 - 0.08 * k),
+        b=tuple(float(x) for x in 0.05 + 0.02 * k),
+    )
+
+
+@pytest.mark.parametrize("n", [3, N_MAX_PLANT])
+def test_native_plant_loop_with_uneven_links_is_the_oracle_bit_for_bit(n: int) -> None:
+    """Links of different masses, lengths and frictions, and a nominal model that differs from the plant (so the
+    terms of both are used): the native loop is the oracle's to the bit for every law, each link's parameters
+    read for that link in the inertia, Coriolis and gravity terms."""
+    sc = model_scenario(f"chain{n}").with_(plant=_uneven_chain(n, 1.0), nominal=_uneven_chain(n, 0.9), T=0.05)
+    for law in LAW_NAMES:
+        _assert_bit_identical(run(sc, law, engine="native"), run(sc, law, engine="python"))
+
+
 @pytest.mark.parametrize("law", ["ntsmc-sat", "c-tsmc"])
 def test_native_plant_loop_saturated_laws_without_a_state_are_the_oracle_bit_for_bit(law: str) -> None:
     # (S1) on the laws with no integrator, at any n (the compiled general law): the limit is reached

@@ -360,6 +360,10 @@ EQUIVALENT: dict[str, str] = {
         "(ntsmc_registry_ranges, ntsmc_core.h; every caller checks the law first: ntsmc_law_params_check, "
         "ntsmc.native's validation, the FMU's checkParameters), so the arm is dead for the four laws that reach it"
     ),
+    "ctrl:constant:modelStateFields:da2bbe": (
+        "sizeof stateFields[0] -> sizeof stateFields[1] in the table's count: sizeof does not evaluate its operand, "
+        "and every element of the table is one StateField"
+    ),
     "actuator:drop:ntsmc_act_zoh_accel:a68231": (
         "0.5 * (lo + hi) -> 0.5 * lo as the fallback where the Newton slope is not positive (reached, for alpha > "
         "1/2: tests/test_actuator.py NONPOSITIVE_SLOPE): the next line keeps nxt only if lo < nxt < hi, else takes "
