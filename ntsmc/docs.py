@@ -821,10 +821,17 @@ def _region_mutation_score(rec: Records, args: Sequence[str], base: str) -> str:
     """The mutation run's score, its interval, and what became of its survivors (benchmarks/results/mutation.json)."""
     r = _bench(rec, "mutation")
     lo, hi = r["kill_rate_95ci_low"], r["kill_rate_95ci_high"]
+    runs = len(r.get("runs") or [None])
+    drawn = (
+        f"a seeded uniform sample of {r['run']} of the {r['generated']} generated mutants"
+        if runs == 1
+        else f"{runs} seeded uniform samples of the {r['generated']} generated mutants ({r['run']} distinct "
+        "mutants, each sample run on the suite of its day)"
+    )
     out = [
         f"{r['killed']} of {r['counted']} counted mutants killed ({_fig(100 * r['kill_rate'], '%')}, 95 % interval "
-        f"{_fig(100 * lo)}–{_fig(100 * hi, '%')}) on a seeded uniform sample of {r['run']} of the {r['generated']} "
-        f"generated mutants; {len(r['equivalent'])} argued equivalent, {len(r['build_errors'])} not compiling, "
+        f"{_fig(100 * lo)}–{_fig(100 * hi, '%')}) on {drawn}; "
+        f"{len(r['equivalent'])} argued equivalent, {len(r['build_errors'])} not compiling, "
         f"{len(r['stale'])} stale (source: `benchmarks/results/mutation.json`, every outcome in "
         "`benchmarks/results/mutation.md`).\n"
     ]
