@@ -217,6 +217,19 @@ def _sanitized_python(logs: Path, **extra: str) -> dict[str, str]:
     )
 
 
+def _sanitized_child(logs: Path, script: str, *args: str, **extra: str) -> tuple[subprocess.CompletedProcess, str]:
+    """`script` run by a Python child under the sanitizers' environment (_sanitized_python, reports under `logs`):
+    the finished process and every sanitizer report it left, joined."""
+    proc = subprocess.run(
+        [sys.executable, "-c", script, *args],
+        capture_output=True,
+        text=True,
+        env=_sanitized_python(logs, **extra),
+        timeout=600,
+    )
+    return proc, "".join(p.read_text(errors="replace") for p in sorted(logs.iterdir()))
+
+
 def test_stateful_machines_on_sanitized_binaries(work: Path) -> None:
     fmus = _sanitized_fmus(work / "sanitized_fmus")
     logs = work / "sanitizer_logs"
@@ -273,14 +286,7 @@ def test_the_first_reference_past_the_table_is_refused_under_asan_and_ubsan(work
     fmus = _sanitized_fmus(work / "sanitized_edge")
     logs = work / "edge_sanitizer_logs"
     paths = [str(fmus / f"ntsmc_{model}_fmi{fmi}.fmu") for model, fmi in CASES]
-    proc = subprocess.run(
-        [sys.executable, "-c", _EDGE_UNDER_ASAN, str(REPO / "tests"), str(work / "edge_unzipped"), *paths],
-        capture_output=True,
-        text=True,
-        env=_sanitized_python(logs),
-        timeout=600,
-    )
-    reports = "".join(p.read_text(errors="replace") for p in sorted(logs.iterdir()))
+    proc, reports = _sanitized_child(logs, _EDGE_UNDER_ASAN, str(REPO / "tests"), str(work / "edge_unzipped"), *paths)
     assert not reports, f"sanitizer reports at the table's edge:\n{reports[-TAIL:]}"
     assert proc.returncode == 0 and "edges done" in proc.stdout, proc.stdout[-TAIL:] + proc.stderr[-TAIL:]
 
@@ -319,11 +325,7 @@ def test_the_native_loops_at_eight_joints_under_asan_and_ubsan(work: Path) -> No
         "compiling the sanitized core library",
     )
     logs = work / "native_sanitizer_logs"
-    env = _sanitized_python(logs, NTSMC_CORE_LIB=str(so))
-    proc = subprocess.run(
-        [sys.executable, "-c", _NATIVE_UNDER_ASAN], capture_output=True, text=True, env=env, timeout=600
-    )
-    reports = "".join(p.read_text(errors="replace") for p in sorted(logs.iterdir()))
+    proc, reports = _sanitized_child(logs, _NATIVE_UNDER_ASAN, NTSMC_CORE_LIB=str(so))
     assert not reports, f"sanitizer reports from the native loops:\n{reports[-TAIL:]}"
     assert proc.returncode == 0 and "native loops done" in proc.stdout, proc.stdout[-TAIL:] + proc.stderr[-TAIL:]
 
@@ -372,12 +374,8 @@ def test_the_array_controller_at_eight_joints_under_asan_and_ubsan(work: Path) -
     copy of one column too many of M0, is out of bounds only at n = 8)."""
     fmu = _sanitized_array_controller(work)
     logs = work / "array_sanitizer_logs"
-    env = _sanitized_python(logs)
     args = [str(fmu), str(REPO / "tests"), str(work / "array_unzipped")]
-    proc = subprocess.run(
-        [sys.executable, "-c", _ARRAY_UNDER_ASAN, *args], capture_output=True, text=True, env=env, timeout=600
-    )
-    reports = "".join(p.read_text(errors="replace") for p in sorted(logs.iterdir()))
+    proc, reports = _sanitized_child(logs, _ARRAY_UNDER_ASAN, *args)
     assert not reports, f"sanitizer reports from the array controller:\n{reports[-TAIL:]}"
     assert proc.returncode == 0 and "array controller done" in proc.stdout, proc.stdout[-TAIL:] + proc.stderr[-TAIL:]
 
@@ -429,14 +427,7 @@ def test_the_array_controllers_restored_state_continues_bit_for_bit_under_asan_a
     fmu = _sanitized_array_controller(work)
     logs = work / "round_trip_sanitizer_logs"
     args = [str(fmu), str(REPO / "tests"), str(work / "round_trip_unzipped")]
-    proc = subprocess.run(
-        [sys.executable, "-c", _ROUND_TRIP_UNDER_ASAN, *args],
-        capture_output=True,
-        text=True,
-        env=_sanitized_python(logs),
-        timeout=600,
-    )
-    reports = "".join(p.read_text(errors="replace") for p in sorted(logs.iterdir()))
+    proc, reports = _sanitized_child(logs, _ROUND_TRIP_UNDER_ASAN, *args)
     assert not reports, f"sanitizer reports from the state round trip:\n{reports[-TAIL:]}"
     assert proc.returncode == 0 and "round trip done 40" in proc.stdout, proc.stdout[-TAIL:] + proc.stderr[-TAIL:]
 
