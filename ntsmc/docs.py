@@ -850,14 +850,25 @@ def _region_mutation_score(rec: Records, args: Sequence[str], base: str) -> str:
     return "".join(out)
 
 
+def _coverage_rows(files: Mapping[str, Any], prefix: str) -> list[list[str]]:
+    """One row per file of a coverage record: its path (under `prefix`), branches, taken, the lines with a branch
+    not taken and how many of them carry their reason."""
+    return [
+        [
+            f"`{prefix}{name}`",
+            str(f["branches"]),
+            str(f["taken"]),
+            str(len(f["uncovered"])),
+            str(sum(1 for u in f["uncovered"] if u.get("reason"))),
+        ]
+        for name, f in files.items()
+    ]
+
+
 def _region_code_coverage(rec: Records, args: Sequence[str], base: str) -> str:
     """Branch coverage of the C core by the tests that call it (benchmarks/results/coverage.json)."""
     r = _bench(rec, "coverage")
-    rows = [
-        [f"`{name}`", str(f["branches"]), str(f["taken"]), str(len(f["uncovered"]))]
-        + [str(sum(1 for u in f["uncovered"] if u["reason"]))]
-        for name, f in r["files"].items()
-    ]
+    rows = _coverage_rows(r["files"], "")
     return (
         f"{r['taken']} of {r['branches']} branches taken ({_fig(r['percent'], '%')}) by "
         + ", ".join(f"`{t}`" for t in r["tests"])
@@ -871,16 +882,7 @@ def _region_code_coverage(rec: Records, args: Sequence[str], base: str) -> str:
 def _region_code_fmu_coverage(rec: Records, args: Sequence[str], base: str) -> str:
     """Branch coverage of the FMUs' wrapper and model sources (benchmarks/results/fmu_coverage.json)."""
     r = _bench(rec, "fmu_coverage")
-    rows = [
-        [
-            f"`fmu_src/{name}`",
-            str(f["branches"]),
-            str(f["taken"]),
-            str(len(f["uncovered"])),
-            str(sum(1 for u in f["uncovered"] if u.get("reason"))),
-        ]
-        for name, f in r["files"].items()
-    ]
+    rows = _coverage_rows(r["files"], "fmu_src/")
     return (
         f"{r['taken']} of {r['branches']} branches taken ({_fig(r['percent'], '%')}) over "
         f"{len(r['targets'])} FMU targets by "
