@@ -547,3 +547,41 @@ def test_a_plants_boolean_patched_above_one_in_its_state_is_refused_naming_it(
         assert status == ERROR and not state.value, f.since(n0)
         assert "the FMU state holds friction = 7, which is not a boolean" in f.since(n0), f.since(n0)
         assert f.real(["q[1]"]) == before
+
+
+def _serialized(inst: Instance) -> bytes:
+    status, state = inst.get_state()
+    assert status == OK, inst.text()
+    status, data = inst.serialize(state)
+    assert status == OK and inst.free_state(state) == OK, inst.text()
+    return data
+
+
+@pytest.mark.parametrize("v", (2, 3))
+@pytest.mark.parametrize("model", ("controller", "plant"))
+def test_the_state_right_after_reset_is_a_new_instances_byte_for_byte(
+    unzipped_fmu: Callable[[str, int], FMU], model: str, v: int
+) -> None:
+    """Reset clears every byte of the model's data before it writes the start values: the serialized state
+    taken right after Reset, of an instance that had run with a tuned parameter and a compensated or driven
+    loop, is that of a new instance to the byte (a field the start values leave alone would keep what Reset
+    wrote there), and so is the state after both enter and leave initialization."""
+    fmu = unzipped_fmu(model, v)
+    used, new = Instance(fmu, name="used", logging_on=True), Instance(fmu, name="new", logging_on=True)
+    try:
+        assert used.enter_init(0.0) == OK, used.text()
+        inputs = STATE if model == "controller" else ["tau[1]", "tau[2]"]
+        if model == "controller":
+            assert used.set(["compensate_delay"], [True]) == OK and used.set(["k1[2]"], [MARK]) == OK, used.text()
+        assert used.exit_init() == OK, used.text()
+        for k in range(30):
+            assert used.set(inputs, [1.3 - 0.01 * k, 0.3, 0.2 * k, -0.1][: len(inputs)]) == OK, used.text()
+            assert used.do_step(k * H, H) == OK, used.text()
+        assert used.reset() == OK, used.text()
+        assert _serialized(used)[CHECKSUM_OFFSET + 4 :] == _serialized(new)[CHECKSUM_OFFSET + 4 :]
+        for inst in (used, new):
+            assert inst.enter_init(0.0) == OK and inst.exit_init() == OK, inst.text()
+        assert _serialized(used) == _serialized(new)
+    finally:
+        used.free()
+        new.free()

@@ -389,3 +389,30 @@ def test_the_clocked_controller_refuses_to_give_the_interval_of_a_sample_time_it
         assert x[0] == -1.0 and q[0] == -1  # nothing written
         assert f.set(["Ts"], [2e-4]) == OK
         assert interval(f.c, refs, 1, x, q) == OK and x[0] == 2e-4, f.text()
+
+
+# Finite values the setters accept in initialization mode and the core's checks refuse when it ends, one from each
+# checked block of parameters (the law's gains, per joint and scalar, and the nominal arm), per joint not only on
+# joint 1, with the range the core states for each
+CORE_REFUSED = (
+    ("beta1[2]", -1.0, "beta1 must be finite and > 0"),
+    ("k2[1]", 0.0, "k2 must be finite and > 0"),
+    ("eta[2]", -0.0, "eta must be finite and > 0"),
+    ("alpha", 1.0, "alpha must be in (0, 1)"),
+    ("m2", 0.0, "m2 must be finite and > 0"),
+    ("l1", -2.5, "l1 must be finite and > 0"),
+)
+
+
+@pytest.mark.parametrize("v", (2, 3), ids=("fmi2", "fmi3"))
+@pytest.mark.parametrize(("name", "value", "rule"), CORE_REFUSED, ids=[c[0] for c in CORE_REFUSED])
+def test_a_parameter_the_core_refuses_is_named_by_its_fmi_name_with_its_value(
+    unzipped_fmu: Callable, v: int, name: str, value: float, rule: str
+) -> None:
+    """The core's checks name a struct field (beta1); the refusal at the end of initialization names the FMI
+    variable the master set (beta1[2]) and its value, found by trying each tunable parameter of the refused block
+    alone against the defaults."""
+    with Instance(unzipped_fmu("controller", v), name="core", logging_on=True) as f:
+        assert f.enter_init() == OK, f.text()
+        assert f.set([name], [value]) == OK, f.text()
+        _refused(f, f.exit_init, f"parameter {name} = {value:.17g} is invalid: {rule}")

@@ -371,6 +371,22 @@ EQUIVALENT: dict[str, str] = {
         "every later m is in [lo, hi]), so 0.5 * lo < lo fails the test (0 < 0 at lo = 0) and m = 0.5 * (lo + hi), "
         "the original's m (its midpoint passes the test or is taken by the same fallback)"
     ),
+    "plants:sign:ntsmc_chain_rk4:ed8f58": (
+        "a refusal at the fourth RK4 stage returns 1 instead of -1: ntsmc_chain_rk4's two callers, the Chain model's "
+        "doStep and ntsmc_plant_closed_loop, test the result with != 0 (the loop then returns -3 of its own), and "
+        "ntsmc.native binds neither it nor any other function that passes its code on"
+    ),
+    "plants:sign:ntsmc_servo_params_check:fc5f53": (
+        "a refused v_s returns 1 instead of -1: both callers read only whether the code is 0, the plant loop's "
+        "check with a truth test (then -1 of its own) and the Servo model's checkParameters through plantCheck's rc "
+        "!= 0, and the message is the same; ntsmc.native does not bind it"
+    ),
+    "cosimulation:constant:logMessage:7a8f74": (
+        "j + 2 < sizeof escaped -> j + 3 < sizeof escaped: vsnprintf leaves at most LOG_BUFFER_SIZE - 1 characters "
+        "in text, so the loop runs for i <= LOG_BUFFER_SIZE - 2 with j <= 2i <= 2 LOG_BUFFER_SIZE - 4 at its test, "
+        "and j + 3 <= 2 LOG_BUFFER_SIZE - 1 < sizeof escaped = 2 LOG_BUFFER_SIZE: neither bound is ever the one "
+        "that stops the loop, which ends at the terminator of text"
+    ),
 }
 
 
