@@ -5,7 +5,8 @@ libcosim, Ecos and, by its documentation, Simulink) hands the controller q, q̇
 of the previous communication point t_k−1 when it reads τ_k at t_k. The
 controller FMU's `compensate_delay` then predicts q(t_k), q̇(t_k) from the
 stale measurement by one RK4 step of its nominal model (48) with the torque it
-held over [t_k−1, t_k], plus the residual of its previous prediction
+held over [t_k−1, t_k], plus the residual of an earlier prediction, the one
+with the nearest torque among the last HISTORY
 (docs/equations.md, "Stale measurement").
 
 `delay_effect` measures what the delay does to a law on a scenario, with and
@@ -35,6 +36,8 @@ from ntsmc.scenarios import paper_scenario
 LOOPS: tuple[str, ...] = ("gauss-seidel", "jacobi", "jacobi-compensated")
 # What the compensation must achieve: max |Δq| to the delay-free loop at least this many times smaller
 REDUCTION_TARGET = 10.0
+# How many residuals the compensation keeps (NTSMC_DELAY_HISTORY of fmu_src/Controller/config.h, tested equal)
+HISTORY = 16
 
 
 def delay_runs(
@@ -135,6 +138,28 @@ def delay_certificate(
     return out
 
 
+# The change of q1(0) (rad) whose effect on the delay-free loop `sensitivity` measures
+NUDGE = 1e-12
+
+
+def sensitivity(
+    law: str,
+    fmi: int = 2,
+    scenario: object | None = None,
+    gains: Mapping[str, object] | None = None,
+    gauss_seidel: SimulationResult | None = None,
+) -> float:
+    """max over the run and the joints of |Δq| between the delay-free (Gauss-Seidel) loop and the same loop with
+    q1(0) moved by NUDGE: how reproducible the loop is. A law that chatters (NTSMC sign) switches at other samples
+    once two runs differ at all, and its trajectories part by about its chattering band, so no compensation of
+    the delay can bring the deviation from the delay-free loop below this floor."""
+    sc = scenario if scenario is not None else paper_scenario()
+    gs = gauss_seidel if gauss_seidel is not None else cosimulate(law, fmi, sc, gains)
+    q0 = (sc.q0[0] + NUDGE, *sc.q0[1:])  # type: ignore[attr-defined]
+    nudged = cosimulate(law, fmi, sc.with_(q0=q0), gains)  # type: ignore[attr-defined]
+    return float(deviation(nudged, gs).max())
+
+
 # ---- the compensation's prediction, as the controller FMU computes it -------------------------------
 
 
@@ -193,26 +218,41 @@ def external_step(M0: ArrayLike, h0: ArrayLike, x: Sequence[float], tau: Sequenc
     return np.concatenate([q + (h * qd + 0.5 * h * h * a), qd + h * a])
 
 
-def correction(history: Sequence[tuple[np.ndarray, np.ndarray]], tau: Sequence[float]) -> np.ndarray:
-    """The correction added to the prediction made with torque `tau` (docs/equations.md).
+def remember(
+    history: Sequence[tuple[np.ndarray, np.ndarray]], residual: ArrayLike, tau: ArrayLike
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The residual history after a fresh measurement: `history` (oldest first) with (residual, τ) appended,
+    the oldest dropped beyond HISTORY, as the controller FMU keeps it."""
+    return [*history, (np.asarray(residual, dtype=float), np.asarray(tau, dtype=float))][-HISTORY:]
 
-    history: the last (at most two) residuals r = x_measured − Φ_h(x_previous, τ_r), oldest first, each
-    with the torque τ_r held over its step. None: 0; one: r_k; two: r_k + θ (r_k − r_k−1) with
-    θ = clamp((τ − τ_k)·(τ_k − τ_k−1) / |τ_k − τ_k−1|², −1, 0) (θ = 0 if τ_k = τ_k−1).
+
+def nearest(history: Sequence[tuple[np.ndarray, np.ndarray]], tau: Sequence[float]) -> int:
+    """The age j (0: the newest) of the residual the correction takes for the prediction made with torque `tau`:
+    the one minimising (1 + j) |τ − τ_j|², the newest of equal weights (docs/equations.md, "The estimate").
+
+    history: the last (at most HISTORY) residuals r = x_measured − Φ_h(x_previous, τ_r), oldest first, each
+    with the torque τ_r held over its step; not empty.
     """
+    best, pick = 0.0, 0
+    for age, (_, t) in enumerate(reversed(history)):
+        dist = 0.0
+        for i in range(len(t)):  # summed in joint order, as the FMU does
+            e = float(tau[i]) - float(t[i])
+            dist += e * e
+        dist *= 1.0 + age
+        if age == 0 or dist < best:
+            best, pick = dist, age
+    return pick
+
+
+def correction(history: Sequence[tuple[np.ndarray, np.ndarray]], tau: Sequence[float]) -> np.ndarray:
+    """The correction added to the prediction made with torque `tau` (docs/equations.md, "The estimate"): 0
+    without a residual, else the residual of `nearest`, the last step with the torque nearest the one
+    predicted with, whose torque-dependent part of the model error (an inertia mismatch) is then the one
+    that step measured, where the newest residual's would carry it to another torque level."""
     if not history:
         return np.zeros(2 * len(tau))
-    r1, t1 = history[-1]
-    if len(history) == 1:
-        return np.array(r1, dtype=float)
-    r0, t0 = history[-2]
-    num = den = 0.0
-    for i in range(len(t1)):  # summed in joint order, as the FMU does
-        last = float(t1[i]) - float(t0[i])
-        num += (float(tau[i]) - float(t1[i])) * last
-        den += last * last
-    theta = min(0.0, max(-1.0, num / den)) if den > 0.0 else 0.0
-    return np.array([float(r1[i]) + theta * (float(r1[i]) - float(r0[i])) for i in range(len(r1))])
+    return np.array(history[-1 - nearest(history, tau)][0], dtype=float)
 
 
 def jacobi_estimates(x: np.ndarray, tau: np.ndarray, h: float, nominal: object) -> np.ndarray:
@@ -230,7 +270,7 @@ def jacobi_estimates(x: np.ndarray, tau: np.ndarray, h: float, nominal: object) 
     pred: np.ndarray | None = None
     for k in range(K):
         if pred is not None:
-            history = [*history, (x[k] - pred, np.asarray(tau[k - 1], dtype=float))][-2:]
+            history = remember(history, x[k] - pred, tau[k - 1])
         pred = nominal_step(nominal, x[k], tau[k], h)
         out[k + 1] = pred + correction(history, tau[k])
     return out

@@ -46,7 +46,7 @@ from typing import Any
 
 from ntsmc import gains as G
 from ntsmc.atomic import write_text
-from ntsmc.delay import delay_certificate
+from ntsmc.delay import NUDGE, delay_certificate, sensitivity
 from ntsmc.docs_tune import TUNE_RECORD, compare_table, table1_table, throughput_table
 from ntsmc.docs_tune import figures as tune_figures
 from ntsmc.fmt import file_tree, num, size
@@ -673,8 +673,12 @@ def _region_delay_table(rec: Records, args: Sequence[str], base: str) -> str:
 
 
 def _region_compensation_table(rec: Records, args: Sequence[str], base: str) -> str:
+    """Per law: Jacobi → compensated, on the paper's scenario or, with the argument `mismatch`, on the mismatch
+    scenario, from the coupling record."""
+    if list(args) not in ([], ["mismatch"]):
+        raise ValueError(f"compensation-table takes no argument or mismatch, not {' '.join(args)!r}")
     rows = []
-    for law, d in rec.loops["delay"].items():
+    for law, d in rec.loops["delay_mismatch" if args else "delay"].items():
         rows.append(
             [
                 f"`{law}`",
@@ -1038,6 +1042,12 @@ FIGURES: dict[str, Any] = {
     "plants-bounds": _plant_bounds,
     "plants-errors": _plant_errors,
     "plants-window": lambda rec: _fig(rec.plants["window_start"]),
+    # the coupling record (docs/records/closed-loop.json)
+    "sign-nudge": lambda rec: _fig(rec.loops["sensitivity"]["nudge"]),
+    "sign-floor-paper": lambda rec: _fig(rec.loops["sensitivity"]["paper"]),
+    "sign-floor-mismatch": lambda rec: _fig(rec.loops["sensitivity"]["mismatch"]),
+    "sign-compensated-paper": lambda rec: _fig(max(rec.loops["delay"]["ntsmc-sign"]["max_dq_compensated"])),
+    "sign-compensated-mismatch": lambda rec: _fig(max(rec.loops["delay_mismatch"]["ntsmc-sign"]["max_dq_compensated"])),
     # definitions: the registry's defaults and ntsmc.linalg's tolerances
     "eps-guard": lambda rec: _gain("eps_guard"),
     "table1-k1": lambda rec: _gain("k1"),
@@ -1192,8 +1202,10 @@ def loop_record() -> dict[str, Any]:
     * ``reproduction``, ``mismatch``: ntsmc.metrics.joint_metrics of ST-NTSMC and C-TSMC on the paper's scenario
       and on the mismatch scenario (native engine), the table of Section 4;
 
-    * ``delay``: ntsmc.delay.delay_certificate, every law on the paper's scenario (FMI 2.0, 10 s): the
-      Gauss-Seidel, Jacobi and compensated Jacobi loops;
+    * ``delay``, ``delay_mismatch``: ntsmc.delay.delay_certificate, every law on the paper's scenario and on the
+      mismatch scenario (FMI 2.0, 10 s): the Gauss-Seidel, Jacobi and compensated Jacobi loops;
+    * ``sensitivity``: ntsmc.delay.sensitivity of NTSMC sign on both: how far its delay-free loop moves when q1(0)
+      moves by ntsmc.delay.NUDGE, the floor of its compensated deviation;
     * ``implicit``: implicit_loops, ST-NTSMC with discretisation = implicit under Jacobi coupling without and
       with the compensation, beside the Gauss-Seidel loop.
     """
@@ -1212,6 +1224,13 @@ def loop_record() -> dict[str, Any]:
         "reproduction": reproduction,
         "mismatch": mismatch,
         "delay": delay_certificate(2),
+        "delay_mismatch": delay_certificate(2, mismatch_scenario()),
+        "sensitivity": {
+            "law": "ntsmc-sign",
+            "nudge": NUDGE,
+            "paper": sensitivity("ntsmc-sign", 2, paper_scenario()),
+            "mismatch": sensitivity("ntsmc-sign", 2, mismatch_scenario()),
+        },
         "implicit": implicit_loops(),
     }
 

@@ -229,7 +229,8 @@ def _listed(n: int) -> list[Var]:
             (
                 "true: when q and qdot were not set since the last doStep (a master that steps every FMU, then "
                 "exchanges), predict them at the current time by one RK4 step of the nominal model with the "
-                "held torque plus the last residual (docs/equations.md, Stale measurement); false: use the "
+                "held torque plus the residual of an earlier step held at the nearest torque (docs/equations.md, "
+                "Stale measurement); false: use the "
                 "inputs as they are, except with discretisation = implicit, which predicts them in either case"
             ),
             False,

@@ -252,7 +252,8 @@ COUPLING_RULE = (
     "documentation, Simulink), hands the controller the q, q̇ of t_k−1: one sample of measurement delay. With "
     "such a master set the controller's parameter `compensate_delay = true`: it then predicts q(t_k), q̇(t_k) "
     "from the stale measurement by one RK4 step of its nominal model with the torque it held, plus a "
-    'correction from its last two residuals (docs/equations.md, "Stale measurement"). A **Gauss-Seidel** '
+    "correction: of its last residuals (measured minus predicted), the one measured under the torque nearest "
+    'the held one (docs/equations.md, "Stale measurement"). A **Gauss-Seidel** '
     "master, one that sets q(t_k) before it reads τ_k (fmpy's container with the plant → controller "
     "connections first, `ntsmc cosim`), need not: the controller sees that the inputs were set since its "
     "last step and predicts nothing, so the loop is the delay-free one bit for bit either way. With "

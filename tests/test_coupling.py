@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ from click.testing import CliRunner
 
 from ntsmc.cli import main
 from ntsmc.delay import (
+    HISTORY,
     REDUCTION_TARGET,
     correction,
     delay_effect,
@@ -17,13 +19,15 @@ from ntsmc.delay import (
     deviation,
     jacobi_estimates,
     nominal_step,
+    remember,
+    sensitivity,
 )
 from ntsmc.fmu import COUPLINGS, FMI_VERSIONS, cosimulate
 from ntsmc.laws import LAW_NAMES, make_law
 from ntsmc.metrics import SETTLE_TOL, settle_time
 from ntsmc.plants import ArmParams, TwoLinkArm
 from ntsmc.result import SimulationResult
-from ntsmc.scenarios import paper_scenario, run
+from ntsmc.scenarios import mismatch_scenario, paper_scenario, run
 
 from fmi_driver import FMU, OK, Instance
 
@@ -153,7 +157,7 @@ def test_compensated_jacobi_torque_is_the_law_at_the_estimate(v: int) -> None:
         u, _ = law.control(t, est[k, :2], est[k, 2:], xd, vd, ad, res.z[k])
         np.testing.assert_allclose(res.tau[k], u, rtol=0, atol=LAW_REL_TOL * (1 + np.abs(u).max()), err_msg=f"k={k}")
     # and the estimate is closer to x_k than the stale x_k−1: at t_1 (no residual yet: the nominal model
-    # alone, which ignores the friction (49)) and by 1000 times from t_3 on, once two residuals are measured
+    # alone, which ignores the friction (49)) and by 1000 times from t_3 on, once residuals are measured
     err, stale = np.abs(est - x).max(axis=1), np.abs(x[:-1] - x[1:]).max(axis=1)
     assert err[1] < stale[0]
     assert np.all(err[3:] < 1e-3 * stale[2:])
@@ -203,7 +207,7 @@ def test_stale_estimate_is_the_prediction_to_the_bit(unzipped_fmu, v: int) -> No
         pred = None
         for k in range(6):
             if pred is not None:
-                history = [*history, (x[k] - pred, taus[k - 1])][-2:]
+                history = remember(history, x[k] - pred, taus[k - 1])
             pred = nominal_step(nominal, x[k], taus[k], h)
             assert inst.do_step(k * h, h) == OK, inst.text()
             est = pred + correction(history, taus[k])
@@ -219,10 +223,10 @@ def test_stale_estimate_is_the_prediction_to_the_bit(unzipped_fmu, v: int) -> No
         assert inst.set(names, list(x[k])) == OK  # unchanged values
         assert _used(inst) == list(x[k])
         tau = np.array(inst.real(["tau[1]", "tau[2]"]))  # a fresh read: the torque a Gauss-Seidel master hands on
-        history = [*history, (x[k] - pred, taus[k - 1])][-2:]  # measured at t_6
+        history = remember(history, x[k] - pred, taus[k - 1])  # measured at t_6
         pred = nominal_step(nominal, x[k], taus[k], h)  # the prediction for t_7 (never used: the set came first)
         # two steps without a set: the first starts from the measurement, the second from the estimate
-        history = [*history, (x[k] - pred, taus[k])][-2:]  # measured at t_7 (the same x: a set, not a change)
+        history = remember(history, x[k] - pred, taus[k])  # measured at t_7 (the same x: a set, not a change)
         assert inst.do_step((k + 1) * h, h) == OK
         est = nominal_step(nominal, x[k], tau, h) + correction(history, tau)
         assert _used(inst) == list(est)
@@ -272,7 +276,7 @@ SMOOTH_LAWS = [law for law in LAW_NAMES if law != "ntsmc-sign"]
 
 @pytest.mark.parametrize("law", SMOOTH_LAWS)
 def test_compensation_makes_the_delay_deviation_ten_times_smaller(law: str) -> None:
-    """Measured in ntsmc's Jacobi loop: 114 (C-TSMC) to 7300 (NTSMC sat) times smaller; the threshold is the
+    """Measured in ntsmc's Jacobi loop: 136 (C-TSMC) to 7300 (NTSMC sat) times smaller; the threshold is the
     requirement itself. Steady-state sliding precision and settling return to those of the delay-free loop."""
     d = delay_effect(law, 2)
     assert d["reduction"] >= REDUCTION_TARGET, d
@@ -299,9 +303,43 @@ def test_ntsmc_sign_compensated_deviation_is_the_loops_own_sensitivity() -> None
     delayed, comp = deviation(runs["jacobi"], gs), deviation(runs["jacobi-compensated"], gs)
     assert delayed[early].max() >= REDUCTION_TARGET * comp[early].max()
     assert delayed[early].max() == delayed.max()  # the delay's worst deviation is in that window
-    nudged = cosimulate("ntsmc-sign", 2, sc.with_(q0=(sc.q0[0] + 1e-12, sc.q0[1])))
-    floor = deviation(nudged, gs).max()
+    floor = sensitivity("ntsmc-sign", 2, sc, gauss_seidel=gs)
     assert comp.max() <= 2 * floor, (comp.max(), floor)
+
+
+@pytest.mark.parametrize("law", LAW_NAMES)
+def test_under_the_mass_mismatch_compensation_makes_every_laws_delay_deviation_ten_times_smaller(law: str) -> None:
+    """The 0.5 kg payload the nominal model does not know (the mismatch scenario, 10 s): the model error then
+    depends on the torque, and the sign laws' torque switches between levels from sample to sample; the
+    correction takes the residual measured under the nearest torque, so the deviation from the delay-free loop
+    is at least REDUCTION_TARGET times smaller for every law (measured: 50 for NTSMC sign, 97 for C-TSMC, over
+    2000 for the others). Each joint's settling instant is no farther from the delay-free loop's than the
+    uncompensated loop's is, and a joint that does not settle there does not here."""
+    d = delay_effect(law, 2, mismatch_scenario())
+    assert d["reduction"] >= REDUCTION_TARGET, d
+    for j in range(2):
+        a, b, c = (d["settling_time"][loop][j] for loop in ("gauss-seidel", "jacobi", "jacobi-compensated"))
+        assert (a is None and c is None) or (None not in (a, b, c) and abs(c - a) <= abs(b - a)), d["settling_time"]
+
+
+def test_under_the_mass_mismatch_the_sign_laws_compensated_deviation_is_its_loops_own_sensitivity() -> None:
+    """As on the paper's scenario, NTSMC sign's delay-free loop under the mismatch moves by a few 1e-6 rad over
+    10 s when q1(0) moves by 1e-12 rad: the compensated deviation is within 2 times that floor, so the reduction
+    measures the delay's deviation over the floor, and no correction could give more."""
+    sc = mismatch_scenario()
+    runs = delay_runs("ntsmc-sign", 2, sc)
+    gs = runs["gauss-seidel"]
+    floor = sensitivity("ntsmc-sign", 2, sc, gauss_seidel=gs)
+    comp = deviation(runs["jacobi-compensated"], gs).max()
+    assert comp <= 2 * floor, (comp, floor)
+    assert deviation(runs["jacobi"], gs).max() >= REDUCTION_TARGET * floor
+
+
+def test_the_residual_history_is_as_long_as_the_fmus() -> None:
+    """ntsmc.delay.HISTORY, the twin's, is the controller FMU's NTSMC_DELAY_HISTORY (its config.h)."""
+    text = (Path(__file__).resolve().parents[1] / "fmu_src" / "Controller" / "config.h").read_text()
+    (value,) = re.findall(r"^#define NTSMC_DELAY_HISTORY (\d+)$", text, re.M)
+    assert int(value) == HISTORY
 
 
 def test_cli_cosim_compensate_delay_option(tmp_path: Path) -> None:

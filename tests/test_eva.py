@@ -4,8 +4,7 @@ The preconditions (fmu_src/core/ntsmc_contracts.h) are ACSL predicates a C compi
 what ties them to ntsmc/registry.py. The seeded-fault test runs Frama-C EVA on one function of the actuator
 (about 2 s): it needs frama-c on PATH, which ./run installs (Debian's frama-c-base). What the proof assumes
 instead of proving is checked here too: each `admit` of the C sources, the guard of the delay predictor's arm
-step (it never refuses an arm of the box, by the rounding bound derived in ntsmc_core.c), and the driver's
-definition of fmin and fmax (the C library's).
+step (it never refuses an arm of the box, by the rounding bound derived in ntsmc_core.c).
 """
 
 from __future__ import annotations
@@ -224,7 +223,7 @@ def test_regressions_report_each_case_worse_than_its_baseline() -> None:
     assert line.endswith("not in the baseline")
 
 
-# ---- the delay predictor: the arm's guard (ntsmc_arm_rk4) and the driver's model of fmin, fmax ----------------
+# ---- the delay predictor: the arm's guard (ntsmc_arm_rk4) ---------------------------------------------------
 
 _U = 2.0**-53
 
@@ -301,42 +300,3 @@ def test_the_oracle_of_the_prediction_refuses_the_arms_the_fmu_refuses() -> None
             == 0
         )
         assert list(x) == list(nominal_step(arm, x0, tau, 1e-2))
-
-
-def _driver_model(tmp_path: Path) -> ct.CDLL:
-    # eva_delay.c's fmin and fmax, renamed, compiled on their own
-    text = (ROOT / "fmu_src" / "tests" / "eva_delay.c").read_text(encoding="utf-8")
-    assert sorted(re.findall(r"^double (fmax|fmin)\(double x, double y\)$", text, re.M)) == ["fmax", "fmin"]
-    src = "\n".join(
-        m[0].replace(f"double {m[1]}(", f"double model_{m[1]}(")
-        for m in re.finditer(r"^double (fmax|fmin)\(double x, double y\)\n\{.*?^\}", text, re.M | re.S)
-    )
-    (tmp_path / "model.c").write_text(src + "\n", encoding="utf-8")
-    cc = shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        pytest.fail("no C compiler on PATH")
-    so = tmp_path / "model.so"
-    subprocess.run([cc, "-O0", "-shared", "-fPIC", "-o", str(so), str(tmp_path / "model.c")], check=True)
-    lib = ct.CDLL(str(so))
-    for name in ("model_fmax", "model_fmin"):
-        getattr(lib, name).restype = ct.c_double
-        getattr(lib, name).argtypes = [ct.c_double, ct.c_double]
-    return lib
-
-
-def test_the_delay_drivers_fmin_fmax_are_the_c_librarys(tmp_path: Path) -> None:
-    # Frama-C's libc declares fmin and fmax without a specification; eva_delay.c gives them C99's definition, which
-    # EVA then assumes of the C library's: the same value (or both NaN) over special and random arguments
-    model = _driver_model(tmp_path)
-    libm = ct.CDLL(ctypes.util.find_library("m") or "libm.so.6")
-    for name in ("fmax", "fmin"):
-        getattr(libm, name).restype = ct.c_double
-        getattr(libm, name).argtypes = [ct.c_double, ct.c_double]
-    rng = random.Random(20261228)
-    special = [0.0, -0.0, 1.0, -1.0, 5e-324, -5e-324, 1e308, -1e308, math.inf, -math.inf, math.nan]
-    pairs = [(x, y) for x in special for y in special]
-    pairs += [(rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0)) for _ in range(2000)]
-    for x, y in pairs:
-        for name in ("fmax", "fmin"):
-            got, want = getattr(model, f"model_{name}")(x, y), getattr(libm, name)(x, y)
-            assert got == want or (math.isnan(got) and math.isnan(want)), (name, x, y, got, want)

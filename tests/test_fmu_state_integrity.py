@@ -17,6 +17,7 @@ from typing import Callable
 
 import pytest
 
+from ntsmc.delay import HISTORY
 from ntsmc.fmu import fmu_dir
 
 from fmi_driver import ERROR, FMU, OK, Instance, unzip
@@ -340,7 +341,12 @@ def test_an_internal_flag_set_to_7_is_refused(implicit: tuple[Rig, dict]) -> Non
     data = rig.serialize()
     for flag in ("delay.measurementSet", "delay.tauFromStale", "delay.predValid"):
         _refuses(rig, _put(data, _at(table, flag), b"\x07"), flag, "not a boolean")
-    _refuses(rig, _put(data, _at(table, "delay.nResiduals"), struct.pack("<i", 7)), "delay.nResiduals", "0..2")
+    _refuses(
+        rig,
+        _put(data, _at(table, "delay.nResiduals"), struct.pack("<i", HISTORY + 1)),
+        "delay.nResiduals",
+        f"0..{HISTORY}",
+    )
 
 
 def test_a_cached_output_is_refused_unless_it_is_what_the_state_gives(implicit: tuple[Rig, dict]) -> None:

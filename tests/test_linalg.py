@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from ntsmc import native
-from ntsmc.delay import correction, external_step
+from ntsmc.delay import HISTORY, correction, external_step, nearest, remember
 from ntsmc.errors import NotPositiveDefinite
 from ntsmc.fmu import LAW_INDEX, locate, locate_controller
 from ntsmc.laws import LAW_NAMES, make_law
@@ -282,17 +282,23 @@ def test_the_stale_prediction_under_an_external_model_is_the_shared_solve_to_the
         assert used != x.tolist()  # the estimate, not the stale measurement
 
 
-def stale_history_twin(fmu: Any, n: int, arrays: bool, steps: int = 6) -> None:
+def stale_history_twin(
+    fmu: Any, n: int, arrays: bool, steps: int = HISTORY + 3, tau_max: float | None = None
+) -> list[int]:
     """Jacobi steps (each doStep on a stale measurement, then a set) under an external model: after every step the
-    (q, q̇) the law used is ntsmc.delay's external_step from the last measurement plus the correction of the last
-    two residuals, to the bit. The residuals fill the history from the second step on (both of them, so the
-    torque-projection of the correction runs over all n joints from the third); the plant's state is the
-    prediction plus a drift the nominal model does not know, different on every joint."""
+    (q, q̇) the law used is ntsmc.delay's external_step from the last measurement plus the correction of the
+    residual history, to the bit. The residuals fill the history from the second step on and it drops its oldest
+    from HISTORY + 2 on; the plant's state is the prediction plus a drift the nominal model does not know,
+    different on every joint, growing, and 30 times larger and reversed every other step, so that the torque
+    switches between levels and the correction takes older residuals than the newest, its distance summed over
+    all n joints. With tau_max small enough that every joint's torque is at its limit, every residual was
+    measured under the same torque: all weigh 0 and the newest is taken. The ages of the residuals taken."""
     h = 1e-3
     M0, h0 = _spd(n, 11 * n), np.linspace(1.5, -2.0, n)
     drift = np.concatenate([np.linspace(1e-7, -2e-7, n), np.linspace(3e-4, -1e-4, n)])
     x = [np.concatenate([np.linspace(0.4, -0.2, n), np.linspace(-1.0, 0.7, n)])]
-    with Controller(fmu, n, arrays, compensate=True) as c:
+    ages = []
+    with Controller(fmu, n, arrays, compensate=True, tau_max=tau_max) as c:
         c.set("M0", M0.reshape(-1).tolist())
         c.set("h0", h0.tolist())
         c.set("q", x[0][:n].tolist())
@@ -304,18 +310,26 @@ def stale_history_twin(fmu: Any, n: int, arrays: bool, steps: int = 6) -> None:
         pred = None
         for k in range(steps):
             if pred is not None:
-                history = [*history, (x[k] - pred, taus[k - 1])][-2:]
+                history = remember(history, x[k] - pred, taus[k - 1])
             pred = external_step(M0, h0, x[k], taus[k], h)
             assert c.f.do_step(k * h, h) == OK, c.f.text()
             used = np.array(c.get("e")[1] + c.get("edot")[1])  # the reference is 0: e, ė are the q, q̇ it uses
             assert used.tolist() == (pred + correction(history, taus[k])).tolist(), (n, k)
+            if history:
+                ages.append(nearest(history, taus[k]))
             status, tau = c.get("tau")  # stale: the torque a Jacobi master hands on
             assert status == OK, c.f.text()
             taus.append(np.array(tau))
-            x.append(pred + drift * (1 + 0.3 * k))
+            x.append(pred + drift * (1 + 0.3 * k) * (-30.0) ** (k % 2))
             c.set("q", x[k + 1][:n].tolist())
             c.set("qdot", x[k + 1][n:].tolist())
-        assert len(history) == 2 and not np.array_equal(history[0][1], history[1][1])  # the projection ran
+        assert len(history) == min(steps - 1, HISTORY)
+    if tau_max is None:
+        assert any(a > 0 for a in ages), ages  # an older one taken
+    else:
+        assert all(np.array_equal(t, taus[0]) for t in taus) and np.all(np.abs(taus[0]) == tau_max), taus
+        assert ages == [0] * len(ages), ages  # ties: the newest
+    return ages
 
 
 @pytest.mark.parametrize("layout", LAYOUTS, ids=[x[0] for x in LAYOUTS])
@@ -324,3 +338,14 @@ def test_the_stale_estimate_under_an_external_model_follows_its_twin_through_the
 ) -> None:
     name, n, _, arrays = layout
     stale_history_twin(fmus[name], n, arrays)
+
+
+@pytest.mark.parametrize("layout", LAYOUTS, ids=[x[0] for x in LAYOUTS])
+def test_of_residuals_measured_under_the_same_torque_the_correction_takes_the_newest(
+    fmus: dict[str, Any], layout: tuple
+) -> None:
+    """Every torque at its limit (tau_max = 1e-3 N·m on every joint, far below what the law asks): every residual
+    of the history was measured under the torque the step holds, their weights tie at 0, and the estimate is the
+    prediction plus the newest residual, to the bit, at every step, over a history that fills."""
+    name, n, _, arrays = layout
+    stale_history_twin(fmus[name], n, arrays, tau_max=1e-3)

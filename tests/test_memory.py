@@ -340,7 +340,7 @@ from fmi_driver import OK, unzip
 from test_linalg import Controller, stale_history_twin
 from ntsmc.fmu import LAW_INDEX
 fmu = unzip(sys.argv[1], sys.argv[3])
-stale_history_twin(fmu, 8, True, steps=8)
+stale_history_twin(fmu, 8, True)
 for law in LAW_INDEX:
     implicit = law in ("st-ntsmc", "ntsmc-sign")
     with Controller(fmu, 8, True, compensate=True, law=law, implicit=implicit, tau_max=3.0) as c:

@@ -28,6 +28,7 @@ from test_fmu_state_adversarial import _fmu as layout_fmu
 from test_fmu_state_integrity import _at, _put, _refuses
 
 from ntsmc import actuator, native
+from ntsmc.delay import HISTORY
 from ntsmc.errors import NotPositiveDefinite
 from ntsmc.laws import LAW_NAMES, make_law
 from ntsmc.linalg import PIVOT_TOL, SYM_TOL, cholesky_factor, nominal_solve
@@ -167,12 +168,13 @@ def test_the_implicit_sign_law_inside_its_last_band_on_the_second_joint() -> Non
 @pytest.mark.parametrize("v", [2, 3])
 def test_the_estimate_under_a_reversing_torque_is_the_prediction_to_the_bit(v: int) -> None:
     """The FMU's stale estimate is ntsmc.delay's, bit for bit, while the torque reverses every step (the
-    measurements alternate about the reference, growing, then shrinking): the correction's θ, the projection of
-    τ − τ_k−1 onto τ_k−1 − τ_k−2 clamped to [−1, 0], then takes every regime — clamped at −1, inside, clamped at
-    0 — which a run whose torque never reverses leaves unexercised. The run is ntsmc verify's (fmu-twins)."""
+    measurements alternate about the reference, growing, then shrinking) and then drifts: the correction then
+    takes an older residual (the nearest torque level) and the newest, over a history that fills and drops its
+    oldest, which a run whose torque never reverses, or shorter than the history, leaves unexercised. The run is
+    ntsmc verify's (fmu-twins)."""
     p = predictor(v)
     assert p["max_abs_difference"] == 0.0
-    assert p["theta_regimes"] == {"clamped_at_minus_1": True, "inside": True, "clamped_at_0": True}
+    assert p["pick_regimes"] == {"newest": True, "older": True, "history_full": True}
 
 
 # ---- the FMU state: the step counter's bound from both sides, a Terminated state restored and checked ---------
@@ -548,21 +550,25 @@ def test_the_implicit_sign_step_keeps_each_joints_integral_state() -> None:
 
 @pytest.mark.parametrize("layout_name", ["fmi2", "fmi3", "fmi2-n3", "fmi2-n6"])
 def test_a_residual_beyond_the_joints_in_a_restored_state_is_refused(layout_name: str, tmp_path: Path) -> None:
-    """The delay compensation's residual holds measured minus predicted (q, q̇): 2n doubles of its 2·NTSMC_NMAX.
-    The FMU never writes the elements past 2n (they keep their start value 0), so a state holding a finite value
-    there, validly checksummed, is no state the FMU can produce: refused naming the element, each of them, at two,
-    three and six joints (the last element beyond 2n is NTSMC_NMAX's own, at n = 6 the buffer's end)."""
+    """The delay compensation's residual history holds HISTORY rows of measured minus predicted (q, q̇): 2n
+    doubles of each row's 2·NTSMC_NMAX. The FMU never writes the elements past 2n of a row (they keep their
+    start value 0), so a state holding a finite value there, validly checksummed, is no state the FMU can
+    produce: refused naming the element, each of them in every row, at two, three and six joints (the last
+    element beyond 2n of a row is NTSMC_NMAX's own, at n = 6 the buffer's end)."""
     layout = LAYOUTS[layout_name]
     table = field_table(layout)
     rig = stepped_rig(layout_fmu(layout, tmp_path), layout)
     try:
         n = rig.n
         (f,) = [f for f in table["fields"] if f["name"] == "delay.residual"]
+        width = f["count"] // HISTORY
         data = rig.serialize()
-        assert f["count"] > 2 * n
+        assert f["count"] == HISTORY * width and width > 2 * n
         residual = [struct.unpack_from("<d", data, _at(table, "delay.residual", k))[0] for k in range(f["count"])]
-        assert any(residual[: 2 * n]) and not any(residual[2 * n :])  # measured on the joints, the start value past
-        for k in range(2 * n, f["count"]):
+        assert any(residual[: 2 * n])  # the newest row measured on the joints
+        beyond = [k for k in range(f["count"]) if k % width >= 2 * n]
+        assert not any(residual[k] for k in beyond)  # the start value past the joints, in every row
+        for k in beyond:
             patched = _put(data, _at(table, "delay.residual", k), struct.pack("<d", 1e-3))
             _refuses(rig, patched, f"delay.residual[{k + 1}]", "not a state the FMU can produce")
     finally:

@@ -612,12 +612,13 @@ def test_the_documentations_verify_record_has_the_pinned_verdicts() -> None:
 
 
 def test_the_fmus_agree_with_their_twins(records: dict[str, dict]) -> None:
-    """The shipped FMUs' predictor (to the bit, through every regime of its clamp), their closed loop against the
-    Python oracle (the requirement's 1e-9 rad) and their FMU state (restored exactly), FMI 2.0 and 3.0."""
+    """The shipped FMUs' predictor (to the bit, taking the newest residual and older ones), their closed loop
+    against the Python oracle (the requirement's 1e-9 rad) and their FMU state (restored exactly), FMI 2.0 and
+    3.0."""
     e = ev(records, "fmu-twins")
     assert set(e["predictor"]) == set(e["fmu_state"]) == set(e["loop_max_abs_dq"]) == {"fmi2", "fmi3"}
     for p in e["predictor"].values():
-        assert p["max_abs_difference"] == 0.0 and all(p["theta_regimes"].values())
+        assert p["max_abs_difference"] == 0.0 and all(p["pick_regimes"].values())
     assert max(d for r in e["loop_max_abs_dq"].values() for d in r.values()) <= e["loop_q_tol"] == 1e-9
     assert all(s["restored_equal"] and s["deserialized_equal"] for s in e["fmu_state"].values())
 

@@ -5,7 +5,8 @@ core through ctypes; this one drives the shipped FMUs themselves (FMI 2.0 and 3.
 
 * the controller FMU's stale-measurement estimate (compensate_delay) is ntsmc.delay's, to the bit, at every
   step of a run whose torque reverses (the measurements alternate about the reference, growing, then
-  shrinking), so the correction's θ = clamp(projection, −1, 0) takes all three regimes;
+  shrinking) and then drifts, so the correction takes the newest residual and older ones, over a history
+  that fills and drops its oldest;
 * the closed loop of the controller and the plant FMU reproduces the Python oracle (ntsmc.simulate, the plant
   (47)-(49) in numpy) over 0.5 s of the paper's scenario to LOOP_Q_TOL, for every law;
 * an FMU state taken mid-run (implicit scheme and delay compensation on, so every internal field is live) and
@@ -16,14 +17,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from ntsmc.delay import correction, nominal_step
+from ntsmc.delay import HISTORY, correction, nearest, nominal_step, remember
 from ntsmc.laws import LAW_NAMES
 from ntsmc.plants import ArmParams
 from ntsmc.scenarios import paper_scenario, run
 from ntsmc.verification.record import Record, g3
 
 H = 1e-4  # s: the communication step, = Ts (the implicit scheme requires it)
-STEPS = 10  # predictor steps: the alternation grows for four, then shrinks
+STEPS = 2 * HISTORY + 4  # predictor steps: the history fills and drops its oldest (_measurement's three phases)
 LOOP_T = 0.5  # s of the paper's scenario for the loop comparison
 # the requirement the co-simulated loop meets against the Python oracle (tests/test_cosim.py LOOP_Q_TOL): the
 # two libms' sin/cos differ in the last bits, which RK4 and the loop carry along to ~1e-12 rad over 10 s
@@ -45,12 +46,23 @@ def _set(sl: object, names: tuple[str, ...], values: list[float]) -> None:
     f([sl.vr[n] for n in names], values)  # type: ignore[attr-defined]
 
 
+def _measurement(base: np.ndarray, k: int) -> np.ndarray:
+    """The (q, q̇) the predictor's master sets at step k: alternating about the reference and growing for four
+    steps, then shrinking (the torque switches between levels: an older residual is nearest), then drifting on
+    one side (the torque moves on smoothly: the newest is)."""
+    if k <= 4:
+        return base * (-1.5) ** k
+    if k <= 12:
+        return base * (-1.5) ** 4 * (-0.5) ** (k - 4)
+    return base * (-1.5) ** 4 * 0.5**8 * (1.0 + 0.25 * (k - 12))
+
+
 def predictor(fmi: int) -> dict[str, object]:
     """The controller FMU's estimate against ntsmc.delay at every step (max |difference|, which must be 0)."""
     nominal = ArmParams()
     base = np.array([2e-3, -1e-3, 4e-2, -3e-2])
     sl = _controller(fmi, f"twin-predictor-{fmi}", {"use_external_reference": True, "compensate_delay": True, "law": 2})
-    worst, thetas = 0.0, []
+    worst, ages, full = 0.0, [], False
     try:
         x = [base.copy()]
         _set(sl, STATE, list(x[0]))
@@ -59,25 +71,25 @@ def predictor(fmi: int) -> dict[str, object]:
         pred = None
         for k in range(STEPS):
             if pred is not None:
-                history = [*history, (x[k] - pred, taus[k - 1])][-2:]
+                full = full or len(history) == HISTORY  # the oldest is dropped now
+                history = remember(history, x[k] - pred, taus[k - 1])
             pred = nominal_step(nominal, x[k], taus[k], H)
             sl.fmu.doStep(currentCommunicationPoint=k * H, communicationStepSize=H)
             used = np.array(sl.get(["e[1]", "e[2]", "edot[1]", "edot[2]"]))  # q_d = 0: e, ė are the q, q̇ used
             worst = max(worst, float(np.max(np.abs(used - (pred + correction(history, taus[k]))))))
+            if history:
+                ages.append(nearest(history, taus[k]))
             taus.append(np.array(sl.get(["tau[1]", "tau[2]"])))
-            if len(history) == 2:
-                last = history[1][1] - history[0][1]
-                thetas.append(float(np.dot(taus[k] - history[1][1], last) / np.dot(last, last)))
-            x.append(base * (-1.5) ** (k + 1) if k < 4 else base * (-0.5) ** (k + 1))
+            x.append(_measurement(base, k + 1))
             _set(sl, STATE, list(x[k + 1]))
     finally:
         sl.close()
     regimes = {
-        "clamped_at_minus_1": any(t < -1.0 for t in thetas),
-        "inside": any(-1.0 < t < 0.0 for t in thetas),
-        "clamped_at_0": any(t > 0.0 for t in thetas),
+        "newest": 0 in ages,
+        "older": any(a > 0 for a in ages),
+        "history_full": full,
     }
-    return {"steps": STEPS, "max_abs_difference": worst, "theta_regimes": regimes}
+    return {"steps": STEPS, "max_abs_difference": worst, "pick_regimes": regimes}
 
 
 def loop(fmi: int) -> dict[str, float]:
@@ -130,7 +142,7 @@ def fmu_twins() -> Record:
     pred = {f"fmi{v}": predictor(v) for v in (2, 3)}
     loops = {f"fmi{v}": loop(v) for v in (2, 3)}
     states = {f"fmi{v}": state(v) for v in (2, 3)}
-    pred_ok = all(p["max_abs_difference"] == 0.0 and all(p["theta_regimes"].values()) for p in pred.values())
+    pred_ok = all(p["max_abs_difference"] == 0.0 and all(p["pick_regimes"].values()) for p in pred.values())
     worst_q = max(d for r in loops.values() for d in r.values())
     state_ok = all(s["restored_equal"] and s["deserialized_equal"] for s in states.values())
     ok = pred_ok and worst_q <= LOOP_Q_TOL and state_ok
@@ -143,7 +155,8 @@ def fmu_twins() -> Record:
         ),
         method=(
             f"FMI 2.0 and 3.0. The controller FMU's stale estimate (compensate_delay) over {STEPS} steps of a "
-            "reversing torque against ntsmc.delay, exactly (every regime of the correction's clamp reached); the "
+            "reversing, then drifting torque against ntsmc.delay, exactly (the correction taking the newest "
+            "residual and an older one, and the history full and dropping its oldest); the "
             f"controller and plant FMUs' closed loop over {LOOP_T} s of the paper's scenario against the Python "
             f"oracle, every law, to {LOOP_Q_TOL:g} rad; an FMU state (implicit scheme, delay compensation) "
             "restored, directly and from its serialization, repeating three steps exactly."

@@ -285,6 +285,14 @@ EQUIVALENT: dict[str, str] = {
         "a refused M0 returns 1 instead of -1 from the predictor's nominal step: nominalStep is static, and its one "
         "caller (predict) tests the result with != 0, so both codes return Error there, the reason logged first"
     ),
+    "ctrl:constant:nominalStep:161718": (
+        "a refused built-in arm returns -2 instead of -1 from the predictor's nominal step: as for b2a5c2, its one "
+        "caller (predict) tests the result with != 0 and returns Error, the reason logged first by the same line"
+    ),
+    "ctrl:constant:nominalStep:161718.2": (
+        "a refused external M0 returns -2 instead of -1 from the predictor's nominal step: as for b2a5c2, its one "
+        "caller (predict) tests the result with != 0 and returns Error, the reason logged first by the refusal"
+    ),
     "cosimulation:relational:validDeclared:378c39": (
         "v->type == Float64Type -> != in the restore's last check of the declared variables: validFields runs "
         "first over the field table, which covers every byte of the state (test_fmu_state_adversarial), with the "

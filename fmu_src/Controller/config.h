@@ -159,6 +159,11 @@ enum { N_TABLE_ENTRIES = 0 CONTROLLER_VARIABLES(CT_ONE4, CT_ONE3, CT_ONE3) };
 #endif
 #endif
 
+/* How many residuals the stale-measurement compensation keeps: the correction is the residual, of the
+ * last NTSMC_DELAY_HISTORY, whose torque is nearest the one predicted with, its distance weighted by
+ * its age (docs/equations.md, "The estimate"; ntsmc.delay.HISTORY, tested equal). */
+#define NTSMC_DELAY_HISTORY 16
+
 /* The bookkeeping of the stale-measurement compensation (model.c, docs/equations.md "Stale
  * measurement"). The flags and the held torque are kept whether or not compensate_delay is on; the
  * prediction and its residuals only when the FMU predicts (compensate_delay, or the implicit scheme). */
@@ -166,15 +171,16 @@ typedef struct {
     bool measurementSet;                /* q or qdot set since the last doStep (true before the first one) */
     bool tauFromStale;                  /* tauHeld was computed from a stale measurement since the last doStep */
     bool predValid;                     /* xPred, tauPred, hPred hold the prediction of the last doStep */
-    int32_t nResiduals;                 /* 0, 1 or 2: how many of residual, residualPrev are measured */
+    int32_t nResiduals;                 /* 0..NTSMC_DELAY_HISTORY: how many rows of residual, tauRes are measured */
     double tauHeld[NTSMC_NMAX];         /* the torque the plant holds from the current time */
     double xPred[2 * NTSMC_NMAX];       /* nominal one-step prediction of (q, qdot) at the current time */
     double tauPred[NTSMC_NMAX];         /* the torque xPred was predicted with */
     double hPred;                       /* the step xPred spans */
     double correction[2 * NTSMC_NMAX];  /* added to xPred while the measurement is stale */
-    double residual[2 * NTSMC_NMAX];    /* measured minus predicted (q, qdot) at the last fresh measurement */
-    double residualPrev[2 * NTSMC_NMAX]; /* the one before */
-    double tauRes[NTSMC_NMAX], tauResPrev[NTSMC_NMAX]; /* the torques held over their steps */
+    /* measured minus predicted (q, qdot) at the fresh measurements, the newest first, and the torque each
+     * prediction held over its step */
+    double residual[NTSMC_DELAY_HISTORY][2 * NTSMC_NMAX];
+    double tauRes[NTSMC_DELAY_HISTORY][NTSMC_NMAX];
 } DelayState;
 
 typedef struct {

@@ -22,8 +22,9 @@
  * before the first doStep); otherwise they are stale. With compensate_delay,
  * each doStep predicts (q, qdot) at its end from the measurement it holds, by
  * one RK4 step of the nominal model with the held torque, and adds a
- * correction from its last two residuals (measured minus predicted at the
- * fresh measurements); the law then uses that estimate while the inputs are
+ * correction from its last residuals (measured minus predicted at the fresh
+ * measurements, NTSMC_DELAY_HISTORY of them, the one of the nearest torque);
+ * the law then uses that estimate while the inputs are
  * stale. The implicit discretisation predicts s one sample ahead with the
  * torque it computes, so it always predicts (q, qdot) on a stale measurement,
  * whatever compensate_delay says: without the estimate its residual (I5) would
@@ -402,33 +403,37 @@ static int nominalStep(ModelInstance *comp, double t, double h, const double tau
     return 0;
 }
 
-/* The correction the estimate adds to the prediction made with torque tau: the residual of the step
- * whose torque is nearer along the last change of torque, r_k + theta (r_k - r_k-1) with theta the
- * projection of tau - tau_k-1 onto tau_k-1 - tau_k-2, clamped to [-1, 0] (docs/equations.md): r_k for a
- * torque that moves on smoothly, r_k-1 for one that alternates (period-2 chattering), under which the
- * torque-dependent part of r_k, an inertia mismatch, would otherwise be doubled. The preconditions of
- * the absence-of-run-time-errors proof (fmu_src/tests/eva_delay.c, ntsmc_contracts.h): */
-/*@ requires 1 <= n <= NTSMC_NMAX && 0 <= d->nResiduals <= 2;
-    requires inputs_in_box(tau, n) && inputs_in_box(&d->tauRes[0], n) && inputs_in_box(&d->tauResPrev[0], n);
-    requires inputs_in_box(&d->residual[0], 2 * n) && inputs_in_box(&d->residualPrev[0], 2 * n); */
+/* The correction the estimate adds to the prediction made with torque tau: the measured residual whose
+ * torque is nearest tau, |tau - tau_j|^2 weighted by 1 + j for the j-th newest (docs/equations.md): the
+ * newest for a torque that moves on smoothly, the one of the last sample with the same torque level for
+ * one that switches (sign laws' chattering), under which the torque-dependent part of the newest residual,
+ * an inertia mismatch, would otherwise be carried to the other level; the newest of equal weights. The
+ * preconditions of the absence-of-run-time-errors proof (fmu_src/tests/eva_delay.c, ntsmc_contracts.h): */
+/*@ requires 1 <= n <= NTSMC_NMAX && 0 <= d->nResiduals <= NTSMC_DELAY_HISTORY;
+    requires inputs_in_box(tau, n);
+    requires inputs_in_box(&d->tauRes[0][0], NTSMC_DELAY_HISTORY * NTSMC_NMAX);
+    requires inputs_in_box(&d->residual[0][0], NTSMC_DELAY_HISTORY * 2 * NTSMC_NMAX); */
 static void correctionFor(DelayState *d, int n, const double tau[NTSMC_NMAX])
 {
-    double num = 0.0, den = 0.0, theta = 0.0;
-    int i;
+    double nearest = 0.0;
+    int i, j, pick = 0;
     if (d->nResiduals == 0) {
         for (i = 0; i < 2 * n; i++) d->correction[i] = 0.0;
         return;
     }
-    if (d->nResiduals == 2) {
+    for (j = 0; j < d->nResiduals; j++) {
+        double dist = 0.0;
         for (i = 0; i < n; i++) {
-            const double last = d->tauRes[i] - d->tauResPrev[i];
-            num += (tau[i] - d->tauRes[i]) * last;
-            den += last * last;
+            const double e = tau[i] - d->tauRes[j][i];
+            dist += e * e;
         }
-        if (den > 0.0) theta = fmin(0.0, fmax(-1.0, num / den));
+        dist *= 1.0 + j;
+        if (j == 0 || dist < nearest) {
+            nearest = dist;
+            pick = j;
+        }
     }
-    for (i = 0; i < 2 * n; i++)
-        d->correction[i] = d->residual[i] + theta * (d->residual[i] - d->residualPrev[i]);
+    for (i = 0; i < 2 * n; i++) d->correction[i] = d->residual[pick][i];
 }
 
 /* The compensation state after a doStep from t over h (predicting): the residual of the last
@@ -445,11 +450,11 @@ static Status predict(ModelInstance *comp, double t, double h, DelayState *next)
         memcpy(x, M(q), (size_t)n * sizeof x[0]);
         memcpy(x + n, M(qdot), (size_t)n * sizeof x[0]);
         if (d->predValid && fabs(h - d->hPred) <= 1e-6 * h) {
-            memcpy(next->residualPrev, d->residual, sizeof d->residual);
-            memcpy(next->tauResPrev, d->tauRes, sizeof d->tauRes);
-            for (i = 0; i < 2 * n; i++) next->residual[i] = x[i] - d->xPred[i];
-            memcpy(next->tauRes, d->tauPred, sizeof d->tauPred);
-            next->nResiduals = d->nResiduals < 2 ? d->nResiduals + 1 : 2;
+            memcpy(next->residual[1], d->residual[0], sizeof d->residual - sizeof d->residual[0]);
+            memcpy(next->tauRes[1], d->tauRes[0], sizeof d->tauRes - sizeof d->tauRes[0]);
+            for (i = 0; i < 2 * n; i++) next->residual[0][i] = x[i] - d->xPred[i];
+            memcpy(next->tauRes[0], d->tauPred, sizeof d->tauPred);
+            next->nResiduals = d->nResiduals < NTSMC_DELAY_HISTORY ? d->nResiduals + 1 : NTSMC_DELAY_HISTORY;
         } else {
             next->nResiduals = 0;
         }
@@ -619,16 +624,14 @@ static const StateField stateFields[] = {
     BOOL("delay.measurementSet", delay.measurementSet)
     BOOL("delay.tauFromStale", delay.tauFromStale)
     BOOL("delay.predValid", delay.predValid)
-    I32("delay.nResiduals", delay.nResiduals, CHECKED_ALWAYS, 0, 2)
+    I32("delay.nResiduals", delay.nResiduals, CHECKED_ALWAYS, 0, NTSMC_DELAY_HISTORY)
     F64("delay.tauHeld", delay.tauHeld, PER_JOINT)
     F64("delay.xPred", delay.xPred, PER_JOINT2)
     F64("delay.tauPred", delay.tauPred, PER_JOINT)
     F64("delay.hPred", delay.hPred, PER_ALL)
     F64("delay.correction", delay.correction, PER_JOINT2)
     F64("delay.residual", delay.residual, PER_JOINT2)
-    F64("delay.residualPrev", delay.residualPrev, PER_JOINT2)
     F64("delay.tauRes", delay.tauRes, PER_JOINT)
-    F64("delay.tauResPrev", delay.tauResPrev, PER_JOINT)
 };
 
 const StateField *modelStateFields(size_t *count)
@@ -671,7 +674,7 @@ bool modelCanonicalState(ModelInstance *comp, const char *f, ModelInstance *prob
     const bool stepping = st == StepMode || st == Terminated, stepped = stepping && probe->nSteps >= 1;
     unsigned int vr;
     size_t b;
-    int n, i;
+    int n, i, j;
 
     memset(&start, 0, sizeof start);
     setStartValues(&start);
@@ -719,10 +722,10 @@ bool modelCanonicalState(ModelInstance *comp, const char *f, ModelInstance *prob
         d->nResiduals = given.delay.nResiduals;
         KEEP(m, &given, delay.xPred, 0, 2 * n);
         KEEP(m, &given, delay.tauPred, 0, n);
-        KEEP(m, &given, delay.residual, 0, 2 * n);
-        KEEP(m, &given, delay.residualPrev, 0, 2 * n);
-        KEEP(m, &given, delay.tauRes, 0, n);
-        KEEP(m, &given, delay.tauResPrev, 0, n);
+        for (j = 0; j < NTSMC_DELAY_HISTORY; j++) {
+            KEEP(m, &given, delay.residual[j], 0, 2 * n);
+            KEEP(m, &given, delay.tauRes[j], 0, n);
+        }
         correctionFor(d, n, d->tauPred);
         for (i = 2 * n; i < 2 * NTSMC_NMAX; i++) d->correction[i] = 0.0;
     }

@@ -681,7 +681,7 @@ double elapsedTime(const ModelInstance *comp)
 
 /* The layout version of FMUStateData: bumped whenever its meaning changes, so a
  * state serialized by another build of this FMU is refused, not misread. */
-#define STATE_FORMAT 6u /* 6: padding zero, every derived field and cached output as the API leaves it */
+#define STATE_FORMAT 7u /* 7: the residual history; 6: padding zero, derived fields as the API leaves them */
 
 /* What a serialized FMU state holds, byte for byte. `checksum` is the CRC-32 of
  * the whole struct with the checksum field zero (padding is zeroed when stored),

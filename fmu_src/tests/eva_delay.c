@@ -8,24 +8,6 @@
 #include "__fc_builtin.h"
 #include "model.c"
 
-/* fmin and fmax, which Frama-C's libc declares without a specification or code, as C99 (7.12.12, F.9.9)
- * defines them: the larger (smaller) numeric value, the other argument where one is NaN (which of two equal
- * zeros aside). A model of the C library, as Frama-C's specifications of sin or pow are; tests/test_eva.py
- * checks it against the C library's. */
-double fmax(double x, double y)
-{
-    if (x != x) return y;
-    if (y != y) return x;
-    return x > y ? x : y;
-}
-
-double fmin(double x, double y)
-{
-    if (x != x) return y;
-    if (y != y) return x;
-    return x < y ? x : y;
-}
-
 static double delay_box(double lo, double hi)
 {
     return Frama_C_double_interval(lo, hi);
@@ -59,22 +41,18 @@ void eva_delay_arm(void)
         }
 }
 
-/* the correction of the prediction made with torque tau, from none, one or two residuals of n joints */
+/* the correction of the prediction made with torque tau, from none to NTSMC_DELAY_HISTORY residuals of n joints */
 void eva_delay_correction(int n);
 void eva_delay_correction(int n)
 {
     DelayState d;
     double tau[NTSMC_NMAX];
-    int i;
-    d.nResiduals = Frama_C_interval(0, 2);
-    for (i = 0; i < n; i++) {
-        tau[i] = delay_box(-NTSMC_BOX_X, NTSMC_BOX_X);
-        d.tauRes[i] = delay_box(-NTSMC_BOX_X, NTSMC_BOX_X);
-        d.tauResPrev[i] = delay_box(-NTSMC_BOX_X, NTSMC_BOX_X);
-    }
-    for (i = 0; i < 2 * n; i++) {
-        d.residual[i] = delay_box(-NTSMC_BOX_X, NTSMC_BOX_X);
-        d.residualPrev[i] = delay_box(-NTSMC_BOX_X, NTSMC_BOX_X);
+    int i, j;
+    d.nResiduals = Frama_C_interval(0, NTSMC_DELAY_HISTORY);
+    for (i = 0; i < n; i++) tau[i] = delay_box(-NTSMC_BOX_X, NTSMC_BOX_X);
+    for (j = 0; j < NTSMC_DELAY_HISTORY; j++) { /* every element: the FMU's past 2n (n) hold their start value 0 */
+        for (i = 0; i < NTSMC_NMAX; i++) d.tauRes[j][i] = delay_box(-NTSMC_BOX_X, NTSMC_BOX_X);
+        for (i = 0; i < 2 * NTSMC_NMAX; i++) d.residual[j][i] = delay_box(-NTSMC_BOX_X, NTSMC_BOX_X);
     }
     correctionFor(&d, n, tau);
     for (i = 0; i < 2 * n; i++) {

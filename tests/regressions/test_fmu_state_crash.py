@@ -1,7 +1,7 @@
 """A crafted FMU state must never crash the host (found by an adversarial scan of the serialized state).
 
-The two-joint controller's state (FMI 2 and FMI 3, 3,120 bytes) holds, besides the parameter law, the copy
-params.law that the core dispatches on and the joint count params.n it indexes its per-joint arrays with.
+The two-joint controller's state (FMI 2 and FMI 3, 5,808 bytes; 3,120 when found) holds, besides the parameter
+law, the copy params.law that the core dispatches on and the joint count params.n it indexes its per-joint arrays with.
 Eight NaN bytes written over bytes 77-84 (the padding after the two booleans, params.law and the first
 byte of params.n), with the CRC-32 recomputed, were accepted by DeserializeFMUState and SetFMUState; the
 next GetReal / GetFloat64 then ran the law for some two billion joints and ended the process with SIGSEGV.
@@ -33,7 +33,7 @@ CHILD = textwrap.dedent(
     before = inst.real(["tau[1]", "tau[2]"])
     status, s = inst.get_state()
     status, data = inst.serialize(s)
-    assert len(data) == 3120, len(data)
+    assert len(data) == 5808, len(data)  # the layout the offsets below are of (STATE_FORMAT 7)
     raw = bytearray(data)
     raw[77:85] = struct.pack("<d", float("nan"))
     raw[12:16] = bytes(4)

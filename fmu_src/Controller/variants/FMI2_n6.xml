@@ -817,7 +817,7 @@
       <Real start="0.0" unit="rad/s2"/>
     </ScalarVariable>
     <!-- index 185 -->
-    <ScalarVariable name="compensate_delay" valueReference="184" description="true: when q and qdot were not set since the last doStep (a master that steps every FMU, then exchanges), predict them at the current time by one RK4 step of the nominal model with the held torque plus the last residual (docs/equations.md, Stale measurement); false: use the inputs as they are, except with discretisation = implicit, which predicts them in either case" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="compensate_delay" valueReference="184" description="true: when q and qdot were not set since the last doStep (a master that steps every FMU, then exchanges), predict them at the current time by one RK4 step of the nominal model with the held torque plus the residual of an earlier step held at the nearest torque (docs/equations.md, Stale measurement); false: use the inputs as they are, except with discretisation = implicit, which predicts them in either case" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 186 -->
