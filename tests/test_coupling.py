@@ -236,6 +236,42 @@ def test_stale_estimate_is_the_prediction_to_the_bit(unzipped_fmu, v: int) -> No
 
 
 @pytest.mark.parametrize("v", FMI_VERSIONS)
+def test_a_change_of_step_size_drops_the_residual_history_and_its_correction(unzipped_fmu, v: int) -> None:
+    """Residuals are measured over one step size (docs/equations.md, "Model and residual"): after Jacobi steps of
+    h have built the history and a correction that moves every element of the estimate, a step of 2h drops it,
+    and the estimate is the nominal prediction alone, to the bit, in each element (q1 too, the first the
+    correction would have kept); the steps of 2h then build a new history."""
+    h, nominal = 1e-4, ArmParams()
+    names = ["q[1]", "q[2]", "qdot[1]", "qdot[2]"]
+    with _external_reference_controller(unzipped_fmu("controller", v), True) as inst:
+        x = np.array([1.3, 0.3, 0.0, 0.0])
+        drift = np.array([1e-7, -2e-7, 3e-4, -1e-4])
+        assert inst.set(names, list(x)) == OK
+        tau = np.array(inst.real(["tau[1]", "tau[2]"]))  # before the first doStep: fresh, and held
+        history: list[tuple[np.ndarray, np.ndarray]] = []
+        pred, tau_prev = None, None
+        for k in range(5):
+            if pred is not None:
+                history = remember(history, x - pred, tau_prev)
+            pred, tau_prev = nominal_step(nominal, x, tau, h), tau
+            assert inst.do_step(k * h, h) == OK, inst.text()
+            assert _used(inst) == list(pred + correction(history, tau))
+            tau = np.array(inst.real(["tau[1]", "tau[2]"]))  # stale: the torque a Jacobi master hands on
+            x = pred + drift * (1 + k)
+            assert inst.set(names, list(x)) == OK
+        assert np.all(remember(history, x - pred, tau_prev)[-1][0] != 0.0)  # the residual the step of 2h drops
+        assert inst.do_step(5 * h, 2 * h) == OK, inst.text()
+        long = nominal_step(nominal, x, tau, 2 * h)
+        assert _used(inst) == list(long)  # no correction: the history is gone
+        tau2 = np.array(inst.real(["tau[1]", "tau[2]"]))
+        x2 = long + drift
+        assert inst.set(names, list(x2)) == OK
+        assert inst.do_step(7 * h, 2 * h) == OK, inst.text()
+        fresh = remember([], x2 - long, tau)  # the first residual over 2h
+        assert _used(inst) == list(nominal_step(nominal, x2, tau2, 2 * h) + correction(fresh, tau2))
+
+
+@pytest.mark.parametrize("v", FMI_VERSIONS)
 def test_prediction_with_a_nominal_arm_singular_to_working_precision_is_refused_with_its_reason(
     unzipped_fmu, v: int
 ) -> None:

@@ -285,6 +285,15 @@ EQUIVALENT: dict[str, str] = {
         "a refused M0 returns 1 instead of -1 from the predictor's nominal step: nominalStep is static, and its one "
         "caller (predict) tests the result with != 0, so both codes return Error there, the reason logged first"
     ),
+    "ctrl:constant:correctionFor:98a864": (
+        "nearest = 0.0 -> 1.0 as its initial value: the loop over the residuals runs only when nResiduals >= 1 (0 "
+        "returns before it), and its first pass, j = 0, assigns nearest (the j == 0 arm) before any comparison reads it"
+    ),
+    "ctrl:constant:correctionFor:bf7a77": (
+        "pick = 0 -> 1 as its initial value: as for 98a864, the first pass of the loop (j = 0, reached whenever "
+        "nResiduals >= 1) assigns pick = 0 before the copy reads it, and with nResiduals = 0 the function returns "
+        "before both"
+    ),
     "ctrl:constant:nominalStep:161718": (
         "a refused built-in arm returns -2 instead of -1 from the predictor's nominal step: as for b2a5c2, its one "
         "caller (predict) tests the result with != 0 and returns Error, the reason logged first by the same line"
