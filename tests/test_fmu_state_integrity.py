@@ -555,14 +555,6 @@ def test_a_plants_boolean_patched_above_one_in_its_state_is_refused_naming_it(
         assert f.real(["q[1]"]) == before
 
 
-def _serialized(inst: Instance) -> bytes:
-    status, state = inst.get_state()
-    assert status == OK, inst.text()
-    status, data = inst.serialize(state)
-    assert status == OK and inst.free_state(state) == OK, inst.text()
-    return data
-
-
 @pytest.mark.parametrize("v", (2, 3))
 @pytest.mark.parametrize("model", ("controller", "plant"))
 def test_the_state_right_after_reset_is_a_new_instances_byte_for_byte(
@@ -584,10 +576,10 @@ def test_the_state_right_after_reset_is_a_new_instances_byte_for_byte(
             assert used.set(inputs, [1.3 - 0.01 * k, 0.3, 0.2 * k, -0.1][: len(inputs)]) == OK, used.text()
             assert used.do_step(k * H, H) == OK, used.text()
         assert used.reset() == OK, used.text()
-        assert _serialized(used)[CHECKSUM_OFFSET + 4 :] == _serialized(new)[CHECKSUM_OFFSET + 4 :]
+        assert used.fingerprint()[CHECKSUM_OFFSET + 4 :] == new.fingerprint()[CHECKSUM_OFFSET + 4 :]
         for inst in (used, new):
             assert inst.enter_init(0.0) == OK and inst.exit_init() == OK, inst.text()
-        assert _serialized(used) == _serialized(new)
+        assert used.fingerprint() == new.fingerprint()
     finally:
         used.free()
         new.free()
