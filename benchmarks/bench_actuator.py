@@ -11,6 +11,13 @@
     time the limit is active, max |z|.
 (c) What limits (a)'s error ratios: ST-NTSMC on the paper scenario at every Ts with the perturbation of (49)
     (friction, disturbance) off, beside the same loop with it on.
+(d) What bounds (a)'s other ratios, per row: the total variation of the torque the reference itself needs
+    (the inverse dynamics of the true arm along it, so the ceiling of the TV ratio for any loop that tracks),
+    and the stiff phase (I9) with the max |s| ratio after it.
+(e) The estimate of second order that (a)'s error ratios point to, measured on the Python oracle: (I5) plus a
+    filtered slope; its error ratios and reversals, and what it costs the steady-state bound (I7).
+(f) A nominal inertia above the true one (payload on the nominal model): the loop gain b of (I8) along the run
+    and the reversals after the stiff phase.
 
 Writes benchmarks/results/actuator.json and benchmarks/results/actuator.png (atomically).
 
@@ -20,6 +27,7 @@ Writes benchmarks/results/actuator.json and benchmarks/results/actuator.png (ato
 from __future__ import annotations
 
 import argparse
+import math
 import platform
 import sys
 from pathlib import Path
@@ -32,10 +40,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from baseline import Measured, bench_main, load_average  # noqa: E402
 
+import ntsmc.actuator as actuator  # noqa: E402
+from ntsmc.actuator import LANDING_GAIN_LIMIT, stiff_until  # noqa: E402
 from ntsmc.atomic import atomic_path  # noqa: E402
 from ntsmc.metrics import joint_metrics  # noqa: E402
+from ntsmc.plants.arm import inertia_ratio  # noqa: E402
 from ntsmc.registry import GAINS  # noqa: E402
-from ntsmc.scenarios import get_scenario, run  # noqa: E402
+from ntsmc.scenarios import Scenario, get_scenario, run  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results"
 SAMPLE_TIMES = (1e-4, 1e-3, 1e-2)
@@ -74,6 +85,24 @@ def unguarded_surface(res, sc) -> np.ndarray:
 def sc_n(sc) -> int:
     """The scenario's joint count."""
     return len(sc.q0)
+
+
+def surface_gains(n: int) -> tuple[np.ndarray, np.ndarray, float, float, float]:
+    """β₁, β₂ (per joint), α, λ, ε_g: the registry's defaults, those the runs use."""
+    b1, b2 = (np.asarray(GAINS[k].coerce(GAINS[k].default, n), dtype=float) for k in ("beta1", "beta2"))
+    return b1, b2, float(GAINS["alpha"].default), float(GAINS["lambda"].default), float(GAINS["eps_guard"].default)
+
+
+def phase_end(Ts: float, n: int) -> float:
+    """(I9) the end of the stiff phase of the registry's surface at Ts (ntsmc.actuator.stiff_until)."""
+    return stiff_until(Ts, *surface_gains(n))
+
+
+def tracking_torque(res, sc) -> np.ndarray:
+    """At each sample, the torque the true arm needs to move exactly along the reference: its inverse dynamics
+    (ntsmc.plants.arm.ArmPlant.torque, friction and disturbance of (49) included) at (q_d, q̇_d, q̈_d)."""
+    plant = sc.plant_model()
+    return np.array([plant.torque(t, *sc.reference(t)) for t in res.t.tolist()])
 
 
 def window_stats(res, sc, t0: float) -> dict[str, list[float]]:
@@ -125,7 +154,177 @@ def implicit_table() -> list[dict[str, object]]:
                 }
                 row = {"law": law, "scenario": name, "Ts": Ts, "t_from": WINDOW, **st, "explicit_over_implicit": ratio}
                 row["meets"] = targets_of(st, ratio)
+                row["bounds"] = bounds_of(runs, sc, st)
                 rows.append(row)
+    return rows
+
+
+def bounds_of(runs: dict[str, Any], sc, st: dict[str, dict[str, list[float]]]) -> dict[str, object]:
+    """What bounds a row's ratios: the total variation of the tracking torque over the window and the TV ratio
+    it allows (explicit over it: no loop that tracks applies less), the stiff phase's end (I9) and the max |s|
+    ratio from it (or from the window's start, if later)."""
+    need = total_variation(tracking_torque(runs["explicit"], sc), runs["explicit"].t, WINDOW)
+    t_x = phase_end(sc.Ts, sc_n(sc))
+    t_from = max(WINDOW, t_x)
+    after = {d: np.abs(r.s[r.t >= t_from - 1e-12]).max(axis=0) for d, r in runs.items()}
+    return {
+        "tracking_torque_total_variation": need,
+        "total_variation_ceiling": [a / b for a, b in zip(st["explicit"]["total_variation"], need)],
+        "implicit_total_variation_over_tracking": [a / b for a, b in zip(st["implicit"]["total_variation"], need)],
+        "stiff_until": t_x,
+        "max_abs_s_from": t_from,
+        "max_abs_s_ratio_after_stiff": (after["explicit"] / after["implicit"]).tolist(),
+    }
+
+
+SLOPE_GAIN = 0.1  # γ of the filtered slope in (e): its stability range in b is (0.09, 1.31), nearly (I8)'s (0, 4/3)
+
+
+class SlopeEstimate:
+    """(e) The estimate of (I5) with a filtered slope, on the Python oracle: E_k = δ̂_k−1 + (s_k − ŝ_k)/(Ts g_k)
+    estimates d̄_k−1 as (I5) does, σ_k = σ_k−1 + γ((E_k − E_k−1) − σ_k−1) its slope (0 until two estimates are
+    known), and the command uses δ̂_k = E_k + σ_k. Within the context every implicit ActuatedLaw steps this way
+    (one loop at a time: E_k−1 and σ live here, not in the controller's state)."""
+
+    def __init__(self, gamma: float = SLOPE_GAIN) -> None:
+        self.gamma = gamma
+        self.original = actuator.ActuatedLaw.control_step
+        self.last: np.ndarray | None = None
+        self.slope: np.ndarray | None = None
+
+    def __enter__(self) -> "SlopeEstimate":
+        original, est = self.original, self
+
+        def step(law, Ts, t, x1, x2, xd, xd_dot, xd_ddot, state, need_next=True):  # noqa: ANN001, ANN202
+            if not law.implicit or not state.primed:
+                est.last = est.slope = None
+                return original(law, Ts, t, x1, x2, xd, xd_dot, xd_ddot, state, need_next)
+            inner = law._law
+            s, _ = inner._equivalent(t, x1, x2, xd, xd_dot, xd_ddot)
+            sp_ = inner.surface_params
+            gain = actuator.sampled_gain(Ts, t, x1 - xd, sp_.beta1, sp_.beta2, sp_.alpha, sp_.lam, sp_.eps_guard)
+            E = state.dhat + (s - state.spred) / (Ts * gain)
+            est.slope = np.zeros_like(E) if est.last is None else est.slope + est.gamma * ((E - est.last) - est.slope)
+            est.last = E
+            shifted = actuator.ActuatorState(state.z, state.dhat + est.slope, state.spred, state.primed)
+            return original(law, Ts, t, x1, x2, xd, xd_dot, xd_ddot, shifted, need_next)
+
+        actuator.ActuatedLaw.control_step = step  # type: ignore[method-assign]
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        actuator.ActuatedLaw.control_step = self.original  # type: ignore[method-assign]
+
+
+def kernel_integrals(gamma: float, tail: float = 1e-15) -> tuple[float, float]:
+    """(e) The steady-state constants of (I7) under the filtered slope, exactly: ∫|K_w| and ∫|K_η| over Ts².
+
+    In the scalar loop of (I7), η_k+1 = Ts(Δ_k − σ_k), Δ_j = d̄_j − d̄_j−1, σ_k = γ Σ_m (1 − γ)^m Δ_k−1−m, and
+    Ts Δ_j = ∫ ḋ Λ_j with the hat Λ_j(t) = max(0, Ts − |t − t_j|). So η_k+1 = ∫ ḋ K_η, w = η_k+1 − η_k = ∫ ḋ K_w,
+    and over |ḋ| ≤ L the suprema are L ∫|K|: (I7)'s branch needs k₂ ≥ (∫|K_w|/Ts²) L, and then
+    |s| ≤ (∫|K_η|/Ts²) L Ts².
+    With γ = 0 they are 3/2 and 1, (I7) itself. Both kernels are linear between samples (Ts = 1 here): each
+    segment's ∫|·| is taken in closed form, split at its root."""
+    M = 0 if gamma == 0.0 else max(1, int(math.ceil(math.log(tail) / math.log(1.0 - gamma)))) if gamma < 1.0 else 1
+    # the weights c_j of Λ_j (j = 0 is t_k) in η_k+1: 1 at j = 0, −γ(1 − γ)^m at j = −1 − m
+    eta = {0: 1.0}
+    for m in range(M):
+        eta[-1 - m] = eta.get(-1 - m, 0.0) - gamma * (1.0 - gamma) ** m
+    w: dict[int, float] = {}
+    for j, c in eta.items():  # K_w = K_η(t) − K_η(t + 1): the weights of η_k shifted by one sample
+        w[j] = w.get(j, 0.0) + c
+        w[j - 1] = w.get(j - 1, 0.0) - c
+
+    def integral(weights: dict[int, float]) -> float:
+        lo, hi = min(weights) - 1, max(weights) + 1
+        value = {t: weights.get(t, 0.0) for t in range(lo, hi + 1)}  # the kernel at the samples (Λ_j(t_j) = 1)
+        total = 0.0
+        for t in range(lo, hi):
+            a, b = value[t], value[t + 1]
+            total += 0.5 * (abs(a) + abs(b)) if a * b >= 0.0 else 0.5 * (a * a + b * b) / (abs(a) + abs(b))
+        return total
+
+    return integral(w), integral(eta)
+
+
+def slope_table() -> dict[str, object]:
+    """(e) Both laws with the implicit scheme and the filtered-slope estimate, on both scenarios at every Ts (the
+    Python oracle; the explicit loop on the native engine, the same values bit for bit)."""
+    rows = []
+    for law in LAWS:
+        for name in SCENARIOS:
+            for Ts in SAMPLE_TIMES:
+                sc = get_scenario(name).with_(Ts=Ts)
+                explicit = run(sc, law, {"discretisation": "explicit"})
+                with SlopeEstimate():
+                    implicit = run(sc, law, {"discretisation": "implicit"}, engine="python")
+                st = {"explicit": window_stats(explicit, sc, WINDOW), "implicit": window_stats(implicit, sc, WINDOW)}
+                ratio = {
+                    k: [a / b for a, b in zip(st["explicit"][k], st["implicit"][k])]
+                    for k in ("total_variation", "max_abs_s", "rms_error", "max_abs_error")
+                }
+                rows.append(
+                    {
+                        "law": law,
+                        "scenario": name,
+                        "Ts": Ts,
+                        "sign_reversal_fraction": st["implicit"]["sign_reversal_fraction"],
+                        "explicit_over_implicit": ratio,
+                        "meets": targets_of(st, ratio),
+                    }
+                )
+    w, eta = kernel_integrals(SLOPE_GAIN)
+    w0, eta0 = kernel_integrals(0.0)
+    return {
+        "gamma": SLOPE_GAIN,
+        "rows": rows,
+        "i7": {"branch_k2_over_L": w, "steady_s_over_L_Ts2": eta, "without_slope": [w0, eta0]},
+        "stable_b": stable_range(SLOPE_GAIN),
+    }
+
+
+def slope_loop(b: float, gamma: float) -> np.ndarray:
+    """(e) The three-state version of (I8), x = (s, Ts δ̂, Ts E) in the branch (I2) under a loop gain b, with
+    σ = δ̂ − E: E' = (1 − b)(s + Ts δ̂), σ' = (1 − γ)σ + γ(E' − E), δ̂' = E' + σ'."""
+    e_next = np.array([1.0 - b, 1.0 - b, 0.0])
+    sigma = np.array([0.0, 1.0 - gamma, -(1.0 - gamma)]) + gamma * (e_next - np.array([0.0, 0.0, 1.0]))
+    return np.array([[1.0 - b, -b, 0.0], e_next + sigma, e_next])
+
+
+def stable_range(gamma: float, step: float = 1e-3) -> list[float]:
+    """The loop gains b on a grid of `step` over (0, 2] at which slope_loop converges (spectral radius < 1): the
+    ends of that range (one interval)."""
+    ok = [b for b in np.arange(step, 2.0 + step / 2, step) if max(abs(np.linalg.eigvals(slope_loop(b, gamma)))) < 1]
+    return [float(min(ok)), float(max(ok))]
+
+
+HEAVIER = (0.1, 0.3, 0.5)  # kg on the tip of link 2 of the nominal model only: M₀ above the true M
+
+
+def heavier_table() -> list[dict[str, object]]:
+    """(f) ST-NTSMC and NTSMC sign, implicit, with a nominal model heavier than the arm, at every Ts: the range of
+    the loop gain b (the eigenvalues of M⁻¹M₀ along the run) and the reversals from the end of the stiff phase."""
+    base = get_scenario("paper")
+    rows = []
+    for payload in HEAVIER:
+        sc0 = Scenario(name="heavier", plant=base.plant, nominal=base.plant.with_payload(payload))
+        for law in LAWS:
+            for Ts in SAMPLE_TIMES:
+                sc = sc0.with_(Ts=Ts)
+                r = run(sc, law, {"discretisation": "implicit"})
+                b = np.array([inertia_ratio(sc.plant, sc.nominal, q) for q in r.q[:: max(1, len(r.q) // 400)]])
+                t_from = max(WINDOW, phase_end(Ts, sc_n(sc)))
+                rows.append(
+                    {
+                        "payload_on_nominal": payload,
+                        "law": law,
+                        "Ts": Ts,
+                        "b_range": [float(b.min()), float(b.max())],
+                        "converges_by_I8": bool(b.max() < LANDING_GAIN_LIMIT),
+                        "t_from": t_from,
+                        "sign_reversal_fraction": reversal_fraction(r.tau, r.t, t_from),
+                    }
+                )
     return rows
 
 
@@ -242,6 +441,8 @@ def bench(args: argparse.Namespace, work: Path, rev: str | None) -> Measured:
         "implicit_vs_explicit": implicit_table(),
         "torque_limit": limit_table(),
         "implicit_error_without_the_perturbation": exact_model_table(),
+        "second_order_estimate": slope_table(),
+        "nominal_heavier": heavier_table(),
         "targets": {
             "sign_reversal_fraction": f"implicit, t >= {WINDOW:g} s: <= {REVERSAL_TARGET:g} per joint",
             **{f"{k}_ratio": f"explicit / implicit, t >= {WINDOW:g} s: >= {v:g} per joint" for k, v in RATIO_TARGETS},
@@ -276,6 +477,31 @@ def show(res: dict[str, Any]) -> None:
             f"st-ntsmc paper Ts {row['Ts']:g}: rms e x{[f'{x:.3g}' for x in a['rms_error']]} with the perturbation, "
             f"x{[f'{x:.3g}' for x in b['rms_error']]} without; max e x{[f'{x:.3g}' for x in a['max_abs_error']]} "
             f"and x{[f'{x:.3g}' for x in b['max_abs_error']]}"
+        )
+    for row in res["implicit_vs_explicit"]:
+        b = row["bounds"]
+        print(
+            f"{row['law']} {row['scenario']} Ts {row['Ts']:g}: TV ceiling"
+            f" x{[f'{x:.3g}' for x in b['total_variation_ceiling']]}"
+            f" (implicit TV / tracking TV {[f'{x:.4g}' for x in b['implicit_total_variation_over_tracking']]}); stiff"
+            f" until {b['stiff_until']:.3g} s, max|s| x{[f'{x:.3g}' for x in b['max_abs_s_ratio_after_stiff']]} from"
+            f" {b['max_abs_s_from']:.3g} s"
+        )
+    so = res["second_order_estimate"]
+    for row in so["rows"]:
+        r = row["explicit_over_implicit"]
+        print(
+            f"slope {so['gamma']:g}: {row['law']} {row['scenario']} Ts {row['Ts']:g}: reversals"
+            f" {[f'{x:.3%}' for x in row['sign_reversal_fraction']]}; rms e x{[f'{x:.3g}' for x in r['rms_error']]};"
+            f" max e x{[f'{x:.3g}' for x in r['max_abs_error']]}; max|s| x{[f'{x:.3g}' for x in r['max_abs_s']]};"
+            f" misses {[k for k, ok in row['meets'].items() if not ok]}"
+        )
+    print(f"slope {so['gamma']:g}: (I7) constants {so['i7']}")
+    for row in res["nominal_heavier"]:
+        print(
+            f"nominal +{row['payload_on_nominal']:g} kg {row['law']} Ts {row['Ts']:g}: b in"
+            f" {[round(x, 3) for x in row['b_range']]} (converges by (I8): {row['converges_by_I8']}); reversals from"
+            f" {row['t_from']:.3g} s {[f'{x:.3%}' for x in row['sign_reversal_fraction']]}"
         )
     for row in res["torque_limit"]:
         print(

@@ -42,14 +42,17 @@ ACTUATOR_KEYS = ("tau_max", "anti_windup", "discretisation")
 
 __all__ = [
     "ACTUATOR_KEYS",
+    "LANDING_GAIN_LIMIT",
     "ActuatedLaw",
     "ActuatorState",
     "conditioned_update",
     "implicit_sign",
     "implicit_sign_next",
     "implicit_st",
+    "landing_loop",
     "saturate",
     "shortfall",
+    "stiff_until",
     "z_box",
     "zoh_accel",
 ]
@@ -244,6 +247,40 @@ def zoh_accel(
         drift = float(deps[i]) + (float(beta1[i]) + b2[i] * rho) * p  # the part of s' free of a, ρ at the landed error
         a[i] = (inv / Ts) * ((float(target[i]) - drift) / (c[i] + b2[i] * rho))
     return a
+
+
+# (I8) the landing (I6) with the estimate (I5) converges for a loop gain b in (0, 4/3), b an eigenvalue of M⁻¹M₀
+LANDING_GAIN_LIMIT = 4.0 / 3.0
+
+
+def landing_loop(b: float) -> NDArray[np.float64]:
+    """(I8) the map (s_k, Ts δ̂_k) → (s_k+1, Ts δ̂_k+1) of the projection branch under a loop gain b.
+
+    In the scalar loop s_{k+1} = s_k + Ts(b ν_k + d̄_k) the plant delivers b times the commanded s-acceleration
+    ν_k = a_k − δ̂_k (b = 1: the nominal model; for the arm b is an eigenvalue of M⁻¹M₀, nominal over true
+    inertia). In the branch (I2) the landing plans ŝ = 0, a_k = −s_k/Ts, and (I5) reads δ̂_k+1 = δ̂_k + (s_k+1 −
+    ŝ_k+1)/Ts. Its characteristic polynomial is μ² − 2(1 − b)μ + (1 − b): both roots lie inside the unit
+    circle if and only if 0 < b < 4/3 (Jury: b > 0, 4 − 3b > 0, |1 − b| < 1), and at b = 4/3 one root is −1, a
+    period-2 oscillation.
+    """
+    return np.array([[1.0 - b, -b], [1.0 - b, 1.0 - b]])
+
+
+def stiff_until(Ts: float, beta1: Vector, beta2: Vector, alpha: float, lam: float, eps_guard: float) -> float:
+    """(I9) the end of the stiff phase: the time after which x_i = Ts(β₁ᵢ + β₂ᵢ e^(−λt) ε_g^(−2α)) ≤ 2 on every joint.
+
+    Below the floor ε_g the guarded surface (3) is linear, s = ε̇ + K ε with K_i = β₁ᵢ + β₂ᵢ e^(−λt) ε_g^(−2α),
+    the largest K at time t. Landing s = 0 at each sample (I6) under a held acceleration maps ε_k to
+    ε_k+1 = ε_k (2 − x)/(2 + x), x = Ts K: for x > 2 the sampled error alternates in sign. The phase ends at
+    t = ln(Ts β₂ᵢ ε_g^(−2α)/(2 − Ts β₁ᵢ))/λ (0 if that is negative; +inf if Ts β₁ᵢ ≥ 2, where it never ends).
+    """
+    out = 0.0
+    for b1, b2 in zip(np.asarray(beta1, dtype=float).tolist(), np.asarray(beta2, dtype=float).tolist()):
+        room = 2.0 - Ts * b1
+        if room <= 0.0:
+            return math.inf
+        out = max(out, math.log(Ts * b2 * eps_guard ** (-2.0 * alpha) / room) / lam)
+    return out
 
 
 def implicit_sign(s: Vector, eta: Vector, Ts: float) -> Vector:

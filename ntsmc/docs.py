@@ -727,27 +727,27 @@ def _region_verify_summary(rec: Records, args: Sequence[str], base: str) -> str:
     )
 
 
+def _discretisation_row(r: Mapping[str, Any], reversals: Sequence[float], keys: Sequence[str]) -> list[str]:
+    """The first cells of an implicit-against-explicit row: law, scenario, Ts, the reversals, the ratios `keys`."""
+    ratio = r["explicit_over_implicit"]
+    head = [f"`{r['law']}`", cell(r["scenario"]), _fig(r["Ts"]), _joints([100 * x for x in reversals], "%")]
+    return head + [_joints(ratio[k]) for k in keys]
+
+
+def _missed(r: Mapping[str, Any]) -> str:
+    """The targets a row of actuator.json misses, as a cell ("none" if it meets them all)."""
+    missed = [k.replace("_", " ") for k, ok in r["meets"].items() if not ok]
+    return cell(", ".join(missed) if missed else "none")
+
+
 def _region_implicit_table(rec: Records, args: Sequence[str], base: str) -> str:
     """Implicit against explicit at each law, scenario and Ts, t ≥ 2 s (benchmarks/results/actuator.json)."""
-    rows = []
-    for r in _bench(rec, "actuator")["implicit_vs_explicit"]:
-        ratio = r["explicit_over_implicit"]
-        missed = [k.replace("_", " ") for k, ok in r["meets"].items() if not ok]
-        rows.append(
-            [
-                f"`{r['law']}`",
-                cell(r["scenario"]),
-                _fig(r["Ts"]),
-                _joints([100 * x for x in r["implicit"]["sign_reversal_fraction"]], "%"),
-                _joints(ratio["total_variation"]),
-                _joints(ratio["rms_error"]),
-                _joints(ratio["max_abs_error"]),
-                _joints(ratio["max_abs_s"]),
-                _joints(ratio["max_abs_s_unguarded"]),
-                f"{_fig(max(r['explicit']['peak_abs_tau']))} → {_fig(max(r['implicit']['peak_abs_tau']))}",
-                cell(", ".join(missed) if missed else "none"),
-            ]
-        )
+    keys = ("total_variation", "rms_error", "max_abs_error", "max_abs_s", "max_abs_s_unguarded")
+    rows = [
+        _discretisation_row(r, r["implicit"]["sign_reversal_fraction"], keys)
+        + [f"{_fig(max(r['explicit']['peak_abs_tau']))} → {_fig(max(r['implicit']['peak_abs_tau']))}", _missed(r)]
+        for r in _bench(rec, "actuator")["implicit_vs_explicit"]
+    ]
     header = ["law", "scenario", "Ts (s)", "reversals implicit", "TV ratio", "rms e ratio", "max e ratio"]
     return _table([*header, "max\\|s\\| ratio", "max\\|s\\| ratio (3)", "peak \\|τ\\| (N·m)", "targets missed"], rows)
 
@@ -768,6 +768,59 @@ def _region_limit_table(rec: Records, args: Sequence[str], base: str) -> str:
     ]
     header = ["scenario", "τmax (N·m)", "anti-windup", "limit active (s)", "settling (s)", "overshoot (rad)"]
     return _table([*header, "max\\|z\\|"], rows)
+
+
+def _region_implicit_bounds(rec: Records, args: Sequence[str], base: str) -> str:
+    """What bounds each ST-NTSMC row of the implicit table (actuator.json, `bounds`): the TV ceiling the tracking
+    torque sets, how close the implicit loop is to it, the stiff phase (I9) and the max |s| ratio after it."""
+    rows = []
+    for r in _bench(rec, "actuator")["implicit_vs_explicit"]:
+        if r["law"] != "st-ntsmc":
+            continue
+        b = r["bounds"]
+        rows.append(
+            [
+                cell(r["scenario"]),
+                _fig(r["Ts"]),
+                _joints(r["explicit_over_implicit"]["total_variation"]),
+                _joints(b["total_variation_ceiling"]),
+                _joints(b["implicit_total_variation_over_tracking"]),
+                _fig(b["stiff_until"]),
+                _joints(r["explicit_over_implicit"]["max_abs_s"]),
+                f"{_joints(b['max_abs_s_ratio_after_stiff'])} (from {_fig(b['max_abs_s_from'])} s)",
+            ]
+        )
+    header = ["scenario", "Ts (s)", "TV ratio", "TV ceiling", "TV implicit / tracking", "stiff until (s)"]
+    return _table([*header, "max\\|s\\| ratio", "max\\|s\\| ratio after the stiff phase"], rows)
+
+
+def _region_slope_table(rec: Records, args: Sequence[str], base: str) -> str:
+    """The implicit loops with the filtered-slope estimate (actuator.json, `second_order_estimate`)."""
+    keys = ("rms_error", "max_abs_error", "max_abs_s")
+    rows = [
+        _discretisation_row(r, r["sign_reversal_fraction"], keys) + [_missed(r)]
+        for r in _bench(rec, "actuator")["second_order_estimate"]["rows"]
+    ]
+    header = ["law", "scenario", "Ts (s)", "reversals", "rms e ratio", "max e ratio", "max\\|s\\| ratio"]
+    return _table([*header, "targets missed"], rows)
+
+
+def _region_heavier_table(rec: Records, args: Sequence[str], base: str) -> str:
+    """A nominal model heavier than the arm (actuator.json, `nominal_heavier`): b of (I8) and the reversals."""
+    rows = [
+        [
+            _fig(r["payload_on_nominal"]),
+            f"`{r['law']}`",
+            _fig(r["Ts"]),
+            f"{_fig(r['b_range'][0])} … {_fig(r['b_range'][1])}",
+            "yes" if r["converges_by_I8"] else "no",
+            _fig(r["t_from"]),
+            _joints([100 * x for x in r["sign_reversal_fraction"]], "%"),
+        ]
+        for r in _bench(rec, "actuator")["nominal_heavier"]
+    ]
+    header = ["payload on M₀ (kg)", "law", "Ts (s)", "b = eig(M⁻¹M₀)", "b < 4/3", "from (s)", "reversals"]
+    return _table(header, rows)
 
 
 # the EVA record's limit cases (verification/eva.py LIMITS), as the page names them
@@ -1008,6 +1061,28 @@ def _reference_samples() -> str:
     return _fig(REFERENCE_SAMPLES)
 
 
+def _slope(rec: Records) -> Mapping[str, Any]:
+    """The filtered-slope estimate's part of the actuator record."""
+    return _bench(rec, "actuator")["second_order_estimate"]
+
+
+def _stiff_until(rec: Records) -> str:
+    """The stiff phase's end (I9) at each Ts of the actuator record: "1.61, 2.38 and 3.17 s for Ts = …"."""
+    rows = [r for r in _bench(rec, "actuator")["implicit_vs_explicit"] if r["law"] == "st-ntsmc"]
+    rows = [r for r in rows if r["scenario"] == "paper"]
+    ends, steps = [_fig(r["bounds"]["stiff_until"]) for r in rows], [_fig(r["Ts"]) for r in rows]
+    return f"{', '.join(ends[:-1])} and {ends[-1]} s for Ts = {', '.join(steps[:-1])} and {steps[-1]}"
+
+
+def _heavier_b(rec: Records) -> str:
+    """The largest loop gain b of each nominal payload of the actuator record: "1.1, 1.3 and 1.5 for 0.1, … kg"."""
+    seen: dict[float, float] = {}
+    for r in _bench(rec, "actuator")["nominal_heavier"]:
+        seen[r["payload_on_nominal"]] = max(seen.get(r["payload_on_nominal"], 0.0), r["b_range"][1])
+    b, kg = [_fig(v) for v in seen.values()], [_fig(k) for k in seen]
+    return f"{', '.join(b[:-1])} and {b[-1]} for {', '.join(kg[:-1])} and {kg[-1]} kg"
+
+
 # What `<!-- generated: figure NAME -->` gives: one figure, from the records or, for a definition, the registry.
 FIGURES: dict[str, Any] = {
     # the verify record (docs/records/verify.json)
@@ -1048,6 +1123,13 @@ FIGURES: dict[str, Any] = {
     "sign-floor-mismatch": lambda rec: _fig(rec.loops["sensitivity"]["mismatch"]),
     "sign-compensated-paper": lambda rec: _fig(max(rec.loops["delay"]["ntsmc-sign"]["max_dq_compensated"])),
     "sign-compensated-mismatch": lambda rec: _fig(max(rec.loops["delay_mismatch"]["ntsmc-sign"]["max_dq_compensated"])),
+    # the actuator benchmark (benchmarks/results/actuator.json): the filtered-slope estimate's (I7) constants
+    "slope-gamma": lambda rec: _fig(_slope(rec)["gamma"]),
+    "slope-i7-branch": lambda rec: _fig(_slope(rec)["i7"]["branch_k2_over_L"]),
+    "slope-i7-steady": lambda rec: _fig(_slope(rec)["i7"]["steady_s_over_L_Ts2"]),
+    "slope-stable-b": lambda rec: "({}, {})".format(*map(_fig, _slope(rec)["stable_b"])),
+    "stiff-until": lambda rec: _stiff_until(rec),
+    "heavier-b": lambda rec: _heavier_b(rec),
     # definitions: the registry's defaults and ntsmc.linalg's tolerances
     "eps-guard": lambda rec: _gain("eps_guard"),
     "table1-k1": lambda rec: _gain("k1"),
@@ -1103,6 +1185,9 @@ REGIONS: dict[str, Any] = {
     "verify-summary": _region_verify_summary,
     "implicit-table": _region_implicit_table,
     "limit-table": _region_limit_table,
+    "implicit-bounds": _region_implicit_bounds,
+    "slope-table": _region_slope_table,
+    "heavier-table": _region_heavier_table,
     "campaign-rates": _region_campaign_rates,
     "code-proof": _region_code_proof,
     "code-functional": _region_code_functional,

@@ -15,7 +15,8 @@ from hypothesis import strategies as st
 from ntsmc import actuator, native
 from ntsmc.laws import make_law
 from ntsmc.plants import ArmParams, TwoLinkArm
-from ntsmc.scenarios import get_scenario, run
+from ntsmc.plants.arm import inertia_ratio
+from ntsmc.scenarios import Scenario, get_scenario, run
 
 finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)
 small = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)
@@ -469,3 +470,131 @@ def test_the_zoh_solve_where_the_newton_slope_is_not_positive_is_the_oracles_to_
     a = actuator.zoh_accel(Ts, t, eps, deps, target, b1, b2, alpha, lam, guard)
     assert np.all(np.isfinite(a))
     np.testing.assert_array_equal(a_c, a)
+
+
+# --- What bounds the implicit loop: (I8) the loop gain, (I9) the stiff phase, the tracking torque -----------------
+
+# The spectral radius at the boundary b = 4/3 is 1 up to the rounding of a 2 x 2 eigenvalue solve (a few ulp)
+RADIUS_ROUNDING = 1e-12
+
+
+@pytest.mark.parametrize("b", [0.02, 0.3, 0.667, 1.0, 1.1, 1.3, 1.33])
+def test_the_landing_loop_converges_for_loop_gains_inside_zero_to_four_thirds(b: float) -> None:
+    """(I8) inside 0 < b < 4/3 both roots of μ² − 2(1 − b)μ + (1 − b) lie inside the unit circle."""
+    roots = np.linalg.eigvals(actuator.landing_loop(b))
+    np.testing.assert_allclose(np.sort_complex(roots), np.sort_complex(np.roots([1.0, -2.0 * (1.0 - b), 1.0 - b])))
+    assert max(abs(roots)) < 1.0
+
+
+@pytest.mark.parametrize("b", [-0.1, 0.0, actuator.LANDING_GAIN_LIMIT, 1.34, 1.5, 2.0])
+def test_the_landing_loop_does_not_converge_outside_zero_to_four_thirds(b: float) -> None:
+    """(I8) at and beyond both ends of (0, 4/3) a root is on or outside the unit circle (at 4/3: μ = −1)."""
+    assert max(abs(np.linalg.eigvals(actuator.landing_loop(b)))) >= 1.0 - RADIUS_ROUNDING
+
+
+@given(st.floats(-1e-6, 1e-6), st.floats(-1e-3, 1e-3), st.floats(0.05, 2.0), st.floats(-10.0, 10.0), Ts_)
+def test_the_landing_loop_is_one_step_of_the_scalar_implicit_loop(
+    s: float, y: float, b: float, d: float, Ts: float
+) -> None:
+    """(I8) is the scalar loop itself: in the band (I2) (|s + Ts z| ≤ Ts² k₂), the plan ŝ of implicit_st, the
+    command ν = (ŝ − s)/Ts − δ̂ delivered b times, and the estimate (I5) give landing_loop(b) (s, Ts δ̂) + Ts d̄."""
+    k1, k2 = 9.0, 5.0
+    z = -s / Ts  # w = 0: inside the band
+    shat, _, _ = actuator.implicit_st(s, z, Ts, k1, k2)
+    assert shat == 0.0
+    dhat = y / Ts
+    nu = (shat - s) / Ts - dhat
+    s1 = s + Ts * (b * nu + d)
+    dhat1 = dhat + (s1 - shat) / Ts
+    expected = actuator.landing_loop(b) @ np.array([s, y]) + Ts * d
+    size = abs(s) + abs(y) + Ts * abs(d)  # the terms each row sums, for the rounding of the sums
+    np.testing.assert_allclose([s1, Ts * dhat1], expected, rtol=0, atol=1e-14 * size + 1e-300)
+
+
+@pytest.mark.parametrize(("payload", "oscillates"), [(0.1, False), (0.5, True)])
+@pytest.mark.parametrize("law", ["st-ntsmc", "ntsmc-sign"])
+def test_a_nominal_inertia_more_than_four_thirds_of_the_arms_makes_the_implicit_loop_alternate(
+    law: str, payload: float, oscillates: bool
+) -> None:
+    """(I8) on the arm: with the payload on the nominal model only, b = eig(M⁻¹M₀) reaches 1.1 (0.1 kg) or 1.5
+    (0.5 kg). After the stiff phase (I9) the loop at b < 4/3 reverses its torque at the reference's pace (≤ 1 % of
+    the samples), the one past 4/3 at every sample (a period-2 orbit, bounded)."""
+    base = get_scenario("paper")
+    sc = Scenario(name="heavier", plant=base.plant, nominal=base.plant.with_payload(payload), Ts=1e-3)
+    r = run(sc, law, {"discretisation": "implicit"})
+    b_max = max(float(inertia_ratio(sc.plant, sc.nominal, q)[-1]) for q in r.q[::50])
+    assert (b_max > actuator.LANDING_GAIN_LIMIT) == oscillates
+    t_from = actuator.stiff_until(sc.Ts, np.full(2, 12.0), np.full(2, 10.0), 0.3, 3.0, 1e-9)
+    d = np.diff(r.tau[:-1][r.t[:-1] >= t_from], axis=0)
+    reversals = ((d[1:] * d[:-1]) < 0).mean(axis=0)
+    assert np.all(np.isfinite(r.q))
+    if oscillates:
+        assert np.all(reversals > 0.99)
+    else:
+        assert np.all(reversals <= 0.01)
+
+
+def test_the_stiff_phase_ends_where_the_sampled_floor_gain_reaches_two() -> None:
+    """(I9) at t = stiff_until the joint with the stiffer surface has Ts(β₁ + β₂ e^(−λt) ε_g^(−2α)) = 2, the other
+    less; Ts β₁ ≥ 2 never ends it."""
+    Ts, b1, b2, alpha, lam, guard = 1e-3, np.array([12.0, 30.0]), np.array([10.0, 4.0]), 0.3, 3.0, 1e-9
+    t = actuator.stiff_until(Ts, b1, b2, alpha, lam, guard)
+    x = Ts * (b1 + b2 * math.exp(-lam * t) * guard ** (-2.0 * alpha))
+    assert x[0] == pytest.approx(2.0, rel=1e-12) and x[1] < 2.0
+    assert actuator.stiff_until(0.2, b1, b2, alpha, lam, guard) == math.inf
+
+
+@pytest.mark.parametrize("t", [1.0, 1.5, 2.0, 3.0])
+@pytest.mark.parametrize("Ts", [1e-4, 1e-3, 1e-2])
+def test_below_the_floor_one_landing_maps_the_error_by_two_minus_x_over_two_plus_x(Ts: float, t: float) -> None:
+    """(I9) from a point on s = 0 below the floor ε_g, the landing (I6) on s' = 0, C core and oracle alike, gives
+    ε' = ε (2 − x)/(2 + x'), x = Ts K(t), x' = Ts K(t + Ts), K = β₁ + β₂ e^(−λt) ε_g^(−2α): the sampled error
+    changes sign wherever x > 2."""
+    b1, b2, alpha, lam, guard = np.array([12.0, 12.0]), np.array([10.0, 10.0]), 0.3, 3.0, 1e-9
+    K = b1 + b2 * math.exp(-lam * t) * guard ** (-2.0 * alpha)
+    K1 = b1 + b2 * math.exp(-lam * (t + Ts)) * guard ** (-2.0 * alpha)
+    eps = np.array([3e-10, -4e-10])  # ‖ε‖ = 5e-10 < ε_g, and ‖ε'‖ < ‖ε‖
+    deps = -K * eps
+    zoh = _act("ntsmc_act_zoh_accel", ct.c_int, ct.c_double, ct.c_double, _D, _D, _D, _D, _D, *[ct.c_double] * 3, _D)
+    a = actuator.zoh_accel(Ts, t, eps, deps, np.zeros(2), b1, b2, alpha, lam, guard)
+    a_c = np.full(2, np.nan)
+    zoh(2, Ts, t, _p(eps), _p(deps), _p(np.zeros(2)), _p(b1), _p(b2), alpha, lam, guard, _p(a_c))
+    np.testing.assert_array_equal(a_c, a)
+    e1 = eps + Ts * deps + 0.5 * Ts * Ts * a
+    # the ratio to the rounding of the terms ε, Ts ε̇, Ts² a/2 of up to (1 + x) |ε| each: 1e-12 relative
+    np.testing.assert_allclose(e1 / eps, (2.0 - Ts * K) / (2.0 + Ts * K1), rtol=1e-12 * (1.0 + Ts * float(K.max())))
+
+
+@given(st.lists(small, min_size=2, max_size=2), st.lists(finite, min_size=2, max_size=2), st.floats(0.0, 10.0))
+def test_the_arms_inverse_dynamics_inverts_its_acceleration(q: list[float], qdd: list[float], t: float) -> None:
+    """ArmPlant.torque is (47) solved for τ: accel(t, q, q̇, torque(t, q, q̇, q̈)) = q̈, with the friction and the
+    disturbance of (49) and the payload of the mismatch scenario."""
+    plant = get_scenario("mismatch").plant_model()
+    q_, qd_, qdd_ = np.array(q), np.array(q[::-1]), np.array(qdd)
+    back = plant.accel(t, q_, qd_, plant.torque(t, q_, qd_, qdd_))
+    # the torque sums terms of up to |M||q̈| and the solve divides by det M >= l1^2 l2^2 m1 m2: 1e-12 of |q̈| + 1
+    np.testing.assert_allclose(back, qdd_, rtol=0, atol=1e-12 * (1.0 + np.abs(qdd_).max()))
+
+
+# The implicit loop's torque varies as the tracking torque does: measured 1.0000 of it on the mismatch scenario at
+# Ts = 1e-3 (what it adds is the correction of errors of 1e-7 rad); 1 % is far below the 5.6 x of the explicit loop
+TRACKING_TV_TOL = 0.01
+
+
+def test_the_implicit_torque_varies_as_the_tracking_torque_and_the_explicit_one_less_than_ten_times_more() -> None:
+    """On the 0.5 kg mismatch the total variation of τ over t ≥ 2 s is, for the implicit ST-NTSMC, that of the
+    torque the true arm needs to follow the reference (its inverse dynamics), and the explicit loop's is less than
+    ten times that: no loop that tracks can reach a total-variation ratio of 10 there."""
+    sc = get_scenario("mismatch").with_(Ts=1e-3)
+    plant = sc.plant_model()
+    runs = {d: run(sc, "st-ntsmc", {"discretisation": d}) for d in ("explicit", "implicit")}
+    t = runs["implicit"].t[:-1]
+    w = t >= 2.0 - 1e-12
+    need = np.array([plant.torque(tk, *sc.reference(tk)) for tk in t[w].tolist()])
+
+    def tv(x: np.ndarray) -> np.ndarray:
+        return np.abs(np.diff(x, axis=0)).sum(axis=0)
+
+    tv_need = tv(need)
+    np.testing.assert_allclose(tv(runs["implicit"].tau[:-1][w]), tv_need, rtol=TRACKING_TV_TOL)
+    assert tv(runs["explicit"].tau[:-1][w])[1] < 10.0 * tv_need[1]

@@ -22,7 +22,8 @@ import numpy as np
 from ntsmc import actuator, native
 from ntsmc.laws import SurfaceParams, make_law, surface
 from ntsmc.plants import ArmParams, TwoLinkArm
-from ntsmc.scenarios import get_scenario, run
+from ntsmc.plants.arm import inertia_ratio
+from ntsmc.scenarios import Scenario, get_scenario, run
 from ntsmc.verification.record import Record, g3
 
 SEED = 20260613
@@ -155,9 +156,10 @@ def anti_windup() -> Record:
 
 
 def _scalar_loop(
-    Ts: float, T: float, k1: float, k2: float, A: float, w: float, implicit: bool, s0: float = 0.5
+    Ts: float, T: float, k1: float, k2: float, A: float, w: float, implicit: bool, s0: float = 0.5, b: float = 1.0
 ) -> np.ndarray:
-    """s_k of ṡ = ν + d, d = A sin(w t) + 0.3 held-input exact: d̄_k = ∫d/Ts over the sample."""
+    """s_k of ṡ = b ν + d, d = A sin(w t) + 0.3 held-input exact: d̄_k = ∫d/Ts over the sample; b the loop gain
+    of (I8) (b = 1: the nominal model)."""
     K = int(round(T / Ts))
     s, z, dhat, spred, primed = s0, 0.0, 0.0, 0.0, False
     out = np.empty(K + 1)
@@ -174,8 +176,77 @@ def _scalar_loop(
             v = -k1 * math.sqrt(abs(s)) * math.copysign(1.0, s) * (s != 0.0) + z
             z = z - Ts * k2 * (1.0 if s > 0 else -1.0 if s < 0 else 0.0)
         dbar = A * (math.cos(w * t) - math.cos(w * (t + Ts))) / (w * Ts) + 0.3
-        s = s + Ts * (v + dbar)
+        s = s + Ts * (b * v + dbar)
     return out
+
+
+# (I8) on either side of b = 4/3, the scalar loop of (I7) (d = sin 2t + 0.3, L = 2, k₂ = 5) at Ts = 1e-3: inside,
+# its last second is at the level L Ts²/b of a perturbation ramping at L (the lag of (I5) scaled by 1/b; 1 % for
+# the sinusoid's curvature over the loop's few samples of memory); outside, the linear loop of the band (I2) grows
+# until it leaves the band: |s| above θ = Ts² k₂, where the branch (I3) holds it in a bounded orbit
+GAIN_SIDES = (1.3, 1.37)
+
+
+def _loop_gain() -> dict[str, object]:
+    """(I8): the spectral radius of landing_loop on both sides of 4/3, the scalar implicit loop with b there, and
+    the arm with a payload on the nominal model only (b up to 1.1 and 1.5) from the end of the stiff phase."""
+    Ts, T, k2, L = 1e-3, 4.0, 5.0, 2.0
+    scalar = []
+    for b in GAIN_SIDES:
+        out = _scalar_loop(Ts, T, 9.0, k2, 1.0, 2.0, True, b=b)
+        last = float(np.max(np.abs(out[-1000:])))
+        radius = float(max(abs(np.linalg.eigvals(actuator.landing_loop(b)))))
+        inside = b < actuator.LANDING_GAIN_LIMIT
+        ok = (radius < 1.0 and last <= 1.01 * L * Ts * Ts / b) if inside else (radius > 1.0 and last > Ts * Ts * k2)
+        scalar.append({"b": b, "spectral_radius": radius, "max_s_last_second": last, "ok": ok})
+    base = get_scenario("paper")
+    t_x = actuator.stiff_until(Ts, np.full(2, 12.0), np.full(2, 10.0), 0.3, 3.0, 1e-9)
+    arm = []
+    for payload in (0.1, 0.5):
+        sc = Scenario(name="heavier", plant=base.plant, nominal=base.plant.with_payload(payload), Ts=Ts)
+        r = run(sc, "st-ntsmc", {"discretisation": "implicit"})
+        b_max = max(float(inertia_ratio(sc.plant, sc.nominal, q)[-1]) for q in r.q[::50])
+        d = np.diff(r.tau[:-1][r.t[:-1] >= t_x], axis=0)
+        rev = float(((d[1:] * d[:-1]) < 0).mean(axis=0).min())
+        inside = b_max < actuator.LANDING_GAIN_LIMIT
+        arm.append(
+            {
+                "payload_on_nominal": payload,
+                "b_max": b_max,
+                "reversals_from_stiff_end": rev,
+                "ok": rev <= 0.01 if inside else rev > 0.99,
+            }
+        )
+    return {"scalar": scalar, "arm": arm, "ok": all(x["ok"] for x in scalar + arm)}
+
+
+STIFF_FUZZ = 200
+# (I9) to the rounding of ε' = ε + Ts ε̇ + Ts² a/2, terms of up to (1 + x)|ε| each
+STIFF_TOL = 1e-11
+
+
+def _stiff(rng: np.random.Generator) -> dict[str, object]:
+    """(I9): from a point on s = 0 below the floor, the landing (I6) on s' = 0 maps ε by (2 − x)/(2 + x')."""
+    p = SurfaceParams.build(2, [12.0, 12.0], [10.0, 10.0], 0.3, 3.0, 1e-9)
+    worst, alternating = 0.0, 0
+    for _ in range(STIFF_FUZZ):
+        Ts = float(10.0 ** rng.uniform(-4, -2))
+        t = float(rng.uniform(0.0, 4.0))
+        eps = rng.standard_normal(2) * 1e-10  # below the floor ε_g = 1e-9, and so ε' too
+        K = p.beta1 + p.beta2 * math.exp(-p.lam * t) * p.eps_guard ** (-2.0 * p.alpha)
+        K1 = p.beta1 + p.beta2 * math.exp(-p.lam * (t + Ts)) * p.eps_guard ** (-2.0 * p.alpha)
+        a = actuator.zoh_accel(Ts, t, eps, -K * eps, np.zeros(2), p.beta1, p.beta2, p.alpha, p.lam, p.eps_guard)
+        ratio = (eps + Ts * (-K * eps) + 0.5 * Ts * Ts * a) / eps
+        expected = (2.0 - Ts * K) / (2.0 + Ts * K1)
+        worst = max(worst, float(np.max(np.abs(ratio - expected) / (1.0 + Ts * K))))
+        alternating += int(bool(np.all(ratio < 0.0)) == bool(Ts * float(K.max()) > 2.0))
+    return {
+        "worst_relative": worst,
+        "tolerance": STIFF_TOL,
+        "sign_as_derived": alternating,
+        "fuzzed": STIFF_FUZZ,
+        "ok": worst <= STIFF_TOL and alternating == STIFF_FUZZ,
+    }
 
 
 LANDING_FUZZ = 500
@@ -278,7 +349,9 @@ def implicit_discretisation() -> Record:
     landing = _landing(rng)
     loop = _arm_loops()
     loop_ok = all(r["reversals_ok"] and r["peak_ok"] for r in loop)
+    gain, stiff = _loop_gain(), _stiff(rng)
     holds = fixed_ok and two_step_fail == 0 and bound_ok and explicit_rest == 0 and landing["ok"] and loop_ok
+    holds = holds and gain["ok"] and stiff["ok"]
     guarantees = {"python oracle = C core bit for bit on (I1)-(I4)": oracle_diff == 0}
     r1 = rows[0]
     headline = (
@@ -286,7 +359,9 @@ def implicit_discretisation() -> Record:
         f"(I7) L = {g3(L)}: max|s| {g3(r1['max_s_implicit'])} ≤ L Ts² = {g3(r1['L_Ts2'])} at Ts = 1e-4 "
         f"(explicit {g3(r1['max_s_explicit'])}), holds at all 3 Ts: {bound_ok}; (I6) lands within "
         f"{g3(landing['worst_relative'])} on {LANDING_FUZZ} fuzzed states; arm loops at Ts = 1e-3: peak |τ| and "
-        f"reversals within their targets: {loop_ok}"
+        f"reversals within their targets: {loop_ok}; (I8) converges at b = {GAIN_SIDES[0]:g}, leaves the band (I2) at "
+        f"{GAIN_SIDES[1]:g}, the arm with M₀ heavier alternates past b = 4/3 only: {gain['ok']}; (I9) within "
+        f"{g3(stiff['worst_relative'])} on {STIFF_FUZZ} fuzzed states"
     )
     return Record(
         id="implicit-discretisation",
@@ -298,7 +373,9 @@ def implicit_discretisation() -> Record:
             "The landing (I6) takes the nominal motion onto the target s of the next sample at every error, ε = 0 "
             "included, and on the arm (ST-NTSMC and NTSMC sign, paper and mismatch scenarios) the implicit loop's "
             "peak |τ| is not above the explicit loop's and its torque reverses sign in at most 1 % of the steps "
-            "from t = 2 s."
+            "from t = 2 s. Under a loop gain b (the plant delivers b times the commanded s-acceleration; for the arm "
+            "an eigenvalue of M⁻¹M₀) the landing with (I5) converges if and only if 0 < b < 4/3 (I8), and below the "
+            "floor ε_g one landing on s = 0 maps ε by (2 − x)/(2 + x'), x = Ts K(t) (I9)."
         ),
         method=(
             "The discrete loop s_{k+1} = s_k + Ts ν_k with the C core's step (ntsmc.native.implicit_st) from "
@@ -307,7 +384,10 @@ def implicit_discretisation() -> Record:
             "k₂ = 5 ≥ 2L), exact sample means d̄_k, 12 s at Ts = 1e-4, 1e-3, 1e-2, max|s| after 4 s against L Ts². "
             f"(I6) on {LANDING_FUZZ} fuzzed two-joint states (‖ε‖ from 1e-13 to 1e-1 rad, Ts 1e-4..1e-2 s): the "
             "guarded surface (3) of the held-acceleration motion at t + Ts against the target. The arm loops: the "
-            "native engine, 10 s at Ts = 1e-3."
+            "native engine, 10 s at Ts = 1e-3. (I8): the spectral radius of the loop's matrix and the scalar loop "
+            f"with b = {GAIN_SIDES[0]:g} and {GAIN_SIDES[1]:g}, 4 s at Ts = 1e-3 (|s| of the last second against "
+            "the first); the arm with 0.1 and 0.5 kg on the nominal model only, torque reversals from the end of the "
+            f"stiff phase. (I9): {STIFF_FUZZ} fuzzed points on s = 0 below the floor (Ts 1e-4..1e-2 s, t 0..4 s)."
         ),
         verdict="holds" if holds else "fails",
         evidence={
@@ -319,6 +399,8 @@ def implicit_discretisation() -> Record:
             "oracle_mismatches": oracle_diff,
             "landing": landing,
             "arm_loops": loop,
+            "loop_gain": gain,
+            "stiff_phase": stiff,
         },
         corrected=None if holds else "the implicit step does not have the derived fixed point or steady-state bound",
         headline=headline,

@@ -69,6 +69,14 @@ def arm_terms(p: ArmParams, q: Vector, qdot: Vector) -> tuple[Matrix, Vector, Ve
     return np.array([[m11, m12], [m12, m22]]), C, G
 
 
+def inertia_ratio(true: ArmParams, nominal: ArmParams, q: Vector) -> Vector:
+    """The eigenvalues of M(q)⁻¹M₀(q), ascending: the loop gains b of (I8) (docs/equations.md, Implicit
+    discretisation), real and positive since M⁻¹M₀ is similar to M^(−½)M₀M^(−½)."""
+    zero = np.zeros(len(q))
+    ratio = np.linalg.solve(arm_terms(true, q, zero)[0], arm_terms(nominal, q, zero)[0])
+    return np.sort(np.linalg.eigvals(ratio).real)
+
+
 class TwoLinkArm(NominalModel):
     """Nominal two-link arm: f = −M₀⁻¹(C₀ + G₀), b = M₀⁻¹ from (47)-(48)."""
 
@@ -150,6 +158,16 @@ class ArmPlant:
         if self.disturbance:
             rhs += disturbance_49(t, self.disturbance_amplitude, self.disturbance_frequency)
         return solve2(M, rhs)
+
+    def torque(self, t: float, q: Vector, qdot: Vector, qddot: Vector) -> Vector:
+        """The inverse dynamics of (47): the τ = M q̈ + C + G − τ_d − F that gives q̈ at (t, q, q̇)."""
+        M, C, G = arm_terms(self.params, q, qdot)
+        tau = M @ qddot + C + G
+        if self.friction:
+            tau -= self.friction_scale * friction_49(q, qdot)
+        if self.disturbance:
+            tau -= disturbance_49(t, self.disturbance_amplitude, self.disturbance_frequency)
+        return tau
 
 
 class ArmKind(PlantKind):
