@@ -520,7 +520,10 @@ USER_PARAMETERS: dict[str, str] = {
     "law": "the controller: ST-NTSMC, NTSMC (sign, sat, smooth switching) or C-TSMC",
     "Ts": "the sample time; give the master's communication step this value",
     "compensate_delay": "true under a Jacobi master (libcosim, Ecos, Simulink)",
-    "discretisation": "explicit, or implicit (ST-NTSMC, NTSMC sign: residual estimate, exact zero-order-hold landing)",
+    "discretisation": (
+        "explicit, or implicit (ST-NTSMC, NTSMC sign: residual estimate, exact zero-order-hold landing;"
+        " a nominal inertia below 4/3 of the plant's, (I8))"
+    ),
     "tau_max": "the actuator limit per joint (N·m); inf: none",
     "anti_windup": "what z does while the torque saturates",
     "k1": "super-twisting gain of (30), per joint",
