@@ -19,7 +19,7 @@
 (f) A nominal inertia above the true one (payload on the nominal model): the loop gain b of (I8) along the run
     and the reversals after the stiff phase.
 
-Writes benchmarks/results/actuator.json and benchmarks/results/actuator.png (atomically).
+Writes benchmarks/results/actuator.json, actuator.png and actuator-bounds.png (atomically).
 
     .venv/bin/python benchmarks/bench_actuator.py
 """
@@ -432,6 +432,47 @@ def figure(path: Path) -> None:
     plt.close(fig)
 
 
+def bounds_figure(path: Path) -> None:
+    """What bounds the implicit loop (benchmarks/results/actuator-bounds.png): on the mismatch scenario at Ts = 1e-3
+    the cumulative total variation of τ₂ of both schemes beside the tracking torque's; |s₁| of both with the end of
+    the stiff phase (I9); and τ₁ of the implicit loop with 0.1 and 0.5 kg on the nominal model only (I8)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    Ts = 1e-3
+    sc = get_scenario("mismatch").with_(Ts=Ts)
+    runs = {d: run(sc, "st-ntsmc", {"discretisation": d}) for d in ("explicit", "implicit")}
+    t = runs["implicit"].t[:-1]
+    w = t >= WINDOW - 1e-12
+    need = tracking_torque(runs["implicit"], sc)[:-1]
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2), constrained_layout=True)
+    colours = {"explicit": "tab:red", "implicit": "tab:blue"}
+    for d, r in runs.items():
+        tv = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(r.tau[:-1][w, 1])))])
+        axes[0].plot(t[w], tv, color=colours[d], lw=1.0, label=d)
+        axes[1].semilogy(r.t[r.t >= 1.0], np.abs(r.s[r.t >= 1.0, 0]) + 1e-16, color=colours[d], lw=0.6, label=d)
+    need_tv = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(need[w, 1])))])
+    axes[0].plot(t[w], need_tv, "k--", lw=1.0, label="tracking torque (inverse dynamics)")
+    axes[0].set_title("mismatch, Ts = 1e-3: total variation of τ₂ from t = 2 s (N·m)")
+    axes[1].axvline(phase_end(Ts, sc_n(sc)), color="k", ls=":", lw=0.8, label="end of the stiff phase (I9)")
+    axes[1].set_title("mismatch, Ts = 1e-3: |s₁|")
+    base = get_scenario("paper")
+    for payload, colour in ((0.1, "tab:green"), (0.5, "tab:purple")):
+        sc_h = Scenario(name="heavier", plant=base.plant, nominal=base.plant.with_payload(payload), Ts=Ts)
+        r = run(sc_h, "st-ntsmc", {"discretisation": "implicit"})
+        k = (r.t >= 5.0) & (r.t <= 5.0 + 40 * Ts)
+        axes[2].plot(r.t[k], r.tau[k, 0], color=colour, lw=0.9, marker=".", ms=3, label=f"M₀ with {payload:g} kg")
+    axes[2].set_title("implicit, M₀ heavier than the arm: τ₁ (N·m) (I8)")
+    for ax in axes:
+        ax.set_xlabel("t (s)")
+        ax.legend(loc="best", fontsize=8)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)
+
+
 def bench(args: argparse.Namespace, work: Path, rev: str | None) -> Measured:
     """Both tables and the figure (benchmarks/results/actuator.png); the record of benchmarks/results/actuator.json."""
     res = {
@@ -452,6 +493,7 @@ def bench(args: argparse.Namespace, work: Path, rev: str | None) -> Measured:
     }
     res["headline"] = headline_rows(res["implicit_vs_explicit"])
     figure(OUT / "actuator.png")
+    bounds_figure(OUT / "actuator-bounds.png")
     return Measured(res, lambda: show(res))
 
 
