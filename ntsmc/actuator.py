@@ -271,7 +271,8 @@ def stiff_until(Ts: float, beta1: Vector, beta2: Vector, alpha: float, lam: floa
 
     Below the floor ε_g the guarded surface (3) is linear, s = ε̇ + K ε with K_i = β₁ᵢ + β₂ᵢ e^(−λt) ε_g^(−2α),
     the largest K at time t. Landing s = 0 at each sample (I6) under a held acceleration maps ε_k to
-    ε_k+1 = ε_k (2 − x)/(2 + x), x = Ts K: for x > 2 the sampled error alternates in sign. The phase ends at
+    ε_k+1 = ε_k (2 − x)/(2 + x'), x = Ts K(t), x' = Ts K(t + Ts): for x > 2 the sampled error alternates in sign.
+    The phase ends at
     t = ln(Ts β₂ᵢ ε_g^(−2α)/(2 − Ts β₁ᵢ))/λ (0 if that is negative; +inf if Ts β₁ᵢ ≥ 2, where it never ends).
     """
     out = 0.0
