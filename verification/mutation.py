@@ -404,6 +404,11 @@ EQUIVALENT: dict[str, str] = {
         "and j + 3 <= 2 LOG_BUFFER_SIZE - 1 < sizeof escaped = 2 LOG_BUFFER_SIZE: neither bound is ever the one "
         "that stops the loop, which ends at the terminator of text"
     ),
+    "plants:constant:check:241c93": (
+        "the refusal's return -1 -> -2 after the message is written: check is static, and each of its calls "
+        "(ntsmc_servo_params_check, ntsmc_chain_params_check) is if (check(...)) return -1;, a truth test that "
+        "returns its own -1, with the message already in msg"
+    ),
     "actuator:relational:ntsmc_act_implicit_sign:82319e": (
         "r > 1.0 ? 1.0 : ... -> r >= 1.0 ? 1.0 : ...: the two differ only at r == 1.0, where the original's else "
         "branch returns r itself, 1.0: the projection onto [-1, 1] is the same value either way"
