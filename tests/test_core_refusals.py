@@ -213,6 +213,22 @@ def test_the_arm_loop_check_refuses_each_input_and_the_loop_runs_no_step(
     assert all(np.isnan(a).all() for a in out)
 
 
+def test_a_law_that_refuses_mid_loop_returns_minus_one_with_the_rows_before_it() -> None:
+    """ntsmc_closed_loop's codes are distinct: a switching gain of 1e150 drives the arm out of the finite numbers
+    within the first Ts = 0.1 s, so at t_1 the law refuses the nominal M0: -1 (not the -2 of a refused
+    configuration), row 0 written, t[1] not."""
+    cfg = _arm_config()
+    cfg.law = native.law_params("ntsmc-sign", {"eta": 1e150})
+    cfg.Ts = 0.1
+    out = [np.full((3, 2), NAN) for _ in range(8)]
+    ptrs = [a.ctypes.data_as(ct.POINTER(ct.c_double)) for a in out]
+    with np.errstate(all="ignore"):
+        assert native._lib().ntsmc_closed_loop(ct.byref(cfg), 2, *ptrs) == -1
+    t = out[0].reshape(-1)
+    assert t[0] == 0.0 and math.isnan(t[1])
+    assert np.all(np.isfinite(out[1][0]))  # q of row 0: the initial state
+
+
 def _plant_config(plant: ServoParams | ChainParams) -> native.PlantLoopConfigC:
     """A valid configuration of the servo's or the chain's closed loop, as native.closed_loop fills it."""
     cfg = native.PlantLoopConfigC()

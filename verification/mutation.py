@@ -404,6 +404,11 @@ EQUIVALENT: dict[str, str] = {
         "and j + 3 <= 2 LOG_BUFFER_SIZE - 1 < sizeof escaped = 2 LOG_BUFFER_SIZE: neither bound is ever the one "
         "that stops the loop, which ends at the terminator of text"
     ),
+    "core:sign:arm_rk4:bad680": (
+        "return -1 -> return 1 where the third RK4 stage's guarded derivative refuses: arm_rk4 is static and its "
+        "callers read only whether it is 0 (ntsmc_arm_rk4 returns its own -1 on != 0; the unguarded calls of the "
+        "loops cannot refuse and cast the result away)"
+    ),
     "plants:constant:check:241c93": (
         "the refusal's return -1 -> -2 after the message is written: check is static, and each of its calls "
         "(ntsmc_servo_params_check, ntsmc_chain_params_check) is if (check(...)) return -1;, a truth test that "

@@ -215,7 +215,10 @@ typedef struct {
  * reference); same contract as ntsmc_law_params_check. */
 int ntsmc_loop_config_check(const ntsmc_loop_config *cfg, char *msg, size_t len);
 
-/* Returns -2 (and writes nothing) if ntsmc_loop_config_check refuses cfg. */
+/* Rows 0..n_steps of t, q, qdot, e, edot, s, u, z (N per row but t); t[k] is written once
+ * row k is complete. Returns 0; -1 if the law refuses at row k (its nominal M0 no longer
+ * invertible: rows before k written, t[k] not); -2 (and writes nothing) if
+ * ntsmc_loop_config_check refuses cfg. */
 int ntsmc_closed_loop(const ntsmc_loop_config *cfg, size_t n_steps,
                       double *t, double *q, double *qdot, double *e, double *edot,
                       double *s, double *u, double *z);
