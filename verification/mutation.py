@@ -404,6 +404,10 @@ EQUIVALENT: dict[str, str] = {
         "and j + 3 <= 2 LOG_BUFFER_SIZE - 1 < sizeof escaped = 2 LOG_BUFFER_SIZE: neither bound is ever the one "
         "that stops the loop, which ends at the terminator of text"
     ),
+    "actuator:relational:ntsmc_act_implicit_st:269b89": (
+        "w > 0.0 -> w >= 0.0 for sigma outside the band: the branch runs only where c = |w| - th > 0, and th = "
+        "Ts^2 k2 >= 0 (0 only by underflow), so |w| > 0 there: w is never +-0, and a NaN w fails both tests alike"
+    ),
     "core:sign:arm_rk4:bad680": (
         "return -1 -> return 1 where the third RK4 stage's guarded derivative refuses: arm_rk4 is static and its "
         "callers read only whether it is 0 (ntsmc_arm_rk4 returns its own -1 on != 0; the unguarded calls of the "
