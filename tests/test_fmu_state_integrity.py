@@ -19,6 +19,7 @@ import pytest
 
 from ntsmc.delay import HISTORY
 from ntsmc.fmu import fmu_dir
+from ntsmc.native import NMAX
 
 from fmi_driver import ERROR, FMU, OK, Instance, unzip
 
@@ -334,6 +335,18 @@ def test_an_internal_value_the_api_cannot_produce_is_refused(
     (f,) = [f for f in table["fields"] if f["name"] == field]
     data = rig.serialize()
     _refuses(rig, _put(data, _at(table, field, k), struct.pack("<d", value)), _element_name(f, k))
+
+
+def test_a_refused_matrix_element_is_named_by_its_field_index_and_its_fmi_name(implicit: tuple[Rig, dict]) -> None:
+    """M0 is stored row by row with a stride of NMAX: a NaN over its element (i, j), checksum recomputed, is
+    refused naming both the field's element M0[k] and the declared variable M0[i,j] at that offset, for elements
+    past the first (k = (i − 1) NMAX + j − 1 ≥ 1), for two joints and for n = 8; the first one too."""
+    rig, table = implicit
+    n = rig.n
+    data = rig.serialize()
+    for i, j in sorted({(1, 1), (1, 2), (2, 1), (2, 2), (n, n), (n, 1)}):
+        k = (i - 1) * NMAX + (j - 1)
+        _refuses(rig, _put(data, _at(table, "M0", k), NAN8), f"M0[{k + 1}] (M0[{i},{j}]) = nan")
 
 
 def test_an_internal_flag_set_to_7_is_refused(implicit: tuple[Rig, dict]) -> None:
