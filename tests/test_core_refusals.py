@@ -305,3 +305,29 @@ def test_the_plant_loop_check_refuses_a_missing_configuration() -> None:
     assert lib.ntsmc_plant_loop_config_check(None, buf, MSG_LEN) == -1
     assert buf.value == b"the loop configuration is missing"
     assert lib.ntsmc_plant_loop_config_check(None, None, 0) == -1
+
+
+@pytest.mark.parametrize(
+    ("Ts", "k1", "code", "rows"),
+    [
+        (0.2, 500.0, -1, 3),  # the law refuses the nominal M0 of row 3: rows 0..2 written
+        (0.1, 1e150, -3, 2),  # the true M of an RK4 stage after row 1 is no longer positive definite: rows 0..1
+    ],
+)
+def test_the_plant_loop_tells_a_refused_nominal_model_from_a_failed_plant_step(
+    Ts: float, k1: float, code: int, rows: int
+) -> None:
+    """ntsmc_plant_closed_loop's codes as its header states them, on the three-link chain driven out of the finite
+    numbers: -1 where the law refuses a nominal M0 (row k's t not written), -3 where the chain's own M stops being
+    positive definite in an RK4 stage (rows up to k written); -2 is the refused configuration's."""
+    cfg = _plant_config(ChainParams(n=3))
+    cfg.law = native.law_params("st-ntsmc", {"k1": k1, "k2": 5000.0}, n=3)
+    cfg.Ts = Ts
+    steps = 20
+    out = [np.full((steps + 1, 3), NAN) for _ in range(8)]
+    ptrs = [a.ctypes.data_as(ct.POINTER(ct.c_double)) for a in out]
+    with np.errstate(all="ignore"):
+        assert native._plant_lib().ntsmc_plant_closed_loop(ct.byref(cfg), steps, *ptrs) == code
+    t = out[0].reshape(-1)[: steps + 1]
+    np.testing.assert_array_equal(t[:rows], Ts * np.arange(rows))
+    assert np.isnan(t[rows:]).all()
