@@ -170,6 +170,23 @@ def test_the_python_oracle_and_the_native_loop_agree_bit_for_bit(law: str, gains
         assert np.any(np.abs(nat.tau) == tm) and np.all(np.abs(nat.tau) <= tm)
 
 
+@pytest.mark.parametrize(
+    "switches",
+    [{"friction": False}, {"disturbance": False}, {"friction": False, "disturbance": False}],
+    ids=["no-friction", "no-disturbance", "neither"],
+)
+def test_the_arm_loop_with_a_term_of_49_switched_off_is_the_oracle_bit_for_bit(switches: dict[str, bool]) -> None:
+    """With the friction F or the disturbance τ_d of (49) off, the C core's RK4 stages take exactly nothing for
+    it (not a value left from before): the native arm loop is the Python oracle's to the bit, explicit and
+    implicit, on the mismatch scenario."""
+    sc = get_scenario("mismatch").with_(T=0.1, **switches)
+    for law, gains in (("st-ntsmc", {}), ("ntsmc-sign", {"discretisation": "implicit"})):
+        nat = run(sc, law, gains, engine="native")
+        py = run(sc, law, gains, engine="python")
+        for name in ("q", "qdot", "s", "tau", "z"):
+            np.testing.assert_array_equal(getattr(py, name), getattr(nat, name), err_msg=f"{law} {name}")
+
+
 def test_the_implicit_loop_has_no_numerical_chattering_on_the_paper_scenario() -> None:
     """At Ts = 1e-4, t ≥ 2 s: at most 1 % torque sign reversals per joint (explicit: 93-99 %)."""
     sc = get_scenario("paper").with_(T=4.0)

@@ -349,6 +349,23 @@ def test_a_refused_matrix_element_is_named_by_its_field_index_and_its_fmi_name(i
         _refuses(rig, _put(data, _at(table, "M0", k), NAN8), f"M0[{k + 1}] (M0[{i},{j}]) = nan")
 
 
+@pytest.mark.parametrize("name", ["fmi2", "fmi3-array-n8"])
+def test_the_residual_history_counts_one_residual_per_fresh_step_up_to_its_length(tmp_path: Path, name: str) -> None:
+    """Each doStep after the first, on a fresh measurement after a prediction over the same step, adds one residual
+    to the history, until it holds HISTORY: its count in the FMU state is min(steps − 1, HISTORY) after every step,
+    for two joints and for n = 8."""
+    layout = LAYOUTS[name]
+    table = field_table(layout)
+    rig = stepped_rig(layout_fmu(layout, tmp_path), layout, steps=1)
+    counts = []
+    for steps in range(1, HISTORY + 4):
+        if steps > 1:
+            rig.step(1)
+        counts.append(struct.unpack_from("<i", rig.serialize(), _at(table, "delay.nResiduals"))[0])
+    rig.free()
+    assert counts == [min(k - 1, HISTORY) for k in range(1, HISTORY + 4)], counts
+
+
 def test_an_internal_flag_set_to_7_is_refused(implicit: tuple[Rig, dict]) -> None:
     rig, table = implicit
     data = rig.serialize()

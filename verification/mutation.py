@@ -404,6 +404,11 @@ EQUIVALENT: dict[str, str] = {
         "and j + 3 <= 2 LOG_BUFFER_SIZE - 1 < sizeof escaped = 2 LOG_BUFFER_SIZE: neither bound is ever the one "
         "that stops the loop, which ends at the terminator of text"
     ),
+    "actuator:relational:ntsmc_act_sampled_gain:f7bbf1": (
+        "f > 0.0 ? f : 0.0 -> f >= 0.0 ? f : 0.0: the two differ only at f == 0, where both give a zero (f = 1 - "
+        "x is +0.0 when x == 1 in round-to-nearest, and a -0.0 would add nothing either: beta1 + beta2 (d * -0.0) "
+        "is beta1), so g is the same double"
+    ),
     "actuator:relational:ntsmc_act_implicit_st:269b89": (
         "w > 0.0 -> w >= 0.0 for sigma outside the band: the branch runs only where c = |w| - th > 0, and th = "
         "Ts^2 k2 >= 0 (0 only by underflow), so |w| > 0 there: w is never +-0, and a NaN w fails both tests alike"
