@@ -404,6 +404,10 @@ EQUIVALENT: dict[str, str] = {
         "and j + 3 <= 2 LOG_BUFFER_SIZE - 1 < sizeof escaped = 2 LOG_BUFFER_SIZE: neither bound is ever the one "
         "that stops the loop, which ends at the terminator of text"
     ),
+    "ctrl:index:calculateValues:a2aca6": (
+        "sizeof u[0] -> sizeof u[1] in the copy of the held torque: sizeof does not evaluate its operand, and every "
+        "element of u has the one size"
+    ),
     "actuator:relational:ntsmc_act_sampled_gain:f7bbf1": (
         "f > 0.0 ? f : 0.0 -> f >= 0.0 ? f : 0.0: the two differ only at f == 0, where both give a zero (f = 1 - "
         "x is +0.0 when x == 1 in round-to-nearest, and a -0.0 would add nothing either: beta1 + beta2 (d * -0.0) "
