@@ -404,6 +404,11 @@ EQUIVALENT: dict[str, str] = {
         "and j + 3 <= 2 LOG_BUFFER_SIZE - 1 < sizeof escaped = 2 LOG_BUFFER_SIZE: neither bound is ever the one "
         "that stops the loop, which ends at the terminator of text"
     ),
+    "core:constant:arm_rk4:dd7eb9": (
+        "dh = {0.0, 0.0} -> {1.0, 0.0} as the initial value of the mid-stage disturbance: arm_accel_trig reads d only "
+        "when e->disturbance is set, and then arm_rk4 has written dh by disturbance_at before each stage uses it, so "
+        "the initial value is never read"
+    ),
     "ctrl:index:calculateValues:a2aca6": (
         "sizeof u[0] -> sizeof u[1] in the copy of the held torque: sizeof does not evaluate its operand, and every "
         "element of u has the one size"
