@@ -46,7 +46,7 @@ from ntsmc.atomic import atomic_path  # noqa: E402
 from ntsmc.metrics import joint_metrics  # noqa: E402
 from ntsmc.plants.arm import inertia_ratio  # noqa: E402
 from ntsmc.registry import GAINS  # noqa: E402
-from ntsmc.scenarios import Scenario, get_scenario, run  # noqa: E402
+from ntsmc.scenarios import get_scenario, heavier_nominal_scenario, run  # noqa: E402
 
 OUT = ROOT / "benchmarks" / "results"
 SAMPLE_TIMES = (1e-4, 1e-3, 1e-2)
@@ -304,10 +304,9 @@ HEAVIER = (0.1, 0.3, 0.5)  # kg on the tip of link 2 of the nominal model only: 
 def heavier_table() -> list[dict[str, object]]:
     """(f) ST-NTSMC and NTSMC sign, implicit, with a nominal model heavier than the arm, at every Ts: the range of
     the loop gain b (the eigenvalues of M⁻¹M₀ along the run) and the reversals from the end of the stiff phase."""
-    base = get_scenario("paper")
     rows = []
     for payload in HEAVIER:
-        sc0 = Scenario(name="heavier", plant=base.plant, nominal=base.plant.with_payload(payload))
+        sc0 = heavier_nominal_scenario(payload)
         for law in LAWS:
             for Ts in SAMPLE_TIMES:
                 sc = sc0.with_(Ts=Ts)
@@ -458,9 +457,8 @@ def bounds_figure(path: Path) -> None:
     axes[0].set_title("mismatch, Ts = 1e-3: total variation of τ₂ from t = 2 s (N·m)")
     axes[1].axvline(phase_end(Ts, sc_n(sc)), color="k", ls=":", lw=0.8, label="end of the stiff phase (I9)")
     axes[1].set_title("mismatch, Ts = 1e-3: |s₁|")
-    base = get_scenario("paper")
     for payload, colour in ((0.1, "tab:green"), (0.5, "tab:purple")):
-        sc_h = Scenario(name="heavier", plant=base.plant, nominal=base.plant.with_payload(payload), Ts=Ts)
+        sc_h = heavier_nominal_scenario(payload).with_(Ts=Ts)
         r = run(sc_h, "st-ntsmc", {"discretisation": "implicit"})
         k = (r.t >= 5.0) & (r.t <= 5.0 + 40 * Ts)
         axes[2].plot(r.t[k], r.tau[k, 0], color=colour, lw=0.9, marker=".", ms=3, label=f"M₀ with {payload:g} kg")

@@ -45,6 +45,7 @@ __all__ = [
     "SCENARIOS",
     "Scenario",
     "get_scenario",
+    "heavier_nominal_scenario",
     "mismatch_scenario",
     "model_scenario",
     "paper_scenario",
@@ -166,6 +167,13 @@ def mismatch_scenario(payload: float = MISMATCH_PAYLOAD) -> Scenario:
     """The paper's scenario with an unmodelled payload (kg) at the tip of link 2."""
     base = ArmParams()
     return Scenario(name="mismatch", plant=base.with_payload(payload), nominal=base)
+
+
+def heavier_nominal_scenario(payload: float) -> Scenario:
+    """The paper's scenario with a payload (kg) at the tip of link 2 of the nominal model only: M₀ above the true M,
+    the loop gains b of (I8) (docs/equations.md, Implicit discretisation) above 1."""
+    base = ArmParams()
+    return Scenario(name="heavier", plant=base, nominal=base.with_payload(payload))
 
 
 SCENARIOS: dict[str, Callable[[], Scenario]] = {"paper": paper_scenario, "mismatch": mismatch_scenario}

@@ -16,7 +16,7 @@ from ntsmc import actuator, native
 from ntsmc.laws import make_law
 from ntsmc.plants import ArmParams, TwoLinkArm
 from ntsmc.plants.arm import inertia_ratio
-from ntsmc.scenarios import Scenario, get_scenario, run
+from ntsmc.scenarios import get_scenario, heavier_nominal_scenario, run
 
 finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)
 small = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False)
@@ -536,8 +536,7 @@ def test_a_nominal_inertia_more_than_four_thirds_of_the_arms_makes_the_implicit_
     """(I8) on the arm: with the payload on the nominal model only, b = eig(M⁻¹M₀) reaches 1.1 (0.1 kg) or 1.5
     (0.5 kg). After the stiff phase (I9) the loop at b < 4/3 reverses its torque at the reference's pace (≤ 1 % of
     the samples), the one past 4/3 at every sample (a period-2 orbit, bounded)."""
-    base = get_scenario("paper")
-    sc = Scenario(name="heavier", plant=base.plant, nominal=base.plant.with_payload(payload), Ts=1e-3)
+    sc = heavier_nominal_scenario(payload).with_(Ts=1e-3)
     r = run(sc, law, {"discretisation": "implicit"})
     b_max = max(float(inertia_ratio(sc.plant, sc.nominal, q)[-1]) for q in r.q[::50])
     assert (b_max > actuator.LANDING_GAIN_LIMIT) == oscillates

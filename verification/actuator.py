@@ -23,7 +23,7 @@ from ntsmc import actuator, native
 from ntsmc.laws import SurfaceParams, make_law, surface
 from ntsmc.plants import ArmParams, TwoLinkArm
 from ntsmc.plants.arm import inertia_ratio
-from ntsmc.scenarios import Scenario, get_scenario, run
+from ntsmc.scenarios import get_scenario, heavier_nominal_scenario, run
 from ntsmc.verification.record import Record, g3
 
 SEED = 20260613
@@ -199,11 +199,10 @@ def _loop_gain() -> dict[str, object]:
         inside = b < actuator.LANDING_GAIN_LIMIT
         ok = (radius < 1.0 and last <= 1.01 * L * Ts * Ts / b) if inside else (radius > 1.0 and last > Ts * Ts * k2)
         scalar.append({"b": b, "spectral_radius": radius, "max_s_last_second": last, "ok": ok})
-    base = get_scenario("paper")
     t_x = actuator.stiff_until(Ts, np.full(2, 12.0), np.full(2, 10.0), 0.3, 3.0, 1e-9)
     arm = []
     for payload in (0.1, 0.5):
-        sc = Scenario(name="heavier", plant=base.plant, nominal=base.plant.with_payload(payload), Ts=Ts)
+        sc = heavier_nominal_scenario(payload).with_(Ts=Ts)
         r = run(sc, "st-ntsmc", {"discretisation": "implicit"})
         b_max = max(float(inertia_ratio(sc.plant, sc.nominal, q)[-1]) for q in r.q[::50])
         d = np.diff(r.tau[:-1][r.t[:-1] >= t_x], axis=0)
