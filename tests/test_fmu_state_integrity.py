@@ -266,6 +266,7 @@ def test_a_patched_compensation_value_is_refused(unzipped_fmu: Callable[[str, in
 
 from test_fmu_state_adversarial import (  # noqa: E402
     LAYOUTS,
+    LIVE,
     NAN8,
     Rig,
     _element_name,  # noqa: E402
@@ -613,3 +614,29 @@ def test_the_state_right_after_reset_is_a_new_instances_byte_for_byte(
     finally:
         used.free()
         new.free()
+
+
+@pytest.mark.parametrize("layout_name", ["fmi2", "fmi3", "fmi3-array-n8"])
+def test_clean_outputs_the_state_cannot_compute_are_refused(layout_name: str, tmp_path: Path) -> None:
+    """A state with its outputs marked computed (isDirtyValues = 0) holds outputs its inputs define: the
+    external nominal model M0 = 0 (its n x n elements), finite but not positive definite, checksum
+    recomputed, gives no outputs, and the state is refused saying so (the same M0 with the outputs marked stale is
+    restored: a master may set such an input, and the law refuses it at the next read, as it does here)."""
+    layout = LAYOUTS[layout_name]
+    rig = stepped_rig(layout_fmu(layout, tmp_path), layout, options={**LIVE, "use_external_model": True})
+    table = field_table(layout)
+    try:
+        assert rig.outputs()[0] == OK, rig.inst.text()  # the outputs of the current inputs, computed
+        data = rig.serialize()
+        assert struct.unpack_from("<i", data, _at(table, "isDirtyValues"))[0] == 0
+        zero = data  # the n x n elements in use, rows NMAX apart
+        for k in (i * NMAX + j for i in range(rig.n) for j in range(rig.n)):
+            zero = _put(zero, _at(table, "M0", k), struct.pack("<d", 0.0))
+        _refuses(rig, zero, "isDirtyValues = 0", "do not define")
+        stale = _put(zero, _at(table, "isDirtyValues"), struct.pack("<i", 1))
+        status, state = rig.deserialize(stale)
+        assert status == OK and rig.inst.set_state(state) == OK and rig.inst.free_state(state) == OK, rig.inst.text()
+        n0 = len(rig.inst.messages)
+        assert rig.outputs()[0] == ERROR and "M0" in rig.inst.since(n0), rig.inst.since(n0)
+    finally:
+        rig.free()

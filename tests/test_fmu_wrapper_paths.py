@@ -416,3 +416,52 @@ def test_a_parameter_the_core_refuses_is_named_by_its_fmi_name_with_its_value(
         assert f.enter_init() == OK, f.text()
         assert f.set([name], [value]) == OK, f.text()
         _refused(f, f.exit_init, f"parameter {name} = {value:.17g} is invalid: {rule}")
+
+
+@pytest.mark.parametrize("v", [2, 3])
+def test_a_get_repeating_a_checked_list_is_checked_again_for_its_type(unzipped_fmu: Callable, v: int) -> None:
+    """GetFloat64 remembers the last list of value references it checked, so that a master reading the same
+    outputs every step is not checked again; the memory is of the list and its type. The same list read as
+    Int32 or Boolean is refused naming the variable's type; read as Float64 again after its input changed, it
+    is recomputed (the value a fresh instance gives for that input)."""
+    names = ["tau[1]", "q[1]", "tau[2]"]
+    with (
+        Instance(unzipped_fmu("controller", v), name="cache") as f,
+        Instance(unzipped_fmu("controller", v), name="fresh") as g,
+    ):
+        f.init()
+        g.init()
+        first = f.real(names)
+        real = "Real" if v == 2 else "Float64"  # the type's name in the FMI version's own terms
+        for t in ("Int32", "Boolean"):
+            _refused(f, lambda t=t: f.get(names, t)[0], "tau[1]", f"is of type {real}")
+        assert f.real(names) == first
+        assert f.set(["q[1]"], [0.4]) == OK and g.set(["q[1]"], [0.4]) == OK
+        again = f.real(names)
+        assert again == g.real(names) and again[0] != first[0], (first, again)
+
+
+def test_the_clock_calls_check_and_answer_every_reference_of_the_call(tmp_path: Path) -> None:
+    """A clock call names the sample clock any number of times: fmi3GetClock writes the clock's state into every
+    element, and a reference that is no clock is refused naming its own index (here the second), for both calls;
+    with no references both are harmless, a NULL array included."""
+    with Instance(unzip(fmu_dir() / "ntsmc_controller_clocked_fmi3.fmu", tmp_path), event_mode=True) as f:
+        clock = next(m.valueReference for m in f.md.modelVariables if m.type == "Clock")
+        u = ct.POINTER(ct.c_uint)
+        get, put = f.fn("fmi3GetClock", u, _sz, _vp), f.fn("fmi3SetClock", u, _sz, _vp)
+        assert f.enter_init() == OK and f.exit_init() == OK  # event mode at the first tick
+        both, mixed = (ct.c_uint * 2)(clock, clock), (ct.c_uint * 2)(clock, f.vr["tau[2]"])
+        for active in (True, False, True):
+            assert put(f.c, both, 2, (ct.c_bool * 2)(active, active)) == OK, f.text()
+            got = (ct.c_bool * 2)(not active, not active)
+            assert get(f.c, both, 2, got) == OK and list(got) == [active, active]
+        for name, call in (("fmi3GetClock", get), ("fmi3SetClock", put)):
+            _refused(
+                f,
+                lambda call=call: call(f.c, mixed, 2, (ct.c_bool * 2)(True, True)),
+                name,
+                f"value reference {f.vr['tau[2]']} (index 1 of the call) is no clock",
+            )
+            assert call(f.c, None, 0, None) == OK, f.text()
+        got = (ct.c_bool * 1)()
+        assert get(f.c, both, 1, got) == OK and got[0]  # the refused and the empty calls changed nothing

@@ -7,7 +7,8 @@
 * Late regimes: the implicit sign law inside its last band |s| < Ts·η (on joint 2), and the FMU's delay predictor
   under a reversing torque, through every regime of its correction's clamp, to the bit against ntsmc.delay.
 * The FMU state: the step counter's upper bound from both sides; a Terminated state restored, and its ranges and
-  clock checked as in step mode.
+  clock checked as in step mode; every clause of the clock check broken alone in the machine state it applies to,
+  and every machine-state value the FMU does not have.
 * Every gain's range from both sides (each bound, one ulp either side, NaN, ±inf), on the last joint at n = 3 in
   the C core and on joint 2 through the FMU, against the registry's range; every choice's codes.
 * The delay compensation's residual history past 2n in a restored state (no state the FMU produces), at n = 2, 3,
@@ -610,3 +611,105 @@ def test_the_sampled_gain_at_its_floor_exactly_keeps_the_shape_factor(n: int) ->
     assert gains(below)[0][0] == floored
     assert gains(guard)[0][0] == at_floor < floored
     assert gains(above)[0][0] < floored  # not floored: the shape factor 1 − 2α < 1 again
+
+
+# ---- the FMU state: every clause of the clock check, in every machine state it applies to ----------------------
+
+
+def _machine_state_rig(fmu, layout, mode: str) -> Rig:
+    """A rig left in `mode`: before initialization, in it (start time 0.25 s, so that startTime, time and
+    stepBase are not 0), in step mode before its first step, or after 5 steps."""
+    rig = Rig(fmu, layout.n_array)
+    rig.configure()
+    if mode == "instantiated":
+        return rig
+    assert rig.inst.enter_init(0.25) == OK, rig.inst.text()
+    if rig.array:  # the built-in nominal model is the two-link arm: n joints feed M0 (identity), h0 (0)
+        assert rig.set("use_external_model", [True]) == OK, rig.inst.text()
+    if mode == "initialization":
+        return rig
+    assert rig.inst.exit_init() == OK, rig.inst.text()
+    if mode == "stepped":
+        for k in range(5):
+            assert rig.measurement(k) == OK and rig.inst.do_step(0.25 + k * H, H) == OK, rig.inst.text()
+    return rig
+
+
+# (machine state, the fields set, the reason the refusal gives): each edit breaks one clause and only it
+_CLOCK_CLAUSES = [
+    ("instantiated", {"isDirtyValues": ("<i", 0)}, "outputs are never computed before initialization"),
+    ("instantiated", {"nSteps": ("<Q", 1)}, "the clock has not started before initialization"),
+    ("instantiated", {"stepSize": ("<d", H)}, "the clock has not started before initialization"),
+    ("instantiated", {"startTime": ("<d", 0.5)}, "the clock has not started before initialization"),
+    ("instantiated", {"time": ("<d", 0.5)}, "the clock has not started before initialization"),
+    ("instantiated", {"stepBase": ("<d", 0.5)}, "the clock has not started before initialization"),
+    ("initialization", {"nSteps": ("<Q", 1)}, "in initialization mode time = startTime = stepBase"),
+    ("initialization", {"stepSize": ("<d", H)}, "in initialization mode time = startTime = stepBase"),
+    ("initialization", {"time": ("<d", 0.5)}, "in initialization mode time = startTime = stepBase"),
+    ("initialization", {"stepBase": ("<d", 0.5)}, "in initialization mode time = startTime = stepBase"),
+    ("initialization", {"startTime": ("<d", 0.5)}, "in initialization mode time = startTime = stepBase"),
+    ("step", {"stepSize": ("<d", H)}, "before the first step time = startTime = stepBase"),
+    ("step", {"time": ("<d", 0.5)}, "before the first step time = startTime = stepBase"),
+    ("step", {"stepBase": ("<d", 0.5)}, "before the first step time = startTime = stepBase"),
+    ("step", {"startTime": ("<d", 0.5)}, "before the first step time = startTime = stepBase"),
+    ("stepped", {"stepSize": ("<d", 0.0)}, "stepSize: after a step it is the step size, > 0"),
+    ("stepped", {"stepSize": ("<d", -H)}, "stepSize: after a step it is the step size, > 0"),
+    ("stepped", {"stepSize": ("<d", 2 * H)}, "time must be stepBase + nSteps * stepSize"),
+    ("stepped", {"nSteps": ("<Q", 4)}, "time must be stepBase + nSteps * stepSize"),
+]
+
+
+@pytest.mark.parametrize("layout_name", ["fmi2", "fmi3", "fmi3-array-n8"])
+@pytest.mark.parametrize(("mode", "edit", "reason"), _CLOCK_CLAUSES)
+def test_every_clause_of_the_clock_check_is_refused_with_its_reason(
+    layout_name: str, mode: str, edit: dict, reason: str, tmp_path: Path
+) -> None:
+    """A state whose clock breaks one clause of the check of its machine state (the clock has not started before
+    initialization; time = startTime = stepBase in initialization mode and before the first step; after a step a
+    step size > 0 and time = stepBase + nSteps·stepSize) is refused naming that clause, the instance unchanged;
+    the same state unedited is restored. FMI 2.0's fmi2SetupExperiment sets time = stepBase before
+    initialization, so those two edits alone make a state FMI 2.0 reaches (and restores)."""
+    layout = LAYOUTS[layout_name]
+    rig = _machine_state_rig(layout_fmu(layout, tmp_path), layout, mode)
+    table = field_table(layout)
+    try:
+        data = rig.serialize()
+        status, state = rig.deserialize(data)
+        assert status == OK and rig.inst.free_state(state) == OK, rig.inst.text()
+        edited = data
+        for name, (fmt, value) in edit.items():
+            edited = _put(edited, _at(table, name), struct.pack(fmt, value))
+        assert edited != data
+        reachable = rig.inst.fmi == 2 and mode == "instantiated" and set(edit) <= {"time", "stepBase"}
+        if reachable:  # time = stepBase = 0.5 with the other 0: the state fmi2SetupExperiment(0.5) leaves
+            both = _put(
+                _put(data, _at(table, "time"), struct.pack("<d", 0.5)), _at(table, "stepBase"), struct.pack("<d", 0.5)
+            )
+            status, state = rig.deserialize(both)
+            assert status == OK and rig.inst.free_state(state) == OK, rig.inst.text()
+        _refuses(rig, edited, "is not one the FMU can reach", reason)
+    finally:
+        rig.free()
+
+
+@pytest.mark.parametrize("layout_name", ["fmi2", "fmi3", "fmi3-array-n8"])
+def test_a_machine_state_the_fmu_does_not_have_is_refused(layout_name: str, tmp_path: Path) -> None:
+    """machineState holds one bit of the instance's states: 0, two bits at once, the event and clock activation
+    modes (no state of an FMU that is not clocked), a bit past them and -1 are refused, naming the value; so is
+    configuration mode in a layout without structural parameters, which the array FMU restores."""
+    layout = LAYOUTS[layout_name]
+    rig = _machine_state_rig(layout_fmu(layout, tmp_path), layout, "instantiated")
+    table = field_table(layout)
+    try:
+        data = rig.serialize()
+        at = _at(table, "machineState")
+        for value in (0, INSTANTIATED | TERMINATED, 1 << 5, 1 << 6, 1 << 7, -1):
+            _refuses(rig, _put(data, at, struct.pack("<i", value)), f"machineState = {value}", "not a machine state")
+        configuration = _put(data, at, struct.pack("<i", 1 << 4))
+        if layout.n_array is None:
+            _refuses(rig, configuration, f"machineState = {1 << 4}", "not a machine state")
+        else:
+            status, state = rig.deserialize(configuration)
+            assert status == OK and rig.inst.free_state(state) == OK, rig.inst.text()
+    finally:
+        rig.free()
