@@ -465,3 +465,62 @@ def test_the_clock_calls_check_and_answer_every_reference_of_the_call(tmp_path: 
             assert call(f.c, None, 0, None) == OK, f.text()
         got = (ct.c_bool * 1)()
         assert get(f.c, both, 1, got) == OK and got[0]  # the refused and the empty calls changed nothing
+
+
+@pytest.mark.parametrize("v", (2, 3), ids=("fmi2", "fmi3"))
+@pytest.mark.parametrize("law", (2, 3, 4))
+def test_a_combination_no_single_parameter_breaks_is_refused_with_the_cores_reason(
+    unzipped_fmu: Callable, v: int, law: int
+) -> None:
+    """The implicit discretisation with a law it is not defined for: each parameter is in its range alone, so no
+    single one is to blame, and the refusal at the end of initialization gives the core's reason whole, the
+    instance left in initialization mode (the same law with the explicit discretisation is then accepted)."""
+    with Instance(unzipped_fmu("controller", v), name="combination", logging_on=True) as f:
+        assert f.enter_init() == OK, f.text()
+        assert f.set(["law"], [law]) == OK and f.set(["discretisation"], [1]) == OK, f.text()
+        said = _refused(
+            f,
+            f.exit_init,
+            f"invalid parameter: discretisation = 1 is invalid for law {law}: implicit is defined for st-ntsmc (0)",
+        )
+        assert "parameter discretisation =" not in said and "parameter law =" not in said, said
+        assert f.set(["discretisation"], [0]) == OK and f.exit_init() == OK, f.text()
+
+
+@pytest.mark.parametrize("layout_name", ["fmi2", "fmi2-n3", "fmi3-array-n8"])
+def test_a_prediction_that_overflows_on_one_joint_is_refused_naming_that_element(
+    layout_name: str, tmp_path: Path
+) -> None:
+    """The delay compensation predicts q, qdot over the step under the external nominal model's acceleration
+    M0^-1 (tau - h0). With M0 = I, |tau| <= tau_max = 1 and h0_j = -1e306 on joint j alone, the step of 100 s puts
+    q_j at 0.5 h^2 1e306 (beyond the largest double) and qdot_j at 1e308 (below it): the prediction is non-finite
+    in element j of (q, qdot) only, and doStep is refused naming that element, for every joint, the instance left
+    at t = 0 (a step of 1 ms, whose prediction is finite, is then made)."""
+    from test_fmu_state_adversarial import LAYOUTS, Rig
+    from test_fmu_state_adversarial import _fmu as layout_fmu
+
+    layout = LAYOUTS[layout_name]
+    fmu = layout_fmu(layout, tmp_path)
+    counter = Rig(fmu, layout.n_array, name="count")
+    joints = counter.n
+    counter.free()
+    for j in range(joints):
+        rig = Rig(fmu, layout.n_array, name=f"joint{j + 1}")
+        try:
+            rig.configure()
+            n, f = rig.n, rig.inst
+            assert f.enter_init() == OK, f.text()
+            for base, value in (("use_external_model", True), ("compensate_delay", True)):
+                assert rig.set(base, [value]) == OK, f.text()
+            eye = [1.0 if r == c else 0.0 for r in range(n) for c in range(n)]
+            names = [f"M0[{r + 1},{c + 1}]" for r in range(n) for c in range(n)]
+            assert (rig.set("M0", eye) if rig.array else f.set(names, eye)) == OK, f.text()
+            assert rig.set("tau_max", [1.0] * n) == OK, f.text()
+            assert f.exit_init() == OK, f.text()
+            assert rig.set("h0", [-1e306 if i == j else 0.0 for i in range(n)]) == OK, f.text()
+            assert rig.outputs()[0] == OK, f.text()
+            _refused(f, lambda f=f: f.do_step(0.0, 100.0), f"is non-finite (element {j + 1} of (q, qdot)")
+            assert f.time_now() == 0.0
+            assert f.do_step(0.0, 1e-3) == OK, f.text()
+        finally:
+            rig.free()

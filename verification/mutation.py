@@ -393,6 +393,25 @@ EQUIVALENT: dict[str, str] = {
         "doStep and ntsmc_plant_closed_loop, test the result with != 0 (the loop then returns -3 of its own), and "
         "ntsmc.native binds neither it nor any other function that passes its code on"
     ),
+    "plants:sign:ntsmc_chain_rk4:0d090d": (
+        "a refusal at the second RK4 stage returns 1 instead of -1: as at the fourth stage (ed8f58), both callers "
+        "test the result with != 0 and ntsmc.native binds neither it nor a function that passes its code on"
+    ),
+    "plants:sign:ntsmc_chain_rk4:d71864": (
+        "a refusal at the third RK4 stage returns 1 instead of -1: as at the fourth stage (ed8f58), both callers "
+        "test the result with != 0 and ntsmc.native binds neither it nor a function that passes its code on"
+    ),
+    "actuator:relational:zoh_norm:82e50c": (
+        "r < floor -> r <= floor in the argument of pow: at r == floor both take floor, so rho is the same double; "
+        "the floored flag, which decides the slope, is the line above and unchanged"
+    ),
+    "cosimulation:constant:buildAccess:b5b90a": (
+        "memset(a, 1) instead of 0 before each access entry is filled: for a declared variable every field the "
+        "wrapper reads is assigned after it (clocked only where MODEL_HAS_CLOCK, the one place it is read); for a "
+        "value reference without a variable the type is set to ACCESS_UNKNOWN and accessOf returns NULL on it "
+        "before any other field is read (clockedRefused, the reader of clocked, is called only on a value reference "
+        "accessOf found)"
+    ),
     "plants:sign:ntsmc_servo_params_check:fc5f53": (
         "a refused v_s returns 1 instead of -1: both callers read only whether the code is 0, the plant loop's "
         "check with a truth test (then -1 of its own) and the Servo model's checkParameters through plantCheck's rc "
