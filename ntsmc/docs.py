@@ -895,6 +895,19 @@ def _region_mutation_score(rec: Records, args: Sequence[str], base: str) -> str:
         f"{len(r['stale'])} stale (source: `benchmarks/results/mutation.json`, every outcome in "
         "`benchmarks/results/mutation.md`).\n"
     ]
+    samples = [x for x in r.get("samples") or [] if x["counted"]]
+    if samples:
+        out.append(
+            "\nEach sample on the suite of its day, oldest first (a test written for a sample's survivors came "
+            "after it; *drawn before* counts its mutants an earlier sample had drawn):\n\n"
+            "| sample | killed / counted | score | 95 % interval | drawn before |\n|---|---|---|---|---|\n"
+            + "".join(
+                f"| {i + 1} | {x['killed']} / {x['counted']} | {_fig(100 * x['kill_rate'], '%')} | "
+                f"{_fig(100 * x['kill_rate_95ci_low'])}–{_fig(100 * x['kill_rate_95ci_high'], '%')} | "
+                f"{x['drawn_before']} |\n"
+                for i, x in enumerate(samples)
+            )
+        )
     if r.get("closed_after"):
         killed = [c for c in r["closed_after"] if c["status"] == "killed"]
         rest = [c for c in r["closed_after"] if c["status"] != "killed"]

@@ -524,3 +524,46 @@ def test_a_prediction_that_overflows_on_one_joint_is_refused_naming_that_element
             assert f.do_step(0.0, 1e-3) == OK, f.text()
         finally:
             rig.free()
+
+
+@pytest.mark.parametrize("layout_name", ["fmi3", "fmi3-array-n1", "fmi3-array-n8"])
+def test_a_type_the_fmu_lacks_is_refused_naming_the_variable_as_declared(layout_name: str, tmp_path: Path) -> None:
+    """fmi3GetFloat32 / fmi3SetInt8 (types no model has) refuse naming the variable the value reference declares
+    in modelDescription.xml: the array variables q, M0, tau (not their first element) and the scalars alpha and n
+    of the array FMU, q[2] and alpha of the scalar one; in configuration mode, a variable that is no structural
+    parameter is refused by its declared name too."""
+    from test_fmu_state_adversarial import LAYOUTS, Rig
+    from test_fmu_state_adversarial import _fmu as layout_fmu
+
+    layout = LAYOUTS[layout_name]
+    rig = Rig(layout_fmu(layout, tmp_path), layout.n_array)
+    f = rig.inst
+    declared = {m.name for m in f.md.modelVariables}
+    try:
+        names = ["q", "M0", "tau", "alpha", "n"] if rig.array else ["q[2]", "alpha", "tau[1]"]
+        assert set(names) <= declared
+        u = ct.POINTER(ct.c_uint)
+        get = f.fn("fmi3GetFloat32", u, _sz, _vp, _sz)
+        put = f.fn("fmi3SetInt8", u, _sz, _vp, _sz)
+        if rig.array:
+            assert rig.call("EnterConfigurationMode") == OK, f.text()
+            for name in ("q", "M0", "alpha"):
+                vr = (ct.c_uint * 1)(f.vr[name])
+                _refused(
+                    f,
+                    lambda vr=vr: f.get_vr("Float64", [vr[0]], n_values=64)[0],
+                    f"{name} (value reference {vr[0]}, index 0 of the call): only the structural parameters",
+                )
+            assert rig.call("ExitConfigurationMode") == OK, f.text()
+        assert f.enter_init() == OK, f.text()
+        for name in names:
+            vr, buf = (ct.c_uint * 1)(f.vr[name]), (ct.c_byte * 512)()
+            for fn, fname, t in ((get, "fmi3GetFloat32", "Float32"), (put, "fmi3SetInt8", "Int8")):
+                _refused(
+                    f,
+                    lambda fn=fn, vr=vr, buf=buf: fn(f.c, vr, 1, buf, 64),
+                    fname,
+                    f": {name} (value reference {vr[0]}, index 0 of the call) is not of type {t}",
+                )
+    finally:
+        rig.free()

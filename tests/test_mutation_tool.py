@@ -19,6 +19,7 @@ from ntsmc.verification.mutation import (
     markdown,
     merge,
     sample,
+    sample_scores,
     summarize,
     wilson,
 )
@@ -161,6 +162,25 @@ def test_survivors_closed_after_the_run_are_recorded_beside_an_unchanged_score(t
         {"id": "y", "status": "not rerun", "killed_by": ""},
     ]
     assert "* `x`: killed t::new" in markdown(s) and "* `y`: not rerun" in markdown(s)
+
+
+def test_each_sample_keeps_its_own_score_and_counts_what_an_earlier_one_drew(tmp_path: Path) -> None:
+    """Each run scores its own outcomes (a later run's kill of a mutant does not change an earlier run's score, an
+    argument of equivalence written since does), and counts the mutants an earlier run had drawn."""
+    eq = next(iter(EQUIVALENT))
+    first = {"outcomes": [_o("x", "survived"), _o("y", "killed"), _o(eq, "survived")], "runs": [{"command": "one"}]}
+    second = {"outcomes": [_o("x", "killed"), _o("z", "killed"), _o("w", "build-error")], "runs": [{"command": "two"}]}
+    (tmp_path / "1.json").write_text(json.dumps(first))
+    (tmp_path / "2.json").write_text(json.dumps(second))
+    one, two = sample_scores([tmp_path / "1.json", tmp_path / "2.json"])
+    assert (one["command"], one["run"], one["counted"], one["killed"], one["drawn_before"]) == ("one", 3, 2, 1, 0)
+    assert (two["command"], two["run"], two["counted"], two["killed"], two["drawn_before"]) == ("two", 3, 2, 2, 1)
+    assert one["kill_rate"] == 0.5 and two["kill_rate"] == 1.0
+    assert (one["kill_rate_95ci_low"], one["kill_rate_95ci_high"]) == wilson(1, 2)
+    s = merge([tmp_path / "1.json", tmp_path / "2.json"])
+    s["samples"] = [one, two]
+    md = markdown(s)
+    assert "| `one` | 1 / 2 | 50.0 % |" in md and "| `two` | 2 / 2 | 100.0 % |" in md and "| 1 |" in md
 
 
 def test_every_equivalent_names_a_generated_mutant(generated) -> None:

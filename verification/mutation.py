@@ -740,6 +740,40 @@ def merge(paths: list[Path], generated: int | None = None) -> dict[str, object]:
     return summarize(outcomes, any(o.get("verify_exit") is not None for o in outcomes), generated=generated)
 
 
+def sample_scores(paths: list[Path]) -> list[dict[str, object]]:
+    """Each run's own score, in the order given (oldest first): its counted and killed mutants with the arguments
+    of equivalence written since applied, its Wilson interval, and how many of its mutants an earlier run had
+    drawn (those the suite may have been tuned to). The newest run's score is the suite's on mutants it had not
+    seen, less those."""
+    scores: list[dict[str, object]] = []
+    seen: set[str] = set()
+    for p in paths:
+        record = json.loads(Path(p).read_text())
+        outcomes = record["outcomes"]
+        ids = {str(o["id"]) for o in outcomes}
+        status = [
+            "equivalent" if o["status"] == "survived" and o["id"] in EQUIVALENT else str(o["status"]) for o in outcomes
+        ]
+        counted = [x for x in status if x in ("killed", "survived")]
+        killed = counted.count("killed")
+        interval = wilson(killed, len(counted))
+        runs = record.get("runs") or [{}]
+        scores.append(
+            {
+                "command": str(runs[0].get("command", p)),
+                "run": len(outcomes),
+                "counted": len(counted),
+                "killed": killed,
+                "kill_rate": killed / len(counted) if counted else None,
+                "kill_rate_95ci_low": interval[0] if interval else None,
+                "kill_rate_95ci_high": interval[1] if interval else None,
+                "drawn_before": len(ids & seen),
+            }
+        )
+        seen |= ids
+    return scores
+
+
 def closed_after(summary: dict[str, object], paths: list[Path]) -> list[dict[str, str]]:
     """The survivors of `summary` as later runs (on a tree with tests written since) found them: each survivor's
     last outcome there, killed and by what, or still surviving. The score is the first runs' alone: a test
@@ -787,6 +821,16 @@ def markdown(summary: dict[str, object]) -> str:
         lines.append(f"| `{o['id']}` | `{change}` | {o['status']} | {why} | {o['seconds']} |")
     if summary.get("note"):
         lines += ["", str(summary["note"])]
+    samples = summary.get("samples") or []
+    if samples:
+        lines += ["", "Each sample on the suite of its day (arguments of equivalence written since applied):", ""]
+        lines += ["| sample | killed / counted | score | 95 % interval | drawn before |", "|---|---|---|---|---|"]
+        lines += [
+            f"| `{r['command']}` | {r['killed']} / {r['counted']} | {100 * r['kill_rate']:.1f} % | "
+            f"{100 * r['kill_rate_95ci_low']:.1f}–{100 * r['kill_rate_95ci_high']:.1f} % | {r['drawn_before']} |"
+            for r in samples
+            if r["counted"]
+        ]
     if summary["survivors"]:
         lines += ["", "Survivors: " + ", ".join(f"`{s}`" for s in summary["survivors"])]
     if summary.get("closed_after"):
@@ -883,6 +927,7 @@ def main(argv: list[str] | None = None) -> int:
         counts = [json.loads(Path(p).read_text()).get("generated") for p in a.merge]
         summary = merge(a.merge, generated=next((c for c in counts if c), len(everything)))
         summary["runs"] = [info for p in a.merge for info in json.loads(Path(p).read_text()).get("runs", [])]
+        summary["samples"] = sample_scores(a.merge)
         if a.after:
             summary["closed_after"] = closed_after(summary, a.after)
             summary["runs_after"] = [info for p in a.after for info in json.loads(Path(p).read_text()).get("runs", [])]

@@ -54,6 +54,12 @@ static fmi3Status notSupported(fmi3Instance instance, const char *f, const char 
 }
 
 #if defined(MODEL_HAS_ARRAYS)
+/* The length of the declared array variable's name in the name of its element: "q" of "q[1]", "M0" of "M0[1,1]". */
+static int arrayNameLength(const char *elementName)
+{
+    return (int)strcspn(elementName, "[");
+}
+
 /* Array variables: each value reference stands for its elements (modelArrayElements),
  * nValues is the sum of their sizes. The elements are the model's scalar variables,
  * read and written one variable at a time by getValues / setValues. */
@@ -85,8 +91,9 @@ static fmi3Status accessArrays(ModelInstance *comp, const char *f, VariableType 
     for (i = 0; i < nvr; i++) {
         if (!elementsOf(comp, f, vr[i], i, elements, &count)) return fmi3Error;
         if (comp->state == ConfigurationMode && modelVariable(elements[0])->kind != StructuralParameter) {
-            logError(comp, "%s: %s (value reference %u, index %lu of the call): only the structural parameters can "
-                     "be accessed in configuration mode", f, modelVariable(elements[0])->name, (unsigned)vr[i],
+            const char *name = modelVariable(elements[0])->name;
+            logError(comp, "%s: %.*s (value reference %u, index %lu of the call): only the structural parameters can "
+                     "be accessed in configuration mode", f, arrayNameLength(name), name, (unsigned)vr[i],
                      (unsigned long)i);
             return fmi3Error;
         }
@@ -155,6 +162,7 @@ static fmi3Status wrongType(fmi3Instance instance, const char *f, const char *ty
                             size_t nvr)
 {
     const ModelVariable *v;
+    int length; /* of the name the master knows the variable by */
     if (nvr == 0) return fmi3OK;
     if (nullPointer(COMP, f, "valueReferences", vr)) return fmi3Error;
 #if defined(MODEL_HAS_ARRAYS)
@@ -162,13 +170,15 @@ static fmi3Status wrongType(fmi3Instance instance, const char *f, const char *ty
         unsigned int elements[MODEL_MAX_ELEMENTS];
         size_t count;
         v = modelArrayElements(COMP, vr[0], elements, &count) ? modelVariable(elements[0]) : NULL;
+        length = v ? arrayNameLength(v->name) : 0;
     }
 #else
     v = modelVariable(vr[0]);
+    length = v ? (int)strlen(v->name) : 0;
 #endif
     if (v)
-        logError(COMP, "%s: %s (value reference %u, index 0 of the call) is not of type %s: " MODEL_NAME
-                 " has no %s variables", f, v->name, (unsigned)vr[0], typeName, typeName);
+        logError(COMP, "%s: %.*s (value reference %u, index 0 of the call) is not of type %s: " MODEL_NAME
+                 " has no %s variables", f, length, v->name, (unsigned)vr[0], typeName, typeName);
     else
         logError(COMP, "%s: unknown value reference %u (index 0 of the call)", f, (unsigned)vr[0]);
     return fmi3Error;
