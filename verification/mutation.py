@@ -412,6 +412,19 @@ EQUIVALENT: dict[str, str] = {
         "before any other field is read (clockedRefused, the reader of clocked, is called only on a value reference "
         "accessOf found)"
     ),
+    "core:constant:ntsmc_law_params_check:d82833": (
+        "msg != NULL && len > 0 -> len > 1 before the message of a refused law: at len == 1 snprintf writes only the "
+        "terminator, which clear_msg at the function's start has written already, so msg and the code are the same"
+    ),
+    "linalg:constant:define:eee464": (
+        "NTSMC_LA_NMAX 8 -> 9: it only sizes the solver's scratch arrays (col, L), which every routine indexes by "
+        "its n <= NTSMC_NMAX = 8 with stride n; a larger buffer holds the same values where they are read"
+    ),
+    "cosimulation:drop:logMessage:b361ad": (
+        "j + 2 < sizeof escaped -> j < sizeof escaped in the escaping of a log message: escaped holds twice the "
+        "LOG_BUFFER_SIZE of text, so even a text of % only (each doubled) ends at its terminator with j <= "
+        "2 LOG_BUFFER_SIZE - 2; neither bound ever stops the loop, and the terminator's index is the same"
+    ),
     "plants:sign:ntsmc_servo_params_check:fc5f53": (
         "a refused v_s returns 1 instead of -1: both callers read only whether the code is 0, the plant loop's "
         "check with a truth test (then -1 of its own) and the Servo model's checkParameters through plantCheck's rc "

@@ -167,7 +167,7 @@ static fmi3Status wrongType(fmi3Instance instance, const char *f, const char *ty
     if (nullPointer(COMP, f, "valueReferences", vr)) return fmi3Error;
 #if defined(MODEL_HAS_ARRAYS)
     {
-        unsigned int elements[MODEL_MAX_ELEMENTS];
+        unsigned int elements[MODEL_MAX_ELEMENTS] = {0}; /* every element defined, whatever the count */
         size_t count;
         v = modelArrayElements(COMP, vr[0], elements, &count) ? modelVariable(elements[0]) : NULL;
         length = v ? arrayNameLength(v->name) : 0;
