@@ -888,7 +888,14 @@ def _region_mutation_score(rec: Records, args: Sequence[str], base: str) -> str:
         else f"{runs} seeded uniform samples of the {r['generated']} generated mutants ({r['run']} distinct "
         "mutants, each sample run on the suite of its day)"
     )
+    newest = next((x for x in reversed(r.get("samples") or []) if x["counted"]), None)
     out = [
+        f"The newest sample, drawn on the suite before any test was written for what it drew: {newest['killed']} of "
+        f"{newest['counted']} counted mutants killed ({_fig(100 * newest['kill_rate'], '%')}, 95 % interval "
+        f"{_fig(100 * newest['kill_rate_95ci_low'])}–{_fig(100 * newest['kill_rate_95ci_high'], '%')}; "
+        f"{newest['drawn_before']} of its {newest['run']} mutants an earlier sample had drawn).\n\nAll samples: "
+        if newest and runs > 1
+        else "",
         f"{r['killed']} of {r['counted']} counted mutants killed ({_fig(100 * r['kill_rate'], '%')}, 95 % interval "
         f"{_fig(100 * lo)}–{_fig(100 * hi, '%')}) on {drawn}; "
         f"{len(r['equivalent'])} argued equivalent, {len(r['build_errors'])} not compiling, "

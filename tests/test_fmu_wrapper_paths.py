@@ -531,7 +531,7 @@ def test_a_type_the_fmu_lacks_is_refused_naming_the_variable_as_declared(layout_
     """fmi3GetFloat32 / fmi3SetInt8 (types no model has) refuse naming the variable the value reference declares
     in modelDescription.xml: the array variables q, M0, tau (not their first element) and the scalars alpha and n
     of the array FMU, q[2] and alpha of the scalar one; in configuration mode, a variable that is no structural
-    parameter is refused by its declared name too."""
+    parameter is refused by its declared name too; a value reference past the last is refused as unknown."""
     from test_fmu_state_adversarial import LAYOUTS, Rig
     from test_fmu_state_adversarial import _fmu as layout_fmu
 
@@ -556,6 +556,15 @@ def test_a_type_the_fmu_lacks_is_refused_naming_the_variable_as_declared(layout_
                 )
             assert rig.call("ExitConfigurationMode") == OK, f.text()
         assert f.enter_init() == OK, f.text()
+        unknown = (ct.c_uint * 1)(max(f.vr.values()) + 1)
+        for fn, fname in ((get, "fmi3GetFloat32"), (put, "fmi3SetInt8")):
+            buf = (ct.c_byte * 512)()
+            _refused(
+                f,
+                lambda fn=fn, buf=buf: fn(f.c, unknown, 1, buf, 64),
+                fname,
+                f"unknown value reference {unknown[0]} (index 0 of the call)",
+            )
         for name in names:
             vr, buf = (ct.c_uint * 1)(f.vr[name]), (ct.c_byte * 512)()
             for fn, fname, t in ((get, "fmi3GetFloat32", "Float32"), (put, "fmi3SetInt8", "Int8")):
