@@ -53,12 +53,18 @@ static fmi3Status notSupported(fmi3Instance instance, const char *f, const char 
     return fmi3Error;
 }
 
-#if defined(MODEL_HAS_ARRAYS)
-/* The length of the declared array variable's name in the name of its element: "q" of "q[1]", "M0" of "M0[1,1]". */
-static int arrayNameLength(const char *elementName)
+/* The length of the name the master knows an element's variable by: the declared array's in the array layout
+ * ("q" of "q[1]", "M0" of "M0[1,1]"), the whole name in the scalar layouts. */
+static int declaredNameLength(const char *elementName)
 {
+#if defined(MODEL_HAS_ARRAYS)
     return (int)strcspn(elementName, "[");
+#else
+    return (int)strlen(elementName);
+#endif
 }
+
+#if defined(MODEL_HAS_ARRAYS)
 
 /* Array variables: each value reference stands for its elements (modelArrayElements),
  * nValues is the sum of their sizes. The elements are the model's scalar variables,
@@ -93,7 +99,7 @@ static fmi3Status accessArrays(ModelInstance *comp, const char *f, VariableType 
         if (comp->state == ConfigurationMode && modelVariable(elements[0])->kind != StructuralParameter) {
             const char *name = modelVariable(elements[0])->name;
             logError(comp, "%s: %.*s (value reference %u, index %lu of the call): only the structural parameters can "
-                     "be accessed in configuration mode", f, arrayNameLength(name), name, (unsigned)vr[i],
+                     "be accessed in configuration mode", f, declaredNameLength(name), name, (unsigned)vr[i],
                      (unsigned long)i);
             return fmi3Error;
         }
@@ -162,7 +168,6 @@ static fmi3Status wrongType(fmi3Instance instance, const char *f, const char *ty
                             size_t nvr)
 {
     const ModelVariable *v;
-    int length; /* of the name the master knows the variable by */
     if (nvr == 0) return fmi3OK;
     if (nullPointer(COMP, f, "valueReferences", vr)) return fmi3Error;
 #if defined(MODEL_HAS_ARRAYS)
@@ -170,15 +175,14 @@ static fmi3Status wrongType(fmi3Instance instance, const char *f, const char *ty
         unsigned int elements[MODEL_MAX_ELEMENTS] = {0}; /* every element defined, whatever the count */
         size_t count;
         v = modelArrayElements(COMP, vr[0], elements, &count) ? modelVariable(elements[0]) : NULL;
-        length = v ? arrayNameLength(v->name) : 0;
     }
 #else
     v = modelVariable(vr[0]);
-    length = v ? (int)strlen(v->name) : 0;
 #endif
     if (v)
         logError(COMP, "%s: %.*s (value reference %u, index 0 of the call) is not of type %s: " MODEL_NAME
-                 " has no %s variables", f, length, v->name, (unsigned)vr[0], typeName, typeName);
+                 " has no %s variables", f, declaredNameLength(v->name), v->name, (unsigned)vr[0], typeName,
+                 typeName);
     else
         logError(COMP, "%s: unknown value reference %u (index 0 of the call)", f, (unsigned)vr[0]);
     return fmi3Error;
