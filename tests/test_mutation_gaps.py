@@ -11,6 +11,7 @@
   and every machine-state value the FMU does not have.
 * Every gain's range from both sides (each bound, one ulp either side, NaN, ±inf), on the last joint at n = 3 in
   the C core and on joint 2 through the FMU, against the registry's range; every choice's codes.
+* The delay compensation: a measurement of q̇ alone (q left as it was, or one joint's q̇) is a fresh one.
 * The delay compensation's residual history past 2n in a restored state (no state the FMU produces), at n = 2, 3,
   6; the sampled gain (I6') with εᵀε on its floor exactly and one ulp either side, C core against the oracle.
 """
@@ -713,3 +714,46 @@ def test_a_machine_state_the_fmu_does_not_have_is_refused(layout_name: str, tmp_
             assert status == OK and rig.inst.free_state(state) == OK, rig.inst.text()
     finally:
         rig.free()
+
+
+# ---- the delay compensation: a measurement of q̇ alone is a fresh measurement -------------------------------
+
+
+def _inputs(rig: Rig, base: str) -> list[float]:
+    """The values the instance holds for the input `base` (q or qdot) on every joint."""
+    if rig.array:
+        vr, values = (ct.c_uint * 1)(rig.inst.vr[base]), (ct.c_double * rig.n)()
+        status = rig.inst.lib["GetFloat64"](rig.inst.c, vr, 1, values, rig.n)
+    else:
+        status, values = rig.inst.get(rig.names(base), "Float64")
+    assert status == OK, rig.inst.text()
+    return list(values)
+
+
+@pytest.mark.parametrize(("layout_name", "last_only"), [("fmi2", False), ("fmi2-n3", True), ("fmi3-array-n8", False)])
+def test_a_measurement_of_qdot_alone_is_fresh(layout_name: str, last_only: bool, tmp_path: Path) -> None:
+    """With the delay compensation on, the law uses the inputs q, q̇ when the master has set either since the last
+    doStep, else the estimate. A master that sets q̇ alone (q left as it was; at n = 3 only the last joint's q̇)
+    makes the measurement fresh: the law gives the torque of a twin that sets q to the values it holds and the
+    same q̇, not that of a twin that sets nothing (which the estimate drives)."""
+    layout = LAYOUTS[layout_name]
+    fmu = layout_fmu(layout, tmp_path)
+    alone, both, none = rigs = [stepped_rig(fmu, layout, steps=8) for _ in range(3)]
+    try:
+        n = alone.n
+        qdot = _inputs(alone, "qdot")
+        qdot[-1] += 0.25
+        if not last_only:
+            qdot = [v - 0.1 for v in qdot]
+        if last_only:
+            assert alone.inst.set([f"qdot[{n}]"], [qdot[-1]]) == OK, alone.inst.text()
+        else:
+            assert alone.set("qdot", qdot) == OK, alone.inst.text()
+        assert both.set("q", _inputs(both, "q")) == OK and both.set("qdot", qdot) == OK, both.inst.text()
+        fresh, twin, stale = alone.outputs(), both.outputs(), none.outputs()
+        assert fresh[0] == twin[0] == stale[0] == OK
+        assert fresh == twin
+        assert fresh[1][:n] != stale[1][:n]  # tau: the inputs' against the estimate's
+    finally:
+        for rig in rigs:
+            rig.free()

@@ -425,6 +425,11 @@ EQUIVALENT: dict[str, str] = {
         "LOG_BUFFER_SIZE of text, so even a text of % only (each doubled) ends at its terminator with j <= "
         "2 LOG_BUFFER_SIZE - 2; neither bound ever stops the loop, and the terminator's index is the same"
     ),
+    "cosimulation:relational:declaredAt:c56f63": (
+        "vr < N_VARIABLES -> vr <= N_VARIABLES in the search for the variable at an offset: every model's "
+        "modelVariable returns NULL for vr == N_VARIABLES, which the loop skips (v && ...), so the one extra "
+        "iteration finds nothing and the result is the same"
+    ),
     "plants:sign:ntsmc_servo_params_check:fc5f53": (
         "a refused v_s returns 1 instead of -1: both callers read only whether the code is 0, the plant loop's "
         "check with a truth test (then -1 of its own) and the Servo model's checkParameters through plantCheck's rc "
