@@ -11,6 +11,7 @@
   and every machine-state value the FMU does not have.
 * Every gain's range from both sides (each bound, one ulp either side, NaN, ±inf), on the last joint at n = 3 in
   the C core and on joint 2 through the FMU, against the registry's range; every choice's codes.
+* The output check joint by joint: a surface that overflows on one joint past the first under a bounded torque.
 * The delay compensation: a measurement of q̇ alone (q left as it was, or one joint's q̇) is a fresh one.
 * The delay compensation's residual history past 2n in a restored state (no state the FMU produces), at n = 2, 3,
   6; the sampled gain (I6') with εᵀε on its floor exactly and one ulp either side, C core against the oracle.
@@ -756,4 +757,46 @@ def test_a_measurement_of_qdot_alone_is_fresh(layout_name: str, last_only: bool,
         assert fresh[1][:n] != stale[1][:n]  # tau: the inputs' against the estimate's
     finally:
         for rig in rigs:
+            rig.free()
+
+
+# ---- the outputs' finiteness check, joint by joint ------------------------------------------------------------
+
+
+@pytest.mark.parametrize("layout_name", ["fmi2", "fmi2-n3", "fmi3-array-n8"])
+@pytest.mark.parametrize("law", [1, 2], ids=["ntsmc-sign", "ntsmc-sat"])
+def test_a_surface_that_overflows_on_one_joint_under_a_bounded_torque_is_refused(
+    layout_name: str, law: int, tmp_path: Path
+) -> None:
+    """The sign and saturation laws bound their switching term, so a measurement far off the reference on one joint
+    (q_j = 1.6e307, whose surface (3) s_j = ė_j + λ e_j passes the largest double) leaves every torque finite while
+    s_j is not. The output check is joint by joint: the read is refused naming tau[j] (finite) and s[j] = inf, for
+    every joint past the first; with the measurement back, the outputs are the earlier ones."""
+    layout = LAYOUTS[layout_name]
+    fmu = layout_fmu(layout, tmp_path)
+    probe = Rig(fmu, layout.n_array, name="count")
+    joints = probe.n
+    probe.free()
+    for j in range(1, joints):
+        rig = Rig(fmu, layout.n_array, name=f"joint{j + 1}")
+        try:
+            rig.configure()
+            f, n = rig.inst, rig.n
+            assert f.enter_init() == OK and f.set(["law"], [law]) == OK, f.text()
+            assert rig.set("use_external_model", [True]) == OK, f.text()
+            eye = [1.0 if r == c else 0.0 for r in range(n) for c in range(n)]
+            names = [f"M0[{r + 1},{c + 1}]" for r in range(n) for c in range(n)]
+            assert (rig.set("M0", eye) if rig.array else f.set(names, eye)) == OK, f.text()
+            assert f.exit_init() == OK, f.text()
+            assert rig.set("q", [0.1] * n) == OK and rig.set("qdot", [0.0] * n) == OK
+            kept = rig.outputs()
+            assert kept[0] == OK, f.text()
+            assert rig.set("q", [1.6e307 if i == j else 0.1 for i in range(n)]) == OK
+            n0 = len(f.messages)
+            status, _ = rig.outputs()
+            said = f.since(n0)
+            assert status == ERROR and f"s[{j + 1}] = inf) for q[{j + 1}] = 1.6e+307" in said, said
+            assert f"tau[{j + 1}] = inf" not in said and f"tau[{j + 1}] = nan" not in said, said
+            assert rig.set("q", [0.1] * n) == OK and rig.outputs() == kept
+        finally:
             rig.free()
