@@ -430,6 +430,14 @@ EQUIVALENT: dict[str, str] = {
         "modelVariable returns NULL for vr == N_VARIABLES, which the loop skips (v && ...), so the one extra "
         "iteration finds nothing and the result is the same"
     ),
+    "core:constant:ntsmc_loop_config_check:744fa1": (
+        "msg != NULL && len > 0 -> len > 1 before the message of a non-finite initial state or reference: as in "
+        "ntsmc_law_params_check (d82833), at len == 1 snprintf writes only the terminator clear_msg has written"
+    ),
+    "plants:sign:ntsmc_servo_params_check:1b7748": (
+        "a refused g returns 1 instead of -1: as for v_s (fc5f53), both callers read only whether the code is 0, "
+        "and the message is the same; ntsmc.native does not bind it"
+    ),
     "plants:sign:ntsmc_servo_params_check:fc5f53": (
         "a refused v_s returns 1 instead of -1: both callers read only whether the code is 0, the plant loop's "
         "check with a truth test (then -1 of its own) and the Servo model's checkParameters through plantCheck's rc "
