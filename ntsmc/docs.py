@@ -900,7 +900,7 @@ def _region_mutation_score(rec: Records, args: Sequence[str], base: str) -> str:
         f"{_fig(100 * lo)}–{_fig(100 * hi, '%')}) on {drawn}; "
         f"{len(r['equivalent'])} argued equivalent, {len(r['build_errors'])} not compiling, "
         f"{len(r['stale'])} stale (source: `benchmarks/results/mutation.json`, every outcome in "
-        "`benchmarks/results/mutation.md`).\n"
+        "`benchmarks/results/mutation.md`).\n",
     ]
     samples = [x for x in r.get("samples") or [] if x["counted"]]
     if samples:
