@@ -438,6 +438,11 @@ EQUIVALENT: dict[str, str] = {
         "a refused g returns 1 instead of -1: as for v_s (fc5f53), both callers read only whether the code is 0, "
         "and the message is the same; ntsmc.native does not bind it"
     ),
+    "core:sign:arm_accel_trig:a0ec42": (
+        "a guarded refusal of a singular M returns 1 instead of -1: arm_accel_trig (static inline) is called by "
+        "arm_deriv, which passes the code to the four stages of arm_rk4 only, each testing it with != 0 and "
+        "returning -1 of its own"
+    ),
     "plants:sign:ntsmc_servo_params_check:fc5f53": (
         "a refused v_s returns 1 instead of -1: both callers read only whether the code is 0, the plant loop's "
         "check with a truth test (then -1 of its own) and the Servo model's checkParameters through plantCheck's rc "
