@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from ntsmc import native
+from ntsmc.laws import LAW_NAMES
 from ntsmc.plants import ArmParams, ChainParams, ServoParams
 from ntsmc.references import SineReference
 
@@ -331,3 +332,20 @@ def test_the_plant_loop_tells_a_refused_nominal_model_from_a_failed_plant_step(
     t = out[0].reshape(-1)[: steps + 1]
     np.testing.assert_array_equal(t[:rows], Ts * np.arange(rows))
     assert np.isnan(t[rows:]).all()
+
+
+@pytest.mark.parametrize("size", [1, 2])
+def test_a_check_given_a_message_buffer_of_one_or_two_bytes_leaves_a_terminated_string(size: int) -> None:
+    """The checks write their message into the caller's buffer of `len` bytes, cleared first: an accepted set of
+    parameters leaves "" even in a buffer of one byte (filled with 'x' before the call), and a refused one
+    leaves as much of its message as fits, terminated."""
+    lib = native._lib()
+    for law in LAW_NAMES:
+        p = native.law_params(law)
+        buf = ct.create_string_buffer(b"x" * size, size)
+        assert lib.ntsmc_law_params_check(ct.byref(p), buf, size) == 0
+        assert buf.raw == b"\0" + b"x" * (size - 1)
+        p.alpha = 2.0
+        buf = ct.create_string_buffer(b"x" * size, size)
+        assert lib.ntsmc_law_params_check(ct.byref(p), buf, size) == -1
+        assert buf.raw[-1:] == b"\0" and buf.value == b"alpha"[: size - 1]
