@@ -710,6 +710,19 @@ def run(
     return summarize([asdict(o) for o in outcomes], verify, verify_base)
 
 
+def _score(run: int, counted: int, killed: int) -> dict[str, object]:
+    """A run's size, its counted and killed mutants, the kill rate and its 95 % Wilson interval."""
+    interval = wilson(killed, counted)
+    return {
+        "run": run,
+        "counted": counted,
+        "killed": killed,
+        "kill_rate": killed / counted if counted else None,
+        "kill_rate_95ci_low": interval[0] if interval else None,
+        "kill_rate_95ci_high": interval[1] if interval else None,
+    }
+
+
 def summarize(
     outcomes: list[dict[str, object]],
     verify: bool = False,
@@ -719,7 +732,6 @@ def summarize(
     """Kill rate (killed over killed + survived) with its Wilson interval, by operator and by file."""
     counted = [o for o in outcomes if o["status"] in ("killed", "survived")]
     killed = sum(o["status"] == "killed" for o in counted)
-    interval = wilson(killed, len(counted))
 
     def rate(group: str, name: str) -> list[dict[str, object]]:
         keys = sorted({str(o[group]) for o in counted if group in o})
@@ -734,12 +746,7 @@ def summarize(
 
     return {
         "generated": generated,
-        "run": len(outcomes),
-        "counted": len(counted),
-        "killed": killed,
-        "kill_rate": killed / len(counted) if counted else None,
-        "kill_rate_95ci_low": interval[0] if interval else None,
-        "kill_rate_95ci_high": interval[1] if interval else None,
+        **_score(len(outcomes), len(counted), killed),
         "by_operator": rate("operator", "operator"),
         "by_file": rate("path", "file"),
         "survivors": [o["id"] for o in outcomes if o["status"] == "survived"],
@@ -787,17 +794,11 @@ def sample_scores(paths: list[Path]) -> list[dict[str, object]]:
         ]
         counted = [x for x in status if x in ("killed", "survived")]
         killed = counted.count("killed")
-        interval = wilson(killed, len(counted))
         runs = record.get("runs") or [{}]
         scores.append(
             {
                 "command": str(runs[0].get("command", p)),
-                "run": len(outcomes),
-                "counted": len(counted),
-                "killed": killed,
-                "kill_rate": killed / len(counted) if counted else None,
-                "kill_rate_95ci_low": interval[0] if interval else None,
-                "kill_rate_95ci_high": interval[1] if interval else None,
+                **_score(len(outcomes), len(counted), killed),
                 "drawn_before": len(ids & seen),
             }
         )
