@@ -141,14 +141,60 @@ def test_the_kill_rate_leaves_out_stale_equivalent_and_non_compiling_mutants() -
     assert "Survivors: `b`" in md and "| why |" in md
 
 
-def test_a_later_run_replaces_an_earlier_outcome_and_equivalents_apply(tmp_path: Path) -> None:
+def test_a_mutant_drawn_again_keeps_its_first_outcome_and_equivalents_apply(tmp_path: Path) -> None:
+    """The first run to draw a mutant gives its outcome (a later run may meet a test written for it)."""
     eq = next(iter(EQUIVALENT), None)
     first = [_o("x", "survived"), _o("y", "killed", line=2)] + ([_o(eq, "survived", line=3)] if eq else [])
     (tmp_path / "1.json").write_text(json.dumps({"outcomes": first}))
-    (tmp_path / "2.json").write_text(json.dumps({"outcomes": [_o("x", "killed")]}))
+    (tmp_path / "2.json").write_text(json.dumps({"outcomes": [_o("x", "killed"), _o("z", "killed", line=4)]}))
     s = merge([tmp_path / "1.json", tmp_path / "2.json"])
-    assert [o["id"] for o in s["outcomes"]][:2] == ["x", "y"] and s["kill_rate"] == 1.0
+    assert [o["id"] for o in s["outcomes"]] == ["x", "y"] + ([eq] if eq else []) + ["z"]
+    assert s["survivors"] == ["x"] and (s["counted"], s["killed"]) == (3, 2)
     assert not eq or [(e["id"], e["why"]) for e in s["equivalent"]] == [(eq, EQUIVALENT[eq])]
+
+
+def _run(command: str) -> dict[str, object]:
+    return {"command": command, "started": "2026-12-24 00:00 UTC", "wall_s": 1, "load_average_at_end": [0.0] * 3}
+
+
+def test_a_merged_record_merges_with_a_new_run_as_its_runs_would(tmp_path: Path) -> None:
+    """Merging the record of runs 1 and 2 with run 3 gives what merging 1, 2 and 3 gives: the outcomes, the samples
+    (run 3 counting what 1 and 2 drew) and the survivors' later outcomes, those a new after-run does not draw kept."""
+    runs = [
+        {"outcomes": [_o("x", "survived"), _o("y", "killed", line=2)], "runs": [_run("one")]},
+        {"outcomes": [_o("x", "killed"), _o("v", "survived", line=5)], "runs": [_run("two")]},
+        {"outcomes": [_o("v", "killed", line=5), _o("z", "survived", line=4)], "runs": [_run("three")]},
+    ]
+    for k, r in enumerate(runs, 1):
+        (tmp_path / f"{k}.json").write_text(json.dumps(r))
+    after12 = {"outcomes": [_o("x", "killed", killed_by="t::x")], "runs": [_run("after")]}
+    after3 = {"outcomes": [_o("z", "killed", killed_by="t::z")], "runs": [_run("after3")]}
+    (tmp_path / "a12.json").write_text(json.dumps(after12))
+    (tmp_path / "a3.json").write_text(json.dumps(after3))
+    out12, out = tmp_path / "m12", tmp_path / "m"
+    one_two = [str(tmp_path / f"{k}.json") for k in (1, 2)]
+    assert mutation.main(["--merge", *one_two, "--after", str(tmp_path / "a12.json"), "--out", str(out12)]) == 0
+    three = str(tmp_path / "3.json")
+    assert (
+        mutation.main(
+            ["--merge", str(out12 / "mutation.json"), three, "--after", str(tmp_path / "a3.json"), "--out", str(out)]
+        )
+        == 0
+    )
+    s = json.loads((out / "mutation.json").read_text())
+    assert s["survivors"] == ["x", "z", "v"] and (s["counted"], s["killed"]) == (4, 1)
+    assert [(r["command"], r["counted"], r["killed"], r["drawn_before"]) for r in s["samples"]] == [
+        ("one", 2, 1, 0),
+        ("two", 2, 1, 1),
+        ("three", 2, 1, 1),
+    ]
+    assert s["closed_after"] == [
+        {"id": "x", "status": "killed", "killed_by": "t::x"},
+        {"id": "z", "status": "killed", "killed_by": "t::z"},
+        {"id": "v", "status": "not rerun", "killed_by": ""},
+    ]
+    assert [r["command"] for r in s["runs"]] == ["one", "two", "three"]
+    assert [r["command"] for r in s["runs_after"]] == ["after", "after3"]
 
 
 def test_survivors_closed_after_the_run_are_recorded_beside_an_unchanged_score(tmp_path: Path) -> None:

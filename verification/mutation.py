@@ -766,11 +766,13 @@ def summarize(
 
 
 def merge(paths: list[Path], generated: int | None = None) -> dict[str, object]:
-    """Several runs' mutation.json as one (a later run's outcome of a mutant replaces an earlier one)."""
+    """Several runs' mutation.json as one, oldest first: a mutant drawn by more than one run keeps the outcome of the
+    first that drew it (the one whose suite had not seen it; a later draw may meet a test written for it). A merged
+    record is a valid input: it holds each of its mutants' first outcome already."""
     by_id: dict[str, dict[str, object]] = {}
     for p in paths:
         for o in json.loads(Path(p).read_text())["outcomes"]:
-            by_id[str(o["id"])] = o
+            by_id.setdefault(str(o["id"]), o)
     for o in by_id.values():  # an argument of equivalence written after the run applies to it
         if o["status"] == "survived" and o["id"] in EQUIVALENT:
             o["status"], o["equivalent"] = "equivalent", EQUIVALENT[str(o["id"])]
@@ -782,13 +784,17 @@ def sample_scores(paths: list[Path]) -> list[dict[str, object]]:
     """Each run's own score, in the order given (oldest first): its counted and killed mutants with the arguments
     of equivalence written since applied, its Wilson interval, and how many of its mutants an earlier run had
     drawn (those the suite may have been tuned to). The newest run's score is the suite's on mutants it had not
-    seen, less those."""
+    seen, less those. A merged record given as a run contributes its samples as it recorded them."""
     scores: list[dict[str, object]] = []
     seen: set[str] = set()
     for p in paths:
         record = json.loads(Path(p).read_text())
         outcomes = record["outcomes"]
         ids = {str(o["id"]) for o in outcomes}
+        if "samples" in record:
+            scores.extend(record["samples"])
+            seen |= ids
+            continue
         status = [
             "equivalent" if o["status"] == "survived" and o["id"] in EQUIVALENT else str(o["status"]) for o in outcomes
         ]
@@ -806,11 +812,14 @@ def sample_scores(paths: list[Path]) -> list[dict[str, object]]:
     return scores
 
 
-def closed_after(summary: dict[str, object], paths: list[Path]) -> list[dict[str, str]]:
+def closed_after(
+    summary: dict[str, object], paths: list[Path], earlier: list[dict[str, str]] | None = None
+) -> list[dict[str, str]]:
     """The survivors of `summary` as later runs (on a tree with tests written since) found them: each survivor's
-    last outcome there, killed and by what, or still surviving. The score is the first runs' alone: a test
-    written for a mutant the sample drew does not make the sample's estimate."""
-    later: dict[str, dict[str, object]] = {}
+    last outcome there, killed and by what, or still surviving; one those runs did not draw keeps its entry in
+    `earlier` (a merged input's). The score is the first runs' alone: a test written for a mutant the sample drew
+    does not make the sample's estimate."""
+    later: dict[str, dict[str, object]] = {str(c["id"]): c for c in earlier or [] if c["status"] != "not rerun"}
     for p in paths:
         for o in json.loads(Path(p).read_text())["outcomes"]:
             later[str(o["id"])] = o
@@ -960,9 +969,13 @@ def main(argv: list[str] | None = None) -> int:
         summary = merge(a.merge, generated=next((c for c in counts if c), len(everything)))
         summary["runs"] = [info for p in a.merge for info in json.loads(Path(p).read_text()).get("runs", [])]
         summary["samples"] = sample_scores(a.merge)
-        if a.after:
-            summary["closed_after"] = closed_after(summary, a.after)
-            summary["runs_after"] = [info for p in a.after for info in json.loads(Path(p).read_text()).get("runs", [])]
+        inputs = [json.loads(Path(p).read_text()) for p in a.merge]
+        earlier = [c for r in inputs for c in r.get("closed_after", [])]
+        if a.after or earlier:
+            summary["closed_after"] = closed_after(summary, a.after or [], earlier)
+            summary["runs_after"] = [info for r in inputs for info in r.get("runs_after", [])] + [
+                info for p in a.after or [] for info in json.loads(Path(p).read_text()).get("runs", [])
+            ]
     else:
         summary = run(
             chosen,
