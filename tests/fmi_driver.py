@@ -410,13 +410,15 @@ class Instance:
         return {"Float64": ct.c_double, "Int32": ct.c_int32, "Int64": ct.c_int64}[t]
 
     def get_vr(
-        self, t: str, vrs: list[int], n_values: int | None = None, null_values: bool = False
+        self, t: str, vrs: list[int], n_values: int | None = None, null_values: bool = False, fill: object = None
     ) -> tuple[int, list]:
         """Get of type t by value reference; FMI 3.0 passes nValues = `n_values` (default: len(vrs));
-        `null_values` passes NULL as the value array. The values are those of the array after the call."""
+        `null_values` passes NULL as the value array; otherwise its elements are `fill` before the call (default
+        0). The values are those of the array after the call."""
         n = len(vrs)
         vr_arr = (ct.c_uint * max(1, n))(*vrs)
-        vals = (self._ctype(t) * (max(1, n, n_values or 0) + 1))()  # one spare element
+        size = max(1, n, n_values or 0) + 1  # one spare element
+        vals = (self._ctype(t) * size)(*([] if fill is None else [fill] * size))
         arg = None if null_values else vals
         f = self.lib[f"Get{t}"]
         if self.fmi == 2:

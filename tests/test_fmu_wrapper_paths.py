@@ -366,6 +366,37 @@ def test_a_sample_time_the_law_cannot_use_is_refused_by_the_first_read_of_an_out
         assert f.set(["Ts"], [1e-4]) == OK and f.exit_init() == OK, f.text()
 
 
+# exactly representable and no value a controller output or an input of the tests takes
+UNWRITTEN = 7.25
+
+
+@pytest.mark.parametrize("v", (2, 3), ids=("fmi2", "fmi3"))
+@pytest.mark.parametrize("reason", ("parameters", "outputs"))
+def test_a_get_whose_outputs_cannot_be_computed_writes_no_value(unzipped_fmu: Callable, v: int, reason: str) -> None:
+    """A get of outputs in initialization mode checks the parameters, then computes the outputs. Where either
+    refuses (Ts = 0; an external nominal inertia M0 = 0, finite but singular), the get returns Error with the reason
+    and writes none of the caller's values, not even those of the inputs read in the same call: no value an FMU
+    did not compute reaches a master. Once the reason is gone, the same get returns every value."""
+    with Instance(unzipped_fmu("controller", v), name="unwritten", logging_on=True) as f:
+        assert f.enter_init() == OK, f.text()
+        if reason == "parameters":
+            assert f.set(["Ts"], [0.0]) == OK, f.text()
+            why, fix = "Ts must be finite and > 0 s", lambda: f.set(["Ts"], [1e-4])
+        else:
+            inertia = [f"M0[{r},{c}]" for r in (1, 2) for c in (1, 2)]
+            assert f.set(["use_external_model"], [True]) == OK and f.set(inertia, [0.0] * 4) == OK, f.text()
+            why, fix = "M0", lambda: f.set(inertia, [1.0, 0.0, 0.0, 1.0])
+        names = ["q[1]", "tau[1]", "s[2]", "edot[2]", "e[1]"]
+        read = lambda: f.get_vr(f.var[names[0]].type, [f.vr[n] for n in names], fill=UNWRITTEN)  # noqa: E731
+        n0 = len(f.messages)
+        status, values = read()
+        assert status == ERROR and why in f.since(n0), f.since(n0)
+        assert values == [UNWRITTEN] * len(names)
+        assert fix() == OK, f.text()
+        status, values = read()
+        assert status == OK and UNWRITTEN not in values, (status, values, f.text())
+
+
 @pytest.mark.parametrize("Ts", NOT_A_SAMPLE_TIME, ids=NOT_A_SAMPLE_TIME_IDS)
 def test_the_clocked_controller_refuses_to_give_the_interval_of_a_sample_time_it_cannot_use(
     tmp_path: Path, Ts: float

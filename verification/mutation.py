@@ -486,6 +486,31 @@ EQUIVALENT: dict[str, str] = {
         "r > 1.0 ? 1.0 : ... -> r >= 1.0 ? 1.0 : ...: the two differ only at r == 1.0, where the original's else "
         "branch returns r itself, 1.0: the projection onto [-1, 1] is the same value either way"
     ),
+    "plants:constant:ntsmc_servo_params_check:1603d7": (
+        'check("J_l", 0, p->J_l, 1, ...) -> 2: as for N (bb5e41), check reads `positive` only as a truth value, so '
+        "J_l is still checked as > 0 with the same message"
+    ),
+    "plants:constant:ntsmc_servo_params_check:e8aa56": (
+        "a refused m_l returns -2 instead of -1: as for b (00889c), ntsmc_servo_params_check is not exported and "
+        "both callers read only whether the code is 0, the message being the same"
+    ),
+    "plants:sign:ntsmc_chain_params_check:355d18": (
+        "a refused link length l returns 1 instead of -1: as for ada53b, ntsmc_chain_params_check is not exported "
+        "and both callers (the plant loop's check, the Chain model's plantCheck) read only whether the code is 0"
+    ),
+    "actuator:constant:ntsmc_act_zoh_accel:e2515f": (
+        "0.5 * (lo + hi) -> 1.0 * (lo + hi) as the Newton candidate where the slope is not positive: lo starts at 0 "
+        "and takes only values of m, which are in [lo, hi] with hi = sqrt(...) >= 0, so lo >= 0 and lo + hi >= hi; "
+        "the candidate then fails nxt < hi and the next line takes 0.5 * (lo + hi), the original's candidate "
+        "(which that line keeps if inside the bracket, and replaces by the same midpoint if not)"
+    ),
+    "ctrl:constant:setStartValues:8c2c46": (
+        "the outputs tau, s, e, edot start at 1.0 instead of 0.0: no master reads a start value of an output. "
+        "Outputs are not readable before initialization; a get in initialization mode or later computes them first "
+        "(isDirtyValues, which every state before initialization must hold as 1) and, where it cannot, returns "
+        "Error without writing a value (tests/test_fmu_wrapper_paths.py); calculateValues writes all n of them, and "
+        "the elements past n are never read. A restored state's outputs are its own bytes (KEEP) or computed again"
+    ),
 }
 
 

@@ -443,6 +443,7 @@ Status getValues(ModelInstance *comp, const char *f, VariableType type, const un
         if (comp->state == InitializationMode && checkParameters(comp, f) != OK) return Error;
         status = calculateValues(comp);
         if (status == OK) comp->isDirtyValues = false;
+        if (status >= Error) return status; /* logged there: outputs it could not compute are not written */
     }
     switch (type) {
     case Float64Type:
