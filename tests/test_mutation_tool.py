@@ -12,6 +12,7 @@ from ntsmc.verification import mutation
 from ntsmc.verification.mutant_operators import OPERATORS, c_mutants, generate, perturb, py_mutants
 from ntsmc.verification.mutation import (
     EQUIVALENT,
+    MADE_EQUIVALENT,
     ROOT,
     SOURCES,
     TESTS,
@@ -231,6 +232,20 @@ def test_each_sample_keeps_its_own_score_and_counts_what_an_earlier_one_drew(tmp
 
 def test_every_equivalent_names_a_generated_mutant(generated) -> None:
     assert set(EQUIVALENT) <= {m.id for m in generated}
+
+
+def test_a_survivor_a_later_change_made_equivalent_stays_a_survivor_of_its_run(tmp_path: Path) -> None:
+    """Each mutant a change made equivalent has its argument in EQUIVALENT; the run that drew it counts it as a
+    survivor, in the merged score and in the sample's own, while a survivor argued equivalent all along is not."""
+    assert MADE_EQUIVALENT and set(MADE_EQUIVALENT) <= set(EQUIVALENT)
+    made = next(iter(MADE_EQUIVALENT))
+    always = next(e for e in EQUIVALENT if e not in MADE_EQUIVALENT)
+    record = {"outcomes": [_o(made, "survived"), _o(always, "survived", line=2), _o("k", "killed", line=3)]}
+    (tmp_path / "run.json").write_text(json.dumps({**record, "runs": [_run("one")]}))
+    s = merge([tmp_path / "run.json"])
+    assert s["survivors"] == [made] and [e["id"] for e in s["equivalent"]] == [always]
+    (score,) = sample_scores([tmp_path / "run.json"])
+    assert (score["counted"], score["killed"]) == (2, 1)
 
 
 def test_a_user_mistake_is_one_line_and_exit_2(capsys: pytest.CaptureFixture[str]) -> None:

@@ -7,7 +7,8 @@ tests that cover its file, fastest first (TESTS), and, on a mutant those let thr
 runs the file's code (SECOND); with ``--verify``, ``ntsmc verify`` too. A mutant is *killed* when a test
 fails (or the run exceeds its time limit), *survives* otherwise; one that does not compile is left out
 of the score, as is a survivor argued equivalent in EQUIVALENT (no input can tell it from the
-original; the reason is given there, one by one). A mutant whose original text is no longer where its
+original; the reason is given there, one by one; one that a later change to the code made equivalent,
+MADE_EQUIVALENT, stays a survivor of the run that drew it). A mutant whose original text is no longer where its
 id says (the file changed since the list was generated) is *stale*. After the mutants, every test that
 killed one runs once on the unmutated tree: a kill by a test that fails there too is not counted.
 
@@ -511,7 +512,37 @@ EQUIVALENT: dict[str, str] = {
         "Error without writing a value (tests/test_fmu_wrapper_paths.py); calculateValues writes all n of them, and "
         "the elements past n are never read. A restored state's outputs are its own bytes (KEEP) or computed again"
     ),
+    "ctrl:sign:nominalStep:b2a5c2.2": (
+        "the refusal of an M0 the shared solve cannot use returns 1 instead of -1: as for b2a5c2, nominalStep's one "
+        "caller (predict) tests the result with != 0 and returns Error, the reason logged first"
+    ),
+    "ctrl:constant:modelCanonicalState:9b88ff": (
+        "memset(&start, 0, ...) -> memset(&start, 1, ...) before setStartValues(&start): only start.modelData is "
+        "read, and setStartValues writes every field of it (n, law, the flags, the law's, reference's and arm's "
+        "defaults in full, every input, output and state element, Ts, and delay by memset), so the bytes the "
+        "memset value reaches are ModelData's padding, which the probe's store zeroes (field by field) before "
+        "it is compared"
+    ),
+    "ctrl:constant:nominalStep:1078bc": (
+        "int bi = 0 -> bi = 1 in the predictor's solve of the external M0: ntsmc_la_nominal_solve writes *bi and *bj "
+        "before every refusal it returns (ntsmc_la_cholesky's three, and the 2 x 2 one), and nominalStep reads them "
+        "only after a refusal, in ntsmc_la_message; the initial value is never read"
+    ),
 }
+
+# Survivors that a change to the code made since their run turned equivalent, each with the change: a run that drew
+# one counts it as a survivor (its tree could tell the mutant from the original); EQUIVALENT argues why none can now.
+MADE_EQUIVALENT: dict[str, str] = {
+    "ctrl:constant:setStartValues:8c2c46": (
+        "getValues returns Error without writing a value where calculateValues refuses; before, the refused get "
+        "copied the outputs' start values into the caller's array"
+    ),
+}
+
+
+def _argued_equivalent(o: dict[str, object]) -> bool:
+    """A run's survivor that EQUIVALENT argues no input can tell from the original on the tree the run used."""
+    return o["status"] == "survived" and o["id"] in EQUIVALENT and o["id"] not in MADE_EQUIVALENT
 
 
 @functools.cache
@@ -799,7 +830,7 @@ def merge(paths: list[Path], generated: int | None = None) -> dict[str, object]:
         for o in json.loads(Path(p).read_text())["outcomes"]:
             by_id.setdefault(str(o["id"]), o)
     for o in by_id.values():  # an argument of equivalence written after the run applies to it
-        if o["status"] == "survived" and o["id"] in EQUIVALENT:
+        if _argued_equivalent(o):
             o["status"], o["equivalent"] = "equivalent", EQUIVALENT[str(o["id"])]
     outcomes = sorted(by_id.values(), key=lambda o: (str(o["path"]), int(o["line"]), str(o["id"])))
     return summarize(outcomes, any(o.get("verify_exit") is not None for o in outcomes), generated=generated)
@@ -820,9 +851,7 @@ def sample_scores(paths: list[Path]) -> list[dict[str, object]]:
             scores.extend(record["samples"])
             seen |= ids
             continue
-        status = [
-            "equivalent" if o["status"] == "survived" and o["id"] in EQUIVALENT else str(o["status"]) for o in outcomes
-        ]
+        status = ["equivalent" if _argued_equivalent(o) else str(o["status"]) for o in outcomes]
         counted = [x for x in status if x in ("killed", "survived")]
         killed = counted.count("killed")
         runs = record.get("runs") or [{}]
