@@ -877,6 +877,15 @@ def _region_code_functional(rec: Records, args: Sequence[str], base: str) -> str
     )
 
 
+def _not_drawn(sample: dict) -> str:
+    """The sample's score on the mutants no earlier sample had drawn, where its record holds it."""
+    fresh = sample.get("not_drawn_before")
+    if not fresh or not fresh["counted"]:
+        return ""
+    rate = _fig(100 * fresh["killed"] / fresh["counted"], "%")
+    return f"; on the others, {fresh['killed']} of {fresh['counted']} counted killed ({rate})"
+
+
 def _region_mutation_score(rec: Records, args: Sequence[str], base: str) -> str:
     """The mutation run's score, its interval, and what became of its survivors (benchmarks/results/mutation.json)."""
     r = _bench(rec, "mutation")
@@ -893,7 +902,8 @@ def _region_mutation_score(rec: Records, args: Sequence[str], base: str) -> str:
         f"The newest sample, drawn on the suite before any test was written for what it drew: {newest['killed']} of "
         f"{newest['counted']} counted mutants killed ({_fig(100 * newest['kill_rate'], '%')}, 95 % interval "
         f"{_fig(100 * newest['kill_rate_95ci_low'])}–{_fig(100 * newest['kill_rate_95ci_high'], '%')}; "
-        f"{newest['drawn_before']} of its {newest['run']} mutants an earlier sample had drawn).\n\nAll samples: "
+        f"{newest['drawn_before']} of its {newest['run']} mutants an earlier sample had drawn{_not_drawn(newest)})."
+        "\n\nAll samples: "
         if newest and runs > 1
         else "",
         f"{r['killed']} of {r['counted']} counted mutants killed ({_fig(100 * r['kill_rate'], '%')}, 95 % interval "

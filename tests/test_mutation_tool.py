@@ -223,6 +223,10 @@ def test_each_sample_keeps_its_own_score_and_counts_what_an_earlier_one_drew(tmp
     assert (one["command"], one["run"], one["counted"], one["killed"], one["drawn_before"]) == ("one", 3, 2, 1, 0)
     assert (two["command"], two["run"], two["counted"], two["killed"], two["drawn_before"]) == ("two", 3, 2, 2, 1)
     assert one["kill_rate"] == 0.5 and two["kill_rate"] == 1.0
+    assert one["not_drawn_before"] == {"counted": 2, "killed": 1} and two["not_drawn_before"] == {
+        "counted": 1,
+        "killed": 1,
+    }
     assert (one["kill_rate_95ci_low"], one["kill_rate_95ci_high"]) == wilson(1, 2)
     s = merge([tmp_path / "1.json", tmp_path / "2.json"])
     s["samples"] = [one, two]

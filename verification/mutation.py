@@ -854,12 +854,14 @@ def sample_scores(paths: list[Path]) -> list[dict[str, object]]:
         status = ["equivalent" if _argued_equivalent(o) else str(o["status"]) for o in outcomes]
         counted = [x for x in status if x in ("killed", "survived")]
         killed = counted.count("killed")
+        fresh = [x for o, x in zip(outcomes, status) if str(o["id"]) not in seen and x in ("killed", "survived")]
         runs = record.get("runs") or [{}]
         scores.append(
             {
                 "command": str(runs[0].get("command", p)),
                 **_score(len(outcomes), len(counted), killed),
                 "drawn_before": len(ids & seen),
+                "not_drawn_before": {"counted": len(fresh), "killed": fresh.count("killed")},
             }
         )
         seen |= ids
