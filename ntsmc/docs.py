@@ -883,7 +883,7 @@ def _not_drawn(sample: dict) -> str:
     if not fresh or not fresh["counted"]:
         return ""
     rate = _fig(100 * fresh["killed"] / fresh["counted"], "%")
-    return f"; on the others, {fresh['killed']} of {fresh['counted']} counted killed ({rate})"
+    return f"; on the others, {fresh['killed']} of {fresh['counted']} counted killed, {rate}"
 
 
 def _region_mutation_score(rec: Records, args: Sequence[str], base: str) -> str:
@@ -927,13 +927,26 @@ def _region_mutation_score(rec: Records, args: Sequence[str], base: str) -> str:
         )
     if r.get("closed_after"):
         killed = [c for c in r["closed_after"] if c["status"] == "killed"]
-        rest = [c for c in r["closed_after"] if c["status"] != "killed"]
+        made = [c for c in r["closed_after"] if c["status"] == "equivalent"]
+        rest = [c for c in r["closed_after"] if c["status"] not in ("killed", "equivalent")]
         unseen = "(not counted in the score above, which is the suite's on mutants it had not seen)"
+        made_text = (
+            f", and {len(made)} a change to the code since made equivalent ("
+            + ", ".join(f"`{c['id']}`" for c in made)
+            + ": the change in `MADE_EQUIVALENT`, the argument in `EQUIVALENT`, `ntsmc.verification.mutation`)"
+            if made
+            else ""
+        )
         if rest:
             out.append(
                 f"\nOf its {len(r['closed_after'])} survivors, {len(killed)} are killed by tests written after the "
-                f"run {unseen}; the others, with no test for them yet:\n\n"
+                f"run {unseen}{made_text}; the others, with no test for them yet:\n\n"
                 + "".join(f"- `{c['id']}`: {c['status']}\n" for c in rest)
+            )
+        elif made:
+            out.append(
+                f"\nOf its {len(r['closed_after'])} survivors, {len(killed)} are killed by tests written after the "
+                f"run {unseen}{made_text}.\n"
             )
         else:
             out.append(f"\nAll {len(killed)} of its survivors are killed by tests written after the run {unseen}.\n")
