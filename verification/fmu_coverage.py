@@ -161,6 +161,10 @@ REASONS = {
     "if (status <= Warning) COMP->state = COMP->interfaceType": "no test has the clocked controller's "
     "ExitInitializationMode refuse an invalid parameter; the refusal is exitInitializationMode's, tested through "
     "the plain controllers",
+    "if (status >= Error) return status; /* logged there: outputs it could not compute": "the compiler tests status "
+    ">= Error only where status is not OK (the line before has tested that), and no model's calculateValues "
+    "returns Warning or Discard, so the arm that goes on after a status short of Error is never taken; the Error "
+    "arm is (tests/test_fmu_wrapper_paths.py, a get whose outputs cannot be computed)",
     "comp->state == InitializationMode && checkParameters(comp, f) != OK": "a read of an output in initialization "
     "mode after an invalid Ts is refused (tests/test_fmu_wrapper_paths.py); in the plants' copies no parameter "
     "the setters accept fails checkParameters there",
