@@ -839,8 +839,9 @@ def merge(paths: list[Path], generated: int | None = None) -> dict[str, object]:
 def sample_scores(paths: list[Path]) -> list[dict[str, object]]:
     """Each run's own score, in the order given (oldest first): its counted and killed mutants with the arguments
     of equivalence written since applied, its Wilson interval, and how many of its mutants an earlier run had
-    drawn (those the suite may have been tuned to). The newest run's score is the suite's on mutants it had not
-    seen, less those. A merged record given as a run contributes its samples as it recorded them."""
+    drawn (those the suite may have been tuned to), and its score on the others (not_drawn_before). The newest
+    run's score is the suite's on mutants it had not seen. A merged record given as a run contributes its samples
+    as it recorded them."""
     scores: list[dict[str, object]] = []
     seen: set[str] = set()
     for p in paths:
