@@ -119,6 +119,22 @@ def _alarms(tmp_path: Path, eta_lo: str) -> list[str]:
     return eva.parse(out)[1]
 
 
+def test_each_controller_certificate_states_the_run_time_error_proof_and_its_preconditions() -> None:
+    """A controller FMU's certificate names the functions EVA analysed, the contracts and the box of inputs they
+    were analysed under, and the open alarms, all from the record; a plant's certificate claims no such proof."""
+    from ntsmc.report.certificate import certificate_section
+
+    record = json.loads((ROOT / "benchmarks" / "results" / "eva.json").read_text(encoding="utf-8"))
+    report = {"parts": {"benchmarks": {"data": {"eva": record}}}}
+    html = certificate_section(report, "ntsmc_controller_fmi3.fmu")
+    assert "Absence of run-time errors in the controller" in html, html
+    assert all(f"<code>{f}</code>" in html for f in record["functions"]), html
+    assert f"Open alarms: {record['alarms']};" in html and record["alarms"] == 0
+    assert "fmu_src/core/ntsmc_contracts.h" in html and all(f"{k} = " in html for k in record["box"])
+    assert f"{record['clean']} of {record['analyses']}" in html
+    assert "Absence of run-time errors" not in certificate_section(report, "ntsmc_plant_fmi3.fmu")
+
+
 def test_eva_reports_a_division_by_a_parameter_that_may_be_zero(tmp_path: Path) -> None:
     if shutil.which("frama-c") is None:
         pytest.fail("frama-c is not on PATH: ./run installs Debian's frama-c-base (as root with apt)")
