@@ -272,6 +272,27 @@ def test_a_user_mistake_is_one_line_and_exit_2(capsys: pytest.CaptureFixture[str
     )
 
 
+def test_a_merge_refuses_an_input_that_is_no_record_and_never_overwrites_an_input(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A --merge or --after input that is missing, not JSON or holds no outcomes is refused naming it; an --out
+    whose mutation.json is an input is refused, the input left as it was. Each refusal is one line, exit 2."""
+    good = tmp_path / "mutation.json"
+    good.write_text(json.dumps({"outcomes": [_o("x", "killed")], "runs": [_run("one")]}))
+    text = good.read_text()
+    (tmp_path / "not.json").write_text("{")
+    (tmp_path / "empty.json").write_text("[]")
+    for bad in ("missing.json", "not.json", "empty.json"):
+        assert mutation.main(["--merge", str(good), str(tmp_path / bad), "--out", str(tmp_path / "o")]) == 2
+    assert mutation.main(["--merge", str(good), "--after", str(tmp_path / "not.json"), "--out", str(tmp_path)]) == 2
+    assert mutation.main(["--merge", str(good), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 5 and all("not a mutation record" in e for e in err[:4]), err
+    assert "missing.json" in err[0] and "not.json" in err[1] and "empty.json" in err[2] and "not.json" in err[3]
+    assert "would overwrite its input" in err[4] and good.read_text() == text
+    assert not (tmp_path / "o").exists() and not (tmp_path / "mutation.md").exists()
+
+
 def test_every_mutated_file_meets_the_tests_that_measure_its_coverage() -> None:
     """Each mutated source has its covering tests and a second tier; each file of the C core meets, in one tier or
     the other, every test file the coverage record runs against the core (verification/coverage.py TESTS)."""

@@ -997,6 +997,25 @@ def main(argv: list[str] | None = None) -> int:
     if a.after and not a.merge:
         print("--after needs --merge: it records later runs of a merged run's survivors", file=sys.stderr)
         return 2
+    records = [*(a.merge or []), *(a.after or [])]
+    for p in records:
+        try:
+            if "outcomes" not in json.loads(p.read_text(encoding="utf-8")):
+                raise ValueError(p)
+        except (OSError, ValueError, TypeError):
+            print(
+                f"{p}: not a mutation record (a run's or a merge's mutation.json, with its outcomes)", file=sys.stderr
+            )
+            return 2
+    written = {(a.out / name).resolve() for name in ("mutation.json", "mutation.md")}
+    clash = next((p for p in records if p.resolve() in written), None)
+    if clash is not None:
+        print(
+            f"--out {a.out}: the merge would overwrite its input {clash}; write it to another directory and copy it "
+            "over the record",
+            file=sys.stderr,
+        )
+        return 2
     if a.sample is None and not (a.all or a.only or a.list or a.merge):
         print("choose --all, --sample N, --only ID ..., --list or --merge JSON ...", file=sys.stderr)
         return 2
